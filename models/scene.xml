@@ -1,0 +1,35 @@
+<!--
+  Scene for pd_viscoelastic.xml: floor, light, cameras. The contact settings here are the
+  ones pd_mujoco.build_model() uses by default (see pd_mujoco/model.py for the measurement
+  behind them): elliptic cone, impratio, Newton solver, small timestep, noslip iterations.
+-->
+<mujoco model="pd_viscoelastic scene">
+  <include file="pd_viscoelastic.xml"/>
+
+  <option timestep="0.0005" gravity="0 0 -9.81" integrator="RK4" cone="elliptic"
+          impratio="10" solver="Newton" iterations="50" tolerance="1e-12"
+          noslip_iterations="10" noslip_tolerance="1e-12"/>
+
+  <visual>
+    <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6" specular="0.1 0.1 0.1"/>
+    <global offwidth="1920" offheight="1080" azimuth="90" elevation="-10"/>
+    <quality shadowsize="4096"/>
+  </visual>
+
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.85 0.85 0.85" rgb2="0.7 0.7 0.7"
+             width="512" height="512" mark="edge" markrgb="0.4 0.4 0.4"/>
+    <material name="floor" texture="grid" texrepeat="1 1" texuniform="true" reflectance="0"/>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.95 0.97 1" rgb2="0.75 0.8 0.9"
+             width="256" height="256"/>
+  </asset>
+
+  <worldbody>
+    <light name="sun" pos="0 -2 3" dir="0 0.6 -0.8" directional="true" castshadow="true"/>
+    <!-- Friction 0: the skid's priority makes its mu the contact's coefficient. -->
+    <geom name="floor" type="plane" size="0 0 0.05" material="floor" friction="0 0 0"
+          contype="1" conaffinity="1" condim="3"/>
+    <!-- Side view from -y, fixed, framing about 1 m of travel. -->
+    <camera name="side" pos="0.3 -1.6 0.25" xyaxes="1 0 0 0 0.15 1" fovy="35"/>
+  </worldbody>
+</mujoco>

@@ -1,0 +1,185 @@
+"""Physical parameters of the robot, in SI units, and their Eq. 6 non-dimensional form.
+
+`Params` holds the seven dimensional quantities of SPEC.md (M, m, l, g, mu, k, c). The
+non-dimensional groups of the paper's Eq. 6 are
+
+    omega_n = sqrt(g / l)          [rad/s]   time scale: tau = omega_n t
+    lambda_ = M / m                [-]       mass ratio
+    rho     = k / (m g l)          [-]       spring stiffness
+    nu      = c / (m l^2 omega_n)  [-]       damping
+    length scale l                 [m]       X = x / l
+
+(`lambda` is a Python keyword, hence `lambda_`.) `Params.from_nondimensional` inverts them
+given the dimensional scales m, l and g, to floating point.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from numbers import Real
+
+__all__ = ["Params", "Nondimensional", "NONDIMENSIONAL_FIELDS", "PARAM_FIELDS"]
+
+#: Paper values, Section V (SPEC "Paper values").
+_PAPER = dict(M=0.5, m=0.05, l=0.3, g=9.81, mu=0.01, rho=1.8, nu=0.6)
+
+PARAM_FIELDS = ("M", "m", "l", "g", "mu", "k", "c")
+NONDIMENSIONAL_FIELDS = ("lambda_", "rho", "nu")
+
+
+@dataclass(frozen=True)
+class Nondimensional:
+    """The Eq. 6 groups of a `Params`, plus the scales that undo them.
+
+    Attributes:
+        lambda_: M / m, mass ratio [-].
+        rho: k / (m g l), non-dimensional joint stiffness [-].
+        nu: c / (m l^2 omega_n), non-dimensional joint damping [-].
+        mu: Coulomb friction coefficient [-] (already non-dimensional).
+        omega_n: sqrt(g / l), the time scale [rad/s]; tau = omega_n t.
+        length_m: l, the length scale [m]; X = x / l.
+        time_s: 1 / omega_n, seconds per unit of tau [s].
+        torque_Nm: m g l, the torque scale [N m]; Eq. 7 is Eq. 3 divided by it.
+        force_N: m g, the force scale [N]; Eq. 7 is Eq. 4 divided by it.
+    """
+
+    lambda_: float
+    rho: float
+    nu: float
+    mu: float
+    omega_n: float
+    length_m: float
+    time_s: float
+    torque_Nm: float
+    force_N: float
+
+
+def _check_number(name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ValueError(f"Params.{name} must be a real number, got {value!r} ({type(value).__name__})")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"Params.{name} must be finite, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Params:
+    """Dimensional parameters of the viscoelastic pendulum-driven robot (SI units).
+
+    Attributes:
+        M: base mass [kg], > 0.
+        m: ball mass [kg], > 0.
+        l: rod length, pivot to ball centre [m], > 0.
+        g: gravitational acceleration [m/s^2], > 0.
+        mu: Coulomb friction coefficient of the base on the floor [-], >= 0.
+        k: torsional stiffness of the viscoelastic joint [N m/rad], >= 0.
+        c: torsional damping of the viscoelastic joint [N m s/rad], >= 0.
+
+    Bad values raise `ValueError` naming the field and the value.
+    """
+
+    M: float
+    m: float
+    l: float
+    g: float
+    mu: float
+    k: float
+    c: float
+
+    def __post_init__(self):
+        for name in PARAM_FIELDS:
+            value = _check_number(name, getattr(self, name))
+            if name in ("M", "m", "l", "g") and value <= 0:
+                raise ValueError(f"Params.{name} must be positive, got {value!r}")
+            if name in ("mu", "k", "c") and value < 0:
+                raise ValueError(f"Params.{name} must be non-negative, got {value!r}")
+            object.__setattr__(self, name, value)
+
+    @classmethod
+    def paper(cls) -> "Params":
+        """The paper's Section V values: M=0.5, m=0.05, l=0.3, g=9.81, mu=0.01, rho=1.8, nu=0.6."""
+        p = _PAPER
+        return cls.from_nondimensional(
+            lambda_=p["M"] / p["m"], rho=p["rho"], nu=p["nu"], mu=p["mu"], m=p["m"], l=p["l"], g=p["g"]
+        )
+
+    @classmethod
+    def from_nondimensional(
+        cls, *, lambda_: float, rho: float, nu: float, mu: float, m: float, l: float, g: float
+    ) -> "Params":
+        """Build from the Eq. 6 groups and the dimensional scales m [kg], l [m], g [m/s^2].
+
+        Inverse of `nondimensional()`: with `nd = p.nondimensional()`,
+        `Params.from_nondimensional(lambda_=nd.lambda_, rho=nd.rho, nu=nd.nu, mu=nd.mu,
+        m=p.m, l=p.l, g=p.g)` equals `p` to floating point (a few ulp).
+        """
+        checked = {n: _check_number(n, v) for n, v in
+                   dict(lambda_=lambda_, rho=rho, nu=nu, mu=mu, m=m, l=l, g=g).items()}
+        for n in ("m", "l", "g"):
+            if checked[n] <= 0:
+                raise ValueError(f"Params.{n} must be positive, got {checked[n]!r}")
+        m, l, g = checked["m"], checked["l"], checked["g"]
+        omega_n = math.sqrt(g / l)
+        return cls(
+            M=checked["lambda_"] * m,
+            m=m,
+            l=l,
+            g=g,
+            mu=checked["mu"],
+            k=checked["rho"] * m * g * l,
+            c=checked["nu"] * m * l * l * omega_n,
+        )
+
+    @property
+    def omega_n(self) -> float:
+        """Natural frequency sqrt(g / l) [rad/s]."""
+        return math.sqrt(self.g / self.l)
+
+    def nondimensional(self) -> Nondimensional:
+        """The Eq. 6 groups and the scales of time, length, torque and force."""
+        omega_n = self.omega_n
+        return Nondimensional(
+            lambda_=self.M / self.m,
+            rho=self.k / (self.m * self.g * self.l),
+            nu=self.c / (self.m * self.l**2 * omega_n),
+            mu=self.mu,
+            omega_n=omega_n,
+            length_m=self.l,
+            time_s=1.0 / omega_n,
+            torque_Nm=self.m * self.g * self.l,
+            force_N=self.m * self.g,
+        )
+
+    def pdc(self) -> "Params":
+        """The conventional pendulum-driven cart: the same robot with k = c = 0."""
+        return dataclasses.replace(self, k=0.0, c=0.0)
+
+    def replace(self, **changes) -> "Params":
+        """A copy with some fields changed; non-dimensional names (lambda_, rho, nu) allowed.
+
+        Dimensional and non-dimensional changes are applied in that order: e.g.
+        `p.replace(l=0.5, rho=2.0)` sets l first, then k so that rho = 2 at the new l.
+        """
+        unknown = sorted(set(changes) - set(PARAM_FIELDS) - set(NONDIMENSIONAL_FIELDS))
+        if unknown:
+            raise ValueError(
+                f"unknown parameter {unknown[0]!r}; known: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}"
+            )
+        dim = {k: v for k, v in changes.items() if k in PARAM_FIELDS}
+        out = dataclasses.replace(self, **dim)
+        nd = {k: v for k, v in changes.items() if k in NONDIMENSIONAL_FIELDS}
+        if nd:
+            groups = dataclasses.asdict(out.nondimensional())
+            groups.update(nd)
+            out = Params.from_nondimensional(
+                lambda_=groups["lambda_"], rho=groups["rho"], nu=groups["nu"], mu=out.mu,
+                m=out.m, l=out.l, g=out.g,
+            )
+        return out
+
+    def as_dict(self) -> dict[str, float]:
+        """The seven fields by name, SI units."""
+        return {name: getattr(self, name) for name in PARAM_FIELDS}

@@ -1,0 +1,113 @@
+"""One record type for a run of either engine (MuJoCo or the reference ODE).
+
+Every consumer (metrics, energy audit, analysis, rendering, scripts) reads a `Trajectory`,
+whichever engine made it. All arrays have shape (n,), sampled at the times `t`, and every
+row is one consistent instant: the state, the inputs applied from it, and the contact
+forces at it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .params import Params
+
+__all__ = ["Trajectory", "FIELDS"]
+
+#: The sampled fields, in order, with their units.
+FIELDS = {
+    "t": "s",
+    "theta": "rad",
+    "theta_dot": "rad/s",
+    "x": "m",
+    "x_dot": "m/s",
+    "u": "N m",
+    "theta_m": "rad",
+    "theta_m_dot": "rad/s",
+    "normal_force": "N",
+    "friction": "N",
+    "stick": "bool",
+}
+
+
+@dataclass
+class Trajectory:
+    """A sampled run of the robot.
+
+    Attributes (arrays of shape (n,)):
+        t: time [s].
+        theta, theta_dot: pendulum angle [rad] (0 upright) and rate [rad/s].
+        x, x_dot: base position [m] and velocity [m/s].
+        u: motor torque on the pendulum [N m].
+        theta_m, theta_m_dot: motor-side angle [rad] and rate [rad/s] of the joint.
+        normal_force: floor's vertical force on the base [N].
+        friction: floor's horizontal force on the base, along +x [N].
+        stick: True where the base sticks (static friction).
+    Metadata:
+        params: the parameters the run used (k = c = 0 for the PDC).
+        system: "viscoelastic" or "pdc".
+        engine: "mujoco" or "reference".
+        switch_times: stick/slip switch instants [s] (the reference locates them; empty
+            for MuJoCo, whose contact has no discrete mode).
+        info: free-form extras (e.g. the profile, the excitation).
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    x: np.ndarray
+    x_dot: np.ndarray
+    u: np.ndarray
+    theta_m: np.ndarray
+    theta_m_dot: np.ndarray
+    normal_force: np.ndarray
+    friction: np.ndarray
+    stick: np.ndarray
+    params: Params
+    system: str = "viscoelastic"
+    engine: str = "mujoco"
+    switch_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        n = None
+        for name in FIELDS:
+            dtype = bool if name == "stick" else float
+            arr = np.asarray(getattr(self, name), dtype=dtype)
+            if arr.ndim != 1:
+                raise ValueError(f"Trajectory.{name} must be one-dimensional, got shape {arr.shape}")
+            if n is None:
+                n = arr.shape[0]
+            elif arr.shape[0] != n:
+                raise ValueError(f"Trajectory.{name} has {arr.shape[0]} samples, t has {n}")
+            setattr(self, name, arr)
+        self.switch_times = np.asarray(self.switch_times, dtype=float)
+
+    def __len__(self) -> int:
+        return self.t.shape[0]
+
+    @property
+    def duration(self) -> float:
+        """t[-1] - t[0] [s]."""
+        return float(self.t[-1] - self.t[0]) if len(self) else 0.0
+
+    @property
+    def distance(self) -> float:
+        """Net base travel x[-1] - x[0] [m]."""
+        return float(self.x[-1] - self.x[0]) if len(self) else 0.0
+
+    def window(self, t0: float, t1: float) -> "Trajectory":
+        """The samples with t0 <= t <= t1 (same metadata)."""
+        keep = (self.t >= t0) & (self.t <= t1)
+        return self._select(keep)
+
+    def _select(self, keep) -> "Trajectory":
+        kwargs = {name: getattr(self, name)[keep] for name in FIELDS}
+        return Trajectory(**kwargs, params=self.params, system=self.system, engine=self.engine,
+                          switch_times=self.switch_times, info=dict(self.info))
+
+    def as_array(self) -> np.ndarray:
+        """(n, 11) float array with the columns of `FIELDS`, in order."""
+        return np.column_stack([getattr(self, name).astype(float) for name in FIELDS])

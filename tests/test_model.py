@@ -1,0 +1,164 @@
+"""The MuJoCo model against closed forms (SPEC equations, Coulomb friction, momentum)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from pd_mujoco import Params, Robot, build_model
+from pd_mujoco.model import SYSTEMS, ContactSettings, build_spec
+
+
+def _warnings(data):
+    return {mujoco.mjtWarning(i).name: w.number for i, w in enumerate(data.warning) if w.number}
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_compiles_and_steps_under_random_controls_without_warnings(system):
+    model = build_model(Params.paper(), system)
+    robot = Robot(model)
+    robot.reset()
+    assert _warnings(robot.data) == {}
+    rng = np.random.default_rng(1234)
+    for _ in range(int(2.0 / model.opt.timestep)):
+        robot.set_controls(torque=rng.uniform(-0.3, 0.3), motor_angle=rng.uniform(-1, 1), motor_rate=rng.uniform(-5, 5))
+        mujoco.mj_step(model, robot.data)
+    assert _warnings(robot.data) == {}
+    assert np.all(np.isfinite(robot.data.qpos))
+
+
+def test_pdc_is_the_same_robot_without_spring_and_damper():
+    p = Params.paper()
+    v, c = build_model(p, "viscoelastic"), build_model(p, "pdc")
+    hinge = v.joint("hinge").id
+    assert v.jnt_stiffness[hinge] == pytest.approx(p.k) and v.dof_damping[v.jnt_dofadr[hinge]] == pytest.approx(p.c)
+    assert c.jnt_stiffness[hinge] == 0 and c.dof_damping[c.jnt_dofadr[hinge]] == 0
+    assert np.all(c.actuator_gainprm[1:, 0] == 0)
+    np.testing.assert_array_equal(v.body_mass, c.body_mass)
+    with pytest.raises(ValueError, match="'cart'"):
+        build_model(p, "cart")
+
+
+def test_every_element_named_and_two_cameras():
+    m = build_model()
+    kinds = {"body": m.nbody, "jnt": m.njnt, "geom": m.ngeom, "actuator": m.nu, "cam": m.ncam}
+    for kind, n in kinds.items():
+        for i in range(n):
+            name = mujoco.mj_id2name(m, getattr(mujoco.mjtObj, f"mjOBJ_{kind.upper().replace('JNT', 'JOINT').replace('CAM', 'CAMERA')}"), i)
+            assert name, f"{kind} {i} has no name"
+    assert m.ncam >= 2 and {m.camera(i).name for i in range(m.ncam)} >= {"side", "track"}
+    assert [m.actuator(i).name for i in range(m.nu)] == ["torque", "motor_angle", "motor_rate"]
+
+
+def test_accessors_match_ball_position_convention():
+    """The ball sits at pivot + (-l sin(theta), l cos(theta)) (SPEC conventions)."""
+    p = Params.paper()
+    model = build_model(p)
+    robot = Robot(model)
+    for theta in (-1.0, 0.3, 1.2):
+        robot.reset(theta=theta, x=0.17)
+        ball = robot.data.site("ball_center").xpos
+        pivot = robot.data.site("pivot").xpos
+        assert robot.theta == theta and robot.x == 0.17
+        np.testing.assert_allclose(ball - pivot, [-p.l * math.sin(theta), 0, p.l * math.cos(theta)], atol=1e-12)
+
+
+def test_normal_force_at_rest_equals_weight():
+    p = Params.paper()
+    model = build_model(p)
+    robot = Robot(model)
+    robot.reset(theta=0.0)
+    for _ in range(2000):
+        mujoco.mj_step(model, robot.data)
+    assert robot.normal_force == pytest.approx((p.M + p.m) * p.g, rel=1e-3)
+    assert robot.sticks and abs(robot.friction_force) < 1e-9
+
+
+def _zero_crossing_frequency(t, y):
+    s = np.signbit(y)
+    idx = np.nonzero(s[1:] != s[:-1])[0]
+    tc = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])  # linear interpolation
+    return math.pi / np.mean(np.diff(tc))  # half a period between crossings
+
+
+@pytest.mark.parametrize("c", [0.0, None])
+def test_small_oscillation_frequency_with_base_held(c):
+    p = Params.paper().replace(mu=50.0)
+    if c is not None:
+        p = p.replace(c=c)
+    model = build_model(p)
+    robot = Robot(model)
+    robot.reset(theta=0.02)
+    t, th = [], []
+    for _ in range(int(3.0 / model.opt.timestep)):
+        mujoco.mj_step(model, robot.data)
+        t.append(robot.time)
+        th.append(robot.theta)
+    inertia = p.m * p.l**2
+    omega0_sq = (p.k - p.m * p.g * p.l) / inertia
+    expected = math.sqrt(omega0_sq - (p.c / (2 * inertia)) ** 2)  # damped natural frequency
+    measured = _zero_crossing_frequency(np.array(t), np.array(th))
+    assert measured == pytest.approx(expected, rel=5e-3)
+    assert abs(robot.x) < 1e-6  # the base stayed put
+
+
+def test_frictionless_floor_conserves_horizontal_centre_of_mass():
+    p = Params.paper().replace(mu=0.0, c=0.0)  # undamped: the swing stays large
+    model = build_model(p)
+    robot = Robot(model)
+    robot.reset(theta=-math.pi / 3)
+    base = model.body("base").id
+    com0 = robot.data.subtree_com[base][0]
+    worst, swing = 0.0, []
+    for _ in range(int(3.0 / model.opt.timestep)):
+        mujoco.mj_step(model, robot.data)
+        mujoco.mj_kinematics(model, robot.data)
+        mujoco.mj_comPos(model, robot.data)
+        worst = max(worst, abs(robot.data.subtree_com[base][0] - com0))
+        swing.append(robot.theta)
+    assert max(swing) - min(swing) > 1.5  # a large swing
+    # closed form: M x + m (x - l sin(theta)) is constant
+    assert worst <= 1e-4 * p.l
+
+
+def _held_pendulum_spec(p):
+    spec = build_spec(p)
+    eq = spec.add_equality()
+    eq.name = "hold_pendulum"
+    eq.type = mujoco.mjtEq.mjEQ_JOINT
+    eq.name1 = "hinge"
+    eq.data[:5] = [0, 0, 0, 0, 0]
+    eq.solref = [0.001, 1]
+    return spec
+
+
+def test_sliding_base_decelerates_at_mu_g_and_stops():
+    p = Params.paper().replace(mu=0.2)
+    model = _held_pendulum_spec(p).compile()
+    data = mujoco.MjData(model)
+    robot = Robot(model, data)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("initial").id)
+    data.qpos[Robot.QPOS_THETA] = 0.0
+    data.qvel[Robot.QVEL_X] = 0.4
+    t, v = [], []
+    for _ in range(int(0.5 / model.opt.timestep)):
+        mujoco.mj_step(model, data)
+        t.append(data.time)
+        v.append(robot.x_dot)
+    t, v = np.array(t), np.array(v)
+    sliding = (v > 0.05) & (v < 0.35)
+    decel = -np.polyfit(t[sliding], v[sliding], 1)[0]
+    assert decel == pytest.approx(p.mu * p.g, rel=1e-2)
+    t_stop = 0.4 / (p.mu * p.g)
+    after = t > t_stop + 0.02
+    assert after.sum() > 100 and np.max(np.abs(v[after])) < 1e-4
+
+
+def test_contact_settings_refuse_bad_values():
+    with pytest.raises(ValueError, match="solref_timeconst"):
+        ContactSettings(timestep=0.01, solref_timeconst=0.005)
+    with pytest.raises(ValueError, match="-0.001"):
+        ContactSettings(timestep=-0.001)
+    with pytest.raises(ValueError, match="Params, got dict"):
+        build_model({"M": 1.0})
