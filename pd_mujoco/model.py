@@ -34,6 +34,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -41,6 +42,7 @@ import numpy as np
 from .params import Params
 
 __all__ = [
+    "State",
     "MODELS_DIR",
     "SCENE_XML",
     "SYSTEMS",
@@ -61,6 +63,21 @@ CONTROLS = ("torque", "motor_angle", "motor_rate")
 
 #: Where the pendulum is hinged on the base, above the base origin [m] (cosmetic).
 _PIVOT_HEIGHT = 0.06
+
+
+class State(NamedTuple):
+    """The robot's state at one instant, engine-independent (what a control law reads).
+
+    Fields: t [s], theta [rad], theta_dot [rad/s], x [m], x_dot [m/s], stick (bool: the
+    base is in static friction).
+    """
+
+    t: float
+    theta: float
+    theta_dot: float
+    x: float
+    x_dot: float
+    stick: bool
 
 
 @dataclass(frozen=True)
@@ -285,6 +302,10 @@ class Robot:
         """Whether the contact is inside its friction cone (static friction)."""
         n = self.normal_force
         return n > 0 and self.mu > 0 and abs(self.friction_force) < self.STICK_RATIO * self.mu * n
+
+    def state(self) -> State:
+        """The current `State` (stick from the last forward pass's contact forces)."""
+        return State(self.time, self.theta, self.theta_dot, self.x, self.x_dot, self.sticks)
 
     # --- inputs ------------------------------------------------------------------------
     def set_controls(self, torque: float = 0.0, motor_angle: float = 0.0, motor_rate: float = 0.0) -> None:

@@ -8,13 +8,15 @@ forces at it.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from .params import Params
 
-__all__ = ["Trajectory", "FIELDS"]
+__all__ = ["Trajectory", "FIELDS", "CSV_COLUMNS"]
 
 #: The sampled fields, in order, with their units.
 FIELDS = {
@@ -29,6 +31,21 @@ FIELDS = {
     "normal_force": "N",
     "friction": "N",
     "stick": "bool",
+}
+
+#: CSV column name of each field (issue 4's trajectory CSV; unit in the name).
+CSV_COLUMNS = {
+    "t": "t_s",
+    "theta": "theta_rad",
+    "theta_dot": "theta_dot_rad_per_s",
+    "x": "x_m",
+    "x_dot": "x_dot_m_per_s",
+    "u": "u_Nm",
+    "theta_m": "theta_m_rad",
+    "theta_m_dot": "theta_m_dot_rad_per_s",
+    "normal_force": "normal_force_N",
+    "friction": "friction_N",
+    "stick": "stick",
 }
 
 
@@ -107,6 +124,52 @@ class Trajectory:
         kwargs = {name: getattr(self, name)[keep] for name in FIELDS}
         return Trajectory(**kwargs, params=self.params, system=self.system, engine=self.engine,
                           switch_times=self.switch_times, info=dict(self.info))
+
+    def to_csv(self, path, extra: dict[str, np.ndarray] | None = None) -> None:
+        """Write the record as CSV with unit-suffixed columns (`CSV_COLUMNS`), atomically.
+
+        Args:
+            path: file to write; it appears whole or not at all (temporary name + rename).
+            extra: more (n,) columns by CSV name, placed after theta_dot_rad_per_s, e.g.
+                {"theta_d_rad": ..., "theta_dot_d_rad_per_s": ...} for a tracking run.
+        """
+        cols = {CSV_COLUMNS[name]: getattr(self, name) for name in FIELDS}
+        extra = dict(extra or {})
+        for name, arr in extra.items():
+            if np.shape(arr) != (len(self),):
+                raise ValueError(f"extra column {name!r} has shape {np.shape(arr)}, expected ({len(self)},)")
+        order = list(cols)
+        at = order.index("theta_dot_rad_per_s") + 1
+        order[at:at] = list(extra)
+        cols.update(extra)
+        table = np.column_stack([np.asarray(cols[c], dtype=float) for c in order])
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp")
+        try:
+            np.savetxt(tmp, table, delimiter=",", header=",".join(order), comments="", fmt="%.12g")
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
+
+    @classmethod
+    def from_csv(cls, path, params: Params, system: str = "viscoelastic", engine: str = "mujoco") -> "Trajectory":
+        """Read a CSV written by `to_csv`; columns it does not know go to `info["columns"]`."""
+        path = Path(path)
+        with open(path) as f:
+            header = f.readline().strip().split(",")
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        by_csv = {v: k for k, v in CSV_COLUMNS.items()}
+        missing = [c for c in CSV_COLUMNS.values() if c not in header]
+        if missing:
+            raise ValueError(f"{path}: missing column(s) {', '.join(missing)}")
+        kwargs, extra = {}, {}
+        for j, name in enumerate(header):
+            if name in by_csv:
+                kwargs[by_csv[name]] = table[:, j]
+            else:
+                extra[name] = table[:, j]
+        kwargs["stick"] = kwargs["stick"] > 0.5
+        return cls(**kwargs, params=params, system=system, engine=engine, info={"columns": extra})
 
     def as_array(self) -> np.ndarray:
         """(n, 11) float array with the columns of `FIELDS`, in order."""

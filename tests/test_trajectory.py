@@ -1,0 +1,42 @@
+import numpy as np
+import pytest
+
+from pd_mujoco import Params
+from pd_mujoco.excitation import Excitation
+from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.trajectory import CSV_COLUMNS, Trajectory
+
+
+@pytest.fixture(scope="module")
+def traj():
+    p = Params.paper()
+    e = Excitation()
+    return simulate_mujoco(p, 0.2, inputs=lambda t: e.inputs(t, p))
+
+
+def test_rows_are_consistent_instants(traj):
+    p = traj.params
+    e = Excitation()
+    u, theta_m, theta_m_dot = e.inputs(traj.t, p)
+    np.testing.assert_allclose(traj.theta_m, theta_m, atol=1e-12)
+    np.testing.assert_allclose(traj.theta_m_dot, theta_m_dot, atol=1e-12)
+    assert np.all(np.diff(traj.t) > 0) and traj.t[0] == 0.0
+    assert traj.theta[0] == pytest.approx(-np.pi / 3)
+
+
+def test_csv_round_trip(traj, tmp_path):
+    path = tmp_path / "traj.csv"
+    traj.to_csv(path, extra={"theta_d_rad": traj.theta * 0 + 1.0})
+    header = path.read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t_s", "theta_rad", "theta_dot_rad_per_s", "theta_d_rad"]
+    assert set(CSV_COLUMNS.values()) <= set(header)
+    back = Trajectory.from_csv(path, traj.params)
+    np.testing.assert_allclose(back.x, traj.x, rtol=1e-11, atol=1e-15)
+    np.testing.assert_array_equal(back.stick, traj.stick)
+    np.testing.assert_array_equal(back.info["columns"]["theta_d_rad"], 1.0)
+    assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_bad_shapes_refused(traj):
+    with pytest.raises(ValueError, match="Trajectory.x has 3 samples"):
+        Trajectory(**{k: getattr(traj, k)[:4] for k in CSV_COLUMNS if k != "x"}, x=np.zeros(3), params=traj.params)
