@@ -1,6 +1,10 @@
 """pd_mujoco: the viscoelastic pendulum-driven locomotion robot, in MuJoCo and as an exact ODE."""
 
-from .params import Params
-from .model import Robot, build_model
+from ._gl import settle_backend as _settle_backend
+
+_settle_backend()  # MUJOCO_GL must be settled before model.py imports mujoco
+
+from .params import Params  # noqa: E402
+from .model import Robot, build_model  # noqa: E402
 
 __all__ = ["Params", "Robot", "build_model"]

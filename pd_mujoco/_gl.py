@@ -1,0 +1,61 @@
+"""Choose MuJoCo's off-screen OpenGL backend before `mujoco` is first imported.
+
+MuJoCo reads the `MUJOCO_GL` environment variable once, when `mujoco` is imported, and
+picks its `GLContext` from it; PyOpenGL likewise fixes its platform on first import. So the
+choice has to be made here, at the top of the package's `__init__`, before `model.py`
+imports `mujoco`.
+
+Order of preference: a value the user already set (respected as is); else "egl" (Mesa's EGL
+renders on a headless machine without a GPU, through llvmpipe, and a vendor EGL uses the
+GPU); else "osmesa" when only libOSMesa is installed. When neither library loads, nothing
+is set and `BACKEND_PROBLEM` says why; `pd_mujoco.render` turns that into one clear error
+the first time a renderer is made (the physics never needs OpenGL).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import sys
+
+__all__ = ["settle_backend", "BACKEND_PROBLEM"]
+
+#: Why no off-screen backend could be chosen ("" when one was).
+BACKEND_PROBLEM = ""
+
+#: Backend name -> shared-library base names that must load for it.
+_LIBRARIES = {"egl": ("EGL",), "osmesa": ("OSMesa",)}
+
+
+def _loads(names: tuple[str, ...]) -> bool:
+    for name in names:
+        found = ctypes.util.find_library(name)
+        candidates = [found] if found else []
+        candidates += [f"lib{name}.so.1", f"lib{name}.so"]
+        for candidate in candidates:
+            try:
+                ctypes.CDLL(candidate)
+                break
+            except OSError:
+                continue
+        else:
+            return False
+    return True
+
+
+def settle_backend() -> str:
+    """Set `MUJOCO_GL` (if unset and `mujoco` not yet imported); return the value in force.
+
+    Returns "" when no backend could be chosen (see `BACKEND_PROBLEM`).
+    """
+    global BACKEND_PROBLEM
+    chosen = os.environ.get("MUJOCO_GL", "")
+    if chosen or "mujoco" in sys.modules:
+        return chosen  # the user's choice, or too late to choose: mujoco has read it
+    for backend, libs in _LIBRARIES.items():
+        if _loads(libs):
+            os.environ["MUJOCO_GL"] = backend
+            return backend
+    BACKEND_PROBLEM = "neither libEGL nor libOSMesa could be loaded (install Mesa's libegl1 or libosmesa6)"
+    return ""
