@@ -1,0 +1,180 @@
+"""Closed-loop tracking of the Eq. 8 profile by collocated partial feedback linearisation.
+
+A MuJoCo controller is any callable `(model, data) -> None` called once per step (it writes
+`data.ctrl`). The control law itself is engine-independent, `TrackingLaw(state) -> u`, on a
+`pd_mujoco.model.State`, so the MuJoCo model and the reference ODE run the same closed loop:
+`MujocoTracking` adapts a law to `(model, data)`; the reference takes the law directly as
+its `torque_law`.
+
+The law (SPEC Eqs. 3, 4, 1 with newtonian N, theta_m = 0; s = sgn(x')):
+    v = theta_d'' + Kd (theta_d' - theta') + Kp (theta_d - theta)        commanded theta''
+    stick (x'' = 0):   u = m l^2 v + h
+    slip:  x'' = a v + b with
+           a = m l (cos(theta) + mu s sin(theta)) / (M + m),
+           b = (-m l sin(theta) theta'^2 + mu s (m l cos(theta) theta'^2 - (M + m) g)) / (M + m),
+           u = (m l^2 - m l cos(theta) a) v - m l cos(theta) b + h
+    h = -m g l sin(theta) + k theta + c theta'      (gravity, spring, damper; k = c = 0 for the PDC)
+which makes theta'' = v in either contact mode, hence the error e = theta_d - theta obeys
+e'' + Kd e' + Kp e = 0. Gains: Kp = wc^2, Kd = 2 zeta wc, default wc = 60 rad/s, zeta = 1
+(critically damped, settling ~ 0.1 s, well inside MuJoCo's 0.5 ms step). Optional torque
+limit: u is clipped to [-torque_limit, torque_limit] N m.
+
+Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoCo side,
+`MujocoTracking` decides it from the base's speed: slip when |x'| > `slip_speed`
+(default 1e-3 m/s; MuJoCo's soft contact creeps far below that while it sticks), else
+stick. At a breakaway (stick False, x' = 0) the slip direction is that of the drive
+D = m l (cos(theta) v - sin(theta) theta'^2).
+
+Zero-order hold: `simulate_mujoco(controller=...)` (what `run_cycles` and `run_cycle.py`
+use) calls the controller once per 0.5 ms step and holds u over the RK4 step.
+`control_callback` instead installs it as MuJoCo's `mjcb_control`, which MuJoCo calls at
+every RK4 stage (four times per step), each with that stage's state.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+
+import mujoco
+
+from .model import Robot, State, build_model
+from .params import Params
+from .profile import Profile
+from .simulate import simulate_mujoco
+from .trajectory import Trajectory
+
+__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "ENGINES"]
+
+ENGINES = ("mujoco", "reference")
+
+
+class TrackingLaw:
+    """u(state) [N m] that makes theta track `profile` (module docstring has the law).
+
+    Args:
+        params: the system's parameters (k = c = 0 for the PDC: pass `params.pdc()`).
+        profile: the target; theta_d(t), theta_d'(t), theta_d''(t) from it.
+        natural_frequency: wc [rad/s] of the error dynamics, > 0; Kp = wc^2, Kd = 2 zeta wc.
+        damping_ratio: zeta [-], > 0.
+        torque_limit: |u| bound [N m], or None for none.
+    """
+
+    def __init__(self, params: Params, profile: Profile | None = None, *, natural_frequency: float = 60.0,
+                 damping_ratio: float = 1.0, torque_limit: float | None = None):
+        if not isinstance(params, Params):
+            raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
+        for name, value in (("natural_frequency", natural_frequency), ("damping_ratio", damping_ratio)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive number, got {value!r}")
+        if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0):
+            raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
+        self.params = params
+        self.profile = Profile() if profile is None else profile
+        self.kp = float(natural_frequency) ** 2
+        self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
+        self.torque_limit = torque_limit
+
+    def __call__(self, state: State) -> float:
+        p = self.params
+        m, l, g, mu, Mt = p.m, p.l, p.g, p.mu, p.M + p.m
+        th, w = state.theta, state.theta_dot
+        th_d, w_d, a_d = self.profile.reference(state.t)
+        v = a_d + self.kd * (w_d - w) + self.kp * (th_d - th)
+        sin, cos = math.sin(th), math.cos(th)
+        h = -m * g * l * sin + p.k * th + p.c * w
+        if state.stick:
+            u = m * l * l * v + h
+        else:
+            s = math.copysign(1.0, state.x_dot) if state.x_dot != 0 else \
+                math.copysign(1.0, cos * v - sin * w * w)
+            a = m * l * (cos + mu * s * sin) / Mt
+            b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
+            u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
+        if self.torque_limit is not None:
+            u = min(max(u, -self.torque_limit), self.torque_limit)
+        return u
+
+
+class MujocoTracking:
+    """MuJoCo controller `(model, data) -> None` running a `TrackingLaw`.
+
+    Writes data.ctrl = [u, 0, 0] (theta_m = 0 in Section V). The contact mode is slip when
+    |x'| > slip_speed [m/s], else stick (module docstring).
+    """
+
+    def __init__(self, law: TrackingLaw, slip_speed: float = 1e-3):
+        if not (isinstance(slip_speed, (int, float)) and slip_speed > 0):
+            raise ValueError(f"slip_speed must be a positive speed in m/s, got {slip_speed!r}")
+        self.law = law
+        self.slip_speed = float(slip_speed)
+
+    def state(self, data: mujoco.MjData) -> State:
+        """The `State` the law sees at data (stick from |x'|)."""
+        x_dot = float(data.qvel[Robot.QVEL_X])
+        return State(float(data.time), float(data.qpos[Robot.QPOS_THETA]), float(data.qvel[Robot.QVEL_THETA]),
+                     float(data.qpos[Robot.QPOS_X]), x_dot, abs(x_dot) <= self.slip_speed)
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        ctrl = data.ctrl
+        ctrl[Robot.CTRL_TORQUE] = self.law(self.state(data))
+        ctrl[Robot.CTRL_MOTOR_ANGLE] = 0.0
+        ctrl[Robot.CTRL_MOTOR_RATE] = 0.0
+
+
+@contextlib.contextmanager
+def control_callback(controller):
+    """Install `controller` as MuJoCo's global `mjcb_control` for the `with` block.
+
+    The previous callback is put back on exit, also when the block raises. MuJoCo calls it
+    inside every `mj_forward` and at each RK4 stage of `mj_step`.
+    """
+    previous = mujoco.get_mjcb_control()
+    mujoco.set_mjcb_control(controller)
+    try:
+        yield controller
+    finally:
+        mujoco.set_mjcb_control(previous)
+
+
+def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10, *, system: str = "viscoelastic",
+               engine: str = "mujoco", natural_frequency: float = 60.0, damping_ratio: float = 1.0,
+               torque_limit: float | None = None, model: mujoco.MjModel | None = None,
+               on_step=None) -> Trajectory:
+    """Track `cycles` periods of `profile` in closed loop from rest at theta = -theta0.
+
+    Args:
+        params: parameters; for "pdc" k = c = 0 are used (by the engine and the law).
+        profile: the target; `Profile()` if None.
+        cycles: number of periods, >= 1.
+        system: "viscoelastic" or "pdc".
+        engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
+            stick-slip ODE of `pd_mujoco.reference`, law evaluated continuously).
+        natural_frequency, damping_ratio, torque_limit: the law's gains (see `TrackingLaw`).
+        model: a MuJoCo model already built for (params, system).
+        on_step: progress callback (done, total) for the MuJoCo engine.
+
+    Returns:
+        The `Trajectory`, with info["profile"] = profile.to_dict().
+    """
+    profile = Profile() if profile is None else profile
+    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
+        raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if system not in ("viscoelastic", "pdc"):
+        raise ValueError(f"system must be 'viscoelastic' or 'pdc', got {system!r}")
+    sys_params = params.pdc() if system == "pdc" else params
+    law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
+                      torque_limit=torque_limit)
+    duration = cycles * profile.period
+    if engine == "mujoco":
+        model = build_model(params, system) if model is None else model
+        traj = simulate_mujoco(params, duration, system=system, controller=MujocoTracking(law),
+                               theta0=-profile.theta0, model=model, on_step=on_step)
+    else:
+        from .reference import simulate_reference
+
+        traj = simulate_reference(params, duration, system=system, torque_law=law, theta0=-profile.theta0)
+    traj.info["profile"] = profile.to_dict()
+    return traj
