@@ -45,6 +45,9 @@ __all__ = [
     "write_run_video",
     "write_stills",
     "SYSTEM_LABELS",
+    "RUN_FILES",
+    "load_run",
+    "excitation_run",
 ]
 
 #: Camera names in the scene.
@@ -436,3 +439,68 @@ def write_stills(trajectory: Trajectory, times, directory, *, prefix: str = "sti
                 tmp.unlink(missing_ok=True)
             paths.append(path)
     return paths
+
+
+# --- runs to show -----------------------------------------------------------------------
+#: Trajectory CSV file of each system in a `run_cycle.py --out DIR` folder.
+RUN_FILES = {"viscoelastic": "trajectory_viscoelastic.csv", "pdc": "trajectory_pdc.csv"}
+
+
+def load_run(directory, systems=("viscoelastic", "pdc")):
+    """Read a `run_cycle.py --out DIR` folder: ({system: Trajectory}, profile or None).
+
+    The folder holds `summary.json` (its "params" are M, m, l, g, mu, k, c) and one
+    trajectory CSV per system (`RUN_FILES`). A "profile" entry in the summary is rebuilt
+    with `pd_mujoco.profile.Profile.from_dict` for the phase overlay. Missing files or
+    systems raise one `ValueError` naming them.
+    """
+    import json
+
+    from .params import Params
+
+    directory = Path(directory)
+    summary_path = directory / "summary.json"
+    if not summary_path.is_file():
+        raise ValueError(f"{str(directory)!r} is not a run folder: no summary.json in it")
+    try:
+        summary = json.loads(summary_path.read_text())
+        params = Params(**{k: summary["params"][k] for k in ("M", "m", "l", "g", "mu", "k", "c")})
+    except (ValueError, KeyError, TypeError) as err:
+        raise ValueError(f"{summary_path}: no usable 'params' (M, m, l, g, mu, k, c): {err}") from None
+    trajectories = {}
+    for system in systems:
+        if system not in RUN_FILES:
+            raise ValueError(f"unknown system {system!r}; known: {tuple(RUN_FILES)}")
+        path = directory / RUN_FILES[system]
+        if not path.is_file():
+            raise ValueError(f"run folder {str(directory)!r} has no {RUN_FILES[system]} for system {system!r}")
+        p = params.pdc() if system == "pdc" else params
+        trajectories[system] = Trajectory.from_csv(path, p, system=system)
+    profile = None
+    if isinstance(summary.get("profile"), dict):
+        from .profile import Profile  # engineer B's module; only needed for the overlay
+
+        profile = Profile.from_dict(summary["profile"])
+    return trajectories, profile
+
+
+def excitation_run(cycles: int, systems=("viscoelastic", "pdc"), *, params=None, record_every: int = 10):
+    """Run each system afresh for `cycles` periods of the Eq. 7 excitation in torque mode.
+
+    Torque mode (u = -h cos(omega tau) m g l, h = 1, omega = 1.7) drives the PDC as well
+    as the viscoelastic robot (the motor-angle mode does nothing at k = c = 0), so both
+    panels of a composite move. Returns {system: Trajectory}, sampled every
+    `record_every` steps (rendering needs far fewer samples than the 0.5 ms step).
+    """
+    from .excitation import Excitation
+    from .params import Params
+    from .simulate import simulate_mujoco
+
+    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
+        raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
+    params = Params.paper() if params is None else params
+    excitation = Excitation(h=1.0, omega=1.7, mode="torque")
+    duration = cycles * excitation.period(params)
+    return {system: simulate_mujoco(params, duration, system=system, record_every=record_every,
+                                    inputs=lambda t: excitation.inputs(t, params))
+            for system in systems}

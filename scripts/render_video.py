@@ -1,0 +1,70 @@
+"""Render a locomotion run to mp4 (and optional PNG stills), off-screen.
+
+    render_video.py --run DIR --out run.mp4           # a run_cycle.py --out DIR folder
+    render_video.py --cycles 3 --out fresh.mp4        # run afresh (Eq. 7 torque excitation)
+
+`--system both` (default) draws the viscoelastic robot and the PDC side by side. Bad sizes
+(odd or non-positive), an unknown camera or system, or an unwritable path end with one
+line on stderr and exit status 2, and nothing is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pd_mujoco import render
+
+
+def _parse(argv):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run", type=Path, help="folder written by run_cycle.py --out DIR")
+    src.add_argument("--cycles", type=int, help="run afresh for N excitation periods")
+    ap.add_argument("--system", default="both", help="viscoelastic, pdc or both (side by side)")
+    ap.add_argument("--camera", default="track", help=f"one of {', '.join(render.CAMERAS)}")
+    ap.add_argument("--fps", type=float, default=30.0, help="frames per second")
+    ap.add_argument("--width", type=int, default=640, help="video width [px], even")
+    ap.add_argument("--height", type=int, default=480, help="video height [px], even")
+    ap.add_argument("--out", type=Path, required=True, help="the .mp4 to write")
+    ap.add_argument("--stills", default="", help="comma-separated times [s] of PNG stills, written beside --out")
+    ap.add_argument("--no-trace", action="store_true", help="do not draw the base's path")
+    ap.add_argument("--no-shadows", action="store_true", help="skip shadows (faster on a CPU-only Mesa)")
+    ap.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    return ap.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    try:
+        systems = {"both": ("viscoelastic", "pdc"), "viscoelastic": ("viscoelastic",), "pdc": ("pdc",)}.get(args.system)
+        if systems is None:
+            raise ValueError(f"--system must be viscoelastic, pdc or both, got {args.system!r}")
+        render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)
+        if args.out.exists() and not args.force:
+            raise ValueError(f"{str(args.out)!r} exists; pass --force to overwrite it")
+        stills = [float(s) for s in args.stills.split(",") if s.strip()] if args.stills else []
+        if args.run is not None:
+            trajectories, profile = render.load_run(args.run, systems)
+        else:
+            trajectories, profile = render.excitation_run(args.cycles, systems), None
+        for system, traj in trajectories.items():  # checked before any file is written
+            bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
+            if bad:
+                raise ValueError(f"--stills time {bad[0]!r} s is outside the {system} run [0, {traj.t[-1]:.3f}] s")
+        view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
+        render.write_run_video(trajectories, args.out, fps=args.fps, width=args.width, height=args.height,
+                               profile=profile, **view)
+        for traj in trajectories.values() if stills else ():
+            render.write_stills(traj, stills, args.out.parent, prefix=args.out.stem, width=args.width,
+                                height=args.height, profile=profile, **view)
+    except (ValueError, RuntimeError) as err:
+        print(f"render_video.py: error: {err}", file=sys.stderr)
+        return 2
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
