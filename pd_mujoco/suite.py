@@ -1,0 +1,403 @@
+"""The robot as a dm_control environment, in the style of the dm_control suite.
+
+    env = pd_mujoco.suite.load("locomote", system="viscoelastic", task_kwargs={"random": 0})
+    timestep = env.reset()
+    while not timestep.last():
+        timestep = env.step(policy(timestep.observation))
+
+`Physics` is a `dm_control.mujoco.Physics` built from the project's own model
+(`pd_mujoco.model.build_model`, so the keyframe `initial` carries the settled base depth)
+with one-line named accessors; the tasks are `dm_control.suite.base.Task`s run by
+`dm_control.rl.control.Environment`.
+
+Tasks (`TASKS`):
+    locomote       action: motor torque u [N m]. Reward: forward speed minus actuator power.
+    track_profile  action: motor torque u [N m]. Reward: how closely theta follows the Eq. 8
+                   profile (`pd_mujoco.profile.Profile`).
+    excite         action: the motor-side angle theta_m [rad] at the end of the control
+                   step (viscoelastic system only). Reward: as locomote.
+
+Timesteps: the physics runs at the model's 0.5 ms RK4 step (the stiff, over-damped floor
+contact needs it; see `pd_mujoco.model`). The control timestep is `CONTROL_TIMESTEP`
+= 5 ms (200 Hz, 10 physics steps): 1/100 of the Eq. 7 excitation period at the paper's
+omega = 1.7 and fast enough for the tracking controller to run as a policy with a zero-order
+hold. Override it with `environment_kwargs={"control_timestep": ...}` (a multiple of 0.5 ms).
+
+Actions outside the action spec's bounds are clipped to them (what MuJoCo's own `ctrlrange`
+does); a non-finite action, or one of the wrong shape, raises `ValueError`.
+
+Episodes: `TIME_LIMIT` = 10 s by default. An episode ends early, with discount 0, if the
+floor's normal force reaches zero (the base would leave the floor, which the model does not
+cover; SPEC "N < 0").
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+
+import mujoco
+import numpy as np
+from dm_control import mujoco as dm_mujoco
+from dm_control.mujoco import wrapper
+from dm_control.rl import control
+from dm_control.suite import base
+from dm_env import specs
+
+from .model import SYSTEMS, ContactSettings, Robot, build_model
+from .params import Params
+
+__all__ = [
+    "Physics",
+    "Locomote",
+    "TrackProfile",
+    "Excite",
+    "TASKS",
+    "CONTROL_TIMESTEP",
+    "TIME_LIMIT",
+    "load",
+]
+
+#: Control timestep [s]: 10 physics steps of 0.5 ms.
+CONTROL_TIMESTEP = 0.005
+#: Default episode length [s].
+TIME_LIMIT = 10.0
+
+
+class Physics(dm_mujoco.Physics):
+    """dm_control `Physics` of the robot, with named accessors (SI units, see `Robot`).
+
+    `step(nstep)` differs from dm_control's in two ways, both for the tasks:
+    - a pending motor-angle target (`set_motor_angle_target`) is reached by a linear ramp
+      of theta_m over the `nstep` physics steps, theta_m' being the ramp's slope;
+    - it integrates the absolute actuator work of those steps (`step_energy`) and ends
+      with `mj_forward`, so that the contact forces read afterwards belong to the current
+      state and controls.
+    """
+
+    _motor_angle_target = None
+    _motor_rate_limit = math.inf
+    _step_energy = 0.0
+
+    @classmethod
+    def from_params(cls, params: Params | None = None, system: str = "viscoelastic",
+                    contact: ContactSettings | None = None) -> "Physics":
+        """Build from `pd_mujoco.model.build_model(params, system, contact=contact)`."""
+        return cls.from_model(wrapper.MjModel(build_model(params, system, contact=contact)))
+
+    # --- state -------------------------------------------------------------------------
+    def pendulum_angle(self) -> float:
+        """theta [rad], 0 upright."""
+        return float(self.data.qpos[Robot.QPOS_THETA])
+
+    def pendulum_velocity(self) -> float:
+        """theta' [rad/s]."""
+        return float(self.data.qvel[Robot.QVEL_THETA])
+
+    def base_position(self) -> float:
+        """x [m], forward."""
+        return float(self.data.qpos[Robot.QPOS_X])
+
+    def base_velocity(self) -> float:
+        """x' [m/s]."""
+        return float(self.data.qvel[Robot.QVEL_X])
+
+    def normal_force(self) -> float:
+        """Floor's upward force on the base [N] (from the last forward pass)."""
+        return float(self.data.qfrc_constraint[Robot.QVEL_Z])
+
+    def friction_force(self) -> float:
+        """Floor's force on the base along +x [N] (from the last forward pass)."""
+        return float(self.data.qfrc_constraint[Robot.QVEL_X])
+
+    def base_sticks(self) -> bool:
+        """Whether the base is in static friction (`Robot.sticks`' criterion)."""
+        mu = float(self.model.geom_friction[self.model.name2id("skid", "geom"), 0])
+        n = self.normal_force()
+        return n > 0 and mu > 0 and abs(self.friction_force()) < Robot.STICK_RATIO * mu * n
+
+    def torque(self) -> float:
+        """The motor torque control u [N m]."""
+        return float(self.data.ctrl[Robot.CTRL_TORQUE])
+
+    def motor_angle(self) -> float:
+        """The motor-side angle control theta_m [rad]."""
+        return float(self.data.ctrl[Robot.CTRL_MOTOR_ANGLE])
+
+    def motor_rate(self) -> float:
+        """The motor-side rate control theta_m' [rad/s]."""
+        return float(self.data.ctrl[Robot.CTRL_MOTOR_RATE])
+
+    def actuator_power(self) -> float:
+        """Absolute mechanical power of the actuators [W]: |u theta'| + |tau_j theta_m'|.
+
+        tau_j = k (theta_m - theta) + c (theta_m' - theta') is the joint torque the motor
+        side delivers through the viscoelastic joint (zero for the PDC, k = c = 0).
+        """
+        hinge_dof = self.model.jnt_dofadr[self.model.name2id("hinge", "joint")]
+        k = float(self.model.jnt_stiffness[self.model.name2id("hinge", "joint")])
+        c = float(self.model.dof_damping[hinge_dof])
+        theta, theta_dot = self.pendulum_angle(), self.pendulum_velocity()
+        theta_m, theta_m_dot = self.motor_angle(), self.motor_rate()
+        tau_j = k * (theta_m - theta) + c * (theta_m_dot - theta_dot)
+        return abs(self.torque() * theta_dot) + abs(tau_j * theta_m_dot)
+
+    def step_energy(self) -> float:
+        """Absolute actuator work during the last `step()` [J] (left Riemann sum per step)."""
+        return self._step_energy
+
+    # --- inputs ------------------------------------------------------------------------
+    def set_motor_angle_target(self, theta_m: float, rate_limit: float = math.inf) -> None:
+        """Ramp theta_m linearly from its present value towards `theta_m` [rad] over the next
+        step(), at a slope of at most `rate_limit` [rad/s] (short of the target if need be)."""
+        self._motor_angle_target = float(theta_m)
+        self._motor_rate_limit = float(rate_limit)
+
+    def step(self, nstep: int = 1) -> None:
+        """Advance `nstep` physics steps (see the class docstring), then `mj_forward`."""
+        model, data = self.model.ptr, self.data.ptr
+        dt = float(model.opt.timestep)
+        target, self._motor_angle_target = self._motor_angle_target, None
+        if target is not None:
+            start = float(data.ctrl[Robot.CTRL_MOTOR_ANGLE])
+            rate = float(np.clip((target - start) / (nstep * dt), -self._motor_rate_limit, self._motor_rate_limit))
+            target = start + rate * nstep * dt
+        energy = 0.0
+        with self.check_invalid_state():
+            for i in range(nstep):
+                if target is not None:
+                    # midpoint of the ramp over this step: RK4 holds the control over it
+                    data.ctrl[Robot.CTRL_MOTOR_ANGLE] = start + rate * dt * (i + 0.5)
+                    data.ctrl[Robot.CTRL_MOTOR_RATE] = rate
+                energy += self.actuator_power() * dt
+                mujoco.mj_step(model, data)
+            if target is not None:
+                data.ctrl[Robot.CTRL_MOTOR_ANGLE] = target
+            mujoco.mj_forward(model, data)
+        self._step_energy = energy
+
+
+class _RobotTask(base.Task):
+    """Shared start state, termination and observations of the tasks.
+
+    Start state: the keyframe `initial` (theta = -pi/3 at rest, base settled on the floor),
+    with theta perturbed by U(-theta_noise, theta_noise) from the task's `random`.
+    """
+
+    def __init__(self, theta0: float = -math.pi / 3, theta_noise: float = 0.05, random=None):
+        for name, v in (("theta0", theta0), ("theta_noise", theta_noise)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a finite number of radians, got {v!r}")
+        if theta_noise < 0:
+            raise ValueError(f"theta_noise must be >= 0, got {theta_noise!r}")
+        self._theta0 = float(theta0)
+        self._theta_noise = float(theta_noise)
+        super().__init__(random=random)
+
+    def initialize_episode(self, physics: Physics) -> None:
+        mujoco.mj_resetDataKeyframe(physics.model.ptr, physics.data.ptr, physics.model.name2id("initial", "key"))
+        physics.data.qpos[Robot.QPOS_THETA] = self._theta0 + self.random.uniform(-self._theta_noise, self._theta_noise)
+        physics.data.ctrl[:] = 0.0
+        super().initialize_episode(physics)
+
+    def get_termination(self, physics: Physics):
+        return 0.0 if physics.normal_force() <= 0.0 else None
+
+    def _robot_observation(self, physics: Physics) -> collections.OrderedDict:
+        obs = collections.OrderedDict()
+        theta = physics.pendulum_angle()
+        obs["orientation"] = np.array([math.cos(theta), math.sin(theta)])
+        obs["velocity"] = np.array([physics.pendulum_velocity(), physics.base_velocity()])
+        obs["normal_force"] = np.array([physics.normal_force()])
+        return obs
+
+    def observation_spec(self, physics: Physics) -> collections.OrderedDict:
+        """Array specs (float64) matching `get_observation` in names, shapes and dtypes."""
+        return collections.OrderedDict(
+            (name, specs.Array(shape=value.shape, dtype=value.dtype, name=name))
+            for name, value in self.get_observation(physics).items()
+        )
+
+    @staticmethod
+    def _checked_action(action, spec: specs.BoundedArray) -> np.ndarray:
+        a = np.asarray(action, dtype=float)
+        if a.size != 1:
+            raise ValueError(f"action must have shape {spec.shape}, got shape {a.shape}")
+        a = a.reshape(spec.shape)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {action!r}")
+        return np.clip(a, spec.minimum, spec.maximum)
+
+
+class _TorqueTask(_RobotTask):
+    """Tasks whose action is the motor torque u [N m], bounded by +/- torque_limit."""
+
+    def __init__(self, torque_limit: float | None = None, **kwargs):
+        if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0
+                                             and math.isfinite(torque_limit)):
+            raise ValueError(f"torque_limit must be a positive number of N m, got {torque_limit!r}")
+        self._torque_limit = None if torque_limit is None else float(torque_limit)
+        super().__init__(**kwargs)
+
+    def torque_limit(self, physics: Physics) -> float:
+        """+/- bound on u [N m]; default 5 m g l (5 x Eq. 7's torque scale)."""
+        if self._torque_limit is not None:
+            return self._torque_limit
+        m = float(physics.model.body_mass[physics.model.name2id("pendulum", "body")])
+        l = float(physics.model.body_ipos[physics.model.name2id("pendulum", "body"), 2])
+        return 5.0 * m * -float(physics.model.opt.gravity[2]) * l
+
+    def action_spec(self, physics: Physics) -> specs.BoundedArray:
+        lim = self.torque_limit(physics)
+        return specs.BoundedArray(shape=(1,), dtype=float, minimum=[-lim], maximum=[lim], name="torque")
+
+    def before_step(self, action, physics: Physics) -> None:
+        u = self._checked_action(action, self.action_spec(physics))
+        physics.data.ctrl[Robot.CTRL_TORQUE] = u[0]
+
+
+class _ProgressReward:
+    """r = tanh(v / speed_scale) - energy_weight tanh(P / power_scale), in (-1 - w, 1).
+
+    v = (x_end - x_start) / dt is the base's forward progress per unit time over the control
+    step [m/s]; P = step_energy / dt is the mean absolute actuator power over it [W].
+    """
+
+    def __init__(self, speed_scale: float = 0.05, power_scale: float = 0.1, energy_weight: float = 0.5):
+        for name, v in (("speed_scale", speed_scale), ("power_scale", power_scale)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
+        if not (isinstance(energy_weight, (int, float)) and math.isfinite(energy_weight) and energy_weight >= 0):
+            raise ValueError(f"energy_weight must be a non-negative number, got {energy_weight!r}")
+        self.speed_scale, self.power_scale, self.energy_weight = float(speed_scale), float(power_scale), float(energy_weight)
+
+    def reward_range(self) -> tuple[float, float]:
+        """(lowest, highest) reward, both excluded."""
+        return (-1.0 - self.energy_weight, 1.0)
+
+    def __call__(self, dx: float, energy: float, dt: float) -> float:
+        return math.tanh(dx / dt / self.speed_scale) - self.energy_weight * math.tanh(energy / dt / self.power_scale)
+
+
+class Locomote(_TorqueTask):
+    """Move the base forward (+x) with the pendulum's motor torque, sparing energy.
+
+    Action: u [N m], shape (1,), in [-torque_limit, torque_limit] (clipped).
+    Observations (float64): orientation (cos theta, sin theta); velocity (theta' [rad/s],
+        x' [m/s]); normal_force (N [N]).
+    Reward per control step (`_ProgressReward`):
+        r = tanh(v / speed_scale) - energy_weight tanh(P / power_scale)  in (-1 - w, 1),
+        v the base's forward progress per unit time over the step [m/s], P the mean
+        absolute actuator power |u theta'| over it [W]. Defaults: speed_scale 0.05 m/s,
+        power_scale 0.1 W, energy_weight 0.5, so r is in (-1.5, 1).
+    """
+
+    def __init__(self, speed_scale: float = 0.05, power_scale: float = 0.1, energy_weight: float = 0.5, **kwargs):
+        self.reward = _ProgressReward(speed_scale, power_scale, energy_weight)
+        self._x_before = 0.0
+        super().__init__(**kwargs)
+
+    def reward_range(self) -> tuple[float, float]:
+        return self.reward.reward_range()
+
+    def before_step(self, action, physics: Physics) -> None:
+        super().before_step(action, physics)
+        self._x_before, self._t_before = physics.base_position(), physics.data.time
+
+    def get_observation(self, physics: Physics) -> collections.OrderedDict:
+        return self._robot_observation(physics)
+
+    def get_reward(self, physics: Physics) -> float:
+        return self.reward(physics.base_position() - self._x_before, physics.step_energy(),
+                           physics.data.time - self._t_before)
+
+
+class Excite(_RobotTask):
+    """Drive the viscoelastic joint's motor side (the Eq. 7 excitation is one such policy).
+
+    Action: theta_m [rad] at the end of the control step, shape (1,), in
+        [-angle_limit, angle_limit] (clipped; default 2.5 rad, above the paper's h range).
+        Over the step theta_m ramps linearly from its last value to the action and theta_m'
+        is the ramp's slope (a finite difference, the exact rate of the ramp), so
+        a policy a_k = -h cos(Omega t_k) applies Eq. 7's excitation interpolated linearly
+        between control times (angle error at most h Omega^2 dt^2 / 8). The slope is
+        clipped to +/- rate_limit (default 40 rad/s, above the 2.5 x 9.7 rad/s that Eq. 7
+        needs at omega = 1.7): a step in theta_m would put an impulse c theta_m' through the
+        damper and throw the base off the floor.
+    Observations (float64): as `Locomote`, plus motor (theta_m [rad], theta_m' [rad/s]).
+    Reward: as `Locomote`, the power being |tau_j theta_m'| (tau_j the joint torque).
+    Needs the viscoelastic system: for the PDC (k = c = 0) theta_m acts on nothing.
+    """
+
+    def __init__(self, angle_limit: float = 2.5, rate_limit: float = 40.0, speed_scale: float = 0.05, power_scale: float = 0.1,
+                 energy_weight: float = 0.5, **kwargs):
+        if not (isinstance(angle_limit, (int, float)) and math.isfinite(angle_limit) and angle_limit > 0):
+            raise ValueError(f"angle_limit must be a positive number of radians, got {angle_limit!r}")
+        if not (isinstance(rate_limit, (int, float)) and rate_limit > 0):
+            raise ValueError(f"rate_limit must be a positive number of rad/s, got {rate_limit!r}")
+        self._angle_limit = float(angle_limit)
+        self._rate_limit = float(rate_limit)
+        self.reward = _ProgressReward(speed_scale, power_scale, energy_weight)
+        self._x_before = 0.0
+        super().__init__(**kwargs)
+
+    def reward_range(self) -> tuple[float, float]:
+        return self.reward.reward_range()
+
+    def action_spec(self, physics: Physics) -> specs.BoundedArray:
+        lim = self._angle_limit
+        return specs.BoundedArray(shape=(1,), dtype=float, minimum=[-lim], maximum=[lim], name="motor_angle")
+
+    def initialize_episode(self, physics: Physics) -> None:
+        if float(physics.model.jnt_stiffness[physics.model.name2id("hinge", "joint")]) == 0.0:
+            raise ValueError("excite needs the viscoelastic system (k > 0); got the PDC (k = 0)")
+        super().initialize_episode(physics)
+
+    def before_step(self, action, physics: Physics) -> None:
+        physics.set_motor_angle_target(self._checked_action(action, self.action_spec(physics))[0], self._rate_limit)
+        self._x_before, self._t_before = physics.base_position(), physics.data.time
+
+    def get_observation(self, physics: Physics) -> collections.OrderedDict:
+        obs = self._robot_observation(physics)
+        obs["motor"] = np.array([physics.motor_angle(), physics.motor_rate()])
+        return obs
+
+    def get_reward(self, physics: Physics) -> float:
+        return self.reward(physics.base_position() - self._x_before, physics.step_energy(),
+                           physics.data.time - self._t_before)
+
+
+def _locomote(**kwargs):
+    return Locomote(**kwargs)
+
+
+def _excite(**kwargs):
+    return Excite(**kwargs)
+
+
+TASKS = {"locomote": _locomote, "excite": _excite}
+
+
+def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None = None,
+         environment_kwargs: dict | None = None, params: Params | None = None,
+         contact: ContactSettings | None = None) -> control.Environment:
+    """A `dm_control.rl.control.Environment` running `task_name` on `system`.
+
+    Args:
+        task_name: one of `TASKS`.
+        system: "viscoelastic" or "pdc".
+        task_kwargs: keyword arguments of the task class, e.g. {"random": 42} (an int seed,
+            a `numpy.random.RandomState`, or None for a fresh one) or {"energy_weight": 0}.
+        environment_kwargs: keyword arguments of `control.Environment`; defaults
+            control_timestep = CONTROL_TIMESTEP and time_limit = TIME_LIMIT.
+        params: physical parameters; `Params.paper()` if None.
+        contact: contact settings; the model's defaults if None.
+    """
+    if task_name not in TASKS:
+        raise ValueError(f"unknown task {task_name!r}; known: {', '.join(TASKS)}")
+    if system not in SYSTEMS:
+        raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
+    physics = Physics.from_params(params, system, contact)
+    task = TASKS[task_name](**(task_kwargs or {}))
+    env_kwargs = {"control_timestep": CONTROL_TIMESTEP, "time_limit": TIME_LIMIT, **(environment_kwargs or {})}
+    return control.Environment(physics, task, **env_kwargs)

@@ -1,0 +1,148 @@
+"""pd_mujoco.suite against dm_control's suite invariants and against simulate_mujoco.
+
+Modelled on dm_control's suite_test.py: every (task, system) runs through determinism, spec
+conformance, non-constant observations and the reward range. Episodes are 2 s.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from pd_mujoco import Params, suite
+from pd_mujoco.excitation import Excitation
+from pd_mujoco.model import SYSTEMS
+from pd_mujoco.simulate import simulate_mujoco
+
+EPISODE_S = 2.0
+CASES = [(task, system) for task in suite.TASKS for system in SYSTEMS if not (task == "excite" and system == "pdc")]
+
+
+def _env(task, system, seed=0, task_kwargs=None, **environment_kwargs):
+    return suite.load(task, system=system, task_kwargs={"random": seed, **(task_kwargs or {})},
+                      environment_kwargs={"time_limit": EPISODE_S, **environment_kwargs})
+
+
+def _random_actions(env, seed, n):
+    spec = env.action_spec()
+    return np.random.default_rng(seed).uniform(spec.minimum, spec.maximum, size=(n,) + spec.shape)
+
+
+def _rollout(env, actions):
+    timestep = env.reset()
+    observations, rewards = [timestep.observation], []
+    for a in actions:
+        timestep = env.step(a)
+        observations.append(timestep.observation)
+        rewards.append(timestep.reward)
+        if timestep.last():
+            break
+    return observations, rewards, timestep
+
+
+@pytest.mark.parametrize("task,system", CASES)
+def test_same_seed_same_actions_identical_observations_and_rewards(task, system):
+    env1, env2 = _env(task, system, seed=7), _env(task, system, seed=7)
+    actions = _random_actions(env1, 3, 100)
+    obs1, rew1, _ = _rollout(env1, actions)
+    obs2, rew2, _ = _rollout(env2, actions)
+    assert rew1 == rew2
+    for o1, o2 in zip(obs1, obs2, strict=True):
+        for name in o1:
+            np.testing.assert_array_equal(o1[name], o2[name])
+    # the seed is used: another seed starts elsewhere
+    other = _env(task, system, seed=8).reset().observation
+    assert not np.array_equal(other["orientation"], obs1[0]["orientation"])
+
+
+@pytest.mark.parametrize("task,system", CASES)
+def test_observations_match_spec_vary_and_rewards_stay_in_range(task, system):
+    env = _env(task, system, seed=1)
+    n = int(round(EPISODE_S / env.control_timestep()))
+    obs, rewards, last = _rollout(env, _random_actions(env, 2, n))
+    assert last.last() and last.discount == 1.0 and len(rewards) == n  # ran the whole episode
+    spec = env.observation_spec()
+    assert list(spec) == list(obs[0])
+    for o in obs:
+        for name, s in spec.items():
+            s.validate(o[name])
+            assert o[name].dtype == s.dtype and o[name].shape == s.shape
+    for name in spec:
+        stacked = np.stack([o[name] for o in obs])
+        assert np.all(np.ptp(stacked, axis=0) > 0), f"{name} has a constant element"
+    lo, hi = env.task.reward_range()
+    assert all(lo < r < hi for r in rewards)
+    assert len(set(rewards)) > 1
+
+
+@pytest.mark.parametrize("task", list(suite.TASKS))
+def test_actions_outside_bounds_are_clipped_and_non_finite_refused(task):
+    env_far, env_bound = _env(task, "viscoelastic"), _env(task, "viscoelastic")
+    spec = env_far.action_spec()
+    env_far.reset(), env_bound.reset()
+    for far, bound in ((spec.maximum * 10, spec.maximum), (spec.minimum * 10, spec.minimum)):
+        ts_far, ts_bound = env_far.step(far), env_bound.step(bound)
+        assert ts_far.reward == ts_bound.reward
+        np.testing.assert_array_equal(env_far.physics.data.ctrl, env_bound.physics.data.ctrl)
+        np.testing.assert_array_equal(env_far.physics.data.qpos, env_bound.physics.data.qpos)
+    for bad in ([math.nan], [math.inf], [0.0, 0.0]):
+        with pytest.raises(ValueError, match="action"):
+            env_far.step(bad)
+
+
+def test_locomote_steps_the_model_as_simulate_mujoco_does_and_counts_its_energy():
+    """Same piecewise-constant torque: the env and simulate_mujoco give the same motion,
+    and the env's step energies sum to the record's integral of |u theta'| dt."""
+    env = _env("locomote", "viscoelastic", seed=0, time_limit=1.0)
+    dtc, dt = env.control_timestep(), env.physics.timestep()
+    actions = _random_actions(env, 5, int(round(1.0 / dtc)))
+    timestep = env.reset()
+    theta0 = env.physics.pendulum_angle()
+    thetas, energy = [theta0], 0.0
+    for a in actions:
+        timestep = env.step(a)
+        thetas.append(env.physics.pendulum_angle())
+        energy += env.physics.step_energy()
+    per = int(round(dtc / dt))
+    traj = simulate_mujoco(Params.paper(), 1.0, theta0=theta0,
+                           inputs=lambda t: (float(actions[min(int(round(t / dt)) // per, len(actions) - 1)][0]), 0.0, 0.0))
+    np.testing.assert_allclose(traj.theta[::per], thetas, rtol=0, atol=1e-9)
+    record_energy = float(np.sum(np.abs(traj.u[:-1] * traj.theta_dot[:-1])) * dt)
+    assert energy == pytest.approx(record_energy, rel=1e-9)
+    assert env.physics.base_position() == pytest.approx(traj.x[-1], abs=1e-9)
+
+
+def _excite_error(control_timestep):
+    """Max |theta| difference over 1 s: excite env under a_k = -h cos(Omega t_k) vs simulate_mujoco."""
+    p, exc = Params.paper(), Excitation()
+    env = _env("excite", "viscoelastic", task_kwargs={"theta_noise": 0.0}, control_timestep=control_timestep,
+               time_limit=1.0)
+    env.reset()
+    big_omega = exc.frequency(p)
+    # start the ramp at theta_m(0) = -h: a first step from 0 to -h, then follow Eq. 7
+    thetas, times = [], []
+    env.physics.data.ctrl[1] = -exc.h
+    for k in range(1, int(round(1.0 / control_timestep)) + 1):
+        env.step([-exc.h * math.cos(big_omega * k * control_timestep)])
+        thetas.append(env.physics.pendulum_angle())
+        times.append(env.physics.data.time)
+    # the reference holds Eq. 7 at each physics step's midpoint, as the env's ramp does
+    half_step = 0.5 * env.physics.timestep()
+    traj = simulate_mujoco(p, 1.0, inputs=lambda t: exc.inputs(t + half_step, p))
+    ref = np.interp(times, traj.t, traj.theta)
+    return float(np.max(np.abs(np.array(thetas) - ref)))
+
+
+def test_excite_applies_eq7_to_second_order_in_the_control_timestep():
+    """The ramp interpolates Eq. 7 linearly, so halving the control step quarters the error."""
+    coarse, fine = _excite_error(0.01), _excite_error(0.005)
+    assert fine < coarse / 3
+
+
+def test_bad_names_raise_value_error():
+    with pytest.raises(ValueError, match="'walk'"):
+        suite.load("walk")
+    with pytest.raises(ValueError, match="'cart'"):
+        suite.load("locomote", system="cart")
+    with pytest.raises(ValueError, match="PDC"):
+        suite.load("excite", system="pdc").reset()
