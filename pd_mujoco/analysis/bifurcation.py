@@ -1,0 +1,173 @@
+"""Orbit (bifurcation) diagrams over one parameter, and maps over two, of the open-loop robot.
+
+In the spirit of ChaosTools.jl's `orbitdiagram`: per parameter value, the stroboscopic
+section (theta, theta', X, X') after `n_transient` excitation periods for `n_periods`
+periods, the mean progression per period (units of l), and the classification of
+`classify.classify_orbit` (period-k / quasi-periodic / chaotic; drifting or in place).
+The swept parameter may be "h" or "omega" (the excitation), a `Params` field (M, m, l, g,
+mu, k, c) or an Eq. 6 group (lambda_, rho, nu); the others stay at `fixed` (defaults: the
+paper's Section V values, h = 1, omega = 1.7). `continuation=True` starts each value from
+the last state of the previous one (so the order of `values` decides the sweep direction,
+up or down, exposing hysteresis); otherwise every value starts at rest at theta0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..excitation import EXCITATION_MODES, Excitation
+from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
+from . import classify as C
+from .engines import ENGINES, Case, run_mujoco, run_reference
+
+__all__ = ["SWEEPABLE", "OrbitDiagram", "orbit_diagram", "parameter_map", "class_windows", "make_case"]
+
+SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
+
+
+def make_case(fixed: dict, *, excitation_mode="motor_angle", normal_force="newtonian", system="viscoelastic",
+              base: Params | None = None) -> Case:
+    """A `Case` from {name: value} over `SWEEPABLE` (missing: paper values, h = 1, omega = 1.7)."""
+    unknown = sorted(set(fixed) - set(SWEEPABLE))
+    if unknown:
+        raise ValueError(f"unknown parameter {unknown[0]!r}; known: {', '.join(SWEEPABLE)}")
+    if excitation_mode not in EXCITATION_MODES:
+        raise ValueError(f"excitation mode must be one of {EXCITATION_MODES}, got {excitation_mode!r}")
+    base = Params.paper() if base is None else base
+    changes = {k: v for k, v in fixed.items() if k not in ("h", "omega")}
+    params = base.replace(**changes) if changes else base
+    exc = Excitation(h=float(fixed.get("h", 1.0)), omega=float(fixed.get("omega", 1.7)), mode=excitation_mode)
+    return Case(params, exc, normal_force, system)
+
+
+@dataclass
+class OrbitDiagram:
+    """Result of `orbit_diagram`.
+
+    Attributes:
+        param: the swept parameter's name.
+        values: (V,) its values, in the order run.
+        sections: (V, n_periods + 1, 4) section states (theta [rad], theta' [1/tau], X [l], X' [1/tau]).
+        progression: (V,) mean progression per period [l] (X at the last section minus X at the first, / n_periods).
+        lyapunov: (V,) largest Lyapunov exponent [1/tau] (NaN when not asked).
+        classes: per value, {'class', 'period', 'drifting'} (`classify.classify_orbit`).
+        settings: everything needed to reproduce and read it (engine, tolerances, fixed values...).
+    """
+
+    param: str
+    values: np.ndarray
+    sections: np.ndarray
+    progression: np.ndarray
+    lyapunov: np.ndarray
+    classes: list
+    settings: dict = field(default_factory=dict)
+
+    @property
+    def periods(self) -> list:
+        return [c["period"] for c in self.classes]
+
+
+def _check_counts(n_transient, n_periods):
+    for name, v in (("n_transient", n_transient), ("n_periods", n_periods)):
+        if isinstance(v, bool) or int(v) != v or v < (0 if name == "n_transient" else 2):
+            raise ValueError(f"{name} must be an integer >= {0 if name == 'n_transient' else 2}, got {v!r}")
+
+
+def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str = "reference",
+                  excitation_mode: str = "motor_angle", normal_force: str = "newtonian",
+                  system: str = "viscoelastic", n_transient: int = 100, n_periods: int = 100,
+                  continuation: bool = False, lyapunov: bool = False, theta0: float = -math.pi / 3,
+                  workers: int | None = None, steps_per_period: int = 256, tol: float = C.DEFAULT_TOL,
+                  max_period: int = C.DEFAULT_MAX_PERIOD, lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL,
+                  drift_tol: float = C.DEFAULT_DRIFT_TOL, progress: Callable[[int], None] | None = None) -> OrbitDiagram:
+    """The orbit diagram of `param` over `values` (see the module docstring).
+
+    Args:
+        param: one of `SWEEPABLE`.
+        values: (V,) finite values, V >= 1, run in this order.
+        fixed: the other parameters {name: value}; `param` must not be among them.
+        engine: "reference" (compiled kernel) or "mujoco" (mujoco.rollout).
+        steps_per_period: the reference kernel's RK4 steps per period (MuJoCo uses its 0.5 ms).
+        progress: called with the number of values just finished.
+    """
+    if param not in SWEEPABLE:
+        raise ValueError(f"unknown parameter {param!r}; known: {', '.join(SWEEPABLE)}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    values = np.asarray(values, dtype=float).reshape(-1)
+    if len(values) == 0 or not np.all(np.isfinite(values)):
+        raise ValueError(f"values must be a non-empty array of finite numbers, got {values!r}")
+    _check_counts(n_transient, n_periods)
+    fixed = dict(fixed or {})
+    if param in fixed:
+        raise ValueError(f"{param!r} is both swept and fixed")
+    cases = [make_case({**fixed, param: float(v)}, excitation_mode=excitation_mode, normal_force=normal_force,
+                       system=system) for v in values]
+    kw = dict(continuation=continuation, lyapunov=lyapunov, theta0=theta0, workers=workers, progress=progress)
+    if engine == "reference":
+        run = run_reference(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
+    else:
+        run = run_mujoco(cases, int(n_transient), int(n_periods), **kw)
+    progression = (run.sections[:, -1, 2] - run.sections[:, 0, 2]) / n_periods
+    classes = []
+    for i in range(len(values)):
+        if run.left_floor[i]:
+            classes.append({"class": "left-floor", "period": None, "drifting": False})
+            continue
+        pts = run.sections[i][:, [0, 1, 3]]
+        classes.append(C.classify_orbit(pts, progression[i], run.lyapunov[i], tol=tol, max_period=max_period,
+                                        lyapunov_tol=lyapunov_tol, drift_tol=drift_tol))
+    settings = dict(param=param, engine=engine, excitation_mode=excitation_mode, normal_force=normal_force,
+                    system=system, n_transient=int(n_transient), n_periods=int(n_periods),
+                    continuation=bool(continuation), theta0=theta0, fixed=fixed,
+                    integrator=("RK4, fixed step 2 pi / (omega %d), stick-slip switches located in the step"
+                                % steps_per_period) if engine == "reference" else
+                    "MuJoCo RK4, timestep 0.5 ms, soft contact (pd_mujoco.model defaults)",
+                    period_tol=tol, period_tol_meaning="max-norm over (theta [rad], theta' [1/tau], X' [1/tau])",
+                    max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol)
+    return OrbitDiagram(param, values, run.sections, progression, run.lyapunov, classes, settings)
+
+
+def _label(c: dict) -> str:
+    return f"period-{c['period']}" if c["class"] == "periodic" else c["class"]
+
+
+def class_windows(values, classes) -> list:
+    """Maximal runs of consecutive values with the same label ('period-1', 'chaotic', ...).
+
+    Returns a list of {'class', 'start', 'stop', 'count'} in the order of `values`.
+    """
+    out = []
+    for v, c in zip(np.asarray(values, dtype=float), classes):
+        lab = _label(c)
+        if out and out[-1]["class"] == lab:
+            out[-1]["stop"] = float(v)
+            out[-1]["count"] += 1
+        else:
+            out.append({"class": lab, "start": float(v), "stop": float(v), "count": 1})
+    return out
+
+
+def parameter_map(h_values, omega_values, **kw) -> dict:
+    """Period and mean progression over the (h, omega) grid.
+
+    Runs `orbit_diagram("h", h_values, fixed={"omega": w}, ...)` for each omega (keywords
+    passed on). Returns {'h': (H,), 'omega': (W,), 'period': (W, H) int, 0 where not
+    periodic, 'progression': (W, H) [l per period], 'classes': (W, H) labels}.
+    """
+    h_values = np.asarray(h_values, dtype=float)
+    omega_values = np.asarray(omega_values, dtype=float)
+    fixed = dict(kw.pop("fixed", {}) or {})
+    period = np.zeros((len(omega_values), len(h_values)), dtype=int)
+    prog = np.zeros(period.shape)
+    labels = np.empty(period.shape, dtype=object)
+    for j, w in enumerate(omega_values):
+        d = orbit_diagram("h", h_values, fixed={**fixed, "omega": float(w)}, **kw)
+        period[j] = [p or 0 for p in d.periods]
+        prog[j] = d.progression
+        labels[j] = [_label(c) for c in d.classes]
+    return {"h": h_values, "omega": omega_values, "period": period, "progression": prog, "classes": labels}

@@ -1,0 +1,229 @@
+"""The two sweep engines behind `orbit_diagram`: the compiled reference kernel and MuJoCo.
+
+Both take a list of `Case`s (one per parameter value) and return a `SweepRun`: the
+non-dimensional state (theta [rad], theta' [1/tau], X = x / l, X' [1/tau]) at every section
+tau = (n_transient + j) T, T = 2 pi / omega, j = 0..n_periods (phase 0: theta_T = -h), the
+largest Lyapunov exponent when asked, and whether the base left the floor.
+
+- `run_reference`: `kernel.run_batch` (numba, RK4 with located stick-slip switches), all
+  cases in parallel over `workers` threads; with `continuation`, one case after the other,
+  each from the previous case's last section state.
+- `run_mujoco`: `mujoco.rollout` over a list of models (one per case, same size
+  signature), `workers` threads (one MjData each), open-loop controls precomputed from
+  `Excitation.controls`, in chunks of `chunk_steps` steps (so memory stays bounded);
+  sections are interpolated linearly between the 0.5 ms steps. The exponent uses a twin
+  rollout per case, renormalised at chunk ends. Only the "newtonian" normal force exists
+  in MuJoCo.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from ..excitation import Excitation
+from ..model import Robot, build_model
+from ..params import Params
+from . import kernel as K
+
+__all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "ENGINES", "NORMAL_FORCES", "reference_params"]
+
+ENGINES = ("reference", "mujoco")
+NORMAL_FORCES = ("newtonian", "paper")
+#: Separation of the Benettin twin (max-norm units of the section state).
+LYAPUNOV_D0 = 1e-8
+_STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run: physical parameters, excitation, normal-force variant and system."""
+
+    params: Params
+    excitation: Excitation
+    normal_force: str = "newtonian"
+    system: str = "viscoelastic"
+
+    def __post_init__(self):
+        if self.normal_force not in NORMAL_FORCES:
+            raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {self.normal_force!r}")
+        if self.system not in ("viscoelastic", "pdc"):
+            raise ValueError(f"system must be 'viscoelastic' or 'pdc', got {self.system!r}")
+
+    @property
+    def physical(self) -> Params:
+        return self.params.pdc() if self.system == "pdc" else self.params
+
+
+@dataclass
+class SweepRun:
+    """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,)."""
+
+    sections: np.ndarray
+    lyapunov: np.ndarray
+    left_floor: np.ndarray
+
+
+def reference_params(case: Case) -> np.ndarray:
+    """The kernel's parameter row (NPAR,) of a case."""
+    nd = case.physical.nondimensional()
+    row = np.zeros(K.NPAR)
+    row[K.PAR_LAMBDA], row[K.PAR_RHO], row[K.PAR_NU], row[K.PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
+    row[K.PAR_H], row[K.PAR_OMEGA] = case.excitation.h, case.excitation.omega
+    row[K.PAR_TORQUE] = case.excitation.mode == "torque"
+    row[K.PAR_PAPER] = case.normal_force == "paper"
+    return row
+
+
+def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+                  theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
+                  progress: Callable[[int], None] | None = None) -> SweepRun:
+    """Run `cases` on the compiled reference kernel (see the module docstring).
+
+    steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
+    cases finish.
+    """
+    par = np.stack([reference_params(c) for c in cases])
+    nv = len(cases)
+    K.set_threads(workers)
+    d0 = LYAPUNOV_D0 if lyapunov else 0.0
+    sections = np.empty((nv, n_periods + 1, 4))
+    lyap = np.full(nv, np.nan)
+    n_min = np.empty(nv)
+    y = np.array([theta0, 0.0, 0.0, 0.0])
+    chunk = 1 if continuation else max(1, 4 * (workers or 2))
+    for start in range(0, nv, chunk):
+        sl = slice(start, min(nv, start + chunk))
+        y0 = np.repeat(y[None], sl.stop - sl.start, axis=0)
+        s, n, l = K.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
+        sections[sl], n_min[sl], lyap[sl] = s, n, l
+        if continuation:
+            y = s[0, -1].copy()
+            y[2] = 0.0
+        if progress is not None:
+            progress(sl.stop - sl.start)
+    return SweepRun(sections, lyap, n_min < 0)
+
+
+def _initial_state(model: mujoco.MjModel, theta0: float) -> np.ndarray:
+    robot = Robot(model)
+    robot.reset(theta=theta0)
+    state = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
+    mujoco.mj_getState(model, robot.data, state, _STATE_SPEC)
+    return state
+
+
+def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
+    """FULLPHYSICS rows (..., 7) = [t, x, z, theta, x', z', theta'] -> (..., 4) non-dimensional."""
+    wn, l = params.omega_n, params.l
+    q = 1 + Robot.QPOS_X
+    v = 1 + 3 + Robot.QVEL_X
+    return np.stack([states[..., 1 + Robot.QPOS_THETA], states[..., 4 + Robot.QVEL_THETA] / wn,
+                     states[..., q] / l, states[..., v] / (l * wn)], axis=-1)
+
+
+def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+               theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
+               progress: Callable[[int], None] | None = None) -> SweepRun:
+    """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring)."""
+    for c in cases:
+        if c.normal_force != "newtonian":
+            raise ValueError(f"the MuJoCo engine has only the 'newtonian' normal force, got {c.normal_force!r}")
+    nthread = max(1, int(workers or 1))
+    models = [build_model(c.params, c.system) for c in cases]
+    groups = [[i] for i in range(len(cases))] if continuation else [list(range(len(cases)))]
+    sections = np.empty((len(cases), n_periods + 1, 4))
+    lyap = np.full(len(cases), np.nan)
+    left = np.zeros(len(cases), dtype=bool)
+    start_state = None
+    with mujoco.rollout.Rollout(nthread=nthread) as pool:
+        for group in groups:
+            gm = [models[i] for i in group]
+            init = np.stack([_initial_state(m, theta0) for m in gm])
+            if start_state is not None:
+                init[0, 1:] = start_state[1:]
+                init[0, 0] = 0.0
+                init[0, 1 + Robot.QPOS_X] = 0.0
+            res = _rollout_group(pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov,
+                                 nthread, chunk_steps)
+            for k, i in enumerate(group):
+                sections[i], lyap[i], left[i] = res[0][k], res[1][k], res[2][k]
+            start_state = res[3][0]
+            if progress is not None:
+                progress(len(group))
+    return SweepRun(sections, lyap, left)
+
+
+def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
+    nb = len(models)
+    dt = models[0].opt.timestep
+    periods = np.array([c.excitation.period(c.physical) for c in cases])
+    t_sec = [(n_transient + np.arange(n_periods + 1)) * T for T in periods]
+    t_end = max(ts[-1] for ts in t_sec)
+    nsteps = int(math.ceil(t_end / dt)) + 1
+    t_lyap0 = n_transient * periods
+    if lyapunov:
+        models = models + models
+        init = np.concatenate([init, init])
+    datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
+    nstate = init.shape[1]
+    out_full = np.empty((nb, n_periods + 1, nstate))
+    state = init.copy()
+    prev = state.copy()
+    max_z = np.full(nb, -np.inf)
+    log_sum = np.zeros(nb)
+    t_twin0 = np.full(nb, np.nan)
+    t_twin_last = np.full(nb, np.nan)
+    done = 0
+    while done < nsteps:
+        n = min(chunk_steps, nsteps - done)
+        tgrid = (done + np.arange(n)) * dt
+        ctrl = np.stack([c.excitation.controls(tgrid, c.physical) for c in cases])
+        if lyapunov:
+            ctrl = np.concatenate([ctrl, ctrl])
+        traj, _ = pool.rollout(models, datas, state, ctrl)
+        full = np.concatenate([prev[:, None, :], traj], axis=1)  # times done*dt .. (done+n)*dt
+        t_rows = (done + np.arange(n + 1)) * dt
+        for b in range(nb):
+            ts = t_sec[b]
+            sel = np.nonzero((ts >= t_rows[0]) & (ts <= t_rows[-1]))[0]
+            if len(sel):
+                i = np.clip(np.searchsorted(t_rows, ts[sel], side="right") - 1, 0, n - 1)
+                w = ((ts[sel] - t_rows[i]) / dt)[:, None]
+                out_full[b, sel] = full[b, i] * (1 - w) + full[b, i + 1] * w
+            max_z[b] = max(max_z[b], float(np.max(full[b, :, 1 + Robot.QPOS_Z])))
+        state = traj[:, -1, :].copy()
+        prev = state.copy()
+        done += n
+        if lyapunov:
+            t_now = done * dt
+            for b in range(nb):
+                ref, twin = state[b], state[nb + b]
+                if t_now < t_lyap0[b]:
+                    twin[:] = ref
+                    continue
+                p = cases[b].physical
+                sep = _to_section(twin, p) - _to_section(ref, p)
+                d = math.sqrt(sep[0] ** 2 + sep[1] ** 2 + sep[3] ** 2)
+                if math.isnan(t_twin0[b]):
+                    t_twin0[b] = t_now
+                    twin[1 + Robot.QPOS_THETA] += LYAPUNOV_D0 / math.sqrt(2)
+                    twin[4 + Robot.QVEL_THETA] += LYAPUNOV_D0 / math.sqrt(2) * p.omega_n
+                elif t_now <= t_sec[b][-1] + 1e-12:
+                    d = d if d > 0 else 1e-300
+                    log_sum[b] += math.log(d / LYAPUNOV_D0)
+                    t_twin_last[b] = t_now
+                    diff = twin[1:] - ref[1:]
+                    twin[1:] = ref[1:] + diff * (LYAPUNOV_D0 / d)
+                    twin[1 + Robot.QPOS_X] = ref[1 + Robot.QPOS_X]
+            prev = state.copy()
+    sections = np.stack([_to_section(out_full[b], cases[b].physical) for b in range(nb)])
+    wn = np.array([c.physical.omega_n for c in cases])
+    lyap = np.where(np.isfinite(t_twin_last), log_sum / ((t_twin_last - t_twin0) * wn), np.nan) if lyapunov \
+        else np.full(nb, np.nan)
+    return sections, lyap, max_z > 0, out_full[:, -1]

@@ -1,0 +1,304 @@
+"""Compiled (numba) batch kernel of the reference model (SPEC equations, Eq. 7 form).
+
+Non-dimensional state y = (theta [rad], theta' [1/tau], X = x / l, X' [1/tau]) with
+tau = omega_n t. Per batch member the parameters are
+`(lambda_, rho, nu, mu, h, omega, torque_mode, paper_normal)` (see `PAR_*`).
+
+Equations (Eq. 7, SPEC "Equations of motion" divided by m g l and m g):
+
+    theta'' - cos(theta) X'' - sin(theta) + T = u,    T = rho (theta - theta_m) + nu (theta' - theta_m')
+    (lambda + 1) X'' - cos(theta) theta'' + sin(theta) theta'^2 = f
+
+with Coulomb friction f: slipping (sign s = sgn X'), f = -mu n s; sticking (X' = 0),
+f = -D, D = cos(theta) theta'' - sin(theta) theta'^2, held while |D| <= mu n. The
+normal force n = N / (m g) is (lambda + 1) - sin(theta) theta'' - cos(theta) theta'^2
+("newtonian"), minus sin(theta) T for the "paper" variant.
+
+Integration: classical RK4 at a fixed step dtau = (2 pi / omega) / steps_per_period (so
+every excitation period is a whole number of steps and the section falls on a step), with
+the stick-slip switches located inside the step: each step is taken in the current mode;
+if the mode's event function changes sign over it (s X' for slip, mu n - |D| for stick)
+the switching instant is found by Illinois regula falsi on the RK4 sub-step fraction, the
+switch is applied there (X' := 0 and a stick test, or breakaway in the direction of D),
+and the rest of the step is integrated in the new mode. So the switches are resolved to
+~1e-10 of a step, not to a whole step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+__all__ = ["PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_TORQUE", "PAR_PAPER",
+           "NPAR", "run_batch", "simulate_history", "set_threads"]
+
+PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_TORQUE, PAR_PAPER = range(8)
+NPAR = 8
+_MAX_EVENTS = 6
+
+
+@njit(cache=True)
+def _accel(th, thd, tau, stuck, s, p):
+    """(theta'', X'', n, D) at one state in mode `stuck` (slip sign `s` otherwise)."""
+    lam1 = p[PAR_LAMBDA] + 1.0
+    mu = p[PAR_MU]
+    h = p[PAR_H]
+    om = p[PAR_OMEGA]
+    if p[PAR_TORQUE] != 0.0:
+        u = -h * math.cos(om * tau)
+        thm = 0.0
+        thmd = 0.0
+    else:
+        u = 0.0
+        thm = -h * math.cos(om * tau)
+        thmd = h * om * math.sin(om * tau)
+    T = p[PAR_RHO] * (th - thm) + p[PAR_NU] * (thd - thmd)
+    sn = math.sin(th)
+    cs = math.cos(th)
+    q = sn - T + u
+    extra = sn * T if p[PAR_PAPER] != 0.0 else 0.0
+    if stuck:
+        thdd = q
+        xdd = 0.0
+        d = cs * q - sn * thd * thd
+    else:
+        a = cs + mu * s * sn
+        b = -sn * thd * thd + mu * s * cs * thd * thd - mu * s * lam1 + mu * s * extra
+        xdd = (a * q + b) / (lam1 - a * cs)
+        thdd = q + cs * xdd
+        d = cs * thdd - sn * thd * thd
+    n = lam1 - sn * thdd - cs * thd * thd - extra
+    return thdd, xdd, n, d
+
+
+@njit(cache=True)
+def _rk4(y, tau, dt, stuck, s, p, out):
+    th, thd, x, xd = y[0], y[1], y[2], y[3]
+    a1, b1, _, _ = _accel(th, thd, tau, stuck, s, p)
+    k1 = (thd, a1, xd, b1)
+    a2, b2, _, _ = _accel(th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], tau + 0.5 * dt, stuck, s, p)
+    k2 = (thd + 0.5 * dt * k1[1], a2, xd + 0.5 * dt * k1[3], b2)
+    a3, b3, _, _ = _accel(th + 0.5 * dt * k2[0], thd + 0.5 * dt * k2[1], tau + 0.5 * dt, stuck, s, p)
+    k3 = (thd + 0.5 * dt * k2[1], a3, xd + 0.5 * dt * k2[3], b3)
+    a4, b4, _, _ = _accel(th + dt * k3[0], thd + dt * k3[1], tau + dt, stuck, s, p)
+    k4 = (thd + dt * k3[1], a4, xd + dt * k3[3], b4)
+    out[0] = th + dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+    out[1] = thd + dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+    out[2] = x + dt / 6.0 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+    out[3] = 0.0 if stuck else xd + dt / 6.0 * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+
+
+@njit(cache=True)
+def _event(y, tau, stuck, s, p):
+    """Positive while the mode holds: s X' when slipping, mu n - |D| when sticking."""
+    if stuck:
+        _, _, n, d = _accel(y[0], y[1], tau, True, 0.0, p)
+        return p[PAR_MU] * n - abs(d)
+    return s * y[3]
+
+
+@njit(cache=True)
+def _decide(y, tau, p):
+    """Mode at a state with X' = 0: (stuck, s); breakaway goes in the direction of D."""
+    _, _, n, d = _accel(y[0], y[1], tau, True, 0.0, p)
+    if abs(d) <= p[PAR_MU] * n:
+        return True, 0.0
+    return False, 1.0 if d > 0 else -1.0
+
+
+@njit(cache=True)
+def _step(y, tau, dt, mode, p, tmp):
+    """Advance y (in place) by dt from tau, resolving stick-slip switches inside the step.
+
+    mode = [stuck (0/1), s, min n seen]; updated in place.
+    """
+    rest = dt
+    t0 = tau
+    for _ in range(_MAX_EVENTS):
+        stuck = mode[0] != 0.0
+        s = mode[1]
+        _rk4(y, t0, rest, stuck, s, p, tmp)
+        g0 = _event(y, t0, stuck, s, p)
+        g1 = _event(tmp, t0 + rest, stuck, s, p)
+        if p[PAR_MU] == 0.0 or not (g1 < 0.0 and g0 > 0.0):
+            for i in range(4):
+                y[i] = tmp[i]
+            break
+        lo, glo, hi, ghi = 0.0, g0, 1.0, g1
+        side = 0
+        for _ in range(60):
+            a = (lo * ghi - hi * glo) / (ghi - glo)
+            _rk4(y, t0, a * rest, stuck, s, p, tmp)
+            ga = _event(tmp, t0 + a * rest, stuck, s, p)
+            if ga > 0.0:
+                lo, glo = a, ga
+                if side == 1:
+                    ghi *= 0.5
+                side = 1
+            else:
+                hi, ghi = a, ga
+                if side == -1:
+                    glo *= 0.5
+                side = -1
+            if hi - lo < 1e-12 or abs(ga) < 1e-14:
+                break
+        _rk4(y, t0, hi * rest, stuck, s, p, tmp)
+        for i in range(4):
+            y[i] = tmp[i]
+        t0 += hi * rest
+        rest -= hi * rest
+        if stuck:
+            mode[0] = 0.0
+            _, _, _, d = _accel(y[0], y[1], t0, True, 0.0, p)
+            mode[1] = 1.0 if d > 0 else -1.0
+        else:
+            y[3] = 0.0
+            st, sg = _decide(y, t0, p)
+            mode[0] = 1.0 if st else 0.0
+            mode[1] = sg
+        if rest <= 1e-12 * dt:
+            break
+    _, _, n, _ = _accel(y[0], y[1], tau + dt, mode[0] != 0.0, mode[1], p)
+    if n < mode[2]:
+        mode[2] = n
+
+
+@njit(cache=True)
+def _init_mode(y, tau, p, mode):
+    if y[3] == 0.0:
+        st, sg = _decide(y, tau, p)
+        mode[0] = 1.0 if st else 0.0
+        mode[1] = sg
+    else:
+        mode[0] = 0.0
+        mode[1] = 1.0 if y[3] > 0 else -1.0
+    mode[2] = np.inf
+
+
+@njit(cache=True)
+def _fix_twin_mode(y, tau, p, mode):
+    """After a Benettin rescale: make the twin's mode agree with its new X'."""
+    if y[3] == 0.0 or (mode[0] == 0.0 and mode[1] * y[3] <= 0.0):
+        y[3] = 0.0
+        st, sg = _decide(y, tau, p)
+        mode[0] = 1.0 if st else 0.0
+        mode[1] = sg
+    else:
+        mode[0] = 0.0
+        mode[1] = 1.0 if y[3] > 0 else -1.0
+
+
+@njit(cache=True)
+def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
+    om = p[PAR_OMEGA]
+    period = 2.0 * math.pi / om
+    dt = period / spp
+    y = y0.copy()
+    tmp = np.empty(4)
+    mode = np.empty(3)
+    _init_mode(y, 0.0, p, mode)
+    k0 = n_transient * spp
+    for k in range(k0):
+        _step(y, k * dt, dt, mode, p, tmp)
+    sections[0, :] = y
+    twin = y.copy()
+    tmode = mode.copy()
+    do_lyap = lyap_d0 > 0.0
+    if do_lyap:
+        twin[0] += lyap_d0 / math.sqrt(2.0)
+        twin[1] += lyap_d0 / math.sqrt(2.0)
+        _fix_twin_mode(twin, k0 * dt, p, tmode)
+    logsum = 0.0
+    for j in range(n_sample):
+        for i in range(spp):
+            k = k0 + j * spp + i
+            _step(y, k * dt, dt, mode, p, tmp)
+            if do_lyap:
+                _step(twin, k * dt, dt, tmode, p, tmp)
+        sections[j + 1, :] = y
+        if do_lyap:
+            d = math.sqrt((twin[0] - y[0]) ** 2 + (twin[1] - y[1]) ** 2 + (twin[3] - y[3]) ** 2)
+            if d == 0.0:
+                d = 1e-300
+            logsum += math.log(d / lyap_d0)
+            f = lyap_d0 / d
+            twin[0] = y[0] + f * (twin[0] - y[0])
+            twin[1] = y[1] + f * (twin[1] - y[1])
+            twin[3] = y[3] + f * (twin[3] - y[3])
+            twin[2] = y[2]
+            _fix_twin_mode(twin, (k0 + (j + 1) * spp) * dt, p, tmode)
+    yend[:4] = y
+    yend[4] = mode[2]
+    return logsum / (n_sample * period) if (do_lyap and n_sample > 0) else np.nan
+
+
+@njit(cache=True, parallel=True)
+def _run_batch_parallel(y0, par, spp, n_transient, n_sample, lyap_d0, sections, yend, lyap):
+    for b in prange(par.shape[0]):
+        lyap[b] = _run_one(y0[b], par[b], spp, n_transient, n_sample, lyap_d0, sections[b], yend[b])
+
+
+def run_batch(y0, par, steps_per_period, n_transient, n_sample, lyap_d0=0.0):
+    """Integrate a batch of independent runs and sample them once per excitation period.
+
+    Args:
+        y0: (B, 4) initial states (theta, theta', X, X') at tau = 0.
+        par: (B, NPAR) parameters, columns `PAR_*`.
+        steps_per_period: RK4 steps per excitation period (>= 8).
+        n_transient: periods discarded before the first section.
+        n_sample: periods sampled after it.
+        lyap_d0: if > 0, also run a twin at this separation and return the largest
+            Lyapunov exponent (Benettin, renormalised once per period) [1/tau].
+
+    Returns:
+        sections (B, n_sample + 1, 4): states at tau = (n_transient + j) T, j = 0..n_sample
+            (phase 0: theta_T = -h); the last one is where the run ends;
+        n_min (B,): the smallest normal force n = N / (m g) seen (< 0: the base left the floor);
+        lyap (B,): the exponent [1/tau], NaN if not asked.
+    """
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    par = np.ascontiguousarray(par, dtype=float)
+    nb = par.shape[0]
+    sections = np.empty((nb, n_sample + 1, 4))
+    yend = np.empty((nb, 5))
+    lyap = np.empty(nb)
+    _run_batch_parallel(y0, par, int(steps_per_period), int(n_transient), int(n_sample),
+                        float(lyap_d0), sections, yend, lyap)
+    return sections, yend[:, 4].copy(), lyap
+
+
+@njit(cache=True)
+def _history(y0, p, dt, nsteps, out, stick):
+    y = y0.copy()
+    tmp = np.empty(4)
+    mode = np.empty(3)
+    _init_mode(y, 0.0, p, mode)
+    out[0, :] = y
+    stick[0] = mode[0] != 0.0
+    for k in range(nsteps):
+        _step(y, k * dt, dt, mode, p, tmp)
+        out[k + 1, :] = y
+        stick[k + 1] = mode[0] != 0.0
+    return mode[2]
+
+
+def simulate_history(y0, par, steps_per_period, n_periods):
+    """One run recorded at every step: (tau (n,), states (n, 4), stick (n,) bool, n_min).
+
+    n = n_periods * steps_per_period + 1; see `run_batch` for the arguments.
+    """
+    par = np.ascontiguousarray(par, dtype=float)
+    dt = 2.0 * math.pi / par[PAR_OMEGA] / steps_per_period
+    nsteps = int(n_periods * steps_per_period)
+    out = np.empty((nsteps + 1, 4))
+    stick = np.empty(nsteps + 1, dtype=np.bool_)
+    n_min = _history(np.asarray(y0, dtype=float), par, dt, nsteps, out, stick)
+    return np.arange(nsteps + 1) * dt, out, stick, n_min
+
+
+def set_threads(n: int | None) -> None:
+    """Use n numba threads for `run_batch` (None: all cores)."""
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
