@@ -1,0 +1,188 @@
+"""MuJoCo against the reference ODE on a fixed scenario set (issue 3's validation suite).
+
+Each scenario is an open-loop Section IV excitation run on both engines from the same start.
+MuJoCo is compared with the reference's `"newtonian"` normal force; the `"paper"` variant is
+run too and its difference reported, not asserted. The bounds (`THETA_BOUND_RAD`,
+`x_bound_m`) are the issue's.
+
+Scenario choices, and why:
+- ``paper``: the Eq. 7 excitation at the paper's values (h = 1, omega = 1.7).
+- ``stick_mu0.3``: mu = 0.3, where the base sticks most of the time.
+- ``slip_mu0.001``: mu = 0.001, nearly frictionless.
+- ``large_swing_h2``: h = 2 with M = 40 m. At the paper's M = 10 m the newtonian normal
+  force reaches zero (the base would lift) for h above about 1.4, so h = 2 needs a heavier
+  base to stay inside the model.
+- ``low_omega0.8``: omega = 0.8.
+- ``pdc_torque``: the PDC (k = c = 0) under the torque excitation (the motor-angle one does
+  nothing without a joint), started at theta = -2 pi / 3: from the default -pi / 3 the
+  unsprung pendulum falls over the bottom into a motion so sensitive that the two engines
+  part by 0.1 rad within ten periods, which measures the dynamics, not the contact model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .energy import energy_audit
+from .excitation import Excitation
+from .params import Params
+from .reference import NegativeNormalForce, simulate_reference
+from .simulate import simulate_mujoco
+from .trajectory import Trajectory
+
+__all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "x_bound_m", "run_scenario", "run_crossval", "plot_crossval"]
+
+#: max |theta_mujoco - theta_reference| allowed [rad].
+THETA_BOUND_RAD = 0.01
+
+
+def x_bound_m(x_range_m: float) -> float:
+    """max |x_mujoco - x_reference| allowed [m]: max(1 mm, 2 % of the x range)."""
+    return max(1e-3, 0.02 * x_range_m)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One open-loop comparison: parameters, excitation, system and start angle [rad]."""
+
+    name: str
+    params: Params
+    excitation: Excitation
+    system: str = "viscoelastic"
+    theta0: float = -math.pi / 3
+    note: str = ""
+
+    def duration(self, periods: float) -> float:
+        """`periods` excitation periods [s]."""
+        return periods * self.excitation.period(self.params)
+
+
+def _scenarios() -> tuple[Scenario, ...]:
+    p = Params.paper()
+    return (
+        Scenario("paper", p, Excitation(1.0, 1.7), note="Eq. 7 excitation at the paper's values"),
+        Scenario("stick_mu0.3", p.replace(mu=0.3), Excitation(1.0, 1.7), note="stick-dominated"),
+        Scenario("slip_mu0.001", p.replace(mu=0.001), Excitation(1.0, 1.7), note="slip-dominated"),
+        Scenario("large_swing_h2", p.replace(lambda_=40.0), Excitation(2.0, 1.7),
+                 note="large swing; M = 40 m keeps N > 0"),
+        Scenario("low_omega0.8", p, Excitation(1.0, 0.8), note="low frequency"),
+        Scenario("pdc_torque", p, Excitation(1.0, 1.7, mode="torque"), system="pdc", theta0=-2 * math.pi / 3,
+                 note="PDC baseline, torque excitation, theta0 = -2 pi / 3"),
+    )
+
+
+SCENARIOS = _scenarios()
+
+
+@dataclass
+class ScenarioResult:
+    """Both engines' records and the summary numbers (`summary`, JSON-ready)."""
+
+    scenario: Scenario
+    mujoco: Trajectory
+    reference: Trajectory
+    reference_paper: Trajectory | None
+    summary: dict = field(default_factory=dict)
+
+
+def _stick_fraction(traj: Trajectory) -> float:
+    return float(np.mean(traj.stick))
+
+
+def run_scenario(sc: Scenario, periods: float = 10) -> ScenarioResult:
+    """Run `sc` for `periods` excitation periods on MuJoCo and on the reference (both variants)."""
+    if not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
+        raise ValueError(f"periods must be a positive number, got {periods!r}")
+    p, ex = sc.params, sc.excitation
+    duration = sc.duration(periods)
+
+    def inputs(t):
+        return ex.inputs(t, p)
+
+    mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0)
+    dt = float(mj.t[1] - mj.t[0])
+    ref = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt)
+    n = min(len(mj), len(ref))
+    theta_err = float(np.max(np.abs(mj.theta[:n] - ref.theta[:n])))
+    x_err = float(np.max(np.abs(mj.x[:n] - ref.x[:n])))
+    x_range = float(np.ptp(ref.x))
+    e_mj, e_ref = energy_audit(mj), energy_audit(ref)
+    summary = {
+        "system": sc.system,
+        "note": sc.note,
+        "params": p.as_dict(),
+        "excitation": {"h": ex.h, "omega": ex.omega, "mode": ex.mode},
+        "theta0_rad": sc.theta0,
+        "duration_s": duration,
+        "periods": periods,
+        "max_abs_theta_err_rad": theta_err,
+        "max_abs_x_err_m": x_err,
+        "x_range_m": x_range,
+        "x_err_bound_m": x_bound_m(x_range),
+        "final_x_mujoco_m": float(mj.x[-1]),
+        "final_x_reference_m": float(ref.x[-1]),
+        "stick_fraction_mujoco": _stick_fraction(mj),
+        "stick_fraction_reference": _stick_fraction(ref),
+        "reference_switches": int(ref.switch_times.size),
+        "energy_residual_mujoco_J": e_mj.residual_J,
+        "energy_residual_reference_J": e_ref.residual_J,
+        "actuator_work_J": e_ref.actuator_work_J,
+        "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound_m(x_range)),
+    }
+    try:
+        ref_paper = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0,
+                                       sample_dt=dt, normal_force="paper")
+        summary["paper_variant"] = {
+            "final_x_reference_m": float(ref_paper.x[-1]),
+            "max_abs_theta_diff_rad": float(np.max(np.abs(ref_paper.theta - ref.theta))),
+            "max_abs_x_diff_m": float(np.max(np.abs(ref_paper.x - ref.x))),
+        }
+    except NegativeNormalForce as exc:
+        ref_paper = None
+        summary["paper_variant"] = {"error": str(exc)}
+    return ScenarioResult(sc, mj, ref, ref_paper, summary)
+
+
+def run_crossval(periods: float = 10, scenarios=SCENARIOS) -> list[ScenarioResult]:
+    """`run_scenario` for each scenario, in order."""
+    return [run_scenario(sc, periods) for sc in scenarios]
+
+
+def plot_crossval(results: list[ScenarioResult], path) -> None:
+    """One row per scenario: theta and x of both engines overlaid, and their errors (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(results), 3, figsize=(15, 2.6 * len(results)), squeeze=False)
+    for row, res in zip(axes, results):
+        mj, ref = res.mujoco, res.reference
+        n = min(len(mj), len(ref))
+        t = ref.t[:n]
+        row[0].plot(t, ref.theta[:n], label="reference")
+        row[0].plot(t, mj.theta[:n], "--", label="MuJoCo")
+        row[0].set_ylabel(f"{res.scenario.name}\ntheta [rad]")
+        row[1].plot(t, 1e3 * ref.x[:n], label="reference")
+        row[1].plot(t, 1e3 * mj.x[:n], "--", label="MuJoCo")
+        if res.reference_paper is not None:
+            row[1].plot(t, 1e3 * res.reference_paper.x[:n], ":", label="reference, paper N")
+        row[1].set_ylabel("x [mm]")
+        row[2].plot(t, mj.theta[:n] - ref.theta[:n], label="theta err [rad]")
+        row[2].plot(t, mj.x[:n] - ref.x[:n], label="x err [m]")
+        row[2].axhline(THETA_BOUND_RAD, color="k", lw=0.5)
+        row[2].axhline(-THETA_BOUND_RAD, color="k", lw=0.5)
+        row[2].set_ylabel("MuJoCo - reference")
+        for ax in row:
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    axes[0][1].legend(fontsize=7)
+    axes[0][2].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=90)
+    plt.close(fig)

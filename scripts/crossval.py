@@ -1,0 +1,72 @@
+"""Cross-validate MuJoCo against the exact Coulomb reference ODE on a fixed scenario set.
+
+    crossval.py --out DIR [--periods N] [--force]
+
+Writes DIR/crossval.json (per scenario: errors, x range, final positions, stick fractions,
+the `"paper"` normal-force difference, passed) and DIR/crossval.png (overlaid time
+histories and errors). The folder appears whole or not at all; an existing DIR is refused
+unless --force. Bad flags end with one line on stderr and exit status 2. Exit status 1 if a
+scenario misses its bounds (see `pd_mujoco.crossval`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from pd_mujoco import crossval
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        print(f"crossval.py: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
+def _parse(argv):
+    ap = _Parser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True, help="result folder to create")
+    ap.add_argument("--periods", type=float, default=10.0, help="excitation periods per scenario (> 0)")
+    ap.add_argument("--force", action="store_true", help="replace an existing --out folder")
+    args = ap.parse_args(argv)
+    if not (math.isfinite(args.periods) and args.periods > 0):
+        ap.error(f"--periods must be a positive number, got {args.periods!r}")
+    if args.out.exists() and not args.force:
+        ap.error(f"--out {str(args.out)!r} exists; pass --force to replace it")
+    if not args.out.resolve().parent.is_dir():
+        ap.error(f"--out parent folder {str(args.out.resolve().parent)!r} does not exist")
+    return args
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    results = crossval.run_crossval(args.periods)
+    out = args.out.resolve()
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        summary = {"periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
+                   "scenarios": {r.scenario.name: r.summary for r in results}}
+        (tmp / "crossval.json").write_text(json.dumps(summary, indent=2) + "\n")
+        crossval.plot_crossval(results, tmp / "crossval.png")
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.rename(out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+    for r in results:
+        s = r.summary
+        print(f"{r.scenario.name:16s} theta err {s['max_abs_theta_err_rad']:.2e} rad  x err {1e3 * s['max_abs_x_err_m']:.3f} mm"
+              f" (bound {1e3 * s['x_err_bound_m']:.3f})  stick {s['stick_fraction_mujoco']:.3f}/"
+              f"{s['stick_fraction_reference']:.3f}  {'passed' if s['passed'] else 'FAILED'}")
+    print(f"wrote {out}")
+    return 0 if all(r.summary["passed"] for r in results) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
