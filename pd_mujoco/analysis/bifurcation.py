@@ -24,7 +24,8 @@ from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from . import classify as C
 from .engines import ENGINES, Case, run_mujoco, run_reference
 
-__all__ = ["SWEEPABLE", "OrbitDiagram", "orbit_diagram", "parameter_map", "class_windows", "make_case"]
+__all__ = ["SWEEPABLE", "PAPER_WINDOWS", "OrbitDiagram", "orbit_diagram", "parameter_map", "class_windows", "make_case",
+           "time_history"]
 
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
 
@@ -171,3 +172,29 @@ def parameter_map(h_values, omega_values, **kw) -> dict:
         prog[j] = d.progression
         labels[j] = [_label(c) for c in d.classes]
     return {"h": h_values, "omega": omega_values, "period": period, "progression": prog, "classes": labels}
+
+
+#: The paper's Section IV statements (SPEC "Paper values"), for side-by-side reports only.
+PAPER_WINDOWS = {
+    "h": {"period-1": [0.15, 1.174], "chaotic": [1.174, 2.1], "held_fixed": "not stated"},
+    "omega": {"chaotic": [0.15, 1.575], "period-1": [1.575, 3.1], "held_fixed": "not stated"},
+}
+
+
+def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta0: float = -math.pi / 3,
+                 steps_per_period: int = 256) -> dict:
+    """A run from rest, recorded: {'tau' (n,), 'theta' [rad], 'theta_dot' [1/tau], 'X' [l], 'X_dot' [1/tau]}."""
+    if engine == "reference":
+        from . import kernel as K
+        from .engines import reference_params
+        tau, y, _, _ = K.simulate_history([theta0, 0, 0, 0], reference_params(case), steps_per_period, n_periods)
+        return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3]}
+    if engine != "mujoco":
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    from ..simulate import simulate_mujoco
+    p = case.physical
+    traj = simulate_mujoco(case.params, n_periods * case.excitation.period(p), system=case.system,
+                           inputs=lambda t: case.excitation.inputs(t, p), theta0=theta0, record_every=5)
+    wn = p.omega_n
+    return {"tau": traj.t * wn, "theta": traj.theta, "theta_dot": traj.theta_dot / wn, "X": traj.x / p.l,
+            "X_dot": traj.x_dot / (p.l * wn)}

@@ -1,0 +1,167 @@
+"""Orbit (bifurcation) diagram of the open-loop robot over one parameter, or an (h, omega) map.
+
+Examples:
+    python scripts/bifurcation.py --param h --start 0.15 --stop 2.1 --num 200 --out runs/bif_h
+    python scripts/bifurcation.py --param omega --start 0.15 --stop 3.1 --fixed h=1 --lyapunov --out runs/bif_w
+    python scripts/bifurcation.py --map --start 0.15 --stop 2.1 --num 40 --omega-start 0.15 \
+        --omega-stop 3.1 --omega-num 40 --out runs/map
+
+Writes into --out (refused if it exists, unless --force; written to a temporary folder and
+renamed, so a failed run leaves nothing): bifurcation.npz, bifurcation.csv (one row per
+section point), summary.json, bifurcation.png, and history_<V>.png per --history value;
+with --map: map.npz, map.png, summary.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from pd_mujoco.analysis import PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram, parameter_map, time_history
+from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
+
+
+def _fixed(items):
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in SWEEPABLE:
+            raise ValueError(f"--fixed {item!r}: expected NAME=VALUE with NAME one of {', '.join(SWEEPABLE)}")
+        try:
+            out[name] = float(value)
+        except ValueError:
+            raise ValueError(f"--fixed {item!r}: {value!r} is not a number") from None
+    return out
+
+
+def _values(start, stop, num, reverse, what="--start/--stop"):
+    if num < 1:
+        raise ValueError(f"--num must be >= 1, got {num}")
+    if start > stop and not reverse:
+        raise ValueError(f"{what}: start {start} > stop {stop}; pass --reverse to sweep downwards")
+    lo, hi = min(start, stop), max(start, stop)
+    v = np.linspace(lo, hi, num)
+    return v[::-1] if reverse else v
+
+
+def parse(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--param", default="h", help=f"swept parameter: {', '.join(SWEEPABLE)}")
+    ap.add_argument("--start", type=float, default=0.15)
+    ap.add_argument("--stop", type=float, default=2.1)
+    ap.add_argument("--num", type=int, default=200)
+    ap.add_argument("--reverse", action="store_true", help="sweep from the high end down")
+    ap.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--transient", type=int, default=100, help="excitation periods discarded")
+    ap.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
+    ap.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
+    ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
+    ap.add_argument("--normal-force", choices=("newtonian", "paper"), default="newtonian")
+    ap.add_argument("--system", choices=("viscoelastic", "pdc"), default="viscoelastic")
+    ap.add_argument("--continuation", action="store_true")
+    ap.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per value")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--history", default="", help="comma-separated parameter values for time-history plots")
+    ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
+    ap.add_argument("--omega-start", type=float, default=0.15)
+    ap.add_argument("--omega-stop", type=float, default=3.1)
+    ap.add_argument("--omega-num", type=int, default=20)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--force", action="store_true", help="replace an existing --out")
+    return ap.parse_args(argv)
+
+
+def _write_diagram(d, tmp: Path, args, history_values):
+    np.savez(tmp / "bifurcation.npz", values=d.values, sections=d.sections, progression=d.progression,
+             lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param)
+    with open(tmp / "bifurcation.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([d.param, "section", "theta", "theta_dot", "X", "X_dot", "class", "period"])
+        for i, v in enumerate(d.values):
+            for j, s in enumerate(d.sections[i]):
+                w.writerow([repr(float(v)), j, *map(repr, map(float, s)), d.classes[i]["class"], d.classes[i]["period"] or ""])
+    rows = []
+    for i, v in enumerate(d.values):
+        row = {"value": float(v), "class": d.classes[i]["class"], "period": d.classes[i]["period"],
+               "drifting": d.classes[i]["drifting"], "mean_progression_per_period": float(d.progression[i])}
+        if args.lyapunov:
+            row["lyapunov_exponent"] = float(d.lyapunov[i])
+        rows.append(row)
+    order = np.argsort(d.values, kind="stable")
+    summary = {"settings": d.settings, "values": rows,
+               "windows": class_windows(d.values[order], [d.classes[i] for i in order]),
+               "paper_windows": PAPER_WINDOWS.get(d.param)}
+    (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
+    plot_orbit_diagram(d, tmp / "bifurcation.png")
+    for v in history_values:
+        case = make_case({**d.settings["fixed"], d.param: v}, excitation_mode=args.excitation,
+                         normal_force=args.normal_force, system=args.system)
+        h = time_history(case, args.transient + args.periods, engine=args.engine)
+        plot_history(h, f"{d.param} = {v:g} ({args.engine}, {args.excitation}, N {args.normal_force})",
+                     tmp / f"history_{v:g}.png")
+
+
+def main(argv=None) -> int:
+    args = parse(argv)
+    out = Path(args.out)
+    try:
+        fixed = _fixed(args.fixed)
+        if args.map:
+            values = _values(args.start, args.stop, args.num, False)
+            omegas = _values(args.omega_start, args.omega_stop, args.omega_num, False, "--omega-start/--omega-stop")
+        else:
+            if args.param not in SWEEPABLE:
+                raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
+            values = _values(args.start, args.stop, args.num, args.reverse)
+        history_values = [float(x) for x in args.history.split(",") if x.strip()]
+        if args.transient < 0 or args.periods < 2:
+            raise ValueError(f"need --transient >= 0 and --periods >= 2, got {args.transient}, {args.periods}")
+        if args.engine == "mujoco" and args.normal_force != "newtonian":
+            raise ValueError("--engine mujoco has only --normal-force newtonian")
+        if out.exists() and not args.force:
+            raise ValueError(f"--out {out} exists; pass --force to replace it")
+        make_case(fixed, excitation_mode=args.excitation, normal_force=args.normal_force, system=args.system)
+    except ValueError as e:
+        print(f"bifurcation.py: error: {e}", file=sys.stderr)
+        return 2
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=".tmp_bif_", dir=out.parent))
+    try:
+        kw = dict(engine=args.engine, excitation_mode=args.excitation, normal_force=args.normal_force,
+                  system=args.system, n_transient=args.transient, n_periods=args.periods,
+                  continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers)
+        if args.map:
+            fixed.pop("h", None)
+            fixed.pop("omega", None)
+            with tqdm(total=len(values) * len(omegas), desc="map", file=sys.stderr) as bar:
+                res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
+            np.savez(tmp / "map.npz", h=res["h"], omega=res["omega"], period=res["period"],
+                     progression=res["progression"], classes=res["classes"].astype(str))
+            plot_map(res, tmp / "map.png")
+            (tmp / "summary.json").write_text(json.dumps({"settings": {**kw, "fixed": fixed}, "h": res["h"].tolist(),
+                                                          "omega": res["omega"].tolist(),
+                                                          "period": res["period"].tolist()}, indent=1))
+        else:
+            with tqdm(total=len(values), desc=f"{args.param} sweep", file=sys.stderr) as bar:
+                d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
+            _write_diagram(d, tmp, args, history_values)
+        if out.exists():
+            shutil.rmtree(out)
+        tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
