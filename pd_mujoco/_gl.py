@@ -9,7 +9,9 @@ Order of preference: a value the user already set (respected as is); else "egl" 
 renders on a headless machine without a GPU, through llvmpipe, and a vendor EGL uses the
 GPU); else "osmesa" when only libOSMesa is installed. When neither library loads, nothing
 is set and `BACKEND_PROBLEM` says why; `pd_mujoco.render` turns that into one clear error
-the first time a renderer is made (the physics never needs OpenGL).
+the first time a renderer is made (the physics never needs OpenGL). When `mujoco` was
+imported before this package (so it read no `MUJOCO_GL` and chose GLFW, which needs a
+display), `offscreen_context_class` hands the renderer the probed backend's context.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import ctypes.util
 import os
 import sys
 
-__all__ = ["settle_backend", "BACKEND_PROBLEM"]
+__all__ = ["settle_backend", "probe_backend", "offscreen_context_class", "BACKEND_PROBLEM"]
 
 #: Why no off-screen backend could be chosen ("" when one was).
 BACKEND_PROBLEM = ""
@@ -44,18 +46,55 @@ def _loads(names: tuple[str, ...]) -> bool:
     return True
 
 
-def settle_backend() -> str:
-    """Set `MUJOCO_GL` (if unset and `mujoco` not yet imported); return the value in force.
-
-    Returns "" when no backend could be chosen (see `BACKEND_PROBLEM`).
-    """
+def probe_backend() -> str:
+    """The off-screen backend this machine can load ("egl", "osmesa"), or "" (see BACKEND_PROBLEM)."""
     global BACKEND_PROBLEM
-    chosen = os.environ.get("MUJOCO_GL", "")
-    if chosen or "mujoco" in sys.modules:
-        return chosen  # the user's choice, or too late to choose: mujoco has read it
     for backend, libs in _LIBRARIES.items():
         if _loads(libs):
-            os.environ["MUJOCO_GL"] = backend
+            BACKEND_PROBLEM = ""
             return backend
     BACKEND_PROBLEM = "neither libEGL nor libOSMesa could be loaded (install Mesa's libegl1 or libosmesa6)"
     return ""
+
+
+def settle_backend() -> str:
+    """Set `MUJOCO_GL` (if unset and `mujoco` not yet imported); return the value in force.
+
+    Returns "" when no backend could be chosen (see `BACKEND_PROBLEM`) or `mujoco` was
+    imported first with `MUJOCO_GL` unset (then `offscreen_context_class` repairs it).
+    """
+    chosen = os.environ.get("MUJOCO_GL", "")
+    if chosen or "mujoco" in sys.modules:
+        return chosen  # the user's choice, or too late to choose: mujoco has read it
+    backend = probe_backend()
+    if backend:
+        os.environ["MUJOCO_GL"] = backend
+    return backend
+
+
+def offscreen_context_class():
+    """The GLContext class an off-screen renderer should use, or None for mujoco's own.
+
+    None when mujoco already picked an off-screen backend, or when the user set
+    `MUJOCO_GL` (respected as is). When `mujoco` was imported before this package with
+    `MUJOCO_GL` unset, mujoco fell back to GLFW, which needs a display; then the probed
+    backend's context class is returned (importing it sets PyOpenGL's platform, if unset).
+    Raises RuntimeError when no off-screen backend is available.
+    """
+    from mujoco.rendering.classic import gl_context
+
+    current = getattr(gl_context, "GLContext", None)
+    module = getattr(current, "__module__", "")
+    if module in ("mujoco.egl", "mujoco.osmesa") or os.environ.get("MUJOCO_GL"):
+        return None
+    backend = probe_backend()
+    if not backend:
+        raise RuntimeError(f"no off-screen OpenGL backend for rendering: {BACKEND_PROBLEM}")
+    try:
+        if backend == "egl":
+            from mujoco.egl import GLContext
+        else:
+            from mujoco.osmesa import GLContext
+    except ImportError as err:
+        raise RuntimeError(f"no off-screen OpenGL backend for rendering: {backend} failed to load ({err})") from None
+    return GLContext

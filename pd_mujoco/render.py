@@ -47,7 +47,7 @@ __all__ = [
     "SYSTEM_LABELS",
     "RUN_FILES",
     "load_run",
-    "excitation_run",
+    "closed_loop_run",
 ]
 
 #: Camera names in the scene.
@@ -222,12 +222,12 @@ class TrajectoryRenderer:
         mujoco.mj_comPos(self.model, self.data)
         mujoco.mj_camlight(self.model, self.data)
 
-    def _scene(self, t: float) -> mujoco.MjvScene:
+    def _scene(self, t: float, trace: bool) -> mujoco.MjvScene:
         self._pose(t)
         self._renderer.update_scene(self.data, self._camera_id)
         scene = self._renderer.scene
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(self.shadows)
-        if self.trace:
+        if trace:
             self._add_trace(scene, t)
         return scene
 
@@ -253,7 +253,7 @@ class TrajectoryRenderer:
 
     def frame(self, t: float) -> np.ndarray:
         """(height, width, 3) uint8 RGB image at time t [s], overlays drawn."""
-        self._scene(t)
+        self._scene(t, self.trace)
         image = self._renderer.render().copy()
         if self.overlay:
             tr = self.trajectory
@@ -269,8 +269,11 @@ class TrajectoryRenderer:
         return image
 
     def segmentation(self, t: float) -> np.ndarray:
-        """(height, width) int array: the geom id seen at each pixel at time t, -1 for none."""
-        self._scene(t)
+        """(height, width) int array: the model geom id seen at each pixel at time t, -1 for none.
+
+        The path trace (a decoration, not a model geom) is left out.
+        """
+        self._scene(t, trace=False)
         self._renderer.enable_segmentation_rendering()
         try:
             seg = self._renderer.render()
@@ -282,18 +285,25 @@ class TrajectoryRenderer:
 
 
 def _make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
-    """A `mujoco.Renderer`, or one `RuntimeError` that names the backend that failed."""
-    backend = os.environ.get("MUJOCO_GL", "")
-    if not backend and _gl.BACKEND_PROBLEM:
-        raise RuntimeError(f"no off-screen OpenGL backend for rendering: {_gl.BACKEND_PROBLEM}")
+    """A `mujoco.Renderer` on an off-screen context, or one `RuntimeError` saying why not."""
+    from mujoco.rendering.classic import renderer as classic
+
+    context_class = _gl.offscreen_context_class()
+    backend = os.environ.get("MUJOCO_GL", "") or getattr(context_class, "__module__", "")
+    saved = classic.gl_context.GLContext
     try:
+        if context_class is not None:
+            # Scoped: the Renderer reads the class once, at construction; put mujoco's back.
+            classic.gl_context.GLContext = context_class
         return mujoco.Renderer(model, height, width)
     except Exception as err:  # the backends fail with assorted ImportError/GLError/OSError types
         raise RuntimeError(
-            f"no off-screen OpenGL backend works: MUJOCO_GL={backend or '(unset)'} failed ({err}); "
+            f"no off-screen OpenGL backend works: {backend or 'MUJOCO_GL unset'} failed ({err}); "
             "install Mesa's EGL (libegl1) or OSMesa (libosmesa6), or set MUJOCO_GL=egl/osmesa "
             "before pd_mujoco or mujoco is imported"
         ) from None
+    finally:
+        classic.gl_context.GLContext = saved
 
 
 def render_frames(trajectory: Trajectory, *, fps: float = 30, **view) -> np.ndarray:
@@ -484,23 +494,16 @@ def load_run(directory, systems=("viscoelastic", "pdc")):
     return trajectories, profile
 
 
-def excitation_run(cycles: int, systems=("viscoelastic", "pdc"), *, params=None, record_every: int = 10):
-    """Run each system afresh for `cycles` periods of the Eq. 7 excitation in torque mode.
+def closed_loop_run(cycles: int, systems=("viscoelastic", "pdc"), *, params=None, profile=None):
+    """Run each system afresh: `cycles` periods of the Eq. 8 profile, tracked in closed loop.
 
-    Torque mode (u = -h cos(omega tau) m g l, h = 1, omega = 1.7) drives the PDC as well
-    as the viscoelastic robot (the motor-angle mode does nothing at k = c = 0), so both
-    panels of a composite move. Returns {system: Trajectory}, sampled every
-    `record_every` steps (rendering needs far fewer samples than the 0.5 ms step).
+    Uses `pd_mujoco.control.run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if
+    None) and `profile` (`Profile()` if None). Returns ({system: Trajectory}, profile).
     """
-    from .excitation import Excitation
+    from .control import run_cycles
     from .params import Params
-    from .simulate import simulate_mujoco
+    from .profile import Profile
 
-    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
-        raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
     params = Params.paper() if params is None else params
-    excitation = Excitation(h=1.0, omega=1.7, mode="torque")
-    duration = cycles * excitation.period(params)
-    return {system: simulate_mujoco(params, duration, system=system, record_every=record_every,
-                                    inputs=lambda t: excitation.inputs(t, params))
-            for system in systems}
+    profile = Profile() if profile is None else profile
+    return {system: run_cycles(params, profile, cycles, system=system) for system in systems}, profile

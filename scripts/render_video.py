@@ -1,7 +1,7 @@
 """Render a locomotion run to mp4 (and optional PNG stills), off-screen.
 
     render_video.py --run DIR --out run.mp4           # a run_cycle.py --out DIR folder
-    render_video.py --cycles 3 --out fresh.mp4        # run afresh (Eq. 7 torque excitation)
+    render_video.py --cycles 3 --out fresh.mp4        # run afresh (Eq. 8 profile, closed loop)
 
 `--system both` (default) draws the viscoelastic robot and the PDC side by side. Bad sizes
 (odd or non-positive), an unknown camera or system, or an unwritable path end with one
@@ -21,7 +21,7 @@ def _parse(argv):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", type=Path, help="folder written by run_cycle.py --out DIR")
-    src.add_argument("--cycles", type=int, help="run afresh for N excitation periods")
+    src.add_argument("--cycles", type=int, help="run afresh: N cycles of the Eq. 8 profile in closed loop")
     ap.add_argument("--system", default="both", help="viscoelastic, pdc or both (side by side)")
     ap.add_argument("--camera", default="track", help=f"one of {', '.join(render.CAMERAS)}")
     ap.add_argument("--fps", type=float, default=30.0, help="frames per second")
@@ -48,7 +48,7 @@ def main(argv=None) -> int:
         if args.run is not None:
             trajectories, profile = render.load_run(args.run, systems)
         else:
-            trajectories, profile = render.excitation_run(args.cycles, systems), None
+            trajectories, profile = render.closed_loop_run(args.cycles, systems)
         for system, traj in trajectories.items():  # checked before any file is written
             bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
             if bad:

@@ -1,0 +1,161 @@
+"""Off-screen rendering from recorded trajectories (real MuJoCo, real EGL/OSMesa)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pd_mujoco import Params
+from pd_mujoco.render import TrajectoryRenderer, frame_times, render_frames, write_stills
+from pd_mujoco.trajectory import Trajectory
+
+W, H = 160, 120
+
+
+@pytest.fixture(scope="module")
+def swing():
+    """A free swing from theta = -pi/3 (no input): the ball crosses from -x to +x of the base."""
+    from pd_mujoco.simulate import simulate_mujoco
+
+    return simulate_mujoco(Params.paper(), 0.6, record_every=20)
+
+
+@pytest.fixture(scope="module")
+def crawl():
+    """Two closed-loop cycles of the Eq. 8 profile: the base crawls forward."""
+    from pd_mujoco.render import closed_loop_run
+
+    return closed_loop_run(2, ("viscoelastic",))[0]["viscoelastic"]
+
+
+def _centroid_col(mask: np.ndarray) -> float:
+    cols = np.nonzero(mask)[1]
+    assert cols.size, "geom not visible"
+    return float(cols.mean())
+
+
+def _projected_col(r: TrajectoryRenderer, point: np.ndarray) -> float:
+    """Pinhole column of a world point in the renderer's camera (MuJoCo's fovy is vertical)."""
+    cam = r.model.camera(r.camera).id
+    pos, mat = r.data.cam_xpos[cam], r.data.cam_xmat[cam].reshape(3, 3)
+    rel = mat.T @ (point - pos)  # camera frame: x right, y up, -z forward
+    f = (r.height / 2) / math.tan(math.radians(r.model.cam_fovy[cam]) / 2)
+    return r.width / 2 + f * rel[0] / -rel[2] - 0.5
+
+
+def test_frames_not_blank_and_show_the_robot(swing):
+    with TrajectoryRenderer(swing, width=W, height=H, shadows=False) as r:
+        image = r.frame(0.0)
+        seg = r.segmentation(0.0)
+        model = r.model
+    assert image.shape == (H, W, 3) and image.dtype == np.uint8
+    assert image.std() > 10  # not one flat colour
+    for name in ("ball", "rod", "base_box", "floor"):
+        assert np.any(seg == model.geom(name).id), name
+
+
+def test_pendulum_pixels_move_with_theta(swing):
+    """Ball column minus base column follows -l sin(theta): order and sign as theta swings."""
+    times = np.linspace(0.0, 0.6, 7)
+    offsets, expected = [], []
+    with TrajectoryRenderer(swing, width=W, height=H, shadows=False, overlay=False) as r:
+        ball, base = r.model.geom("ball").id, r.model.geom("base_box").id
+        frames = [r.frame(t) for t in times[:2]]
+        for t in times:
+            seg = r.segmentation(t)
+            offsets.append(_centroid_col(seg == ball) - _centroid_col(seg == base))
+            expected.append(-math.sin(np.interp(t, swing.t, swing.theta)))
+    assert np.abs(frames[0].astype(int) - frames[1]).max() > 50  # pixels changed between frames
+    offsets, expected = np.array(offsets), np.array(expected)
+    assert np.all(np.sign(offsets[np.abs(expected) > 0.1]) == np.sign(expected[np.abs(expected) > 0.1]))
+    assert np.array_equal(np.argsort(offsets), np.argsort(expected))
+    assert np.ptp(offsets) > 0.2 * W
+
+
+def test_tracking_camera_keeps_base_centred(crawl):
+    assert abs(crawl.distance) > 0.01  # the run does travel
+    times = frame_times(crawl.duration, 5.0)
+    with TrajectoryRenderer(crawl, width=W, height=H, camera="track", shadows=False) as track, \
+         TrajectoryRenderer(crawl, width=W, height=H, camera="side", shadows=False) as side:
+        base = track.model.geom("base_box").id
+        track_cols, side_cols, side_expected = [], [], []
+        for t in times:
+            track_cols.append(_centroid_col(track.segmentation(t) == base))
+            side_cols.append(_centroid_col(side.segmentation(t) == base))
+            side_expected.append(_projected_col(side, side.data.geom_xpos[base].copy()))
+    track_cols = np.array(track_cols)
+    # The base stays at the centre column under the tracking camera, whatever x does ...
+    assert np.abs(track_cols - (W - 1) / 2).max() < 0.03 * W
+    # ... while the fixed camera sees it where the pinhole projection of its x puts it.
+    np.testing.assert_allclose(side_cols, side_expected, atol=1.5)
+    assert np.ptp(side_expected) > 2 * np.ptp(track_cols)
+
+
+def test_render_frames_count_follows_duration(swing):
+    fps = 12.0
+    frames = render_frames(swing, fps=fps, width=W, height=H, shadows=False)
+    assert frames.shape == (math.floor(swing.duration * fps + 1e-9) + 1, H, W, 3)
+
+
+def test_reference_engine_record_renders(swing):
+    """Any Trajectory renders, whichever engine made it (no re-simulation)."""
+    ref = Trajectory(**{name: getattr(swing, name) for name in
+                        ("t", "theta", "theta_dot", "x", "x_dot", "u", "theta_m", "theta_m_dot",
+                         "normal_force", "friction", "stick")},
+                     params=swing.params, engine="reference")
+    ref.x = ref.x + 0.05  # a different record: the side camera must show the shift
+    with TrajectoryRenderer(swing, width=W, height=H, camera="side", shadows=False, overlay=False) as a, \
+         TrajectoryRenderer(ref, width=W, height=H, camera="side", shadows=False, overlay=False) as b:
+        base = a.model.geom("base_box").id
+        shift = _centroid_col(b.segmentation(0.3) == base) - _centroid_col(a.segmentation(0.3) == base)
+    assert shift > 2
+
+
+def test_stills_written(swing, tmp_path):
+    paths = write_stills(swing, [0.0, 0.3], tmp_path, width=W, height=H, shadows=False)
+    import mediapy
+
+    assert [p.name for p in paths] == ["still_viscoelastic_t0.000s.png", "still_viscoelastic_t0.300s.png"]
+    images = [mediapy.read_image(p) for p in paths]
+    assert all(im.shape == (H, W, 3) for im in images)
+    assert np.abs(images[0].astype(int) - images[1]).max() > 50
+    assert not list(tmp_path.glob(".*tmp*"))
+    with pytest.raises(ValueError, match="outside the run"):
+        write_stills(swing, [5.0], tmp_path, width=W, height=H)
+
+
+@pytest.mark.parametrize("kw, match", [(dict(width=161), "width"), (dict(height=0), "height"),
+                                       (dict(camera="top"), "camera")])
+def test_bad_view_refused(swing, kw, match):
+    with pytest.raises(ValueError, match=match):
+        TrajectoryRenderer(swing, **{"width": W, "height": H, **kw})
+
+
+def _python(code: str, **env) -> str:
+    import os
+    import subprocess
+    import sys
+
+    environ = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    environ.update(env)
+    done = subprocess.run([sys.executable, "-c", code], env=environ, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    return done.stdout.strip()
+
+
+def test_backend_settled_at_package_import_and_user_choice_kept():
+    code = "import os, pd_mujoco, mujoco; print(os.environ.get('MUJOCO_GL', ''))"
+    assert _python(code) in ("egl", "osmesa")
+    assert _python(code, MUJOCO_GL="glfw") == "glfw"  # the user's value is respected
+
+
+def test_renders_when_mujoco_was_imported_first():
+    """mujoco imported before pd_mujoco reads no MUJOCO_GL; rendering still goes off-screen."""
+    code = ("import mujoco, numpy as np\n"
+            "from pd_mujoco import Params\n"
+            "from pd_mujoco.simulate import simulate_mujoco\n"
+            "from pd_mujoco.render import TrajectoryRenderer\n"
+            "tr = simulate_mujoco(Params.paper(), 0.01, record_every=20)\n"
+            "with TrajectoryRenderer(tr, width=64, height=48, shadows=False) as r:\n"
+            "    print(float(r.frame(0.0).std()))")
+    assert float(_python(code, DISPLAY="")) > 10
