@@ -1,21 +1,192 @@
-"""Interim main job: a short Eq. 7 excitation run that prints the base's progress.
+"""Main job: the closed-loop Eq. 8 locomotion of the viscoelastic robot and the PDC (Section V).
 
-(To be replaced by the closed-loop ten-cycle comparison of the Eq. 8 profile.)
+With no arguments: ten cycles of each system at the paper's parameters, both tracking the
+default profile (`pd_mujoco.profile.Profile()`), on MuJoCo; prints one table beside the
+paper's reported values and writes runs/run_cycle-<timestamp>/ with summary.json,
+trajectory_<system>.csv and the plots fig_one_cycle.png (like the paper's Fig. 9) and
+fig_cycles.png (like Fig. 10).
+
+  --profile FILE.json   one profile object (both systems), or {"viscoelastic": {...},
+                        "pdc": {...}} (each system its own; a missing one takes the default)
+  --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
+Bad flags or values: one line on stderr, exit status 2, no output folder.
 """
 
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
 from pd_mujoco import Params
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.control import ENGINES, run_cycles
+from pd_mujoco.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
+from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
+from pd_mujoco.profile import Profile
+
+SYSTEMS = ("viscoelastic", "pdc")
 
 
-def main() -> None:
-    params = Params.paper()
-    excitation = Excitation(h=1.0, omega=1.7)
-    traj = simulate_mujoco(params, 10 * excitation.period(params), inputs=lambda t: excitation.inputs(t, params))
-    for t, x in zip(traj.t[::1000], traj.x[::1000]):
-        print(f"t = {t:6.3f} s   x = {100 * x:8.4f} cm")
-    print(f"distance after {traj.duration:.3f} s: {100 * traj.distance:.4f} cm")
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit status 2
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parse(argv):
+    ap = _Parser(prog="run_cycle.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--cycles", type=int, default=10, help="cycles per system (default 10)")
+    ap.add_argument("--system", choices=("viscoelastic", "pdc", "both"), default="both")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
+    ap.add_argument("--engine", choices=ENGINES, default="mujoco")
+    ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
+    ap.add_argument("--force", action="store_true", help="replace an existing output folder")
+    ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
+    return ap, ap.parse_args(argv)
+
+
+def _params(items) -> Params:
+    changes = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--param {item!r}: expected NAME=VALUE")
+        try:
+            changes[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--param {item!r}: {value!r} is not a number") from None
+    return Params.paper().replace(**changes)
+
+
+def _profiles(path: Path | None, systems) -> dict[str, Profile]:
+    if path is None:
+        return {s: Profile() for s in systems}
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise ValueError(f"--profile {str(path)!r}: {e}") from None
+    if isinstance(d, dict) and set(d) & set(SYSTEMS):
+        unknown = sorted(set(d) - set(SYSTEMS))
+        if unknown:
+            raise ValueError(f"--profile {str(path)!r}: unknown system {unknown[0]!r}")
+        return {s: Profile.from_dict(d[s]) if s in d else Profile() for s in systems}
+    return {s: Profile.from_dict(d) for s in systems}
+
+
+def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"viscoelastic": "tab:red", "pdc": "tab:blue"}
+    for path, one in ((path_one, True), (path_all, False)):
+        fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+        for s, tr in trajs.items():
+            keep = tr.t <= profiles[s].period if one else slice(None)
+            t = tr.t[keep]
+            ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
+            ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
+            ax[1].plot(t, profiles[s].velocity(t), "--", color="k", lw=0.8, label=f"{s} target")
+            ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
+            ax[3].plot(t, tr.u[keep], color=colours[s], label=s)
+        for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "u [N m]")):
+            a.set_ylabel(lab)
+            a.grid(alpha=0.3)
+            a.legend(fontsize=7, loc="best")
+        ax[-1].set_xlabel("t [s]")
+        ax[0].set_title("closed loop, first cycle (cf. paper Fig. 9)" if one else "closed loop, all cycles (cf. paper Fig. 10)")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap, args = _parse(argv)
+    systems = SYSTEMS if args.system == "both" else (args.system,)
+    try:
+        if args.cycles < 1:
+            raise ValueError(f"--cycles must be >= 1, got {args.cycles!r}")
+        params = _params(args.param)
+        profiles = _profiles(args.profile, systems)
+        for s in systems:
+            profiles[s].check_restoring(params.pdc() if s == "pdc" else params)
+        out = args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S")
+        if out.exists() and not args.force:
+            raise ValueError(f"--out {str(out)!r} exists; pass --force to replace it")
+        if args.video is not None and args.video.suffix.lower() != ".mp4":
+            raise ValueError(f"--video {str(args.video)!r}: expected a .mp4 file")
+    except ValueError as e:
+        ap.exit(2, f"run_cycle.py: error: {e}\n")
+
+    from tqdm import tqdm
+
+    trajs, summaries = {}, {}
+    for s in systems:
+        prof = profiles[s]
+        if not args.quiet:
+            print(f"{s}: profile " + ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
+                                              for k, v in prof.to_dict().items()))
+        bar = None if args.quiet else tqdm(total=1, desc=s, unit="step", delay=1.0, leave=False)
+
+        def on_step(i, n, bar=bar):
+            if bar is not None:
+                bar.total = n
+                bar.update(i - bar.n)
+
+        tr = run_cycles(params, prof, args.cycles, system=s, engine=args.engine, on_step=on_step)
+        if bar is not None:
+            bar.close()
+        tr.info["cycles"] = args.cycles
+        trajs[s] = tr
+        summaries[s] = run_metrics(tr, prof, args.cycles).summary()
+
+    summary = {
+        "params": params.as_dict(),
+        "profile": {s: profiles[s].to_dict() for s in systems},
+        "paper": {"note": "the paper's reported Section V values (SPEC table), not ours", **PAPER_SECTION_V},
+        "systems": summaries,
+        "engine": args.engine,
+    }
+    if len(systems) == 2:
+        summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])
+        summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
+
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    try:
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+        for s, tr in trajs.items():
+            tr.to_csv(tmp / f"trajectory_{s}.csv",
+                      extra={"theta_d_rad": profiles[s].angle(tr.t), "theta_dot_d_rad_per_s": profiles[s].velocity(tr.t)})
+        _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp)
+
+    if args.video is not None:
+        from pd_mujoco.render import write_run_video
+
+        write_run_video(trajs, args.video, profile=profiles[systems[0]])
+
+    if not args.quiet:
+        print(comparison_table(summaries))
+        if len(systems) == 2 and summary["same_profile"]:
+            print("Both systems ran the same profile: with the newtonian normal force the base's motion depends "
+                  "on theta(t) alone, so equal distances are expected; the joint changes torque and energy.")
+        print(f"wrote {out}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
