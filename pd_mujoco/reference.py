@@ -234,6 +234,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         y[3] = 0.0
     rows = np.zeros((t_grid.size, 11))
     switches: list[float] = []
+    events: list[tuple] = []
     filled = 0
     instant = 0
     max_step = max(10 * sample_dt, 1e-3 * max(t_end, 1.0))
@@ -268,6 +269,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             raise RuntimeError(f"stick-slip switching does not settle at t = {t_stop!r} {unit} "
                                f"({instant} zero-length segments in a row)")
         t = t_stop
+        events.append((t, kind, mode, s, *y))
         if kind == "stop":
             y[3] = 0.0
             new_mode, new_s = eq.mode_at_rest(t, y)
@@ -279,7 +281,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         mode, s = new_mode, new_s
         if mode == _STICK:
             y[3] = 0.0
-    return t_grid, rows, np.array(switches)
+    return t_grid, rows, np.array(switches), events
 
 
 def simulate_reference(
@@ -319,7 +321,10 @@ def simulate_reference(
         `Trajectory` (engine "reference") with round(duration / sample_dt) + 1 rows; u and
         theta_m columns are the inputs actually applied (incl. the law's torque);
         `switch_times` are the stick/slip switch instants [s]; info["normal_force"] names
-        the variant.
+        the variant; info["events"] lists every located event as (t [s], kind ("stop": the
+        base velocity reached zero in slip, "break": the drive reached mu N in stick), the
+        mode and slip direction before it, theta, theta', x, x' at the event, x' before it
+        was zeroed).
 
     Raises:
         ValueError: a bad argument, naming it; `NegativeNormalForce` if the base would lift.
@@ -329,8 +334,8 @@ def simulate_reference(
                                                  (theta0, theta_dot0, x0, x_dot0))
     p = params.pdc() if system == "pdc" else params
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), torque_law)
-    t, rows, switches = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
-    return _record(rows, p, system, switches, {"normal_force": normal_force})
+    t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
+    return _record(rows, p, system, switches, {"normal_force": normal_force, "events": events})
 
 
 def unit_params(nd: Nondimensional) -> Params:
@@ -374,8 +379,9 @@ def simulate_reference_nondimensional(
                                                  (theta0, theta_tau0, X0, X_tau0))
     p = p.pdc() if system == "pdc" else p
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), None)
-    t, rows, switches = _integrate(eq, duration, sample_dt, state0, rtol, atol, "tau")
-    return _record(rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional"})
+    t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "tau")
+    return _record(rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional",
+                                               "events": events})
 
 
 def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
@@ -383,7 +389,7 @@ def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
     nd = params.nondimensional()
     wn, l, tq, fN = nd.omega_n, nd.length_m, nd.torque_Nm, nd.force_N
     p = params.pdc() if traj.system == "pdc" else params
-    info = {k: v for k, v in traj.info.items() if k != "units"}
+    info = {k: v for k, v in traj.info.items() if k not in ("units", "events")}
     return Trajectory(t=traj.t / wn, theta=traj.theta, theta_dot=traj.theta_dot * wn, x=traj.x * l,
                       x_dot=traj.x_dot * l * wn, u=traj.u * tq, theta_m=traj.theta_m,
                       theta_m_dot=traj.theta_m_dot * wn, normal_force=traj.normal_force * fN,
