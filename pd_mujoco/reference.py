@@ -239,9 +239,14 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     instant = 0
     max_step = max(10 * sample_dt, 1e-3 * max(t_end, 1.0))
     while True:
-        evs = eq.events(mode, s)
         if eq.evaluate(t, y, mode, s)[2] <= 0:
             raise NegativeNormalForce(t, unit)
+        if t >= t_end:  # a zero duration, or an event exactly at the end
+            for i in range(filled, t_grid.size):
+                r = eq.evaluate(t, y, mode, s)
+                rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r[5], r[6], r[7], r[2], r[3], mode == _STICK)
+            break
+        evs = eq.events(mode, s)
         sol = solve_ivp(eq.rhs(mode, s), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
                         events=[fn for fn, _ in evs], dense_output=True, max_step=max_step)
         if sol.status == -1:
