@@ -1,0 +1,106 @@
+"""Sections, period detection, Benettin exponents, and the numba kernel against closed forms
+and the exact (event-located scipy) reference."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from pd_mujoco import Params
+from pd_mujoco.analysis import benettin, classify_orbit, detect_period, stroboscopic
+from pd_mujoco.analysis import kernel as K
+from pd_mujoco.analysis.bifurcation import make_case
+from pd_mujoco.analysis.engines import reference_params
+from pd_mujoco.excitation import Excitation
+from pd_mujoco.reference import simulate_reference
+
+
+def test_stroboscopic_picks_one_point_per_period_at_the_phase():
+    period, phase = 0.7, 0.25
+    t = np.linspace(0.0, 10.0, 4001)
+    signal = np.column_stack([np.sin(2 * np.pi * t / period), t])
+    ts, ys = stroboscopic(t, signal, period, n_transient=2, phase=phase)
+    expected_count = int(np.floor((10.0 - (2 + phase) * period) / period)) + 1
+    assert len(ts) == expected_count
+    np.testing.assert_allclose(np.diff(ts), period, rtol=1e-12)
+    np.testing.assert_allclose(ts[0], (2 + phase) * period, rtol=1e-12)
+    np.testing.assert_allclose(ys[:, 1], ts, atol=1e-12)  # the sample is taken at ts exactly
+    np.testing.assert_allclose(ys[:, 0], np.sin(2 * np.pi * phase), atol=2e-5)
+
+
+def test_period_two_signal_is_period_two_and_noise_is_not_periodic():
+    pts = np.array([[1.0, 0.2], [-0.5, 0.1]] * 20) + 1e-7 * np.random.default_rng(0).standard_normal((40, 2))
+    assert detect_period(pts, tol=1e-5) == 2
+    c = classify_orbit(pts, 0.0, tol=1e-5)
+    assert c == {"class": "periodic", "period": 2, "drifting": False}
+    noise = np.random.default_rng(1).standard_normal((40, 2))
+    assert detect_period(noise, tol=1e-5) is None
+    assert classify_orbit(noise, 0.01, lyapunov=0.3)["class"] == "chaotic"
+    assert classify_orbit(noise, 0.01, lyapunov=0.3)["drifting"]
+
+
+def test_logistic_map_has_exponent_ln2():
+    lam = benettin(lambda x: 4.0 * x * (1.0 - x), [0.3141], n_transient=100, n_steps=20000, d0=1e-10)
+    assert lam == pytest.approx(math.log(2.0), abs=0.03)
+
+
+def test_damped_oscillator_exponent_is_its_decay_rate():
+    wn, zeta, dt = 2.0, 0.1, 0.5
+    flow = expm(np.array([[0.0, 1.0], [-wn**2, -2 * zeta * wn]]) * dt)
+    lam = benettin(lambda x: x @ flow.T, [1.0, 0.0], dt=dt, n_steps=4000)
+    assert lam == pytest.approx(-zeta * wn, rel=0.01)
+
+
+def _row(**kw):
+    return reference_params(make_case(kw))
+
+
+def test_kernel_frictionless_conserves_horizontal_momentum():
+    par = _row(mu=0.0, h=1.0, omega=1.7)
+    _, y, _, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], par, 256, 5)
+    lam1 = par[K.PAR_LAMBDA] + 1
+    momentum = lam1 * y[:, 3] - np.cos(y[:, 0]) * y[:, 1]  # (M+m) x' - m l cos(theta) theta' / (m l omega_n)
+    assert np.ptp(momentum) < 1e-6
+    assert np.ptp(y[:, 3]) > 0.05  # the base does move
+
+
+def test_kernel_matches_exact_reference_across_stick_slip():
+    params = Params.paper().replace(mu=0.1)  # at mu = 0.01 the base hardly ever sticks
+    exc = Excitation(0.5, 1.7)
+    n_per = 4
+    case = make_case({"mu": 0.1, "h": 0.5})
+    tau, y, stick, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], reference_params(case), 256, n_per)
+    assert stick.any() and (~stick).any()
+    duration = n_per * exc.period(params)
+    ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params), sample_dt=duration / 64)
+    wn, l = params.omega_n, params.l
+    ours = np.column_stack([np.interp(ref.t * wn, tau, y[:, i]) for i in range(4)])
+    np.testing.assert_allclose(ours[:, 0], ref.theta, atol=1e-4)
+    np.testing.assert_allclose(ours[:, 2], ref.x / l, atol=1e-4)
+    np.testing.assert_allclose(ours[:, 3], ref.x_dot / (l * wn), atol=1e-3)
+
+
+def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier():
+    """At a stable period-one orbit with stick-slip, the Benettin exponent of the kernel equals
+    log|largest eigenvalue| / T of the period map's Jacobian (finite differences)."""
+    par = _row(h=0.5, omega=1.7, mu=0.1)  # sticks ~70 % of each period
+    T = 2 * math.pi / 1.7
+    sec, _, lyap = K.run_batch(np.array([[-math.pi / 3, 0, 0, 0]]), par[None], 256, 60, 30, lyap_d0=1e-8)
+    fixed = sec[0, -1].copy()
+    _, y, stick, _ = K.simulate_history(fixed, par, 256, 1)
+    assert stick.any() and (~stick).any()
+    eps = 1e-6
+    jac = np.empty((3, 3))
+    idx = [0, 1, 3]
+    for j, a in enumerate(idx):
+        pts = []
+        for sgn in (1, -1):
+            y0 = fixed.copy()
+            y0[a] += sgn * eps
+            s, _, _ = K.run_batch(y0[None], par[None], 256, 0, 1)
+            pts.append(s[0, -1, idx])
+        jac[:, j] = (pts[0] - pts[1]) / (2 * eps)
+    floquet = math.log(max(abs(np.linalg.eigvals(jac)))) / T
+    assert floquet < 0
+    assert lyap[0] == pytest.approx(floquet, rel=0.05)
