@@ -1,0 +1,58 @@
+"""scripts/crossval.py end to end: MuJoCo within the issue's bounds of the reference ODE."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pd_mujoco.crossval import SCENARIOS, THETA_BOUND_RAD
+
+SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "crossval.py"
+FIELDS = ("max_abs_theta_err_rad", "max_abs_x_err_m", "x_range_m", "final_x_mujoco_m", "final_x_reference_m",
+          "stick_fraction_mujoco", "stick_fraction_reference", "passed")
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def crossval_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cv") / "run"
+    proc = _run("--out", out, "--periods", 10)
+    return out, proc
+
+
+def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
+    out, proc = crossval_dir
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((out / "crossval.json").read_text())
+    assert (out / "crossval.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    scen = summary["scenarios"]
+    assert list(scen) == [s.name for s in SCENARIOS] and len(scen) >= 6
+    for name, s in scen.items():
+        assert all(f in s for f in FIELDS), name
+        assert s["periods"] >= 10
+        assert s["max_abs_theta_err_rad"] <= THETA_BOUND_RAD, name
+        assert s["max_abs_x_err_m"] <= max(1e-3, 0.02 * s["x_range_m"]), name
+        assert s["passed"] is True
+        assert "final_x_reference_m" in s["paper_variant"] or "error" in s["paper_variant"]
+    # The set covers the regimes it claims.
+    assert scen["stick_mu0.3"]["stick_fraction_reference"] > 0.8
+    assert scen["slip_mu0.001"]["stick_fraction_reference"] < 0.01
+    assert scen["pdc_torque"]["system"] == "pdc"
+    assert not list(out.parent.glob(".run.*")), "temporary folder left behind"
+
+
+def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
+    out, _ = crossval_dir
+    before = (out / "crossval.json").read_text()
+    for args in (("--out", out), ("--out", tmp_path / "x", "--periods", "-3"), ("--out", tmp_path / "x", "--bogus"),
+                 ("--out", tmp_path / "no" / "such" / "dir")):
+        proc = _run(*args)
+        assert proc.returncode == 2, args
+        assert len(proc.stderr.strip().splitlines()) == 1 and "crossval.py: error" in proc.stderr
+    assert (out / "crossval.json").read_text() == before
+    assert not (tmp_path / "x").exists()
