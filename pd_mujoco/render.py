@@ -460,8 +460,9 @@ def load_run(directory, systems=("viscoelastic", "pdc")):
     """Read a `run_cycle.py --out DIR` folder: ({system: Trajectory}, profile or None).
 
     The folder holds `summary.json` (its "params" are M, m, l, g, mu, k, c) and one
-    trajectory CSV per system (`RUN_FILES`). A "profile" entry in the summary is rebuilt
-    with `pd_mujoco.profile.Profile.from_dict` for the phase overlay. Missing files or
+    trajectory CSV per system (`RUN_FILES`). A "profile" entry in the summary (one profile,
+    or one per system: the first requested system's is used) is rebuilt with
+    `pd_mujoco.profile.Profile.from_dict` for the phase overlay. Missing files or
     systems raise one `ValueError` naming them.
     """
     import json
@@ -487,10 +488,13 @@ def load_run(directory, systems=("viscoelastic", "pdc")):
         p = params.pdc() if system == "pdc" else params
         trajectories[system] = Trajectory.from_csv(path, p, system=system)
     profile = None
-    if isinstance(summary.get("profile"), dict):
-        from .profile import Profile  # engineer B's module; only needed for the overlay
+    entry = summary.get("profile")
+    if isinstance(entry, dict) and entry:
+        from .profile import Profile  # only needed for the phase overlay
 
-        profile = Profile.from_dict(summary["profile"])
+        if all(isinstance(v, dict) for v in entry.values()):  # one profile per system
+            entry = entry.get(systems[0], next(iter(entry.values())))
+        profile = Profile.from_dict(entry)
     return trajectories, profile
 
 
