@@ -1,0 +1,51 @@
+"""scripts/bifurcation.py end to end: outputs, and bad input refused with exit status 2."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "bifurcation.py"
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=300)
+
+
+def test_small_sweep_writes_all_outputs(tmp_path):
+    out = tmp_path / "bif"
+    r = _run("--param", "h", "--start", "0.3", "--stop", "0.9", "--num", "3", "--transient", "5", "--periods", "4",
+             "--lyapunov", "--history", "0.3", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert [v["value"] for v in s["values"]] == pytest.approx([0.3, 0.6, 0.9])
+    for v in s["values"]:
+        assert set(v) >= {"value", "class", "period", "mean_progression_per_period", "lyapunov_exponent"}
+    assert sum(w["count"] for w in s["windows"]) == 3
+    assert s["paper_windows"] is not None
+    rows = (out / "bifurcation.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 3 * 5  # header + (periods + 1) sections per value
+    npz = np.load(out / "bifurcation.npz")
+    assert npz["sections"].shape == (3, 5, 4)
+    for png in ("bifurcation.png", "history_0.3.png"):
+        assert (out / png).stat().st_size > 1000
+    again = _run("--param", "h", "--num", "2", "--transient", "1", "--periods", "2", "--out", str(out))
+    assert again.returncode == 2 and "exists" in again.stderr
+
+
+@pytest.mark.parametrize("args, word", [
+    (["--num", "0"], "--num"),
+    (["--start", "2", "--stop", "1"], "--reverse"),
+    (["--param", "zeta"], "zeta"),
+    (["--fixed", "omega=abc"], "abc"),
+])
+def test_bad_input_one_line_and_status_2(tmp_path, args, word):
+    out = tmp_path / "never"
+    r = _run(*args, "--out", str(out))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and word in lines[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
