@@ -1,0 +1,128 @@
+"""The PFL tracking controller on MuJoCo and on the reference ODE: tracking, progression,
+stationary restoring stage, agreement of the two engines, the control-callback scope."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from pd_mujoco import Params, Robot, build_model
+from pd_mujoco.control import MujocoTracking, TrackingLaw, control_callback, run_cycles
+from pd_mujoco.model import State
+from pd_mujoco.profile import Profile
+
+PARAMS = Params.paper()
+PROFILE = Profile()
+CYCLES = 2
+
+
+@pytest.fixture(scope="module")
+def mujoco_runs():
+    return {s: run_cycles(PARAMS, PROFILE, CYCLES, system=s) for s in ("viscoelastic", "pdc")}
+
+
+@pytest.fixture(scope="module")
+def reference_runs():
+    return {s: run_cycles(PARAMS, PROFILE, 1, system=s, engine="reference") for s in ("viscoelastic", "pdc")}
+
+
+def _tracking_error(traj):
+    late = traj.t >= 0.05
+    return np.max(np.abs(traj.theta - PROFILE.angle(traj.t))[late])
+
+
+@pytest.mark.parametrize("system", ["viscoelastic", "pdc"])
+def test_tracks_within_10_mrad(mujoco_runs, reference_runs, system):
+    assert _tracking_error(mujoco_runs[system]) <= 0.01
+    assert _tracking_error(reference_runs[system]) <= 0.01
+
+
+@pytest.mark.parametrize("system", ["viscoelastic", "pdc"])
+def test_every_cycle_forward_and_restoring_stage_still(mujoco_runs, system):
+    tr = mujoco_runs[system]
+    T, b = PROFILE.period, PROFILE.boundaries
+    for k in range(CYCLES):
+        cyc = (tr.t >= k * T) & (tr.t <= (k + 1) * T)
+        assert tr.x[cyc][-1] - tr.x[cyc][0] > 0.0
+        # progress happens in the progressive stage (phases I-III) ...
+        prog = (tr.t >= k * T) & (tr.t <= k * T + b[3])
+        assert tr.x[prog][-1] - tr.x[prog][0] > 0.0
+        # ... and the base stands still over most of the restoring stage (V-VII)
+        rest = (tr.t >= k * T + b[4]) & (tr.t < k * T + b[7])
+        assert np.mean(np.abs(tr.x_dot[rest]) < 1e-4) > 0.9
+
+
+@pytest.mark.parametrize("system", ["viscoelastic", "pdc"])
+def test_mujoco_and_reference_closed_loops_agree(mujoco_runs, reference_runs, system):
+    mj, ref = mujoco_runs[system], reference_runs[system]
+    one = mj.t <= ref.t[-1]
+    d_mj, d_ref = mj.x[one][-1] - mj.x[0], ref.distance
+    assert abs(d_mj - d_ref) <= 0.02 * abs(d_ref)
+    u_mj, u_ref = np.max(np.abs(mj.u[one])), np.max(np.abs(ref.u))
+    assert abs(u_mj - u_ref) <= 0.05 * u_ref
+
+
+def test_same_profile_same_distance_different_energy(mujoco_runs):
+    """SPEC: with the newtonian N the base's motion depends on theta(t) alone."""
+    v, p = mujoco_runs["viscoelastic"], mujoco_runs["pdc"]
+    assert abs(v.distance - p.distance) <= 1e-3 * abs(v.distance)
+    assert not np.allclose(v.u, p.u, rtol=0.1)
+
+
+def test_stick_law_is_inverse_dynamics_of_eq3():
+    """Stick mode: u = m l^2 v - m g l sin(theta) + k theta + c theta' (x'' = 0)."""
+    law = TrackingLaw(PARAMS, PROFILE)
+    s = State(0.3, 0.2, 1.5, 0.0, 0.0, True)
+    th_d, w_d, a_d = PROFILE.reference(0.3)
+    v = a_d + law.kd * (w_d - 1.5) + law.kp * (th_d - 0.2)
+    p = PARAMS
+    expected = p.m * p.l**2 * v - p.m * p.g * p.l * np.sin(0.2) + p.k * 0.2 + p.c * 1.5
+    assert law(s) == pytest.approx(expected, rel=1e-12)
+    limited = TrackingLaw(PARAMS, PROFILE, torque_limit=0.05)
+    assert abs(limited(s)) <= 0.05
+
+
+def test_slip_law_makes_mujoco_accelerate_as_commanded():
+    """Slip mode: with the base sliding, MuJoCo's theta'' equals the commanded v."""
+    model = build_model(PARAMS)
+    robot = Robot(model)
+    robot.reset(theta=0.3, theta_dot=2.0, x_dot=0.05)
+    law = TrackingLaw(PARAMS, PROFILE)
+    ctl = MujocoTracking(law)
+    ctl(model, robot.data)
+    mujoco.mj_forward(model, robot.data)
+    st = ctl.state(robot.data)
+    assert not st.stick
+    th_d, w_d, a_d = PROFILE.reference(st.t)
+    v = a_d + law.kd * (w_d - st.theta_dot) + law.kp * (th_d - st.theta)
+    assert robot.data.qacc[Robot.QVEL_THETA] == pytest.approx(v, rel=0.02)
+
+
+def test_control_callback_tracks_and_restores_previous():
+    model = build_model(PARAMS)
+    robot = Robot(model)
+    robot.reset(theta=-PROFILE.theta0)
+    ctl = MujocoTracking(TrackingLaw(PARAMS, PROFILE))
+    previous = mujoco.get_mjcb_control()
+    err = 0.0
+    with control_callback(ctl):
+        assert mujoco.get_mjcb_control() is ctl
+        for _ in range(int(0.6 / model.opt.timestep)):
+            mujoco.mj_step(model, robot.data)
+            if robot.time >= 0.05:
+                err = max(err, abs(robot.theta - PROFILE.angle(robot.time)))
+    assert mujoco.get_mjcb_control() is previous
+    assert err <= 0.01
+    assert robot.x > 0
+    with pytest.raises(RuntimeError):
+        with control_callback(ctl):
+            raise RuntimeError("boom")
+    assert mujoco.get_mjcb_control() is previous
+
+
+def test_bad_arguments_refused():
+    with pytest.raises(ValueError, match="natural_frequency"):
+        TrackingLaw(PARAMS, PROFILE, natural_frequency=-1.0)
+    with pytest.raises(ValueError, match="cycles"):
+        run_cycles(PARAMS, PROFILE, 0)
+    with pytest.raises(ValueError, match="engine"):
+        run_cycles(PARAMS, PROFILE, 1, engine="bullet")

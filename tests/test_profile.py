@@ -1,0 +1,88 @@
+"""The repaired Eq. 8 profile: closure, continuity, derivatives, feasibility refusals."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pd_mujoco import Params
+from pd_mujoco.profile import DEFAULT_MARGIN, Profile, critical_return_speed, stick_ratio
+
+
+def test_closes_every_cycle_to_1e12():
+    p = Profile()
+    for n in range(1, 11):
+        assert abs(p.angle(n * p.period) + p.theta0) <= 1e-12
+        assert abs(p.angle(np.nextafter(n * p.period, 0)) + p.theta0) <= 1e-12
+        assert abs(p.velocity(np.nextafter(n * p.period, 0))) <= 1e-12
+    # the swing ends exactly at theta_max (end of phase IV)
+    assert abs(p.angle(p.boundaries[4]) - p.theta_max) <= 1e-12
+
+
+@pytest.mark.parametrize("profile", [Profile(), Profile(P1=4.0, P2=0.8, T2=0.2, P3=0.9, theta_max=1.0)])
+def test_velocity_continuous_at_every_boundary(profile):
+    b = profile.boundaries
+    for k in range(1, 8):
+        left = profile.velocity(np.nextafter(b[k], 0)) if k < 7 else profile.velocity(np.nextafter(profile.period, 0))
+        right = profile.velocity(b[k] % profile.period)
+        assert abs(left - right) <= 1e-9, (k, left, right)
+        assert profile.phase(b[k] if k < 7 else 0.0) == (k % 7) + 1
+
+
+def test_derivatives_match_finite_differences():
+    p = Profile()
+    t = np.linspace(0.001, 3 * p.period - 0.001, 20001)
+    h = 1e-6
+    fd_v = (p.angle(t + h) - p.angle(t - h)) / (2 * h)
+    fd_a = (p.velocity(t + h) - p.velocity(t - h)) / (2 * h)
+    near = np.min(np.abs((t % p.period)[:, None] - p.boundaries[None, :]), axis=1) < 2 * h
+    assert np.max(np.abs(fd_v - p.velocity(t))) < 1e-6
+    assert np.max(np.abs(fd_a - p.acceleration(t))[~near]) < 1e-5
+
+
+def test_dict_round_trip():
+    p = Profile(P1=5.5, P3=1.0)
+    q = Profile.from_dict(p.to_dict())
+    assert q == p
+    d = Profile().to_dict()
+    assert d["time_unit"] == "s" and d["period"] == pytest.approx(sum(Profile().durations))
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(P1=-1.0), "P1"),
+    (dict(P2=0.0), "P2"),
+    (dict(P1=1.0, P2=2.0), "P1"),
+    (dict(T3=float("nan")), "T3"),
+    (dict(theta_max=1.7), "theta_max"),
+    (dict(theta_max=-2.0), "theta_max"),
+    (dict(theta0=2.0), "theta0"),
+    (dict(theta_max=0.5), "theta_max"),  # reached before phase IV: T4 < 0
+    (dict(P3=20.0), "P3"),               # returns faster than V and VII allow: T6 < 0
+])
+def test_infeasible_refused_naming_the_value(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        Profile(**kwargs)
+
+
+def test_too_fast_return_refused_by_the_model():
+    params = Params.paper()
+    crit = critical_return_speed(params)
+    Profile(P3=0.99 * crit).check_restoring(params)
+    with pytest.raises(ValueError, match="P3"):
+        Profile(P3=1.05 * crit).check_restoring(params)
+    with pytest.raises(ValueError, match="P2"):  # phase IV alone breaks the stick
+        critical_return_speed(params, Profile(P2=2.0, P3=1.0))
+
+
+def test_critical_boundary_is_the_stick_limit():
+    """At the critical P3 the worst |D| / (mu N) of phases IV-VII is (1 - margin), from below."""
+    params = Params.paper()
+    for margin in (0.0, DEFAULT_MARGIN):
+        crit = critical_return_speed(params, margin=margin)
+        p = Profile(P3=crit)
+        t = np.linspace(p.boundaries[3], np.nextafter(p.period, 0), 40001)
+        worst = np.max(stick_ratio(params, *p.reference(t)))
+        assert worst == pytest.approx(1 - margin, rel=1e-3)
+    assert Profile().P3 == pytest.approx((1 - DEFAULT_MARGIN) * critical_return_speed(params), rel=1e-12)
+    # more friction allows a faster return
+    assert critical_return_speed(params.replace(mu=0.02)) > critical_return_speed(params)
