@@ -229,8 +229,43 @@ class Profile:
 
     def reference(self, t):
         """(theta_d, theta_dot_d, theta_ddot_d) at t, in one evaluation."""
+        if isinstance(t, float) and math.isfinite(t) and t >= 0:
+            return self._reference_scalar(t)
         th, v, a, _ = self._evaluate(t)
         return self._out(th), self._out(v), self._out(a)
+
+    def _reference_scalar(self, t: float):
+        # The same formulas as _evaluate, in plain floats: the controller calls this once
+        # per step (or per RK4 stage), where numpy's per-call overhead dominates.
+        period = self.period
+        r = t - math.floor(t / period) * period
+        b = self._bounds
+        k = 6
+        for j in range(1, 7):
+            if r < b[j]:
+                k = j - 1
+                break
+        s = r - b[k]
+        a = float(self._starts[k])
+        P1, P2, P3 = self.P1, self.P2, self.P3
+        if k == 0:
+            w1 = math.pi / (2 * self.T1)
+            return a + P1 / w1 * (1 - math.cos(w1 * s)), P1 * math.sin(w1 * s), P1 * w1 * math.cos(w1 * s)
+        if k == 1:
+            return a + P1 * s, P1, 0.0
+        if k == 2:
+            w3 = math.pi / (2 * self.T3)
+            return (a + P2 * s + (P1 - P2) / w3 * math.sin(w3 * s), P2 + (P1 - P2) * math.cos(w3 * s),
+                    -(P1 - P2) * w3 * math.sin(w3 * s))
+        if k == 3:
+            T4 = self._T4
+            return a + P2 * (s - s * s / (2 * T4)), P2 * (1 - s / T4), -P2 / T4
+        if k == 4:
+            return a - P3 * s * s / (2 * self.T5), -P3 * s / self.T5, -P3 / self.T5
+        if k == 5:
+            return a - P3 * s, -P3, 0.0
+        T7 = self.T7
+        return a - P3 * (s - s * s / (2 * T7)), -P3 * (1 - s / T7), P3 / T7
 
     def phase(self, t):
         """Phase index 1..7 (I..VII) at t."""

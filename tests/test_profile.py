@@ -86,3 +86,11 @@ def test_critical_boundary_is_the_stick_limit():
     assert Profile().P3 == pytest.approx((1 - DEFAULT_MARGIN) * critical_return_speed(params), rel=1e-12)
     # more friction allows a faster return
     assert critical_return_speed(params.replace(mu=0.02)) > critical_return_speed(params)
+
+
+def test_scalar_fast_path_matches_array_path():
+    p = Profile()
+    t = np.linspace(0.0, 3 * p.period, 3001)
+    arr = np.array(p.reference(t))
+    sca = np.array([p.reference(float(x)) for x in t]).T
+    assert np.max(np.abs(arr - sca)) <= 1e-12
