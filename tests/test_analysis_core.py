@@ -76,8 +76,8 @@ def test_kernel_matches_exact_reference_across_stick_slip():
     ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params), sample_dt=duration / 64)
     wn, l = params.omega_n, params.l
     ours = np.column_stack([np.interp(ref.t * wn, tau, y[:, i]) for i in range(4)])
-    np.testing.assert_allclose(ours[:, 0], ref.theta, atol=1e-4)
-    np.testing.assert_allclose(ours[:, 2], ref.x / l, atol=1e-4)
+    np.testing.assert_allclose(ours[:, 0], ref.theta, atol=1e-5)
+    np.testing.assert_allclose(ours[:, 2], ref.x / l, atol=1e-5)
     np.testing.assert_allclose(ours[:, 3], ref.x_dot / (l * wn), atol=1e-3)
 
 
