@@ -44,14 +44,17 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
+from .control import MujocoTracking, TrackingLaw
 from .model import SYSTEMS, ContactSettings, Robot, build_model
 from .params import Params
+from .profile import Profile
 
 __all__ = [
     "Physics",
     "Locomote",
     "TrackProfile",
     "Excite",
+    "TrackingPolicy",
     "TASKS",
     "CONTROL_TIMESTEP",
     "TIME_LIMIT",
@@ -128,19 +131,24 @@ class Physics(dm_mujoco.Physics):
         """The motor-side rate control theta_m' [rad/s]."""
         return float(self.data.ctrl[Robot.CTRL_MOTOR_RATE])
 
-    def actuator_power(self) -> float:
+    def joint_gains(self) -> tuple[float, float]:
+        """(k [N m/rad], c [N m s/rad]) of the viscoelastic joint (0, 0 for the PDC)."""
+        hinge = self.model.name2id("hinge", "joint")
+        return float(self.model.jnt_stiffness[hinge]), float(self.model.dof_damping[self.model.jnt_dofadr[hinge]])
+
+    def actuator_power(self, gains: tuple[float, float] | None = None) -> float:
         """Absolute mechanical power of the actuators [W]: |u theta'| + |tau_j theta_m'|.
 
         tau_j = k (theta_m - theta) + c (theta_m' - theta') is the joint torque the motor
         side delivers through the viscoelastic joint (zero for the PDC, k = c = 0).
+        `gains` = `joint_gains()`, to save looking them up in a loop.
         """
-        hinge_dof = self.model.jnt_dofadr[self.model.name2id("hinge", "joint")]
-        k = float(self.model.jnt_stiffness[self.model.name2id("hinge", "joint")])
-        c = float(self.model.dof_damping[hinge_dof])
-        theta, theta_dot = self.pendulum_angle(), self.pendulum_velocity()
-        theta_m, theta_m_dot = self.motor_angle(), self.motor_rate()
-        tau_j = k * (theta_m - theta) + c * (theta_m_dot - theta_dot)
-        return abs(self.torque() * theta_dot) + abs(tau_j * theta_m_dot)
+        k, c = self.joint_gains() if gains is None else gains
+        qpos, qvel, ctrl = self.data.qpos, self.data.qvel, self.data.ctrl
+        theta_dot = qvel[Robot.QVEL_THETA]
+        theta_m_dot = ctrl[Robot.CTRL_MOTOR_RATE]
+        tau_j = k * (ctrl[Robot.CTRL_MOTOR_ANGLE] - qpos[Robot.QPOS_THETA]) + c * (theta_m_dot - theta_dot)
+        return float(abs(ctrl[Robot.CTRL_TORQUE] * theta_dot) + abs(tau_j * theta_m_dot))
 
     def step_energy(self) -> float:
         """Absolute actuator work during the last `step()` [J] (left Riemann sum per step)."""
@@ -162,14 +170,14 @@ class Physics(dm_mujoco.Physics):
             start = float(data.ctrl[Robot.CTRL_MOTOR_ANGLE])
             rate = float(np.clip((target - start) / (nstep * dt), -self._motor_rate_limit, self._motor_rate_limit))
             target = start + rate * nstep * dt
-        energy = 0.0
+        energy, gains = 0.0, self.joint_gains()
         with self.check_invalid_state():
             for i in range(nstep):
                 if target is not None:
                     # midpoint of the ramp over this step: RK4 holds the control over it
                     data.ctrl[Robot.CTRL_MOTOR_ANGLE] = start + rate * dt * (i + 0.5)
                     data.ctrl[Robot.CTRL_MOTOR_RATE] = rate
-                energy += self.actuator_power() * dt
+                energy += self.actuator_power(gains) * dt
                 mujoco.mj_step(model, data)
             if target is not None:
                 data.ctrl[Robot.CTRL_MOTOR_ANGLE] = target
@@ -263,7 +271,7 @@ class _ProgressReward:
     step [m/s]; P = step_energy / dt is the mean absolute actuator power over it [W].
     """
 
-    def __init__(self, speed_scale: float = 0.05, power_scale: float = 0.1, energy_weight: float = 0.5):
+    def __init__(self, speed_scale: float = 0.05, power_scale: float = 1.0, energy_weight: float = 0.2):
         for name, v in (("speed_scale", speed_scale), ("power_scale", power_scale)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
@@ -272,7 +280,7 @@ class _ProgressReward:
         self.speed_scale, self.power_scale, self.energy_weight = float(speed_scale), float(power_scale), float(energy_weight)
 
     def reward_range(self) -> tuple[float, float]:
-        """(lowest, highest) reward, both excluded."""
+        """(lowest, highest) reward (approached, reached only where tanh saturates)."""
         return (-1.0 - self.energy_weight, 1.0)
 
     def __call__(self, dx: float, energy: float, dt: float) -> float:
@@ -289,10 +297,12 @@ class Locomote(_TorqueTask):
         r = tanh(v / speed_scale) - energy_weight tanh(P / power_scale)  in (-1 - w, 1),
         v the base's forward progress per unit time over the step [m/s], P the mean
         absolute actuator power |u theta'| over it [W]. Defaults: speed_scale 0.05 m/s,
-        power_scale 0.1 W, energy_weight 0.5, so r is in (-1.5, 1).
+        power_scale 1 W, energy_weight 0.2, so r is in [-1.2, 1]. Over two cycles of the
+        Eq. 8 profile these rank the tracking controller's gait (6.5 cm, 0.73 J) above
+        standing still (u = 0) and far above uniformly random torques.
     """
 
-    def __init__(self, speed_scale: float = 0.05, power_scale: float = 0.1, energy_weight: float = 0.5, **kwargs):
+    def __init__(self, speed_scale: float = 0.05, power_scale: float = 1.0, energy_weight: float = 0.2, **kwargs):
         self.reward = _ProgressReward(speed_scale, power_scale, energy_weight)
         self._x_before = 0.0
         super().__init__(**kwargs)
@@ -329,8 +339,8 @@ class Excite(_RobotTask):
     Needs the viscoelastic system: for the PDC (k = c = 0) theta_m acts on nothing.
     """
 
-    def __init__(self, angle_limit: float = 2.5, rate_limit: float = 40.0, speed_scale: float = 0.05, power_scale: float = 0.1,
-                 energy_weight: float = 0.5, **kwargs):
+    def __init__(self, angle_limit: float = 2.5, rate_limit: float = 40.0, speed_scale: float = 0.05,
+                 power_scale: float = 1.0, energy_weight: float = 0.2, **kwargs):
         if not (isinstance(angle_limit, (int, float)) and math.isfinite(angle_limit) and angle_limit > 0):
             raise ValueError(f"angle_limit must be a positive number of radians, got {angle_limit!r}")
         if not (isinstance(rate_limit, (int, float)) and rate_limit > 0):
@@ -349,7 +359,7 @@ class Excite(_RobotTask):
         return specs.BoundedArray(shape=(1,), dtype=float, minimum=[-lim], maximum=[lim], name="motor_angle")
 
     def initialize_episode(self, physics: Physics) -> None:
-        if float(physics.model.jnt_stiffness[physics.model.name2id("hinge", "joint")]) == 0.0:
+        if physics.joint_gains()[0] == 0.0:
             raise ValueError("excite needs the viscoelastic system (k > 0); got the PDC (k = 0)")
         super().initialize_episode(physics)
 
@@ -367,6 +377,65 @@ class Excite(_RobotTask):
                            physics.data.time - self._t_before)
 
 
+class TrackProfile(_TorqueTask):
+    """Follow the Eq. 8 profile theta_d(t) (`pd_mujoco.profile.Profile`) with the motor torque.
+
+    Action: u [N m], as `Locomote`.
+    Observations (float64): as `Locomote`, plus reference (theta_d [rad], theta_d' [rad/s]
+        at the current time) and cycle_phase (cos, sin of 2 pi t / period).
+    Reward per control step: r = exp(-(theta - theta_d)^2 / (2 tracking_scale^2)) in
+        [0, 1], at the end of the step; tracking_scale default 0.05 rad.
+    Start: theta_d(0) = -profile.theta0 plus the start noise, at rest.
+    """
+
+    def __init__(self, profile: Profile | None = None, tracking_scale: float = 0.05, **kwargs):
+        if not (isinstance(tracking_scale, (int, float)) and math.isfinite(tracking_scale) and tracking_scale > 0):
+            raise ValueError(f"tracking_scale must be a positive number of radians, got {tracking_scale!r}")
+        self.profile = Profile() if profile is None else profile
+        if not isinstance(self.profile, Profile):
+            raise ValueError(f"profile must be a pd_mujoco.profile.Profile, got {type(profile).__name__}")
+        self._tracking_scale = float(tracking_scale)
+        super().__init__(theta0=-self.profile.theta0, **kwargs)
+
+    def reward_range(self) -> tuple[float, float]:
+        return (0.0, 1.0)
+
+    def tracking_error(self, physics: Physics) -> float:
+        """theta - theta_d(t) [rad] now."""
+        return physics.pendulum_angle() - self.profile.angle(physics.data.time)
+
+    def get_observation(self, physics: Physics) -> collections.OrderedDict:
+        obs = self._robot_observation(physics)
+        t = physics.data.time
+        obs["reference"] = np.array([self.profile.angle(t), self.profile.velocity(t)])
+        angle = 2.0 * math.pi * t / self.profile.period
+        obs["cycle_phase"] = np.array([math.cos(angle), math.sin(angle)])
+        return obs
+
+    def get_reward(self, physics: Physics) -> float:
+        return math.exp(-0.5 * (self.tracking_error(physics) / self._tracking_scale) ** 2)
+
+
+class TrackingPolicy:
+    """`pd_mujoco.control.TrackingLaw` as a policy on a suite `Physics`: physics -> action (1,).
+
+    The law reads the `State` that `MujocoTracking` builds (stick from |x'| <= slip_speed)
+    and its torque is held over the control step (zero-order hold), so it tracks less
+    tightly than `run_cycles`, which updates it every 0.5 ms.
+
+    Args:
+        params: the system's parameters (`params.pdc()` for the PDC).
+        profile: the target; `Profile()` if None.
+        law_kwargs: further `TrackingLaw` keywords (natural_frequency, damping_ratio, ...).
+    """
+
+    def __init__(self, params: Params, profile: Profile | None = None, slip_speed: float = 1e-3, **law_kwargs):
+        self.controller = MujocoTracking(TrackingLaw(params, profile, **law_kwargs), slip_speed)
+
+    def __call__(self, physics: Physics) -> np.ndarray:
+        return np.array([self.controller.law(self.controller.state(physics.data.ptr))])
+
+
 def _locomote(**kwargs):
     return Locomote(**kwargs)
 
@@ -375,7 +444,11 @@ def _excite(**kwargs):
     return Excite(**kwargs)
 
 
-TASKS = {"locomote": _locomote, "excite": _excite}
+def _track_profile(**kwargs):
+    return TrackProfile(**kwargs)
+
+
+TASKS = {"locomote": _locomote, "track_profile": _track_profile, "excite": _excite}
 
 
 def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None = None,

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params, suite
+from pd_mujoco.control import run_cycles
+from pd_mujoco.profile import Profile
 from pd_mujoco.excitation import Excitation
 from pd_mujoco.model import SYSTEMS
 from pd_mujoco.simulate import simulate_mujoco
@@ -71,7 +73,7 @@ def test_observations_match_spec_vary_and_rewards_stay_in_range(task, system):
         stacked = np.stack([o[name] for o in obs])
         assert np.all(np.ptp(stacked, axis=0) > 0), f"{name} has a constant element"
     lo, hi = env.task.reward_range()
-    assert all(lo < r < hi for r in rewards)
+    assert all(lo <= r <= hi for r in rewards)
     assert len(set(rewards)) > 1
 
 
@@ -146,3 +148,44 @@ def test_bad_names_raise_value_error():
         suite.load("locomote", system="cart")
     with pytest.raises(ValueError, match="PDC"):
         suite.load("excite", system="pdc").reset()
+
+
+def _policy_return(env, policy):
+    timestep, total = env.reset(), 0.0
+    while not timestep.last():
+        timestep = env.step(policy(env.physics))
+        total += timestep.reward
+    return total
+
+
+@pytest.fixture(scope="module")
+def profile():
+    return Profile()
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_tracking_controller_as_policy_moves_the_base_forward_in_locomote(system, profile):
+    """One Eq. 8 cycle under the tracking law held over 5 ms control steps: the base moves
+    forward, as far as run_cycles' 0.5 ms closed loop takes it (within 5 %), and the
+    reward ranks that gait above standing still (u = 0)."""
+    params = Params.paper()
+    policy = suite.TrackingPolicy(params.pdc() if system == "pdc" else params, profile)
+    env = _env("locomote", system, time_limit=profile.period)
+    tracked = _policy_return(env, policy)
+    x_policy = env.physics.base_position()
+    x_closed_loop = float(run_cycles(params, profile, 1, system=system).x[-1])
+    assert x_policy > 0
+    assert x_policy == pytest.approx(x_closed_loop, rel=0.05)
+    assert tracked > _policy_return(_env("locomote", system, time_limit=profile.period), lambda physics: [0.0])
+
+
+def test_track_profile_rewards_the_tracking_controller(profile):
+    """The tracking law keeps the reward near 1; standing still (u = 0) does not."""
+    env = _env("track_profile", "viscoelastic", time_limit=profile.period)
+    steps = int(round(profile.period / env.control_timestep()))
+    tracked = _policy_return(env, suite.TrackingPolicy(Params.paper(), profile)) / steps
+    idle = _policy_return(env, lambda physics: [0.0]) / steps
+    assert tracked > 0.95 > idle
+    t = env.physics.data.time
+    reference = env.task.get_observation(env.physics)["reference"]
+    np.testing.assert_array_equal(reference, [profile.angle(t), profile.velocity(t)])
