@@ -56,8 +56,12 @@ CAMERAS = ("track", "side")
 SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC"}
 #: Composite order: viscoelastic on the left, PDC on the right.
 _PANEL_ORDER = ("viscoelastic", "pdc")
-#: Base path trace: height above the floor [m], capsule radius [m], colour, most segments.
-_TRACE_Z, _TRACE_RADIUS, _TRACE_RGBA, _TRACE_SEGMENTS = 0.004, 0.003, (0.1, 0.6, 0.2, 1.0), 200
+#: Base path trace: height above the floor [m], line width [px], colour, most segments.
+#: (Lines, not capsules: 200 capsules in the shadow pass tripled a CPU-Mesa frame's time.)
+_TRACE_Y = -0.05  # in front of the base (cameras look along +y), so it shows
+_TRACE_Z, _TRACE_WIDTH_PX, _TRACE_RGBA, _TRACE_SEGMENTS = 0.004, 3.0, (0.1, 0.6, 0.2, 1.0), 100
+#: Shadow map size [px] for rendering: the scene's 4096 costs 2x a frame on CPU Mesa.
+_SHADOW_SIZE = 2048
 
 
 def _check_size(name: str, value) -> int:
@@ -195,6 +199,7 @@ class TrajectoryRenderer:
         model = build_model(trajectory.params, trajectory.system)
         model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), self.width)
         model.vis.global_.offheight = max(int(model.vis.global_.offheight), self.height)
+        model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), _SHADOW_SIZE)
         self.model = model
         self.data = mujoco.MjData(model)
         self._z = float(model.key_qpos[model.key("initial").id][Robot.QPOS_Z])
@@ -244,11 +249,11 @@ class TrajectoryRenderer:
         rgba = np.array(_TRACE_RGBA, dtype=np.float32)
         for a, b in zip(xs[:-1], xs[1:]):
             if b == a:
-                continue  # a standing base: no segment (a zero-length capsule has no axis)
+                continue  # a standing base: no segment (a zero-length connector has no axis)
             geom = scene.geoms[scene.ngeom]
-            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
-            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, _TRACE_RADIUS,
-                                 np.array([a, 0.0, _TRACE_Z]), np.array([b, 0.0, _TRACE_Z]))
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, _TRACE_WIDTH_PX,
+                                 np.array([a, _TRACE_Y, _TRACE_Z]), np.array([b, _TRACE_Y, _TRACE_Z]))
             scene.ngeom += 1
 
     def frame(self, t: float) -> np.ndarray:
