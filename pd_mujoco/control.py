@@ -175,9 +175,6 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
     else:
         from .reference import simulate_reference
 
-        # Stop 1 ns short of the last cycle's end: exactly at it the target's acceleration
-        # jumps to the next cycle's phase I, which the reference would try to resolve as a
-        # stick-slip switch at its final instant.
-        traj = simulate_reference(params, duration - 1e-9, system=system, torque_law=law, theta0=-profile.theta0)
+        traj = simulate_reference(params, duration, system=system, torque_law=law, theta0=-profile.theta0)
     traj.info["profile"] = profile.to_dict()
     return traj

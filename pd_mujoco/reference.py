@@ -53,6 +53,8 @@ NORMAL_FORCE_VARIANTS = ("newtonian", "paper")
 #: Zero-length segments in a row tolerated before the run is declared inconsistent.
 _MAX_INSTANT_SWITCHES = 6
 _STICK, _SLIP = "stick", "slip"
+#: Relative length of a final sliver of the run that is not integrated (a few ulp).
+_END_SLIVER = 1e-14
 
 
 class NegativeNormalForce(ValueError):
@@ -241,7 +243,10 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     while True:
         if eq.evaluate(t, y, mode, s)[2] <= 0:
             raise NegativeNormalForce(t, unit)
-        if t >= t_end:  # a zero duration, or an event exactly at the end
+        # A zero duration, or an event at (or within rounding of) the end: nothing can move
+        # in the remaining sliver, and resolving a switch there (e.g. at a jump of the
+        # inputs exactly at t_end) would only chatter.
+        if t >= t_end - _END_SLIVER * max(1.0, t_end):
             for i in range(filled, t_grid.size):
                 r = eq.evaluate(t, y, mode, s)
                 rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r[5], r[6], r[7], r[2], r[3], mode == _STICK)
