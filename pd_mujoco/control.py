@@ -140,7 +140,7 @@ def control_callback(controller):
 def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10, *, system: str = "viscoelastic",
                engine: str = "mujoco", natural_frequency: float = 60.0, damping_ratio: float = 1.0,
                torque_limit: float | None = None, model: mujoco.MjModel | None = None,
-               on_step=None) -> Trajectory:
+               normal_force: str = "newtonian", on_step=None) -> Trajectory:
     """Track `cycles` periods of `profile` in closed loop from rest at theta = -theta0.
 
     Args:
@@ -152,6 +152,9 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
             stick-slip ODE of `pd_mujoco.reference`, law evaluated continuously).
         natural_frequency, damping_ratio, torque_limit: the law's gains (see `TrackingLaw`).
         model: a MuJoCo model already built for (params, system).
+        normal_force: "newtonian" or, with the reference engine only, "paper" (SPEC's
+            printed Eq. 4 variant; MuJoCo computes the newtonian force). The law cancels
+            the newtonian force either way; its PD feedback absorbs the difference.
         on_step: progress callback (done, total) for the MuJoCo engine.
 
     Returns:
@@ -162,6 +165,11 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if normal_force not in ("newtonian", "paper"):
+        raise ValueError(f"normal_force must be 'newtonian' or 'paper', got {normal_force!r}")
+    if engine == "mujoco" and normal_force != "newtonian":
+        raise ValueError(f"normal_force={normal_force!r} needs engine='reference': MuJoCo's contact "
+                         "computes the newtonian normal force")
     if system not in ("viscoelastic", "pdc"):
         raise ValueError(f"system must be 'viscoelastic' or 'pdc', got {system!r}")
     sys_params = params.pdc() if system == "pdc" else params
@@ -175,6 +183,7 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
     else:
         from .reference import simulate_reference
 
-        traj = simulate_reference(params, duration, system=system, torque_law=law, theta0=-profile.theta0)
+        traj = simulate_reference(params, duration, system=system, torque_law=law, theta0=-profile.theta0,
+                                  normal_force=normal_force)
     traj.info["profile"] = profile.to_dict()
     return traj

@@ -39,9 +39,9 @@ class EnergyAudit:
     Attributes:
         work_torque_J: integral of u theta' dt (motor torque's work).
         work_motor_J: integral of [k (theta_m - theta) + c (theta_m' - theta')] theta_m' dt,
-            the work the motor side does on the joint as it moves theta_m (the torque it
-            applies, the joint's torque on the pendulum with its sign reversed... i.e. the
-            reaction of k (theta - theta_m) + c (theta' - theta_m') resisted, times theta_m').
+            the work the motor side does on the joint as it moves theta_m: the torque it
+            must apply to the joint's motor end times the motor end's rate (positive when
+            the motor drives the joint).
         actuator_work_J: work_torque_J + work_motor_J.
         absolute_work_J: integral of |u theta'| dt (SPEC's energy consumption).
         positive_work_J: integral of max(u theta', 0) dt.

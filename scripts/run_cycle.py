@@ -45,6 +45,8 @@ def _parse(argv):
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
     ap.add_argument("--engine", choices=ENGINES, default="mujoco")
+    ap.add_argument("--normal-force", choices=("newtonian", "paper"), default="newtonian",
+                    help="normal-force variant (SPEC); 'paper' needs --engine reference")
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")
     ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video")
@@ -121,6 +123,9 @@ def main(argv=None) -> int:
         out = args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S")
         if out.exists() and not args.force:
             raise ValueError(f"--out {str(out)!r} exists; pass --force to replace it")
+        if args.normal_force != "newtonian" and args.engine != "reference":
+            raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
+                             "(MuJoCo computes the newtonian normal force)")
         if args.video is not None and args.video.suffix.lower() != ".mp4":
             raise ValueError(f"--video {str(args.video)!r}: expected a .mp4 file")
     except ValueError as e:
@@ -141,7 +146,8 @@ def main(argv=None) -> int:
                 bar.total = n
                 bar.update(i - bar.n)
 
-        tr = run_cycles(params, prof, args.cycles, system=s, engine=args.engine, on_step=on_step)
+        tr = run_cycles(params, prof, args.cycles, system=s, engine=args.engine,
+                        normal_force=args.normal_force, on_step=on_step)
         if bar is not None:
             bar.close()
         tr.info["cycles"] = args.cycles
@@ -154,6 +160,7 @@ def main(argv=None) -> int:
         "paper": {"note": "the paper's reported Section V values (SPEC table), not ours", **PAPER_SECTION_V},
         "systems": summaries,
         "engine": args.engine,
+        "normal_force": args.normal_force,
     }
     if len(systems) == 2:
         summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])

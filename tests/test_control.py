@@ -126,3 +126,18 @@ def test_bad_arguments_refused():
         run_cycles(PARAMS, PROFILE, 0)
     with pytest.raises(ValueError, match="engine"):
         run_cycles(PARAMS, PROFILE, 1, engine="bullet")
+    with pytest.raises(ValueError, match="needs engine='reference'"):
+        run_cycles(PARAMS, PROFILE, 1, normal_force="paper")
+
+
+def test_paper_normal_force_variant_tracks_and_moves_the_base_differently(reference_runs):
+    """SPEC's printed-Eq.-4 normal force on the reference: the law still tracks, and the
+    (unphysical) extra term changes the friction, hence the distance (reported, not bounded)."""
+    paper = run_cycles(PARAMS, PROFILE, 1, engine="reference", normal_force="paper")
+    newton = reference_runs["viscoelastic"]
+    assert _tracking_error(paper) <= 0.01
+    assert paper.distance > 0 and paper.distance != newton.distance
+    n_extra = newton.normal_force - paper.normal_force  # the paper term: sin(theta) k theta / l here
+    expected = np.sin(paper.theta) * (PARAMS.k * paper.theta + PARAMS.c * paper.theta_dot) / PARAMS.l
+    late = paper.t > 0.05
+    assert np.max(np.abs(n_extra - expected)[late]) < 0.02 * np.max(np.abs(expected))
