@@ -107,7 +107,7 @@ def test_locomote_steps_the_model_as_simulate_mujoco_does_and_counts_its_energy(
         energy += env.physics.step_energy()
     per = int(round(dtc / dt))
     traj = simulate_mujoco(Params.paper(), 1.0, theta0=theta0,
-                           inputs=lambda t: (float(actions[min(int(round(t / dt)) // per, len(actions) - 1)][0]), 0.0, 0.0))
+                           inputs=lambda t: (float(actions[min(int(t / dt) // per, len(actions) - 1)][0]), 0.0, 0.0))
     np.testing.assert_allclose(traj.theta[::per], thetas, rtol=0, atol=1e-9)
     record_energy = float(np.sum(np.abs(traj.u[:-1] * traj.theta_dot[:-1])) * dt)
     assert energy == pytest.approx(record_energy, rel=1e-9)
@@ -128,9 +128,8 @@ def _excite_error(control_timestep):
         env.step([-exc.h * math.cos(big_omega * k * control_timestep)])
         thetas.append(env.physics.pendulum_angle())
         times.append(env.physics.data.time)
-    # the reference holds Eq. 7 at each physics step's midpoint, as the env's ramp does
-    half_step = 0.5 * env.physics.timestep()
-    traj = simulate_mujoco(p, 1.0, inputs=lambda t: exc.inputs(t + half_step, p))
+    # simulate_mujoco holds Eq. 7 at each physics step's midpoint, as the env's ramp does
+    traj = simulate_mujoco(p, 1.0, inputs=lambda t: exc.inputs(t, p))
     ref = np.interp(times, traj.t, traj.theta)
     return float(np.max(np.abs(np.array(thetas) - ref)))
 

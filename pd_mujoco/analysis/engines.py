@@ -29,6 +29,7 @@ import numpy as np
 from ..excitation import Excitation
 from ..model import Robot, build_model
 from ..params import Params
+from ..simulate import step_times
 from . import kernel as K
 
 __all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "ENGINES", "NORMAL_FORCES", "reference_params"]
@@ -182,7 +183,7 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
     done = 0
     while done < nsteps:
         n = min(chunk_steps, nsteps - done)
-        tgrid = (done + np.arange(n)) * dt
+        tgrid = step_times(done, n, dt)  # midpoint sampling, as simulate_mujoco
         ctrl = np.stack([c.excitation.controls(tgrid, c.physical) for c in cases])
         if lyapunov:
             ctrl = np.concatenate([ctrl, ctrl])
