@@ -88,36 +88,38 @@ class Physics(dm_mujoco.Physics):
         """Build from `pd_mujoco.model.build_model(params, system, contact=contact)`."""
         return cls.from_model(wrapper.MjModel(build_model(params, system, contact=contact)))
 
-    # --- state -------------------------------------------------------------------------
+    # --- state (read through the project's `Robot` accessors) ---------------------------
+    def robot(self) -> Robot:
+        """The `pd_mujoco.model.Robot` view of this physics' current model and data."""
+        return Robot(self.model.ptr, self.data.ptr)
+
     def pendulum_angle(self) -> float:
         """theta [rad], 0 upright."""
-        return float(self.data.qpos[Robot.QPOS_THETA])
+        return self.robot().theta
 
     def pendulum_velocity(self) -> float:
         """theta' [rad/s]."""
-        return float(self.data.qvel[Robot.QVEL_THETA])
+        return self.robot().theta_dot
 
     def base_position(self) -> float:
         """x [m], forward."""
-        return float(self.data.qpos[Robot.QPOS_X])
+        return self.robot().x
 
     def base_velocity(self) -> float:
         """x' [m/s]."""
-        return float(self.data.qvel[Robot.QVEL_X])
+        return self.robot().x_dot
 
     def normal_force(self) -> float:
         """Floor's upward force on the base [N] (from the last forward pass)."""
-        return float(self.data.qfrc_constraint[Robot.QVEL_Z])
+        return self.robot().normal_force
 
     def friction_force(self) -> float:
         """Floor's force on the base along +x [N] (from the last forward pass)."""
-        return float(self.data.qfrc_constraint[Robot.QVEL_X])
+        return self.robot().friction_force
 
     def base_sticks(self) -> bool:
-        """Whether the base is in static friction (`Robot.sticks`' criterion)."""
-        mu = float(self.model.geom_friction[self.model.name2id("skid", "geom"), 0])
-        n = self.normal_force()
-        return n > 0 and mu > 0 and abs(self.friction_force()) < Robot.STICK_RATIO * mu * n
+        """Whether the base is in static friction (`Robot.sticks`)."""
+        return self.robot().sticks
 
     def torque(self) -> float:
         """The motor torque control u [N m]."""

@@ -167,7 +167,8 @@ def _step(y, tau, dt, mode, p, tmp):
 
 
 @njit(cache=True)
-def _init_mode(y, tau, p, mode):
+def _set_mode(y, tau, p, mode):
+    """Mode from the state: at rest, decided by the stick condition; else slip along X'."""
     if y[3] == 0.0:
         st, sg = _decide(y, tau, p)
         mode[0] = 1.0 if st else 0.0
@@ -175,20 +176,20 @@ def _init_mode(y, tau, p, mode):
     else:
         mode[0] = 0.0
         mode[1] = 1.0 if y[3] > 0 else -1.0
+
+
+@njit(cache=True)
+def _init_mode(y, tau, p, mode):
+    _set_mode(y, tau, p, mode)
     mode[2] = np.inf
 
 
 @njit(cache=True)
 def _fix_twin_mode(y, tau, p, mode):
     """After a Benettin rescale: make the twin's mode agree with its new X'."""
-    if y[3] == 0.0 or (mode[0] == 0.0 and mode[1] * y[3] <= 0.0):
-        y[3] = 0.0
-        st, sg = _decide(y, tau, p)
-        mode[0] = 1.0 if st else 0.0
-        mode[1] = sg
-    else:
-        mode[0] = 0.0
-        mode[1] = 1.0 if y[3] > 0 else -1.0
+    if mode[0] == 0.0 and mode[1] * y[3] <= 0.0:
+        y[3] = 0.0  # a slip whose velocity the rescale reversed or zeroed: at rest now
+    _set_mode(y, tau, p, mode)
 
 
 @njit(cache=True)
