@@ -79,7 +79,7 @@ def energy_audit(traj: Trajectory) -> EnergyAudit:
     if len(traj) < 2:
         raise ValueError(f"an energy audit needs at least two samples, got {len(traj)}")
     p = traj.params
-    t, th, thd, x, xd = traj.t, traj.theta, traj.theta_dot, traj.x, traj.x_dot
+    t, th, thd, xd = traj.t, traj.theta, traj.theta_dot, traj.x_dot
     twist, twist_rate = th - traj.theta_m, thd - traj.theta_m_dot
     joint_torque = p.k * twist + p.c * twist_rate
     p_torque = traj.u * thd

@@ -42,7 +42,7 @@ How the defaults were chosen (at `Params.paper()`):
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 

@@ -39,7 +39,9 @@ def test_replace_with_nondimensional_fields():
 
 
 def test_immutable():
-    with pytest.raises(Exception):
+    import dataclasses
+
+    with pytest.raises(dataclasses.FrozenInstanceError):
         Params.paper().M = 2.0
 
 

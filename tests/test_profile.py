@@ -1,6 +1,5 @@
 """The repaired Eq. 8 profile: closure, continuity, derivatives, feasibility refusals."""
 
-import math
 
 import numpy as np
 import pytest

@@ -60,7 +60,7 @@ def test_switch_events_are_located():
     events = ref.info["events"]
     kinds = {e[1] for e in events}
     assert kinds == {"stop", "break"} and len(ref.switch_times) >= 8
-    for t, kind, mode, s, theta, theta_dot, x, x_dot in events:
+    for t, kind, mode, _s, theta, theta_dot, _x, x_dot in events:
         if kind == "stop":  # slip -> stick (or reversal): the base velocity is zero
             assert mode == "slip" and abs(x_dot) < 1e-9
         else:  # stick -> slip: the drive equals mu N

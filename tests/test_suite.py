@@ -98,11 +98,11 @@ def test_locomote_steps_the_model_as_simulate_mujoco_does_and_counts_its_energy(
     env = _env("locomote", "viscoelastic", seed=0, time_limit=1.0)
     dtc, dt = env.control_timestep(), env.physics.timestep()
     actions = _random_actions(env, 5, int(round(1.0 / dtc)))
-    timestep = env.reset()
+    env.reset()
     theta0 = env.physics.pendulum_angle()
     thetas, energy = [theta0], 0.0
     for a in actions:
-        timestep = env.step(a)
+        env.step(a)
         thetas.append(env.physics.pendulum_angle())
         energy += env.physics.step_energy()
     per = int(round(dtc / dt))
