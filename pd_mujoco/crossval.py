@@ -28,6 +28,7 @@ import numpy as np
 
 from .energy import energy_audit
 from .excitation import Excitation
+from .model import ContactSettings
 from .params import Params
 from .reference import NegativeNormalForce, simulate_reference
 from .simulate import simulate_mujoco
@@ -92,8 +93,10 @@ def _stick_fraction(traj: Trajectory) -> float:
     return float(np.mean(traj.stick))
 
 
-def run_scenario(sc: Scenario, periods: float = 10) -> ScenarioResult:
-    """Run `sc` for `periods` excitation periods on MuJoCo and on the reference (both variants)."""
+def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | None = None) -> ScenarioResult:
+    """Run `sc` for `periods` excitation periods on MuJoCo and on the reference (both variants).
+
+    `contact` replaces the model's default `ContactSettings` (to measure other choices)."""
     if not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
         raise ValueError(f"periods must be a positive number, got {periods!r}")
     p, ex = sc.params, sc.excitation
@@ -102,7 +105,7 @@ def run_scenario(sc: Scenario, periods: float = 10) -> ScenarioResult:
     def inputs(t):
         return ex.inputs(t, p)
 
-    mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0)
+    mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, contact=contact)
     dt = float(mj.t[1] - mj.t[0])
     ref = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt)
     n = min(len(mj), len(ref))
@@ -146,9 +149,9 @@ def run_scenario(sc: Scenario, periods: float = 10) -> ScenarioResult:
     return ScenarioResult(sc, mj, ref, ref_paper, summary)
 
 
-def run_crossval(periods: float = 10, scenarios=SCENARIOS) -> list[ScenarioResult]:
-    """`run_scenario` for each scenario, in order."""
-    return [run_scenario(sc, periods) for sc in scenarios]
+def run_crossval(periods: float = 10, scenarios=SCENARIOS, contact: ContactSettings | None = None) -> list[ScenarioResult]:
+    """`run_scenario` for each scenario, in order, with MuJoCo's `contact` settings."""
+    return [run_scenario(sc, periods, contact) for sc in scenarios]
 
 
 def plot_crossval(results: list[ScenarioResult], path) -> None:

@@ -23,10 +23,24 @@ cos(theta) theta'^2) evaluated on MuJoCo's own motion:
 - Over-damping (dampratio 10) absorbs that push in the damper: no lost contact, N error
   99th percentile 0.027 N (mu = 0.01) and 0.14 N (mu = 0.3). The penetration (0.1-0.9 mm)
   is harmless: the base cannot pitch.
-- Cone type, impratio and noslip_iterations change these numbers by less than 1 %.
 - RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of mass
   drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
   O(dt)), and 1e-13 m under RK4, for 3x the cost per step.
+
+Against the exact reference (`scripts/crossval.py --contact NAME=VALUE` reruns these; ten
+periods, six scenarios, worst case over them, bounds 0.01 rad and >= 1 mm):
+- these defaults: theta 3.8e-3 rad, x 0.53 mm, smooth normal force;
+- MuJoCo's own contact (solref 0.02 s, dampratio 1): theta 4.2e-3 rad, x 1.89 mm (the PDC
+  scenario fails its 1.28 mm bound);
+- implicitfast instead of RK4: theta 8.1e-3 rad; timestep 0.25 ms or noslip_iterations 0:
+  unchanged;
+- pyramidal cone: theta 5.6e-4 rad, x 0.50 mm (1.1e-4 rad, 0.08 mm at solref 1 ms), i.e. a
+  5-30x more accurate motion, but the normal force chatters: the base hops on a 10-micron
+  deep contact and N is zero in 4-17 % of the steps (errors of 3-7 N against the closed
+  form), at any dampratio up to 40 and with softer solimp (which brings back the sinking
+  and the theta error). The elliptic default is kept because N, the stick flag and the
+  lift-off check are outputs too; the remaining theta error is the over-damped contact's
+  slow vertical give (the pivot moves by up to 0.7 mm).
 """
 
 from __future__ import annotations
@@ -230,9 +244,11 @@ def initial_state(model: mujoco.MjModel, theta: float = -math.pi / 3, x: float =
         mujoco.mj_forward(model, data)
         return float(data.qfrc_constraint[Robot.QVEL_Z]) - weight
 
-    lo, hi = -0.01, 0.0  # 1 cm deep (pushes too hard) .. touching (carries nothing)
-    if not (excess_support(lo) > 0 > excess_support(hi)):
-        raise RuntimeError("could not bracket the floor contact's equilibrium depth")
+    lo, hi = -1e-3, 0.0  # deep enough to push too hard (deepened below) .. touching (carries nothing)
+    while excess_support(lo) <= 0:
+        if lo < -1.0:
+            raise RuntimeError("the floor contact cannot carry the robot's weight within 1 m of penetration")
+        lo *= 4
     for _ in range(80):
         mid = 0.5 * (lo + hi)
         if excess_support(mid) > 0:

@@ -1,6 +1,10 @@
 """Cross-validate MuJoCo against the exact Coulomb reference ODE on a fixed scenario set.
 
-    crossval.py --out DIR [--periods N] [--force]
+    crossval.py --out DIR [--periods N] [--contact NAME=VALUE ...] [--force]
+
+--contact replaces one field of MuJoCo's `pd_mujoco.model.ContactSettings` (e.g.
+`--contact solref_timeconst=0.02 --contact solref_dampratio=1`, MuJoCo's own default
+contact), so the measurement behind the default settings can be rerun.
 
 Writes DIR/crossval.json (per scenario: errors, x range, final positions, stick fractions,
 the `"paper"` normal-force difference, passed) and DIR/crossval.png (overlaid time
@@ -12,6 +16,7 @@ scenario misses its bounds (see `pd_mujoco.crossval`).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import shutil
@@ -20,6 +25,7 @@ import tempfile
 from pathlib import Path
 
 from pd_mujoco import crossval
+from pd_mujoco.model import ContactSettings
 
 
 class _Parser(argparse.ArgumentParser):
@@ -28,12 +34,37 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(2)
 
 
+CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
+
+
+def _contact(items) -> ContactSettings:
+    """ContactSettings with the NAME=VALUE overrides applied (types from the defaults)."""
+    changes = {}
+    defaults = ContactSettings()
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in CONTACT_FIELDS:
+            raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of {', '.join(CONTACT_FIELDS)}")
+        kind = type(getattr(defaults, name))
+        try:
+            changes[name] = kind(value)
+        except ValueError:
+            raise ValueError(f"--contact {item!r}: {value!r} is not a {kind.__name__}") from None
+    return dataclasses.replace(defaults, **changes)
+
+
 def _parse(argv):
     ap = _Parser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="result folder to create")
     ap.add_argument("--periods", type=float, default=10.0, help="excitation periods per scenario (> 0)")
+    ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",
+                    help="override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
     ap.add_argument("--force", action="store_true", help="replace an existing --out folder")
     args = ap.parse_args(argv)
+    try:
+        args.contact = _contact(args.contact)
+    except ValueError as e:
+        ap.error(str(e))
     if not (math.isfinite(args.periods) and args.periods > 0):
         ap.error(f"--periods must be a positive number, got {args.periods!r}")
     if args.out.exists() and not args.force:
@@ -45,11 +76,12 @@ def _parse(argv):
 
 def main(argv=None) -> int:
     args = _parse(argv)
-    results = crossval.run_crossval(args.periods)
+    results = crossval.run_crossval(args.periods, contact=args.contact)
     out = args.out.resolve()
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
         summary = {"periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
+                   "contact": dataclasses.asdict(args.contact),
                    "scenarios": {r.scenario.name: r.summary for r in results}}
         (tmp / "crossval.json").write_text(json.dumps(summary, indent=2) + "\n")
         crossval.plot_crossval(results, tmp / "crossval.png")

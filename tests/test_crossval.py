@@ -44,13 +44,16 @@ def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
     assert scen["slip_mu0.001"]["stick_fraction_reference"] < 0.01
     assert scen["pdc_torque"]["system"] == "pdc"
     assert not list(out.parent.glob(".run.*")), "temporary folder left behind"
+    assert summary["contact"]["cone"] == "elliptic"  # the settings MuJoCo ran with are recorded
 
 
 def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
     out, _ = crossval_dir
     before = (out / "crossval.json").read_text()
     for args in (("--out", out), ("--out", tmp_path / "x", "--periods", "-3"), ("--out", tmp_path / "x", "--bogus"),
-                 ("--out", tmp_path / "no" / "such" / "dir")):
+                 ("--out", tmp_path / "no" / "such" / "dir"), ("--out", tmp_path / "x", "--contact", "cone=round"),
+                 ("--out", tmp_path / "x", "--contact", "stiffness=3"),
+                 ("--out", tmp_path / "x", "--contact", "timestep=fast")):
         proc = _run(*args)
         assert proc.returncode == 2, args
         assert len(proc.stderr.strip().splitlines()) == 1 and "crossval.py: error" in proc.stderr

@@ -155,6 +155,18 @@ def test_sliding_base_decelerates_at_mu_g_and_stops():
     assert after.sum() > 100 and np.max(np.abs(v[after])) < 1e-4
 
 
+@pytest.mark.parametrize("contact", [ContactSettings(), ContactSettings(solref_timeconst=0.02, solref_dampratio=10),
+                                     ContactSettings(cone="pyramidal", solref_timeconst=0.001)])
+def test_keyframe_rests_on_the_floor_for_any_contact_softness(contact):
+    """The keyframe's depth is where the floor carries (M + m) g: the base starts at rest."""
+    p = Params.paper()
+    model = build_model(p, contact=contact)
+    robot = Robot(model)
+    robot.reset(theta=0.0)
+    assert robot.normal_force == pytest.approx((p.M + p.m) * p.g, rel=1e-9)
+    assert abs(robot.data.qacc[Robot.QVEL_Z]) < 1e-6
+
+
 def test_contact_settings_refuse_bad_values():
     with pytest.raises(ValueError, match="solref_timeconst"):
         ContactSettings(timestep=0.01, solref_timeconst=0.005)
