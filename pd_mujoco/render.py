@@ -33,6 +33,7 @@ import numpy as np
 
 from . import _gl
 from .model import Robot, build_model
+from .profile import PHASES
 from .trajectory import Trajectory
 
 __all__ = [
@@ -266,7 +267,7 @@ class TrajectoryRenderer:
             lines = [f"t = {t:6.2f} s"]
             phase = _phase_of(self.profile, t)
             if phase is not None:
-                lines.append(f"phase {phase}")
+                lines.append(f"phase {PHASES[phase - 1]}")
             lines.append(f"x = {distance_cm:+6.2f} cm")
             _draw_text(image, lines)
         if self.label:
