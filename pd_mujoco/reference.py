@@ -170,13 +170,24 @@ class _Equations:
             return (y[1], th_dd, y[3], x_dd)
         return f
 
-    def events(self, mode: str, s: float):
-        """Terminal events of a segment: (function, kind) pairs, all falling through zero."""
+    def events(self, mode: str, s: float, t0: float, y0):
+        """Terminal events of the segment starting at (t0, y0): (function, kind) pairs, all
+        falling through zero."""
         def normal(t, y):
             return self.evaluate(t, y, mode, s)[2]
         evs = [(normal, "normal")]
         if self.mu > 0 and mode == _SLIP:
-            evs.append((lambda t, y: s * y[3], "stop"))
+            if y0[3] == 0.0:
+                # A slip that starts from rest has s x' = 0 at t0, and a root finder handed a
+                # bracket [t0, t1] would return t0 itself. Counting t0 as "still moving" (+1)
+                # leaves exactly the later roots; a slip that is not consistent (s x' < 0 at
+                # once) still stops an instant later, and the instant-switch guard reports it.
+                def stop(t, y):
+                    return 1.0 if t <= t0 else s * y[3]
+            else:
+                def stop(t, y):
+                    return s * y[3]
+            evs.append((stop, "stop"))
         elif mode == _STICK:
             def forward(t, y):
                 r = self.evaluate(t, y, mode, s)
@@ -251,7 +262,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
                 r = eq.evaluate(t, y, mode, s)
                 rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r[5], r[6], r[7], r[2], r[3], mode == _STICK)
             break
-        evs = eq.events(mode, s)
+        evs = eq.events(mode, s, t, y)
         sol = solve_ivp(eq.rhs(mode, s), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
                         events=[fn for fn, _ in evs], dense_output=True, max_step=max_step)
         if sol.status == -1:

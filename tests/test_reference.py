@@ -74,6 +74,20 @@ def test_switch_events_are_located():
     assert np.all(ref.x_dot[ref.stick] == 0.0)
 
 
+def test_slip_from_rest_is_not_stopped_at_its_first_instant():
+    """omega = 0.5: a slip ends and the base at once slips the other way, from rest. The stop
+    event of the new slip must not fire at its own starting instant (it used to, and the
+    run then gave up with 'switching does not settle' at t = 1.15 s)."""
+    ex = Excitation(1.0, 0.5)
+    ref = simulate_reference(P, 2.0, inputs=_inputs(P, ex))
+    events = ref.info["events"]
+    assert len(events) >= 3
+    times = [e[0] for e in events]
+    assert all(b > a for a, b in zip(times, times[1:]))  # no zero-length segments
+    reversal = [(a, b) for a, b in zip(events, events[1:]) if a[1] == "stop" and b[1] == "stop" and a[3] != b[3]]
+    assert reversal, "expected a slip reversing through rest"
+
+
 def test_mirror_symmetry():
     p = P.replace(mu=0.05)
     d = 3 * EX.period(p)
