@@ -33,7 +33,7 @@
       <default class="skid">
         <!-- The only colliding geom: one contact point, its friction is the paper's mu. -->
         <geom type="sphere" size="0.01" contype="1" conaffinity="1" group="3" condim="3"
-              priority="1" friction="0.01 0 0" solref="0.005 10" rgba="0.6 0.6 0.6 1"/>
+              priority="1" friction="0.01 0 0" solref="0.006 15" rgba="0.6 0.6 0.6 1"/>
       </default>
       <default class="rod">
         <geom type="capsule" size="0.004" rgba="0.75 0.75 0.75 1" mass="0"/>

@@ -7,40 +7,43 @@ only place that knows which qpos/qvel/ctrl index is which.
 
 Contact settings (the defaults of `build_model`) and why:
     cone="elliptic", impratio=10, solver="Newton", noslip_iterations=10, integrator "RK4",
-    timestep=0.5 ms, contact solref=(0.005 s, dampratio 10): a stiff, heavily over-damped
-    contact.
+    timestep=0.5 ms, contact solref=(0.006 s, dampratio 15): a heavily over-damped contact.
 Measured on the Eq. 7 excitation at the paper's values (3 s, mu = 0.01 and mu = 0.3), with
 the normal force compared to the closed form (M + m) g - m l (sin(theta) theta'' +
 cos(theta) theta'^2) evaluated on MuJoCo's own motion:
-- The default contact (0.02 s, dampratio 1) lags the load: |N error| up to 0.05 N at
-  mu = 0.01, and at mu = 0.3 the base hops (contact lost for 8 steps, N error 3.5 N), with a
-  stick fraction of 0.66 against 0.92 for the stiff settings.
+- MuJoCo's default contact (0.02 s, dampratio 1) lags the load (|N error| up to 0.05 N at
+  mu = 0.01) and at mu = 0.3 the base hops: contact lost for 8 steps, N error 3.5 N.
 - Stiffer critically damped contacts (time constant 1-10 ms, dampratio <= 3) are worse, not
   better: a sliding contact in MuJoCo's convex model pushes the base up slightly (the cone
-  projection adds normal force), and a stiff, lightly damped contact lets it leave the
-  floor (hundreds of steps without contact, N errors of 4-7 N), whatever the timestep
-  (checked down to 0.1 ms) and solimp.
-- Over-damping (dampratio 10) absorbs that push in the damper: no lost contact, N error
-  99th percentile 0.027 N (mu = 0.01) and 0.14 N (mu = 0.3). The penetration (0.1-0.9 mm)
-  is harmless: the base cannot pitch.
+  projection adds normal force), and a stiff contact lets it leave the floor (hundreds of
+  steps without contact, N errors of 4-7 N), whatever the timestep (checked down to 0.1
+  ms) and solimp.
+- Over-damping absorbs the push. At (5 ms, 10) the paper's case keeps the floor (N error
+  99th percentile 0.027 N), but at omega = 1.1, where the exact N never drops below 1.4 N,
+  the base still left the floor for 180 steps (`tests/test_crossval.py` checks this case).
+  (6 ms, 15) keeps the floor there and in every case tried (h up to 1.4, omega 0.5-1.7, mu
+  up to 0.3), with N errors of 0.024 N (mu = 0.01) and 0.15 N (mu = 0.3) at the 99th
+  percentile. The price is depth: the base rests 2.8 mm into the floor, harmless since it
+  cannot pitch.
 - RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of mass
   drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
   O(dt)), and 1e-13 m under RK4, for 3x the cost per step.
 
 Against the exact reference (`scripts/crossval.py --contact NAME=VALUE` reruns these; ten
 periods, six scenarios, worst case over them, bounds 0.01 rad and >= 1 mm):
-- these defaults: theta 3.8e-3 rad, x 0.53 mm, smooth normal force;
+- these defaults: theta 4.3e-3 rad, x 0.64 mm, and a smooth normal force;
 - MuJoCo's own contact (solref 0.02 s, dampratio 1): theta 4.2e-3 rad, x 1.89 mm (the PDC
   scenario fails its 1.28 mm bound);
-- implicitfast instead of RK4: theta 8.1e-3 rad; timestep 0.25 ms or noslip_iterations 0:
-  unchanged;
-- pyramidal cone: theta 5.6e-4 rad, x 0.50 mm (1.1e-4 rad, 0.08 mm at solref 1 ms), i.e. a
-  5-30x more accurate motion, but the normal force chatters: the base hops on a 10-micron
-  deep contact and N is zero in 4-17 % of the steps (errors of 3-7 N against the closed
-  form), at any dampratio up to 40 and with softer solimp (which brings back the sinking
-  and the theta error). The elliptic default is kept because N, the stick flag and the
-  lift-off check are outputs too; the remaining theta error is the over-damped contact's
-  slow vertical give (the pivot moves by up to 0.7 mm).
+- implicitfast instead of RK4: theta up to 8.1e-3 rad. A timestep of 0.25 ms, or
+  noslip_iterations 0, changes nothing visible.
+- pyramidal cone: theta 6.6e-4 rad, x 0.56 mm (1.1e-4 rad and 0.08 mm at solref 1 ms).
+  The motion is 5-30x more accurate, but the normal force chatters: the base hops on a
+  10-micron-deep contact and N is zero in 4-17 % of the steps, with errors of 3-7 N against
+  the closed form. This holds at any dampratio up to 40; a softer solimp stops the
+  chatter but brings back the sinking and the theta error. The elliptic default is kept
+  because N, the stick flag and the lift-off check are outputs too. The theta error that
+  remains comes from the over-damped contact's slow vertical give: the pivot moves by a
+  few tenths of a millimetre.
 """
 
 from __future__ import annotations
@@ -109,8 +112,8 @@ class ContactSettings:
     """
 
     timestep: float = 0.0005
-    solref_timeconst: float = 0.005
-    solref_dampratio: float = 10.0
+    solref_timeconst: float = 0.006
+    solref_dampratio: float = 15.0
     impratio: float = 10.0
     noslip_iterations: int = 10
     cone: str = "elliptic"

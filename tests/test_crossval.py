@@ -59,3 +59,20 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
         assert len(proc.stderr.strip().splitlines()) == 1 and "crossval.py: error" in proc.stderr
     assert (out / "crossval.json").read_text() == before
     assert not (tmp_path / "x").exists()
+
+
+def test_mujoco_keeps_the_floor_where_the_reference_does():
+    """omega = 1.1 at the paper's values: the exact normal force stays above 1.4 N, so the
+    base must never leave MuJoCo's floor either. (A stiffer contact, solref 5 ms with
+    dampratio 10, lost it for 180 steps here: MuJoCo's sliding contact pushes the base up.)"""
+    from pd_mujoco import Params
+    from pd_mujoco.excitation import Excitation
+    from pd_mujoco.reference import simulate_reference
+    from pd_mujoco.simulate import simulate_mujoco
+
+    p, ex = Params.paper(), Excitation(1.0, 1.1)
+    duration = 15 * ex.period(p)
+    ref = simulate_reference(p, duration, inputs=lambda t: ex.inputs(t, p))
+    mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p))
+    assert ref.normal_force.min() > 1.0
+    assert mj.normal_force.min() > 0.5
