@@ -128,8 +128,8 @@ def _font(pixels: int):
     return font
 
 
-def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False) -> None:
-    """Draw `lines` in white on a translucent dark box in a top corner of `image` (in place)."""
+def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False, bottom: bool = False) -> None:
+    """Draw `lines` in white on a translucent dark box in a corner of `image` (in place)."""
     if not lines:
         return
     h, w = image.shape[:2]
@@ -144,7 +144,8 @@ def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False) -> N
     box_w = min(w, max(b.shape[1] for b in bitmaps) + 2 * pad)
     box_h = min(h, sum(b.shape[0] for b in bitmaps) + gap * (len(bitmaps) - 1) + 2 * pad)
     x0 = w - box_w if right else 0
-    region = image[0:box_h, x0:x0 + box_w].astype(np.float32)
+    y0 = h - box_h if bottom else 0
+    region = image[y0:y0 + box_h, x0:x0 + box_w].astype(np.float32)
     region *= 0.45  # darken behind the text
     y = pad
     for alpha in bitmaps:
@@ -155,7 +156,7 @@ def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False) -> N
         patch = region[y:y + bh, pad:pad + bw]
         region[y:y + bh, pad:pad + bw] = patch * (1.0 - a) + 255.0 * a
         y += alpha.shape[0] + gap
-    image[0:box_h, x0:x0 + box_w] = region.astype(np.uint8)
+    image[y0:y0 + box_h, x0:x0 + box_w] = region.astype(np.uint8)
 
 
 def _phase_of(profile, t: float):
@@ -179,7 +180,7 @@ class TrajectoryRenderer:
         trace: draw the base's path so far on the floor.
         overlay: draw time, phase (with `profile`) and distance travelled.
         profile: optional `pd_mujoco.profile.Profile`-like object with `phase(t)` -> 1..7.
-        label: optional text for the top-right corner (e.g. the system's name).
+        label: optional text for the bottom-right corner (e.g. the system's name).
         shadows: render shadow maps (the scene's light casts them; on a CPU-only Mesa
             they cost most of a frame's time).
 
@@ -271,7 +272,7 @@ class TrajectoryRenderer:
             lines.append(f"x = {distance_cm:+6.2f} cm")
             _draw_text(image, lines)
         if self.label:
-            _draw_text(image, [self.label], right=True)
+            _draw_text(image, [self.label], right=True, bottom=True)  # clear of the overlay
         return image
 
     def segmentation(self, t: float) -> np.ndarray:
