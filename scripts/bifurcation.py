@@ -14,7 +14,6 @@ with --map: map.npz, map.png, summary.json.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import shutil
@@ -26,6 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 from pd_mujoco.analysis import PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram, parameter_map, time_history
+from pd_mujoco.cli import OneLineParser
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
 
@@ -53,7 +53,7 @@ def _values(start, stop, num, reverse, what="--start/--stop"):
 
 
 def parse(argv):
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = OneLineParser(prog="bifurcation.py", description=__doc__.split("\n")[0])
     ap.add_argument("--param", default="h", help=f"swept parameter: {', '.join(SWEEPABLE)}")
     ap.add_argument("--start", type=float, default=0.15)
     ap.add_argument("--stop", type=float, default=2.1)

@@ -15,7 +15,6 @@ scenario misses its bounds (see `pd_mujoco.crossval`).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -25,13 +24,8 @@ import tempfile
 from pathlib import Path
 
 from pd_mujoco import crossval
+from pd_mujoco.cli import OneLineParser
 from pd_mujoco.model import ContactSettings
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        print(f"crossval.py: error: {message}", file=sys.stderr)
-        sys.exit(2)
 
 
 CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
@@ -54,7 +48,7 @@ def _contact(items) -> ContactSettings:
 
 
 def _parse(argv):
-    ap = _Parser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="crossval.py", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="result folder to create")
     ap.add_argument("--periods", type=float, default=10.0, help="excitation periods per scenario (> 0)")
     ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",

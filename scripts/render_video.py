@@ -10,15 +10,15 @@ line on stderr and exit status 2, and nothing is written.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 from pd_mujoco import render
+from pd_mujoco.cli import OneLineParser
 
 
 def _parse(argv):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="render_video.py", description=__doc__.splitlines()[0])
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", type=Path, help="folder written by run_cycle.py --out DIR")
     src.add_argument("--cycles", type=int, help="run afresh: N cycles of the Eq. 8 profile in closed loop")

@@ -14,7 +14,6 @@ Bad flags or values: one line on stderr, exit status 2, no output folder.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
@@ -24,6 +23,7 @@ import time
 from pathlib import Path
 
 from pd_mujoco import Params
+from pd_mujoco.cli import OneLineParser
 from pd_mujoco.control import ENGINES, run_cycles
 from pd_mujoco.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
@@ -32,13 +32,8 @@ from pd_mujoco.profile import Profile
 SYSTEMS = ("viscoelastic", "pdc")
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit status 2
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def _parse(argv):
-    ap = _Parser(prog="run_cycle.py", description=__doc__.splitlines()[0])
+    ap = OneLineParser(prog="run_cycle.py", description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=10, help="cycles per system (default 10)")
     ap.add_argument("--system", choices=("viscoelastic", "pdc", "both"), default="both")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",

@@ -41,6 +41,7 @@ def test_small_sweep_writes_all_outputs(tmp_path):
     (["--start", "2", "--stop", "1"], "--reverse"),
     (["--param", "zeta"], "zeta"),
     (["--fixed", "omega=abc"], "abc"),
+    (["--num", "many"], "many"),
 ])
 def test_bad_input_one_line_and_status_2(tmp_path, args, word):
     out = tmp_path / "never"
