@@ -47,6 +47,8 @@ from .trajectory import Trajectory
 __all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "ENGINES"]
 
 ENGINES = ("mujoco", "reference")
+#: Simulated time per progress "step" of the reference engine [s].
+_PROGRESS_STEP_S = 5e-4
 
 
 class TrackingLaw:
@@ -155,7 +157,8 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
         normal_force: "newtonian" or, with the reference engine only, "paper" (SPEC's
             printed Eq. 4 variant; MuJoCo computes the newtonian force). The law cancels
             the newtonian force either way; its PD feedback absorbs the difference.
-        on_step: progress callback (done, total) for the MuJoCo engine.
+        on_step: progress callback (done, total) in steps (the reference engine counts
+            0.5 ms of simulated time as a step, and may report a step more than once).
 
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
@@ -183,7 +186,14 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
     else:
         from .reference import simulate_reference
 
-        traj = simulate_reference(params, duration, system=system, torque_law=law, theta0=-profile.theta0,
+        torque_law = law
+        if on_step is not None:  # report progress in 0.5 ms "steps", like the MuJoCo engine
+            total = int(round(duration / _PROGRESS_STEP_S))
+
+            def torque_law(state, law=law):
+                on_step(min(int(state.t / _PROGRESS_STEP_S), total), total)
+                return law(state)
+        traj = simulate_reference(params, duration, system=system, torque_law=torque_law, theta0=-profile.theta0,
                                   normal_force=normal_force)
     traj.info["profile"] = profile.to_dict()
     return traj

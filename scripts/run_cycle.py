@@ -137,7 +137,7 @@ def main(argv=None) -> int:
         bar = None if args.quiet else tqdm(total=1, desc=s, unit="step", delay=1.0, leave=False)
 
         def on_step(i, n, bar=bar):
-            if bar is not None:
+            if bar is not None and i > bar.n:
                 bar.total = n
                 bar.update(i - bar.n)
 
