@@ -104,3 +104,20 @@ def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier():
     floquet = math.log(max(abs(np.linalg.eigvals(jac)))) / T
     assert floquet < 0
     assert lyap[0] == pytest.approx(floquet, rel=0.05)
+
+
+@pytest.mark.parametrize("normal_force", ["newtonian", "paper"])
+def test_period_one_orbit_has_the_excitations_mirror_symmetry(normal_force):
+    """SPEC: theta_T(tau + T/2) = -theta_T(tau), and the equations are symmetric under
+    theta -> -theta, x -> -x, so a symmetric period-one orbit satisfies theta(tau + T/2) =
+    -theta(tau), X'(tau + T/2) = -X'(tau), and its mean progression per period is zero."""
+    case = make_case({"h": 1.0, "omega": 1.7}, normal_force=normal_force)
+    par = reference_params(case)
+    spp = 256
+    _, settle, _, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], par, spp, 100)
+    tau, y, _, _ = K.simulate_history(settle[-1], par, spp, 2)
+    half = spp // 2
+    np.testing.assert_allclose(y[half:half + spp, 0], -y[:spp, 0], atol=1e-6)
+    np.testing.assert_allclose(y[half:half + spp, 3], -y[:spp, 3], atol=1e-6)
+    progression = (y[2 * spp, 2] - y[0, 2]) / 2
+    assert abs(progression) < 1e-6 and np.ptp(y[:, 2]) > 0.01  # it oscillates, in place
