@@ -81,6 +81,23 @@ def test_kernel_matches_exact_reference_across_stick_slip():
     np.testing.assert_allclose(ours[:, 3], ref.x_dot / (l * wn), atol=1e-3)
 
 
+def test_kernel_catches_a_slip_that_reverses_within_the_step_it_starts():
+    """At omega = 0.5224 (paper's parameters, h = 1) a breakaway from rest reverses inside the
+    same RK4 step; a kernel that misses it leaves friction pushing the base along (X' grew by
+    0.12 per period). The kernel must follow the exact reference through it."""
+    params, omega, n_per = Params.paper(), 0.5223618090452261, 6
+    case = make_case({"omega": omega})
+    tau, y, _, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], reference_params(case), 256, n_per)
+    exc = Excitation(1.0, omega)
+    duration = n_per * exc.period(params)
+    ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params), sample_dt=duration / 96)
+    wn, l = params.omega_n, params.l
+    ours = np.column_stack([np.interp(ref.t * wn, tau, y[:, i]) for i in range(4)])
+    np.testing.assert_allclose(ours[:, 0], ref.theta, atol=1e-5)
+    np.testing.assert_allclose(ours[:, 2], ref.x / l, atol=1e-5)
+    np.testing.assert_allclose(ours[:, 3], ref.x_dot / (l * wn), atol=1e-3)
+
+
 def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier():
     """At a stable period-one orbit with stick-slip, the Benettin exponent of the kernel equals
     log|largest eigenvalue| / T of the period map's Jacobian (finite differences)."""

@@ -21,7 +21,9 @@ if the mode's event function changes sign over it (s X' for slip, mu n - |D| for
 the switching instant is found by Illinois regula falsi on the RK4 sub-step fraction, the
 switch is applied there (X' := 0 and a stick test, or breakaway in the direction of D),
 and the rest of the step is integrated in the new mode. So the switches are resolved to
-~1e-10 of a step, not to a whole step.
+~1e-10 of a step, not to a whole step. A slip that starts from rest has g = 0 where it
+starts; its bracket starts where s X' > 0 (`_step`), so a reversal within the same step is
+caught too.
 """
 
 from __future__ import annotations
@@ -110,24 +112,72 @@ def _decide(y, tau, p):
 
 
 @njit(cache=True)
+def _accept(y, tmp):
+    for i in range(4):
+        y[i] = tmp[i]
+
+
+@njit(cache=True)
 def _step(y, tau, dt, mode, p, tmp):
     """Advance y (in place) by dt from tau, resolving stick-slip switches inside the step.
 
-    mode = [stuck (0/1), s, min n seen]; updated in place.
+    mode = [stuck (0/1), s, min n seen]; updated in place. Each pass integrates what is
+    left of the step in the current mode and, if the mode's event function g (`_event`)
+    goes from >= 0 to < 0, moves to the switching instant and changes mode there:
+    - a mode that is already violated where the pass starts (a stick with |D| > mu n, a
+      slip against its own direction) is switched at once;
+    - a slip that starts from rest (g = s X' = 0) is bracketed from a point where s X' > 0,
+      found by halving the pass, so a reversal inside the pass is not missed (missing it
+      would leave friction pushing the base along: a runaway);
+    - a slip from rest that reverses at once (only at |D| = mu n, to rounding) sticks for
+      the rest of the step.
+    After `_MAX_EVENTS` switches the rest of the step is integrated in the current mode.
     """
     rest = dt
     t0 = tau
-    for _ in range(_MAX_EVENTS):
+    mu = p[PAR_MU]
+    for it in range(_MAX_EVENTS + 1):
         stuck = mode[0] != 0.0
         s = mode[1]
-        _rk4(y, t0, rest, stuck, s, p, tmp)
+        if mu == 0.0 or it == _MAX_EVENTS:
+            _rk4(y, t0, rest, stuck, s, p, tmp)
+            _accept(y, tmp)
+            break
         g0 = _event(y, t0, stuck, s, p)
+        if g0 < 0.0:
+            if stuck:  # the drive already exceeds mu n: break away now
+                _, _, _, d = _accel(y[0], y[1], t0, True, 0.0, p)
+                mode[0] = 0.0
+                mode[1] = 1.0 if d > 0 else -1.0
+            else:  # slipping against its own direction: stop and decide
+                y[3] = 0.0
+                st, sg = _decide(y, t0, p)
+                mode[0] = 1.0 if st else 0.0
+                mode[1] = sg
+            continue
+        _rk4(y, t0, rest, stuck, s, p, tmp)
         g1 = _event(tmp, t0 + rest, stuck, s, p)
-        if p[PAR_MU] == 0.0 or not (g1 < 0.0 and g0 > 0.0):
-            for i in range(4):
-                y[i] = tmp[i]
+        if not g1 < 0.0:
+            _accept(y, tmp)
             break
         lo, glo, hi, ghi = 0.0, g0, 1.0, g1
+        if not stuck and g0 == 0.0:  # slip from rest: find where s X' > 0 first
+            a = 1.0
+            for _ in range(40):
+                a *= 0.5
+                _rk4(y, t0, a * rest, stuck, s, p, tmp)
+                ga = _event(tmp, t0 + a * rest, stuck, s, p)
+                if ga > 0.0:
+                    lo, glo = a, ga
+                    break
+                hi, ghi = a, ga
+            if glo == 0.0:  # it reverses at once: stick for the rest of the step
+                y[3] = 0.0
+                mode[0] = 1.0
+                mode[1] = 0.0
+                _rk4(y, t0, rest, True, 0.0, p, tmp)
+                _accept(y, tmp)
+                break
         side = 0
         for _ in range(60):
             a = (lo * ghi - hi * glo) / (ghi - glo)
@@ -146,8 +196,7 @@ def _step(y, tau, dt, mode, p, tmp):
             if hi - lo < 1e-12 or abs(ga) < 1e-14:
                 break
         _rk4(y, t0, hi * rest, stuck, s, p, tmp)
-        for i in range(4):
-            y[i] = tmp[i]
+        _accept(y, tmp)
         t0 += hi * rest
         rest -= hi * rest
         if stuck:
