@@ -98,15 +98,22 @@ def test_kernel_catches_a_slip_that_reverses_within_the_step_it_starts():
     np.testing.assert_allclose(ours[:, 3], ref.x_dot / (l * wn), atol=1e-3)
 
 
-def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier():
-    """At a stable period-one orbit with stick-slip, the Benettin exponent of the kernel equals
-    log|largest eigenvalue| / T of the period map's Jacobian (finite differences)."""
-    par = _row(h=0.5, omega=1.7, mu=0.1)  # sticks ~70 % of each period
-    T = 2 * math.pi / 1.7
-    sec, _, lyap = K.run_batch(np.array([[-math.pi / 3, 0, 0, 0]]), par[None], 256, 60, 30, lyap_d0=1e-8)
+@pytest.mark.parametrize("case, sticks", [
+    (dict(h=0.5, omega=1.7, mu=0.1), True),  # sticks ~70 % of each period
+    (dict(h=1.0, omega=0.9), False),  # never sticks; the slip reverses twice a period
+])
+def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier(case, sticks):
+    """At a stable period-one orbit with stick-slip switches or slip reversals, the Benettin
+    exponent of the kernel equals log|largest eigenvalue| / T of the period map's Jacobian
+    (finite differences). An event located to less than its precision shows up here as
+    noise that Benettin reads as a positive exponent."""
+    par = _row(**case)
+    T = 2 * math.pi / case["omega"]
+    sec, _, lyap = K.run_batch(np.array([[-math.pi / 3, 0, 0, 0]]), par[None], 256, 60, 300, lyap_d0=1e-8)
     fixed = sec[0, -1].copy()
     _, y, stick, _ = K.simulate_history(fixed, par, 256, 1)
-    assert stick.any() and (~stick).any()
+    assert stick.any() == sticks and (~stick).any()
+    assert (y[:, 3] > 0).any() and (y[:, 3] < 0).any()
     eps = 1e-6
     jac = np.empty((3, 3))
     idx = [0, 1, 3]

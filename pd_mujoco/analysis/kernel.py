@@ -193,7 +193,10 @@ def _step(y, tau, dt, mode, p, tmp):
                 if side == -1:
                     glo *= 0.5
                 side = -1
-            if hi - lo < 1e-12 or abs(ga) < 1e-14:
+            if abs(ga) < 1e-14:  # converged on a (either side): switch there
+                hi = a
+                break
+            if hi - lo < 1e-12:
                 break
         _rk4(y, t0, hi * rest, stuck, s, p, tmp)
         _accept(y, tmp)
