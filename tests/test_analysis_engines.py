@@ -26,3 +26,12 @@ def test_engines_agree_on_period_and_progression(param, values, excitation_mode)
     span = max(np.ptp(ref.progression), DEFAULT_DRIFT_TOL)
     assert np.all(np.abs(ref.progression - muj.progression) <= 0.02 * span)
     np.testing.assert_allclose(muj.sections[:, -1, 0], ref.sections[:, -1, 0], atol=0.01)
+
+
+def test_engines_agree_on_the_largest_lyapunov_exponent():
+    kw = dict(n_transient=30, n_periods=30, lyapunov=True, workers=2)
+    values = [0.5, 1.0]
+    ref = orbit_diagram("h", values, engine="reference", **kw)
+    muj = orbit_diagram("h", values, engine="mujoco", **kw)
+    assert np.all(ref.lyapunov < 0)  # stable period-one orbits
+    np.testing.assert_allclose(muj.lyapunov, ref.lyapunov, rtol=0.1)
