@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pd_mujoco.analysis import PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram, parameter_map, time_history
+from pd_mujoco.analysis import PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram, parameter_map, time_history
 from pd_mujoco.cli import OneLineParser
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
@@ -42,6 +42,14 @@ def _fixed(items):
     return out
 
 
+def _range(param, start, stop):
+    """--start/--stop, with the paper's range of h or omega (Figs. 5, 7) for what is not given."""
+    default = PAPER_RANGES.get(param)
+    if default is None and (start is None or stop is None):
+        raise ValueError(f"--param {param} has no default range: give --start and --stop")
+    return (default[0] if start is None else start), (default[1] if stop is None else stop)
+
+
 def _values(start, stop, num, reverse, what="--start/--stop"):
     if num < 1:
         raise ValueError(f"--num must be >= 1, got {num}")
@@ -55,8 +63,9 @@ def _values(start, stop, num, reverse, what="--start/--stop"):
 def parse(argv):
     ap = OneLineParser(prog="bifurcation.py", description=__doc__.split("\n")[0])
     ap.add_argument("--param", default="h", help=f"swept parameter: {', '.join(SWEEPABLE)}")
-    ap.add_argument("--start", type=float, default=0.15)
-    ap.add_argument("--stop", type=float, default=2.1)
+    ap.add_argument("--start", type=float, default=None,
+                    help="first value (default for h and omega: the paper's range, h 0.15-2.1, omega 0.15-3.1)")
+    ap.add_argument("--stop", type=float, default=None, help="last value (see --start)")
     ap.add_argument("--num", type=int, default=200)
     ap.add_argument("--reverse", action="store_true", help="sweep from the high end down")
     ap.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE")
@@ -115,12 +124,12 @@ def main(argv=None) -> int:
     try:
         fixed = _fixed(args.fixed)
         if args.map:
-            values = _values(args.start, args.stop, args.num, False)
+            values = _values(*_range("h", args.start, args.stop), args.num, False)
             omegas = _values(args.omega_start, args.omega_stop, args.omega_num, False, "--omega-start/--omega-stop")
         else:
             if args.param not in SWEEPABLE:
                 raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
-            values = _values(args.start, args.stop, args.num, args.reverse)
+            values = _values(*_range(args.param, args.start, args.stop), args.num, args.reverse)
         history_values = [float(x) for x in args.history.split(",") if x.strip()]
         if args.transient < 0 or args.periods < 2:
             raise ValueError(f"need --transient >= 0 and --periods >= 2, got {args.transient}, {args.periods}")

@@ -32,7 +32,7 @@ def test_small_sweep_writes_all_outputs(tmp_path):
     assert npz["sections"].shape == (3, 5, 4)
     for png in ("bifurcation.png", "history_0.3.png"):
         assert (out / png).stat().st_size > 1000
-    again = _run("--param", "h", "--num", "2", "--transient", "1", "--periods", "2", "--out", str(out))
+    again = _run("--param", "omega", "--num", "2", "--transient", "1", "--periods", "2", "--out", str(out))
     assert again.returncode == 2 and "exists" in again.stderr
 
 
@@ -40,6 +40,7 @@ def test_small_sweep_writes_all_outputs(tmp_path):
     (["--num", "0"], "--num"),
     (["--start", "2", "--stop", "1"], "--reverse"),
     (["--param", "zeta"], "zeta"),
+    (["--param", "mu"], "--start"),
     (["--fixed", "omega=abc"], "abc"),
     (["--num", "many"], "many"),
 ])
@@ -50,3 +51,11 @@ def test_bad_input_one_line_and_status_2(tmp_path, args, word):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0]
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_omega_defaults_to_the_papers_range(tmp_path):
+    out = tmp_path / "w"
+    r = _run("--param", "omega", "--num", "2", "--transient", "2", "--periods", "2", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert [v["value"] for v in s["values"]] == pytest.approx([0.15, 3.1])

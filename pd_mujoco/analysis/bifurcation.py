@@ -24,7 +24,7 @@ from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from . import classify as C
 from .engines import ENGINES, Case, run_mujoco, run_reference
 
-__all__ = ["SWEEPABLE", "PAPER_WINDOWS", "OrbitDiagram", "orbit_diagram", "parameter_map", "class_windows", "make_case",
+__all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map", "class_windows", "make_case",
            "time_history"]
 
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
@@ -173,6 +173,9 @@ def parameter_map(h_values, omega_values, **kw) -> dict:
         labels[j] = [_label(c) for c in d.classes]
     return {"h": h_values, "omega": omega_values, "period": period, "progression": prog, "classes": labels}
 
+
+#: The ranges the paper's Figs. 5 and 7 sweep (the scripts' default ranges).
+PAPER_RANGES = {"h": (0.15, 2.1), "omega": (0.15, 3.1)}
 
 #: The paper's Section IV statements (SPEC "Paper values"), for side-by-side reports only.
 PAPER_WINDOWS = {
