@@ -186,13 +186,12 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
     else:
         from .reference import simulate_reference
 
-        torque_law = law
-        if on_step is not None:  # report progress in 0.5 ms "steps", like the MuJoCo engine
-            total = int(round(duration / _PROGRESS_STEP_S))
+        total = int(round(duration / _PROGRESS_STEP_S))
 
-            def torque_law(state, law=law):
-                on_step(min(int(state.t / _PROGRESS_STEP_S), total), total)
-                return law(state)
+        def law_with_progress(state):  # reports progress in 0.5 ms "steps", like the MuJoCo engine
+            on_step(min(int(state.t / _PROGRESS_STEP_S), total), total)
+            return law(state)
+        torque_law = law if on_step is None else law_with_progress
         traj = simulate_reference(params, duration, system=system, torque_law=torque_law, theta0=-profile.theta0,
                                   normal_force=normal_force)
     traj.info["profile"] = profile.to_dict()

@@ -16,16 +16,14 @@ from __future__ import annotations
 
 import csv
 import json
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
 from pd_mujoco.analysis import PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram, parameter_map, time_history
-from pd_mujoco.cli import OneLineParser
+from pd_mujoco.cli import OneLineParser, staged_folder
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
 
@@ -141,9 +139,7 @@ def main(argv=None) -> int:
     except ValueError as e:
         print(f"bifurcation.py: error: {e}", file=sys.stderr)
         return 2
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".tmp_bif_", dir=out.parent))
-    try:
+    with staged_folder(out) as tmp:
         kw = dict(engine=args.engine, excitation_mode=args.excitation, normal_force=args.normal_force,
                   system=args.system, n_transient=args.transient, n_periods=args.periods,
                   continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers)
@@ -162,12 +158,6 @@ def main(argv=None) -> int:
             with tqdm(total=len(values), desc=f"{args.param} sweep", file=sys.stderr) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
             _write_diagram(d, tmp, args, history_values)
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     print(f"wrote {out}")
     return 0
 

@@ -18,13 +18,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 from pd_mujoco import crossval
-from pd_mujoco.cli import OneLineParser
+from pd_mujoco.cli import OneLineParser, staged_folder
 from pd_mujoco.model import ContactSettings
 
 
@@ -72,19 +70,12 @@ def main(argv=None) -> int:
     args = _parse(argv)
     results = crossval.run_crossval(args.periods, contact=args.contact)
     out = args.out.resolve()
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with staged_folder(out) as tmp:
         summary = {"periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
                    "contact": dataclasses.asdict(args.contact),
                    "scenarios": {r.scenario.name: r.summary for r in results}}
         (tmp / "crossval.json").write_text(json.dumps(summary, indent=2) + "\n")
         crossval.plot_crossval(results, tmp / "crossval.png")
-        if out.exists():
-            shutil.rmtree(out)
-        tmp.rename(out)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
     for r in results:
         s = r.summary
         print(f"{r.scenario.name:16s} theta err {s['max_abs_theta_err_rad']:.2e} rad  x err {1e3 * s['max_abs_x_err_m']:.3f} mm"

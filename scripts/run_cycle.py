@@ -15,15 +15,12 @@ Bad flags or values: one line on stderr, exit status 2, no output folder.
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from pd_mujoco import Params
-from pd_mujoco.cli import OneLineParser
+from pd_mujoco.cli import OneLineParser, staged_folder
 from pd_mujoco.control import ENGINES, run_cycles
 from pd_mujoco.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
@@ -161,20 +158,12 @@ def main(argv=None) -> int:
         summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])
         summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
-    try:
+    with staged_folder(out) as tmp:
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
         for s, tr in trajs.items():
             tr.to_csv(tmp / f"trajectory_{s}.csv",
                       extra={"theta_d_rad": profiles[s].angle(tr.t), "theta_dot_d_rad_per_s": profiles[s].velocity(tr.t)})
         _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
 
     if args.video is not None:
         from pd_mujoco.render import write_run_video
