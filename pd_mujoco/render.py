@@ -63,6 +63,8 @@ _TRACE_Y = -0.05  # in front of the base (cameras look along +y), so it shows
 _TRACE_Z, _TRACE_WIDTH_PX, _TRACE_RGBA, _TRACE_SEGMENTS = 0.004, 3.0, (0.1, 0.6, 0.2, 1.0), 100
 #: Shadow map size [px] for rendering: the scene's 4096 costs 2x a frame on CPU Mesa.
 _SHADOW_SIZE = 2048
+#: The aspect (width / height) the cameras are framed for; a narrower image is widened to it.
+_FRAMED_ASPECT = 4 / 3
 
 
 def _check_size(name: str, value) -> int:
@@ -176,7 +178,9 @@ class TrajectoryRenderer:
     Args:
         trajectory: the record to show (any engine); its params and system pick the model.
         width, height: image size [px], positive and even.
-        camera: "track" (follows the base) or "side" (fixed).
+        camera: "track" (follows the base) or "side" (fixed). The cameras are framed for
+            4:3; an image narrower than that (a panel of the side-by-side composite) gets a
+            wider vertical field of view, so it still shows the whole swing across.
         trace: draw the base's path so far on the floor.
         overlay: draw time, phase (with `profile`) and distance travelled.
         profile: optional `pd_mujoco.profile.Profile`-like object with `phase(t)` -> 1..7.
@@ -202,11 +206,16 @@ class TrajectoryRenderer:
         model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), self.width)
         model.vis.global_.offheight = max(int(model.vis.global_.offheight), self.height)
         model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), _SHADOW_SIZE)
+        cam = model.camera(camera).id
+        aspect = self.width / self.height
+        if aspect < _FRAMED_ASPECT:  # MuJoCo's fovy is vertical: keep the 4:3 horizontal field
+            half = math.radians(float(model.cam_fovy[cam])) / 2
+            model.cam_fovy[cam] = math.degrees(2 * math.atan(math.tan(half) * _FRAMED_ASPECT / aspect))
         self.model = model
         self.data = mujoco.MjData(model)
         self._z = float(model.key_qpos[model.key("initial").id][Robot.QPOS_Z])
         self._renderer = _make_renderer(model, self.height, self.width)
-        self._camera_id = model.camera(camera).id
+        self._camera_id = cam
 
     def close(self) -> None:
         if self._renderer is not None:

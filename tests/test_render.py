@@ -91,6 +91,20 @@ def test_tracking_camera_keeps_base_centred(crawl):
     assert np.ptp(side_expected) > 2 * np.ptp(track_cols)
 
 
+def test_narrow_panel_shows_the_same_horizontal_field(crawl):
+    """A composite panel (2:3) sees what a 4:3 view sees across: at the swing's extremes the
+    ball stays in the picture, at the same fraction of the width (MuJoCo's fovy is vertical,
+    so without widening it a narrow panel would crop the ball at theta = 1.2 rad)."""
+    times = [float(crawl.t[np.argmax(crawl.theta)]), float(crawl.t[np.argmin(crawl.theta)])]
+    with TrajectoryRenderer(crawl, width=W, height=H, shadows=False) as wide, \
+         TrajectoryRenderer(crawl, width=H * 2 // 3, height=H, shadows=False) as narrow:
+        ball = wide.model.geom("ball").id
+        for t in times:
+            fractions = [_centroid_col(r.segmentation(t) == ball) / r.width for r in (wide, narrow)]
+            assert fractions[1] == pytest.approx(fractions[0], abs=0.02)
+            assert 0.05 < fractions[1] < 0.95
+
+
 def test_render_frames_count_follows_duration(swing):
     fps = 12.0
     frames = render_frames(swing, fps=fps, width=W, height=H, shadows=False)
