@@ -153,7 +153,8 @@ def main(argv=None) -> int:
             plot_map(res, tmp / "map.png")
             (tmp / "summary.json").write_text(json.dumps({"settings": {**kw, "fixed": fixed}, "h": res["h"].tolist(),
                                                           "omega": res["omega"].tolist(),
-                                                          "period": res["period"].tolist()}, indent=1))
+                                                          "period": res["period"].tolist(),
+                                                          "class": res["classes"].astype(str).tolist()}, indent=1))
         else:
             with tqdm(total=len(values), desc=f"{args.param} sweep", file=sys.stderr) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)

@@ -59,3 +59,18 @@ def test_omega_defaults_to_the_papers_range(tmp_path):
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert [v["value"] for v in s["values"]] == pytest.approx([0.15, 3.1])
+
+
+def test_map_writes_grid_of_classes_and_progression(tmp_path):
+    out = tmp_path / "map"
+    r = _run("--map", "--start", "0.5", "--stop", "1.6", "--num", "3", "--omega-start", "1.2", "--omega-stop", "2.5",
+             "--omega-num", "2", "--transient", "60", "--periods", "4", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    npz = np.load(out / "map.npz")
+    assert npz["h"].shape == (3,) and npz["omega"].shape == (2,)
+    assert npz["period"].shape == npz["progression"].shape == npz["classes"].shape == (2, 3)
+    s = json.loads((out / "summary.json").read_text())
+    assert np.array(s["class"]).shape == (2, 3)
+    assert s["class"][0][0] == "period-1"  # h = 0.5, omega = 1.2: a period-one orbit on the floor
+    assert s["class"][0][2] == "left-floor"  # h = 1.6, omega = 1.2: the base lifts off
+    assert (out / "map.png").stat().st_size > 1000

@@ -8,13 +8,20 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .classify import DEFAULT_DRIFT_TOL  # noqa: E402
+
 __all__ = ["plot_orbit_diagram", "plot_history", "plot_map"]
 
 
 def plot_orbit_diagram(diagram, path) -> None:
     """Figs. 5/7: mean progression per period [l] and theta at the section [rad] against the parameter."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    tol = diagram.settings.get("drift_tol", DEFAULT_DRIFT_TOL)
+    a1.axhspan(-tol, tol, color="0.9", label=f"|progression| <= {tol:g} l: oscillating in place")
     a1.plot(diagram.values, diagram.progression, ".-", ms=3)
+    reach = max(float(np.nanmax(np.abs(diagram.progression), initial=0.0)), 2 * tol)
+    a1.set_ylim(-1.1 * reach, 1.1 * reach)  # a zero progression reads as zero, not as magnified rounding
+    a1.legend(loc="upper right", fontsize=7)
     a1.set_ylabel("mean progression per period [l]")
     n = diagram.sections.shape[1]
     a2.plot(np.repeat(diagram.values, n), diagram.sections[:, :, 0].reshape(-1), ",k", alpha=0.6)
@@ -41,14 +48,38 @@ def plot_history(history: dict, title: str, path) -> None:
     plt.close(fig)
 
 
-def plot_map(result: dict, path) -> None:
-    """Heat maps of the period (0: not periodic) and the mean progression over (h, omega)."""
+def _label_order(label: str) -> tuple:
+    """period-1, period-2, ... first, then the other classes in a fixed order."""
+    if label.startswith("period-"):
+        return (0, int(label.split("-")[1]))
+    others = ("quasi-periodic", "chaotic", "aperiodic", "left-floor")
+    return (1, others.index(label) if label in others else len(others))
+
+
+def plot_map(result: dict, path, drift_tol: float = DEFAULT_DRIFT_TOL) -> None:
+    """Heat maps over (h, omega): the class of each point (period-k, quasi-periodic,
+    chaotic, left-floor ...) and the mean progression per period.
+
+    The progression's colour scale is symmetric and spans at least +-2 drift_tol [l], so an
+    orbit oscillating in place shows as neutral.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
     ext = [result["h"][0], result["h"][-1], result["omega"][0], result["omega"][-1]]
-    im = a1.imshow(result["period"], origin="lower", aspect="auto", extent=ext, cmap="tab20", interpolation="nearest")
-    fig.colorbar(im, ax=a1, label="period (0: not periodic)")
+    labels = np.asarray(result["classes"], dtype=str)
+    kinds = sorted(set(labels.reshape(-1)), key=_label_order)
+    index = np.vectorize(kinds.index)(labels) if labels.size else labels
+    colours = plt.get_cmap("tab10")(np.arange(len(kinds)) % 10)
+    cmap = ListedColormap(colours)
+    im = a1.imshow(index, origin="lower", aspect="auto", extent=ext, cmap=cmap, interpolation="nearest",
+                   norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)))
+    bar = fig.colorbar(im, ax=a1, ticks=np.arange(len(kinds)))
+    bar.ax.set_yticklabels(kinds)
+    a1.set_title("class", fontsize=9)
+    reach = max(float(np.nanmax(np.abs(result["progression"]), initial=0.0)), 2 * drift_tol)
     im2 = a2.imshow(result["progression"], origin="lower", aspect="auto", extent=ext, cmap="coolwarm",
-                    interpolation="nearest")
+                    interpolation="nearest", vmin=-reach, vmax=reach)
     fig.colorbar(im2, ax=a2, label="mean progression per period [l]")
     for a in (a1, a2):
         a.set_xlabel("h")
