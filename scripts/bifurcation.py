@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pd_mujoco.analysis import PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram, parameter_map, time_history
+from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram,
+                                parameter_map, time_history)
 from pd_mujoco.cli import OneLineParser, staged_folder
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 

@@ -24,8 +24,8 @@ from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from . import classify as C
 from .engines import ENGINES, Case, run_mujoco, run_reference
 
-__all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map", "class_windows", "make_case",
-           "time_history"]
+__all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
+           "class_windows", "make_case", "time_history"]
 
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
 

@@ -7,6 +7,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
 from .classify import DEFAULT_DRIFT_TOL  # noqa: E402
 
@@ -63,15 +64,12 @@ def plot_map(result: dict, path, drift_tol: float = DEFAULT_DRIFT_TOL) -> None:
     The progression's colour scale is symmetric and spans at least +-2 drift_tol [l], so an
     orbit oscillating in place shows as neutral.
     """
-    from matplotlib.colors import BoundaryNorm, ListedColormap
-
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5))
     ext = [result["h"][0], result["h"][-1], result["omega"][0], result["omega"][-1]]
     labels = np.asarray(result["classes"], dtype=str)
     kinds = sorted(set(labels.reshape(-1)), key=_label_order)
-    index = np.vectorize(kinds.index)(labels) if labels.size else labels
-    colours = plt.get_cmap("tab10")(np.arange(len(kinds)) % 10)
-    cmap = ListedColormap(colours)
+    index = np.vectorize(kinds.index, otypes=[int])(labels)
+    cmap = ListedColormap(plt.get_cmap("tab10")(np.arange(len(kinds)) % 10))
     im = a1.imshow(index, origin="lower", aspect="auto", extent=ext, cmap=cmap, interpolation="nearest",
                    norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)))
     bar = fig.colorbar(im, ax=a1, ticks=np.arange(len(kinds)))
