@@ -1,16 +1,23 @@
-"""What the command-line scripts share: an argument parser whose errors are one line, and
-result folders that appear whole or not at all."""
+"""What the command-line scripts share: an argument parser whose errors are one line,
+`--contact NAME=VALUE` overrides of the MuJoCo contact settings, and result folders that
+appear whole or not at all."""
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import os
 import shutil
 import tempfile
 from pathlib import Path
 
-__all__ = ["OneLineParser", "staged_folder"]
+from .model import ContactSettings
+
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "contact_settings", "staged_folder"]
+
+#: The `ContactSettings` fields `--contact` may set.
+CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -19,6 +26,26 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def contact_settings(items) -> ContactSettings:
+    """`ContactSettings()` with `--contact` NAME=VALUE overrides applied (types from the defaults).
+
+    Raises:
+        ValueError: an unknown NAME, a VALUE of the wrong type, or settings MuJoCo refuses.
+    """
+    changes = {}
+    defaults = ContactSettings()
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in CONTACT_FIELDS:
+            raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of {', '.join(CONTACT_FIELDS)}")
+        kind = type(getattr(defaults, name))
+        try:
+            changes[name] = kind(value)
+        except ValueError:
+            raise ValueError(f"--contact {item!r}: {value!r} is not a {kind.__name__}") from None
+    return dataclasses.replace(defaults, **changes)
 
 
 @contextlib.contextmanager

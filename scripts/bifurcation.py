@@ -15,6 +15,7 @@ with --map: map.npz, map.png, summary.json.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -24,7 +25,7 @@ from tqdm import tqdm
 
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram,
                                 parameter_map, time_history)
-from pd_mujoco.cli import OneLineParser, staged_folder
+from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, contact_settings, staged_folder
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
 
@@ -73,6 +74,8 @@ def parse(argv):
     ap.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
     ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
     ap.add_argument("--normal-force", choices=("newtonian", "paper"), default="newtonian")
+    ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",
+                    help="--engine mujoco: override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
     ap.add_argument("--system", choices=("viscoelastic", "pdc"), default="viscoelastic")
     ap.add_argument("--continuation", action="store_true")
     ap.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per value")
@@ -87,7 +90,7 @@ def parse(argv):
     return ap.parse_args(argv)
 
 
-def _write_diagram(d, tmp: Path, args, history_values):
+def _write_diagram(d, tmp: Path, args, history_values, contact):
     np.savez(tmp / "bifurcation.npz", values=d.values, sections=d.sections, progression=d.progression,
              lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param)
     with open(tmp / "bifurcation.csv", "w", newline="") as f:
@@ -112,7 +115,7 @@ def _write_diagram(d, tmp: Path, args, history_values):
     for v in history_values:
         case = make_case({**d.settings["fixed"], d.param: v}, excitation_mode=args.excitation,
                          normal_force=args.normal_force, system=args.system)
-        h = time_history(case, args.transient + args.periods, engine=args.engine)
+        h = time_history(case, args.transient + args.periods, engine=args.engine, contact=contact)
         plot_history(h, f"{d.param} = {v:g} ({args.engine}, {args.excitation}, N {args.normal_force})",
                      tmp / f"history_{v:g}.png")
 
@@ -134,6 +137,9 @@ def main(argv=None) -> int:
             raise ValueError(f"need --transient >= 0 and --periods >= 2, got {args.transient}, {args.periods}")
         if args.engine == "mujoco" and args.normal_force != "newtonian":
             raise ValueError("--engine mujoco has only --normal-force newtonian")
+        if args.contact and args.engine != "mujoco":
+            raise ValueError("--contact needs --engine mujoco (the reference has exact Coulomb contact)")
+        contact = contact_settings(args.contact) if args.contact else None
         if out.exists() and not args.force:
             raise ValueError(f"--out {out} exists; pass --force to replace it")
         make_case(fixed, excitation_mode=args.excitation, normal_force=args.normal_force, system=args.system)
@@ -143,7 +149,7 @@ def main(argv=None) -> int:
     with staged_folder(out) as tmp:
         kw = dict(engine=args.engine, excitation_mode=args.excitation, normal_force=args.normal_force,
                   system=args.system, n_transient=args.transient, n_periods=args.periods,
-                  continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers)
+                  continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers, contact=contact)
         if args.map:
             fixed.pop("h", None)
             fixed.pop("omega", None)
@@ -152,14 +158,14 @@ def main(argv=None) -> int:
             np.savez(tmp / "map.npz", h=res["h"], omega=res["omega"], period=res["period"],
                      progression=res["progression"], classes=res["classes"].astype(str))
             plot_map(res, tmp / "map.png")
-            (tmp / "summary.json").write_text(json.dumps({"settings": {**kw, "fixed": fixed}, "h": res["h"].tolist(),
-                                                          "omega": res["omega"].tolist(),
-                                                          "period": res["period"].tolist(),
-                                                          "class": res["classes"].astype(str).tolist()}, indent=1))
+            settings = {**kw, "fixed": fixed, "contact": contact and dataclasses.asdict(contact)}
+            summary = {"settings": settings, "h": res["h"].tolist(), "omega": res["omega"].tolist(),
+                       "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
+            (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
         else:
             with tqdm(total=len(values), desc=f"{args.param} sweep", file=sys.stderr) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
-            _write_diagram(d, tmp, args, history_values)
+            _write_diagram(d, tmp, args, history_values, contact)
     print(f"wrote {out}")
     return 0
 

@@ -22,27 +22,7 @@ import sys
 from pathlib import Path
 
 from pd_mujoco import crossval
-from pd_mujoco.cli import OneLineParser, staged_folder
-from pd_mujoco.model import ContactSettings
-
-
-CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
-
-
-def _contact(items) -> ContactSettings:
-    """ContactSettings with the NAME=VALUE overrides applied (types from the defaults)."""
-    changes = {}
-    defaults = ContactSettings()
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or name not in CONTACT_FIELDS:
-            raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of {', '.join(CONTACT_FIELDS)}")
-        kind = type(getattr(defaults, name))
-        try:
-            changes[name] = kind(value)
-        except ValueError:
-            raise ValueError(f"--contact {item!r}: {value!r} is not a {kind.__name__}") from None
-    return dataclasses.replace(defaults, **changes)
+from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, contact_settings, staged_folder
 
 
 def _parse(argv):
@@ -54,7 +34,7 @@ def _parse(argv):
     ap.add_argument("--force", action="store_true", help="replace an existing --out folder")
     args = ap.parse_args(argv)
     try:
-        args.contact = _contact(args.contact)
+        args.contact = contact_settings(args.contact)
     except ValueError as e:
         ap.error(str(e))
     if not (math.isfinite(args.periods) and args.periods > 0):

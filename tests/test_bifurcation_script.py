@@ -43,6 +43,9 @@ def test_small_sweep_writes_all_outputs(tmp_path):
     (["--param", "mu"], "--start"),
     (["--fixed", "omega=abc"], "abc"),
     (["--num", "many"], "many"),
+    (["--contact", "cone=pyramidal"], "--engine mujoco"),
+    (["--engine", "mujoco", "--contact", "foo=1"], "foo"),
+    (["--engine", "mujoco", "--contact", "timestep=0.01"], "solref_timeconst"),
 ])
 def test_bad_input_one_line_and_status_2(tmp_path, args, word):
     out = tmp_path / "never"
@@ -74,3 +77,14 @@ def test_map_writes_grid_of_classes_and_progression(tmp_path):
     assert s["class"][0][0] == "period-1"  # h = 0.5, omega = 1.2: a period-one orbit on the floor
     assert s["class"][0][2] == "left-floor"  # h = 1.6, omega = 1.2: the base lifts off
     assert (out / "map.png").stat().st_size > 1000
+
+
+def test_mujoco_engine_takes_other_contact_settings(tmp_path):
+    out = tmp_path / "euler"
+    r = _run("--engine", "mujoco", "--contact", "integrator=Euler", "--contact", "timestep=0.002",
+             "--contact", "solref_timeconst=0.01", "--param", "h", "--start", "0.5", "--stop", "1.0", "--num", "2",
+             "--transient", "10", "--periods", "4", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    settings = json.loads((out / "summary.json").read_text())["settings"]
+    assert settings["contact"]["integrator"] == "Euler" and settings["contact"]["timestep"] == 0.002
+    assert "Euler" in settings["integrator"]

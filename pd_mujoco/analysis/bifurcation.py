@@ -13,6 +13,7 @@ up or down, exposing hysteresis); otherwise every value starts at rest at theta0
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -20,6 +21,7 @@ from typing import Callable
 import numpy as np
 
 from ..excitation import EXCITATION_MODES, Excitation
+from ..model import ContactSettings
 from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from . import classify as C
 from .engines import ENGINES, Case, run_mujoco, run_reference
@@ -84,7 +86,8 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
                   continuation: bool = False, lyapunov: bool = False, theta0: float = -math.pi / 3,
                   workers: int | None = None, steps_per_period: int = 256, tol: float = C.DEFAULT_TOL,
                   max_period: int = C.DEFAULT_MAX_PERIOD, lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL,
-                  drift_tol: float = C.DEFAULT_DRIFT_TOL, progress: Callable[[int], None] | None = None) -> OrbitDiagram:
+                  drift_tol: float = C.DEFAULT_DRIFT_TOL, contact: ContactSettings | None = None,
+                  progress: Callable[[int], None] | None = None) -> OrbitDiagram:
     """The orbit diagram of `param` over `values` (see the module docstring).
 
     Args:
@@ -92,13 +95,17 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
         values: (V,) finite values, V >= 1, run in this order.
         fixed: the other parameters {name: value}; `param` must not be among them.
         engine: "reference" (compiled kernel) or "mujoco" (mujoco.rollout).
-        steps_per_period: the reference kernel's RK4 steps per period (MuJoCo uses its 0.5 ms).
+        steps_per_period: the reference kernel's RK4 steps per period (MuJoCo uses its timestep).
+        contact: MuJoCo's contact and solver settings (engine "mujoco" only; default
+            `ContactSettings()`: RK4 at 0.5 ms).
         progress: called with the number of values just finished.
     """
     if param not in SWEEPABLE:
         raise ValueError(f"unknown parameter {param!r}; known: {', '.join(SWEEPABLE)}")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if contact is not None and engine != "mujoco":
+        raise ValueError(f"contact settings apply to engine 'mujoco' only, not {engine!r}")
     values = np.asarray(values, dtype=float).reshape(-1)
     if len(values) == 0 or not np.all(np.isfinite(values)):
         raise ValueError(f"values must be a non-empty array of finite numbers, got {values!r}")
@@ -112,7 +119,7 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
     if engine == "reference":
         run = run_reference(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
     else:
-        run = run_mujoco(cases, int(n_transient), int(n_periods), **kw)
+        run = run_mujoco(cases, int(n_transient), int(n_periods), contact=contact, **kw)
     progression = (run.sections[:, -1, 2] - run.sections[:, 0, 2]) / n_periods
     classes = []
     for i in range(len(values)):
@@ -122,12 +129,16 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
         pts = run.sections[i][:, [0, 1, 3]]
         classes.append(C.classify_orbit(pts, progression[i], run.lyapunov[i], tol=tol, max_period=max_period,
                                         lyapunov_tol=lyapunov_tol, drift_tol=drift_tol))
+    if engine == "reference":
+        integrator = "RK4, fixed step 2 pi / (omega %d), stick-slip switches located in the step" % steps_per_period
+    else:
+        cs = ContactSettings() if contact is None else contact
+        integrator = (f"MuJoCo {cs.integrator}, timestep {1e3 * cs.timestep:g} ms, {cs.cone} cone, soft contact "
+                      f"solref ({cs.solref_timeconst:g} s, {cs.solref_dampratio:g})")
     settings = dict(param=param, engine=engine, excitation_mode=excitation_mode, normal_force=normal_force,
                     system=system, n_transient=int(n_transient), n_periods=int(n_periods),
-                    continuation=bool(continuation), theta0=theta0, fixed=fixed,
-                    integrator=("RK4, fixed step 2 pi / (omega %d), stick-slip switches located in the step"
-                                % steps_per_period) if engine == "reference" else
-                    "MuJoCo RK4, timestep 0.5 ms, soft contact (pd_mujoco.model defaults)",
+                    continuation=bool(continuation), theta0=theta0, fixed=fixed, integrator=integrator,
+                    contact=None if engine == "reference" else dataclasses.asdict(cs),
                     period_tol=tol, period_tol_meaning="max-norm over (theta [rad], theta' [1/tau], X' [1/tau])",
                     max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol)
     return OrbitDiagram(param, values, run.sections, progression, run.lyapunov, classes, settings)
@@ -185,8 +196,13 @@ PAPER_WINDOWS = {
 
 
 def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta0: float = -math.pi / 3,
-                 steps_per_period: int = 256) -> dict:
-    """A run from rest, recorded: {'tau' (n,), 'theta' [rad], 'theta_dot' [1/tau], 'X' [l], 'X_dot' [1/tau]}."""
+                 steps_per_period: int = 256, contact: ContactSettings | None = None) -> dict:
+    """A run from rest, recorded: {'tau' (n,), 'theta' [rad], 'theta_dot' [1/tau], 'X' [l], 'X_dot' [1/tau]}.
+
+    contact: MuJoCo's settings, as `orbit_diagram`.
+    """
+    if contact is not None and engine != "mujoco":
+        raise ValueError(f"contact settings apply to engine 'mujoco' only, not {engine!r}")
     if engine == "reference":
         from . import kernel as K
         from .engines import reference_params
@@ -197,7 +213,8 @@ def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta
     from ..simulate import simulate_mujoco
     p = case.physical
     traj = simulate_mujoco(case.params, n_periods * case.excitation.period(p), system=case.system,
-                           inputs=lambda t: case.excitation.inputs(t, p), theta0=theta0, record_every=5)
+                           inputs=lambda t: case.excitation.inputs(t, p), theta0=theta0, record_every=5,
+                           contact=contact)
     wn = p.omega_n
     return {"tau": traj.t * wn, "theta": traj.theta, "theta_dot": traj.theta_dot / wn, "X": traj.x / p.l,
             "X_dot": traj.x_dot / (p.l * wn)}

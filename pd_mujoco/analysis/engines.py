@@ -10,10 +10,13 @@ largest Lyapunov exponent when asked, and whether the base left the floor.
   each from the previous case's last section state.
 - `run_mujoco`: `mujoco.rollout` over a list of models (one per case, same size
   signature), `workers` threads (one MjData each), open-loop controls precomputed from
-  `Excitation.controls`, in chunks of `chunk_steps` steps (so memory stays bounded);
-  sections are interpolated linearly between the 0.5 ms steps. The exponent uses a twin
-  rollout per case, renormalised at chunk ends. Only the "newtonian" normal force exists
-  in MuJoCo.
+  `Excitation.controls`, in chunks of `chunk_steps` steps (so memory stays bounded).
+  Each model's timestep is shortened to an even number of steps per period, so the
+  sections fall on steps and the sampled forcing keeps the half-period mirror symmetry
+  (with an odd count the symmetric orbit crept by 2e-5 l per period). The exponent uses a
+  twin rollout per case, renormalised at chunk ends, which then fall on whole periods.
+  Only the "newtonian" normal force exists in MuJoCo. `contact` picks other
+  `ContactSettings` (integrator, timestep, cone ...).
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import mujoco.rollout
 import numpy as np
 
 from ..excitation import Excitation
-from ..model import Robot, build_model
+from ..model import ContactSettings, Robot, build_model
 from ..params import Params
 from ..simulate import step_times
 from . import kernel as K
@@ -130,14 +133,27 @@ def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
 
 def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
-               progress: Callable[[int], None] | None = None) -> SweepRun:
-    """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring)."""
+               contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None) -> SweepRun:
+    """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
+
+    contact: the models' contact and solver settings (`ContactSettings()` if None).
+    """
     for c in cases:
         if c.normal_force != "newtonian":
             raise ValueError(f"the MuJoCo engine has only the 'newtonian' normal force, got {c.normal_force!r}")
     nthread = max(1, int(workers or 1))
-    models = [build_model(c.params, c.system) for c in cases]
-    groups = [[i] for i in range(len(cases))] if continuation else [list(range(len(cases)))]
+    models = [build_model(c.params, c.system, contact=contact) for c in cases]
+    # Each model steps a whole number of times per period (its timestep shortened to fit), so
+    # the forcing is exactly periodic in steps and every section falls on a step.
+    spp = [_steps_per_period(c.excitation.period(c.physical), m.opt.timestep) for c, m in zip(cases, models)]
+    for c, m, n in zip(cases, models, spp):
+        m.opt.timestep = c.excitation.period(c.physical) / n
+    if continuation:
+        groups = [[i] for i in range(len(cases))]
+    elif lyapunov:  # the twins are measured at chunk ends: one period length per group
+        groups = [[i for i in range(len(cases)) if spp[i] == n] for n in dict.fromkeys(spp)]
+    else:
+        groups = [list(range(len(cases)))]
     sections = np.empty((len(cases), n_periods + 1, 4))
     lyap = np.full(len(cases), np.nan)
     left = np.zeros(len(cases), dtype=bool)
@@ -146,7 +162,7 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
         for group in groups:
             gm = [models[i] for i in group]
             init = np.stack([_initial_state(m, theta0) for m in gm])
-            if start_state is not None:
+            if continuation and start_state is not None:
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
                 init[0, 1 + Robot.QPOS_X] = 0.0
@@ -160,14 +176,24 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     return SweepRun(sections, lyap, left)
 
 
+def _steps_per_period(period: float, timestep: float) -> int:
+    """The fewest whole steps per excitation period that are no longer than `timestep`, even
+    (so that half a period is whole steps too)."""
+    n = max(1, int(math.ceil(period / timestep - 1e-9)))
+    return n + n % 2
+
+
 def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
+    """Roll out one group of cases; sections at whole periods (see `run_mujoco`)."""
     nb = len(models)
-    dt = models[0].opt.timestep
     periods = np.array([c.excitation.period(c.physical) for c in cases])
-    t_sec = [(n_transient + np.arange(n_periods + 1)) * T for T in periods]
-    t_end = max(ts[-1] for ts in t_sec)
-    nsteps = int(math.ceil(t_end / dt)) + 1
-    t_lyap0 = n_transient * periods
+    spp = np.array([int(round(T / m.opt.timestep)) for T, m in zip(periods, models)])
+    dts = periods / spp
+    if lyapunov:  # renormalise the twins at whole periods, as the kernel does
+        chunk_steps = max(1, chunk_steps // spp[0]) * spp[0]
+    k_sec = [(n_transient + np.arange(n_periods + 1)) * n for n in spp]  # section step indices
+    nsteps = int(max(k[-1] for k in k_sec))
+    k_lyap0 = n_transient * spp
     if lyapunov:
         models = models + models
         init = np.concatenate([init, init])
@@ -178,53 +204,48 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
     prev = state.copy()
     max_z = np.full(nb, -np.inf)
     log_sum = np.zeros(nb)
-    t_twin0 = np.full(nb, np.nan)
-    t_twin_last = np.full(nb, np.nan)
+    k_twin0 = np.full(nb, -1)
+    k_twin_last = np.full(nb, -1)
     done = 0
     while done < nsteps:
         n = min(chunk_steps, nsteps - done)
-        tgrid = step_times(done, n, dt)  # midpoint sampling, as simulate_mujoco
-        ctrl = np.stack([c.excitation.controls(tgrid, c.physical) for c in cases])
+        # midpoint sampling, as simulate_mujoco
+        ctrl = np.stack([c.excitation.controls(step_times(done, n, dt), c.physical) for c, dt in zip(cases, dts)])
         if lyapunov:
             ctrl = np.concatenate([ctrl, ctrl])
         traj, _ = pool.rollout(models, datas, state, ctrl)
-        full = np.concatenate([prev[:, None, :], traj], axis=1)  # times done*dt .. (done+n)*dt
-        t_rows = (done + np.arange(n + 1)) * dt
+        full = np.concatenate([prev[:, None, :], traj], axis=1)  # steps done .. done + n
         for b in range(nb):
-            ts = t_sec[b]
-            sel = np.nonzero((ts >= t_rows[0]) & (ts <= t_rows[-1]))[0]
-            if len(sel):
-                i = np.clip(np.searchsorted(t_rows, ts[sel], side="right") - 1, 0, n - 1)
-                w = ((ts[sel] - t_rows[i]) / dt)[:, None]
-                out_full[b, sel] = full[b, i] * (1 - w) + full[b, i + 1] * w
+            sel = np.nonzero((k_sec[b] >= done) & (k_sec[b] <= done + n))[0]
+            out_full[b, sel] = full[b, k_sec[b][sel] - done]
             max_z[b] = max(max_z[b], float(np.max(full[b, :, 1 + Robot.QPOS_Z])))
         state = traj[:, -1, :].copy()
         prev = state.copy()
         done += n
         if lyapunov:
-            t_now = done * dt
             for b in range(nb):
                 ref, twin = state[b], state[nb + b]
-                if t_now < t_lyap0[b]:
+                if done < k_lyap0[b]:
                     twin[:] = ref
                     continue
                 p = cases[b].physical
                 sep = _to_section(twin, p) - _to_section(ref, p)
                 d = math.sqrt(sep[0] ** 2 + sep[1] ** 2 + sep[3] ** 2)
-                if math.isnan(t_twin0[b]):
-                    t_twin0[b] = t_now
+                if k_twin0[b] < 0:
+                    k_twin0[b] = done
                     twin[1 + Robot.QPOS_THETA] += LYAPUNOV_D0 / math.sqrt(2)
                     twin[4 + Robot.QVEL_THETA] += LYAPUNOV_D0 / math.sqrt(2) * p.omega_n
-                elif t_now <= t_sec[b][-1] + 1e-12:
+                elif done <= k_sec[b][-1]:
                     d = d if d > 0 else 1e-300
                     log_sum[b] += math.log(d / LYAPUNOV_D0)
-                    t_twin_last[b] = t_now
+                    k_twin_last[b] = done
                     diff = twin[1:] - ref[1:]
                     twin[1:] = ref[1:] + diff * (LYAPUNOV_D0 / d)
                     twin[1 + Robot.QPOS_X] = ref[1 + Robot.QPOS_X]
             prev = state.copy()
     sections = np.stack([_to_section(out_full[b], cases[b].physical) for b in range(nb)])
     wn = np.array([c.physical.omega_n for c in cases])
-    lyap = np.where(np.isfinite(t_twin_last), log_sum / ((t_twin_last - t_twin0) * wn), np.nan) if lyapunov \
-        else np.full(nb, np.nan)
+    span = (k_twin_last - k_twin0) * dts * wn  # [tau]
+    lyap = np.where((k_twin_last > k_twin0) & (k_twin0 >= 0), log_sum / np.where(span > 0, span, 1.0), np.nan) \
+        if lyapunov else np.full(nb, np.nan)
     return sections, lyap, max_z > 0, out_full[:, -1]
