@@ -12,7 +12,6 @@ kernel >= 20x bare per core (in simulated time); default diagram < 120 s on two 
 """
 
 import argparse
-import math
 import time
 
 import mujoco
@@ -20,7 +19,7 @@ import numpy as np
 
 from pd_mujoco import Params
 from pd_mujoco.analysis import make_case, orbit_diagram
-from pd_mujoco.analysis.engines import run_mujoco, run_reference
+from pd_mujoco.analysis.engines import mujoco_steps_per_period, run_mujoco, run_reference
 from pd_mujoco.excitation import Excitation
 from pd_mujoco.model import Robot, build_model
 
@@ -53,7 +52,7 @@ def main():
     t0 = time.perf_counter()
     run_mujoco(cases, n_tr, n_per, workers=nth)
     wall = time.perf_counter() - t0
-    mj_steps = len(cases) * (math.ceil((n_tr + n_per) * period / dt) + 1)
+    mj_steps = len(cases) * (n_tr + n_per) * mujoco_steps_per_period(period, dt)  # as run_mujoco steps
     mj_rate = mj_steps / wall / nth
 
     run_reference(cases[:2], 1, 2, workers=1)  # compile

@@ -44,7 +44,7 @@ def _mujoco_floquet_exponent(h: float) -> float:
     p = case.physical
     model = build_model(case.params, case.system)
     T = case.excitation.period(p)
-    n = E._steps_per_period(T, model.opt.timestep)
+    n = E.mujoco_steps_per_period(T, model.opt.timestep)
     model.opt.timestep = T / n  # as the engine does: whole steps per period
     data = mujoco.MjData(model)
     ctrl = case.excitation.controls(step_times(0, n, T / n), p)

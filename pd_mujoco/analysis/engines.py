@@ -35,7 +35,8 @@ from ..params import Params
 from ..simulate import step_times
 from . import kernel as K
 
-__all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "ENGINES", "NORMAL_FORCES", "reference_params"]
+__all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "ENGINES", "NORMAL_FORCES", "reference_params",
+           "mujoco_steps_per_period"]
 
 ENGINES = ("reference", "mujoco")
 NORMAL_FORCES = ("newtonian", "paper")
@@ -145,7 +146,7 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     models = [build_model(c.params, c.system, contact=contact) for c in cases]
     # Each model steps a whole number of times per period (its timestep shortened to fit), so
     # the forcing is exactly periodic in steps and every section falls on a step.
-    spp = [_steps_per_period(c.excitation.period(c.physical), m.opt.timestep) for c, m in zip(cases, models)]
+    spp = [mujoco_steps_per_period(c.excitation.period(c.physical), m.opt.timestep) for c, m in zip(cases, models)]
     for c, m, n in zip(cases, models, spp):
         m.opt.timestep = c.excitation.period(c.physical) / n
     if continuation:
@@ -176,7 +177,7 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     return SweepRun(sections, lyap, left)
 
 
-def _steps_per_period(period: float, timestep: float) -> int:
+def mujoco_steps_per_period(period: float, timestep: float) -> int:
     """The fewest whole steps per excitation period that are no longer than `timestep`, even
     (so that half a period is whole steps too)."""
     n = max(1, int(math.ceil(period / timestep - 1e-9)))
