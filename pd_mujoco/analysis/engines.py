@@ -245,8 +245,10 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
                     twin[1 + Robot.QPOS_X] = ref[1 + Robot.QPOS_X]
             prev = state.copy()
     sections = np.stack([_to_section(out_full[b], cases[b].physical) for b in range(nb)])
-    wn = np.array([c.physical.omega_n for c in cases])
-    span = (k_twin_last - k_twin0) * dts * wn  # [tau]
-    lyap = np.where((k_twin_last > k_twin0) & (k_twin0 >= 0), log_sum / np.where(span > 0, span, 1.0), np.nan) \
-        if lyapunov else np.full(nb, np.nan)
+    lyap = np.full(nb, np.nan)
+    measured = k_twin_last > k_twin0  # (both -1 where the twin never started)
+    if lyapunov and measured.any():
+        wn = np.array([c.physical.omega_n for c in cases])
+        span = (k_twin_last - k_twin0) * dts * wn  # [tau]
+        lyap[measured] = log_sum[measured] / span[measured]
     return sections, lyap, max_z > 0, out_full[:, -1]
