@@ -197,7 +197,8 @@ PAPER_WINDOWS = {
 
 def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta0: float = -math.pi / 3,
                  steps_per_period: int = 256, contact: ContactSettings | None = None) -> dict:
-    """A run from rest, recorded: {'tau' (n,), 'theta' [rad], 'theta_dot' [1/tau], 'X' [l], 'X_dot' [1/tau]}.
+    """A run from rest, recorded: {'tau' (n,), 'theta' [rad], 'theta_dot' [1/tau], 'X' [l],
+    'X_dot' [1/tau], 'period_tau' (the excitation period 2 pi / omega)}.
 
     contact: MuJoCo's settings, as `orbit_diagram`.
     """
@@ -207,7 +208,8 @@ def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta
         from . import kernel as K
         from .engines import reference_params
         tau, y, _, _ = K.simulate_history([theta0, 0, 0, 0], reference_params(case), steps_per_period, n_periods)
-        return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3]}
+        return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3],
+                "period_tau": 2 * math.pi / case.excitation.omega}
     if engine != "mujoco":
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     from ..simulate import simulate_mujoco
@@ -217,4 +219,4 @@ def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta
                            contact=contact)
     wn = p.omega_n
     return {"tau": traj.t * wn, "theta": traj.theta, "theta_dot": traj.theta_dot / wn, "X": traj.x / p.l,
-            "X_dot": traj.x_dot / (p.l * wn)}
+            "X_dot": traj.x_dot / (p.l * wn), "period_tau": 2 * math.pi / case.excitation.omega}

@@ -35,15 +35,19 @@ def plot_orbit_diagram(diagram, path) -> None:
     plt.close(fig)
 
 
-def plot_history(history: dict, title: str, path) -> None:
-    """Figs. 6/8: theta(tau) and X(tau) of one run."""
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
-    a1.plot(history["tau"], history["theta"], lw=0.7)
-    a1.set_ylabel("theta [rad]")
-    a2.plot(history["tau"], history["X"], lw=0.7)
-    a2.set_ylabel("X = x / l")
-    a2.set_xlabel("tau = omega_n t")
-    a1.set_title(title, fontsize=9)
+def plot_history(history: dict, title: str, path, last_periods: int = 3) -> None:
+    """Figs. 6/8: theta(tau) and X(tau) of one run (left), and its last `last_periods`
+    excitation periods (right), where the settled orbit's shape shows."""
+    fig, axes = plt.subplots(2, 2, figsize=(10, 5), sharex="col", gridspec_kw={"width_ratios": [2, 1]})
+    tau = history["tau"]
+    tail = tau >= tau[-1] - last_periods * history["period_tau"]
+    for row, (key, label) in enumerate((("theta", "theta [rad]"), ("X", "X = x / l"))):
+        axes[row, 0].plot(tau, history[key], lw=0.5)
+        axes[row, 0].set_ylabel(label)
+        axes[row, 1].plot(tau[tail], history[key][tail], lw=1.0)
+    axes[1, 0].set_xlabel("tau = omega_n t")
+    axes[1, 1].set_xlabel(f"tau, last {last_periods} periods")
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
