@@ -14,6 +14,7 @@ with --map: map.npz, map.png, summary.json.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import dataclasses
 import json
@@ -23,8 +24,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, class_windows, make_case, orbit_diagram,
-                                parameter_map, time_history)
+from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
+                                make_case, orbit_diagram, parameter_map, time_history, variant_windows)
 from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, contact_settings, staged_folder
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
@@ -79,6 +80,9 @@ def parse(argv):
     ap.add_argument("--system", choices=("viscoelastic", "pdc"), default="viscoelastic")
     ap.add_argument("--continuation", action="store_true")
     ap.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per value")
+    ap.add_argument("--variants", action=argparse.BooleanOptionalAction, default=None,
+                    help="also sweep the other readings (excitation x normal force) for summary.json's "
+                         "comparison with the paper (default: on for the reference engine, off for MuJoCo)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--history", default="", help="comma-separated parameter values for time-history plots")
     ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
@@ -90,7 +94,7 @@ def parse(argv):
     return ap.parse_args(argv)
 
 
-def _write_diagram(d, tmp: Path, args, history_values, contact):
+def _write_diagram(d, variants, tmp: Path, args, history_values, contact):
     np.savez(tmp / "bifurcation.npz", values=d.values, sections=d.sections, progression=d.progression,
              lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param)
     with open(tmp / "bifurcation.csv", "w", newline="") as f:
@@ -106,10 +110,8 @@ def _write_diagram(d, tmp: Path, args, history_values, contact):
         if args.lyapunov:
             row["lyapunov_exponent"] = float(d.lyapunov[i])
         rows.append(row)
-    order = np.argsort(d.values, kind="stable")
-    summary = {"settings": d.settings, "values": rows,
-               "windows": class_windows(d.values[order], [d.classes[i] for i in order]),
-               "paper_windows": PAPER_WINDOWS.get(d.param)}
+    summary = {"settings": d.settings, "values": rows, "windows": diagram_windows(d),
+               "paper_windows": PAPER_WINDOWS.get(d.param), "variants": variants}
     (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
     plot_orbit_diagram(d, tmp / "bifurcation.png")
     for v in history_values:
@@ -163,9 +165,15 @@ def main(argv=None) -> int:
                        "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
             (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
         else:
-            with tqdm(total=len(values), desc=f"{args.param} sweep", file=sys.stderr) as bar:
+            variants = args.engine == "reference" if args.variants is None else args.variants
+            with tqdm(total=len(values) * (len(engine_variants(args.engine)) if variants else 1), desc=f"{args.param} sweep",
+                      file=sys.stderr) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
-            _write_diagram(d, tmp, args, history_values, contact)
+                table = None
+                if variants:
+                    others = {k: v for k, v in kw.items() if k not in ("excitation_mode", "normal_force")}
+                    table = variant_windows(args.param, values, done=d, fixed=fixed, progress=bar.update, **others)
+            _write_diagram(d, table, tmp, args, history_values, contact)
     print(f"wrote {out}")
     return 0
 

@@ -26,6 +26,11 @@ def test_small_sweep_writes_all_outputs(tmp_path):
         assert set(v) >= {"value", "class", "period", "mean_progression_per_period", "lyapunov_exponent"}
     assert sum(w["count"] for w in s["windows"]) == 3
     assert s["paper_windows"] is not None
+    # the comparison with the paper covers every reading: both excitations, both normal forces
+    readings = {(v["excitation_mode"], v["normal_force"]) for v in s["variants"]}
+    assert readings == {(e, n) for e in ("motor_angle", "torque") for n in ("newtonian", "paper")}
+    own = next(v for v in s["variants"] if (v["excitation_mode"], v["normal_force"]) == ("motor_angle", "newtonian"))
+    assert own["windows"] == s["windows"]
     rows = (out / "bifurcation.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 3 * 5  # header + (periods + 1) sections per value
     npz = np.load(out / "bifurcation.npz")

@@ -27,7 +27,8 @@ from . import classify as C
 from .engines import ENGINES, Case, run_mujoco, run_reference
 
 __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
-           "class_windows", "make_case", "time_history"]
+           "class_windows", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
+           "variant_windows"]
 
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
 
@@ -161,6 +162,39 @@ def class_windows(values, classes) -> list:
             out[-1]["count"] += 1
         else:
             out.append({"class": lab, "start": float(v), "stop": float(v), "count": 1})
+    return out
+
+
+def diagram_windows(diagram: OrbitDiagram) -> list:
+    """`class_windows` of a diagram in increasing parameter order (whatever order it ran in)."""
+    order = np.argsort(diagram.values, kind="stable")
+    return class_windows(diagram.values[order], [diagram.classes[i] for i in order])
+
+
+#: The readings of the paper the comparison covers: (excitation mode, normal-force variant).
+VARIANTS = tuple((e, n) for e in ("motor_angle", "torque") for n in ("newtonian", "paper"))
+
+
+def engine_variants(engine: str) -> tuple:
+    """The `VARIANTS` an engine can run (MuJoCo's contact force is the newtonian one)."""
+    return tuple(v for v in VARIANTS if engine != "mujoco" or v[1] == "newtonian")
+
+
+def variant_windows(param: str, values, done: OrbitDiagram | None = None, **kw) -> list:
+    """The class windows of `param` over `values` under every reading in `VARIANTS`.
+
+    Runs `orbit_diagram(param, values, excitation_mode=..., normal_force=..., **kw)` for each
+    (the readings of `engine_variants`; `done` is reused for the reading it was run with).
+    Returns a list of {'excitation_mode', 'normal_force', 'windows', 'paper_windows'}.
+    """
+    out = []
+    for exc, nf in engine_variants(kw.get("engine", "reference")):
+        if done is not None and (done.settings["excitation_mode"], done.settings["normal_force"]) == (exc, nf):
+            d = done
+        else:
+            d = orbit_diagram(param, values, excitation_mode=exc, normal_force=nf, **kw)
+        out.append({"excitation_mode": exc, "normal_force": nf, "windows": diagram_windows(d),
+                    "paper_windows": PAPER_WINDOWS.get(param)})
     return out
 
 
