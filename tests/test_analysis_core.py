@@ -7,12 +7,10 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from pd_mujoco import Params
 from pd_mujoco.analysis import benettin, classify_orbit, detect_period, stroboscopic
 from pd_mujoco.analysis import kernel as K
 from pd_mujoco.analysis.bifurcation import make_case
 from pd_mujoco.analysis.engines import reference_params
-from pd_mujoco.excitation import Excitation
 from pd_mujoco.reference import simulate_reference
 
 
@@ -65,37 +63,33 @@ def test_kernel_frictionless_conserves_horizontal_momentum():
     assert np.ptp(y[:, 3]) > 0.05  # the base does move
 
 
-def test_kernel_matches_exact_reference_across_stick_slip():
-    params = Params.paper().replace(mu=0.1)  # at mu = 0.01 the base hardly ever sticks
-    exc = Excitation(0.5, 1.7)
-    n_per = 4
-    case = make_case({"mu": 0.1, "h": 0.5})
+def _assert_kernel_follows_reference(fixed: dict, n_per: int, samples_per_period: int = 16):
+    """Kernel (256 steps per period) against the exact event-located reference, from rest at
+    -pi/3, compared at kernel grid points. Returns the kernel's stick flags."""
+    case = make_case(fixed)
+    params, exc = case.params, case.excitation
     tau, y, stick, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], reference_params(case), 256, n_per)
-    assert stick.any() and (~stick).any()
     duration = n_per * exc.period(params)
-    ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params), sample_dt=duration / 64)
+    ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params),
+                             sample_dt=duration / (n_per * samples_per_period))
     wn, l = params.omega_n, params.l
     ours = np.column_stack([np.interp(ref.t * wn, tau, y[:, i]) for i in range(4)])
     np.testing.assert_allclose(ours[:, 0], ref.theta, atol=1e-5)
     np.testing.assert_allclose(ours[:, 2], ref.x / l, atol=1e-5)
     np.testing.assert_allclose(ours[:, 3], ref.x_dot / (l * wn), atol=1e-3)
+    return stick
+
+
+def test_kernel_matches_exact_reference_across_stick_slip():
+    stick = _assert_kernel_follows_reference({"mu": 0.1, "h": 0.5}, 4)  # at mu = 0.01 it hardly sticks
+    assert stick.any() and (~stick).any()
 
 
 def test_kernel_catches_a_slip_that_reverses_within_the_step_it_starts():
     """At omega = 0.5224 (paper's parameters, h = 1) a breakaway from rest reverses inside the
     same RK4 step; a kernel that misses it leaves friction pushing the base along (X' grew by
     0.12 per period). The kernel must follow the exact reference through it."""
-    params, omega, n_per = Params.paper(), 0.5223618090452261, 6
-    case = make_case({"omega": omega})
-    tau, y, _, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], reference_params(case), 256, n_per)
-    exc = Excitation(1.0, omega)
-    duration = n_per * exc.period(params)
-    ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params), sample_dt=duration / 96)
-    wn, l = params.omega_n, params.l
-    ours = np.column_stack([np.interp(ref.t * wn, tau, y[:, i]) for i in range(4)])
-    np.testing.assert_allclose(ours[:, 0], ref.theta, atol=1e-5)
-    np.testing.assert_allclose(ours[:, 2], ref.x / l, atol=1e-5)
-    np.testing.assert_allclose(ours[:, 3], ref.x_dot / (l * wn), atol=1e-3)
+    _assert_kernel_follows_reference({"omega": 0.5223618090452261}, 6)
 
 
 @pytest.mark.parametrize("case, sticks", [
