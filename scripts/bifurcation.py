@@ -165,12 +165,12 @@ def main(argv=None) -> int:
                        "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
             (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
         else:
-            variants = args.engine == "reference" if args.variants is None else args.variants
-            with tqdm(total=len(values) * (len(engine_variants(args.engine)) if variants else 1), desc=f"{args.param} sweep",
-                      file=sys.stderr) as bar:
+            compare = args.engine == "reference" if args.variants is None else args.variants
+            runs = len(engine_variants(args.engine)) if compare else 1
+            with tqdm(total=len(values) * runs, desc=f"{args.param} sweep", file=sys.stderr) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
                 table = None
-                if variants:
+                if compare:
                     others = {k: v for k, v in kw.items() if k not in ("excitation_mode", "normal_force")}
                     table = variant_windows(args.param, values, done=d, fixed=fixed, progress=bar.update, **others)
             _write_diagram(d, table, tmp, args, history_values, contact)
