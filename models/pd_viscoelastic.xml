@@ -60,6 +60,8 @@
       <inertial pos="0 0 0.03" mass="0.5" diaginertia="1e-4 1e-4 1e-4"/>
       <geom name="base_box" class="base_visual" pos="0 0 0.03"/>
       <geom name="skid" class="skid" pos="0 0 0.01"/>
+      <!-- Holds the skid's contact point, for the floor_normal touch sensor. -->
+      <site name="skid_zone" pos="0 0 0.01" size="0.015" group="4"/>
       <!-- Keeps a fixed offset from the base (the base never rotates). -->
       <camera name="track" mode="track" pos="0 -1.1 0.22" xyaxes="1 0 0 0 0.1 1" fovy="35"/>
       <site name="pivot" pos="0 0 0.06" size="0.006" rgba="0.1 0.1 0.1 1" group="1"/>
@@ -88,6 +90,8 @@
     <jointvel name="theta_dot" joint="hinge"/>
     <jointpos name="x" joint="base_x"/>
     <jointvel name="x_dot" joint="base_x"/>
+    <!-- The floor's normal force on the base, N (what the sweep engine reads from rollouts). -->
+    <touch name="floor_normal" site="skid_zone"/>
   </sensor>
 
   <keyframe>

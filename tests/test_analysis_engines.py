@@ -37,6 +37,18 @@ def test_engines_agree_on_period_and_progression(param, values, excitation_mode)
     np.testing.assert_allclose(muj.sections[:, -1, 0], ref.sections[:, -1, 0], atol=0.01)
 
 
+def test_engines_agree_where_the_base_leaves_the_floor():
+    """The exact model's N first reaches zero between h = 1.42 and 1.44 (omega = 1.7); MuJoCo's
+    contact then carries nothing at some step. Both engines mark the same values."""
+    values = [1.40, 1.42, 1.44, 1.46]
+    kw = dict(n_transient=30, n_periods=4, workers=2)
+    ref = orbit_diagram("h", values, engine="reference", **kw)
+    muj = orbit_diagram("h", values, engine="mujoco", **kw)
+    classes = [c["class"] for c in ref.classes]
+    assert classes == ["periodic", "periodic", "left-floor", "left-floor"]
+    assert [c["class"] for c in muj.classes] == classes
+
+
 def _mujoco_floquet_exponent(h: float) -> float:
     """log|largest multiplier| / T [1/tau] of MuJoCo's own period map at (h, omega = 1.7):
     finite differences over (theta, z, theta', z', x') about the settled orbit."""

@@ -16,7 +16,9 @@ largest Lyapunov exponent when asked, and whether the base left the floor.
   (with an odd count the symmetric orbit crept by 2e-5 l per period). The exponent uses a
   twin rollout per case, renormalised at chunk ends, which then fall on whole periods.
   Only the "newtonian" normal force exists in MuJoCo. `contact` picks other
-  `ContactSettings` (integrator, timestep, cone ...).
+  `ContactSettings` (integrator, timestep, cone ...). A case has left the floor when the
+  `floor_normal` touch sensor reads zero at some step (where the exact model's N < 0;
+  both engines flag h >= 1.43 at omega = 1.7) or the skid rises above the floor.
 """
 
 from __future__ import annotations
@@ -40,6 +42,8 @@ __all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "ENGINES", "NORMAL
 
 ENGINES = ("reference", "mujoco")
 NORMAL_FORCES = ("newtonian", "paper")
+#: The touch sensor (models/pd_viscoelastic.xml) that reads the floor's normal force [N].
+FLOOR_NORMAL_SENSOR = "floor_normal"
 #: Separation of the Benettin twin (max-norm units of the section state).
 LYAPUNOV_D0 = 1e-8
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
@@ -204,6 +208,8 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
     state = init.copy()
     prev = state.copy()
     max_z = np.full(nb, -np.inf)
+    min_n = np.full(nb, np.inf)
+    n_adr = models[0].sensor(FLOOR_NORMAL_SENSOR).adr[0]
     log_sum = np.zeros(nb)
     k_twin0 = np.full(nb, -1)
     k_twin_last = np.full(nb, -1)
@@ -214,12 +220,13 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         ctrl = np.stack([c.excitation.controls(step_times(done, n, dt), c.physical) for c, dt in zip(cases, dts)])
         if lyapunov:
             ctrl = np.concatenate([ctrl, ctrl])
-        traj, _ = pool.rollout(models, datas, state, ctrl)
+        traj, sensors = pool.rollout(models, datas, state, ctrl)
         full = np.concatenate([prev[:, None, :], traj], axis=1)  # steps done .. done + n
         for b in range(nb):
             sel = np.nonzero((k_sec[b] >= done) & (k_sec[b] <= done + n))[0]
             out_full[b, sel] = full[b, k_sec[b][sel] - done]
             max_z[b] = max(max_z[b], float(np.max(full[b, :, 1 + Robot.QPOS_Z])))
+            min_n[b] = min(min_n[b], float(np.min(sensors[b, :, n_adr])))
         state = traj[:, -1, :].copy()
         prev = state.copy()
         done += n
@@ -251,4 +258,6 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         wn = np.array([c.physical.omega_n for c in cases])
         span = (k_twin_last - k_twin0) * dts * wn  # [tau]
         lyap[measured] = log_sum[measured] / span[measured]
-    return sections, lyap, max_z > 0, out_full[:, -1]
+    # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
+    # or the skid rose above the floor.
+    return sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1]
