@@ -1,5 +1,7 @@
 """The MuJoCo rollout engine and the compiled reference kernel agree on small sweeps, in h
-and in omega, under both readings of the excitation (SPEC Eq. 5 / Eq. 7)."""
+and in omega, under both readings of the excitation (SPEC Eq. 5 / Eq. 7), and on where the
+base leaves the floor; the MuJoCo engine's Benettin exponent matches MuJoCo's own Floquet
+multiplier."""
 
 import math
 
