@@ -75,6 +75,11 @@ class OrbitDiagram:
         return [c["period"] for c in self.classes]
 
 
+def _check_contact(engine: str, contact) -> None:
+    if contact is not None and engine != "mujoco":
+        raise ValueError(f"contact settings apply to engine 'mujoco' only, not {engine!r}")
+
+
 def _check_counts(n_transient, n_periods):
     for name, v in (("n_transient", n_transient), ("n_periods", n_periods)):
         if isinstance(v, bool) or int(v) != v or v < (0 if name == "n_transient" else 2):
@@ -105,8 +110,7 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
         raise ValueError(f"unknown parameter {param!r}; known: {', '.join(SWEEPABLE)}")
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if contact is not None and engine != "mujoco":
-        raise ValueError(f"contact settings apply to engine 'mujoco' only, not {engine!r}")
+    _check_contact(engine, contact)
     values = np.asarray(values, dtype=float).reshape(-1)
     if len(values) == 0 or not np.all(np.isfinite(values)):
         raise ValueError(f"values must be a non-empty array of finite numbers, got {values!r}")
@@ -236,8 +240,7 @@ def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta
 
     contact: MuJoCo's settings, as `orbit_diagram`.
     """
-    if contact is not None and engine != "mujoco":
-        raise ValueError(f"contact settings apply to engine 'mujoco' only, not {engine!r}")
+    _check_contact(engine, contact)
     if engine == "reference":
         from . import kernel as K
         from .engines import reference_params

@@ -150,9 +150,10 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     models = [build_model(c.params, c.system, contact=contact) for c in cases]
     # Each model steps a whole number of times per period (its timestep shortened to fit), so
     # the forcing is exactly periodic in steps and every section falls on a step.
-    spp = [mujoco_steps_per_period(c.excitation.period(c.physical), m.opt.timestep) for c, m in zip(cases, models)]
-    for c, m, n in zip(cases, models, spp):
-        m.opt.timestep = c.excitation.period(c.physical) / n
+    periods = [c.excitation.period(c.physical) for c in cases]
+    spp = [mujoco_steps_per_period(T, m.opt.timestep) for T, m in zip(periods, models)]
+    for T, m, n in zip(periods, models, spp):
+        m.opt.timestep = T / n
     if continuation:
         groups = [[i] for i in range(len(cases))]
     elif lyapunov:  # the twins are measured at chunk ends: one period length per group
