@@ -14,6 +14,13 @@ f = -D, D = cos(theta) theta'' - sin(theta) theta'^2, held while |D| <= mu n. Th
 normal force n = N / (m g) is (lambda + 1) - sin(theta) theta'' - cos(theta) theta'^2
 ("newtonian"), minus sin(theta) T for the "paper" variant.
 
+The forcing column `PAR_TORQUE` picks the excitation: 0 (`FORCING_MOTOR_ANGLE`) the motor
+angle theta_m = -h cos(omega tau) through the joint (Eq. 7's reading), 1 (`FORCING_TORQUE`)
+the torque u = -h cos(omega tau) (Eq. 3's), 2 (`FORCING_SCHEDULE`) a gait's motor-angle
+schedule theta_m(tau), u = 0, read from the parameter row past its `NPAR` columns (a
+`pd_mujoco.gait` curve table in units of tau, `schedule_params`). The series-elastic gait
+evaluator (`pd_mujoco.gait_eval`) drives `step` that way.
+
 Integration: classical RK4 at a fixed step dtau = (2 pi / omega) / steps_per_period (so
 every excitation period is a whole number of steps and the section falls on a step), with
 the stick-slip switches located inside the step: each step is taken in the current mode;
@@ -34,11 +41,15 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..gait import curve_point
+
 __all__ = ["PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_TORQUE", "PAR_PAPER",
-           "NPAR", "run_batch", "simulate_history", "set_threads"]
+           "NPAR", "run_batch", "simulate_history", "set_threads", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE",
+           "FORCING_SCHEDULE", "schedule_params", "accel", "step", "init_mode"]
 
 PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_TORQUE, PAR_PAPER = range(8)
 NPAR = 8
+FORCING_MOTOR_ANGLE, FORCING_TORQUE, FORCING_SCHEDULE = 0.0, 1.0, 2.0
 _MAX_EVENTS = 6
 
 
@@ -49,7 +60,11 @@ def _accel(th, thd, tau, stuck, s, p):
     mu = p[PAR_MU]
     h = p[PAR_H]
     om = p[PAR_OMEGA]
-    if p[PAR_TORQUE] != 0.0:
+    forcing = p[PAR_TORQUE]
+    if forcing == FORCING_SCHEDULE:
+        u = 0.0
+        thm, thmd, _ = curve_point(p[NPAR:], tau)
+    elif forcing == FORCING_TORQUE:
         u = -h * math.cos(om * tau)
         thm = 0.0
         thmd = 0.0
@@ -350,6 +365,20 @@ def simulate_history(y0, par, steps_per_period, n_periods):
     stick = np.empty(nsteps + 1, dtype=np.bool_)
     n_min = _history(np.asarray(y0, dtype=float), par, dt, nsteps, out, stick)
     return np.arange(nsteps + 1) * dt, out, stick, n_min
+
+
+def schedule_params(nd, table_tau) -> np.ndarray:
+    """A parameter row (NPAR + table size,) for the Eq. 7 system at the groups `nd`
+    (`Params.nondimensional()`, newtonian normal force) driven by the motor-angle schedule
+    `table_tau` (a `pd_mujoco.gait` curve table whose time is tau)."""
+    row = np.zeros(NPAR)
+    row[PAR_LAMBDA], row[PAR_RHO], row[PAR_NU], row[PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
+    row[PAR_TORQUE] = FORCING_SCHEDULE
+    return np.concatenate([row, np.asarray(table_tau, dtype=float)])
+
+
+#: The step, its accelerations and the mode set-up, for drivers of other forcings.
+accel, step, init_mode = _accel, _step, _init_mode
 
 
 def set_threads(n: int | None) -> None:

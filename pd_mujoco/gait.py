@@ -1,0 +1,447 @@
+"""Gaits: periodic pendulum trajectories theta(t), or motor-angle schedules theta_m(t).
+
+A gait is what one design repeats every cycle (SPEC "Gait design"):
+
+| design         | the gait prescribes        | motor torque                               |
+| -------------- | -------------------------- | ------------------------------------------ |
+| `pdc`          | theta(t) (tracked, k = c = 0) | u                                       |
+| `viscoelastic` | theta(t) (tracked, theta_m = 0) | u                                     |
+| `series`       | theta_m(t) (u = 0)         | k (theta_m - theta) + c (theta_m' - theta') |
+
+Two families of curves, both periodic with a free period:
+
+- `eq8`: the repaired Eq. 8 seven-phase profile (`pd_mujoco.profile.Profile`), free
+  parameters `EQ8_FIELDS` inside `EQ8_BOUNDS`. The cycle starts and ends at rest at
+  -theta0.
+- `spline`: a periodic cubic spline (C2: angle, rate and acceleration continuous, also
+  across the cycle boundary) through K equally spaced knots of one cycle, with the period
+  T [s] free: parameters `{"period": T, "knots": [theta_0, ..., theta_{K-1}]}` [rad], knot
+  j at t = j T / K.
+
+Both are compiled into a flat float table (`Gait.table`) that the numba evaluator
+(`pd_mujoco.gait_eval`) and the analysis kernel read with `curve_point`; the Python side
+(`Gait.reference`, `angle`, ...) reads the same table, so the closed loop in MuJoCo tracks
+exactly the curve that was evaluated. A gait is saved as JSON:
+`{"family", "design", "period", "parameters"}` (`Gait.to_dict` / `Gait.load`).
+
+Table layout (`TABLE_*` offsets): [family code, period, ...]; eq8 continues with
+P1, P2, P3, T1..T7, the 8 phase boundaries and the 7 phase start angles; spline with
+K, the knot spacing h, the K knot values and their K second derivatives.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from .params import Params
+from .profile import THETA_MAX_LIMIT, Profile
+
+__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS",
+           "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_params", "holding_torque", "curve_point",
+           "eq8_table", "spline_table", "time_scaled", "THETA0_MIN"]
+
+DESIGNS = ("pdc", "viscoelastic", "series")
+FAMILIES = ("eq8", "spline")
+FAMILY_EQ8, FAMILY_SPLINE = 0.0, 1.0
+
+#: Free parameters of the eq8 family, in the optimiser's order.
+EQ8_FIELDS = ("theta0", "theta_max", "P1", "P2", "P3", "T1", "T2", "T3", "T5", "T7")
+#: Their bounds [rad, rad, rad/s x 3, s x 5]. theta0 >= THETA0_MIN keeps a real start
+#: swing; theta_max < pi/2 (THETA_MAX_LIMIT) keeps the lever cos(theta) positive; the rates
+#: and durations span well beyond the default profile (P1 6 rad/s, T's 0.1-0.5 s). Two
+#: more conditions are structural: P2 < P1, and the derived T4 > 0, T6 >= 0.
+EQ8_BOUNDS = {
+    "theta0": (0.35, 1.45),
+    "theta_max": (0.2, 1.55),
+    "P1": (0.5, 25.0),
+    "P2": (0.05, 10.0),
+    "P3": (0.05, 10.0),
+    "T1": (0.01, 1.0),
+    "T2": (0.001, 1.0),
+    "T3": (0.01, 1.0),
+    "T5": (0.01, 1.5),
+    "T7": (0.01, 1.5),
+}
+THETA0_MIN = EQ8_BOUNDS["theta0"][0]
+#: Spline family: period [s] and knot values [rad] (theta for pdc/viscoelastic, theta_m
+#: for series, whose motor side may wind further than the pendulum).
+SPLINE_PERIOD_BOUNDS = (0.3, 8.0)
+SPLINE_KNOT_BOUNDS = {"pdc": (-1.55, 1.55), "viscoelastic": (-1.55, 1.55), "series": (-3.0, 3.0)}
+DEFAULT_KNOTS = 8
+
+TABLE_FAMILY, TABLE_PERIOD = 0, 1
+# eq8
+_E_P, _E_T, _E_B, _E_S, _E_LEN = 2, 5, 12, 20, 27
+# spline
+_S_K, _S_H, _S_Y = 2, 3, 4
+
+
+def design_params(params: Params, design: str) -> Params:
+    """The parameters a design runs with: k = c = 0 for `pdc`, `params` otherwise."""
+    if design not in DESIGNS:
+        raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
+    return params.pdc() if design == "pdc" else params
+
+
+def holding_torque(params: Params, design: str, theta: float) -> float:
+    """|motor torque| [N m] that holds the pendulum at rest at angle `theta` [rad].
+
+    pdc: m g l |sin(theta)|; viscoelastic: |m g l sin(theta) - k theta| (the parallel
+    spring helps); series: the spring carries gravity's torque, m g l |sin(theta)|.
+    """
+    p = design_params(params, design)
+    gravity = p.m * p.g * p.l * math.sin(theta)
+    return abs(gravity - p.k * theta) if design == "viscoelastic" else abs(gravity)
+
+
+# --- the compiled curve ------------------------------------------------------------------
+
+@njit(cache=True)
+def eq8_table(x, out):
+    """Fill `out` (27,) with the eq8 table of x = (theta0, theta_max, P1, P2, P3, T1, T2,
+    T3, T5, T7) (`EQ8_FIELDS`, SI). Returns 0.0 when feasible, else a positive measure of
+    the structural violation (P2 >= P1, T4 <= 0 or T6 < 0), in seconds or rad/s."""
+    theta0, theta_max, P1, P2, P3 = x[0], x[1], x[2], x[3], x[4]
+    T1, T2, T3, T5, T7 = x[5], x[6], x[7], x[8], x[9]
+    rise = theta_max + theta0
+    rise13 = P1 * T1 * 2.0 / math.pi + P1 * T2 + P2 * T3 + (P1 - P2) * T3 * 2.0 / math.pi
+    T4 = 2.0 * (rise - rise13) / P2
+    T6 = rise / P3 - 0.5 * (T5 + T7)
+    bad = max(P2 - P1, 0.0) + max(-T4, 0.0) + max(-T6, 0.0)
+    if P2 >= P1 or T4 <= 0.0 or T6 < 0.0:
+        return bad if bad > 0.0 else 1e-9
+    d = (T1, T2, T3, T4, T5, T6, T7)
+    inc = (P1 * T1 * 2.0 / math.pi, P1 * T2, P2 * T3 + (P1 - P2) * T3 * 2.0 / math.pi, P2 * T4 / 2.0,
+           -P3 * T5 / 2.0, -P3 * T6, -P3 * T7 / 2.0)
+    out[TABLE_FAMILY] = FAMILY_EQ8
+    out[_E_P] = P1
+    out[_E_P + 1] = P2
+    out[_E_P + 2] = P3
+    b = 0.0
+    a = -theta0
+    out[_E_B] = 0.0
+    for k in range(7):
+        out[_E_T + k] = d[k]
+        out[_E_S + k] = a
+        a += inc[k]
+        b += d[k]
+        out[_E_B + k + 1] = b
+    out[TABLE_PERIOD] = b
+    return 0.0
+
+
+@njit(cache=True)
+def spline_table(period, knots, out):
+    """Fill `out` (4 + 2K,) with the periodic cubic spline through `knots` (K,) over one
+    cycle of `period` [s]: knot j at t = j period / K. The second derivatives M solve the
+    cyclic system h/6 (M[j-1] + 4 M[j] + M[j+1]) = (y[j+1] - 2 y[j] + y[j-1]) / h."""
+    K = knots.shape[0]
+    h = period / K
+    A = np.zeros((K, K))
+    rhs = np.empty(K)
+    for j in range(K):
+        A[j, j] = 4.0 * h / 6.0
+        A[j, (j - 1) % K] += h / 6.0
+        A[j, (j + 1) % K] += h / 6.0
+        rhs[j] = (knots[(j + 1) % K] - 2.0 * knots[j] + knots[(j - 1) % K]) / h
+    M = np.linalg.solve(A, rhs)
+    out[TABLE_FAMILY] = FAMILY_SPLINE
+    out[TABLE_PERIOD] = period
+    out[_S_K] = K
+    out[_S_H] = h
+    for j in range(K):
+        out[_S_Y + j] = knots[j]
+        out[_S_Y + K + j] = M[j]
+
+
+@njit(cache=True)
+def n_pieces(table):
+    """How many smooth pieces one cycle has (7 phases, or K knot intervals)."""
+    return 7 if table[TABLE_FAMILY] == FAMILY_EQ8 else int(table[_S_K])
+
+
+@njit(cache=True)
+def piece_bounds(table, j):
+    """(start, end) [s] of piece j within the cycle."""
+    if table[TABLE_FAMILY] == FAMILY_EQ8:
+        return table[_E_B + j], table[_E_B + j + 1]
+    h = table[_S_H]
+    return j * h, (j + 1) * h
+
+
+@njit(cache=True)
+def piece_point(table, j, s):
+    """(angle [rad], rate [rad/s], acceleration [rad/s^2]) at local time s of piece j
+    (one-sided at the piece's ends: the eq8 acceleration jumps between phases)."""
+    if table[TABLE_FAMILY] == FAMILY_SPLINE:
+        K = int(table[_S_K])
+        h = table[_S_H]
+        y0 = table[_S_Y + j]
+        y1 = table[_S_Y + (j + 1) % K]
+        m0 = table[_S_Y + K + j]
+        m1 = table[_S_Y + K + (j + 1) % K]
+        a = (h - s) / h
+        b = s / h
+        th = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0
+        w = (y1 - y0) / h + ((1.0 - 3.0 * a * a) * m0 + (3.0 * b * b - 1.0) * m1) * h / 6.0
+        acc = a * m0 + b * m1
+        return th, w, acc
+    P1, P2, P3 = table[_E_P], table[_E_P + 1], table[_E_P + 2]
+    T = table[_E_T + j]
+    a0 = table[_E_S + j]
+    if j == 0:
+        w1 = math.pi / (2.0 * T)
+        return a0 + P1 / w1 * (1.0 - math.cos(w1 * s)), P1 * math.sin(w1 * s), P1 * w1 * math.cos(w1 * s)
+    if j == 1:
+        return a0 + P1 * s, P1, 0.0
+    if j == 2:
+        w3 = math.pi / (2.0 * T)
+        return (a0 + P2 * s + (P1 - P2) / w3 * math.sin(w3 * s), P2 + (P1 - P2) * math.cos(w3 * s),
+                -(P1 - P2) * w3 * math.sin(w3 * s))
+    if j == 3:
+        return a0 + P2 * (s - s * s / (2.0 * T)), P2 * (1.0 - s / T), -P2 / T
+    if j == 4:
+        return a0 - P3 * s * s / (2.0 * T), -P3 * s / T, -P3 / T
+    if j == 5:
+        return a0 - P3 * s, -P3, 0.0
+    return a0 - P3 * (s - s * s / (2.0 * T)), -P3 * (1.0 - s / T), P3 / T
+
+
+@njit(cache=True)
+def curve_point(table, t):
+    """(angle, rate, acceleration) of the gait's curve at time t [s] (any t: periodic;
+    right-continuous at the piece boundaries)."""
+    period = table[TABLE_PERIOD]
+    r = t - math.floor(t / period) * period
+    n = n_pieces(table)
+    j = n - 1
+    for i in range(n):
+        if r < piece_bounds(table, i)[1]:
+            j = i
+            break
+    return piece_point(table, j, r - piece_bounds(table, j)[0])
+
+
+@njit(cache=True)
+def _curve_many(table, t, out):
+    for i in range(t.shape[0]):
+        a, w, acc = curve_point(table, t[i])
+        out[0, i] = a
+        out[1, i] = w
+        out[2, i] = acc
+
+
+def time_scaled(table: np.ndarray, rate: float) -> np.ndarray:
+    """The same curve in the time tau = rate t (e.g. rate = omega_n for Eq. 7's tau): angles
+    kept, times times `rate`, rates divided by it, accelerations by its square."""
+    out = np.array(table, dtype=float)
+    out[TABLE_PERIOD] *= rate
+    if out[TABLE_FAMILY] == FAMILY_EQ8:
+        out[_E_P:_E_P + 3] /= rate
+        out[_E_T:_E_T + 7] *= rate
+        out[_E_B:_E_B + 8] *= rate
+    else:
+        K = int(out[_S_K])
+        out[_S_H] *= rate
+        out[_S_Y + K:_S_Y + 2 * K] /= rate ** 2
+    return out
+
+
+# --- the Python face ---------------------------------------------------------------------
+
+def _number(where: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{where} must be a finite number, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class Gait:
+    """One periodic gait of one design (module docstring).
+
+    Attributes:
+        family: "eq8" or "spline".
+        design: "pdc", "viscoelastic" or "series".
+        parameters: eq8: the `EQ8_FIELDS` by name (SI); spline: {"period": T [s],
+            "knots": [rad, ...] (K >= 4)}.
+    Derived: `period` [s], `table` (the compiled curve). Out-of-bounds or infeasible
+    parameters raise `ValueError` naming the value.
+    """
+
+    family: str
+    design: str
+    parameters: dict
+    table: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if self.family not in FAMILIES:
+            raise ValueError(f"gait family must be one of {', '.join(FAMILIES)}, got {self.family!r}")
+        if self.design not in DESIGNS:
+            raise ValueError(f"gait design must be one of {', '.join(DESIGNS)}, got {self.design!r}")
+        if not isinstance(self.parameters, dict):
+            raise ValueError(f"gait parameters must be an object, got {type(self.parameters).__name__}")
+        if self.family == "eq8":
+            unknown = sorted(set(self.parameters) - set(EQ8_FIELDS))
+            missing = [n for n in EQ8_FIELDS if n not in self.parameters]
+            if unknown or missing:
+                raise ValueError(f"eq8 gait parameters: unknown {unknown!r}, missing {missing!r}; "
+                                 f"expected {', '.join(EQ8_FIELDS)}")
+            x = np.array([_number(f"eq8 gait parameter {n}", self.parameters[n]) for n in EQ8_FIELDS])
+            for n, v in zip(EQ8_FIELDS, x):
+                lo, hi = EQ8_BOUNDS[n]
+                if not lo <= v <= hi:
+                    raise ValueError(f"eq8 gait parameter {n} = {v!r} is outside its bounds [{lo}, {hi}]")
+            table = np.zeros(_E_LEN)
+            bad = eq8_table(x, table)
+            if bad > 0:
+                raise ValueError(f"eq8 gait {dict(zip(EQ8_FIELDS, x.tolist()))} is infeasible: it needs P2 < P1 "
+                                 f"and a swing that reaches theta_max in phase IV and returns in phases V-VII "
+                                 f"(violation {bad:.3g})")
+            params = dict(zip(EQ8_FIELDS, x.tolist()))
+        else:
+            if set(self.parameters) != {"period", "knots"}:
+                raise ValueError(f"spline gait parameters must be exactly 'period' and 'knots', got "
+                                 f"{sorted(self.parameters)!r}")
+            T = _number("spline gait period", self.parameters["period"])
+            lo, hi = SPLINE_PERIOD_BOUNDS
+            if not lo <= T <= hi:
+                raise ValueError(f"spline gait period = {T!r} s is outside its bounds [{lo}, {hi}]")
+            knots = self.parameters["knots"]
+            if not isinstance(knots, (list, tuple)) or len(knots) < 4:
+                raise ValueError(f"spline gait knots must be a list of >= 4 angles, got {knots!r}")
+            y = np.array([_number(f"spline gait knot {j}", v) for j, v in enumerate(knots)])
+            klo, khi = SPLINE_KNOT_BOUNDS[self.design]
+            out = np.flatnonzero((y < klo) | (y > khi))
+            if out.size:
+                raise ValueError(f"spline gait knot {int(out[0])} = {y[out[0]]!r} rad is outside [{klo}, {khi}]")
+            table = np.zeros(4 + 2 * y.size)
+            spline_table(T, y, table)
+            params = {"period": T, "knots": y.tolist()}
+        object.__setattr__(self, "parameters", params)
+        object.__setattr__(self, "table", table)
+
+    # --- construction ------------------------------------------------------------------
+    @classmethod
+    def from_profile(cls, profile: Profile, design: str = "viscoelastic") -> "Gait":
+        """The eq8 gait of an existing `Profile` (its P3 made explicit)."""
+        return cls("eq8", design, {n: getattr(profile, n) for n in EQ8_FIELDS})
+
+    @classmethod
+    def default(cls, design: str, family: str = "eq8", knots: int = DEFAULT_KNOTS) -> "Gait":
+        """The design's reference gait: the default Eq. 8 profile (`Profile()`, designed at
+        the paper's values); for the spline family, the spline through that profile's angle at
+        `knots` equally spaced times of its period."""
+        eq8 = cls.from_profile(Profile(), design)
+        if family == "eq8":
+            return eq8
+        t = np.arange(knots) * eq8.period / knots
+        return cls("spline", design, {"period": eq8.period, "knots": eq8.angle(t).tolist()})
+
+    # --- evaluation ----------------------------------------------------------------------
+    @property
+    def period(self) -> float:
+        """Cycle duration [s]."""
+        return float(self.table[TABLE_PERIOD])
+
+    @property
+    def theta0(self) -> float:
+        """Minus the curve's angle at the cycle start [rad] (eq8: the start at rest at -theta0)."""
+        return -self.start[0]
+
+    @property
+    def start(self) -> tuple[float, float]:
+        """(angle [rad], rate [rad/s]) of the curve at t = 0."""
+        a, w, _ = curve_point(self.table, 0.0)
+        return float(a), float(w)
+
+    def reference(self, t):
+        """(angle, rate, acceleration) at t [s]: floats for a float t (fast, for controllers),
+        else arrays of t's shape."""
+        if isinstance(t, float):
+            return curve_point(self.table, t)
+        t = np.asarray(t, dtype=float)
+        out = np.empty((3, t.size))
+        _curve_many(self.table, t.ravel(), out)
+        return tuple(out[i].reshape(t.shape) for i in range(3))
+
+    def angle(self, t):
+        """Curve angle [rad] at t [s] (array)."""
+        return self.reference(np.asarray(t, dtype=float))[0]
+
+    def velocity(self, t):
+        """Curve rate [rad/s] at t [s] (array)."""
+        return self.reference(np.asarray(t, dtype=float))[1]
+
+    def restoring(self, t):
+        """True where the curve returns (rate < 0): the stroke in which the base should hold."""
+        return self.velocity(t) < 0
+
+    def vector(self) -> np.ndarray:
+        """The free parameters as one vector: eq8 `EQ8_FIELDS`; spline (period, knots...)."""
+        if self.family == "eq8":
+            return np.array([self.parameters[n] for n in EQ8_FIELDS])
+        return np.array([self.parameters["period"], *self.parameters["knots"]])
+
+    @classmethod
+    def from_vector(cls, family: str, design: str, x) -> "Gait":
+        """Inverse of `vector`."""
+        x = [float(v) for v in x]
+        if family == "eq8":
+            return cls("eq8", design, dict(zip(EQ8_FIELDS, x)))
+        return cls(family, design, {"period": x[0], "knots": x[1:]})
+
+    # --- JSON ----------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """{"family", "design", "period" [s], "parameters"} (JSON-able)."""
+        return {"family": self.family, "design": self.design, "period": self.period,
+                "parameters": self.parameters}
+
+    @classmethod
+    def from_dict(cls, d) -> "Gait":
+        """Inverse of `to_dict` ("period" is derived and checked against the parameters)."""
+        if not isinstance(d, dict):
+            raise ValueError(f"a gait must be a JSON object, got {type(d).__name__}")
+        unknown = sorted(set(d) - {"family", "design", "period", "parameters"})
+        if unknown:
+            raise ValueError(f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters")
+        missing = [k for k in ("family", "design", "parameters") if k not in d]
+        if missing:
+            raise ValueError(f"gait is missing {missing[0]!r}")
+        gait = cls(d["family"], d["design"], d["parameters"])
+        if "period" in d:
+            period = _number("gait period", d["period"])
+            if abs(period - gait.period) > 1e-9 * max(1.0, gait.period):
+                raise ValueError(f"gait period = {period!r} s disagrees with its parameters' {gait.period!r} s")
+        return gait
+
+    @staticmethod
+    def is_gait_dict(d) -> bool:
+        """Whether a JSON object is a gait (it has "family" and "parameters"), not a profile."""
+        return isinstance(d, dict) and "family" in d and "parameters" in d
+
+    def save(self, path) -> None:
+        """Write the gait JSON to `path` (whole or not at all)."""
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
+        tmp.replace(path)
+
+    @classmethod
+    def load(cls, path) -> "Gait":
+        """Read a gait JSON file; a missing, unreadable or malformed file raises ValueError."""
+        try:
+            d = json.loads(Path(path).read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+            raise ValueError(f"gait file {str(path)!r}: {e}") from None
+        try:
+            return cls.from_dict(d)
+        except ValueError as e:
+            raise ValueError(f"gait file {str(path)!r}: {e}") from None
+
+
