@@ -1,0 +1,128 @@
+"""Optimal gaits of three actuation designs under the same torque bound (SPEC "Gait design").
+
+With no arguments: the fastest eq8 gait of each design (pdc, viscoelastic, series) at
+|motor torque| <= 0.4 N m, found by CMA-ES on the fast evaluator and re-run in MuJoCo;
+writes runs/optimize_gait-<timestamp>/ with summary.json, one gait JSON per design and
+bound (runnable with `run_cycle.py --profile`), front.csv, front.png and gaits.png.
+
+  --design NAME         pdc, viscoelastic, series or all (default all)
+  --family NAME         eq8 (the repaired Eq. 8 profile) or spline (periodic, --knots K)
+  --max-torque U ...    torque bounds [N m]; several make a front along the bound
+  --front               also the NSGA-II front of speed against cost of transport
+  --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
+Bad flags or values: one line on stderr, exit status 2, no output folder.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+from pd_mujoco import Params
+from pd_mujoco.cli import OneLineParser, staged_folder
+from pd_mujoco.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
+from pd_mujoco.gait_study import run_study, write_study
+from pd_mujoco.optimize import GaitProblem
+from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
+
+
+def _parse(argv):
+    ap = OneLineParser(prog="optimize_gait.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--design", choices=DESIGNS + ("all",), default="all")
+    ap.add_argument("--family", choices=FAMILIES, default="eq8")
+    ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
+    ap.add_argument("--max-torque", type=float, nargs="+", default=[0.4], metavar="U",
+                    help="peak motor torque bound(s) [N m] (default 0.4)")
+    ap.add_argument("--max-motor-speed", type=float, metavar="W", help="series: bound on |theta_m'| [rad/s]")
+    ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
+    ap.add_argument("--budget", type=int, default=1500, help="evaluations per optimisation (default 1500)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes (default: cores)")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
+    ap.add_argument("--force", action="store_true", help="replace an existing output folder")
+    ap.add_argument("--quiet", action="store_true", help="no progress bars, no table")
+    return ap, ap.parse_args(argv)
+
+
+def _params(items) -> Params:
+    changes = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep:
+            raise ValueError(f"--param {item!r}: expected NAME=VALUE")
+        try:
+            changes[name.strip()] = float(value)
+        except ValueError:
+            raise ValueError(f"--param {item!r}: {value!r} is not a number") from None
+    return Params.paper().replace(**changes)
+
+
+def _table(study) -> str:
+    lines = [f"{'design':<13} {'bound [N m]':>11} {'speed [cm/s]':>12} {'d/cycle [cm]':>12} {'period [s]':>10} "
+             f"{'peak [N m]':>10} {'CoT':>7} {'MuJoCo d err':>12} {'u err':>7}"]
+    for d, levels in study.levels.items():
+        for lv in levels:
+            if lv.result is None:
+                lines.append(f"{d:<13} {lv.max_torque_Nm:>11.4g}   no feasible gait found in {lv.evaluations} evaluations")
+                continue
+            r, c = lv.result, lv.check
+            cot = f"{r.cost_of_transport:7.3f}" if r.cost_of_transport < 1e9 else "    inf"
+            flag = "" if c.agrees else "  (MuJoCo disagrees by more than 2 %)"
+            lines.append(f"{d:<13} {lv.max_torque_Nm:>11.4g} {100 * r.speed_m_per_s:>12.3f} "
+                         f"{100 * r.distance_per_cycle_m:>12.3f} {r.period_s:>10.3f} {r.peak_torque_Nm:>10.4f} {cot} "
+                         f"{100 * c.rel_err_distance:>+11.2f}% {100 * c.rel_err_peak_torque:>+6.2f}%{flag}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap, args = _parse(argv)
+    designs = DESIGNS if args.design == "all" else (args.design,)
+    try:
+        params = _params(args.param)
+        for name, v in (("--budget", args.budget), ("--workers", args.workers)):
+            if v < 1:
+                raise ValueError(f"{name} must be >= 1, got {v!r}")
+        if args.seed < 0:
+            raise ValueError(f"--seed must be >= 0, got {args.seed!r}")
+        for d in designs:  # every bound and setting is checked before any work
+            for u in args.max_torque:
+                GaitProblem(params, d, args.family, u, knots=args.knots,
+                            max_motor_speed=args.max_motor_speed if d == "series" else None)
+        out = args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S")
+        if out.exists() and not args.force:
+            raise ValueError(f"--out {str(out)!r} exists; pass --force to replace it")
+    except ValueError as e:
+        ap.exit(2, f"optimize_gait.py: error: {e}\n")
+
+    from tqdm import tqdm
+
+    bars = []
+
+    def progress(label, total):
+        bar = tqdm(total=total, desc=label, unit="eval", leave=False)
+        bars.append(bar)
+
+        def tick(done):
+            bar.update(done - bar.n)
+        return tick
+
+    t0 = time.perf_counter()
+    study = run_study(params, designs, args.family, args.max_torque, budget=args.budget, seed=args.seed,
+                      workers=args.workers, front=args.front, knots=args.knots,
+                      max_motor_speed=args.max_motor_speed, progress=None if args.quiet else progress)
+    for bar in bars:
+        bar.close()
+    with staged_folder(out) as tmp:
+        write_study(study, tmp)
+    if not args.quiet:
+        print(_table(study))
+        print(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
