@@ -38,6 +38,7 @@ import math
 
 import mujoco
 
+from .gait import Gait
 from .model import Robot, State, build_model
 from .params import Params
 from .profile import Profile
@@ -139,17 +140,21 @@ def control_callback(controller):
         mujoco.set_mjcb_control(previous)
 
 
-def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10, *, system: str = "viscoelastic",
-               engine: str = "mujoco", natural_frequency: float = 60.0, damping_ratio: float = 1.0,
-               torque_limit: float | None = None, model: mujoco.MjModel | None = None,
-               normal_force: str = "newtonian", on_step=None) -> Trajectory:
-    """Track `cycles` periods of `profile` in closed loop from rest at theta = -theta0.
+def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: int = 10, *,
+               system: str = "viscoelastic", engine: str = "mujoco", natural_frequency: float = 60.0,
+               damping_ratio: float = 1.0, torque_limit: float | None = None, model: mujoco.MjModel | None = None,
+               normal_force: str = "newtonian", start_state: tuple | None = None, on_step=None) -> Trajectory:
+    """Run `cycles` periods of `profile` from the start of its curve, the base at rest.
+
+    A `Profile`, or a `Gait` of the pdc or viscoelastic design, is a theta(t) target,
+    tracked in closed loop by `TrackingLaw`. A `Gait` of the series design is a motor-angle
+    schedule theta_m(t), applied open loop (u = 0) on the viscoelastic model.
 
     Args:
         params: parameters; for "pdc" k = c = 0 are used (by the engine and the law).
         profile: the target; `Profile()` if None.
         cycles: number of periods, >= 1.
-        system: "viscoelastic" or "pdc".
+        system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
             stick-slip ODE of `pd_mujoco.reference`, law evaluated continuously).
         natural_frequency, damping_ratio, torque_limit: the law's gains (see `TrackingLaw`).
@@ -157,6 +162,8 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
         normal_force: "newtonian" or, with the reference engine only, "paper" (SPEC's
             printed Eq. 4 variant; MuJoCo computes the newtonian force). The law cancels
             the newtonian force either way; its PD feedback absorbs the difference.
+        start_state: (theta [rad], theta' [rad/s], x' [m/s]) at t = 0; default: the
+            curve's start (angle and rate) with the base at rest.
         on_step: progress callback (done, total) in steps (the reference engine counts
             0.5 ms of simulated time as a step, and may report a step more than once).
 
@@ -175,24 +182,49 @@ def run_cycles(params: Params, profile: Profile | None = None, cycles: int = 10,
                          "computes the newtonian normal force")
     if system not in ("viscoelastic", "pdc"):
         raise ValueError(f"system must be 'viscoelastic' or 'pdc', got {system!r}")
-    sys_params = params.pdc() if system == "pdc" else params
-    law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
-                      torque_limit=torque_limit)
+    schedule = isinstance(profile, Gait) and profile.design == "series"
+    if schedule and system != "viscoelastic":
+        raise ValueError(f"a series gait drives the viscoelastic model's motor angle; system {system!r} has none")
+    th0, w0, v0 = (*profile.reference(0.0)[:2], 0.0) if start_state is None else start_state
     duration = cycles * profile.period
+    start = dict(theta0=float(th0), theta_dot0=float(w0), x_dot0=float(v0))
+    if schedule:
+        def inputs(t):
+            angle, rate, _ = profile.reference(float(t))
+            return 0.0, angle, rate
+        law = None
+    else:
+        sys_params = params.pdc() if system == "pdc" else params
+        law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
+                          torque_limit=torque_limit)
     if engine == "mujoco":
         model = build_model(params, system) if model is None else model
-        traj = simulate_mujoco(params, duration, system=system, controller=MujocoTracking(law),
-                               theta0=-profile.theta0, model=model, on_step=on_step)
+        if schedule:
+            traj = simulate_mujoco(params, duration, system=system, inputs=inputs, model=model, on_step=on_step,
+                                   **start)
+        else:
+            traj = simulate_mujoco(params, duration, system=system, controller=MujocoTracking(law), model=model,
+                                   on_step=on_step, **start)
     else:
         from .reference import simulate_reference
 
         total = int(round(duration / _PROGRESS_STEP_S))
 
-        def law_with_progress(state):  # reports progress in 0.5 ms "steps", like the MuJoCo engine
-            on_step(min(int(state.t / _PROGRESS_STEP_S), total), total)
-            return law(state)
-        torque_law = law if on_step is None else law_with_progress
-        traj = simulate_reference(params, duration, system=system, torque_law=torque_law, theta0=-profile.theta0,
-                                  normal_force=normal_force)
+        def progress(t):  # in 0.5 ms "steps", like the MuJoCo engine
+            if on_step is not None:
+                on_step(min(int(t / _PROGRESS_STEP_S), total), total)
+
+        if schedule:
+            def schedule_inputs(t):
+                progress(t)
+                return inputs(t)
+            traj = simulate_reference(params, duration, system=system, inputs=schedule_inputs,
+                                      normal_force=normal_force, **start)
+        else:
+            def torque_law(state):
+                progress(state.t)
+                return law(state)
+            traj = simulate_reference(params, duration, system=system, torque_law=torque_law,
+                                      normal_force=normal_force, **start)
     traj.info["profile"] = profile.to_dict()
     return traj

@@ -12,10 +12,11 @@ import numpy as np
 from numpy import trapezoid
 
 from .energy import energy_audit
+from .gait import Gait
 from .profile import Profile
 from .trajectory import Trajectory
 
-__all__ = ["CycleMetrics", "RunMetrics", "run_metrics", "TRACKING_SETTLE_S", "PAPER_SECTION_V", "relative_improvements",
+__all__ = ["motor_torque_and_speed", "CycleMetrics", "RunMetrics", "run_metrics", "TRACKING_SETTLE_S", "PAPER_SECTION_V", "relative_improvements",
            "comparison_table"]
 
 #: Tracking figures ignore the first 50 ms of a run (the issue's bound starts there) [s].
@@ -28,14 +29,18 @@ class CycleMetrics:
 
     Attributes:
         distance_m: x(end) - x(start) [m].
-        max_abs_torque_Nm: max |u| [N m].
+        max_abs_torque_Nm: max |motor torque| [N m] (u; the joint's torque for a series gait,
+            `motor_torque_and_speed`).
         max_abs_angle_rad: max |theta| [rad].
-        energy_J: integral |u theta'| dt [J] (SPEC's energy consumption).
-        positive_work_J: integral max(u theta', 0) dt [J].
-        tracking_rms_rad_per_s: RMS of theta' - theta_d' [rad/s] (after TRACKING_SETTLE_S).
+        energy_J: integral |motor torque x motor speed| dt [J] (SPEC's energy consumption;
+            u theta' unless a series gait).
+        positive_work_J: integral max(motor torque x motor speed, 0) dt [J].
+        tracking_rms_rad_per_s: RMS of theta' - theta_d' [rad/s] (after TRACKING_SETTLE_S;
+            theta_m for a series gait, which follows its schedule by construction).
         max_abs_tracking_err_rad: max |theta - theta_d| [rad] (after TRACKING_SETTLE_S).
-        stationary_fraction: share of the restoring-stage samples (phases V-VII) with
-            |x'| < 1e-4 m/s [-].
+        backward_slide_m: distance the base slid backwards (sum of its decreases of x) [m].
+        stationary_fraction: share of the restoring-stroke samples (`profile.restoring`: the
+            Eq. 8 phases V-VII, or where a gait's curve falls) with |x'| < 1e-4 m/s [-].
     """
 
     distance_m: float
@@ -45,6 +50,7 @@ class CycleMetrics:
     positive_work_J: float
     tracking_rms_rad_per_s: float
     max_abs_tracking_err_rad: float
+    backward_slide_m: float
     stationary_fraction: float
 
 
@@ -73,20 +79,36 @@ class RunMetrics:
             "tracking_rms_rad_per_s": t.tracking_rms_rad_per_s,
             "max_abs_tracking_err_rad": t.max_abs_tracking_err_rad,
             "energy_audit_residual_J": self.energy_audit_residual_J,
+            "backward_slide_m": t.backward_slide_m,
             "stationary_fraction_restoring": t.stationary_fraction,
             "per_cycle": [asdict(c) for c in self.per_cycle],
             "engine": self.engine,
         }
 
 
-def _window_metrics(traj: Trajectory, profile: Profile, sel: np.ndarray, t0_run: float) -> CycleMetrics:
-    t, th, w, u, x, xd = (a[sel] for a in (traj.t, traj.theta, traj.theta_dot, traj.u, traj.x, traj.x_dot))
-    power = u * w
+def motor_torque_and_speed(traj: Trajectory, profile) -> tuple[np.ndarray, np.ndarray]:
+    """(torque [N m], speed [rad/s]) of the motor along traj, both (n,): u and theta' when
+    the motor drives the pendulum; for a series gait (a motor-angle schedule, `Gait` of
+    design "series") the joint's k (theta_m - theta) + c (theta_m' - theta') and theta_m'."""
+    if isinstance(profile, Gait) and profile.design == "series":
+        p = traj.params
+        return p.k * (traj.theta_m - traj.theta) + p.c * (traj.theta_m_dot - traj.theta_dot), traj.theta_m_dot
+    return traj.u, traj.theta_dot
+
+
+def _window_metrics(traj: Trajectory, profile, sel: np.ndarray, t0_run: float) -> CycleMetrics:
+    torque, speed = motor_torque_and_speed(traj, profile)
+    t, th, w, u, x, xd, w_motor = (a[sel] for a in (traj.t, traj.theta, traj.theta_dot, torque, traj.x, traj.x_dot,
+                                                     speed))
+    power = u * w_motor
+    # The curve the motor follows: theta for a tracked target, theta_m for a schedule.
+    schedule = isinstance(profile, Gait) and profile.design == "series"
+    followed = (traj.theta_m[sel], traj.theta_m_dot[sel]) if schedule else (th, w)
     th_d, w_d, _ = profile.reference(t - t0_run)
     settled = (t - t0_run) >= TRACKING_SETTLE_S
-    err = np.abs(th - th_d)[settled]
-    rate_err = (w - w_d)[settled]
-    restoring = profile.phase(t - t0_run) >= 5
+    err = np.abs(followed[0] - th_d)[settled]
+    rate_err = (followed[1] - w_d)[settled]
+    restoring = profile.restoring(t - t0_run)
     return CycleMetrics(
         distance_m=float(x[-1] - x[0]),
         max_abs_torque_Nm=float(np.max(np.abs(u))),
@@ -95,11 +117,12 @@ def _window_metrics(traj: Trajectory, profile: Profile, sel: np.ndarray, t0_run:
         positive_work_J=float(trapezoid(np.maximum(power, 0.0), t)),
         tracking_rms_rad_per_s=float(np.sqrt(np.mean(rate_err**2))) if rate_err.size else 0.0,
         max_abs_tracking_err_rad=float(np.max(err)) if err.size else 0.0,
+        backward_slide_m=float(-np.sum(np.minimum(np.diff(x), 0.0))),
         stationary_fraction=float(np.mean(np.abs(xd[restoring]) < 1e-4)) if restoring.any() else 1.0,
     )
 
 
-def run_metrics(traj: Trajectory, profile: Profile, cycles: int | None = None) -> RunMetrics:
+def run_metrics(traj: Trajectory, profile: Profile | Gait, cycles: int | None = None) -> RunMetrics:
     """Per-cycle and total metrics of a run tracking `profile` from traj.t[0].
 
     Args:
@@ -159,8 +182,8 @@ def comparison_table(systems: dict[str, dict]) -> str:
     paper's viscoelastic, PDC and improvement. The paper's 10-cycle figures sit beside
     ours whatever our cycle count; the first-cycle distance is compared separately.
     """
-    names = [s for s in ("viscoelastic", "pdc") if s in systems]
-    both = len(names) == 2
+    names = [s for s in ("viscoelastic", "pdc", "series") if s in systems]
+    both = "viscoelastic" in names and "pdc" in names
     paper = PAPER_SECTION_V
     pv, pp = paper["viscoelastic"], paper["pdc"]
     paper_imp = relative_improvements(
@@ -180,6 +203,8 @@ def comparison_table(systems: dict[str, dict]) -> str:
         (f"energy, {n} cycles (paper: 10) [J]", lambda s: s["energy_J"], lambda k: paper[k]["energy_10_cycles_J"],
          "energy"),
         ("positive work [J]", lambda s: s["positive_work_J"], None, None),
+        ("backward slide [cm]", lambda s: 100 * s["backward_slide_m"], None, None),
+        ("base still in the restoring stroke [%]", lambda s: 100 * s["stationary_fraction_restoring"], None, None),
         ("tracking max |theta - theta_d| [rad]", lambda s: s["max_abs_tracking_err_rad"], None, None),
         ("tracking RMS theta' err [rad/s]", lambda s: s["tracking_rms_rad_per_s"], None, None),
         ("energy audit residual [J]", lambda s: s["energy_audit_residual_J"], None, None),

@@ -38,14 +38,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .gait import (DEFAULT_KNOTS, DESIGNS, EQ8_BOUNDS, EQ8_FIELDS, FAMILIES, SPLINE_KNOT_BOUNDS,
-                   SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, design_params, eq8_table, holding_torque,
+                   SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, eq8_table, holding_torque,
                    spline_table)
 from .gait_eval import GaitResult, evaluate_table
 from .params import Params
 from .profile import THETA_MAX_LIMIT
 
 __all__ = ["GaitProblem", "Assessment", "OptimumReport", "maximize_speed", "speed_cot_front", "mujoco_check",
-           "MIN_NORMAL_FRACTION", "check_bound", "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE"]
+           "MIN_NORMAL_FRACTION", "check_bound", "motor_torque", "MujocoCheck", "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE"]
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
 MIN_NORMAL_FRACTION = 0.05
@@ -341,38 +341,23 @@ class MujocoCheck:
                 "cycles": MUJOCO_CHECK_CYCLES}
 
 
-def run_gait_mujoco(gait: Gait, params: Params, cycles: int, start_state=None, on_step=None):
-    """`cycles` periods of a gait in MuJoCo from start_state (theta, theta', x'; the curve's
-    start at rest if None): (trajectory, motor torque (n,) [N m], motor speed (n,) [rad/s]).
-    pdc/viscoelastic: closed-loop tracking of theta(t); series: the theta_m(t) schedule."""
-    from .control import MujocoTracking, TrackingLaw
-    from .simulate import simulate_mujoco
-
-    th0, w0 = gait.start
-    if start_state is not None:
-        th0, w0, v0 = start_state
-    else:
-        v0 = 0.0
-    duration = cycles * gait.period
+def motor_torque(traj, gait: Gait) -> np.ndarray:
+    """(n,) the motor's torque [N m] along a run of `gait`: u, or for the series design the
+    joint's k (theta_m - theta) + c (theta_m' - theta')."""
     if gait.design == "series":
-        def inputs(t):
-            a, w, _ = gait.reference(float(t))
-            return 0.0, a, w
-        tr = simulate_mujoco(params, duration, system="viscoelastic", inputs=inputs, theta0=th0, theta_dot0=w0,
-                             x_dot0=v0, on_step=on_step)
-        torque = params.k * (tr.theta_m - tr.theta) + params.c * (tr.theta_m_dot - tr.theta_dot)
-        return tr, torque, tr.theta_m_dot
-    system = "pdc" if gait.design == "pdc" else "viscoelastic"
-    law = TrackingLaw(design_params(params, gait.design), gait)
-    tr = simulate_mujoco(params, duration, system=system, controller=MujocoTracking(law), theta0=th0,
-                         theta_dot0=w0, x_dot0=v0, on_step=on_step)
-    return tr, tr.u, tr.theta_dot
+        p = traj.params
+        return p.k * (traj.theta_m - traj.theta) + p.c * (traj.theta_m_dot - traj.theta_dot)
+    return traj.u
 
 
 def mujoco_check(gait: Gait, result: GaitResult, params: Params) -> MujocoCheck:
     """Re-run `gait` for `MUJOCO_CHECK_CYCLES` cycles in MuJoCo from the evaluator's steady
     start state and compare the mean distance per cycle and the peak motor torque."""
-    tr, torque, _ = run_gait_mujoco(gait, params, MUJOCO_CHECK_CYCLES, result.start_state)
+    from .control import run_cycles
+
+    system = "pdc" if gait.design == "pdc" else "viscoelastic"
+    tr = run_cycles(params, gait, MUJOCO_CHECK_CYCLES, system=system, start_state=result.start_state)
+    torque = motor_torque(tr, gait)
     d = float(tr.x[-1] - tr.x[0]) / MUJOCO_CHECK_CYCLES
     peak = float(np.max(np.abs(torque)))
     ed = (d - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)

@@ -123,7 +123,12 @@ class Profile:
             )
         object.__setattr__(self, "_T4", T4)
         if self.P3 is None:
-            object.__setattr__(self, "P3", (1 - DEFAULT_MARGIN) * critical_return_speed(Params.paper(), self))
+            try:
+                critical = critical_return_speed(Params.paper(), self)
+            except ValueError as e:
+                raise ValueError(f"Profile.P3 is not given and its default (the critical return speed) does not "
+                                 f"exist: {e}; give P3 explicitly") from None
+            object.__setattr__(self, "P3", (1 - DEFAULT_MARGIN) * critical)
         object.__setattr__(self, "P3", _positive("P3", self.P3))
         T6 = self.rise / self.P3 - 0.5 * (self.T5 + self.T7)
         if T6 < 0:
@@ -271,6 +276,10 @@ class Profile:
         """Phase index 1..7 (I..VII) at t."""
         k = self._locate(t)[2] + 1
         return int(k) if np.ndim(k) == 0 else k
+
+    def restoring(self, t):
+        """True in the restoring stage (phases V-VII) at t."""
+        return self.phase(t) >= 5
 
     def cycle(self, t):
         """Cycle index 0, 1, ... at t."""

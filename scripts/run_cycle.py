@@ -7,7 +7,10 @@ trajectory_<system>.csv and the plots fig_one_cycle.png (like the paper's Fig. 9
 fig_cycles.png (like Fig. 10).
 
   --profile FILE.json   one profile object (both systems), or {"viscoelastic": {...},
-                        "pdc": {...}} (each system its own; a missing one takes the default)
+                        "pdc": {...}} (each system its own; a missing one takes the default),
+                        or a gait file of scripts/optimize_gait.py (pd_mujoco.gait: its own
+                        design; a pdc or viscoelastic gait may also run on --system both,
+                        a series gait drives the motor angle open loop)
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
 Bad flags or values: one line on stderr, exit status 2, no output folder.
 """
@@ -22,7 +25,9 @@ from pathlib import Path
 from pd_mujoco import Params
 from pd_mujoco.cli import OneLineParser, staged_folder
 from pd_mujoco.control import ENGINES, run_cycles
-from pd_mujoco.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
+from pd_mujoco.gait import Gait
+from pd_mujoco.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
+                               run_metrics)
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.profile import Profile
 
@@ -32,7 +37,8 @@ SYSTEMS = ("viscoelastic", "pdc")
 def _parse(argv):
     ap = OneLineParser(prog="run_cycle.py", description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=10, help="cycles per system (default 10)")
-    ap.add_argument("--system", choices=("viscoelastic", "pdc", "both"), default="both")
+    ap.add_argument("--system", choices=("viscoelastic", "pdc", "series", "both"),
+                    help="default: both, or a gait file's own design")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
@@ -59,19 +65,41 @@ def _params(items) -> Params:
     return Params.paper().replace(**changes)
 
 
-def _profiles(path: Path | None, systems) -> dict[str, Profile]:
+def _load_target(d, where: str):
+    """A `Gait` (a gait object) or a `Profile` (an Eq. 8 profile object)."""
+    try:
+        return Gait.from_dict(d) if Gait.is_gait_dict(d) else Profile.from_dict(d)
+    except ValueError as e:
+        raise ValueError(f"--profile {where}: {e}") from None
+
+
+def _profiles(path: Path | None, system: str | None) -> dict:
+    """{run label: Profile or Gait}; the labels are systems, or "series" for a series gait."""
     if path is None:
-        return {s: Profile() for s in systems}
+        if system == "series":
+            raise ValueError("--system series needs --profile with a series gait file (scripts/optimize_gait.py)")
+        return {s: Profile() for s in (SYSTEMS if system in (None, "both") else (system,))}
     try:
         d = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as e:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise ValueError(f"--profile {str(path)!r}: {e}") from None
+    where = repr(str(path))
+    if Gait.is_gait_dict(d):
+        gait = _load_target(d, where)
+        if system in (None, gait.design):
+            return {gait.design: gait}
+        if gait.design == "series" or system == "series":
+            raise ValueError(f"--profile {where} is a {gait.design} gait; it cannot run as --system {system}")
+        return {s: gait for s in (SYSTEMS if system == "both" else (system,))}
+    systems = SYSTEMS if system in (None, "both") else (system,)
+    if "series" in systems:
+        raise ValueError(f"--system series needs a series gait file, and {where} is an Eq. 8 profile")
     if isinstance(d, dict) and set(d) & set(SYSTEMS):
         unknown = sorted(set(d) - set(SYSTEMS))
         if unknown:
-            raise ValueError(f"--profile {str(path)!r}: unknown system {unknown[0]!r}")
-        return {s: Profile.from_dict(d[s]) if s in d else Profile() for s in systems}
-    return {s: Profile.from_dict(d) for s in systems}
+            raise ValueError(f"--profile {where}: unknown system {unknown[0]!r}")
+        return {s: _load_target(d[s], where) if s in d else Profile() for s in systems}
+    return {s: _load_target(d, where) for s in systems}
 
 
 def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
@@ -80,7 +108,7 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    colours = {"viscoelastic": "tab:red", "pdc": "tab:blue"}
+    colours = {"viscoelastic": "tab:red", "pdc": "tab:blue", "series": "tab:green"}
     for path, one in ((path_one, True), (path_all, False)):
         fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
         for s, tr in trajs.items():
@@ -88,10 +116,11 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
             t = tr.t[keep]
             ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
             ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
-            ax[1].plot(t, profiles[s].velocity(t), "--", color="k", lw=0.8, label=f"{s} target")
+            ax[1].plot(t, profiles[s].velocity(t), "--", color="k", lw=0.8,
+                       label=f"{s} motor-angle rate" if s == "series" else f"{s} target")
             ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
-            ax[3].plot(t, tr.u[keep], color=colours[s], label=s)
-        for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "u [N m]")):
+            ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
+        for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
             a.set_ylabel(lab)
             a.grid(alpha=0.3)
             a.legend(fontsize=7, loc="best")
@@ -104,14 +133,12 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
 
 def main(argv=None) -> int:
     ap, args = _parse(argv)
-    systems = SYSTEMS if args.system == "both" else (args.system,)
     try:
         if args.cycles < 1:
             raise ValueError(f"--cycles must be >= 1, got {args.cycles!r}")
         params = _params(args.param)
-        profiles = _profiles(args.profile, systems)
-        for s in systems:
-            profiles[s].check_restoring(params.pdc() if s == "pdc" else params)
+        profiles = _profiles(args.profile, args.system)
+        systems = tuple(profiles)
         out = args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S")
         if out.exists() and not args.force:
             raise ValueError(f"--out {str(out)!r} exists; pass --force to replace it")
@@ -138,8 +165,8 @@ def main(argv=None) -> int:
                 bar.total = n
                 bar.update(i - bar.n)
 
-        tr = run_cycles(params, prof, args.cycles, system=s, engine=args.engine,
-                        normal_force=args.normal_force, on_step=on_step)
+        tr = run_cycles(params, prof, args.cycles, system="viscoelastic" if s == "series" else s,
+                        engine=args.engine, normal_force=args.normal_force, on_step=on_step)
         if bar is not None:
             bar.close()
         tr.info["cycles"] = args.cycles
@@ -154,7 +181,7 @@ def main(argv=None) -> int:
         "engine": args.engine,
         "normal_force": args.normal_force,
     }
-    if len(systems) == 2:
+    if set(systems) == set(SYSTEMS):
         summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])
         summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
 
@@ -168,11 +195,12 @@ def main(argv=None) -> int:
     if args.video is not None:
         from pd_mujoco.render import write_run_video
 
-        write_run_video(trajs, args.video, profile=profiles[systems[0]])
+        write_run_video({("viscoelastic" if s == "series" else s): tr for s, tr in trajs.items()}, args.video,
+                        profile=profiles[systems[0]])
 
     if not args.quiet:
         print(comparison_table(summaries))
-        if len(systems) == 2 and summary["same_profile"]:
+        if set(systems) == set(SYSTEMS) and summary["same_profile"]:
             print("Both systems ran the same profile: with the newtonian normal force the base's motion depends "
                   "on theta(t) alone, so equal distances are expected; the joint changes torque and energy.")
         print(f"wrote {out}")
