@@ -4,7 +4,8 @@ torque bound, check each optimum in MuJoCo, and write the result folder.
 `run_study` returns a `Study`; `write_study` writes into a folder:
 - `summary.json`: per design and bound the optimum (`best`), its MuJoCo re-run
   (`mujoco_check`), the default Eq. 8 gait as reference; `comparison` (speed per design
-  and its ratio to the PDC's, per bound); `paper` (the paper's reported figures, labelled
+  and its ratio to the PDC's, per bound); `at_equal_cost_of_transport` (per cost level, each
+  design's fastest gait among the optima and front points that cost no more); `paper` (the paper's reported figures, labelled
   as such, for comparison only);
 - `gait_<design>_<bound>Nm.json`: each optimum, runnable with `run_cycle.py --profile`;
 - `front.csv` / `front.png`: best speed against the torque bound, and speed against cost
@@ -155,6 +156,7 @@ def summary(study: Study) -> dict:
         "settings": study.settings,
         "designs": designs,
         "comparison": comparison,
+        "at_equal_cost_of_transport": _at_equal_cost(study),
         "mujoco_disagreements": disagreements,
         "mujoco_tolerance": MUJOCO_CHECK_TOLERANCE,
         "paper": {"note": "the paper's reported Section V figures and the ratios they imply (viscoelastic vs PDC, "
@@ -181,6 +183,35 @@ def _row(r: GaitResult) -> dict:
             "min_normal_force_N": r.min_normal_force_N}
 
 
+def _envelope(levels) -> list[tuple[float, float]]:
+    """The non-dominated (cost of transport, speed) pairs of every optimum and front point of
+    a design, all bounds together, cheapest first."""
+    pts = sorted((r.cost_of_transport, r.speed_m_per_s) for lv in levels
+                 for r in [lv.result] + [fr for _, fr in lv.front]
+                 if r is not None and math.isfinite(r.cost_of_transport) and r.speed_m_per_s > 0)
+    out = []
+    for cot, v in pts:
+        if not out or v > out[-1][1]:
+            out.append((cot, v))
+    return out
+
+
+#: Costs of transport at which the designs' best speeds are compared [-].
+EQUAL_COST_LEVELS = (0.6, 0.8, 1.0, 1.5, 2.0, 3.0)
+
+
+def _at_equal_cost(study: Study) -> list[dict]:
+    """Per cost-of-transport level, each design's fastest evaluated gait that costs no more."""
+    rows = []
+    for level in EQUAL_COST_LEVELS:
+        speeds = {}
+        for d, levels in study.levels.items():
+            ok = [v for cot, v in _envelope(levels) if cot <= level]
+            speeds[d] = max(ok) if ok else None
+        rows.append({"cost_of_transport": level, "speed_m_per_s": speeds})
+    return rows
+
+
 def _plot_front(study: Study, path: Path) -> None:
     import matplotlib
 
@@ -199,11 +230,11 @@ def _plot_front(study: Study, path: Path) -> None:
             if cots:
                 x, y = zip(*cots)
                 b.plot(x, 100 * np.array(y), "o", color=c, ms=7, label=f"{d}: optimum per bound")
-        fr = [(r.cost_of_transport, r.speed_m_per_s) for lv in levels for _, r in lv.front
-              if math.isfinite(r.cost_of_transport)]
-        if fr:
-            x, y = zip(*sorted(fr))
-            b.plot(x, 100 * np.array(y), ".-", color=c, alpha=0.6, lw=0.8, label=f"{d}: NSGA-II front")
+        env = _envelope(levels)
+        if env:
+            x, y = zip(*env)
+            b.plot(x, 100 * np.array(y), ".-", color=c, alpha=0.6, lw=0.8,
+                   label=f"{d}: fastest at each cost (all bounds)")
         _, r = study.defaults[d]
         a.plot([r.peak_torque_Nm], [100 * r.speed_m_per_s], "x", color=c, ms=10, mew=2,
                label=f"{d}: default Eq. 8 profile")
