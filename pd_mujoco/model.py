@@ -50,12 +50,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
+from .assets import model_path, models_dir
 from .params import Params
 
 __all__ = [
@@ -71,8 +71,8 @@ __all__ = [
     "initial_state",
 ]
 
-MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
-SCENE_XML = MODELS_DIR / "scene.xml"
+MODELS_DIR = models_dir()  # models/ in a checkout, pd_mujoco/models/ when installed
+SCENE_XML = model_path()
 SYSTEMS = ("viscoelastic", "pdc")
 #: Actuator names, in ctrl order: motor torque u [N m], motor-side angle theta_m [rad],
 #: motor-side rate theta_m' [rad/s].

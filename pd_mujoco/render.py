@@ -9,8 +9,8 @@ The OpenGL backend is settled by `pd_mujoco._gl` before `mujoco` is first import
 `MUJOCO_GL=egl` by default (a value the user set is kept), `osmesa` when only libOSMesa is
 installed. When no backend works, making a renderer raises one `RuntimeError` saying so.
 
-Videos are written with mediapy, whose ffmpeg is the one on `PATH` or else the binary that
-the imageio-ffmpeg wheel ships (no system package needed). Files appear whole or not at
+Videos are written with mediapy as `pd_mujoco.media.setup_mediapy` sets it up: ffmpeg from
+`PATH` or else the binary that the imageio-ffmpeg wheel ships (no system package needed). Files appear whole or not at
 all (written under a temporary name, then renamed).
 
 Cameras (defined in models/): "track" follows the base at a fixed offset; "side" is fixed.
@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 import os
-import shutil
 from functools import lru_cache
 from pathlib import Path
 from typing import Iterator
@@ -333,21 +332,11 @@ def render_frames(trajectory: Trajectory, *, fps: float = 30, **view) -> np.ndar
 
 
 # --- files ------------------------------------------------------------------------------
-_ffmpeg_ready = False
-
-
 def _ensure_ffmpeg():
-    """mediapy, pointed at `ffmpeg` on PATH or else imageio-ffmpeg's bundled binary."""
-    global _ffmpeg_ready
-    import mediapy
+    """mediapy, as `pd_mujoco.media.setup_mediapy` sets it up (an ffmpeg it can use)."""
+    from .media import setup_mediapy
 
-    if not _ffmpeg_ready:
-        if shutil.which("ffmpeg") is None:
-            import imageio_ffmpeg
-
-            mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
-        _ffmpeg_ready = True
-    return mediapy
+    return setup_mediapy()
 
 
 def _temporary(path: Path) -> Path:
