@@ -3,7 +3,7 @@
     from pd_mujoco.media import setup_mediapy
     mediapy = setup_mediapy()
     frames = mediapy.read_video("run.mp4")      # (n_frames, height, width, 3) uint8
-    mediapy.show_video(frames, fps=frames.metadata.fps)   # in a notebook
+    mediapy.show_video(frames)                  # in a notebook (fps from frames.metadata)
 
 `setup_mediapy()` does two things, once per process, and returns the `mediapy` module:
 

@@ -1,0 +1,97 @@
+"""pd_mujoco.gymnasium_env: Gymnasium's own checker on every id, seeding, episode ends, rendering."""
+
+import re
+import warnings
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from pd_mujoco.gymnasium_env import IDS, SuiteEnv
+
+#: The warnings check_env may give (the module docstring explains them): unbounded
+#: observations, and Excite's action in radians rather than normalized.
+ALLOWED_WARNINGS = {
+    "A Box observation space minimum value is -infinity. This is probably too low.",
+    "A Box observation space maximum value is infinity. This is probably too high.",
+    "For Box action spaces, we recommend using a symmetric and normalized space (range=[-1, 1] or [0, 1]). "
+    "See https://stable-baselines3.readthedocs.io/en/master/guide/rl_tips.html for more information.",
+}
+#: (id, system, render check): each id on its default system with the render check, the
+#: torque tasks also on the PDC (rendering is the same code for both systems).
+CASES = [("pd_mujoco/Locomote-v0", "viscoelastic", True), ("pd_mujoco/Locomote-v0", "pdc", False),
+         ("pd_mujoco/TrackProfile-v0", "viscoelastic", True), ("pd_mujoco/TrackProfile-v0", "pdc", False),
+         ("pd_mujoco/Excite-v0", "viscoelastic", True)]
+
+
+def _make(env_id, **kwargs):
+    return gymnasium.make(env_id, **{"width": 64, "height": 48, **kwargs}).unwrapped
+
+
+def test_cases_cover_every_registered_id():
+    assert {c[0] for c in CASES} == set(IDS) == {i for i in gymnasium.registry if i.startswith("pd_mujoco/")}
+
+
+@pytest.mark.parametrize("env_id, system, render", CASES)
+def test_check_env_passes_with_only_the_documented_warnings(env_id, system, render):
+    env = _make(env_id, system=system, render_mode="rgb_array" if render else None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env, skip_render_check=not render)
+    messages = {re.sub(r"\x1b\[[0-9;]*m", "", str(w.message)).removeprefix("WARN: ") for w in caught}
+    assert messages <= ALLOWED_WARNINGS, sorted(messages - ALLOWED_WARNINGS)
+    env.close()
+
+
+def _first_observations(env, seed, n=20):
+    env.action_space.seed(0)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for _ in range(n - 1):
+        obs, *_ = env.step(env.action_space.sample())
+        out.append(obs)
+    return np.array([np.concatenate([o[k] for k in sorted(o)]) for o in out])
+
+
+@pytest.mark.parametrize("env_id", sorted(IDS))
+def test_same_seed_same_first_20_observations_other_seed_other_start(env_id):
+    a, b = _make(env_id), _make(env_id)
+    first = _first_observations(a, seed=7)
+    assert first.shape[0] == 20 and np.all(np.isfinite(first))
+    np.testing.assert_array_equal(first, _first_observations(b, seed=7))
+    np.testing.assert_array_equal(first, _first_observations(a, seed=7))  # the same env, reseeded
+    assert not np.array_equal(first[0], _first_observations(b, seed=8)[0])
+    a.close(), b.close()
+
+
+def test_time_limit_truncates_lift_off_terminates_and_a_finished_episode_refuses_steps():
+    env = _make("pd_mujoco/Locomote-v0", environment_kwargs={"time_limit": 0.05})
+    env.reset(seed=0)
+    ends = [env.step(np.zeros(1))[2:4] for _ in range(10)]
+    assert ends[:-1] == [(False, False)] * 9 and ends[-1] == (False, True)  # 10 steps of 5 ms
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(1))
+    env = _make("pd_mujoco/Locomote-v0")
+    env.reset(seed=0)
+    for _ in range(200):  # full torque spins the pendulum until it lifts the base
+        obs, reward, terminated, truncated, _ = env.step(env.action_space.high)
+        if terminated or truncated:
+            break
+    assert terminated and not truncated and obs["normal_force"][0] <= 0.0
+
+
+def test_render_gives_frames_of_the_asked_size_and_bad_arguments_are_refused():
+    env = _make("pd_mujoco/Locomote-v0", render_mode="rgb_array", width=96, height=64)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (64, 96, 3) and frame.dtype == np.uint8 and frame.std() > 10
+    assert env.metadata["render_fps"] == pytest.approx(200.0)  # 1 / 5 ms control step
+    env.close()
+    env.close()
+    assert _make("pd_mujoco/Locomote-v0").render() is None
+    for kwargs, match in (({"render_mode": "human"}, "render_mode"), ({"camera": "nope"}, "camera"),
+                          ({"width": 0}, "width"), ({"task_kwargs": {"random": 1}}, "seed"),
+                          ({"system": "rigid"}, "system")):
+        with pytest.raises(ValueError, match=match):
+            SuiteEnv("locomote", **kwargs)
