@@ -26,6 +26,11 @@ environment does the physics, rewards and time limit):
 - render_mode "rgb_array": `render()` is a (height, width, 3) uint8 frame from the model's
   camera `camera` ("track" by default, following the base), 640 x 480 by default.
 
+Why not Shimmy's `DmControlCompatibilityV0`: with Gymnasium 1.4, importing shimmy 2.1
+imports `gymnasium.envs.mujoco`, which needs imageio (not a dependency here), and the
+wrapper sets `render_fps` to 1000 x the control timestep (5 instead of 200 here) in a
+metadata dict shared by all its instances.
+
 `gymnasium.utils.env_checker.check_env` passes on every id with these warnings, all of
 them about the spaces being physical rather than normalized:
 - "A Box observation space minimum value is -infinity" and "... maximum value is

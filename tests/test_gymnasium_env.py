@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from pd_mujoco import suite
 from pd_mujoco.gymnasium_env import IDS, SuiteEnv
 
 #: The warnings check_env may give (the module docstring explains them): unbounded
@@ -29,7 +30,8 @@ def _make(env_id, **kwargs):
     return gymnasium.make(env_id, **{"width": 64, "height": 48, **kwargs}).unwrapped
 
 
-def test_cases_cover_every_registered_id():
+def test_every_suite_task_has_an_id_and_every_id_a_case():
+    assert sorted(IDS.values()) == sorted(suite.TASKS)
     assert {c[0] for c in CASES} == set(IDS) == {i for i in gymnasium.registry if i.startswith("pd_mujoco/")}
 
 
