@@ -64,7 +64,7 @@ def built(tmp_path_factory):
     return sdist, wheel, target
 
 
-def _elsewhere(tmp_path: Path, pythonpath: Path) -> dict:
+def _elsewhere(pythonpath: Path) -> dict:
     """Environment for a subprocess that sees `pythonpath` only, not the checkout."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONPATH"] = str(pythonpath)
@@ -107,7 +107,7 @@ for system in ("viscoelastic", "pdc"):
     out[system] = [float(tr.t[-1]), float(tr.x[-1] - tr.x[0])]
 print(json.dumps(out))
 """
-    done = _run([sys.executable, "-c", program], cwd=tmp_path, env=_elsewhere(tmp_path, target))
+    done = _run([sys.executable, "-c", program], cwd=tmp_path, env=_elsewhere(target))
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["nq_scene"] == 3
     period = Profile().period
@@ -128,7 +128,7 @@ for system in ("viscoelastic", "pdc"):
     pd_mujoco.build_model(system=system)
 print("ok")
 """
-    assert _run([sys.executable, "-c", program], cwd=tmp_path, env=_elsewhere(tmp_path, wheel)).stdout.strip() == "ok"
+    assert _run([sys.executable, "-c", program], cwd=tmp_path, env=_elsewhere(wheel)).stdout.strip() == "ok"
 
 
 def _commands(wheel: Path) -> dict[str, str]:
@@ -155,7 +155,7 @@ def test_every_script_has_a_command_and_every_command_a_script(built):
 
 def test_installed_commands_run_from_elsewhere(built, tmp_path):
     _, wheel, target = built
-    env = _elsewhere(tmp_path, target)
+    env = _elsewhere(target)
     procs = {cmd: subprocess.Popen([str(target / "bin" / cmd), "--help"], cwd=tmp_path, env=env, text=True,
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE)
              for cmd, module in _commands(wheel).items() if module in _scripts()}
