@@ -296,7 +296,7 @@ class Gait:
             for n, v in zip(EQ8_FIELDS, x):
                 lo, hi = EQ8_BOUNDS[n]
                 if not lo <= v <= hi:
-                    raise ValueError(f"eq8 gait parameter {n} = {v!r} is outside its bounds [{lo}, {hi}]")
+                    raise ValueError(f"eq8 gait parameter {n} = {float(v)!r} is outside its bounds [{lo}, {hi}]")
             table = np.zeros(_E_LEN)
             bad = eq8_table(x, table)
             if bad > 0:
@@ -319,7 +319,7 @@ class Gait:
             klo, khi = SPLINE_KNOT_BOUNDS[self.design]
             out = np.flatnonzero((y < klo) | (y > khi))
             if out.size:
-                raise ValueError(f"spline gait knot {int(out[0])} = {y[out[0]]!r} rad is outside [{klo}, {khi}]")
+                raise ValueError(f"spline gait knot {int(out[0])} = {float(y[out[0]])!r} rad is outside [{klo}, {khi}]")
             table = np.zeros(4 + 2 * y.size)
             spline_table(T, y, table)
             params = {"period": T, "knots": y.tolist()}
