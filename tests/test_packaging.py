@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 #: The checkout's folders that the package installs as pd_mujoco/<name>, with their files.
 DATA = {"models": "*.xml", "profiles": "*.json", "scripts": "*.py"}
 #: Commands declared in pyproject.toml for scripts being written on other branches.
-PENDING_SCRIPTS = {"optimize_gait", "atlas"}
+PENDING_SCRIPTS = {"atlas"}
 
 
 def _run(argv, **kw):
