@@ -21,8 +21,10 @@ limit: u is clipped to [-torque_limit, torque_limit] N m.
 
 Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoCo side,
 `MujocoTracking` decides it from the base's speed: slip when |x'| > `slip_speed`
-(default 1e-3 m/s; MuJoCo's soft contact creeps far below that while it sticks), else
-stick. At a breakaway (stick False, x' = 0) the slip direction is that of the drive
+(default 3e-4 m/s), else stick. MuJoCo's contact creeps at about 1e-6 m/s while it sticks
+(default profile); a larger threshold misreads a slip reversal, where x' passes through
+zero, as a stick for several steps, and the stick-mode torque it then applies overshot the
+exact one by up to 4 % on fast gaits (1e-3 m/s, the earlier default). At a breakaway (stick False, x' = 0) the slip direction is that of the drive
 D = m l (cos(theta) v - sin(theta) theta'^2).
 
 Zero-order hold: `simulate_mujoco(controller=...)` (what `run_cycles` and `run_cycle.py`
@@ -106,7 +108,7 @@ class MujocoTracking:
     |x'| > slip_speed [m/s], else stick (module docstring).
     """
 
-    def __init__(self, law: TrackingLaw, slip_speed: float = 1e-3):
+    def __init__(self, law: TrackingLaw, slip_speed: float = 3e-4):
         if not (isinstance(slip_speed, (int, float)) and slip_speed > 0):
             raise ValueError(f"slip_speed must be a positive speed in m/s, got {slip_speed!r}")
         self.law = law

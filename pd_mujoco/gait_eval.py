@@ -62,7 +62,7 @@ __all__ = ["GaitResult", "evaluate", "evaluate_table", "DEFAULT_GRID", "DEFAULT_
 #: Grid points per cycle of the prescribed-theta evaluator (switches are located between them).
 DEFAULT_GRID = 512
 #: RK4 steps per cycle of the series evaluator.
-DEFAULT_STEPS = 2048
+DEFAULT_STEPS = 1024
 #: Periodicity tolerance of the cycle-start state [m/s, and rad, rad/s for series].
 VELOCITY_TOL = 1e-9
 #: Most cycles run while waiting for the steady state.

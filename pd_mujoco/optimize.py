@@ -40,7 +40,7 @@ import numpy as np
 from .gait import (DEFAULT_KNOTS, DESIGNS, EQ8_BOUNDS, EQ8_FIELDS, FAMILIES, SPLINE_KNOT_BOUNDS,
                    SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, eq8_table, holding_torque,
                    spline_table)
-from .gait_eval import GaitResult, evaluate_table
+from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
 from .params import Params
 from .profile import THETA_MAX_LIMIT
 
@@ -104,8 +104,8 @@ class GaitProblem:
     max_torque_Nm: float = 0.4
     knots: int = DEFAULT_KNOTS
     max_motor_speed: float | None = None
-    grid: int = 512
-    steps: int = 2048
+    grid: int = DEFAULT_GRID
+    steps: int = DEFAULT_STEPS
     lower: np.ndarray = field(init=False, repr=False, compare=False)
     upper: np.ndarray = field(init=False, repr=False, compare=False)
 
