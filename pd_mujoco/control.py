@@ -24,8 +24,8 @@ Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoC
 (default 3e-4 m/s), else stick. MuJoCo's contact creeps at about 1e-6 m/s while it sticks
 (default profile); a larger threshold misreads a slip reversal, where x' passes through
 zero, as a stick for several steps, and the stick-mode torque it then applies overshot the
-exact one by 4-6.5 % on fast PDC gaits (1e-3 m/s, the earlier default). At a breakaway (stick False, x' = 0) the slip direction is that of the drive
-D = m l (cos(theta) v - sin(theta) theta'^2).
+exact one by 4-6.5 % on fast PDC gaits (1e-3 m/s, the earlier default). At a breakaway
+(stick False, x' = 0) the slip direction is that of the drive D = m l (cos(theta) v - sin(theta) theta'^2).
 
 Zero-order hold: `simulate_mujoco(controller=...)` (what `run_cycles` and `run_cycle.py`
 use) calls the controller once per 0.5 ms step and holds u over the RK4 step.
