@@ -129,6 +129,19 @@ def _at_rest(pt, mech):
 
 
 @njit(cache=True)
+def _switch(pt, mech, stuck, v, x, anc):
+    """Leave the current mode at pt: a stick breaks away along D; a slip stops and the base,
+    at rest, sticks or slips on along D. Re-anchors anc; returns (stuck, s, v)."""
+    if stuck:
+        stuck, s = False, 1.0 if pt[6] >= 0.0 else -1.0
+    else:
+        v = 0.0
+        stuck, s = _at_rest(pt, mech)
+    _anchor(pt, v, x, s, anc)
+    return stuck, s, v
+
+
+@njit(cache=True)
 def _record(pt, mech, stuck, s, v, x, acc_state, res):
     """Account one point (in the given mode) into res; acc_state = [t, power, x, started]."""
     t, th, w, acc, sn, cs, d, n = pt
@@ -211,12 +224,7 @@ def prescribed_cycle(table, mech, grid, v0, res):
             for _ in range(_MAX_PASSES):
                 gcur = (mech[4] * pt[7] - abs(pt[6])) if stuck else s * v
                 if gcur < 0.0 and mech[4] > 0.0:  # already violated here (an acceleration jump at a piece start)
-                    if stuck:
-                        stuck, s = False, 1.0 if pt[6] >= 0.0 else -1.0
-                    else:
-                        v = 0.0
-                        stuck, s = _at_rest(pt, mech)
-                    _anchor(pt, v, x, s, anc)
+                    stuck, s, v = _switch(pt, mech, stuck, v, x, anc)
                     res[_R_SWITCHES] += 1
                     continue
                 if target <= cur:
@@ -248,12 +256,7 @@ def prescribed_cycle(table, mech, grid, v0, res):
                 if not stuck:
                     v, x = _slip_state(pe, mech, anc)
                 _record(pe, mech, stuck, s, v, x, acc_state, res)  # the limit from before
-                if stuck:
-                    stuck, s = False, 1.0 if pe[6] >= 0.0 else -1.0
-                else:
-                    v = 0.0
-                    stuck, s = _at_rest(pe, mech)
-                _anchor(pe, v, x, s, anc)
+                stuck, s, v = _switch(pe, mech, stuck, v, x, anc)
                 _record(pe, mech, stuck, s, v, x, acc_state, res)  # and from after
                 res[_R_SWITCHES] += 1
                 cur, pt = pe[0] - b0, pe

@@ -26,7 +26,7 @@ import numpy as np
 
 from .gait import Gait
 from .gait_eval import GaitResult, evaluate
-from .metrics import PAPER_SECTION_V, relative_improvements
+from .metrics import PAPER_SECTION_V, paper_improvements
 from .optimize import (MUJOCO_CHECK_TOLERANCE, GaitProblem, MujocoCheck, maximize_speed, mujoco_check,
                        speed_cot_front)
 from .params import Params
@@ -143,12 +143,7 @@ def summary(study: Study) -> dict:
         pdc = speeds.get("pdc")
         ratios = {d: (s / pdc if (s is not None and pdc) else None) for d, s in speeds.items()}
         comparison.append({"max_torque_Nm": u, "speed_m_per_s": speeds, "speed_ratio_vs_pdc": ratios})
-    pv, pp = PAPER_SECTION_V["viscoelastic"], PAPER_SECTION_V["pdc"]
-    claims = relative_improvements(
-        {"distance_m": pv["distance_10_cycles_m"], "energy_J": pv["energy_10_cycles_J"],
-         "max_abs_torque_Nm": pv["max_abs_torque_Nm"]},
-        {"distance_m": pp["distance_10_cycles_m"], "energy_J": pp["energy_10_cycles_J"],
-         "max_abs_torque_Nm": pp["max_abs_torque_Nm"]})
+    claims = paper_improvements()
     disagreements = [f"{d} at {lv.max_torque_Nm:g} N m" for d, levels in study.levels.items() for lv in levels
                      if lv.check is not None and not lv.check.agrees]
     return {

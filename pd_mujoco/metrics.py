@@ -16,7 +16,7 @@ from .gait import Gait
 from .profile import Profile
 from .trajectory import Trajectory
 
-__all__ = ["motor_torque_and_speed", "CycleMetrics", "RunMetrics", "run_metrics", "TRACKING_SETTLE_S", "PAPER_SECTION_V", "relative_improvements",
+__all__ = ["motor_torque_and_speed", "paper_improvements", "CycleMetrics", "RunMetrics", "run_metrics", "TRACKING_SETTLE_S", "PAPER_SECTION_V", "relative_improvements",
            "comparison_table"]
 
 #: Tracking figures ignore the first 50 ms of a run (the issue's bound starts there) [s].
@@ -175,6 +175,17 @@ def relative_improvements(viscoelastic: dict, pdc: dict) -> dict[str, float]:
     }
 
 
+def paper_improvements() -> dict[str, float]:
+    """`relative_improvements` of the paper's own ten-cycle figures (its +15.88 % progression
+    and +16.46 % energy claims, recomputed from its reported values)."""
+    pv, pp = PAPER_SECTION_V["viscoelastic"], PAPER_SECTION_V["pdc"]
+    return relative_improvements(
+        {"distance_m": pv["distance_10_cycles_m"], "energy_J": pv["energy_10_cycles_J"],
+         "max_abs_torque_Nm": pv["max_abs_torque_Nm"]},
+        {"distance_m": pp["distance_10_cycles_m"], "energy_J": pp["energy_10_cycles_J"],
+         "max_abs_torque_Nm": pp["max_abs_torque_Nm"]})
+
+
 def comparison_table(systems: dict[str, dict]) -> str:
     """A text table of our runs (`summary()` dicts by system) beside the paper's values.
 
@@ -185,12 +196,7 @@ def comparison_table(systems: dict[str, dict]) -> str:
     names = [s for s in ("viscoelastic", "pdc", "series") if s in systems]
     both = "viscoelastic" in names and "pdc" in names
     paper = PAPER_SECTION_V
-    pv, pp = paper["viscoelastic"], paper["pdc"]
-    paper_imp = relative_improvements(
-        {"distance_m": pv["distance_10_cycles_m"], "energy_J": pv["energy_10_cycles_J"],
-         "max_abs_torque_Nm": pv["max_abs_torque_Nm"]},
-        {"distance_m": pp["distance_10_cycles_m"], "energy_J": pp["energy_10_cycles_J"],
-         "max_abs_torque_Nm": pp["max_abs_torque_Nm"]})
+    paper_imp = paper_improvements()
     ours_imp = relative_improvements(systems["viscoelastic"], systems["pdc"]) if both else {}
     n = systems[names[0]]["cycles"]
     rows = [
