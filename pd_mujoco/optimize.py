@@ -18,8 +18,9 @@ A gait is feasible when, in its periodic steady state (`pd_mujoco.gait_eval.eval
 fitness = -mean speed [m/s] for a feasible gait, and 1 + the summed relative violations
 otherwise (so every feasible gait beats every infeasible one, and the violation still
 points the way). It starts from the design's default Eq. 8 profile (`Gait.default`),
-which is evaluated first, and reports the best feasible gait ever evaluated, so it never
-reports a gait slower than that start when the start is feasible. `speed_cot_front` runs
+which is evaluated first, and reports the best feasible gait ever evaluated that moves the
+base forward (None if there is none), so it never reports a gait slower than that start
+when the start is feasible. `speed_cot_front` runs
 NSGA-II (`pymoo`) on (-speed, cost of transport) under the same constraints, its first
 population holding the same start. Both are seeded (same seed, same result, whatever
 the number of workers) and evaluate each generation over `workers` processes.
@@ -243,7 +244,7 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 1500, seed: int = 0, w
     try:
         start = pool([z0])[0]
         done = 1
-        best_z, best = (z0, start) if start.feasible else (None, None)
+        best_z, best = (z0, start) if (start.feasible and start.fitness < 0) else (None, None)
         if on_progress:
             on_progress(done)
         es = cma.CMAEvolutionStrategy(z0, sigma0, {"bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9,
@@ -254,7 +255,7 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 1500, seed: int = 0, w
             marks = pool(Z)
             done += len(Z)
             for z, a in zip(Z, marks):
-                if a.feasible and (best is None or a.fitness < best.fitness):
+                if a.feasible and a.fitness < 0 and (best is None or a.fitness < best.fitness):
                     best_z, best = np.array(z), a
             if len(Z) == es.popsize:
                 es.tell(Z, [a.fitness for a in marks])

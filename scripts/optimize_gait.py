@@ -103,6 +103,8 @@ def main(argv=None) -> int:
     bars = []
 
     def progress(label, total):
+        if bars:
+            bars.pop().close()
         bar = tqdm(total=total, desc=label, unit="eval", leave=False)
         bars.append(bar)
 
