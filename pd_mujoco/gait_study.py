@@ -68,7 +68,7 @@ class Study:
 
 
 def run_study(params: Params, designs, family: str, bounds, *, budget: int, seed: int, workers: int,
-              front: bool = False, knots: int = 8, max_motor_speed: float | None = None,
+              restarts: int = 1, front: bool = False, knots: int = 8, max_motor_speed: float | None = None,
               progress=None) -> Study:
     """Optimise each design at each bound (`maximize_speed`, and `speed_cot_front` with
     `front`), then re-run each optimum in MuJoCo.
@@ -78,7 +78,7 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int, seed
         designs: names from `DESIGNS`.
         family: "eq8" or "spline".
         bounds: torque bounds [N m].
-        budget, seed, workers: per optimisation (see `maximize_speed`).
+        budget, seed, workers, restarts: per optimisation (see `maximize_speed`).
         front: also compute the NSGA-II front at each bound (same budget).
         knots: spline knots.
         max_motor_speed: series motor-speed bound [rad/s], or None.
@@ -90,7 +90,8 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int, seed
     levels = {d: [] for d in designs}
     for (d, u), problem in problems.items():
         tick = progress(f"{d} {u:g} N m", budget) if progress else None
-        rep = maximize_speed(problem, budget=budget, seed=seed, workers=workers, on_progress=tick)
+        rep = maximize_speed(problem, budget=budget, seed=seed, workers=workers, restarts=restarts,
+                             on_progress=tick)
         fr = []
         if front:
             tick = progress(f"{d} {u:g} N m front", budget) if progress else None
@@ -101,7 +102,8 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int, seed
     for d in designs:
         g = Gait.default(d)
         defaults[d] = (g, evaluate(g, params))
-    settings = {"family": family, "budget": budget, "seed": seed, "workers": workers, "front": front,
+    settings = {"family": family, "budget": budget, "seed": seed, "workers": workers, "restarts": restarts,
+                "front": front,
                 "knots": knots, "max_motor_speed_rad_per_s": max_motor_speed, "bounds_Nm": [float(u) for u in bounds]}
     return Study(params, levels, defaults, settings)
 

@@ -14,7 +14,8 @@ A gait is feasible when, in its periodic steady state (`pd_mujoco.gait_eval.eval
 - the steady state exists (the cycle-start state repeats), and the gait's curve is
   structurally valid (eq8: P2 < P1, T4 > 0, T6 >= 0).
 
-`maximize_speed` runs CMA-ES (`cma.CMAEvolutionStrategy`, ask/tell, box bounds) on
+`maximize_speed` runs CMA-ES (`cma.CMAEvolutionStrategy`, ask/tell, box bounds, a few
+independent restarts) on
 fitness = -mean speed [m/s] for a feasible gait, and 1 + the summed relative violations
 otherwise (so every feasible gait beats every infeasible one, and the violation still
 points the way). It starts from the design's default Eq. 8 profile (`Gait.default`),
@@ -224,21 +225,32 @@ def _check_run(budget, seed, workers):
             raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
 
 
-def maximize_speed(problem: GaitProblem, *, budget: int = 1500, seed: int = 0, workers: int = 1,
-                   sigma0: float = 0.25, on_progress=None) -> OptimumReport:
+def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, workers: int = 1,
+                   restarts: int = 1, ipop: bool = True, sigma0: float = 0.25, on_progress=None) -> OptimumReport:
     """CMA-ES on the unit box from the default gait, at most `budget` evaluations.
+
+    With `restarts` > 1 the budget is split over independent runs from the same start, each
+    with its own seed (and, with `ipop`, twice the last one's population); the best of all is
+    reported. On this landscape one long run did better than several short ones
+    (viscoelastic, 0.4 N m, 8000 evaluations: 8.07 and 8.01 cm/s with one run, 6.99 and
+    7.51 cm/s with four; pdc 4.89 against 4.87-4.89), hence one run by default.
 
     Args:
         problem: the design, family and bound.
-        budget: evaluations, the start included.
-        seed: pycma's seed is seed + 1 (pycma reads 0 as "unseeded").
+        budget: evaluations in all, the start included.
+        seed: run k's pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded").
         workers: processes evaluating each generation.
+        restarts: independent CMA-ES runs (>= 1).
+        ipop: double the population at each restart (IPOP-CMA-ES), from pycma's default
+            4 + 3 ln(d).
         sigma0: initial step size in unit-box units.
         on_progress: called with the evaluations done so far.
     """
     import cma
 
     _check_run(budget, seed, workers)
+    if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 1:
+        raise ValueError(f"restarts must be an integer >= 1, got {restarts!r}")
     z0 = problem.start()
     pool = _Evaluations(problem, workers)
     try:
@@ -247,20 +259,24 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 1500, seed: int = 0, w
         best_z, best = (z0, start) if (start.feasible and start.fitness < 0) else (None, None)
         if on_progress:
             on_progress(done)
-        es = cma.CMAEvolutionStrategy(z0, sigma0, {"bounds": [0.0, 1.0], "seed": seed + 1, "verbose": -9,
-                                                   "maxfevals": max(budget - 1, 1)})
-        while done < budget and not es.stop():
-            Z = es.ask()
-            Z = Z[:budget - done]
-            marks = pool(Z)
-            done += len(Z)
-            for z, a in zip(Z, marks):
-                if a.feasible and a.fitness < 0 and (best is None or a.fitness < best.fitness):
-                    best_z, best = np.array(z), a
-            if len(Z) == es.popsize:
-                es.tell(Z, [a.fitness for a in marks])
-            if on_progress:
-                on_progress(done)
+        for k in range(restarts):
+            until = 1 + (budget - 1) * (k + 1) // restarts
+            opts = {"bounds": [0.0, 1.0], "seed": 1000 * seed + k + 1, "verbose": -9,
+                    "maxfevals": max(until - done, 1)}
+            if ipop:
+                opts["popsize"] = (4 + int(3 * math.log(problem.dimension))) * 2 ** k
+            es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
+            while done < until and not es.stop():
+                Z = es.ask()[:until - done]
+                marks = pool(Z)
+                done += len(Z)
+                for z, a in zip(Z, marks):
+                    if a.feasible and a.fitness < 0 and (best is None or a.fitness < best.fitness):
+                        best_z, best = np.array(z), a
+                if len(Z) == es.popsize:
+                    es.tell(Z, [a.fitness for a in marks])
+                if on_progress:
+                    on_progress(done)
     finally:
         pool.close()
     start_gait = problem.gait(z0)

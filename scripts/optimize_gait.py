@@ -37,7 +37,8 @@ def _parse(argv):
                     help="peak motor torque bound(s) [N m] (default 0.4)")
     ap.add_argument("--max-motor-speed", type=float, metavar="W", help="series: bound on |theta_m'| [rad/s]")
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
-    ap.add_argument("--budget", type=int, default=1500, help="evaluations per optimisation (default 1500)")
+    ap.add_argument("--budget", type=int, default=4000, help="evaluations per optimisation (default 4000)")
+    ap.add_argument("--restarts", type=int, default=1, help="independent CMA-ES runs sharing the budget (default 1)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes (default: cores)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -83,7 +84,7 @@ def main(argv=None) -> int:
     designs = DESIGNS if args.design == "all" else (args.design,)
     try:
         params = _params(args.param)
-        for name, v in (("--budget", args.budget), ("--workers", args.workers)):
+        for name, v in (("--budget", args.budget), ("--workers", args.workers), ("--restarts", args.restarts)):
             if v < 1:
                 raise ValueError(f"{name} must be >= 1, got {v!r}")
         if args.seed < 0:
@@ -114,7 +115,7 @@ def main(argv=None) -> int:
 
     t0 = time.perf_counter()
     study = run_study(params, designs, args.family, args.max_torque, budget=args.budget, seed=args.seed,
-                      workers=args.workers, front=args.front, knots=args.knots,
+                      workers=args.workers, restarts=args.restarts, front=args.front, knots=args.knots,
                       max_motor_speed=args.max_motor_speed, progress=None if args.quiet else progress)
     for bar in bars:
         bar.close()
