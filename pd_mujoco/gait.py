@@ -40,7 +40,7 @@ import numpy as np
 from numba import njit
 
 from .params import Params
-from .profile import THETA_MAX_LIMIT, Profile
+from .profile import Profile
 
 __all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS",
            "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_params", "holding_torque", "curve_point",

@@ -344,11 +344,8 @@ def series_steady(y0, p, steps, tol_th, tol_thd, tol_xd, max_cycles, res, ystart
 def mechanics(params: Params, design: str) -> np.ndarray:
     """(9,) [M + m, m l, m l^2, m g l, mu, g, k, c, (M + m) g] of a design (SI)."""
     p = design_params(params, design)
-    if design == "series":
-        p = params
     Mt = p.M + p.m
-    k, c = (0.0, 0.0) if design == "pdc" else (p.k, p.c)
-    return np.array([Mt, p.m * p.l, p.m * p.l ** 2, p.m * p.g * p.l, p.mu, p.g, k, c, Mt * p.g])
+    return np.array([Mt, p.m * p.l, p.m * p.l ** 2, p.m * p.g * p.l, p.mu, p.g, p.k, p.c, Mt * p.g])
 
 
 @dataclass(frozen=True)
