@@ -1,23 +1,65 @@
-"""What the command-line scripts share: an argument parser whose errors are one line,
-`--contact NAME=VALUE` overrides of the MuJoCo contact settings, and result folders that
-appear whole or not at all."""
+"""What the command-line scripts share, so that every script fails the same way.
+
+- `OneLineParser`: argparse whose errors are one line on stderr, exit status 2.
+- `run_main(prog, main)`: a script's entry point. A `ValueError` (the package's "bad
+  input" error, also raised at run time, e.g. by a run that diverges) becomes one line
+  `prog: error: ...` and exit status 2; an `OSError` (disk full, ...) one line and exit
+  status 1; Ctrl-C one line `prog: interrupted; ...` saying what was kept, exit status 130.
+  No traceback in any of these.
+- `claim_folder(out, force=...)`: takes a result folder at the start of a run. It refuses
+  (ValueError, one line) a regular file, a symbolic link, a parent that cannot be created
+  or written, an existing folder without `force`, and a folder another run is writing
+  now (a lock `.<name>.lock` beside it, held with `flock` while the run lasts, so two runs
+  started at once with the same folder cannot both write it).
+- `staged_folder(claim)`: writes the folder whole or not at all.
+- `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
+  one-line warnings.
+- `contact_settings`: `--contact NAME=VALUE` overrides of the MuJoCo contact settings.
+
+A script's shape:
+
+    def main(argv=None) -> int:
+        args = parser.parse_args(argv)
+        out = claim_folder(args.out, force=args.force)     # before the long run
+        ...                                                  # the run
+        with staged_folder(out) as tmp:
+            ...                                              # write into tmp
+        return 0
+
+    if __name__ == "__main__":
+        sys.exit(run_main("script.py", main))
+"""
 
 from __future__ import annotations
 
 import argparse
 import contextlib
 import dataclasses
+import errno
+import fcntl
 import os
 import shutil
+import signal
+import sys
 import tempfile
+import threading
 from pathlib import Path
 
 from .model import ContactSettings
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "contact_settings", "staged_folder"]
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "contact_settings", "claim_folder", "FolderClaim", "staged_folder",
+           "run_main", "note_written", "warn", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+
+#: Exit status of a refused input (argparse's) and of a run ended by Ctrl-C (128 + SIGINT).
+EXIT_USAGE, EXIT_INTERRUPTED = 2, 130
 
 #: The `ContactSettings` fields `--contact` may set.
 CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
+
+#: Outputs finished in this process (what an interrupted run reports as kept), in order.
+_written: list[str] = []
+#: Folder claims not yet released (released by `run_main` whatever happens).
+_claims: list["FolderClaim"] = []
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -25,7 +67,7 @@ class OneLineParser(argparse.ArgumentParser):
     (argparse's default prints the whole usage first)."""
 
     def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
 def contact_settings(items) -> ContactSettings:
@@ -48,26 +90,240 @@ def contact_settings(items) -> ContactSettings:
     return dataclasses.replace(defaults, **changes)
 
 
+# --- one-line endings ----------------------------------------------------------------------
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def warn(prog: str, message: str) -> None:
+    """Print `prog: warning: message` as one line on stderr."""
+    print(f"{prog}: warning: {_one_line(message)}", file=sys.stderr, flush=True)
+
+
+def note_written(path) -> None:
+    """Record that `path` is finished, for the interrupt line (`staged_folder` does this itself)."""
+    _written.append(str(path))
+
+
+def _interrupted_line(prog: str) -> str:
+    if not _written:
+        return f"{prog}: interrupted; nothing written"
+    return f"{prog}: interrupted; kept {', '.join(_written)} (complete); nothing else written"
+
+
+def run_main(prog: str, main, argv=None) -> int:
+    """Run a script's `main(argv) -> int` and return its exit status (see the module docstring).
+
+    Whatever happens, claimed folders are released and half-written ones removed first.
+    """
+    del _written[:]
+    try:
+        try:
+            return main(argv)
+        finally:
+            with _no_interrupt():
+                _release_all()
+    except KeyboardInterrupt:
+        print(_interrupted_line(prog), file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    except ValueError as err:
+        print(f"{prog}: error: {_one_line(err)}", file=sys.stderr, flush=True)
+        return EXIT_USAGE
+    except OSError as err:
+        print(f"{prog}: error: {_one_line(err)}", file=sys.stderr, flush=True)
+        return 1
+
+
+@contextlib.contextmanager
+def _no_interrupt():
+    """Let a cleanup finish: Ctrl-C is ignored inside (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+# --- result folders --------------------------------------------------------------------------
+
+@dataclasses.dataclass(eq=False)
+class FolderClaim(os.PathLike):
+    """A result folder this run has taken (see `claim_folder`); use it as a path.
+
+    Attributes:
+        path: the folder (absolute).
+        shown: the folder as the user gave it (for messages).
+        replace: whether it existed when claimed (with force): `staged_folder` replaces it.
+    """
+
+    path: Path
+    shown: str
+    replace: bool
+    _lock_fd: int | None
+    _lock_path: Path
+    _made: list
+
+    def __fspath__(self) -> str:
+        return str(self.path)
+
+    def __str__(self) -> str:
+        return self.shown
+
+    def release(self, written: bool = False) -> None:
+        """Give the folder up: drop the lock, and unless `written`, remove the parent folders
+        the claim created (if still empty). Calling it again does nothing."""
+        if self._lock_fd is None:
+            return
+        with contextlib.suppress(OSError):
+            self._lock_path.unlink()
+        os.close(self._lock_fd)
+        self._lock_fd = None
+        if not written:
+            for folder in reversed(self._made):
+                with contextlib.suppress(OSError):
+                    folder.rmdir()
+        if self in _claims:
+            _claims.remove(self)
+
+
+def _release_all() -> None:
+    for claim in list(_claims):
+        claim.release()
+
+
+def _lock(lock_path: Path, flag: str, shown: str) -> int:
+    """An exclusive `flock` on lock_path (created), or ValueError if another process holds it."""
+    while True:
+        try:
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as err:
+            raise ValueError(f"{flag} {shown!r}: cannot write in folder {str(lock_path.parent)!r}: "
+                             f"{err.strerror}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            owner = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise ValueError(f"{flag} {shown!r} is taken: another run (pid {owner}) is writing it now; "
+                             f"wait for it or choose another {flag}") from None
+        try:
+            same = os.stat(lock_path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:  # else its holder removed it between our open and our lock: try again
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+            return fd
+        os.close(fd)
+
+
+def claim_folder(out, *, force: bool = False, flag: str = "--out") -> FolderClaim:
+    """Take the result folder `out` for this run, before the run starts.
+
+    Refuses, with one `ValueError` naming `flag` and the path: a regular file or a symbolic
+    link at `out` (with or without force); a parent that is not a folder, cannot be
+    created or cannot be written; an existing `out` without `force`; an `out` another run
+    is writing now. Missing parent folders are created (and removed again if nothing gets
+    written). The claim is held until `staged_folder` finishes with it or `run_main` ends.
+    """
+    shown = str(out)
+    path = Path(os.path.abspath(out))
+    if path.is_symlink():
+        raise ValueError(f"{flag} {shown!r} is a symbolic link (to {os.readlink(path)!r}); "
+                         "give the folder itself")
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{flag} {shown!r} is a file, not a folder; choose another {flag}")
+    missing = []
+    parent = path.parent
+    while not parent.exists():
+        if parent.is_symlink():
+            raise ValueError(f"{flag} {shown!r}: {str(parent)!r} is a broken symbolic link")
+        missing.append(parent)
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ValueError(f"{flag} {shown!r}: {str(parent)!r} is a file, not a folder")
+    made = []
+    try:
+        for folder in reversed(missing):
+            try:
+                folder.mkdir()
+            except OSError as err:
+                raise ValueError(f"{flag} {shown!r}: cannot create folder {str(folder)!r}: {err.strerror}") from None
+            made.append(folder)
+        lock_path = path.parent / f".{path.name}.lock"
+        fd = _lock(lock_path, flag, shown)
+    except BaseException:
+        for folder in reversed(made):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise
+    claim = FolderClaim(path, shown, path.is_dir(), fd, lock_path, made)
+    _claims.append(claim)
+    if claim.replace and not force:
+        claim.release()
+        raise ValueError(f"{flag} {shown!r} exists; pass --force to replace it")
+    return claim
+
+
 @contextlib.contextmanager
 def staged_folder(out):
     """Write a result folder whole or not at all.
 
-    Yields a new hidden folder beside `out` to write into. When the block ends normally the
-    folder takes the permissions of a plain `mkdir` and replaces `out` (callers refuse an
-    existing `out` unless asked to replace it, before they get here); when it raises, the
-    folder is removed and `out` is left as it was.
+    `out` is a `FolderClaim` (see `claim_folder`), or a path, which is then claimed here
+    with force (the caller has refused an existing folder already). Yields a new hidden
+    folder beside it to write into. When the block ends normally the folder takes the
+    permissions of a plain `mkdir` and becomes `out`, replacing the old folder only if the
+    claim said so (the old one is renamed aside first and removed last, so no moment has
+    neither); when the block raises (or is interrupted), the new folder is removed and
+    `out` is left as it was. Either way the claim is released.
+
+    Raises:
+        ValueError: `out` appeared during the run although it did not exist when claimed
+            (something that does not take the lock wrote it); the new folder is removed.
     """
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
+    claim = out if isinstance(out, FolderClaim) else claim_folder(out, force=True)
+    path = claim.path
+    written = False
     try:
-        yield tmp
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private (0700)
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
+        try:
+            tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+        except OSError as err:
+            raise ValueError(f"{claim.shown!r}: cannot write in folder {str(path.parent)!r}: {err.strerror}") from None
+        try:
+            yield tmp
+            with _no_interrupt():
+                umask = os.umask(0)
+                os.umask(umask)
+                os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private (0700)
+                _put_in_place(tmp, claim)
+                written = True
+        finally:
+            with _no_interrupt():
+                if tmp.exists():
+                    shutil.rmtree(tmp, ignore_errors=True)
     finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+        claim.release(written=written)
+    note_written(claim.shown)
+
+
+def _put_in_place(tmp: Path, claim: FolderClaim) -> None:
+    path = claim.path
+    old = None
+    if claim.replace and path.is_dir() and not path.is_symlink():
+        old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old-", dir=path.parent))
+        os.replace(path, old)  # onto the empty placeholder
+    try:
+        os.rename(tmp, path)  # fails if something else put a non-empty folder or a file there
+    except OSError as err:
+        if old is not None:
+            os.replace(old, path)
+        if err.errno in (errno.ENOTEMPTY, errno.EEXIST, errno.ENOTDIR, errno.EISDIR):
+            raise ValueError(f"{claim.shown!r} appeared while this run was writing it (another program?); "
+                             "left it as it is, this run's results were not kept") from None
+        raise
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

@@ -17,6 +17,11 @@ Scenario choices, and why:
   nothing without a joint), started at theta = -2 pi / 3: from the default -pi / 3 the
   unsprung pendulum falls over the bottom into a motion so sensitive that the two engines
   part by 0.1 rad within ten periods, which measures the dynamics, not the contact model.
+
+`check_settings` builds every scenario's model before anything runs, so that contact
+settings the model cannot compile or hold the robot with, or a run shorter than two
+steps, are refused up front (`ValueError`). Where MuJoCo's base leaves the floor (which
+the reference cannot follow) the summary's `liftoff_mujoco` lists the intervals.
 """
 
 from __future__ import annotations
@@ -28,13 +33,14 @@ import numpy as np
 
 from .energy import energy_audit
 from .excitation import Excitation
-from .model import ContactSettings
+from .model import ContactSettings, build_model
 from .params import Params
 from .reference import NegativeNormalForce, simulate_reference
 from .simulate import simulate_mujoco
 from .trajectory import Trajectory
 
-__all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "x_bound_m", "run_scenario", "run_crossval", "plot_crossval"]
+__all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "x_bound_m", "check_settings", "run_scenario", "run_crossval",
+           "plot_crossval"]
 
 #: max |theta_mujoco - theta_reference| allowed [rad].
 THETA_BOUND_RAD = 0.01
@@ -93,19 +99,56 @@ def _stick_fraction(traj: Trajectory) -> float:
     return float(np.mean(traj.stick))
 
 
-def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | None = None) -> ScenarioResult:
+def check_settings(periods: float, scenarios=SCENARIOS, contact: ContactSettings | None = None) -> dict:
+    """Build each scenario's MuJoCo model under `contact`, and check the run length.
+
+    Returns:
+        {scenario name: compiled model}.
+
+    Raises:
+        ValueError: periods not a positive number; a model that does not compile, or
+            whose floor cannot carry the robot, under these settings; a run shorter than
+            two MuJoCo steps.
+    """
+    if isinstance(periods, bool) or not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
+        raise ValueError(f"periods must be a positive number, got {periods!r}")
+    models = {}
+    for sc in scenarios:
+        try:
+            model = build_model(sc.params, sc.system, contact=contact)
+        except (RuntimeError, ValueError) as err:
+            raise ValueError(f"scenario {sc.name}: MuJoCo cannot run these contact settings: {err}") from None
+        steps = sc.duration(periods) / model.opt.timestep
+        if steps < 2:
+            raise ValueError(f"scenario {sc.name}: {periods!r} periods ({sc.duration(periods):.4g} s) are fewer than "
+                             f"two MuJoCo steps of {model.opt.timestep!r} s")
+        models[sc.name] = model
+    return models
+
+
+def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | None = None,
+                 model=None) -> ScenarioResult:
     """Run `sc` for `periods` excitation periods on MuJoCo and on the reference (both variants).
 
-    `contact` replaces the model's default `ContactSettings` (to measure other choices)."""
-    if not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
-        raise ValueError(f"periods must be a positive number, got {periods!r}")
+    `contact` replaces the model's default `ContactSettings` (to measure other choices);
+    `model` is the scenario's model already built under them (by `check_settings`).
+
+    Raises:
+        ValueError: see `check_settings`; `pd_mujoco.simulate.SimulationDiverged` (a
+            ValueError) if MuJoCo diverges, its message prefixed with the scenario.
+    """
+    if model is None:
+        model = check_settings(periods, (sc,), contact)[sc.name]
     p, ex = sc.params, sc.excitation
     duration = sc.duration(periods)
 
     def inputs(t):
         return ex.inputs(t, p)
 
-    mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, contact=contact)
+    try:
+        mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, model=model)
+    except ValueError as err:
+        raise ValueError(f"scenario {sc.name}: {err}") from None
     dt = float(mj.t[1] - mj.t[0])
     ref = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt)
     n = min(len(mj), len(ref))
@@ -129,6 +172,7 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
         "final_x_reference_m": float(ref.x[-1]),
         "stick_fraction_mujoco": _stick_fraction(mj),
         "stick_fraction_reference": _stick_fraction(ref),
+        "liftoff_mujoco": mj.liftoff_summary(),
         "reference_switches": int(ref.switch_times.size),
         "energy_residual_mujoco_J": e_mj.residual_J,
         "energy_residual_reference_J": e_ref.residual_J,
@@ -150,8 +194,10 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
 
 
 def run_crossval(periods: float = 10, scenarios=SCENARIOS, contact: ContactSettings | None = None) -> list[ScenarioResult]:
-    """`run_scenario` for each scenario, in order, with MuJoCo's `contact` settings."""
-    return [run_scenario(sc, periods, contact) for sc in scenarios]
+    """`run_scenario` for each scenario, in order, with MuJoCo's `contact` settings (all
+    of them checked by `check_settings` before the first runs)."""
+    models = check_settings(periods, scenarios, contact)
+    return [run_scenario(sc, periods, contact, models[sc.name]) for sc in scenarios]
 
 
 def plot_crossval(results: list[ScenarioResult], path) -> None:

@@ -36,6 +36,7 @@ from typing import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import checks
 from .model import SYSTEMS, State
 from .params import Nondimensional, Params
 from .trajectory import Trajectory
@@ -235,6 +236,9 @@ def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
 def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     """Integrate mode by mode; returns (t (n,), rows (n, 11), switch_times (k,))."""
     n_samples = int(round(duration / sample_dt))
+    # t_grid and rows (12 floats a row), and the Trajectory's bool stick column
+    checks.check_memory((n_samples + 1) * (12 * 8 + 1), f"a {duration:g} {unit} reference run recording "
+                        f"{n_samples + 1:.4g} rows ({sample_dt:g} {unit} apart)", "shorten it or raise sample_dt")
     t_grid = np.arange(n_samples + 1) * sample_dt
     t_end = max(duration, float(t_grid[-1]))
     y = np.array(y0, dtype=float)

@@ -44,6 +44,7 @@ from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
 
+from . import checks
 from .control import MujocoTracking, TrackingLaw
 from .model import SYSTEMS, ContactSettings, Robot, build_model
 from .params import Params
@@ -464,7 +465,8 @@ def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None 
         task_kwargs: keyword arguments of the task class, e.g. {"random": 42} (an int seed,
             a `numpy.random.RandomState`, or None for a fresh one) or {"energy_weight": 0}.
         environment_kwargs: keyword arguments of `control.Environment`; defaults
-            control_timestep = CONTROL_TIMESTEP and time_limit = TIME_LIMIT.
+            control_timestep = CONTROL_TIMESTEP and time_limit = TIME_LIMIT. time_limit must
+            be > 0 (inf: no limit) and not below control_timestep; NaN or <= 0 is refused.
         params: physical parameters; `Params.paper()` if None.
         contact: contact settings; the model's defaults if None.
     """
@@ -472,7 +474,15 @@ def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None 
         raise ValueError(f"unknown task {task_name!r}; known: {', '.join(TASKS)}")
     if system not in SYSTEMS:
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
+    env_kwargs = {"control_timestep": CONTROL_TIMESTEP, "time_limit": TIME_LIMIT, **(environment_kwargs or {})}
+    limit, step = env_kwargs["time_limit"], env_kwargs["control_timestep"]
+    if isinstance(limit, bool) or not isinstance(limit, (int, float)) or math.isnan(limit) or limit <= 0:
+        raise ValueError(f"time_limit must be a positive number of seconds (or inf for none), got {limit!r}")
+    if step is not None:
+        step = checks.positive(control_timestep=step)
+        if step > limit:
+            raise ValueError(f"control_timestep = {step!r} s exceeds time_limit = {limit!r} s: "
+                             "an episode would end after its first step")
     physics = Physics.from_params(params, system, contact)
     task = TASKS[task_name](**(task_kwargs or {}))
-    env_kwargs = {"control_timestep": CONTROL_TIMESTEP, "time_limit": TIME_LIMIT, **(environment_kwargs or {})}
     return control.Environment(physics, task, **env_kwargs)

@@ -4,6 +4,13 @@ Every consumer (metrics, energy audit, analysis, rendering, scripts) reads a `Tr
 whichever engine made it. All arrays have shape (n,), sampled at the times `t`, and every
 row is one consistent instant: the state, the inputs applied from it, and the contact
 forces at it.
+
+Two events are part of the record, not left for the reader to find:
+- **lift-off**: `liftoff_intervals` are the stretches where the floor carries nothing
+  (normal force <= 0). MuJoCo simulates a hop; the reference ODE stops at the first one
+  (`pd_mujoco.reference.NegativeNormalForce`), so its records have none.
+- **divergence**: `divergence` is None, or the `Divergence` (time, what) at which a run
+  stopped because its state became NaN, infinite or huge; the record ends just before it.
 """
 
 from __future__ import annotations
@@ -16,7 +23,7 @@ import numpy as np
 
 from .params import Params
 
-__all__ = ["Trajectory", "FIELDS", "CSV_COLUMNS"]
+__all__ = ["Trajectory", "Divergence", "FIELDS", "CSV_COLUMNS"]
 
 #: The sampled fields, in order, with their units.
 FIELDS = {
@@ -49,6 +56,25 @@ CSV_COLUMNS = {
 }
 
 
+@dataclass(frozen=True)
+class Divergence:
+    """Where a run blew up.
+
+    Attributes:
+        time: simulated time of the step that produced the bad value [s].
+        what: what became NaN, infinite or huge, in words (e.g. "the pendulum rate theta'").
+    """
+
+    time: float
+    what: str
+
+    def __str__(self) -> str:
+        return f"the simulation diverged at t = {self.time:.6g} s: {self.what}"
+
+    def as_dict(self) -> dict:
+        return {"time_s": self.time, "what": self.what}
+
+
 @dataclass
 class Trajectory:
     """A sampled run of the robot.
@@ -68,7 +94,9 @@ class Trajectory:
         engine: "mujoco" or "reference".
         switch_times: stick/slip switch instants [s] (the reference locates them; empty
             for MuJoCo, whose contact has no discrete mode).
+        divergence: None, or the `Divergence` that ended the run early.
         info: free-form extras (e.g. the profile, the excitation).
+    Derived: `liftoff_intervals`, `liftoff_summary()`.
     """
 
     t: np.ndarray
@@ -86,6 +114,7 @@ class Trajectory:
     system: str = "viscoelastic"
     engine: str = "mujoco"
     switch_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    divergence: Divergence | None = None
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -115,6 +144,26 @@ class Trajectory:
         """Net base travel x[-1] - x[0] [m]."""
         return float(self.x[-1] - self.x[0]) if len(self) else 0.0
 
+    @property
+    def liftoff_intervals(self) -> np.ndarray:
+        """(k, 2) [start, end] times [s] of the stretches off the floor (normal force <= 0).
+
+        start is the first row without floor force, end the first row with it again (the
+        last row's time when the run ends off the floor)."""
+        off = self.normal_force <= 0
+        if not off.any():
+            return np.zeros((0, 2))
+        edges = np.diff(np.concatenate(([0], off.astype(np.int8), [0])))
+        starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+        ends = self.t[np.minimum(stops, len(self) - 1)]
+        return np.column_stack((self.t[starts], ends))
+
+    def liftoff_summary(self) -> dict:
+        """JSON-ready: intervals_s (list of [start, end]), time_off_floor_s, rows_off_floor."""
+        iv = self.liftoff_intervals
+        return {"intervals_s": iv.tolist(), "time_off_floor_s": float(np.sum(iv[:, 1] - iv[:, 0])),
+                "rows_off_floor": int(np.count_nonzero(self.normal_force <= 0))}
+
     def window(self, t0: float, t1: float) -> "Trajectory":
         """The samples with t0 <= t <= t1 (same metadata)."""
         keep = (self.t >= t0) & (self.t <= t1)
@@ -123,7 +172,7 @@ class Trajectory:
     def _select(self, keep) -> "Trajectory":
         kwargs = {name: getattr(self, name)[keep] for name in FIELDS}
         return Trajectory(**kwargs, params=self.params, system=self.system, engine=self.engine,
-                          switch_times=self.switch_times, info=dict(self.info))
+                          switch_times=self.switch_times, divergence=self.divergence, info=dict(self.info))
 
     def to_csv(self, path, extra: dict[str, np.ndarray] | None = None) -> None:
         """Write the record as CSV with unit-suffixed columns (`CSV_COLUMNS`), atomically.

@@ -10,6 +10,10 @@ Writes into --out (refused if it exists, unless --force; written to a temporary 
 renamed, so a failed run leaves nothing): bifurcation.npz, bifurcation.csv (one row per
 section point), summary.json, bifurcation.png, and history_<V>.png per --history value;
 with --map: map.npz, map.png, summary.json.
+
+Every value of the sweep (each parameter set, with --fixed) is checked before the run
+starts: a bad flag or value ends with one line on stderr naming it, exit status 2, and no
+--out; so does a MuJoCo run that diverges. Ctrl-C: one line, exit status 130, no --out.
 """
 
 from __future__ import annotations
@@ -24,9 +28,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from pd_mujoco import checks
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
-from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, contact_settings, staged_folder
+from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, run_main, staged_folder
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
 
@@ -40,6 +45,7 @@ def _fixed(items):
             out[name] = float(value)
         except ValueError:
             raise ValueError(f"--fixed {item!r}: {value!r} is not a number") from None
+        checks.finite(**{f"--fixed {name}": out[name]})
     return out
 
 
@@ -51,9 +57,10 @@ def _range(param, start, stop):
     return (default[0] if start is None else start), (default[1] if stop is None else stop)
 
 
-def _values(start, stop, num, reverse, what="--start/--stop"):
-    if num < 1:
-        raise ValueError(f"--num must be >= 1, got {num}")
+def _values(start, stop, num, reverse, what="--start/--stop", num_flag="--num"):
+    first, last = what.split("/")
+    checks.finite(**{first: start, last: stop})
+    checks.integer(**{num_flag: num}, minimum=1)
     if start > stop and not reverse:
         raise ValueError(f"{what}: start {start} > stop {stop}; pass --reverse to sweep downwards")
     lo, hi = min(start, stop), max(start, stop)
@@ -94,6 +101,22 @@ def parse(argv):
     return ap.parse_args(argv)
 
 
+def _check_cases(args, fixed, values, omegas, history_values):
+    """Every parameter set the run will use, built now, so a bad one is refused before it starts."""
+    kw = dict(excitation_mode=args.excitation, normal_force=args.normal_force, system=args.system)
+    if args.map:
+        grid = [({"h": h, "omega": w}, f"--map h = {float(h)!r}, omega = {float(w)!r}") for h in values for w in omegas]
+    else:
+        grid = [({args.param: v}, f"--param {args.param} = {float(v)!r}") for v in values]
+        grid += [({args.param: v}, f"--history {v!r}") for v in history_values]
+    for swept, label in grid:
+        try:
+            case = make_case({**fixed, **swept}, **kw)
+        except ValueError as e:
+            raise ValueError(f"{label}: {e}") from None
+    return case
+
+
 def _write_diagram(d, variants, tmp: Path, args, history_values, contact):
     np.savez(tmp / "bifurcation.npz", values=d.values, sections=d.sections, progression=d.progression,
              lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param)
@@ -127,24 +150,48 @@ def main(argv=None) -> int:
     out = Path(args.out)
     try:
         fixed = _fixed(args.fixed)
+        omegas = []
         if args.map:
+            if args.param != "h":
+                raise ValueError(f"--param {args.param}: --map sweeps h and omega (drop --param)")
+            both = sorted(set(fixed) & {"h", "omega"})
+            if both:
+                raise ValueError(f"--fixed {both[0]}: --map sweeps h and omega both")
             values = _values(*_range("h", args.start, args.stop), args.num, False)
-            omegas = _values(args.omega_start, args.omega_stop, args.omega_num, False, "--omega-start/--omega-stop")
+            omegas = _values(args.omega_start, args.omega_stop, args.omega_num, False, "--omega-start/--omega-stop",
+                             "--omega-num")
         else:
             if args.param not in SWEEPABLE:
                 raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
+            if args.param in fixed:
+                raise ValueError(f"--fixed {args.param}: {args.param} is the swept parameter (--param)")
             values = _values(*_range(args.param, args.start, args.stop), args.num, args.reverse)
-        history_values = [float(x) for x in args.history.split(",") if x.strip()]
+        try:
+            history_values = [float(x) for x in args.history.split(",") if x.strip()]
+        except ValueError:
+            raise ValueError(f"--history {args.history!r}: expected comma-separated numbers") from None
+        for v in history_values:
+            checks.finite(**{"--history": v})
         if args.transient < 0 or args.periods < 2:
             raise ValueError(f"need --transient >= 0 and --periods >= 2, got {args.transient}, {args.periods}")
+        checks.integer(**{"--workers": args.workers}, minimum=1)
         if args.engine == "mujoco" and args.normal_force != "newtonian":
             raise ValueError("--engine mujoco has only --normal-force newtonian")
         if args.contact and args.engine != "mujoco":
             raise ValueError("--contact needs --engine mujoco (the reference has exact Coulomb contact)")
         contact = contact_settings(args.contact) if args.contact else None
-        if out.exists() and not args.force:
-            raise ValueError(f"--out {out} exists; pass --force to replace it")
-        make_case(fixed, excitation_mode=args.excitation, normal_force=args.normal_force, system=args.system)
+        case = _check_cases(args, fixed, values, omegas, history_values)
+        if args.engine == "mujoco":
+            from pd_mujoco import build_model
+
+            try:
+                build_model(case.params, case.system, contact=contact)
+            except RuntimeError as e:
+                raise ValueError(f"--contact: MuJoCo cannot run these settings: {e}") from None
+        runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
+        checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
+                            "sample fewer values or periods")
+        out = claim_folder(out, force=args.force)
     except ValueError as e:
         print(f"bifurcation.py: error: {e}", file=sys.stderr)
         return 2
@@ -153,8 +200,6 @@ def main(argv=None) -> int:
                   system=args.system, n_transient=args.transient, n_periods=args.periods,
                   continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers, contact=contact)
         if args.map:
-            fixed.pop("h", None)
-            fixed.pop("omega", None)
             with tqdm(total=len(values) * len(omegas), desc="map", file=sys.stderr) as bar:
                 res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
             np.savez(tmp / "map.npz", h=res["h"], omega=res["omega"], period=res["period"],
@@ -179,4 +224,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("bifurcation.py", main))

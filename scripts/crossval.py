@@ -9,8 +9,11 @@ contact), so the measurement behind the default settings can be rerun.
 Writes DIR/crossval.json (per scenario: errors, x range, final positions, stick fractions,
 the `"paper"` normal-force difference, passed) and DIR/crossval.png (overlaid time
 histories and errors). The folder appears whole or not at all; an existing DIR is refused
-unless --force. Bad flags end with one line on stderr and exit status 2. Exit status 1 if a
-scenario misses its bounds (see `pd_mujoco.crossval`).
+unless --force. Bad flags, contact settings the model cannot compile or run with, and a
+run that diverges end with one line on stderr and exit status 2; Ctrl-C with one line and
+exit status 130. A scenario whose MuJoCo base leaves the floor gets a warning line (and
+`liftoff_mujoco` in crossval.json). Exit status 1 if a scenario misses its bounds (see
+`pd_mujoco.crossval`).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import sys
 from pathlib import Path
 
 from pd_mujoco import crossval
-from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, contact_settings, staged_folder
+from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, run_main, staged_folder, warn
 
 
 def _parse(argv):
@@ -35,21 +38,27 @@ def _parse(argv):
     args = ap.parse_args(argv)
     try:
         args.contact = contact_settings(args.contact)
+        if not (math.isfinite(args.periods) and args.periods > 0):
+            raise ValueError(f"--periods must be a positive number, got {args.periods!r}")
+        args.models = crossval.check_settings(args.periods, contact=args.contact)
+        if not args.out.parent.is_dir():
+            raise ValueError(f"--out parent folder {str(args.out.parent)!r} does not exist")
+        args.out = claim_folder(args.out, force=args.force)
     except ValueError as e:
         ap.error(str(e))
-    if not (math.isfinite(args.periods) and args.periods > 0):
-        ap.error(f"--periods must be a positive number, got {args.periods!r}")
-    if args.out.exists() and not args.force:
-        ap.error(f"--out {str(args.out)!r} exists; pass --force to replace it")
-    if not args.out.resolve().parent.is_dir():
-        ap.error(f"--out parent folder {str(args.out.resolve().parent)!r} does not exist")
     return args
 
 
 def main(argv=None) -> int:
     args = _parse(argv)
-    results = crossval.run_crossval(args.periods, contact=args.contact)
-    out = args.out.resolve()
+    results = [crossval.run_scenario(sc, args.periods, args.contact, args.models[sc.name]) for sc in crossval.SCENARIOS]
+    for r in results:
+        lift = r.summary["liftoff_mujoco"]
+        if lift["intervals_s"]:
+            warn("crossval.py", f"{r.scenario.name}: MuJoCo's base left the floor {len(lift['intervals_s'])} time(s), "
+                 f"{lift['time_off_floor_s']:.4g} s in all, first at t = {lift['intervals_s'][0][0]:.4g} s "
+                 "(the reference cannot; see liftoff_mujoco in crossval.json)")
+    out = args.out
     with staged_folder(out) as tmp:
         summary = {"periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
                    "contact": dataclasses.asdict(args.contact),
@@ -61,9 +70,9 @@ def main(argv=None) -> int:
         print(f"{r.scenario.name:16s} theta err {s['max_abs_theta_err_rad']:.2e} rad  x err {1e3 * s['max_abs_x_err_m']:.3f} mm"
               f" (bound {1e3 * s['x_err_bound_m']:.3f})  stick {s['stick_fraction_mujoco']:.3f}/"
               f"{s['stick_fraction_reference']:.3f}  {'passed' if s['passed'] else 'FAILED'}")
-    print(f"wrote {out}")
+    print(f"wrote {out.path}")
     return 0 if all(r.summary["passed"] for r in results) else 1
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("crossval.py", main))

@@ -5,7 +5,8 @@
 
 `--system both` (default) draws the viscoelastic robot and the PDC side by side. Bad sizes
 (odd or non-positive), an unknown camera or system, or an unwritable path end with one
-line on stderr and exit status 2, and nothing is written.
+line on stderr and exit status 2, and nothing is written. Ctrl-C: one line, exit status
+130; the video and each still appear whole or not at all.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import sys
 from pathlib import Path
 
 from pd_mujoco import render
-from pd_mujoco.cli import OneLineParser
+from pd_mujoco.cli import OneLineParser, note_written, run_main
 
 
 def _parse(argv):
@@ -56,6 +57,7 @@ def main(argv=None) -> int:
         view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
         render.write_run_video(trajectories, args.out, fps=args.fps, width=args.width, height=args.height,
                                profile=profile, **view)
+        note_written(args.out)
         for traj in trajectories.values() if stills else ():
             render.write_stills(traj, stills, args.out.parent, prefix=args.out.stem, width=args.width,
                                 height=args.height, profile=profile, **view)
@@ -67,4 +69,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("render_video.py", main))

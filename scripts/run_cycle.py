@@ -9,7 +9,10 @@ fig_cycles.png (like Fig. 10).
   --profile FILE.json   one profile object (both systems), or {"viscoelastic": {...},
                         "pdc": {...}} (each system its own; a missing one takes the default)
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
-Bad flags or values: one line on stderr, exit status 2, no output folder.
+Bad flags or values, a run that diverges, or (--engine reference) a base that leaves the
+floor: one line on stderr, exit status 2, no output folder. Ctrl-C: one line, exit status
+130. A MuJoCo run whose base leaves the floor is kept, with a warning line and the
+lift-off intervals in summary.json.
 """
 
 from __future__ import annotations
@@ -19,14 +22,20 @@ import sys
 import time
 from pathlib import Path
 
-from pd_mujoco import Params
-from pd_mujoco.cli import OneLineParser, staged_folder
+from pd_mujoco import Params, checks
+from pd_mujoco.cli import OneLineParser, claim_folder, note_written, run_main, staged_folder, warn
 from pd_mujoco.control import ENGINES, run_cycles
+from pd_mujoco.model import ContactSettings
 from pd_mujoco.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.profile import Profile
+from pd_mujoco.reference import NegativeNormalForce
+from pd_mujoco.simulate import ROW_BYTES, SimulationDiverged
 
 SYSTEMS = ("viscoelastic", "pdc")
+#: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
+#: and the two profile columns while it is written.
+BYTES_PER_ROW = ROW_BYTES + 15 * 8
 
 
 def _parse(argv):
@@ -112,14 +121,19 @@ def main(argv=None) -> int:
         profiles = _profiles(args.profile, systems)
         for s in systems:
             profiles[s].check_restoring(params.pdc() if s == "pdc" else params)
-        out = args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S")
-        if out.exists() and not args.force:
-            raise ValueError(f"--out {str(out)!r} exists; pass --force to replace it")
         if args.normal_force != "newtonian" and args.engine != "reference":
             raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
                              "(MuJoCo computes the newtonian normal force)")
-        if args.video is not None and args.video.suffix.lower() != ".mp4":
-            raise ValueError(f"--video {str(args.video)!r}: expected a .mp4 file")
+        if args.video is not None:
+            from pd_mujoco.render import check_video_args
+
+            if args.video.suffix.lower() != ".mp4":
+                raise ValueError(f"--video {str(args.video)!r}: expected a .mp4 file")
+            check_video_args(args.video)
+        rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
+        checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} ({rows:.4g} rows)",
+                            "run fewer cycles")
+        out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
     except ValueError as e:
         ap.exit(2, f"run_cycle.py: error: {e}\n")
 
@@ -138,13 +152,24 @@ def main(argv=None) -> int:
                 bar.total = n
                 bar.update(i - bar.n)
 
-        tr = run_cycles(params, prof, args.cycles, system=s, engine=args.engine,
-                        normal_force=args.normal_force, on_step=on_step)
-        if bar is not None:
-            bar.close()
+        try:
+            tr = run_cycles(params, prof, args.cycles, system=s, engine=args.engine,
+                            normal_force=args.normal_force, on_step=on_step)
+        except NegativeNormalForce as e:
+            raise ValueError(f"{s}: {e} (the reference engine stops there; --engine mujoco simulates the hop)") from None
+        except SimulationDiverged as e:
+            raise ValueError(f"{s}: {e}") from None
+        finally:
+            if bar is not None:
+                bar.close()
         tr.info["cycles"] = args.cycles
         trajs[s] = tr
         summaries[s] = run_metrics(tr, prof, args.cycles).summary()
+        summaries[s]["liftoff"] = tr.liftoff_summary()
+        iv = tr.liftoff_intervals
+        if len(iv):
+            warn("run_cycle.py", f"{s}: the base left the floor {len(iv)} time(s), {tr.liftoff_summary()['time_off_floor_s']:.4g} s "
+                 f"in all, first at t = {iv[0, 0]:.4g} s (MuJoCo simulated the hops; intervals in summary.json)")
 
     summary = {
         "params": params.as_dict(),
@@ -169,6 +194,7 @@ def main(argv=None) -> int:
         from pd_mujoco.render import write_run_video
 
         write_run_video(trajs, args.video, profile=profiles[systems[0]])
+        note_written(args.video)
 
     if not args.quiet:
         print(comparison_table(summaries))
@@ -180,4 +206,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("run_cycle.py", main))
