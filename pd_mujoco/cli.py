@@ -10,7 +10,8 @@
   (ValueError, one line) a regular file, a symbolic link, a parent that cannot be created
   or written, an existing folder without `force`, and a folder another run is writing
   now (a lock `.<name>.lock` beside it, held with `flock` while the run lasts, so two runs
-  started at once with the same folder cannot both write it).
+  started at once with the same folder cannot both write it). What a run killed outright
+  left beside the folder is tidied up by the next claim (`_recover`).
 - `staged_folder(claim)`: writes the folder whole or not at all.
 - `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
   one-line warnings.
@@ -208,8 +209,8 @@ def _lock(lock_path: Path, flag: str, shown: str) -> int:
         except BlockingIOError:
             owner = os.read(fd, 32).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise ValueError(f"{flag} {shown!r} is taken: another run (pid {owner}) is writing it now; "
-                             f"wait for it or choose another {flag}") from None
+            raise ValueError(f"{flag} {shown!r} exists or is being written: another run (pid {owner}) is "
+                             f"writing it now; wait for it or choose another {flag}") from None
         try:
             same = os.stat(lock_path).st_ino == os.fstat(fd).st_ino
         except FileNotFoundError:
@@ -261,12 +262,28 @@ def claim_folder(out, *, force: bool = False, flag: str = "--out") -> FolderClai
             with contextlib.suppress(OSError):
                 folder.rmdir()
         raise
+    _recover(path)
     claim = FolderClaim(path, shown, path.is_dir(), fd, lock_path, made)
     _claims.append(claim)
     if claim.replace and not force:
         claim.release()
         raise ValueError(f"{flag} {shown!r} exists; pass --force to replace it")
     return claim
+
+
+def _recover(path: Path) -> None:
+    """Tidy what a run killed outright (no cleanup) left beside `path`; call with the lock held.
+
+    Its staging folders `.<name>.tmp-*` are removed; an old folder `.<name>.old-*` set aside
+    for a replacement that never happened goes back to `path` if `path` is missing."""
+    for entry in path.parent.iterdir():
+        if entry.name.startswith(f".{path.name}.old-") and entry.is_dir():
+            if path.exists() or path.is_symlink():
+                shutil.rmtree(entry, ignore_errors=True)
+            else:
+                os.replace(entry, path)
+        elif entry.name.startswith(f".{path.name}.tmp-") and entry.is_dir():
+            shutil.rmtree(entry, ignore_errors=True)
 
 
 @contextlib.contextmanager

@@ -1,10 +1,13 @@
-"""pd_mujoco.cli: one-line argument errors, and result folders written whole or not at all."""
+"""pd_mujoco.cli: one-line argument errors, result folders claimed before a run and written whole
+or not at all, and the one-line endings of a script (bad input, Ctrl-C)."""
 
 import os
+import subprocess
+import sys
 
 import pytest
 
-from pd_mujoco.cli import OneLineParser, staged_folder
+from pd_mujoco.cli import OneLineParser, claim_folder, run_main, staged_folder
 
 
 def test_parser_error_is_one_line_with_status_2(capsys):
@@ -38,3 +41,127 @@ def test_staged_folder_leaves_nothing_and_keeps_the_old_folder_on_error(tmp_path
             raise RuntimeError("failed half-way")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result"]
     assert sorted(p.name for p in out.iterdir()) == ["old.txt"]
+
+
+# --- claim_folder: taking --out before the run -------------------------------------------------
+
+def _entries(folder):
+    return sorted(p.name for p in folder.iterdir())
+
+
+def test_claim_refuses_files_symlinks_existing_folders_and_unwritable_parents(tmp_path):
+    (tmp_path / "afile").write_text("x")
+    (tmp_path / "real").mkdir()
+    (tmp_path / "link").symlink_to("real")
+    (tmp_path / "dangling").symlink_to("nowhere")
+    cases = [("afile", True, "is a file, not a folder"), ("link", True, "is a symbolic link"),
+             ("dangling", False, "is a symbolic link"), ("real", False, "exists; pass --force"),
+             ("afile/sub", False, "is a file, not a folder"), ("/proc/pd_x/run", False, "cannot create folder"),
+             ("/proc/run", False, "cannot write in folder '/proc'")]
+    for out, force, message in cases:
+        with pytest.raises(ValueError, match=message):
+            claim_folder(tmp_path / out if not out.startswith("/") else out, force=force)
+    assert _entries(tmp_path) == ["afile", "dangling", "link", "real"]
+    claim_folder(tmp_path / "real", force=True).release()
+    assert _entries(tmp_path) == ["afile", "dangling", "link", "real"]
+
+
+def test_a_claimed_folder_cannot_be_claimed_again_until_released(tmp_path):
+    first = claim_folder(tmp_path / "run")
+    with pytest.raises(ValueError, match=rf"exists or is being written: another run \(pid {os.getpid()}\)"):
+        claim_folder(tmp_path / "run", force=True)
+    assert _entries(tmp_path) == [".run.lock"]
+    first.release()
+    assert _entries(tmp_path) == []
+    claim_folder(tmp_path / "run").release()
+
+
+def test_a_lock_held_by_another_process_refuses_and_a_dead_ones_lock_does_not(tmp_path):
+    holder = subprocess.Popen([sys.executable, "-c", "import sys; from pd_mujoco.cli import claim_folder; "
+                               "c = claim_folder(sys.argv[1]); print('held', flush=True); sys.stdin.read()",
+                               str(tmp_path / "run")], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(ValueError, match=rf"another run \(pid {holder.pid}\)"):
+            claim_folder(tmp_path / "run")
+    finally:
+        holder.kill()  # dies without releasing: its lock file stays, its flock goes
+        holder.wait()
+    assert (tmp_path / ".run.lock").exists()
+    with staged_folder(claim_folder(tmp_path / "run")) as tmp:
+        (tmp / "a.txt").write_text("a")
+    assert _entries(tmp_path) == ["run"]
+
+
+def test_parents_the_claim_made_are_removed_when_nothing_is_written(tmp_path):
+    claim_folder(tmp_path / "a" / "b" / "run").release()
+    assert _entries(tmp_path) == []
+    with pytest.raises(RuntimeError):
+        with staged_folder(claim_folder(tmp_path / "a" / "b" / "run")):
+            raise RuntimeError("failed")
+    assert _entries(tmp_path) == []
+
+
+def test_force_replaces_the_old_folder_and_leaves_nothing_aside(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "old.txt").write_text("old")
+    with staged_folder(claim_folder(out, force=True)) as tmp:
+        (tmp / "new.txt").write_text("new")
+    assert _entries(tmp_path) == ["run"] and _entries(out) == ["new.txt"]
+
+
+def test_a_folder_that_appeared_during_the_run_is_not_replaced(tmp_path):
+    out = tmp_path / "run"
+    claim = claim_folder(out)
+    out.mkdir()  # written meanwhile by something that does not take the lock
+    (out / "theirs.txt").write_text("theirs")
+    with pytest.raises(ValueError, match="appeared while this run was writing it"):
+        with staged_folder(claim) as tmp:
+            (tmp / "ours.txt").write_text("ours")
+    assert _entries(tmp_path) == ["run"] and _entries(out) == ["theirs.txt"]
+
+
+def test_what_a_killed_run_left_is_tidied_and_an_old_folder_set_aside_comes_back(tmp_path):
+    (tmp_path / ".run.tmp-abc").mkdir()  # a half-written staging folder
+    (tmp_path / ".run.old-def").mkdir()  # the old result, set aside for a replacement that never happened
+    (tmp_path / ".run.old-def" / "old.txt").write_text("old")
+    claim = claim_folder(tmp_path / "run", force=True)
+    assert claim.replace and _entries(tmp_path) == [".run.lock", "run"]
+    assert _entries(tmp_path / "run") == ["old.txt"]
+    claim.release()
+
+
+# --- run_main: how a script ends -------------------------------------------------------------
+
+def test_run_main_turns_value_errors_and_ctrl_c_into_one_line(tmp_path, capsys):
+    def bad(argv):
+        raise ValueError("--num must be >= 1,\ngot 0")
+
+    assert run_main("x.py", bad) == 2
+    assert capsys.readouterr().err == "x.py: error: --num must be >= 1, got 0\n"
+
+    def interrupted_in_the_run(argv):
+        claim_folder(tmp_path / "a" / "run")
+        raise KeyboardInterrupt
+
+    assert run_main("x.py", interrupted_in_the_run) == 130
+    assert capsys.readouterr().err == "x.py: interrupted; nothing written\n"
+    assert _entries(tmp_path) == []  # the claim (lock, parent folders) is released
+
+    def interrupted_while_writing(argv):
+        with staged_folder(claim_folder(tmp_path / "first")) as tmp:
+            (tmp / "a.txt").write_text("a")
+        with staged_folder(claim_folder(tmp_path / "second")) as tmp:
+            (tmp / "half.txt").write_text("half")
+            raise KeyboardInterrupt
+
+    assert run_main("x.py", interrupted_while_writing) == 130
+    assert capsys.readouterr().err == f"x.py: interrupted; kept {tmp_path / 'first'} (complete); nothing else written\n"
+    assert _entries(tmp_path) == ["first"]
+
+    def disk_full(argv):
+        raise OSError(28, "No space left on device")
+
+    assert run_main("x.py", disk_full) == 1
+    assert capsys.readouterr().err.count("\n") == 1

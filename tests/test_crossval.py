@@ -76,3 +76,34 @@ def test_mujoco_keeps_the_floor_where_the_reference_does():
     mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p))
     assert ref.normal_force.min() > 1.0
     assert mj.normal_force.min() > 0.5
+
+
+def test_settings_the_model_cannot_run_are_refused_before_any_scenario_runs():
+    from pd_mujoco.crossval import check_settings
+    from pd_mujoco.model import ContactSettings
+
+    with pytest.raises(ValueError, match="scenario paper: MuJoCo cannot run these contact settings: the floor"):
+        check_settings(1, contact=ContactSettings(timestep=0.2, solref_timeconst=0.4))
+    with pytest.raises(ValueError, match="fewer than two MuJoCo steps"):
+        check_settings(1e-5)
+    with pytest.raises(ValueError, match="periods must be a positive number"):
+        check_settings(float("nan"))
+    assert set(check_settings(0.1)) == {s.name for s in SCENARIOS}
+
+
+def test_a_stiff_contact_that_lets_the_base_hop_is_kept_with_warnings(tmp_path):
+    """MuJoCo's stiff critically damped contact lets the base leave the floor (see
+    pd_mujoco.model); the run is kept, each scenario that hopped gets one warning line and
+    its intervals in crossval.json."""
+    out = tmp_path / "cv"
+    proc = _run("--out", out, "--periods", 0.3, "--contact", "solref_timeconst=0.002", "--contact", "solref_dampratio=1")
+    assert proc.returncode == 0, proc.stderr
+    scen = json.loads((out / "crossval.json").read_text())["scenarios"]
+    hopped = [name for name, s in scen.items() if s["liftoff_mujoco"]["intervals_s"]]
+    assert hopped, "the stiff contact kept the floor everywhere"
+    warnings = proc.stderr.splitlines()
+    assert [w.split(": ")[2] for w in warnings] == hopped
+    assert all(w.startswith("crossval.py: warning: ") and "left the floor" in w for w in warnings)
+    for name in hopped:
+        lift = scen[name]["liftoff_mujoco"]
+        assert lift["rows_off_floor"] >= len(lift["intervals_s"]) and lift["time_off_floor_s"] >= 0

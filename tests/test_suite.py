@@ -149,6 +149,21 @@ def test_bad_names_raise_value_error():
         suite.load("excite", system="pdc").reset()
 
 
+@pytest.mark.parametrize("limit", [float("nan"), -1.0, 0.0, "10", True])
+def test_bad_time_limits_are_refused(limit):
+    with pytest.raises(ValueError, match="time_limit must be a positive number of seconds"):
+        suite.load("locomote", environment_kwargs={"time_limit": limit})
+
+
+def test_time_limit_below_the_control_step_is_refused_and_inf_means_none():
+    with pytest.raises(ValueError, match="exceeds time_limit"):
+        suite.load("locomote", environment_kwargs={"time_limit": 0.001})
+    env = suite.load("locomote", environment_kwargs={"time_limit": float("inf")})
+    env.reset()
+    for _ in range(3):
+        assert not env.step(0.0).last()
+
+
 def _policy_return(env, policy):
     timestep, total = env.reset(), 0.0
     while not timestep.last():

@@ -41,3 +41,30 @@ def test_csv_round_trip(traj, tmp_path):
 def test_bad_shapes_refused(traj):
     with pytest.raises(ValueError, match="Trajectory.x has 3 samples"):
         Trajectory(**{k: getattr(traj, k)[:4] for k in CSV_COLUMNS if k != "x"}, x=np.zeros(3), params=traj.params)
+
+
+def _with_normal_force(n):
+    n = np.asarray(n, dtype=float)
+    z = np.zeros(len(n))
+    return Trajectory(t=np.arange(len(n)) * 0.5, theta=z, theta_dot=z, x=z, x_dot=z, u=z, theta_m=z, theta_m_dot=z,
+                      normal_force=n, friction=z, stick=z > 0, params=Params.paper())
+
+
+def test_liftoff_intervals_run_from_the_first_row_off_to_the_first_row_back():
+    tr = _with_normal_force([1, 0, -0.1, 1, 1, 0, 2, 0])
+    assert tr.liftoff_intervals.tolist() == [[0.5, 1.5], [2.5, 3.0], [3.5, 3.5]]
+    s = tr.liftoff_summary()
+    assert s == {"intervals_s": [[0.5, 1.5], [2.5, 3.0], [3.5, 3.5]], "time_off_floor_s": 1.5, "rows_off_floor": 4}
+    assert _with_normal_force([1, 2, 3]).liftoff_intervals.shape == (0, 2)
+    assert _with_normal_force([0, 0]).liftoff_intervals.tolist() == [[0.0, 0.5]]
+
+
+def test_divergence_is_metadata_that_windows_keep(traj):
+    from pd_mujoco.trajectory import Divergence
+
+    assert traj.divergence is None
+    d = Divergence(0.1, "the pendulum rate theta' became NaN")
+    traj2 = Trajectory(**{k: getattr(traj, k) for k in CSV_COLUMNS}, params=traj.params, divergence=d)
+    assert traj2.window(0.0, 0.05).divergence == d
+    assert str(d) == "the simulation diverged at t = 0.1 s: the pendulum rate theta' became NaN"
+    assert d.as_dict() == {"time_s": 0.1, "what": "the pendulum rate theta' became NaN"}
