@@ -170,6 +170,7 @@ def _wait_for(path: Path, proc, timeout=60.0):
 @pytest.mark.parametrize("script,args", [
     ("run_cycle", ["--cycles", "50", "--system", "pdc", "--quiet"]),
     ("crossval", ["--periods", "50"]),
+    ("bifurcation", ["--param", "h", "--num", "40", "--transient", "400", "--periods", "400"]),
 ])
 def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args):
     proc = subprocess.Popen([sys.executable, str(SCRIPTS / f"{script}.py"), *args, "--out", "run"], cwd=tmp_path,
@@ -179,7 +180,8 @@ def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
-    assert err.splitlines() == [f"{script}.py: interrupted; nothing written"], err
+    lines = [line for line in err.splitlines() if line.strip() and "sweep:" not in line]  # not the progress bar
+    assert lines == [f"{script}.py: interrupted; nothing written"], err
     assert list(tmp_path.iterdir()) == []
 
 
