@@ -200,7 +200,7 @@ def main(argv=None) -> int:
                   system=args.system, n_transient=args.transient, n_periods=args.periods,
                   continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers, contact=contact)
         if args.map:
-            with tqdm(total=len(values) * len(omegas), desc="map", file=sys.stderr) as bar:
+            with tqdm(total=len(values) * len(omegas), desc="map", file=sys.stderr, delay=1.0) as bar:
                 res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
             np.savez(tmp / "map.npz", h=res["h"], omega=res["omega"], period=res["period"],
                      progression=res["progression"], classes=res["classes"].astype(str))
@@ -212,7 +212,7 @@ def main(argv=None) -> int:
         else:
             compare = args.engine == "reference" if args.variants is None else args.variants
             runs = len(engine_variants(args.engine)) if compare else 1
-            with tqdm(total=len(values) * runs, desc=f"{args.param} sweep", file=sys.stderr) as bar:
+            with tqdm(total=len(values) * runs, desc=f"{args.param} sweep", file=sys.stderr, delay=1.0) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
                 table = None
                 if compare:

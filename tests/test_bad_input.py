@@ -92,6 +92,7 @@ CASES = [
     ("bifurcation", ["--engine", "mujoco", "--normal-force", "paper", *BIF], "newtonian"),
     ("bifurcation", ["--engine", "mujoco", "--contact", "timestep=0.2", "--contact", "solref_timeconst=0.4", *BIF],
      "cannot carry"),
+    ("bifurcation", ["--engine", "mujoco", "--fixed", "c=100", *BIF], "MuJoCo diverged at t ="),
     ("bifurcation", ["--transient", "2", "--periods", "100000000000", "--num", "2"], "memory"),
     ("bifurcation", ["--out", "done", *BIF], "exists"),
     ("bifurcation", ["--out", "afile", "--force", *BIF], "is a file"),

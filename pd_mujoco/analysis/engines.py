@@ -18,7 +18,10 @@ largest Lyapunov exponent when asked, and whether the base left the floor.
   Only the "newtonian" normal force exists in MuJoCo. `contact` picks other
   `ContactSettings` (integrator, timestep, cone ...). A case has left the floor when the
   `floor_normal` touch sensor reads zero at some step (where the exact model's N < 0;
-  both engines flag h >= 1.43 at omega = 1.7) or the skid rises above the floor.
+  both engines flag h >= 1.43 at omega = 1.7) or the skid rises above the floor. A case
+  whose state MuJoCo finds NaN, infinite or huge (it would reset the state and run on)
+  stops the sweep with a `ValueError` naming the case and the time; MuJoCo's warnings
+  are caught, not printed.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ import numpy as np
 from ..excitation import Excitation
 from ..model import ContactSettings, Robot, build_model
 from ..params import Params
-from ..simulate import step_times
+from ..simulate import capture_mujoco_warnings, step_times
 from . import kernel as K
 
 __all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "ENGINES", "NORMAL_FORCES", "reference_params",
@@ -189,6 +192,20 @@ def mujoco_steps_per_period(period: float, timestep: float) -> int:
     return n + n % 2
 
 
+def _divergence(full: np.ndarray, cases, caught: list) -> ValueError:
+    """The error for a chunk in which MuJoCo warned: the first case whose time went back
+    (MuJoCo reset it) or whose state is not finite, and when [s]."""
+    for b in range(full.shape[0]):
+        t = full[b, :, 0]
+        bad = np.flatnonzero(~(np.diff(t) > 0) | ~np.all(np.isfinite(full[b, 1:]), axis=1))
+        if bad.size:
+            c = cases[b % len(cases)]
+            p = ", ".join(f"{k}={v:g}" for k, v in c.physical.as_dict().items())
+            return ValueError(f"MuJoCo diverged at t = {t[bad[0]]:.6g} s on h = {c.excitation.h:g}, "
+                              f"omega = {c.excitation.omega:g} ({p}): {caught[0]}")
+    return ValueError(f"MuJoCo warned during the sweep: {caught[0]}")
+
+
 def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
     """Roll out one group of cases; sections at whole periods (see `run_mujoco`)."""
     nb = len(models)
@@ -221,8 +238,11 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         ctrl = np.stack([c.excitation.controls(step_times(done, n, dt), c.physical) for c, dt in zip(cases, dts)])
         if lyapunov:
             ctrl = np.concatenate([ctrl, ctrl])
-        traj, sensors = pool.rollout(models, datas, state, ctrl)
+        with capture_mujoco_warnings() as caught:
+            traj, sensors = pool.rollout(models, datas, state, ctrl)
         full = np.concatenate([prev[:, None, :], traj], axis=1)  # steps done .. done + n
+        if caught:
+            raise _divergence(full, cases, caught)
         for b in range(nb):
             sel = np.nonzero((k_sec[b] >= done) & (k_sec[b] <= done + n))[0]
             out_full[b, sel] = full[b, k_sec[b][sel] - done]
