@@ -63,6 +63,7 @@ def test_divergence_stops_at_its_step_with_one_message_and_a_sound_record(capfd)
     params = P.replace(c=100.0)  # a damper far too stiff for RK4 at 0.5 ms
     model = build_model(params)
     t_bad = _first_bad_instant(model)
+    handler = mujoco.get_mju_user_warning()  # None, or dm_control's once it is imported
     with pytest.raises(SimulationDiverged, match=r"diverged at t = .* s: the .* became NaN") as err:
         simulate_mujoco(params, 1.0, model=model)
     div, traj = err.value.divergence, err.value.trajectory
@@ -71,7 +72,7 @@ def test_divergence_stops_at_its_step_with_one_message_and_a_sound_record(capfd)
     assert traj.t[-1] < div.time <= traj.t[-1] + model.opt.timestep + 1e-12
     assert np.all(np.isfinite(traj.as_array())) and np.all(np.abs(traj.theta) < 1e3)
     assert "WARNING" not in capfd.readouterr().out + capfd.readouterr().err  # MuJoCo's warning was caught
-    assert mujoco.get_mju_user_warning() is None  # and its handler put back
+    assert mujoco.get_mju_user_warning() is handler  # and the handler put back
 
     kept = simulate_mujoco(params, 1.0, model=model, on_divergence="stop")
     assert kept.divergence == div and len(kept) == len(traj)
