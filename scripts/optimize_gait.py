@@ -10,7 +10,8 @@ bound (runnable with `run_cycle.py --profile`), front.csv, front.png and gaits.p
   --max-torque U ...    torque bounds [N m]; several make a front along the bound
   --front               also the NSGA-II front of speed against cost of transport
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
-Bad flags or values: one line on stderr, exit status 2, no output folder.
+Bad flags or values: one line on stderr, exit status 2, no output folder. Ctrl-C: one
+line, exit status 130, nothing written.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import time
 from pathlib import Path
 
 from pd_mujoco import Params
-from pd_mujoco.cli import OneLineParser, staged_folder
+from pd_mujoco.cli import OneLineParser, claim_folder, run_main, staged_folder
 from pd_mujoco.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.gait_study import run_study, write_study
 from pd_mujoco.optimize import GaitProblem
@@ -93,9 +94,8 @@ def main(argv=None) -> int:
             for u in args.max_torque:
                 GaitProblem(params, d, args.family, u, knots=args.knots,
                             max_motor_speed=args.max_motor_speed if d == "series" else None)
-        out = args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S")
-        if out.exists() and not args.force:
-            raise ValueError(f"--out {str(out)!r} exists; pass --force to replace it")
+        out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
+                           force=args.force)
     except ValueError as e:
         ap.exit(2, f"optimize_gait.py: error: {e}\n")
 
@@ -128,4 +128,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("optimize_gait.py", main))

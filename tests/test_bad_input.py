@@ -7,7 +7,6 @@ the intervals in summary.json).
 """
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -19,6 +18,7 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
+from pd_mujoco.gait import Gait
 from pd_mujoco.profile import Profile
 from pd_mujoco.reference import NegativeNormalForce
 
@@ -96,6 +96,24 @@ CASES = [
     ("bifurcation", ["--transient", "2", "--periods", "100000000000", "--num", "2"], "memory"),
     ("bifurcation", ["--out", "done", *BIF], "exists"),
     ("bifurcation", ["--out", "afile", "--force", *BIF], "is a file"),
+    ("run_cycle", ["--profile", "gait_bad.json"], "missing"),
+    ("run_cycle", ["--profile", "gait_series.json", "--system", "pdc"], "series gait"),
+    ("run_cycle", ["--system", "series"], "series gait"),
+    # optimize_gait.py
+    ("optimize_gait", ["--max-torque", "0.01"], "infeasible"),
+    ("optimize_gait", ["--max-torque", "-1"], "positive"),
+    ("optimize_gait", ["--max-torque", "nan"], "nan"),
+    ("optimize_gait", ["--design", "legs"], "legs"),
+    ("optimize_gait", ["--family", "wave"], "wave"),
+    ("optimize_gait", ["--budget", "0"], "--budget"),
+    ("optimize_gait", ["--restarts", "0"], "--restarts"),
+    ("optimize_gait", ["--seed", "-1"], "--seed"),
+    ("optimize_gait", ["--knots", "2", "--family", "spline"], "knots"),
+    ("optimize_gait", ["--param", "mu=-1"], "mu"),
+    ("optimize_gait", ["--max-motor-speed", "0"], "motor speed"),
+    ("optimize_gait", ["--out", "done"], "exists"),
+    ("optimize_gait", ["--out", "afile", "--force"], "is a file"),
+    ("optimize_gait", ["--out", "/proc/run"], "cannot write in folder '/proc'"),
     # render_video.py
     ("render_video", ["--cycles", "1", "--out", "v.avi"], ".mp4"),
     ("render_video", ["--cycles", "1", "--width", "641", "--out", "v.mp4"], "641"),
@@ -110,7 +128,7 @@ CASES = [
 
 #: The --out each script gets when the row names none (run_cycle's is optional).
 DEFAULT_OUT = {"run_cycle": ["--out", "new"], "crossval": ["--out", "new"], "bifurcation": ["--out", "new"],
-               "render_video": []}
+               "optimize_gait": ["--out", "new"], "render_video": []}
 
 
 def _setup(folder: Path) -> None:
@@ -124,6 +142,8 @@ def _setup(folder: Path) -> None:
     (folder / "bad.json").write_text("{")
     (folder / "neg.json").write_text(json.dumps({"P1": -1}))
     (folder / "violent.json").write_text(json.dumps(VIOLENT))
+    (folder / "gait_bad.json").write_text(json.dumps({"family": "eq8", "design": "pdc", "parameters": {"P1": 1}}))
+    Gait.default("series").save(folder / "gait_series.json")
 
 
 def _snapshot(folder: Path) -> list:
@@ -155,7 +175,7 @@ def test_bad_invocation_is_one_line_exit_2_and_leaves_nothing(tmp_path, script, 
 
 def test_the_table_covers_every_script_with_40_cases():
     assert len(CASES) >= 40
-    assert {c[0] for c in CASES} == {p.stem for p in SCRIPTS.glob("*.py")}
+    assert {c[0] for c in CASES} == {p.stem for p in SCRIPTS.glob("*.py") if not p.stem.startswith("_")}
 
 
 # --- runs that get going -------------------------------------------------------------------

@@ -100,31 +100,3 @@ def test_script_end_to_end_and_gait_round_trip(tmp_path):
     r = json.loads((run / "summary.json").read_text())
     assert list(r["systems"]) == ["viscoelastic"]
     assert r["profile"]["viscoelastic"] == gait.to_dict()
-
-
-@pytest.mark.parametrize("args, match", [
-    (["--max-torque", "0.01"], "infeasible"),
-    (["--max-torque", "-1"], "positive"),
-    (["--design", "legs"], "invalid choice"),
-    (["--family", "wave"], "invalid choice"),
-    (["--budget", "0"], "--budget"),
-    (["--knots", "2", "--family", "spline"], "knots"),
-    (["--param", "mu=-1"], "mu"),
-    (["--max-motor-speed", "0"], "motor speed"),
-])
-def test_script_bad_input_is_one_line(tmp_path, args, match):
-    out = tmp_path / "never"
-    done = _script(*args, "--out", out)
-    assert done.returncode == 2
-    assert len(done.stderr.strip().splitlines()) == 1 and "Traceback" not in done.stderr
-    assert match in done.stderr
-    assert not out.exists()
-
-
-def test_run_cycle_refuses_a_malformed_gait(tmp_path):
-    bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({"family": "eq8", "design": "pdc", "parameters": {"theta0": 1.0}}))
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--profile", str(bad),
-                           "--out", str(tmp_path / "never")], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1
-    assert "missing" in done.stderr and not (tmp_path / "never").exists()
