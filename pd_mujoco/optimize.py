@@ -14,17 +14,17 @@ A gait is feasible when, in its periodic steady state (`pd_mujoco.gait_eval.eval
 - the steady state exists (the cycle-start state repeats), and the gait's curve is
   structurally valid (eq8: P2 < P1, T4 > 0, T6 >= 0).
 
-`maximize_speed` runs CMA-ES (`cma.CMAEvolutionStrategy`, ask/tell, box bounds, a few
-independent restarts) on
-fitness = -mean speed [m/s] for a feasible gait, and 1 + the summed relative violations
-otherwise (so every feasible gait beats every infeasible one, and the violation still
-points the way). It starts from the design's default Eq. 8 profile (`Gait.default`),
-which is evaluated first, and reports the best feasible gait ever evaluated that moves the
-base forward (None if there is none), so it never reports a gait slower than that start
-when the start is feasible. `speed_cot_front` runs
-NSGA-II (`pymoo`) on (-speed, cost of transport) under the same constraints, its first
-population holding the same start. Both are seeded (same seed, same result, whatever
-the number of workers) and evaluate each generation over `workers` processes.
+`maximize_speed` runs CMA-ES (`cma.CMAEvolutionStrategy`, ask/tell, box bounds,
+optional restarts) on fitness = -mean speed [m/s] for a feasible gait, and 1 + the summed
+relative violations otherwise (so every feasible gait beats every infeasible one, and the
+violation still points the way). It starts from the design's default Eq. 8 profile
+(`Gait.default`), which is evaluated first, and reports the best feasible gait ever
+evaluated that moves the base forward (None if there is none), so it never reports a gait
+slower than that start when the start is feasible. `speed_cot_front` runs NSGA-II
+(`pymoo`) on (-speed, cost of transport) under the same constraints, its first population
+holding the same start. Both are seeded (same seed, same result, whatever the number of
+workers) and evaluate each generation over `workers` processes. A candidate whose base
+has not settled within `OPT_MAX_CYCLES` cycles counts as not periodic (infeasible).
 
 `mujoco_check` re-runs a gait in MuJoCo for 10 cycles from its steady start state:
 closed-loop tracking (`pd_mujoco.control.TrackingLaw`) for pdc and viscoelastic, the
@@ -47,7 +47,8 @@ from .params import Params
 from .profile import THETA_MAX_LIMIT
 
 __all__ = ["GaitProblem", "Assessment", "OptimumReport", "maximize_speed", "speed_cot_front", "mujoco_check",
-           "MIN_NORMAL_FRACTION", "check_bound", "motor_torque", "MujocoCheck", "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE"]
+           "MIN_NORMAL_FRACTION", "check_bound", "motor_torque", "MujocoCheck", "MUJOCO_CHECK_CYCLES",
+           "MUJOCO_CHECK_TOLERANCE", "OPT_MAX_CYCLES"]
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
 MIN_NORMAL_FRACTION = 0.05
@@ -55,7 +56,7 @@ MIN_NORMAL_FRACTION = 0.05
 MUJOCO_CHECK_CYCLES = 10
 MUJOCO_CHECK_TOLERANCE = 0.02
 #: Cycles the evaluator may run while waiting for a candidate's steady state.
-_OPT_MAX_CYCLES = 60
+OPT_MAX_CYCLES = 60
 
 
 def check_bound(params: Params, design: str, max_torque_Nm: float) -> float:
@@ -165,7 +166,7 @@ class GaitProblem:
             table = np.zeros(4 + 2 * self.knots)
             spline_table(x[0], x[1:], table)
         r = evaluate_table(table, self.design, self.params, grid=self.grid, steps=self.steps,
-                           max_cycles=_OPT_MAX_CYCLES)
+                           max_cycles=OPT_MAX_CYCLES)
         weight = (self.params.M + self.params.m) * self.params.g
         g = (r.peak_torque_Nm / self.max_torque_Nm - 1.0,
              MIN_NORMAL_FRACTION - r.min_normal_force_N / weight,
