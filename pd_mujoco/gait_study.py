@@ -246,7 +246,8 @@ def _plot_front(study: Study, path: Path) -> None:
     b.set_title("speed against cost of transport")
     for ax in (a, b):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -275,7 +276,8 @@ def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
     for a, lab in zip(ax, ("theta [rad]", "motor torque [N m]", "x [cm]")):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
-        a.legend(fontsize=7)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7)
     ax[1].axhline(u, color="k", lw=0.7, ls=":")
     ax[1].axhline(-u, color="k", lw=0.7, ls=":")
     ax[-1].set_xlabel("t [s]")
