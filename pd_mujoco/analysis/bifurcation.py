@@ -27,7 +27,7 @@ from . import classify as C
 from .engines import ENGINES, Case, run_mujoco, run_reference
 
 __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
-           "class_windows", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
+           "class_windows", "classify_run", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
            "variant_windows"]
 
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
@@ -125,15 +125,8 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
         run = run_reference(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
     else:
         run = run_mujoco(cases, int(n_transient), int(n_periods), contact=contact, **kw)
-    progression = (run.sections[:, -1, 2] - run.sections[:, 0, 2]) / n_periods
-    classes = []
-    for i in range(len(values)):
-        if run.left_floor[i]:
-            classes.append({"class": "left-floor", "period": None, "drifting": False})
-            continue
-        pts = run.sections[i][:, [0, 1, 3]]
-        classes.append(C.classify_orbit(pts, progression[i], run.lyapunov[i], tol=tol, max_period=max_period,
-                                        lyapunov_tol=lyapunov_tol, drift_tol=drift_tol))
+    progression, classes = classify_run(run, tol=tol, max_period=max_period, lyapunov_tol=lyapunov_tol,
+                                        drift_tol=drift_tol)
     if engine == "reference":
         integrator = "RK4, fixed step 2 pi / (omega %d), stick-slip switches located in the step" % steps_per_period
     else:
@@ -147,6 +140,26 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
                     period_tol=tol, period_tol_meaning="max-norm over (theta [rad], theta' [1/tau], X' [1/tau])",
                     max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol)
     return OrbitDiagram(param, values, run.sections, progression, run.lyapunov, classes, settings)
+
+
+def classify_run(run, *, tol: float = C.DEFAULT_TOL, max_period: int = C.DEFAULT_MAX_PERIOD,
+                 lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL, drift_tol: float = C.DEFAULT_DRIFT_TOL):
+    """Mean progression per period (V,) [l] and the classes (V dicts, `classify.classify_orbit`,
+    "left-floor" where the base left the floor) of an engine's `SweepRun`.
+
+    The period test runs over (theta, theta', X') at the sections (X drifts).
+    """
+    n_periods = run.sections.shape[1] - 1
+    progression = (run.sections[:, -1, 2] - run.sections[:, 0, 2]) / n_periods
+    classes = []
+    for i in range(len(progression)):
+        if run.left_floor[i]:
+            classes.append({"class": "left-floor", "period": None, "drifting": False})
+            continue
+        pts = run.sections[i][:, [0, 1, 3]]
+        classes.append(C.classify_orbit(pts, progression[i], run.lyapunov[i], tol=tol, max_period=max_period,
+                                        lyapunov_tol=lyapunov_tol, drift_tol=drift_tol))
+    return progression, classes
 
 
 def _label(c: dict) -> str:

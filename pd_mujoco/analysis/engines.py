@@ -71,11 +71,14 @@ class Case:
 
 @dataclass
 class SweepRun:
-    """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,)."""
+    """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,),
+    min_normal_force (V,): the smallest normal force over the whole run, N / (m g) with m the
+    ball's mass (at rest it is lambda_ + 1; <= 0: the base left the floor)."""
 
     sections: np.ndarray
     lyapunov: np.ndarray
     left_floor: np.ndarray
+    min_normal_force: np.ndarray | None = None
 
 
 def reference_params(case: Case) -> np.ndarray:
@@ -91,11 +94,12 @@ def reference_params(case: Case) -> np.ndarray:
 
 def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                   theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
-                  progress: Callable[[int], None] | None = None) -> SweepRun:
+                  progress: Callable[[int], None] | None = None, initial_states=None) -> SweepRun:
     """Run `cases` on the compiled reference kernel (see the module docstring).
 
     steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
-    cases finish.
+    cases finish; initial_states: (V, 4) start states (theta, theta', X, X') per case
+    instead of rest at theta0 (not with continuation).
     """
     par = np.stack([reference_params(c) for c in cases])
     nv = len(cases)
@@ -105,10 +109,11 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
     lyap = np.full(nv, np.nan)
     n_min = np.empty(nv)
     y = np.array([theta0, 0.0, 0.0, 0.0])
+    starts = _initial_states(initial_states, nv, continuation)
     chunk = 1 if continuation else max(1, 4 * (workers or 2))
     for start in range(0, nv, chunk):
         sl = slice(start, min(nv, start + chunk))
-        y0 = np.repeat(y[None], sl.stop - sl.start, axis=0)
+        y0 = np.repeat(y[None], sl.stop - sl.start, axis=0) if starts is None else starts[sl]
         s, n, l = K.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
         sections[sl], n_min[sl], lyap[sl] = s, n, l
         if continuation:
@@ -116,12 +121,29 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
             y[2] = 0.0
         if progress is not None:
             progress(sl.stop - sl.start)
-    return SweepRun(sections, lyap, n_min < 0)
+    return SweepRun(sections, lyap, n_min < 0, n_min)
 
 
-def _initial_state(model: mujoco.MjModel, theta0: float) -> np.ndarray:
+def _initial_states(initial_states, nv: int, continuation: bool):
+    """`initial_states` checked: None, or a (nv, 4) float array."""
+    if initial_states is None:
+        return None
+    if continuation:
+        raise ValueError("initial_states and continuation exclude each other")
+    y0 = np.asarray(initial_states, dtype=float)
+    if y0.shape != (nv, 4) or not np.all(np.isfinite(y0)):
+        raise ValueError(f"initial_states must be a finite ({nv}, 4) array, got shape {y0.shape}")
+    return y0
+
+
+def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params | None = None) -> np.ndarray:
+    """FULLPHYSICS state at rest at theta0, or at the non-dimensional y0 = (theta, theta', X, X')."""
     robot = Robot(model)
-    robot.reset(theta=theta0)
+    if y0 is None:
+        robot.reset(theta=theta0)
+    else:
+        wn, l = params.omega_n, params.l
+        robot.reset(theta=float(y0[0]), theta_dot=float(y0[1]) * wn, x=float(y0[2]) * l, x_dot=float(y0[3]) * l * wn)
     state = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
     mujoco.mj_getState(model, robot.data, state, _STATE_SPEC)
     return state
@@ -138,15 +160,18 @@ def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
 
 def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
-               contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None) -> SweepRun:
+               contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
+               initial_states=None) -> SweepRun:
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
-    contact: the models' contact and solver settings (`ContactSettings()` if None).
+    contact: the models' contact and solver settings (`ContactSettings()` if None);
+    initial_states: as `run_reference`.
     """
     for c in cases:
         if c.normal_force != "newtonian":
             raise ValueError(f"the MuJoCo engine has only the 'newtonian' normal force, got {c.normal_force!r}")
     nthread = max(1, int(workers or 1))
+    starts = _initial_states(initial_states, len(cases), continuation)
     models = [build_model(c.params, c.system, contact=contact) for c in cases]
     # Each model steps a whole number of times per period (its timestep shortened to fit), so
     # the forcing is exactly periodic in steps and every section falls on a step.
@@ -163,11 +188,13 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     sections = np.empty((len(cases), n_periods + 1, 4))
     lyap = np.full(len(cases), np.nan)
     left = np.zeros(len(cases), dtype=bool)
+    n_min = np.empty(len(cases))
     start_state = None
     with mujoco.rollout.Rollout(nthread=nthread) as pool:
         for group in groups:
             gm = [models[i] for i in group]
-            init = np.stack([_initial_state(m, theta0) for m in gm])
+            init = np.stack([_initial_state(m, theta0) if starts is None else
+                             _initial_state(m, theta0, starts[i], cases[i].physical) for m, i in zip(gm, group)])
             if continuation and start_state is not None:
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
@@ -176,10 +203,12 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
                                  nthread, chunk_steps)
             for k, i in enumerate(group):
                 sections[i], lyap[i], left[i] = res[0][k], res[1][k], res[2][k]
+                p = cases[i].physical
+                n_min[i] = res[4][k] / (p.m * p.g)
             start_state = res[3][0]
             if progress is not None:
                 progress(len(group))
-    return SweepRun(sections, lyap, left)
+    return SweepRun(sections, lyap, left, n_min)
 
 
 def mujoco_steps_per_period(period: float, timestep: float) -> int:
@@ -261,4 +290,4 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         lyap[measured] = log_sum[measured] / span[measured]
     # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
     # or the skid rose above the floor.
-    return sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1]
+    return sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb]

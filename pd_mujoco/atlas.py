@@ -1,0 +1,737 @@
+"""Parameter atlas of the open-loop robot: a regular grid over the Eq. 7 parameters, every
+point classified by the Section IV analysis, computed on Dask and stored in Zarr.
+
+Axes: any of `AXES` -- the Eq. 7 numbers h [rad], omega [-], rho [-], nu [-], lambda_ [-],
+mu [-], and the categorical readings excitation ("motor_angle", "torque") and normal_force
+("newtonian", "paper"). What no axis sweeps is `fixed` (missing: the paper's values, h = 1,
+omega = 1.7, motor-angle excitation, newtonian normal force).
+
+Each grid point runs on the compiled reference kernel (engine "reference", the default) or
+on MuJoCo (engine "mujoco") from rest at theta0 = -pi/3 for n_transient + n_periods
+excitation periods, and `bifurcation.classify_run` classifies its stroboscopic sections.
+The variables, one value per point (dimensions: the axes, in order):
+
+    class             int8, code into the attribute `labels` (0: not computed yet)
+    period            int16, k of a period-k orbit, 0 otherwise
+    progression       mean progression per period [l]
+    lyapunov          largest Lyapunov exponent [1/tau] (NaN unless `lyapunov`)
+    theta_section     theta at the last `section_samples` sections [rad] (extra dim "section")
+    min_normal_force  smallest normal force over the run, N / (m g) (<= 0: left the floor)
+    attractors        (starts > 1) distinct attractors the starts reached
+    basin_fraction    (starts > 1) share of the starts on the paper start's attractor
+    done              True where the point's chunk is written
+
+Coexisting attractors: with `starts` = K, every point also runs K - 1 starts drawn once from
+`numpy.random.default_rng(seed)`, uniform over `START_BOX` (theta, theta', X'; X = 0), the
+same for every point. Two starts are on the same attractor when the last section point of
+one lies within the period test's tolerance (max-norm over theta, theta', X') of some
+section point of the other; starts that leave the floor count as one outcome.
+
+Work goes out in chunks: hyper-rectangles of at most `chunk_points` grid points, which are
+also the store's Zarr chunks. A task carries the `AtlasSpec` (numbers only) and a chunk
+index. The client writes each chunk (`Dataset.to_zarr(region=...)`) as soon as it arrives,
+then sets its `done`; `run_atlas(..., resume=True)` computes only the chunks not done, so an
+interrupted atlas ends identical to an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.metadata
+import json
+import math
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .analysis import classify as C
+from .analysis.bifurcation import classify_run, make_case
+from .analysis.engines import ENGINES, NORMAL_FORCES, run_mujoco, run_reference
+from .excitation import EXCITATION_MODES
+
+__all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS",
+           "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "check_store", "run_atlas", "open_atlas", "atlas_info",
+           "point_labels", "select_slice", "plot_slice", "warm_kernel"]
+
+NUMERIC_AXES = ("h", "omega", "rho", "nu", "lambda_", "mu")
+CATEGORICAL_AXES = {"excitation": EXCITATION_MODES, "normal_force": NORMAL_FORCES}
+AXES = NUMERIC_AXES + tuple(CATEGORICAL_AXES)
+#: Values of what no axis sweeps and `fixed` leaves out (the paper's; SPEC "Paper values").
+DEFAULTS = {"h": 1.0, "omega": 1.7, "rho": 1.8, "nu": 0.6, "lambda_": 10.0, "mu": 0.01,
+            "excitation": "motor_angle", "normal_force": "newtonian"}
+#: The box the extra starts are drawn from: theta [rad], theta' [1/tau], X' [1/tau].
+START_BOX = {"theta": (-math.pi / 2, math.pi / 2), "theta_dot": (-1.0, 1.0), "X_dot": (-0.1, 0.1)}
+#: Points per chunk (see benchmarks/bench_atlas.py: at 64 the atlas path runs within a few
+#: per cent of direct kernel calls, and an interruption loses little work).
+DEFAULT_CHUNK_POINTS = 64
+#: The `class` codes: index into this tuple.
+LABELS = ("not computed",) + C.CLASSES
+SECTION_SAMPLES = 16
+_FORMAT = "pd_mujoco atlas 1"
+
+
+def parse_axis(text: str) -> tuple[str, tuple]:
+    """`NAME=START:STOP:NUM` (NUM points, ends included) or `NAME=V1,V2,...` -> (name, values).
+
+    Raises ValueError (one line) for an unknown NAME, an empty or reversed range, a NUM
+    that is not a positive integer, non-numbers on a numeric axis, repeated values, or a
+    categorical value that does not exist.
+    """
+    name, sep, rest = text.partition("=")
+    name = name.strip()
+    if not sep or name not in AXES:
+        raise ValueError(f"--axis {text!r}: expected NAME=START:STOP:NUM or NAME=V1,V2,... with NAME one of "
+                         f"{', '.join(AXES)}")
+    if name in CATEGORICAL_AXES:
+        values = tuple(v.strip() for v in rest.split(","))
+        bad = [v for v in values if v not in CATEGORICAL_AXES[name]]
+        if bad:
+            raise ValueError(f"--axis {text!r}: {bad[0]!r} is not one of {', '.join(CATEGORICAL_AXES[name])}")
+    elif ":" in rest:
+        parts = rest.split(":")
+        if len(parts) != 3:
+            raise ValueError(f"--axis {text!r}: a range is START:STOP:NUM")
+        try:
+            start, stop = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise ValueError(f"--axis {text!r}: START and STOP must be numbers") from None
+        try:
+            num = int(parts[2])
+        except ValueError:
+            raise ValueError(f"--axis {text!r}: NUM must be an integer, got {parts[2]!r}") from None
+        if num < 1:
+            raise ValueError(f"--axis {text!r}: empty range (NUM = {num})")
+        if stop < start:
+            raise ValueError(f"--axis {text!r}: reversed range (START {start:g} > STOP {stop:g})")
+        if num == 1 and stop != start:
+            raise ValueError(f"--axis {text!r}: one point cannot include both ends {start:g} and {stop:g}")
+        if num > 1 and stop == start:
+            raise ValueError(f"--axis {text!r}: empty range ({num} points between {start:g} and itself)")
+        values = tuple(float(v) for v in np.linspace(start, stop, num))
+    else:
+        try:
+            values = tuple(float(v) for v in rest.split(","))
+        except ValueError:
+            raise ValueError(f"--axis {text!r}: values must be numbers") from None
+        if any(b <= a for a, b in zip(values, values[1:])):
+            raise ValueError(f"--axis {text!r}: listed values must increase strictly")
+    if name in NUMERIC_AXES and not all(math.isfinite(v) for v in values):
+        raise ValueError(f"--axis {text!r}: values must be finite")
+    if len(set(values)) != len(values):
+        raise ValueError(f"--axis {text!r}: repeated values")
+    return name, values
+
+
+def parse_fixed(text: str) -> tuple[str, object]:
+    """`NAME=VALUE` -> (name, value): a number, or a categorical value."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or name not in AXES:
+        raise ValueError(f"--fixed {text!r}: expected NAME=VALUE with NAME one of {', '.join(AXES)}")
+    value = value.strip()
+    if name in CATEGORICAL_AXES:
+        if value not in CATEGORICAL_AXES[name]:
+            raise ValueError(f"--fixed {text!r}: {value!r} is not one of {', '.join(CATEGORICAL_AXES[name])}")
+        return name, value
+    try:
+        v = float(value)
+    except ValueError:
+        raise ValueError(f"--fixed {text!r}: {value!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"--fixed {text!r}: {value!r} is not finite")
+    return name, v
+
+
+@dataclass(frozen=True)
+class AtlasSpec:
+    """Everything that decides an atlas's values (and so must match for `resume`).
+
+    Attributes:
+        axes: ((name, values), ...) in dimension order; names from `AXES`.
+        fixed: {name: value} for parameters no axis sweeps (missing: `DEFAULTS`).
+        engine: "reference" (numba kernel) or "mujoco".
+        n_transient, n_periods: excitation periods discarded, then sampled.
+        lyapunov: also the largest Lyapunov exponent (the paper start only).
+        starts, seed: initial states per point (see the module docstring) and their seed.
+        steps_per_period: the kernel's RK4 steps per period (MuJoCo: its own timestep).
+        chunk_points: at most this many points per chunk (task and Zarr chunk).
+        tol, max_period, lyapunov_tol, drift_tol: the classification's (`classify`).
+        theta0: the paper start's angle [rad] (at rest).
+    """
+
+    axes: tuple
+    fixed: dict = field(default_factory=dict)
+    engine: str = "reference"
+    n_transient: int = 100
+    n_periods: int = 100
+    lyapunov: bool = False
+    starts: int = 1
+    seed: int = 0
+    steps_per_period: int = 256
+    chunk_points: int = DEFAULT_CHUNK_POINTS
+    tol: float = C.DEFAULT_TOL
+    max_period: int = C.DEFAULT_MAX_PERIOD
+    lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL
+    drift_tol: float = C.DEFAULT_DRIFT_TOL
+    theta0: float = -math.pi / 3
+
+    def __post_init__(self):
+        axes = tuple((str(n), tuple(v)) for n, v in self.axes)
+        object.__setattr__(self, "axes", axes)
+        object.__setattr__(self, "fixed", dict(self.fixed))
+        names = [n for n, _ in axes]
+        if not names:
+            raise ValueError("an atlas needs at least one --axis")
+        for n in names:
+            if n not in AXES:
+                raise ValueError(f"unknown axis {n!r}; known: {', '.join(AXES)}")
+        dup = [n for n in names if names.count(n) > 1]
+        if dup:
+            raise ValueError(f"axis {dup[0]!r} given twice")
+        for n in self.fixed:
+            if n not in AXES:
+                raise ValueError(f"unknown fixed parameter {n!r}; known: {', '.join(AXES)}")
+            if n in names:
+                raise ValueError(f"{n!r} is both swept (--axis) and fixed (--fixed)")
+        for n, v in axes:
+            if len(v) == 0:
+                raise ValueError(f"axis {n!r} has no values")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
+        for name, lo in (("n_transient", 0), ("n_periods", 2), ("starts", 1), ("steps_per_period", 8),
+                         ("chunk_points", 1), ("max_period", 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or v < lo:
+                raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+        if self.engine == "mujoco" and "paper" in self.values_of("normal_force"):
+            raise ValueError("the MuJoCo engine has only the 'newtonian' normal force")
+        # Params and Excitation validation, one axis value at a time (each check is monotone
+        # in one parameter, so the grid's corners need not be tried separately).
+        for n in NUMERIC_AXES:
+            for v in self.values_of(n):
+                try:
+                    make_case({**self._numeric_defaults(), n: v})
+                except ValueError as e:
+                    raise ValueError(f"{n} = {v!r}: {e}") from None
+
+    def values_of(self, name: str) -> tuple:
+        """The values `name` takes: its axis, or the one fixed (or default) value."""
+        for n, v in self.axes:
+            if n == name:
+                return v
+        return (self.fixed.get(name, DEFAULTS[name]),)
+
+    def _numeric_defaults(self) -> dict:
+        return {n: float(self.fixed.get(n, DEFAULTS[n])) for n in NUMERIC_AXES}
+
+    @property
+    def dims(self) -> tuple:
+        return tuple(n for n, _ in self.axes)
+
+    @property
+    def shape(self) -> tuple:
+        return tuple(len(v) for _, v in self.axes)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    @property
+    def chunk_shape(self) -> tuple:
+        """Chunk block shape: the last axes whole first, as long as the block stays within
+        `chunk_points` (so a chunk is a contiguous run of the C-ordered grid)."""
+        out = []
+        room = int(self.chunk_points)
+        for n in reversed(self.shape):
+            c = max(1, min(n, room))
+            out.append(c)
+            room = max(1, room // c)
+        return tuple(reversed(out))
+
+    @property
+    def chunk_grid(self) -> tuple:
+        return tuple(-(-n // c) for n, c in zip(self.shape, self.chunk_shape))
+
+    @property
+    def n_chunks(self) -> int:
+        return int(np.prod(self.chunk_grid))
+
+    def chunk_region(self, index: int) -> dict:
+        """{dim: slice} of chunk `index` (C order over `chunk_grid`)."""
+        pos = np.unravel_index(int(index), self.chunk_grid)
+        return {d: slice(int(p) * c, min(n, (int(p) + 1) * c))
+                for d, p, c, n in zip(self.dims, pos, self.chunk_shape, self.shape)}
+
+    def start_states(self) -> np.ndarray:
+        """(starts, 4) initial states (theta, theta', X, X'): the paper start, then the drawn ones."""
+        rng = np.random.default_rng(self.seed)
+        y0 = np.zeros((self.starts, 4))
+        y0[0, 0] = self.theta0
+        k = self.starts - 1
+        for col, key in ((0, "theta"), (1, "theta_dot"), (3, "X_dot")):
+            lo, hi = START_BOX[key]
+            y0[1:, col] = rng.uniform(lo, hi, size=k)
+        return y0
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["axes"] = [[n, list(v)] for n, v in self.axes]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "AtlasSpec":
+        d = dict(d)
+        d["axes"] = tuple((n, tuple(v)) for n, v in d["axes"])
+        return cls(**d)
+
+
+# ---------------------------------------------------------------- the work of one chunk
+
+def warm_kernel() -> None:
+    """Load (or compile, the first time on a machine) the numba kernel in this process, one
+    thread: a Dask worker runs it once as it starts (`executor.warm_up`)."""
+    from .analysis import kernel as K
+    K.set_threads(1)
+    y0 = np.array([[-math.pi / 3, 0.0, 0.0, 0.0]])
+    par = np.zeros((1, K.NPAR))
+    par[0, [K.PAR_LAMBDA, K.PAR_RHO, K.PAR_NU, K.PAR_MU, K.PAR_H, K.PAR_OMEGA]] = [10, 1.8, 0.6, 0.01, 1.0, 1.7]
+    K.run_batch(y0, par, 8, 1, 2, 1e-8)
+
+
+def _chunk_points(spec: AtlasSpec, index: int) -> list[dict]:
+    """The parameter dicts of chunk `index`'s points, in C order over the chunk's block."""
+    region = spec.chunk_region(index)
+    ranges = [range(s.start, s.stop) for s in region.values()]
+    base = {n: spec.fixed.get(n, DEFAULTS[n]) for n in AXES}
+    out = []
+    for idx in np.ndindex(*[len(r) for r in ranges]):
+        p = dict(base)
+        for (name, values), r, i in zip(spec.axes, ranges, idx):
+            p[name] = values[r[i]]
+        out.append(p)
+    return out
+
+
+def _same_attractor(a: np.ndarray, b: np.ndarray, tol: float) -> bool:
+    """Does b's last section point lie within tol (max-norm) of some section point of a, or
+    a's of b? a, b: (n, 3) sections over (theta, theta', X')."""
+    return bool(np.min(np.max(np.abs(a - b[-1]), axis=1)) <= tol or
+                np.min(np.max(np.abs(b - a[-1]), axis=1)) <= tol)
+
+
+def _attractors(runs, tol: float) -> tuple[int, float]:
+    """(distinct attractors, share of starts on start 0's) of one point's K runs.
+
+    runs: K section arrays (n, 3), or None where the start left the floor (all such starts
+    are one outcome)."""
+    reps, labels = [], []
+    for sec in runs:
+        if sec is None:
+            labels.append(-1)
+            continue
+        for i, r in enumerate(reps):
+            if _same_attractor(r, sec, tol):
+                labels.append(i)
+                break
+        else:
+            reps.append(sec)
+            labels.append(len(reps) - 1)
+    return len(set(labels)), labels.count(labels[0]) / len(labels)
+
+
+def compute_chunk(spec: AtlasSpec, index: int) -> dict:
+    """Compute chunk `index` of `spec` in this process (one thread). Returns {variable:
+    array of the chunk's block shape (+ (SECTION_SAMPLES,) for theta_section)}."""
+    points = _chunk_points(spec, index)
+    block = tuple(s.stop - s.start for s in spec.chunk_region(index).values())
+    cases = [make_case({n: p[n] for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
+                       normal_force=p["normal_force"]) for p in points]
+    kw = dict(theta0=spec.theta0, workers=1)
+    if spec.engine == "reference":
+        run = run_reference
+        kw["steps_per_period"] = spec.steps_per_period
+    else:
+        run = run_mujoco
+    y0 = spec.start_states()
+    nt, npd = int(spec.n_transient), int(spec.n_periods)
+    main = run(cases, nt, npd, lyapunov=spec.lyapunov, initial_states=np.repeat(y0[:1], len(cases), 0), **kw)
+    progression, classes = classify_run(main, tol=spec.tol, max_period=spec.max_period,
+                                        lyapunov_tol=spec.lyapunov_tol, drift_tol=spec.drift_tol)
+    ns = min(SECTION_SAMPLES, npd + 1)
+    theta = np.full((len(cases), SECTION_SAMPLES), np.nan)
+    theta[:, :ns] = main.sections[:, -ns:, 0]
+    out = {
+        "class": np.array([LABELS.index(c["class"]) for c in classes], dtype=np.int8),
+        "period": np.array([c["period"] or 0 for c in classes], dtype=np.int16),
+        "progression": np.asarray(progression, dtype=float),
+        "lyapunov": np.asarray(main.lyapunov, dtype=float),
+        "theta_section": theta,
+        "min_normal_force": np.asarray(main.min_normal_force, dtype=float),
+    }
+    if spec.starts > 1:
+        k = spec.starts - 1
+        extra = run(cases * k, nt, npd, initial_states=np.repeat(y0[1:], len(cases), 0), **kw)
+        cols = [0, 1, 3]
+        attractors = np.empty(len(cases), dtype=np.int16)
+        basin = np.empty(len(cases))
+        for i in range(len(cases)):
+            runs = [None if main.left_floor[i] else main.sections[i][:, cols]]
+            for j in range(k):
+                r = j * len(cases) + i
+                runs.append(None if extra.left_floor[r] else extra.sections[r][:, cols])
+            attractors[i], basin[i] = _attractors(runs, spec.tol)
+        out["attractors"] = attractors
+        out["basin_fraction"] = basin
+    return {name: v.reshape(block + v.shape[1:]) for name, v in out.items()}
+
+
+# ---------------------------------------------------------------- the store
+
+_VAR_ATTRS = {
+    "class": {"long_name": "class of the paper start's orbit"},
+    "period": {"long_name": "period k of a period-k orbit (0: not periodic)"},
+    "progression": {"long_name": "mean progression per excitation period", "units": "l"},
+    "lyapunov": {"long_name": "largest Lyapunov exponent", "units": "1/tau"},
+    "theta_section": {"long_name": "theta at the last stroboscopic sections", "units": "rad"},
+    "min_normal_force": {"long_name": "smallest normal force over the run, N / (m g)", "units": "1"},
+    "attractors": {"long_name": "distinct attractors reached by the starts"},
+    "basin_fraction": {"long_name": "share of the starts on the paper start's attractor"},
+    "done": {"long_name": "chunk written"},
+}
+_AXIS_ATTRS = {"h": ("excitation amplitude h", "rad"), "omega": ("excitation frequency omega = Omega / omega_n", "1"),
+               "rho": ("joint stiffness rho = k / (m g l)", "1"), "nu": ("joint damping nu = c / (m l^2 omega_n)", "1"),
+               "lambda_": ("mass ratio lambda = M / m", "1"), "mu": ("Coulomb friction coefficient mu", "1"),
+               "excitation": ("excitation reading", ""), "normal_force": ("normal-force variant", "")}
+
+
+def _versions() -> dict:
+    out = {}
+    for pkg in ("pd_mujoco", "numpy", "numba", "mujoco", "dask", "distributed", "xarray", "zarr"):
+        try:
+            out[pkg] = importlib.metadata.version(pkg)
+        except importlib.metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _template(spec: AtlasSpec):
+    """The store's Dataset, lazily (dask) filled, chunked like the atlas."""
+    import dask.array as da
+    import xarray as xr
+
+    dims, shape, chunks = spec.dims, spec.shape, spec.chunk_shape
+    kinds = {"class": np.int8, "period": np.int16, "progression": float, "lyapunov": float,
+             "min_normal_force": float}
+    if spec.starts > 1:
+        kinds.update(attractors=np.int16, basin_fraction=float)
+    data = {}
+    for name, dt in kinds.items():
+        fill = np.nan if dt is float else 0
+        data[name] = (dims, da.full(shape, fill, dtype=dt, chunks=chunks), _VAR_ATTRS[name])
+    data["theta_section"] = (dims + ("section",), da.full(shape + (SECTION_SAMPLES,), np.nan,
+                                                           chunks=chunks + (SECTION_SAMPLES,)),
+                             _VAR_ATTRS["theta_section"])
+    data["done"] = (dims, da.zeros(shape, dtype=bool, chunks=chunks), _VAR_ATTRS["done"])
+    data["class"][2].update(labels=list(LABELS), flag_values=list(range(len(LABELS))),
+                            flag_meanings=" ".join(s.replace(" ", "_") for s in LABELS))
+    coords = {}
+    for n, v in spec.axes:
+        long_name, units = _AXIS_ATTRS[n]
+        arr = np.array(v, dtype=str if n in CATEGORICAL_AXES else float)
+        coords[n] = (n, arr, {"long_name": long_name, "units": units})
+    coords["section"] = ("section", np.arange(1 - SECTION_SAMPLES, 1),
+                         {"long_name": "section index relative to the last one"})
+    fixed = {n: spec.fixed.get(n, DEFAULTS[n]) for n in AXES if n not in dims}
+    settings = {k: v for k, v in spec.to_dict().items() if k not in ("axes", "fixed")}
+    attrs = {"format": _FORMAT, "title": "pd_mujoco parameter atlas", "fixed": fixed, "settings": settings,
+             "start_box": {k: list(v) for k, v in START_BOX.items()}, "versions": _versions(),
+             "atlas_spec": json.dumps(spec.to_dict(), sort_keys=True)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def open_atlas(store):
+    """The atlas at `store` as an `xarray.Dataset` (lazy)."""
+    import xarray as xr
+    path = Path(store)
+    if not path.exists():
+        raise ValueError(f"no atlas at {path}")
+    try:
+        ds = xr.open_zarr(path, consolidated=None)
+    except Exception as e:  # a folder that is not a Zarr store, or a broken one
+        raise ValueError(f"{path} is not an atlas store ({type(e).__name__})") from None
+    if ds.attrs.get("format") != _FORMAT:
+        raise ValueError(f"{path} is not an atlas store (format {ds.attrs.get('format')!r})")
+    return ds
+
+
+def _stored_spec(store) -> AtlasSpec:
+    return AtlasSpec.from_dict(json.loads(open_atlas(store).attrs["atlas_spec"]))
+
+
+def _check_resume(store, spec: AtlasSpec) -> None:
+    old = json.loads(open_atlas(store).attrs["atlas_spec"])
+    new = spec.to_dict()
+    new = json.loads(json.dumps(new, sort_keys=True))
+    for key in sorted(set(old) | set(new)):
+        if old.get(key) != new.get(key):
+            def short(v):
+                s = json.dumps(v)
+                return s if len(s) <= 60 else s[:57] + "..."
+            raise ValueError(f"--resume: {store} was made with other {key} ({short(old.get(key))} there, "
+                             f"{short(new.get(key))} now); pass --force to start it over")
+
+
+def _create(store: Path, spec: AtlasSpec) -> None:
+    """Write the empty store (metadata and coordinates), whole or not at all."""
+    store.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{store.name}.tmp-", dir=store.parent))
+    try:
+        # Zarr format 2: its string and consolidated-metadata encodings are settled (v3's are not yet).
+        _template(spec).to_zarr(tmp / "store.zarr", mode="w-", compute=False, consolidated=True, zarr_format=2)
+        if store.exists():
+            shutil.rmtree(store)
+        (tmp / "store.zarr").rename(store)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _done_chunks(store, spec: AtlasSpec) -> set:
+    done = open_atlas(store)["done"].values
+    out = set()
+    for i in range(spec.n_chunks):
+        if done[tuple(spec.chunk_region(i).values())].all():
+            out.add(i)
+    return out
+
+
+def _write_chunk(store, spec: AtlasSpec, index: int, result: dict) -> None:
+    """Write chunk `index`'s values, then (a second write) mark it done."""
+    import xarray as xr
+    region = spec.chunk_region(index)
+    dims = spec.dims
+    data = {n: ((dims + ("section",)) if v.ndim > len(dims) else dims, v) for n, v in result.items()}
+    xr.Dataset(data).to_zarr(store, region=region, mode="r+", consolidated=False)
+    block = tuple(s.stop - s.start for s in region.values())
+    xr.Dataset({"done": (dims, np.ones(block, dtype=bool))}).to_zarr(store, region=region, mode="r+",
+                                                                      consolidated=False)
+
+
+# ---------------------------------------------------------------- running
+
+def check_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False) -> None:
+    """Refuse (ValueError, one line) what `run_atlas` would refuse about `store`, before any
+    work starts: an existing store without resume or force, resume without a store or on a
+    store made with another spec."""
+    store = Path(store)
+    if resume and force:
+        raise ValueError("--resume and --force exclude each other")
+    if store.exists() and not (resume or force):
+        raise ValueError(f"{store} exists; pass --resume to continue it or --force to replace it")
+    if resume:
+        if not store.exists():
+            raise ValueError(f"--resume: no atlas at {store}")
+        _check_resume(store, spec)
+
+
+def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, force: bool = False,
+              progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None) -> Path:
+    """Compute the atlas `spec` into the Zarr store `store` (a folder).
+
+    Args:
+        client: a `distributed.Client` (see `executor.dask_client`); None computes the
+            chunks one after the other in this process.
+        resume: continue the store `store`, which must hold the same spec: only the chunks
+            not done are computed.
+        force: replace an existing `store`.
+        progress: called with the number of points each written chunk adds.
+        start: called once with (points already done, total points) before work starts.
+
+    Raises:
+        ValueError (one line): `store` exists and neither resume nor force; resume on a
+            store made with another spec, or on no store.
+    """
+    store = Path(store)
+    check_store(spec, store, resume=resume, force=force)
+    if not resume:
+        _create(store, spec)
+    todo = [i for i in range(spec.n_chunks) if i not in (_done_chunks(store, spec) if resume else set())]
+    if start is not None:
+        done_points = spec.size - sum(_chunk_size(spec, i) for i in todo)
+        start(done_points, spec.size)
+    if client is None:
+        warm_kernel()
+        for i in todo:
+            _write_chunk(store, spec, i, compute_chunk(spec, i))
+            if progress:
+                progress(_chunk_size(spec, i))
+        return store
+    from distributed import as_completed
+
+    from .executor import warm_up
+    warm_up(client, warm_kernel, "pd_mujoco-numba-kernel")
+    futures = {client.submit(compute_chunk, spec, i, pure=False, key=f"atlas-chunk-{i}-{_token()}"): i for i in todo}
+    try:
+        for fut in as_completed(futures):
+            i = futures[fut]
+            _write_chunk(store, spec, i, fut.result())
+            fut.release()
+            if progress:
+                progress(_chunk_size(spec, i))
+    finally:
+        client.cancel(list(futures))
+    return store
+
+
+def _token() -> str:
+    import uuid
+    return uuid.uuid4().hex[:8]
+
+
+def _chunk_size(spec: AtlasSpec, index: int) -> int:
+    return int(np.prod([s.stop - s.start for s in spec.chunk_region(index).values()]))
+
+
+# ---------------------------------------------------------------- reading
+
+def point_labels(ds) -> np.ndarray:
+    """Labels ('period-1', 'period-3', 'chaotic', 'left-floor', 'not computed', ...) of every
+    point of an atlas Dataset (or a slice of one), same shape as its `class`."""
+    cls = np.asarray(ds["class"].values)
+    period = np.asarray(ds["period"].values)
+    names = np.array(LABELS, dtype=object)[cls]
+    periodic = cls == LABELS.index("periodic")
+    names[periodic] = np.char.add("period-", period[periodic].astype(str))
+    return names.astype(str)
+
+
+def atlas_info(store) -> dict:
+    """{'axes': {name: values}, 'fixed', 'settings', 'points', 'done_points', 'chunks',
+    'done_chunks', 'classes': {label: count over the done points}}."""
+    ds = open_atlas(store)
+    spec = _stored_spec(store)
+    done = ds["done"].values
+    labels = point_labels(ds)[done]
+    names, counts = np.unique(labels, return_counts=True)
+    return {"axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"], "settings": ds.attrs["settings"],
+            "versions": ds.attrs["versions"], "points": spec.size, "done_points": int(done.sum()),
+            "chunks": spec.n_chunks, "done_chunks": len(_done_chunks(store, spec)),
+            "classes": {str(n): int(c) for n, c in zip(names, counts)}}
+
+
+def select_slice(ds, x: str, y: str, at: dict):
+    """The 2-D slice (y, x) of an atlas Dataset: every other axis at its value in `at` (one
+    that has a single value may be left out). Numeric values match to 1e-9 (relative).
+
+    Raises ValueError (one line) for an unknown or repeated axis, a missing or unknown value.
+    """
+    dims = [d for d in ds["class"].dims]
+    for name in (x, y):
+        if name not in dims:
+            raise ValueError(f"{name!r} is not an axis of this atlas; its axes: {', '.join(dims)}")
+    if x == y:
+        raise ValueError(f"--x and --y are both {x!r}")
+    for name in at:
+        if name not in dims or name in (x, y):
+            raise ValueError(f"--at {name}: not one of the other axes ({', '.join(d for d in dims if d not in (x, y))})")
+    sel = {}
+    for d in dims:
+        if d in (x, y):
+            continue
+        coord = ds[d].values
+        if d not in at:
+            if len(coord) != 1:
+                raise ValueError(f"--at: give {d}=VALUE (one of {', '.join(map(_fmt, coord))})")
+            sel[d] = 0
+            continue
+        value = at[d]
+        if d in CATEGORICAL_AXES:
+            hits = [i for i, c in enumerate(coord) if str(c) == str(value)]
+        else:
+            v = float(value)
+            hits = [i for i, c in enumerate(coord) if abs(float(c) - v) <= 1e-9 * max(1.0, abs(v))]
+        if not hits:
+            raise ValueError(f"--at {d}={value}: not on the grid ({', '.join(map(_fmt, coord))})")
+        sel[d] = hits[0]
+    return ds.isel(sel).transpose(y, x, ...)
+
+
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, (float, np.floating)) else str(v)
+
+
+_SYMBOLS = {"h": "$h$ [rad]", "omega": r"$\omega = \Omega / \omega_n$", "rho": r"$\rho = k / (m g l)$",
+            "nu": r"$\nu = c / (m l^2 \omega_n)$", "lambda_": r"$\lambda = M / m$", "mu": r"$\mu$",
+            "excitation": "excitation", "normal_force": "normal force"}
+_CLASS_COLOURS = {"period-1": "#9ecae1", "quasi-periodic": "#31a354", "chaotic": "#de2d26", "aperiodic": "#756bb1",
+                  "left-floor": "#636363", "not computed": "#ffffff"}
+_PERIOD_COLOURS = ("#3182bd", "#fd8d3c", "#e6550d", "#a63603", "#fdd0a2", "#08519c", "#6baed6")
+
+
+def _edges(values):
+    """Cell edges around the coordinate values (index cells for a categorical axis)."""
+    v = np.asarray(values)
+    if v.dtype.kind in "US" or len(v) == 1:
+        return np.arange(len(v) + 1) - 0.5, v.dtype.kind in "US" or len(v) == 1
+    v = v.astype(float)
+    mid = (v[1:] + v[:-1]) / 2
+    return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]]), False
+
+
+def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) -> dict:
+    """Heat maps of one 2-D slice (`select_slice`): the class of every point (period-k,
+    quasi-periodic, chaotic, left-floor, ...) and the mean progression per period [l].
+    Returns {label: count} over the slice."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    from .analysis.plots import _label_order
+
+    sl = select_slice(ds, x, y, at)
+    labels = point_labels(sl)
+    kinds = sorted(set(labels.reshape(-1)), key=lambda s: (2, 0) if s == "not computed" else _label_order(s))
+    colours = []
+    for k in kinds:
+        if k in _CLASS_COLOURS:
+            colours.append(_CLASS_COLOURS[k])
+        else:
+            colours.append(_PERIOD_COLOURS[(int(k.split("-")[1]) - 2) % len(_PERIOD_COLOURS)])
+    index = np.vectorize(kinds.index, otypes=[int])(labels)
+    xe, xcat = _edges(sl[x].values)
+    ye, ycat = _edges(sl[y].values)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4))
+    a1.pcolormesh(xe, ye, index, cmap=ListedColormap(colours), shading="flat",
+                  norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)))
+    counts = {k: int((labels == k).sum()) for k in kinds}
+    a1.legend(handles=[Patch(facecolor=c, edgecolor="0.5", label=f"{k} ({counts[k]})") for k, c in zip(kinds, colours)],
+              loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    a1.set_title("class (paper start)", fontsize=9)
+    prog = np.asarray(sl["progression"].values, dtype=float)
+    drift_tol = float(ds.attrs.get("settings", {}).get("drift_tol", C.DEFAULT_DRIFT_TOL))
+    reach = max(float(np.nanmax(np.abs(prog), initial=0.0)), 2 * drift_tol)
+    im = a2.pcolormesh(xe, ye, prog, cmap="coolwarm", shading="flat", vmin=-reach, vmax=reach)
+    fig.colorbar(im, ax=a2, label="mean progression per period [l]")
+    a2.set_title("progression", fontsize=9)
+    for a in (a1, a2):
+        a.set_xlabel(_SYMBOLS[x])
+        a.set_ylabel(_SYMBOLS[y])
+        if xcat:
+            a.set_xticks(np.arange(len(sl[x])), [_fmt(v) for v in sl[x].values])
+        if ycat:
+            a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values])
+    fixed = {**ds.attrs.get("fixed", {}), **{d: _fmt(sl[d].values.item()) for d in sl["class"].dims
+                                             if d not in (x, y)}}
+    settings = ds.attrs.get("settings", {})
+    fixed_text = ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items())
+    fig.suptitle(title or f"{fixed_text}\n{settings.get('engine', '')} engine, {settings.get('n_transient')} + "
+                 f"{settings.get('n_periods')} periods, grid {len(sl[x])} x {len(sl[y])}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return counts

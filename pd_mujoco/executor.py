@@ -1,0 +1,103 @@
+"""Where parallel work runs: local worker processes by default, a Dask cluster by address.
+
+`dask_client(workers=N)` starts a `distributed.LocalCluster` of N single-threaded worker
+processes on 127.0.0.1 (N = the number of cores if None) and yields a `Client` to it;
+`dask_client(scheduler="tcp://host:8786")` (or the `DASK_SCHEDULER_ADDRESS` setting, Dask's
+own `scheduler-address` configuration) connects to a running cluster instead, started with
+Dask's commands (`dask scheduler`, `dask worker ADDRESS`). The code that submits work is the
+same either way. `warm_up` installs a worker plugin that runs a function once on every
+worker as it starts (e.g. to load compiled kernels), so tasks never pay for it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+from typing import Callable
+
+import dask
+from distributed import Client, LocalCluster, WorkerPlugin
+
+__all__ = ["dask_client", "scheduler_address", "warm_up", "WarmUp"]
+
+
+def scheduler_address(scheduler: str | None = None) -> str | None:
+    """The cluster to use: `scheduler`, else Dask's `scheduler-address` setting (the
+    `DASK_SCHEDULER_ADDRESS` environment variable), else None (a local cluster)."""
+    if scheduler:
+        return scheduler
+    return os.environ.get("DASK_SCHEDULER_ADDRESS") or dask.config.get("scheduler-address", None) or None
+
+
+@contextlib.contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None, *, timeout_s: float = 10.0,
+                log: Callable[[str], None] | None = print):
+    """A `distributed.Client`, closed (and a local cluster shut down) when the block ends.
+
+    Args:
+        workers: local worker processes, one thread each (None: one per core). Ignored
+            when connecting to a scheduler.
+        scheduler: a scheduler address ("tcp://host:8786"); None: `scheduler_address()`.
+        timeout_s: how long to try to reach a scheduler [s].
+        log: called with one line saying where the work runs (the dashboard link of a local
+            cluster); None for silence.
+
+    Raises:
+        ValueError: the scheduler cannot be reached in `timeout_s` (one line, naming it).
+    """
+    address = scheduler_address(scheduler)
+    if address is not None:
+        try:
+            client = Client(address, timeout=f"{timeout_s}s")
+        except (OSError, TimeoutError) as e:
+            raise ValueError(f"cannot reach the Dask scheduler {address!r}: {type(e).__name__}") from None
+        try:
+            if log:
+                n = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+                log(f"dask: scheduler {address}, {n} worker(s) now, dashboard {client.dashboard_link}")
+            yield client
+        finally:
+            client.close()
+        return
+    n = (os.cpu_count() or 1) if workers is None else int(workers)
+    if n < 1:
+        raise ValueError(f"workers must be >= 1, got {workers!r}")
+    # The dashboard on a free port (":0"): several clusters may share one machine.
+    with _quiet_cluster_logs(), LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                             dashboard_address=":0") as cluster, Client(cluster) as client:
+        if log:
+            log(f"dask: local cluster, {n} worker process(es), dashboard {client.dashboard_link}")
+        yield client
+
+
+@contextlib.contextmanager
+def _quiet_cluster_logs():
+    """Keep a local cluster's routine start/stop chatter (and the missing-bokeh notice: the
+    dashboard page needs `bokeh`, which the project does not require) off the terminal."""
+    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.scheduler", "distributed.nanny",
+                                              "distributed.worker", "distributed.http.proxy")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
+
+
+class WarmUp(WorkerPlugin):
+    """Runs `fn()` once on each worker when it starts (or joins later)."""
+
+    def __init__(self, fn: Callable[[], object], name: str):
+        self.fn = fn
+        self.name = name
+
+    def setup(self, worker):
+        self.fn()
+
+
+def warm_up(client: Client, fn: Callable[[], object], name: str) -> None:
+    """Install `WarmUp(fn)` on every current and future worker of `client`'s cluster."""
+    client.register_plugin(WarmUp(fn, name), name=name)

@@ -1,0 +1,166 @@
+"""Parameter atlas of the open-loop robot on Dask, stored in Zarr: run, plot, info.
+
+Examples:
+    python scripts/atlas.py run --axis h=0.15:2.1:40 --axis nu=0:0.6:13 --fixed omega=1.7 --out runs/a.zarr
+    python scripts/atlas.py run ... --out runs/a.zarr --resume        # after an interruption
+    python scripts/atlas.py run ... --scheduler tcp://HOST:8786        # on a running Dask cluster
+    python scripts/atlas.py plot runs/a.zarr --x h --y nu --at omega=1.7 --out runs/a_h_nu.png
+    python scripts/atlas.py info runs/a.zarr
+
+`run` computes on a local Dask cluster (one worker process per core, `--workers`), or on the
+cluster at `--scheduler` / DASK_SCHEDULER_ADDRESS. The store is refused if it exists, unless
+`--resume` (continue it: only chunks not yet written are computed) or `--force` (replace it).
+Bad input is one line on stderr, exit status 2, and no store is created.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_store, open_atlas,
+                             parse_axis, parse_fixed, plot_slice, run_atlas)
+from pd_mujoco.cli import OneLineParser
+from pd_mujoco.executor import dask_client
+
+PROG = "atlas.py"
+
+
+def parse(argv):
+    ap = OneLineParser(prog=PROG, description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    r = sub.add_parser("run", help="compute an atlas into a Zarr store")
+    r.add_argument("--axis", action="append", default=[], metavar="NAME=START:STOP:NUM|NAME=V1,V2,...",
+                   help=f"a swept axis, NUM points with both ends (or listed values); NAME one of {', '.join(AXES)}")
+    r.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter no axis sweeps (default: paper values, h = 1, omega = 1.7)")
+    r.add_argument("--transient", type=int, default=100, help="excitation periods discarded")
+    r.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
+    r.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per point")
+    r.add_argument("--engine", choices=("reference", "mujoco"), default="reference",
+                   help="reference: the numba kernel of the exact model; mujoco: MuJoCo rollouts")
+    r.add_argument("--steps-per-period", type=int, default=256, help="the kernel's RK4 steps per period")
+    r.add_argument("--starts", type=int, default=1,
+                   help="initial states per point: the paper's start plus K-1 seeded random ones")
+    r.add_argument("--seed", type=int, default=0, help="seed of the extra starts")
+    r.add_argument("--chunk-points", type=int, default=DEFAULT_CHUNK_POINTS, help="grid points per task and Zarr chunk")
+    r.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
+    r.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    r.add_argument("--out", required=True, help="the Zarr store (a folder)")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true", help="continue an interrupted store: only missing chunks")
+    g.add_argument("--force", action="store_true", help="replace an existing store")
+    p = sub.add_parser("plot", help="heat maps of class and progression over a 2-D slice")
+    p.add_argument("store")
+    p.add_argument("--x", required=True)
+    p.add_argument("--y", required=True)
+    p.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="values of the other axes")
+    p.add_argument("--out", required=True, help="the PNG")
+    p.add_argument("--force", action="store_true", help="replace an existing PNG")
+    i = sub.add_parser("info", help="axes, points done, class counts")
+    i.add_argument("store")
+    i.add_argument("--json", action="store_true", help="print it as JSON")
+    return ap.parse_args(argv)
+
+
+def _spec(args) -> AtlasSpec:
+    axes = [parse_axis(a) for a in args.axis]
+    fixed = dict(parse_fixed(f) for f in args.fixed)
+    return AtlasSpec(axes=axes, fixed=fixed, engine=args.engine, n_transient=args.transient, n_periods=args.periods,
+                     lyapunov=args.lyapunov, starts=args.starts, seed=args.seed, steps_per_period=args.steps_per_period,
+                     chunk_points=args.chunk_points)
+
+
+def _run(args) -> int:
+    try:
+        spec = _spec(args)
+        if args.workers is not None and args.workers < 1:
+            raise ValueError(f"--workers must be >= 1, got {args.workers}")
+        check_store(spec, args.out, resume=args.resume, force=args.force)
+    except ValueError as e:
+        return _fail(e)
+    bar = None
+    try:
+        with dask_client(args.workers, args.scheduler, log=lambda s: print(s, file=sys.stderr)) as client:
+            def start(done, total):
+                nonlocal bar
+                bar = tqdm(total=total, initial=done, unit="pt", desc="atlas", file=sys.stderr, smoothing=0.1)
+
+            run_atlas(spec, args.out, client=client, resume=args.resume, force=args.force,
+                      progress=lambda n: bar.update(n), start=start)
+    except ValueError as e:
+        return _fail(e)
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        print(f"{PROG}: interrupted; continue with the same command and --resume", file=sys.stderr)
+        return 130
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"wrote {args.out} ({spec.size} points)")
+    return 0
+
+
+def _fail(e) -> int:
+    print(f"{PROG}: error: {e}", file=sys.stderr)
+    return 2
+
+
+def _plot(args) -> int:
+    out = Path(args.out)
+    try:
+        if out.exists() and not args.force:
+            raise ValueError(f"--out {out} exists; pass --force to replace it")
+        at = {}
+        for item in args.at:
+            name, sep, value = item.partition("=")
+            if not sep:
+                raise ValueError(f"--at {item!r}: expected NAME=VALUE")
+            at[name] = value
+        ds = open_atlas(args.store)
+        tmp = out.with_name(f".{out.name}.tmp.png")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            counts = plot_slice(ds, args.x, args.y, at, tmp)
+            tmp.replace(out)
+        finally:
+            tmp.unlink(missing_ok=True)
+    except ValueError as e:
+        return _fail(e)
+    print(f"wrote {out}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    return 0
+
+
+def _info(args) -> int:
+    try:
+        info = atlas_info(args.store)
+    except ValueError as e:
+        return _fail(e)
+    if args.json:
+        print(json.dumps(info, indent=1))
+        return 0
+    print(f"{args.store}: {info['done_points']} of {info['points']} points done "
+          f"({info['done_chunks']} of {info['chunks']} chunks)")
+    for name, values in info["axes"].items():
+        shown = ", ".join(map(str, values)) if len(values) <= 8 else f"{values[0]} .. {values[-1]}"
+        print(f"  axis {name}: {len(values)} values: {shown}")
+    print("  fixed: " + ", ".join(f"{k} = {v}" for k, v in info["fixed"].items()))
+    s = info["settings"]
+    print(f"  engine {s['engine']}, {s['n_transient']} + {s['n_periods']} periods, lyapunov {s['lyapunov']}, "
+          f"starts {s['starts']}, chunk {s['chunk_points']} points")
+    print("  classes: " + (", ".join(f"{k} {v}" for k, v in info["classes"].items()) or "none yet"))
+    return 0
+
+
+def main(argv=None) -> int:
+    args = parse(argv)
+    return {"run": _run, "plot": _plot, "info": _info}[args.command](args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
