@@ -209,8 +209,14 @@ class AtlasSpec:
                 raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
         if self.engine == "mujoco" and "paper" in self.values_of("normal_force"):
             raise ValueError("the MuJoCo engine has only the 'newtonian' normal force")
-        # Params and Excitation validation, one axis value at a time (each check is monotone
-        # in one parameter, so the grid's corners need not be tried separately).
+        # Params and Excitation validation: the fixed values, then one axis value at a time
+        # (each check is monotone in one parameter, so the grid's corners need no own try).
+        for n, v in self.fixed.items():
+            if n in NUMERIC_AXES:
+                try:
+                    make_case({**self._numeric_defaults(), n: v})
+                except ValueError as e:
+                    raise ValueError(f"fixed {n} = {v!r}: {e}") from None
         for n in NUMERIC_AXES:
             for v in self.values_of(n):
                 try:

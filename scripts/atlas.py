@@ -50,6 +50,8 @@ def parse(argv):
     r.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
     r.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    r.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to try to reach --scheduler")
     r.add_argument("--out", required=True, help="the Zarr store (a folder)")
     g = r.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="continue an interrupted store: only missing chunks")
@@ -85,7 +87,8 @@ def _run(args) -> int:
         return _fail(e)
     bar = None
     try:
-        with dask_client(args.workers, args.scheduler, log=lambda s: print(s, file=sys.stderr)) as client:
+        with dask_client(args.workers, args.scheduler, timeout_s=args.connect_timeout,
+                         log=lambda s: print(s, file=sys.stderr)) as client:
             def start(done, total):
                 nonlocal bar
                 bar = tqdm(total=total, initial=done, unit="pt", desc="atlas", file=sys.stderr, smoothing=0.1)

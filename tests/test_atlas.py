@@ -1,0 +1,210 @@
+"""pd_mujoco.atlas: grids, chunks, the Zarr store, and execution on Dask.
+
+The atlas computed on a 2-worker LocalCluster, on a real cluster started with Dask's own
+commands (`dask scheduler`, `dask worker`, loopback only), after a worker is killed and after
+the client is interrupted (Ctrl-C, then killed) and resumed, must equal the same grid
+computed serially in this process, value for value. The per-point values must be those of
+`orbit_diagram` (the analysis the atlas reuses) on the same parameters.
+"""
+
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from pd_mujoco.analysis import orbit_diagram
+from pd_mujoco.atlas import (LABELS, AtlasSpec, _attractors, atlas_info, open_atlas, parse_axis, point_labels,
+                             run_atlas)
+from pd_mujoco.executor import dask_client
+
+SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "atlas.py"
+DASK = Path(sys.executable).with_name("dask")
+
+#: Small and quick: lift-off (h = 1.5), chaos-free and chaotic corners, both excitations.
+SMALL = AtlasSpec(axes=[parse_axis("h=0.6:1.5:3"), parse_axis("nu=0,0.6"), parse_axis("excitation=motor_angle,torque")],
+                  n_transient=20, n_periods=20, lyapunov=True, starts=2, chunk_points=2)
+#: Slow enough (about 2 s on one core) to be interrupted part way.
+SLOW_AXES = ["h=0.4:1.2:8", "omega=1.2,1.7,2.2"]
+SLOW = AtlasSpec(axes=[parse_axis(a) for a in SLOW_AXES], n_transient=250, n_periods=250, lyapunov=True,
+                 chunk_points=2)
+SLOW_FLAGS = [f for a in SLOW_AXES for f in ("--axis", a)] + ["--transient", "250", "--periods", "250", "--lyapunov",
+                                                               "--chunk-points", "2"]
+
+
+def _identical(a, b):
+    xr.testing.assert_identical(open_atlas(a).load(), open_atlas(b).load())
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    d = tmp_path_factory.mktemp("serial")
+    return {"small": run_atlas(SMALL, d / "small.zarr"), "slow": run_atlas(SLOW, d / "slow.zarr")}
+
+
+@pytest.fixture(scope="module")
+def client():
+    with dask_client(workers=2, log=None) as c:
+        yield c
+
+
+def test_spec_chunks_cover_the_grid_once():
+    spec = AtlasSpec(axes=[parse_axis("h=0.2:1:5"), parse_axis("nu=0:0.6:4"), parse_axis("rho=1,2,3")], chunk_points=7)
+    assert spec.shape == (5, 4, 3)
+    assert spec.chunk_shape == (1, 2, 3)  # last axes whole first, at most 7 points
+    seen = np.zeros(spec.shape, dtype=int)
+    for i in range(spec.n_chunks):
+        seen[tuple(spec.chunk_region(i).values())] += 1
+    assert (seen == 1).all()
+    y0 = AtlasSpec(axes=[parse_axis("h=1,2")], starts=4, seed=3).start_states()
+    assert y0.shape == (4, 4) and y0[0].tolist() == [-math.pi / 3, 0, 0, 0]
+    assert (np.abs(y0[1:, 0]) <= math.pi / 2).all() and (y0[:, 2] == 0).all()
+
+
+def test_attractor_count():
+    a = np.array([[0.1, 0.0, 0.0], [0.2, 0.0, 0.0]] * 5)  # a period-2 orbit
+    shifted = a[1:]  # the same orbit reached at the other phase
+    other = a + 1.0
+    assert _attractors([a, shifted], 1e-4) == (1, 1.0)
+    assert _attractors([a, other, shifted, None], 1e-4) == (3, 0.5)
+
+
+def test_serial_store_holds_the_analysis_values(serial):
+    ds = open_atlas(serial["small"]).load()
+    assert ds["done"].all()
+    assert ds["class"].attrs["labels"] == list(LABELS)
+    assert ds.attrs["fixed"]["omega"] == 1.7 and ds.attrs["settings"]["starts"] == 2
+    assert set(ds.attrs["versions"]) >= {"dask", "distributed", "xarray", "zarr", "numba", "mujoco"}
+    # the same points through orbit_diagram (the Section IV analysis) give the same values
+    for exc in ("motor_angle", "torque"):
+        for j, nu in enumerate(ds["nu"].values):
+            d = orbit_diagram("h", ds["h"].values, fixed={"nu": float(nu)}, excitation_mode=exc, n_transient=20,
+                              n_periods=20, lyapunov=True, workers=1)
+            sl = ds.sel(nu=nu, excitation=exc)
+            assert list(point_labels(sl)) == [f"period-{c['period']}" if c["class"] == "periodic" else c["class"]
+                                              for c in d.classes]
+            np.testing.assert_array_equal(sl["progression"].values, d.progression)
+            np.testing.assert_array_equal(sl["lyapunov"].values, d.lyapunov)
+            np.testing.assert_array_equal(sl["theta_section"].values, d.sections[:, -16:, 0])
+    # lift-off is where the smallest normal force is not positive
+    left = point_labels(ds) == "left-floor"
+    assert left.any() and (~left).any()
+    assert ((ds["min_normal_force"].values <= 0) == left).all()
+    assert ((ds["attractors"] >= 1) & (ds["basin_fraction"] > 0) & (ds["basin_fraction"] <= 1)).all()
+
+
+def test_local_cluster_equals_serial(serial, client, tmp_path):
+    run_atlas(SMALL, tmp_path / "a.zarr", client=client)
+    _identical(tmp_path / "a.zarr", serial["small"])
+
+
+def test_killed_worker_atlas_completes_identical(serial, client, tmp_path):
+    pids = client.run(os.getpid)
+    written = []
+
+    def progress(n):
+        written.append(n)
+        if len(written) == 1:  # one chunk in: kill a worker that is busy with others
+            os.kill(next(iter(pids.values())), signal.SIGKILL)
+
+    run_atlas(SLOW, tmp_path / "k.zarr", client=client, progress=progress)
+    assert len(written) == SLOW.n_chunks
+    client.wait_for_workers(2, timeout=60)
+    assert set(client.run(os.getpid).values()) != set(pids.values())  # the nanny started a new worker
+    _identical(tmp_path / "k.zarr", serial["slow"])
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture
+def real_cluster():
+    """`dask scheduler` and one `dask worker`, separate processes on 127.0.0.1."""
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              **quiet)]
+    procs.append(subprocess.Popen([str(DASK), "worker", address, "--host", "127.0.0.1", "--nthreads", "1",
+                                   "--nworkers", "1", "--no-dashboard", "--death-timeout", "60"], **quiet))
+    try:
+        from distributed import Client
+        with Client(address, timeout="30s") as c:
+            c.wait_for_workers(1, timeout=60)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def _done_points(store) -> int:
+    try:
+        return atlas_info(store)["done_points"]
+    except Exception:  # not created yet, or a chunk being written
+        return 0
+
+
+def _start_and_stop(args, store, after_points, sig, env=None):
+    """Start scripts/atlas.py, send `sig` once `after_points` more points are in the store."""
+    before = _done_points(store)
+    p = subprocess.Popen([sys.executable, str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=env)
+    deadline = time.time() + 120
+    while p.poll() is None and _done_points(store) < before + after_points and time.time() < deadline:
+        time.sleep(0.05)
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=60)
+    return p.returncode, err
+
+
+def test_real_cluster_interrupted_client_resumes_identical(serial, real_cluster, tmp_path):
+    store = tmp_path / "r.zarr"
+    args = ["run", *SLOW_FLAGS, "--out", str(store)]
+    # 1. the cluster from DASK_SCHEDULER_ADDRESS; Ctrl-C part way
+    rc, err = _start_and_stop(args, store, 4, signal.SIGINT, env={**os.environ, "DASK_SCHEDULER_ADDRESS": real_cluster})
+    assert rc == 130, err
+    assert f"scheduler {real_cluster}" in err and "--resume" in err.splitlines()[-1]
+    first = _done_points(store)
+    assert 0 < first < SLOW.size
+    # 2. --scheduler and --resume; the client killed outright part way
+    rc, err = _start_and_stop([*args, "--resume", "--scheduler", real_cluster], store, 4, signal.SIGKILL)
+    assert rc == -signal.SIGKILL
+    assert first < _done_points(store) < SLOW.size
+    # 3. --resume finishes it
+    r = subprocess.run([sys.executable, str(SCRIPT), *args, "--resume", "--scheduler", real_cluster],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    _identical(store, serial["slow"])
+    # the store is never overwritten unasked
+    r = subprocess.run([sys.executable, str(SCRIPT), *args, "--scheduler", real_cluster], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--force" in r.stderr
+
+
+def test_mujoco_engine_atlas_agrees_with_kernel_on_period_1(tmp_path):
+    axes = [parse_axis("h=0.8,1.0")]
+    ref = open_atlas(run_atlas(AtlasSpec(axes=axes, n_transient=30, n_periods=6), tmp_path / "k.zarr")).load()
+    mj = open_atlas(run_atlas(AtlasSpec(axes=axes, n_transient=30, n_periods=6, engine="mujoco"),
+                              tmp_path / "m.zarr")).load()
+    assert list(point_labels(mj)) == list(point_labels(ref)) == ["period-1", "period-1"]
+    assert mj.attrs["settings"]["engine"] == "mujoco"
+    # the same symmetric orbit (no progression) to within MuJoCo's soft contact
+    assert (np.abs(mj["progression"]) < 1e-3).all() and (np.abs(ref["progression"]) < 1e-3).all()
+    np.testing.assert_allclose(mj["theta_section"].values[:, -6:], ref["theta_section"].values[:, -6:], atol=0.02)
+    np.testing.assert_allclose(mj["min_normal_force"].values, ref["min_normal_force"].values, rtol=0.05)
