@@ -55,7 +55,7 @@ from .excitation import EXCITATION_MODES
 
 __all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS",
            "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "check_store", "run_atlas", "open_atlas", "atlas_info",
-           "point_labels", "select_slice", "plot_slice", "warm_kernel"]
+           "point_labels", "select_slice", "plot_slice", "engine_check", "warm_kernel"]
 
 NUMERIC_AXES = ("h", "omega", "rho", "nu", "lambda_", "mu")
 CATEGORICAL_AXES = {"excitation": EXCITATION_MODES, "normal_force": NORMAL_FORCES}
@@ -741,3 +741,82 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return counts
+
+
+# ---------------------------------------------------------------- one point on every engine
+
+def _exact_run(case, n_transient: int, n_periods: int, theta0: float, lyapunov: bool):
+    """One point on the exact stick-slip ODE (`pd_mujoco.reference`, DOP853 with located
+    events), period by period: a `SweepRun` of one case (the exponent by Benettin's method,
+    the twin at `engines.LYAPUNOV_D0`, renormalised once per period, as the kernel does)."""
+    from .analysis.engines import LYAPUNOV_D0, SweepRun
+    from .reference import NegativeNormalForce, simulate_reference
+
+    p = case.physical
+    T = case.excitation.period(p)
+    wn, l = p.omega_n, p.l
+
+    def inputs(t):
+        return case.excitation.inputs(t, p)
+
+    def period(y):
+        """Advance the non-dimensional state y by one excitation period (from phase 0)."""
+        tr = simulate_reference(p, T, system=case.system, inputs=inputs, theta0=y[0], theta_dot0=y[1] * wn,
+                                x0=y[2] * l, x_dot0=y[3] * l * wn, normal_force=case.normal_force, sample_dt=T / 64)
+        y = np.array([tr.theta[-1], tr.theta_dot[-1] / wn, tr.x[-1] / l, tr.x_dot[-1] / (l * wn)])
+        return y, float(np.min(tr.normal_force)) / (p.m * p.g)  # (sampled 64 times a period)
+
+    y = np.array([theta0, 0.0, 0.0, 0.0])
+    sections = np.full((n_periods + 1, 4), np.nan)
+    n_min, log_sum = np.inf, 0.0
+    try:
+        for _ in range(n_transient):
+            y, n = period(y)
+            n_min = min(n_min, n)
+        sections[0] = y
+        twin = y + np.array([1, 1, 0, 0]) * LYAPUNOV_D0 / math.sqrt(2)
+        for j in range(n_periods):
+            y, n = period(y)
+            n_min = min(n_min, n)
+            sections[j + 1] = y
+            if lyapunov:
+                twin, _ = period(twin)
+                d = max(float(np.sqrt(np.sum((twin - y)[[0, 1, 3]] ** 2))), 1e-300)
+                log_sum += math.log(d / LYAPUNOV_D0)
+                twin = y + (twin - y) * (LYAPUNOV_D0 / d)
+                twin[2] = y[2]
+        left = False
+    except NegativeNormalForce:
+        left, n_min = True, min(n_min, 0.0)
+    lyap = log_sum / (n_periods * 2 * math.pi / case.excitation.omega) if lyapunov and not left else math.nan
+    return SweepRun(sections[None], np.array([lyap]), np.array([left]), np.array([n_min]))
+
+
+def engine_check(point: dict, *, n_transient: int = 200, n_periods: int = 100, lyapunov: bool = True,
+                 theta0: float = -math.pi / 3, engines=("kernel", "mujoco", "exact")) -> dict:
+    """One grid point (`point`: {name: value} over `AXES`, the rest `DEFAULTS`) classified on
+    the numba kernel, on MuJoCo and on the exact reference ODE, the same way as an atlas.
+
+    Returns {engine: {'label', 'lyapunov' [1/tau], 'progression' [l per period],
+    'min_normal_force' (N / (m g)), 'theta_section' (the last 4 sections [rad])}}.
+    """
+    p = {**DEFAULTS, **point}
+    case = make_case({n: float(p[n]) for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
+                     normal_force=p["normal_force"])
+    out = {}
+    for engine in engines:
+        if engine == "kernel":
+            run = run_reference([case], n_transient, n_periods, lyapunov=lyapunov, theta0=theta0, workers=1)
+        elif engine == "mujoco":
+            run = run_mujoco([case], n_transient, n_periods, lyapunov=lyapunov, theta0=theta0, workers=1)
+        elif engine == "exact":
+            run = _exact_run(case, n_transient, n_periods, theta0, lyapunov)
+        else:
+            raise ValueError(f"engine must be kernel, mujoco or exact, got {engine!r}")
+        prog, classes = classify_run(run)
+        c = classes[0]
+        out[engine] = {"label": f"period-{c['period']}" if c["class"] == "periodic" else c["class"],
+                       "lyapunov": float(run.lyapunov[0]), "progression": float(prog[0]),
+                       "min_normal_force": float(run.min_normal_force[0]),
+                       "theta_section": [float(v) for v in run.sections[0, -4:, 0]]}
+    return out

@@ -6,6 +6,7 @@ Examples:
     python scripts/atlas.py run ... --scheduler tcp://HOST:8786        # on a running Dask cluster
     python scripts/atlas.py plot runs/a.zarr --x h --y nu --at omega=1.7 --out runs/a_h_nu.png
     python scripts/atlas.py info runs/a.zarr
+    python scripts/atlas.py check --at h=1.5 omega=0.9 nu=0.05 --transient 200 --periods 100
 
 `run` computes on a local Dask cluster (one worker process per core, `--workers`), or on the
 cluster at `--scheduler` / DASK_SCHEDULER_ADDRESS. The store is refused if it exists, unless
@@ -21,8 +22,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_store, open_atlas,
-                             parse_axis, parse_fixed, plot_slice, run_atlas)
+from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_store, engine_check,
+                             open_atlas, parse_axis, parse_fixed, plot_slice, run_atlas)
 from pd_mujoco.cli import OneLineParser
 from pd_mujoco.executor import dask_client
 
@@ -66,6 +67,11 @@ def parse(argv):
     i = sub.add_parser("info", help="axes, points done, class counts")
     i.add_argument("store")
     i.add_argument("--json", action="store_true", help="print it as JSON")
+    c = sub.add_parser("check", help="one point on the kernel, on MuJoCo and on the exact reference ODE")
+    c.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="the point (the rest: paper values)")
+    c.add_argument("--transient", type=int, default=100)
+    c.add_argument("--periods", type=int, default=100)
+    c.add_argument("--engines", default="kernel,mujoco,exact")
     return ap.parse_args(argv)
 
 
@@ -160,9 +166,29 @@ def _info(args) -> int:
     return 0
 
 
+def _check(args) -> int:
+    try:
+        point = dict(parse_fixed(item) for item in args.at)
+        engines = [e.strip() for e in args.engines.split(",")]
+        bad = [e for e in engines if e not in ("kernel", "mujoco", "exact")]
+        if bad:
+            raise ValueError(f"--engines: {bad[0]!r} is not one of kernel, mujoco, exact")
+        AtlasSpec(axes=[(n, (v,)) for n, v in point.items()] or [("h", (1.0,))], n_transient=args.transient,
+                  n_periods=args.periods, engine="mujoco" if "mujoco" in engines else "reference")
+        res = engine_check(point, n_transient=args.transient, n_periods=args.periods, engines=engines)
+    except ValueError as e:
+        return _fail(e)
+    print(" ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} + {args.periods} periods")
+    print(f"{'engine':8s}{'class':>16s}{'lyapunov':>11s}{'progression':>13s}{'min N/mg':>10s}  theta at last sections")
+    for e, r in res.items():
+        print(f"{e:8s}{r['label']:>16s}{r['lyapunov']:11.4f}{r['progression']:13.3e}{r['min_normal_force']:10.3f}  "
+              + " ".join(f"{t:.4f}" for t in r["theta_section"]))
+    return 0
+
+
 def main(argv=None) -> int:
     args = parse(argv)
-    return {"run": _run, "plot": _plot, "info": _info}[args.command](args)
+    return {"run": _run, "plot": _plot, "info": _info, "check": _check}[args.command](args)
 
 
 if __name__ == "__main__":
