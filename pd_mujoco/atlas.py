@@ -55,7 +55,7 @@ from .excitation import EXCITATION_MODES
 
 __all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS",
            "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "check_store", "run_atlas", "open_atlas", "atlas_info",
-           "point_labels", "select_slice", "plot_slice", "engine_check", "warm_kernel"]
+           "point_labels", "select_slice", "plot_slice", "plot_shares", "engine_check", "warm_kernel"]
 
 NUMERIC_AXES = ("h", "omega", "rho", "nu", "lambda_", "mu")
 CATEGORICAL_AXES = {"excitation": EXCITATION_MODES, "normal_force": NORMAL_FORCES}
@@ -628,9 +628,10 @@ def atlas_info(store) -> dict:
             "classes": {str(n): int(c) for n, c in zip(names, counts)}}
 
 
-def select_slice(ds, x: str, y: str, at: dict):
+def select_slice(ds, x: str, y: str, at: dict, *, keep_others: bool = False):
     """The 2-D slice (y, x) of an atlas Dataset: every other axis at its value in `at` (one
     that has a single value may be left out). Numeric values match to 1e-9 (relative).
+    keep_others: the axes not in `at` stay whole (after y and x) instead of being refused.
 
     Raises ValueError (one line) for an unknown or repeated axis, a missing or unknown value.
     """
@@ -649,6 +650,8 @@ def select_slice(ds, x: str, y: str, at: dict):
             continue
         coord = ds[d].values
         if d not in at:
+            if keep_others:
+                continue
             if len(coord) != 1:
                 raise ValueError(f"--at: give {d}=VALUE (one of {', '.join(map(_fmt, coord))})")
             sel[d] = 0
@@ -741,6 +744,43 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return counts
+
+
+def plot_shares(ds, x: str, y: str, at: dict, path) -> dict:
+    """Heat maps over (x, y) of two shares over all the other axes (those not fixed by
+    `at`): of the points whose orbit is not period-1 (period-k > 1, quasi-periodic,
+    chaotic; the base on the floor), and of the points where the base leaves the floor.
+    Each cell is annotated with its share. Returns {'not_period_1': (Y, X), 'left_floor': (Y, X)}."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sl = select_slice(ds, x, y, at, keep_others=True)
+    labels = point_labels(sl)
+    done = np.asarray(sl["done"].values)
+    others = tuple(range(2, labels.ndim))
+    n = np.maximum(done.sum(axis=others), 1)
+    shares = {"not_period_1": ((labels != "period-1") & (labels != "left-floor") & done).sum(axis=others) / n,
+              "left_floor": ((labels == "left-floor") & done).sum(axis=others) / n}
+    rest = list(sl["class"].dims[2:])
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
+    titles = {"not_period_1": "share not period-1 (on the floor)", "left_floor": "share leaving the floor"}
+    for a, (key, val) in zip(axes, shares.items()):
+        a.imshow(val, origin="lower", aspect="auto", cmap="magma_r", vmin=0, vmax=1, interpolation="nearest")
+        for (i, j), v in np.ndenumerate(val):
+            a.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6, color="w" if v > 0.5 else "k")
+        a.set_xticks(np.arange(len(sl[x])), [_fmt(v) for v in sl[x].values], fontsize=7)
+        a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values], fontsize=7)
+        a.set_xlabel(_SYMBOLS[x])
+        a.set_ylabel(_SYMBOLS[y])
+        a.set_title(titles[key], fontsize=9)
+    over = " x ".join(f"{d} ({len(sl[d])})" for d in rest) or "nothing"
+    fixed = {**ds.attrs.get("fixed", {}), **at}
+    fig.suptitle(f"shares over {over}; " + ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items()), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return shares
 
 
 # ---------------------------------------------------------------- one point on every engine

@@ -5,6 +5,7 @@ Examples:
     python scripts/atlas.py run ... --out runs/a.zarr --resume        # after an interruption
     python scripts/atlas.py run ... --scheduler tcp://HOST:8786        # on a running Dask cluster
     python scripts/atlas.py plot runs/a.zarr --x h --y nu --at omega=1.7 --out runs/a_h_nu.png
+    python scripts/atlas.py plot runs/a.zarr --x nu --y h --share --out runs/a_shares.png
     python scripts/atlas.py info runs/a.zarr
     python scripts/atlas.py check --at h=1.5 omega=0.9 nu=0.05 --transient 200 --periods 100
 
@@ -23,7 +24,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_store, engine_check,
-                             open_atlas, parse_axis, parse_fixed, plot_slice, run_atlas)
+                             open_atlas, parse_axis, parse_fixed, plot_shares, plot_slice, run_atlas)
 from pd_mujoco.cli import OneLineParser
 from pd_mujoco.executor import dask_client
 
@@ -62,6 +63,8 @@ def parse(argv):
     p.add_argument("--x", required=True)
     p.add_argument("--y", required=True)
     p.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="values of the other axes")
+    p.add_argument("--share", action="store_true",
+                   help="shares of non-period-1 and of lift-off over the axes not in --at, instead of one slice")
     p.add_argument("--out", required=True, help="the PNG")
     p.add_argument("--force", action="store_true", help="replace an existing PNG")
     i = sub.add_parser("info", help="axes, points done, class counts")
@@ -135,7 +138,11 @@ def _plot(args) -> int:
         tmp = out.with_name(f".{out.name}.tmp.png")
         out.parent.mkdir(parents=True, exist_ok=True)
         try:
-            counts = plot_slice(ds, args.x, args.y, at, tmp)
+            if args.share:
+                shares = plot_shares(ds, args.x, args.y, at, tmp)
+                counts = {f"largest share {k}": f"{float(v.max()):.2f}" for k, v in shares.items()}
+            else:
+                counts = plot_slice(ds, args.x, args.y, at, tmp)
             tmp.replace(out)
         finally:
             tmp.unlink(missing_ok=True)

@@ -94,3 +94,17 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
     assert not (tmp_path / "g.png").exists()
     rc, out, err = _main(capsys, "plot", str(store), "--x", "h", "--y", "nu", "--out", str(png))
     assert rc == 2 and "--force" in err
+
+
+def test_check_one_point_on_kernel_and_exact_reference(capsys):
+    rc, out, err = _main(capsys, "check", "--at", "h=0.8", "nu=0.4", "--transient", "10", "--periods", "4",
+                         "--engines", "kernel,exact")
+    assert rc == 0, err
+    rows = {line.split()[0]: line.split() for line in out.splitlines()[2:]}
+    assert set(rows) == {"kernel", "exact"}
+    assert rows["kernel"][1] == rows["exact"][1]  # the same class
+    theta_k = [float(v) for v in rows["kernel"][5:]]
+    theta_e = [float(v) for v in rows["exact"][5:]]
+    assert max(abs(a - b) for a, b in zip(theta_k, theta_e)) <= 1e-3  # printed to 4 decimals
+    rc, out, err = _main(capsys, "check", "--at", "h=1", "--engines", "kernel,euler")
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "euler" in err
