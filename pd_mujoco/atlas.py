@@ -607,11 +607,11 @@ def point_labels(ds) -> np.ndarray:
     """Labels ('period-1', 'period-3', 'chaotic', 'left-floor', 'not computed', ...) of every
     point of an atlas Dataset (or a slice of one), same shape as its `class`."""
     cls = np.asarray(ds["class"].values)
-    period = np.asarray(ds["period"].values)
-    names = np.array(LABELS, dtype=object)[cls]
-    periodic = cls == LABELS.index("periodic")
+    period = np.asarray(ds["period"].values).reshape(-1)
+    names = np.array(LABELS, dtype=object)[cls.reshape(-1)]
+    periodic = names == "periodic"
     names[periodic] = np.char.add("period-", period[periodic].astype(str))
-    return names.astype(str)
+    return names.astype(str).reshape(cls.shape)
 
 
 def atlas_info(store) -> dict:
@@ -675,9 +675,11 @@ def _fmt(v) -> str:
 _SYMBOLS = {"h": "$h$ [rad]", "omega": r"$\omega = \Omega / \omega_n$", "rho": r"$\rho = k / (m g l)$",
             "nu": r"$\nu = c / (m l^2 \omega_n)$", "lambda_": r"$\lambda = M / m$", "mu": r"$\mu$",
             "excitation": "excitation", "normal_force": "normal force"}
-_CLASS_COLOURS = {"period-1": "#9ecae1", "quasi-periodic": "#31a354", "chaotic": "#de2d26", "aperiodic": "#756bb1",
+_CLASS_COLOURS = {"period-1": "#c6dbef", "quasi-periodic": "#2ca02c", "chaotic": "#d62728", "aperiodic": "#9467bd",
                   "left-floor": "#636363", "not computed": "#ffffff"}
-_PERIOD_COLOURS = ("#3182bd", "#fd8d3c", "#e6550d", "#a63603", "#fdd0a2", "#08519c", "#6baed6")
+#: period-2 .. period-16, one colour each.
+_PERIOD_COLOURS = ("#1f77b4", "#ff7f0e", "#8c564b", "#e377c2", "#bcbd22", "#17becf", "#393b79", "#ffbb78", "#c49c94",
+                   "#f7b6d2", "#dbdb8d", "#9edae5", "#5254a3", "#8c6d31", "#e7969c")
 
 
 def _edges(values):
