@@ -5,7 +5,10 @@ reference kernel) for:
 - direct `run_reference` calls in this process, one numba thread (no Dask, no store);
 - the atlas on a local cluster of 1 worker and of 2 workers (store writes included, the
   cluster started and warmed beforehand), at the default chunk size and at others.
-Targets: 2 workers >= 1.7 x 1 worker; the atlas per core >= 0.9 x direct kernel calls.
+Each rate is also given per CPU second (the workers' and the client's), which other jobs
+on a shared machine change less than wall time; the contenders run in interleaved rounds
+and the best round of each is kept. Targets: 2 workers >= 1.7 x 1 worker; the atlas per
+core >= 0.9 x direct kernel calls.
 
     python benchmarks/bench_atlas.py [--points 1024] [--chunks 16,64]
 
@@ -61,33 +64,37 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--points", type=int, default=1024)
     ap.add_argument("--chunks", default=f"16,{DEFAULT_CHUNK_POINTS}")
+    ap.add_argument("--repeats", type=int, default=2, help="interleaved rounds; the best of each is kept")
     args = ap.parse_args()
     spec = grid(args.points)
     chunks = [int(c) for c in args.chunks.split(",")]
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp:
-        direct = direct_rate(spec)
-        rows.append(("direct run_reference, 1 thread", *direct, 1))
-        for n in (1, 2):
-            with dask_client(workers=n, log=None) as client:
-                atlas_rate(AtlasSpec(axes=[("h", (0.5, 0.6))], n_transient=2, n_periods=2), client, Path(tmp))
-                for c in chunks:
-                    s = dataclasses.replace(spec, chunk_points=c)
-                    rows.append((f"atlas, {n} worker(s), chunk {c}", *atlas_rate(s, client, Path(tmp)), n))
-        direct_after = direct_rate(spec)
+    best = {}
+
+    def keep(name, n, rates):
+        old = best.get(name, (0.0, 0.0, n))
+        best[name] = (max(old[0], rates[0]), max(old[1], rates[1]), n)
+
+    with tempfile.TemporaryDirectory() as tmp, dask_client(workers=1, log=None) as one, \
+            dask_client(workers=2, log=None) as two:
+        for client in (one, two):  # start the workers' kernels before timing
+            atlas_rate(AtlasSpec(axes=[("h", (0.5, 0.6))], n_transient=2, n_periods=2), client, Path(tmp))
+        # rounds interleave the contenders, so that other jobs on the machine hit them alike
+        for _ in range(args.repeats):
+            keep("direct run_reference, 1 thread", 1, direct_rate(spec))
+            for c in chunks:
+                s = dataclasses.replace(spec, chunk_points=c)
+                for n, client in ((1, one), (2, two)):
+                    keep(f"atlas, {n} worker(s), chunk {c}", n, atlas_rate(s, client, Path(tmp)))
+    wall0, cpu0, _ = best["direct run_reference, 1 thread"]
     print(f"grid {spec.shape[0]} x {spec.shape[1]} = {spec.size} points, {spec.n_transient} + {spec.n_periods} "
-          f"periods, Lyapunov on; direct rate before / after: {direct[0]:.1f} / {direct_after[0]:.1f} pt/s "
-          f"(wall), {direct[1]:.1f} / {direct_after[1]:.1f} pt/s (CPU)")
-    wall0 = (direct[0] + direct_after[0]) / 2
-    cpu0 = (direct[1] + direct_after[1]) / 2
+          f"periods, Lyapunov on; best of {args.repeats} interleaved rounds")
     print(f"{'':34s}{'pt/s wall':>10s}{'per core / direct':>19s}{'pt per CPU s':>14s}{'/ direct':>10s}")
-    for name, wall, cpu, n in rows:
+    for name, (wall, cpu, n) in best.items():
         print(f"{name:34s}{wall:10.1f}{wall / n / wall0:19.2f}{cpu:14.1f}{cpu / cpu0:10.2f}")
     for c in chunks:
-        one = next(r for r in rows if r[3] == 1 and r[0].endswith(f"chunk {c}"))
-        two = next(r for r in rows if r[3] == 2 and r[0].endswith(f"chunk {c}"))
-        print(f"chunk {c}: 2 workers / 1 worker = {two[1] / one[1]:.2f} (wall)   target >= 1.7")
-    print("atlas per core / direct: target >= 0.90 (wall on an idle machine; the CPU column is load-independent)")
+        ratio = best[f"atlas, 2 worker(s), chunk {c}"][0] / best[f"atlas, 1 worker(s), chunk {c}"][0]
+        print(f"chunk {c}: 2 workers / 1 worker = {ratio:.2f} (wall)   target >= 1.7")
+    print("atlas per core / direct: target >= 0.90 (wall, idle machine; the CPU column is load-independent)")
 
 
 if __name__ == "__main__":

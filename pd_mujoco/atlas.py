@@ -42,6 +42,7 @@ import json
 import math
 import shutil
 import tempfile
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -564,7 +565,8 @@ def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, forc
     check_store(spec, store, resume=resume, force=force)
     if not resume:
         _create(store, spec)
-    todo = [i for i in range(spec.n_chunks) if i not in (_done_chunks(store, spec) if resume else set())]
+    done = _done_chunks(store, spec) if resume else set()
+    todo = [i for i in range(spec.n_chunks) if i not in done]
     if start is not None:
         done_points = spec.size - sum(_chunk_size(spec, i) for i in todo)
         start(done_points, spec.size)
@@ -579,7 +581,8 @@ def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, forc
 
     from .executor import warm_up
     warm_up(client, warm_kernel, "pd_mujoco-numba-kernel")
-    futures = {client.submit(compute_chunk, spec, i, pure=False, key=f"atlas-chunk-{i}-{_token()}"): i for i in todo}
+    run_id = uuid.uuid4().hex[:8]  # fresh task keys: a resumed run never meets an old run's results
+    futures = {client.submit(compute_chunk, spec, i, pure=False, key=f"atlas-{run_id}-chunk-{i}"): i for i in todo}
     try:
         for fut in as_completed(futures):
             i = futures[fut]
@@ -590,11 +593,6 @@ def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, forc
     finally:
         client.cancel(list(futures))
     return store
-
-
-def _token() -> str:
-    import uuid
-    return uuid.uuid4().hex[:8]
 
 
 def _chunk_size(spec: AtlasSpec, index: int) -> int:

@@ -21,8 +21,7 @@ import pytest
 import xarray as xr
 
 from pd_mujoco.analysis import orbit_diagram
-from pd_mujoco.atlas import (LABELS, AtlasSpec, _attractors, atlas_info, open_atlas, parse_axis, point_labels,
-                             run_atlas)
+from pd_mujoco.atlas import LABELS, AtlasSpec, _attractors, open_atlas, parse_axis, point_labels, run_atlas
 from pd_mujoco.executor import dask_client
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "atlas.py"
@@ -153,21 +152,26 @@ def real_cluster():
                 p.wait()
 
 
-def _done_points(store) -> int:
+def _done_points(store):
+    """Points marked done in the store, or None while it cannot be read (not created yet)."""
+    import zarr
     try:
-        return atlas_info(store)["done_points"]
-    except Exception:  # not created yet, or a chunk being written
-        return 0
+        return int(np.asarray(zarr.open_array(Path(store) / "done", mode="r")[...]).sum())
+    except Exception:
+        return None
 
 
 def _start_and_stop(args, store, after_points, sig, env=None):
     """Start scripts/atlas.py, send `sig` once `after_points` more points are in the store."""
-    before = _done_points(store)
+    before = _done_points(store) or 0
     p = subprocess.Popen([sys.executable, str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, env=env)
     deadline = time.time() + 120
-    while p.poll() is None and _done_points(store) < before + after_points and time.time() < deadline:
-        time.sleep(0.05)
+    while p.poll() is None and time.time() < deadline:
+        n = _done_points(store)
+        if n is not None and n >= before + after_points:
+            break
+        time.sleep(0.02)
     p.send_signal(sig)
     out, err = p.communicate(timeout=60)
     return p.returncode, err
@@ -177,13 +181,13 @@ def test_real_cluster_interrupted_client_resumes_identical(serial, real_cluster,
     store = tmp_path / "r.zarr"
     args = ["run", *SLOW_FLAGS, "--out", str(store)]
     # 1. the cluster from DASK_SCHEDULER_ADDRESS; Ctrl-C part way
-    rc, err = _start_and_stop(args, store, 4, signal.SIGINT, env={**os.environ, "DASK_SCHEDULER_ADDRESS": real_cluster})
+    rc, err = _start_and_stop(args, store, 2, signal.SIGINT, env={**os.environ, "DASK_SCHEDULER_ADDRESS": real_cluster})
     assert rc == 130, err
     assert f"scheduler {real_cluster}" in err and "--resume" in err.splitlines()[-1]
     first = _done_points(store)
     assert 0 < first < SLOW.size
     # 2. --scheduler and --resume; the client killed outright part way
-    rc, err = _start_and_stop([*args, "--resume", "--scheduler", real_cluster], store, 4, signal.SIGKILL)
+    rc, err = _start_and_stop([*args, "--resume", "--scheduler", real_cluster], store, 2, signal.SIGKILL)
     assert rc == -signal.SIGKILL
     assert first < _done_points(store) < SLOW.size
     # 3. --resume finishes it
