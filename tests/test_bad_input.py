@@ -114,6 +114,13 @@ CASES = [
     ("optimize_gait", ["--out", "done"], "exists"),
     ("optimize_gait", ["--out", "afile", "--force"], "is a file"),
     ("optimize_gait", ["--out", "/proc/run"], "cannot write in folder '/proc'"),
+    # atlas.py (its own tests hold the full table; these run it as a user would)
+    ("atlas", ["run", "--axis", "zeta=0:1:3", "--out", "new.zarr"], "zeta"),
+    ("atlas", ["run", "--axis", "h=1:0.5:3", "--out", "new.zarr"], "reversed"),
+    ("atlas", ["run", "--axis", "h=0.5:1:3", "--fixed", "h=1", "--out", "new.zarr"], "both swept"),
+    ("atlas", ["run", "--axis", "mu=-0.1,0.01", "--out", "new.zarr"], "mu = -0.1"),
+    ("atlas", ["run", "--axis", "h=0.5:1:3", "--out", "done"], "done"),
+    ("atlas", ["info", "missing.zarr"], "missing.zarr"),
     # render_video.py
     ("render_video", ["--cycles", "1", "--out", "v.avi"], ".mp4"),
     ("render_video", ["--cycles", "1", "--width", "641", "--out", "v.mp4"], "641"),
@@ -128,7 +135,7 @@ CASES = [
 
 #: The --out each script gets when the row names none (run_cycle's is optional).
 DEFAULT_OUT = {"run_cycle": ["--out", "new"], "crossval": ["--out", "new"], "bifurcation": ["--out", "new"],
-               "optimize_gait": ["--out", "new"], "render_video": []}
+               "optimize_gait": ["--out", "new"], "atlas": [], "render_video": []}
 
 
 def _setup(folder: Path) -> None:
