@@ -71,27 +71,33 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int, seed
               restarts: int = 1, front: bool = False, knots: int = 8, max_motor_speed: float | None = None,
               progress=None) -> Study:
     """Optimise each design at each bound (`maximize_speed`, and `speed_cot_front` with
-    `front`), then re-run each optimum in MuJoCo.
+    `front`), then re-run each optimum in MuJoCo. The bounds go in increasing order, and
+    each search also starts from the design's optima at the lower bounds (continuation), so
+    a design's best speed never falls as its bound rises.
 
     Args:
         params: the robot (SI).
         designs: names from `DESIGNS`.
         family: "eq8" or "spline".
-        bounds: torque bounds [N m].
+        bounds: torque bounds [N m] (run in increasing order, duplicates dropped).
         budget, seed, workers, restarts: per optimisation (see `maximize_speed`).
         front: also compute the NSGA-II front at each bound (same budget).
         knots: spline knots.
         max_motor_speed: series motor-speed bound [rad/s], or None.
         progress: a callable(label, total) returning a callable(done), or None.
     """
+    bounds = sorted({float(u) for u in bounds})
+    designs = tuple(designs)
     problems = {(d, u): GaitProblem(params, d, family, float(u), knots=knots,
                                     max_motor_speed=max_motor_speed if d == "series" else None)
                 for d in designs for u in bounds}  # validates every bound before any work
     levels = {d: [] for d in designs}
-    for (d, u), problem in problems.items():
+    for (d, u), problem in problems.items():  # by design, then by increasing bound
         tick = progress(f"{d} {u:g} N m", budget) if progress else None
+        # continuation along the bound: a lower bound's optimum is feasible here too
+        below = [problem.encode(lv.gait.vector()) for lv in levels[d] if lv.gait is not None]
         rep = maximize_speed(problem, budget=budget, seed=seed, workers=workers, restarts=restarts,
-                             on_progress=tick)
+                             starts=below, on_progress=tick)
         fr = []
         if front:
             tick = progress(f"{d} {u:g} N m front", budget) if progress else None

@@ -227,10 +227,11 @@ def _check_run(budget, seed, workers):
 
 
 def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, workers: int = 1,
-                   restarts: int = 1, ipop: bool = True, sigma0: float = 0.25, on_progress=None) -> OptimumReport:
+                   restarts: int = 1, ipop: bool = True, sigma0: float = 0.25, starts=(),
+                   on_progress=None) -> OptimumReport:
     """CMA-ES on the unit box from the default gait, at most `budget` evaluations.
 
-    With `restarts` > 1 the budget is split over independent runs from the same start, each
+    With `restarts` > 1 the budget is split over independent runs from the same origin, each
     with its own seed (and, with `ipop`, twice the last one's population); the best of all is
     reported. On this landscape one long run did better than several short ones
     (viscoelastic, 0.4 N m, 8000 evaluations: 8.07 and 8.01 cm/s with one run, 6.99 and
@@ -245,6 +246,9 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, w
         ipop: double the population at each restart (IPOP-CMA-ES), from pycma's default
             4 + 3 ln(d).
         sigma0: initial step size in unit-box units.
+        starts: more unit-box vectors to start from (e.g. the optimum at a lower bound):
+            each is evaluated after the default gait, and CMA-ES starts from the fastest
+            feasible of them all (the default gait if none is).
         on_progress: called with the evaluations done so far.
     """
     import cma
@@ -253,11 +257,17 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, w
     if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 1:
         raise ValueError(f"restarts must be an integer >= 1, got {restarts!r}")
     z0 = problem.start()
+    first = [z0] + [np.clip(np.asarray(z, dtype=float), 0.0, 1.0) for z in starts][:max(budget - 1, 0)]
     pool = _Evaluations(problem, workers)
     try:
-        start = pool([z0])[0]
-        done = 1
-        best_z, best = (z0, start) if (start.feasible and start.fitness < 0) else (None, None)
+        marks = pool(first)
+        start = marks[0]
+        done = len(first)
+        best_z, best = None, None
+        for z, a in zip(first, marks):
+            if a.feasible and a.fitness < 0 and (best is None or a.fitness < best.fitness):
+                best_z, best = z, a
+        origin = z0 if best_z is None else best_z
         if on_progress:
             on_progress(done)
         for k in range(restarts):
@@ -266,7 +276,7 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, w
                     "maxfevals": max(until - done, 1)}
             if ipop:
                 opts["popsize"] = (4 + int(3 * math.log(problem.dimension))) * 2 ** k
-            es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
+            es = cma.CMAEvolutionStrategy(origin, sigma0, opts)
             while done < until and not es.stop():
                 Z = es.ask()[:until - done]
                 marks = pool(Z)

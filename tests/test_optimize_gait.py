@@ -100,3 +100,14 @@ def test_script_end_to_end_and_gait_round_trip(tmp_path):
     r = json.loads((run / "summary.json").read_text())
     assert list(r["systems"]) == ["viscoelastic"]
     assert r["profile"]["viscoelastic"] == gait.to_dict()
+
+
+def test_study_continues_along_the_bound():
+    """Each bound's search also starts from the lower bounds' optima, so speed never falls."""
+    from pd_mujoco.gait_study import run_study
+
+    study = run_study(P, ["pdc"], "eq8", [0.45, 0.3], budget=40, seed=0, workers=1)
+    low, high = study.levels["pdc"]
+    assert (low.max_torque_Nm, high.max_torque_Nm) == (0.3, 0.45)
+    assert high.result.speed_m_per_s >= low.result.speed_m_per_s
+    assert high.check.agrees or abs(high.check.rel_err_distance) < 0.02
