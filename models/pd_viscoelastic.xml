@@ -31,9 +31,11 @@
         <geom type="box" size="0.06 0.04 0.03" rgba="0.25 0.35 0.55 1"/>
       </default>
       <default class="skid">
-        <!-- The only colliding geom: one contact point, its friction is the paper's mu. -->
-        <geom type="sphere" size="0.01" contype="1" conaffinity="1" group="3" condim="3"
-              priority="1" friction="0.01 0 0" solref="0.006 15" rgba="0.6 0.6 0.6 1"/>
+        <!-- The base's one contact point. It touches the floor only through the explicit
+             skid_floor pair of scene.xml (contype 0: no automatic contact), which carries the
+             friction mu and the contact's solver parameters. -->
+        <geom type="sphere" size="0.01" contype="0" conaffinity="0" group="3" condim="3"
+              rgba="0.6 0.6 0.6 1"/>
       </default>
       <default class="rod">
         <geom type="capsule" size="0.004" rgba="0.75 0.75 0.75 1" mass="0"/>

@@ -1,14 +1,25 @@
 <!--
-  Scene for pd_viscoelastic.xml: floor, light, cameras. The contact settings here are the
-  ones pd_mujoco.build_model() uses by default (see pd_mujoco/model.py for the measurement
-  behind them): elliptic cone, impratio, Newton solver, small timestep, noslip iterations.
+  Scene for pd_viscoelastic.xml: floor, the skid-floor contact pair, light, cameras. The
+  contact settings here are the ones pd_mujoco.build_model() uses by default (see
+  pd_mujoco/model.py and models/README.md for the measurements behind them): RK4 at 0.5 ms,
+  elliptic cone, impratio 1e4, and on the pair a penalty-like normal row (impedance 0.001,
+  solref 1 ms critically damped: stiffness 1e6 1/s^2, damping 2000 1/s per unit mass) with
+  its own friction damping (solreffriction "0 -3": 3 / 0.001 = 3000 1/s).
 -->
 <mujoco model="pd_viscoelastic scene">
   <include file="pd_viscoelastic.xml"/>
 
   <option timestep="0.0005" gravity="0 0 -9.81" integrator="RK4" cone="elliptic"
-          impratio="10" solver="Newton" iterations="50" tolerance="1e-12"
-          noslip_iterations="10" noslip_tolerance="1e-12"/>
+          impratio="10000" solver="Newton" iterations="50" tolerance="1e-12"
+          noslip_iterations="0" noslip_tolerance="1e-12"/>
+
+  <contact>
+    <!-- The base-floor contact. friction: mu (both tangent directions; the paper's 0.01).
+         solref/solimp: the normal row; solreffriction (direct form, damping only): the
+         frictional rows, which need far less damping than the normal row's 2e6 1/s. -->
+    <pair name="skid_floor" geom1="skid" geom2="floor" condim="3" friction="0.01 0.01 0 0 0"
+          solref="0.001 1" solimp="0.001 0.001 0.001 0.5 2" solreffriction="0 -3"/>
+  </contact>
 
   <visual>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6" specular="0.1 0.1 0.1"/>
@@ -26,7 +37,8 @@
 
   <worldbody>
     <light name="sun" pos="0 -2 3" dir="0 0.6 -0.8" directional="true" castshadow="true"/>
-    <!-- Friction 0: the skid's priority makes its mu the contact's coefficient. -->
+    <!-- The skid touches the floor only through the skid_floor pair below, whose
+         friction is the contact's (the floor's own friction 0 enters nothing). -->
     <geom name="floor" type="plane" size="0 0 0.05" material="floor" friction="0 0 0"
           contype="1" conaffinity="1" condim="3"/>
     <!-- Side view from -y, fixed, framing about 1 m of travel. -->

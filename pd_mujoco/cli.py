@@ -12,11 +12,11 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from .model import ContactSettings
+from .model import CONTACT_PRESETS, ContactSettings
 
 __all__ = ["OneLineParser", "CONTACT_FIELDS", "contact_settings", "staged_folder"]
 
-#: The `ContactSettings` fields `--contact` may set.
+#: The `ContactSettings` fields `--contact` may set (and `preset`, which picks the base settings).
 CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
 
 
@@ -31,21 +31,31 @@ class OneLineParser(argparse.ArgumentParser):
 def contact_settings(items) -> ContactSettings:
     """`ContactSettings()` with `--contact` NAME=VALUE overrides applied (types from the defaults).
 
+    `preset=NAME` (one of `CONTACT_PRESETS`) starts from that preset instead of the default,
+    wherever it appears; the other items override its fields. A tuple field takes comma-
+    separated numbers, e.g. `solimp=0.9,0.95,0.001,0.5,2`.
+
     Raises:
-        ValueError: an unknown NAME, a VALUE of the wrong type, or settings MuJoCo refuses.
+        ValueError: an unknown NAME or preset, a VALUE of the wrong type, or settings MuJoCo refuses.
     """
     changes = {}
-    defaults = ContactSettings()
+    base = ContactSettings()
     for item in items:
         name, sep, value = item.partition("=")
+        if sep and name == "preset":
+            if value not in CONTACT_PRESETS:
+                raise ValueError(f"--contact {item!r}: unknown preset {value!r}; known: {', '.join(CONTACT_PRESETS)}")
+            base = ContactSettings.preset(value)
+            continue
         if not sep or name not in CONTACT_FIELDS:
-            raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of {', '.join(CONTACT_FIELDS)}")
-        kind = type(getattr(defaults, name))
+            raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of preset, {', '.join(CONTACT_FIELDS)}")
+        kind = type(getattr(base, name))
         try:
-            changes[name] = kind(value)
+            changes[name] = tuple(float(v) for v in value.split(",")) if kind is tuple else kind(value)
         except ValueError:
-            raise ValueError(f"--contact {item!r}: {value!r} is not a {kind.__name__}") from None
-    return dataclasses.replace(defaults, **changes)
+            what = "comma-separated list of numbers" if kind is tuple else kind.__name__
+            raise ValueError(f"--contact {item!r}: {value!r} is not a {what}") from None
+    return dataclasses.replace(base, **changes)
 
 
 @contextlib.contextmanager

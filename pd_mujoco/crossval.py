@@ -1,9 +1,12 @@
-"""MuJoCo against the reference ODE on a fixed scenario set (issue 3's validation suite).
+"""MuJoCo against the reference ODE on a fixed scenario set (the validation suite).
 
-Each scenario is an open-loop Section IV excitation run on both engines from the same start.
-MuJoCo is compared with the reference's `"newtonian"` normal force; the `"paper"` variant is
-run too and its difference reported, not asserted. The bounds (`THETA_BOUND_RAD`,
-`x_bound_m`) are the issue's.
+Each scenario is run on both engines from the same start: an open-loop Section IV
+excitation, or a free release (no input). MuJoCo is compared with the reference's
+`"newtonian"` normal force; the `"paper"` variant is run too and its difference
+reported, not asserted. A scenario passes when theta stays within `THETA_BOUND_RAD`, x
+within `x_bound_m` of its range, and MuJoCo's base keeps the floor (N > 0) at every step
+where the reference's N is positive. The normal force is also checked against its closed
+form on MuJoCo's own motion (`closed_form_normal_force`), reported, not asserted.
 
 Scenario choices, and why:
 - ``paper``: the Eq. 7 excitation at the paper's values (h = 1, omega = 1.7).
@@ -17,6 +20,10 @@ Scenario choices, and why:
   nothing without a joint), started at theta = -2 pi / 3: from the default -pi / 3 the
   unsprung pendulum falls over the bottom into a motion so sensitive that the two engines
   part by 0.1 rad within ten periods, which measures the dynamics, not the contact model.
+- ``free_paper``, ``free_low_damping``, ``free_mu0.3``: released from -pi / 3 at rest, no
+  input, for `FREE_RELEASE_S`: at the paper's values; at low joint damping (mu = 0.035,
+  k = 0.37 N m/rad, c = 0.0016 N m s/rad), a long slip-heavy swing; at mu = 0.3, where the
+  base never slips.
 """
 
 from __future__ import annotations
@@ -34,31 +41,51 @@ from .reference import NegativeNormalForce, simulate_reference
 from .simulate import simulate_mujoco
 from .trajectory import Trajectory
 
-__all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "x_bound_m", "run_scenario", "run_crossval", "plot_crossval"]
+__all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
+           "closed_form_normal_force", "run_scenario", "run_crossval", "plot_crossval"]
 
 #: max |theta_mujoco - theta_reference| allowed [rad].
-THETA_BOUND_RAD = 0.01
+THETA_BOUND_RAD = 1e-3
+#: Duration of the free-release scenarios [s].
+FREE_RELEASE_S = 3.0
+#: Low joint damping at the paper's masses: mu 0.035, k 0.37 N m/rad, c 0.0016 N m s/rad.
+LOW_DAMPING = dict(mu=0.035, k=0.37, c=0.0016)
 
 
 def x_bound_m(x_range_m: float) -> float:
-    """max |x_mujoco - x_reference| allowed [m]: max(1 mm, 2 % of the x range)."""
-    return max(1e-3, 0.02 * x_range_m)
+    """max |x_mujoco - x_reference| allowed [m]: max(0.1 mm, 0.5 % of the x range)."""
+    return max(1e-4, 0.005 * x_range_m)
+
+
+def closed_form_normal_force(traj: Trajectory) -> np.ndarray:
+    """(n,) N = (M + m) g - m l (sin(theta) theta'' + cos(theta) theta'^2) [N] on `traj`'s own
+    motion, theta'' from central differences of its theta' (second order in the sample step)."""
+    p = traj.params
+    theta_dd = np.gradient(traj.theta_dot, traj.t)
+    return (p.M + p.m) * p.g - p.m * p.l * (np.sin(traj.theta) * theta_dd + np.cos(traj.theta) * traj.theta_dot**2)
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """One open-loop comparison: parameters, excitation, system and start angle [rad]."""
+    """One comparison: parameters, excitation (None: a free release), system and start angle [rad].
+
+    A free release lasts `FREE_RELEASE_S`; an excited scenario a number of its periods."""
 
     name: str
     params: Params
-    excitation: Excitation
+    excitation: Excitation | None
     system: str = "viscoelastic"
     theta0: float = -math.pi / 3
     note: str = ""
 
     def duration(self, periods: float) -> float:
-        """`periods` excitation periods [s]."""
-        return periods * self.excitation.period(self.params)
+        """`periods` excitation periods [s] (`FREE_RELEASE_S` for a free release)."""
+        return FREE_RELEASE_S if self.excitation is None else periods * self.excitation.period(self.params)
+
+    def inputs(self):
+        """The open-loop inputs t -> (u, theta_m, theta_m') of the excitation, or None."""
+        ex, p = self.excitation, self.params
+        return None if ex is None else (lambda t: ex.inputs(t, p))
 
 
 def _scenarios() -> tuple[Scenario, ...]:
@@ -72,6 +99,10 @@ def _scenarios() -> tuple[Scenario, ...]:
         Scenario("low_omega0.8", p, Excitation(1.0, 0.8), note="low frequency"),
         Scenario("pdc_torque", p, Excitation(1.0, 1.7, mode="torque"), system="pdc", theta0=-2 * math.pi / 3,
                  note="PDC baseline, torque excitation, theta0 = -2 pi / 3"),
+        Scenario("free_paper", p, None, note="free release at the paper's values"),
+        Scenario("free_low_damping", p.replace(**LOW_DAMPING), None,
+                 note="free release, mu = 0.035, k = 0.37 N m/rad, c = 0.0016 N m s/rad"),
+        Scenario("free_mu0.3", p.replace(mu=0.3), None, note="free release, mu = 0.3 (the base sticks)"),
     )
 
 
@@ -94,17 +125,15 @@ def _stick_fraction(traj: Trajectory) -> float:
 
 
 def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | None = None) -> ScenarioResult:
-    """Run `sc` for `periods` excitation periods on MuJoCo and on the reference (both variants).
+    """Run `sc` for `periods` excitation periods (a free release: `FREE_RELEASE_S`) on MuJoCo and
+    on the reference (both normal-force variants).
 
     `contact` replaces the model's default `ContactSettings` (to measure other choices)."""
     if not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
         raise ValueError(f"periods must be a positive number, got {periods!r}")
     p, ex = sc.params, sc.excitation
     duration = sc.duration(periods)
-
-    def inputs(t):
-        return ex.inputs(t, p)
-
+    inputs = sc.inputs()
     mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, contact=contact)
     dt = float(mj.t[1] - mj.t[0])
     ref = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt)
@@ -112,12 +141,14 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
     theta_err = float(np.max(np.abs(mj.theta[:n] - ref.theta[:n])))
     x_err = float(np.max(np.abs(mj.x[:n] - ref.x[:n])))
     x_range = float(np.ptp(ref.x))
+    lost_floor = int(np.sum((mj.normal_force[:n] <= 0) & (ref.normal_force[:n] > 0)))
+    n_err = np.abs(mj.normal_force - closed_form_normal_force(mj))[1:-1]  # one-sided differences at the ends
     e_mj, e_ref = energy_audit(mj), energy_audit(ref)
     summary = {
         "system": sc.system,
         "note": sc.note,
         "params": p.as_dict(),
-        "excitation": {"h": ex.h, "omega": ex.omega, "mode": ex.mode},
+        "excitation": None if ex is None else {"h": ex.h, "omega": ex.omega, "mode": ex.mode},
         "theta0_rad": sc.theta0,
         "duration_s": duration,
         "periods": periods,
@@ -127,13 +158,18 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
         "x_err_bound_m": x_bound_m(x_range),
         "final_x_mujoco_m": float(mj.x[-1]),
         "final_x_reference_m": float(ref.x[-1]),
+        "steps_off_floor_mujoco": lost_floor,
+        "min_normal_force_mujoco_N": float(mj.normal_force.min()),
+        "min_normal_force_reference_N": float(ref.normal_force.min()),
+        "normal_force_err_closed_form_p99_N": float(np.percentile(n_err, 99)),
+        "normal_force_err_closed_form_max_N": float(n_err.max()),
         "stick_fraction_mujoco": _stick_fraction(mj),
         "stick_fraction_reference": _stick_fraction(ref),
         "reference_switches": int(ref.switch_times.size),
         "energy_residual_mujoco_J": e_mj.residual_J,
         "energy_residual_reference_J": e_ref.residual_J,
         "actuator_work_J": e_ref.actuator_work_J,
-        "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound_m(x_range)),
+        "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound_m(x_range) and lost_floor == 0),
     }
     try:
         ref_paper = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0,

@@ -5,49 +5,61 @@ the spec's elements (masses, rod length, joint spring and damper, actuator gains
 gravity, contact and solver settings) and compiles it. `Robot` is the accessor layer: the
 only place that knows which qpos/qvel/ctrl index is which.
 
-Contact settings (the defaults of `build_model`) and why:
-    cone="elliptic", impratio=10, solver="Newton", noslip_iterations=10, integrator "RK4",
-    timestep=0.5 ms, contact solref=(0.006 s, dampratio 15): a heavily over-damped contact.
-Measured on the Eq. 7 excitation at the paper's values (3 s, mu = 0.01 and mu = 0.3), with
-the normal force compared to the closed form (M + m) g - m l (sin(theta) theta'' +
-cos(theta) theta'^2) evaluated on MuJoCo's own motion:
-- MuJoCo's default contact (0.02 s, dampratio 1) lags the load (|N error| up to 0.05 N at
-  mu = 0.01) and at mu = 0.3 the base hops: contact lost for 8 steps, N error 3.5 N.
-- Stiffer critically damped contacts (time constant 1-10 ms, dampratio <= 3) are worse, not
-  better: a sliding contact in MuJoCo's convex model pushes the base up slightly (the cone
-  projection adds normal force), and a stiff contact lets it leave the floor (hundreds of
-  steps without contact, N errors of 4-7 N), whatever the timestep (checked down to 0.1
-  ms) and solimp.
-- Over-damping absorbs the push. At (5 ms, 10) the paper's case keeps the floor (N error
-  99th percentile 0.027 N), but at omega = 1.1, where the exact N never drops below 1.4 N,
-  the base still left the floor for 180 steps (`tests/test_crossval.py` checks this case).
-  (6 ms, 15) keeps the floor there and in every case tried (h up to 1.4, omega 0.5-1.7, mu
-  up to 0.3), with N errors of 0.024 N (mu = 0.01) and 0.15 N (mu = 0.3) at the 99th
-  percentile. The price is depth: the base rests 2.8 mm into the floor, harmless since it
-  cannot pitch.
+Contact settings (the defaults of `build_model`, `ContactSettings()`) and why. The base
+touches the floor through one explicit contact pair, `skid_floor` (models/scene.xml), so
+that its normal and frictional rows get their own solver parameters:
+    RK4 at 0.5 ms, elliptic cone, impratio 1e4, no noslip pass; normal row: impedance
+    solimp d = 0.001 (constant), solref (1 ms, dampratio 1); frictional rows: damping
+    3000 1/s (solreffriction "0 -3", direct form).
+With a constant impedance d, MuJoCo's soft normal row is the linear ODE
+    z'' + B z' + K z = (1 - d) a0,   K = 1 / timeconst^2 = 1e6 1/s^2, B = 2 / timeconst = 2000 1/s
+(a0: the base's vertical acceleration without the floor): a critically damped spring
+that holds the base 6.9 um into the floor, whose give under the pendulum's varying load is
+microns. Why each choice (measured with `benchmarks/bench_contact.py`: ten crossval
+scenarios and free releases against the exact reference, table in models/README.md):
+- MuJoCo's convex contact pushes a sliding base up: the frictional rows' reference
+  acceleration -b v_t, fed through the elliptic cone, adds normal force in proportion
+  to mu b |v_t| and to the normal row's impedance. A stiff contact with MuJoCo's usual
+  impedance (0.9-0.95) therefore hops (solref 1 ms: N = 0 in hundreds of steps), which is
+  what made the previous default over-damp the contact instead (solref 6 ms, dampratio
+  15, now `ContactSettings.overdamped()`): that kept N smooth but let the pivot sink and
+  rise by tenths of a millimetre, for theta errors up to 6.1e-3 rad and x errors of 1-2 %.
+- A tiny impedance makes the push negligible (d = 0.1: 180 steps without contact at
+  omega = 1.1; 0.01: 29 steps at mu = 0.3, h = 1.4; 0.001: none anywhere tried), and
+  with d constant the contact is the spring-damper above, whose stiffness no longer
+  depends on d.
+- The frictional rows' damping b smooths the Coulomb law over |v| < mu g / b; the x
+  error falls as 1 / b (free release at low damping: 0.47 mm at b = 600, 0.10 mm at
+  3000). 3000 1/s is b dt = 1.5, as far as RK4 at 0.5 ms resolves it (4000-5000 gave
+  erratic errors); with a larger timestep it is capped at 1.5 / timestep. The normal row's
+  own damping (4e4 1/s raw) would be far beyond it, hence the separate solreffriction.
+- impratio 1e4 makes the frictional rows stiff again despite the tiny impedance (their
+  regulariser is the normal row's over impratio): impratio 1 gives x errors of 1.2 mm at
+  mu = 0.3, 100 still 0.1 mm, 1e4 0.01 mm. A noslip pass then changes nothing (checked
+  with 10 and 50 iterations) and is left off, which pays for the rest: the default's
+  mj_step rate is 1.0-1.3x the previous default's.
 - RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of mass
   drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
-  O(dt)), and 1e-13 m under RK4, for 3x the cost per step.
+  O(dt)), and 1e-13 m under RK4, for 3x the cost per step. MuJoCo 4's `discrete`
+  integrator (constraint rows implicit) is first order too: theta errors 4.5e-2 rad at
+  0.5 ms and 6.9e-3 rad at 0.1 ms.
+- Not used (models/README.md): the pyramidal cone (it mixes normal and frictional rows, so
+  it cannot take the friction damping; with the old contact it chatters, N = 0 in 4-17 %
+  of the steps; with this one it diverges), margin (moves the contact surface, nothing
+  else), solimp width and midpoint (irrelevant with dmin = dmax; with the old contact they
+  change the errors by under 20 %), the `diagexact` flag (same errors).
 
-Against the exact reference (`scripts/crossval.py --contact NAME=VALUE` reruns these; ten
-periods, six scenarios, worst case over them, bounds 0.01 rad and >= 1 mm):
-- these defaults: theta 4.3e-3 rad, x 0.64 mm, and a smooth normal force;
-- MuJoCo's own contact (solref 0.02 s, dampratio 1): theta 4.2e-3 rad, x 1.89 mm (the PDC
-  scenario fails its 1.28 mm bound);
-- implicitfast instead of RK4: theta up to 8.1e-3 rad. A timestep of 0.25 ms, or
-  noslip_iterations 0, changes nothing visible.
-- pyramidal cone: theta 6.6e-4 rad, x 0.56 mm (1.1e-4 rad and 0.08 mm at solref 1 ms).
-  The motion is 5-30x more accurate, but the normal force chatters: the base hops on a
-  10-micron-deep contact and N is zero in 4-17 % of the steps, with errors of 3-7 N against
-  the closed form. This holds at any dampratio up to 40; a softer solimp stops the
-  chatter but brings back the sinking and the theta error. The elliptic default is kept
-  because N, the stick flag and the lift-off check are outputs too. The theta error that
-  remains comes from the over-damped contact's slow vertical give: the pivot moves by a
-  few tenths of a millimetre.
+Result (ten periods; free releases 3 s from -pi/3; worst over the set): theta 2.8e-4 rad
+(previously 6.1e-3), x within 0.56 of max(0.1 mm, 0.5 % of the range) (previously 3.8x
+over it), N > 0 at every step, and N within 0.006 N of the closed form (M + m) g -
+m l (sin(theta) theta'' + cos(theta) theta'^2) on MuJoCo's own motion at the 99th
+percentile. Slip-heavy motion at mu = 0.1-0.3 (h = 1-1.4) stays on the floor too, where
+the previous default lost it for up to 4900 steps, but its x error reaches 1.1x that bound.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -65,6 +77,8 @@ __all__ = [
     "SYSTEMS",
     "CONTROLS",
     "ContactSettings",
+    "CONTACT_PRESETS",
+    "CONTACT_PAIR",
     "build_model",
     "build_spec",
     "Robot",
@@ -74,6 +88,8 @@ __all__ = [
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 SCENE_XML = MODELS_DIR / "scene.xml"
 SYSTEMS = ("viscoelastic", "pdc")
+#: The one contact of the scene: the base's skid on the floor (an explicit contact pair).
+CONTACT_PAIR = "skid_floor"
 #: Actuator names, in ctrl order: motor torque u [N m], motor-side angle theta_m [rad],
 #: motor-side rate theta_m' [rad/s].
 CONTROLS = ("torque", "motor_angle", "motor_rate")
@@ -97,43 +113,115 @@ class State(NamedTuple):
     stick: bool
 
 
+#: MuJoCo's default solimp (dmin, dmax, width [m], midpoint, power).
+MUJOCO_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+#: Largest friction damping times the timestep that the step resolves (see `ContactSettings`).
+FRICTION_DAMPING_STEPS = 1.5
+_INTEGRATORS = {
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
+}
+
+
+def _finite_number(value) -> bool:
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+
+
 @dataclass(frozen=True)
 class ContactSettings:
     """Contact and solver settings of the base-floor contact (see the module docstring).
 
+    The contact is the `skid_floor` pair of models/scene.xml; solref, solimp and the
+    friction damping are written onto it.
+
     Attributes:
         timestep: integration step [s].
-        solref_timeconst: contact time constant [s]; MuJoCo needs >= 2 * timestep.
-        solref_dampratio: contact damping ratio [-].
+        solref_timeconst, solref_dampratio: the normal row's solref. Positive: time
+            constant [s] (>= 2 * timestep) and damping ratio [-]; with a constant impedance
+            (solimp dmin = dmax) that is a spring-damper of stiffness 1 / timeconst^2
+            [1/s^2] and damping 2 / timeconst [1/s] per unit mass, over-damped by dampratio.
+            Both negative: MuJoCo's direct form, -stiffness [1/s^2] and -damping [1/s].
+        solimp: the pair's impedance (dmin, dmax, width [m], midpoint, power), as MJCF.
+        friction_damping: damping b [1/s] of the frictional rows' reference acceleration
+            -b v_t (elliptic cone only; written as solreffriction = (0, -b dmax)); it sets
+            the velocity band |v| < mu g / b over which Coulomb friction is smoothed. Capped
+            at `FRICTION_DAMPING_STEPS` / timestep, beyond which the step cannot resolve it.
+            0: the frictional rows take the normal row's solref (MuJoCo's default).
         impratio: ratio of frictional to normal constraint impedance (elliptic cones).
         noslip_iterations: post-solve iterations that remove residual slip while sticking.
         cone: "elliptic" or "pyramidal".
-        integrator: "implicitfast", "Euler", "implicit" or "RK4".
+        integrator: "RK4", "implicitfast", "Euler", "implicit" or "discrete".
     """
 
     timestep: float = 0.0005
-    solref_timeconst: float = 0.006
-    solref_dampratio: float = 15.0
-    impratio: float = 10.0
-    noslip_iterations: int = 10
+    solref_timeconst: float = 0.001
+    solref_dampratio: float = 1.0
+    solimp: tuple = (0.001, 0.001, 0.001, 0.5, 2.0)
+    friction_damping: float = 3000.0
+    impratio: float = 1e4
+    noslip_iterations: int = 0
     cone: str = "elliptic"
     integrator: str = "RK4"
 
     def __post_init__(self):
-        if not (math.isfinite(self.timestep) and self.timestep > 0):
+        if not (_finite_number(self.timestep) and self.timestep > 0):
             raise ValueError(f"timestep must be a positive number of seconds, got {self.timestep!r}")
-        if not (math.isfinite(self.solref_timeconst) and self.solref_timeconst >= 2 * self.timestep):
-            raise ValueError(
-                f"solref_timeconst must be >= 2 * timestep = {2 * self.timestep!r} s, got {self.solref_timeconst!r}"
-            )
+        tc, dr = self.solref_timeconst, self.solref_dampratio
+        if not (_finite_number(tc) and _finite_number(dr)):
+            raise ValueError(f"solref_timeconst and solref_dampratio must be finite numbers, got {tc!r}, {dr!r}")
+        if tc > 0 and dr > 0:
+            if tc < 2 * self.timestep:
+                raise ValueError(f"solref_timeconst must be >= 2 * timestep = {2 * self.timestep!r} s, got {tc!r}")
+        elif not (tc < 0 and dr < 0):
+            raise ValueError(f"solref_timeconst and solref_dampratio must be both positive (time constant, damping "
+                             f"ratio) or both negative (-stiffness, -damping), got {tc!r}, {dr!r}")
+        solimp = tuple(self.solimp) if isinstance(self.solimp, (tuple, list)) else None
+        if solimp is None or len(solimp) != 5 or not all(_finite_number(v) for v in solimp):
+            raise ValueError(f"solimp must be 5 numbers (dmin, dmax, width, midpoint, power), got {self.solimp!r}")
+        dmin, dmax, width, mid, power = solimp
+        if not (mujoco.mjMINIMP <= dmin <= mujoco.mjMAXIMP and mujoco.mjMINIMP <= dmax <= mujoco.mjMAXIMP
+                and width > 0 and 0 < mid < 1 and power >= 1):
+            raise ValueError(f"solimp {solimp!r} out of range: need {mujoco.mjMINIMP} <= dmin, dmax <= "
+                             f"{mujoco.mjMAXIMP}, width > 0, 0 < midpoint < 1, power >= 1")
+        object.__setattr__(self, "solimp", tuple(float(v) for v in solimp))
+        if not (_finite_number(self.friction_damping) and self.friction_damping >= 0):
+            raise ValueError(f"friction_damping must be a number >= 0 [1/s], got {self.friction_damping!r}")
         if self.cone not in ("elliptic", "pyramidal"):
             raise ValueError(f"cone must be 'elliptic' or 'pyramidal', got {self.cone!r}")
-        if self.integrator not in ("implicitfast", "Euler", "implicit", "RK4"):
-            raise ValueError(f"unknown integrator {self.integrator!r}")
-        if self.noslip_iterations < 0 or self.impratio < 1:
+        if self.integrator not in _INTEGRATORS:
+            raise ValueError(f"unknown integrator {self.integrator!r}; known: {', '.join(_INTEGRATORS)}")
+        if self.noslip_iterations < 0 or not (_finite_number(self.impratio) and self.impratio >= 1):
             raise ValueError(
                 f"need noslip_iterations >= 0 and impratio >= 1, got {self.noslip_iterations!r}, {self.impratio!r}"
             )
+
+    @classmethod
+    def overdamped(cls) -> "ContactSettings":
+        """The previous default: MuJoCo's usual impedance (solimp 0.9-0.95), solref (6 ms,
+        dampratio 15), friction rows on the same solref, impratio 10, 10 noslip iterations.
+        N is smooth, but the base rests 2.8 mm into the floor and its give under the load
+        costs up to 6.1e-3 rad of theta (models/README.md)."""
+        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=MUJOCO_SOLIMP, friction_damping=0.0,
+                   impratio=10.0, noslip_iterations=10)
+
+    @classmethod
+    def preset(cls, name: str) -> "ContactSettings":
+        """A named setting: "default" (`ContactSettings()`) or "overdamped" (`overdamped`)."""
+        if name not in CONTACT_PRESETS:
+            raise ValueError(f"unknown contact preset {name!r}; known: {', '.join(CONTACT_PRESETS)}")
+        return cls() if name == "default" else getattr(cls, name)()
+
+    def effective_friction_damping(self) -> float:
+        """The frictional rows' damping actually used [1/s]: `friction_damping`, capped at
+        `FRICTION_DAMPING_STEPS` / timestep (0: the normal row's solref applies)."""
+        return min(self.friction_damping, FRICTION_DAMPING_STEPS / self.timestep)
+
+
+#: Names `ContactSettings.preset` knows.
+CONTACT_PRESETS = ("default", "overdamped")
 
 
 def _system_params(params: Params, system: str) -> Params:
@@ -163,12 +251,7 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
     opt.impratio = contact.impratio
     opt.noslip_iterations = contact.noslip_iterations
     opt.cone = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}[contact.cone]
-    opt.integrator = {
-        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-        "Euler": mujoco.mjtIntegrator.mjINT_EULER,
-        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-        "RK4": mujoco.mjtIntegrator.mjINT_RK4,
-    }[contact.integrator]
+    opt.integrator = _INTEGRATORS[contact.integrator]
 
     base = spec.body("base")
     base.mass = p.M
@@ -187,15 +270,19 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
     spec.actuator("motor_angle").gainprm[0] = p.k
     spec.actuator("motor_rate").gainprm[0] = p.c
 
-    skid = spec.geom("skid")
     if 0 < p.mu < mujoco.mjMINMU:
         raise ValueError(
             f"mu = {p.mu!r} is below MuJoCo's smallest friction coefficient {mujoco.mjMINMU}; use 0 or more"
         )
-    skid.friction = [p.mu, 0.0, 0.0]
+    pair = spec.pair(CONTACT_PAIR)
+    pair.friction = [p.mu, p.mu, 0.0, 0.0, 0.0]
     if p.mu == 0:
-        skid.condim = 1  # frictionless: condim 3 would clamp mu up to mjMINMU
-    skid.solref = [contact.solref_timeconst, contact.solref_dampratio]
+        pair.condim = 1  # frictionless: condim 3 would clamp mu up to mjMINMU
+    pair.solref = [contact.solref_timeconst, contact.solref_dampratio]
+    pair.solimp = list(contact.solimp)
+    damping = contact.effective_friction_damping()
+    # Direct form, damping only (a frictional row has no position term): b = -solreffriction[1] / dmax.
+    pair.solreffriction = [0.0, -damping * contact.solimp[1]] if damping > 0 else [0.0, 0.0]
     return spec
 
 
@@ -210,7 +297,8 @@ def build_model(
     Args:
         params: physical parameters; `Params.paper()` if None.
         system: "viscoelastic" or "pdc" (k = c = 0).
-        timestep: integration step [s]; overrides `contact.timestep` when given.
+        timestep: integration step [s]; overrides `contact.timestep` when given (and raises a
+            positive solref_timeconst to 2 * timestep if needed).
         contact: contact and solver settings; `ContactSettings()` if None.
 
     Returns:
@@ -220,8 +308,9 @@ def build_model(
     params = Params.paper() if params is None else params
     contact = ContactSettings() if contact is None else contact
     if timestep is not None:
-        contact = ContactSettings(**{**contact.__dict__, "timestep": float(timestep),
-                                     "solref_timeconst": max(contact.solref_timeconst, 2 * float(timestep))})
+        tc = contact.solref_timeconst
+        contact = dataclasses.replace(contact, timestep=float(timestep),
+                                      solref_timeconst=max(tc, 2 * float(timestep)) if tc > 0 else tc)
     model = build_spec(params, system, contact).compile()
     key = model.key("initial").id
     model.key_qpos[key] = initial_state(model, theta=float(model.key_qpos[key][Robot.QPOS_THETA]))[:3]
@@ -282,7 +371,7 @@ class Robot:
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData | None = None):
         self.model = model
         self.data = mujoco.MjData(model) if data is None else data
-        self.mu = float(model.geom("skid").friction[0])
+        self.mu = float(model.pair(CONTACT_PAIR).friction[0])
 
     # --- state -------------------------------------------------------------------------
     @property
