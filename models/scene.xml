@@ -2,7 +2,7 @@
   Scene for pd_viscoelastic.xml: floor, the skid-floor contact pair, light, cameras. The
   contact settings here are the ones pd_mujoco.build_model() uses by default (see
   pd_mujoco/model.py and models/README.md for the measurements behind them): RK4 at 0.5 ms,
-  elliptic cone, impratio 1e4, and on the pair a penalty-like normal row (impedance 0.001,
+  elliptic cone, impratio 1e4, the exact constraint diagonal (diagexact), and on the pair a penalty-like normal row (impedance 0.001,
   solref 1 ms critically damped: stiffness 1e6 1/s^2, damping 2000 1/s per unit mass) with
   its own friction damping (solreffriction "0 -3": 3 / 0.001 = 3000 1/s).
 -->
@@ -11,7 +11,9 @@
 
   <option timestep="0.0005" gravity="0 0 -9.81" integrator="RK4" cone="elliptic"
           impratio="10000" solver="Newton" iterations="50" tolerance="1e-12"
-          noslip_iterations="0" noslip_tolerance="1e-12"/>
+          noslip_iterations="0" noslip_tolerance="1e-12">
+    <flag diagexact="enable"/>
+  </option>
 
   <contact>
     <!-- The base-floor contact. friction: mu (both tangent directions; the paper's 0.01).

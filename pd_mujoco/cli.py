@@ -33,7 +33,7 @@ def contact_settings(items) -> ContactSettings:
 
     `preset=NAME` (one of `CONTACT_PRESETS`) starts from that preset instead of the default,
     wherever it appears; the other items override its fields. A tuple field takes comma-
-    separated numbers, e.g. `solimp=0.9,0.95,0.001,0.5,2`.
+    separated numbers, e.g. `solimp=0.9,0.95,0.001,0.5,2`; a flag true or false.
 
     Raises:
         ValueError: an unknown NAME or preset, a VALUE of the wrong type, or settings MuJoCo refuses.
@@ -51,9 +51,14 @@ def contact_settings(items) -> ContactSettings:
             raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of preset, {', '.join(CONTACT_FIELDS)}")
         kind = type(getattr(base, name))
         try:
-            changes[name] = tuple(float(v) for v in value.split(",")) if kind is tuple else kind(value)
-        except ValueError:
-            what = "comma-separated list of numbers" if kind is tuple else kind.__name__
+            if kind is tuple:
+                changes[name] = tuple(float(v) for v in value.split(","))
+            elif kind is bool:
+                changes[name] = {"true": True, "false": False}[value.lower()]
+            else:
+                changes[name] = kind(value)
+        except (ValueError, KeyError):
+            what = {tuple: "comma-separated list of numbers", bool: "true or false"}.get(kind, kind.__name__)
             raise ValueError(f"--contact {item!r}: {value!r} is not a {what}") from None
     return dataclasses.replace(base, **changes)
 

@@ -154,6 +154,9 @@ class ContactSettings:
         noslip_iterations: post-solve iterations that remove residual slip while sticking.
         cone: "elliptic" or "pyramidal".
         integrator: "RK4", "implicitfast", "Euler", "implicit" or "discrete".
+        diagexact: MuJoCo's `diagexact` flag: the impedance uses the exact diagonal of
+            J M^-1 J^T rather than a body-based estimate frozen at qpos0, so that the
+            constant-impedance normal row is exactly the spring-damper of solref.
     """
 
     timestep: float = 0.0005
@@ -165,6 +168,7 @@ class ContactSettings:
     noslip_iterations: int = 0
     cone: str = "elliptic"
     integrator: str = "RK4"
+    diagexact: bool = True
 
     def __post_init__(self):
         if not (_finite_number(self.timestep) and self.timestep > 0):
@@ -191,6 +195,8 @@ class ContactSettings:
             raise ValueError(f"friction_damping must be a number >= 0 [1/s], got {self.friction_damping!r}")
         if self.cone not in ("elliptic", "pyramidal"):
             raise ValueError(f"cone must be 'elliptic' or 'pyramidal', got {self.cone!r}")
+        if not isinstance(self.diagexact, bool):
+            raise ValueError(f"diagexact must be True or False, got {self.diagexact!r}")
         if self.integrator not in _INTEGRATORS:
             raise ValueError(f"unknown integrator {self.integrator!r}; known: {', '.join(_INTEGRATORS)}")
         if self.noslip_iterations < 0 or not (_finite_number(self.impratio) and self.impratio >= 1):
@@ -205,7 +211,7 @@ class ContactSettings:
         N is smooth, but the base rests 2.8 mm into the floor and its give under the load
         costs up to 6.1e-3 rad of theta (models/README.md)."""
         return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=MUJOCO_SOLIMP, friction_damping=0.0,
-                   impratio=10.0, noslip_iterations=10)
+                   impratio=10.0, noslip_iterations=10, diagexact=False)
 
     @classmethod
     def preset(cls, name: str) -> "ContactSettings":
@@ -252,6 +258,8 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
     opt.noslip_iterations = contact.noslip_iterations
     opt.cone = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}[contact.cone]
     opt.integrator = _INTEGRATORS[contact.integrator]
+    diagexact = int(mujoco.mjtEnableBit.mjENBL_DIAGEXACT)
+    opt.enableflags = (opt.enableflags | diagexact) if contact.diagexact else (opt.enableflags & ~diagexact)
 
     base = spec.body("base")
     base.mass = p.M

@@ -5,13 +5,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from pd_mujoco.crossval import SCENARIOS, THETA_BOUND_RAD
+from pd_mujoco.crossval import SCENARIOS, THETA_BOUND_RAD, x_bound_m
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "crossval.py"
 FIELDS = ("max_abs_theta_err_rad", "max_abs_x_err_m", "x_range_m", "final_x_mujoco_m", "final_x_reference_m",
-          "stick_fraction_mujoco", "stick_fraction_reference", "passed")
+          "stick_fraction_mujoco", "stick_fraction_reference", "steps_off_floor_mujoco",
+          "normal_force_err_closed_form_p99_N", "normal_force_err_closed_form_max_N", "passed")
 
 
 def _run(*args):
@@ -31,18 +33,27 @@ def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
     summary = json.loads((out / "crossval.json").read_text())
     assert (out / "crossval.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     scen = summary["scenarios"]
-    assert list(scen) == [s.name for s in SCENARIOS] and len(scen) >= 6
+    assert list(scen) == [s.name for s in SCENARIOS] and len(scen) >= 9
+    assert THETA_BOUND_RAD == 1e-3 and x_bound_m(0.0) == 1e-4 and x_bound_m(0.1) == pytest.approx(5e-4)
     for name, s in scen.items():
         assert all(f in s for f in FIELDS), name
-        assert s["periods"] >= 10
+        assert s["periods"] >= 10 and s["duration_s"] >= 3.0
         assert s["max_abs_theta_err_rad"] <= THETA_BOUND_RAD, name
-        assert s["max_abs_x_err_m"] <= max(1e-3, 0.02 * s["x_range_m"]), name
+        assert s["max_abs_x_err_m"] <= max(1e-4, 0.005 * s["x_range_m"]), name
+        assert s["steps_off_floor_mujoco"] == 0 and s["min_normal_force_mujoco_N"] > 0, name
+        # The normal force is smooth: on MuJoCo's own motion it follows the closed form.
+        assert s["normal_force_err_closed_form_p99_N"] < 0.02, name
         assert s["passed"] is True
         assert "final_x_reference_m" in s["paper_variant"] or "error" in s["paper_variant"]
     # The set covers the regimes it claims.
     assert scen["stick_mu0.3"]["stick_fraction_reference"] > 0.8
     assert scen["slip_mu0.001"]["stick_fraction_reference"] < 0.01
     assert scen["pdc_torque"]["system"] == "pdc"
+    # Free releases at the paper's values, at low joint damping and at mu = 0.3.
+    free = {n: s for n, s in scen.items() if s["excitation"] is None}
+    assert sorted(free) == ["free_low_damping", "free_mu0.3", "free_paper"]
+    assert free["free_low_damping"]["params"]["c"] == 0.0016 and free["free_mu0.3"]["params"]["mu"] == 0.3
+    assert free["free_mu0.3"]["stick_fraction_reference"] == 1.0 and free["free_low_damping"]["x_range_m"] > 0.04
     assert not list(out.parent.glob(".run.*")), "temporary folder left behind"
     assert summary["contact"]["cone"] == "elliptic"  # the settings MuJoCo ran with are recorded
 
@@ -53,7 +64,9 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
     for args in (("--out", out), ("--out", tmp_path / "x", "--periods", "-3"), ("--out", tmp_path / "x", "--bogus"),
                  ("--out", tmp_path / "no" / "such" / "dir"), ("--out", tmp_path / "x", "--contact", "cone=round"),
                  ("--out", tmp_path / "x", "--contact", "stiffness=3"),
-                 ("--out", tmp_path / "x", "--contact", "timestep=fast")):
+                 ("--out", tmp_path / "x", "--contact", "timestep=fast"),
+                 ("--out", tmp_path / "x", "--contact", "preset=precise"),
+                 ("--out", tmp_path / "x", "--contact", "solimp=0.9,0.95")):
         proc = _run(*args)
         assert proc.returncode == 2, args
         assert len(proc.stderr.strip().splitlines()) == 1 and "crossval.py: error" in proc.stderr
@@ -61,18 +74,20 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
-def test_mujoco_keeps_the_floor_where_the_reference_does():
-    """omega = 1.1 at the paper's values: the exact normal force stays above 1.4 N, so the
-    base must never leave MuJoCo's floor either. (A stiffer contact, solref 5 ms with
-    dampratio 10, lost it for 180 steps here: MuJoCo's sliding contact pushes the base up.)"""
+@pytest.mark.parametrize("mu, h, omega", [(0.01, 1.0, 1.1), (0.1, 1.0, 1.1), (0.3, 1.4, 1.7)])
+def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
+    """Where the exact normal force stays above 5 % of the weight, MuJoCo's must stay
+    positive at every step. These are slip-heavy cases where a sliding MuJoCo contact pushes
+    the base up: the previous over-damped contact lost the floor here for 0, 4900 and 1150
+    steps (the first at solref 5 ms, dampratio 10: 180 steps)."""
     from pd_mujoco import Params
     from pd_mujoco.excitation import Excitation
     from pd_mujoco.reference import simulate_reference
     from pd_mujoco.simulate import simulate_mujoco
 
-    p, ex = Params.paper(), Excitation(1.0, 1.1)
-    duration = 15 * ex.period(p)
+    p, ex = Params.paper().replace(mu=mu), Excitation(h, omega)
+    duration = 10 * ex.period(p)
     ref = simulate_reference(p, duration, inputs=lambda t: ex.inputs(t, p))
     mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p))
-    assert ref.normal_force.min() > 1.0
-    assert mj.normal_force.min() > 0.5
+    assert ref.normal_force.min() > 0.05 * (p.M + p.m) * p.g
+    assert np.all(mj.normal_force > 0), f"{np.sum(mj.normal_force <= 0)} steps without contact"
