@@ -8,53 +8,47 @@ only place that knows which qpos/qvel/ctrl index is which.
 Contact settings (the defaults of `build_model`, `ContactSettings()`) and why. The base
 touches the floor through one explicit contact pair, `skid_floor` (models/scene.xml), so
 that its normal and frictional rows get their own solver parameters:
-    RK4 at 0.5 ms, elliptic cone, impratio 1e4, no noslip pass; normal row: impedance
-    solimp d = 0.001 (constant), solref (1 ms, dampratio 1); frictional rows: damping
-    3000 1/s (solreffriction "0 -3", direct form).
+    RK4 at 0.5 ms, elliptic cone, impratio 1e4, no noslip pass, exact constraint diagonal
+    (diagexact); normal row: constant impedance d = 0.001 (solimp), solref (1 ms,
+    dampratio 1); frictional rows: damping 3000 1/s (solreffriction, direct form).
 With a constant impedance d, MuJoCo's soft normal row is the linear ODE
     z'' + B z' + K z = (1 - d) a0,   K = 1 / timeconst^2 = 1e6 1/s^2, B = 2 / timeconst = 2000 1/s
-(a0: the base's vertical acceleration without the floor): a critically damped spring
-that holds the base 6.9 um into the floor, whose give under the pendulum's varying load is
-microns. Why each choice (measured with `benchmarks/bench_contact.py`: ten crossval
-scenarios and free releases against the exact reference, table in models/README.md):
-- MuJoCo's convex contact pushes a sliding base up: the frictional rows' reference
-  acceleration -b v_t, fed through the elliptic cone, adds normal force in proportion
-  to mu b |v_t| and to the normal row's impedance. A stiff contact with MuJoCo's usual
-  impedance (0.9-0.95) therefore hops (solref 1 ms: N = 0 in hundreds of steps), which is
-  what made the previous default over-damp the contact instead (solref 6 ms, dampratio
-  15, now `ContactSettings.overdamped()`): that kept N smooth but let the pivot sink and
-  rise by tenths of a millimetre, for theta errors up to 6.1e-3 rad and x errors of 1-2 %.
-- A tiny impedance makes the push negligible (d = 0.1: 180 steps without contact at
-  omega = 1.1; 0.01: 29 steps at mu = 0.3, h = 1.4; 0.001: none anywhere tried), and
-  with d constant the contact is the spring-damper above, whose stiffness no longer
-  depends on d.
-- The frictional rows' damping b smooths the Coulomb law over |v| < mu g / b; the x
-  error falls as 1 / b (free release at low damping: 0.47 mm at b = 600, 0.10 mm at
-  3000). 3000 1/s is b dt = 1.5, as far as RK4 at 0.5 ms resolves it (4000-5000 gave
-  erratic errors); with a larger timestep it is capped at 1.5 / timestep. The normal row's
-  own damping (4e4 1/s raw) would be far beyond it, hence the separate solreffriction.
-- impratio 1e4 makes the frictional rows stiff again despite the tiny impedance (their
-  regulariser is the normal row's over impratio): impratio 1 gives x errors of 1.2 mm at
-  mu = 0.3, 100 still 0.1 mm, 1e4 0.01 mm. A noslip pass then changes nothing (checked
-  with 10 and 50 iterations) and is left off, which pays for the rest: the default's
-  mj_step rate is 1.0-1.3x the previous default's.
-- RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of mass
-  drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
-  O(dt)), and 1e-13 m under RK4, for 3x the cost per step. MuJoCo 4's `discrete`
-  integrator (constraint rows implicit) is first order too: theta errors 4.5e-2 rad at
-  0.5 ms and 6.9e-3 rad at 0.1 ms.
-- Not used (models/README.md): the pyramidal cone (it mixes normal and frictional rows, so
-  it cannot take the friction damping; with the old contact it chatters, N = 0 in 4-17 %
-  of the steps; with this one it diverges), margin (moves the contact surface, nothing
-  else), solimp width and midpoint (irrelevant with dmin = dmax; with the old contact they
-  change the errors by under 20 %), the `diagexact` flag (same errors).
+(a0: the base's vertical acceleration without the floor): a critically damped spring that
+holds the base (1 - d) g / K = 9.8 um into the floor and gives by microns under the
+pendulum's varying load. Why each choice (`benchmarks/bench_contact.py` measures every
+direction against the exact reference; its table, with the failures, is models/README.md):
+- MuJoCo's convex contact pushes a sliding base up: through the elliptic cone the
+  frictional rows' reference acceleration -b v_t adds normal force, in proportion to
+  mu b |v_t| and to the normal row's impedance. A stiff contact at MuJoCo's usual
+  impedance (0.9-0.95) therefore hops, set by time constant or directly (solref -1e5
+  -1000: N = 0 in 3052 steps of the crossval set). The previous default
+  (`ContactSettings.overdamped()`: solref 6 ms with dampratio 15) over-damped the contact
+  instead. N stayed smooth there, but the base rested 2.8 mm deep and its give under the
+  load moved the pivot by tenths of a millimetre: theta errors up to 6.1e-3 rad, x errors
+  up to 3.8x the bound below, and under slip-heavy motion at mu = 0.1-0.3 the floor lost for
+  up to 4900 steps.
+- A small impedance shrinks the push: at 0.1, 0.01 and 0.001 the slip-heavy set loses the
+  floor for 6600, 6 and 0 steps. With dmin = dmax the stiffness no longer depends on it.
+- The frictional rows' damping b smooths Coulomb's law over |v| < mu g / b, and the x error
+  falls about as 1 / b. 3000 1/s is b dt = 1.5, as far as a step resolves
+  (`FRICTION_DAMPING_STEPS`; larger values gave erratic errors). The normal row's own
+  raw damping (2 / (d timeconst) = 2e6 1/s) would be far beyond it, hence the pair's
+  separate solreffriction (a pyramidal cone cannot take one, and diverges).
+- impratio 1e4 keeps the frictional rows stiff despite the tiny impedance (their
+  regulariser is the normal row's over impratio; at 100 the x error is 14x the bound).
+  A noslip pass then changes nothing and is left off.
+- RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of
+  mass drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
+  O(dt)), and 1e-13 m under RK4. implicitfast and MuJoCo 4's `discrete` integrator (which
+  treats the constraint rows implicitly) are 3-4x faster but first order: theta errors of
+  6.5e-3 and 5.4e-2 rad.
 
-Result (ten periods; free releases 3 s from -pi/3; worst over the set): theta 2.8e-4 rad
-(previously 6.1e-3), x within 0.56 of max(0.1 mm, 0.5 % of the range) (previously 3.8x
-over it), N > 0 at every step, and N within 0.006 N of the closed form (M + m) g -
-m l (sin(theta) theta'' + cos(theta) theta'^2) on MuJoCo's own motion at the 99th
-percentile. Slip-heavy motion at mu = 0.1-0.3 (h = 1-1.4) stays on the floor too, where
-the previous default lost it for up to 4900 steps, but its x error reaches 1.1x that bound.
+Result, worst case over the nine crossval scenarios (ten periods, free releases 3 s):
+theta 2.9e-4 rad, x within 0.55 of max(0.1 mm, 0.5 % of its range), N > 0 at every
+step, and N within 0.009 N of the closed form (M + m) g - m l (sin(theta) theta'' +
+cos(theta) theta'^2) on MuJoCo's own motion at the 99th percentile, at the previous
+default's speed. On the slip-heavy set the x error reaches 1.13x that bound;
+`ContactSettings.precise()` (half the timestep) brings it to 0.57x at half the speed.
 """
 
 from __future__ import annotations
@@ -214,8 +208,15 @@ class ContactSettings:
                    impratio=10.0, noslip_iterations=10, diagexact=False)
 
     @classmethod
+    def precise(cls) -> "ContactSettings":
+        """The default at half the timestep (0.25 ms), with the normal row's time constant
+        and the friction damping scaled with it (0.5 ms, 6000 1/s): half the speed, and
+        within the goal bounds on slip-heavy motion at mu = 0.1-0.3 too (models/README.md)."""
+        return cls(timestep=0.00025, solref_timeconst=0.0005, friction_damping=6000.0)
+
+    @classmethod
     def preset(cls, name: str) -> "ContactSettings":
-        """A named setting: "default" (`ContactSettings()`) or "overdamped" (`overdamped`)."""
+        """A named setting: "default" (`ContactSettings()`), "precise" or "overdamped"."""
         if name not in CONTACT_PRESETS:
             raise ValueError(f"unknown contact preset {name!r}; known: {', '.join(CONTACT_PRESETS)}")
         return cls() if name == "default" else getattr(cls, name)()
@@ -227,7 +228,7 @@ class ContactSettings:
 
 
 #: Names `ContactSettings.preset` knows.
-CONTACT_PRESETS = ("default", "overdamped")
+CONTACT_PRESETS = ("default", "precise", "overdamped")
 
 
 def _system_params(params: Params, system: str) -> Params:
@@ -344,7 +345,8 @@ def initial_state(model: mujoco.MjModel, theta: float = -math.pi / 3, x: float =
         mujoco.mj_forward(model, data)
         return float(data.qfrc_constraint[Robot.QVEL_Z]) - weight
 
-    lo, hi = -1e-3, 0.0  # deep enough to push too hard (deepened below) .. touching (carries nothing)
+    # deep enough to push too hard (deepened below) .. the contact's reach, z = margin (carries nothing)
+    lo, hi = -1e-3, float(model.pair_margin.max(initial=0.0))
     while excess_support(lo) <= 0:
         if lo < -1.0:
             raise RuntimeError("the floor contact cannot carry the robot's weight within 1 m of penetration")

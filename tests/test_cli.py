@@ -46,12 +46,13 @@ def test_contact_settings_take_presets_and_tuples():
 
     assert contact_settings([]) == ContactSettings()
     assert contact_settings(["preset=overdamped"]) == ContactSettings.overdamped()
+    assert contact_settings(["preset=precise"]).timestep == ContactSettings.precise().timestep == 0.00025
     # the preset is the base wherever it appears; the other items override its fields
     c = contact_settings(["impratio=20", "preset=overdamped", "solimp=0.8,0.9,0.002,0.5,2"])
     assert c.impratio == 20 and c.solref_dampratio == 15 and c.solimp == (0.8, 0.9, 0.002, 0.5, 2.0)
     assert contact_settings(["noslip_iterations=3"]).noslip_iterations == 3
     assert contact_settings(["diagexact=false"]).diagexact is False
-    for bad, word in (["preset=precise"], "precise"), (["solimp=a,b"], "numbers"), (["solimp=0.9"], "solimp"), \
+    for bad, word in (["preset=bogus"], "bogus"), (["solimp=a,b"], "numbers"), (["solimp=0.9"], "solimp"), \
                      (["preset"], "NAME=VALUE"), (["diagexact=maybe"], "true or false"):
         with pytest.raises(ValueError, match=word):
             contact_settings(bad)

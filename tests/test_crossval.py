@@ -65,7 +65,7 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
                  ("--out", tmp_path / "no" / "such" / "dir"), ("--out", tmp_path / "x", "--contact", "cone=round"),
                  ("--out", tmp_path / "x", "--contact", "stiffness=3"),
                  ("--out", tmp_path / "x", "--contact", "timestep=fast"),
-                 ("--out", tmp_path / "x", "--contact", "preset=precise"),
+                 ("--out", tmp_path / "x", "--contact", "preset=bogus"),
                  ("--out", tmp_path / "x", "--contact", "solimp=0.9,0.95")):
         proc = _run(*args)
         assert proc.returncode == 2, args

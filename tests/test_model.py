@@ -214,9 +214,10 @@ def test_contact_settings_refuse_bad_values():
         ContactSettings(solimp=(0.0, 1.0, 0.001, 0.5, 2))
     with pytest.raises(ValueError, match="friction_damping"):
         ContactSettings(friction_damping=-1.0)
-    with pytest.raises(ValueError, match="'precise'"):
-        ContactSettings.preset("precise")
+    with pytest.raises(ValueError, match="'bogus'"):
+        ContactSettings.preset("bogus")
     assert ContactSettings.preset("default") == ContactSettings()
+    assert ContactSettings.preset("precise") == ContactSettings.precise()
     assert ContactSettings.preset("overdamped") == ContactSettings.overdamped()
     with pytest.raises(ValueError, match="-0.001"):
         ContactSettings(timestep=-0.001)
