@@ -1,5 +1,5 @@
-"""Contact settings against the exact reference, and the default's mj_step rate against the
-previous default's, side by side.
+"""Contact settings against the exact reference, and the precise preset's mj_step rate against
+the default's, side by side.
 
     python benchmarks/bench_contact.py [--rows all|main] [--slip-heavy]
 
@@ -11,13 +11,14 @@ timestep). Printed per setting, worst case over the scenarios:
 - x/bound: max |x error| over max(0.1 mm, 0.5 % of the x range) (goal <= 1);
 - off-floor: steps with MuJoCo's N <= 0 where the reference's N > 0 (goal 0);
 - N p99: 99th percentile of |N - closed form| on MuJoCo's own motion [N];
-- speed: simulated time per second of bare mj_step at the paper's values, over the previous
+- speed: simulated time per second of bare mj_step at the paper's values, over the
   default's (the step rate ratio, times the timestep ratio), timed back to back, median of
-  three. The first line times the default's and the previous default's step rates three
-  times, alternating, and gives the range of their ratio.
+  three. The first line times the precise preset's and the default's step rates three
+  times, alternating, and gives the range of their ratio; the second the creep of a
+  symmetric slip orbit, which the exact model does not have.
 `--slip-heavy` adds seven slip-heavy excitations at mu = 0.1-0.3 (h 1-1.4, outside the
 goal's set; the exact N stays above 0.5 N), ten periods each. `--rows main` runs only the
-default and the previous default.
+default and the precise preset.
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ from pd_mujoco.model import CONTACT_PAIR, ContactSettings, build_spec, initial_s
 from pd_mujoco.reference import simulate_reference
 from pd_mujoco.simulate import simulate_mujoco
 
-DEFAULT = ContactSettings()
-OLD = ContactSettings.overdamped()
+OLD = ContactSettings()  # the default: over-damped
+DEFAULT = ContactSettings.precise()  # the rows below derive from it
 STEPS = 20000
 
 
@@ -60,7 +61,7 @@ def _rows():
     r = dataclasses.replace
     stiff = dict(solref_timeconst=0.001, solref_dampratio=1.0)
     return [
-        ("previous default (overdamped: solref 6 ms / 15, solimp 0.9-0.95, impratio 10, noslip 10)", OLD, None),
+        ("default (over-damped: solref 6 ms / 15, solimp 0.9-0.95, impratio 10, noslip 10)", OLD, None),
         ("  MuJoCo's own solref (20 ms, dampratio 1)", r(OLD, solref_timeconst=0.02, solref_dampratio=1.0), None),
         ("  pyramidal cone", r(OLD, cone="pyramidal"), None),
         ("  pyramidal cone, solref 1 ms", r(OLD, cone="pyramidal", solref_timeconst=0.001), None),
@@ -80,16 +81,17 @@ def _rows():
                                                                   friction_damping=2000.0, impratio=100.0), None),
         ("  impedance 0.01, friction damping 2000, impratio 1000", r(DEFAULT, solimp=(0.01, 0.01, 0.001, 0.5, 2),
                                                                     friction_damping=2000.0, impratio=1000.0), None),
-        ("default (impedance 0.001, solref 1 ms / 1, friction damping 3000, impratio 1e4)", DEFAULT, None),
+        ("precise (impedance 0.001, solref 1 ms / 1, friction damping 2000, impratio 1e4)", DEFAULT, None),
         ("  impratio 100", r(DEFAULT, impratio=100.0), None),
-        ("  friction damping 1500", r(DEFAULT, friction_damping=1500.0), None),
-        ("  friction damping 5000 (uncapped: timestep 0.3 ms)", r(DEFAULT, friction_damping=5000.0, timestep=0.0003,
+        ("  friction damping 1000", r(DEFAULT, friction_damping=1000.0), None),
+        ("  friction damping 5000 (uncapped: timestep 0.2 ms)", r(DEFAULT, friction_damping=5000.0, timestep=0.0002,
                                                                  solref_timeconst=0.001), None),
         ("  noslip 10", r(DEFAULT, noslip_iterations=10), None),
         ("  diagexact off", r(DEFAULT, diagexact=False), None),
         ("  margin 1 mm", DEFAULT, _margin(0.001)),
         ("  pyramidal cone, noslip 10", r(DEFAULT, cone="pyramidal", noslip_iterations=10), None),
-        ("  precise preset: timestep 0.25 ms, solref 0.5 ms, friction damping 6000", ContactSettings.precise(), None),
+        ("  timestep 0.25 ms, solref 0.5 ms, friction damping 4000",
+         r(DEFAULT, timestep=0.00025, solref_timeconst=0.0005, friction_damping=4000.0), None),
         ("  discrete integrator", r(DEFAULT, integrator="discrete"), None),
         ("  discrete integrator at 0.1 ms", r(DEFAULT, integrator="discrete", timestep=0.0001), None),
         ("  implicitfast", r(DEFAULT, integrator="implicitfast"), None),
@@ -159,10 +161,24 @@ def step_rate(contact: ContactSettings, hook=None) -> float:
 
 
 def speed_ratio(contact: ContactSettings, hook=None, rounds: int = 3) -> float:
-    """Simulated seconds per second under `contact` over the previous default's (step rate
+    """Simulated seconds per second under `contact` over the default's (step rate
     times timestep), timed back to back, median of `rounds`."""
     return float(np.median([step_rate(contact, hook) * contact.timestep / (step_rate(OLD) * OLD.timestep)
                             for _ in range(rounds)]))
+
+
+def creep(contact: ContactSettings, h: float = 1.0, omega: float = 2.4, periods: int = 58) -> float:
+    """Mean progression per period [l] over the last 8 of `periods` at (h, omega), paper's
+    values: the exact model's orbit there is symmetric, so 0 (the reference: 1.6e-12)."""
+    p, ex = Params.paper(), Excitation(h, omega)
+    period = ex.period(p)
+    n = 2 * math.ceil(period / contact.timestep / 2)  # even whole steps per period, as the sweep engine
+    c = dataclasses.replace(contact, timestep=period / n,
+                            solref_timeconst=max(contact.solref_timeconst, 2 * period / n)
+                            if contact.solref_timeconst > 0 else contact.solref_timeconst)
+    mj = simulate_mujoco(p, periods * period, inputs=lambda t: ex.inputs(t, p), contact=c)
+    x = mj.x[np.arange(periods - 8, periods + 1) * n]
+    return float(np.mean(np.diff(x)) / p.l)
 
 
 def main() -> None:
@@ -173,8 +189,11 @@ def main() -> None:
 
     pairs = [(step_rate(DEFAULT), step_rate(OLD)) for _ in range(3)]
     ratios = [a / b for a, b in pairs]
-    print(f"bare mj_step, paper's values: default {np.mean([a for a, _ in pairs]):.0f} steps/s, previous default "
-          f"{np.mean([b for _, b in pairs]):.0f} steps/s; default / previous {min(ratios):.2f}-{max(ratios):.2f}")
+    print(f"bare mj_step, paper's values: precise {np.mean([a for a, _ in pairs]):.0f} steps/s, default "
+          f"{np.mean([b for _, b in pairs]):.0f} steps/s; precise / default {min(ratios):.2f}-{max(ratios):.2f}")
+    print(f"symmetric orbit (h 1, omega 2.4) creep per period [l]: default {creep(OLD):.1e}, "
+          f"precise {creep(DEFAULT):.1e}, precise at friction damping 500 "
+          f"{creep(dataclasses.replace(DEFAULT, friction_damping=500.0)):.1e}")
 
     rows = _rows()
     if args.rows == "main":

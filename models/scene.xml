@@ -1,26 +1,24 @@
 <!--
   Scene for pd_viscoelastic.xml: floor, the skid-floor contact pair, light, cameras. The
-  contact settings here are the ones pd_mujoco.build_model() uses by default (see
-  pd_mujoco/model.py and models/README.md for the measurements behind them): RK4 at 0.5 ms,
-  elliptic cone, impratio 1e4, the exact constraint diagonal (diagexact), and on the pair a penalty-like normal row (impedance 0.001,
-  solref 1 ms critically damped: stiffness 1e6 1/s^2, damping 2000 1/s per unit mass) with
-  its own friction damping (solreffriction "0 -3": 3 / 0.001 = 3000 1/s).
+  contact settings here are the ones pd_mujoco.build_model() uses by default
+  (ContactSettings(); see pd_mujoco/model.py and models/README.md for the measurements
+  behind them): RK4 at 0.5 ms, elliptic cone, impratio 10, noslip iterations, and on the
+  pair an over-damped contact (solref 6 ms, dampratio 15) whose frictional rows share it
+  (solreffriction "0 0"). ContactSettings.precise() rewrites these through MjSpec.
 -->
 <mujoco model="pd_viscoelastic scene">
   <include file="pd_viscoelastic.xml"/>
 
   <option timestep="0.0005" gravity="0 0 -9.81" integrator="RK4" cone="elliptic"
-          impratio="10000" solver="Newton" iterations="50" tolerance="1e-12"
-          noslip_iterations="0" noslip_tolerance="1e-12">
-    <flag diagexact="enable"/>
-  </option>
+          impratio="10" solver="Newton" iterations="50" tolerance="1e-12"
+          noslip_iterations="10" noslip_tolerance="1e-12"/>
 
   <contact>
-    <!-- The base-floor contact. friction: mu (both tangent directions; the paper's 0.01).
-         solref/solimp: the normal row; solreffriction (direct form, damping only): the
-         frictional rows, which need far less damping than the normal row's 2e6 1/s. -->
+    <!-- The base-floor contact. friction: mu in both tangent directions (the paper's 0.01).
+         solref/solimp: the normal row; solreffriction: the frictional rows ("0 0": as
+         solref; ContactSettings.friction_damping gives them their own damping). -->
     <pair name="skid_floor" geom1="skid" geom2="floor" condim="3" friction="0.01 0.01 0 0 0"
-          solref="0.001 1" solimp="0.001 0.001 0.001 0.5 2" solreffriction="0 -3"/>
+          solref="0.006 15" solimp="0.9 0.95 0.001 0.5 2" solreffriction="0 0"/>
   </contact>
 
   <visual>

@@ -5,50 +5,51 @@ the spec's elements (masses, rod length, joint spring and damper, actuator gains
 gravity, contact and solver settings) and compiles it. `Robot` is the accessor layer: the
 only place that knows which qpos/qvel/ctrl index is which.
 
-Contact settings (the defaults of `build_model`, `ContactSettings()`) and why. The base
-touches the floor through one explicit contact pair, `skid_floor` (models/scene.xml), so
-that its normal and frictional rows get their own solver parameters:
-    RK4 at 0.5 ms, elliptic cone, impratio 1e4, no noslip pass, exact constraint diagonal
-    (diagexact); normal row: constant impedance d = 0.001 (solimp), solref (1 ms,
-    dampratio 1); frictional rows: damping 3000 1/s (solreffriction, direct form).
-With a constant impedance d, MuJoCo's soft normal row is the linear ODE
-    z'' + B z' + K z = (1 - d) a0,   K = 1 / timeconst^2 = 1e6 1/s^2, B = 2 / timeconst = 2000 1/s
-(a0: the base's vertical acceleration without the floor): a critically damped spring that
-holds the base (1 - d) g / K = 9.8 um into the floor and gives by microns under the
-pendulum's varying load. Why each choice (`benchmarks/bench_contact.py` measures every
-direction against the exact reference; its table, with the failures, is models/README.md):
+Contact. The base touches the floor through one explicit contact pair, `skid_floor`
+(models/scene.xml), so that its normal and frictional rows can get their own solver
+parameters (`ContactSettings`). `benchmarks/bench_contact.py` measures every setting below
+against the exact reference; its table, failures included, is models/README.md.
+
+The default, `ContactSettings()`: cone="elliptic", impratio=10, solver="Newton",
+noslip_iterations=10, integrator "RK4", timestep=0.5 ms, solref=(0.006 s, dampratio 15) on
+MuJoCo's usual impedance (solimp 0.9-0.95), the frictional rows on the same solref: a
+heavily over-damped contact. Why:
 - MuJoCo's convex contact pushes a sliding base up: through the elliptic cone the
   frictional rows' reference acceleration -b v_t adds normal force, in proportion to
-  mu b |v_t| and to the normal row's impedance. A stiff contact at MuJoCo's usual
-  impedance (0.9-0.95) therefore hops, set by time constant or directly (solref -1e5
-  -1000: N = 0 in 3052 steps of the crossval set). The previous default
-  (`ContactSettings.overdamped()`: solref 6 ms with dampratio 15) over-damped the contact
-  instead. N stayed smooth there, but the base rested 2.8 mm deep and its give under the
-  load moved the pivot by tenths of a millimetre: theta errors up to 6.1e-3 rad, x errors
-  up to 3.8x the bound below, and under slip-heavy motion at mu = 0.1-0.3 the floor lost for
-  up to 4900 steps.
-- A small impedance shrinks the push: at 0.1, 0.01 and 0.001 the slip-heavy set loses the
-  floor for 6600, 6 and 0 steps. With dmin = dmax the stiffness no longer depends on it.
-- The frictional rows' damping b smooths Coulomb's law over |v| < mu g / b, and the x error
-  falls about as 1 / b. 3000 1/s is b dt = 1.5, as far as a step resolves
-  (`FRICTION_DAMPING_STEPS`; larger values gave erratic errors). The normal row's own
-  raw damping (2 / (d timeconst) = 2e6 1/s) would be far beyond it, hence the pair's
-  separate solreffriction (a pyramidal cone cannot take one, and diverges).
-- impratio 1e4 keeps the frictional rows stiff despite the tiny impedance (their
-  regulariser is the normal row's over impratio; at 100 the x error is 14x the bound).
-  A noslip pass then changes nothing and is left off.
+  mu b |v_t| and to the normal row's impedance. A stiff contact at the usual impedance
+  therefore hops, whether set by a short time constant (1-10 ms, dampratio <= 3: hundreds of
+  steps without contact, whatever the timestep and solimp) or directly (solref -1e5 -1000:
+  N = 0 in 3052 steps of the crossval set). The pyramidal cone hops the same way (N = 0 in
+  4-17 % of the steps). MuJoCo's own contact (0.02 s, dampratio 1) lags the load and
+  bounces at mu = 0.3.
+- Over-damping absorbs the push: N stays smooth (within 0.12 N of the closed form (M + m) g
+  - m l (sin(theta) theta'' + cos(theta) theta'^2) on MuJoCo's own motion, 99th percentile)
+  and on the floor over the crossval set. The price is depth and give: the base rests
+  2.8 mm into the floor, and its give under the pendulum's varying load moves the pivot by
+  tenths of a millimetre: theta errors up to 6.1e-3 rad and x errors up to 3.8x
+  max(0.1 mm, 0.5 % of the range) (free release at low damping: 1.9 %). Under slip-heavy
+  motion at mu = 0.1-0.3 (h 1-1.4) it loses the floor too, for up to 4900 steps.
 - RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of
   mass drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
-  O(dt)), and 1e-13 m under RK4. implicitfast and MuJoCo 4's `discrete` integrator (which
-  treats the constraint rows implicitly) are 3-4x faster but first order: theta errors of
-  6.5e-3 and 5.4e-2 rad.
+  O(dt)), and 1e-13 m under RK4. implicitfast and MuJoCo 4's `discrete` integrator are
+  3.5-4.5x faster but first order (theta errors of 6.5e-3 and 5.4e-2 rad).
 
-Result, worst case over the nine crossval scenarios (ten periods, free releases 3 s):
-theta 2.9e-4 rad, x within 0.55 of max(0.1 mm, 0.5 % of its range), N > 0 at every
-step, and N within 0.009 N of the closed form (M + m) g - m l (sin(theta) theta'' +
-cos(theta) theta'^2) on MuJoCo's own motion at the 99th percentile, at the previous
-default's speed. On the slip-heavy set the x error reaches 1.13x that bound;
-`ContactSettings.precise()` (half the timestep) brings it to 0.57x at half the speed.
+`ContactSettings.precise()` (`--contact preset=precise`), at the same speed: a constant
+impedance d = 0.001 (solimp dmin = dmax) with solref (1 ms, dampratio 1) and the exact
+constraint diagonal (diagexact). The normal row is then the linear ODE
+    z'' + B z' + K z = (1 - d) a0,   K = 1 / timeconst^2 = 1e6 1/s^2, B = 2 / timeconst = 2000 1/s
+(a0: the base's vertical acceleration without the floor), a critically damped spring that
+holds the base (1 - d) g / K = 9.8 um deep and gives by microns. The small impedance also
+shrinks the push (at 0.1, 0.01 and 0.001 the slip-heavy set loses the floor for 6600, 6
+and 0 steps). The frictional rows get their own damping, 2000 1/s (solreffriction), which
+smooths Coulomb's law over |v| < mu g / b (the x error falls about as 1 / b, up to the
+cap b dt = `FRICTION_DAMPING_STEPS`), and impratio 1e4 keeps them stiff (at 100: x errors
+14x the bound); noslip then changes nothing and is off. Over the crossval set it meets
+theta <= 1e-3 rad (4.5e-4) and x within 0.59 of the bound, N > 0 at every step, N within
+0.009 N of the closed form. It is not the default because the sharper friction makes a
+symmetric slip orbit creep: at h = 1, omega = 2.4 it settles at -1.6e-4 l per period
+(default -1.9e-7, exact 0), which the sweep engine's agreement with the kernel does not
+allow; friction damping 500 creeps -2.7e-6 but misses the x bound by 2.3x.
 """
 
 from __future__ import annotations
@@ -110,7 +111,7 @@ class State(NamedTuple):
 #: MuJoCo's default solimp (dmin, dmax, width [m], midpoint, power).
 MUJOCO_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 #: Largest friction damping times the timestep that the step resolves (see `ContactSettings`).
-FRICTION_DAMPING_STEPS = 1.5
+FRICTION_DAMPING_STEPS = 1.0
 _INTEGRATORS = {
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -126,7 +127,8 @@ def _finite_number(value) -> bool:
 
 @dataclass(frozen=True)
 class ContactSettings:
-    """Contact and solver settings of the base-floor contact (see the module docstring).
+    """Contact and solver settings of the base-floor contact (see the module docstring); the
+    default is the over-damped contact, `precise()` the one that tracks the exact reference.
 
     The contact is the `skid_floor` pair of models/scene.xml; solref, solimp and the
     friction damping are written onto it.
@@ -154,15 +156,15 @@ class ContactSettings:
     """
 
     timestep: float = 0.0005
-    solref_timeconst: float = 0.001
-    solref_dampratio: float = 1.0
-    solimp: tuple = (0.001, 0.001, 0.001, 0.5, 2.0)
-    friction_damping: float = 3000.0
-    impratio: float = 1e4
-    noslip_iterations: int = 0
+    solref_timeconst: float = 0.006
+    solref_dampratio: float = 15.0
+    solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
+    friction_damping: float = 0.0
+    impratio: float = 10.0
+    noslip_iterations: int = 10
     cone: str = "elliptic"
     integrator: str = "RK4"
-    diagexact: bool = True
+    diagexact: bool = False
 
     def __post_init__(self):
         if not (_finite_number(self.timestep) and self.timestep > 0):
@@ -199,24 +201,17 @@ class ContactSettings:
             )
 
     @classmethod
-    def overdamped(cls) -> "ContactSettings":
-        """The previous default: MuJoCo's usual impedance (solimp 0.9-0.95), solref (6 ms,
-        dampratio 15), friction rows on the same solref, impratio 10, 10 noslip iterations.
-        N is smooth, but the base rests 2.8 mm into the floor and its give under the load
-        costs up to 6.1e-3 rad of theta (models/README.md)."""
-        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=MUJOCO_SOLIMP, friction_damping=0.0,
-                   impratio=10.0, noslip_iterations=10, diagexact=False)
-
-    @classmethod
     def precise(cls) -> "ContactSettings":
-        """The default at half the timestep (0.25 ms), with the normal row's time constant
-        and the friction damping scaled with it (0.5 ms, 6000 1/s): half the speed, and
-        within the goal bounds on slip-heavy motion at mu = 0.1-0.3 too (models/README.md)."""
-        return cls(timestep=0.00025, solref_timeconst=0.0005, friction_damping=6000.0)
+        """The contact that meets the 0.5 % / 1e-3 rad goal against the exact reference, at
+        the default's speed: impedance 0.001 (solimp dmin = dmax), solref (1 ms, dampratio
+        1), friction damping 2000 1/s, impratio 1e4, diagexact, no noslip. Not the default:
+        its sharp friction makes symmetric slip orbits creep (models/README.md)."""
+        return cls(solref_timeconst=0.001, solref_dampratio=1.0, solimp=(0.001, 0.001, 0.001, 0.5, 2.0),
+                   friction_damping=2000.0, impratio=1e4, noslip_iterations=0, diagexact=True)
 
     @classmethod
     def preset(cls, name: str) -> "ContactSettings":
-        """A named setting: "default" (`ContactSettings()`), "precise" or "overdamped"."""
+        """A named setting: "default" (`ContactSettings()`) or "precise" (`precise`)."""
         if name not in CONTACT_PRESETS:
             raise ValueError(f"unknown contact preset {name!r}; known: {', '.join(CONTACT_PRESETS)}")
         return cls() if name == "default" else getattr(cls, name)()
@@ -228,7 +223,7 @@ class ContactSettings:
 
 
 #: Names `ContactSettings.preset` knows.
-CONTACT_PRESETS = ("default", "precise", "overdamped")
+CONTACT_PRESETS = ("default", "precise")
 
 
 def _system_params(params: Params, system: str) -> Params:

@@ -45,13 +45,13 @@ def test_contact_settings_take_presets_and_tuples():
     from pd_mujoco.model import ContactSettings
 
     assert contact_settings([]) == ContactSettings()
-    assert contact_settings(["preset=overdamped"]) == ContactSettings.overdamped()
-    assert contact_settings(["preset=precise"]).timestep == ContactSettings.precise().timestep == 0.00025
+    assert contact_settings(["preset=precise"]) == ContactSettings.precise()
+    assert contact_settings(["preset=default"]) == ContactSettings()
     # the preset is the base wherever it appears; the other items override its fields
-    c = contact_settings(["impratio=20", "preset=overdamped", "solimp=0.8,0.9,0.002,0.5,2"])
-    assert c.impratio == 20 and c.solref_dampratio == 15 and c.solimp == (0.8, 0.9, 0.002, 0.5, 2.0)
+    c = contact_settings(["impratio=20", "preset=precise", "solimp=0.8,0.9,0.002,0.5,2"])
+    assert c.impratio == 20 and c.friction_damping == 2000 and c.solimp == (0.8, 0.9, 0.002, 0.5, 2.0)
     assert contact_settings(["noslip_iterations=3"]).noslip_iterations == 3
-    assert contact_settings(["diagexact=false"]).diagexact is False
+    assert contact_settings(["diagexact=true"]).diagexact is True
     for bad, word in (["preset=bogus"], "bogus"), (["solimp=a,b"], "numbers"), (["solimp=0.9"], "solimp"), \
                      (["preset"], "NAME=VALUE"), (["diagexact=maybe"], "true or false"):
         with pytest.raises(ValueError, match=word):

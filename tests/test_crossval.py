@@ -23,7 +23,7 @@ def _run(*args):
 @pytest.fixture(scope="module")
 def crossval_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("cv") / "run"
-    proc = _run("--out", out, "--periods", 10)
+    proc = _run("--out", out, "--periods", 10, "--contact", "preset=precise")
     return out, proc
 
 
@@ -55,7 +55,7 @@ def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
     assert free["free_low_damping"]["params"]["c"] == 0.0016 and free["free_mu0.3"]["params"]["mu"] == 0.3
     assert free["free_mu0.3"]["stick_fraction_reference"] == 1.0 and free["free_low_damping"]["x_range_m"] > 0.04
     assert not list(out.parent.glob(".run.*")), "temporary folder left behind"
-    assert summary["contact"]["cone"] == "elliptic"  # the settings MuJoCo ran with are recorded
+    assert summary["contact"]["friction_damping"] == 2000  # the settings MuJoCo ran with are recorded
 
 
 def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
@@ -77,17 +77,18 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
 @pytest.mark.parametrize("mu, h, omega", [(0.01, 1.0, 1.1), (0.1, 1.0, 1.1), (0.3, 1.4, 1.7)])
 def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
     """Where the exact normal force stays above 5 % of the weight, MuJoCo's must stay
-    positive at every step. These are slip-heavy cases where a sliding MuJoCo contact pushes
-    the base up: the previous over-damped contact lost the floor here for 0, 4900 and 1150
-    steps (the first at solref 5 ms, dampratio 10: 180 steps)."""
+    positive at every step (`ContactSettings.precise()`). These are slip-heavy cases where a
+    sliding MuJoCo contact pushes the base up: the default over-damped contact loses the
+    floor here for 0, 4900 and 1150 steps (the first at solref 5 ms, dampratio 10: 180)."""
     from pd_mujoco import Params
     from pd_mujoco.excitation import Excitation
+    from pd_mujoco.model import ContactSettings
     from pd_mujoco.reference import simulate_reference
     from pd_mujoco.simulate import simulate_mujoco
 
     p, ex = Params.paper().replace(mu=mu), Excitation(h, omega)
     duration = 10 * ex.period(p)
     ref = simulate_reference(p, duration, inputs=lambda t: ex.inputs(t, p))
-    mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p))
+    mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p), contact=ContactSettings.precise())
     assert ref.normal_force.min() > 0.05 * (p.M + p.m) * p.g
     assert np.all(mj.normal_force > 0), f"{np.sum(mj.normal_force <= 0)} steps without contact"
