@@ -32,7 +32,7 @@ heavily over-damped contact. Why:
 - RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of
   mass drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
   O(dt)), and 1e-13 m under RK4. implicitfast and MuJoCo 4's `discrete` integrator are
-  3.5-4.5x faster but first order (theta errors of 6.5e-3 and 5.4e-2 rad).
+  3.5-5x faster but first order (theta errors of 6.5e-3 and 5.4e-2 rad).
 
 `ContactSettings.precise()` (`--contact preset=precise`), at the same speed: a constant
 impedance d = 0.001 (solimp dmin = dmax) with solref (1 ms, dampratio 1) and the exact
@@ -44,7 +44,7 @@ shrinks the push (at 0.1, 0.01 and 0.001 the slip-heavy set loses the floor for 
 and 0 steps). The frictional rows get their own damping, 2000 1/s (solreffriction), which
 smooths Coulomb's law over |v| < mu g / b (the x error falls about as 1 / b, up to the
 cap b dt = `FRICTION_DAMPING_STEPS`), and impratio 1e4 keeps them stiff (at 100: x errors
-14x the bound); noslip then changes nothing and is off. Over the crossval set it meets
+21x the bound); noslip then changes nothing and is off. Over the crossval set it meets
 theta <= 1e-3 rad (4.5e-4) and x within 0.59 of the bound, N > 0 at every step, N within
 0.009 N of the closed form. It is not the default because the sharper friction makes a
 symmetric slip orbit creep: at h = 1, omega = 2.4 it settles at -1.6e-4 l per period
@@ -144,7 +144,8 @@ class ContactSettings:
         friction_damping: damping b [1/s] of the frictional rows' reference acceleration
             -b v_t (elliptic cone only; written as solreffriction = (0, -b dmax)); it sets
             the velocity band |v| < mu g / b over which Coulomb friction is smoothed. Capped
-            at `FRICTION_DAMPING_STEPS` / timestep, beyond which the step cannot resolve it.
+            at `FRICTION_DAMPING_STEPS` / timestep: the band then spans about one step, and
+            beyond it slip orbits creep more and, towards b dt = 2, the step turns unstable.
             0: the frictional rows take the normal row's solref (MuJoCo's default).
         impratio: ratio of frictional to normal constraint impedance (elliptic cones).
         noslip_iterations: post-solve iterations that remove residual slip while sticking.
