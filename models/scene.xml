@@ -1,7 +1,10 @@
 <!--
-  Scene for pd_viscoelastic.xml: floor, light, cameras. The contact settings here are the
-  ones pd_mujoco.build_model() uses by default (see pd_mujoco/model.py for the measurement
-  behind them): elliptic cone, impratio, Newton solver, small timestep, noslip iterations.
+  Scene for pd_viscoelastic.xml: floor, the skid-floor contact pair, light, cameras. The
+  contact settings here are the ones pd_mujoco.build_model() uses by default
+  (ContactSettings(); see pd_mujoco/model.py and models/README.md for the measurements
+  behind them): RK4 at 0.5 ms, elliptic cone, impratio 10, noslip iterations, and on the
+  pair an over-damped contact (solref 6 ms, dampratio 15) whose frictional rows share it
+  (solreffriction "0 0"). ContactSettings.precise() rewrites these through MjSpec.
 -->
 <mujoco model="pd_viscoelastic scene">
   <include file="pd_viscoelastic.xml"/>
@@ -9,6 +12,14 @@
   <option timestep="0.0005" gravity="0 0 -9.81" integrator="RK4" cone="elliptic"
           impratio="10" solver="Newton" iterations="50" tolerance="1e-12"
           noslip_iterations="10" noslip_tolerance="1e-12"/>
+
+  <contact>
+    <!-- The base-floor contact. friction: mu in both tangent directions (the paper's 0.01).
+         solref/solimp: the normal row; solreffriction: the frictional rows ("0 0": as
+         solref; ContactSettings.friction_damping gives them their own damping). -->
+    <pair name="skid_floor" geom1="skid" geom2="floor" condim="3" friction="0.01 0.01 0 0 0"
+          solref="0.006 15" solimp="0.9 0.95 0.001 0.5 2" solreffriction="0 0"/>
+  </contact>
 
   <visual>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.6 0.6 0.6" specular="0.1 0.1 0.1"/>
@@ -26,7 +37,8 @@
 
   <worldbody>
     <light name="sun" pos="0 -2 3" dir="0 0.6 -0.8" directional="true" castshadow="true"/>
-    <!-- Friction 0: the skid's priority makes its mu the contact's coefficient. -->
+    <!-- The skid touches the floor only through the skid_floor pair below, whose
+         friction is the contact's (the floor's own friction 0 enters nothing). -->
     <geom name="floor" type="plane" size="0 0 0.05" material="floor" friction="0 0 0"
           contype="1" conaffinity="1" condim="3"/>
     <!-- Side view from -y, fixed, framing about 1 m of travel. -->
