@@ -113,7 +113,7 @@ def test_a_stiff_contact_that_lets_the_base_hop_is_kept_with_warnings(tmp_path):
     its intervals in crossval.json."""
     out = tmp_path / "cv"
     proc = _run("--out", out, "--periods", 0.3, "--contact", "solref_timeconst=0.002", "--contact", "solref_dampratio=1")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 1, proc.stderr  # kept, but a scenario that leaves the floor fails its check
     scen = json.loads((out / "crossval.json").read_text())["scenarios"]
     hopped = [name for name, s in scen.items() if s["liftoff_mujoco"]["intervals_s"]]
     assert hopped, "the stiff contact kept the floor everywhere"
