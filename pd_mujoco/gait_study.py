@@ -220,6 +220,7 @@ def _plot_front(study: Study, path: Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     for d, levels in study.levels.items():
@@ -249,6 +250,7 @@ def _plot_front(study: Study, path: Path) -> None:
     b.set_xlabel("cost of transport E / ((M + m) g d) [-]")
     b.set_ylabel("mean speed [cm/s]")
     b.set_xscale("log")
+    b.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # the log axis' minor labels overlap
     b.set_title("speed against cost of transport")
     for ax in (a, b):
         ax.grid(alpha=0.3)
