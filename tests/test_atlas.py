@@ -164,8 +164,10 @@ def _done_points(store):
 def _start_and_stop(args, store, after_points, sig, env=None):
     """Start scripts/atlas.py, send `sig` once `after_points` more points are in the store."""
     before = _done_points(store) or 0
+    # SIGINT's default action back in the child: a shell that runs the suite in the background
+    # starts it with SIGINT ignored, and Python then never raises KeyboardInterrupt
     p = subprocess.Popen([sys.executable, str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env=env)
+                         text=True, env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while p.poll() is None and time.time() < deadline:
         n = _done_points(store)

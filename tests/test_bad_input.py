@@ -187,6 +187,12 @@ def test_the_table_covers_every_script_with_40_cases():
 
 # --- runs that get going -------------------------------------------------------------------
 
+def _interruptible():
+    """In the child: take SIGINT's default action back. A shell that runs the suite in the
+    background starts it with SIGINT ignored, and Python then never raises KeyboardInterrupt."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _wait_for(path: Path, proc, timeout=60.0):
     end = time.monotonic() + timeout
     while not path.exists():
@@ -202,7 +208,7 @@ def _wait_for(path: Path, proc, timeout=60.0):
 ])
 def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args):
     proc = subprocess.Popen([sys.executable, str(SCRIPTS / f"{script}.py"), *args, "--out", "run"], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_interruptible)
     _wait_for(tmp_path / ".run.lock", proc)  # the folder is claimed: the run is under way
     time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
