@@ -49,7 +49,7 @@ def main() -> None:
           f"({evaluate(series, params).cycles} cycles each)")
 
     rng = np.random.default_rng(0)
-    for design, n in (("viscoelastic", 400), ("series", 40)):
+    for design, n in (("viscoelastic", 4000), ("series", 120)):
         problem = GaitProblem(params, design, "eq8", 0.4)
         # candidates like a CMA-ES generation's: around the default gait
         Z = list(np.clip(problem.start() + 0.1 * rng.standard_normal((n, problem.dimension)), 0, 1))
