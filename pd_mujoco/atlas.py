@@ -51,7 +51,8 @@ import numpy as np
 
 from .analysis import classify as C
 from .analysis.bifurcation import classify_run, make_case
-from .analysis.engines import ENGINES, NORMAL_FORCES, run_mujoco, run_reference
+from .analysis.engines import SWEEP_ENGINES, run_mujoco, run_reference
+from .reference import NORMAL_FORCES
 from .excitation import EXCITATION_MODES
 
 __all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS",
@@ -201,8 +202,8 @@ class AtlasSpec:
         for n, v in axes:
             if len(v) == 0:
                 raise ValueError(f"axis {n!r} has no values")
-        if self.engine not in ENGINES:
-            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
+        if self.engine not in SWEEP_ENGINES:
+            raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {self.engine!r}")
         for name, lo in (("n_transient", 0), ("n_periods", 2), ("starts", 1), ("steps_per_period", 8),
                          ("chunk_points", 1), ("max_period", 1)):
             v = getattr(self, name)

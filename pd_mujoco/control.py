@@ -42,14 +42,16 @@ import mujoco
 
 from .gait import Gait
 from .model import Robot, State, build_model
-from .params import Params
+from .params import SYSTEMS, Params
 from .profile import Profile
+from .reference import NORMAL_FORCES
 from .simulate import simulate_mujoco
 from .trajectory import Trajectory
 
-__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "ENGINES"]
+__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "TRACKING_ENGINES"]
 
-ENGINES = ("mujoco", "reference")
+#: The engines a closed-loop run can use: MuJoCo or the stick-slip reference ODE.
+TRACKING_ENGINES = ("mujoco", "reference")
 #: Simulated time per progress "step" of the reference engine [s].
 _PROGRESS_STEP_S = 5e-4
 
@@ -175,15 +177,15 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
     profile = Profile() if profile is None else profile
     if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if normal_force not in ("newtonian", "paper"):
-        raise ValueError(f"normal_force must be 'newtonian' or 'paper', got {normal_force!r}")
+    if engine not in TRACKING_ENGINES:
+        raise ValueError(f"engine must be one of {TRACKING_ENGINES}, got {engine!r}")
+    if normal_force not in NORMAL_FORCES:
+        raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
     if engine == "mujoco" and normal_force != "newtonian":
         raise ValueError(f"normal_force={normal_force!r} needs engine='reference': MuJoCo's contact "
                          "computes the newtonian normal force")
-    if system not in ("viscoelastic", "pdc"):
-        raise ValueError(f"system must be 'viscoelastic' or 'pdc', got {system!r}")
+    if system not in SYSTEMS:
+        raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
     schedule = isinstance(profile, Gait) and profile.design == "series"
     if schedule and system != "viscoelastic":
         raise ValueError(f"a series gait drives the viscoelastic model's motor angle; system {system!r} has none")
@@ -196,7 +198,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
             return 0.0, angle, rate
         law = None
     else:
-        sys_params = params.pdc() if system == "pdc" else params
+        sys_params = params.for_system(system)
         law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
                           torque_limit=torque_limit)
     if engine == "mujoco":

@@ -83,10 +83,11 @@ _S_K, _S_H, _S_Y = 2, 3, 4
 
 
 def design_params(params: Params, design: str) -> Params:
-    """The parameters a design runs with: k = c = 0 for `pdc`, `params` otherwise."""
+    """The parameters a design runs with: `Params.for_system` of the pdc for `pdc`,
+    `params` for the two spring designs (viscoelastic, series)."""
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
-    return params.pdc() if design == "pdc" else params
+    return params.for_system("pdc" if design == "pdc" else "viscoelastic")
 
 
 def holding_torque(params: Params, design: str, theta: float) -> float:

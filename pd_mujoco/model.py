@@ -56,7 +56,7 @@ import mujoco
 import numpy as np
 
 from .assets import model_path, models_dir
-from .params import Params
+from .params import SYSTEMS, Params
 
 __all__ = [
     "State",
@@ -73,7 +73,6 @@ __all__ = [
 
 MODELS_DIR = models_dir()  # models/ in a checkout, pd_mujoco/models/ when installed
 SCENE_XML = model_path()
-SYSTEMS = ("viscoelastic", "pdc")
 #: Actuator names, in ctrl order: motor torque u [N m], motor-side angle theta_m [rad],
 #: motor-side rate theta_m' [rad/s].
 CONTROLS = ("torque", "motor_angle", "motor_rate")
@@ -136,12 +135,6 @@ class ContactSettings:
             )
 
 
-def _system_params(params: Params, system: str) -> Params:
-    if system not in SYSTEMS:
-        raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
-    return params.pdc() if system == "pdc" else params
-
-
 def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSettings | None = None) -> mujoco.MjSpec:
     """The scene's `MjSpec` with `params` written in (not compiled).
 
@@ -152,7 +145,7 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
     """
     if not isinstance(params, Params):
         raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
-    p = _system_params(params, system)
+    p = params.for_system(system)
     contact = ContactSettings() if contact is None else contact
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     spec.modelname = f"pd_{system}"

@@ -20,13 +20,15 @@ import math
 from dataclasses import dataclass
 from numbers import Real
 
-__all__ = ["Params", "Nondimensional", "NONDIMENSIONAL_FIELDS", "PARAM_FIELDS"]
+__all__ = ["Params", "Nondimensional", "NONDIMENSIONAL_FIELDS", "PARAM_FIELDS", "SYSTEMS"]
 
 #: Paper values, Section V (SPEC "Paper values").
 _PAPER = dict(M=0.5, m=0.05, l=0.3, g=9.81, mu=0.01, rho=1.8, nu=0.6)
 
 PARAM_FIELDS = ("M", "m", "l", "g", "mu", "k", "c")
 NONDIMENSIONAL_FIELDS = ("lambda_", "rho", "nu")
+#: The two robots: the viscoelastic one and the conventional pendulum-driven cart (k = c = 0).
+SYSTEMS = ("viscoelastic", "pdc")
 
 
 @dataclass(frozen=True)
@@ -156,6 +158,16 @@ class Params:
     def pdc(self) -> "Params":
         """The conventional pendulum-driven cart: the same robot with k = c = 0."""
         return dataclasses.replace(self, k=0.0, c=0.0)
+
+    def for_system(self, system: str) -> "Params":
+        """The parameters `system` runs with: `pdc()` for "pdc", `self` for "viscoelastic".
+
+        Raises:
+            ValueError: `system` is not one of `SYSTEMS`.
+        """
+        if system not in SYSTEMS:
+            raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
+        return self.pdc() if system == "pdc" else self
 
     def replace(self, **changes) -> "Params":
         """A copy with some fields changed; non-dimensional names (lambda_, rho, nu) allowed.

@@ -47,10 +47,10 @@ __all__ = [
     "dimensionalize",
     "unit_params",
     "NegativeNormalForce",
-    "NORMAL_FORCE_VARIANTS",
+    "NORMAL_FORCES",
 ]
 
-NORMAL_FORCE_VARIANTS = ("newtonian", "paper")
+NORMAL_FORCES = ("newtonian", "paper")
 #: Zero-length segments in a row tolerated before the run is declared inconsistent.
 _MAX_INSTANT_SWITCHES = 6
 _STICK, _SLIP = "stick", "slip"
@@ -218,8 +218,8 @@ def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
         raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
     if system not in SYSTEMS:
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
-    if normal_force not in NORMAL_FORCE_VARIANTS:
-        raise ValueError(f"normal_force must be one of {NORMAL_FORCE_VARIANTS}, got {normal_force!r}")
+    if normal_force not in NORMAL_FORCES:
+        raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
     duration = _finite("duration", duration)
     if duration < 0:
         raise ValueError(f"duration must be non-negative, got {duration!r}")
@@ -357,7 +357,7 @@ def simulate_reference(
     """
     duration, sample_dt, state0 = _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
                                                  (theta0, theta_dot0, x0, x_dot0))
-    p = params.pdc() if system == "pdc" else params
+    p = params.for_system(system)
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), torque_law)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
     return _record(rows, p, system, switches, {"normal_force": normal_force, "events": events})
@@ -402,7 +402,7 @@ def simulate_reference_nondimensional(
     p = unit_params(nd)
     duration, sample_dt, state0 = _check_common(p, duration_tau, system, normal_force, sample_dtau, rtol, atol,
                                                  (theta0, theta_tau0, X0, X_tau0))
-    p = p.pdc() if system == "pdc" else p
+    p = p.for_system(system)
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), None)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "tau")
     return _record(rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional",
@@ -413,7 +413,7 @@ def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
     """Map a non-dimensional record back to SI at `params` (t = tau / omega_n, x = X l, ...)."""
     nd = params.nondimensional()
     wn, l, tq, fN = nd.omega_n, nd.length_m, nd.torque_Nm, nd.force_N
-    p = params.pdc() if traj.system == "pdc" else params
+    p = params.for_system(traj.system)
     info = {k: v for k, v in traj.info.items() if k not in ("units", "events")}
     return Trajectory(t=traj.t / wn, theta=traj.theta, theta_dot=traj.theta_dot * wn, x=traj.x * l,
                       x_dot=traj.x_dot * l * wn, u=traj.u * tq, theta_m=traj.theta_m,

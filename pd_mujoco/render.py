@@ -32,6 +32,7 @@ import numpy as np
 
 from . import _gl
 from .model import Robot, build_model
+from .params import SYSTEMS
 from .profile import PHASES
 from .trajectory import Trajectory
 
@@ -54,8 +55,6 @@ __all__ = [
 CAMERAS = ("track", "side")
 #: Panel labels of the composite, by system.
 SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC"}
-#: Composite order: viscoelastic on the left, PDC on the right.
-_PANEL_ORDER = ("viscoelastic", "pdc")
 #: Base path trace: height above the floor [m], line width [px], colour, most segments.
 #: (Lines, not capsules: 200 capsules in the shadow pass tripled a CPU-Mesa frame's time.)
 _TRACE_Y = -0.05  # in front of the base (cameras look along +y), so it shows
@@ -401,10 +400,10 @@ def write_run_video(trajectories: dict[str, Trajectory], path, *, fps: float = 3
     if not isinstance(trajectories, dict) or not 1 <= len(trajectories) <= 2:
         raise ValueError(f"trajectories must be a dict of one or two systems, got {type(trajectories).__name__} "
                          f"of {len(trajectories) if hasattr(trajectories, '__len__') else '?'}")
-    unknown = [s for s in trajectories if s not in _PANEL_ORDER]
+    unknown = [s for s in trajectories if s not in SYSTEMS]
     if unknown:
-        raise ValueError(f"unknown system {unknown[0]!r}; known: {_PANEL_ORDER}")
-    systems = [s for s in _PANEL_ORDER if s in trajectories]
+        raise ValueError(f"unknown system {unknown[0]!r}; known: {SYSTEMS}")
+    systems = [s for s in SYSTEMS if s in trajectories]  # viscoelastic on the left, PDC on the right
     widths = _panel_widths(width, len(systems))
     t0 = min(float(trajectories[s].t[0]) for s in systems)
     t1 = max(float(trajectories[s].t[-1]) for s in systems)
@@ -461,7 +460,7 @@ def write_stills(trajectory: Trajectory, times, directory, *, prefix: str = "sti
 RUN_FILES = {"viscoelastic": "trajectory_viscoelastic.csv", "pdc": "trajectory_pdc.csv"}
 
 
-def load_run(directory, systems=("viscoelastic", "pdc")):
+def load_run(directory, systems=SYSTEMS):
     """Read a `run_cycle.py --out DIR` folder: ({system: Trajectory}, profile or None).
 
     The folder holds `summary.json` (its "params" are M, m, l, g, mu, k, c) and one
@@ -490,7 +489,7 @@ def load_run(directory, systems=("viscoelastic", "pdc")):
         path = directory / RUN_FILES[system]
         if not path.is_file():
             raise ValueError(f"run folder {str(directory)!r} has no {RUN_FILES[system]} for system {system!r}")
-        p = params.pdc() if system == "pdc" else params
+        p = params.for_system(system)
         trajectories[system] = Trajectory.from_csv(path, p, system=system)
     profile = None
     entry = summary.get("profile")
@@ -503,7 +502,7 @@ def load_run(directory, systems=("viscoelastic", "pdc")):
     return trajectories, profile
 
 
-def closed_loop_run(cycles: int, systems=("viscoelastic", "pdc"), *, params=None, profile=None):
+def closed_loop_run(cycles: int, systems=SYSTEMS, *, params=None, profile=None):
     """Run each system afresh: `cycles` periods of the Eq. 8 profile, tracked in closed loop.
 
     Uses `pd_mujoco.control.run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if

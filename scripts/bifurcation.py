@@ -29,6 +29,8 @@ import numpy as np
 from tqdm import tqdm
 
 from pd_mujoco import checks
+from pd_mujoco.params import SYSTEMS
+from pd_mujoco.reference import NORMAL_FORCES
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
 from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, run_main, staged_folder
@@ -81,10 +83,10 @@ def parse(argv):
     ap.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
     ap.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
     ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
-    ap.add_argument("--normal-force", choices=("newtonian", "paper"), default="newtonian")
+    ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian")
     ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",
                     help="--engine mujoco: override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
-    ap.add_argument("--system", choices=("viscoelastic", "pdc"), default="viscoelastic")
+    ap.add_argument("--system", choices=SYSTEMS, default="viscoelastic")
     ap.add_argument("--continuation", action="store_true")
     ap.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per value")
     ap.add_argument("--variants", action=argparse.BooleanOptionalAction, default=None,

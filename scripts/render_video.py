@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from pd_mujoco import render
+from pd_mujoco.params import SYSTEMS
 from pd_mujoco.cli import OneLineParser, note_written, run_main
 
 
@@ -39,7 +40,7 @@ def _parse(argv):
 def main(argv=None) -> int:
     args = _parse(argv)
     try:
-        systems = {"both": ("viscoelastic", "pdc"), "viscoelastic": ("viscoelastic",), "pdc": ("pdc",)}.get(args.system)
+        systems = {"both": SYSTEMS, **{s: (s,) for s in SYSTEMS}}.get(args.system)
         if systems is None:
             raise ValueError(f"--system must be viscoelastic, pdc or both, got {args.system!r}")
         render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)

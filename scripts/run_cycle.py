@@ -27,17 +27,16 @@ from pathlib import Path
 
 from pd_mujoco import Params, checks
 from pd_mujoco.cli import OneLineParser, claim_folder, note_written, run_main, staged_folder, warn
-from pd_mujoco.control import ENGINES, run_cycles
+from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.gait import Gait
 from pd_mujoco.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
                                run_metrics)
 from pd_mujoco.model import ContactSettings
-from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
+from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.profile import Profile
-from pd_mujoco.reference import NegativeNormalForce
+from pd_mujoco.reference import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.simulate import ROW_BYTES, SimulationDiverged
 
-SYSTEMS = ("viscoelastic", "pdc")
 #: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
 #: and the two profile columns while it is written.
 BYTES_PER_ROW = ROW_BYTES + 15 * 8
@@ -51,8 +50,8 @@ def _parse(argv):
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
-    ap.add_argument("--engine", choices=ENGINES, default="mujoco")
-    ap.add_argument("--normal-force", choices=("newtonian", "paper"), default="newtonian",
+    ap.add_argument("--engine", choices=TRACKING_ENGINES, default="mujoco")
+    ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian",
                     help="normal-force variant (SPEC); 'paper' needs --engine reference")
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")

@@ -62,3 +62,12 @@ def test_bad_values_name_field_and_value(field, value):
 def test_from_nondimensional_rejects_bad_scale():
     with pytest.raises(ValueError, match="Params.l"):
         Params.from_nondimensional(lambda_=10, rho=1.8, nu=0.6, mu=0.01, m=0.05, l=-0.3, g=9.81)
+
+
+def test_for_system_names_the_robot_and_refuses_others():
+    p = Params.paper()
+    assert p.for_system("viscoelastic") == p
+    assert p.for_system("pdc") == p.pdc()
+    assert (p.for_system("pdc").k, p.for_system("pdc").c) == (0.0, 0.0)
+    with pytest.raises(ValueError, match="'series'"):
+        p.for_system("series")

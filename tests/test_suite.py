@@ -183,7 +183,7 @@ def test_tracking_controller_as_policy_moves_the_base_forward_in_locomote(system
     forward, as far as run_cycles' 0.5 ms closed loop takes it (within 5 %), and the
     reward ranks that gait above standing still (u = 0)."""
     params = Params.paper()
-    policy = suite.TrackingPolicy(params.pdc() if system == "pdc" else params, profile)
+    policy = suite.TrackingPolicy(params.for_system(system), profile)
     env = _env("locomote", system, time_limit=profile.period)
     tracked = _policy_return(env, policy)
     x_policy = env.physics.base_position()

@@ -23,8 +23,9 @@ import numpy as np
 from ..excitation import EXCITATION_MODES, Excitation
 from ..model import ContactSettings
 from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
+from ..reference import NORMAL_FORCES
 from . import classify as C
-from .engines import ENGINES, Case, run_mujoco, run_reference
+from .engines import SWEEP_ENGINES, Case, run_mujoco, run_reference
 
 __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
            "class_windows", "classify_run", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
@@ -108,8 +109,8 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
     """
     if param not in SWEEPABLE:
         raise ValueError(f"unknown parameter {param!r}; known: {', '.join(SWEEPABLE)}")
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    if engine not in SWEEP_ENGINES:
+        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
     _check_contact(engine, contact)
     values = np.asarray(values, dtype=float).reshape(-1)
     if len(values) == 0 or not np.all(np.isfinite(values)):
@@ -189,7 +190,7 @@ def diagram_windows(diagram: OrbitDiagram) -> list:
 
 
 #: The readings of the paper the comparison covers: (excitation mode, normal-force variant).
-VARIANTS = tuple((e, n) for e in ("motor_angle", "torque") for n in ("newtonian", "paper"))
+VARIANTS = tuple((e, n) for e in ("motor_angle", "torque") for n in NORMAL_FORCES)
 
 
 def engine_variants(engine: str) -> tuple:
@@ -261,7 +262,7 @@ def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta
         return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3],
                 "period_tau": 2 * math.pi / case.excitation.omega}
     if engine != "mujoco":
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
     from ..simulate import simulate_mujoco
     p = case.physical
     traj = simulate_mujoco(case.params, n_periods * case.excitation.period(p), system=case.system,

@@ -37,14 +37,15 @@ import numpy as np
 from ..excitation import Excitation
 from ..model import ContactSettings, Robot, build_model
 from ..params import Params
+from ..reference import NORMAL_FORCES
 from ..simulate import capture_mujoco_warnings, step_times
 from . import kernel as K
 
-__all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "ENGINES", "NORMAL_FORCES", "reference_params",
+__all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "SWEEP_ENGINES", "NORMAL_FORCES", "reference_params",
            "mujoco_steps_per_period"]
 
-ENGINES = ("reference", "mujoco")
-NORMAL_FORCES = ("newtonian", "paper")
+#: The engines a sweep runs on: the numba kernel of Eq. 7 and MuJoCo (batched rollouts).
+SWEEP_ENGINES = ("reference", "mujoco")
 #: The touch sensor (models/pd_viscoelastic.xml) that reads the floor's normal force [N].
 FLOOR_NORMAL_SENSOR = "floor_normal"
 #: Separation of the Benettin twin (max-norm units of the section state).
@@ -64,12 +65,11 @@ class Case:
     def __post_init__(self):
         if self.normal_force not in NORMAL_FORCES:
             raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {self.normal_force!r}")
-        if self.system not in ("viscoelastic", "pdc"):
-            raise ValueError(f"system must be 'viscoelastic' or 'pdc', got {self.system!r}")
+        self.params.for_system(self.system)  # refuses an unknown system
 
     @property
     def physical(self) -> Params:
-        return self.params.pdc() if self.system == "pdc" else self.params
+        return self.params.for_system(self.system)
 
 
 @dataclass
