@@ -15,7 +15,9 @@
 - `staged_folder(claim)`: writes the folder whole or not at all.
 - `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
   one-line warnings.
-- `contact_settings`: `--contact NAME=VALUE` overrides of the MuJoCo contact settings.
+- `name_values(flag, items)`: the one parser of repeated `NAME=VALUE` flags; on it
+  `param_overrides` (`--param`: `Params.paper()` changed) and `contact_settings`
+  (`--contact`: overrides of the MuJoCo contact settings).
 
 A script's shape:
 
@@ -47,8 +49,9 @@ import threading
 from pathlib import Path
 
 from .model import ContactSettings
+from .params import Params
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "contact_settings", "claim_folder", "FolderClaim", "staged_folder",
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "name_values", "param_overrides", "contact_settings", "claim_folder", "FolderClaim", "staged_folder",
            "run_main", "note_written", "warn", "EXIT_USAGE", "EXIT_INTERRUPTED"]
 
 #: Exit status of a refused input (argparse's) and of a run ended by Ctrl-C (128 + SIGINT).
@@ -71,24 +74,50 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
+def name_values(flag: str, items, *, names=None, kind=float) -> dict:
+    """The repeated `flag NAME=VALUE` items as {NAME: VALUE}, VALUE converted, later items winning.
+
+    Args:
+        flag: the flag, for the messages (e.g. "--param").
+        items: the strings given to it.
+        names: the NAMEs allowed (None: any, left for the caller to check).
+        kind: the VALUE's type (float, int, str, ...), or a mapping from NAME to type.
+
+    Raises:
+        ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`, or
+            `flag 'item': 'value' is not a number` (an int, ...).
+    """
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or (names is not None and name not in names):
+            allowed = "" if names is None else f" with NAME one of {', '.join(names)}"
+            raise ValueError(f"{flag} {item!r}: expected NAME=VALUE{allowed}")
+        convert = kind[name] if isinstance(kind, dict) else kind
+        try:
+            out[name] = convert(value)
+        except ValueError:
+            what = "number" if convert is float else convert.__name__
+            raise ValueError(f"{flag} {item!r}: {value!r} is not a {what}") from None
+    return out
+
+
+def param_overrides(items) -> Params:
+    """`Params.paper()` with `--param` NAME=VALUE changes (dimensional or Eq. 6 names, see
+    `Params.replace`)."""
+    return Params.paper().replace(**name_values("--param", items))
+
+
 def contact_settings(items) -> ContactSettings:
     """`ContactSettings()` with `--contact` NAME=VALUE overrides applied (types from the defaults).
 
     Raises:
         ValueError: an unknown NAME, a VALUE of the wrong type, or settings MuJoCo refuses.
     """
-    changes = {}
     defaults = ContactSettings()
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or name not in CONTACT_FIELDS:
-            raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of {', '.join(CONTACT_FIELDS)}")
-        kind = type(getattr(defaults, name))
-        try:
-            changes[name] = kind(value)
-        except ValueError:
-            raise ValueError(f"--contact {item!r}: {value!r} is not a {kind.__name__}") from None
-    return dataclasses.replace(defaults, **changes)
+    kinds = {name: type(getattr(defaults, name)) for name in CONTACT_FIELDS}
+    return dataclasses.replace(defaults, **name_values("--contact", items, names=CONTACT_FIELDS, kind=kinds))
 
 
 # --- one-line endings ----------------------------------------------------------------------

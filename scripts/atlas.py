@@ -25,7 +25,7 @@ from tqdm import tqdm
 
 from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_store, engine_check,
                              open_atlas, parse_axis, parse_fixed, plot_shares, plot_slice, run_atlas)
-from pd_mujoco.cli import OneLineParser
+from pd_mujoco.cli import OneLineParser, name_values
 from pd_mujoco.executor import dask_client
 
 PROG = "atlas.py"
@@ -128,12 +128,7 @@ def _plot(args) -> int:
     try:
         if out.exists() and not args.force:
             raise ValueError(f"--out {out} exists; pass --force to replace it")
-        at = {}
-        for item in args.at:
-            name, sep, value = item.partition("=")
-            if not sep:
-                raise ValueError(f"--at {item!r}: expected NAME=VALUE")
-            at[name] = value
+        at = name_values("--at", args.at, kind=str)
         ds = open_atlas(args.store)
         tmp = out.with_name(f".{out.name}.tmp.png")
         out.parent.mkdir(parents=True, exist_ok=True)

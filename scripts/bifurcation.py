@@ -33,21 +33,15 @@ from pd_mujoco.params import SYSTEMS
 from pd_mujoco.reference import NORMAL_FORCES
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
-from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, run_main, staged_folder
+from pd_mujoco.cli import (CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, name_values, run_main,
+                           staged_folder)
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
 
 def _fixed(items):
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or name not in SWEEPABLE:
-            raise ValueError(f"--fixed {item!r}: expected NAME=VALUE with NAME one of {', '.join(SWEEPABLE)}")
-        try:
-            out[name] = float(value)
-        except ValueError:
-            raise ValueError(f"--fixed {item!r}: {value!r} is not a number") from None
-        checks.finite(**{f"--fixed {name}": out[name]})
+    out = name_values("--fixed", items, names=SWEEPABLE)
+    for name, value in out.items():
+        checks.finite(**{f"--fixed {name}": value})
     return out
 
 

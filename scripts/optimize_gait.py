@@ -21,8 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from pd_mujoco import Params
-from pd_mujoco.cli import OneLineParser, claim_folder, run_main, staged_folder
+from pd_mujoco.cli import OneLineParser, claim_folder, param_overrides, run_main, staged_folder
 from pd_mujoco.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.gait_study import run_study, write_study
 from pd_mujoco.optimize import GaitProblem
@@ -50,19 +49,6 @@ def _parse(argv):
     return ap, ap.parse_args(argv)
 
 
-def _params(items) -> Params:
-    changes = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"--param {item!r}: expected NAME=VALUE")
-        try:
-            changes[name.strip()] = float(value)
-        except ValueError:
-            raise ValueError(f"--param {item!r}: {value!r} is not a number") from None
-    return Params.paper().replace(**changes)
-
-
 def _table(study) -> str:
     lines = [f"{'design':<13} {'bound [N m]':>11} {'speed [cm/s]':>12} {'d/cycle [cm]':>12} {'period [s]':>10} "
              f"{'peak [N m]':>10} {'CoT':>7} {'MuJoCo d err':>12} {'u err':>7}"]
@@ -84,7 +70,7 @@ def main(argv=None) -> int:
     ap, args = _parse(argv)
     designs = DESIGNS if args.design == "all" else (args.design,)
     try:
-        params = _params(args.param)
+        params = param_overrides(args.param)
         for name, v in (("--budget", args.budget), ("--workers", args.workers), ("--restarts", args.restarts)):
             if v < 1:
                 raise ValueError(f"{name} must be >= 1, got {v!r}")

@@ -25,8 +25,8 @@ import sys
 import time
 from pathlib import Path
 
-from pd_mujoco import Params, checks
-from pd_mujoco.cli import OneLineParser, claim_folder, note_written, run_main, staged_folder, warn
+from pd_mujoco import checks
+from pd_mujoco.cli import OneLineParser, claim_folder, note_written, param_overrides, run_main, staged_folder, warn
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.gait import Gait
 from pd_mujoco.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
@@ -58,19 +58,6 @@ def _parse(argv):
     ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video")
     ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
     return ap, ap.parse_args(argv)
-
-
-def _params(items) -> Params:
-    changes = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"--param {item!r}: expected NAME=VALUE")
-        try:
-            changes[name.strip()] = float(value)
-        except ValueError:
-            raise ValueError(f"--param {item!r}: {value!r} is not a number") from None
-    return Params.paper().replace(**changes)
 
 
 def _load_target(d, where: str):
@@ -144,7 +131,7 @@ def main(argv=None) -> int:
     try:
         if args.cycles < 1:
             raise ValueError(f"--cycles must be >= 1, got {args.cycles!r}")
-        params = _params(args.param)
+        params = param_overrides(args.param)
         profiles = _profiles(args.profile, args.system)
         systems = tuple(profiles)
         if args.normal_force != "newtonian" and args.engine != "reference":

@@ -7,7 +7,10 @@ import sys
 
 import pytest
 
-from pd_mujoco.cli import OneLineParser, claim_folder, run_main, staged_folder
+from pd_mujoco import Params
+from pd_mujoco.model import ContactSettings
+from pd_mujoco.cli import (OneLineParser, claim_folder, contact_settings, name_values, param_overrides, run_main,
+                           staged_folder)
 
 
 def test_parser_error_is_one_line_with_status_2(capsys):
@@ -18,6 +21,28 @@ def test_parser_error_is_one_line_with_status_2(capsys):
     assert e.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "many" in err[0]
+
+
+def test_name_values_converts_and_names_the_bad_item():
+    assert name_values("--x", ["a=1", " b=2.5", "a=3"]) == {"a": 3.0, "b": 2.5}
+    assert name_values("--at", ["h=1.5", "mode=torque"], kind=str) == {"h": "1.5", "mode": "torque"}
+    with pytest.raises(ValueError, match=r"^--x 'a': expected NAME=VALUE$"):
+        name_values("--x", ["a"])
+    with pytest.raises(ValueError, match=r"^--x 'c=1': expected NAME=VALUE with NAME one of a, b$"):
+        name_values("--x", ["c=1"], names=("a", "b"))
+    with pytest.raises(ValueError, match=r"^--x 'a=one': 'one' is not a number$"):
+        name_values("--x", ["a=one"])
+
+
+def test_param_overrides_apply_on_the_paper_values():
+    assert param_overrides(["mu=0.02", "rho=2.0"]) == Params.paper().replace(mu=0.02, rho=2.0)
+    with pytest.raises(ValueError, match="'q'"):
+        param_overrides(["q=1"])
+    kinds = {"n": int, "t": float}
+    assert name_values("--c", ["n=3", "t=1e-3"], names=kinds, kind=kinds) == {"n": 3, "t": 1e-3}
+    with pytest.raises(ValueError, match=r"^--c 'n=2.5': '2.5' is not a int$"):
+        name_values("--c", ["n=2.5"], names=kinds, kind=kinds)
+    assert contact_settings([]) == ContactSettings()
 
 
 def test_staged_folder_appears_whole_with_mkdir_permissions(tmp_path):
