@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import checks
 from .gait import (DEFAULT_KNOTS, DESIGNS, EQ8_BOUNDS, EQ8_FIELDS, FAMILIES, SPLINE_KNOT_BOUNDS,
                    SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, eq8_table, holding_torque,
                    spline_table)
@@ -221,9 +222,9 @@ class OptimumReport:
 
 
 def _check_run(budget, seed, workers):
-    for name, v, lo in (("budget", budget, 1), ("seed", seed, 0), ("workers", workers, 1)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+    checks.integer(budget=budget, minimum=1)
+    checks.integer(seed=seed, minimum=0)
+    checks.integer(workers=workers, minimum=1)
 
 
 def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, workers: int = 1,

@@ -18,7 +18,8 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from numbers import Real
+
+from . import checks
 
 __all__ = ["Params", "Nondimensional", "NONDIMENSIONAL_FIELDS", "PARAM_FIELDS", "SYSTEMS"]
 
@@ -58,15 +59,6 @@ class Nondimensional:
     force_N: float
 
 
-def _check_number(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real):
-        raise ValueError(f"Params.{name} must be a real number, got {value!r} ({type(value).__name__})")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"Params.{name} must be finite, got {value!r}")
-    return value
-
-
 @dataclass(frozen=True)
 class Params:
     """Dimensional parameters of the viscoelastic pendulum-driven robot (SI units).
@@ -93,12 +85,8 @@ class Params:
 
     def __post_init__(self):
         for name in PARAM_FIELDS:
-            value = _check_number(name, getattr(self, name))
-            if name in ("M", "m", "l", "g") and value <= 0:
-                raise ValueError(f"Params.{name} must be positive, got {value!r}")
-            if name in ("mu", "k", "c") and value < 0:
-                raise ValueError(f"Params.{name} must be non-negative, got {value!r}")
-            object.__setattr__(self, name, value)
+            check = checks.positive if name in ("M", "m", "l", "g") else checks.non_negative
+            object.__setattr__(self, name, check(**{f"Params.{name}": getattr(self, name)}))
 
     @classmethod
     def paper(cls) -> "Params":
@@ -118,12 +106,10 @@ class Params:
         `Params.from_nondimensional(lambda_=nd.lambda_, rho=nd.rho, nu=nd.nu, mu=nd.mu,
         m=p.m, l=p.l, g=p.g)` equals `p` to floating point (a few ulp).
         """
-        checked = {n: _check_number(n, v) for n, v in
-                   dict(lambda_=lambda_, rho=rho, nu=nu, mu=mu, m=m, l=l, g=g).items()}
-        for n in ("m", "l", "g"):
-            if checked[n] <= 0:
-                raise ValueError(f"Params.{n} must be positive, got {checked[n]!r}")
-        m, l, g = checked["m"], checked["l"], checked["g"]
+        checked = dict(zip(("lambda_", "rho", "nu", "mu"),
+                           checks.finite(**{f"Params.{n}": v for n, v in
+                                            dict(lambda_=lambda_, rho=rho, nu=nu, mu=mu).items()})))
+        m, l, g = checks.positive(**{"Params.m": m, "Params.l": l, "Params.g": g})
         omega_n = math.sqrt(g / l)
         return cls(
             M=checked["lambda_"] * m,

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from . import checks
 from .params import Params
 
 __all__ = ["Profile", "critical_return_speed", "stick_ratio", "THETA_MAX_LIMIT", "DEFAULT_MARGIN", "PHASES"]
@@ -62,15 +63,6 @@ _PAPER_OMEGA = 1.7
 
 def _default_T1() -> float:
     return math.pi / (2 * _PAPER_OMEGA * Params.paper().omega_n)
-
-
-def _positive(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"Profile.{name} must be a finite number, got {value!r}")
-    value = float(value)
-    if value <= 0:
-        raise ValueError(f"Profile.{name} must be positive, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)
@@ -102,7 +94,7 @@ class Profile:
 
     def __post_init__(self):
         for name in ("P1", "P2", "T1", "T2", "T3", "T5", "T7", "theta0"):
-            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+            object.__setattr__(self, name, checks.positive(**{f"Profile.{name}": getattr(self, name)}))
         if self.P1 <= self.P2:
             raise ValueError(f"Profile.P1 = {self.P1!r} must exceed P2 = {self.P2!r}")
         if self.theta0 >= THETA_MAX_LIMIT:
@@ -129,7 +121,7 @@ class Profile:
                 raise ValueError(f"Profile.P3 is not given and its default (the critical return speed) does not "
                                  f"exist: {e}; give P3 explicitly") from None
             object.__setattr__(self, "P3", (1 - DEFAULT_MARGIN) * critical)
-        object.__setattr__(self, "P3", _positive("P3", self.P3))
+        object.__setattr__(self, "P3", checks.positive(**{"Profile.P3": self.P3}))
         T6 = self.rise / self.P3 - 0.5 * (self.T5 + self.T7)
         if T6 < 0:
             raise ValueError(

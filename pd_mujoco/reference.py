@@ -72,12 +72,6 @@ class NegativeNormalForce(ValueError):
 
 # --- inputs -------------------------------------------------------------------------------
 
-def _finite(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
-
-
 def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
     """Normalise `inputs` to a function t -> (u, theta_m, theta_m_dot) of floats."""
     if inputs is None:
@@ -220,16 +214,9 @@ def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
     if normal_force not in NORMAL_FORCES:
         raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
-    duration = _finite("duration", duration)
-    if duration < 0:
-        raise ValueError(f"duration must be non-negative, got {duration!r}")
-    sample_dt = _finite("sample_dt", sample_dt)
-    if sample_dt <= 0:
-        raise ValueError(f"sample_dt must be positive, got {sample_dt!r}")
-    for name, tol in (("rtol", rtol), ("atol", atol)):
-        if not (_finite(name, tol) > 0):
-            raise ValueError(f"{name} must be positive, got {tol!r}")
-    state0 = tuple(_finite(name, v) for name, v in zip(("theta0", "theta_dot0", "x0", "x_dot0"), state0))
+    duration = checks.non_negative(duration=duration)
+    sample_dt, _, _ = checks.positive(sample_dt=sample_dt, rtol=rtol, atol=atol)
+    state0 = checks.finite(**dict(zip(("theta0", "theta_dot0", "x0", "x_dot0"), state0)))
     return duration, sample_dt, state0
 
 
