@@ -27,7 +27,7 @@ def _rate(model, step) -> float:
 def main() -> None:
     params = Params.paper()
     model = build_model(params)
-    ctl = MujocoTracking(TrackingLaw(params, Profile()))
+    ctl = MujocoTracking(TrackingLaw(params, Profile.designed_for(params)))
 
     def bare(data):
         mujoco.mj_step(model, data)

@@ -77,7 +77,7 @@ class TrackingLaw:
         if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0):
             raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
         self.params = params
-        self.profile = Profile() if profile is None else profile
+        self.profile = Profile.designed_for(Params.paper()) if profile is None else profile
         self.kp = float(natural_frequency) ** 2
         self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
         self.torque_limit = torque_limit
@@ -156,7 +156,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
 
     Args:
         params: parameters; for "pdc" k = c = 0 are used (by the engine and the law).
-        profile: the target; `Profile()` if None.
+        profile: the target; `Profile.designed_for(Params.paper())` if None.
         cycles: number of periods, >= 1.
         system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
@@ -174,7 +174,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
     """
-    profile = Profile() if profile is None else profile
+    profile = Profile.designed_for(Params.paper()) if profile is None else profile
     if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
     if engine not in TRACKING_ENGINES:

@@ -33,15 +33,19 @@ How the defaults were chosen (at `Params.paper()`):
 - P2 = 1 rad/s: low enough that the slow fall of phase IV (the base has stopped by then)
   keeps |D| below mu N, so the base does not slide back near theta_max
   (`critical_return_speed` refuses a P2 that breaks this).
-- T5 = T7 = 0.5 s and P3 = `critical_return_speed(Params.paper(), ...)` times
-  (1 - DEFAULT_MARGIN): the largest return speed for which the drive on the base,
-  D = m l (cos(theta) theta'' - sin(theta) theta'^2), stays within mu N in phases IV-VII
-  (SPEC Eq. 1 stick condition, newtonian N), with a 20 % margin.
+- T5 = T7 = 0.5 s and, in `Profile.designed_for(params)` (what the scripts and the
+  library use when no profile is given, at `Params.paper()`), P3 =
+  `critical_return_speed(params, ...)` times (1 - DEFAULT_MARGIN): the largest return speed
+  for which the drive on the base, D = m l (cos(theta) theta'' - sin(theta) theta'^2),
+  stays within mu N in phases IV-VII (SPEC Eq. 1 stick condition, newtonian N), with a
+  20 % margin. `Profile()` itself is a plain value (no design step), with the round
+  P3 = 1 rad/s, below that boundary at the paper's values.
 """
 
 from __future__ import annotations
 
 import math
+import dataclasses
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -72,8 +76,8 @@ class Profile:
     Attributes (chosen):
         P1: peak forward rate [rad/s], > P2.
         P2: rate at the end of phase III [rad/s], > 0.
-        P3: return speed [rad/s], > 0; None (the default) means the default design:
-            `critical_return_speed(Params.paper(), T5=T5, T7=T7, ...)` * (1 - DEFAULT_MARGIN).
+        P3: return speed [rad/s], > 0; `Profile.designed_for(params)` sets it to
+            `critical_return_speed(params, ...)` * (1 - DEFAULT_MARGIN).
         T1, T2, T3, T5, T7: durations of phases I, II, III, V, VII [s], > 0.
         theta0: the cycle starts and ends at rest at theta = -theta0 [rad], 0 < theta0 < pi/2.
         theta_max: the swing's end angle [rad], -theta0 < theta_max <= THETA_MAX_LIMIT.
@@ -83,7 +87,7 @@ class Profile:
 
     P1: float = 6.0
     P2: float = 1.0
-    P3: float | None = None
+    P3: float = 1.0
     T1: float = field(default_factory=_default_T1)
     T2: float = 0.1
     T3: float = 0.15
@@ -114,13 +118,6 @@ class Profile:
                 f"{self._rise_I_to_III!r} rad of the {self.rise!r} rad): infeasible, T4 = {T4!r} s"
             )
         object.__setattr__(self, "_T4", T4)
-        if self.P3 is None:
-            try:
-                critical = critical_return_speed(Params.paper(), self)
-            except ValueError as e:
-                raise ValueError(f"Profile.P3 is not given and its default (the critical return speed) does not "
-                                 f"exist: {e}; give P3 explicitly") from None
-            object.__setattr__(self, "P3", (1 - DEFAULT_MARGIN) * critical)
         object.__setattr__(self, "P3", checks.positive(**{"Profile.P3": self.P3}))
         T6 = self.rise / self.P3 - 0.5 * (self.T5 + self.T7)
         if T6 < 0:
@@ -135,6 +132,27 @@ class Profile:
         for k in range(6):
             starts.append(starts[-1] + self._increment(k))
         object.__setattr__(self, "_starts", np.array(starts))
+
+    @classmethod
+    def designed_for(cls, params: Params, **chosen) -> "Profile":
+        """The profile of the `chosen` fields (the defaults for the others) whose return speed
+        is designed for `params`: P3 = `critical_return_speed(params, ...)` * (1 - DEFAULT_MARGIN).
+
+        `Profile.designed_for(Params.paper())` is the default profile of the scripts and
+        the library. Costs a bisection (about 0.2 s).
+
+        Raises:
+            ValueError: a bad field, P3 among `chosen`, or no critical return speed exists.
+        """
+        if "P3" in chosen:
+            raise ValueError("Profile.designed_for designs P3: give the other fields only (or use Profile(P3=...))")
+        plain = cls(**chosen)
+        try:
+            critical = critical_return_speed(params, plain)
+        except ValueError as e:
+            raise ValueError(f"Profile.P3 is not given and its default (the critical return speed) does not "
+                             f"exist: {e}; give P3 explicitly") from None
+        return dataclasses.replace(plain, P3=(1 - DEFAULT_MARGIN) * critical)
 
     # --- derived quantities ------------------------------------------------------------
     @property
@@ -304,14 +322,19 @@ class Profile:
 
     @classmethod
     def from_dict(cls, d: dict) -> "Profile":
-        """Inverse of `to_dict` (derived keys ignored; missing fields take their defaults)."""
+        """Inverse of `to_dict` (derived keys ignored; missing fields take their defaults,
+        and a missing or null P3 is designed for `Params.paper()`, see `designed_for`)."""
         if not isinstance(d, dict):
             raise ValueError(f"a profile must be a JSON object, got {type(d).__name__}")
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(d) - names - {"T4", "T6", "period", "time_unit"})
         if unknown:
             raise ValueError(f"unknown profile field {unknown[0]!r}; known: {', '.join(sorted(names))}")
-        return cls(**{k: v for k, v in d.items() if k in names})
+        chosen = {k: v for k, v in d.items() if k in names}
+        if chosen.get("P3") is None:
+            chosen.pop("P3", None)
+            return cls.designed_for(Params.paper(), **chosen)
+        return cls(**chosen)
 
 
 def stick_ratio(params: Params, theta, theta_dot, theta_ddot) -> np.ndarray:
@@ -342,14 +365,14 @@ def critical_return_speed(params: Params, profile: Profile | None = None, *, mar
 
     Args:
         params: the model's parameters (only M, m, l, g, mu enter).
-        profile: the profile whose other values are kept; the default design if None.
+        profile: the profile whose other values are kept; `Profile()`'s if None.
         margin: safety margin in [0, 1).
     """
     if not (isinstance(margin, (int, float)) and 0 <= margin < 1):
         raise ValueError(f"margin must be in [0, 1), got {margin!r}")
     if params.mu <= 0:
         raise ValueError(f"mu = {params.mu!r}: without friction the base cannot stay stationary")
-    source = profile if profile is not None else Profile(P3=1.0)
+    source = profile if profile is not None else Profile()
     base = {f.name: getattr(source, f.name) for f in fields(Profile)}
     bound = 1.0 - margin
     # The fastest return that still closes (T6 = 0), with the chosen P1, P2, T's.

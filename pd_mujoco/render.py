@@ -506,12 +506,12 @@ def closed_loop_run(cycles: int, systems=SYSTEMS, *, params=None, profile=None):
     """Run each system afresh: `cycles` periods of the Eq. 8 profile, tracked in closed loop.
 
     Uses `pd_mujoco.control.run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if
-    None) and `profile` (`Profile()` if None). Returns ({system: Trajectory}, profile).
+    None) and `profile` (`Profile.designed_for(Params.paper())` if None). Returns ({system: Trajectory}, profile).
     """
     from .control import run_cycles
     from .params import Params
     from .profile import Profile
 
     params = Params.paper() if params is None else params
-    profile = Profile() if profile is None else profile
+    profile = Profile.designed_for(Params.paper()) if profile is None else profile
     return {system: run_cycles(params, profile, cycles, system=system) for system in systems}, profile

@@ -394,7 +394,7 @@ class TrackProfile(_TorqueTask):
     def __init__(self, profile: Profile | None = None, tracking_scale: float = 0.05, **kwargs):
         if not (isinstance(tracking_scale, (int, float)) and math.isfinite(tracking_scale) and tracking_scale > 0):
             raise ValueError(f"tracking_scale must be a positive number of radians, got {tracking_scale!r}")
-        self.profile = Profile() if profile is None else profile
+        self.profile = Profile.designed_for(Params.paper()) if profile is None else profile
         if not isinstance(self.profile, Profile):
             raise ValueError(f"profile must be a pd_mujoco.profile.Profile, got {type(profile).__name__}")
         self._tracking_scale = float(tracking_scale)
@@ -428,7 +428,7 @@ class TrackingPolicy:
 
     Args:
         params: the system's parameters (`params.pdc()` for the PDC).
-        profile: the target; `Profile()` if None.
+        profile: the target; `Profile.designed_for(Params.paper())` if None.
         law_kwargs: further `TrackingLaw` keywords (natural_frequency, damping_ratio, ...).
     """
 

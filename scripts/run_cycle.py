@@ -1,7 +1,7 @@
 """Main job: the closed-loop Eq. 8 locomotion of the viscoelastic robot and the PDC (Section V).
 
 With no arguments: ten cycles of each system at the paper's parameters, both tracking the
-default profile (`pd_mujoco.profile.Profile()`), on MuJoCo; prints one table beside the
+default profile (`Profile.designed_for(Params.paper())`), on MuJoCo; prints one table beside the
 paper's reported values and writes runs/run_cycle-<timestamp>/ with summary.json,
 trajectory_<system>.csv and the plots fig_one_cycle.png (like the paper's Fig. 9) and
 fig_cycles.png (like Fig. 10).
@@ -25,7 +25,7 @@ import sys
 import time
 from pathlib import Path
 
-from pd_mujoco import checks
+from pd_mujoco import Params, checks
 from pd_mujoco.cli import OneLineParser, claim_folder, note_written, param_overrides, run_main, staged_folder, warn
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.gait import Gait
@@ -73,7 +73,8 @@ def _profiles(path: Path | None, system: str | None) -> dict:
     if path is None:
         if system == "series":
             raise ValueError("--system series needs --profile with a series gait file (scripts/optimize_gait.py)")
-        return {s: Profile() for s in (SYSTEMS if system in (None, "both") else (system,))}
+        default = Profile.designed_for(Params.paper())
+        return {s: default for s in (SYSTEMS if system in (None, "both") else (system,))}
     try:
         d = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
@@ -93,7 +94,7 @@ def _profiles(path: Path | None, system: str | None) -> dict:
         unknown = sorted(set(d) - set(SYSTEMS))
         if unknown:
             raise ValueError(f"--profile {where}: unknown system {unknown[0]!r}")
-        return {s: _load_target(d[s], where) if s in d else Profile() for s in systems}
+        return {s: _load_target(d[s], where) if s in d else Profile.designed_for(Params.paper()) for s in systems}
     return {s: _load_target(d, where) for s in systems}
 
 

@@ -11,7 +11,7 @@ from pd_mujoco.model import State
 from pd_mujoco.profile import Profile
 
 PARAMS = Params.paper()
-PROFILE = Profile()
+PROFILE = Profile.designed_for(Params.paper())
 CYCLES = 2
 
 

@@ -9,7 +9,7 @@ from pd_mujoco.metrics import PAPER_SECTION_V, comparison_table, relative_improv
 from pd_mujoco.profile import Profile
 
 PARAMS = Params.paper()
-PROFILE = Profile()
+PROFILE = Profile.designed_for(Params.paper())
 
 
 @pytest.fixture(scope="module")

@@ -110,7 +110,7 @@ print(json.dumps(out))
     done = _run([sys.executable, "-c", program], cwd=tmp_path, env=_elsewhere(target))
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["nq_scene"] == 3
-    period = Profile().period
+    period = Profile.designed_for(Params.paper()).period
     for system in ("viscoelastic", "pdc"):
         duration, distance = out[system]
         assert duration == pytest.approx(period, abs=1e-3)

@@ -18,7 +18,7 @@ def test_closes_every_cycle_to_1e12():
     assert abs(p.angle(p.boundaries[4]) - p.theta_max) <= 1e-12
 
 
-@pytest.mark.parametrize("profile", [Profile(), Profile(P1=4.0, P2=0.8, T2=0.2, P3=0.9, theta_max=1.0)])
+@pytest.mark.parametrize("profile", [Profile.designed_for(Params.paper()), Profile(P1=4.0, P2=0.8, T2=0.2, P3=0.9, theta_max=1.0)])
 def test_velocity_continuous_at_every_boundary(profile):
     b = profile.boundaries
     for k in range(1, 8):
@@ -82,9 +82,26 @@ def test_critical_boundary_is_the_stick_limit():
         t = np.linspace(p.boundaries[3], np.nextafter(p.period, 0), 40001)
         worst = np.max(stick_ratio(params, *p.reference(t)))
         assert worst == pytest.approx(1 - margin, rel=1e-3)
-    assert Profile().P3 == pytest.approx((1 - DEFAULT_MARGIN) * critical_return_speed(params), rel=1e-12)
+    assert Profile.designed_for(params).P3 == (1 - DEFAULT_MARGIN) * critical_return_speed(params)
     # more friction allows a faster return
     assert critical_return_speed(params.replace(mu=0.02)) > critical_return_speed(params)
+
+
+def test_designed_for_sets_only_p3_for_the_given_params():
+    params = Params.paper()
+    plain, designed = Profile(T2=0.12), Profile.designed_for(params, T2=0.12)
+    assert designed == Profile(T2=0.12, P3=designed.P3) and designed.P3 != plain.P3
+    assert designed.P3 == (1 - DEFAULT_MARGIN) * critical_return_speed(params, plain)
+    designed.check_restoring(params, margin=0.0)
+    grippy = params.replace(mu=0.02)
+    assert Profile.designed_for(grippy).P3 == (1 - DEFAULT_MARGIN) * critical_return_speed(grippy)
+    # a profile file without P3 gets the design at the paper's values
+    d = {k: v for k, v in Profile.designed_for(params).to_dict().items() if k != "P3"}
+    assert Profile.from_dict(d) == Profile.designed_for(params)
+    with pytest.raises(ValueError, match="P3"):
+        Profile.designed_for(params, P3=1.0)
+    with pytest.raises(ValueError, match="critical return speed"):
+        Profile.designed_for(params, P2=2.0)
 
 
 def test_scalar_fast_path_matches_array_path():

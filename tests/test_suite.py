@@ -174,7 +174,7 @@ def _policy_return(env, policy):
 
 @pytest.fixture(scope="module")
 def profile():
-    return Profile()
+    return Profile.designed_for(Params.paper())
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
