@@ -290,7 +290,28 @@ class _ProgressReward:
         return math.tanh(dx / dt / self.speed_scale) - self.energy_weight * math.tanh(energy / dt / self.power_scale)
 
 
-class Locomote(_TorqueTask):
+class _ProgressTask(_RobotTask):
+    """The bookkeeping of the tasks rewarded by `_ProgressReward` (`Locomote`, `Excite`):
+    `_start_step` marks the base's position and the time when an action is applied,
+    `get_reward` scores the control step from there."""
+
+    def __init__(self, speed_scale: float = 0.05, power_scale: float = 1.0, energy_weight: float = 0.2, **kwargs):
+        self.reward = _ProgressReward(speed_scale, power_scale, energy_weight)
+        self._x_before, self._t_before = 0.0, 0.0
+        super().__init__(**kwargs)
+
+    def reward_range(self) -> tuple[float, float]:
+        return self.reward.reward_range()
+
+    def _start_step(self, physics: Physics) -> None:
+        self._x_before, self._t_before = physics.base_position(), physics.data.time
+
+    def get_reward(self, physics: Physics) -> float:
+        return self.reward(physics.base_position() - self._x_before, physics.step_energy(),
+                           physics.data.time - self._t_before)
+
+
+class Locomote(_ProgressTask, _TorqueTask):
     """Move the base forward (+x) with the pendulum's motor torque, sparing energy.
 
     Action: u [N m], shape (1,), in [-torque_limit, torque_limit] (clipped).
@@ -305,27 +326,15 @@ class Locomote(_TorqueTask):
         standing still (u = 0) and far above uniformly random torques.
     """
 
-    def __init__(self, speed_scale: float = 0.05, power_scale: float = 1.0, energy_weight: float = 0.2, **kwargs):
-        self.reward = _ProgressReward(speed_scale, power_scale, energy_weight)
-        self._x_before = 0.0
-        super().__init__(**kwargs)
-
-    def reward_range(self) -> tuple[float, float]:
-        return self.reward.reward_range()
-
     def before_step(self, action, physics: Physics) -> None:
         super().before_step(action, physics)
-        self._x_before, self._t_before = physics.base_position(), physics.data.time
+        self._start_step(physics)
 
     def get_observation(self, physics: Physics) -> collections.OrderedDict:
         return self._robot_observation(physics)
 
-    def get_reward(self, physics: Physics) -> float:
-        return self.reward(physics.base_position() - self._x_before, physics.step_energy(),
-                           physics.data.time - self._t_before)
 
-
-class Excite(_RobotTask):
+class Excite(_ProgressTask):
     """Drive the viscoelastic joint's motor side (the Eq. 7 excitation is one such policy).
 
     Action: theta_m [rad] at the end of the control step, shape (1,), in
@@ -342,20 +351,14 @@ class Excite(_RobotTask):
     Needs the viscoelastic system: for the PDC (k = c = 0) theta_m acts on nothing.
     """
 
-    def __init__(self, angle_limit: float = 2.5, rate_limit: float = 40.0, speed_scale: float = 0.05,
-                 power_scale: float = 1.0, energy_weight: float = 0.2, **kwargs):
+    def __init__(self, angle_limit: float = 2.5, rate_limit: float = 40.0, **kwargs):
         if not (isinstance(angle_limit, (int, float)) and math.isfinite(angle_limit) and angle_limit > 0):
             raise ValueError(f"angle_limit must be a positive number of radians, got {angle_limit!r}")
         if not (isinstance(rate_limit, (int, float)) and rate_limit > 0):
             raise ValueError(f"rate_limit must be a positive number of rad/s, got {rate_limit!r}")
         self._angle_limit = float(angle_limit)
         self._rate_limit = float(rate_limit)
-        self.reward = _ProgressReward(speed_scale, power_scale, energy_weight)
-        self._x_before = 0.0
         super().__init__(**kwargs)
-
-    def reward_range(self) -> tuple[float, float]:
-        return self.reward.reward_range()
 
     def action_spec(self, physics: Physics) -> specs.BoundedArray:
         lim = self._angle_limit
@@ -368,16 +371,12 @@ class Excite(_RobotTask):
 
     def before_step(self, action, physics: Physics) -> None:
         physics.set_motor_angle_target(self._checked_action(action, self.action_spec(physics))[0], self._rate_limit)
-        self._x_before, self._t_before = physics.base_position(), physics.data.time
+        self._start_step(physics)
 
     def get_observation(self, physics: Physics) -> collections.OrderedDict:
         obs = self._robot_observation(physics)
         obs["motor"] = np.array([physics.motor_angle(), physics.motor_rate()])
         return obs
-
-    def get_reward(self, physics: Physics) -> float:
-        return self.reward(physics.base_position() - self._x_before, physics.step_energy(),
-                           physics.data.time - self._t_before)
 
 
 class TrackProfile(_TorqueTask):
@@ -439,19 +438,8 @@ class TrackingPolicy:
         return np.array([self.controller.law(self.controller.state(physics.data.ptr))])
 
 
-def _locomote(**kwargs):
-    return Locomote(**kwargs)
-
-
-def _excite(**kwargs):
-    return Excite(**kwargs)
-
-
-def _track_profile(**kwargs):
-    return TrackProfile(**kwargs)
-
-
-TASKS = {"locomote": _locomote, "track_profile": _track_profile, "excite": _excite}
+#: The tasks by name: `load(name)` builds `TASKS[name](**task_kwargs)`.
+TASKS = {"locomote": Locomote, "track_profile": TrackProfile, "excite": Excite}
 
 
 def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None = None,

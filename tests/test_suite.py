@@ -203,3 +203,47 @@ def test_track_profile_rewards_the_tracking_controller(profile):
     t = env.physics.data.time
     reference = env.task.get_observation(env.physics)["reference"]
     np.testing.assert_array_equal(reference, [profile.angle(t), profile.velocity(t)])
+
+
+def test_physics_step_is_nstep_mujoco_steps_then_forward_ramping_the_motor_angle():
+    """The `Physics.step(nstep)` contract the tasks rely on, against bare `mujoco.mj_step`:
+    nstep steps with the controls held (theta_m ramped linearly to a pending target, at
+    its midpoint per step, theta_m' the slope, clipped to the rate limit), then
+    `mj_forward`; `step_energy` is the left Riemann sum of |u theta'| + |tau_j theta_m'|."""
+    import mujoco
+
+    from pd_mujoco.model import Robot, build_model
+
+    params, nstep = Params.paper(), 7
+    physics = suite.Physics.from_params(params, "viscoelastic")
+    model = build_model(params, "viscoelastic")
+    data = mujoco.MjData(model)
+    key = model.key("initial").id
+    mujoco.mj_resetDataKeyframe(physics.model.ptr, physics.data.ptr, key)
+    mujoco.mj_resetDataKeyframe(model, data, key)
+    dt, k, c = model.opt.timestep, params.k, params.c
+    for target, rate_limit in ((0.05, math.inf), (2.0, 3.0), (None, None)):
+        physics.data.ctrl[Robot.CTRL_TORQUE] = data.ctrl[Robot.CTRL_TORQUE] = 0.02
+        start = float(data.ctrl[Robot.CTRL_MOTOR_ANGLE])
+        if target is not None:
+            physics.set_motor_angle_target(target, rate_limit)
+            rate = float(np.clip((target - start) / (nstep * dt), -rate_limit, rate_limit))
+        energy = 0.0
+        for i in range(nstep):
+            if target is not None:
+                data.ctrl[Robot.CTRL_MOTOR_ANGLE] = start + rate * dt * (i + 0.5)
+                data.ctrl[Robot.CTRL_MOTOR_RATE] = rate
+            th, w = data.qpos[Robot.QPOS_THETA], data.qvel[Robot.QVEL_THETA]
+            tm, tm_dot = data.ctrl[Robot.CTRL_MOTOR_ANGLE], data.ctrl[Robot.CTRL_MOTOR_RATE]
+            energy += (abs(data.ctrl[Robot.CTRL_TORQUE] * w) + abs((k * (tm - th) + c * (tm_dot - w)) * tm_dot)) * dt
+            mujoco.mj_step(model, data)
+        if target is not None:
+            data.ctrl[Robot.CTRL_MOTOR_ANGLE] = start + rate * nstep * dt
+        mujoco.mj_forward(model, data)
+        physics.step(nstep)
+        assert physics.data.time == pytest.approx(data.time, abs=1e-15)
+        for name in ("qpos", "qvel", "qacc", "ctrl", "qfrc_constraint"):
+            np.testing.assert_array_equal(getattr(physics.data, name), getattr(data, name), err_msg=name)
+        assert physics.step_energy() == pytest.approx(energy, rel=1e-12)
+    # the second target was out of reach at 3 rad/s: theta_m moved 3 rad/s * nstep * dt
+    assert physics.motor_rate() == pytest.approx(3.0)
