@@ -11,7 +11,9 @@ GPU); else "osmesa" when only libOSMesa is installed. When neither library loads
 is set and `BACKEND_PROBLEM` says why; `pd_mujoco.render` turns that into one clear error
 the first time a renderer is made (the physics never needs OpenGL). When `mujoco` was
 imported before this package (so it read no `MUJOCO_GL` and chose GLFW, which needs a
-display), `offscreen_context_class` hands the renderer the probed backend's context.
+display), `offscreen_context_class` hands the renderer the probed backend's context, and
+`offscreen_renderer` makes a `mujoco.Renderer` on it (swapping mujoco's `GLContext` class
+only while the renderer is built).
 """
 
 from __future__ import annotations
@@ -20,8 +22,12 @@ import ctypes
 import ctypes.util
 import os
 import sys
+from typing import TYPE_CHECKING
 
-__all__ = ["settle_backend", "probe_backend", "offscreen_context_class", "BACKEND_PROBLEM"]
+if TYPE_CHECKING:  # mujoco must not be imported before `settle_backend` runs
+    import mujoco
+
+__all__ = ["settle_backend", "probe_backend", "offscreen_context_class", "offscreen_renderer", "BACKEND_PROBLEM"]
 
 #: Why no off-screen backend could be chosen ("" when one was).
 BACKEND_PROBLEM = ""
@@ -98,3 +104,27 @@ def offscreen_context_class():
     except ImportError as err:
         raise RuntimeError(f"no off-screen OpenGL backend for rendering: {backend} failed to load ({err})") from None
     return GLContext
+
+
+def offscreen_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+    """A `mujoco.Renderer` (height x width px) on an off-screen context, or one `RuntimeError`
+    saying why not. Call it after `mujoco` is imported (the package's `__init__` does)."""
+    import mujoco
+    from mujoco.rendering.classic import renderer as classic
+
+    context_class = offscreen_context_class()
+    backend = os.environ.get("MUJOCO_GL", "") or getattr(context_class, "__module__", "")
+    saved = classic.gl_context.GLContext
+    try:
+        if context_class is not None:
+            # Scoped: the Renderer reads the class once, at construction; put mujoco's back.
+            classic.gl_context.GLContext = context_class
+        return mujoco.Renderer(model, height, width)
+    except Exception as err:  # the backends fail with assorted ImportError/GLError/OSError types
+        raise RuntimeError(
+            f"no off-screen OpenGL backend works: {backend or 'MUJOCO_GL unset'} failed ({err}); "
+            "install Mesa's EGL (libegl1) or OSMesa (libosmesa6), or set MUJOCO_GL=egl/osmesa "
+            "before pd_mujoco or mujoco is imported"
+        ) from None
+    finally:
+        classic.gl_context.GLContext = saved

@@ -48,7 +48,7 @@ from .reference import NORMAL_FORCES
 from .simulate import simulate_mujoco
 from .trajectory import Trajectory
 
-__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "TRACKING_ENGINES"]
+__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
 
 #: The engines a closed-loop run can use: MuJoCo or the stick-slip reference ODE.
 TRACKING_ENGINES = ("mujoco", "reference")
@@ -232,3 +232,15 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
                                       normal_force=normal_force, **start)
     traj.info["profile"] = profile.to_dict()
     return traj
+
+
+def closed_loop_run(cycles: int, systems=SYSTEMS, *, params: Params | None = None,
+                    profile: Profile | None = None) -> tuple[dict, Profile]:
+    """Run each system afresh: `cycles` periods of the Eq. 8 profile, tracked in closed loop.
+
+    `run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if None) and `profile`
+    (`Profile.designed_for(Params.paper())` if None). Returns ({system: Trajectory}, profile).
+    """
+    params = Params.paper() if params is None else params
+    profile = Profile.designed_for(Params.paper()) if profile is None else profile
+    return {system: run_cycles(params, profile, cycles, system=system) for system in systems}, profile

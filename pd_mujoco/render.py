@@ -46,9 +46,6 @@ __all__ = [
     "write_run_video",
     "write_stills",
     "SYSTEM_LABELS",
-    "RUN_FILES",
-    "load_run",
-    "closed_loop_run",
 ]
 
 #: Camera names in the scene.
@@ -212,7 +209,7 @@ class TrajectoryRenderer:
         self.model = model
         self.data = mujoco.MjData(model)
         self._z = float(model.key_qpos[model.key("initial").id][Robot.QPOS_Z])
-        self._renderer = _make_renderer(model, self.height, self.width)
+        self._renderer = _gl.offscreen_renderer(model, self.height, self.width)
         self._camera_id = cam
 
     def close(self) -> None:
@@ -296,28 +293,6 @@ class TrajectoryRenderer:
         ids = seg[..., 0].copy()
         ids[seg[..., 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
         return ids
-
-
-def _make_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
-    """A `mujoco.Renderer` on an off-screen context, or one `RuntimeError` saying why not."""
-    from mujoco.rendering.classic import renderer as classic
-
-    context_class = _gl.offscreen_context_class()
-    backend = os.environ.get("MUJOCO_GL", "") or getattr(context_class, "__module__", "")
-    saved = classic.gl_context.GLContext
-    try:
-        if context_class is not None:
-            # Scoped: the Renderer reads the class once, at construction; put mujoco's back.
-            classic.gl_context.GLContext = context_class
-        return mujoco.Renderer(model, height, width)
-    except Exception as err:  # the backends fail with assorted ImportError/GLError/OSError types
-        raise RuntimeError(
-            f"no off-screen OpenGL backend works: {backend or 'MUJOCO_GL unset'} failed ({err}); "
-            "install Mesa's EGL (libegl1) or OSMesa (libosmesa6), or set MUJOCO_GL=egl/osmesa "
-            "before pd_mujoco or mujoco is imported"
-        ) from None
-    finally:
-        classic.gl_context.GLContext = saved
 
 
 def render_frames(trajectory: Trajectory, *, fps: float = 30, **view) -> np.ndarray:
@@ -453,65 +428,3 @@ def write_stills(trajectory: Trajectory, times, directory, *, prefix: str = "sti
                 tmp.unlink(missing_ok=True)
             paths.append(path)
     return paths
-
-
-# --- runs to show -----------------------------------------------------------------------
-#: Trajectory CSV file of each system in a `run_cycle.py --out DIR` folder.
-RUN_FILES = {"viscoelastic": "trajectory_viscoelastic.csv", "pdc": "trajectory_pdc.csv"}
-
-
-def load_run(directory, systems=SYSTEMS):
-    """Read a `run_cycle.py --out DIR` folder: ({system: Trajectory}, profile or None).
-
-    The folder holds `summary.json` (its "params" are M, m, l, g, mu, k, c) and one
-    trajectory CSV per system (`RUN_FILES`). A "profile" entry in the summary (one profile,
-    or one per system: the first requested system's is used) is rebuilt with
-    `pd_mujoco.profile.Profile.from_dict` for the phase overlay. Missing files or
-    systems raise one `ValueError` naming them.
-    """
-    import json
-
-    from .params import Params
-
-    directory = Path(directory)
-    summary_path = directory / "summary.json"
-    if not summary_path.is_file():
-        raise ValueError(f"{str(directory)!r} is not a run folder: no summary.json in it")
-    try:
-        summary = json.loads(summary_path.read_text())
-        params = Params(**{k: summary["params"][k] for k in ("M", "m", "l", "g", "mu", "k", "c")})
-    except (ValueError, KeyError, TypeError) as err:
-        raise ValueError(f"{summary_path}: no usable 'params' (M, m, l, g, mu, k, c): {err}") from None
-    trajectories = {}
-    for system in systems:
-        if system not in RUN_FILES:
-            raise ValueError(f"unknown system {system!r}; known: {tuple(RUN_FILES)}")
-        path = directory / RUN_FILES[system]
-        if not path.is_file():
-            raise ValueError(f"run folder {str(directory)!r} has no {RUN_FILES[system]} for system {system!r}")
-        p = params.for_system(system)
-        trajectories[system] = Trajectory.from_csv(path, p, system=system)
-    profile = None
-    entry = summary.get("profile")
-    if isinstance(entry, dict) and entry:
-        from .profile import Profile  # only needed for the phase overlay
-
-        if all(isinstance(v, dict) for v in entry.values()):  # one profile per system
-            entry = entry.get(systems[0], next(iter(entry.values())))
-        profile = Profile.from_dict(entry)
-    return trajectories, profile
-
-
-def closed_loop_run(cycles: int, systems=SYSTEMS, *, params=None, profile=None):
-    """Run each system afresh: `cycles` periods of the Eq. 8 profile, tracked in closed loop.
-
-    Uses `pd_mujoco.control.run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if
-    None) and `profile` (`Profile.designed_for(Params.paper())` if None). Returns ({system: Trajectory}, profile).
-    """
-    from .control import run_cycles
-    from .params import Params
-    from .profile import Profile
-
-    params = Params.paper() if params is None else params
-    profile = Profile.designed_for(Params.paper()) if profile is None else profile
-    return {system: run_cycles(params, profile, cycles, system=system) for system in systems}, profile

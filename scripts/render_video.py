@@ -15,7 +15,9 @@ import sys
 from pathlib import Path
 
 from pd_mujoco import render
+from pd_mujoco.control import closed_loop_run
 from pd_mujoco.params import SYSTEMS
+from pd_mujoco.runs import load_run
 from pd_mujoco.cli import OneLineParser, note_written, run_main
 
 
@@ -48,9 +50,9 @@ def main(argv=None) -> int:
             raise ValueError(f"{str(args.out)!r} exists; pass --force to overwrite it")
         stills = [float(s) for s in args.stills.split(",") if s.strip()] if args.stills else []
         if args.run is not None:
-            trajectories, profile = render.load_run(args.run, systems)
+            trajectories, profile = load_run(args.run, systems)
         else:
-            trajectories, profile = render.closed_loop_run(args.cycles, systems)
+            trajectories, profile = closed_loop_run(args.cycles, systems)
         for system, traj in trajectories.items():  # checked before any file is written
             bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
             if bad:

@@ -35,6 +35,7 @@ from pd_mujoco.model import ContactSettings
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.profile import Profile
 from pd_mujoco.reference import NORMAL_FORCES, NegativeNormalForce
+from pd_mujoco.runs import save_run
 from pd_mujoco.simulate import ROW_BYTES, SimulationDiverged
 
 #: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
@@ -198,10 +199,7 @@ def main(argv=None) -> int:
         summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
 
     with staged_folder(out) as tmp:
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        for s, tr in trajs.items():
-            tr.to_csv(tmp / f"trajectory_{s}.csv",
-                      extra={"theta_d_rad": profiles[s].angle(tr.t), "theta_dot_d_rad_per_s": profiles[s].velocity(tr.t)})
+        save_run(tmp, summary, trajs, profiles)
         _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
 
     if args.video is not None:

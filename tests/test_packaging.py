@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from pd_mujoco import Params
 from pd_mujoco.profile import Profile
 
 ROOT = Path(__file__).resolve().parent.parent

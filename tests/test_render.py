@@ -23,7 +23,7 @@ def swing():
 @pytest.fixture(scope="module")
 def crawl():
     """Two closed-loop cycles of the Eq. 8 profile: the base crawls forward."""
-    from pd_mujoco.render import closed_loop_run
+    from pd_mujoco.control import closed_loop_run
 
     return closed_loop_run(2, ("viscoelastic",))[0]["viscoelastic"]
 
