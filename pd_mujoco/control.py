@@ -31,6 +31,11 @@ Zero-order hold: `simulate_mujoco(controller=...)` (what `run_cycles` and `run_c
 use) calls the controller once per 0.5 ms step and holds u over the RK4 step.
 `control_callback` instead installs it as MuJoCo's `mjcb_control`, which MuJoCo calls at
 every RK4 stage (four times per step), each with that stage's state.
+
+The law restates the model's equations (inverted for u); tests/test_control.py holds it to
+them: test_stick_law_is_inverse_dynamics_of_eq3 (against `pd_mujoco.reference`'s
+right-hand side), test_slip_law_makes_mujoco_accelerate_as_commanded (against MuJoCo) and
+test_mujoco_and_reference_closed_loops_agree.
 """
 
 from __future__ import annotations

@@ -343,6 +343,9 @@ def stick_ratio(params: Params, theta, theta_dot, theta_ddot) -> np.ndarray:
     D = m l (cos(theta) theta'' - sin(theta) theta'^2) is the pendulum's drive on the base
     and N = (M + m) g - m l (sin(theta) theta'' + cos(theta) theta'^2) the newtonian normal
     force (SPEC Eq. 1); the base stays stuck where the ratio is <= 1. inf where mu N <= 0.
+    Vectorised over samples, it restates `pd_mujoco.reference`'s stick-mode D and N:
+    tests/test_profile.py::test_stick_ratio_is_the_references_friction_over_mu_n holds
+    it to a reference run.
     """
     m, l = params.m, params.l
     th, w, a = (np.asarray(v, dtype=float) for v in (theta, theta_dot, theta_ddot))

@@ -110,7 +110,10 @@ def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
     return sampled
 
 
-# --- the equations (one source of truth) ---------------------------------------------------
+# --- the equations ---------------------------------------------------------------------------
+# The source the other engines are held to. Restated, each with the test that holds it here:
+# analysis/kernel.py (numba, Eq. 7), control.TrackingLaw (inverse dynamics), profile.stick_ratio
+# (stick-mode D and N) and gait_eval.py (closed-form base motion under a prescribed theta(t)).
 
 class _Equations:
     """Eq. 3-4 with Coulomb friction for one parameter set (SI, or unit m = l = g = 1)."""

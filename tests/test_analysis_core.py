@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from pd_mujoco.analysis import benettin, classify_orbit, detect_period, stroboscopic
+from pd_mujoco.analysis import classify_orbit, detect_period
+from pd_mujoco.analysis.lyapunov import benettin
+from pd_mujoco.analysis.poincare import stroboscopic
 from pd_mujoco.analysis import kernel as K
 from pd_mujoco.analysis.bifurcation import make_case
 from pd_mujoco.analysis.engines import reference_params

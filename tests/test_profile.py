@@ -110,3 +110,22 @@ def test_scalar_fast_path_matches_array_path():
     arr = np.array(p.reference(t))
     sca = np.array([p.reference(float(x)) for x in t]).T
     assert np.max(np.abs(arr - sca)) <= 1e-12
+
+
+def test_stick_ratio_is_the_references_friction_over_mu_n():
+    """Where the exact reference holds the base stuck, its friction is -D: stick_ratio of the
+    recorded theta (theta'' by central differences) equals |F| / (mu N) there."""
+    from pd_mujoco.control import run_cycles
+
+    params = Params.paper()
+    profile = Profile.designed_for(params)
+    tr = run_cycles(params, profile, 1, engine="reference")
+    theta_ddot = np.gradient(tr.theta_dot, tr.t)
+    # stuck samples whose neighbours are stuck too and not across a jump of theta_d''
+    smooth = np.min(np.abs(tr.t[:, None] - profile.boundaries[None, :]), axis=1) > 1.5 * np.diff(tr.t).max()
+    inner = tr.stick[1:-1] & tr.stick[:-2] & tr.stick[2:] & smooth[1:-1]
+    assert inner.sum() > 1000 and (~tr.stick).sum() > 1000  # it sticks and slips
+    ratio = stick_ratio(params, tr.theta, tr.theta_dot, theta_ddot)[1:-1][inner]
+    recorded = (np.abs(tr.friction) / (params.mu * tr.normal_force))[1:-1][inner]
+    np.testing.assert_allclose(ratio, recorded, rtol=0, atol=1e-4)
+    assert recorded.max() <= 1 + 1e-9

@@ -31,6 +31,11 @@ and the rest of the step is integrated in the new mode. So the switches are reso
 ~1e-10 of a step, not to a whole step. A slip that starts from rest has g = 0 where it
 starts; its bracket starts where s X' > 0 (`_step`), so a reversal within the same step is
 caught too.
+
+A restatement of `pd_mujoco.reference`'s equations (compiled, for sweeps of thousands of
+runs): held to the exact reference across stick-slip by
+tests/test_analysis_core.py::test_kernel_matches_exact_reference_across_stick_slip and
+to MuJoCo by tests/test_analysis_engines.py.
 """
 
 from __future__ import annotations
