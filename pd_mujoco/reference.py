@@ -31,7 +31,7 @@ those unit parameters, in tau, X and u / (m g l); `dimensionalize` maps its reco
 from __future__ import annotations
 
 import math
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -115,6 +115,20 @@ def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
 # analysis/kernel.py (numba, Eq. 7), control.TrackingLaw (inverse dynamics), profile.stick_ratio
 # (stick-mode D and N) and gait_eval.py (closed-form base motion under a prescribed theta(t)).
 
+class _Evaluation(NamedTuple):
+    """The equations at one state and mode: accelerations, contact forces and inputs (SI, or
+    the unit system's)."""
+
+    theta_ddot: float   # [rad/s^2]
+    x_ddot: float       # [m/s^2]
+    normal: float       # N [N]
+    friction: float     # F [N]
+    drive: float        # D = m l (cos(theta) theta'' - sin(theta) theta'^2) [N]
+    u: float            # motor torque [N m]
+    theta_m: float      # [rad]
+    theta_m_dot: float  # [rad/s]
+
+
 class _Equations:
     """Eq. 3-4 with Coulomb friction for one parameter set (SI, or unit m = l = g = 1)."""
 
@@ -137,7 +151,7 @@ class _Equations:
         return u, th_m, th_m_dot
 
     def evaluate(self, t, y, mode: str, s: float):
-        """(theta'', x'', N, F, D, u, theta_m, theta_m_dot) in `mode` (slip direction s)."""
+        """The `_Evaluation` at (t, y) in `mode` (slip direction s)."""
         theta, theta_dot = y[0], y[1]
         u, th_m, th_m_dot = self.applied(t, y, mode == _STICK)
         sn, cs = math.sin(theta), math.cos(theta)
@@ -150,7 +164,7 @@ class _Equations:
             x_dd = 0.0
             n = n0 - self.ml * sn * th_dd
             drive = self.ml * (cs * th_dd - sn * w2)
-            return th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot
+            return _Evaluation(th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot)
         # slip: (M+m) x'' - ml cos theta'' + ml sin theta'^2 = -mu s (n0 - ml sin theta'')
         a11, a12 = self.ml2, -self.ml * cs
         a21, a22 = -self.ml * (cs + self.mu * s * sn), self.Mt
@@ -160,19 +174,19 @@ class _Equations:
         x_dd = (a11 * b2 - a21 * q) / det
         n = n0 - self.ml * sn * th_dd
         drive = self.ml * (cs * th_dd - sn * w2)
-        return th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot
+        return _Evaluation(th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot)
 
     def rhs(self, mode: str, s: float):
         def f(t, y):
-            th_dd, x_dd = self.evaluate(t, y, mode, s)[:2]
-            return (y[1], th_dd, y[3], x_dd)
+            r = self.evaluate(t, y, mode, s)
+            return (y[1], r.theta_ddot, y[3], r.x_ddot)
         return f
 
     def events(self, mode: str, s: float, t0: float, y0):
         """Terminal events of the segment starting at (t0, y0): (function, kind) pairs, all
         falling through zero."""
         def normal(t, y):
-            return self.evaluate(t, y, mode, s)[2]
+            return self.evaluate(t, y, mode, s).normal
         evs = [(normal, "normal")]
         if self.mu > 0 and mode == _SLIP:
             if y0[3] == 0.0:
@@ -189,10 +203,10 @@ class _Equations:
         elif mode == _STICK:
             def forward(t, y):
                 r = self.evaluate(t, y, mode, s)
-                return self.mu * r[2] - r[4]
+                return self.mu * r.normal - r.drive
             def backward(t, y):
                 r = self.evaluate(t, y, mode, s)
-                return self.mu * r[2] + r[4]
+                return self.mu * r.normal + r.drive
             evs += [(forward, "break"), (backward, "break")]
         for fn, _ in evs:
             fn.terminal = True
@@ -202,7 +216,7 @@ class _Equations:
     def mode_at_rest(self, t, y) -> tuple[str, float]:
         """The mode a base at rest (x' = 0) takes: stick if |D| <= mu N, else slip along D."""
         r = self.evaluate(t, y, _STICK, 0.0)
-        n, drive = r[2], r[4]
+        n, drive = r.normal, r.drive
         if self.mu > 0 and abs(drive) <= self.mu * n:
             return _STICK, 0.0
         return _SLIP, (1.0 if drive >= 0 else -1.0)
@@ -246,7 +260,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     instant = 0
     max_step = max(10 * sample_dt, 1e-3 * max(t_end, 1.0))
     while True:
-        if eq.evaluate(t, y, mode, s)[2] <= 0:
+        if eq.evaluate(t, y, mode, s).normal <= 0:
             raise NegativeNormalForce(t, unit)
         # A zero duration, or an event at (or within rounding of) the end: nothing can move
         # in the remaining sliver, and resolving a switch there (e.g. at a jump of the
@@ -254,7 +268,8 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         if t >= t_end - _END_SLIVER * max(1.0, t_end):
             for i in range(filled, t_grid.size):
                 r = eq.evaluate(t, y, mode, s)
-                rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r[5], r[6], r[7], r[2], r[3], mode == _STICK)
+                rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
+                           mode == _STICK)
             break
         evs = eq.events(mode, s, t, y)
         sol = solve_ivp(eq.rhs(mode, s), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
@@ -270,8 +285,9 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             yi = sol.sol(ti) if ti != t else y
             if mode == _STICK:
                 yi = np.array([yi[0], yi[1], y[2], 0.0])
-            th_dd, x_dd, n, f, drive, u, th_m, th_m_dot = eq.evaluate(ti, yi, mode, s)
-            rows[i] = (ti, yi[0], yi[1], yi[2], yi[3], u, th_m, th_m_dot, n, f, mode == _STICK)
+            r = eq.evaluate(ti, yi, mode, s)
+            rows[i] = (ti, yi[0], yi[1], yi[2], yi[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
+                       mode == _STICK)
         filled = max(filled, upto)
         if last and sol.status == 0:
             break
@@ -289,7 +305,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             y[3] = 0.0
             new_mode, new_s = eq.mode_at_rest(t, y)
         else:  # stick -> slip, along the drive at the break
-            drive = eq.evaluate(t, y, _STICK, 0.0)[4]
+            drive = eq.evaluate(t, y, _STICK, 0.0).drive
             new_mode, new_s = _SLIP, (1.0 if drive >= 0 else -1.0)
         if new_mode != mode or new_s != s:
             switches.append(t)
@@ -413,7 +429,4 @@ def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
 
 
 def _record(rows, p, system, switches, info) -> Trajectory:
-    c = rows.T
-    return Trajectory(t=c[0], theta=c[1], theta_dot=c[2], x=c[3], x_dot=c[4], u=c[5], theta_m=c[6],
-                      theta_m_dot=c[7], normal_force=c[8], friction=c[9], stick=c[10] > 0.5, params=p,
-                      system=system, engine="reference", switch_times=switches, info=info)
+    return Trajectory.from_array(rows, p, system=system, engine="reference", switch_times=switches, info=info)

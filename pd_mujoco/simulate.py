@@ -217,11 +217,8 @@ def simulate_mujoco(
                 break
             if on_step is not None:
                 on_step(i, nsteps)
-    c = rec[:r].T
-    p = params.for_system(system)
-    traj = Trajectory(t=c[0], theta=c[1], theta_dot=c[2], x=c[3], x_dot=c[4], u=c[5], theta_m=c[6],
-                      theta_m_dot=c[7], normal_force=c[8], friction=c[9], stick=c[10].astype(bool),
-                      params=p, system=system, engine="mujoco", divergence=divergence)
+    traj = Trajectory.from_array(rec[:r], params.for_system(system), system=system, engine="mujoco",
+                                 divergence=divergence)
     if divergence is not None and on_divergence == "raise":
         raise SimulationDiverged(divergence, traj)
     return traj

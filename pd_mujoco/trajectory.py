@@ -40,7 +40,7 @@ FIELDS = {
     "stick": "bool",
 }
 
-#: CSV column name of each field (issue 4's trajectory CSV; unit in the name).
+#: CSV column name of each field (the trajectory CSV; unit in the name).
 CSV_COLUMNS = {
     "t": "t_s",
     "theta": "theta_rad",
@@ -223,3 +223,14 @@ class Trajectory:
     def as_array(self) -> np.ndarray:
         """(n, 11) float array with the columns of `FIELDS`, in order."""
         return np.column_stack([getattr(self, name).astype(float) for name in FIELDS])
+
+    @classmethod
+    def from_array(cls, table, params: Params, **metadata) -> "Trajectory":
+        """Inverse of `as_array`: an (n, 11) array with the columns of `FIELDS`, in order
+        (stick: > 0.5 is True); `metadata` as the constructor's (system, engine, ...)."""
+        table = np.asarray(table, dtype=float)
+        if table.ndim != 2 or table.shape[1] != len(FIELDS):
+            raise ValueError(f"a trajectory table must have shape (n, {len(FIELDS)}), got {table.shape}")
+        columns = dict(zip(FIELDS, table.T))
+        columns["stick"] = columns["stick"] > 0.5
+        return cls(**columns, params=params, **metadata)

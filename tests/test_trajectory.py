@@ -38,6 +38,17 @@ def test_csv_round_trip(traj, tmp_path):
     assert not list(tmp_path.glob(".*tmp"))
 
 
+def test_array_round_trip(traj):
+    table = traj.as_array()
+    assert table.shape == (len(traj), 11)
+    back = Trajectory.from_array(table, traj.params, system=traj.system, engine=traj.engine)
+    for name in CSV_COLUMNS:
+        np.testing.assert_array_equal(getattr(back, name), getattr(traj, name))
+    assert back.stick.dtype == bool and (back.system, back.engine) == (traj.system, traj.engine)
+    with pytest.raises(ValueError, match=r"shape \(n, 11\)"):
+        Trajectory.from_array(table[:, :10], traj.params)
+
+
 def test_bad_shapes_refused(traj):
     with pytest.raises(ValueError, match="Trajectory.x has 3 samples"):
         Trajectory(**{k: getattr(traj, k)[:4] for k in CSV_COLUMNS if k != "x"}, x=np.zeros(3), params=traj.params)

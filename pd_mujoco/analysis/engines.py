@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import mujoco
 import mujoco.rollout
@@ -205,10 +205,10 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
             res = _rollout_group(pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov,
                                  nthread, chunk_steps)
             for k, i in enumerate(group):
-                sections[i], lyap[i], left[i] = res[0][k], res[1][k], res[2][k]
+                sections[i], lyap[i], left[i] = res.sections[k], res.lyapunov[k], res.left_floor[k]
                 p = cases[i].physical
-                n_min[i] = res[4][k] / (p.m * p.g)
-            start_state = res[3][0]
+                n_min[i] = res.min_normal_force[k] / (p.m * p.g)
+            start_state = res.last_state[0]
             if progress is not None:
                 progress(len(group))
     return SweepRun(sections, lyap, left, n_min)
@@ -235,8 +235,18 @@ def _divergence(full: np.ndarray, cases, caught: list) -> ValueError:
     return ValueError(f"MuJoCo warned during the sweep: {caught[0]}")
 
 
+class _GroupRun(NamedTuple):
+    """One rollout group's results, per member b (B members)."""
+
+    sections: np.ndarray          # (B, n_periods + 1, 4) Eq. 7 sections
+    lyapunov: np.ndarray          # (B,) [1/tau], NaN where not measured
+    left_floor: np.ndarray        # (B,) bool
+    last_state: np.ndarray        # (B, nstate) the rollout state at the last section
+    min_normal_force: np.ndarray  # (B,) smallest floor normal force [N]
+
+
 def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
-    """Roll out one group of cases; sections at whole periods (see `run_mujoco`)."""
+    """Roll out one group of cases; sections at whole periods (see `run_mujoco`): a `_GroupRun`."""
     nb = len(models)
     periods = np.array([c.excitation.period(c.physical) for c in cases])
     spp = np.array([int(round(T / m.opt.timestep)) for T, m in zip(periods, models)])
@@ -310,4 +320,4 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         lyap[measured] = log_sum[measured] / span[measured]
     # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
     # or the skid rose above the floor.
-    return sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb]
+    return _GroupRun(sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb])
