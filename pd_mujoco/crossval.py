@@ -1,9 +1,9 @@
-"""MuJoCo against the reference ODE on a fixed scenario set (issue 3's validation suite).
+"""MuJoCo against the reference ODE on a fixed scenario set (the cross-validation suite).
 
 Each scenario is an open-loop Section IV excitation run on both engines from the same start.
 MuJoCo is compared with the reference's `"newtonian"` normal force; the `"paper"` variant is
 run too and its difference reported, not asserted. The bounds (`THETA_BOUND_RAD`,
-`x_bound_m`) are the issue's.
+`x_bound_m`) are the agreement the two engines are required to reach.
 
 Scenario choices, and why:
 - ``paper``: the Eq. 7 excitation at the paper's values (h = 1, omega = 1.7).

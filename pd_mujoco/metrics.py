@@ -19,7 +19,7 @@ from .trajectory import Trajectory
 __all__ = ["motor_torque_and_speed", "paper_improvements", "CycleMetrics", "RunMetrics", "run_metrics", "TRACKING_SETTLE_S", "PAPER_SECTION_V", "relative_improvements",
            "comparison_table"]
 
-#: Tracking figures ignore the first 50 ms of a run (the issue's bound starts there) [s].
+#: Tracking figures ignore the first 50 ms of a run (the tracking bound applies from there) [s].
 TRACKING_SETTLE_S = 0.05
 
 
@@ -66,7 +66,7 @@ class RunMetrics:
     engine: str
 
     def summary(self) -> dict:
-        """The `summary.json` entry of one system (issue 4's keys)."""
+        """The `summary.json` entry of one system (`run_cycle.py`'s per-system keys)."""
         t = self.total
         return {
             "cycles": self.cycles,
