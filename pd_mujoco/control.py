@@ -45,6 +45,7 @@ import math
 
 import mujoco
 
+from . import checks
 from .gait import Gait
 from .model import Robot, State, build_model
 from .params import SYSTEMS, Params
@@ -76,9 +77,7 @@ class TrackingLaw:
                  damping_ratio: float = 1.0, torque_limit: float | None = None):
         if not isinstance(params, Params):
             raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
-        for name, value in (("natural_frequency", natural_frequency), ("damping_ratio", damping_ratio)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value!r}")
+        checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
         if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0):
             raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
         self.params = params

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import checks
 from .params import Params
 
 __all__ = ["Excitation", "EXCITATION_MODES"]
@@ -42,12 +43,8 @@ class Excitation:
     mode: str = "motor_angle"
 
     def __post_init__(self):
-        for name in ("h", "omega"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"Excitation.{name} must be a finite number, got {v!r}")
-        if self.omega <= 0:
-            raise ValueError(f"Excitation.omega must be positive, got {self.omega!r}")
+        checks.finite(**{"Excitation.h": self.h})
+        checks.positive(**{"Excitation.omega": self.omega})
         if self.mode not in EXCITATION_MODES:
             raise ValueError(f"Excitation.mode must be one of {EXCITATION_MODES}, got {self.mode!r}")
 

@@ -103,10 +103,7 @@ class Profile:
             raise ValueError(f"Profile.P1 = {self.P1!r} must exceed P2 = {self.P2!r}")
         if self.theta0 >= THETA_MAX_LIMIT:
             raise ValueError(f"Profile.theta0 = {self.theta0!r} must be below {THETA_MAX_LIMIT!r} rad")
-        tm = self.theta_max
-        if isinstance(tm, bool) or not isinstance(tm, (int, float)) or not math.isfinite(tm):
-            raise ValueError(f"Profile.theta_max must be a finite number, got {tm!r}")
-        object.__setattr__(self, "theta_max", float(tm))
+        object.__setattr__(self, "theta_max", checks.finite(**{"Profile.theta_max": self.theta_max}))
         if self.theta_max > THETA_MAX_LIMIT:
             raise ValueError(f"Profile.theta_max = {self.theta_max!r} exceeds the limit {THETA_MAX_LIMIT!r} rad")
         if self.theta_max <= -self.theta0:

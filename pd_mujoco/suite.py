@@ -275,12 +275,8 @@ class _ProgressReward:
     """
 
     def __init__(self, speed_scale: float = 0.05, power_scale: float = 1.0, energy_weight: float = 0.2):
-        for name, v in (("speed_scale", speed_scale), ("power_scale", power_scale)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
-        if not (isinstance(energy_weight, (int, float)) and math.isfinite(energy_weight) and energy_weight >= 0):
-            raise ValueError(f"energy_weight must be a non-negative number, got {energy_weight!r}")
-        self.speed_scale, self.power_scale, self.energy_weight = float(speed_scale), float(power_scale), float(energy_weight)
+        self.speed_scale, self.power_scale = checks.positive(speed_scale=speed_scale, power_scale=power_scale)
+        self.energy_weight = checks.non_negative(energy_weight=energy_weight)
 
     def reward_range(self) -> tuple[float, float]:
         """(lowest, highest) reward (approached, reached only where tanh saturates)."""
