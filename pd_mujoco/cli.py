@@ -51,8 +51,8 @@ from pathlib import Path
 from .model import ContactSettings
 from .params import Params
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "name_values", "param_overrides", "contact_settings", "claim_folder", "FolderClaim", "staged_folder",
-           "run_main", "note_written", "warn", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "name_values", "param_overrides", "contact_settings", "claim_folder",
+           "FolderClaim", "staged_folder", "run_main", "note_written", "warn", "EXIT_USAGE", "EXIT_INTERRUPTED"]
 
 #: Exit status of a refused input (argparse's) and of a run ended by Ctrl-C (128 + SIGINT).
 EXIT_USAGE, EXIT_INTERRUPTED = 2, 130

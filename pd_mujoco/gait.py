@@ -336,8 +336,8 @@ class Gait:
     @classmethod
     def default(cls, design: str, family: str = "eq8", knots: int = DEFAULT_KNOTS) -> "Gait":
         """The design's reference gait: the default Eq. 8 profile
-        (`Profile.designed_for(Params.paper())`); for the spline family, the spline through that profile's angle at
-        `knots` equally spaced times of its period."""
+        (`Profile.designed_for(Params.paper())`); for the spline family, the spline through
+        that profile's angle at `knots` equally spaced times of its period."""
         eq8 = cls.from_profile(Profile.designed_for(Params.paper()), design)
         if family == "eq8":
             return eq8

@@ -44,8 +44,8 @@ How the defaults were chosen (at `Params.paper()`):
 
 from __future__ import annotations
 
-import math
 import dataclasses
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
