@@ -129,6 +129,10 @@ class _Evaluation(NamedTuple):
     theta_m_dot: float  # [rad/s]
 
 
+#: `_Evaluation`'s constructor without its keyword handling (the right-hand side's hot path).
+_evaluation = tuple.__new__
+
+
 class _Equations:
     """Eq. 3-4 with Coulomb friction for one parameter set (SI, or unit m = l = g = 1)."""
 
@@ -164,7 +168,7 @@ class _Equations:
             x_dd = 0.0
             n = n0 - self.ml * sn * th_dd
             drive = self.ml * (cs * th_dd - sn * w2)
-            return _Evaluation(th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot)
+            return _evaluation(_Evaluation, (th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot))
         # slip: (M+m) x'' - ml cos theta'' + ml sin theta'^2 = -mu s (n0 - ml sin theta'')
         a11, a12 = self.ml2, -self.ml * cs
         a21, a22 = -self.ml * (cs + self.mu * s * sn), self.Mt
@@ -174,7 +178,7 @@ class _Equations:
         x_dd = (a11 * b2 - a21 * q) / det
         n = n0 - self.ml * sn * th_dd
         drive = self.ml * (cs * th_dd - sn * w2)
-        return _Evaluation(th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot)
+        return _evaluation(_Evaluation, (th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot))
 
     def rhs(self, mode: str, s: float):
         def f(t, y):
