@@ -15,7 +15,9 @@
 - `staged_folder(claim)`: writes the folder whole or not at all.
 - `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
   one-line warnings.
-- `contact_settings`: `--contact NAME=VALUE` overrides of the MuJoCo contact settings.
+- `name_values(flag, items)`: the one parser of repeated `NAME=VALUE` flags; on it
+  `param_overrides` (`--param`: `Params.paper()` changed) and `contact_settings`
+  (`--contact`: overrides of the MuJoCo contact settings).
 
 A script's shape:
 
@@ -47,9 +49,10 @@ import threading
 from pathlib import Path
 
 from .model import CONTACT_PRESETS, ContactSettings
+from .params import Params
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "contact_settings", "claim_folder", "FolderClaim", "staged_folder",
-           "run_main", "note_written", "warn", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "name_values", "param_overrides", "contact_settings", "claim_folder",
+           "FolderClaim", "staged_folder", "run_main", "note_written", "warn", "EXIT_USAGE", "EXIT_INTERRUPTED"]
 
 #: Exit status of a refused input (argparse's) and of a run ended by Ctrl-C (128 + SIGINT).
 EXIT_USAGE, EXIT_INTERRUPTED = 2, 130
@@ -69,6 +72,41 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def name_values(flag: str, items, *, names=None, kind=float) -> dict:
+    """The repeated `flag NAME=VALUE` items as {NAME: VALUE}, VALUE converted, later items winning.
+
+    Args:
+        flag: the flag, for the messages (e.g. "--param").
+        items: the strings given to it.
+        names: the NAMEs allowed (None: any, left for the caller to check).
+        kind: the VALUE's type (float, int, str, ...), or a mapping from NAME to type.
+
+    Raises:
+        ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`, or
+            `flag 'item': 'value' is not a number` (an int, ...).
+    """
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or (names is not None and name not in names):
+            allowed = "" if names is None else f" with NAME one of {', '.join(names)}"
+            raise ValueError(f"{flag} {item!r}: expected NAME=VALUE{allowed}")
+        convert = kind[name] if isinstance(kind, dict) else kind
+        try:
+            out[name] = convert(value)
+        except ValueError:
+            what = "number" if convert is float else convert.__name__
+            raise ValueError(f"{flag} {item!r}: {value!r} is not a {what}") from None
+    return out
+
+
+def param_overrides(items) -> Params:
+    """`Params.paper()` with `--param` NAME=VALUE changes (dimensional or Eq. 6 names, see
+    `Params.replace`)."""
+    return Params.paper().replace(**name_values("--param", items))
 
 
 def contact_settings(items) -> ContactSettings:

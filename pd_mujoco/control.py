@@ -31,6 +31,11 @@ Zero-order hold: `simulate_mujoco(controller=...)` (what `run_cycles` and `run_c
 use) calls the controller once per 0.5 ms step and holds u over the RK4 step.
 `control_callback` instead installs it as MuJoCo's `mjcb_control`, which MuJoCo calls at
 every RK4 stage (four times per step), each with that stage's state.
+
+The law restates the model's equations (inverted for u); tests/test_control.py holds it to
+them: test_stick_law_is_inverse_dynamics_of_eq3 (against `pd_mujoco.reference`'s
+right-hand side), test_slip_law_makes_mujoco_accelerate_as_commanded (against MuJoCo) and
+test_mujoco_and_reference_closed_loops_agree.
 """
 
 from __future__ import annotations
@@ -40,16 +45,19 @@ import math
 
 import mujoco
 
+from . import checks
 from .gait import Gait
 from .model import Robot, State, build_model
-from .params import Params
+from .params import SYSTEMS, Params
 from .profile import Profile
+from .reference import NORMAL_FORCES
 from .simulate import simulate_mujoco
 from .trajectory import Trajectory
 
-__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "ENGINES"]
+__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
 
-ENGINES = ("mujoco", "reference")
+#: The engines a closed-loop run can use: MuJoCo or the stick-slip reference ODE.
+TRACKING_ENGINES = ("mujoco", "reference")
 #: Simulated time per progress "step" of the reference engine [s].
 _PROGRESS_STEP_S = 5e-4
 
@@ -69,13 +77,11 @@ class TrackingLaw:
                  damping_ratio: float = 1.0, torque_limit: float | None = None):
         if not isinstance(params, Params):
             raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
-        for name, value in (("natural_frequency", natural_frequency), ("damping_ratio", damping_ratio)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive number, got {value!r}")
+        checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
         if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0):
             raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
         self.params = params
-        self.profile = Profile() if profile is None else profile
+        self.profile = Profile.designed_for(Params.paper()) if profile is None else profile
         self.kp = float(natural_frequency) ** 2
         self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
         self.torque_limit = torque_limit
@@ -154,7 +160,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
 
     Args:
         params: parameters; for "pdc" k = c = 0 are used (by the engine and the law).
-        profile: the target; `Profile()` if None.
+        profile: the target; `Profile.designed_for(Params.paper())` if None.
         cycles: number of periods, >= 1.
         system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
@@ -172,18 +178,18 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
     """
-    profile = Profile() if profile is None else profile
+    profile = Profile.designed_for(Params.paper()) if profile is None else profile
     if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
-    if engine not in ENGINES:
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if normal_force not in ("newtonian", "paper"):
-        raise ValueError(f"normal_force must be 'newtonian' or 'paper', got {normal_force!r}")
+    if engine not in TRACKING_ENGINES:
+        raise ValueError(f"engine must be one of {TRACKING_ENGINES}, got {engine!r}")
+    if normal_force not in NORMAL_FORCES:
+        raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
     if engine == "mujoco" and normal_force != "newtonian":
         raise ValueError(f"normal_force={normal_force!r} needs engine='reference': MuJoCo's contact "
                          "computes the newtonian normal force")
-    if system not in ("viscoelastic", "pdc"):
-        raise ValueError(f"system must be 'viscoelastic' or 'pdc', got {system!r}")
+    if system not in SYSTEMS:
+        raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
     schedule = isinstance(profile, Gait) and profile.design == "series"
     if schedule and system != "viscoelastic":
         raise ValueError(f"a series gait drives the viscoelastic model's motor angle; system {system!r} has none")
@@ -196,7 +202,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
             return 0.0, angle, rate
         law = None
     else:
-        sys_params = params.pdc() if system == "pdc" else params
+        sys_params = params.for_system(system)
         law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
                           torque_limit=torque_limit)
     if engine == "mujoco":
@@ -230,3 +236,15 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
                                       normal_force=normal_force, **start)
     traj.info["profile"] = profile.to_dict()
     return traj
+
+
+def closed_loop_run(cycles: int, systems=SYSTEMS, *, params: Params | None = None,
+                    profile: Profile | None = None) -> tuple[dict, Profile]:
+    """Run each system afresh: `cycles` periods of the Eq. 8 profile, tracked in closed loop.
+
+    `run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if None) and `profile`
+    (`Profile.designed_for(Params.paper())` if None). Returns ({system: Trajectory}, profile).
+    """
+    params = Params.paper() if params is None else params
+    profile = Profile.designed_for(Params.paper()) if profile is None else profile
+    return {system: run_cycles(params, profile, cycles, system=system) for system in systems}, profile

@@ -31,7 +31,7 @@ those unit parameters, in tau, X and u / (m g l); `dimensionalize` maps its reco
 from __future__ import annotations
 
 import math
-from typing import Callable
+from typing import Callable, NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -47,10 +47,10 @@ __all__ = [
     "dimensionalize",
     "unit_params",
     "NegativeNormalForce",
-    "NORMAL_FORCE_VARIANTS",
+    "NORMAL_FORCES",
 ]
 
-NORMAL_FORCE_VARIANTS = ("newtonian", "paper")
+NORMAL_FORCES = ("newtonian", "paper")
 #: Zero-length segments in a row tolerated before the run is declared inconsistent.
 _MAX_INSTANT_SWITCHES = 6
 _STICK, _SLIP = "stick", "slip"
@@ -71,12 +71,6 @@ class NegativeNormalForce(ValueError):
 
 
 # --- inputs -------------------------------------------------------------------------------
-
-def _finite(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return float(value)
-
 
 def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
     """Normalise `inputs` to a function t -> (u, theta_m, theta_m_dot) of floats."""
@@ -116,7 +110,28 @@ def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
     return sampled
 
 
-# --- the equations (one source of truth) ---------------------------------------------------
+# --- the equations ---------------------------------------------------------------------------
+# The source the other engines are held to. Restated, each with the test that holds it here:
+# analysis/kernel.py (numba, Eq. 7), control.TrackingLaw (inverse dynamics), profile.stick_ratio
+# (stick-mode D and N) and gait_eval.py (closed-form base motion under a prescribed theta(t)).
+
+class _Evaluation(NamedTuple):
+    """The equations at one state and mode: accelerations, contact forces and inputs (SI, or
+    the unit system's)."""
+
+    theta_ddot: float   # [rad/s^2]
+    x_ddot: float       # [m/s^2]
+    normal: float       # N [N]
+    friction: float     # F [N]
+    drive: float        # D = m l (cos(theta) theta'' - sin(theta) theta'^2) [N]
+    u: float            # motor torque [N m]
+    theta_m: float      # [rad]
+    theta_m_dot: float  # [rad/s]
+
+
+#: `_Evaluation`'s constructor without its keyword handling (the right-hand side's hot path).
+_evaluation = tuple.__new__
+
 
 class _Equations:
     """Eq. 3-4 with Coulomb friction for one parameter set (SI, or unit m = l = g = 1)."""
@@ -140,7 +155,7 @@ class _Equations:
         return u, th_m, th_m_dot
 
     def evaluate(self, t, y, mode: str, s: float):
-        """(theta'', x'', N, F, D, u, theta_m, theta_m_dot) in `mode` (slip direction s)."""
+        """The `_Evaluation` at (t, y) in `mode` (slip direction s)."""
         theta, theta_dot = y[0], y[1]
         u, th_m, th_m_dot = self.applied(t, y, mode == _STICK)
         sn, cs = math.sin(theta), math.cos(theta)
@@ -153,7 +168,7 @@ class _Equations:
             x_dd = 0.0
             n = n0 - self.ml * sn * th_dd
             drive = self.ml * (cs * th_dd - sn * w2)
-            return th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot
+            return _evaluation(_Evaluation, (th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot))
         # slip: (M+m) x'' - ml cos theta'' + ml sin theta'^2 = -mu s (n0 - ml sin theta'')
         a11, a12 = self.ml2, -self.ml * cs
         a21, a22 = -self.ml * (cs + self.mu * s * sn), self.Mt
@@ -163,19 +178,19 @@ class _Equations:
         x_dd = (a11 * b2 - a21 * q) / det
         n = n0 - self.ml * sn * th_dd
         drive = self.ml * (cs * th_dd - sn * w2)
-        return th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot
+        return _evaluation(_Evaluation, (th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot))
 
     def rhs(self, mode: str, s: float):
         def f(t, y):
-            th_dd, x_dd = self.evaluate(t, y, mode, s)[:2]
-            return (y[1], th_dd, y[3], x_dd)
+            r = self.evaluate(t, y, mode, s)
+            return (y[1], r.theta_ddot, y[3], r.x_ddot)
         return f
 
     def events(self, mode: str, s: float, t0: float, y0):
         """Terminal events of the segment starting at (t0, y0): (function, kind) pairs, all
         falling through zero."""
         def normal(t, y):
-            return self.evaluate(t, y, mode, s)[2]
+            return self.evaluate(t, y, mode, s).normal
         evs = [(normal, "normal")]
         if self.mu > 0 and mode == _SLIP:
             if y0[3] == 0.0:
@@ -192,10 +207,10 @@ class _Equations:
         elif mode == _STICK:
             def forward(t, y):
                 r = self.evaluate(t, y, mode, s)
-                return self.mu * r[2] - r[4]
+                return self.mu * r.normal - r.drive
             def backward(t, y):
                 r = self.evaluate(t, y, mode, s)
-                return self.mu * r[2] + r[4]
+                return self.mu * r.normal + r.drive
             evs += [(forward, "break"), (backward, "break")]
         for fn, _ in evs:
             fn.terminal = True
@@ -205,7 +220,7 @@ class _Equations:
     def mode_at_rest(self, t, y) -> tuple[str, float]:
         """The mode a base at rest (x' = 0) takes: stick if |D| <= mu N, else slip along D."""
         r = self.evaluate(t, y, _STICK, 0.0)
-        n, drive = r[2], r[4]
+        n, drive = r.normal, r.drive
         if self.mu > 0 and abs(drive) <= self.mu * n:
             return _STICK, 0.0
         return _SLIP, (1.0 if drive >= 0 else -1.0)
@@ -218,18 +233,11 @@ def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
         raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
     if system not in SYSTEMS:
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
-    if normal_force not in NORMAL_FORCE_VARIANTS:
-        raise ValueError(f"normal_force must be one of {NORMAL_FORCE_VARIANTS}, got {normal_force!r}")
-    duration = _finite("duration", duration)
-    if duration < 0:
-        raise ValueError(f"duration must be non-negative, got {duration!r}")
-    sample_dt = _finite("sample_dt", sample_dt)
-    if sample_dt <= 0:
-        raise ValueError(f"sample_dt must be positive, got {sample_dt!r}")
-    for name, tol in (("rtol", rtol), ("atol", atol)):
-        if not (_finite(name, tol) > 0):
-            raise ValueError(f"{name} must be positive, got {tol!r}")
-    state0 = tuple(_finite(name, v) for name, v in zip(("theta0", "theta_dot0", "x0", "x_dot0"), state0))
+    if normal_force not in NORMAL_FORCES:
+        raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
+    duration = checks.non_negative(duration=duration)
+    sample_dt, _, _ = checks.positive(sample_dt=sample_dt, rtol=rtol, atol=atol)
+    state0 = checks.finite(**dict(zip(("theta0", "theta_dot0", "x0", "x_dot0"), state0)))
     return duration, sample_dt, state0
 
 
@@ -256,7 +264,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     instant = 0
     max_step = max(10 * sample_dt, 1e-3 * max(t_end, 1.0))
     while True:
-        if eq.evaluate(t, y, mode, s)[2] <= 0:
+        if eq.evaluate(t, y, mode, s).normal <= 0:
             raise NegativeNormalForce(t, unit)
         # A zero duration, or an event at (or within rounding of) the end: nothing can move
         # in the remaining sliver, and resolving a switch there (e.g. at a jump of the
@@ -264,7 +272,8 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         if t >= t_end - _END_SLIVER * max(1.0, t_end):
             for i in range(filled, t_grid.size):
                 r = eq.evaluate(t, y, mode, s)
-                rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r[5], r[6], r[7], r[2], r[3], mode == _STICK)
+                rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
+                           mode == _STICK)
             break
         evs = eq.events(mode, s, t, y)
         sol = solve_ivp(eq.rhs(mode, s), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
@@ -280,8 +289,9 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             yi = sol.sol(ti) if ti != t else y
             if mode == _STICK:
                 yi = np.array([yi[0], yi[1], y[2], 0.0])
-            th_dd, x_dd, n, f, drive, u, th_m, th_m_dot = eq.evaluate(ti, yi, mode, s)
-            rows[i] = (ti, yi[0], yi[1], yi[2], yi[3], u, th_m, th_m_dot, n, f, mode == _STICK)
+            r = eq.evaluate(ti, yi, mode, s)
+            rows[i] = (ti, yi[0], yi[1], yi[2], yi[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
+                       mode == _STICK)
         filled = max(filled, upto)
         if last and sol.status == 0:
             break
@@ -299,7 +309,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             y[3] = 0.0
             new_mode, new_s = eq.mode_at_rest(t, y)
         else:  # stick -> slip, along the drive at the break
-            drive = eq.evaluate(t, y, _STICK, 0.0)[4]
+            drive = eq.evaluate(t, y, _STICK, 0.0).drive
             new_mode, new_s = _SLIP, (1.0 if drive >= 0 else -1.0)
         if new_mode != mode or new_s != s:
             switches.append(t)
@@ -357,7 +367,7 @@ def simulate_reference(
     """
     duration, sample_dt, state0 = _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
                                                  (theta0, theta_dot0, x0, x_dot0))
-    p = params.pdc() if system == "pdc" else params
+    p = params.for_system(system)
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), torque_law)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
     return _record(rows, p, system, switches, {"normal_force": normal_force, "events": events})
@@ -402,7 +412,7 @@ def simulate_reference_nondimensional(
     p = unit_params(nd)
     duration, sample_dt, state0 = _check_common(p, duration_tau, system, normal_force, sample_dtau, rtol, atol,
                                                  (theta0, theta_tau0, X0, X_tau0))
-    p = p.pdc() if system == "pdc" else p
+    p = p.for_system(system)
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), None)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "tau")
     return _record(rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional",
@@ -413,7 +423,7 @@ def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
     """Map a non-dimensional record back to SI at `params` (t = tau / omega_n, x = X l, ...)."""
     nd = params.nondimensional()
     wn, l, tq, fN = nd.omega_n, nd.length_m, nd.torque_Nm, nd.force_N
-    p = params.pdc() if traj.system == "pdc" else params
+    p = params.for_system(traj.system)
     info = {k: v for k, v in traj.info.items() if k not in ("units", "events")}
     return Trajectory(t=traj.t / wn, theta=traj.theta, theta_dot=traj.theta_dot * wn, x=traj.x * l,
                       x_dot=traj.x_dot * l * wn, u=traj.u * tq, theta_m=traj.theta_m,
@@ -423,7 +433,4 @@ def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
 
 
 def _record(rows, p, system, switches, info) -> Trajectory:
-    c = rows.T
-    return Trajectory(t=c[0], theta=c[1], theta_dot=c[2], x=c[3], x_dot=c[4], u=c[5], theta_m=c[6],
-                      theta_m_dot=c[7], normal_force=c[8], friction=c[9], stick=c[10] > 0.5, params=p,
-                      system=system, engine="reference", switch_times=switches, info=info)
+    return Trajectory.from_array(rows, p, system=system, engine="reference", switch_times=switches, info=info)

@@ -15,6 +15,9 @@ import sys
 from pathlib import Path
 
 from pd_mujoco import render
+from pd_mujoco.control import closed_loop_run
+from pd_mujoco.params import SYSTEMS
+from pd_mujoco.runs import load_run
 from pd_mujoco.cli import OneLineParser, note_written, run_main
 
 
@@ -39,7 +42,7 @@ def _parse(argv):
 def main(argv=None) -> int:
     args = _parse(argv)
     try:
-        systems = {"both": ("viscoelastic", "pdc"), "viscoelastic": ("viscoelastic",), "pdc": ("pdc",)}.get(args.system)
+        systems = {"both": SYSTEMS, **{s: (s,) for s in SYSTEMS}}.get(args.system)
         if systems is None:
             raise ValueError(f"--system must be viscoelastic, pdc or both, got {args.system!r}")
         render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)
@@ -47,9 +50,9 @@ def main(argv=None) -> int:
             raise ValueError(f"{str(args.out)!r} exists; pass --force to overwrite it")
         stills = [float(s) for s in args.stills.split(",") if s.strip()] if args.stills else []
         if args.run is not None:
-            trajectories, profile = render.load_run(args.run, systems)
+            trajectories, profile = load_run(args.run, systems)
         else:
-            trajectories, profile = render.closed_loop_run(args.cycles, systems)
+            trajectories, profile = closed_loop_run(args.cycles, systems)
         for system, traj in trajectories.items():  # checked before any file is written
             bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
             if bad:

@@ -1,7 +1,7 @@
 """Main job: the closed-loop Eq. 8 locomotion of the viscoelastic robot and the PDC (Section V).
 
 With no arguments: ten cycles of each system at the paper's parameters, both tracking the
-default profile (`pd_mujoco.profile.Profile()`), on MuJoCo; prints one table beside the
+default profile (`Profile.designed_for(Params.paper())`), on MuJoCo; prints one table beside the
 paper's reported values and writes runs/run_cycle-<timestamp>/ with summary.json,
 trajectory_<system>.csv and the plots fig_one_cycle.png (like the paper's Fig. 9) and
 fig_cycles.png (like Fig. 10).
@@ -26,18 +26,18 @@ import time
 from pathlib import Path
 
 from pd_mujoco import Params, checks
-from pd_mujoco.cli import OneLineParser, claim_folder, note_written, run_main, staged_folder, warn
-from pd_mujoco.control import ENGINES, run_cycles
+from pd_mujoco.cli import OneLineParser, claim_folder, note_written, param_overrides, run_main, staged_folder, warn
+from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.gait import Gait
 from pd_mujoco.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
                                run_metrics)
 from pd_mujoco.model import ContactSettings
-from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
+from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.profile import Profile
-from pd_mujoco.reference import NegativeNormalForce
+from pd_mujoco.reference import NORMAL_FORCES, NegativeNormalForce
+from pd_mujoco.runs import save_run
 from pd_mujoco.simulate import ROW_BYTES, SimulationDiverged
 
-SYSTEMS = ("viscoelastic", "pdc")
 #: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
 #: and the two profile columns while it is written.
 BYTES_PER_ROW = ROW_BYTES + 15 * 8
@@ -51,27 +51,14 @@ def _parse(argv):
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
-    ap.add_argument("--engine", choices=ENGINES, default="mujoco")
-    ap.add_argument("--normal-force", choices=("newtonian", "paper"), default="newtonian",
+    ap.add_argument("--engine", choices=TRACKING_ENGINES, default="mujoco")
+    ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian",
                     help="normal-force variant (SPEC); 'paper' needs --engine reference")
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")
     ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video")
     ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
     return ap, ap.parse_args(argv)
-
-
-def _params(items) -> Params:
-    changes = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep:
-            raise ValueError(f"--param {item!r}: expected NAME=VALUE")
-        try:
-            changes[name.strip()] = float(value)
-        except ValueError:
-            raise ValueError(f"--param {item!r}: {value!r} is not a number") from None
-    return Params.paper().replace(**changes)
 
 
 def _load_target(d, where: str):
@@ -87,7 +74,8 @@ def _profiles(path: Path | None, system: str | None) -> dict:
     if path is None:
         if system == "series":
             raise ValueError("--system series needs --profile with a series gait file (scripts/optimize_gait.py)")
-        return {s: Profile() for s in (SYSTEMS if system in (None, "both") else (system,))}
+        default = Profile.designed_for(Params.paper())
+        return {s: default for s in (SYSTEMS if system in (None, "both") else (system,))}
     try:
         d = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
@@ -107,7 +95,7 @@ def _profiles(path: Path | None, system: str | None) -> dict:
         unknown = sorted(set(d) - set(SYSTEMS))
         if unknown:
             raise ValueError(f"--profile {where}: unknown system {unknown[0]!r}")
-        return {s: _load_target(d[s], where) if s in d else Profile() for s in systems}
+        return {s: _load_target(d[s], where) if s in d else Profile.designed_for(Params.paper()) for s in systems}
     return {s: _load_target(d, where) for s in systems}
 
 
@@ -145,7 +133,7 @@ def main(argv=None) -> int:
     try:
         if args.cycles < 1:
             raise ValueError(f"--cycles must be >= 1, got {args.cycles!r}")
-        params = _params(args.param)
+        params = param_overrides(args.param)
         profiles = _profiles(args.profile, args.system)
         systems = tuple(profiles)
         if args.normal_force != "newtonian" and args.engine != "reference":
@@ -211,10 +199,7 @@ def main(argv=None) -> int:
         summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
 
     with staged_folder(out) as tmp:
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
-        for s, tr in trajs.items():
-            tr.to_csv(tmp / f"trajectory_{s}.csv",
-                      extra={"theta_d_rad": profiles[s].angle(tr.t), "theta_dot_d_rad_per_s": profiles[s].velocity(tr.t)})
+        save_run(tmp, summary, trajs, profiles)
         _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
 
     if args.video is not None:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import pytest
 
+from pd_mujoco import Params
 from pd_mujoco.profile import Profile
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -110,7 +111,7 @@ print(json.dumps(out))
     done = _run([sys.executable, "-c", program], cwd=tmp_path, env=_elsewhere(target))
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["nq_scene"] == 3
-    period = Profile().period
+    period = Profile.designed_for(Params.paper()).period
     for system in ("viscoelastic", "pdc"):
         duration, distance = out[system]
         assert duration == pytest.approx(period, abs=1e-3)

@@ -174,7 +174,7 @@ def _policy_return(env, policy):
 
 @pytest.fixture(scope="module")
 def profile():
-    return Profile()
+    return Profile.designed_for(Params.paper())
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
@@ -183,7 +183,7 @@ def test_tracking_controller_as_policy_moves_the_base_forward_in_locomote(system
     forward, as far as run_cycles' 0.5 ms closed loop takes it (within 5 %), and the
     reward ranks that gait above standing still (u = 0)."""
     params = Params.paper()
-    policy = suite.TrackingPolicy(params.pdc() if system == "pdc" else params, profile)
+    policy = suite.TrackingPolicy(params.for_system(system), profile)
     env = _env("locomote", system, time_limit=profile.period)
     tracked = _policy_return(env, policy)
     x_policy = env.physics.base_position()
@@ -203,3 +203,47 @@ def test_track_profile_rewards_the_tracking_controller(profile):
     t = env.physics.data.time
     reference = env.task.get_observation(env.physics)["reference"]
     np.testing.assert_array_equal(reference, [profile.angle(t), profile.velocity(t)])
+
+
+def test_physics_step_is_nstep_mujoco_steps_then_forward_ramping_the_motor_angle():
+    """The `Physics.step(nstep)` contract the tasks rely on, against bare `mujoco.mj_step`:
+    nstep steps with the controls held (theta_m ramped linearly to a pending target, at
+    its midpoint per step, theta_m' the slope, clipped to the rate limit), then
+    `mj_forward`; `step_energy` is the left Riemann sum of |u theta'| + |tau_j theta_m'|."""
+    import mujoco
+
+    from pd_mujoco.model import Robot, build_model
+
+    params, nstep = Params.paper(), 7
+    physics = suite.Physics.from_params(params, "viscoelastic")
+    model = build_model(params, "viscoelastic")
+    data = mujoco.MjData(model)
+    key = model.key("initial").id
+    mujoco.mj_resetDataKeyframe(physics.model.ptr, physics.data.ptr, key)
+    mujoco.mj_resetDataKeyframe(model, data, key)
+    dt, k, c = model.opt.timestep, params.k, params.c
+    for target, rate_limit in ((0.05, math.inf), (2.0, 3.0), (None, None)):
+        physics.data.ctrl[Robot.CTRL_TORQUE] = data.ctrl[Robot.CTRL_TORQUE] = 0.02
+        start = float(data.ctrl[Robot.CTRL_MOTOR_ANGLE])
+        if target is not None:
+            physics.set_motor_angle_target(target, rate_limit)
+            rate = float(np.clip((target - start) / (nstep * dt), -rate_limit, rate_limit))
+        energy = 0.0
+        for i in range(nstep):
+            if target is not None:
+                data.ctrl[Robot.CTRL_MOTOR_ANGLE] = start + rate * dt * (i + 0.5)
+                data.ctrl[Robot.CTRL_MOTOR_RATE] = rate
+            th, w = data.qpos[Robot.QPOS_THETA], data.qvel[Robot.QVEL_THETA]
+            tm, tm_dot = data.ctrl[Robot.CTRL_MOTOR_ANGLE], data.ctrl[Robot.CTRL_MOTOR_RATE]
+            energy += (abs(data.ctrl[Robot.CTRL_TORQUE] * w) + abs((k * (tm - th) + c * (tm_dot - w)) * tm_dot)) * dt
+            mujoco.mj_step(model, data)
+        if target is not None:
+            data.ctrl[Robot.CTRL_MOTOR_ANGLE] = start + rate * nstep * dt
+        mujoco.mj_forward(model, data)
+        physics.step(nstep)
+        assert physics.data.time == pytest.approx(data.time, abs=1e-15)
+        for name in ("qpos", "qvel", "qacc", "ctrl", "qfrc_constraint"):
+            np.testing.assert_array_equal(getattr(physics.data, name), getattr(data, name), err_msg=name)
+        assert physics.step_energy() == pytest.approx(energy, rel=1e-12)
+    # the second target was out of reach at 3 rad/s: theta_m moved 3 rad/s * nstep * dt
+    assert physics.motor_rate() == pytest.approx(3.0)
