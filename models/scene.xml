@@ -9,6 +9,11 @@
 <mujoco model="pd_viscoelastic scene">
   <include file="pd_viscoelastic.xml"/>
 
+  <!-- ContactSettings (pd_mujoco/model.py) owns timestep, integrator, cone, impratio,
+       noslip_iterations and the pair's solref / solimp / solreffriction: build_model writes
+       them. The values here repeat ContactSettings(), so that this file alone (MuJoCo's viewer,
+       pd_mujoco.model_path()) is the default model; tests/test_model.py checks that they
+       agree. solver, iterations and the tolerances are set here only. -->
   <option timestep="0.0005" gravity="0 0 -9.81" integrator="RK4" cone="elliptic"
           impratio="10" solver="Newton" iterations="50" tolerance="1e-12"
           noslip_iterations="10" noslip_tolerance="1e-12"/>

@@ -10,46 +10,13 @@ Contact. The base touches the floor through one explicit contact pair, `skid_flo
 parameters (`ContactSettings`). `benchmarks/bench_contact.py` measures every setting below
 against the exact reference; its table, failures included, is models/README.md.
 
-The default, `ContactSettings()`: cone="elliptic", impratio=10, solver="Newton",
-noslip_iterations=10, integrator "RK4", timestep=0.5 ms, solref=(0.006 s, dampratio 15) on
-MuJoCo's usual impedance (solimp 0.9-0.95), the frictional rows on the same solref: a
-heavily over-damped contact. Why:
-- MuJoCo's convex contact pushes a sliding base up: through the elliptic cone the
-  frictional rows' reference acceleration -b v_t adds normal force, in proportion to
-  mu b |v_t| and to the normal row's impedance. A stiff contact at the usual impedance
-  therefore hops, whether set by a short time constant (1-10 ms, dampratio <= 3: hundreds of
-  steps without contact, whatever the timestep and solimp) or directly (solref -1e5 -1000:
-  N = 0 in 3052 steps of the crossval set). The pyramidal cone hops the same way (N = 0 in
-  4-17 % of the steps). MuJoCo's own contact (0.02 s, dampratio 1) lags the load and
-  bounces at mu = 0.3.
-- Over-damping absorbs the push: N stays smooth (within 0.12 N of the closed form (M + m) g
-  - m l (sin(theta) theta'' + cos(theta) theta'^2) on MuJoCo's own motion, 99th percentile)
-  and on the floor over the crossval set. The price is depth and give: the base rests
-  2.8 mm into the floor, and its give under the pendulum's varying load moves the pivot by
-  tenths of a millimetre: theta errors up to 6.1e-3 rad and x errors up to 3.8x
-  max(0.1 mm, 0.5 % of the range) (free release at low damping: 1.9 %). Under slip-heavy
-  motion at mu = 0.1-0.3 (h 1-1.4) it loses the floor too, for up to 4900 steps.
-- RK4 rather than the semi-implicit Euler family: with mu = 0 the horizontal centre of
-  mass drifts 4.7e-4 m in 3 s under implicitfast at 0.5 ms (momentum is not conserved to
-  O(dt)), and 1e-13 m under RK4. implicitfast and MuJoCo 4's `discrete` integrator are
-  3.5-5x faster but first order (theta errors of 6.5e-3 and 5.4e-2 rad).
-
-`ContactSettings.precise()` (`--contact preset=precise`), at the same speed: a constant
-impedance d = 0.001 (solimp dmin = dmax) with solref (1 ms, dampratio 1) and the exact
-constraint diagonal (diagexact). The normal row is then the linear ODE
-    z'' + B z' + K z = (1 - d) a0,   K = 1 / timeconst^2 = 1e6 1/s^2, B = 2 / timeconst = 2000 1/s
-(a0: the base's vertical acceleration without the floor), a critically damped spring that
-holds the base (1 - d) g / K = 9.8 um deep and gives by microns. The small impedance also
-shrinks the push (at 0.1, 0.01 and 0.001 the slip-heavy set loses the floor for 6600, 6
-and 0 steps). The frictional rows get their own damping, 2000 1/s (solreffriction), which
-smooths Coulomb's law over |v| < mu g / b (the x error falls about as 1 / b, up to the
-cap b dt = `FRICTION_DAMPING_STEPS`), and impratio 1e4 keeps them stiff (at 100: x errors
-21x the bound); noslip then changes nothing and is off. Over the crossval set it meets
-theta <= 1e-3 rad (4.5e-4) and x within 0.59 of the bound, N > 0 at every step, N within
-0.009 N of the closed form. It is not the default because the sharper friction makes a
-symmetric slip orbit creep: at h = 1, omega = 2.4 it settles at -1.6e-4 l per period
-(default -1.9e-7, exact 0), which the sweep engine's agreement with the kernel does not
-allow; friction damping 500 creeps -2.7e-6 but misses the x bound by 2.3x.
+The default, `ContactSettings()`, is a heavily over-damped contact (elliptic cone,
+impratio 10, Newton, 10 noslip iterations, RK4 at 0.5 ms, solref (6 ms, dampratio 15)):
+it keeps a smooth normal force and, over the crossval set, the floor, at the price of a
+2.8 mm deep, slowly giving contact (theta errors up to 6.1e-3 rad against the exact reference).
+`ContactSettings.precise()` (`--contact preset=precise`) meets 1e-3 rad and 0.5 % of the
+x range at the same speed, but makes symmetric slip orbits creep (-1.6e-4 l per period),
+so it is not the default. models/README.md gives the reasons and every measurement.
 """
 
 from __future__ import annotations

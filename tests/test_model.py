@@ -224,3 +224,19 @@ def test_contact_settings_refuse_bad_values():
         ContactSettings(timestep=-0.001)
     with pytest.raises(ValueError, match="Params, got dict"):
         build_model({"M": 1.0})
+
+
+def test_scene_xml_mirrors_the_default_contact_settings():
+    """`ContactSettings` owns the integrator and contact options (`build_model` writes them);
+    models/scene.xml repeats the defaults, so that the raw scene (MuJoCo's viewer,
+    `pd_mujoco.model_path()`) is the default model. The two must not drift apart."""
+    from pd_mujoco import model_path
+
+    raw = mujoco.MjModel.from_xml_path(str(model_path()))
+    built = build_model(Params.paper())
+    for name in ("timestep", "impratio", "noslip_iterations", "cone", "integrator", "solver", "iterations",
+                 "tolerance", "enableflags"):
+        assert getattr(raw.opt, name) == getattr(built.opt, name), name
+    np.testing.assert_allclose(raw.pair_solref, built.pair_solref)
+    np.testing.assert_allclose(raw.pair_solimp, built.pair_solimp)
+    np.testing.assert_allclose(raw.pair_solreffriction, built.pair_solreffriction)
