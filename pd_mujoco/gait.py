@@ -44,7 +44,7 @@ from .profile import Profile
 
 __all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS",
            "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_params", "holding_torque", "curve_point",
-           "eq8_table", "spline_table", "time_scaled", "THETA0_MIN"]
+           "eq8_table", "spline_table", "time_scaled", "THETA0_MIN", "check_kind"]
 
 DESIGNS = ("pdc", "viscoelastic", "series")
 FAMILIES = ("eq8", "spline")
@@ -80,6 +80,15 @@ TABLE_FAMILY, TABLE_PERIOD = 0, 1
 _E_P, _E_T, _E_B, _E_S, _E_LEN = 2, 5, 12, 20, 27
 # spline
 _S_K, _S_H, _S_Y = 2, 3, 4
+
+
+def check_kind(design: str, family: str) -> None:
+    """Refuse (ValueError naming the value) a design not in `DESIGNS` or a family not in
+    `FAMILIES`."""
+    if design not in DESIGNS:
+        raise ValueError(f"gait design must be one of {', '.join(DESIGNS)}, got {design!r}")
+    if family not in FAMILIES:
+        raise ValueError(f"gait family must be one of {', '.join(FAMILIES)}, got {family!r}")
 
 
 def design_params(params: Params, design: str) -> Params:
@@ -281,10 +290,7 @@ class Gait:
     table: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if self.family not in FAMILIES:
-            raise ValueError(f"gait family must be one of {', '.join(FAMILIES)}, got {self.family!r}")
-        if self.design not in DESIGNS:
-            raise ValueError(f"gait design must be one of {', '.join(DESIGNS)}, got {self.design!r}")
+        check_kind(self.design, self.family)
         if not isinstance(self.parameters, dict):
             raise ValueError(f"gait parameters must be an object, got {type(self.parameters).__name__}")
         if self.family == "eq8":

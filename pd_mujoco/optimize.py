@@ -34,14 +34,15 @@ open-loop motor-angle schedule for series.
 from __future__ import annotations
 
 import math
+import signal
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import checks
-from .gait import (DEFAULT_KNOTS, DESIGNS, EQ8_BOUNDS, EQ8_FIELDS, FAMILIES, SPLINE_KNOT_BOUNDS,
-                   SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, eq8_table, holding_torque,
+from .gait import (DEFAULT_KNOTS, EQ8_BOUNDS, EQ8_FIELDS, SPLINE_KNOT_BOUNDS,
+                   SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, check_kind, eq8_table, holding_torque,
                    spline_table)
 from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
 from .params import Params
@@ -114,10 +115,7 @@ class GaitProblem:
     upper: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        if self.design not in DESIGNS:
-            raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {self.design!r}")
-        if self.family not in FAMILIES:
-            raise ValueError(f"family must be one of {', '.join(FAMILIES)}, got {self.family!r}")
+        check_kind(self.design, self.family)
         if isinstance(self.knots, bool) or not isinstance(self.knots, int) or not 4 <= self.knots <= 64:
             raise ValueError(f"knots must be an integer in [4, 64], got {self.knots!r}")
         check_bound(self.params, self.design, self.max_torque_Nm)
@@ -184,6 +182,12 @@ def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
     return [problem.assess(z) for z in Z]
 
 
+def _leave_sigint_to_the_parent():
+    """In a worker: ignore Ctrl-C, which the terminal sends to the whole process group; the
+    parent stops the pool and reports the interruption in one line."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class _Evaluations:
     """Evaluates batches of candidates over `workers` processes (in the caller if 1), in
     input order, so the result does not depend on the number of workers."""
@@ -191,7 +195,7 @@ class _Evaluations:
     def __init__(self, problem: GaitProblem, workers: int):
         self.problem = problem
         self.workers = workers
-        self.pool = ProcessPoolExecutor(workers) if workers > 1 else None
+        self.pool = ProcessPoolExecutor(workers, initializer=_leave_sigint_to_the_parent) if workers > 1 else None
 
     def __call__(self, Z) -> list[Assessment]:
         Z = [np.asarray(z, dtype=float) for z in Z]

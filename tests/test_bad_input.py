@@ -7,6 +7,7 @@ the intervals in summary.json).
 """
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -61,6 +62,8 @@ CASES = [
     ("crossval", ["--contact", "bogus=1"], "bogus"),
     ("crossval", ["--contact", "timestep=fast"], "'fast'"),
     ("crossval", ["--contact", "cone=square"], "square"),
+    ("crossval", ["--contact", "preset=bogus"], "bogus"),
+    ("crossval", ["--contact", "solimp=0.9"], "solimp"),
     ("crossval", ["--contact", "timestep=0.01"], "solref_timeconst"),
     ("crossval", ["--out", "afile", "--force"], "is a file"),
     ("crossval", ["--out", "link", "--force"], "symbolic link"),
@@ -201,17 +204,24 @@ def _wait_for(path: Path, proc, timeout=60.0):
         time.sleep(0.05)
 
 
-@pytest.mark.parametrize("script,args", [
-    ("run_cycle", ["--cycles", "50", "--system", "pdc", "--quiet"]),
-    ("crossval", ["--periods", "50"]),
-    ("bifurcation", ["--param", "h", "--num", "40", "--transient", "400", "--periods", "400"]),
+@pytest.mark.parametrize("script,args,delay", [
+    ("run_cycle", ["--cycles", "50", "--system", "pdc", "--quiet"], 0.3),
+    ("crossval", ["--periods", "50"], 0.3),
+    ("bifurcation", ["--param", "h", "--num", "40", "--transient", "400", "--periods", "400"], 0.3),
+    # long enough for its worker processes to be running
+    ("optimize_gait", ["--design", "series", "--budget", "100000", "--workers", "2", "--quiet"], 4.0),
 ])
-def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args):
+def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args, delay):
+    """Ctrl-C as a terminal sends it: to the whole process group (worker processes too)."""
+    def interruptible_group():
+        _interruptible()
+        os.setpgrp()
+
     proc = subprocess.Popen([sys.executable, str(SCRIPTS / f"{script}.py"), *args, "--out", "run"], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_interruptible)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible_group)
     _wait_for(tmp_path / ".run.lock", proc)  # the folder is claimed: the run is under way
-    time.sleep(0.3)
-    proc.send_signal(signal.SIGINT)
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     lines = [line for line in err.splitlines() if line.strip() and "sweep:" not in line]  # not the progress bar
