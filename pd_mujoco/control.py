@@ -222,17 +222,20 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
             if on_step is not None:
                 on_step(min(int(t / _PROGRESS_STEP_S), total), total)
 
+        # the wrappers only report progress: without on_step the ODE calls inputs / law directly
         if schedule:
             def schedule_inputs(t):
                 progress(t)
                 return inputs(t)
-            traj = simulate_reference(params, duration, system=system, inputs=schedule_inputs,
+            traj = simulate_reference(params, duration, system=system,
+                                      inputs=inputs if on_step is None else schedule_inputs,
                                       normal_force=normal_force, **start)
         else:
             def torque_law(state):
                 progress(state.t)
                 return law(state)
-            traj = simulate_reference(params, duration, system=system, torque_law=torque_law,
+            traj = simulate_reference(params, duration, system=system,
+                                      torque_law=law if on_step is None else torque_law,
                                       normal_force=normal_force, **start)
     traj.info["profile"] = profile.to_dict()
     return traj
