@@ -45,11 +45,12 @@ from .gait import (DEFAULT_KNOTS, EQ8_BOUNDS, EQ8_FIELDS, SPLINE_KNOT_BOUNDS,
                    SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, check_kind, eq8_table, holding_torque,
                    spline_table)
 from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
+from .metrics import motor_torque_and_speed
 from .params import Params
 from .profile import THETA_MAX_LIMIT
 
 __all__ = ["GaitProblem", "Assessment", "OptimumReport", "maximize_speed", "speed_cot_front", "mujoco_check",
-           "MIN_NORMAL_FRACTION", "check_bound", "motor_torque", "MujocoCheck", "MUJOCO_CHECK_CYCLES",
+           "MIN_NORMAL_FRACTION", "check_bound", "MujocoCheck", "MUJOCO_CHECK_CYCLES",
            "MUJOCO_CHECK_TOLERANCE", "OPT_MAX_CYCLES"]
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
@@ -374,15 +375,6 @@ class MujocoCheck:
                 "cycles": MUJOCO_CHECK_CYCLES}
 
 
-def motor_torque(traj, gait: Gait) -> np.ndarray:
-    """(n,) the motor's torque [N m] along a run of `gait`: u, or for the series design the
-    joint's k (theta_m - theta) + c (theta_m' - theta')."""
-    if gait.design == "series":
-        p = traj.params
-        return p.k * (traj.theta_m - traj.theta) + p.c * (traj.theta_m_dot - traj.theta_dot)
-    return traj.u
-
-
 def mujoco_check(gait: Gait, result: GaitResult, params: Params) -> MujocoCheck:
     """Re-run `gait` for `MUJOCO_CHECK_CYCLES` cycles in MuJoCo from the evaluator's steady
     start state and compare the mean distance per cycle and the peak motor torque."""
@@ -390,7 +382,7 @@ def mujoco_check(gait: Gait, result: GaitResult, params: Params) -> MujocoCheck:
 
     system = "pdc" if gait.design == "pdc" else "viscoelastic"
     tr = run_cycles(params, gait, MUJOCO_CHECK_CYCLES, system=system, start_state=result.start_state)
-    torque = motor_torque(tr, gait)
+    torque = motor_torque_and_speed(tr, gait)[0]
     d = float(tr.x[-1] - tr.x[0]) / MUJOCO_CHECK_CYCLES
     peak = float(np.max(np.abs(torque)))
     ed = (d - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
