@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test bench clean
+.PHONY: install run test bench results docs clean
 
 # Rebuilt only when pyproject.toml changes (or .venv is missing).
 $(STAMP): pyproject.toml
@@ -24,5 +24,24 @@ test: install
 bench: install
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
 
+# The saved runs behind the results pages (docs/runs/<study>/: each run's summary and
+# figures, not its trajectories), then the pages. Minutes; run after a change to a study.
+RESULTS := runs/results
+results: install
+	rm -rf $(RESULTS) && mkdir -p $(RESULTS)
+	MUJOCO_GL=egl $(PY) scripts/crossval.py --out $(RESULTS)/crossval --periods 10 || test $$? = 1
+	MUJOCO_GL=egl $(PY) scripts/crossval.py --out $(RESULTS)/crossval_precise --periods 10 --contact preset=precise || test $$? = 1
+	MUJOCO_GL=egl $(PY) scripts/run_cycle.py --out $(RESULTS)/section_v --quiet
+	$(PY) scripts/bifurcation.py --param h --num 200 --lyapunov --out $(RESULTS)/dynamics_h
+	$(PY) scripts/bifurcation.py --param omega --num 200 --lyapunov --out $(RESULTS)/dynamics_omega
+	for d in $(RESULTS)/*/; do n=$$(basename $$d); rm -rf docs/runs/$$n && mkdir -p docs/runs/$$n && \
+	  cp $$d/*.json $$d/*.png docs/runs/$$n/; done
+	$(MAKE) docs
+
+# The results pages from the saved runs, then the site (into site/).
+docs: install
+	MUJOCO_GL=egl $(PY) scripts/report.py docs/runs/* --out docs/results
+	$(VENV)/bin/mkdocs build --strict
+
 clean:
-	rm -rf $(VENV) build dist *.egg-info
+	rm -rf $(VENV) build dist site *.egg-info

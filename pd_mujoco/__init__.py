@@ -1,4 +1,8 @@
-"""pd_mujoco: the viscoelastic pendulum-driven locomotion robot, in MuJoCo and as an exact ODE."""
+"""pd_mujoco: the viscoelastic pendulum-driven locomotion robot, in MuJoCo and as an exact ODE.
+
+Importing the package also registers its Gymnasium ids once `gymnasium` is imported and sets
+mediapy up for the bundled ffmpeg once `mediapy` is imported (`pd_mujoco.registration`).
+"""
 
 from ._gl import settle_backend as _settle_backend
 
@@ -7,5 +11,8 @@ _settle_backend()  # MUJOCO_GL must be settled before model.py imports mujoco
 from .params import Params  # noqa: E402
 from .assets import model_path, profile_path  # noqa: E402
 from .model import Robot, build_model  # noqa: E402
+from . import registration as _registration  # noqa: E402
+
+_registration.install()
 
 __all__ = ["Params", "Robot", "build_model", "model_path", "profile_path"]

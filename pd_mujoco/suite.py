@@ -11,11 +11,16 @@ with one-line named accessors; the tasks are `dm_control.suite.base.Task`s run b
 `dm_control.rl.control.Environment`.
 
 Tasks (`TASKS`):
-    locomote       action: motor torque u [N m]. Reward: forward speed minus actuator power.
+    locomote       action: motor torque u [N m]. Reward: forward speed and thrift.
     track_profile  action: motor torque u [N m]. Reward: how closely theta follows the Eq. 8
                    profile (`pd_mujoco.profile.Profile`).
     excite         action: the motor-side angle theta_m [rad] at the end of the control
                    step (viscoelastic system only). Reward: as locomote.
+
+Rewards follow the dm_control convention: each step's reward is in [0, 1], so an episode's
+return is at most its number of steps and ending early (lift-off) never pays. After each
+step `task.reward_terms` holds the terms the reward was made of (the Gymnasium env's
+`info`).
 
 Timesteps: the physics runs at the model's 0.5 ms RK4 step (the stiff, over-damped floor
 contact needs it; see `pd_mujoco.model`). The control timestep is `CONTROL_TIMESTEP`
@@ -23,8 +28,12 @@ contact needs it; see `pd_mujoco.model`). The control timestep is `CONTROL_TIMES
 omega = 1.7 and fast enough for the tracking controller to run as a policy with a zero-order
 hold. Override it with `environment_kwargs={"control_timestep": ...}` (a multiple of 0.5 ms).
 
-Actions outside the action spec's bounds are clipped to them (what MuJoCo's own `ctrlrange`
-does); a non-finite action, or one of the wrong shape, raises `ValueError`.
+Action bounds are the actuator's `ctrlrange` in the model: a task's explicit limit
+(`torque_limit`, `angle_limit`) if given, else the model's own `ctrlrange` if the actuator
+has one (`actuator_ctrllimited`), else the task's default; the task writes the bounds it
+uses into the model's `ctrlrange` (and sets `ctrllimited`) at each episode start, so MuJoCo
+clamps the control to the same range the action spec states. Actions outside the bounds
+are clipped to them; a non-finite action, or one of the wrong shape, raises `ValueError`.
 
 Episodes: `TIME_LIMIT` = 10 s by default. An episode ends early, with discount 0, if the
 floor's normal force reaches zero (the base would leave the floor, which the model does not
@@ -205,7 +214,37 @@ class _RobotTask(base.Task):
         self._theta_noise = float(theta_noise)
         super().__init__(random=random)
 
+    #: The actuator the action drives (its name in the model).
+    _ACTUATOR = "torque"
+    #: The last step's reward and its terms (empty before the first step of an episode).
+    reward_terms: dict = {}
+
+    def _default_limit(self, physics: Physics) -> float:
+        """+/- bound of the action when neither the task nor the model gives one."""
+        raise NotImplementedError
+
+    def action_range(self, physics: Physics) -> tuple[float, float]:
+        """(low, high) bound of the action, in the actuator's units (see the module docstring):
+        the task's explicit limit, else the model's `ctrlrange` of the actuator if limited,
+        else the task's default limit."""
+        if self._limit is not None:
+            return -self._limit, self._limit
+        i = physics.model.name2id(self._ACTUATOR, "actuator")
+        if physics.model.actuator_ctrllimited[i]:
+            low, high = physics.model.actuator_ctrlrange[i]
+            return float(low), float(high)
+        lim = self._default_limit(physics)
+        return -lim, lim
+
+    def action_spec(self, physics: Physics) -> specs.BoundedArray:
+        low, high = self.action_range(physics)
+        return specs.BoundedArray(shape=(1,), dtype=float, minimum=[low], maximum=[high], name=self._ACTUATOR)
+
     def initialize_episode(self, physics: Physics) -> None:
+        i = physics.model.name2id(self._ACTUATOR, "actuator")
+        physics.model.actuator_ctrlrange[i] = self.action_range(physics)
+        physics.model.actuator_ctrllimited[i] = 1
+        self.reward_terms = {}
         mujoco.mj_resetDataKeyframe(physics.model.ptr, physics.data.ptr, physics.model.name2id("initial", "key"))
         physics.data.qpos[Robot.QPOS_THETA] = self._theta0 + self.random.uniform(-self._theta_noise, self._theta_noise)
         physics.data.ctrl[:] = 0.0
@@ -241,26 +280,25 @@ class _RobotTask(base.Task):
 
 
 class _TorqueTask(_RobotTask):
-    """Tasks whose action is the motor torque u [N m], bounded by +/- torque_limit."""
+    """Tasks whose action is the motor torque u [N m], bounded by the torque actuator's range.
+
+    `torque_limit` (N m, > 0) sets the range to +/- torque_limit; None takes the model's
+    `ctrlrange` of the torque actuator if it has one, else +/- 5 m g l (5 x Eq. 7's torque
+    scale, 0.74 N m at the paper's values, above the 0.46-0.50 N m the paper's Section V
+    needs).
+    """
 
     def __init__(self, torque_limit: float | None = None, **kwargs):
         if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0
                                              and math.isfinite(torque_limit)):
             raise ValueError(f"torque_limit must be a positive number of N m, got {torque_limit!r}")
-        self._torque_limit = None if torque_limit is None else float(torque_limit)
+        self._limit = None if torque_limit is None else float(torque_limit)
         super().__init__(**kwargs)
 
-    def torque_limit(self, physics: Physics) -> float:
-        """+/- bound on u [N m]; default 5 m g l (5 x Eq. 7's torque scale)."""
-        if self._torque_limit is not None:
-            return self._torque_limit
+    def _default_limit(self, physics: Physics) -> float:
         m = float(physics.model.body_mass[physics.model.name2id("pendulum", "body")])
         l = float(physics.model.body_ipos[physics.model.name2id("pendulum", "body"), 2])
         return 5.0 * m * -float(physics.model.opt.gravity[2]) * l
-
-    def action_spec(self, physics: Physics) -> specs.BoundedArray:
-        lim = self.torque_limit(physics)
-        return specs.BoundedArray(shape=(1,), dtype=float, minimum=[-lim], maximum=[lim], name="torque")
 
     def before_step(self, action, physics: Physics) -> None:
         u = self._checked_action(action, self.action_spec(physics))
@@ -268,10 +306,16 @@ class _TorqueTask(_RobotTask):
 
 
 class _ProgressReward:
-    """r = tanh(v / speed_scale) - energy_weight tanh(P / power_scale), in (-1 - w, 1).
+    """r = (2 s + w e) / (2 + w) in [0, 1], the weighted mean of two terms in [0, 1]:
+
+        s = (1 + tanh(v / speed_scale)) / 2   forward speed (1/2 standing still)
+        e = 1 - tanh(P / power_scale)         thrift (1 with the actuators idle)
 
     v = (x_end - x_start) / dt is the base's forward progress per unit time over the control
-    step [m/s]; P = step_energy / dt is the mean absolute actuator power over it [W].
+    step [m/s]; P = step_energy / dt is the mean absolute actuator power over it [W]; w is
+    energy_weight. This is the earlier reward r_old = tanh(v / speed_scale) - w tanh(P /
+    power_scale), in [-1 - w, 1], moved into [0, 1]: r = (r_old + 1 + w) / (2 + w). The map
+    is affine and increasing, so it ranks episodes of equal length as r_old did.
     """
 
     def __init__(self, speed_scale: float = 0.05, power_scale: float = 1.0, energy_weight: float = 0.2):
@@ -280,10 +324,17 @@ class _ProgressReward:
 
     def reward_range(self) -> tuple[float, float]:
         """(lowest, highest) reward (approached, reached only where tanh saturates)."""
-        return (-1.0 - self.energy_weight, 1.0)
+        return (0.0, 1.0)
 
-    def __call__(self, dx: float, energy: float, dt: float) -> float:
-        return math.tanh(dx / dt / self.speed_scale) - self.energy_weight * math.tanh(energy / dt / self.power_scale)
+    def terms(self, dx: float, energy: float, dt: float) -> dict:
+        """The reward of one control step and its terms: {"reward", "reward_forward" (s),
+        "reward_energy" (e), "forward_speed" (v [m/s]), "actuator_power" (P [W])}."""
+        v, power = dx / dt, energy / dt
+        s = 0.5 * (1.0 + math.tanh(v / self.speed_scale))
+        e = 1.0 - math.tanh(power / self.power_scale)
+        w = self.energy_weight
+        return {"reward": (2.0 * s + w * e) / (2.0 + w), "reward_forward": s, "reward_energy": e,
+                "forward_speed": v, "actuator_power": power}
 
 
 class _ProgressTask(_RobotTask):
@@ -303,23 +354,24 @@ class _ProgressTask(_RobotTask):
         self._x_before, self._t_before = physics.base_position(), physics.data.time
 
     def get_reward(self, physics: Physics) -> float:
-        return self.reward(physics.base_position() - self._x_before, physics.step_energy(),
-                           physics.data.time - self._t_before)
+        self.reward_terms = self.reward.terms(physics.base_position() - self._x_before, physics.step_energy(),
+                                              physics.data.time - self._t_before)
+        return self.reward_terms["reward"]
 
 
 class Locomote(_ProgressTask, _TorqueTask):
     """Move the base forward (+x) with the pendulum's motor torque, sparing energy.
 
-    Action: u [N m], shape (1,), in [-torque_limit, torque_limit] (clipped).
+    Action: u [N m], shape (1,), in the torque actuator's range (`_TorqueTask`; clipped).
     Observations (float64): orientation (cos theta, sin theta); velocity (theta' [rad/s],
         x' [m/s]); normal_force (N [N]).
-    Reward per control step (`_ProgressReward`):
-        r = tanh(v / speed_scale) - energy_weight tanh(P / power_scale)  in (-1 - w, 1),
-        v the base's forward progress per unit time over the step [m/s], P the mean
-        absolute actuator power |u theta'| over it [W]. Defaults: speed_scale 0.05 m/s,
-        power_scale 1 W, energy_weight 0.2, so r is in [-1.2, 1]. Over two cycles of the
-        Eq. 8 profile these rank the tracking controller's gait (6.5 cm, 0.73 J) above
-        standing still (u = 0) and far above uniformly random torques.
+    Reward per control step, in [0, 1] (`_ProgressReward`):
+        r = (2 s + w e) / (2 + w), s = (1 + tanh(v / speed_scale)) / 2 and
+        e = 1 - tanh(P / power_scale), v the base's forward progress per unit time over the
+        step [m/s], P the mean absolute actuator power |u theta'| over it [W], w the
+        energy_weight. Defaults: speed_scale 0.05 m/s, power_scale 1 W, energy_weight 0.2.
+        The tracking controller's Eq. 8 gait scores above standing still (u = 0) and far
+        above uniformly random torques (tests/test_suite.py).
     """
 
     def before_step(self, action, physics: Physics) -> None:
@@ -334,7 +386,8 @@ class Excite(_ProgressTask):
     """Drive the viscoelastic joint's motor side (the Eq. 7 excitation is one such policy).
 
     Action: theta_m [rad] at the end of the control step, shape (1,), in
-        [-angle_limit, angle_limit] (clipped; default 2.5 rad, above the paper's h range).
+        [-angle_limit, angle_limit] (clipped); angle_limit None takes the motor_angle
+        actuator's `ctrlrange` if the model has one, else 2.5 rad (above the paper's h range).
         Over the step theta_m ramps linearly from its last value to the action and theta_m'
         is the ramp's slope (a finite difference, the exact rate of the ramp), so
         a policy a_k = -h cos(Omega t_k) applies Eq. 7's excitation interpolated linearly
@@ -347,18 +400,22 @@ class Excite(_ProgressTask):
     Needs the viscoelastic system: for the PDC (k = c = 0) theta_m acts on nothing.
     """
 
-    def __init__(self, angle_limit: float = 2.5, rate_limit: float = 40.0, **kwargs):
-        if not (isinstance(angle_limit, (int, float)) and math.isfinite(angle_limit) and angle_limit > 0):
+    _ACTUATOR = "motor_angle"
+    #: angle_limit when neither the task nor the model gives one [rad].
+    DEFAULT_ANGLE_LIMIT = 2.5
+
+    def __init__(self, angle_limit: float | None = None, rate_limit: float = 40.0, **kwargs):
+        if angle_limit is not None and not (isinstance(angle_limit, (int, float)) and math.isfinite(angle_limit)
+                                            and angle_limit > 0):
             raise ValueError(f"angle_limit must be a positive number of radians, got {angle_limit!r}")
         if not (isinstance(rate_limit, (int, float)) and rate_limit > 0):
             raise ValueError(f"rate_limit must be a positive number of rad/s, got {rate_limit!r}")
-        self._angle_limit = float(angle_limit)
+        self._limit = None if angle_limit is None else float(angle_limit)
         self._rate_limit = float(rate_limit)
         super().__init__(**kwargs)
 
-    def action_spec(self, physics: Physics) -> specs.BoundedArray:
-        lim = self._angle_limit
-        return specs.BoundedArray(shape=(1,), dtype=float, minimum=[-lim], maximum=[lim], name="motor_angle")
+    def _default_limit(self, physics: Physics) -> float:
+        return self.DEFAULT_ANGLE_LIMIT
 
     def initialize_episode(self, physics: Physics) -> None:
         if physics.joint_gains()[0] == 0.0:
@@ -382,7 +439,8 @@ class TrackProfile(_TorqueTask):
     Observations (float64): as `Locomote`, plus reference (theta_d [rad], theta_d' [rad/s]
         at the current time) and cycle_phase (cos, sin of 2 pi t / period).
     Reward per control step: r = exp(-(theta - theta_d)^2 / (2 tracking_scale^2)) in
-        [0, 1], at the end of the step; tracking_scale default 0.05 rad.
+        [0, 1], at the end of the step; tracking_scale default 0.05 rad. Its terms
+        (`reward_terms`): "reward", "tracking_error" (theta - theta_d [rad]).
     Start: theta_d(0) = -profile.theta0 plus the start noise, at rest.
     """
 
@@ -411,7 +469,9 @@ class TrackProfile(_TorqueTask):
         return obs
 
     def get_reward(self, physics: Physics) -> float:
-        return math.exp(-0.5 * (self.tracking_error(physics) / self._tracking_scale) ** 2)
+        error = self.tracking_error(physics)
+        self.reward_terms = {"reward": math.exp(-0.5 * (error / self._tracking_scale) ** 2), "tracking_error": error}
+        return self.reward_terms["reward"]
 
 
 class TrackingPolicy:

@@ -35,6 +35,7 @@ from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
 from pd_mujoco.cli import (CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, name_values, run_main,
                            staged_folder)
+from pd_mujoco.provenance import provenance
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
 
@@ -113,7 +114,7 @@ def _check_cases(args, fixed, values, omegas, history_values):
     return case
 
 
-def _write_diagram(d, variants, tmp: Path, args, history_values, contact):
+def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=None):
     np.savez(tmp / "bifurcation.npz", values=d.values, sections=d.sections, progression=d.progression,
              lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param)
     with open(tmp / "bifurcation.csv", "w", newline="") as f:
@@ -129,7 +130,8 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact):
         if args.lyapunov:
             row["lyapunov_exponent"] = float(d.lyapunov[i])
         rows.append(row)
-    summary = {"settings": d.settings, "values": rows, "windows": diagram_windows(d),
+    summary = {"kind": "bifurcation", "provenance": provenance("bifurcation.py", argv), "settings": d.settings,
+               "values": rows, "windows": diagram_windows(d),
                "paper_windows": PAPER_WINDOWS.get(d.param), "variants": variants}
     (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
     plot_orbit_diagram(d, tmp / "bifurcation.png")
@@ -202,7 +204,8 @@ def main(argv=None) -> int:
                      progression=res["progression"], classes=res["classes"].astype(str))
             plot_map(res, tmp / "map.png")
             settings = {**kw, "fixed": fixed, "contact": contact and dataclasses.asdict(contact)}
-            summary = {"settings": settings, "h": res["h"].tolist(), "omega": res["omega"].tolist(),
+            summary = {"kind": "bifurcation_map", "provenance": provenance("bifurcation.py", argv),
+                       "settings": settings, "h": res["h"].tolist(), "omega": res["omega"].tolist(),
                        "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
             (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
         else:
@@ -214,7 +217,7 @@ def main(argv=None) -> int:
                 if compare:
                     others = {k: v for k, v in kw.items() if k not in ("excitation_mode", "normal_force")}
                     table = variant_windows(args.param, values, done=d, fixed=fixed, progress=bar.update, **others)
-            _write_diagram(d, table, tmp, args, history_values, contact)
+            _write_diagram(d, table, tmp, args, history_values, contact, argv)
     print(f"wrote {out}")
     return 0
 

@@ -25,6 +25,7 @@ import sys
 from pathlib import Path
 
 from pd_mujoco import crossval
+from pd_mujoco.provenance import provenance
 from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, run_main, staged_folder, warn
 
 
@@ -60,7 +61,7 @@ def main(argv=None) -> int:
                  "(the reference cannot; see liftoff_mujoco in crossval.json)")
     out = args.out
     with staged_folder(out) as tmp:
-        summary = {"periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
+        summary = {"kind": "crossval", "provenance": provenance("crossval.py", argv), "periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
                    "contact": dataclasses.asdict(args.contact),
                    "scenarios": {r.scenario.name: r.summary for r in results}}
         (tmp / "crossval.json").write_text(json.dumps(summary, indent=2) + "\n")

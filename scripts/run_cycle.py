@@ -34,6 +34,7 @@ from pd_mujoco.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_a
 from pd_mujoco.model import ContactSettings
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.profile import Profile
+from pd_mujoco.provenance import provenance
 from pd_mujoco.reference import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.runs import save_run
 from pd_mujoco.simulate import ROW_BYTES, SimulationDiverged
@@ -187,6 +188,8 @@ def main(argv=None) -> int:
                  f"in all, first at t = {iv[0, 0]:.4g} s (MuJoCo simulated the hops; intervals in summary.json)")
 
     summary = {
+        "kind": "run_cycle",
+        "provenance": provenance("run_cycle.py", argv),
         "params": params.as_dict(),
         "profile": {s: profiles[s].to_dict() for s in systems},
         "paper": {"note": "the paper's reported Section V values (SPEC table), not ours", **PAPER_SECTION_V},
