@@ -1,0 +1,350 @@
+"""Results pages generated from saved runs, so that a page cannot go stale.
+
+    python scripts/report.py docs/runs/* --out docs/results
+
+A run folder holds the summary a script wrote (`summary.json`, or `crossval.json` for
+`scripts/crossval.py`) and its figures. Its `"kind"` picks the page (`PAGES`): every run of
+one kind goes onto that kind's page, in the order given. Every number on a page is read
+from a summary and printed by `num`; the page starts with each run's provenance (command,
+commit, date, machine: `pd_mujoco.provenance`) and links the run's figures.
+
+A study adds its page by registering a builder for its summary's kind:
+
+    @page("gait_study", "gaits.md", "Gait design")
+    def _gaits(runs: list[Run], here: Path) -> list[str]:
+        ...   # markdown lines from runs[i].summary
+
+Summaries written before `"kind"` was recorded are recognised by their keys (`kind_of`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+__all__ = ["Run", "Page", "PAGES", "page", "load_run", "kind_of", "num", "build_pages", "SUMMARY_FILES"]
+
+#: File names a run's summary may have, in the order they are looked for.
+SUMMARY_FILES = ("summary.json", "crossval.json")
+
+
+@dataclass(frozen=True)
+class Run:
+    """One saved run: its folder, its summary (parsed JSON) and the summary's kind."""
+
+    path: Path
+    summary: dict
+    kind: str
+
+    def figures(self) -> list[Path]:
+        """The run's PNG figures, by name."""
+        return sorted(self.path.glob("*.png"))
+
+
+@dataclass(frozen=True)
+class Page:
+    """A results page: its file name, its title and the builder of its body.
+
+    `build(runs, here)` returns the page's markdown lines after the title; `here` is the
+    folder the page is written to (for relative links to the runs' figures)."""
+
+    filename: str
+    title: str
+    build: Callable[[list[Run], Path], list[str]]
+
+
+#: kind -> Page.
+PAGES: dict[str, Page] = {}
+
+
+def page(kind: str, filename: str, title: str):
+    """Decorator: register a page builder for runs whose summary has `"kind": kind`."""
+
+    def register(build):
+        PAGES[kind] = Page(filename, title, build)
+        return build
+
+    return register
+
+
+def kind_of(summary: dict, filename: str) -> str | None:
+    """The summary's `"kind"`, or for a summary without one the kind its keys show."""
+    if isinstance(summary.get("kind"), str):
+        return summary["kind"]
+    if filename == "crossval.json" and "scenarios" in summary:
+        return "crossval"
+    if {"systems", "profile", "params"} <= set(summary):
+        return "run_cycle"
+    if {"settings", "values", "windows"} <= set(summary):
+        return "bifurcation"
+    return None
+
+
+def load_run(path) -> Run:
+    """The run in folder `path`; one `ValueError` naming the folder if it holds none."""
+    path = Path(path)
+    if not path.is_dir():
+        raise ValueError(f"{str(path)!r} is not a folder")
+    for name in SUMMARY_FILES:
+        f = path / name
+        if f.is_file():
+            try:
+                summary = json.loads(f.read_text())
+            except (UnicodeDecodeError, json.JSONDecodeError) as e:
+                raise ValueError(f"{str(f)!r} is not JSON: {e}") from None
+            if not isinstance(summary, dict):
+                raise ValueError(f"{str(f)!r} holds no summary object")
+            kind = kind_of(summary, name)
+            if kind not in PAGES:
+                known = ", ".join(sorted(PAGES))
+                raise ValueError(f"{str(f)!r}: no results page for runs of kind {kind!r} (pages exist for: {known})")
+            return Run(path, summary, kind)
+    raise ValueError(f"{str(path)!r} is not a run folder: none of {', '.join(SUMMARY_FILES)} in it")
+
+
+def num(x, digits: int = 3) -> str:
+    """The one way a page prints a number: `digits` significant digits ("-" for None)."""
+    if x is None:
+        return "-"
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise TypeError(f"not a number: {x!r}")
+    if isinstance(x, int):
+        return str(x)
+    if not math.isfinite(x):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+def _provenance(run: Run) -> list[str]:
+    p = run.summary.get("provenance")
+    if not isinstance(p, dict):
+        return ["!!! warning \"How this was obtained: not recorded\"",
+                f"    `{run.path.name}` was written before runs recorded their command, commit, date and machine.",
+                ""]
+    lines = ["!!! info \"How this was obtained\"",
+             f"    - command: `{p.get('command')}`",
+             f"    - commit: `{p.get('commit')}`",
+             f"    - date: {p.get('date')}",
+             f"    - machine: {p.get('machine')}"]
+    versions = p.get("versions") or {}
+    if versions:
+        lines.append("    - versions: " + ", ".join(f"{k} {v}" for k, v in versions.items() if v))
+    return lines + [""]
+
+
+def _figure(run: Run, name: str, here: Path, caption: str) -> list[str]:
+    f = run.path / name
+    if not f.is_file():
+        return []
+    return [f"![{caption}]({Path(os.path.relpath(f, here)).as_posix()})", ""]
+
+
+def _flags(run: Run, flag: str) -> list[str]:
+    """The values given to `flag` in the run's recorded command."""
+    command = (run.summary.get("provenance") or {}).get("command", "")
+    words = shlex.split(command)
+    return [words[i + 1] for i, w in enumerate(words[:-1]) if w == flag]
+
+
+def _table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |",
+            *("| " + " | ".join(r) + " |" for r in rows), ""]
+
+
+# --- cross-validation (scripts/crossval.py) ----------------------------------------------
+CROSSVAL_COLUMNS = ["scenario", "theta err [rad]", "x err [mm]", "x bound [mm]", "stick fraction MuJoCo / reference",
+                    "N err, 99th pct. [N]", "steps off the floor", "passed"]
+
+
+def crossval_row(name: str, s: dict) -> list[str]:
+    """One scenario's row of the cross-validation table (`CROSSVAL_COLUMNS`)."""
+    return [f"`{name}`", num(s["max_abs_theta_err_rad"]), num(1e3 * s["max_abs_x_err_m"]),
+            num(1e3 * s["x_err_bound_m"]),
+            f"{num(s['stick_fraction_mujoco'])} / {num(s['stick_fraction_reference'])}",
+            num(s["normal_force_err_closed_form_p99_N"]), num(s["steps_off_floor_mujoco"]),
+            "yes" if s["passed"] else "**no**"]
+
+
+@page("crossval", "crossval.md", "Cross-validation: MuJoCo against the exact reference")
+def _crossval(runs: list[Run], here: Path) -> list[str]:
+    lines = ["Each scenario runs on MuJoCo and on the exact stick-slip reference ODE",
+             "(`pd_mujoco.reference`, newtonian normal force) from the same start. A scenario passes",
+             "when theta stays within the theta bound, x within its bound (max(0.1 mm, 0.5 % of the",
+             "x range), `pd_mujoco.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every",
+             "step where the reference's does. The normal-force column compares MuJoCo's contact force",
+             "with the closed form on MuJoCo's own motion (reported, not asserted). The scenarios and",
+             "why each was chosen: `pd_mujoco.crossval`.", ""]
+    for run in runs:
+        s = run.summary
+        contact = _flags(run, "--contact")
+        label = "contact " + ", ".join(f"`{c}`" for c in contact) if contact else "the default contact"
+
+        scen = s["scenarios"]
+        passed = sum(1 for v in scen.values() if v["passed"])
+        lines += [f"## With {label}", ""]
+        lines += _provenance(run)
+        lines += [f"{num(s['periods'])} excitation periods per excited scenario; theta bound "
+                  f"{num(s['theta_bound_rad'])} rad. {passed} of {len(scen)} scenarios meet the bounds.", ""]
+        lines += _table(CROSSVAL_COLUMNS, [crossval_row(name, v) for name, v in scen.items()])
+        rows = []
+        for name, v in scen.items():
+            pv = v.get("paper_variant", {})
+            if "error" in pv:
+                rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), "-", pv["error"]])
+            else:
+                rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), num(1e3 * pv["final_x_reference_m"]),
+                             num(1e3 * pv["max_abs_x_diff_m"])])
+        lines += ["The `paper` normal-force variant (SPEC), on the reference engine, beside the newtonian one:", ""]
+        lines += _table(["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows)
+        lines += _figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
+    return lines
+
+
+# --- Section V closed loop (scripts/run_cycle.py) -----------------------------------------
+def _cm(x):
+    return None if x is None else 100 * x
+
+
+SECTION_V_ROWS = [  # (label, our key, paper key, scale)
+    ("distance [cm]", "distance_m", "distance_10_cycles_m", _cm),
+    ("max \\|u\\| [N m]", "max_abs_torque_Nm", "max_abs_torque_Nm", None),
+    ("max \\|theta\\| [rad]", "max_abs_angle_rad", "max_abs_angle_rad", None),
+    ("energy, integral \\|u theta'\\| dt [J]", "energy_J", "energy_10_cycles_J", None),
+    ("positive work [J]", "positive_work_J", None, None),
+    ("max tracking error [rad]", "max_abs_tracking_err_rad", None, None),
+    ("backward slide [cm]", "backward_slide_m", None, _cm),
+    ("energy audit residual [J]", "energy_audit_residual_J", None, None),
+]
+
+
+def section_v_rows(summary: dict) -> list[list[str]]:
+    """The Section V table: one row per `SECTION_V_ROWS` entry, a column per system, then
+    the paper's values (its ten-cycle figures) per system."""
+    systems = list(summary["systems"])
+    paper = summary.get("paper", {})
+    rows = []
+    for label, key, paper_key, scale in SECTION_V_ROWS:
+        f = scale or (lambda x: x)
+        row = [label] + [num(f(summary["systems"][s].get(key))) for s in systems]
+        row += [num(f(paper[s][paper_key])) if paper_key and s in paper else "" for s in systems]
+        rows.append(row)
+    return rows
+
+
+@page("run_cycle", "section_v.md", "Closed-loop locomotion (the paper's Section V)")
+def _section_v(runs: list[Run], here: Path) -> list[str]:
+    lines = ["`scripts/run_cycle.py` tracks the repaired seven-phase Eq. 8 profile in closed loop",
+             "(`pd_mujoco.control.TrackingLaw`) on each system. The paper's columns are its reported",
+             "values (ten cycles), quoted for comparison, not computed here.", ""]
+    for run in runs:
+        s = run.summary
+        systems = list(s["systems"])
+        cycles = {s["systems"][k]["cycles"] for k in systems}
+        lines += [f"## {', '.join(systems)}: {', '.join(map(str, sorted(cycles)))} cycles, engine {s['engine']}, "
+                  f"normal force {s['normal_force']}", ""]
+        lines += _provenance(run)
+        header = ["quantity"] + systems + [f"paper: {k}" for k in systems]
+        lines += _table(header, section_v_rows(s))
+        if "relative_improvements" in s:
+            ours = s["relative_improvements"]
+            paper = s.get("paper", {})
+            pv, pp = paper.get("viscoelastic"), paper.get("pdc")
+            theirs = None
+            if pv and pp:
+                theirs = {"progression": (pv["distance_10_cycles_m"] - pp["distance_10_cycles_m"])
+                          / pv["distance_10_cycles_m"],
+                          "energy": (pp["energy_10_cycles_J"] - pv["energy_10_cycles_J"]) / pv["energy_10_cycles_J"]}
+            rows = [[name, num(100 * ours[key]), num(100 * theirs[key]) if theirs and key in theirs else ""]
+                    for name, key in (("progression, (x_v - x_p) / x_v", "progression"),
+                                      ("energy saving, (E_p - E_v) / E_v", "energy"),
+                                      ("torque saving, (u_p - u_v) / u_v", "max_torque"))]
+            lines += ["The paper's ratios, computed the way it computes them (relative to the viscoelastic",
+                      "robot's value), in %:", ""]
+            lines += _table(["ratio", "ours [%]", "paper [%]"], rows)
+            same = s.get("same_profile")
+            lines += [("Both systems ran the same profile: with the newtonian normal force the base's motion "
+                       "depends on theta(t) alone, so the distances agree and the joint changes the torque "
+                       "and the energy." if same else
+                       "The systems ran different profiles (each its own), as listed below."), ""]
+        prof_rows = []
+        for k, prof in s["profile"].items():
+            prof_rows.append([k, ", ".join(f"{name} = {num(v) if isinstance(v, (int, float)) else v}"
+                                           for name, v in prof.items())])
+        lines += ["Profiles run:", ""] + _table(["system", "profile"], prof_rows)
+        lines += _figure(run, "fig_one_cycle.png", here, "the first cycle (cf. the paper's Fig. 9)")
+        lines += _figure(run, "fig_cycles.png", here, "all cycles (cf. the paper's Fig. 10)")
+    return lines
+
+
+# --- Section IV dynamics (scripts/bifurcation.py) -----------------------------------------
+def windows_text(windows: list) -> str:
+    """Class windows as one line: "period-1 on [0.15, 1.42] (190 values); ..."."""
+    return "; ".join(f"{w['class']} on [{num(w['start'])}, {num(w['stop'])}] ({w['count']} values)" for w in windows)
+
+
+@page("bifurcation", "dynamics.md", "Nonlinear dynamics (the paper's Section IV)")
+def _dynamics(runs: list[Run], here: Path) -> list[str]:
+    lines = ["`scripts/bifurcation.py` sweeps one parameter of the open-loop robot and classifies the",
+             "stroboscopic section at each value (period-k, quasi-periodic or chaotic, or the base",
+             "leaving the floor; `pd_mujoco.analysis`). The paper's windows are those it reports; it",
+             "does not say which value it held fixed in each sweep.", ""]
+    for run in runs:
+        s = run.summary
+        st = s["settings"]
+        param = st.get("param") or _flags(run, "--param")[0]
+        values = s["values"]
+        lines += [f"## Sweep of {param}: {len(values)} values", ""]
+        lines += _provenance(run)
+        fixed = ", ".join(f"{k} = {num(v)}" for k, v in (st.get("fixed") or {}).items()) or "the paper's values"
+        lines += [f"Engine {st.get('engine')}, excitation {st.get('excitation_mode')}, normal force "
+                  f"{st.get('normal_force')}; {num(st.get('n_transient'))} transient and {num(st.get('n_periods'))} "
+                  f"sampled periods; fixed: {fixed}.", ""]
+        lines += _table(["class", "from", "to", "values"],
+                        [[w["class"], num(w["start"]), num(w["stop"]), num(w["count"])] for w in s["windows"]])
+        paper = s.get("paper_windows")
+        if paper:
+            lines += ["The paper: " + "; ".join(f"{k} on [{num(v[0])}, {num(v[1])}]" for k, v in paper.items()
+                                                if isinstance(v, list)) + ".", ""]
+        exps = [v["lyapunov_exponent"] for v in values if v.get("lyapunov_exponent") is not None]
+        prog = [abs(v["mean_progression_per_period"]) for v in values]
+        facts = [f"largest |mean progression| {num(max(prog))} l per period"]
+        if exps:
+            facts.insert(0, f"largest Lyapunov exponent over the sweep {num(max(exps))} per unit tau")
+        lines += ["Over the sweep: " + "; ".join(facts) + ".", ""]
+        if s.get("variants"):
+            lines += ["The same sweep under every reading of the paper (excitation x normal force):", ""]
+            lines += _table(["excitation", "normal force", "windows found"],
+                            [[v["excitation_mode"], v["normal_force"], windows_text(v["windows"])]
+                             for v in s["variants"]])
+        lines += _figure(run, "bifurcation.png", here, f"orbit diagram over {param}")
+    return lines
+
+
+def build_pages(run_dirs, out_dir) -> list[Path]:
+    """Write one page per kind among the runs in `run_dirs` into `out_dir`; the pages' paths.
+
+    All runs are read (and refused, one `ValueError`) before any page is written."""
+    runs = [load_run(d) for d in run_dirs]
+    if not runs:
+        raise ValueError("no run folders given")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for kind, pg in PAGES.items():
+        mine = [r for r in runs if r.kind == kind]
+        if not mine:
+            continue
+        body = pg.build(mine, out_dir)
+        sources = ", ".join(f"`{Path(os.path.relpath(r.path, out_dir)).as_posix()}`" for r in mine)
+        text = "\n".join([f"# {pg.title}", "",
+                          f"<!-- Generated by scripts/report.py from {sources}; do not edit: rerun it. -->", "",
+                          *body]).rstrip() + "\n"
+        path = out_dir / pg.filename
+        path.write_text(text)
+        written.append(path)
+    return written
