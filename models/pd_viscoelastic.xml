@@ -2,16 +2,17 @@
   pd_viscoelastic: a pendulum-driven locomotion robot with a viscoelastic joint.
 
   Model of: "On Periodically Pendulum-Driven Systems for Underactuated Locomotion: a
-  Viscoelastic Jointed Model" (see shared/paper/). Physics as fixed in shared/SPEC.md.
+  Viscoelastic Jointed Model" (CITATION.cff). The physics, one consistent reading of the
+  paper: docs/model.md (the equations, the conventions, where we depart from the paper).
 
-  Values (paper, Section V; SPEC "Paper values"):
+  Values (paper, Section V; docs/model.md "The paper's values"):
     M = 0.5 kg (base), m = 0.05 kg (ball), l = 0.3 m (rod), mu = 0.01,
     k = rho m g l = 0.26487 N m/rad, c = nu m l^2 omega_n = 0.015440 N m s/rad,
     with rho = 1.8, nu = 0.6, omega_n = sqrt(g / l).
   pd_mujoco.build_model() rewrites M, m, l, mu, k, c, g and the contact settings through
   MjSpec; the numbers below are the paper's, so this file also loads on its own.
 
-  Conventions (SPEC): theta = 0 is upright; the ball sits at (x - l sin(theta), l cos(theta))
+  Conventions (docs/model.md): theta = 0 is upright; the ball sits at (x - l sin(theta), l cos(theta))
   relative to the pivot, i.e. the hinge axis is 0 -1 0. The viscoelastic joint is the hinge's
   own stiffness k and damping c (springref 0) plus two actuators that carry the motor side:
   k * theta_m (motor_angle) and c * theta_m' (motor_rate), so that the joint torque is

@@ -354,7 +354,8 @@ class GaitResult:
 
     Attributes:
         speed_m_per_s: mean speed, distance per cycle / period.
-        distance_per_cycle_m, period_s.
+        distance_per_cycle_m: distance per cycle [m].
+        period_s: the gait's period [s].
         peak_torque_Nm: max |motor torque| (u, or the series joint's torque).
         energy_per_cycle_J: integral |motor torque x motor speed| dt.
         positive_work_J: integral max(motor torque x motor speed, 0) dt.

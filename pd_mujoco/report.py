@@ -284,7 +284,7 @@ def _section_v(runs: list[Run], here: Path) -> list[str]:
 # --- Section IV dynamics (scripts/bifurcation.py) -----------------------------------------
 def windows_text(windows: list) -> str:
     """Class windows as one line: "period-1 on [0.15, 1.42] (190 values); ..."."""
-    return "; ".join(f"{w['class']} on [{num(w['start'])}, {num(w['stop'])}] ({w['count']} values)" for w in windows)
+    return "; ".join(f"{w['class']} on [{num(w['start'], 4)}, {num(w['stop'], 4)}] ({w['count']} values)" for w in windows)
 
 
 @page("bifurcation", "dynamics.md", "Nonlinear dynamics (the paper's Section IV)")
@@ -305,10 +305,10 @@ def _dynamics(runs: list[Run], here: Path) -> list[str]:
                   f"{st.get('normal_force')}; {num(st.get('n_transient'))} transient and {num(st.get('n_periods'))} "
                   f"sampled periods; fixed: {fixed}.", ""]
         lines += _table(["class", "from", "to", "values"],
-                        [[w["class"], num(w["start"]), num(w["stop"]), num(w["count"])] for w in s["windows"]])
+                        [[w["class"], num(w["start"], 4), num(w["stop"], 4), num(w["count"])] for w in s["windows"]])
         paper = s.get("paper_windows")
         if paper:
-            lines += ["The paper: " + "; ".join(f"{k} on [{num(v[0])}, {num(v[1])}]" for k, v in paper.items()
+            lines += ["The paper: " + "; ".join(f"{k} on [{num(v[0], 4)}, {num(v[1], 4)}]" for k, v in paper.items()
                                                 if isinstance(v, list)) + ".", ""]
         exps = [v["lyapunov_exponent"] for v in values if v.get("lyapunov_exponent") is not None]
         prog = [abs(v["mean_progression_per_period"]) for v in values]

@@ -136,12 +136,12 @@ class Trajectory:
 
     @property
     def duration(self) -> float:
-        """t[-1] - t[0] [s]."""
+        """`t[-1] - t[0]` [s]."""
         return float(self.t[-1] - self.t[0]) if len(self) else 0.0
 
     @property
     def distance(self) -> float:
-        """Net base travel x[-1] - x[0] [m]."""
+        """Net base travel `x[-1] - x[0]` [m]."""
         return float(self.x[-1] - self.x[0]) if len(self) else 0.0
 
     @property

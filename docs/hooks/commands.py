@@ -1,0 +1,52 @@
+"""MkDocs hook: each command's reference, generated from its argument parser at build time.
+
+A line `<!-- command-help: SCRIPT [SUBCOMMAND] -->` in a page becomes the `--help` text of
+`scripts/SCRIPT` (of its SUBCOMMAND, if given), run in-process: the text cannot drift from
+the parser. A script that cannot print its help fails the build.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.util
+import io
+import os
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+MARKER = re.compile(r"^<!-- command-help: (\S+\.py)((?: \S+)*) -->$", re.MULTILINE)
+
+
+def command_help(script: str, args: list[str]) -> str:
+    """The text `python scripts/<script> <args> --help` prints (at 100 columns)."""
+    path = ROOT / "scripts" / script
+    spec = importlib.util.spec_from_file_location(f"_pd_mujoco_help_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    out = io.StringIO()
+    old = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "100"
+    try:
+        with contextlib.redirect_stdout(out):
+            try:
+                module.main([*args, "--help"])
+            except SystemExit as e:
+                if e.code not in (0, None):
+                    raise RuntimeError(f"scripts/{script} {' '.join(args)} --help exited with {e.code}") from None
+    finally:
+        if old is None:
+            os.environ.pop("COLUMNS")
+        else:
+            os.environ["COLUMNS"] = old
+    text = out.getvalue()
+    if "usage:" not in text:
+        raise RuntimeError(f"scripts/{script} {' '.join(args)} --help printed no usage")
+    return text
+
+
+def on_page_markdown(markdown, page, config, files):
+    def replace(m):
+        return "```text\n" + command_help(m.group(1), m.group(2).split()).rstrip() + "\n```"
+
+    return MARKER.sub(replace, markdown)

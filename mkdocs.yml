@@ -1,0 +1,77 @@
+# The documentation site: `mkdocs build --strict` (tests/test_docs.py runs it; `make docs`
+# regenerates the results pages first). Needs the `docs` extra; no network.
+site_name: pd_mujoco
+site_description: The viscoelastic pendulum-driven locomotion robot in MuJoCo, checked against an exact stick-slip ODE
+docs_dir: docs
+site_dir: site
+copyright: Apache-2.0
+
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+
+exclude_docs: |
+  hooks/
+
+hooks:
+  - docs/hooks/commands.py
+
+plugins:
+  - search
+  - mkdocs-jupyter:
+      include: ["tutorial.ipynb"]
+      execute: false
+      include_source: true
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: ["."]
+          options:
+            docstring_style: google
+            docstring_options:
+              warn_unknown_params: false
+              warn_missing_types: false
+            show_source: false
+            show_root_heading: true
+            show_root_full_path: true
+            heading_level: 2
+            members_order: source
+            show_signature_annotations: true
+            separate_signature: true
+
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.details
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      base_path: ["."]
+      check_paths: true
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+nav:
+  - Home: index.md
+  - Tutorial: tutorial.ipynb
+  - The model: model.md
+  - The contact: contact.md
+  - Studies: studies.md
+  - Environments: environments.md
+  - Rendering: rendering.md
+  - Commands: commands.md
+  - When things go wrong: troubleshooting.md
+  - Benchmarks: benchmarks.md
+  - Results:
+      - Cross-validation: results/crossval.md
+      - Section V: results/section_v.md
+      - Dynamics: results/dynamics.md
+  - API reference: api.md

@@ -1,0 +1,146 @@
+"""The documentation site builds strictly, the tutorial notebook runs, and the results
+pages are what scripts/report.py makes of the saved runs, with the runs' own numbers."""
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pd_mujoco import report
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNS = sorted(p for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
+
+
+def test_mkdocs_build_strict_passes_and_fails_on_a_broken_reference(tmp_path):
+    """The site builds with --strict (no network); the same site with one broken link does not."""
+    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300, env={**_env(), "NO_MKDOCS_2_WARNING": "1"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    site = tmp_path / "site"
+    assert (site / "tutorial" / "index.html").is_file()
+    commands = (site / "commands" / "index.html").read_text()
+    for script in ("run_cycle.py", "crossval.py", "bifurcation.py", "optimize_gait.py", "atlas.py", "render_video.py",
+                   "report.py"):
+        assert f"usage: {script}" in commands, script  # each parser's own --help, generated
+    api = (site / "api" / "index.html").read_text()
+    assert 'id="pd_mujoco.suite.load"' in api and 'id="pd_mujoco.report.build_pages"' in api
+    # a broken link in a copy of the docs fails the strict build
+    copy = tmp_path / "copy"
+    shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns(".venv", ".git", "site", "runs", "__pycache__"))
+    with open(copy / "docs" / "model.md", "a") as f:
+        f.write("\nSee [the missing page](no_such_page.md).\n")
+    broken = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "s2")],
+                            cwd=copy, capture_output=True, text=True, timeout=300,
+                            env={**_env(), "NO_MKDOCS_2_WARNING": "1"})
+    assert broken.returncode != 0 and "no_such_page.md" in broken.stderr
+
+
+def _env():
+    import os
+
+    return {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+
+
+def test_api_reference_covers_every_public_module():
+    modules = {"pd_mujoco"}
+    for p in (ROOT / "pd_mujoco").rglob("*.py"):
+        rel = p.relative_to(ROOT).with_suffix("")
+        if not any(part.startswith("_") for part in rel.parts[1:]):
+            modules.add(".".join(rel.parts))
+        elif rel.name == "__init__" and len(rel.parts) > 2:
+            modules.add(".".join(rel.parts[:-1]))
+    documented = set(re.findall(r"^::: (\S+)$", (ROOT / "docs" / "api.md").read_text(), re.MULTILINE))
+    assert modules <= documented, f"not in docs/api.md: {sorted(modules - documented)}"
+
+
+def test_tutorial_notebook_executes(tmp_path):
+    import nbclient
+    import nbformat
+
+    nb = nbformat.read(ROOT / "docs" / "tutorial.ipynb", as_version=4)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            cell.outputs = []
+    nbclient.NotebookClient(nb, timeout=180, kernel_name="python3",
+                            resources={"metadata": {"path": str(ROOT / "docs")}}).execute()
+    text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
+    assert "distance" in text and "reward_forward" in text
+    images = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if "text/html" in o.get("data", {})]
+    assert any("<video" in o["data"]["text/html"] for o in images)  # mediapy showed the rendered run
+
+
+def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
+    """The committed pages equal what report.py makes of docs/runs now (so they cannot go stale)."""
+    assert {r.name for r in RUNS} >= {"crossval", "section_v", "dynamics_h", "dynamics_omega"}
+    out = tmp_path / "results"
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "report.py"), *map(str, RUNS), "--out", str(out)],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120, env=_env())
+    assert done.returncode == 0, done.stderr
+    pages = sorted(p.name for p in out.glob("*.md"))
+    assert pages == ["crossval.md", "dynamics.md", "section_v.md"]
+    # the same text except the relative paths of the runs (a different output folder)
+    for name in pages:
+        fresh = (out / name).read_text().replace(str(Path("..") / ".."), "")
+        committed = (ROOT / "docs" / "results" / name).read_text()
+        norm = lambda s: re.sub(r"\(?`?[./\w-]*runs/(\w+)", r"runs/\1", s)
+        assert norm(fresh) == norm(committed), f"docs/results/{name} is stale: rerun make docs"
+
+
+def _rows(page: str, first_cell: str) -> list[list[str]]:
+    return [[c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]] for line in page.splitlines()
+            if line.startswith(f"| {first_cell}")]
+
+
+def _close(cell: str, value: float, digits: int = 3) -> bool:
+    return abs(float(cell) - value) <= 0.5 * 10 ** (-digits + 1) * max(abs(value), 1e-300) * 1.0001
+
+
+def test_page_numbers_equal_their_summary():
+    """Read back from the generated pages, the numbers are the summaries' (to the printed digits)."""
+    crossval = json.loads((ROOT / "docs" / "runs" / "crossval" / "crossval.json").read_text())
+    page = (ROOT / "docs" / "results" / "crossval.md").read_text().split("## With")[1]
+    for name, s in crossval["scenarios"].items():
+        (row,) = _rows(page, f"`{name}`")[:1]
+        assert _close(row[1], s["max_abs_theta_err_rad"]) and _close(row[2], 1e3 * s["max_abs_x_err_m"])
+        assert _close(row[3], 1e3 * s["x_err_bound_m"]) and row[7] == ("yes" if s["passed"] else "**no**")
+    assert crossval["provenance"]["commit"] in page and crossval["provenance"]["command"] in page
+    section_v = json.loads((ROOT / "docs" / "runs" / "section_v" / "summary.json").read_text())
+    page = (ROOT / "docs" / "results" / "section_v.md").read_text()
+    (row,) = _rows(page, "distance [cm]")
+    systems = list(section_v["systems"])
+    for i, system in enumerate(systems):
+        assert _close(row[1 + i], 100 * section_v["systems"][system]["distance_m"])
+        assert _close(row[1 + len(systems) + i], 100 * section_v["paper"][system]["distance_10_cycles_m"])
+    (row,) = _rows(page, "energy, integral")
+    assert all(_close(row[1 + i], section_v["systems"][s]["energy_J"]) for i, s in enumerate(systems))
+    dyn = json.loads((ROOT / "docs" / "runs" / "dynamics_h" / "summary.json").read_text())
+    page = (ROOT / "docs" / "results" / "dynamics.md").read_text().split("## Sweep of")[1]
+    table = [r for r in _rows(page, "") if r[0] in {w["class"] for w in dyn["windows"]}]
+    assert [(r[0], int(r[3])) for r in table] == [(w["class"], w["count"]) for w in dyn["windows"]]
+    assert all(_close(r[1], w["start"], 4) and _close(r[2], w["stop"], 4) for r, w in zip(table, dyn["windows"]))
+
+
+def test_report_refuses_a_folder_without_a_run_and_writes_nothing(tmp_path):
+    (tmp_path / "empty").mkdir()
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "report.py"), str(RUNS[0]), str(tmp_path / "empty"),
+                           "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120, env=_env())
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "is not a run folder" in done.stderr
+    assert not (tmp_path / "out").exists()
+    unknown = tmp_path / "unknown"
+    unknown.mkdir()
+    (unknown / "summary.json").write_text(json.dumps({"kind": "nothing"}))
+    with pytest.raises(ValueError, match="no results page for runs of kind 'nothing'"):
+        report.load_run(unknown)
+
+
+def test_summaries_without_a_kind_are_recognised_by_their_keys(tmp_path):
+    for run in RUNS:
+        name = next(n for n in report.SUMMARY_FILES if (run / n).is_file())
+        s = json.loads((run / name).read_text())
+        kind = s.pop("kind")
+        assert report.kind_of(s, name) == kind
