@@ -134,11 +134,15 @@ CASES = [
     ("render_video", ["--run", "empty", "--out", "v.mp4"], "summary.json"),
     ("render_video", ["--cycles", "1", "--out", "old.mp4"], "exists"),
     ("render_video", ["--cycles", "1", "--out", "/proc/pd_mujoco/v.mp4"], "/proc/pd_mujoco"),
+    # report.py
+    ("report", ["nowhere"], "'nowhere' is not a folder"),
+    ("report", ["done"], "'done' is not a run folder"),
+    ("report", ["bad_run"], "is not JSON"),
 ]
 
 #: The --out each script gets when the row names none (run_cycle's is optional).
 DEFAULT_OUT = {"run_cycle": ["--out", "new"], "crossval": ["--out", "new"], "bifurcation": ["--out", "new"],
-               "optimize_gait": ["--out", "new"], "atlas": [], "render_video": []}
+               "optimize_gait": ["--out", "new"], "atlas": [], "render_video": [], "report": []}
 
 
 def _setup(folder: Path) -> None:
@@ -154,6 +158,8 @@ def _setup(folder: Path) -> None:
     (folder / "violent.json").write_text(json.dumps(VIOLENT))
     (folder / "gait_bad.json").write_text(json.dumps({"family": "eq8", "design": "pdc", "parameters": {"P1": 1}}))
     Gait.default("series").save(folder / "gait_series.json")
+    (folder / "bad_run").mkdir()
+    (folder / "bad_run" / "summary.json").write_text("{")
 
 
 def _snapshot(folder: Path) -> list:

@@ -97,3 +97,64 @@ def test_render_gives_frames_of_the_asked_size_and_bad_arguments_are_refused():
                           ({"system": "rigid"}, "system")):
         with pytest.raises(ValueError, match=match):
             SuiteEnv("locomote", **kwargs)
+
+
+@pytest.mark.parametrize("program", [
+    "import pd_mujoco, gymnasium as g; e = g.make('pd_mujoco/Locomote-v0')",
+    "import gymnasium as g, pd_mujoco; e = g.make('pd_mujoco/Locomote-v0')",
+    "import gymnasium as g; e = g.make('pd_mujoco:pd_mujoco/Locomote-v0')",
+])
+def test_gymnasium_make_works_as_typed(program):
+    """In a fresh interpreter, without importing pd_mujoco.gymnasium_env by name."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", program + "; o, i = e.reset(seed=0); print(type(e.unwrapped).__name__)"],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "LocomoteEnv", done.stderr
+
+
+def test_info_holds_the_reward_terms_and_the_reward_is_their_weighted_mean_in_0_1():
+    env = _make("pd_mujoco/Locomote-v0")
+    env.reset(seed=0)
+    env.action_space.seed(1)
+    for _ in range(30):
+        _, reward, *_, info = env.step(env.action_space.sample())
+        assert 0.0 <= reward <= 1.0
+        s, e = info["reward_forward"], info["reward_energy"]
+        assert s == pytest.approx(0.5 * (1 + np.tanh(info["forward_speed"] / 0.05)))
+        assert e == pytest.approx(1 - np.tanh(info["actuator_power"] / 1.0))
+        assert reward == pytest.approx((2 * s + 0.2 * e) / 2.2)
+        # the 0.1.0 reward, mapped: r = (r_old + 1.2) / 2.2
+        old = np.tanh(info["forward_speed"] / 0.05) - 0.2 * np.tanh(info["actuator_power"] / 1.0)
+        assert reward == pytest.approx((old + 1.2) / 2.2)
+    env = _make("pd_mujoco/TrackProfile-v0")
+    env.reset(seed=0)
+    _, reward, *_, info = env.step(np.zeros(1))
+    assert reward == pytest.approx(np.exp(-0.5 * (info["tracking_error"] / 0.05) ** 2))
+
+
+def test_action_space_is_the_actuator_ctrlrange():
+    """The model's own ctrlrange when it has one; the task's limit written into the model otherwise."""
+    from dm_control.rl import control
+
+    physics = suite.Physics.from_params(None, "viscoelastic")
+    torque = physics.model.name2id("torque", "actuator")
+    physics.model.actuator_ctrllimited[torque] = 1
+    physics.model.actuator_ctrlrange[torque] = [-0.3, 0.2]
+    env = control.Environment(physics, suite.Locomote())
+    spec = env.action_spec()
+    assert spec.minimum.tolist() == [-0.3] and spec.maximum.tolist() == [0.2]
+    env.reset()
+    env.step([5.0])
+    assert physics.data.ctrl[torque] == 0.2  # clipped, as MuJoCo's ctrlrange would
+    gym = _make("pd_mujoco/Locomote-v0", task_kwargs={"torque_limit": 0.1})
+    gym.reset(seed=0)
+    model = gym.dm_env.physics.model
+    assert gym.action_space.high.tolist() == [0.1] and model.actuator_ctrlrange[torque].tolist() == [-0.1, 0.1]
+    assert model.actuator_ctrllimited[torque] == 1
+    default = _make("pd_mujoco/Locomote-v0")  # no limit anywhere: +/- 5 m g l, written into the model
+    default.reset(seed=0)
+    assert default.action_space.high[0] == pytest.approx(5 * 0.05 * 9.81 * 0.3)
+    assert default.dm_env.physics.model.actuator_ctrlrange[torque].tolist() == [-default.action_space.high[0],
+                                                                                 default.action_space.high[0]]

@@ -84,3 +84,25 @@ def test_bundled_ffmpeg_version_is_read_from_its_banner():
     release = re.match(r"n?(\d+)\.(\d+)", imageio_ffmpeg.get_ffmpeg_version())
     expected = (int(release.group(1)), int(release.group(2))) if release else None
     assert ffmpeg_version(imageio_ffmpeg.get_ffmpeg_exe()) == expected
+
+
+def test_mediapy_reads_and_shows_our_video_after_import_pd_mujoco(video, tmp_path):
+    """As a user types it: import pd_mujoco (before or after mediapy), then mediapy's own
+    read_video and show_video, with no ffmpeg on PATH and no setup call."""
+    path, n_frames = video
+    for order in ("import pd_mujoco, mediapy", "import mediapy, pd_mujoco"):
+        program = f"""{order}
+frames = mediapy.read_video({str(path)!r})
+html = mediapy.show_video(frames, return_html=True)
+print(frames.shape, frames.metadata.fps, "<video" in html)
+"""
+        done = subprocess.run([sys.executable, "-c", program], cwd=tmp_path, env=_no_ffmpeg_path(),
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, (order, done.stderr)
+        assert done.stdout.split() == ["(%d," % n_frames, f"{H},", f"{W},", "3)", str(FPS), "True"], done.stdout
+
+
+def test_import_pd_mujoco_imports_neither_mediapy_nor_gymnasium():
+    program = "import sys, pd_mujoco; print('mediapy' in sys.modules, 'gymnasium' in sys.modules)"
+    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.split() == ["False", "False"], done.stderr

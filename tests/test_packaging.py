@@ -51,7 +51,7 @@ def built(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("package")
     src = tmp / "src"
     src.mkdir()
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy2(ROOT / name, src / name)
     for name in ("pd_mujoco", *DATA):
         shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
@@ -85,6 +85,16 @@ def test_sdist_and_wheel_carry_models_profiles_and_scripts(built):
     expected = _expected_package_files()
     assert "pd_mujoco/models/scene.xml" in expected and "pd_mujoco/profiles/paper_setting.json" in expected
     assert in_wheel == expected, f"missing {sorted(expected - in_wheel)}, extra {sorted(in_wheel - expected)}"
+
+
+def test_wheel_metadata_names_the_license(built):
+    _, wheel, _ = built
+    with zipfile.ZipFile(wheel) as whl:
+        (meta,) = [n for n in whl.namelist() if n.endswith(".dist-info/METADATA")]
+        text = whl.read(meta).decode()
+        licenses = [whl.read(n).decode() for n in whl.namelist() if n.endswith(".dist-info/licenses/LICENSE")]
+    assert "License-Expression: Apache-2.0" in text.splitlines()
+    assert len(licenses) == 1 and "Apache License" in licenses[0]
 
 
 def test_installed_wheel_builds_both_systems_and_runs_a_cycle_from_elsewhere(built, tmp_path):
