@@ -1,10 +1,11 @@
 <!--
   Scene for pd_viscoelastic.xml: floor, the skid-floor contact pair, light, cameras. The
   contact settings here are the ones pd_mujoco.build_model() uses by default
-  (ContactSettings(); see pd_mujoco/model.py and models/README.md for the measurements
-  behind them): RK4 at 0.5 ms, elliptic cone, impratio 10, noslip iterations, and on the
-  pair an over-damped contact (solref 6 ms, dampratio 15) whose frictional rows share it
-  (solreffriction "0 0"). ContactSettings.precise() rewrites these through MjSpec.
+  (ContactSettings(); models/README.md gives the measurements behind them): RK4 at 0.5 ms,
+  elliptic cone, impratio 1e4, the exact constraint diagonal, and on the pair a critically
+  damped spring (solref 1 ms, dampratio 1) at a constant impedance of 0.001, whose frictional
+  rows have their own damping, 2000 1/s (solreffriction "0 -2": -b dmax). The other presets
+  (ContactSettings.preset) rewrite these through MjSpec.
 -->
 <mujoco model="pd_viscoelastic scene">
   <include file="pd_viscoelastic.xml"/>
@@ -15,15 +16,18 @@
        pd_mujoco.model_path()) is the default model; tests/test_model.py checks that they
        agree. solver, iterations and the tolerances are set here only. -->
   <option timestep="0.0005" gravity="0 0 -9.81" integrator="RK4" cone="elliptic"
-          impratio="10" solver="Newton" iterations="50" tolerance="1e-12"
-          noslip_iterations="10" noslip_tolerance="1e-12"/>
+          impratio="10000" solver="Newton" iterations="50" tolerance="1e-12"
+          noslip_iterations="0" noslip_tolerance="1e-12">
+    <flag diagexact="enable"/>
+  </option>
 
   <contact>
     <!-- The base-floor contact. friction: mu in both tangent directions (the paper's 0.01).
-         solref/solimp: the normal row; solreffriction: the frictional rows ("0 0": as
-         solref; ContactSettings.friction_damping gives them their own damping). -->
+         solref/solimp: the normal row; solreffriction: the frictional rows' own damping
+         (direct form, "0 -b dmax" with b = ContactSettings.friction_damping; "0 0" would
+         give them the normal row's solref). -->
     <pair name="skid_floor" geom1="skid" geom2="floor" condim="3" friction="0.01 0.01 0 0 0"
-          solref="0.006 15" solimp="0.9 0.95 0.001 0.5 2" solreffriction="0 0"/>
+          solref="0.001 1" solimp="0.001 0.001 0.001 0.5 2" solreffriction="0 -2"/>
   </contact>
 
   <visual>

@@ -7,16 +7,9 @@ only place that knows which qpos/qvel/ctrl index is which.
 
 Contact. The base touches the floor through one explicit contact pair, `skid_floor`
 (models/scene.xml), so that its normal and frictional rows can get their own solver
-parameters (`ContactSettings`). `benchmarks/bench_contact.py` measures every setting below
-against the exact reference; its table, failures included, is models/README.md.
-
-The default, `ContactSettings()`, is a heavily over-damped contact (elliptic cone,
-impratio 10, Newton, 10 noslip iterations, RK4 at 0.5 ms, solref (6 ms, dampratio 15)):
-it keeps a smooth normal force and, over the crossval set, the floor, at the price of a
-2.8 mm deep, slowly giving contact (theta errors up to 6.1e-3 rad against the exact reference).
-`ContactSettings.precise()` (`--contact preset=precise`) meets 1e-3 rad and 0.5 % of the
-x range at the same speed, but makes symmetric slip orbits creep (-1.6e-4 l per period),
-so it is not the default. models/README.md gives the reasons and every measurement.
+parameters (`ContactSettings`). `benchmarks/bench_contact.py` measures every setting
+against the exact reference; models/README.md holds its table (failures included), the
+choice of the default and its known limit.
 """
 
 from __future__ import annotations
@@ -93,11 +86,13 @@ def _finite_number(value) -> bool:
 
 @dataclass(frozen=True)
 class ContactSettings:
-    """Contact and solver settings of the base-floor contact (see the module docstring); the
-    default is the over-damped contact, `precise()` the one that tracks the exact reference.
+    """Contact and solver settings of the base-floor contact (models/README.md: what each
+    setting measured, and why the default is what it is).
 
-    The contact is the `skid_floor` pair of models/scene.xml; solref, solimp and the
-    friction damping are written onto it.
+    The default is a stiff spring-damper normal row (a constant impedance, solimp dmin =
+    dmax, with the exact constraint diagonal) and frictional rows with their own damping;
+    `preset` names the others. The contact is the `skid_floor` pair of models/scene.xml;
+    solref, solimp and the friction damping are written onto it.
 
     Attributes:
         timestep: integration step [s].
@@ -109,9 +104,9 @@ class ContactSettings:
         solimp: the pair's impedance (dmin, dmax, width [m], midpoint, power), as MJCF.
         friction_damping: damping b [1/s] of the frictional rows' reference acceleration
             -b v_t (elliptic cone only; written as solreffriction = (0, -b dmax)); it sets
-            the velocity band |v| < mu g / b over which Coulomb friction is smoothed. Capped
-            at `FRICTION_DAMPING_STEPS` / timestep: the band then spans about one step, and
-            beyond it slip orbits creep more and, towards b dt = 2, the step turns unstable.
+            the velocity band |v| < mu g / b over which Coulomb friction is smoothed, and
+            the friction turns one time constant 1 / b early at a slip reversal. Capped at
+            `FRICTION_DAMPING_STEPS` / timestep: towards b dt = 2 the step turns unstable.
             0: the frictional rows take the normal row's solref (MuJoCo's default).
         impratio: ratio of frictional to normal constraint impedance (elliptic cones).
         noslip_iterations: post-solve iterations that remove residual slip while sticking.
@@ -123,15 +118,15 @@ class ContactSettings:
     """
 
     timestep: float = 0.0005
-    solref_timeconst: float = 0.006
-    solref_dampratio: float = 15.0
-    solimp: tuple = (0.9, 0.95, 0.001, 0.5, 2.0)
-    friction_damping: float = 0.0
-    impratio: float = 10.0
-    noslip_iterations: int = 10
+    solref_timeconst: float = 0.001
+    solref_dampratio: float = 1.0
+    solimp: tuple = (0.001, 0.001, 0.001, 0.5, 2.0)
+    friction_damping: float = 2000.0
+    impratio: float = 1e4
+    noslip_iterations: int = 0
     cone: str = "elliptic"
     integrator: str = "RK4"
-    diagexact: bool = False
+    diagexact: bool = True
 
     def __post_init__(self):
         if not (_finite_number(self.timestep) and self.timestep > 0):
@@ -169,16 +164,21 @@ class ContactSettings:
 
     @classmethod
     def precise(cls) -> "ContactSettings":
-        """The contact that meets the 0.5 % / 1e-3 rad goal against the exact reference, at
-        the default's speed: impedance 0.001 (solimp dmin = dmax), solref (1 ms, dampratio
-        1), friction damping 2000 1/s, impratio 1e4, diagexact, no noslip. Not the default:
-        its sharp friction makes symmetric slip orbits creep (models/README.md)."""
-        return cls(solref_timeconst=0.001, solref_dampratio=1.0, solimp=(0.001, 0.001, 0.001, 0.5, 2.0),
-                   friction_damping=2000.0, impratio=1e4, noslip_iterations=0, diagexact=True)
+        """The default at half the timestep, its damping scaled to the step (smaller errors
+        and creep, at about half the speed)."""
+        return cls(timestep=0.00025, solref_timeconst=0.0005, friction_damping=1500.0)
+
+    @classmethod
+    def overdamped(cls) -> "ContactSettings":
+        """The earlier default: MuJoCo's usual impedance with a heavily over-damped solref
+        (6 ms, dampratio 15) that its frictional rows share, impratio 10, 10 noslip
+        iterations (kept as the baseline of `benchmarks/bench_contact.py`)."""
+        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=MUJOCO_SOLIMP, friction_damping=0.0,
+                   impratio=10.0, noslip_iterations=10, diagexact=False)
 
     @classmethod
     def preset(cls, name: str) -> "ContactSettings":
-        """A named setting: "default" (`ContactSettings()`) or "precise" (`precise`)."""
+        """A named setting: "default" (`ContactSettings()`), "precise" or "overdamped"."""
         if name not in CONTACT_PRESETS:
             raise ValueError(f"unknown contact preset {name!r}; known: {', '.join(CONTACT_PRESETS)}")
         return cls() if name == "default" else getattr(cls, name)()
@@ -190,7 +190,7 @@ class ContactSettings:
 
 
 #: Names `ContactSettings.preset` knows.
-CONTACT_PRESETS = ("default", "precise")
+CONTACT_PRESETS = ("default", "precise", "overdamped")
 
 
 def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSettings | None = None) -> mujoco.MjSpec:

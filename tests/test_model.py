@@ -156,7 +156,7 @@ def test_sliding_base_decelerates_at_mu_g_and_stops():
     assert after.sum() > 100 and np.max(np.abs(v[after])) < 1e-4
 
 
-@pytest.mark.parametrize("contact", [ContactSettings(), ContactSettings.precise(),
+@pytest.mark.parametrize("contact", [ContactSettings(), ContactSettings.precise(), ContactSettings.overdamped(),
                                      ContactSettings(solref_timeconst=0.02, solref_dampratio=10),
                                      ContactSettings(solref_timeconst=-1e5, solref_dampratio=-1000),
                                      ContactSettings(cone="pyramidal", solref_timeconst=0.001,
@@ -175,7 +175,7 @@ def test_the_floor_is_one_contact_pair_carrying_the_settings():
     """The skid touches the floor only through the skid_floor pair, which carries mu, solref,
     solimp and the frictional rows' damping (b = -solreffriction[1] / dmax)."""
     p = Params.paper().replace(mu=0.2)
-    c = ContactSettings.precise()
+    c = ContactSettings()
     model = build_model(p, contact=c)
     robot = Robot(model)
     robot.reset(theta=0.0)
@@ -189,19 +189,19 @@ def test_the_floor_is_one_contact_pair_carrying_the_settings():
     # (1 - d) g / K into the floor.
     d, K = c.solimp[0], 1.0 / c.solref_timeconst**2
     assert robot.data.qpos[Robot.QPOS_Z] == pytest.approx(-(1 - d) * p.g / K, rel=1e-6)
-    default = build_model(p)
-    assert list(default.pair_solreffriction[0]) == [0, 0]  # MuJoCo's "as solref"
+    overdamped = build_model(p, contact=ContactSettings.overdamped())
+    assert list(overdamped.pair_solreffriction[0]) == [0, 0]  # MuJoCo's "as solref"
     assert build_model(p.replace(mu=0.0)).pair(CONTACT_PAIR).dim == 1
 
 
 def test_friction_damping_is_capped_by_the_timestep():
-    coarse = dataclasses.replace(ContactSettings.precise(), timestep=0.002, solref_timeconst=0.004)
+    coarse = dataclasses.replace(ContactSettings(), timestep=0.002, solref_timeconst=0.004)
     assert coarse.effective_friction_damping() == pytest.approx(FRICTION_DAMPING_STEPS / 0.002)
     model = build_model(Params.paper(), contact=coarse)
     pair = model.pair(CONTACT_PAIR)
     assert -model.pair_solreffriction[0, 1] / pair.solimp[1] == pytest.approx(FRICTION_DAMPING_STEPS / 0.002)
-    precise = ContactSettings.precise()
-    assert precise.effective_friction_damping() == precise.friction_damping
+    for c in (ContactSettings(), ContactSettings.precise()):
+        assert c.effective_friction_damping() == c.friction_damping
     assert build_model(Params.paper(), timestep=0.001).opt.timestep == 0.001
 
 
@@ -220,6 +220,7 @@ def test_contact_settings_refuse_bad_values():
         ContactSettings.preset("bogus")
     assert ContactSettings.preset("default") == ContactSettings()
     assert ContactSettings.preset("precise") == ContactSettings.precise()
+    assert ContactSettings.preset("overdamped") == ContactSettings.overdamped()
     with pytest.raises(ValueError, match="-0.001"):
         ContactSettings(timestep=-0.001)
     with pytest.raises(ValueError, match="Params, got dict"):
