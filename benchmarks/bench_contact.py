@@ -1,5 +1,5 @@
-"""Contact settings against the exact reference, and the precise preset's mj_step rate against
-the default's, side by side.
+"""Contact settings against the exact reference, the default's mj_step rate against the old
+default's side by side, and the creep of a symmetric slip orbit.
 
     python benchmarks/bench_contact.py [--rows all|main] [--slip-heavy]
 
@@ -11,14 +11,16 @@ timestep). Printed per setting, worst case over the scenarios:
 - x/bound: max |x error| over max(0.1 mm, 0.5 % of the x range) (goal <= 1);
 - off-floor: steps with MuJoCo's N <= 0 where the reference's N > 0 (goal 0);
 - N p99: 99th percentile of |N - closed form| on MuJoCo's own motion [N];
-- speed: simulated time per second of bare mj_step at the paper's values, over the
-  default's (the step rate ratio, times the timestep ratio), timed back to back, median of
-  three. The first line times the precise preset's and the default's step rates three
-  times, alternating, and gives the range of their ratio; the second the creep of a
-  symmetric slip orbit, which the exact model does not have.
+- speed: simulated time per second of bare mj_step at the paper's values, over the old
+  default's (`ContactSettings.overdamped()`; the step rate ratio times the timestep ratio),
+  timed back to back, median of three;
+- creep: `pd_mujoco.crossval.symmetric_orbit_creep`, the mean progression per period [l] of
+  a slip orbit the exact model makes symmetric (0); "-" for a setting made by a spec hook.
+The first line times the default's and the old default's step rates five times,
+alternating, and gives the range of their ratio in simulated time per second.
 `--slip-heavy` adds seven slip-heavy excitations at mu = 0.1-0.3 (h 1-1.4, outside the
 goal's set; the exact N stays above 0.5 N), ten periods each. `--rows main` runs only the
-default and the precise preset.
+default, the precise preset and the old default.
 """
 
 from __future__ import annotations
@@ -33,14 +35,15 @@ import mujoco
 import numpy as np
 
 from pd_mujoco import Params
-from pd_mujoco.crossval import SCENARIOS, Scenario, closed_form_normal_force, x_bound_m
+from pd_mujoco.crossval import SCENARIOS, Scenario, closed_form_normal_force, symmetric_orbit_creep, x_bound_m
 from pd_mujoco.excitation import Excitation
 from pd_mujoco.model import CONTACT_PAIR, ContactSettings, build_spec, initial_state
 from pd_mujoco.reference import simulate_reference
 from pd_mujoco.simulate import simulate_mujoco
 
-OLD = ContactSettings()  # the default: over-damped
-DEFAULT = ContactSettings.precise()  # the rows below derive from it
+OLD = ContactSettings.overdamped()  # the old default: the speed baseline
+DEFAULT = ContactSettings()
+PRECISE = ContactSettings.precise()
 STEPS = 20000
 
 
@@ -61,7 +64,7 @@ def _rows():
     r = dataclasses.replace
     stiff = dict(solref_timeconst=0.001, solref_dampratio=1.0)
     return [
-        ("default (over-damped: solref 6 ms / 15, solimp 0.9-0.95, impratio 10, noslip 10)", OLD, None),
+        ("old default (overdamped: solref 6 ms / 15, solimp 0.9-0.95, impratio 10, noslip 10)", OLD, None),
         ("  MuJoCo's own solref (20 ms, dampratio 1)", r(OLD, solref_timeconst=0.02, solref_dampratio=1.0), None),
         ("  pyramidal cone", r(OLD, cone="pyramidal"), None),
         ("  pyramidal cone, solref 1 ms", r(OLD, cone="pyramidal", solref_timeconst=0.001), None),
@@ -69,7 +72,7 @@ def _rows():
         ("  solimp width 0.1 mm", r(OLD, solimp=(0.9, 0.95, 0.0001, 0.5, 2)), None),
         ("  solimp midpoint 0.1", r(OLD, solimp=(0.9, 0.95, 0.001, 0.1, 2)), None),
         ("  solimp dmax 0.99", r(OLD, solimp=(0.9, 0.99, 0.001, 0.5, 2)), None),
-        ("  diagexact", OLD, _flag_on(mujoco.mjtEnableBit.mjENBL_DIAGEXACT)),
+        ("  diagexact", r(OLD, diagexact=True), None),
         ("direct solref -1e4 -1000 (impedance 0.9-0.95)", r(OLD, solref_timeconst=-1e4, solref_dampratio=-1000.0), None),
         ("direct solref -1e5 -1000", r(OLD, solref_timeconst=-1e5, solref_dampratio=-1000.0), None),
         ("direct solref -1e6 -3000", r(OLD, solref_timeconst=-1e6, solref_dampratio=-3000.0), None),
@@ -80,18 +83,23 @@ def _rows():
         ("  impedance 0.1, friction damping 2000, impratio 100", r(OLD, **stiff, solimp=(0.1, 0.1, 0.001, 0.5, 2),
                                                                   friction_damping=2000.0, impratio=100.0), None),
         ("  impedance 0.01, friction damping 2000, impratio 1000", r(DEFAULT, solimp=(0.01, 0.01, 0.001, 0.5, 2),
-                                                                    friction_damping=2000.0, impratio=1000.0), None),
-        ("precise (impedance 0.001, solref 1 ms / 1, friction damping 2000, impratio 1e4)", DEFAULT, None),
+                                                                    impratio=1000.0), None),
+        ("default (impedance 0.001, solref 1 ms / 1, friction damping 2000, impratio 1e4)", DEFAULT, None),
         ("  impratio 100", r(DEFAULT, impratio=100.0), None),
+        ("  friction damping 500", r(DEFAULT, friction_damping=500.0), None),
         ("  friction damping 1000", r(DEFAULT, friction_damping=1000.0), None),
-        ("  friction damping 5000 (uncapped: timestep 0.2 ms)", r(DEFAULT, friction_damping=5000.0, timestep=0.0002,
-                                                                 solref_timeconst=0.001), None),
+        ("  friction damping 1200", r(DEFAULT, friction_damping=1200.0), None),
         ("  noslip 10", r(DEFAULT, noslip_iterations=10), None),
         ("  diagexact off", r(DEFAULT, diagexact=False), None),
         ("  margin 1 mm", DEFAULT, _margin(0.001)),
         ("  pyramidal cone, noslip 10", r(DEFAULT, cone="pyramidal", noslip_iterations=10), None),
         ("  timestep 0.25 ms, solref 0.5 ms, friction damping 4000",
          r(DEFAULT, timestep=0.00025, solref_timeconst=0.0005, friction_damping=4000.0), None),
+        ("  timestep 0.25 ms, solref 0.5 ms, friction damping 1200",
+         r(DEFAULT, timestep=0.00025, solref_timeconst=0.0005, friction_damping=1200.0), None),
+        ("precise (timestep 0.25 ms, solref 0.5 ms, friction damping 1500)", PRECISE, None),
+        ("  timestep 0.2 ms, solref 0.4 ms", r(PRECISE, timestep=0.0002, solref_timeconst=0.0004), None),
+        ("  friction damping 5000 at 0.2 ms", r(DEFAULT, friction_damping=5000.0, timestep=0.0002), None),
         ("  discrete integrator", r(DEFAULT, integrator="discrete"), None),
         ("  discrete integrator at 0.1 ms", r(DEFAULT, integrator="discrete", timestep=0.0001), None),
         ("  implicitfast", r(DEFAULT, integrator="implicitfast"), None),
@@ -167,47 +175,37 @@ def speed_ratio(contact: ContactSettings, hook=None, rounds: int = 3) -> float:
                             for _ in range(rounds)]))
 
 
-def creep(contact: ContactSettings, h: float = 1.0, omega: float = 2.4, periods: int = 58) -> float:
-    """Mean progression per period [l] over the last 8 of `periods` at (h, omega), paper's
-    values: the exact model's orbit there is symmetric, so 0 (the reference: 1.6e-12)."""
-    p, ex = Params.paper(), Excitation(h, omega)
-    period = ex.period(p)
-    n = 2 * math.ceil(period / contact.timestep / 2)  # even whole steps per period, as the sweep engine
-    c = dataclasses.replace(contact, timestep=period / n,
-                            solref_timeconst=max(contact.solref_timeconst, 2 * period / n)
-                            if contact.solref_timeconst > 0 else contact.solref_timeconst)
-    mj = simulate_mujoco(p, periods * period, inputs=lambda t: ex.inputs(t, p), contact=c)
-    x = mj.x[np.arange(periods - 8, periods + 1) * n]
-    return float(np.mean(np.diff(x)) / p.l)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rows", choices=("all", "main"), default="all")
     ap.add_argument("--slip-heavy", action="store_true", help="add seven slip-heavy excitations at mu 0.1-0.3")
     args = ap.parse_args()
 
-    pairs = [(step_rate(DEFAULT), step_rate(OLD)) for _ in range(3)]
-    ratios = [a / b for a, b in pairs]
-    print(f"bare mj_step, paper's values: precise {np.mean([a for a, _ in pairs]):.0f} steps/s, default "
-          f"{np.mean([b for _, b in pairs]):.0f} steps/s; precise / default {min(ratios):.2f}-{max(ratios):.2f}")
-    print(f"symmetric orbit (h 1, omega 2.4) creep per period [l]: default {creep(OLD):.1e}, "
-          f"precise {creep(DEFAULT):.1e}, precise at friction damping 500 "
-          f"{creep(dataclasses.replace(DEFAULT, friction_damping=500.0)):.1e}")
+    pairs = [(step_rate(DEFAULT), step_rate(OLD)) for _ in range(5)]
+    ratios = [a * DEFAULT.timestep / (b * OLD.timestep) for a, b in pairs]
+    print(f"bare mj_step, paper's values: default {np.mean([a for a, _ in pairs]):.0f} steps/s, old default "
+          f"{np.mean([b for _, b in pairs]):.0f} steps/s; default / old default in simulated time per second "
+          f"{min(ratios):.2f}-{max(ratios):.2f} (median {np.median(ratios):.2f})", flush=True)
 
     rows = _rows()
     if args.rows == "main":
-        rows = [row for row in rows if row[1] in (DEFAULT, OLD) and row[2] is None]
+        rows = [row for row in rows if row[1] in (DEFAULT, PRECISE, OLD) and row[2] is None]
     sets = [("goal set", SCENARIOS)] + ([("slip-heavy", _slip_heavy())] if args.slip_heavy else [])
     head = "".join(f" | {name}: theta [rad]  x/bound  off-floor  N p99 [N]" for name, _ in sets)
-    print(f"{'setting':88s} | speed{head}")
+    print(f"{'setting':88s} | speed | creep [l]{head}")
     for label, contact, hook in rows:
         rate = speed_ratio(contact, hook)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                drift = "-" if hook is not None else f"{symmetric_orbit_creep(contact):.1e}"
+            except ValueError:  # diverged
+                drift = "diverges"
         cols = ""
         for _, scenarios in sets:
             e = errors(contact, hook, scenarios)
             cols += f" | {e['theta']:9.1e}  {e['x_over_bound']:7.2f}  {e['off_floor']:9d}  {e['n_p99']:9.3f}"
-        print(f"{label:88s} | {rate:5.2f}{cols}", flush=True)
+        print(f"{label:88s} | {rate:5.2f} | {drift:>9s}{cols}", flush=True)
 
 
 if __name__ == "__main__":

@@ -25,6 +25,10 @@ Scenario choices, and why:
   k = 0.37 N m/rad, c = 0.0016 N m s/rad), a long slip-heavy swing; at mu = 0.3, where the
   base never slips.
 
+`symmetric_orbit_creep` measures what the scenarios cannot: the drift of a settled slip orbit
+that the exact model makes mirror-symmetric over half a period, so that it progresses by
+exactly zero (models/README.md: the contact's known limit).
+
 `check_settings` builds every scenario's model before anything runs, so that contact
 settings the model cannot compile or hold the robot with, or a run shorter than two
 steps, are refused up front (`ValueError`). Where MuJoCo's base leaves the floor (which
@@ -47,7 +51,8 @@ from .simulate import simulate_mujoco
 from .trajectory import Trajectory
 
 __all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
-           "closed_form_normal_force", "check_settings", "run_scenario", "run_crossval", "plot_crossval"]
+           "closed_form_normal_force", "CREEP_BOUND_L", "CREEP_ORBIT", "symmetric_orbit_creep", "check_settings", "run_scenario",
+           "run_crossval", "plot_crossval"]
 
 #: max |theta_mujoco - theta_reference| allowed [rad].
 THETA_BOUND_RAD = 1e-3
@@ -55,6 +60,31 @@ THETA_BOUND_RAD = 1e-3
 FREE_RELEASE_S = 3.0
 #: Low joint damping at the paper's masses: mu 0.035, k 0.37 N m/rad, c 0.0016 N m s/rad.
 LOW_DAMPING = dict(mu=0.035, k=0.37, c=0.0016)
+
+
+#: Bound on the default contact's creep [l per period]: its drift on slip orbits that the exact
+#: model holds in place, which the step's resolution of slip reversals sets (models/README.md
+#: measures it over the orbit, the steps per period and the sweep test's orbits).
+CREEP_BOUND_L = 4e-4
+#: (h, omega) of the symmetric slip orbit of `symmetric_orbit_creep` (paper's values otherwise):
+#: the base slips all the time and reverses twice per period.
+CREEP_ORBIT = (1.0, 2.4)
+
+
+def symmetric_orbit_creep(contact: ContactSettings | None = None, h: float = CREEP_ORBIT[0],
+                          omega: float = CREEP_ORBIT[1], n_transient: int = 50, n_periods: int = 8) -> float:
+    """MuJoCo's mean progression per period [l] on the Eq. 7 orbit at (h, omega), motor-angle
+    reading, paper's values otherwise, from the paper's start (theta = -pi/3 at rest).
+
+    The orbit is the sweep engine's (`pd_mujoco.analysis.run_mujoco`: whole, even steps per
+    period): over `n_periods` after `n_transient`. The exact model's orbit is mirror-symmetric
+    over half a period, so its progression is 0; MuJoCo's is the contact's creep.
+    """
+    from .analysis import make_case, run_mujoco
+
+    case = make_case({"h": h, "omega": omega})
+    sections = run_mujoco([case], n_transient, n_periods, contact=contact).sections[0]
+    return float((sections[-1, 2] - sections[0, 2]) / n_periods)
 
 
 def x_bound_m(x_range_m: float) -> float:

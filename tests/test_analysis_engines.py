@@ -13,6 +13,7 @@ import pytest
 from pd_mujoco.analysis import engines as E
 from pd_mujoco.analysis import make_case, orbit_diagram
 from pd_mujoco.analysis.classify import DEFAULT_DRIFT_TOL
+from pd_mujoco.crossval import CREEP_BOUND_L
 from pd_mujoco.model import Robot, build_model
 from pd_mujoco.simulate import step_times
 
@@ -25,17 +26,18 @@ from pd_mujoco.simulate import step_times
 ])
 def test_engines_agree_on_period_and_progression(param, values, excitation_mode):
     # the paper's parameters; the value not swept stays at h = 1 or omega = 1.7; 50 periods
-    # settle every orbit (over the transient both drift a little, MuJoCo by up to 3e-5 l
-    # per period more than the exact model)
+    # settle every orbit
     kw = dict(n_transient=50, n_periods=8, workers=2, excitation_mode=excitation_mode)
     ref = orbit_diagram(param, values, engine="reference", **kw)
     muj = orbit_diagram(param, values, engine="mujoco", **kw)
     assert [c["class"] for c in ref.classes] == [c["class"] for c in muj.classes]
     assert ref.periods == muj.periods
     # 2 % of the progression's range over the sweep (floored at the drift tolerance: below
-    # it a run counts as oscillating in place)
+    # it a run counts as oscillating in place), or the default contact's creep: on slip
+    # orbits that the exact model holds in place MuJoCo's friction breaks the mirror
+    # symmetry, by up to CREEP_BOUND_L per period (models/README.md, the known limit)
     span = max(np.ptp(ref.progression), DEFAULT_DRIFT_TOL)
-    assert np.all(np.abs(ref.progression - muj.progression) <= 0.02 * span)
+    assert np.all(np.abs(ref.progression - muj.progression) <= max(0.02 * span, CREEP_BOUND_L))
     np.testing.assert_allclose(muj.sections[:, -1, 0], ref.sections[:, -1, 0], atol=0.01)
 
 

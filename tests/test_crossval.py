@@ -1,6 +1,9 @@
-"""scripts/crossval.py end to end: MuJoCo within the issue's bounds of the reference ODE."""
+"""scripts/crossval.py end to end on the default contact: MuJoCo within the contact goal's
+bounds of the reference ODE; the default's creep of a symmetric slip orbit within its bound."""
 
+import dataclasses
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -8,7 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pd_mujoco.crossval import SCENARIOS, THETA_BOUND_RAD, x_bound_m
+from pd_mujoco.crossval import CREEP_BOUND_L, SCENARIOS, THETA_BOUND_RAD, symmetric_orbit_creep, x_bound_m
+from pd_mujoco.model import ContactSettings
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "crossval.py"
 FIELDS = ("max_abs_theta_err_rad", "max_abs_x_err_m", "x_range_m", "final_x_mujoco_m", "final_x_reference_m",
@@ -23,7 +27,7 @@ def _run(*args):
 @pytest.fixture(scope="module")
 def crossval_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("cv") / "run"
-    proc = _run("--out", out, "--periods", 10, "--contact", "preset=precise")
+    proc = _run("--out", out, "--periods", 10)  # the default contact, as the README's command
     return out, proc
 
 
@@ -55,7 +59,7 @@ def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
     assert free["free_low_damping"]["params"]["c"] == 0.0016 and free["free_mu0.3"]["params"]["mu"] == 0.3
     assert free["free_mu0.3"]["stick_fraction_reference"] == 1.0 and free["free_low_damping"]["x_range_m"] > 0.04
     assert not list(out.parent.glob(".run.*")), "temporary folder left behind"
-    assert summary["contact"]["friction_damping"] == 2000  # the settings MuJoCo ran with are recorded
+    assert summary["contact"] == dataclasses.asdict(ContactSettings())  # the settings MuJoCo ran with are recorded
 
 
 def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
@@ -76,22 +80,38 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
 
 @pytest.mark.parametrize("mu, h, omega", [(0.01, 1.0, 1.1), (0.1, 1.0, 1.1), (0.3, 1.4, 1.7)])
 def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
-    """Where the exact normal force stays above 5 % of the weight, MuJoCo's must stay
-    positive at every step (`ContactSettings.precise()`). These are slip-heavy cases where a
-    sliding MuJoCo contact pushes the base up: the default over-damped contact loses the
-    floor here for 0, 4900 and 1150 steps (the first at solref 5 ms, dampratio 10: 180)."""
+    """Where the exact normal force stays above 5 % of the weight, the default contact's must
+    stay positive at every step. These are slip-heavy cases where a sliding MuJoCo contact
+    pushes the base up (the overdamped preset, the old default, loses the floor here)."""
     from pd_mujoco import Params
     from pd_mujoco.excitation import Excitation
-    from pd_mujoco.model import ContactSettings
     from pd_mujoco.reference import simulate_reference
     from pd_mujoco.simulate import simulate_mujoco
 
     p, ex = Params.paper().replace(mu=mu), Excitation(h, omega)
     duration = 10 * ex.period(p)
     ref = simulate_reference(p, duration, inputs=lambda t: ex.inputs(t, p))
-    mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p), contact=ContactSettings.precise())
+    mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p))
     assert ref.normal_force.min() > 0.05 * (p.M + p.m) * p.g
     assert np.all(mj.normal_force > 0), f"{np.sum(mj.normal_force <= 0)} steps without contact"
+
+
+def test_the_default_contact_creeps_within_its_bound_on_a_symmetric_orbit():
+    """On the slip orbit at h = 1, omega = 2.4 the exact model (the compiled kernel) does not
+    progress: its orbit is mirror-symmetric over half a period. MuJoCo's default contact
+    breaks that symmetry (models/README.md, the known limit): its creep must stay within the
+    stated bound, and the mirrored start creeps the other way (the model itself is
+    mirror-symmetric; the drift is the contact's, not a bias of the scene)."""
+    from pd_mujoco.analysis import make_case, run_mujoco, run_reference
+
+    creep = symmetric_orbit_creep()
+    assert abs(creep) <= CREEP_BOUND_L
+    case = make_case({"h": 1.0, "omega": 2.4})
+    exact = run_reference([case], 50, 8).sections[0, :, 2]
+    assert abs(exact[-1] - exact[0]) / 8 < 1e-9
+    # the mirrored start: theta0 = +pi/3 with the forcing half a period on (h -> -h)
+    mirrored = run_mujoco([make_case({"h": -1.0, "omega": 2.4})], 50, 8, theta0=math.pi / 3).sections[0, :, 2]
+    assert (mirrored[-1] - mirrored[0]) / 8 == pytest.approx(-creep, rel=1e-6, abs=1e-12)
 
 
 def test_settings_the_model_cannot_run_are_refused_before_any_scenario_runs():
