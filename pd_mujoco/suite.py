@@ -17,8 +17,8 @@ Tasks (`TASKS`):
     excite         action: the motor-side angle theta_m [rad] at the end of the control
                    step (viscoelastic system only). Reward: as locomote.
 
-Timesteps: the physics runs at the model's 0.5 ms RK4 step (the stiff, over-damped floor
-contact needs it; see `pd_mujoco.model`). The control timestep is `CONTROL_TIMESTEP`
+Timesteps: the physics runs at the model's 0.5 ms RK4 step (the default contact's; see
+models/README.md). The control timestep is `CONTROL_TIMESTEP`
 = 5 ms (200 Hz, 10 physics steps): 1/100 of the Eq. 7 excitation period at the paper's
 omega = 1.7 and fast enough for the tracking controller to run as a policy with a zero-order
 hold. Override it with `environment_kwargs={"control_timestep": ...}` (a multiple of 0.5 ms).

@@ -201,7 +201,8 @@ def test_contact_settings_take_presets_and_tuples():
     assert contact_settings(["preset=default"]) == ContactSettings()
     # the preset is the base wherever it appears; the other items override its fields
     c = contact_settings(["impratio=20", "preset=precise", "solimp=0.8,0.9,0.002,0.5,2"])
-    assert c.impratio == 20 and c.friction_damping == 2000 and c.solimp == (0.8, 0.9, 0.002, 0.5, 2.0)
+    assert c.impratio == 20 and c.solimp == (0.8, 0.9, 0.002, 0.5, 2.0)
+    assert (c.timestep, c.friction_damping) == (ContactSettings.precise().timestep, ContactSettings.precise().friction_damping)
     assert contact_settings(["noslip_iterations=3"]).noslip_iterations == 3
     assert contact_settings(["diagexact=true"]).diagexact is True
     for bad, word in (["preset=bogus"], "bogus"), (["solimp=a,b"], "numbers"), (["solimp=0.9"], "solimp"), \
