@@ -164,8 +164,8 @@ class ContactSettings:
 
     @classmethod
     def precise(cls) -> "ContactSettings":
-        """The default at half the timestep, its damping scaled to the step (smaller errors
-        and creep, at about half the speed)."""
+        """The default at half the timestep (normal row 0.5 ms) with friction damping 1500 1/s:
+        less creep at most step counts, at about half the speed (models/README.md)."""
         return cls(timestep=0.00025, solref_timeconst=0.0005, friction_damping=1500.0)
 
     @classmethod
