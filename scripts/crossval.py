@@ -3,8 +3,8 @@
     crossval.py --out DIR [--periods N] [--contact NAME=VALUE ...] [--force]
 
 --contact replaces one field of MuJoCo's `pd_mujoco.model.ContactSettings` (e.g.
-`--contact solref_timeconst=0.02 --contact solref_dampratio=1`, MuJoCo's own default
-contact), so the measurement behind the default settings can be rerun.
+`--contact friction_damping=1000`), or picks a preset (`--contact preset=overdamped`, the
+old default), so the measurements behind the default settings can be rerun.
 
 Writes DIR/crossval.json (per scenario: errors, x range, final positions, stick fractions,
 the `"paper"` normal-force difference, passed) and DIR/crossval.png (overlaid time
