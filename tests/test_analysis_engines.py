@@ -89,9 +89,9 @@ def _mujoco_floquet_exponent(h: float) -> float:
 
 def test_mujoco_engine_exponent_equals_its_floquet_multiplier():
     """The MuJoCo engine's Benettin exponent against the known answer for MuJoCo's own
-    dynamics (150 periods leave a few per cent of start-up bias). At the 0.5 ms step MuJoCo's
-    leading multiplier at h = 0.5 moves with the step count per period (0.613 at 1293 steps,
-    0.722 at 1294); at 0.25 ms it is 0.684, the exact model's 0.686."""
+    dynamics (150 periods leave a few per cent of start-up bias). At the 0.5 ms step the
+    overdamped contact's leading multiplier at h = 0.5 moved with the step count per period
+    (0.613 at 1293 steps, 0.722 at 1294); at 0.25 ms it was 0.684, the exact model's 0.686."""
     muj = orbit_diagram("h", [0.5], engine="mujoco", n_transient=30, n_periods=150, lyapunov=True, workers=2)
     floquet = _mujoco_floquet_exponent(0.5)
     assert floquet < 0  # a stable period-one orbit
