@@ -81,6 +81,13 @@ def half_period_asymmetry(states: np.ndarray, model) -> tuple[float, float]:
     return float(np.max(np.abs(diff))), float(np.mean(diff))
 
 
+def at_step(timestep: float, friction_damping: float) -> ContactSettings:
+    """The default at `timestep` [s] with friction damping b [1/s]; the normal row's time
+    constant stays 1 ms down to 0.5 ms steps and is two steps below."""
+    tc = 0.001 if timestep >= 0.0005 else 2 * timestep
+    return dataclasses.replace(DEFAULT, timestep=timestep, solref_timeconst=tc, friction_damping=friction_damping)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--periods", type=int, default=120)
@@ -100,15 +107,13 @@ def main() -> None:
     print("friction regularisation: creep [l] against the friction damping b [1/s]")
     for dt, bs in ((0.0005, (250, 500, 1000, 1500, 2000)), (0.00025, (500, 1000, 2000, 4000)),
                    (0.000125, (2000, 4000, 8000))):
-        cells = [f"b {b}: {c(r(DEFAULT, timestep=dt, solref_timeconst=max(0.001, 2 * dt) if dt >= 0.0005 else 2 * dt, friction_damping=b))}"
-                 for b in bs]
+        cells = [f"b {b}: {c(at_step(dt, b))}" for b in bs]
         print(f"  timestep {1e3 * dt:g} ms: " + ", ".join(cells), flush=True)
 
     print(f"the step at which a reversal is resolved: creep [l] over {args.step_counts} step counts per period")
     period = Excitation(*CREEP_ORBIT).period(Params.paper())
     for dt, b in ((0.0005, 2000), (0.0005, 1200), (0.00025, 1500), (0.00025, 1200), (0.0002, 1500)):
-        cs = r(DEFAULT, timestep=dt, solref_timeconst=max(0.001, 2 * dt) if dt >= 0.0005 else 2 * dt,
-               friction_damping=b)
+        cs = at_step(dt, b)
         n0 = mujoco_steps_per_period(period, dt)
         drift = [creep(orbit(cs, n_per, steps_per_period=n0 + 2 * k)[0]) for k in range(args.step_counts)]
         shown = ", ".join(f"{d:.1e}" for d in drift[:6])
