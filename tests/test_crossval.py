@@ -59,7 +59,8 @@ def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
     assert free["free_low_damping"]["params"]["c"] == 0.0016 and free["free_mu0.3"]["params"]["mu"] == 0.3
     assert free["free_mu0.3"]["stick_fraction_reference"] == 1.0 and free["free_low_damping"]["x_range_m"] > 0.04
     assert not list(out.parent.glob(".run.*")), "temporary folder left behind"
-    assert summary["contact"] == dataclasses.asdict(ContactSettings())  # the settings MuJoCo ran with are recorded
+    # the settings MuJoCo ran with are recorded (JSON: solimp as a list)
+    assert summary["contact"] == json.loads(json.dumps(dataclasses.asdict(ContactSettings())))
 
 
 def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
