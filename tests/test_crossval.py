@@ -129,11 +129,13 @@ def test_settings_the_model_cannot_run_are_refused_before_any_scenario_runs():
 
 
 def test_a_stiff_contact_that_lets_the_base_hop_is_kept_with_warnings(tmp_path):
-    """MuJoCo's stiff critically damped contact lets the base leave the floor (see
-    pd_mujoco.model); the run is kept, each scenario that hopped gets one warning line and
-    its intervals in crossval.json."""
+    """A stiff critically damped contact at MuJoCo's usual impedance (the overdamped preset's
+    0.9-0.95) lets the base leave the floor: the frictional rows push it up in proportion to
+    the impedance (models/README.md). The run is kept, each scenario that hopped gets one
+    warning line and its intervals in crossval.json."""
     out = tmp_path / "cv"
-    proc = _run("--out", out, "--periods", 0.3, "--contact", "solref_timeconst=0.002", "--contact", "solref_dampratio=1")
+    proc = _run("--out", out, "--periods", 0.3, "--contact", "preset=overdamped", "--contact", "solref_timeconst=0.002",
+                "--contact", "solref_dampratio=1")
     assert proc.returncode == 1, proc.stderr  # kept, but a scenario that leaves the floor fails its check
     scen = json.loads((out / "crossval.json").read_text())["scenarios"]
     hopped = [name for name, s in scen.items() if s["liftoff_mujoco"]["intervals_s"]]
