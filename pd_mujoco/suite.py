@@ -22,8 +22,8 @@ return is at most its number of steps and ending early (lift-off) never pays. Af
 step `task.reward_terms` holds the terms the reward was made of (the Gymnasium env's
 `info`).
 
-Timesteps: the physics runs at the model's 0.5 ms RK4 step (the stiff, over-damped floor
-contact needs it; see `pd_mujoco.model`). The control timestep is `CONTROL_TIMESTEP`
+Timesteps: the physics runs at the model's 0.5 ms RK4 step (the default contact's; see
+models/README.md). The control timestep is `CONTROL_TIMESTEP`
 = 5 ms (200 Hz, 10 physics steps): 1/100 of the Eq. 7 excitation period at the paper's
 omega = 1.7 and fast enough for the tracking controller to run as a policy with a zero-order
 hold. Override it with `environment_kwargs={"control_timestep": ...}` (a multiple of 0.5 ms).
