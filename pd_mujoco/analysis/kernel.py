@@ -50,7 +50,7 @@ from ..gait import curve_point
 
 __all__ = ["PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_TORQUE", "PAR_PAPER",
            "NPAR", "run_batch", "simulate_history", "set_threads", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE",
-           "FORCING_SCHEDULE", "schedule_params", "accel", "step", "init_mode"]
+           "FORCING_SCHEDULE", "schedule_params", "accel", "accel_forced", "step", "step_forced", "init_mode"]
 
 PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_TORQUE, PAR_PAPER = range(8)
 NPAR = 8
@@ -59,24 +59,25 @@ _MAX_EVENTS = 6
 
 
 @njit(cache=True)
-def _accel(th, thd, tau, stuck, s, p):
-    """(theta'', X'', n, D) at one state in mode `stuck` (slip sign `s` otherwise)."""
-    lam1 = p[PAR_LAMBDA] + 1.0
-    mu = p[PAR_MU]
-    h = p[PAR_H]
-    om = p[PAR_OMEGA]
+def _forcing(tau, p):
+    """(u, theta_m, theta_m') of the row's excitation at tau (`PAR_TORQUE`)."""
     forcing = p[PAR_TORQUE]
     if forcing == FORCING_SCHEDULE:
-        u = 0.0
         thm, thmd, _ = curve_point(p[NPAR:], tau)
-    elif forcing == FORCING_TORQUE:
-        u = -h * math.cos(om * tau)
-        thm = 0.0
-        thmd = 0.0
-    else:
-        u = 0.0
-        thm = -h * math.cos(om * tau)
-        thmd = h * om * math.sin(om * tau)
+        return 0.0, thm, thmd
+    h = p[PAR_H]
+    om = p[PAR_OMEGA]
+    if forcing == FORCING_TORQUE:
+        return -h * math.cos(om * tau), 0.0, 0.0
+    return 0.0, -h * math.cos(om * tau), h * om * math.sin(om * tau)
+
+
+@njit(cache=True)
+def _accel_forced(th, thd, u, thm, thmd, stuck, s, p):
+    """(theta'', X'', n, D) at one state under the inputs (u, theta_m, theta_m'), in mode
+    `stuck` (slip sign `s` otherwise)."""
+    lam1 = p[PAR_LAMBDA] + 1.0
+    mu = p[PAR_MU]
     T = p[PAR_RHO] * (th - thm) + p[PAR_NU] * (thd - thmd)
     sn = math.sin(th)
     cs = math.cos(th)
@@ -97,15 +98,25 @@ def _accel(th, thd, tau, stuck, s, p):
 
 
 @njit(cache=True)
-def _rk4(y, tau, dt, stuck, s, p, out):
+def _accel(th, thd, tau, stuck, s, p):
+    """(theta'', X'', n, D) at one state in mode `stuck` (slip sign `s` otherwise)."""
+    u, thm, thmd = _forcing(tau, p)
+    return _accel_forced(th, thd, u, thm, thmd, stuck, s, p)
+
+
+@njit(cache=True)
+def _rk4_forced(y, dt, stuck, s, p, f, out):
+    """One RK4 step of dt from y into out under the inputs f: three (u, theta_m, theta_m')
+    triples, at the step's start, middle and end."""
     th, thd, x, xd = y[0], y[1], y[2], y[3]
-    a1, b1, _, _ = _accel(th, thd, tau, stuck, s, p)
+    f0, fm, f1 = f
+    a1, b1, _, _ = _accel_forced(th, thd, f0[0], f0[1], f0[2], stuck, s, p)
     k1 = (thd, a1, xd, b1)
-    a2, b2, _, _ = _accel(th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], tau + 0.5 * dt, stuck, s, p)
+    a2, b2, _, _ = _accel_forced(th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], fm[0], fm[1], fm[2], stuck, s, p)
     k2 = (thd + 0.5 * dt * k1[1], a2, xd + 0.5 * dt * k1[3], b2)
-    a3, b3, _, _ = _accel(th + 0.5 * dt * k2[0], thd + 0.5 * dt * k2[1], tau + 0.5 * dt, stuck, s, p)
+    a3, b3, _, _ = _accel_forced(th + 0.5 * dt * k2[0], thd + 0.5 * dt * k2[1], fm[0], fm[1], fm[2], stuck, s, p)
     k3 = (thd + 0.5 * dt * k2[1], a3, xd + 0.5 * dt * k2[3], b3)
-    a4, b4, _, _ = _accel(th + dt * k3[0], thd + dt * k3[1], tau + dt, stuck, s, p)
+    a4, b4, _, _ = _accel_forced(th + dt * k3[0], thd + dt * k3[1], f1[0], f1[1], f1[2], stuck, s, p)
     k4 = (thd + dt * k3[1], a4, xd + dt * k3[3], b4)
     out[0] = th + dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
     out[1] = thd + dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
@@ -114,12 +125,24 @@ def _rk4(y, tau, dt, stuck, s, p, out):
 
 
 @njit(cache=True)
-def _event(y, tau, stuck, s, p):
-    """Positive while the mode holds: s X' when slipping, mu n - |D| when sticking."""
+def _rk4(y, tau, dt, stuck, s, p, out):
+    _rk4_forced(y, dt, stuck, s, p, (_forcing(tau, p), _forcing(tau + 0.5 * dt, p), _forcing(tau + dt, p)), out)
+
+
+@njit(cache=True)
+def _event_forced(y, f, stuck, s, p):
+    """Positive while the mode holds: s X' when slipping, mu n - |D| when sticking (under
+    the inputs f = (u, theta_m, theta_m'))."""
     if stuck:
-        _, _, n, d = _accel(y[0], y[1], tau, True, 0.0, p)
+        _, _, n, d = _accel_forced(y[0], y[1], f[0], f[1], f[2], True, 0.0, p)
         return p[PAR_MU] * n - abs(d)
     return s * y[3]
+
+
+@njit(cache=True)
+def _event(y, tau, stuck, s, p):
+    """`_event_forced` under the row's excitation at tau."""
+    return _event_forced(y, _forcing(tau, p), stuck, s, p)
 
 
 @njit(cache=True)
@@ -236,6 +259,26 @@ def _step(y, tau, dt, mode, p, tmp):
     _, _, n, _ = _accel(y[0], y[1], tau + dt, mode[0] != 0.0, mode[1], p)
     if n < mode[2]:
         mode[2] = n
+
+
+@njit(cache=True)
+def _step_forced(y, tau, dt, mode, p, tmp, f):
+    """`_step` with the inputs at tau, tau + dt / 2 and tau + dt given (f: three (u,
+    theta_m, theta_m') triples, e.g. a schedule sampled once for many cycles): a step that
+    keeps its mode throughout is the same RK4 step as `_step`'s, taken without computing
+    the inputs; one that starts at or crosses a switch is left to `_step`. mode[2] (the
+    smallest n) is updated only then."""
+    stuck = mode[0] != 0.0
+    s = mode[1]
+    check = p[PAR_MU] != 0.0
+    if check and not _event_forced(y, f[0], stuck, s, p) > 0.0:
+        _step(y, tau, dt, mode, p, tmp)
+        return
+    _rk4_forced(y, dt, stuck, s, p, f, tmp)
+    if check and _event_forced(tmp, f[2], stuck, s, p) < 0.0:
+        _step(y, tau, dt, mode, p, tmp)
+        return
+    _accept(y, tmp)
 
 
 @njit(cache=True)
@@ -382,8 +425,9 @@ def schedule_params(nd, table_tau) -> np.ndarray:
     return np.concatenate([row, np.asarray(table_tau, dtype=float)])
 
 
-#: The step, its accelerations and the mode set-up, for drivers of other forcings.
-accel, step, init_mode = _accel, _step, _init_mode
+#: The step, its accelerations (at tau, or under given inputs) and the mode set-up, for
+#: drivers of other forcings.
+accel, accel_forced, step, step_forced, init_mode = _accel, _accel_forced, _step, _step_forced, _init_mode
 
 
 def set_threads(n: int | None) -> None:
