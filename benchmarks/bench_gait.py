@@ -1,52 +1,137 @@
-"""The gait evaluator against MuJoCo's closed loop, and the optimiser's parallel speed-up.
+"""The gait evaluator against MuJoCo's closed loop and against the series evaluator it
+replaced, and the optimiser's parallel speed-up.
 
 1. One-cycle eq8 evaluations per second on one core (the default Eq. 8 gait, which ends at
    rest: one cycle from rest), against one MuJoCo closed-loop cycle of the same gait
    (`run_cycles`, 0.5 ms RK4 steps): ratio = MuJoCo seconds per cycle / evaluator seconds per
-   evaluation. Rounds alternate the two, so both see the same machine load; the series
-   evaluator (RK4 on the kernel until the cycle repeats) is timed beside them.
-2. A batch of candidates around the default gait (like CMA-ES's first generations) evaluated over 2 worker processes against 1.
+   evaluation. Rounds alternate the two, so both see the same machine load.
+2. Series evaluations per second on one core, on candidates around the default series
+   gait (like CMA-ES's first generations), against the evaluator it replaced (`_old_series`
+   below: RK4 at 1024 fixed steps per cycle with the schedule computed at every stage, cycle
+   after cycle until the start state repeats, at most the optimiser's 60 cycles; kept here
+   only as the baseline), rounds alternating the two; and their settled distance and peak
+   torque side by side (largest relative difference).
+3. A batch of candidates around the default gait evaluated over 2 worker processes against 1.
 """
 
 import time
 
 import numpy as np
+from numba import njit
 
 from pd_mujoco import Params
+from pd_mujoco.analysis import kernel as K
 from pd_mujoco.control import run_cycles
-from pd_mujoco.gait import Gait
-from pd_mujoco.gait_eval import evaluate
-from pd_mujoco.optimize import GaitProblem, _Evaluations
+from pd_mujoco.gait import Gait, curve_point, time_scaled
+from pd_mujoco.gait_eval import VELOCITY_TOL, evaluate, evaluate_table
+from pd_mujoco.optimize import OPT_MAX_CYCLES, GaitProblem, _Evaluations
 
 ROUNDS = 3
+OLD_STEPS = 1024
+
+
+@njit(cache=True)
+def _old_series_cycles(y0, p, steps, tol_th, tol_thd, tol_xd, max_cycles, out):
+    """The replaced series evaluator's loop: per cycle `steps` steps of `kernel.step`, the
+    torque, N and motor speed sampled at every step; out = (distance, peak |torque|) of the
+    last cycle (non-dimensional). Returns the cycles run."""
+    period = p[K.NPAR + 1]
+    dt = period / steps
+    rho, nu = p[K.PAR_RHO], p[K.PAR_NU]
+    table = p[K.NPAR:]
+    y = y0.copy()
+    start = y0.copy()
+    tmp = np.empty(4)
+    mode = np.empty(3)
+    K.init_mode(y, 0.0, p, mode)
+    for n in range(1, max_cycles + 1):
+        start[:] = y
+        peak = 0.0
+        min_n = np.inf
+        for i in range(steps + 1):
+            t = i * dt
+            thm, thmd, _ = curve_point(table, t)
+            peak = max(peak, abs(rho * (thm - y[0]) + nu * (thmd - y[1])))
+            _, _, nn, _ = K.accel(y[0], y[1], t, mode[0] != 0.0, mode[1], p)
+            min_n = min(min_n, nn)
+            if i < steps:
+                K.step(y, t, dt, mode, p, tmp)
+        out[0] = y[2] - start[2]
+        out[1] = peak
+        y[2] = 0.0
+        if abs(y[0] - start[0]) <= tol_th and abs(y[1] - start[1]) <= tol_thd and abs(y[3] - start[3]) <= tol_xd:
+            return n
+    return max_cycles
+
+
+def _old_series(table, params, out) -> int:
+    nd = params.nondimensional()
+    wn, l = nd.omega_n, nd.length_m
+    p = K.schedule_params(nd, time_scaled(table, wn))
+    y0 = np.array([curve_point(table, 0.0)[0], 0.0, 0.0, 0.0])
+    n = _old_series_cycles(y0, p, OLD_STEPS, VELOCITY_TOL, VELOCITY_TOL / wn, VELOCITY_TOL / (l * wn),
+                           OPT_MAX_CYCLES, out)
+    out[0] *= l
+    out[1] *= nd.torque_Nm
+    return n
 
 
 def _per_call(fn, n) -> float:
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(n):
         fn()
-    return (time.perf_counter() - t0) / n
+    return (time.process_time() - t0) / n
+
+
+def _series_candidates(params, count, seed):
+    """`count` valid series eq8 curves around the default (unit-box spread 0.1)."""
+    problem = GaitProblem(params, "series", "eq8", 0.4)
+    rng = np.random.default_rng(seed)
+    tables = []
+    while len(tables) < count:
+        z = np.clip(problem.start() + 0.1 * rng.standard_normal(problem.dimension), 0, 1)
+        try:
+            tables.append(problem.gait(z).table)
+        except ValueError:
+            continue
+    return tables
 
 
 def main() -> None:
     params = Params.paper()
     gait = Gait.default("viscoelastic")
-    series = Gait.default("series")
     evaluate(gait, params)
-    evaluate(series, params)
     run_cycles(params, gait, 1)
-    ev, mj, se = [], [], []
+    ev, mj = [], []
     for _ in range(ROUNDS):
         ev.append(_per_call(lambda: evaluate(gait, params), 2000))
         mj.append(_per_call(lambda: run_cycles(params, gait, 1), 2))
-        se.append(_per_call(lambda: evaluate(series, params), 20))
     ratios = np.array(mj) / np.array(ev)
     print(f"eq8 evaluator, one cycle:        {1 / min(ev):9.0f} evaluations/s per core "
           f"({1e6 * min(ev):.0f} us each)")
     print(f"MuJoCo closed loop, one cycle:   {min(mj):9.3f} s  ({gait.period:.2f} s simulated)")
     print(f"evaluator / MuJoCo speed:        {ratios.min():9.0f} - {ratios.max():.0f} x  (per round)")
-    print(f"series evaluator (to periodic):  {1 / min(se):9.0f} evaluations/s per core "
-          f"({evaluate(series, params).cycles} cycles each)")
+
+    tables = _series_candidates(params, 40, seed=1)
+    out = np.empty(2)
+    worst = 0.0
+    for t in tables:
+        _old_series(t, params, out)
+        r = evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES)
+        if r.converged:
+            worst = max(worst, abs(out[0] - r.distance_per_cycle_m) / (abs(r.distance_per_cycle_m) + 1e-5),
+                        abs(out[1] - r.peak_torque_Nm) / r.peak_torque_Nm)
+    old, new = [], []
+    for _ in range(ROUNDS):
+        old.append(_per_call(lambda: [_old_series(t, params, out) for t in tables], 1) / len(tables))
+        new.append(_per_call(lambda: [evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES)
+                                      for t in tables], 1) / len(tables))
+    ratios = np.array(old) / np.array(new)
+    print(f"series evaluator (from rest, settled cycle, multipliers): {1 / min(new):7.0f} evaluations/s per core "
+          f"({1e6 * min(new):.0f} us each, {len(tables)} candidates)")
+    print(f"replaced series evaluator (1024 steps/cycle):             {1 / min(old):7.0f} evaluations/s per core")
+    print(f"new / replaced speed:            {ratios.min():9.2f} - {ratios.max():.2f} x  (per round); "
+          f"settled distance and peak torque agree to {worst:.1e}")
 
     rng = np.random.default_rng(0)
     for design, n in (("viscoelastic", 4000), ("series", 120)):

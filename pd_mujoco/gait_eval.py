@@ -63,13 +63,14 @@ __all__ = ["GaitResult", "evaluate", "evaluate_table", "DEFAULT_GRID", "DEFAULT_
 #: Grid points per cycle of the prescribed-theta evaluator (switches are located between them).
 DEFAULT_GRID = 512
 #: RK4 steps per cycle the series evaluator starts from (at most SERIES_MAX_DTAU apart).
-DEFAULT_STEPS = 256
+DEFAULT_STEPS = 192
 #: Largest series step [tau]; more steps per cycle for long periods.
-SERIES_MAX_DTAU = 0.05
+SERIES_MAX_DTAU = 0.3
 #: Series error control: the settled cycle at half the steps must agree with it to this
-#: share of its distance (+ SERIES_DISTANCE_FLOOR [m]) and of its peak torque, else the steps double.
-SERIES_STEP_TOL = 2e-4
-SERIES_DISTANCE_FLOOR = 1e-5
+#: share of the base's travel (|distance| + 2 x backward slide + SERIES_DISTANCE_FLOOR [m])
+#: and of its peak torque, else the steps double.
+SERIES_STEP_TOL = 1e-3
+SERIES_DISTANCE_FLOOR = 1e-4
 SERIES_MAX_STEPS = 16384
 #: Fewest series steps per smooth piece of the schedule.
 SERIES_MIN_PER_PIECE = 4
@@ -525,6 +526,34 @@ def series_map(ystar, p, times, F, h, res, J):
         J[2, j] = (z[3] - y[3]) / h[j]
 
 
+@njit(cache=True)
+def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart, J):
+    """The error-controlled series evaluation of the schedule in p (`kernel.schedule_params`)
+    from n (even) steps per cycle: `series_steady` from rest on the `schedule_grid` of n
+    steps, then `series_map` at the settled start state on the grid of n / 2 (the check
+    cycle and the Jacobian J); while the two settled cycles disagree by more than
+    SERIES_STEP_TOL of the base's travel (|distance| + 2 x backward slide + travel_floor,
+    in l) or of the peak torque, n doubles (up to SERIES_MAX_STEPS). res, ext, hist, ystart
+    as `series_steady`. Returns (cycles, converged, grid steps per cycle)."""
+    table = p[NPAR:]
+    y0 = np.zeros(4)
+    y0[0] = curve_point(table, 0.0)[0]
+    check = np.empty(_NR)
+    while True:
+        rows = n + n_pieces(table) * (SERIES_MIN_PER_PIECE + 1) + 1
+        times = np.empty(rows)
+        F = np.empty((rows, 6))
+        m = schedule_grid(table, n, SERIES_MIN_PER_PIECE, times, F)
+        cycles, ok = series_steady(y0, p, times[:m + 1], F[:m + 1], tol, max_cycles, res, ext, hist, ystart)
+        m2 = schedule_grid(table, n // 2, SERIES_MIN_PER_PIECE, times, F)
+        series_map(ystart, p, times[:m2 + 1], F[:m2 + 1], _JACOBIAN_STEP, check, J)
+        travel = abs(res[_R_DIST]) + 2.0 * res[_R_BACK] + travel_floor
+        if n >= SERIES_MAX_STEPS or (abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * travel and
+                                     abs(check[_R_PEAK_U] - res[_R_PEAK_U]) <= SERIES_STEP_TOL * res[_R_PEAK_U]):
+            return cycles, ok, m
+        n *= 2
+
+
 def mechanics(params: Params, design: str) -> np.ndarray:
     """(9,) [M + m, m l, m l^2, m g l, mu, g, k, c, (M + m) g] of a design (SI); mu is
     params.mu (so `params.replace(mu=...)` evaluates on another floor)."""
@@ -676,26 +705,11 @@ def _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist) 
     table_tau = time_scaled(table, wn)
     p = K.schedule_params(nd, table_tau)
     tol = np.array([VELOCITY_TOL, VELOCITY_TOL / wn, VELOCITY_TOL / (l * wn)])
-    thm, _, _ = curve_point(table, 0.0)
-    y0 = np.array([thm, 0.0, 0.0, 0.0])
     ystart = np.empty(4)
-    check = np.empty(_NR)
     J = np.empty((3, 3))
     n = max(int(steps), 2 * math.ceil(table_tau[1] / (2 * SERIES_MAX_DTAU)))
-    n += n % 2
-    rows = n + n_pieces(table_tau) * (SERIES_MIN_PER_PIECE + 1) + 1
-    while True:
-        times, F = np.empty(rows), np.empty((rows, 6))
-        m = schedule_grid(table_tau, n, SERIES_MIN_PER_PIECE, times, F)
-        cycles, ok = series_steady(y0, p, times[:m + 1], F[:m + 1], tol, max_cycles, res, ext, hist, ystart)
-        m2 = schedule_grid(table_tau, n // 2, SERIES_MIN_PER_PIECE, times, F)
-        series_map(ystart, p, times[:m2 + 1], F[:m2 + 1], _JACOBIAN_STEP, check, J)
-        scale = abs(res[_R_DIST]) + SERIES_DISTANCE_FLOOR / l
-        if n >= SERIES_MAX_STEPS or (abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * scale and
-                                     abs(check[_R_PEAK_U] - res[_R_PEAK_U]) <= SERIES_STEP_TOL * res[_R_PEAK_U]):
-            break
-        n *= 2
-        rows += n // 2
+    cycles, ok, m = series_evaluate(p, n + n % 2, tol, max_cycles, SERIES_DISTANCE_FLOOR / l, res, ext, hist,
+                                    ystart, J)
     torque, force = nd.torque_Nm, nd.force_N
     for a, i, f in ((res, _R_DIST, l), (res, _R_PEAK_U, torque), (res, _R_ENERGY, torque),
                     (res, _R_POSWORK, torque), (res, _R_MIN_N, force), (res, _R_PEAK_SPEED, wn),
