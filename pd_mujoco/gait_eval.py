@@ -1,8 +1,14 @@
-"""The fast gait evaluator: a gait's periodic steady state, with exact Coulomb stick-slip.
+"""The fast gait evaluator: a gait run from rest into its periodic steady state, with exact
+Coulomb stick-slip.
 
-`evaluate(gait, params)` returns a `GaitResult` (distance per cycle, speed, peak motor
-torque, energy, cost of transport, smallest normal force, ...) for one gait of one design
-(`pd_mujoco.gait`), with the newtonian normal force.
+`evaluate(gait, params)` returns a `GaitResult` for one gait of one design
+(`pd_mujoco.gait`), with the newtonian normal force: the settled cycle's figures (distance
+per cycle, speed, peak motor torque, energy, cost of transport, smallest normal force, ...,
+its start state), the cycle-to-cycle map's multipliers there, and the run from rest that
+reaches it (cycles to settle; peak torque, least N, largest |theta| and motor speed over
+every cycle of it; the mean speed over its first `from_rest_cycles` cycles, the start-up
+distance lost, and those cycles' distances and peak torques). The friction coefficient is
+params.mu: `params.replace(mu=0.8 * params.mu)` evaluates on a more slippery floor.
 
 **Prescribed theta(t) (pdc, viscoelastic).** The base's motion depends on theta(t) alone
 (SPEC), and with theta(t) known in closed form it is itself closed form between the
@@ -28,18 +34,34 @@ Eq. 3 solved for u: u = m l^2 theta'' - m l cos(theta) x'' - m g l sin(theta)
 sides of every switch (x'' jumps there); energy and positive work are trapezoidal over
 those points. A cycle's end velocity is the next cycle's start: cycles repeat from rest
 until the base's velocity at the cycle start repeats to `velocity_tol` (1e-9 m/s), which
-for an eq8 gait that ends at rest is after one cycle.
+for an eq8 gait that ends at rest is after one cycle. The cycle map v0 -> v_end is one-
+dimensional, and its derivative is carried along exactly: 1 through a slip (x'' does not
+depend on v), times a_after / a_before at every stop that slips on (the stop time moves),
+0 once the base sticks (its later motion is fixed by theta(t) alone).
 
 **Series-elastic (theta_m(t) prescribed).** theta(t) follows the dynamics, so the Eq. 7
-system is integrated by the analysis kernel (`pd_mujoco.analysis.kernel`, RK4 with the
-switches located inside the step) driven by the gait's schedule, `steps` steps per cycle,
-cycle after cycle until the state at the cycle start (theta, theta', x') repeats to the
-same tolerances (1e-9 in rad, rad/s and m/s), or `max_cycles` is reached (then
-`converged` is False). The motor torque is the joint's, k (theta_m - theta) + c
-(theta_m' - theta'), the motor speed theta_m'.
+system is integrated by the analysis kernel's RK4 step with the switches located inside
+the step (`pd_mujoco.analysis.kernel.step_forced`) driven by the gait's schedule, cycle
+after cycle from rest until the state at the cycle start (theta, theta', x') repeats to the
+same tolerances (1e-9 in rad, rad/s and m/s), or `max_cycles` is reached (then `converged`
+is False). The step grid is fixed per evaluation and the same every cycle: each smooth
+piece of the schedule split evenly (`schedule_grid`: no step straddles a jump of
+theta_m'', at least `SERIES_MIN_PER_PIECE` steps per piece), about `steps` per cycle and
+at most `SERIES_MAX_DTAU` apart; the schedule is sampled on it once. Peaks of |torque|,
+|theta| and |theta_m'| are the maxima of cubic Hermite interpolants (samples and slopes),
+the least N that of a parabola through three samples. Error control: from the settled
+start state one cycle is run on the grid of half the steps; if its distance or peak
+torque differs from the settled cycle's by more than `SERIES_STEP_TOL` (of the base's
+travel, or of the peak), the steps double and the run is repeated. That half-step cycle and
+three more from perturbed start states give the cycle map's Jacobian (forward
+differences), whose largest |eigenvalue| is the dominant multiplier. The motor torque is
+the joint's, k (theta_m - theta) + c (theta_m' - theta'), the motor speed theta_m'.
 
-Held to the exact reference (`simulate_reference`) on random gaits of every design and
-family by tests/test_gait_eval.py (0.1 % in distance and peak torque).
+Held to the exact reference (`simulate_reference`) by tests/test_gait_eval.py: the settled
+cycle from the settled start state on random gaits of every design and family (0.1 % in
+distance and peak torque, and it returns to that start state), the first cycles from
+rest of gaits with a start-up transient (0.1 % per cycle), and at another friction; the
+multipliers against finite differences of the cycle map and the settling rate.
 """
 
 from __future__ import annotations
