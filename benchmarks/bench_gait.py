@@ -9,8 +9,9 @@ replaced, and the optimiser's parallel speed-up.
    gait (like CMA-ES's first generations), against the evaluator it replaced (`_old_series`
    below: RK4 at 1024 fixed steps per cycle with the schedule computed at every stage, cycle
    after cycle until the start state repeats, at most the optimiser's 60 cycles; kept here
-   only as the baseline), rounds alternating the two; and their settled distance and peak
-   torque side by side (largest relative difference).
+   only as the baseline), rounds alternating the two; and the error of each in settled
+   distance and peak torque against the new evaluator at 16 x its default steps. Times are
+   process CPU times (the machine is shared).
 3. A batch of candidates around the default gait evaluated over 2 worker processes against 1.
 """
 
@@ -23,11 +24,12 @@ from pd_mujoco import Params
 from pd_mujoco.analysis import kernel as K
 from pd_mujoco.control import run_cycles
 from pd_mujoco.gait import Gait, curve_point, time_scaled
-from pd_mujoco.gait_eval import VELOCITY_TOL, evaluate, evaluate_table
+from pd_mujoco.gait_eval import DEFAULT_STEPS, VELOCITY_TOL, evaluate, evaluate_table
 from pd_mujoco.optimize import OPT_MAX_CYCLES, GaitProblem, _Evaluations
 
 ROUNDS = 3
 OLD_STEPS = 1024
+FINE_STEPS = 16 * DEFAULT_STEPS
 
 
 @njit(cache=True)
@@ -114,13 +116,17 @@ def main() -> None:
 
     tables = _series_candidates(params, 40, seed=1)
     out = np.empty(2)
-    worst = 0.0
-    for t in tables:
+    worst = {"new": 0.0, "replaced": 0.0}
+    for t in tables:  # both against the new evaluator at 16x its default steps
+        fine = evaluate_table(t, "series", params, steps=FINE_STEPS, max_cycles=OPT_MAX_CYCLES)
+        if not fine.converged:
+            continue
         _old_series(t, params, out)
         r = evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES)
-        if r.converged:
-            worst = max(worst, abs(out[0] - r.distance_per_cycle_m) / (abs(r.distance_per_cycle_m) + 1e-5),
-                        abs(out[1] - r.peak_torque_Nm) / r.peak_torque_Nm)
+        travel = abs(fine.distance_per_cycle_m) + 2 * fine.backward_slide_m + 1e-4
+        for name, (d, peak) in (("new", (r.distance_per_cycle_m, r.peak_torque_Nm)), ("replaced", out)):
+            worst[name] = max(worst[name], abs(d - fine.distance_per_cycle_m) / travel,
+                              abs(peak - fine.peak_torque_Nm) / fine.peak_torque_Nm)
     old, new = [], []
     for _ in range(ROUNDS):
         old.append(_per_call(lambda: [_old_series(t, params, out) for t in tables], 1) / len(tables))
@@ -130,8 +136,9 @@ def main() -> None:
     print(f"series evaluator (from rest, settled cycle, multipliers): {1 / min(new):7.0f} evaluations/s per core "
           f"({1e6 * min(new):.0f} us each, {len(tables)} candidates)")
     print(f"replaced series evaluator (1024 steps/cycle):             {1 / min(old):7.0f} evaluations/s per core")
-    print(f"new / replaced speed:            {ratios.min():9.2f} - {ratios.max():.2f} x  (per round); "
-          f"settled distance and peak torque agree to {worst:.1e}")
+    print(f"new / replaced speed:            {ratios.min():9.2f} - {ratios.max():.2f} x  (per round)")
+    print(f"largest error in settled distance (of the base's travel + 0.1 mm) or peak torque, against "
+          f"{FINE_STEPS} steps/cycle: new {worst['new']:.1e}, replaced {worst['replaced']:.1e}")
 
     rng = np.random.default_rng(0)
     for design, n in (("viscoelastic", 4000), ("series", 120)):
