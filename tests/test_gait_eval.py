@@ -49,8 +49,7 @@ def _reference_peaks(tr, torque, gait, params=P, cycles=1):
     where the tracking law's torque jumps (at a stick-slip switch, x'' jumps), at both sides
     of every located event."""
     T = gait.period
-    k = np.minimum((tr.t / T).astype(int), cycles - 1)
-    peaks = [float(np.max(np.abs(torque[(k == c) | (np.abs(tr.t - c * T) < 1e-9) | (np.abs(tr.t - (c + 1) * T) < 1e-9)])))
+    peaks = [float(np.max(np.abs(torque[(tr.t >= c * T - 1e-9) & (tr.t <= (c + 1) * T + 1e-9)])))
              for c in range(cycles)]
     if gait.design == "series":  # the joint's torque is continuous
         return peaks
