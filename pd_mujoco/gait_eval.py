@@ -467,7 +467,8 @@ def series_cycle(y, mode, p, times, F, res):
     for i in range(n + 1):
         thm, thmd = F[i, 0], F[i, 1]
         stuck = mode[0] != 0.0
-        thdd, _, nn, _ = _k_accel_forced(y[0], y[1], 0.0, thm, thmd, stuck, mode[1], p)
+        a0 = _k_accel_forced(y[0], y[1], 0.0, thm, thmd, stuck, mode[1], p)
+        thdd, nn = a0[0], a0[2]
         u = rho * (thm - y[0]) + nu * (thmd - y[1])
         power = u * thmd
         if i == 0:
@@ -497,7 +498,7 @@ def series_cycle(y, mode, p, times, F, res):
         if i < n:
             was = mode[0]
             f = ((0.0, thm, thmd), (0.0, F[i, 4], F[i, 5]), (0.0, F[i + 1, 0], F[i + 1, 1]))
-            _k_step_forced(y, times[i], times[i + 1] - times[i], mode, p, tmp, f)
+            _k_step_forced(y, times[i], times[i + 1] - times[i], mode, p, tmp, f, a0)
             if mode[0] != was:
                 res[_R_SWITCHES] += 1
                 smooth = 0

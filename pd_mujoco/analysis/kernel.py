@@ -108,9 +108,16 @@ def _accel(th, thd, tau, stuck, s, p):
 def _rk4_forced(y, dt, stuck, s, p, f, out):
     """One RK4 step of dt from y into out under the inputs f: three (u, theta_m, theta_m')
     triples, at the step's start, middle and end."""
+    f0 = f[0]
+    a1, b1, _, _ = _accel_forced(y[0], y[1], f0[0], f0[1], f0[2], stuck, s, p)
+    _rk4_forced_from(y, dt, stuck, s, p, f, a1, b1, out)
+
+
+@njit(cache=True)
+def _rk4_forced_from(y, dt, stuck, s, p, f, a1, b1, out):
+    """`_rk4_forced` given the accelerations (theta'', X'') at y (its first stage)."""
     th, thd, x, xd = y[0], y[1], y[2], y[3]
-    f0, fm, f1 = f
-    a1, b1, _, _ = _accel_forced(th, thd, f0[0], f0[1], f0[2], stuck, s, p)
+    _, fm, f1 = f
     k1 = (thd, a1, xd, b1)
     a2, b2, _, _ = _accel_forced(th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], fm[0], fm[1], fm[2], stuck, s, p)
     k2 = (thd + 0.5 * dt * k1[1], a2, xd + 0.5 * dt * k1[3], b2)
@@ -262,19 +269,20 @@ def _step(y, tau, dt, mode, p, tmp):
 
 
 @njit(cache=True)
-def _step_forced(y, tau, dt, mode, p, tmp, f):
+def _step_forced(y, tau, dt, mode, p, tmp, f, a0):
     """`_step` with the inputs at tau, tau + dt / 2 and tau + dt given (f: three (u,
-    theta_m, theta_m') triples, e.g. a schedule sampled once for many cycles): a step that
-    keeps its mode throughout is the same RK4 step as `_step`'s, taken without computing
-    the inputs; one that starts at or crosses a switch is left to `_step`. mode[2] (the
-    smallest n) is updated only then."""
+    theta_m, theta_m') triples, e.g. a schedule sampled once for many cycles) and the
+    accelerations at y in the current mode (a0 = (theta'', X'', n, D) under f[0], as
+    `_accel_forced` gives them): a step that keeps its mode throughout is the same RK4 step
+    as `_step`'s, taken without computing the inputs; one that starts at or crosses a switch
+    is left to `_step`. mode[2] (the smallest n) is updated only then."""
     stuck = mode[0] != 0.0
     s = mode[1]
     check = p[PAR_MU] != 0.0
-    if check and not _event_forced(y, f[0], stuck, s, p) > 0.0:
+    if check and not ((p[PAR_MU] * a0[2] - abs(a0[3])) if stuck else s * y[3]) > 0.0:
         _step(y, tau, dt, mode, p, tmp)
         return
-    _rk4_forced(y, dt, stuck, s, p, f, tmp)
+    _rk4_forced_from(y, dt, stuck, s, p, f, a0[0], a0[1], tmp)
     if check and _event_forced(tmp, f[2], stuck, s, p) < 0.0:
         _step(y, tau, dt, mode, p, tmp)
         return
