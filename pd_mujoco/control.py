@@ -24,11 +24,21 @@ Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoC
 (default 3e-4 m/s), else stick. MuJoCo's contact creeps at about 1e-6 m/s while it sticks
 (default profile); a larger threshold misreads a slip reversal, where x' passes through
 zero, as a stick for several steps, and the stick-mode torque it then applies overshot the
-exact one by 4-6.5 % on fast PDC gaits (1e-3 m/s, the earlier default). At a breakaway
-(stick False, x' = 0) the slip direction is that of the drive D = m l (cos(theta) v - sin(theta) theta'^2).
+exact one by 4-6.5 % on fast PDC gaits (1e-3 m/s, the earlier default). A stick the law is
+told of holds only while friction can carry the drive, |D| <= mu N with
+D = m l (cos(theta) v - sin(theta) theta'^2) and N = (M + m) g - m l (sin(theta) v + cos(theta) theta'^2)
+at the commanded v (SPEC Eq. 1); otherwise the base slips along D and the slip law applies.
+So a slip reversal, whose |x'| dips below `slip_speed` for a step, no longer gets the
+stick-mode torque. At a breakaway (stick False, x' = 0) the slip direction is that of D.
 
 Zero-order hold: `simulate_mujoco(controller=...)` (what `run_cycles` and `run_cycle.py`
-use) calls the controller once per 0.5 ms step and holds u over the RK4 step.
+use) calls the controller once per 0.5 ms step and holds u over the RK4 step. A law told
+its hold interval h (`hold`, which `run_cycles` sets to the MuJoCo step) feeds forward the
+reference's mean acceleration over the step, (theta_d'(t + h) - theta_d'(t)) / h, instead of
+theta_d''(t): an eq8 acceleration step inside a control step is then spread over that step
+rather than applied one step late, so the rate error it would leave (and the PD torque that
+would correct it, which pushed the peak torque past the evaluator's) does not arise, and
+the held u lies between the torques before and after the step.
 `control_callback` instead installs it as MuJoCo's `mjcb_control`, which MuJoCo calls at
 every RK4 stage (four times per step), each with that stage's state.
 
@@ -71,15 +81,21 @@ class TrackingLaw:
         natural_frequency: wc [rad/s] of the error dynamics, > 0; Kp = wc^2, Kd = 2 zeta wc.
         damping_ratio: zeta [-], > 0.
         torque_limit: |u| bound [N m], or None for none.
+        hold: the interval [s] over which u is held (zero-order hold), >= 0; 0: the law is
+            evaluated continuously. With hold > 0 the feedforward is the reference's mean
+            acceleration over [t, t + hold] (module docstring).
     """
 
     def __init__(self, params: Params, profile: Profile | None = None, *, natural_frequency: float = 60.0,
-                 damping_ratio: float = 1.0, torque_limit: float | None = None):
+                 damping_ratio: float = 1.0, torque_limit: float | None = None, hold: float = 0.0):
         if not isinstance(params, Params):
             raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
         checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
         if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0):
             raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
+        if isinstance(hold, bool) or not isinstance(hold, (int, float)) or not math.isfinite(hold) or hold < 0:
+            raise ValueError(f"hold must be a number of seconds >= 0, got {hold!r}")
+        self.hold = float(hold)
         self.params = params
         self.profile = Profile.designed_for(Params.paper()) if profile is None else profile
         self.kp = float(natural_frequency) ** 2
@@ -91,14 +107,22 @@ class TrackingLaw:
         m, l, g, mu, Mt = p.m, p.l, p.g, p.mu, p.M + p.m
         th, w = state.theta, state.theta_dot
         th_d, w_d, a_d = self.profile.reference(state.t)
+        if self.hold > 0:
+            a_d = (self.profile.reference(state.t + self.hold)[1] - w_d) / self.hold
         v = a_d + self.kd * (w_d - w) + self.kp * (th_d - th)
         sin, cos = math.sin(th), math.cos(th)
         h = -m * g * l * sin + p.k * th + p.c * w
-        if state.stick:
+        stick, s = state.stick, 0.0
+        if stick:  # the base holds only while friction can carry the drive (SPEC Eq. 1)
+            drive = m * l * (cos * v - sin * w * w)
+            if abs(drive) > mu * (Mt * g - m * l * (sin * v + cos * w * w)):
+                stick, s = False, math.copysign(1.0, drive)
+        if stick:
             u = m * l * l * v + h
         else:
-            s = math.copysign(1.0, state.x_dot) if state.x_dot != 0 else \
-                math.copysign(1.0, cos * v - sin * w * w)
+            if s == 0.0:
+                s = math.copysign(1.0, state.x_dot) if state.x_dot != 0 else \
+                    math.copysign(1.0, cos * v - sin * w * w)
             a = m * l * (cos + mu * s * sin) / Mt
             b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
             u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
@@ -165,8 +189,10 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
         system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
             stick-slip ODE of `pd_mujoco.reference`, law evaluated continuously).
-        natural_frequency, damping_ratio, torque_limit: the law's gains (see `TrackingLaw`).
-        model: a MuJoCo model already built for (params, system).
+        natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).
+        torque_limit: bound on |u| [N m] (tracked gaits): the law clips to it and, on
+            MuJoCo, the model built here enforces it as the actuator's ctrlrange.
+        model: a MuJoCo model already built for (params, system) (and torque_limit).
         normal_force: "newtonian" or, with the reference engine only, "paper" (SPEC's
             printed Eq. 4 variant; MuJoCo computes the newtonian force). The law cancels
             the newtonian force either way; its PD feedback absorbs the difference.
@@ -202,9 +228,11 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
             return 0.0, angle, rate
         law = None
     else:
+        model = build_model(params, system, torque_limit=torque_limit) if model is None and engine == "mujoco" \
+            else model
         sys_params = params.for_system(system)
         law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
-                          torque_limit=torque_limit)
+                          torque_limit=torque_limit, hold=float(model.opt.timestep) if engine == "mujoco" else 0.0)
     if engine == "mujoco":
         model = build_model(params, system) if model is None else model
         if schedule:

@@ -44,7 +44,8 @@ from .profile import Profile
 
 __all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS",
            "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_params", "holding_torque", "curve_point",
-           "eq8_table", "spline_table", "time_scaled", "THETA0_MIN", "check_kind"]
+           "eq8_table", "spline_table", "time_scaled", "THETA0_MIN", "check_kind", "peak_acceleration",
+           "scaled_vector"]
 
 DESIGNS = ("pdc", "viscoelastic", "series")
 FAMILIES = ("eq8", "spline")
@@ -263,6 +264,39 @@ def time_scaled(table: np.ndarray, rate: float) -> np.ndarray:
     return out
 
 
+@njit(cache=True)
+def peak_acceleration(table) -> float:
+    """max |curve''| over a cycle [rad/s^2]: the motor's angular acceleration (theta'' for
+    pdc and viscoelastic, theta_m'' for series). eq8: the largest of its phases' extreme
+    accelerations (P1 w1, (P1 - P2) w3, P2 / T4, P3 / T5, P3 / T7, with w = pi / (2 T));
+    spline: the largest |M_j| (the acceleration is linear between knots)."""
+    if table[TABLE_FAMILY] == FAMILY_SPLINE:
+        K = int(table[_S_K])
+        peak = 0.0
+        for j in range(K):
+            peak = max(peak, abs(table[_S_Y + K + j]))
+        return peak
+    P1, P2, P3 = table[_E_P], table[_E_P + 1], table[_E_P + 2]
+    T1, T3, T4, T5, T7 = table[_E_T], table[_E_T + 2], table[_E_T + 3], table[_E_T + 4], table[_E_T + 6]
+    return max(P1 * math.pi / (2.0 * T1), (P1 - P2) * math.pi / (2.0 * T3), P2 / T4, P3 / T5, P3 / T7)
+
+
+def scaled_vector(family: str, x, *, time: float = 1.0, amplitude: float = 1.0) -> np.ndarray:
+    """A gait's parameter vector (`Gait.vector` order) with its curve stretched in time by
+    `time` (durations x time, rates / time: the same angles, period x time) and its angles
+    scaled by `amplitude` (rates too; durations kept). The result may leave the family's
+    bounds; the optimiser clips it into its box."""
+    x = np.array(x, dtype=float)
+    if family == "eq8":
+        x[0:2] *= amplitude
+        x[2:5] *= amplitude / time
+        x[5:10] *= time
+    else:
+        x[0] *= time
+        x[1:] *= amplitude
+    return x
+
+
 # --- the Python face ---------------------------------------------------------------------
 
 def _number(where: str, value) -> float:
@@ -389,6 +423,16 @@ class Gait:
         """True where the curve returns (rate < 0): the stroke in which the base should hold."""
         return self.velocity(t) < 0
 
+    def phase(self, t):
+        """eq8: the phase index 1..7 (I..VII) at t [s] (an int for a scalar t, else an array);
+        a spline gait has no phases (ValueError)."""
+        if self.family != "eq8":
+            raise ValueError("a spline gait has no phases")
+        r = np.mod(np.asarray(t, dtype=float), self.period)
+        k = np.searchsorted(self.table[_E_B + 1:_E_B + 8], r, side="right") + 1
+        k = np.minimum(k, 7)
+        return int(k) if np.ndim(k) == 0 else k
+
     def vector(self) -> np.ndarray:
         """The free parameters as one vector: eq8 `EQ8_FIELDS`; spline (period, knots...)."""
         if self.family == "eq8":
@@ -414,9 +458,12 @@ class Gait:
         """Inverse of `to_dict` ("period" is derived and checked against the parameters)."""
         if not isinstance(d, dict):
             raise ValueError(f"a gait must be a JSON object, got {type(d).__name__}")
-        unknown = sorted(set(d) - {"family", "design", "period", "parameters"})
+        unknown = sorted(set(d) - {"family", "design", "period", "parameters", "claimed"})
         if unknown:
-            raise ValueError(f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters")
+            raise ValueError(f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters, "
+                             "claimed")
+        if "claimed" in d and not isinstance(d["claimed"], dict):
+            raise ValueError(f"gait field 'claimed' must be an object, got {type(d['claimed']).__name__}")
         missing = [k for k in ("family", "design", "parameters") if k not in d]
         if missing:
             raise ValueError(f"gait is missing {missing[0]!r}")
@@ -432,12 +479,20 @@ class Gait:
         """Whether a JSON object is a gait (it has "family" and "parameters"), not a profile."""
         return isinstance(d, dict) and "family" in d and "parameters" in d
 
-    def save(self, path) -> None:
-        """Write the gait JSON to `path` (whole or not at all)."""
+    def save(self, path, claimed: dict | None = None) -> None:
+        """Write the gait JSON to `path` (whole or not at all), with the optimiser's claimed
+        figures (`claimed`: the settled start state and the evaluator's per-cycle figures,
+        read back by `load_claims`) if given."""
         path = Path(path)
         tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n")
+        d = self.to_dict() if claimed is None else {**self.to_dict(), "claimed": claimed}
+        tmp.write_text(json.dumps(d, indent=2, allow_nan=False) + "\n")
         tmp.replace(path)
+
+    @staticmethod
+    def claims_of(d) -> dict | None:
+        """The "claimed" object of a gait JSON object (`save`), or None."""
+        return d.get("claimed") if isinstance(d, dict) else None
 
     @classmethod
     def load(cls, path) -> "Gait":

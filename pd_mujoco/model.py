@@ -256,6 +256,7 @@ def build_model(
     system: str = "viscoelastic",
     timestep: float | None = None,
     contact: ContactSettings | None = None,
+    torque_limit: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the robot (or the PDC) at `params`, with the keyframe `initial` settled.
 
@@ -265,6 +266,8 @@ def build_model(
         timestep: integration step [s]; overrides `contact.timestep` when given (and raises a
             positive solref_timeconst to 2 * timestep if needed).
         contact: contact and solver settings; `ContactSettings()` if None.
+        torque_limit: bound on the motor torque u [N m], enforced by MuJoCo as the torque
+            actuator's ctrlrange [-torque_limit, torque_limit] (saturation); None: unlimited.
 
     Returns:
         The compiled model. Its keyframe `initial` is theta = -pi/3 at rest, with the base
@@ -276,7 +279,15 @@ def build_model(
         tc = contact.solref_timeconst
         contact = dataclasses.replace(contact, timestep=float(timestep),
                                       solref_timeconst=max(tc, 2 * float(timestep)) if tc > 0 else tc)
-    model = build_spec(params, system, contact).compile()
+    spec = build_spec(params, system, contact)
+    if torque_limit is not None:
+        if isinstance(torque_limit, bool) or not isinstance(torque_limit, (int, float)) \
+                or not math.isfinite(torque_limit) or torque_limit <= 0:
+            raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
+        motor = spec.actuator("torque")
+        motor.ctrlrange = [-float(torque_limit), float(torque_limit)]
+        motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    model = spec.compile()
     key = model.key("initial").id
     model.key_qpos[key] = initial_state(model, theta=float(model.key_qpos[key][Robot.QPOS_THETA]))[:3]
     return model

@@ -1,65 +1,112 @@
-"""Optimal gaits under an actuator bound: CMA-ES (pycma) and NSGA-II (pymoo) on the fast
-evaluator, checked in MuJoCo.
+"""Optimal gaits under an actuator bound: CMA-ES (pycma, BIPOP restarts) and NSGA-II (pymoo)
+on the fast evaluator, checked in MuJoCo under the same bound.
 
 The question (SPEC "Gait design"): given the same actuator, what is the best each design
 can do? A `GaitProblem` is one design, one gait family and one bound on the peak motor
 torque. Its decision vector z lies in the unit box [0, 1]^d, mapped linearly onto the
 family's bounds (`pd_mujoco.gait.EQ8_BOUNDS`, or the spline's period and knot bounds).
-A gait is feasible when, in its periodic steady state (`pd_mujoco.gait_eval.evaluate`):
 
-- peak |motor torque| <= max_torque_Nm;
+**Feasible** means feasible over the whole run a robot makes, from rest through the settled
+cycle (`pd_mujoco.gait_eval.evaluate`'s from-rest figures):
+
+- peak |motor torque| <= max_torque_Nm in every cycle from rest;
 - N >= `MIN_NORMAL_FRACTION` (5 %) of the static weight (M + m) g throughout (no lift-off);
 - |theta| < pi/2 throughout;
-- |motor speed| <= max_motor_speed (series design, if given);
-- the steady state exists (the cycle-start state repeats), and the gait's curve is
-  structurally valid (eq8: P2 < P1, T4 > 0, T6 >= 0).
+- |motor speed| <= max_motor_speed and |motor acceleration| <= max_motor_accel, if given
+  (the motor is theta for pdc and viscoelastic, theta_m for series; the acceleration is
+  the curve's, `gait.peak_acceleration`);
+- the steady state is attracting with margin: the base settles within `settle_cycles`
+  cycles (default `SETTLE_CYCLES`, half the evaluator's cap `OPT_MAX_CYCLES`), so that
+  an optimum cannot live on the numerical edge of settling; the cycle map's multiplier is
+  reported beside it;
+- the curve is structurally valid (eq8: P2 < P1, T4 > 0, T6 >= 0).
 
-`maximize_speed` runs CMA-ES (`cma.CMAEvolutionStrategy`, ask/tell, box bounds,
-optional restarts) on fitness = -mean speed [m/s] for a feasible gait, and 1 + the summed
-relative violations otherwise (so every feasible gait beats every infeasible one, and the
-violation still points the way). It starts from the design's default Eq. 8 profile
-(`Gait.default`), which is evaluated first, and reports the best feasible gait ever
-evaluated that moves the base forward (None if there is none), so it never reports a gait
-slower than that start when the start is feasible. `speed_cot_front` runs NSGA-II
-(`pymoo`) on (-speed, cost of transport) under the same constraints, its first population
-holding the same start. Both are seeded (same seed, same result, whatever the number of
-workers) and evaluate each generation over `workers` processes. A candidate whose base
-has not settled within `OPT_MAX_CYCLES` cycles counts as not periodic (infeasible).
+`relaxed` feasibility is the rule set before these margins (constraints on the settled
+cycle only, settling within the cap): each search also keeps the fastest gait it met under
+it, so a family the margins exclude is still reported.
 
-`mujoco_check` re-runs a gait in MuJoCo for 10 cycles from its steady start state:
-closed-loop tracking (`pd_mujoco.control.TrackingLaw`) for pdc and viscoelastic, the
-open-loop motor-angle schedule for series.
+**Objectives.** "settled": the settled cycle's mean speed; "from-rest": the mean speed over
+the first `cycles` cycles from rest (what a short run of a real robot sees). With
+`robust`, the worst of that speed over mu x `ROBUST_MU_FACTORS`, each of which must be
+feasible too. Fitness = -speed [m/s] for a feasible gait, 1 + the summed relative
+violations otherwise (every feasible gait beats every infeasible one, and the violation
+still points the way).
+
+**Searches.** `maximize_speed` runs several independent searches (`run_searches`), each
+`cma.fmin2` with BIPOP restarts (pycma's own restart machinery) from one start: the
+design's default Eq. 8 gait, that gait stretched to each period of `START_PERIODS` (so
+both the slow and the fast families are started near by design), and any extra starts
+(continuation along the bound). Each search has its own seed and an equal share of the
+evaluation budget; the answer is the best feasible gait any search found, and it is
+`converged` when the best two searches agree within `CONVERGED_TOLERANCE` (1 % for pdc
+and viscoelastic, 2 % for series). Searches run as tasks on `pd_mujoco.executor`
+(a Dask local cluster or a scheduler): each task is a whole search, so the result does
+not depend on the number of workers and the workers never wait on each other.
+`speed_cot_front` runs NSGA-II on (-speed, cost of transport) under the same constraints,
+its generations evaluated in batches of candidates per task.
+
+`mujoco_check` re-runs a gait in MuJoCo from rest through its settling and ten settled
+cycles, with the torque bound as the actuator's ctrlrange (saturation) and again without
+it: closed-loop tracking (`pd_mujoco.control`, with its step-averaged feedforward) for pdc
+and viscoelastic, the open-loop motor-angle schedule for series (whose motor torque
+passes through the spring, so no actuator range can saturate it).
 """
 
 from __future__ import annotations
 
 import math
-import signal
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import checks
-from .gait import (DEFAULT_KNOTS, EQ8_BOUNDS, EQ8_FIELDS, SPLINE_KNOT_BOUNDS,
-                   SPLINE_PERIOD_BOUNDS, THETA0_MIN, Gait, check_kind, eq8_table, holding_torque,
-                   spline_table)
+from .gait import (DEFAULT_KNOTS, EQ8_BOUNDS, EQ8_FIELDS, SPLINE_KNOT_BOUNDS, SPLINE_PERIOD_BOUNDS, THETA0_MIN,
+                   Gait, check_kind, eq8_table, holding_torque, peak_acceleration, scaled_vector, spline_table)
 from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
-from .metrics import motor_torque_and_speed
 from .params import Params
 from .profile import THETA_MAX_LIMIT
 
-__all__ = ["GaitProblem", "Assessment", "OptimumReport", "maximize_speed", "speed_cot_front", "mujoco_check",
-           "MIN_NORMAL_FRACTION", "check_bound", "MujocoCheck", "MUJOCO_CHECK_CYCLES",
-           "MUJOCO_CHECK_TOLERANCE", "OPT_MAX_CYCLES"]
+__all__ = ["GaitProblem", "Assessment", "Search", "OptimumReport", "maximize_speed", "run_searches",
+           "speed_cot_front", "mujoco_check", "MujocoCheck", "check_bound", "start_points", "MIN_NORMAL_FRACTION",
+           "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE", "SATURATION_TOLERANCE", "OPT_MAX_CYCLES",
+           "SETTLE_CYCLES", "OBJECTIVES", "FROM_REST_CYCLES", "START_PERIODS", "CONVERGED_TOLERANCE",
+           "ROBUST_MU_FACTORS", "MU_FACTORS", "DEFAULT_BUDGET", "TORQUE_SLACK", "CONSTRAINT_NAMES", "Evaluations",
+           "SERVO_SPEED", "SERVO_ACCEL", "warm_evaluator", "search_jobs", "combine", "rest_state"]
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
 MIN_NORMAL_FRACTION = 0.05
-#: Cycles of the MuJoCo re-run and its agreement bound (distance per cycle, peak torque).
+#: Settled cycles of the MuJoCo re-run, and its agreement bound with the evaluator
+#: (distance per cycle, peak torque).
 MUJOCO_CHECK_CYCLES = 10
 MUJOCO_CHECK_TOLERANCE = 0.02
-#: Cycles the evaluator may run while waiting for a candidate's steady state.
+#: Saturated and unsaturated MuJoCo runs must agree this well in distance [-].
+SATURATION_TOLERANCE = 0.005
+#: What "within the bound" allows a re-run: peak torque <= TORQUE_SLACK x bound.
+TORQUE_SLACK = 1.005
+#: Cycles the evaluator may run while waiting for a candidate's steady state (the cap) and
+#: the cycles within which a feasible gait must settle (half the cap: a margin).
 OPT_MAX_CYCLES = 60
+SETTLE_CYCLES = 30
+#: The objectives, and the from-rest objective's default number of cycles.
+OBJECTIVES = ("settled", "from-rest")
+FROM_REST_CYCLES = 10
+#: Periods [s] the default gait is stretched to, one search from each.
+START_PERIODS = (0.4, 0.6, 0.9, 1.4, 2.0, 3.0)
+#: Two best searches within this share of each other: converged.
+CONVERGED_TOLERANCE = {"pdc": 0.01, "viscoelastic": 0.01, "series": 0.02}
+#: Friction factors each optimum is re-evaluated at, and those `robust` maximises the worst over.
+MU_FACTORS = (0.8, 1.2)
+ROBUST_MU_FACTORS = (0.8, 1.0, 1.2)
+#: Default evaluations per answer (design, bound), scaled to each evaluator's speed.
+DEFAULT_BUDGET = {"pdc": 60_000, "viscoelastic": 60_000, "series": 12_000}
+#: A hobby servo's limits, the defaults of `optimize_gait.py --servo`: no-load speed
+#: 0.10 s per 60 degrees (a medium-fast 6 V servo's datasheet figure) = 10.5 rad/s; a servo
+#: that turns 60 degrees from rest to rest in 0.10 s accelerates at least 4 (pi/3) / 0.1^2
+#: = 419 rad/s^2 on average, so it meets 420 rad/s^2 (README, "The box").
+SERVO_SPEED = 10.5
+SERVO_ACCEL = 420.0
+#: Names of the constraint values g (<= 0 feasible), in `Assessment.constraints` order.
+CONSTRAINT_NAMES = ("torque", "normal_force", "theta", "motor_speed", "motor_accel", "settling")
 
 
 def check_bound(params: Params, design: str, max_torque_Nm: float) -> float:
@@ -76,31 +123,45 @@ def check_bound(params: Params, design: str, max_torque_Nm: float) -> float:
     return float(max_torque_Nm)
 
 
+def _optional_positive(name: str, value, unit: str):
+    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                              or not math.isfinite(value) or value <= 0):
+        raise ValueError(f"{name} must be a positive number of {unit}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class Assessment:
-    """One evaluated candidate: its fitness (lower is better), feasibility, the summed
-    relative constraint violation, the constraint values g (<= 0 feasible: torque, lift-off,
-    angle, motor speed, steady state) and the evaluator's result (None if the curve itself
-    is invalid)."""
+    """One evaluated candidate: its fitness (lower is better), feasibility (module
+    docstring), the summed relative constraint violation, the constraint values g (<= 0
+    feasible; `CONSTRAINT_NAMES`), the objective's speed [m/s] (the worst over mu with
+    `robust`), feasibility under the relaxed rules and the settled speed there, and the
+    evaluator's result (None if the curve itself is invalid)."""
 
     fitness: float
     feasible: bool
     violation: float
     constraints: tuple
+    speed: float
+    relaxed_feasible: bool
     result: GaitResult | None
 
 
 @dataclass(frozen=True)
 class GaitProblem:
-    """Maximise the mean speed of one design's gait under a peak-torque bound.
+    """Maximise one speed of one design's gait under a peak-torque bound.
 
     Attributes:
         params: the robot (SI).
         design: "pdc", "viscoelastic" or "series".
         family: "eq8" or "spline".
-        max_torque_Nm: bound on |motor torque| [N m].
+        max_torque_Nm: bound on |motor torque| [N m], from rest on.
         knots: spline knots K (spline family).
-        max_motor_speed: bound on |theta_m'| [rad/s] for series, or None.
+        max_motor_speed: bound on the motor's |angular speed| [rad/s], or None.
+        max_motor_accel: bound on the motor's |angular acceleration| [rad/s^2], or None.
+        objective: "settled" or "from-rest" (`OBJECTIVES`).
+        cycles: cycles from rest the from-rest objective averages over.
+        robust: maximise the worst speed over mu x `ROBUST_MU_FACTORS` (each feasible).
+        settle_cycles: cycles from rest within which a feasible gait settles.
         grid, steps: evaluator resolution (`pd_mujoco.gait_eval`).
     """
 
@@ -110,6 +171,11 @@ class GaitProblem:
     max_torque_Nm: float = 0.4
     knots: int = DEFAULT_KNOTS
     max_motor_speed: float | None = None
+    max_motor_accel: float | None = None
+    objective: str = "settled"
+    cycles: int = FROM_REST_CYCLES
+    robust: bool = False
+    settle_cycles: int = SETTLE_CYCLES
     grid: int = DEFAULT_GRID
     steps: int = DEFAULT_STEPS
     lower: np.ndarray = field(init=False, repr=False, compare=False)
@@ -120,10 +186,15 @@ class GaitProblem:
         if isinstance(self.knots, bool) or not isinstance(self.knots, int) or not 4 <= self.knots <= 64:
             raise ValueError(f"knots must be an integer in [4, 64], got {self.knots!r}")
         check_bound(self.params, self.design, self.max_torque_Nm)
-        if self.max_motor_speed is not None and not (
-                isinstance(self.max_motor_speed, (int, float)) and math.isfinite(self.max_motor_speed)
-                and self.max_motor_speed > 0):
-            raise ValueError(f"max motor speed must be a positive number of rad/s, got {self.max_motor_speed!r}")
+        _optional_positive("max motor speed", self.max_motor_speed, "rad/s")
+        _optional_positive("max motor acceleration", self.max_motor_accel, "rad/s^2")
+        if self.objective not in OBJECTIVES:
+            raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
+        if isinstance(self.cycles, bool) or not isinstance(self.cycles, int) or not 1 <= self.cycles <= OPT_MAX_CYCLES:
+            raise ValueError(f"cycles must be an integer in [1, {OPT_MAX_CYCLES}], got {self.cycles!r}")
+        if isinstance(self.settle_cycles, bool) or not isinstance(self.settle_cycles, int) \
+                or not 1 <= self.settle_cycles <= OPT_MAX_CYCLES:
+            raise ValueError(f"settle cycles must be an integer in [1, {OPT_MAX_CYCLES}], got {self.settle_cycles!r}")
         if self.family == "eq8":
             lo, hi = zip(*(EQ8_BOUNDS[n] for n in EQ8_FIELDS))
         else:
@@ -136,6 +207,13 @@ class GaitProblem:
     @property
     def dimension(self) -> int:
         return self.lower.size
+
+    @property
+    def names(self) -> tuple:
+        """The decision variables' names (`Gait.vector` order)."""
+        if self.family == "eq8":
+            return EQ8_FIELDS
+        return ("period",) + tuple(f"knot{j}" for j in range(self.knots))
 
     def decode(self, z) -> np.ndarray:
         """Unit-box vector z (d,) -> the family's parameter vector (`Gait.vector` order)."""
@@ -154,76 +232,239 @@ class GaitProblem:
         """The unit-box vector of the design's default Eq. 8 gait (spline: through it)."""
         return self.encode(Gait.default(self.design, self.family, self.knots).vector())
 
+    def at_box_limit(self, z, tol: float = 1e-3) -> list[str]:
+        """Names of the parameters of z within `tol` (unit-box units) of a box limit, with
+        the side: ["T2=min", ...]."""
+        z = np.asarray(z, dtype=float)
+        return [f"{n}={'min' if v <= tol else 'max'}" for n, v in zip(self.names, z) if v <= tol or v >= 1 - tol]
+
+    def evaluate(self, table, params: Params | None = None) -> GaitResult:
+        """The evaluator's result for a compiled curve at `params` (the problem's if None)."""
+        return evaluate_table(table, self.design, self.params if params is None else params, grid=self.grid,
+                              steps=self.steps, max_cycles=OPT_MAX_CYCLES, from_rest_cycles=self.cycles)
+
+    def _table(self, x):
+        if self.family == "eq8":
+            table = np.zeros(27)
+            return table, eq8_table(x, table)
+        table = np.zeros(4 + 2 * self.knots)
+        spline_table(x[0], x[1:], table)
+        return table, 0.0
+
+    def _constraints(self, r: GaitResult, accel: float) -> tuple:
+        weight = (self.params.M + self.params.m) * self.params.g
+        settle = (r.cycles / self.settle_cycles - 1.0) if r.converged else 1.0 + OPT_MAX_CYCLES / self.settle_cycles
+        return (r.from_rest_peak_torque_Nm / self.max_torque_Nm - 1.0,
+                MIN_NORMAL_FRACTION - r.from_rest_min_normal_force_N / weight,
+                r.from_rest_max_abs_theta_rad / THETA_MAX_LIMIT - 1.0,
+                (r.from_rest_peak_motor_speed_rad_per_s / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
+                (accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
+                settle)
+
+    def _relaxed(self, r: GaitResult, accel: float) -> bool:
+        """The rules before the margins: settled-cycle constraints, settled within the cap."""
+        weight = (self.params.M + self.params.m) * self.params.g
+        return bool(r.converged and r.peak_torque_Nm <= self.max_torque_Nm
+                    and r.min_normal_force_N >= MIN_NORMAL_FRACTION * weight
+                    and r.max_abs_theta_rad < THETA_MAX_LIMIT
+                    and (not self.max_motor_speed or r.peak_motor_speed_rad_per_s <= self.max_motor_speed)
+                    and (not self.max_motor_accel or accel <= self.max_motor_accel))
+
+    def objective_speed(self, r: GaitResult) -> float:
+        """The speed the objective maximises [m/s] at one friction."""
+        return r.speed_m_per_s if self.objective == "settled" else r.from_rest_speed_m_per_s
+
     def assess(self, z) -> Assessment:
         """Fitness and constraints of one candidate (module docstring)."""
         x = self.decode(z)
-        if self.family == "eq8":
-            table = np.zeros(27)
-            bad = eq8_table(x, table)
-            if bad > 0:
-                return Assessment(2.0 + bad, False, 1.0 + bad, (math.inf,) * 5, None)
-        else:
-            table = np.zeros(4 + 2 * self.knots)
-            spline_table(x[0], x[1:], table)
-        r = evaluate_table(table, self.design, self.params, grid=self.grid, steps=self.steps,
-                           max_cycles=OPT_MAX_CYCLES)
-        weight = (self.params.M + self.params.m) * self.params.g
-        g = (r.peak_torque_Nm / self.max_torque_Nm - 1.0,
-             MIN_NORMAL_FRACTION - r.min_normal_force_N / weight,
-             r.max_abs_theta_rad / THETA_MAX_LIMIT - 1.0,
-             (r.peak_motor_speed_rad_per_s / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
-             -1.0 if r.converged else 1.0)
+        table, bad = self._table(x)
+        if bad > 0:
+            return Assessment(2.0 + bad, False, 1.0 + bad, (math.inf,) * len(CONSTRAINT_NAMES), -math.inf, False,
+                              None)
+        accel = float(peak_acceleration(table))
+        r = self.evaluate(table)
+        g = self._constraints(r, accel)
+        speed = self.objective_speed(r)
+        if self.robust:
+            for f in ROBUST_MU_FACTORS:
+                if f == 1.0:
+                    continue
+                rf = self.evaluate(table, self.params.replace(mu=self.params.mu * f))
+                g = tuple(max(a, b) for a, b in zip(g, self._constraints(rf, accel)))
+                speed = min(speed, self.objective_speed(rf))
         violation = float(sum(max(v, 0.0) for v in g))
-        feasible = all(v < 0.0 for v in g[:3]) and g[3] <= 0.0 and g[4] < 0.0
-        fitness = -r.speed_m_per_s if feasible else 1.0 + violation
-        return Assessment(float(fitness), feasible, violation, tuple(float(v) for v in g), r)
+        feasible = all(v <= 0.0 for v in g[3:5]) and all(v < 0.0 for v in g[:3]) and g[5] <= 0.0
+        fitness = -speed if feasible else 1.0 + violation
+        return Assessment(float(fitness), feasible, violation, tuple(float(v) for v in g), float(speed),
+                          self._relaxed(r, accel), r)
+
+
+def warm_evaluator() -> None:
+    """Load the evaluator's compiled kernels (numba cache) for every design: a Dask worker
+    runs it once as it starts (`executor.warm_up`), so no search pays for it."""
+    from .gait import DESIGNS
+
+    for d in DESIGNS:
+        GaitProblem(Params.paper(), d).assess(GaitProblem(Params.paper(), d).start())
 
 
 def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
     return [problem.assess(z) for z in Z]
 
 
-def _leave_sigint_to_the_parent():
-    """In a worker: ignore Ctrl-C, which the terminal sends to the whole process group; the
-    parent stops the pool and reports the interruption in one line."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+class Evaluations:
+    """Evaluates batches of candidates on a Dask client (in the caller if None), in input
+    order, so the result does not depend on the number of workers. A batch goes out in
+    `tasks_per_worker` tasks per worker, each a chunk of candidates, so that a task's
+    evaluation time dwarfs its scheduling and transfer."""
 
-
-class _Evaluations:
-    """Evaluates batches of candidates over `workers` processes (in the caller if 1), in
-    input order, so the result does not depend on the number of workers."""
-
-    def __init__(self, problem: GaitProblem, workers: int):
+    def __init__(self, problem: GaitProblem, client=None, tasks_per_worker: int = 2):
         self.problem = problem
-        self.workers = workers
-        self.pool = ProcessPoolExecutor(workers, initializer=_leave_sigint_to_the_parent) if workers > 1 else None
+        self.client = client
+        self.tasks_per_worker = tasks_per_worker
+        self.workers = 1 if client is None else max(len(client.scheduler_info(n_workers=-1)["workers"]), 1)
+        self._problem_future = None if client is None else client.scatter(problem, broadcast=True)
 
     def __call__(self, Z) -> list[Assessment]:
         Z = [np.asarray(z, dtype=float) for z in Z]
-        if self.pool is None:
+        if self.client is None or len(Z) < 2:
             return _assess_many(self.problem, Z)
-        chunks = [Z[i::self.workers] for i in range(self.workers)]
-        parts = list(self.pool.map(_assess_many, [self.problem] * self.workers, chunks))
-        out = [None] * len(Z)
-        for i, part in enumerate(parts):
-            out[i::self.workers] = part
+        n = min(len(Z), self.workers * self.tasks_per_worker)
+        bounds = np.linspace(0, len(Z), n + 1).astype(int)
+        futures = [self.client.submit(_assess_many, self._problem_future, Z[a:b], pure=False)
+                   for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        out = []
+        for part in self.client.gather(futures):
+            out.extend(part)
         return out
 
-    def close(self):
-        if self.pool is not None:
-            self.pool.shutdown(cancel_futures=True)
+
+@dataclass(frozen=True)
+class Search:
+    """One independent search: where it started, its seed and evaluations, the best
+    feasible unit-box vector and its assessment (None if none), and the fastest gait it met
+    under the relaxed rules (`relaxed_z`, its settled speed `relaxed_speed`); `independent`
+    is False for an entry that only carries another answer's gait over (not a search)."""
+
+    label: str
+    seed: int
+    evaluations: int
+    z: np.ndarray | None
+    best: Assessment | None
+    relaxed_z: np.ndarray | None = None
+    relaxed_speed: float = -math.inf
+    independent: bool = True
+
+    @property
+    def speed(self) -> float:
+        """The best objective speed [m/s] (-inf if nothing feasible was found)."""
+        return self.best.speed if self.best is not None else -math.inf
+
+
+def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0: float) -> Search:
+    """One BIPOP-CMA-ES search (`cma.fmin2`, restarts within `budget` evaluations) from z0."""
+    import cma
+
+    np.random.seed(seed)  # BIPOP draws its small runs' step sizes from numpy's global generator
+    state = {"n": 0, "z": None, "best": None, "rz": None, "rv": -math.inf}
+
+    def track(Z, marks):
+        for z, a in zip(Z, marks):
+            if a.feasible and a.speed > 0 and (state["best"] is None or a.fitness < state["best"].fitness):
+                state["z"], state["best"] = np.array(z), a
+            if a.relaxed_feasible and a.result.speed_m_per_s > state["rv"]:
+                state["rz"], state["rv"] = np.array(z), a.result.speed_m_per_s
+
+    def objective(Z):
+        Z = [np.asarray(z, dtype=float) for z in Z]
+        marks = _assess_many(problem, Z)
+        state["n"] += len(Z)
+        track(Z, marks)
+        return [a.fitness for a in marks]
+
+    z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+    first = problem.assess(z0)
+    state["n"] = 1
+    track([z0], [first])
+    if budget > 1:
+        opts = {"bounds": [0.0, 1.0], "seed": seed, "verbose": -9, "maxfevals": budget - 1,
+                "verb_log": 0, "verb_disp": 0}
+        cma.fmin2(None, z0, sigma0, opts, restarts={"maxrestarts": 9, "maxfevals": budget - 1}, bipop=True,
+                  parallel_objective=_Budgeted(objective, budget, state))
+    return Search(label, seed, state["n"], state["z"], state["best"], state["rz"], state["rv"])
+
+
+class _Budgeted:
+    """The parallel objective pycma calls: evaluates a population, but never beyond the
+    search's budget (pycma checks its own budget only between generations); the remainder
+    of the last population gets the worst fitness seen."""
+
+    def __init__(self, objective, budget, state):
+        self.objective, self.budget, self.state = objective, budget, state
+
+    def __call__(self, X, *args):
+        left = self.budget - self.state["n"]
+        if left <= 0:
+            return [1e9] * len(X)
+        fit = self.objective(X[:left])
+        return fit + [max(fit)] * (len(X) - len(fit))
+
+
+def start_points(problem: GaitProblem, periods=START_PERIODS) -> list[tuple[str, np.ndarray]]:
+    """[(label, unit-box vector)]: the default gait, and that gait stretched in time to each
+    period of `periods` [s] (clipped into the box)."""
+    g = Gait.default(problem.design, problem.family, problem.knots)
+    out = [("default", problem.encode(g.vector()))]
+    for T in periods:
+        out.append((f"period {T:g} s", problem.encode(scaled_vector(problem.family, g.vector(), time=T / g.period))))
+    return out
+
+
+def run_searches(jobs, *, client=None, on_done=None) -> list[Search]:
+    """Run independent searches, each job (problem, z0, budget, seed, label, sigma0) one task
+    on the Dask `client` (in the caller, in order, if None); returns them in job order.
+    on_done(k, n) is called as each finishes."""
+    if client is None:
+        out = []
+        for k, job in enumerate(jobs):
+            out.append(_search(*job))
+            if on_done:
+                on_done(k + 1, len(jobs))
+        return out
+    from distributed import as_completed
+
+    futures = [client.submit(_search, *job, pure=False) for job in jobs]
+    index = {f.key: i for i, f in enumerate(futures)}
+    out = [None] * len(jobs)
+    for k, f in enumerate(as_completed(futures)):
+        out[index[f.key]] = f.result()
+        if on_done:
+            on_done(k + 1, len(jobs))
+    return out
 
 
 @dataclass(frozen=True)
 class OptimumReport:
-    """The best feasible gait an optimisation found (or None), how many evaluations it
-    took, and the start (default Eq. 8) gait's assessment."""
+    """An answer: the best feasible gait of all searches (or None) with its assessment, the
+    searches, whether the best two independent searches agree within
+    `CONVERGED_TOLERANCE` and the best of them is the answer (`converged`), their spread
+    (best - worst of the independent searches that found a feasible gait, over the best), the evaluations in all, the
+    default gait's assessment, and the fastest relaxed-rules gait met (if faster)."""
 
     gait: Gait | None
-    result: GaitResult | None
+    best: Assessment | None
+    searches: tuple
+    converged: bool
+    spread: float
     evaluations: int
     start: Assessment
     start_gait: Gait
+    relaxed_gait: Gait | None = None
+    relaxed_speed: float = -math.inf
+
+    @property
+    def result(self) -> GaitResult | None:
+        return None if self.best is None else self.best.result
 
 
 def _check_run(budget, seed, workers):
@@ -232,91 +473,78 @@ def _check_run(budget, seed, workers):
     checks.integer(workers=workers, minimum=1)
 
 
-def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, workers: int = 1,
-                   restarts: int = 1, ipop: bool = True, sigma0: float = 0.25, starts=(),
-                   on_progress=None) -> OptimumReport:
-    """CMA-ES on the unit box from the default gait, at most `budget` evaluations.
+def search_jobs(problem: GaitProblem, budget: int, seed: int, *, starts=(), periods=START_PERIODS,
+                sigma0: float = 0.2, searches: int | None = None):
+    """The jobs of one answer for `run_searches`: one search from each `start_points` entry
+    and each extra (label, z) of `starts`, sharing `budget` evaluations equally; search k's
+    pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded"). `searches` keeps only
+    that many of the start points (the extra starts are always kept)."""
+    points = start_points(problem, periods)
+    if searches is not None:
+        points = points[:searches]
+    points = points + [(label, np.clip(np.asarray(z, dtype=float), 0, 1)) for label, z in starts]
+    share = max(budget // len(points), 1)
+    return [(problem, z, share, 1000 * seed + k + 1, label, sigma0) for k, (label, z) in enumerate(points)]
 
-    With `restarts` > 1 the budget is split over independent runs from the same origin, each
-    with its own seed (and, with `ipop`, twice the last one's population); the best of all is
-    reported. On this landscape one long run did better than several short ones
-    (viscoelastic, 0.4 N m, 8000 evaluations: 8.07 and 8.01 cm/s with one run, 6.99 and
-    7.51 cm/s with four; pdc 4.89 against 4.87-4.89), hence one run by default.
+
+def combine(problem: GaitProblem, searches) -> OptimumReport:
+    """The answer of a set of searches of one problem (`OptimumReport`)."""
+    searches = tuple(searches)
+    found = sorted((s for s in searches if s.best is not None), key=lambda s: -s.speed)
+    start_gait = problem.gait(problem.start())
+    start = problem.assess(problem.start())
+    n = sum(s.evaluations for s in searches)
+    relaxed = max(searches, key=lambda s: s.relaxed_speed)
+    rg = problem.gait(relaxed.relaxed_z) if relaxed.relaxed_z is not None else None
+    if not found:
+        return OptimumReport(None, None, searches, False, math.nan, n, start, start_gait, rg, relaxed.relaxed_speed)
+    best = found[0]
+    tol = CONVERGED_TOLERANCE[problem.design]
+    own = [s for s in found if s.independent]
+    converged = len(own) >= 2 and own[0].speed >= best.speed and (own[0].speed - own[1].speed) <= tol * own[0].speed
+    spread = (own[0].speed - own[-1].speed) / own[0].speed if own else math.nan
+    return OptimumReport(problem.gait(best.z), best.best, searches, bool(converged), float(spread), n, start,
+                         start_gait, rg, relaxed.relaxed_speed)
+
+
+def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, client=None, starts=(),
+                   periods=START_PERIODS, sigma0: float = 0.2, searches: int | None = None,
+                   on_progress=None) -> OptimumReport:
+    """The answer of one problem: independent BIPOP-CMA-ES searches (`search_jobs`) sharing
+    `budget` evaluations, run on `client` (module docstring).
 
     Args:
-        problem: the design, family and bound.
-        budget: evaluations in all, the start included.
-        seed: run k's pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded").
-        workers: processes evaluating each generation.
-        restarts: independent CMA-ES runs (>= 1).
-        ipop: double the population at each restart (IPOP-CMA-ES), from pycma's default
-            4 + 3 ln(d).
+        problem: the design, family, bound and objective.
+        budget: evaluations in all.
+        seed: the searches' seeds derive from it.
+        client: a Dask client (`pd_mujoco.executor.dask_client`), or None (in the caller).
+        starts: more (label, unit-box vector) starts, e.g. a lower bound's optimum.
+        periods: the periods [s] the default gait is stretched to (one search each).
         sigma0: initial step size in unit-box units.
-        starts: more unit-box vectors to start from (e.g. the optimum at a lower bound):
-            each is evaluated after the default gait, and CMA-ES starts from the fastest
-            feasible of them all (the default gait if none is).
-        on_progress: called with the evaluations done so far.
+        searches: use only the first this many default / period starts.
+        on_progress: called with (searches done, searches) as they finish.
     """
-    import cma
-
-    _check_run(budget, seed, workers)
-    if isinstance(restarts, bool) or not isinstance(restarts, int) or restarts < 1:
-        raise ValueError(f"restarts must be an integer >= 1, got {restarts!r}")
-    z0 = problem.start()
-    first = [z0] + [np.clip(np.asarray(z, dtype=float), 0.0, 1.0) for z in starts][:max(budget - 1, 0)]
-    pool = _Evaluations(problem, workers)
-    try:
-        marks = pool(first)
-        start = marks[0]
-        done = len(first)
-        best_z, best = None, None
-        for z, a in zip(first, marks):
-            if a.feasible and a.fitness < 0 and (best is None or a.fitness < best.fitness):
-                best_z, best = z, a
-        origin = z0 if best_z is None else best_z
-        if on_progress:
-            on_progress(done)
-        for k in range(restarts):
-            until = 1 + (budget - 1) * (k + 1) // restarts
-            opts = {"bounds": [0.0, 1.0], "seed": 1000 * seed + k + 1, "verbose": -9,
-                    "maxfevals": max(until - done, 1)}
-            if ipop:
-                opts["popsize"] = (4 + int(3 * math.log(problem.dimension))) * 2 ** k
-            es = cma.CMAEvolutionStrategy(origin, sigma0, opts)
-            while done < until and not es.stop():
-                Z = es.ask()[:until - done]
-                marks = pool(Z)
-                done += len(Z)
-                for z, a in zip(Z, marks):
-                    if a.feasible and a.fitness < 0 and (best is None or a.fitness < best.fitness):
-                        best_z, best = np.array(z), a
-                if len(Z) == es.popsize:
-                    es.tell(Z, [a.fitness for a in marks])
-                if on_progress:
-                    on_progress(done)
-    finally:
-        pool.close()
-    start_gait = problem.gait(z0)
-    if best is None:
-        return OptimumReport(None, None, done, start, start_gait)
-    return OptimumReport(problem.gait(best_z), best.result, done, start, start_gait)
+    _check_run(budget, seed, 1)
+    jobs = search_jobs(problem, budget, seed, starts=starts, periods=periods, sigma0=sigma0, searches=searches)
+    return combine(problem, run_searches(jobs, client=client, on_done=on_progress))
 
 
-def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, workers: int = 1,
+def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, client=None,
                     pop_size: int = 40, on_progress=None) -> list[tuple[Gait, GaitResult]]:
     """NSGA-II Pareto front of (mean speed up, cost of transport down) under the problem's
-    constraints: the feasible, non-dominated gaits, fastest first."""
+    constraints: the feasible, non-dominated gaits, fastest first. Each generation is
+    evaluated in batches on `client` (`Evaluations`)."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
 
-    _check_run(budget, seed, workers)
-    pool = _Evaluations(problem, workers)
+    _check_run(budget, seed, 1)
+    pool = Evaluations(problem, client)
     counter = [0]
 
     class _Front(Problem):
         def __init__(self):
-            super().__init__(n_var=problem.dimension, n_obj=2, n_ieq_constr=5, xl=0.0, xu=1.0)
+            super().__init__(n_var=problem.dimension, n_obj=2, n_ieq_constr=len(CONSTRAINT_NAMES), xl=0.0, xu=1.0)
 
         def _evaluate(self, X, out, *args, **kwargs):
             marks = pool(list(X))
@@ -330,23 +558,19 @@ def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, 
                     F.append((1.0, 1e3))
                 else:
                     cot = r.cost_of_transport if math.isfinite(r.cost_of_transport) else 1e3
-                    F.append((-r.speed_m_per_s, min(cot, 1e3)))
+                    F.append((-a.speed, min(cot, 1e3)))
                 G.append([min(v, 1e3) for v in a.constraints])
             out["F"] = np.array(F)
             out["G"] = np.array(G)
 
     rng = np.random.default_rng(seed)
     first = np.vstack([problem.start(), rng.random((pop_size - 1, problem.dimension))])
-    try:
-        res = minimize(_Front(), NSGA2(pop_size=pop_size, sampling=first), ("n_evals", budget), seed=seed,
-                       verbose=False)
-    finally:
-        pool.close()
+    res = minimize(_Front(), NSGA2(pop_size=pop_size, sampling=first), ("n_evals", budget), seed=seed,
+                   verbose=False)
     if res.X is None:
         return []
-    X = np.atleast_2d(res.X)
     front = []
-    for z in X:
+    for z in np.atleast_2d(res.X):
         a = problem.assess(z)
         if a.feasible:
             front.append((problem.gait(z), a.result))
@@ -356,36 +580,89 @@ def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, 
 
 @dataclass(frozen=True)
 class MujocoCheck:
-    """A gait re-run in MuJoCo: distance per cycle and peak motor torque, their relative
-    errors against the evaluator, whether both are within `MUJOCO_CHECK_TOLERANCE`, and
-    the trajectory (motor torque in `torque`)."""
+    """A gait re-run in MuJoCo from rest, through its settling and `MUJOCO_CHECK_CYCLES`
+    settled cycles, with the torque bound as the actuator's ctrlrange (saturated) and
+    without (pdc, viscoelastic): per-cycle distances [m] and the peak |motor torque| [N m]
+    of the whole run for each; the settled distance per cycle (mean over the last
+    `MUJOCO_CHECK_CYCLES`) and the from-rest mean speed over the first cycles; their
+    relative errors against the evaluator; the saturated/unsaturated distance difference;
+    whether all agree (`agrees`); and the saturated run's trajectory and torque."""
 
-    distance_per_cycle_m: float
+    cycles: int
+    distances_m: tuple
     peak_torque_Nm: float
+    unsaturated_distances_m: tuple | None
+    unsaturated_peak_torque_Nm: float | None
+    distance_per_cycle_m: float
+    from_rest_speed_m_per_s: float
     rel_err_distance: float
+    rel_err_from_rest: float
     rel_err_peak_torque: float
+    saturation_effect: float | None
+    within_bound: bool
     agrees: bool
     trajectory: object
     torque: np.ndarray
 
     def as_dict(self) -> dict:
-        return {"distance_per_cycle_m": self.distance_per_cycle_m, "peak_torque_Nm": self.peak_torque_Nm,
-                "rel_err_distance": self.rel_err_distance, "rel_err_peak_torque": self.rel_err_peak_torque,
-                "within_tolerance": self.agrees, "tolerance": MUJOCO_CHECK_TOLERANCE,
-                "cycles": MUJOCO_CHECK_CYCLES}
+        return {"cycles_from_rest": self.cycles, "distance_per_cycle_m": self.distance_per_cycle_m,
+                "from_rest_speed_m_per_s": self.from_rest_speed_m_per_s,
+                "peak_torque_from_rest_Nm": self.peak_torque_Nm,
+                "unsaturated_peak_torque_from_rest_Nm": self.unsaturated_peak_torque_Nm,
+                "per_cycle_distance_m": list(self.distances_m),
+                "unsaturated_per_cycle_distance_m": None if self.unsaturated_distances_m is None
+                else list(self.unsaturated_distances_m),
+                "rel_err_distance": self.rel_err_distance, "rel_err_from_rest_speed": self.rel_err_from_rest,
+                "rel_err_peak_torque": self.rel_err_peak_torque,
+                "saturated_vs_unsaturated_distance": self.saturation_effect,
+                "saturated": self.unsaturated_distances_m is not None,
+                "peak_within_bound": self.within_bound, "within_tolerance": self.agrees,
+                "tolerance": MUJOCO_CHECK_TOLERANCE, "saturation_tolerance": SATURATION_TOLERANCE}
 
 
-def mujoco_check(gait: Gait, result: GaitResult, params: Params) -> MujocoCheck:
-    """Re-run `gait` for `MUJOCO_CHECK_CYCLES` cycles in MuJoCo from the evaluator's steady
-    start state and compare the mean distance per cycle and the peak motor torque."""
+def rest_state(gait: Gait) -> tuple:
+    """(theta, theta', x') at the start of a run from rest: the curve's start for a tracked
+    gait, the pendulum at rest at the motor angle's start for a series gait."""
+    a, w = gait.start
+    return (a, 0.0, 0.0) if gait.design == "series" else (a, w, 0.0)
+
+
+def _per_cycle(tr, gait: Gait, cycles: int) -> np.ndarray:
+    edges = np.interp(np.arange(cycles + 1) * gait.period, tr.t - tr.t[0], tr.x)
+    return np.diff(edges)
+
+
+def mujoco_check(gait: Gait, result: GaitResult, params: Params, max_torque_Nm: float,
+                 from_rest_cycles: int = FROM_REST_CYCLES) -> MujocoCheck:
+    """Re-run `gait` in MuJoCo from rest for the evaluator's settling cycles plus
+    `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at `max_torque_Nm` and (tracked
+    gaits) unsaturated, and compare it with the evaluator's `result`."""
     from .control import run_cycles
+    from .metrics import motor_torque_and_speed
 
     system = "pdc" if gait.design == "pdc" else "viscoelastic"
-    tr = run_cycles(params, gait, MUJOCO_CHECK_CYCLES, system=system, start_state=result.start_state)
+    n = max(int(result.cycles), from_rest_cycles) + MUJOCO_CHECK_CYCLES
+    start = rest_state(gait)
+    limited = gait.design != "series"
+    tr = run_cycles(params, gait, n, system=system, start_state=start,
+                    torque_limit=max_torque_Nm if limited else None)
     torque = motor_torque_and_speed(tr, gait)[0]
-    d = float(tr.x[-1] - tr.x[0]) / MUJOCO_CHECK_CYCLES
+    d = _per_cycle(tr, gait, n)
     peak = float(np.max(np.abs(torque)))
-    ed = (d - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
-    eu = (peak - result.peak_torque_Nm) / result.peak_torque_Nm
-    ok = abs(ed) <= MUJOCO_CHECK_TOLERANCE and abs(eu) <= MUJOCO_CHECK_TOLERANCE
-    return MujocoCheck(d, peak, float(ed), float(eu), bool(ok), tr, torque)
+    free_d, free_peak, effect = None, None, None
+    if limited:
+        free = run_cycles(params, gait, n, system=system, start_state=start)
+        free_d = _per_cycle(free, gait, n)
+        free_peak = float(np.max(np.abs(motor_torque_and_speed(free, gait)[0])))
+        effect = float((d.sum() - free_d.sum()) / abs(free_d.sum()))
+    settled = float(np.mean(d[-MUJOCO_CHECK_CYCLES:]))
+    from_rest = float(np.sum(d[:from_rest_cycles]) / (from_rest_cycles * gait.period))
+    ed = (settled - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
+    er = (from_rest - result.from_rest_speed_m_per_s) / abs(result.from_rest_speed_m_per_s)
+    eu = (peak - result.from_rest_peak_torque_Nm) / result.from_rest_peak_torque_Nm
+    within = peak <= TORQUE_SLACK * max_torque_Nm
+    ok = (abs(ed) <= MUJOCO_CHECK_TOLERANCE and abs(eu) <= MUJOCO_CHECK_TOLERANCE and within
+          and (effect is None or abs(effect) <= SATURATION_TOLERANCE))
+    return MujocoCheck(n, tuple(float(v) for v in d), peak, None if free_d is None else tuple(float(v) for v in free_d),
+                       free_peak, settled, from_rest, float(ed), float(er), float(eu), effect, bool(within), bool(ok),
+                       tr, torque)

@@ -1,13 +1,19 @@
 """Optimal gaits of three actuation designs under the same torque bound (SPEC "Gait design").
 
 With no arguments: the fastest eq8 gait of each design (pdc, viscoelastic, series) at
-|motor torque| <= 0.4 N m, found by CMA-ES on the fast evaluator and re-run in MuJoCo;
-writes runs/optimize_gait-<timestamp>/ with summary.json, one gait JSON per design and
-bound (runnable with `run_cycle.py --profile`), front.csv, front.png and gaits.png.
+|motor torque| <= 0.4 N m from rest on, the best of several independent BIPOP-CMA-ES
+searches on the fast evaluator (pd_mujoco.optimize), re-run in MuJoCo from rest with the
+bound as the actuator's range; writes runs/optimize_gait-<timestamp>/ with summary.json,
+one gait JSON per design and bound (runnable with `run_cycle.py --profile`), front.csv,
+front.png and gaits.png. The searches run on a local Dask cluster (--workers) or the
+cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
 
   --design NAME         pdc, viscoelastic, series or all (default all)
   --family NAME         eq8 (the repaired Eq. 8 profile) or spline (periodic, --knots K)
   --max-torque U ...    torque bounds [N m]; several make a front along the bound
+  --objective NAME      settled (the settled cycle's speed) or from-rest (the mean over the
+                        first --cycles N cycles from rest, default 10)
+  --robust              maximise the worst speed over mu x 0.8, 1, 1.2
   --front               also the NSGA-II front of speed against cost of transport
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
 Bad flags or values: one line on stderr, exit status 2, no output folder. Ctrl-C: one
@@ -23,8 +29,10 @@ from pathlib import Path
 
 from pd_mujoco.cli import OneLineParser, claim_folder, param_overrides, run_main, staged_folder
 from pd_mujoco.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
-from pd_mujoco.gait_study import run_study, write_study
-from pd_mujoco.optimize import GaitProblem
+from pd_mujoco.gait_study import binding, run_study, write_study
+from pd_mujoco.optimize import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, START_PERIODS, GaitProblem
+from pd_mujoco.executor import dask_client, scheduler_address, warm_up
+from pd_mujoco.optimize import SERVO_ACCEL, SERVO_SPEED, warm_evaluator
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 
 
@@ -35,12 +43,27 @@ def _parse(argv):
     ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
     ap.add_argument("--max-torque", type=float, nargs="+", default=[0.4], metavar="U",
                     help="peak motor torque bound(s) [N m] (default 0.4)")
-    ap.add_argument("--max-motor-speed", type=float, metavar="W", help="series: bound on |theta_m'| [rad/s]")
+    ap.add_argument("--max-motor-speed", type=float, metavar="W", help="bound on the motor's |speed| [rad/s]")
+    ap.add_argument("--max-motor-accel", type=float, metavar="A",
+                    help="bound on the motor's |angular acceleration| [rad/s^2]")
+    ap.add_argument("--servo", action="store_true",
+                    help="a hobby servo's limits: --max-motor-speed 10.5 --max-motor-accel 420 (README)")
+    ap.add_argument("--objective", choices=OBJECTIVES, default="settled")
+    ap.add_argument("--cycles", type=int, default=FROM_REST_CYCLES,
+                    help=f"cycles from rest of the from-rest speed (default {FROM_REST_CYCLES})")
+    ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
-    ap.add_argument("--budget", type=int, default=4000, help="evaluations per optimisation (default 4000)")
-    ap.add_argument("--restarts", type=int, default=1, help="independent CMA-ES runs sharing the budget (default 1)")
+    ap.add_argument("--budget", type=int, default=None,
+                    help="evaluations per answer (design, bound); default " +
+                    ", ".join(f"{d} {n}" for d, n in DEFAULT_BUDGET.items()))
+    ap.add_argument("--periods", type=float, nargs="+", default=list(START_PERIODS), metavar="T",
+                    help="periods [s] the default gait is stretched to, one search each (default "
+                    f"{' '.join(f'{t:g}' for t in START_PERIODS)})")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes (default: cores)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                    help="local Dask worker processes (default: cores; 1: in this process)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
@@ -50,36 +73,48 @@ def _parse(argv):
 
 
 def _table(study) -> str:
-    lines = [f"{'design':<13} {'bound [N m]':>11} {'speed [cm/s]':>12} {'d/cycle [cm]':>12} {'period [s]':>10} "
-             f"{'peak [N m]':>10} {'CoT':>7} {'MuJoCo d err':>12} {'u err':>7}"]
+    lines = [f"{'design':<13} {'bound':>6} {'settled':>8} {'rest':>7} {'period':>7} {'peak':>7} {'cycles':>6} "
+             f"{'mult':>6} {'conv':>5} {'searches [cm/s]':<24} {'MuJoCo d':>9} {'peak':>7}  binding",
+             f"{'':<13} {'[N m]':>6} {'[cm/s]':>8} {'[cm/s]':>7} {'[s]':>7} {'[N m]':>7} {'':>6} {'':>6} {'':>5} "
+             f"{'(best two)':<24} {'err':>9} {'[N m]':>7}"]
     for d, levels in study.levels.items():
         for lv in levels:
+            rep = lv.report
             if lv.result is None:
-                lines.append(f"{d:<13} {lv.max_torque_Nm:>11.4g}   no feasible gait found in {lv.evaluations} evaluations")
+                lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g}   no feasible gait found in {rep.evaluations} evaluations")
                 continue
             r, c = lv.result, lv.check
-            cot = f"{r.cost_of_transport:7.3f}" if r.cost_of_transport < 1e9 else "    inf"
-            flag = "" if c.agrees else "  (MuJoCo disagrees by more than 2 %)"
-            lines.append(f"{d:<13} {lv.max_torque_Nm:>11.4g} {100 * r.speed_m_per_s:>12.3f} "
-                         f"{100 * r.distance_per_cycle_m:>12.3f} {r.period_s:>10.3f} {r.peak_torque_Nm:>10.4f} {cot} "
-                         f"{100 * c.rel_err_distance:>+11.2f}% {100 * c.rel_err_peak_torque:>+6.2f}%{flag}")
+            own = sorted((s.speed for s in rep.searches if s.independent and s.best is not None), reverse=True)
+            two = " / ".join(f"{100 * v:.3f}" for v in own[:2])
+            mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
+            lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
+                         f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} {r.from_rest_peak_torque_Nm:>7.4f} "
+                         f"{r.cycles:>6d} {r.dominant_multiplier:>6.3f} {'yes' if rep.converged else 'NO':>5} "
+                         f"{two:<24} {mj}  {', '.join(binding(lv))}")
     return "\n".join(lines)
 
 
 def main(argv=None) -> int:
     ap, args = _parse(argv)
     designs = DESIGNS if args.design == "all" else (args.design,)
+    if args.servo:
+        args.max_motor_speed = args.max_motor_speed or SERVO_SPEED
+        args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
     try:
         params = param_overrides(args.param)
-        for name, v in (("--budget", args.budget), ("--workers", args.workers), ("--restarts", args.restarts)):
-            if v < 1:
-                raise ValueError(f"{name} must be >= 1, got {v!r}")
+        for name, v in (("--budget", args.budget), ("--workers", args.workers), ("--cycles", args.cycles)):
+            if v is not None and v < 1:
+                raise ValueError(f"--{name.lstrip('-')} must be >= 1, got {v!r}")
         if args.seed < 0:
             raise ValueError(f"--seed must be >= 0, got {args.seed!r}")
+        for t in args.periods:
+            if not t > 0:
+                raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
         for d in designs:  # every bound and setting is checked before any work
             for u in args.max_torque:
-                GaitProblem(params, d, args.family, u, knots=args.knots,
-                            max_motor_speed=args.max_motor_speed if d == "series" else None)
+                GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
+                            max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
+                            robust=args.robust)
         out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
                            force=args.force)
     except ValueError as e:
@@ -92,7 +127,7 @@ def main(argv=None) -> int:
     def progress(label, total):
         if bars:
             bars.pop().close()
-        bar = tqdm(total=total, desc=label, unit="eval", leave=False)
+        bar = tqdm(total=total, desc=label, unit="search", leave=False)
         bars.append(bar)
 
         def tick(done):
@@ -100,11 +135,19 @@ def main(argv=None) -> int:
         return tick
 
     t0 = time.perf_counter()
-    study = run_study(params, designs, args.family, args.max_torque, budget=args.budget, seed=args.seed,
-                      workers=args.workers, restarts=args.restarts, front=args.front, knots=args.knots,
-                      max_motor_speed=args.max_motor_speed, progress=None if args.quiet else progress)
+    kwargs = dict(budget=args.budget, seed=args.seed, objective=args.objective, cycles=args.cycles,
+                  robust=args.robust, front=args.front, knots=args.knots, max_motor_speed=args.max_motor_speed,
+                  max_motor_accel=args.max_motor_accel, periods=tuple(args.periods),
+                  progress=None if args.quiet else progress)
+    if args.workers == 1 and scheduler_address(args.scheduler) is None:
+        study = run_study(params, designs, args.family, args.max_torque, **kwargs)
+    else:
+        with dask_client(args.workers, args.scheduler, log=None if args.quiet else print) as client:
+            warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
+            study = run_study(params, designs, args.family, args.max_torque, client=client, **kwargs)
     for bar in bars:
         bar.close()
+    study.settings["wall_time_s"] = time.perf_counter() - t0
     with staged_folder(out) as tmp:
         write_study(study, tmp)
     if not args.quiet:

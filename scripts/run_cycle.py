@@ -11,6 +11,11 @@ fig_cycles.png (like Fig. 10).
                         or a gait file of scripts/optimize_gait.py (pd_mujoco.gait: its own
                         design; a pdc or viscoelastic gait may also run on --system both,
                         a series gait drives the motor angle open loop)
+  --start rest|settled  where a run starts: from rest, or (a gait file of optimize_gait.py)
+                        at the settled start state it carries (default: settled for a gait
+                        file, rest for an Eq. 8 profile). A gait file's run is saturated at
+                        its torque bound, and its claimed figures (the settled cycle's, or
+                        the per-cycle distances from rest) print beside the replayed ones.
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
 Bad flags or values, a run that diverges, or (--engine reference) a base that leaves the
 floor: one line on stderr, exit status 2, no output folder. Ctrl-C: one line, exit status
@@ -32,6 +37,7 @@ from pd_mujoco.gait import Gait
 from pd_mujoco.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
                                run_metrics)
 from pd_mujoco.model import ContactSettings
+from pd_mujoco.optimize import rest_state
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.profile import Profile
 from pd_mujoco.reference import NORMAL_FORCES, NegativeNormalForce
@@ -51,6 +57,9 @@ def _parse(argv):
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
+    ap.add_argument("--start", choices=("rest", "settled"),
+                    help="start from rest or at a gait file's settled start state (default: settled for a gait "
+                    "file, rest for an Eq. 8 profile)")
     ap.add_argument("--engine", choices=TRACKING_ENGINES, default="mujoco")
     ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian",
                     help="normal-force variant (SPEC); 'paper' needs --engine reference")
@@ -67,6 +76,14 @@ def _load_target(d, where: str):
         return Gait.from_dict(d) if Gait.is_gait_dict(d) else Profile.from_dict(d)
     except ValueError as e:
         raise ValueError(f"--profile {where}: {e}") from None
+
+
+def _claims(path: Path | None) -> dict | None:
+    """The claimed figures a gait file of optimize_gait.py carries, or None."""
+    if path is None:
+        return None
+    d = json.loads(path.read_text())
+    return Gait.claims_of(d) if Gait.is_gait_dict(d) else None
 
 
 def _profiles(path: Path | None, system: str | None) -> dict:
@@ -97,6 +114,35 @@ def _profiles(path: Path | None, system: str | None) -> dict:
             raise ValueError(f"--profile {where}: unknown system {unknown[0]!r}")
         return {s: _load_target(d[s], where) if s in d else Profile.designed_for(Params.paper()) for s in systems}
     return {s: _load_target(d, where) for s in systems}
+
+
+def replay_vs_claim(claimed: dict, distances: list, peak: float, start: str) -> dict:
+    """The replay's per-cycle distances and peak torque beside the optimiser's claim: the
+    settled distance per cycle (start settled) or the per-cycle distances from rest."""
+    if start == "settled":
+        want = [claimed["settled"]["distance_per_cycle_m"]] * len(distances)
+        want_peak = claimed["settled"]["peak_torque_Nm"]
+    else:
+        rest = claimed["from_rest"]["per_cycle_distance_m"]
+        n = min(len(rest), len(distances))
+        distances, want = distances[:n], rest[:n]
+        want_peak = max(claimed["from_rest"]["per_cycle_peak_torque_Nm"][:n])
+    err = [(d - w) / abs(w) if w else None for d, w in zip(distances, want)]
+    return {"start": start, "claimed_distance_per_cycle_m": want, "replayed_distance_per_cycle_m": list(distances),
+            "rel_err_per_cycle": err, "max_abs_rel_err": max((abs(e) for e in err if e is not None), default=None),
+            "claimed_peak_torque_Nm": want_peak, "replayed_peak_torque_Nm": peak}
+
+
+def replay_table(cmp: dict) -> str:
+    """The replay beside the claim, one line per cycle."""
+    lines = [f"replay from {cmp['start']} against the optimiser's claim:",
+             f"{'cycle':>5} {'claimed [cm]':>13} {'replayed [cm]':>14} {'error':>8}"]
+    for k, (w, d, e) in enumerate(zip(cmp["claimed_distance_per_cycle_m"], cmp["replayed_distance_per_cycle_m"],
+                                      cmp["rel_err_per_cycle"]), 1):
+        lines.append(f"{k:>5} {100 * w:>13.4f} {100 * d:>14.4f} {'' if e is None else f'{100 * e:+.2f}%':>8}")
+    lines.append(f"peak torque: claimed {cmp['claimed_peak_torque_Nm']:.4f} N m, replayed "
+                 f"{cmp['replayed_peak_torque_Nm']:.4f} N m")
+    return "\n".join(lines)
 
 
 def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
@@ -136,6 +182,15 @@ def main(argv=None) -> int:
         params = param_overrides(args.param)
         profiles = _profiles(args.profile, args.system)
         systems = tuple(profiles)
+        own = len(systems) == 1 and isinstance(profiles[systems[0]], Gait) and profiles[systems[0]].design == systems[0]
+        claimed = _claims(args.profile) if own else None  # a claim holds for the gait's own design only
+        gait_file = any(isinstance(pr, Gait) for pr in profiles.values())
+        start = args.start or ("settled" if gait_file and claimed is not None else "rest")
+        if start == "settled" and claimed is None:
+            raise ValueError("--start settled needs a gait file of optimize_gait.py run on its own design (it "
+                             "carries the settled start state); "
+                             f"{'--profile ' + repr(str(args.profile)) if args.profile else 'the default profile'}"
+                             f"{' on --system ' + args.system if args.system else ''} has none; use --start rest")
         if args.normal_force != "newtonian" and args.engine != "reference":
             raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
                              "(MuJoCo computes the newtonian normal force)")
@@ -167,9 +222,20 @@ def main(argv=None) -> int:
                 bar.total = n
                 bar.update(i - bar.n)
 
+        if isinstance(prof, Gait):
+            if start == "settled":
+                st = claimed["settled_start_state"]
+                start_state = (st["theta_rad"], st["theta_dot_rad_per_s"], st["x_dot_m_per_s"])
+            else:
+                start_state = rest_state(prof)
+        else:
+            start_state = None
+        bound = claimed.get("max_torque_Nm") if (claimed and isinstance(prof, Gait) and prof.design != "series") \
+            else None
         try:
             tr = run_cycles(params, prof, args.cycles, system="viscoelastic" if s == "series" else s,
-                            engine=args.engine, normal_force=args.normal_force, on_step=on_step)
+                            engine=args.engine, normal_force=args.normal_force, on_step=on_step,
+                            start_state=start_state, torque_limit=bound)
         except NegativeNormalForce as e:
             raise ValueError(f"{s}: {e} (the reference engine stops there; --engine mujoco simulates the hop)") from None
         except SimulationDiverged as e:
@@ -193,7 +259,13 @@ def main(argv=None) -> int:
         "systems": summaries,
         "engine": args.engine,
         "normal_force": args.normal_force,
+        "start": start,
     }
+    if claimed is not None:
+        s0 = systems[0]
+        summary["claimed"] = claimed
+        summary["replay_vs_claim"] = replay_vs_claim(claimed, summaries[s0]["distance_per_cycle_m"],
+                                                     summaries[s0]["max_abs_torque_Nm"], start)
     if set(systems) == set(SYSTEMS):
         summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])
         summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
@@ -211,6 +283,8 @@ def main(argv=None) -> int:
 
     if not args.quiet:
         print(comparison_table(summaries))
+        if claimed is not None:
+            print(replay_table(summary["replay_vs_claim"]))
         if set(systems) == set(SYSTEMS) and summary["same_profile"]:
             print("Both systems ran the same profile: with the newtonian normal force the base's motion depends "
                   "on theta(t) alone, so equal distances are expected; the joint changes torque and energy.")

@@ -70,13 +70,23 @@ def test_same_profile_same_distance_different_energy(mujoco_runs):
 
 def test_stick_law_is_inverse_dynamics_of_eq3():
     """Stick mode: u = m l^2 v - m g l sin(theta) + k theta + c theta' (x'' = 0)."""
-    law = TrackingLaw(PARAMS, PROFILE)
-    s = State(0.3, 0.2, 1.5, 0.0, 0.0, True)
+    p = PARAMS.replace(mu=0.5)  # a floor that can hold the base
+    law = TrackingLaw(p, PROFILE)
     th_d, w_d, a_d = PROFILE.reference(0.3)
-    v = a_d + law.kd * (w_d - 1.5) + law.kp * (th_d - 0.2)
-    p = PARAMS
-    expected = p.m * p.l**2 * v - p.m * p.g * p.l * np.sin(0.2) + p.k * 0.2 + p.c * 1.5
+    th, w = th_d + 0.01, w_d - 0.05
+    s = State(0.3, th, w, 0.0, 0.0, True)
+    v = a_d + law.kd * (w_d - w) + law.kp * (th_d - th)
+    drive = p.m * p.l * (np.cos(th) * v - np.sin(th) * w**2)
+    normal = (p.M + p.m) * p.g - p.m * p.l * (np.sin(th) * v + np.cos(th) * w**2)
+    assert abs(drive) <= p.mu * normal  # friction can hold the base here
+    expected = p.m * p.l**2 * v - p.m * p.g * p.l * np.sin(th) + p.k * th + p.c * w
     assert law(s) == pytest.approx(expected, rel=1e-12)
+    # where it cannot (a large commanded v), the base slips along the drive: the slip law
+    law = TrackingLaw(PARAMS, PROFILE)
+    hard = State(0.3, 0.2, 1.5, 0.0, 0.0, True)
+    v = a_d + law.kd * (w_d - 1.5) + law.kp * (th_d - 0.2)
+    drive = PARAMS.m * PARAMS.l * (np.cos(0.2) * v - np.sin(0.2) * 1.5**2)
+    assert law(hard) == pytest.approx(law(State(0.3, 0.2, 1.5, 0.0, np.copysign(1e-12, drive), False)), rel=1e-6)
     limited = TrackingLaw(PARAMS, PROFILE, torque_limit=0.05)
     assert abs(limited(s)) <= 0.05
 
