@@ -5,9 +5,13 @@
    (`run_cycles`, 0.5 ms RK4 steps): ratio = MuJoCo seconds per cycle / evaluator seconds per
    evaluation. Rounds alternate the two, so both see the same machine load; the series
    evaluator (RK4 on the kernel until the cycle repeats) is timed beside them.
-2. A batch of candidates around the default gait (like CMA-ES's first generations) evaluated over 2 worker processes against 1.
+2. Parallel speed-up on `pd_mujoco.executor`'s local Dask cluster, 2 workers against 1
+   (in the caller): a batch of candidates around the default gait (like an NSGA-II
+   generation) in chunks per task (`optimize.Evaluations`), and whole independent searches
+   as tasks (`optimize.run_searches`, what `optimize_gait.py` runs), for eq8 and series.
 """
 
+import contextlib
 import time
 
 import numpy as np
@@ -16,7 +20,8 @@ from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
 from pd_mujoco.gait import Gait
 from pd_mujoco.gait_eval import evaluate
-from pd_mujoco.optimize import GaitProblem, _Evaluations
+from pd_mujoco.executor import dask_client, warm_up
+from pd_mujoco.optimize import Evaluations, GaitProblem, run_searches, search_jobs, warm_evaluator
 
 ROUNDS = 3
 
@@ -49,20 +54,31 @@ def main() -> None:
           f"({evaluate(series, params).cycles} cycles each)")
 
     rng = np.random.default_rng(0)
-    for design, n in (("viscoelastic", 4000), ("series", 120)):
+    batches, searches = {}, {}
+    for design, n, budget in (("viscoelastic", 4000, 4000), ("series", 160, 700)):
         problem = GaitProblem(params, design, "eq8", 0.4)
-        # candidates like a CMA-ES generation's: around the default gait
-        Z = list(np.clip(problem.start() + 0.1 * rng.standard_normal((n, problem.dimension)), 0, 1))
-        times = {}
-        for workers in (1, 2):
-            pool = _Evaluations(problem, workers)
-            pool(Z[:4])  # start the processes
-            t0 = time.perf_counter()
-            pool(Z)
-            times[workers] = time.perf_counter() - t0
-            pool.close()
-        print(f"{design} batch of {n}, 2 workers vs 1: {times[1] / times[2]:.2f} x "
-              f"({n / times[1]:.0f} vs {n / times[2]:.0f} evaluations/s)")
+        # candidates like a generation's: around the default gait
+        batches[design] = list(np.clip(problem.start() + 0.1 * rng.standard_normal((n, problem.dimension)), 0, 1))
+        searches[design] = search_jobs(problem, budget, 0)
+    times = {}
+    for workers in (1, 2):
+        with (dask_client(workers, log=None) if workers > 1 else contextlib.nullcontext()) as client:
+            if client is not None:
+                warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
+            for design, Z in batches.items():
+                pool = Evaluations(GaitProblem(params, design, "eq8", 0.4), client)
+                pool(Z[:8])
+                t0 = time.perf_counter()
+                pool(Z)
+                times[("batch", design, workers)] = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                run_searches(searches[design], client=client)
+                times[("searches", design, workers)] = time.perf_counter() - t0
+    for kind in ("batch", "searches"):
+        for design in batches:
+            t1, t2 = times[(kind, design, 1)], times[(kind, design, 2)]
+            what = f"batch of {len(batches[design])}" if kind == "batch" else f"{len(searches[design])} searches"
+            print(f"{design} {what}, 2 workers vs 1: {t1 / t2:.2f} x ({t1:.2f} s vs {t2:.2f} s)")
 
 
 if __name__ == "__main__":

@@ -109,7 +109,7 @@ def _budget(budget, design: str) -> int:
 def run_study(params: Params, designs, family: str, bounds, *, budget: int | None = None, seed: int = 0,
               client=None, objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
               knots: int = 8, max_motor_speed: float | None = None, max_motor_accel: float | None = None,
-              periods=START_PERIODS, check: bool = True, progress=None) -> Study:
+              periods=START_PERIODS, restarts: int = 9, check: bool = True, progress=None) -> Study:
     """Optimise each design at each bound (module docstring), then re-run each optimum in
     MuJoCo from rest under the bound.
 
@@ -124,6 +124,7 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
         objective, cycles, robust, knots, max_motor_speed, max_motor_accel: see `GaitProblem`.
         front: also compute the NSGA-II front at each bound (a tenth of the budget).
         periods: the periods [s] the default gait is stretched to, one search each.
+        restarts: each search's BIPOP restart limit.
         check: re-run each optimum in MuJoCo.
         progress: a callable(label, total) returning a callable(done), or None.
     """
@@ -158,7 +159,8 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
             p = problems[(d, u)]
             below = answers.get((d, bounds[i - 1])) if i else None
             extra = [(f"from {bounds[i - 1]:g} N m", p.encode(below.gait.vector()))] if below and below.gait else []
-            jobs = search_jobs(p, share[d] + (step[d] if extra else 0), seed, starts=extra, periods=periods)
+            jobs = search_jobs(p, share[d] + (step[d] if extra else 0), seed, starts=extra, periods=periods,
+                               restarts=restarts)
             jobs_of[(d, u)] = [(*j[:2], j[2], j[3] + 100 * i, *j[4:]) for j in jobs]
         run(jobs_of, f"{u:g} N m")
     # down the bound: the next higher bound's optimum, its angles scaled by the bounds' ratio
@@ -171,7 +173,8 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
                 continue
             p = problems[(d, u)]
             z = p.encode(scaled_vector(family, above.gait.vector(), amplitude=u / hi))
-            jobs_of[(d, u)] = [(p, z, step[d], 1000 * seed + 900 + i, f"from {hi:g} N m scaled x {u / hi:.3g}", 0.1)]
+            jobs_of[(d, u)] = [(p, z, step[d], 1000 * seed + 900 + i, f"from {hi:g} N m scaled x {u / hi:.3g}", 0.1,
+                                restarts)]
         if jobs_of:
             run(jobs_of, f"{u:g} N m (from {hi:g})")
     # carry a faster lower answer up: it is feasible at the higher bound
@@ -214,7 +217,7 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
     settings = {"family": family, "budget_per_answer": {d: _budget(budget, d) for d in designs}, "seed": seed,
                 "objective": objective, "from_rest_cycles": cycles, "robust": robust, "front": front,
                 "knots": knots, "max_motor_speed_rad_per_s": max_motor_speed,
-                "max_motor_accel_rad_per_s2": max_motor_accel, "start_periods_s": list(periods),
+                "max_motor_accel_rad_per_s2": max_motor_accel, "start_periods_s": list(periods), "restarts": restarts,
                 "settle_cycles": problems[(designs[0], bounds[0])].settle_cycles,
                 "bounds_Nm": [float(u) for u in bounds]}
     return Study(params, levels, defaults, settings)

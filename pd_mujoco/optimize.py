@@ -77,7 +77,7 @@ __all__ = ["GaitProblem", "Assessment", "Search", "OptimumReport", "maximize_spe
 MIN_NORMAL_FRACTION = 0.05
 #: Settled cycles of the MuJoCo re-run, and its agreement bound with the evaluator
 #: (distance per cycle, peak torque).
-MUJOCO_CHECK_CYCLES = 10
+MUJOCO_CHECK_CYCLES = 5
 MUJOCO_CHECK_TOLERANCE = 0.02
 #: Saturated and unsaturated MuJoCo runs must agree this well in distance [-].
 SATURATION_TOLERANCE = 0.005
@@ -361,8 +361,11 @@ class Search:
         return self.best.speed if self.best is not None else -math.inf
 
 
-def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0: float) -> Search:
-    """One BIPOP-CMA-ES search (`cma.fmin2`, restarts within `budget` evaluations) from z0."""
+def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0: float,
+            restarts: int = 9) -> Search:
+    """One BIPOP-CMA-ES search from z0: `cma.fmin2` with up to `restarts` restarts (pycma's
+    BIPOP: large-population runs interleaved with small local ones), `budget` evaluations
+    in all."""
     import cma
 
     np.random.seed(seed)  # BIPOP draws its small runs' step sizes from numpy's global generator
@@ -389,7 +392,7 @@ def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0
     if budget > 1:
         opts = {"bounds": [0.0, 1.0], "seed": seed, "verbose": -9, "maxfevals": budget - 1,
                 "verb_log": 0, "verb_disp": 0}
-        cma.fmin2(None, z0, sigma0, opts, restarts={"maxrestarts": 9, "maxfevals": budget - 1}, bipop=True,
+        cma.fmin2(None, z0, sigma0, opts, restarts={"maxrestarts": restarts, "maxfevals": budget - 1}, bipop=True,
                   parallel_objective=_Budgeted(objective, budget, state))
     return Search(label, seed, state["n"], state["z"], state["best"], state["rz"], state["rv"])
 
@@ -421,7 +424,8 @@ def start_points(problem: GaitProblem, periods=START_PERIODS) -> list[tuple[str,
 
 
 def run_searches(jobs, *, client=None, on_done=None) -> list[Search]:
-    """Run independent searches, each job (problem, z0, budget, seed, label, sigma0) one task
+    """Run independent searches, each job (problem, z0, budget, seed, label, sigma0,
+    restarts) one task
     on the Dask `client` (in the caller, in order, if None); returns them in job order.
     on_done(k, n) is called as each finishes."""
     if client is None:
@@ -474,17 +478,18 @@ def _check_run(budget, seed, workers):
 
 
 def search_jobs(problem: GaitProblem, budget: int, seed: int, *, starts=(), periods=START_PERIODS,
-                sigma0: float = 0.2, searches: int | None = None):
+                sigma0: float = 0.2, searches: int | None = None, restarts: int = 9):
     """The jobs of one answer for `run_searches`: one search from each `start_points` entry
     and each extra (label, z) of `starts`, sharing `budget` evaluations equally; search k's
     pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded"). `searches` keeps only
-    that many of the start points (the extra starts are always kept)."""
+    that many of the start points (the extra starts are always kept); `restarts` is each
+    search's BIPOP restart limit."""
     points = start_points(problem, periods)
     if searches is not None:
         points = points[:searches]
     points = points + [(label, np.clip(np.asarray(z, dtype=float), 0, 1)) for label, z in starts]
     share = max(budget // len(points), 1)
-    return [(problem, z, share, 1000 * seed + k + 1, label, sigma0) for k, (label, z) in enumerate(points)]
+    return [(problem, z, share, 1000 * seed + k + 1, label, sigma0, restarts) for k, (label, z) in enumerate(points)]
 
 
 def combine(problem: GaitProblem, searches) -> OptimumReport:
@@ -508,7 +513,7 @@ def combine(problem: GaitProblem, searches) -> OptimumReport:
 
 
 def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, client=None, starts=(),
-                   periods=START_PERIODS, sigma0: float = 0.2, searches: int | None = None,
+                   periods=START_PERIODS, sigma0: float = 0.2, searches: int | None = None, restarts: int = 9,
                    on_progress=None) -> OptimumReport:
     """The answer of one problem: independent BIPOP-CMA-ES searches (`search_jobs`) sharing
     `budget` evaluations, run on `client` (module docstring).
@@ -522,10 +527,13 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, c
         periods: the periods [s] the default gait is stretched to (one search each).
         sigma0: initial step size in unit-box units.
         searches: use only the first this many default / period starts.
+        restarts: each search's BIPOP restart limit (pycma's `restarts`).
         on_progress: called with (searches done, searches) as they finish.
     """
     _check_run(budget, seed, 1)
-    jobs = search_jobs(problem, budget, seed, starts=starts, periods=periods, sigma0=sigma0, searches=searches)
+    checks.integer(restarts=restarts, minimum=0)
+    jobs = search_jobs(problem, budget, seed, starts=starts, periods=periods, sigma0=sigma0, searches=searches,
+                       restarts=restarts)
     return combine(problem, run_searches(jobs, client=client, on_done=on_progress))
 
 

@@ -59,6 +59,7 @@ def _parse(argv):
     ap.add_argument("--periods", type=float, nargs="+", default=list(START_PERIODS), metavar="T",
                     help="periods [s] the default gait is stretched to, one search each (default "
                     f"{' '.join(f'{t:g}' for t in START_PERIODS)})")
+    ap.add_argument("--restarts", type=int, default=9, help="BIPOP restarts per search (pycma; default 9)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                     help="local Dask worker processes (default: cores; 1: in this process)")
@@ -102,9 +103,10 @@ def main(argv=None) -> int:
         args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
     try:
         params = param_overrides(args.param)
-        for name, v in (("--budget", args.budget), ("--workers", args.workers), ("--cycles", args.cycles)):
-            if v is not None and v < 1:
-                raise ValueError(f"--{name.lstrip('-')} must be >= 1, got {v!r}")
+        for name, v, least in (("--budget", args.budget, 1), ("--workers", args.workers, 1),
+                               ("--cycles", args.cycles, 1), ("--restarts", args.restarts, 1)):
+            if v is not None and v < least:
+                raise ValueError(f"{name} must be >= {least}, got {v!r}")
         if args.seed < 0:
             raise ValueError(f"--seed must be >= 0, got {args.seed!r}")
         for t in args.periods:
@@ -137,7 +139,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     kwargs = dict(budget=args.budget, seed=args.seed, objective=args.objective, cycles=args.cycles,
                   robust=args.robust, front=args.front, knots=args.knots, max_motor_speed=args.max_motor_speed,
-                  max_motor_accel=args.max_motor_accel, periods=tuple(args.periods),
+                  max_motor_accel=args.max_motor_accel, periods=tuple(args.periods), restarts=args.restarts,
                   progress=None if args.quiet else progress)
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
         study = run_study(params, designs, args.family, args.max_torque, **kwargs)

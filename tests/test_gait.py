@@ -101,3 +101,30 @@ def test_holding_torque_closed_forms():
     assert holding_torque(p, "viscoelastic", th) == pytest.approx(abs(-p.m * p.g * p.l * math.sin(math.pi / 3)
                                                                       + p.k * math.pi / 3))
     assert holding_torque(p, "series", th) == holding_torque(p, "pdc", th)
+
+
+def test_peak_acceleration_is_the_curves():
+    from pd_mujoco.gait import peak_acceleration
+
+    for gait in (Gait.default("pdc"), Gait.from_profile(Profile(P1=7.0, P2=1.5, P3=1.2, T2=0.05, theta_max=1.1)),
+                 Gait("spline", "series", {"period": 1.5, "knots": [0.1, 0.8, -0.3, -0.9, 0.0]})):
+        t = np.linspace(0, gait.period, 200001)
+        acc = gait.reference(t)[2]
+        assert peak_acceleration(gait.table) == pytest.approx(np.max(np.abs(acc)), rel=1e-6)
+
+
+def test_phase_and_scaling():
+    from pd_mujoco.gait import scaled_vector
+
+    prof = Profile(P1=7.0, P2=1.5, P3=1.2, T2=0.05, theta_max=1.1)
+    gait = Gait.from_profile(prof, "pdc")
+    t = np.random.default_rng(1).uniform(0, 3 * prof.period, 500)
+    np.testing.assert_array_equal(gait.phase(t), prof.phase(t))
+    assert gait.phase(0.0) == 1
+    with pytest.raises(ValueError, match="no phases"):
+        Gait("spline", "pdc", {"period": 1.0, "knots": [0, 1, 0, -1]}).phase(0.2)
+    slow = Gait.from_vector("eq8", "pdc", scaled_vector("eq8", gait.vector(), time=1.5))
+    assert slow.period == pytest.approx(1.5 * gait.period)
+    np.testing.assert_allclose(slow.angle(1.5 * t), gait.angle(t), atol=1e-12)
+    small = Gait.from_vector("eq8", "pdc", scaled_vector("eq8", gait.vector(), amplitude=0.8))
+    np.testing.assert_allclose(small.angle(t), 0.8 * gait.angle(t), atol=1e-12)

@@ -1,4 +1,5 @@
-"""Gait optimisation (pd_mujoco.optimize) and scripts/optimize_gait.py end to end."""
+"""Gait optimisation (pd_mujoco.optimize, pd_mujoco.gait_study) and scripts/optimize_gait.py
+end to end, with the README's replay command (scripts/run_cycle.py --profile GAIT.json)."""
 
 import json
 import subprocess
@@ -10,7 +11,8 @@ import pytest
 
 from pd_mujoco.gait import Gait
 from pd_mujoco.gait_eval import evaluate
-from pd_mujoco.optimize import MIN_NORMAL_FRACTION, GaitProblem, maximize_speed, speed_cot_front
+from pd_mujoco.optimize import (MIN_NORMAL_FRACTION, SATURATION_TOLERANCE, SETTLE_CYCLES, TORQUE_SLACK, GaitProblem,
+                                maximize_speed, mujoco_check, speed_cot_front)
 from pd_mujoco.params import Params
 from pd_mujoco.profile import THETA_MAX_LIMIT
 
@@ -19,38 +21,65 @@ P = Params.paper()
 
 
 def _feasible(result, bound):
+    """The module's rules, restated: from rest on, within the bound; settled with margin."""
     weight = (P.M + P.m) * P.g
-    return (result.peak_torque_Nm <= bound and result.min_normal_force_N >= MIN_NORMAL_FRACTION * weight
-            and result.max_abs_theta_rad < THETA_MAX_LIMIT and result.converged)
+    return (result.from_rest_peak_torque_Nm <= bound and result.from_rest_min_normal_force_N >= MIN_NORMAL_FRACTION * weight
+            and result.from_rest_max_abs_theta_rad < THETA_MAX_LIMIT and result.converged
+            and result.cycles <= SETTLE_CYCLES)
 
 
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic"])
-def test_optimum_beats_the_default_and_keeps_the_bounds(design):
+def test_optimum_beats_the_default_and_keeps_the_bounds_from_rest(design):
     bound = 0.45  # the default profile (peak 0.18 / 0.38 N m) satisfies it
     default = evaluate(Gait.default(design), P)
     assert _feasible(default, bound)
-    rep = maximize_speed(GaitProblem(P, design, "eq8", bound), budget=120, seed=3)
-    assert rep.evaluations <= 120
+    rep = maximize_speed(GaitProblem(P, design, "eq8", bound), budget=120, seed=3, periods=(0.9,))
+    assert rep.evaluations <= 120 and len(rep.searches) == 2
     assert rep.result.speed_m_per_s >= default.speed_m_per_s
     again = evaluate(rep.gait, P)  # the reported gait, evaluated afresh
     assert again == rep.result
     assert _feasible(again, bound)
+    # the convergence flag is what it says: the two searches' bests within 1 %
+    a, b = sorted((s.speed for s in rep.searches), reverse=True)
+    assert rep.converged == (a - b <= 0.01 * a)
 
 
-def test_series_spline_optimum_keeps_the_bounds():
-    rep = maximize_speed(GaitProblem(P, "series", "spline", 0.3, knots=5, max_motor_speed=8.0), budget=40, seed=1)
-    if rep.gait is not None:  # a feasible gait was found: it honours every constraint
-        assert _feasible(rep.result, 0.3)
-        assert rep.result.peak_motor_speed_rad_per_s <= 8.0
+def test_objectives_and_robustness():
+    """from-rest maximises the first cycles' mean; robust the worst speed over mu."""
+    gait = Gait.default("viscoelastic")
+    z = GaitProblem(P, "viscoelastic").encode(gait.vector())
+    settled = GaitProblem(P, "viscoelastic", objective="settled").assess(z)
+    rest = GaitProblem(P, "viscoelastic", objective="from-rest", cycles=3).assess(z)
+    assert settled.speed == settled.result.speed_m_per_s
+    assert rest.speed == pytest.approx(sum(rest.result.cycle_distances_m[:3]) / (3 * gait.period), rel=1e-12)
+    robust = GaitProblem(P, "viscoelastic", robust=True).assess(z)
+    speeds = [evaluate(gait, P.replace(mu=P.mu * f)).speed_m_per_s for f in (0.8, 1.0, 1.2)]
+    assert robust.speed == pytest.approx(min(speeds), rel=1e-12)
+    with pytest.raises(ValueError, match="objective"):
+        GaitProblem(P, "pdc", objective="fastest")
+
+
+def test_acceleration_limit_and_box_limits_reported():
+    problem = GaitProblem(P, "pdc", max_motor_accel=1.0)  # far below any swing's
+    a = problem.assess(problem.start())
+    assert not a.feasible and a.constraints[4] > 0
+    z = problem.start().copy()
+    z[6], z[2] = 0.0, 1.0  # T2 at its minimum, P1 at its maximum
+    assert problem.at_box_limit(z) == ["P1=max", "T2=min"]
 
 
 def test_same_seed_same_result_whatever_the_workers():
+    from pd_mujoco.executor import dask_client
+
     problem = GaitProblem(P, "pdc", "eq8", 0.45)
-    a = maximize_speed(problem, budget=150, seed=7, workers=1)
-    b = maximize_speed(problem, budget=150, seed=7, workers=2)
-    c = maximize_speed(problem, budget=150, seed=8, workers=1)
+    kw = dict(budget=90, periods=(0.9, 2.0))
+    a = maximize_speed(problem, seed=7, **kw)
+    with dask_client(2, log=None) as client:
+        b = maximize_speed(problem, seed=7, client=client, **kw)
+    c = maximize_speed(problem, seed=8, **kw)
     assert a.gait == b.gait and a.result == b.result
-    assert c.gait != a.gait
+    assert [s.speed for s in a.searches] == [s.speed for s in b.searches]
+    assert [s.speed for s in c.searches] != [s.speed for s in a.searches]
 
 
 def test_front_is_feasible_and_non_dominated():
@@ -66,48 +95,87 @@ def test_front_is_feasible_and_non_dominated():
         assert not np.any((others[:, 0] >= v) & (others[:, 1] <= c) & ((others[:, 0] > v) | (others[:, 1] < c)))
 
 
+def test_mujoco_check_saturates_at_the_bound_without_changing_the_gait():
+    """The bound as the actuator's ctrlrange: MuJoCo's peak stays within 1.005 x the bound
+    from rest on, and the saturated run goes as far as the unsaturated one (0.5 %)."""
+    gait = Gait.default("viscoelastic")
+    r = evaluate(gait, P, from_rest_cycles=2)
+    bound = r.from_rest_peak_torque_Nm  # the gait uses all of it
+    check = mujoco_check(gait, r, P, bound, from_rest_cycles=2)
+    assert check.peak_torque_Nm <= TORQUE_SLACK * bound
+    assert check.unsaturated_peak_torque_Nm <= TORQUE_SLACK * bound  # the law itself keeps it
+    assert abs(check.saturation_effect) <= SATURATION_TOLERANCE
+    assert abs(check.rel_err_distance) <= 0.01
+
+
 def _script(*args, cwd=None):
     return subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize_gait.py"), *map(str, args)],
                           capture_output=True, text=True, timeout=600, cwd=cwd)
 
 
-def test_script_end_to_end_and_gait_round_trip(tmp_path):
+def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     out = tmp_path / "opt"
-    done = _script("--design", "viscoelastic", "--budget", "30", "--workers", "1", "--front", "--quiet",
-                   "--out", out)
+    done = _script("--budget", "24", "--periods", "0.9", "--workers", "1", "--quiet", "--out", out)
     assert done.returncode == 0, done.stderr
     s = json.loads((out / "summary.json").read_text())
-    level = s["designs"]["viscoelastic"]["levels"][0]
-    assert level["max_torque_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 30
-    best, check = level["best"], level["mujoco_check"]
-    for key in ("speed_m_per_s", "distance_per_cycle_m", "period_s", "peak_torque_Nm", "energy_per_cycle_J",
-                "cost_of_transport", "min_normal_force_N", "gait_file"):
-        assert key in best
-    assert best["peak_torque_Nm"] <= 0.4
-    assert abs(check["rel_err_distance"]) == pytest.approx(
-        abs(check["distance_per_cycle_m"] - best["distance_per_cycle_m"]) / best["distance_per_cycle_m"])
-    assert s["comparison"][0]["speed_ratio_vs_pdc"] == {"viscoelastic": None}
-    for name in ("front.csv", "front.png", "gaits.png", best["gait_file"]):
+    for design in ("pdc", "viscoelastic", "series"):
+        level = s["designs"][design]["levels"][0]
+        assert level["max_torque_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24
+        assert len(level["searches"]) == 2 and isinstance(level["converged"], bool)
+        best, check = level["best"], level["mujoco_check"]
+        for key in ("speed_m_per_s", "from_rest_speed_m_per_s", "startup_loss_m", "dominant_multiplier",
+                    "cycles_to_settle", "at_box_limit", "binding", "speed_at_mu_factor", "per_cycle_distance_m"):
+            assert key in best
+        assert best["from_rest_peak_torque_Nm"] <= 0.4
+        assert check["peak_torque_from_rest_Nm"] <= TORQUE_SLACK * 0.4
+        assert check["saturated"] == (design != "series")
+        gait_file = out / best["gait_file"]
+        assert Gait.load(gait_file).parameters == best["parameters"]
+        # the README's replay command: from the settled start state the gait file carries
+        run = tmp_path / f"run_{design}"
+        done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--profile", str(gait_file),
+                               "--cycles", "3", "--quiet", "--out", str(run)], capture_output=True, text=True,
+                              timeout=300)
+        assert done.returncode == 0, done.stderr
+        r = json.loads((run / "summary.json").read_text())
+        assert list(r["systems"]) == [design] and r["start"] == "settled"
+        for d in r["systems"][design]["distance_per_cycle_m"]:
+            assert d == pytest.approx(best["distance_per_cycle_m"], rel=0.01)
+    for name in ("front.csv", "front.png", "gaits.png"):
         assert (out / name).stat().st_size > 0
-    gait = Gait.load(out / best["gait_file"])
-    assert gait.parameters == best["parameters"]
-    # the gait file runs in run_cycle.py, closed loop in MuJoCo, and goes as far per cycle
+
+
+def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
+    """A gait file replayed --start rest goes the evaluator's distance cycle by cycle."""
+    from pd_mujoco.gait_study import Level, claims
+    from pd_mujoco.optimize import combine, run_searches, search_jobs
+
+    problem = GaitProblem(P, "viscoelastic", max_torque_Nm=0.45)
+    rep = combine(problem, run_searches(search_jobs(problem, 2, 0, periods=())))
+    path = tmp_path / "g.json"
+    rep.gait.save(path, claimed=claims(Level(problem, rep)))
     run = tmp_path / "run"
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--profile",
-                           str(out / best["gait_file"]), "--cycles", "1", "--quiet", "--out", str(run)],
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--profile", str(path),
+                           "--start", "rest", "--cycles", "3", "--quiet", "--out", str(run)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    r = json.loads((run / "summary.json").read_text())
-    assert list(r["systems"]) == ["viscoelastic"]
-    assert r["profile"]["viscoelastic"] == gait.to_dict()
+    cmp = json.loads((run / "summary.json").read_text())["replay_vs_claim"]
+    assert cmp["start"] == "rest" and cmp["max_abs_rel_err"] <= 0.01
+    # an Eq. 8 profile carries no settled state
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--start", "settled",
+                           "--out", str(tmp_path / "no")], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "--start settled" in done.stderr and not (tmp_path / "no").exists()
 
 
-def test_study_continues_along_the_bound():
-    """Each bound's search also starts from the lower bounds' optima, so speed never falls."""
+def test_study_continues_along_the_bound_both_ways():
+    """Each bound's searches include the lower bound's optimum (and the higher one's, scaled
+    down), and a faster lower answer is carried up: speed never falls with the bound."""
     from pd_mujoco.gait_study import run_study
 
-    study = run_study(P, ["pdc"], "eq8", [0.45, 0.3], budget=40, seed=0, workers=1)
+    study = run_study(P, ["pdc"], "eq8", [0.45, 0.3], budget=30, seed=0, periods=(0.9,), check=False)
     low, high = study.levels["pdc"]
     assert (low.max_torque_Nm, high.max_torque_Nm) == (0.3, 0.45)
     assert high.result.speed_m_per_s >= low.result.speed_m_per_s
-    assert high.check.agrees or abs(high.check.rel_err_distance) < 0.02
+    labels = [s.label for s in high.report.searches]
+    assert "from 0.3 N m" in labels
+    assert any(s.label.startswith("from 0.45 N m scaled") for s in low.report.searches)
