@@ -413,13 +413,28 @@ class _Budgeted:
         return fit + [max(fit)] * (len(X) - len(fit))
 
 
+#: Amplitude factors tried, largest first, to fit a stretched start inside the constraints.
+START_AMPLITUDES = (1.0, 0.8, 0.64, 0.5, 0.4, 0.32, 0.25)
+
+
 def start_points(problem: GaitProblem, periods=START_PERIODS) -> list[tuple[str, np.ndarray]]:
     """[(label, unit-box vector)]: the default gait, and that gait stretched in time to each
-    period of `periods` [s] (clipped into the box)."""
+    period of `periods` [s], each (the default too) with its angles scaled by the largest
+    factor of `START_AMPLITUDES` that makes it feasible (the least violating one if none
+    does), clipped into the box: a faster swing needs a smaller one under the same bound.
+    Choosing costs up to len(START_AMPLITUDES) evaluations per start, outside the budget."""
     g = Gait.default(problem.design, problem.family, problem.knots)
-    out = [("default", problem.encode(g.vector()))]
-    for T in periods:
-        out.append((f"period {T:g} s", problem.encode(scaled_vector(problem.family, g.vector(), time=T / g.period))))
+    out = []
+    for label, time in [("default", 1.0)] + [(f"period {T:g} s", T / g.period) for T in periods]:
+        best = None
+        for a in START_AMPLITUDES:
+            z = problem.encode(scaled_vector(problem.family, g.vector(), time=time, amplitude=a))
+            mark = problem.assess(z)
+            if best is None or mark.violation < best[0]:
+                best = (mark.violation, z, a)
+            if mark.feasible:
+                break
+        out.append((label if best[2] == 1.0 else f"{label}, x {best[2]:g}", best[1]))
     return out
 
 

@@ -115,7 +115,7 @@ def _script(*args, cwd=None):
 
 def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     out = tmp_path / "opt"
-    done = _script("--budget", "24", "--periods", "0.9", "--workers", "1", "--quiet", "--out", out)
+    done = _script("--budget", "24", "--periods", "0.9", "--cycles", "2", "--workers", "1", "--quiet", "--out", out)
     assert done.returncode == 0, done.stderr
     s = json.loads((out / "summary.json").read_text())
     for design in ("pdc", "viscoelastic", "series"):
@@ -139,8 +139,11 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
         assert done.returncode == 0, done.stderr
         r = json.loads((run / "summary.json").read_text())
         assert list(r["systems"]) == [design] and r["start"] == "settled"
+        # 1 %; the series design's open-loop MuJoCo run differs from the evaluator by up to
+        # the MuJoCo check's 2 % on slow gaits like this small budget's
         for d in r["systems"][design]["distance_per_cycle_m"]:
-            assert d == pytest.approx(best["distance_per_cycle_m"], rel=0.01)
+            assert d == pytest.approx(best["distance_per_cycle_m"], rel=0.02 if design == "series" else 0.01)
+        assert r["replay_vs_claim"]["max_abs_rel_err"] <= (0.02 if design == "series" else 0.01)
     for name in ("front.csv", "front.png", "gaits.png"):
         assert (out / name).stat().st_size > 0
 
