@@ -109,7 +109,8 @@ def _budget(budget, design: str) -> int:
 def run_study(params: Params, designs, family: str, bounds, *, budget: int | None = None, seed: int = 0,
               client=None, objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
               knots: int = 8, max_motor_speed: float | None = None, max_motor_accel: float | None = None,
-              periods=START_PERIODS, restarts: int = 9, check: bool = True, progress=None) -> Study:
+              periods=START_PERIODS, restarts: int = 9, rules: str = "margin", check: bool = True,
+              progress=None) -> Study:
     """Optimise each design at each bound (module docstring), then re-run each optimum in
     MuJoCo from rest under the bound.
 
@@ -121,7 +122,8 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
         budget: evaluations per answer (design, bound), or None for `DEFAULT_BUDGET`.
         seed: the searches' seeds derive from it.
         client: a Dask client (`pd_mujoco.executor.dask_client`) or None (in the caller).
-        objective, cycles, robust, knots, max_motor_speed, max_motor_accel: see `GaitProblem`.
+        objective, cycles, robust, knots, max_motor_speed, max_motor_accel, rules: see
+            `GaitProblem`.
         front: also compute the NSGA-II front at each bound (a tenth of the budget).
         periods: the periods [s] the default gait is stretched to, one search each.
         restarts: each search's BIPOP restart limit.
@@ -132,7 +134,7 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
     designs = tuple(designs)
     problems = {(d, u): GaitProblem(params, d, family, float(u), knots=knots, max_motor_speed=max_motor_speed,
                                     max_motor_accel=max_motor_accel, objective=objective, cycles=cycles,
-                                    robust=robust)
+                                    robust=robust, rules=rules)
                 for d in designs for u in bounds}  # validates every bound before any work
     searches = {key: [] for key in problems}
     answers = {}
@@ -215,7 +217,7 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
         g = Gait.default(d)
         defaults[d] = (g, evaluate(g, params, from_rest_cycles=cycles))
     settings = {"family": family, "budget_per_answer": {d: _budget(budget, d) for d in designs}, "seed": seed,
-                "objective": objective, "from_rest_cycles": cycles, "robust": robust, "front": front,
+                "objective": objective, "rules": rules, "from_rest_cycles": cycles, "robust": robust, "front": front,
                 "knots": knots, "max_motor_speed_rad_per_s": max_motor_speed,
                 "max_motor_accel_rad_per_s2": max_motor_accel, "start_periods_s": list(periods), "restarts": restarts,
                 "settle_cycles": problems[(designs[0], bounds[0])].settle_cycles,

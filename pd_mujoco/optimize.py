@@ -71,7 +71,7 @@ __all__ = ["GaitProblem", "Assessment", "Search", "OptimumReport", "maximize_spe
            "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE", "SATURATION_TOLERANCE", "OPT_MAX_CYCLES",
            "SETTLE_CYCLES", "OBJECTIVES", "FROM_REST_CYCLES", "START_PERIODS", "CONVERGED_TOLERANCE",
            "ROBUST_MU_FACTORS", "MU_FACTORS", "DEFAULT_BUDGET", "TORQUE_SLACK", "CONSTRAINT_NAMES", "Evaluations",
-           "SERVO_SPEED", "SERVO_ACCEL", "warm_evaluator", "search_jobs", "combine", "rest_state"]
+           "SERVO_SPEED", "SERVO_ACCEL", "RULES", "warm_evaluator", "search_jobs", "combine", "rest_state"]
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
 MIN_NORMAL_FRACTION = 0.05
@@ -90,15 +90,17 @@ SETTLE_CYCLES = 30
 #: The objectives, and the from-rest objective's default number of cycles.
 OBJECTIVES = ("settled", "from-rest")
 FROM_REST_CYCLES = 10
+#: The feasibility rule sets (module docstring).
+RULES = ("margin", "relaxed")
 #: Periods [s] the default gait is stretched to, one search from each.
-START_PERIODS = (0.4, 0.6, 0.9, 1.4, 2.0, 3.0)
+START_PERIODS = (0.5, 0.7, 1.2, 2.5)
 #: Two best searches within this share of each other: converged.
 CONVERGED_TOLERANCE = {"pdc": 0.01, "viscoelastic": 0.01, "series": 0.02}
 #: Friction factors each optimum is re-evaluated at, and those `robust` maximises the worst over.
 MU_FACTORS = (0.8, 1.2)
 ROBUST_MU_FACTORS = (0.8, 1.0, 1.2)
 #: Default evaluations per answer (design, bound), scaled to each evaluator's speed.
-DEFAULT_BUDGET = {"pdc": 60_000, "viscoelastic": 60_000, "series": 12_000}
+DEFAULT_BUDGET = {"pdc": 18_000, "viscoelastic": 18_000, "series": 3_600}
 #: A hobby servo's limits, the defaults of `optimize_gait.py --servo`: no-load speed
 #: 0.10 s per 60 degrees (a medium-fast 6 V servo's datasheet figure) = 10.5 rad/s; a servo
 #: that turns 60 degrees from rest to rest in 0.10 s accelerates at least 4 (pi/3) / 0.1^2
@@ -162,6 +164,8 @@ class GaitProblem:
         cycles: cycles from rest the from-rest objective averages over.
         robust: maximise the worst speed over mu x `ROBUST_MU_FACTORS` (each feasible).
         settle_cycles: cycles from rest within which a feasible gait settles.
+        rules: "margin" (module docstring) or "relaxed" (the rules before the margins: the
+            constraints on the settled cycle only, settling within `OPT_MAX_CYCLES`).
         grid, steps: evaluator resolution (`pd_mujoco.gait_eval`).
     """
 
@@ -176,6 +180,7 @@ class GaitProblem:
     cycles: int = FROM_REST_CYCLES
     robust: bool = False
     settle_cycles: int = SETTLE_CYCLES
+    rules: str = "margin"
     grid: int = DEFAULT_GRID
     steps: int = DEFAULT_STEPS
     lower: np.ndarray = field(init=False, repr=False, compare=False)
@@ -188,6 +193,8 @@ class GaitProblem:
         check_bound(self.params, self.design, self.max_torque_Nm)
         _optional_positive("max motor speed", self.max_motor_speed, "rad/s")
         _optional_positive("max motor acceleration", self.max_motor_accel, "rad/s^2")
+        if self.rules not in RULES:
+            raise ValueError(f"rules must be one of {', '.join(RULES)}, got {self.rules!r}")
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
         if isinstance(self.cycles, bool) or not isinstance(self.cycles, int) or not 1 <= self.cycles <= OPT_MAX_CYCLES:
@@ -253,11 +260,19 @@ class GaitProblem:
 
     def _constraints(self, r: GaitResult, accel: float) -> tuple:
         weight = (self.params.M + self.params.m) * self.params.g
-        settle = (r.cycles / self.settle_cycles - 1.0) if r.converged else 1.0 + OPT_MAX_CYCLES / self.settle_cycles
-        return (r.from_rest_peak_torque_Nm / self.max_torque_Nm - 1.0,
-                MIN_NORMAL_FRACTION - r.from_rest_min_normal_force_N / weight,
-                r.from_rest_max_abs_theta_rad / THETA_MAX_LIMIT - 1.0,
-                (r.from_rest_peak_motor_speed_rad_per_s / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
+        if self.rules == "relaxed":  # the settled cycle only, settled within the cap
+            limit = OPT_MAX_CYCLES
+            peak, normal, theta, speed = r.peak_torque_Nm, r.min_normal_force_N, r.max_abs_theta_rad, \
+                r.peak_motor_speed_rad_per_s
+        else:
+            limit = self.settle_cycles
+            peak, normal, theta, speed = r.from_rest_peak_torque_Nm, r.from_rest_min_normal_force_N, \
+                r.from_rest_max_abs_theta_rad, r.from_rest_peak_motor_speed_rad_per_s
+        settle = (r.cycles / limit - 1.0) if r.converged else 1.0 + OPT_MAX_CYCLES / limit
+        return (peak / self.max_torque_Nm - 1.0,
+                MIN_NORMAL_FRACTION - normal / weight,
+                theta / THETA_MAX_LIMIT - 1.0,
+                (speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
                 (accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
                 settle)
 

@@ -14,6 +14,8 @@ cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
   --objective NAME      settled (the settled cycle's speed) or from-rest (the mean over the
                         first --cycles N cycles from rest, default 10)
   --robust              maximise the worst speed over mu x 0.8, 1, 1.2
+  --rules margin|relaxed  feasibility from rest with a settling margin (default), or on the
+                        settled cycle only (the rules before the margins)
   --front               also the NSGA-II front of speed against cost of transport
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
 Bad flags or values: one line on stderr, exit status 2, no output folder. Ctrl-C: one
@@ -30,7 +32,7 @@ from pathlib import Path
 from pd_mujoco.cli import OneLineParser, claim_folder, param_overrides, run_main, staged_folder
 from pd_mujoco.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.gait_study import binding, run_study, write_study
-from pd_mujoco.optimize import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, START_PERIODS, GaitProblem
+from pd_mujoco.optimize import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, RULES, START_PERIODS, GaitProblem
 from pd_mujoco.executor import dask_client, scheduler_address, warm_up
 from pd_mujoco.optimize import SERVO_ACCEL, SERVO_SPEED, warm_evaluator
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
@@ -51,6 +53,9 @@ def _parse(argv):
     ap.add_argument("--objective", choices=OBJECTIVES, default="settled")
     ap.add_argument("--cycles", type=int, default=FROM_REST_CYCLES,
                     help=f"cycles from rest of the from-rest speed (default {FROM_REST_CYCLES})")
+    ap.add_argument("--rules", choices=RULES, default="margin",
+                    help="feasibility: margin (from rest on, settled within half the cap; default) or relaxed "
+                    "(the settled cycle only, settled within the cap)")
     ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
     ap.add_argument("--budget", type=int, default=None,
@@ -116,7 +121,7 @@ def main(argv=None) -> int:
             for u in args.max_torque:
                 GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
                             max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
-                            robust=args.robust)
+                            robust=args.robust, rules=args.rules)
         out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
                            force=args.force)
     except ValueError as e:
@@ -140,6 +145,7 @@ def main(argv=None) -> int:
     kwargs = dict(budget=args.budget, seed=args.seed, objective=args.objective, cycles=args.cycles,
                   robust=args.robust, front=args.front, knots=args.knots, max_motor_speed=args.max_motor_speed,
                   max_motor_accel=args.max_motor_accel, periods=tuple(args.periods), restarts=args.restarts,
+                  rules=args.rules,
                   progress=None if args.quiet else progress)
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
         study = run_study(params, designs, args.family, args.max_torque, **kwargs)
