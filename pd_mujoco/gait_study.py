@@ -302,7 +302,8 @@ def summary(study: Study) -> dict:
                          "converged": rep.converged, "spread": _finite(rep.spread), "searches": _searches(rep),
                          "best": _best(lv), "relaxed": relaxed,
                          "mujoco_check": lv.check.as_dict() if lv.check else None,
-                         "front": [{"speed_m_per_s": fr.speed_m_per_s, "cost_of_transport": _finite(fr.cost_of_transport),
+                         "front": [{"speed_m_per_s": fr.speed_m_per_s,
+                                    "cost_of_transport": _finite(fr.cost_of_transport),
                                     "peak_torque_Nm": fr.peak_torque_Nm} for _, fr in lv.front]})
         designs[d] = {"levels": rows, "default_eq8": {"parameters": g.parameters, **r.as_dict()}}
     comparison = []

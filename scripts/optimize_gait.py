@@ -87,14 +87,16 @@ def _table(study) -> str:
         for lv in levels:
             rep = lv.report
             if lv.result is None:
-                lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g}   no feasible gait found in {rep.evaluations} evaluations")
+                lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g}   no feasible gait found in {rep.evaluations} "
+                             "evaluations")
                 continue
             r, c = lv.result, lv.check
             own = sorted((s.speed for s in rep.searches if s.independent and s.best is not None), reverse=True)
             two = " / ".join(f"{100 * v:.3f}" for v in own[:2])
             mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
             lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
-                         f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} {r.from_rest_peak_torque_Nm:>7.4f} "
+                         f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
+                         f"{r.from_rest_peak_torque_Nm:>7.4f} "
                          f"{r.cycles:>6d} {r.dominant_multiplier:>6.3f} {'yes' if rep.converged else 'NO':>5} "
                          f"{two:<24} {mj}  {', '.join(binding(lv))}")
     return "\n".join(lines)

@@ -23,7 +23,8 @@ P = Params.paper()
 def _feasible(result, bound):
     """The module's rules, restated: from rest on, within the bound; settled with margin."""
     weight = (P.M + P.m) * P.g
-    return (result.from_rest_peak_torque_Nm <= bound and result.from_rest_min_normal_force_N >= MIN_NORMAL_FRACTION * weight
+    return (result.from_rest_peak_torque_Nm <= bound
+            and result.from_rest_min_normal_force_N >= MIN_NORMAL_FRACTION * weight
             and result.from_rest_max_abs_theta_rad < THETA_MAX_LIMIT and result.converged
             and result.cycles <= SETTLE_CYCLES)
 
@@ -57,6 +58,10 @@ def test_objectives_and_robustness():
     assert robust.speed == pytest.approx(min(speeds), rel=1e-12)
     with pytest.raises(ValueError, match="objective"):
         GaitProblem(P, "pdc", objective="fastest")
+    # the relaxed rules judge the settled cycle only: the same verdict as the margin rules'
+    # relaxed flag
+    relaxed = GaitProblem(P, "viscoelastic", rules="relaxed").assess(z)
+    assert relaxed.feasible == settled.relaxed_feasible
 
 
 def test_acceleration_limit_and_box_limits_reported():
