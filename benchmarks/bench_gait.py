@@ -67,7 +67,8 @@ def main() -> None:
                 warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
             for design, Z in batches.items():
                 pool = Evaluations(GaitProblem(params, design, "eq8", 0.4), client)
-                pool(Z[:8])
+                pool(Z)  # untimed: every process warm
+                run_searches(searches[design][:2 * workers], client=client)
                 t0 = time.perf_counter()
                 pool(Z)
                 times[("batch", design, workers)] = time.perf_counter() - t0

@@ -315,12 +315,16 @@ class GaitProblem:
 
 
 def warm_evaluator() -> None:
-    """Load the evaluator's compiled kernels (numba cache) for every design: a Dask worker
-    runs it once as it starts (`executor.warm_up`), so no search pays for it."""
+    """Load pycma and the evaluator's compiled kernels (numba cache) for every design, with a
+    tiny search each: a Dask worker runs it once as it starts (`executor.warm_up`), so no
+    search pays for it."""
+    import cma  # noqa: F401  (its import takes about a second)
+
     from .gait import DESIGNS
 
     for d in DESIGNS:
-        GaitProblem(Params.paper(), d).assess(GaitProblem(Params.paper(), d).start())
+        problem = GaitProblem(Params.paper(), d)
+        _search(problem, problem.start(), 12, 1, "warm-up", 0.2)
 
 
 def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
