@@ -18,7 +18,9 @@ import numpy as np
 __all__ = ["detect_period", "classify_orbit", "CLASSES", "DEFAULT_TOL", "DEFAULT_MAX_PERIOD",
            "DEFAULT_LYAPUNOV_TOL", "DEFAULT_DRIFT_TOL"]
 
-CLASSES = ("periodic", "quasi-periodic", "chaotic", "aperiodic", "left-floor")
+#: Every label an orbit can get: the rules above, the base leaving the floor, a blown-up run
+#: (not finite, or absurdly large), and (`settle`) a run still undecided at its cap.
+CLASSES = ("periodic", "quasi-periodic", "chaotic", "aperiodic", "left-floor", "diverged", "unsettled")
 DEFAULT_TOL = 1e-4
 DEFAULT_MAX_PERIOD = 16
 DEFAULT_LYAPUNOV_TOL = 0.01

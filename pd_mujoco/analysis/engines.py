@@ -42,7 +42,7 @@ from ..simulate import capture_mujoco_warnings, step_times
 from . import kernel as K
 
 __all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "SWEEP_ENGINES", "NORMAL_FORCES", "reference_params",
-           "mujoco_steps_per_period"]
+           "mujoco_steps_per_period", "block_advance"]
 
 #: The engines a sweep runs on: the numba kernel of Eq. 7 and MuJoCo (batched rollouts).
 SWEEP_ENGINES = ("reference", "mujoco")
@@ -76,12 +76,14 @@ class Case:
 class SweepRun:
     """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,),
     min_normal_force (V,): the smallest normal force over the whole run, N / (m g) with m the
-    ball's mass (at rest it is lambda_ + 1; <= 0: the base left the floor)."""
+    ball's mass (at rest it is lambda_ + 1; <= 0: the base left the floor); first_liftoff
+    (V,) (MuJoCo): periods from the start to the first step off the floor, NaN if none."""
 
     sections: np.ndarray
     lyapunov: np.ndarray
     left_floor: np.ndarray
     min_normal_force: np.ndarray | None = None
+    first_liftoff: np.ndarray | None = None
 
 
 def reference_params(case: Case) -> np.ndarray:
@@ -125,6 +127,38 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
         if progress is not None:
             progress(sl.stop - sl.start)
     return SweepRun(sections, lyap, n_min < 0, n_min)
+
+
+def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 256, workers: int | None = 1,
+                  contact: ContactSettings | None = None) -> Callable:
+    """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
+    -> `settle.Block` for the cases `index`, from non-dimensional section states.
+
+    On the kernel (`kernel.run_blocks`) consecutive blocks continue one run exactly, the
+    Benettin twin included. MuJoCo starts each block from the section state (`run_mujoco`'s
+    initial_states: the contact re-seated, a fresh twin), so its blocks are joined runs.
+    """
+    from .settle import Block
+
+    if engine == "reference":
+        par = np.stack([reference_params(c) for c in cases])
+        K.set_threads(workers)
+
+        def advance(index, states, twins, n, lyapunov):
+            s, tw, log_sum, n_min, first = K.run_blocks(states, par[index], steps_per_period, n,
+                                                        LYAPUNOV_D0 if lyapunov else 0.0, twins)
+            return Block(s, tw, log_sum, n_min, first)
+        return advance
+    if engine != "mujoco":
+        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
+
+    def advance(index, states, twins, n, lyapunov):
+        sub = [cases[i] for i in index]
+        run = run_mujoco(sub, 0, n, lyapunov=lyapunov, initial_states=states, workers=workers, contact=contact)
+        span = np.array([n * 2 * math.pi / c.excitation.omega for c in sub])
+        log_sum = np.where(np.isfinite(run.lyapunov), run.lyapunov * span, 0.0)
+        return Block(run.sections, run.sections[:, -1].copy(), log_sum, run.min_normal_force, run.first_liftoff)
+    return advance
 
 
 def _initial_states(initial_states, nv: int, continuation: bool):
@@ -192,6 +226,7 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     lyap = np.full(len(cases), np.nan)
     left = np.zeros(len(cases), dtype=bool)
     n_min = np.empty(len(cases))
+    first = np.full(len(cases), np.nan)
     start_state = None
     with mujoco.rollout.Rollout(nthread=nthread) as pool:
         for group in groups:
@@ -208,10 +243,11 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
                 sections[i], lyap[i], left[i] = res.sections[k], res.lyapunov[k], res.left_floor[k]
                 p = cases[i].physical
                 n_min[i] = res.min_normal_force[k] / (p.m * p.g)
+                first[i] = res.first_liftoff_step[k] / spp[i] if res.first_liftoff_step[k] >= 0 else np.nan
             start_state = res.last_state[0]
             if progress is not None:
                 progress(len(group))
-    return SweepRun(sections, lyap, left, n_min)
+    return SweepRun(sections, lyap, left, n_min, first)
 
 
 def mujoco_steps_per_period(period: float, timestep: float) -> int:
@@ -243,6 +279,7 @@ class _GroupRun(NamedTuple):
     left_floor: np.ndarray        # (B,) bool
     last_state: np.ndarray        # (B, nstate) the rollout state at the last section
     min_normal_force: np.ndarray  # (B,) smallest floor normal force [N]
+    first_liftoff_step: np.ndarray  # (B,) first step off the floor (-1: none)
 
 
 def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
@@ -266,6 +303,7 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
     prev = state.copy()
     max_z = np.full(nb, -np.inf)
     min_n = np.full(nb, np.inf)
+    first_off = np.full(nb, -1)
     n_adr = models[0].sensor(FLOOR_NORMAL_SENSOR).adr[0]
     log_sum = np.zeros(nb)
     k_twin0 = np.full(nb, -1)
@@ -287,6 +325,9 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
             out_full[b, sel] = full[b, k_sec[b][sel] - done]
             max_z[b] = max(max_z[b], float(np.max(full[b, :, 1 + Robot.QPOS_Z])))
             min_n[b] = min(min_n[b], float(np.min(sensors[b, :, n_adr])))
+            off = (sensors[b, :, n_adr] <= 0) | (traj[b, :, 1 + Robot.QPOS_Z] > 0)
+            if first_off[b] < 0 and off.any():
+                first_off[b] = done + 1 + int(np.argmax(off))
         state = traj[:, -1, :].copy()
         prev = state.copy()
         done += n
@@ -320,4 +361,4 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         lyap[measured] = log_sum[measured] / span[measured]
     # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
     # or the skid rose above the floor.
-    return _GroupRun(sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb])
+    return _GroupRun(sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb], first_off)

@@ -49,7 +49,7 @@ from numba import njit, prange
 from ..gait import curve_point
 
 __all__ = ["PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_TORQUE", "PAR_PAPER",
-           "NPAR", "run_batch", "simulate_history", "set_threads", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE",
+           "NPAR", "run_batch", "run_blocks", "simulate_history", "set_threads", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE",
            "FORCING_SCHEDULE", "schedule_params", "accel", "step", "init_mode"]
 
 PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_TORQUE, PAR_PAPER = range(8)
@@ -341,6 +341,103 @@ def run_batch(y0, par, steps_per_period, n_transient, n_sample, lyap_d0=0.0):
     _run_batch_parallel(y0, par, int(steps_per_period), int(n_transient), int(n_sample),
                         float(lyap_d0), sections, yend, lyap)
     return sections, yend[:, 4].copy(), lyap
+
+
+@njit(cache=True)
+def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, info):
+    """One block of `n_sample` periods from the section state y0 (phase 0), the Benettin twin
+    continued from twin0 (a fresh one at lyap_d0 if twin0[0] is NaN). Writes the sections,
+    the twin's end state and info = [log-sum of the separation ratios, smallest n, first
+    step at which n < 0, in periods from y0 (-1: none)]."""
+    om = p[PAR_OMEGA]
+    dt = 2.0 * math.pi / om / spp
+    y = y0.copy()
+    tmp = np.empty(4)
+    mode = np.empty(3)
+    _init_mode(y, 0.0, p, mode)
+    sections[0, :] = y
+    do_lyap = lyap_d0 > 0.0
+    twin = y.copy()
+    tmode = mode.copy()
+    if do_lyap:
+        if math.isnan(twin0[0]):
+            twin[0] += lyap_d0 / math.sqrt(2.0)
+            twin[1] += lyap_d0 / math.sqrt(2.0)
+        else:
+            for i in range(4):
+                twin[i] = twin0[i]
+        _fix_twin_mode(twin, 0.0, p, tmode)
+    logsum = 0.0
+    first = -1.0
+    for j in range(n_sample):
+        for i in range(spp):
+            k = j * spp + i
+            _step(y, k * dt, dt, mode, p, tmp)
+            if first < 0.0 and mode[2] < 0.0:
+                first = (k + 1.0) / spp
+            if do_lyap:
+                _step(twin, k * dt, dt, tmode, p, tmp)
+        sections[j + 1, :] = y
+        if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(y[3])):
+            for r in range(j + 2, n_sample + 1):
+                sections[r, :] = np.nan
+            break
+        if do_lyap:
+            d = math.sqrt((twin[0] - y[0]) ** 2 + (twin[1] - y[1]) ** 2 + (twin[3] - y[3]) ** 2)
+            if d == 0.0:
+                d = 1e-300
+            logsum += math.log(d / lyap_d0)
+            f = lyap_d0 / d
+            twin[0] = y[0] + f * (twin[0] - y[0])
+            twin[1] = y[1] + f * (twin[1] - y[1])
+            twin[3] = y[3] + f * (twin[3] - y[3])
+            twin[2] = y[2]
+            _fix_twin_mode(twin, (j + 1) * spp * dt, p, tmode)
+    twin_end[:] = twin
+    info[0] = logsum
+    info[1] = mode[2]
+    info[2] = first
+
+
+@njit(cache=True, parallel=True)
+def _run_blocks_parallel(y0, twin0, par, spp, n_sample, lyap_d0, sections, twin_end, info):
+    for b in prange(par.shape[0]):
+        _run_block_one(y0[b], twin0[b], par[b], spp, n_sample, lyap_d0, sections[b], twin_end[b], info[b])
+
+
+def run_blocks(y0, par, steps_per_period, n_periods, lyap_d0=0.0, twin0=None):
+    """Continue a batch of runs by one block of `n_periods` excitation periods from section
+    states (phase 0, where the forcing repeats), with the Benettin twin carried over from
+    the previous block, so that consecutive blocks make one run.
+
+    Args:
+        y0: (B, 4) section states (theta, theta', X, X').
+        par: (B, NPAR) parameters, columns `PAR_*`.
+        steps_per_period: RK4 steps per excitation period (>= 8).
+        n_periods: periods in the block (>= 1).
+        lyap_d0: if > 0, advance a twin and renormalise it to this separation once per
+            period (Benettin), as `run_batch` does.
+        twin0: (B, 4) the twins' states at y0 (the previous block's `twin_end`); None or a
+            NaN row starts a fresh twin at lyap_d0 along (theta, theta').
+
+    Returns:
+        sections (B, n_periods + 1, 4): the states at the block's sections (row 0 is y0;
+            NaN after a state stopped being finite);
+        twin_end (B, 4): the twins at the last section;
+        log_sum (B,): sum over the block's periods of log(separation / lyap_d0) (0 if no twin);
+        n_min (B,): the smallest normal force n = N / (m g) over the block;
+        first_liftoff (B,): periods from the block's start to the first step with n < 0, NaN if none.
+    """
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    par = np.ascontiguousarray(par, dtype=float)
+    nb = par.shape[0]
+    tw = np.full((nb, 4), np.nan) if twin0 is None else np.ascontiguousarray(twin0, dtype=float)
+    sections = np.empty((nb, int(n_periods) + 1, 4))
+    twin_end = np.empty((nb, 4))
+    info = np.empty((nb, 3))
+    _run_blocks_parallel(y0, tw, par, int(steps_per_period), int(n_periods), float(lyap_d0), sections, twin_end, info)
+    first = np.where(info[:, 2] < 0, np.nan, info[:, 2])
+    return sections, twin_end, info[:, 0].copy(), info[:, 1].copy(), first
 
 
 @njit(cache=True)
