@@ -7,19 +7,30 @@ mu [-], and the categorical readings excitation ("motor_angle", "torque") and no
 omega = 1.7, motor-angle excitation, newtonian normal force).
 
 Each grid point runs on the compiled reference kernel (engine "reference", the default) or
-on MuJoCo (engine "mujoco") from rest at theta0 = -pi/3 for n_transient + n_periods
-excitation periods, and `bifurcation.classify_run` classifies its stroboscopic sections.
-The variables, one value per point (dimensions: the axes, in order):
+on MuJoCo (engine "mujoco") from rest at theta0 = -pi/3: n_transient excitation periods,
+then blocks of n_periods, until `analysis.settle` decides it (periodic to the tolerance,
+confidently chaotic, a torus, the settled orbit off the floor, diverged) or max_periods
+after the transient are spent ("unsettled"). The variables, one value per point
+(dimensions: the axes, in order):
 
     class             int8, code into the attribute `labels` (0: not computed yet)
     period            int16, k of a period-k orbit, 0 otherwise
-    progression       mean progression per period [l]
-    lyapunov          largest Lyapunov exponent [1/tau] (NaN unless `lyapunov`)
+    progression       mean progression per period after the transient [l]
+    lyapunov          largest Lyapunov exponent after the transient [1/tau] (NaN unless `lyapunov`)
     theta_section     theta at the last `section_samples` sections [rad] (extra dim "section")
-    min_normal_force  smallest normal force over the run, N / (m g) (<= 0: left the floor)
+    min_normal_force  smallest normal force over the last block (the settled orbit's), N / (m g)
     attractors        (starts > 1) distinct attractors the starts reached
     basin_fraction    (starts > 1) share of the starts on the paper start's attractor
     done              True where the point's chunk is written
+  and, from the settle-then-decide rules (`SETTLE_VARIABLES`):
+    periods_used      int32, periods run, the transient included
+    lyapunov_lo, lyapunov_hi   the exponent's interval from its block estimates [1/tau]
+    first_liftoff     periods from the start to the first lift-off (N < 0), NaN if none
+
+A "diverged" point has NaN numbers. A point that lifts off during the start-up and then
+settles on the floor has a finite `first_liftoff` and the class of its settled orbit (the
+kernel holds the base on the floor through the lift-off); "left-floor" means the settled
+orbit itself leaves the floor.
 
 Coexisting attractors: with `starts` = K, every point also runs K - 1 starts drawn once from
 `numpy.random.default_rng(seed)`, uniform over `START_BOX` (theta, theta', X'; X = 0), the
@@ -50,14 +61,15 @@ from typing import Callable
 import numpy as np
 
 from .analysis import classify as C
-from .analysis.bifurcation import classify_run, make_case
-from .analysis.engines import SWEEP_ENGINES, run_mujoco, run_reference
+from .analysis import settle as S
+from .analysis.bifurcation import make_case
+from .analysis.engines import SWEEP_ENGINES, block_advance
 from .reference import NORMAL_FORCES
 from .excitation import EXCITATION_MODES
 
 __all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS",
-           "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "check_store", "run_atlas", "open_atlas", "atlas_info",
-           "point_labels", "select_slice", "plot_slice", "plot_shares", "engine_check", "warm_kernel"]
+           "SETTLE_VARIABLES", "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "check_store", "run_atlas", "open_atlas", "atlas_info",
+           "point_labels", "liftoff_shares", "slice_title", "select_slice", "plot_slice", "plot_shares", "engine_check", "warm_kernel"]
 
 NUMERIC_AXES = ("h", "omega", "rho", "nu", "lambda_", "mu")
 CATEGORICAL_AXES = {"excitation": EXCITATION_MODES, "normal_force": NORMAL_FORCES}
@@ -73,7 +85,7 @@ DEFAULT_CHUNK_POINTS = 64
 #: The `class` codes: index into this tuple.
 LABELS = ("not computed",) + C.CLASSES
 SECTION_SAMPLES = 16
-_FORMAT = "pd_mujoco atlas 1"
+_FORMAT = "pd_mujoco atlas 2"
 
 
 def parse_axis(text: str) -> tuple[str, tuple]:
@@ -156,8 +168,11 @@ class AtlasSpec:
         axes: ((name, values), ...) in dimension order; names from `AXES`.
         fixed: {name: value} for parameters no axis sweeps (missing: `DEFAULTS`).
         engine: "reference" (numba kernel) or "mujoco".
-        n_transient, n_periods: excitation periods discarded, then sampled.
-        lyapunov: also the largest Lyapunov exponent (the paper start only).
+        n_transient: excitation periods discarded before the first block.
+        n_periods: periods per classification block (`settle.SettleRules.block`).
+        max_periods: the cap on periods after the transient (whole blocks).
+        lyapunov: the largest Lyapunov exponent, per block (without it no point is chaotic
+            or quasi-periodic: what is not periodic at the cap is "aperiodic").
         starts, seed: initial states per point (see the module docstring) and their seed.
         steps_per_period: the kernel's RK4 steps per period (MuJoCo: its own timestep).
         chunk_points: at most this many points per chunk (task and Zarr chunk).
@@ -168,9 +183,10 @@ class AtlasSpec:
     axes: tuple
     fixed: dict = field(default_factory=dict)
     engine: str = "reference"
-    n_transient: int = 100
-    n_periods: int = 100
-    lyapunov: bool = False
+    n_transient: int = S.DEFAULT_TRANSIENT
+    n_periods: int = S.DEFAULT_BLOCK
+    max_periods: int = S.DEFAULT_MAX_PERIODS
+    lyapunov: bool = True
     starts: int = 1
     seed: int = 0
     steps_per_period: int = 256
@@ -204,11 +220,14 @@ class AtlasSpec:
                 raise ValueError(f"axis {n!r} has no values")
         if self.engine not in SWEEP_ENGINES:
             raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {self.engine!r}")
-        for name, lo in (("n_transient", 0), ("n_periods", 2), ("starts", 1), ("steps_per_period", 8),
-                         ("chunk_points", 1), ("max_period", 1)):
+        for name, lo in (("n_transient", 0), ("n_periods", 8), ("starts", 1), ("steps_per_period", 8),
+                         ("chunk_points", 1), ("max_period", 1), ("max_periods", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < lo:
                 raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+        if self.max_periods < self.n_periods:
+            raise ValueError(f"max_periods ({self.max_periods}) must be at least one block (n_periods = "
+                             f"{self.n_periods})")
         if self.engine == "mujoco" and "paper" in self.values_of("normal_force"):
             raise ValueError("the MuJoCo engine has only the 'newtonian' normal force")
         # Params and Excitation validation: the fixed values, then one axis value at a time
@@ -225,6 +244,11 @@ class AtlasSpec:
                     make_case({**self._numeric_defaults(), n: v})
                 except ValueError as e:
                     raise ValueError(f"{n} = {v!r}: {e}") from None
+
+    def rules(self) -> S.SettleRules:
+        """The settle-then-decide rules of this atlas."""
+        return S.SettleRules(block=int(self.n_periods), max_periods=int(self.max_periods), tol=self.tol,
+                             max_period=int(self.max_period), lyapunov_tol=self.lyapunov_tol)
 
     def values_of(self, name: str) -> tuple:
         """The values `name` takes: its axis, or the one fixed (or default) value."""
@@ -351,6 +375,17 @@ def _attractors(runs, tol: float) -> tuple[int, float]:
     return len(set(labels)), labels.count(labels[0]) / len(labels)
 
 
+def _settle_runs(spec: AtlasSpec, cases, y0) -> list:
+    """`settle.settle` of `cases` from the states y0 (one per case) on the atlas's engine."""
+    advance = block_advance(cases, spec.engine, steps_per_period=spec.steps_per_period, workers=1)
+    period_tau = [2 * math.pi / c.excitation.omega for c in cases]
+    return S.settle(advance, y0, int(spec.n_transient), period_tau, spec.rules(), lyapunov=spec.lyapunov,
+                    coords=_COLS)
+
+
+_COLS = [0, 1, 3]  # the classified coordinates: theta, theta', X' (X drifts)
+
+
 def compute_chunk(spec: AtlasSpec, index: int) -> dict:
     """Compute chunk `index` of `spec` in this process (one thread). Returns {variable:
     array of the chunk's block shape (+ (SECTION_SAMPLES,) for theta_section)}."""
@@ -358,39 +393,40 @@ def compute_chunk(spec: AtlasSpec, index: int) -> dict:
     block = tuple(s.stop - s.start for s in spec.chunk_region(index).values())
     cases = [make_case({n: p[n] for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
                        normal_force=p["normal_force"]) for p in points]
-    kw = dict(theta0=spec.theta0, workers=1)
-    if spec.engine == "reference":
-        run = run_reference
-        kw["steps_per_period"] = spec.steps_per_period
-    else:
-        run = run_mujoco
     y0 = spec.start_states()
-    nt, npd = int(spec.n_transient), int(spec.n_periods)
-    main = run(cases, nt, npd, lyapunov=spec.lyapunov, initial_states=np.repeat(y0[:1], len(cases), 0), **kw)
-    progression, classes = classify_run(main, tol=spec.tol, max_period=spec.max_period,
-                                        lyapunov_tol=spec.lyapunov_tol, drift_tol=spec.drift_tol)
-    ns = min(SECTION_SAMPLES, npd + 1)
+    main = _settle_runs(spec, cases, np.repeat(y0[:1], len(cases), 0))
+    ns = min(SECTION_SAMPLES, int(spec.n_periods) + 1)
     theta = np.full((len(cases), SECTION_SAMPLES), np.nan)
-    theta[:, :ns] = main.sections[:, -ns:, 0]
+    prog = np.full(len(cases), np.nan)
+    for i, r in enumerate(main):
+        if r.cls != "diverged":
+            theta[i, :ns] = r.last[-ns:, 0]
+            prog[i] = (r.last[-1, 2] - r.start[2]) / (r.periods_used - spec.n_transient)
+    diverged = np.array([r.cls == "diverged" for r in main])
     out = {
-        "class": np.array([LABELS.index(c["class"]) for c in classes], dtype=np.int8),
-        "period": np.array([c["period"] or 0 for c in classes], dtype=np.int16),
-        "progression": np.asarray(progression, dtype=float),
-        "lyapunov": np.asarray(main.lyapunov, dtype=float),
+        "class": np.array([LABELS.index(r.cls) for r in main], dtype=np.int8),
+        "period": np.array([r.period or 0 for r in main], dtype=np.int16),
+        "progression": prog,
+        "lyapunov": np.array([r.lyapunov for r in main], dtype=float),
         "theta_section": theta,
-        "min_normal_force": np.asarray(main.min_normal_force, dtype=float),
+        "min_normal_force": np.where(diverged, np.nan, [r.min_normal_force for r in main]),
+        # the settle-then-decide variables (SETTLE_VARIABLES)
+        "periods_used": np.array([r.periods_used for r in main], dtype=np.int32),
+        "lyapunov_lo": np.array([r.lyapunov_lo for r in main], dtype=float),
+        "lyapunov_hi": np.array([r.lyapunov_hi for r in main], dtype=float),
+        "first_liftoff": np.array([r.first_liftoff for r in main], dtype=float),
     }
     if spec.starts > 1:
         k = spec.starts - 1
-        extra = run(cases * k, nt, npd, initial_states=np.repeat(y0[1:], len(cases), 0), **kw)
-        cols = [0, 1, 3]
+        extra = _settle_runs(spec, cases * k, np.repeat(y0[1:], len(cases), 0))
         attractors = np.empty(len(cases), dtype=np.int16)
         basin = np.empty(len(cases))
+        off = ("left-floor", "diverged")
         for i in range(len(cases)):
-            runs = [None if main.left_floor[i] else main.sections[i][:, cols]]
+            runs = [None if main[i].cls in off else main[i].last[:, _COLS]]
             for j in range(k):
-                r = j * len(cases) + i
-                runs.append(None if extra.left_floor[r] else extra.sections[r][:, cols])
+                r = extra[j * len(cases) + i]
+                runs.append(None if r.cls in off else r.last[:, _COLS])
             attractors[i], basin[i] = _attractors(runs, spec.tol)
         out["attractors"] = attractors
         out["basin_fraction"] = basin
@@ -405,10 +441,19 @@ _VAR_ATTRS = {
     "progression": {"long_name": "mean progression per excitation period", "units": "l"},
     "lyapunov": {"long_name": "largest Lyapunov exponent", "units": "1/tau"},
     "theta_section": {"long_name": "theta at the last stroboscopic sections", "units": "rad"},
-    "min_normal_force": {"long_name": "smallest normal force over the run, N / (m g)", "units": "1"},
+    "min_normal_force": {"long_name": "smallest normal force over the last block (the settled orbit), N / (m g)",
+                         "units": "1"},
     "attractors": {"long_name": "distinct attractors reached by the starts"},
     "basin_fraction": {"long_name": "share of the starts on the paper start's attractor"},
     "done": {"long_name": "chunk written"},
+}
+#: The variables of the settle-then-decide rules: {name: (dtype, attributes)}.
+SETTLE_VARIABLES = {
+    "periods_used": (np.int32, {"long_name": "excitation periods run before the decision, transient included"}),
+    "lyapunov_lo": (float, {"long_name": "lower end of the exponent's interval (block estimates)", "units": "1/tau"}),
+    "lyapunov_hi": (float, {"long_name": "upper end of the exponent's interval (block estimates)", "units": "1/tau"}),
+    "first_liftoff": (float, {"long_name": "excitation periods from the start to the first lift-off (N < 0); "
+                                           "NaN: never", "units": "periods"}),
 }
 _AXIS_ATTRS = {"h": ("excitation amplitude h", "rad"), "omega": ("excitation frequency omega = Omega / omega_n", "1"),
                "rho": ("joint stiffness rho = k / (m g l)", "1"), "nu": ("joint damping nu = c / (m l^2 omega_n)", "1"),
@@ -440,6 +485,8 @@ def _template(spec: AtlasSpec):
     for name, dt in kinds.items():
         fill = np.nan if dt is float else 0
         data[name] = (dims, da.full(shape, fill, dtype=dt, chunks=chunks), _VAR_ATTRS[name])
+    for name, (dt, var_attrs) in SETTLE_VARIABLES.items():
+        data[name] = (dims, da.full(shape, np.nan if dt is float else 0, dtype=dt, chunks=chunks), var_attrs)
     data["theta_section"] = (dims + ("section",), da.full(shape + (SECTION_SAMPLES,), np.nan,
                                                            chunks=chunks + (SECTION_SAMPLES,)),
                              _VAR_ATTRS["theta_section"])
@@ -613,18 +660,36 @@ def point_labels(ds) -> np.ndarray:
     return names.astype(str).reshape(cls.shape)
 
 
+def liftoff_shares(ds) -> dict:
+    """Over the done points of an atlas Dataset (or a slice): {'settled': share whose settled
+    orbit leaves the floor ("left-floor"), 'startup': share that lifted off during the
+    start-up only (a first lift-off, then a settled orbit on the floor)}; None if none done."""
+    done = np.asarray(ds["done"].values)
+    n = int(done.sum())
+    if n == 0:
+        return {"settled": None, "startup": None}
+    labels = point_labels(ds)
+    lifted = np.isfinite(np.asarray(ds["first_liftoff"].values))
+    settled = (labels == "left-floor") & done
+    return {"settled": float(settled.sum() / n), "startup": float((lifted & ~settled & done).sum() / n)}
+
+
 def atlas_info(store) -> dict:
     """{'axes': {name: values}, 'fixed', 'settings', 'points', 'done_points', 'chunks',
-    'done_chunks', 'classes': {label: count over the done points}}."""
+    'done_chunks', 'classes': {label: count over the done points}, 'liftoff': `liftoff_shares`,
+    'periods_used': {'mean', 'max'} over the done points (None if none)}: plain JSON, no NaN."""
     ds = open_atlas(store)
     spec = _stored_spec(store)
     done = ds["done"].values
     labels = point_labels(ds)[done]
     names, counts = np.unique(labels, return_counts=True)
+    used = np.asarray(ds["periods_used"].values)[done]
     return {"axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"], "settings": ds.attrs["settings"],
             "versions": ds.attrs["versions"], "points": spec.size, "done_points": int(done.sum()),
             "chunks": spec.n_chunks, "done_chunks": len(_done_chunks(store, spec)),
-            "classes": {str(n): int(c) for n, c in zip(names, counts)}}
+            "classes": {str(n): int(c) for n, c in zip(names, counts)}, "liftoff": liftoff_shares(ds),
+            "periods_used": {"mean": float(used.mean()) if used.size else None,
+                             "max": int(used.max()) if used.size else None}}
 
 
 def select_slice(ds, x: str, y: str, at: dict, *, keep_others: bool = False):
@@ -675,7 +740,7 @@ _SYMBOLS = {"h": "$h$ [rad]", "omega": r"$\omega = \Omega / \omega_n$", "rho": r
             "nu": r"$\nu = c / (m l^2 \omega_n)$", "lambda_": r"$\lambda = M / m$", "mu": r"$\mu$",
             "excitation": "excitation", "normal_force": "normal force"}
 _CLASS_COLOURS = {"period-1": "#c6dbef", "quasi-periodic": "#2ca02c", "chaotic": "#d62728", "aperiodic": "#9467bd",
-                  "left-floor": "#636363", "not computed": "#ffffff"}
+                  "left-floor": "#636363", "unsettled": "#fdd0a2", "diverged": "#000000", "not computed": "#ffffff"}
 #: period-2 .. period-16, one colour each.
 _PERIOD_COLOURS = ("#1f77b4", "#ff7f0e", "#8c564b", "#e377c2", "#bcbd22", "#17becf", "#393b79", "#ffbb78", "#c49c94",
                    "#f7b6d2", "#dbdb8d", "#9edae5", "#5254a3", "#8c6d31", "#e7969c")
@@ -689,6 +754,16 @@ def _edges(values):
     v = v.astype(float)
     mid = (v[1:] + v[:-1]) / 2
     return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]]), False
+
+
+def slice_title(ds, sl, x: str, y: str) -> str:
+    """"name = value, ..." of every fixed value of the slice `sl` of `ds`: the atlas's fixed
+    parameters and the swept axes other than x and y, at the values the slice took."""
+    fixed = dict(ds.attrs.get("fixed", {}))
+    for d in ds["class"].dims:
+        if d not in (x, y):
+            fixed[d] = sl[d].values.item()
+    return ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items())
 
 
 def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) -> dict:
@@ -735,12 +810,10 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
             a.set_xticks(np.arange(len(sl[x])), [_fmt(v) for v in sl[x].values])
         if ycat:
             a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values])
-    fixed = {**ds.attrs.get("fixed", {}), **{d: _fmt(sl[d].values.item()) for d in sl["class"].dims
-                                             if d not in (x, y)}}
     settings = ds.attrs.get("settings", {})
-    fixed_text = ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items())
-    fig.suptitle(title or f"{fixed_text}\n{settings.get('engine', '')} engine, {settings.get('n_transient')} + "
-                 f"{settings.get('n_periods')} periods, grid {len(sl[x])} x {len(sl[y])}", fontsize=9)
+    fig.suptitle(title or f"{slice_title(ds, sl, x, y)}\n{settings.get('engine', '')} engine, "
+                 f"{settings.get('n_transient')} transient periods, then blocks of {settings.get('n_periods')} up to "
+                 f"{settings.get('max_periods')}, grid {len(sl[x])} x {len(sl[y])}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -748,10 +821,11 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
 
 
 def plot_shares(ds, x: str, y: str, at: dict, path) -> dict:
-    """Heat maps over (x, y) of two shares over all the other axes (those not fixed by
-    `at`): of the points whose orbit is not period-1 (period-k > 1, quasi-periodic,
-    chaotic; the base on the floor), and of the points where the base leaves the floor.
-    Each cell is annotated with its share. Returns {'not_period_1': (Y, X), 'left_floor': (Y, X)}."""
+    """Heat maps over (x, y) of three shares over all the other axes (those not fixed by
+    `at`): of the points whose settled orbit is not period-1 (period-k > 1, quasi-periodic,
+    chaotic, unsettled; on the floor), of those whose settled orbit leaves the floor, and of
+    those that lift off during the start-up only. Each cell is annotated with its share.
+    Returns {'not_period_1', 'left_floor', 'startup_liftoff'}: (Y, X) each."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -761,11 +835,17 @@ def plot_shares(ds, x: str, y: str, at: dict, path) -> dict:
     done = np.asarray(sl["done"].values)
     others = tuple(range(2, labels.ndim))
     n = np.maximum(done.sum(axis=others), 1)
-    shares = {"not_period_1": ((labels != "period-1") & (labels != "left-floor") & done).sum(axis=others) / n,
-              "left_floor": ((labels == "left-floor") & done).sum(axis=others) / n}
+    left = labels == "left-floor"
+    lifted = np.isfinite(np.asarray(sl["first_liftoff"].values)) & ~left
+    on_floor_other = ~np.isin(labels, ("period-1", "left-floor", "diverged", "not computed"))
+    shares = {"not_period_1": (on_floor_other & done).sum(axis=others) / n,
+              "left_floor": (left & done).sum(axis=others) / n,
+              "startup_liftoff": (lifted & done).sum(axis=others) / n}
     rest = list(sl["class"].dims[2:])
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.4))
-    titles = {"not_period_1": "share not period-1 (on the floor)", "left_floor": "share leaving the floor"}
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
+    titles = {"not_period_1": "share not period-1 (settled, on the floor)",
+              "left_floor": "share whose settled orbit leaves the floor",
+              "startup_liftoff": "share lifting off at start-up only"}
     for a, (key, val) in zip(axes, shares.items()):
         a.imshow(val, origin="lower", aspect="auto", cmap="magma_r", vmin=0, vmax=1, interpolation="nearest")
         for (i, j), v in np.ndenumerate(val):
@@ -786,12 +866,13 @@ def plot_shares(ds, x: str, y: str, at: dict, path) -> dict:
 
 # ---------------------------------------------------------------- one point on every engine
 
-def _exact_run(case, n_transient: int, n_periods: int, theta0: float, lyapunov: bool):
-    """One point on the exact stick-slip ODE (`pd_mujoco.reference`, DOP853 with located
-    events), period by period: a `SweepRun` of one case (the exponent by Benettin's method,
-    the twin at `engines.LYAPUNOV_D0`, renormalised once per period, as the kernel does)."""
-    from .analysis.engines import LYAPUNOV_D0, SweepRun
-    from .reference import NegativeNormalForce, simulate_reference
+def _exact_advance(case) -> Callable:
+    """The `settle.settle` advance of one case on the exact stick-slip ODE
+    (`pd_mujoco.reference`, DOP853 with located events), period by period, the Benettin
+    twin at `engines.LYAPUNOV_D0` renormalised once per period as the kernel does. The exact
+    model stops where the base leaves the floor: it raises `NegativeNormalForce` there."""
+    from .analysis.engines import LYAPUNOV_D0
+    from .reference import simulate_reference
 
     p = case.physical
     T = case.excitation.period(p)
@@ -807,57 +888,66 @@ def _exact_run(case, n_transient: int, n_periods: int, theta0: float, lyapunov: 
         y = np.array([tr.theta[-1], tr.theta_dot[-1] / wn, tr.x[-1] / l, tr.x_dot[-1] / (l * wn)])
         return y, float(np.min(tr.normal_force)) / (p.m * p.g)  # (sampled 64 times a period)
 
-    y = np.array([theta0, 0.0, 0.0, 0.0])
-    sections = np.full((n_periods + 1, 4), np.nan)
-    n_min, log_sum = np.inf, 0.0
-    try:
-        for _ in range(n_transient):
-            y, n = period(y)
-            n_min = min(n_min, n)
-        sections[0] = y
-        twin = y + np.array([1, 1, 0, 0]) * LYAPUNOV_D0 / math.sqrt(2)
-        for j in range(n_periods):
-            y, n = period(y)
-            n_min = min(n_min, n)
-            sections[j + 1] = y
+    def advance(index, states, twins, n, lyapunov):
+        y = np.array(states[0], dtype=float)
+        twin = None
+        if lyapunov:
+            twin = y + np.array([1, 1, 0, 0]) * LYAPUNOV_D0 / math.sqrt(2) if twins is None else np.array(twins[0])
+        sections = np.empty((1, n + 1, 4))
+        sections[0, 0] = y
+        n_min, log_sum = np.inf, 0.0
+        for j in range(n):
+            y, nj = period(y)
+            n_min = min(n_min, nj)
+            sections[0, j + 1] = y
             if lyapunov:
                 twin, _ = period(twin)
                 d = max(float(np.sqrt(np.sum((twin - y)[[0, 1, 3]] ** 2))), 1e-300)
                 log_sum += math.log(d / LYAPUNOV_D0)
                 twin = y + (twin - y) * (LYAPUNOV_D0 / d)
                 twin[2] = y[2]
-        left = False
-    except NegativeNormalForce:
-        left, n_min = True, min(n_min, 0.0)
-    lyap = log_sum / (n_periods * 2 * math.pi / case.excitation.omega) if lyapunov and not left else math.nan
-    return SweepRun(sections[None], np.array([lyap]), np.array([left]), np.array([n_min]))
+        return S.Block(sections, (y if twin is None else twin)[None], np.array([log_sum]), np.array([n_min]),
+                       np.array([np.nan]))
+    return advance
 
 
-def engine_check(point: dict, *, n_transient: int = 200, n_periods: int = 100, lyapunov: bool = True,
-                 theta0: float = -math.pi / 3, engines=("kernel", "mujoco", "exact")) -> dict:
+def engine_check(point: dict, *, n_transient: int = S.DEFAULT_TRANSIENT, n_periods: int = S.DEFAULT_BLOCK,
+                 max_periods: int = S.DEFAULT_MAX_PERIODS, lyapunov: bool = True, theta0: float = -math.pi / 3,
+                 engines=("kernel", "mujoco", "exact")) -> dict:
     """One grid point (`point`: {name: value} over `AXES`, the rest `DEFAULTS`) classified on
-    the numba kernel, on MuJoCo and on the exact reference ODE, the same way as an atlas.
+    the numba kernel, on MuJoCo and on the exact reference ODE by the atlas's rules
+    (`analysis.settle`: blocks of n_periods after n_transient, up to max_periods).
 
     Returns {engine: {'label', 'lyapunov' [1/tau], 'progression' [l per period],
-    'min_normal_force' (N / (m g)), 'theta_section' (the last 4 sections [rad])}}.
+    'min_normal_force' (N / (m g), the last block's), 'periods_used', 'theta_section' (the
+    last 4 sections [rad])}}. The exact ODE stops at a lift-off: its label is then
+    "left-floor" and its numbers NaN.
     """
+    from .reference import NegativeNormalForce
+
     p = {**DEFAULTS, **point}
     case = make_case({n: float(p[n]) for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
                      normal_force=p["normal_force"])
+    rules = S.SettleRules(block=int(n_periods), max_periods=int(max_periods))
+    y0 = np.array([[theta0, 0.0, 0.0, 0.0]])
+    period_tau = 2 * math.pi / case.excitation.omega
     out = {}
     for engine in engines:
-        if engine == "kernel":
-            run = run_reference([case], n_transient, n_periods, lyapunov=lyapunov, theta0=theta0, workers=1)
-        elif engine == "mujoco":
-            run = run_mujoco([case], n_transient, n_periods, lyapunov=lyapunov, theta0=theta0, workers=1)
+        if engine in ("kernel", "mujoco"):
+            advance = block_advance([case], "reference" if engine == "kernel" else "mujoco", workers=1)
         elif engine == "exact":
-            run = _exact_run(case, n_transient, n_periods, theta0, lyapunov)
+            advance = _exact_advance(case)
         else:
             raise ValueError(f"engine must be kernel, mujoco or exact, got {engine!r}")
-        prog, classes = classify_run(run)
-        c = classes[0]
-        out[engine] = {"label": f"period-{c['period']}" if c["class"] == "periodic" else c["class"],
-                       "lyapunov": float(run.lyapunov[0]), "progression": float(prog[0]),
-                       "min_normal_force": float(run.min_normal_force[0]),
-                       "theta_section": [float(v) for v in run.sections[0, -4:, 0]]}
+        try:
+            r = S.settle(advance, y0, int(n_transient), period_tau, rules, lyapunov=lyapunov, coords=_COLS)[0]
+        except NegativeNormalForce:
+            out[engine] = {"label": "left-floor", "lyapunov": math.nan, "progression": math.nan,
+                           "min_normal_force": math.nan, "periods_used": 0, "theta_section": [math.nan] * 4}
+            continue
+        used = r.periods_used - int(n_transient)
+        out[engine] = {"label": f"period-{r.period}" if r.cls == "periodic" else r.cls,
+                       "lyapunov": float(r.lyapunov), "progression": float((r.last[-1, 2] - r.start[2]) / used),
+                       "min_normal_force": float(r.min_normal_force), "periods_used": int(r.periods_used),
+                       "theta_section": [float(v) for v in r.last[-4:, 0]]}
     return out

@@ -7,7 +7,7 @@ Examples:
     python scripts/atlas.py plot runs/a.zarr --x h --y nu --at omega=1.7 --out runs/a_h_nu.png
     python scripts/atlas.py plot runs/a.zarr --x nu --y h --share --out runs/a_shares.png
     python scripts/atlas.py info runs/a.zarr
-    python scripts/atlas.py check --at h=1.5 omega=0.9 nu=0.05 --transient 200 --periods 100
+    python scripts/atlas.py check --at h=1.5 omega=0.9 nu=0.05
 
 `run` computes on a local Dask cluster (one worker process per core, `--workers`), or on the
 cluster at `--scheduler` / DASK_SCHEDULER_ADDRESS. The store is refused if it exists, unless
@@ -17,6 +17,7 @@ Bad input is one line on stderr, exit status 2, and no store is created.
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -25,6 +26,7 @@ from tqdm import tqdm
 
 from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_store, engine_check,
                              open_atlas, parse_axis, parse_fixed, plot_shares, plot_slice, run_atlas)
+from pd_mujoco.analysis import settle as S
 from pd_mujoco.cli import OneLineParser, name_values
 from pd_mujoco.executor import dask_client
 
@@ -39,9 +41,7 @@ def parse(argv):
                    help=f"a swept axis, NUM points with both ends (or listed values); NAME one of {', '.join(AXES)}")
     r.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE",
                    help="a parameter no axis sweeps (default: paper values, h = 1, omega = 1.7)")
-    r.add_argument("--transient", type=int, default=100, help="excitation periods discarded")
-    r.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
-    r.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per point")
+    _settle_arguments(r)
     r.add_argument("--engine", choices=("reference", "mujoco"), default="reference",
                    help="reference: the numba kernel of the exact model; mujoco: MuJoCo rollouts")
     r.add_argument("--steps-per-period", type=int, default=256, help="the kernel's RK4 steps per period")
@@ -72,17 +72,27 @@ def parse(argv):
     i.add_argument("--json", action="store_true", help="print it as JSON")
     c = sub.add_parser("check", help="one point on the kernel, on MuJoCo and on the exact reference ODE")
     c.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="the point (the rest: paper values)")
-    c.add_argument("--transient", type=int, default=100)
-    c.add_argument("--periods", type=int, default=100)
+    _settle_arguments(c)
     c.add_argument("--engines", default="kernel,mujoco,exact")
     return ap.parse_args(argv)
+
+
+def _settle_arguments(p) -> None:
+    """The settle-then-decide options (`pd_mujoco.analysis.settle`), for run and check."""
+    p.add_argument("--transient", type=int, default=S.DEFAULT_TRANSIENT, help="excitation periods discarded")
+    p.add_argument("--periods", type=int, default=S.DEFAULT_BLOCK,
+                   help="excitation periods per classification block (blocks go on until the point is decided)")
+    p.add_argument("--max-periods", type=int, default=S.DEFAULT_MAX_PERIODS,
+                   help="the cap on periods after the transient; a point undecided there is 'unsettled'")
+    p.add_argument("--lyapunov", action=argparse.BooleanOptionalAction, default=True,
+                   help="the largest Lyapunov exponent per block (without it nothing is chaotic or quasi-periodic)")
 
 
 def _spec(args) -> AtlasSpec:
     axes = [parse_axis(a) for a in args.axis]
     fixed = dict(parse_fixed(f) for f in args.fixed)
     return AtlasSpec(axes=axes, fixed=fixed, engine=args.engine, n_transient=args.transient, n_periods=args.periods,
-                     lyapunov=args.lyapunov, starts=args.starts, seed=args.seed, steps_per_period=args.steps_per_period,
+                     max_periods=args.max_periods, lyapunov=args.lyapunov, starts=args.starts, seed=args.seed, steps_per_period=args.steps_per_period,
                      chunk_points=args.chunk_points)
 
 
@@ -162,9 +172,14 @@ def _info(args) -> int:
         print(f"  axis {name}: {len(values)} values: {shown}")
     print("  fixed: " + ", ".join(f"{k} = {v}" for k, v in info["fixed"].items()))
     s = info["settings"]
-    print(f"  engine {s['engine']}, {s['n_transient']} + {s['n_periods']} periods, lyapunov {s['lyapunov']}, "
-          f"starts {s['starts']}, chunk {s['chunk_points']} points")
+    print(f"  engine {s['engine']}, {s['n_transient']} transient periods, then blocks of {s['n_periods']} up to "
+          f"{s['max_periods']}, lyapunov {s['lyapunov']}, starts {s['starts']}, chunk {s['chunk_points']} points")
     print("  classes: " + (", ".join(f"{k} {v}" for k, v in info["classes"].items()) or "none yet"))
+    lift, used = info["liftoff"], info["periods_used"]
+    if lift["settled"] is not None:
+        print(f"  lift-off: settled orbit leaves the floor {100 * lift['settled']:.1f} %; lifts off at start-up only, "
+              f"then settles on the floor {100 * lift['startup']:.1f} %")
+        print(f"  periods per point: mean {used['mean']:.0f}, max {used['max']}")
     return 0
 
 
@@ -176,15 +191,19 @@ def _check(args) -> int:
         if bad:
             raise ValueError(f"--engines: {bad[0]!r} is not one of kernel, mujoco, exact")
         AtlasSpec(axes=[(n, (v,)) for n, v in point.items()] or [("h", (1.0,))], n_transient=args.transient,
-                  n_periods=args.periods, engine="mujoco" if "mujoco" in engines else "reference")
-        res = engine_check(point, n_transient=args.transient, n_periods=args.periods, engines=engines)
+                  n_periods=args.periods, max_periods=args.max_periods,
+                  engine="mujoco" if "mujoco" in engines else "reference")
+        res = engine_check(point, n_transient=args.transient, n_periods=args.periods, max_periods=args.max_periods,
+                           lyapunov=args.lyapunov, engines=engines)
     except ValueError as e:
         return _fail(e)
-    print(" ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} + {args.periods} periods")
-    print(f"{'engine':8s}{'class':>16s}{'lyapunov':>11s}{'progression':>13s}{'min N/mg':>10s}  theta at last sections")
+    print(" ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} transient periods, blocks of "
+          f"{args.periods} up to {args.max_periods}")
+    print(f"{'engine':8s}{'class':>16s}{'lyapunov':>11s}{'progression':>13s}{'min N/mg':>10s}{'periods':>8s}  "
+          "theta at last sections")
     for e, r in res.items():
-        print(f"{e:8s}{r['label']:>16s}{r['lyapunov']:11.4f}{r['progression']:13.3e}{r['min_normal_force']:10.3f}  "
-              + " ".join(f"{t:.4f}" for t in r["theta_section"]))
+        print(f"{e:8s}{r['label']:>16s}{r['lyapunov']:11.4f}{r['progression']:13.3e}{r['min_normal_force']:10.3f}"
+              f"{r['periods_used']:8d}  " + " ".join(f"{t:.4f}" for t in r["theta_section"]))
     return 0
 
 

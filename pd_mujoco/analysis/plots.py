@@ -57,7 +57,7 @@ def _label_order(label: str) -> tuple:
     """period-1, period-2, ... first, then the other classes in a fixed order."""
     if label.startswith("period-"):
         return (0, int(label.split("-")[1]))
-    others = ("quasi-periodic", "chaotic", "aperiodic", "left-floor")
+    others = ("quasi-periodic", "chaotic", "aperiodic", "unsettled", "left-floor", "diverged")
     return (1, others.index(label) if label in others else len(others))
 
 
