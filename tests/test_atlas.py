@@ -4,7 +4,7 @@ The atlas computed on a 2-worker LocalCluster, on a real cluster started with Da
 commands (`dask scheduler`, `dask worker`, loopback only), after a worker is killed and after
 the client is interrupted (Ctrl-C, then killed) and resumed, must equal the same grid
 computed serially in this process, value for value. The per-point values must be those of
-`orbit_diagram` (the analysis the atlas reuses) on the same parameters.
+`analysis.settle` (the rules the atlas applies) on the kernel for the same parameters.
 """
 
 import math
@@ -20,8 +20,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from pd_mujoco.analysis import orbit_diagram
-from pd_mujoco.atlas import LABELS, AtlasSpec, _attractors, open_atlas, parse_axis, point_labels, run_atlas
+from pd_mujoco.analysis import make_case
+from pd_mujoco.analysis.engines import block_advance
+from pd_mujoco.analysis.settle import SettleRules, settle
+from pd_mujoco.atlas import (LABELS, AtlasSpec, _attractors, atlas_info, liftoff_shares, open_atlas, parse_axis,
+                             plot_slice, point_labels, run_atlas, slice_title, select_slice)
 from pd_mujoco.executor import dask_client
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "atlas.py"
@@ -29,13 +32,13 @@ DASK = Path(sys.executable).with_name("dask")
 
 #: Small and quick: lift-off (h = 1.5), chaos-free and chaotic corners, both excitations.
 SMALL = AtlasSpec(axes=[parse_axis("h=0.6:1.5:3"), parse_axis("nu=0,0.6"), parse_axis("excitation=motor_angle,torque")],
-                  n_transient=20, n_periods=20, lyapunov=True, starts=2, chunk_points=2)
+                  n_transient=20, n_periods=20, max_periods=80, lyapunov=True, starts=2, chunk_points=2)
 #: Slow enough (about 2 s on one core) to be interrupted part way.
 SLOW_AXES = ["h=0.4:1.2:8", "omega=1.2,1.7,2.2"]
-SLOW = AtlasSpec(axes=[parse_axis(a) for a in SLOW_AXES], n_transient=250, n_periods=250, lyapunov=True,
-                 chunk_points=2)
-SLOW_FLAGS = [f for a in SLOW_AXES for f in ("--axis", a)] + ["--transient", "250", "--periods", "250", "--lyapunov",
-                                                               "--chunk-points", "2"]
+SLOW = AtlasSpec(axes=[parse_axis(a) for a in SLOW_AXES], n_transient=250, n_periods=250, max_periods=250,
+                 lyapunov=True, chunk_points=2)
+SLOW_FLAGS = [f for a in SLOW_AXES for f in ("--axis", a)] + ["--transient", "250", "--periods", "250",
+                                                               "--max-periods", "250", "--chunk-points", "2"]
 
 
 def _identical(a, b):
@@ -81,21 +84,29 @@ def test_serial_store_holds_the_analysis_values(serial):
     assert ds["class"].attrs["labels"] == list(LABELS)
     assert ds.attrs["fixed"]["omega"] == 1.7 and ds.attrs["settings"]["starts"] == 2
     assert set(ds.attrs["versions"]) >= {"dask", "distributed", "xarray", "zarr", "numba", "mujoco"}
-    # the same points through orbit_diagram (the Section IV analysis) give the same values
+    # the same points through analysis.settle on the kernel give the same values
+    rules = SettleRules(block=20, max_periods=80)
     for exc in ("motor_angle", "torque"):
-        for j, nu in enumerate(ds["nu"].values):
-            d = orbit_diagram("h", ds["h"].values, fixed={"nu": float(nu)}, excitation_mode=exc, n_transient=20,
-                              n_periods=20, lyapunov=True, workers=1)
+        for nu in ds["nu"].values:
+            cases = [make_case({"h": float(h), "nu": float(nu)}, excitation_mode=exc) for h in ds["h"].values]
+            y0 = np.tile([-math.pi / 3, 0, 0, 0], (len(cases), 1))
+            res = settle(block_advance(cases), y0, 20, [2 * math.pi / 1.7] * len(cases), rules, coords=[0, 1, 3])
             sl = ds.sel(nu=nu, excitation=exc)
-            assert list(point_labels(sl)) == [f"period-{c['period']}" if c["class"] == "periodic" else c["class"]
-                                              for c in d.classes]
-            np.testing.assert_array_equal(sl["progression"].values, d.progression)
-            np.testing.assert_array_equal(sl["lyapunov"].values, d.lyapunov)
-            np.testing.assert_array_equal(sl["theta_section"].values, d.sections[:, -16:, 0])
-    # lift-off is where the smallest normal force is not positive
-    left = point_labels(ds) == "left-floor"
+            assert list(point_labels(sl)) == [f"period-{r.period}" if r.cls == "periodic" else r.cls for r in res]
+            np.testing.assert_array_equal(sl["periods_used"].values, [r.periods_used for r in res])
+            np.testing.assert_array_equal(sl["lyapunov"].values, [r.lyapunov for r in res])
+            np.testing.assert_array_equal(sl["lyapunov_lo"].values, [r.lyapunov_lo for r in res])
+            np.testing.assert_array_equal(sl["first_liftoff"].values, [r.first_liftoff for r in res])
+            np.testing.assert_array_equal(sl["theta_section"].values, [r.last[-16:, 0] for r in res])
+            np.testing.assert_array_equal(sl["progression"].values,
+                                          [(r.last[-1, 2] - r.start[2]) / (r.periods_used - 20) for r in res])
+    # the settled orbit leaves the floor where its smallest normal force is not positive
+    labels = point_labels(ds)
+    left = labels == "left-floor"
     assert left.any() and (~left).any()
     assert ((ds["min_normal_force"].values <= 0) == left).all()
+    assert np.isfinite(ds["first_liftoff"].values[left]).all()
+    assert set(np.unique(ds["periods_used"].values)) <= {40, 60, 80, 100}  # transient + whole blocks
     assert ((ds["attractors"] >= 1) & (ds["basin_fraction"] > 0) & (ds["basin_fraction"] <= 1)).all()
 
 
@@ -205,8 +216,9 @@ def test_real_cluster_interrupted_client_resumes_identical(serial, real_cluster,
 
 def test_mujoco_engine_atlas_agrees_with_kernel_on_period_1(tmp_path):
     axes = [parse_axis("h=0.8,1.0")]
-    ref = open_atlas(run_atlas(AtlasSpec(axes=axes, n_transient=30, n_periods=6), tmp_path / "k.zarr")).load()
-    mj = open_atlas(run_atlas(AtlasSpec(axes=axes, n_transient=30, n_periods=6, engine="mujoco"),
+    short = dict(n_transient=30, n_periods=8, max_periods=16)
+    ref = open_atlas(run_atlas(AtlasSpec(axes=axes, **short), tmp_path / "k.zarr")).load()
+    mj = open_atlas(run_atlas(AtlasSpec(axes=axes, **short, engine="mujoco"),
                               tmp_path / "m.zarr")).load()
     assert list(point_labels(mj)) == list(point_labels(ref)) == ["period-1", "period-1"]
     assert mj.attrs["settings"]["engine"] == "mujoco"
@@ -214,3 +226,32 @@ def test_mujoco_engine_atlas_agrees_with_kernel_on_period_1(tmp_path):
     assert (np.abs(mj["progression"]) < 1e-3).all() and (np.abs(ref["progression"]) < 1e-3).all()
     np.testing.assert_allclose(mj["theta_section"].values[:, -6:], ref["theta_section"].values[:, -6:], atol=0.02)
     np.testing.assert_allclose(mj["min_normal_force"].values, ref["min_normal_force"].values, rtol=0.05)
+
+
+def test_liftoff_at_start_up_only_is_told_apart_from_a_settled_orbit_off_the_floor(tmp_path):
+    # rho 1.8, nu 0.6, omega 1.7 (the paper's): the base lifts off in the second period from
+    # h = 1.43, while the settled orbit keeps the floor up to h ~ 1.78
+    spec = AtlasSpec(axes=[parse_axis("h=1.2,1.55,2.0")], n_transient=100, n_periods=50, max_periods=100)
+    ds = open_atlas(run_atlas(spec, tmp_path / "l.zarr")).load()
+    assert list(point_labels(ds)) == ["period-1", "period-1", "left-floor"]
+    first = ds["first_liftoff"].values
+    assert np.isnan(first[0]) and 1 < first[1] < 3 and np.isfinite(first[2])
+    assert ds["min_normal_force"].values[1] > 0 > ds["min_normal_force"].values[2]
+    assert liftoff_shares(ds) == {"settled": 1 / 3, "startup": 1 / 3}
+    info = atlas_info(tmp_path / "l.zarr")
+    assert info["liftoff"] == {"settled": 1 / 3, "startup": 1 / 3}
+    assert info["periods_used"]["mean"] == pytest.approx(ds["periods_used"].values.mean())
+
+
+def test_plot_title_names_every_fixed_value_swept_axes_included(tmp_path):
+    spec = AtlasSpec(axes=[parse_axis("h=0.5,0.9"), parse_axis("omega=1.5,2"), parse_axis("rho=0.5,1"),
+                           parse_axis("nu=0.1,0.6")], fixed={"mu": 0.02}, n_transient=10, n_periods=10,
+                     max_periods=10, lyapunov=False)
+    ds = open_atlas(run_atlas(spec, tmp_path / "t.zarr"))
+    at = {"rho": "1", "nu": "0.1"}
+    title = slice_title(ds, select_slice(ds, "h", "omega", at), "h", "omega")
+    assert "rho = 1," in title and "nu = 0.1," in title and "mu = 0.02" in title and "lambda_ = 10" in title
+    assert "h =" not in title and "omega =" not in title
+    png = tmp_path / "t.png"
+    plot_slice(ds, "h", "omega", at, png)
+    assert png.stat().st_size > 5000

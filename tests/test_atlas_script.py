@@ -2,9 +2,11 @@
 status 2 and no store left behind."""
 
 import importlib.util
+import json
 import socket
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pd_mujoco.atlas import open_atlas
@@ -47,6 +49,7 @@ def _closed_port() -> int:
     (["--axis", "h=0.5:1:3", "--engine", "mujoco", "--fixed", "normal_force=paper"], "MuJoCo"),
     (["--axis", "h=0.5:1:3", "--starts", "0"], "starts"),
     (["--axis", "h=0.5:1:3", "--periods", "1"], "n_periods"),
+    (["--axis", "h=0.5:1:3", "--periods", "50", "--max-periods", "20"], "max_periods (20)"),
     ([], "at least one --axis"),
 ])
 def test_bad_input_one_line_exit_2_no_store(capsys, tmp_path, args, words):
@@ -69,8 +72,8 @@ def test_unreachable_scheduler_one_line_exit_2_no_store(capsys, tmp_path):
 
 def test_run_info_plot_resume_checks(capsys, tmp_path):
     store = tmp_path / "a.zarr"
-    flags = ["--axis", "h=0.6:1.5:3", "--axis", "nu=0,0.6", "--transient", "10", "--periods", "10", "--workers", "1",
-             "--out", str(store)]
+    flags = ["--axis", "h=0.6:1.5:3", "--axis", "nu=0,0.6", "--transient", "10", "--periods", "10", "--max-periods",
+             "20", "--workers", "1", "--out", str(store)]
     rc, out, err = _main(capsys, "run", *flags)
     assert rc == 0, err
     assert "dashboard http://127.0.0.1:" in err and "pt/s" in err  # the link, the progress bar's throughput
@@ -78,6 +81,16 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
     assert ds["class"].dims == ("h", "nu") and ds["theta_section"].dims == ("h", "nu", "section")
     rc, out, err = _main(capsys, "info", str(store))
     assert rc == 0 and "6 of 6 points done" in out and "classes:" in out
+    # the settled and the start-up lift-off shares apart, and the cost per point
+    ds = open_atlas(store).load()
+    n = ds["class"].size
+    left = int((ds["min_normal_force"].values < 0).sum())
+    startup = int((np.isfinite(ds["first_liftoff"].values) & (ds["min_normal_force"].values >= 0)).sum())
+    assert (f"settled orbit leaves the floor {100 * left / n:.1f} %; lifts off at start-up only, then settles on the "
+            f"floor {100 * startup / n:.1f} %") in out
+    assert f"periods per point: mean {ds['periods_used'].values.mean():.0f}" in out
+    rc, out, err = _main(capsys, "info", str(store), "--json")
+    assert rc == 0 and "NaN" not in out and json.loads(out)["liftoff"]["settled"] == left / n
     # --resume with other settings, or other axes: one line, the store untouched
     for other in (["--periods", "12"], ["--axis", "rho=1,2"]):
         rc, out, err = _main(capsys, "run", *flags, *other, "--resume")
@@ -97,14 +110,15 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
 
 
 def test_check_one_point_on_kernel_and_exact_reference(capsys):
-    rc, out, err = _main(capsys, "check", "--at", "h=0.8", "nu=0.4", "--transient", "10", "--periods", "4",
-                         "--engines", "kernel,exact")
+    rc, out, err = _main(capsys, "check", "--at", "h=0.8", "nu=0.4", "--transient", "10", "--periods", "8",
+                         "--max-periods", "8", "--engines", "kernel,exact")
     assert rc == 0, err
     rows = {line.split()[0]: line.split() for line in out.splitlines()[2:]}
     assert set(rows) == {"kernel", "exact"}
     assert rows["kernel"][1] == rows["exact"][1]  # the same class
-    theta_k = [float(v) for v in rows["kernel"][5:]]
-    theta_e = [float(v) for v in rows["exact"][5:]]
+    assert rows["kernel"][5] == rows["exact"][5] == "18"  # periods used: the transient and one block
+    theta_k = [float(v) for v in rows["kernel"][6:]]
+    theta_e = [float(v) for v in rows["exact"][6:]]
     assert max(abs(a - b) for a, b in zip(theta_k, theta_e)) <= 1e-3  # printed to 4 decimals
     rc, out, err = _main(capsys, "check", "--at", "h=1", "--engines", "kernel,euler")
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "euler" in err

@@ -77,13 +77,15 @@ class SweepRun:
     """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,),
     min_normal_force (V,): the smallest normal force over the whole run, N / (m g) with m the
     ball's mass (at rest it is lambda_ + 1; <= 0: the base left the floor); first_liftoff
-    (V,) (MuJoCo): periods from the start to the first step off the floor, NaN if none."""
+    (V,) (MuJoCo): periods from the start to the first step off the floor, NaN if none;
+    last_full_state (V, nstate) (MuJoCo): the FULLPHYSICS state at the last section."""
 
     sections: np.ndarray
     lyapunov: np.ndarray
     left_floor: np.ndarray
     min_normal_force: np.ndarray | None = None
     first_liftoff: np.ndarray | None = None
+    last_full_state: np.ndarray | None = None
 
 
 def reference_params(case: Case) -> np.ndarray:
@@ -135,8 +137,9 @@ def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 2
     -> `settle.Block` for the cases `index`, from non-dimensional section states.
 
     On the kernel (`kernel.run_blocks`) consecutive blocks continue one run exactly, the
-    Benettin twin included. MuJoCo starts each block from the section state (`run_mujoco`'s
-    initial_states: the contact re-seated, a fresh twin), so its blocks are joined runs.
+    Benettin twin included. On MuJoCo each block continues from the full MuJoCo state at the
+    previous block's end (contact included; `run_mujoco`'s initial_full_states), with a fresh
+    twin per block.
     """
     from .settle import Block
 
@@ -152,9 +155,15 @@ def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 2
     if engine != "mujoco":
         raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
 
+    full = {}  # case index -> its MuJoCo state at the end of its last block
+
     def advance(index, states, twins, n, lyapunov):
         sub = [cases[i] for i in index]
-        run = run_mujoco(sub, 0, n, lyapunov=lyapunov, initial_states=states, workers=workers, contact=contact)
+        kw = {"initial_full_states": [full[i] for i in index]} if all(i in full for i in index) else \
+            {"initial_states": states}
+        run = run_mujoco(sub, 0, n, lyapunov=lyapunov, workers=workers, contact=contact, **kw)
+        for i, state in zip(index, run.last_full_state):
+            full[i] = state
         span = np.array([n * 2 * math.pi / c.excitation.omega for c in sub])
         log_sum = np.where(np.isfinite(run.lyapunov), run.lyapunov * span, 0.0)
         return Block(run.sections, run.sections[:, -1].copy(), log_sum, run.min_normal_force, run.first_liftoff)
@@ -198,11 +207,13 @@ def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
 def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
                contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
-               initial_states=None) -> SweepRun:
+               initial_states=None, initial_full_states=None) -> SweepRun:
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);
-    initial_states: as `run_reference`.
+    initial_states: as `run_reference`; initial_full_states: (V, nstate) MuJoCo
+    FULLPHYSICS states to start from instead (a previous run's `last_full_state`, so that
+    the contact continues where it was), not with continuation.
     """
     for c in cases:
         if c.normal_force != "newtonian":
@@ -227,12 +238,16 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     left = np.zeros(len(cases), dtype=bool)
     n_min = np.empty(len(cases))
     first = np.full(len(cases), np.nan)
+    last_full = [None] * len(cases)
     start_state = None
     with mujoco.rollout.Rollout(nthread=nthread) as pool:
         for group in groups:
             gm = [models[i] for i in group]
             init = np.stack([_initial_state(m, theta0) if starts is None else
                              _initial_state(m, theta0, starts[i], cases[i].physical) for m, i in zip(gm, group)])
+            if initial_full_states is not None:
+                init = np.array([initial_full_states[i] for i in group], dtype=float)
+                init[:, 0] = 0.0  # the controls start at t = 0
             if continuation and start_state is not None:
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
@@ -244,10 +259,11 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
                 p = cases[i].physical
                 n_min[i] = res.min_normal_force[k] / (p.m * p.g)
                 first[i] = res.first_liftoff_step[k] / spp[i] if res.first_liftoff_step[k] >= 0 else np.nan
+                last_full[i] = res.last_state[k]
             start_state = res.last_state[0]
             if progress is not None:
                 progress(len(group))
-    return SweepRun(sections, lyap, left, n_min, first)
+    return SweepRun(sections, lyap, left, n_min, first, np.stack(last_full))
 
 
 def mujoco_steps_per_period(period: float, timestep: float) -> int:
