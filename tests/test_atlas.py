@@ -250,8 +250,9 @@ def test_plot_title_names_every_fixed_value_swept_axes_included(tmp_path):
     ds = open_atlas(run_atlas(spec, tmp_path / "t.zarr"))
     at = {"rho": "1", "nu": "0.1"}
     title = slice_title(ds, select_slice(ds, "h", "omega", at), "h", "omega")
-    assert "rho = 1," in title and "nu = 0.1," in title and "mu = 0.02" in title and "lambda_ = 10" in title
-    assert "h =" not in title and "omega =" not in title
+    named = dict(item.split(" = ") for item in title.split(", "))
+    assert named == {"rho": "1", "nu": "0.1", "mu": "0.02", "lambda_": "10", "excitation": "motor_angle",
+                     "normal_force": "newtonian"}
     png = tmp_path / "t.png"
     plot_slice(ds, "h", "omega", at, png)
     assert png.stat().st_size > 5000
