@@ -265,6 +265,21 @@ def _fix_twin_mode(y, tau, p, mode):
 
 
 @njit(cache=True)
+def _renormalise(y, twin, lyap_d0):
+    """Benettin's step: log(separation / lyap_d0) over (theta, theta', X'), the twin pulled
+    back (in place) along the separation to lyap_d0, its X set to the reference's."""
+    d = math.sqrt((twin[0] - y[0]) ** 2 + (twin[1] - y[1]) ** 2 + (twin[3] - y[3]) ** 2)
+    if d == 0.0:
+        d = 1e-300
+    f = lyap_d0 / d
+    twin[0] = y[0] + f * (twin[0] - y[0])
+    twin[1] = y[1] + f * (twin[1] - y[1])
+    twin[3] = y[3] + f * (twin[3] - y[3])
+    twin[2] = y[2]
+    return math.log(d / lyap_d0)
+
+
+@njit(cache=True)
 def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
     om = p[PAR_OMEGA]
     period = 2.0 * math.pi / om
@@ -293,15 +308,7 @@ def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
                 _step(twin, k * dt, dt, tmode, p, tmp)
         sections[j + 1, :] = y
         if do_lyap:
-            d = math.sqrt((twin[0] - y[0]) ** 2 + (twin[1] - y[1]) ** 2 + (twin[3] - y[3]) ** 2)
-            if d == 0.0:
-                d = 1e-300
-            logsum += math.log(d / lyap_d0)
-            f = lyap_d0 / d
-            twin[0] = y[0] + f * (twin[0] - y[0])
-            twin[1] = y[1] + f * (twin[1] - y[1])
-            twin[3] = y[3] + f * (twin[3] - y[3])
-            twin[2] = y[2]
+            logsum += _renormalise(y, twin, lyap_d0)
             _fix_twin_mode(twin, (k0 + (j + 1) * spp) * dt, p, tmode)
     yend[:4] = y
     yend[4] = mode[2]
@@ -383,15 +390,7 @@ def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, inf
                 sections[r, :] = np.nan
             break
         if do_lyap:
-            d = math.sqrt((twin[0] - y[0]) ** 2 + (twin[1] - y[1]) ** 2 + (twin[3] - y[3]) ** 2)
-            if d == 0.0:
-                d = 1e-300
-            logsum += math.log(d / lyap_d0)
-            f = lyap_d0 / d
-            twin[0] = y[0] + f * (twin[0] - y[0])
-            twin[1] = y[1] + f * (twin[1] - y[1])
-            twin[3] = y[3] + f * (twin[3] - y[3])
-            twin[2] = y[2]
+            logsum += _renormalise(y, twin, lyap_d0)
             _fix_twin_mode(twin, (j + 1) * spp * dt, p, tmode)
     twin_end[:] = twin
     info[0] = logsum
