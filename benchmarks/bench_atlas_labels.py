@@ -12,6 +12,10 @@ otherwise), and its label compared: period-k must keep its k. Printed per plane 
 - mean periods per point at the defaults.
 
     python benchmarks/bench_atlas_labels.py [--n 24] [--factor 5] [--planes 0.5:0.6,1:0.1,1.8:0.02]
+    python benchmarks/bench_atlas_labels.py --store runs/atlas4d.zarr [--factor 5]
+
+With `--store`, the same check over every non-period-1 point of a computed atlas (its own
+settings, x factor), instead of the planes.
 """
 
 import argparse
@@ -21,7 +25,8 @@ import time
 import numpy as np
 
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
-from pd_mujoco.atlas import LABELS, AtlasSpec, _settle_runs, compute_chunk, warm_kernel
+from pd_mujoco.atlas import (AXES, LABELS, NUMERIC_AXES, AtlasSpec, _settle_runs, _stored_spec, compute_chunk,
+                             open_atlas, point_labels, warm_kernel)
 
 
 def label(r) -> str:
@@ -47,6 +52,29 @@ def plane(rho: float, nu: float, n: int, factor: int) -> dict:
     for (i, j), r in zip(idx, res):
         rows.append((labels[i, j], label(r), out["lyapunov_lo"][i, j], out["lyapunov_hi"][i, j]))
     return {"rows": rows, "labels": labels, "periods_used": out["periods_used"], "cpu": cpu}
+
+
+def store_rows(path: str, factor: int) -> tuple[list, np.ndarray]:
+    """The check over the non-period-1 points of the atlas at `path`: (rows, periods_used)."""
+    ds = open_atlas(path).load()
+    spec = _stored_spec(path)
+    labels = point_labels(ds)
+    done = ds["done"].values
+    idx = np.argwhere((labels != "period-1") & done)
+    base = {n: spec.fixed.get(n) for n in AXES}
+    cases = []
+    for pos in idx:
+        p = dict(base)
+        p.update({d: ds[d].values[i].item() for d, i in zip(spec.dims, pos)})
+        p = {n: (p[n] if p[n] is not None else AtlasSpec(axes=[("h", (1.0,))]).values_of(n)[0]) for n in AXES}
+        cases.append(make_case({n: float(p[n]) for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
+                               normal_force=p["normal_force"]))
+    longer = AtlasSpec(axes=spec.axes, fixed=spec.fixed, n_transient=spec.n_transient * factor, n_periods=spec.n_periods,
+                       max_periods=spec.max_periods * factor, steps_per_period=spec.steps_per_period)
+    res = _settle_runs(longer, cases, np.repeat(spec.start_states()[:1], len(cases), 0)) if cases else []
+    lo, hi = ds["lyapunov_lo"].values, ds["lyapunov_hi"].values
+    rows = [(labels[tuple(pos)], label(r), lo[tuple(pos)], hi[tuple(pos)]) for pos, r in zip(idx, res)]
+    return rows, ds["periods_used"].values[done]
 
 
 def summary(name: str, rows, used=None) -> None:
@@ -83,8 +111,14 @@ def main():
     ap.add_argument("--n", type=int, default=24, help="grid points per axis")
     ap.add_argument("--factor", type=int, default=5, help="how much longer the check run is")
     ap.add_argument("--planes", default="0.5:0.6,1:0.1,1.8:0.02", help="rho:nu,...")
+    ap.add_argument("--store", default=None, help="check the non-period-1 points of this atlas instead")
     args = ap.parse_args()
     warm_kernel()
+    if args.store:
+        t0 = time.time()
+        rows, used = store_rows(args.store, args.factor)
+        summary(f"{args.store} x {args.factor} ({time.time() - t0:.0f} s)", rows, used)
+        return
     d = AtlasSpec(axes=[("h", (1.0,))])
     print(f"defaults: {d.n_transient} transient periods, blocks of {d.n_periods} up to {d.max_periods}, exponents "
           f"{d.lyapunov}; check run: x {args.factor} transient and cap; grid {args.n} x {args.n}", flush=True)

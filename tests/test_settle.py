@@ -12,7 +12,7 @@ from scipy.linalg import expm
 from pd_mujoco.analysis import classify as C
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
 from pd_mujoco.analysis.engines import block_advance
-from pd_mujoco.analysis.settle import Block, SettleRules, decide, exponent_interval, settle, spread_rate
+from pd_mujoco.analysis.settle import Block, SettleRules, decide, exponent_interval, settle, spread_ratio
 
 W = 1.0  # forcing frequency: period 2 pi
 T = 2 * math.pi / W
@@ -51,6 +51,8 @@ def test_forced_undamped_oscillator_at_an_incommensurate_frequency_is_a_torus():
     assert r.cls == "quasi-periodic", r
     assert r.lyapunov_lo <= 0 <= r.lyapunov_hi and abs(r.lyapunov) < 1e-3
     assert r.periods_used < 1000  # decided as soon as min_blocks blocks of exponents are in
+    s = advance([0], (yp + [0.5, 0.0])[None], None, 400, False)
+    assert spread_ratio(s.sections[0]) > 0.97
 
 
 def test_weakly_damped_oscillator_is_a_settling_spiral_period_1_never_quasi_periodic():
@@ -65,8 +67,8 @@ def test_weakly_damped_oscillator_is_a_settling_spiral_period_1_never_quasi_peri
     assert (r.cls, r.period) == ("periodic", 1)
     # its exponent: the contraction -zeta w0, and its interval excludes 0
     assert r.lyapunov == pytest.approx(-zeta * w0, rel=0.05) and r.lyapunov_hi < 0
-    # the section closes in at that rate; a torus's does not
-    assert spread_rate(s.sections[0, 100:], T) == pytest.approx(-zeta * w0, rel=0.3)
+    # the section closes in (the torus's, below, does not)
+    assert spread_ratio(s.sections[0, 100:]) < SettleRules().spread
     # stopped short of settling, it is unsettled: never quasi-periodic or period-k
     short = settle(advance, y0, 100, T, SettleRules(max_periods=400))[0]
     assert short.cls == "unsettled" and short.periods_used == 500
@@ -77,7 +79,7 @@ def test_anti_damped_oscillator_diverges_with_nan_numbers():
     r = settle(advance, (yp + [0.5, 0.0])[None], 0, T, SettleRules())[0]
     assert r.cls == "diverged" and r.period is None
     assert math.isnan(r.lyapunov) and math.isnan(r.lyapunov_lo) and math.isnan(r.lyapunov_hi)
-    assert decide(np.array([[0.0, np.nan]] * 9), np.zeros((9, 2)), [], T, SettleRules(), lyapunov=True,
+    assert decide(np.array([[0.0, np.nan]] * 9), np.zeros((9, 2)), [], SettleRules(), lyapunov=True,
                   final=False) == ("diverged", None)
 
 
@@ -89,11 +91,11 @@ def test_period_k_of_a_spiral_still_settling_waits():
     r = 1e-2 * 0.995 ** j
     pts = np.stack([r * np.cos(j * math.pi * 1.0001), r * np.sin(j * math.pi * 1.0001)], axis=1)
     assert C.detect_period(pts, 1e-4) == 2
-    assert decide(pts, pts, [], T, SettleRules(), lyapunov=False, final=False) is None
-    assert decide(pts, pts, [], T, SettleRules(), lyapunov=False, final=True) == ("aperiodic", None)
+    assert decide(pts, pts, [], SettleRules(), lyapunov=False, final=False) is None
+    assert decide(pts, pts, [], SettleRules(), lyapunov=False, final=True) == ("aperiodic", None)
     # a settled period-2 orbit is decided at once
     two = np.stack([np.where(j % 2, 0.1, -0.1), np.zeros(n)], axis=1)
-    assert decide(two, two, [], T, SettleRules(), lyapunov=False, final=False) == ("periodic", 2)
+    assert decide(two, two, [], SettleRules(), lyapunov=False, final=False) == ("periodic", 2)
 
 
 def test_exponent_interval():

@@ -14,16 +14,16 @@ block it is decided, in this order, with `SettleRules`:
   not below `shrink` times that of its first half (a spiral settling on a period-m orbit
   passes the period-k test early, its m-residual still shrinking geometrically);
 - with at least `min_blocks` blocks of exponents, the interval mean +- t s / sqrt(b) of the
-  b block estimates of the largest Lyapunov exponent (Student t at `confidence`; s their
-  standard deviation; the Benettin twin runs on across blocks, so the mean is the
-  exponent of the whole run after the transient):
+  last b <= `window` block estimates of the largest Lyapunov exponent (Student t at
+  `confidence`; s their standard deviation; the Benettin twin runs on across blocks; the
+  window drops the early blocks, which may still be transient):
   - **chaotic**: the interval's lower end above 0 and its mean above `lyapunov_tol`;
   - **quasi-periodic** (a torus): the interval contains 0 and lies inside
     (-lyapunov_zero, lyapunov_zero) -- it excludes the contraction of a settling orbit --
-    and the section does not shrink: over the last `min_blocks` blocks, the largest
-    distance to the last section point in the second half of the window, against the first
-    half, corresponds to a rate (log ratio over the half's time) above -lyapunov_zero / 2
-    (a torus's points fill a closed curve at every time; a spiral's close in geometrically);
+    and the section does not close in: over the last `min_blocks` blocks, the largest
+    distance to the last section point in the second half of the window is at least
+    `spread` times that in the first half (a torus's points fill a closed curve at every
+    time, ratio about 1; a spiral's close in geometrically);
 - otherwise the run goes on, up to `max_periods` after the transient; a run still undecided
   there is **unsettled** ("aperiodic" when no exponent is computed), never periodic or
   quasi-periodic.
@@ -44,7 +44,7 @@ import numpy as np
 
 from . import classify as C
 
-__all__ = ["SettleRules", "Block", "Settled", "settle", "decide", "exponent_interval", "spread_rate",
+__all__ = ["SettleRules", "Block", "Settled", "settle", "decide", "exponent_interval", "spread_ratio",
            "DEFAULT_TRANSIENT", "DEFAULT_BLOCK", "DEFAULT_MAX_PERIODS"]
 
 DEFAULT_TRANSIENT = 200
@@ -63,6 +63,8 @@ class SettleRules:
         max_period: the largest k the period test tries.
         shrink: a divisor's residual shrinking below this factor (second half / first half of
             a block) means still settling.
+        spread: a torus's section spread keeps at least this factor (`spread_ratio`).
+        window: the exponent's interval is over at most this many last blocks.
         lyapunov_tol: a chaotic exponent's mean is above this [1/tau].
         lyapunov_zero: a torus's exponent interval lies inside +- this [1/tau].
         min_blocks: blocks of exponents before chaos or a torus is decided.
@@ -75,6 +77,8 @@ class SettleRules:
     tol: float = C.DEFAULT_TOL
     max_period: int = C.DEFAULT_MAX_PERIOD
     shrink: float = 0.9
+    spread: float = 0.9
+    window: int = 8
     lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL
     lyapunov_zero: float = 0.005
     min_blocks: int = 4
@@ -82,7 +86,7 @@ class SettleRules:
     diverged_limit: float = 1e4
 
     def __post_init__(self):
-        for name, lo in (("block", 8), ("max_periods", 1), ("max_period", 1), ("min_blocks", 2)):
+        for name, lo in (("block", 8), ("max_periods", 1), ("max_period", 1), ("min_blocks", 2), ("window", 2)):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < lo:
                 raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
@@ -90,8 +94,11 @@ class SettleRules:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
-        if not 0 < self.shrink < 1 or not 0 < self.confidence < 1:
-            raise ValueError(f"shrink and confidence must lie in (0, 1), got {self.shrink!r}, {self.confidence!r}")
+        for name in ("shrink", "spread", "confidence"):
+            if not 0 < getattr(self, name) < 1:
+                raise ValueError(f"{name} must lie in (0, 1), got {getattr(self, name)!r}")
+        if self.window < self.min_blocks:
+            raise ValueError(f"window ({self.window}) must be at least min_blocks ({self.min_blocks})")
 
     @property
     def max_blocks(self) -> int:
@@ -117,8 +124,8 @@ class Settled:
             'left-floor', 'diverged', 'unsettled').
         period: k of a period-k orbit, else None.
         periods_used: periods run in all, the transient included.
-        lyapunov, lyapunov_lo, lyapunov_hi: the exponent's mean over the blocks and its
-            interval [1/tau] (NaN without a twin or with fewer than 2 blocks).
+        lyapunov, lyapunov_lo, lyapunov_hi: the exponent's mean over the last `window`
+            blocks and its interval [1/tau] (NaN without a twin; lo, hi NaN with 1 block).
         first_liftoff: periods from the start to the first n < 0, NaN if the base never left
             the floor.
         min_normal_force: the smallest n over the last block (the settled orbit's).
@@ -151,17 +158,15 @@ def exponent_interval(estimates, confidence: float = 0.95) -> tuple[float, float
     return mean, mean - half, mean + half
 
 
-def spread_rate(points, period_tau: float) -> float:
-    """Rate [1/tau] at which the section closes in: log(D2 / D1) / (the window's half in tau),
-    D1, D2 the largest distance (max-norm) to the last point over the first and over the
-    second half of the others. About 0 for a torus, the contraction rate for a spiral."""
+def spread_ratio(points) -> float:
+    """D2 / D1, D1 and D2 the largest distance (max-norm) to the last point over the first
+    and over the second half of the other points: about 1 for a torus, exp(rate x half the
+    window's time) for a spiral closing in at that rate (1 where all points coincide)."""
     p = np.asarray(points, dtype=float)
     d = np.max(np.abs(p[:-1] - p[-1]), axis=1)
     half = len(d) // 2
     d1, d2 = float(np.max(d[:half])), float(np.max(d[half:]))
-    if d1 <= 0:
-        return 0.0
-    return math.log(max(d2, 1e-300) / d1) / (half * period_tau)
+    return 1.0 if d1 <= 0 else d2 / d1
 
 
 def _still_settling(points, k: int, shrink: float) -> bool:
@@ -177,15 +182,15 @@ def _still_settling(points, k: int, shrink: float) -> bool:
     return False
 
 
-def decide(last, window, estimates, period_tau: float, rules: SettleRules, *, lyapunov: bool,
+def decide(last, window, estimates, rules: SettleRules, *, lyapunov: bool,
            final: bool) -> tuple[str, int | None] | None:
     """(class, period) of a run from its last block, or None to go on.
 
     Args:
         last: (block + 1, d) the last block's sections over the classified coordinates.
         window: (n, d) the sections of the last `min_blocks` blocks (the spread test).
-        estimates: the block estimates of the exponent so far [1/tau].
-        period_tau: the excitation period [tau].
+        estimates: the block estimates of the exponent so far [1/tau] (the last
+            `rules.window` are used).
         final: this is the cap: decide ('unsettled' or 'aperiodic' if nothing else).
     """
     last = np.asarray(last, dtype=float)
@@ -195,12 +200,11 @@ def decide(last, window, estimates, period_tau: float, rules: SettleRules, *, ly
     if k is not None and not _still_settling(last, k, rules.shrink):
         return "periodic", k
     if lyapunov and len(estimates) >= rules.min_blocks:
-        mean, lo, hi = exponent_interval(estimates, rules.confidence)
+        mean, lo, hi = exponent_interval(estimates[-rules.window:], rules.confidence)
         if lo > 0 and mean > rules.lyapunov_tol:
             return "chaotic", None
         z = rules.lyapunov_zero
-        if (lo <= 0 <= hi and -z < lo and hi < z and k is None
-                and spread_rate(window, period_tau) > -z / 2):
+        if lo <= 0 <= hi and -z < lo and hi < z and k is None and spread_ratio(window) >= rules.spread:
             return "quasi-periodic", None
     if final:
         return ("unsettled" if lyapunov else "aperiodic"), None
@@ -260,12 +264,13 @@ def settle(advance: Callable, y0, n_transient: int, period_tau, rules: SettleRul
             elif not math.isnan(blk.first_liftoff[j]):
                 verdict = ("left-floor", None)
             else:
-                verdict = decide(sec[:, cols], np.concatenate(recent[i]), estimates[i], period_tau[i], rules,
-                                 lyapunov=lyapunov, final=final)
+                verdict = decide(sec[:, cols], np.concatenate(recent[i]), estimates[i], rules, lyapunov=lyapunov,
+                                 final=final)
             if verdict is None:
                 keep.append(i)
                 continue
-            mean, lo, hi = exponent_interval(estimates[i], rules.confidence) if lyapunov else (math.nan,) * 3
+            mean, lo, hi = (exponent_interval(estimates[i][-rules.window:], rules.confidence) if lyapunov
+                            else (math.nan,) * 3)
             if verdict[0] == "diverged" or not math.isfinite(mean):
                 mean = lo = hi = math.nan
             if len(estimates[i]) == 1 and verdict[0] != "diverged":
