@@ -768,8 +768,9 @@ def slice_title(ds, sl, x: str, y: str) -> str:
 
 def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) -> dict:
     """Heat maps of one 2-D slice (`select_slice`): the class of every point (period-k,
-    quasi-periodic, chaotic, left-floor, ...) and the mean progression per period [l].
-    Returns {label: count} over the slice."""
+    quasi-periodic, chaotic, left-floor, ...; a dot where the base lifted off during the
+    start-up only) and the mean progression per period [l]. Returns {label: count} over
+    the slice."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -794,9 +795,17 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
     a1.pcolormesh(xe, ye, index, cmap=ListedColormap(colours), shading="flat",
                   norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)))
     counts = {k: int((labels == k).sum()) for k in kinds}
-    a1.legend(handles=[Patch(facecolor=c, edgecolor="0.5", label=f"{k} ({counts[k]})") for k, c in zip(kinds, colours)],
-              loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
-    a1.set_title("class (paper start)", fontsize=9)
+    handles = [Patch(facecolor=c, edgecolor="0.5", label=f"{k} ({counts[k]})") for k, c in zip(kinds, colours)]
+    # points that lift off during the start-up only, then settle on the floor
+    startup = np.isfinite(np.asarray(sl["first_liftoff"].values, dtype=float)) & (labels != "left-floor")
+    if startup.any():
+        xc = np.arange(len(sl[x])) if xcat else np.asarray(sl[x].values, dtype=float)
+        yc = np.arange(len(sl[y])) if ycat else np.asarray(sl[y].values, dtype=float)
+        jj, ii = np.nonzero(startup)
+        handles.append(a1.scatter(xc[ii], yc[jj], marker=".", s=6, c="k",
+                                  label=f"lifts off at start-up only ({int(startup.sum())})"))
+    a1.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    a1.set_title("class of the settled orbit (paper start)", fontsize=9)
     prog = np.asarray(sl["progression"].values, dtype=float)
     drift_tol = float(ds.attrs.get("settings", {}).get("drift_tol", C.DEFAULT_DRIFT_TOL))
     reach = max(float(np.nanmax(np.abs(prog), initial=0.0)), 2 * drift_tol)
