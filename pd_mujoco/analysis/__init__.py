@@ -4,7 +4,9 @@ exponents, on two sweep engines (the compiled reference kernel and MuJoCo rollou
 
 The sweeps compute their sections and exponents inside the engines; `lyapunov.benettin`
 (Benettin's method for any map) and `poincare.stroboscopic` (sections of a sampled signal)
-are the generic tools, kept for checks and for signals from elsewhere."""
+are the generic tools, kept for checks and for signals from elsewhere. `settle` classifies
+block by block until an orbit has settled (the atlas's rules); orbit diagrams and maps use
+the fixed-count rule of `classify`."""
 
 from .bifurcation import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, VARIANTS, OrbitDiagram, class_windows, classify_run,
                           diagram_windows, engine_variants, make_case, orbit_diagram, parameter_map, time_history,
