@@ -42,7 +42,7 @@ from ..simulate import capture_mujoco_warnings, step_times
 from . import kernel as K
 
 __all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "SWEEP_ENGINES", "NORMAL_FORCES", "reference_params",
-           "mujoco_steps_per_period"]
+           "mujoco_steps_per_period", "block_advance"]
 
 #: The engines a sweep runs on: the numba kernel of Eq. 7 and MuJoCo (batched rollouts).
 SWEEP_ENGINES = ("reference", "mujoco")
@@ -76,12 +76,16 @@ class Case:
 class SweepRun:
     """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,),
     min_normal_force (V,): the smallest normal force over the whole run, N / (m g) with m the
-    ball's mass (at rest it is lambda_ + 1; <= 0: the base left the floor)."""
+    ball's mass (at rest it is lambda_ + 1; <= 0: the base left the floor); first_liftoff
+    (V,) (MuJoCo): periods from the start to the first step off the floor, NaN if none;
+    last_full_state (V, nstate) (MuJoCo): the FULLPHYSICS state at the last section."""
 
     sections: np.ndarray
     lyapunov: np.ndarray
     left_floor: np.ndarray
     min_normal_force: np.ndarray | None = None
+    first_liftoff: np.ndarray | None = None
+    last_full_state: np.ndarray | None = None
 
 
 def reference_params(case: Case) -> np.ndarray:
@@ -127,6 +131,45 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
     return SweepRun(sections, lyap, n_min < 0, n_min)
 
 
+def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 256, workers: int | None = 1,
+                  contact: ContactSettings | None = None) -> Callable:
+    """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
+    -> `settle.Block` for the cases `index`, from non-dimensional section states.
+
+    On the kernel (`kernel.run_blocks`) consecutive blocks continue one run exactly, the
+    Benettin twin included. On MuJoCo each block continues from the full MuJoCo state at the
+    previous block's end (contact included; `run_mujoco`'s initial_full_states), with a fresh
+    twin per block.
+    """
+    from .settle import Block
+
+    if engine == "reference":
+        par = np.stack([reference_params(c) for c in cases])
+        K.set_threads(workers)
+
+        def advance(index, states, twins, n, lyapunov):
+            s, tw, log_sum, n_min, first = K.run_blocks(states, par[index], steps_per_period, n,
+                                                        LYAPUNOV_D0 if lyapunov else 0.0, twins)
+            return Block(s, tw, log_sum, n_min, first)
+        return advance
+    if engine != "mujoco":
+        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
+
+    full = {}  # case index -> its MuJoCo state at the end of its last block
+
+    def advance(index, states, twins, n, lyapunov):
+        sub = [cases[i] for i in index]
+        kw = {"initial_full_states": [full[i] for i in index]} if all(i in full for i in index) else \
+            {"initial_states": states}
+        run = run_mujoco(sub, 0, n, lyapunov=lyapunov, workers=workers, contact=contact, **kw)
+        for i, state in zip(index, run.last_full_state):
+            full[i] = state
+        span = np.array([n * 2 * math.pi / c.excitation.omega for c in sub])
+        log_sum = np.where(np.isfinite(run.lyapunov), run.lyapunov * span, 0.0)
+        return Block(run.sections, run.sections[:, -1].copy(), log_sum, run.min_normal_force, run.first_liftoff)
+    return advance
+
+
 def _initial_states(initial_states, nv: int, continuation: bool):
     """`initial_states` checked: None, or a (nv, 4) float array."""
     if initial_states is None:
@@ -164,11 +207,13 @@ def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
 def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
                contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
-               initial_states=None) -> SweepRun:
+               initial_states=None, initial_full_states=None) -> SweepRun:
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);
-    initial_states: as `run_reference`.
+    initial_states: as `run_reference`; initial_full_states: (V, nstate) MuJoCo
+    FULLPHYSICS states to start from instead (a previous run's `last_full_state`, so that
+    the contact continues where it was), not with continuation.
     """
     for c in cases:
         if c.normal_force != "newtonian":
@@ -192,12 +237,17 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     lyap = np.full(len(cases), np.nan)
     left = np.zeros(len(cases), dtype=bool)
     n_min = np.empty(len(cases))
+    first = np.full(len(cases), np.nan)
+    last_full = [None] * len(cases)
     start_state = None
     with mujoco.rollout.Rollout(nthread=nthread) as pool:
         for group in groups:
             gm = [models[i] for i in group]
             init = np.stack([_initial_state(m, theta0) if starts is None else
                              _initial_state(m, theta0, starts[i], cases[i].physical) for m, i in zip(gm, group)])
+            if initial_full_states is not None:
+                init = np.array([initial_full_states[i] for i in group], dtype=float)
+                init[:, 0] = 0.0  # the controls start at t = 0
             if continuation and start_state is not None:
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
@@ -208,10 +258,12 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
                 sections[i], lyap[i], left[i] = res.sections[k], res.lyapunov[k], res.left_floor[k]
                 p = cases[i].physical
                 n_min[i] = res.min_normal_force[k] / (p.m * p.g)
+                first[i] = res.first_liftoff_step[k] / spp[i] if res.first_liftoff_step[k] >= 0 else np.nan
+                last_full[i] = res.last_state[k]
             start_state = res.last_state[0]
             if progress is not None:
                 progress(len(group))
-    return SweepRun(sections, lyap, left, n_min)
+    return SweepRun(sections, lyap, left, n_min, first, np.stack(last_full))
 
 
 def mujoco_steps_per_period(period: float, timestep: float) -> int:
@@ -243,6 +295,7 @@ class _GroupRun(NamedTuple):
     left_floor: np.ndarray        # (B,) bool
     last_state: np.ndarray        # (B, nstate) the rollout state at the last section
     min_normal_force: np.ndarray  # (B,) smallest floor normal force [N]
+    first_liftoff_step: np.ndarray  # (B,) first step off the floor (-1: none)
 
 
 def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
@@ -266,6 +319,7 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
     prev = state.copy()
     max_z = np.full(nb, -np.inf)
     min_n = np.full(nb, np.inf)
+    first_off = np.full(nb, -1)
     n_adr = models[0].sensor(FLOOR_NORMAL_SENSOR).adr[0]
     log_sum = np.zeros(nb)
     k_twin0 = np.full(nb, -1)
@@ -287,6 +341,9 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
             out_full[b, sel] = full[b, k_sec[b][sel] - done]
             max_z[b] = max(max_z[b], float(np.max(full[b, :, 1 + Robot.QPOS_Z])))
             min_n[b] = min(min_n[b], float(np.min(sensors[b, :, n_adr])))
+            off = (sensors[b, :, n_adr] <= 0) | (traj[b, :, 1 + Robot.QPOS_Z] > 0)
+            if first_off[b] < 0 and off.any():
+                first_off[b] = done + 1 + int(np.argmax(off))
         state = traj[:, -1, :].copy()
         prev = state.copy()
         done += n
@@ -320,4 +377,4 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         lyap[measured] = log_sum[measured] / span[measured]
     # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
     # or the skid rose above the floor.
-    return _GroupRun(sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb])
+    return _GroupRun(sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb], first_off)
