@@ -41,22 +41,26 @@ import importlib.metadata
 import json
 import math
 import shutil
+import re
 import tempfile
 import uuid
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
+from . import checks
 from .analysis import classify as C
+from .cli import MARKER
 from .analysis.bifurcation import classify_run, make_case
 from .analysis.engines import SWEEP_ENGINES, run_mujoco, run_reference
 from .reference import NORMAL_FORCES
 from .excitation import EXCITATION_MODES
 
 __all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS",
-           "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "check_store", "run_atlas", "open_atlas", "atlas_info",
+           "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info",
            "point_labels", "select_slice", "plot_slice", "plot_shares", "engine_check", "warm_kernel"]
 
 NUMERIC_AXES = ("h", "omega", "rho", "nu", "lambda_", "mu")
@@ -74,6 +78,8 @@ DEFAULT_CHUNK_POINTS = 64
 LABELS = ("not computed",) + C.CLASSES
 SECTION_SAMPLES = 16
 _FORMAT = "pd_mujoco atlas 1"
+# Zarr lists the store's result-folder marker (`cli.MARKER`) as an object it does not know.
+warnings.filterwarnings("ignore", message=f"Object at {re.escape(MARKER)} is not recognized")
 
 
 def parse_axis(text: str) -> tuple[str, tuple]:
@@ -107,6 +113,7 @@ def parse_axis(text: str) -> tuple[str, tuple]:
             raise ValueError(f"--axis {text!r}: NUM must be an integer, got {parts[2]!r}") from None
         if num < 1:
             raise ValueError(f"--axis {text!r}: empty range (NUM = {num})")
+        checks.in_range("--axis NUM", num, label=f"--axis {name} NUM")
         if stop < start:
             raise ValueError(f"--axis {text!r}: reversed range (START {start:g} > STOP {stop:g})")
         if num == 1 and stop != start:
@@ -123,29 +130,34 @@ def parse_axis(text: str) -> tuple[str, tuple]:
             raise ValueError(f"--axis {text!r}: listed values must increase strictly")
     if name in NUMERIC_AXES and not all(math.isfinite(v) for v in values):
         raise ValueError(f"--axis {text!r}: values must be finite")
+    checks.in_range("--axis NUM", len(values), label=f"--axis {name}: the number of values")
+    if name in NUMERIC_AXES:
+        for v in (values[0], values[-1]):  # increasing: the ends decide
+            checks.in_range(name, v, label=f"--axis {name}")
     if len(set(values)) != len(values):
         raise ValueError(f"--axis {text!r}: repeated values")
     return name, values
 
 
-def parse_fixed(text: str) -> tuple[str, object]:
-    """`NAME=VALUE` -> (name, value): a number, or a categorical value."""
+def parse_fixed(text: str, flag: str = "--fixed") -> tuple[str, object]:
+    """`NAME=VALUE` -> (name, value): a number (within `checks.RANGES`), or a categorical
+    value; `flag` names the option in the messages."""
     name, sep, value = text.partition("=")
     name = name.strip()
     if not sep or name not in AXES:
-        raise ValueError(f"--fixed {text!r}: expected NAME=VALUE with NAME one of {', '.join(AXES)}")
+        raise ValueError(f"{flag} {text!r}: expected NAME=VALUE with NAME one of {', '.join(AXES)}")
     value = value.strip()
     if name in CATEGORICAL_AXES:
         if value not in CATEGORICAL_AXES[name]:
-            raise ValueError(f"--fixed {text!r}: {value!r} is not one of {', '.join(CATEGORICAL_AXES[name])}")
+            raise ValueError(f"{flag} {text!r}: {value!r} is not one of {', '.join(CATEGORICAL_AXES[name])}")
         return name, value
     try:
         v = float(value)
     except ValueError:
-        raise ValueError(f"--fixed {text!r}: {value!r} is not a number") from None
+        raise ValueError(f"{flag} {text!r}: {value!r} is not a number") from None
     if not math.isfinite(v):
-        raise ValueError(f"--fixed {text!r}: {value!r} is not finite")
-    return name, v
+        raise ValueError(f"{flag} {text!r}: {value!r} is not finite")
+    return name, checks.in_range(name, v, label=f"{flag} {name}")
 
 
 @dataclass(frozen=True)
@@ -493,27 +505,67 @@ def _check_resume(store, spec: AtlasSpec) -> None:
                              f"{short(new.get(key))} now); pass --force to start it over")
 
 
-def _create(store: Path, spec: AtlasSpec) -> None:
-    """Write the empty store (metadata and coordinates), whole or not at all."""
-    store.parent.mkdir(parents=True, exist_ok=True)
+def _create(claim, spec: AtlasSpec) -> None:
+    """Write the empty store (metadata, coordinates and the result-folder marker) at the
+    claimed path, whole or not at all, replacing the old store if the claim says so."""
+    from .cli import put_in_place, write_marker
+
+    store = claim.path
     tmp = Path(tempfile.mkdtemp(prefix=f".{store.name}.tmp-", dir=store.parent))
     try:
         # Zarr format 2: its string and consolidated-metadata encodings are settled (v3's are not yet).
         _template(spec).to_zarr(tmp / "store.zarr", mode="w-", compute=False, consolidated=True, zarr_format=2)
-        if store.exists():
-            shutil.rmtree(store)
-        (tmp / "store.zarr").rename(store)
+        write_marker(tmp / "store.zarr")
+        put_in_place(tmp / "store.zarr", claim)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _done_chunks(store, spec: AtlasSpec) -> set:
-    done = open_atlas(store)["done"].values
-    out = set()
+#: The data variables with one Zarr chunk per atlas chunk (besides `done`).
+_CHUNKED = ("class", "period", "progression", "lyapunov", "theta_section", "min_normal_force", "attractors",
+            "basin_fraction")
+
+
+def _verified_chunks(store, spec: AtlasSpec) -> tuple[set, set]:
+    """(chunks done and intact, chunks marked done but damaged). A chunk is intact when its
+    `done` flags are set and every variable's chunk file of it is there and decodes (a
+    deleted chunk file reads as fill values, silently; a truncated one fails to decode)."""
+    import zarr
+
+    store = Path(store)
+    arrays = []
+    for name in _CHUNKED:
+        meta = store / name / ".zarray"
+        if meta.is_file():
+            sep = json.loads(meta.read_text()).get("dimension_separator", ".")
+            arrays.append((name, zarr.open_array(str(store / name), mode="r", zarr_format=2), sep))
+    done = zarr.open_array(str(store / "done"), mode="r", zarr_format=2)
+    intact, damaged = set(), set()
     for i in range(spec.n_chunks):
-        if done[tuple(spec.chunk_region(i).values())].all():
-            out.add(i)
-    return out
+        region = tuple(spec.chunk_region(i).values())
+        pos = [str(int(p)) for p in np.unravel_index(i, spec.chunk_grid)]
+        try:
+            if not np.all(done[region]):
+                continue
+            for name, arr, sep in arrays:
+                if not (store / name / sep.join(pos + ["0"] * (arr.ndim - len(pos)))).is_file():
+                    raise FileNotFoundError(name)
+                arr[region]
+        except Exception:  # a missing file, or numcodecs / blosc failing on a truncated one
+            damaged.add(i)
+            continue
+        intact.add(i)
+    return intact, damaged
+
+
+def check_intact(store) -> set:
+    """The chunks done; refuses (ValueError, one line) a store with chunks marked done that
+    are missing or unreadable, which `info` and `plot` would misreport or fail on."""
+    intact, damaged = _verified_chunks(store, _stored_spec(store))
+    if damaged:
+        raise ValueError(f"{store}: {len(damaged)} chunk(s) marked done are missing or unreadable (a damaged "
+                         "store); run the same `atlas.py run` with --resume to recompute them")
+    return intact
 
 
 def _write_chunk(store, spec: AtlasSpec, index: int, result: dict) -> None:
@@ -522,51 +574,86 @@ def _write_chunk(store, spec: AtlasSpec, index: int, result: dict) -> None:
     region = spec.chunk_region(index)
     dims = spec.dims
     data = {n: ((dims + ("section",)) if v.ndim > len(dims) else dims, v) for n, v in result.items()}
-    xr.Dataset(data).to_zarr(store, region=region, mode="r+", consolidated=False)
+    # every chunk file written, also one all fill value (NaN lyapunov): a missing file is damage
+    xr.Dataset(data).to_zarr(store, region=region, mode="r+", consolidated=False, write_empty_chunks=True)
     block = tuple(s.stop - s.start for s in region.values())
     xr.Dataset({"done": (dims, np.ones(block, dtype=bool))}).to_zarr(store, region=region, mode="r+",
-                                                                      consolidated=False)
+                                                                      consolidated=False, write_empty_chunks=True)
 
 
 # ---------------------------------------------------------------- running
 
-def check_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False) -> None:
-    """Refuse (ValueError, one line) what `run_atlas` would refuse about `store`, before any
-    work starts: an existing store without resume or force, resume without a store or on a
-    store made with another spec."""
-    store = Path(store)
+def claim_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False):
+    """Take `store` for a run of `spec` before any work starts (`cli.claim_folder`: a lock
+    beside it, held until the claim is released; another run on it is refused).
+
+    Refuses (ValueError, one line) an existing store without resume or force, a folder
+    that is not a store of this package with force (`cli.is_result_folder`), resume
+    without a store or on a store made with another spec. Returns the `cli.FolderClaim`.
+    """
+    from .cli import claim_folder
+
     if resume and force:
         raise ValueError("--resume and --force exclude each other")
-    if store.exists() and not (resume or force):
-        raise ValueError(f"{store} exists; pass --resume to continue it or --force to replace it")
-    if resume:
-        if not store.exists():
-            raise ValueError(f"--resume: no atlas at {store}")
-        _check_resume(store, spec)
+    if resume and not Path(store).exists():
+        raise ValueError(f"--resume: no atlas at {store}")
+    claim = claim_folder(store, force=force, resume=resume)
+    try:
+        if resume:
+            _check_resume(store, spec)
+    except BaseException:
+        claim.release()
+        raise
+    return claim
+
+
+def check_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False) -> None:
+    """Refuse what `run_atlas` would refuse about `store` (see `claim_store`), taking nothing."""
+    claim_store(spec, store, resume=resume, force=force).release()
 
 
 def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, force: bool = False,
-              progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None) -> Path:
+              progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None,
+              warn: Callable[[str], None] | None = None) -> Path:
     """Compute the atlas `spec` into the Zarr store `store` (a folder).
 
     Args:
+        store: the store's path, or a `cli.FolderClaim` of it from `claim_store` (released
+            when the run ends).
         client: a `distributed.Client` (see `executor.dask_client`); None computes the
             chunks one after the other in this process.
         resume: continue the store `store`, which must hold the same spec: only the chunks
-            not done are computed.
+            not done are computed; so are chunks marked done whose files are missing or
+            unreadable (a damaged store), with a message to `warn`.
         force: replace an existing `store`.
         progress: called with the number of points each written chunk adds.
         start: called once with (points already done, total points) before work starts.
+        warn: called with one line about damaged chunks being recomputed.
 
     Raises:
-        ValueError (one line): `store` exists and neither resume nor force; resume on a
-            store made with another spec, or on no store.
+        ValueError (one line): see `claim_store`.
     """
-    store = Path(store)
-    check_store(spec, store, resume=resume, force=force)
-    if not resume:
-        _create(store, spec)
-    done = _done_chunks(store, spec) if resume else set()
+    from .cli import FolderClaim, write_marker
+
+    claim = store if isinstance(store, FolderClaim) else claim_store(spec, store, resume=resume, force=force)
+    try:
+        store = claim.path
+        if resume:
+            done, damaged = _verified_chunks(store, spec)
+            if damaged and warn is not None:
+                warn(f"{len(damaged)} chunk(s) marked done are missing or unreadable; computing them again")
+            write_marker(store)  # a store made before the marker existed
+        else:
+            _create(claim, spec)
+            done = set()
+        _compute(spec, store, done, client, progress, start)
+    finally:
+        claim.release(written=True)
+    return store
+
+
+def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start) -> None:
+    """Compute and write the chunks not in `done`."""
     todo = [i for i in range(spec.n_chunks) if i not in done]
     if start is not None:
         done_points = spec.size - sum(_chunk_size(spec, i) for i in todo)
@@ -577,7 +664,7 @@ def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, forc
             _write_chunk(store, spec, i, compute_chunk(spec, i))
             if progress:
                 progress(_chunk_size(spec, i))
-        return store
+        return
     from distributed import as_completed
 
     from .executor import warm_up
@@ -593,7 +680,6 @@ def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, forc
                 progress(_chunk_size(spec, i))
     finally:
         client.cancel(list(futures))
-    return store
 
 
 def _chunk_size(spec: AtlasSpec, index: int) -> int:
@@ -616,6 +702,7 @@ def point_labels(ds) -> np.ndarray:
 def atlas_info(store) -> dict:
     """{'axes': {name: values}, 'fixed', 'settings', 'points', 'done_points', 'chunks',
     'done_chunks', 'classes': {label: count over the done points}}."""
+    done_chunks = check_intact(store)
     ds = open_atlas(store)
     spec = _stored_spec(store)
     done = ds["done"].values
@@ -623,7 +710,7 @@ def atlas_info(store) -> dict:
     names, counts = np.unique(labels, return_counts=True)
     return {"axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"], "settings": ds.attrs["settings"],
             "versions": ds.attrs["versions"], "points": spec.size, "done_points": int(done.sum()),
-            "chunks": spec.n_chunks, "done_chunks": len(_done_chunks(store, spec)),
+            "chunks": spec.n_chunks, "done_chunks": len(done_chunks),
             "classes": {str(n): int(c) for n, c in zip(names, counts)}}
 
 

@@ -51,11 +51,17 @@ from pathlib import Path
 from .model import CONTACT_PRESETS, ContactSettings
 from .params import Params
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "name_values", "param_overrides", "contact_settings", "claim_folder",
-           "FolderClaim", "staged_folder", "run_main", "note_written", "warn", "EXIT_USAGE", "EXIT_INTERRUPTED"]
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "MARKER", "name_values", "param_overrides", "contact_settings",
+           "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim",
+           "staged_folder", "run_main", "note_written", "warn", "progress_bar", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
 
-#: Exit status of a refused input (argparse's) and of a run ended by Ctrl-C (128 + SIGINT).
-EXIT_USAGE, EXIT_INTERRUPTED = 2, 130
+#: Exit status of a refused input (argparse's), of a run ended by Ctrl-C (128 + SIGINT) or
+#: SIGTERM, and of a run whose reader closed the pipe (128 + SIGPIPE, as the shell reports it).
+EXIT_USAGE, EXIT_INTERRUPTED, EXIT_PIPE = 2, 130, 141
+
+#: The file in every result folder and atlas store this package writes; `--force` replaces
+#: only a folder that holds it (or an empty one).
+MARKER = ".pd_mujoco-result"
 
 #: The `ContactSettings` fields `--contact` may set (and `preset`, which picks the base settings).
 CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
@@ -155,6 +161,32 @@ def warn(prog: str, message: str) -> None:
     print(f"{prog}: warning: {_one_line(message)}", file=sys.stderr, flush=True)
 
 
+class _LogLines:
+    """A stream for tqdm that turns its carriage-return redraws into separate lines (for a
+    log file, where the redraws would make one endless line)."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> None:
+        for piece in text.split("\r"):
+            if piece.strip():
+                self.stream.write(piece.rstrip() + "\n")
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+def progress_bar(**kw):
+    """A tqdm progress bar (keywords: tqdm's) on stderr. On a terminal it redraws in place;
+    into a file or a pipe it writes one line at most every 30 s, and the last state."""
+    from tqdm import tqdm
+
+    if sys.stderr.isatty():
+        return tqdm(file=sys.stderr, **kw)
+    return tqdm(file=_LogLines(sys.stderr), **{"mininterval": 30.0, **kw})
+
+
 def note_written(path) -> None:
     """Record that `path` is finished, for the interrupt line (`staged_folder` does this itself)."""
     _written.append(str(path))
@@ -170,8 +202,13 @@ def run_main(prog: str, main, argv=None) -> int:
     """Run a script's `main(argv) -> int` and return its exit status (see the module docstring).
 
     Whatever happens, claimed folders are released and half-written ones removed first.
+    SIGTERM is taken like Ctrl-C. An error raised after an interrupt arrived (e.g. ffmpeg,
+    which got the same Ctrl-C from the terminal, closed its pipe) counts as the interrupt.
+    A reader that closed stdout early (`... | head -1`) ends the run quietly.
     """
     del _written[:]
+    _interrupts[:] = []
+    restore = _catch_interrupts()
     try:
         try:
             return main(argv)
@@ -179,14 +216,50 @@ def run_main(prog: str, main, argv=None) -> int:
             with _no_interrupt():
                 _release_all()
     except KeyboardInterrupt:
-        print(_interrupted_line(prog), file=sys.stderr, flush=True)
-        return EXIT_INTERRUPTED
-    except ValueError as err:
+        return _interrupted(prog)
+    except BrokenPipeError:
+        with contextlib.suppress(OSError):  # no second error when Python flushes stdout at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE
+    except (ValueError, OSError, RuntimeError) as err:
+        if _interrupts:
+            return _interrupted(prog)
+        if isinstance(err, RuntimeError):
+            raise
         print(f"{prog}: error: {_one_line(err)}", file=sys.stderr, flush=True)
-        return EXIT_USAGE
-    except OSError as err:
-        print(f"{prog}: error: {_one_line(err)}", file=sys.stderr, flush=True)
-        return 1
+        return EXIT_USAGE if isinstance(err, ValueError) else 1
+    finally:
+        restore()
+
+
+#: Signals received by `run_main`'s handler during this run.
+_interrupts: list[int] = []
+
+
+def _catch_interrupts():
+    """SIGINT and SIGTERM raise KeyboardInterrupt (and are noted); returns the undo. A SIGINT
+    that was ignored when the process started (a background job) stays ignored."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def handler(signum, frame):
+        _interrupts.append(signum)
+        raise KeyboardInterrupt
+
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            previous[sig] = signal.signal(sig, handler)
+
+    def restore():
+        for sig, h in previous.items():
+            signal.signal(sig, h)
+    return restore
+
+
+def _interrupted(prog: str) -> int:
+    print(_interrupted_line(prog), file=sys.stderr, flush=True)
+    return EXIT_INTERRUPTED
 
 
 @contextlib.contextmanager
@@ -275,14 +348,38 @@ def _lock(lock_path: Path, flag: str, shown: str) -> int:
         os.close(fd)
 
 
-def claim_folder(out, *, force: bool = False, flag: str = "--out") -> FolderClaim:
+def is_result_folder(path) -> bool:
+    """Whether `path` is a folder this package wrote (it holds the `MARKER` file)."""
+    path = Path(path)
+    return path.is_dir() and not path.is_symlink() and (path / MARKER).is_file()
+
+
+def _refuse_precious(path: Path, flag: str, shown: str) -> None:
+    """Refuse, as a result folder, `/`, the home folder, the current folder or one above it."""
+    real, cwd = path.resolve(), Path.cwd().resolve()
+    what = {Path(real.anchor): "the root folder", Path.home().resolve(): "the home folder",
+            cwd: "the current folder"}.get(real)
+    if what is None and real in cwd.parents:
+        what = "a folder above the current one"
+    if what is not None:
+        raise ValueError(f"{flag} {shown!r} is {what}; a run writes a new folder of its own: "
+                         f"choose another {flag}")
+
+
+def claim_folder(out, *, force: bool = False, flag: str = "--out", resume: bool = False) -> FolderClaim:
     """Take the result folder `out` for this run, before the run starts.
 
     Refuses, with one `ValueError` naming `flag` and the path: a regular file or a symbolic
-    link at `out` (with or without force); a parent that is not a folder, cannot be
-    created or cannot be written; an existing `out` without `force`; an `out` another run
-    is writing now. Missing parent folders are created (and removed again if nothing gets
-    written). The claim is held until `staged_folder` finishes with it or `run_main` ends.
+    link at `out` (with or without force); `/`, the home folder, the current folder or a
+    folder above it; a parent that is not a folder, cannot be created or cannot be
+    written; an existing `out` without `force` (or `resume`); with `force`, an existing
+    folder that is neither empty nor a result folder (`is_result_folder`); an `out`
+    another run is writing now. Missing parent folders are created (and removed again if
+    nothing gets written). The claim is held until `staged_folder` finishes with it, its
+    `release`, or the end of `run_main`.
+
+    resume: an existing folder is to be continued in place (the atlas store of a resumed
+    run): it is claimed (locked) as it is, and `replace` is False.
     """
     shown = str(out)
     path = Path(os.path.abspath(out))
@@ -291,6 +388,7 @@ def claim_folder(out, *, force: bool = False, flag: str = "--out") -> FolderClai
                          "give the folder itself")
     if path.exists() and not path.is_dir():
         raise ValueError(f"{flag} {shown!r} is a file, not a folder; choose another {flag}")
+    _refuse_precious(path, flag, shown)
     missing = []
     parent = path.parent
     while not parent.exists():
@@ -316,7 +414,42 @@ def claim_folder(out, *, force: bool = False, flag: str = "--out") -> FolderClai
                 folder.rmdir()
         raise
     _recover(path)
-    claim = FolderClaim(path, shown, path.is_dir(), fd, lock_path, made)
+    claim = FolderClaim(path, shown, path.is_dir() and not resume, fd, lock_path, made)
+    _claims.append(claim)
+    if claim.replace:
+        ours = is_result_folder(path)
+        if not (ours or not any(path.iterdir())):
+            claim.release()
+            raise ValueError(f"{flag} {shown!r} exists and is not a pd_mujoco result folder (it has no {MARKER} "
+                             f"file); it is never replaced: choose another {flag}")
+        if not force:
+            claim.release()
+            raise ValueError(f"{flag} {shown!r} exists; pass --force to replace it")
+    return claim
+
+
+def claim_file(out, *, force: bool = False, flag: str = "--out", suffix: str | None = None) -> FolderClaim:
+    """Take the output file `out` (a video, a plot) for this run, before the run starts.
+
+    The file's counterpart of `claim_folder`: refuses, with one `ValueError` naming `flag`
+    and the path, a name not ending in `suffix`, a symbolic link (dangling or not), a
+    folder, a parent folder that does not exist or cannot be written, an existing file
+    without `force`, and a file another run is writing now (the same `.<name>.lock`).
+    The caller writes the file under a temporary name and renames it (`replace` says
+    whether a file was there when claimed).
+    """
+    shown = str(out)
+    path = Path(os.path.abspath(out))
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise ValueError(f"{flag} {shown!r}: expected a {suffix} file")
+    if path.is_symlink():
+        raise ValueError(f"{flag} {shown!r} is a symbolic link (to {os.readlink(path)!r}); give the file itself")
+    if path.is_dir():
+        raise ValueError(f"{flag} {shown!r} is a folder, not a file; choose another {flag}")
+    if not path.parent.is_dir():
+        raise ValueError(f"{flag} {shown!r}: folder {str(path.parent)!r} does not exist")
+    lock_path = path.parent / f".{path.name}.lock"
+    claim = FolderClaim(path, shown, path.exists(), _lock(lock_path, flag, shown), lock_path, [])
     _claims.append(claim)
     if claim.replace and not force:
         claim.release()
@@ -369,7 +502,8 @@ def staged_folder(out):
                 umask = os.umask(0)
                 os.umask(umask)
                 os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes it private (0700)
-                _put_in_place(tmp, claim)
+                write_marker(tmp)
+                put_in_place(tmp, claim)
                 written = True
         finally:
             with _no_interrupt():
@@ -380,7 +514,14 @@ def staged_folder(out):
     note_written(claim.shown)
 
 
-def _put_in_place(tmp: Path, claim: FolderClaim) -> None:
+def write_marker(folder) -> None:
+    """Mark `folder` as a result folder of this package (see `MARKER`)."""
+    (Path(folder) / MARKER).write_text("pd_mujoco result folder: --force may replace it\n")
+
+
+def put_in_place(tmp: Path, claim: FolderClaim) -> None:
+    """Rename the finished folder `tmp` to the claimed path, replacing the old folder if the
+    claim says so (renamed aside first, removed last: no moment has neither)."""
     path = claim.path
     old = None
     if claim.replace and path.is_dir() and not path.is_symlink():

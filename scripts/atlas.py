@@ -11,8 +11,12 @@ Examples:
 
 `run` computes on a local Dask cluster (one worker process per core, `--workers`), or on the
 cluster at `--scheduler` / DASK_SCHEDULER_ADDRESS. The store is refused if it exists, unless
-`--resume` (continue it: only chunks not yet written are computed) or `--force` (replace it).
-Bad input is one line on stderr, exit status 2, and no store is created.
+`--resume` (continue it: only chunks not yet written are computed, and chunks marked done
+whose files are missing or unreadable are computed again) or `--force` (replace it: only a
+store this package wrote). A store is locked while a run writes it: a second run on it is
+refused. Bad input, a worker count above the cores, or a grid whose store would not fit on
+the disk: one line on stderr, exit status 2, and no store is created. Ctrl-C (or SIGTERM):
+one line, exit status 130, the chunks written kept for --resume.
 """
 
 from __future__ import annotations
@@ -21,12 +25,12 @@ import json
 import sys
 from pathlib import Path
 
-from tqdm import tqdm
-
-from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_store, engine_check,
-                             open_atlas, parse_axis, parse_fixed, plot_shares, plot_slice, run_atlas)
-from pd_mujoco.cli import OneLineParser, name_values
-from pd_mujoco.executor import dask_client
+from pd_mujoco import checks
+from pd_mujoco.atlas import (AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, atlas_info, check_intact, claim_store,
+                             engine_check, open_atlas, parse_axis, parse_fixed, plot_shares, plot_slice, run_atlas)
+from pd_mujoco.cli import (EXIT_INTERRUPTED, OneLineParser, claim_file, name_values, progress_bar, run_main,
+                           warn)
+from pd_mujoco.executor import dask_client, scheduler_address
 
 PROG = "atlas.py"
 
@@ -79,38 +83,58 @@ def parse(argv):
 
 
 def _spec(args) -> AtlasSpec:
+    for flag in ("--transient", "--periods", "--steps-per-period", "--starts", "--seed", "--chunk-points"):
+        checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
     axes = [parse_axis(a) for a in args.axis]
     fixed = dict(parse_fixed(f) for f in args.fixed)
+    points = 1
+    for _, values in axes:
+        points *= len(values)
+    checks.in_range("atlas points", points, label="--axis: the grid's points")
     return AtlasSpec(axes=axes, fixed=fixed, engine=args.engine, n_transient=args.transient, n_periods=args.periods,
                      lyapunov=args.lyapunov, starts=args.starts, seed=args.seed, steps_per_period=args.steps_per_period,
                      chunk_points=args.chunk_points)
 
 
+#: Store bytes per grid point, uncompressed: the variables of `pd_mujoco.atlas` (theta_section's
+#: 16 floats most of it), and per chunk: what the client and scheduler hold per task.
+STORE_BYTES_PER_POINT, BYTES_PER_CHUNK = 180, 64 * 2**10
+
+
+def _check_resources(spec: AtlasSpec, args) -> None:
+    """Refuse, from the flags alone, a run whose store does not fit on the disk or whose
+    tasks do not fit in memory, and local workers beyond the cores."""
+    checks.check_disk(spec.size * STORE_BYTES_PER_POINT, Path(args.out).parent,
+                      f"--axis: an atlas of {spec.size} points", "sweep fewer points")
+    checks.check_memory(spec.n_chunks * BYTES_PER_CHUNK, f"--axis / --chunk-points: {spec.n_chunks} tasks",
+                        "sweep fewer points or raise --chunk-points")
+    if scheduler_address(args.scheduler) is None:
+        checks.check_workers(args.workers)
+    elif args.workers is not None:
+        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
+    checks.in_range("--connect-timeout", args.connect_timeout)
+
+
 def _run(args) -> int:
-    try:
-        spec = _spec(args)
-        if args.workers is not None and args.workers < 1:
-            raise ValueError(f"--workers must be >= 1, got {args.workers}")
-        check_store(spec, args.out, resume=args.resume, force=args.force)
-    except ValueError as e:
-        return _fail(e)
+    spec = _spec(args)
+    _check_resources(spec, args)
+    claim = claim_store(spec, args.out, resume=args.resume, force=args.force)
     bar = None
     try:
         with dask_client(args.workers, args.scheduler, timeout_s=args.connect_timeout,
                          log=lambda s: print(s, file=sys.stderr)) as client:
             def start(done, total):
                 nonlocal bar
-                bar = tqdm(total=total, initial=done, unit="pt", desc="atlas", file=sys.stderr, smoothing=0.1)
+                bar = progress_bar(total=total, initial=done, unit="pt", desc="atlas", smoothing=0.1)
 
-            run_atlas(spec, args.out, client=client, resume=args.resume, force=args.force,
-                      progress=lambda n: bar.update(n), start=start)
-    except ValueError as e:
-        return _fail(e)
+            run_atlas(spec, claim, client=client, resume=args.resume, force=args.force,
+                      progress=lambda n: bar.update(n), start=start, warn=lambda s: warn(PROG, s))
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
-        print(f"{PROG}: interrupted; continue with the same command and --resume", file=sys.stderr)
-        return 130
+        print(f"{PROG}: interrupted; the chunks written are kept: continue with the same command and --resume",
+              file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
     finally:
         if bar is not None:
             bar.close()
@@ -118,42 +142,31 @@ def _run(args) -> int:
     return 0
 
 
-def _fail(e) -> int:
-    print(f"{PROG}: error: {e}", file=sys.stderr)
-    return 2
-
-
 def _plot(args) -> int:
-    out = Path(args.out)
+    at = name_values("--at", args.at, kind=str)
+    check_intact(args.store)
+    ds = open_atlas(args.store)
+    claim = claim_file(args.out, force=args.force, suffix=".png")
+    out = claim.path
+    tmp = out.with_name(f".{out.name}.tmp.png")
     try:
-        if out.exists() and not args.force:
-            raise ValueError(f"--out {out} exists; pass --force to replace it")
-        at = name_values("--at", args.at, kind=str)
-        ds = open_atlas(args.store)
-        tmp = out.with_name(f".{out.name}.tmp.png")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        try:
-            if args.share:
-                shares = plot_shares(ds, args.x, args.y, at, tmp)
-                counts = {f"largest share {k}": f"{float(v.max()):.2f}" for k, v in shares.items()}
-            else:
-                counts = plot_slice(ds, args.x, args.y, at, tmp)
-            tmp.replace(out)
-        finally:
-            tmp.unlink(missing_ok=True)
-    except ValueError as e:
-        return _fail(e)
-    print(f"wrote {out}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+        if args.share:
+            shares = plot_shares(ds, args.x, args.y, at, tmp)
+            counts = {f"largest share {k}": f"{float(v.max()):.2f}" for k, v in shares.items()}
+        else:
+            counts = plot_slice(ds, args.x, args.y, at, tmp)
+        tmp.replace(out)
+    finally:
+        tmp.unlink(missing_ok=True)
+        claim.release()
+    print(f"wrote {args.out}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
     return 0
 
 
 def _info(args) -> int:
-    try:
-        info = atlas_info(args.store)
-    except ValueError as e:
-        return _fail(e)
+    info = atlas_info(args.store)
     if args.json:
-        print(json.dumps(info, indent=1))
+        print(json.dumps(info, indent=1, allow_nan=False))
         return 0
     print(f"{args.store}: {info['done_points']} of {info['points']} points done "
           f"({info['done_chunks']} of {info['chunks']} chunks)")
@@ -169,17 +182,16 @@ def _info(args) -> int:
 
 
 def _check(args) -> int:
-    try:
-        point = dict(parse_fixed(item) for item in args.at)
-        engines = [e.strip() for e in args.engines.split(",")]
-        bad = [e for e in engines if e not in ("kernel", "mujoco", "exact")]
-        if bad:
-            raise ValueError(f"--engines: {bad[0]!r} is not one of kernel, mujoco, exact")
-        AtlasSpec(axes=[(n, (v,)) for n, v in point.items()] or [("h", (1.0,))], n_transient=args.transient,
-                  n_periods=args.periods, engine="mujoco" if "mujoco" in engines else "reference")
-        res = engine_check(point, n_transient=args.transient, n_periods=args.periods, engines=engines)
-    except ValueError as e:
-        return _fail(e)
+    point = dict(parse_fixed(item, "--at") for item in args.at)
+    checks.in_range("--transient", args.transient)
+    checks.in_range("--periods", args.periods)
+    engines = [e.strip() for e in args.engines.split(",")]
+    bad = [e for e in engines if e not in ("kernel", "mujoco", "exact")]
+    if bad:
+        raise ValueError(f"--engines: {bad[0]!r} is not one of kernel, mujoco, exact")
+    AtlasSpec(axes=[(n, (v,)) for n, v in point.items()] or [("h", (1.0,))], n_transient=args.transient,
+              n_periods=args.periods, engine="mujoco" if "mujoco" in engines else "reference")
+    res = engine_check(point, n_transient=args.transient, n_periods=args.periods, engines=engines)
     print(" ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} + {args.periods} periods")
     print(f"{'engine':8s}{'class':>16s}{'lyapunov':>11s}{'progression':>13s}{'min N/mg':>10s}  theta at last sections")
     for e, r in res.items():
@@ -188,9 +200,15 @@ def _check(args) -> int:
     return 0
 
 
-def main(argv=None) -> int:
+def _main(argv) -> int:
     args = parse(argv)
     return {"run": _run, "plot": _plot, "info": _info, "check": _check}[args.command](args)
+
+
+def main(argv=None) -> int:
+    """The command, ended through `cli.run_main` (one line and exit status 2 for bad input,
+    130 for Ctrl-C or SIGTERM)."""
+    return run_main(PROG, _main, argv)
 
 
 if __name__ == "__main__":

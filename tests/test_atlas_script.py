@@ -46,7 +46,7 @@ def _closed_port() -> int:
     (["--axis", "h=0.5:1:3", "--fixed", "nu=-1"], "fixed nu = -1.0"),
     (["--axis", "h=0.5:1:3", "--engine", "mujoco", "--fixed", "normal_force=paper"], "MuJoCo"),
     (["--axis", "h=0.5:1:3", "--starts", "0"], "starts"),
-    (["--axis", "h=0.5:1:3", "--periods", "1"], "n_periods"),
+    (["--axis", "h=0.5:1:3", "--periods", "1"], "--periods"),
     ([], "at least one --axis"),
 ])
 def test_bad_input_one_line_exit_2_no_store(capsys, tmp_path, args, words):
