@@ -469,7 +469,7 @@ def _template(spec: AtlasSpec):
     settings = {k: v for k, v in spec.to_dict().items() if k not in ("axes", "fixed")}
     attrs = {"format": _FORMAT, "title": "pd_mujoco parameter atlas", "fixed": fixed, "settings": settings,
              "start_box": {k: list(v) for k, v in START_BOX.items()}, "versions": _versions(),
-             "atlas_spec": json.dumps(spec.to_dict(), sort_keys=True)}
+             "atlas_spec": json.dumps(spec.to_dict(), sort_keys=True, allow_nan=False)}
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 

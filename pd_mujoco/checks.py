@@ -264,9 +264,9 @@ def check_params(params, label: str = "--param") -> None:
     with a field or an Eq. 6 group outside `RANGES`, before a model is built."""
     nd = params.nondimensional()
     for name in ("M", "m", "l", "g", "mu", "k", "c"):
-        in_range(name, getattr(params, name), label=f"{label} {name}")
+        in_range(name, getattr(params, name), label=f"{label} {name}".strip())
     for name in ("lambda_", "rho", "nu"):
-        in_range(name, getattr(nd, name), label=f"{label} {name}")
+        in_range(name, getattr(nd, name), label=f"{label} {name}".strip())
 
 
 def flag_reference() -> list[dict]:

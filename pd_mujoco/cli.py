@@ -40,6 +40,8 @@ import contextlib
 import dataclasses
 import errno
 import fcntl
+import json
+import math
 import os
 import shutil
 import signal
@@ -48,12 +50,13 @@ import tempfile
 import threading
 from pathlib import Path
 
+from . import checks
 from .model import CONTACT_PRESETS, ContactSettings
 from .params import Params
 
 __all__ = ["OneLineParser", "CONTACT_FIELDS", "MARKER", "name_values", "param_overrides", "contact_settings",
            "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim",
-           "staged_folder", "run_main", "note_written", "warn", "progress_bar", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
+           "staged_folder", "run_main", "note_written", "warn", "progress_bar", "json_text", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
 
 #: Exit status of a refused input (argparse's), of a run ended by Ctrl-C (128 + SIGINT) or
 #: SIGTERM, and of a run whose reader closed the pipe (128 + SIGPIPE, as the shell reports it).
@@ -111,8 +114,11 @@ def name_values(flag: str, items, *, names=None, kind=float) -> dict:
 
 def param_overrides(items) -> Params:
     """`Params.paper()` with `--param` NAME=VALUE changes (dimensional or Eq. 6 names, see
-    `Params.replace`)."""
-    return Params.paper().replace(**name_values("--param", items))
+    `Params.replace`), each field and Eq. 6 group within `checks.RANGES` (a robot the engines
+    cannot represent is refused with the reason before any model is built)."""
+    params = Params.paper().replace(**name_values("--param", items))
+    checks.check_params(params)
+    return params
 
 
 def contact_settings(items) -> ContactSettings:
@@ -148,6 +154,24 @@ def contact_settings(items) -> ContactSettings:
             what = {tuple: "comma-separated list of numbers", bool: "true or false"}.get(kind, kind.__name__)
             raise ValueError(f"--contact {item!r}: {value!r} is not a {what}") from None
     return dataclasses.replace(base, **changes)
+
+
+def json_text(obj, indent: int | None = 1) -> str:
+    """`obj` as strict JSON (no NaN or Infinity, which JSON does not have): a non-finite
+    number becomes null; numpy scalars and arrays become numbers and lists."""
+    return json.dumps(_strict(obj), indent=indent, allow_nan=False)
+
+
+def _strict(obj):
+    if isinstance(obj, dict):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):  # numpy arrays and scalars
+        return _strict(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 # --- one-line endings ----------------------------------------------------------------------

@@ -7,19 +7,33 @@ own `scheduler-address` configuration) connects to a running cluster instead, st
 Dask's commands (`dask scheduler`, `dask worker ADDRESS`). The code that submits work is the
 same either way. `warm_up` installs a worker plugin that runs a function once on every
 worker as it starts (e.g. to load compiled kernels), so tasks never pay for it.
+
+Local workers never outnumber the cores (`checks.check_workers` refuses more) and die with
+their parent: a local cluster's worker processes exit when the parent's end of their pipe
+closes (distributed does this itself, also when the parent is killed outright), and
+`die_with_parent` does the same for the processes of a `concurrent.futures` pool (as its
+initializer).
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import os
+import signal
+import sys
 from typing import Callable
 
 import dask
 from distributed import Client, LocalCluster, WorkerPlugin
 
-__all__ = ["dask_client", "scheduler_address", "warm_up", "WarmUp"]
+from . import checks
+
+__all__ = ["dask_client", "scheduler_address", "warm_up", "WarmUp", "die_with_parent"]
+
+#: prctl(2) option: the signal a process gets when its parent dies.
+_PR_SET_PDEATHSIG = 1
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
@@ -36,15 +50,16 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
     """A `distributed.Client`, closed (and a local cluster shut down) when the block ends.
 
     Args:
-        workers: local worker processes, one thread each (None: one per core). Ignored
-            when connecting to a scheduler.
+        workers: local worker processes, one thread each (None: one per core; more than
+            the cores is refused). Ignored when connecting to a scheduler.
         scheduler: a scheduler address ("tcp://host:8786"); None: `scheduler_address()`.
         timeout_s: how long to try to reach a scheduler [s].
         log: called with one line saying where the work runs (the dashboard link of a local
             cluster); None for silence.
 
     Raises:
-        ValueError: the scheduler cannot be reached in `timeout_s` (one line, naming it).
+        ValueError: the scheduler cannot be reached in `timeout_s`, or more local workers
+            than cores or than the memory takes (one line, naming it).
     """
     address = scheduler_address(scheduler)
     if address is not None:
@@ -60,9 +75,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
         finally:
             client.close()
         return
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n < 1:
-        raise ValueError(f"workers must be >= 1, got {workers!r}")
+    n = checks.check_workers(workers, flag="workers")  # refused above the cores or the memory
     # The dashboard on a free port (":0"): several clusters may share one machine.
     with _quiet_cluster_logs(), LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                              dashboard_address=":0") as cluster, Client(cluster) as client:
@@ -101,3 +114,18 @@ class WarmUp(WorkerPlugin):
 def warm_up(client: Client, fn: Callable[[], object], name: str) -> None:
     """Install `WarmUp(fn)` on every current and future worker of `client`'s cluster."""
     client.register_plugin(WarmUp(fn, name), name=name)
+
+
+def die_with_parent() -> None:
+    """In a worker process: have Linux kill it (SIGKILL) when its parent dies, so that a parent
+    killed outright (SIGKILL, OOM) leaves no orphan holding memory. Elsewhere a no-op.
+
+    Call it first in the worker (e.g. as a `ProcessPoolExecutor` initializer). It fires when
+    the parent's thread that started the worker ends, so start workers from the main thread.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    parent = os.getppid()
+    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent or parent == 1:  # the parent died before the call
+        os._exit(1)

@@ -185,7 +185,11 @@ def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
 
 def _leave_sigint_to_the_parent():
     """In a worker: ignore Ctrl-C, which the terminal sends to the whole process group; the
-    parent stops the pool and reports the interruption in one line."""
+    parent stops the pool and reports the interruption in one line. The worker dies with
+    its parent (`executor.die_with_parent`)."""
+    from .executor import die_with_parent
+
+    die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 

@@ -16,6 +16,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from .params import PARAM_FIELDS, SYSTEMS, Params
 from .profile import Profile
 from .trajectory import Trajectory
@@ -55,7 +57,8 @@ def load_run(directory, systems=SYSTEMS):
     The summary's "params" give each record its parameters (`Params.for_system`). A
     "profile" entry (one profile, or one per system: the first requested system's is used)
     is rebuilt with `pd_mujoco.profile.Profile.from_dict`, for the phase overlay of a video.
-    Missing files or systems raise one `ValueError` naming them.
+    Missing, unreadable or truncated files, rows with non-finite values, or missing systems
+    raise one `ValueError` naming them.
     """
     directory = Path(directory)
     summary_path = directory / SUMMARY_FILE
@@ -73,7 +76,13 @@ def load_run(directory, systems=SYSTEMS):
         path = directory / trajectory_file(system)
         if not path.is_file():
             raise ValueError(f"run folder {str(directory)!r} has no {path.name} for system {system!r}")
-        trajectories[system] = Trajectory.from_csv(path, params.for_system(system), system=system)
+        try:
+            traj = Trajectory.from_csv(path, params.for_system(system), system=system)
+        except ValueError as err:  # numpy's messages (a truncated row, ...) do not name the file
+            raise ValueError(str(err) if str(path) in str(err) else f"{str(path)!r}: {err}") from None
+        if not (np.all(np.isfinite(traj.theta)) and np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.t))):
+            raise ValueError(f"{str(path)!r}: rows with non-finite t, theta or x (a run that diverged?)")
+        trajectories[system] = traj
     profile = None
     entry = summary.get("profile")
     if isinstance(entry, dict) and entry:

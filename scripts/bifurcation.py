@@ -21,27 +21,26 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from pd_mujoco import checks
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.reference import NORMAL_FORCES
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
-from pd_mujoco.cli import (CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, name_values, run_main,
-                           staged_folder)
+from pd_mujoco.analysis.bifurcation import DIVERGED
+from pd_mujoco.cli import (CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, json_text, name_values,
+                           progress_bar, run_main, staged_folder)
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 
 
 def _fixed(items):
     out = name_values("--fixed", items, names=SWEEPABLE)
     for name, value in out.items():
-        checks.finite(**{f"--fixed {name}": value})
+        checks.in_range(name, value, label=f"--fixed {name}")
     return out
 
 
@@ -53,10 +52,12 @@ def _range(param, start, stop):
     return (default[0] if start is None else start), (default[1] if stop is None else stop)
 
 
-def _values(start, stop, num, reverse, what="--start/--stop", num_flag="--num"):
+def _values(param, start, stop, num, reverse, what="--start/--stop", num_flag="--num"):
     first, last = what.split("/")
     checks.finite(**{first: start, last: stop})
-    checks.integer(**{num_flag: num}, minimum=1)
+    for flag, v in ((first, start), (last, stop)):
+        checks.in_range(param, v, label=f"{flag} ({param})")
+    checks.in_range(num_flag, num)
     if start > stop and not reverse:
         raise ValueError(f"{what}: start {start} > stop {stop}; pass --reverse to sweep downwards")
     lo, hi = min(start, stop), max(start, stop)
@@ -108,6 +109,7 @@ def _check_cases(args, fixed, values, omegas, history_values):
     for swept, label in grid:
         try:
             case = make_case({**fixed, **swept}, **kw)
+            checks.check_params(case.params, label="")
         except ValueError as e:
             raise ValueError(f"{label}: {e}") from None
     return case
@@ -121,7 +123,8 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact):
         w.writerow([d.param, "section", "theta", "theta_dot", "X", "X_dot", "class", "period"])
         for i, v in enumerate(d.values):
             for j, s in enumerate(d.sections[i]):
-                w.writerow([repr(float(v)), j, *map(repr, map(float, s)), d.classes[i]["class"], d.classes[i]["period"] or ""])
+                numbers = ["" if d.classes[i]["class"] == DIVERGED else repr(float(x)) for x in s]
+                w.writerow([repr(float(v)), j, *numbers, d.classes[i]["class"], d.classes[i]["period"] or ""])
     rows = []
     for i, v in enumerate(d.values):
         row = {"value": float(v), "class": d.classes[i]["class"], "period": d.classes[i]["period"],
@@ -131,7 +134,7 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact):
         rows.append(row)
     summary = {"settings": d.settings, "values": rows, "windows": diagram_windows(d),
                "paper_windows": PAPER_WINDOWS.get(d.param), "variants": variants}
-    (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
+    (tmp / "summary.json").write_text(json_text(summary))  # a diverged value's numbers: null
     plot_orbit_diagram(d, tmp / "bifurcation.png")
     for v in history_values:
         case = make_case({**d.settings["fixed"], d.param: v}, excitation_mode=args.excitation,
@@ -153,24 +156,27 @@ def main(argv=None) -> int:
             both = sorted(set(fixed) & {"h", "omega"})
             if both:
                 raise ValueError(f"--fixed {both[0]}: --map sweeps h and omega both")
-            values = _values(*_range("h", args.start, args.stop), args.num, False)
-            omegas = _values(args.omega_start, args.omega_stop, args.omega_num, False, "--omega-start/--omega-stop",
-                             "--omega-num")
+            values = _values("h", *_range("h", args.start, args.stop), args.num, False)
+            omegas = _values("omega", args.omega_start, args.omega_stop, args.omega_num, False,
+                             "--omega-start/--omega-stop", "--omega-num")
         else:
             if args.param not in SWEEPABLE:
                 raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
             if args.param in fixed:
                 raise ValueError(f"--fixed {args.param}: {args.param} is the swept parameter (--param)")
-            values = _values(*_range(args.param, args.start, args.stop), args.num, args.reverse)
+            values = _values(args.param, *_range(args.param, args.start, args.stop), args.num, args.reverse)
         try:
             history_values = [float(x) for x in args.history.split(",") if x.strip()]
         except ValueError:
             raise ValueError(f"--history {args.history!r}: expected comma-separated numbers") from None
         for v in history_values:
-            checks.finite(**{"--history": v})
-        if args.transient < 0 or args.periods < 2:
-            raise ValueError(f"need --transient >= 0 and --periods >= 2, got {args.transient}, {args.periods}")
-        checks.integer(**{"--workers": args.workers}, minimum=1)
+            checks.in_range(args.param, v, label="--history")
+        checks.in_range("--transient", args.transient)
+        checks.in_range("--periods", args.periods)
+        checks.check_workers(args.workers)
+        runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
+        checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
+                            "sample fewer values or periods")
         if args.engine == "mujoco" and args.normal_force != "newtonian":
             raise ValueError("--engine mujoco has only --normal-force newtonian")
         if args.contact and args.engine != "mujoco":
@@ -184,9 +190,6 @@ def main(argv=None) -> int:
                 build_model(case.params, case.system, contact=contact)
             except RuntimeError as e:
                 raise ValueError(f"--contact: MuJoCo cannot run these settings: {e}") from None
-        runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
-        checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
-                            "sample fewer values or periods")
         out = claim_folder(out, force=args.force)
     except ValueError as e:
         print(f"bifurcation.py: error: {e}", file=sys.stderr)
@@ -196,7 +199,7 @@ def main(argv=None) -> int:
                   system=args.system, n_transient=args.transient, n_periods=args.periods,
                   continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers, contact=contact)
         if args.map:
-            with tqdm(total=len(values) * len(omegas), desc="map", file=sys.stderr, delay=1.0) as bar:
+            with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0) as bar:
                 res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
             np.savez(tmp / "map.npz", h=res["h"], omega=res["omega"], period=res["period"],
                      progression=res["progression"], classes=res["classes"].astype(str))
@@ -204,11 +207,11 @@ def main(argv=None) -> int:
             settings = {**kw, "fixed": fixed, "contact": contact and dataclasses.asdict(contact)}
             summary = {"settings": settings, "h": res["h"].tolist(), "omega": res["omega"].tolist(),
                        "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
-            (tmp / "summary.json").write_text(json.dumps(summary, indent=1))
+            (tmp / "summary.json").write_text(json_text(summary))
         else:
             compare = args.engine == "reference" if args.variants is None else args.variants
             runs = len(engine_variants(args.engine)) if compare else 1
-            with tqdm(total=len(values) * runs, desc=f"{args.param} sweep", file=sys.stderr, delay=1.0) as bar:
+            with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
                 table = None
                 if compare:

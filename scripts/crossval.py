@@ -19,13 +19,13 @@ exit status 130. A scenario whose MuJoCo base leaves the floor gets a warning li
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import sys
 from pathlib import Path
 
 from pd_mujoco import crossval
-from pd_mujoco.cli import CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, run_main, staged_folder, warn
+from pd_mujoco import checks
+from pd_mujoco.cli import (CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, json_text, run_main,
+                           staged_folder, warn)
 
 
 def _parse(argv):
@@ -38,8 +38,7 @@ def _parse(argv):
     args = ap.parse_args(argv)
     try:
         args.contact = contact_settings(args.contact)
-        if not (math.isfinite(args.periods) and args.periods > 0):
-            raise ValueError(f"--periods must be a positive number, got {args.periods!r}")
+        checks.in_range("--periods (crossval)", args.periods, label="--periods")
         args.models = crossval.check_settings(args.periods, contact=args.contact)
         if not args.out.parent.is_dir():
             raise ValueError(f"--out parent folder {str(args.out.parent)!r} does not exist")
@@ -63,7 +62,7 @@ def main(argv=None) -> int:
         summary = {"periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
                    "contact": dataclasses.asdict(args.contact),
                    "scenarios": {r.scenario.name: r.summary for r in results}}
-        (tmp / "crossval.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (tmp / "crossval.json").write_text(json_text(summary, indent=2) + "\n")
         crossval.plot_crossval(results, tmp / "crossval.png")
     for r in results:
         s = r.summary

@@ -16,12 +16,12 @@ line, exit status 130, nothing written.
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
 
-from pd_mujoco.cli import OneLineParser, claim_folder, param_overrides, run_main, staged_folder
+from pd_mujoco import checks
+from pd_mujoco.cli import OneLineParser, claim_folder, param_overrides, progress_bar, run_main, staged_folder
 from pd_mujoco.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.gait_study import run_study, write_study
 from pd_mujoco.optimize import GaitProblem
@@ -40,7 +40,7 @@ def _parse(argv):
     ap.add_argument("--budget", type=int, default=4000, help="evaluations per optimisation (default 4000)")
     ap.add_argument("--restarts", type=int, default=1, help="independent CMA-ES runs sharing the budget (default 1)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="evaluation processes (default: cores)")
+    ap.add_argument("--workers", type=int, default=checks.cores(), help="evaluation processes (default: cores)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
@@ -71,11 +71,19 @@ def main(argv=None) -> int:
     designs = DESIGNS if args.design == "all" else (args.design,)
     try:
         params = param_overrides(args.param)
-        for name, v in (("--budget", args.budget), ("--workers", args.workers), ("--restarts", args.restarts)):
-            if v < 1:
-                raise ValueError(f"{name} must be >= 1, got {v!r}")
-        if args.seed < 0:
-            raise ValueError(f"--seed must be >= 0, got {args.seed!r}")
+        for flag in ("--budget", "--restarts", "--seed", "--knots"):
+            checks.in_range(flag, getattr(args, flag[2:]))
+        if args.restarts > args.budget:
+            raise ValueError(f"--restarts {args.restarts} is more than --budget {args.budget}: each restart needs "
+                             "evaluations of its own")
+        checks.check_workers(args.workers)
+        for u in args.max_torque:
+            checks.in_range("--max-torque", u)
+        if args.max_motor_speed is not None:
+            checks.in_range("--max-motor-speed", args.max_motor_speed)
+            if "series" not in designs:
+                raise ValueError(f"--max-motor-speed bounds the series design's motor, and --design {args.design} "
+                                 "has none")
         for d in designs:  # every bound and setting is checked before any work
             for u in args.max_torque:
                 GaitProblem(params, d, args.family, u, knots=args.knots,
@@ -85,14 +93,12 @@ def main(argv=None) -> int:
     except ValueError as e:
         ap.exit(2, f"optimize_gait.py: error: {e}\n")
 
-    from tqdm import tqdm
-
     bars = []
 
     def progress(label, total):
         if bars:
             bars.pop().close()
-        bar = tqdm(total=total, desc=label, unit="eval", leave=False)
+        bar = progress_bar(total=total, desc=label, unit="eval", leave=False)
         bars.append(bar)
 
         def tick(done):

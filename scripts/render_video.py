@@ -4,9 +4,11 @@
     render_video.py --cycles 3 --out fresh.mp4        # run afresh (Eq. 8 profile, closed loop)
 
 `--system both` (default) draws the viscoelastic robot and the PDC side by side. Bad sizes
-(odd or non-positive), an unknown camera or system, or an unwritable path end with one
-line on stderr and exit status 2, and nothing is written. Ctrl-C: one line, exit status
-130; the video and each still appear whole or not at all.
+(odd, or outside the table of ranges of `pd_mujoco.checks`), an unknown camera or system, an
+existing --out without --force, a symbolic link, an unwritable path, or a recorded run with
+non-finite rows end with one line on stderr and exit status 2, and nothing is written.
+--out is locked while it is written (a second run onto it is refused). Ctrl-C or SIGTERM:
+one line, exit status 130; the video and each still appear whole or not at all.
 """
 
 from __future__ import annotations
@@ -14,11 +16,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pd_mujoco import render
+from pd_mujoco import checks, render
+from pd_mujoco.cli import OneLineParser, claim_file, note_written, run_main
 from pd_mujoco.control import closed_loop_run
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.runs import load_run
-from pd_mujoco.cli import OneLineParser, note_written, run_main
 
 
 def _parse(argv):
@@ -39,34 +41,39 @@ def _parse(argv):
     return ap.parse_args(argv)
 
 
+def _stills(text: str) -> list[float]:
+    try:
+        return [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise ValueError(f"--stills {text!r}: expected comma-separated times in seconds") from None
+
+
 def main(argv=None) -> int:
     args = _parse(argv)
-    try:
-        systems = {"both": SYSTEMS, **{s: (s,) for s in SYSTEMS}}.get(args.system)
-        if systems is None:
-            raise ValueError(f"--system must be viscoelastic, pdc or both, got {args.system!r}")
-        render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)
-        if args.out.exists() and not args.force:
-            raise ValueError(f"{str(args.out)!r} exists; pass --force to overwrite it")
-        stills = [float(s) for s in args.stills.split(",") if s.strip()] if args.stills else []
-        if args.run is not None:
-            trajectories, profile = load_run(args.run, systems)
-        else:
-            trajectories, profile = closed_loop_run(args.cycles, systems)
-        for system, traj in trajectories.items():  # checked before any file is written
-            bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
-            if bad:
-                raise ValueError(f"--stills time {bad[0]!r} s is outside the {system} run [0, {traj.t[-1]:.3f}] s")
-        view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
-        render.write_run_video(trajectories, args.out, fps=args.fps, width=args.width, height=args.height,
-                               profile=profile, **view)
-        note_written(args.out)
-        for traj in trajectories.values() if stills else ():
-            render.write_stills(traj, stills, args.out.parent, prefix=args.out.stem, width=args.width,
-                                height=args.height, profile=profile, **view)
-    except (ValueError, RuntimeError) as err:
-        print(f"render_video.py: error: {err}", file=sys.stderr)
-        return 2
+    systems = {"both": SYSTEMS, **{s: (s,) for s in SYSTEMS}}.get(args.system)
+    if systems is None:
+        raise ValueError(f"--system must be viscoelastic, pdc or both, got {args.system!r}")
+    for flag in ("--fps", "--width", "--height") + (("--cycles",) if args.cycles is not None else ()):
+        checks.in_range(flag, getattr(args, flag[2:]))
+    render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)
+    stills = _stills(args.stills)
+    out = claim_file(args.out, force=args.force, suffix=".mp4")
+    if args.run is not None:
+        trajectories, profile = load_run(args.run, systems)
+    else:
+        trajectories, profile = closed_loop_run(args.cycles, systems)
+    for system, traj in trajectories.items():  # checked before any file is written
+        bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
+        if bad:
+            raise ValueError(f"--stills time {bad[0]!r} s is outside the {system} run [0, {traj.t[-1]:.3f}] s")
+    view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
+    render.write_run_video(trajectories, out.path, fps=args.fps, width=args.width, height=args.height,
+                           profile=profile, **view)
+    out.release()
+    note_written(args.out)
+    for traj in trajectories.values() if stills else ():
+        render.write_stills(traj, stills, out.path.parent, prefix=out.path.stem, width=args.width,
+                            height=args.height, profile=profile, **view)
     print(f"wrote {args.out}")
     return 0
 

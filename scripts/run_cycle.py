@@ -26,7 +26,8 @@ import time
 from pathlib import Path
 
 from pd_mujoco import Params, checks
-from pd_mujoco.cli import OneLineParser, claim_folder, note_written, param_overrides, run_main, staged_folder, warn
+from pd_mujoco.cli import (OneLineParser, claim_file, claim_folder, note_written, param_overrides, progress_bar, run_main,
+                           staged_folder, warn)
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.gait import Gait
 from pd_mujoco.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
@@ -55,8 +56,9 @@ def _parse(argv):
     ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian",
                     help="normal-force variant (SPEC); 'paper' needs --engine reference")
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
-    ap.add_argument("--force", action="store_true", help="replace an existing output folder")
-    ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video")
+    ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
+    ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video (refused if "
+                    "it exists, unless --force)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
     return ap, ap.parse_args(argv)
 
@@ -131,28 +133,23 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
 def main(argv=None) -> int:
     ap, args = _parse(argv)
     try:
-        if args.cycles < 1:
-            raise ValueError(f"--cycles must be >= 1, got {args.cycles!r}")
+        checks.in_range("--cycles", args.cycles)
         params = param_overrides(args.param)
         profiles = _profiles(args.profile, args.system)
         systems = tuple(profiles)
         if args.normal_force != "newtonian" and args.engine != "reference":
             raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
                              "(MuJoCo computes the newtonian normal force)")
-        if args.video is not None:
-            from pd_mujoco.render import check_video_args
-
-            if args.video.suffix.lower() != ".mp4":
-                raise ValueError(f"--video {str(args.video)!r}: expected a .mp4 file")
-            check_video_args(args.video)
         rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
-        checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} ({rows:.4g} rows)",
-                            "run fewer cycles")
+        period = max(profiles[s].period for s in systems)
+        checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
+                            f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
+        video = None
+        if args.video is not None:
+            video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
         out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
     except ValueError as e:
         ap.exit(2, f"run_cycle.py: error: {e}\n")
-
-    from tqdm import tqdm
 
     trajs, summaries = {}, {}
     for s in systems:
@@ -160,7 +157,7 @@ def main(argv=None) -> int:
         if not args.quiet:
             print(f"{s}: profile " + ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
                                               for k, v in prof.to_dict().items()))
-        bar = None if args.quiet else tqdm(total=1, desc=s, unit="step", delay=1.0, leave=False)
+        bar = None if args.quiet else progress_bar(total=1, desc=s, unit="step", delay=1.0, leave=False)
 
         def on_step(i, n, bar=bar):
             if bar is not None and i > bar.n:
@@ -202,11 +199,12 @@ def main(argv=None) -> int:
         save_run(tmp, summary, trajs, profiles)
         _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
 
-    if args.video is not None:
+    if video is not None:
         from pd_mujoco.render import write_run_video
 
-        write_run_video({("viscoelastic" if s == "series" else s): tr for s, tr in trajs.items()}, args.video,
+        write_run_video({("viscoelastic" if s == "series" else s): tr for s, tr in trajs.items()}, video.path,
                         profile=profiles[systems[0]])
+        video.release()
         note_written(args.video)
 
     if not args.quiet:

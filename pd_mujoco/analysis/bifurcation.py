@@ -28,7 +28,7 @@ from . import classify as C
 from .engines import SWEEP_ENGINES, Case, run_mujoco, run_reference
 
 __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
-           "class_windows", "classify_run", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
+           "class_windows", "classify_run", "diverged", "DIVERGED", "DIVERGED_BOUND", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
            "variant_windows"]
 
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
@@ -59,7 +59,8 @@ class OrbitDiagram:
         sections: (V, n_periods + 1, 4) section states (theta [rad], theta' [1/tau], X [l], X' [1/tau]).
         progression: (V,) mean progression per period [l] (X at the last section minus X at the first, / n_periods).
         lyapunov: (V,) largest Lyapunov exponent [1/tau] (NaN when not asked).
-        classes: per value, {'class', 'period', 'drifting'} (`classify.classify_orbit`).
+        classes: per value, {'class', 'period', 'drifting'} (`classify.classify_orbit`; class
+            "diverged" for a run that blew up, see `diverged`, its progression NaN).
         settings: everything needed to reproduce and read it (engine, tolerances, fixed values...).
     """
 
@@ -128,6 +129,10 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
         run = run_mujoco(cases, int(n_transient), int(n_periods), contact=contact, **kw)
     progression, classes = classify_run(run, tol=tol, max_period=max_period, lyapunov_tol=lyapunov_tol,
                                         drift_tol=drift_tol)
+    progression = np.array(progression, dtype=float)
+    for i in np.flatnonzero(diverged(run.sections)):
+        classes[i] = {"class": DIVERGED, "period": None, "drifting": False}
+        progression[i] = np.nan
     if engine == "reference":
         integrator = "RK4, fixed step 2 pi / (omega %d), stick-slip switches located in the step" % steps_per_period
     else:
@@ -141,6 +146,21 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
                     period_tol=tol, period_tol_meaning="max-norm over (theta [rad], theta' [1/tau], X' [1/tau])",
                     max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol)
     return OrbitDiagram(param, values, run.sections, progression, run.lyapunov, classes, settings)
+
+
+#: The class of a run that blew up (`diverged`): its numbers mean nothing and are not reported.
+DIVERGED = "diverged"
+#: A section state component beyond this magnitude (rad, 1/tau, l) counts as blown up.
+DIVERGED_BOUND = 1e9
+
+
+def diverged(sections) -> np.ndarray:
+    """(V,) bool: which runs of (V, n, 4) sections blew up (a value not finite, or beyond
+    `DIVERGED_BOUND`)."""
+    s = np.asarray(sections, dtype=float)
+    s = s.reshape(len(s), -1)
+    with np.errstate(invalid="ignore"):
+        return ~np.all(np.isfinite(s) & (np.abs(s) <= DIVERGED_BOUND), axis=1)
 
 
 def classify_run(run, *, tol: float = C.DEFAULT_TOL, max_period: int = C.DEFAULT_MAX_PERIOD,
