@@ -330,8 +330,18 @@ class Profile:
         chosen = {k: v for k, v in d.items() if k in names}
         if chosen.get("P3") is None:
             chosen.pop("P3", None)
-            return cls.designed_for(Params.paper(), **chosen)
-        return cls(**chosen)
+            profile = cls.designed_for(Params.paper(), **chosen)
+        else:
+            profile = cls(**chosen)
+        derived = profile.to_dict()
+        for key in sorted({"T4", "T6", "period", "time_unit"} & set(d)):  # outputs, not inputs: must agree
+            given, own = d[key], derived.get(key)
+            same = given == own or (isinstance(given, (int, float)) and isinstance(own, (int, float))
+                                    and math.isclose(given, own, rel_tol=1e-9, abs_tol=1e-12))
+            if not same:
+                raise ValueError(f"profile field {key!r} = {given!r} disagrees with the {own!r} the other fields "
+                                 f"give; it is derived, not an input: drop it or change the fields it comes from")
+        return profile
 
 
 def stick_ratio(params: Params, theta, theta_dot, theta_ddot) -> np.ndarray:

@@ -117,8 +117,8 @@ def _check_resources(spec: AtlasSpec, args) -> None:
 
 def _run(args) -> int:
     spec = _spec(args)
+    claim = claim_store(spec, args.out, resume=args.resume, force=args.force)  # released by run_main if refused
     _check_resources(spec, args)
-    claim = claim_store(spec, args.out, resume=args.resume, force=args.force)
     bar = None
     try:
         with dask_client(args.workers, args.scheduler, timeout_s=args.connect_timeout,
@@ -144,9 +144,9 @@ def _run(args) -> int:
 
 def _plot(args) -> int:
     at = name_values("--at", args.at, kind=str)
+    claim = claim_file(args.out, force=args.force, suffix=".png")
     check_intact(args.store)
     ds = open_atlas(args.store)
-    claim = claim_file(args.out, force=args.force, suffix=".png")
     out = claim.path
     tmp = out.with_name(f".{out.name}.tmp.png")
     try:

@@ -6,6 +6,8 @@ same --out at once, and a MuJoCo run whose base leaves the floor (kept, with a w
 the intervals in summary.json).
 """
 
+import functools
+import importlib.util
 import json
 import os
 import signal
@@ -18,10 +20,12 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
+from pd_mujoco.cli import run_main
 from pd_mujoco.control import run_cycles
 from pd_mujoco.gait import Gait
 from pd_mujoco.profile import Profile
 from pd_mujoco.reference import NegativeNormalForce
+from pd_mujoco.trajectory import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = ROOT / "scripts"
@@ -33,7 +37,7 @@ CASES = [
     # run_cycle.py
     ("run_cycle", ["--cycles", "0"], "--cycles"),
     ("run_cycle", ["--cycles", "two"], "'two'"),
-    ("run_cycle", ["--cycles", "100000000"], "memory"),
+    ("run_cycle", ["--cycles", "100000000"], "--cycles = 100000000"),
     ("run_cycle", ["--param", "mu=-1"], "mu"),
     ("run_cycle", ["--param", "k=nan"], "nan"),
     ("run_cycle", ["--param", "bogus=1"], "bogus"),
@@ -53,7 +57,7 @@ CASES = [
     ("run_cycle", ["--out", "/proc/pd_mujoco/run"], "cannot create folder '/proc/pd_mujoco'"),
     ("run_cycle", ["--out", "/proc/run"], "cannot write in folder '/proc'"),
     ("run_cycle", ["--system", "pdc", "--engine", "reference", "--profile", "violent.json"], "leaves the floor"),
-    ("run_cycle", ["--system", "viscoelastic", "--param", "c=100"], "diverged at t ="),
+    ("run_cycle", ["--system", "viscoelastic", "--param", "c=100"], "--param nu = 3886"),
     # crossval.py
     ("crossval", ["--periods", "0"], "--periods"),
     ("crossval", ["--periods", "nan"], "nan"),
@@ -72,11 +76,11 @@ CASES = [
     ("crossval", ["--out", "nowhere/run"], "does not exist"),
     # bifurcation.py
     ("bifurcation", ["--param", "mu", "--start", "-0.1", "--stop", "0.1", *BIF], "mu"),
-    ("bifurcation", ["--param", "M", "--start", "0", "--stop", "1", *BIF], "Params.M"),
+    ("bifurcation", ["--param", "M", "--start", "0", "--stop", "1", *BIF], "--start (M) = 0.0"),
     ("bifurcation", ["--param", "mu", "--start", "nan", "--stop", "nan", *BIF], "--start"),
     ("bifurcation", ["--param", "mu", "--start", "0", "--stop", "inf", *BIF], "--stop"),
     ("bifurcation", ["--map", "--start", "0.5", "--stop", "1", "--omega-start", "0", "--omega-stop", "1",
-                     "--omega-num", "2", *BIF], "omega = 0.0"),
+                     "--omega-num", "2", *BIF], "--omega-start (omega) = 0.0"),
     ("bifurcation", ["--param", "h", "--fixed", "h=1", *BIF], "--fixed h"),
     ("bifurcation", ["--map", "--fixed", "omega=1", *BIF], "--fixed omega"),
     ("bifurcation", ["--map", "--param", "mu", *BIF], "--param mu"),
@@ -88,15 +92,16 @@ CASES = [
     ("bifurcation", ["--param", "h", "--transient", "2", "--periods", "1", "--num", "2"], "--periods"),
     ("bifurcation", ["--workers", "0", *BIF], "--workers"),
     ("bifurcation", ["--history", "abc", *BIF], "--history"),
-    ("bifurcation", ["--param", "mu", "--start", "0.01", "--stop", "0.1", "--history", "-1", *BIF], "--history -1.0"),
+    ("bifurcation", ["--param", "mu", "--start", "0.01", "--stop", "0.1", "--history", "-1", *BIF], "--history = -1.0"),
     ("bifurcation", ["--fixed", "mu=abc", *BIF], "abc"),
     ("bifurcation", ["--fixed", "mu=nan", *BIF], "--fixed mu"),
     ("bifurcation", ["--contact", "timestep=0.001", *BIF], "--engine mujoco"),
     ("bifurcation", ["--engine", "mujoco", "--normal-force", "paper", *BIF], "newtonian"),
     ("bifurcation", ["--engine", "mujoco", "--contact", "timestep=0.2", "--contact", "solref_timeconst=0.4", *BIF],
      "cannot carry"),
-    ("bifurcation", ["--engine", "mujoco", "--fixed", "c=100", *BIF], "MuJoCo diverged at t ="),
-    ("bifurcation", ["--transient", "2", "--periods", "100000000000", "--num", "2"], "memory"),
+    ("bifurcation", ["--engine", "mujoco", "--fixed", "c=100", *BIF], "nu = 3886"),
+    ("bifurcation", ["--transient", "2", "--periods", "100000000000", "--num", "2"], "--periods = 100000000000"),
+    ("bifurcation", ["--transient", "2", "--periods", "1000000", "--num", "100000"], "memory"),
     ("bifurcation", ["--out", "done", *BIF], "exists"),
     ("bifurcation", ["--out", "afile", "--force", *BIF], "is a file"),
     ("run_cycle", ["--profile", "gait_bad.json"], "missing"),
@@ -104,7 +109,7 @@ CASES = [
     ("run_cycle", ["--system", "series"], "series gait"),
     # optimize_gait.py
     ("optimize_gait", ["--max-torque", "0.01"], "infeasible"),
-    ("optimize_gait", ["--max-torque", "-1"], "positive"),
+    ("optimize_gait", ["--max-torque", "-1"], "--max-torque = -1.0"),
     ("optimize_gait", ["--max-torque", "nan"], "nan"),
     ("optimize_gait", ["--design", "legs"], "legs"),
     ("optimize_gait", ["--family", "wave"], "wave"),
@@ -113,7 +118,7 @@ CASES = [
     ("optimize_gait", ["--seed", "-1"], "--seed"),
     ("optimize_gait", ["--knots", "2", "--family", "spline"], "knots"),
     ("optimize_gait", ["--param", "mu=-1"], "mu"),
-    ("optimize_gait", ["--max-motor-speed", "0"], "motor speed"),
+    ("optimize_gait", ["--max-motor-speed", "0"], "--max-motor-speed"),
     ("optimize_gait", ["--out", "done"], "exists"),
     ("optimize_gait", ["--out", "afile", "--force"], "is a file"),
     ("optimize_gait", ["--out", "/proc/run"], "cannot write in folder '/proc'"),
@@ -136,6 +141,75 @@ CASES = [
     ("render_video", ["--cycles", "1", "--out", "/proc/pd_mujoco/v.mp4"], "/proc/pd_mujoco"),
 ]
 
+# Issue 22: nothing lost through --force, resources refused from the flags, physical extremes,
+# atlas through run_main, videos claimed before the run, misleading or missing messages.
+ATLAS = ["run", "--axis", "h=0.5,1", "--transient", "2", "--periods", "2"]
+CASES += [
+    # --force replaces only a result folder (one with the marker): the precious files survive
+    ("run_cycle", ["--out", ".", "--force"], "is the current folder"),
+    ("run_cycle", ["--out", "..", "--force"], "is a folder above the current one"),
+    ("run_cycle", ["--out", "home", "--force"], "is the home folder"),
+    ("run_cycle", ["--out", "done", "--force"], "not a pd_mujoco result folder"),
+    ("crossval", ["--out", "/", "--force"], "is the root folder"),
+    ("crossval", ["--out", "done", "--force"], "not a pd_mujoco result folder"),
+    ("bifurcation", ["--out", ".", "--force", *BIF], "is the current folder"),
+    ("bifurcation", ["--out", "done", "--force", *BIF], "not a pd_mujoco result folder"),
+    ("optimize_gait", ["--out", "done", "--force"], "not a pd_mujoco result folder"),
+    ("optimize_gait", ["--out", "..", "--force"], "is a folder above the current one"),
+    ("atlas", [*ATLAS, "--force", "--out", "done"], "not a pd_mujoco result folder"),
+    ("atlas", [*ATLAS, "--force", "--out", "."], "is the current folder"),
+    ("atlas", [*ATLAS, "--force", "--out", "afile"], "is a file"),
+    ("atlas", [*ATLAS, "--out", "/proc/a.zarr"], "cannot write in folder '/proc'"),
+    # --video follows the folder rule, before the run
+    ("run_cycle", ["--video", "old.mp4"], "exists; pass --force"),
+    ("run_cycle", ["--video", "/proc/v.mp4"], "cannot write in folder '/proc'"),
+    ("run_cycle", ["--video", "dangling.mp4"], "symbolic link"),
+    ("render_video", ["--cycles", "1", "--out", "dangling.mp4", "--force"], "symbolic link"),
+    ("render_video", ["--cycles", "1", "--out", "dir.mp4", "--force"], "'dir.mp4' is a directory"),
+    # resources, from the flags alone
+    ("render_video", ["--cycles", "1", "--fps", "1e9", "--out", "v.mp4"], "--fps = 1000000000.0"),
+    ("render_video", ["--cycles", "1", "--width", "100000", "--out", "v.mp4"], "--width = 100000"),
+    ("render_video", ["--cycles", "100000", "--out", "v.mp4"], "--cycles = 100000"),
+    ("optimize_gait", ["--workers", "100000"], "cores"),
+    ("optimize_gait", ["--restarts", "1000000"], "--restarts = 1000000"),
+    ("optimize_gait", ["--restarts", "50", "--budget", "10"], "--budget 10"),
+    ("bifurcation", ["--num", "100000000", "--transient", "2", "--periods", "2"], "--num = 100000000"),
+    ("bifurcation", ["--map", "--num", "100000", "--omega-num", "100000", *BIF[:4]], "--omega-num = 100000"),
+    ("bifurcation", ["--map", "--num", "100000", "--omega-num", "10000", "--transient", "2", "--periods", "1000"],
+     "memory"),
+    ("bifurcation", ["--workers", "100000", *BIF], "cores"),
+    ("atlas", [*ATLAS, "--workers", "1000", "--out", "new.zarr"], "cores"),
+    ("atlas", ["run", "--axis", "h=0.5:1:10000000000", "--out", "new.zarr"], "--axis h NUM"),
+    ("atlas", ["run", "--axis", "h=0.5:1:100000", "--axis", "nu=0:0.6:100000", "--out", "new.zarr"],
+     "the grid's points"),
+    ("atlas", [*ATLAS, "--starts", "3", "--seed", "-1", "--out", "new.zarr"], "--seed = -1"),
+    ("atlas", [*ATLAS, "--connect-timeout", "nan", "--out", "new.zarr"], "--connect-timeout"),
+    ("atlas", [*ATLAS, "--connect-timeout", "-1", "--out", "new.zarr"], "--connect-timeout = -1.0"),
+    # values the engines cannot represent: the physical reason, before a model is built
+    ("run_cycle", ["--param", "g=1e5"], "--param g = 100000.0"),
+    ("run_cycle", ["--param", "g=1e6"], "MuJoCo's soft floor contact"),
+    ("run_cycle", ["--param", "M=1e-9"], "--param M = 1e-09"),
+    ("run_cycle", ["--param", "m=1e308"], "--param m = 1e+308"),
+    ("optimize_gait", ["--param", "g=1e5"], "--param g"),
+    ("optimize_gait", ["--param", "M=1e-9"], "--param M"),
+    ("bifurcation", ["--param", "h", "--start", "1e6", "--stop", "1e6", "--num", "1", *BIF[:4]], "--start (h)"),
+    ("bifurcation", ["--fixed", "rho=1e9", *BIF], "--fixed rho = 1000000000.0"),
+    ("bifurcation", ["--fixed", "nu=1e9", *BIF], "--fixed nu"),
+    ("bifurcation", ["--fixed", "lambda_=1e-9", *BIF], "--fixed lambda_"),
+    ("atlas", ["run", "--axis", "h=1e9", "--out", "new.zarr"], "--axis h = 1000000000.0"),
+    ("atlas", ["run", "--axis", "nu=1e9", "--out", "new.zarr"], "--axis nu"),
+    # messages that name the flag and the file
+    ("atlas", ["check", "--at", "h=abc"], "--at 'h=abc'"),
+    ("atlas", ["plot", "missing.zarr", "--x", "h", "--y", "nu", "--out", "dir.png"], "is a folder"),
+    ("atlas", ["plot", "missing.zarr", "--x", "h", "--y", "nu", "--out", "/proc/f.png"], "cannot write in folder"),
+    ("atlas", ["plot", "missing.zarr", "--x", "h", "--y", "nu", "--out", "f.png"], "missing.zarr"),
+    ("render_video", ["--cycles", "1", "--stills", "abc", "--out", "v.mp4"], "--stills 'abc'"),
+    ("render_video", ["--run", "truncated", "--out", "v.mp4"], "trajectory_viscoelastic.csv"),
+    ("render_video", ["--run", "nanrows", "--out", "v.mp4"], "non-finite"),
+    ("run_cycle", ["--profile", "derived.json"], "'period'"),
+    ("optimize_gait", ["--design", "pdc", "--max-motor-speed", "5"], "--max-motor-speed"),
+]
+
 #: The --out each script gets when the row names none (run_cycle's is optional).
 DEFAULT_OUT = {"run_cycle": ["--out", "new"], "crossval": ["--out", "new"], "bifurcation": ["--out", "new"],
                "optimize_gait": ["--out", "new"], "atlas": [], "render_video": []}
@@ -154,6 +228,19 @@ def _setup(folder: Path) -> None:
     (folder / "violent.json").write_text(json.dumps(VIOLENT))
     (folder / "gait_bad.json").write_text(json.dumps({"family": "eq8", "design": "pdc", "parameters": {"P1": 1}}))
     Gait.default("series").save(folder / "gait_series.json")
+    (folder / "home").mkdir()
+    (folder / "home" / "precious.txt").write_text("a user's file\n")
+    (folder / "dangling.mp4").symlink_to("nowhere.mp4")
+    (folder / "dir.mp4").mkdir()
+    (folder / "dir.png").mkdir()
+    (folder / "derived.json").write_text(json.dumps({"P1": 5.0, "period": 123.0}))
+    columns = list(CSV_COLUMNS.values())
+    row = ",".join(["0.5"] * len(columns))
+    for name, rows in (("truncated", [row, row[: len(row) // 2]]), ("nanrows", [row, row.replace("0.5", "nan", 3)])):
+        (folder / name).mkdir()
+        (folder / name / "summary.json").write_text(json.dumps({"params": Params.paper().as_dict()}))
+        for system in ("viscoelastic", "pdc"):
+            (folder / name / f"trajectory_{system}.csv").write_text("\n".join([",".join(columns), *rows]) + "\n")
 
 
 def _snapshot(folder: Path) -> list:
@@ -167,20 +254,47 @@ def _run(script, args, cwd, **kw):
                           text=True, timeout=120, **kw)
 
 
-@pytest.mark.parametrize("script,args,names", CASES, ids=[f"{c[0]}:{' '.join(c[1])}"[:80] for c in CASES])
-def test_bad_invocation_is_one_line_exit_2_and_leaves_nothing(tmp_path, script, args, names):
-    _setup(tmp_path)
-    before = _snapshot(tmp_path)
+@functools.cache
+def _script(name):
+    spec = importlib.util.spec_from_file_location(f"script_{name}", SCRIPTS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _run_here(script, argv, capsys) -> tuple[int, str]:
+    """The script's main in this process (as `python script.py argv` runs it, less the
+    interpreter's start): (exit status, stderr). An exception that escapes is a traceback."""
+    capsys.readouterr()
+    try:
+        rc = run_main(f"{script}.py", _script(script).main, argv)
+    except SystemExit as e:  # argparse, and the scripts' own early exits
+        rc = e.code
+    return rc, capsys.readouterr().err
+
+
+def _argv(script, args):
     argv = list(args) if "--out" in args else [*args, *DEFAULT_OUT[script]]
     if script == "run_cycle":
         argv += ["--cycles", "1", "--quiet"] if "--cycles" not in argv else ["--quiet"]
-    r = _run(script, argv, tmp_path)
-    lines = r.stderr.splitlines()
-    assert r.returncode == 2, (r.returncode, r.stderr[-2000:])
-    assert len(lines) == 1, r.stderr[-2000:]
-    assert "Traceback" not in r.stderr and lines[0].startswith(f"{script}.py: error: ")
+    return argv
+
+
+@pytest.mark.parametrize("script,args,names", CASES, ids=[f"{c[0]}:{' '.join(c[1])}"[:80] for c in CASES])
+def test_bad_invocation_is_one_line_exit_2_and_leaves_nothing(tmp_path, monkeypatch, capsys, script, args, names):
+    _setup(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    if "home" in args:
+        monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    before = _snapshot(tmp_path)
+    rc, err = _run_here(script, _argv(script, args), capsys)
+    lines = err.splitlines()
+    assert rc == 2, (rc, err[-2000:])
+    assert len(lines) == 1, err[-2000:]
+    assert "Traceback" not in err and lines[0].startswith(f"{script}.py: error: ")
     assert names in lines[0], lines[0]
-    assert _snapshot(tmp_path) == before
+    assert _snapshot(tmp_path) == before  # nothing left, nothing lost (no MUJOCO_LOG.TXT either)
+    assert (tmp_path.parent / tmp_path.name).is_dir()  # "--out .." did not take the parent
 
 
 def test_the_table_covers_every_script_with_40_cases():
