@@ -116,16 +116,19 @@ def warm_up(client: Client, fn: Callable[[], object], name: str) -> None:
     client.register_plugin(WarmUp(fn, name), name=name)
 
 
-def die_with_parent() -> None:
+def die_with_parent(parent: int | None = None) -> None:
     """In a worker process: have Linux kill it (SIGKILL) when its parent dies, so that a parent
     killed outright (SIGKILL, OOM) leaves no orphan holding memory. Elsewhere a no-op.
 
-    Call it first in the worker (e.g. as a `ProcessPoolExecutor` initializer). It fires when
-    the parent's thread that started the worker ends, so start workers from the main thread.
+    Call it first in the worker (e.g. as a `ProcessPoolExecutor` initializer, with
+    `initargs=(os.getpid(),)`). parent: the parent's pid as the parent saw it; a worker
+    whose parent died before the call (its parent is another process by now) exits at
+    once. The signal fires when the parent's thread that started the worker ends, so start
+    workers from the main thread.
     """
     if not sys.platform.startswith("linux"):
         return
-    parent = os.getppid()
+    parent = os.getppid() if parent is None else parent
     ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
     if os.getppid() != parent:  # the parent died before the call
         os._exit(1)

@@ -34,6 +34,7 @@ open-loop motor-angle schedule for series.
 from __future__ import annotations
 
 import math
+import os
 import signal
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -183,13 +184,13 @@ def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
     return [problem.assess(z) for z in Z]
 
 
-def _leave_sigint_to_the_parent():
+def _leave_sigint_to_the_parent(parent: int):
     """In a worker: ignore Ctrl-C, which the terminal sends to the whole process group; the
     parent stops the pool and reports the interruption in one line. The worker dies with
-    its parent (`executor.die_with_parent`)."""
+    its parent, pid `parent` (`executor.die_with_parent`)."""
     from .executor import die_with_parent
 
-    die_with_parent()
+    die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
@@ -200,7 +201,8 @@ class _Evaluations:
     def __init__(self, problem: GaitProblem, workers: int):
         self.problem = problem
         self.workers = workers
-        self.pool = ProcessPoolExecutor(workers, initializer=_leave_sigint_to_the_parent) if workers > 1 else None
+        self.pool = ProcessPoolExecutor(workers, initializer=_leave_sigint_to_the_parent,
+                                        initargs=(os.getpid(),)) if workers > 1 else None
 
     def __call__(self, Z) -> list[Assessment]:
         Z = [np.asarray(z, dtype=float) for z in Z]

@@ -379,3 +379,124 @@ def test_run_that_leaves_the_floor_is_kept_with_a_warning_and_its_intervals(tmp_
     with pytest.raises(NegativeNormalForce) as exact:
         run_cycles(Params.paper(), Profile.from_dict(VIOLENT), 1, system="pdc", engine="reference")
     assert starts[0] == pytest.approx(exact.value.time, abs=2e-3)
+
+
+# --- issue 22: locks, damaged stores, signals to the whole group, orphans ---------------------
+
+def _group(cmd, cwd, **kw):
+    """Start cmd as a terminal starts a job: its own process group, Ctrl-C not ignored."""
+    def interruptible_group():
+        _interruptible()
+        os.setpgrp()
+
+    return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=interruptible_group, **kw)
+
+
+def _tracebackless_lines(err: str) -> list:
+    assert "Traceback" not in err, err
+    return [line for line in err.splitlines() if line.strip() and not line.startswith(("atlas:", "dask:"))]
+
+
+def test_two_atlas_runs_on_one_store_the_second_is_refused_the_first_completes(tmp_path):
+    cmd = [sys.executable, str(SCRIPTS / "atlas.py"), *ATLAS, "--workers", "1", "--out", "a.zarr"]
+    first = _group(cmd, tmp_path)
+    _wait_for(tmp_path / ".a.zarr.lock", first)
+    second = subprocess.run([*cmd, "--force"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert second.returncode == 2 and _tracebackless_lines(second.stderr) == second.stderr.splitlines()
+    assert len(second.stderr.splitlines()) == 1 and "another run" in second.stderr, second.stderr
+    out, err = first.communicate(timeout=180)
+    assert first.returncode == 0, err
+    info = subprocess.run([sys.executable, str(SCRIPTS / "atlas.py"), "info", "a.zarr", "--json"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert json.loads(info.stdout)["done_points"] == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.zarr"]  # no lock left
+
+
+def _small_store(path):
+    from pd_mujoco.atlas import AtlasSpec, parse_axis, run_atlas
+
+    spec = AtlasSpec(axes=[parse_axis("h=0.6,0.8,1.0,1.2")], n_transient=2, n_periods=4, chunk_points=2)
+    run_atlas(spec, path)
+    return spec
+
+
+@pytest.mark.parametrize("damage", ["deleted", "truncated"])
+def test_resume_on_a_damaged_store_recomputes_what_is_damaged(tmp_path, capsys, damage):
+    from pd_mujoco.atlas import atlas_info, open_atlas, run_atlas
+
+    store = tmp_path / "a.zarr"
+    spec = _small_store(store)
+    intact = open_atlas(store).load()
+    victim = store / "theta_section" / "1.0"
+    if damage == "deleted":
+        victim.unlink()
+    else:
+        victim.write_bytes(victim.read_bytes()[:10])
+    with pytest.raises(ValueError, match=r"1 chunk\(s\) marked done are missing or unreadable"):
+        atlas_info(store)  # info and plot refuse, in one line, instead of misreporting or failing
+    rc, err = _run_here("atlas", ["plot", str(store), "--x", "h", "--y", "h", "--out", str(tmp_path / "f.png")],
+                        capsys)
+    assert rc == 2 and len(err.splitlines()) == 1 and "--resume" in err, err
+    warned = []
+    run_atlas(spec, store, resume=True, warn=warned.append)
+    assert len(warned) == 1 and "computing them again" in warned[0]
+    healed = open_atlas(store).load()
+    assert np.array_equal(healed["theta_section"].values, intact["theta_section"].values, equal_nan=True)
+    assert atlas_info(store)["done_points"] == 4
+    # a reader that closes the pipe early ends the command quietly
+    r = subprocess.run(f"'{sys.executable}' '{SCRIPTS / 'atlas.py'}' info '{store}' | head -c 1", shell=True,
+                       capture_output=True, text=True, timeout=120)
+    assert r.stderr == "", r.stderr
+
+
+@pytest.mark.parametrize("script,args,wait,line", [
+    ("render_video", ["--cycles", "1", "--system", "pdc", "--width", "160", "--height", "120", "--fps", "240",
+                      "--no-shadows", "--out", "v.mp4"], ".v.*.tmp.mp4", "render_video.py: interrupted; nothing written"),
+    ("atlas", ["run", "--axis", "h=0.5:1:8", "--transient", "300", "--periods", "300", "--workers", "2",
+               "--chunk-points", "1", "--out", "a.zarr"], "a.zarr",
+     "atlas.py: interrupted; the chunks written are kept: continue with the same command and --resume"),
+])
+def test_ctrl_c_to_the_group_during_encoding_and_on_dask_workers(tmp_path, script, args, wait, line):
+    """ffmpeg and the Dask workers get the terminal's SIGINT too: still one line, exit 130."""
+    proc = _group([sys.executable, str(SCRIPTS / f"{script}.py"), *args], tmp_path)
+    end = time.monotonic() + 120
+    while not list(tmp_path.glob(wait)):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < end, f"{wait} never appeared"
+        time.sleep(0.05)
+    time.sleep(0.3)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert _tracebackless_lines(err) == [line], err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ([] if script == "render_video" else ["a.zarr"])
+
+
+def _children(pid: int) -> list:
+    out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_optimize_gait_workers_die_when_the_parent_is_killed(tmp_path):
+    proc = _group([sys.executable, str(SCRIPTS / "optimize_gait.py"), "--design", "series", "--budget", "100000",
+                   "--workers", "2", "--quiet", "--out", "run"], tmp_path)
+    _wait_for(tmp_path / ".run.lock", proc)
+    end = time.monotonic() + 60
+    while len(workers := [p for p in _children(proc.pid) if _alive(p)]) < 2:
+        assert proc.poll() is None and time.monotonic() < end, "the pool never started"
+        time.sleep(0.1)
+    proc.kill()  # SIGKILL: no cleanup in the parent at all
+    proc.communicate(timeout=30)
+    end = time.monotonic() + 5
+    while any(_alive(p) for p in workers) and time.monotonic() < end:
+        time.sleep(0.1)
+    assert not any(_alive(p) for p in workers), "worker processes outlived their parent"
