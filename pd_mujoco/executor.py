@@ -23,6 +23,7 @@ import logging
 import os
 import signal
 import sys
+import threading
 from typing import Callable
 
 import dask
@@ -76,12 +77,30 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
             client.close()
         return
     n = checks.check_workers(workers, flag="workers")  # refused above the cores or the memory
-    # The dashboard on a free port (":0"): several clusters may share one machine.
-    with _quiet_cluster_logs(), LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                             dashboard_address=":0") as cluster, Client(cluster) as client:
+    with _quiet_cluster_logs(), _local_cluster(n) as cluster, Client(cluster) as client:
         if log:
             log(f"dask: local cluster, {n} worker process(es), dashboard {client.dashboard_link}")
-        yield client
+        try:
+            yield client
+        except KeyboardInterrupt:
+            _silence_after_interruption()
+            raise
+
+
+def _local_cluster(n: int) -> LocalCluster:
+    """A LocalCluster of n single-threaded worker processes whose workers ignore Ctrl-C: a
+    terminal sends it to the whole process group, and the parent, not each worker, ends the
+    run (the workers start with SIGINT ignored, which they keep; a Ctrl-C during the
+    cluster's start is ignored with them)."""
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        # The dashboard on a free port (":0"): several clusters may share one machine.
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=":0")
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
@@ -98,6 +117,14 @@ def _quiet_cluster_logs():
     finally:
         for lg, level in zip(loggers, levels):
             lg.setLevel(level)
+
+
+def _silence_after_interruption() -> None:
+    """After Ctrl-C (or SIGTERM) the cluster's shutdown complains about the messages it could
+    not deliver, in log records with tracebacks, also late (asyncio reports a failed future
+    when it is collected); the caller reports the interruption in one line and the process
+    ends, so logging is switched off for the rest of it."""
+    logging.disable(logging.CRITICAL)
 
 
 class WarmUp(WorkerPlugin):

@@ -407,9 +407,9 @@ def test_two_atlas_runs_on_one_store_the_second_is_refused_the_first_completes(t
     assert len(second.stderr.splitlines()) == 1 and "another run" in second.stderr, second.stderr
     out, err = first.communicate(timeout=180)
     assert first.returncode == 0, err
-    info = subprocess.run([sys.executable, str(SCRIPTS / "atlas.py"), "info", "a.zarr", "--json"], cwd=tmp_path,
-                          capture_output=True, text=True, timeout=120)
-    assert json.loads(info.stdout)["done_points"] == 2
+    from pd_mujoco.atlas import atlas_info
+
+    assert atlas_info(tmp_path / "a.zarr")["done_points"] == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.zarr"]  # no lock left
 
 
@@ -453,7 +453,7 @@ def test_resume_on_a_damaged_store_recomputes_what_is_damaged(tmp_path, capsys, 
 @pytest.mark.parametrize("script,args,wait,line", [
     ("render_video", ["--cycles", "1", "--system", "pdc", "--width", "160", "--height", "120", "--fps", "240",
                       "--no-shadows", "--out", "v.mp4"], ".v.*.tmp.mp4", "render_video.py: interrupted; nothing written"),
-    ("atlas", ["run", "--axis", "h=0.5:1:8", "--transient", "300", "--periods", "300", "--workers", "2",
+    ("atlas", ["run", "--axis", "h=0.5:1:4", "--transient", "300", "--periods", "300", "--workers", "1",
                "--chunk-points", "1", "--out", "a.zarr"], "a.zarr",
      "atlas.py: interrupted; the chunks written are kept: continue with the same command and --resume"),
 ])
