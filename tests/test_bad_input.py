@@ -500,3 +500,23 @@ def test_optimize_gait_workers_die_when_the_parent_is_killed(tmp_path):
     while any(_alive(p) for p in workers) and time.monotonic() < end:
         time.sleep(0.1)
     assert not any(_alive(p) for p in workers), "worker processes outlived their parent"
+
+
+def test_a_blown_up_point_is_diverged_with_null_numbers_in_strict_json(tmp_path):
+    """Through the API (which has no ranges) h = 1e6 blows up: its own class, no numbers."""
+    import argparse
+
+    from pd_mujoco.analysis import orbit_diagram
+
+    d = orbit_diagram("h", [1.0, 1e6], n_transient=2, n_periods=4)
+    assert [c["class"] for c in d.classes][1] == "diverged" and d.classes[0]["class"] != "diverged"
+    assert np.isnan(d.progression[1]) and np.isfinite(d.progression[0])
+    args = argparse.Namespace(lyapunov=False, transient=2, periods=4, engine="reference", excitation="motor_angle",
+                              normal_force="newtonian", system="viscoelastic")
+    _script("bifurcation")._write_diagram(d, None, tmp_path, args, [], None)
+    text = (tmp_path / "summary.json").read_text()
+    summary = json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in summary.json"))
+    assert summary["values"][1]["class"] == "diverged" and summary["values"][1]["mean_progression_per_period"] is None
+    assert any(w["class"] == "diverged" for w in summary["windows"])
+    rows = [r for r in (tmp_path / "bifurcation.csv").read_text().splitlines()[1:] if ",diverged," in r]
+    assert rows and all("nan" not in r.lower() for r in rows)

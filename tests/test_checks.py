@@ -47,3 +47,49 @@ def test_check_memory_refuses_what_does_not_fit_and_says_how_much():
 def test_format_bytes():
     assert [checks.format_bytes(n) for n in (512, 1536, 150 * 2**30, 160 * 2**40)] == \
         ["512 B", "1.5 KiB", "150 GiB", "160 TiB"]
+
+
+def test_the_table_of_ranges_refuses_outside_and_names_the_reason():
+    assert checks.in_range("--cycles", 3) == 3 and checks.in_range("g", 9.81) == 9.81
+    assert checks.in_range("--num", 5.0) == 5  # a whole float is an integer
+    with pytest.raises(ValueError, match=r"^--fps = 1000000000.0 is out of range: \(0, 240\] 1/s \(frames"):
+        checks.in_range("--fps", 1e9)
+    with pytest.raises(ValueError, match=r"^--param g = 100000.0 is out of range: \[0.1, 100\] m/s\^2 .*contact"):
+        checks.in_range("g", 1e5, label="--param g")
+    with pytest.raises(ValueError, match=r"^h = 0.0 is out of range"):
+        checks.in_range("h", 0.0)  # open at 0
+    with pytest.raises(ValueError, match="must be a finite number, got nan"):
+        checks.in_range("--connect-timeout", math.nan)
+    with pytest.raises(ValueError, match="must be an integer"):
+        checks.in_range("--restarts", 2.5)
+
+
+def test_every_params_field_and_group_has_a_range_and_the_paper_robot_is_inside():
+    from pd_mujoco import Params
+    from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
+
+    assert set(PARAM_FIELDS + NONDIMENSIONAL_FIELDS + ("h", "omega")) <= set(checks.RANGES)
+    checks.check_params(Params.paper())
+    with pytest.raises(ValueError, match=r"^--param lambda_ = 0.005 is out of range"):
+        checks.check_params(Params.paper().replace(M=0.005, m=1.0))  # both masses within theirs
+
+
+def test_the_flag_reference_is_the_table():
+    rows = checks.flag_reference()
+    assert [r["name"] for r in rows] == list(checks.RANGES)
+    assert all(r["why"] and r["range"].startswith(("[", "(")) for r in rows)
+
+
+def test_workers_above_the_cores_are_refused_and_none_means_one_per_core():
+    n = checks.cores()
+    assert checks.check_workers(None) == n and checks.check_workers(1) == 1
+    with pytest.raises(ValueError, match=rf"^--workers 100000 is more than the {n} cores of this machine; give at most {n}$"):
+        checks.check_workers(100000)
+    with pytest.raises(ValueError, match="--workers must be an integer"):
+        checks.check_workers(0)
+
+
+def test_check_disk_refuses_what_does_not_fit(tmp_path):
+    checks.check_disk(1, tmp_path / "not" / "yet", "a small store")
+    with pytest.raises(ValueError, match=r"^a big store would need 1 EiB|^a big store would need .* of disk, more than"):
+        checks.check_disk(2**60, tmp_path, "a big store")

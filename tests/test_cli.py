@@ -1,7 +1,11 @@
 """pd_mujoco.cli: one-line argument errors, result folders claimed before a run and written whole
 or not at all, and the one-line endings of a script (bad input, Ctrl-C)."""
 
+import json
+import math
 import os
+import re
+import signal
 import subprocess
 import sys
 
@@ -9,8 +13,8 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.model import ContactSettings
-from pd_mujoco.cli import (OneLineParser, claim_folder, contact_settings, name_values, param_overrides, run_main,
-                           staged_folder)
+from pd_mujoco.cli import (MARKER, OneLineParser, claim_file, claim_folder, contact_settings, is_result_folder,
+                           json_text, name_values, param_overrides, progress_bar, run_main, staged_folder)
 
 
 def test_parser_error_is_one_line_with_status_2(capsys):
@@ -54,18 +58,20 @@ def test_staged_folder_appears_whole_with_mkdir_permissions(tmp_path):
     os.mkdir(tmp_path / "plain")
     assert out.stat().st_mode & 0o777 == (tmp_path / "plain").stat().st_mode & 0o777
     assert sorted(p.name for p in out.parent.iterdir()) == ["result"]
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "a.txt"]
 
 
 def test_staged_folder_leaves_nothing_and_keeps_the_old_folder_on_error(tmp_path):
     out = tmp_path / "result"
     out.mkdir()
+    (out / MARKER).write_text("")
     (out / "old.txt").write_text("old")
     with pytest.raises(RuntimeError):
         with staged_folder(out) as tmp:
             (tmp / "half.txt").write_text("half")
             raise RuntimeError("failed half-way")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result"]
-    assert sorted(p.name for p in out.iterdir()) == ["old.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "old.txt"]
 
 
 # --- claim_folder: taking --out before the run -------------------------------------------------
@@ -127,13 +133,52 @@ def test_parents_the_claim_made_are_removed_when_nothing_is_written(tmp_path):
     assert _entries(tmp_path) == []
 
 
-def test_force_replaces_the_old_folder_and_leaves_nothing_aside(tmp_path):
+def test_force_replaces_only_a_result_folder_and_leaves_nothing_aside(tmp_path):
     out = tmp_path / "run"
-    out.mkdir()
-    (out / "old.txt").write_text("old")
+    with staged_folder(claim_folder(out)) as tmp:
+        (tmp / "old.txt").write_text("old")
+    assert is_result_folder(out) and _entries(out) == [MARKER, "old.txt"]
     with staged_folder(claim_folder(out, force=True)) as tmp:
         (tmp / "new.txt").write_text("new")
-    assert _entries(tmp_path) == ["run"] and _entries(out) == ["new.txt"]
+    assert _entries(tmp_path) == ["run"] and _entries(out) == [MARKER, "new.txt"]
+    theirs = tmp_path / "theirs"
+    theirs.mkdir()
+    (theirs / "precious.txt").write_text("a user's file")
+    with pytest.raises(ValueError, match=r"^--out '.*theirs' exists and is not a pd_mujoco result folder"):
+        claim_folder(theirs, force=True)
+    assert _entries(theirs) == ["precious.txt"]
+    (tmp_path / "empty").mkdir()  # nothing to lose
+    claim_folder(tmp_path / "empty", force=True).release()
+
+
+def test_force_never_takes_root_home_cwd_or_a_folder_above_it(tmp_path, monkeypatch):
+    work = tmp_path / "home" / "work"
+    work.mkdir(parents=True)
+    (work / MARKER).write_text("")  # even marked
+    monkeypatch.chdir(work)
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    for out, what in ((".", "the current folder"), (str(work), "the current folder"), ("..", "the home folder"),
+                      (str(tmp_path), "a folder above the current one"), ("/", "the root folder")):
+        with pytest.raises(ValueError, match=rf"^--out '{re.escape(out)}' is {what}; "):
+            claim_folder(out, force=True)
+    assert _entries(work) == [MARKER]
+
+
+def test_claim_file_refuses_links_folders_existing_files_and_locks(tmp_path):
+    (tmp_path / "old.mp4").write_bytes(b"old")
+    (tmp_path / "dangling.mp4").symlink_to("nowhere.mp4")
+    (tmp_path / "dir.mp4").mkdir()
+    for name, force, message in (("old.mp4", False, "exists; pass --force"), ("dangling.mp4", True, "symbolic link"),
+                                 ("dir.mp4", True, "is a folder"), ("v.avi", True, "expected a .mp4 file"),
+                                 ("no/v.mp4", True, "does not exist")):
+        with pytest.raises(ValueError, match=message):
+            claim_file(tmp_path / name, force=force, flag="--video", suffix=".mp4")
+    claim = claim_file(tmp_path / "old.mp4", force=True, suffix=".mp4")
+    assert claim.replace
+    with pytest.raises(ValueError, match=r"another run \(pid"):
+        claim_file(tmp_path / "old.mp4", force=True, suffix=".mp4")
+    claim.release()
+    assert _entries(tmp_path) == ["dangling.mp4", "dir.mp4", "old.mp4"]
 
 
 def test_a_folder_that_appeared_during_the_run_is_not_replaced(tmp_path):
@@ -151,9 +196,10 @@ def test_what_a_killed_run_left_is_tidied_and_an_old_folder_set_aside_comes_back
     (tmp_path / ".run.tmp-abc").mkdir()  # a half-written staging folder
     (tmp_path / ".run.old-def").mkdir()  # the old result, set aside for a replacement that never happened
     (tmp_path / ".run.old-def" / "old.txt").write_text("old")
+    (tmp_path / ".run.old-def" / MARKER).write_text("")
     claim = claim_folder(tmp_path / "run", force=True)
     assert claim.replace and _entries(tmp_path) == [".run.lock", "run"]
-    assert _entries(tmp_path / "run") == ["old.txt"]
+    assert _entries(tmp_path / "run") == [MARKER, "old.txt"]
     claim.release()
 
 
@@ -208,3 +254,56 @@ def test_contact_settings_take_presets_and_tuples():
                      (["preset"], "NAME=VALUE"), (["diagexact=maybe"], "true or false"):
         with pytest.raises(ValueError, match=word):
             contact_settings(bad)
+
+
+def test_run_main_takes_sigterm_like_ctrl_c_and_a_closed_pipe_quietly(capsys):
+    def terminated(argv):
+        os.kill(os.getpid(), signal.SIGTERM)
+        raise AssertionError("not interrupted")
+
+    assert run_main("x.py", terminated) == 130
+    assert capsys.readouterr().err == "x.py: interrupted; nothing written\n"
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # given back
+
+    def ffmpeg_died_of_the_same_ctrl_c(argv):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+        except KeyboardInterrupt:
+            raise RuntimeError("Error writing to ffmpeg") from None
+
+    assert run_main("x.py", ffmpeg_died_of_the_same_ctrl_c) == 130
+    assert capsys.readouterr().err == "x.py: interrupted; nothing written\n"
+
+    def reader_went_away(argv):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    saved = os.dup(1)
+    try:
+        assert run_main("x.py", reader_went_away) == 141
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    assert capsys.readouterr().err == ""
+
+
+def test_json_text_is_strict_and_nulls_what_json_cannot_hold():
+    import numpy as np
+
+    text = json_text({"a": math.nan, "b": [1.5, np.float64(np.inf)], "c": np.arange(2), "d": np.int16(3)})
+    assert json.loads(text) == {"a": None, "b": [1.5, None], "c": [0, 1], "d": 3}
+    assert "NaN" not in text and "Infinity" not in text
+
+
+def test_progress_bar_writes_lines_into_a_file(capsys):
+    with progress_bar(total=3, desc="sweep", mininterval=0) as bar:
+        for _ in range(3):
+            bar.update(1)
+    err = capsys.readouterr().err
+    assert "\r" not in err and err.splitlines()[-1].startswith("sweep: 100%")
+
+
+def test_param_overrides_refuse_a_robot_the_engines_cannot_represent():
+    for item, words in (("g=1e5", "--param g = 100000.0 is out of range"), ("M=1e-9", "--param M"),
+                        ("m=1e308", "--param m"), ("c=100", "--param nu")):
+        with pytest.raises(ValueError, match=re.escape(words)):
+            param_overrides([item])
