@@ -4,20 +4,26 @@
 - `run_main(prog, main)`: a script's entry point. A `ValueError` (the package's "bad
   input" error, also raised at run time, e.g. by a run that diverges) becomes one line
   `prog: error: ...` and exit status 2; an `OSError` (disk full, ...) one line and exit
-  status 1; Ctrl-C one line `prog: interrupted; ...` saying what was kept, exit status 130.
-  No traceback in any of these.
+  status 1; Ctrl-C or SIGTERM one line `prog: interrupted; ...` saying what was kept, exit
+  status 130 (also when the interrupt surfaces as another error first, e.g. ffmpeg, which
+  the terminal's Ctrl-C reached too, closing its pipe); a reader that closed stdout
+  (`| head -1`) nothing, exit status 141. No traceback in any of these.
 - `claim_folder(out, force=...)`: takes a result folder at the start of a run. It refuses
-  (ValueError, one line) a regular file, a symbolic link, a parent that cannot be created
-  or written, an existing folder without `force`, and a folder another run is writing
-  now (a lock `.<name>.lock` beside it, held with `flock` while the run lasts, so two runs
-  started at once with the same folder cannot both write it). What a run killed outright
-  left beside the folder is tidied up by the next claim (`_recover`).
+  (ValueError, one line) a regular file, a symbolic link, `/`, the home folder, the
+  current folder or one above it, a parent that cannot be created or written, an existing
+  folder without `force`, an existing folder that is not a result folder (no `MARKER`
+  file: `staged_folder` writes one into every result folder) even with `force`, and a
+  folder another run is writing now (a lock `.<name>.lock` beside it, held with `flock`
+  while the run lasts, so two runs started at once with the same folder cannot both
+  write it). What a run killed outright left beside the folder is tidied up by the next
+  claim (`_recover`). `claim_file` is the same for one output file (a video, a plot).
 - `staged_folder(claim)`: writes the folder whole or not at all.
 - `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
-  one-line warnings.
+  one-line warnings; `progress_bar`: tqdm on stderr, as lines when that is a file.
+- `json_text(obj)`: strict JSON (a non-finite number is null), for every JSON we write.
 - `name_values(flag, items)`: the one parser of repeated `NAME=VALUE` flags; on it
-  `param_overrides` (`--param`: `Params.paper()` changed) and `contact_settings`
-  (`--contact`: overrides of the MuJoCo contact settings).
+  `param_overrides` (`--param`: `Params.paper()` changed, within `checks.RANGES`) and
+  `contact_settings` (`--contact`: overrides of the MuJoCo contact settings).
 
 A script's shape:
 
@@ -153,6 +159,9 @@ def contact_settings(items) -> ContactSettings:
         except (ValueError, KeyError):
             what = {tuple: "comma-separated list of numbers", bool: "true or false"}.get(kind, kind.__name__)
             raise ValueError(f"--contact {item!r}: {value!r} is not a {what}") from None
+        numbers = changes[name] if kind is tuple else (changes[name],) if kind is float else ()
+        if not all(math.isfinite(v) for v in numbers):
+            raise ValueError(f"--contact {item!r}: {value!r} holds a number that is not finite")
     return dataclasses.replace(base, **changes)
 
 

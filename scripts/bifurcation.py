@@ -13,7 +13,10 @@ with --map: map.npz, map.png, summary.json.
 
 Every value of the sweep (each parameter set, with --fixed) is checked before the run
 starts: a bad flag or value ends with one line on stderr naming it, exit status 2, and no
---out; so does a MuJoCo run that diverges. Ctrl-C: one line, exit status 130, no --out.
+--out; so does a MuJoCo run that diverges, and a sweep whose memory or disk need (estimated
+from the flags) exceeds what is available. A value whose run blows up (through the Python
+API, which has no ranges) gets the class "diverged", its numbers null in summary.json and
+empty in bifurcation.csv. Ctrl-C or SIGTERM: one line, exit status 130, no --out.
 """
 
 from __future__ import annotations
@@ -35,6 +38,10 @@ from pd_mujoco.analysis.bifurcation import DIVERGED
 from pd_mujoco.cli import (CONTACT_FIELDS, OneLineParser, claim_folder, contact_settings, json_text, name_values,
                            progress_bar, run_main, staged_folder)
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
+
+
+#: Disk per section point in bifurcation.csv (and its npz twin) [bytes].
+CSV_BYTES_PER_ROW = 160
 
 
 def _fixed(items):
@@ -177,6 +184,9 @@ def main(argv=None) -> int:
         runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
         checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
                             "sample fewer values or periods")
+        checks.check_disk(len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW, out,
+                          f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
+                          "sample fewer values or periods")
         if args.engine == "mujoco" and args.normal_force != "newtonian":
             raise ValueError("--engine mujoco has only --normal-force newtonian")
         if args.contact and args.engine != "mujoco":

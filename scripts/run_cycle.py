@@ -42,6 +42,8 @@ from pd_mujoco.simulate import ROW_BYTES, SimulationDiverged
 #: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
 #: and the two profile columns while it is written.
 BYTES_PER_ROW = ROW_BYTES + 15 * 8
+#: Disk per recorded row and system in trajectory_<system>.csv (13 numbers as repr) [bytes].
+CSV_BYTES_PER_ROW = 13 * 24
 
 
 def _parse(argv):
@@ -144,6 +146,8 @@ def main(argv=None) -> int:
         period = max(profiles[s].period for s in systems)
         checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
                             f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
+        checks.check_disk(rows * CSV_BYTES_PER_ROW, args.out or "runs", f"--cycles {args.cycles} ({rows:.4g} CSV rows)",
+                          "run fewer cycles")
         video = None
         if args.video is not None:
             video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")

@@ -207,6 +207,8 @@ CASES += [
     ("render_video", ["--run", "truncated", "--out", "v.mp4"], "trajectory_viscoelastic.csv"),
     ("render_video", ["--run", "nanrows", "--out", "v.mp4"], "non-finite"),
     ("run_cycle", ["--profile", "derived.json"], "'period'"),
+    ("crossval", ["--contact", "solimp=nan,0.95,0.001,0.5,2"], "not finite"),
+    ("crossval", ["--contact", "timestep=nan"], "not finite"),
     ("optimize_gait", ["--design", "pdc", "--max-motor-speed", "5"], "--max-motor-speed"),
 ]
 
