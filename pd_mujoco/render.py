@@ -84,6 +84,8 @@ def _check_output(path, suffix: str) -> Path:
     path = Path(path)
     if path.suffix.lower() != suffix:
         raise ValueError(f"output file must end in {suffix}, got {str(path)!r}")
+    if path.is_symlink():  # os.replace would put a plain file in the link's place
+        raise ValueError(f"output path {str(path)!r} is a symbolic link; give the file itself")
     if path.is_dir():
         raise ValueError(f"output path {str(path)!r} is a directory")
     parent = path.parent
