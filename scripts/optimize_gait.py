@@ -10,8 +10,9 @@ bound (runnable with `run_cycle.py --profile`), front.csv, front.png and gaits.p
   --max-torque U ...    torque bounds [N m]; several make a front along the bound
   --front               also the NSGA-II front of speed against cost of transport
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
-Bad flags or values: one line on stderr, exit status 2, no output folder. Ctrl-C: one
-line, exit status 130, nothing written.
+Bad flags or values (within `pd_mujoco.checks.RANGES`; --workers at most the cores): one
+line on stderr, exit status 2, no output folder. Ctrl-C or SIGTERM: one line, exit status
+130, nothing written. The worker processes die with this one, even when it is killed.
 """
 
 from __future__ import annotations

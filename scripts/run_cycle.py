@@ -12,9 +12,12 @@ fig_cycles.png (like Fig. 10).
                         design; a pdc or viscoelastic gait may also run on --system both,
                         a series gait drives the motor angle open loop)
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
-Bad flags or values, a run that diverges, or (--engine reference) a base that leaves the
-floor: one line on stderr, exit status 2, no output folder. Ctrl-C: one line, exit status
-130. A MuJoCo run whose base leaves the floor is kept, with a warning line and the
+Bad flags or values (each numeric one within `pd_mujoco.checks.RANGES`, a robot the engines
+cannot represent refused with the reason), a run whose memory or disk need exceeds what is
+available, an existing --video without --force, a run that diverges, or (--engine
+reference) a base that leaves the floor: one line on stderr, exit status 2, no output
+folder. --force replaces only a folder this package wrote (never ., .., the home folder).
+Ctrl-C or SIGTERM: one line, exit status 130. A MuJoCo run whose base leaves the floor is kept, with a warning line and the
 lift-off intervals in summary.json.
 """
 
