@@ -184,9 +184,6 @@ def main(argv=None) -> int:
         runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
         checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
                             "sample fewer values or periods")
-        checks.check_disk(len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW, out,
-                          f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
-                          "sample fewer values or periods")
         if args.engine == "mujoco" and args.normal_force != "newtonian":
             raise ValueError("--engine mujoco has only --normal-force newtonian")
         if args.contact and args.engine != "mujoco":
@@ -201,6 +198,9 @@ def main(argv=None) -> int:
             except RuntimeError as e:
                 raise ValueError(f"--contact: MuJoCo cannot run these settings: {e}") from None
         out = claim_folder(out, force=args.force)
+        checks.check_disk(len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW, out.path.parent,
+                          f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
+                          "sample fewer values or periods")  # a refusal releases the claim (run_main)
     except ValueError as e:
         print(f"bifurcation.py: error: {e}", file=sys.stderr)
         return 2

@@ -149,12 +149,12 @@ def main(argv=None) -> int:
         period = max(profiles[s].period for s in systems)
         checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
                             f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
-        checks.check_disk(rows * CSV_BYTES_PER_ROW, args.out or "runs", f"--cycles {args.cycles} ({rows:.4g} CSV rows)",
-                          "run fewer cycles")
         video = None
         if args.video is not None:
             video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
         out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
+        checks.check_disk(rows * CSV_BYTES_PER_ROW, out.path.parent, f"--cycles {args.cycles} ({rows:.4g} CSV rows)",
+                          "run fewer cycles")  # a refusal releases the claim (run_main)
     except ValueError as e:
         ap.exit(2, f"run_cycle.py: error: {e}\n")
 
