@@ -244,10 +244,13 @@ def run_main(prog: str, main, argv=None) -> int:
     restore = _catch_interrupts()
     try:
         try:
-            return main(argv)
+            status = main(argv)
         finally:
             with _no_interrupt():
                 _release_all()
+        if _interrupts:  # the KeyboardInterrupt was swallowed (raised in a finalizer, "Exception ignored")
+            return _interrupted(prog)
+        return status
     except KeyboardInterrupt:
         return _interrupted(prog)
     except BrokenPipeError:
@@ -263,6 +266,7 @@ def run_main(prog: str, main, argv=None) -> int:
         return EXIT_USAGE if isinstance(err, ValueError) else 1
     finally:
         restore()
+        _interrupts.clear()
 
 
 #: Signals received by `run_main`'s handler during this run.
@@ -531,6 +535,8 @@ def staged_folder(out):
             raise ValueError(f"{claim.shown!r}: cannot write in folder {str(path.parent)!r}: {err.strerror}") from None
         try:
             yield tmp
+            if _interrupts:  # an interrupt that was swallowed on the way: publish nothing
+                raise KeyboardInterrupt
             with _no_interrupt():
                 umask = os.umask(0)
                 os.umask(umask)
