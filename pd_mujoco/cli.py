@@ -248,7 +248,7 @@ def run_main(prog: str, main, argv=None) -> int:
         finally:
             with _no_interrupt():
                 _release_all()
-        if _interrupts:  # the KeyboardInterrupt was swallowed (raised in a finalizer, "Exception ignored")
+        if _interrupts and status != EXIT_INTERRUPTED:  # swallowed (raised in a finalizer: "Exception ignored")
             return _interrupted(prog)
         return status
     except KeyboardInterrupt:
