@@ -7,19 +7,34 @@ own `scheduler-address` configuration) connects to a running cluster instead, st
 Dask's commands (`dask scheduler`, `dask worker ADDRESS`). The code that submits work is the
 same either way. `warm_up` installs a worker plugin that runs a function once on every
 worker as it starts (e.g. to load compiled kernels), so tasks never pay for it.
+
+Local workers never outnumber the cores (`checks.check_workers` refuses more) and die with
+their parent: a local cluster's worker processes exit when the parent's end of their pipe
+closes (distributed does this itself, also when the parent is killed outright), and
+`die_with_parent` does the same for the processes of a `concurrent.futures` pool (as its
+initializer).
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import os
+import signal
+import sys
+import threading
 from typing import Callable
 
 import dask
 from distributed import Client, LocalCluster, WorkerPlugin
 
-__all__ = ["dask_client", "scheduler_address", "warm_up", "WarmUp"]
+from . import checks
+
+__all__ = ["dask_client", "scheduler_address", "warm_up", "WarmUp", "die_with_parent"]
+
+#: prctl(2) option: the signal a process gets when its parent dies.
+_PR_SET_PDEATHSIG = 1
 
 
 def scheduler_address(scheduler: str | None = None) -> str | None:
@@ -36,15 +51,16 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
     """A `distributed.Client`, closed (and a local cluster shut down) when the block ends.
 
     Args:
-        workers: local worker processes, one thread each (None: one per core). Ignored
-            when connecting to a scheduler.
+        workers: local worker processes, one thread each (None: one per core; more than
+            the cores is refused). Ignored when connecting to a scheduler.
         scheduler: a scheduler address ("tcp://host:8786"); None: `scheduler_address()`.
         timeout_s: how long to try to reach a scheduler [s].
         log: called with one line saying where the work runs (the dashboard link of a local
             cluster); None for silence.
 
     Raises:
-        ValueError: the scheduler cannot be reached in `timeout_s` (one line, naming it).
+        ValueError: the scheduler cannot be reached in `timeout_s`, or more local workers
+            than cores or than the memory takes (one line, naming it).
     """
     address = scheduler_address(scheduler)
     if address is not None:
@@ -60,15 +76,31 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
         finally:
             client.close()
         return
-    n = (os.cpu_count() or 1) if workers is None else int(workers)
-    if n < 1:
-        raise ValueError(f"workers must be >= 1, got {workers!r}")
-    # The dashboard on a free port (":0"): several clusters may share one machine.
-    with _quiet_cluster_logs(), LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                             dashboard_address=":0") as cluster, Client(cluster) as client:
+    n = checks.check_workers(workers, flag="workers")  # refused above the cores or the memory
+    with _quiet_cluster_logs(), _local_cluster(n) as cluster, Client(cluster) as client:
         if log:
             log(f"dask: local cluster, {n} worker process(es), dashboard {client.dashboard_link}")
-        yield client
+        try:
+            yield client
+        except KeyboardInterrupt:
+            _silence_after_interruption()
+            raise
+
+
+def _local_cluster(n: int) -> LocalCluster:
+    """A LocalCluster of n single-threaded worker processes whose workers ignore Ctrl-C: a
+    terminal sends it to the whole process group, and the parent, not each worker, ends the
+    run (the workers start with SIGINT ignored, which they keep; a Ctrl-C during the
+    cluster's start is ignored with them)."""
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        # The dashboard on a free port (":0"): several clusters may share one machine.
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=":0")
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
@@ -87,6 +119,14 @@ def _quiet_cluster_logs():
             lg.setLevel(level)
 
 
+def _silence_after_interruption() -> None:
+    """After Ctrl-C (or SIGTERM) the cluster's shutdown complains about the messages it could
+    not deliver, in log records with tracebacks, also late (asyncio reports a failed future
+    when it is collected); the caller reports the interruption in one line and the process
+    ends, so logging is switched off for the rest of it."""
+    logging.disable(logging.CRITICAL)
+
+
 class WarmUp(WorkerPlugin):
     """Runs `fn()` once on each worker when it starts (or joins later)."""
 
@@ -101,3 +141,21 @@ class WarmUp(WorkerPlugin):
 def warm_up(client: Client, fn: Callable[[], object], name: str) -> None:
     """Install `WarmUp(fn)` on every current and future worker of `client`'s cluster."""
     client.register_plugin(WarmUp(fn, name), name=name)
+
+
+def die_with_parent(parent: int | None = None) -> None:
+    """In a worker process: have Linux kill it (SIGKILL) when its parent dies, so that a parent
+    killed outright (SIGKILL, OOM) leaves no orphan holding memory. Elsewhere a no-op.
+
+    Call it first in the worker (e.g. as a `ProcessPoolExecutor` initializer, with
+    `initargs=(os.getpid(),)`). parent: the parent's pid as the parent saw it; a worker
+    whose parent died before the call (its parent is another process by now) exits at
+    once. The signal fires when the parent's thread that started the worker ends, so start
+    workers from the main thread.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    parent = os.getppid() if parent is None else parent
+    ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the call
+        os._exit(1)

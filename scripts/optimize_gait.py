@@ -18,18 +18,19 @@ cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
                         settled cycle only (the rules before the margins)
   --front               also the NSGA-II front of speed against cost of transport
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
-Bad flags or values: one line on stderr, exit status 2, no output folder. Ctrl-C: one
-line, exit status 130, nothing written.
+Bad flags or values (within `pd_mujoco.checks.RANGES`; --workers at most the cores): one
+line on stderr, exit status 2, no output folder. Ctrl-C or SIGTERM: one line, exit status
+130, nothing written. The worker processes die with this one, even when it is killed.
 """
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 from pathlib import Path
 
-from pd_mujoco.cli import OneLineParser, claim_folder, param_overrides, run_main, staged_folder
+from pd_mujoco import checks
+from pd_mujoco.cli import OneLineParser, claim_folder, param_overrides, progress_bar, run_main, staged_folder
 from pd_mujoco.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.gait_study import binding, run_study, write_study
 from pd_mujoco.optimize import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, RULES, START_PERIODS, GaitProblem
@@ -66,7 +67,7 @@ def _parse(argv):
                     f"{' '.join(f'{t:g}' for t in START_PERIODS)})")
     ap.add_argument("--restarts", type=int, default=9, help="BIPOP restarts per search (pycma; default 9)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+    ap.add_argument("--workers", type=int, default=checks.cores(),
                     help="local Dask worker processes (default: cores; 1: in this process)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
@@ -110,12 +111,18 @@ def main(argv=None) -> int:
         args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
     try:
         params = param_overrides(args.param)
-        for name, v, least in (("--budget", args.budget, 1), ("--workers", args.workers, 1),
-                               ("--cycles", args.cycles, 1), ("--restarts", args.restarts, 1)):
-            if v is not None and v < least:
-                raise ValueError(f"{name} must be >= {least}, got {v!r}")
-        if args.seed < 0:
-            raise ValueError(f"--seed must be >= 0, got {args.seed!r}")
+        for flag in ("--budget", "--restarts", "--seed", "--knots", "--cycles"):
+            if getattr(args, flag[2:]) is not None:
+                checks.in_range(flag, getattr(args, flag[2:]))
+        if scheduler_address(args.scheduler) is None:
+            checks.check_workers(args.workers)
+        elif args.workers != checks.cores():
+            raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
+                             "workers")
+        for u in args.max_torque:
+            checks.in_range("--max-torque", u)
+        if args.max_motor_speed is not None:
+            checks.in_range("--max-motor-speed", args.max_motor_speed)
         for t in args.periods:
             if not t > 0:
                 raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
@@ -129,14 +136,12 @@ def main(argv=None) -> int:
     except ValueError as e:
         ap.exit(2, f"optimize_gait.py: error: {e}\n")
 
-    from tqdm import tqdm
-
     bars = []
 
     def progress(label, total):
         if bars:
             bars.pop().close()
-        bar = tqdm(total=total, desc=label, unit="search", leave=False)
+        bar = progress_bar(total=total, desc=label, unit="search", leave=False)
         bars.append(bar)
 
         def tick(done):

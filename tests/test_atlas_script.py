@@ -48,7 +48,7 @@ def _closed_port() -> int:
     (["--axis", "h=0.5:1:3", "--fixed", "nu=-1"], "fixed nu = -1.0"),
     (["--axis", "h=0.5:1:3", "--engine", "mujoco", "--fixed", "normal_force=paper"], "MuJoCo"),
     (["--axis", "h=0.5:1:3", "--starts", "0"], "starts"),
-    (["--axis", "h=0.5:1:3", "--periods", "1"], "n_periods"),
+    (["--axis", "h=0.5:1:3", "--periods", "1"], "--periods"),
     (["--axis", "h=0.5:1:3", "--periods", "50", "--max-periods", "20"], "max_periods (20)"),
     ([], "at least one --axis"),
 ])
