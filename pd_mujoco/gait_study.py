@@ -283,8 +283,9 @@ def _searches(rep: OptimumReport) -> list[dict]:
              "relaxed_best_speed_m_per_s": _finite(s.relaxed_speed)} for s in rep.searches]
 
 
-def summary(study: Study) -> dict:
-    """The summary.json object (module docstring)."""
+def summary(study: Study, provenance: dict | None = None) -> dict:
+    """The summary.json object (module docstring); its `"kind"` is "gait_study", and
+    `provenance` (`pd_mujoco.provenance.provenance`) is recorded when given."""
     designs = {}
     for d, levels in study.levels.items():
         g, r = study.defaults[d]
@@ -320,7 +321,8 @@ def summary(study: Study) -> dict:
     claims_ = paper_improvements()
     disagreements = [f"{d} at {lv.max_torque_Nm:g} N m" for d, levels in study.levels.items() for lv in levels
                      if lv.check is not None and not lv.check.agrees]
-    return {
+    out = {
+        "kind": "gait_study",
         "params": study.params.as_dict(),
         "settings": study.settings,
         "designs": designs,
@@ -333,6 +335,9 @@ def summary(study: Study) -> dict:
                           "heuristic profiles), not ours", **PAPER_SECTION_V,
                   "progression_gain": claims_["progression"], "energy_gain": claims_["energy"]},
     }
+    if provenance is not None:
+        out["provenance"] = provenance
+    return out
 
 
 def _front_rows(study: Study):
@@ -469,10 +474,11 @@ def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
     plt.close(fig)
 
 
-def write_study(study: Study, folder: Path) -> None:
-    """Write the study's files into an existing, empty `folder` (module docstring)."""
+def write_study(study: Study, folder: Path, provenance: dict | None = None) -> None:
+    """Write the study's files into an existing, empty `folder` (module docstring);
+    `provenance` goes into summary.json."""
     folder = Path(folder)
-    (folder / "summary.json").write_text(json.dumps(summary(study), indent=2, allow_nan=False) + "\n")
+    (folder / "summary.json").write_text(json.dumps(summary(study, provenance), indent=2, allow_nan=False) + "\n")
     for levels in study.levels.values():
         for lv in levels:
             if lv.gait is not None:

@@ -37,6 +37,7 @@ from pd_mujoco.optimize import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, RUL
 from pd_mujoco.executor import dask_client, scheduler_address, warm_up
 from pd_mujoco.optimize import SERVO_ACCEL, SERVO_SPEED, warm_evaluator
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
+from pd_mujoco.provenance import provenance
 
 
 def _parse(argv):
@@ -164,7 +165,7 @@ def main(argv=None) -> int:
         bar.close()
     study.settings["wall_time_s"] = time.perf_counter() - t0
     with staged_folder(out) as tmp:
-        write_study(study, tmp)
+        write_study(study, tmp, provenance("optimize_gait.py", argv))
     if not args.quiet:
         print(_table(study))
         print(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
