@@ -73,5 +73,7 @@ nav:
   - Results:
       - Cross-validation: results/crossval.md
       - Section V: results/section_v.md
+      - Gait design: results/gaits.md
       - Dynamics: results/dynamics.md
+      - Atlas: results/atlas.md
   - API reference: api.md

@@ -762,7 +762,7 @@ def liftoff_shares(ds) -> dict:
 
 
 def atlas_info(store) -> dict:
-    """{'axes': {name: values}, 'fixed', 'settings', 'points', 'done_points', 'chunks',
+    """{'kind': 'atlas', 'axes': {name: values}, 'fixed', 'settings', 'points', 'done_points', 'chunks',
     'done_chunks', 'classes': {label: count over the done points}, 'liftoff': `liftoff_shares`,
     'periods_used': {'mean', 'max'} over the done points (None if none)}: plain JSON, no NaN."""
     done_chunks = check_intact(store)
@@ -772,7 +772,7 @@ def atlas_info(store) -> dict:
     labels = point_labels(ds)[done]
     names, counts = np.unique(labels, return_counts=True)
     used = np.asarray(ds["periods_used"].values)[done]
-    return {"axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"], "settings": ds.attrs["settings"],
+    return {"kind": "atlas", "axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"], "settings": ds.attrs["settings"],
             "versions": ds.attrs["versions"], "points": spec.size, "done_points": int(done.sum()),
             "chunks": spec.n_chunks, "done_chunks": len(done_chunks),
             "classes": {str(n): int(c) for n, c in zip(names, counts)}, "liftoff": liftoff_shares(ds),

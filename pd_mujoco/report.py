@@ -325,6 +325,87 @@ def _dynamics(runs: list[Run], here: Path) -> list[str]:
     return lines
 
 
+# --- gait design (scripts/optimize_gait.py) -----------------------------------------------
+def _cms(x):
+    return None if x is None else 100 * x
+
+
+def gait_rows(summary: dict) -> list[list[str]]:
+    """One row per torque bound: each design's settled and from-rest speed [cm/s] ("n.c."
+    where its searches did not converge, "none found" where none met the rules), and the
+    viscoelastic / PDC settled ratio."""
+    designs = list(summary["designs"])
+    rows = []
+    for c in summary["comparison"]:
+        def speed(key, d):
+            v = c[key].get(d)
+            if v is None:
+                return "none found"
+            return num(_cms(v)) + ("" if c["converged"].get(d) else " (n.c.)")
+        ratio = (c.get("speed_ratio_vs_pdc") or {}).get("viscoelastic")
+        rows.append([f"{num(c['max_torque_Nm'])} N m", *(speed("settled_speed_m_per_s", d) for d in designs),
+                     *(speed("from_rest_speed_m_per_s", d) for d in designs), num(ratio)])
+    return rows
+
+
+@page("gait_study", "gaits.md", "Gait design: which actuation design is fastest?")
+def _gaits(runs: list[Run], here: Path) -> list[str]:
+    lines = ["`scripts/optimize_gait.py` bounds the peak motor torque and lets each design find its",
+             "fastest gait (`pd_mujoco.gait_study`; how it works: the studies page). Speeds in cm/s;",
+             "\"n.c.\": the best two independent searches disagree by more than the tolerance.", ""]
+    for run in runs:
+        s = run.summary
+        st = s["settings"]
+        designs = list(s["designs"])
+        lines += [f"## {st.get('family')} gaits, {st.get('objective')} objective, {st.get('rules')} rules", ""]
+        lines += _provenance(run)
+        budgets = ", ".join(f"{d} {num(b)}" for d, b in (st.get("budget_per_answer") or {}).items())
+        lines += [f"Budget per answer (evaluations): {budgets}; seed {num(st.get('seed'))}; "
+                  f"{num(st.get('restarts'))} restarts; wall time {num(st.get('wall_time_s'))} s.", ""]
+        header = (["peak torque bound"] + [f"{d} settled" for d in designs]
+                  + [f"{d}, first {num(st.get('from_rest_cycles'))} cycles" for d in designs]
+                  + ["viscoelastic / pdc (settled)"])
+        lines += _table(header, gait_rows(s))
+        ratios = [c["speed_ratio_vs_pdc"]["viscoelastic"] for c in s["comparison"]
+                  if (c.get("speed_ratio_vs_pdc") or {}).get("viscoelastic") is not None]
+        if ratios:
+            lines += [f"The viscoelastic design's settled speed is {num(min(ratios))} to {num(max(ratios))} x the "
+                      f"PDC's over these bounds.", ""]
+        dis = s.get("mujoco_disagreements") or []
+        lines += [f"MuJoCo re-runs from rest that disagree with the evaluator by more than "
+                  f"{num(100 * s['mujoco_tolerance'])} %: " + (", ".join(dis) if dis else "none") + ".", ""]
+        lines += _figure(run, "front.png", here, "speed against the torque bound and against cost of transport")
+        lines += _figure(run, "gaits.png", here, "each design's fastest gait, re-run in MuJoCo")
+    return lines
+
+
+# --- parameter atlas (scripts/atlas.py info --json) ---------------------------------------
+def atlas_rows(summary: dict) -> list[list[str]]:
+    """One row per class: its points and its share of the done points [%]."""
+    done = summary["done_points"]
+    return [[name, num(n), num(100 * n / done) if done else "-"]
+            for name, n in sorted(summary["classes"].items(), key=lambda kv: -kv[1])]
+
+
+@page("atlas", "atlas.md", "Parameter atlas: where non-period-1 motion lives")
+def _atlas(runs: list[Run], here: Path) -> list[str]:
+    lines = ["`scripts/atlas.py run` classifies the settled motion at every point of a grid over",
+             "(h, omega, rho, nu) (`pd_mujoco.atlas`); each run folder holds the store's",
+             "`atlas.py info --json` (`summary.json`) and its figures.", ""]
+    for run in runs:
+        s = run.summary
+        axes = ", ".join(f"{k} ({len(v)} values, {num(min(v))} to {num(max(v))})" for k, v in s["axes"].items())
+        lines += [f"## {' x '.join(str(len(v)) for v in s['axes'].values())} = {num(s['points'])} points", ""]
+        lines += _provenance(run)
+        pu = s.get("periods_used") or {}
+        lines += [f"Axes: {axes}. {num(s['done_points'])} of {num(s['points'])} points done; "
+                  f"{num(pu.get('mean'))} periods per point on average (max {num(pu.get('max'))}).", ""]
+        lines += _table(["class", "points", "share [%]"], atlas_rows(s))
+        for f in run.figures():
+            lines += _figure(run, f.name, here, f.stem.replace("_", " "))
+    return lines
+
+
 def build_pages(run_dirs, out_dir) -> list[Path]:
     """Write one page per kind among the runs in `run_dirs` into `out_dir`; the pages' paths.
 

@@ -76,13 +76,13 @@ def test_tutorial_notebook_executes(tmp_path):
 
 def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
     """The committed pages equal what report.py makes of docs/runs now (so they cannot go stale)."""
-    assert {r.name for r in RUNS} >= {"crossval", "section_v", "dynamics_h", "dynamics_omega"}
+    assert {r.name for r in RUNS} >= {"crossval", "section_v", "dynamics_h", "dynamics_omega", "gait_study", "atlas"}
     out = tmp_path / "results"
     done = subprocess.run([sys.executable, str(ROOT / "scripts" / "report.py"), *map(str, RUNS), "--out", str(out)],
                           cwd=ROOT, capture_output=True, text=True, timeout=120, env=_env())
     assert done.returncode == 0, done.stderr
     pages = sorted(p.name for p in out.glob("*.md"))
-    assert pages == ["crossval.md", "dynamics.md", "section_v.md"]
+    assert pages == ["atlas.md", "crossval.md", "dynamics.md", "gaits.md", "section_v.md"]
     # the same text except the relative paths of the runs (a different output folder)
     for name in pages:
         fresh = (out / name).read_text().replace(str(Path("..") / ".."), "")
@@ -123,6 +123,26 @@ def test_page_numbers_equal_their_summary():
     table = [r for r in _rows(page, "") if r[0] in {w["class"] for w in dyn["windows"]}]
     assert [(r[0], int(r[3])) for r in table] == [(w["class"], w["count"]) for w in dyn["windows"]]
     assert all(_close(r[1], w["start"], 4) and _close(r[2], w["stop"], 4) for r, w in zip(table, dyn["windows"]))
+    gait = json.loads((ROOT / "docs" / "runs" / "gait_study" / "summary.json").read_text())
+    page = (ROOT / "docs" / "results" / "gaits.md").read_text()
+    designs = list(gait["designs"])
+    for c in gait["comparison"]:
+        (row,) = _rows(page, f"{c['max_torque_Nm']:g} N m")
+        for i, d in enumerate(designs):
+            v = c["settled_speed_m_per_s"][d]
+            cell = row[1 + i]
+            if v is None:
+                assert cell == "none found"
+            else:
+                assert _close(cell.removesuffix(" (n.c.)"), 100 * v) and cell.endswith("(n.c.)") != c["converged"][d]
+        assert _close(row[-1], c["speed_ratio_vs_pdc"]["viscoelastic"])
+    assert gait["provenance"]["command"] in page
+    atlas = json.loads((ROOT / "docs" / "runs" / "atlas" / "summary.json").read_text())
+    page = (ROOT / "docs" / "results" / "atlas.md").read_text()
+    for name, n in atlas["classes"].items():
+        (row,) = _rows(page, f"{name} |")
+        assert int(row[1]) == n and _close(row[2], 100 * n / atlas["done_points"])
+    assert sum(atlas["classes"].values()) == atlas["done_points"]
 
 
 def test_report_refuses_a_folder_without_a_run_and_writes_nothing(tmp_path):

@@ -1,0 +1,68 @@
+"""Every snippet and command in README.md runs as written.
+
+- Python blocks are executed as they stand (a fresh interpreter each, in an empty folder).
+- The commands table: `report.py` runs in full on the saved runs (seconds); the other
+  scripts are studies of minutes to hours, so each runs with `--help` here (their full
+  runs are tested at small sizes in tests/test_*_script.py and tests/test_cli.py).
+- `make run` / `make test` / `make docs`: the targets exist (`make -n`); running them is
+  the suite itself. `pip wheel` / `pip install` of the wheel: tests/test_packaging.py.
+- The README stays a front door: at most 150 lines, and its links point at files.
+"""
+
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+README = (ROOT / "README.md").read_text()
+PYTHON_BLOCKS = re.findall(r"```python\n(.*?)```", README, flags=re.S)
+TABLE_COMMANDS = re.findall(r"^\| `(python scripts/[^`]+)` \|", README, flags=re.M)
+
+
+def _env():
+    import os
+
+    return {**os.environ, "MUJOCO_GL": "egl"}
+
+
+def test_readme_is_short_and_its_links_resolve():
+    assert len(README.splitlines()) <= 150
+    for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", README):
+        if not target.startswith("http"):
+            assert (ROOT / target).exists(), f"README links to {target!r}, which does not exist"
+
+
+@pytest.mark.parametrize("i", range(len(PYTHON_BLOCKS)))
+def test_python_snippet_runs_as_written(i, tmp_path):
+    done = subprocess.run([sys.executable, "-c", PYTHON_BLOCKS[i]], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=120, env=_env())
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_the_table_lists_every_command():
+    scripts = sorted(p.name for p in (ROOT / "scripts").glob("*.py") if p.name != "__init__.py")
+    assert sorted(shlex.split(c)[1].removeprefix("scripts/") for c in TABLE_COMMANDS) == scripts
+
+
+@pytest.mark.parametrize("command", TABLE_COMMANDS)
+def test_table_command_runs(command, tmp_path):
+    words = shlex.split(command)
+    script = ROOT / words[1]
+    if script.name == "report.py":  # cheap: run in full, the output folder moved to tmp_path
+        runs = sorted(str(p) for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
+        argv = [*runs, "--out", str(tmp_path / "results")]
+    else:  # a study: its sub-command (if any) and --help
+        argv = [w for w in words[2:3] if not w.startswith("-")] + ["--help"]
+    done = subprocess.run([sys.executable, str(script), *argv], cwd=ROOT, capture_output=True, text=True,
+                          timeout=120, env=_env())
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+def test_make_targets_exist():
+    for target in re.findall(r"`?make (\w+)`?", README):
+        done = subprocess.run(["make", "-n", target], cwd=ROOT, capture_output=True, text=True, timeout=30)
+        assert done.returncode == 0, f"make {target}: {done.stderr}"
