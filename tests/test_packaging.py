@@ -51,7 +51,7 @@ def built(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("package")
     src = tmp / "src"
     src.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "_pd_mujoco_hooks.py", "README.md", "LICENSE"):
         shutil.copy2(ROOT / name, src / name)
     for name in ("pd_mujoco", *DATA):
         shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
@@ -174,3 +174,32 @@ def test_installed_commands_run_from_elsewhere(built, tmp_path):
     for cmd, proc in procs.items():
         out, err = proc.communicate(timeout=300)
         assert proc.returncode == 0 and "usage:" in out, f"{cmd} --help:\n{out}\n{err}"
+
+
+def test_gymnasium_make_works_in_a_fresh_venv_with_no_import_of_pd_mujoco(built, tmp_path):
+    """The acceptance command, as typed, in a fresh venv holding the wheel: its .pth registers
+    the ids when gymnasium is imported, and imports neither pd_mujoco nor mujoco at start-up.
+
+    The venv gets the wheel alone (pip --target into its site-packages, so the .pth there
+    is processed as for `pip install`); the dependencies come from this environment's
+    site-packages as a plain path line, so that environment's own .pth files (its editable
+    pd_mujoco) are not run."""
+    _, wheel, _ = built
+    import sysconfig
+    import venv
+
+    fresh = tmp_path / "fresh"
+    venv.EnvBuilder(with_pip=False).create(fresh)
+    python = fresh / "bin" / "python"
+    site_packages = Path(_run([python, "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"]).stdout.strip())
+    _run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", site_packages, wheel])
+    assert (site_packages / "_pd_mujoco_hooks.pth").is_file()
+    (site_packages / "zz_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | {"MUJOCO_GL": "egl"}
+    startup = _run([python, "-c", "import sys; print(sorted({'pd_mujoco', 'mujoco', 'gymnasium', '_pd_mujoco_hooks'}"
+                                  " & set(sys.modules)))"], cwd=tmp_path, env=env)
+    assert startup.stdout.strip() == "['_pd_mujoco_hooks']"
+    _run([python, "-c", "import gymnasium as g; g.make('pd_mujoco/Locomote-v0')"], cwd=tmp_path, env=env)
+    where = _run([python, "-c", "import gymnasium as g, pd_mujoco; e = g.make('pd_mujoco/TrackProfile-v0'); "
+                                "print(pd_mujoco.__file__)"], cwd=tmp_path, env=env)
+    assert Path(where.stdout.strip()).is_relative_to(site_packages)
