@@ -82,6 +82,10 @@ def kind_of(summary: dict, filename: str) -> str | None:
         return "run_cycle"
     if {"settings", "values", "windows"} <= set(summary):
         return "bifurcation"
+    if {"designs", "comparison", "at_equal_cost_of_transport"} <= set(summary):
+        return "gait_study"
+    if {"axes", "classes", "done_points", "liftoff"} <= set(summary):
+        return "atlas"
     return None
 
 

@@ -91,6 +91,7 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
     assert f"periods per point: mean {ds['periods_used'].values.mean():.0f}" in out
     rc, out, err = _main(capsys, "info", str(store), "--json")
     assert rc == 0 and "NaN" not in out and json.loads(out)["liftoff"]["settled"] == left / n
+    assert json.loads(out)["kind"] == "atlas"  # report.py makes the atlas page of it
     # --resume with other settings, or other axes: one line, the store untouched
     for other in (["--periods", "12"], ["--axis", "rho=1,2"]):
         rc, out, err = _main(capsys, "run", *flags, *other, "--resume")

@@ -123,6 +123,7 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     done = _script("--budget", "24", "--periods", "0.9", "--cycles", "2", "--workers", "1", "--quiet", "--out", out)
     assert done.returncode == 0, done.stderr
     s = json.loads((out / "summary.json").read_text())
+    assert s["kind"] == "gait_study" and s["provenance"]["command"].startswith("python scripts/optimize_gait.py --budget 24")
     for design in ("pdc", "viscoelastic", "series"):
         level = s["designs"][design]["levels"][0]
         assert level["max_torque_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24
