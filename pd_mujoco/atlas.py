@@ -233,7 +233,7 @@ class AtlasSpec:
                 raise ValueError(f"axis {n!r} has no values")
         if self.engine not in SWEEP_ENGINES:
             raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {self.engine!r}")
-        for name, lo in (("n_transient", 0), ("n_periods", 8), ("starts", 1), ("steps_per_period", 8),
+        for name, lo in (("n_transient", 0), ("n_periods", S.MIN_BLOCK), ("starts", 1), ("steps_per_period", 8),
                          ("chunk_points", 1), ("max_period", 1), ("max_periods", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < lo:

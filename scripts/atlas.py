@@ -96,6 +96,9 @@ def _spec(args) -> AtlasSpec:
     for flag in ("--transient", "--periods", "--max-periods", "--steps-per-period", "--starts", "--seed",
                  "--chunk-points"):
         checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
+    if args.periods < S.MIN_BLOCK:
+        raise ValueError(f"--periods = {args.periods} is out of range: an integer >= {S.MIN_BLOCK} (excitation "
+                         "periods per classification block)")
     axes = [parse_axis(a) for a in args.axis]
     fixed = dict(parse_fixed(f) for f in args.fixed)
     points = 1

@@ -115,6 +115,9 @@ def main(argv=None) -> int:
         for flag in ("--budget", "--restarts", "--seed", "--knots", "--cycles"):
             if getattr(args, flag[2:]) is not None:
                 checks.in_range(flag, getattr(args, flag[2:]))
+        if args.budget is not None and args.restarts > args.budget:
+            raise ValueError(f"--restarts {args.restarts} is more than --budget {args.budget}: each restart needs "
+                             "evaluations of its own")
         if scheduler_address(args.scheduler) is None:
             checks.check_workers(args.workers)
         elif args.workers != checks.cores():

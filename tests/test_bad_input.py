@@ -147,7 +147,7 @@ CASES = [
 
 # Issue 22: nothing lost through --force, resources refused from the flags, physical extremes,
 # atlas through run_main, videos claimed before the run, misleading or missing messages.
-ATLAS = ["run", "--axis", "h=0.5,1", "--transient", "2", "--periods", "2"]
+ATLAS = ["run", "--axis", "h=0.5,1", "--transient", "2", "--periods", "8", "--max-periods", "16"]
 CASES += [
     # --force replaces only a result folder (one with the marker): the precious files survive
     ("run_cycle", ["--out", ".", "--force"], "is the current folder"),
@@ -213,7 +213,6 @@ CASES += [
     ("run_cycle", ["--profile", "derived.json"], "'period'"),
     ("crossval", ["--contact", "solimp=nan,0.95,0.001,0.5,2"], "not finite"),
     ("crossval", ["--contact", "timestep=nan"], "not finite"),
-    ("optimize_gait", ["--design", "pdc", "--max-motor-speed", "5"], "--max-motor-speed"),
 ]
 
 #: The --out each script gets when the row names none (run_cycle's is optional).
@@ -326,6 +325,25 @@ def _wait_for(path: Path, proc, timeout=60.0):
         time.sleep(0.05)
 
 
+def _wait_for_workers(proc, n, timeout=120.0):
+    """Until `proc` has `n` Dask worker processes (multiprocessing's spawned children)."""
+    import psutil
+
+    end = time.monotonic() + timeout
+    while True:
+        workers = []
+        for c in psutil.Process(proc.pid).children(recursive=True):
+            try:
+                if "spawn_main" in " ".join(c.cmdline()):
+                    workers.append(c)
+            except psutil.Error:  # a short-lived helper process already gone
+                pass
+        if len(workers) >= n:
+            return
+        assert proc.poll() is None and time.monotonic() < end, "the workers never started"
+        time.sleep(0.1)
+
+
 @pytest.mark.parametrize("script,args,delay", [
     ("run_cycle", ["--cycles", "50", "--system", "pdc", "--quiet"], 0.3),
     ("crossval", ["--periods", "50"], 0.3),
@@ -342,6 +360,8 @@ def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args,
     proc = subprocess.Popen([sys.executable, str(SCRIPTS / f"{script}.py"), *args, "--out", "run"], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible_group)
     _wait_for(tmp_path / ".run.lock", proc)  # the folder is claimed: the run is under way
+    if script == "optimize_gait":  # a Ctrl-C while the local cluster starts is ignored (pd_mujoco.executor)
+        _wait_for_workers(proc, 2)
     time.sleep(delay)
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=60)

@@ -45,11 +45,13 @@ import numpy as np
 from . import classify as C
 
 __all__ = ["SettleRules", "Block", "Settled", "settle", "decide", "exponent_interval", "spread_ratio",
-           "DEFAULT_TRANSIENT", "DEFAULT_BLOCK", "DEFAULT_MAX_PERIODS"]
+           "DEFAULT_TRANSIENT", "DEFAULT_BLOCK", "DEFAULT_MAX_PERIODS", "MIN_BLOCK"]
 
 DEFAULT_TRANSIENT = 200
 DEFAULT_BLOCK = 100
 DEFAULT_MAX_PERIODS = 3000
+#: The fewest periods in a block (the period test needs room for period-k orbits).
+MIN_BLOCK = 8
 
 
 @dataclass(frozen=True)
@@ -86,7 +88,7 @@ class SettleRules:
     diverged_limit: float = 1e4
 
     def __post_init__(self):
-        for name, lo in (("block", 8), ("max_periods", 1), ("max_period", 1), ("min_blocks", 2), ("window", 2)):
+        for name, lo in (("block", MIN_BLOCK), ("max_periods", 1), ("max_period", 1), ("min_blocks", 2), ("window", 2)):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < lo:
                 raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
