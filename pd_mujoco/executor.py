@@ -17,6 +17,7 @@ initializer).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import logging
@@ -77,7 +78,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
             client.close()
         return
     n = checks.check_workers(workers, flag="workers")  # refused above the cores or the memory
-    with _quiet_cluster_logs(), _local_cluster(n) as cluster, Client(cluster) as client:
+    with (_quiet_cluster_logs(), dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}),
+          _local_cluster(n) as cluster, Client(cluster) as client):
         if log:
             log(f"dask: local cluster, {n} worker process(es), dashboard {client.dashboard_link}")
         try:
@@ -88,19 +90,34 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
 
 
 def _local_cluster(n: int) -> LocalCluster:
-    """A LocalCluster of n single-threaded worker processes whose workers ignore Ctrl-C: a
-    terminal sends it to the whole process group, and the parent, not each worker, ends the
-    run (the workers start with SIGINT ignored, which they keep; a Ctrl-C during the
-    cluster's start is ignored with them)."""
+    """A LocalCluster of n single-threaded worker processes that ignore Ctrl-C: a terminal
+    sends it to the whole process group, and the parent, not each worker, ends the run.
+
+    The workers are forked from multiprocessing's fork server (the caller sets
+    `distributed.worker.multiprocessing-method` to "forkserver"), which is started here
+    with SIGINT ignored, so every worker inherits it ignored while this process keeps its
+    own Ctrl-C handling throughout (a Ctrl-C while the cluster starts interrupts it)."""
+    from distributed.utils import get_mp_context
+    from multiprocessing import forkserver
+
+    get_mp_context()  # the fork server's preloads
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        forkserver.ensure_running()
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
     try:
         # The dashboard on a free port (":0"): several clusters may share one machine.
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                             dashboard_address=":0")
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
+    except KeyboardInterrupt:  # the half-started cluster is left to the process's end
+        from distributed.deploy.spec import close_clusters
+
+        atexit.unregister(close_clusters)  # it would report the half-started one with tracebacks
+        _silence_after_interruption()
+        raise
 
 
 @contextlib.contextmanager

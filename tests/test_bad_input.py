@@ -326,7 +326,7 @@ def _wait_for(path: Path, proc, timeout=60.0):
 
 
 def _wait_for_workers(proc, n, timeout=120.0):
-    """Until `proc` has `n` Dask worker processes (multiprocessing's spawned children)."""
+    """Until `proc` has `n` Dask worker processes (forked by multiprocessing's fork server)."""
     import psutil
 
     end = time.monotonic() + timeout
@@ -334,11 +334,11 @@ def _wait_for_workers(proc, n, timeout=120.0):
         workers = []
         for c in psutil.Process(proc.pid).children(recursive=True):
             try:
-                if "spawn_main" in " ".join(c.cmdline()):
+                if "multiprocessing" in " ".join(c.cmdline()):  # the fork server and its workers
                     workers.append(c)
             except psutil.Error:  # a short-lived helper process already gone
                 pass
-        if len(workers) >= n:
+        if len(workers) >= n + 1:
             return
         assert proc.poll() is None and time.monotonic() < end, "the workers never started"
         time.sleep(0.1)
@@ -444,7 +444,8 @@ def test_two_atlas_runs_on_one_store_the_second_is_refused_the_first_completes(t
 def _small_store(path):
     from pd_mujoco.atlas import AtlasSpec, parse_axis, run_atlas
 
-    spec = AtlasSpec(axes=[parse_axis("h=0.6,0.8,1.0,1.2")], n_transient=2, n_periods=4, chunk_points=2)
+    spec = AtlasSpec(axes=[parse_axis("h=0.6,0.8,1.0,1.2")], n_transient=2, n_periods=8, max_periods=16,
+                     chunk_points=2)
     run_atlas(spec, path)
     return spec
 

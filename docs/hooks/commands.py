@@ -2,7 +2,9 @@
 
 A line `<!-- command-help: SCRIPT [SUBCOMMAND] -->` in a page becomes the `--help` text of
 `scripts/SCRIPT` (of its SUBCOMMAND, if given), run in-process: the text cannot drift from
-the parser. A script that cannot print its help fails the build.
+the parser. A script that cannot print its help fails the build. A line `<!-- flag-ranges -->`
+becomes the table of ranges every numeric flag and Params field is checked against
+(`pd_mujoco.checks.RANGES`, through `checks.flag_reference()`).
 """
 
 from __future__ import annotations
@@ -45,8 +47,20 @@ def command_help(script: str, args: list[str]) -> str:
     return text
 
 
+def flag_ranges() -> str:
+    """`checks.flag_reference()` as a markdown table."""
+    from pd_mujoco.checks import flag_reference
+
+    def cell(text) -> str:
+        return str(text).replace("|", "\\|")
+
+    rows = ["| name | range | why |", "| --- | --- | --- |"]
+    rows += [f"| `{r['name']}` | {cell(r['range'])} | {cell(r['why'])} |" for r in flag_reference()]
+    return "\n".join(rows)
+
+
 def on_page_markdown(markdown, page, config, files):
     def replace(m):
         return "```text\n" + command_help(m.group(1), m.group(2).split()).rstrip() + "\n```"
 
-    return MARKER.sub(replace, markdown)
+    return MARKER.sub(replace, markdown).replace("<!-- flag-ranges -->", flag_ranges())
