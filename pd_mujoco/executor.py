@@ -96,16 +96,25 @@ def _local_cluster(n: int) -> LocalCluster:
     The workers are forked from multiprocessing's fork server (the caller sets
     `distributed.worker.multiprocessing-method` to "forkserver"), which is started here
     with SIGINT ignored, so every worker inherits it ignored while this process keeps its
-    own Ctrl-C handling throughout (a Ctrl-C while the cluster starts interrupts it)."""
+    own Ctrl-C handling throughout (a Ctrl-C while the cluster starts interrupts it). The
+    fork server, and so every worker, writes its stderr to the null device: a worker's own
+    log lines (the shutdown after a Ctrl-C makes them complain about the scheduler gone) are
+    not shown, while an error in a task reaches the caller through its future and the
+    nannies, which log a worker's death, run in this process."""
     from distributed.utils import get_mp_context
     from multiprocessing import forkserver
 
     get_mp_context()  # the fork server's preloads
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
     try:
+        os.dup2(devnull, 2)  # the workers' own stderr: see the docstring
         forkserver.ensure_running()
     finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
         if main:
             signal.signal(signal.SIGINT, previous)
     try:
