@@ -356,7 +356,12 @@ def gait_rows(summary: dict) -> list[list[str]]:
 def _gaits(runs: list[Run], here: Path) -> list[str]:
     lines = ["`scripts/optimize_gait.py` bounds the peak motor torque and lets each design find its",
              "fastest gait (`pd_mujoco.gait_study`; how it works: the studies page). Speeds in cm/s;",
-             "\"n.c.\": the best two independent searches disagree by more than the tolerance.", ""]
+             "\"n.c.\": the best two independent searches disagree by more than the tolerance.", "",
+             "Against the paper: the paper optimises no gait; it reports the viscoelastic robot ahead of",
+             "the PDC under its one Section V profile. Here each design has its own fastest gait under",
+             "the same torque bound: a last-column ratio above 1 agrees with the paper in direction, and",
+             "the first-cycles columns show the start from rest, which the paper's comparison does not",
+             "cover. The reasoning and the departures: the studies page.", ""]
     for run in runs:
         s = run.summary
         st = s["settings"]
@@ -395,7 +400,11 @@ def atlas_rows(summary: dict) -> list[list[str]]:
 def _atlas(runs: list[Run], here: Path) -> list[str]:
     lines = ["`scripts/atlas.py run` classifies the settled motion at every point of a grid over",
              "(h, omega, rho, nu) (`pd_mujoco.atlas`); each run folder holds the store's",
-             "`atlas.py info --json` (`summary.json`) and its figures.", ""]
+             "`atlas.py info --json` (`summary.json`) and its figures.", "",
+             "Against the paper: the paper reports a window of chaos at its parameters (rho 1.8,",
+             "nu 0.6); the class counts below show how little non-period-1 motion stays on the floor",
+             "once orbits have settled, and where it lives instead (low rho or nu). The point-by-point",
+             "comparison with the paper's windows, checked on three engines: the studies page.", ""]
     for run in runs:
         s = run.summary
         axes = ", ".join(f"{k} ({len(v)} values, {num(min(v))} to {num(max(v))})" for k, v in s["axes"].items())
