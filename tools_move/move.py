@@ -51,7 +51,6 @@ MOVES = {
     "pd_mujoco.excitation": "pd_mujoco.targets.excitation",
     "pd_mujoco.profile": "pd_mujoco.targets.eq8",
     "pd_mujoco.reference": "pd_mujoco.engines.exact",
-    "pd_mujoco.analysis.kernel": "pd_mujoco.engines.kernel",
     "pd_mujoco.model": "pd_mujoco.engines.mujoco.model",
     "pd_mujoco.simulate": "pd_mujoco.engines.mujoco.run",
     "pd_mujoco.analysis.engines": "pd_mujoco.engines.sweeps",
@@ -123,15 +122,17 @@ SPLITS = {
                 "parameter and contact overrides.",
                 ["CONTACT_FIELDS", "OneLineParser", "name_values", "param_overrides", "contact_settings",
                  "json_text", "_strict"]),
-            "pd_mujoco.cli.door": (
-                "How every command ends and where it writes: exit statuses, one-line errors and warnings, "
-                "Ctrl-C, run_main; result folders and files claimed (locked) before a run, staged and put "
-                "in place whole, without a Ctrl-C in between, the files written noted.",
-                ["MARKER", "EXIT_USAGE", "EXIT_INTERRUPTED", "_written", "_claims", "_one_line", "warn",
-                 "_LogLines", "progress_bar", "note_written", "_interrupted_line", "run_main", "_interrupts",
-                 "_catch_interrupts", "_interrupted", "_no_interrupt", "FolderClaim", "_release_all", "_lock",
-                 "is_result_folder", "_refuse_precious", "claim_folder", "claim_file", "_recover",
-                 "staged_folder", "write_marker", "put_in_place"]),
+            "pd_mujoco.cli.exits": (
+                "How every command ends: exit statuses, one-line errors and warnings, progress lines, Ctrl-C "
+                "and SIGTERM, run_main.",
+                ["EXIT_USAGE", "_one_line", "warn", "_LogLines", "progress_bar", "_interrupted_line", "run_main",
+                 "_catch_interrupts", "_interrupted"]),
+            "pd_mujoco.folders": (
+                "Result folders and files: claimed (locked, marked as ours) before a run, staged and put in "
+                "place whole, without a Ctrl-C in between; `--force` reaches only our own result folders.",
+                ["MARKER", "_written", "_claims", "note_written", "_interrupts", "_no_interrupt", "FolderClaim",
+                 "_release_all", "_lock", "is_result_folder", "_refuse_precious", "claim_folder", "claim_file",
+                 "_recover", "staged_folder", "write_marker", "put_in_place"]),
         }),
 }
 
@@ -148,6 +149,20 @@ SPLITS.update({
                 "and its angle, velocity and acceleration at a time, evaluated in numba.",
                 ["FAMILY_EQ8", "TABLE_FAMILY", "_E_P", "_S_K", "eq8_table", "spline_table", "n_pieces", "piece_bounds",
                  "piece_point", "curve_point", "_curve_many", "time_scaled"]),
+        }),
+    "pd_mujoco.analysis.kernel": Split(
+        main="pd_mujoco.engines.kernel",
+        parts={
+            "pd_mujoco.engines.kernel": ("", [
+                "PAR_LAMBDA", "NPAR", "FORCING_MOTOR_ANGLE", "_MAX_EVENTS", "_forcing", "_accel_forced", "_accel",
+                "_rk4_forced", "_rk4_forced_from", "_rk4", "_event_forced", "_event", "_decide", "_accept", "_step",
+                "_step_forced", "_set_mode", "_init_mode", "_fix_twin_mode", "schedule_params", "accel"]),
+            "pd_mujoco.engines.kernel_runs": (
+                "Runs of the compiled kernel: batches of independent runs in parallel (numba prange) with their "
+                "stroboscopic section, least normal force and Benettin exponent, block-wise continuation of "
+                "runs, and a sampled history of one run.",
+                ["_renormalise", "_run_one", "_run_batch_parallel", "run_batch", "_run_block_one",
+                 "_run_blocks_parallel", "run_blocks", "_history", "simulate_history", "set_threads"]),
         }),
     "pd_mujoco.gait_eval": Split(
         main="pd_mujoco.design.gait_eval",
@@ -215,7 +230,8 @@ SPLITS.update({
 
 #: single top-level definitions moved between modules: (old module, name) -> new module.
 #: (State lives with the record types, so the exact ODE does not import mujoco.)
-NAME_MOVES = {("pd_mujoco.model", "State"): "pd_mujoco.trajectory"}
+NAME_MOVES = {("pd_mujoco.model", "State"): "pd_mujoco.trajectory",
+              ("pd_mujoco.analysis.settle", "Block"): "pd_mujoco.analysis.engines"}
 #: names a module only re-exports, imported from their home instead: (module, name) -> home.
 REDIRECTS = {("pd_mujoco.model", "SYSTEMS"): "pd_mujoco.params"}
 
