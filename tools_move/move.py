@@ -231,7 +231,7 @@ SPLITS.update({
 #: single top-level definitions moved between modules: (old module, name) -> new module.
 #: (State lives with the record types, so the exact ODE does not import mujoco.)
 NAME_MOVES = {("pd_mujoco.model", "State"): "pd_mujoco.trajectory",
-              ("pd_mujoco.analysis.settle", "Block"): "pd_mujoco.analysis.engines"}
+              ("pd_mujoco.analysis.settle", "Block"): "pd_mujoco.engines.sweeps"}
 #: names a module only re-exports, imported from their home instead: (module, name) -> home.
 REDIRECTS = {("pd_mujoco.model", "SYSTEMS"): "pd_mujoco.params"}
 
