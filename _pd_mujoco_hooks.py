@@ -5,7 +5,7 @@ runs `import _pd_mujoco_hooks` at start-up. That only installs a meta-path finde
 for `gymnasium`: once Gymnasium is imported, the pd_mujoco ids are registered, so
 `gymnasium.make("pd_mujoco/Locomote-v0")` works with no `import pd_mujoco` (Gymnasium 1.x
 reads no plugin entry points). Nothing else is imported at start-up, neither pd_mujoco nor
-mujoco nor Gymnasium: the ids name their classes in `pd_mujoco.gymnasium_env` by string, so
+mujoco nor Gymnasium: the ids name their classes in `pd_mujoco.envs.gymnasium` by string, so
 the package is imported only when `gymnasium.make` builds one.
 
 A top-level module rather than part of pd_mujoco because importing anything inside
@@ -21,7 +21,7 @@ from typing import Callable
 
 __all__ = ["GYMNASIUM_IDS", "register_gymnasium_ids", "after_import", "install"]
 
-#: Gymnasium id -> its class in `pd_mujoco.gymnasium_env`.
+#: Gymnasium id -> its class in `pd_mujoco.envs.gymnasium`.
 GYMNASIUM_IDS = {
     "pd_mujoco/Locomote-v0": "LocomoteEnv",
     "pd_mujoco/TrackProfile-v0": "TrackProfileEnv",
@@ -35,7 +35,7 @@ def register_gymnasium_ids(gymnasium=None) -> None:
         import gymnasium
     for env_id, cls in GYMNASIUM_IDS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point=f"pd_mujoco.gymnasium_env:{cls}")
+            gymnasium.register(env_id, entry_point=f"pd_mujoco.envs.gymnasium:{cls}")
 
 
 class _CallingLoader(importlib.abc.Loader):

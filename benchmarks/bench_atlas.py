@@ -30,8 +30,10 @@ import numpy as np
 
 from pd_mujoco.analysis import make_case
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES
-from pd_mujoco.analysis.engines import run_reference
-from pd_mujoco.atlas import DEFAULT_CHUNK_POINTS, AtlasSpec, open_atlas, run_atlas, warm_kernel
+from pd_mujoco.engines.sweeps import run_reference
+from pd_mujoco.atlas.spec import DEFAULT_CHUNK_POINTS, AtlasSpec
+from pd_mujoco.atlas.store import open_atlas, run_atlas
+from pd_mujoco.atlas.compute import warm_kernel
 from pd_mujoco.executor import dask_client
 
 

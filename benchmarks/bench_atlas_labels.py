@@ -25,8 +25,9 @@ import time
 import numpy as np
 
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
-from pd_mujoco.atlas import (AXES, LABELS, NUMERIC_AXES, AtlasSpec, _settle_runs, _stored_spec, compute_chunk,
-                             open_atlas, point_labels, warm_kernel)
+from pd_mujoco.atlas.spec import AXES, LABELS, NUMERIC_AXES, AtlasSpec
+from pd_mujoco.atlas.compute import _settle_runs, compute_chunk, warm_kernel
+from pd_mujoco.atlas.store import _stored_spec, open_atlas, point_labels
 
 
 def label(r) -> str:

@@ -4,7 +4,7 @@ default's side by side, and the creep of a symmetric slip orbit.
     python benchmarks/bench_contact.py [--rows all|main] [--slip-heavy]
 
 For each setting (the directions of models/README.md) MuJoCo runs every crossval scenario
-(`pd_mujoco.crossval.SCENARIOS`: six excitations for ten periods, three free releases for
+(`pd_mujoco.analysis.crossval.SCENARIOS`: six excitations for ten periods, three free releases for
 3 s) and is compared with the exact stick-slip reference ODE (computed once per scenario and
 timestep). Printed per setting, worst case over the scenarios:
 - theta: max |theta error| [rad] (goal 1e-3);
@@ -14,7 +14,7 @@ timestep). Printed per setting, worst case over the scenarios:
 - speed: simulated time per second of bare mj_step at the paper's values, over the old
   default's (`ContactSettings.overdamped()`; the step rate ratio times the timestep ratio),
   timed back to back, median of three;
-- creep: `pd_mujoco.crossval.symmetric_orbit_creep`, the mean progression per period [l] of
+- creep: `pd_mujoco.analysis.crossval.symmetric_orbit_creep`, the mean progression per period [l] of
   a slip orbit the exact model makes symmetric (0); "-" for a setting made by a spec hook.
 The first line times the default's and the old default's step rates five times,
 alternating, and gives the range of their ratio in simulated time per second.
@@ -35,11 +35,11 @@ import mujoco
 import numpy as np
 
 from pd_mujoco import Params
-from pd_mujoco.crossval import SCENARIOS, Scenario, closed_form_normal_force, symmetric_orbit_creep, x_bound_m
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.model import CONTACT_PAIR, ContactSettings, build_spec, initial_state
-from pd_mujoco.reference import simulate_reference
-from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.analysis.crossval import SCENARIOS, Scenario, closed_form_normal_force, symmetric_orbit_creep, x_bound_m
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.mujoco.model import CONTACT_PAIR, ContactSettings, build_spec, initial_state
+from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
 OLD = ContactSettings.overdamped()  # the old default: the speed baseline
 DEFAULT = ContactSettings()

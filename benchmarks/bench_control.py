@@ -10,7 +10,7 @@ import mujoco
 
 from pd_mujoco import Params, Robot, build_model
 from pd_mujoco.control import MujocoTracking, TrackingLaw, control_callback
-from pd_mujoco.profile import Profile
+from pd_mujoco.targets.eq8 import Profile
 
 STEPS = 20000
 

@@ -3,7 +3,7 @@ mechanism measured in isolation (models/README.md, "The known limit").
 
     python benchmarks/bench_creep.py [--periods N] [--step-counts K]
 
-The orbit is `pd_mujoco.crossval.CREEP_ORBIT` (h = 1, omega = 2.4, the paper's values
+The orbit is `pd_mujoco.analysis.crossval.CREEP_ORBIT` (h = 1, omega = 2.4, the paper's values
 otherwise, motor-angle reading), from the paper's start, stepped as the MuJoCo sweep engine
 steps it (a whole, even number of steps per period, the forcing sampled at the step
 midpoints). Creep: the mean progression per period [l] over the last 8 of --periods
@@ -30,11 +30,11 @@ import mujoco.rollout
 import numpy as np
 
 from pd_mujoco import Params
-from pd_mujoco.analysis.engines import mujoco_steps_per_period
-from pd_mujoco.crossval import CREEP_ORBIT
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.model import ContactSettings, Robot, build_model
-from pd_mujoco.simulate import step_times
+from pd_mujoco.engines.sweeps import mujoco_steps_per_period
+from pd_mujoco.analysis.crossval import CREEP_ORBIT
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.mujoco.model import ContactSettings, Robot, build_model
+from pd_mujoco.engines.mujoco.run import step_times
 
 DEFAULT = ContactSettings()
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS

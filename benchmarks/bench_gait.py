@@ -25,12 +25,15 @@ import numpy as np
 from numba import njit
 
 from pd_mujoco import Params
-from pd_mujoco.analysis import kernel as K
+from pd_mujoco.engines import kernel as K
 from pd_mujoco.control import run_cycles
-from pd_mujoco.gait import Gait, curve_point, time_scaled
-from pd_mujoco.gait_eval import DEFAULT_STEPS, VELOCITY_TOL, evaluate, evaluate_table
+from pd_mujoco.targets.gait import Gait
+from pd_mujoco.targets.curves import curve_point, time_scaled
+from pd_mujoco.design.gait_eval import DEFAULT_STEPS, evaluate, evaluate_table
+from pd_mujoco.design.cycles import VELOCITY_TOL
 from pd_mujoco.executor import dask_client, warm_up
-from pd_mujoco.optimize import OPT_MAX_CYCLES, Evaluations, GaitProblem, run_searches, search_jobs, warm_evaluator
+from pd_mujoco.design.problem import OPT_MAX_CYCLES, GaitProblem
+from pd_mujoco.design.optimize import Evaluations, run_searches, search_jobs, warm_evaluator
 
 ROUNDS = 3
 OLD_STEPS = 1024

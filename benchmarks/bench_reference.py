@@ -13,10 +13,10 @@ import argparse
 import time
 
 from pd_mujoco import Params
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.model import build_model
-from pd_mujoco.reference import simulate_reference
-from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.mujoco.model import build_model
+from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
 
 def main() -> None:

@@ -16,7 +16,7 @@ from pd_mujoco import Params  # first: settles MUJOCO_GL before mujoco is import
 
 import mujoco  # noqa: E402
 from pd_mujoco.control import run_cycles
-from pd_mujoco.render import TrajectoryRenderer, write_run_video
+from pd_mujoco.viz.render import TrajectoryRenderer, write_run_video
 
 
 def main() -> None:

@@ -19,9 +19,9 @@ import numpy as np
 
 from pd_mujoco import Params
 from pd_mujoco.analysis import make_case, orbit_diagram
-from pd_mujoco.analysis.engines import mujoco_steps_per_period, run_mujoco, run_reference
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.model import Robot, build_model
+from pd_mujoco.engines.sweeps import mujoco_steps_per_period, run_mujoco, run_reference
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.mujoco.model import Robot, build_model
 
 
 def bare_rate(nsteps=20000):

@@ -2,7 +2,7 @@
 
 A MuJoCo controller is any callable `(model, data) -> None` called once per step (it writes
 `data.ctrl`). The control law itself is engine-independent, `TrackingLaw(state) -> u`, on a
-`pd_mujoco.model.State`, so the MuJoCo model and the reference ODE run the same closed loop:
+`pd_mujoco.trajectory.State`, so the MuJoCo model and the reference ODE run the same closed loop:
 `MujocoTracking` adapts a law to `(model, data)`; the reference takes the law directly as
 its `torque_law`.
 
@@ -43,7 +43,7 @@ the held u lies between the torques before and after the step.
 every RK4 stage (four times per step), each with that stage's state.
 
 The law restates the model's equations (inverted for u); tests/test_control.py holds it to
-them: test_stick_law_is_inverse_dynamics_of_eq3 (against `pd_mujoco.reference`'s
+them: test_stick_law_is_inverse_dynamics_of_eq3 (against `pd_mujoco.engines.exact`'s
 right-hand side), test_slip_law_makes_mujoco_accelerate_as_commanded (against MuJoCo) and
 test_mujoco_and_reference_closed_loops_agree.
 """
@@ -56,12 +56,13 @@ import math
 import mujoco
 
 from . import checks
-from .gait import Gait
-from .model import Robot, State, build_model
+from .targets.gait import Gait
+from .engines.mujoco.model import Robot, build_model
+from .trajectory import State
 from .params import SYSTEMS, Params
-from .profile import Profile
-from .reference import NORMAL_FORCES
-from .simulate import simulate_mujoco
+from .targets.eq8 import Profile
+from .engines.exact import NORMAL_FORCES
+from .engines.mujoco.run import simulate_mujoco
 from .trajectory import Trajectory
 
 __all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
@@ -188,7 +189,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
         cycles: number of periods, >= 1.
         system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
-            stick-slip ODE of `pd_mujoco.reference`, law evaluated continuously).
+            stick-slip ODE of `pd_mujoco.engines.exact`, law evaluated continuously).
         natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).
         torque_limit: bound on |u| [N m] (tracked gaits): the law clips to it and, on
             MuJoCo, the model built here enforces it as the actuator's ctrlrange.
@@ -242,7 +243,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
             traj = simulate_mujoco(params, duration, system=system, controller=MujocoTracking(law), model=model,
                                    on_step=on_step, **start)
     else:
-        from .reference import simulate_reference
+        from .engines.exact import simulate_reference
 
         total = int(round(duration / _PROGRESS_STEP_S))
 

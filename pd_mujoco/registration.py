@@ -7,10 +7,10 @@
   registering on import is its convention (`gymnasium.register_envs(pd_mujoco)` is the
   linter-friendly spelling of that import). Without importing pd_mujoco,
   `gymnasium.make("pd_mujoco:pd_mujoco/Locomote-v0")` imports it first. The ids name
-  their classes in `pd_mujoco.gymnasium_env` by string, so nothing is built until `make`.
-- mediapy: `pd_mujoco.media.setup_mediapy` runs as soon as `mediapy` is imported, so that
+  their classes in `pd_mujoco.envs.gymnasium` by string, so nothing is built until `make`.
+- mediapy: `pd_mujoco.viz.media.setup_mediapy` runs as soon as `mediapy` is imported, so that
   `mediapy.read_video` and `show_video` work on the package's videos with no ffmpeg
-  installed (see `pd_mujoco.media`).
+  installed (see `pd_mujoco.viz.media`).
 
 Both are post-import hooks (`after_import`, from the top-level `_pd_mujoco_hooks`, whose
 .pth in the wheel registers the Gymnasium ids even without `import pd_mujoco`), so
@@ -26,7 +26,7 @@ __all__ = ["GYMNASIUM_IDS", "register_gymnasium_ids", "after_import", "install"]
 
 
 def _setup_mediapy(_module) -> None:
-    from .media import setup_mediapy
+    from .viz.media import setup_mediapy
 
     setup_mediapy()
 

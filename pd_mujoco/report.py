@@ -177,12 +177,12 @@ def crossval_row(name: str, s: dict) -> list[str]:
 @page("crossval", "crossval.md", "Cross-validation: MuJoCo against the exact reference")
 def _crossval(runs: list[Run], here: Path) -> list[str]:
     lines = ["Each scenario runs on MuJoCo and on the exact stick-slip reference ODE",
-             "(`pd_mujoco.reference`, newtonian normal force) from the same start. A scenario passes",
+             "(`pd_mujoco.engines.exact`, newtonian normal force) from the same start. A scenario passes",
              "when theta stays within the theta bound, x within its bound (max(0.1 mm, 0.5 % of the",
-             "x range), `pd_mujoco.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every",
+             "x range), `pd_mujoco.analysis.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every",
              "step where the reference's does. The normal-force column compares MuJoCo's contact force",
              "with the closed form on MuJoCo's own motion (reported, not asserted). The scenarios and",
-             "why each was chosen: `pd_mujoco.crossval`.", ""]
+             "why each was chosen: `pd_mujoco.analysis.crossval`.", ""]
     for run in runs:
         s = run.summary
         contact = _flags(run, "--contact")
@@ -355,7 +355,7 @@ def gait_rows(summary: dict) -> list[list[str]]:
 @page("gait_study", "gaits.md", "Gait design: which actuation design is fastest?")
 def _gaits(runs: list[Run], here: Path) -> list[str]:
     lines = ["`scripts/optimize_gait.py` bounds the peak motor torque and lets each design find its",
-             "fastest gait (`pd_mujoco.gait_study`; how it works: the studies page). Speeds in cm/s;",
+             "fastest gait (`pd_mujoco.design.study`; how it works: the studies page). Speeds in cm/s;",
              "\"n.c.\": the best two independent searches disagree by more than the tolerance.", "",
              "Against the paper: the paper optimises no gait; it reports the viscoelastic robot ahead of",
              "the PDC under its one Section V profile. Here each design has its own fastest gait under",

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .params import PARAM_FIELDS, SYSTEMS, Params
-from .profile import Profile
+from .targets.eq8 import Profile
 from .trajectory import Trajectory
 
 __all__ = ["SUMMARY_FILE", "trajectory_file", "save_run", "load_run"]
@@ -56,7 +56,7 @@ def load_run(directory, systems=SYSTEMS):
 
     The summary's "params" give each record its parameters (`Params.for_system`). A
     "profile" entry (one profile, or one per system: the first requested system's is used)
-    is rebuilt with `pd_mujoco.profile.Profile.from_dict`, for the phase overlay of a video.
+    is rebuilt with `pd_mujoco.targets.eq8.Profile.from_dict`, for the phase overlay of a video.
     Missing, unreadable or truncated files, rows with non-finite values, or missing systems
     raise one `ValueError` naming them.
     """

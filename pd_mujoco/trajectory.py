@@ -8,7 +8,7 @@ forces at it.
 Two events are part of the record, not left for the reader to find:
 - **lift-off**: `liftoff_intervals` are the stretches where the floor carries nothing
   (normal force <= 0). MuJoCo simulates a hop; the reference ODE stops at the first one
-  (`pd_mujoco.reference.NegativeNormalForce`), so its records have none.
+  (`pd_mujoco.engines.exact.NegativeNormalForce`), so its records have none.
 - **divergence**: `divergence` is None, or the `Divergence` (time, what) at which a run
   stopped because its state became NaN, infinite or huge; the record ends just before it.
 """
@@ -20,10 +20,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from typing import NamedTuple
 
 from .params import Params
 
-__all__ = ["Trajectory", "Divergence", "FIELDS", "CSV_COLUMNS"]
+__all__ = ["Trajectory", "Divergence", "FIELDS", "CSV_COLUMNS", "State"]
 
 #: The sampled fields, in order, with their units.
 FIELDS = {
@@ -54,6 +55,21 @@ CSV_COLUMNS = {
     "friction": "friction_N",
     "stick": "stick",
 }
+
+
+class State(NamedTuple):
+    """The robot's state at one instant, engine-independent (what a control law reads).
+
+    Fields: t [s], theta [rad], theta_dot [rad/s], x [m], x_dot [m/s], stick (bool: the
+    base is in static friction).
+    """
+
+    t: float
+    theta: float
+    theta_dot: float
+    x: float
+    x_dot: float
+    stick: bool
 
 
 @dataclass(frozen=True)

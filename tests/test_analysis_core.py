@@ -10,10 +10,10 @@ from scipy.linalg import expm
 from pd_mujoco.analysis import classify_orbit, detect_period
 from pd_mujoco.analysis.lyapunov import benettin
 from pd_mujoco.analysis.poincare import stroboscopic
-from pd_mujoco.analysis import kernel as K
+from pd_mujoco.engines import kernel as K
 from pd_mujoco.analysis.bifurcation import make_case
-from pd_mujoco.analysis.engines import reference_params
-from pd_mujoco.reference import simulate_reference
+from pd_mujoco.engines.sweeps import reference_params
+from pd_mujoco.engines.exact import simulate_reference
 
 
 def test_stroboscopic_picks_one_point_per_period_at_the_phase():

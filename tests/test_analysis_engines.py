@@ -10,12 +10,12 @@ import mujoco.rollout
 import numpy as np
 import pytest
 
-from pd_mujoco.analysis import engines as E
+from pd_mujoco.engines import sweeps as E
 from pd_mujoco.analysis import make_case, orbit_diagram
 from pd_mujoco.analysis.classify import DEFAULT_DRIFT_TOL
-from pd_mujoco.crossval import CREEP_BOUND_L
-from pd_mujoco.model import Robot, build_model
-from pd_mujoco.simulate import step_times
+from pd_mujoco.analysis.crossval import CREEP_BOUND_L
+from pd_mujoco.engines.mujoco.model import Robot, build_model
+from pd_mujoco.engines.mujoco.run import step_times
 
 
 @pytest.mark.parametrize("param, values, excitation_mode", [

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pd_mujoco.atlas import open_atlas
+from pd_mujoco.atlas.store import open_atlas
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "atlas.py"
 _spec = importlib.util.spec_from_file_location("atlas_script", SCRIPT)

@@ -20,11 +20,11 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.cli import run_main
+from pd_mujoco.cli.exits import run_main
 from pd_mujoco.control import run_cycles
-from pd_mujoco.gait import Gait
-from pd_mujoco.profile import Profile
-from pd_mujoco.reference import NegativeNormalForce
+from pd_mujoco.targets.gait import Gait
+from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.engines.exact import NegativeNormalForce
 from pd_mujoco.trajectory import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -444,14 +444,15 @@ def test_two_atlas_runs_on_one_store_the_second_is_refused_the_first_completes(t
     assert len(second.stderr.splitlines()) == 1 and "another run" in second.stderr, second.stderr
     out, err = first.communicate(timeout=180)
     assert first.returncode == 0, err
-    from pd_mujoco.atlas import atlas_info
+    from pd_mujoco.atlas.store import atlas_info
 
     assert atlas_info(tmp_path / "a.zarr")["done_points"] == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.zarr"]  # no lock left
 
 
 def _small_store(path):
-    from pd_mujoco.atlas import AtlasSpec, parse_axis, run_atlas
+    from pd_mujoco.atlas.spec import AtlasSpec, parse_axis
+    from pd_mujoco.atlas.store import run_atlas
 
     spec = AtlasSpec(axes=[parse_axis("h=0.6,0.8,1.0,1.2")], n_transient=2, n_periods=8, max_periods=16,
                      chunk_points=2)
@@ -461,7 +462,7 @@ def _small_store(path):
 
 @pytest.mark.parametrize("damage", ["deleted", "truncated"])
 def test_resume_on_a_damaged_store_recomputes_what_is_damaged(tmp_path, capsys, damage):
-    from pd_mujoco.atlas import atlas_info, open_atlas, run_atlas
+    from pd_mujoco.atlas.store import atlas_info, open_atlas, run_atlas
 
     store = tmp_path / "a.zarr"
     spec = _small_store(store)

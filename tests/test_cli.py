@@ -12,9 +12,10 @@ import sys
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.model import ContactSettings
-from pd_mujoco.cli import (MARKER, OneLineParser, claim_file, claim_folder, contact_settings, is_result_folder,
-                           json_text, name_values, param_overrides, progress_bar, run_main, staged_folder)
+from pd_mujoco.engines.mujoco.model import ContactSettings
+from pd_mujoco.folders import MARKER, claim_file, claim_folder, is_result_folder, staged_folder
+from pd_mujoco.cli.parsing import OneLineParser, contact_settings, json_text, name_values, param_overrides
+from pd_mujoco.cli.exits import progress_bar, run_main
 
 
 def test_parser_error_is_one_line_with_status_2(capsys):
@@ -239,8 +240,8 @@ def test_run_main_turns_value_errors_and_ctrl_c_into_one_line(tmp_path, capsys):
 
 
 def test_contact_settings_take_presets_and_tuples():
-    from pd_mujoco.cli import contact_settings
-    from pd_mujoco.model import ContactSettings
+    from pd_mujoco.cli.parsing import contact_settings
+    from pd_mujoco.engines.mujoco.model import ContactSettings
 
     assert contact_settings([]) == ContactSettings()
     assert contact_settings(["preset=precise"]) == ContactSettings.precise()

@@ -7,8 +7,8 @@ import pytest
 
 from pd_mujoco import Params, Robot, build_model
 from pd_mujoco.control import MujocoTracking, TrackingLaw, control_callback, run_cycles
-from pd_mujoco.model import State
-from pd_mujoco.profile import Profile
+from pd_mujoco.trajectory import State
+from pd_mujoco.targets.eq8 import Profile
 
 PARAMS = Params.paper()
 PROFILE = Profile.designed_for(Params.paper())

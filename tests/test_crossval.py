@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pd_mujoco.crossval import CREEP_BOUND_L, SCENARIOS, THETA_BOUND_RAD, symmetric_orbit_creep, x_bound_m
-from pd_mujoco.model import ContactSettings
+from pd_mujoco.analysis.crossval import CREEP_BOUND_L, SCENARIOS, THETA_BOUND_RAD, symmetric_orbit_creep, x_bound_m
+from pd_mujoco.engines.mujoco.model import ContactSettings
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "crossval.py"
 FIELDS = ("max_abs_theta_err_rad", "max_abs_x_err_m", "x_range_m", "final_x_mujoco_m", "final_x_reference_m",
@@ -85,9 +85,9 @@ def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
     stay positive at every step. These are slip-heavy cases where a sliding MuJoCo contact
     pushes the base up (the overdamped preset, the old default, loses the floor here)."""
     from pd_mujoco import Params
-    from pd_mujoco.excitation import Excitation
-    from pd_mujoco.reference import simulate_reference
-    from pd_mujoco.simulate import simulate_mujoco
+    from pd_mujoco.targets.excitation import Excitation
+    from pd_mujoco.engines.exact import simulate_reference
+    from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
     p, ex = Params.paper().replace(mu=mu), Excitation(h, omega)
     duration = 10 * ex.period(p)
@@ -116,8 +116,8 @@ def test_the_default_contact_creeps_within_its_bound_on_a_symmetric_orbit():
 
 
 def test_settings_the_model_cannot_run_are_refused_before_any_scenario_runs():
-    from pd_mujoco.crossval import check_settings
-    from pd_mujoco.model import ContactSettings
+    from pd_mujoco.analysis.crossval import check_settings
+    from pd_mujoco.engines.mujoco.model import ContactSettings
 
     with pytest.raises(ValueError, match="scenario paper: MuJoCo cannot run these contact settings: the floor"):
         check_settings(1, contact=ContactSettings(timestep=0.2, solref_timeconst=0.4))

@@ -28,7 +28,7 @@ def test_mkdocs_build_strict_passes_and_fails_on_a_broken_reference(tmp_path):
                    "report.py"):
         assert f"usage: {script}" in commands, script  # each parser's own --help, generated
     api = (site / "api" / "index.html").read_text()
-    assert 'id="pd_mujoco.suite.load"' in api and 'id="pd_mujoco.report.build_pages"' in api
+    assert 'id="pd_mujoco.envs.suite.load"' in api and 'id="pd_mujoco.report.build_pages"' in api
     # a broken link in a copy of the docs fails the strict build
     copy = tmp_path / "copy"
     shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns(".venv", ".git", "site", "runs", "__pycache__"))

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.energy import energy_audit
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.reference import simulate_reference
-from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.analysis.energy import energy_audit
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
 from pd_mujoco.trajectory import Trajectory
 
 P = Params.paper()

@@ -1,4 +1,4 @@
-"""Gait families (pd_mujoco.gait): the compiled eq8 curve against Profile, the spline's
+"""Gait families (pd_mujoco.targets.gait): the compiled eq8 curve against Profile, the spline's
 continuity and interpolation, time scaling, JSON, and refusals."""
 
 import json
@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from pd_mujoco.gait import EQ8_BOUNDS, EQ8_FIELDS, Gait, holding_torque, time_scaled
+from pd_mujoco.targets.gait import EQ8_BOUNDS, EQ8_FIELDS, Gait, holding_torque
+from pd_mujoco.targets.curves import time_scaled
 from pd_mujoco.params import Params
-from pd_mujoco.profile import Profile
+from pd_mujoco.targets.eq8 import Profile
 
 
 def test_eq8_curve_is_the_profile():
@@ -104,7 +105,7 @@ def test_holding_torque_closed_forms():
 
 
 def test_peak_acceleration_is_the_curves():
-    from pd_mujoco.gait import peak_acceleration
+    from pd_mujoco.targets.curves import peak_acceleration
 
     for gait in (Gait.default("pdc"), Gait.from_profile(Profile(P1=7.0, P2=1.5, P3=1.2, T2=0.05, theta_max=1.1)),
                  Gait("spline", "series", {"period": 1.5, "knots": [0.1, 0.8, -0.3, -0.9, 0.0]})):
@@ -114,7 +115,7 @@ def test_peak_acceleration_is_the_curves():
 
 
 def test_phase_and_scaling():
-    from pd_mujoco.gait import scaled_vector
+    from pd_mujoco.targets.curves import scaled_vector
 
     prof = Profile(P1=7.0, P2=1.5, P3=1.2, T2=0.05, theta_max=1.1)
     gait = Gait.from_profile(prof, "pdc")

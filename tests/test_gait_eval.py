@@ -7,14 +7,15 @@ import numpy as np
 import pytest
 
 from pd_mujoco.control import TrackingLaw
-from pd_mujoco import gait_eval
-from pd_mujoco.analysis import kernel as K
-from pd_mujoco.gait import EQ8_FIELDS, Gait, design_params, time_scaled
-from pd_mujoco.gait_eval import evaluate, mechanics
-from pd_mujoco.metrics import motor_torque_and_speed
-from pd_mujoco.model import State
+from pd_mujoco.design import gait_eval
+from pd_mujoco.engines import kernel as K
+from pd_mujoco.targets.gait import EQ8_FIELDS, Gait, design_params
+from pd_mujoco.targets.curves import time_scaled
+from pd_mujoco.design.gait_eval import evaluate, mechanics
+from pd_mujoco.analysis.metrics import motor_torque_and_speed
+from pd_mujoco.trajectory import State
 from pd_mujoco.params import Params
-from pd_mujoco.reference import simulate_reference
+from pd_mujoco.engines.exact import simulate_reference
 
 P = Params.paper()
 #: A sub-box of the eq8 bounds where most random gaits are feasible and stay on the floor.

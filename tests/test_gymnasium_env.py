@@ -1,4 +1,4 @@
-"""pd_mujoco.gymnasium_env: Gymnasium's own checker on every id, seeding, episode ends, rendering."""
+"""pd_mujoco.envs.gymnasium: Gymnasium's own checker on every id, seeding, episode ends, rendering."""
 
 import re
 import warnings
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from pd_mujoco import suite
-from pd_mujoco.gymnasium_env import IDS, SuiteEnv
+from pd_mujoco.envs import suite
+from pd_mujoco.envs.gymnasium import IDS, SuiteEnv
 
 #: The warnings check_env may give (the module docstring explains them): unbounded
 #: observations, and Excite's action in radians rather than normalized.
@@ -105,7 +105,7 @@ def test_render_gives_frames_of_the_asked_size_and_bad_arguments_are_refused():
     "import gymnasium as g; e = g.make('pd_mujoco:pd_mujoco/Locomote-v0')",
 ])
 def test_gymnasium_make_works_as_typed(program):
-    """In a fresh interpreter, without importing pd_mujoco.gymnasium_env by name."""
+    """In a fresh interpreter, without importing pd_mujoco.envs.gymnasium by name."""
     import subprocess
     import sys
 

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.media import ffmpeg_version, fps_mode_args
-from pd_mujoco.render import write_run_video
-from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.viz.media import ffmpeg_version, fps_mode_args
+from pd_mujoco.viz.render import write_run_video
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
 W, H, FPS = 160, 120, 10.0
 
@@ -47,7 +47,7 @@ def test_mediapy_reads_and_shows_our_video_with_the_bundled_ffmpeg(video, tmp_pa
     program = f"""
 import base64, json, re
 import numpy as np
-from pd_mujoco.media import setup_mediapy
+from pd_mujoco.viz.media import setup_mediapy
 mediapy = setup_mediapy()
 frames = mediapy.read_video({str(path)!r})
 html = mediapy.show_video(frames, return_html=True)

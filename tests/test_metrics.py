@@ -5,8 +5,8 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
-from pd_mujoco.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
-from pd_mujoco.profile import Profile
+from pd_mujoco.analysis.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
+from pd_mujoco.targets.eq8 import Profile
 
 PARAMS = Params.paper()
 PROFILE = Profile.designed_for(Params.paper())

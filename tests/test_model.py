@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params, Robot, build_model
-from pd_mujoco.model import CONTACT_PAIR, FRICTION_DAMPING_STEPS, SYSTEMS, ContactSettings, build_spec
+from pd_mujoco.engines.mujoco.model import CONTACT_PAIR, FRICTION_DAMPING_STEPS, ContactSettings, build_spec
+from pd_mujoco.params import SYSTEMS
 
 
 def _warnings(data):

@@ -1,4 +1,4 @@
-"""Gait optimisation (pd_mujoco.optimize, pd_mujoco.gait_study) and scripts/optimize_gait.py
+"""Gait optimisation (pd_mujoco.design.optimize, pd_mujoco.design.study) and scripts/optimize_gait.py
 end to end, with the README's replay command (scripts/run_cycle.py --profile GAIT.json)."""
 
 import json
@@ -9,12 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pd_mujoco.gait import Gait
-from pd_mujoco.gait_eval import evaluate
-from pd_mujoco.optimize import (MIN_NORMAL_FRACTION, SATURATION_TOLERANCE, SETTLE_CYCLES, TORQUE_SLACK, GaitProblem,
-                                maximize_speed, mujoco_check, speed_cot_front)
+from pd_mujoco.targets.gait import Gait
+from pd_mujoco.design.gait_eval import evaluate
+from pd_mujoco.design.problem import MIN_NORMAL_FRACTION, SATURATION_TOLERANCE, SETTLE_CYCLES, TORQUE_SLACK, GaitProblem
+from pd_mujoco.design.optimize import maximize_speed, speed_cot_front
+from pd_mujoco.design.mujoco_check import mujoco_check
 from pd_mujoco.params import Params
-from pd_mujoco.profile import THETA_MAX_LIMIT
+from pd_mujoco.targets.eq8 import THETA_MAX_LIMIT
 
 ROOT = Path(__file__).resolve().parents[1]
 P = Params.paper()
@@ -156,8 +157,8 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
 
 def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     """A gait file replayed --start rest goes the evaluator's distance cycle by cycle."""
-    from pd_mujoco.gait_study import Level, claims
-    from pd_mujoco.optimize import combine, run_searches, search_jobs
+    from pd_mujoco.design.study import Level, claims
+    from pd_mujoco.design.optimize import combine, run_searches, search_jobs
 
     problem = GaitProblem(P, "viscoelastic", max_torque_Nm=0.45)
     rep = combine(problem, run_searches(search_jobs(problem, 2, 0, periods=())))
@@ -179,7 +180,7 @@ def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
 def test_study_continues_along_the_bound_both_ways():
     """Each bound's searches include the lower bound's optimum (and the higher one's, scaled
     down), and a faster lower answer is carried up: speed never falls with the bound."""
-    from pd_mujoco.gait_study import run_study
+    from pd_mujoco.design.study import run_study
 
     study = run_study(P, ["pdc"], "eq8", [0.45, 0.3], budget=30, seed=0, periods=(0.9,), check=False)
     low, high = study.levels["pdc"]

@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.profile import Profile
+from pd_mujoco.targets.eq8 import Profile
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The checkout's folders that the package installs as pd_mujoco/<name>, with their files.
@@ -104,7 +104,7 @@ import json, math, pathlib
 import mujoco, pd_mujoco
 from pd_mujoco import Params, build_model
 from pd_mujoco.control import run_cycles
-from pd_mujoco.profile import Profile
+from pd_mujoco.targets.eq8 import Profile
 target, checkout = pathlib.Path({str(target)!r}), pathlib.Path({str(ROOT)!r})
 here = pathlib.Path(pd_mujoco.__file__).resolve()
 assert target in here.parents and checkout not in here.parents, here
@@ -143,14 +143,14 @@ print("ok")
 
 
 def _commands(wheel: Path) -> dict[str, str]:
-    """The wheel's console scripts: command -> module under pd_mujoco.scripts."""
+    """The wheel's console scripts: command -> module under pd_mujoco.cli."""
     with zipfile.ZipFile(wheel) as whl:
         (name,) = [n for n in whl.namelist() if n.endswith(".dist-info/entry_points.txt")]
         parser = configparser.ConfigParser()
         parser.read_string(whl.read(name).decode())
     commands = dict(parser["console_scripts"])
     for cmd, entry in commands.items():
-        assert entry.startswith("pd_mujoco.scripts.") and entry.endswith(":main"), (cmd, entry)
+        assert entry.startswith("pd_mujoco.cli.") and entry.endswith(":main"), (cmd, entry)
     return {cmd: entry.split(":")[0].rsplit(".", 1)[1] for cmd, entry in commands.items()}
 
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.profile import DEFAULT_MARGIN, Profile, critical_return_speed, stick_ratio
+from pd_mujoco.targets.eq8 import DEFAULT_MARGIN, Profile, critical_return_speed, stick_ratio
 
 
 def test_closes_every_cycle_to_1e12():

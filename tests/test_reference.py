@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.reference import (NegativeNormalForce, dimensionalize, simulate_reference,
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.exact import (NegativeNormalForce, dimensionalize, simulate_reference,
                                  simulate_reference_nondimensional)
 
 P = Params.paper()

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.render import TrajectoryRenderer, frame_times, render_frames, write_stills
+from pd_mujoco.viz.render import TrajectoryRenderer, frame_times, render_frames, write_stills
 from pd_mujoco.trajectory import Trajectory
 
 W, H = 160, 120
@@ -15,7 +15,7 @@ W, H = 160, 120
 @pytest.fixture(scope="module")
 def swing():
     """A free swing from theta = -pi/3 (no input): the ball crosses from -x to +x of the base."""
-    from pd_mujoco.simulate import simulate_mujoco
+    from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
     return simulate_mujoco(Params.paper(), 0.6, record_every=20)
 
@@ -167,8 +167,8 @@ def test_renders_when_mujoco_was_imported_first():
     """mujoco imported before pd_mujoco reads no MUJOCO_GL; rendering still goes off-screen."""
     code = ("import mujoco, numpy as np\n"
             "from pd_mujoco import Params\n"
-            "from pd_mujoco.simulate import simulate_mujoco\n"
-            "from pd_mujoco.render import TrajectoryRenderer\n"
+            "from pd_mujoco.engines.mujoco.run import simulate_mujoco\n"
+            "from pd_mujoco.viz.render import TrajectoryRenderer\n"
             "tr = simulate_mujoco(Params.paper(), 0.01, record_every=20)\n"
             "with TrajectoryRenderer(tr, width=64, height=48, shadows=False) as r:\n"
             "    print(float(r.frame(0.0).std()))")

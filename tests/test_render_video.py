@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.render import write_run_video
+from pd_mujoco.viz.render import write_run_video
 
 ROOT = Path(__file__).resolve().parent.parent
 W, H, FPS = 160, 120, 10.0
@@ -33,8 +33,8 @@ def _expected_frames(duration, fps):
 
 @pytest.fixture(scope="module")
 def runs():
-    from pd_mujoco.simulate import simulate_mujoco
-    from pd_mujoco.excitation import Excitation
+    from pd_mujoco.engines.mujoco.run import simulate_mujoco
+    from pd_mujoco.targets.excitation import Excitation
 
     p = Params.paper()
     e = Excitation(h=1.0, omega=1.7)

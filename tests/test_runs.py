@@ -7,8 +7,8 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.params import SYSTEMS
-from pd_mujoco.profile import Profile
-from pd_mujoco.reference import simulate_reference
+from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.engines.exact import simulate_reference
 from pd_mujoco.runs import load_run, save_run, trajectory_file
 
 

@@ -11,8 +11,9 @@ from scipy.linalg import expm
 
 from pd_mujoco.analysis import classify as C
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
-from pd_mujoco.analysis.engines import block_advance
-from pd_mujoco.analysis.settle import Block, SettleRules, decide, exponent_interval, settle, spread_ratio
+from pd_mujoco.engines.sweeps import block_advance
+from pd_mujoco.engines.sweeps import Block
+from pd_mujoco.analysis.settle import SettleRules, decide, exponent_interval, settle, spread_ratio
 
 W = 1.0  # forcing frequency: period 2 pi
 T = 2 * math.pi / W
@@ -127,7 +128,8 @@ ISSUE_POINTS = [
 
 
 def test_issue_points_get_their_independent_labels_at_the_atlas_defaults():
-    from pd_mujoco.atlas import AtlasSpec, _settle_runs
+    from pd_mujoco.atlas.spec import AtlasSpec
+    from pd_mujoco.atlas.compute import _settle_runs
 
     cases = [make_case({"rho": r, "nu": n, "h": _grid(h, "h"), "omega": _grid(w, "omega")})
              for r, n, h, w, _ in ISSUE_POINTS]
@@ -141,8 +143,8 @@ def test_issue_points_get_their_independent_labels_at_the_atlas_defaults():
 
 
 def test_kernel_blocks_continue_one_run_exactly():
-    from pd_mujoco.analysis import kernel as K
-    from pd_mujoco.analysis.engines import LYAPUNOV_D0, reference_params
+    from pd_mujoco.engines import kernel as K
+    from pd_mujoco.engines.sweeps import LYAPUNOV_D0, reference_params
 
     case = make_case({"h": 1.2, "omega": 1.1, "rho": 0.5, "nu": 0.6})
     par = reference_params(case)[None]

@@ -1,4 +1,4 @@
-"""pd_mujoco.simulate: bad inputs refused, divergence stopped at its step, lift-off recorded,
+"""pd_mujoco.engines.mujoco.run: bad inputs refused, divergence stopped at its step, lift-off recorded,
 and runs too big for the memory refused before they start."""
 
 import math
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params, Robot, build_model
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.reference import NegativeNormalForce, simulate_reference
-from pd_mujoco.simulate import SimulationDiverged, simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.exact import NegativeNormalForce, simulate_reference
+from pd_mujoco.engines.mujoco.run import SimulationDiverged, simulate_mujoco
 
 P = Params.paper()
 

@@ -1,4 +1,4 @@
-"""pd_mujoco.suite against dm_control's suite invariants and against simulate_mujoco.
+"""pd_mujoco.envs.suite against dm_control's suite invariants and against simulate_mujoco.
 
 Modelled on dm_control's suite_test.py: every (task, system) runs through determinism, spec
 conformance, non-constant observations and the reward range. Episodes are 2 s.
@@ -9,12 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from pd_mujoco import Params, suite
+from pd_mujoco import Params
+from pd_mujoco.envs import suite
 from pd_mujoco.control import run_cycles
-from pd_mujoco.profile import Profile
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.model import SYSTEMS
-from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.params import SYSTEMS
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
 EPISODE_S = 2.0
 CASES = [(task, system) for task in suite.TASKS for system in SYSTEMS if not (task == "excite" and system == "pdc")]
@@ -212,7 +213,7 @@ def test_physics_step_is_nstep_mujoco_steps_then_forward_ramping_the_motor_angle
     `mj_forward`; `step_energy` is the left Riemann sum of |u theta'| + |tau_j theta_m'|."""
     import mujoco
 
-    from pd_mujoco.model import Robot, build_model
+    from pd_mujoco.engines.mujoco.model import Robot, build_model
 
     params, nstep = Params.paper(), 7
     physics = suite.Physics.from_params(params, "viscoelastic")

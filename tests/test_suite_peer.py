@@ -7,8 +7,8 @@ import pytest
 from absl.testing import absltest
 from dm_env import test_utils
 
-from pd_mujoco import suite
-from pd_mujoco.model import SYSTEMS
+from pd_mujoco.envs import suite
+from pd_mujoco.params import SYSTEMS
 
 #: Every (task, system) the suite runs (excite needs the viscoelastic joint).
 CASES = [(t, s) for t in suite.TASKS for s in SYSTEMS if not (t == "excite" and s == "pdc")]

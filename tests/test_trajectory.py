@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.excitation import Excitation
-from pd_mujoco.simulate import simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
 from pd_mujoco.trajectory import CSV_COLUMNS, Trajectory
 
 

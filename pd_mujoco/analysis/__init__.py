@@ -1,4 +1,8 @@
-"""Nonlinear dynamics of the open-loop robot (paper Section IV): stroboscopic Poincare
+"""Reading trajectories: periodicity classes, bifurcation diagrams and maps, Lyapunov
+exponents, Poincare sections, energy audit, Section V metrics, the MuJoCo-vs-exact cross-
+validation, plots.
+
+Nonlinear dynamics of the open-loop robot (paper Section IV): stroboscopic Poincare
 sections, orbit diagrams and (h, omega) maps, periodicity classification and Lyapunov
 exponents, on two sweep engines (the compiled reference kernel and MuJoCo rollouts).
 
@@ -6,13 +10,19 @@ The sweeps compute their sections and exponents inside the engines; `lyapunov.be
 (Benettin's method for any map) and `poincare.stroboscopic` (sections of a sampled signal)
 are the generic tools, kept for checks and for signals from elsewhere. `settle` classifies
 block by block until an orbit has settled (the atlas's rules); orbit diagrams and maps use
-the fixed-count rule of `classify`."""
+the fixed-count rule of `classify`.
+
+May import: the base modules, targets, engines, control (data flows params -> targets ->
+engines -> control -> analysis / design / atlas -> envs / viz -> cli).
+"""
+
+# one-house wing: written by tools_move/move.py
 
 from .bifurcation import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, VARIANTS, OrbitDiagram, class_windows, classify_run,
                           diagram_windows, engine_variants, make_case, orbit_diagram, parameter_map, time_history,
                           variant_windows)
 from .classify import classify_orbit, detect_period
-from .engines import Case, run_mujoco, run_reference
+from ..engines.sweeps import Case, run_mujoco, run_reference
 
 __all__ = ["PAPER_RANGES", "PAPER_WINDOWS", "VARIANTS", "SWEEPABLE", "OrbitDiagram", "class_windows", "classify_run", "diagram_windows",
            "engine_variants", "make_case", "orbit_diagram", "parameter_map", "time_history", "variant_windows",

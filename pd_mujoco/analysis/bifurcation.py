@@ -20,12 +20,12 @@ from typing import Callable
 
 import numpy as np
 
-from ..excitation import EXCITATION_MODES, Excitation
-from ..model import ContactSettings
+from ..targets.excitation import EXCITATION_MODES, Excitation
+from ..engines.mujoco.model import ContactSettings
 from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
-from ..reference import NORMAL_FORCES
+from ..engines.exact import NORMAL_FORCES
 from . import classify as C
-from .engines import SWEEP_ENGINES, Case, run_mujoco, run_reference
+from ..engines.sweeps import SWEEP_ENGINES, Case, run_mujoco, run_reference
 
 __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
            "class_windows", "classify_run", "diverged", "DIVERGED", "DIVERGED_BOUND", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
@@ -276,14 +276,14 @@ def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta
     """
     _check_contact(engine, contact)
     if engine == "reference":
-        from . import kernel as K
-        from .engines import reference_params
+        from ..engines import kernel as K
+        from ..engines.sweeps import reference_params
         tau, y, _, _ = K.simulate_history([theta0, 0, 0, 0], reference_params(case), steps_per_period, n_periods)
         return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3],
                 "period_tau": 2 * math.pi / case.excitation.omega}
     if engine != "mujoco":
         raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
-    from ..simulate import simulate_mujoco
+    from ..engines.mujoco.run import simulate_mujoco
     p = case.physical
     traj = simulate_mujoco(case.params, n_periods * case.excitation.period(p), system=case.system,
                            inputs=lambda t: case.excitation.inputs(t, p), theta0=theta0, record_every=5,

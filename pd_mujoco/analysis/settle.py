@@ -29,7 +29,7 @@ block it is decided, in this order, with `SettleRules`:
   quasi-periodic.
 
 The driver `settle` works for any system through an `advance` callable (the robot's
-engines: `pd_mujoco.analysis.engines.block_advance`), so the rules are checked on systems
+engines: `pd_mujoco.engines.sweeps.block_advance`), so the rules are checked on systems
 with known answers (tests/test_settle.py: a torus of a forced linear oscillator, a damped
 spiral).
 """
@@ -43,6 +43,7 @@ from typing import Callable, NamedTuple
 import numpy as np
 
 from . import classify as C
+from ..engines.sweeps import Block  # noqa: F401 (re-exported)
 
 __all__ = ["SettleRules", "Block", "Settled", "settle", "decide", "exponent_interval", "spread_ratio",
            "DEFAULT_TRANSIENT", "DEFAULT_BLOCK", "DEFAULT_MAX_PERIODS", "MIN_BLOCK"]
@@ -107,14 +108,6 @@ class SettleRules:
         return -(-int(self.max_periods) // int(self.block))
 
 
-class Block(NamedTuple):
-    """What `advance` returns for the a runs it advanced by n periods."""
-
-    sections: np.ndarray       # (a, n + 1, d) states at the sections, row 0 the start
-    twin_end: np.ndarray       # (a, d) the Benettin twins at the last section (anything if no twin)
-    log_sum: np.ndarray        # (a,) sum over the periods of log(separation / d0) (0 without a twin)
-    n_min: np.ndarray          # (a,) smallest normal force N / (m g) over the block (inf: no floor)
-    first_liftoff: np.ndarray  # (a,) periods from the block's start to the first n < 0, NaN if none
 
 
 @dataclass

@@ -1,0 +1,302 @@
+"""MuJoCo against the reference ODE on a fixed scenario set (the validation suite).
+
+Each scenario is run on both engines from the same start: an open-loop Section IV
+excitation, or a free release (no input). MuJoCo is compared with the reference's
+`"newtonian"` normal force; the `"paper"` variant is run too and its difference
+reported, not asserted. A scenario passes when theta stays within `THETA_BOUND_RAD`, x
+within `x_bound_m` of its range, and MuJoCo's base keeps the floor (N > 0) at every step
+where the reference's N is positive. The normal force is also checked against its closed
+form on MuJoCo's own motion (`closed_form_normal_force`), reported, not asserted.
+
+Scenario choices, and why:
+- ``paper``: the Eq. 7 excitation at the paper's values (h = 1, omega = 1.7).
+- ``stick_mu0.3``: mu = 0.3, where the base sticks most of the time.
+- ``slip_mu0.001``: mu = 0.001, nearly frictionless.
+- ``large_swing_h2``: h = 2 with M = 40 m. At the paper's M = 10 m the newtonian normal
+  force reaches zero (the base would lift) for h above about 1.4, so h = 2 needs a heavier
+  base to stay inside the model.
+- ``low_omega0.8``: omega = 0.8.
+- ``pdc_torque``: the PDC (k = c = 0) under the torque excitation (the motor-angle one does
+  nothing without a joint), started at theta = -2 pi / 3: from the default -pi / 3 the
+  unsprung pendulum falls over the bottom into a motion so sensitive that the two engines
+  part by 0.1 rad within ten periods, which measures the dynamics, not the contact model.
+- ``free_paper``, ``free_low_damping``, ``free_mu0.3``: released from -pi / 3 at rest, no
+  input, for `FREE_RELEASE_S`: at the paper's values; at low joint damping (mu = 0.035,
+  k = 0.37 N m/rad, c = 0.0016 N m s/rad), a long slip-heavy swing; at mu = 0.3, where the
+  base never slips.
+
+`symmetric_orbit_creep` measures what the scenarios cannot: the drift of a settled slip orbit
+that the exact model makes mirror-symmetric over half a period, so that it progresses by
+exactly zero (models/README.md: the contact's known limit).
+
+`check_settings` builds every scenario's model before anything runs, so that contact
+settings the model cannot compile or hold the robot with, or a run shorter than two
+steps, are refused up front (`ValueError`). Where MuJoCo's base leaves the floor (which
+the reference cannot follow) the summary's `liftoff_mujoco` lists the intervals.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .energy import energy_audit
+from ..targets.excitation import Excitation
+from ..engines.mujoco.model import ContactSettings, build_model
+from ..params import Params
+from ..engines.exact import NegativeNormalForce, simulate_reference
+from ..engines.mujoco.run import simulate_mujoco
+from ..trajectory import Trajectory
+
+__all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
+           "closed_form_normal_force", "CREEP_BOUND_L", "CREEP_ORBIT", "symmetric_orbit_creep", "check_settings", "run_scenario",
+           "run_crossval", "plot_crossval"]
+
+#: max |theta_mujoco - theta_reference| allowed [rad].
+THETA_BOUND_RAD = 1e-3
+#: Duration of the free-release scenarios [s].
+FREE_RELEASE_S = 3.0
+#: Low joint damping at the paper's masses: mu 0.035, k 0.37 N m/rad, c 0.0016 N m s/rad.
+LOW_DAMPING = dict(mu=0.035, k=0.37, c=0.0016)
+
+
+#: Bound on the default contact's creep [l per period]: its drift on slip orbits that the exact
+#: model holds in place, which the step's resolution of slip reversals sets (models/README.md
+#: measures it over the orbit, the steps per period and the sweep test's orbits).
+CREEP_BOUND_L = 4e-4
+#: (h, omega) of the symmetric slip orbit of `symmetric_orbit_creep` (paper's values otherwise):
+#: the base slips all the time and reverses twice per period.
+CREEP_ORBIT = (1.0, 2.4)
+
+
+def symmetric_orbit_creep(contact: ContactSettings | None = None, h: float = CREEP_ORBIT[0],
+                          omega: float = CREEP_ORBIT[1], n_transient: int = 50, n_periods: int = 8) -> float:
+    """MuJoCo's mean progression per period [l] on the Eq. 7 orbit at (h, omega), motor-angle
+    reading, paper's values otherwise, from the paper's start (theta = -pi/3 at rest).
+
+    The orbit is the sweep engine's (`pd_mujoco.analysis.run_mujoco`: whole, even steps per
+    period): over `n_periods` after `n_transient`. The exact model's orbit is mirror-symmetric
+    over half a period, so its progression is 0; MuJoCo's is the contact's creep.
+    """
+    from . import make_case, run_mujoco
+
+    case = make_case({"h": h, "omega": omega})
+    sections = run_mujoco([case], n_transient, n_periods, contact=contact).sections[0]
+    return float((sections[-1, 2] - sections[0, 2]) / n_periods)
+
+
+def x_bound_m(x_range_m: float) -> float:
+    """max |x_mujoco - x_reference| allowed [m]: max(0.1 mm, 0.5 % of the x range)."""
+    return max(1e-4, 0.005 * x_range_m)
+
+
+def closed_form_normal_force(traj: Trajectory) -> np.ndarray:
+    """(n,) N = (M + m) g - m l (sin(theta) theta'' + cos(theta) theta'^2) [N] on `traj`'s own
+    motion, theta'' from central differences of its theta' (second order in the sample step)."""
+    p = traj.params
+    theta_dd = np.gradient(traj.theta_dot, traj.t)
+    return (p.M + p.m) * p.g - p.m * p.l * (np.sin(traj.theta) * theta_dd + np.cos(traj.theta) * traj.theta_dot**2)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One comparison: parameters, excitation (None: a free release), system and start angle [rad].
+
+    A free release lasts `FREE_RELEASE_S`; an excited scenario a number of its periods."""
+
+    name: str
+    params: Params
+    excitation: Excitation | None
+    system: str = "viscoelastic"
+    theta0: float = -math.pi / 3
+    note: str = ""
+
+    def duration(self, periods: float) -> float:
+        """`periods` excitation periods [s] (`FREE_RELEASE_S` for a free release)."""
+        return FREE_RELEASE_S if self.excitation is None else periods * self.excitation.period(self.params)
+
+    def inputs(self):
+        """The open-loop inputs t -> (u, theta_m, theta_m') of the excitation, or None."""
+        ex, p = self.excitation, self.params
+        return None if ex is None else (lambda t: ex.inputs(t, p))
+
+
+def _scenarios() -> tuple[Scenario, ...]:
+    p = Params.paper()
+    return (
+        Scenario("paper", p, Excitation(1.0, 1.7), note="Eq. 7 excitation at the paper's values"),
+        Scenario("stick_mu0.3", p.replace(mu=0.3), Excitation(1.0, 1.7), note="stick-dominated"),
+        Scenario("slip_mu0.001", p.replace(mu=0.001), Excitation(1.0, 1.7), note="slip-dominated"),
+        Scenario("large_swing_h2", p.replace(lambda_=40.0), Excitation(2.0, 1.7),
+                 note="large swing; M = 40 m keeps N > 0"),
+        Scenario("low_omega0.8", p, Excitation(1.0, 0.8), note="low frequency"),
+        Scenario("pdc_torque", p, Excitation(1.0, 1.7, mode="torque"), system="pdc", theta0=-2 * math.pi / 3,
+                 note="PDC baseline, torque excitation, theta0 = -2 pi / 3"),
+        Scenario("free_paper", p, None, note="free release at the paper's values"),
+        Scenario("free_low_damping", p.replace(**LOW_DAMPING), None,
+                 note="free release, mu = 0.035, k = 0.37 N m/rad, c = 0.0016 N m s/rad"),
+        Scenario("free_mu0.3", p.replace(mu=0.3), None, note="free release, mu = 0.3 (the base sticks)"),
+    )
+
+
+SCENARIOS = _scenarios()
+
+
+@dataclass
+class ScenarioResult:
+    """Both engines' records and the summary numbers (`summary`, JSON-ready)."""
+
+    scenario: Scenario
+    mujoco: Trajectory
+    reference: Trajectory
+    reference_paper: Trajectory | None
+    summary: dict = field(default_factory=dict)
+
+
+def _stick_fraction(traj: Trajectory) -> float:
+    return float(np.mean(traj.stick))
+
+
+def check_settings(periods: float, scenarios=SCENARIOS, contact: ContactSettings | None = None) -> dict:
+    """Build each scenario's MuJoCo model under `contact`, and check the run length.
+
+    Returns:
+        {scenario name: compiled model}.
+
+    Raises:
+        ValueError: periods not a positive number; a model that does not compile, or
+            whose floor cannot carry the robot, under these settings; a run shorter than
+            two MuJoCo steps.
+    """
+    if isinstance(periods, bool) or not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
+        raise ValueError(f"periods must be a positive number, got {periods!r}")
+    models = {}
+    for sc in scenarios:
+        try:
+            model = build_model(sc.params, sc.system, contact=contact)
+        except (RuntimeError, ValueError) as err:
+            raise ValueError(f"scenario {sc.name}: MuJoCo cannot run these contact settings: {err}") from None
+        steps = sc.duration(periods) / model.opt.timestep
+        if steps < 2:
+            raise ValueError(f"scenario {sc.name}: {periods!r} periods ({sc.duration(periods):.4g} s) are fewer than "
+                             f"two MuJoCo steps of {model.opt.timestep!r} s")
+        models[sc.name] = model
+    return models
+
+
+def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | None = None,
+                 model=None) -> ScenarioResult:
+    """Run `sc` for `periods` excitation periods (a free release: `FREE_RELEASE_S`) on MuJoCo and
+    on the reference (both normal-force variants).
+
+    `contact` replaces the model's default `ContactSettings` (to measure other choices);
+    `model` is the scenario's model already built under them (by `check_settings`).
+
+    Raises:
+        ValueError: see `check_settings`; `pd_mujoco.engines.mujoco.run.SimulationDiverged` (a
+            ValueError) if MuJoCo diverges, its message prefixed with the scenario.
+    """
+    if model is None:
+        model = check_settings(periods, (sc,), contact)[sc.name]
+    p, ex = sc.params, sc.excitation
+    duration = sc.duration(periods)
+    inputs = sc.inputs()
+    try:
+        mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, model=model)
+    except ValueError as err:
+        raise ValueError(f"scenario {sc.name}: {err}") from None
+    dt = float(mj.t[1] - mj.t[0])
+    ref = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt)
+    n = min(len(mj), len(ref))
+    theta_err = float(np.max(np.abs(mj.theta[:n] - ref.theta[:n])))
+    x_err = float(np.max(np.abs(mj.x[:n] - ref.x[:n])))
+    x_range = float(np.ptp(ref.x))
+    lost_floor = int(np.sum((mj.normal_force[:n] <= 0) & (ref.normal_force[:n] > 0)))
+    n_err = np.abs(mj.normal_force - closed_form_normal_force(mj))[1:-1]  # one-sided differences at the ends
+    e_mj, e_ref = energy_audit(mj), energy_audit(ref)
+    summary = {
+        "system": sc.system,
+        "note": sc.note,
+        "params": p.as_dict(),
+        "excitation": None if ex is None else {"h": ex.h, "omega": ex.omega, "mode": ex.mode},
+        "theta0_rad": sc.theta0,
+        "duration_s": duration,
+        "periods": periods,
+        "max_abs_theta_err_rad": theta_err,
+        "max_abs_x_err_m": x_err,
+        "x_range_m": x_range,
+        "x_err_bound_m": x_bound_m(x_range),
+        "final_x_mujoco_m": float(mj.x[-1]),
+        "final_x_reference_m": float(ref.x[-1]),
+        "steps_off_floor_mujoco": lost_floor,
+        "min_normal_force_mujoco_N": float(mj.normal_force.min()),
+        "min_normal_force_reference_N": float(ref.normal_force.min()),
+        "normal_force_err_closed_form_p99_N": float(np.percentile(n_err, 99)),
+        "normal_force_err_closed_form_max_N": float(n_err.max()),
+        "stick_fraction_mujoco": _stick_fraction(mj),
+        "stick_fraction_reference": _stick_fraction(ref),
+        "liftoff_mujoco": mj.liftoff_summary(),
+        "reference_switches": int(ref.switch_times.size),
+        "energy_residual_mujoco_J": e_mj.residual_J,
+        "energy_residual_reference_J": e_ref.residual_J,
+        "actuator_work_J": e_ref.actuator_work_J,
+        "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound_m(x_range) and lost_floor == 0),
+    }
+    try:
+        ref_paper = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0,
+                                       sample_dt=dt, normal_force="paper")
+        summary["paper_variant"] = {
+            "final_x_reference_m": float(ref_paper.x[-1]),
+            "max_abs_theta_diff_rad": float(np.max(np.abs(ref_paper.theta - ref.theta))),
+            "max_abs_x_diff_m": float(np.max(np.abs(ref_paper.x - ref.x))),
+        }
+    except NegativeNormalForce as exc:
+        ref_paper = None
+        summary["paper_variant"] = {"error": str(exc)}
+    return ScenarioResult(sc, mj, ref, ref_paper, summary)
+
+
+def run_crossval(periods: float = 10, scenarios=SCENARIOS, contact: ContactSettings | None = None) -> list[ScenarioResult]:
+    """`run_scenario` for each scenario, in order, with MuJoCo's `contact` settings (all
+    of them checked by `check_settings` before the first runs)."""
+    models = check_settings(periods, scenarios, contact)
+    return [run_scenario(sc, periods, contact, models[sc.name]) for sc in scenarios]
+
+
+def plot_crossval(results: list[ScenarioResult], path) -> None:
+    """One row per scenario: theta and x of both engines overlaid, and their errors (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(results), 3, figsize=(15, 2.6 * len(results)), squeeze=False)
+    for row, res in zip(axes, results):
+        mj, ref = res.mujoco, res.reference
+        n = min(len(mj), len(ref))
+        t = ref.t[:n]
+        row[0].plot(t, ref.theta[:n], label="reference")
+        row[0].plot(t, mj.theta[:n], "--", label="MuJoCo")
+        row[0].set_ylabel(f"{res.scenario.name}\ntheta [rad]")
+        row[1].plot(t, 1e3 * ref.x[:n], label="reference")
+        row[1].plot(t, 1e3 * mj.x[:n], "--", label="MuJoCo")
+        if res.reference_paper is not None:
+            row[1].plot(t, 1e3 * res.reference_paper.x[:n], ":", label="reference, paper N")
+        row[1].set_ylabel("x [mm]")
+        row[2].plot(t, mj.theta[:n] - ref.theta[:n], label="theta err [rad]")
+        row[2].plot(t, mj.x[:n] - ref.x[:n], label="x err [m]")
+        row[2].axhline(THETA_BOUND_RAD, color="k", lw=0.5)
+        row[2].axhline(-THETA_BOUND_RAD, color="k", lw=0.5)
+        row[2].set_ylabel("MuJoCo - reference")
+        for ax in row:
+            ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    axes[0][1].legend(fontsize=7)
+    axes[0][2].legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=90)
+    plt.close(fig)

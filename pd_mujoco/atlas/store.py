@@ -1,0 +1,394 @@
+"""The atlas Zarr store: create, resume, write chunks, verify, read labels and slices."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+import shutil
+import tempfile
+import uuid
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .spec import AXES, AtlasSpec, CATEGORICAL_AXES, DEFAULTS, LABELS, SECTION_SAMPLES, START_BOX, _FORMAT
+from .compute import compute_chunk, warm_kernel
+
+__all__ = ["SETTLE_VARIABLES", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info", "point_labels", "liftoff_shares", "select_slice"]
+
+
+_VAR_ATTRS = {
+    "class": {"long_name": "class of the paper start's orbit"},
+    "period": {"long_name": "period k of a period-k orbit (0: not periodic)"},
+    "progression": {"long_name": "mean progression per excitation period", "units": "l"},
+    "lyapunov": {"long_name": "largest Lyapunov exponent", "units": "1/tau"},
+    "theta_section": {"long_name": "theta at the last stroboscopic sections", "units": "rad"},
+    "min_normal_force": {"long_name": "smallest normal force over the last block (the settled orbit), N / (m g)",
+                         "units": "1"},
+    "attractors": {"long_name": "distinct attractors reached by the starts"},
+    "basin_fraction": {"long_name": "share of the starts on the paper start's attractor"},
+    "done": {"long_name": "chunk written"},
+}
+
+
+#: The variables of the settle-then-decide rules: {name: (dtype, attributes)}.
+SETTLE_VARIABLES = {
+    "periods_used": (np.int32, {"long_name": "excitation periods run before the decision, transient included"}),
+    "lyapunov_lo": (float, {"long_name": "lower end of the exponent's interval (block estimates)", "units": "1/tau"}),
+    "lyapunov_hi": (float, {"long_name": "upper end of the exponent's interval (block estimates)", "units": "1/tau"}),
+    "first_liftoff": (float, {"long_name": "excitation periods from the start to the first lift-off (N < 0); "
+                                           "NaN: never", "units": "periods"}),
+}
+
+
+_AXIS_ATTRS = {"h": ("excitation amplitude h", "rad"), "omega": ("excitation frequency omega = Omega / omega_n", "1"),
+               "rho": ("joint stiffness rho = k / (m g l)", "1"), "nu": ("joint damping nu = c / (m l^2 omega_n)", "1"),
+               "lambda_": ("mass ratio lambda = M / m", "1"), "mu": ("Coulomb friction coefficient mu", "1"),
+               "excitation": ("excitation reading", ""), "normal_force": ("normal-force variant", "")}
+
+
+def _versions() -> dict:
+    out = {}
+    for pkg in ("pd_mujoco", "numpy", "numba", "mujoco", "dask", "distributed", "xarray", "zarr"):
+        try:
+            out[pkg] = importlib.metadata.version(pkg)
+        except importlib.metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _template(spec: AtlasSpec):
+    """The store's Dataset, lazily (dask) filled, chunked like the atlas."""
+    import dask.array as da
+    import xarray as xr
+
+    dims, shape, chunks = spec.dims, spec.shape, spec.chunk_shape
+    kinds = {"class": np.int8, "period": np.int16, "progression": float, "lyapunov": float,
+             "min_normal_force": float}
+    if spec.starts > 1:
+        kinds.update(attractors=np.int16, basin_fraction=float)
+    data = {}
+    for name, dt in kinds.items():
+        fill = np.nan if dt is float else 0
+        data[name] = (dims, da.full(shape, fill, dtype=dt, chunks=chunks), _VAR_ATTRS[name])
+    for name, (dt, var_attrs) in SETTLE_VARIABLES.items():
+        data[name] = (dims, da.full(shape, np.nan if dt is float else 0, dtype=dt, chunks=chunks), var_attrs)
+    data["theta_section"] = (dims + ("section",), da.full(shape + (SECTION_SAMPLES,), np.nan,
+                                                           chunks=chunks + (SECTION_SAMPLES,)),
+                             _VAR_ATTRS["theta_section"])
+    data["done"] = (dims, da.zeros(shape, dtype=bool, chunks=chunks), _VAR_ATTRS["done"])
+    data["class"][2].update(labels=list(LABELS), flag_values=list(range(len(LABELS))),
+                            flag_meanings=" ".join(s.replace(" ", "_") for s in LABELS))
+    coords = {}
+    for n, v in spec.axes:
+        long_name, units = _AXIS_ATTRS[n]
+        arr = np.array(v, dtype=str if n in CATEGORICAL_AXES else float)
+        coords[n] = (n, arr, {"long_name": long_name, "units": units})
+    coords["section"] = ("section", np.arange(1 - SECTION_SAMPLES, 1),
+                         {"long_name": "section index relative to the last one"})
+    fixed = {n: spec.fixed.get(n, DEFAULTS[n]) for n in AXES if n not in dims}
+    settings = {k: v for k, v in spec.to_dict().items() if k not in ("axes", "fixed")}
+    attrs = {"format": _FORMAT, "title": "pd_mujoco parameter atlas", "fixed": fixed, "settings": settings,
+             "start_box": {k: list(v) for k, v in START_BOX.items()}, "versions": _versions(),
+             "atlas_spec": json.dumps(spec.to_dict(), sort_keys=True, allow_nan=False)}
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def open_atlas(store):
+    """The atlas at `store` as an `xarray.Dataset` (lazy)."""
+    import xarray as xr
+    path = Path(store)
+    if not path.exists():
+        raise ValueError(f"no atlas at {path}")
+    try:
+        ds = xr.open_zarr(path, consolidated=None)
+    except Exception as e:  # a folder that is not a Zarr store, or a broken one
+        raise ValueError(f"{path} is not an atlas store ({type(e).__name__})") from None
+    if ds.attrs.get("format") != _FORMAT:
+        raise ValueError(f"{path} is not an atlas store (format {ds.attrs.get('format')!r})")
+    return ds
+
+
+def _stored_spec(store) -> AtlasSpec:
+    return AtlasSpec.from_dict(json.loads(open_atlas(store).attrs["atlas_spec"]))
+
+
+def _check_resume(store, spec: AtlasSpec) -> None:
+    old = json.loads(open_atlas(store).attrs["atlas_spec"])
+    new = spec.to_dict()
+    new = json.loads(json.dumps(new, sort_keys=True))
+    for key in sorted(set(old) | set(new)):
+        if old.get(key) != new.get(key):
+            def short(v):
+                s = json.dumps(v)
+                return s if len(s) <= 60 else s[:57] + "..."
+            raise ValueError(f"--resume: {store} was made with other {key} ({short(old.get(key))} there, "
+                             f"{short(new.get(key))} now); pass --force to start it over")
+
+
+def _create(claim, spec: AtlasSpec) -> None:
+    """Write the empty store (metadata, coordinates and the result-folder marker) at the
+    claimed path, whole or not at all, replacing the old store if the claim says so."""
+    from ..folders import put_in_place, write_marker
+
+    store = claim.path
+    tmp = Path(tempfile.mkdtemp(prefix=f".{store.name}.tmp-", dir=store.parent))
+    try:
+        # Zarr format 2: its string and consolidated-metadata encodings are settled (v3's are not yet).
+        _template(spec).to_zarr(tmp / "store.zarr", mode="w-", compute=False, consolidated=True, zarr_format=2)
+        write_marker(tmp / "store.zarr")
+        put_in_place(tmp / "store.zarr", claim)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+#: The data variables with one Zarr chunk per atlas chunk (besides `done`).
+_CHUNKED = ("class", "period", "progression", "lyapunov", "theta_section", "min_normal_force", "attractors",
+            "basin_fraction")
+
+
+def _verified_chunks(store, spec: AtlasSpec) -> tuple[set, set]:
+    """(chunks done and intact, chunks marked done but damaged). A chunk is intact when its
+    `done` flags are set and every variable's chunk file of it is there and decodes (a
+    deleted chunk file reads as fill values, silently; a truncated one fails to decode)."""
+    import zarr
+
+    store = Path(store)
+    arrays = []
+    for name in _CHUNKED:
+        meta = store / name / ".zarray"
+        if meta.is_file():
+            sep = json.loads(meta.read_text()).get("dimension_separator", ".")
+            arrays.append((name, zarr.open_array(str(store / name), mode="r", zarr_format=2), sep))
+    done = zarr.open_array(str(store / "done"), mode="r", zarr_format=2)
+    intact, damaged = set(), set()
+    for i in range(spec.n_chunks):
+        region = tuple(spec.chunk_region(i).values())
+        pos = [str(int(p)) for p in np.unravel_index(i, spec.chunk_grid)]
+        try:
+            if not np.all(done[region]):
+                continue
+            for name, arr, sep in arrays:
+                if not (store / name / sep.join(pos + ["0"] * (arr.ndim - len(pos)))).is_file():
+                    raise FileNotFoundError(name)
+                arr[region]
+        except Exception:  # a missing file, or numcodecs / blosc failing on a truncated one
+            damaged.add(i)
+            continue
+        intact.add(i)
+    return intact, damaged
+
+
+def check_intact(store) -> set:
+    """The chunks done; refuses (ValueError, one line) a store with chunks marked done that
+    are missing or unreadable, which `info` and `plot` would misreport or fail on."""
+    intact, damaged = _verified_chunks(store, _stored_spec(store))
+    if damaged:
+        raise ValueError(f"{store}: {len(damaged)} chunk(s) marked done are missing or unreadable (a damaged "
+                         "store); run the same `atlas.py run` with --resume to recompute them")
+    return intact
+
+
+def _write_chunk(store, spec: AtlasSpec, index: int, result: dict) -> None:
+    """Write chunk `index`'s values, then (a second write) mark it done."""
+    import xarray as xr
+    region = spec.chunk_region(index)
+    dims = spec.dims
+    data = {n: ((dims + ("section",)) if v.ndim > len(dims) else dims, v) for n, v in result.items()}
+    # every chunk file written, also one all fill value (NaN lyapunov): a missing file is damage
+    xr.Dataset(data).to_zarr(store, region=region, mode="r+", consolidated=False, write_empty_chunks=True)
+    block = tuple(s.stop - s.start for s in region.values())
+    xr.Dataset({"done": (dims, np.ones(block, dtype=bool))}).to_zarr(store, region=region, mode="r+",
+                                                                      consolidated=False, write_empty_chunks=True)
+
+
+def claim_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False):
+    """Take `store` for a run of `spec` before any work starts (`cli.claim_folder`: a lock
+    beside it, held until the claim is released; another run on it is refused).
+
+    Refuses (ValueError, one line) an existing store without resume or force, a folder
+    that is not a store of this package with force (`cli.is_result_folder`), resume
+    without a store or on a store made with another spec. Returns the `cli.FolderClaim`.
+    """
+    from ..folders import claim_folder
+
+    if resume and force:
+        raise ValueError("--resume and --force exclude each other")
+    if resume and not Path(store).exists():
+        raise ValueError(f"--resume: no atlas at {store}")
+    claim = claim_folder(store, force=force, resume=resume)
+    try:
+        if resume:
+            _check_resume(store, spec)
+    except BaseException:
+        claim.release()
+        raise
+    return claim
+
+
+def check_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False) -> None:
+    """Refuse what `run_atlas` would refuse about `store` (see `claim_store`), taking nothing."""
+    claim_store(spec, store, resume=resume, force=force).release()
+
+
+def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, force: bool = False,
+              progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None,
+              warn: Callable[[str], None] | None = None) -> Path:
+    """Compute the atlas `spec` into the Zarr store `store` (a folder).
+
+    Args:
+        store: the store's path, or a `cli.FolderClaim` of it from `claim_store` (released
+            when the run ends).
+        client: a `distributed.Client` (see `executor.dask_client`); None computes the
+            chunks one after the other in this process.
+        resume: continue the store `store`, which must hold the same spec: only the chunks
+            not done are computed; so are chunks marked done whose files are missing or
+            unreadable (a damaged store), with a message to `warn`.
+        force: replace an existing `store`.
+        progress: called with the number of points each written chunk adds.
+        start: called once with (points already done, total points) before work starts.
+        warn: called with one line about damaged chunks being recomputed.
+
+    Raises:
+        ValueError (one line): see `claim_store`.
+    """
+    from ..folders import FolderClaim, write_marker
+
+    claim = store if isinstance(store, FolderClaim) else claim_store(spec, store, resume=resume, force=force)
+    try:
+        store = claim.path
+        if resume:
+            done, damaged = _verified_chunks(store, spec)
+            if damaged and warn is not None:
+                warn(f"{len(damaged)} chunk(s) marked done are missing or unreadable; computing them again")
+            write_marker(store)  # a store made before the marker existed
+        else:
+            _create(claim, spec)
+            done = set()
+        _compute(spec, store, done, client, progress, start)
+    finally:
+        claim.release(written=True)
+    return store
+
+
+def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start) -> None:
+    """Compute and write the chunks not in `done`."""
+    todo = [i for i in range(spec.n_chunks) if i not in done]
+    if start is not None:
+        done_points = spec.size - sum(_chunk_size(spec, i) for i in todo)
+        start(done_points, spec.size)
+    if client is None:
+        warm_kernel()
+        for i in todo:
+            _write_chunk(store, spec, i, compute_chunk(spec, i))
+            if progress:
+                progress(_chunk_size(spec, i))
+        return
+    from distributed import as_completed
+
+    from ..executor import warm_up
+    warm_up(client, warm_kernel, "pd_mujoco-numba-kernel")
+    run_id = uuid.uuid4().hex[:8]  # fresh task keys: a resumed run never meets an old run's results
+    futures = {client.submit(compute_chunk, spec, i, pure=False, key=f"atlas-{run_id}-chunk-{i}"): i for i in todo}
+    try:
+        for fut in as_completed(futures):
+            i = futures[fut]
+            _write_chunk(store, spec, i, fut.result())
+            fut.release()
+            if progress:
+                progress(_chunk_size(spec, i))
+    finally:
+        client.cancel(list(futures))
+
+
+def _chunk_size(spec: AtlasSpec, index: int) -> int:
+    return int(np.prod([s.stop - s.start for s in spec.chunk_region(index).values()]))
+
+
+def point_labels(ds) -> np.ndarray:
+    """Labels ('period-1', 'period-3', 'chaotic', 'left-floor', 'not computed', ...) of every
+    point of an atlas Dataset (or a slice of one), same shape as its `class`."""
+    cls = np.asarray(ds["class"].values)
+    period = np.asarray(ds["period"].values).reshape(-1)
+    names = np.array(LABELS, dtype=object)[cls.reshape(-1)]
+    periodic = names == "periodic"
+    names[periodic] = np.char.add("period-", period[periodic].astype(str))
+    return names.astype(str).reshape(cls.shape)
+
+
+def liftoff_shares(ds) -> dict:
+    """Over the done points of an atlas Dataset (or a slice): {'settled': share whose settled
+    orbit leaves the floor ("left-floor"), 'startup': share that lifted off during the
+    start-up only (a first lift-off, then a settled orbit on the floor)}; None if none done."""
+    done = np.asarray(ds["done"].values)
+    n = int(done.sum())
+    if n == 0:
+        return {"settled": None, "startup": None}
+    labels = point_labels(ds)
+    lifted = np.isfinite(np.asarray(ds["first_liftoff"].values))
+    settled = (labels == "left-floor") & done
+    return {"settled": float(settled.sum() / n), "startup": float((lifted & ~settled & done).sum() / n)}
+
+
+def atlas_info(store) -> dict:
+    """{'kind': 'atlas', 'axes': {name: values}, 'fixed', 'settings', 'points', 'done_points', 'chunks',
+    'done_chunks', 'classes': {label: count over the done points}, 'liftoff': `liftoff_shares`,
+    'periods_used': {'mean', 'max'} over the done points (None if none)}: plain JSON, no NaN."""
+    done_chunks = check_intact(store)
+    ds = open_atlas(store)
+    spec = _stored_spec(store)
+    done = ds["done"].values
+    labels = point_labels(ds)[done]
+    names, counts = np.unique(labels, return_counts=True)
+    used = np.asarray(ds["periods_used"].values)[done]
+    return {"kind": "atlas", "axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"], "settings": ds.attrs["settings"],
+            "versions": ds.attrs["versions"], "points": spec.size, "done_points": int(done.sum()),
+            "chunks": spec.n_chunks, "done_chunks": len(done_chunks),
+            "classes": {str(n): int(c) for n, c in zip(names, counts)}, "liftoff": liftoff_shares(ds),
+            "periods_used": {"mean": float(used.mean()) if used.size else None,
+                             "max": int(used.max()) if used.size else None}}
+
+
+def select_slice(ds, x: str, y: str, at: dict, *, keep_others: bool = False):
+    """The 2-D slice (y, x) of an atlas Dataset: every other axis at its value in `at` (one
+    that has a single value may be left out). Numeric values match to 1e-9 (relative).
+    keep_others: the axes not in `at` stay whole (after y and x) instead of being refused.
+
+    Raises ValueError (one line) for an unknown or repeated axis, a missing or unknown value.
+    """
+    dims = [d for d in ds["class"].dims]
+    for name in (x, y):
+        if name not in dims:
+            raise ValueError(f"{name!r} is not an axis of this atlas; its axes: {', '.join(dims)}")
+    if x == y:
+        raise ValueError(f"--x and --y are both {x!r}")
+    for name in at:
+        if name not in dims or name in (x, y):
+            raise ValueError(f"--at {name}: not one of the other axes ({', '.join(d for d in dims if d not in (x, y))})")
+    sel = {}
+    for d in dims:
+        if d in (x, y):
+            continue
+        coord = ds[d].values
+        if d not in at:
+            if keep_others:
+                continue
+            if len(coord) != 1:
+                raise ValueError(f"--at: give {d}=VALUE (one of {', '.join(map(_fmt, coord))})")
+            sel[d] = 0
+            continue
+        value = at[d]
+        if d in CATEGORICAL_AXES:
+            hits = [i for i, c in enumerate(coord) if str(c) == str(value)]
+        else:
+            v = float(value)
+            hits = [i for i, c in enumerate(coord) if abs(float(c) - v) <= 1e-9 * max(1.0, abs(v))]
+        if not hits:
+            raise ValueError(f"--at {d}={value}: not on the grid ({', '.join(map(_fmt, coord))})")
+        sel[d] = hits[0]
+    return ds.isel(sel).transpose(y, x, ...)
+
+
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, (float, np.floating)) else str(v)

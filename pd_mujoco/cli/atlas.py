@@ -1,0 +1,241 @@
+"""Parameter atlas of the open-loop robot on Dask, stored in Zarr: run, plot, info.
+
+Examples:
+    python scripts/atlas.py run --axis h=0.15:2.1:40 --axis nu=0:0.6:13 --fixed omega=1.7 --out runs/a.zarr
+    python scripts/atlas.py run ... --out runs/a.zarr --resume        # after an interruption
+    python scripts/atlas.py run ... --scheduler tcp://HOST:8786        # on a running Dask cluster
+    python scripts/atlas.py plot runs/a.zarr --x h --y nu --at omega=1.7 --out runs/a_h_nu.png
+    python scripts/atlas.py plot runs/a.zarr --x nu --y h --share --out runs/a_shares.png
+    python scripts/atlas.py info runs/a.zarr
+    python scripts/atlas.py check --at h=1.5 omega=0.9 nu=0.05
+
+`run` computes on a local Dask cluster (one worker process per core, `--workers`), or on the
+cluster at `--scheduler` / DASK_SCHEDULER_ADDRESS. The store is refused if it exists, unless
+`--resume` (continue it: only chunks not yet written are computed, and chunks marked done
+whose files are missing or unreadable are computed again) or `--force` (replace it: only a
+store this package wrote). A store is locked while a run writes it: a second run on it is
+refused. Bad input, a worker count above the cores, or a grid whose store would not fit on
+the disk: one line on stderr, exit status 2, and no store is created. Ctrl-C (or SIGTERM):
+one line, exit status 130, the chunks written kept for --resume.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from pd_mujoco import checks
+from pd_mujoco.atlas.spec import AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, parse_axis, parse_fixed
+from pd_mujoco.atlas.store import atlas_info, check_intact, claim_store, open_atlas, run_atlas
+from pd_mujoco.atlas.compute import engine_check
+from pd_mujoco.atlas.plots import plot_shares, plot_slice
+from pd_mujoco.analysis import settle as S
+from pd_mujoco.cli.exits import EXIT_INTERRUPTED, progress_bar, run_main, warn
+from pd_mujoco.cli.parsing import OneLineParser, name_values
+from pd_mujoco.folders import claim_file
+from pd_mujoco.executor import dask_client, scheduler_address
+
+PROG = "atlas.py"
+
+
+def parse(argv):
+    ap = OneLineParser(prog=PROG, description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
+    r = sub.add_parser("run", help="compute an atlas into a Zarr store")
+    r.add_argument("--axis", action="append", default=[], metavar="NAME=START:STOP:NUM|NAME=V1,V2,...",
+                   help=f"a swept axis, NUM points with both ends (or listed values); NAME one of {', '.join(AXES)}")
+    r.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter no axis sweeps (default: paper values, h = 1, omega = 1.7)")
+    _settle_arguments(r)
+    r.add_argument("--engine", choices=("reference", "mujoco"), default="reference",
+                   help="reference: the numba kernel of the exact model; mujoco: MuJoCo rollouts")
+    r.add_argument("--steps-per-period", type=int, default=256, help="the kernel's RK4 steps per period")
+    r.add_argument("--starts", type=int, default=1,
+                   help="initial states per point: the paper's start plus K-1 seeded random ones")
+    r.add_argument("--seed", type=int, default=0, help="seed of the extra starts")
+    r.add_argument("--chunk-points", type=int, default=DEFAULT_CHUNK_POINTS, help="grid points per task and Zarr chunk")
+    r.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
+    r.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    r.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                   help="how long to try to reach --scheduler")
+    r.add_argument("--out", required=True, help="the Zarr store (a folder)")
+    g = r.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true", help="continue an interrupted store: only missing chunks")
+    g.add_argument("--force", action="store_true", help="replace an existing store")
+    p = sub.add_parser("plot", help="heat maps of class and progression over a 2-D slice")
+    p.add_argument("store")
+    p.add_argument("--x", required=True)
+    p.add_argument("--y", required=True)
+    p.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="values of the other axes")
+    p.add_argument("--share", action="store_true",
+                   help="shares of non-period-1 and of lift-off over the axes not in --at, instead of one slice")
+    p.add_argument("--out", required=True, help="the PNG")
+    p.add_argument("--force", action="store_true", help="replace an existing PNG")
+    i = sub.add_parser("info", help="axes, points done, class counts")
+    i.add_argument("store")
+    i.add_argument("--json", action="store_true", help="print it as JSON")
+    c = sub.add_parser("check", help="one point on the kernel, on MuJoCo and on the exact reference ODE")
+    c.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="the point (the rest: paper values)")
+    _settle_arguments(c)
+    c.add_argument("--engines", default="kernel,mujoco,exact")
+    return ap.parse_args(argv)
+
+
+def _settle_arguments(p) -> None:
+    """The settle-then-decide options (`pd_mujoco.analysis.settle`), for run and check."""
+    p.add_argument("--transient", type=int, default=S.DEFAULT_TRANSIENT, help="excitation periods discarded")
+    p.add_argument("--periods", type=int, default=S.DEFAULT_BLOCK,
+                   help="excitation periods per classification block (blocks go on until the point is decided)")
+    p.add_argument("--max-periods", type=int, default=S.DEFAULT_MAX_PERIODS,
+                   help="the cap on periods after the transient; a point undecided there is 'unsettled'")
+    p.add_argument("--lyapunov", action=argparse.BooleanOptionalAction, default=True,
+                   help="the largest Lyapunov exponent per block (without it nothing is chaotic or quasi-periodic)")
+
+
+def _spec(args) -> AtlasSpec:
+    for flag in ("--transient", "--periods", "--max-periods", "--steps-per-period", "--starts", "--seed",
+                 "--chunk-points"):
+        checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
+    if args.periods < S.MIN_BLOCK:
+        raise ValueError(f"--periods = {args.periods} is out of range: an integer >= {S.MIN_BLOCK} (excitation "
+                         "periods per classification block)")
+    axes = [parse_axis(a) for a in args.axis]
+    fixed = dict(parse_fixed(f) for f in args.fixed)
+    points = 1
+    for _, values in axes:
+        points *= len(values)
+    checks.in_range("atlas points", points, label="--axis: the grid's points")
+    return AtlasSpec(axes=axes, fixed=fixed, engine=args.engine, n_transient=args.transient, n_periods=args.periods,
+                     max_periods=args.max_periods, lyapunov=args.lyapunov, starts=args.starts, seed=args.seed,
+                     steps_per_period=args.steps_per_period, chunk_points=args.chunk_points)
+
+
+#: Store bytes per grid point, uncompressed: the variables of `pd_mujoco.atlas` (theta_section's
+#: 16 floats most of it), and per chunk: what the client and scheduler hold per task.
+STORE_BYTES_PER_POINT, BYTES_PER_CHUNK = 180, 64 * 2**10
+
+
+def _check_resources(spec: AtlasSpec, args) -> None:
+    """Refuse, from the flags alone, a run whose store does not fit on the disk or whose
+    tasks do not fit in memory, and local workers beyond the cores."""
+    checks.check_disk(spec.size * STORE_BYTES_PER_POINT, Path(args.out).parent,
+                      f"--axis: an atlas of {spec.size} points", "sweep fewer points")
+    checks.check_memory(spec.n_chunks * BYTES_PER_CHUNK, f"--axis / --chunk-points: {spec.n_chunks} tasks",
+                        "sweep fewer points or raise --chunk-points")
+    if scheduler_address(args.scheduler) is None:
+        checks.check_workers(args.workers)
+    elif args.workers is not None:
+        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
+    checks.in_range("--connect-timeout", args.connect_timeout)
+
+
+def _run(args) -> int:
+    spec = _spec(args)
+    claim = claim_store(spec, args.out, resume=args.resume, force=args.force)  # released by run_main if refused
+    _check_resources(spec, args)
+    bar = None
+    try:
+        with dask_client(args.workers, args.scheduler, timeout_s=args.connect_timeout,
+                         log=lambda s: print(s, file=sys.stderr)) as client:
+            def start(done, total):
+                nonlocal bar
+                bar = progress_bar(total=total, initial=done, unit="pt", desc="atlas", smoothing=0.1)
+
+            run_atlas(spec, claim, client=client, resume=args.resume, force=args.force,
+                      progress=lambda n: bar.update(n), start=start, warn=lambda s: warn(PROG, s))
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        print(f"{PROG}: interrupted; the chunks written are kept: continue with the same command and --resume",
+              file=sys.stderr, flush=True)
+        return EXIT_INTERRUPTED
+    finally:
+        if bar is not None:
+            bar.close()
+    print(f"wrote {args.out} ({spec.size} points)")
+    return 0
+
+
+def _plot(args) -> int:
+    at = name_values("--at", args.at, kind=str)
+    claim = claim_file(args.out, force=args.force, suffix=".png")
+    check_intact(args.store)
+    ds = open_atlas(args.store)
+    out = claim.path
+    tmp = out.with_name(f".{out.name}.tmp.png")
+    try:
+        if args.share:
+            shares = plot_shares(ds, args.x, args.y, at, tmp)
+            counts = {f"largest share {k}": f"{float(v.max()):.2f}" for k, v in shares.items()}
+        else:
+            counts = plot_slice(ds, args.x, args.y, at, tmp)
+        tmp.replace(out)
+    finally:
+        tmp.unlink(missing_ok=True)
+        claim.release()
+    print(f"wrote {args.out}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    return 0
+
+
+def _info(args) -> int:
+    info = atlas_info(args.store)
+    if args.json:
+        print(json.dumps(info, indent=1, allow_nan=False))
+        return 0
+    print(f"{args.store}: {info['done_points']} of {info['points']} points done "
+          f"({info['done_chunks']} of {info['chunks']} chunks)")
+    for name, values in info["axes"].items():
+        shown = ", ".join(map(str, values)) if len(values) <= 8 else f"{values[0]} .. {values[-1]}"
+        print(f"  axis {name}: {len(values)} values: {shown}")
+    print("  fixed: " + ", ".join(f"{k} = {v}" for k, v in info["fixed"].items()))
+    s = info["settings"]
+    print(f"  engine {s['engine']}, {s['n_transient']} transient periods, then blocks of {s['n_periods']} up to "
+          f"{s['max_periods']}, lyapunov {s['lyapunov']}, starts {s['starts']}, chunk {s['chunk_points']} points")
+    print("  classes: " + (", ".join(f"{k} {v}" for k, v in info["classes"].items()) or "none yet"))
+    lift, used = info["liftoff"], info["periods_used"]
+    if lift["settled"] is not None:
+        print(f"  lift-off: settled orbit leaves the floor {100 * lift['settled']:.1f} %; lifts off at start-up only, "
+              f"then settles on the floor {100 * lift['startup']:.1f} %")
+        print(f"  periods per point: mean {used['mean']:.0f}, max {used['max']}")
+    return 0
+
+
+def _check(args) -> int:
+    point = dict(parse_fixed(item, "--at") for item in args.at)
+    for flag in ("--transient", "--periods", "--max-periods"):
+        checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
+    engines = [e.strip() for e in args.engines.split(",")]
+    bad = [e for e in engines if e not in ("kernel", "mujoco", "exact")]
+    if bad:
+        raise ValueError(f"--engines: {bad[0]!r} is not one of kernel, mujoco, exact")
+    AtlasSpec(axes=[(n, (v,)) for n, v in point.items()] or [("h", (1.0,))], n_transient=args.transient,
+              n_periods=args.periods, max_periods=args.max_periods,
+              engine="mujoco" if "mujoco" in engines else "reference")
+    res = engine_check(point, n_transient=args.transient, n_periods=args.periods, max_periods=args.max_periods,
+                       lyapunov=args.lyapunov, engines=engines)
+    print(" ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} transient periods, blocks of "
+          f"{args.periods} up to {args.max_periods}")
+    print(f"{'engine':8s}{'class':>16s}{'lyapunov':>11s}{'progression':>13s}{'min N/mg':>10s}{'periods':>8s}  "
+          "theta at last sections")
+    for e, r in res.items():
+        print(f"{e:8s}{r['label']:>16s}{r['lyapunov']:11.4f}{r['progression']:13.3e}{r['min_normal_force']:10.3f}"
+              f"{r['periods_used']:8d}  " + " ".join(f"{t:.4f}" for t in r["theta_section"]))
+    return 0
+
+
+def _main(argv) -> int:
+    args = parse(argv)
+    return {"run": _run, "plot": _plot, "info": _info, "check": _check}[args.command](args)
+
+
+def main(argv=None) -> int:
+    """The command, ended through `cli.run_main` (one line and exit status 2 for bad input,
+    130 for Ctrl-C or SIGTERM)."""
+    return run_main(PROG, _main, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

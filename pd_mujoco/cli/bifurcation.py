@@ -1,0 +1,240 @@
+"""Orbit (bifurcation) diagram of the open-loop robot over one parameter, or an (h, omega) map.
+
+Examples:
+    python scripts/bifurcation.py --param h --start 0.15 --stop 2.1 --num 200 --out runs/bif_h
+    python scripts/bifurcation.py --param omega --start 0.15 --stop 3.1 --fixed h=1 --lyapunov --out runs/bif_w
+    python scripts/bifurcation.py --map --start 0.15 --stop 2.1 --num 40 --omega-start 0.15 \
+        --omega-stop 3.1 --omega-num 40 --out runs/map
+
+Writes into --out (refused if it exists, unless --force; written to a temporary folder and
+renamed, so a failed run leaves nothing): bifurcation.npz, bifurcation.csv (one row per
+section point), summary.json, bifurcation.png, and history_<V>.png per --history value;
+with --map: map.npz, map.png, summary.json.
+
+Every value of the sweep (each parameter set, with --fixed) is checked before the run
+starts: a bad flag or value ends with one line on stderr naming it, exit status 2, and no
+--out; so does a MuJoCo run that diverges, and a sweep whose memory or disk need (estimated
+from the flags) exceeds what is available. A value whose run blows up (through the Python
+API, which has no ranges) gets the class "diverged", its numbers null in summary.json and
+empty in bifurcation.csv. Ctrl-C or SIGTERM: one line, exit status 130, no --out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pd_mujoco import checks
+from pd_mujoco.params import SYSTEMS
+from pd_mujoco.engines.exact import NORMAL_FORCES
+from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
+                                make_case, orbit_diagram, parameter_map, time_history, variant_windows)
+from pd_mujoco.analysis.bifurcation import DIVERGED
+from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, contact_settings, json_text, name_values
+from pd_mujoco.folders import claim_folder, staged_folder
+from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.provenance import provenance
+from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
+
+
+#: Disk per section point in bifurcation.csv (and its npz twin) [bytes].
+CSV_BYTES_PER_ROW = 160
+
+
+def _fixed(items):
+    out = name_values("--fixed", items, names=SWEEPABLE)
+    for name, value in out.items():
+        checks.in_range(name, value, label=f"--fixed {name}")
+    return out
+
+
+def _range(param, start, stop):
+    """--start/--stop, with the paper's range of h or omega (Figs. 5, 7) for what is not given."""
+    default = PAPER_RANGES.get(param)
+    if default is None and (start is None or stop is None):
+        raise ValueError(f"--param {param} has no default range: give --start and --stop")
+    return (default[0] if start is None else start), (default[1] if stop is None else stop)
+
+
+def _values(param, start, stop, num, reverse, what="--start/--stop", num_flag="--num"):
+    first, last = what.split("/")
+    checks.finite(**{first: start, last: stop})
+    for flag, v in ((first, start), (last, stop)):
+        checks.in_range(param, v, label=f"{flag} ({param})")
+    checks.in_range(num_flag, num)
+    if start > stop and not reverse:
+        raise ValueError(f"{what}: start {start} > stop {stop}; pass --reverse to sweep downwards")
+    lo, hi = min(start, stop), max(start, stop)
+    v = np.linspace(lo, hi, num)
+    return v[::-1] if reverse else v
+
+
+def parse(argv):
+    ap = OneLineParser(prog="bifurcation.py", description=__doc__.split("\n")[0])
+    ap.add_argument("--param", default="h", help=f"swept parameter: {', '.join(SWEEPABLE)}")
+    ap.add_argument("--start", type=float, default=None,
+                    help="first value (default for h and omega: the paper's range, h 0.15-2.1, omega 0.15-3.1)")
+    ap.add_argument("--stop", type=float, default=None, help="last value (see --start)")
+    ap.add_argument("--num", type=int, default=200)
+    ap.add_argument("--reverse", action="store_true", help="sweep from the high end down")
+    ap.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE")
+    ap.add_argument("--transient", type=int, default=100, help="excitation periods discarded")
+    ap.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
+    ap.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
+    ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
+    ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian")
+    ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",
+                    help="--engine mujoco: override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
+    ap.add_argument("--system", choices=SYSTEMS, default="viscoelastic")
+    ap.add_argument("--continuation", action="store_true")
+    ap.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per value")
+    ap.add_argument("--variants", action=argparse.BooleanOptionalAction, default=None,
+                    help="also sweep the other readings (excitation x normal force) for summary.json's "
+                         "comparison with the paper (default: on for the reference engine, off for MuJoCo)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--history", default="", help="comma-separated parameter values for time-history plots")
+    ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
+    ap.add_argument("--omega-start", type=float, default=0.15)
+    ap.add_argument("--omega-stop", type=float, default=3.1)
+    ap.add_argument("--omega-num", type=int, default=20)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--force", action="store_true", help="replace an existing --out")
+    return ap.parse_args(argv)
+
+
+def _check_cases(args, fixed, values, omegas, history_values):
+    """Every parameter set the run will use, built now, so a bad one is refused before it starts."""
+    kw = dict(excitation_mode=args.excitation, normal_force=args.normal_force, system=args.system)
+    if args.map:
+        grid = [({"h": h, "omega": w}, f"--map h = {float(h)!r}, omega = {float(w)!r}") for h in values for w in omegas]
+    else:
+        grid = [({args.param: v}, f"--param {args.param} = {float(v)!r}") for v in values]
+        grid += [({args.param: v}, f"--history {v!r}") for v in history_values]
+    for swept, label in grid:
+        try:
+            case = make_case({**fixed, **swept}, **kw)
+            checks.check_params(case.params, label="")
+        except ValueError as e:
+            raise ValueError(f"{label}: {e}") from None
+    return case
+
+
+def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=None):
+    np.savez(tmp / "bifurcation.npz", values=d.values, sections=d.sections, progression=d.progression,
+             lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param)
+    with open(tmp / "bifurcation.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([d.param, "section", "theta", "theta_dot", "X", "X_dot", "class", "period"])
+        for i, v in enumerate(d.values):
+            for j, s in enumerate(d.sections[i]):
+                numbers = ["" if d.classes[i]["class"] == DIVERGED else repr(float(x)) for x in s]
+                w.writerow([repr(float(v)), j, *numbers, d.classes[i]["class"], d.classes[i]["period"] or ""])
+    rows = []
+    for i, v in enumerate(d.values):
+        row = {"value": float(v), "class": d.classes[i]["class"], "period": d.classes[i]["period"],
+               "drifting": d.classes[i]["drifting"], "mean_progression_per_period": float(d.progression[i])}
+        if args.lyapunov:
+            row["lyapunov_exponent"] = float(d.lyapunov[i])
+        rows.append(row)
+    summary = {"kind": "bifurcation", "provenance": provenance("bifurcation.py", argv), "settings": d.settings,
+               "values": rows, "windows": diagram_windows(d),
+               "paper_windows": PAPER_WINDOWS.get(d.param), "variants": variants}
+    (tmp / "summary.json").write_text(json_text(summary))  # a diverged value's numbers: null
+    plot_orbit_diagram(d, tmp / "bifurcation.png")
+    for v in history_values:
+        case = make_case({**d.settings["fixed"], d.param: v}, excitation_mode=args.excitation,
+                         normal_force=args.normal_force, system=args.system)
+        h = time_history(case, args.transient + args.periods, engine=args.engine, contact=contact)
+        plot_history(h, f"{d.param} = {v:g} ({args.engine}, {args.excitation}, N {args.normal_force})",
+                     tmp / f"history_{v:g}.png")
+
+
+def main(argv=None) -> int:
+    args = parse(argv)
+    out = Path(args.out)
+    try:
+        fixed = _fixed(args.fixed)
+        omegas = []
+        if args.map:
+            if args.param != "h":
+                raise ValueError(f"--param {args.param}: --map sweeps h and omega (drop --param)")
+            both = sorted(set(fixed) & {"h", "omega"})
+            if both:
+                raise ValueError(f"--fixed {both[0]}: --map sweeps h and omega both")
+            values = _values("h", *_range("h", args.start, args.stop), args.num, False)
+            omegas = _values("omega", args.omega_start, args.omega_stop, args.omega_num, False,
+                             "--omega-start/--omega-stop", "--omega-num")
+        else:
+            if args.param not in SWEEPABLE:
+                raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
+            if args.param in fixed:
+                raise ValueError(f"--fixed {args.param}: {args.param} is the swept parameter (--param)")
+            values = _values(args.param, *_range(args.param, args.start, args.stop), args.num, args.reverse)
+        try:
+            history_values = [float(x) for x in args.history.split(",") if x.strip()]
+        except ValueError:
+            raise ValueError(f"--history {args.history!r}: expected comma-separated numbers") from None
+        for v in history_values:
+            checks.in_range(args.param, v, label="--history")
+        checks.in_range("--transient", args.transient)
+        checks.in_range("--periods", args.periods)
+        checks.check_workers(args.workers)
+        runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
+        checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
+                            "sample fewer values or periods")
+        if args.engine == "mujoco" and args.normal_force != "newtonian":
+            raise ValueError("--engine mujoco has only --normal-force newtonian")
+        if args.contact and args.engine != "mujoco":
+            raise ValueError("--contact needs --engine mujoco (the reference has exact Coulomb contact)")
+        contact = contact_settings(args.contact) if args.contact else None
+        case = _check_cases(args, fixed, values, omegas, history_values)
+        if args.engine == "mujoco":
+            from pd_mujoco import build_model
+
+            try:
+                build_model(case.params, case.system, contact=contact)
+            except RuntimeError as e:
+                raise ValueError(f"--contact: MuJoCo cannot run these settings: {e}") from None
+        out = claim_folder(out, force=args.force)
+        checks.check_disk(len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW, out.path.parent,
+                          f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
+                          "sample fewer values or periods")  # a refusal releases the claim (run_main)
+    except ValueError as e:
+        print(f"bifurcation.py: error: {e}", file=sys.stderr)
+        return 2
+    with staged_folder(out) as tmp:
+        kw = dict(engine=args.engine, excitation_mode=args.excitation, normal_force=args.normal_force,
+                  system=args.system, n_transient=args.transient, n_periods=args.periods,
+                  continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers, contact=contact)
+        if args.map:
+            with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0) as bar:
+                res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
+            np.savez(tmp / "map.npz", h=res["h"], omega=res["omega"], period=res["period"],
+                     progression=res["progression"], classes=res["classes"].astype(str))
+            plot_map(res, tmp / "map.png")
+            settings = {**kw, "fixed": fixed, "contact": contact and dataclasses.asdict(contact)}
+            summary = {"kind": "bifurcation_map", "provenance": provenance("bifurcation.py", argv),
+                       "settings": settings, "h": res["h"].tolist(), "omega": res["omega"].tolist(),
+                       "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
+            (tmp / "summary.json").write_text(json_text(summary))
+        else:
+            compare = args.engine == "reference" if args.variants is None else args.variants
+            runs = len(engine_variants(args.engine)) if compare else 1
+            with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:
+                d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
+                table = None
+                if compare:
+                    others = {k: v for k, v in kw.items() if k not in ("excitation_mode", "normal_force")}
+                    table = variant_windows(args.param, values, done=d, fixed=fixed, progress=bar.update, **others)
+            _write_diagram(d, table, tmp, args, history_values, contact, argv)
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main("bifurcation.py", main))

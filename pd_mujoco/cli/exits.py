@@ -1,0 +1,124 @@
+"""How every command ends: exit statuses, one-line errors and warnings, progress lines, Ctrl-C
+and SIGTERM, run_main."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+import threading
+
+from ..folders import _interrupts, _no_interrupt, _release_all, _written
+
+__all__ = ["run_main", "warn", "progress_bar", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
+
+
+#: Exit status of a refused input (argparse's), of a run ended by Ctrl-C (128 + SIGINT) or
+#: SIGTERM, and of a run whose reader closed the pipe (128 + SIGPIPE, as the shell reports it).
+EXIT_USAGE, EXIT_INTERRUPTED, EXIT_PIPE = 2, 130, 141
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def warn(prog: str, message: str) -> None:
+    """Print `prog: warning: message` as one line on stderr."""
+    print(f"{prog}: warning: {_one_line(message)}", file=sys.stderr, flush=True)
+
+
+class _LogLines:
+    """A stream for tqdm that turns its carriage-return redraws into separate lines (for a
+    log file, where the redraws would make one endless line)."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> None:
+        for piece in text.split("\r"):
+            if piece.strip():
+                self.stream.write(piece.rstrip() + "\n")
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+def progress_bar(**kw):
+    """A tqdm progress bar (keywords: tqdm's) on stderr. On a terminal it redraws in place;
+    into a file or a pipe it writes one line at most every 30 s, and the last state."""
+    from tqdm import tqdm
+
+    if sys.stderr.isatty():
+        return tqdm(file=sys.stderr, **kw)
+    return tqdm(file=_LogLines(sys.stderr), **{"mininterval": 30.0, **kw})
+
+
+def _interrupted_line(prog: str) -> str:
+    if not _written:
+        return f"{prog}: interrupted; nothing written"
+    return f"{prog}: interrupted; kept {', '.join(_written)} (complete); nothing else written"
+
+
+def run_main(prog: str, main, argv=None) -> int:
+    """Run a script's `main(argv) -> int` and return its exit status (see the module docstring).
+
+    Whatever happens, claimed folders are released and half-written ones removed first.
+    SIGTERM is taken like Ctrl-C. An error raised after an interrupt arrived (e.g. ffmpeg,
+    which got the same Ctrl-C from the terminal, closed its pipe) counts as the interrupt.
+    A reader that closed stdout early (`... | head -1`) ends the run quietly.
+    """
+    del _written[:]
+    _interrupts[:] = []
+    restore = _catch_interrupts()
+    try:
+        try:
+            status = main(argv)
+        finally:
+            with _no_interrupt():
+                _release_all()
+        if _interrupts and status != EXIT_INTERRUPTED:  # swallowed (raised in a finalizer: "Exception ignored")
+            return _interrupted(prog)
+        return status
+    except KeyboardInterrupt:
+        return _interrupted(prog)
+    except BrokenPipeError:
+        with contextlib.suppress(OSError):  # no second error when Python flushes stdout at exit
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_PIPE
+    except (ValueError, OSError, RuntimeError) as err:
+        if _interrupts:
+            return _interrupted(prog)
+        if isinstance(err, RuntimeError):
+            raise
+        print(f"{prog}: error: {_one_line(err)}", file=sys.stderr, flush=True)
+        return EXIT_USAGE if isinstance(err, ValueError) else 1
+    finally:
+        restore()
+        _interrupts.clear()
+
+
+def _catch_interrupts():
+    """SIGINT and SIGTERM raise KeyboardInterrupt (and are noted); returns the undo. A SIGINT
+    that was ignored when the process started (a background job) stays ignored."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def handler(signum, frame):
+        _interrupts.append(signum)
+        raise KeyboardInterrupt
+
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            previous[sig] = signal.signal(sig, handler)
+
+    def restore():
+        for sig, h in previous.items():
+            signal.signal(sig, h)
+    return restore
+
+
+def _interrupted(prog: str) -> int:
+    print(_interrupted_line(prog), file=sys.stderr, flush=True)
+    return EXIT_INTERRUPTED

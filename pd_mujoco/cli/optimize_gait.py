@@ -1,0 +1,183 @@
+"""Optimal gaits of three actuation designs under the same torque bound (SPEC "Gait design").
+
+With no arguments: the fastest eq8 gait of each design (pdc, viscoelastic, series) at
+|motor torque| <= 0.4 N m from rest on, the best of several independent BIPOP-CMA-ES
+searches on the fast evaluator (pd_mujoco.design.optimize), re-run in MuJoCo from rest with the
+bound as the actuator's range; writes runs/optimize_gait-<timestamp>/ with summary.json,
+one gait JSON per design and bound (runnable with `run_cycle.py --profile`), front.csv,
+front.png and gaits.png. The searches run on a local Dask cluster (--workers) or the
+cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
+
+  --design NAME         pdc, viscoelastic, series or all (default all)
+  --family NAME         eq8 (the repaired Eq. 8 profile) or spline (periodic, --knots K)
+  --max-torque U ...    torque bounds [N m]; several make a front along the bound
+  --objective NAME      settled (the settled cycle's speed) or from-rest (the mean over the
+                        first --cycles N cycles from rest, default 10)
+  --robust              maximise the worst speed over mu x 0.8, 1, 1.2
+  --rules margin|relaxed  feasibility from rest with a settling margin (default), or on the
+                        settled cycle only (the rules before the margins)
+  --front               also the NSGA-II front of speed against cost of transport
+  --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
+Bad flags or values (within `pd_mujoco.checks.RANGES`; --workers at most the cores): one
+line on stderr, exit status 2, no output folder. Ctrl-C or SIGTERM: one line, exit status
+130, nothing written. The worker processes die with this one, even when it is killed.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from pd_mujoco import checks
+from pd_mujoco.cli.parsing import OneLineParser, param_overrides
+from pd_mujoco.folders import claim_folder, staged_folder
+from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
+from pd_mujoco.design.study import binding, run_study
+from pd_mujoco.design.study_files import write_study
+from pd_mujoco.design.problem import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, RULES, START_PERIODS, GaitProblem
+from pd_mujoco.executor import dask_client, scheduler_address, warm_up
+from pd_mujoco.design.problem import SERVO_ACCEL, SERVO_SPEED
+from pd_mujoco.design.optimize import warm_evaluator
+from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
+from pd_mujoco.provenance import provenance
+
+
+def _parse(argv):
+    ap = OneLineParser(prog="optimize_gait.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--design", choices=DESIGNS + ("all",), default="all")
+    ap.add_argument("--family", choices=FAMILIES, default="eq8")
+    ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
+    ap.add_argument("--max-torque", type=float, nargs="+", default=[0.4], metavar="U",
+                    help="peak motor torque bound(s) [N m] (default 0.4)")
+    ap.add_argument("--max-motor-speed", type=float, metavar="W", help="bound on the motor's |speed| [rad/s]")
+    ap.add_argument("--max-motor-accel", type=float, metavar="A",
+                    help="bound on the motor's |angular acceleration| [rad/s^2]")
+    ap.add_argument("--servo", action="store_true",
+                    help="a hobby servo's limits: --max-motor-speed 10.5 --max-motor-accel 420 (README)")
+    ap.add_argument("--objective", choices=OBJECTIVES, default="settled")
+    ap.add_argument("--cycles", type=int, default=FROM_REST_CYCLES,
+                    help=f"cycles from rest of the from-rest speed (default {FROM_REST_CYCLES})")
+    ap.add_argument("--rules", choices=RULES, default="margin",
+                    help="feasibility: margin (from rest on, settled within half the cap; default) or relaxed "
+                    "(the settled cycle only, settled within the cap)")
+    ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
+    ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
+    ap.add_argument("--budget", type=int, default=None,
+                    help="evaluations per answer (design, bound); default " +
+                    ", ".join(f"{d} {n}" for d, n in DEFAULT_BUDGET.items()))
+    ap.add_argument("--periods", type=float, nargs="+", default=list(START_PERIODS), metavar="T",
+                    help="periods [s] the default gait is stretched to, one search each (default "
+                    f"{' '.join(f'{t:g}' for t in START_PERIODS)})")
+    ap.add_argument("--restarts", type=int, default=9, help="BIPOP restarts per search (pycma; default 9)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--workers", type=int, default=checks.cores(),
+                    help="local Dask worker processes (default: cores; 1: in this process)")
+    ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
+    ap.add_argument("--force", action="store_true", help="replace an existing output folder")
+    ap.add_argument("--quiet", action="store_true", help="no progress bars, no table")
+    return ap, ap.parse_args(argv)
+
+
+def _table(study) -> str:
+    lines = [f"{'design':<13} {'bound':>6} {'settled':>8} {'rest':>7} {'period':>7} {'peak':>7} {'cycles':>6} "
+             f"{'mult':>6} {'conv':>5} {'searches [cm/s]':<24} {'MuJoCo d':>9} {'peak':>7}  binding",
+             f"{'':<13} {'[N m]':>6} {'[cm/s]':>8} {'[cm/s]':>7} {'[s]':>7} {'[N m]':>7} {'':>6} {'':>6} {'':>5} "
+             f"{'(best two)':<24} {'err':>9} {'[N m]':>7}"]
+    for d, levels in study.levels.items():
+        for lv in levels:
+            rep = lv.report
+            if lv.result is None:
+                lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g}   no feasible gait found in {rep.evaluations} "
+                             "evaluations")
+                continue
+            r, c = lv.result, lv.check
+            own = sorted((s.speed for s in rep.searches if s.independent and s.best is not None), reverse=True)
+            two = " / ".join(f"{100 * v:.3f}" for v in own[:2])
+            mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
+            lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
+                         f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
+                         f"{r.from_rest_peak_torque_Nm:>7.4f} "
+                         f"{r.cycles:>6d} {r.dominant_multiplier:>6.3f} {'yes' if rep.converged else 'NO':>5} "
+                         f"{two:<24} {mj}  {', '.join(binding(lv))}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap, args = _parse(argv)
+    designs = DESIGNS if args.design == "all" else (args.design,)
+    if args.servo:
+        args.max_motor_speed = args.max_motor_speed or SERVO_SPEED
+        args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
+    try:
+        params = param_overrides(args.param)
+        for flag in ("--budget", "--restarts", "--seed", "--knots", "--cycles"):
+            if getattr(args, flag[2:]) is not None:
+                checks.in_range(flag, getattr(args, flag[2:]))
+        if args.budget is not None and args.restarts > args.budget:
+            raise ValueError(f"--restarts {args.restarts} is more than --budget {args.budget}: each restart needs "
+                             "evaluations of its own")
+        if scheduler_address(args.scheduler) is None:
+            checks.check_workers(args.workers)
+        elif args.workers != checks.cores():
+            raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
+                             "workers")
+        for u in args.max_torque:
+            checks.in_range("--max-torque", u)
+        if args.max_motor_speed is not None:
+            checks.in_range("--max-motor-speed", args.max_motor_speed)
+        for t in args.periods:
+            if not t > 0:
+                raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
+        for d in designs:  # every bound and setting is checked before any work
+            for u in args.max_torque:
+                GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
+                            max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
+                            robust=args.robust, rules=args.rules)
+        out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
+                           force=args.force)
+    except ValueError as e:
+        ap.exit(2, f"optimize_gait.py: error: {e}\n")
+
+    bars = []
+
+    def progress(label, total):
+        if bars:
+            bars.pop().close()
+        bar = progress_bar(total=total, desc=label, unit="search", leave=False)
+        bars.append(bar)
+
+        def tick(done):
+            bar.update(done - bar.n)
+        return tick
+
+    t0 = time.perf_counter()
+    kwargs = dict(budget=args.budget, seed=args.seed, objective=args.objective, cycles=args.cycles,
+                  robust=args.robust, front=args.front, knots=args.knots, max_motor_speed=args.max_motor_speed,
+                  max_motor_accel=args.max_motor_accel, periods=tuple(args.periods), restarts=args.restarts,
+                  rules=args.rules,
+                  progress=None if args.quiet else progress)
+    if args.workers == 1 and scheduler_address(args.scheduler) is None:
+        study = run_study(params, designs, args.family, args.max_torque, **kwargs)
+    else:
+        with dask_client(args.workers, args.scheduler, log=None if args.quiet else print) as client:
+            warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
+            study = run_study(params, designs, args.family, args.max_torque, client=client, **kwargs)
+    for bar in bars:
+        bar.close()
+    study.settings["wall_time_s"] = time.perf_counter() - t0
+    with staged_folder(out) as tmp:
+        write_study(study, tmp, provenance("optimize_gait.py", argv))
+    if not args.quiet:
+        print(_table(study))
+        print(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main("optimize_gait.py", main))

@@ -1,0 +1,85 @@
+"""Render a locomotion run to mp4 (and optional PNG stills), off-screen.
+
+    render_video.py --run DIR --out run.mp4           # a run_cycle.py --out DIR folder
+    render_video.py --cycles 3 --out fresh.mp4        # run afresh (Eq. 8 profile, closed loop)
+
+`--system both` (default) draws the viscoelastic robot and the PDC side by side. Bad sizes
+(odd, or outside the table of ranges of `pd_mujoco.checks`), an unknown camera or system, an
+existing --out without --force, a symbolic link, an unwritable path, or a recorded run with
+non-finite rows end with one line on stderr and exit status 2, and nothing is written.
+--out is locked while it is written (a second run onto it is refused). Ctrl-C or SIGTERM:
+one line, exit status 130; the video and each still appear whole or not at all.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from pd_mujoco import checks
+from pd_mujoco.viz import render
+from pd_mujoco.cli.parsing import OneLineParser
+from pd_mujoco.folders import claim_file, note_written
+from pd_mujoco.cli.exits import run_main
+from pd_mujoco.control import closed_loop_run
+from pd_mujoco.params import SYSTEMS
+from pd_mujoco.runs import load_run
+
+
+def _parse(argv):
+    ap = OneLineParser(prog="render_video.py", description=__doc__.splitlines()[0])
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run", type=Path, help="folder written by run_cycle.py --out DIR")
+    src.add_argument("--cycles", type=int, help="run afresh: N cycles of the Eq. 8 profile in closed loop")
+    ap.add_argument("--system", default="both", help="viscoelastic, pdc or both (side by side)")
+    ap.add_argument("--camera", default="track", help=f"one of {', '.join(render.CAMERAS)}")
+    ap.add_argument("--fps", type=float, default=30.0, help="frames per second")
+    ap.add_argument("--width", type=int, default=640, help="video width [px], even")
+    ap.add_argument("--height", type=int, default=480, help="video height [px], even")
+    ap.add_argument("--out", type=Path, required=True, help="the .mp4 to write")
+    ap.add_argument("--stills", default="", help="comma-separated times [s] of PNG stills, written beside --out")
+    ap.add_argument("--no-trace", action="store_true", help="do not draw the base's path")
+    ap.add_argument("--no-shadows", action="store_true", help="skip shadows (faster on a CPU-only Mesa)")
+    ap.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    return ap.parse_args(argv)
+
+
+def _stills(text: str) -> list[float]:
+    try:
+        return [float(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise ValueError(f"--stills {text!r}: expected comma-separated times in seconds") from None
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    systems = {"both": SYSTEMS, **{s: (s,) for s in SYSTEMS}}.get(args.system)
+    if systems is None:
+        raise ValueError(f"--system must be viscoelastic, pdc or both, got {args.system!r}")
+    for flag in ("--fps", "--width", "--height") + (("--cycles",) if args.cycles is not None else ()):
+        checks.in_range(flag, getattr(args, flag[2:]))
+    render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)
+    stills = _stills(args.stills)
+    out = claim_file(args.out, force=args.force, suffix=".mp4")
+    if args.run is not None:
+        trajectories, profile = load_run(args.run, systems)
+    else:
+        trajectories, profile = closed_loop_run(args.cycles, systems)
+    for system, traj in trajectories.items():  # checked before any file is written
+        bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
+        if bad:
+            raise ValueError(f"--stills time {bad[0]!r} s is outside the {system} run [0, {traj.t[-1]:.3f}] s")
+    view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
+    render.write_run_video(trajectories, out.path, fps=args.fps, width=args.width, height=args.height,
+                           profile=profile, **view)
+    out.release()
+    note_written(args.out)
+    for traj in trajectories.values() if stills else ():
+        render.write_stills(traj, stills, out.path.parent, prefix=out.path.stem, width=args.width,
+                            height=args.height, profile=profile, **view)
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main("render_video.py", main))

@@ -1,0 +1,41 @@
+"""Results pages (markdown) generated from saved runs, one page per kind of run.
+
+    python scripts/report.py docs/runs/* --out docs/results
+
+Each RUN_DIR is a folder a script wrote (summary.json, or crossval.json), or a copy of its
+summary and figures (docs/runs/<study>/). Every number on a page comes from a summary,
+with the command, commit, date and machine that produced it (`pd_mujoco.report`). A folder
+that holds no run, or a run no page exists for, ends with one line on stderr and exit
+status 2, before any page is written.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from pd_mujoco import report
+from pd_mujoco.cli.parsing import OneLineParser
+from pd_mujoco.cli.exits import run_main
+
+
+def _parse(argv):
+    ap = OneLineParser(prog="report.py", description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR", help="saved run folders")
+    ap.add_argument("--out", type=Path, default=Path("docs/results"), help="folder for the pages (default docs/results)")
+    return ap, ap.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    ap, args = _parse(argv)
+    try:
+        pages = report.build_pages(args.runs, args.out)
+    except ValueError as e:
+        ap.error(str(e))
+    for p in pages:
+        print(f"wrote {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main("report.py", main))

@@ -1,0 +1,305 @@
+"""Main job: the closed-loop Eq. 8 locomotion of the viscoelastic robot and the PDC (Section V).
+
+With no arguments: ten cycles of each system at the paper's parameters, both tracking the
+default profile (`Profile.designed_for(Params.paper())`), on MuJoCo; prints one table beside the
+paper's reported values and writes runs/run_cycle-<timestamp>/ with summary.json,
+trajectory_<system>.csv and the plots fig_one_cycle.png (like the paper's Fig. 9) and
+fig_cycles.png (like Fig. 10).
+
+  --profile FILE.json   one profile object (both systems), or {"viscoelastic": {...},
+                        "pdc": {...}} (each system its own; a missing one takes the default),
+                        or a gait file of scripts/optimize_gait.py (pd_mujoco.targets.gait: its own
+                        design; a pdc or viscoelastic gait may also run on --system both,
+                        a series gait drives the motor angle open loop)
+  --start rest|settled  where a run starts: from rest, or (a gait file of optimize_gait.py)
+                        at the settled start state it carries (default: settled for a gait
+                        file, rest for an Eq. 8 profile). A gait file's run is saturated at
+                        its torque bound, and its claimed figures (the settled cycle's, or
+                        the per-cycle distances from rest) print beside the replayed ones.
+  --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
+Bad flags or values (each numeric one within `pd_mujoco.checks.RANGES`, a robot the engines
+cannot represent refused with the reason), a run whose memory or disk need exceeds what is
+available, an existing --video without --force, a run that diverges, or (--engine
+reference) a base that leaves the floor: one line on stderr, exit status 2, no output
+folder. --force replaces only a folder this package wrote (never ., .., the home folder).
+Ctrl-C or SIGTERM: one line, exit status 130. A MuJoCo run whose base leaves the floor is kept, with a warning line and the
+lift-off intervals in summary.json.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from pd_mujoco import Params, checks
+from pd_mujoco.cli.parsing import OneLineParser, param_overrides
+from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
+from pd_mujoco.cli.exits import progress_bar, run_main, warn
+from pd_mujoco.control import TRACKING_ENGINES, run_cycles
+from pd_mujoco.targets.gait import Gait
+from pd_mujoco.analysis.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
+                               run_metrics)
+from pd_mujoco.engines.mujoco.model import ContactSettings
+from pd_mujoco.design.mujoco_check import rest_state
+from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
+from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.provenance import provenance
+from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
+from pd_mujoco.runs import save_run
+from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
+
+#: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
+#: and the two profile columns while it is written.
+BYTES_PER_ROW = ROW_BYTES + 15 * 8
+#: Disk per recorded row and system in trajectory_<system>.csv (13 numbers as repr) [bytes].
+CSV_BYTES_PER_ROW = 13 * 24
+
+
+def _parse(argv):
+    ap = OneLineParser(prog="run_cycle.py", description=__doc__.splitlines()[0])
+    ap.add_argument("--cycles", type=int, default=10, help="cycles per system (default 10)")
+    ap.add_argument("--system", choices=("viscoelastic", "pdc", "series", "both"),
+                    help="default: both, or a gait file's own design")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
+    ap.add_argument("--start", choices=("rest", "settled"),
+                    help="start from rest or at a gait file's settled start state (default: settled for a gait "
+                    "file, rest for an Eq. 8 profile)")
+    ap.add_argument("--engine", choices=TRACKING_ENGINES, default="mujoco")
+    ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian",
+                    help="normal-force variant (SPEC); 'paper' needs --engine reference")
+    ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
+    ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
+    ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video (refused if "
+                    "it exists, unless --force)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
+    return ap, ap.parse_args(argv)
+
+
+def _load_target(d, where: str):
+    """A `Gait` (a gait object) or a `Profile` (an Eq. 8 profile object)."""
+    try:
+        return Gait.from_dict(d) if Gait.is_gait_dict(d) else Profile.from_dict(d)
+    except ValueError as e:
+        raise ValueError(f"--profile {where}: {e}") from None
+
+
+def _claims(path: Path | None) -> dict | None:
+    """The claimed figures a gait file of optimize_gait.py carries, or None."""
+    if path is None:
+        return None
+    d = json.loads(path.read_text())
+    return Gait.claims_of(d) if Gait.is_gait_dict(d) else None
+
+
+def _profiles(path: Path | None, system: str | None) -> dict:
+    """{run label: Profile or Gait}; the labels are systems, or "series" for a series gait."""
+    if path is None:
+        if system == "series":
+            raise ValueError("--system series needs --profile with a series gait file (scripts/optimize_gait.py)")
+        default = Profile.designed_for(Params.paper())
+        return {s: default for s in (SYSTEMS if system in (None, "both") else (system,))}
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"--profile {str(path)!r}: {e}") from None
+    where = repr(str(path))
+    if Gait.is_gait_dict(d):
+        gait = _load_target(d, where)
+        if system in (None, gait.design):
+            return {gait.design: gait}
+        if gait.design == "series" or system == "series":
+            raise ValueError(f"--profile {where} is a {gait.design} gait; it cannot run as --system {system}")
+        return {s: gait for s in (SYSTEMS if system == "both" else (system,))}
+    systems = SYSTEMS if system in (None, "both") else (system,)
+    if "series" in systems:
+        raise ValueError(f"--system series needs a series gait file, and {where} is an Eq. 8 profile")
+    if isinstance(d, dict) and set(d) & set(SYSTEMS):
+        unknown = sorted(set(d) - set(SYSTEMS))
+        if unknown:
+            raise ValueError(f"--profile {where}: unknown system {unknown[0]!r}")
+        return {s: _load_target(d[s], where) if s in d else Profile.designed_for(Params.paper()) for s in systems}
+    return {s: _load_target(d, where) for s in systems}
+
+
+def replay_vs_claim(claimed: dict, distances: list, peak: float, start: str) -> dict:
+    """The replay's per-cycle distances and peak torque beside the optimiser's claim: the
+    settled distance per cycle (start settled) or the per-cycle distances from rest."""
+    if start == "settled":
+        want = [claimed["settled"]["distance_per_cycle_m"]] * len(distances)
+        want_peak = claimed["settled"]["peak_torque_Nm"]
+    else:
+        rest = claimed["from_rest"]["per_cycle_distance_m"]
+        n = min(len(rest), len(distances))
+        distances, want = distances[:n], rest[:n]
+        want_peak = max(claimed["from_rest"]["per_cycle_peak_torque_Nm"][:n])
+    err = [(d - w) / abs(w) if w else None for d, w in zip(distances, want)]
+    return {"start": start, "claimed_distance_per_cycle_m": want, "replayed_distance_per_cycle_m": list(distances),
+            "rel_err_per_cycle": err, "max_abs_rel_err": max((abs(e) for e in err if e is not None), default=None),
+            "claimed_peak_torque_Nm": want_peak, "replayed_peak_torque_Nm": peak}
+
+
+def replay_table(cmp: dict) -> str:
+    """The replay beside the claim, one line per cycle."""
+    lines = [f"replay from {cmp['start']} against the optimiser's claim:",
+             f"{'cycle':>5} {'claimed [cm]':>13} {'replayed [cm]':>14} {'error':>8}"]
+    for k, (w, d, e) in enumerate(zip(cmp["claimed_distance_per_cycle_m"], cmp["replayed_distance_per_cycle_m"],
+                                      cmp["rel_err_per_cycle"]), 1):
+        lines.append(f"{k:>5} {100 * w:>13.4f} {100 * d:>14.4f} {'' if e is None else f'{100 * e:+.2f}%':>8}")
+    lines.append(f"peak torque: claimed {cmp['claimed_peak_torque_Nm']:.4f} N m, replayed "
+                 f"{cmp['replayed_peak_torque_Nm']:.4f} N m")
+    return "\n".join(lines)
+
+
+def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    colours = {"viscoelastic": "tab:red", "pdc": "tab:blue", "series": "tab:green"}
+    for path, one in ((path_one, True), (path_all, False)):
+        fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+        for s, tr in trajs.items():
+            keep = tr.t <= profiles[s].period if one else slice(None)
+            t = tr.t[keep]
+            ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
+            ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
+            ax[1].plot(t, profiles[s].velocity(t), "--", color="k", lw=0.8,
+                       label=f"{s} motor-angle rate" if s == "series" else f"{s} target")
+            ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
+            ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
+        for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
+            a.set_ylabel(lab)
+            a.grid(alpha=0.3)
+            a.legend(fontsize=7, loc="best")
+        ax[-1].set_xlabel("t [s]")
+        ax[0].set_title("closed loop, first cycle (cf. paper Fig. 9)" if one else "closed loop, all cycles (cf. paper Fig. 10)")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap, args = _parse(argv)
+    try:
+        checks.in_range("--cycles", args.cycles)
+        params = param_overrides(args.param)
+        profiles = _profiles(args.profile, args.system)
+        systems = tuple(profiles)
+        own = len(systems) == 1 and isinstance(profiles[systems[0]], Gait) and profiles[systems[0]].design == systems[0]
+        claimed = _claims(args.profile) if own else None  # a claim holds for the gait's own design only
+        gait_file = any(isinstance(pr, Gait) for pr in profiles.values())
+        start = args.start or ("settled" if gait_file and claimed is not None else "rest")
+        if start == "settled" and claimed is None:
+            raise ValueError("--start settled needs a gait file of optimize_gait.py run on its own design (it "
+                             "carries the settled start state); "
+                             f"{'--profile ' + repr(str(args.profile)) if args.profile else 'the default profile'}"
+                             f"{' on --system ' + args.system if args.system else ''} has none; use --start rest")
+        if args.normal_force != "newtonian" and args.engine != "reference":
+            raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
+                             "(MuJoCo computes the newtonian normal force)")
+        rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
+        period = max(profiles[s].period for s in systems)
+        checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
+                            f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
+        video = None
+        if args.video is not None:
+            video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
+        out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
+        checks.check_disk(rows * CSV_BYTES_PER_ROW, out.path.parent, f"--cycles {args.cycles} ({rows:.4g} CSV rows)",
+                          "run fewer cycles")  # a refusal releases the claim (run_main)
+    except ValueError as e:
+        ap.exit(2, f"run_cycle.py: error: {e}\n")
+
+    trajs, summaries = {}, {}
+    for s in systems:
+        prof = profiles[s]
+        if not args.quiet:
+            print(f"{s}: profile " + ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
+                                              for k, v in prof.to_dict().items()))
+        bar = None if args.quiet else progress_bar(total=1, desc=s, unit="step", delay=1.0, leave=False)
+
+        def on_step(i, n, bar=bar):
+            if bar is not None and i > bar.n:
+                bar.total = n
+                bar.update(i - bar.n)
+
+        if isinstance(prof, Gait):
+            if start == "settled":
+                st = claimed["settled_start_state"]
+                start_state = (st["theta_rad"], st["theta_dot_rad_per_s"], st["x_dot_m_per_s"])
+            else:
+                start_state = rest_state(prof)
+        else:
+            start_state = None
+        bound = claimed.get("max_torque_Nm") if (claimed and isinstance(prof, Gait) and prof.design != "series") \
+            else None
+        try:
+            tr = run_cycles(params, prof, args.cycles, system="viscoelastic" if s == "series" else s,
+                            engine=args.engine, normal_force=args.normal_force, on_step=on_step,
+                            start_state=start_state, torque_limit=bound)
+        except NegativeNormalForce as e:
+            raise ValueError(f"{s}: {e} (the reference engine stops there; --engine mujoco simulates the hop)") from None
+        except SimulationDiverged as e:
+            raise ValueError(f"{s}: {e}") from None
+        finally:
+            if bar is not None:
+                bar.close()
+        tr.info["cycles"] = args.cycles
+        trajs[s] = tr
+        summaries[s] = run_metrics(tr, prof, args.cycles).summary()
+        summaries[s]["liftoff"] = tr.liftoff_summary()
+        iv = tr.liftoff_intervals
+        if len(iv):
+            warn("run_cycle.py", f"{s}: the base left the floor {len(iv)} time(s), {tr.liftoff_summary()['time_off_floor_s']:.4g} s "
+                 f"in all, first at t = {iv[0, 0]:.4g} s (MuJoCo simulated the hops; intervals in summary.json)")
+
+    summary = {
+        "kind": "run_cycle",
+        "provenance": provenance("run_cycle.py", argv),
+        "params": params.as_dict(),
+        "profile": {s: profiles[s].to_dict() for s in systems},
+        "paper": {"note": "the paper's reported Section V values (SPEC table), not ours", **PAPER_SECTION_V},
+        "systems": summaries,
+        "engine": args.engine,
+        "normal_force": args.normal_force,
+        "start": start,
+    }
+    if claimed is not None:
+        s0 = systems[0]
+        summary["claimed"] = claimed
+        summary["replay_vs_claim"] = replay_vs_claim(claimed, summaries[s0]["distance_per_cycle_m"],
+                                                     summaries[s0]["max_abs_torque_Nm"], start)
+    if set(systems) == set(SYSTEMS):
+        summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])
+        summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
+
+    with staged_folder(out) as tmp:
+        save_run(tmp, summary, trajs, profiles)
+        _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
+
+    if video is not None:
+        from pd_mujoco.viz.render import write_run_video
+
+        write_run_video({("viscoelastic" if s == "series" else s): tr for s, tr in trajs.items()}, video.path,
+                        profile=profiles[systems[0]])
+        video.release()
+        note_written(args.video)
+
+    if not args.quiet:
+        print(comparison_table(summaries))
+        if claimed is not None:
+            print(replay_table(summary["replay_vs_claim"]))
+        if set(systems) == set(SYSTEMS) and summary["same_profile"]:
+            print("Both systems ran the same profile: with the newtonian normal force the base's motion depends "
+                  "on theta(t) alone, so equal distances are expected; the joint changes torque and energy.")
+        print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_main("run_cycle.py", main))

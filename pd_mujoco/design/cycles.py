@@ -1,0 +1,288 @@
+"""One gait cycle of a prescribed angle on the compiled kernel, in numba: the cycle with its
+stick-slip switches (located by regula falsi), its steady state, reduced to one record row."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..targets.curves import n_pieces, piece_bounds, piece_point
+
+__all__ = ["VELOCITY_TOL", "MAX_CYCLES", "prescribed_cycle", "prescribed_steady"]
+
+
+#: Periodicity tolerance of the cycle-start state [m/s, and rad, rad/s for series].
+VELOCITY_TOL = 1e-9
+
+
+#: Most cycles run while waiting for the steady state.
+MAX_CYCLES = 200
+
+
+# The result vector of one cycle (`_R_*` indices).
+(_R_DIST, _R_VEND, _R_PEAK_U, _R_ENERGY, _R_POSWORK, _R_MIN_N, _R_MAX_TH, _R_PEAK_SPEED, _R_BACK, _R_MIN_V,
+ _R_STICK, _R_SWITCHES, _R_TH_END, _R_THD_END, _R_SENS) = range(15)
+
+
+_NR = 15
+
+
+# The extremes over a whole run from rest (`_F_*` indices): peak |u|, min N, max |theta|, peak motor speed.
+_F_PEAK_U, _F_MIN_N, _F_MAX_TH, _F_PEAK_SPEED = range(4)
+
+
+_NF = 4
+
+
+_MAX_PASSES = 8
+
+
+@njit(cache=True)
+def _point(table, j, s_loc, mech):
+    """(t, theta, theta', theta'', sin, cos, D, N) at local time s_loc of piece j."""
+    th, w, acc = piece_point(table, j, s_loc)
+    sn, cs = math.sin(th), math.cos(th)
+    ml = mech[1]
+    d = ml * (cs * acc - sn * w * w)
+    n = mech[0] * mech[5] - ml * (sn * acc + cs * w * w)
+    return piece_bounds(table, j)[0] + s_loc, th, w, acc, sn, cs, d, n
+
+
+@njit(cache=True)
+def _slip_state(pt, mech, anc):
+    """(v, x) at the point pt in a slip anchored at anc =
+    (t_a, v_a, x_a, cos(theta_a) theta'_a, sin(theta_a) theta'_a, sin(theta_a), cos(theta_a), s)."""
+    Mt, ml, mu, g = mech[0], mech[1], mech[4], mech[5]
+    t, w, sn, cs = pt[0], pt[2], pt[4], pt[5]
+    dt = t - anc[0]
+    s = anc[7]
+    v = anc[1] + (ml * (cs * w - anc[3]) - mu * s * (Mt * g * dt - ml * (sn * w - anc[4]))) / Mt
+    x = anc[2] + anc[1] * dt + (ml * (sn - anc[5] - anc[3] * dt)
+                                - mu * s * (0.5 * Mt * g * dt * dt + ml * (cs - anc[6]) + ml * anc[4] * dt)) / Mt
+    return v, x
+
+
+@njit(cache=True)
+def _anchor(pt, v, x, s, anc):
+    anc[0] = pt[0]
+    anc[1] = v
+    anc[2] = x
+    anc[3] = pt[5] * pt[2]
+    anc[4] = pt[4] * pt[2]
+    anc[5] = pt[4]
+    anc[6] = pt[5]
+    anc[7] = s
+
+
+@njit(cache=True)
+def _g(pt, mech, stuck, anc):
+    """Positive while the mode holds: s v in slip, mu N - |D| in stick."""
+    if stuck:
+        return mech[4] * pt[7] - abs(pt[6])
+    return anc[7] * _slip_state(pt, mech, anc)[0]
+
+
+@njit(cache=True)
+def _at_rest(pt, mech):
+    """(stuck, s) of a base at rest: stick if |D| <= mu N, else slip along D."""
+    if mech[4] > 0.0 and abs(pt[6]) <= mech[4] * pt[7]:
+        return True, 0.0
+    return False, 1.0 if pt[6] >= 0.0 else -1.0
+
+
+@njit(cache=True)
+def _switch(pt, mech, stuck, v, x, anc):
+    """Leave the current mode at pt: a stick breaks away along D; a slip stops and the base,
+    at rest, sticks or slips on along D. Re-anchors anc; returns (stuck, s, v)."""
+    if stuck:
+        stuck, s = False, 1.0 if pt[6] >= 0.0 else -1.0
+    else:
+        v = 0.0
+        stuck, s = _at_rest(pt, mech)
+    _anchor(pt, v, x, s, anc)
+    return stuck, s, v
+
+
+@njit(cache=True)
+def _stop_gain(pt, mech, s_old, stuck, s):
+    """Factor on d v / d v0 across a slip (direction s_old) that stops at pt and goes on in
+    mode (stuck, s): 0 if it sticks; else a_after / a_before, the ratio of the base's
+    accelerations on the two sides (the stop time moves by -dv / a_before, and the slip
+    after it starts from rest then)."""
+    if stuck:
+        return 0.0
+    before = pt[6] - mech[4] * s_old * pt[7]
+    return (pt[6] - mech[4] * s * pt[7]) / before if before != 0.0 else 0.0
+
+
+@njit(cache=True)
+def _record(pt, mech, stuck, s, v, x, acc_state, res):
+    """Account one point (in the given mode) into res; acc_state = [t, power, x, started]."""
+    t, th, w, acc, sn, cs, d, n = pt
+    Mt, ml, ml2, mgl, mu, k, c = mech[0], mech[1], mech[2], mech[3], mech[4], mech[6], mech[7]
+    xdd = 0.0 if stuck else (d - mu * s * n) / Mt
+    u = ml2 * acc - ml * cs * xdd - mgl * sn + k * th + c * w
+    power = u * w
+    if acc_state[3] != 0.0:
+        dt = t - acc_state[0]
+        res[_R_ENERGY] += 0.5 * dt * (abs(power) + abs(acc_state[1]))
+        res[_R_POSWORK] += 0.5 * dt * (max(power, 0.0) + max(acc_state[1], 0.0))
+        dx = x - acc_state[2]
+        if dx < 0.0:
+            res[_R_BACK] -= dx
+        if stuck:
+            res[_R_STICK] += dt
+    acc_state[0] = t
+    acc_state[1] = power
+    acc_state[2] = x
+    acc_state[3] = 1.0
+    res[_R_PEAK_U] = max(res[_R_PEAK_U], abs(u))
+    res[_R_MIN_N] = min(res[_R_MIN_N], n)
+    res[_R_MAX_TH] = max(res[_R_MAX_TH], abs(th))
+    res[_R_PEAK_SPEED] = max(res[_R_PEAK_SPEED], abs(w))
+    res[_R_MIN_V] = min(res[_R_MIN_V], v)
+
+
+@njit(cache=True)
+def _root(table, j, lo, glo, hi, ghi, mech, stuck, anc):
+    """Illinois regula falsi for the first g < 0 in (lo, hi] (local times of piece j);
+    returns the point there."""
+    side = 0
+    for _ in range(100):
+        a = (lo * ghi - hi * glo) / (ghi - glo)
+        if not (lo < a < hi):
+            a = 0.5 * (lo + hi)
+        ga = _g(_point(table, j, a, mech), mech, stuck, anc)
+        if ga > 0.0:
+            lo, glo = a, ga
+            if side == 1:
+                ghi *= 0.5
+            side = 1
+        else:
+            hi, ghi = a, ga
+            if side == -1:
+                glo *= 0.5
+            side = -1
+        if hi - lo < 1e-13 or abs(ga) < 1e-15:
+            break
+    return _point(table, j, hi, mech)
+
+
+@njit(cache=True)
+def prescribed_cycle(table, mech, grid, v0, res):
+    """One cycle of the base under the prescribed curve `table`, from base velocity v0 [m/s]
+    at t = 0 (x = 0). Fills res (`_NR`,): distance, end velocity, peak |u|, energy, positive
+    work, min N, max |theta|, peak |theta'|, backward slide [m], min velocity, time stuck [s],
+    switches, theta and theta' at the end, and d(end velocity) / d v0 (the cycle map's
+    derivative: 1 through a slip, changed by `_stop_gain` at every stop, 0 once it sticks)."""
+    res[:] = 0.0
+    res[_R_MIN_N] = np.inf
+    res[_R_MIN_V] = np.inf
+    period = table[1]
+    anc = np.zeros(8)
+    acc_state = np.zeros(4)
+    v, x = v0, 0.0
+    pt = _point(table, 0, 0.0, mech)
+    if v0 == 0.0:
+        stuck, s = _at_rest(pt, mech)
+    else:
+        stuck, s = False, 1.0 if v0 > 0 else -1.0
+    sens = 0.0 if stuck else 1.0
+    _anchor(pt, v, x, s, anc)
+    for j in range(n_pieces(table)):
+        b0, b1 = piece_bounds(table, j)
+        L = b1 - b0
+        m = max(4, int(math.ceil(grid * L / period)))
+        cur = 0.0  # local time reached in this piece
+        pt = _point(table, j, 0.0, mech)
+        for i in range(m + 1):
+            target = L * i / m
+            for _ in range(_MAX_PASSES):
+                gcur = (mech[4] * pt[7] - abs(pt[6])) if stuck else s * v
+                if gcur < 0.0 and mech[4] > 0.0:  # already violated here (an acceleration jump at a piece start)
+                    was, s_old = stuck, s
+                    stuck, s, v = _switch(pt, mech, stuck, v, x, anc)
+                    if not was:
+                        sens *= _stop_gain(pt, mech, s_old, stuck, s)
+                    res[_R_SWITCHES] += 1
+                    continue
+                if target <= cur:
+                    break
+                hi = target
+                pt_hi = _point(table, j, hi, mech)
+                ghi = _g(pt_hi, mech, stuck, anc)
+                if ghi >= 0.0 or mech[4] == 0.0:
+                    if not stuck:
+                        v, x = _slip_state(pt_hi, mech, anc)
+                    cur, pt = target, pt_hi
+                    break
+                lo, glo = cur, gcur
+                if not stuck and v == 0.0:  # slip from rest (g = 0 here): bracket from where s v > 0
+                    found = False
+                    for _ in range(40):
+                        a = cur + 0.5 * (hi - cur)
+                        ga = _g(_point(table, j, a, mech), mech, stuck, anc)
+                        if ga > 0.0:
+                            lo, glo = a, ga
+                            found = True
+                            break
+                        hi, ghi = a, ga
+                    if not found:  # it reverses at once (|D| = mu N to rounding): it sticks
+                        stuck, s, sens = True, 0.0, 0.0
+                        _anchor(pt, 0.0, x, s, anc)
+                        continue
+                pe = _root(table, j, lo, glo, hi, ghi, mech, stuck, anc)
+                if not stuck:
+                    v, x = _slip_state(pe, mech, anc)
+                _record(pe, mech, stuck, s, v, x, acc_state, res)  # the limit from before
+                was, s_old = stuck, s
+                stuck, s, v = _switch(pe, mech, stuck, v, x, anc)
+                if not was:
+                    sens *= _stop_gain(pe, mech, s_old, stuck, s)
+                _record(pe, mech, stuck, s, v, x, acc_state, res)  # and from after
+                res[_R_SWITCHES] += 1
+                cur, pt = pe[0] - b0, pe
+            _record(pt, mech, stuck, s, v, x, acc_state, res)
+    res[_R_DIST] = x
+    res[_R_VEND] = v
+    res[_R_TH_END] = pt[1]
+    res[_R_THD_END] = pt[2]
+    res[_R_SENS] = sens
+
+
+@njit(cache=True)
+def _fold(res, ext, hist, c):
+    """Fold cycle c's (1-based) figures res into the run's extremes ext (`_NF`,) and, while
+    c <= len(hist), its distance and peak |u| into hist[c - 1]."""
+    ext[_F_PEAK_U] = max(ext[_F_PEAK_U], res[_R_PEAK_U])
+    ext[_F_MIN_N] = min(ext[_F_MIN_N], res[_R_MIN_N])
+    ext[_F_MAX_TH] = max(ext[_F_MAX_TH], res[_R_MAX_TH])
+    ext[_F_PEAK_SPEED] = max(ext[_F_PEAK_SPEED], res[_R_PEAK_SPEED])
+    if c <= hist.shape[0]:
+        hist[c - 1, 0] = res[_R_DIST]
+        hist[c - 1, 1] = res[_R_PEAK_U]
+
+
+@njit(cache=True)
+def _start_extremes(ext):
+    ext[:] = 0.0
+    ext[_F_MIN_N] = np.inf
+
+
+@njit(cache=True)
+def prescribed_steady(table, mech, grid, tol, max_cycles, res, ext, hist):
+    """Cycles from rest until the start velocity repeats to tol [m/s]; res holds the last
+    cycle, ext (`_NF`,) the extremes over every cycle run, hist (K, 2) the distance [m] and
+    peak |u| [N m] of the first K cycles. Returns (cycles run, start velocity of the last
+    cycle, converged)."""
+    _start_extremes(ext)
+    v0 = 0.0
+    for n in range(1, max_cycles + 1):
+        prescribed_cycle(table, mech, grid, v0, res)
+        _fold(res, ext, hist, n)
+        if abs(res[_R_VEND] - v0) <= tol:
+            return n, v0, True
+        v0 = res[_R_VEND]
+    return max_cycles, v0, False

@@ -1,0 +1,105 @@
+"""An optimised gait re-run in MuJoCo's closed loop from rest, with the torque bound as the
+actuator's ctrlrange: distance, peak torque and the agreement with the evaluator."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..targets.gait import Gait
+from .gait_eval import GaitResult
+from ..params import Params
+from .problem import FROM_REST_CYCLES, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE, SATURATION_TOLERANCE, TORQUE_SLACK
+
+__all__ = ["mujoco_check", "MujocoCheck", "rest_state"]
+
+
+@dataclass(frozen=True)
+class MujocoCheck:
+    """A gait re-run in MuJoCo from rest, through its settling and `MUJOCO_CHECK_CYCLES`
+    settled cycles, with the torque bound as the actuator's ctrlrange (saturated) and
+    without (pdc, viscoelastic): per-cycle distances [m] and the peak |motor torque| [N m]
+    of the whole run for each; the settled distance per cycle (mean over the last
+    `MUJOCO_CHECK_CYCLES`) and the from-rest mean speed over the first cycles; their
+    relative errors against the evaluator; the saturated/unsaturated distance difference;
+    whether all agree (`agrees`); and the saturated run's trajectory and torque."""
+
+    cycles: int
+    distances_m: tuple
+    peak_torque_Nm: float
+    unsaturated_distances_m: tuple | None
+    unsaturated_peak_torque_Nm: float | None
+    distance_per_cycle_m: float
+    from_rest_speed_m_per_s: float
+    rel_err_distance: float
+    rel_err_from_rest: float
+    rel_err_peak_torque: float
+    saturation_effect: float | None
+    within_bound: bool
+    agrees: bool
+    trajectory: object
+    torque: np.ndarray
+
+    def as_dict(self) -> dict:
+        return {"cycles_from_rest": self.cycles, "distance_per_cycle_m": self.distance_per_cycle_m,
+                "from_rest_speed_m_per_s": self.from_rest_speed_m_per_s,
+                "peak_torque_from_rest_Nm": self.peak_torque_Nm,
+                "unsaturated_peak_torque_from_rest_Nm": self.unsaturated_peak_torque_Nm,
+                "per_cycle_distance_m": list(self.distances_m),
+                "unsaturated_per_cycle_distance_m": None if self.unsaturated_distances_m is None
+                else list(self.unsaturated_distances_m),
+                "rel_err_distance": self.rel_err_distance, "rel_err_from_rest_speed": self.rel_err_from_rest,
+                "rel_err_peak_torque": self.rel_err_peak_torque,
+                "saturated_vs_unsaturated_distance": self.saturation_effect,
+                "saturated": self.unsaturated_distances_m is not None,
+                "peak_within_bound": self.within_bound, "within_tolerance": self.agrees,
+                "tolerance": MUJOCO_CHECK_TOLERANCE, "saturation_tolerance": SATURATION_TOLERANCE}
+
+
+def rest_state(gait: Gait) -> tuple:
+    """(theta, theta', x') at the start of a run from rest: the curve's start for a tracked
+    gait, the pendulum at rest at the motor angle's start for a series gait."""
+    a, w = gait.start
+    return (a, 0.0, 0.0) if gait.design == "series" else (a, w, 0.0)
+
+
+def _per_cycle(tr, gait: Gait, cycles: int) -> np.ndarray:
+    edges = np.interp(np.arange(cycles + 1) * gait.period, tr.t - tr.t[0], tr.x)
+    return np.diff(edges)
+
+
+def mujoco_check(gait: Gait, result: GaitResult, params: Params, max_torque_Nm: float,
+                 from_rest_cycles: int = FROM_REST_CYCLES) -> MujocoCheck:
+    """Re-run `gait` in MuJoCo from rest for the evaluator's settling cycles plus
+    `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at `max_torque_Nm` and (tracked
+    gaits) unsaturated, and compare it with the evaluator's `result`."""
+    from ..control import run_cycles
+    from ..analysis.metrics import motor_torque_and_speed
+
+    system = "pdc" if gait.design == "pdc" else "viscoelastic"
+    n = max(int(result.cycles), from_rest_cycles) + MUJOCO_CHECK_CYCLES
+    start = rest_state(gait)
+    limited = gait.design != "series"
+    tr = run_cycles(params, gait, n, system=system, start_state=start,
+                    torque_limit=max_torque_Nm if limited else None)
+    torque = motor_torque_and_speed(tr, gait)[0]
+    d = _per_cycle(tr, gait, n)
+    peak = float(np.max(np.abs(torque)))
+    free_d, free_peak, effect = None, None, None
+    if limited:
+        free = run_cycles(params, gait, n, system=system, start_state=start)
+        free_d = _per_cycle(free, gait, n)
+        free_peak = float(np.max(np.abs(motor_torque_and_speed(free, gait)[0])))
+        effect = float((d.sum() - free_d.sum()) / abs(free_d.sum()))
+    settled = float(np.mean(d[-MUJOCO_CHECK_CYCLES:]))
+    from_rest = float(np.sum(d[:from_rest_cycles]) / (from_rest_cycles * gait.period))
+    ed = (settled - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
+    er = (from_rest - result.from_rest_speed_m_per_s) / abs(result.from_rest_speed_m_per_s)
+    eu = (peak - result.from_rest_peak_torque_Nm) / result.from_rest_peak_torque_Nm
+    within = peak <= TORQUE_SLACK * max_torque_Nm
+    ok = (abs(ed) <= MUJOCO_CHECK_TOLERANCE and abs(eu) <= MUJOCO_CHECK_TOLERANCE and within
+          and (effect is None or abs(effect) <= SATURATION_TOLERANCE))
+    return MujocoCheck(n, tuple(float(v) for v in d), peak, None if free_d is None else tuple(float(v) for v in free_d),
+                       free_peak, settled, from_rest, float(ed), float(er), float(eu), effect, bool(within), bool(ok),
+                       tr, torque)

@@ -1,0 +1,374 @@
+"""Optimal gaits under an actuator bound: CMA-ES (pycma, BIPOP restarts) and NSGA-II (pymoo)
+on the fast evaluator, checked in MuJoCo under the same bound.
+
+The question (SPEC "Gait design"): given the same actuator, what is the best each design
+can do? A `GaitProblem` is one design, one gait family and one bound on the peak motor
+torque. Its decision vector z lies in the unit box [0, 1]^d, mapped linearly onto the
+family's bounds (`pd_mujoco.targets.gait.EQ8_BOUNDS`, or the spline's period and knot bounds).
+
+**Feasible** means feasible over the whole run a robot makes, from rest through the settled
+cycle (`pd_mujoco.design.gait_eval.evaluate`'s from-rest figures):
+
+- peak |motor torque| <= max_torque_Nm in every cycle from rest;
+- N >= `MIN_NORMAL_FRACTION` (5 %) of the static weight (M + m) g throughout (no lift-off);
+- |theta| < pi/2 throughout;
+- |motor speed| <= max_motor_speed and |motor acceleration| <= max_motor_accel, if given
+  (the motor is theta for pdc and viscoelastic, theta_m for series; the acceleration is
+  the curve's, `gait.peak_acceleration`);
+- the steady state is attracting with margin: the base settles within `settle_cycles`
+  cycles (default `SETTLE_CYCLES`, half the evaluator's cap `OPT_MAX_CYCLES`), so that
+  an optimum cannot live on the numerical edge of settling; the cycle map's multiplier is
+  reported beside it;
+- the curve is structurally valid (eq8: P2 < P1, T4 > 0, T6 >= 0).
+
+`relaxed` feasibility is the rule set before these margins (constraints on the settled
+cycle only, settling within the cap): each search also keeps the fastest gait it met under
+it, so a family the margins exclude is still reported.
+
+**Objectives.** "settled": the settled cycle's mean speed; "from-rest": the mean speed over
+the first `cycles` cycles from rest (what a short run of a real robot sees). With
+`robust`, the worst of that speed over mu x `ROBUST_MU_FACTORS`, each of which must be
+feasible too. Fitness = -speed [m/s] for a feasible gait, 1 + the summed relative
+violations otherwise (every feasible gait beats every infeasible one, and the violation
+still points the way).
+
+**Searches.** `maximize_speed` runs several independent searches (`run_searches`), each
+`cma.fmin2` with BIPOP restarts (pycma's own restart machinery) from one start: the
+design's default Eq. 8 gait, that gait stretched to each period of `START_PERIODS` (so
+both the slow and the fast families are started near by design), and any extra starts
+(continuation along the bound). Each search has its own seed and an equal share of the
+evaluation budget; the answer is the best feasible gait any search found, and it is
+`converged` when the best two searches agree within `CONVERGED_TOLERANCE` (1 % for pdc
+and viscoelastic, 2 % for series). Searches run as tasks on `pd_mujoco.executor`
+(a Dask local cluster or a scheduler): each task is a whole search, so the result does
+not depend on the number of workers and the workers never wait on each other.
+`speed_cot_front` runs NSGA-II on (-speed, cost of transport) under the same constraints,
+its generations evaluated in batches of candidates per task.
+
+`mujoco_check` re-runs a gait in MuJoCo from rest through its settling and ten settled
+cycles, with the torque bound as the actuator's ctrlrange (saturation) and again without
+it: closed-loop tracking (`pd_mujoco.control`, with its step-averaged feedforward) for pdc
+and viscoelastic, the open-loop motor-angle schedule for series (whose motor torque
+passes through the spring, so no actuator range can saturate it)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import checks
+from ..targets.gait import Gait
+from ..targets.curves import scaled_vector
+from .gait_eval import GaitResult
+from ..params import Params
+from .problem import Assessment, CONSTRAINT_NAMES, CONVERGED_TOLERANCE, GaitProblem, START_PERIODS
+
+__all__ = ["Search", "OptimumReport", "maximize_speed", "run_searches", "speed_cot_front", "start_points", "Evaluations", "warm_evaluator", "search_jobs", "combine"]
+
+
+def warm_evaluator() -> None:
+    """Load pycma and the evaluator's compiled kernels (numba cache) for every design, with a
+    tiny search each: a Dask worker runs it once as it starts (`executor.warm_up`), so no
+    search pays for it."""
+    import cma  # noqa: F401  (its import takes about a second)
+
+    from ..targets.gait import DESIGNS
+
+    for d in DESIGNS:
+        problem = GaitProblem(Params.paper(), d)
+        _search(problem, problem.start(), 12, 1, "warm-up", 0.2)
+
+
+def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
+    return [problem.assess(z) for z in Z]
+
+
+class Evaluations:
+    """Evaluates batches of candidates on a Dask client (in the caller if None), in input
+    order, so the result does not depend on the number of workers. A batch goes out in
+    `tasks_per_worker` tasks per worker, each a chunk of candidates, so that a task's
+    evaluation time dwarfs its scheduling and transfer."""
+
+    def __init__(self, problem: GaitProblem, client=None, tasks_per_worker: int = 2):
+        self.problem = problem
+        self.client = client
+        self.tasks_per_worker = tasks_per_worker
+        self.workers = 1 if client is None else max(len(client.scheduler_info(n_workers=-1)["workers"]), 1)
+        self._problem_future = None if client is None else client.scatter(problem, broadcast=True)
+
+    def __call__(self, Z) -> list[Assessment]:
+        Z = [np.asarray(z, dtype=float) for z in Z]
+        if self.client is None or len(Z) < 2:
+            return _assess_many(self.problem, Z)
+        n = min(len(Z), self.workers * self.tasks_per_worker)
+        bounds = np.linspace(0, len(Z), n + 1).astype(int)
+        futures = [self.client.submit(_assess_many, self._problem_future, Z[a:b], pure=False)
+                   for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        out = []
+        for part in self.client.gather(futures):
+            out.extend(part)
+        return out
+
+
+@dataclass(frozen=True)
+class Search:
+    """One independent search: where it started, its seed and evaluations, the best
+    feasible unit-box vector and its assessment (None if none), and the fastest gait it met
+    under the relaxed rules (`relaxed_z`, its settled speed `relaxed_speed`); `independent`
+    is False for an entry that only carries another answer's gait over (not a search)."""
+
+    label: str
+    seed: int
+    evaluations: int
+    z: np.ndarray | None
+    best: Assessment | None
+    relaxed_z: np.ndarray | None = None
+    relaxed_speed: float = -math.inf
+    independent: bool = True
+
+    @property
+    def speed(self) -> float:
+        """The best objective speed [m/s] (-inf if nothing feasible was found)."""
+        return self.best.speed if self.best is not None else -math.inf
+
+
+def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0: float,
+            restarts: int = 9) -> Search:
+    """One BIPOP-CMA-ES search from z0: `cma.fmin2` with up to `restarts` restarts (pycma's
+    BIPOP: large-population runs interleaved with small local ones), `budget` evaluations
+    in all."""
+    import cma
+
+    np.random.seed(seed)  # BIPOP draws its small runs' step sizes from numpy's global generator
+    state = {"n": 0, "z": None, "best": None, "rz": None, "rv": -math.inf}
+
+    def track(Z, marks):
+        for z, a in zip(Z, marks):
+            if a.feasible and a.speed > 0 and (state["best"] is None or a.fitness < state["best"].fitness):
+                state["z"], state["best"] = np.array(z), a
+            if a.relaxed_feasible and a.result.speed_m_per_s > state["rv"]:
+                state["rz"], state["rv"] = np.array(z), a.result.speed_m_per_s
+
+    def objective(Z):
+        Z = [np.asarray(z, dtype=float) for z in Z]
+        marks = _assess_many(problem, Z)
+        state["n"] += len(Z)
+        track(Z, marks)
+        return [a.fitness for a in marks]
+
+    z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+    first = problem.assess(z0)
+    state["n"] = 1
+    track([z0], [first])
+    if budget > 1:
+        opts = {"bounds": [0.0, 1.0], "seed": seed, "verbose": -9, "maxfevals": budget - 1,
+                "verb_log": 0, "verb_disp": 0}
+        cma.fmin2(None, z0, sigma0, opts, restarts={"maxrestarts": restarts, "maxfevals": budget - 1}, bipop=True,
+                  parallel_objective=_Budgeted(objective, budget, state))
+    return Search(label, seed, state["n"], state["z"], state["best"], state["rz"], state["rv"])
+
+
+class _Budgeted:
+    """The parallel objective pycma calls: evaluates a population, but never beyond the
+    search's budget (pycma checks its own budget only between generations); the remainder
+    of the last population gets the worst fitness seen."""
+
+    def __init__(self, objective, budget, state):
+        self.objective, self.budget, self.state = objective, budget, state
+
+    def __call__(self, X, *args):
+        left = self.budget - self.state["n"]
+        if left <= 0:
+            return [1e9] * len(X)
+        fit = self.objective(X[:left])
+        return fit + [max(fit)] * (len(X) - len(fit))
+
+
+#: Amplitude factors tried, largest first, to fit a stretched start inside the constraints.
+START_AMPLITUDES = (1.0, 0.8, 0.64, 0.5, 0.4, 0.32, 0.25)
+
+
+def start_points(problem: GaitProblem, periods=START_PERIODS) -> list[tuple[str, np.ndarray]]:
+    """[(label, unit-box vector)]: the default gait, and that gait stretched in time to each
+    period of `periods` [s], each (the default too) with its angles scaled by the largest
+    factor of `START_AMPLITUDES` that makes it feasible (the least violating one if none
+    does), clipped into the box: a faster swing needs a smaller one under the same bound.
+    Choosing costs up to len(START_AMPLITUDES) evaluations per start, outside the budget."""
+    g = Gait.default(problem.design, problem.family, problem.knots)
+    out = []
+    for label, time in [("default", 1.0)] + [(f"period {T:g} s", T / g.period) for T in periods]:
+        best = None
+        for a in START_AMPLITUDES:
+            z = problem.encode(scaled_vector(problem.family, g.vector(), time=time, amplitude=a))
+            mark = problem.assess(z)
+            if best is None or mark.violation < best[0]:
+                best = (mark.violation, z, a)
+            if mark.feasible:
+                break
+        out.append((label if best[2] == 1.0 else f"{label}, x {best[2]:g}", best[1]))
+    return out
+
+
+def run_searches(jobs, *, client=None, on_done=None) -> list[Search]:
+    """Run independent searches, each job (problem, z0, budget, seed, label, sigma0,
+    restarts) one task
+    on the Dask `client` (in the caller, in order, if None); returns them in job order.
+    on_done(k, n) is called as each finishes."""
+    if client is None:
+        out = []
+        for k, job in enumerate(jobs):
+            out.append(_search(*job))
+            if on_done:
+                on_done(k + 1, len(jobs))
+        return out
+    from distributed import as_completed
+
+    futures = [client.submit(_search, *job, pure=False) for job in jobs]
+    index = {f.key: i for i, f in enumerate(futures)}
+    out = [None] * len(jobs)
+    for k, f in enumerate(as_completed(futures)):
+        out[index[f.key]] = f.result()
+        if on_done:
+            on_done(k + 1, len(jobs))
+    return out
+
+
+@dataclass(frozen=True)
+class OptimumReport:
+    """An answer: the best feasible gait of all searches (or None) with its assessment, the
+    searches, whether the best two independent searches agree within
+    `CONVERGED_TOLERANCE` and the best of them is the answer (`converged`), their spread
+    (best - worst of the independent searches that found a feasible gait, over the best), the evaluations in all, the
+    default gait's assessment, and the fastest relaxed-rules gait met (if faster)."""
+
+    gait: Gait | None
+    best: Assessment | None
+    searches: tuple
+    converged: bool
+    spread: float
+    evaluations: int
+    start: Assessment
+    start_gait: Gait
+    relaxed_gait: Gait | None = None
+    relaxed_speed: float = -math.inf
+
+    @property
+    def result(self) -> GaitResult | None:
+        return None if self.best is None else self.best.result
+
+
+def _check_run(budget, seed, workers):
+    checks.integer(budget=budget, minimum=1)
+    checks.integer(seed=seed, minimum=0)
+    checks.integer(workers=workers, minimum=1)
+
+
+def search_jobs(problem: GaitProblem, budget: int, seed: int, *, starts=(), periods=START_PERIODS,
+                sigma0: float = 0.2, searches: int | None = None, restarts: int = 9):
+    """The jobs of one answer for `run_searches`: one search from each `start_points` entry
+    and each extra (label, z) of `starts`, sharing `budget` evaluations equally; search k's
+    pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded"). `searches` keeps only
+    that many of the start points (the extra starts are always kept); `restarts` is each
+    search's BIPOP restart limit."""
+    points = start_points(problem, periods)
+    if searches is not None:
+        points = points[:searches]
+    points = points + [(label, np.clip(np.asarray(z, dtype=float), 0, 1)) for label, z in starts]
+    share = max(budget // len(points), 1)
+    return [(problem, z, share, 1000 * seed + k + 1, label, sigma0, restarts) for k, (label, z) in enumerate(points)]
+
+
+def combine(problem: GaitProblem, searches) -> OptimumReport:
+    """The answer of a set of searches of one problem (`OptimumReport`)."""
+    searches = tuple(searches)
+    found = sorted((s for s in searches if s.best is not None), key=lambda s: -s.speed)
+    start_gait = problem.gait(problem.start())
+    start = problem.assess(problem.start())
+    n = sum(s.evaluations for s in searches)
+    relaxed = max(searches, key=lambda s: s.relaxed_speed)
+    rg = problem.gait(relaxed.relaxed_z) if relaxed.relaxed_z is not None else None
+    if not found:
+        return OptimumReport(None, None, searches, False, math.nan, n, start, start_gait, rg, relaxed.relaxed_speed)
+    best = found[0]
+    tol = CONVERGED_TOLERANCE[problem.design]
+    own = [s for s in found if s.independent]
+    converged = len(own) >= 2 and own[0].speed >= best.speed and (own[0].speed - own[1].speed) <= tol * own[0].speed
+    spread = (own[0].speed - own[-1].speed) / own[0].speed if own else math.nan
+    return OptimumReport(problem.gait(best.z), best.best, searches, bool(converged), float(spread), n, start,
+                         start_gait, rg, relaxed.relaxed_speed)
+
+
+def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, client=None, starts=(),
+                   periods=START_PERIODS, sigma0: float = 0.2, searches: int | None = None, restarts: int = 9,
+                   on_progress=None) -> OptimumReport:
+    """The answer of one problem: independent BIPOP-CMA-ES searches (`search_jobs`) sharing
+    `budget` evaluations, run on `client` (module docstring).
+
+    Args:
+        problem: the design, family, bound and objective.
+        budget: evaluations in all.
+        seed: the searches' seeds derive from it.
+        client: a Dask client (`pd_mujoco.executor.dask_client`), or None (in the caller).
+        starts: more (label, unit-box vector) starts, e.g. a lower bound's optimum.
+        periods: the periods [s] the default gait is stretched to (one search each).
+        sigma0: initial step size in unit-box units.
+        searches: use only the first this many default / period starts.
+        restarts: each search's BIPOP restart limit (pycma's `restarts`).
+        on_progress: called with (searches done, searches) as they finish.
+    """
+    _check_run(budget, seed, 1)
+    checks.integer(restarts=restarts, minimum=0)
+    jobs = search_jobs(problem, budget, seed, starts=starts, periods=periods, sigma0=sigma0, searches=searches,
+                       restarts=restarts)
+    return combine(problem, run_searches(jobs, client=client, on_done=on_progress))
+
+
+def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, client=None,
+                    pop_size: int = 40, on_progress=None) -> list[tuple[Gait, GaitResult]]:
+    """NSGA-II Pareto front of (mean speed up, cost of transport down) under the problem's
+    constraints: the feasible, non-dominated gaits, fastest first. Each generation is
+    evaluated in batches on `client` (`Evaluations`)."""
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.core.problem import Problem
+    from pymoo.optimize import minimize
+
+    _check_run(budget, seed, 1)
+    pool = Evaluations(problem, client)
+    counter = [0]
+
+    class _Front(Problem):
+        def __init__(self):
+            super().__init__(n_var=problem.dimension, n_obj=2, n_ieq_constr=len(CONSTRAINT_NAMES), xl=0.0, xu=1.0)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            marks = pool(list(X))
+            counter[0] += len(marks)
+            if on_progress:
+                on_progress(counter[0])
+            F, G = [], []
+            for a in marks:
+                r = a.result
+                if r is None:
+                    F.append((1.0, 1e3))
+                else:
+                    cot = r.cost_of_transport if math.isfinite(r.cost_of_transport) else 1e3
+                    F.append((-a.speed, min(cot, 1e3)))
+                G.append([min(v, 1e3) for v in a.constraints])
+            out["F"] = np.array(F)
+            out["G"] = np.array(G)
+
+    rng = np.random.default_rng(seed)
+    first = np.vstack([problem.start(), rng.random((pop_size - 1, problem.dimension))])
+    res = minimize(_Front(), NSGA2(pop_size=pop_size, sampling=first), ("n_evals", budget), seed=seed,
+                   verbose=False)
+    if res.X is None:
+        return []
+    front = []
+    for z in np.atleast_2d(res.X):
+        a = problem.assess(z)
+        if a.feasible:
+            front.append((problem.gait(z), a.result))
+    front.sort(key=lambda gr: -gr[1].speed_m_per_s)
+    return front

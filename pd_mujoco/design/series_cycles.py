@@ -1,0 +1,255 @@
+"""The series-elastic drive's cycle on the compiled kernel, in numba: a grid split at the
+schedule's pieces with half-step error control, the settled cycle, the cycle map's Jacobian."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..engines.kernel import NPAR, PAR_NU, PAR_RHO
+from ..engines.kernel import accel_forced as _k_accel_forced, init_mode as _k_init_mode
+from ..engines.kernel import step_forced as _k_step_forced
+from ..targets.curves import curve_point, n_pieces, piece_bounds, piece_point
+from .cycles import (_NR, _R_BACK, _R_DIST, _R_ENERGY, _R_MAX_TH, _R_MIN_N, _R_MIN_V, _R_PEAK_SPEED, _R_PEAK_U,
+                     _R_POSWORK, _R_STICK, _R_SWITCHES, _R_THD_END, _R_TH_END, _R_VEND, _fold, _start_extremes)
+
+__all__ = ["SERIES_MAX_DTAU", "SERIES_STEP_TOL", "SERIES_DISTANCE_FLOOR", "SERIES_MAX_STEPS", "SERIES_MIN_PER_PIECE", "schedule_grid", "series_cycle", "series_steady", "series_map", "series_evaluate"]
+
+
+#: Largest series step [tau]; more steps per cycle for long periods.
+SERIES_MAX_DTAU = 0.3
+
+
+#: Series error control: the settled cycle at half the steps must agree with it to this
+#: share of the base's travel (|distance| + 2 x backward slide + SERIES_DISTANCE_FLOOR [m])
+#: and of its peak torque, else the steps double.
+SERIES_STEP_TOL = 1e-3
+
+
+SERIES_DISTANCE_FLOOR = 1e-4
+
+
+SERIES_MAX_STEPS = 16384
+
+
+#: Fewest series steps per smooth piece of the schedule.
+SERIES_MIN_PER_PIECE = 4
+
+
+#: Forward-difference steps of the series cycle map's Jacobian (theta, theta', X'; non-dimensional).
+_JACOBIAN_STEP = np.array([1e-6, 1e-6, 1e-6])
+
+
+@njit(cache=True)
+def schedule_grid(table, n, min_per_piece, times, F):
+    """The series step grid of one cycle of the schedule `table` (in its own time unit):
+    each smooth piece of the curve split evenly into max(min_per_piece, ceil(n L / T))
+    steps (L its duration, T the period), so no step straddles a jump of theta_m''.
+    Fills times (N + 1,) with the grid's times (0 .. T) and F (N + 1, 6) with theta_m,
+    theta_m', theta_m'' from the left and from the right there, and theta_m, theta_m' at
+    the middle of the step that starts there; returns N (times and F need
+    n + pieces (min_per_piece + 1) + 1 rows)."""
+    period = table[1]
+    npc = n_pieces(table)
+    k = 0
+    for j in range(npc):
+        b0, b1 = piece_bounds(table, j)
+        L = b1 - b0
+        m = max(min_per_piece, int(math.ceil(n * L / period)))
+        for i in range(m):
+            a, w, acc = piece_point(table, j, L * i / m)
+            times[k] = b0 + L * i / m
+            F[k, 0] = a
+            F[k, 1] = w
+            F[k, 2] = acc
+            F[k, 3] = acc
+            F[k, 4], F[k, 5], _ = piece_point(table, j, L * (i + 0.5) / m)
+            if i == 0:
+                jp = (j - 1) % npc
+                pb0, pb1 = piece_bounds(table, jp)
+                F[k, 2] = piece_point(table, jp, pb1 - pb0)[2]
+            k += 1
+    b0, b1 = piece_bounds(table, npc - 1)
+    a, w, acc = piece_point(table, npc - 1, b1 - b0)
+    times[k] = period
+    F[k, 0] = a
+    F[k, 1] = w
+    F[k, 2] = acc
+    F[k, 3] = F[0, 3]
+    F[k, 4] = F[0, 4]
+    F[k, 5] = F[0, 5]
+    return k
+
+
+@njit(cache=True)
+def _hermite_max(f0, d0, f1, d1, h):
+    """Largest value on [0, h] of the cubic through (0, f0) and (h, f1) with slopes d0, d1."""
+    best = max(f0, f1)
+    if not (d0 > 0.0 and d1 < 0.0):
+        return best
+    m0, m1 = h * d0, h * d1
+    a = 2.0 * (f0 - f1) + m0 + m1
+    b = 3.0 * (f1 - f0) - 2.0 * m0 - m1
+    # f(s) = f0 + m0 s + b s^2 + a s^3; f'(0) = m0 > 0 > m1 = f'(1): one root of f' in (0, 1)
+    if a == 0.0:
+        r = -m0 / (2.0 * b)
+    else:
+        sq = math.sqrt(max(b * b - 3.0 * a * m0, 0.0))
+        r = (-b - sq) / (3.0 * a)
+        if not 0.0 <= r <= 1.0:
+            r = (-b + sq) / (3.0 * a)
+    r = min(max(r, 0.0), 1.0)
+    return max(best, f0 + r * (m0 + r * (b + r * a)))
+
+
+@njit(cache=True)
+def _hermite_absmax(f0, d0, f1, d1, h):
+    return max(_hermite_max(f0, d0, f1, d1, h), _hermite_max(-f0, -d0, -f1, -d1, h))
+
+
+@njit(cache=True)
+def _parabola_min(t0, f0, t1, f1, t2, f2):
+    """Smallest value of the parabola through three points (t0 < t1 < t2), f1 the smallest."""
+    h0, h1 = t1 - t0, t2 - t1
+    s0, s1 = (f1 - f0) / h0, (f2 - f1) / h1
+    a = (s1 - s0) / (h0 + h1)
+    if a <= 0.0:
+        return f1
+    b = s0 + a * h0
+    return f1 - b * b / (4.0 * a)
+
+
+@njit(cache=True)
+def series_cycle(y, mode, p, times, F, res):
+    """One cycle of the Eq. 7 system driven by the motor-angle schedule in p
+    (`kernel.schedule_params`) in RK4 steps (`kernel.step_forced`) on the grid `times` (N + 1,)
+    with the schedule's samples F (`schedule_grid`), from the state y (4,) and contact mode
+    `mode` (3,), both advanced in place (X restarts at 0). Fills res (`_NR`,) in
+    non-dimensional units (torque and energy in m g l, velocity in l / tau, time in tau,
+    N in m g); the peaks of |torque|, |theta| and |theta_m'| are the maxima of the cubic
+    Hermite interpolants of their samples and slopes, and the least N that of the parabola
+    through three samples where no switch lies between them, so between the grid points too."""
+    n = times.shape[0] - 1
+    rho, nu = p[PAR_RHO], p[PAR_NU]
+    res[:] = 0.0
+    res[_R_MIN_N] = np.inf
+    res[_R_MIN_V] = np.inf
+    y[2] = 0.0
+    tmp = np.empty(4)
+    pu = pdu = pth = pthd = pw = pacc = pp = px = 0.0
+    pstick = False
+    n1 = n2 = 0.0  # N at the last two samples
+    smooth = 0  # samples since the last switch
+    for i in range(n + 1):
+        thm, thmd = F[i, 0], F[i, 1]
+        stuck = mode[0] != 0.0
+        a0 = _k_accel_forced(y[0], y[1], 0.0, thm, thmd, stuck, mode[1], p)
+        thdd, nn = a0[0], a0[2]
+        u = rho * (thm - y[0]) + nu * (thmd - y[1])
+        power = u * thmd
+        if i == 0:
+            res[_R_PEAK_U] = abs(u)
+            res[_R_MAX_TH] = abs(y[0])
+            res[_R_PEAK_SPEED] = abs(thmd)
+        else:
+            dt = times[i] - times[i - 1]
+            du = rho * (thmd - y[1]) + nu * (F[i, 2] - thdd)
+            res[_R_PEAK_U] = max(res[_R_PEAK_U], _hermite_absmax(pu, pdu, u, du, dt))
+            res[_R_MAX_TH] = max(res[_R_MAX_TH], _hermite_absmax(pth, pthd, y[0], y[1], dt))
+            res[_R_PEAK_SPEED] = max(res[_R_PEAK_SPEED], _hermite_absmax(pw, pacc, thmd, F[i, 2], dt))
+            res[_R_ENERGY] += 0.5 * dt * (abs(power) + abs(pp))
+            res[_R_POSWORK] += 0.5 * dt * (max(power, 0.0) + max(pp, 0.0))
+            if y[2] < px:
+                res[_R_BACK] += px - y[2]
+            if pstick:
+                res[_R_STICK] += dt
+        res[_R_MIN_N] = min(res[_R_MIN_N], nn)
+        if smooth >= 2 and n1 <= n2 and n1 <= nn:
+            res[_R_MIN_N] = min(res[_R_MIN_N], _parabola_min(times[i - 2], n2, times[i - 1], n1, times[i], nn))
+        n2, n1 = n1, nn
+        smooth += 1
+        res[_R_MIN_V] = min(res[_R_MIN_V], y[3])
+        pu, pth, pthd, pw, pacc, pp, px, pstick = u, y[0], y[1], thmd, F[i, 3], power, y[2], stuck
+        pdu = rho * (thmd - y[1]) + nu * (F[i, 3] - thdd)
+        if i < n:
+            was = mode[0]
+            f = ((0.0, thm, thmd), (0.0, F[i, 4], F[i, 5]), (0.0, F[i + 1, 0], F[i + 1, 1]))
+            _k_step_forced(y, times[i], times[i + 1] - times[i], mode, p, tmp, f, a0)
+            if mode[0] != was:
+                res[_R_SWITCHES] += 1
+                smooth = 0
+    res[_R_DIST] = y[2]
+    res[_R_VEND] = y[3]
+    res[_R_TH_END] = y[0]
+    res[_R_THD_END] = y[1]
+
+
+@njit(cache=True)
+def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart):
+    """Cycles of `series_cycle` from y0 (4,) until the cycle-start state repeats (theta,
+    theta', X' each to tol (3,), non-dimensional) or max_cycles are run; res holds the last
+    cycle, ystart its start state (X = 0), ext and hist as `prescribed_steady` (in
+    non-dimensional units). Returns (cycles run, converged)."""
+    _start_extremes(ext)
+    y = y0.copy()
+    mode = np.empty(3)
+    _k_init_mode(y, 0.0, p, mode)
+    for c in range(1, max_cycles + 1):
+        ystart[:] = y
+        ystart[2] = 0.0
+        series_cycle(y, mode, p, times, F, res)
+        _fold(res, ext, hist, c)
+        if abs(y[0] - ystart[0]) <= tol[0] and abs(y[1] - ystart[1]) <= tol[1] and abs(y[3] - ystart[3]) <= tol[2]:
+            return c, True
+    return max_cycles, False
+
+
+@njit(cache=True)
+def series_map(ystar, p, times, F, h, res, J):
+    """The cycle map near ystar (4,): res the cycle from ystar (`series_cycle` on the grid
+    times, F), J (3, 3) its Jacobian d(theta, theta', X')_end / d(theta, theta', X')_start
+    by forward differences of steps h (3,) (non-dimensional)."""
+    mode = np.empty(3)
+    y = ystar.copy()
+    _k_init_mode(y, 0.0, p, mode)
+    series_cycle(y, mode, p, times, F, res)
+    scratch = np.empty(_NR)
+    for j in range(3):
+        z = ystar.copy()
+        k = j if j < 2 else 3
+        z[k] += h[j]
+        _k_init_mode(z, 0.0, p, mode)
+        series_cycle(z, mode, p, times, F, scratch)
+        J[0, j] = (z[0] - y[0]) / h[j]
+        J[1, j] = (z[1] - y[1]) / h[j]
+        J[2, j] = (z[3] - y[3]) / h[j]
+
+
+@njit(cache=True)
+def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart, J):
+    """The error-controlled series evaluation of the schedule in p (`kernel.schedule_params`)
+    from n (even) steps per cycle: `series_steady` from rest on the `schedule_grid` of n
+    steps, then `series_map` at the settled start state on the grid of n / 2 (the check
+    cycle and the Jacobian J); while the two settled cycles disagree by more than
+    SERIES_STEP_TOL of the base's travel (|distance| + 2 x backward slide + travel_floor,
+    in l) or of the peak torque, n doubles (up to SERIES_MAX_STEPS). res, ext, hist, ystart
+    as `series_steady`. Returns (cycles, converged, grid steps per cycle)."""
+    table = p[NPAR:]
+    y0 = np.zeros(4)
+    y0[0] = curve_point(table, 0.0)[0]
+    check = np.empty(_NR)
+    while True:
+        rows = n + n_pieces(table) * (SERIES_MIN_PER_PIECE + 1) + 1
+        times = np.empty(rows)
+        F = np.empty((rows, 6))
+        m = schedule_grid(table, n, SERIES_MIN_PER_PIECE, times, F)
+        cycles, ok = series_steady(y0, p, times[:m + 1], F[:m + 1], tol, max_cycles, res, ext, hist, ystart)
+        m2 = schedule_grid(table, n // 2, SERIES_MIN_PER_PIECE, times, F)
+        series_map(ystart, p, times[:m2 + 1], F[:m2 + 1], _JACOBIAN_STEP, check, J)
+        travel = abs(res[_R_DIST]) + 2.0 * res[_R_BACK] + travel_floor
+        if n >= SERIES_MAX_STEPS or (abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * travel and
+                                     abs(check[_R_PEAK_U] - res[_R_PEAK_U]) <= SERIES_STEP_TOL * res[_R_PEAK_U]):
+            return cycles, ok, m
+        n *= 2

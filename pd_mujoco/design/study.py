@@ -1,0 +1,385 @@
+"""The design comparison behind `scripts/optimize_gait.py`: optimise every design at every
+torque bound with converged, continued searches, check each optimum in MuJoCo under the
+bound, and write the result folder.
+
+`run_study` returns a `Study`; `write_study` writes into a folder:
+- `summary.json`: per design and bound the answer (`best`: settled and from-rest speeds,
+  start-up loss, multiplier, cycles to settle, the parameters at a box limit, the binding
+  constraints, the settled speed at mu x 0.8 and x 1.2), every search's best with the
+  spread and the `converged` flag, its MuJoCo re-run from rest under saturation
+  (`mujoco_check`), the fastest gait met under the relaxed rules where it is faster
+  (`relaxed`), and the default Eq. 8 gait as reference; `comparison` (speed per design and
+  its ratio to the PDC's, per bound); `at_equal_cost_of_transport`; `paper` (the paper's
+  reported figures, labelled as such, for comparison only);
+- `gait_<design>_<bound>Nm.json`: each optimum with its claimed figures (the settled start
+  state, the evaluator's per-cycle figures from rest), runnable with
+  `run_cycle.py --profile`;
+- `front.csv` / `front.png`: best speed against the torque bound, and speed against cost
+  of transport (with the NSGA-II fronts when asked), the default gaits marked;
+- `gaits.png`: theta(t), motor torque and x(t) of each design's optimum at one bound over
+  its last two settled cycles, from its saturated MuJoCo re-run.
+
+Continuation (speed never falls as the bound rises): the bounds are first run in
+increasing order, each answer's searches including one from the design's optimum at the
+next lower bound; then in decreasing order, one more search from the next higher bound's
+optimum with its angles scaled down by the ratio of the bounds; last, a lower bound's
+answer that is faster than a higher one's is carried up (it is feasible there too)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..targets.gait import Gait
+from ..targets.curves import peak_acceleration, scaled_vector
+from .gait_eval import GaitResult, evaluate
+from ..analysis.metrics import PAPER_SECTION_V, paper_improvements
+from .problem import (CONSTRAINT_NAMES, DEFAULT_BUDGET, MU_FACTORS, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE,
+                      SATURATION_TOLERANCE, START_PERIODS, TORQUE_SLACK, GaitProblem)
+from .mujoco_check import MujocoCheck, mujoco_check
+from .optimize import OptimumReport, Search, combine, run_searches, search_jobs, speed_cot_front
+from ..params import Params
+
+__all__ = ["Study", "Level", "run_study", "gait_file_name", "claims", "summary"]
+
+
+#: A constraint whose value g is above this counts as binding (within 1 % of its limit);
+#: settling within 10 % of its cycle limit.
+BINDING = {"settling": -0.1}
+
+
+BINDING_DEFAULT = -0.01
+
+
+def gait_file_name(design: str, bound: float, relaxed: bool = False) -> str:
+    """File name of the optimum of `design` at torque bound `bound` [N m]."""
+    return f"gait_{design}_{bound:.4g}Nm{'_relaxed' if relaxed else ''}.json"
+
+
+@dataclass
+class Level:
+    """One design at one torque bound: its problem and answer (`OptimumReport`), the
+    optimum's settled speeds at the `MU_FACTORS` frictions, its MuJoCo check, and the
+    Pareto front (speed, cost of transport) if asked."""
+
+    problem: GaitProblem
+    report: OptimumReport
+    mu_speeds: dict = field(default_factory=dict)
+    check: MujocoCheck | None = None
+    front: list = field(default_factory=list)
+
+    @property
+    def design(self) -> str:
+        return self.problem.design
+
+    @property
+    def max_torque_Nm(self) -> float:
+        return self.problem.max_torque_Nm
+
+    @property
+    def gait(self) -> Gait | None:
+        return self.report.gait
+
+    @property
+    def result(self) -> GaitResult | None:
+        return self.report.result
+
+    @property
+    def speed(self) -> float:
+        return self.report.best.speed if self.report.best is not None else -math.inf
+
+
+@dataclass
+class Study:
+    """Every design's levels (increasing bound), the default Eq. 8 gait of each design with
+    its result, and the settings."""
+
+    params: Params
+    levels: dict
+    defaults: dict
+    settings: dict
+
+
+def _budget(budget, design: str) -> int:
+    return int(DEFAULT_BUDGET[design] if budget is None else budget)
+
+
+def run_study(params: Params, designs, family: str, bounds, *, budget: int | None = None, seed: int = 0,
+              client=None, objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
+              knots: int = 8, max_motor_speed: float | None = None, max_motor_accel: float | None = None,
+              periods=START_PERIODS, restarts: int = 9, rules: str = "margin", check: bool = True,
+              progress=None) -> Study:
+    """Optimise each design at each bound (module docstring), then re-run each optimum in
+    MuJoCo from rest under the bound.
+
+    Args:
+        params: the robot (SI).
+        designs: names from `DESIGNS`.
+        family: "eq8" or "spline".
+        bounds: torque bounds [N m] (duplicates dropped).
+        budget: evaluations per answer (design, bound), or None for `DEFAULT_BUDGET`.
+        seed: the searches' seeds derive from it.
+        client: a Dask client (`pd_mujoco.executor.dask_client`) or None (in the caller).
+        objective, cycles, robust, knots, max_motor_speed, max_motor_accel, rules: see
+            `GaitProblem`.
+        front: also compute the NSGA-II front at each bound (a tenth of the budget).
+        periods: the periods [s] the default gait is stretched to, one search each.
+        restarts: each search's BIPOP restart limit.
+        check: re-run each optimum in MuJoCo.
+        progress: a callable(label, total) returning a callable(done), or None.
+    """
+    bounds = sorted({float(u) for u in bounds})
+    designs = tuple(designs)
+    problems = {(d, u): GaitProblem(params, d, family, float(u), knots=knots, max_motor_speed=max_motor_speed,
+                                    max_motor_accel=max_motor_accel, objective=objective, cycles=cycles,
+                                    robust=robust, rules=rules)
+                for d in designs for u in bounds}  # validates every bound before any work
+    searches = {key: [] for key in problems}
+    answers = {}
+    n_starts = len(periods) + 1
+    share = {d: _budget(budget, d) * n_starts // (n_starts + 2) for d in designs}
+    step = {d: _budget(budget, d) // (n_starts + 2) for d in designs}
+
+    def run(jobs_of, label):
+        jobs, owners = [], []
+        for key, jobs_k in jobs_of.items():
+            jobs += jobs_k
+            owners += [key] * len(jobs_k)
+        tick = progress(label, len(jobs)) if progress else None
+        done = run_searches(jobs, client=client, on_done=(lambda k, n: tick(k)) if tick else None)
+        for key, s in zip(owners, done):
+            searches[key].append(s)
+        for key in jobs_of:
+            answers[key] = combine(problems[key], searches[key])
+
+    # up the bound: the default and period starts, and the next lower bound's optimum
+    for i, u in enumerate(bounds):
+        jobs_of = {}
+        for d in designs:
+            p = problems[(d, u)]
+            below = answers.get((d, bounds[i - 1])) if i else None
+            extra = [(f"from {bounds[i - 1]:g} N m", p.encode(below.gait.vector()))] if below and below.gait else []
+            jobs = search_jobs(p, share[d] + (step[d] if extra else 0), seed, starts=extra, periods=periods,
+                               restarts=restarts)
+            jobs_of[(d, u)] = [(*j[:2], j[2], j[3] + 100 * i, *j[4:]) for j in jobs]
+        run(jobs_of, f"{u:g} N m")
+    # down the bound: the next higher bound's optimum, its angles scaled by the bounds' ratio
+    for i in range(len(bounds) - 2, -1, -1):
+        u, hi = bounds[i], bounds[i + 1]
+        jobs_of = {}
+        for d in designs:
+            above = answers[(d, hi)]
+            if above.gait is None:
+                continue
+            p = problems[(d, u)]
+            z = p.encode(scaled_vector(family, above.gait.vector(), amplitude=u / hi))
+            jobs_of[(d, u)] = [(p, z, step[d], 1000 * seed + 900 + i, f"from {hi:g} N m scaled x {u / hi:.3g}", 0.1,
+                                restarts)]
+        if jobs_of:
+            run(jobs_of, f"{u:g} N m (from {hi:g})")
+    # carry a faster lower answer up: it is feasible at the higher bound
+    for d in designs:
+        for lo, hi in zip(bounds[:-1], bounds[1:]):
+            a, b = answers[(d, lo)], answers[(d, hi)]
+            if a.gait is not None and (b.gait is None or a.best.speed > b.best.speed):
+                p = problems[(d, hi)]
+                z = p.encode(a.gait.vector())
+                mark = p.assess(z)
+                if mark.feasible:
+                    searches[(d, hi)].append(Search(f"carried from {lo:g} N m", -1, 1, z, mark, independent=False))
+                    answers[(d, hi)] = combine(p, searches[(d, hi)])
+    levels = {d: [] for d in designs}
+    checks = {}
+    if check and client is not None:
+        futures = {key: client.submit(mujoco_check, rep.gait, rep.result, params, key[1], cycles, pure=False)
+                   for key, rep in answers.items() if rep.gait is not None}
+        tick = progress("MuJoCo checks", len(futures)) if progress else None
+        for k, (key, f) in enumerate(futures.items()):
+            checks[key] = f.result()
+            if tick:
+                tick(k + 1)
+    for (d, u), rep in answers.items():
+        lv = Level(problems[(d, u)], rep)
+        if rep.gait is not None:
+            for f in MU_FACTORS:
+                r = lv.problem.evaluate(rep.gait.table, params.replace(mu=params.mu * f))
+                lv.mu_speeds[f] = r.speed_m_per_s if r.converged else None
+            if check:
+                lv.check = checks.get((d, u)) or mujoco_check(rep.gait, rep.result, params, u, cycles)
+        if front:
+            lv.front = speed_cot_front(lv.problem, budget=max(_budget(budget, d) // 10, 40), seed=seed,
+                                       client=client)
+        levels[d].append(lv)
+    defaults = {}
+    for d in designs:
+        g = Gait.default(d)
+        defaults[d] = (g, evaluate(g, params, from_rest_cycles=cycles))
+    settings = {"family": family, "budget_per_answer": {d: _budget(budget, d) for d in designs}, "seed": seed,
+                "objective": objective, "rules": rules, "from_rest_cycles": cycles, "robust": robust, "front": front,
+                "knots": knots, "max_motor_speed_rad_per_s": max_motor_speed,
+                "max_motor_accel_rad_per_s2": max_motor_accel, "start_periods_s": list(periods), "restarts": restarts,
+                "settle_cycles": problems[(designs[0], bounds[0])].settle_cycles,
+                "bounds_Nm": [float(u) for u in bounds]}
+    return Study(params, levels, defaults, settings)
+
+
+def _finite(v):
+    return v if isinstance(v, (int, float)) and math.isfinite(v) else None
+
+
+def binding(level: Level) -> list[str]:
+    """The constraints at (or within 1 % of; settling 10 %) their limits at the optimum,
+    and the parameters at a box limit."""
+    a = level.report.best
+    out = [n for n, g in zip(CONSTRAINT_NAMES, a.constraints) if g > BINDING.get(n, BINDING_DEFAULT)]
+    return out + [f"box: {b}" for b in level.problem.at_box_limit(level.problem.encode(level.gait.vector()))]
+
+
+def claims(level: Level) -> dict:
+    """The figures a gait file carries for `run_cycle.py` to compare a replay with."""
+    r = level.result
+    th, w, v = r.start_state
+    return {"max_torque_Nm": level.max_torque_Nm,
+            "settled_start_state": {"theta_rad": th, "theta_dot_rad_per_s": w, "x_dot_m_per_s": v},
+            "cycles_to_settle": r.cycles,
+            "settled": {"speed_m_per_s": r.speed_m_per_s, "distance_per_cycle_m": r.distance_per_cycle_m,
+                        "peak_torque_Nm": r.peak_torque_Nm},
+            "from_rest": {"cycles": r.from_rest_cycles, "speed_m_per_s": r.from_rest_speed_m_per_s,
+                          "per_cycle_distance_m": list(r.cycle_distances_m),
+                          "per_cycle_peak_torque_Nm": list(r.cycle_peak_torques_Nm),
+                          "peak_torque_Nm": r.from_rest_peak_torque_Nm}}
+
+
+def _best(level: Level) -> dict | None:
+    if level.result is None:
+        return None
+    r, a = level.result, level.report.best
+    return {"objective_speed_m_per_s": a.speed,
+            "speed_m_per_s": r.speed_m_per_s, "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
+            "from_rest_cycles": r.from_rest_cycles, "startup_loss_m": r.startup_loss_m,
+            "velocity_multiplier": r.velocity_multiplier, "dominant_multiplier": r.dominant_multiplier,
+            "cycles_to_settle": r.cycles, "distance_per_cycle_m": r.distance_per_cycle_m, "period_s": r.period_s,
+            "peak_torque_Nm": r.peak_torque_Nm, "from_rest_peak_torque_Nm": r.from_rest_peak_torque_Nm,
+            "peak_motor_speed_rad_per_s": r.from_rest_peak_motor_speed_rad_per_s,
+            "peak_motor_accel_rad_per_s2": float(peak_acceleration(level.gait.table)),
+            "energy_per_cycle_J": r.energy_per_cycle_J, "positive_work_J": r.positive_work_J,
+            "cost_of_transport": _finite(r.cost_of_transport),
+            "min_normal_force_N": r.from_rest_min_normal_force_N, "max_abs_theta_rad": r.from_rest_max_abs_theta_rad,
+            "backward_slide_m": r.backward_slide_m, "stick_fraction": r.stick_fraction,
+            "per_cycle_distance_m": list(r.cycle_distances_m),
+            "settled_start_state": list(r.start_state),
+            "at_box_limit": level.problem.at_box_limit(level.problem.encode(level.gait.vector())),
+            "binding": binding(level),
+            "constraints": dict(zip(CONSTRAINT_NAMES, a.constraints)),
+            "speed_at_mu_factor": {f"{f:g}": _finite(v) for f, v in level.mu_speeds.items()},
+            "gait_file": gait_file_name(level.design, level.max_torque_Nm), "parameters": level.gait.parameters}
+
+
+def _searches(rep: OptimumReport) -> list[dict]:
+    return [{"start": s.label, "seed": s.seed, "evaluations": s.evaluations, "independent": s.independent,
+             "best_speed_m_per_s": _finite(s.speed),
+             "relaxed_best_speed_m_per_s": _finite(s.relaxed_speed)} for s in rep.searches]
+
+
+def summary(study: Study, provenance: dict | None = None) -> dict:
+    """The summary.json object (module docstring); its `"kind"` is "gait_study", and
+    `provenance` (`pd_mujoco.provenance.provenance`) is recorded when given."""
+    designs = {}
+    for d, levels in study.levels.items():
+        g, r = study.defaults[d]
+        rows = []
+        for lv in levels:
+            rep = lv.report
+            relaxed = None
+            if rep.relaxed_gait is not None and rep.relaxed_speed > (lv.result.speed_m_per_s if lv.result else 0):
+                relaxed = {"speed_m_per_s": rep.relaxed_speed, "parameters": rep.relaxed_gait.parameters,
+                           "gait_file": gait_file_name(d, lv.max_torque_Nm, relaxed=True),
+                           "note": "the fastest gait the searches met under the relaxed rules (constraints on the "
+                                   "settled cycle only, settled within the evaluator's cap); it fails the margins"}
+            rows.append({"max_torque_Nm": lv.max_torque_Nm, "family": lv.problem.family,
+                         "objective": lv.problem.objective, "evaluations": rep.evaluations,
+                         "converged": rep.converged, "spread": _finite(rep.spread), "searches": _searches(rep),
+                         "best": _best(lv), "relaxed": relaxed,
+                         "mujoco_check": lv.check.as_dict() if lv.check else None,
+                         "front": [{"speed_m_per_s": fr.speed_m_per_s,
+                                    "cost_of_transport": _finite(fr.cost_of_transport),
+                                    "peak_torque_Nm": fr.peak_torque_Nm} for _, fr in lv.front]})
+        designs[d] = {"levels": rows, "default_eq8": {"parameters": g.parameters, **r.as_dict()}}
+    comparison = []
+    bounds = study.settings["bounds_Nm"]
+    for i, u in enumerate(bounds):
+        speeds = {d: (lv[i].speed if lv[i].result else None) for d, lv in study.levels.items()}
+        settled = {d: (lv[i].result.speed_m_per_s if lv[i].result else None) for d, lv in study.levels.items()}
+        rest = {d: (lv[i].result.from_rest_speed_m_per_s if lv[i].result else None) for d, lv in study.levels.items()}
+        conv = {d: lv[i].report.converged for d, lv in study.levels.items()}
+        pdc = speeds.get("pdc")
+        ratios = {d: (s / pdc if (s is not None and pdc) else None) for d, s in speeds.items()}
+        comparison.append({"max_torque_Nm": u, "speed_m_per_s": speeds, "settled_speed_m_per_s": settled,
+                           "from_rest_speed_m_per_s": rest, "converged": conv, "speed_ratio_vs_pdc": ratios})
+    claims_ = paper_improvements()
+    disagreements = [f"{d} at {lv.max_torque_Nm:g} N m" for d, levels in study.levels.items() for lv in levels
+                     if lv.check is not None and not lv.check.agrees]
+    out = {
+        "kind": "gait_study",
+        "params": study.params.as_dict(),
+        "settings": study.settings,
+        "designs": designs,
+        "comparison": comparison,
+        "at_equal_cost_of_transport": _at_equal_cost(study),
+        "mujoco_disagreements": disagreements,
+        "mujoco_tolerance": MUJOCO_CHECK_TOLERANCE, "saturation_tolerance": SATURATION_TOLERANCE,
+        "torque_slack": TORQUE_SLACK, "mujoco_settled_cycles": MUJOCO_CHECK_CYCLES,
+        "paper": {"note": "the paper's reported Section V figures and the ratios they imply (viscoelastic vs PDC, "
+                          "heuristic profiles), not ours", **PAPER_SECTION_V,
+                  "progression_gain": claims_["progression"], "energy_gain": claims_["energy"]},
+    }
+    if provenance is not None:
+        out["provenance"] = provenance
+    return out
+
+
+def _front_rows(study: Study):
+    for d, levels in study.levels.items():
+        g, r = study.defaults[d]
+        yield {"design": d, "kind": "default_eq8", "max_torque_Nm": "", **_row(r)}
+        for lv in levels:
+            if lv.result is not None:
+                yield {"design": d, "kind": "best", "max_torque_Nm": lv.max_torque_Nm, **_row(lv.result)}
+            for _, fr in lv.front:
+                yield {"design": d, "kind": "front", "max_torque_Nm": lv.max_torque_Nm, **_row(fr)}
+
+
+def _row(r: GaitResult) -> dict:
+    return {"speed_m_per_s": r.speed_m_per_s, "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
+            "cost_of_transport": _finite(r.cost_of_transport), "peak_torque_Nm": r.from_rest_peak_torque_Nm,
+            "distance_per_cycle_m": r.distance_per_cycle_m, "period_s": r.period_s,
+            "energy_per_cycle_J": r.energy_per_cycle_J, "min_normal_force_N": r.from_rest_min_normal_force_N}
+
+
+def _envelope(levels) -> list[tuple[float, float]]:
+    """The non-dominated (cost of transport, speed) pairs of every optimum and front point of
+    a design, all bounds together, cheapest first."""
+    pts = sorted((r.cost_of_transport, r.speed_m_per_s) for lv in levels
+                 for r in [lv.result] + [fr for _, fr in lv.front]
+                 if r is not None and math.isfinite(r.cost_of_transport) and r.speed_m_per_s > 0)
+    out = []
+    for cot, v in pts:
+        if not out or v > out[-1][1]:
+            out.append((cot, v))
+    return out
+
+
+#: Costs of transport at which the designs' best speeds are compared [-].
+EQUAL_COST_LEVELS = (0.6, 0.8, 1.0, 1.5, 2.0, 3.0)
+
+
+def _at_equal_cost(study: Study) -> list[dict]:
+    """Per cost-of-transport level, each design's fastest evaluated gait that costs no more."""
+    rows = []
+    for level in EQUAL_COST_LEVELS:
+        speeds = {}
+        for d, levels in study.levels.items():
+            ok = [v for cot, v in _envelope(levels) if cot <= level]
+            speeds[d] = max(ok) if ok else None
+        rows.append({"cost_of_transport": level, "speed_m_per_s": speeds})
+    return rows

@@ -1,0 +1,126 @@
+"""A design study written to its folder: summary.json, the gait files, the front table, the
+figures of the speed / cost-of-transport front and of the optimal gaits."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .study import Study, _envelope, _front_rows, claims, gait_file_name, summary
+
+__all__ = ["write_study"]
+
+
+_COLOURS = {"pdc": "tab:blue", "viscoelastic": "tab:red", "series": "tab:green"}
+
+
+def _plot_front(study: Study, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for d, levels in study.levels.items():
+        c = _COLOURS[d]
+        pts = [(lv.max_torque_Nm, lv.result.speed_m_per_s, lv.result.from_rest_speed_m_per_s, lv.report.converged)
+               for lv in levels if lv.result is not None]
+        if pts:
+            u, v, w, ok = zip(*pts)
+            a.plot(u, 100 * np.array(v), "o-", color=c, label=f"{d}: settled")
+            a.plot(u, 100 * np.array(w), "s--", color=c, ms=4, alpha=0.7, label=f"{d}: first cycles from rest")
+            bad = [(x, y) for x, y, k in zip(u, v, ok) if not k]
+            if bad:
+                x, y = zip(*bad)
+                a.plot(x, 100 * np.array(y), "o", mfc="none", mec="k", ms=11, label=f"{d}: not converged")
+            cots = [(lv.result.cost_of_transport, lv.result.speed_m_per_s) for lv in levels
+                    if lv.result is not None and math.isfinite(lv.result.cost_of_transport)]
+            if cots:
+                x, y = zip(*cots)
+                b.plot(x, 100 * np.array(y), "o", color=c, ms=7, label=f"{d}: optimum per bound")
+        env = _envelope(levels)
+        if env:
+            x, y = zip(*env)
+            b.plot(x, 100 * np.array(y), ".-", color=c, alpha=0.6, lw=0.8,
+                   label=f"{d}: fastest at each cost (all bounds)")
+        _, r = study.defaults[d]
+        a.plot([r.from_rest_peak_torque_Nm], [100 * r.speed_m_per_s], "x", color=c, ms=10, mew=2,
+               label=f"{d}: default Eq. 8 profile")
+        if math.isfinite(r.cost_of_transport):
+            b.plot([r.cost_of_transport], [100 * r.speed_m_per_s], "x", color=c, ms=10, mew=2)
+    a.set_xlabel("peak motor torque bound [N m]  (x: the default profile's peak torque)")
+    a.set_ylabel("mean speed [cm/s]")
+    a.set_title(f"best speed under a torque bound ({study.settings['family']} gaits)")
+    b.set_xlabel("cost of transport E / ((M + m) g d) [-]")
+    b.set_ylabel("mean speed [cm/s]")
+    b.set_xscale("log")
+    b.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # the log axis' minor labels overlap
+    b.set_title("speed against cost of transport")
+    for ax in (a, b):
+        ax.grid(alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    u = study.settings["bounds_Nm"][bound_index]
+    for d, levels in study.levels.items():
+        lv = levels[bound_index]
+        if lv.check is None:
+            continue
+        tr, torque = lv.check.trajectory, lv.check.torque
+        t0 = tr.t[-1] - 2 * lv.gait.period  # the last two (settled) cycles
+        keep = tr.t >= t0
+        c = _COLOURS[d]
+        ax[0].plot(tr.t[keep] - t0, tr.theta[keep], color=c, label=d)
+        if d == "series":
+            ax[0].plot(tr.t[keep] - t0, tr.theta_m[keep], "--", color=c, lw=0.8, label="series: motor angle")
+        ax[1].plot(tr.t[keep] - t0, torque[keep], color=c, label=d)
+        ax[2].plot(tr.t[keep] - t0, 100 * (tr.x[keep] - tr.x[keep][0]), color=c, label=d)
+    for a, lab in zip(ax, ("theta [rad]", "motor torque [N m]", "x [cm]")):
+        a.set_ylabel(lab)
+        a.grid(alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7)
+    ax[1].axhline(u, color="k", lw=0.7, ls=":")
+    ax[1].axhline(-u, color="k", lw=0.7, ls=":")
+    ax[-1].set_xlabel("t [s] (from the start of the last two settled cycles)")
+    ax[0].set_title(f"each design's fastest gait at |torque| <= {u:g} N m: re-run in MuJoCo from rest, saturated")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_study(study: Study, folder: Path, provenance: dict | None = None) -> None:
+    """Write the study's files into an existing, empty `folder` (module docstring);
+    `provenance` goes into summary.json."""
+    folder = Path(folder)
+    (folder / "summary.json").write_text(json.dumps(summary(study, provenance), indent=2, allow_nan=False) + "\n")
+    for levels in study.levels.values():
+        for lv in levels:
+            if lv.gait is not None:
+                lv.gait.save(folder / gait_file_name(lv.design, lv.max_torque_Nm), claimed=claims(lv))
+            rep = lv.report
+            if rep.relaxed_gait is not None and rep.relaxed_speed > (lv.result.speed_m_per_s if lv.result else 0):
+                rep.relaxed_gait.save(folder / gait_file_name(lv.design, lv.max_torque_Nm, relaxed=True))
+    rows = list(_front_rows(study))
+    with open(folder / "front.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    _plot_front(study, folder / "front.png")
+    _plot_gaits(study, folder / "gaits.png", bound_index=len(study.settings["bounds_Nm"]) - 1)

@@ -1,0 +1,437 @@
+"""The reference ODE: SPEC.md's equations with exact Coulomb stick-slip, integrated by scipy.
+
+The robot is integrated piecewise, one contact mode per segment:
+
+- **slip** (direction s = +1 or -1): Eq. 3 and Eq. 4 with F = -mu N s, a 2 x 2 linear
+  system in (theta'', x'') (N depends on theta'' and so does the friction);
+- **stick**: x'' = 0, theta'' from Eq. 3 alone, F = -D with the drive
+  D = m l (cos(theta) theta'' - sin(theta) theta'^2).
+
+A segment ends at a located event (`scipy.integrate.solve_ivp`, DOP853, root-found by
+Brent's method to a few ulp): in slip, the base velocity reaching zero; in stick, the
+drive reaching +-mu N; in either, the normal force reaching zero. At a slip end the new
+mode is decided from the stick accelerations: the base sticks if |D| <= mu N, else it slips
+on in the direction of D (through zero velocity, e.g. a reversal). A slip that ends and
+restarts in one instant is therefore one decision, not a loop; a run of more than
+`_MAX_INSTANT_SWITCHES` zero-length segments in a row (which consistent Coulomb friction
+cannot produce) raises `RuntimeError` rather than spin. `sgn` is never smoothed. With
+mu = 0 there is no friction and no mode to switch.
+
+Normal force, SPEC "Friction": `"newtonian"` (default, what MuJoCo computes) or `"paper"`
+(Eq. 4/7 as printed: minus sin(theta) [k (theta - theta_m) + c (theta' - theta_m')] / l).
+A normal force that reaches zero (the base would leave the floor) raises
+`NegativeNormalForce`, a `ValueError` whose message gives the time.
+
+Non-dimensional form (Eq. 7) from the same source: Eq. 7 *is* Eq. 3-4 with m = l = g = 1,
+M = lambda, k = rho, c = nu (divide Eq. 3 by m g l and Eq. 4 by m g, tau = omega_n t,
+X = x / l). `simulate_reference_nondimensional` therefore runs the one right-hand side on
+those unit parameters, in tau, X and u / (m g l); `dimensionalize` maps its record back.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, NamedTuple
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .. import checks
+from ..params import SYSTEMS
+from ..trajectory import State
+from ..params import Nondimensional, Params
+from ..trajectory import Trajectory
+
+__all__ = [
+    "simulate_reference",
+    "simulate_reference_nondimensional",
+    "dimensionalize",
+    "unit_params",
+    "NegativeNormalForce",
+    "NORMAL_FORCES",
+]
+
+NORMAL_FORCES = ("newtonian", "paper")
+#: Zero-length segments in a row tolerated before the run is declared inconsistent.
+_MAX_INSTANT_SWITCHES = 6
+_STICK, _SLIP = "stick", "slip"
+#: Relative length of a final sliver of the run that is not integrated (a few ulp).
+_END_SLIVER = 1e-14
+
+
+class NegativeNormalForce(ValueError):
+    """The floor would have to pull the base down (N < 0): the model no longer applies.
+
+    Attributes:
+        time: the instant N reached zero [s] (or [tau] in a non-dimensional run).
+    """
+
+    def __init__(self, time: float, unit: str = "s"):
+        self.time = time
+        super().__init__(f"normal force reached zero at t = {time:.12g} {unit}: the base leaves the floor")
+
+
+# --- inputs -------------------------------------------------------------------------------
+
+def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
+    """Normalise `inputs` to a function t -> (u, theta_m, theta_m_dot) of floats."""
+    if inputs is None:
+        return lambda t: (0.0, 0.0, 0.0)
+    if callable(inputs):
+        def call(t, f=inputs):
+            u, th, thd = f(t)
+            return float(u), float(th), float(thd)
+        return call
+    try:
+        t_samples, values = inputs
+    except (TypeError, ValueError):
+        raise ValueError("inputs must be None, a callable t -> (u, theta_m, theta_m_dot), "
+                         "or a pair (t_samples (n,), values (n, 3))") from None
+    t_samples = np.asarray(t_samples, dtype=float)
+    values = np.asarray(values, dtype=float)
+    if t_samples.ndim != 1 or t_samples.size < 2:
+        raise ValueError(f"inputs t_samples must be one-dimensional with >= 2 samples, got shape {t_samples.shape}")
+    if values.shape != (t_samples.size, 3):
+        raise ValueError(f"inputs values must have shape ({t_samples.size}, 3) to match t_samples, got {values.shape}")
+    if not np.all(np.isfinite(t_samples)):
+        raise ValueError(f"inputs t_samples has a non-finite sample at index {int(np.argmin(np.isfinite(t_samples)))}")
+    bad = ~np.isfinite(values)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise ValueError(f"inputs values has a non-finite sample {values[i, j]!r} at row {i}, column {j}")
+    if np.any(np.diff(t_samples) <= 0):
+        raise ValueError("inputs t_samples must be strictly increasing")
+    if t_samples[0] > 0 or t_samples[-1] < duration:
+        raise ValueError(f"inputs t_samples cover [{t_samples[0]!r}, {t_samples[-1]!r}], "
+                         f"which does not contain the run [0, {duration!r}]")
+    cols = [values[:, j].copy() for j in range(3)]
+
+    def sampled(t):
+        return tuple(float(np.interp(t, t_samples, col)) for col in cols)
+    return sampled
+
+
+# --- the equations ---------------------------------------------------------------------------
+# The source the other engines are held to. Restated, each with the test that holds it here:
+# analysis/kernel.py (numba, Eq. 7), control.TrackingLaw (inverse dynamics), profile.stick_ratio
+# (stick-mode D and N) and gait_eval.py (closed-form base motion under a prescribed theta(t)).
+
+class _Evaluation(NamedTuple):
+    """The equations at one state and mode: accelerations, contact forces and inputs (SI, or
+    the unit system's)."""
+
+    theta_ddot: float   # [rad/s^2]
+    x_ddot: float       # [m/s^2]
+    normal: float       # N [N]
+    friction: float     # F [N]
+    drive: float        # D = m l (cos(theta) theta'' - sin(theta) theta'^2) [N]
+    u: float            # motor torque [N m]
+    theta_m: float      # [rad]
+    theta_m_dot: float  # [rad/s]
+
+
+#: `_Evaluation`'s constructor without its keyword handling (the right-hand side's hot path).
+_evaluation = tuple.__new__
+
+
+class _Equations:
+    """Eq. 3-4 with Coulomb friction for one parameter set (SI, or unit m = l = g = 1)."""
+
+    def __init__(self, p: Params, normal_force: str, inputs, torque_law):
+        self.ml2 = p.m * p.l * p.l
+        self.ml = p.m * p.l
+        self.mgl = p.m * p.g * p.l
+        self.Mt = p.M + p.m
+        self.weight = (p.M + p.m) * p.g
+        self.k, self.c, self.mu, self.l = p.k, p.c, p.mu, p.l
+        self.paper = normal_force == "paper"
+        self.inputs = inputs
+        self.torque_law = torque_law
+
+    def applied(self, t, y, stick: bool):
+        """(u, theta_m, theta_m_dot) at (t, y), u including the law's torque for this mode."""
+        u, th_m, th_m_dot = self.inputs(t)
+        if self.torque_law is not None:
+            u += float(self.torque_law(State(t, y[0], y[1], y[2], y[3], stick)))
+        return u, th_m, th_m_dot
+
+    def evaluate(self, t, y, mode: str, s: float):
+        """The `_Evaluation` at (t, y) in `mode` (slip direction s)."""
+        theta, theta_dot = y[0], y[1]
+        u, th_m, th_m_dot = self.applied(t, y, mode == _STICK)
+        sn, cs = math.sin(theta), math.cos(theta)
+        joint = self.k * (theta - th_m) + self.c * (theta_dot - th_m_dot)
+        q = u + self.mgl * sn - joint               # Eq. 3: ml2 theta'' - ml cos x'' = q
+        w2 = theta_dot * theta_dot
+        n0 = self.weight - self.ml * cs * w2 - (sn * joint / self.l if self.paper else 0.0)
+        if mode == _STICK:
+            th_dd = q / self.ml2
+            x_dd = 0.0
+            n = n0 - self.ml * sn * th_dd
+            drive = self.ml * (cs * th_dd - sn * w2)
+            return _evaluation(_Evaluation, (th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot))
+        # slip: (M+m) x'' - ml cos theta'' + ml sin theta'^2 = -mu s (n0 - ml sin theta'')
+        a11, a12 = self.ml2, -self.ml * cs
+        a21, a22 = -self.ml * (cs + self.mu * s * sn), self.Mt
+        b2 = -self.mu * s * n0 - self.ml * sn * w2
+        det = a11 * a22 - a12 * a21
+        th_dd = (q * a22 - a12 * b2) / det
+        x_dd = (a11 * b2 - a21 * q) / det
+        n = n0 - self.ml * sn * th_dd
+        drive = self.ml * (cs * th_dd - sn * w2)
+        return _evaluation(_Evaluation, (th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot))
+
+    def rhs(self, mode: str, s: float):
+        def f(t, y):
+            r = self.evaluate(t, y, mode, s)
+            return (y[1], r.theta_ddot, y[3], r.x_ddot)
+        return f
+
+    def events(self, mode: str, s: float, t0: float, y0):
+        """Terminal events of the segment starting at (t0, y0): (function, kind) pairs, all
+        falling through zero."""
+        def normal(t, y):
+            return self.evaluate(t, y, mode, s).normal
+        evs = [(normal, "normal")]
+        if self.mu > 0 and mode == _SLIP:
+            if y0[3] == 0.0:
+                # A slip that starts from rest has s x' = 0 at t0, and a root finder handed a
+                # bracket [t0, t1] would return t0 itself. Counting t0 as "still moving" (+1)
+                # leaves exactly the later roots; a slip that is not consistent (s x' < 0 at
+                # once) still stops an instant later, and the instant-switch guard reports it.
+                def stop(t, y):
+                    return 1.0 if t <= t0 else s * y[3]
+            else:
+                def stop(t, y):
+                    return s * y[3]
+            evs.append((stop, "stop"))
+        elif mode == _STICK:
+            def forward(t, y):
+                r = self.evaluate(t, y, mode, s)
+                return self.mu * r.normal - r.drive
+            def backward(t, y):
+                r = self.evaluate(t, y, mode, s)
+                return self.mu * r.normal + r.drive
+            evs += [(forward, "break"), (backward, "break")]
+        for fn, _ in evs:
+            fn.terminal = True
+            fn.direction = -1
+        return evs
+
+    def mode_at_rest(self, t, y) -> tuple[str, float]:
+        """The mode a base at rest (x' = 0) takes: stick if |D| <= mu N, else slip along D."""
+        r = self.evaluate(t, y, _STICK, 0.0)
+        n, drive = r.normal, r.drive
+        if self.mu > 0 and abs(drive) <= self.mu * n:
+            return _STICK, 0.0
+        return _SLIP, (1.0 if drive >= 0 else -1.0)
+
+
+# --- the integration -----------------------------------------------------------------------
+
+def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol, state0):
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
+    if system not in SYSTEMS:
+        raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
+    if normal_force not in NORMAL_FORCES:
+        raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
+    duration = checks.non_negative(duration=duration)
+    sample_dt, _, _ = checks.positive(sample_dt=sample_dt, rtol=rtol, atol=atol)
+    state0 = checks.finite(**dict(zip(("theta0", "theta_dot0", "x0", "x_dot0"), state0)))
+    return duration, sample_dt, state0
+
+
+def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
+    """Integrate mode by mode; returns (t (n,), rows (n, 11), switch_times (k,))."""
+    n_samples = int(round(duration / sample_dt))
+    # t_grid and rows (12 floats a row), and the Trajectory's bool stick column
+    checks.check_memory((n_samples + 1) * (12 * 8 + 1), f"a {duration:g} {unit} reference run recording "
+                        f"{n_samples + 1:.4g} rows ({sample_dt:g} {unit} apart)", "shorten it or raise sample_dt")
+    t_grid = np.arange(n_samples + 1) * sample_dt
+    t_end = max(duration, float(t_grid[-1]))
+    y = np.array(y0, dtype=float)
+    t = 0.0
+    if y[3] != 0.0:
+        mode, s = _SLIP, math.copysign(1.0, y[3])
+    else:
+        mode, s = eq.mode_at_rest(t, y)
+    if mode == _STICK:
+        y[3] = 0.0
+    rows = np.zeros((t_grid.size, 11))
+    switches: list[float] = []
+    events: list[tuple] = []
+    filled = 0
+    instant = 0
+    max_step = max(10 * sample_dt, 1e-3 * max(t_end, 1.0))
+    while True:
+        if eq.evaluate(t, y, mode, s).normal <= 0:
+            raise NegativeNormalForce(t, unit)
+        # A zero duration, or an event at (or within rounding of) the end: nothing can move
+        # in the remaining sliver, and resolving a switch there (e.g. at a jump of the
+        # inputs exactly at t_end) would only chatter.
+        if t >= t_end - _END_SLIVER * max(1.0, t_end):
+            for i in range(filled, t_grid.size):
+                r = eq.evaluate(t, y, mode, s)
+                rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
+                           mode == _STICK)
+            break
+        evs = eq.events(mode, s, t, y)
+        sol = solve_ivp(eq.rhs(mode, s), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
+                        events=[fn for fn, _ in evs], dense_output=True, max_step=max_step)
+        if sol.status == -1:
+            raise RuntimeError(f"reference integration failed at t = {sol.t[-1]!r} {unit}: {sol.message}")
+        t_stop = float(sol.t[-1])
+        # Samples in [t, t_stop) belong to this segment (the last one also takes t_end).
+        last = t_stop >= t_end
+        upto = np.searchsorted(t_grid, t_stop, side="right" if last else "left")
+        for i in range(filled, upto):
+            ti = float(t_grid[i])
+            yi = sol.sol(ti) if ti != t else y
+            if mode == _STICK:
+                yi = np.array([yi[0], yi[1], y[2], 0.0])
+            r = eq.evaluate(ti, yi, mode, s)
+            rows[i] = (ti, yi[0], yi[1], yi[2], yi[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
+                       mode == _STICK)
+        filled = max(filled, upto)
+        if last and sol.status == 0:
+            break
+        kind = next(k for (fn, k), te in zip(evs, sol.t_events) if te.size)
+        y = np.array(sol.y_events[[te.size > 0 for te in sol.t_events].index(True)][0], dtype=float)
+        if kind == "normal":
+            raise NegativeNormalForce(t_stop, unit)
+        instant = instant + 1 if t_stop == t else 0
+        if instant > _MAX_INSTANT_SWITCHES:
+            raise RuntimeError(f"stick-slip switching does not settle at t = {t_stop!r} {unit} "
+                               f"({instant} zero-length segments in a row)")
+        t = t_stop
+        events.append((t, kind, mode, s, *y))
+        if kind == "stop":
+            y[3] = 0.0
+            new_mode, new_s = eq.mode_at_rest(t, y)
+        else:  # stick -> slip, along the drive at the break
+            drive = eq.evaluate(t, y, _STICK, 0.0).drive
+            new_mode, new_s = _SLIP, (1.0 if drive >= 0 else -1.0)
+        if new_mode != mode or new_s != s:
+            switches.append(t)
+        mode, s = new_mode, new_s
+        if mode == _STICK:
+            y[3] = 0.0
+    return t_grid, rows, np.array(switches), events
+
+
+def simulate_reference(
+    params: Params,
+    duration: float,
+    *,
+    system: str = "viscoelastic",
+    inputs=None,
+    torque_law: Callable[[State], float] | None = None,
+    theta0: float = -math.pi / 3,
+    theta_dot0: float = 0.0,
+    x0: float = 0.0,
+    x_dot0: float = 0.0,
+    normal_force: str = "newtonian",
+    sample_dt: float = 5e-4,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> Trajectory:
+    """Integrate SPEC's Eq. 3-4 with exact Coulomb stick-slip and record a `Trajectory`.
+
+    Args:
+        params: physical parameters (SI); for system "pdc" k and c are taken as 0.
+        duration: simulated time [s], >= 0.
+        system: "viscoelastic" or "pdc".
+        inputs: open-loop inputs: a callable t [s] -> (u [N m], theta_m [rad],
+            theta_m_dot [rad/s]), or a pair (t_samples (n,) [s], values (n, 3)) interpolated
+            linearly (the samples must cover [0, duration]); zero if None.
+        torque_law: closed-loop torque State -> u [N m], evaluated continuously along the
+            ODE and added to the inputs' u; `State.stick` is the current contact mode (the
+            stick-to-slip test uses the torque of the stick mode).
+        theta0, theta_dot0, x0, x_dot0: initial state [rad, rad/s, m, m/s].
+        normal_force: "newtonian" (default) or "paper" (see the module docstring).
+        sample_dt: recording interval [s]; rows at t = i * sample_dt.
+        rtol, atol: DOP853 tolerances.
+
+    Returns:
+        `Trajectory` (engine "reference") with round(duration / sample_dt) + 1 rows; u and
+        theta_m columns are the inputs actually applied (incl. the law's torque);
+        `switch_times` are the stick/slip switch instants [s]; info["normal_force"] names
+        the variant; info["events"] lists every located event as (t [s], kind ("stop": the
+        base velocity reached zero in slip, "break": the drive reached mu N in stick), the
+        mode and slip direction before it, theta, theta', x, x' at the event, x' before it
+        was zeroed).
+
+    Raises:
+        ValueError: a bad argument, naming it; `NegativeNormalForce` if the base would lift.
+        RuntimeError: the integrator failed or the switching did not settle.
+    """
+    duration, sample_dt, state0 = _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
+                                                 (theta0, theta_dot0, x0, x_dot0))
+    p = params.for_system(system)
+    eq = _Equations(p, normal_force, _make_inputs(inputs, duration), torque_law)
+    t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
+    return _record(rows, p, system, switches, {"normal_force": normal_force, "events": events})
+
+
+def unit_params(nd: Nondimensional) -> Params:
+    """The Eq. 7 system as a `Params`: m = l = g = 1, M = lambda, k = rho, c = nu, mu."""
+    return Params(M=nd.lambda_, m=1.0, l=1.0, g=1.0, mu=nd.mu, k=nd.rho, c=nd.nu)
+
+
+def simulate_reference_nondimensional(
+    nd: Nondimensional,
+    duration_tau: float,
+    *,
+    system: str = "viscoelastic",
+    inputs=None,
+    theta0: float = -math.pi / 3,
+    theta_tau0: float = 0.0,
+    X0: float = 0.0,
+    X_tau0: float = 0.0,
+    normal_force: str = "newtonian",
+    sample_dtau: float = 5e-3,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> Trajectory:
+    """Integrate Eq. 7 (non-dimensional) with the same equations, in tau, X = x / l.
+
+    Args:
+        nd: the Eq. 6 groups (`Params.nondimensional()`); only lambda_, rho, nu, mu are used.
+        duration_tau: non-dimensional duration tau = omega_n t, >= 0.
+        inputs: tau -> (u / (m g l), theta_m [rad], d theta_m / d tau), or sampled in tau.
+        theta0, theta_tau0, X0, X_tau0: initial state in non-dimensional units.
+        normal_force, rtol, atol: as `simulate_reference`.
+        sample_dtau: recording interval in tau.
+
+    Returns:
+        A `Trajectory` in non-dimensional units (t is tau, x is X, u is u / (m g l), forces
+        are over m g), params = `unit_params(nd)`, info["units"] = "nondimensional".
+    """
+    if not isinstance(nd, Nondimensional):
+        raise ValueError(f"nd must be a pd_mujoco.params.Nondimensional, got {type(nd).__name__}")
+    p = unit_params(nd)
+    duration, sample_dt, state0 = _check_common(p, duration_tau, system, normal_force, sample_dtau, rtol, atol,
+                                                 (theta0, theta_tau0, X0, X_tau0))
+    p = p.for_system(system)
+    eq = _Equations(p, normal_force, _make_inputs(inputs, duration), None)
+    t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "tau")
+    return _record(rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional",
+                                               "events": events})
+
+
+def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
+    """Map a non-dimensional record back to SI at `params` (t = tau / omega_n, x = X l, ...)."""
+    nd = params.nondimensional()
+    wn, l, tq, fN = nd.omega_n, nd.length_m, nd.torque_Nm, nd.force_N
+    p = params.for_system(traj.system)
+    info = {k: v for k, v in traj.info.items() if k not in ("units", "events")}
+    return Trajectory(t=traj.t / wn, theta=traj.theta, theta_dot=traj.theta_dot * wn, x=traj.x * l,
+                      x_dot=traj.x_dot * l * wn, u=traj.u * tq, theta_m=traj.theta_m,
+                      theta_m_dot=traj.theta_m_dot * wn, normal_force=traj.normal_force * fN,
+                      friction=traj.friction * fN, stick=traj.stick, params=p, system=traj.system,
+                      engine=traj.engine, switch_times=traj.switch_times / wn, info=info)
+
+
+def _record(rows, p, system, switches, info) -> Trajectory:
+    return Trajectory.from_array(rows, p, system=system, engine="reference", switch_times=switches, info=info)

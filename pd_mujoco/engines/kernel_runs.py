@@ -1,0 +1,224 @@
+"""Runs of the compiled kernel: batches of independent runs in parallel (numba prange) with
+their stroboscopic section, least normal force and Benettin exponent, block-wise
+continuation of runs, and a sampled history of one run."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from .kernel import PAR_OMEGA, _fix_twin_mode, _init_mode, _step
+
+__all__ = ["run_batch", "run_blocks", "simulate_history", "set_threads"]
+
+
+@njit(cache=True)
+def _renormalise(y, twin, lyap_d0):
+    """Benettin's step: log(separation / lyap_d0) over (theta, theta', X'), the twin pulled
+    back (in place) along the separation to lyap_d0, its X set to the reference's."""
+    d = math.sqrt((twin[0] - y[0]) ** 2 + (twin[1] - y[1]) ** 2 + (twin[3] - y[3]) ** 2)
+    if d == 0.0:
+        d = 1e-300
+    f = lyap_d0 / d
+    twin[0] = y[0] + f * (twin[0] - y[0])
+    twin[1] = y[1] + f * (twin[1] - y[1])
+    twin[3] = y[3] + f * (twin[3] - y[3])
+    twin[2] = y[2]
+    return math.log(d / lyap_d0)
+
+
+@njit(cache=True)
+def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
+    om = p[PAR_OMEGA]
+    period = 2.0 * math.pi / om
+    dt = period / spp
+    y = y0.copy()
+    tmp = np.empty(4)
+    mode = np.empty(3)
+    _init_mode(y, 0.0, p, mode)
+    k0 = n_transient * spp
+    for k in range(k0):
+        _step(y, k * dt, dt, mode, p, tmp)
+    sections[0, :] = y
+    twin = y.copy()
+    tmode = mode.copy()
+    do_lyap = lyap_d0 > 0.0
+    if do_lyap:
+        twin[0] += lyap_d0 / math.sqrt(2.0)
+        twin[1] += lyap_d0 / math.sqrt(2.0)
+        _fix_twin_mode(twin, k0 * dt, p, tmode)
+    logsum = 0.0
+    for j in range(n_sample):
+        for i in range(spp):
+            k = k0 + j * spp + i
+            _step(y, k * dt, dt, mode, p, tmp)
+            if do_lyap:
+                _step(twin, k * dt, dt, tmode, p, tmp)
+        sections[j + 1, :] = y
+        if do_lyap:
+            logsum += _renormalise(y, twin, lyap_d0)
+            _fix_twin_mode(twin, (k0 + (j + 1) * spp) * dt, p, tmode)
+    yend[:4] = y
+    yend[4] = mode[2]
+    return logsum / (n_sample * period) if (do_lyap and n_sample > 0) else np.nan
+
+
+@njit(cache=True, parallel=True)
+def _run_batch_parallel(y0, par, spp, n_transient, n_sample, lyap_d0, sections, yend, lyap):
+    for b in prange(par.shape[0]):
+        lyap[b] = _run_one(y0[b], par[b], spp, n_transient, n_sample, lyap_d0, sections[b], yend[b])
+
+
+def run_batch(y0, par, steps_per_period, n_transient, n_sample, lyap_d0=0.0):
+    """Integrate a batch of independent runs and sample them once per excitation period.
+
+    Args:
+        y0: (B, 4) initial states (theta, theta', X, X') at tau = 0.
+        par: (B, NPAR) parameters, columns `PAR_*`.
+        steps_per_period: RK4 steps per excitation period (>= 8).
+        n_transient: periods discarded before the first section.
+        n_sample: periods sampled after it.
+        lyap_d0: if > 0, also run a twin at this separation and return the largest
+            Lyapunov exponent (Benettin, renormalised once per period) [1/tau].
+
+    Returns:
+        sections (B, n_sample + 1, 4): states at tau = (n_transient + j) T, j = 0..n_sample
+            (phase 0: theta_T = -h); the last one is where the run ends;
+        n_min (B,): the smallest normal force n = N / (m g) seen (< 0: the base left the floor);
+        lyap (B,): the exponent [1/tau], NaN if not asked.
+    """
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    par = np.ascontiguousarray(par, dtype=float)
+    nb = par.shape[0]
+    sections = np.empty((nb, n_sample + 1, 4))
+    yend = np.empty((nb, 5))
+    lyap = np.empty(nb)
+    _run_batch_parallel(y0, par, int(steps_per_period), int(n_transient), int(n_sample),
+                        float(lyap_d0), sections, yend, lyap)
+    return sections, yend[:, 4].copy(), lyap
+
+
+@njit(cache=True)
+def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, info):
+    """One block of `n_sample` periods from the section state y0 (phase 0), the Benettin twin
+    continued from twin0 (a fresh one at lyap_d0 if twin0[0] is NaN). Writes the sections,
+    the twin's end state and info = [log-sum of the separation ratios, smallest n, first
+    step at which n < 0, in periods from y0 (-1: none)]."""
+    om = p[PAR_OMEGA]
+    dt = 2.0 * math.pi / om / spp
+    y = y0.copy()
+    tmp = np.empty(4)
+    mode = np.empty(3)
+    _init_mode(y, 0.0, p, mode)
+    sections[0, :] = y
+    do_lyap = lyap_d0 > 0.0
+    twin = y.copy()
+    tmode = mode.copy()
+    if do_lyap:
+        if math.isnan(twin0[0]):
+            twin[0] += lyap_d0 / math.sqrt(2.0)
+            twin[1] += lyap_d0 / math.sqrt(2.0)
+        else:
+            for i in range(4):
+                twin[i] = twin0[i]
+        _fix_twin_mode(twin, 0.0, p, tmode)
+    logsum = 0.0
+    first = -1.0
+    for j in range(n_sample):
+        for i in range(spp):
+            k = j * spp + i
+            _step(y, k * dt, dt, mode, p, tmp)
+            if first < 0.0 and mode[2] < 0.0:
+                first = (k + 1.0) / spp
+            if do_lyap:
+                _step(twin, k * dt, dt, tmode, p, tmp)
+        sections[j + 1, :] = y
+        if not (math.isfinite(y[0]) and math.isfinite(y[1]) and math.isfinite(y[3])):
+            for r in range(j + 2, n_sample + 1):
+                sections[r, :] = np.nan
+            break
+        if do_lyap:
+            logsum += _renormalise(y, twin, lyap_d0)
+            _fix_twin_mode(twin, (j + 1) * spp * dt, p, tmode)
+    twin_end[:] = twin
+    info[0] = logsum
+    info[1] = mode[2]
+    info[2] = first
+
+
+@njit(cache=True, parallel=True)
+def _run_blocks_parallel(y0, twin0, par, spp, n_sample, lyap_d0, sections, twin_end, info):
+    for b in prange(par.shape[0]):
+        _run_block_one(y0[b], twin0[b], par[b], spp, n_sample, lyap_d0, sections[b], twin_end[b], info[b])
+
+
+def run_blocks(y0, par, steps_per_period, n_periods, lyap_d0=0.0, twin0=None):
+    """Continue a batch of runs by one block of `n_periods` excitation periods from section
+    states (phase 0, where the forcing repeats), with the Benettin twin carried over from
+    the previous block, so that consecutive blocks make one run.
+
+    Args:
+        y0: (B, 4) section states (theta, theta', X, X').
+        par: (B, NPAR) parameters, columns `PAR_*`.
+        steps_per_period: RK4 steps per excitation period (>= 8).
+        n_periods: periods in the block (>= 1).
+        lyap_d0: if > 0, advance a twin and renormalise it to this separation once per
+            period (Benettin), as `run_batch` does.
+        twin0: (B, 4) the twins' states at y0 (the previous block's `twin_end`); None or a
+            NaN row starts a fresh twin at lyap_d0 along (theta, theta').
+
+    Returns:
+        sections (B, n_periods + 1, 4): the states at the block's sections (row 0 is y0;
+            NaN after a state stopped being finite);
+        twin_end (B, 4): the twins at the last section;
+        log_sum (B,): sum over the block's periods of log(separation / lyap_d0) (0 if no twin);
+        n_min (B,): the smallest normal force n = N / (m g) over the block;
+        first_liftoff (B,): periods from the block's start to the first step with n < 0, NaN if none.
+    """
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    par = np.ascontiguousarray(par, dtype=float)
+    nb = par.shape[0]
+    tw = np.full((nb, 4), np.nan) if twin0 is None else np.ascontiguousarray(twin0, dtype=float)
+    sections = np.empty((nb, int(n_periods) + 1, 4))
+    twin_end = np.empty((nb, 4))
+    info = np.empty((nb, 3))
+    _run_blocks_parallel(y0, tw, par, int(steps_per_period), int(n_periods), float(lyap_d0), sections, twin_end, info)
+    first = np.where(info[:, 2] < 0, np.nan, info[:, 2])
+    return sections, twin_end, info[:, 0].copy(), info[:, 1].copy(), first
+
+
+@njit(cache=True)
+def _history(y0, p, dt, nsteps, out, stick):
+    y = y0.copy()
+    tmp = np.empty(4)
+    mode = np.empty(3)
+    _init_mode(y, 0.0, p, mode)
+    out[0, :] = y
+    stick[0] = mode[0] != 0.0
+    for k in range(nsteps):
+        _step(y, k * dt, dt, mode, p, tmp)
+        out[k + 1, :] = y
+        stick[k + 1] = mode[0] != 0.0
+    return mode[2]
+
+
+def simulate_history(y0, par, steps_per_period, n_periods):
+    """One run recorded at every step: (tau (n,), states (n, 4), stick (n,) bool, n_min).
+
+    n = n_periods * steps_per_period + 1; see `run_batch` for the arguments.
+    """
+    par = np.ascontiguousarray(par, dtype=float)
+    dt = 2.0 * math.pi / par[PAR_OMEGA] / steps_per_period
+    nsteps = int(n_periods * steps_per_period)
+    out = np.empty((nsteps + 1, 4))
+    stick = np.empty(nsteps + 1, dtype=np.bool_)
+    n_min = _history(np.asarray(y0, dtype=float), par, dt, nsteps, out, stick)
+    return np.arange(nsteps + 1) * dt, out, stick, n_min
+
+
+def set_threads(n: int | None) -> None:
+    """Use n numba threads for `run_batch` (None: all cores)."""
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))

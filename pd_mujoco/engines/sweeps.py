@@ -1,0 +1,390 @@
+"""The two sweep engines behind `orbit_diagram`: the compiled reference kernel and MuJoCo.
+
+Both take a list of `Case`s (one per parameter value) and return a `SweepRun`: the
+non-dimensional state (theta [rad], theta' [1/tau], X = x / l, X' [1/tau]) at every section
+tau = (n_transient + j) T, T = 2 pi / omega, j = 0..n_periods (phase 0: theta_T = -h), the
+largest Lyapunov exponent when asked, and whether the base left the floor.
+
+- `run_reference`: `kernel.run_batch` (numba, RK4 with located stick-slip switches), all
+  cases in parallel over `workers` threads; with `continuation`, one case after the other,
+  each from the previous case's last section state.
+- `run_mujoco`: `mujoco.rollout` over a list of models (one per case, same size
+  signature), `workers` threads (one MjData each), open-loop controls precomputed from
+  `Excitation.controls`, in chunks of `chunk_steps` steps (so memory stays bounded).
+  Each model's timestep is shortened to an even number of steps per period, so the
+  sections fall on steps and the sampled forcing keeps the half-period mirror symmetry
+  (with an odd count the symmetric orbit crept by 2e-5 l per period). The exponent uses a
+  twin rollout per case, renormalised at chunk ends, which then fall on whole periods.
+  Only the "newtonian" normal force exists in MuJoCo. `contact` picks other
+  `ContactSettings` (integrator, timestep, cone ...). A case has left the floor when the
+  `floor_normal` touch sensor reads zero at some step (where the exact model's N < 0;
+  both engines flag h >= 1.43 at omega = 1.7) or the skid rises above the floor. A case
+  whose state MuJoCo finds NaN, infinite or huge (it would reset the state and run on)
+  stops the sweep with a `ValueError` naming the case and the time; MuJoCo's warnings
+  are caught, not printed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, NamedTuple
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from ..targets.excitation import Excitation
+from .mujoco.model import ContactSettings, Robot, build_model
+from ..params import Params
+from .exact import NORMAL_FORCES
+from .mujoco.run import capture_mujoco_warnings, step_times
+from . import kernel as K
+
+__all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "SWEEP_ENGINES", "NORMAL_FORCES", "reference_params",
+           "mujoco_steps_per_period", "block_advance", "Block"]
+
+#: The engines a sweep runs on: the numba kernel of Eq. 7 and MuJoCo (batched rollouts).
+SWEEP_ENGINES = ("reference", "mujoco")
+#: The touch sensor (models/pd_viscoelastic.xml) that reads the floor's normal force [N].
+FLOOR_NORMAL_SENSOR = "floor_normal"
+#: Separation of the Benettin twin (max-norm units of the section state).
+LYAPUNOV_D0 = 1e-8
+_STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+class Block(NamedTuple):
+    """What `advance` returns for the a runs it advanced by n periods."""
+
+    sections: np.ndarray       # (a, n + 1, d) states at the sections, row 0 the start
+    twin_end: np.ndarray       # (a, d) the Benettin twins at the last section (anything if no twin)
+    log_sum: np.ndarray        # (a,) sum over the periods of log(separation / d0) (0 without a twin)
+    n_min: np.ndarray          # (a,) smallest normal force N / (m g) over the block (inf: no floor)
+    first_liftoff: np.ndarray  # (a,) periods from the block's start to the first n < 0, NaN if none
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run: physical parameters, excitation, normal-force variant and system."""
+
+    params: Params
+    excitation: Excitation
+    normal_force: str = "newtonian"
+    system: str = "viscoelastic"
+
+    def __post_init__(self):
+        if self.normal_force not in NORMAL_FORCES:
+            raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {self.normal_force!r}")
+        self.params.for_system(self.system)  # refuses an unknown system
+
+    @property
+    def physical(self) -> Params:
+        return self.params.for_system(self.system)
+
+
+@dataclass
+class SweepRun:
+    """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,),
+    min_normal_force (V,): the smallest normal force over the whole run, N / (m g) with m the
+    ball's mass (at rest it is lambda_ + 1; <= 0: the base left the floor); first_liftoff
+    (V,) (MuJoCo): periods from the start to the first step off the floor, NaN if none;
+    last_full_state (V, nstate) (MuJoCo): the FULLPHYSICS state at the last section."""
+
+    sections: np.ndarray
+    lyapunov: np.ndarray
+    left_floor: np.ndarray
+    min_normal_force: np.ndarray | None = None
+    first_liftoff: np.ndarray | None = None
+    last_full_state: np.ndarray | None = None
+
+
+def reference_params(case: Case) -> np.ndarray:
+    """The kernel's parameter row (NPAR,) of a case."""
+    nd = case.physical.nondimensional()
+    row = np.zeros(K.NPAR)
+    row[K.PAR_LAMBDA], row[K.PAR_RHO], row[K.PAR_NU], row[K.PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
+    row[K.PAR_H], row[K.PAR_OMEGA] = case.excitation.h, case.excitation.omega
+    row[K.PAR_TORQUE] = case.excitation.mode == "torque"
+    row[K.PAR_PAPER] = case.normal_force == "paper"
+    return row
+
+
+def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+                  theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
+                  progress: Callable[[int], None] | None = None, initial_states=None) -> SweepRun:
+    """Run `cases` on the compiled reference kernel (see the module docstring).
+
+    steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
+    cases finish; initial_states: (V, 4) start states (theta, theta', X, X') per case
+    instead of rest at theta0 (not with continuation).
+    """
+    par = np.stack([reference_params(c) for c in cases])
+    nv = len(cases)
+    K.set_threads(workers)
+    d0 = LYAPUNOV_D0 if lyapunov else 0.0
+    sections = np.empty((nv, n_periods + 1, 4))
+    lyap = np.full(nv, np.nan)
+    n_min = np.empty(nv)
+    y = np.array([theta0, 0.0, 0.0, 0.0])
+    starts = _initial_states(initial_states, nv, continuation)
+    chunk = 1 if continuation else max(1, 4 * (workers or 2))
+    for start in range(0, nv, chunk):
+        sl = slice(start, min(nv, start + chunk))
+        y0 = np.repeat(y[None], sl.stop - sl.start, axis=0) if starts is None else starts[sl]
+        s, n, l = K.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
+        sections[sl], n_min[sl], lyap[sl] = s, n, l
+        if continuation:
+            y = s[0, -1].copy()
+            y[2] = 0.0
+        if progress is not None:
+            progress(sl.stop - sl.start)
+    return SweepRun(sections, lyap, n_min < 0, n_min)
+
+
+def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 256, workers: int | None = 1,
+                  contact: ContactSettings | None = None) -> Callable:
+    """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
+    -> `settle.Block` for the cases `index`, from non-dimensional section states.
+
+    On the kernel (`kernel.run_blocks`) consecutive blocks continue one run exactly, the
+    Benettin twin included. On MuJoCo each block continues from the full MuJoCo state at the
+    previous block's end (contact included; `run_mujoco`'s initial_full_states), with a fresh
+    twin per block.
+    """
+    from .sweeps import Block
+
+    if engine == "reference":
+        par = np.stack([reference_params(c) for c in cases])
+        K.set_threads(workers)
+
+        def advance(index, states, twins, n, lyapunov):
+            s, tw, log_sum, n_min, first = K.run_blocks(states, par[index], steps_per_period, n,
+                                                        LYAPUNOV_D0 if lyapunov else 0.0, twins)
+            return Block(s, tw, log_sum, n_min, first)
+        return advance
+    if engine != "mujoco":
+        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
+
+    full = {}  # case index -> its MuJoCo state at the end of its last block
+
+    def advance(index, states, twins, n, lyapunov):
+        sub = [cases[i] for i in index]
+        kw = {"initial_full_states": [full[i] for i in index]} if all(i in full for i in index) else \
+            {"initial_states": states}
+        run = run_mujoco(sub, 0, n, lyapunov=lyapunov, workers=workers, contact=contact, **kw)
+        for i, state in zip(index, run.last_full_state):
+            full[i] = state
+        span = np.array([n * 2 * math.pi / c.excitation.omega for c in sub])
+        log_sum = np.where(np.isfinite(run.lyapunov), run.lyapunov * span, 0.0)
+        return Block(run.sections, run.sections[:, -1].copy(), log_sum, run.min_normal_force, run.first_liftoff)
+    return advance
+
+
+def _initial_states(initial_states, nv: int, continuation: bool):
+    """`initial_states` checked: None, or a (nv, 4) float array."""
+    if initial_states is None:
+        return None
+    if continuation:
+        raise ValueError("initial_states and continuation exclude each other")
+    y0 = np.asarray(initial_states, dtype=float)
+    if y0.shape != (nv, 4) or not np.all(np.isfinite(y0)):
+        raise ValueError(f"initial_states must be a finite ({nv}, 4) array, got shape {y0.shape}")
+    return y0
+
+
+def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params | None = None) -> np.ndarray:
+    """FULLPHYSICS state at rest at theta0, or at the non-dimensional y0 = (theta, theta', X, X')."""
+    robot = Robot(model)
+    if y0 is None:
+        robot.reset(theta=theta0)
+    else:
+        wn, l = params.omega_n, params.l
+        robot.reset(theta=float(y0[0]), theta_dot=float(y0[1]) * wn, x=float(y0[2]) * l, x_dot=float(y0[3]) * l * wn)
+    state = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
+    mujoco.mj_getState(model, robot.data, state, _STATE_SPEC)
+    return state
+
+
+def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
+    """FULLPHYSICS rows (..., 7) = [t, x, z, theta, x', z', theta'] -> (..., 4) non-dimensional."""
+    wn, l = params.omega_n, params.l
+    q = 1 + Robot.QPOS_X
+    v = 1 + 3 + Robot.QVEL_X
+    return np.stack([states[..., 1 + Robot.QPOS_THETA], states[..., 4 + Robot.QVEL_THETA] / wn,
+                     states[..., q] / l, states[..., v] / (l * wn)], axis=-1)
+
+
+def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+               theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
+               contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
+               initial_states=None, initial_full_states=None) -> SweepRun:
+    """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
+
+    contact: the models' contact and solver settings (`ContactSettings()` if None);
+    initial_states: as `run_reference`; initial_full_states: (V, nstate) MuJoCo
+    FULLPHYSICS states to start from instead (a previous run's `last_full_state`, so that
+    the contact continues where it was), not with continuation.
+    """
+    for c in cases:
+        if c.normal_force != "newtonian":
+            raise ValueError(f"the MuJoCo engine has only the 'newtonian' normal force, got {c.normal_force!r}")
+    nthread = max(1, int(workers or 1))
+    starts = _initial_states(initial_states, len(cases), continuation)
+    models = [build_model(c.params, c.system, contact=contact) for c in cases]
+    # Each model steps a whole number of times per period (its timestep shortened to fit), so
+    # the forcing is exactly periodic in steps and every section falls on a step.
+    periods = [c.excitation.period(c.physical) for c in cases]
+    spp = [mujoco_steps_per_period(T, m.opt.timestep) for T, m in zip(periods, models)]
+    for T, m, n in zip(periods, models, spp):
+        m.opt.timestep = T / n
+    if continuation:
+        groups = [[i] for i in range(len(cases))]
+    elif lyapunov:  # the twins are measured at chunk ends: one period length per group
+        groups = [[i for i in range(len(cases)) if spp[i] == n] for n in dict.fromkeys(spp)]
+    else:
+        groups = [list(range(len(cases)))]
+    sections = np.empty((len(cases), n_periods + 1, 4))
+    lyap = np.full(len(cases), np.nan)
+    left = np.zeros(len(cases), dtype=bool)
+    n_min = np.empty(len(cases))
+    first = np.full(len(cases), np.nan)
+    last_full = [None] * len(cases)
+    start_state = None
+    with mujoco.rollout.Rollout(nthread=nthread) as pool:
+        for group in groups:
+            gm = [models[i] for i in group]
+            init = np.stack([_initial_state(m, theta0) if starts is None else
+                             _initial_state(m, theta0, starts[i], cases[i].physical) for m, i in zip(gm, group)])
+            if initial_full_states is not None:
+                init = np.array([initial_full_states[i] for i in group], dtype=float)
+                init[:, 0] = 0.0  # the controls start at t = 0
+            if continuation and start_state is not None:
+                init[0, 1:] = start_state[1:]
+                init[0, 0] = 0.0
+                init[0, 1 + Robot.QPOS_X] = 0.0
+            res = _rollout_group(pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov,
+                                 nthread, chunk_steps)
+            for k, i in enumerate(group):
+                sections[i], lyap[i], left[i] = res.sections[k], res.lyapunov[k], res.left_floor[k]
+                p = cases[i].physical
+                n_min[i] = res.min_normal_force[k] / (p.m * p.g)
+                first[i] = res.first_liftoff_step[k] / spp[i] if res.first_liftoff_step[k] >= 0 else np.nan
+                last_full[i] = res.last_state[k]
+            start_state = res.last_state[0]
+            if progress is not None:
+                progress(len(group))
+    return SweepRun(sections, lyap, left, n_min, first, np.stack(last_full))
+
+
+def mujoco_steps_per_period(period: float, timestep: float) -> int:
+    """The fewest whole steps per excitation period that are no longer than `timestep`, even
+    (so that half a period is whole steps too)."""
+    n = max(1, int(math.ceil(period / timestep - 1e-9)))
+    return n + n % 2
+
+
+def _divergence(full: np.ndarray, cases, caught: list) -> ValueError:
+    """The error for a chunk in which MuJoCo warned: the first case whose time went back
+    (MuJoCo reset it) or whose state is not finite, and when [s]."""
+    for b in range(full.shape[0]):
+        t = full[b, :, 0]
+        bad = np.flatnonzero(~(np.diff(t) > 0) | ~np.all(np.isfinite(full[b, 1:]), axis=1))
+        if bad.size:
+            c = cases[b % len(cases)]
+            p = ", ".join(f"{k}={v:g}" for k, v in c.physical.as_dict().items())
+            return ValueError(f"MuJoCo diverged at t = {t[bad[0]]:.6g} s on h = {c.excitation.h:g}, "
+                              f"omega = {c.excitation.omega:g} ({p}): {caught[0]}")
+    return ValueError(f"MuJoCo warned during the sweep: {caught[0]}")
+
+
+class _GroupRun(NamedTuple):
+    """One rollout group's results, per member b (B members)."""
+
+    sections: np.ndarray          # (B, n_periods + 1, 4) Eq. 7 sections
+    lyapunov: np.ndarray          # (B,) [1/tau], NaN where not measured
+    left_floor: np.ndarray        # (B,) bool
+    last_state: np.ndarray        # (B, nstate) the rollout state at the last section
+    min_normal_force: np.ndarray  # (B,) smallest floor normal force [N]
+    first_liftoff_step: np.ndarray  # (B,) first step off the floor (-1: none)
+
+
+def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
+    """Roll out one group of cases; sections at whole periods (see `run_mujoco`): a `_GroupRun`."""
+    nb = len(models)
+    periods = np.array([c.excitation.period(c.physical) for c in cases])
+    spp = np.array([int(round(T / m.opt.timestep)) for T, m in zip(periods, models)])
+    dts = periods / spp
+    if lyapunov:  # renormalise the twins at whole periods, as the kernel does
+        chunk_steps = max(1, chunk_steps // spp[0]) * spp[0]
+    k_sec = [(n_transient + np.arange(n_periods + 1)) * n for n in spp]  # section step indices
+    nsteps = int(max(k[-1] for k in k_sec))
+    k_lyap0 = n_transient * spp
+    if lyapunov:
+        models = models + models
+        init = np.concatenate([init, init])
+    datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
+    nstate = init.shape[1]
+    out_full = np.empty((nb, n_periods + 1, nstate))
+    state = init.copy()
+    prev = state.copy()
+    max_z = np.full(nb, -np.inf)
+    min_n = np.full(nb, np.inf)
+    first_off = np.full(nb, -1)
+    n_adr = models[0].sensor(FLOOR_NORMAL_SENSOR).adr[0]
+    log_sum = np.zeros(nb)
+    k_twin0 = np.full(nb, -1)
+    k_twin_last = np.full(nb, -1)
+    done = 0
+    while done < nsteps:
+        n = min(chunk_steps, nsteps - done)
+        # midpoint sampling, as simulate_mujoco
+        ctrl = np.stack([c.excitation.controls(step_times(done, n, dt), c.physical) for c, dt in zip(cases, dts)])
+        if lyapunov:
+            ctrl = np.concatenate([ctrl, ctrl])
+        with capture_mujoco_warnings() as caught:
+            traj, sensors = pool.rollout(models, datas, state, ctrl)
+        full = np.concatenate([prev[:, None, :], traj], axis=1)  # steps done .. done + n
+        if caught:
+            raise _divergence(full, cases, caught)
+        for b in range(nb):
+            sel = np.nonzero((k_sec[b] >= done) & (k_sec[b] <= done + n))[0]
+            out_full[b, sel] = full[b, k_sec[b][sel] - done]
+            max_z[b] = max(max_z[b], float(np.max(full[b, :, 1 + Robot.QPOS_Z])))
+            min_n[b] = min(min_n[b], float(np.min(sensors[b, :, n_adr])))
+            off = (sensors[b, :, n_adr] <= 0) | (traj[b, :, 1 + Robot.QPOS_Z] > 0)
+            if first_off[b] < 0 and off.any():
+                first_off[b] = done + 1 + int(np.argmax(off))
+        state = traj[:, -1, :].copy()
+        prev = state.copy()
+        done += n
+        if lyapunov:
+            for b in range(nb):
+                ref, twin = state[b], state[nb + b]
+                if done < k_lyap0[b]:
+                    twin[:] = ref
+                    continue
+                p = cases[b].physical
+                sep = _to_section(twin, p) - _to_section(ref, p)
+                d = math.sqrt(sep[0] ** 2 + sep[1] ** 2 + sep[3] ** 2)
+                if k_twin0[b] < 0:
+                    k_twin0[b] = done
+                    twin[1 + Robot.QPOS_THETA] += LYAPUNOV_D0 / math.sqrt(2)
+                    twin[4 + Robot.QVEL_THETA] += LYAPUNOV_D0 / math.sqrt(2) * p.omega_n
+                elif done <= k_sec[b][-1]:
+                    d = d if d > 0 else 1e-300
+                    log_sum[b] += math.log(d / LYAPUNOV_D0)
+                    k_twin_last[b] = done
+                    diff = twin[1:] - ref[1:]
+                    twin[1:] = ref[1:] + diff * (LYAPUNOV_D0 / d)
+                    twin[1 + Robot.QPOS_X] = ref[1 + Robot.QPOS_X]
+            prev = state.copy()
+    sections = np.stack([_to_section(out_full[b], cases[b].physical) for b in range(nb)])
+    lyap = np.full(nb, np.nan)
+    measured = k_twin_last > k_twin0  # (both -1 where the twin never started)
+    if lyapunov and measured.any():
+        wn = np.array([c.physical.omega_n for c in cases])
+        span = (k_twin_last - k_twin0) * dts * wn  # [tau]
+        lyap[measured] = log_sum[measured] / span[measured]
+    # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
+    # or the skid rose above the floor.
+    return _GroupRun(sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb], first_off)

@@ -1,0 +1,7 @@
+"""Environments: the dm_control suite tasks and their Gymnasium wrappers.
+
+May import: the base modules, targets, engines, control, analysis (data flows params ->
+targets -> engines -> control -> analysis / design / atlas -> envs / viz -> cli).
+"""
+
+# one-house wing: written by tools_move/move.py

@@ -1,0 +1,209 @@
+"""A gait's curve as a compiled table: Eq. 8 pieces or a periodic spline as rows of numbers,
+and its angle, velocity and acceleration at a time, evaluated in numba."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = ["curve_point", "eq8_table", "spline_table", "time_scaled", "peak_acceleration", "scaled_vector", "FAMILY_EQ8", "FAMILY_SPLINE", "TABLE_FAMILY", "TABLE_PERIOD", "n_pieces", "piece_bounds", "piece_point"]
+
+
+FAMILY_EQ8, FAMILY_SPLINE = 0.0, 1.0
+
+
+TABLE_FAMILY, TABLE_PERIOD = 0, 1
+
+
+# eq8
+_E_P, _E_T, _E_B, _E_S, _E_LEN = 2, 5, 12, 20, 27
+
+
+# spline
+_S_K, _S_H, _S_Y = 2, 3, 4
+
+
+@njit(cache=True)
+def eq8_table(x, out):
+    """Fill `out` (27,) with the eq8 table of x = (theta0, theta_max, P1, P2, P3, T1, T2,
+    T3, T5, T7) (`EQ8_FIELDS`, SI). Returns 0.0 when feasible, else a positive measure of
+    the structural violation (P2 >= P1, T4 <= 0 or T6 < 0), in seconds or rad/s."""
+    theta0, theta_max, P1, P2, P3 = x[0], x[1], x[2], x[3], x[4]
+    T1, T2, T3, T5, T7 = x[5], x[6], x[7], x[8], x[9]
+    rise = theta_max + theta0
+    rise13 = P1 * T1 * 2.0 / math.pi + P1 * T2 + P2 * T3 + (P1 - P2) * T3 * 2.0 / math.pi
+    T4 = 2.0 * (rise - rise13) / P2
+    T6 = rise / P3 - 0.5 * (T5 + T7)
+    bad = max(P2 - P1, 0.0) + max(-T4, 0.0) + max(-T6, 0.0)
+    if P2 >= P1 or T4 <= 0.0 or T6 < 0.0:
+        return bad if bad > 0.0 else 1e-9
+    d = (T1, T2, T3, T4, T5, T6, T7)
+    inc = (P1 * T1 * 2.0 / math.pi, P1 * T2, P2 * T3 + (P1 - P2) * T3 * 2.0 / math.pi, P2 * T4 / 2.0,
+           -P3 * T5 / 2.0, -P3 * T6, -P3 * T7 / 2.0)
+    out[TABLE_FAMILY] = FAMILY_EQ8
+    out[_E_P] = P1
+    out[_E_P + 1] = P2
+    out[_E_P + 2] = P3
+    b = 0.0
+    a = -theta0
+    out[_E_B] = 0.0
+    for k in range(7):
+        out[_E_T + k] = d[k]
+        out[_E_S + k] = a
+        a += inc[k]
+        b += d[k]
+        out[_E_B + k + 1] = b
+    out[TABLE_PERIOD] = b
+    return 0.0
+
+
+@njit(cache=True)
+def spline_table(period, knots, out):
+    """Fill `out` (4 + 2K,) with the periodic cubic spline through `knots` (K,) over one
+    cycle of `period` [s]: knot j at t = j period / K. The second derivatives M solve the
+    cyclic system h/6 (M[j-1] + 4 M[j] + M[j+1]) = (y[j+1] - 2 y[j] + y[j-1]) / h."""
+    K = knots.shape[0]
+    h = period / K
+    A = np.zeros((K, K))
+    rhs = np.empty(K)
+    for j in range(K):
+        A[j, j] = 4.0 * h / 6.0
+        A[j, (j - 1) % K] += h / 6.0
+        A[j, (j + 1) % K] += h / 6.0
+        rhs[j] = (knots[(j + 1) % K] - 2.0 * knots[j] + knots[(j - 1) % K]) / h
+    M = np.linalg.solve(A, rhs)
+    out[TABLE_FAMILY] = FAMILY_SPLINE
+    out[TABLE_PERIOD] = period
+    out[_S_K] = K
+    out[_S_H] = h
+    for j in range(K):
+        out[_S_Y + j] = knots[j]
+        out[_S_Y + K + j] = M[j]
+
+
+@njit(cache=True)
+def n_pieces(table):
+    """How many smooth pieces one cycle has (7 phases, or K knot intervals)."""
+    return 7 if table[TABLE_FAMILY] == FAMILY_EQ8 else int(table[_S_K])
+
+
+@njit(cache=True)
+def piece_bounds(table, j):
+    """(start, end) [s] of piece j within the cycle."""
+    if table[TABLE_FAMILY] == FAMILY_EQ8:
+        return table[_E_B + j], table[_E_B + j + 1]
+    h = table[_S_H]
+    return j * h, (j + 1) * h
+
+
+@njit(cache=True)
+def piece_point(table, j, s):
+    """(angle [rad], rate [rad/s], acceleration [rad/s^2]) at local time s of piece j
+    (one-sided at the piece's ends: the eq8 acceleration jumps between phases)."""
+    if table[TABLE_FAMILY] == FAMILY_SPLINE:
+        K = int(table[_S_K])
+        h = table[_S_H]
+        y0 = table[_S_Y + j]
+        y1 = table[_S_Y + (j + 1) % K]
+        m0 = table[_S_Y + K + j]
+        m1 = table[_S_Y + K + (j + 1) % K]
+        a = (h - s) / h
+        b = s / h
+        th = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0
+        w = (y1 - y0) / h + ((1.0 - 3.0 * a * a) * m0 + (3.0 * b * b - 1.0) * m1) * h / 6.0
+        acc = a * m0 + b * m1
+        return th, w, acc
+    P1, P2, P3 = table[_E_P], table[_E_P + 1], table[_E_P + 2]
+    T = table[_E_T + j]
+    a0 = table[_E_S + j]
+    if j == 0:
+        w1 = math.pi / (2.0 * T)
+        return a0 + P1 / w1 * (1.0 - math.cos(w1 * s)), P1 * math.sin(w1 * s), P1 * w1 * math.cos(w1 * s)
+    if j == 1:
+        return a0 + P1 * s, P1, 0.0
+    if j == 2:
+        w3 = math.pi / (2.0 * T)
+        return (a0 + P2 * s + (P1 - P2) / w3 * math.sin(w3 * s), P2 + (P1 - P2) * math.cos(w3 * s),
+                -(P1 - P2) * w3 * math.sin(w3 * s))
+    if j == 3:
+        return a0 + P2 * (s - s * s / (2.0 * T)), P2 * (1.0 - s / T), -P2 / T
+    if j == 4:
+        return a0 - P3 * s * s / (2.0 * T), -P3 * s / T, -P3 / T
+    if j == 5:
+        return a0 - P3 * s, -P3, 0.0
+    return a0 - P3 * (s - s * s / (2.0 * T)), -P3 * (1.0 - s / T), P3 / T
+
+
+@njit(cache=True)
+def curve_point(table, t):
+    """(angle, rate, acceleration) of the gait's curve at time t [s] (any t: periodic;
+    right-continuous at the piece boundaries)."""
+    period = table[TABLE_PERIOD]
+    r = t - math.floor(t / period) * period
+    n = n_pieces(table)
+    j = n - 1
+    for i in range(n):
+        if r < piece_bounds(table, i)[1]:
+            j = i
+            break
+    return piece_point(table, j, r - piece_bounds(table, j)[0])
+
+
+@njit(cache=True)
+def _curve_many(table, t, out):
+    for i in range(t.shape[0]):
+        a, w, acc = curve_point(table, t[i])
+        out[0, i] = a
+        out[1, i] = w
+        out[2, i] = acc
+
+
+def time_scaled(table: np.ndarray, rate: float) -> np.ndarray:
+    """The same curve in the time tau = rate t (e.g. rate = omega_n for Eq. 7's tau): angles
+    kept, times times `rate`, rates divided by it, accelerations by its square."""
+    out = np.array(table, dtype=float)
+    out[TABLE_PERIOD] *= rate
+    if out[TABLE_FAMILY] == FAMILY_EQ8:
+        out[_E_P:_E_P + 3] /= rate
+        out[_E_T:_E_T + 7] *= rate
+        out[_E_B:_E_B + 8] *= rate
+    else:
+        K = int(out[_S_K])
+        out[_S_H] *= rate
+        out[_S_Y + K:_S_Y + 2 * K] /= rate ** 2
+    return out
+
+
+@njit(cache=True)
+def peak_acceleration(table) -> float:
+    """max |curve''| over a cycle [rad/s^2]: the motor's angular acceleration (theta'' for
+    pdc and viscoelastic, theta_m'' for series). eq8: the largest of its phases' extreme
+    accelerations (P1 w1, (P1 - P2) w3, P2 / T4, P3 / T5, P3 / T7, with w = pi / (2 T));
+    spline: the largest |M_j| (the acceleration is linear between knots)."""
+    if table[TABLE_FAMILY] == FAMILY_SPLINE:
+        K = int(table[_S_K])
+        peak = 0.0
+        for j in range(K):
+            peak = max(peak, abs(table[_S_Y + K + j]))
+        return peak
+    P1, P2, P3 = table[_E_P], table[_E_P + 1], table[_E_P + 2]
+    T1, T3, T4, T5, T7 = table[_E_T], table[_E_T + 2], table[_E_T + 3], table[_E_T + 4], table[_E_T + 6]
+    return max(P1 * math.pi / (2.0 * T1), (P1 - P2) * math.pi / (2.0 * T3), P2 / T4, P3 / T5, P3 / T7)
+
+
+def scaled_vector(family: str, x, *, time: float = 1.0, amplitude: float = 1.0) -> np.ndarray:
+    """A gait's parameter vector (`Gait.vector` order) with its curve stretched in time by
+    `time` (durations x time, rates / time: the same angles, period x time) and its angles
+    scaled by `amplitude` (rates too; durations kept). The result may leave the family's
+    bounds; the optimiser clips it into its box."""
+    x = np.array(x, dtype=float)
+    if family == "eq8":
+        x[0:2] *= amplitude
+        x[2:5] *= amplitude / time
+        x[5:10] *= time
+    else:
+        x[0] *= time
+        x[1:] *= amplitude
+    return x

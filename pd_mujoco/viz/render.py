@@ -1,0 +1,432 @@
+"""Off-screen rendering of recorded runs: frames, stills (PNG) and videos (mp4).
+
+Everything is drawn from a recorded `Trajectory`, never by re-simulating, so a run of
+either engine (MuJoCo or the reference ODE) can be shown: for each frame time the record is
+interpolated (theta, x), written into qpos with the base height of the model's `initial`
+keyframe (the record carries no z), and only the kinematics are run.
+
+The OpenGL backend is settled by `pd_mujoco.viz._gl` before `mujoco` is first imported:
+`MUJOCO_GL=egl` by default (a value the user set is kept), `osmesa` when only libOSMesa is
+installed. When no backend works, making a renderer raises one `RuntimeError` saying so.
+
+Videos are written with mediapy as `pd_mujoco.viz.media.setup_mediapy` sets it up: ffmpeg from
+`PATH` or else the binary that the imageio-ffmpeg wheel ships (no system package needed). Files appear whole or not at
+all (written under a temporary name, then renamed).
+
+Cameras (defined in models/): "track" follows the base at a fixed offset; "side" is fixed.
+Overlays: time [s], profile phase (when a profile is given) and distance travelled [cm],
+rasterised with matplotlib's FreeType binding (no new dependency), and an optional trace
+of the base's path drawn on the floor.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from functools import lru_cache
+from pathlib import Path
+from typing import Iterator
+
+import mujoco
+import numpy as np
+
+from . import _gl
+from ..engines.mujoco.model import Robot, build_model
+from ..params import SYSTEMS
+from ..targets.eq8 import PHASES
+from ..trajectory import Trajectory
+
+__all__ = [
+    "CAMERAS",
+    "TrajectoryRenderer",
+    "frame_times",
+    "check_video_args",
+    "render_frames",
+    "write_video",
+    "write_run_video",
+    "write_stills",
+    "SYSTEM_LABELS",
+]
+
+#: Camera names in the scene.
+CAMERAS = ("track", "side")
+#: Panel labels of the composite, by system.
+SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC"}
+#: Base path trace: height above the floor [m], line width [px], colour, most segments.
+#: (Lines, not capsules: 200 capsules in the shadow pass tripled a CPU-Mesa frame's time.)
+_TRACE_Y = -0.05  # in front of the base (cameras look along +y), so it shows
+_TRACE_Z, _TRACE_WIDTH_PX, _TRACE_RGBA, _TRACE_SEGMENTS = 0.004, 3.0, (0.1, 0.6, 0.2, 1.0), 100
+#: Shadow map size [px] for rendering: the scene's 4096 costs 2x a frame on CPU Mesa.
+_SHADOW_SIZE = 2048
+#: The aspect (width / height) the cameras are framed for; a narrower image is widened to it.
+_FRAMED_ASPECT = 4 / 3
+
+
+def _check_size(name: str, value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0 or value % 2:
+        raise ValueError(f"{name} must be a positive even number of pixels (h264 needs even sizes), got {value!r}")
+    return int(value)
+
+
+def _check_fps(fps) -> float:
+    if isinstance(fps, bool) or not isinstance(fps, (int, float, np.number)) or not math.isfinite(fps) or fps <= 0:
+        raise ValueError(f"fps must be a positive number of frames per second, got {fps!r}")
+    return float(fps)
+
+
+def _check_camera(camera) -> str:
+    if camera not in CAMERAS:
+        raise ValueError(f"camera must be one of {CAMERAS}, got {camera!r}")
+    return camera
+
+
+def _check_output(path, suffix: str) -> Path:
+    path = Path(path)
+    if path.suffix.lower() != suffix:
+        raise ValueError(f"output file must end in {suffix}, got {str(path)!r}")
+    if path.is_symlink():  # os.replace would put a plain file in the link's place
+        raise ValueError(f"output path {str(path)!r} is a symbolic link; give the file itself")
+    if path.is_dir():
+        raise ValueError(f"output path {str(path)!r} is a directory")
+    parent = path.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write {str(path)!r}: folder {str(parent)!r} does not exist or is not writable")
+    return path
+
+
+def check_video_args(path, *, fps=30, width=640, height=480, camera="track") -> None:
+    """Raise one `ValueError` naming the first bad argument of a video request.
+
+    Sizes must be positive and even (h264's 4:2:0 chroma), fps positive, the camera one of
+    `CAMERAS`, and `path` an .mp4 in an existing, writable folder.
+    """
+    _check_size("width", width)
+    _check_size("height", height)
+    _check_fps(fps)
+    _check_camera(camera)
+    _check_output(path, ".mp4")
+
+
+def frame_times(duration: float, fps: float, t0: float = 0.0) -> np.ndarray:
+    """Frame instants t0 + i / fps for i = 0 .. floor(duration * fps) [s], shape (n,)."""
+    fps = _check_fps(fps)
+    if not (math.isfinite(duration) and duration >= 0):
+        raise ValueError(f"duration must be a non-negative number of seconds, got {duration!r}")
+    n = int(math.floor(duration * fps + 1e-9)) + 1
+    return t0 + np.arange(n) / fps
+
+
+# --- text overlay -------------------------------------------------------------------------
+@lru_cache(maxsize=8)
+def _font(pixels: int):
+    from matplotlib import font_manager
+    from matplotlib.ft2font import FT2Font
+
+    font = FT2Font(font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans Mono")))
+    font.set_size(pixels, 72)  # at 72 dpi one point is one pixel
+    return font
+
+
+def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False, bottom: bool = False) -> None:
+    """Draw `lines` in white on a translucent dark box in a corner of `image` (in place)."""
+    if not lines:
+        return
+    h, w = image.shape[:2]
+    px = max(8, h // 28)
+    font = _font(px)
+    bitmaps = []
+    for line in lines:
+        font.set_text(line, 0.0)
+        font.draw_glyphs_to_bitmap(antialiased=True)
+        bitmaps.append(np.asarray(font.get_image(), dtype=np.float32) / 255.0)
+    pad, gap = max(2, px // 3), max(1, px // 4)
+    box_w = min(w, max(b.shape[1] for b in bitmaps) + 2 * pad)
+    box_h = min(h, sum(b.shape[0] for b in bitmaps) + gap * (len(bitmaps) - 1) + 2 * pad)
+    x0 = w - box_w if right else 0
+    y0 = h - box_h if bottom else 0
+    region = image[y0:y0 + box_h, x0:x0 + box_w].astype(np.float32)
+    region *= 0.45  # darken behind the text
+    y = pad
+    for alpha in bitmaps:
+        bh, bw = min(alpha.shape[0], box_h - y), min(alpha.shape[1], box_w - pad)
+        if bh <= 0 or bw <= 0:
+            break
+        a = alpha[:bh, :bw, None]
+        patch = region[y:y + bh, pad:pad + bw]
+        region[y:y + bh, pad:pad + bw] = patch * (1.0 - a) + 255.0 * a
+        y += alpha.shape[0] + gap
+    image[y0:y0 + box_h, x0:x0 + box_w] = region.astype(np.uint8)
+
+
+def _phase_of(profile, t: float):
+    """`profile.phase(t)` (1..7), or None without a profile or outside its range."""
+    if profile is None:
+        return None
+    try:
+        return int(profile.phase(t))
+    except ValueError:
+        return None
+
+
+# --- one view of one trajectory ---------------------------------------------------------
+class TrajectoryRenderer:
+    """Draws a recorded `Trajectory` through one of the scene's cameras.
+
+    Args:
+        trajectory: the record to show (any engine); its params and system pick the model.
+        width, height: image size [px], positive and even.
+        camera: "track" (follows the base) or "side" (fixed). The cameras are framed for
+            4:3; an image narrower than that (a panel of the side-by-side composite) gets a
+            wider vertical field of view, so it still shows the whole swing across.
+        trace: draw the base's path so far on the floor.
+        overlay: draw time, phase (with `profile`) and distance travelled.
+        profile: optional `pd_mujoco.targets.eq8.Profile`-like object with `phase(t)` -> 1..7.
+        label: optional text for the bottom-right corner (e.g. the system's name).
+        shadows: render shadow maps (the scene's light casts them; on a CPU-only Mesa
+            they cost most of a frame's time).
+
+    `frame(t)` returns an (height, width, 3) uint8 RGB image of the robot at time t [s]
+    (interpolated linearly in the record; clamped to its ends). Use as a context manager,
+    or call `close()`, to free the OpenGL context.
+    """
+
+    def __init__(self, trajectory: Trajectory, *, width: int = 640, height: int = 480, camera: str = "track",
+                 trace: bool = True, overlay: bool = True, profile=None, label: str | None = None,
+                 shadows: bool = True):
+        if not isinstance(trajectory, Trajectory) or len(trajectory) == 0:
+            raise ValueError("trajectory must be a non-empty pd_mujoco.trajectory.Trajectory")
+        self.width, self.height = _check_size("width", width), _check_size("height", height)
+        self.camera = _check_camera(camera)
+        self.trajectory = trajectory
+        self.trace, self.overlay, self.profile, self.label, self.shadows = trace, overlay, profile, label, shadows
+        model = build_model(trajectory.params, trajectory.system)
+        model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), self.width)
+        model.vis.global_.offheight = max(int(model.vis.global_.offheight), self.height)
+        model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), _SHADOW_SIZE)
+        cam = model.camera(camera).id
+        aspect = self.width / self.height
+        if aspect < _FRAMED_ASPECT:  # MuJoCo's fovy is vertical: keep the 4:3 horizontal field
+            half = math.radians(float(model.cam_fovy[cam])) / 2
+            model.cam_fovy[cam] = math.degrees(2 * math.atan(math.tan(half) * _FRAMED_ASPECT / aspect))
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self._z = float(model.key_qpos[model.key("initial").id][Robot.QPOS_Z])
+        self._renderer = _gl.offscreen_renderer(model, self.height, self.width)
+        self._camera_id = cam
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> "TrajectoryRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _pose(self, t: float) -> None:
+        tr = self.trajectory
+        qpos = self.data.qpos
+        qpos[Robot.QPOS_X] = np.interp(t, tr.t, tr.x)
+        qpos[Robot.QPOS_Z] = self._z
+        qpos[Robot.QPOS_THETA] = np.interp(t, tr.t, tr.theta)
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_camlight(self.model, self.data)
+
+    def _scene(self, t: float, trace: bool) -> mujoco.MjvScene:
+        self._pose(t)
+        self._renderer.update_scene(self.data, self._camera_id)
+        scene = self._renderer.scene
+        scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = bool(self.shadows)
+        if trace:
+            self._add_trace(scene, t)
+        return scene
+
+    def _add_trace(self, scene: mujoco.MjvScene, t: float) -> None:
+        tr = self.trajectory
+        t_start = float(tr.t[0])
+        if t <= t_start:
+            return
+        n = min(_TRACE_SEGMENTS, scene.maxgeom - scene.ngeom) + 1
+        if n < 2:
+            return
+        ts = np.linspace(t_start, min(t, float(tr.t[-1])), n)
+        xs = np.interp(ts, tr.t, tr.x)
+        rgba = np.array(_TRACE_RGBA, dtype=np.float32)
+        for a, b in zip(xs[:-1], xs[1:]):
+            if b == a:
+                continue  # a standing base: no segment (a zero-length connector has no axis)
+            geom = scene.geoms[scene.ngeom]
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, _TRACE_WIDTH_PX,
+                                 np.array([a, _TRACE_Y, _TRACE_Z]), np.array([b, _TRACE_Y, _TRACE_Z]))
+            scene.ngeom += 1
+
+    def frame(self, t: float) -> np.ndarray:
+        """(height, width, 3) uint8 RGB image at time t [s], overlays drawn."""
+        self._scene(t, self.trace)
+        image = self._renderer.render().copy()
+        if self.overlay:
+            tr = self.trajectory
+            distance_cm = 100.0 * (float(np.interp(t, tr.t, tr.x)) - float(tr.x[0]))
+            lines = [f"t = {t:6.2f} s"]
+            phase = _phase_of(self.profile, t)
+            if phase is not None:
+                lines.append(f"phase {PHASES[phase - 1]}")
+            lines.append(f"x = {distance_cm:+6.2f} cm")
+            _draw_text(image, lines)
+        if self.label:
+            _draw_text(image, [self.label], right=True, bottom=True)  # clear of the overlay
+        return image
+
+    def segmentation(self, t: float) -> np.ndarray:
+        """(height, width) int array: the model geom id seen at each pixel at time t, -1 for none.
+
+        The path trace (a decoration, not a model geom) is left out.
+        """
+        self._scene(t, trace=False)
+        self._renderer.enable_segmentation_rendering()
+        try:
+            seg = self._renderer.render()
+        finally:
+            self._renderer.disable_segmentation_rendering()
+        ids = seg[..., 0].copy()
+        ids[seg[..., 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
+        return ids
+
+
+def render_frames(trajectory: Trajectory, *, fps: float = 30, **view) -> np.ndarray:
+    """All frames of a run, (n, height, width, 3) uint8, n = floor(duration * fps) + 1.
+
+    `view` is passed to `TrajectoryRenderer` (width, height, camera, trace, overlay, ...).
+    """
+    times = frame_times(trajectory.duration, fps, float(trajectory.t[0]))
+    with TrajectoryRenderer(trajectory, **view) as r:
+        return np.stack([r.frame(t) for t in times])
+
+
+# --- files ------------------------------------------------------------------------------
+def _ensure_ffmpeg():
+    """mediapy, as `pd_mujoco.viz.media.setup_mediapy` sets it up (an ffmpeg it can use)."""
+    from .media import setup_mediapy
+
+    return setup_mediapy()
+
+
+def _temporary(path: Path) -> Path:
+    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+
+
+def write_video(frames, path, *, fps: float, width: int, height: int) -> Path:
+    """Stream (height, width, 3) uint8 frames into an h264 mp4 at `path`, atomically.
+
+    Args:
+        frames: iterable of images; each must have the given size.
+        path: .mp4 file; written under a temporary name and renamed when complete.
+        fps: frame rate [1/s]. width, height: frame size [px], even.
+
+    Returns:
+        The path written.
+    """
+    check_video_args(path, fps=fps, width=width, height=height)
+    path = Path(path)
+    mediapy = _ensure_ffmpeg()
+    tmp = _temporary(path)
+    try:
+        with mediapy.VideoWriter(tmp, shape=(height, width), fps=fps) as writer:
+            for image in frames:
+                if image.shape != (height, width, 3):
+                    raise ValueError(f"frame of shape {image.shape}, expected {(height, width, 3)}")
+                writer.add_image(image)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def _panel_widths(width: int, n: int) -> list[int]:
+    """Split `width` into n even panel widths (the last takes the remainder)."""
+    each = (width // n) // 2 * 2
+    if each <= 0:
+        raise ValueError(f"width {width} is too small for {n} panels")
+    return [each] * (n - 1) + [width - each * (n - 1)]
+
+
+def write_run_video(trajectories: dict[str, Trajectory], path, *, fps: float = 30, width: int = 640,
+                    height: int = 480, camera: str = "track", profile=None, trace: bool = True,
+                    shadows: bool = True) -> Path:
+    """Write an mp4 of one run (one view) or of two systems side by side (labelled panels).
+
+    Args:
+        trajectories: {system: Trajectory}; one entry -> one view, two -> a composite,
+            viscoelastic on the left and PDC on the right, each width/2 wide.
+        path: the .mp4 to write (atomically).
+        fps: frame rate [1/s]; the frame count is floor(longest duration * fps) + 1 (a
+            shorter run holds its last pose).
+        width, height: size of the whole video [px], positive and even.
+        camera: "track" or "side".
+        profile: optional `pd_mujoco.targets.eq8.Profile` (its `phase(t)` is overlaid).
+        trace: draw the base's path. shadows: render shadows (slow on a CPU-only Mesa).
+
+    Returns:
+        The path written.
+    """
+    check_video_args(path, fps=fps, width=width, height=height, camera=camera)
+    if not isinstance(trajectories, dict) or not 1 <= len(trajectories) <= 2:
+        raise ValueError(f"trajectories must be a dict of one or two systems, got {type(trajectories).__name__} "
+                         f"of {len(trajectories) if hasattr(trajectories, '__len__') else '?'}")
+    unknown = [s for s in trajectories if s not in SYSTEMS]
+    if unknown:
+        raise ValueError(f"unknown system {unknown[0]!r}; known: {SYSTEMS}")
+    systems = [s for s in SYSTEMS if s in trajectories]  # viscoelastic on the left, PDC on the right
+    widths = _panel_widths(width, len(systems))
+    t0 = min(float(trajectories[s].t[0]) for s in systems)
+    t1 = max(float(trajectories[s].t[-1]) for s in systems)
+    times = frame_times(t1 - t0, fps, t0)
+    renderers = []
+    try:
+        for system, w in zip(systems, widths):
+            renderers.append(TrajectoryRenderer(
+                trajectories[system], width=w, height=height, camera=camera, trace=trace, profile=profile,
+                label=SYSTEM_LABELS[system] if len(systems) > 1 else None, shadows=shadows))
+
+        def frames() -> Iterator[np.ndarray]:
+            for t in times:
+                views = [r.frame(t) for r in renderers]
+                yield views[0] if len(views) == 1 else np.concatenate(views, axis=1)
+
+        return write_video(frames(), path, fps=fps, width=width, height=height)
+    finally:
+        for r in renderers:
+            r.close()
+
+
+def write_stills(trajectory: Trajectory, times, directory, *, prefix: str = "still", **view) -> list[Path]:
+    """Write PNG stills of a run at the given times [s]; return their paths.
+
+    Files are named `<prefix>_<system>_t<time>s.png` in `directory` (which must exist);
+    each is written atomically. `view` goes to `TrajectoryRenderer`.
+    """
+    directory = Path(directory)
+    if not directory.is_dir() or not os.access(directory, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write stills into {str(directory)!r}: not an existing writable folder")
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    t_lo, t_hi = float(trajectory.t[0]), float(trajectory.t[-1])
+    bad = [t for t in times if not (math.isfinite(t) and t_lo <= t <= t_hi)]
+    if bad:
+        raise ValueError(f"still time {bad[0]!r} s is outside the run [{t_lo}, {t_hi}] s")
+    mediapy = _ensure_ffmpeg()
+    paths = []
+    with TrajectoryRenderer(trajectory, **view) as r:
+        for t in times:
+            path = directory / f"{prefix}_{trajectory.system}_t{t:.3f}s.png"
+            tmp = _temporary(path)
+            try:
+                mediapy.write_image(tmp, r.frame(float(t)))
+                os.replace(tmp, path)
+            finally:
+                tmp.unlink(missing_ok=True)
+            paths.append(path)
+    return paths
