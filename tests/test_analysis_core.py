@@ -11,6 +11,7 @@ from pd_mujoco.analysis import classify_orbit, detect_period
 from pd_mujoco.analysis.lyapunov import benettin
 from pd_mujoco.analysis.poincare import stroboscopic
 from pd_mujoco.engines import kernel as K
+from pd_mujoco.engines import kernel_runs as KR
 from pd_mujoco.analysis.bifurcation import make_case
 from pd_mujoco.engines.sweeps import reference_params
 from pd_mujoco.engines.exact import simulate_reference
@@ -58,7 +59,7 @@ def _row(**kw):
 
 def test_kernel_frictionless_conserves_horizontal_momentum():
     par = _row(mu=0.0, h=1.0, omega=1.7)
-    _, y, _, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], par, 256, 5)
+    _, y, _, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], par, 256, 5)
     lam1 = par[K.PAR_LAMBDA] + 1
     momentum = lam1 * y[:, 3] - np.cos(y[:, 0]) * y[:, 1]  # (M+m) x' - m l cos(theta) theta' / (m l omega_n)
     assert np.ptp(momentum) < 1e-6
@@ -70,7 +71,7 @@ def _assert_kernel_follows_reference(fixed: dict, n_per: int, samples_per_period
     -pi/3, compared at kernel grid points. Returns the kernel's stick flags."""
     case = make_case(fixed)
     params, exc = case.params, case.excitation
-    tau, y, stick, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], reference_params(case), 256, n_per)
+    tau, y, stick, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], reference_params(case), 256, n_per)
     duration = n_per * exc.period(params)
     ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params),
                              sample_dt=duration / (n_per * samples_per_period))
@@ -105,9 +106,9 @@ def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier(case, stick
     noise that Benettin reads as a positive exponent."""
     par = _row(**case)
     T = 2 * math.pi / case["omega"]
-    sec, _, lyap = K.run_batch(np.array([[-math.pi / 3, 0, 0, 0]]), par[None], 256, 60, 300, lyap_d0=1e-8)
+    sec, _, lyap = KR.run_batch(np.array([[-math.pi / 3, 0, 0, 0]]), par[None], 256, 60, 300, lyap_d0=1e-8)
     fixed = sec[0, -1].copy()
-    _, y, stick, _ = K.simulate_history(fixed, par, 256, 1)
+    _, y, stick, _ = KR.simulate_history(fixed, par, 256, 1)
     assert stick.any() == sticks and (~stick).any()
     assert (y[:, 3] > 0).any() and (y[:, 3] < 0).any()
     eps = 1e-6
@@ -118,7 +119,7 @@ def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier(case, stick
         for sgn in (1, -1):
             y0 = fixed.copy()
             y0[a] += sgn * eps
-            s, _, _ = K.run_batch(y0[None], par[None], 256, 0, 1)
+            s, _, _ = KR.run_batch(y0[None], par[None], 256, 0, 1)
             pts.append(s[0, -1, idx])
         jac[:, j] = (pts[0] - pts[1]) / (2 * eps)
     floquet = math.log(max(abs(np.linalg.eigvals(jac)))) / T
@@ -134,8 +135,8 @@ def test_period_one_orbit_has_the_excitations_mirror_symmetry(normal_force):
     case = make_case({"h": 1.0, "omega": 1.7}, normal_force=normal_force)
     par = reference_params(case)
     spp = 256
-    _, settle, _, _ = K.simulate_history([-math.pi / 3, 0, 0, 0], par, spp, 100)
-    tau, y, _, _ = K.simulate_history(settle[-1], par, spp, 2)
+    _, settle, _, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], par, spp, 100)
+    tau, y, _, _ = KR.simulate_history(settle[-1], par, spp, 2)
     half = spp // 2
     np.testing.assert_allclose(y[half:half + spp, 0], -y[:spp, 0], atol=1e-6)
     np.testing.assert_allclose(y[half:half + spp, 3], -y[:spp, 3], atol=1e-6)

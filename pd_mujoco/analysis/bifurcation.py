@@ -277,8 +277,9 @@ def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta
     _check_contact(engine, contact)
     if engine == "reference":
         from ..engines import kernel as K
+        from ..engines import kernel_runs as KR
         from ..engines.sweeps import reference_params
-        tau, y, _, _ = K.simulate_history([theta0, 0, 0, 0], reference_params(case), steps_per_period, n_periods)
+        tau, y, _, _ = KR.simulate_history([theta0, 0, 0, 0], reference_params(case), steps_per_period, n_periods)
         return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3],
                 "period_tau": 2 * math.pi / case.excitation.omega}
     if engine != "mujoco":

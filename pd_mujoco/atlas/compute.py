@@ -20,11 +20,12 @@ def warm_kernel() -> None:
     """Load (or compile, the first time on a machine) the numba kernel in this process, one
     thread: a Dask worker runs it once as it starts (`executor.warm_up`)."""
     from ..engines import kernel as K
-    K.set_threads(1)
+    from ..engines import kernel_runs as KR
+    KR.set_threads(1)
     y0 = np.array([[-math.pi / 3, 0.0, 0.0, 0.0]])
     par = np.zeros((1, K.NPAR))
     par[0, [K.PAR_LAMBDA, K.PAR_RHO, K.PAR_NU, K.PAR_MU, K.PAR_H, K.PAR_OMEGA]] = [10, 1.8, 0.6, 0.01, 1.0, 1.7]
-    K.run_batch(y0, par, 8, 1, 2, 1e-8)
+    KR.run_batch(y0, par, 8, 1, 2, 1e-8)
 
 
 def _chunk_points(spec: AtlasSpec, index: int) -> list[dict]:

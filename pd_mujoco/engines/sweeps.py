@@ -40,6 +40,7 @@ from ..params import Params
 from .exact import NORMAL_FORCES
 from .mujoco.run import capture_mujoco_warnings, step_times
 from . import kernel as K
+from . import kernel_runs as KR
 
 __all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "SWEEP_ENGINES", "NORMAL_FORCES", "reference_params",
            "mujoco_steps_per_period", "block_advance", "Block"]
@@ -120,7 +121,7 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
     """
     par = np.stack([reference_params(c) for c in cases])
     nv = len(cases)
-    K.set_threads(workers)
+    KR.set_threads(workers)
     d0 = LYAPUNOV_D0 if lyapunov else 0.0
     sections = np.empty((nv, n_periods + 1, 4))
     lyap = np.full(nv, np.nan)
@@ -131,7 +132,7 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
     for start in range(0, nv, chunk):
         sl = slice(start, min(nv, start + chunk))
         y0 = np.repeat(y[None], sl.stop - sl.start, axis=0) if starts is None else starts[sl]
-        s, n, l = K.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
+        s, n, l = KR.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
         sections[sl], n_min[sl], lyap[sl] = s, n, l
         if continuation:
             y = s[0, -1].copy()
@@ -155,10 +156,10 @@ def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 2
 
     if engine == "reference":
         par = np.stack([reference_params(c) for c in cases])
-        K.set_threads(workers)
+        KR.set_threads(workers)
 
         def advance(index, states, twins, n, lyapunov):
-            s, tw, log_sum, n_min, first = K.run_blocks(states, par[index], steps_per_period, n,
+            s, tw, log_sum, n_min, first = KR.run_blocks(states, par[index], steps_per_period, n,
                                                         LYAPUNOV_D0 if lyapunov else 0.0, twins)
             return Block(s, tw, log_sum, n_min, first)
         return advance

@@ -1,0 +1,39 @@
+"""Deprecated: split into `pd_mujoco.engines.kernel`, `pd_mujoco.engines.kernel_runs`; this
+alias goes in the next release."""
+
+# one-house shim: written by tools_move/move.py
+import warnings as _warnings
+
+from ..engines.kernel import (PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_TORQUE, PAR_PAPER, NPAR,
+                              FORCING_MOTOR_ANGLE, FORCING_TORQUE, FORCING_SCHEDULE, schedule_params, accel,
+                              accel_forced, step, step_forced, init_mode)
+from ..engines.kernel_runs import run_batch, run_blocks, simulate_history, set_threads
+
+_warnings.warn(
+    "pd_mujoco.analysis.kernel is deprecated: import pd_mujoco.engines.kernel", DeprecationWarning, stacklevel=2
+)
+
+__all__ = [
+    "PAR_LAMBDA",
+    "PAR_RHO",
+    "PAR_NU",
+    "PAR_MU",
+    "PAR_H",
+    "PAR_OMEGA",
+    "PAR_TORQUE",
+    "PAR_PAPER",
+    "NPAR",
+    "FORCING_MOTOR_ANGLE",
+    "FORCING_TORQUE",
+    "FORCING_SCHEDULE",
+    "schedule_params",
+    "accel",
+    "accel_forced",
+    "step",
+    "step_forced",
+    "init_mode",
+    "run_batch",
+    "run_blocks",
+    "simulate_history",
+    "set_threads",
+]

@@ -1,0 +1,12 @@
+"""Deprecated: moved to `pd_mujoco.analysis.energy`; this alias goes in the next release."""
+
+# one-house shim: written by tools_move/move.py
+import sys as _sys
+import warnings as _warnings
+
+from .analysis import energy as _module
+
+_warnings.warn(
+    "pd_mujoco.energy is deprecated: import pd_mujoco.analysis.energy", DeprecationWarning, stacklevel=2
+)
+_sys.modules[__name__] = _module

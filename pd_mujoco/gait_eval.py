@@ -1,0 +1,40 @@
+"""Deprecated: split into `pd_mujoco.design.gait_eval`, `pd_mujoco.design.cycles`,
+`pd_mujoco.design.series_cycles`; this alias goes in the next release."""
+
+# one-house shim: written by tools_move/move.py
+import warnings as _warnings
+
+from .design.gait_eval import (GaitResult, evaluate, evaluate_table, DEFAULT_GRID, DEFAULT_STEPS, FROM_REST_CYCLES,
+                               mechanics)
+from .design.cycles import VELOCITY_TOL, MAX_CYCLES, prescribed_cycle, prescribed_steady
+from .design.series_cycles import (SERIES_MAX_DTAU, SERIES_STEP_TOL, SERIES_DISTANCE_FLOOR, SERIES_MAX_STEPS,
+                                   SERIES_MIN_PER_PIECE, schedule_grid, series_cycle, series_steady, series_map,
+                                   series_evaluate)
+
+_warnings.warn(
+    "pd_mujoco.gait_eval is deprecated: import pd_mujoco.design.gait_eval", DeprecationWarning, stacklevel=2
+)
+
+__all__ = [
+    "GaitResult",
+    "evaluate",
+    "evaluate_table",
+    "DEFAULT_GRID",
+    "DEFAULT_STEPS",
+    "FROM_REST_CYCLES",
+    "mechanics",
+    "VELOCITY_TOL",
+    "MAX_CYCLES",
+    "prescribed_cycle",
+    "prescribed_steady",
+    "SERIES_MAX_DTAU",
+    "SERIES_STEP_TOL",
+    "SERIES_DISTANCE_FLOOR",
+    "SERIES_MAX_STEPS",
+    "SERIES_MIN_PER_PIECE",
+    "schedule_grid",
+    "series_cycle",
+    "series_steady",
+    "series_map",
+    "series_evaluate",
+]

@@ -1,0 +1,24 @@
+"""Deprecated: split into `pd_mujoco.envs.suite`, `pd_mujoco.envs.physics`; this alias goes in
+the next release."""
+
+# one-house shim: written by tools_move/move.py
+import warnings as _warnings
+
+from .envs.suite import Locomote, TrackProfile, Excite, TrackingPolicy, TASKS, CONTROL_TIMESTEP, TIME_LIMIT, load
+from .envs.physics import Physics
+
+_warnings.warn(
+    "pd_mujoco.suite is deprecated: import pd_mujoco.envs.suite", DeprecationWarning, stacklevel=2
+)
+
+__all__ = [
+    "Locomote",
+    "TrackProfile",
+    "Excite",
+    "TrackingPolicy",
+    "TASKS",
+    "CONTROL_TIMESTEP",
+    "TIME_LIMIT",
+    "load",
+    "Physics",
+]

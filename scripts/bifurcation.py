@@ -1,0 +1,11 @@
+"""Orbit (bifurcation) diagram of the open-loop robot over one parameter, or an (h, omega) map.
+
+The command lives in `pd_mujoco.cli.bifurcation`; this file runs it from a checkout."""
+
+# one-house shim: written by tools_move/move.py
+import sys
+
+from pd_mujoco.cli.bifurcation import main, run_main
+
+if __name__ == "__main__":
+    sys.exit(run_main("bifurcation.py", main))

@@ -1,0 +1,11 @@
+"""Cross-validate MuJoCo against the exact Coulomb reference ODE on a fixed scenario set.
+
+The command lives in `pd_mujoco.cli.crossval`; this file runs it from a checkout."""
+
+# one-house shim: written by tools_move/move.py
+import sys
+
+from pd_mujoco.cli.crossval import main, run_main
+
+if __name__ == "__main__":
+    sys.exit(run_main("crossval.py", main))

@@ -1,0 +1,11 @@
+"""Optimal gaits of three actuation designs under the same torque bound (SPEC "Gait design").
+
+The command lives in `pd_mujoco.cli.optimize_gait`; this file runs it from a checkout."""
+
+# one-house shim: written by tools_move/move.py
+import sys
+
+from pd_mujoco.cli.optimize_gait import main, run_main
+
+if __name__ == "__main__":
+    sys.exit(run_main("optimize_gait.py", main))

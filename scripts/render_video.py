@@ -1,0 +1,11 @@
+"""Render a locomotion run to mp4 (and optional PNG stills), off-screen.
+
+The command lives in `pd_mujoco.cli.render_video`; this file runs it from a checkout."""
+
+# one-house shim: written by tools_move/move.py
+import sys
+
+from pd_mujoco.cli.render_video import main, run_main
+
+if __name__ == "__main__":
+    sys.exit(run_main("render_video.py", main))

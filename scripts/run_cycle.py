@@ -1,0 +1,11 @@
+"""Main job: the closed-loop Eq. 8 locomotion of the viscoelastic robot and the PDC (Section V).
+
+The command lives in `pd_mujoco.cli.run_cycle`; this file runs it from a checkout."""
+
+# one-house shim: written by tools_move/move.py
+import sys
+
+from pd_mujoco.cli.run_cycle import main, run_main
+
+if __name__ == "__main__":
+    sys.exit(run_main("run_cycle.py", main))
