@@ -21,7 +21,29 @@ def fix_kernel_runs(path: Path) -> bool:
     return True
 
 
+def drop_self_imports(path: Path) -> bool:
+    """A function-level `from .<itself> import X` left where X moved into the module itself."""
+    text = path.read_text()
+    new = re.sub(r"^\s*from \.%s import \w+\n" % path.stem, "", text, flags=re.M)
+    if new != text:
+        path.write_text(new)
+    return new != text
+
+
+def fix_face_imports() -> None:
+    """The cli package's face re-exports the result folders, a base module outside the package."""
+    p = Path("pd_mujoco/cli/__init__.py")
+    text = p.read_text()
+    if "from .folders import" in text:
+        p.write_text(text.replace("from .folders import", "from ..folders import"))
+        print(f"  face: {p}")
+
+
 def main() -> None:
+    fix_face_imports()
+    for p in sorted(Path("pd_mujoco").rglob("*.py")):
+        if drop_self_imports(p):
+            print(f"  self-import: {p}")
     for root in ("pd_mujoco", "tests", "benchmarks", "scripts"):
         for p in sorted(Path(root).rglob("*.py")):
             if fix_kernel_runs(p):

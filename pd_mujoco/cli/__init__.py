@@ -48,7 +48,7 @@ design / atlas -> envs / viz -> cli).
 
 from .parsing import OneLineParser, CONTACT_FIELDS, name_values, param_overrides, contact_settings, json_text
 from .exits import run_main, warn, progress_bar, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_PIPE
-from .folders import (MARKER, claim_folder, claim_file, is_result_folder, write_marker, put_in_place, FolderClaim,
+from ..folders import (MARKER, claim_folder, claim_file, is_result_folder, write_marker, put_in_place, FolderClaim,
                       staged_folder, note_written)
 
 __all__ = ["OneLineParser", "CONTACT_FIELDS", "MARKER", "name_values", "param_overrides", "contact_settings", "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim", "staged_folder", "run_main", "note_written", "warn", "progress_bar", "json_text", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]

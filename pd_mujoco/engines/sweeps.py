@@ -152,7 +152,6 @@ def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 2
     previous block's end (contact included; `run_mujoco`'s initial_full_states), with a fresh
     twin per block.
     """
-    from .sweeps import Block
 
     if engine == "reference":
         par = np.stack([reference_params(c) for c in cases])
