@@ -8,6 +8,8 @@ import pytest
 
 from pd_mujoco.control import TrackingLaw
 from pd_mujoco.design import gait_eval
+from pd_mujoco.design import series_cycles
+from pd_mujoco.design import cycles
 from pd_mujoco.engines import kernel as K
 from pd_mujoco.targets.gait import EQ8_FIELDS, Gait, design_params
 from pd_mujoco.targets.curves import time_scaled
@@ -133,10 +135,10 @@ def test_velocity_multiplier_is_the_cycle_maps_derivative():
             continue
         mech = mechanics(P, "viscoelastic")
         v_star, h = r.start_state[2], 1e-5
-        out = np.empty(gait_eval._NR)
+        out = np.empty(cycles._NR)
         ends = []
         for v0 in (v_star - h, v_star + h):
-            gait_eval.prescribed_cycle(gait.table, mech, gait_eval.DEFAULT_GRID, v0, out)
+            cycles.prescribed_cycle(gait.table, mech, gait_eval.DEFAULT_GRID, v0, out)
             ends.append(out[1])
         assert (ends[1] - ends[0]) / (2 * h) == pytest.approx(r.velocity_multiplier, rel=1e-3)
         assert r.dominant_multiplier == abs(r.velocity_multiplier)
@@ -157,10 +159,10 @@ def test_series_multipliers_against_a_finer_difference_and_the_settling_rate():
     p = K.schedule_params(nd, tt)
     n = 4 * r.steps_per_cycle
     times, F = np.empty(n + 200), np.empty((n + 200, 6))
-    m = gait_eval.schedule_grid(tt, n, gait_eval.SERIES_MIN_PER_PIECE, times, F)
+    m = series_cycles.schedule_grid(tt, n, series_cycles.SERIES_MIN_PER_PIECE, times, F)
     y_star = np.array([r.start_state[0], r.start_state[1] / nd.omega_n, 0.0, r.start_state[2] / (P.l * nd.omega_n)])
     J = np.empty((3, 3))
-    res = np.empty(gait_eval._NR)
+    res = np.empty(cycles._NR)
     for j, k in enumerate((0, 1, 3)):
         ends = []
         for sign in (-1, 1):
@@ -168,7 +170,7 @@ def test_series_multipliers_against_a_finer_difference_and_the_settling_rate():
             y[k] += sign * 1e-5
             mode = np.empty(3)
             K.init_mode(y, 0.0, p, mode)
-            gait_eval.series_cycle(y, mode, p, times[:m + 1], F[:m + 1], res)
+            series_cycles.series_cycle(y, mode, p, times[:m + 1], F[:m + 1], res)
             ends.append(y[[0, 1, 3]])
         J[:, j] = (ends[1] - ends[0]) / 2e-5
     assert r.velocity_multiplier == pytest.approx(J[2, 2], abs=2e-3)

@@ -1,24 +1,55 @@
 #!/usr/bin/env python3
 """Hand fixes after move.py that its generic rules do not cover (idempotent): attribute uses
-`K.<name>` of names that moved from the kernel to `engines.kernel_runs`."""
+`alias.NAME` of names that moved from a split module's main part to a sibling part; the cli
+face's import of the base `folders` module; self-imports left by a definition move."""
+import ast
 import re
 from pathlib import Path
 
-RUNS = ("run_batch", "run_blocks", "simulate_history", "set_threads")
+#: module split with a main part: (package, main part) -> sibling parts whose names moved out of it.
+SIBLINGS = {("engines", "kernel"): ("kernel_runs",),
+            ("design", "gait_eval"): ("cycles", "series_cycles")}
 
 
-def fix_kernel_runs(path: Path) -> bool:
+def _defined(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    out = set()
+    for n in tree.body:
+        if isinstance(n, (ast.FunctionDef, ast.ClassDef)):
+            out.add(n.name)
+        elif isinstance(n, ast.Assign):
+            for t in n.targets:
+                for x in ast.walk(t):
+                    if isinstance(x, ast.Name):
+                        out.add(x.id)
+    return out
+
+
+def fix_sibling_attributes(path: Path) -> bool:
+    """`alias.NAME` where alias is `from <..>pkg import main [as alias]` and NAME now lives in a
+    sibling part: rewritten to the sibling's module, imported beside the main one."""
     text = path.read_text()
-    if not re.search(r"\bK\.(%s)\b" % "|".join(RUNS), text):
-        return False
-    text = re.sub(r"\bK\.(%s)\b" % "|".join(RUNS), r"KR.\1", text)
-    # every `import kernel as K` also imports kernel_runs as KR (same package, same indentation)
-    text = re.sub(r"^(\s*)from (\S+) import kernel as K$", r"\1from \2 import kernel as K\n\1from \2 import kernel_runs as KR",
-                  text, flags=re.M)
-    text = re.sub(r"^(\s*)from (\S+) import kernel as K\n\1from \2 import kernel_runs as KR\n\1from \2 import kernel_runs as KR$",
-                  r"\1from \2 import kernel as K\n\1from \2 import kernel_runs as KR", text, flags=re.M)
-    path.write_text(text)
-    return True
+    changed = False
+    for (pkg, main), sibs in SIBLINGS.items():
+        m = re.search(r"^(\s*)from (\S*%s) import %s(?: as (\w+))?$" % (re.escape(pkg), main), text, flags=re.M)
+        if not m:
+            continue
+        indent, base, alias = m.group(1), m.group(2), m.group(3) or main
+        main_names = _defined(Path("pd_mujoco", pkg, main + ".py"))
+        for sib in sibs:
+            names = _defined(Path("pd_mujoco", pkg, sib + ".py")) - main_names
+            sib_alias = "KR" if sib == "kernel_runs" else sib
+            pat = r"\b%s\.(%s)\b" % (re.escape(alias), "|".join(sorted(names, key=len, reverse=True)))
+            if not re.search(pat, text):
+                continue
+            text = re.sub(pat, sib_alias + r".\1", text)
+            line = f"{indent}from {base} import {sib}" + (f" as {sib_alias}" if sib_alias != sib else "")
+            if line not in text:
+                text = text[:m.end()] + "\n" + line + text[m.end():]
+            changed = True
+    if changed:
+        path.write_text(text)
+    return changed
 
 
 def drop_self_imports(path: Path) -> bool:
@@ -46,8 +77,8 @@ def main() -> None:
             print(f"  self-import: {p}")
     for root in ("pd_mujoco", "tests", "benchmarks", "scripts"):
         for p in sorted(Path(root).rglob("*.py")):
-            if fix_kernel_runs(p):
-                print(f"  KR: {p}")
+            if fix_sibling_attributes(p):
+                print(f"  siblings: {p}")
 
 
 if __name__ == "__main__":
