@@ -30,7 +30,7 @@ from pathlib import Path
 DEAD = [("pd_mujoco/analysis/crossval.py", "run_crossval"), ("pd_mujoco/engines/mujoco/model.py", "MUJOCO_SOLIMP")]
 KEEP_GLOBAL_THREADS = {"warm_kernel"}
 RENAMES = {"PAR_TORQUE": "PAR_FORCING"}
-KERNEL = Path("pd_mujoco/engines/kernel.py")
+KERNEL = Path("pd_mujoco/engines/kernel_runs.py")
 
 THREADS_CM = '''
 
