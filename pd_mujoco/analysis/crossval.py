@@ -52,7 +52,7 @@ from ..trajectory import Trajectory
 
 __all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
            "closed_form_normal_force", "CREEP_BOUND_L", "CREEP_ORBIT", "symmetric_orbit_creep", "check_settings", "run_scenario",
-           "run_crossval", "plot_crossval"]
+           "plot_crossval"]
 
 #: max |theta_mujoco - theta_reference| allowed [rad].
 THETA_BOUND_RAD = 1e-3
@@ -258,18 +258,10 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
     return ScenarioResult(sc, mj, ref, ref_paper, summary)
 
 
-def run_crossval(periods: float = 10, scenarios=SCENARIOS, contact: ContactSettings | None = None) -> list[ScenarioResult]:
-    """`run_scenario` for each scenario, in order, with MuJoCo's `contact` settings (all
-    of them checked by `check_settings` before the first runs)."""
-    models = check_settings(periods, scenarios, contact)
-    return [run_scenario(sc, periods, contact, models[sc.name]) for sc in scenarios]
-
-
 def plot_crossval(results: list[ScenarioResult], path) -> None:
     """One row per scenario: theta and x of both engines overlaid, and their errors (PNG)."""
     import matplotlib
 
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(len(results), 3, figsize=(15, 2.6 * len(results)), squeeze=False)

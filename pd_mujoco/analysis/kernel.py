@@ -4,7 +4,7 @@ alias goes in the next release."""
 # one-house shim: written by tools_move/move.py
 import warnings as _warnings
 
-from ..engines.kernel import (PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_TORQUE, PAR_PAPER, NPAR,
+from ..engines.kernel import (PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_FORCING, PAR_PAPER, NPAR,
                               FORCING_MOTOR_ANGLE, FORCING_TORQUE, FORCING_SCHEDULE, schedule_params, accel,
                               accel_forced, step, step_forced, init_mode)
 from ..engines.kernel_runs import run_batch, run_blocks, simulate_history, set_threads
@@ -20,7 +20,7 @@ __all__ = [
     "PAR_MU",
     "PAR_H",
     "PAR_OMEGA",
-    "PAR_TORQUE",
+    "PAR_FORCING",
     "PAR_PAPER",
     "NPAR",
     "FORCING_MOTOR_ANGLE",

@@ -50,7 +50,6 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
     start-up only) and the mean progression per period [l]. Returns {label: count} over
     the slice."""
     import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
@@ -114,7 +113,6 @@ def plot_shares(ds, x: str, y: str, at: dict, path) -> dict:
     those that lift off during the start-up only. Each cell is annotated with its share.
     Returns {'not_period_1', 'left_floor', 'startup_liftoff'}: (Y, X) each."""
     import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     sl = select_slice(ds, x, y, at, keep_others=True)

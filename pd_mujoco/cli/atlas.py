@@ -36,6 +36,8 @@ from pd_mujoco.cli.exits import EXIT_INTERRUPTED, progress_bar, run_main, warn
 from pd_mujoco.cli.parsing import OneLineParser, name_values
 from pd_mujoco.folders import claim_file
 from pd_mujoco.executor import dask_client, scheduler_address
+import matplotlib
+matplotlib.use("Agg")  # a command writes files and never opens a window
 
 PROG = "atlas.py"
 

@@ -40,6 +40,8 @@ from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.cli.exits import progress_bar, run_main
 from pd_mujoco.provenance import provenance
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
+import matplotlib
+matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
 #: Disk per section point in bifurcation.csv (and its npz twin) [bytes].

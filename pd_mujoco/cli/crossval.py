@@ -28,6 +28,8 @@ from pd_mujoco import checks
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, contact_settings, json_text
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.cli.exits import run_main, warn
+import matplotlib
+matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
 def _parse(argv):

@@ -42,6 +42,8 @@ from pd_mujoco.design.problem import SERVO_ACCEL, SERVO_SPEED
 from pd_mujoco.design.optimize import warm_evaluator
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.provenance import provenance
+import matplotlib
+matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
 def _parse(argv):

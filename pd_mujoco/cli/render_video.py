@@ -24,6 +24,8 @@ from pd_mujoco.cli.exits import run_main
 from pd_mujoco.control import closed_loop_run
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.runs import load_run
+import matplotlib
+matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
 def _parse(argv):

@@ -17,6 +17,8 @@ from pathlib import Path
 from pd_mujoco import report
 from pd_mujoco.cli.parsing import OneLineParser
 from pd_mujoco.cli.exits import run_main
+import matplotlib
+matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
 def _parse(argv):

@@ -49,6 +49,8 @@ from pd_mujoco.provenance import provenance
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.runs import save_run
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
+import matplotlib
+matplotlib.use("Agg")  # a command writes files and never opens a window
 
 #: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
 #: and the two profile columns while it is written.
@@ -157,7 +159,6 @@ def replay_table(cmp: dict) -> str:
 def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
     import matplotlib
 
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     colours = {"viscoelastic": "tab:red", "pdc": "tab:blue", "series": "tab:green"}

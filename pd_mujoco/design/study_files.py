@@ -21,7 +21,6 @@ _COLOURS = {"pdc": "tab:blue", "viscoelastic": "tab:red", "series": "tab:green"}
 def _plot_front(study: Study, path: Path) -> None:
     import matplotlib
 
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
@@ -73,7 +72,6 @@ def _plot_front(study: Study, path: Path) -> None:
 def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
     import matplotlib
 
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)

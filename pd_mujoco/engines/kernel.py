@@ -14,7 +14,7 @@ f = -D, D = cos(theta) theta'' - sin(theta) theta'^2, held while |D| <= mu n. Th
 normal force n = N / (m g) is (lambda + 1) - sin(theta) theta'' - cos(theta) theta'^2
 ("newtonian"), minus sin(theta) T for the "paper" variant.
 
-The forcing column `PAR_TORQUE` picks the excitation: 0 (`FORCING_MOTOR_ANGLE`) the motor
+The forcing column `PAR_FORCING` picks the excitation: 0 (`FORCING_MOTOR_ANGLE`) the motor
 angle theta_m = -h cos(omega tau) through the joint (Eq. 7's reading), 1 (`FORCING_TORQUE`)
 the torque u = -h cos(omega tau) (Eq. 3's), 2 (`FORCING_SCHEDULE`) a gait's motor-angle
 schedule theta_m(tau), u = 0, read from the parameter row past its `NPAR` columns (a
@@ -46,10 +46,10 @@ from numba import njit
 
 from ..targets.curves import curve_point
 
-__all__ = ["PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_TORQUE", "PAR_PAPER", "NPAR", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE", "FORCING_SCHEDULE", "schedule_params", "accel", "accel_forced", "step", "step_forced", "init_mode"]
+__all__ = ["PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_FORCING", "PAR_PAPER", "NPAR", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE", "FORCING_SCHEDULE", "schedule_params", "accel", "accel_forced", "step", "step_forced", "init_mode"]
 
 
-PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_TORQUE, PAR_PAPER = range(8)
+PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_FORCING, PAR_PAPER = range(8)
 
 
 NPAR = 8
@@ -63,8 +63,8 @@ _MAX_EVENTS = 6
 
 @njit(cache=True)
 def _forcing(tau, p):
-    """(u, theta_m, theta_m') of the row's excitation at tau (`PAR_TORQUE`)."""
-    forcing = p[PAR_TORQUE]
+    """(u, theta_m, theta_m') of the row's excitation at tau (`PAR_FORCING`)."""
+    forcing = p[PAR_FORCING]
     if forcing == FORCING_SCHEDULE:
         thm, thmd, _ = curve_point(p[NPAR:], tau)
         return 0.0, thm, thmd
@@ -324,7 +324,7 @@ def schedule_params(nd, table_tau) -> np.ndarray:
     `table_tau` (a `pd_mujoco.targets.gait` curve table whose time is tau)."""
     row = np.zeros(NPAR)
     row[PAR_LAMBDA], row[PAR_RHO], row[PAR_NU], row[PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
-    row[PAR_TORQUE] = FORCING_SCHEDULE
+    row[PAR_FORCING] = FORCING_SCHEDULE
     return np.concatenate([row, np.asarray(table_tau, dtype=float)])
 
 

@@ -4,6 +4,7 @@ continuation of runs, and a sampled history of one run."""
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numba
@@ -222,3 +223,15 @@ def simulate_history(y0, par, steps_per_period, n_periods):
 def set_threads(n: int | None) -> None:
     """Use n numba threads for `run_batch` (None: all cores)."""
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+
+
+@contextlib.contextmanager
+def threads(n: int | None):
+    """Within the block, `run_batch` uses n numba threads (None: all cores); the count in
+    force before is restored after it, whatever happens inside."""
+    before = numba.get_num_threads()
+    set_threads(n)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)

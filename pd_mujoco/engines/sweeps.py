@@ -105,7 +105,7 @@ def reference_params(case: Case) -> np.ndarray:
     row = np.zeros(K.NPAR)
     row[K.PAR_LAMBDA], row[K.PAR_RHO], row[K.PAR_NU], row[K.PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
     row[K.PAR_H], row[K.PAR_OMEGA] = case.excitation.h, case.excitation.omega
-    row[K.PAR_TORQUE] = case.excitation.mode == "torque"
+    row[K.PAR_FORCING] = case.excitation.mode == "torque"
     row[K.PAR_PAPER] = case.normal_force == "paper"
     return row
 
@@ -121,25 +121,25 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
     """
     par = np.stack([reference_params(c) for c in cases])
     nv = len(cases)
-    KR.set_threads(workers)
-    d0 = LYAPUNOV_D0 if lyapunov else 0.0
-    sections = np.empty((nv, n_periods + 1, 4))
-    lyap = np.full(nv, np.nan)
-    n_min = np.empty(nv)
-    y = np.array([theta0, 0.0, 0.0, 0.0])
-    starts = _initial_states(initial_states, nv, continuation)
-    chunk = 1 if continuation else max(1, 4 * (workers or 2))
-    for start in range(0, nv, chunk):
-        sl = slice(start, min(nv, start + chunk))
-        y0 = np.repeat(y[None], sl.stop - sl.start, axis=0) if starts is None else starts[sl]
-        s, n, l = KR.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
-        sections[sl], n_min[sl], lyap[sl] = s, n, l
-        if continuation:
-            y = s[0, -1].copy()
-            y[2] = 0.0
-        if progress is not None:
-            progress(sl.stop - sl.start)
-    return SweepRun(sections, lyap, n_min < 0, n_min)
+    with KR.threads(workers):
+        d0 = LYAPUNOV_D0 if lyapunov else 0.0
+        sections = np.empty((nv, n_periods + 1, 4))
+        lyap = np.full(nv, np.nan)
+        n_min = np.empty(nv)
+        y = np.array([theta0, 0.0, 0.0, 0.0])
+        starts = _initial_states(initial_states, nv, continuation)
+        chunk = 1 if continuation else max(1, 4 * (workers or 2))
+        for start in range(0, nv, chunk):
+            sl = slice(start, min(nv, start + chunk))
+            y0 = np.repeat(y[None], sl.stop - sl.start, axis=0) if starts is None else starts[sl]
+            s, n, l = KR.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
+            sections[sl], n_min[sl], lyap[sl] = s, n, l
+            if continuation:
+                y = s[0, -1].copy()
+                y[2] = 0.0
+            if progress is not None:
+                progress(sl.stop - sl.start)
+        return SweepRun(sections, lyap, n_min < 0, n_min)
 
 
 def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 256, workers: int | None = 1,
@@ -155,11 +155,11 @@ def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 2
 
     if engine == "reference":
         par = np.stack([reference_params(c) for c in cases])
-        KR.set_threads(workers)
 
         def advance(index, states, twins, n, lyapunov):
-            s, tw, log_sum, n_min, first = KR.run_blocks(states, par[index], steps_per_period, n,
-                                                        LYAPUNOV_D0 if lyapunov else 0.0, twins)
+            with KR.threads(workers):
+                s, tw, log_sum, n_min, first = KR.run_blocks(states, par[index], steps_per_period, n,
+                                                            LYAPUNOV_D0 if lyapunov else 0.0, twins)
             return Block(s, tw, log_sum, n_min, first)
         return advance
     if engine != "mujoco":
