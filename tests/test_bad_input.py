@@ -552,7 +552,9 @@ def test_a_blown_up_point_is_diverged_with_null_numbers_in_strict_json(tmp_path)
     assert np.isnan(d.progression[1]) and np.isfinite(d.progression[0])
     args = argparse.Namespace(lyapunov=False, transient=2, periods=4, engine="reference", excitation="motor_angle",
                               normal_force="newtonian", system="viscoelastic")
-    _script("bifurcation")._write_diagram(d, None, tmp_path, args, [], None)
+    from pd_mujoco.cli import bifurcation
+
+    bifurcation._write_diagram(d, None, tmp_path, args, [], None)
     text = (tmp_path / "summary.json").read_text()
     summary = json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in summary.json"))
     assert summary["values"][1]["class"] == "diverged" and summary["values"][1]["mean_progression_per_period"] is None
