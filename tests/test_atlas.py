@@ -115,6 +115,9 @@ def test_serial_store_holds_the_analysis_values(serial):
 def test_local_cluster_equals_serial(serial, client, tmp_path):
     run_atlas(SMALL, tmp_path / "a.zarr", client=client)
     _identical(tmp_path / "a.zarr", serial["small"])
+    # a chunk split over tasks (strided shares, here 1 point each) is written as computed whole
+    run_atlas(SMALL, tmp_path / "b.zarr", client=client, task_points=1)
+    _identical(tmp_path / "b.zarr", serial["small"])
 
 
 def test_killed_worker_atlas_completes_identical(serial, client, tmp_path):

@@ -198,6 +198,10 @@ CASES += [
     ("atlas", [*ATLAS, "--starts", "3", "--seed", "-1", "--out", "new.zarr"], "--seed = -1"),
     ("atlas", [*ATLAS, "--connect-timeout", "nan", "--out", "new.zarr"], "--connect-timeout"),
     ("atlas", [*ATLAS, "--connect-timeout", "-1", "--out", "new.zarr"], "--connect-timeout = -1.0"),
+    # the atlas's block has its own row (--periods (atlas)): bifurcation's 2 periods are too few
+    ("atlas", ["run", "--axis", "h=0.5,1", "--periods", "7", "--out", "new.zarr"],
+     "--periods = 7 is out of range: an integer in [8, "),
+    ("atlas", ["check", "--at", "h=0.8", "--periods", "7"], "--periods = 7 is out of range"),
     # values the engines cannot represent: the physical reason, before a model is built
     ("run_cycle", ["--param", "g=1e5"], "--param g = 100000.0"),
     ("run_cycle", ["--param", "g=1e6"], "MuJoCo's soft floor contact"),

@@ -80,6 +80,15 @@ def test_the_flag_reference_is_the_table():
     assert all(r["why"] and r["range"].startswith(("[", "(")) for r in rows)
 
 
+def test_the_atlas_block_row_starts_at_the_settle_rules_smallest_block():
+    from pd_mujoco.analysis import settle
+
+    assert checks.RANGES["--periods (atlas)"].low == settle.MIN_BLOCK
+    with pytest.raises(ValueError, match=r"^--periods = 7 is out of range: an integer in \[8, "):
+        checks.in_range("--periods (atlas)", settle.MIN_BLOCK - 1, label="--periods")
+    assert checks.in_range("--periods (atlas)", settle.MIN_BLOCK) == settle.MIN_BLOCK
+
+
 def test_workers_above_the_cores_are_refused_and_none_means_one_per_core():
     n = checks.cores()
     assert checks.check_workers(None) == n and checks.check_workers(1) == 1

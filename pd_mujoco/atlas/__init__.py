@@ -41,21 +41,22 @@ one lies within the period test's tolerance (max-norm over theta, theta', X') of
 section point of the other; starts that leave the floor count as one outcome.
 
 Work goes out in chunks: hyper-rectangles of at most `chunk_points` grid points, which are
-also the store's Zarr chunks. A task carries the `AtlasSpec` (numbers only) and a chunk
-index. The client writes each chunk (`Dataset.to_zarr(region=...)`) as soon as it arrives,
-then sets its `done`; `run_atlas(..., resume=True)` computes only the chunks not done, so an
-interrupted atlas ends identical to an uninterrupted one.
+also the store's Zarr chunks. A task carries the `AtlasSpec` (numbers only), a chunk index
+and which share of the chunk's points to compute (`TASK_POINTS`). The client writes each
+chunk (`Dataset.to_zarr(region=...)`) as soon as all its tasks are in, then sets its
+`done`; `run_atlas(..., resume=True)` computes only the chunks not done, so an interrupted
+atlas ends identical to an uninterrupted one.
 
 May import: the base modules, targets, engines, control, analysis (data flows params ->
 targets -> engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 """
 # one-house wing: written by tools_move/move.py
 
-from .spec import (AXES, NUMERIC_AXES, CATEGORICAL_AXES, DEFAULTS, START_BOX, DEFAULT_CHUNK_POINTS, LABELS, AtlasSpec,
+from .spec import (AXES, NUMERIC_AXES, CATEGORICAL_AXES, DEFAULTS, START_BOX, DEFAULT_CHUNK_POINTS, TASK_POINTS, LABELS, AtlasSpec,
                    parse_axis, parse_fixed)
-from .compute import compute_chunk, engine_check, warm_kernel
+from .compute import compute_chunk, compute_part, engine_check, warm_kernel
 from .store import (SETTLE_VARIABLES, claim_store, check_store, check_intact, run_atlas, open_atlas, atlas_info,
                     point_labels, liftoff_shares, select_slice)
 from .plots import slice_title, plot_slice, plot_shares
 
-__all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS", "SETTLE_VARIABLES", "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info", "point_labels", "liftoff_shares", "slice_title", "select_slice", "plot_slice", "plot_shares", "engine_check", "warm_kernel"]
+__all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "TASK_POINTS", "LABELS", "SETTLE_VARIABLES", "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "compute_part", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info", "point_labels", "liftoff_shares", "slice_title", "select_slice", "plot_slice", "plot_shares", "engine_check", "warm_kernel"]

@@ -83,8 +83,15 @@ _COLS = [0, 1, 3]  # the classified coordinates: theta, theta', X' (X drifts)
 def compute_chunk(spec: AtlasSpec, index: int) -> dict:
     """Compute chunk `index` of `spec` in this process (one thread). Returns {variable:
     array of the chunk's block shape (+ (SECTION_SAMPLES,) for theta_section)}."""
-    points = _chunk_points(spec, index)
-    block = tuple(s.stop - s.start for s in spec.chunk_region(index).values())
+    return _assemble(spec, index, [compute_part(spec, index)])
+
+
+def compute_part(spec: AtlasSpec, index: int, part: int = 0, parts: int = 1) -> dict:
+    """Compute the points part, part + parts, part + 2 parts, ... (C order over the block)
+    of chunk `index` in this process (one thread): one Dask task's share of a chunk. A point's
+    values do not depend on the others computed with it. Returns {variable: array (n,)
+    (+ (SECTION_SAMPLES,) for theta_section)} over those n points, in that order."""
+    points = _chunk_points(spec, index)[part::parts]
     cases = [make_case({n: p[n] for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
                        normal_force=p["normal_force"]) for p in points]
     y0 = spec.start_states()
@@ -124,7 +131,20 @@ def compute_chunk(spec: AtlasSpec, index: int) -> dict:
             attractors[i], basin[i] = _attractors(runs, spec.tol)
         out["attractors"] = attractors
         out["basin_fraction"] = basin
-    return {name: v.reshape(block + v.shape[1:]) for name, v in out.items()}
+    return out
+
+
+def _assemble(spec: AtlasSpec, index: int, results: list) -> dict:
+    """Chunk `index`'s {variable: array of its block shape (+ (SECTION_SAMPLES,))} from the
+    `compute_part` results of its parts 0, 1, ..., len(results) - 1."""
+    block = tuple(s.stop - s.start for s in spec.chunk_region(index).values())
+    out = {}
+    for name, first in results[0].items():
+        v = np.empty((int(np.prod(block)),) + first.shape[1:], dtype=first.dtype)
+        for part, r in enumerate(results):
+            v[part::len(results)] = r[name]
+        out[name] = v.reshape(block + first.shape[1:])
+    return out
 
 
 def _exact_advance(case) -> Callable:

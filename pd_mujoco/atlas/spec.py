@@ -43,6 +43,11 @@ START_BOX = {"theta": (-math.pi / 2, math.pi / 2), "theta_dot": (-1.0, 1.0), "X_
 #: Points per chunk (see benchmarks/bench_atlas.py: at 64 the atlas path runs within a few
 #: per cent of direct kernel calls, and an interruption loses little work).
 DEFAULT_CHUNK_POINTS = 64
+#: Points per Dask task at most: a chunk goes out as ceil(chunk points / TASK_POINTS) tasks,
+#: part j taking every p-th of its points from the j-th, so that the parts of a chunk cost
+#: alike while chunks do not (a point runs until it is decided, the chaotic and unsettled
+#: regions the longest), and the last tasks are small: no worker idles long at the end.
+TASK_POINTS = 8
 
 
 #: The `class` codes: index into this tuple.

@@ -12,8 +12,8 @@ from typing import Callable
 
 import numpy as np
 
-from .spec import AXES, AtlasSpec, CATEGORICAL_AXES, DEFAULTS, LABELS, SECTION_SAMPLES, START_BOX, _FORMAT
-from .compute import compute_chunk, warm_kernel
+from .spec import AXES, AtlasSpec, CATEGORICAL_AXES, DEFAULTS, LABELS, SECTION_SAMPLES, START_BOX, TASK_POINTS, _FORMAT
+from .compute import _assemble, compute_chunk, compute_part, warm_kernel
 
 __all__ = ["SETTLE_VARIABLES", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info", "point_labels", "liftoff_shares", "select_slice"]
 
@@ -234,7 +234,7 @@ def check_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = F
 
 def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, force: bool = False,
               progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None,
-              warn: Callable[[str], None] | None = None) -> Path:
+              warn: Callable[[str], None] | None = None, task_points: int = TASK_POINTS) -> Path:
     """Compute the atlas `spec` into the Zarr store `store` (a folder).
 
     Args:
@@ -249,6 +249,8 @@ def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, forc
         progress: called with the number of points each written chunk adds.
         start: called once with (points already done, total points) before work starts.
         warn: called with one line about damaged chunks being recomputed.
+        task_points: on a client, at most this many points per task (`TASK_POINTS`); a
+            chunk is written once all its tasks are in. The store does not depend on it.
 
     Raises:
         ValueError (one line): see `claim_store`.
@@ -266,13 +268,13 @@ def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, forc
         else:
             _create(claim, spec)
             done = set()
-        _compute(spec, store, done, client, progress, start)
+        _compute(spec, store, done, client, progress, start, task_points)
     finally:
         claim.release(written=True)
     return store
 
 
-def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start) -> None:
+def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start, task_points: int) -> None:
     """Compute and write the chunks not in `done`."""
     todo = [i for i in range(spec.n_chunks) if i not in done]
     if start is not None:
@@ -290,14 +292,22 @@ def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start) -
     from ..executor import warm_up
     warm_up(client, warm_kernel, "pd_mujoco-numba-kernel")
     run_id = uuid.uuid4().hex[:8]  # fresh task keys: a resumed run never meets an old run's results
-    futures = {client.submit(compute_chunk, spec, i, pure=False, key=f"atlas-{run_id}-chunk-{i}"): i for i in todo}
+    parts = {i: -(-_chunk_size(spec, i) // int(task_points)) for i in todo}
+    # submitted chunk by chunk: the scheduler hands them out in this order, so few chunks
+    # are part-done at any time (an interruption loses little)
+    futures = {client.submit(compute_part, spec, i, j, parts[i], pure=False, key=f"atlas-{run_id}-chunk-{i}-{j}"):
+               (i, j) for i in todo for j in range(parts[i])}
+    got = {i: {} for i in todo}
     try:
         for fut in as_completed(futures):
-            i = futures[fut]
-            _write_chunk(store, spec, i, fut.result())
+            i, j = futures[fut]
+            got[i][j] = fut.result()
             fut.release()
-            if progress:
-                progress(_chunk_size(spec, i))
+            if len(got[i]) == parts[i]:
+                results = got.pop(i)
+                _write_chunk(store, spec, i, _assemble(spec, i, [results[j] for j in range(parts[i])]))
+                if progress:
+                    progress(_chunk_size(spec, i))
     finally:
         client.cancel(list(futures))
 

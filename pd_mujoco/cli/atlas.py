@@ -97,13 +97,17 @@ def _settle_arguments(p) -> None:
                    help="the largest Lyapunov exponent per block (without it nothing is chaotic or quasi-periodic)")
 
 
+def _check_settle_flags(args) -> None:
+    """--transient, --periods (the atlas's block: its own row) and --max-periods in range."""
+    checks.in_range("--transient", args.transient)
+    checks.in_range("--periods (atlas)", args.periods, label="--periods")
+    checks.in_range("--max-periods", args.max_periods)
+
+
 def _spec(args) -> AtlasSpec:
-    for flag in ("--transient", "--periods", "--max-periods", "--steps-per-period", "--starts", "--seed",
-                 "--chunk-points"):
+    _check_settle_flags(args)
+    for flag in ("--steps-per-period", "--starts", "--seed", "--chunk-points"):
         checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
-    if args.periods < S.MIN_BLOCK:
-        raise ValueError(f"--periods = {args.periods} is out of range: an integer >= {S.MIN_BLOCK} (excitation "
-                         "periods per classification block)")
     axes = [parse_axis(a) for a in args.axis]
     fixed = dict(parse_fixed(f) for f in args.fixed)
     points = 1
@@ -207,8 +211,7 @@ def _info(args) -> int:
 
 def _check(args) -> int:
     point = dict(parse_fixed(item, "--at") for item in args.at)
-    for flag in ("--transient", "--periods", "--max-periods"):
-        checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
+    _check_settle_flags(args)
     engines = [e.strip() for e in args.engines.split(",")]
     bad = [e for e in engines if e not in ("kernel", "mujoco", "exact")]
     if bad:
