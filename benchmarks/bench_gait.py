@@ -13,12 +13,17 @@ replaced, and the optimiser's parallel speed-up.
    distance and peak torque against the new evaluator at 16 x its default steps. Times are
    process CPU times (the machine is shared).
 3. Parallel speed-up on `pd_mujoco.executor`'s local Dask cluster, 2 workers against 1
-   (in the caller): a batch of candidates around the default gait (like an NSGA-II
-   generation) in chunks per task (`optimize.Evaluations`), and whole independent searches
-   as tasks (`optimize.run_searches`, what `optimize_gait.py` runs), for eq8 and series.
+   (in the caller), on work of the size the five-bound study runs per task at its budgets
+   (`optimize.STUDY_BUDGET`): one bound's searches of the study's up pass as tasks
+   (`optimize.run_searches`, the default and period starts and the lower bound's optimum,
+   each an equal share of the answer's budget), for eq8 (viscoelastic) and series;
+   and a batch of candidates around the default gait (like an NSGA-II generation), four
+   search tasks' worth, in chunks per task (`optimize.Evaluations`). Wall times, with the
+   load averages before and after (the machine is shared).
 """
 
 import contextlib
+import os
 import time
 
 import numpy as np
@@ -32,7 +37,8 @@ from pd_mujoco.targets.curves import curve_point, time_scaled
 from pd_mujoco.design.gait_eval import DEFAULT_STEPS, evaluate, evaluate_table
 from pd_mujoco.design.cycles import VELOCITY_TOL
 from pd_mujoco.executor import dask_client, warm_up
-from pd_mujoco.design.problem import OPT_MAX_CYCLES, GaitProblem
+from pd_mujoco.design.problem import OPT_MAX_CYCLES, START_PERIODS, STUDY_BUDGET, GaitProblem
+from pd_mujoco.design.study import REFINED, refine_budget
 from pd_mujoco.design.optimize import Evaluations, run_searches, search_jobs, warm_evaluator
 
 ROUNDS = 3
@@ -136,6 +142,7 @@ def main() -> None:
             worst[name] = max(worst[name], abs(d - fine.distance_per_cycle_m) / travel,
                               abs(peak - fine.peak_torque_Nm) / fine.peak_torque_Nm)
     old, new = [], []
+    load = os.getloadavg()
     for _ in range(ROUNDS):
         old.append(_per_call(lambda: [_old_series(t, params, out) for t in tables], 1) / len(tables))
         new.append(_per_call(lambda: [evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES)
@@ -148,34 +155,53 @@ def main() -> None:
     print(f"largest error in settled distance (of the base's travel + 0.1 mm) or peak torque, against "
           f"{FINE_STEPS} steps/cycle: new {worst['new']:.1e}, replaced {worst['replaced']:.1e}")
 
+    print(f"series evaluations/s per core above: load average before/after "
+          f"{load[0]:.2f} / {os.getloadavg()[0]:.2f} (1 min)")
+
+    # 3. the study's own tasks at its default budgets: one bound's searches of the up pass
+    # (default and period starts and the lower bound's optimum, each an equal share)
     rng = np.random.default_rng(0)
-    batches, searches = {}, {}
-    for design, n, budget in (("viscoelastic", 4000, 4000), ("series", 160, 700)):
-        problem = GaitProblem(params, design, "eq8", 0.4)
-        # candidates like a generation's: around the default gait
-        batches[design] = list(np.clip(problem.start() + 0.1 * rng.standard_normal((n, problem.dimension)), 0, 1))
-        searches[design] = search_jobs(problem, budget, 0)
-    times = {}
+    n_starts = len(START_PERIODS) + 1
+    batches, jobs = {}, {}
+    for label, designs in (("eq8", ("viscoelastic",)), ("series", ("series",))):
+        jobs[label] = []
+        for design in designs:
+            problem = GaitProblem(params, design, "eq8", 0.45)
+            explore = STUDY_BUDGET[design] - REFINED * refine_budget(STUDY_BUDGET, design)
+            budget = explore * (n_starts + 1) // (n_starts + 2)
+            jobs[label] += search_jobs(problem, budget, 0, starts=[("from below", problem.start())])
+        problem = GaitProblem(params, designs[-1], "eq8", 0.45)
+        per_task = budget // (n_starts + 1)
+        # a generation-like batch (NSGA-II's path) as large as one search task's evaluations
+        batches[label] = (problem, list(np.clip(problem.start() + 0.1 * rng.standard_normal(
+            (4 * per_task, problem.dimension)), 0, 1)))
+    times, loads = {}, {}
+    warm_evaluator()
     for workers in (1, 2):
+        loads[workers] = [os.getloadavg()[0]]
         with (dask_client(workers, log=None) if workers > 1 else contextlib.nullcontext()) as client:
             if client is not None:
                 warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
-            for design, Z in batches.items():
-                pool = Evaluations(GaitProblem(params, design, "eq8", 0.4), client)
-                pool(Z)  # untimed: every process warm
-                run_searches(searches[design][:2 * workers], client=client)
+                client.wait_for_workers(workers)
+            for label in jobs:
+                problem, Z = batches[label]
+                pool = Evaluations(problem, client)
+                pool(Z[:8 * workers])  # untimed: the problem on every worker
                 t0 = time.perf_counter()
                 pool(Z)
-                times[("batch", design, workers)] = time.perf_counter() - t0
+                times[("batch", label, workers)] = time.perf_counter() - t0
                 t0 = time.perf_counter()
-                run_searches(searches[design], client=client)
-                times[("searches", design, workers)] = time.perf_counter() - t0
-    for kind in ("batch", "searches"):
-        for design in batches:
-            t1, t2 = times[(kind, design, 1)], times[(kind, design, 2)]
-            what = f"batch of {len(batches[design])}" if kind == "batch" else f"{len(searches[design])} searches"
-            print(f"{design} {what}, 2 workers vs 1: {t1 / t2:.2f} x ({t1:.2f} s vs {t2:.2f} s)")
-
+                run_searches(jobs[label], client=client)
+                times[("searches", label, workers)] = time.perf_counter() - t0
+        loads[workers].append(os.getloadavg()[0])
+    for kind in ("searches", "batch"):
+        for label in jobs:
+            t1, t2 = times[(kind, label, 1)], times[(kind, label, 2)]
+            what = (f"batch of {len(batches[label][1])} candidates" if kind == "batch"
+                    else f"{len(jobs[label])} searches of one bound (the study's tasks)")
+            print(f"{label} {what}, 2 workers vs 1: {t1 / t2:.2f} x ({t1:.2f} s vs {t2:.2f} s)")
+    print("load average (1 min) before/after: 1 worker " + " / ".join(f"{v:.2f}" for v in loads[1])
+          + ", 2 workers " + " / ".join(f"{v:.2f}" for v in loads[2]))
 
 if __name__ == "__main__":
     main()

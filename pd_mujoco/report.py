@@ -356,7 +356,8 @@ def gait_rows(summary: dict) -> list[list[str]]:
 def _gaits(runs: list[Run], here: Path) -> list[str]:
     lines = ["`scripts/optimize_gait.py` bounds the peak motor torque and lets each design find its",
              "fastest gait (`pd_mujoco.design.study`; how it works: the studies page). Speeds in cm/s;",
-             "\"n.c.\": the best two independent searches disagree by more than the tolerance.", "",
+             "\"n.c.\": the best search and the best one from a different start disagree by more than the",
+             "tolerance (1 % pdc and viscoelastic, 2 % series).", "",
              "Against the paper: the paper optimises no gait; it reports the viscoelastic robot ahead of",
              "the PDC under its one Section V profile. Here each design has its own fastest gait under",
              "the same torque bound: a last-column ratio above 1 agrees with the paper in direction, and",

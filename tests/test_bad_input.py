@@ -114,6 +114,8 @@ CASES = [
     ("optimize_gait", ["--design", "legs"], "legs"),
     ("optimize_gait", ["--family", "wave"], "wave"),
     ("optimize_gait", ["--budget", "0"], "--budget"),
+    ("optimize_gait", ["--budget", "legs=100"], "legs"),
+    ("optimize_gait", ["--budget", "series=many"], "series=many"),
     ("optimize_gait", ["--restarts", "0"], "--restarts"),
     ("optimize_gait", ["--seed", "-1"], "--seed"),
     ("optimize_gait", ["--knots", "2", "--family", "spline"], "knots"),

@@ -46,6 +46,24 @@ def test_optimum_beats_the_default_and_keeps_the_bounds_from_rest(design):
     assert rep.converged == (a - b <= 0.01 * a)
 
 
+def test_converged_needs_agreement_from_different_starts():
+    """Two searches that started from the same vector are one piece of evidence, not two."""
+    from pd_mujoco.design.optimize import Search, combine
+
+    problem = GaitProblem(P, "viscoelastic", max_torque_Nm=0.45)
+    z, other = problem.start(), np.full(problem.dimension, 0.5)
+    mark = problem.assess(z)
+    assert mark.feasible
+    same = combine(problem, [Search("a", 1, 1, z, mark, z0=z), Search("b", 2, 1, z, mark, z0=z.copy())])
+    assert not same.converged
+    apart = combine(problem, [Search("a", 1, 1, z, mark, z0=z), Search("b", 2, 1, z, mark, z0=other)])
+    assert apart.converged and apart.spread == 0.0
+    # a refinement from a search's best descends from that search's start
+    refined = combine(problem, [Search("a", 1, 1, z, mark, z0=other, origin="a"),
+                                Search("refine a", 2, 1, z, mark, z0=z, origin="a")])
+    assert not refined.converged
+
+
 def test_objectives_and_robustness():
     """from-rest maximises the first cycles' mean; robust the worst speed over mu."""
     gait = Gait.default("viscoelastic")
@@ -128,7 +146,8 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     for design in ("pdc", "viscoelastic", "series"):
         level = s["designs"][design]["levels"][0]
         assert level["max_torque_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24
-        assert len(level["searches"]) == 2 and isinstance(level["converged"], bool)
+        assert len([x for x in level["searches"] if not x["start"].startswith("refine ")]) == 2
+        assert isinstance(level["converged"], bool)
         best, check = level["best"], level["mujoco_check"]
         for key in ("speed_m_per_s", "from_rest_speed_m_per_s", "startup_loss_m", "dominant_multiplier",
                     "cycles_to_settle", "at_box_limit", "binding", "speed_at_mu_factor", "per_cycle_distance_m"):
@@ -146,11 +165,9 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
         assert done.returncode == 0, done.stderr
         r = json.loads((run / "summary.json").read_text())
         assert list(r["systems"]) == [design] and r["start"] == "settled"
-        # 1 %; the series design's open-loop MuJoCo run differs from the evaluator by up to
-        # the MuJoCo check's 2 % on slow gaits like this small budget's
         for d in r["systems"][design]["distance_per_cycle_m"]:
-            assert d == pytest.approx(best["distance_per_cycle_m"], rel=0.02 if design == "series" else 0.01)
-        assert r["replay_vs_claim"]["max_abs_rel_err"] <= (0.02 if design == "series" else 0.01)
+            assert d == pytest.approx(best["distance_per_cycle_m"], rel=0.01)
+        assert r["replay_vs_claim"]["max_abs_rel_err"] <= 0.01
     for name in ("front.csv", "front.png", "gaits.png"):
         assert (out / name).stat().st_size > 0
 
@@ -189,3 +206,8 @@ def test_study_continues_along_the_bound_both_ways():
     labels = [s.label for s in high.report.searches]
     assert "from 0.3 N m" in labels
     assert any(s.label.startswith("from 0.45 N m scaled") for s in low.report.searches)
+    for lv in (low, high):  # the fastest two distinct starts refined, each under its parent's origin
+        refined = [s for s in lv.report.searches if s.label.startswith("refine ")]
+        assert 1 <= len(refined) <= 2 and len({s.origin for s in refined}) == len(refined)
+        assert all(s.origin == s.label.removeprefix("refine ") for s in refined)
+    assert sum(s.evaluations for s in high.report.searches if s.independent) <= 30

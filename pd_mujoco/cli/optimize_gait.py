@@ -17,6 +17,9 @@ cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
   --rules margin|relaxed  feasibility from rest with a settling margin (default), or on the
                         settled cycle only (the rules before the margins)
   --front               also the NSGA-II front of speed against cost of transport
+  --budget N|DESIGN=N   evaluations per answer, for every design or some (the five-bound
+                        study behind the results page: pdc=100000 viscoelastic=100000
+                        series=20000)
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
 Bad flags or values (within `pd_mujoco.checks.RANGES`; --workers at most the cores): one
 line on stderr, exit status 2, no output folder. Ctrl-C or SIGTERM: one line, exit status
@@ -39,7 +42,7 @@ from pd_mujoco.design.study_files import write_study
 from pd_mujoco.design.problem import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, RULES, START_PERIODS, GaitProblem
 from pd_mujoco.executor import dask_client, scheduler_address, warm_up
 from pd_mujoco.design.problem import SERVO_ACCEL, SERVO_SPEED
-from pd_mujoco.design.optimize import warm_evaluator
+from pd_mujoco.design.optimize import best_two, warm_evaluator
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.provenance import provenance
 import matplotlib
@@ -66,8 +69,9 @@ def _parse(argv):
                     "(the settled cycle only, settled within the cap)")
     ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
-    ap.add_argument("--budget", type=int, default=None,
-                    help="evaluations per answer (design, bound); default " +
+    ap.add_argument("--budget", nargs="+", default=None, metavar="N|DESIGN=N",
+                    help="evaluations per answer (design, bound): one number for every design, or DESIGN=N for "
+                    "some (the others keep their default); default " +
                     ", ".join(f"{d} {n}" for d, n in DEFAULT_BUDGET.items()))
     ap.add_argument("--periods", type=float, nargs="+", default=list(START_PERIODS), metavar="T",
                     help="periods [s] the default gait is stretched to, one search each (default "
@@ -86,11 +90,29 @@ def _parse(argv):
     return ap, ap.parse_args(argv)
 
 
+def _budgets(values) -> dict | None:
+    """--budget's words -> {design: evaluations per answer} (None: the defaults)."""
+    if values is None:
+        return None
+    out = {}
+    for word in values:
+        design, _, n = word.rpartition("=")
+        if design and design not in DESIGNS:
+            raise ValueError(f"--budget {word}: unknown design {design!r}; known: {', '.join(DESIGNS)}")
+        try:
+            n = int(n)
+        except ValueError:
+            raise ValueError(f"--budget must be an integer or DESIGN=integer, got {word!r}") from None
+        checks.in_range("--budget", n)
+        out.update({design: n} if design else {d: n for d in DESIGNS})
+    return {d: out.get(d, DEFAULT_BUDGET[d]) for d in DESIGNS}
+
+
 def _table(study) -> str:
     lines = [f"{'design':<13} {'bound':>6} {'settled':>8} {'rest':>7} {'period':>7} {'peak':>7} {'cycles':>6} "
              f"{'mult':>6} {'conv':>5} {'searches [cm/s]':<24} {'MuJoCo d':>9} {'peak':>7}  binding",
              f"{'':<13} {'[N m]':>6} {'[cm/s]':>8} {'[cm/s]':>7} {'[s]':>7} {'[N m]':>7} {'':>6} {'':>6} {'':>5} "
-             f"{'(best two)':<24} {'err':>9} {'[N m]':>7}"]
+             f"{'(best, other start)':<24} {'err':>9} {'[N m]':>7}"]
     for d, levels in study.levels.items():
         for lv in levels:
             rep = lv.report
@@ -99,8 +121,7 @@ def _table(study) -> str:
                              "evaluations")
                 continue
             r, c = lv.result, lv.check
-            own = sorted((s.speed for s in rep.searches if s.independent and s.best is not None), reverse=True)
-            two = " / ".join(f"{100 * v:.3f}" for v in own[:2])
+            two = " / ".join(f"{100 * s.speed:.3f}" for s in best_two(rep.searches))
             mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
             lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
                          f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
@@ -118,12 +139,14 @@ def main(argv=None) -> int:
         args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
     try:
         params = param_overrides(args.param)
-        for flag in ("--budget", "--restarts", "--seed", "--knots", "--cycles"):
+        for flag in ("--restarts", "--seed", "--knots", "--cycles"):
             if getattr(args, flag[2:]) is not None:
                 checks.in_range(flag, getattr(args, flag[2:]))
-        if args.budget is not None and args.restarts > args.budget:
-            raise ValueError(f"--restarts {args.restarts} is more than --budget {args.budget}: each restart needs "
-                             "evaluations of its own")
+        args.budget = _budgets(args.budget)
+        for n in (args.budget or {}).values():
+            if args.restarts > n:
+                raise ValueError(f"--restarts {args.restarts} is more than --budget {n}: each restart needs "
+                                 "evaluations of its own")
         if scheduler_address(args.scheduler) is None:
             checks.check_workers(args.workers)
         elif args.workers != checks.cores():

@@ -38,8 +38,8 @@ design's default Eq. 8 gait, that gait stretched to each period of `START_PERIOD
 both the slow and the fast families are started near by design), and any extra starts
 (continuation along the bound). Each search has its own seed and an equal share of the
 evaluation budget; the answer is the best feasible gait any search found, and it is
-`converged` when the best two searches agree within `CONVERGED_TOLERANCE` (1 % for pdc
-and viscoelastic, 2 % for series). Searches run as tasks on `pd_mujoco.executor`
+`converged` when the best search and the best one from a different start agree within
+`CONVERGED_TOLERANCE` (1 % for pdc and viscoelastic, 2 % for series). Searches run as tasks on `pd_mujoco.executor`
 (a Dask local cluster or a scheduler): each task is a whole search, so the result does
 not depend on the number of workers and the workers never wait on each other.
 `speed_cot_front` runs NSGA-II on (-speed, cost of transport) under the same constraints,
@@ -65,7 +65,7 @@ from .gait_eval import GaitResult
 from ..params import Params
 from .problem import Assessment, CONSTRAINT_NAMES, CONVERGED_TOLERANCE, GaitProblem, START_PERIODS
 
-__all__ = ["Search", "OptimumReport", "maximize_speed", "run_searches", "speed_cot_front", "start_points", "Evaluations", "warm_evaluator", "search_jobs", "combine"]
+__all__ = ["Search", "OptimumReport", "maximize_speed", "run_searches", "speed_cot_front", "start_points", "Evaluations", "warm_evaluator", "search_jobs", "combine", "best_two"]
 
 
 def warm_evaluator() -> None:
@@ -117,7 +117,9 @@ class Search:
     """One independent search: where it started, its seed and evaluations, the best
     feasible unit-box vector and its assessment (None if none), and the fastest gait it met
     under the relaxed rules (`relaxed_z`, its settled speed `relaxed_speed`); `independent`
-    is False for an entry that only carries another answer's gait over (not a search)."""
+    is False for an entry that only carries another answer's gait over (not a search);
+    `z0` is the unit-box vector it started from, `origin` the label of the start it
+    descends from (a refinement of another search's best carries that search's origin)."""
 
     label: str
     seed: int
@@ -127,6 +129,8 @@ class Search:
     relaxed_z: np.ndarray | None = None
     relaxed_speed: float = -math.inf
     independent: bool = True
+    z0: np.ndarray | None = None
+    origin: str | None = None
 
     @property
     def speed(self) -> float:
@@ -135,10 +139,10 @@ class Search:
 
 
 def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0: float,
-            restarts: int = 9) -> Search:
+            restarts: int = 9, origin: str | None = None) -> Search:
     """One BIPOP-CMA-ES search from z0: `cma.fmin2` with up to `restarts` restarts (pycma's
     BIPOP: large-population runs interleaved with small local ones), `budget` evaluations
-    in all."""
+    in all; `origin` (default: the label) names the start it descends from."""
     import cma
 
     np.random.seed(seed)  # BIPOP draws its small runs' step sizes from numpy's global generator
@@ -167,7 +171,8 @@ def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0
                 "verb_log": 0, "verb_disp": 0}
         cma.fmin2(None, z0, sigma0, opts, restarts={"maxrestarts": restarts, "maxfevals": budget - 1}, bipop=True,
                   parallel_objective=_Budgeted(objective, budget, state))
-    return Search(label, seed, state["n"], state["z"], state["best"], state["rz"], state["rv"])
+    return Search(label, seed, state["n"], state["z"], state["best"], state["rz"], state["rv"], z0=z0,
+                  origin=label if origin is None else origin)
 
 
 class _Budgeted:
@@ -238,8 +243,8 @@ def run_searches(jobs, *, client=None, on_done=None) -> list[Search]:
 @dataclass(frozen=True)
 class OptimumReport:
     """An answer: the best feasible gait of all searches (or None) with its assessment, the
-    searches, whether the best two independent searches agree within
-    `CONVERGED_TOLERANCE` and the best of them is the answer (`converged`), their spread
+    searches, whether the best independent search and the best one from a different start
+    agree within `CONVERGED_TOLERANCE` and the best of them is the answer (`converged`), their spread
     (best - worst of the independent searches that found a feasible gait, over the best), the evaluations in all, the
     default gait's assessment, and the fastest relaxed-rules gait met (if faster)."""
 
@@ -280,6 +285,22 @@ def search_jobs(problem: GaitProblem, budget: int, seed: int, *, starts=(), peri
     return [(problem, z, share, 1000 * seed + k + 1, label, sigma0, restarts) for k, (label, z) in enumerate(points)]
 
 
+def _same_start(a: Search, b: Search) -> bool:
+    """Whether two searches descend from the same start (a refinement and its parent) or
+    started from the same unit-box vector (e.g. two stretched starts clipped onto the same
+    box corner): their agreement is no evidence of convergence."""
+    if a.origin is not None and a.origin == b.origin:
+        return True
+    return a.z0 is not None and b.z0 is not None and bool(np.allclose(a.z0, b.z0, rtol=0.0, atol=1e-9))
+
+
+def best_two(searches) -> list[Search]:
+    """The fastest independent search that found a feasible gait and the fastest one from
+    a different start (`_same_start`), as far as they exist: what `converged` compares."""
+    own = sorted((s for s in searches if s.independent and s.best is not None), key=lambda s: -s.speed)
+    return own[:1] + [s for s in own[1:] if not _same_start(s, own[0])][:1]
+
+
 def combine(problem: GaitProblem, searches) -> OptimumReport:
     """The answer of a set of searches of one problem (`OptimumReport`)."""
     searches = tuple(searches)
@@ -294,7 +315,8 @@ def combine(problem: GaitProblem, searches) -> OptimumReport:
     best = found[0]
     tol = CONVERGED_TOLERANCE[problem.design]
     own = [s for s in found if s.independent]
-    converged = len(own) >= 2 and own[0].speed >= best.speed and (own[0].speed - own[1].speed) <= tol * own[0].speed
+    pair = best_two(searches)
+    converged = len(pair) == 2 and pair[0].speed >= best.speed and (pair[0].speed - pair[1].speed) <= tol * pair[0].speed
     spread = (own[0].speed - own[-1].speed) / own[0].speed if own else math.nan
     return OptimumReport(problem.gait(best.z), best.best, searches, bool(converged), float(spread), n, start,
                          start_gait, rg, relaxed.relaxed_speed)

@@ -15,7 +15,7 @@ from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
 from ..params import Params
 from ..targets.eq8 import THETA_MAX_LIMIT
 
-__all__ = ["GaitProblem", "Assessment", "check_bound", "MIN_NORMAL_FRACTION", "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE", "SATURATION_TOLERANCE", "OPT_MAX_CYCLES", "SETTLE_CYCLES", "OBJECTIVES", "FROM_REST_CYCLES", "START_PERIODS", "CONVERGED_TOLERANCE", "ROBUST_MU_FACTORS", "MU_FACTORS", "DEFAULT_BUDGET", "TORQUE_SLACK", "CONSTRAINT_NAMES", "SERVO_SPEED", "SERVO_ACCEL", "RULES"]
+__all__ = ["GaitProblem", "Assessment", "check_bound", "MIN_NORMAL_FRACTION", "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE", "SATURATION_TOLERANCE", "OPT_MAX_CYCLES", "SETTLE_CYCLES", "OBJECTIVES", "FROM_REST_CYCLES", "START_PERIODS", "CONVERGED_TOLERANCE", "ROBUST_MU_FACTORS", "MU_FACTORS", "DEFAULT_BUDGET", "STUDY_BUDGET", "TORQUE_SLACK", "CONSTRAINT_NAMES", "SERVO_SPEED", "SERVO_ACCEL", "RULES"]
 
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
@@ -57,11 +57,12 @@ FROM_REST_CYCLES = 10
 RULES = ("margin", "relaxed")
 
 
-#: Periods [s] the default gait is stretched to, one search from each.
-START_PERIODS = (0.5, 0.7, 1.2, 2.5)
+#: Periods [s] the default gait is stretched to, one search from each: the spread reaches
+#: the slow (1-3 s) and the narrow fast (about 0.55-0.66 s) viscoelastic families by design.
+START_PERIODS = (0.5, 0.55, 0.6, 0.62, 0.65, 0.7, 1.2, 2.5)
 
 
-#: Two best searches within this share of each other: converged.
+#: Two best searches from different starts within this share of each other: converged.
 CONVERGED_TOLERANCE = {"pdc": 0.01, "viscoelastic": 0.01, "series": 0.02}
 
 
@@ -72,8 +73,11 @@ MU_FACTORS = (0.8, 1.2)
 ROBUST_MU_FACTORS = (0.8, 1.0, 1.2)
 
 
-#: Default evaluations per answer (design, bound), scaled to each evaluator's speed.
-DEFAULT_BUDGET = {"pdc": 18_000, "viscoelastic": 18_000, "series": 3_600}
+#: Default evaluations per answer (design, bound), scaled to each evaluator's speed so that
+#: the default one-bound run takes a minute or two on two cores; and the budgets of the
+#: five-bound study behind the results page (`optimize_gait.py --budget pdc=100000 ...`).
+DEFAULT_BUDGET = {"pdc": 20_000, "viscoelastic": 20_000, "series": 6_000}
+STUDY_BUDGET = {"pdc": 100_000, "viscoelastic": 100_000, "series": 20_000}
 
 
 #: A hobby servo's limits, the defaults of `optimize_gait.py --servo`: no-load speed

@@ -22,8 +22,11 @@ bound, and write the result folder.
 Continuation (speed never falls as the bound rises): the bounds are first run in
 increasing order, each answer's searches including one from the design's optimum at the
 next lower bound; then in decreasing order, one more search from the next higher bound's
-optimum with its angles scaled down by the ratio of the bounds; last, a lower bound's
-answer that is faster than a higher one's is carried up (it is feasible there too)."""
+optimum with its angles scaled down by the ratio of the bounds; then each answer's
+`REFINED` fastest searches from distinct starts are refined (a local search from each
+one's best, so that two basins that are one are seen to agree, while two different ones
+stay apart); last, a lower bound's answer that is faster than a higher one's is carried
+up (it is feasible there too)."""
 
 from __future__ import annotations
 
@@ -40,7 +43,8 @@ from .mujoco_check import MujocoCheck, mujoco_check
 from .optimize import OptimumReport, Search, combine, run_searches, search_jobs, speed_cot_front
 from ..params import Params
 
-__all__ = ["Study", "Level", "run_study", "gait_file_name", "claims", "summary"]
+__all__ = ["Study", "Level", "run_study", "refine_budget", "REFINED", "REFINE_SHARE", "gait_file_name", "claims",
+           "summary"]
 
 
 #: A constraint whose value g is above this counts as binding (within 1 % of its limit);
@@ -49,6 +53,11 @@ BINDING = {"settling": -0.1}
 
 
 BINDING_DEFAULT = -0.01
+#: Searches refined at the end of a study (one more search from each of the fastest this
+#: many starts' bests, step 0.05; a refinement counts as its parent's start for `converged`),
+#: and the share of each answer's budget the refinements get together.
+REFINED = 2
+REFINE_SHARE = 0.4
 
 
 def gait_file_name(design: str, bound: float, relaxed: bool = False) -> str:
@@ -101,10 +110,17 @@ class Study:
 
 
 def _budget(budget, design: str) -> int:
+    if isinstance(budget, dict):
+        return int(budget.get(design, DEFAULT_BUDGET[design]))
     return int(DEFAULT_BUDGET[design] if budget is None else budget)
 
 
-def run_study(params: Params, designs, family: str, bounds, *, budget: int | None = None, seed: int = 0,
+def refine_budget(budget, design: str) -> int:
+    """Evaluations of each refinement of one answer."""
+    return int(REFINE_SHARE * _budget(budget, design)) // REFINED
+
+
+def run_study(params: Params, designs, family: str, bounds, *, budget: int | dict | None = None, seed: int = 0,
               client=None, objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
               knots: int = 8, max_motor_speed: float | None = None, max_motor_accel: float | None = None,
               periods=START_PERIODS, restarts: int = 9, rules: str = "margin", check: bool = True,
@@ -117,7 +133,8 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
         designs: names from `DESIGNS`.
         family: "eq8" or "spline".
         bounds: torque bounds [N m] (duplicates dropped).
-        budget: evaluations per answer (design, bound), or None for `DEFAULT_BUDGET`.
+        budget: evaluations per answer (design, bound): one number, {design: number} (the
+            others at `DEFAULT_BUDGET`), or None for `DEFAULT_BUDGET`.
         seed: the searches' seeds derive from it.
         client: a Dask client (`pd_mujoco.executor.dask_client`) or None (in the caller).
         objective, cycles, robust, knots, max_motor_speed, max_motor_accel, rules: see
@@ -137,8 +154,9 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
     searches = {key: [] for key in problems}
     answers = {}
     n_starts = len(periods) + 1
-    share = {d: _budget(budget, d) * n_starts // (n_starts + 2) for d in designs}
-    step = {d: _budget(budget, d) // (n_starts + 2) for d in designs}
+    explore = {d: _budget(budget, d) - REFINED * refine_budget(budget, d) for d in designs}
+    share = {d: explore[d] * n_starts // (n_starts + 2) for d in designs}
+    step = {d: explore[d] // (n_starts + 2) for d in designs}
 
     def run(jobs_of, label):
         jobs, owners = [], []
@@ -177,6 +195,17 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | Non
                                 restarts)]
         if jobs_of:
             run(jobs_of, f"{u:g} N m (from {hi:g})")
+    # refine: one more search from the best of each of the REFINED fastest distinct starts
+    jobs_of = {}
+    for key, found in searches.items():
+        tops = []
+        for s in sorted((s for s in found if s.independent and s.best is not None), key=lambda s: -s.speed):
+            if len(tops) < REFINED and all(s.origin != t.origin for t in tops):
+                tops.append(s)
+        jobs_of[key] = [(problems[key], s.z, refine_budget(budget, key[0]), 1000 * seed + 800 + k,
+                         f"refine {s.label}", 0.05, restarts, s.origin) for k, s in enumerate(tops)]
+    if any(jobs_of.values()):
+        run({k: v for k, v in jobs_of.items() if v}, "refine")
     # carry a faster lower answer up: it is feasible at the higher bound
     for d in designs:
         for lo, hi in zip(bounds[:-1], bounds[1:]):
@@ -276,7 +305,8 @@ def _best(level: Level) -> dict | None:
 
 
 def _searches(rep: OptimumReport) -> list[dict]:
-    return [{"start": s.label, "seed": s.seed, "evaluations": s.evaluations, "independent": s.independent,
+    return [{"start": s.label, "origin": s.origin, "seed": s.seed, "evaluations": s.evaluations,
+             "independent": s.independent,
              "best_speed_m_per_s": _finite(s.speed),
              "relaxed_best_speed_m_per_s": _finite(s.relaxed_speed)} for s in rep.searches]
 
