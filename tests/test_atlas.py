@@ -184,7 +184,7 @@ def _start_and_stop(args, store, after_points, sig, env=None):
     # starts it with SIGINT ignored, and Python then never raises KeyboardInterrupt
     p = subprocess.Popen([sys.executable, str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True, env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    deadline = time.time() + 120
+    deadline = time.time() + 300  # only a loaded machine takes long: the loop ends at the points
     while p.poll() is None and time.time() < deadline:
         n = _done_points(store)
         if n is not None and n >= before + after_points:
