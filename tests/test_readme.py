@@ -66,3 +66,29 @@ def test_make_targets_exist():
     for target in re.findall(r"`?make (\w+)`?", README):
         done = subprocess.run(["make", "-n", target], cwd=ROOT, capture_output=True, text=True, timeout=30)
         assert done.returncode == 0, f"make {target}: {done.stderr}"
+
+
+def _modules(folder: Path) -> set[str]:
+    """The public, non-shim modules of one package folder (no __init__, no _private)."""
+    return {p.stem for p in folder.glob("*.py")
+            if not p.stem.startswith("_") and "# one-house shim" not in p.read_text()}
+
+
+def test_the_layout_block_matches_the_tree():
+    block = re.search(r"## Layout\n.*?```text\n(.*?)```", README, flags=re.S).group(1).splitlines()
+    listed = {}
+    for line in block[:-1]:  # the last line names the top-level folders
+        parts = re.split(r"\s{2,}", line.strip())
+        if parts[0].endswith(".py"):
+            listed.setdefault("pd_mujoco/", set()).add(parts[0][:-3])
+        else:
+            listed[parts[0]] = set(parts[1].split())
+    pkg = ROOT / "pd_mujoco"
+    wings = {"pd_mujoco/": pkg} | {f"{p.relative_to(pkg)}/": p for p in pkg.rglob("*")
+                                   if p.is_dir() and (p / "__init__.py").exists()}
+    assert set(listed) == set(wings), "README layout: wings differ from the tree"
+    for name, folder in wings.items():
+        assert listed[name] == _modules(folder), f"README layout: {name} lists {sorted(listed[name])}, " \
+                                                 f"the tree has {sorted(_modules(folder))}"
+    for top in block[-1].split():
+        assert (ROOT / top).is_dir(), top
