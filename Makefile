@@ -21,6 +21,11 @@ run: install
 test: install
 	MUJOCO_GL=egl $(PY) -m pytest -q -n 2
 
+lint: install
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/mypy
+
 bench: install
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
 
