@@ -1,4 +1,5 @@
-"""Closed-loop tracking of the Eq. 8 profile by collocated partial feedback linearisation.
+"""Closed-loop tracking of a target (the Eq. 8 profile, a gait) by collocated partial feedback
+linearisation.
 
 A MuJoCo controller is any callable `(model, data) -> None` called once per step (it writes
 `data.ctrl`). The control law itself is engine-independent, `TrackingLaw(state) -> u`, on a
@@ -56,11 +57,11 @@ import math
 import mujoco
 
 from . import checks
-from .targets.gait import Gait
 from .engines.mujoco.model import Robot, build_model
 from .trajectory import State
 from .params import SYSTEMS, Params
 from .targets.eq8 import Profile
+from .targets.target import MOTOR, PENDULUM, Target, check_target
 from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.run import simulate_mujoco
 from .trajectory import Trajectory
@@ -78,7 +79,8 @@ class TrackingLaw:
 
     Args:
         params: the system's parameters (k = c = 0 for the PDC: pass `params.pdc()`).
-        profile: the target; theta_d(t), theta_d'(t), theta_d''(t) from it.
+        profile: the `Target` (one that drives the pendulum); theta_d(t), theta_d'(t),
+            theta_d''(t) from its `reference`. `Profile.designed_for(Params.paper())` if None.
         natural_frequency: wc [rad/s] of the error dynamics, > 0; Kp = wc^2, Kd = 2 zeta wc.
         damping_ratio: zeta [-], > 0.
         torque_limit: |u| bound [N m], or None for none.
@@ -87,7 +89,7 @@ class TrackingLaw:
             acceleration over [t, t + hold] (module docstring).
     """
 
-    def __init__(self, params: Params, profile: Profile | None = None, *, natural_frequency: float = 60.0,
+    def __init__(self, params: Params, profile: Target | None = None, *, natural_frequency: float = 60.0,
                  damping_ratio: float = 1.0, torque_limit: float | None = None, hold: float = 0.0):
         if not isinstance(params, Params):
             raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
@@ -98,7 +100,10 @@ class TrackingLaw:
             raise ValueError(f"hold must be a number of seconds >= 0, got {hold!r}")
         self.hold = float(hold)
         self.params = params
-        self.profile = Profile.designed_for(Params.paper()) if profile is None else profile
+        self.profile = Profile.designed_for(Params.paper()) if profile is None else check_target(profile, "profile")
+        if self.profile.drives != PENDULUM:
+            raise ValueError(f"TrackingLaw tracks a pendulum-angle target; this one drives the {self.profile.drives} "
+                             "angle (run_cycles applies a motor-angle target open loop)")
         self.kp = float(natural_frequency) ** 2
         self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
         self.torque_limit = torque_limit
@@ -173,21 +178,22 @@ def control_callback(controller):
         mujoco.set_mjcb_control(previous)
 
 
-def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: int = 10, *,
+def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, *,
                system: str = "viscoelastic", engine: str = "mujoco", natural_frequency: float = 60.0,
                damping_ratio: float = 1.0, torque_limit: float | None = None, model: mujoco.MjModel | None = None,
                normal_force: str = "newtonian", start_state: tuple | None = None, on_step=None) -> Trajectory:
     """Run `cycles` periods of `profile` from the start of its curve, the base at rest.
 
-    A `Profile`, or a `Gait` of the pdc or viscoelastic design, is a theta(t) target,
-    tracked in closed loop by `TrackingLaw`. A `Gait` of the series design is a motor-angle
-    schedule theta_m(t), applied open loop (u = 0) on the viscoelastic model.
+    A `Target` that drives the pendulum (a `Profile`, a `Gait` of the pdc or viscoelastic
+    design) is a theta(t) target, tracked in closed loop by `TrackingLaw`. One that drives
+    the motor (a `Gait` of the series design, `Excitation.target`) is a motor-angle schedule
+    theta_m(t), applied open loop (u = 0) on the viscoelastic model.
 
     Args:
         params: parameters; for "pdc" k = c = 0 are used (by the engine and the law).
-        profile: the target; `Profile.designed_for(Params.paper())` if None.
+        profile: the `Target`; `Profile.designed_for(Params.paper())` if None.
         cycles: number of periods, >= 1.
-        system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
+        system: "viscoelastic" or "pdc" (a motor-angle target needs "viscoelastic").
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
             stick-slip ODE of `pd_mujoco.engines.exact`, law evaluated continuously).
         natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).
@@ -205,7 +211,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
     """
-    profile = Profile.designed_for(Params.paper()) if profile is None else profile
+    profile = Profile.designed_for(Params.paper()) if profile is None else check_target(profile, "profile")
     if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
     if engine not in TRACKING_ENGINES:
@@ -217,9 +223,10 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
                          "computes the newtonian normal force")
     if system not in SYSTEMS:
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
-    schedule = isinstance(profile, Gait) and profile.design == "series"
+    schedule = profile.drives == MOTOR
     if schedule and system != "viscoelastic":
-        raise ValueError(f"a series gait drives the viscoelastic model's motor angle; system {system!r} has none")
+        raise ValueError(f"a motor-angle target drives the viscoelastic model's motor angle; system {system!r} has "
+                         "none")
     th0, w0, v0 = (*profile.reference(0.0)[:2], 0.0) if start_state is None else start_state
     duration = cycles * profile.period
     start = dict(theta0=float(th0), theta_dot0=float(w0), x_dot0=float(v0))
@@ -271,8 +278,9 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
 
 
 def closed_loop_run(cycles: int, systems=SYSTEMS, *, params: Params | None = None,
-                    profile: Profile | None = None) -> tuple[dict, Profile]:
-    """Run each system afresh: `cycles` periods of the Eq. 8 profile, tracked in closed loop.
+                    profile: Target | None = None) -> tuple[dict, Target]:
+    """Run each system afresh: `cycles` periods of a pendulum-angle target (the Eq. 8 profile
+    by default), tracked in closed loop.
 
     `run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if None) and `profile`
     (`Profile.designed_for(Params.paper())` if None). Returns ({system: Trajectory}, profile).

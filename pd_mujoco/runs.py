@@ -2,11 +2,13 @@
 --run DIR` reads back.
 
     DIR/summary.json               "params" (M, m, l, g, mu, k, c in SI), "profile" (one
-                                   `Profile.to_dict()` or `Gait` dict per run label), and
+                                   target record, `Target.to_dict()`, per run label), and
                                    whatever else the writer adds (metrics, engine, ...)
-    DIR/trajectory_<label>.csv     one `Trajectory.to_csv` per run label (a system, or
-                                   "series" for a series gait on the viscoelastic model),
-                                   with the target's theta_d_rad and theta_dot_d_rad_per_s
+    DIR/trajectory_<label>.csv     one `Trajectory.to_csv` per run label (`RUN_LABELS`: a
+                                   system, or "series" for a series gait on the viscoelastic
+                                   model), with the target's theta_d_rad and
+                                   theta_dot_d_rad_per_s (the motor angle's, for a target
+                                   that drives the motor)
 
 The figures a script puts beside them are its own business.
 """
@@ -19,13 +21,26 @@ from pathlib import Path
 import numpy as np
 
 from .params import PARAM_FIELDS, SYSTEMS, Params
-from .targets.eq8 import Profile
+from .targets.gait import design_system
+from .targets.records import target_from_dict
+from .targets.target import check_target
 from .trajectory import Trajectory
 
-__all__ = ["SUMMARY_FILE", "trajectory_file", "save_run", "load_run"]
+__all__ = ["SUMMARY_FILE", "RUN_LABELS", "label_system", "trajectory_file", "save_run", "load_run"]
 
 #: The summary's file name in a run folder.
 SUMMARY_FILE = "summary.json"
+#: The labels of a run folder's runs: a system, or "series" (a series gait, run on the
+#: viscoelastic model).
+RUN_LABELS = SYSTEMS + ("series",)
+
+
+def label_system(label: str) -> str:
+    """The model a run label runs on (the label itself, "viscoelastic" for "series"); an
+    unknown label raises ValueError naming it."""
+    if label not in RUN_LABELS:
+        raise ValueError(f"unknown run label {label!r}; known: {', '.join(RUN_LABELS)}")
+    return design_system(label)
 
 
 def trajectory_file(label: str) -> str:
@@ -39,10 +54,20 @@ def save_run(directory, summary: dict, trajectories: dict, targets: dict) -> Non
     Args:
         directory: where to write (e.g. the temporary folder of `cli.staged_folder`).
         summary: the JSON-able summary (NaN refused); it should hold "params" and "profile".
-        trajectories: {label: Trajectory}.
-        targets: {label: Profile or Gait} whose angle(t) and velocity(t) [rad, rad/s] are
-            written beside each trajectory.
+        trajectories: {label: Trajectory}, labels from `RUN_LABELS`, each run on its
+            label's model (`label_system`).
+        targets: {label: Target} whose angle(t) and velocity(t) [rad, rad/s] are written
+            beside each trajectory.
+    Raises ValueError (before anything is written) for an unknown label, a trajectory of
+    another model than its label's, or a missing target.
     """
+    for label, traj in trajectories.items():
+        system = label_system(label)
+        if traj.system != system:
+            raise ValueError(f"run {label!r} must be a {system} trajectory, got a {traj.system} one")
+        if label not in targets:
+            raise ValueError(f"run {label!r} has no target")
+        check_target(targets[label], f"targets[{label!r}]")
     directory = Path(directory)
     (directory / SUMMARY_FILE).write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
     for label, traj in trajectories.items():
@@ -52,13 +77,15 @@ def save_run(directory, summary: dict, trajectories: dict, targets: dict) -> Non
 
 
 def load_run(directory, systems=SYSTEMS):
-    """Read a run folder: ({system: Trajectory}, profile or None).
+    """Read a run folder: ({label: Trajectory}, target or None), for the labels `systems`
+    (from `RUN_LABELS`: the systems, or "series").
 
-    The summary's "params" give each record its parameters (`Params.for_system`). A
-    "profile" entry (one profile, or one per system: the first requested system's is used)
-    is rebuilt with `pd_mujoco.targets.eq8.Profile.from_dict`, for the phase overlay of a video.
-    Missing, unreadable or truncated files, rows with non-finite values, or missing systems
-    raise one `ValueError` naming them.
+    The summary's "params" give each record its parameters (`Params.for_system` of the
+    label's model, `label_system`). A "profile" entry (one target record, or one per label:
+    the first requested label's is used) is rebuilt with
+    `pd_mujoco.targets.records.target_from_dict` (an Eq. 8 profile, a gait or an excitation),
+    for the phase overlay of a video. Missing, unreadable or truncated files, rows with
+    non-finite values, or unknown or missing labels raise one `ValueError` naming them.
     """
     directory = Path(directory)
     summary_path = directory / SUMMARY_FILE
@@ -70,23 +97,25 @@ def load_run(directory, systems=SYSTEMS):
     except (ValueError, KeyError, TypeError) as err:
         raise ValueError(f"{summary_path}: no usable 'params' ({', '.join(PARAM_FIELDS)}): {err}") from None
     trajectories = {}
-    for system in systems:
-        if system not in SYSTEMS:
-            raise ValueError(f"unknown system {system!r}; known: {SYSTEMS}")
-        path = directory / trajectory_file(system)
+    for label in systems:
+        system = label_system(label)
+        path = directory / trajectory_file(label)
         if not path.is_file():
-            raise ValueError(f"run folder {str(directory)!r} has no {path.name} for system {system!r}")
+            raise ValueError(f"run folder {str(directory)!r} has no {path.name} for run {label!r}")
         try:
             traj = Trajectory.from_csv(path, params.for_system(system), system=system)
         except ValueError as err:  # numpy's messages (a truncated row, ...) do not name the file
             raise ValueError(str(err) if str(path) in str(err) else f"{str(path)!r}: {err}") from None
         if not (np.all(np.isfinite(traj.theta)) and np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.t))):
             raise ValueError(f"{str(path)!r}: rows with non-finite t, theta or x (a run that diverged?)")
-        trajectories[system] = traj
-    profile = None
+        trajectories[label] = traj
+    target = None
     entry = summary.get("profile")
     if isinstance(entry, dict) and entry:
-        if all(isinstance(v, dict) for v in entry.values()):  # one profile per system
+        if all(isinstance(v, dict) for v in entry.values()):  # one target per label
             entry = entry.get(systems[0], next(iter(entry.values())))
-        profile = Profile.from_dict(entry)
-    return trajectories, profile
+        try:
+            target = target_from_dict(entry, params.for_system(label_system(systems[0])))
+        except (ValueError, TypeError) as err:
+            raise ValueError(f"{summary_path}: its 'profile' is no target: {err}") from None
+    return trajectories, target

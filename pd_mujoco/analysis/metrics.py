@@ -1,7 +1,9 @@
 """Per-cycle and total figures of merit of a closed-loop run (Section V's table, and more).
 
 All integrals are trapezoidal over the trajectory's samples. Per cycle k the window is
-[k T, (k + 1) T] of the profile's period T (the samples on the shared boundary count in both).
+[k T, (k + 1) T] of the target's period T (the samples on the shared boundary count in both).
+The target is any `pd_mujoco.targets.target.Target`: the motor is the pendulum's drive when
+the target drives the pendulum angle, the viscoelastic joint when it drives the motor angle.
 """
 
 from __future__ import annotations
@@ -12,8 +14,7 @@ import numpy as np
 from numpy import trapezoid
 
 from .energy import energy_audit
-from ..targets.gait import Gait
-from ..targets.eq8 import Profile
+from ..targets.target import MOTOR, Target, check_target
 from ..trajectory import Trajectory
 
 __all__ = ["motor_torque_and_speed", "paper_improvements", "CycleMetrics", "RunMetrics", "run_metrics", "TRACKING_SETTLE_S", "PAPER_SECTION_V", "relative_improvements",
@@ -29,14 +30,14 @@ class CycleMetrics:
 
     Attributes:
         distance_m: x(end) - x(start) [m].
-        max_abs_torque_Nm: max |motor torque| [N m] (u; the joint's torque for a series gait,
-            `motor_torque_and_speed`).
+        max_abs_torque_Nm: max |motor torque| [N m] (u; the joint's torque for a motor-angle
+            target, `motor_torque_and_speed`).
         max_abs_angle_rad: max |theta| [rad].
         energy_J: integral |motor torque x motor speed| dt [J] (SPEC's energy consumption;
-            u theta' unless a series gait).
+            u theta' unless a motor-angle target).
         positive_work_J: integral max(motor torque x motor speed, 0) dt [J].
         tracking_rms_rad_per_s: RMS of theta' - theta_d' [rad/s] (after TRACKING_SETTLE_S;
-            theta_m for a series gait, which follows its schedule by construction).
+            theta_m for a motor-angle target, which follows its schedule by construction).
         max_abs_tracking_err_rad: max |theta - theta_d| [rad] (after TRACKING_SETTLE_S).
         backward_slide_m: distance the base slid backwards (sum of its decreases of x) [m].
         stationary_fraction: share of the restoring-stroke samples (`profile.restoring`: the
@@ -86,24 +87,24 @@ class RunMetrics:
         }
 
 
-def motor_torque_and_speed(traj: Trajectory, profile) -> tuple[np.ndarray, np.ndarray]:
+def motor_torque_and_speed(traj: Trajectory, profile: Target) -> tuple[np.ndarray, np.ndarray]:
     """(torque [N m], speed [rad/s]) of the motor along traj, both (n,): u and theta' when
-    the motor drives the pendulum; for a series gait (a motor-angle schedule, `Gait` of
-    design "series") the joint's k (theta_m - theta) + c (theta_m' - theta') and theta_m'."""
-    if isinstance(profile, Gait) and profile.design == "series":
+    the target drives the pendulum; when it drives the motor angle (a series gait, a
+    motor-angle excitation) the joint's k (theta_m - theta) + c (theta_m' - theta') and
+    theta_m'."""
+    if profile.drives == MOTOR:
         p = traj.params
         return p.k * (traj.theta_m - traj.theta) + p.c * (traj.theta_m_dot - traj.theta_dot), traj.theta_m_dot
     return traj.u, traj.theta_dot
 
 
-def _window_metrics(traj: Trajectory, profile, sel: np.ndarray, t0_run: float) -> CycleMetrics:
+def _window_metrics(traj: Trajectory, profile: Target, sel: np.ndarray, t0_run: float) -> CycleMetrics:
     torque, speed = motor_torque_and_speed(traj, profile)
     t, th, w, u, x, xd, w_motor = (a[sel] for a in (traj.t, traj.theta, traj.theta_dot, torque, traj.x, traj.x_dot,
                                                      speed))
     power = u * w_motor
     # The curve the motor follows: theta for a tracked target, theta_m for a schedule.
-    schedule = isinstance(profile, Gait) and profile.design == "series"
-    followed = (traj.theta_m[sel], traj.theta_m_dot[sel]) if schedule else (th, w)
+    followed = (traj.theta_m[sel], traj.theta_m_dot[sel]) if profile.drives == MOTOR else (th, w)
     th_d, w_d, _ = profile.reference(t - t0_run)
     settled = (t - t0_run) >= TRACKING_SETTLE_S
     err = np.abs(followed[0] - th_d)[settled]
@@ -122,14 +123,15 @@ def _window_metrics(traj: Trajectory, profile, sel: np.ndarray, t0_run: float) -
     )
 
 
-def run_metrics(traj: Trajectory, profile: Profile | Gait, cycles: int | None = None) -> RunMetrics:
-    """Per-cycle and total metrics of a run tracking `profile` from traj.t[0].
+def run_metrics(traj: Trajectory, profile: Target, cycles: int | None = None) -> RunMetrics:
+    """Per-cycle and total metrics of a run following `profile` from traj.t[0].
 
     Args:
         traj: the closed-loop record (either engine).
-        profile: the profile it tracked (time 0 of the profile = traj.t[0]).
+        profile: the `Target` it followed (time 0 of the target = traj.t[0]).
         cycles: number of whole cycles to report; all the whole cycles in traj if None.
     """
+    check_target(profile, "profile")
     if len(traj) < 2:
         raise ValueError(f"trajectory has {len(traj)} samples; need at least 2")
     t0 = float(traj.t[0])

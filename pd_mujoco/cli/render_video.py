@@ -3,7 +3,8 @@
     render_video.py --run DIR --out run.mp4           # a run_cycle.py --out DIR folder
     render_video.py --cycles 3 --out fresh.mp4        # run afresh (Eq. 8 profile, closed loop)
 
-`--system both` (default) draws the viscoelastic robot and the PDC side by side. Bad sizes
+`--system both` (default) draws the viscoelastic robot and the PDC side by side; `--system series`
+draws the series-gait run of a `run_cycle.py --profile SERIES_GAIT.json --out DIR` folder. Bad sizes
 (odd, or outside the table of ranges of `pd_mujoco.checks`), an unknown camera or system, an
 existing --out without --force, a symbolic link, an unwritable path, or a recorded run with
 non-finite rows end with one line on stderr and exit status 2, and nothing is written.
@@ -23,7 +24,7 @@ from pd_mujoco.folders import claim_file, note_written
 from pd_mujoco.cli.exits import run_main
 from pd_mujoco.control import closed_loop_run
 from pd_mujoco.params import SYSTEMS
-from pd_mujoco.runs import load_run
+from pd_mujoco.runs import RUN_LABELS, load_run
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -33,7 +34,8 @@ def _parse(argv):
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", type=Path, help="folder written by run_cycle.py --out DIR")
     src.add_argument("--cycles", type=int, help="run afresh: N cycles of the Eq. 8 profile in closed loop")
-    ap.add_argument("--system", default="both", help="viscoelastic, pdc or both (side by side)")
+    ap.add_argument("--system", default="both", help="viscoelastic, pdc, both (side by side) or series (a --run "
+                    "folder of a series gait)")
     ap.add_argument("--camera", default="track", help=f"one of {', '.join(render.CAMERAS)}")
     ap.add_argument("--fps", type=float, default=30.0, help="frames per second")
     ap.add_argument("--width", type=int, default=640, help="video width [px], even")
@@ -55,9 +57,12 @@ def _stills(text: str) -> list[float]:
 
 def main(argv=None) -> int:
     args = _parse(argv)
-    systems = {"both": SYSTEMS, **{s: (s,) for s in SYSTEMS}}.get(args.system)
+    systems = {"both": SYSTEMS, **{s: (s,) for s in RUN_LABELS}}.get(args.system)
     if systems is None:
-        raise ValueError(f"--system must be viscoelastic, pdc or both, got {args.system!r}")
+        raise ValueError(f"--system must be viscoelastic, pdc, both or series, got {args.system!r}")
+    if args.system == "series" and args.run is None:
+        raise ValueError("--system series needs --run DIR (a run_cycle.py run of a series gait file); --cycles "
+                         "runs the Eq. 8 profile, which drives the pendulum")
     for flag in ("--fps", "--width", "--height") + (("--cycles",) if args.cycles is not None else ()):
         checks.in_range(flag, getattr(args, flag[2:]))
     render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)

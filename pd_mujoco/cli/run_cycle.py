@@ -45,9 +45,11 @@ from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.design.mujoco_check import rest_state
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.records import target_from_dict
+from pd_mujoco.targets.target import MOTOR, PENDULUM
 from pd_mujoco.provenance import provenance
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
-from pd_mujoco.runs import save_run
+from pd_mujoco.runs import label_system, save_run
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
@@ -82,9 +84,10 @@ def _parse(argv):
 
 
 def _load_target(d, where: str):
-    """A `Gait` (a gait object) or a `Profile` (an Eq. 8 profile object)."""
+    """The target a --profile object records: a `Gait` (a gait object) or a `Profile` (an
+    Eq. 8 profile object)."""
     try:
-        return Gait.from_dict(d) if Gait.is_gait_dict(d) else Profile.from_dict(d)
+        return target_from_dict(d)
     except ValueError as e:
         raise ValueError(f"--profile {where}: {e}") from None
 
@@ -98,7 +101,7 @@ def _claims(path: Path | None) -> dict | None:
 
 
 def _profiles(path: Path | None, system: str | None) -> dict:
-    """{run label: Profile or Gait}; the labels are systems, or "series" for a series gait."""
+    """{run label: Target}; the labels are systems, or "series" for a series gait."""
     if path is None:
         if system == "series":
             raise ValueError("--system series needs --profile with a series gait file (scripts/optimize_gait.py)")
@@ -170,7 +173,7 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
             ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
             ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
             ax[1].plot(t, profiles[s].velocity(t), "--", color="k", lw=0.8,
-                       label=f"{s} motor-angle rate" if s == "series" else f"{s} target")
+                       label=f"{s} motor-angle rate" if profiles[s].drives == MOTOR else f"{s} target")
             ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
             ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
         for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
@@ -237,10 +240,9 @@ def main(argv=None) -> int:
                 start_state = rest_state(prof)
         else:
             start_state = None
-        bound = claimed.get("max_torque_Nm") if (claimed and isinstance(prof, Gait) and prof.design != "series") \
-            else None
+        bound = claimed.get("max_torque_Nm") if (claimed and prof.drives == PENDULUM) else None
         try:
-            tr = run_cycles(params, prof, args.cycles, system="viscoelastic" if s == "series" else s,
+            tr = run_cycles(params, prof, args.cycles, system=label_system(s),
                             engine=args.engine, normal_force=args.normal_force, on_step=on_step,
                             start_state=start_state, torque_limit=bound)
         except NegativeNormalForce as e:
@@ -286,8 +288,7 @@ def main(argv=None) -> int:
     if video is not None:
         from pd_mujoco.viz.render import write_run_video
 
-        write_run_video({("viscoelastic" if s == "series" else s): tr for s, tr in trajs.items()}, video.path,
-                        profile=profiles[systems[0]])
+        write_run_video(trajs, video.path, profile=profiles[systems[0]])
         video.release()
         note_written(args.video)
 

@@ -1,5 +1,10 @@
-"""A gait's curve as a compiled table: Eq. 8 pieces or a periodic spline as rows of numbers,
-and its angle, velocity and acceleration at a time, evaluated in numba."""
+"""A target's curve as a compiled table: Eq. 8 pieces or a periodic spline as rows of numbers,
+and its angle, velocity and acceleration at a time, evaluated in numba.
+
+This is the one implementation of the Eq. 8 curve (SPEC "Synthesised locomotion profile"):
+`pd_mujoco.targets.eq8.Profile` and the eq8 `pd_mujoco.targets.gait.Gait` both fill an
+`eq8_table` and evaluate it here, from Python (`curve_values`, `curve_point`) and from the
+numba kernels (`piece_point`)."""
 
 from __future__ import annotations
 
@@ -8,7 +13,9 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["curve_point", "eq8_table", "spline_table", "time_scaled", "peak_acceleration", "scaled_vector", "FAMILY_EQ8", "FAMILY_SPLINE", "TABLE_FAMILY", "TABLE_PERIOD", "n_pieces", "piece_bounds", "piece_point"]
+__all__ = ["curve_point", "curve_values", "eq8_boundaries", "eq8_closure", "eq8_durations", "eq8_phase", "eq8_table",
+           "spline_table", "time_scaled", "peak_acceleration", "scaled_vector", "EQ8_FIELDS", "EQ8_TABLE_LEN", "FAMILY_EQ8", "FAMILY_SPLINE",
+           "TABLE_FAMILY", "TABLE_PERIOD", "n_pieces", "piece_bounds", "piece_point"]
 
 
 FAMILY_EQ8, FAMILY_SPLINE = 0.0, 1.0
@@ -17,8 +24,14 @@ FAMILY_EQ8, FAMILY_SPLINE = 0.0, 1.0
 TABLE_FAMILY, TABLE_PERIOD = 0, 1
 
 
-# eq8
+#: The Eq. 8 curve's free parameters, in the order of `eq8_table`'s x (and the optimiser's).
+EQ8_FIELDS = ("theta0", "theta_max", "P1", "P2", "P3", "T1", "T2", "T3", "T5", "T7")
+
+
+# eq8: rates P1..P3, durations T1..T7, the 8 phase boundaries, the 7 phase start angles
 _E_P, _E_T, _E_B, _E_S, _E_LEN = 2, 5, 12, 20, 27
+#: Length of an eq8 table.
+EQ8_TABLE_LEN = _E_LEN
 
 
 # spline
@@ -26,16 +39,27 @@ _S_K, _S_H, _S_Y = 2, 3, 4
 
 
 @njit(cache=True)
-def eq8_table(x, out):
-    """Fill `out` (27,) with the eq8 table of x = (theta0, theta_max, P1, P2, P3, T1, T2,
-    T3, T5, T7) (`EQ8_FIELDS`, SI). Returns 0.0 when feasible, else a positive measure of
-    the structural violation (P2 >= P1, T4 <= 0 or T6 < 0), in seconds or rad/s."""
+def eq8_closure(x):
+    """(rise13 [rad], T4 [s], T6 [s]) of x (`EQ8_FIELDS`, SI; P2, P3 > 0): the angle that
+    phases I-III sweep, and the two solved durations, T4 so that the swing ends at
+    theta_max and T6 so that the cycle closes at -theta0 (feasible: T4 > 0, T6 >= 0)."""
     theta0, theta_max, P1, P2, P3 = x[0], x[1], x[2], x[3], x[4]
     T1, T2, T3, T5, T7 = x[5], x[6], x[7], x[8], x[9]
     rise = theta_max + theta0
     rise13 = P1 * T1 * 2.0 / math.pi + P1 * T2 + P2 * T3 + (P1 - P2) * T3 * 2.0 / math.pi
     T4 = 2.0 * (rise - rise13) / P2
     T6 = rise / P3 - 0.5 * (T5 + T7)
+    return rise13, T4, T6
+
+
+@njit(cache=True)
+def eq8_table(x, out):
+    """Fill `out` (27,) with the eq8 table of x = (theta0, theta_max, P1, P2, P3, T1, T2,
+    T3, T5, T7) (`EQ8_FIELDS`, SI). Returns 0.0 when feasible, else a positive measure of
+    the structural violation (P2 >= P1, T4 <= 0 or T6 < 0), in seconds or rad/s."""
+    theta0, P1, P2, P3 = x[0], x[2], x[3], x[4]
+    T1, T2, T3, T5, T7 = x[5], x[6], x[7], x[8], x[9]
+    _, T4, T6 = eq8_closure(x)
     bad = max(P2 - P1, 0.0) + max(-T4, 0.0) + max(-T6, 0.0)
     if P2 >= P1 or T4 <= 0.0 or T6 < 0.0:
         return bad if bad > 0.0 else 1e-9
@@ -57,6 +81,27 @@ def eq8_table(x, out):
         out[_E_B + k + 1] = b
     out[TABLE_PERIOD] = b
     return 0.0
+
+
+def eq8_durations(table: np.ndarray) -> tuple[float, ...]:
+    """(T1, ..., T7) [s] of an eq8 table."""
+    return tuple(float(v) for v in table[_E_T:_E_T + 7])
+
+
+def eq8_boundaries(table: np.ndarray) -> np.ndarray:
+    """(8,) phase start times of one cycle of an eq8 table, 0 .. period [s] (a copy)."""
+    return np.array(table[_E_B:_E_B + 8])
+
+
+def eq8_phase(table: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
+    """(cycle index 0, 1, ..., phase index 1..7) at times t [s] (arrays of t's shape), the
+    phase chosen as `curve_point` chooses its piece (right-continuous at the boundaries)."""
+    t = np.asarray(t, dtype=float)
+    period = table[TABLE_PERIOD]
+    cycle = np.floor(t / period)
+    r = t - cycle * period
+    k = np.clip(np.searchsorted(table[_E_B:_E_B + 8], r, side="right") - 1, 0, 6)
+    return cycle.astype(int), k + 1
 
 
 @njit(cache=True)
@@ -158,6 +203,17 @@ def _curve_many(table, t, out):
         out[0, i] = a
         out[1, i] = w
         out[2, i] = acc
+
+
+def curve_values(table: np.ndarray, t):
+    """(angle [rad], rate [rad/s], acceleration [rad/s^2]) of the curve at times t [s]: floats
+    for a scalar t, else arrays of t's shape (`curve_point` at each time)."""
+    t = np.asarray(t, dtype=float)
+    out = np.empty((3, t.size))
+    _curve_many(table, t.ravel(), out)
+    if t.ndim == 0:
+        return float(out[0, 0]), float(out[1, 0]), float(out[2, 0])
+    return tuple(out[i].reshape(t.shape) for i in range(3))
 
 
 def time_scaled(table: np.ndarray, rate: float) -> np.ndarray:

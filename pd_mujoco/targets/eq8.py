@@ -18,7 +18,10 @@ I-III are the progressive stage, V-VII the restoring stage (IV ends the swing at
 `theta_max`, and T6 so that the cycle closes at `-theta0`. The angle and acceleration are
 the closed-form integral and derivative of the rate; the rate is continuous everywhere
 (the acceleration jumps at the boundaries of the linear phases). Times past one period
-repeat the cycle (t modulo the period), so the angle closes exactly every cycle.
+repeat the cycle (t modulo the period), so the angle closes exactly every cycle. The formulas
+live once, in the compiled table of `pd_mujoco.targets.curves` (`eq8_table`, `piece_point`):
+a `Profile` validates its fields, fills that table and evaluates it, as the eq8 gaits and
+the numba kernels do.
 
 How the defaults were chosen (at `Params.paper()`):
 - theta0 = pi/3 (the paper's start angle) and theta_max = 1.2 rad (about the paper's
@@ -49,9 +52,13 @@ import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import checks
 from ..params import Params
+from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve_values, eq8_boundaries, eq8_closure,
+                     eq8_durations, eq8_phase, eq8_table)
+from .target import PENDULUM, Value
 
 __all__ = ["Profile", "critical_return_speed", "stick_ratio", "THETA_MAX_LIMIT", "DEFAULT_MARGIN", "PHASES"]
 
@@ -82,7 +89,8 @@ class Profile:
         theta0: the cycle starts and ends at rest at theta = -theta0 [rad], 0 < theta0 < pi/2.
         theta_max: the swing's end angle [rad], -theta0 < theta_max <= THETA_MAX_LIMIT.
     Derived: T4 (swing ends at theta_max), T6 (cycle closes), `durations`, `boundaries`,
-    `period`. An infeasible choice raises `ValueError` naming the value.
+    `period`, `table` (the compiled curve). An infeasible choice raises `ValueError` naming
+    the value. A `pd_mujoco.targets.target.Target` that drives the pendulum.
     """
 
     P1: float = 6.0
@@ -108,27 +116,22 @@ class Profile:
             raise ValueError(f"Profile.theta_max = {self.theta_max!r} exceeds the limit {THETA_MAX_LIMIT!r} rad")
         if self.theta_max <= -self.theta0:
             raise ValueError(f"Profile.theta_max = {self.theta_max!r} must exceed -theta0 = {-self.theta0!r}")
-        T4 = 2 * (self.rise - self._rise_I_to_III) / self.P2
+        object.__setattr__(self, "P3", checks.positive(**{"Profile.P3": self.P3}))
+        x = np.array([getattr(self, n) for n in EQ8_FIELDS], dtype=float)
+        rise13, T4, T6 = eq8_closure(x)
         if T4 <= 0:
             raise ValueError(
                 f"Profile.theta_max = {self.theta_max!r} is reached before phase IV (phases I-III alone swing "
-                f"{self._rise_I_to_III!r} rad of the {self.rise!r} rad): infeasible, T4 = {T4!r} s"
+                f"{rise13!r} rad of the {self.rise!r} rad): infeasible, T4 = {T4!r} s"
             )
-        object.__setattr__(self, "_T4", T4)
-        object.__setattr__(self, "P3", checks.positive(**{"Profile.P3": self.P3}))
-        T6 = self.rise / self.P3 - 0.5 * (self.T5 + self.T7)
         if T6 < 0:
             raise ValueError(
                 f"Profile.P3 = {self.P3!r} rad/s returns {self.rise!r} rad faster than phases V and VII allow: "
                 f"T6 = {T6!r} s < 0"
             )
-        object.__setattr__(self, "_T6", T6)
-        d = self.durations
-        object.__setattr__(self, "_bounds", np.concatenate([[0.0], np.cumsum(d)]))
-        starts = [-self.theta0]
-        for k in range(6):
-            starts.append(starts[-1] + self._increment(k))
-        object.__setattr__(self, "_starts", np.array(starts))
+        table = np.zeros(EQ8_TABLE_LEN)
+        eq8_table(x, table)
+        object.__setattr__(self, "_table", table)
 
     @classmethod
     def designed_for(cls, params: Params, **chosen) -> "Profile":
@@ -153,149 +156,86 @@ class Profile:
 
     # --- derived quantities ------------------------------------------------------------
     @property
+    def table(self) -> np.ndarray:
+        """The compiled curve (`pd_mujoco.targets.curves.eq8_table`) that every
+        evaluation reads."""
+        return self._table
+
+    @property
     def rise(self) -> float:
         """Swing of the progressive stage, theta_max + theta0 [rad]."""
         return self.theta_max + self.theta0
 
     @property
-    def _rise_I_to_III(self) -> float:
-        return (self.P1 * self.T1 * 2 / math.pi + self.P1 * self.T2
-                + self.P2 * self.T3 + (self.P1 - self.P2) * self.T3 * 2 / math.pi)
-
-    @property
     def T4(self) -> float:
         """Phase IV duration [s], solved so that the swing ends at theta_max."""
-        return self._T4
+        return self.durations[3]
 
     @property
     def T6(self) -> float:
         """Phase VI duration [s], solved so that the cycle closes at -theta0."""
-        return self._T6
+        return self.durations[5]
 
     @property
     def durations(self) -> tuple[float, ...]:
         """(T1, ..., T7) [s]."""
-        return (self.T1, self.T2, self.T3, self._T4, self.T5, self._T6, self.T7)
+        return eq8_durations(self._table)
 
     @property
     def boundaries(self) -> np.ndarray:
         """(8,) phase start times of one cycle, 0 .. period [s]."""
-        return self._bounds.copy()
+        return eq8_boundaries(self._table)
 
     @property
     def period(self) -> float:
         """Duration of one cycle [s]."""
-        return float(self._bounds[-1])
+        return float(self._table[TABLE_PERIOD])
 
-    def _increment(self, k: int) -> float:
-        """Angle swept in phase k (0-based) [rad]."""
-        P1, P2, P3 = self.P1, self.P2, self.P3
-        T = self.durations[k]
-        return (P1 * T * 2 / math.pi, P1 * T, P2 * T + (P1 - P2) * T * 2 / math.pi, P2 * T / 2,
-                -P3 * T / 2, -P3 * T, -P3 * T / 2)[k]
+    @property
+    def drives(self) -> str:
+        """The profile prescribes the pendulum angle (`pd_mujoco.targets.target.PENDULUM`)."""
+        return PENDULUM
 
-    # --- evaluation ----------------------------------------------------------------------
-    def _locate(self, t):
+    # --- evaluation (the compiled table, `pd_mujoco.targets.curves`) ---------------------
+    @staticmethod
+    def _times(t) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         if np.any(~np.isfinite(t)) or np.any(t < 0):
             raise ValueError(f"profile time must be finite and >= 0 s, got {t!r}")
-        cycle = np.floor(t / self.period)
-        r = t - cycle * self.period
-        k = np.clip(np.searchsorted(self._bounds, r, side="right") - 1, 0, 6)
-        s = r - self._bounds[k]
-        return t, cycle.astype(int), k, s
+        return t
 
-    def _evaluate(self, t):
-        t, cycle, k, s = self._locate(t)
-        P1, P2, P3 = self.P1, self.P2, self.P3
-        T1, T2, T3, T4, T5, T6, T7 = self.durations
-        w1, w3 = math.pi / (2 * T1), math.pi / (2 * T3)
-        a = self._starts[k]
-        cases = [
-            (P1 / w1 * (1 - np.cos(w1 * s)), P1 * np.sin(w1 * s), P1 * w1 * np.cos(w1 * s)),
-            (P1 * s, P1 + 0 * s, 0 * s),
-            (P2 * s + (P1 - P2) / w3 * np.sin(w3 * s), P2 + (P1 - P2) * np.cos(w3 * s),
-             -(P1 - P2) * w3 * np.sin(w3 * s)),
-            (P2 * (s - s * s / (2 * T4)), P2 * (1 - s / T4), -P2 / T4 + 0 * s),
-            (-P3 * s * s / (2 * T5), -P3 * s / T5, -P3 / T5 + 0 * s),
-            (-P3 * s, -P3 + 0 * s, 0 * s),
-            (-P3 * (s - s * s / (2 * T7)), -P3 * (1 - s / T7), P3 / T7 + 0 * s),
-        ]
-        conds = [k == j for j in range(7)]
-        theta = a + np.select(conds, [c[0] for c in cases])
-        vel = np.select(conds, [c[1] for c in cases])
-        acc = np.select(conds, [c[2] for c in cases])
-        return theta, vel, acc, k
-
-    def angle(self, t):
+    def angle(self, t: ArrayLike) -> Value:
         """theta_d(t) [rad]; t [s] scalar or array (any shape), >= 0."""
-        return self._out(self._evaluate(t)[0])
+        return self.reference(t)[0]
 
-    def velocity(self, t):
+    def velocity(self, t: ArrayLike) -> Value:
         """theta_dot_d(t) [rad/s]."""
-        return self._out(self._evaluate(t)[1])
+        return self.reference(t)[1]
 
-    def acceleration(self, t):
+    def acceleration(self, t: ArrayLike) -> Value:
         """theta_ddot_d(t) [rad/s^2] (right-continuous at phase boundaries)."""
-        return self._out(self._evaluate(t)[2])
+        return self.reference(t)[2]
 
-    def reference(self, t):
-        """(theta_d, theta_dot_d, theta_ddot_d) at t, in one evaluation."""
-        if isinstance(t, float) and math.isfinite(t) and t >= 0:
-            return self._reference_scalar(t)
-        th, v, a, _ = self._evaluate(t)
-        return self._out(th), self._out(v), self._out(a)
+    def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
+        """(theta_d, theta_dot_d, theta_ddot_d) at t, in one evaluation: floats for a scalar
+        t, else arrays of t's shape."""
+        if isinstance(t, float) and math.isfinite(t) and t >= 0:  # the controllers' per-step call
+            return curve_point(self._table, t)
+        return curve_values(self._table, self._times(t))
 
-    def _reference_scalar(self, t: float):
-        # The same formulas as _evaluate, in plain floats: the controller calls this once
-        # per step (or per RK4 stage), where numpy's per-call overhead dominates.
-        period = self.period
-        r = t - math.floor(t / period) * period
-        b = self._bounds
-        k = 6
-        for j in range(1, 7):
-            if r < b[j]:
-                k = j - 1
-                break
-        s = r - b[k]
-        a = float(self._starts[k])
-        P1, P2, P3 = self.P1, self.P2, self.P3
-        if k == 0:
-            w1 = math.pi / (2 * self.T1)
-            return a + P1 / w1 * (1 - math.cos(w1 * s)), P1 * math.sin(w1 * s), P1 * w1 * math.cos(w1 * s)
-        if k == 1:
-            return a + P1 * s, P1, 0.0
-        if k == 2:
-            w3 = math.pi / (2 * self.T3)
-            return (a + P2 * s + (P1 - P2) / w3 * math.sin(w3 * s), P2 + (P1 - P2) * math.cos(w3 * s),
-                    -(P1 - P2) * w3 * math.sin(w3 * s))
-        if k == 3:
-            T4 = self._T4
-            return a + P2 * (s - s * s / (2 * T4)), P2 * (1 - s / T4), -P2 / T4
-        if k == 4:
-            return a - P3 * s * s / (2 * self.T5), -P3 * s / self.T5, -P3 / self.T5
-        if k == 5:
-            return a - P3 * s, -P3, 0.0
-        T7 = self.T7
-        return a - P3 * (s - s * s / (2 * T7)), -P3 * (1 - s / T7), P3 / T7
-
-    def phase(self, t):
+    def phase(self, t: ArrayLike):
         """Phase index 1..7 (I..VII) at t."""
-        k = self._locate(t)[2] + 1
+        k = eq8_phase(self._table, self._times(t))[1]
         return int(k) if np.ndim(k) == 0 else k
 
-    def restoring(self, t):
+    def restoring(self, t: ArrayLike):
         """True in the restoring stage (phases V-VII) at t."""
         return self.phase(t) >= 5
 
-    def cycle(self, t):
+    def cycle(self, t: ArrayLike):
         """Cycle index 0, 1, ... at t."""
-        c = self._locate(t)[1]
+        c = eq8_phase(self._table, self._times(t))[0]
         return int(c) if np.ndim(c) == 0 else c
-
-    @staticmethod
-    def _out(x):
-        return float(x) if np.ndim(x) == 0 else x
 
     # --- feasibility against the model ---------------------------------------------------
     def check_restoring(self, params: Params, margin: float = 0.0) -> None:

@@ -11,6 +11,10 @@ Two readings of the printed equations (SPEC "Inputs"):
 
 Time: tau = omega_n t, so the dimensional angular frequency is Omega = omega omega_n
 [rad/s] and one excitation period lasts 2 pi / (omega omega_n) seconds.
+
+`Excitation.target(params)` is the motor-angle excitation as a `pd_mujoco.targets.target.Target`
+(`MotorAngleTarget`, which drives the motor angle), so the closed-loop tools (`run_cycles`,
+the metrics, the renderer) take it like a gait.
 """
 
 from __future__ import annotations
@@ -20,10 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from numpy.typing import ArrayLike
+
 from .. import checks
 from ..params import Params
+from .target import MOTOR, Value
 
-__all__ = ["Excitation", "EXCITATION_MODES"]
+__all__ = ["Excitation", "EXCITATION_MODES", "MotorAngleTarget"]
 
 EXCITATION_MODES = ("motor_angle", "torque")
 
@@ -60,12 +67,81 @@ class Excitation:
         """(u [N m], theta_m [rad], theta_m_dot [rad/s]) at time(s) t [s], each shaped like t."""
         t = np.asarray(t, dtype=float)
         big_omega = self.frequency(params)
-        phase = big_omega * t
         zero = np.zeros_like(t)
         if self.mode == "motor_angle":
-            return zero, -self.h * np.cos(phase), self.h * big_omega * np.sin(phase)
-        return -self.h * params.m * params.g * params.l * np.cos(phase), zero, zero.copy()
+            angle, rate, _ = _motor_angle(self.h, big_omega, t, np)
+            return zero, angle, rate
+        return -self.h * params.m * params.g * params.l * np.cos(big_omega * t), zero, zero.copy()
 
     def controls(self, t, params: Params) -> np.ndarray:
         """MuJoCo control array (len(t), 3) in `pd_mujoco.engines.mujoco.model.CONTROLS` order."""
         return np.column_stack(self.inputs(np.atleast_1d(t), params))
+
+    def target(self, params: Params) -> "MotorAngleTarget":
+        """The motor-angle excitation at `params` as a `Target` (it drives the motor angle);
+        a torque excitation prescribes no angle (ValueError)."""
+        if self.mode != "motor_angle":
+            raise ValueError(f"Excitation.mode {self.mode!r} prescribes the motor torque, not an angle: only a "
+                             "'motor_angle' excitation is a Target (use Excitation.inputs for the torque)")
+        return MotorAngleTarget(self, self.frequency(params))
+
+
+def _motor_angle(h: float, big_omega: float, t, xp):
+    """(theta_m [rad], theta_m' [rad/s], theta_m'' [rad/s^2]) = (-h cos, h Omega sin,
+    h Omega^2 cos)(Omega t), with `xp` = math (a float t) or numpy (arrays)."""
+    phase = big_omega * t
+    cos = xp.cos(phase)
+    return -h * cos, h * big_omega * xp.sin(phase), h * big_omega * big_omega * cos
+
+
+@dataclass(frozen=True)
+class MotorAngleTarget:
+    """A motor-angle `Excitation` as a `pd_mujoco.targets.target.Target`: theta_m(t) =
+    -h cos(Omega t), at the angular frequency `big_omega` = Omega [rad/s] of some params
+    (`Excitation.target`). No phases; its return stroke is where theta_m falls."""
+
+    excitation: Excitation
+    big_omega: float
+
+    @property
+    def period(self) -> float:
+        """2 pi / Omega [s]."""
+        return 2.0 * math.pi / self.big_omega
+
+    @property
+    def drives(self) -> str:
+        """The motor angle (`pd_mujoco.targets.target.MOTOR`)."""
+        return MOTOR
+
+    def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
+        """(theta_m, theta_m', theta_m'') at t [s]: floats for a scalar t, else arrays."""
+        if isinstance(t, float):
+            return _motor_angle(self.excitation.h, self.big_omega, t, math)
+        t = np.asarray(t, dtype=float)
+        values = _motor_angle(self.excitation.h, self.big_omega, t, np)
+        return tuple(float(v) for v in values) if t.ndim == 0 else values
+
+    def angle(self, t: ArrayLike) -> Value:
+        """theta_m(t) [rad]."""
+        return self.reference(t)[0]
+
+    def velocity(self, t: ArrayLike) -> Value:
+        """theta_m'(t) [rad/s]."""
+        return self.reference(t)[1]
+
+    def acceleration(self, t: ArrayLike) -> Value:
+        """theta_m''(t) [rad/s^2]."""
+        return self.reference(t)[2]
+
+    def phase(self, t: ArrayLike):
+        """A sinusoid has no phases: ValueError."""
+        raise ValueError("an excitation has no phases")
+
+    def restoring(self, t: ArrayLike):
+        """True where theta_m falls (theta_m' < 0)."""
+        return np.asarray(self.velocity(t)) < 0
+
+    def to_dict(self) -> dict:
+        """{"excitation": {"h", "omega", "mode"}, "period" [s]}."""
+        e = self.excitation
+        return {"excitation": {"h": e.h, "omega": e.omega, "mode": e.mode}, "period": self.period}

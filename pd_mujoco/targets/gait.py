@@ -21,7 +21,9 @@ Two families of curves, both periodic with a free period:
 Both are compiled into a flat float table (`Gait.table`) that the numba evaluator
 (`pd_mujoco.design.gait_eval`) and the analysis kernel read with `curve_point`; the Python side
 (`Gait.reference`, `angle`, ...) reads the same table, so the closed loop in MuJoCo tracks
-exactly the curve that was evaluated. A gait is saved as JSON:
+exactly the curve that was evaluated. A gait is a `pd_mujoco.targets.target.Target` whose
+`drives` says what its curve prescribes (the motor angle for series, else the pendulum
+angle). A gait is saved as JSON:
 `{"family", "design", "period", "parameters"}` (`Gait.to_dict` / `Gait.load`).
 
 Table layout (`TABLE_*` offsets): [family code, period, ...]; eq8 continues with
@@ -36,22 +38,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..params import Params
 from .eq8 import Profile
-from .curves import TABLE_PERIOD, _E_B, _E_LEN, _curve_many, curve_point, eq8_table, spline_table
+from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve_values, eq8_phase, eq8_table,
+                     spline_table)
+from .target import MOTOR, PENDULUM, Value
 
-__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_params", "holding_torque", "THETA0_MIN", "check_kind"]
+__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS",
+           "DEFAULT_KNOTS", "design_params", "design_system", "holding_torque", "THETA0_MIN", "check_kind"]
 
 
 DESIGNS = ("pdc", "viscoelastic", "series")
 
 
 FAMILIES = ("eq8", "spline")
-
-
-#: Free parameters of the eq8 family, in the optimiser's order.
-EQ8_FIELDS = ("theta0", "theta_max", "P1", "P2", "P3", "T1", "T2", "T3", "T5", "T7")
 
 
 #: Their bounds [rad, rad, rad/s x 3, s x 5]. theta0 >= THETA0_MIN keeps a real start
@@ -95,12 +97,18 @@ def check_kind(design: str, family: str) -> None:
         raise ValueError(f"gait family must be one of {', '.join(FAMILIES)}, got {family!r}")
 
 
-def design_params(params: Params, design: str) -> Params:
-    """The parameters a design runs with: `Params.for_system` of the pdc for `pdc`,
-    `params` for the two spring designs (viscoelastic, series)."""
+def design_system(design: str) -> str:
+    """The model a design runs on: "pdc" for `pdc`, "viscoelastic" for the two spring
+    designs (viscoelastic, series: the series gait drives the viscoelastic joint's motor
+    side)."""
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
-    return params.for_system("pdc" if design == "pdc" else "viscoelastic")
+    return "pdc" if design == "pdc" else "viscoelastic"
+
+
+def design_params(params: Params, design: str) -> Params:
+    """The parameters a design runs with: `Params.for_system` of its `design_system`."""
+    return params.for_system(design_system(design))
 
 
 def holding_torque(params: Params, design: str, theta: float) -> float:
@@ -153,7 +161,7 @@ class Gait:
                 lo, hi = EQ8_BOUNDS[n]
                 if not lo <= v <= hi:
                     raise ValueError(f"eq8 gait parameter {n} = {float(v)!r} is outside its bounds [{lo}, {hi}]")
-            table = np.zeros(_E_LEN)
+            table = np.zeros(EQ8_TABLE_LEN)
             bad = eq8_table(x, table)
             if bad > 0:
                 raise ValueError(f"eq8 gait {dict(zip(EQ8_FIELDS, x.tolist()))} is infeasible: it needs P2 < P1 "
@@ -216,36 +224,41 @@ class Gait:
         a, w, _ = curve_point(self.table, 0.0)
         return float(a), float(w)
 
-    def reference(self, t):
-        """(angle, rate, acceleration) at t [s]: floats for a float t (fast, for controllers),
+    @property
+    def drives(self) -> str:
+        """What the curve prescribes (`pd_mujoco.targets.target`): the motor angle (`MOTOR`)
+        for a series gait, else the pendulum angle (`PENDULUM`)."""
+        return MOTOR if self.design == "series" else PENDULUM
+
+    def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
+        """(angle, rate, acceleration) at t [s] (any t: periodic): floats for a scalar t,
         else arrays of t's shape."""
-        if isinstance(t, float):
+        if isinstance(t, float):  # the controllers' per-step call
             return curve_point(self.table, t)
-        t = np.asarray(t, dtype=float)
-        out = np.empty((3, t.size))
-        _curve_many(self.table, t.ravel(), out)
-        return tuple(out[i].reshape(t.shape) for i in range(3))
+        return curve_values(self.table, t)
 
-    def angle(self, t):
-        """Curve angle [rad] at t [s] (array)."""
-        return self.reference(np.asarray(t, dtype=float))[0]
+    def angle(self, t: ArrayLike) -> Value:
+        """Curve angle [rad] at t [s]."""
+        return self.reference(t)[0]
 
-    def velocity(self, t):
-        """Curve rate [rad/s] at t [s] (array)."""
-        return self.reference(np.asarray(t, dtype=float))[1]
+    def velocity(self, t: ArrayLike) -> Value:
+        """Curve rate [rad/s] at t [s]."""
+        return self.reference(t)[1]
 
-    def restoring(self, t):
+    def acceleration(self, t: ArrayLike) -> Value:
+        """Curve acceleration [rad/s^2] at t [s] (right-continuous where it jumps)."""
+        return self.reference(t)[2]
+
+    def restoring(self, t: ArrayLike):
         """True where the curve returns (rate < 0): the stroke in which the base should hold."""
-        return self.velocity(t) < 0
+        return np.asarray(self.velocity(t)) < 0
 
-    def phase(self, t):
+    def phase(self, t: ArrayLike):
         """eq8: the phase index 1..7 (I..VII) at t [s] (an int for a scalar t, else an array);
         a spline gait has no phases (ValueError)."""
         if self.family != "eq8":
             raise ValueError("a spline gait has no phases")
-        r = np.mod(np.asarray(t, dtype=float), self.period)
-        k = np.searchsorted(self.table[_E_B + 1:_E_B + 8], r, side="right") + 1
-        k = np.minimum(k, 7)
+        k = eq8_phase(self.table, t)[1]
         return int(k) if np.ndim(k) == 0 else k
 
     def vector(self) -> np.ndarray:

@@ -14,7 +14,8 @@ Videos are written with mediapy as `pd_mujoco.viz.media.setup_mediapy` sets it u
 all (written under a temporary name, then renamed).
 
 Cameras (defined in models/): "track" follows the base at a fixed offset; "side" is fixed.
-Overlays: time [s], profile phase (when a profile is given) and distance travelled [cm],
+Overlays: time [s], the target's phase (when a `pd_mujoco.targets.target.Target` with phases is
+given) and distance travelled [cm],
 rasterised with matplotlib's FreeType binding (no new dependency), and an optional trace
 of the base's path drawn on the floor.
 """
@@ -32,8 +33,9 @@ import numpy as np
 
 from . import _gl
 from ..engines.mujoco.model import Robot, build_model
-from ..params import SYSTEMS
+from ..runs import RUN_LABELS
 from ..targets.eq8 import PHASES
+from ..targets.target import Target, check_target
 from ..trajectory import Trajectory
 
 __all__ = [
@@ -50,8 +52,8 @@ __all__ = [
 
 #: Camera names in the scene.
 CAMERAS = ("track", "side")
-#: Panel labels of the composite, by system.
-SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC"}
+#: Panel labels of the composite, by run label (`pd_mujoco.runs.RUN_LABELS`).
+SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC", "series": "series"}
 #: Base path trace: height above the floor [m], line width [px], colour, most segments.
 #: (Lines, not capsules: 200 capsules in the shadow pass tripled a CPU-Mesa frame's time.)
 _TRACE_Y = -0.05  # in front of the base (cameras look along +y), so it shows
@@ -158,8 +160,9 @@ def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False, bott
     image[y0:y0 + box_h, x0:x0 + box_w] = region.astype(np.uint8)
 
 
-def _phase_of(profile, t: float):
-    """`profile.phase(t)` (1..7), or None without a profile or outside its range."""
+def _phase_of(profile: Target | None, t: float):
+    """`profile.phase(t)` (1..7), or None without a target, for one without phases (a spline
+    gait, an excitation) or outside its range."""
     if profile is None:
         return None
     try:
@@ -180,7 +183,8 @@ class TrajectoryRenderer:
             wider vertical field of view, so it still shows the whole swing across.
         trace: draw the base's path so far on the floor.
         overlay: draw time, phase (with `profile`) and distance travelled.
-        profile: optional `pd_mujoco.targets.eq8.Profile`-like object with `phase(t)` -> 1..7.
+        profile: optional `pd_mujoco.targets.target.Target`; its `phase(t)` (1..7) is
+            overlaid where it has phases.
         label: optional text for the bottom-right corner (e.g. the system's name).
         shadows: render shadow maps (the scene's light casts them; on a CPU-only Mesa
             they cost most of a frame's time).
@@ -191,10 +195,12 @@ class TrajectoryRenderer:
     """
 
     def __init__(self, trajectory: Trajectory, *, width: int = 640, height: int = 480, camera: str = "track",
-                 trace: bool = True, overlay: bool = True, profile=None, label: str | None = None,
-                 shadows: bool = True):
+                 trace: bool = True, overlay: bool = True, profile: Target | None = None,
+                 label: str | None = None, shadows: bool = True):
         if not isinstance(trajectory, Trajectory) or len(trajectory) == 0:
             raise ValueError("trajectory must be a non-empty pd_mujoco.trajectory.Trajectory")
+        if profile is not None:
+            check_target(profile, "profile")
         self.width, self.height = _check_size("width", width), _check_size("height", height)
         self.camera = _check_camera(camera)
         self.trajectory = trajectory
@@ -355,19 +361,20 @@ def _panel_widths(width: int, n: int) -> list[int]:
 
 
 def write_run_video(trajectories: dict[str, Trajectory], path, *, fps: float = 30, width: int = 640,
-                    height: int = 480, camera: str = "track", profile=None, trace: bool = True,
-                    shadows: bool = True) -> Path:
+                    height: int = 480, camera: str = "track", profile: Target | None = None,
+                    trace: bool = True, shadows: bool = True) -> Path:
     """Write an mp4 of one run (one view) or of two systems side by side (labelled panels).
 
     Args:
-        trajectories: {system: Trajectory}; one entry -> one view, two -> a composite,
-            viscoelastic on the left and PDC on the right, each width/2 wide.
+        trajectories: {run label: Trajectory} (`pd_mujoco.runs.RUN_LABELS`: a system, or
+            "series"); one entry -> one view, two -> a composite, in `RUN_LABELS` order
+            (viscoelastic on the left, PDC on the right), each width/2 wide.
         path: the .mp4 to write (atomically).
         fps: frame rate [1/s]; the frame count is floor(longest duration * fps) + 1 (a
             shorter run holds its last pose).
         width, height: size of the whole video [px], positive and even.
         camera: "track" or "side".
-        profile: optional `pd_mujoco.targets.eq8.Profile` (its `phase(t)` is overlaid).
+        profile: optional `pd_mujoco.targets.target.Target` (its `phase(t)` is overlaid).
         trace: draw the base's path. shadows: render shadows (slow on a CPU-only Mesa).
 
     Returns:
@@ -375,12 +382,12 @@ def write_run_video(trajectories: dict[str, Trajectory], path, *, fps: float = 3
     """
     check_video_args(path, fps=fps, width=width, height=height, camera=camera)
     if not isinstance(trajectories, dict) or not 1 <= len(trajectories) <= 2:
-        raise ValueError(f"trajectories must be a dict of one or two systems, got {type(trajectories).__name__} "
+        raise ValueError(f"trajectories must be a dict of one or two runs, got {type(trajectories).__name__} "
                          f"of {len(trajectories) if hasattr(trajectories, '__len__') else '?'}")
-    unknown = [s for s in trajectories if s not in SYSTEMS]
+    unknown = [s for s in trajectories if s not in RUN_LABELS]
     if unknown:
-        raise ValueError(f"unknown system {unknown[0]!r}; known: {SYSTEMS}")
-    systems = [s for s in SYSTEMS if s in trajectories]  # viscoelastic on the left, PDC on the right
+        raise ValueError(f"unknown run label {unknown[0]!r}; known: {RUN_LABELS}")
+    systems = [s for s in RUN_LABELS if s in trajectories]  # viscoelastic on the left, PDC on the right
     widths = _panel_widths(width, len(systems))
     t0 = min(float(trajectories[s].t[0]) for s in systems)
     t1 = max(float(trajectories[s].t[-1]) for s in systems)
