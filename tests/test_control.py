@@ -140,6 +140,28 @@ def test_bad_arguments_refused():
         run_cycles(PARAMS, PROFILE, 1, normal_force="paper")
 
 
+def test_a_motor_angle_target_runs_open_loop_as_its_inputs():
+    """run_cycles of a Target that drives the motor (here Section IV's excitation) is the open-
+    loop run of the same theta_m(t), theta_m'(t) as `simulate_mujoco` inputs; the law refuses it."""
+    from pd_mujoco.engines.mujoco.run import simulate_mujoco
+    from pd_mujoco.targets.excitation import Excitation
+
+    exc = Excitation(h=1.0, omega=1.7)
+    target = exc.target(PARAMS)
+    run = run_cycles(PARAMS, target, 1)
+    direct = simulate_mujoco(PARAMS, target.period, inputs=lambda t: exc.inputs(t, PARAMS), theta0=-exc.h,
+                             theta_dot0=0.0)
+    for name in ("t", "theta", "theta_dot", "x", "theta_m", "u"):
+        np.testing.assert_allclose(getattr(run, name), getattr(direct, name), rtol=0, atol=1e-9)
+    assert np.all(run.u == 0) and np.ptp(run.theta_m) > 1.9 * exc.h
+    with pytest.raises(ValueError, match="motor"):
+        TrackingLaw(PARAMS, target)
+    with pytest.raises(ValueError, match="system 'pdc'"):
+        run_cycles(PARAMS, target, 1, system="pdc")
+    with pytest.raises(ValueError, match="Target"):
+        run_cycles(PARAMS, {"P1": 6.0}, 1)
+
+
 def test_paper_normal_force_variant_tracks_and_moves_the_base_differently(reference_runs):
     """SPEC's printed-Eq.-4 normal force on the reference: the law still tracks, and the
     (unphysical) extra term changes the friction, hence the distance (reported, not bounded)."""

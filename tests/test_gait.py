@@ -14,14 +14,15 @@ from pd_mujoco.targets.eq8 import Profile
 
 
 def test_eq8_curve_is_the_profile():
+    """One Eq. 8 implementation: the gait and the profile read the same compiled table."""
     prof = Profile(P1=7.0, P2=1.5, P3=1.2, T2=0.05, theta_max=1.1)
     gait = Gait.from_profile(prof, "pdc")
     t = np.random.default_rng(0).uniform(0, 3 * prof.period, 2000)
     for a, b in zip(gait.reference(t), prof.reference(t)):
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
-    assert gait.period == pytest.approx(prof.period, rel=1e-15)
+        np.testing.assert_array_equal(a, b)
+    assert gait.period == prof.period
     assert gait.start == (pytest.approx(-prof.theta0), 0.0)
-    assert gait.reference(0.7) == pytest.approx(prof.reference(0.7), abs=1e-12)
+    assert gait.reference(0.7) == prof.reference(0.7)
 
 
 def test_spline_is_c2_periodic_and_interpolates():

@@ -55,6 +55,35 @@ def test_energy_positive_work_closed_forms():
     assert m.total.max_abs_tracking_err_rad == pytest.approx(0.0, abs=1e-12)
 
 
+def test_a_motor_angle_target_is_measured_at_the_joint():
+    """A Target that drives the motor angle (Section IV's excitation): the motor's torque is
+    the joint's k theta_m + c theta_m' (theta held at 0 here), its speed theta_m', so over one
+    period the net work is the damper's, c h^2 Omega^2 T / 2 = pi c h^2 Omega (closed form),
+    and the tracking error is measured on theta_m."""
+    from pd_mujoco.targets.excitation import Excitation
+    from pd_mujoco.trajectory import Trajectory
+
+    exc = Excitation(h=0.7, omega=1.7)
+    target = exc.target(PARAMS)
+    t = np.linspace(0.0, target.period, 200001)
+    z = np.zeros_like(t)
+    tr = Trajectory(t=t, theta=z, theta_dot=z, x=z, x_dot=z, u=z, theta_m=target.angle(t),
+                    theta_m_dot=target.velocity(t), normal_force=z + 1, friction=z, stick=np.ones_like(t, bool),
+                    params=PARAMS)
+    m = run_metrics(tr, target).total
+    torque = PARAMS.k * target.angle(t) + PARAMS.c * target.velocity(t)
+    assert m.max_abs_torque_Nm == pytest.approx(np.max(np.abs(torque)), rel=1e-12)
+    net = m.positive_work_J - (m.energy_J - m.positive_work_J)
+    assert net == pytest.approx(np.pi * PARAMS.c * exc.h**2 * exc.frequency(PARAMS), rel=1e-6)
+    assert m.max_abs_tracking_err_rad == pytest.approx(0.0, abs=1e-12)
+    # the same record against a pendulum-angle target of the same period: the motor is u (zero here)
+    from pd_mujoco.targets.gait import Gait
+
+    still = Gait("spline", "viscoelastic", {"period": target.period, "knots": [0.0] * 4})
+    m = run_metrics(tr, still).total
+    assert m.max_abs_torque_Nm == 0.0 and m.energy_J == 0.0
+
+
 def test_relative_improvements_reproduce_the_papers_ratios():
     """The paper's 15.88 % and 16.46 % follow from its own table with our formula."""
     pv, pp = PAPER_SECTION_V["viscoelastic"], PAPER_SECTION_V["pdc"]

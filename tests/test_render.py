@@ -145,6 +145,28 @@ def test_bad_view_refused(swing, kw, match):
         TrajectoryRenderer(swing, **{"width": W, "height": H, **kw})
 
 
+def test_phase_overlay_for_targets_with_phases(swing):
+    """The overlay names the phase of a Target that has phases (the Eq. 8 profile, an eq8 gait
+    of any design); one without (a spline gait, an excitation) draws as no target; a
+    non-target is refused."""
+    from pd_mujoco.targets.eq8 import Profile
+    from pd_mujoco.targets.excitation import Excitation
+    from pd_mujoco.targets.gait import Gait
+
+    spline = Gait("spline", "series", {"period": 1.0, "knots": [0.1, 0.8, -0.3, -0.9]})
+    frames = {}
+    for name, target in (("none", None), ("profile", Profile()), ("series eq8", Gait.default("series")),
+                         ("spline", spline), ("excitation", Excitation().target(Params.paper()))):
+        with TrajectoryRenderer(swing, width=W, height=H, trace=False, shadows=False, profile=target) as r:
+            frames[name] = r.frame(0.3)
+    assert np.abs(frames["profile"].astype(int) - frames["none"]).max() > 100  # the "phase I" line
+    np.testing.assert_array_equal(frames["series eq8"], frames["profile"])  # the same phase at t = 0.3
+    np.testing.assert_array_equal(frames["spline"], frames["none"])
+    np.testing.assert_array_equal(frames["excitation"], frames["none"])
+    with pytest.raises(ValueError, match="Target"):
+        TrajectoryRenderer(swing, width=W, height=H, profile={"P1": 6.0})
+
+
 def _python(code: str, **env) -> str:
     import os
     import subprocess

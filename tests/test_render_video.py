@@ -113,7 +113,7 @@ def test_script_renders_a_run_folder(runs, tmp_path):
 @pytest.mark.parametrize("args, bad", [
     (["--width", "161"], "161"), (["--height", "0"], "0"), (["--camera", "top"], "top"),
     (["--system", "cart"], "cart"), (["--out", "/nonexistent-dir/v.mp4"], "/nonexistent-dir"),
-    (["--fps", "fast"], "fast"),
+    (["--fps", "fast"], "fast"), (["--system", "series"], "trajectory_series.csv"),
 ])
 def test_script_bad_input_one_line_exit_2(runs, tmp_path, args, bad):
     folder = _run_folder(runs, tmp_path / "run")

@@ -75,3 +75,46 @@ def test_bad_flag_one_line_exit_2_no_folder(tmp_path, args, word):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and word in lines[0]
     assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def _decode(path):
+    """(meta, frames (n, h, w, 3)) decoded by ffmpeg (imageio-ffmpeg's reader)."""
+    import imageio_ffmpeg
+    import numpy as np
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    return meta, np.stack([np.frombuffer(b, np.uint8).reshape(h, w, 3) for b in reader])
+
+
+@pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
+def test_gait_file_with_video_for_every_design(tmp_path, design):
+    """run_cycle.py --profile GAIT.json --video: the run of the gait's own design (a series
+    gait as the "series" run on the viscoelastic model), its mp4, and (series) render_video.py
+    --system series of the folder it wrote."""
+    import math
+
+    from pd_mujoco.targets.curves import scaled_vector
+    from pd_mujoco.targets.gait import Gait
+
+    default = Gait.default(design)  # the eq8 gait: the video overlays its phases
+    gait = Gait.from_vector("eq8", design, scaled_vector("eq8", default.vector(), time=0.5))
+    gait_file, out, video = tmp_path / "gait.json", tmp_path / "run", tmp_path / "gait.mp4"
+    gait.save(gait_file)
+    r = _run("--profile", str(gait_file), "--cycles", "1", "--out", str(out), "--video", str(video),
+             "--video-size", "64x48", "--video-fps", "10", "--quiet", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert list(s["systems"]) == [design] and Gait.from_dict(s["profile"][design]) == gait
+    assert s["start"] == "rest" and (out / f"trajectory_{design}.csv").is_file()
+    meta, frames = _decode(video)
+    assert meta["fps"] == pytest.approx(10) and frames.shape[1:] == (48, 64, 3)
+    assert frames.shape[0] == math.floor(gait.period * 10 + 1e-9) + 1 and frames.std() > 10
+    if design == "series":  # the folder reads back: render_video.py --system series
+        again = tmp_path / "again.mp4"
+        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "render_video.py"), "--run", str(out),
+                            "--system", "series", "--out", str(again), "--width", "64", "--height", "48",
+                            "--fps", "10", "--no-shadows"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        assert _decode(again)[1].shape == frames.shape

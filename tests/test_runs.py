@@ -31,5 +31,34 @@ def test_save_then_load_gives_back_the_records_and_the_profile(tmp_path):
     (tmp_path / trajectory_file("pdc")).unlink()
     with pytest.raises(ValueError, match="trajectory_pdc.csv"):
         load_run(tmp_path)
-    with pytest.raises(ValueError, match="'series'"):
+    with pytest.raises(ValueError, match="trajectory_series.csv"):  # a label it does not hold
         load_run(tmp_path, ("series",))
+    with pytest.raises(ValueError, match="'cart'"):
+        load_run(tmp_path, ("cart",))
+
+
+def test_a_series_gait_run_reads_back_as_it_was_saved(tmp_path):
+    """save_run and load_run agree on the labels (RUN_LABELS): the "series" run of a series
+    gait, on the viscoelastic model, reads back with its gait."""
+    from pd_mujoco.targets.gait import Gait
+
+    params, gait = Params.paper(), Gait.default("series")
+    inputs = lambda t: (0.0, *gait.reference(float(t))[:2])  # noqa: E731
+    traj = simulate_reference(params, 0.2, inputs=inputs, sample_dt=0.01, theta0=gait.start[0])
+    summary = {"params": params.as_dict(), "profile": {"series": gait.to_dict()}}
+    save_run(tmp_path, summary, {"series": traj}, {"series": gait})
+    loaded, back = load_run(tmp_path, ("series",))
+    assert back == gait and back.drives == "motor" and list(loaded) == ["series"]
+    assert loaded["series"].system == "viscoelastic" and loaded["series"].params == params
+    np.testing.assert_allclose(loaded["series"].theta_m, traj.theta_m, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("label, system, match", [("cart", "viscoelastic", "'cart'"),
+                                                  ("series", "pdc", "viscoelastic"),
+                                                  ("pdc", "viscoelastic", "pdc")])
+def test_save_run_refuses_a_label_load_run_would_refuse_before_writing(tmp_path, label, system, match):
+    params, profile = Params.paper(), Profile(P3=1.1)
+    traj = simulate_reference(params.for_system(system), 0.05, system=system, sample_dt=0.01)
+    with pytest.raises(ValueError, match=match):
+        save_run(tmp_path, {"params": params.as_dict()}, {label: traj}, {label: profile})
+    assert list(tmp_path.iterdir()) == []

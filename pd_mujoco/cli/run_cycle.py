@@ -17,6 +17,8 @@ fig_cycles.png (like Fig. 10).
                         its torque bound, and its claimed figures (the settled cycle's, or
                         the per-cycle distances from rest) print beside the replayed ones.
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
+  --video FILE.mp4      also render the run (frame size --video-size WIDTHxHEIGHT, rate
+                        --video-fps), the target's phase overlaid where it has phases
 Bad flags or values (each numeric one within `pd_mujoco.checks.RANGES`, a robot the engines
 cannot represent refused with the reason), a run whose memory or disk need exceeds what is
 available, an existing --video without --force, a run that diverges, or (--engine
@@ -77,6 +79,9 @@ def _parse(argv):
                     help="normal-force variant (SPEC); 'paper' needs --engine reference")
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
+    ap.add_argument("--video-size", default="640x480", metavar="WIDTHxHEIGHT",
+                    help="--video frame size [px], each even (default 640x480)")
+    ap.add_argument("--video-fps", type=float, default=30.0, help="--video frames per second (default 30)")
     ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video (refused if "
                     "it exists, unless --force)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
@@ -128,6 +133,21 @@ def _profiles(path: Path | None, system: str | None) -> dict:
             raise ValueError(f"--profile {where}: unknown system {unknown[0]!r}")
         return {s: _load_target(d[s], where) if s in d else Profile.designed_for(Params.paper()) for s in systems}
     return {s: _load_target(d, where) for s in systems}
+
+
+def _video_frames(size: str, fps) -> dict:
+    """{"width", "height", "fps"} of --video-size WIDTHxHEIGHT and --video-fps, each within
+    `checks.RANGES` (and the sizes even, as h264 needs)."""
+    width, sep, height = size.partition("x")
+    if not sep or not width.strip().isdigit() or not height.strip().isdigit():
+        raise ValueError(f"--video-size {size!r}: expected WIDTHxHEIGHT in pixels, e.g. 640x480")
+    frames = {"width": checks.in_range("--width", int(width), label="--video-size width"),
+              "height": checks.in_range("--height", int(height), label="--video-size height"),
+              "fps": checks.in_range("--fps", fps, label="--video-fps")}
+    odd = [k for k in ("width", "height") if frames[k] % 2]
+    if odd:
+        raise ValueError(f"--video-size {odd[0]} = {frames[odd[0]]} must be even (h264 needs even sizes)")
+    return frames
 
 
 def replay_vs_claim(claimed: dict, distances: list, peak: float, start: str) -> dict:
@@ -210,7 +230,7 @@ def main(argv=None) -> int:
         period = max(profiles[s].period for s in systems)
         checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
                             f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
-        video = None
+        video, frames = None, _video_frames(args.video_size, args.video_fps)
         if args.video is not None:
             video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
         out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
@@ -288,7 +308,7 @@ def main(argv=None) -> int:
     if video is not None:
         from pd_mujoco.viz.render import write_run_video
 
-        write_run_video(trajs, video.path, profile=profiles[systems[0]])
+        write_run_video(trajs, video.path, profile=profiles[systems[0]], **frames)
         video.release()
         note_written(args.video)
 
