@@ -58,7 +58,7 @@ from .. import checks
 from ..params import Params
 from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve_values, eq8_boundaries, eq8_closure,
                      eq8_durations, eq8_phase, eq8_table)
-from .target import PENDULUM, Value
+from .target import PENDULUM, CurveFace, Value
 
 __all__ = ["Profile", "critical_return_speed", "stick_ratio", "THETA_MAX_LIMIT", "DEFAULT_MARGIN", "PHASES"]
 
@@ -77,7 +77,7 @@ def _default_T1() -> float:
 
 
 @dataclass(frozen=True)
-class Profile:
+class Profile(CurveFace):
     """One repaired Eq. 8 cycle, repeated (module docstring has the phases).
 
     Attributes (chosen):
@@ -204,21 +204,10 @@ class Profile:
             raise ValueError(f"profile time must be finite and >= 0 s, got {t!r}")
         return t
 
-    def angle(self, t: ArrayLike) -> Value:
-        """theta_d(t) [rad]; t [s] scalar or array (any shape), >= 0."""
-        return self.reference(t)[0]
-
-    def velocity(self, t: ArrayLike) -> Value:
-        """theta_dot_d(t) [rad/s]."""
-        return self.reference(t)[1]
-
-    def acceleration(self, t: ArrayLike) -> Value:
-        """theta_ddot_d(t) [rad/s^2] (right-continuous at phase boundaries)."""
-        return self.reference(t)[2]
-
     def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
-        """(theta_d, theta_dot_d, theta_ddot_d) at t, in one evaluation: floats for a scalar
-        t, else arrays of t's shape."""
+        """(theta_d, theta_dot_d, theta_ddot_d) at t [s] (>= 0), in one evaluation: floats for
+        a scalar t, else arrays of t's shape (`angle`, `velocity`, `acceleration` are its parts;
+        the acceleration is right-continuous at phase boundaries)."""
         if isinstance(t, float) and math.isfinite(t) and t >= 0:  # the controllers' per-step call
             return curve_point(self._table, t)
         return curve_values(self._table, self._times(t))

@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike
 
 from .. import checks
 from ..params import Params
-from .target import MOTOR, Value
+from .target import MOTOR, CurveFace, Value
 
 __all__ = ["Excitation", "EXCITATION_MODES", "MotorAngleTarget"]
 
@@ -95,7 +95,7 @@ def _motor_angle(h: float, big_omega: float, t, xp):
 
 
 @dataclass(frozen=True)
-class MotorAngleTarget:
+class MotorAngleTarget(CurveFace):
     """A motor-angle `Excitation` as a `pd_mujoco.targets.target.Target`: theta_m(t) =
     -h cos(Omega t), at the angular frequency `big_omega` = Omega [rad/s] of some params
     (`Excitation.target`). No phases; its return stroke is where theta_m falls."""
@@ -114,32 +114,17 @@ class MotorAngleTarget:
         return MOTOR
 
     def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
-        """(theta_m, theta_m', theta_m'') at t [s]: floats for a scalar t, else arrays."""
+        """(theta_m, theta_m', theta_m'') at t [s]: floats for a scalar t, else arrays
+        (`angle`, `velocity`, `acceleration` are its parts; `restoring` is where theta_m falls)."""
         if isinstance(t, float):
             return _motor_angle(self.excitation.h, self.big_omega, t, math)
         t = np.asarray(t, dtype=float)
         values = _motor_angle(self.excitation.h, self.big_omega, t, np)
         return tuple(float(v) for v in values) if t.ndim == 0 else values
 
-    def angle(self, t: ArrayLike) -> Value:
-        """theta_m(t) [rad]."""
-        return self.reference(t)[0]
-
-    def velocity(self, t: ArrayLike) -> Value:
-        """theta_m'(t) [rad/s]."""
-        return self.reference(t)[1]
-
-    def acceleration(self, t: ArrayLike) -> Value:
-        """theta_m''(t) [rad/s^2]."""
-        return self.reference(t)[2]
-
     def phase(self, t: ArrayLike):
         """A sinusoid has no phases: ValueError."""
         raise ValueError("an excitation has no phases")
-
-    def restoring(self, t: ArrayLike):
-        """True where theta_m falls (theta_m' < 0)."""
-        return np.asarray(self.velocity(t)) < 0
 
     def to_dict(self) -> dict:
         """{"excitation": {"h", "omega", "mode"}, "period" [s]}."""

@@ -44,7 +44,7 @@ from ..params import Params
 from .eq8 import Profile
 from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve_values, eq8_phase, eq8_table,
                      spline_table)
-from .target import MOTOR, PENDULUM, Value
+from .target import MOTOR, PENDULUM, CurveFace, Value
 
 __all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS",
            "DEFAULT_KNOTS", "design_params", "design_system", "holding_torque", "THETA0_MIN", "check_kind"]
@@ -129,7 +129,7 @@ def _number(where: str, value) -> float:
 
 
 @dataclass(frozen=True)
-class Gait:
+class Gait(CurveFace):
     """One periodic gait of one design (module docstring).
 
     Attributes:
@@ -232,26 +232,11 @@ class Gait:
 
     def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
         """(angle, rate, acceleration) at t [s] (any t: periodic): floats for a scalar t,
-        else arrays of t's shape."""
+        else arrays of t's shape (`angle`, `velocity`, `acceleration` are its parts;
+        `restoring` is where the rate is negative)."""
         if isinstance(t, float):  # the controllers' per-step call
             return curve_point(self.table, t)
         return curve_values(self.table, t)
-
-    def angle(self, t: ArrayLike) -> Value:
-        """Curve angle [rad] at t [s]."""
-        return self.reference(t)[0]
-
-    def velocity(self, t: ArrayLike) -> Value:
-        """Curve rate [rad/s] at t [s]."""
-        return self.reference(t)[1]
-
-    def acceleration(self, t: ArrayLike) -> Value:
-        """Curve acceleration [rad/s^2] at t [s] (right-continuous where it jumps)."""
-        return self.reference(t)[2]
-
-    def restoring(self, t: ArrayLike):
-        """True where the curve returns (rate < 0): the stroke in which the base should hold."""
-        return np.asarray(self.velocity(t)) < 0
 
     def phase(self, t: ArrayLike):
         """eq8: the phase index 1..7 (I..VII) at t [s] (an int for a scalar t, else an array);

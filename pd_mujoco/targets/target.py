@@ -22,7 +22,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Target", "PENDULUM", "MOTOR", "DRIVES", "check_target"]
+__all__ = ["Target", "PENDULUM", "MOTOR", "DRIVES", "check_target", "CurveFace"]
 
 #: The two things a target's angle can prescribe.
 PENDULUM, MOTOR = "pendulum", "motor"
@@ -73,6 +73,30 @@ class Target(Protocol):
     def to_dict(self) -> dict:
         """A JSON-able record of the target (what a run's summary stores)."""
         ...
+
+
+class CurveFace:
+    """`angle`, `velocity`, `acceleration` and `restoring` (where the rate is negative) of a
+    target from its `reference(t)`, for the classes that implement `Target`."""
+
+    def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
+        raise NotImplementedError
+
+    def angle(self, t: ArrayLike) -> Value:
+        """The curve's angle [rad] at t [s]: a float for a scalar t, else an array of its shape."""
+        return self.reference(t)[0]
+
+    def velocity(self, t: ArrayLike) -> Value:
+        """Its rate [rad/s] at t [s]."""
+        return self.reference(t)[1]
+
+    def acceleration(self, t: ArrayLike) -> Value:
+        """Its acceleration [rad/s^2] at t [s] (right-continuous where it jumps)."""
+        return self.reference(t)[2]
+
+    def restoring(self, t: ArrayLike):
+        """True where the curve returns (rate < 0): the stroke in which the base should hold."""
+        return np.asarray(self.velocity(t)) < 0
 
 
 def check_target(target, where: str = "target") -> Target:
