@@ -66,6 +66,7 @@ def test_per_system_profile_file(tmp_path):
     (["--engine", "bullet"], "--engine"),
     (["--normal-force", "paper"], "--engine reference"),
     (["--profile", "missing.json"], "missing.json"),
+    (["--video-size", "65x48"], "--video-size"),
     (["--bogus"], "--bogus"),
 ])
 def test_bad_flag_one_line_exit_2_no_folder(tmp_path, args, word):
