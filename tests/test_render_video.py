@@ -138,12 +138,12 @@ def test_run_cycle_video_end_to_end(tmp_path):
     """B's run_cycle.py --video: its own run folder, and the mp4 of the same run."""
     out, video = tmp_path / "run", tmp_path / "cycle.mp4"
     done = _script("scripts/run_cycle.py", "--cycles", "1", "--system", "viscoelastic", "--out", out,
-                   "--video", video, "--quiet")
+                   "--video", video, "--video-size", f"{W}x{H}", "--video-fps", FPS, "--quiet")
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
     from pd_mujoco.trajectory import Trajectory
 
     traj = Trajectory.from_csv(out / "trajectory_viscoelastic.csv", Params(**summary["params"]))
     meta, frames = _decode(video)
-    assert frames.shape[0] == _expected_frames(traj.duration, meta["fps"])
-    assert frames.shape[1:] == (480, 640, 3)
+    assert meta["fps"] == pytest.approx(FPS) and frames.shape[0] == _expected_frames(traj.duration, FPS)
+    assert frames.shape[1:] == (H, W, 3)
