@@ -40,7 +40,7 @@ from pd_mujoco.cli.parsing import OneLineParser, param_overrides
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
 from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
-from pd_mujoco.targets.gait import Gait
+from pd_mujoco.targets.gait import Gait, design_system
 from pd_mujoco.analysis.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
                                run_metrics)
 from pd_mujoco.engines.mujoco.model import ContactSettings
@@ -51,7 +51,7 @@ from pd_mujoco.targets.records import target_from_dict
 from pd_mujoco.targets.target import MOTOR, PENDULUM
 from pd_mujoco.provenance import provenance
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
-from pd_mujoco.runs import label_system, save_run
+from pd_mujoco.runs import save_run
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
@@ -262,7 +262,7 @@ def main(argv=None) -> int:
             start_state = None
         bound = claimed.get("max_torque_Nm") if (claimed and prof.drives == PENDULUM) else None
         try:
-            tr = run_cycles(params, prof, args.cycles, system=label_system(s),
+            tr = run_cycles(params, prof, args.cycles, system=design_system(s),
                             engine=args.engine, normal_force=args.normal_force, on_step=on_step,
                             start_state=start_state, torque_limit=bound)
         except NegativeNormalForce as e:

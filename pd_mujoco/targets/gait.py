@@ -46,8 +46,7 @@ from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve
                      spline_table)
 from .target import MOTOR, PENDULUM, CurveFace, Value
 
-__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS",
-           "DEFAULT_KNOTS", "design_params", "design_system", "holding_torque", "THETA0_MIN", "check_kind"]
+__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_system", "design_params", "holding_torque", "THETA0_MIN", "check_kind"]
 
 
 DESIGNS = ("pdc", "viscoelastic", "series")
@@ -98,9 +97,9 @@ def check_kind(design: str, family: str) -> None:
 
 
 def design_system(design: str) -> str:
-    """The model a design runs on: "pdc" for `pdc`, "viscoelastic" for the two spring
-    designs (viscoelastic, series: the series gait drives the viscoelastic joint's motor
-    side)."""
+    """The robot (`params.SYSTEMS`) a design runs on, the one design -> system mapping: "pdc"
+    for pdc, "viscoelastic" for the two spring designs (viscoelastic; series, whose motor
+    drives the spring's far end)."""
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
     return "pdc" if design == "pdc" else "viscoelastic"
