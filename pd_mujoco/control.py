@@ -57,11 +57,11 @@ import math
 import mujoco
 
 from . import checks
+from .targets.target import MOTOR, PENDULUM, Target, check_target
 from .engines.mujoco.model import Robot, build_model
 from .trajectory import State
 from .params import SYSTEMS, Params
 from .targets.eq8 import Profile
-from .targets.target import MOTOR, PENDULUM, Target, check_target
 from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.run import simulate_mujoco
 from .trajectory import Trajectory
@@ -193,7 +193,7 @@ def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, 
         params: parameters; for "pdc" k = c = 0 are used (by the engine and the law).
         profile: the `Target`; `Profile.designed_for(Params.paper())` if None.
         cycles: number of periods, >= 1.
-        system: "viscoelastic" or "pdc" (a motor-angle target needs "viscoelastic").
+        system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
             stick-slip ODE of `pd_mujoco.engines.exact`, law evaluated continuously).
         natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).

@@ -308,7 +308,8 @@ def main(argv=None) -> int:
     if video is not None:
         from pd_mujoco.viz.render import write_run_video
 
-        write_run_video(trajs, video.path, profile=profiles[systems[0]], **frames)
+        write_run_video({design_system(s): tr for s, tr in trajs.items()}, video.path,
+                        profile=profiles[systems[0]], **frames)
         video.release()
         note_written(args.video)
 
