@@ -113,7 +113,7 @@ def test_script_renders_a_run_folder(runs, tmp_path):
 @pytest.mark.parametrize("args, bad", [
     (["--width", "161"], "161"), (["--height", "0"], "0"), (["--camera", "top"], "top"),
     (["--system", "cart"], "cart"), (["--out", "/nonexistent-dir/v.mp4"], "/nonexistent-dir"),
-    (["--fps", "fast"], "fast"),
+    (["--fps", "fast"], "fast"), (["--system", "series"], "trajectory_series.csv"),
 ])
 def test_script_bad_input_one_line_exit_2(runs, tmp_path, args, bad):
     folder = _run_folder(runs, tmp_path / "run")
@@ -138,12 +138,12 @@ def test_run_cycle_video_end_to_end(tmp_path):
     """B's run_cycle.py --video: its own run folder, and the mp4 of the same run."""
     out, video = tmp_path / "run", tmp_path / "cycle.mp4"
     done = _script("scripts/run_cycle.py", "--cycles", "1", "--system", "viscoelastic", "--out", out,
-                   "--video", video, "--quiet")
+                   "--video", video, "--video-size", f"{W}x{H}", "--video-fps", FPS, "--quiet")
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
     from pd_mujoco.trajectory import Trajectory
 
     traj = Trajectory.from_csv(out / "trajectory_viscoelastic.csv", Params(**summary["params"]))
     meta, frames = _decode(video)
-    assert frames.shape[0] == _expected_frames(traj.duration, meta["fps"])
-    assert frames.shape[1:] == (480, 640, 3)
+    assert meta["fps"] == pytest.approx(FPS) and frames.shape[0] == _expected_frames(traj.duration, FPS)
+    assert frames.shape[1:] == (H, W, 3)

@@ -17,6 +17,8 @@ fig_cycles.png (like Fig. 10).
                         its torque bound, and its claimed figures (the settled cycle's, or
                         the per-cycle distances from rest) print beside the replayed ones.
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
+  --video FILE.mp4      also render the run (frame size --video-size WIDTHxHEIGHT, rate
+                        --video-fps), the target's phase overlaid where it has phases
 Bad flags or values (each numeric one within `pd_mujoco.checks.RANGES`, a robot the engines
 cannot represent refused with the reason), a run whose memory or disk need exceeds what is
 available, an existing --video without --force, a run that diverges, or (--engine
@@ -38,13 +40,15 @@ from pd_mujoco.cli.parsing import OneLineParser, param_overrides
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
 from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
-from pd_mujoco.targets.gait import Gait
+from pd_mujoco.targets.gait import Gait, design_system
 from pd_mujoco.analysis.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
                                run_metrics)
 from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.design.mujoco_check import rest_state
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.records import target_from_dict
+from pd_mujoco.targets.target import MOTOR, PENDULUM
 from pd_mujoco.provenance import provenance
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.runs import save_run
@@ -75,6 +79,9 @@ def _parse(argv):
                     help="normal-force variant (SPEC); 'paper' needs --engine reference")
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
+    ap.add_argument("--video-size", default="640x480", metavar="WIDTHxHEIGHT",
+                    help="--video frame size [px], each even (default 640x480)")
+    ap.add_argument("--video-fps", type=float, default=30.0, help="--video frames per second (default 30)")
     ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video (refused if "
                     "it exists, unless --force)")
     ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
@@ -82,9 +89,10 @@ def _parse(argv):
 
 
 def _load_target(d, where: str):
-    """A `Gait` (a gait object) or a `Profile` (an Eq. 8 profile object)."""
+    """The target a --profile object records: a `Gait` (a gait object) or a `Profile` (an
+    Eq. 8 profile object)."""
     try:
-        return Gait.from_dict(d) if Gait.is_gait_dict(d) else Profile.from_dict(d)
+        return target_from_dict(d)
     except ValueError as e:
         raise ValueError(f"--profile {where}: {e}") from None
 
@@ -98,7 +106,7 @@ def _claims(path: Path | None) -> dict | None:
 
 
 def _profiles(path: Path | None, system: str | None) -> dict:
-    """{run label: Profile or Gait}; the labels are systems, or "series" for a series gait."""
+    """{run label: Target}; the labels are systems, or "series" for a series gait."""
     if path is None:
         if system == "series":
             raise ValueError("--system series needs --profile with a series gait file (scripts/optimize_gait.py)")
@@ -125,6 +133,21 @@ def _profiles(path: Path | None, system: str | None) -> dict:
             raise ValueError(f"--profile {where}: unknown system {unknown[0]!r}")
         return {s: _load_target(d[s], where) if s in d else Profile.designed_for(Params.paper()) for s in systems}
     return {s: _load_target(d, where) for s in systems}
+
+
+def _video_frames(size: str, fps) -> dict:
+    """{"width", "height", "fps"} of --video-size WIDTHxHEIGHT and --video-fps, each within
+    `checks.RANGES` (and the sizes even, as h264 needs)."""
+    width, sep, height = size.partition("x")
+    if not sep or not width.strip().isdigit() or not height.strip().isdigit():
+        raise ValueError(f"--video-size {size!r}: expected WIDTHxHEIGHT in pixels, e.g. 640x480")
+    frames = {"width": checks.in_range("--width", int(width), label="--video-size width"),
+              "height": checks.in_range("--height", int(height), label="--video-size height"),
+              "fps": checks.in_range("--fps", fps, label="--video-fps")}
+    odd = [k for k in ("width", "height") if frames[k] % 2]
+    if odd:
+        raise ValueError(f"--video-size {odd[0]} = {frames[odd[0]]} must be even (h264 needs even sizes)")
+    return frames
 
 
 def replay_vs_claim(claimed: dict, distances: list, peak: float, start: str) -> dict:
@@ -170,7 +193,7 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
             ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
             ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
             ax[1].plot(t, profiles[s].velocity(t), "--", color="k", lw=0.8,
-                       label=f"{s} motor-angle rate" if s == "series" else f"{s} target")
+                       label=f"{s} motor-angle rate" if profiles[s].drives == MOTOR else f"{s} target")
             ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
             ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
         for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
@@ -207,7 +230,7 @@ def main(argv=None) -> int:
         period = max(profiles[s].period for s in systems)
         checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
                             f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
-        video = None
+        video, frames = None, _video_frames(args.video_size, args.video_fps)
         if args.video is not None:
             video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
         out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
@@ -237,10 +260,9 @@ def main(argv=None) -> int:
                 start_state = rest_state(prof)
         else:
             start_state = None
-        bound = claimed.get("max_torque_Nm") if (claimed and isinstance(prof, Gait) and prof.design != "series") \
-            else None
+        bound = claimed.get("max_torque_Nm") if (claimed and prof.drives == PENDULUM) else None
         try:
-            tr = run_cycles(params, prof, args.cycles, system="viscoelastic" if s == "series" else s,
+            tr = run_cycles(params, prof, args.cycles, system=design_system(s),
                             engine=args.engine, normal_force=args.normal_force, on_step=on_step,
                             start_state=start_state, torque_limit=bound)
         except NegativeNormalForce as e:
@@ -286,8 +308,8 @@ def main(argv=None) -> int:
     if video is not None:
         from pd_mujoco.viz.render import write_run_video
 
-        write_run_video({("viscoelastic" if s == "series" else s): tr for s, tr in trajs.items()}, video.path,
-                        profile=profiles[systems[0]])
+        write_run_video({design_system(s): tr for s, tr in trajs.items()}, video.path,
+                        profile=profiles[systems[0]], **frames)
         video.release()
         note_written(args.video)
 
