@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import warnings
 
 import mujoco
 
@@ -61,14 +62,16 @@ from .engines.mujoco.model import Robot, build_model
 from .trajectory import State
 from .params import SYSTEMS, Params
 from .targets.eq8 import Profile
+from .engines import renamed_engine
 from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.run import simulate_mujoco
 from .trajectory import Trajectory
 
 __all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
 
-#: The engines a closed-loop run can use: MuJoCo or the stick-slip reference ODE.
-TRACKING_ENGINES = ("mujoco", "reference")
+#: The engines a closed-loop run can use: MuJoCo or the exact stick-slip ODE ("reference",
+#: the old word for "exact", is accepted for one release).
+TRACKING_ENGINES = ("mujoco", "exact")
 #: Simulated time per progress "step" of the reference engine [s].
 _PROGRESS_STEP_S = 5e-4
 
@@ -188,18 +191,18 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
         profile: the target; `Profile.designed_for(Params.paper())` if None.
         cycles: number of periods, >= 1.
         system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
-        engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
+        engine: "mujoco" (zero-order hold per 0.5 ms step) or "exact" (the exact
             stick-slip ODE of `pd_mujoco.engines.exact`, law evaluated continuously).
         natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).
         torque_limit: bound on |u| [N m] (tracked gaits): the law clips to it and, on
             MuJoCo, the model built here enforces it as the actuator's ctrlrange.
         model: a MuJoCo model already built for (params, system) (and torque_limit).
-        normal_force: "newtonian" or, with the reference engine only, "paper" (SPEC's
+        normal_force: "newtonian" or, with the exact engine only, "paper" (SPEC's
             printed Eq. 4 variant; MuJoCo computes the newtonian force). The law cancels
             the newtonian force either way; its PD feedback absorbs the difference.
         start_state: (theta [rad], theta' [rad/s], x' [m/s]) at t = 0; default: the
             curve's start (angle and rate) with the base at rest.
-        on_step: progress callback (done, total) in steps (the reference engine counts
+        on_step: progress callback (done, total) in steps (the exact engine counts
             0.5 ms of simulated time as a step, and may report a step more than once).
 
     Returns:
@@ -208,12 +211,15 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
     profile = Profile.designed_for(Params.paper()) if profile is None else profile
     if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
+    engine, note = renamed_engine(engine, "exact")
+    if note:
+        warnings.warn(note, DeprecationWarning, stacklevel=2)
     if engine not in TRACKING_ENGINES:
         raise ValueError(f"engine must be one of {TRACKING_ENGINES}, got {engine!r}")
     if normal_force not in NORMAL_FORCES:
         raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
     if engine == "mujoco" and normal_force != "newtonian":
-        raise ValueError(f"normal_force={normal_force!r} needs engine='reference': MuJoCo's contact "
+        raise ValueError(f"normal_force={normal_force!r} needs engine='exact': MuJoCo's contact "
                          "computes the newtonian normal force")
     if system not in SYSTEMS:
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")

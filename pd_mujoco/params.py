@@ -58,6 +58,54 @@ class Nondimensional:
     torque_Nm: float
     force_N: float
 
+    # The one SI <-> tau conversion. Each works on floats and NumPy arrays alike; angles need
+    # none (theta is the same in both).
+
+    @property
+    def speed_m_per_s(self) -> float:
+        """l omega_n, the speed scale [m/s]: X' = x' / (l omega_n)."""
+        return self.length_m * self.omega_n
+
+    def time_to_tau(self, t):
+        """tau = omega_n t, from t [s]."""
+        return t * self.omega_n
+
+    def time_to_si(self, tau):
+        """t = tau / omega_n [s], from tau."""
+        return tau / self.omega_n
+
+    def rate_to_tau(self, rate):
+        """d/dtau = (d/dt) / omega_n, from an angular rate [rad/s]."""
+        return rate / self.omega_n
+
+    def rate_to_si(self, rate_tau):
+        """d/dt = omega_n d/dtau [rad/s], from a rate per unit of tau."""
+        return rate_tau * self.omega_n
+
+    def length_to_tau(self, x):
+        """X = x / l, from a length [m]."""
+        return x / self.length_m
+
+    def length_to_si(self, X):
+        """x = X l [m]."""
+        return X * self.length_m
+
+    def velocity_to_tau(self, v):
+        """X' = v / (l omega_n), from a base velocity [m/s]."""
+        return v / (self.length_m * self.omega_n)
+
+    def velocity_to_si(self, V):
+        """v = X' l omega_n [m/s], from X' (multiplied by l, then by omega_n)."""
+        return V * self.length_m * self.omega_n
+
+    def state_to_tau(self, theta, theta_dot, x, x_dot) -> tuple:
+        """(theta, theta', X, X') of Eq. 7 from (theta [rad], theta_dot [rad/s], x [m], x_dot [m/s])."""
+        return theta, self.rate_to_tau(theta_dot), self.length_to_tau(x), self.velocity_to_tau(x_dot)
+
+    def state_to_si(self, theta, theta_tau, X, X_tau) -> tuple:
+        """(theta [rad], theta_dot [rad/s], x [m], x_dot [m/s]) from Eq. 7's (theta, theta', X, X')."""
+        return theta, self.rate_to_si(theta_tau), self.length_to_si(X), self.velocity_to_si(X_tau)
+
 
 @dataclass(frozen=True)
 class Params:

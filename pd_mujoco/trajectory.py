@@ -107,7 +107,7 @@ class Trajectory:
     Metadata:
         params: the parameters the run used (k = c = 0 for the PDC).
         system: "viscoelastic" or "pdc".
-        engine: "mujoco" or "reference".
+        engine: "mujoco" or "exact" (`pd_mujoco.engines.ENGINES`).
         switch_times: stick/slip switch instants [s] (the reference locates them; empty
             for MuJoCo, whose contact has no discrete mode).
         divergence: None, or the `Divergence` that ended the run early.

@@ -25,7 +25,7 @@ from ..engines.mujoco.model import ContactSettings
 from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from ..engines.exact import NORMAL_FORCES
 from . import classify as C
-from ..engines.sweeps import SWEEP_ENGINES, Case, run_mujoco, run_reference
+from ..engines.sweeps import Case, kernel_params, run_kernel, run_mujoco, sweep_engine
 
 __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
            "class_windows", "classify_run", "diverged", "DIVERGED", "DIVERGED_BOUND", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
@@ -88,7 +88,7 @@ def _check_counts(n_transient, n_periods):
             raise ValueError(f"{name} must be an integer >= {0 if name == 'n_transient' else 2}, got {v!r}")
 
 
-def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str = "reference",
+def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str = "kernel",
                   excitation_mode: str = "motor_angle", normal_force: str = "newtonian",
                   system: str = "viscoelastic", n_transient: int = 100, n_periods: int = 100,
                   continuation: bool = False, lyapunov: bool = False, theta0: float = -math.pi / 3,
@@ -102,16 +102,16 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
         param: one of `SWEEPABLE`.
         values: (V,) finite values, V >= 1, run in this order.
         fixed: the other parameters {name: value}; `param` must not be among them.
-        engine: "reference" (compiled kernel) or "mujoco" (mujoco.rollout).
-        steps_per_period: the reference kernel's RK4 steps per period (MuJoCo uses its timestep).
+        engine: "kernel" (the compiled kernel) or "mujoco" (mujoco.rollout); the old word
+            "reference" (the kernel) is accepted for one release, with a DeprecationWarning.
+        steps_per_period: the kernel's RK4 steps per period (MuJoCo uses its timestep).
         contact: MuJoCo's contact and solver settings (engine "mujoco" only; default
             `ContactSettings()`: RK4 at 0.5 ms).
         progress: called with the number of values just finished.
     """
     if param not in SWEEPABLE:
         raise ValueError(f"unknown parameter {param!r}; known: {', '.join(SWEEPABLE)}")
-    if engine not in SWEEP_ENGINES:
-        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
+    engine = sweep_engine(engine)
     _check_contact(engine, contact)
     values = np.asarray(values, dtype=float).reshape(-1)
     if len(values) == 0 or not np.all(np.isfinite(values)):
@@ -123,8 +123,8 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
     cases = [make_case({**fixed, param: float(v)}, excitation_mode=excitation_mode, normal_force=normal_force,
                        system=system) for v in values]
     kw = dict(continuation=continuation, lyapunov=lyapunov, theta0=theta0, workers=workers, progress=progress)
-    if engine == "reference":
-        run = run_reference(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
+    if engine == "kernel":
+        run = run_kernel(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
     else:
         run = run_mujoco(cases, int(n_transient), int(n_periods), contact=contact, **kw)
     progression, classes = classify_run(run, tol=tol, max_period=max_period, lyapunov_tol=lyapunov_tol,
@@ -133,7 +133,7 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
     for i in np.flatnonzero(diverged(run.sections)):
         classes[i] = {"class": DIVERGED, "period": None, "drifting": False}
         progression[i] = np.nan
-    if engine == "reference":
+    if engine == "kernel":
         integrator = "RK4, fixed step 2 pi / (omega %d), stick-slip switches located in the step" % steps_per_period
     else:
         cs = ContactSettings() if contact is None else contact
@@ -142,7 +142,7 @@ def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str 
     settings = dict(param=param, engine=engine, excitation_mode=excitation_mode, normal_force=normal_force,
                     system=system, n_transient=int(n_transient), n_periods=int(n_periods),
                     continuation=bool(continuation), theta0=theta0, fixed=fixed, integrator=integrator,
-                    contact=None if engine == "reference" else dataclasses.asdict(cs),
+                    contact=None if engine == "kernel" else dataclasses.asdict(cs),
                     period_tol=tol, period_tol_meaning="max-norm over (theta [rad], theta' [1/tau], X' [1/tau])",
                     max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol)
     return OrbitDiagram(param, values, run.sections, progression, run.lyapunov, classes, settings)
@@ -226,7 +226,7 @@ def variant_windows(param: str, values, done: OrbitDiagram | None = None, **kw) 
     Returns a list of {'excitation_mode', 'normal_force', 'windows', 'paper_windows'}.
     """
     out = []
-    for exc, nf in engine_variants(kw.get("engine", "reference")):
+    for exc, nf in engine_variants(sweep_engine(kw.get("engine", "kernel"))):
         if done is not None and (done.settings["excitation_mode"], done.settings["normal_force"]) == (exc, nf):
             d = done
         else:
@@ -267,28 +267,26 @@ PAPER_WINDOWS = {
 }
 
 
-def time_history(case: Case, n_periods: int, *, engine: str = "reference", theta0: float = -math.pi / 3,
+def time_history(case: Case, n_periods: int, *, engine: str = "kernel", theta0: float = -math.pi / 3,
                  steps_per_period: int = 256, contact: ContactSettings | None = None) -> dict:
     """A run from rest, recorded: {'tau' (n,), 'theta' [rad], 'theta_dot' [1/tau], 'X' [l],
     'X_dot' [1/tau], 'period_tau' (the excitation period 2 pi / omega)}.
 
-    contact: MuJoCo's settings, as `orbit_diagram`.
+    engine: as `orbit_diagram`; contact: MuJoCo's settings, as `orbit_diagram`.
     """
+    engine = sweep_engine(engine)
     _check_contact(engine, contact)
-    if engine == "reference":
-        from ..engines import kernel as K
+    if engine == "kernel":
         from ..engines import kernel_runs as KR
-        from ..engines.sweeps import reference_params
-        tau, y, _, _ = KR.simulate_history([theta0, 0, 0, 0], reference_params(case), steps_per_period, n_periods)
+        tau, y, _, _ = KR.simulate_history([theta0, 0, 0, 0], kernel_params(case), steps_per_period, n_periods)
         return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3],
                 "period_tau": 2 * math.pi / case.excitation.omega}
-    if engine != "mujoco":
-        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
     from ..engines.mujoco.run import simulate_mujoco
     p = case.physical
     traj = simulate_mujoco(case.params, n_periods * case.excitation.period(p), system=case.system,
                            inputs=lambda t: case.excitation.inputs(t, p), theta0=theta0, record_every=5,
                            contact=contact)
-    wn = p.omega_n
-    return {"tau": traj.t * wn, "theta": traj.theta, "theta_dot": traj.theta_dot / wn, "X": traj.x / p.l,
-            "X_dot": traj.x_dot / (p.l * wn), "period_tau": 2 * math.pi / case.excitation.omega}
+    nd = p.nondimensional()
+    theta, theta_dot, X, X_dot = nd.state_to_tau(traj.theta, traj.theta_dot, traj.x, traj.x_dot)
+    return {"tau": nd.time_to_tau(traj.t), "theta": theta, "theta_dot": theta_dot, "X": X, "X_dot": X_dot,
+            "period_tau": 2 * math.pi / case.excitation.omega}

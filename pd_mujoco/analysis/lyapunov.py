@@ -1,20 +1,22 @@
-"""Largest Lyapunov exponent by the two-trajectory (Benettin) method.
+"""Largest Lyapunov exponent by the two-trajectory (Benettin) method, for any map.
 
 A reference and a twin at distance d0 are advanced over one interval dt at a time; after
 each interval the separation d is measured, log(d / d0) accumulated, and the twin pulled
 back along the separation to distance d0. The exponent is the sum divided by the elapsed
-time. `benettin` works for any map that advances a batch of states over one interval (a
-discrete map, a stroboscopic map of a flow). For the robot, whose stick-slip switches are
-resolved inside the kernel's steps, `pd_mujoco.analysis.bifurcation.orbit_diagram(...,
-lyapunov=True)` runs the same method inside the compiled kernel.
+time. The step is the package's one (`pd_mujoco.engines.benettin.renormalise`, compiled),
+the same the engines take inside their runs: the kernel's batches, the exact ODE's periods
+(atlas check) and MuJoCo's twin rollouts (`orbit_diagram(..., lyapunov=True)`). `benettin`
+drives it for any map that advances a pair of states over one interval (a discrete map, a
+stroboscopic map of a flow).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Callable
 
 import numpy as np
+
+from ..engines.benettin import renormalise, start_twin
 
 __all__ = ["benettin"]
 
@@ -30,25 +32,20 @@ def benettin(advance: Callable[[np.ndarray], np.ndarray], x0, *, dt: float = 1.0
         d0: separation kept between the reference and the twin.
         n_transient: intervals run before the twin is started.
         n_steps: intervals averaged over (>= 1).
-        norm_axes: coordinates the separation is measured and rescaled in (all if None).
+        norm_axes: coordinates the separation is measured and rescaled in (all if None); the
+            twin's other coordinates are set to the reference's at every renormalisation.
     """
     if n_steps < 1 or not (d0 > 0) or not (dt > 0):
         raise ValueError(f"need n_steps >= 1, d0 > 0, dt > 0; got {n_steps!r}, {d0!r}, {dt!r}")
     x = np.array(x0, dtype=float).reshape(-1)
-    axes = np.arange(x.size) if norm_axes is None else np.asarray(norm_axes)
+    axes = np.arange(x.size, dtype=np.int64) if norm_axes is None else np.asarray(norm_axes, dtype=np.int64)
     pair = np.stack([x, x])
     for _ in range(n_transient):
         pair = np.asarray(advance(pair), dtype=float)
-    direction = np.zeros(x.size)
-    direction[axes] = 1.0 / math.sqrt(len(axes))
-    pair[1] = pair[0] + d0 * direction
+    pair = np.array(pair, dtype=float)
+    start_twin(pair[0], pair[1], float(d0), axes)
     total = 0.0
     for _ in range(n_steps):
-        pair = np.asarray(advance(pair), dtype=float)
-        sep = pair[1] - pair[0]
-        d = float(np.linalg.norm(sep[axes]))
-        d = d if d > 0 else 1e-300
-        total += math.log(d / d0)
-        pair[1] = pair[0]
-        pair[1, axes] += sep[axes] * (d0 / d)
+        pair = np.array(advance(pair), dtype=float)  # a fresh C-contiguous pair
+        total += renormalise(pair[0], pair[1], float(d0), axes)
     return total / (n_steps * dt)

@@ -4,9 +4,15 @@ The section is taken once per excitation period T at a fixed phase, after a tran
 at t_j = t_start + (n_transient + j) T + phase T, j = 0, 1, ... while t_j <= t[-1]. Samples
 between recorded instants are linearly interpolated (exact when a sample time falls on a
 record).
+
+Deprecated (it goes in the next release): nothing in the package samples a recorded signal;
+the engines take their sections on their own steps (`kernel_runs.run_batch`,
+`sweeps.run_mujoco`), which tests/test_analysis_core.py holds to the recorded runs.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -26,6 +32,8 @@ def stroboscopic(t, states, period: float, *, n_transient: int = 0, phase: float
     Returns:
         (t_section (k,), states_section (k, d) or (k,)).
     """
+    warnings.warn("pd_mujoco.analysis.poincare.stroboscopic is deprecated and goes in the next release (the "
+                  "engines take their own sections)", DeprecationWarning, stacklevel=2)
     t = np.asarray(t, dtype=float)
     y = np.asarray(states, dtype=float)
     if t.ndim != 1 or len(t) < 2 or y.shape[0] != len(t):

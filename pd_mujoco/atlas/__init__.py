@@ -8,7 +8,7 @@ mu [-], and the categorical readings excitation ("motor_angle", "torque") and no
 ("newtonian", "paper"). What no axis sweeps is `fixed` (missing: the paper's values, h = 1,
 omega = 1.7, motor-angle excitation, newtonian normal force).
 
-Each grid point runs on the compiled reference kernel (engine "reference", the default) or
+Each grid point runs on the compiled kernel (engine "kernel", the default) or
 on MuJoCo (engine "mujoco") from rest at theta0 = -pi/3: n_transient excitation periods,
 then blocks of n_periods, until `analysis.settle` decides it (periodic to the tolerance,
 confidently chaotic, a torus, the settled orbit off the floor, diverged) or max_periods

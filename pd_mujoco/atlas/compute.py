@@ -10,7 +10,7 @@ import numpy as np
 
 from ..analysis import settle as S
 from ..analysis.bifurcation import make_case
-from ..engines.sweeps import block_advance
+from ..engines.sweeps import block_advance, kernel_params
 from .spec import AXES, AtlasSpec, DEFAULTS, LABELS, NUMERIC_AXES, SECTION_SAMPLES
 
 __all__ = ["compute_chunk", "engine_check", "warm_kernel"]
@@ -18,13 +18,12 @@ __all__ = ["compute_chunk", "engine_check", "warm_kernel"]
 
 def warm_kernel() -> None:
     """Load (or compile, the first time on a machine) the numba kernel in this process, one
-    thread: a Dask worker runs it once as it starts (`executor.warm_up`)."""
-    from ..engines import kernel as K
+    thread: a Dask worker runs it once as it starts (`executor.warm_up`). It runs the atlas's
+    default point (the paper's robot, h = 1, omega = 1.7) for two periods."""
     from ..engines import kernel_runs as KR
     KR.set_threads(1)
     y0 = np.array([[-math.pi / 3, 0.0, 0.0, 0.0]])
-    par = np.zeros((1, K.NPAR))
-    par[0, [K.PAR_LAMBDA, K.PAR_RHO, K.PAR_NU, K.PAR_MU, K.PAR_H, K.PAR_OMEGA]] = [10, 1.8, 0.6, 0.01, 1.0, 1.7]
+    par = kernel_params(make_case({}))[None]  # Params.paper(), h = 1, omega = 1.7
     KR.run_batch(y0, par, 8, 1, 2, 1e-8)
 
 
@@ -132,28 +131,32 @@ def _exact_advance(case) -> Callable:
     (`pd_mujoco.engines.exact`, DOP853 with located events), period by period, the Benettin
     twin at `engines.LYAPUNOV_D0` renormalised once per period as the kernel does. The exact
     model stops where the base leaves the floor: it raises `NegativeNormalForce` there."""
+    from ..engines import benettin as B
     from ..engines.sweeps import LYAPUNOV_D0
     from ..engines.exact import simulate_reference
 
     p = case.physical
+    nd = p.nondimensional()
     T = case.excitation.period(p)
-    wn, l = p.omega_n, p.l
 
     def inputs(t):
         return case.excitation.inputs(t, p)
 
     def period(y):
         """Advance the non-dimensional state y by one excitation period (from phase 0)."""
-        tr = simulate_reference(p, T, system=case.system, inputs=inputs, theta0=y[0], theta_dot0=y[1] * wn,
-                                x0=y[2] * l, x_dot0=y[3] * l * wn, normal_force=case.normal_force, sample_dt=T / 64)
-        y = np.array([tr.theta[-1], tr.theta_dot[-1] / wn, tr.x[-1] / l, tr.x_dot[-1] / (l * wn)])
+        theta, theta_dot, x, x_dot = nd.state_to_si(*y)
+        tr = simulate_reference(p, T, system=case.system, inputs=inputs, theta0=theta, theta_dot0=theta_dot,
+                                x0=x, x_dot0=x_dot, normal_force=case.normal_force, sample_dt=T / 64)
+        y = np.array(nd.state_to_tau(tr.theta[-1], tr.theta_dot[-1], tr.x[-1], tr.x_dot[-1]))
         return y, float(np.min(tr.normal_force)) / (p.m * p.g)  # (sampled 64 times a period)
 
     def advance(index, states, twins, n, lyapunov):
         y = np.array(states[0], dtype=float)
         twin = None
         if lyapunov:
-            twin = y + np.array([1, 1, 0, 0]) * LYAPUNOV_D0 / math.sqrt(2) if twins is None else np.array(twins[0])
+            twin = np.array(twins[0], dtype=float) if twins is not None else np.empty(4)
+            if twins is None:
+                B.start_twin(y, twin, LYAPUNOV_D0, B.START_AXES)
         sections = np.empty((1, n + 1, 4))
         sections[0, 0] = y
         n_min, log_sum = np.inf, 0.0
@@ -163,10 +166,7 @@ def _exact_advance(case) -> Callable:
             sections[0, j + 1] = y
             if lyapunov:
                 twin, _ = period(twin)
-                d = max(float(np.sqrt(np.sum((twin - y)[[0, 1, 3]] ** 2))), 1e-300)
-                log_sum += math.log(d / LYAPUNOV_D0)
-                twin = y + (twin - y) * (LYAPUNOV_D0 / d)
-                twin[2] = y[2]
+                log_sum += B.renormalise(y, twin, LYAPUNOV_D0, B.SECTION_AXES)
         return S.Block(sections, (y if twin is None else twin)[None], np.array([log_sum]), np.array([n_min]),
                        np.array([np.nan]))
     return advance
@@ -195,7 +195,7 @@ def engine_check(point: dict, *, n_transient: int = S.DEFAULT_TRANSIENT, n_perio
     out = {}
     for engine in engines:
         if engine in ("kernel", "mujoco"):
-            advance = block_advance([case], "reference" if engine == "kernel" else "mujoco", workers=1)
+            advance = block_advance([case], engine, workers=1)
         elif engine == "exact":
             advance = _exact_advance(case)
         else:

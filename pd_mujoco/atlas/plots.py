@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis import classify as C
+from .spec import AtlasSpec
 from .store import _fmt, point_labels, select_slice
 
 __all__ = ["slice_title", "plot_slice", "plot_shares"]
@@ -96,7 +97,7 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
             a.set_xticks(np.arange(len(sl[x])), [_fmt(v) for v in sl[x].values])
         if ycat:
             a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values])
-    settings = ds.attrs.get("settings", {})
+    settings = AtlasSpec.upgraded(ds.attrs.get("settings", {}))
     fig.suptitle(title or f"{slice_title(ds, sl, x, y)}\n{settings.get('engine', '')} engine, "
                  f"{settings.get('n_transient')} transient periods, then blocks of {settings.get('n_periods')} up to "
                  f"{settings.get('max_periods')}, grid {len(sl[x])} x {len(sl[y])}", fontsize=9)

@@ -15,7 +15,7 @@ from ..folders import MARKER
 from ..analysis import classify as C
 from ..analysis import settle as S
 from ..analysis.bifurcation import make_case
-from ..engines.sweeps import SWEEP_ENGINES
+from ..engines.sweeps import sweep_engine
 from ..engines.exact import NORMAL_FORCES
 from ..targets.excitation import EXCITATION_MODES
 
@@ -144,7 +144,9 @@ class AtlasSpec:
     Attributes:
         axes: ((name, values), ...) in dimension order; names from `AXES`.
         fixed: {name: value} for parameters no axis sweeps (missing: `DEFAULTS`).
-        engine: "reference" (numba kernel) or "mujoco".
+        engine: "kernel" (the numba kernel) or "mujoco"; the old word "reference" (the kernel)
+            is accepted for one release, with a DeprecationWarning (a stored spec that has it
+            opens without one: `from_dict`).
         n_transient: excitation periods discarded before the first block.
         n_periods: periods per classification block (`settle.SettleRules.block`).
         max_periods: the cap on periods after the transient (whole blocks).
@@ -159,7 +161,7 @@ class AtlasSpec:
 
     axes: tuple
     fixed: dict = field(default_factory=dict)
-    engine: str = "reference"
+    engine: str = "kernel"
     n_transient: int = S.DEFAULT_TRANSIENT
     n_periods: int = S.DEFAULT_BLOCK
     max_periods: int = S.DEFAULT_MAX_PERIODS
@@ -195,8 +197,7 @@ class AtlasSpec:
         for n, v in axes:
             if len(v) == 0:
                 raise ValueError(f"axis {n!r} has no values")
-        if self.engine not in SWEEP_ENGINES:
-            raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {self.engine!r}")
+        object.__setattr__(self, "engine", sweep_engine(self.engine))
         for name, lo in (("n_transient", 0), ("n_periods", S.MIN_BLOCK), ("starts", 1), ("steps_per_period", 8),
                          ("chunk_points", 1), ("max_period", 1), ("max_periods", 1)):
             v = getattr(self, name)
@@ -291,8 +292,17 @@ class AtlasSpec:
         d["axes"] = [[n, list(v)] for n, v in self.axes]
         return d
 
+    @staticmethod
+    def upgraded(d: dict) -> dict:
+        """A stored spec dict (`to_dict`) in today's words: a store written before the engine
+        vocabulary (`pd_mujoco.engines.ENGINES`) says engine "reference" for the kernel."""
+        d = dict(d)
+        if d.get("engine") == "reference":
+            d["engine"] = "kernel"
+        return d
+
     @classmethod
     def from_dict(cls, d: dict) -> "AtlasSpec":
-        d = dict(d)
+        d = cls.upgraded(d)
         d["axes"] = tuple((n, tuple(v)) for n, v in d["axes"])
         return cls(**d)

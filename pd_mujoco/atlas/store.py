@@ -115,7 +115,7 @@ def _stored_spec(store) -> AtlasSpec:
 
 
 def _check_resume(store, spec: AtlasSpec) -> None:
-    old = json.loads(open_atlas(store).attrs["atlas_spec"])
+    old = AtlasSpec.upgraded(json.loads(open_atlas(store).attrs["atlas_spec"]))
     new = spec.to_dict()
     new = json.loads(json.dumps(new, sort_keys=True))
     for key in sorted(set(old) | set(new)):
@@ -342,7 +342,8 @@ def atlas_info(store) -> dict:
     labels = point_labels(ds)[done]
     names, counts = np.unique(labels, return_counts=True)
     used = np.asarray(ds["periods_used"].values)[done]
-    return {"kind": "atlas", "axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"], "settings": ds.attrs["settings"],
+    return {"kind": "atlas", "axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"],
+            "settings": AtlasSpec.upgraded(ds.attrs["settings"]),
             "versions": ds.attrs["versions"], "points": spec.size, "done_points": int(done.sum()),
             "chunks": spec.n_chunks, "done_chunks": len(done_chunks),
             "classes": {str(n): int(c) for n, c in zip(names, counts)}, "liftoff": liftoff_shares(ds),

@@ -30,6 +30,7 @@ from pd_mujoco import checks
 from pd_mujoco.atlas.spec import AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, parse_axis, parse_fixed
 from pd_mujoco.atlas.store import atlas_info, check_intact, claim_store, open_atlas, run_atlas
 from pd_mujoco.atlas.compute import engine_check
+from pd_mujoco.engines import ENGINES, renamed_engine
 from pd_mujoco.atlas.plots import plot_shares, plot_slice
 from pd_mujoco.analysis import settle as S
 from pd_mujoco.cli.exits import EXIT_INTERRUPTED, progress_bar, run_main, warn
@@ -51,8 +52,9 @@ def parse(argv):
     r.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE",
                    help="a parameter no axis sweeps (default: paper values, h = 1, omega = 1.7)")
     _settle_arguments(r)
-    r.add_argument("--engine", choices=("reference", "mujoco"), default="reference",
-                   help="reference: the numba kernel of the exact model; mujoco: MuJoCo rollouts")
+    r.add_argument("--engine", choices=("kernel", "mujoco", "reference"), default="kernel",
+                   help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
+                        "(reference: the old word for kernel, for one release)")
     r.add_argument("--steps-per-period", type=int, default=256, help="the kernel's RK4 steps per period")
     r.add_argument("--starts", type=int, default=1,
                    help="initial states per point: the paper's start plus K-1 seeded random ones")
@@ -79,7 +81,8 @@ def parse(argv):
     i = sub.add_parser("info", help="axes, points done, class counts")
     i.add_argument("store")
     i.add_argument("--json", action="store_true", help="print it as JSON")
-    c = sub.add_parser("check", help="one point on the kernel, on MuJoCo and on the exact reference ODE")
+    c = sub.add_parser("check", help="one point on the kernel, on MuJoCo and on the exact ODE (engines kernel, "
+                                      "mujoco, exact)")
     c.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="the point (the rest: paper values)")
     _settle_arguments(c)
     c.add_argument("--engines", default="kernel,mujoco,exact")
@@ -110,7 +113,10 @@ def _spec(args) -> AtlasSpec:
     for _, values in axes:
         points *= len(values)
     checks.in_range("atlas points", points, label="--axis: the grid's points")
-    return AtlasSpec(axes=axes, fixed=fixed, engine=args.engine, n_transient=args.transient, n_periods=args.periods,
+    engine, note = renamed_engine(args.engine, "kernel")
+    if note:
+        warn(PROG, f"--engine {note}")
+    return AtlasSpec(axes=axes, fixed=fixed, engine=engine, n_transient=args.transient, n_periods=args.periods,
                      max_periods=args.max_periods, lyapunov=args.lyapunov, starts=args.starts, seed=args.seed,
                      steps_per_period=args.steps_per_period, chunk_points=args.chunk_points)
 
@@ -210,12 +216,12 @@ def _check(args) -> int:
     for flag in ("--transient", "--periods", "--max-periods"):
         checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
     engines = [e.strip() for e in args.engines.split(",")]
-    bad = [e for e in engines if e not in ("kernel", "mujoco", "exact")]
+    bad = [e for e in engines if e not in ENGINES]
     if bad:
-        raise ValueError(f"--engines: {bad[0]!r} is not one of kernel, mujoco, exact")
+        raise ValueError(f"--engines: {bad[0]!r} is not one of {', '.join(ENGINES)}")
     AtlasSpec(axes=[(n, (v,)) for n, v in point.items()] or [("h", (1.0,))], n_transient=args.transient,
               n_periods=args.periods, max_periods=args.max_periods,
-              engine="mujoco" if "mujoco" in engines else "reference")
+              engine="mujoco" if "mujoco" in engines else "kernel")
     res = engine_check(point, n_transient=args.transient, n_periods=args.periods, max_periods=args.max_periods,
                        lyapunov=args.lyapunov, engines=engines)
     print(" ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} transient periods, blocks of "

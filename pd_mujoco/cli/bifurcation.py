@@ -31,13 +31,14 @@ import numpy as np
 
 from pd_mujoco import checks
 from pd_mujoco.params import SYSTEMS
+from pd_mujoco.engines import renamed_engine
 from pd_mujoco.engines.exact import NORMAL_FORCES
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
 from pd_mujoco.analysis.bifurcation import DIVERGED
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, contact_settings, json_text, name_values
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.provenance import provenance
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 import matplotlib
@@ -87,7 +88,9 @@ def parse(argv):
     ap.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--transient", type=int, default=100, help="excitation periods discarded")
     ap.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
-    ap.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
+    ap.add_argument("--engine", choices=("kernel", "mujoco", "reference"), default="kernel",
+                    help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
+                         "(reference: the old word for kernel, for one release)")
     ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
     ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian")
     ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",
@@ -97,7 +100,7 @@ def parse(argv):
     ap.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per value")
     ap.add_argument("--variants", action=argparse.BooleanOptionalAction, default=None,
                     help="also sweep the other readings (excitation x normal force) for summary.json's "
-                         "comparison with the paper (default: on for the reference engine, off for MuJoCo)")
+                         "comparison with the paper (default: on for the kernel, off for MuJoCo)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--history", default="", help="comma-separated parameter values for time-history plots")
     ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
@@ -158,6 +161,9 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
 
 def main(argv=None) -> int:
     args = parse(argv)
+    args.engine, note = renamed_engine(args.engine, "kernel")
+    if note:
+        warn("bifurcation.py", f"--engine {note}")
     out = Path(args.out)
     try:
         fixed = _fixed(args.fixed)
@@ -192,7 +198,7 @@ def main(argv=None) -> int:
         if args.engine == "mujoco" and args.normal_force != "newtonian":
             raise ValueError("--engine mujoco has only --normal-force newtonian")
         if args.contact and args.engine != "mujoco":
-            raise ValueError("--contact needs --engine mujoco (the reference has exact Coulomb contact)")
+            raise ValueError("--contact needs --engine mujoco (the kernel has exact Coulomb contact)")
         contact = contact_settings(args.contact) if args.contact else None
         case = _check_cases(args, fixed, values, omegas, history_values)
         if args.engine == "mujoco":
@@ -225,7 +231,7 @@ def main(argv=None) -> int:
                        "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
             (tmp / "summary.json").write_text(json_text(summary))
         else:
-            compare = args.engine == "reference" if args.variants is None else args.variants
+            compare = args.engine == "kernel" if args.variants is None else args.variants
             runs = len(engine_variants(args.engine)) if compare else 1
             with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)

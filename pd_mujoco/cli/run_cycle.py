@@ -20,7 +20,7 @@ fig_cycles.png (like Fig. 10).
 Bad flags or values (each numeric one within `pd_mujoco.checks.RANGES`, a robot the engines
 cannot represent refused with the reason), a run whose memory or disk need exceeds what is
 available, an existing --video without --force, a run that diverges, or (--engine
-reference) a base that leaves the floor: one line on stderr, exit status 2, no output
+exact) a base that leaves the floor: one line on stderr, exit status 2, no output
 folder. --force replaces only a folder this package wrote (never ., .., the home folder).
 Ctrl-C or SIGTERM: one line, exit status 130. A MuJoCo run whose base leaves the floor is kept, with a warning line and the
 lift-off intervals in summary.json.
@@ -46,6 +46,7 @@ from pd_mujoco.design.mujoco_check import rest_state
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.provenance import provenance
+from pd_mujoco.engines import renamed_engine
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.runs import save_run
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
@@ -70,9 +71,10 @@ def _parse(argv):
     ap.add_argument("--start", choices=("rest", "settled"),
                     help="start from rest or at a gait file's settled start state (default: settled for a gait "
                     "file, rest for an Eq. 8 profile)")
-    ap.add_argument("--engine", choices=TRACKING_ENGINES, default="mujoco")
+    ap.add_argument("--engine", choices=TRACKING_ENGINES + ("reference",), default="mujoco",
+                    help="mujoco or exact (the stick-slip ODE; reference: its old word, for one release)")
     ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian",
-                    help="normal-force variant (SPEC); 'paper' needs --engine reference")
+                    help="normal-force variant (SPEC); 'paper' needs --engine exact")
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
     ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video (refused if "
@@ -186,6 +188,9 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
 
 def main(argv=None) -> int:
     ap, args = _parse(argv)
+    args.engine, note = renamed_engine(args.engine, "exact")
+    if note:
+        warn("run_cycle.py", f"--engine {note}")
     try:
         checks.in_range("--cycles", args.cycles)
         params = param_overrides(args.param)
@@ -200,8 +205,8 @@ def main(argv=None) -> int:
                              "carries the settled start state); "
                              f"{'--profile ' + repr(str(args.profile)) if args.profile else 'the default profile'}"
                              f"{' on --system ' + args.system if args.system else ''} has none; use --start rest")
-        if args.normal_force != "newtonian" and args.engine != "reference":
-            raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
+        if args.normal_force != "newtonian" and args.engine != "exact":
+            raise ValueError(f"--normal-force {args.normal_force} needs --engine exact "
                              "(MuJoCo computes the newtonian normal force)")
         rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
         period = max(profiles[s].period for s in systems)
@@ -244,7 +249,7 @@ def main(argv=None) -> int:
                             engine=args.engine, normal_force=args.normal_force, on_step=on_step,
                             start_state=start_state, torque_limit=bound)
         except NegativeNormalForce as e:
-            raise ValueError(f"{s}: {e} (the reference engine stops there; --engine mujoco simulates the hop)") from None
+            raise ValueError(f"{s}: {e} (the exact engine stops there; --engine mujoco simulates the hop)") from None
         except SimulationDiverged as e:
             raise ValueError(f"{s}: {e}") from None
         finally:

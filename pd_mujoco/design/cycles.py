@@ -8,9 +8,12 @@ import math
 import numpy as np
 from numba import njit
 
-from ..targets.curves import n_pieces, piece_bounds, piece_point
+from ..engines.regula_falsi import illinois
+from ..targets.curves import TABLE_PERIOD, n_pieces, piece_bounds, piece_point
 
-__all__ = ["VELOCITY_TOL", "MAX_CYCLES", "prescribed_cycle", "prescribed_steady"]
+__all__ = ["VELOCITY_TOL", "MAX_CYCLES", "NMECH", "MECH_MTOT", "MECH_ML", "MECH_ML2", "MECH_MGL", "MECH_MU",
+           "MECH_G", "MECH_K", "MECH_C", "MECH_WEIGHT", "HIST_DIST", "HIST_PEAK_U", "prescribed_cycle",
+           "prescribed_steady"]
 
 
 #: Periodicity tolerance of the cycle-start state [m/s, and rad, rad/s for series].
@@ -38,15 +41,41 @@ _NF = 4
 
 _MAX_PASSES = 8
 
+# The numba records of this module, by named field (numba folds these module-level ints):
+#
+#   mech (9,)  `mechanics` (design.gait_eval), SI:
+#       MECH_MTOT M + m [kg]     MECH_ML m l [kg m]      MECH_ML2 m l^2 [kg m^2]
+#       MECH_MGL m g l [N m]     MECH_MU mu [-]          MECH_G g [m/s^2]
+#       MECH_K k [N m/rad]       MECH_C c [N m s/rad]    MECH_WEIGHT (M + m) g [N]
+#   pt (8,), a point of the curve (`_point`):
+#       PT_T t [s]   PT_THETA theta   PT_W theta'   PT_ACC theta''   PT_SIN, PT_COS sin, cos theta
+#       PT_D the pendulum's drive on the base D [N]   PT_N the normal force N [N]
+#   anc (8,), a slip's anchor (`_anchor`):
+#       ANC_T t_a   ANC_V v_a   ANC_X x_a   ANC_COS_W cos(theta_a) theta'_a   ANC_SIN_W sin(theta_a) theta'_a
+#       ANC_SIN sin(theta_a)   ANC_COS cos(theta_a)   ANC_S the slip direction s
+#   hist (K, 2), per cycle from rest: HIST_DIST its distance, HIST_PEAK_U its peak |u|
+#   acc_state (4,), the accumulator of `_record`:
+#       ACC_T t of the last point   ACC_POWER its power   ACC_X its x   ACC_STARTED 1 once a point is in
+MECH_MTOT, MECH_ML, MECH_ML2, MECH_MGL, MECH_MU, MECH_G, MECH_K, MECH_C, MECH_WEIGHT = range(9)
+NMECH = 9
+PT_T, PT_THETA, PT_W, PT_ACC, PT_SIN, PT_COS, PT_D, PT_N = range(8)
+ANC_T, ANC_V, ANC_X, ANC_COS_W, ANC_SIN_W, ANC_SIN, ANC_COS, ANC_S = range(8)
+_NANC = 8
+HIST_DIST, HIST_PEAK_U = range(2)
+ACC_T, ACC_POWER, ACC_X, ACC_STARTED = range(4)
+_NACC = 4
+
+
+
 
 @njit(cache=True)
 def _point(table, j, s_loc, mech):
     """(t, theta, theta', theta'', sin, cos, D, N) at local time s_loc of piece j."""
     th, w, acc = piece_point(table, j, s_loc)
     sn, cs = math.sin(th), math.cos(th)
-    ml = mech[1]
+    ml = mech[MECH_ML]
     d = ml * (cs * acc - sn * w * w)
-    n = mech[0] * mech[5] - ml * (sn * acc + cs * w * w)
+    n = mech[MECH_MTOT] * mech[MECH_G] - ml * (sn * acc + cs * w * w)
     return piece_bounds(table, j)[0] + s_loc, th, w, acc, sn, cs, d, n
 
 
@@ -54,42 +83,43 @@ def _point(table, j, s_loc, mech):
 def _slip_state(pt, mech, anc):
     """(v, x) at the point pt in a slip anchored at anc =
     (t_a, v_a, x_a, cos(theta_a) theta'_a, sin(theta_a) theta'_a, sin(theta_a), cos(theta_a), s)."""
-    Mt, ml, mu, g = mech[0], mech[1], mech[4], mech[5]
-    t, w, sn, cs = pt[0], pt[2], pt[4], pt[5]
-    dt = t - anc[0]
-    s = anc[7]
-    v = anc[1] + (ml * (cs * w - anc[3]) - mu * s * (Mt * g * dt - ml * (sn * w - anc[4]))) / Mt
-    x = anc[2] + anc[1] * dt + (ml * (sn - anc[5] - anc[3] * dt)
-                                - mu * s * (0.5 * Mt * g * dt * dt + ml * (cs - anc[6]) + ml * anc[4] * dt)) / Mt
+    Mt, ml, mu, g = mech[MECH_MTOT], mech[MECH_ML], mech[MECH_MU], mech[MECH_G]
+    t, w, sn, cs = pt[PT_T], pt[PT_W], pt[PT_SIN], pt[PT_COS]
+    dt = t - anc[ANC_T]
+    s = anc[ANC_S]
+    v = anc[ANC_V] + (ml * (cs * w - anc[ANC_COS_W]) - mu * s * (Mt * g * dt - ml * (sn * w - anc[ANC_SIN_W]))) / Mt
+    x = anc[ANC_X] + anc[ANC_V] * dt + (ml * (sn - anc[ANC_SIN] - anc[ANC_COS_W] * dt)
+                                        - mu * s * (0.5 * Mt * g * dt * dt + ml * (cs - anc[ANC_COS])
+                                                    + ml * anc[ANC_SIN_W] * dt)) / Mt
     return v, x
 
 
 @njit(cache=True)
 def _anchor(pt, v, x, s, anc):
-    anc[0] = pt[0]
-    anc[1] = v
-    anc[2] = x
-    anc[3] = pt[5] * pt[2]
-    anc[4] = pt[4] * pt[2]
-    anc[5] = pt[4]
-    anc[6] = pt[5]
-    anc[7] = s
+    anc[ANC_T] = pt[PT_T]
+    anc[ANC_V] = v
+    anc[ANC_X] = x
+    anc[ANC_COS_W] = pt[PT_COS] * pt[PT_W]
+    anc[ANC_SIN_W] = pt[PT_SIN] * pt[PT_W]
+    anc[ANC_SIN] = pt[PT_SIN]
+    anc[ANC_COS] = pt[PT_COS]
+    anc[ANC_S] = s
 
 
 @njit(cache=True)
 def _g(pt, mech, stuck, anc):
     """Positive while the mode holds: s v in slip, mu N - |D| in stick."""
     if stuck:
-        return mech[4] * pt[7] - abs(pt[6])
-    return anc[7] * _slip_state(pt, mech, anc)[0]
+        return mech[MECH_MU] * pt[PT_N] - abs(pt[PT_D])
+    return anc[ANC_S] * _slip_state(pt, mech, anc)[0]
 
 
 @njit(cache=True)
 def _at_rest(pt, mech):
     """(stuck, s) of a base at rest: stick if |D| <= mu N, else slip along D."""
-    if mech[4] > 0.0 and abs(pt[6]) <= mech[4] * pt[7]:
+    if mech[MECH_MU] > 0.0 and abs(pt[PT_D]) <= mech[MECH_MU] * pt[PT_N]:
         return True, 0.0
-    return False, 1.0 if pt[6] >= 0.0 else -1.0
+    return False, 1.0 if pt[PT_D] >= 0.0 else -1.0
 
 
 @njit(cache=True)
@@ -97,7 +127,7 @@ def _switch(pt, mech, stuck, v, x, anc):
     """Leave the current mode at pt: a stick breaks away along D; a slip stops and the base,
     at rest, sticks or slips on along D. Re-anchors anc; returns (stuck, s, v)."""
     if stuck:
-        stuck, s = False, 1.0 if pt[6] >= 0.0 else -1.0
+        stuck, s = False, 1.0 if pt[PT_D] >= 0.0 else -1.0
     else:
         v = 0.0
         stuck, s = _at_rest(pt, mech)
@@ -113,31 +143,32 @@ def _stop_gain(pt, mech, s_old, stuck, s):
     after it starts from rest then)."""
     if stuck:
         return 0.0
-    before = pt[6] - mech[4] * s_old * pt[7]
-    return (pt[6] - mech[4] * s * pt[7]) / before if before != 0.0 else 0.0
+    before = pt[PT_D] - mech[MECH_MU] * s_old * pt[PT_N]
+    return (pt[PT_D] - mech[MECH_MU] * s * pt[PT_N]) / before if before != 0.0 else 0.0
 
 
 @njit(cache=True)
 def _record(pt, mech, stuck, s, v, x, acc_state, res):
     """Account one point (in the given mode) into res; acc_state = [t, power, x, started]."""
     t, th, w, acc, sn, cs, d, n = pt
-    Mt, ml, ml2, mgl, mu, k, c = mech[0], mech[1], mech[2], mech[3], mech[4], mech[6], mech[7]
+    Mt, ml, ml2, mgl = mech[MECH_MTOT], mech[MECH_ML], mech[MECH_ML2], mech[MECH_MGL]
+    mu, k, c = mech[MECH_MU], mech[MECH_K], mech[MECH_C]
     xdd = 0.0 if stuck else (d - mu * s * n) / Mt
     u = ml2 * acc - ml * cs * xdd - mgl * sn + k * th + c * w
     power = u * w
-    if acc_state[3] != 0.0:
-        dt = t - acc_state[0]
-        res[_R_ENERGY] += 0.5 * dt * (abs(power) + abs(acc_state[1]))
-        res[_R_POSWORK] += 0.5 * dt * (max(power, 0.0) + max(acc_state[1], 0.0))
-        dx = x - acc_state[2]
+    if acc_state[ACC_STARTED] != 0.0:
+        dt = t - acc_state[ACC_T]
+        res[_R_ENERGY] += 0.5 * dt * (abs(power) + abs(acc_state[ACC_POWER]))
+        res[_R_POSWORK] += 0.5 * dt * (max(power, 0.0) + max(acc_state[ACC_POWER], 0.0))
+        dx = x - acc_state[ACC_X]
         if dx < 0.0:
             res[_R_BACK] -= dx
         if stuck:
             res[_R_STICK] += dt
-    acc_state[0] = t
-    acc_state[1] = power
-    acc_state[2] = x
-    acc_state[3] = 1.0
+    acc_state[ACC_T] = t
+    acc_state[ACC_POWER] = power
+    acc_state[ACC_X] = x
+    acc_state[ACC_STARTED] = 1.0
     res[_R_PEAK_U] = max(res[_R_PEAK_U], abs(u))
     res[_R_MIN_N] = min(res[_R_MIN_N], n)
     res[_R_MAX_TH] = max(res[_R_MAX_TH], abs(th))
@@ -146,27 +177,17 @@ def _record(pt, mech, stuck, s, v, x, acc_state, res):
 
 
 @njit(cache=True)
+def _g_at(ctx, a):
+    """`_g` at local time a of piece j: ctx = (table, j, mech, stuck, anc)."""
+    table, j, mech, stuck, anc = ctx
+    return _g(_point(table, j, a, mech), mech, stuck, anc)
+
+
+@njit(cache=True)
 def _root(table, j, lo, glo, hi, ghi, mech, stuck, anc):
-    """Illinois regula falsi for the first g < 0 in (lo, hi] (local times of piece j);
-    returns the point there."""
-    side = 0
-    for _ in range(100):
-        a = (lo * ghi - hi * glo) / (ghi - glo)
-        if not (lo < a < hi):
-            a = 0.5 * (lo + hi)
-        ga = _g(_point(table, j, a, mech), mech, stuck, anc)
-        if ga > 0.0:
-            lo, glo = a, ga
-            if side == 1:
-                ghi *= 0.5
-            side = 1
-        else:
-            hi, ghi = a, ga
-            if side == -1:
-                glo *= 0.5
-            side = -1
-        if hi - lo < 1e-13 or abs(ga) < 1e-15:
-            break
+    """The point of the first g < 0 in (lo, hi] (local times of piece j), by Illinois regula
+    falsi (`engines.regula_falsi.illinois`)."""
+    _, hi, _, _ = illinois(_g_at, (table, j, mech, stuck, anc), lo, glo, hi, ghi, 100, 1e-13, 1e-15, True)
     return _point(table, j, hi, mech)
 
 
@@ -180,9 +201,9 @@ def prescribed_cycle(table, mech, grid, v0, res):
     res[:] = 0.0
     res[_R_MIN_N] = np.inf
     res[_R_MIN_V] = np.inf
-    period = table[1]
-    anc = np.zeros(8)
-    acc_state = np.zeros(4)
+    period = table[TABLE_PERIOD]
+    anc = np.zeros(_NANC)
+    acc_state = np.zeros(_NACC)
     v, x = v0, 0.0
     pt = _point(table, 0, 0.0, mech)
     if v0 == 0.0:
@@ -200,8 +221,8 @@ def prescribed_cycle(table, mech, grid, v0, res):
         for i in range(m + 1):
             target = L * i / m
             for _ in range(_MAX_PASSES):
-                gcur = (mech[4] * pt[7] - abs(pt[6])) if stuck else s * v
-                if gcur < 0.0 and mech[4] > 0.0:  # already violated here (an acceleration jump at a piece start)
+                gcur = (mech[MECH_MU] * pt[PT_N] - abs(pt[PT_D])) if stuck else s * v
+                if gcur < 0.0 and mech[MECH_MU] > 0.0:  # already violated here (an acceleration jump at a piece start)
                     was, s_old = stuck, s
                     stuck, s, v = _switch(pt, mech, stuck, v, x, anc)
                     if not was:
@@ -213,7 +234,7 @@ def prescribed_cycle(table, mech, grid, v0, res):
                 hi = target
                 pt_hi = _point(table, j, hi, mech)
                 ghi = _g(pt_hi, mech, stuck, anc)
-                if ghi >= 0.0 or mech[4] == 0.0:
+                if ghi >= 0.0 or mech[MECH_MU] == 0.0:
                     if not stuck:
                         v, x = _slip_state(pt_hi, mech, anc)
                     cur, pt = target, pt_hi
@@ -243,12 +264,12 @@ def prescribed_cycle(table, mech, grid, v0, res):
                     sens *= _stop_gain(pe, mech, s_old, stuck, s)
                 _record(pe, mech, stuck, s, v, x, acc_state, res)  # and from after
                 res[_R_SWITCHES] += 1
-                cur, pt = pe[0] - b0, pe
+                cur, pt = pe[PT_T] - b0, pe
             _record(pt, mech, stuck, s, v, x, acc_state, res)
     res[_R_DIST] = x
     res[_R_VEND] = v
-    res[_R_TH_END] = pt[1]
-    res[_R_THD_END] = pt[2]
+    res[_R_TH_END] = pt[PT_THETA]
+    res[_R_THD_END] = pt[PT_W]
     res[_R_SENS] = sens
 
 
@@ -261,8 +282,8 @@ def _fold(res, ext, hist, c):
     ext[_F_MAX_TH] = max(ext[_F_MAX_TH], res[_R_MAX_TH])
     ext[_F_PEAK_SPEED] = max(ext[_F_PEAK_SPEED], res[_R_PEAK_SPEED])
     if c <= hist.shape[0]:
-        hist[c - 1, 0] = res[_R_DIST]
-        hist[c - 1, 1] = res[_R_PEAK_U]
+        hist[c - 1, HIST_DIST] = res[_R_DIST]
+        hist[c - 1, HIST_PEAK_U] = res[_R_PEAK_U]
 
 
 @njit(cache=True)

@@ -72,9 +72,10 @@ import numpy as np
 
 from ..engines import kernel as K
 from ..targets.gait import Gait, design_params
-from ..targets.curves import curve_point, time_scaled
+from ..targets.curves import TABLE_PERIOD, curve_point, time_scaled
 from ..params import Params
-from .cycles import (MAX_CYCLES, VELOCITY_TOL, _F_MAX_TH, _F_MIN_N, _F_PEAK_SPEED, _F_PEAK_U, _NF, _NR, _R_BACK,
+from .cycles import (HIST_DIST, HIST_PEAK_U, MAX_CYCLES, MECH_C, MECH_G, MECH_K, MECH_MGL, MECH_ML, MECH_ML2,
+                     MECH_MTOT, MECH_MU, MECH_WEIGHT, NMECH, VELOCITY_TOL, _F_MAX_TH, _F_MIN_N, _F_PEAK_SPEED, _F_PEAK_U, _NF, _NR, _R_BACK,
                      _R_DIST, _R_ENERGY, _R_MAX_TH, _R_MIN_N, _R_MIN_V, _R_PEAK_SPEED, _R_PEAK_U, _R_POSWORK, _R_SENS,
                      _R_STICK, _R_SWITCHES, prescribed_steady)
 from .series_cycles import SERIES_DISTANCE_FLOOR, SERIES_MAX_DTAU, series_evaluate
@@ -95,11 +96,15 @@ FROM_REST_CYCLES = 10
 
 
 def mechanics(params: Params, design: str) -> np.ndarray:
-    """(9,) [M + m, m l, m l^2, m g l, mu, g, k, c, (M + m) g] of a design (SI); mu is
+    """(NMECH,) the `cycles.MECH_*` record [M + m, m l, m l^2, m g l, mu, g, k, c, (M + m) g]
+    of a design (SI); mu is
     params.mu (so `params.replace(mu=...)` evaluates on another floor)."""
     p = design_params(params, design)
     Mt = p.M + p.m
-    return np.array([Mt, p.m * p.l, p.m * p.l ** 2, p.m * p.g * p.l, p.mu, p.g, p.k, p.c, Mt * p.g])
+    mech = np.empty(NMECH)
+    mech[MECH_MTOT], mech[MECH_ML], mech[MECH_ML2], mech[MECH_MGL] = Mt, p.m * p.l, p.m * p.l ** 2, p.m * p.g * p.l
+    mech[MECH_MU], mech[MECH_G], mech[MECH_K], mech[MECH_C], mech[MECH_WEIGHT] = p.mu, p.g, p.k, p.c, Mt * p.g
+    return mech
 
 
 @dataclass(frozen=True)
@@ -194,8 +199,8 @@ def _result(res, ext, hist, period, start, cycles, converged, weight, multiplier
     e = float(res[_R_ENERGY])
     k = int(from_rest_cycles)
     ran = min(int(cycles), k)
-    dist = [float(v) for v in hist[:ran, 0]] + [d] * (k - ran)
-    peaks = [float(v) for v in hist[:ran, 1]] + [float(res[_R_PEAK_U])] * (k - ran)
+    dist = [float(v) for v in hist[:ran, HIST_DIST]] + [d] * (k - ran)
+    peaks = [float(v) for v in hist[:ran, HIST_PEAK_U]] + [float(res[_R_PEAK_U])] * (k - ran)
     covered = math.fsum(dist)
     return GaitResult(
         speed_m_per_s=d / period, distance_per_cycle_m=d, period_s=period, peak_torque_Nm=float(res[_R_PEAK_U]),
@@ -227,13 +232,13 @@ def evaluate_table(table: np.ndarray, design: str, params: Params, *, grid: int 
     res = np.empty(_NR)
     ext = np.empty(_NF)
     hist = np.zeros((from_rest_cycles, 2))
-    period = float(table[1])
+    period = float(table[TABLE_PERIOD])
     if design != "series":
         mech = mechanics(params, design)
         n, v0, ok = prescribed_steady(table, mech, grid, VELOCITY_TOL, max_cycles, res, ext, hist)
         th, w, _ = curve_point(table, 0.0)
         sens = float(res[_R_SENS])
-        return _result(res, ext, hist, period, (th, w, v0), n, ok, mech[8], (sens, abs(sens)), from_rest_cycles,
+        return _result(res, ext, hist, period, (th, w, v0), n, ok, mech[MECH_WEIGHT], (sens, abs(sens)), from_rest_cycles,
                        grid)
     return _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist)
 
@@ -241,26 +246,27 @@ def evaluate_table(table: np.ndarray, design: str, params: Params, *, grid: int 
 def _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist) -> GaitResult:
     """The series path of `evaluate_table` (module docstring: error control, multipliers)."""
     nd = params.nondimensional()
-    wn, l = nd.omega_n, nd.length_m
-    period = float(table[1])
-    table_tau = time_scaled(table, wn)
+    period = float(table[TABLE_PERIOD])
+    table_tau = time_scaled(table, nd.omega_n)
     p = K.schedule_params(nd, table_tau)
-    tol = np.array([VELOCITY_TOL, VELOCITY_TOL / wn, VELOCITY_TOL / (l * wn)])
+    tol = np.array([VELOCITY_TOL, nd.rate_to_tau(VELOCITY_TOL), nd.velocity_to_tau(VELOCITY_TOL)])
     ystart = np.empty(4)
     J = np.empty((3, 3))
     n = max(int(steps), 2 * math.ceil(table_tau[1] / (2 * SERIES_MAX_DTAU)))
-    cycles, ok, m = series_evaluate(p, n + n % 2, tol, max_cycles, SERIES_DISTANCE_FLOOR / l, res, ext, hist,
-                                    ystart, J)
-    torque, force = nd.torque_Nm, nd.force_N
+    cycles, ok, m = series_evaluate(p, n + n % 2, tol, max_cycles, nd.length_to_tau(SERIES_DISTANCE_FLOOR), res, ext,
+                                    hist, ystart, J)
+    # back to SI: each figure times its scale (`Nondimensional`)
+    l, torque, force, wn = nd.length_m, nd.torque_Nm, nd.force_N, nd.omega_n
     for a, i, f in ((res, _R_DIST, l), (res, _R_PEAK_U, torque), (res, _R_ENERGY, torque),
                     (res, _R_POSWORK, torque), (res, _R_MIN_N, force), (res, _R_PEAK_SPEED, wn),
-                    (res, _R_BACK, l), (res, _R_MIN_V, l * wn), (res, _R_STICK, 1.0 / wn),
+                    (res, _R_BACK, l), (res, _R_MIN_V, nd.speed_m_per_s), (res, _R_STICK, nd.time_s),
                     (ext, _F_PEAK_U, torque), (ext, _F_MIN_N, force), (ext, _F_PEAK_SPEED, wn)):
         a[i] *= f
-    hist[:, 0] *= l
-    hist[:, 1] *= torque
+    hist[:, HIST_DIST] *= l
+    hist[:, HIST_PEAK_U] *= torque
     multipliers = (float(J[2, 2]), float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else math.nan)
-    return _result(res, ext, hist, period, (ystart[0], ystart[1] * wn, ystart[3] * l * wn), cycles, ok,
+    theta, theta_dot, _, x_dot = nd.state_to_si(*ystart)
+    return _result(res, ext, hist, period, (theta, theta_dot, x_dot), cycles, ok,
                    (params.M + params.m) * params.g, multipliers, from_rest_cycles, m)
 
 

@@ -8,10 +8,10 @@ import math
 import numpy as np
 from numba import njit
 
-from ..engines.kernel import NPAR, PAR_NU, PAR_RHO
+from ..engines.kernel import A_N, A_THDD, MODE_SIGN, MODE_STUCK, NMODE, NPAR, PAR_NU, PAR_RHO
 from ..engines.kernel import accel_forced as _k_accel_forced, init_mode as _k_init_mode
 from ..engines.kernel import step_forced as _k_step_forced
-from ..targets.curves import curve_point, n_pieces, piece_bounds, piece_point
+from ..targets.curves import TABLE_PERIOD, curve_point, n_pieces, piece_bounds, piece_point
 from .cycles import (_NR, _R_BACK, _R_DIST, _R_ENERGY, _R_MAX_TH, _R_MIN_N, _R_MIN_V, _R_PEAK_SPEED, _R_PEAK_U,
                      _R_POSWORK, _R_STICK, _R_SWITCHES, _R_THD_END, _R_TH_END, _R_VEND, _fold, _start_extremes)
 
@@ -38,6 +38,14 @@ SERIES_MAX_STEPS = 16384
 SERIES_MIN_PER_PIECE = 4
 
 
+# The schedule's samples F (N + 1, NF) of `schedule_grid`, by named column (numba folds these
+# module-level ints): F_THM theta_m, F_THMD theta_m', F_THMDD_L and F_THMDD_R theta_m'' from
+# the left and from the right at the grid point, F_THM_MID and F_THMD_MID theta_m and
+# theta_m' at the middle of the step that starts there.
+F_THM, F_THMD, F_THMDD_L, F_THMDD_R, F_THM_MID, F_THMD_MID = range(6)
+NF = 6
+
+
 #: Forward-difference steps of the series cycle map's Jacobian (theta, theta', X'; non-dimensional).
 _JACOBIAN_STEP = np.array([1e-6, 1e-6, 1e-6])
 
@@ -47,11 +55,11 @@ def schedule_grid(table, n, min_per_piece, times, F):
     """The series step grid of one cycle of the schedule `table` (in its own time unit):
     each smooth piece of the curve split evenly into max(min_per_piece, ceil(n L / T))
     steps (L its duration, T the period), so no step straddles a jump of theta_m''.
-    Fills times (N + 1,) with the grid's times (0 .. T) and F (N + 1, 6) with theta_m,
+    Fills times (N + 1,) with the grid's times (0 .. T) and F (N + 1, NF) with theta_m,
     theta_m', theta_m'' from the left and from the right there, and theta_m, theta_m' at
-    the middle of the step that starts there; returns N (times and F need
+    the middle of the step that starts there (the `F_*` columns); returns N (times and F need
     n + pieces (min_per_piece + 1) + 1 rows)."""
-    period = table[1]
+    period = table[TABLE_PERIOD]
     npc = n_pieces(table)
     k = 0
     for j in range(npc):
@@ -61,25 +69,25 @@ def schedule_grid(table, n, min_per_piece, times, F):
         for i in range(m):
             a, w, acc = piece_point(table, j, L * i / m)
             times[k] = b0 + L * i / m
-            F[k, 0] = a
-            F[k, 1] = w
-            F[k, 2] = acc
-            F[k, 3] = acc
-            F[k, 4], F[k, 5], _ = piece_point(table, j, L * (i + 0.5) / m)
+            F[k, F_THM] = a
+            F[k, F_THMD] = w
+            F[k, F_THMDD_L] = acc
+            F[k, F_THMDD_R] = acc
+            F[k, F_THM_MID], F[k, F_THMD_MID], _ = piece_point(table, j, L * (i + 0.5) / m)
             if i == 0:
                 jp = (j - 1) % npc
                 pb0, pb1 = piece_bounds(table, jp)
-                F[k, 2] = piece_point(table, jp, pb1 - pb0)[2]
+                F[k, F_THMDD_L] = piece_point(table, jp, pb1 - pb0)[2]
             k += 1
     b0, b1 = piece_bounds(table, npc - 1)
     a, w, acc = piece_point(table, npc - 1, b1 - b0)
     times[k] = period
-    F[k, 0] = a
-    F[k, 1] = w
-    F[k, 2] = acc
-    F[k, 3] = F[0, 3]
-    F[k, 4] = F[0, 4]
-    F[k, 5] = F[0, 5]
+    F[k, F_THM] = a
+    F[k, F_THMD] = w
+    F[k, F_THMDD_L] = acc
+    F[k, F_THMDD_R] = F[0, F_THMDD_R]
+    F[k, F_THM_MID] = F[0, F_THM_MID]
+    F[k, F_THMD_MID] = F[0, F_THMD_MID]
     return k
 
 
@@ -143,10 +151,10 @@ def series_cycle(y, mode, p, times, F, res):
     n1 = n2 = 0.0  # N at the last two samples
     smooth = 0  # samples since the last switch
     for i in range(n + 1):
-        thm, thmd = F[i, 0], F[i, 1]
-        stuck = mode[0] != 0.0
-        a0 = _k_accel_forced(y[0], y[1], 0.0, thm, thmd, stuck, mode[1], p)
-        thdd, nn = a0[0], a0[2]
+        thm, thmd = F[i, F_THM], F[i, F_THMD]
+        stuck = mode[MODE_STUCK] != 0.0
+        a0 = _k_accel_forced(y[0], y[1], 0.0, thm, thmd, stuck, mode[MODE_SIGN], p)
+        thdd, nn = a0[A_THDD], a0[A_N]
         u = rho * (thm - y[0]) + nu * (thmd - y[1])
         power = u * thmd
         if i == 0:
@@ -155,10 +163,10 @@ def series_cycle(y, mode, p, times, F, res):
             res[_R_PEAK_SPEED] = abs(thmd)
         else:
             dt = times[i] - times[i - 1]
-            du = rho * (thmd - y[1]) + nu * (F[i, 2] - thdd)
+            du = rho * (thmd - y[1]) + nu * (F[i, F_THMDD_L] - thdd)
             res[_R_PEAK_U] = max(res[_R_PEAK_U], _hermite_absmax(pu, pdu, u, du, dt))
             res[_R_MAX_TH] = max(res[_R_MAX_TH], _hermite_absmax(pth, pthd, y[0], y[1], dt))
-            res[_R_PEAK_SPEED] = max(res[_R_PEAK_SPEED], _hermite_absmax(pw, pacc, thmd, F[i, 2], dt))
+            res[_R_PEAK_SPEED] = max(res[_R_PEAK_SPEED], _hermite_absmax(pw, pacc, thmd, F[i, F_THMDD_L], dt))
             res[_R_ENERGY] += 0.5 * dt * (abs(power) + abs(pp))
             res[_R_POSWORK] += 0.5 * dt * (max(power, 0.0) + max(pp, 0.0))
             if y[2] < px:
@@ -171,13 +179,13 @@ def series_cycle(y, mode, p, times, F, res):
         n2, n1 = n1, nn
         smooth += 1
         res[_R_MIN_V] = min(res[_R_MIN_V], y[3])
-        pu, pth, pthd, pw, pacc, pp, px, pstick = u, y[0], y[1], thmd, F[i, 3], power, y[2], stuck
-        pdu = rho * (thmd - y[1]) + nu * (F[i, 3] - thdd)
+        pu, pth, pthd, pw, pacc, pp, px, pstick = u, y[0], y[1], thmd, F[i, F_THMDD_R], power, y[2], stuck
+        pdu = rho * (thmd - y[1]) + nu * (F[i, F_THMDD_R] - thdd)
         if i < n:
-            was = mode[0]
-            f = ((0.0, thm, thmd), (0.0, F[i, 4], F[i, 5]), (0.0, F[i + 1, 0], F[i + 1, 1]))
+            was = mode[MODE_STUCK]
+            f = ((0.0, thm, thmd), (0.0, F[i, F_THM_MID], F[i, F_THMD_MID]), (0.0, F[i + 1, F_THM], F[i + 1, F_THMD]))
             _k_step_forced(y, times[i], times[i + 1] - times[i], mode, p, tmp, f, a0)
-            if mode[0] != was:
+            if mode[MODE_STUCK] != was:
                 res[_R_SWITCHES] += 1
                 smooth = 0
     res[_R_DIST] = y[2]
@@ -194,7 +202,7 @@ def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart):
     non-dimensional units). Returns (cycles run, converged)."""
     _start_extremes(ext)
     y = y0.copy()
-    mode = np.empty(3)
+    mode = np.empty(NMODE)
     _k_init_mode(y, 0.0, p, mode)
     for c in range(1, max_cycles + 1):
         ystart[:] = y
@@ -211,7 +219,7 @@ def series_map(ystar, p, times, F, h, res, J):
     """The cycle map near ystar (4,): res the cycle from ystar (`series_cycle` on the grid
     times, F), J (3, 3) its Jacobian d(theta, theta', X')_end / d(theta, theta', X')_start
     by forward differences of steps h (3,) (non-dimensional)."""
-    mode = np.empty(3)
+    mode = np.empty(NMODE)
     y = ystar.copy()
     _k_init_mode(y, 0.0, p, mode)
     series_cycle(y, mode, p, times, F, res)
@@ -243,7 +251,7 @@ def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart,
     while True:
         rows = n + n_pieces(table) * (SERIES_MIN_PER_PIECE + 1) + 1
         times = np.empty(rows)
-        F = np.empty((rows, 6))
+        F = np.empty((rows, NF))
         m = schedule_grid(table, n, SERIES_MIN_PER_PIECE, times, F)
         cycles, ok = series_steady(y0, p, times[:m + 1], F[:m + 1], tol, max_cycles, res, ext, hist, ystart)
         m2 = schedule_grid(table, n // 2, SERIES_MIN_PER_PIECE, times, F)

@@ -354,7 +354,7 @@ def simulate_reference(
         rtol, atol: DOP853 tolerances.
 
     Returns:
-        `Trajectory` (engine "reference") with round(duration / sample_dt) + 1 rows; u and
+        `Trajectory` (engine "exact") with round(duration / sample_dt) + 1 rows; u and
         theta_m columns are the inputs actually applied (incl. the law's torque);
         `switch_times` are the stick/slip switch instants [s]; info["normal_force"] names
         the variant; info["events"] lists every located event as (t [s], kind ("stop": the
@@ -423,15 +423,16 @@ def simulate_reference_nondimensional(
 def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
     """Map a non-dimensional record back to SI at `params` (t = tau / omega_n, x = X l, ...)."""
     nd = params.nondimensional()
-    wn, l, tq, fN = nd.omega_n, nd.length_m, nd.torque_Nm, nd.force_N
+    tq, fN = nd.torque_Nm, nd.force_N
     p = params.for_system(traj.system)
     info = {k: v for k, v in traj.info.items() if k not in ("units", "events")}
-    return Trajectory(t=traj.t / wn, theta=traj.theta, theta_dot=traj.theta_dot * wn, x=traj.x * l,
-                      x_dot=traj.x_dot * l * wn, u=traj.u * tq, theta_m=traj.theta_m,
-                      theta_m_dot=traj.theta_m_dot * wn, normal_force=traj.normal_force * fN,
+    theta, theta_dot, x, x_dot = nd.state_to_si(traj.theta, traj.theta_dot, traj.x, traj.x_dot)
+    return Trajectory(t=nd.time_to_si(traj.t), theta=theta, theta_dot=theta_dot, x=x,
+                      x_dot=x_dot, u=traj.u * tq, theta_m=traj.theta_m,
+                      theta_m_dot=nd.rate_to_si(traj.theta_m_dot), normal_force=traj.normal_force * fN,
                       friction=traj.friction * fN, stick=traj.stick, params=p, system=traj.system,
-                      engine=traj.engine, switch_times=traj.switch_times / wn, info=info)
+                      engine=traj.engine, switch_times=nd.time_to_si(traj.switch_times), info=info)
 
 
 def _record(rows, p, system, switches, info) -> Trajectory:
-    return Trajectory.from_array(rows, p, system=system, engine="reference", switch_times=switches, info=info)
+    return Trajectory.from_array(rows, p, system=system, engine="exact", switch_times=switches, info=info)

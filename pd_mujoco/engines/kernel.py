@@ -45,8 +45,10 @@ import numpy as np
 from numba import njit
 
 from ..targets.curves import curve_point
+from .regula_falsi import illinois
 
-__all__ = ["PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_FORCING", "PAR_PAPER", "NPAR", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE", "FORCING_SCHEDULE", "schedule_params", "accel", "accel_forced", "step", "step_forced", "init_mode"]
+__all__ = ["MODE_STUCK", "MODE_SIGN", "MODE_NMIN", "NMODE", "A_THDD", "A_XDD", "A_N", "A_D", "IN_U", "IN_THM",
+           "IN_THMD", "PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_FORCING", "PAR_PAPER", "NPAR", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE", "FORCING_SCHEDULE", "kernel_row", "schedule_params", "accel", "accel_forced", "step", "step_forced", "init_mode"]
 
 
 PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_FORCING, PAR_PAPER = range(8)
@@ -59,6 +61,17 @@ FORCING_MOTOR_ANGLE, FORCING_TORQUE, FORCING_SCHEDULE = 0.0, 1.0, 2.0
 
 
 _MAX_EVENTS = 6
+
+
+# The kernel's small records, by named field (numba folds these module-level ints):
+#   mode (NMODE,), a run's contact mode: MODE_STUCK 1 sticking / 0 slipping, MODE_SIGN the
+#       slip direction s (0 when stuck), MODE_NMIN the smallest normal force n seen so far;
+#   an acceleration tuple (`_accel_forced`): A_THDD theta'', A_XDD X'', A_N n, A_D D;
+#   an input triple (`_forcing`): IN_U u / (m g l), IN_THM theta_m, IN_THMD theta_m'.
+MODE_STUCK, MODE_SIGN, MODE_NMIN = range(3)
+NMODE = 3
+A_THDD, A_XDD, A_N, A_D = range(4)
+IN_U, IN_THM, IN_THMD = range(3)
 
 
 @njit(cache=True)
@@ -111,8 +124,8 @@ def _accel(th, thd, tau, stuck, s, p):
 def _rk4_forced(y, dt, stuck, s, p, f, out):
     """One RK4 step of dt from y into out under the inputs f: three (u, theta_m, theta_m')
     triples, at the step's start, middle and end."""
-    f0 = f[0]
-    a1, b1, _, _ = _accel_forced(y[0], y[1], f0[0], f0[1], f0[2], stuck, s, p)
+    f0 = f[0]  # the inputs at the step's start (f[1]: middle, f[2]: end)
+    a1, b1, _, _ = _accel_forced(y[0], y[1], f0[IN_U], f0[IN_THM], f0[IN_THMD], stuck, s, p)
     _rk4_forced_from(y, dt, stuck, s, p, f, a1, b1, out)
 
 
@@ -122,11 +135,13 @@ def _rk4_forced_from(y, dt, stuck, s, p, f, a1, b1, out):
     th, thd, x, xd = y[0], y[1], y[2], y[3]
     _, fm, f1 = f
     k1 = (thd, a1, xd, b1)
-    a2, b2, _, _ = _accel_forced(th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], fm[0], fm[1], fm[2], stuck, s, p)
+    a2, b2, _, _ = _accel_forced(th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], fm[IN_U], fm[IN_THM], fm[IN_THMD],
+                                 stuck, s, p)
     k2 = (thd + 0.5 * dt * k1[1], a2, xd + 0.5 * dt * k1[3], b2)
-    a3, b3, _, _ = _accel_forced(th + 0.5 * dt * k2[0], thd + 0.5 * dt * k2[1], fm[0], fm[1], fm[2], stuck, s, p)
+    a3, b3, _, _ = _accel_forced(th + 0.5 * dt * k2[0], thd + 0.5 * dt * k2[1], fm[IN_U], fm[IN_THM], fm[IN_THMD],
+                                 stuck, s, p)
     k3 = (thd + 0.5 * dt * k2[1], a3, xd + 0.5 * dt * k2[3], b3)
-    a4, b4, _, _ = _accel_forced(th + dt * k3[0], thd + dt * k3[1], f1[0], f1[1], f1[2], stuck, s, p)
+    a4, b4, _, _ = _accel_forced(th + dt * k3[0], thd + dt * k3[1], f1[IN_U], f1[IN_THM], f1[IN_THMD], stuck, s, p)
     k4 = (thd + dt * k3[1], a4, xd + dt * k3[3], b4)
     out[0] = th + dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
     out[1] = thd + dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
@@ -144,7 +159,7 @@ def _event_forced(y, f, stuck, s, p):
     """Positive while the mode holds: s X' when slipping, mu n - |D| when sticking (under
     the inputs f = (u, theta_m, theta_m'))."""
     if stuck:
-        _, _, n, d = _accel_forced(y[0], y[1], f[0], f[1], f[2], True, 0.0, p)
+        _, _, n, d = _accel_forced(y[0], y[1], f[IN_U], f[IN_THM], f[IN_THMD], True, 0.0, p)
         return p[PAR_MU] * n - abs(d)
     return s * y[3]
 
@@ -153,6 +168,15 @@ def _event_forced(y, f, stuck, s, p):
 def _event(y, tau, stuck, s, p):
     """`_event_forced` under the row's excitation at tau."""
     return _event_forced(y, _forcing(tau, p), stuck, s, p)
+
+
+@njit(cache=True)
+def _event_at(ctx, a):
+    """The event function a fraction a into a pass: ctx = (y, t0, rest, stuck, s, p, tmp);
+    the RK4 sub-step of a * rest from (y, t0) is left in tmp."""
+    y, t0, rest, stuck, s, p, tmp = ctx
+    _rk4(y, t0, a * rest, stuck, s, p, tmp)
+    return _event(tmp, t0 + a * rest, stuck, s, p)
 
 
 @njit(cache=True)
@@ -190,8 +214,8 @@ def _step(y, tau, dt, mode, p, tmp):
     t0 = tau
     mu = p[PAR_MU]
     for it in range(_MAX_EVENTS + 1):
-        stuck = mode[0] != 0.0
-        s = mode[1]
+        stuck = mode[MODE_STUCK] != 0.0
+        s = mode[MODE_SIGN]
         if mu == 0.0 or it == _MAX_EVENTS:
             _rk4(y, t0, rest, stuck, s, p, tmp)
             _accept(y, tmp)
@@ -200,13 +224,13 @@ def _step(y, tau, dt, mode, p, tmp):
         if g0 < 0.0:
             if stuck:  # the drive already exceeds mu n: break away now
                 _, _, _, d = _accel(y[0], y[1], t0, True, 0.0, p)
-                mode[0] = 0.0
-                mode[1] = 1.0 if d > 0 else -1.0
+                mode[MODE_STUCK] = 0.0
+                mode[MODE_SIGN] = 1.0 if d > 0 else -1.0
             else:  # slipping against its own direction: stop and decide
                 y[3] = 0.0
                 st, sg = _decide(y, t0, p)
-                mode[0] = 1.0 if st else 0.0
-                mode[1] = sg
+                mode[MODE_STUCK] = 1.0 if st else 0.0
+                mode[MODE_SIGN] = sg
             continue
         _rk4(y, t0, rest, stuck, s, p, tmp)
         g1 = _event(tmp, t0 + rest, stuck, s, p)
@@ -226,49 +250,33 @@ def _step(y, tau, dt, mode, p, tmp):
                 hi, ghi = a, ga
             if glo == 0.0:  # it reverses at once: stick for the rest of the step
                 y[3] = 0.0
-                mode[0] = 1.0
-                mode[1] = 0.0
+                mode[MODE_STUCK] = 1.0
+                mode[MODE_SIGN] = 0.0
                 _rk4(y, t0, rest, True, 0.0, p, tmp)
                 _accept(y, tmp)
                 break
-        side = 0
-        for _ in range(60):
-            a = (lo * ghi - hi * glo) / (ghi - glo)
-            _rk4(y, t0, a * rest, stuck, s, p, tmp)
-            ga = _event(tmp, t0 + a * rest, stuck, s, p)
-            if ga > 0.0:
-                lo, glo = a, ga
-                if side == 1:
-                    ghi *= 0.5
-                side = 1
-            else:
-                hi, ghi = a, ga
-                if side == -1:
-                    glo *= 0.5
-                side = -1
-            if abs(ga) < 1e-14:  # converged on a (either side): switch there
-                hi = a
-                break
-            if hi - lo < 1e-12:
-                break
+        lo, hi, a, hit = illinois(_event_at, (y, t0, rest, stuck, s, p, tmp), lo, glo, hi, ghi, 60, 1e-12, 1e-14,
+                                  False)
+        if hit:  # converged on a (either side): switch there
+            hi = a
         _rk4(y, t0, hi * rest, stuck, s, p, tmp)
         _accept(y, tmp)
         t0 += hi * rest
         rest -= hi * rest
         if stuck:
-            mode[0] = 0.0
+            mode[MODE_STUCK] = 0.0
             _, _, _, d = _accel(y[0], y[1], t0, True, 0.0, p)
-            mode[1] = 1.0 if d > 0 else -1.0
+            mode[MODE_SIGN] = 1.0 if d > 0 else -1.0
         else:
             y[3] = 0.0
             st, sg = _decide(y, t0, p)
-            mode[0] = 1.0 if st else 0.0
-            mode[1] = sg
+            mode[MODE_STUCK] = 1.0 if st else 0.0
+            mode[MODE_SIGN] = sg
         if rest <= 1e-12 * dt:
             break
-    _, _, n, _ = _accel(y[0], y[1], tau + dt, mode[0] != 0.0, mode[1], p)
-    if n < mode[2]:
-        mode[2] = n
+    _, _, n, _ = _accel(y[0], y[1], tau + dt, mode[MODE_STUCK] != 0.0, mode[MODE_SIGN], p)
+    if n < mode[MODE_NMIN]:
+        mode[MODE_NMIN] = n
 
 
 @njit(cache=True)
@@ -278,14 +286,14 @@ def _step_forced(y, tau, dt, mode, p, tmp, f, a0):
     accelerations at y in the current mode (a0 = (theta'', X'', n, D) under f[0], as
     `_accel_forced` gives them): a step that keeps its mode throughout is the same RK4 step
     as `_step`'s, taken without computing the inputs; one that starts at or crosses a switch
-    is left to `_step`. mode[2] (the smallest n) is updated only then."""
-    stuck = mode[0] != 0.0
-    s = mode[1]
+    is left to `_step`. mode[MODE_NMIN] (the smallest n) is updated only then."""
+    stuck = mode[MODE_STUCK] != 0.0
+    s = mode[MODE_SIGN]
     check = p[PAR_MU] != 0.0
-    if check and not ((p[PAR_MU] * a0[2] - abs(a0[3])) if stuck else s * y[3]) > 0.0:
+    if check and not ((p[PAR_MU] * a0[A_N] - abs(a0[A_D])) if stuck else s * y[3]) > 0.0:
         _step(y, tau, dt, mode, p, tmp)
         return
-    _rk4_forced_from(y, dt, stuck, s, p, f, a0[0], a0[1], tmp)
+    _rk4_forced_from(y, dt, stuck, s, p, f, a0[A_THDD], a0[A_XDD], tmp)
     if check and _event_forced(tmp, f[2], stuck, s, p) < 0.0:
         _step(y, tau, dt, mode, p, tmp)
         return
@@ -297,35 +305,57 @@ def _set_mode(y, tau, p, mode):
     """Mode from the state: at rest, decided by the stick condition; else slip along X'."""
     if y[3] == 0.0:
         st, sg = _decide(y, tau, p)
-        mode[0] = 1.0 if st else 0.0
-        mode[1] = sg
+        mode[MODE_STUCK] = 1.0 if st else 0.0
+        mode[MODE_SIGN] = sg
     else:
-        mode[0] = 0.0
-        mode[1] = 1.0 if y[3] > 0 else -1.0
+        mode[MODE_STUCK] = 0.0
+        mode[MODE_SIGN] = 1.0 if y[3] > 0 else -1.0
 
 
 @njit(cache=True)
 def _init_mode(y, tau, p, mode):
     _set_mode(y, tau, p, mode)
-    mode[2] = np.inf
+    mode[MODE_NMIN] = np.inf
 
 
 @njit(cache=True)
 def _fix_twin_mode(y, tau, p, mode):
     """After a Benettin rescale: make the twin's mode agree with its new X'."""
-    if mode[0] == 0.0 and mode[1] * y[3] <= 0.0:
+    if mode[MODE_STUCK] == 0.0 and mode[MODE_SIGN] * y[3] <= 0.0:
         y[3] = 0.0  # a slip whose velocity the rescale reversed or zeroed: at rest now
     _set_mode(y, tau, p, mode)
+
+
+def kernel_row(nd, *, h: float = 0.0, omega: float = 0.0, forcing: float = FORCING_MOTOR_ANGLE,
+               paper_normal: bool = False, table_tau=None) -> np.ndarray:
+    """The one packer of a kernel parameter row: (NPAR,), or (NPAR + table size,) with a
+    schedule.
+
+    Args:
+        nd: the Eq. 6 groups (`Params.nondimensional()` of the system that runs): lambda_,
+            rho, nu, mu fill `PAR_LAMBDA` .. `PAR_MU`.
+        h, omega: the excitation's amplitude [rad, or m g l for a torque] and frequency
+            Omega / omega_n (`PAR_H`, `PAR_OMEGA`; unused by a schedule).
+        forcing: `FORCING_MOTOR_ANGLE`, `FORCING_TORQUE` or `FORCING_SCHEDULE` (`PAR_FORCING`).
+        paper_normal: the "paper" normal force instead of the newtonian one (`PAR_PAPER`).
+        table_tau: the schedule, a `pd_mujoco.targets.gait` curve table whose time is tau,
+            appended past the `NPAR` columns (forcing `FORCING_SCHEDULE` only).
+    """
+    row = np.zeros(NPAR)
+    row[PAR_LAMBDA], row[PAR_RHO], row[PAR_NU], row[PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
+    row[PAR_H], row[PAR_OMEGA] = h, omega
+    row[PAR_FORCING] = forcing
+    row[PAR_PAPER] = bool(paper_normal)
+    if (table_tau is None) != (forcing != FORCING_SCHEDULE):
+        raise ValueError("a kernel row has a schedule table exactly when its forcing is FORCING_SCHEDULE")
+    return row if table_tau is None else np.concatenate([row, np.asarray(table_tau, dtype=float)])
 
 
 def schedule_params(nd, table_tau) -> np.ndarray:
     """A parameter row (NPAR + table size,) for the Eq. 7 system at the groups `nd`
     (`Params.nondimensional()`, newtonian normal force) driven by the motor-angle schedule
-    `table_tau` (a `pd_mujoco.targets.gait` curve table whose time is tau)."""
-    row = np.zeros(NPAR)
-    row[PAR_LAMBDA], row[PAR_RHO], row[PAR_NU], row[PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
-    row[PAR_FORCING] = FORCING_SCHEDULE
-    return np.concatenate([row, np.asarray(table_tau, dtype=float)])
+    `table_tau` (a `pd_mujoco.targets.gait` curve table whose time is tau): `kernel_row`."""
+    return kernel_row(nd, forcing=FORCING_SCHEDULE, table_tau=table_tau)
 
 
 #: The step, its accelerations (at tau, or under given inputs) and the mode set-up, for

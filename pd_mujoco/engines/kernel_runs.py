@@ -11,24 +11,18 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .kernel import PAR_OMEGA, _fix_twin_mode, _init_mode, _step
+from .benettin import SECTION_AXES, START_AXES, renormalise, start_twin
+from .kernel import MODE_NMIN, MODE_STUCK, NMODE, PAR_OMEGA, _fix_twin_mode, _init_mode, _step
 
 __all__ = ["run_batch", "run_blocks", "simulate_history", "set_threads"]
 
 
-@njit(cache=True)
-def _renormalise(y, twin, lyap_d0):
-    """Benettin's step: log(separation / lyap_d0) over (theta, theta', X'), the twin pulled
-    back (in place) along the separation to lyap_d0, its X set to the reference's."""
-    d = math.sqrt((twin[0] - y[0]) ** 2 + (twin[1] - y[1]) ** 2 + (twin[3] - y[3]) ** 2)
-    if d == 0.0:
-        d = 1e-300
-    f = lyap_d0 / d
-    twin[0] = y[0] + f * (twin[0] - y[0])
-    twin[1] = y[1] + f * (twin[1] - y[1])
-    twin[3] = y[3] + f * (twin[3] - y[3])
-    twin[2] = y[2]
-    return math.log(d / lyap_d0)
+# The records of this module, by named field: a run's end yend (5,) = the state (4,) then
+# YEND_NMIN, the smallest normal force; a block's info (3,) = INFO_LOG_SUM the sum of
+# log(separation / d0), INFO_NMIN the smallest normal force, INFO_FIRST the first step off
+# the floor, in periods (-1: none).
+YEND_NMIN = 4
+INFO_LOG_SUM, INFO_NMIN, INFO_FIRST = range(3)
 
 
 @njit(cache=True)
@@ -38,7 +32,7 @@ def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
     dt = period / spp
     y = y0.copy()
     tmp = np.empty(4)
-    mode = np.empty(3)
+    mode = np.empty(NMODE)
     _init_mode(y, 0.0, p, mode)
     k0 = n_transient * spp
     for k in range(k0):
@@ -48,8 +42,7 @@ def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
     tmode = mode.copy()
     do_lyap = lyap_d0 > 0.0
     if do_lyap:
-        twin[0] += lyap_d0 / math.sqrt(2.0)
-        twin[1] += lyap_d0 / math.sqrt(2.0)
+        start_twin(y, twin, lyap_d0, START_AXES)
         _fix_twin_mode(twin, k0 * dt, p, tmode)
     logsum = 0.0
     for j in range(n_sample):
@@ -60,10 +53,10 @@ def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
                 _step(twin, k * dt, dt, tmode, p, tmp)
         sections[j + 1, :] = y
         if do_lyap:
-            logsum += _renormalise(y, twin, lyap_d0)
+            logsum += renormalise(y, twin, lyap_d0, SECTION_AXES)
             _fix_twin_mode(twin, (k0 + (j + 1) * spp) * dt, p, tmode)
     yend[:4] = y
-    yend[4] = mode[2]
+    yend[YEND_NMIN] = mode[MODE_NMIN]
     return logsum / (n_sample * period) if (do_lyap and n_sample > 0) else np.nan
 
 
@@ -95,11 +88,11 @@ def run_batch(y0, par, steps_per_period, n_transient, n_sample, lyap_d0=0.0):
     par = np.ascontiguousarray(par, dtype=float)
     nb = par.shape[0]
     sections = np.empty((nb, n_sample + 1, 4))
-    yend = np.empty((nb, 5))
+    yend = np.empty((nb, YEND_NMIN + 1))
     lyap = np.empty(nb)
     _run_batch_parallel(y0, par, int(steps_per_period), int(n_transient), int(n_sample),
                         float(lyap_d0), sections, yend, lyap)
-    return sections, yend[:, 4].copy(), lyap
+    return sections, yend[:, YEND_NMIN].copy(), lyap
 
 
 @njit(cache=True)
@@ -112,7 +105,7 @@ def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, inf
     dt = 2.0 * math.pi / om / spp
     y = y0.copy()
     tmp = np.empty(4)
-    mode = np.empty(3)
+    mode = np.empty(NMODE)
     _init_mode(y, 0.0, p, mode)
     sections[0, :] = y
     do_lyap = lyap_d0 > 0.0
@@ -120,8 +113,7 @@ def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, inf
     tmode = mode.copy()
     if do_lyap:
         if math.isnan(twin0[0]):
-            twin[0] += lyap_d0 / math.sqrt(2.0)
-            twin[1] += lyap_d0 / math.sqrt(2.0)
+            start_twin(y, twin, lyap_d0, START_AXES)
         else:
             for i in range(4):
                 twin[i] = twin0[i]
@@ -132,7 +124,7 @@ def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, inf
         for i in range(spp):
             k = j * spp + i
             _step(y, k * dt, dt, mode, p, tmp)
-            if first < 0.0 and mode[2] < 0.0:
+            if first < 0.0 and mode[MODE_NMIN] < 0.0:
                 first = (k + 1.0) / spp
             if do_lyap:
                 _step(twin, k * dt, dt, tmode, p, tmp)
@@ -142,12 +134,12 @@ def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, inf
                 sections[r, :] = np.nan
             break
         if do_lyap:
-            logsum += _renormalise(y, twin, lyap_d0)
+            logsum += renormalise(y, twin, lyap_d0, SECTION_AXES)
             _fix_twin_mode(twin, (j + 1) * spp * dt, p, tmode)
     twin_end[:] = twin
-    info[0] = logsum
-    info[1] = mode[2]
-    info[2] = first
+    info[INFO_LOG_SUM] = logsum
+    info[INFO_NMIN] = mode[MODE_NMIN]
+    info[INFO_FIRST] = first
 
 
 @njit(cache=True, parallel=True)
@@ -185,25 +177,25 @@ def run_blocks(y0, par, steps_per_period, n_periods, lyap_d0=0.0, twin0=None):
     tw = np.full((nb, 4), np.nan) if twin0 is None else np.ascontiguousarray(twin0, dtype=float)
     sections = np.empty((nb, int(n_periods) + 1, 4))
     twin_end = np.empty((nb, 4))
-    info = np.empty((nb, 3))
+    info = np.empty((nb, INFO_FIRST + 1))
     _run_blocks_parallel(y0, tw, par, int(steps_per_period), int(n_periods), float(lyap_d0), sections, twin_end, info)
-    first = np.where(info[:, 2] < 0, np.nan, info[:, 2])
-    return sections, twin_end, info[:, 0].copy(), info[:, 1].copy(), first
+    first = np.where(info[:, INFO_FIRST] < 0, np.nan, info[:, INFO_FIRST])
+    return sections, twin_end, info[:, INFO_LOG_SUM].copy(), info[:, INFO_NMIN].copy(), first
 
 
 @njit(cache=True)
 def _history(y0, p, dt, nsteps, out, stick):
     y = y0.copy()
     tmp = np.empty(4)
-    mode = np.empty(3)
+    mode = np.empty(NMODE)
     _init_mode(y, 0.0, p, mode)
     out[0, :] = y
-    stick[0] = mode[0] != 0.0
+    stick[0] = mode[MODE_STUCK] != 0.0
     for k in range(nsteps):
         _step(y, k * dt, dt, mode, p, tmp)
         out[k + 1, :] = y
-        stick[k + 1] = mode[0] != 0.0
-    return mode[2]
+        stick[k + 1] = mode[MODE_STUCK] != 0.0
+    return mode[MODE_NMIN]
 
 
 def simulate_history(y0, par, steps_per_period, n_periods):

@@ -1,11 +1,11 @@
-"""The two sweep engines behind `orbit_diagram`: the compiled reference kernel and MuJoCo.
+"""The two sweep engines behind `orbit_diagram`: the compiled kernel ("kernel") and MuJoCo ("mujoco").
 
 Both take a list of `Case`s (one per parameter value) and return a `SweepRun`: the
 non-dimensional state (theta [rad], theta' [1/tau], X = x / l, X' [1/tau]) at every section
 tau = (n_transient + j) T, T = 2 pi / omega, j = 0..n_periods (phase 0: theta_T = -h), the
 largest Lyapunov exponent when asked, and whether the base left the floor.
 
-- `run_reference`: `kernel.run_batch` (numba, RK4 with located stick-slip switches), all
+- `run_kernel`: `kernel_runs.run_batch` (numba, RK4 with located stick-slip switches), all
   cases in parallel over `workers` threads; with `continuation`, one case after the other,
   each from the previous case's last section state.
 - `run_mujoco`: `mujoco.rollout` over a list of models (one per case, same size
@@ -27,6 +27,7 @@ largest Lyapunov exponent when asked, and whether the base left the floor.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Callable, NamedTuple
 
@@ -37,21 +38,26 @@ import numpy as np
 from ..targets.excitation import Excitation
 from .mujoco.model import ContactSettings, Robot, build_model
 from ..params import Params
+from . import renamed_engine
 from .exact import NORMAL_FORCES
 from .mujoco.run import capture_mujoco_warnings, step_times
+from . import benettin as B
 from . import kernel as K
 from . import kernel_runs as KR
 
-__all__ = ["Case", "SweepRun", "run_reference", "run_mujoco", "SWEEP_ENGINES", "NORMAL_FORCES", "reference_params",
+__all__ = ["Case", "SweepRun", "run_kernel", "run_reference", "run_mujoco", "SWEEP_ENGINES", "sweep_engine",
+           "NORMAL_FORCES", "kernel_params", "reference_params",
            "mujoco_steps_per_period", "block_advance", "Block"]
 
 #: The engines a sweep runs on: the numba kernel of Eq. 7 and MuJoCo (batched rollouts).
-SWEEP_ENGINES = ("reference", "mujoco")
+SWEEP_ENGINES = ("kernel", "mujoco")
 #: The touch sensor (models/pd_viscoelastic.xml) that reads the floor's normal force [N].
 FLOOR_NORMAL_SENSOR = "floor_normal"
-#: Separation of the Benettin twin (max-norm units of the section state).
+#: Separation of the Benettin twin (Euclidean, over theta, theta', X' of the section state; `benettin`).
 LYAPUNOV_D0 = 1e-8
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+#: Where a FULLPHYSICS row [t, x, z, theta, x', z', theta'] keeps its positions and velocities.
+_QPOS, _QVEL = 1, 4
 
 
 class Block(NamedTuple):
@@ -99,27 +105,39 @@ class SweepRun:
     last_full_state: np.ndarray | None = None
 
 
-def reference_params(case: Case) -> np.ndarray:
-    """The kernel's parameter row (NPAR,) of a case."""
-    nd = case.physical.nondimensional()
-    row = np.zeros(K.NPAR)
-    row[K.PAR_LAMBDA], row[K.PAR_RHO], row[K.PAR_NU], row[K.PAR_MU] = nd.lambda_, nd.rho, nd.nu, nd.mu
-    row[K.PAR_H], row[K.PAR_OMEGA] = case.excitation.h, case.excitation.omega
-    row[K.PAR_FORCING] = case.excitation.mode == "torque"
-    row[K.PAR_PAPER] = case.normal_force == "paper"
-    return row
+def kernel_params(case: Case) -> np.ndarray:
+    """The kernel's parameter row (NPAR,) of a case (`kernel.kernel_row`)."""
+    exc = case.excitation
+    return K.kernel_row(case.physical.nondimensional(), h=exc.h, omega=exc.omega,
+                        forcing=K.FORCING_TORQUE if exc.mode == "torque" else K.FORCING_MOTOR_ANGLE,
+                        paper_normal=case.normal_force == "paper")
 
 
-def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+#: The old name of `kernel_params`, kept for one release.
+reference_params = kernel_params
+
+
+def sweep_engine(engine: str) -> str:
+    """`engine` checked against `SWEEP_ENGINES`; the old word "reference" (the numba kernel
+    here) is accepted for one release with a DeprecationWarning."""
+    engine, note = renamed_engine(engine, "kernel")
+    if note:
+        warnings.warn(note, DeprecationWarning, stacklevel=3)
+    if engine not in SWEEP_ENGINES:
+        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
+    return engine
+
+
+def run_kernel(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                   theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
                   progress: Callable[[int], None] | None = None, initial_states=None) -> SweepRun:
-    """Run `cases` on the compiled reference kernel (see the module docstring).
+    """Run `cases` on the compiled kernel (see the module docstring).
 
     steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
     cases finish; initial_states: (V, 4) start states (theta, theta', X, X') per case
     instead of rest at theta0 (not with continuation).
     """
-    par = np.stack([reference_params(c) for c in cases])
+    par = np.stack([kernel_params(c) for c in cases])
     nv = len(cases)
     with KR.threads(workers):
         d0 = LYAPUNOV_D0 if lyapunov else 0.0
@@ -142,7 +160,11 @@ def run_reference(cases, n_transient: int, n_periods: int, *, continuation: bool
         return SweepRun(sections, lyap, n_min < 0, n_min)
 
 
-def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 256, workers: int | None = 1,
+#: The old name of `run_kernel`, kept for one release.
+run_reference = run_kernel
+
+
+def block_advance(cases, engine: str = "kernel", *, steps_per_period: int = 256, workers: int | None = 1,
                   contact: ContactSettings | None = None) -> Callable:
     """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
     -> `settle.Block` for the cases `index`, from non-dimensional section states.
@@ -153,8 +175,9 @@ def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 2
     twin per block.
     """
 
-    if engine == "reference":
-        par = np.stack([reference_params(c) for c in cases])
+    engine = sweep_engine(engine)
+    if engine == "kernel":
+        par = np.stack([kernel_params(c) for c in cases])
 
         def advance(index, states, twins, n, lyapunov):
             with KR.threads(workers):
@@ -162,8 +185,6 @@ def block_advance(cases, engine: str = "reference", *, steps_per_period: int = 2
                                                             LYAPUNOV_D0 if lyapunov else 0.0, twins)
             return Block(s, tw, log_sum, n_min, first)
         return advance
-    if engine != "mujoco":
-        raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
 
     full = {}  # case index -> its MuJoCo state at the end of its last block
 
@@ -198,8 +219,8 @@ def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params
     if y0 is None:
         robot.reset(theta=theta0)
     else:
-        wn, l = params.omega_n, params.l
-        robot.reset(theta=float(y0[0]), theta_dot=float(y0[1]) * wn, x=float(y0[2]) * l, x_dot=float(y0[3]) * l * wn)
+        theta, theta_dot, x, x_dot = params.nondimensional().state_to_si(*(float(v) for v in y0))
+        robot.reset(theta=theta, theta_dot=theta_dot, x=x, x_dot=x_dot)
     state = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
     mujoco.mj_getState(model, robot.data, state, _STATE_SPEC)
     return state
@@ -207,11 +228,10 @@ def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params
 
 def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
     """FULLPHYSICS rows (..., 7) = [t, x, z, theta, x', z', theta'] -> (..., 4) non-dimensional."""
-    wn, l = params.omega_n, params.l
-    q = 1 + Robot.QPOS_X
-    v = 1 + 3 + Robot.QVEL_X
-    return np.stack([states[..., 1 + Robot.QPOS_THETA], states[..., 4 + Robot.QVEL_THETA] / wn,
-                     states[..., q] / l, states[..., v] / (l * wn)], axis=-1)
+    return np.stack(params.nondimensional().state_to_tau(states[..., _QPOS + Robot.QPOS_THETA],
+                                                          states[..., _QVEL + Robot.QVEL_THETA],
+                                                          states[..., _QPOS + Robot.QPOS_X],
+                                                          states[..., _QVEL + Robot.QVEL_X]), axis=-1)
 
 
 def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
@@ -221,7 +241,7 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);
-    initial_states: as `run_reference`; initial_full_states: (V, nstate) MuJoCo
+    initial_states: as `run_kernel`; initial_full_states: (V, nstate) MuJoCo
     FULLPHYSICS states to start from instead (a previous run's `last_full_state`, so that
     the contact continues where it was), not with continuation.
     """
@@ -261,7 +281,7 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
             if continuation and start_state is not None:
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
-                init[0, 1 + Robot.QPOS_X] = 0.0
+                init[0, _QPOS + Robot.QPOS_X] = 0.0
             res = _rollout_group(pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov,
                                  nthread, chunk_steps)
             for k, i in enumerate(group):
@@ -334,6 +354,8 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
     log_sum = np.zeros(nb)
     k_twin0 = np.full(nb, -1)
     k_twin_last = np.full(nb, -1)
+    # what a twin's pull-back scales: the whole state but the time and the base's x
+    full_axes = np.array([i for i in range(_QPOS, nstate) if i != _QPOS + Robot.QPOS_X], dtype=np.int64)
     done = 0
     while done < nsteps:
         n = min(chunk_steps, nsteps - done)
@@ -349,9 +371,9 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
         for b in range(nb):
             sel = np.nonzero((k_sec[b] >= done) & (k_sec[b] <= done + n))[0]
             out_full[b, sel] = full[b, k_sec[b][sel] - done]
-            max_z[b] = max(max_z[b], float(np.max(full[b, :, 1 + Robot.QPOS_Z])))
+            max_z[b] = max(max_z[b], float(np.max(full[b, :, _QPOS + Robot.QPOS_Z])))
             min_n[b] = min(min_n[b], float(np.min(sensors[b, :, n_adr])))
-            off = (sensors[b, :, n_adr] <= 0) | (traj[b, :, 1 + Robot.QPOS_Z] > 0)
+            off = (sensors[b, :, n_adr] <= 0) | (traj[b, :, _QPOS + Robot.QPOS_Z] > 0)
             if first_off[b] < 0 and off.any():
                 first_off[b] = done + 1 + int(np.argmax(off))
         state = traj[:, -1, :].copy()
@@ -363,27 +385,26 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
                 if done < k_lyap0[b]:
                     twin[:] = ref
                     continue
-                p = cases[b].physical
-                sep = _to_section(twin, p) - _to_section(ref, p)
-                d = math.sqrt(sep[0] ** 2 + sep[1] ** 2 + sep[3] ** 2)
+                nd = cases[b].physical.nondimensional()
                 if k_twin0[b] < 0:
                     k_twin0[b] = done
-                    twin[1 + Robot.QPOS_THETA] += LYAPUNOV_D0 / math.sqrt(2)
-                    twin[4 + Robot.QVEL_THETA] += LYAPUNOV_D0 / math.sqrt(2) * p.omega_n
+                    twin[_QPOS + Robot.QPOS_THETA] += LYAPUNOV_D0 / math.sqrt(2)
+                    twin[_QVEL + Robot.QVEL_THETA] += nd.rate_to_si(LYAPUNOV_D0 / math.sqrt(2))
                 elif done <= k_sec[b][-1]:
-                    d = d if d > 0 else 1e-300
+                    # Benettin's step (`benettin`): measured in the section coordinates, the
+                    # whole MuJoCo state pulled back, the base's x set to the reference's
+                    d = B.separation(_to_section(ref, cases[b].physical), _to_section(twin, cases[b].physical),
+                                     B.SECTION_AXES)
                     log_sum[b] += math.log(d / LYAPUNOV_D0)
                     k_twin_last[b] = done
-                    diff = twin[1:] - ref[1:]
-                    twin[1:] = ref[1:] + diff * (LYAPUNOV_D0 / d)
-                    twin[1 + Robot.QPOS_X] = ref[1 + Robot.QPOS_X]
+                    B.pull_back(ref, twin, LYAPUNOV_D0 / d, full_axes)
             prev = state.copy()
     sections = np.stack([_to_section(out_full[b], cases[b].physical) for b in range(nb)])
     lyap = np.full(nb, np.nan)
     measured = k_twin_last > k_twin0  # (both -1 where the twin never started)
     if lyapunov and measured.any():
-        wn = np.array([c.physical.omega_n for c in cases])
-        span = (k_twin_last - k_twin0) * dts * wn  # [tau]
+        span = np.array([c.physical.nondimensional().time_to_tau((k_twin_last[b] - k_twin0[b]) * dts[b])
+                         for b, c in enumerate(cases)])  # [tau]
         lyap[measured] = log_sum[measured] / span[measured]
     # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
     # or the skid rose above the floor.
