@@ -13,7 +13,7 @@ from pd_mujoco.analysis.poincare import stroboscopic
 from pd_mujoco.engines import kernel as K
 from pd_mujoco.engines import kernel_runs as KR
 from pd_mujoco.analysis.bifurcation import make_case
-from pd_mujoco.engines.sweeps import reference_params
+from pd_mujoco.engines.sweeps import kernel_params
 from pd_mujoco.engines.exact import simulate_reference
 
 
@@ -21,13 +21,59 @@ def test_stroboscopic_picks_one_point_per_period_at_the_phase():
     period, phase = 0.7, 0.25
     t = np.linspace(0.0, 10.0, 4001)
     signal = np.column_stack([np.sin(2 * np.pi * t / period), t])
-    ts, ys = stroboscopic(t, signal, period, n_transient=2, phase=phase)
+    with pytest.deprecated_call():
+        ts, ys = stroboscopic(t, signal, period, n_transient=2, phase=phase)
     expected_count = int(np.floor((10.0 - (2 + phase) * period) / period)) + 1
     assert len(ts) == expected_count
     np.testing.assert_allclose(np.diff(ts), period, rtol=1e-12)
     np.testing.assert_allclose(ts[0], (2 + phase) * period, rtol=1e-12)
     np.testing.assert_allclose(ys[:, 1], ts, atol=1e-12)  # the sample is taken at ts exactly
     np.testing.assert_allclose(ys[:, 0], np.sin(2 * np.pi * phase), atol=2e-5)
+
+
+def test_kernel_sections_are_the_run_at_whole_periods():
+    """The kernel's stroboscopic section (run_batch) is its recorded run (simulate_history)
+    sampled at tau = (n_transient + j) T, the same steps, to the last bit."""
+    par = _row(h=0.8, omega=1.3)
+    y0 = np.array([-math.pi / 3, 0.0, 0.0, 0.0])
+    sections, _, _ = KR.run_batch(y0[None], par[None], 64, 3, 5)
+    _, y, _, _ = KR.simulate_history(y0, par, 64, 8)
+    np.testing.assert_array_equal(sections[0], y[3 * 64::64])
+
+
+def test_benettin_step_pulls_the_twin_back_to_d0_along_the_separation():
+    from pd_mujoco.engines import benettin as B
+
+    ref = np.array([0.3, -0.2, 5.0, 0.1])
+    twin = ref + np.array([3e-6, -4e-6, 7.0, 12e-6])  # 13e-6 away over (theta, theta', X')
+    log_ratio = B.renormalise(ref, twin, 1e-8, B.SECTION_AXES)
+    assert log_ratio == pytest.approx(math.log(13e-6 / 1e-8), rel=1e-12)
+    np.testing.assert_allclose(twin - ref, np.array([3, -4, 0, 12]) / 13 * 1e-8, rtol=1e-6, atol=1e-22)  # (cancellation)
+    assert twin[2] == ref[2]  # X, which drifts, is the reference's
+    fresh = np.empty(4)
+    B.start_twin(ref, fresh, 1e-8, B.START_AXES)
+    assert B.separation(ref, fresh, B.SECTION_AXES) == pytest.approx(1e-8, rel=1e-12)
+    assert fresh[3] == ref[3] and fresh[2] == ref[2]
+
+
+def test_illinois_finds_a_closed_form_root():
+    from numba import njit
+
+    from pd_mujoco.engines.regula_falsi import illinois
+
+    @njit
+    def g(ctx, a):  # cos(k a): > 0 below the root pi / (2 k), < 0 above it
+        return math.cos(ctx[0] * a)
+
+    @njit
+    def root(k, gtol, bisect):
+        return illinois(g, (k,), 1.0 / k, math.cos(1.0), 2.0 / k, math.cos(2.0), 100, 1e-13, gtol, bisect)
+
+    for bisect in (False, True):
+        lo, hi, a, hit = root(1.5, 0.0, bisect)  # gtol 0: it narrows the bracket to xtol
+        assert not hit and lo <= math.pi / 3 <= hi and hi - lo < 1e-13
+        lo, hi, a, hit = root(1.5, 1e-6, bisect)  # it stops on |g| < gtol, at a
+        assert hit and abs(math.cos(1.5 * a)) < 1e-6 and lo <= a <= hi
 
 
 def test_period_two_signal_is_period_two_and_noise_is_not_periodic():
@@ -54,7 +100,7 @@ def test_damped_oscillator_exponent_is_its_decay_rate():
 
 
 def _row(**kw):
-    return reference_params(make_case(kw))
+    return kernel_params(make_case(kw))
 
 
 def test_kernel_frictionless_conserves_horizontal_momentum():
@@ -71,7 +117,7 @@ def _assert_kernel_follows_reference(fixed: dict, n_per: int, samples_per_period
     -pi/3, compared at kernel grid points. Returns the kernel's stick flags."""
     case = make_case(fixed)
     params, exc = case.params, case.excitation
-    tau, y, stick, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], reference_params(case), 256, n_per)
+    tau, y, stick, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], kernel_params(case), 256, n_per)
     duration = n_per * exc.period(params)
     ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params),
                              sample_dt=duration / (n_per * samples_per_period))
@@ -133,7 +179,7 @@ def test_period_one_orbit_has_the_excitations_mirror_symmetry(normal_force):
     theta -> -theta, x -> -x, so a symmetric period-one orbit satisfies theta(tau + T/2) =
     -theta(tau), X'(tau + T/2) = -X'(tau), and its mean progression per period is zero."""
     case = make_case({"h": 1.0, "omega": 1.7}, normal_force=normal_force)
-    par = reference_params(case)
+    par = kernel_params(case)
     spp = 256
     _, settle, _, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], par, spp, 100)
     tau, y, _, _ = KR.simulate_history(settle[-1], par, spp, 2)
@@ -142,3 +188,21 @@ def test_period_one_orbit_has_the_excitations_mirror_symmetry(normal_force):
     np.testing.assert_allclose(y[half:half + spp, 3], -y[:spp, 3], atol=1e-6)
     progression = (y[2 * spp, 2] - y[0, 2]) / 2
     assert abs(progression) < 1e-6 and np.ptp(y[:, 2]) > 0.01  # it oscillates, in place
+
+
+def test_old_engine_word_reference_is_deprecated_and_maps_per_command():
+    """`reference` meant the kernel in the sweeps and the exact ODE in closed-loop runs."""
+    from pd_mujoco import Params
+    from pd_mujoco.analysis import orbit_diagram
+    from pd_mujoco.control import run_cycles
+    from pd_mujoco.engines import ENGINES, renamed_engine
+
+    assert ENGINES == ("exact", "kernel", "mujoco")
+    assert renamed_engine("kernel", "kernel") == ("kernel", None)
+    with pytest.deprecated_call(match="'kernel'"):
+        old = orbit_diagram("h", [0.7], engine="reference", n_transient=2, n_periods=3)
+    new = orbit_diagram("h", [0.7], engine="kernel", n_transient=2, n_periods=3)
+    np.testing.assert_array_equal(old.sections, new.sections)
+    assert old.settings["engine"] == "kernel"
+    with pytest.deprecated_call(match="'exact'"), pytest.raises(ValueError, match="normal_force"):
+        run_cycles(Params.paper(), None, 1, engine="reference", normal_force="bogus")

@@ -28,7 +28,7 @@ def test_engines_agree_on_period_and_progression(param, values, excitation_mode)
     # the paper's parameters; the value not swept stays at h = 1 or omega = 1.7; 50 periods
     # settle every orbit
     kw = dict(n_transient=50, n_periods=8, workers=2, excitation_mode=excitation_mode)
-    ref = orbit_diagram(param, values, engine="reference", **kw)
+    ref = orbit_diagram(param, values, engine="kernel", **kw)
     muj = orbit_diagram(param, values, engine="mujoco", **kw)
     assert [c["class"] for c in ref.classes] == [c["class"] for c in muj.classes]
     assert ref.periods == muj.periods
@@ -46,7 +46,7 @@ def test_engines_agree_where_the_base_leaves_the_floor():
     contact then carries nothing at some step. Both engines mark the same values."""
     values = [1.40, 1.42, 1.44, 1.46]
     kw = dict(n_transient=30, n_periods=4, workers=2)
-    ref = orbit_diagram("h", values, engine="reference", **kw)
+    ref = orbit_diagram("h", values, engine="kernel", **kw)
     muj = orbit_diagram("h", values, engine="mujoco", **kw)
     classes = [c["class"] for c in ref.classes]
     assert classes == ["periodic", "periodic", "left-floor", "left-floor"]

@@ -45,7 +45,7 @@ CASES = [
     ("run_cycle", ["--profile", "missing.json"], "missing.json"),
     ("run_cycle", ["--profile", "bad.json"], "bad.json"),
     ("run_cycle", ["--profile", "neg.json"], "P1"),
-    ("run_cycle", ["--normal-force", "paper"], "--engine reference"),
+    ("run_cycle", ["--normal-force", "paper"], "--engine exact"),
     ("run_cycle", ["--engine", "bullet"], "bullet"),
     ("run_cycle", ["--video", "run.avi"], ".mp4"),
     ("run_cycle", ["--video", "nowhere/run.mp4"], "nowhere"),
@@ -56,7 +56,7 @@ CASES = [
     ("run_cycle", ["--out", "link", "--force"], "symbolic link"),
     ("run_cycle", ["--out", "/proc/pd_mujoco/run"], "cannot create folder '/proc/pd_mujoco'"),
     ("run_cycle", ["--out", "/proc/run"], "cannot write in folder '/proc'"),
-    ("run_cycle", ["--system", "pdc", "--engine", "reference", "--profile", "violent.json"], "leaves the floor"),
+    ("run_cycle", ["--system", "pdc", "--engine", "exact", "--profile", "violent.json"], "leaves the floor"),
     ("run_cycle", ["--system", "viscoelastic", "--param", "c=100"], "--param nu = 3886"),
     # crossval.py
     ("crossval", ["--periods", "0"], "--periods"),
@@ -414,7 +414,7 @@ def test_run_that_leaves_the_floor_is_kept_with_a_warning_and_its_intervals(tmp_
     assert starts == pytest.approx(list(table["t_s"][i]), abs=1e-9)
     # the exact reference, on the same closed loop, loses the floor at the same instant
     with pytest.raises(NegativeNormalForce) as exact:
-        run_cycles(Params.paper(), Profile.from_dict(VIOLENT), 1, system="pdc", engine="reference")
+        run_cycles(Params.paper(), Profile.from_dict(VIOLENT), 1, system="pdc", engine="exact")
     assert starts[0] == pytest.approx(exact.value.time, abs=2e-3)
 
 
@@ -550,7 +550,7 @@ def test_a_blown_up_point_is_diverged_with_null_numbers_in_strict_json(tmp_path)
     d = orbit_diagram("h", [1.0, 1e6], n_transient=2, n_periods=4)
     assert [c["class"] for c in d.classes][1] == "diverged" and d.classes[0]["class"] != "diverged"
     assert np.isnan(d.progression[1]) and np.isfinite(d.progression[0])
-    args = argparse.Namespace(lyapunov=False, transient=2, periods=4, engine="reference", excitation="motor_angle",
+    args = argparse.Namespace(lyapunov=False, transient=2, periods=4, engine="kernel", excitation="motor_angle",
                               normal_force="newtonian", system="viscoelastic")
     _script("bifurcation")._write_diagram(d, None, tmp_path, args, [], None)
     text = (tmp_path / "summary.json").read_text()

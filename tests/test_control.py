@@ -22,7 +22,7 @@ def mujoco_runs():
 
 @pytest.fixture(scope="module")
 def reference_runs():
-    return {s: run_cycles(PARAMS, PROFILE, 1, system=s, engine="reference") for s in ("viscoelastic", "pdc")}
+    return {s: run_cycles(PARAMS, PROFILE, 1, system=s, engine="exact") for s in ("viscoelastic", "pdc")}
 
 
 def _tracking_error(traj):
@@ -136,14 +136,14 @@ def test_bad_arguments_refused():
         run_cycles(PARAMS, PROFILE, 0)
     with pytest.raises(ValueError, match="engine"):
         run_cycles(PARAMS, PROFILE, 1, engine="bullet")
-    with pytest.raises(ValueError, match="needs engine='reference'"):
+    with pytest.raises(ValueError, match="needs engine='exact'"):
         run_cycles(PARAMS, PROFILE, 1, normal_force="paper")
 
 
 def test_paper_normal_force_variant_tracks_and_moves_the_base_differently(reference_runs):
     """SPEC's printed-Eq.-4 normal force on the reference: the law still tracks, and the
     (unphysical) extra term changes the friction, hence the distance (reported, not bounded)."""
-    paper = run_cycles(PARAMS, PROFILE, 1, engine="reference", normal_force="paper")
+    paper = run_cycles(PARAMS, PROFILE, 1, engine="exact", normal_force="paper")
     newton = reference_runs["viscoelastic"]
     assert _tracking_error(paper) <= 0.01
     assert paper.distance > 0 and paper.distance != newton.distance

@@ -1,5 +1,6 @@
 import math
 
+import numpy as np
 import pytest
 
 from pd_mujoco import Params
@@ -71,3 +72,19 @@ def test_for_system_names_the_robot_and_refuses_others():
     assert (p.for_system("pdc").k, p.for_system("pdc").c) == (0.0, 0.0)
     with pytest.raises(ValueError, match="'series'"):
         p.for_system("series")
+
+
+def test_si_tau_conversion_is_the_eq6_scaling_and_inverts():
+    """tau = omega_n t, theta' = theta_dot / omega_n, X = x / l, X' = x_dot / (l omega_n)."""
+    p = Params(M=1.3, m=0.21, l=0.77, g=3.7, mu=0.4, k=2.5, c=0.03)
+    nd = p.nondimensional()
+    wn = math.sqrt(3.7 / 0.77)
+    si = (0.4, 2.0, 0.05, -0.3)  # theta [rad], theta_dot [rad/s], x [m], x_dot [m/s]
+    tau = nd.state_to_tau(*si)
+    assert tau == pytest.approx((0.4, 2.0 / wn, 0.05 / 0.77, -0.3 / (0.77 * wn)), rel=1e-15)
+    assert nd.state_to_si(*tau) == pytest.approx(si, rel=1e-15)
+    assert nd.time_to_tau(2.0) == pytest.approx(2.0 * wn, rel=1e-15)
+    assert nd.time_to_si(nd.time_to_tau(2.0)) == pytest.approx(2.0, rel=1e-15)
+    assert nd.speed_m_per_s == pytest.approx(0.77 * wn, rel=1e-15)
+    t = np.linspace(0, 1, 5)  # arrays too
+    np.testing.assert_allclose(nd.time_to_si(nd.time_to_tau(t)), t, rtol=1e-15)

@@ -119,7 +119,7 @@ def test_stick_ratio_is_the_references_friction_over_mu_n():
 
     params = Params.paper()
     profile = Profile.designed_for(params)
-    tr = run_cycles(params, profile, 1, engine="reference")
+    tr = run_cycles(params, profile, 1, engine="exact")
     theta_ddot = np.gradient(tr.theta_dot, tr.t)
     # stuck samples whose neighbours are stuck too and not across a jump of theta_d''
     smooth = np.min(np.abs(tr.t[:, None] - profile.boundaries[None, :]), axis=1) > 1.5 * np.diff(tr.t).max()

@@ -116,7 +116,7 @@ def test_reference_engine_record_renders(swing):
     ref = Trajectory(**{name: getattr(swing, name) for name in
                         ("t", "theta", "theta_dot", "x", "x_dot", "u", "theta_m", "theta_m_dot",
                          "normal_force", "friction", "stick")},
-                     params=swing.params, engine="reference")
+                     params=swing.params, engine="exact")
     ref.x = ref.x + 0.05  # a different record: the side camera must show the shift
     with TrajectoryRenderer(swing, width=W, height=H, camera="side", shadows=False, overlay=False) as a, \
          TrajectoryRenderer(ref, width=W, height=H, camera="side", shadows=False, overlay=False) as b:

@@ -64,7 +64,7 @@ def test_per_system_profile_file(tmp_path):
     (["--param", "bogus=1"], "bogus"),
     (["--param", "M=-1"], "Params.M"),
     (["--engine", "bullet"], "--engine"),
-    (["--normal-force", "paper"], "--engine reference"),
+    (["--normal-force", "paper"], "--engine exact"),
     (["--profile", "missing.json"], "missing.json"),
     (["--bogus"], "--bogus"),
 ])

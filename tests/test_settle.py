@@ -145,10 +145,10 @@ def test_issue_points_get_their_independent_labels_at_the_atlas_defaults():
 def test_kernel_blocks_continue_one_run_exactly():
     from pd_mujoco.engines import kernel as K
     from pd_mujoco.engines import kernel_runs as KR
-    from pd_mujoco.engines.sweeps import LYAPUNOV_D0, reference_params
+    from pd_mujoco.engines.sweeps import LYAPUNOV_D0, kernel_params
 
     case = make_case({"h": 1.2, "omega": 1.1, "rho": 0.5, "nu": 0.6})
-    par = reference_params(case)[None]
+    par = kernel_params(case)[None]
     y0 = np.array([[-math.pi / 3, 0, 0, 0]])
     whole, _, lyap = KR.run_batch(y0, par, 256, 0, 40, LYAPUNOV_D0)
     a = KR.run_blocks(y0, par, 256, 20, LYAPUNOV_D0)

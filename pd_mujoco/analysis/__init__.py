@@ -4,11 +4,12 @@ validation, plots.
 
 Nonlinear dynamics of the open-loop robot (paper Section IV): stroboscopic Poincare
 sections, orbit diagrams and (h, omega) maps, periodicity classification and Lyapunov
-exponents, on two sweep engines (the compiled reference kernel and MuJoCo rollouts).
+exponents, on two sweep engines ("kernel", the compiled numba kernel, and "mujoco", MuJoCo
+rollouts).
 
-The sweeps compute their sections and exponents inside the engines; `lyapunov.benettin`
-(Benettin's method for any map) and `poincare.stroboscopic` (sections of a sampled signal)
-are the generic tools, kept for checks and for signals from elsewhere. `settle` classifies
+The sweeps compute their sections and exponents inside the engines, with the one Benettin
+step (`pd_mujoco.engines.benettin`) that `lyapunov.benettin` drives for any map;
+`poincare.stroboscopic` (sections of a sampled signal) is deprecated. `settle` classifies
 block by block until an orbit has settled (the atlas's rules); orbit diagrams and maps use
 the fixed-count rule of `classify`.
 
@@ -22,8 +23,8 @@ from .bifurcation import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, VARIANTS, Orbi
                           diagram_windows, engine_variants, make_case, orbit_diagram, parameter_map, time_history,
                           variant_windows)
 from .classify import classify_orbit, detect_period
-from ..engines.sweeps import Case, run_mujoco, run_reference
+from ..engines.sweeps import Case, run_kernel, run_mujoco, run_reference
 
 __all__ = ["PAPER_RANGES", "PAPER_WINDOWS", "VARIANTS", "SWEEPABLE", "OrbitDiagram", "class_windows", "classify_run", "diagram_windows",
            "engine_variants", "make_case", "orbit_diagram", "parameter_map", "time_history", "variant_windows",
-           "classify_orbit", "detect_period", "Case", "run_mujoco", "run_reference"]
+           "classify_orbit", "detect_period", "Case", "run_kernel", "run_mujoco", "run_reference"]
