@@ -38,7 +38,7 @@ from pd_mujoco.cli.parsing import OneLineParser, param_overrides
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
 from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
-from pd_mujoco.targets.gait import Gait
+from pd_mujoco.targets.gait import Gait, design_system
 from pd_mujoco.analysis.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
                                run_metrics)
 from pd_mujoco.engines.mujoco.model import ContactSettings
@@ -245,7 +245,7 @@ def main(argv=None) -> int:
         bound = claimed.get("max_torque_Nm") if (claimed and isinstance(prof, Gait) and prof.design != "series") \
             else None
         try:
-            tr = run_cycles(params, prof, args.cycles, system="viscoelastic" if s == "series" else s,
+            tr = run_cycles(params, prof, args.cycles, system=design_system(s),
                             engine=args.engine, normal_force=args.normal_force, on_step=on_step,
                             start_state=start_state, torque_limit=bound)
         except NegativeNormalForce as e:
@@ -291,7 +291,7 @@ def main(argv=None) -> int:
     if video is not None:
         from pd_mujoco.viz.render import write_run_video
 
-        write_run_video({("viscoelastic" if s == "series" else s): tr for s, tr in trajs.items()}, video.path,
+        write_run_video({design_system(s): tr for s, tr in trajs.items()}, video.path,
                         profile=profiles[systems[0]])
         video.release()
         note_written(args.video)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..targets.gait import Gait
+from ..targets.gait import Gait, design_system
 from .gait_eval import GaitResult
 from ..params import Params
 from .problem import FROM_REST_CYCLES, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE, SATURATION_TOLERANCE, TORQUE_SLACK
@@ -77,7 +77,7 @@ def mujoco_check(gait: Gait, result: GaitResult, params: Params, max_torque_Nm: 
     from ..control import run_cycles
     from ..analysis.metrics import motor_torque_and_speed
 
-    system = "pdc" if gait.design == "pdc" else "viscoelastic"
+    system = design_system(gait.design)
     n = max(int(result.cycles), from_rest_cycles) + MUJOCO_CHECK_CYCLES
     start = rest_state(gait)
     limited = gait.design != "series"

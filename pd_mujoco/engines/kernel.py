@@ -1,4 +1,4 @@
-"""Compiled (numba) batch kernel of the reference model (SPEC equations, Eq. 7 form).
+"""Compiled (numba) batch kernel of the exact model (SPEC equations, Eq. 7 form): engine "kernel".
 
 Non-dimensional state y = (theta [rad], theta' [1/tau], X = x / l, X' [1/tau]) with
 tau = omega_n t. Per batch member the parameters are

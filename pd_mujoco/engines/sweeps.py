@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable, NamedTuple
 
 import mujoco
@@ -72,21 +72,21 @@ class Block(NamedTuple):
 
 @dataclass(frozen=True)
 class Case:
-    """One run: physical parameters, excitation, normal-force variant and system."""
+    """One run: physical parameters, excitation, normal-force variant and system.
+
+    `physical` is the parameters the system runs with (`Params.for_system`), resolved once
+    here; the engines take it from the case."""
 
     params: Params
     excitation: Excitation
     normal_force: str = "newtonian"
     system: str = "viscoelastic"
+    physical: Params = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.normal_force not in NORMAL_FORCES:
             raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {self.normal_force!r}")
-        self.params.for_system(self.system)  # refuses an unknown system
-
-    @property
-    def physical(self) -> Params:
-        return self.params.for_system(self.system)
+        object.__setattr__(self, "physical", self.params.for_system(self.system))  # refuses an unknown system
 
 
 @dataclass

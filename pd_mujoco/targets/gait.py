@@ -41,7 +41,7 @@ from ..params import Params
 from .eq8 import Profile
 from .curves import TABLE_PERIOD, _E_B, _E_LEN, _curve_many, curve_point, eq8_table, spline_table
 
-__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_params", "holding_torque", "THETA0_MIN", "check_kind"]
+__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_system", "design_params", "holding_torque", "THETA0_MIN", "check_kind"]
 
 
 DESIGNS = ("pdc", "viscoelastic", "series")
@@ -95,12 +95,18 @@ def check_kind(design: str, family: str) -> None:
         raise ValueError(f"gait family must be one of {', '.join(FAMILIES)}, got {family!r}")
 
 
-def design_params(params: Params, design: str) -> Params:
-    """The parameters a design runs with: `Params.for_system` of the pdc for `pdc`,
-    `params` for the two spring designs (viscoelastic, series)."""
+def design_system(design: str) -> str:
+    """The robot (`params.SYSTEMS`) a design runs on, the one design -> system mapping: "pdc"
+    for pdc, "viscoelastic" for the two spring designs (viscoelastic; series, whose motor
+    drives the spring's far end)."""
     if design not in DESIGNS:
         raise ValueError(f"design must be one of {', '.join(DESIGNS)}, got {design!r}")
-    return params.for_system("pdc" if design == "pdc" else "viscoelastic")
+    return "pdc" if design == "pdc" else "viscoelastic"
+
+
+def design_params(params: Params, design: str) -> Params:
+    """The parameters a design runs with: `Params.for_system` of its `design_system`."""
+    return params.for_system(design_system(design))
 
 
 def holding_torque(params: Params, design: str, theta: float) -> float:
