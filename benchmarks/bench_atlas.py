@@ -1,7 +1,7 @@
 """The atlas on Dask against itself and against direct kernel calls, side by side in one run.
 
 Prints points per second over the same grid (h x omega, reference kernel, exponents on) for:
-- direct `run_reference` calls in this process, one numba thread, 100 + 100 periods (no
+- direct `run_kernel` calls in this process, one numba thread, 100 + 100 periods (no
   Dask, no store, no decision);
 - the atlas at the former defaults (100 transient periods, then one block of 100: the same
   kernel work as the former fixed-count rule) and at the settle-then-decide defaults
@@ -30,7 +30,7 @@ import numpy as np
 
 from pd_mujoco.analysis import make_case
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES
-from pd_mujoco.engines.sweeps import run_reference
+from pd_mujoco.engines.sweeps import run_kernel
 from pd_mujoco.atlas.spec import DEFAULT_CHUNK_POINTS, AtlasSpec
 from pd_mujoco.atlas.store import open_atlas, run_atlas
 from pd_mujoco.atlas.compute import warm_kernel
@@ -56,7 +56,7 @@ def direct_rate(spec: AtlasSpec) -> tuple[float, float]:
     warm_kernel()
     cases = [make_case({"h": h, "omega": w, **spec.fixed}) for h in spec.axes[0][1] for w in spec.axes[1][1]]
     t0, c0 = time.perf_counter(), time.process_time()
-    run_reference(cases, 100, 100, lyapunov=True, workers=1)
+    run_kernel(cases, 100, 100, lyapunov=True, workers=1)
     return len(cases) / (time.perf_counter() - t0), len(cases) / (time.process_time() - c0)
 
 
@@ -98,13 +98,13 @@ def main():
                        Path(tmp))
         # rounds interleave the contenders, so that other jobs on the machine hit them alike
         for _ in range(args.repeats):
-            keep("direct run_reference, 1 thread", 1, direct_rate(spec))
+            keep("direct run_kernel, 1 thread", 1, direct_rate(spec))
             for c in chunks:
                 for kind, s in (("former", former(spec)), ("new", spec)):
                     s = dataclasses.replace(s, chunk_points=c)
                     for n, client in ((1, one), (2, two)):
                         keep(f"atlas {kind}, {n} worker(s), chunk {c}", n, atlas_rate(s, client, Path(tmp)))
-    wall0, cpu0, _, _ = best["direct run_reference, 1 thread"]
+    wall0, cpu0, _, _ = best["direct run_kernel, 1 thread"]
     print(f"grid {spec.shape[0]} x {spec.shape[1]} = {spec.size} points over the paper's (h, omega) box at rho "
           f"{args.rho:g}, nu {args.nu:g}, exponents on; former: 100 + 100 periods; new: {spec.n_transient} transient, "
           f"blocks of {spec.n_periods} up to {spec.max_periods}; best of {args.repeats} interleaved rounds")

@@ -2,8 +2,8 @@
 
 Prints: the bare single-thread `mj_step` rate on this model (open-loop excitation
 controls), the MuJoCo sweep rate per thread (`run_mujoco`, mujoco.rollout), the reference
-kernel rate per core (`run_reference`), and the wall time of the default diagram (200
-values of h, 100 transient + 100 sampled periods, reference engine). Rates are in steps/s
+kernel rate per core (`run_kernel`), and the wall time of the default diagram (200
+values of h, 100 transient + 100 sampled periods, kernel). Rates are in steps/s
 and in simulated seconds per wall second (the kernel's step is 2 pi / (256 omega omega_n),
 5x MuJoCo's 0.5 ms at omega = 1.7). Targets: MuJoCo sweep >= 80 % of bare per thread;
 kernel >= 20x bare per core (in simulated time); default diagram < 120 s on two cores.
@@ -19,7 +19,7 @@ import numpy as np
 
 from pd_mujoco import Params
 from pd_mujoco.analysis import make_case, orbit_diagram
-from pd_mujoco.engines.sweeps import mujoco_steps_per_period, run_mujoco, run_reference
+from pd_mujoco.engines.sweeps import mujoco_steps_per_period, run_mujoco, run_kernel
 from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.engines.mujoco.model import Robot, build_model
 
@@ -55,10 +55,10 @@ def main():
     mj_steps = len(cases) * (n_tr + n_per) * mujoco_steps_per_period(period, dt)  # as run_mujoco steps
     mj_rate = mj_steps / wall / nth
 
-    run_reference(cases[:2], 1, 2, workers=1)  # compile
+    run_kernel(cases[:2], 1, 2, workers=1)  # compile
     rcases = [make_case({"h": h}) for h in np.linspace(0.3, 1.2, 64)]
     t0 = time.perf_counter()
-    run_reference(rcases, 100, 100, workers=1)
+    run_kernel(rcases, 100, 100, workers=1)
     wall_r = time.perf_counter() - t0
     k_rate = len(rcases) * 200 * 256 / wall_r
     k_dt = period / 256

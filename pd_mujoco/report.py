@@ -203,7 +203,7 @@ def _crossval(runs: list[Run], here: Path) -> list[str]:
             else:
                 rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), num(1e3 * pv["final_x_reference_m"]),
                              num(1e3 * pv["max_abs_x_diff_m"])])
-        lines += ["The `paper` normal-force variant (SPEC), on the reference engine, beside the newtonian one:", ""]
+        lines += ["The `paper` normal-force variant (SPEC), on the exact engine, beside the newtonian one:", ""]
         lines += _table(["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows)
         lines += _figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
     return lines
