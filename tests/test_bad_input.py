@@ -114,6 +114,8 @@ CASES = [
     ("optimize_gait", ["--design", "legs"], "legs"),
     ("optimize_gait", ["--family", "wave"], "wave"),
     ("optimize_gait", ["--budget", "0"], "--budget"),
+    ("optimize_gait", ["--budget", "legs=100"], "legs"),
+    ("optimize_gait", ["--budget", "series=many"], "series=many"),
     ("optimize_gait", ["--restarts", "0"], "--restarts"),
     ("optimize_gait", ["--seed", "-1"], "--seed"),
     ("optimize_gait", ["--knots", "2", "--family", "spline"], "knots"),
@@ -198,6 +200,10 @@ CASES += [
     ("atlas", [*ATLAS, "--starts", "3", "--seed", "-1", "--out", "new.zarr"], "--seed = -1"),
     ("atlas", [*ATLAS, "--connect-timeout", "nan", "--out", "new.zarr"], "--connect-timeout"),
     ("atlas", [*ATLAS, "--connect-timeout", "-1", "--out", "new.zarr"], "--connect-timeout = -1.0"),
+    # the atlas's block has its own row (--periods (atlas)): bifurcation's 2 periods are too few
+    ("atlas", ["run", "--axis", "h=0.5,1", "--periods", "7", "--out", "new.zarr"],
+     "--periods = 7 is out of range: an integer in [8, "),
+    ("atlas", ["check", "--at", "h=0.8", "--periods", "7"], "--periods = 7 is out of range"),
     # values the engines cannot represent: the physical reason, before a model is built
     ("run_cycle", ["--param", "g=1e5"], "--param g = 100000.0"),
     ("run_cycle", ["--param", "g=1e6"], "MuJoCo's soft floor contact"),
@@ -552,7 +558,9 @@ def test_a_blown_up_point_is_diverged_with_null_numbers_in_strict_json(tmp_path)
     assert np.isnan(d.progression[1]) and np.isfinite(d.progression[0])
     args = argparse.Namespace(lyapunov=False, transient=2, periods=4, engine="kernel", excitation="motor_angle",
                               normal_force="newtonian", system="viscoelastic")
-    _script("bifurcation")._write_diagram(d, None, tmp_path, args, [], None)
+    from pd_mujoco.cli import bifurcation
+
+    bifurcation._write_diagram(d, None, tmp_path, args, [], None)
     text = (tmp_path / "summary.json").read_text()
     summary = json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in summary.json"))
     assert summary["values"][1]["class"] == "diverged" and summary["values"][1]["mean_progression_per_period"] is None
