@@ -238,12 +238,12 @@ def _step(y, tau, dt, mode, p, tmp):
             _accept(y, tmp)
             break
         lo, glo, hi, ghi = 0.0, g0, 1.0, g1
+        ctx = (y, t0, rest, stuck, s, p, tmp)
         if not stuck and g0 == 0.0:  # slip from rest: find where s X' > 0 first
             a = 1.0
             for _ in range(40):
                 a *= 0.5
-                _rk4(y, t0, a * rest, stuck, s, p, tmp)
-                ga = _event(tmp, t0 + a * rest, stuck, s, p)
+                ga = _event_at(ctx, a)
                 if ga > 0.0:
                     lo, glo = a, ga
                     break
@@ -255,8 +255,7 @@ def _step(y, tau, dt, mode, p, tmp):
                 _rk4(y, t0, rest, True, 0.0, p, tmp)
                 _accept(y, tmp)
                 break
-        lo, hi, a, hit = illinois(_event_at, (y, t0, rest, stuck, s, p, tmp), lo, glo, hi, ghi, 60, 1e-12, 1e-14,
-                                  False)
+        lo, hi, a, hit = illinois(_event_at, ctx, lo, glo, hi, ghi, 60, 1e-12, 1e-14, False)
         if hit:  # converged on a (either side): switch there
             hi = a
         _rk4(y, t0, hi * rest, stuck, s, p, tmp)
