@@ -54,6 +54,7 @@ from __future__ import annotations
 import contextlib
 import math
 import warnings
+from typing import Callable, Iterable, Iterator
 
 import mujoco
 
@@ -65,7 +66,7 @@ from .params import SYSTEMS, Params
 from .targets.eq8 import Profile
 from .engines import renamed_engine
 from .engines.exact import NORMAL_FORCES
-from .engines.mujoco.run import simulate_mujoco
+from .engines.mujoco.run import Controller, simulate_mujoco
 from .trajectory import Trajectory
 
 __all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
@@ -167,7 +168,7 @@ class MujocoTracking:
 
 
 @contextlib.contextmanager
-def control_callback(controller):
+def control_callback(controller: Controller | None) -> Iterator[Controller | None]:
     """Install `controller` as MuJoCo's global `mjcb_control` for the `with` block.
 
     The previous callback is put back on exit, also when the block raises. MuJoCo calls it
@@ -184,7 +185,8 @@ def control_callback(controller):
 def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, *,
                system: str = "viscoelastic", engine: str = "mujoco", natural_frequency: float = 60.0,
                damping_ratio: float = 1.0, torque_limit: float | None = None, model: mujoco.MjModel | None = None,
-               normal_force: str = "newtonian", start_state: tuple | None = None, on_step=None) -> Trajectory:
+               normal_force: str = "newtonian", start_state: tuple | None = None,
+               on_step: Callable[[int, int], None] | None = None) -> Trajectory:
     """Run `cycles` periods of `profile` from the start of its curve, the base at rest.
 
     A `Target` that drives the pendulum (a `Profile`, a `Gait` of the pdc or viscoelastic
@@ -283,7 +285,7 @@ def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, 
     return traj
 
 
-def closed_loop_run(cycles: int, systems=SYSTEMS, *, params: Params | None = None,
+def closed_loop_run(cycles: int, systems: Iterable[str] = SYSTEMS, *, params: Params | None = None,
                     profile: Target | None = None) -> tuple[dict, Target]:
     """Run each system afresh: `cycles` periods of a pendulum-angle target (the Eq. 8 profile
     by default), tracked in closed loop.

@@ -18,8 +18,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import TypeVar
+
+import numpy as np
 
 from . import checks
+
+# A float or a NumPy array: the SI <-> tau conversions work on both and return the same kind.
+_X = TypeVar("_X", float, np.ndarray)
 
 __all__ = ["Params", "Nondimensional", "NONDIMENSIONAL_FIELDS", "PARAM_FIELDS", "SYSTEMS"]
 
@@ -66,43 +72,43 @@ class Nondimensional:
         """l omega_n, the speed scale [m/s]: X' = x' / (l omega_n)."""
         return self.length_m * self.omega_n
 
-    def time_to_tau(self, t):
+    def time_to_tau(self, t: _X) -> _X:
         """tau = omega_n t, from t [s]."""
         return t * self.omega_n
 
-    def time_to_si(self, tau):
+    def time_to_si(self, tau: _X) -> _X:
         """t = tau / omega_n [s], from tau."""
         return tau / self.omega_n
 
-    def rate_to_tau(self, rate):
+    def rate_to_tau(self, rate: _X) -> _X:
         """d/dtau = (d/dt) / omega_n, from an angular rate [rad/s]."""
         return rate / self.omega_n
 
-    def rate_to_si(self, rate_tau):
+    def rate_to_si(self, rate_tau: _X) -> _X:
         """d/dt = omega_n d/dtau [rad/s], from a rate per unit of tau."""
         return rate_tau * self.omega_n
 
-    def length_to_tau(self, x):
+    def length_to_tau(self, x: _X) -> _X:
         """X = x / l, from a length [m]."""
         return x / self.length_m
 
-    def length_to_si(self, X):
+    def length_to_si(self, X: _X) -> _X:
         """x = X l [m]."""
         return X * self.length_m
 
-    def velocity_to_tau(self, v):
+    def velocity_to_tau(self, v: _X) -> _X:
         """X' = v / (l omega_n), from a base velocity [m/s]."""
         return v / (self.length_m * self.omega_n)
 
-    def velocity_to_si(self, V):
+    def velocity_to_si(self, V: _X) -> _X:
         """v = X' l omega_n [m/s], from X' (multiplied by l, then by omega_n)."""
         return V * self.length_m * self.omega_n
 
-    def state_to_tau(self, theta, theta_dot, x, x_dot) -> tuple:
+    def state_to_tau(self, theta: _X, theta_dot: _X, x: _X, x_dot: _X) -> tuple[_X, _X, _X, _X]:
         """(theta, theta', X, X') of Eq. 7 from (theta [rad], theta_dot [rad/s], x [m], x_dot [m/s])."""
         return theta, self.rate_to_tau(theta_dot), self.length_to_tau(x), self.velocity_to_tau(x_dot)
 
-    def state_to_si(self, theta, theta_tau, X, X_tau) -> tuple:
+    def state_to_si(self, theta: _X, theta_tau: _X, X: _X, X_tau: _X) -> tuple[_X, _X, _X, _X]:
         """(theta [rad], theta_dot [rad/s], x [m], x_dot [m/s]) from Eq. 7's (theta, theta', X, X')."""
         return theta, self.rate_to_si(theta_tau), self.length_to_si(X), self.velocity_to_si(X_tau)
 
@@ -203,7 +209,7 @@ class Params:
             raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
         return self.pdc() if system == "pdc" else self
 
-    def replace(self, **changes) -> "Params":
+    def replace(self, **changes: float) -> "Params":
         """A copy with some fields changed; non-dimensional names (lambda_, rho, nu) allowed.
 
         Dimensional and non-dimensional changes are applied in that order: e.g.

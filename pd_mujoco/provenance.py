@@ -74,7 +74,7 @@ def _versions() -> dict:
     return out
 
 
-def provenance(prog: str, argv=None) -> dict:
+def provenance(prog: str, argv: list[str] | None = None) -> dict:
     """{"command", "commit", "date", "machine", "versions"} of this run.
 
     Args:

@@ -25,7 +25,7 @@ import os
 import shlex
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterable
 
 __all__ = ["Run", "Page", "PAGES", "page", "load_run", "kind_of", "num", "build_pages", "SUMMARY_FILES"]
 
@@ -62,7 +62,7 @@ class Page:
 PAGES: dict[str, Page] = {}
 
 
-def page(kind: str, filename: str, title: str):
+def page(kind: str, filename: str, title: str) -> Callable[[Callable], Callable]:
     """Decorator: register a page builder for runs whose summary has `"kind": kind`."""
 
     def register(build):
@@ -89,7 +89,7 @@ def kind_of(summary: dict, filename: str) -> str | None:
     return None
 
 
-def load_run(path) -> Run:
+def load_run(path: str | Path) -> Run:
     """The run in folder `path`; one `ValueError` naming the folder if it holds none."""
     path = Path(path)
     if not path.is_dir():
@@ -111,7 +111,7 @@ def load_run(path) -> Run:
     raise ValueError(f"{str(path)!r} is not a run folder: none of {', '.join(SUMMARY_FILES)} in it")
 
 
-def num(x, digits: int = 3) -> str:
+def num(x: object, digits: int = 3) -> str:
     """The one way a page prints a number: `digits` significant digits ("-" for None)."""
     if x is None:
         return "-"
@@ -420,7 +420,7 @@ def _atlas(runs: list[Run], here: Path) -> list[str]:
     return lines
 
 
-def build_pages(run_dirs, out_dir) -> list[Path]:
+def build_pages(run_dirs: Iterable[str | Path], out_dir: str | Path) -> list[Path]:
     """Write one page per kind among the runs in `run_dirs` into `out_dir`; the pages' paths.
 
     All runs are read (and refused, one `ValueError`) before any page is written."""

@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 
 from .params import PARAM_FIELDS, SYSTEMS, Params
 from .targets.gait import design_system
 from .targets.records import target_from_dict
-from .targets.target import check_target
+from .targets.target import Target, check_target
 from .trajectory import Trajectory
 
 __all__ = ["SUMMARY_FILE", "RUN_LABELS", "label_system", "trajectory_file", "save_run", "load_run"]
@@ -48,7 +49,7 @@ def trajectory_file(label: str) -> str:
     return f"trajectory_{label}.csv"
 
 
-def save_run(directory, summary: dict, trajectories: dict, targets: dict) -> None:
+def save_run(directory: str | Path, summary: dict, trajectories: dict, targets: dict) -> None:
     """Write a run folder's files into the existing folder `directory`.
 
     Args:
@@ -76,7 +77,8 @@ def save_run(directory, summary: dict, trajectories: dict, targets: dict) -> Non
                     extra={"theta_d_rad": target.angle(traj.t), "theta_dot_d_rad_per_s": target.velocity(traj.t)})
 
 
-def load_run(directory, systems=SYSTEMS):
+def load_run(directory: str | Path,
+             systems: Sequence[str] = SYSTEMS) -> tuple[dict[str, Trajectory], Target | None]:
     """Read a run folder: ({label: Trajectory}, target or None), for the labels `systems`
     (from `RUN_LABELS`: the systems, or "series").
 

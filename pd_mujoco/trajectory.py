@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from .params import Params
 
@@ -190,7 +190,7 @@ class Trajectory:
         return Trajectory(**kwargs, params=self.params, system=self.system, engine=self.engine,
                           switch_times=self.switch_times, divergence=self.divergence, info=dict(self.info))
 
-    def to_csv(self, path, extra: dict[str, np.ndarray] | None = None) -> None:
+    def to_csv(self, path: str | Path, extra: dict[str, np.ndarray] | None = None) -> None:
         """Write the record as CSV with unit-suffixed columns (`CSV_COLUMNS`), atomically.
 
         Args:
@@ -217,7 +217,7 @@ class Trajectory:
             tmp.unlink(missing_ok=True)
 
     @classmethod
-    def from_csv(cls, path, params: Params, system: str = "viscoelastic", engine: str = "mujoco") -> "Trajectory":
+    def from_csv(cls, path: str | Path, params: Params, system: str = "viscoelastic", engine: str = "mujoco") -> "Trajectory":
         """Read a CSV written by `to_csv`; columns it does not know go to `info["columns"]`."""
         path = Path(path)
         with open(path) as f:
@@ -241,7 +241,7 @@ class Trajectory:
         return np.column_stack([getattr(self, name).astype(float) for name in FIELDS])
 
     @classmethod
-    def from_array(cls, table, params: Params, **metadata) -> "Trajectory":
+    def from_array(cls, table: np.ndarray, params: Params, **metadata: Any) -> "Trajectory":
         """Inverse of `as_array`: an (n, 11) array with the columns of `FIELDS`, in order
         (stick: > 0.5 is True); `metadata` as the constructor's (system, engine, ...)."""
         table = np.asarray(table, dtype=float)

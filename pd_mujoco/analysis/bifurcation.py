@@ -16,16 +16,17 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..targets.excitation import EXCITATION_MODES, Excitation
 from ..engines.mujoco.model import ContactSettings
 from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from ..engines.exact import NORMAL_FORCES
 from . import classify as C
-from ..engines.sweeps import Case, kernel_params, run_kernel, run_mujoco, sweep_engine
+from ..engines.sweeps import Case, SweepRun, kernel_params, run_kernel, run_mujoco, sweep_engine
 
 __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
            "class_windows", "classify_run", "diverged", "DIVERGED", "DIVERGED_BOUND", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
@@ -34,7 +35,8 @@ __all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
 
 
-def make_case(fixed: dict, *, excitation_mode="motor_angle", normal_force="newtonian", system="viscoelastic",
+def make_case(fixed: dict, *, excitation_mode: str = "motor_angle", normal_force: str = "newtonian",
+              system: str = "viscoelastic",
               base: Params | None = None) -> Case:
     """A `Case` from {name: value} over `SWEEPABLE` (missing: paper values, h = 1, omega = 1.7)."""
     unknown = sorted(set(fixed) - set(SWEEPABLE))
@@ -88,7 +90,7 @@ def _check_counts(n_transient, n_periods):
             raise ValueError(f"{name} must be an integer >= {0 if name == 'n_transient' else 2}, got {v!r}")
 
 
-def orbit_diagram(param: str, values, *, fixed: dict | None = None, engine: str = "kernel",
+def orbit_diagram(param: str, values: ArrayLike, *, fixed: dict | None = None, engine: str = "kernel",
                   excitation_mode: str = "motor_angle", normal_force: str = "newtonian",
                   system: str = "viscoelastic", n_transient: int = 100, n_periods: int = 100,
                   continuation: bool = False, lyapunov: bool = False, theta0: float = -math.pi / 3,
@@ -154,7 +156,7 @@ DIVERGED = "diverged"
 DIVERGED_BOUND = 1e9
 
 
-def diverged(sections) -> np.ndarray:
+def diverged(sections: np.ndarray) -> np.ndarray:
     """(V,) bool: which runs of (V, n, 4) sections blew up (a value not finite, or beyond
     `DIVERGED_BOUND`)."""
     s = np.asarray(sections, dtype=float)
@@ -163,8 +165,9 @@ def diverged(sections) -> np.ndarray:
         return ~np.all(np.isfinite(s) & (np.abs(s) <= DIVERGED_BOUND), axis=1)
 
 
-def classify_run(run, *, tol: float = C.DEFAULT_TOL, max_period: int = C.DEFAULT_MAX_PERIOD,
-                 lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL, drift_tol: float = C.DEFAULT_DRIFT_TOL):
+def classify_run(run: SweepRun, *, tol: float = C.DEFAULT_TOL, max_period: int = C.DEFAULT_MAX_PERIOD,
+                 lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL,
+                 drift_tol: float = C.DEFAULT_DRIFT_TOL) -> tuple[np.ndarray, list[dict]]:
     """Mean progression per period (V,) [l] and the classes (V dicts, `classify.classify_orbit`,
     "left-floor" where the base left the floor) of an engine's `SweepRun`.
 
@@ -187,7 +190,7 @@ def _label(c: dict) -> str:
     return f"period-{c['period']}" if c["class"] == "periodic" else c["class"]
 
 
-def class_windows(values, classes) -> list:
+def class_windows(values: ArrayLike, classes: Sequence[dict]) -> list:
     """Maximal runs of consecutive values with the same label ('period-1', 'chaotic', ...).
 
     Returns a list of {'class', 'start', 'stop', 'count'} in the order of `values`.
@@ -218,7 +221,7 @@ def engine_variants(engine: str) -> tuple:
     return tuple(v for v in VARIANTS if engine != "mujoco" or v[1] == "newtonian")
 
 
-def variant_windows(param: str, values, done: OrbitDiagram | None = None, **kw) -> list:
+def variant_windows(param: str, values: ArrayLike, done: OrbitDiagram | None = None, **kw: Any) -> list:
     """The class windows of `param` over `values` under every reading in `VARIANTS`.
 
     Runs `orbit_diagram(param, values, excitation_mode=..., normal_force=..., **kw)` for each
@@ -236,7 +239,7 @@ def variant_windows(param: str, values, done: OrbitDiagram | None = None, **kw) 
     return out
 
 
-def parameter_map(h_values, omega_values, **kw) -> dict:
+def parameter_map(h_values: ArrayLike, omega_values: ArrayLike, **kw: Any) -> dict:
     """Period and mean progression over the (h, omega) grid.
 
     Runs `orbit_diagram("h", h_values, fixed={"omega": w}, ...)` for each omega (keywords

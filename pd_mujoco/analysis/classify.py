@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["detect_period", "classify_orbit", "CLASSES", "DEFAULT_TOL", "DEFAULT_MAX_PERIOD",
            "DEFAULT_LYAPUNOV_TOL", "DEFAULT_DRIFT_TOL"]
@@ -27,7 +28,7 @@ DEFAULT_LYAPUNOV_TOL = 0.01
 DEFAULT_DRIFT_TOL = 1e-3
 
 
-def detect_period(points, tol: float = DEFAULT_TOL, max_period: int = DEFAULT_MAX_PERIOD) -> int | None:
+def detect_period(points: ArrayLike, tol: float = DEFAULT_TOL, max_period: int = DEFAULT_MAX_PERIOD) -> int | None:
     """Smallest k in 1..max_period with max_j ||P[j+k] - P[j]||_inf <= tol, or None.
 
     Args:
@@ -43,7 +44,7 @@ def detect_period(points, tol: float = DEFAULT_TOL, max_period: int = DEFAULT_MA
     return None
 
 
-def classify_orbit(points, mean_progression: float, lyapunov: float = math.nan, *, tol: float = DEFAULT_TOL,
+def classify_orbit(points: ArrayLike, mean_progression: float, lyapunov: float = math.nan, *, tol: float = DEFAULT_TOL,
                    max_period: int = DEFAULT_MAX_PERIOD, lyapunov_tol: float = DEFAULT_LYAPUNOV_TOL,
                    drift_tol: float = DEFAULT_DRIFT_TOL) -> dict:
     """{'class', 'period' (int or None), 'drifting' (bool)} of one orbit (rules: module docstring)."""

@@ -39,6 +39,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Callable, Sequence
 
 import numpy as np
 
@@ -49,6 +51,9 @@ from ..params import Params
 from ..engines.exact import NegativeNormalForce, simulate_reference
 from ..engines.mujoco.run import simulate_mujoco
 from ..trajectory import Trajectory
+
+if TYPE_CHECKING:
+    import mujoco
 
 __all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
            "closed_form_normal_force", "CREEP_BOUND_L", "CREEP_ORBIT", "symmetric_orbit_creep", "check_settings", "run_scenario",
@@ -117,7 +122,7 @@ class Scenario:
         """`periods` excitation periods [s] (`FREE_RELEASE_S` for a free release)."""
         return FREE_RELEASE_S if self.excitation is None else periods * self.excitation.period(self.params)
 
-    def inputs(self):
+    def inputs(self) -> Callable[[float], tuple] | None:
         """The open-loop inputs t -> (u, theta_m, theta_m') of the excitation, or None."""
         ex, p = self.excitation, self.params
         return None if ex is None else (lambda t: ex.inputs(t, p))
@@ -159,7 +164,7 @@ def _stick_fraction(traj: Trajectory) -> float:
     return float(np.mean(traj.stick))
 
 
-def check_settings(periods: float, scenarios=SCENARIOS, contact: ContactSettings | None = None) -> dict:
+def check_settings(periods: float, scenarios: Sequence[Scenario] = SCENARIOS, contact: ContactSettings | None = None) -> dict:
     """Build each scenario's MuJoCo model under `contact`, and check the run length.
 
     Returns:
@@ -187,7 +192,7 @@ def check_settings(periods: float, scenarios=SCENARIOS, contact: ContactSettings
 
 
 def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | None = None,
-                 model=None) -> ScenarioResult:
+                 model: mujoco.MjModel | None = None) -> ScenarioResult:
     """Run `sc` for `periods` excitation periods (a free release: `FREE_RELEASE_S`) on MuJoCo and
     on the reference (both normal-force variants).
 
@@ -258,7 +263,7 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
     return ScenarioResult(sc, mj, ref, ref_paper, summary)
 
 
-def plot_crossval(results: list[ScenarioResult], path) -> None:
+def plot_crossval(results: list[ScenarioResult], path: str | Path) -> None:
     """One row per scenario: theta and x of both engines overlaid, and their errors (PNG)."""
     import matplotlib
 

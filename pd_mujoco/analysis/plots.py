@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import matplotlib
 
 import matplotlib.pyplot as plt  # noqa: E402
@@ -10,10 +12,15 @@ from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
 from .classify import DEFAULT_DRIFT_TOL  # noqa: E402
 
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from .bifurcation import OrbitDiagram
+
 __all__ = ["plot_orbit_diagram", "plot_history", "plot_map"]
 
 
-def plot_orbit_diagram(diagram, path) -> None:
+def plot_orbit_diagram(diagram: OrbitDiagram, path: str | Path) -> None:
     """Figs. 5/7: mean progression per period [l] and theta at the section [rad] against the parameter."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     tol = diagram.settings.get("drift_tol", DEFAULT_DRIFT_TOL)
@@ -34,7 +41,7 @@ def plot_orbit_diagram(diagram, path) -> None:
     plt.close(fig)
 
 
-def plot_history(history: dict, title: str, path, last_periods: int = 3) -> None:
+def plot_history(history: dict, title: str, path: str | Path, last_periods: int = 3) -> None:
     """Figs. 6/8: theta(tau) and X(tau) of one run (left), and its last `last_periods`
     excitation periods (right), where the settled orbit's shape shows."""
     fig, axes = plt.subplots(2, 2, figsize=(10, 5), sharex="col", gridspec_kw={"width_ratios": [2, 1]})
@@ -60,7 +67,7 @@ def _label_order(label: str) -> tuple:
     return (1, others.index(label) if label in others else len(others))
 
 
-def plot_map(result: dict, path, drift_tol: float = DEFAULT_DRIFT_TOL) -> None:
+def plot_map(result: dict, path: str | Path, drift_tol: float = DEFAULT_DRIFT_TOL) -> None:
     """Heat maps over (h, omega): the class of each point (period-k, quasi-periodic,
     chaotic, left-floor ...) and the mean progression per period.
 

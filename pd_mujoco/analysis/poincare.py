@@ -15,11 +15,13 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["stroboscopic"]
 
 
-def stroboscopic(t, states, period: float, *, n_transient: int = 0, phase: float = 0.0):
+def stroboscopic(t: ArrayLike, states: ArrayLike, period: float, *, n_transient: int = 0,
+                 phase: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Sample `states` once per `period`.
 
     Args:

@@ -38,9 +38,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import classify as C
 from ..engines.sweeps import Block  # noqa: F401 (re-exported)
@@ -140,7 +141,7 @@ class Settled:
     last: np.ndarray
 
 
-def exponent_interval(estimates, confidence: float = 0.95) -> tuple[float, float, float]:
+def exponent_interval(estimates: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
     """(mean, lower, upper) of block estimates: mean +- t_{(1+c)/2, b-1} s / sqrt(b); NaNs
     if fewer than 2. The half-width is at least 1e-12 (the estimates' rounding)."""
     x = np.asarray(estimates, dtype=float)
@@ -153,7 +154,7 @@ def exponent_interval(estimates, confidence: float = 0.95) -> tuple[float, float
     return mean, mean - half, mean + half
 
 
-def spread_ratio(points) -> float:
+def spread_ratio(points: np.ndarray) -> float:
     """D2 / D1, D1 and D2 the largest distance (max-norm) to the last point over the first
     and over the second half of the other points: about 1 for a torus, exp(rate x half the
     window's time) for a spiral closing in at that rate (1 where all points coincide)."""
@@ -177,7 +178,7 @@ def _still_settling(points, k: int, shrink: float) -> bool:
     return False
 
 
-def decide(last, window, estimates, rules: SettleRules, *, lyapunov: bool,
+def decide(last: np.ndarray, window: np.ndarray, estimates: Sequence[float], rules: SettleRules, *, lyapunov: bool,
            final: bool) -> tuple[str, int | None] | None:
     """(class, period) of a run from its last block, or None to go on.
 
@@ -206,8 +207,8 @@ def decide(last, window, estimates, rules: SettleRules, *, lyapunov: bool,
     return None
 
 
-def settle(advance: Callable, y0, n_transient: int, period_tau, rules: SettleRules, *, lyapunov: bool = True,
-           coords=None) -> list[Settled]:
+def settle(advance: Callable, y0: np.ndarray, n_transient: int, period_tau: ArrayLike, rules: SettleRules, *,
+           lyapunov: bool = True, coords: ArrayLike | None = None) -> list[Settled]:
     """Run and decide a batch of runs (rules: the module docstring).
 
     Args:

@@ -4,7 +4,7 @@ and the check of the kernel against the exact engine."""
 from __future__ import annotations
 
 import math
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -194,7 +194,7 @@ def _exact_advance(case) -> Callable:
 
 def engine_check(point: dict, *, n_transient: int = S.DEFAULT_TRANSIENT, n_periods: int = S.DEFAULT_BLOCK,
                  max_periods: int = S.DEFAULT_MAX_PERIODS, lyapunov: bool = True, theta0: float = -math.pi / 3,
-                 engines=("kernel", "mujoco", "exact")) -> dict:
+                 engines: Sequence[str] = ("kernel", "mujoco", "exact")) -> dict:
     """One grid point (`point`: {name: value} over `AXES`, the rest `DEFAULTS`) classified on
     the numba kernel, on MuJoCo and on the exact reference ODE by the atlas's rules
     (`analysis.settle`: blocks of n_periods after n_transient, up to max_periods).

@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..analysis import classify as C
 from .spec import AtlasSpec
 from .store import _fmt, point_labels, select_slice
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    import xarray as xr
 
 __all__ = ["slice_title", "plot_slice", "plot_shares"]
 
@@ -35,7 +42,7 @@ def _edges(values):
     return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]]), False
 
 
-def slice_title(ds, sl, x: str, y: str) -> str:
+def slice_title(ds: xr.Dataset, sl: xr.Dataset, x: str, y: str) -> str:
     """"name = value, ..." of every fixed value of the slice `sl` of `ds`: the atlas's fixed
     parameters and the swept axes other than x and y, at the values the slice took."""
     fixed = dict(ds.attrs.get("fixed", {}))
@@ -45,7 +52,7 @@ def slice_title(ds, sl, x: str, y: str) -> str:
     return ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items())
 
 
-def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) -> dict:
+def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, title: str | None = None) -> dict:
     """Heat maps of one 2-D slice (`select_slice`): the class of every point (period-k,
     quasi-periodic, chaotic, left-floor, ...; a dot where the base lifted off during the
     start-up only) and the mean progression per period [l]. Returns {label: count} over
@@ -107,7 +114,7 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
     return counts
 
 
-def plot_shares(ds, x: str, y: str, at: dict, path) -> dict:
+def plot_shares(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path) -> dict:
     """Heat maps over (x, y) of three shares over all the other axes (those not fixed by
     `at`): of the points whose settled orbit is not period-1 (period-k > 1, quasi-periodic,
     chaotic, unsettled; on the floor), of those whose settled orbit leaves the floor, and of

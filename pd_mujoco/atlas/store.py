@@ -8,12 +8,17 @@ import shutil
 import tempfile
 import uuid
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from .spec import AXES, AtlasSpec, CATEGORICAL_AXES, DEFAULTS, LABELS, SECTION_SAMPLES, START_BOX, TASK_POINTS, _FORMAT
 from .compute import _assemble, compute_chunk, compute_part, warm_kernel
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from ..folders import FolderClaim
 
 __all__ = ["SETTLE_VARIABLES", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info", "point_labels", "liftoff_shares", "select_slice"]
 
@@ -95,7 +100,7 @@ def _template(spec: AtlasSpec):
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def open_atlas(store):
+def open_atlas(store: str | Path) -> xr.Dataset:
     """The atlas at `store` as an `xarray.Dataset` (lazy)."""
     import xarray as xr
     path = Path(store)
@@ -180,7 +185,7 @@ def _verified_chunks(store, spec: AtlasSpec) -> tuple[set, set]:
     return intact, damaged
 
 
-def check_intact(store) -> set:
+def check_intact(store: str | Path) -> set:
     """The chunks done; refuses (ValueError, one line) a store with chunks marked done that
     are missing or unreadable, which `info` and `plot` would misreport or fail on."""
     intact, damaged = _verified_chunks(store, _stored_spec(store))
@@ -203,7 +208,7 @@ def _write_chunk(store, spec: AtlasSpec, index: int, result: dict) -> None:
                                                                       consolidated=False, write_empty_chunks=True)
 
 
-def claim_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False):
+def claim_store(spec: AtlasSpec, store: str | Path, *, resume: bool = False, force: bool = False) -> FolderClaim:
     """Take `store` for a run of `spec` before any work starts (`cli.claim_folder`: a lock
     beside it, held until the claim is released; another run on it is refused).
 
@@ -227,12 +232,12 @@ def claim_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = F
     return claim
 
 
-def check_store(spec: AtlasSpec, store, *, resume: bool = False, force: bool = False) -> None:
+def check_store(spec: AtlasSpec, store: str | Path, *, resume: bool = False, force: bool = False) -> None:
     """Refuse what `run_atlas` would refuse about `store` (see `claim_store`), taking nothing."""
     claim_store(spec, store, resume=resume, force=force).release()
 
 
-def run_atlas(spec: AtlasSpec, store, *, client=None, resume: bool = False, force: bool = False,
+def run_atlas(spec: AtlasSpec, store: str | Path | FolderClaim, *, client: Any = None, resume: bool = False, force: bool = False,
               progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None,
               warn: Callable[[str], None] | None = None, task_points: int = TASK_POINTS) -> Path:
     """Compute the atlas `spec` into the Zarr store `store` (a folder).
@@ -316,7 +321,7 @@ def _chunk_size(spec: AtlasSpec, index: int) -> int:
     return int(np.prod([s.stop - s.start for s in spec.chunk_region(index).values()]))
 
 
-def point_labels(ds) -> np.ndarray:
+def point_labels(ds: xr.Dataset) -> np.ndarray:
     """Labels ('period-1', 'period-3', 'chaotic', 'left-floor', 'not computed', ...) of every
     point of an atlas Dataset (or a slice of one), same shape as its `class`."""
     cls = np.asarray(ds["class"].values)
@@ -327,7 +332,7 @@ def point_labels(ds) -> np.ndarray:
     return names.astype(str).reshape(cls.shape)
 
 
-def liftoff_shares(ds) -> dict:
+def liftoff_shares(ds: xr.Dataset) -> dict:
     """Over the done points of an atlas Dataset (or a slice): {'settled': share whose settled
     orbit leaves the floor ("left-floor"), 'startup': share that lifted off during the
     start-up only (a first lift-off, then a settled orbit on the floor)}; None if none done."""
@@ -341,7 +346,7 @@ def liftoff_shares(ds) -> dict:
     return {"settled": float(settled.sum() / n), "startup": float((lifted & ~settled & done).sum() / n)}
 
 
-def atlas_info(store) -> dict:
+def atlas_info(store: str | Path) -> dict:
     """{'kind': 'atlas', 'axes': {name: values}, 'fixed', 'settings', 'points', 'done_points', 'chunks',
     'done_chunks', 'classes': {label: count over the done points}, 'liftoff': `liftoff_shares`,
     'periods_used': {'mean', 'max'} over the done points (None if none)}: plain JSON, no NaN."""
@@ -361,7 +366,7 @@ def atlas_info(store) -> dict:
                              "max": int(used.max()) if used.size else None}}
 
 
-def select_slice(ds, x: str, y: str, at: dict, *, keep_others: bool = False):
+def select_slice(ds: xr.Dataset, x: str, y: str, at: dict, *, keep_others: bool = False) -> xr.Dataset:
     """The 2-D slice (y, x) of an atlas Dataset: every other axis at its value in `at` (one
     that has a single value may be left out). Numeric values match to 1e-9 (relative).
     keep_others: the axes not in `at` stay whole (after y and x) instead of being refused.

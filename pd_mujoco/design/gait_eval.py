@@ -270,7 +270,7 @@ def _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist) 
                    (params.M + params.m) * params.g, multipliers, from_rest_cycles, m)
 
 
-def evaluate(gait: Gait, params: Params, **kwargs) -> GaitResult:
+def evaluate(gait: Gait, params: Params, **kwargs: int) -> GaitResult:
     """`gait` at `params`, run from rest into its periodic steady state (module docstring).
 
     Args:

@@ -41,11 +41,17 @@ from __future__ import annotations
 
 import math
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
 from numba import njit
 
 from ..targets.curves import curve_point
 from .regula_falsi import illinois
+
+if TYPE_CHECKING:
+    from ..params import Nondimensional
 
 __all__ = ["MODE_STUCK", "MODE_SIGN", "MODE_NMIN", "NMODE", "A_THDD", "A_XDD", "A_N", "A_D", "IN_U", "IN_THM",
            "IN_THMD", "PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_FORCING", "PAR_PAPER", "NPAR", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE", "FORCING_SCHEDULE", "kernel_row", "schedule_params", "accel", "accel_forced", "step", "step_forced", "init_mode"]
@@ -325,8 +331,8 @@ def _fix_twin_mode(y, tau, p, mode):
     _set_mode(y, tau, p, mode)
 
 
-def kernel_row(nd, *, h: float = 0.0, omega: float = 0.0, forcing: float = FORCING_MOTOR_ANGLE,
-               paper_normal: bool = False, table_tau=None) -> np.ndarray:
+def kernel_row(nd: Nondimensional, *, h: float = 0.0, omega: float = 0.0, forcing: float = FORCING_MOTOR_ANGLE,
+               paper_normal: bool = False, table_tau: ArrayLike | None = None) -> np.ndarray:
     """The one packer of a kernel parameter row: (NPAR,), or (NPAR + table size,) with a
     schedule.
 
@@ -350,7 +356,7 @@ def kernel_row(nd, *, h: float = 0.0, omega: float = 0.0, forcing: float = FORCI
     return row if table_tau is None else np.concatenate([row, np.asarray(table_tau, dtype=float)])
 
 
-def schedule_params(nd, table_tau) -> np.ndarray:
+def schedule_params(nd: Nondimensional, table_tau: ArrayLike) -> np.ndarray:
     """A parameter row (NPAR + table size,) for the Eq. 7 system at the groups `nd`
     (`Params.nondimensional()`, newtonian normal force) driven by the motor-angle schedule
     `table_tau` (a `pd_mujoco.targets.gait` curve table whose time is tau): `kernel_row`."""

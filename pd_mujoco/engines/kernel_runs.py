@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from typing import Iterator
 
 import numba
 import numpy as np
@@ -66,7 +67,8 @@ def _run_batch_parallel(y0, par, spp, n_transient, n_sample, lyap_d0, sections, 
         lyap[b] = _run_one(y0[b], par[b], spp, n_transient, n_sample, lyap_d0, sections[b], yend[b])
 
 
-def run_batch(y0, par, steps_per_period, n_transient, n_sample, lyap_d0=0.0):
+def run_batch(y0: np.ndarray, par: np.ndarray, steps_per_period: int, n_transient: int, n_sample: int,
+              lyap_d0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integrate a batch of independent runs and sample them once per excitation period.
 
     Args:
@@ -148,7 +150,8 @@ def _run_blocks_parallel(y0, twin0, par, spp, n_sample, lyap_d0, sections, twin_
         _run_block_one(y0[b], twin0[b], par[b], spp, n_sample, lyap_d0, sections[b], twin_end[b], info[b])
 
 
-def run_blocks(y0, par, steps_per_period, n_periods, lyap_d0=0.0, twin0=None):
+def run_blocks(y0: np.ndarray, par: np.ndarray, steps_per_period: int, n_periods: int, lyap_d0: float = 0.0,
+               twin0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Continue a batch of runs by one block of `n_periods` excitation periods from section
     states (phase 0, where the forcing repeats), with the Benettin twin carried over from
     the previous block, so that consecutive blocks make one run.
@@ -198,7 +201,8 @@ def _history(y0, p, dt, nsteps, out, stick):
     return mode[MODE_NMIN]
 
 
-def simulate_history(y0, par, steps_per_period, n_periods):
+def simulate_history(y0: np.ndarray, par: np.ndarray, steps_per_period: int,
+                     n_periods: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """One run recorded at every step: (tau (n,), states (n, 4), stick (n,) bool, n_min).
 
     n = n_periods * steps_per_period + 1; see `run_batch` for the arguments.
@@ -218,7 +222,7 @@ def set_threads(n: int | None) -> None:
 
 
 @contextlib.contextmanager
-def threads(n: int | None):
+def threads(n: int | None) -> Iterator[None]:
     """Within the block, `run_batch` uses n numba threads (None: all cores); the count in
     force before is restored after it, whatever happens inside."""
     before = numba.get_num_threads()

@@ -29,11 +29,12 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple
+from typing import Callable, NamedTuple, Sequence
 
 import mujoco
 import mujoco.rollout
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..targets.excitation import Excitation
 from .mujoco.model import ContactSettings, Robot, build_model
@@ -128,9 +129,9 @@ def sweep_engine(engine: str) -> str:
     return engine
 
 
-def run_kernel(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+def run_kernel(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                   theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
-                  progress: Callable[[int], None] | None = None, initial_states=None) -> SweepRun:
+                  progress: Callable[[int], None] | None = None, initial_states: ArrayLike | None = None) -> SweepRun:
     """Run `cases` on the compiled kernel (see the module docstring).
 
     steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
@@ -164,7 +165,7 @@ def run_kernel(cases, n_transient: int, n_periods: int, *, continuation: bool = 
 run_reference = run_kernel
 
 
-def block_advance(cases, engine: str = "kernel", *, steps_per_period: int = 256, workers: int | None = 1,
+def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_period: int = 256, workers: int | None = 1,
                   contact: ContactSettings | None = None) -> Callable:
     """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
     -> `settle.Block` for the cases `index`, from non-dimensional section states.
@@ -234,10 +235,11 @@ def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
                                                           states[..., _QVEL + Robot.QVEL_X]), axis=-1)
 
 
-def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
                contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
-               initial_states=None, initial_full_states=None) -> SweepRun:
+               initial_states: ArrayLike | None = None,
+               initial_full_states: ArrayLike | None = None) -> SweepRun:
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import math
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 from numba import njit
 
 __all__ = ["curve_point", "curve_values", "eq8_boundaries", "eq8_closure", "eq8_durations", "eq8_phase", "eq8_table",
@@ -93,7 +96,7 @@ def eq8_boundaries(table: np.ndarray) -> np.ndarray:
     return np.array(table[_E_B:_E_B + 8])
 
 
-def eq8_phase(table: np.ndarray, t) -> tuple[np.ndarray, np.ndarray]:
+def eq8_phase(table: np.ndarray, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """(cycle index 0, 1, ..., phase index 1..7) at times t [s] (arrays of t's shape), the
     phase chosen as `curve_point` chooses its piece (right-continuous at the boundaries)."""
     t = np.asarray(t, dtype=float)
@@ -205,7 +208,7 @@ def _curve_many(table, t, out):
         out[2, i] = acc
 
 
-def curve_values(table: np.ndarray, t):
+def curve_values(table: np.ndarray, t: ArrayLike) -> tuple[Any, Any, Any]:
     """(angle [rad], rate [rad/s], acceleration [rad/s^2]) of the curve at times t [s]: floats
     for a scalar t, else arrays of t's shape (`curve_point` at each time)."""
     t = np.asarray(t, dtype=float)
@@ -249,7 +252,7 @@ def peak_acceleration(table) -> float:
     return max(P1 * math.pi / (2.0 * T1), (P1 - P2) * math.pi / (2.0 * T3), P2 / T4, P3 / T5, P3 / T7)
 
 
-def scaled_vector(family: str, x, *, time: float = 1.0, amplitude: float = 1.0) -> np.ndarray:
+def scaled_vector(family: str, x: ArrayLike, *, time: float = 1.0, amplitude: float = 1.0) -> np.ndarray:
     """A gait's parameter vector (`Gait.vector` order) with its curve stretched in time by
     `time` (durations x time, rates / time: the same angles, period x time) and its angles
     scaled by `amplitude` (rates too; durations kept). The result may leave the family's

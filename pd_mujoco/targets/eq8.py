@@ -52,7 +52,7 @@ import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .. import checks
 from ..params import Params
@@ -134,7 +134,7 @@ class Profile(CurveFace):
         object.__setattr__(self, "_table", table)
 
     @classmethod
-    def designed_for(cls, params: Params, **chosen) -> "Profile":
+    def designed_for(cls, params: Params, **chosen: float) -> "Profile":
         """The profile of the `chosen` fields (the defaults for the others) whose return speed
         is designed for `params`: P3 = `critical_return_speed(params, ...)` * (1 - DEFAULT_MARGIN).
 
@@ -212,16 +212,16 @@ class Profile(CurveFace):
             return curve_point(self._table, t)
         return curve_values(self._table, self._times(t))
 
-    def phase(self, t: ArrayLike):
+    def phase(self, t: ArrayLike) -> int | NDArray[np.int_]:
         """Phase index 1..7 (I..VII) at t."""
         k = eq8_phase(self._table, self._times(t))[1]
         return int(k) if np.ndim(k) == 0 else k
 
-    def restoring(self, t: ArrayLike):
+    def restoring(self, t: ArrayLike) -> bool | NDArray[np.bool_]:
         """True in the restoring stage (phases V-VII) at t."""
         return self.phase(t) >= 5
 
-    def cycle(self, t: ArrayLike):
+    def cycle(self, t: ArrayLike) -> int | NDArray[np.int_]:
         """Cycle index 0, 1, ... at t."""
         c = eq8_phase(self._table, self._times(t))[0]
         return int(c) if np.ndim(c) == 0 else c
@@ -273,7 +273,7 @@ class Profile(CurveFace):
         return profile
 
 
-def stick_ratio(params: Params, theta, theta_dot, theta_ddot) -> np.ndarray:
+def stick_ratio(params: Params, theta: ArrayLike, theta_dot: ArrayLike, theta_ddot: ArrayLike) -> np.ndarray:
     """|D| / (mu N) for a base held at rest with the pendulum moving as given [-].
 
     D = m l (cos(theta) theta'' - sin(theta) theta'^2) is the pendulum's drive on the base

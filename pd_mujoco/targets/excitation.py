@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from .. import checks
 from ..params import Params
@@ -63,7 +63,7 @@ class Excitation:
         """One excitation period 2 pi / Omega [s]."""
         return 2.0 * math.pi / self.frequency(params)
 
-    def inputs(self, t, params: Params):
+    def inputs(self, t: ArrayLike, params: Params) -> tuple[Value, Value, Value]:
         """(u [N m], theta_m [rad], theta_m_dot [rad/s]) at time(s) t [s], each shaped like t."""
         t = np.asarray(t, dtype=float)
         big_omega = self.frequency(params)
@@ -73,7 +73,7 @@ class Excitation:
             return zero, angle, rate
         return -self.h * params.m * params.g * params.l * np.cos(big_omega * t), zero, zero.copy()
 
-    def controls(self, t, params: Params) -> np.ndarray:
+    def controls(self, t: ArrayLike, params: Params) -> np.ndarray:
         """MuJoCo control array (len(t), 3) in `pd_mujoco.engines.mujoco.model.CONTROLS` order."""
         return np.column_stack(self.inputs(np.atleast_1d(t), params))
 
@@ -122,7 +122,7 @@ class MotorAngleTarget(CurveFace):
         values = _motor_angle(self.excitation.h, self.big_omega, t, np)
         return tuple(float(v) for v in values) if t.ndim == 0 else values
 
-    def phase(self, t: ArrayLike):
+    def phase(self, t: ArrayLike) -> int | NDArray[np.int_]:
         """A sinusoid has no phases: ValueError."""
         raise ValueError("an excitation has no phases")
 

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from ..params import Params
 from .eq8 import Profile
@@ -237,7 +237,7 @@ class Gait(CurveFace):
             return curve_point(self.table, t)
         return curve_values(self.table, t)
 
-    def phase(self, t: ArrayLike):
+    def phase(self, t: ArrayLike) -> int | NDArray[np.int_]:
         """eq8: the phase index 1..7 (I..VII) at t [s] (an int for a scalar t, else an array);
         a spline gait has no phases (ValueError)."""
         if self.family != "eq8":
@@ -252,7 +252,7 @@ class Gait(CurveFace):
         return np.array([self.parameters["period"], *self.parameters["knots"]])
 
     @classmethod
-    def from_vector(cls, family: str, design: str, x) -> "Gait":
+    def from_vector(cls, family: str, design: str, x: ArrayLike) -> "Gait":
         """Inverse of `vector`."""
         x = [float(v) for v in x]
         if family == "eq8":
@@ -266,7 +266,7 @@ class Gait(CurveFace):
                 "parameters": self.parameters}
 
     @classmethod
-    def from_dict(cls, d) -> "Gait":
+    def from_dict(cls, d: dict) -> "Gait":
         """Inverse of `to_dict` ("period" is derived and checked against the parameters)."""
         if not isinstance(d, dict):
             raise ValueError(f"a gait must be a JSON object, got {type(d).__name__}")
@@ -287,11 +287,11 @@ class Gait(CurveFace):
         return gait
 
     @staticmethod
-    def is_gait_dict(d) -> bool:
+    def is_gait_dict(d: object) -> bool:
         """Whether a JSON object is a gait (it has "family" and "parameters"), not a profile."""
         return isinstance(d, dict) and "family" in d and "parameters" in d
 
-    def save(self, path, claimed: dict | None = None) -> None:
+    def save(self, path: str | Path, claimed: dict | None = None) -> None:
         """Write the gait JSON to `path` (whole or not at all), with the optimiser's claimed
         figures (`claimed`: the settled start state and the evaluator's per-cycle figures,
         read back by `load_claims`) if given."""
@@ -302,12 +302,12 @@ class Gait(CurveFace):
         tmp.replace(path)
 
     @staticmethod
-    def claims_of(d) -> dict | None:
+    def claims_of(d: object) -> dict | None:
         """The "claimed" object of a gait JSON object (`save`), or None."""
         return d.get("claimed") if isinstance(d, dict) else None
 
     @classmethod
-    def load(cls, path) -> "Gait":
+    def load(cls, path: str | Path) -> "Gait":
         """Read a gait JSON file; a missing, unreadable or malformed file raises ValueError."""
         try:
             d = json.loads(Path(path).read_text())

@@ -12,7 +12,7 @@ from .target import Target
 __all__ = ["target_from_dict"]
 
 
-def target_from_dict(d, params: Params | None = None) -> Target:
+def target_from_dict(d: dict, params: Params | None = None) -> Target:
     """The `Target` that the JSON object `d` records.
 
     A gait object (`Gait.is_gait_dict`) gives a `Gait`; an excitation record

@@ -94,12 +94,12 @@ class CurveFace:
         """Its acceleration [rad/s^2] at t [s] (right-continuous where it jumps)."""
         return self.reference(t)[2]
 
-    def restoring(self, t: ArrayLike):
+    def restoring(self, t: ArrayLike) -> bool | NDArray[np.bool_]:
         """True where the curve returns (rate < 0): the stroke in which the base should hold."""
         return np.asarray(self.velocity(t)) < 0
 
 
-def check_target(target, where: str = "target") -> Target:
+def check_target(target: object, where: str = "target") -> Target:
     """`target` if it is a `Target` whose `drives` is one of `DRIVES`, else one ValueError
     naming it."""
     if not isinstance(target, Target):

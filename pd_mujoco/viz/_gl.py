@@ -78,7 +78,7 @@ def settle_backend() -> str:
     return backend
 
 
-def offscreen_context_class():
+def offscreen_context_class() -> type | None:
     """The GLContext class an off-screen renderer should use, or None for mujoco's own.
 
     None when mujoco already picked an off-screen backend, or when the user set

@@ -26,7 +26,7 @@ import math
 import os
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterator
+from typing import Any, Iterable, Iterator
 
 import mujoco
 import numpy as np
@@ -96,7 +96,8 @@ def _check_output(path, suffix: str) -> Path:
     return path
 
 
-def check_video_args(path, *, fps=30, width=640, height=480, camera="track") -> None:
+def check_video_args(path: str | Path, *, fps: float = 30, width: int = 640, height: int = 480,
+                     camera: str = "track") -> None:
     """Raise one `ValueError` naming the first bad argument of a video request.
 
     Sizes must be positive and even (h264's 4:2:0 chroma), fps positive, the camera one of
@@ -303,7 +304,7 @@ class TrajectoryRenderer:
         return ids
 
 
-def render_frames(trajectory: Trajectory, *, fps: float = 30, **view) -> np.ndarray:
+def render_frames(trajectory: Trajectory, *, fps: float = 30, **view: Any) -> np.ndarray:
     """All frames of a run, (n, height, width, 3) uint8, n = floor(duration * fps) + 1.
 
     `view` is passed to `TrajectoryRenderer` (width, height, camera, trace, overlay, ...).
@@ -325,7 +326,7 @@ def _temporary(path: Path) -> Path:
     return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
 
 
-def write_video(frames, path, *, fps: float, width: int, height: int) -> Path:
+def write_video(frames: Iterable[np.ndarray], path: str | Path, *, fps: float, width: int, height: int) -> Path:
     """Stream (height, width, 3) uint8 frames into an h264 mp4 at `path`, atomically.
 
     Args:
@@ -360,7 +361,7 @@ def _panel_widths(width: int, n: int) -> list[int]:
     return [each] * (n - 1) + [width - each * (n - 1)]
 
 
-def write_run_video(trajectories: dict[str, Trajectory], path, *, fps: float = 30, width: int = 640,
+def write_run_video(trajectories: dict[str, Trajectory], path: str | Path, *, fps: float = 30, width: int = 640,
                     height: int = 480, camera: str = "track", profile: Target | None = None,
                     trace: bool = True, shadows: bool = True) -> Path:
     """Write an mp4 of one run (one view) or of two systems side by side (labelled panels).
@@ -410,7 +411,8 @@ def write_run_video(trajectories: dict[str, Trajectory], path, *, fps: float = 3
             r.close()
 
 
-def write_stills(trajectory: Trajectory, times, directory, *, prefix: str = "still", **view) -> list[Path]:
+def write_stills(trajectory: Trajectory, times: Iterable[float], directory: str | Path, *, prefix: str = "still",
+                 **view: Any) -> list[Path]:
     """Write PNG stills of a run at the given times [s]; return their paths.
 
     Files are named `<prefix>_<system>_t<time>s.png` in `directory` (which must exist);

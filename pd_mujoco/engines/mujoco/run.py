@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from typing import Callable
+from typing import Callable, Iterator
 
 import mujoco
 import numpy as np
@@ -78,7 +78,7 @@ class SimulationDiverged(ValueError):
 
 
 @contextlib.contextmanager
-def capture_mujoco_warnings():
+def capture_mujoco_warnings() -> Iterator[list[str]]:
     """Collect MuJoCo's warnings into the yielded list instead of printing them (the
     previous handler is put back on exit)."""
     caught: list[str] = []
