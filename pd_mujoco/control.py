@@ -54,7 +54,7 @@ from __future__ import annotations
 import contextlib
 import math
 import warnings
-from typing import Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator, cast
 
 import mujoco
 
@@ -68,6 +68,9 @@ from .engines import renamed_engine
 from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.run import Controller, simulate_mujoco
 from .trajectory import Trajectory
+
+#: `Target.reference` at a scalar time: three floats.
+_FloatReference = tuple[float, float, float]
 
 __all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
 
@@ -116,9 +119,9 @@ class TrackingLaw:
         p = self.params
         m, l, g, mu, Mt = p.m, p.l, p.g, p.mu, p.M + p.m
         th, w = state.theta, state.theta_dot
-        th_d, w_d, a_d = self.profile.reference(state.t)
+        th_d, w_d, a_d = cast(_FloatReference, self.profile.reference(state.t))
         if self.hold > 0:
-            a_d = (self.profile.reference(state.t + self.hold)[1] - w_d) / self.hold
+            a_d = (cast(_FloatReference, self.profile.reference(state.t + self.hold))[1] - w_d) / self.hold
         v = a_d + self.kd * (w_d - w) + self.kp * (th_d - th)
         sin, cos = math.sin(th), math.cos(th)
         h = -m * g * l * sin + p.k * th + p.c * w
@@ -237,7 +240,7 @@ def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, 
                          "none")
     th0, w0, v0 = (*profile.reference(0.0)[:2], 0.0) if start_state is None else start_state
     duration = cycles * profile.period
-    start = dict(theta0=float(th0), theta_dot0=float(w0), x_dot0=float(v0))
+    start: dict[str, Any] = dict(theta0=float(th0), theta_dot0=float(w0), x_dot0=float(v0))
     if schedule:
         def inputs(t):
             angle, rate, _ = profile.reference(float(t))
@@ -248,13 +251,14 @@ def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, 
             else model
         sys_params = params.for_system(system)
         law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
-                          torque_limit=torque_limit, hold=float(model.opt.timestep) if engine == "mujoco" else 0.0)
+                          torque_limit=torque_limit, hold=float(model.opt.timestep) if engine == "mujoco" and model is not None else 0.0)
     if engine == "mujoco":
         model = build_model(params, system) if model is None else model
         if schedule:
             traj = simulate_mujoco(params, duration, system=system, inputs=inputs, model=model, on_step=on_step,
                                    **start)
         else:
+            assert law is not None
             traj = simulate_mujoco(params, duration, system=system, controller=MujocoTracking(law), model=model,
                                    on_step=on_step, **start)
     else:

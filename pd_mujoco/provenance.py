@@ -65,7 +65,7 @@ def machine() -> str:
 
 
 def _versions() -> dict:
-    out = {}
+    out: dict[str, str | None] = {}
     for name in VERSIONED:
         try:
             out[name] = metadata.version(name)

@@ -227,7 +227,8 @@ class Trajectory:
         missing = [c for c in CSV_COLUMNS.values() if c not in header]
         if missing:
             raise ValueError(f"{path}: missing column(s) {', '.join(missing)}")
-        kwargs, extra = {}, {}
+        kwargs: dict[str, Any] = {}
+        extra: dict[str, np.ndarray] = {}
         for j, name in enumerate(header):
             if name in by_csv:
                 kwargs[by_csv[name]] = table[:, j]

@@ -124,7 +124,8 @@ def orbit_diagram(param: str, values: ArrayLike, *, fixed: dict | None = None, e
         raise ValueError(f"{param!r} is both swept and fixed")
     cases = [make_case({**fixed, param: float(v)}, excitation_mode=excitation_mode, normal_force=normal_force,
                        system=system) for v in values]
-    kw = dict(continuation=continuation, lyapunov=lyapunov, theta0=theta0, workers=workers, progress=progress)
+    kw: dict[str, Any] = dict(continuation=continuation, lyapunov=lyapunov, theta0=theta0, workers=workers,
+                              progress=progress)
     if engine == "kernel":
         run = run_kernel(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
     else:
@@ -195,7 +196,7 @@ def class_windows(values: ArrayLike, classes: Sequence[dict]) -> list:
 
     Returns a list of {'class', 'start', 'stop', 'count'} in the order of `values`.
     """
-    out = []
+    out: list[dict[str, Any]] = []
     for v, c in zip(np.asarray(values, dtype=float), classes):
         lab = _label(c)
         if out and out[-1]["class"] == lab:

@@ -109,7 +109,7 @@ def _window_metrics(traj: Trajectory, profile: Target, sel: np.ndarray, t0_run: 
     settled = (t - t0_run) >= TRACKING_SETTLE_S
     err = np.abs(followed[0] - th_d)[settled]
     rate_err = (followed[1] - w_d)[settled]
-    restoring = profile.restoring(t - t0_run)
+    restoring = np.asarray(profile.restoring(t - t0_run))
     return CycleMetrics(
         distance_m=float(x[-1] - x[0]),
         max_abs_torque_Nm=float(np.max(np.abs(u))),

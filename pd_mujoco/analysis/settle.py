@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -238,14 +238,14 @@ def settle(advance: Callable, y0: np.ndarray, n_transient: int, period_tau: Arra
         state = y0.copy()
     start = state.copy()
     twins = np.full((nr, d), np.nan)
-    estimates = [[] for _ in range(nr)]
-    recent = [[] for _ in range(nr)]
+    estimates: list[list[float]] = [[] for _ in range(nr)]
+    recent: list[list[np.ndarray]] = [[] for _ in range(nr)]
     out: list[Settled | None] = [None] * nr
     active = everyone
     for b in range(1, rules.max_blocks + 1):
         blk = advance(active, state[active], None if b == 1 else twins[active], block, lyapunov)
         final = b == rules.max_blocks
-        keep = []
+        keep: list[np.signedinteger] = []
         for j, i in enumerate(active):
             sec = blk.sections[j]
             state[i] = sec[-1]
@@ -255,6 +255,7 @@ def settle(advance: Callable, y0: np.ndarray, n_transient: int, period_tau: Arra
             if lyapunov:
                 estimates[i].append(float(blk.log_sum[j]) / (block * period_tau[i]))
             recent[i] = (recent[i] + [sec[1:, cols] if recent[i] else sec[:, cols]])[-rules.min_blocks:]
+            verdict: tuple[str, int | None] | None
             if not np.all(np.isfinite(sec[:, cols])):
                 verdict = ("diverged", None)
             elif not math.isnan(blk.first_liftoff[j]):
@@ -276,4 +277,4 @@ def settle(advance: Callable, y0: np.ndarray, n_transient: int, period_tau: Arra
         active = np.asarray(keep, dtype=int)
         if not len(active):
             break
-    return out
+    return cast("list[Settled]", out)  # the last block decides every run still going

@@ -53,7 +53,8 @@ def _attractors(runs, tol: float) -> tuple[int, float]:
 
     runs: K section arrays (n, 3), or None where the start left the floor (all such starts
     are one outcome)."""
-    reps, labels = [], []
+    reps: list[np.ndarray] = []
+    labels: list[int] = []
     for sec in runs:
         if sec is None:
             labels.append(-1)

@@ -7,6 +7,7 @@ import math
 import re
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -76,6 +77,7 @@ def parse_axis(text: str) -> tuple[str, tuple]:
     if not sep or name not in AXES:
         raise ValueError(f"--axis {text!r}: expected NAME=START:STOP:NUM or NAME=V1,V2,... with NAME one of "
                          f"{', '.join(AXES)}")
+    values: tuple[Any, ...]
     if name in CATEGORICAL_AXES:
         values = tuple(v.strip() for v in rest.split(","))
         bad = [v for v in values if v not in CATEGORICAL_AXES[name]]

@@ -73,7 +73,7 @@ def _template(spec: AtlasSpec):
              "min_normal_force": float}
     if spec.starts > 1:
         kinds.update(attractors=np.int16, basin_fraction=float)
-    data = {}
+    data: dict[str, Any] = {}
     for name, dt in kinds.items():
         fill = np.nan if dt is float else 0
         data[name] = (dims, da.full(shape, fill, dtype=dt, chunks=chunks), _VAR_ATTRS[name])
@@ -302,7 +302,7 @@ def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start, t
     # are part-done at any time (an interruption loses little)
     futures = {client.submit(compute_part, spec, i, j, parts[i], pure=False, key=f"atlas-{run_id}-chunk-{i}-{j}"):
                (i, j) for i in todo for j in range(parts[i])}
-    got = {i: {} for i in todo}
+    got: dict[int, dict[int, Any]] = {i: {} for i in todo}
     try:
         for fut in as_completed(futures):
             i, j = futures[fut]
@@ -373,7 +373,7 @@ def select_slice(ds: xr.Dataset, x: str, y: str, at: dict, *, keep_others: bool 
 
     Raises ValueError (one line) for an unknown or repeated axis, a missing or unknown value.
     """
-    dims = [d for d in ds["class"].dims]
+    dims: list[Any] = [d for d in ds["class"].dims]
     for name in (x, y):
         if name not in dims:
             raise ValueError(f"{name!r} is not an axis of this atlas; its axes: {', '.join(dims)}")

@@ -31,7 +31,7 @@ those unit parameters, in tau, X and u / (m g l); `dimensionalize` maps its reco
 from __future__ import annotations
 
 import math
-from typing import Callable, NamedTuple
+from typing import Any, Callable, NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -192,7 +192,7 @@ class _Equations:
         falling through zero."""
         def normal(t, y):
             return self.evaluate(t, y, mode, s).normal
-        evs = [(normal, "normal")]
+        evs: list[tuple[Any, str]] = [(normal, "normal")]
         if self.mu > 0 and mode == _SLIP:
             if y0[3] == 0.0:
                 # A slip that starts from rest has s x' = 0 at t0, and a root finder handed a
@@ -284,7 +284,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         t_stop = float(sol.t[-1])
         # Samples in [t, t_stop) belong to this segment (the last one also takes t_end).
         last = t_stop >= t_end
-        upto = np.searchsorted(t_grid, t_stop, side="right" if last else "left")
+        upto = int(np.searchsorted(t_grid, t_stop, side="right" if last else "left"))
         for i in range(filled, upto):
             ti = float(t_grid[i])
             yi = sol.sol(ti) if ti != t else y

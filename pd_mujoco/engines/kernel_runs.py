@@ -10,6 +10,7 @@ from typing import Iterator
 
 import numba
 import numpy as np
+from numpy.typing import ArrayLike
 from numba import njit, prange
 
 from .benettin import SECTION_AXES, START_AXES, renormalise, start_twin
@@ -201,7 +202,7 @@ def _history(y0, p, dt, nsteps, out, stick):
     return mode[MODE_NMIN]
 
 
-def simulate_history(y0: np.ndarray, par: np.ndarray, steps_per_period: int,
+def simulate_history(y0: ArrayLike, par: np.ndarray, steps_per_period: int,
                      n_periods: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """One run recorded at every step: (tau (n,), states (n, 4), stick (n,) bool, n_min).
 
@@ -218,7 +219,7 @@ def simulate_history(y0: np.ndarray, par: np.ndarray, steps_per_period: int,
 
 def set_threads(n: int | None) -> None:
     """Use n numba threads for `run_batch` (None: all cores)."""
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
 
 
 @contextlib.contextmanager

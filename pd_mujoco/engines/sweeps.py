@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple, Sequence
+from typing import Any, Callable, NamedTuple, Sequence
 
 import mujoco
 import mujoco.rollout
@@ -187,9 +187,9 @@ def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_pe
             return Block(s, tw, log_sum, n_min, first)
         return advance
 
-    full = {}  # case index -> its MuJoCo state at the end of its last block
+    full: dict[int, np.ndarray] = {}  # case index -> its MuJoCo state at the end of its last block
 
-    def advance(index, states, twins, n, lyapunov):
+    def advance(index, states, twins, n, lyapunov):  # type: ignore[no-redef]
         sub = [cases[i] for i in index]
         kw = {"initial_full_states": [full[i] for i in index]} if all(i in full for i in index) else \
             {"initial_states": states}
@@ -202,7 +202,7 @@ def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_pe
     return advance
 
 
-def _initial_states(initial_states, nv: int, continuation: bool):
+def _initial_states(initial_states: ArrayLike | None, nv: int, continuation: bool) -> np.ndarray | None:
     """`initial_states` checked: None, or a (nv, 4) float array."""
     if initial_states is None:
         return None
@@ -220,6 +220,7 @@ def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params
     if y0 is None:
         robot.reset(theta=theta0)
     else:
+        assert params is not None
         theta, theta_dot, x, x_dot = params.nondimensional().state_to_si(*(float(v) for v in y0))
         robot.reset(theta=theta, theta_dot=theta_dot, x=x, x_dot=x_dot)
     state = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
@@ -239,7 +240,7 @@ def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, conti
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
                contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
                initial_states: ArrayLike | None = None,
-               initial_full_states: ArrayLike | None = None) -> SweepRun:
+               initial_full_states: Sequence[np.ndarray] | np.ndarray | None = None) -> SweepRun:
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);
@@ -270,7 +271,7 @@ def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, conti
     left = np.zeros(len(cases), dtype=bool)
     n_min = np.empty(len(cases))
     first = np.full(len(cases), np.nan)
-    last_full = [None] * len(cases)
+    last_full: list[Any] = [None] * len(cases)
     start_state = None
     with mujoco.rollout.Rollout(nthread=nthread) as pool:
         for group in groups:

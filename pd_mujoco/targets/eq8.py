@@ -50,6 +50,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -103,6 +104,9 @@ class Profile(CurveFace):
     T7: float = 0.5
     theta0: float = math.pi / 3
     theta_max: float = 1.2
+
+    if TYPE_CHECKING:
+        _table: ClassVar[np.ndarray]  # the compiled curve, set by __post_init__ (not a field)
 
     def __post_init__(self):
         for name in ("P1", "P2", "T1", "T2", "T3", "T5", "T7", "theta0"):

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
@@ -120,7 +121,7 @@ class MotorAngleTarget(CurveFace):
             return _motor_angle(self.excitation.h, self.big_omega, t, math)
         t = np.asarray(t, dtype=float)
         values = _motor_angle(self.excitation.h, self.big_omega, t, np)
-        return tuple(float(v) for v in values) if t.ndim == 0 else values
+        return cast("tuple[Value, Value, Value]", tuple(float(v) for v in values) if t.ndim == 0 else values)
 
     def phase(self, t: ArrayLike) -> int | NDArray[np.int_]:
         """A sinusoid has no phases: ValueError."""

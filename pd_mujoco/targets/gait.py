@@ -36,6 +36,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -204,7 +205,7 @@ class Gait(CurveFace):
         if family == "eq8":
             return eq8
         t = np.arange(knots) * eq8.period / knots
-        return cls("spline", design, {"period": eq8.period, "knots": eq8.angle(t).tolist()})
+        return cls("spline", design, {"period": eq8.period, "knots": np.asarray(eq8.angle(t)).tolist()})
 
     # --- evaluation ----------------------------------------------------------------------
     @property
@@ -252,7 +253,7 @@ class Gait(CurveFace):
         return np.array([self.parameters["period"], *self.parameters["knots"]])
 
     @classmethod
-    def from_vector(cls, family: str, design: str, x: ArrayLike) -> "Gait":
+    def from_vector(cls, family: str, design: str, x: Sequence[float] | np.ndarray) -> "Gait":
         """Inverse of `vector`."""
         x = [float(v) for v in x]
         if family == "eq8":
