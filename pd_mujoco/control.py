@@ -54,7 +54,8 @@ from __future__ import annotations
 import contextlib
 import math
 import warnings
-from typing import Any, Callable, Iterable, Iterator, cast
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any, cast
 
 import mujoco
 
@@ -251,7 +252,8 @@ def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, 
             else model
         sys_params = params.for_system(system)
         law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
-                          torque_limit=torque_limit, hold=float(model.opt.timestep) if engine == "mujoco" and model is not None else 0.0)
+                          torque_limit=torque_limit,
+                          hold=float(model.opt.timestep) if engine == "mujoco" and model is not None else 0.0)
     if engine == "mujoco":
         model = build_model(params, system) if model is None else model
         if schedule:

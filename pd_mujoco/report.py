@@ -23,9 +23,9 @@ import json
 import math
 import os
 import shlex
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable
 
 __all__ = ["Run", "Page", "PAGES", "page", "load_run", "kind_of", "num", "build_pages", "SUMMARY_FILES"]
 

@@ -16,8 +16,8 @@ The figures a script puts beside them are its own business.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 

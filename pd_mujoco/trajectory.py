@@ -217,7 +217,8 @@ class Trajectory:
             tmp.unlink(missing_ok=True)
 
     @classmethod
-    def from_csv(cls, path: str | Path, params: Params, system: str = "viscoelastic", engine: str = "mujoco") -> "Trajectory":
+    def from_csv(cls, path: str | Path, params: Params, system: str = "viscoelastic",
+                 engine: str = "mujoco") -> "Trajectory":
         """Read a CSV written by `to_csv`; columns it does not know go to `info["columns"]`."""
         path = Path(path)
         with open(path) as f:

@@ -38,9 +38,10 @@ the reference cannot follow) the summary's `liftoff_mujoco` lists the intervals.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -164,7 +165,8 @@ def _stick_fraction(traj: Trajectory) -> float:
     return float(np.mean(traj.stick))
 
 
-def check_settings(periods: float, scenarios: Sequence[Scenario] = SCENARIOS, contact: ContactSettings | None = None) -> dict:
+def check_settings(periods: float, scenarios: Sequence[Scenario] = SCENARIOS,
+                   contact: ContactSettings | None = None) -> dict:
     """Build each scenario's MuJoCo model under `contact`, and check the run length.
 
     Returns:

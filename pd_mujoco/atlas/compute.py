@@ -4,7 +4,7 @@ and the check of the kernel against the exact engine."""
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 

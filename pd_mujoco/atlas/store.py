@@ -237,7 +237,8 @@ def check_store(spec: AtlasSpec, store: str | Path, *, resume: bool = False, for
     claim_store(spec, store, resume=resume, force=force).release()
 
 
-def run_atlas(spec: AtlasSpec, store: str | Path | FolderClaim, *, client: Any = None, resume: bool = False, force: bool = False,
+def run_atlas(spec: AtlasSpec, store: str | Path | FolderClaim, *, client: Any = None, resume: bool = False,
+              force: bool = False,
               progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None,
               warn: Callable[[str], None] | None = None, task_points: int = TASK_POINTS) -> Path:
     """Compute the atlas `spec` into the Zarr store `store` (a folder).

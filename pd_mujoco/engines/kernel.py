@@ -40,12 +40,11 @@ to MuJoCo by tests/test_analysis_engines.py."""
 from __future__ import annotations
 
 import math
-
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike
 from numba import njit
+from numpy.typing import ArrayLike
 
 from ..targets.curves import curve_point
 from .regula_falsi import illinois

@@ -6,12 +6,12 @@ from __future__ import annotations
 
 import contextlib
 import math
-from typing import Iterator
+from collections.abc import Iterator
 
 import numba
 import numpy as np
-from numpy.typing import ArrayLike
 from numba import njit, prange
+from numpy.typing import ArrayLike
 
 from .benettin import SECTION_AXES, START_AXES, renormalise, start_twin
 from .kernel import MODE_NMIN, MODE_STUCK, NMODE, PAR_OMEGA, _fix_twin_mode, _init_mode, _step

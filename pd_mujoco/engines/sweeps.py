@@ -28,8 +28,9 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Callable, NamedTuple, Sequence
+from typing import Any, NamedTuple
 
 import mujoco
 import mujoco.rollout
@@ -129,7 +130,8 @@ def sweep_engine(engine: str) -> str:
     return engine
 
 
-def run_kernel(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+def run_kernel(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False,
+                  lyapunov: bool = False,
                   theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
                   progress: Callable[[int], None] | None = None, initial_states: ArrayLike | None = None) -> SweepRun:
     """Run `cases` on the compiled kernel (see the module docstring).
@@ -165,7 +167,8 @@ def run_kernel(cases: Sequence[Case], n_transient: int, n_periods: int, *, conti
 run_reference = run_kernel
 
 
-def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_period: int = 256, workers: int | None = 1,
+def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_period: int = 256,
+                  workers: int | None = 1,
                   contact: ContactSettings | None = None) -> Callable:
     """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
     -> `settle.Block` for the cases `index`, from non-dimensional section states.
@@ -236,7 +239,8 @@ def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
                                                           states[..., _QVEL + Robot.QVEL_X]), axis=-1)
 
 
-def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False,
+               lyapunov: bool = False,
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
                contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
                initial_states: ArrayLike | None = None,

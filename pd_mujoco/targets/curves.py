@@ -9,12 +9,11 @@ numba kernels (`piece_point`)."""
 from __future__ import annotations
 
 import math
-
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 from numba import njit
+from numpy.typing import ArrayLike
 
 __all__ = ["curve_point", "curve_values", "eq8_boundaries", "eq8_closure", "eq8_durations", "eq8_phase", "eq8_table",
            "spline_table", "time_scaled", "peak_acceleration", "scaled_vector", "EQ8_FIELDS", "EQ8_TABLE_LEN", "FAMILY_EQ8", "FAMILY_SPLINE",
