@@ -17,14 +17,16 @@ __all__ = ["compute_chunk", "engine_check", "warm_kernel"]
 
 
 def warm_kernel() -> None:
-    """Load (or compile, the first time on a machine) the numba kernel in this process, one
-    thread: a Dask worker runs it once as it starts (`executor.warm_up`). It runs the atlas's
-    default point (the paper's robot, h = 1, omega = 1.7) for two periods."""
+    """Load (or compile, the first time on a machine) the numba kernel in this process: a Dask
+    worker runs it once as it starts (`executor.warm_up`). It runs the atlas's default point
+    (the paper's robot, h = 1, omega = 1.7) for two periods on one thread; the thread count
+    in force before is restored (the points themselves run on one thread through
+    `block_advance`)."""
     from ..engines import kernel_runs as KR
-    KR.set_threads(1)
     y0 = np.array([[-math.pi / 3, 0.0, 0.0, 0.0]])
     par = kernel_params(make_case({}))[None]  # Params.paper(), h = 1, omega = 1.7
-    KR.run_batch(y0, par, 8, 1, 2, 1e-8)
+    with KR.threads(1):
+        KR.run_batch(y0, par, 8, 1, 2, 1e-8)
 
 
 def _chunk_points(spec: AtlasSpec, index: int) -> list[dict]:
