@@ -80,7 +80,9 @@
   </worldbody>
 
   <actuator>
-    <!-- u: motor torque acting directly on the pendulum, N m. -->
+    <!-- u: motor torque acting directly on the pendulum, N m. Unlimited here; the bound on
+         |u| (torque_limit_Nm) lives in this actuator's ctrlrange, written by
+         pd_mujoco.engines.mujoco.model.build_model(torque_limit_Nm=L). -->
     <motor name="torque" joint="hinge" gear="1" ctrllimited="false"/>
     <!-- theta_m: motor-side angle of the viscoelastic joint, rad; force = k * theta_m. -->
     <general name="motor_angle" joint="hinge" gainprm="0.26487" ctrllimited="false"/>

@@ -231,7 +231,7 @@ RANGES = {
     "--budget": Range(1, 1_000_000, integer=True, why="evaluations per optimisation"),
     "--restarts": Range(1, 1000, integer=True, why="BIPOP-CMA-ES restarts per search"),
     "--knots": Range(3, 64, integer=True, why="spline knots of a periodic gait"),
-    "--max-torque": Range(0, 100, open_low=True, unit="N m", why="peak motor torque bound"),
+    "--torque-limit": Range(0, 100, open_low=True, unit="N m", why="bound on |motor torque|"),
     "--max-motor-speed": Range(0, 10_000, open_low=True, unit="rad/s", why="bound on the motor's |speed|"),
     # several scripts
     "--seed": Range(0, 2**32 - 1, integer=True, why="random seed (numpy's SeedSequence takes 32-bit words)"),

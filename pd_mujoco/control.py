@@ -17,7 +17,7 @@ The law (SPEC Eqs. 3, 4, 1 with newtonian N, theta_m = 0; s = sgn(x')):
 which makes theta'' = v in either contact mode, hence the error e = theta_d - theta obeys
 e'' + Kd e' + Kp e = 0. Gains: Kp = wc^2, Kd = 2 zeta wc, default wc = 60 rad/s, zeta = 1
 (critically damped, settling ~ 0.1 s, well inside MuJoCo's 0.5 ms step). Optional torque
-limit: u is clipped to [-torque_limit, torque_limit] N m.
+limit: u is clipped to [-torque_limit_Nm, torque_limit_Nm] N m.
 
 Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoCo side,
 `MujocoTracking` decides it from the base's speed: slip when |x'| > `slip_speed`
@@ -60,6 +60,7 @@ from .targets.gait import Gait
 from .engines.mujoco.model import Robot, build_model
 from .trajectory import State
 from .params import SYSTEMS, Params
+from .renames import TORQUE_LIMIT, old_keyword
 from .targets.eq8 import Profile
 from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.run import simulate_mujoco
@@ -81,27 +82,26 @@ class TrackingLaw:
         profile: the target; theta_d(t), theta_d'(t), theta_d''(t) from it.
         natural_frequency: wc [rad/s] of the error dynamics, > 0; Kp = wc^2, Kd = 2 zeta wc.
         damping_ratio: zeta [-], > 0.
-        torque_limit: |u| bound [N m], or None for none.
+        torque_limit_Nm: |u| bound [N m], or None for none (`torque_limit`: its old name,
+            DeprecationWarning).
         hold: the interval [s] over which u is held (zero-order hold), >= 0; 0: the law is
             evaluated continuously. With hold > 0 the feedforward is the reference's mean
             acceleration over [t, t + hold] (module docstring).
     """
 
     def __init__(self, params: Params, profile: Profile | None = None, *, natural_frequency: float = 60.0,
-                 damping_ratio: float = 1.0, torque_limit: float | None = None, hold: float = 0.0):
+                 damping_ratio: float = 1.0, torque_limit_Nm: float | None = None, hold: float = 0.0,
+                 torque_limit: float | None = None):
         if not isinstance(params, Params):
             raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
         checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
-        if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0):
-            raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
-        if isinstance(hold, bool) or not isinstance(hold, (int, float)) or not math.isfinite(hold) or hold < 0:
-            raise ValueError(f"hold must be a number of seconds >= 0, got {hold!r}")
-        self.hold = float(hold)
+        limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "TrackingLaw")
+        self.torque_limit_Nm = None if limit is None else checks.positive(torque_limit_Nm=limit)
+        self.hold = checks.non_negative(hold=hold)
         self.params = params
         self.profile = Profile.designed_for(Params.paper()) if profile is None else profile
         self.kp = float(natural_frequency) ** 2
         self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
-        self.torque_limit = torque_limit
 
     def __call__(self, state: State) -> float:
         p = self.params
@@ -127,8 +127,8 @@ class TrackingLaw:
             a = m * l * (cos + mu * s * sin) / Mt
             b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
             u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
-        if self.torque_limit is not None:
-            u = min(max(u, -self.torque_limit), self.torque_limit)
+        if self.torque_limit_Nm is not None:
+            u = min(max(u, -self.torque_limit_Nm), self.torque_limit_Nm)
         return u
 
 
@@ -140,10 +140,8 @@ class MujocoTracking:
     """
 
     def __init__(self, law: TrackingLaw, slip_speed: float = 3e-4):
-        if not (isinstance(slip_speed, (int, float)) and slip_speed > 0):
-            raise ValueError(f"slip_speed must be a positive speed in m/s, got {slip_speed!r}")
         self.law = law
-        self.slip_speed = float(slip_speed)
+        self.slip_speed = checks.positive(slip_speed=slip_speed)
 
     def state(self, data: mujoco.MjData) -> State:
         """The `State` the law sees at data (stick from |x'|)."""
@@ -175,8 +173,9 @@ def control_callback(controller):
 
 def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: int = 10, *,
                system: str = "viscoelastic", engine: str = "mujoco", natural_frequency: float = 60.0,
-               damping_ratio: float = 1.0, torque_limit: float | None = None, model: mujoco.MjModel | None = None,
-               normal_force: str = "newtonian", start_state: tuple | None = None, on_step=None) -> Trajectory:
+               damping_ratio: float = 1.0, torque_limit_Nm: float | None = None, model: mujoco.MjModel | None = None,
+               normal_force: str = "newtonian", start_state: tuple | None = None, on_step=None,
+               torque_limit: float | None = None) -> Trajectory:
     """Run `cycles` periods of `profile` from the start of its curve, the base at rest.
 
     A `Profile`, or a `Gait` of the pdc or viscoelastic design, is a theta(t) target,
@@ -191,9 +190,10 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
         engine: "mujoco" (zero-order hold per 0.5 ms step) or "reference" (the exact
             stick-slip ODE of `pd_mujoco.engines.exact`, law evaluated continuously).
         natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).
-        torque_limit: bound on |u| [N m] (tracked gaits): the law clips to it and, on
-            MuJoCo, the model built here enforces it as the actuator's ctrlrange.
-        model: a MuJoCo model already built for (params, system) (and torque_limit).
+        torque_limit_Nm: bound on |u| [N m] (tracked gaits): the law clips to it and, on
+            MuJoCo, the model built here enforces it as the actuator's ctrlrange
+            (`torque_limit`: its old name, DeprecationWarning).
+        model: a MuJoCo model already built for (params, system) (and torque_limit_Nm).
         normal_force: "newtonian" or, with the reference engine only, "paper" (SPEC's
             printed Eq. 4 variant; MuJoCo computes the newtonian force). The law cancels
             the newtonian force either way; its PD feedback absorbs the difference.
@@ -205,6 +205,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
     """
+    torque_limit_Nm = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "run_cycles")
     profile = Profile.designed_for(Params.paper()) if profile is None else profile
     if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
         raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
@@ -229,11 +230,11 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
             return 0.0, angle, rate
         law = None
     else:
-        model = build_model(params, system, torque_limit=torque_limit) if model is None and engine == "mujoco" \
+        model = build_model(params, system, torque_limit_Nm=torque_limit_Nm) if model is None and engine == "mujoco" \
             else model
         sys_params = params.for_system(system)
         law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
-                          torque_limit=torque_limit, hold=float(model.opt.timestep) if engine == "mujoco" else 0.0)
+                          torque_limit_Nm=torque_limit_Nm, hold=float(model.opt.timestep) if engine == "mujoco" else 0.0)
     if engine == "mujoco":
         model = build_model(params, system) if model is None else model
         if schedule:

@@ -14,6 +14,8 @@ import tempfile
 import threading
 from pathlib import Path
 
+from .io import atomic_write
+
 __all__ = ["MARKER", "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim", "staged_folder", "note_written"]
 
 
@@ -293,7 +295,7 @@ def staged_folder(out):
 
 def write_marker(folder) -> None:
     """Mark `folder` as a result folder of this package (see `MARKER`)."""
-    (Path(folder) / MARKER).write_text("pd_mujoco result folder: --force may replace it\n")
+    atomic_write(Path(folder) / MARKER, "pd_mujoco result folder: --force may replace it\n")
 
 
 def put_in_place(tmp: Path, claim: FolderClaim) -> None:

@@ -10,15 +10,18 @@
   their classes in `pd_mujoco.envs.gymnasium` by string, so nothing is built until `make`.
 - mediapy: `pd_mujoco.viz.media.setup_mediapy` runs as soon as `mediapy` is imported, so that
   `mediapy.read_video` and `show_video` work on the package's videos with no ffmpeg
-  installed (see `pd_mujoco.viz.media`).
+  installed (see `pd_mujoco.viz.media`); `PD_MUJOCO_MEDIAPY=0` in the environment opts out
+  (mediapy is then left as it is, and `pd_mujoco.viz.media.mediapy_patched` sets it up for
+  a block).
 
 Both are post-import hooks (`after_import`, from the top-level `_pd_mujoco_hooks`, whose
 .pth in the wheel registers the Gymnasium ids even without `import pd_mujoco`), so
-`import pd_mujoco` imports neither package (mediapy takes about 0.5 s to import, Gymnasium
-about 0.2 s).
+`import pd_mujoco` imports neither package.
 """
 
 from __future__ import annotations
+
+import os
 
 from _pd_mujoco_hooks import GYMNASIUM_IDS, after_import, register_gymnasium_ids
 
@@ -34,4 +37,5 @@ def _setup_mediapy(_module) -> None:
 def install() -> None:
     """The hooks above (`import pd_mujoco` calls this)."""
     after_import("gymnasium", register_gymnasium_ids)
-    after_import("mediapy", _setup_mediapy)
+    if os.environ.get("PD_MUJOCO_MEDIAPY", "1") != "0":
+        after_import("mediapy", _setup_mediapy)

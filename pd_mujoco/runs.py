@@ -21,6 +21,7 @@ import numpy as np
 from .params import PARAM_FIELDS, SYSTEMS, Params
 from .targets.eq8 import Profile
 from .trajectory import Trajectory
+from .io import atomic_write
 
 __all__ = ["SUMMARY_FILE", "trajectory_file", "save_run", "load_run"]
 
@@ -44,7 +45,7 @@ def save_run(directory, summary: dict, trajectories: dict, targets: dict) -> Non
             written beside each trajectory.
     """
     directory = Path(directory)
-    (directory / SUMMARY_FILE).write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    atomic_write(directory / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
     for label, traj in trajectories.items():
         target = targets[label]
         traj.to_csv(directory / trajectory_file(label),

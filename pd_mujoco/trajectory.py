@@ -15,13 +15,13 @@ Two events are part of the record, not left for the reader to find:
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from typing import NamedTuple
 
+from .io import atomic_write
 from .params import Params
 
 __all__ = ["Trajectory", "Divergence", "FIELDS", "CSV_COLUMNS", "State"]
@@ -208,13 +208,8 @@ class Trajectory:
         order[at:at] = list(extra)
         cols.update(extra)
         table = np.column_stack([np.asarray(cols[c], dtype=float) for c in order])
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
-        try:
-            np.savetxt(tmp, table, delimiter=",", header=",".join(order), comments="", fmt="%.12g")
-            os.replace(tmp, path)
-        finally:
-            tmp.unlink(missing_ok=True)
+        atomic_write(path, lambda tmp: np.savetxt(tmp, table, delimiter=",", header=",".join(order), comments="",
+                                                  fmt="%.12g"))
 
     @classmethod
     def from_csv(cls, path, params: Params, system: str = "viscoelastic", engine: str = "mujoco") -> "Trajectory":

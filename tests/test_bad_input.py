@@ -109,7 +109,7 @@ CASES = [
     ("run_cycle", ["--system", "series"], "series gait"),
     # optimize_gait.py
     ("optimize_gait", ["--max-torque", "0.01"], "infeasible"),
-    ("optimize_gait", ["--max-torque", "-1"], "--max-torque = -1.0"),
+    ("optimize_gait", ["--torque-limit", "-1"], "--torque-limit = -1.0"),
     ("optimize_gait", ["--max-torque", "nan"], "nan"),
     ("optimize_gait", ["--design", "legs"], "legs"),
     ("optimize_gait", ["--family", "wave"], "wave"),

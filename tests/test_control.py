@@ -87,7 +87,7 @@ def test_stick_law_is_inverse_dynamics_of_eq3():
     v = a_d + law.kd * (w_d - 1.5) + law.kp * (th_d - 0.2)
     drive = PARAMS.m * PARAMS.l * (np.cos(0.2) * v - np.sin(0.2) * 1.5**2)
     assert law(hard) == pytest.approx(law(State(0.3, 0.2, 1.5, 0.0, np.copysign(1e-12, drive), False)), rel=1e-6)
-    limited = TrackingLaw(PARAMS, PROFILE, torque_limit=0.05)
+    limited = TrackingLaw(PARAMS, PROFILE, torque_limit_Nm=0.05)
     assert abs(limited(s)) <= 0.05
 
 

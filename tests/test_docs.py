@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from pd_mujoco import report
+from pd_mujoco.renames import torque_limit_of
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = sorted(p for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
@@ -129,7 +130,7 @@ def test_page_numbers_equal_their_summary():
     page = (ROOT / "docs" / "results" / "gaits.md").read_text()
     designs = list(gait["designs"])
     for c in gait["comparison"]:
-        (row,) = _rows(page, f"{c['max_torque_Nm']:g} N m")
+        (row,) = _rows(page, f"{torque_limit_of(c):g} N m")
         for i, d in enumerate(designs):
             v = c["settled_speed_m_per_s"][d]
             cell = row[1 + i]

@@ -148,7 +148,7 @@ def test_action_space_is_the_actuator_ctrlrange():
     env.reset()
     env.step([5.0])
     assert physics.data.ctrl[torque] == 0.2  # clipped, as MuJoCo's ctrlrange would
-    gym = _make("pd_mujoco/Locomote-v0", task_kwargs={"torque_limit": 0.1})
+    gym = _make("pd_mujoco/Locomote-v0", task_kwargs={"torque_limit_Nm": 0.1})
     gym.reset(seed=0)
     model = gym.dm_env.physics.model
     assert gym.action_space.high.tolist() == [0.1] and model.actuator_ctrlrange[torque].tolist() == [-0.1, 0.1]

@@ -50,7 +50,7 @@ def test_converged_needs_agreement_from_different_starts():
     """Two searches that started from the same vector are one piece of evidence, not two."""
     from pd_mujoco.design.optimize import Search, combine
 
-    problem = GaitProblem(P, "viscoelastic", max_torque_Nm=0.45)
+    problem = GaitProblem(P, "viscoelastic", torque_limit_Nm=0.45)
     z, other = problem.start(), np.full(problem.dimension, 0.5)
     mark = problem.assess(z)
     assert mark.feasible
@@ -145,7 +145,7 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     assert s["kind"] == "gait_study" and s["provenance"]["command"].startswith("python scripts/optimize_gait.py --budget 24")
     for design in ("pdc", "viscoelastic", "series"):
         level = s["designs"][design]["levels"][0]
-        assert level["max_torque_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24
+        assert level["torque_limit_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24
         assert len([x for x in level["searches"] if not x["start"].startswith("refine ")]) == 2
         assert isinstance(level["converged"], bool)
         best, check = level["best"], level["mujoco_check"]
@@ -177,7 +177,7 @@ def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     from pd_mujoco.design.study import Level, claims
     from pd_mujoco.design.optimize import combine, run_searches, search_jobs
 
-    problem = GaitProblem(P, "viscoelastic", max_torque_Nm=0.45)
+    problem = GaitProblem(P, "viscoelastic", torque_limit_Nm=0.45)
     rep = combine(problem, run_searches(search_jobs(problem, 2, 0, periods=())))
     path = tmp_path / "g.json"
     rep.gait.save(path, claimed=claims(Level(problem, rep)))
@@ -201,7 +201,7 @@ def test_study_continues_along_the_bound_both_ways():
 
     study = run_study(P, ["pdc"], "eq8", [0.45, 0.3], budget=30, seed=0, periods=(0.9,), check=False)
     low, high = study.levels["pdc"]
-    assert (low.max_torque_Nm, high.max_torque_Nm) == (0.3, 0.45)
+    assert (low.torque_limit_Nm, high.torque_limit_Nm) == (0.3, 0.45)
     assert high.result.speed_m_per_s >= low.result.speed_m_per_s
     labels = [s.label for s in high.report.searches]
     assert "from 0.3 N m" in labels

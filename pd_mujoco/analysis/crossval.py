@@ -49,6 +49,7 @@ from ..params import Params
 from ..engines.exact import NegativeNormalForce, simulate_reference
 from ..engines.mujoco.run import simulate_mujoco
 from ..trajectory import Trajectory
+from ..io import atomic_write
 
 __all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
            "closed_form_normal_force", "CREEP_BOUND_L", "CREEP_ORBIT", "symmetric_orbit_creep", "check_settings", "run_scenario",
@@ -290,5 +291,5 @@ def plot_crossval(results: list[ScenarioResult], path) -> None:
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.tight_layout()
-    fig.savefig(path, format="png", dpi=90)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=90))
     plt.close(fig)

@@ -9,6 +9,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
 from .classify import DEFAULT_DRIFT_TOL  # noqa: E402
+from ..io import atomic_write
 
 __all__ = ["plot_orbit_diagram", "plot_history", "plot_map"]
 
@@ -30,7 +31,7 @@ def plot_orbit_diagram(diagram, path) -> None:
     s = diagram.settings
     a1.set_title(f"{s['engine']}, {s['excitation_mode']}, N {s['normal_force']}, fixed {s['fixed']}", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)
 
 
@@ -48,7 +49,7 @@ def plot_history(history: dict, title: str, path, last_periods: int = 3) -> None
     axes[1, 1].set_xlabel(f"tau, last {last_periods} periods")
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)
 
 
@@ -86,5 +87,5 @@ def plot_map(result: dict, path, drift_tol: float = DEFAULT_DRIFT_TOL) -> None:
         a.set_xlabel("h")
         a.set_ylabel("omega")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)

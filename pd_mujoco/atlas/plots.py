@@ -6,6 +6,7 @@ import numpy as np
 
 from ..analysis import classify as C
 from .store import _fmt, point_labels, select_slice
+from ..io import atomic_write
 
 __all__ = ["slice_title", "plot_slice", "plot_shares"]
 
@@ -101,7 +102,7 @@ def plot_slice(ds, x: str, y: str, at: dict, path, *, title: str | None = None) 
                  f"{settings.get('n_transient')} transient periods, then blocks of {settings.get('n_periods')} up to "
                  f"{settings.get('max_periods')}, grid {len(sl[x])} x {len(sl[y])}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
     return counts
 
@@ -144,6 +145,6 @@ def plot_shares(ds, x: str, y: str, at: dict, path) -> dict:
     fixed = {**ds.attrs.get("fixed", {}), **at}
     fig.suptitle(f"shares over {over}; " + ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items()), fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
     return shares

@@ -40,6 +40,7 @@ from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.cli.exits import progress_bar, run_main
 from pd_mujoco.provenance import provenance
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
+from pd_mujoco.io import atomic_path, atomic_write
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -127,9 +128,9 @@ def _check_cases(args, fixed, values, omegas, history_values):
 
 
 def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=None):
-    np.savez(tmp / "bifurcation.npz", values=d.values, sections=d.sections, progression=d.progression,
-             lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param)
-    with open(tmp / "bifurcation.csv", "w", newline="") as f:
+    atomic_write(tmp / "bifurcation.npz", lambda t: np.savez(t, values=d.values, sections=d.sections, progression=d.progression,
+             lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param))
+    with atomic_path(tmp / "bifurcation.csv") as out_tmp, open(out_tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow([d.param, "section", "theta", "theta_dot", "X", "X_dot", "class", "period"])
         for i, v in enumerate(d.values):
@@ -146,7 +147,7 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
     summary = {"kind": "bifurcation", "provenance": provenance("bifurcation.py", argv), "settings": d.settings,
                "values": rows, "windows": diagram_windows(d),
                "paper_windows": PAPER_WINDOWS.get(d.param), "variants": variants}
-    (tmp / "summary.json").write_text(json_text(summary))  # a diverged value's numbers: null
+    atomic_write(tmp / "summary.json", json_text(summary))  # a diverged value's numbers: null
     plot_orbit_diagram(d, tmp / "bifurcation.png")
     for v in history_values:
         case = make_case({**d.settings["fixed"], d.param: v}, excitation_mode=args.excitation,
@@ -216,14 +217,15 @@ def main(argv=None) -> int:
         if args.map:
             with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0) as bar:
                 res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
-            np.savez(tmp / "map.npz", h=res["h"], omega=res["omega"], period=res["period"],
-                     progression=res["progression"], classes=res["classes"].astype(str))
+            atomic_write(tmp / "map.npz", lambda t: np.savez(t, h=res["h"], omega=res["omega"], period=res["period"],
+                                                             progression=res["progression"],
+                                                             classes=res["classes"].astype(str)))
             plot_map(res, tmp / "map.png")
             settings = {**kw, "fixed": fixed, "contact": contact and dataclasses.asdict(contact)}
             summary = {"kind": "bifurcation_map", "provenance": provenance("bifurcation.py", argv),
                        "settings": settings, "h": res["h"].tolist(), "omega": res["omega"].tolist(),
                        "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
-            (tmp / "summary.json").write_text(json_text(summary))
+            atomic_write(tmp / "summary.json", json_text(summary))
         else:
             compare = args.engine == "reference" if args.variants is None else args.variants
             runs = len(engine_variants(args.engine)) if compare else 1

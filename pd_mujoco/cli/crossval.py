@@ -28,6 +28,7 @@ from pd_mujoco import checks
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, contact_settings, json_text
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.cli.exits import run_main, warn
+from pd_mujoco.io import atomic_write
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -66,7 +67,7 @@ def main(argv=None) -> int:
         summary = {"kind": "crossval", "provenance": provenance("crossval.py", argv), "periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
                    "contact": dataclasses.asdict(args.contact),
                    "scenarios": {r.scenario.name: r.summary for r in results}}
-        (tmp / "crossval.json").write_text(json_text(summary, indent=2) + "\n")
+        atomic_write(tmp / "crossval.json", json_text(summary, indent=2) + "\n")
         crossval.plot_crossval(results, tmp / "crossval.png")
     for r in results:
         s = r.summary

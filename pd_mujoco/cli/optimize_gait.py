@@ -10,7 +10,8 @@ cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
 
   --design NAME         pdc, viscoelastic, series or all (default all)
   --family NAME         eq8 (the repaired Eq. 8 profile) or spline (periodic, --knots K)
-  --max-torque U ...    torque bounds [N m]; several make a front along the bound
+  --torque-limit U ...  torque bounds [N m]; several make a front along the bound
+                        (--max-torque, its old name, still works for one release)
   --objective NAME      settled (the settled cycle's speed) or from-rest (the mean over the
                         first --cycles N cycles from rest, default 10)
   --robust              maximise the worst speed over mu x 0.8, 1, 1.2
@@ -35,7 +36,7 @@ from pathlib import Path
 from pd_mujoco import checks
 from pd_mujoco.cli.parsing import OneLineParser, param_overrides
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.design.study import binding, run_study
 from pd_mujoco.design.study_files import write_study
@@ -54,8 +55,8 @@ def _parse(argv):
     ap.add_argument("--design", choices=DESIGNS + ("all",), default="all")
     ap.add_argument("--family", choices=FAMILIES, default="eq8")
     ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
-    ap.add_argument("--max-torque", type=float, nargs="+", default=[0.4], metavar="U",
-                    help="peak motor torque bound(s) [N m] (default 0.4)")
+    ap.add_argument("--torque-limit", "--max-torque", dest="torque_limit", type=float, nargs="+", default=[0.4],
+                    metavar="U", help="bound(s) on |motor torque| [N m] (default 0.4; --max-torque: its old name)")
     ap.add_argument("--max-motor-speed", type=float, metavar="W", help="bound on the motor's |speed| [rad/s]")
     ap.add_argument("--max-motor-accel", type=float, metavar="A",
                     help="bound on the motor's |angular acceleration| [rad/s^2]")
@@ -117,13 +118,13 @@ def _table(study) -> str:
         for lv in levels:
             rep = lv.report
             if lv.result is None:
-                lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g}   no feasible gait found in {rep.evaluations} "
+                lines.append(f"{d:<13} {lv.torque_limit_Nm:>6.4g}   no feasible gait found in {rep.evaluations} "
                              "evaluations")
                 continue
             r, c = lv.result, lv.check
             two = " / ".join(f"{100 * s.speed:.3f}" for s in best_two(rep.searches))
             mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
-            lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
+            lines.append(f"{d:<13} {lv.torque_limit_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
                          f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
                          f"{r.from_rest_peak_torque_Nm:>7.4f} "
                          f"{r.cycles:>6d} {r.dominant_multiplier:>6.3f} {'yes' if rep.converged else 'NO':>5} "
@@ -152,15 +153,17 @@ def main(argv=None) -> int:
         elif args.workers != checks.cores():
             raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
                              "workers")
-        for u in args.max_torque:
-            checks.in_range("--max-torque", u)
+        if any(a == "--max-torque" or a.startswith("--max-torque=") for a in (sys.argv[1:] if argv is None else argv)):
+            warn("optimize_gait.py", "--max-torque is deprecated; use --torque-limit")
+        for u in args.torque_limit:
+            checks.in_range("--torque-limit", u)
         if args.max_motor_speed is not None:
             checks.in_range("--max-motor-speed", args.max_motor_speed)
         for t in args.periods:
             if not t > 0:
                 raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
         for d in designs:  # every bound and setting is checked before any work
-            for u in args.max_torque:
+            for u in args.torque_limit:
                 GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
                             max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
                             robust=args.robust, rules=args.rules)
@@ -188,11 +191,11 @@ def main(argv=None) -> int:
                   rules=args.rules,
                   progress=None if args.quiet else progress)
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
-        study = run_study(params, designs, args.family, args.max_torque, **kwargs)
+        study = run_study(params, designs, args.family, args.torque_limit, **kwargs)
     else:
         with dask_client(args.workers, args.scheduler, log=None if args.quiet else print) as client:
             warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
-            study = run_study(params, designs, args.family, args.max_torque, client=client, **kwargs)
+            study = run_study(params, designs, args.family, args.torque_limit, client=client, **kwargs)
     for bar in bars:
         bar.close()
     study.settings["wall_time_s"] = time.perf_counter() - t0

@@ -47,8 +47,10 @@ from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.provenance import provenance
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
+from pd_mujoco.renames import torque_limit_of
 from pd_mujoco.runs import save_run
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
+from pd_mujoco.io import atomic_write
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -180,7 +182,7 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
         ax[-1].set_xlabel("t [s]")
         ax[0].set_title("closed loop, first cycle (cf. paper Fig. 9)" if one else "closed loop, all cycles (cf. paper Fig. 10)")
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
         plt.close(fig)
 
 
@@ -237,12 +239,12 @@ def main(argv=None) -> int:
                 start_state = rest_state(prof)
         else:
             start_state = None
-        bound = claimed.get("max_torque_Nm") if (claimed and isinstance(prof, Gait) and prof.design != "series") \
+        bound = torque_limit_of(claimed, None) if (claimed and isinstance(prof, Gait) and prof.design != "series") \
             else None
         try:
             tr = run_cycles(params, prof, args.cycles, system="viscoelastic" if s == "series" else s,
                             engine=args.engine, normal_force=args.normal_force, on_step=on_step,
-                            start_state=start_state, torque_limit=bound)
+                            start_state=start_state, torque_limit_Nm=bound)
         except NegativeNormalForce as e:
             raise ValueError(f"{s}: {e} (the reference engine stops there; --engine mujoco simulates the hop)") from None
         except SimulationDiverged as e:

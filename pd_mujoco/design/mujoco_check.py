@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
+from ..renames import TORQUE_LIMIT, old_keyword
 from ..targets.gait import Gait
 from .gait_eval import GaitResult
 from ..params import Params
@@ -69,20 +71,25 @@ def _per_cycle(tr, gait: Gait, cycles: int) -> np.ndarray:
     return np.diff(edges)
 
 
-def mujoco_check(gait: Gait, result: GaitResult, params: Params, max_torque_Nm: float,
-                 from_rest_cycles: int = FROM_REST_CYCLES) -> MujocoCheck:
+def mujoco_check(gait: Gait, result: GaitResult, params: Params, torque_limit_Nm: float | None = None,
+                 from_rest_cycles: int = FROM_REST_CYCLES, *, max_torque_Nm: float | None = None) -> MujocoCheck:
     """Re-run `gait` in MuJoCo from rest for the evaluator's settling cycles plus
-    `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at `max_torque_Nm` and (tracked
-    gaits) unsaturated, and compare it with the evaluator's `result`."""
+    `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at `torque_limit_Nm` [N m] and
+    (tracked gaits) unsaturated, and compare it with the evaluator's `result`
+    (`max_torque_Nm`: the old name of torque_limit_Nm, DeprecationWarning)."""
     from ..control import run_cycles
     from ..analysis.metrics import motor_torque_and_speed
 
+    torque_limit_Nm = old_keyword(torque_limit_Nm, max_torque_Nm, "max_torque_Nm", TORQUE_LIMIT, "mujoco_check")
+    if torque_limit_Nm is None:
+        raise TypeError("mujoco_check: torque_limit_Nm is required")
+    torque_limit_Nm = checks.positive(torque_limit_Nm=torque_limit_Nm)
     system = "pdc" if gait.design == "pdc" else "viscoelastic"
     n = max(int(result.cycles), from_rest_cycles) + MUJOCO_CHECK_CYCLES
     start = rest_state(gait)
     limited = gait.design != "series"
     tr = run_cycles(params, gait, n, system=system, start_state=start,
-                    torque_limit=max_torque_Nm if limited else None)
+                    torque_limit_Nm=torque_limit_Nm if limited else None)
     torque = motor_torque_and_speed(tr, gait)[0]
     d = _per_cycle(tr, gait, n)
     peak = float(np.max(np.abs(torque)))
@@ -97,7 +104,7 @@ def mujoco_check(gait: Gait, result: GaitResult, params: Params, max_torque_Nm: 
     ed = (settled - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
     er = (from_rest - result.from_rest_speed_m_per_s) / abs(result.from_rest_speed_m_per_s)
     eu = (peak - result.from_rest_peak_torque_Nm) / result.from_rest_peak_torque_Nm
-    within = peak <= TORQUE_SLACK * max_torque_Nm
+    within = peak <= TORQUE_SLACK * torque_limit_Nm
     ok = (abs(ed) <= MUJOCO_CHECK_TOLERANCE and abs(eu) <= MUJOCO_CHECK_TOLERANCE and within
           and (effect is None or abs(effect) <= SATURATION_TOLERANCE))
     return MujocoCheck(n, tuple(float(v) for v in d), peak, None if free_d is None else tuple(float(v) for v in free_d),

@@ -9,7 +9,7 @@ family's bounds (`pd_mujoco.targets.gait.EQ8_BOUNDS`, or the spline's period and
 **Feasible** means feasible over the whole run a robot makes, from rest through the settled
 cycle (`pd_mujoco.design.gait_eval.evaluate`'s from-rest figures):
 
-- peak |motor torque| <= max_torque_Nm in every cycle from rest;
+- peak |motor torque| <= torque_limit_Nm in every cycle from rest;
 - N >= `MIN_NORMAL_FRACTION` (5 %) of the static weight (M + m) g throughout (no lift-off);
 - |theta| < pi/2 throughout;
 - |motor speed| <= max_motor_speed and |motor acceleration| <= max_motor_accel, if given
@@ -72,7 +72,7 @@ def warm_evaluator() -> None:
     """Load pycma and the evaluator's compiled kernels (numba cache) for every design, with a
     tiny search each: a Dask worker runs it once as it starts (`executor.warm_up`), so no
     search pays for it."""
-    import cma  # noqa: F401  (its import takes about a second)
+    import cma  # noqa: F401
 
     from ..targets.gait import DESIGNS
 

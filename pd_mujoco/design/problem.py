@@ -3,7 +3,9 @@ bound and the feasibility rules (from rest through the settled cycle), its fitne
 
 from __future__ import annotations
 
+import functools
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,7 +14,9 @@ from ..targets.gait import (DEFAULT_KNOTS, EQ8_BOUNDS, EQ8_FIELDS, SPLINE_KNOT_B
                             Gait, check_kind, holding_torque)
 from ..targets.curves import eq8_table, peak_acceleration, spline_table
 from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
+from .. import checks
 from ..params import Params
+from ..renames import TORQUE_LIMIT, renamed_keyword
 from ..targets.eq8 import THETA_MAX_LIMIT
 
 __all__ = ["GaitProblem", "Assessment", "check_bound", "MIN_NORMAL_FRACTION", "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE", "SATURATION_TOLERANCE", "OPT_MAX_CYCLES", "SETTLE_CYCLES", "OBJECTIVES", "FROM_REST_CYCLES", "START_PERIODS", "CONVERGED_TOLERANCE", "ROBUST_MU_FACTORS", "MU_FACTORS", "DEFAULT_BUDGET", "STUDY_BUDGET", "TORQUE_SLACK", "CONSTRAINT_NAMES", "SERVO_SPEED", "SERVO_ACCEL", "RULES"]
@@ -94,24 +98,17 @@ SERVO_ACCEL = 420.0
 CONSTRAINT_NAMES = ("torque", "normal_force", "theta", "motor_speed", "motor_accel", "settling")
 
 
-def check_bound(params: Params, design: str, max_torque_Nm: float) -> float:
-    """Refuse a torque bound no gait can meet (ValueError naming it): below the torque that
-    holds the pendulum at rest at the smallest start angle the families allow (theta0 =
-    `THETA0_MIN`) against gravity and, for the parallel joint, the spring."""
-    if isinstance(max_torque_Nm, bool) or not isinstance(max_torque_Nm, (int, float)) \
-            or not math.isfinite(max_torque_Nm) or max_torque_Nm <= 0:
-        raise ValueError(f"max torque must be a positive number of N m, got {max_torque_Nm!r}")
+def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
+    """The torque bound [N m] as a float; refuses (ValueError naming it) a non-positive one
+    and one no gait can meet: below the torque that holds the pendulum at rest at the
+    smallest start angle the families allow (theta0 = `THETA0_MIN`) against gravity and,
+    for the parallel joint, the spring."""
+    limit = checks.positive(torque_limit_Nm=torque_limit_Nm)
     hold = holding_torque(params, design, -THETA0_MIN)
-    if max_torque_Nm < hold:
-        raise ValueError(f"max torque {max_torque_Nm!r} N m is infeasible for the {design} design: holding the "
-                         f"pendulum at rest at theta = -{THETA0_MIN} rad alone takes {hold:.4g} N m")
-    return float(max_torque_Nm)
-
-
-def _optional_positive(name: str, value, unit: str):
-    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
-                              or not math.isfinite(value) or value <= 0):
-        raise ValueError(f"{name} must be a positive number of {unit}, got {value!r}")
+    if limit < hold:
+        raise ValueError(f"torque_limit_Nm {torque_limit_Nm!r} N m is infeasible for the {design} design: holding "
+                         f"the pendulum at rest at theta = -{THETA0_MIN} rad alone takes {hold:.4g} N m")
+    return limit
 
 
 @dataclass(frozen=True)
@@ -139,7 +136,8 @@ class GaitProblem:
         params: the robot (SI).
         design: "pdc", "viscoelastic" or "series".
         family: "eq8" or "spline".
-        max_torque_Nm: bound on |motor torque| [N m], from rest on.
+        torque_limit_Nm: bound on |motor torque| [N m], from rest on (`max_torque_Nm=`: its old
+            name, DeprecationWarning; `problem.max_torque_Nm` reads it too).
         knots: spline knots K (spline family).
         max_motor_speed: bound on the motor's |angular speed| [rad/s], or None.
         max_motor_accel: bound on the motor's |angular acceleration| [rad/s^2], or None.
@@ -155,7 +153,7 @@ class GaitProblem:
     params: Params
     design: str
     family: str = "eq8"
-    max_torque_Nm: float = 0.4
+    torque_limit_Nm: float = 0.4
     knots: int = DEFAULT_KNOTS
     max_motor_speed: float | None = None
     max_motor_accel: float | None = None
@@ -171,20 +169,18 @@ class GaitProblem:
 
     def __post_init__(self):
         check_kind(self.design, self.family)
-        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or not 4 <= self.knots <= 64:
-            raise ValueError(f"knots must be an integer in [4, 64], got {self.knots!r}")
-        check_bound(self.params, self.design, self.max_torque_Nm)
-        _optional_positive("max motor speed", self.max_motor_speed, "rad/s")
-        _optional_positive("max motor acceleration", self.max_motor_accel, "rad/s^2")
+        checks.integer(knots=self.knots, minimum=4, maximum=64)
+        check_bound(self.params, self.design, self.torque_limit_Nm)
+        if self.max_motor_speed is not None:
+            checks.positive(max_motor_speed=self.max_motor_speed)
+        if self.max_motor_accel is not None:
+            checks.positive(max_motor_accel=self.max_motor_accel)
         if self.rules not in RULES:
             raise ValueError(f"rules must be one of {', '.join(RULES)}, got {self.rules!r}")
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
-        if isinstance(self.cycles, bool) or not isinstance(self.cycles, int) or not 1 <= self.cycles <= OPT_MAX_CYCLES:
-            raise ValueError(f"cycles must be an integer in [1, {OPT_MAX_CYCLES}], got {self.cycles!r}")
-        if isinstance(self.settle_cycles, bool) or not isinstance(self.settle_cycles, int) \
-                or not 1 <= self.settle_cycles <= OPT_MAX_CYCLES:
-            raise ValueError(f"settle cycles must be an integer in [1, {OPT_MAX_CYCLES}], got {self.settle_cycles!r}")
+        checks.integer(cycles=self.cycles, minimum=1, maximum=OPT_MAX_CYCLES)
+        checks.integer(settle_cycles=self.settle_cycles, minimum=1, maximum=OPT_MAX_CYCLES)
         if self.family == "eq8":
             lo, hi = zip(*(EQ8_BOUNDS[n] for n in EQ8_FIELDS))
         else:
@@ -193,6 +189,12 @@ class GaitProblem:
             hi = (SPLINE_PERIOD_BOUNDS[1],) + (khi,) * self.knots
         object.__setattr__(self, "lower", np.array(lo, dtype=float))
         object.__setattr__(self, "upper", np.array(hi, dtype=float))
+
+    @property
+    def max_torque_Nm(self) -> float:
+        """The old name of `torque_limit_Nm` (DeprecationWarning)."""
+        warnings.warn("GaitProblem.max_torque_Nm is deprecated, use torque_limit_Nm", DeprecationWarning, stacklevel=2)
+        return self.torque_limit_Nm
 
     @property
     def dimension(self) -> int:
@@ -252,7 +254,7 @@ class GaitProblem:
             peak, normal, theta, speed = r.from_rest_peak_torque_Nm, r.from_rest_min_normal_force_N, \
                 r.from_rest_max_abs_theta_rad, r.from_rest_peak_motor_speed_rad_per_s
         settle = (r.cycles / limit - 1.0) if r.converged else 1.0 + OPT_MAX_CYCLES / limit
-        return (peak / self.max_torque_Nm - 1.0,
+        return (peak / self.torque_limit_Nm - 1.0,
                 MIN_NORMAL_FRACTION - normal / weight,
                 theta / THETA_MAX_LIMIT - 1.0,
                 (speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
@@ -262,7 +264,7 @@ class GaitProblem:
     def _relaxed(self, r: GaitResult, accel: float) -> bool:
         """The rules before the margins: settled-cycle constraints, settled within the cap."""
         weight = (self.params.M + self.params.m) * self.params.g
-        return bool(r.converged and r.peak_torque_Nm <= self.max_torque_Nm
+        return bool(r.converged and r.peak_torque_Nm <= self.torque_limit_Nm
                     and r.min_normal_force_N >= MIN_NORMAL_FRACTION * weight
                     and r.max_abs_theta_rad < THETA_MAX_LIMIT
                     and (not self.max_motor_speed or r.peak_motor_speed_rad_per_s <= self.max_motor_speed)
@@ -295,3 +297,14 @@ class GaitProblem:
         fitness = -speed if feasible else 1.0 + violation
         return Assessment(float(fitness), feasible, violation, tuple(float(v) for v in g), float(speed),
                           self._relaxed(r, accel), r)
+
+
+_dataclass_init = GaitProblem.__init__
+
+
+@functools.wraps(_dataclass_init)
+def _init(self, *args, **kwargs):
+    _dataclass_init(self, *args, **renamed_keyword(kwargs, "max_torque_Nm", TORQUE_LIMIT, "GaitProblem"))
+
+
+GaitProblem.__init__ = _init  # type: ignore[method-assign]  # the old keyword, for one release

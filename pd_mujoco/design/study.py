@@ -82,8 +82,9 @@ class Level:
         return self.problem.design
 
     @property
-    def max_torque_Nm(self) -> float:
-        return self.problem.max_torque_Nm
+    def torque_limit_Nm(self) -> float:
+        """The level's bound on |motor torque| [N m]."""
+        return self.problem.torque_limit_Nm
 
     @property
     def gait(self) -> Gait | None:
@@ -268,7 +269,7 @@ def claims(level: Level) -> dict:
     """The figures a gait file carries for `run_cycle.py` to compare a replay with."""
     r = level.result
     th, w, v = r.start_state
-    return {"max_torque_Nm": level.max_torque_Nm,
+    return {"torque_limit_Nm": level.torque_limit_Nm,
             "settled_start_state": {"theta_rad": th, "theta_dot_rad_per_s": w, "x_dot_m_per_s": v},
             "cycles_to_settle": r.cycles,
             "settled": {"speed_m_per_s": r.speed_m_per_s, "distance_per_cycle_m": r.distance_per_cycle_m,
@@ -301,7 +302,7 @@ def _best(level: Level) -> dict | None:
             "binding": binding(level),
             "constraints": dict(zip(CONSTRAINT_NAMES, a.constraints)),
             "speed_at_mu_factor": {f"{f:g}": _finite(v) for f, v in level.mu_speeds.items()},
-            "gait_file": gait_file_name(level.design, level.max_torque_Nm), "parameters": level.gait.parameters}
+            "gait_file": gait_file_name(level.design, level.torque_limit_Nm), "parameters": level.gait.parameters}
 
 
 def _searches(rep: OptimumReport) -> list[dict]:
@@ -323,10 +324,10 @@ def summary(study: Study, provenance: dict | None = None) -> dict:
             relaxed = None
             if rep.relaxed_gait is not None and rep.relaxed_speed > (lv.result.speed_m_per_s if lv.result else 0):
                 relaxed = {"speed_m_per_s": rep.relaxed_speed, "parameters": rep.relaxed_gait.parameters,
-                           "gait_file": gait_file_name(d, lv.max_torque_Nm, relaxed=True),
+                           "gait_file": gait_file_name(d, lv.torque_limit_Nm, relaxed=True),
                            "note": "the fastest gait the searches met under the relaxed rules (constraints on the "
                                    "settled cycle only, settled within the evaluator's cap); it fails the margins"}
-            rows.append({"max_torque_Nm": lv.max_torque_Nm, "family": lv.problem.family,
+            rows.append({"torque_limit_Nm": lv.torque_limit_Nm, "family": lv.problem.family,
                          "objective": lv.problem.objective, "evaluations": rep.evaluations,
                          "converged": rep.converged, "spread": _finite(rep.spread), "searches": _searches(rep),
                          "best": _best(lv), "relaxed": relaxed,
@@ -344,10 +345,10 @@ def summary(study: Study, provenance: dict | None = None) -> dict:
         conv = {d: lv[i].report.converged for d, lv in study.levels.items()}
         pdc = speeds.get("pdc")
         ratios = {d: (s / pdc if (s is not None and pdc) else None) for d, s in speeds.items()}
-        comparison.append({"max_torque_Nm": u, "speed_m_per_s": speeds, "settled_speed_m_per_s": settled,
+        comparison.append({"torque_limit_Nm": u, "speed_m_per_s": speeds, "settled_speed_m_per_s": settled,
                            "from_rest_speed_m_per_s": rest, "converged": conv, "speed_ratio_vs_pdc": ratios})
     claims_ = paper_improvements()
-    disagreements = [f"{d} at {lv.max_torque_Nm:g} N m" for d, levels in study.levels.items() for lv in levels
+    disagreements = [f"{d} at {lv.torque_limit_Nm:g} N m" for d, levels in study.levels.items() for lv in levels
                      if lv.check is not None and not lv.check.agrees]
     out = {
         "kind": "gait_study",
@@ -371,12 +372,12 @@ def summary(study: Study, provenance: dict | None = None) -> dict:
 def _front_rows(study: Study):
     for d, levels in study.levels.items():
         g, r = study.defaults[d]
-        yield {"design": d, "kind": "default_eq8", "max_torque_Nm": "", **_row(r)}
+        yield {"design": d, "kind": "default_eq8", "torque_limit_Nm": "", **_row(r)}
         for lv in levels:
             if lv.result is not None:
-                yield {"design": d, "kind": "best", "max_torque_Nm": lv.max_torque_Nm, **_row(lv.result)}
+                yield {"design": d, "kind": "best", "torque_limit_Nm": lv.torque_limit_Nm, **_row(lv.result)}
             for _, fr in lv.front:
-                yield {"design": d, "kind": "front", "max_torque_Nm": lv.max_torque_Nm, **_row(fr)}
+                yield {"design": d, "kind": "front", "torque_limit_Nm": lv.torque_limit_Nm, **_row(fr)}
 
 
 def _row(r: GaitResult) -> dict:

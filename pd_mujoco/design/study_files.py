@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .study import Study, _envelope, _front_rows, claims, gait_file_name, summary
+from ..io import atomic_path, atomic_write
 
 __all__ = ["write_study"]
 
@@ -27,7 +28,7 @@ def _plot_front(study: Study, path: Path) -> None:
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     for d, levels in study.levels.items():
         c = _COLOURS[d]
-        pts = [(lv.max_torque_Nm, lv.result.speed_m_per_s, lv.result.from_rest_speed_m_per_s, lv.report.converged)
+        pts = [(lv.torque_limit_Nm, lv.result.speed_m_per_s, lv.result.from_rest_speed_m_per_s, lv.report.converged)
                for lv in levels if lv.result is not None]
         if pts:
             u, v, w, ok = zip(*pts)
@@ -65,7 +66,7 @@ def _plot_front(study: Study, path: Path) -> None:
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
 
 
@@ -99,7 +100,7 @@ def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
     ax[-1].set_xlabel("t [s] (from the start of the last two settled cycles)")
     ax[0].set_title(f"each design's fastest gait at |torque| <= {u:g} N m: re-run in MuJoCo from rest, saturated")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
 
 
@@ -107,16 +108,16 @@ def write_study(study: Study, folder: Path, provenance: dict | None = None) -> N
     """Write the study's files into an existing, empty `folder` (module docstring);
     `provenance` goes into summary.json."""
     folder = Path(folder)
-    (folder / "summary.json").write_text(json.dumps(summary(study, provenance), indent=2, allow_nan=False) + "\n")
+    atomic_write(folder / "summary.json", json.dumps(summary(study, provenance), indent=2, allow_nan=False) + "\n")
     for levels in study.levels.values():
         for lv in levels:
             if lv.gait is not None:
-                lv.gait.save(folder / gait_file_name(lv.design, lv.max_torque_Nm), claimed=claims(lv))
+                lv.gait.save(folder / gait_file_name(lv.design, lv.torque_limit_Nm), claimed=claims(lv))
             rep = lv.report
             if rep.relaxed_gait is not None and rep.relaxed_speed > (lv.result.speed_m_per_s if lv.result else 0):
-                rep.relaxed_gait.save(folder / gait_file_name(lv.design, lv.max_torque_Nm, relaxed=True))
+                rep.relaxed_gait.save(folder / gait_file_name(lv.design, lv.torque_limit_Nm, relaxed=True))
     rows = list(_front_rows(study))
-    with open(folder / "front.csv", "w", newline="") as f:
+    with atomic_path(folder / "front.csv") as out_tmp, open(out_tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)

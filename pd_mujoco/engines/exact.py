@@ -243,7 +243,8 @@ def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
 
 
 def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
-    """Integrate mode by mode; returns (t (n,), rows (n, 11), switch_times (k,))."""
+    """Integrate mode by mode; returns (t (n,), rows (n, 11), switch_times (k,), events): events
+    is a list of (t, kind, mode, s, *y) tuples, one per located event (kind "stop" or "break")."""
     n_samples = int(round(duration / sample_dt))
     # t_grid and rows (12 floats a row), and the Trajectory's bool stick column
     checks.check_memory((n_samples + 1) * (12 * 8 + 1), f"a {duration:g} {unit} reference run recording "

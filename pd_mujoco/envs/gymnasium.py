@@ -28,17 +28,9 @@ environment does the physics, rewards and time limit):
 - render_mode "rgb_array": `render()` is a (height, width, 3) uint8 frame from the model's
   camera `camera` ("track" by default, following the base), 640 x 480 by default.
 
-Why not Shimmy's `DmControlCompatibilityV0`: with Gymnasium 1.4, importing shimmy 2.1
-imports `gymnasium.envs.mujoco`, which needs imageio (not a dependency here), and the
-wrapper sets `render_fps` to 1000 x the control timestep (5 instead of 200 here) in a
-metadata dict shared by all its instances.
-
-`gymnasium.utils.env_checker.check_env` passes on every id with these warnings, all of
-them about the spaces being physical rather than normalized:
-- "A Box observation space minimum value is -infinity" and "... maximum value is
-  infinity" (velocities, normal force, motor and reference angles have no fixed bounds);
-- for Excite only, "For Box action spaces, we recommend using a symmetric and normalized
-  space" (theta_m in [-2.5, 2.5] rad; the torque tasks' +/- 0.74 N m lie within [-1, 1]).
+The spaces are physical, not normalized: observation boxes are unbounded where the
+quantity has no fixed bound, and actions are in N m or rad (docs/environments.md lists
+what `gymnasium.utils.env_checker.check_env` says about that, and why not Shimmy).
 """
 
 from __future__ import annotations
@@ -215,8 +207,9 @@ class LocomoteEnv(SuiteEnv):
 
     ## Action Space
     `Box(low, high, (1,), float64)`: u [N m]. The bounds are the torque actuator's
-    `ctrlrange` in the model: `task_kwargs={"torque_limit": L}` gives +/- L; without it,
-    the model's own range if it has one, else +/- 5 m g l (0.74 N m at the paper's values).
+    `ctrlrange` in the model (`model.actuator_ctrlrange`), written by `build_model`:
+    `task_kwargs={"torque_limit_Nm": L}` gives +/- L, else +/- 5 m g l
+    (`pd_mujoco.envs.physics.default_torque_limit`, 0.74 N m at the paper's values).
     Actions outside are clipped.
     """ + _OBSERVATIONS + _PROGRESS_REWARD + _START_AND_END + _ARGUMENTS + """
     ## Version History

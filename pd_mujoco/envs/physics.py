@@ -16,6 +16,12 @@ from ..params import Params
 __all__ = ["Physics"]
 
 
+def default_torque_limit(params: Params) -> float:
+    """The suite's torque bound when none is given [N m]: 5 m g l (5 x Eq. 7's torque scale,
+    above what the paper's Section V needs)."""
+    return 5.0 * params.m * params.g * params.l
+
+
 class Physics(dm_mujoco.Physics):
     """dm_control `Physics` of the robot, with named accessors (SI units, see `Robot`).
 
@@ -33,9 +39,13 @@ class Physics(dm_mujoco.Physics):
 
     @classmethod
     def from_params(cls, params: Params | None = None, system: str = "viscoelastic",
-                    contact: ContactSettings | None = None) -> "Physics":
-        """Build from `pd_mujoco.engines.mujoco.model.build_model(params, system, contact=contact)`."""
-        return cls.from_model(wrapper.MjModel(build_model(params, system, contact=contact)))
+                    contact: ContactSettings | None = None, torque_limit_Nm: float | None = None) -> "Physics":
+        """Build from `pd_mujoco.engines.mujoco.model.build_model(params, system, contact=contact,
+        torque_limit_Nm=...)`: the torque actuator's ctrlrange is +/- torque_limit_Nm [N m],
+        by default `default_torque_limit(params)`."""
+        params = Params.paper() if params is None else params
+        limit = default_torque_limit(params) if torque_limit_Nm is None else torque_limit_Nm
+        return cls.from_model(wrapper.MjModel(build_model(params, system, contact=contact, torque_limit_Nm=limit)))
 
     # --- state (read through the project's `Robot` accessors) ---------------------------
     def robot(self) -> Robot:

@@ -28,11 +28,13 @@ models/README.md). The control timestep is `CONTROL_TIMESTEP`
 omega = 1.7 and fast enough for the tracking controller to run as a policy with a zero-order
 hold. Override it with `environment_kwargs={"control_timestep": ...}` (a multiple of 0.5 ms).
 
-Action bounds are the actuator's `ctrlrange` in the model: a task's explicit limit
-(`torque_limit`, `angle_limit`) if given, else the model's own `ctrlrange` if the actuator
-has one (`actuator_ctrllimited`), else the task's default; the task writes the bounds it
-uses into the model's `ctrlrange` (and sets `ctrllimited`) at each episode start, so MuJoCo
-clamps the control to the same range the action spec states. Actions outside the bounds
+Action bounds are the actuator's `ctrlrange` in the model, the one home of the torque
+bound: `load` builds the model with the torque actuator's range +/- `torque_limit_Nm` (the
+task keyword; default `physics.default_torque_limit`, 5 m g l) through `build_model`. A
+task's explicit limit (`torque_limit_Nm`, `angle_limit`) is written into the model's
+`ctrlrange` (and `ctrllimited` set) at each episode start; without one the task reads the
+model's range (for the motor angle, 2.5 rad if the model has none), so MuJoCo clamps the
+control to the same range the action spec states. Actions outside the bounds
 are clipped to them; a non-finite action, or one of the wrong shape, raises `ValueError`.
 
 Episodes: `TIME_LIMIT` = 10 s by default. An episode ends early, with discount 0, if the
@@ -55,6 +57,7 @@ from ..control import MujocoTracking, TrackingLaw
 from ..params import SYSTEMS
 from ..engines.mujoco.model import ContactSettings, Robot
 from ..params import Params
+from ..renames import TORQUE_LIMIT, old_keyword
 from ..targets.eq8 import Profile
 from .physics import Physics
 
@@ -92,7 +95,8 @@ class _RobotTask(base.Task):
     reward_terms: dict = {}
 
     def _default_limit(self, physics: Physics) -> float:
-        """+/- bound of the action when neither the task nor the model gives one."""
+        """+/- bound of the action when neither the task nor the model gives one (or a
+        ValueError saying what to give)."""
         raise NotImplementedError
 
     def action_range(self, physics: Physics) -> tuple[float, float]:
@@ -154,23 +158,20 @@ class _RobotTask(base.Task):
 class _TorqueTask(_RobotTask):
     """Tasks whose action is the motor torque u [N m], bounded by the torque actuator's range.
 
-    `torque_limit` (N m, > 0) sets the range to +/- torque_limit; None takes the model's
-    `ctrlrange` of the torque actuator if it has one, else +/- 5 m g l (5 x Eq. 7's torque
-    scale, 0.74 N m at the paper's values, above the 0.46-0.50 N m the paper's Section V
-    needs).
+    `torque_limit_Nm` (N m, > 0) sets the range to +/- torque_limit_Nm (written into the
+    model's ctrlrange); None takes the model's `ctrlrange` of the torque actuator, which
+    `load` and `Physics.from_params` always write (`torque_limit`: the old name of
+    torque_limit_Nm, DeprecationWarning).
     """
 
-    def __init__(self, torque_limit: float | None = None, **kwargs):
-        if torque_limit is not None and not (isinstance(torque_limit, (int, float)) and torque_limit > 0
-                                             and math.isfinite(torque_limit)):
-            raise ValueError(f"torque_limit must be a positive number of N m, got {torque_limit!r}")
-        self._limit = None if torque_limit is None else float(torque_limit)
+    def __init__(self, torque_limit_Nm: float | None = None, torque_limit: float | None = None, **kwargs):
+        limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, type(self).__name__)
+        self._limit = None if limit is None else checks.positive(torque_limit_Nm=limit)
         super().__init__(**kwargs)
 
     def _default_limit(self, physics: Physics) -> float:
-        m = float(physics.model.body_mass[physics.model.name2id("pendulum", "body")])
-        l = float(physics.model.body_ipos[physics.model.name2id("pendulum", "body"), 2])
-        return 5.0 * m * -float(physics.model.opt.gravity[2]) * l
+        raise ValueError("the model's torque actuator has no ctrlrange: build it with "
+                         "build_model(..., torque_limit_Nm=L) or give the task torque_limit_Nm=L")
 
     def before_step(self, action, physics: Physics) -> None:
         u = self._checked_action(action, self.action_spec(physics))
@@ -356,11 +357,15 @@ class TrackingPolicy:
     Args:
         params: the system's parameters (`params.pdc()` for the PDC).
         profile: the target; `Profile.designed_for(Params.paper())` if None.
+        slip_speed: |x'| above which the base counts as slipping [m/s]; None: `MujocoTracking`'s
+            default (the one `run_cycles` uses).
         law_kwargs: further `TrackingLaw` keywords (natural_frequency, damping_ratio, ...).
     """
 
-    def __init__(self, params: Params, profile: Profile | None = None, slip_speed: float = 1e-3, **law_kwargs):
-        self.controller = MujocoTracking(TrackingLaw(params, profile, **law_kwargs), slip_speed)
+    def __init__(self, params: Params, profile: Profile | None = None, slip_speed: float | None = None,
+                 **law_kwargs):
+        law = TrackingLaw(params, profile, **law_kwargs)
+        self.controller = MujocoTracking(law) if slip_speed is None else MujocoTracking(law, slip_speed)
 
     def __call__(self, physics: Physics) -> np.ndarray:
         return np.array([self.controller.law(self.controller.state(physics.data.ptr))])
@@ -399,6 +404,7 @@ def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None 
         if step > limit:
             raise ValueError(f"control_timestep = {step!r} s exceeds time_limit = {limit!r} s: "
                              "an episode would end after its first step")
-    physics = Physics.from_params(params, system, contact)
     task = TASKS[task_name](**(task_kwargs or {}))
+    physics = Physics.from_params(params, system, contact, torque_limit_Nm=getattr(task, "_limit", None)
+                                  if isinstance(task, _TorqueTask) else None)
     return control.Environment(physics, task, **env_kwargs)

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import atomic_write
 from ..params import Params
 from .eq8 import Profile
 from .curves import TABLE_PERIOD, _E_B, _E_LEN, _curve_many, curve_point, eq8_table, spline_table
@@ -298,11 +299,8 @@ class Gait:
         """Write the gait JSON to `path` (whole or not at all), with the optimiser's claimed
         figures (`claimed`: the settled start state and the evaluator's per-cycle figures,
         read back by `load_claims`) if given."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
         d = self.to_dict() if claimed is None else {**self.to_dict(), "claimed": claimed}
-        tmp.write_text(json.dumps(d, indent=2, allow_nan=False) + "\n")
-        tmp.replace(path)
+        atomic_write(path, json.dumps(d, indent=2, allow_nan=False) + "\n")
 
     @staticmethod
     def claims_of(d) -> dict | None:

@@ -32,6 +32,7 @@ import numpy as np
 
 from . import _gl
 from ..engines.mujoco.model import Robot, build_model
+from ..io import atomic_path, atomic_write
 from ..params import SYSTEMS
 from ..targets.eq8 import PHASES
 from ..trajectory import Trajectory
@@ -315,10 +316,6 @@ def _ensure_ffmpeg():
     return setup_mediapy()
 
 
-def _temporary(path: Path) -> Path:
-    return path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
-
-
 def write_video(frames, path, *, fps: float, width: int, height: int) -> Path:
     """Stream (height, width, 3) uint8 frames into an h264 mp4 at `path`, atomically.
 
@@ -333,16 +330,11 @@ def write_video(frames, path, *, fps: float, width: int, height: int) -> Path:
     check_video_args(path, fps=fps, width=width, height=height)
     path = Path(path)
     mediapy = _ensure_ffmpeg()
-    tmp = _temporary(path)
-    try:
-        with mediapy.VideoWriter(tmp, shape=(height, width), fps=fps) as writer:
-            for image in frames:
-                if image.shape != (height, width, 3):
-                    raise ValueError(f"frame of shape {image.shape}, expected {(height, width, 3)}")
-                writer.add_image(image)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    with atomic_path(path) as tmp, mediapy.VideoWriter(tmp, shape=(height, width), fps=fps) as writer:
+        for image in frames:
+            if image.shape != (height, width, 3):
+                raise ValueError(f"frame of shape {image.shape}, expected {(height, width, 3)}")
+            writer.add_image(image)
     return path
 
 
@@ -422,11 +414,7 @@ def write_stills(trajectory: Trajectory, times, directory, *, prefix: str = "sti
     with TrajectoryRenderer(trajectory, **view) as r:
         for t in times:
             path = directory / f"{prefix}_{trajectory.system}_t{t:.3f}s.png"
-            tmp = _temporary(path)
-            try:
-                mediapy.write_image(tmp, r.frame(float(t)))
-                os.replace(tmp, path)
-            finally:
-                tmp.unlink(missing_ok=True)
+            image = r.frame(float(t))
+            atomic_write(path, lambda tmp: mediapy.write_image(tmp, image))
             paths.append(path)
     return paths

@@ -22,8 +22,10 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from ... import checks
 from ...assets import model_path, models_dir
 from ...params import SYSTEMS, Params
+from ...renames import TORQUE_LIMIT, old_keyword
 from ...trajectory import State  # noqa: F401 (re-exported)
 
 __all__ = [
@@ -55,8 +57,6 @@ _PIVOT_HEIGHT = 0.06
 
 
 
-#: MuJoCo's default solimp (dmin, dmax, width [m], midpoint, power).
-MUJOCO_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 #: Largest friction damping times the timestep that the step resolves (see `ContactSettings`).
 FRICTION_DAMPING_STEPS = 1.0
 _INTEGRATORS = {
@@ -161,7 +161,7 @@ class ContactSettings:
         """The earlier default: MuJoCo's usual impedance with a heavily over-damped solref
         (6 ms, dampratio 15) that its frictional rows share, impratio 10, 10 noslip
         iterations (kept as the baseline of `benchmarks/bench_contact.py`)."""
-        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=MUJOCO_SOLIMP, friction_damping=0.0,
+        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=(0.9, 0.95, 0.001, 0.5, 2.0), friction_damping=0.0,
                    impratio=10.0, noslip_iterations=10, diagexact=False)
 
     @classmethod
@@ -244,6 +244,8 @@ def build_model(
     system: str = "viscoelastic",
     timestep: float | None = None,
     contact: ContactSettings | None = None,
+    torque_limit_Nm: float | None = None,
+    *,
     torque_limit: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the robot (or the PDC) at `params`, with the keyframe `initial` settled.
@@ -254,8 +256,11 @@ def build_model(
         timestep: integration step [s]; overrides `contact.timestep` when given (and raises a
             positive solref_timeconst to 2 * timestep if needed).
         contact: contact and solver settings; `ContactSettings()` if None.
-        torque_limit: bound on the motor torque u [N m], enforced by MuJoCo as the torque
-            actuator's ctrlrange [-torque_limit, torque_limit] (saturation); None: unlimited.
+        torque_limit_Nm: bound on the motor torque u [N m], written into the model as the
+            torque actuator's ctrlrange [-torque_limit_Nm, torque_limit_Nm] (MuJoCo saturates
+            u there; the suite and Gymnasium read their action bounds from it); None:
+            unlimited (ctrllimited false, as models/pd_viscoelastic.xml).
+        torque_limit: the old name of torque_limit_Nm (DeprecationWarning).
 
     Returns:
         The compiled model. Its keyframe `initial` is theta = -pi/3 at rest, with the base
@@ -268,12 +273,11 @@ def build_model(
         contact = dataclasses.replace(contact, timestep=float(timestep),
                                       solref_timeconst=max(tc, 2 * float(timestep)) if tc > 0 else tc)
     spec = build_spec(params, system, contact)
-    if torque_limit is not None:
-        if isinstance(torque_limit, bool) or not isinstance(torque_limit, (int, float)) \
-                or not math.isfinite(torque_limit) or torque_limit <= 0:
-            raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
+    limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "build_model")
+    if limit is not None:
+        limit = checks.positive(torque_limit_Nm=limit)
         motor = spec.actuator("torque")
-        motor.ctrlrange = [-float(torque_limit), float(torque_limit)]
+        motor.ctrlrange = [-limit, limit]
         motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     model = spec.compile()
     key = model.key("initial").id

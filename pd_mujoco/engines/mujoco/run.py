@@ -8,10 +8,9 @@ each row of the record is one consistent instant. (`mj_step1`/`mj_step2` would s
 extra forward pass but cannot run the RK4 integrator the model uses.)
 
 Open-loop inputs are sampled at the step's midpoint, t + dt/2, and held over the step
-(`step_times`): holding the value at t instead lags the input by half a step, which on the
-paper's excitation costs 4.0e-3 rad of theta against the exact reference over ten periods,
-against 2.3e-3 rad at the midpoint (the rest is the contact's softness). The recorded
-u / theta_m / theta_m_dot of a row are the controls applied over the step that starts there.
+(`step_times`; holding the value at t would lag the input by half a step: docs/model.md).
+The recorded u / theta_m / theta_m_dot of a row are the controls applied over the step
+that starts there.
 
 What the loop refuses or records:
 - inputs that are not three finite numbers below MuJoCo's `mjMAXVAL` (1e10) in magnitude,
