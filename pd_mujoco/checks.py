@@ -26,8 +26,9 @@ from dataclasses import dataclass
 from numbers import Integral, Real
 from pathlib import Path
 
-__all__ = ["finite", "positive", "non_negative", "integer", "available_memory", "check_memory", "check_disk",
-           "format_bytes", "cores", "check_workers", "Range", "RANGES", "in_range", "check_params", "flag_reference"]
+__all__ = ["finite", "positive", "non_negative", "integer", "one_of", "instance", "name_values", "available_memory",
+           "check_memory", "check_disk", "format_bytes", "cores", "check_workers", "Range", "RANGES", "in_range",
+           "check_params", "flag_reference"]
 
 
 def _one_or_many(values: dict, check):
@@ -86,6 +87,58 @@ def integer(*, minimum: int | None = None, maximum: int | None = None, **values)
             raise ValueError(f"{name} must be an integer {' and '.join(s for s in (lo, hi) if s)}, got {value!r}")
         return value
     return _one_or_many(values, check)
+
+
+def one_of(choices, **values):
+    """Each value, which must be one of `choices` (compared with ==; bools are not numbers)."""
+    choices = tuple(choices)
+
+    def check(name, value):
+        if isinstance(value, bool) != any(isinstance(c, bool) for c in choices) or value not in choices:
+            raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
+        return value
+    return _one_or_many(values, check)
+
+
+def instance(kind, **values):
+    """Each value, which must be an instance of `kind` (a type or tuple of types)."""
+    def check(name, value):
+        if not isinstance(value, kind):
+            want = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+            raise ValueError(f"{name} must be a {want}, got {type(value).__name__}")
+        return value
+    return _one_or_many(values, check)
+
+
+def name_values(flag: str, items, *, names=None, kind=float, form: str = "NAME=VALUE") -> dict:
+    """The `NAME=VALUE` items given to `flag` as {NAME: VALUE}, VALUE converted, later items
+    winning (the one reader of NAME=VALUE lists: flags, and the library's axis specs).
+
+    Args:
+        flag: the flag, for the messages (e.g. "--param").
+        items: the strings given to it.
+        names: the NAMEs allowed (None: any, left for the caller to check).
+        kind: the VALUE's type (float, int, str, ...), or a mapping from NAME to type.
+        form: the item's form, for the message (e.g. "NAME=START:STOP:NUM").
+
+    Raises:
+        ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`, or
+            `flag 'item': 'value' is not a number` (an int, ...).
+    """
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or (names is not None and name not in names):
+            allowed = "" if names is None else f" with NAME one of {', '.join(names)}"
+            raise ValueError(f"{flag} {item!r}: expected {form}{allowed}")
+        convert = kind[name] if isinstance(kind, dict) else kind
+        try:
+            out[name] = convert(value)
+        except ValueError:
+            what = "number" if convert is float else convert.__name__
+            raise ValueError(f"{flag} {item!r}: {value!r} is not a {what}") from None
+    return out
 
 
 def available_memory() -> int:

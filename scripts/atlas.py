@@ -5,7 +5,7 @@ The command lives in `pd_mujoco.cli.atlas`; this file runs it from a checkout.""
 # one-house shim: written by tools_move/move.py
 import sys
 
-from pd_mujoco.cli.atlas import main
+from pd_mujoco.cli.atlas import main, run_main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main("atlas.py", main))

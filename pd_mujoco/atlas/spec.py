@@ -71,11 +71,8 @@ def parse_axis(text: str) -> tuple[str, tuple]:
     that is not a positive integer, non-numbers on a numeric axis, repeated values, or a
     categorical value that does not exist.
     """
-    name, sep, rest = text.partition("=")
-    name = name.strip()
-    if not sep or name not in AXES:
-        raise ValueError(f"--axis {text!r}: expected NAME=START:STOP:NUM or NAME=V1,V2,... with NAME one of "
-                         f"{', '.join(AXES)}")
+    ((name, rest),) = checks.name_values("--axis", [text], names=AXES, kind=str,
+                                         form="NAME=START:STOP:NUM or NAME=V1,V2,...").items()
     if name in CATEGORICAL_AXES:
         values = tuple(v.strip() for v in rest.split(","))
         bad = [v for v in values if v not in CATEGORICAL_AXES[name]]
@@ -124,10 +121,7 @@ def parse_axis(text: str) -> tuple[str, tuple]:
 def parse_fixed(text: str, flag: str = "--fixed") -> tuple[str, object]:
     """`NAME=VALUE` -> (name, value): a number (within `checks.RANGES`), or a categorical
     value; `flag` names the option in the messages."""
-    name, sep, value = text.partition("=")
-    name = name.strip()
-    if not sep or name not in AXES:
-        raise ValueError(f"{flag} {text!r}: expected NAME=VALUE with NAME one of {', '.join(AXES)}")
+    ((name, value),) = checks.name_values(flag, [text], names=AXES, kind=str).items()
     value = value.strip()
     if name in CATEGORICAL_AXES:
         if value not in CATEGORICAL_AXES[name]:

@@ -33,8 +33,9 @@ from pd_mujoco.atlas.compute import engine_check
 from pd_mujoco.atlas.plots import plot_shares, plot_slice
 from pd_mujoco.analysis import settle as S
 from pd_mujoco.cli.exits import EXIT_INTERRUPTED, progress_bar, run_main, warn
-from pd_mujoco.cli.parsing import OneLineParser, name_values
+from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values
 from pd_mujoco.folders import claim_file
+from pd_mujoco.io import atomic_path
 from pd_mujoco.executor import dask_client, scheduler_address
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
@@ -46,10 +47,9 @@ def parse(argv):
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     r = sub.add_parser("run", help="compute an atlas into a Zarr store")
-    r.add_argument("--axis", action="append", default=[], metavar="NAME=START:STOP:NUM|NAME=V1,V2,...",
-                   help=f"a swept axis, NUM points with both ends (or listed values); NAME one of {', '.join(AXES)}")
-    r.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE",
-                   help="a parameter no axis sweeps (default: paper values, h = 1, omega = 1.7)")
+    add_name_values(r, "--axis", metavar="NAME=START:STOP:NUM|NAME=V1,V2,...",
+                    help=f"a swept axis, NUM points with both ends (or listed values); NAME one of {', '.join(AXES)}")
+    add_name_values(r, "--fixed", help="a parameter no axis sweeps (default: paper values, h = 1, omega = 1.7)")
     _settle_arguments(r)
     r.add_argument("--engine", choices=("reference", "mujoco"), default="reference",
                    help="reference: the numba kernel of the exact model; mujoco: MuJoCo rollouts")
@@ -71,7 +71,7 @@ def parse(argv):
     p.add_argument("store")
     p.add_argument("--x", required=True)
     p.add_argument("--y", required=True)
-    p.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="values of the other axes")
+    add_name_values(p, "--at", help="values of the other axes")
     p.add_argument("--share", action="store_true",
                    help="shares of non-period-1 and of lift-off over the axes not in --at, instead of one slice")
     p.add_argument("--out", required=True, help="the PNG")
@@ -80,7 +80,7 @@ def parse(argv):
     i.add_argument("store")
     i.add_argument("--json", action="store_true", help="print it as JSON")
     c = sub.add_parser("check", help="one point on the kernel, on MuJoCo and on the exact reference ODE")
-    c.add_argument("--at", nargs="*", default=[], metavar="NAME=VALUE", help="the point (the rest: paper values)")
+    add_name_values(c, "--at", help="the point (the rest: paper values)")
     _settle_arguments(c)
     c.add_argument("--engines", default="kernel,mujoco,exact")
     return ap.parse_args(argv)
@@ -170,17 +170,14 @@ def _plot(args) -> int:
     claim = claim_file(args.out, force=args.force, suffix=".png")
     check_intact(args.store)
     ds = open_atlas(args.store)
-    out = claim.path
-    tmp = out.with_name(f".{out.name}.tmp.png")
     try:
-        if args.share:
-            shares = plot_shares(ds, args.x, args.y, at, tmp)
-            counts = {f"largest share {k}": f"{float(v.max()):.2f}" for k, v in shares.items()}
-        else:
-            counts = plot_slice(ds, args.x, args.y, at, tmp)
-        tmp.replace(out)
+        with atomic_path(claim.path) as tmp:
+            if args.share:
+                shares = plot_shares(ds, args.x, args.y, at, tmp)
+                counts = {f"largest share {k}": f"{float(v.max()):.2f}" for k, v in shares.items()}
+            else:
+                counts = plot_slice(ds, args.x, args.y, at, tmp)
     finally:
-        tmp.unlink(missing_ok=True)
         claim.release()
     print(f"wrote {args.out}: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
     return 0
@@ -231,16 +228,12 @@ def _check(args) -> int:
     return 0
 
 
-def _main(argv) -> int:
+def main(argv=None) -> int:
+    """The command; run it through `cli.run_main` (one line and exit status 2 for bad input,
+    130 for Ctrl-C or SIGTERM), as scripts/atlas.py does."""
     args = parse(argv)
     return {"run": _run, "plot": _plot, "info": _info, "check": _check}[args.command](args)
 
 
-def main(argv=None) -> int:
-    """The command, ended through `cli.run_main` (one line and exit status 2 for bad input,
-    130 for Ctrl-C or SIGTERM)."""
-    return run_main(PROG, _main, argv)
-
-
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_main(PROG, main))

@@ -35,9 +35,9 @@ from pd_mujoco.engines.exact import NORMAL_FORCES
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
 from pd_mujoco.analysis.bifurcation import DIVERGED
-from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, contact_settings, json_text, name_values
+from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text, name_values
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.provenance import provenance
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 from pd_mujoco.io import atomic_path, atomic_write
@@ -85,13 +85,13 @@ def parse(argv):
     ap.add_argument("--stop", type=float, default=None, help="last value (see --start)")
     ap.add_argument("--num", type=int, default=200)
     ap.add_argument("--reverse", action="store_true", help="sweep from the high end down")
-    ap.add_argument("--fixed", action="append", default=[], metavar="NAME=VALUE")
+    add_name_values(ap, "--fixed", help="a parameter held at VALUE (default: paper values)")
     ap.add_argument("--transient", type=int, default=100, help="excitation periods discarded")
     ap.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
     ap.add_argument("--engine", choices=("reference", "mujoco"), default="reference")
     ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
     ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian")
-    ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",
+    add_name_values(ap, "--contact",
                     help="--engine mujoco: override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
     ap.add_argument("--system", choices=SYSTEMS, default="viscoelastic")
     ap.add_argument("--continuation", action="store_true")
@@ -99,7 +99,9 @@ def parse(argv):
     ap.add_argument("--variants", action=argparse.BooleanOptionalAction, default=None,
                     help="also sweep the other readings (excitation x normal force) for summary.json's "
                          "comparison with the paper (default: on for the reference engine, off for MuJoCo)")
-    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--threads", "--workers", dest="threads", type=int, default=2,
+                    help="threads in this process: numba's (reference engine) or one MjData each (mujoco); "
+                    "--workers, its old name, still works for one release")
     ap.add_argument("--history", default="", help="comma-separated parameter values for time-history plots")
     ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
     ap.add_argument("--omega-start", type=float, default=0.15)
@@ -160,60 +162,58 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
 def main(argv=None) -> int:
     args = parse(argv)
     out = Path(args.out)
+    fixed = _fixed(args.fixed)
+    omegas = []
+    if args.map:
+        if args.param != "h":
+            raise ValueError(f"--param {args.param}: --map sweeps h and omega (drop --param)")
+        both = sorted(set(fixed) & {"h", "omega"})
+        if both:
+            raise ValueError(f"--fixed {both[0]}: --map sweeps h and omega both")
+        values = _values("h", *_range("h", args.start, args.stop), args.num, False)
+        omegas = _values("omega", args.omega_start, args.omega_stop, args.omega_num, False,
+                         "--omega-start/--omega-stop", "--omega-num")
+    else:
+        if args.param not in SWEEPABLE:
+            raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
+        if args.param in fixed:
+            raise ValueError(f"--fixed {args.param}: {args.param} is the swept parameter (--param)")
+        values = _values(args.param, *_range(args.param, args.start, args.stop), args.num, args.reverse)
     try:
-        fixed = _fixed(args.fixed)
-        omegas = []
-        if args.map:
-            if args.param != "h":
-                raise ValueError(f"--param {args.param}: --map sweeps h and omega (drop --param)")
-            both = sorted(set(fixed) & {"h", "omega"})
-            if both:
-                raise ValueError(f"--fixed {both[0]}: --map sweeps h and omega both")
-            values = _values("h", *_range("h", args.start, args.stop), args.num, False)
-            omegas = _values("omega", args.omega_start, args.omega_stop, args.omega_num, False,
-                             "--omega-start/--omega-stop", "--omega-num")
-        else:
-            if args.param not in SWEEPABLE:
-                raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
-            if args.param in fixed:
-                raise ValueError(f"--fixed {args.param}: {args.param} is the swept parameter (--param)")
-            values = _values(args.param, *_range(args.param, args.start, args.stop), args.num, args.reverse)
-        try:
-            history_values = [float(x) for x in args.history.split(",") if x.strip()]
-        except ValueError:
-            raise ValueError(f"--history {args.history!r}: expected comma-separated numbers") from None
-        for v in history_values:
-            checks.in_range(args.param, v, label="--history")
-        checks.in_range("--transient", args.transient)
-        checks.in_range("--periods", args.periods)
-        checks.check_workers(args.workers)
-        runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
-        checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
-                            "sample fewer values or periods")
-        if args.engine == "mujoco" and args.normal_force != "newtonian":
-            raise ValueError("--engine mujoco has only --normal-force newtonian")
-        if args.contact and args.engine != "mujoco":
-            raise ValueError("--contact needs --engine mujoco (the reference has exact Coulomb contact)")
-        contact = contact_settings(args.contact) if args.contact else None
-        case = _check_cases(args, fixed, values, omegas, history_values)
-        if args.engine == "mujoco":
-            from pd_mujoco import build_model
+        history_values = [float(x) for x in args.history.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"--history {args.history!r}: expected comma-separated numbers") from None
+    for v in history_values:
+        checks.in_range(args.param, v, label="--history")
+    checks.in_range("--transient", args.transient)
+    checks.in_range("--periods", args.periods)
+    if any(a == "--workers" or a.startswith("--workers=") for a in (sys.argv[1:] if argv is None else argv)):
+        warn("bifurcation.py", "--workers is deprecated here: it sets threads, not processes; use --threads")
+    checks.integer(**{"--threads": args.threads}, minimum=1, maximum=checks.cores())
+    runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
+    checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
+                        "sample fewer values or periods")
+    if args.engine == "mujoco" and args.normal_force != "newtonian":
+        raise ValueError("--engine mujoco has only --normal-force newtonian")
+    if args.contact and args.engine != "mujoco":
+        raise ValueError("--contact needs --engine mujoco (the reference has exact Coulomb contact)")
+    contact = contact_settings(args.contact) if args.contact else None
+    case = _check_cases(args, fixed, values, omegas, history_values)
+    if args.engine == "mujoco":
+        from pd_mujoco import build_model
 
-            try:
-                build_model(case.params, case.system, contact=contact)
-            except RuntimeError as e:
-                raise ValueError(f"--contact: MuJoCo cannot run these settings: {e}") from None
-        out = claim_folder(out, force=args.force)
-        checks.check_disk(len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW, out.path.parent,
-                          f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
-                          "sample fewer values or periods")  # a refusal releases the claim (run_main)
-    except ValueError as e:
-        print(f"bifurcation.py: error: {e}", file=sys.stderr)
-        return 2
+        try:
+            build_model(case.params, case.system, contact=contact)
+        except RuntimeError as e:
+            raise ValueError(f"--contact: MuJoCo cannot run these settings: {e}") from None
+    out = claim_folder(out, force=args.force)
+    checks.check_disk(len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW, out.path.parent,
+                      f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
+                      "sample fewer values or periods")  # a refusal releases the claim (run_main)
     with staged_folder(out) as tmp:
         kw = dict(engine=args.engine, excitation_mode=args.excitation, normal_force=args.normal_force,
                   system=args.system, n_transient=args.transient, n_periods=args.periods,
-                  continuation=args.continuation, lyapunov=args.lyapunov, workers=args.workers, contact=contact)
+                  continuation=args.continuation, lyapunov=args.lyapunov, workers=args.threads, contact=contact)
         if args.map:
             with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0) as bar:
                 res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)

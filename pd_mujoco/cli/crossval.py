@@ -25,7 +25,7 @@ from pathlib import Path
 from pd_mujoco.analysis import crossval
 from pd_mujoco.provenance import provenance
 from pd_mujoco import checks
-from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, contact_settings, json_text
+from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.cli.exits import run_main, warn
 from pd_mujoco.io import atomic_write
@@ -37,19 +37,16 @@ def _parse(argv):
     ap = OneLineParser(prog="crossval.py", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="result folder to create")
     ap.add_argument("--periods", type=float, default=10.0, help="excitation periods per scenario (> 0)")
-    ap.add_argument("--contact", action="append", default=[], metavar="NAME=VALUE",
+    add_name_values(ap, "--contact",
                     help="override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
     ap.add_argument("--force", action="store_true", help="replace an existing --out folder")
     args = ap.parse_args(argv)
-    try:
-        args.contact = contact_settings(args.contact)
-        checks.in_range("--periods (crossval)", args.periods, label="--periods")
-        args.models = crossval.check_settings(args.periods, contact=args.contact)
-        if not args.out.parent.is_dir():
-            raise ValueError(f"--out parent folder {str(args.out.parent)!r} does not exist")
-        args.out = claim_folder(args.out, force=args.force)
-    except ValueError as e:
-        ap.error(str(e))
+    args.contact = contact_settings(args.contact)
+    checks.in_range("--periods (crossval)", args.periods, label="--periods")
+    args.models = crossval.check_settings(args.periods, contact=args.contact)
+    if not args.out.parent.is_dir():
+        raise ValueError(f"--out parent folder {str(args.out.parent)!r} does not exist")
+    args.out = claim_folder(args.out, force=args.force)
     return args
 
 

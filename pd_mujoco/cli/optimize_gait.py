@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 
 from pd_mujoco import checks
-from pd_mujoco.cli.parsing import OneLineParser, param_overrides
+from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
@@ -70,7 +70,7 @@ def _parse(argv):
                     "(the settled cycle only, settled within the cap)")
     ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
-    ap.add_argument("--budget", nargs="+", default=None, metavar="N|DESIGN=N",
+    add_name_values(ap, "--budget", metavar="N|DESIGN=N",
                     help="evaluations per answer (design, bound): one number for every design, or DESIGN=N for "
                     "some (the others keep their default); default " +
                     ", ".join(f"{d} {n}" for d, n in DEFAULT_BUDGET.items()))
@@ -83,7 +83,7 @@ def _parse(argv):
                     help="local Dask worker processes (default: cores; 1: in this process)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
-    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+    add_name_values(ap, "--param",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")
@@ -93,19 +93,19 @@ def _parse(argv):
 
 def _budgets(values) -> dict | None:
     """--budget's words -> {design: evaluations per answer} (None: the defaults)."""
-    if values is None:
+    if not values:
         return None
     out = {}
-    for word in values:
-        design, _, n = word.rpartition("=")
-        if design and design not in DESIGNS:
-            raise ValueError(f"--budget {word}: unknown design {design!r}; known: {', '.join(DESIGNS)}")
-        try:
-            n = int(n)
-        except ValueError:
-            raise ValueError(f"--budget must be an integer or DESIGN=integer, got {word!r}") from None
+    for word in values:  # N for every design, DESIGN=N for one (later words win)
+        if "=" in word:
+            out.update(name_values("--budget", [word], names=DESIGNS, kind=int, form="N or DESIGN=N"))
+        else:
+            try:
+                out.update({d: int(word) for d in DESIGNS})
+            except ValueError:
+                raise ValueError(f"--budget must be an integer or DESIGN=integer, got {word!r}") from None
+    for n in out.values():
         checks.in_range("--budget", n)
-        out.update({design: n} if design else {d: n for d in DESIGNS})
     return {d: out.get(d, DEFAULT_BUDGET[d]) for d in DESIGNS}
 
 
@@ -138,39 +138,36 @@ def main(argv=None) -> int:
     if args.servo:
         args.max_motor_speed = args.max_motor_speed or SERVO_SPEED
         args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
-    try:
-        params = param_overrides(args.param)
-        for flag in ("--restarts", "--seed", "--knots", "--cycles"):
-            if getattr(args, flag[2:]) is not None:
-                checks.in_range(flag, getattr(args, flag[2:]))
-        args.budget = _budgets(args.budget)
-        for n in (args.budget or {}).values():
-            if args.restarts > n:
-                raise ValueError(f"--restarts {args.restarts} is more than --budget {n}: each restart needs "
-                                 "evaluations of its own")
-        if scheduler_address(args.scheduler) is None:
-            checks.check_workers(args.workers)
-        elif args.workers != checks.cores():
-            raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
-                             "workers")
-        if any(a == "--max-torque" or a.startswith("--max-torque=") for a in (sys.argv[1:] if argv is None else argv)):
-            warn("optimize_gait.py", "--max-torque is deprecated; use --torque-limit")
+    params = param_overrides(args.param)
+    for flag in ("--restarts", "--seed", "--knots", "--cycles"):
+        if getattr(args, flag[2:]) is not None:
+            checks.in_range(flag, getattr(args, flag[2:]))
+    args.budget = _budgets(args.budget)
+    for n in (args.budget or {}).values():
+        if args.restarts > n:
+            raise ValueError(f"--restarts {args.restarts} is more than --budget {n}: each restart needs "
+                             "evaluations of its own")
+    if scheduler_address(args.scheduler) is None:
+        checks.check_workers(args.workers)
+    elif args.workers != checks.cores():
+        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
+                         "workers")
+    if any(a == "--max-torque" or a.startswith("--max-torque=") for a in (sys.argv[1:] if argv is None else argv)):
+        warn("optimize_gait.py", "--max-torque is deprecated; use --torque-limit")
+    for u in args.torque_limit:
+        checks.in_range("--torque-limit", u)
+    if args.max_motor_speed is not None:
+        checks.in_range("--max-motor-speed", args.max_motor_speed)
+    for t in args.periods:
+        if not t > 0:
+            raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
+    for d in designs:  # every bound and setting is checked before any work
         for u in args.torque_limit:
-            checks.in_range("--torque-limit", u)
-        if args.max_motor_speed is not None:
-            checks.in_range("--max-motor-speed", args.max_motor_speed)
-        for t in args.periods:
-            if not t > 0:
-                raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
-        for d in designs:  # every bound and setting is checked before any work
-            for u in args.torque_limit:
-                GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
-                            max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
-                            robust=args.robust, rules=args.rules)
-        out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
-                           force=args.force)
-    except ValueError as e:
-        ap.exit(2, f"optimize_gait.py: error: {e}\n")
+            GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
+                        max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
+                        robust=args.robust, rules=args.rules)
+    out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
+                       force=args.force)
 
     bars = []
 

@@ -1,5 +1,10 @@
 """The flag grammar the commands share: one-line argument errors, NAME=VALUE lists, parameter
-and contact overrides."""
+and contact overrides.
+
+Every flag that takes NAME=VALUE items (--param, --contact, --fixed, --axis, --at,
+--budget) is added with `add_name_values`: repeatable, and each use takes one or more
+items (`--param M=1 --param m=2` and `--param M=1 m=2` are the same), all read by
+`name_values` (`pd_mujoco.checks.name_values`, so the library reads them the same way)."""
 
 from __future__ import annotations
 
@@ -9,11 +14,13 @@ import json
 import math
 
 from .. import checks
+from ..checks import name_values
 from ..engines.mujoco.model import CONTACT_PRESETS, ContactSettings
 from ..params import Params
 from .exits import EXIT_USAGE
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "name_values", "param_overrides", "contact_settings", "json_text"]
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "add_name_values", "name_values", "param_overrides", "contact_settings",
+           "json_text"]
 
 
 #: The `ContactSettings` fields `--contact` may set (and `preset`, which picks the base settings).
@@ -28,33 +35,9 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
-def name_values(flag: str, items, *, names=None, kind=float) -> dict:
-    """The repeated `flag NAME=VALUE` items as {NAME: VALUE}, VALUE converted, later items winning.
-
-    Args:
-        flag: the flag, for the messages (e.g. "--param").
-        items: the strings given to it.
-        names: the NAMEs allowed (None: any, left for the caller to check).
-        kind: the VALUE's type (float, int, str, ...), or a mapping from NAME to type.
-
-    Raises:
-        ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`, or
-            `flag 'item': 'value' is not a number` (an int, ...).
-    """
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        name = name.strip()
-        if not sep or (names is not None and name not in names):
-            allowed = "" if names is None else f" with NAME one of {', '.join(names)}"
-            raise ValueError(f"{flag} {item!r}: expected NAME=VALUE{allowed}")
-        convert = kind[name] if isinstance(kind, dict) else kind
-        try:
-            out[name] = convert(value)
-        except ValueError:
-            what = "number" if convert is float else convert.__name__
-            raise ValueError(f"{flag} {item!r}: {value!r} is not a {what}") from None
-    return out
+def add_name_values(parser: argparse.ArgumentParser, flag: str, *, metavar: str = "NAME=VALUE", **kw) -> None:
+    """Add `flag` as a NAME=VALUE list: repeatable, one or more items a use (default [])."""
+    parser.add_argument(flag, action="extend", nargs="+", default=[], metavar=metavar, **kw)
 
 
 def param_overrides(items) -> Params:
@@ -77,16 +60,15 @@ def contact_settings(items) -> ContactSettings:
         ValueError: an unknown NAME or preset, a VALUE of the wrong type, or settings MuJoCo refuses.
     """
     changes = {}
+    given = name_values("--contact", items, names=("preset",) + CONTACT_FIELDS, kind=str)
     base = ContactSettings()
-    for item in items:
-        name, sep, value = item.partition("=")
-        if sep and name == "preset":
-            if value not in CONTACT_PRESETS:
-                raise ValueError(f"--contact {item!r}: unknown preset {value!r}; known: {', '.join(CONTACT_PRESETS)}")
-            base = ContactSettings.preset(value)
-            continue
-        if not sep or name not in CONTACT_FIELDS:
-            raise ValueError(f"--contact {item!r}: expected NAME=VALUE with NAME one of preset, {', '.join(CONTACT_FIELDS)}")
+    if "preset" in given:
+        value = given.pop("preset")
+        if value not in CONTACT_PRESETS:
+            raise ValueError(f"--contact 'preset={value}': unknown preset {value!r}; known: {', '.join(CONTACT_PRESETS)}")
+        base = ContactSettings.preset(value)
+    for name, value in given.items():
+        item = f"{name}={value}"
         kind = type(getattr(base, name))
         try:
             if kind is tuple:

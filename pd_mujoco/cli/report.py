@@ -30,10 +30,7 @@ def _parse(argv):
 
 def main(argv=None) -> int:
     ap, args = _parse(argv)
-    try:
-        pages = report.build_pages(args.runs, args.out)
-    except ValueError as e:
-        ap.error(str(e))
+    pages = report.build_pages(args.runs, args.out)
     for p in pages:
         print(f"wrote {p}")
     return 0

@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 
 from pd_mujoco import Params, checks
-from pd_mujoco.cli.parsing import OneLineParser, param_overrides
+from pd_mujoco.cli.parsing import OneLineParser, add_name_values, param_overrides
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
 from pd_mujoco.cli.exits import progress_bar, run_main, warn
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
@@ -66,7 +66,7 @@ def _parse(argv):
     ap.add_argument("--cycles", type=int, default=10, help="cycles per system (default 10)")
     ap.add_argument("--system", choices=("viscoelastic", "pdc", "series", "both"),
                     help="default: both, or a gait file's own design")
-    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+    add_name_values(ap, "--param",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
     ap.add_argument("--start", choices=("rest", "settled"),
@@ -188,35 +188,32 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
 
 def main(argv=None) -> int:
     ap, args = _parse(argv)
-    try:
-        checks.in_range("--cycles", args.cycles)
-        params = param_overrides(args.param)
-        profiles = _profiles(args.profile, args.system)
-        systems = tuple(profiles)
-        own = len(systems) == 1 and isinstance(profiles[systems[0]], Gait) and profiles[systems[0]].design == systems[0]
-        claimed = _claims(args.profile) if own else None  # a claim holds for the gait's own design only
-        gait_file = any(isinstance(pr, Gait) for pr in profiles.values())
-        start = args.start or ("settled" if gait_file and claimed is not None else "rest")
-        if start == "settled" and claimed is None:
-            raise ValueError("--start settled needs a gait file of optimize_gait.py run on its own design (it "
-                             "carries the settled start state); "
-                             f"{'--profile ' + repr(str(args.profile)) if args.profile else 'the default profile'}"
-                             f"{' on --system ' + args.system if args.system else ''} has none; use --start rest")
-        if args.normal_force != "newtonian" and args.engine != "reference":
-            raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
-                             "(MuJoCo computes the newtonian normal force)")
-        rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
-        period = max(profiles[s].period for s in systems)
-        checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
-                            f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
-        video = None
-        if args.video is not None:
-            video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
-        out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
-        checks.check_disk(rows * CSV_BYTES_PER_ROW, out.path.parent, f"--cycles {args.cycles} ({rows:.4g} CSV rows)",
-                          "run fewer cycles")  # a refusal releases the claim (run_main)
-    except ValueError as e:
-        ap.exit(2, f"run_cycle.py: error: {e}\n")
+    checks.in_range("--cycles", args.cycles)
+    params = param_overrides(args.param)
+    profiles = _profiles(args.profile, args.system)
+    systems = tuple(profiles)
+    own = len(systems) == 1 and isinstance(profiles[systems[0]], Gait) and profiles[systems[0]].design == systems[0]
+    claimed = _claims(args.profile) if own else None  # a claim holds for the gait's own design only
+    gait_file = any(isinstance(pr, Gait) for pr in profiles.values())
+    start = args.start or ("settled" if gait_file and claimed is not None else "rest")
+    if start == "settled" and claimed is None:
+        raise ValueError("--start settled needs a gait file of optimize_gait.py run on its own design (it "
+                         "carries the settled start state); "
+                         f"{'--profile ' + repr(str(args.profile)) if args.profile else 'the default profile'}"
+                         f"{' on --system ' + args.system if args.system else ''} has none; use --start rest")
+    if args.normal_force != "newtonian" and args.engine != "reference":
+        raise ValueError(f"--normal-force {args.normal_force} needs --engine reference "
+                         "(MuJoCo computes the newtonian normal force)")
+    rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
+    period = max(profiles[s].period for s in systems)
+    checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
+                        f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
+    video = None
+    if args.video is not None:
+        video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
+    out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
+    checks.check_disk(rows * CSV_BYTES_PER_ROW, out.path.parent, f"--cycles {args.cycles} ({rows:.4g} CSV rows)",
+                      "run fewer cycles")  # a refusal releases the claim (run_main)
 
     trajs, summaries = {}, {}
     for s in systems:
