@@ -54,10 +54,10 @@ def finite(**values):
     return _one_or_many(values, _finite)
 
 
-def positive(**values):
-    """Each value as a finite float > 0 (see `finite`)."""
+def positive(*, allow_inf: bool = False, **values):
+    """Each value as a finite float > 0 (see `finite`); with `allow_inf`, +inf passes too."""
     def check(name, value):
-        value = _finite(name, value)
+        value = float(value) if allow_inf and not isinstance(value, bool) and value == math.inf else _finite(name, value)
         if value <= 0:
             raise ValueError(f"{name} must be positive, got {value!r}")
         return value

@@ -92,8 +92,7 @@ class TrackingLaw:
     def __init__(self, params: Params, profile: Profile | None = None, *, natural_frequency: float = 60.0,
                  damping_ratio: float = 1.0, torque_limit_Nm: float | None = None, hold: float = 0.0,
                  torque_limit: float | None = None):
-        if not isinstance(params, Params):
-            raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
+        checks.instance(Params, params=params)
         checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
         limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "TrackingLaw")
         self.torque_limit_Nm = None if limit is None else checks.positive(torque_limit_Nm=limit)
@@ -207,8 +206,7 @@ def run_cycles(params: Params, profile: Profile | Gait | None = None, cycles: in
     """
     torque_limit_Nm = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "run_cycles")
     profile = Profile.designed_for(Params.paper()) if profile is None else profile
-    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
-        raise ValueError(f"cycles must be a positive integer, got {cycles!r}")
+    checks.integer(cycles=cycles, minimum=1)
     if engine not in TRACKING_ENGINES:
         raise ValueError(f"engine must be one of {TRACKING_ENGINES}, got {engine!r}")
     if normal_force not in NORMAL_FORCES:

@@ -5,7 +5,7 @@ The command lives in `pd_mujoco.cli.bifurcation`; this file runs it from a check
 # one-house shim: written by tools_move/move.py
 import sys
 
-from pd_mujoco.cli.bifurcation import main, run_main
+from pd_mujoco.cli.bifurcation import main
 
 if __name__ == "__main__":
-    sys.exit(run_main("bifurcation.py", main))
+    sys.exit(main())

@@ -5,7 +5,7 @@ The command lives in `pd_mujoco.cli.optimize_gait`; this file runs it from a che
 # one-house shim: written by tools_move/move.py
 import sys
 
-from pd_mujoco.cli.optimize_gait import main, run_main
+from pd_mujoco.cli.optimize_gait import main
 
 if __name__ == "__main__":
-    sys.exit(run_main("optimize_gait.py", main))
+    sys.exit(main())

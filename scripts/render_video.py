@@ -5,7 +5,7 @@ The command lives in `pd_mujoco.cli.render_video`; this file runs it from a chec
 # one-house shim: written by tools_move/move.py
 import sys
 
-from pd_mujoco.cli.render_video import main, run_main
+from pd_mujoco.cli.render_video import main
 
 if __name__ == "__main__":
-    sys.exit(run_main("render_video.py", main))
+    sys.exit(main())

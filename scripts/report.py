@@ -5,7 +5,7 @@ The command lives in `pd_mujoco.cli.report`; this file runs it from a checkout."
 # one-house shim: written by tools_move/move.py
 import sys
 
-from pd_mujoco.cli.report import main, run_main
+from pd_mujoco.cli.report import main
 
 if __name__ == "__main__":
-    sys.exit(run_main("report.py", main))
+    sys.exit(main())

@@ -5,7 +5,7 @@ The command lives in `pd_mujoco.cli.run_cycle`; this file runs it from a checkou
 # one-house shim: written by tools_move/move.py
 import sys
 
-from pd_mujoco.cli.run_cycle import main, run_main
+from pd_mujoco.cli.run_cycle import main
 
 if __name__ == "__main__":
-    sys.exit(run_main("run_cycle.py", main))
+    sys.exit(main())

@@ -19,7 +19,7 @@ _spec.loader.exec_module(atlas_script)
 
 def _main(capsys, *argv):
     try:
-        rc = atlas_script.run_main("atlas.py", atlas_script.main, list(argv))
+        rc = atlas_script.main(list(argv))
     except SystemExit as e:  # argparse
         rc = e.code
     out, err = capsys.readouterr()

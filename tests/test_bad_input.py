@@ -289,7 +289,7 @@ def _run_here(script, argv, capsys) -> tuple[int, str]:
     interpreter's start): (exit status, stderr). An exception that escapes is a traceback."""
     capsys.readouterr()
     try:
-        rc = run_main(f"{script}.py", _script(script).main, argv)
+        rc = _script(script).main(argv)
     except SystemExit as e:  # argparse, and the scripts' own early exits
         rc = e.code
     return rc, capsys.readouterr().err

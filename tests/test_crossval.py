@@ -123,7 +123,7 @@ def test_settings_the_model_cannot_run_are_refused_before_any_scenario_runs():
         check_settings(1, contact=ContactSettings(timestep=0.2, solref_timeconst=0.4))
     with pytest.raises(ValueError, match="fewer than two MuJoCo steps"):
         check_settings(1e-5)
-    with pytest.raises(ValueError, match="periods must be a positive number"):
+    with pytest.raises(ValueError, match="periods must be a finite number, got nan"):
         check_settings(float("nan"))
     assert set(check_settings(0.1)) == {s.name for s in SCENARIOS}
 

@@ -152,7 +152,7 @@ def test_bad_names_raise_value_error():
 
 @pytest.mark.parametrize("limit", [float("nan"), -1.0, 0.0, "10", True])
 def test_bad_time_limits_are_refused(limit):
-    with pytest.raises(ValueError, match="time_limit must be a positive number of seconds"):
+    with pytest.raises(ValueError, match="^time_limit must be"):
         suite.load("locomote", environment_kwargs={"time_limit": limit})
 
 

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from .energy import energy_audit
 from ..targets.excitation import Excitation
 from ..engines.mujoco.model import ContactSettings, build_model
@@ -171,8 +172,7 @@ def check_settings(periods: float, scenarios=SCENARIOS, contact: ContactSettings
             whose floor cannot carry the robot, under these settings; a run shorter than
             two MuJoCo steps.
     """
-    if isinstance(periods, bool) or not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
-        raise ValueError(f"periods must be a positive number, got {periods!r}")
+    checks.positive(periods=periods)
     models = {}
     for sc in scenarios:
         try:

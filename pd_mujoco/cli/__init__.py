@@ -10,7 +10,9 @@ What the command-line scripts share, so that every script fails the same way.
   status 1; Ctrl-C or SIGTERM one line `prog: interrupted; ...` saying what was kept, exit
   status 130 (also when the interrupt surfaces as another error first, e.g. ffmpeg, which
   the terminal's Ctrl-C reached too, closing its pipe); a reader that closed stdout
-  (`| head -1`) nothing, exit status 141. No traceback in any of these.
+  (`| head -1`) nothing, exit status 141. No traceback in any of these. `@command(prog)`
+  puts a command's `main` through it, so `pd-<name>` (the installed command, which calls
+  `pd_mujoco.cli.<name>:main`), scripts/<name>.py and `main(argv)` in Python end alike.
 - `claim_folder(out, force=...)`: takes a result folder at the start of a run. It refuses
   (ValueError, one line) a regular file, a symbolic link, `/`, the home folder, the
   current folder or one above it, a parent that cannot be created or written, an existing
@@ -24,12 +26,13 @@ What the command-line scripts share, so that every script fails the same way.
 - `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
   one-line warnings; `progress_bar`: tqdm on stderr, as lines when that is a file.
 - `json_text(obj)`: strict JSON (a non-finite number is null), for every JSON we write.
-- `name_values(flag, items)`: the one parser of repeated `NAME=VALUE` flags; on it
-  `param_overrides` (`--param`: `Params.paper()` changed, within `checks.RANGES`) and
+- `add_name_values(parser, flag)` and `name_values(flag, items)`: every `NAME=VALUE` flag
+  (repeatable, one or more items a use) and its one reader; on it `param_overrides` (`--param`: `Params.paper()` changed, within `checks.RANGES`) and
   `contact_settings` (`--contact`: overrides of the MuJoCo contact settings).
 
-A script's shape:
+A command's shape (`pd_mujoco/cli/<name>.py`; scripts/<name>.py calls `sys.exit(main())`):
 
+    @command("script.py")
     def main(argv=None) -> int:
         args = parser.parse_args(argv)
         out = claim_folder(args.out, force=args.force)     # before the long run
@@ -39,16 +42,19 @@ A script's shape:
         return 0
 
     if __name__ == "__main__":
-        sys.exit(run_main("script.py", main))
+        sys.exit(main())
+
+`--workers N` always means N worker processes through `pd_mujoco.executor` (optimize_gait,
+atlas); threads in one process are `--threads` (bifurcation).
 
 May import: everything (data flows params -> targets -> engines -> control -> analysis /
 design / atlas -> envs / viz -> cli).
 """
 # one-house wing: written by tools_move/move.py
 
-from .parsing import OneLineParser, CONTACT_FIELDS, name_values, param_overrides, contact_settings, json_text
-from .exits import run_main, warn, progress_bar, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_PIPE
+from .parsing import OneLineParser, CONTACT_FIELDS, add_name_values, name_values, param_overrides, contact_settings, json_text
+from .exits import run_main, command, warn, progress_bar, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_PIPE
 from ..folders import (MARKER, claim_folder, claim_file, is_result_folder, write_marker, put_in_place, FolderClaim,
                       staged_folder, note_written)
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "MARKER", "name_values", "param_overrides", "contact_settings", "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim", "staged_folder", "run_main", "note_written", "warn", "progress_bar", "json_text", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "MARKER", "add_name_values", "name_values", "command", "param_overrides", "contact_settings", "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim", "staged_folder", "run_main", "note_written", "warn", "progress_bar", "json_text", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]

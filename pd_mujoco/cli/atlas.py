@@ -32,7 +32,7 @@ from pd_mujoco.atlas.store import atlas_info, check_intact, claim_store, open_at
 from pd_mujoco.atlas.compute import engine_check
 from pd_mujoco.atlas.plots import plot_shares, plot_slice
 from pd_mujoco.analysis import settle as S
-from pd_mujoco.cli.exits import EXIT_INTERRUPTED, progress_bar, run_main, warn
+from pd_mujoco.cli.exits import EXIT_INTERRUPTED, command, progress_bar, warn
 from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values
 from pd_mujoco.folders import claim_file
 from pd_mujoco.io import atomic_path
@@ -228,6 +228,7 @@ def _check(args) -> int:
     return 0
 
 
+@command(PROG)
 def main(argv=None) -> int:
     """The command; run it through `cli.run_main` (one line and exit status 2 for bad input,
     130 for Ctrl-C or SIGTERM), as scripts/atlas.py does."""
@@ -236,4 +237,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main(PROG, main))
+    sys.exit(main())

@@ -35,9 +35,10 @@ from pd_mujoco.engines.exact import NORMAL_FORCES
 from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
                                 make_case, orbit_diagram, parameter_map, time_history, variant_windows)
 from pd_mujoco.analysis.bifurcation import DIVERGED
-from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text, name_values
+from pd_mujoco.cli.parsing import (CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text, name_values,
+                                   warn_renamed_flag)
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import progress_bar, run_main, warn
+from pd_mujoco.cli.exits import command, progress_bar
 from pd_mujoco.provenance import provenance
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 from pd_mujoco.io import atomic_path, atomic_write
@@ -159,6 +160,7 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
                      tmp / f"history_{v:g}.png")
 
 
+@command("bifurcation.py")
 def main(argv=None) -> int:
     args = parse(argv)
     out = Path(args.out)
@@ -187,8 +189,7 @@ def main(argv=None) -> int:
         checks.in_range(args.param, v, label="--history")
     checks.in_range("--transient", args.transient)
     checks.in_range("--periods", args.periods)
-    if any(a == "--workers" or a.startswith("--workers=") for a in (sys.argv[1:] if argv is None else argv)):
-        warn("bifurcation.py", "--workers is deprecated here: it sets threads, not processes; use --threads")
+    warn_renamed_flag("bifurcation.py", argv, "--workers", "--threads", " here (it sets threads, not processes)")
     checks.integer(**{"--threads": args.threads}, minimum=1, maximum=checks.cores())
     runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
     checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
@@ -241,4 +242,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main("bifurcation.py", main))
+    sys.exit(main())

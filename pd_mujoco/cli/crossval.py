@@ -27,7 +27,7 @@ from pd_mujoco.provenance import provenance
 from pd_mujoco import checks
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import run_main, warn
+from pd_mujoco.cli.exits import command, warn
 from pd_mujoco.io import atomic_write
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
@@ -44,12 +44,11 @@ def _parse(argv):
     args.contact = contact_settings(args.contact)
     checks.in_range("--periods (crossval)", args.periods, label="--periods")
     args.models = crossval.check_settings(args.periods, contact=args.contact)
-    if not args.out.parent.is_dir():
-        raise ValueError(f"--out parent folder {str(args.out.parent)!r} does not exist")
     args.out = claim_folder(args.out, force=args.force)
     return args
 
 
+@command("crossval.py")
 def main(argv=None) -> int:
     args = _parse(argv)
     results = [crossval.run_scenario(sc, args.periods, args.contact, args.models[sc.name]) for sc in crossval.SCENARIOS]
@@ -76,4 +75,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main("crossval.py", main))
+    sys.exit(main())

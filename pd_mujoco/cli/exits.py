@@ -4,6 +4,7 @@ and SIGTERM, run_main."""
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import signal
 import sys
@@ -11,7 +12,7 @@ import threading
 
 from ..folders import _interrupts, _no_interrupt, _release_all, _written
 
-__all__ = ["run_main", "warn", "progress_bar", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
+__all__ = ["run_main", "command", "warn", "progress_bar", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
 
 
 #: Exit status of a refused input (argparse's), of a run ended by Ctrl-C (128 + SIGINT) or
@@ -96,6 +97,19 @@ def run_main(prog: str, main, argv=None) -> int:
     finally:
         restore()
         _interrupts.clear()
+
+
+def command(prog: str):
+    """Decorator of a command's `main(argv) -> int`: the decorated `main(argv=None)` runs it
+    through `run_main(prog, ...)`, so the installed command (`pd-...`, which calls
+    `pd_mujoco.cli.<name>:main`), scripts/<name>.py and a caller in Python all end through
+    the same door. The undecorated function is `main.__wrapped__`."""
+    def wrap(fn):
+        @functools.wraps(fn)
+        def main(argv=None) -> int:
+            return run_main(prog, fn, argv)
+        return main
+    return wrap
 
 
 def _catch_interrupts():

@@ -34,9 +34,9 @@ import time
 from pathlib import Path
 
 from pd_mujoco import checks
-from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides
+from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides, warn_renamed_flag
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import progress_bar, run_main, warn
+from pd_mujoco.cli.exits import command, progress_bar
 from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.design.study import binding, run_study
 from pd_mujoco.design.study_files import write_study
@@ -132,8 +132,9 @@ def _table(study) -> str:
     return "\n".join(lines)
 
 
+@command("optimize_gait.py")
 def main(argv=None) -> int:
-    ap, args = _parse(argv)
+    _, args = _parse(argv)
     designs = DESIGNS if args.design == "all" else (args.design,)
     if args.servo:
         args.max_motor_speed = args.max_motor_speed or SERVO_SPEED
@@ -152,15 +153,13 @@ def main(argv=None) -> int:
     elif args.workers != checks.cores():
         raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
                          "workers")
-    if any(a == "--max-torque" or a.startswith("--max-torque=") for a in (sys.argv[1:] if argv is None else argv)):
-        warn("optimize_gait.py", "--max-torque is deprecated; use --torque-limit")
+    warn_renamed_flag("optimize_gait.py", argv, "--max-torque", "--torque-limit")
     for u in args.torque_limit:
         checks.in_range("--torque-limit", u)
     if args.max_motor_speed is not None:
         checks.in_range("--max-motor-speed", args.max_motor_speed)
     for t in args.periods:
-        if not t > 0:
-            raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
+        checks.positive(**{"--periods": t})
     for d in designs:  # every bound and setting is checked before any work
         for u in args.torque_limit:
             GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
@@ -205,4 +204,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main("optimize_gait.py", main))
+    sys.exit(main())

@@ -12,15 +12,16 @@ import argparse
 import dataclasses
 import json
 import math
+import sys
 
 from .. import checks
 from ..checks import name_values
 from ..engines.mujoco.model import CONTACT_PRESETS, ContactSettings
 from ..params import Params
-from .exits import EXIT_USAGE
+from .exits import EXIT_USAGE, warn
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "add_name_values", "name_values", "param_overrides", "contact_settings",
-           "json_text"]
+__all__ = ["OneLineParser", "CONTACT_FIELDS", "add_name_values", "name_values", "warn_renamed_flag", "param_overrides",
+           "contact_settings", "json_text"]
 
 
 #: The `ContactSettings` fields `--contact` may set (and `preset`, which picks the base settings).
@@ -38,6 +39,13 @@ class OneLineParser(argparse.ArgumentParser):
 def add_name_values(parser: argparse.ArgumentParser, flag: str, *, metavar: str = "NAME=VALUE", **kw) -> None:
     """Add `flag` as a NAME=VALUE list: repeatable, one or more items a use (default [])."""
     parser.add_argument(flag, action="extend", nargs="+", default=[], metavar=metavar, **kw)
+
+
+def warn_renamed_flag(prog: str, argv, old: str, new: str, why: str = "") -> None:
+    """One warning line if the command line `argv` (None: sys.argv) uses the flag's old name."""
+    words = sys.argv[1:] if argv is None else argv
+    if any(w == old or w.startswith(old + "=") for w in words):
+        warn(prog, f"{old} is deprecated{why}; use {new}")
 
 
 def param_overrides(items) -> Params:

@@ -20,7 +20,7 @@ from pd_mujoco import checks
 from pd_mujoco.viz import render
 from pd_mujoco.cli.parsing import OneLineParser
 from pd_mujoco.folders import claim_file, note_written
-from pd_mujoco.cli.exits import run_main
+from pd_mujoco.cli.exits import command
 from pd_mujoco.control import closed_loop_run
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.runs import load_run
@@ -53,6 +53,7 @@ def _stills(text: str) -> list[float]:
         raise ValueError(f"--stills {text!r}: expected comma-separated times in seconds") from None
 
 
+@command("render_video.py")
 def main(argv=None) -> int:
     args = _parse(argv)
     systems = {"both": SYSTEMS, **{s: (s,) for s in SYSTEMS}}.get(args.system)
@@ -84,4 +85,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main("render_video.py", main))
+    sys.exit(main())

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from pd_mujoco import report
 from pd_mujoco.cli.parsing import OneLineParser
-from pd_mujoco.cli.exits import run_main
+from pd_mujoco.cli.exits import command
 import matplotlib
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -28,8 +28,9 @@ def _parse(argv):
     return ap, ap.parse_args(argv)
 
 
+@command("report.py")
 def main(argv=None) -> int:
-    ap, args = _parse(argv)
+    _, args = _parse(argv)
     pages = report.build_pages(args.runs, args.out)
     for p in pages:
         print(f"wrote {p}")
@@ -37,4 +38,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main("report.py", main))
+    sys.exit(main())

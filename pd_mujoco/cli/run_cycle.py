@@ -36,7 +36,7 @@ from pathlib import Path
 from pd_mujoco import Params, checks
 from pd_mujoco.cli.parsing import OneLineParser, add_name_values, param_overrides
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
-from pd_mujoco.cli.exits import progress_bar, run_main, warn
+from pd_mujoco.cli.exits import command, progress_bar, warn
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.targets.gait import Gait
 from pd_mujoco.analysis.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
@@ -186,8 +186,9 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
         plt.close(fig)
 
 
+@command("run_cycle.py")
 def main(argv=None) -> int:
-    ap, args = _parse(argv)
+    _, args = _parse(argv)
     checks.in_range("--cycles", args.cycles)
     params = param_overrides(args.param)
     profiles = _profiles(args.profile, args.system)
@@ -302,4 +303,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main("run_cycle.py", main))
+    sys.exit(main())

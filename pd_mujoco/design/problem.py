@@ -175,10 +175,8 @@ class GaitProblem:
             checks.positive(max_motor_speed=self.max_motor_speed)
         if self.max_motor_accel is not None:
             checks.positive(max_motor_accel=self.max_motor_accel)
-        if self.rules not in RULES:
-            raise ValueError(f"rules must be one of {', '.join(RULES)}, got {self.rules!r}")
-        if self.objective not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.objective!r}")
+        checks.one_of(RULES, rules=self.rules)
+        checks.one_of(OBJECTIVES, objective=self.objective)
         checks.integer(cycles=self.cycles, minimum=1, maximum=OPT_MAX_CYCLES)
         checks.integer(settle_cycles=self.settle_cycles, minimum=1, maximum=OPT_MAX_CYCLES)
         if self.family == "eq8":

@@ -39,6 +39,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from .. import checks
 from . import suite
 from ..registration import GYMNASIUM_IDS, register_gymnasium_ids
 
@@ -78,9 +79,7 @@ class SuiteEnv(gymnasium.Env):
             raise ValueError("task_kwargs 'random' is not taken here; seed with env.reset(seed=...)")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        for name, v in (("width", width), ("height", height)):
-            if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-                raise ValueError(f"{name} must be a positive number of pixels, got {v!r}")
+        checks.integer(width=width, height=height, minimum=1)
         self._task_random = np.random.RandomState()
         self._env = suite.load(task, system, task_kwargs={**task_kwargs, "random": self._task_random},
                                environment_kwargs=environment_kwargs, params=params, contact=contact)

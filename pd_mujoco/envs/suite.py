@@ -80,13 +80,8 @@ class _RobotTask(base.Task):
     """
 
     def __init__(self, theta0: float = -math.pi / 3, theta_noise: float = 0.05, random=None):
-        for name, v in (("theta0", theta0), ("theta_noise", theta_noise)):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"{name} must be a finite number of radians, got {v!r}")
-        if theta_noise < 0:
-            raise ValueError(f"theta_noise must be >= 0, got {theta_noise!r}")
-        self._theta0 = float(theta0)
-        self._theta_noise = float(theta_noise)
+        self._theta0 = checks.finite(theta0=theta0)
+        self._theta_noise = checks.non_negative(theta_noise=theta_noise)
         super().__init__(random=random)
 
     #: The actuator the action drives (its name in the model).
@@ -278,13 +273,8 @@ class Excite(_ProgressTask):
     DEFAULT_ANGLE_LIMIT = 2.5
 
     def __init__(self, angle_limit: float | None = None, rate_limit: float = 40.0, **kwargs):
-        if angle_limit is not None and not (isinstance(angle_limit, (int, float)) and math.isfinite(angle_limit)
-                                            and angle_limit > 0):
-            raise ValueError(f"angle_limit must be a positive number of radians, got {angle_limit!r}")
-        if not (isinstance(rate_limit, (int, float)) and rate_limit > 0):
-            raise ValueError(f"rate_limit must be a positive number of rad/s, got {rate_limit!r}")
-        self._limit = None if angle_limit is None else float(angle_limit)
-        self._rate_limit = float(rate_limit)
+        self._limit = None if angle_limit is None else checks.positive(angle_limit=angle_limit)
+        self._rate_limit = checks.positive(rate_limit=rate_limit, allow_inf=True)
         super().__init__(**kwargs)
 
     def _default_limit(self, physics: Physics) -> float:
@@ -318,12 +308,9 @@ class TrackProfile(_TorqueTask):
     """
 
     def __init__(self, profile: Profile | None = None, tracking_scale: float = 0.05, **kwargs):
-        if not (isinstance(tracking_scale, (int, float)) and math.isfinite(tracking_scale) and tracking_scale > 0):
-            raise ValueError(f"tracking_scale must be a positive number of radians, got {tracking_scale!r}")
-        self.profile = Profile.designed_for(Params.paper()) if profile is None else profile
-        if not isinstance(self.profile, Profile):
-            raise ValueError(f"profile must be a pd_mujoco.targets.eq8.Profile, got {type(profile).__name__}")
-        self._tracking_scale = float(tracking_scale)
+        self._tracking_scale = checks.positive(tracking_scale=tracking_scale)
+        self.profile = checks.instance(Profile, profile=Profile.designed_for(Params.paper()) if profile is None
+                                       else profile)
         super().__init__(theta0=-self.profile.theta0, **kwargs)
 
     def reward_range(self) -> tuple[float, float]:
@@ -397,8 +384,7 @@ def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None 
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
     env_kwargs = {"control_timestep": CONTROL_TIMESTEP, "time_limit": TIME_LIMIT, **(environment_kwargs or {})}
     limit, step = env_kwargs["time_limit"], env_kwargs["control_timestep"]
-    if isinstance(limit, bool) or not isinstance(limit, (int, float)) or math.isnan(limit) or limit <= 0:
-        raise ValueError(f"time_limit must be a positive number of seconds (or inf for none), got {limit!r}")
+    checks.positive(time_limit=limit, allow_inf=True)
     if step is not None:
         step = checks.positive(control_timestep=step)
         if step > limit:

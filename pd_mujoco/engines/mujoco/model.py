@@ -68,10 +68,6 @@ _INTEGRATORS = {
 }
 
 
-def _finite_number(value) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
-
-
 @dataclass(frozen=True)
 class ContactSettings:
     """Contact and solver settings of the base-floor contact (models/README.md: what each
@@ -117,38 +113,33 @@ class ContactSettings:
     diagexact: bool = True
 
     def __post_init__(self):
-        if not (_finite_number(self.timestep) and self.timestep > 0):
-            raise ValueError(f"timestep must be a positive number of seconds, got {self.timestep!r}")
+        checks.positive(timestep=self.timestep)
         tc, dr = self.solref_timeconst, self.solref_dampratio
-        if not (_finite_number(tc) and _finite_number(dr)):
-            raise ValueError(f"solref_timeconst and solref_dampratio must be finite numbers, got {tc!r}, {dr!r}")
+        checks.finite(solref_timeconst=tc, solref_dampratio=dr)
         if tc > 0 and dr > 0:
             if tc < 2 * self.timestep:
                 raise ValueError(f"solref_timeconst must be >= 2 * timestep = {2 * self.timestep!r} s, got {tc!r}")
         elif not (tc < 0 and dr < 0):
             raise ValueError(f"solref_timeconst and solref_dampratio must be both positive (time constant, damping "
                              f"ratio) or both negative (-stiffness, -damping), got {tc!r}, {dr!r}")
-        solimp = tuple(self.solimp) if isinstance(self.solimp, (tuple, list)) else None
-        if solimp is None or len(solimp) != 5 or not all(_finite_number(v) for v in solimp):
+        if not isinstance(self.solimp, (tuple, list)) or len(self.solimp) != 5:
             raise ValueError(f"solimp must be 5 numbers (dmin, dmax, width, midpoint, power), got {self.solimp!r}")
+        solimp = checks.finite(**{f"solimp {name}": v for name, v in
+                                  zip(("dmin", "dmax", "width", "midpoint", "power"), self.solimp)})
         dmin, dmax, width, mid, power = solimp
         if not (mujoco.mjMINIMP <= dmin <= mujoco.mjMAXIMP and mujoco.mjMINIMP <= dmax <= mujoco.mjMAXIMP
                 and width > 0 and 0 < mid < 1 and power >= 1):
             raise ValueError(f"solimp {solimp!r} out of range: need {mujoco.mjMINIMP} <= dmin, dmax <= "
                              f"{mujoco.mjMAXIMP}, width > 0, 0 < midpoint < 1, power >= 1")
-        object.__setattr__(self, "solimp", tuple(float(v) for v in solimp))
-        if not (_finite_number(self.friction_damping) and self.friction_damping >= 0):
-            raise ValueError(f"friction_damping must be a number >= 0 [1/s], got {self.friction_damping!r}")
-        if self.cone not in ("elliptic", "pyramidal"):
-            raise ValueError(f"cone must be 'elliptic' or 'pyramidal', got {self.cone!r}")
-        if not isinstance(self.diagexact, bool):
-            raise ValueError(f"diagexact must be True or False, got {self.diagexact!r}")
+        object.__setattr__(self, "solimp", solimp)
+        checks.non_negative(friction_damping=self.friction_damping)
+        checks.one_of(("elliptic", "pyramidal"), cone=self.cone)
+        checks.one_of((True, False), diagexact=self.diagexact)
         if self.integrator not in _INTEGRATORS:
             raise ValueError(f"unknown integrator {self.integrator!r}; known: {', '.join(_INTEGRATORS)}")
-        if self.noslip_iterations < 0 or not (_finite_number(self.impratio) and self.impratio >= 1):
-            raise ValueError(
-                f"need noslip_iterations >= 0 and impratio >= 1, got {self.noslip_iterations!r}, {self.impratio!r}"
-            )
+        checks.integer(noslip_iterations=self.noslip_iterations, minimum=0)
+        if checks.finite(impratio=self.impratio) < 1:
+            raise ValueError(f"impratio must be >= 1, got {self.impratio!r}")
 
     @classmethod
     def precise(cls) -> "ContactSettings":
@@ -189,8 +180,7 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
         system: "viscoelastic" or "pdc" (the same robot with k = c = 0).
         contact: contact and solver settings; `ContactSettings()` if None.
     """
-    if not isinstance(params, Params):
-        raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
+    checks.instance(Params, params=params)
     p = params.for_system(system)
     contact = ContactSettings() if contact is None else contact
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))

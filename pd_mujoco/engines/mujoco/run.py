@@ -123,9 +123,7 @@ def step_times(first_step: int, nsteps: int, timestep: float) -> np.ndarray:
 
 
 def _check_duration(duration) -> float:
-    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration) or duration < 0:
-        raise ValueError(f"duration must be a non-negative number of seconds, got {duration!r}")
-    return float(duration)
+    return checks.non_negative(duration=duration)
 
 
 def simulate_mujoco(
@@ -174,10 +172,8 @@ def simulate_mujoco(
     """
     duration = _check_duration(duration)
     checks.finite(theta0=theta0, theta_dot0=theta_dot0, x0=x0, x_dot0=x_dot0)
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise ValueError(f"record_every must be a positive integer, got {record_every!r}")
-    if on_divergence not in ("raise", "stop"):
-        raise ValueError(f"on_divergence must be 'raise' or 'stop', got {on_divergence!r}")
+    checks.integer(record_every=record_every, minimum=1)
+    checks.one_of(("raise", "stop"), on_divergence=on_divergence)
     if inputs is not None and not callable(inputs):
         raise ValueError(f"inputs must be a callable t -> (u, theta_m, theta_m_dot) or None, got {inputs!r}")
     model = build_model(params, system, contact=contact) if model is None else model
