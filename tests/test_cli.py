@@ -309,3 +309,26 @@ def test_param_overrides_refuse_a_robot_the_engines_cannot_represent():
                         ("m=1e308", "--param m"), ("c=100", "--param nu")):
         with pytest.raises(ValueError, match=re.escape(words)):
             param_overrides([item])
+
+
+def test_name_value_flags_take_one_or_more_items_a_use_and_repeat():
+    from pd_mujoco.cli.parsing import add_name_values
+
+    ap = OneLineParser(prog="x.py")
+    add_name_values(ap, "--at")
+    one = ap.parse_args(["--at", "h=1", "nu=0.1", "--at", "h=2"]).at
+    assert name_values("--at", one) == {"h": 2.0, "nu": 0.1}
+    assert ap.parse_args([]).at == []
+
+
+def test_a_command_ends_through_run_main_when_called_as_the_installed_command_does(capsys):
+    from pd_mujoco.cli.exits import command
+
+    @command("x.py")
+    def main(argv=None) -> int:
+        raise ValueError(f"bad {argv}")
+
+    assert main(["--n", "1"]) == 2
+    assert capsys.readouterr().err == "x.py: error: bad ['--n', '1']\n"
+    with pytest.raises(ValueError):
+        main.__wrapped__([])

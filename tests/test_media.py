@@ -106,3 +106,24 @@ def test_import_pd_mujoco_imports_neither_mediapy_nor_gymnasium():
     program = "import sys, pd_mujoco; print('mediapy' in sys.modules, 'gymnasium' in sys.modules)"
     done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and done.stdout.split() == ["False", "False"], done.stderr
+
+
+def test_mediapy_patched_restores_mediapy_as_it_found_it():
+    program = """
+import os
+os.environ["PD_MUJOCO_MEDIAPY"] = "0"
+import pd_mujoco, mediapy
+from pd_mujoco.viz.media import mediapy_patched, setup_mediapy, restore_mediapy
+own, ffmpeg = mediapy._run_ffmpeg, mediapy._config.ffmpeg_name_or_path
+with mediapy_patched() as m:
+    inside = m._run_ffmpeg is not own and m._config.ffmpeg_name_or_path != ffmpeg
+after = mediapy._run_ffmpeg is own and mediapy._config.ffmpeg_name_or_path == ffmpeg
+setup_mediapy(); setup_mediapy()
+wrapped_once = mediapy._run_ffmpeg.__wrapped__ is own
+restore_mediapy()
+print(inside, after, wrapped_once, mediapy._run_ffmpeg is own)
+"""
+    done = subprocess.run([sys.executable, "-c", program], env=_no_ffmpeg_path(), capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "True", "True", "True"]
