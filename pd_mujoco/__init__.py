@@ -1,7 +1,8 @@
 """pd_mujoco: the viscoelastic pendulum-driven locomotion robot, in MuJoCo and as an exact ODE.
 
 Importing the package also registers its Gymnasium ids once `gymnasium` is imported and sets
-mediapy up for the bundled ffmpeg once `mediapy` is imported (`pd_mujoco.registration`).
+mediapy up for the bundled ffmpeg once `mediapy` is imported, unless `PD_MUJOCO_MEDIAPY=0`
+(`pd_mujoco.registration`).
 """
 
 from .viz._gl import settle_backend as _settle_backend

@@ -31,6 +31,7 @@ up (it is feasible there too)."""
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 from ..targets.gait import Gait
@@ -84,6 +85,12 @@ class Level:
     @property
     def torque_limit_Nm(self) -> float:
         """The level's bound on |motor torque| [N m]."""
+        return self.problem.torque_limit_Nm
+
+    @property
+    def max_torque_Nm(self) -> float:
+        """The old name of `torque_limit_Nm` (DeprecationWarning)."""
+        warnings.warn("Level.max_torque_Nm is deprecated, use torque_limit_Nm", DeprecationWarning, stacklevel=2)
         return self.problem.torque_limit_Nm
 
     @property
