@@ -27,8 +27,8 @@ from numbers import Integral, Real
 from pathlib import Path
 
 __all__ = ["finite", "positive", "non_negative", "integer", "one_of", "instance", "name_values", "available_memory",
-           "check_memory", "check_disk", "format_bytes", "cores", "check_workers", "Range", "RANGES", "in_range",
-           "check_params", "flag_reference"]
+           "check_memory", "check_disk", "format_bytes", "cores", "check_threads", "check_workers", "Range", "RANGES",
+           "in_range", "check_params", "flag_reference"]
 
 
 def _one_or_many(values: dict, check):
@@ -205,15 +205,23 @@ def cores() -> int:
 WORKER_BYTES = 300 * 2**20
 
 
+def check_threads(threads, flag: str = "--threads") -> int:
+    """`threads` in this process (None: one per core), refused above the core count."""
+    n = cores()
+    if threads is None:
+        return n
+    threads = integer(**{flag: threads}, minimum=1)
+    if threads > n:
+        raise ValueError(f"{flag} {threads} is more than the {n} cores of this machine; give at most {n}")
+    return threads
+
+
 def check_workers(workers, flag: str = "--workers") -> int:
     """`workers` local processes (None: one per core), refused above the core count (more
     processes than cores only slow every one down) or beyond the memory available."""
-    n = cores()
     if workers is None:
-        return n
-    workers = integer(**{flag: workers}, minimum=1)
-    if workers > n:
-        raise ValueError(f"{flag} {workers} is more than the {n} cores of this machine; give at most {n}")
+        return cores()
+    workers = check_threads(workers, flag)
     check_memory(workers * WORKER_BYTES, f"{flag} {workers} ({workers} processes of about "
                  f"{format_bytes(WORKER_BYTES)})", "use fewer workers")
     return workers

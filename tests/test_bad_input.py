@@ -20,7 +20,6 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.cli.exits import run_main
 from pd_mujoco.control import run_cycles
 from pd_mujoco.targets.gait import Gait
 from pd_mujoco.targets.eq8 import Profile
@@ -90,7 +89,7 @@ CASES = [
     ("bifurcation", ["--num", "0", "--transient", "2", "--periods", "2"], "--num"),
     ("bifurcation", ["--omega-num", "0", "--map", *BIF], "--omega-num"),
     ("bifurcation", ["--param", "h", "--transient", "2", "--periods", "1", "--num", "2"], "--periods"),
-    ("bifurcation", ["--workers", "0", *BIF], "--workers"),
+    ("bifurcation", ["--threads", "0", *BIF], "--threads"),
     ("bifurcation", ["--history", "abc", *BIF], "--history"),
     ("bifurcation", ["--param", "mu", "--start", "0.01", "--stop", "0.1", "--history", "-1", *BIF], "--history = -1.0"),
     ("bifurcation", ["--fixed", "mu=abc", *BIF], "abc"),
@@ -108,9 +107,9 @@ CASES = [
     ("run_cycle", ["--profile", "gait_series.json", "--system", "pdc"], "series gait"),
     ("run_cycle", ["--system", "series"], "series gait"),
     # optimize_gait.py
-    ("optimize_gait", ["--max-torque", "0.01"], "infeasible"),
+    ("optimize_gait", ["--torque-limit", "0.01"], "infeasible"),
     ("optimize_gait", ["--torque-limit", "-1"], "--torque-limit = -1.0"),
-    ("optimize_gait", ["--max-torque", "nan"], "nan"),
+    ("optimize_gait", ["--torque-limit", "nan"], "nan"),
     ("optimize_gait", ["--design", "legs"], "legs"),
     ("optimize_gait", ["--family", "wave"], "wave"),
     ("optimize_gait", ["--budget", "0"], "--budget"),
@@ -123,7 +122,7 @@ CASES = [
     ("optimize_gait", ["--max-motor-speed", "0"], "--max-motor-speed"),
     ("optimize_gait", ["--objective", "fast"], "--objective"),
     ("optimize_gait", ["--rules", "loose"], "--rules"),
-    ("optimize_gait", ["--max-motor-accel", "0"], "max motor acceleration"),
+    ("optimize_gait", ["--max-motor-accel", "0"], "max_motor_accel"),
     ("optimize_gait", ["--max-motor-accel", "nan"], "nan"),
     ("optimize_gait", ["--periods", "0"], "--periods"),
     ("optimize_gait", ["--cycles", "0"], "--cycles = 0"),
@@ -192,7 +191,7 @@ CASES += [
     ("bifurcation", ["--map", "--num", "100000", "--omega-num", "100000", *BIF[:4]], "--omega-num = 100000"),
     ("bifurcation", ["--map", "--num", "100000", "--omega-num", "10000", "--transient", "2", "--periods", "1000"],
      "memory"),
-    ("bifurcation", ["--workers", "100000", *BIF], "cores"),
+    ("bifurcation", ["--threads", "100000", *BIF], "cores"),
     ("atlas", [*ATLAS, "--workers", "1000", "--out", "new.zarr"], "cores"),
     ("atlas", ["run", "--axis", "h=0.5:1:10000000000", "--out", "new.zarr"], "--axis h NUM"),
     ("atlas", ["run", "--axis", "h=0.5:1:100000", "--axis", "nu=0:0.6:100000", "--out", "new.zarr"],

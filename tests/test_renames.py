@@ -68,3 +68,17 @@ def test_the_suite_reads_its_action_bounds_from_the_models_ctrlrange():
     assert default.action_spec().maximum[0] == default_torque_limit(P) == pytest.approx(5 * P.m * P.g * P.l)
     bare = Physics.from_model(Physics.from_params(P).model)  # a model with a range: read as it is
     assert suite.Locomote().action_range(bare) == (-default_torque_limit(P), default_torque_limit(P))
+
+
+def test_the_old_flag_names_still_work_with_a_warning_line(tmp_path, capsys):
+    from pd_mujoco.cli import bifurcation, optimize_gait
+
+    assert optimize_gait.main(["--max-torque", "0.01", "--out", str(tmp_path / "o")]) == 2
+    warning, error = capsys.readouterr().err.splitlines()
+    assert warning == "optimize_gait.py: warning: --max-torque is deprecated; use --torque-limit"
+    assert error.startswith("optimize_gait.py: error: torque_limit_Nm 0.01 N m is infeasible")
+    assert bifurcation.main(["--workers", "0", "--out", str(tmp_path / "b")]) == 2
+    warning, error = capsys.readouterr().err.splitlines()
+    assert "--workers is deprecated here (it sets threads, not processes); use --threads" in warning
+    assert error == "bifurcation.py: error: --threads must be an integer >= 1, got 0"
+    assert not list(tmp_path.iterdir())

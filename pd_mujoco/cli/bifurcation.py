@@ -190,7 +190,7 @@ def main(argv=None) -> int:
     checks.in_range("--transient", args.transient)
     checks.in_range("--periods", args.periods)
     warn_renamed_flag("bifurcation.py", argv, "--workers", "--threads", " here (it sets threads, not processes)")
-    checks.integer(**{"--threads": args.threads}, minimum=1, maximum=checks.cores())
+    checks.check_threads(args.threads)
     runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
     checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
                         "sample fewer values or periods")
