@@ -25,6 +25,7 @@ from .targets.gait import design_system
 from .targets.records import target_from_dict
 from .targets.target import check_target
 from .trajectory import Trajectory
+from .io import atomic_write
 
 __all__ = ["SUMMARY_FILE", "RUN_LABELS", "label_system", "trajectory_file", "save_run", "load_run"]
 
@@ -69,7 +70,7 @@ def save_run(directory, summary: dict, trajectories: dict, targets: dict) -> Non
             raise ValueError(f"run {label!r} has no target")
         check_target(targets[label], f"targets[{label!r}]")
     directory = Path(directory)
-    (directory / SUMMARY_FILE).write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    atomic_write(directory / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
     for label, traj in trajectories.items():
         target = targets[label]
         traj.to_csv(directory / trajectory_file(label),

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import checks
 from .energy import energy_audit
 from ..targets.excitation import Excitation
 from ..engines.mujoco.model import ContactSettings, build_model
@@ -49,6 +50,7 @@ from ..params import Params
 from ..engines.exact import NegativeNormalForce, simulate_reference
 from ..engines.mujoco.run import simulate_mujoco
 from ..trajectory import Trajectory
+from ..io import atomic_write
 
 __all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
            "closed_form_normal_force", "CREEP_BOUND_L", "CREEP_ORBIT", "symmetric_orbit_creep", "check_settings", "run_scenario",
@@ -170,8 +172,7 @@ def check_settings(periods: float, scenarios=SCENARIOS, contact: ContactSettings
             whose floor cannot carry the robot, under these settings; a run shorter than
             two MuJoCo steps.
     """
-    if isinstance(periods, bool) or not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
-        raise ValueError(f"periods must be a positive number, got {periods!r}")
+    checks.positive(periods=periods)
     models = {}
     for sc in scenarios:
         try:
@@ -290,5 +291,5 @@ def plot_crossval(results: list[ScenarioResult], path) -> None:
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.tight_layout()
-    fig.savefig(path, format="png", dpi=90)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=90))
     plt.close(fig)

@@ -10,7 +10,8 @@ cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
 
   --design NAME         pdc, viscoelastic, series or all (default all)
   --family NAME         eq8 (the repaired Eq. 8 profile) or spline (periodic, --knots K)
-  --max-torque U ...    torque bounds [N m]; several make a front along the bound
+  --torque-limit U ...  torque bounds [N m]; several make a front along the bound
+                        (--max-torque, its old name, still works for one release)
   --objective NAME      settled (the settled cycle's speed) or from-rest (the mean over the
                         first --cycles N cycles from rest, default 10)
   --robust              maximise the worst speed over mu x 0.8, 1, 1.2
@@ -33,9 +34,9 @@ import time
 from pathlib import Path
 
 from pd_mujoco import checks
-from pd_mujoco.cli.parsing import OneLineParser, param_overrides
+from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides, warn_renamed_flag
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.cli.exits import command, progress_bar
 from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 from pd_mujoco.design.study import binding, run_study
 from pd_mujoco.design.study_files import write_study
@@ -54,8 +55,8 @@ def _parse(argv):
     ap.add_argument("--design", choices=DESIGNS + ("all",), default="all")
     ap.add_argument("--family", choices=FAMILIES, default="eq8")
     ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
-    ap.add_argument("--max-torque", type=float, nargs="+", default=[0.4], metavar="U",
-                    help="peak motor torque bound(s) [N m] (default 0.4)")
+    ap.add_argument("--torque-limit", "--max-torque", dest="torque_limit", type=float, nargs="+", default=[0.4],
+                    metavar="U", help="bound(s) on |motor torque| [N m] (default 0.4; --max-torque: its old name)")
     ap.add_argument("--max-motor-speed", type=float, metavar="W", help="bound on the motor's |speed| [rad/s]")
     ap.add_argument("--max-motor-accel", type=float, metavar="A",
                     help="bound on the motor's |angular acceleration| [rad/s^2]")
@@ -69,7 +70,7 @@ def _parse(argv):
                     "(the settled cycle only, settled within the cap)")
     ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
-    ap.add_argument("--budget", nargs="+", default=None, metavar="N|DESIGN=N",
+    add_name_values(ap, "--budget", metavar="N|DESIGN=N",
                     help="evaluations per answer (design, bound): one number for every design, or DESIGN=N for "
                     "some (the others keep their default); default " +
                     ", ".join(f"{d} {n}" for d, n in DEFAULT_BUDGET.items()))
@@ -82,7 +83,7 @@ def _parse(argv):
                     help="local Dask worker processes (default: cores; 1: in this process)")
     ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
-    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+    add_name_values(ap, "--param",
                     help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")
@@ -92,19 +93,19 @@ def _parse(argv):
 
 def _budgets(values) -> dict | None:
     """--budget's words -> {design: evaluations per answer} (None: the defaults)."""
-    if values is None:
+    if not values:
         return None
     out = {}
-    for word in values:
-        design, _, n = word.rpartition("=")
-        if design and design not in DESIGNS:
-            raise ValueError(f"--budget {word}: unknown design {design!r}; known: {', '.join(DESIGNS)}")
-        try:
-            n = int(n)
-        except ValueError:
-            raise ValueError(f"--budget must be an integer or DESIGN=integer, got {word!r}") from None
+    for word in values:  # N for every design, DESIGN=N for one (later words win)
+        if "=" in word:
+            out.update(name_values("--budget", [word], names=DESIGNS, kind=int, form="N or DESIGN=N"))
+        else:
+            try:
+                out.update({d: int(word) for d in DESIGNS})
+            except ValueError:
+                raise ValueError(f"--budget must be an integer or DESIGN=integer, got {word!r}") from None
+    for n in out.values():
         checks.in_range("--budget", n)
-        out.update({design: n} if design else {d: n for d in DESIGNS})
     return {d: out.get(d, DEFAULT_BUDGET[d]) for d in DESIGNS}
 
 
@@ -117,13 +118,13 @@ def _table(study) -> str:
         for lv in levels:
             rep = lv.report
             if lv.result is None:
-                lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g}   no feasible gait found in {rep.evaluations} "
+                lines.append(f"{d:<13} {lv.torque_limit_Nm:>6.4g}   no feasible gait found in {rep.evaluations} "
                              "evaluations")
                 continue
             r, c = lv.result, lv.check
             two = " / ".join(f"{100 * s.speed:.3f}" for s in best_two(rep.searches))
             mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
-            lines.append(f"{d:<13} {lv.max_torque_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
+            lines.append(f"{d:<13} {lv.torque_limit_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
                          f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
                          f"{r.from_rest_peak_torque_Nm:>7.4f} "
                          f"{r.cycles:>6d} {r.dominant_multiplier:>6.3f} {'yes' if rep.converged else 'NO':>5} "
@@ -131,43 +132,41 @@ def _table(study) -> str:
     return "\n".join(lines)
 
 
+@command("optimize_gait.py")
 def main(argv=None) -> int:
-    ap, args = _parse(argv)
+    _, args = _parse(argv)
     designs = DESIGNS if args.design == "all" else (args.design,)
     if args.servo:
         args.max_motor_speed = args.max_motor_speed or SERVO_SPEED
         args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
-    try:
-        params = param_overrides(args.param)
-        for flag in ("--restarts", "--seed", "--knots", "--cycles"):
-            if getattr(args, flag[2:]) is not None:
-                checks.in_range(flag, getattr(args, flag[2:]))
-        args.budget = _budgets(args.budget)
-        for n in (args.budget or {}).values():
-            if args.restarts > n:
-                raise ValueError(f"--restarts {args.restarts} is more than --budget {n}: each restart needs "
-                                 "evaluations of its own")
-        if scheduler_address(args.scheduler) is None:
-            checks.check_workers(args.workers)
-        elif args.workers != checks.cores():
-            raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
-                             "workers")
-        for u in args.max_torque:
-            checks.in_range("--max-torque", u)
-        if args.max_motor_speed is not None:
-            checks.in_range("--max-motor-speed", args.max_motor_speed)
-        for t in args.periods:
-            if not t > 0:
-                raise ValueError(f"--periods must be positive numbers of seconds, got {t!r}")
-        for d in designs:  # every bound and setting is checked before any work
-            for u in args.max_torque:
-                GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
-                            max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
-                            robust=args.robust, rules=args.rules)
-        out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
-                           force=args.force)
-    except ValueError as e:
-        ap.exit(2, f"optimize_gait.py: error: {e}\n")
+    params = param_overrides(args.param)
+    for flag in ("--restarts", "--seed", "--knots", "--cycles"):
+        if getattr(args, flag[2:]) is not None:
+            checks.in_range(flag, getattr(args, flag[2:]))
+    args.budget = _budgets(args.budget)
+    for n in (args.budget or {}).values():
+        if args.restarts > n:
+            raise ValueError(f"--restarts {args.restarts} is more than --budget {n}: each restart needs "
+                             "evaluations of its own")
+    if scheduler_address(args.scheduler) is None:
+        checks.check_workers(args.workers)
+    elif args.workers != checks.cores():
+        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
+                         "workers")
+    warn_renamed_flag("optimize_gait.py", argv, "--max-torque", "--torque-limit")
+    for u in args.torque_limit:
+        checks.in_range("--torque-limit", u)
+    if args.max_motor_speed is not None:
+        checks.in_range("--max-motor-speed", args.max_motor_speed)
+    for t in args.periods:
+        checks.positive(**{"--periods": t})
+    for d in designs:  # every bound and setting is checked before any work
+        for u in args.torque_limit:
+            GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
+                        max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
+                        robust=args.robust, rules=args.rules)
+    out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
+                       force=args.force)
 
     bars = []
 
@@ -188,11 +187,11 @@ def main(argv=None) -> int:
                   rules=args.rules,
                   progress=None if args.quiet else progress)
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
-        study = run_study(params, designs, args.family, args.max_torque, **kwargs)
+        study = run_study(params, designs, args.family, args.torque_limit, **kwargs)
     else:
         with dask_client(args.workers, args.scheduler, log=None if args.quiet else print) as client:
             warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
-            study = run_study(params, designs, args.family, args.max_torque, client=client, **kwargs)
+            study = run_study(params, designs, args.family, args.torque_limit, client=client, **kwargs)
     for bar in bars:
         bar.close()
     study.settings["wall_time_s"] = time.perf_counter() - t0
@@ -205,4 +204,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(run_main("optimize_gait.py", main))
+    sys.exit(main())

@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..io import atomic_write
 from ..params import Params
 from .eq8 import Profile
 from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve_values, eq8_phase, eq8_table,
@@ -295,11 +296,8 @@ class Gait(CurveFace):
         """Write the gait JSON to `path` (whole or not at all), with the optimiser's claimed
         figures (`claimed`: the settled start state and the evaluator's per-cycle figures,
         read back by `load_claims`) if given."""
-        path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp")
         d = self.to_dict() if claimed is None else {**self.to_dict(), "claimed": claimed}
-        tmp.write_text(json.dumps(d, indent=2, allow_nan=False) + "\n")
-        tmp.replace(path)
+        atomic_write(path, json.dumps(d, indent=2, allow_nan=False) + "\n")
 
     @staticmethod
     def claims_of(d) -> dict | None:

@@ -22,8 +22,10 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from ... import checks
 from ...assets import model_path, models_dir
 from ...params import SYSTEMS, Params
+from ...renames import TORQUE_LIMIT, old_keyword
 from ...trajectory import State  # noqa: F401 (re-exported)
 
 __all__ = [
@@ -55,8 +57,6 @@ _PIVOT_HEIGHT = 0.06
 
 
 
-#: MuJoCo's default solimp (dmin, dmax, width [m], midpoint, power).
-MUJOCO_SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
 #: Largest friction damping times the timestep that the step resolves (see `ContactSettings`).
 FRICTION_DAMPING_STEPS = 1.0
 _INTEGRATORS = {
@@ -66,10 +66,6 @@ _INTEGRATORS = {
     "RK4": mujoco.mjtIntegrator.mjINT_RK4,
     "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE,
 }
-
-
-def _finite_number(value) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -117,38 +113,33 @@ class ContactSettings:
     diagexact: bool = True
 
     def __post_init__(self):
-        if not (_finite_number(self.timestep) and self.timestep > 0):
-            raise ValueError(f"timestep must be a positive number of seconds, got {self.timestep!r}")
+        checks.positive(timestep=self.timestep)
         tc, dr = self.solref_timeconst, self.solref_dampratio
-        if not (_finite_number(tc) and _finite_number(dr)):
-            raise ValueError(f"solref_timeconst and solref_dampratio must be finite numbers, got {tc!r}, {dr!r}")
+        checks.finite(solref_timeconst=tc, solref_dampratio=dr)
         if tc > 0 and dr > 0:
             if tc < 2 * self.timestep:
                 raise ValueError(f"solref_timeconst must be >= 2 * timestep = {2 * self.timestep!r} s, got {tc!r}")
         elif not (tc < 0 and dr < 0):
             raise ValueError(f"solref_timeconst and solref_dampratio must be both positive (time constant, damping "
                              f"ratio) or both negative (-stiffness, -damping), got {tc!r}, {dr!r}")
-        solimp = tuple(self.solimp) if isinstance(self.solimp, (tuple, list)) else None
-        if solimp is None or len(solimp) != 5 or not all(_finite_number(v) for v in solimp):
+        if not isinstance(self.solimp, (tuple, list)) or len(self.solimp) != 5:
             raise ValueError(f"solimp must be 5 numbers (dmin, dmax, width, midpoint, power), got {self.solimp!r}")
+        solimp = checks.finite(**{f"solimp {name}": v for name, v in
+                                  zip(("dmin", "dmax", "width", "midpoint", "power"), self.solimp)})
         dmin, dmax, width, mid, power = solimp
         if not (mujoco.mjMINIMP <= dmin <= mujoco.mjMAXIMP and mujoco.mjMINIMP <= dmax <= mujoco.mjMAXIMP
                 and width > 0 and 0 < mid < 1 and power >= 1):
             raise ValueError(f"solimp {solimp!r} out of range: need {mujoco.mjMINIMP} <= dmin, dmax <= "
                              f"{mujoco.mjMAXIMP}, width > 0, 0 < midpoint < 1, power >= 1")
-        object.__setattr__(self, "solimp", tuple(float(v) for v in solimp))
-        if not (_finite_number(self.friction_damping) and self.friction_damping >= 0):
-            raise ValueError(f"friction_damping must be a number >= 0 [1/s], got {self.friction_damping!r}")
-        if self.cone not in ("elliptic", "pyramidal"):
-            raise ValueError(f"cone must be 'elliptic' or 'pyramidal', got {self.cone!r}")
-        if not isinstance(self.diagexact, bool):
-            raise ValueError(f"diagexact must be True or False, got {self.diagexact!r}")
+        object.__setattr__(self, "solimp", solimp)
+        checks.non_negative(friction_damping=self.friction_damping)
+        checks.one_of(("elliptic", "pyramidal"), cone=self.cone)
+        checks.one_of((True, False), diagexact=self.diagexact)
         if self.integrator not in _INTEGRATORS:
             raise ValueError(f"unknown integrator {self.integrator!r}; known: {', '.join(_INTEGRATORS)}")
-        if self.noslip_iterations < 0 or not (_finite_number(self.impratio) and self.impratio >= 1):
-            raise ValueError(
-                f"need noslip_iterations >= 0 and impratio >= 1, got {self.noslip_iterations!r}, {self.impratio!r}"
-            )
+        checks.integer(noslip_iterations=self.noslip_iterations, minimum=0)
+        if checks.finite(impratio=self.impratio) < 1:
+            raise ValueError(f"impratio must be >= 1, got {self.impratio!r}")
 
     @classmethod
     def precise(cls) -> "ContactSettings":
@@ -161,7 +152,7 @@ class ContactSettings:
         """The earlier default: MuJoCo's usual impedance with a heavily over-damped solref
         (6 ms, dampratio 15) that its frictional rows share, impratio 10, 10 noslip
         iterations (kept as the baseline of `benchmarks/bench_contact.py`)."""
-        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=MUJOCO_SOLIMP, friction_damping=0.0,
+        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=(0.9, 0.95, 0.001, 0.5, 2.0), friction_damping=0.0,
                    impratio=10.0, noslip_iterations=10, diagexact=False)
 
     @classmethod
@@ -189,8 +180,7 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
         system: "viscoelastic" or "pdc" (the same robot with k = c = 0).
         contact: contact and solver settings; `ContactSettings()` if None.
     """
-    if not isinstance(params, Params):
-        raise ValueError(f"params must be a pd_mujoco.Params, got {type(params).__name__}")
+    checks.instance(Params, params=params)
     p = params.for_system(system)
     contact = ContactSettings() if contact is None else contact
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
@@ -244,6 +234,8 @@ def build_model(
     system: str = "viscoelastic",
     timestep: float | None = None,
     contact: ContactSettings | None = None,
+    torque_limit_Nm: float | None = None,
+    *,
     torque_limit: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the robot (or the PDC) at `params`, with the keyframe `initial` settled.
@@ -254,8 +246,11 @@ def build_model(
         timestep: integration step [s]; overrides `contact.timestep` when given (and raises a
             positive solref_timeconst to 2 * timestep if needed).
         contact: contact and solver settings; `ContactSettings()` if None.
-        torque_limit: bound on the motor torque u [N m], enforced by MuJoCo as the torque
-            actuator's ctrlrange [-torque_limit, torque_limit] (saturation); None: unlimited.
+        torque_limit_Nm: bound on the motor torque u [N m], written into the model as the
+            torque actuator's ctrlrange [-torque_limit_Nm, torque_limit_Nm] (MuJoCo saturates
+            u there; the suite and Gymnasium read their action bounds from it); None:
+            unlimited (ctrllimited false, as models/pd_viscoelastic.xml).
+        torque_limit: the old name of torque_limit_Nm (DeprecationWarning).
 
     Returns:
         The compiled model. Its keyframe `initial` is theta = -pi/3 at rest, with the base
@@ -268,12 +263,11 @@ def build_model(
         contact = dataclasses.replace(contact, timestep=float(timestep),
                                       solref_timeconst=max(tc, 2 * float(timestep)) if tc > 0 else tc)
     spec = build_spec(params, system, contact)
-    if torque_limit is not None:
-        if isinstance(torque_limit, bool) or not isinstance(torque_limit, (int, float)) \
-                or not math.isfinite(torque_limit) or torque_limit <= 0:
-            raise ValueError(f"torque_limit must be a positive number of N m or None, got {torque_limit!r}")
+    limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "build_model")
+    if limit is not None:
+        limit = checks.positive(torque_limit_Nm=limit)
         motor = spec.actuator("torque")
-        motor.ctrlrange = [-float(torque_limit), float(torque_limit)]
+        motor.ctrlrange = [-limit, limit]
         motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
     model = spec.compile()
     key = model.key("initial").id
