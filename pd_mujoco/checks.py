@@ -26,8 +26,9 @@ from dataclasses import dataclass
 from numbers import Integral, Real
 from pathlib import Path
 
-__all__ = ["finite", "positive", "non_negative", "integer", "available_memory", "check_memory", "check_disk",
-           "format_bytes", "cores", "check_workers", "Range", "RANGES", "in_range", "check_params", "flag_reference"]
+__all__ = ["finite", "positive", "non_negative", "integer", "one_of", "instance", "name_values", "available_memory",
+           "check_memory", "check_disk", "format_bytes", "cores", "check_threads", "check_workers", "Range", "RANGES",
+           "in_range", "check_params", "flag_reference"]
 
 
 def _one_or_many(values: dict, check):
@@ -53,10 +54,10 @@ def finite(**values):
     return _one_or_many(values, _finite)
 
 
-def positive(**values):
-    """Each value as a finite float > 0 (see `finite`)."""
+def positive(*, allow_inf: bool = False, **values):
+    """Each value as a finite float > 0 (see `finite`); with `allow_inf`, +inf passes too."""
     def check(name, value):
-        value = _finite(name, value)
+        value = float(value) if allow_inf and not isinstance(value, bool) and value == math.inf else _finite(name, value)
         if value <= 0:
             raise ValueError(f"{name} must be positive, got {value!r}")
         return value
@@ -86,6 +87,58 @@ def integer(*, minimum: int | None = None, maximum: int | None = None, **values)
             raise ValueError(f"{name} must be an integer {' and '.join(s for s in (lo, hi) if s)}, got {value!r}")
         return value
     return _one_or_many(values, check)
+
+
+def one_of(choices, **values):
+    """Each value, which must be one of `choices` (compared with ==; bools are not numbers)."""
+    choices = tuple(choices)
+
+    def check(name, value):
+        if isinstance(value, bool) != any(isinstance(c, bool) for c in choices) or value not in choices:
+            raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
+        return value
+    return _one_or_many(values, check)
+
+
+def instance(kind, **values):
+    """Each value, which must be an instance of `kind` (a type or tuple of types)."""
+    def check(name, value):
+        if not isinstance(value, kind):
+            want = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+            raise ValueError(f"{name} must be a {want}, got {type(value).__name__}")
+        return value
+    return _one_or_many(values, check)
+
+
+def name_values(flag: str, items, *, names=None, kind=float, form: str = "NAME=VALUE") -> dict:
+    """The `NAME=VALUE` items given to `flag` as {NAME: VALUE}, VALUE converted, later items
+    winning (the one reader of NAME=VALUE lists: flags, and the library's axis specs).
+
+    Args:
+        flag: the flag, for the messages (e.g. "--param").
+        items: the strings given to it.
+        names: the NAMEs allowed (None: any, left for the caller to check).
+        kind: the VALUE's type (float, int, str, ...), or a mapping from NAME to type.
+        form: the item's form, for the message (e.g. "NAME=START:STOP:NUM").
+
+    Raises:
+        ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`, or
+            `flag 'item': 'value' is not a number` (an int, ...).
+    """
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or (names is not None and name not in names):
+            allowed = "" if names is None else f" with NAME one of {', '.join(names)}"
+            raise ValueError(f"{flag} {item!r}: expected {form}{allowed}")
+        convert = kind[name] if isinstance(kind, dict) else kind
+        try:
+            out[name] = convert(value)
+        except ValueError:
+            what = "number" if convert is float else convert.__name__
+            raise ValueError(f"{flag} {item!r}: {value!r} is not a {what}") from None
+    return out
 
 
 def available_memory() -> int:
@@ -152,15 +205,23 @@ def cores() -> int:
 WORKER_BYTES = 300 * 2**20
 
 
+def check_threads(threads, flag: str = "--threads") -> int:
+    """`threads` in this process (None: one per core), refused above the core count."""
+    n = cores()
+    if threads is None:
+        return n
+    threads = integer(**{flag: threads}, minimum=1)
+    if threads > n:
+        raise ValueError(f"{flag} {threads} is more than the {n} cores of this machine; give at most {n}")
+    return threads
+
+
 def check_workers(workers, flag: str = "--workers") -> int:
     """`workers` local processes (None: one per core), refused above the core count (more
     processes than cores only slow every one down) or beyond the memory available."""
-    n = cores()
     if workers is None:
-        return n
-    workers = integer(**{flag: workers}, minimum=1)
-    if workers > n:
-        raise ValueError(f"{flag} {workers} is more than the {n} cores of this machine; give at most {n}")
+        return cores()
+    workers = check_threads(workers, flag)
     check_memory(workers * WORKER_BYTES, f"{flag} {workers} ({workers} processes of about "
                  f"{format_bytes(WORKER_BYTES)})", "use fewer workers")
     return workers
@@ -231,7 +292,7 @@ RANGES = {
     "--budget": Range(1, 1_000_000, integer=True, why="evaluations per optimisation"),
     "--restarts": Range(1, 1000, integer=True, why="BIPOP-CMA-ES restarts per search"),
     "--knots": Range(3, 64, integer=True, why="spline knots of a periodic gait"),
-    "--max-torque": Range(0, 100, open_low=True, unit="N m", why="peak motor torque bound"),
+    "--torque-limit": Range(0, 100, open_low=True, unit="N m", why="bound on |motor torque|"),
     "--max-motor-speed": Range(0, 10_000, open_low=True, unit="rad/s", why="bound on the motor's |speed|"),
     # several scripts
     "--seed": Range(0, 2**32 - 1, integer=True, why="random seed (numpy's SeedSequence takes 32-bit words)"),

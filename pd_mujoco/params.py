@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -163,7 +163,8 @@ class Params:
         checked = dict(zip(("lambda_", "rho", "nu", "mu"),
                            checks.finite(**{f"Params.{n}": v for n, v in
                                             dict(lambda_=lambda_, rho=rho, nu=nu, mu=mu).items()})))
-        m, l, g = checks.positive(**{"Params.m": m, "Params.l": l, "Params.g": g})
+        scales: dict[str, Any] = {"Params.m": m, "Params.l": l, "Params.g": g}
+        m, l, g = checks.positive(**scales)
         omega_n = math.sqrt(g / l)
         return cls(
             M=checked["lambda_"] * m,

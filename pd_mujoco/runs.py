@@ -26,6 +26,7 @@ from .targets.gait import design_system
 from .targets.records import target_from_dict
 from .targets.target import Target, check_target
 from .trajectory import Trajectory
+from .io import atomic_write
 
 __all__ = ["SUMMARY_FILE", "RUN_LABELS", "label_system", "trajectory_file", "save_run", "load_run"]
 
@@ -70,7 +71,7 @@ def save_run(directory: str | Path, summary: dict, trajectories: dict, targets: 
             raise ValueError(f"run {label!r} has no target")
         check_target(targets[label], f"targets[{label!r}]")
     directory = Path(directory)
-    (directory / SUMMARY_FILE).write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    atomic_write(directory / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
     for label, traj in trajectories.items():
         target = targets[label]
         traj.to_csv(directory / trajectory_file(label),

@@ -45,6 +45,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import checks
 from .energy import energy_audit
 from ..targets.excitation import Excitation
 from ..engines.mujoco.model import ContactSettings, build_model
@@ -52,6 +53,7 @@ from ..params import Params
 from ..engines.exact import NegativeNormalForce, simulate_reference
 from ..engines.mujoco.run import simulate_mujoco
 from ..trajectory import Trajectory
+from ..io import atomic_write
 
 if TYPE_CHECKING:
     import mujoco
@@ -177,8 +179,7 @@ def check_settings(periods: float, scenarios: Sequence[Scenario] = SCENARIOS,
             whose floor cannot carry the robot, under these settings; a run shorter than
             two MuJoCo steps.
     """
-    if isinstance(periods, bool) or not (isinstance(periods, (int, float)) and math.isfinite(periods) and periods > 0):
-        raise ValueError(f"periods must be a positive number, got {periods!r}")
+    checks.positive(periods=periods)
     models = {}
     for sc in scenarios:
         try:
@@ -297,5 +298,5 @@ def plot_crossval(results: list[ScenarioResult], path: str | Path) -> None:
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.tight_layout()
-    fig.savefig(path, format="png", dpi=90)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=90))
     plt.close(fig)

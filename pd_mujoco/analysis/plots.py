@@ -11,6 +11,7 @@ import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
 from .classify import DEFAULT_DRIFT_TOL  # noqa: E402
+from ..io import atomic_write
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -37,7 +38,7 @@ def plot_orbit_diagram(diagram: OrbitDiagram, path: str | Path) -> None:
     s = diagram.settings
     a1.set_title(f"{s['engine']}, {s['excitation_mode']}, N {s['normal_force']}, fixed {s['fixed']}", fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)
 
 
@@ -55,7 +56,7 @@ def plot_history(history: dict, title: str, path: str | Path, last_periods: int 
     axes[1, 1].set_xlabel(f"tau, last {last_periods} periods")
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)
 
 
@@ -93,5 +94,5 @@ def plot_map(result: dict, path: str | Path, drift_tol: float = DEFAULT_DRIFT_TO
         a.set_xlabel("h")
         a.set_ylabel("omega")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)

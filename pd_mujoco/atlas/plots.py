@@ -9,6 +9,7 @@ import numpy as np
 from ..analysis import classify as C
 from .spec import AtlasSpec
 from .store import _fmt, point_labels, select_slice
+from ..io import atomic_write
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -109,7 +110,7 @@ def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, ti
                  f"{settings.get('n_transient')} transient periods, then blocks of {settings.get('n_periods')} up to "
                  f"{settings.get('max_periods')}, grid {len(sl[x])} x {len(sl[y])}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
     return counts
 
@@ -152,6 +153,6 @@ def plot_shares(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path) -> d
     fixed = {**ds.attrs.get("fixed", {}), **at}
     fig.suptitle(f"shares over {over}; " + ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items()), fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
     return shares
