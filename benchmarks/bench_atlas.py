@@ -131,7 +131,7 @@ def main():
                         for n, client in ((1, one), (2, two)):
                             keep(f"atlas {kind}, {n} worker(s), chunk {c}, task {t}", n,
                                  atlas_rate(s, client, Path(tmp), t))
-    wall0, cpu0, _, _ = best["direct run_kernel, 1 thread"]
+    wall0, cpu0 = best["direct run_kernel, 1 thread"][:2]
     print(f"grid {spec.shape[0]} x {spec.shape[1]} = {spec.size} points over the paper's (h, omega) box at rho "
           f"{args.rho:g}, nu {args.nu:g}, exponents on; former: 100 + 100 periods; new: {spec.n_transient} transient, "
           f"blocks of {spec.n_periods} up to {spec.max_periods}; best of {args.repeats} interleaved rounds")
