@@ -10,6 +10,7 @@ import numpy as np
 from .. import checks
 from ..renames import TORQUE_LIMIT, old_keyword
 from ..targets.gait import Gait, design_system
+from ..targets.target import MOTOR, PENDULUM
 from .gait_eval import GaitResult
 from ..params import Params
 from .problem import FROM_REST_CYCLES, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE, SATURATION_TOLERANCE, TORQUE_SLACK
@@ -63,7 +64,7 @@ def rest_state(gait: Gait) -> tuple:
     """(theta, theta', x') at the start of a run from rest: the curve's start for a tracked
     gait, the pendulum at rest at the motor angle's start for a series gait."""
     a, w = gait.start
-    return (a, 0.0, 0.0) if gait.design == "series" else (a, w, 0.0)
+    return (a, 0.0, 0.0) if gait.drives == MOTOR else (a, w, 0.0)
 
 
 def _per_cycle(tr, gait: Gait, cycles: int) -> np.ndarray:
@@ -87,7 +88,7 @@ def mujoco_check(gait: Gait, result: GaitResult, params: Params, torque_limit_Nm
     system = design_system(gait.design)
     n = max(int(result.cycles), from_rest_cycles) + MUJOCO_CHECK_CYCLES
     start = rest_state(gait)
-    limited = gait.design != "series"
+    limited = gait.drives == PENDULUM  # a motor-angle schedule runs open loop, u = 0
     tr = run_cycles(params, gait, n, system=system, start_state=start,
                     torque_limit_Nm=torque_limit_Nm if limited else None)
     torque = motor_torque_and_speed(tr, gait)[0]
