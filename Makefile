@@ -31,9 +31,10 @@ bench: install
 
 # The saved runs behind the results pages (docs/runs/<study>/: each run's summary and
 # figures, not its trajectories), then the pages. Minutes; run after a change to a study.
-# docs/runs/gait_study (optimize_gait.py, about 30 min) and docs/runs/atlas (atlas.py run,
-# about 40 min, then `atlas.py info --json STORE > summary.json`) are not remade here: rerun
-# the commands their pages record and copy summary.json and the figures in by hand.
+# docs/runs/gait_study and gait_study_from_rest (optimize_gait.py, about an hour each on the
+# loaded 2-core machine) and docs/runs/atlas (atlas.py run, about 40 min, then
+# `atlas.py info --json STORE > summary.json`) are not remade here: rerun the commands
+# their pages record and copy summary.json and the figures in by hand.
 RESULTS := runs/results
 results: install
 	rm -rf $(RESULTS) && mkdir -p $(RESULTS)

@@ -126,20 +126,22 @@ def test_page_numbers_equal_their_summary():
     table = [r for r in _rows(page, "") if r[0] in {w["class"] for w in dyn["windows"]}]
     assert [(r[0], int(r[3])) for r in table] == [(w["class"], w["count"]) for w in dyn["windows"]]
     assert all(_close(r[1], w["start"], 4) and _close(r[2], w["stop"], 4) for r, w in zip(table, dyn["windows"]))
-    gait = json.loads((ROOT / "docs" / "runs" / "gait_study" / "summary.json").read_text())
-    page = (ROOT / "docs" / "results" / "gaits.md").read_text()
-    designs = list(gait["designs"])
-    for c in gait["comparison"]:
-        (row,) = _rows(page, f"{torque_limit_of(c):g} N m")
-        for i, d in enumerate(designs):
-            v = c["settled_speed_m_per_s"][d]
-            cell = row[1 + i]
-            if v is None:
-                assert cell == "none found"
-            else:
-                assert _close(cell.removesuffix(" (n.c.)"), 100 * v) and cell.endswith("(n.c.)") != c["converged"][d]
-        assert _close(row[-1], c["speed_ratio_vs_pdc"]["viscoelastic"])
-    assert gait["provenance"]["command"] in page
+    gaits = (ROOT / "docs" / "results" / "gaits.md").read_text()
+    for run in ("gait_study", "gait_study_from_rest"):  # one section per saved run
+        gait = json.loads((ROOT / "docs" / "runs" / run / "summary.json").read_text())
+        page = gaits.split(f"## eq8 gaits, {gait['settings']['objective']} objective")[1].split("\n## ")[0]
+        designs = list(gait["designs"])
+        for c in gait["comparison"]:
+            (row,) = _rows(page, f"{torque_limit_of(c):g} N m")
+            for i, d in enumerate(designs):
+                v = c["settled_speed_m_per_s"][d]
+                cell = row[1 + i]
+                if v is None:
+                    assert cell == "none found"
+                else:
+                    assert _close(cell.removesuffix(" (n.c.)"), 100 * v) and cell.endswith("(n.c.)") != c["converged"][d]
+            assert _close(row[-1], c["speed_ratio_vs_pdc"]["viscoelastic"])
+        assert gait["provenance"]["command"] in page
     atlas = json.loads((ROOT / "docs" / "runs" / "atlas" / "summary.json").read_text())
     page = (ROOT / "docs" / "results" / "atlas.md").read_text()
     for name, n in atlas["classes"].items():

@@ -89,7 +89,8 @@ class Evaluations:
     """Evaluates batches of candidates on a Dask client (in the caller if None), in input
     order, so the result does not depend on the number of workers. A batch goes out in
     `tasks_per_worker` tasks per worker, each a chunk of candidates, so that a task's
-    evaluation time dwarfs its scheduling and transfer."""
+    evaluation time dwarfs its scheduling and transfer; a chunk travels as one (n, d) array
+    (a list of n small arrays costs Dask a serialisation each)."""
 
     def __init__(self, problem: GaitProblem, client=None, tasks_per_worker: int = 2):
         self.problem = problem
@@ -104,7 +105,7 @@ class Evaluations:
             return _assess_many(self.problem, Z)
         n = min(len(Z), self.workers * self.tasks_per_worker)
         bounds = np.linspace(0, len(Z), n + 1).astype(int)
-        futures = [self.client.submit(_assess_many, self._problem_future, Z[a:b], pure=False)
+        futures = [self.client.submit(_assess_many, self._problem_future, np.array(Z[a:b]), pure=False)
                    for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
         out = []
         for part in self.client.gather(futures):
