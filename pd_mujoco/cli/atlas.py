@@ -25,6 +25,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 from pd_mujoco import checks
 from pd_mujoco.atlas.spec import AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, parse_axis, parse_fixed
@@ -120,7 +121,7 @@ def _spec(args) -> AtlasSpec:
     engine, note = renamed_engine(args.engine, "kernel")
     if note:
         warn(PROG, f"--engine {note}")
-    return AtlasSpec(axes=axes, fixed=fixed, engine=engine, n_transient=args.transient, n_periods=args.periods,
+    return AtlasSpec(axes=tuple(axes), fixed=fixed, engine=engine, n_transient=args.transient, n_periods=args.periods,
                      max_periods=args.max_periods, lyapunov=args.lyapunov, starts=args.starts, seed=args.seed,
                      steps_per_period=args.steps_per_period, chunk_points=args.chunk_points)
 
@@ -148,7 +149,7 @@ def _run(args) -> int:
     spec = _spec(args)
     claim = claim_store(spec, args.out, resume=args.resume, force=args.force)  # released by run_main if refused
     _check_resources(spec, args)
-    bar = None
+    bar: Any = None
     try:
         with dask_client(args.workers, args.scheduler, timeout_s=args.connect_timeout,
                          log=lambda s: print(s, file=sys.stderr)) as client:
@@ -219,7 +220,7 @@ def _check(args) -> int:
     bad = [e for e in engines if e not in ENGINES]
     if bad:
         raise ValueError(f"--engines: {bad[0]!r} is not one of {', '.join(ENGINES)}")
-    AtlasSpec(axes=[(n, (v,)) for n, v in point.items()] or [("h", (1.0,))], n_transient=args.transient,
+    AtlasSpec(axes=tuple([(n, (v,)) for n, v in point.items()] or [("h", (1.0,))]), n_transient=args.transient,
               n_periods=args.periods, max_periods=args.max_periods,
               engine="mujoco" if "mujoco" in engines else "kernel")
     res = engine_check(point, n_transient=args.transient, n_periods=args.periods, max_periods=args.max_periods,

@@ -26,6 +26,7 @@ import csv
 import dataclasses
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -38,7 +39,7 @@ from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_
 from pd_mujoco.analysis.bifurcation import DIVERGED
 from pd_mujoco.cli.parsing import (CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text, name_values,
                                    warn_renamed_flag)
-from pd_mujoco.folders import claim_folder, staged_folder
+from pd_mujoco.folders import FolderClaim, claim_folder, staged_folder
 from pd_mujoco.cli.exits import command, progress_bar, warn
 from pd_mujoco.provenance import provenance
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
@@ -58,9 +59,9 @@ def _fixed(items):
     return out
 
 
-def _range(param, start, stop):
+def _range(param, start, stop) -> tuple[float, float]:
     """--start/--stop, with the paper's range of h or omega (Figs. 5, 7) for what is not given."""
-    default = PAPER_RANGES.get(param)
+    default: Any = PAPER_RANGES.get(param)  # None only where start and stop are both given
     if default is None and (start is None or stop is None):
         raise ValueError(f"--param {param} has no default range: give --start and --stop")
     return (default[0] if start is None else start), (default[1] if stop is None else stop)
@@ -169,7 +170,7 @@ def main(argv=None) -> int:
     args.engine, note = renamed_engine(args.engine, "kernel")
     if note:
         warn("bifurcation.py", f"--engine {note}")
-    out = Path(args.out)
+    out: Path | FolderClaim = Path(args.out)
     fixed = _fixed(args.fixed)
     omegas = []
     if args.map:

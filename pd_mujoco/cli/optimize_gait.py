@@ -32,6 +32,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from pd_mujoco import checks
 from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides, warn_renamed_flag
@@ -168,7 +169,7 @@ def main(argv=None) -> int:
     out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
                        force=args.force)
 
-    bars = []
+    bars: list[Any] = []
 
     def progress(label, total):
         if bars:

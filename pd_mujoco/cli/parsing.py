@@ -13,6 +13,7 @@ import dataclasses
 import json
 import math
 import sys
+from typing import Any
 
 from .. import checks
 from ..checks import name_values
@@ -67,7 +68,7 @@ def contact_settings(items) -> ContactSettings:
     Raises:
         ValueError: an unknown NAME or preset, a VALUE of the wrong type, or settings MuJoCo refuses.
     """
-    changes = {}
+    changes: dict[str, Any] = {}
     given = name_values("--contact", items, names=("preset",) + CONTACT_FIELDS, kind=str)
     base = ContactSettings()
     if "preset" in given:

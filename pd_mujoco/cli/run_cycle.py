@@ -259,6 +259,7 @@ def main(argv=None) -> int:
 
         if isinstance(prof, Gait):
             if start == "settled":
+                assert claimed is not None  # checked above: --start settled needs a claim
                 st = claimed["settled_start_state"]
                 start_state = (st["theta_rad"], st["theta_dot_rad_per_s"], st["x_dot_m_per_s"])
             else:

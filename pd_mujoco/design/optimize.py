@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -147,7 +148,7 @@ def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0
     import cma
 
     np.random.seed(seed)  # BIPOP draws its small runs' step sizes from numpy's global generator
-    state = {"n": 0, "z": None, "best": None, "rz": None, "rv": -math.inf}
+    state: dict[str, Any] = {"n": 0, "z": None, "best": None, "rz": None, "rv": -math.inf}
 
     def track(Z, marks):
         for z, a in zip(Z, marks):
@@ -213,6 +214,7 @@ def start_points(problem: GaitProblem, periods=START_PERIODS) -> list[tuple[str,
                 best = (mark.violation, z, a)
             if mark.feasible:
                 break
+        assert best is not None  # START_AMPLITUDES is not empty
         out.append((label if best[2] == 1.0 else f"{label}, x {best[2]:g}", best[1]))
     return out
 
@@ -223,7 +225,7 @@ def run_searches(jobs, *, client=None, on_done=None) -> list[Search]:
     on the Dask `client` (in the caller, in order, if None); returns them in job order.
     on_done(k, n) is called as each finishes."""
     if client is None:
-        out = []
+        out: list[Any] = []
         for k, job in enumerate(jobs):
             out.append(_search(*job))
             if on_done:
@@ -392,6 +394,7 @@ def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, 
     for z in np.atleast_2d(res.X):
         a = problem.assess(z)
         if a.feasible:
+            assert a.result is not None  # a feasible assessment has a result
             front.append((problem.gait(z), a.result))
     front.sort(key=lambda gr: -gr[1].speed_m_per_s)
     return front

@@ -159,8 +159,8 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | dic
                                     max_motor_accel=max_motor_accel, objective=objective, cycles=cycles,
                                     robust=robust, rules=rules)
                 for d in designs for u in bounds}  # validates every bound before any work
-    searches = {key: [] for key in problems}
-    answers = {}
+    searches: dict[tuple[str, float], list[Search]] = {key: [] for key in problems}
+    answers: dict[tuple[str, float], OptimumReport] = {}
     n_starts = len(periods) + 1
     explore = {d: _budget(budget, d) - REFINED * refine_budget(budget, d) for d in designs}
     share = {d: explore[d] * n_starts // (n_starts + 2) for d in designs}
@@ -206,7 +206,7 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | dic
     # refine: one more search from the best of each of the REFINED fastest distinct starts
     jobs_of = {}
     for key, found in searches.items():
-        tops = []
+        tops: list[Search] = []
         for s in sorted((s for s in found if s.independent and s.best is not None), key=lambda s: -s.speed):
             if len(tops) < REFINED and all(s.origin != t.origin for t in tops):
                 tops.append(s)
@@ -218,14 +218,16 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | dic
     for d in designs:
         for lo, hi in zip(bounds[:-1], bounds[1:]):
             a, b = answers[(d, lo)], answers[(d, hi)]
-            if a.gait is not None and (b.gait is None or a.best.speed > b.best.speed):
+            # a report's gait and best are None together (combine)
+            if a.gait is not None and a.best is not None and (b.gait is None or b.best is None
+                                                              or a.best.speed > b.best.speed):
                 p = problems[(d, hi)]
                 z = p.encode(a.gait.vector())
                 mark = p.assess(z)
                 if mark.feasible:
                     searches[(d, hi)].append(Search(f"carried from {lo:g} N m", -1, 1, z, mark, independent=False))
                     answers[(d, hi)] = combine(p, searches[(d, hi)])
-    levels = {d: [] for d in designs}
+    levels: dict[str, list[Level]] = {d: [] for d in designs}
     checks = {}
     if check and client is not None:
         futures = {key: client.submit(mujoco_check, rep.gait, rep.result, params, key[1], cycles, pure=False)
@@ -242,6 +244,7 @@ def run_study(params: Params, designs, family: str, bounds, *, budget: int | dic
                 r = lv.problem.evaluate(rep.gait.table, params.replace(mu=params.mu * f))
                 lv.mu_speeds[f] = r.speed_m_per_s if r.converged else None
             if check:
+                assert rep.result is not None  # a report with a gait has its result
                 lv.check = checks.get((d, u)) or mujoco_check(rep.gait, rep.result, params, u, cycles)
         if front:
             lv.front = speed_cot_front(lv.problem, budget=max(_budget(budget, d) // 10, 40), seed=seed,
@@ -268,6 +271,7 @@ def binding(level: Level) -> list[str]:
     """The constraints at (or within 1 % of; settling 10 %) their limits at the optimum,
     and the parameters at a box limit."""
     a = level.report.best
+    assert a is not None and level.gait is not None  # a level with an answer
     out = [n for n, g in zip(CONSTRAINT_NAMES, a.constraints) if g > BINDING.get(n, BINDING_DEFAULT)]
     return out + [f"box: {b}" for b in level.problem.at_box_limit(level.problem.encode(level.gait.vector()))]
 
@@ -275,6 +279,7 @@ def binding(level: Level) -> list[str]:
 def claims(level: Level) -> dict:
     """The figures a gait file carries for `run_cycle.py` to compare a replay with."""
     r = level.result
+    assert r is not None  # a level with an answer
     th, w, v = r.start_state
     return {"torque_limit_Nm": level.torque_limit_Nm,
             "settled_start_state": {"theta_rad": th, "theta_dot_rad_per_s": w, "x_dot_m_per_s": v},
@@ -291,6 +296,7 @@ def _best(level: Level) -> dict | None:
     if level.result is None:
         return None
     r, a = level.result, level.report.best
+    assert a is not None and level.gait is not None  # a result comes with its assessment and gait
     return {"objective_speed_m_per_s": a.speed,
             "speed_m_per_s": r.speed_m_per_s, "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
             "from_rest_cycles": r.from_rest_cycles, "startup_loss_m": r.startup_loss_m,
@@ -400,7 +406,7 @@ def _envelope(levels) -> list[tuple[float, float]]:
     pts = sorted((r.cost_of_transport, r.speed_m_per_s) for lv in levels
                  for r in [lv.result] + [fr for _, fr in lv.front]
                  if r is not None and math.isfinite(r.cost_of_transport) and r.speed_m_per_s > 0)
-    out = []
+    out: list[tuple[float, float]] = []
     for cot, v in pts:
         if not out or v > out[-1][1]:
             out.append((cot, v))
