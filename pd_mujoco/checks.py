@@ -22,9 +22,11 @@ from __future__ import annotations
 import math
 import os
 import shutil
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 from numbers import Integral, Real
 from pathlib import Path
+from typing import Any
 
 __all__ = ["finite", "positive", "non_negative", "integer", "one_of", "instance", "name_values", "available_memory",
            "check_memory", "check_disk", "format_bytes", "cores", "check_threads", "check_workers", "Range", "RANGES",
@@ -47,14 +49,14 @@ def _finite(name: str, value) -> float:
     return value
 
 
-def finite(**values):
+def finite(**values: object) -> Any:
     """Each value as a float; refuses NaN, +-inf, bools and non-numbers.
 
     Returns the float for one keyword, a tuple (in keyword order) for several."""
     return _one_or_many(values, _finite)
 
 
-def positive(*, allow_inf: bool = False, **values):
+def positive(*, allow_inf: bool = False, **values: object) -> Any:
     """Each value as a finite float > 0 (see `finite`); with `allow_inf`, +inf passes too."""
     def check(name, value):
         value = float(value) if allow_inf and not isinstance(value, bool) and value == math.inf else _finite(name, value)
@@ -64,7 +66,7 @@ def positive(*, allow_inf: bool = False, **values):
     return _one_or_many(values, check)
 
 
-def non_negative(**values):
+def non_negative(**values: object) -> Any:
     """Each value as a finite float >= 0 (see `finite`)."""
     def check(name, value):
         value = _finite(name, value)
@@ -74,7 +76,7 @@ def non_negative(**values):
     return _one_or_many(values, check)
 
 
-def integer(*, minimum: int | None = None, maximum: int | None = None, **values):
+def integer(*, minimum: int | None = None, maximum: int | None = None, **values: object) -> Any:
     """Each value as an int in [minimum, maximum] (either bound optional); refuses bools,
     floats and non-numbers."""
     def check(name, value):
@@ -89,7 +91,7 @@ def integer(*, minimum: int | None = None, maximum: int | None = None, **values)
     return _one_or_many(values, check)
 
 
-def one_of(choices, **values):
+def one_of(choices: Iterable[object], **values: object) -> Any:
     """Each value, which must be one of `choices` (compared with ==; bools are not numbers)."""
     choices = tuple(choices)
 
@@ -100,7 +102,7 @@ def one_of(choices, **values):
     return _one_or_many(values, check)
 
 
-def instance(kind, **values):
+def instance(kind: type | tuple[type, ...], **values: object) -> Any:
     """Each value, which must be an instance of `kind` (a type or tuple of types)."""
     def check(name, value):
         if not isinstance(value, kind):
@@ -110,7 +112,8 @@ def instance(kind, **values):
     return _one_or_many(values, check)
 
 
-def name_values(flag: str, items, *, names=None, kind=float, form: str = "NAME=VALUE") -> dict:
+def name_values(flag: str, items: Iterable[str], *, names: Collection[str] | None = None,
+                kind: type | dict[str, type] = float, form: str = "NAME=VALUE") -> dict:
     """The `NAME=VALUE` items given to `flag` as {NAME: VALUE}, VALUE converted, later items
     winning (the one reader of NAME=VALUE lists: flags, and the library's axis specs).
 
@@ -125,7 +128,7 @@ def name_values(flag: str, items, *, names=None, kind=float, form: str = "NAME=V
         ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`, or
             `flag 'item': 'value' is not a number` (an int, ...).
     """
-    out = {}
+    out: dict[str, Any] = {}
     for item in items:
         name, sep, value = item.partition("=")
         name = name.strip()
@@ -180,7 +183,7 @@ def check_memory(nbytes: float, what: str, hint: str = "") -> None:
                          f"{format_bytes(avail)} available" + (f"; {hint}" if hint else ""))
 
 
-def check_disk(nbytes: float, folder, what: str, hint: str = "") -> None:
+def check_disk(nbytes: float, folder: str | os.PathLike, what: str, hint: str = "") -> None:
     """Refuse work whose output needs more than the free space of `folder` (or of the
     nearest existing folder above it), as `check_memory`."""
     where = Path(os.path.abspath(folder))
@@ -205,7 +208,7 @@ def cores() -> int:
 WORKER_BYTES = 300 * 2**20
 
 
-def check_threads(threads, flag: str = "--threads") -> int:
+def check_threads(threads: int | None, flag: str = "--threads") -> int:
     """`threads` in this process (None: one per core), refused above the core count."""
     n = cores()
     if threads is None:
@@ -216,7 +219,7 @@ def check_threads(threads, flag: str = "--threads") -> int:
     return threads
 
 
-def check_workers(workers, flag: str = "--workers") -> int:
+def check_workers(workers: int | None, flag: str = "--workers") -> int:
     """`workers` local processes (None: one per core), refused above the core count (more
     processes than cores only slow every one down) or beyond the memory available."""
     if workers is None:
@@ -300,7 +303,7 @@ RANGES = {
 }
 
 
-def in_range(name: str, value, *, label: str | None = None):
+def in_range(name: str, value: Any, *, label: str | None = None) -> Any:
     """`value` checked against `RANGES[name]` (converted: an int or a float).
 
     label: how the message names the value (default `name`; e.g. "--param g").
@@ -323,7 +326,7 @@ def in_range(name: str, value, *, label: str | None = None):
     return value
 
 
-def check_params(params, label: str = "--param") -> None:
+def check_params(params: Any, label: str = "--param") -> None:
     """Refuse a `Params` (any object with the fields M m l g mu k c and a `nondimensional()`)
     with a field or an Eq. 6 group outside `RANGES`, before a model is built."""
     nd = params.nondimensional()
