@@ -25,7 +25,8 @@ import os
 import signal
 import sys
 import threading
-from typing import Callable
+from collections.abc import Iterator
+from typing import Any, Callable
 
 import dask
 from distributed import Client, LocalCluster, WorkerPlugin
@@ -48,7 +49,7 @@ def scheduler_address(scheduler: str | None = None) -> str | None:
 
 @contextlib.contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None, *, timeout_s: float = 10.0,
-                log: Callable[[str], None] | None = print):
+                log: Callable[[str], None] | None = print) -> Iterator[Client]:
     """A `distributed.Client`, closed (and a local cluster shut down) when the block ends.
 
     Args:
@@ -160,7 +161,7 @@ class WarmUp(WorkerPlugin):
         self.fn = fn
         self.name = name
 
-    def setup(self, worker):
+    def setup(self, worker: Any) -> None:
         self.fn()
 
 

@@ -13,6 +13,7 @@ torque| [N m] (a measured peak is `peak_torque_Nm`). It was also spelled `max_to
 from __future__ import annotations
 
 import warnings
+from typing import Any
 
 __all__ = ["TORQUE_LIMIT", "OLD_TORQUE_LIMIT_KEYS", "renamed_keyword", "old_keyword", "torque_limit_of"]
 
@@ -39,7 +40,7 @@ def renamed_keyword(kwargs: dict, old: str, new: str, where: str) -> dict:
     return kwargs
 
 
-def old_keyword(value, old_value, old: str, new: str, where: str):
+def old_keyword(value: Any, old_value: Any, old: str, new: str, where: str) -> Any:
     """The value of keyword `new`, or of its old name `old` if that was given instead (None:
     not given), with a DeprecationWarning; TypeError when both are given."""
     if old_value is None:
@@ -50,7 +51,7 @@ def old_keyword(value, old_value, old: str, new: str, where: str):
     return old_value
 
 
-def torque_limit_of(d: dict, default=_MISSING):
+def torque_limit_of(d: dict, default: Any = _MISSING) -> Any:
     """The torque bound [N m] a JSON object records: its "torque_limit_Nm", else an old
     file's "max_torque_Nm"; `default` (or KeyError naming the key) if it has neither."""
     for key in (TORQUE_LIMIT, *OLD_TORQUE_LIMIT_KEYS):

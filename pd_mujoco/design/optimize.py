@@ -54,10 +54,12 @@ passes through the spring, so no actuator range can saturate it)."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .. import checks
 from ..targets.gait import Gait
@@ -93,14 +95,14 @@ class Evaluations:
     evaluation time dwarfs its scheduling and transfer; a chunk travels as one (n, d) array
     (a list of n small arrays costs Dask a serialisation each)."""
 
-    def __init__(self, problem: GaitProblem, client=None, tasks_per_worker: int = 2):
+    def __init__(self, problem: GaitProblem, client: Any = None, tasks_per_worker: int = 2):
         self.problem = problem
         self.client = client
         self.tasks_per_worker = tasks_per_worker
         self.workers = 1 if client is None else max(len(client.scheduler_info(n_workers=-1)["workers"]), 1)
         self._problem_future = None if client is None else client.scatter(problem, broadcast=True)
 
-    def __call__(self, Z) -> list[Assessment]:
+    def __call__(self, Z: Sequence[ArrayLike]) -> list[Assessment]:
         Z = [np.asarray(z, dtype=float) for z in Z]
         if self.client is None or len(Z) < 2:
             return _assess_many(self.problem, Z)
@@ -197,7 +199,7 @@ class _Budgeted:
 START_AMPLITUDES = (1.0, 0.8, 0.64, 0.5, 0.4, 0.32, 0.25)
 
 
-def start_points(problem: GaitProblem, periods=START_PERIODS) -> list[tuple[str, np.ndarray]]:
+def start_points(problem: GaitProblem, periods: Sequence[float] = START_PERIODS) -> list[tuple[str, np.ndarray]]:
     """[(label, unit-box vector)]: the default gait, and that gait stretched in time to each
     period of `periods` [s], each (the default too) with its angles scaled by the largest
     factor of `START_AMPLITUDES` that makes it feasible (the least violating one if none
@@ -219,7 +221,8 @@ def start_points(problem: GaitProblem, periods=START_PERIODS) -> list[tuple[str,
     return out
 
 
-def run_searches(jobs, *, client=None, on_done=None) -> list[Search]:
+def run_searches(jobs: Sequence[tuple], *, client: Any = None,
+                 on_done: Callable[[int, int], object] | None = None) -> list[Search]:
     """Run independent searches, each job (problem, z0, budget, seed, label, sigma0,
     restarts) one task
     on the Dask `client` (in the caller, in order, if None); returns them in job order.
@@ -273,8 +276,9 @@ def _check_run(budget, seed, workers):
     checks.integer(workers=workers, minimum=1)
 
 
-def search_jobs(problem: GaitProblem, budget: int, seed: int, *, starts=(), periods=START_PERIODS,
-                sigma0: float = 0.2, searches: int | None = None, restarts: int = 9):
+def search_jobs(problem: GaitProblem, budget: int, seed: int, *, starts: Sequence[tuple[str, np.ndarray]] = (),
+                periods: Sequence[float] = START_PERIODS, sigma0: float = 0.2, searches: int | None = None,
+                restarts: int = 9) -> list[tuple]:
     """The jobs of one answer for `run_searches`: one search from each `start_points` entry
     and each extra (label, z) of `starts`, sharing `budget` evaluations equally; search k's
     pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded"). `searches` keeps only
@@ -297,14 +301,14 @@ def _same_start(a: Search, b: Search) -> bool:
     return a.z0 is not None and b.z0 is not None and bool(np.allclose(a.z0, b.z0, rtol=0.0, atol=1e-9))
 
 
-def best_two(searches) -> list[Search]:
+def best_two(searches: Sequence[Search]) -> list[Search]:
     """The fastest independent search that found a feasible gait and the fastest one from
     a different start (`_same_start`), as far as they exist: what `converged` compares."""
     own = sorted((s for s in searches if s.independent and s.best is not None), key=lambda s: -s.speed)
     return own[:1] + [s for s in own[1:] if not _same_start(s, own[0])][:1]
 
 
-def combine(problem: GaitProblem, searches) -> OptimumReport:
+def combine(problem: GaitProblem, searches: Sequence[Search]) -> OptimumReport:
     """The answer of a set of searches of one problem (`OptimumReport`)."""
     searches = tuple(searches)
     found = sorted((s for s in searches if s.best is not None), key=lambda s: -s.speed)
@@ -316,6 +320,7 @@ def combine(problem: GaitProblem, searches) -> OptimumReport:
     if not found:
         return OptimumReport(None, None, searches, False, math.nan, n, start, start_gait, rg, relaxed.relaxed_speed)
     best = found[0]
+    assert best.z is not None  # a search that found a gait has its vector
     tol = CONVERGED_TOLERANCE[problem.design]
     own = [s for s in found if s.independent]
     pair = best_two(searches)
@@ -325,9 +330,10 @@ def combine(problem: GaitProblem, searches) -> OptimumReport:
                          start_gait, rg, relaxed.relaxed_speed)
 
 
-def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, client=None, starts=(),
-                   periods=START_PERIODS, sigma0: float = 0.2, searches: int | None = None, restarts: int = 9,
-                   on_progress=None) -> OptimumReport:
+def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, client: Any = None,
+                   starts: Sequence[tuple[str, np.ndarray]] = (), periods: Sequence[float] = START_PERIODS,
+                   sigma0: float = 0.2, searches: int | None = None, restarts: int = 9,
+                   on_progress: Callable[[int, int], object] | None = None) -> OptimumReport:
     """The answer of one problem: independent BIPOP-CMA-ES searches (`search_jobs`) sharing
     `budget` evaluations, run on `client` (module docstring).
 
@@ -350,8 +356,8 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, c
     return combine(problem, run_searches(jobs, client=client, on_done=on_progress))
 
 
-def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, client=None,
-                    pop_size: int = 40, on_progress=None) -> list[tuple[Gait, GaitResult]]:
+def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, client: Any = None,
+                    pop_size: int = 40, on_progress: Callable[[int], object] | None = None) -> list[tuple[Gait, GaitResult]]:
     """NSGA-II Pareto front of (mean speed up, cost of transport down) under the problem's
     constraints: the feasible, non-dominated gaits, fastest first. Each generation is
     evaluated in batches on `client` (`Evaluations`)."""

@@ -9,6 +9,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..targets.gait import (DEFAULT_KNOTS, EQ8_BOUNDS, EQ8_FIELDS, SPLINE_KNOT_BOUNDS, SPLINE_PERIOD_BOUNDS, THETA0_MIN,
                             Gait, check_kind, holding_torque)
@@ -205,16 +206,16 @@ class GaitProblem:
             return EQ8_FIELDS
         return ("period",) + tuple(f"knot{j}" for j in range(self.knots))
 
-    def decode(self, z) -> np.ndarray:
+    def decode(self, z: ArrayLike) -> np.ndarray:
         """Unit-box vector z (d,) -> the family's parameter vector (`Gait.vector` order)."""
         z = np.clip(np.asarray(z, dtype=float), 0.0, 1.0)
         return self.lower + z * (self.upper - self.lower)
 
-    def encode(self, x) -> np.ndarray:
+    def encode(self, x: ArrayLike) -> np.ndarray:
         """Inverse of `decode` (clipped into the box)."""
         return np.clip((np.asarray(x, dtype=float) - self.lower) / (self.upper - self.lower), 0.0, 1.0)
 
-    def gait(self, z) -> Gait:
+    def gait(self, z: ArrayLike) -> Gait:
         """The gait of a unit-box vector."""
         return Gait.from_vector(self.family, self.design, self.decode(z))
 
@@ -222,13 +223,13 @@ class GaitProblem:
         """The unit-box vector of the design's default Eq. 8 gait (spline: through it)."""
         return self.encode(Gait.default(self.design, self.family, self.knots).vector())
 
-    def at_box_limit(self, z, tol: float = 1e-3) -> list[str]:
+    def at_box_limit(self, z: ArrayLike, tol: float = 1e-3) -> list[str]:
         """Names of the parameters of z within `tol` (unit-box units) of a box limit, with
         the side: ["T2=min", ...]."""
         z = np.asarray(z, dtype=float)
         return [f"{n}={'min' if v <= tol else 'max'}" for n, v in zip(self.names, z) if v <= tol or v >= 1 - tol]
 
-    def evaluate(self, table, params: Params | None = None) -> GaitResult:
+    def evaluate(self, table: np.ndarray, params: Params | None = None) -> GaitResult:
         """The evaluator's result for a compiled curve at `params` (the problem's if None)."""
         return evaluate_table(table, self.design, self.params if params is None else params, grid=self.grid,
                               steps=self.steps, max_cycles=OPT_MAX_CYCLES, from_rest_cycles=self.cycles)
@@ -272,7 +273,7 @@ class GaitProblem:
         """The speed the objective maximises [m/s] at one friction."""
         return r.speed_m_per_s if self.objective == "settled" else r.from_rest_speed_m_per_s
 
-    def assess(self, z) -> Assessment:
+    def assess(self, z: ArrayLike) -> Assessment:
         """Fitness and constraints of one candidate (module docstring)."""
         x = self.decode(z)
         table, bad = self._table(x)

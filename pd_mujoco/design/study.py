@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
 from dataclasses import dataclass, field
 
 from ..targets.gait import Gait
@@ -123,16 +125,16 @@ def _budget(budget, design: str) -> int:
     return int(DEFAULT_BUDGET[design] if budget is None else budget)
 
 
-def refine_budget(budget, design: str) -> int:
+def refine_budget(budget: int | dict | None, design: str) -> int:
     """Evaluations of each refinement of one answer."""
     return int(REFINE_SHARE * _budget(budget, design)) // REFINED
 
 
-def run_study(params: Params, designs, family: str, bounds, *, budget: int | dict | None = None, seed: int = 0,
-              client=None, objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
+def run_study(params: Params, designs: Iterable[str], family: str, bounds: Iterable[float], *,
+              budget: int | dict | None = None, seed: int = 0, client: Any = None, objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
               knots: int = 8, max_motor_speed: float | None = None, max_motor_accel: float | None = None,
-              periods=START_PERIODS, restarts: int = 9, rules: str = "margin", check: bool = True,
-              progress=None) -> Study:
+              periods: Sequence[float] = START_PERIODS, restarts: int = 9, rules: str = "margin", check: bool = True,
+              progress: Callable[[str, int], Callable[[int], object]] | None = None) -> Study:
     """Optimise each design at each bound (module docstring), then re-run each optimum in
     MuJoCo from rest under the bound.
 

@@ -33,7 +33,8 @@ import contextlib
 import functools
 import re
 import subprocess
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
+from types import ModuleType
 
 __all__ = ["setup_mediapy", "restore_mediapy", "mediapy_patched", "ffmpeg_version", "fps_mode_args"]
 
@@ -55,7 +56,7 @@ def ffmpeg_version(ffmpeg: str) -> tuple[int, int] | None:
     return (int(m.group(1)), int(m.group(2))) if m else None
 
 
-def fps_mode_args(args, version: tuple[int, int] | None) -> list[str]:
+def fps_mode_args(args: Iterable[str], version: tuple[int, int] | None) -> list[str]:
     """ffmpeg arguments `args` with each `-vsync MODE` as `-fps_mode NAME` if `version` has it.
 
     `version` is `ffmpeg_version(...)`; None (a snapshot) counts as new.
@@ -79,7 +80,7 @@ def fps_mode_args(args, version: tuple[int, int] | None) -> list[str]:
 _saved: tuple | None = None
 
 
-def setup_mediapy():
+def setup_mediapy() -> ModuleType:
     """The `mediapy` module, with an ffmpeg it can find and arguments that ffmpeg accepts,
     for the rest of the process (until `restore_mediapy`). Idempotent; see the module docstring."""
     global _saved
