@@ -12,6 +12,7 @@ import shutil
 import signal
 import tempfile
 import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 from .io import atomic_write
@@ -32,7 +33,7 @@ _written: list[str] = []
 _claims: list["FolderClaim"] = []
 
 
-def note_written(path) -> None:
+def note_written(path: str | Path) -> None:
     """Record that `path` is finished, for the interrupt line (`staged_folder` does this itself)."""
     _written.append(str(path))
 
@@ -125,7 +126,7 @@ def _lock(lock_path: Path, flag: str, shown: str) -> int:
         os.close(fd)
 
 
-def is_result_folder(path) -> bool:
+def is_result_folder(path: str | Path) -> bool:
     """Whether `path` is a folder this package wrote (it holds the `MARKER` file)."""
     path = Path(path)
     return path.is_dir() and not path.is_symlink() and (path / MARKER).is_file()
@@ -143,7 +144,7 @@ def _refuse_precious(path: Path, flag: str, shown: str) -> None:
                          f"choose another {flag}")
 
 
-def claim_folder(out, *, force: bool = False, flag: str = "--out", resume: bool = False) -> FolderClaim:
+def claim_folder(out: str | os.PathLike, *, force: bool = False, flag: str = "--out", resume: bool = False) -> FolderClaim:
     """Take the result folder `out` for this run, before the run starts.
 
     Refuses, with one `ValueError` naming `flag` and the path: a regular file or a symbolic
@@ -205,7 +206,7 @@ def claim_folder(out, *, force: bool = False, flag: str = "--out", resume: bool 
     return claim
 
 
-def claim_file(out, *, force: bool = False, flag: str = "--out", suffix: str | None = None) -> FolderClaim:
+def claim_file(out: str | os.PathLike, *, force: bool = False, flag: str = "--out", suffix: str | None = None) -> FolderClaim:
     """Take the output file `out` (a video, a plot) for this run, before the run starts.
 
     The file's counterpart of `claim_folder`: refuses, with one `ValueError` naming `flag`
@@ -250,7 +251,7 @@ def _recover(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def staged_folder(out):
+def staged_folder(out: FolderClaim | str | os.PathLike) -> Iterator[Path]:
     """Write a result folder whole or not at all.
 
     `out` is a `FolderClaim` (see `claim_folder`), or a path, which is then claimed here
@@ -293,7 +294,7 @@ def staged_folder(out):
     note_written(claim.shown)
 
 
-def write_marker(folder) -> None:
+def write_marker(folder: str | Path) -> None:
     """Mark `folder` as a result folder of this package (see `MARKER`)."""
     atomic_write(Path(folder) / MARKER, "pd_mujoco result folder: --force may replace it\n")
 

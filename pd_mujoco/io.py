@@ -26,14 +26,14 @@ __all__ = ["atomic_write", "atomic_path", "temporary_name"]
 _serial = itertools.count()
 
 
-def temporary_name(path) -> Path:
+def temporary_name(path: str | Path) -> Path:
     """The hidden temporary file beside `path` that `atomic_path` writes into."""
     path = Path(path)
     return path.with_name(f".{path.stem}.{os.getpid()}-{next(_serial)}.tmp{path.suffix}")
 
 
 @contextmanager
-def atomic_path(path) -> Iterator[Path]:
+def atomic_path(path: str | Path) -> Iterator[Path]:
     """Yield a temporary path beside `path`; when the block ends normally, rename it onto `path`.
 
     The block must create the file at the yielded path. On an exception the temporary file
@@ -48,7 +48,7 @@ def atomic_path(path) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
 
 
-def atomic_write(path, content: str | bytes | Callable[[Path], object]) -> Path:
+def atomic_write(path: str | Path, content: str | bytes | Callable[[Path], object]) -> Path:
     """Write `content` to `path` whole or not at all; return `path` (as a Path).
 
     content: str (written as UTF-8 text), bytes, or a callable that writes the file at the

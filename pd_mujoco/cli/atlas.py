@@ -45,7 +45,7 @@ matplotlib.use("Agg")  # a command writes files and never opens a window
 PROG = "atlas.py"
 
 
-def parse(argv):
+def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     r = sub.add_parser("run", help="compute an atlas into a Zarr store")
@@ -236,7 +236,7 @@ def _check(args) -> int:
 
 
 @command(PROG)
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     """The command; run it through `cli.run_main` (one line and exit status 2 for bad input,
     130 for Ctrl-C or SIGTERM), as scripts/atlas.py does."""
     args = parse(argv)

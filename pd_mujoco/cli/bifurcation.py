@@ -80,7 +80,7 @@ def _values(param, start, stop, num, reverse, what="--start/--stop", num_flag="-
     return v[::-1] if reverse else v
 
 
-def parse(argv):
+def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = OneLineParser(prog="bifurcation.py", description=__doc__.split("\n")[0])
     ap.add_argument("--param", default="h", help=f"swept parameter: {', '.join(SWEEPABLE)}")
     ap.add_argument("--start", type=float, default=None,
@@ -165,7 +165,7 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
 
 
 @command("bifurcation.py")
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     args.engine, note = renamed_engine(args.engine, "kernel")
     if note:

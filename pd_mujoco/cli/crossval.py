@@ -51,7 +51,7 @@ def _parse(argv):
 
 
 @command("crossval.py")
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     results = [crossval.run_scenario(sc, args.periods, args.contact, args.models[sc.name]) for sc in crossval.SCENARIOS]
     for r in results:

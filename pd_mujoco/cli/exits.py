@@ -9,6 +9,8 @@ import os
 import signal
 import sys
 import threading
+from collections.abc import Callable
+from typing import Any
 
 from ..folders import _interrupts, _no_interrupt, _release_all, _written
 
@@ -45,7 +47,7 @@ class _LogLines:
         self.stream.flush()
 
 
-def progress_bar(**kw):
+def progress_bar(**kw: Any) -> Any:
     """A tqdm progress bar (keywords: tqdm's) on stderr. On a terminal it redraws in place;
     into a file or a pipe it writes one line at most every 30 s, and the last state."""
     from tqdm import tqdm
@@ -61,7 +63,7 @@ def _interrupted_line(prog: str) -> str:
     return f"{prog}: interrupted; kept {', '.join(_written)} (complete); nothing else written"
 
 
-def run_main(prog: str, main, argv=None) -> int:
+def run_main(prog: str, main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Run a script's `main(argv) -> int` and return its exit status (see the module docstring).
 
     Whatever happens, claimed folders are released and half-written ones removed first.
@@ -99,7 +101,7 @@ def run_main(prog: str, main, argv=None) -> int:
         _interrupts.clear()
 
 
-def command(prog: str):
+def command(prog: str) -> Callable[[Callable[[list[str] | None], int]], Callable[..., int]]:
     """Decorator of a command's `main(argv) -> int`: the decorated `main(argv=None)` runs it
     through `run_main(prog, ...)`, so the installed command (`pd-...`, which calls
     `pd_mujoco.cli.<name>:main`), scripts/<name>.py and a caller in Python all end through

@@ -134,7 +134,7 @@ def _table(study) -> str:
 
 
 @command("optimize_gait.py")
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
     designs = DESIGNS if args.design == "all" else (args.design,)
     if args.servo:

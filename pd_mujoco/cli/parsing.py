@@ -13,7 +13,8 @@ import dataclasses
 import json
 import math
 import sys
-from typing import Any
+from collections.abc import Iterable
+from typing import Any, NoReturn
 
 from .. import checks
 from ..checks import name_values
@@ -33,23 +34,23 @@ class OneLineParser(argparse.ArgumentParser):
     """`argparse.ArgumentParser` that reports a bad flag as one line on stderr, exit status 2
     (argparse's default prints the whole usage first)."""
 
-    def error(self, message):
+    def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
-def add_name_values(parser: argparse.ArgumentParser, flag: str, *, metavar: str = "NAME=VALUE", **kw) -> None:
+def add_name_values(parser: argparse.ArgumentParser, flag: str, *, metavar: str = "NAME=VALUE", **kw: Any) -> None:
     """Add `flag` as a NAME=VALUE list: repeatable, one or more items a use (default [])."""
     parser.add_argument(flag, action="extend", nargs="+", default=[], metavar=metavar, **kw)
 
 
-def warn_renamed_flag(prog: str, argv, old: str, new: str, why: str = "") -> None:
+def warn_renamed_flag(prog: str, argv: list[str] | None, old: str, new: str, why: str = "") -> None:
     """One warning line if the command line `argv` (None: sys.argv) uses the flag's old name."""
     words = sys.argv[1:] if argv is None else argv
     if any(w == old or w.startswith(old + "=") for w in words):
         warn(prog, f"{old} is deprecated{why}; use {new}")
 
 
-def param_overrides(items) -> Params:
+def param_overrides(items: Iterable[str]) -> Params:
     """`Params.paper()` with `--param` NAME=VALUE changes (dimensional or Eq. 6 names, see
     `Params.replace`), each field and Eq. 6 group within `checks.RANGES` (a robot the engines
     cannot represent is refused with the reason before any model is built)."""
@@ -58,7 +59,7 @@ def param_overrides(items) -> Params:
     return params
 
 
-def contact_settings(items) -> ContactSettings:
+def contact_settings(items: Iterable[str]) -> ContactSettings:
     """`ContactSettings()` with `--contact` NAME=VALUE overrides applied (types from the defaults).
 
     `preset=NAME` (one of `CONTACT_PRESETS`) starts from that preset instead of the default,
@@ -95,7 +96,7 @@ def contact_settings(items) -> ContactSettings:
     return dataclasses.replace(base, **changes)
 
 
-def json_text(obj, indent: int | None = 1) -> str:
+def json_text(obj: Any, indent: int | None = 1) -> str:
     """`obj` as strict JSON (no NaN or Infinity, which JSON does not have): a non-finite
     number becomes null; numpy scalars and arrays become numbers and lists."""
     return json.dumps(_strict(obj), indent=indent, allow_nan=False)

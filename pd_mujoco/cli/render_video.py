@@ -56,7 +56,7 @@ def _stills(text: str) -> list[float]:
 
 
 @command("render_video.py")
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     args = _parse(argv)
     systems = {"both": SYSTEMS, **{s: (s,) for s in RUN_LABELS}}.get(args.system)
     if systems is None:

@@ -29,7 +29,7 @@ def _parse(argv):
 
 
 @command("report.py")
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
     pages = report.build_pages(args.runs, args.out)
     for p in pages:

@@ -212,7 +212,7 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
 
 
 @command("run_cycle.py")
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
     args.engine, note = renamed_engine(args.engine, "exact")
     if note:
