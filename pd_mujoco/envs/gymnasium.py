@@ -35,11 +35,16 @@ what `gymnasium.utils.env_checker.check_env` says about that, and why not Shimmy
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium
 import numpy as np
+from numpy.typing import ArrayLike
 from gymnasium import spaces
 
 from .. import checks
+from ..engines.mujoco.model import ContactSettings
+from ..params import Params
 from . import suite
 from ..registration import GYMNASIUM_IDS, register_gymnasium_ids
 
@@ -72,7 +77,8 @@ class SuiteEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / suite.CONTROL_TIMESTEP}
 
     def __init__(self, task: str, system: str = "viscoelastic", task_kwargs: dict | None = None,
-                 environment_kwargs: dict | None = None, params=None, contact=None,
+                 environment_kwargs: dict | None = None, params: Params | None = None,
+                 contact: ContactSettings | None = None,
                  render_mode: str | None = None, width: int = 640, height: int = 480, camera: str = "track"):
         task_kwargs = dict(task_kwargs or {})
         if "random" in task_kwargs:
@@ -96,7 +102,7 @@ class SuiteEnv(gymnasium.Env):
         self._closed = False
 
     @property
-    def dm_env(self):
+    def dm_env(self) -> Any:
         """The wrapped `dm_control.rl.control.Environment` (physics at `.physics`)."""
         return self._env
 
@@ -104,7 +110,8 @@ class SuiteEnv(gymnasium.Env):
     def _observation(timestep) -> dict[str, np.ndarray]:
         return {name: np.array(value, dtype=np.float64) for name, value in timestep.observation.items()}
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None,
+              options: dict | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Start an episode; `seed` fixes its start state (and those of the resets after it)."""
         super().reset(seed=seed)
         if seed is not None:
@@ -113,7 +120,7 @@ class SuiteEnv(gymnasium.Env):
         self._episode_over = False
         return self._observation(timestep), {}
 
-    def step(self, action):
+    def step(self, action: ArrayLike) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         """One control step (`suite.CONTROL_TIMESTEP`, 5 ms, by default)."""
         if self._episode_over:
             raise RuntimeError("the episode has ended (or not begun); call reset()")
@@ -124,13 +131,13 @@ class SuiteEnv(gymnasium.Env):
         info = {k: v for k, v in self._env.task.reward_terms.items() if k != "reward"}
         return self._observation(timestep), float(timestep.reward), bool(terminated), bool(truncated), info
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         """(height, width, 3) uint8 frame of the current state, for render_mode "rgb_array"."""
         if self.render_mode is None:
             return None
         return self._env.physics.render(height=self._height, width=self._width, camera_id=self._camera)
 
-    def close(self):
+    def close(self) -> None:
         """Release the renderer's GL context (safe to call twice)."""
         if not self._closed:
             self._env.close()
@@ -218,7 +225,7 @@ class LocomoteEnv(SuiteEnv):
 
     TASK = "locomote"
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any):
         super().__init__(self.TASK, **kwargs)
 
 
@@ -248,7 +255,7 @@ class TrackProfileEnv(SuiteEnv):
 
     TASK = "track_profile"
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any):
         super().__init__(self.TASK, **kwargs)
 
 
@@ -277,7 +284,7 @@ class ExciteEnv(SuiteEnv):
 
     TASK = "excite"
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any):
         super().__init__(self.TASK, **kwargs)
 
 

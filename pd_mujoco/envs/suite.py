@@ -46,8 +46,11 @@ from __future__ import annotations
 import collections
 import math
 
+from typing import Any
+
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
@@ -168,7 +171,7 @@ class _TorqueTask(_RobotTask):
         raise ValueError("the model's torque actuator has no ctrlrange: build it with "
                          "build_model(..., torque_limit_Nm=L) or give the task torque_limit_Nm=L")
 
-    def before_step(self, action, physics: Physics) -> None:
+    def before_step(self, action: ArrayLike, physics: Physics) -> None:
         u = self._checked_action(action, self.action_spec(physics))
         physics.data.ctrl[Robot.CTRL_TORQUE] = u[0]
 
@@ -242,7 +245,7 @@ class Locomote(_ProgressTask, _TorqueTask):
         above uniformly random torques (tests/test_suite.py).
     """
 
-    def before_step(self, action, physics: Physics) -> None:
+    def before_step(self, action: ArrayLike, physics: Physics) -> None:
         super().before_step(action, physics)
         self._start_step(physics)
 
@@ -272,7 +275,7 @@ class Excite(_ProgressTask):
     #: angle_limit when neither the task nor the model gives one [rad].
     DEFAULT_ANGLE_LIMIT = 2.5
 
-    def __init__(self, angle_limit: float | None = None, rate_limit: float = 40.0, **kwargs):
+    def __init__(self, angle_limit: float | None = None, rate_limit: float = 40.0, **kwargs: Any):
         self._limit = None if angle_limit is None else checks.positive(angle_limit=angle_limit)
         self._rate_limit = checks.positive(rate_limit=rate_limit, allow_inf=True)
         super().__init__(**kwargs)
@@ -285,7 +288,7 @@ class Excite(_ProgressTask):
             raise ValueError("excite needs the viscoelastic system (k > 0); got the PDC (k = 0)")
         super().initialize_episode(physics)
 
-    def before_step(self, action, physics: Physics) -> None:
+    def before_step(self, action: ArrayLike, physics: Physics) -> None:
         physics.set_motor_angle_target(self._checked_action(action, self.action_spec(physics))[0], self._rate_limit)
         self._start_step(physics)
 
@@ -307,7 +310,7 @@ class TrackProfile(_TorqueTask):
     Start: theta_d(0) = -profile.theta0 plus the start noise, at rest.
     """
 
-    def __init__(self, profile: Profile | None = None, tracking_scale: float = 0.05, **kwargs):
+    def __init__(self, profile: Profile | None = None, tracking_scale: float = 0.05, **kwargs: Any):
         self._tracking_scale = checks.positive(tracking_scale=tracking_scale)
         self.profile = checks.instance(Profile, profile=Profile.designed_for(Params.paper()) if profile is None
                                        else profile)
@@ -350,7 +353,7 @@ class TrackingPolicy:
     """
 
     def __init__(self, params: Params, profile: Profile | None = None, slip_speed: float | None = None,
-                 **law_kwargs):
+                 **law_kwargs: Any):
         law = TrackingLaw(params, profile, **law_kwargs)
         self.controller = MujocoTracking(law) if slip_speed is None else MujocoTracking(law, slip_speed)
 
