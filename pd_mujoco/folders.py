@@ -144,7 +144,8 @@ def _refuse_precious(path: Path, flag: str, shown: str) -> None:
                          f"choose another {flag}")
 
 
-def claim_folder(out: str | os.PathLike, *, force: bool = False, flag: str = "--out", resume: bool = False) -> FolderClaim:
+def claim_folder(out: str | os.PathLike, *, force: bool = False, flag: str = "--out",
+                 resume: bool = False) -> FolderClaim:
     """Take the result folder `out` for this run, before the run starts.
 
     Refuses, with one `ValueError` naming `flag` and the path: a regular file or a symbolic
@@ -206,7 +207,8 @@ def claim_folder(out: str | os.PathLike, *, force: bool = False, flag: str = "--
     return claim
 
 
-def claim_file(out: str | os.PathLike, *, force: bool = False, flag: str = "--out", suffix: str | None = None) -> FolderClaim:
+def claim_file(out: str | os.PathLike, *, force: bool = False, flag: str = "--out",
+               suffix: str | None = None) -> FolderClaim:
     """Take the output file `out` (a video, a plot) for this run, before the run starts.
 
     The file's counterpart of `claim_folder`: refuses, with one `ValueError` naming `flag`

@@ -357,7 +357,8 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, c
 
 
 def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, client: Any = None,
-                    pop_size: int = 40, on_progress: Callable[[int], object] | None = None) -> list[tuple[Gait, GaitResult]]:
+                    pop_size: int = 40,
+                    on_progress: Callable[[int], object] | None = None) -> list[tuple[Gait, GaitResult]]:
     """NSGA-II Pareto front of (mean speed up, cost of transport down) under the problem's
     constraints: the feasible, non-dominated gaits, fastest first. Each generation is
     evaluated in batches on `client` (`Evaluations`)."""

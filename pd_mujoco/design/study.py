@@ -131,7 +131,8 @@ def refine_budget(budget: int | dict | None, design: str) -> int:
 
 
 def run_study(params: Params, designs: Iterable[str], family: str, bounds: Iterable[float], *,
-              budget: int | dict | None = None, seed: int = 0, client: Any = None, objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
+              budget: int | dict | None = None, seed: int = 0, client: Any = None,
+              objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
               knots: int = 8, max_motor_speed: float | None = None, max_motor_accel: float | None = None,
               periods: Sequence[float] = START_PERIODS, restarts: int = 9, rules: str = "margin", check: bool = True,
               progress: Callable[[str, int], Callable[[int], object]] | None = None) -> Study:

@@ -39,8 +39,8 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from numpy.typing import ArrayLike
 from gymnasium import spaces
+from numpy.typing import ArrayLike
 
 from .. import checks
 from ..engines.mujoco.model import ContactSettings
