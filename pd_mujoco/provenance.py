@@ -65,7 +65,7 @@ def machine() -> str:
 
 
 def _versions() -> dict:
-    out = {}
+    out: dict[str, str | None] = {}
     for name in VERSIONED:
         try:
             out[name] = metadata.version(name)
@@ -74,7 +74,7 @@ def _versions() -> dict:
     return out
 
 
-def provenance(prog: str, argv=None) -> dict:
+def provenance(prog: str, argv: list[str] | None = None) -> dict:
     """{"command", "commit", "date", "machine", "versions"} of this run.
 
     Args:

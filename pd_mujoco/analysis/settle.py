@@ -37,10 +37,12 @@ spiral).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import classify as C
 from ..engines.sweeps import Block  # noqa: F401 (re-exported)
@@ -140,7 +142,7 @@ class Settled:
     last: np.ndarray
 
 
-def exponent_interval(estimates, confidence: float = 0.95) -> tuple[float, float, float]:
+def exponent_interval(estimates: Sequence[float], confidence: float = 0.95) -> tuple[float, float, float]:
     """(mean, lower, upper) of block estimates: mean +- t_{(1+c)/2, b-1} s / sqrt(b); NaNs
     if fewer than 2. The half-width is at least 1e-12 (the estimates' rounding)."""
     x = np.asarray(estimates, dtype=float)
@@ -153,7 +155,7 @@ def exponent_interval(estimates, confidence: float = 0.95) -> tuple[float, float
     return mean, mean - half, mean + half
 
 
-def spread_ratio(points) -> float:
+def spread_ratio(points: np.ndarray) -> float:
     """D2 / D1, D1 and D2 the largest distance (max-norm) to the last point over the first
     and over the second half of the other points: about 1 for a torus, exp(rate x half the
     window's time) for a spiral closing in at that rate (1 where all points coincide)."""
@@ -177,7 +179,7 @@ def _still_settling(points, k: int, shrink: float) -> bool:
     return False
 
 
-def decide(last, window, estimates, rules: SettleRules, *, lyapunov: bool,
+def decide(last: np.ndarray, window: np.ndarray, estimates: Sequence[float], rules: SettleRules, *, lyapunov: bool,
            final: bool) -> tuple[str, int | None] | None:
     """(class, period) of a run from its last block, or None to go on.
 
@@ -206,8 +208,8 @@ def decide(last, window, estimates, rules: SettleRules, *, lyapunov: bool,
     return None
 
 
-def settle(advance: Callable, y0, n_transient: int, period_tau, rules: SettleRules, *, lyapunov: bool = True,
-           coords=None) -> list[Settled]:
+def settle(advance: Callable, y0: np.ndarray, n_transient: int, period_tau: ArrayLike, rules: SettleRules, *,
+           lyapunov: bool = True, coords: ArrayLike | None = None) -> list[Settled]:
     """Run and decide a batch of runs (rules: the module docstring).
 
     Args:
@@ -237,14 +239,14 @@ def settle(advance: Callable, y0, n_transient: int, period_tau, rules: SettleRul
         state = y0.copy()
     start = state.copy()
     twins = np.full((nr, d), np.nan)
-    estimates = [[] for _ in range(nr)]
-    recent = [[] for _ in range(nr)]
+    estimates: list[list[float]] = [[] for _ in range(nr)]
+    recent: list[list[np.ndarray]] = [[] for _ in range(nr)]
     out: list[Settled | None] = [None] * nr
     active = everyone
     for b in range(1, rules.max_blocks + 1):
         blk = advance(active, state[active], None if b == 1 else twins[active], block, lyapunov)
         final = b == rules.max_blocks
-        keep = []
+        keep: list[np.signedinteger] = []
         for j, i in enumerate(active):
             sec = blk.sections[j]
             state[i] = sec[-1]
@@ -254,6 +256,7 @@ def settle(advance: Callable, y0, n_transient: int, period_tau, rules: SettleRul
             if lyapunov:
                 estimates[i].append(float(blk.log_sum[j]) / (block * period_tau[i]))
             recent[i] = (recent[i] + [sec[1:, cols] if recent[i] else sec[:, cols]])[-rules.min_blocks:]
+            verdict: tuple[str, int | None] | None
             if not np.all(np.isfinite(sec[:, cols])):
                 verdict = ("diverged", None)
             elif not math.isnan(blk.first_liftoff[j]):
@@ -275,4 +278,4 @@ def settle(advance: Callable, y0, n_transient: int, period_tau, rules: SettleRul
         active = np.asarray(keep, dtype=int)
         if not len(active):
             break
-    return out
+    return cast("list[Settled]", out)  # the last block decides every run still going

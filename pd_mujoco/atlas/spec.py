@@ -7,6 +7,7 @@ import math
 import re
 import warnings
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -73,6 +74,7 @@ def parse_axis(text: str) -> tuple[str, tuple]:
     """
     ((name, rest),) = checks.name_values("--axis", [text], names=AXES, kind=str,
                                          form="NAME=START:STOP:NUM or NAME=V1,V2,...").items()
+    values: tuple[Any, ...]
     if name in CATEGORICAL_AXES:
         values = tuple(v.strip() for v in rest.split(","))
         bad = [v for v in values if v not in CATEGORICAL_AXES[name]]

@@ -28,12 +28,14 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple
+from typing import Any, NamedTuple
 
 import mujoco
 import mujoco.rollout
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..targets.excitation import Excitation
 from .mujoco.model import ContactSettings, Robot, build_model
@@ -128,9 +130,10 @@ def sweep_engine(engine: str) -> str:
     return engine
 
 
-def run_kernel(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+def run_kernel(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False,
+                  lyapunov: bool = False,
                   theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
-                  progress: Callable[[int], None] | None = None, initial_states=None) -> SweepRun:
+                  progress: Callable[[int], None] | None = None, initial_states: ArrayLike | None = None) -> SweepRun:
     """Run `cases` on the compiled kernel (see the module docstring).
 
     steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
@@ -164,7 +167,8 @@ def run_kernel(cases, n_transient: int, n_periods: int, *, continuation: bool = 
 run_reference = run_kernel
 
 
-def block_advance(cases, engine: str = "kernel", *, steps_per_period: int = 256, workers: int | None = 1,
+def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_period: int = 256,
+                  workers: int | None = 1,
                   contact: ContactSettings | None = None) -> Callable:
     """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
     -> `settle.Block` for the cases `index`, from non-dimensional section states.
@@ -186,9 +190,9 @@ def block_advance(cases, engine: str = "kernel", *, steps_per_period: int = 256,
             return Block(s, tw, log_sum, n_min, first)
         return advance
 
-    full = {}  # case index -> its MuJoCo state at the end of its last block
+    full: dict[int, np.ndarray] = {}  # case index -> its MuJoCo state at the end of its last block
 
-    def advance(index, states, twins, n, lyapunov):
+    def advance(index, states, twins, n, lyapunov):  # type: ignore[no-redef]
         sub = [cases[i] for i in index]
         kw = {"initial_full_states": [full[i] for i in index]} if all(i in full for i in index) else \
             {"initial_states": states}
@@ -201,7 +205,7 @@ def block_advance(cases, engine: str = "kernel", *, steps_per_period: int = 256,
     return advance
 
 
-def _initial_states(initial_states, nv: int, continuation: bool):
+def _initial_states(initial_states: ArrayLike | None, nv: int, continuation: bool) -> np.ndarray | None:
     """`initial_states` checked: None, or a (nv, 4) float array."""
     if initial_states is None:
         return None
@@ -219,6 +223,7 @@ def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params
     if y0 is None:
         robot.reset(theta=theta0)
     else:
+        assert params is not None
         theta, theta_dot, x, x_dot = params.nondimensional().state_to_si(*(float(v) for v in y0))
         robot.reset(theta=theta, theta_dot=theta_dot, x=x, x_dot=x_dot)
     state = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
@@ -234,10 +239,12 @@ def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
                                                           states[..., _QVEL + Robot.QVEL_X]), axis=-1)
 
 
-def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = False, lyapunov: bool = False,
+def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False,
+               lyapunov: bool = False,
                theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
                contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
-               initial_states=None, initial_full_states=None) -> SweepRun:
+               initial_states: ArrayLike | None = None,
+               initial_full_states: Sequence[np.ndarray] | np.ndarray | None = None) -> SweepRun:
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);
@@ -268,7 +275,7 @@ def run_mujoco(cases, n_transient: int, n_periods: int, *, continuation: bool = 
     left = np.zeros(len(cases), dtype=bool)
     n_min = np.empty(len(cases))
     first = np.full(len(cases), np.nan)
-    last_full = [None] * len(cases)
+    last_full: list[Any] = [None] * len(cases)
     start_state = None
     with mujoco.rollout.Rollout(nthread=nthread) as pool:
         for group in groups:
