@@ -18,7 +18,7 @@ install: $(STAMP)
 run: install
 	MUJOCO_GL=egl $(PY) scripts/run_cycle.py
 
-test: install
+test: lint
 	MUJOCO_GL=egl $(PY) -m pytest -q -n 2
 
 lint: install

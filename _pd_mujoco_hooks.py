@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import importlib.abc
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 __all__ = ["GYMNASIUM_IDS", "register_gymnasium_ids", "after_import", "install"]
 

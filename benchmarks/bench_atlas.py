@@ -35,10 +35,10 @@ import numpy as np
 
 from pd_mujoco.analysis import make_case
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES
-from pd_mujoco.engines.sweeps import run_kernel
+from pd_mujoco.atlas.compute import warm_kernel
 from pd_mujoco.atlas.spec import DEFAULT_CHUNK_POINTS, TASK_POINTS, AtlasSpec
 from pd_mujoco.atlas.store import open_atlas, run_atlas
-from pd_mujoco.atlas.compute import warm_kernel
+from pd_mujoco.engines.sweeps import run_kernel
 from pd_mujoco.executor import dask_client
 
 
@@ -46,8 +46,13 @@ def grid(points: int, rho: float, nu: float) -> AtlasSpec:
     """The paper's (h, omega) box at (rho, nu), about `points` points, the new defaults."""
     nh = max(2, int(round(np.sqrt(points))))
     nw = max(1, points // nh)
-    return AtlasSpec(axes=[("h", tuple(np.linspace(*PAPER_RANGES["h"], nh))),
-                           ("omega", tuple(np.linspace(*PAPER_RANGES["omega"], nw)))], fixed={"rho": rho, "nu": nu})
+    return AtlasSpec(
+        axes=[
+            ("h", tuple(np.linspace(*PAPER_RANGES["h"], nh))),
+            ("omega", tuple(np.linspace(*PAPER_RANGES["omega"], nw))),
+        ],
+        fixed={"rho": rho, "nu": nu},
+    )
 
 
 def former(spec: AtlasSpec) -> AtlasSpec:
@@ -116,11 +121,15 @@ def main():
         rest = rates[2:] if len(rates) > 2 else (200.0, None)
         best[name] = (max(old[0], rates[0]), max(old[1], rates[1]), n, *rest)
 
-    with tempfile.TemporaryDirectory() as tmp, dask_client(workers=1, log=None) as one, \
-            dask_client(workers=2, log=None) as two:
+    with (
+        tempfile.TemporaryDirectory() as tmp,
+        dask_client(workers=1, log=None) as one,
+        dask_client(workers=2, log=None) as two,
+    ):
         for client in (one, two):  # start the workers' kernels before timing
-            atlas_rate(AtlasSpec(axes=[("h", (0.5, 0.6))], n_transient=2, n_periods=8, max_periods=8), client,
-                       Path(tmp))
+            atlas_rate(
+                AtlasSpec(axes=[("h", (0.5, 0.6))], n_transient=2, n_periods=8, max_periods=8), client, Path(tmp)
+            )
         # rounds interleave the contenders, so that other jobs on the machine hit them alike
         for _ in range(args.repeats):
             keep("direct run_kernel, 1 thread", 1, direct_rate(spec))
@@ -129,29 +138,41 @@ def main():
                     for kind, s in (("former", former(spec)), ("new", spec)):
                         s = dataclasses.replace(s, chunk_points=c)
                         for n, client in ((1, one), (2, two)):
-                            keep(f"atlas {kind}, {n} worker(s), chunk {c}, task {t}", n,
-                                 atlas_rate(s, client, Path(tmp), t))
+                            keep(
+                                f"atlas {kind}, {n} worker(s), chunk {c}, task {t}",
+                                n,
+                                atlas_rate(s, client, Path(tmp), t),
+                            )
     wall0, cpu0 = best["direct run_kernel, 1 thread"][:2]
-    print(f"grid {spec.shape[0]} x {spec.shape[1]} = {spec.size} points over the paper's (h, omega) box at rho "
-          f"{args.rho:g}, nu {args.nu:g}, exponents on; former: 100 + 100 periods; new: {spec.n_transient} transient, "
-          f"blocks of {spec.n_periods} up to {spec.max_periods}; best of {args.repeats} interleaved rounds")
-    print(f"{'':48s}{'pt/s wall':>10s}{'per core / direct':>19s}{'pt per CPU s':>14s}{'/ direct':>10s}"
-          f"{'ms CPU / pt':>13s}{'periods / pt':>14s}")
+    print(
+        f"grid {spec.shape[0]} x {spec.shape[1]} = {spec.size} points over the paper's (h, omega) box at rho "
+        f"{args.rho:g}, nu {args.nu:g}, exponents on; former: 100 + 100 periods; new: {spec.n_transient} transient, "
+        f"blocks of {spec.n_periods} up to {spec.max_periods}; best of {args.repeats} interleaved rounds"
+    )
+    print(
+        f"{'':48s}{'pt/s wall':>10s}{'per core / direct':>19s}{'pt per CPU s':>14s}{'/ direct':>10s}"
+        f"{'ms CPU / pt':>13s}{'periods / pt':>14s}"
+    )
     for name, (wall, cpu, n, used, _) in best.items():
-        print(f"{name:48s}{wall:10.1f}{wall / n / wall0:19.2f}{cpu:14.1f}{cpu / cpu0:10.2f}{1e3 / cpu:13.1f}"
-              f"{used:14.0f}")
+        print(
+            f"{name:48s}{wall:10.1f}{wall / n / wall0:19.2f}{cpu:14.1f}{cpu / cpu0:10.2f}{1e3 / cpu:13.1f}{used:14.0f}"
+        )
     for c in chunks:
         for t in tasks:
             at = f"chunk {c}, task {t}"
             for kind in ("former", "new"):
                 ratio = best[f"atlas {kind}, 2 worker(s), {at}"][0] / best[f"atlas {kind}, 1 worker(s), {at}"][0]
                 bound = best[f"atlas {kind}, 2 worker(s), {at}"][4]
-                print(f"{kind} defaults, {at}: 2 workers / 1 worker = {ratio:.2f} (wall)   target >= 1.7   "
-                      f"(balance bound from the periods per point: {bound:.2f})")
+                print(
+                    f"{kind} defaults, {at}: 2 workers / 1 worker = {ratio:.2f} (wall)   target >= 1.7   "
+                    f"(balance bound from the periods per point: {bound:.2f})"
+                )
             cost = best[f"atlas former, 1 worker(s), {at}"][1] / best[f"atlas new, 1 worker(s), {at}"][1]
             print(f"{at}: cost per point, new / former defaults = {cost:.2f} (CPU, 1 worker)")
-    print("atlas per core / direct: target >= 0.90 for the former defaults (wall, idle machine; the CPU column is "
-          "load-independent)")
+    print(
+        "atlas per core / direct: target >= 0.90 for the former defaults (wall, idle machine; the CPU column is "
+        "load-independent)"
+    )
 
 
 if __name__ == "__main__":

@@ -25,8 +25,8 @@ import time
 import numpy as np
 
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
-from pd_mujoco.atlas.spec import AXES, LABELS, NUMERIC_AXES, AtlasSpec
 from pd_mujoco.atlas.compute import _settle_runs, compute_chunk, warm_kernel
+from pd_mujoco.atlas.spec import AXES, LABELS, NUMERIC_AXES, AtlasSpec
 from pd_mujoco.atlas.store import _stored_spec, open_atlas, point_labels
 
 
@@ -45,8 +45,12 @@ def plane(rho: float, nu: float, n: int, factor: int) -> dict:
     labels = np.where(labels == "periodic", np.char.add("period-", per.astype(str)), labels).astype(str)
     idx = np.argwhere(labels != "period-1")
     cases = [make_case({"h": axes[0][1][i], "omega": axes[1][1][j], "rho": rho, "nu": nu}) for i, j in idx]
-    longer = AtlasSpec(axes=axes, fixed={"rho": rho, "nu": nu}, n_transient=spec.n_transient * factor,
-                       max_periods=spec.max_periods * factor)
+    longer = AtlasSpec(
+        axes=axes,
+        fixed={"rho": rho, "nu": nu},
+        n_transient=spec.n_transient * factor,
+        max_periods=spec.max_periods * factor,
+    )
     y0 = np.repeat(spec.start_states()[:1], len(cases), 0)
     res = _settle_runs(longer, cases, y0) if cases else []
     rows = []
@@ -68,10 +72,19 @@ def store_rows(path: str, factor: int) -> tuple[list, np.ndarray]:
         p = dict(base)
         p.update({d: ds[d].values[i].item() for d, i in zip(spec.dims, pos)})
         p = {n: (p[n] if p[n] is not None else AtlasSpec(axes=[("h", (1.0,))]).values_of(n)[0]) for n in AXES}
-        cases.append(make_case({n: float(p[n]) for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
-                               normal_force=p["normal_force"]))
-    longer = AtlasSpec(axes=spec.axes, fixed=spec.fixed, n_transient=spec.n_transient * factor, n_periods=spec.n_periods,
-                       max_periods=spec.max_periods * factor, steps_per_period=spec.steps_per_period)
+        cases.append(
+            make_case(
+                {n: float(p[n]) for n in NUMERIC_AXES}, excitation_mode=p["excitation"], normal_force=p["normal_force"]
+            )
+        )
+    longer = AtlasSpec(
+        axes=spec.axes,
+        fixed=spec.fixed,
+        n_transient=spec.n_transient * factor,
+        n_periods=spec.n_periods,
+        max_periods=spec.max_periods * factor,
+        steps_per_period=spec.steps_per_period,
+    )
     res = _settle_runs(longer, cases, np.repeat(spec.start_states()[:1], len(cases), 0)) if cases else []
     lo, hi = ds["lyapunov_lo"].values, ds["lyapunov_hi"].values
     rows = [(labels[tuple(pos)], label(r), lo[tuple(pos)], hi[tuple(pos)]) for pos, r in zip(idx, res)]
@@ -86,10 +99,12 @@ def summary(name: str, rows, used=None) -> None:
     qp = [r for r in rows if r[0] == "quasi-periodic"]
     qp_bad = sum(not (lo <= 0 <= hi) for _, _, lo, hi in qp)
     share = kept / len(floor) if floor else math.nan
-    text = (f"{name}: non-period-1 on the floor kept {kept} / {len(floor)} = {100 * share:.1f} % (target >= 95 %); "
-            f"left-floor kept {sum(a == b for a, b, *_ in left)} / {len(left)}; chaotic kept "
-            f"{sum(a == b for a, b, *_ in chaos)} / {len(chaos)}; quasi-periodic {len(qp)}, interval excluding 0: "
-            f"{qp_bad}")
+    text = (
+        f"{name}: non-period-1 on the floor kept {kept} / {len(floor)} = {100 * share:.1f} % (target >= 95 %); "
+        f"left-floor kept {sum(a == b for a, b, *_ in left)} / {len(left)}; chaotic kept "
+        f"{sum(a == b for a, b, *_ in chaos)} / {len(chaos)}; quasi-periodic {len(qp)}, interval excluding 0: "
+        f"{qp_bad}"
+    )
     if used is not None:
         text += f"; mean periods per point {np.mean(used):.0f}"
     print(text, flush=True)
@@ -121,8 +136,11 @@ def main():
         summary(f"{args.store} x {args.factor} ({time.time() - t0:.0f} s)", rows, used)
         return
     d = AtlasSpec(axes=[("h", (1.0,))])
-    print(f"defaults: {d.n_transient} transient periods, blocks of {d.n_periods} up to {d.max_periods}, exponents "
-          f"{d.lyapunov}; check run: x {args.factor} transient and cap; grid {args.n} x {args.n}", flush=True)
+    print(
+        f"defaults: {d.n_transient} transient periods, blocks of {d.n_periods} up to {d.max_periods}, exponents "
+        f"{d.lyapunov}; check run: x {args.factor} transient and cap; grid {args.n} x {args.n}",
+        flush=True,
+    )
     every, used = [], []
     for item in args.planes.split(","):
         rho, nu = (float(v) for v in item.split(":"))
@@ -130,8 +148,11 @@ def main():
         res = plane(rho, nu, args.n, args.factor)
         every += res["rows"]
         used += list(res["periods_used"].reshape(-1))
-        summary(f"rho {rho:g}, nu {nu:g} ({time.time() - t0:.0f} s; defaults {res['cpu']:.0f} CPU s)", res["rows"],
-                res["periods_used"])
+        summary(
+            f"rho {rho:g}, nu {nu:g} ({time.time() - t0:.0f} s; defaults {res['cpu']:.0f} CPU s)",
+            res["rows"],
+            res["periods_used"],
+        )
     summary("all planes", every, used)
 
 

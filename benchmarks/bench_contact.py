@@ -36,10 +36,10 @@ import numpy as np
 
 from pd_mujoco import Params
 from pd_mujoco.analysis.crossval import SCENARIOS, Scenario, closed_form_normal_force, symmetric_orbit_creep, x_bound_m
-from pd_mujoco.targets.excitation import Excitation
-from pd_mujoco.engines.mujoco.model import CONTACT_PAIR, ContactSettings, build_spec, initial_state
 from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.mujoco.model import CONTACT_PAIR, ContactSettings, build_spec, initial_state
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
 
 OLD = ContactSettings.overdamped()  # the old default: the speed baseline
 DEFAULT = ContactSettings()
@@ -50,12 +50,14 @@ STEPS = 20000
 def _margin(m):
     def hook(spec):
         spec.pair(CONTACT_PAIR).margin = m
+
     return hook
 
 
 def _flag_on(flag):
     def hook(spec):
         spec.option.enableflags |= int(flag)
+
     return hook
 
 
@@ -73,17 +75,33 @@ def _rows():
         ("  solimp midpoint 0.1", r(OLD, solimp=(0.9, 0.95, 0.001, 0.1, 2)), None),
         ("  solimp dmax 0.99", r(OLD, solimp=(0.9, 0.99, 0.001, 0.5, 2)), None),
         ("  diagexact", r(OLD, diagexact=True), None),
-        ("direct solref -1e4 -1000 (impedance 0.9-0.95)", r(OLD, solref_timeconst=-1e4, solref_dampratio=-1000.0), None),
+        (
+            "direct solref -1e4 -1000 (impedance 0.9-0.95)",
+            r(OLD, solref_timeconst=-1e4, solref_dampratio=-1000.0),
+            None,
+        ),
         ("direct solref -1e5 -1000", r(OLD, solref_timeconst=-1e5, solref_dampratio=-1000.0), None),
         ("direct solref -1e6 -3000", r(OLD, solref_timeconst=-1e6, solref_dampratio=-3000.0), None),
-        ("solref 1 ms / 1, impedance 0.5, friction damping 600, impratio 10",
-         r(OLD, **stiff, solimp=(0.5, 0.5, 0.001, 0.5, 2), friction_damping=600.0), None),
-        ("  impedance 0.1, friction damping 2000", r(OLD, **stiff, solimp=(0.1, 0.1, 0.001, 0.5, 2),
-                                                      friction_damping=2000.0), None),
-        ("  impedance 0.1, friction damping 2000, impratio 100", r(OLD, **stiff, solimp=(0.1, 0.1, 0.001, 0.5, 2),
-                                                                  friction_damping=2000.0, impratio=100.0), None),
-        ("  impedance 0.01, friction damping 2000, impratio 1000", r(DEFAULT, solimp=(0.01, 0.01, 0.001, 0.5, 2),
-                                                                    impratio=1000.0), None),
+        (
+            "solref 1 ms / 1, impedance 0.5, friction damping 600, impratio 10",
+            r(OLD, **stiff, solimp=(0.5, 0.5, 0.001, 0.5, 2), friction_damping=600.0),
+            None,
+        ),
+        (
+            "  impedance 0.1, friction damping 2000",
+            r(OLD, **stiff, solimp=(0.1, 0.1, 0.001, 0.5, 2), friction_damping=2000.0),
+            None,
+        ),
+        (
+            "  impedance 0.1, friction damping 2000, impratio 100",
+            r(OLD, **stiff, solimp=(0.1, 0.1, 0.001, 0.5, 2), friction_damping=2000.0, impratio=100.0),
+            None,
+        ),
+        (
+            "  impedance 0.01, friction damping 2000, impratio 1000",
+            r(DEFAULT, solimp=(0.01, 0.01, 0.001, 0.5, 2), impratio=1000.0),
+            None,
+        ),
         ("default (impedance 0.001, solref 1 ms / 1, friction damping 2000, impratio 1e4)", DEFAULT, None),
         ("  impratio 100", r(DEFAULT, impratio=100.0), None),
         ("  friction damping 500", r(DEFAULT, friction_damping=500.0), None),
@@ -93,10 +111,16 @@ def _rows():
         ("  diagexact off", r(DEFAULT, diagexact=False), None),
         ("  margin 1 mm", DEFAULT, _margin(0.001)),
         ("  pyramidal cone, noslip 10", r(DEFAULT, cone="pyramidal", noslip_iterations=10), None),
-        ("  timestep 0.25 ms, solref 0.5 ms, friction damping 4000",
-         r(DEFAULT, timestep=0.00025, solref_timeconst=0.0005, friction_damping=4000.0), None),
-        ("  timestep 0.25 ms, solref 0.5 ms, friction damping 1200",
-         r(DEFAULT, timestep=0.00025, solref_timeconst=0.0005, friction_damping=1200.0), None),
+        (
+            "  timestep 0.25 ms, solref 0.5 ms, friction damping 4000",
+            r(DEFAULT, timestep=0.00025, solref_timeconst=0.0005, friction_damping=4000.0),
+            None,
+        ),
+        (
+            "  timestep 0.25 ms, solref 0.5 ms, friction damping 1200",
+            r(DEFAULT, timestep=0.00025, solref_timeconst=0.0005, friction_damping=1200.0),
+            None,
+        ),
         ("precise (timestep 0.25 ms, solref 0.5 ms, friction damping 1500)", PRECISE, None),
         ("  timestep 0.2 ms, solref 0.4 ms", r(PRECISE, timestep=0.0002, solref_timeconst=0.0004), None),
         ("  friction damping 5000 at 0.2 ms", r(DEFAULT, friction_damping=5000.0, timestep=0.0002), None),
@@ -108,8 +132,15 @@ def _rows():
 
 def _slip_heavy():
     p = Params.paper()
-    cases = [(0.1, 1.0, 1.1), (0.3, 1.0, 1.1), (0.1, 1.3, 1.7), (0.1, 1.0, 1.7), (0.1, 1.3, 2.5), (0.3, 1.4, 1.7),
-             (0.1, 1.4, 0.8)]
+    cases = [
+        (0.1, 1.0, 1.1),
+        (0.3, 1.0, 1.1),
+        (0.1, 1.3, 1.7),
+        (0.1, 1.0, 1.7),
+        (0.1, 1.3, 2.5),
+        (0.3, 1.4, 1.7),
+        (0.1, 1.4, 0.8),
+    ]
     return tuple(Scenario(f"slip_mu{mu}_h{h}_w{w}", p.replace(mu=mu), Excitation(h, w)) for mu, h, w in cases)
 
 
@@ -129,8 +160,9 @@ _REFERENCE = {}
 def _reference(sc: Scenario, dt: float):
     key = (sc.name, dt)
     if key not in _REFERENCE:
-        _REFERENCE[key] = simulate_reference(sc.params, sc.duration(10), system=sc.system, inputs=sc.inputs(),
-                                             theta0=sc.theta0, sample_dt=dt)
+        _REFERENCE[key] = simulate_reference(
+            sc.params, sc.duration(10), system=sc.system, inputs=sc.inputs(), theta0=sc.theta0, sample_dt=dt
+        )
     return _REFERENCE[key]
 
 
@@ -142,8 +174,9 @@ def errors(contact: ContactSettings, hook, scenarios) -> dict:
         ref = _reference(sc, model.opt.timestep)
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
-            mj = simulate_mujoco(sc.params, sc.duration(10), system=sc.system, inputs=sc.inputs(), theta0=sc.theta0,
-                                 model=model)
+            mj = simulate_mujoco(
+                sc.params, sc.duration(10), system=sc.system, inputs=sc.inputs(), theta0=sc.theta0, model=model
+            )
             n = min(len(mj), len(ref))
             th = float(np.max(np.abs(mj.theta[:n] - ref.theta[:n])))
             x = float(np.max(np.abs(mj.x[:n] - ref.x[:n]))) / x_bound_m(float(np.ptp(ref.x)))
@@ -171,8 +204,11 @@ def step_rate(contact: ContactSettings, hook=None) -> float:
 def speed_ratio(contact: ContactSettings, hook=None, rounds: int = 3) -> float:
     """Simulated seconds per second under `contact` over the default's (step rate
     times timestep), timed back to back, median of `rounds`."""
-    return float(np.median([step_rate(contact, hook) * contact.timestep / (step_rate(OLD) * OLD.timestep)
-                            for _ in range(rounds)]))
+    return float(
+        np.median(
+            [step_rate(contact, hook) * contact.timestep / (step_rate(OLD) * OLD.timestep) for _ in range(rounds)]
+        )
+    )
 
 
 def main() -> None:
@@ -183,9 +219,12 @@ def main() -> None:
 
     pairs = [(step_rate(DEFAULT), step_rate(OLD)) for _ in range(5)]
     ratios = [a * DEFAULT.timestep / (b * OLD.timestep) for a, b in pairs]
-    print(f"bare mj_step, paper's values: default {np.mean([a for a, _ in pairs]):.0f} steps/s, old default "
-          f"{np.mean([b for _, b in pairs]):.0f} steps/s; default / old default in simulated time per second "
-          f"{min(ratios):.2f}-{max(ratios):.2f} (median {np.median(ratios):.2f})", flush=True)
+    print(
+        f"bare mj_step, paper's values: default {np.mean([a for a, _ in pairs]):.0f} steps/s, old default "
+        f"{np.mean([b for _, b in pairs]):.0f} steps/s; default / old default in simulated time per second "
+        f"{min(ratios):.2f}-{max(ratios):.2f} (median {np.median(ratios):.2f})",
+        flush=True,
+    )
 
     rows = _rows()
     if args.rows == "main":

@@ -30,18 +30,23 @@ import mujoco.rollout
 import numpy as np
 
 from pd_mujoco import Params
-from pd_mujoco.engines.sweeps import mujoco_steps_per_period
 from pd_mujoco.analysis.crossval import CREEP_ORBIT
-from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.engines.mujoco.model import ContactSettings, Robot, build_model
 from pd_mujoco.engines.mujoco.run import step_times
+from pd_mujoco.engines.sweeps import mujoco_steps_per_period
+from pd_mujoco.targets.excitation import Excitation
 
 DEFAULT = ContactSettings()
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
-def orbit(contact: ContactSettings, periods: int, steps_per_period: int | None = None, mirrored: bool = False,
-          options: dict | None = None):
+def orbit(
+    contact: ContactSettings,
+    periods: int,
+    steps_per_period: int | None = None,
+    mirrored: bool = False,
+    options: dict | None = None,
+):
     """(x at each period start (periods + 1,) [m], the last period's states (n + 1, nstate),
     the model) of the creep orbit under `contact` (and `options`, mjOption fields)."""
     p = Params.paper()
@@ -60,7 +65,7 @@ def orbit(contact: ContactSettings, periods: int, steps_per_period: int | None =
     ctrl = ex.controls(step_times(0, periods * n, period / n), p)
     states, _ = mujoco.rollout.rollout(model, data, start[None], ctrl[None])
     states = np.concatenate([start[None], states[0]])
-    return states[np.arange(periods + 1) * n, 1 + Robot.QPOS_X], states[-n - 1:], model
+    return states[np.arange(periods + 1) * n, 1 + Robot.QPOS_X], states[-n - 1 :], model
 
 
 def creep(x: np.ndarray, last: int = 8) -> float:
@@ -77,7 +82,7 @@ def half_period_asymmetry(states: np.ndarray, model) -> tuple[float, float]:
         mujoco.mj_forward(model, data)
         normal[i] = data.qfrc_constraint[Robot.QVEL_Z]
     half = (len(states) - 1) // 2
-    diff = normal[:half] - normal[half:2 * half]
+    diff = normal[:half] - normal[half : 2 * half]
     return float(np.max(np.abs(diff))), float(np.mean(diff))
 
 
@@ -101,12 +106,18 @@ def main() -> None:
 
     x, _, _ = orbit(DEFAULT, 200)
     xm, _, _ = orbit(DEFAULT, 200, mirrored=True)
-    print(f"symmetry: creep [l] periods 50-58 {creep(x[:59]):.5e}, 192-200 {creep(x):.5e}; mirrored start "
-          f"{creep(xm[:59]):.5e}, {creep(xm):.5e}", flush=True)
+    print(
+        f"symmetry: creep [l] periods 50-58 {creep(x[:59]):.5e}, 192-200 {creep(x):.5e}; mirrored start "
+        f"{creep(xm[:59]):.5e}, {creep(xm):.5e}",
+        flush=True,
+    )
 
     print("friction regularisation: creep [l] against the friction damping b [1/s]")
-    for dt, bs in ((0.0005, (250, 500, 1000, 1500, 2000)), (0.00025, (500, 1000, 2000, 4000)),
-                   (0.000125, (2000, 4000, 8000))):
+    for dt, bs in (
+        (0.0005, (250, 500, 1000, 1500, 2000)),
+        (0.00025, (500, 1000, 2000, 4000)),
+        (0.000125, (2000, 4000, 8000)),
+    ):
         cells = [f"b {b}: {c(at_step(dt, b))}" for b in bs]
         print(f"  timestep {1e3 * dt:g} ms: " + ", ".join(cells), flush=True)
 
@@ -117,28 +128,54 @@ def main() -> None:
         n0 = mujoco_steps_per_period(period, dt)
         drift = [creep(orbit(cs, n_per, steps_per_period=n0 + 2 * k)[0]) for k in range(args.step_counts)]
         shown = ", ".join(f"{d:.1e}" for d in drift[:6])
-        print(f"  timestep {1e3 * dt:g} ms, b {b} (b dt {b * dt:g}): max |creep| {max(map(abs, drift)):.2e}, "
-              f"{sum(abs(d) > 1e-9 for d in drift)} of {len(drift)} creep; from {n0} steps: {shown} ...", flush=True)
+        print(
+            f"  timestep {1e3 * dt:g} ms, b {b} (b dt {b * dt:g}): max |creep| {max(map(abs, drift)):.2e}, "
+            f"{sum(abs(d) > 1e-9 for d in drift)} of {len(drift)} creep; from {n0} steps: {shown} ...",
+            flush=True,
+        )
 
     for label, cs in (("default", DEFAULT), ("b 500", r(DEFAULT, friction_damping=500.0))):
         x, states, model = orbit(cs, n_per)
         big, mean = half_period_asymmetry(states, model)
-        print(f"N asymmetry on the settled orbit, {label}: max |N(t) - N(t + T/2)| {big:.2e} N, mean {mean:.1e} N "
-              f"(creep {creep(x):.2e})", flush=True)
+        print(
+            f"N asymmetry on the settled orbit, {label}: max |N(t) - N(t + T/2)| {big:.2e} N, mean {mean:.1e} N "
+            f"(creep {creep(x):.2e})",
+            flush=True,
+        )
 
-    print("normal row: " + ", ".join(f"solref {1e3 * tc:g} ms: {c(r(DEFAULT, solref_timeconst=tc))}"
-                                      for tc in (0.001, 0.002, 0.004)), flush=True)
-    print("frictional rows' softness: " + ", ".join(
-        [f"impratio {ir:g}: {c(r(DEFAULT, impratio=ir))}" for ir in (1e3, 1e5)]
-        + [f"impedance {d:g}: {c(r(DEFAULT, solimp=(d, d, 0.001, 0.5, 2)))}" for d in (0.01, 0.0001)]), flush=True)
-    print("solver: " + ", ".join(
-        [f"tolerance {tol:g} ({it} iterations): {c(DEFAULT, options=dict(tolerance=tol, iterations=it))}"
-         for tol, it in ((1e-6, 50), (1e-8, 50), (1e-12, 50), (1e-15, 200), (0.0, 100))]
-        + [f"{name}: {c(DEFAULT, options=dict(solver=s, iterations=200))}"
-           for name, s in (("CG", mujoco.mjtSolver.mjSOL_CG), ("PGS", mujoco.mjtSolver.mjSOL_PGS))]), flush=True)
-    print(f"noslip 10: {c(r(DEFAULT, noslip_iterations=10))}, with b 500: "
-          f"{c(r(DEFAULT, noslip_iterations=10, friction_damping=500.0))}; implicitfast: "
-          f"{c(r(DEFAULT, integrator='implicitfast'))}, Euler: {c(r(DEFAULT, integrator='Euler'))}", flush=True)
+    print(
+        "normal row: "
+        + ", ".join(f"solref {1e3 * tc:g} ms: {c(r(DEFAULT, solref_timeconst=tc))}" for tc in (0.001, 0.002, 0.004)),
+        flush=True,
+    )
+    print(
+        "frictional rows' softness: "
+        + ", ".join(
+            [f"impratio {ir:g}: {c(r(DEFAULT, impratio=ir))}" for ir in (1e3, 1e5)]
+            + [f"impedance {d:g}: {c(r(DEFAULT, solimp=(d, d, 0.001, 0.5, 2)))}" for d in (0.01, 0.0001)]
+        ),
+        flush=True,
+    )
+    print(
+        "solver: "
+        + ", ".join(
+            [
+                f"tolerance {tol:g} ({it} iterations): {c(DEFAULT, options=dict(tolerance=tol, iterations=it))}"
+                for tol, it in ((1e-6, 50), (1e-8, 50), (1e-12, 50), (1e-15, 200), (0.0, 100))
+            ]
+            + [
+                f"{name}: {c(DEFAULT, options=dict(solver=s, iterations=200))}"
+                for name, s in (("CG", mujoco.mjtSolver.mjSOL_CG), ("PGS", mujoco.mjtSolver.mjSOL_PGS))
+            ]
+        ),
+        flush=True,
+    )
+    print(
+        f"noslip 10: {c(r(DEFAULT, noslip_iterations=10))}, with b 500: "
+        f"{c(r(DEFAULT, noslip_iterations=10, friction_damping=500.0))}; implicitfast: "
+        f"{c(r(DEFAULT, integrator='implicitfast'))}, Euler: {c(r(DEFAULT, integrator='Euler'))}",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":

@@ -30,16 +30,16 @@ import numpy as np
 from numba import njit
 
 from pd_mujoco import Params
-from pd_mujoco.engines import kernel as K
 from pd_mujoco.control import run_cycles
-from pd_mujoco.targets.gait import Gait
-from pd_mujoco.targets.curves import curve_point, time_scaled
-from pd_mujoco.design.gait_eval import DEFAULT_STEPS, evaluate, evaluate_table
 from pd_mujoco.design.cycles import VELOCITY_TOL
-from pd_mujoco.executor import dask_client, warm_up
+from pd_mujoco.design.gait_eval import DEFAULT_STEPS, evaluate, evaluate_table
+from pd_mujoco.design.optimize import Evaluations, run_searches, search_jobs, warm_evaluator
 from pd_mujoco.design.problem import OPT_MAX_CYCLES, START_PERIODS, STUDY_BUDGET, GaitProblem
 from pd_mujoco.design.study import REFINED, refine_budget
-from pd_mujoco.design.optimize import Evaluations, run_searches, search_jobs, warm_evaluator
+from pd_mujoco.engines import kernel as K
+from pd_mujoco.executor import dask_client, warm_up
+from pd_mujoco.targets.curves import curve_point, time_scaled
+from pd_mujoco.targets.gait import Gait
 
 ROUNDS = 3
 OLD_STEPS = 1024
@@ -54,7 +54,7 @@ def _old_series_cycles(y0, p, steps, tol_th, tol_thd, tol_xd, max_cycles, out):
     period = p[K.NPAR + 1]
     dt = period / steps
     rho, nu = p[K.PAR_RHO], p[K.PAR_NU]
-    table = p[K.NPAR:]
+    table = p[K.NPAR :]
     y = y0.copy()
     start = y0.copy()
     tmp = np.empty(4)
@@ -85,8 +85,9 @@ def _old_series(table, params, out) -> int:
     wn, l = nd.omega_n, nd.length_m
     p = K.schedule_params(nd, time_scaled(table, wn))
     y0 = np.array([curve_point(table, 0.0)[0], 0.0, 0.0, 0.0])
-    n = _old_series_cycles(y0, p, OLD_STEPS, VELOCITY_TOL, VELOCITY_TOL / wn, VELOCITY_TOL / (l * wn),
-                           OPT_MAX_CYCLES, out)
+    n = _old_series_cycles(
+        y0, p, OLD_STEPS, VELOCITY_TOL, VELOCITY_TOL / wn, VELOCITY_TOL / (l * wn), OPT_MAX_CYCLES, out
+    )
     out[0] *= l
     out[1] *= nd.torque_Nm
     return n
@@ -123,8 +124,7 @@ def main() -> None:
         ev.append(_per_call(lambda: evaluate(gait, params), 2000))
         mj.append(_per_call(lambda: run_cycles(params, gait, 1), 2))
     ratios = np.array(mj) / np.array(ev)
-    print(f"eq8 evaluator, one cycle:        {1 / min(ev):9.0f} evaluations/s per core "
-          f"({1e6 * min(ev):.0f} us each)")
+    print(f"eq8 evaluator, one cycle:        {1 / min(ev):9.0f} evaluations/s per core ({1e6 * min(ev):.0f} us each)")
     print(f"MuJoCo closed loop, one cycle:   {min(mj):9.3f} s  ({gait.period:.2f} s simulated)")
     print(f"evaluator / MuJoCo speed:        {ratios.min():9.0f} - {ratios.max():.0f} x  (per round)")
 
@@ -139,24 +139,35 @@ def main() -> None:
         r = evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES)
         travel = abs(fine.distance_per_cycle_m) + 2 * fine.backward_slide_m + 1e-4
         for name, (d, peak) in (("new", (r.distance_per_cycle_m, r.peak_torque_Nm)), ("replaced", out)):
-            worst[name] = max(worst[name], abs(d - fine.distance_per_cycle_m) / travel,
-                              abs(peak - fine.peak_torque_Nm) / fine.peak_torque_Nm)
+            worst[name] = max(
+                worst[name],
+                abs(d - fine.distance_per_cycle_m) / travel,
+                abs(peak - fine.peak_torque_Nm) / fine.peak_torque_Nm,
+            )
     old, new = [], []
     load = os.getloadavg()
     for _ in range(ROUNDS):
         old.append(_per_call(lambda: [_old_series(t, params, out) for t in tables], 1) / len(tables))
-        new.append(_per_call(lambda: [evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES)
-                                      for t in tables], 1) / len(tables))
+        new.append(
+            _per_call(lambda: [evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES) for t in tables], 1)
+            / len(tables)
+        )
     ratios = np.array(old) / np.array(new)
-    print(f"series evaluator (from rest, settled cycle, multipliers): {1 / min(new):7.0f} evaluations/s per core "
-          f"({1e6 * min(new):.0f} us each, {len(tables)} candidates)")
+    print(
+        f"series evaluator (from rest, settled cycle, multipliers): {1 / min(new):7.0f} evaluations/s per core "
+        f"({1e6 * min(new):.0f} us each, {len(tables)} candidates)"
+    )
     print(f"replaced series evaluator (1024 steps/cycle):             {1 / min(old):7.0f} evaluations/s per core")
     print(f"new / replaced speed:            {ratios.min():9.2f} - {ratios.max():.2f} x  (per round)")
-    print(f"largest error in settled distance (of the base's travel + 0.1 mm) or peak torque, against "
-          f"{FINE_STEPS} steps/cycle: new {worst['new']:.1e}, replaced {worst['replaced']:.1e}")
+    print(
+        f"largest error in settled distance (of the base's travel + 0.1 mm) or peak torque, against "
+        f"{FINE_STEPS} steps/cycle: new {worst['new']:.1e}, replaced {worst['replaced']:.1e}"
+    )
 
-    print(f"series evaluations/s per core above: load average before/after "
-          f"{load[0]:.2f} / {os.getloadavg()[0]:.2f} (1 min)")
+    print(
+        f"series evaluations/s per core above: load average before/after "
+        f"{load[0]:.2f} / {os.getloadavg()[0]:.2f} (1 min)"
+    )
 
     # 3. the study's own tasks at its default budgets: one bound's searches of the up pass
     # (default and period starts and the lower bound's optimum, each an equal share)
@@ -173,20 +184,22 @@ def main() -> None:
         problem = GaitProblem(params, designs[-1], "eq8", 0.45)
         per_task = budget // (n_starts + 1)
         # a generation-like batch (NSGA-II's path) as large as one search task's evaluations
-        batches[label] = (problem, list(np.clip(problem.start() + 0.1 * rng.standard_normal(
-            (4 * per_task, problem.dimension)), 0, 1)))
+        batches[label] = (
+            problem,
+            list(np.clip(problem.start() + 0.1 * rng.standard_normal((4 * per_task, problem.dimension)), 0, 1)),
+        )
     times, loads = {}, {}
     warm_evaluator()
     for workers in (1, 2):
         loads[workers] = [os.getloadavg()[0]]
-        with (dask_client(workers, log=None) if workers > 1 else contextlib.nullcontext()) as client:
+        with dask_client(workers, log=None) if workers > 1 else contextlib.nullcontext() as client:
             if client is not None:
                 warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
                 client.wait_for_workers(workers)
             for label in jobs:
                 problem, Z = batches[label]
                 pool = Evaluations(problem, client)
-                pool(Z[:8 * workers])  # untimed: the problem on every worker
+                pool(Z[: 8 * workers])  # untimed: the problem on every worker
                 t0 = time.perf_counter()
                 pool(Z)
                 times[("batch", label, workers)] = time.perf_counter() - t0
@@ -197,11 +210,19 @@ def main() -> None:
     for kind in ("searches", "batch"):
         for label in jobs:
             t1, t2 = times[(kind, label, 1)], times[(kind, label, 2)]
-            what = (f"batch of {len(batches[label][1])} candidates" if kind == "batch"
-                    else f"{len(jobs[label])} searches of one bound (the study's tasks)")
+            what = (
+                f"batch of {len(batches[label][1])} candidates"
+                if kind == "batch"
+                else f"{len(jobs[label])} searches of one bound (the study's tasks)"
+            )
             print(f"{label} {what}, 2 workers vs 1: {t1 / t2:.2f} x ({t1:.2f} s vs {t2:.2f} s)")
-    print("load average (1 min) before/after: 1 worker " + " / ".join(f"{v:.2f}" for v in loads[1])
-          + ", 2 workers " + " / ".join(f"{v:.2f}" for v in loads[2]))
+    print(
+        "load average (1 min) before/after: 1 worker "
+        + " / ".join(f"{v:.2f}" for v in loads[1])
+        + ", 2 workers "
+        + " / ".join(f"{v:.2f}" for v in loads[2])
+    )
+
 
 if __name__ == "__main__":
     main()

@@ -12,9 +12,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from pd_mujoco import Params  # first: settles MUJOCO_GL before mujoco is imported
-
 import mujoco  # noqa: E402
+
+from pd_mujoco import Params  # first: settles MUJOCO_GL before mujoco is imported
 from pd_mujoco.control import run_cycles
 from pd_mujoco.viz.render import TrajectoryRenderer, write_run_video
 
@@ -49,11 +49,19 @@ def main() -> None:
             bare.close()
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
-            write_run_video({"viscoelastic": traj}, Path(tmp) / "bench.mp4", fps=fps, width=args.width,
-                            height=args.height, shadows=shadows)
+            write_run_video(
+                {"viscoelastic": traj},
+                Path(tmp) / "bench.mp4",
+                fps=fps,
+                width=args.width,
+                height=args.height,
+                shadows=shadows,
+            )
             whole_fps = args.frames / (time.perf_counter() - t0)
-        print(f"{args.width}x{args.height} shadows={shadows!s:5}: bare Renderer.render {bare_fps:7.1f} fps, "
-              f"trajectory->mp4 {whole_fps:7.1f} fps, ratio whole/bare {whole_fps / bare_fps:.2f}")
+        print(
+            f"{args.width}x{args.height} shadows={shadows!s:5}: bare Renderer.render {bare_fps:7.1f} fps, "
+            f"trajectory->mp4 {whole_fps:7.1f} fps, ratio whole/bare {whole_fps / bare_fps:.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -19,9 +19,9 @@ import numpy as np
 
 from pd_mujoco import Params
 from pd_mujoco.analysis import make_case, orbit_diagram
-from pd_mujoco.engines.sweeps import mujoco_steps_per_period, run_mujoco, run_kernel
-from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.engines.mujoco.model import Robot, build_model
+from pd_mujoco.engines.sweeps import mujoco_steps_per_period, run_kernel, run_mujoco
+from pd_mujoco.targets.excitation import Excitation
 
 
 def bare_rate(nsteps=20000):
@@ -69,10 +69,14 @@ def main():
 
     print(f"{'':34s}{'steps/s':>12s}{'sim s / s':>12s}{'vs bare':>10s}")
     print(f"{'bare mj_step, 1 thread':34s}{bare:12.0f}{bare * dt:12.1f}{1.0:10.2f}")
-    print(f"{f'MuJoCo sweep, per thread ({nth})':34s}{mj_rate:12.0f}{mj_rate * dt:12.1f}{mj_rate / bare:10.2f}"
-          f"   target >= 0.80")
-    print(f"{'reference kernel, 1 core':34s}{k_rate:12.0f}{k_rate * k_dt:12.1f}{k_rate * k_dt / (bare * dt):10.1f}"
-          f"   target >= 20 (simulated time)")
+    print(
+        f"{f'MuJoCo sweep, per thread ({nth})':34s}{mj_rate:12.0f}{mj_rate * dt:12.1f}{mj_rate / bare:10.2f}"
+        f"   target >= 0.80"
+    )
+    print(
+        f"{'reference kernel, 1 core':34s}{k_rate:12.0f}{k_rate * k_dt:12.1f}{k_rate * k_dt / (bare * dt):10.1f}"
+        f"   target >= 20 (simulated time)"
+    )
     print(f"default diagram (200 h x 200 periods, reference, 2 threads): {wall_d:.1f} s   target < 120 s")
 
 

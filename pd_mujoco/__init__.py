@@ -9,10 +9,10 @@ from .viz._gl import settle_backend as _settle_backend
 
 _settle_backend()  # MUJOCO_GL must be settled before model.py imports mujoco
 
-from .params import Params  # noqa: E402
+from . import registration as _registration  # noqa: E402
 from .assets import model_path, profile_path  # noqa: E402
 from .engines.mujoco.model import Robot, build_model  # noqa: E402
-from . import registration as _registration  # noqa: E402
+from .params import Params  # noqa: E402
 
 _registration.install()
 

@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .viz import _gl as _module
 
-_warnings.warn(
-    "pd_mujoco._gl is deprecated: import pd_mujoco.viz._gl", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco._gl is deprecated: import pd_mujoco.viz._gl", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

@@ -28,9 +28,27 @@ from numbers import Integral, Real
 from pathlib import Path
 from typing import Any
 
-__all__ = ["finite", "positive", "non_negative", "integer", "one_of", "instance", "name_values", "available_memory",
-           "check_memory", "check_disk", "format_bytes", "cores", "check_threads", "check_workers", "Range", "RANGES",
-           "in_range", "check_params", "flag_reference"]
+__all__ = [
+    "finite",
+    "positive",
+    "non_negative",
+    "integer",
+    "one_of",
+    "instance",
+    "name_values",
+    "available_memory",
+    "check_memory",
+    "check_disk",
+    "format_bytes",
+    "cores",
+    "check_threads",
+    "check_workers",
+    "Range",
+    "RANGES",
+    "in_range",
+    "check_params",
+    "flag_reference",
+]
 
 
 def _one_or_many(values: dict, check):
@@ -58,27 +76,34 @@ def finite(**values: object) -> Any:
 
 def positive(*, allow_inf: bool = False, **values: object) -> Any:
     """Each value as a finite float > 0 (see `finite`); with `allow_inf`, +inf passes too."""
+
     def check(name, value):
-        value = float(value) if allow_inf and not isinstance(value, bool) and value == math.inf else _finite(name, value)
+        value = (
+            float(value) if allow_inf and not isinstance(value, bool) and value == math.inf else _finite(name, value)
+        )
         if value <= 0:
             raise ValueError(f"{name} must be positive, got {value!r}")
         return value
+
     return _one_or_many(values, check)
 
 
 def non_negative(**values: object) -> Any:
     """Each value as a finite float >= 0 (see `finite`)."""
+
     def check(name, value):
         value = _finite(name, value)
         if value < 0:
             raise ValueError(f"{name} must be >= 0, got {value!r}")
         return value
+
     return _one_or_many(values, check)
 
 
 def integer(*, minimum: int | None = None, maximum: int | None = None, **values: object) -> Any:
     """Each value as an int in [minimum, maximum] (either bound optional); refuses bools,
     floats and non-numbers."""
+
     def check(name, value):
         if isinstance(value, bool) or not isinstance(value, Integral):
             raise ValueError(f"{name} must be an integer, got {value!r} ({type(value).__name__})")
@@ -88,6 +113,7 @@ def integer(*, minimum: int | None = None, maximum: int | None = None, **values:
             hi = "" if maximum is None else f"<= {maximum}"
             raise ValueError(f"{name} must be an integer {' and '.join(s for s in (lo, hi) if s)}, got {value!r}")
         return value
+
     return _one_or_many(values, check)
 
 
@@ -99,21 +125,30 @@ def one_of(choices: Iterable[object], **values: object) -> Any:
         if isinstance(value, bool) != any(isinstance(c, bool) for c in choices) or value not in choices:
             raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
         return value
+
     return _one_or_many(values, check)
 
 
 def instance(kind: type | tuple[type, ...], **values: object) -> Any:
     """Each value, which must be an instance of `kind` (a type or tuple of types)."""
+
     def check(name, value):
         if not isinstance(value, kind):
             want = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
             raise ValueError(f"{name} must be a {want}, got {type(value).__name__}")
         return value
+
     return _one_or_many(values, check)
 
 
-def name_values(flag: str, items: Iterable[str], *, names: Collection[str] | None = None,
-                kind: type | dict[str, type] = float, form: str = "NAME=VALUE") -> dict:
+def name_values(
+    flag: str,
+    items: Iterable[str],
+    *,
+    names: Collection[str] | None = None,
+    kind: type | dict[str, type] = float,
+    form: str = "NAME=VALUE",
+) -> dict:
     """The `NAME=VALUE` items given to `flag` as {NAME: VALUE}, VALUE converted, later items
     winning (the one reader of NAME=VALUE lists: flags, and the library's axis specs).
 
@@ -179,8 +214,10 @@ def check_memory(nbytes: float, what: str, hint: str = "") -> None:
     """
     avail = available_memory()
     if nbytes > avail:
-        raise ValueError(f"{what} would need {format_bytes(nbytes)} of memory, more than the "
-                         f"{format_bytes(avail)} available" + (f"; {hint}" if hint else ""))
+        raise ValueError(
+            f"{what} would need {format_bytes(nbytes)} of memory, more than the "
+            f"{format_bytes(avail)} available" + (f"; {hint}" if hint else "")
+        )
 
 
 def check_disk(nbytes: float, folder: str | os.PathLike, what: str, hint: str = "") -> None:
@@ -191,8 +228,10 @@ def check_disk(nbytes: float, folder: str | os.PathLike, what: str, hint: str = 
         where = where.parent
     free = shutil.disk_usage(where).free
     if nbytes > free:
-        raise ValueError(f"{what} would need {format_bytes(nbytes)} of disk, more than the {format_bytes(free)} "
-                         f"free in {str(where)!r}" + (f"; {hint}" if hint else ""))
+        raise ValueError(
+            f"{what} would need {format_bytes(nbytes)} of disk, more than the {format_bytes(free)} "
+            f"free in {str(where)!r}" + (f"; {hint}" if hint else "")
+        )
 
 
 def cores() -> int:
@@ -225,12 +264,16 @@ def check_workers(workers: int | None, flag: str = "--workers") -> int:
     if workers is None:
         return cores()
     workers = check_threads(workers, flag)
-    check_memory(workers * WORKER_BYTES, f"{flag} {workers} ({workers} processes of about "
-                 f"{format_bytes(WORKER_BYTES)})", "use fewer workers")
+    check_memory(
+        workers * WORKER_BYTES,
+        f"{flag} {workers} ({workers} processes of about {format_bytes(WORKER_BYTES)})",
+        "use fewer workers",
+    )
     return workers
 
 
 # --- the table of ranges ---------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Range:
@@ -248,6 +291,7 @@ class Range:
     def text(self) -> str:
         def fmt(v):
             return str(int(v)) if self.integer else f"{v:g}"
+
         lo = "(" if self.open_low else "["
         return f"{lo}{fmt(self.low)}, {fmt(self.high)}]" + (f" {self.unit}" if self.unit else "")
 
@@ -282,15 +326,21 @@ RANGES = {
     "--omega-num": Range(1, 10_000, integer=True, why="omega values of a map"),
     "--transient": Range(0, 1_000_000, integer=True, why="excitation periods discarded"),
     "--periods": Range(2, 1_000_000, integer=True, why="excitation periods sampled (bifurcation.py)"),
-    "--periods (atlas)": Range(8, 1_000_000, integer=True,
-                               why="periods per classification block; the period test needs room for period-k orbits"),
+    "--periods (atlas)": Range(
+        8,
+        1_000_000,
+        integer=True,
+        why="periods per classification block; the period test needs room for period-k orbits",
+    ),
     "--max-periods": Range(8, 10_000_000, integer=True, why="the atlas's cap on periods after the transient"),
     "--steps-per-period": Range(8, 65_536, integer=True, why="the kernel's RK4 steps per period"),
     "--starts": Range(1, 1000, integer=True, why="initial states per atlas point"),
     "--chunk-points": Range(1, 100_000, integer=True, why="grid points per task and Zarr chunk"),
     "--connect-timeout": Range(0, 3600, open_low=True, unit="s", why="how long to try to reach --scheduler"),
     "--axis NUM": Range(1, 100_000, integer=True, why="values of one atlas axis"),
-    "atlas points": Range(1, 100_000_000, integer=True, why="grid points of one atlas (the product of the --axis sizes)"),
+    "atlas points": Range(
+        1, 100_000_000, integer=True, why="grid points of one atlas (the product of the --axis sizes)"
+    ),
     # optimize_gait.py
     "--budget": Range(1, 1_000_000, integer=True, why="evaluations per optimisation"),
     "--restarts": Range(1, 1000, integer=True, why="BIPOP-CMA-ES restarts per search"),
@@ -321,8 +371,9 @@ def in_range(name: str, value: Any, *, label: str | None = None) -> Any:
     else:
         value = finite(**{label: value})
     if not ((value > r.low if r.open_low else value >= r.low) and value <= r.high):
-        raise ValueError(f"{label} = {value!r} is out of range: {'an integer in ' if r.integer else ''}{r.text()} "
-                         f"({r.why})")
+        raise ValueError(
+            f"{label} = {value!r} is out of range: {'an integer in ' if r.integer else ''}{r.text()} ({r.why})"
+        )
     return value
 
 
@@ -339,5 +390,7 @@ def check_params(params: Any, label: str = "--param") -> None:
 def flag_reference() -> list[dict]:
     """The table of ranges as rows {'name', 'range', 'unit', 'integer', 'low', 'high', 'why'}
     (for the documentation's flag reference)."""
-    return [{"name": n, "range": r.text(), "unit": r.unit, "integer": r.integer, "low": r.low, "high": r.high,
-             "why": r.why} for n, r in RANGES.items()]
+    return [
+        {"name": n, "range": r.text(), "unit": r.unit, "integer": r.integer, "low": r.low, "high": r.high, "why": r.why}
+        for n, r in RANGES.items()
+    ]

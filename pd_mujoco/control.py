@@ -60,16 +60,15 @@ from typing import Any, cast
 import mujoco
 
 from . import checks
-from .targets.target import MOTOR, PENDULUM, Target, check_target
+from .engines import renamed_engine
+from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.model import Robot, build_model
-from .trajectory import State
+from .engines.mujoco.run import Controller, simulate_mujoco
 from .params import SYSTEMS, Params
 from .renames import TORQUE_LIMIT, old_keyword
 from .targets.eq8 import Profile
-from .engines import renamed_engine
-from .engines.exact import NORMAL_FORCES
-from .engines.mujoco.run import Controller, simulate_mujoco
-from .trajectory import Trajectory
+from .targets.target import MOTOR, PENDULUM, Target, check_target
+from .trajectory import State, Trajectory
 
 #: `Target.reference` at a scalar time: three floats.
 _FloatReference = tuple[float, float, float]
@@ -99,9 +98,17 @@ class TrackingLaw:
             acceleration over [t, t + hold] (module docstring).
     """
 
-    def __init__(self, params: Params, profile: Target | None = None, *, natural_frequency: float = 60.0,
-                 damping_ratio: float = 1.0, torque_limit_Nm: float | None = None, hold: float = 0.0,
-                 torque_limit: float | None = None):
+    def __init__(
+        self,
+        params: Params,
+        profile: Target | None = None,
+        *,
+        natural_frequency: float = 60.0,
+        damping_ratio: float = 1.0,
+        torque_limit_Nm: float | None = None,
+        hold: float = 0.0,
+        torque_limit: float | None = None,
+    ):
         checks.instance(Params, params=params)
         checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
         limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "TrackingLaw")
@@ -110,8 +117,10 @@ class TrackingLaw:
         self.params = params
         self.profile = Profile.designed_for(Params.paper()) if profile is None else check_target(profile, "profile")
         if self.profile.drives != PENDULUM:
-            raise ValueError(f"TrackingLaw tracks a pendulum-angle target; this one drives the {self.profile.drives} "
-                             "angle (run_cycles applies a motor-angle target open loop)")
+            raise ValueError(
+                f"TrackingLaw tracks a pendulum-angle target; this one drives the {self.profile.drives} "
+                "angle (run_cycles applies a motor-angle target open loop)"
+            )
         self.kp = float(natural_frequency) ** 2
         self.kd = 2.0 * float(damping_ratio) * float(natural_frequency)
 
@@ -134,8 +143,7 @@ class TrackingLaw:
             u = m * l * l * v + h
         else:
             if s == 0.0:
-                s = math.copysign(1.0, state.x_dot) if state.x_dot != 0 else \
-                    math.copysign(1.0, cos * v - sin * w * w)
+                s = math.copysign(1.0, state.x_dot) if state.x_dot != 0 else math.copysign(1.0, cos * v - sin * w * w)
             a = m * l * (cos + mu * s * sin) / Mt
             b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
             u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
@@ -158,8 +166,14 @@ class MujocoTracking:
     def state(self, data: mujoco.MjData) -> State:
         """The `State` the law sees at data (stick from |x'|)."""
         x_dot = float(data.qvel[Robot.QVEL_X])
-        return State(float(data.time), float(data.qpos[Robot.QPOS_THETA]), float(data.qvel[Robot.QVEL_THETA]),
-                     float(data.qpos[Robot.QPOS_X]), x_dot, abs(x_dot) <= self.slip_speed)
+        return State(
+            float(data.time),
+            float(data.qpos[Robot.QPOS_THETA]),
+            float(data.qvel[Robot.QVEL_THETA]),
+            float(data.qpos[Robot.QPOS_X]),
+            x_dot,
+            abs(x_dot) <= self.slip_speed,
+        )
 
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         ctrl = data.ctrl
@@ -183,12 +197,22 @@ def control_callback(controller: Controller | None) -> Iterator[Controller | Non
         mujoco.set_mjcb_control(previous)
 
 
-def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, *,
-               system: str = "viscoelastic", engine: str = "mujoco", natural_frequency: float = 60.0,
-               damping_ratio: float = 1.0, torque_limit_Nm: float | None = None, model: mujoco.MjModel | None = None,
-               normal_force: str = "newtonian", start_state: tuple | None = None,
-               on_step: Callable[[int, int], None] | None = None,
-               torque_limit: float | None = None) -> Trajectory:
+def run_cycles(
+    params: Params,
+    profile: Target | None = None,
+    cycles: int = 10,
+    *,
+    system: str = "viscoelastic",
+    engine: str = "mujoco",
+    natural_frequency: float = 60.0,
+    damping_ratio: float = 1.0,
+    torque_limit_Nm: float | None = None,
+    model: mujoco.MjModel | None = None,
+    normal_force: str = "newtonian",
+    start_state: tuple | None = None,
+    on_step: Callable[[int, int], None] | None = None,
+    torque_limit: float | None = None,
+) -> Trajectory:
     """Run `cycles` periods of `profile` from the start of its curve, the base at rest.
 
     A `Target` that drives the pendulum (a `Profile`, a `Gait` of the pdc or viscoelastic
@@ -230,38 +254,52 @@ def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, 
     if normal_force not in NORMAL_FORCES:
         raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
     if engine == "mujoco" and normal_force != "newtonian":
-        raise ValueError(f"normal_force={normal_force!r} needs engine='exact': MuJoCo's contact "
-                         "computes the newtonian normal force")
+        raise ValueError(
+            f"normal_force={normal_force!r} needs engine='exact': MuJoCo's contact computes the newtonian normal force"
+        )
     if system not in SYSTEMS:
         raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
     schedule = profile.drives == MOTOR
     if schedule and system != "viscoelastic":
-        raise ValueError(f"a motor-angle target drives the viscoelastic model's motor angle; system {system!r} has "
-                         "none")
+        raise ValueError(
+            f"a motor-angle target drives the viscoelastic model's motor angle; system {system!r} has none"
+        )
     th0, w0, v0 = (*profile.reference(0.0)[:2], 0.0) if start_state is None else start_state
     duration = cycles * profile.period
     start: dict[str, Any] = dict(theta0=float(th0), theta_dot0=float(w0), x_dot0=float(v0))
     if schedule:
+
         def inputs(t):
             angle, rate, _ = profile.reference(float(t))
             return 0.0, angle, rate
+
         law = None
     else:
-        model = build_model(params, system, torque_limit_Nm=torque_limit_Nm) if model is None and engine == "mujoco" \
+        model = (
+            build_model(params, system, torque_limit_Nm=torque_limit_Nm)
+            if model is None and engine == "mujoco"
             else model
+        )
         sys_params = params.for_system(system)
-        law = TrackingLaw(sys_params, profile, natural_frequency=natural_frequency, damping_ratio=damping_ratio,
-                          torque_limit_Nm=torque_limit_Nm,
-                          hold=float(model.opt.timestep) if engine == "mujoco" and model is not None else 0.0)
+        law = TrackingLaw(
+            sys_params,
+            profile,
+            natural_frequency=natural_frequency,
+            damping_ratio=damping_ratio,
+            torque_limit_Nm=torque_limit_Nm,
+            hold=float(model.opt.timestep) if engine == "mujoco" and model is not None else 0.0,
+        )
     if engine == "mujoco":
         model = build_model(params, system) if model is None else model
         if schedule:
-            traj = simulate_mujoco(params, duration, system=system, inputs=inputs, model=model, on_step=on_step,
-                                   **start)
+            traj = simulate_mujoco(
+                params, duration, system=system, inputs=inputs, model=model, on_step=on_step, **start
+            )
         else:
             assert law is not None
-            traj = simulate_mujoco(params, duration, system=system, controller=MujocoTracking(law), model=model,
-                                   on_step=on_step, **start)
+            traj = simulate_mujoco(
+                params, duration, system=system, controller=MujocoTracking(law), model=model, on_step=on_step, **start
+            )
     else:
         from .engines.exact import simulate_reference
 
@@ -273,25 +311,40 @@ def run_cycles(params: Params, profile: Target | None = None, cycles: int = 10, 
 
         # the wrappers only report progress: without on_step the ODE calls inputs / law directly
         if schedule:
+
             def schedule_inputs(t):
                 progress(t)
                 return inputs(t)
-            traj = simulate_reference(params, duration, system=system,
-                                      inputs=inputs if on_step is None else schedule_inputs,
-                                      normal_force=normal_force, **start)
+
+            traj = simulate_reference(
+                params,
+                duration,
+                system=system,
+                inputs=inputs if on_step is None else schedule_inputs,
+                normal_force=normal_force,
+                **start,
+            )
         else:
+
             def torque_law(state):
                 progress(state.t)
                 return law(state)
-            traj = simulate_reference(params, duration, system=system,
-                                      torque_law=law if on_step is None else torque_law,
-                                      normal_force=normal_force, **start)
+
+            traj = simulate_reference(
+                params,
+                duration,
+                system=system,
+                torque_law=law if on_step is None else torque_law,
+                normal_force=normal_force,
+                **start,
+            )
     traj.info["profile"] = profile.to_dict()
     return traj
 
 
-def closed_loop_run(cycles: int, systems: Iterable[str] = SYSTEMS, *, params: Params | None = None,
-                    profile: Target | None = None) -> tuple[dict, Target]:
+def closed_loop_run(
+    cycles: int, systems: Iterable[str] = SYSTEMS, *, params: Params | None = None, profile: Target | None = None
+) -> tuple[dict, Target]:
     """Run each system afresh: `cycles` periods of a pendulum-angle target (the Eq. 8 profile
     by default), tracked in closed loop.
 

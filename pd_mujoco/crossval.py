@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .analysis import crossval as _module
 
-_warnings.warn(
-    "pd_mujoco.crossval is deprecated: import pd_mujoco.analysis.crossval", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.crossval is deprecated: import pd_mujoco.analysis.crossval", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

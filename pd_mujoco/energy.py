@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .analysis import energy as _module
 
-_warnings.warn(
-    "pd_mujoco.energy is deprecated: import pd_mujoco.analysis.energy", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.energy is deprecated: import pd_mujoco.analysis.energy", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

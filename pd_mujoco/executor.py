@@ -25,8 +25,8 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Iterator
-from typing import Any, Callable
+from collections.abc import Callable, Iterator
+from typing import Any
 
 import dask
 from distributed import Client, LocalCluster, WorkerPlugin
@@ -48,8 +48,13 @@ def scheduler_address(scheduler: str | None = None) -> str | None:
 
 
 @contextlib.contextmanager
-def dask_client(workers: int | None = None, scheduler: str | None = None, *, timeout_s: float = 10.0,
-                log: Callable[[str], None] | None = print) -> Iterator[Client]:
+def dask_client(
+    workers: int | None = None,
+    scheduler: str | None = None,
+    *,
+    timeout_s: float = 10.0,
+    log: Callable[[str], None] | None = print,
+) -> Iterator[Client]:
     """A `distributed.Client`, closed (and a local cluster shut down) when the block ends.
 
     Args:
@@ -79,8 +84,12 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, tim
             client.close()
         return
     n = checks.check_workers(workers, flag="workers")  # refused above the cores or the memory
-    with (_quiet_cluster_logs(), dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}),
-          _local_cluster(n) as cluster, Client(cluster) as client):
+    with (
+        _quiet_cluster_logs(),
+        dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}),
+        _local_cluster(n) as cluster,
+        Client(cluster) as client,
+    ):
         if log:
             log(f"dask: local cluster, {n} worker process(es), dashboard {client.dashboard_link}")
         try:
@@ -102,8 +111,9 @@ def _local_cluster(n: int) -> LocalCluster:
     log lines (the shutdown after a Ctrl-C makes them complain about the scheduler gone) are
     not shown, while an error in a task reaches the caller through its future and the
     nannies, which log a worker's death, run in this process."""
-    from distributed.utils import get_mp_context
     from multiprocessing import forkserver
+
+    from distributed.utils import get_mp_context
 
     get_mp_context()  # the fork server's preloads
     main = threading.current_thread() is threading.main_thread()
@@ -120,8 +130,7 @@ def _local_cluster(n: int) -> LocalCluster:
             signal.signal(signal.SIGINT, previous)
     try:
         # The dashboard on a free port (":0"): several clusters may share one machine.
-        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                            dashboard_address=":0")
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0")
     except KeyboardInterrupt:  # the half-started cluster is left to the process's end
         from distributed.deploy.spec import close_clusters
 
@@ -134,8 +143,16 @@ def _local_cluster(n: int) -> LocalCluster:
 def _quiet_cluster_logs():
     """Keep a local cluster's routine start/stop chatter (and the missing-bokeh notice: the
     dashboard page needs `bokeh`, which the project does not require) off the terminal."""
-    loggers = [logging.getLogger(n) for n in ("distributed", "distributed.scheduler", "distributed.nanny",
-                                              "distributed.worker", "distributed.http.proxy")]
+    loggers = [
+        logging.getLogger(n)
+        for n in (
+            "distributed",
+            "distributed.scheduler",
+            "distributed.nanny",
+            "distributed.worker",
+            "distributed.http.proxy",
+        )
+    ]
     levels = [lg.level for lg in loggers]
     for lg in loggers:
         lg.setLevel(logging.ERROR)

@@ -17,7 +17,17 @@ from pathlib import Path
 
 from .io import atomic_write
 
-__all__ = ["MARKER", "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim", "staged_folder", "note_written"]
+__all__ = [
+    "MARKER",
+    "claim_folder",
+    "claim_file",
+    "is_result_folder",
+    "write_marker",
+    "put_in_place",
+    "FolderClaim",
+    "staged_folder",
+    "note_written",
+]
 
 
 #: The file in every result folder and atlas store this package writes; `--force` replaces
@@ -30,7 +40,7 @@ _written: list[str] = []
 
 
 #: Folder claims not yet released (released by `run_main` whatever happens).
-_claims: list["FolderClaim"] = []
+_claims: list[FolderClaim] = []
 
 
 def note_written(path: str | Path) -> None:
@@ -106,15 +116,18 @@ def _lock(lock_path: Path, flag: str, shown: str) -> int:
         try:
             fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as err:
-            raise ValueError(f"{flag} {shown!r}: cannot write in folder {str(lock_path.parent)!r}: "
-                             f"{err.strerror}") from None
+            raise ValueError(
+                f"{flag} {shown!r}: cannot write in folder {str(lock_path.parent)!r}: {err.strerror}"
+            ) from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             owner = os.read(fd, 32).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise ValueError(f"{flag} {shown!r} exists or is being written: another run (pid {owner}) is "
-                             f"writing it now; wait for it or choose another {flag}") from None
+            raise ValueError(
+                f"{flag} {shown!r} exists or is being written: another run (pid {owner}) is "
+                f"writing it now; wait for it or choose another {flag}"
+            ) from None
         try:
             same = os.stat(lock_path).st_ino == os.fstat(fd).st_ino
         except FileNotFoundError:
@@ -135,17 +148,20 @@ def is_result_folder(path: str | Path) -> bool:
 def _refuse_precious(path: Path, flag: str, shown: str) -> None:
     """Refuse, as a result folder, `/`, the home folder, the current folder or one above it."""
     real, cwd = path.resolve(), Path.cwd().resolve()
-    what = {Path(real.anchor): "the root folder", Path.home().resolve(): "the home folder",
-            cwd: "the current folder"}.get(real)
+    what = {
+        Path(real.anchor): "the root folder",
+        Path.home().resolve(): "the home folder",
+        cwd: "the current folder",
+    }.get(real)
     if what is None and real in cwd.parents:
         what = "a folder above the current one"
     if what is not None:
-        raise ValueError(f"{flag} {shown!r} is {what}; a run writes a new folder of its own: "
-                         f"choose another {flag}")
+        raise ValueError(f"{flag} {shown!r} is {what}; a run writes a new folder of its own: choose another {flag}")
 
 
-def claim_folder(out: str | os.PathLike, *, force: bool = False, flag: str = "--out",
-                 resume: bool = False) -> FolderClaim:
+def claim_folder(
+    out: str | os.PathLike, *, force: bool = False, flag: str = "--out", resume: bool = False
+) -> FolderClaim:
     """Take the result folder `out` for this run, before the run starts.
 
     Refuses, with one `ValueError` naming `flag` and the path: a regular file or a symbolic
@@ -163,8 +179,7 @@ def claim_folder(out: str | os.PathLike, *, force: bool = False, flag: str = "--
     shown = str(out)
     path = Path(os.path.abspath(out))
     if path.is_symlink():
-        raise ValueError(f"{flag} {shown!r} is a symbolic link (to {os.readlink(path)!r}); "
-                         "give the folder itself")
+        raise ValueError(f"{flag} {shown!r} is a symbolic link (to {os.readlink(path)!r}); give the folder itself")
     if path.exists() and not path.is_dir():
         raise ValueError(f"{flag} {shown!r} is a file, not a folder; choose another {flag}")
     _refuse_precious(path, flag, shown)
@@ -199,16 +214,19 @@ def claim_folder(out: str | os.PathLike, *, force: bool = False, flag: str = "--
         ours = is_result_folder(path)
         if not (ours or not any(path.iterdir())):
             claim.release()
-            raise ValueError(f"{flag} {shown!r} exists and is not a pd_mujoco result folder (it has no {MARKER} "
-                             f"file); it is never replaced: choose another {flag}")
+            raise ValueError(
+                f"{flag} {shown!r} exists and is not a pd_mujoco result folder (it has no {MARKER} "
+                f"file); it is never replaced: choose another {flag}"
+            )
         if not force:
             claim.release()
             raise ValueError(f"{flag} {shown!r} exists; pass --force to replace it")
     return claim
 
 
-def claim_file(out: str | os.PathLike, *, force: bool = False, flag: str = "--out",
-               suffix: str | None = None) -> FolderClaim:
+def claim_file(
+    out: str | os.PathLike, *, force: bool = False, flag: str = "--out", suffix: str | None = None
+) -> FolderClaim:
     """Take the output file `out` (a video, a plot) for this run, before the run starts.
 
     The file's counterpart of `claim_folder`: refuses, with one `ValueError` naming `flag`
@@ -315,8 +333,10 @@ def put_in_place(tmp: Path, claim: FolderClaim) -> None:
         if old is not None:
             os.replace(old, path)
         if err.errno in (errno.ENOTEMPTY, errno.EEXIST, errno.ENOTDIR, errno.EISDIR):
-            raise ValueError(f"{claim.shown!r} appeared while this run was writing it (another program?); "
-                             "left it as it is, this run's results were not kept") from None
+            raise ValueError(
+                f"{claim.shown!r} appeared while this run was writing it (another program?); "
+                "left it as it is, this run's results were not kept"
+            ) from None
         raise
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)

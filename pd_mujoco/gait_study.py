@@ -4,12 +4,10 @@ goes in the next release."""
 # one-house shim: written by tools_move/move.py
 import warnings as _warnings
 
-from .design.study import Study, Level, run_study, gait_file_name, claims, summary
+from .design.study import Level, Study, claims, gait_file_name, run_study, summary
 from .design.study_files import write_study
 
-_warnings.warn(
-    "pd_mujoco.gait_study is deprecated: import pd_mujoco.design.study", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.gait_study is deprecated: import pd_mujoco.design.study", DeprecationWarning, stacklevel=2)
 
 __all__ = [
     "Study",

@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .viz import media as _module
 
-_warnings.warn(
-    "pd_mujoco.media is deprecated: import pd_mujoco.viz.media", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.media is deprecated: import pd_mujoco.viz.media", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

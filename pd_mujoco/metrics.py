@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .analysis import metrics as _module
 
-_warnings.warn(
-    "pd_mujoco.metrics is deprecated: import pd_mujoco.analysis.metrics", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.metrics is deprecated: import pd_mujoco.analysis.metrics", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

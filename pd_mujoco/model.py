@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .engines.mujoco import model as _module
 
-_warnings.warn(
-    "pd_mujoco.model is deprecated: import pd_mujoco.engines.mujoco.model", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.model is deprecated: import pd_mujoco.engines.mujoco.model", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

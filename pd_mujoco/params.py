@@ -143,7 +143,7 @@ class Params:
             object.__setattr__(self, name, check(**{f"Params.{name}": getattr(self, name)}))
 
     @classmethod
-    def paper(cls) -> "Params":
+    def paper(cls) -> Params:
         """The paper's Section V values: M=0.5, m=0.05, l=0.3, g=9.81, mu=0.01, rho=1.8, nu=0.6."""
         p = _PAPER
         return cls.from_nondimensional(
@@ -153,16 +153,19 @@ class Params:
     @classmethod
     def from_nondimensional(
         cls, *, lambda_: float, rho: float, nu: float, mu: float, m: float, l: float, g: float
-    ) -> "Params":
+    ) -> Params:
         """Build from the Eq. 6 groups and the dimensional scales m [kg], l [m], g [m/s^2].
 
         Inverse of `nondimensional()`: with `nd = p.nondimensional()`,
         `Params.from_nondimensional(lambda_=nd.lambda_, rho=nd.rho, nu=nd.nu, mu=nd.mu,
         m=p.m, l=p.l, g=p.g)` equals `p` to floating point (a few ulp).
         """
-        checked = dict(zip(("lambda_", "rho", "nu", "mu"),
-                           checks.finite(**{f"Params.{n}": v for n, v in
-                                            dict(lambda_=lambda_, rho=rho, nu=nu, mu=mu).items()})))
+        checked = dict(
+            zip(
+                ("lambda_", "rho", "nu", "mu"),
+                checks.finite(**{f"Params.{n}": v for n, v in dict(lambda_=lambda_, rho=rho, nu=nu, mu=mu).items()}),
+            )
+        )
         scales: dict[str, Any] = {"Params.m": m, "Params.l": l, "Params.g": g}
         m, l, g = checks.positive(**scales)
         omega_n = math.sqrt(g / l)
@@ -196,11 +199,11 @@ class Params:
             force_N=self.m * self.g,
         )
 
-    def pdc(self) -> "Params":
+    def pdc(self) -> Params:
         """The conventional pendulum-driven cart: the same robot with k = c = 0."""
         return dataclasses.replace(self, k=0.0, c=0.0)
 
-    def for_system(self, system: str) -> "Params":
+    def for_system(self, system: str) -> Params:
         """The parameters `system` runs with: `pdc()` for "pdc", `self` for "viscoelastic".
 
         Raises:
@@ -210,7 +213,7 @@ class Params:
             raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
         return self.pdc() if system == "pdc" else self
 
-    def replace(self, **changes: float) -> "Params":
+    def replace(self, **changes: float) -> Params:
         """A copy with some fields changed; non-dimensional names (lambda_, rho, nu) allowed.
 
         Dimensional and non-dimensional changes are applied in that order: e.g.
@@ -228,8 +231,13 @@ class Params:
             groups = dataclasses.asdict(out.nondimensional())
             groups.update(nd)
             out = Params.from_nondimensional(
-                lambda_=groups["lambda_"], rho=groups["rho"], nu=groups["nu"], mu=out.mu,
-                m=out.m, l=out.l, g=out.g,
+                lambda_=groups["lambda_"],
+                rho=groups["rho"],
+                nu=groups["nu"],
+                mu=out.mu,
+                m=out.m,
+                l=out.l,
+                g=out.g,
             )
         return out
 

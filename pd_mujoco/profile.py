@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .targets import eq8 as _module
 
-_warnings.warn(
-    "pd_mujoco.profile is deprecated: import pd_mujoco.targets.eq8", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.profile is deprecated: import pd_mujoco.targets.eq8", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

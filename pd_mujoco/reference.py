@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .engines import exact as _module
 
-_warnings.warn(
-    "pd_mujoco.reference is deprecated: import pd_mujoco.engines.exact", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.reference is deprecated: import pd_mujoco.engines.exact", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

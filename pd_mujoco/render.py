@@ -6,7 +6,5 @@ import warnings as _warnings
 
 from .viz import render as _module
 
-_warnings.warn(
-    "pd_mujoco.render is deprecated: import pd_mujoco.viz.render", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.render is deprecated: import pd_mujoco.viz.render", DeprecationWarning, stacklevel=2)
 _sys.modules[__name__] = _module

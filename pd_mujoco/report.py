@@ -130,14 +130,18 @@ def num(x: object, digits: int = 3) -> str:
 def _provenance(run: Run) -> list[str]:
     p = run.summary.get("provenance")
     if not isinstance(p, dict):
-        return ["!!! warning \"How this was obtained: not recorded\"",
-                f"    `{run.path.name}` was written before runs recorded their command, commit, date and machine.",
-                ""]
-    lines = ["!!! info \"How this was obtained\"",
-             f"    - command: `{p.get('command')}`",
-             f"    - commit: `{p.get('commit')}`",
-             f"    - date: {p.get('date')}",
-             f"    - machine: {p.get('machine')}"]
+        return [
+            '!!! warning "How this was obtained: not recorded"',
+            f"    `{run.path.name}` was written before runs recorded their command, commit, date and machine.",
+            "",
+        ]
+    lines = [
+        '!!! info "How this was obtained"',
+        f"    - command: `{p.get('command')}`",
+        f"    - commit: `{p.get('commit')}`",
+        f"    - date: {p.get('date')}",
+        f"    - machine: {p.get('machine')}",
+    ]
     versions = p.get("versions") or {}
     if versions:
         lines.append("    - versions: " + ", ".join(f"{k} {v}" for k, v in versions.items() if v))
@@ -159,33 +163,53 @@ def _flags(run: Run, flag: str) -> list[str]:
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "| " + " | ".join("---" for _ in header) + " |",
-            *("| " + " | ".join(r) + " |" for r in rows), ""]
+    return [
+        "| " + " | ".join(header) + " |",
+        "| " + " | ".join("---" for _ in header) + " |",
+        *("| " + " | ".join(r) + " |" for r in rows),
+        "",
+    ]
 
 
 # --- cross-validation (scripts/crossval.py) ----------------------------------------------
-CROSSVAL_COLUMNS = ["scenario", "theta err [rad]", "x err [mm]", "x bound [mm]", "stick fraction MuJoCo / reference",
-                    "N err, 99th pct. [N]", "steps off the floor", "passed"]
+CROSSVAL_COLUMNS = [
+    "scenario",
+    "theta err [rad]",
+    "x err [mm]",
+    "x bound [mm]",
+    "stick fraction MuJoCo / reference",
+    "N err, 99th pct. [N]",
+    "steps off the floor",
+    "passed",
+]
 
 
 def crossval_row(name: str, s: dict) -> list[str]:
     """One scenario's row of the cross-validation table (`CROSSVAL_COLUMNS`)."""
-    return [f"`{name}`", num(s["max_abs_theta_err_rad"]), num(1e3 * s["max_abs_x_err_m"]),
-            num(1e3 * s["x_err_bound_m"]),
-            f"{num(s['stick_fraction_mujoco'])} / {num(s['stick_fraction_reference'])}",
-            num(s["normal_force_err_closed_form_p99_N"]), num(s["steps_off_floor_mujoco"]),
-            "yes" if s["passed"] else "**no**"]
+    return [
+        f"`{name}`",
+        num(s["max_abs_theta_err_rad"]),
+        num(1e3 * s["max_abs_x_err_m"]),
+        num(1e3 * s["x_err_bound_m"]),
+        f"{num(s['stick_fraction_mujoco'])} / {num(s['stick_fraction_reference'])}",
+        num(s["normal_force_err_closed_form_p99_N"]),
+        num(s["steps_off_floor_mujoco"]),
+        "yes" if s["passed"] else "**no**",
+    ]
 
 
 @page("crossval", "crossval.md", "Cross-validation: MuJoCo against the exact reference")
 def _crossval(runs: list[Run], here: Path) -> list[str]:
-    lines = ["Each scenario runs on MuJoCo and on the exact stick-slip reference ODE",
-             "(`pd_mujoco.engines.exact`, newtonian normal force) from the same start. A scenario passes",
-             "when theta stays within the theta bound, x within its bound (max(0.1 mm, 0.5 % of the",
-             "x range), `pd_mujoco.analysis.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every",
-             "step where the reference's does. The normal-force column compares MuJoCo's contact force",
-             "with the closed form on MuJoCo's own motion (reported, not asserted). The scenarios and",
-             "why each was chosen: `pd_mujoco.analysis.crossval`.", ""]
+    lines = [
+        "Each scenario runs on MuJoCo and on the exact stick-slip reference ODE",
+        "(`pd_mujoco.engines.exact`, newtonian normal force) from the same start. A scenario passes",
+        "when theta stays within the theta bound, x within its bound (max(0.1 mm, 0.5 % of the",
+        "x range), `pd_mujoco.analysis.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every",
+        "step where the reference's does. The normal-force column compares MuJoCo's contact force",
+        "with the closed form on MuJoCo's own motion (reported, not asserted). The scenarios and",
+        "why each was chosen: `pd_mujoco.analysis.crossval`.",
+        "",
+    ]
     for run in runs:
         s = run.summary
         contact = _flags(run, "--contact")
@@ -195,8 +219,11 @@ def _crossval(runs: list[Run], here: Path) -> list[str]:
         passed = sum(1 for v in scen.values() if v["passed"])
         lines += [f"## With {label}", ""]
         lines += _provenance(run)
-        lines += [f"{num(s['periods'])} excitation periods per excited scenario; theta bound "
-                  f"{num(s['theta_bound_rad'])} rad. {passed} of {len(scen)} scenarios meet the bounds.", ""]
+        lines += [
+            f"{num(s['periods'])} excitation periods per excited scenario; theta bound "
+            f"{num(s['theta_bound_rad'])} rad. {passed} of {len(scen)} scenarios meet the bounds.",
+            "",
+        ]
         lines += _table(CROSSVAL_COLUMNS, [crossval_row(name, v) for name, v in scen.items()])
         rows = []
         for name, v in scen.items():
@@ -204,8 +231,14 @@ def _crossval(runs: list[Run], here: Path) -> list[str]:
             if "error" in pv:
                 rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), "-", pv["error"]])
             else:
-                rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), num(1e3 * pv["final_x_reference_m"]),
-                             num(1e3 * pv["max_abs_x_diff_m"])])
+                rows.append(
+                    [
+                        f"`{name}`",
+                        num(1e3 * v["final_x_reference_m"]),
+                        num(1e3 * pv["final_x_reference_m"]),
+                        num(1e3 * pv["max_abs_x_diff_m"]),
+                    ]
+                )
         lines += ["The `paper` normal-force variant (SPEC), on the exact engine, beside the newtonian one:", ""]
         lines += _table(["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows)
         lines += _figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
@@ -245,15 +278,21 @@ def section_v_rows(summary: dict) -> list[list[str]]:
 
 @page("run_cycle", "section_v.md", "Closed-loop locomotion (the paper's Section V)")
 def _section_v(runs: list[Run], here: Path) -> list[str]:
-    lines = ["`scripts/run_cycle.py` tracks the repaired seven-phase Eq. 8 profile in closed loop",
-             "(`pd_mujoco.control.TrackingLaw`) on each system. The paper's columns are its reported",
-             "values (ten cycles), quoted for comparison, not computed here.", ""]
+    lines = [
+        "`scripts/run_cycle.py` tracks the repaired seven-phase Eq. 8 profile in closed loop",
+        "(`pd_mujoco.control.TrackingLaw`) on each system. The paper's columns are its reported",
+        "values (ten cycles), quoted for comparison, not computed here.",
+        "",
+    ]
     for run in runs:
         s = run.summary
         systems = list(s["systems"])
         cycles = {s["systems"][k]["cycles"] for k in systems}
-        lines += [f"## {', '.join(systems)}: {', '.join(map(str, sorted(cycles)))} cycles, engine {s['engine']}, "
-                  f"normal force {s['normal_force']}", ""]
+        lines += [
+            f"## {', '.join(systems)}: {', '.join(map(str, sorted(cycles)))} cycles, engine {s['engine']}, "
+            f"normal force {s['normal_force']}",
+            "",
+        ]
         lines += _provenance(run)
         header = ["quantity"] + systems + [f"paper: {k}" for k in systems]
         lines += _table(header, section_v_rows(s))
@@ -263,25 +302,41 @@ def _section_v(runs: list[Run], here: Path) -> list[str]:
             pv, pp = paper.get("viscoelastic"), paper.get("pdc")
             theirs = None
             if pv and pp:
-                theirs = {"progression": (pv["distance_10_cycles_m"] - pp["distance_10_cycles_m"])
-                          / pv["distance_10_cycles_m"],
-                          "energy": (pp["energy_10_cycles_J"] - pv["energy_10_cycles_J"]) / pv["energy_10_cycles_J"]}
-            rows = [[name, num(100 * ours[key]), num(100 * theirs[key]) if theirs and key in theirs else ""]
-                    for name, key in (("progression, (x_v - x_p) / x_v", "progression"),
-                                      ("energy saving, (E_p - E_v) / E_v", "energy"),
-                                      ("torque saving, (u_p - u_v) / u_v", "max_torque"))]
-            lines += ["The paper's ratios, computed the way it computes them (relative to the viscoelastic",
-                      "robot's value), in %:", ""]
+                theirs = {
+                    "progression": (pv["distance_10_cycles_m"] - pp["distance_10_cycles_m"])
+                    / pv["distance_10_cycles_m"],
+                    "energy": (pp["energy_10_cycles_J"] - pv["energy_10_cycles_J"]) / pv["energy_10_cycles_J"],
+                }
+            rows = [
+                [name, num(100 * ours[key]), num(100 * theirs[key]) if theirs and key in theirs else ""]
+                for name, key in (
+                    ("progression, (x_v - x_p) / x_v", "progression"),
+                    ("energy saving, (E_p - E_v) / E_v", "energy"),
+                    ("torque saving, (u_p - u_v) / u_v", "max_torque"),
+                )
+            ]
+            lines += [
+                "The paper's ratios, computed the way it computes them (relative to the viscoelastic",
+                "robot's value), in %:",
+                "",
+            ]
             lines += _table(["ratio", "ours [%]", "paper [%]"], rows)
             same = s.get("same_profile")
-            lines += [("Both systems ran the same profile: with the newtonian normal force the base's motion "
-                       "depends on theta(t) alone, so the distances agree and the joint changes the torque "
-                       "and the energy." if same else
-                       "The systems ran different profiles (each its own), as listed below."), ""]
+            lines += [
+                (
+                    "Both systems ran the same profile: with the newtonian normal force the base's motion "
+                    "depends on theta(t) alone, so the distances agree and the joint changes the torque "
+                    "and the energy."
+                    if same
+                    else "The systems ran different profiles (each its own), as listed below."
+                ),
+                "",
+            ]
         prof_rows = []
         for k, prof in s["profile"].items():
-            prof_rows.append([k, ", ".join(f"{name} = {num(v) if isinstance(v, (int, float)) else v}"
-                                           for name, v in prof.items())])
+            prof_rows.append(
+                [k, ", ".join(f"{name} = {num(v) if isinstance(v, (int, float)) else v}" for name, v in prof.items())]
+            )
         lines += ["Profiles run:", ""] + _table(["system", "profile"], prof_rows)
         lines += _figure(run, "fig_one_cycle.png", here, "the first cycle (cf. the paper's Fig. 9)")
         lines += _figure(run, "fig_cycles.png", here, "all cycles (cf. the paper's Fig. 10)")
@@ -291,15 +346,20 @@ def _section_v(runs: list[Run], here: Path) -> list[str]:
 # --- Section IV dynamics (scripts/bifurcation.py) -----------------------------------------
 def windows_text(windows: list) -> str:
     """Class windows as one line: "period-1 on [0.15, 1.42] (190 values); ..."."""
-    return "; ".join(f"{w['class']} on [{num(w['start'], 4)}, {num(w['stop'], 4)}] ({w['count']} values)" for w in windows)
+    return "; ".join(
+        f"{w['class']} on [{num(w['start'], 4)}, {num(w['stop'], 4)}] ({w['count']} values)" for w in windows
+    )
 
 
 @page("bifurcation", "dynamics.md", "Nonlinear dynamics (the paper's Section IV)")
 def _dynamics(runs: list[Run], here: Path) -> list[str]:
-    lines = ["`scripts/bifurcation.py` sweeps one parameter of the open-loop robot and classifies the",
-             "stroboscopic section at each value (period-k, quasi-periodic or chaotic, or the base",
-             "leaving the floor; `pd_mujoco.analysis`). The paper's windows are those it reports; it",
-             "does not say which value it held fixed in each sweep.", ""]
+    lines = [
+        "`scripts/bifurcation.py` sweeps one parameter of the open-loop robot and classifies the",
+        "stroboscopic section at each value (period-k, quasi-periodic or chaotic, or the base",
+        "leaving the floor; `pd_mujoco.analysis`). The paper's windows are those it reports; it",
+        "does not say which value it held fixed in each sweep.",
+        "",
+    ]
     for run in runs:
         s = run.summary
         st = s["settings"]
@@ -308,15 +368,24 @@ def _dynamics(runs: list[Run], here: Path) -> list[str]:
         lines += [f"## Sweep of {param}: {len(values)} values", ""]
         lines += _provenance(run)
         fixed = ", ".join(f"{k} = {num(v)}" for k, v in (st.get("fixed") or {}).items()) or "the paper's values"
-        lines += [f"Engine {st.get('engine')}, excitation {st.get('excitation_mode')}, normal force "
-                  f"{st.get('normal_force')}; {num(st.get('n_transient'))} transient and {num(st.get('n_periods'))} "
-                  f"sampled periods; fixed: {fixed}.", ""]
-        lines += _table(["class", "from", "to", "values"],
-                        [[w["class"], num(w["start"], 4), num(w["stop"], 4), num(w["count"])] for w in s["windows"]])
+        lines += [
+            f"Engine {st.get('engine')}, excitation {st.get('excitation_mode')}, normal force "
+            f"{st.get('normal_force')}; {num(st.get('n_transient'))} transient and {num(st.get('n_periods'))} "
+            f"sampled periods; fixed: {fixed}.",
+            "",
+        ]
+        lines += _table(
+            ["class", "from", "to", "values"],
+            [[w["class"], num(w["start"], 4), num(w["stop"], 4), num(w["count"])] for w in s["windows"]],
+        )
         paper = s.get("paper_windows")
         if paper:
-            lines += ["The paper: " + "; ".join(f"{k} on [{num(v[0], 4)}, {num(v[1], 4)}]" for k, v in paper.items()
-                                                if isinstance(v, list)) + ".", ""]
+            lines += [
+                "The paper: "
+                + "; ".join(f"{k} on [{num(v[0], 4)}, {num(v[1], 4)}]" for k, v in paper.items() if isinstance(v, list))
+                + ".",
+                "",
+            ]
         exps = [v["lyapunov_exponent"] for v in values if v.get("lyapunov_exponent") is not None]
         prog = [abs(v["mean_progression_per_period"]) for v in values]
         facts = [f"largest |mean progression| {num(max(prog))} l per period"]
@@ -325,9 +394,10 @@ def _dynamics(runs: list[Run], here: Path) -> list[str]:
         lines += ["Over the sweep: " + "; ".join(facts) + ".", ""]
         if s.get("variants"):
             lines += ["The same sweep under every reading of the paper (excitation x normal force):", ""]
-            lines += _table(["excitation", "normal force", "windows found"],
-                            [[v["excitation_mode"], v["normal_force"], windows_text(v["windows"])]
-                             for v in s["variants"]])
+            lines += _table(
+                ["excitation", "normal force", "windows found"],
+                [[v["excitation_mode"], v["normal_force"], windows_text(v["windows"])] for v in s["variants"]],
+            )
         lines += _figure(run, "bifurcation.png", here, f"orbit diagram over {param}")
     return lines
 
@@ -344,28 +414,40 @@ def gait_rows(summary: dict) -> list[list[str]]:
     designs = list(summary["designs"])
     rows = []
     for c in summary["comparison"]:
+
         def speed(key, d):
             v = c[key].get(d)
             if v is None:
                 return "none found"
             return num(_cms(v)) + ("" if c["converged"].get(d) else " (n.c.)")
+
         ratio = (c.get("speed_ratio_vs_pdc") or {}).get("viscoelastic")
-        rows.append([f"{num(torque_limit_of(c))} N m", *(speed("settled_speed_m_per_s", d) for d in designs),
-                     *(speed("from_rest_speed_m_per_s", d) for d in designs), num(ratio)])
+        rows.append(
+            [
+                f"{num(torque_limit_of(c))} N m",
+                *(speed("settled_speed_m_per_s", d) for d in designs),
+                *(speed("from_rest_speed_m_per_s", d) for d in designs),
+                num(ratio),
+            ]
+        )
     return rows
 
 
 @page("gait_study", "gaits.md", "Gait design: which actuation design is fastest?")
 def _gaits(runs: list[Run], here: Path) -> list[str]:
-    lines = ["`scripts/optimize_gait.py` bounds the peak motor torque and lets each design find its",
-             "fastest gait (`pd_mujoco.design.study`; how it works: the studies page). Speeds in cm/s;",
-             "\"n.c.\": the best search and the best one from a different start disagree by more than the",
-             "tolerance (1 % pdc and viscoelastic, 2 % series).", "",
-             "Against the paper: the paper optimises no gait; it reports the viscoelastic robot ahead of",
-             "the PDC under its one Section V profile. Here each design has its own fastest gait under",
-             "the same torque bound: a last-column ratio above 1 agrees with the paper in direction, and",
-             "the first-cycles columns show the start from rest, which the paper's comparison does not",
-             "cover. The reasoning and the departures: the studies page.", ""]
+    lines = [
+        "`scripts/optimize_gait.py` bounds the peak motor torque and lets each design find its",
+        "fastest gait (`pd_mujoco.design.study`; how it works: the studies page). Speeds in cm/s;",
+        '"n.c.": the best search and the best one from a different start disagree by more than the',
+        "tolerance (1 % pdc and viscoelastic, 2 % series).",
+        "",
+        "Against the paper: the paper optimises no gait; it reports the viscoelastic robot ahead of",
+        "the PDC under its one Section V profile. Here each design has its own fastest gait under",
+        "the same torque bound: a last-column ratio above 1 agrees with the paper in direction, and",
+        "the first-cycles columns show the start from rest, which the paper's comparison does not",
+        "cover. The reasoning and the departures: the studies page.",
+        "",
+    ]
     for run in runs:
         s = run.summary
         st = s["settings"]
@@ -373,20 +455,35 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
         lines += [f"## {st.get('family')} gaits, {st.get('objective')} objective, {st.get('rules')} rules", ""]
         lines += _provenance(run)
         budgets = ", ".join(f"{d} {num(b)}" for d, b in (st.get("budget_per_answer") or {}).items())
-        lines += [f"Budget per answer (evaluations): {budgets}; seed {num(st.get('seed'))}; "
-                  f"{num(st.get('restarts'))} restarts; wall time {num(st.get('wall_time_s'))} s.", ""]
-        header = (["peak torque bound"] + [f"{d} settled" for d in designs]
-                  + [f"{d}, first {num(st.get('from_rest_cycles'))} cycles" for d in designs]
-                  + ["viscoelastic / pdc (settled)"])
+        lines += [
+            f"Budget per answer (evaluations): {budgets}; seed {num(st.get('seed'))}; "
+            f"{num(st.get('restarts'))} restarts; wall time {num(st.get('wall_time_s'))} s.",
+            "",
+        ]
+        header = (
+            ["peak torque bound"]
+            + [f"{d} settled" for d in designs]
+            + [f"{d}, first {num(st.get('from_rest_cycles'))} cycles" for d in designs]
+            + ["viscoelastic / pdc (settled)"]
+        )
         lines += _table(header, gait_rows(s))
-        ratios = [c["speed_ratio_vs_pdc"]["viscoelastic"] for c in s["comparison"]
-                  if (c.get("speed_ratio_vs_pdc") or {}).get("viscoelastic") is not None]
+        ratios = [
+            c["speed_ratio_vs_pdc"]["viscoelastic"]
+            for c in s["comparison"]
+            if (c.get("speed_ratio_vs_pdc") or {}).get("viscoelastic") is not None
+        ]
         if ratios:
-            lines += [f"The viscoelastic design's settled speed is {num(min(ratios))} to {num(max(ratios))} x the "
-                      f"PDC's over these bounds.", ""]
+            lines += [
+                f"The viscoelastic design's settled speed is {num(min(ratios))} to {num(max(ratios))} x the "
+                f"PDC's over these bounds.",
+                "",
+            ]
         dis = s.get("mujoco_disagreements") or []
-        lines += [f"MuJoCo re-runs from rest that disagree with the evaluator by more than "
-                  f"{num(100 * s['mujoco_tolerance'])} %: " + (", ".join(dis) if dis else "none") + ".", ""]
+        lines += [
+            f"MuJoCo re-runs from rest that disagree with the evaluator by more than "
+            f"{num(100 * s['mujoco_tolerance'])} %: " + (", ".join(dis) if dis else "none") + ".",
+            "",
+        ]
         lines += _figure(run, "front.png", here, "speed against the torque bound and against cost of transport")
         lines += _figure(run, "gaits.png", here, "each design's fastest gait, re-run in MuJoCo")
     return lines
@@ -396,27 +493,36 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
 def atlas_rows(summary: dict) -> list[list[str]]:
     """One row per class: its points and its share of the done points [%]."""
     done = summary["done_points"]
-    return [[name, num(n), num(100 * n / done) if done else "-"]
-            for name, n in sorted(summary["classes"].items(), key=lambda kv: -kv[1])]
+    return [
+        [name, num(n), num(100 * n / done) if done else "-"]
+        for name, n in sorted(summary["classes"].items(), key=lambda kv: -kv[1])
+    ]
 
 
 @page("atlas", "atlas.md", "Parameter atlas: where non-period-1 motion lives")
 def _atlas(runs: list[Run], here: Path) -> list[str]:
-    lines = ["`scripts/atlas.py run` classifies the settled motion at every point of a grid over",
-             "(h, omega, rho, nu) (`pd_mujoco.atlas`); each run folder holds the store's",
-             "`atlas.py info --json` (`summary.json`) and its figures.", "",
-             "Against the paper: the paper reports a window of chaos at its parameters (rho 1.8,",
-             "nu 0.6); the class counts below show how little non-period-1 motion stays on the floor",
-             "once orbits have settled, and where it lives instead (low rho or nu). The point-by-point",
-             "comparison with the paper's windows, checked on three engines: the studies page.", ""]
+    lines = [
+        "`scripts/atlas.py run` classifies the settled motion at every point of a grid over",
+        "(h, omega, rho, nu) (`pd_mujoco.atlas`); each run folder holds the store's",
+        "`atlas.py info --json` (`summary.json`) and its figures.",
+        "",
+        "Against the paper: the paper reports a window of chaos at its parameters (rho 1.8,",
+        "nu 0.6); the class counts below show how little non-period-1 motion stays on the floor",
+        "once orbits have settled, and where it lives instead (low rho or nu). The point-by-point",
+        "comparison with the paper's windows, checked on three engines: the studies page.",
+        "",
+    ]
     for run in runs:
         s = run.summary
         axes = ", ".join(f"{k} ({len(v)} values, {num(min(v))} to {num(max(v))})" for k, v in s["axes"].items())
         lines += [f"## {' x '.join(str(len(v)) for v in s['axes'].values())} = {num(s['points'])} points", ""]
         lines += _provenance(run)
         pu = s.get("periods_used") or {}
-        lines += [f"Axes: {axes}. {num(s['done_points'])} of {num(s['points'])} points done; "
-                  f"{num(pu.get('mean'))} periods per point on average (max {num(pu.get('max'))}).", ""]
+        lines += [
+            f"Axes: {axes}. {num(s['done_points'])} of {num(s['points'])} points done; "
+            f"{num(pu.get('mean'))} periods per point on average (max {num(pu.get('max'))}).",
+            "",
+        ]
         lines += _table(["class", "points", "share [%]"], atlas_rows(s))
         for f in run.figures():
             lines += _figure(run, f.name, here, f.stem.replace("_", " "))
@@ -439,9 +545,18 @@ def build_pages(run_dirs: Iterable[str | Path], out_dir: str | Path) -> list[Pat
             continue
         body = pg.build(mine, out_dir)
         sources = ", ".join(f"`{Path(os.path.relpath(r.path, out_dir)).as_posix()}`" for r in mine)
-        text = "\n".join([f"# {pg.title}", "",
-                          f"<!-- Generated by scripts/report.py from {sources}; do not edit: rerun it. -->", "",
-                          *body]).rstrip() + "\n"
+        text = (
+            "\n".join(
+                [
+                    f"# {pg.title}",
+                    "",
+                    f"<!-- Generated by scripts/report.py from {sources}; do not edit: rerun it. -->",
+                    "",
+                    *body,
+                ]
+            ).rstrip()
+            + "\n"
+        )
         path = out_dir / pg.filename
         atomic_write(path, text)
         written.append(path)

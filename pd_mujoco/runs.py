@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .io import atomic_write
 from .params import PARAM_FIELDS, SYSTEMS, Params
 from .targets.gait import design_system
 from .targets.records import target_from_dict
 from .targets.target import Target, check_target
 from .trajectory import Trajectory
-from .io import atomic_write
 
 __all__ = ["SUMMARY_FILE", "RUN_LABELS", "label_system", "trajectory_file", "save_run", "load_run"]
 
@@ -74,12 +74,13 @@ def save_run(directory: str | Path, summary: dict, trajectories: dict, targets: 
     atomic_write(directory / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
     for label, traj in trajectories.items():
         target = targets[label]
-        traj.to_csv(directory / trajectory_file(label),
-                    extra={"theta_d_rad": target.angle(traj.t), "theta_dot_d_rad_per_s": target.velocity(traj.t)})
+        traj.to_csv(
+            directory / trajectory_file(label),
+            extra={"theta_d_rad": target.angle(traj.t), "theta_dot_d_rad_per_s": target.velocity(traj.t)},
+        )
 
 
-def load_run(directory: str | Path,
-             systems: Sequence[str] = SYSTEMS) -> tuple[dict[str, Trajectory], Target | None]:
+def load_run(directory: str | Path, systems: Sequence[str] = SYSTEMS) -> tuple[dict[str, Trajectory], Target | None]:
     """Read a run folder: ({label: Trajectory}, target or None), for the labels `systems`
     (from `RUN_LABELS`: the systems, or "series").
 

@@ -4,12 +4,10 @@ the next release."""
 # one-house shim: written by tools_move/move.py
 import warnings as _warnings
 
-from .envs.suite import Locomote, TrackProfile, Excite, TrackingPolicy, TASKS, CONTROL_TIMESTEP, TIME_LIMIT, load
 from .envs.physics import Physics
+from .envs.suite import CONTROL_TIMESTEP, TASKS, TIME_LIMIT, Excite, Locomote, TrackingPolicy, TrackProfile, load
 
-_warnings.warn(
-    "pd_mujoco.suite is deprecated: import pd_mujoco.envs.suite", DeprecationWarning, stacklevel=2
-)
+_warnings.warn("pd_mujoco.suite is deprecated: import pd_mujoco.envs.suite", DeprecationWarning, stacklevel=2)
 
 __all__ = [
     "Locomote",

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
-from typing import Any, NamedTuple
 
 from .io import atomic_write
 from .params import Params
@@ -177,18 +177,28 @@ class Trajectory:
     def liftoff_summary(self) -> dict:
         """JSON-ready: intervals_s (list of [start, end]), time_off_floor_s, rows_off_floor."""
         iv = self.liftoff_intervals
-        return {"intervals_s": iv.tolist(), "time_off_floor_s": float(np.sum(iv[:, 1] - iv[:, 0])),
-                "rows_off_floor": int(np.count_nonzero(self.normal_force <= 0))}
+        return {
+            "intervals_s": iv.tolist(),
+            "time_off_floor_s": float(np.sum(iv[:, 1] - iv[:, 0])),
+            "rows_off_floor": int(np.count_nonzero(self.normal_force <= 0)),
+        }
 
-    def window(self, t0: float, t1: float) -> "Trajectory":
+    def window(self, t0: float, t1: float) -> Trajectory:
         """The samples with t0 <= t <= t1 (same metadata)."""
         keep = (self.t >= t0) & (self.t <= t1)
         return self._select(keep)
 
-    def _select(self, keep) -> "Trajectory":
+    def _select(self, keep) -> Trajectory:
         kwargs = {name: getattr(self, name)[keep] for name in FIELDS}
-        return Trajectory(**kwargs, params=self.params, system=self.system, engine=self.engine,
-                          switch_times=self.switch_times, divergence=self.divergence, info=dict(self.info))
+        return Trajectory(
+            **kwargs,
+            params=self.params,
+            system=self.system,
+            engine=self.engine,
+            switch_times=self.switch_times,
+            divergence=self.divergence,
+            info=dict(self.info),
+        )
 
     def to_csv(self, path: str | Path, extra: dict[str, np.ndarray] | None = None) -> None:
         """Write the record as CSV with unit-suffixed columns (`CSV_COLUMNS`), atomically.
@@ -208,12 +218,14 @@ class Trajectory:
         order[at:at] = list(extra)
         cols.update(extra)
         table = np.column_stack([np.asarray(cols[c], dtype=float) for c in order])
-        atomic_write(path, lambda tmp: np.savetxt(tmp, table, delimiter=",", header=",".join(order), comments="",
-                                                  fmt="%.12g"))
+        atomic_write(
+            path, lambda tmp: np.savetxt(tmp, table, delimiter=",", header=",".join(order), comments="", fmt="%.12g")
+        )
 
     @classmethod
-    def from_csv(cls, path: str | Path, params: Params, system: str = "viscoelastic",
-                 engine: str = "mujoco") -> "Trajectory":
+    def from_csv(
+        cls, path: str | Path, params: Params, system: str = "viscoelastic", engine: str = "mujoco"
+    ) -> Trajectory:
         """Read a CSV written by `to_csv`; columns it does not know go to `info["columns"]`."""
         path = Path(path)
         with open(path) as f:
@@ -238,7 +250,7 @@ class Trajectory:
         return np.column_stack([getattr(self, name).astype(float) for name in FIELDS])
 
     @classmethod
-    def from_array(cls, table: np.ndarray, params: Params, **metadata: Any) -> "Trajectory":
+    def from_array(cls, table: np.ndarray, params: Params, **metadata: Any) -> Trajectory:
         """Inverse of `as_array`: an (n, 11) array with the columns of `FIELDS`, in order
         (stick: > 0.5 is True); `metadata` as the constructor's (system, engine, ...)."""
         table = np.asarray(table, dtype=float)

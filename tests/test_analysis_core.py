@@ -8,13 +8,13 @@ import pytest
 from scipy.linalg import expm
 
 from pd_mujoco.analysis import classify_orbit, detect_period
+from pd_mujoco.analysis.bifurcation import make_case
 from pd_mujoco.analysis.lyapunov import benettin
 from pd_mujoco.analysis.poincare import stroboscopic
 from pd_mujoco.engines import kernel as K
 from pd_mujoco.engines import kernel_runs as KR
-from pd_mujoco.analysis.bifurcation import make_case
-from pd_mujoco.engines.sweeps import kernel_params
 from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.sweeps import kernel_params
 
 
 def test_stroboscopic_picks_one_point_per_period_at_the_phase():
@@ -38,7 +38,7 @@ def test_kernel_sections_are_the_run_at_whole_periods():
     y0 = np.array([-math.pi / 3, 0.0, 0.0, 0.0])
     sections, _, _ = KR.run_batch(y0[None], par[None], 64, 3, 5)
     _, y, _, _ = KR.simulate_history(y0, par, 64, 8)
-    np.testing.assert_array_equal(sections[0], y[3 * 64::64])
+    np.testing.assert_array_equal(sections[0], y[3 * 64 :: 64])
 
 
 def test_benettin_step_pulls_the_twin_back_to_d0_along_the_separation():
@@ -48,7 +48,9 @@ def test_benettin_step_pulls_the_twin_back_to_d0_along_the_separation():
     twin = ref + np.array([3e-6, -4e-6, 7.0, 12e-6])  # 13e-6 away over (theta, theta', X')
     log_ratio = B.renormalise(ref, twin, 1e-8, B.SECTION_AXES)
     assert log_ratio == pytest.approx(math.log(13e-6 / 1e-8), rel=1e-12)
-    np.testing.assert_allclose(twin - ref, np.array([3, -4, 0, 12]) / 13 * 1e-8, rtol=1e-6, atol=1e-22)  # (cancellation)
+    np.testing.assert_allclose(
+        twin - ref, np.array([3, -4, 0, 12]) / 13 * 1e-8, rtol=1e-6, atol=1e-22
+    )  # (cancellation)
     assert twin[2] == ref[2]  # X, which drifts, is the reference's
     fresh = np.empty(4)
     B.start_twin(ref, fresh, 1e-8, B.START_AXES)
@@ -94,7 +96,7 @@ def test_logistic_map_has_exponent_ln2():
 
 def test_damped_oscillator_exponent_is_its_decay_rate():
     wn, zeta, dt = 2.0, 0.1, 0.5
-    flow = expm(np.array([[0.0, 1.0], [-wn**2, -2 * zeta * wn]]) * dt)
+    flow = expm(np.array([[0.0, 1.0], [-(wn**2), -2 * zeta * wn]]) * dt)
     lam = benettin(lambda x: x @ flow.T, [1.0, 0.0], dt=dt, n_steps=4000)
     assert lam == pytest.approx(-zeta * wn, rel=0.01)
 
@@ -119,8 +121,9 @@ def _assert_kernel_follows_reference(fixed: dict, n_per: int, samples_per_period
     params, exc = case.params, case.excitation
     tau, y, stick, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], kernel_params(case), 256, n_per)
     duration = n_per * exc.period(params)
-    ref = simulate_reference(params, duration, inputs=lambda t: exc.inputs(t, params),
-                             sample_dt=duration / (n_per * samples_per_period))
+    ref = simulate_reference(
+        params, duration, inputs=lambda t: exc.inputs(t, params), sample_dt=duration / (n_per * samples_per_period)
+    )
     wn, l = params.omega_n, params.l
     ours = np.column_stack([np.interp(ref.t * wn, tau, y[:, i]) for i in range(4)])
     np.testing.assert_allclose(ours[:, 0], ref.theta, atol=1e-5)
@@ -141,10 +144,13 @@ def test_kernel_catches_a_slip_that_reverses_within_the_step_it_starts():
     _assert_kernel_follows_reference({"omega": 0.5223618090452261}, 6)
 
 
-@pytest.mark.parametrize("case, sticks", [
-    (dict(h=0.5, omega=1.7, mu=0.1), True),  # sticks ~70 % of each period
-    (dict(h=1.0, omega=0.9), False),  # never sticks; the slip reverses twice a period
-])
+@pytest.mark.parametrize(
+    "case, sticks",
+    [
+        (dict(h=0.5, omega=1.7, mu=0.1), True),  # sticks ~70 % of each period
+        (dict(h=1.0, omega=0.9), False),  # never sticks; the slip reverses twice a period
+    ],
+)
 def test_kernel_exponent_across_stick_slip_equals_floquet_multiplier(case, sticks):
     """At a stable period-one orbit with stick-slip switches or slip reversals, the Benettin
     exponent of the kernel equals log|largest eigenvalue| / T of the period map's Jacobian
@@ -184,8 +190,8 @@ def test_period_one_orbit_has_the_excitations_mirror_symmetry(normal_force):
     _, settle, _, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], par, spp, 100)
     tau, y, _, _ = KR.simulate_history(settle[-1], par, spp, 2)
     half = spp // 2
-    np.testing.assert_allclose(y[half:half + spp, 0], -y[:spp, 0], atol=1e-6)
-    np.testing.assert_allclose(y[half:half + spp, 3], -y[:spp, 3], atol=1e-6)
+    np.testing.assert_allclose(y[half : half + spp, 0], -y[:spp, 0], atol=1e-6)
+    np.testing.assert_allclose(y[half : half + spp, 3], -y[:spp, 3], atol=1e-6)
     progression = (y[2 * spp, 2] - y[0, 2]) / 2
     assert abs(progression) < 1e-6 and np.ptp(y[:, 2]) > 0.01  # it oscillates, in place
 

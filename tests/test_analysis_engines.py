@@ -10,20 +10,23 @@ import mujoco.rollout
 import numpy as np
 import pytest
 
-from pd_mujoco.engines import sweeps as E
 from pd_mujoco.analysis import make_case, orbit_diagram
 from pd_mujoco.analysis.classify import DEFAULT_DRIFT_TOL
 from pd_mujoco.analysis.crossval import CREEP_BOUND_L
+from pd_mujoco.engines import sweeps as E
 from pd_mujoco.engines.mujoco.model import Robot, build_model
 from pd_mujoco.engines.mujoco.run import step_times
 
 
-@pytest.mark.parametrize("param, values, excitation_mode", [
-    ("h", [0.4, 0.8, 1.2], "motor_angle"),
-    ("omega", [0.6, 1.2, 2.4], "motor_angle"),
-    ("h", [0.4, 1.0, 1.8], "torque"),
-    ("omega", [0.8, 1.6, 2.6], "torque"),
-])
+@pytest.mark.parametrize(
+    "param, values, excitation_mode",
+    [
+        ("h", [0.4, 0.8, 1.2], "motor_angle"),
+        ("omega", [0.6, 1.2, 2.4], "motor_angle"),
+        ("h", [0.4, 1.0, 1.8], "torque"),
+        ("omega", [0.8, 1.6, 2.6], "torque"),
+    ],
+)
 def test_engines_agree_on_period_and_progression(param, values, excitation_mode):
     # the paper's parameters; the value not swept stays at h = 1 or omega = 1.7; 50 periods
     # settle every orbit
@@ -70,8 +73,9 @@ def _mujoco_floquet_exponent(h: float) -> float:
         return out[:, -1, :]
 
     settle = 200  # periods, in one rollout
-    out, _ = mujoco.rollout.rollout(model, data, E._initial_state(model, -math.pi / 3)[None],
-                                    np.tile(ctrl, (settle, 1))[None])
+    out, _ = mujoco.rollout.rollout(
+        model, data, E._initial_state(model, -math.pi / 3)[None], np.tile(ctrl, (settle, 1))[None]
+    )
     state = out[:, -1, :].copy()
     state[0, 0] = 0.0  # time: the forcing repeats every period
     idx = [1 + Robot.QPOS_THETA, 1 + Robot.QPOS_Z, 4 + Robot.QVEL_THETA, 4 + Robot.QVEL_Z, 4 + Robot.QVEL_X]

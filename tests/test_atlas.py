@@ -21,26 +21,47 @@ import pytest
 import xarray as xr
 
 from pd_mujoco.analysis import make_case
-from pd_mujoco.engines.sweeps import block_advance
 from pd_mujoco.analysis.settle import SettleRules, settle
-from pd_mujoco.atlas.spec import LABELS, AtlasSpec, parse_axis
 from pd_mujoco.atlas.compute import _attractors
-from pd_mujoco.atlas.store import atlas_info, liftoff_shares, open_atlas, point_labels, run_atlas, select_slice
 from pd_mujoco.atlas.plots import plot_slice, slice_title
+from pd_mujoco.atlas.spec import LABELS, AtlasSpec, parse_axis
+from pd_mujoco.atlas.store import atlas_info, liftoff_shares, open_atlas, point_labels, run_atlas, select_slice
+from pd_mujoco.engines.sweeps import block_advance
 from pd_mujoco.executor import dask_client
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "atlas.py"
 DASK = Path(sys.executable).with_name("dask")
 
 #: Small and quick: lift-off (h = 1.5), chaos-free and chaotic corners, both excitations.
-SMALL = AtlasSpec(axes=[parse_axis("h=0.6:1.5:3"), parse_axis("nu=0,0.6"), parse_axis("excitation=motor_angle,torque")],
-                  n_transient=20, n_periods=20, max_periods=80, lyapunov=True, starts=2, chunk_points=2)
+SMALL = AtlasSpec(
+    axes=[parse_axis("h=0.6:1.5:3"), parse_axis("nu=0,0.6"), parse_axis("excitation=motor_angle,torque")],
+    n_transient=20,
+    n_periods=20,
+    max_periods=80,
+    lyapunov=True,
+    starts=2,
+    chunk_points=2,
+)
 #: Slow enough (about 2 s on one core) to be interrupted part way.
 SLOW_AXES = ["h=0.4:1.2:8", "omega=1.2,1.7,2.2"]
-SLOW = AtlasSpec(axes=[parse_axis(a) for a in SLOW_AXES], n_transient=250, n_periods=250, max_periods=250,
-                 lyapunov=True, chunk_points=2)
-SLOW_FLAGS = [f for a in SLOW_AXES for f in ("--axis", a)] + ["--transient", "250", "--periods", "250",
-                                                               "--max-periods", "250", "--chunk-points", "2"]
+SLOW = AtlasSpec(
+    axes=[parse_axis(a) for a in SLOW_AXES],
+    n_transient=250,
+    n_periods=250,
+    max_periods=250,
+    lyapunov=True,
+    chunk_points=2,
+)
+SLOW_FLAGS = [f for a in SLOW_AXES for f in ("--axis", a)] + [
+    "--transient",
+    "250",
+    "--periods",
+    "250",
+    "--max-periods",
+    "250",
+    "--chunk-points",
+    "2",
+]
 
 
 def _identical(a, b):
@@ -100,8 +121,9 @@ def test_serial_store_holds_the_analysis_values(serial):
             np.testing.assert_array_equal(sl["lyapunov_lo"].values, [r.lyapunov_lo for r in res])
             np.testing.assert_array_equal(sl["first_liftoff"].values, [r.first_liftoff for r in res])
             np.testing.assert_array_equal(sl["theta_section"].values, [r.last[-16:, 0] for r in res])
-            np.testing.assert_array_equal(sl["progression"].values,
-                                          [(r.last[-1, 2] - r.start[2]) / (r.periods_used - 20) for r in res])
+            np.testing.assert_array_equal(
+                sl["progression"].values, [(r.last[-1, 2] - r.start[2]) / (r.periods_used - 20) for r in res]
+            )
     # the settled orbit leaves the floor where its smallest normal force is not positive
     labels = point_labels(ds)
     left = labels == "left-floor"
@@ -148,12 +170,33 @@ def real_cluster():
     port = _free_port()
     address = f"tcp://127.0.0.1:{port}"
     quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    procs = [subprocess.Popen([str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-                              **quiet)]
-    procs.append(subprocess.Popen([str(DASK), "worker", address, "--host", "127.0.0.1", "--nthreads", "1",
-                                   "--nworkers", "1", "--no-dashboard", "--death-timeout", "60"], **quiet))
+    procs = [
+        subprocess.Popen(
+            [str(DASK), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"], **quiet
+        )
+    ]
+    procs.append(
+        subprocess.Popen(
+            [
+                str(DASK),
+                "worker",
+                address,
+                "--host",
+                "127.0.0.1",
+                "--nthreads",
+                "1",
+                "--nworkers",
+                "1",
+                "--no-dashboard",
+                "--death-timeout",
+                "60",
+            ],
+            **quiet,
+        )
+    )
     try:
         from distributed import Client
+
         with Client(address, timeout="30s") as c:
             c.wait_for_workers(1, timeout=60)
         yield address
@@ -171,6 +214,7 @@ def real_cluster():
 def _done_points(store):
     """Points marked done in the store, or None while it cannot be read (not created yet)."""
     import zarr
+
     try:
         return int(np.asarray(zarr.open_array(Path(store) / "done", mode="r")[...]).sum())
     except Exception:
@@ -182,8 +226,14 @@ def _start_and_stop(args, store, after_points, sig, env=None):
     before = _done_points(store) or 0
     # SIGINT's default action back in the child: a shell that runs the suite in the background
     # starts it with SIGINT ignored, and Python then never raises KeyboardInterrupt
-    p = subprocess.Popen([sys.executable, str(SCRIPT), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True, env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    p = subprocess.Popen(
+        [sys.executable, str(SCRIPT), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     deadline = time.time() + 300  # only a loaded machine takes long: the loop ends at the points
     while p.poll() is None and time.time() < deadline:
         n = _done_points(store)
@@ -209,13 +259,18 @@ def test_real_cluster_interrupted_client_resumes_identical(serial, real_cluster,
     assert rc == -signal.SIGKILL
     assert first < _done_points(store) < SLOW.size
     # 3. --resume finishes it
-    r = subprocess.run([sys.executable, str(SCRIPT), *args, "--resume", "--scheduler", real_cluster],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, str(SCRIPT), *args, "--resume", "--scheduler", real_cluster],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     _identical(store, serial["slow"])
     # the store is never overwritten unasked
-    r = subprocess.run([sys.executable, str(SCRIPT), *args, "--scheduler", real_cluster], capture_output=True,
-                       text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, str(SCRIPT), *args, "--scheduler", real_cluster], capture_output=True, text=True, timeout=120
+    )
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--force" in r.stderr
 
 
@@ -223,8 +278,7 @@ def test_mujoco_engine_atlas_agrees_with_kernel_on_period_1(tmp_path):
     axes = [parse_axis("h=0.8,1.0")]
     short = dict(n_transient=30, n_periods=8, max_periods=16)
     ref = open_atlas(run_atlas(AtlasSpec(axes=axes, **short), tmp_path / "k.zarr")).load()
-    mj = open_atlas(run_atlas(AtlasSpec(axes=axes, **short, engine="mujoco"),
-                              tmp_path / "m.zarr")).load()
+    mj = open_atlas(run_atlas(AtlasSpec(axes=axes, **short, engine="mujoco"), tmp_path / "m.zarr")).load()
     assert list(point_labels(mj)) == list(point_labels(ref)) == ["period-1", "period-1"]
     assert mj.attrs["settings"]["engine"] == "mujoco"
     # the same symmetric orbit (no progression) to within MuJoCo's soft contact
@@ -249,15 +303,26 @@ def test_liftoff_at_start_up_only_is_told_apart_from_a_settled_orbit_off_the_flo
 
 
 def test_plot_title_names_every_fixed_value_swept_axes_included(tmp_path):
-    spec = AtlasSpec(axes=[parse_axis("h=0.5,0.9"), parse_axis("omega=1.5,2"), parse_axis("rho=0.5,1"),
-                           parse_axis("nu=0.1,0.6")], fixed={"mu": 0.02}, n_transient=10, n_periods=10,
-                     max_periods=10, lyapunov=False)
+    spec = AtlasSpec(
+        axes=[parse_axis("h=0.5,0.9"), parse_axis("omega=1.5,2"), parse_axis("rho=0.5,1"), parse_axis("nu=0.1,0.6")],
+        fixed={"mu": 0.02},
+        n_transient=10,
+        n_periods=10,
+        max_periods=10,
+        lyapunov=False,
+    )
     ds = open_atlas(run_atlas(spec, tmp_path / "t.zarr"))
     at = {"rho": "1", "nu": "0.1"}
     title = slice_title(ds, select_slice(ds, "h", "omega", at), "h", "omega")
     named = dict(item.split(" = ") for item in title.split(", "))
-    assert named == {"rho": "1", "nu": "0.1", "mu": "0.02", "lambda_": "10", "excitation": "motor_angle",
-                     "normal_force": "newtonian"}
+    assert named == {
+        "rho": "1",
+        "nu": "0.1",
+        "mu": "0.02",
+        "lambda_": "10",
+        "excitation": "motor_angle",
+        "normal_force": "newtonian",
+    }
     png = tmp_path / "t.png"
     plot_slice(ds, "h", "omega", at, png)
     assert png.stat().st_size > 5000

@@ -32,26 +32,29 @@ def _closed_port() -> int:
         return s.getsockname()[1]  # nothing listens there once the socket closes
 
 
-@pytest.mark.parametrize("args, words", [
-    (["--axis", "zeta=0:1:3"], "zeta"),
-    (["--axis", "h=1:0.5:3"], "reversed"),
-    (["--axis", "h=0.5:1:0"], "empty"),
-    (["--axis", "h=0.5:0.5:3"], "empty"),
-    (["--axis", "h=0.5:1:x"], "NUM"),
-    (["--axis", "nu=0.6,0.2"], "increase"),
-    (["--axis", "excitation=sideways"], "sideways"),
-    (["--axis", "h=0.5:1:3", "--fixed", "h=1"], "both swept"),
-    (["--axis", "h=0.5:1:3", "--axis", "h=1,2"], "twice"),
-    (["--axis", "mu=-0.1,0.01"], "mu = -0.1"),
-    (["--axis", "lambda_=0,1"], "lambda_ = 0.0"),
-    (["--axis", "omega=0:1:3"], "omega = 0.0"),
-    (["--axis", "h=0.5:1:3", "--fixed", "nu=-1"], "fixed nu = -1.0"),
-    (["--axis", "h=0.5:1:3", "--engine", "mujoco", "--fixed", "normal_force=paper"], "MuJoCo"),
-    (["--axis", "h=0.5:1:3", "--starts", "0"], "starts"),
-    (["--axis", "h=0.5:1:3", "--periods", "1"], "--periods"),
-    (["--axis", "h=0.5:1:3", "--periods", "50", "--max-periods", "20"], "max_periods (20)"),
-    ([], "at least one --axis"),
-])
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--axis", "zeta=0:1:3"], "zeta"),
+        (["--axis", "h=1:0.5:3"], "reversed"),
+        (["--axis", "h=0.5:1:0"], "empty"),
+        (["--axis", "h=0.5:0.5:3"], "empty"),
+        (["--axis", "h=0.5:1:x"], "NUM"),
+        (["--axis", "nu=0.6,0.2"], "increase"),
+        (["--axis", "excitation=sideways"], "sideways"),
+        (["--axis", "h=0.5:1:3", "--fixed", "h=1"], "both swept"),
+        (["--axis", "h=0.5:1:3", "--axis", "h=1,2"], "twice"),
+        (["--axis", "mu=-0.1,0.01"], "mu = -0.1"),
+        (["--axis", "lambda_=0,1"], "lambda_ = 0.0"),
+        (["--axis", "omega=0:1:3"], "omega = 0.0"),
+        (["--axis", "h=0.5:1:3", "--fixed", "nu=-1"], "fixed nu = -1.0"),
+        (["--axis", "h=0.5:1:3", "--engine", "mujoco", "--fixed", "normal_force=paper"], "MuJoCo"),
+        (["--axis", "h=0.5:1:3", "--starts", "0"], "starts"),
+        (["--axis", "h=0.5:1:3", "--periods", "1"], "--periods"),
+        (["--axis", "h=0.5:1:3", "--periods", "50", "--max-periods", "20"], "max_periods (20)"),
+        ([], "at least one --axis"),
+    ],
+)
 def test_bad_input_one_line_exit_2_no_store(capsys, tmp_path, args, words):
     store = tmp_path / "a.zarr"
     rc, out, err = _main(capsys, "run", *args, "--out", str(store))
@@ -63,8 +66,18 @@ def test_bad_input_one_line_exit_2_no_store(capsys, tmp_path, args, words):
 
 def test_unreachable_scheduler_one_line_exit_2_no_store(capsys, tmp_path):
     address = f"tcp://127.0.0.1:{_closed_port()}"
-    rc, out, err = _main(capsys, "run", "--axis", "h=0.5:1:2", "--scheduler", address, "--connect-timeout", "1",
-                         "--out", str(tmp_path / "a.zarr"))
+    rc, out, err = _main(
+        capsys,
+        "run",
+        "--axis",
+        "h=0.5:1:2",
+        "--scheduler",
+        address,
+        "--connect-timeout",
+        "1",
+        "--out",
+        str(tmp_path / "a.zarr"),
+    )
     assert rc == 2
     assert len(err.strip().splitlines()) == 1 and address in err, err
     assert list(tmp_path.iterdir()) == []
@@ -72,8 +85,22 @@ def test_unreachable_scheduler_one_line_exit_2_no_store(capsys, tmp_path):
 
 def test_run_info_plot_resume_checks(capsys, tmp_path):
     store = tmp_path / "a.zarr"
-    flags = ["--axis", "h=0.6:1.5:3", "--axis", "nu=0,0.6", "--transient", "10", "--periods", "10", "--max-periods",
-             "20", "--workers", "1", "--out", str(store)]
+    flags = [
+        "--axis",
+        "h=0.6:1.5:3",
+        "--axis",
+        "nu=0,0.6",
+        "--transient",
+        "10",
+        "--periods",
+        "10",
+        "--max-periods",
+        "20",
+        "--workers",
+        "1",
+        "--out",
+        str(store),
+    ]
     rc, out, err = _main(capsys, "run", *flags)
     assert rc == 0, err
     assert "dashboard http://127.0.0.1:" in err and "pt/s" in err  # the link, the progress bar's throughput
@@ -86,8 +113,10 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
     n = ds["class"].size
     left = int((ds["min_normal_force"].values < 0).sum())
     startup = int((np.isfinite(ds["first_liftoff"].values) & (ds["min_normal_force"].values >= 0)).sum())
-    assert (f"settled orbit leaves the floor {100 * left / n:.1f} %; lifts off at start-up only, then settles on the "
-            f"floor {100 * startup / n:.1f} %") in out
+    assert (
+        f"settled orbit leaves the floor {100 * left / n:.1f} %; lifts off at start-up only, then settles on the "
+        f"floor {100 * startup / n:.1f} %"
+    ) in out
     assert f"periods per point: mean {ds['periods_used'].values.mean():.0f}" in out
     rc, out, err = _main(capsys, "info", str(store), "--json")
     assert rc == 0 and "NaN" not in out and json.loads(out)["liftoff"]["settled"] == left / n
@@ -101,8 +130,11 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
     png = tmp_path / "f.png"
     rc, out, err = _main(capsys, "plot", str(store), "--x", "h", "--y", "nu", "--out", str(png))
     assert rc == 0 and png.stat().st_size > 5000, err
-    for bad, words in ((["--x", "rho", "--y", "nu"], "rho"), (["--x", "h", "--y", "nu", "--at", "h=1"], "--at h"),
-                       (["--x", "h", "--y", "h"], "both")):
+    for bad, words in (
+        (["--x", "rho", "--y", "nu"], "rho"),
+        (["--x", "h", "--y", "nu", "--at", "h=1"], "--at h"),
+        (["--x", "h", "--y", "h"], "both"),
+    ):
         rc, out, err = _main(capsys, "plot", str(store), *bad, "--out", str(tmp_path / "g.png"))
         assert rc == 2 and len(err.strip().splitlines()) == 1 and words in err, err
     assert not (tmp_path / "g.png").exists()
@@ -111,8 +143,21 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
 
 
 def test_check_one_point_on_kernel_and_exact_reference(capsys):
-    rc, out, err = _main(capsys, "check", "--at", "h=0.8", "nu=0.4", "--transient", "10", "--periods", "8",
-                         "--max-periods", "8", "--engines", "kernel,exact")
+    rc, out, err = _main(
+        capsys,
+        "check",
+        "--at",
+        "h=0.8",
+        "nu=0.4",
+        "--transient",
+        "10",
+        "--periods",
+        "8",
+        "--max-periods",
+        "8",
+        "--engines",
+        "kernel,exact",
+    )
     assert rc == 0, err
     rows = {line.split()[0]: line.split() for line in out.splitlines()[2:]}
     assert set(rows) == {"kernel", "exact"}
@@ -140,8 +185,20 @@ def _old_words(store):
 
 def test_old_engine_word_is_accepted_with_one_line_and_old_stores_open(capsys, tmp_path):
     store = tmp_path / "a.zarr"
-    flags = ["--axis", "h=0.6,1.0", "--transient", "4", "--periods", "8", "--max-periods", "8", "--workers", "1",
-             "--out", str(store)]
+    flags = [
+        "--axis",
+        "h=0.6,1.0",
+        "--transient",
+        "4",
+        "--periods",
+        "8",
+        "--max-periods",
+        "8",
+        "--workers",
+        "1",
+        "--out",
+        str(store),
+    ]
     rc, out, err = _main(capsys, "run", *flags, "--engine", "reference")
     assert rc == 0, err
     lines = [line for line in err.splitlines() if "deprecated" in line]

@@ -21,9 +21,9 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
-from pd_mujoco.targets.gait import Gait
-from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.engines.exact import NegativeNormalForce
+from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.gait import Gait
 from pd_mujoco.trajectory import CSV_COLUMNS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -78,8 +78,11 @@ CASES = [
     ("bifurcation", ["--param", "M", "--start", "0", "--stop", "1", *BIF], "--start (M) = 0.0"),
     ("bifurcation", ["--param", "mu", "--start", "nan", "--stop", "nan", *BIF], "--start"),
     ("bifurcation", ["--param", "mu", "--start", "0", "--stop", "inf", *BIF], "--stop"),
-    ("bifurcation", ["--map", "--start", "0.5", "--stop", "1", "--omega-start", "0", "--omega-stop", "1",
-                     "--omega-num", "2", *BIF], "--omega-start (omega) = 0.0"),
+    (
+        "bifurcation",
+        ["--map", "--start", "0.5", "--stop", "1", "--omega-start", "0", "--omega-stop", "1", "--omega-num", "2", *BIF],
+        "--omega-start (omega) = 0.0",
+    ),
     ("bifurcation", ["--param", "h", "--fixed", "h=1", *BIF], "--fixed h"),
     ("bifurcation", ["--map", "--fixed", "omega=1", *BIF], "--fixed omega"),
     ("bifurcation", ["--map", "--param", "mu", *BIF], "--param mu"),
@@ -96,8 +99,11 @@ CASES = [
     ("bifurcation", ["--fixed", "mu=nan", *BIF], "--fixed mu"),
     ("bifurcation", ["--contact", "timestep=0.001", *BIF], "--engine mujoco"),
     ("bifurcation", ["--engine", "mujoco", "--normal-force", "paper", *BIF], "newtonian"),
-    ("bifurcation", ["--engine", "mujoco", "--contact", "timestep=0.2", "--contact", "solref_timeconst=0.4", *BIF],
-     "cannot carry"),
+    (
+        "bifurcation",
+        ["--engine", "mujoco", "--contact", "timestep=0.2", "--contact", "solref_timeconst=0.4", *BIF],
+        "cannot carry",
+    ),
     ("bifurcation", ["--engine", "mujoco", "--fixed", "c=100", *BIF], "nu = 3886"),
     ("bifurcation", ["--transient", "2", "--periods", "100000000000", "--num", "2"], "--periods = 100000000000"),
     ("bifurcation", ["--transient", "2", "--periods", "1000000", "--num", "100000"], "memory"),
@@ -189,19 +195,28 @@ CASES += [
     ("optimize_gait", ["--restarts", "50", "--budget", "10"], "--budget 10"),
     ("bifurcation", ["--num", "100000000", "--transient", "2", "--periods", "2"], "--num = 100000000"),
     ("bifurcation", ["--map", "--num", "100000", "--omega-num", "100000", *BIF[:4]], "--omega-num = 100000"),
-    ("bifurcation", ["--map", "--num", "100000", "--omega-num", "10000", "--transient", "2", "--periods", "1000"],
-     "memory"),
+    (
+        "bifurcation",
+        ["--map", "--num", "100000", "--omega-num", "10000", "--transient", "2", "--periods", "1000"],
+        "memory",
+    ),
     ("bifurcation", ["--threads", "100000", *BIF], "cores"),
     ("atlas", [*ATLAS, "--workers", "1000", "--out", "new.zarr"], "cores"),
     ("atlas", ["run", "--axis", "h=0.5:1:10000000000", "--out", "new.zarr"], "--axis h NUM"),
-    ("atlas", ["run", "--axis", "h=0.5:1:100000", "--axis", "nu=0:0.6:100000", "--out", "new.zarr"],
-     "the grid's points"),
+    (
+        "atlas",
+        ["run", "--axis", "h=0.5:1:100000", "--axis", "nu=0:0.6:100000", "--out", "new.zarr"],
+        "the grid's points",
+    ),
     ("atlas", [*ATLAS, "--starts", "3", "--seed", "-1", "--out", "new.zarr"], "--seed = -1"),
     ("atlas", [*ATLAS, "--connect-timeout", "nan", "--out", "new.zarr"], "--connect-timeout"),
     ("atlas", [*ATLAS, "--connect-timeout", "-1", "--out", "new.zarr"], "--connect-timeout = -1.0"),
     # the atlas's block has its own row (--periods (atlas)): bifurcation's 2 periods are too few
-    ("atlas", ["run", "--axis", "h=0.5,1", "--periods", "7", "--out", "new.zarr"],
-     "--periods = 7 is out of range: an integer in [8, "),
+    (
+        "atlas",
+        ["run", "--axis", "h=0.5,1", "--periods", "7", "--out", "new.zarr"],
+        "--periods = 7 is out of range: an integer in [8, ",
+    ),
     ("atlas", ["check", "--at", "h=0.8", "--periods", "7"], "--periods = 7 is out of range"),
     # values the engines cannot represent: the physical reason, before a model is built
     ("run_cycle", ["--param", "g=1e5"], "--param g = 100000.0"),
@@ -230,8 +245,15 @@ CASES += [
 ]
 
 #: The --out each script gets when the row names none (run_cycle's is optional).
-DEFAULT_OUT = {"run_cycle": ["--out", "new"], "crossval": ["--out", "new"], "bifurcation": ["--out", "new"],
-               "optimize_gait": ["--out", "new"], "atlas": [], "render_video": [], "report": []}
+DEFAULT_OUT = {
+    "run_cycle": ["--out", "new"],
+    "crossval": ["--out", "new"],
+    "bifurcation": ["--out", "new"],
+    "optimize_gait": ["--out", "new"],
+    "atlas": [],
+    "render_video": [],
+    "report": [],
+}
 
 
 def _setup(folder: Path) -> None:
@@ -266,13 +288,26 @@ def _setup(folder: Path) -> None:
 
 def _snapshot(folder: Path) -> list:
     """Every entry under folder, hidden ones included, with file contents."""
-    return sorted((str(p.relative_to(folder)), p.is_symlink(), p.is_dir(),
-                   p.read_bytes() if p.is_file() and not p.is_symlink() else None) for p in folder.rglob("*"))
+    return sorted(
+        (
+            str(p.relative_to(folder)),
+            p.is_symlink(),
+            p.is_dir(),
+            p.read_bytes() if p.is_file() and not p.is_symlink() else None,
+        )
+        for p in folder.rglob("*")
+    )
 
 
 def _run(script, args, cwd, **kw):
-    return subprocess.run([sys.executable, str(SCRIPTS / f"{script}.py"), *args], cwd=cwd, capture_output=True,
-                          text=True, timeout=120, **kw)
+    return subprocess.run(
+        [sys.executable, str(SCRIPTS / f"{script}.py"), *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        **kw,
+    )
 
 
 @functools.cache
@@ -325,6 +360,7 @@ def test_the_table_covers_every_script_with_40_cases():
 
 # --- runs that get going -------------------------------------------------------------------
 
+
 def _interruptible():
     """In the child: take SIGINT's default action back. A shell that runs the suite in the
     background starts it with SIGINT ignored, and Python then never raises KeyboardInterrupt."""
@@ -358,21 +394,31 @@ def _wait_for_workers(proc, n, timeout=120.0):
         time.sleep(0.1)
 
 
-@pytest.mark.parametrize("script,args,delay", [
-    ("run_cycle", ["--cycles", "50", "--system", "pdc", "--quiet"], 0.3),
-    ("crossval", ["--periods", "50"], 0.3),
-    ("bifurcation", ["--param", "h", "--num", "40", "--transient", "400", "--periods", "400"], 0.3),
-    # long enough for its worker processes to be running
-    ("optimize_gait", ["--design", "series", "--budget", "100000", "--workers", "2", "--quiet"], 4.0),
-])
+@pytest.mark.parametrize(
+    "script,args,delay",
+    [
+        ("run_cycle", ["--cycles", "50", "--system", "pdc", "--quiet"], 0.3),
+        ("crossval", ["--periods", "50"], 0.3),
+        ("bifurcation", ["--param", "h", "--num", "40", "--transient", "400", "--periods", "400"], 0.3),
+        # long enough for its worker processes to be running
+        ("optimize_gait", ["--design", "series", "--budget", "100000", "--workers", "2", "--quiet"], 4.0),
+    ],
+)
 def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args, delay):
     """Ctrl-C as a terminal sends it: to the whole process group (worker processes too)."""
+
     def interruptible_group():
         _interruptible()
         os.setpgrp()
 
-    proc = subprocess.Popen([sys.executable, str(SCRIPTS / f"{script}.py"), *args, "--out", "run"], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible_group)
+    proc = subprocess.Popen(
+        [sys.executable, str(SCRIPTS / f"{script}.py"), *args, "--out", "run"],
+        cwd=tmp_path,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=interruptible_group,
+    )
     _wait_for(tmp_path / ".run.lock", proc)  # the folder is claimed: the run is under way
     if script == "optimize_gait":  # a Ctrl-C while the local cluster starts is ignored (pd_mujoco.executor)
         _wait_for_workers(proc, 2)
@@ -386,9 +432,20 @@ def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args,
 
 
 def test_two_runs_with_the_same_out_one_wins_the_other_is_refused(tmp_path):
-    cmd = [sys.executable, str(SCRIPTS / "run_cycle.py"), "--cycles", "1", "--system", "pdc", "--quiet", "--out", "same"]
-    procs = [subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for _ in range(2)]
+    cmd = [
+        sys.executable,
+        str(SCRIPTS / "run_cycle.py"),
+        "--cycles",
+        "1",
+        "--system",
+        "pdc",
+        "--quiet",
+        "--out",
+        "same",
+    ]
+    procs = [
+        subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)
+    ]
     results = [(p.wait(timeout=120), p.stderr.read()) for p in procs]
     codes = sorted(rc for rc, _ in results)
     assert codes == [0, 2], results
@@ -404,8 +461,11 @@ def test_two_runs_with_the_same_out_one_wins_the_other_is_refused(tmp_path):
 
 def test_run_that_leaves_the_floor_is_kept_with_a_warning_and_its_intervals(tmp_path):
     (tmp_path / "violent.json").write_text(json.dumps(VIOLENT))
-    r = _run("run_cycle", ["--cycles", "1", "--system", "pdc", "--quiet", "--profile", "violent.json", "--out", "run"],
-             tmp_path)
+    r = _run(
+        "run_cycle",
+        ["--cycles", "1", "--system", "pdc", "--quiet", "--profile", "violent.json", "--out", "run"],
+        tmp_path,
+    )
     assert r.returncode == 0, r.stderr
     lines = r.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("run_cycle.py: warning: pdc: the base left the floor"), lines
@@ -425,14 +485,17 @@ def test_run_that_leaves_the_floor_is_kept_with_a_warning_and_its_intervals(tmp_
 
 # --- issue 22: locks, damaged stores, signals to the whole group, orphans ---------------------
 
+
 def _group(cmd, cwd, **kw):
     """Start cmd as a terminal starts a job: its own process group, Ctrl-C not ignored."""
+
     def interruptible_group():
         _interruptible()
         os.setpgrp()
 
-    return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=interruptible_group, **kw)
+    return subprocess.Popen(
+        cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=interruptible_group, **kw
+    )
 
 
 def _tracebackless_lines(err: str) -> list:
@@ -459,8 +522,7 @@ def _small_store(path):
     from pd_mujoco.atlas.spec import AtlasSpec, parse_axis
     from pd_mujoco.atlas.store import run_atlas
 
-    spec = AtlasSpec(axes=[parse_axis("h=0.6,0.8,1.0,1.2")], n_transient=2, n_periods=8, max_periods=16,
-                     chunk_points=2)
+    spec = AtlasSpec(axes=[parse_axis("h=0.6,0.8,1.0,1.2")], n_transient=2, n_periods=8, max_periods=16, chunk_points=2)
     run_atlas(spec, path)
     return spec
 
@@ -479,8 +541,7 @@ def test_resume_on_a_damaged_store_recomputes_what_is_damaged(tmp_path, capsys, 
         victim.write_bytes(victim.read_bytes()[:10])
     with pytest.raises(ValueError, match=r"1 chunk\(s\) marked done are missing or unreadable"):
         atlas_info(store)  # info and plot refuse, in one line, instead of misreporting or failing
-    rc, err = _run_here("atlas", ["plot", str(store), "--x", "h", "--y", "h", "--out", str(tmp_path / "f.png")],
-                        capsys)
+    rc, err = _run_here("atlas", ["plot", str(store), "--x", "h", "--y", "h", "--out", str(tmp_path / "f.png")], capsys)
     assert rc == 2 and len(err.splitlines()) == 1 and "--resume" in err, err
     warned = []
     run_atlas(spec, store, resume=True, warn=warned.append)
@@ -489,18 +550,61 @@ def test_resume_on_a_damaged_store_recomputes_what_is_damaged(tmp_path, capsys, 
     assert np.array_equal(healed["theta_section"].values, intact["theta_section"].values, equal_nan=True)
     assert atlas_info(store)["done_points"] == 4
     # a reader that closes the pipe early ends the command quietly
-    r = subprocess.run(f"'{sys.executable}' '{SCRIPTS / 'atlas.py'}' info '{store}' | head -c 1", shell=True,
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        f"'{sys.executable}' '{SCRIPTS / 'atlas.py'}' info '{store}' | head -c 1",
+        shell=True,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.stderr == "", r.stderr
 
 
-@pytest.mark.parametrize("script,args,wait,line", [
-    ("render_video", ["--cycles", "1", "--system", "pdc", "--width", "160", "--height", "120", "--fps", "240",
-                      "--no-shadows", "--out", "v.mp4"], ".v.*.tmp.mp4", "render_video.py: interrupted; nothing written"),
-    ("atlas", ["run", "--axis", "h=0.5:1:4", "--transient", "300", "--periods", "300", "--workers", "1",
-               "--chunk-points", "1", "--out", "a.zarr"], "a.zarr",
-     "atlas.py: interrupted; the chunks written are kept: continue with the same command and --resume"),
-])
+@pytest.mark.parametrize(
+    "script,args,wait,line",
+    [
+        (
+            "render_video",
+            [
+                "--cycles",
+                "1",
+                "--system",
+                "pdc",
+                "--width",
+                "160",
+                "--height",
+                "120",
+                "--fps",
+                "240",
+                "--no-shadows",
+                "--out",
+                "v.mp4",
+            ],
+            ".v.*.tmp.mp4",
+            "render_video.py: interrupted; nothing written",
+        ),
+        (
+            "atlas",
+            [
+                "run",
+                "--axis",
+                "h=0.5:1:4",
+                "--transient",
+                "300",
+                "--periods",
+                "300",
+                "--workers",
+                "1",
+                "--chunk-points",
+                "1",
+                "--out",
+                "a.zarr",
+            ],
+            "a.zarr",
+            "atlas.py: interrupted; the chunks written are kept: continue with the same command and --resume",
+        ),
+    ],
+)
 def test_ctrl_c_to_the_group_during_encoding_and_on_dask_workers(tmp_path, script, args, wait, line):
     """ffmpeg and the Dask workers get the terminal's SIGINT too: still one line, exit 130."""
     proc = _group([sys.executable, str(SCRIPTS / f"{script}.py"), *args], tmp_path)
@@ -531,8 +635,22 @@ def _alive(pid: int) -> bool:
 
 
 def test_optimize_gait_workers_die_when_the_parent_is_killed(tmp_path):
-    proc = _group([sys.executable, str(SCRIPTS / "optimize_gait.py"), "--design", "series", "--budget", "100000",
-                   "--workers", "2", "--quiet", "--out", "run"], tmp_path)
+    proc = _group(
+        [
+            sys.executable,
+            str(SCRIPTS / "optimize_gait.py"),
+            "--design",
+            "series",
+            "--budget",
+            "100000",
+            "--workers",
+            "2",
+            "--quiet",
+            "--out",
+            "run",
+        ],
+        tmp_path,
+    )
     _wait_for(tmp_path / ".run.lock", proc)
     end = time.monotonic() + 60
     while len(workers := [p for p in _children(proc.pid) if _alive(p)]) < 2:
@@ -555,8 +673,15 @@ def test_a_blown_up_point_is_diverged_with_null_numbers_in_strict_json(tmp_path)
     d = orbit_diagram("h", [1.0, 1e6], n_transient=2, n_periods=4)
     assert [c["class"] for c in d.classes][1] == "diverged" and d.classes[0]["class"] != "diverged"
     assert np.isnan(d.progression[1]) and np.isfinite(d.progression[0])
-    args = argparse.Namespace(lyapunov=False, transient=2, periods=4, engine="kernel", excitation="motor_angle",
-                              normal_force="newtonian", system="viscoelastic")
+    args = argparse.Namespace(
+        lyapunov=False,
+        transient=2,
+        periods=4,
+        engine="kernel",
+        excitation="motor_angle",
+        normal_force="newtonian",
+        system="viscoelastic",
+    )
     from pd_mujoco.cli import bifurcation
 
     bifurcation._write_diagram(d, None, tmp_path, args, [], None)

@@ -17,8 +17,25 @@ def _run(*args):
 
 def test_small_sweep_writes_all_outputs(tmp_path):
     out = tmp_path / "bif"
-    r = _run("--param", "h", "--start", "0.3", "--stop", "0.9", "--num", "3", "--transient", "5", "--periods", "4",
-             "--lyapunov", "--history", "0.3", "--out", str(out))
+    r = _run(
+        "--param",
+        "h",
+        "--start",
+        "0.3",
+        "--stop",
+        "0.9",
+        "--num",
+        "3",
+        "--transient",
+        "5",
+        "--periods",
+        "4",
+        "--lyapunov",
+        "--history",
+        "0.3",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert [v["value"] for v in s["values"]] == pytest.approx([0.3, 0.6, 0.9])
@@ -41,17 +58,20 @@ def test_small_sweep_writes_all_outputs(tmp_path):
     assert again.returncode == 2 and "exists" in again.stderr
 
 
-@pytest.mark.parametrize("args, word", [
-    (["--num", "0"], "--num"),
-    (["--start", "2", "--stop", "1"], "--reverse"),
-    (["--param", "zeta"], "zeta"),
-    (["--param", "mu"], "--start"),
-    (["--fixed", "omega=abc"], "abc"),
-    (["--num", "many"], "many"),
-    (["--contact", "cone=pyramidal"], "--engine mujoco"),
-    (["--engine", "mujoco", "--contact", "foo=1"], "foo"),
-    (["--engine", "mujoco", "--contact", "timestep=0.01"], "solref_timeconst"),
-])
+@pytest.mark.parametrize(
+    "args, word",
+    [
+        (["--num", "0"], "--num"),
+        (["--start", "2", "--stop", "1"], "--reverse"),
+        (["--param", "zeta"], "zeta"),
+        (["--param", "mu"], "--start"),
+        (["--fixed", "omega=abc"], "abc"),
+        (["--num", "many"], "many"),
+        (["--contact", "cone=pyramidal"], "--engine mujoco"),
+        (["--engine", "mujoco", "--contact", "foo=1"], "foo"),
+        (["--engine", "mujoco", "--contact", "timestep=0.01"], "solref_timeconst"),
+    ],
+)
 def test_bad_input_one_line_and_status_2(tmp_path, args, word):
     out = tmp_path / "never"
     r = _run(*args, "--out", str(out))
@@ -71,8 +91,27 @@ def test_omega_defaults_to_the_papers_range(tmp_path):
 
 def test_map_writes_grid_of_classes_and_progression(tmp_path):
     out = tmp_path / "map"
-    r = _run("--map", "--start", "0.5", "--stop", "1.6", "--num", "3", "--omega-start", "1.2", "--omega-stop", "2.5",
-             "--omega-num", "2", "--transient", "60", "--periods", "4", "--out", str(out))
+    r = _run(
+        "--map",
+        "--start",
+        "0.5",
+        "--stop",
+        "1.6",
+        "--num",
+        "3",
+        "--omega-start",
+        "1.2",
+        "--omega-stop",
+        "2.5",
+        "--omega-num",
+        "2",
+        "--transient",
+        "60",
+        "--periods",
+        "4",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     npz = np.load(out / "map.npz")
     assert npz["h"].shape == (3,) and npz["omega"].shape == (2,)
@@ -86,9 +125,30 @@ def test_map_writes_grid_of_classes_and_progression(tmp_path):
 
 def test_mujoco_engine_takes_other_contact_settings(tmp_path):
     out = tmp_path / "euler"
-    r = _run("--engine", "mujoco", "--contact", "integrator=Euler", "--contact", "timestep=0.002",
-             "--contact", "solref_timeconst=0.01", "--param", "h", "--start", "0.5", "--stop", "1.0", "--num", "2",
-             "--transient", "10", "--periods", "4", "--out", str(out))
+    r = _run(
+        "--engine",
+        "mujoco",
+        "--contact",
+        "integrator=Euler",
+        "--contact",
+        "timestep=0.002",
+        "--contact",
+        "solref_timeconst=0.01",
+        "--param",
+        "h",
+        "--start",
+        "0.5",
+        "--stop",
+        "1.0",
+        "--num",
+        "2",
+        "--transient",
+        "10",
+        "--periods",
+        "4",
+        "--out",
+        str(out),
+    )
     assert r.returncode == 0, r.stderr
     settings = json.loads((out / "summary.json").read_text())["settings"]
     assert settings["contact"]["integrator"] == "Euler" and settings["contact"]["timestep"] == 0.002
@@ -96,8 +156,21 @@ def test_mujoco_engine_takes_other_contact_settings(tmp_path):
 
 
 def test_old_engine_word_means_the_kernel_with_one_line(tmp_path):
-    common = ["--param", "h", "--start", "0.6", "--stop", "0.9", "--num", "2", "--transient", "3", "--periods", "4",
-              "--no-variants"]
+    common = [
+        "--param",
+        "h",
+        "--start",
+        "0.6",
+        "--stop",
+        "0.9",
+        "--num",
+        "2",
+        "--transient",
+        "3",
+        "--periods",
+        "4",
+        "--no-variants",
+    ]
     old = _run(*common, "--engine", "reference", "--out", str(tmp_path / "old"))
     new = _run(*common, "--engine", "kernel", "--out", str(tmp_path / "new"))
     assert old.returncode == new.returncode == 0, old.stderr

@@ -40,13 +40,19 @@ def test_check_memory_refuses_what_does_not_fit_and_says_how_much():
     avail = checks.available_memory()
     assert avail > 0
     checks.check_memory(avail // 2, "half")
-    with pytest.raises(ValueError, match=r"^a big run would need 1 PiB of memory, more than the .* available; shrink it$"):
+    with pytest.raises(
+        ValueError, match=r"^a big run would need 1 PiB of memory, more than the .* available; shrink it$"
+    ):
         checks.check_memory(2**50, "a big run", "shrink it")
 
 
 def test_format_bytes():
-    assert [checks.format_bytes(n) for n in (512, 1536, 150 * 2**30, 160 * 2**40)] == \
-        ["512 B", "1.5 KiB", "150 GiB", "160 TiB"]
+    assert [checks.format_bytes(n) for n in (512, 1536, 150 * 2**30, 160 * 2**40)] == [
+        "512 B",
+        "1.5 KiB",
+        "150 GiB",
+        "160 TiB",
+    ]
 
 
 def test_the_table_of_ranges_refuses_outside_and_names_the_reason():
@@ -92,7 +98,9 @@ def test_the_atlas_block_row_starts_at_the_settle_rules_smallest_block():
 def test_workers_above_the_cores_are_refused_and_none_means_one_per_core():
     n = checks.cores()
     assert checks.check_workers(None) == n and checks.check_workers(1) == 1
-    with pytest.raises(ValueError, match=rf"^--workers 100000 is more than the {n} cores of this machine; give at most {n}$"):
+    with pytest.raises(
+        ValueError, match=rf"^--workers 100000 is more than the {n} cores of this machine; give at most {n}$"
+    ):
         checks.check_workers(100000)
     with pytest.raises(ValueError, match="--workers must be an integer"):
         checks.check_workers(0)
@@ -100,5 +108,7 @@ def test_workers_above_the_cores_are_refused_and_none_means_one_per_core():
 
 def test_check_disk_refuses_what_does_not_fit(tmp_path):
     checks.check_disk(1, tmp_path / "not" / "yet", "a small store")
-    with pytest.raises(ValueError, match=r"^a big store would need 1 EiB|^a big store would need .* of disk, more than"):
+    with pytest.raises(
+        ValueError, match=r"^a big store would need 1 EiB|^a big store would need .* of disk, more than"
+    ):
         checks.check_disk(2**60, tmp_path, "a big store")

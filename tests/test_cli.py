@@ -12,10 +12,10 @@ import sys
 import pytest
 
 from pd_mujoco import Params
+from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.cli.parsing import OneLineParser, contact_settings, json_text, name_values, param_overrides
 from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.folders import MARKER, claim_file, claim_folder, is_result_folder, staged_folder
-from pd_mujoco.cli.parsing import OneLineParser, contact_settings, json_text, name_values, param_overrides
-from pd_mujoco.cli.exits import progress_bar, run_main
 
 
 def test_parser_error_is_one_line_with_status_2(capsys):
@@ -77,6 +77,7 @@ def test_staged_folder_leaves_nothing_and_keeps_the_old_folder_on_error(tmp_path
 
 # --- claim_folder: taking --out before the run -------------------------------------------------
 
+
 def _entries(folder):
     return sorted(p.name for p in folder.iterdir())
 
@@ -86,10 +87,15 @@ def test_claim_refuses_files_symlinks_existing_folders_and_unwritable_parents(tm
     (tmp_path / "real").mkdir()
     (tmp_path / "link").symlink_to("real")
     (tmp_path / "dangling").symlink_to("nowhere")
-    cases = [("afile", True, "is a file, not a folder"), ("link", True, "is a symbolic link"),
-             ("dangling", False, "is a symbolic link"), ("real", False, "exists; pass --force"),
-             ("afile/sub", False, "is a file, not a folder"), ("/proc/pd_x/run", False, "cannot create folder"),
-             ("/proc/run", False, "cannot write in folder '/proc'")]
+    cases = [
+        ("afile", True, "is a file, not a folder"),
+        ("link", True, "is a symbolic link"),
+        ("dangling", False, "is a symbolic link"),
+        ("real", False, "exists; pass --force"),
+        ("afile/sub", False, "is a file, not a folder"),
+        ("/proc/pd_x/run", False, "cannot create folder"),
+        ("/proc/run", False, "cannot write in folder '/proc'"),
+    ]
     for out, force, message in cases:
         with pytest.raises(ValueError, match=message):
             claim_folder(tmp_path / out if not out.startswith("/") else out, force=force)
@@ -109,9 +115,18 @@ def test_a_claimed_folder_cannot_be_claimed_again_until_released(tmp_path):
 
 
 def test_a_lock_held_by_another_process_refuses_and_a_dead_ones_lock_does_not(tmp_path):
-    holder = subprocess.Popen([sys.executable, "-c", "import sys; from pd_mujoco.cli import claim_folder; "
-                               "c = claim_folder(sys.argv[1]); print('held', flush=True); sys.stdin.read()",
-                               str(tmp_path / "run")], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys; from pd_mujoco.cli import claim_folder; "
+            "c = claim_folder(sys.argv[1]); print('held', flush=True); sys.stdin.read()",
+            str(tmp_path / "run"),
+        ],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout.readline().strip() == "held"
         with pytest.raises(ValueError, match=rf"another run \(pid {holder.pid}\)"):
@@ -158,8 +173,13 @@ def test_force_never_takes_root_home_cwd_or_a_folder_above_it(tmp_path, monkeypa
     (work / MARKER).write_text("")  # even marked
     monkeypatch.chdir(work)
     monkeypatch.setenv("HOME", str(tmp_path / "home"))
-    for out, what in ((".", "the current folder"), (str(work), "the current folder"), ("..", "the home folder"),
-                      (str(tmp_path), "a folder above the current one"), ("/", "the root folder")):
+    for out, what in (
+        (".", "the current folder"),
+        (str(work), "the current folder"),
+        ("..", "the home folder"),
+        (str(tmp_path), "a folder above the current one"),
+        ("/", "the root folder"),
+    ):
         with pytest.raises(ValueError, match=rf"^--out '{re.escape(out)}' is {what}; "):
             claim_folder(out, force=True)
     assert _entries(work) == [MARKER]
@@ -169,9 +189,13 @@ def test_claim_file_refuses_links_folders_existing_files_and_locks(tmp_path):
     (tmp_path / "old.mp4").write_bytes(b"old")
     (tmp_path / "dangling.mp4").symlink_to("nowhere.mp4")
     (tmp_path / "dir.mp4").mkdir()
-    for name, force, message in (("old.mp4", False, "exists; pass --force"), ("dangling.mp4", True, "symbolic link"),
-                                 ("dir.mp4", True, "is a folder"), ("v.avi", True, "expected a .mp4 file"),
-                                 ("no/v.mp4", True, "does not exist")):
+    for name, force, message in (
+        ("old.mp4", False, "exists; pass --force"),
+        ("dangling.mp4", True, "symbolic link"),
+        ("dir.mp4", True, "is a folder"),
+        ("v.avi", True, "expected a .mp4 file"),
+        ("no/v.mp4", True, "does not exist"),
+    ):
         with pytest.raises(ValueError, match=message):
             claim_file(tmp_path / name, force=force, flag="--video", suffix=".mp4")
     claim = claim_file(tmp_path / "old.mp4", force=True, suffix=".mp4")
@@ -205,6 +229,7 @@ def test_what_a_killed_run_left_is_tidied_and_an_old_folder_set_aside_comes_back
 
 
 # --- run_main: how a script ends -------------------------------------------------------------
+
 
 def test_run_main_turns_value_errors_and_ctrl_c_into_one_line(tmp_path, capsys):
     def bad(argv):
@@ -249,11 +274,19 @@ def test_contact_settings_take_presets_and_tuples():
     # the preset is the base wherever it appears; the other items override its fields
     c = contact_settings(["impratio=20", "preset=precise", "solimp=0.8,0.9,0.002,0.5,2"])
     assert c.impratio == 20 and c.solimp == (0.8, 0.9, 0.002, 0.5, 2.0)
-    assert (c.timestep, c.friction_damping) == (ContactSettings.precise().timestep, ContactSettings.precise().friction_damping)
+    assert (c.timestep, c.friction_damping) == (
+        ContactSettings.precise().timestep,
+        ContactSettings.precise().friction_damping,
+    )
     assert contact_settings(["noslip_iterations=3"]).noslip_iterations == 3
     assert contact_settings(["diagexact=true"]).diagexact is True
-    for bad, word in (["preset=bogus"], "bogus"), (["solimp=a,b"], "numbers"), (["solimp=0.9"], "solimp"), \
-                     (["preset"], "NAME=VALUE"), (["diagexact=maybe"], "true or false"):
+    for bad, word in (
+        (["preset=bogus"], "bogus"),
+        (["solimp=a,b"], "numbers"),
+        (["solimp=0.9"], "solimp"),
+        (["preset"], "NAME=VALUE"),
+        (["diagexact=maybe"], "true or false"),
+    ):
         with pytest.raises(ValueError, match=word):
             contact_settings(bad)
 
@@ -305,8 +338,12 @@ def test_progress_bar_writes_lines_into_a_file(capsys):
 
 
 def test_param_overrides_refuse_a_robot_the_engines_cannot_represent():
-    for item, words in (("g=1e5", "--param g = 100000.0 is out of range"), ("M=1e-9", "--param M"),
-                        ("m=1e308", "--param m"), ("c=100", "--param nu")):
+    for item, words in (
+        ("g=1e5", "--param g = 100000.0 is out of range"),
+        ("M=1e-9", "--param M"),
+        ("m=1e308", "--param m"),
+        ("c=100", "--param nu"),
+    ):
         with pytest.raises(ValueError, match=re.escape(words)):
             param_overrides([item])
 

@@ -7,8 +7,8 @@ import pytest
 
 from pd_mujoco import Params, Robot, build_model
 from pd_mujoco.control import MujocoTracking, TrackingLaw, control_callback, run_cycles
-from pd_mujoco.trajectory import State
 from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.trajectory import State
 
 PARAMS = Params.paper()
 PROFILE = Profile.designed_for(Params.paper())
@@ -149,8 +149,9 @@ def test_a_motor_angle_target_runs_open_loop_as_its_inputs():
     exc = Excitation(h=1.0, omega=1.7)
     target = exc.target(PARAMS)
     run = run_cycles(PARAMS, target, 1)
-    direct = simulate_mujoco(PARAMS, target.period, inputs=lambda t: exc.inputs(t, PARAMS), theta0=-exc.h,
-                             theta_dot0=0.0)
+    direct = simulate_mujoco(
+        PARAMS, target.period, inputs=lambda t: exc.inputs(t, PARAMS), theta0=-exc.h, theta_dot0=0.0
+    )
     for name in ("t", "theta", "theta_dot", "x", "theta_m", "u"):
         np.testing.assert_allclose(getattr(run, name), getattr(direct, name), rtol=0, atol=1e-9)
     assert np.all(run.u == 0) and np.ptp(run.theta_m) > 1.9 * exc.h

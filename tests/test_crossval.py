@@ -15,9 +15,19 @@ from pd_mujoco.analysis.crossval import CREEP_BOUND_L, SCENARIOS, THETA_BOUND_RA
 from pd_mujoco.engines.mujoco.model import ContactSettings
 
 SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "crossval.py"
-FIELDS = ("max_abs_theta_err_rad", "max_abs_x_err_m", "x_range_m", "final_x_mujoco_m", "final_x_reference_m",
-          "stick_fraction_mujoco", "stick_fraction_reference", "steps_off_floor_mujoco",
-          "normal_force_err_closed_form_p99_N", "normal_force_err_closed_form_max_N", "passed")
+FIELDS = (
+    "max_abs_theta_err_rad",
+    "max_abs_x_err_m",
+    "x_range_m",
+    "final_x_mujoco_m",
+    "final_x_reference_m",
+    "stick_fraction_mujoco",
+    "stick_fraction_reference",
+    "steps_off_floor_mujoco",
+    "normal_force_err_closed_form_p99_N",
+    "normal_force_err_closed_form_max_N",
+    "passed",
+)
 
 
 def _run(*args):
@@ -66,12 +76,17 @@ def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
 def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
     out, _ = crossval_dir
     before = (out / "crossval.json").read_text()
-    for args in (("--out", out), ("--out", tmp_path / "x", "--periods", "-3"), ("--out", tmp_path / "x", "--bogus"),
-                 ("--out", tmp_path / "no" / "such" / "dir"), ("--out", tmp_path / "x", "--contact", "cone=round"),
-                 ("--out", tmp_path / "x", "--contact", "stiffness=3"),
-                 ("--out", tmp_path / "x", "--contact", "timestep=fast"),
-                 ("--out", tmp_path / "x", "--contact", "preset=bogus"),
-                 ("--out", tmp_path / "x", "--contact", "solimp=0.9,0.95")):
+    for args in (
+        ("--out", out),
+        ("--out", tmp_path / "x", "--periods", "-3"),
+        ("--out", tmp_path / "x", "--bogus"),
+        ("--out", tmp_path / "no" / "such" / "dir"),
+        ("--out", tmp_path / "x", "--contact", "cone=round"),
+        ("--out", tmp_path / "x", "--contact", "stiffness=3"),
+        ("--out", tmp_path / "x", "--contact", "timestep=fast"),
+        ("--out", tmp_path / "x", "--contact", "preset=bogus"),
+        ("--out", tmp_path / "x", "--contact", "solimp=0.9,0.95"),
+    ):
         proc = _run(*args)
         assert proc.returncode == 2, args
         assert len(proc.stderr.strip().splitlines()) == 1 and "crossval.py: error" in proc.stderr
@@ -85,9 +100,9 @@ def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
     stay positive at every step. These are slip-heavy cases where a sliding MuJoCo contact
     pushes the base up (the overdamped preset, the old default, loses the floor here)."""
     from pd_mujoco import Params
-    from pd_mujoco.targets.excitation import Excitation
     from pd_mujoco.engines.exact import simulate_reference
     from pd_mujoco.engines.mujoco.run import simulate_mujoco
+    from pd_mujoco.targets.excitation import Excitation
 
     p, ex = Params.paper().replace(mu=mu), Excitation(h, omega)
     duration = 10 * ex.period(p)
@@ -134,8 +149,18 @@ def test_a_stiff_contact_that_lets_the_base_hop_is_kept_with_warnings(tmp_path):
     the impedance (models/README.md). The run is kept, each scenario that hopped gets one
     warning line and its intervals in crossval.json."""
     out = tmp_path / "cv"
-    proc = _run("--out", out, "--periods", 0.3, "--contact", "preset=overdamped", "--contact", "solref_timeconst=0.002",
-                "--contact", "solref_dampratio=1")
+    proc = _run(
+        "--out",
+        out,
+        "--periods",
+        0.3,
+        "--contact",
+        "preset=overdamped",
+        "--contact",
+        "solref_timeconst=0.002",
+        "--contact",
+        "solref_dampratio=1",
+    )
     assert proc.returncode == 1, proc.stderr  # kept, but a scenario that leaves the floor fails its check
     scen = json.loads((out / "crossval.json").read_text())["scenarios"]
     hopped = [name for name, s in scen.items() if s["liftoff_mujoco"]["intervals_s"]]

@@ -19,14 +19,27 @@ RUNS = sorted(p for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
 
 def test_mkdocs_build_strict_passes_and_fails_on_a_broken_reference(tmp_path):
     """The site builds with --strict (no network); the same site with one broken link does not."""
-    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
-                          cwd=ROOT, capture_output=True, text=True, timeout=300, env={**_env(), "NO_MKDOCS_2_WARNING": "1"})
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**_env(), "NO_MKDOCS_2_WARNING": "1"},
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     site = tmp_path / "site"
     assert (site / "tutorial" / "index.html").is_file()
     commands = (site / "commands" / "index.html").read_text()
-    for script in ("run_cycle.py", "crossval.py", "bifurcation.py", "optimize_gait.py", "atlas.py", "render_video.py",
-                   "report.py"):
+    for script in (
+        "run_cycle.py",
+        "crossval.py",
+        "bifurcation.py",
+        "optimize_gait.py",
+        "atlas.py",
+        "render_video.py",
+        "report.py",
+    ):
         assert f"usage: {script}" in commands, script  # each parser's own --help, generated
     api = (site / "api" / "index.html").read_text()
     assert 'id="pd_mujoco.envs.suite.load"' in api and 'id="pd_mujoco.report.build_pages"' in api
@@ -35,9 +48,14 @@ def test_mkdocs_build_strict_passes_and_fails_on_a_broken_reference(tmp_path):
     shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns(".venv", ".git", "site", "runs", "__pycache__"))
     with open(copy / "docs" / "model.md", "a") as f:
         f.write("\nSee [the missing page](no_such_page.md).\n")
-    broken = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "s2")],
-                            cwd=copy, capture_output=True, text=True, timeout=300,
-                            env={**_env(), "NO_MKDOCS_2_WARNING": "1"})
+    broken = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "s2")],
+        cwd=copy,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**_env(), "NO_MKDOCS_2_WARNING": "1"},
+    )
     assert broken.returncode != 0 and "no_such_page.md" in broken.stderr
 
 
@@ -69,8 +87,9 @@ def test_tutorial_notebook_executes(tmp_path):
     for cell in nb.cells:
         if cell.cell_type == "code":
             cell.outputs = []
-    nbclient.NotebookClient(nb, timeout=180, kernel_name="python3",
-                            resources={"metadata": {"path": str(ROOT / "docs")}}).execute()
+    nbclient.NotebookClient(
+        nb, timeout=180, kernel_name="python3", resources={"metadata": {"path": str(ROOT / "docs")}}
+    ).execute()
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert "distance" in text and "reward_forward" in text
     images = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if "text/html" in o.get("data", {})]
@@ -81,8 +100,14 @@ def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
     """The committed pages equal what report.py makes of docs/runs now (so they cannot go stale)."""
     assert {r.name for r in RUNS} >= {"crossval", "section_v", "dynamics_h", "dynamics_omega", "gait_study", "atlas"}
     out = tmp_path / "results"
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "report.py"), *map(str, RUNS), "--out", str(out)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120, env=_env())
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "report.py"), *map(str, RUNS), "--out", str(out)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=_env(),
+    )
     assert done.returncode == 0, done.stderr
     pages = sorted(p.name for p in out.glob("*.md"))
     assert pages == ["atlas.md", "crossval.md", "dynamics.md", "gaits.md", "section_v.md"]
@@ -95,8 +120,11 @@ def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
 
 
 def _rows(page: str, first_cell: str) -> list[list[str]]:
-    return [[c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]] for line in page.splitlines()
-            if line.startswith(f"| {first_cell}")]
+    return [
+        [c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
+        for line in page.splitlines()
+        if line.startswith(f"| {first_cell}")
+    ]
 
 
 def _close(cell: str, value: float, digits: int = 3) -> bool:
@@ -139,7 +167,9 @@ def test_page_numbers_equal_their_summary():
                 if v is None:
                     assert cell == "none found"
                 else:
-                    assert _close(cell.removesuffix(" (n.c.)"), 100 * v) and cell.endswith("(n.c.)") != c["converged"][d]
+                    assert (
+                        _close(cell.removesuffix(" (n.c.)"), 100 * v) and cell.endswith("(n.c.)") != c["converged"][d]
+                    )
             assert _close(row[-1], c["speed_ratio_vs_pdc"]["viscoelastic"])
         assert gait["provenance"]["command"] in page
     atlas = json.loads((ROOT / "docs" / "runs" / "atlas" / "summary.json").read_text())
@@ -152,8 +182,20 @@ def test_page_numbers_equal_their_summary():
 
 def test_report_refuses_a_folder_without_a_run_and_writes_nothing(tmp_path):
     (tmp_path / "empty").mkdir()
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "report.py"), str(RUNS[0]), str(tmp_path / "empty"),
-                           "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120, env=_env())
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "report.py"),
+            str(RUNS[0]),
+            str(tmp_path / "empty"),
+            "--out",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=_env(),
+    )
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "is not a run folder" in done.stderr
     assert not (tmp_path / "out").exists()
     unknown = tmp_path / "unknown"

@@ -7,9 +7,9 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.analysis.energy import energy_audit
-from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.engines.exact import simulate_reference
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.trajectory import Trajectory
 
 P = Params.paper()
@@ -25,9 +25,20 @@ def test_synthetic_record_closed_forms():
     t = np.linspace(0.0, 2.0, 401)
     w, u0, r = 0.7, 0.05, 0.3
     n = t.size
-    traj = Trajectory(t=t, theta=w * t, theta_dot=np.full(n, w), x=np.zeros(n), x_dot=np.zeros(n),
-                      u=np.full(n, u0), theta_m=r * t, theta_m_dot=np.full(n, r), normal_force=np.ones(n),
-                      friction=np.zeros(n), stick=np.ones(n, bool), params=P)
+    traj = Trajectory(
+        t=t,
+        theta=w * t,
+        theta_dot=np.full(n, w),
+        x=np.zeros(n),
+        x_dot=np.zeros(n),
+        u=np.full(n, u0),
+        theta_m=r * t,
+        theta_m_dot=np.full(n, r),
+        normal_force=np.ones(n),
+        friction=np.zeros(n),
+        stick=np.ones(n, bool),
+        params=P,
+    )
     a = energy_audit(traj)
     T = t[-1]
     assert a.work_torque_J == pytest.approx(u0 * w * T, rel=1e-12)

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from pd_mujoco.targets.gait import EQ8_BOUNDS, EQ8_FIELDS, Gait, holding_torque
-from pd_mujoco.targets.curves import time_scaled
 from pd_mujoco.params import Params
+from pd_mujoco.targets.curves import time_scaled
 from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.gait import EQ8_BOUNDS, EQ8_FIELDS, Gait, holding_torque
 
 
 def test_eq8_curve_is_the_profile():
@@ -67,18 +67,26 @@ def test_json_round_trip(tmp_path):
         assert json.loads(path.read_text())["period"] == pytest.approx(gait.period)
 
 
-@pytest.mark.parametrize("d, match", [
-    ({"family": "wave", "design": "pdc", "parameters": {}}, "family"),
-    ({"family": "eq8", "design": "legs", "parameters": {}}, "design"),
-    ({"family": "eq8", "design": "pdc", "parameters": {"theta0": 1.0}}, "missing"),
-    ({"family": "spline", "design": "pdc", "parameters": {"period": 100.0, "knots": [0, 1, 0, -1]}}, "period = 100"),
-    ({"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, 2.0, 0, -1]}}, "knot 1"),
-    ({"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, "a", 0, -1]}}, "knot 1"),
-    ({"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, 1, 0, -1]}, "period": 2.0},
-     "disagrees"),
-    ({"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, 1]}}, ">= 4"),
-    ([1, 2], "object"),
-])
+@pytest.mark.parametrize(
+    "d, match",
+    [
+        ({"family": "wave", "design": "pdc", "parameters": {}}, "family"),
+        ({"family": "eq8", "design": "legs", "parameters": {}}, "design"),
+        ({"family": "eq8", "design": "pdc", "parameters": {"theta0": 1.0}}, "missing"),
+        (
+            {"family": "spline", "design": "pdc", "parameters": {"period": 100.0, "knots": [0, 1, 0, -1]}},
+            "period = 100",
+        ),
+        ({"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, 2.0, 0, -1]}}, "knot 1"),
+        ({"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, "a", 0, -1]}}, "knot 1"),
+        (
+            {"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, 1, 0, -1]}, "period": 2.0},
+            "disagrees",
+        ),
+        ({"family": "spline", "design": "pdc", "parameters": {"period": 1.0, "knots": [0, 1]}}, ">= 4"),
+        ([1, 2], "object"),
+    ],
+)
 def test_bad_gaits_name_the_value(d, match):
     with pytest.raises(ValueError, match=match):
         Gait.from_dict(d)
@@ -100,16 +108,20 @@ def test_holding_torque_closed_forms():
     p = Params.paper()
     th = -math.pi / 3
     assert holding_torque(p, "pdc", th) == pytest.approx(p.m * p.g * p.l * math.sin(math.pi / 3))
-    assert holding_torque(p, "viscoelastic", th) == pytest.approx(abs(-p.m * p.g * p.l * math.sin(math.pi / 3)
-                                                                      + p.k * math.pi / 3))
+    assert holding_torque(p, "viscoelastic", th) == pytest.approx(
+        abs(-p.m * p.g * p.l * math.sin(math.pi / 3) + p.k * math.pi / 3)
+    )
     assert holding_torque(p, "series", th) == holding_torque(p, "pdc", th)
 
 
 def test_peak_acceleration_is_the_curves():
     from pd_mujoco.targets.curves import peak_acceleration
 
-    for gait in (Gait.default("pdc"), Gait.from_profile(Profile(P1=7.0, P2=1.5, P3=1.2, T2=0.05, theta_max=1.1)),
-                 Gait("spline", "series", {"period": 1.5, "knots": [0.1, 0.8, -0.3, -0.9, 0.0]})):
+    for gait in (
+        Gait.default("pdc"),
+        Gait.from_profile(Profile(P1=7.0, P2=1.5, P3=1.2, T2=0.05, theta_max=1.1)),
+        Gait("spline", "series", {"period": 1.5, "knots": [0.1, 0.8, -0.3, -0.9, 0.0]}),
+    ):
         t = np.linspace(0, gait.period, 200001)
         acc = gait.reference(t)[2]
         assert peak_acceleration(gait.table) == pytest.approx(np.max(np.abs(acc)), rel=1e-6)

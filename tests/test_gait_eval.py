@@ -6,23 +6,31 @@ import math
 import numpy as np
 import pytest
 
-from pd_mujoco.control import TrackingLaw
-from pd_mujoco.design import gait_eval
-from pd_mujoco.design import series_cycles
-from pd_mujoco.design import cycles
-from pd_mujoco.engines import kernel as K
-from pd_mujoco.targets.gait import EQ8_FIELDS, Gait, design_params
-from pd_mujoco.targets.curves import time_scaled
-from pd_mujoco.design.gait_eval import evaluate, mechanics
 from pd_mujoco.analysis.metrics import motor_torque_and_speed
-from pd_mujoco.trajectory import State
-from pd_mujoco.params import Params
+from pd_mujoco.control import TrackingLaw
+from pd_mujoco.design import cycles, gait_eval, series_cycles
+from pd_mujoco.design.gait_eval import evaluate, mechanics
+from pd_mujoco.engines import kernel as K
 from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.params import Params
+from pd_mujoco.targets.curves import time_scaled
+from pd_mujoco.targets.gait import EQ8_FIELDS, Gait, design_params
+from pd_mujoco.trajectory import State
 
 P = Params.paper()
 #: A sub-box of the eq8 bounds where most random gaits are feasible and stay on the floor.
-_EQ8_BOX = {"theta0": (0.5, 1.2), "theta_max": (0.5, 1.3), "P1": (3.0, 8.0), "P2": (0.3, 2.5), "P3": (0.5, 3.0),
-            "T1": (0.1, 0.3), "T2": (0.01, 0.15), "T3": (0.05, 0.2), "T5": (0.1, 0.6), "T7": (0.1, 0.6)}
+_EQ8_BOX = {
+    "theta0": (0.5, 1.2),
+    "theta_max": (0.5, 1.3),
+    "P1": (3.0, 8.0),
+    "P2": (0.3, 2.5),
+    "P3": (0.5, 3.0),
+    "T1": (0.1, 0.3),
+    "T2": (0.01, 0.15),
+    "T3": (0.05, 0.2),
+    "T5": (0.1, 0.6),
+    "T7": (0.1, 0.6),
+}
 
 
 def _random_gaits(design, family, count, seed):
@@ -39,8 +47,11 @@ def _random_gaits(design, family, count, seed):
         else:
             k = int(rng.integers(5, 10))
             scale = 2.0 if design == "series" else 1.2
-            g = Gait("spline", design, {"period": float(rng.uniform(1.0, 3.0)),
-                                        "knots": (scale * rng.uniform(-1, 1, k)).tolist()})
+            g = Gait(
+                "spline",
+                design,
+                {"period": float(rng.uniform(1.0, 3.0)), "knots": (scale * rng.uniform(-1, 1, k)).tolist()},
+            )
         r = evaluate(g, P)
         if r.converged and r.min_normal_force_N > 1.0 and r.max_abs_theta_rad < 1.45 and r.distance_per_cycle_m != 0:
             found.append((g, r))
@@ -52,8 +63,9 @@ def _reference_peaks(tr, torque, gait, params=P, cycles=1):
     where the tracking law's torque jumps (at a stick-slip switch, x'' jumps), at both sides
     of every located event."""
     T = gait.period
-    peaks = [float(np.max(np.abs(torque[(tr.t >= c * T - 1e-9) & (tr.t <= (c + 1) * T + 1e-9)])))
-             for c in range(cycles)]
+    peaks = [
+        float(np.max(np.abs(torque[(tr.t >= c * T - 1e-9) & (tr.t <= (c + 1) * T + 1e-9)]))) for c in range(cycles)
+    ]
     if gait.design == "series":  # the joint's torque is continuous
         return peaks
     law = TrackingLaw(design_params(params, gait.design), gait)
@@ -71,12 +83,19 @@ def _reference_run(gait, duration, start, params=P, samples_per_cycle=8000):
     th0, w0, v0 = start
     run = dict(theta0=th0, theta_dot0=w0, x_dot0=v0, sample_dt=gait.period / samples_per_cycle)
     if gait.design == "series":
+
         def inputs(t):
             a, w, _ = gait.reference(float(t))
             return 0.0, a, w
+
         return simulate_reference(params, duration, inputs=inputs, **run)
-    return simulate_reference(params, duration, system="pdc" if gait.design == "pdc" else "viscoelastic",
-                              torque_law=TrackingLaw(design_params(params, gait.design), gait), **run)
+    return simulate_reference(
+        params,
+        duration,
+        system="pdc" if gait.design == "pdc" else "viscoelastic",
+        torque_law=TrackingLaw(design_params(params, gait.design), gait),
+        **run,
+    )
 
 
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
@@ -107,8 +126,9 @@ def test_from_rest_figures_match_the_reference_run_from_rest(design, family, see
     assert r.cycles > cycles  # a real start-up transient
     r = evaluate(gait, P, from_rest_cycles=cycles)
     th0, w0 = gait.start
-    tr = _reference_run(gait, cycles * gait.period, (th0, 0.0 if design == "series" else w0, 0.0),
-                        samples_per_cycle=4000)
+    tr = _reference_run(
+        gait, cycles * gait.period, (th0, 0.0 if design == "series" else w0, 0.0), samples_per_cycle=4000
+    )
     T = gait.period
     x_at = np.interp(np.arange(cycles + 1) * T, tr.t, tr.x)
     assert np.diff(x_at) == pytest.approx(r.cycle_distances_m, rel=1e-3, abs=1e-6)
@@ -170,7 +190,7 @@ def test_series_multipliers_against_a_finer_difference_and_the_settling_rate():
             y[k] += sign * 1e-5
             mode = np.empty(3)
             K.init_mode(y, 0.0, p, mode)
-            series_cycles.series_cycle(y, mode, p, times[:m + 1], F[:m + 1], res)
+            series_cycles.series_cycle(y, mode, p, times[: m + 1], F[: m + 1], res)
             ends.append(y[[0, 1, 3]])
         J[:, j] = (ends[1] - ends[0]) / 2e-5
     assert r.velocity_multiplier == pytest.approx(J[2, 2], abs=2e-3)

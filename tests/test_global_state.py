@@ -18,8 +18,9 @@ def test_numba_threads_are_restored_after_every_entry():
     before = numba.get_num_threads()
     cases = [make_case({"h": 1.0, "omega": 1.7})]
     run_kernel(cases, 1, 2, workers=1)
-    block_advance(cases, "kernel", workers=1)(np.array([0]), np.array([[-1.0, 0.0, 0.0, 0.0]]),
-                                              np.array([[-1.0, 0.0, 0.0, 0.0]]), 2, False)
+    block_advance(cases, "kernel", workers=1)(
+        np.array([0]), np.array([[-1.0, 0.0, 0.0, 0.0]]), np.array([[-1.0, 0.0, 0.0, 0.0]]), 2, False
+    )
     warm_kernel()
     with KR.threads(1):
         assert numba.get_num_threads() == 1
@@ -27,11 +28,17 @@ def test_numba_threads_are_restored_after_every_entry():
 
 
 def test_no_library_module_sets_a_matplotlib_backend_at_import():
-    code = ("import matplotlib; b = matplotlib.get_backend(); "
-            "import pd_mujoco.analysis.plots, pd_mujoco.atlas.plots, pd_mujoco.design.study_files, "
-            "pd_mujoco.analysis.crossval, pd_mujoco.viz.render; "
-            "assert matplotlib.get_backend() == b, (b, matplotlib.get_backend()); print(b)")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          env={"MPLBACKEND": "svg", "PATH": "/usr/bin:/bin", "MUJOCO_GL": "egl"})
+    code = (
+        "import matplotlib; b = matplotlib.get_backend(); "
+        "import pd_mujoco.analysis.plots, pd_mujoco.atlas.plots, pd_mujoco.design.study_files, "
+        "pd_mujoco.analysis.crossval, pd_mujoco.viz.render; "
+        "assert matplotlib.get_backend() == b, (b, matplotlib.get_backend()); print(b)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        env={"MPLBACKEND": "svg", "PATH": "/usr/bin:/bin", "MUJOCO_GL": "egl"},
+    )
     assert done.returncode == 0, done.stderr[-1500:]
     assert done.stdout.strip().lower() == "svg"

@@ -21,9 +21,13 @@ ALLOWED_WARNINGS = {
 }
 #: (id, system, render check): each id on its default system with the render check, the
 #: torque tasks also on the PDC (rendering is the same code for both systems).
-CASES = [("pd_mujoco/Locomote-v0", "viscoelastic", True), ("pd_mujoco/Locomote-v0", "pdc", False),
-         ("pd_mujoco/TrackProfile-v0", "viscoelastic", True), ("pd_mujoco/TrackProfile-v0", "pdc", False),
-         ("pd_mujoco/Excite-v0", "viscoelastic", True)]
+CASES = [
+    ("pd_mujoco/Locomote-v0", "viscoelastic", True),
+    ("pd_mujoco/Locomote-v0", "pdc", False),
+    ("pd_mujoco/TrackProfile-v0", "viscoelastic", True),
+    ("pd_mujoco/TrackProfile-v0", "pdc", False),
+    ("pd_mujoco/Excite-v0", "viscoelastic", True),
+]
 
 
 def _make(env_id, **kwargs):
@@ -92,25 +96,36 @@ def test_render_gives_frames_of_the_asked_size_and_bad_arguments_are_refused():
     env.close()
     env.close()
     assert _make("pd_mujoco/Locomote-v0").render() is None
-    for kwargs, match in (({"render_mode": "human"}, "render_mode"), ({"camera": "nope"}, "camera"),
-                          ({"width": 0}, "width"), ({"task_kwargs": {"random": 1}}, "seed"),
-                          ({"system": "rigid"}, "system")):
+    for kwargs, match in (
+        ({"render_mode": "human"}, "render_mode"),
+        ({"camera": "nope"}, "camera"),
+        ({"width": 0}, "width"),
+        ({"task_kwargs": {"random": 1}}, "seed"),
+        ({"system": "rigid"}, "system"),
+    ):
         with pytest.raises(ValueError, match=match):
             SuiteEnv("locomote", **kwargs)
 
 
-@pytest.mark.parametrize("program", [
-    "import pd_mujoco, gymnasium as g; e = g.make('pd_mujoco/Locomote-v0')",
-    "import gymnasium as g, pd_mujoco; e = g.make('pd_mujoco/Locomote-v0')",
-    "import gymnasium as g; e = g.make('pd_mujoco:pd_mujoco/Locomote-v0')",
-])
+@pytest.mark.parametrize(
+    "program",
+    [
+        "import pd_mujoco, gymnasium as g; e = g.make('pd_mujoco/Locomote-v0')",
+        "import gymnasium as g, pd_mujoco; e = g.make('pd_mujoco/Locomote-v0')",
+        "import gymnasium as g; e = g.make('pd_mujoco:pd_mujoco/Locomote-v0')",
+    ],
+)
 def test_gymnasium_make_works_as_typed(program):
     """In a fresh interpreter, without importing pd_mujoco.envs.gymnasium by name."""
     import subprocess
     import sys
 
-    done = subprocess.run([sys.executable, "-c", program + "; o, i = e.reset(seed=0); print(type(e.unwrapped).__name__)"],
-                          capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", program + "; o, i = e.reset(seed=0); print(type(e.unwrapped).__name__)"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert done.returncode == 0 and done.stdout.strip() == "LocomoteEnv", done.stderr
 
 
@@ -156,5 +171,7 @@ def test_action_space_is_the_actuator_ctrlrange():
     default = _make("pd_mujoco/Locomote-v0")  # no limit anywhere: +/- 5 m g l, written into the model
     default.reset(seed=0)
     assert default.action_space.high[0] == pytest.approx(5 * 0.05 * 9.81 * 0.3)
-    assert default.dm_env.physics.model.actuator_ctrlrange[torque].tolist() == [-default.action_space.high[0],
-                                                                                 default.action_space.high[0]]
+    assert default.dm_env.physics.model.actuator_ctrlrange[torque].tolist() == [
+        -default.action_space.high[0],
+        default.action_space.high[0],
+    ]

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
 from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.viz.media import ffmpeg_version, fps_mode_args
 from pd_mujoco.viz.render import write_run_video
-from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
 W, H, FPS = 160, 120, 10.0
 
@@ -28,16 +28,18 @@ def video(tmp_path_factory):
     p = Params.paper()
     e = Excitation(h=1.0, omega=1.7)
     run = simulate_mujoco(p, 0.8, inputs=lambda t: e.inputs(t, p), record_every=20)
-    path = write_run_video({"viscoelastic": run}, tmp_path_factory.mktemp("media") / "run.mp4",
-                           fps=FPS, width=W, height=H, shadows=False)
+    path = write_run_video(
+        {"viscoelastic": run}, tmp_path_factory.mktemp("media") / "run.mp4", fps=FPS, width=W, height=H, shadows=False
+    )
     return path, math.floor(run.duration * FPS + 1e-9) + 1
 
 
 def _no_ffmpeg_path() -> dict:
     """Environment whose PATH has no ffmpeg (a fresh machine's), only the interpreter's folder."""
     env = dict(os.environ)
-    env["PATH"] = os.pathsep.join(d for d in env.get("PATH", "").split(os.pathsep)
-                                  if d and not os.path.exists(os.path.join(d, "ffmpeg")))
+    env["PATH"] = os.pathsep.join(
+        d for d in env.get("PATH", "").split(os.pathsep) if d and not os.path.exists(os.path.join(d, "ffmpeg"))
+    )
     assert shutil.which("ffmpeg", path=env["PATH"]) is None
     return env
 
@@ -56,8 +58,14 @@ np.save({str(tmp_path / "frames.npy")!r}, frames)
 print(json.dumps({{"ffmpeg": mediapy._config.ffmpeg_name_or_path, "fps": frames.metadata.fps,
                   "shape": frames.shape, "shown": shown.shape}}))
 """
-    done = subprocess.run([sys.executable, "-c", program], cwd=tmp_path, env=_no_ffmpeg_path(),
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "-c", program],
+        cwd=tmp_path,
+        env=_no_ffmpeg_path(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout.strip().splitlines()[-1])
     assert out["ffmpeg"] == imageio_ffmpeg.get_ffmpeg_exe()
@@ -96,10 +104,16 @@ frames = mediapy.read_video({str(path)!r})
 html = mediapy.show_video(frames, return_html=True)
 print(frames.shape, frames.metadata.fps, "<video" in html)
 """
-        done = subprocess.run([sys.executable, "-c", program], cwd=tmp_path, env=_no_ffmpeg_path(),
-                              capture_output=True, text=True, timeout=300)
+        done = subprocess.run(
+            [sys.executable, "-c", program],
+            cwd=tmp_path,
+            env=_no_ffmpeg_path(),
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert done.returncode == 0, (order, done.stderr)
-        assert done.stdout.split() == ["(%d," % n_frames, f"{H},", f"{W},", "3)", str(FPS), "True"], done.stdout
+        assert done.stdout.split() == [f"({n_frames:d},", f"{H},", f"{W},", "3)", str(FPS), "True"], done.stdout
 
 
 def test_import_pd_mujoco_imports_neither_mediapy_nor_gymnasium():
@@ -123,7 +137,8 @@ wrapped_once = mediapy._run_ffmpeg.__wrapped__ is own
 restore_mediapy()
 print(inside, after, wrapped_once, mediapy._run_ffmpeg is own)
 """
-    done = subprocess.run([sys.executable, "-c", program], env=_no_ffmpeg_path(), capture_output=True, text=True,
-                          timeout=120)
+    done = subprocess.run(
+        [sys.executable, "-c", program], env=_no_ffmpeg_path(), capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["True", "True", "True", "True"]

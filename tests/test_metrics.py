@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.control import run_cycles
 from pd_mujoco.analysis.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
+from pd_mujoco.control import run_cycles
 from pd_mujoco.targets.eq8 import Profile
 
 PARAMS = Params.paper()
@@ -33,9 +33,19 @@ def test_cycles_add_up_to_the_total(metrics, system):
     assert m.total.positive_work_J <= m.total.energy_J
     assert m.total.max_abs_angle_rad == pytest.approx(max(PROFILE.theta0, PROFILE.theta_max), abs=0.01)
     s = m.summary()
-    for key in ("cycles", "distance_m", "distance_per_cycle_m", "max_abs_torque_Nm", "max_abs_angle_rad",
-                "energy_J", "positive_work_J", "tracking_rms_rad_per_s", "max_abs_tracking_err_rad",
-                "energy_audit_residual_J", "engine"):
+    for key in (
+        "cycles",
+        "distance_m",
+        "distance_per_cycle_m",
+        "max_abs_torque_Nm",
+        "max_abs_angle_rad",
+        "energy_J",
+        "positive_work_J",
+        "tracking_rms_rad_per_s",
+        "max_abs_tracking_err_rad",
+        "energy_audit_residual_J",
+        "engine",
+    ):
         assert key in s
 
 
@@ -47,8 +57,20 @@ def test_energy_positive_work_closed_forms():
     w = PROFILE.velocity(t)
     u = np.ones_like(t)  # unit torque: energy = total swing, positive work = the rise
     z = np.zeros_like(t)
-    tr = Trajectory(t=t, theta=PROFILE.angle(t), theta_dot=w, x=z, x_dot=z, u=u, theta_m=z, theta_m_dot=z,
-                    normal_force=z + 1, friction=z, stick=np.ones_like(t, bool), params=PARAMS)
+    tr = Trajectory(
+        t=t,
+        theta=PROFILE.angle(t),
+        theta_dot=w,
+        x=z,
+        x_dot=z,
+        u=u,
+        theta_m=z,
+        theta_m_dot=z,
+        normal_force=z + 1,
+        friction=z,
+        stick=np.ones_like(t, bool),
+        params=PARAMS,
+    )
     m = run_metrics(tr, PROFILE)
     assert m.total.energy_J == pytest.approx(2 * PROFILE.rise, rel=1e-6)
     assert m.total.positive_work_J == pytest.approx(PROFILE.rise, rel=1e-6)
@@ -67,9 +89,20 @@ def test_a_motor_angle_target_is_measured_at_the_joint():
     target = exc.target(PARAMS)
     t = np.linspace(0.0, target.period, 200001)
     z = np.zeros_like(t)
-    tr = Trajectory(t=t, theta=z, theta_dot=z, x=z, x_dot=z, u=z, theta_m=target.angle(t),
-                    theta_m_dot=target.velocity(t), normal_force=z + 1, friction=z, stick=np.ones_like(t, bool),
-                    params=PARAMS)
+    tr = Trajectory(
+        t=t,
+        theta=z,
+        theta_dot=z,
+        x=z,
+        x_dot=z,
+        u=z,
+        theta_m=target.angle(t),
+        theta_m_dot=target.velocity(t),
+        normal_force=z + 1,
+        friction=z,
+        stick=np.ones_like(t, bool),
+        params=PARAMS,
+    )
     m = run_metrics(tr, target).total
     torque = PARAMS.k * target.angle(t) + PARAMS.c * target.velocity(t)
     assert m.max_abs_torque_Nm == pytest.approx(np.max(np.abs(torque)), rel=1e-12)
@@ -89,7 +122,8 @@ def test_relative_improvements_reproduce_the_papers_ratios():
     pv, pp = PAPER_SECTION_V["viscoelastic"], PAPER_SECTION_V["pdc"]
     imp = relative_improvements(
         {"distance_m": pv["distance_10_cycles_m"], "energy_J": pv["energy_10_cycles_J"], "max_abs_torque_Nm": 1.0},
-        {"distance_m": pp["distance_10_cycles_m"], "energy_J": pp["energy_10_cycles_J"], "max_abs_torque_Nm": 1.0})
+        {"distance_m": pp["distance_10_cycles_m"], "energy_J": pp["energy_10_cycles_J"], "max_abs_torque_Nm": 1.0},
+    )
     assert 100 * imp["progression"] == pytest.approx(15.88, abs=0.005)
     assert 100 * imp["energy"] == pytest.approx(16.46, abs=0.02)
 

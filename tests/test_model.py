@@ -47,7 +47,9 @@ def test_every_element_named_and_two_cameras():
     kinds = {"body": m.nbody, "jnt": m.njnt, "geom": m.ngeom, "actuator": m.nu, "cam": m.ncam}
     for kind, n in kinds.items():
         for i in range(n):
-            name = mujoco.mj_id2name(m, getattr(mujoco.mjtObj, f"mjOBJ_{kind.upper().replace('JNT', 'JOINT').replace('CAM', 'CAMERA')}"), i)
+            name = mujoco.mj_id2name(
+                m, getattr(mujoco.mjtObj, f"mjOBJ_{kind.upper().replace('JNT', 'JOINT').replace('CAM', 'CAMERA')}"), i
+            )
             assert name, f"{kind} {i} has no name"
     assert m.ncam >= 2 and {m.camera(i).name for i in range(m.ncam)} >= {"side", "track"}
     assert [m.actuator(i).name for i in range(m.nu)] == ["torque", "motor_angle", "motor_rate"]
@@ -157,11 +159,17 @@ def test_sliding_base_decelerates_at_mu_g_and_stops():
     assert after.sum() > 100 and np.max(np.abs(v[after])) < 1e-4
 
 
-@pytest.mark.parametrize("contact", [ContactSettings(), ContactSettings.precise(), ContactSettings.overdamped(),
-                                     ContactSettings(solref_timeconst=0.02, solref_dampratio=10),
-                                     ContactSettings(solref_timeconst=-1e5, solref_dampratio=-1000),
-                                     ContactSettings(cone="pyramidal", solref_timeconst=0.001,
-                                                     solimp=(0.9, 0.95, 0.001, 0.5, 2))])
+@pytest.mark.parametrize(
+    "contact",
+    [
+        ContactSettings(),
+        ContactSettings.precise(),
+        ContactSettings.overdamped(),
+        ContactSettings(solref_timeconst=0.02, solref_dampratio=10),
+        ContactSettings(solref_timeconst=-1e5, solref_dampratio=-1000),
+        ContactSettings(cone="pyramidal", solref_timeconst=0.001, solimp=(0.9, 0.95, 0.001, 0.5, 2)),
+    ],
+)
 def test_keyframe_rests_on_the_floor_for_any_contact_softness(contact):
     """The keyframe's depth is where the floor carries (M + m) g: the base starts at rest."""
     p = Params.paper()
@@ -236,8 +244,17 @@ def test_scene_xml_mirrors_the_default_contact_settings():
 
     raw = mujoco.MjModel.from_xml_path(str(model_path()))
     built = build_model(Params.paper())
-    for name in ("timestep", "impratio", "noslip_iterations", "cone", "integrator", "solver", "iterations",
-                 "tolerance", "enableflags"):
+    for name in (
+        "timestep",
+        "impratio",
+        "noslip_iterations",
+        "cone",
+        "integrator",
+        "solver",
+        "iterations",
+        "tolerance",
+        "enableflags",
+    ):
         assert getattr(raw.opt, name) == getattr(built.opt, name), name
     np.testing.assert_allclose(raw.pair_solref, built.pair_solref)
     np.testing.assert_allclose(raw.pair_solimp, built.pair_solimp)

@@ -9,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pd_mujoco.targets.gait import Gait
 from pd_mujoco.design.gait_eval import evaluate
-from pd_mujoco.design.problem import MIN_NORMAL_FRACTION, SATURATION_TOLERANCE, SETTLE_CYCLES, TORQUE_SLACK, GaitProblem
-from pd_mujoco.design.optimize import maximize_speed, speed_cot_front
 from pd_mujoco.design.mujoco_check import mujoco_check
+from pd_mujoco.design.optimize import maximize_speed, speed_cot_front
+from pd_mujoco.design.problem import MIN_NORMAL_FRACTION, SATURATION_TOLERANCE, SETTLE_CYCLES, TORQUE_SLACK, GaitProblem
 from pd_mujoco.params import Params
 from pd_mujoco.targets.eq8 import THETA_MAX_LIMIT
+from pd_mujoco.targets.gait import Gait
 
 ROOT = Path(__file__).resolve().parents[1]
 P = Params.paper()
@@ -24,10 +24,13 @@ P = Params.paper()
 def _feasible(result, bound):
     """The module's rules, restated: from rest on, within the bound; settled with margin."""
     weight = (P.M + P.m) * P.g
-    return (result.from_rest_peak_torque_Nm <= bound
-            and result.from_rest_min_normal_force_N >= MIN_NORMAL_FRACTION * weight
-            and result.from_rest_max_abs_theta_rad < THETA_MAX_LIMIT and result.converged
-            and result.cycles <= SETTLE_CYCLES)
+    return (
+        result.from_rest_peak_torque_Nm <= bound
+        and result.from_rest_min_normal_force_N >= MIN_NORMAL_FRACTION * weight
+        and result.from_rest_max_abs_theta_rad < THETA_MAX_LIMIT
+        and result.converged
+        and result.cycles <= SETTLE_CYCLES
+    )
 
 
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic"])
@@ -59,8 +62,9 @@ def test_converged_needs_agreement_from_different_starts():
     apart = combine(problem, [Search("a", 1, 1, z, mark, z0=z), Search("b", 2, 1, z, mark, z0=other)])
     assert apart.converged and apart.spread == 0.0
     # a refinement from a search's best descends from that search's start
-    refined = combine(problem, [Search("a", 1, 1, z, mark, z0=other, origin="a"),
-                                Search("refine a", 2, 1, z, mark, z0=z, origin="a")])
+    refined = combine(
+        problem, [Search("a", 1, 1, z, mark, z0=other, origin="a"), Search("refine a", 2, 1, z, mark, z0=z, origin="a")]
+    )
     assert not refined.converged
 
 
@@ -133,8 +137,13 @@ def test_mujoco_check_saturates_at_the_bound_without_changing_the_gait():
 
 
 def _script(*args, cwd=None):
-    return subprocess.run([sys.executable, str(ROOT / "scripts" / "optimize_gait.py"), *map(str, args)],
-                          capture_output=True, text=True, timeout=600, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "optimize_gait.py"), *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=cwd,
+    )
 
 
 def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
@@ -142,15 +151,26 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     done = _script("--budget", "24", "--periods", "0.9", "--cycles", "2", "--workers", "1", "--quiet", "--out", out)
     assert done.returncode == 0, done.stderr
     s = json.loads((out / "summary.json").read_text())
-    assert s["kind"] == "gait_study" and s["provenance"]["command"].startswith("python scripts/optimize_gait.py --budget 24")
+    assert s["kind"] == "gait_study" and s["provenance"]["command"].startswith(
+        "python scripts/optimize_gait.py --budget 24"
+    )
     for design in ("pdc", "viscoelastic", "series"):
         level = s["designs"][design]["levels"][0]
         assert level["torque_limit_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24
         assert len([x for x in level["searches"] if not x["start"].startswith("refine ")]) == 2
         assert isinstance(level["converged"], bool)
         best, check = level["best"], level["mujoco_check"]
-        for key in ("speed_m_per_s", "from_rest_speed_m_per_s", "startup_loss_m", "dominant_multiplier",
-                    "cycles_to_settle", "at_box_limit", "binding", "speed_at_mu_factor", "per_cycle_distance_m"):
+        for key in (
+            "speed_m_per_s",
+            "from_rest_speed_m_per_s",
+            "startup_loss_m",
+            "dominant_multiplier",
+            "cycles_to_settle",
+            "at_box_limit",
+            "binding",
+            "speed_at_mu_factor",
+            "per_cycle_distance_m",
+        ):
             assert key in best
         assert best["from_rest_peak_torque_Nm"] <= 0.4
         assert check["peak_torque_from_rest_Nm"] <= TORQUE_SLACK * 0.4
@@ -159,9 +179,22 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
         assert Gait.load(gait_file).parameters == best["parameters"]
         # the README's replay command: from the settled start state the gait file carries
         run = tmp_path / f"run_{design}"
-        done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--profile", str(gait_file),
-                               "--cycles", "3", "--quiet", "--out", str(run)], capture_output=True, text=True,
-                              timeout=300)
+        done = subprocess.run(
+            [
+                sys.executable,
+                str(ROOT / "scripts" / "run_cycle.py"),
+                "--profile",
+                str(gait_file),
+                "--cycles",
+                "3",
+                "--quiet",
+                "--out",
+                str(run),
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert done.returncode == 0, done.stderr
         r = json.loads((run / "summary.json").read_text())
         assert list(r["systems"]) == [design] and r["start"] == "settled"
@@ -174,23 +207,42 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
 
 def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     """A gait file replayed --start rest goes the evaluator's distance cycle by cycle."""
-    from pd_mujoco.design.study import Level, claims
     from pd_mujoco.design.optimize import combine, run_searches, search_jobs
+    from pd_mujoco.design.study import Level, claims
 
     problem = GaitProblem(P, "viscoelastic", torque_limit_Nm=0.45)
     rep = combine(problem, run_searches(search_jobs(problem, 2, 0, periods=())))
     path = tmp_path / "g.json"
     rep.gait.save(path, claimed=claims(Level(problem, rep)))
     run = tmp_path / "run"
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--profile", str(path),
-                           "--start", "rest", "--cycles", "3", "--quiet", "--out", str(run)],
-                          capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "run_cycle.py"),
+            "--profile",
+            str(path),
+            "--start",
+            "rest",
+            "--cycles",
+            "3",
+            "--quiet",
+            "--out",
+            str(run),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr
     cmp = json.loads((run / "summary.json").read_text())["replay_vs_claim"]
     assert cmp["start"] == "rest" and cmp["max_abs_rel_err"] <= 0.01
     # an Eq. 8 profile carries no settled state
-    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--start", "settled",
-                           "--out", str(tmp_path / "no")], capture_output=True, text=True, timeout=60)
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / "run_cycle.py"), "--start", "settled", "--out", str(tmp_path / "no")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert done.returncode == 2 and "--start settled" in done.stderr and not (tmp_path / "no").exists()
 
 

@@ -167,9 +167,18 @@ def test_every_script_has_a_command_and_every_command_a_script(built):
 def test_installed_commands_run_from_elsewhere(built, tmp_path):
     _, wheel, target = built
     env = _elsewhere(target)
-    procs = {cmd: subprocess.Popen([str(target / "bin" / cmd), "--help"], cwd=tmp_path, env=env, text=True,
-                                   stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-             for cmd, module in _commands(wheel).items() if module in _scripts()}
+    procs = {
+        cmd: subprocess.Popen(
+            [str(target / "bin" / cmd), "--help"],
+            cwd=tmp_path,
+            env=env,
+            text=True,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
+        for cmd, module in _commands(wheel).items()
+        if module in _scripts()
+    }
     assert {"pd-run-cycle", "pd-crossval", "pd-bifurcation", "pd-render-video"} <= set(procs)
     for cmd, proc in procs.items():
         out, err = proc.communicate(timeout=300)
@@ -196,10 +205,24 @@ def test_gymnasium_make_works_in_a_fresh_venv_with_no_import_of_pd_mujoco(built,
     assert (site_packages / "_pd_mujoco_hooks.pth").is_file()
     (site_packages / "zz_dependencies.pth").write_text(sysconfig.get_path("purelib") + "\n")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | {"MUJOCO_GL": "egl"}
-    startup = _run([python, "-c", "import sys; print(sorted({'pd_mujoco', 'mujoco', 'gymnasium', '_pd_mujoco_hooks'}"
-                                  " & set(sys.modules)))"], cwd=tmp_path, env=env)
+    startup = _run(
+        [
+            python,
+            "-c",
+            "import sys; print(sorted({'pd_mujoco', 'mujoco', 'gymnasium', '_pd_mujoco_hooks'} & set(sys.modules)))",
+        ],
+        cwd=tmp_path,
+        env=env,
+    )
     assert startup.stdout.strip() == "['_pd_mujoco_hooks']"
     _run([python, "-c", "import gymnasium as g; g.make('pd_mujoco/Locomote-v0')"], cwd=tmp_path, env=env)
-    where = _run([python, "-c", "import gymnasium as g, pd_mujoco; e = g.make('pd_mujoco/TrackProfile-v0'); "
-                                "print(pd_mujoco.__file__)"], cwd=tmp_path, env=env)
+    where = _run(
+        [
+            python,
+            "-c",
+            "import gymnasium as g, pd_mujoco; e = g.make('pd_mujoco/TrackProfile-v0'); print(pd_mujoco.__file__)",
+        ],
+        cwd=tmp_path,
+        env=env,
+    )
     assert Path(where.stdout.strip()).is_relative_to(site_packages)

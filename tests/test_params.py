@@ -48,8 +48,21 @@ def test_immutable():
 
 @pytest.mark.parametrize(
     "field,value",
-    [("M", 0.0), ("m", -1.0), ("l", 0.0), ("g", -9.81), ("mu", -0.1), ("k", -1.0), ("c", -1e-3),
-     ("M", math.nan), ("l", math.inf), ("k", -math.inf), ("m", "0.05"), ("mu", None), ("c", True)],
+    [
+        ("M", 0.0),
+        ("m", -1.0),
+        ("l", 0.0),
+        ("g", -9.81),
+        ("mu", -0.1),
+        ("k", -1.0),
+        ("c", -1e-3),
+        ("M", math.nan),
+        ("l", math.inf),
+        ("k", -math.inf),
+        ("m", "0.05"),
+        ("mu", None),
+        ("c", True),
+    ],
 )
 def test_bad_values_name_field_and_value(field, value):
     kwargs = Params.paper().as_dict()

@@ -1,6 +1,5 @@
 """The repaired Eq. 8 profile: closure, continuity, derivatives, feasibility refusals."""
 
-
 import numpy as np
 import pytest
 
@@ -18,7 +17,9 @@ def test_closes_every_cycle_to_1e12():
     assert abs(p.angle(p.boundaries[4]) - p.theta_max) <= 1e-12
 
 
-@pytest.mark.parametrize("profile", [Profile.designed_for(Params.paper()), Profile(P1=4.0, P2=0.8, T2=0.2, P3=0.9, theta_max=1.0)])
+@pytest.mark.parametrize(
+    "profile", [Profile.designed_for(Params.paper()), Profile(P1=4.0, P2=0.8, T2=0.2, P3=0.9, theta_max=1.0)]
+)
 def test_velocity_continuous_at_every_boundary(profile):
     b = profile.boundaries
     for k in range(1, 8):
@@ -47,17 +48,20 @@ def test_dict_round_trip():
     assert d["time_unit"] == "s" and d["period"] == pytest.approx(sum(Profile().durations))
 
 
-@pytest.mark.parametrize("kwargs, name", [
-    (dict(P1=-1.0), "P1"),
-    (dict(P2=0.0), "P2"),
-    (dict(P1=1.0, P2=2.0), "P1"),
-    (dict(T3=float("nan")), "T3"),
-    (dict(theta_max=1.7), "theta_max"),
-    (dict(theta_max=-2.0), "theta_max"),
-    (dict(theta0=2.0), "theta0"),
-    (dict(theta_max=0.5), "theta_max"),  # reached before phase IV: T4 < 0
-    (dict(P3=20.0), "P3"),               # returns faster than V and VII allow: T6 < 0
-])
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(P1=-1.0), "P1"),
+        (dict(P2=0.0), "P2"),
+        (dict(P1=1.0, P2=2.0), "P1"),
+        (dict(T3=float("nan")), "T3"),
+        (dict(theta_max=1.7), "theta_max"),
+        (dict(theta_max=-2.0), "theta_max"),
+        (dict(theta0=2.0), "theta0"),
+        (dict(theta_max=0.5), "theta_max"),  # reached before phase IV: T4 < 0
+        (dict(P3=20.0), "P3"),  # returns faster than V and VII allow: T6 < 0
+    ],
+)
 def test_infeasible_refused_naming_the_value(kwargs, name):
     with pytest.raises(ValueError, match=name):
         Profile(**kwargs)

@@ -38,8 +38,9 @@ def test_readme_is_short_and_its_links_resolve():
 
 @pytest.mark.parametrize("i", range(len(PYTHON_BLOCKS)))
 def test_python_snippet_runs_as_written(i, tmp_path):
-    done = subprocess.run([sys.executable, "-c", PYTHON_BLOCKS[i]], cwd=tmp_path, capture_output=True, text=True,
-                          timeout=120, env=_env())
+    done = subprocess.run(
+        [sys.executable, "-c", PYTHON_BLOCKS[i]], cwd=tmp_path, capture_output=True, text=True, timeout=120, env=_env()
+    )
     assert done.returncode == 0, done.stderr[-2000:]
 
 
@@ -57,8 +58,9 @@ def test_table_command_runs(command, tmp_path):
         argv = [*runs, "--out", str(tmp_path / "results")]
     else:  # a study: its sub-command (if any) and --help
         argv = [w for w in words[2:3] if not w.startswith("-")] + ["--help"]
-    done = subprocess.run([sys.executable, str(script), *argv], cwd=ROOT, capture_output=True, text=True,
-                          timeout=120, env=_env())
+    done = subprocess.run(
+        [sys.executable, str(script), *argv], cwd=ROOT, capture_output=True, text=True, timeout=120, env=_env()
+    )
     assert done.returncode == 0, done.stderr[-2000:]
 
 
@@ -70,8 +72,9 @@ def test_make_targets_exist():
 
 def _modules(folder: Path) -> set[str]:
     """The public, non-shim modules of one package folder (no __init__, no _private)."""
-    return {p.stem for p in folder.glob("*.py")
-            if not p.stem.startswith("_") and "# one-house shim" not in p.read_text()}
+    return {
+        p.stem for p in folder.glob("*.py") if not p.stem.startswith("_") and "# one-house shim" not in p.read_text()
+    }
 
 
 def test_the_layout_block_matches_the_tree():
@@ -84,11 +87,13 @@ def test_the_layout_block_matches_the_tree():
         else:
             listed[parts[0]] = set(parts[1].split())
     pkg = ROOT / "pd_mujoco"
-    wings = {"pd_mujoco/": pkg} | {f"{p.relative_to(pkg)}/": p for p in pkg.rglob("*")
-                                   if p.is_dir() and (p / "__init__.py").exists()}
+    wings = {"pd_mujoco/": pkg} | {
+        f"{p.relative_to(pkg)}/": p for p in pkg.rglob("*") if p.is_dir() and (p / "__init__.py").exists()
+    }
     assert set(listed) == set(wings), "README layout: wings differ from the tree"
     for name, folder in wings.items():
-        assert listed[name] == _modules(folder), f"README layout: {name} lists {sorted(listed[name])}, " \
-                                                 f"the tree has {sorted(_modules(folder))}"
+        assert listed[name] == _modules(folder), (
+            f"README layout: {name} lists {sorted(listed[name])}, the tree has {sorted(_modules(folder))}"
+        )
     for top in block[-1].split():
         assert (ROOT / top).is_dir(), top

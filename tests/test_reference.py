@@ -6,9 +6,13 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
+from pd_mujoco.engines.exact import (
+    NegativeNormalForce,
+    dimensionalize,
+    simulate_reference,
+    simulate_reference_nondimensional,
+)
 from pd_mujoco.targets.excitation import Excitation
-from pd_mujoco.engines.exact import (NegativeNormalForce, dimensionalize, simulate_reference,
-                                 simulate_reference_nondimensional)
 
 P = Params.paper()
 EX = Excitation(1.0, 1.7)
@@ -18,13 +22,16 @@ def _inputs(p, ex=EX, sign=1.0):
     def f(t):
         u, th, thd = ex.inputs(t, p)
         return sign * u, sign * th, sign * thd
+
     return f
 
 
 def _stick_drive_and_normal(p, theta, theta_dot, t, ex=EX):
     """D and N of a stuck base from Eq. 3 alone (x'' = 0), written out independently."""
     u, th_m, th_m_dot = ex.inputs(t, p)
-    th_dd = (u + p.m * p.g * p.l * math.sin(theta) - p.k * (theta - th_m) - p.c * (theta_dot - th_m_dot)) / (p.m * p.l**2)
+    th_dd = (u + p.m * p.g * p.l * math.sin(theta) - p.k * (theta - th_m) - p.c * (theta_dot - th_m_dot)) / (
+        p.m * p.l**2
+    )
     drive = p.m * p.l * (math.cos(theta) * th_dd - math.sin(theta) * theta_dot**2)
     normal = (p.M + p.m) * p.g - p.m * p.l * (math.sin(theta) * th_dd + math.cos(theta) * theta_dot**2)
     return drive, normal
@@ -128,8 +135,9 @@ def test_torque_law_equals_the_same_open_loop_torque():
     np.testing.assert_allclose(closed.u, open_loop.u, atol=1e-12)
     assert np.max(np.abs(closed.theta - open_loop.theta)) < 1e-9
     # A law that reads the mode: extra torque only while stuck changes the run.
-    mode_law = simulate_reference(p, d, system="pdc", inputs=_inputs(p, ex), theta0=-2.0,
-                                  torque_law=lambda s: 0.02 if s.stick else 0.0)
+    mode_law = simulate_reference(
+        p, d, system="pdc", inputs=_inputs(p, ex), theta0=-2.0, torque_law=lambda s: 0.02 if s.stick else 0.0
+    )
     extra = mode_law.u - np.array([ex.inputs(t, p)[0] for t in mode_law.t])
     np.testing.assert_allclose(extra, np.where(mode_law.stick, 0.02, 0.0), atol=1e-12)
     assert mode_law.stick.any() and np.max(np.abs(mode_law.theta - open_loop.theta)) > 1e-4
@@ -158,18 +166,21 @@ def test_negative_normal_force_stops_with_the_time():
     assert before.normal_force.min() == before.normal_force[-1]
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    (dict(duration=-1.0), "duration"),
-    (dict(duration=float("nan")), "duration"),
-    (dict(normal_force="hertz"), "normal_force"),
-    (dict(system="cart"), "system"),
-    (dict(sample_dt=0.0), "sample_dt"),
-    (dict(theta0=float("inf")), "theta0"),
-    (dict(inputs=(np.linspace(0, 1, 5), np.zeros((4, 3)))), r"shape \(5, 3\)"),
-    (dict(inputs=(np.linspace(0, 1, 5), np.array([[0, 0, 0]] * 4 + [[0, np.nan, 0]]))), "non-finite"),
-    (dict(inputs=(np.linspace(0, 0.5, 5), np.zeros((5, 3)))), "does not contain"),
-    (dict(inputs=(np.array([0, 0.5, 0.4, 1.0]), np.zeros((4, 3)))), "increasing"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(duration=-1.0), "duration"),
+        (dict(duration=float("nan")), "duration"),
+        (dict(normal_force="hertz"), "normal_force"),
+        (dict(system="cart"), "system"),
+        (dict(sample_dt=0.0), "sample_dt"),
+        (dict(theta0=float("inf")), "theta0"),
+        (dict(inputs=(np.linspace(0, 1, 5), np.zeros((4, 3)))), r"shape \(5, 3\)"),
+        (dict(inputs=(np.linspace(0, 1, 5), np.array([[0, 0, 0]] * 4 + [[0, np.nan, 0]]))), "non-finite"),
+        (dict(inputs=(np.linspace(0, 0.5, 5), np.zeros((5, 3)))), "does not contain"),
+        (dict(inputs=(np.array([0, 0.5, 0.4, 1.0]), np.zeros((4, 3)))), "increasing"),
+    ],
+)
 def test_bad_inputs_raise_value_error(kwargs, message):
     args = dict(duration=1.0)
     args.update(kwargs)

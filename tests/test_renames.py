@@ -31,8 +31,12 @@ def test_build_model_writes_the_bound_as_the_torque_actuators_ctrlrange():
 
 @pytest.mark.parametrize("bad", [True, 0.0, -1.0, float("nan"), "1"])
 def test_a_bound_that_is_not_a_positive_number_is_refused_everywhere(bad):
-    for make in (lambda: TrackingLaw(P, torque_limit_Nm=bad), lambda: build_model(P, torque_limit_Nm=bad),
-                 lambda: GaitProblem(P, "pdc", torque_limit_Nm=bad), lambda: suite.Locomote(torque_limit_Nm=bad)):
+    for make in (
+        lambda: TrackingLaw(P, torque_limit_Nm=bad),
+        lambda: build_model(P, torque_limit_Nm=bad),
+        lambda: GaitProblem(P, "pdc", torque_limit_Nm=bad),
+        lambda: suite.Locomote(torque_limit_Nm=bad),
+    ):
         with pytest.raises(ValueError, match=r"^torque_limit_Nm must be"):
             make()
 

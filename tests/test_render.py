@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.viz.render import TrajectoryRenderer, frame_times, render_frames, write_stills
 from pd_mujoco.trajectory import Trajectory
+from pd_mujoco.viz.render import TrajectoryRenderer, frame_times, render_frames, write_stills
 
 W, H = 160, 120
 
@@ -75,8 +75,10 @@ def test_pendulum_pixels_move_with_theta(swing):
 def test_tracking_camera_keeps_base_centred(crawl):
     assert abs(crawl.distance) > 0.01  # the run does travel
     times = frame_times(crawl.duration, 5.0)
-    with TrajectoryRenderer(crawl, width=W, height=H, camera="track", shadows=False) as track, \
-         TrajectoryRenderer(crawl, width=W, height=H, camera="side", shadows=False) as side:
+    with (
+        TrajectoryRenderer(crawl, width=W, height=H, camera="track", shadows=False) as track,
+        TrajectoryRenderer(crawl, width=W, height=H, camera="side", shadows=False) as side,
+    ):
         base = track.model.geom("base_box").id
         track_cols, side_cols, side_expected = [], [], []
         for t in times:
@@ -96,8 +98,10 @@ def test_narrow_panel_shows_the_same_horizontal_field(crawl):
     ball stays in the picture, at the same fraction of the width (MuJoCo's fovy is vertical,
     so without widening it a narrow panel would crop the ball at theta = 1.2 rad)."""
     times = [float(crawl.t[np.argmax(crawl.theta)]), float(crawl.t[np.argmin(crawl.theta)])]
-    with TrajectoryRenderer(crawl, width=W, height=H, shadows=False) as wide, \
-         TrajectoryRenderer(crawl, width=H * 2 // 3, height=H, shadows=False) as narrow:
+    with (
+        TrajectoryRenderer(crawl, width=W, height=H, shadows=False) as wide,
+        TrajectoryRenderer(crawl, width=H * 2 // 3, height=H, shadows=False) as narrow,
+    ):
         ball = wide.model.geom("ball").id
         for t in times:
             fractions = [_centroid_col(r.segmentation(t) == ball) / r.width for r in (wide, narrow)]
@@ -113,13 +117,31 @@ def test_render_frames_count_follows_duration(swing):
 
 def test_reference_engine_record_renders(swing):
     """Any Trajectory renders, whichever engine made it (no re-simulation)."""
-    ref = Trajectory(**{name: getattr(swing, name) for name in
-                        ("t", "theta", "theta_dot", "x", "x_dot", "u", "theta_m", "theta_m_dot",
-                         "normal_force", "friction", "stick")},
-                     params=swing.params, engine="exact")
+    ref = Trajectory(
+        **{
+            name: getattr(swing, name)
+            for name in (
+                "t",
+                "theta",
+                "theta_dot",
+                "x",
+                "x_dot",
+                "u",
+                "theta_m",
+                "theta_m_dot",
+                "normal_force",
+                "friction",
+                "stick",
+            )
+        },
+        params=swing.params,
+        engine="exact",
+    )
     ref.x = ref.x + 0.05  # a different record: the side camera must show the shift
-    with TrajectoryRenderer(swing, width=W, height=H, camera="side", shadows=False, overlay=False) as a, \
-         TrajectoryRenderer(ref, width=W, height=H, camera="side", shadows=False, overlay=False) as b:
+    with (
+        TrajectoryRenderer(swing, width=W, height=H, camera="side", shadows=False, overlay=False) as a,
+        TrajectoryRenderer(ref, width=W, height=H, camera="side", shadows=False, overlay=False) as b,
+    ):
         base = a.model.geom("base_box").id
         shift = _centroid_col(b.segmentation(0.3) == base) - _centroid_col(a.segmentation(0.3) == base)
     assert shift > 2
@@ -138,8 +160,9 @@ def test_stills_written(swing, tmp_path):
         write_stills(swing, [5.0], tmp_path, width=W, height=H)
 
 
-@pytest.mark.parametrize("kw, match", [(dict(width=161), "width"), (dict(height=0), "height"),
-                                       (dict(camera="top"), "camera")])
+@pytest.mark.parametrize(
+    "kw, match", [(dict(width=161), "width"), (dict(height=0), "height"), (dict(camera="top"), "camera")]
+)
 def test_bad_view_refused(swing, kw, match):
     with pytest.raises(ValueError, match=match):
         TrajectoryRenderer(swing, **{"width": W, "height": H, **kw})
@@ -155,8 +178,13 @@ def test_phase_overlay_for_targets_with_phases(swing):
 
     spline = Gait("spline", "series", {"period": 1.0, "knots": [0.1, 0.8, -0.3, -0.9]})
     frames = {}
-    for name, target in (("none", None), ("profile", Profile()), ("series eq8", Gait.default("series")),
-                         ("spline", spline), ("excitation", Excitation().target(Params.paper()))):
+    for name, target in (
+        ("none", None),
+        ("profile", Profile()),
+        ("series eq8", Gait.default("series")),
+        ("spline", spline),
+        ("excitation", Excitation().target(Params.paper())),
+    ):
         with TrajectoryRenderer(swing, width=W, height=H, trace=False, shadows=False, profile=target) as r:
             frames[name] = r.frame(0.3)
     assert np.abs(frames["profile"].astype(int) - frames["none"]).max() > 100  # the "phase I" line
@@ -187,11 +215,13 @@ def test_backend_settled_at_package_import_and_user_choice_kept():
 
 def test_renders_when_mujoco_was_imported_first():
     """mujoco imported before pd_mujoco reads no MUJOCO_GL; rendering still goes off-screen."""
-    code = ("import mujoco, numpy as np\n"
-            "from pd_mujoco import Params\n"
-            "from pd_mujoco.engines.mujoco.run import simulate_mujoco\n"
-            "from pd_mujoco.viz.render import TrajectoryRenderer\n"
-            "tr = simulate_mujoco(Params.paper(), 0.01, record_every=20)\n"
-            "with TrajectoryRenderer(tr, width=64, height=48, shadows=False) as r:\n"
-            "    print(float(r.frame(0.0).std()))")
+    code = (
+        "import mujoco, numpy as np\n"
+        "from pd_mujoco import Params\n"
+        "from pd_mujoco.engines.mujoco.run import simulate_mujoco\n"
+        "from pd_mujoco.viz.render import TrajectoryRenderer\n"
+        "tr = simulate_mujoco(Params.paper(), 0.01, record_every=20)\n"
+        "with TrajectoryRenderer(tr, width=64, height=48, shadows=False) as r:\n"
+        "    print(float(r.frame(0.0).std()))"
+    )
     assert float(_python(code, DISPLAY="")) > 10

@@ -39,8 +39,10 @@ def runs():
     p = Params.paper()
     e = Excitation(h=1.0, omega=1.7)
     inputs = lambda t: e.inputs(t, p)  # noqa: E731
-    return {"viscoelastic": simulate_mujoco(p, 0.8, inputs=inputs, record_every=20),
-            "pdc": simulate_mujoco(p, 0.5, system="pdc", record_every=20)}
+    return {
+        "viscoelastic": simulate_mujoco(p, 0.8, inputs=inputs, record_every=20),
+        "pdc": simulate_mujoco(p, 0.5, system="pdc", record_every=20),
+    }
 
 
 def _script(*args, cwd=ROOT):
@@ -48,8 +50,9 @@ def _script(*args, cwd=ROOT):
 
 
 def test_single_view_mp4_decodes_with_count_size_fps(runs, tmp_path):
-    path = write_run_video({"viscoelastic": runs["viscoelastic"]}, tmp_path / "one.mp4", fps=FPS, width=W,
-                           height=H, shadows=False)
+    path = write_run_video(
+        {"viscoelastic": runs["viscoelastic"]}, tmp_path / "one.mp4", fps=FPS, width=W, height=H, shadows=False
+    )
     meta, frames = _decode(path)
     assert meta["fps"] == pytest.approx(FPS)
     assert frames.shape == (_expected_frames(runs["viscoelastic"].duration, FPS), H, W, 3)
@@ -58,8 +61,7 @@ def test_single_view_mp4_decodes_with_count_size_fps(runs, tmp_path):
 
 
 def test_composite_is_side_by_side_of_the_longer_run(runs, tmp_path):
-    path = write_run_video(runs, tmp_path / "both.mp4", fps=FPS, width=2 * W, height=H, camera="side",
-                           shadows=False)
+    path = write_run_video(runs, tmp_path / "both.mp4", fps=FPS, width=2 * W, height=H, camera="side", shadows=False)
     meta, frames = _decode(path)
     longest = max(r.duration for r in runs.values())
     assert frames.shape == (_expected_frames(longest, FPS), H, 2 * W, 3)
@@ -73,10 +75,16 @@ def test_composite_is_side_by_side_of_the_longer_run(runs, tmp_path):
     assert np.abs(tail[:, body[0]] - tail[:1, body[0]]).max() <= 8  # codec noise only
 
 
-@pytest.mark.parametrize("kw, match", [
-    (dict(width=161), "width"), (dict(height=-2), "height"), (dict(width=0), "width"),
-    (dict(camera="top"), "camera"), (dict(fps=0), "fps"),
-])
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(width=161), "width"),
+        (dict(height=-2), "height"),
+        (dict(width=0), "width"),
+        (dict(camera="top"), "camera"),
+        (dict(fps=0), "fps"),
+    ],
+)
 def test_bad_arguments_refused_before_writing(runs, tmp_path, kw, match):
     with pytest.raises(ValueError, match=match):
         write_run_video(runs, tmp_path / "bad.mp4", **{"width": W, "height": H, **kw})
@@ -101,20 +109,43 @@ def _run_folder(runs, folder: Path) -> Path:
 def test_script_renders_a_run_folder(runs, tmp_path):
     folder = _run_folder(runs, tmp_path / "run")
     out = tmp_path / "video.mp4"
-    done = _script("scripts/render_video.py", "--run", folder, "--out", out, "--width", 2 * W, "--height", H,
-                   "--fps", FPS, "--no-shadows", "--stills", "0.2")
+    done = _script(
+        "scripts/render_video.py",
+        "--run",
+        folder,
+        "--out",
+        out,
+        "--width",
+        2 * W,
+        "--height",
+        H,
+        "--fps",
+        FPS,
+        "--no-shadows",
+        "--stills",
+        "0.2",
+    )
     assert done.returncode == 0, done.stderr
     meta, frames = _decode(out)
     assert frames.shape == (_expected_frames(max(r.duration for r in runs.values()), FPS), H, 2 * W, 3)
     assert sorted(p.name for p in tmp_path.glob("video_*.png")) == [
-        "video_pdc_t0.200s.png", "video_viscoelastic_t0.200s.png"]
+        "video_pdc_t0.200s.png",
+        "video_viscoelastic_t0.200s.png",
+    ]
 
 
-@pytest.mark.parametrize("args, bad", [
-    (["--width", "161"], "161"), (["--height", "0"], "0"), (["--camera", "top"], "top"),
-    (["--system", "cart"], "cart"), (["--out", "/nonexistent-dir/v.mp4"], "/nonexistent-dir"),
-    (["--fps", "fast"], "fast"), (["--system", "series"], "trajectory_series.csv"),
-])
+@pytest.mark.parametrize(
+    "args, bad",
+    [
+        (["--width", "161"], "161"),
+        (["--height", "0"], "0"),
+        (["--camera", "top"], "top"),
+        (["--system", "cart"], "cart"),
+        (["--out", "/nonexistent-dir/v.mp4"], "/nonexistent-dir"),
+        (["--fps", "fast"], "fast"),
+        (["--system", "series"], "trajectory_series.csv"),
+    ],
+)
 def test_script_bad_input_one_line_exit_2(runs, tmp_path, args, bad):
     folder = _run_folder(runs, tmp_path / "run")
     argv = ["--run", folder, "--out", tmp_path / "v.mp4", "--width", W, "--height", H, *args]
@@ -137,8 +168,22 @@ def test_script_refuses_to_overwrite_without_force(runs, tmp_path):
 def test_run_cycle_video_end_to_end(tmp_path):
     """B's run_cycle.py --video: its own run folder, and the mp4 of the same run."""
     out, video = tmp_path / "run", tmp_path / "cycle.mp4"
-    done = _script("scripts/run_cycle.py", "--cycles", "1", "--system", "viscoelastic", "--out", out,
-                   "--video", video, "--video-size", f"{W}x{H}", "--video-fps", FPS, "--quiet")
+    done = _script(
+        "scripts/run_cycle.py",
+        "--cycles",
+        "1",
+        "--system",
+        "viscoelastic",
+        "--out",
+        out,
+        "--video",
+        video,
+        "--video-size",
+        f"{W}x{H}",
+        "--video-fps",
+        FPS,
+        "--quiet",
+    )
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "summary.json").read_text())
     from pd_mujoco.trajectory import Trajectory

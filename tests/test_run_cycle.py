@@ -12,11 +12,32 @@ from pd_mujoco.params import PARAM_FIELDS
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "scripts" / "run_cycle.py"
-SYSTEM_KEYS = ("cycles", "distance_m", "distance_per_cycle_m", "max_abs_torque_Nm", "max_abs_angle_rad", "energy_J",
-               "positive_work_J", "tracking_rms_rad_per_s", "max_abs_tracking_err_rad", "energy_audit_residual_J",
-               "engine")
-CSV_KEYS = ("t_s", "theta_rad", "theta_dot_rad_per_s", "theta_d_rad", "theta_dot_d_rad_per_s", "x_m",
-            "x_dot_m_per_s", "u_Nm", "normal_force_N", "friction_N", "stick")
+SYSTEM_KEYS = (
+    "cycles",
+    "distance_m",
+    "distance_per_cycle_m",
+    "max_abs_torque_Nm",
+    "max_abs_angle_rad",
+    "energy_J",
+    "positive_work_J",
+    "tracking_rms_rad_per_s",
+    "max_abs_tracking_err_rad",
+    "energy_audit_residual_J",
+    "engine",
+)
+CSV_KEYS = (
+    "t_s",
+    "theta_rad",
+    "theta_dot_rad_per_s",
+    "theta_d_rad",
+    "theta_dot_d_rad_per_s",
+    "x_m",
+    "x_dot_m_per_s",
+    "u_Nm",
+    "normal_force_N",
+    "friction_N",
+    "stick",
+)
 
 
 def _run(*args, cwd):
@@ -27,8 +48,13 @@ def test_one_cycle_end_to_end(tmp_path):
     out = tmp_path / "run"
     r = _run("--cycles", "1", "--out", str(out), "--quiet", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    for name in ("summary.json", "trajectory_viscoelastic.csv", "trajectory_pdc.csv", "fig_one_cycle.png",
-                 "fig_cycles.png"):
+    for name in (
+        "summary.json",
+        "trajectory_viscoelastic.csv",
+        "trajectory_pdc.csv",
+        "fig_one_cycle.png",
+        "fig_cycles.png",
+    ):
         assert (out / name).is_file(), name
     s = json.loads((out / "summary.json").read_text())
     assert set(s["params"]) == set(PARAM_FIELDS)
@@ -56,19 +82,22 @@ def test_per_system_profile_file(tmp_path):
     assert list(s["systems"]) == ["pdc"] and s["profile"]["pdc"]["theta_max"] == 1.0
 
 
-@pytest.mark.parametrize("args, word", [
-    (["--cycles", "zero"], "--cycles"),
-    (["--cycles", "0"], "--cycles"),
-    (["--system", "cart"], "--system"),
-    (["--param", "mu=abc"], "mu=abc"),
-    (["--param", "bogus=1"], "bogus"),
-    (["--param", "M=-1"], "Params.M"),
-    (["--engine", "bullet"], "--engine"),
-    (["--normal-force", "paper"], "--engine exact"),
-    (["--profile", "missing.json"], "missing.json"),
-    (["--video-size", "65x48"], "--video-size"),
-    (["--bogus"], "--bogus"),
-])
+@pytest.mark.parametrize(
+    "args, word",
+    [
+        (["--cycles", "zero"], "--cycles"),
+        (["--cycles", "0"], "--cycles"),
+        (["--system", "cart"], "--system"),
+        (["--param", "mu=abc"], "mu=abc"),
+        (["--param", "bogus=1"], "bogus"),
+        (["--param", "M=-1"], "Params.M"),
+        (["--engine", "bullet"], "--engine"),
+        (["--normal-force", "paper"], "--engine exact"),
+        (["--profile", "missing.json"], "missing.json"),
+        (["--video-size", "65x48"], "--video-size"),
+        (["--bogus"], "--bogus"),
+    ],
+)
 def test_bad_flag_one_line_exit_2_no_folder(tmp_path, args, word):
     out = tmp_path / "run"
     r = _run(*args, "--out", str(out), cwd=tmp_path)
@@ -103,8 +132,22 @@ def test_gait_file_with_video_for_every_design(tmp_path, design):
     gait = Gait.from_vector("eq8", design, scaled_vector("eq8", default.vector(), time=0.5))
     gait_file, out, video = tmp_path / "gait.json", tmp_path / "run", tmp_path / "gait.mp4"
     gait.save(gait_file)
-    r = _run("--profile", str(gait_file), "--cycles", "1", "--out", str(out), "--video", str(video),
-             "--video-size", "64x48", "--video-fps", "10", "--quiet", cwd=tmp_path)
+    r = _run(
+        "--profile",
+        str(gait_file),
+        "--cycles",
+        "1",
+        "--out",
+        str(out),
+        "--video",
+        str(video),
+        "--video-size",
+        "64x48",
+        "--video-fps",
+        "10",
+        "--quiet",
+        cwd=tmp_path,
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert list(s["systems"]) == [design] and Gait.from_dict(s["profile"][design]) == gait
@@ -114,8 +157,28 @@ def test_gait_file_with_video_for_every_design(tmp_path, design):
     assert frames.shape[0] == math.floor(gait.period * 10 + 1e-9) + 1 and frames.std() > 10
     if design == "series":  # the folder reads back: render_video.py --system series
         again = tmp_path / "again.mp4"
-        r = subprocess.run([sys.executable, str(ROOT / "scripts" / "render_video.py"), "--run", str(out),
-                            "--system", "series", "--out", str(again), "--width", "64", "--height", "48",
-                            "--fps", "10", "--no-shadows"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        r = subprocess.run(
+            [
+                sys.executable,
+                str(ROOT / "scripts" / "render_video.py"),
+                "--run",
+                str(out),
+                "--system",
+                "series",
+                "--out",
+                str(again),
+                "--width",
+                "64",
+                "--height",
+                "48",
+                "--fps",
+                "10",
+                "--no-shadows",
+            ],
+            cwd=tmp_path,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert r.returncode == 0, r.stderr
         assert _decode(again)[1].shape == frames.shape

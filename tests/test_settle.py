@@ -11,9 +11,8 @@ from scipy.linalg import expm
 
 from pd_mujoco.analysis import classify as C
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
-from pd_mujoco.engines.sweeps import block_advance
-from pd_mujoco.engines.sweeps import Block
 from pd_mujoco.analysis.settle import SettleRules, decide, exponent_interval, settle, spread_ratio
+from pd_mujoco.engines.sweeps import Block, block_advance
 
 W = 1.0  # forcing frequency: period 2 pi
 T = 2 * math.pi / W
@@ -23,8 +22,8 @@ D0 = 1e-8
 def oscillator(w0: float, zeta: float):
     """The exact stroboscopic map of x'' + 2 zeta w0 x' + w0^2 x = cos(W t) as a `settle`
     advance over states (x, x'), with a Benettin twin."""
-    m = expm(np.array([[0.0, 1.0], [-w0 ** 2, -2 * zeta * w0]]) * T)
-    c = 1 / complex(w0 ** 2 - W ** 2, 2 * zeta * w0 * W)  # the forced response at phase 0
+    m = expm(np.array([[0.0, 1.0], [-(w0**2), -2 * zeta * w0]]) * T)
+    c = 1 / complex(w0**2 - W**2, 2 * zeta * w0 * W)  # the forced response at phase 0
     yp = np.array([c.real, (1j * W * c).real])
 
     def advance(index, states, twins, n, lyapunov):
@@ -43,6 +42,7 @@ def oscillator(w0: float, zeta: float):
                 log_sum += np.log(d / D0)
                 tw = y + (tw - y) * (D0 / d)[:, None]
         return Block(sections, tw, log_sum, np.full(a, np.inf), np.full(a, np.nan))
+
     return advance, yp
 
 
@@ -80,8 +80,10 @@ def test_anti_damped_oscillator_diverges_with_nan_numbers():
     r = settle(advance, (yp + [0.5, 0.0])[None], 0, T, SettleRules())[0]
     assert r.cls == "diverged" and r.period is None
     assert math.isnan(r.lyapunov) and math.isnan(r.lyapunov_lo) and math.isnan(r.lyapunov_hi)
-    assert decide(np.array([[0.0, np.nan]] * 9), np.zeros((9, 2)), [], SettleRules(), lyapunov=True,
-                  final=False) == ("diverged", None)
+    assert decide(np.array([[0.0, np.nan]] * 9), np.zeros((9, 2)), [], SettleRules(), lyapunov=True, final=False) == (
+        "diverged",
+        None,
+    )
 
 
 def test_period_k_of_a_spiral_still_settling_waits():
@@ -89,7 +91,7 @@ def test_period_k_of_a_spiral_still_settling_waits():
     # while its 1-step residual is large but shrinking -- not period-2
     n = 101
     j = np.arange(n)
-    r = 1e-2 * 0.995 ** j
+    r = 1e-2 * 0.995**j
     pts = np.stack([r * np.cos(j * math.pi * 1.0001), r * np.sin(j * math.pi * 1.0001)], axis=1)
     assert C.detect_period(pts, 1e-4) == 2
     assert decide(pts, pts, [], SettleRules(), lyapunov=False, final=False) is None
@@ -123,16 +125,17 @@ ISSUE_POINTS = [
     (0.5, 0.6, 1.083, 0.535, "period-3"),
     (0.5, 0.6, 1.337, 1.176, "period-2"),
     (1.8, 0.02, 0.574, 1.817, "period-1"),  # period-2 under the old rule
-    (0.5, 0.6, 1.507, 1.176, "period-8"),   # period-16 under the old rule
+    (0.5, 0.6, 1.507, 1.176, "period-8"),  # period-16 under the old rule
 ]
 
 
 def test_issue_points_get_their_independent_labels_at_the_atlas_defaults():
-    from pd_mujoco.atlas.spec import AtlasSpec
     from pd_mujoco.atlas.compute import _settle_runs
+    from pd_mujoco.atlas.spec import AtlasSpec
 
-    cases = [make_case({"rho": r, "nu": n, "h": _grid(h, "h"), "omega": _grid(w, "omega")})
-             for r, n, h, w, _ in ISSUE_POINTS]
+    cases = [
+        make_case({"rho": r, "nu": n, "h": _grid(h, "h"), "omega": _grid(w, "omega")}) for r, n, h, w, _ in ISSUE_POINTS
+    ]
     spec = AtlasSpec(axes=[("h", (1.0,))])
     res = _settle_runs(spec, cases, np.repeat(spec.start_states()[:1], len(cases), 0))
     got = [f"period-{r.period}" if r.cls == "periodic" else r.cls for r in res]
@@ -143,7 +146,6 @@ def test_issue_points_get_their_independent_labels_at_the_atlas_defaults():
 
 
 def test_kernel_blocks_continue_one_run_exactly():
-    from pd_mujoco.engines import kernel as K
     from pd_mujoco.engines import kernel_runs as KR
     from pd_mujoco.engines.sweeps import LYAPUNOV_D0, kernel_params
 

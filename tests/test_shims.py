@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SHIMS = sorted(p for p in (ROOT / "pd_mujoco").rglob("*.py") if "# one-house shim" in p.read_text())
 
 #: The README's quick start before the move, verbatim.
-OLD_QUICK_START = '''
+OLD_QUICK_START = """
 from pd_mujoco import Params
 from pd_mujoco.excitation import Excitation
 from pd_mujoco.simulate import simulate_mujoco
@@ -36,7 +36,7 @@ print(f"x after 2 s: MuJoCo {mj.distance:.5f} m, reference {ref.distance:.5f} m"
 profile = Profile.designed_for(params)                # the repaired Eq. 8 profile, seconds
 run = run_cycles(params, profile, cycles=1, system="pdc")   # Section V closed loop
 print(run_metrics(run, profile).summary()["distance_m"])
-'''
+"""
 
 
 def _module_name(path: Path) -> str:
@@ -58,15 +58,21 @@ def test_an_old_path_warns_and_is_the_new_module(path):
     messages = [str(w.message) for w in caught if issubclass(w.category, DeprecationWarning)]
     assert any(old in m and "deprecated" in m for m in messages), messages
     if module.__name__ == old:  # a split module: the shim re-exports the parts' public names
-        assert module.__all__ and all(getattr(module, n).__module__ != old for n in module.__all__
-                                      if hasattr(getattr(module, n), "__module__"))
+        assert module.__all__ and all(
+            getattr(module, n).__module__ != old for n in module.__all__ if hasattr(getattr(module, n), "__module__")
+        )
     else:  # a moved module: the old name is the new module itself
         assert module.__name__.startswith("pd_mujoco.") and sys.modules[old] is module
 
 
 def test_the_old_quick_start_runs_unchanged(tmp_path):
-    done = subprocess.run([sys.executable, "-W", "ignore::DeprecationWarning", "-c", OLD_QUICK_START],
-                          cwd=tmp_path, capture_output=True, text=True, timeout=120,
-                          env={**os.environ, "MUJOCO_GL": "egl"})
+    done = subprocess.run(
+        [sys.executable, "-W", "ignore::DeprecationWarning", "-c", OLD_QUICK_START],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "MUJOCO_GL": "egl"},
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "x after 2 s" in done.stdout

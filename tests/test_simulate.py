@@ -8,22 +8,25 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params, Robot, build_model
-from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.engines.exact import NegativeNormalForce, simulate_reference
 from pd_mujoco.engines.mujoco.run import SimulationDiverged, simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
 
 P = Params.paper()
 
 
-@pytest.mark.parametrize("value,message", [
-    ((math.nan, 0.0, 0.0), "must be finite"),
-    ((1e12, 0.0, 0.0), "must be finite and below 1e\\+10 in magnitude"),
-    ((0.0, -math.inf, 0.0), "must be finite"),
-    ((0.0, 0.0), "must return three numbers"),
-    ((0.0, 0.0, 0.0, 0.0), "must return three numbers"),
-    (0.0, "must return three numbers"),
-    ((0.0, "a", 0.0), "must return three numbers"),
-])
+@pytest.mark.parametrize(
+    "value,message",
+    [
+        ((math.nan, 0.0, 0.0), "must be finite"),
+        ((1e12, 0.0, 0.0), "must be finite and below 1e\\+10 in magnitude"),
+        ((0.0, -math.inf, 0.0), "must be finite"),
+        ((0.0, 0.0), "must return three numbers"),
+        ((0.0, 0.0, 0.0, 0.0), "must return three numbers"),
+        (0.0, "must return three numbers"),
+        ((0.0, "a", 0.0), "must return three numbers"),
+    ],
+)
 def test_bad_inputs_are_refused_not_zeroed(value, message):
     with pytest.raises(ValueError, match=r"inputs\(0.00025\) .*" + message):
         simulate_mujoco(P, 0.01, inputs=lambda t: value)

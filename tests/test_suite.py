@@ -10,20 +10,24 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.envs import suite
 from pd_mujoco.control import run_cycles
+from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.envs import suite
+from pd_mujoco.params import SYSTEMS
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.targets.excitation import Excitation
-from pd_mujoco.params import SYSTEMS
-from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
 EPISODE_S = 2.0
 CASES = [(task, system) for task in suite.TASKS for system in SYSTEMS if not (task == "excite" and system == "pdc")]
 
 
 def _env(task, system, seed=0, task_kwargs=None, **environment_kwargs):
-    return suite.load(task, system=system, task_kwargs={"random": seed, **(task_kwargs or {})},
-                      environment_kwargs={"time_limit": EPISODE_S, **environment_kwargs})
+    return suite.load(
+        task,
+        system=system,
+        task_kwargs={"random": seed, **(task_kwargs or {})},
+        environment_kwargs={"time_limit": EPISODE_S, **environment_kwargs},
+    )
 
 
 def _random_actions(env, seed, n):
@@ -107,8 +111,12 @@ def test_locomote_steps_the_model_as_simulate_mujoco_does_and_counts_its_energy(
         thetas.append(env.physics.pendulum_angle())
         energy += env.physics.step_energy()
     per = int(round(dtc / dt))
-    traj = simulate_mujoco(Params.paper(), 1.0, theta0=theta0,
-                           inputs=lambda t: (float(actions[min(int(t / dt) // per, len(actions) - 1)][0]), 0.0, 0.0))
+    traj = simulate_mujoco(
+        Params.paper(),
+        1.0,
+        theta0=theta0,
+        inputs=lambda t: (float(actions[min(int(t / dt) // per, len(actions) - 1)][0]), 0.0, 0.0),
+    )
     np.testing.assert_allclose(traj.theta[::per], thetas, rtol=0, atol=1e-9)
     record_energy = float(np.sum(np.abs(traj.u[:-1] * traj.theta_dot[:-1])) * dt)
     assert energy == pytest.approx(record_energy, rel=1e-9)
@@ -118,8 +126,9 @@ def test_locomote_steps_the_model_as_simulate_mujoco_does_and_counts_its_energy(
 def _excite_error(control_timestep):
     """Max |theta| difference over 1 s: excite env under a_k = -h cos(Omega t_k) vs simulate_mujoco."""
     p, exc = Params.paper(), Excitation()
-    env = _env("excite", "viscoelastic", task_kwargs={"theta_noise": 0.0}, control_timestep=control_timestep,
-               time_limit=1.0)
+    env = _env(
+        "excite", "viscoelastic", task_kwargs={"theta_noise": 0.0}, control_timestep=control_timestep, time_limit=1.0
+    )
     env.reset()
     big_omega = exc.frequency(p)
     # start the ramp at theta_m(0) = -h: a first step from 0 to -h, then follow Eq. 7

@@ -22,8 +22,9 @@ class _MixinCase(test_utils.EnvironmentTestMixin):
     task = system = None
 
     def make_object_under_test(self):
-        return suite.load(self.task, self.system, task_kwargs={"random": 0},
-                          environment_kwargs={"time_limit": TIME_LIMIT})
+        return suite.load(
+            self.task, self.system, task_kwargs={"random": 0}, environment_kwargs={"time_limit": TIME_LIMIT}
+        )
 
     def make_action_sequence(self):
         """2.5 episodes of actions drawn uniformly from the action bounds."""

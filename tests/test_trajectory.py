@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.trajectory import CSV_COLUMNS, Trajectory
 
 
@@ -57,8 +57,20 @@ def test_bad_shapes_refused(traj):
 def _with_normal_force(n):
     n = np.asarray(n, dtype=float)
     z = np.zeros(len(n))
-    return Trajectory(t=np.arange(len(n)) * 0.5, theta=z, theta_dot=z, x=z, x_dot=z, u=z, theta_m=z, theta_m_dot=z,
-                      normal_force=n, friction=z, stick=z > 0, params=Params.paper())
+    return Trajectory(
+        t=np.arange(len(n)) * 0.5,
+        theta=z,
+        theta_dot=z,
+        x=z,
+        x_dot=z,
+        u=z,
+        theta_m=z,
+        theta_m_dot=z,
+        normal_force=n,
+        friction=z,
+        stick=z > 0,
+        params=Params.paper(),
+    )
 
 
 def test_liftoff_intervals_run_from_the_first_row_off_to_the_first_row_back():

@@ -19,12 +19,44 @@ engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 
 # one-house wing: written by tools_move/move.py
 
-from .bifurcation import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, VARIANTS, OrbitDiagram, class_windows, classify_run,
-                          diagram_windows, engine_variants, make_case, orbit_diagram, parameter_map, time_history,
-                          variant_windows)
-from .classify import classify_orbit, detect_period
 from ..engines.sweeps import Case, run_kernel, run_mujoco, run_reference
+from .bifurcation import (
+    PAPER_RANGES,
+    PAPER_WINDOWS,
+    SWEEPABLE,
+    VARIANTS,
+    OrbitDiagram,
+    class_windows,
+    classify_run,
+    diagram_windows,
+    engine_variants,
+    make_case,
+    orbit_diagram,
+    parameter_map,
+    time_history,
+    variant_windows,
+)
+from .classify import classify_orbit, detect_period
 
-__all__ = ["PAPER_RANGES", "PAPER_WINDOWS", "VARIANTS", "SWEEPABLE", "OrbitDiagram", "class_windows", "classify_run", "diagram_windows",
-           "engine_variants", "make_case", "orbit_diagram", "parameter_map", "time_history", "variant_windows",
-           "classify_orbit", "detect_period", "Case", "run_kernel", "run_mujoco", "run_reference"]
+__all__ = [
+    "PAPER_RANGES",
+    "PAPER_WINDOWS",
+    "VARIANTS",
+    "SWEEPABLE",
+    "OrbitDiagram",
+    "class_windows",
+    "classify_run",
+    "diagram_windows",
+    "engine_variants",
+    "make_case",
+    "orbit_diagram",
+    "parameter_map",
+    "time_history",
+    "variant_windows",
+    "classify_orbit",
+    "detect_period",
+    "Case",
+    "run_kernel",
+    "run_mujoco",
+    "run_reference",
+]

@@ -22,23 +22,44 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..targets.excitation import EXCITATION_MODES, Excitation
-from ..engines.mujoco.model import ContactSettings
-from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from ..engines.exact import NORMAL_FORCES
-from . import classify as C
+from ..engines.mujoco.model import ContactSettings
 from ..engines.sweeps import Case, SweepRun, kernel_params, run_kernel, run_mujoco, sweep_engine
+from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
+from ..targets.excitation import EXCITATION_MODES, Excitation
+from . import classify as C
 
-__all__ = ["SWEEPABLE", "PAPER_WINDOWS", "PAPER_RANGES", "OrbitDiagram", "orbit_diagram", "parameter_map",
-           "class_windows", "classify_run", "diverged", "DIVERGED", "DIVERGED_BOUND", "diagram_windows", "make_case", "time_history", "VARIANTS", "engine_variants",
-           "variant_windows"]
+__all__ = [
+    "SWEEPABLE",
+    "PAPER_WINDOWS",
+    "PAPER_RANGES",
+    "OrbitDiagram",
+    "orbit_diagram",
+    "parameter_map",
+    "class_windows",
+    "classify_run",
+    "diverged",
+    "DIVERGED",
+    "DIVERGED_BOUND",
+    "diagram_windows",
+    "make_case",
+    "time_history",
+    "VARIANTS",
+    "engine_variants",
+    "variant_windows",
+]
 
 SWEEPABLE = ("h", "omega") + PARAM_FIELDS + NONDIMENSIONAL_FIELDS
 
 
-def make_case(fixed: dict, *, excitation_mode: str = "motor_angle", normal_force: str = "newtonian",
-              system: str = "viscoelastic",
-              base: Params | None = None) -> Case:
+def make_case(
+    fixed: dict,
+    *,
+    excitation_mode: str = "motor_angle",
+    normal_force: str = "newtonian",
+    system: str = "viscoelastic",
+    base: Params | None = None,
+) -> Case:
     """A `Case` from {name: value} over `SWEEPABLE` (missing: paper values, h = 1, omega = 1.7)."""
     unknown = sorted(set(fixed) - set(SWEEPABLE))
     if unknown:
@@ -91,14 +112,29 @@ def _check_counts(n_transient, n_periods):
             raise ValueError(f"{name} must be an integer >= {0 if name == 'n_transient' else 2}, got {v!r}")
 
 
-def orbit_diagram(param: str, values: ArrayLike, *, fixed: dict | None = None, engine: str = "kernel",
-                  excitation_mode: str = "motor_angle", normal_force: str = "newtonian",
-                  system: str = "viscoelastic", n_transient: int = 100, n_periods: int = 100,
-                  continuation: bool = False, lyapunov: bool = False, theta0: float = -math.pi / 3,
-                  workers: int | None = None, steps_per_period: int = 256, tol: float = C.DEFAULT_TOL,
-                  max_period: int = C.DEFAULT_MAX_PERIOD, lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL,
-                  drift_tol: float = C.DEFAULT_DRIFT_TOL, contact: ContactSettings | None = None,
-                  progress: Callable[[int], None] | None = None) -> OrbitDiagram:
+def orbit_diagram(
+    param: str,
+    values: ArrayLike,
+    *,
+    fixed: dict | None = None,
+    engine: str = "kernel",
+    excitation_mode: str = "motor_angle",
+    normal_force: str = "newtonian",
+    system: str = "viscoelastic",
+    n_transient: int = 100,
+    n_periods: int = 100,
+    continuation: bool = False,
+    lyapunov: bool = False,
+    theta0: float = -math.pi / 3,
+    workers: int | None = None,
+    steps_per_period: int = 256,
+    tol: float = C.DEFAULT_TOL,
+    max_period: int = C.DEFAULT_MAX_PERIOD,
+    lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL,
+    drift_tol: float = C.DEFAULT_DRIFT_TOL,
+    contact: ContactSettings | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> OrbitDiagram:
     """The orbit diagram of `param` over `values` (see the module docstring).
 
     Args:
@@ -123,32 +159,51 @@ def orbit_diagram(param: str, values: ArrayLike, *, fixed: dict | None = None, e
     fixed = dict(fixed or {})
     if param in fixed:
         raise ValueError(f"{param!r} is both swept and fixed")
-    cases = [make_case({**fixed, param: float(v)}, excitation_mode=excitation_mode, normal_force=normal_force,
-                       system=system) for v in values]
-    kw: dict[str, Any] = dict(continuation=continuation, lyapunov=lyapunov, theta0=theta0, workers=workers,
-                              progress=progress)
+    cases = [
+        make_case({**fixed, param: float(v)}, excitation_mode=excitation_mode, normal_force=normal_force, system=system)
+        for v in values
+    ]
+    kw: dict[str, Any] = dict(
+        continuation=continuation, lyapunov=lyapunov, theta0=theta0, workers=workers, progress=progress
+    )
     if engine == "kernel":
         run = run_kernel(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
     else:
         run = run_mujoco(cases, int(n_transient), int(n_periods), contact=contact, **kw)
-    progression, classes = classify_run(run, tol=tol, max_period=max_period, lyapunov_tol=lyapunov_tol,
-                                        drift_tol=drift_tol)
+    progression, classes = classify_run(
+        run, tol=tol, max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol
+    )
     progression = np.array(progression, dtype=float)
     for i in np.flatnonzero(diverged(run.sections)):
         classes[i] = {"class": DIVERGED, "period": None, "drifting": False}
         progression[i] = np.nan
     if engine == "kernel":
-        integrator = "RK4, fixed step 2 pi / (omega %d), stick-slip switches located in the step" % steps_per_period
+        integrator = f"RK4, fixed step 2 pi / (omega {steps_per_period:d}), stick-slip switches located in the step"
     else:
         cs = ContactSettings() if contact is None else contact
-        integrator = (f"MuJoCo {cs.integrator}, timestep {1e3 * cs.timestep:g} ms, {cs.cone} cone, soft contact "
-                      f"solref ({cs.solref_timeconst:g} s, {cs.solref_dampratio:g})")
-    settings = dict(param=param, engine=engine, excitation_mode=excitation_mode, normal_force=normal_force,
-                    system=system, n_transient=int(n_transient), n_periods=int(n_periods),
-                    continuation=bool(continuation), theta0=theta0, fixed=fixed, integrator=integrator,
-                    contact=None if engine == "kernel" else dataclasses.asdict(cs),
-                    period_tol=tol, period_tol_meaning="max-norm over (theta [rad], theta' [1/tau], X' [1/tau])",
-                    max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol)
+        integrator = (
+            f"MuJoCo {cs.integrator}, timestep {1e3 * cs.timestep:g} ms, {cs.cone} cone, soft contact "
+            f"solref ({cs.solref_timeconst:g} s, {cs.solref_dampratio:g})"
+        )
+    settings = dict(
+        param=param,
+        engine=engine,
+        excitation_mode=excitation_mode,
+        normal_force=normal_force,
+        system=system,
+        n_transient=int(n_transient),
+        n_periods=int(n_periods),
+        continuation=bool(continuation),
+        theta0=theta0,
+        fixed=fixed,
+        integrator=integrator,
+        contact=None if engine == "kernel" else dataclasses.asdict(cs),
+        period_tol=tol,
+        period_tol_meaning="max-norm over (theta [rad], theta' [1/tau], X' [1/tau])",
+        max_period=max_period,
+        lyapunov_tol=lyapunov_tol,
+        drift_tol=drift_tol,
+    )
     return OrbitDiagram(param, values, run.sections, progression, run.lyapunov, classes, settings)
 
 
@@ -167,9 +222,14 @@ def diverged(sections: np.ndarray) -> np.ndarray:
         return ~np.all(np.isfinite(s) & (np.abs(s) <= DIVERGED_BOUND), axis=1)
 
 
-def classify_run(run: SweepRun, *, tol: float = C.DEFAULT_TOL, max_period: int = C.DEFAULT_MAX_PERIOD,
-                 lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL,
-                 drift_tol: float = C.DEFAULT_DRIFT_TOL) -> tuple[np.ndarray, list[dict]]:
+def classify_run(
+    run: SweepRun,
+    *,
+    tol: float = C.DEFAULT_TOL,
+    max_period: int = C.DEFAULT_MAX_PERIOD,
+    lyapunov_tol: float = C.DEFAULT_LYAPUNOV_TOL,
+    drift_tol: float = C.DEFAULT_DRIFT_TOL,
+) -> tuple[np.ndarray, list[dict]]:
     """Mean progression per period (V,) [l] and the classes (V dicts, `classify.classify_orbit`,
     "left-floor" where the base left the floor) of an engine's `SweepRun`.
 
@@ -183,8 +243,17 @@ def classify_run(run: SweepRun, *, tol: float = C.DEFAULT_TOL, max_period: int =
             classes.append({"class": "left-floor", "period": None, "drifting": False})
             continue
         pts = run.sections[i][:, [0, 1, 3]]
-        classes.append(C.classify_orbit(pts, progression[i], run.lyapunov[i], tol=tol, max_period=max_period,
-                                        lyapunov_tol=lyapunov_tol, drift_tol=drift_tol))
+        classes.append(
+            C.classify_orbit(
+                pts,
+                progression[i],
+                run.lyapunov[i],
+                tol=tol,
+                max_period=max_period,
+                lyapunov_tol=lyapunov_tol,
+                drift_tol=drift_tol,
+            )
+        )
     return progression, classes
 
 
@@ -236,8 +305,14 @@ def variant_windows(param: str, values: ArrayLike, done: OrbitDiagram | None = N
             d = done
         else:
             d = orbit_diagram(param, values, excitation_mode=exc, normal_force=nf, **kw)
-        out.append({"excitation_mode": exc, "normal_force": nf, "windows": diagram_windows(d),
-                    "paper_windows": PAPER_WINDOWS.get(param)})
+        out.append(
+            {
+                "excitation_mode": exc,
+                "normal_force": nf,
+                "windows": diagram_windows(d),
+                "paper_windows": PAPER_WINDOWS.get(param),
+            }
+        )
     return out
 
 
@@ -272,8 +347,15 @@ PAPER_WINDOWS = {
 }
 
 
-def time_history(case: Case, n_periods: int, *, engine: str = "kernel", theta0: float = -math.pi / 3,
-                 steps_per_period: int = 256, contact: ContactSettings | None = None) -> dict:
+def time_history(
+    case: Case,
+    n_periods: int,
+    *,
+    engine: str = "kernel",
+    theta0: float = -math.pi / 3,
+    steps_per_period: int = 256,
+    contact: ContactSettings | None = None,
+) -> dict:
     """A run from rest, recorded: {'tau' (n,), 'theta' [rad], 'theta_dot' [1/tau], 'X' [l],
     'X_dot' [1/tau], 'period_tau' (the excitation period 2 pi / omega)}.
 
@@ -283,15 +365,35 @@ def time_history(case: Case, n_periods: int, *, engine: str = "kernel", theta0: 
     _check_contact(engine, contact)
     if engine == "kernel":
         from ..engines import kernel_runs as KR
+
         tau, y, _, _ = KR.simulate_history([theta0, 0, 0, 0], kernel_params(case), steps_per_period, n_periods)
-        return {"tau": tau, "theta": y[:, 0], "theta_dot": y[:, 1], "X": y[:, 2], "X_dot": y[:, 3],
-                "period_tau": 2 * math.pi / case.excitation.omega}
+        return {
+            "tau": tau,
+            "theta": y[:, 0],
+            "theta_dot": y[:, 1],
+            "X": y[:, 2],
+            "X_dot": y[:, 3],
+            "period_tau": 2 * math.pi / case.excitation.omega,
+        }
     from ..engines.mujoco.run import simulate_mujoco
+
     p = case.physical
-    traj = simulate_mujoco(case.params, n_periods * case.excitation.period(p), system=case.system,
-                           inputs=lambda t: case.excitation.inputs(t, p), theta0=theta0, record_every=5,
-                           contact=contact)
+    traj = simulate_mujoco(
+        case.params,
+        n_periods * case.excitation.period(p),
+        system=case.system,
+        inputs=lambda t: case.excitation.inputs(t, p),
+        theta0=theta0,
+        record_every=5,
+        contact=contact,
+    )
     nd = p.nondimensional()
     theta, theta_dot, X, X_dot = nd.state_to_tau(traj.theta, traj.theta_dot, traj.x, traj.x_dot)
-    return {"tau": nd.time_to_tau(traj.t), "theta": theta, "theta_dot": theta_dot, "X": X, "X_dot": X_dot,
-            "period_tau": 2 * math.pi / case.excitation.omega}
+    return {
+        "tau": nd.time_to_tau(traj.t),
+        "theta": theta,
+        "theta_dot": theta_dot,
+        "X": X,
+        "X_dot": X_dot,
+        "period_tau": 2 * math.pi / case.excitation.omega,
+    }

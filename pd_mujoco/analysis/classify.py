@@ -16,8 +16,15 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["detect_period", "classify_orbit", "CLASSES", "DEFAULT_TOL", "DEFAULT_MAX_PERIOD",
-           "DEFAULT_LYAPUNOV_TOL", "DEFAULT_DRIFT_TOL"]
+__all__ = [
+    "detect_period",
+    "classify_orbit",
+    "CLASSES",
+    "DEFAULT_TOL",
+    "DEFAULT_MAX_PERIOD",
+    "DEFAULT_LYAPUNOV_TOL",
+    "DEFAULT_DRIFT_TOL",
+]
 
 #: Every label an orbit can get: the rules above, the base leaving the floor, a blown-up run
 #: (not finite, or absurdly large), and (`settle`) a run still undecided at its cap.
@@ -44,9 +51,16 @@ def detect_period(points: ArrayLike, tol: float = DEFAULT_TOL, max_period: int =
     return None
 
 
-def classify_orbit(points: ArrayLike, mean_progression: float, lyapunov: float = math.nan, *, tol: float = DEFAULT_TOL,
-                   max_period: int = DEFAULT_MAX_PERIOD, lyapunov_tol: float = DEFAULT_LYAPUNOV_TOL,
-                   drift_tol: float = DEFAULT_DRIFT_TOL) -> dict:
+def classify_orbit(
+    points: ArrayLike,
+    mean_progression: float,
+    lyapunov: float = math.nan,
+    *,
+    tol: float = DEFAULT_TOL,
+    max_period: int = DEFAULT_MAX_PERIOD,
+    lyapunov_tol: float = DEFAULT_LYAPUNOV_TOL,
+    drift_tol: float = DEFAULT_DRIFT_TOL,
+) -> dict:
     """{'class', 'period' (int or None), 'drifting' (bool)} of one orbit (rules: module docstring)."""
     period = detect_period(points, tol, max_period)
     if period is not None:

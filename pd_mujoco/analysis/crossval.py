@@ -46,21 +46,33 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import checks
-from .energy import energy_audit
-from ..targets.excitation import Excitation
-from ..engines.mujoco.model import ContactSettings, build_model
-from ..params import Params
 from ..engines.exact import NegativeNormalForce, simulate_reference
+from ..engines.mujoco.model import ContactSettings, build_model
 from ..engines.mujoco.run import simulate_mujoco
-from ..trajectory import Trajectory
 from ..io import atomic_write
+from ..params import Params
+from ..targets.excitation import Excitation
+from ..trajectory import Trajectory
+from .energy import energy_audit
 
 if TYPE_CHECKING:
     import mujoco
 
-__all__ = ["Scenario", "SCENARIOS", "THETA_BOUND_RAD", "FREE_RELEASE_S", "LOW_DAMPING", "x_bound_m",
-           "closed_form_normal_force", "CREEP_BOUND_L", "CREEP_ORBIT", "symmetric_orbit_creep", "check_settings", "run_scenario",
-           "plot_crossval"]
+__all__ = [
+    "Scenario",
+    "SCENARIOS",
+    "THETA_BOUND_RAD",
+    "FREE_RELEASE_S",
+    "LOW_DAMPING",
+    "x_bound_m",
+    "closed_form_normal_force",
+    "CREEP_BOUND_L",
+    "CREEP_ORBIT",
+    "symmetric_orbit_creep",
+    "check_settings",
+    "run_scenario",
+    "plot_crossval",
+]
 
 #: max |theta_mujoco - theta_reference| allowed [rad].
 THETA_BOUND_RAD = 1e-3
@@ -79,8 +91,13 @@ CREEP_BOUND_L = 4e-4
 CREEP_ORBIT = (1.0, 2.4)
 
 
-def symmetric_orbit_creep(contact: ContactSettings | None = None, h: float = CREEP_ORBIT[0],
-                          omega: float = CREEP_ORBIT[1], n_transient: int = 50, n_periods: int = 8) -> float:
+def symmetric_orbit_creep(
+    contact: ContactSettings | None = None,
+    h: float = CREEP_ORBIT[0],
+    omega: float = CREEP_ORBIT[1],
+    n_transient: int = 50,
+    n_periods: int = 8,
+) -> float:
     """MuJoCo's mean progression per period [l] on the Eq. 7 orbit at (h, omega), motor-angle
     reading, paper's values otherwise, from the paper's start (theta = -pi/3 at rest).
 
@@ -137,14 +154,25 @@ def _scenarios() -> tuple[Scenario, ...]:
         Scenario("paper", p, Excitation(1.0, 1.7), note="Eq. 7 excitation at the paper's values"),
         Scenario("stick_mu0.3", p.replace(mu=0.3), Excitation(1.0, 1.7), note="stick-dominated"),
         Scenario("slip_mu0.001", p.replace(mu=0.001), Excitation(1.0, 1.7), note="slip-dominated"),
-        Scenario("large_swing_h2", p.replace(lambda_=40.0), Excitation(2.0, 1.7),
-                 note="large swing; M = 40 m keeps N > 0"),
+        Scenario(
+            "large_swing_h2", p.replace(lambda_=40.0), Excitation(2.0, 1.7), note="large swing; M = 40 m keeps N > 0"
+        ),
         Scenario("low_omega0.8", p, Excitation(1.0, 0.8), note="low frequency"),
-        Scenario("pdc_torque", p, Excitation(1.0, 1.7, mode="torque"), system="pdc", theta0=-2 * math.pi / 3,
-                 note="PDC baseline, torque excitation, theta0 = -2 pi / 3"),
+        Scenario(
+            "pdc_torque",
+            p,
+            Excitation(1.0, 1.7, mode="torque"),
+            system="pdc",
+            theta0=-2 * math.pi / 3,
+            note="PDC baseline, torque excitation, theta0 = -2 pi / 3",
+        ),
         Scenario("free_paper", p, None, note="free release at the paper's values"),
-        Scenario("free_low_damping", p.replace(**LOW_DAMPING), None,
-                 note="free release, mu = 0.035, k = 0.37 N m/rad, c = 0.0016 N m s/rad"),
+        Scenario(
+            "free_low_damping",
+            p.replace(**LOW_DAMPING),
+            None,
+            note="free release, mu = 0.035, k = 0.37 N m/rad, c = 0.0016 N m s/rad",
+        ),
         Scenario("free_mu0.3", p.replace(mu=0.3), None, note="free release, mu = 0.3 (the base sticks)"),
     )
 
@@ -167,8 +195,9 @@ def _stick_fraction(traj: Trajectory) -> float:
     return float(np.mean(traj.stick))
 
 
-def check_settings(periods: float, scenarios: Sequence[Scenario] = SCENARIOS,
-                   contact: ContactSettings | None = None) -> dict:
+def check_settings(
+    periods: float, scenarios: Sequence[Scenario] = SCENARIOS, contact: ContactSettings | None = None
+) -> dict:
     """Build each scenario's MuJoCo model under `contact`, and check the run length.
 
     Returns:
@@ -188,14 +217,17 @@ def check_settings(periods: float, scenarios: Sequence[Scenario] = SCENARIOS,
             raise ValueError(f"scenario {sc.name}: MuJoCo cannot run these contact settings: {err}") from None
         steps = sc.duration(periods) / model.opt.timestep
         if steps < 2:
-            raise ValueError(f"scenario {sc.name}: {periods!r} periods ({sc.duration(periods):.4g} s) are fewer than "
-                             f"two MuJoCo steps of {model.opt.timestep!r} s")
+            raise ValueError(
+                f"scenario {sc.name}: {periods!r} periods ({sc.duration(periods):.4g} s) are fewer than "
+                f"two MuJoCo steps of {model.opt.timestep!r} s"
+            )
         models[sc.name] = model
     return models
 
 
-def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | None = None,
-                 model: mujoco.MjModel | None = None) -> ScenarioResult:
+def run_scenario(
+    sc: Scenario, periods: float = 10, contact: ContactSettings | None = None, model: mujoco.MjModel | None = None
+) -> ScenarioResult:
     """Run `sc` for `periods` excitation periods (a free release: `FREE_RELEASE_S`) on MuJoCo and
     on the reference (both normal-force variants).
 
@@ -253,8 +285,9 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
         "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound_m(x_range) and lost_floor == 0),
     }
     try:
-        ref_paper = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0,
-                                       sample_dt=dt, normal_force="paper")
+        ref_paper = simulate_reference(
+            p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt, normal_force="paper"
+        )
         summary["paper_variant"] = {
             "final_x_reference_m": float(ref_paper.x[-1]),
             "max_abs_theta_diff_rad": float(np.max(np.abs(ref_paper.theta - ref.theta))),
@@ -268,7 +301,6 @@ def run_scenario(sc: Scenario, periods: float = 10, contact: ContactSettings | N
 
 def plot_crossval(results: list[ScenarioResult], path: str | Path) -> None:
     """One row per scenario: theta and x of both engines overlaid, and their errors (PNG)."""
-    import matplotlib
 
     import matplotlib.pyplot as plt
 

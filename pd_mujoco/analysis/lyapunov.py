@@ -12,7 +12,7 @@ stroboscopic map of a flow).
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,8 +22,16 @@ from ..engines.benettin import renormalise, start_twin
 __all__ = ["benettin"]
 
 
-def benettin(advance: Callable[[np.ndarray], np.ndarray], x0: ArrayLike, *, dt: float = 1.0, d0: float = 1e-8,
-             n_transient: int = 0, n_steps: int = 1000, norm_axes: ArrayLike | None = None) -> float:
+def benettin(
+    advance: Callable[[np.ndarray], np.ndarray],
+    x0: ArrayLike,
+    *,
+    dt: float = 1.0,
+    d0: float = 1e-8,
+    n_transient: int = 0,
+    n_steps: int = 1000,
+    norm_axes: ArrayLike | None = None,
+) -> float:
     """Largest Lyapunov exponent [1 / unit of dt] of the map `advance`.
 
     Args:

@@ -13,12 +13,21 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numpy import trapezoid
 
-from .energy import energy_audit
 from ..targets.target import MOTOR, Target, check_target
 from ..trajectory import Trajectory
+from .energy import energy_audit
 
-__all__ = ["motor_torque_and_speed", "paper_improvements", "CycleMetrics", "RunMetrics", "run_metrics", "TRACKING_SETTLE_S", "PAPER_SECTION_V", "relative_improvements",
-           "comparison_table"]
+__all__ = [
+    "motor_torque_and_speed",
+    "paper_improvements",
+    "CycleMetrics",
+    "RunMetrics",
+    "run_metrics",
+    "TRACKING_SETTLE_S",
+    "PAPER_SECTION_V",
+    "relative_improvements",
+    "comparison_table",
+]
 
 #: Tracking figures ignore the first 50 ms of a run (the tracking bound applies from there) [s].
 TRACKING_SETTLE_S = 0.05
@@ -100,8 +109,9 @@ def motor_torque_and_speed(traj: Trajectory, profile: Target) -> tuple[np.ndarra
 
 def _window_metrics(traj: Trajectory, profile: Target, sel: np.ndarray, t0_run: float) -> CycleMetrics:
     torque, speed = motor_torque_and_speed(traj, profile)
-    t, th, w, u, x, xd, w_motor = (a[sel] for a in (traj.t, traj.theta, traj.theta_dot, torque, traj.x, traj.x_dot,
-                                                     speed))
+    t, th, w, u, x, xd, w_motor = (
+        a[sel] for a in (traj.t, traj.theta, traj.theta_dot, torque, traj.x, traj.x_dot, speed)
+    )
     power = u * w_motor
     # The curve the motor follows: theta for a tracked target, theta_m for a schedule.
     followed = (traj.theta_m[sel], traj.theta_m_dot[sel]) if profile.drives == MOTOR else (th, w)
@@ -142,23 +152,39 @@ def run_metrics(traj: Trajectory, profile: Target, cycles: int | None = None) ->
     if not (isinstance(cycles, int) and 1 <= cycles <= whole):
         raise ValueError(f"cycles must be an integer in [1, {whole}] for this {traj.duration!r} s run, got {cycles!r}")
     per_cycle = tuple(
-        _window_metrics(traj, profile, (traj.t >= t0 + k * period - half) & (traj.t <= t0 + (k + 1) * period + half),
-                        t0)
+        _window_metrics(
+            traj, profile, (traj.t >= t0 + k * period - half) & (traj.t <= t0 + (k + 1) * period + half), t0
+        )
         for k in range(cycles)
     )
     total = _window_metrics(traj, profile, np.ones(len(traj), dtype=bool), t0)
-    return RunMetrics(cycles=cycles, total=total, per_cycle=per_cycle,
-                      energy_audit_residual_J=float(energy_audit(traj).residual_J), engine=traj.engine)
+    return RunMetrics(
+        cycles=cycles,
+        total=total,
+        per_cycle=per_cycle,
+        energy_audit_residual_J=float(energy_audit(traj).residual_J),
+        engine=traj.engine,
+    )
 
 
 #: The paper's reported Section V results (SPEC table) -- the paper's numbers, for
 #: comparison only, never our output. Distances for one and ten cycles [m], torque [N m],
 #: angle [rad], ten-cycle energy [J].
 PAPER_SECTION_V = {
-    "viscoelastic": {"distance_1_cycle_m": 0.0415, "distance_10_cycles_m": 0.415278, "max_abs_torque_Nm": 0.4582,
-                     "max_abs_angle_rad": 1.2059, "energy_10_cycles_J": 0.5525},
-    "pdc": {"distance_1_cycle_m": 0.035, "distance_10_cycles_m": 0.349335, "max_abs_torque_Nm": 0.5037,
-            "max_abs_angle_rad": 1.2775, "energy_10_cycles_J": 0.6435},
+    "viscoelastic": {
+        "distance_1_cycle_m": 0.0415,
+        "distance_10_cycles_m": 0.415278,
+        "max_abs_torque_Nm": 0.4582,
+        "max_abs_angle_rad": 1.2059,
+        "energy_10_cycles_J": 0.5525,
+    },
+    "pdc": {
+        "distance_1_cycle_m": 0.035,
+        "distance_10_cycles_m": 0.349335,
+        "max_abs_torque_Nm": 0.5037,
+        "max_abs_angle_rad": 1.2775,
+        "energy_10_cycles_J": 0.6435,
+    },
 }
 
 
@@ -182,10 +208,17 @@ def paper_improvements() -> dict[str, float]:
     and +16.46 % energy claims, recomputed from its reported values)."""
     pv, pp = PAPER_SECTION_V["viscoelastic"], PAPER_SECTION_V["pdc"]
     return relative_improvements(
-        {"distance_m": pv["distance_10_cycles_m"], "energy_J": pv["energy_10_cycles_J"],
-         "max_abs_torque_Nm": pv["max_abs_torque_Nm"]},
-        {"distance_m": pp["distance_10_cycles_m"], "energy_J": pp["energy_10_cycles_J"],
-         "max_abs_torque_Nm": pp["max_abs_torque_Nm"]})
+        {
+            "distance_m": pv["distance_10_cycles_m"],
+            "energy_J": pv["energy_10_cycles_J"],
+            "max_abs_torque_Nm": pv["max_abs_torque_Nm"],
+        },
+        {
+            "distance_m": pp["distance_10_cycles_m"],
+            "energy_J": pp["energy_10_cycles_J"],
+            "max_abs_torque_Nm": pp["max_abs_torque_Nm"],
+        },
+    )
 
 
 def comparison_table(systems: dict[str, dict]) -> str:
@@ -202,14 +235,26 @@ def comparison_table(systems: dict[str, dict]) -> str:
     ours_imp = relative_improvements(systems["viscoelastic"], systems["pdc"]) if both else {}
     n = systems[names[0]]["cycles"]
     rows = [
-        ("progression, first cycle [cm]", lambda s: 100 * s["distance_per_cycle_m"][0],
-         lambda k: 100 * paper[k]["distance_1_cycle_m"], None),
-        (f"progression, {n} cycles (paper: 10) [cm]", lambda s: 100 * s["distance_m"],
-         lambda k: 100 * paper[k]["distance_10_cycles_m"], "progression"),
+        (
+            "progression, first cycle [cm]",
+            lambda s: 100 * s["distance_per_cycle_m"][0],
+            lambda k: 100 * paper[k]["distance_1_cycle_m"],
+            None,
+        ),
+        (
+            f"progression, {n} cycles (paper: 10) [cm]",
+            lambda s: 100 * s["distance_m"],
+            lambda k: 100 * paper[k]["distance_10_cycles_m"],
+            "progression",
+        ),
         ("max |u| [N m]", lambda s: s["max_abs_torque_Nm"], lambda k: paper[k]["max_abs_torque_Nm"], "max_torque"),
         ("max |theta| [rad]", lambda s: s["max_abs_angle_rad"], lambda k: paper[k]["max_abs_angle_rad"], None),
-        (f"energy, {n} cycles (paper: 10) [J]", lambda s: s["energy_J"], lambda k: paper[k]["energy_10_cycles_J"],
-         "energy"),
+        (
+            f"energy, {n} cycles (paper: 10) [J]",
+            lambda s: s["energy_J"],
+            lambda k: paper[k]["energy_10_cycles_J"],
+            "energy",
+        ),
         ("positive work [J]", lambda s: s["positive_work_J"], None, None),
         ("backward slide [cm]", lambda s: 100 * s["backward_slide_m"], None, None),
         ("base still in the restoring stroke [%]", lambda s: 100 * s["stationary_fraction_restoring"], None, None),
@@ -217,8 +262,12 @@ def comparison_table(systems: dict[str, dict]) -> str:
         ("tracking RMS theta' err [rad/s]", lambda s: s["tracking_rms_rad_per_s"], None, None),
         ("energy audit residual [J]", lambda s: s["energy_audit_residual_J"], None, None),
     ]
-    head = ["quantity"] + [f"ours {k}" for k in names] + (["ours gain"] if both else []) + \
-        ["paper viscoel.", "paper PDC", "paper gain"]
+    head = (
+        ["quantity"]
+        + [f"ours {k}" for k in names]
+        + (["ours gain"] if both else [])
+        + ["paper viscoel.", "paper PDC", "paper gain"]
+    )
     lines = []
     for label, ours, pap, imp in rows:
         cells = [label] + [f"{ours(systems[k]):.6g}" for k in names]

@@ -4,14 +4,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import matplotlib
-
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
 
-from .classify import DEFAULT_DRIFT_TOL  # noqa: E402
 from ..io import atomic_write
+from .classify import DEFAULT_DRIFT_TOL  # noqa: E402
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -81,14 +79,29 @@ def plot_map(result: dict, path: str | Path, drift_tol: float = DEFAULT_DRIFT_TO
     kinds = sorted(set(labels.reshape(-1)), key=_label_order)
     index = np.vectorize(kinds.index, otypes=[int])(labels)
     cmap = ListedColormap(plt.get_cmap("tab10")(np.arange(len(kinds)) % 10))
-    im = a1.imshow(index, origin="lower", aspect="auto", extent=ext, cmap=cmap, interpolation="nearest",
-                   norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)))
+    im = a1.imshow(
+        index,
+        origin="lower",
+        aspect="auto",
+        extent=ext,
+        cmap=cmap,
+        interpolation="nearest",
+        norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)),
+    )
     bar = fig.colorbar(im, ax=a1, ticks=np.arange(len(kinds)))
     bar.ax.set_yticklabels(kinds)
     a1.set_title("class", fontsize=9)
     reach = max(float(np.nanmax(np.abs(result["progression"]), initial=0.0)), 2 * drift_tol)
-    im2 = a2.imshow(result["progression"], origin="lower", aspect="auto", extent=ext, cmap="coolwarm",
-                    interpolation="nearest", vmin=-reach, vmax=reach)
+    im2 = a2.imshow(
+        result["progression"],
+        origin="lower",
+        aspect="auto",
+        extent=ext,
+        cmap="coolwarm",
+        interpolation="nearest",
+        vmin=-reach,
+        vmax=reach,
+    )
     fig.colorbar(im2, ax=a2, label="mean progression per period [l]")
     for a in (a1, a2):
         a.set_xlabel("h")

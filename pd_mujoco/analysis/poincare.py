@@ -20,8 +20,9 @@ from numpy.typing import ArrayLike
 __all__ = ["stroboscopic"]
 
 
-def stroboscopic(t: ArrayLike, states: ArrayLike, period: float, *, n_transient: int = 0,
-                 phase: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def stroboscopic(
+    t: ArrayLike, states: ArrayLike, period: float, *, n_transient: int = 0, phase: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """Sample `states` once per `period`.
 
     Args:
@@ -34,8 +35,12 @@ def stroboscopic(t: ArrayLike, states: ArrayLike, period: float, *, n_transient:
     Returns:
         (t_section (k,), states_section (k, d) or (k,)).
     """
-    warnings.warn("pd_mujoco.analysis.poincare.stroboscopic is deprecated and goes in the next release (the "
-                  "engines take their own sections)", DeprecationWarning, stacklevel=2)
+    warnings.warn(
+        "pd_mujoco.analysis.poincare.stroboscopic is deprecated and goes in the next release (the "
+        "engines take their own sections)",
+        DeprecationWarning,
+        stacklevel=2,
+    )
     t = np.asarray(t, dtype=float)
     y = np.asarray(states, dtype=float)
     if t.ndim != 1 or len(t) < 2 or y.shape[0] != len(t):

@@ -39,16 +39,27 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, cast
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import classify as C
 from ..engines.sweeps import Block  # noqa: F401 (re-exported)
+from . import classify as C
 
-__all__ = ["SettleRules", "Block", "Settled", "settle", "decide", "exponent_interval", "spread_ratio",
-           "DEFAULT_TRANSIENT", "DEFAULT_BLOCK", "DEFAULT_MAX_PERIODS", "MIN_BLOCK"]
+__all__ = [
+    "SettleRules",
+    "Block",
+    "Settled",
+    "settle",
+    "decide",
+    "exponent_interval",
+    "spread_ratio",
+    "DEFAULT_TRANSIENT",
+    "DEFAULT_BLOCK",
+    "DEFAULT_MAX_PERIODS",
+    "MIN_BLOCK",
+]
 
 DEFAULT_TRANSIENT = 200
 DEFAULT_BLOCK = 100
@@ -108,8 +119,6 @@ class SettleRules:
     @property
     def max_blocks(self) -> int:
         return -(-int(self.max_periods) // int(self.block))
-
-
 
 
 @dataclass
@@ -173,14 +182,15 @@ def _still_settling(points, k: int, shrink: float) -> bool:
         if k % m:
             continue
         r = np.max(np.abs(points[m:] - points[:-m]), axis=1)
-        r1, r2 = float(np.max(r[:half - m])), float(np.max(r[half:]))
+        r1, r2 = float(np.max(r[: half - m])), float(np.max(r[half:]))
         if r2 < shrink * r1:
             return True
     return False
 
 
-def decide(last: np.ndarray, window: np.ndarray, estimates: Sequence[float], rules: SettleRules, *, lyapunov: bool,
-           final: bool) -> tuple[str, int | None] | None:
+def decide(
+    last: np.ndarray, window: np.ndarray, estimates: Sequence[float], rules: SettleRules, *, lyapunov: bool, final: bool
+) -> tuple[str, int | None] | None:
     """(class, period) of a run from its last block, or None to go on.
 
     Args:
@@ -197,7 +207,7 @@ def decide(last: np.ndarray, window: np.ndarray, estimates: Sequence[float], rul
     if k is not None and not _still_settling(last, k, rules.shrink):
         return "periodic", k
     if lyapunov and len(estimates) >= rules.min_blocks:
-        mean, lo, hi = exponent_interval(estimates[-rules.window:], rules.confidence)
+        mean, lo, hi = exponent_interval(estimates[-rules.window :], rules.confidence)
         if lo > 0 and mean > rules.lyapunov_tol:
             return "chaotic", None
         z = rules.lyapunov_zero
@@ -208,8 +218,16 @@ def decide(last: np.ndarray, window: np.ndarray, estimates: Sequence[float], rul
     return None
 
 
-def settle(advance: Callable, y0: np.ndarray, n_transient: int, period_tau: ArrayLike, rules: SettleRules, *,
-           lyapunov: bool = True, coords: ArrayLike | None = None) -> list[Settled]:
+def settle(
+    advance: Callable,
+    y0: np.ndarray,
+    n_transient: int,
+    period_tau: ArrayLike,
+    rules: SettleRules,
+    *,
+    lyapunov: bool = True,
+    coords: ArrayLike | None = None,
+) -> list[Settled]:
     """Run and decide a batch of runs (rules: the module docstring).
 
     Args:
@@ -255,26 +273,38 @@ def settle(advance: Callable, y0: np.ndarray, n_transient: int, period_tau: Arra
                 first[i] = n_transient + (b - 1) * block + float(blk.first_liftoff[j])
             if lyapunov:
                 estimates[i].append(float(blk.log_sum[j]) / (block * period_tau[i]))
-            recent[i] = (recent[i] + [sec[1:, cols] if recent[i] else sec[:, cols]])[-rules.min_blocks:]
+            recent[i] = (recent[i] + [sec[1:, cols] if recent[i] else sec[:, cols]])[-rules.min_blocks :]
             verdict: tuple[str, int | None] | None
             if not np.all(np.isfinite(sec[:, cols])):
                 verdict = ("diverged", None)
             elif not math.isnan(blk.first_liftoff[j]):
                 verdict = ("left-floor", None)
             else:
-                verdict = decide(sec[:, cols], np.concatenate(recent[i]), estimates[i], rules, lyapunov=lyapunov,
-                                 final=final)
+                verdict = decide(
+                    sec[:, cols], np.concatenate(recent[i]), estimates[i], rules, lyapunov=lyapunov, final=final
+                )
             if verdict is None:
                 keep.append(i)
                 continue
-            mean, lo, hi = (exponent_interval(estimates[i][-rules.window:], rules.confidence) if lyapunov
-                            else (math.nan,) * 3)
+            mean, lo, hi = (
+                exponent_interval(estimates[i][-rules.window :], rules.confidence) if lyapunov else (math.nan,) * 3
+            )
             if verdict[0] == "diverged" or not math.isfinite(mean):
                 mean = lo = hi = math.nan
             if len(estimates[i]) == 1 and verdict[0] != "diverged":
                 mean = estimates[i][0]
-            out[i] = Settled(verdict[0], verdict[1], int(n_transient + b * block), mean, lo, hi, float(first[i]),
-                             float(blk.n_min[j]), start[i].copy(), sec.copy())
+            out[i] = Settled(
+                verdict[0],
+                verdict[1],
+                int(n_transient + b * block),
+                mean,
+                lo,
+                hi,
+                float(first[i]),
+                float(blk.n_min[j]),
+                start[i].copy(),
+                sec.copy(),
+            )
         active = np.asarray(keep, dtype=int)
         if not len(active):
             break

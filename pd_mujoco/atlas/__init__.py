@@ -52,11 +52,61 @@ targets -> engines -> control -> analysis / design / atlas -> envs / viz -> cli)
 """
 # one-house wing: written by tools_move/move.py
 
-from .spec import (AXES, NUMERIC_AXES, CATEGORICAL_AXES, DEFAULTS, START_BOX, DEFAULT_CHUNK_POINTS, TASK_POINTS, LABELS, AtlasSpec,
-                   parse_axis, parse_fixed)
 from .compute import compute_chunk, compute_part, engine_check, warm_kernel
-from .store import (SETTLE_VARIABLES, claim_store, check_store, check_intact, run_atlas, open_atlas, atlas_info,
-                    point_labels, liftoff_shares, select_slice)
-from .plots import slice_title, plot_slice, plot_shares
+from .plots import plot_shares, plot_slice, slice_title
+from .spec import (
+    AXES,
+    CATEGORICAL_AXES,
+    DEFAULT_CHUNK_POINTS,
+    DEFAULTS,
+    LABELS,
+    NUMERIC_AXES,
+    START_BOX,
+    TASK_POINTS,
+    AtlasSpec,
+    parse_axis,
+    parse_fixed,
+)
+from .store import (
+    SETTLE_VARIABLES,
+    atlas_info,
+    check_intact,
+    check_store,
+    claim_store,
+    liftoff_shares,
+    open_atlas,
+    point_labels,
+    run_atlas,
+    select_slice,
+)
 
-__all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "TASK_POINTS", "LABELS", "SETTLE_VARIABLES", "AtlasSpec", "parse_axis", "parse_fixed", "compute_chunk", "compute_part", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info", "point_labels", "liftoff_shares", "slice_title", "select_slice", "plot_slice", "plot_shares", "engine_check", "warm_kernel"]
+__all__ = [
+    "AXES",
+    "NUMERIC_AXES",
+    "CATEGORICAL_AXES",
+    "DEFAULTS",
+    "START_BOX",
+    "DEFAULT_CHUNK_POINTS",
+    "TASK_POINTS",
+    "LABELS",
+    "SETTLE_VARIABLES",
+    "AtlasSpec",
+    "parse_axis",
+    "parse_fixed",
+    "compute_chunk",
+    "compute_part",
+    "claim_store",
+    "check_store",
+    "check_intact",
+    "run_atlas",
+    "open_atlas",
+    "atlas_info",
+    "point_labels",
+    "liftoff_shares",
+    "slice_title",
+    "select_slice",
+    "plot_slice",
+    "plot_shares",
+    "engine_check",
+    "warm_kernel",
+]

@@ -11,7 +11,7 @@ import numpy as np
 from ..analysis import settle as S
 from ..analysis.bifurcation import make_case
 from ..engines.sweeps import block_advance, kernel_params
-from .spec import AXES, AtlasSpec, DEFAULTS, LABELS, NUMERIC_AXES, SECTION_SAMPLES
+from .spec import AXES, DEFAULTS, LABELS, NUMERIC_AXES, SECTION_SAMPLES, AtlasSpec
 
 __all__ = ["compute_chunk", "engine_check", "warm_kernel"]
 
@@ -23,6 +23,7 @@ def warm_kernel() -> None:
     in force before is restored (the points themselves run on one thread through
     `block_advance`)."""
     from ..engines import kernel_runs as KR
+
     y0 = np.array([[-math.pi / 3, 0.0, 0.0, 0.0]])
     par = kernel_params(make_case({}))[None]  # Params.paper(), h = 1, omega = 1.7
     with KR.threads(1):
@@ -46,8 +47,7 @@ def _chunk_points(spec: AtlasSpec, index: int) -> list[dict]:
 def _same_attractor(a: np.ndarray, b: np.ndarray, tol: float) -> bool:
     """Does b's last section point lie within tol (max-norm) of some section point of a, or
     a's of b? a, b: (n, 3) sections over (theta, theta', X')."""
-    return bool(np.min(np.max(np.abs(a - b[-1]), axis=1)) <= tol or
-                np.min(np.max(np.abs(b - a[-1]), axis=1)) <= tol)
+    return bool(np.min(np.max(np.abs(a - b[-1]), axis=1)) <= tol or np.min(np.max(np.abs(b - a[-1]), axis=1)) <= tol)
 
 
 def _attractors(runs, tol: float) -> tuple[int, float]:
@@ -75,8 +75,7 @@ def _settle_runs(spec: AtlasSpec, cases, y0) -> list:
     """`settle.settle` of `cases` from the states y0 (one per case) on the atlas's engine."""
     advance = block_advance(cases, spec.engine, steps_per_period=spec.steps_per_period, workers=1)
     period_tau = [2 * math.pi / c.excitation.omega for c in cases]
-    return S.settle(advance, y0, int(spec.n_transient), period_tau, spec.rules(), lyapunov=spec.lyapunov,
-                    coords=_COLS)
+    return S.settle(advance, y0, int(spec.n_transient), period_tau, spec.rules(), lyapunov=spec.lyapunov, coords=_COLS)
 
 
 _COLS = [0, 1, 3]  # the classified coordinates: theta, theta', X' (X drifts)
@@ -94,8 +93,10 @@ def compute_part(spec: AtlasSpec, index: int, part: int = 0, parts: int = 1) -> 
     values do not depend on the others computed with it. Returns {variable: array (n,)
     (+ (SECTION_SAMPLES,) for theta_section)} over those n points, in that order."""
     points = _chunk_points(spec, index)[part::parts]
-    cases = [make_case({n: p[n] for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
-                       normal_force=p["normal_force"]) for p in points]
+    cases = [
+        make_case({n: p[n] for n in NUMERIC_AXES}, excitation_mode=p["excitation"], normal_force=p["normal_force"])
+        for p in points
+    ]
     y0 = spec.start_states()
     main = _settle_runs(spec, cases, np.repeat(y0[:1], len(cases), 0))
     ns = min(SECTION_SAMPLES, int(spec.n_periods) + 1)
@@ -144,7 +145,7 @@ def _assemble(spec: AtlasSpec, index: int, results: list) -> dict:
     for name, first in results[0].items():
         v = np.empty((int(np.prod(block)),) + first.shape[1:], dtype=first.dtype)
         for part, r in enumerate(results):
-            v[part::len(results)] = r[name]
+            v[part :: len(results)] = r[name]
         out[name] = v.reshape(block + first.shape[1:])
     return out
 
@@ -155,8 +156,8 @@ def _exact_advance(case) -> Callable:
     twin at `engines.LYAPUNOV_D0` renormalised once per period as the kernel does. The exact
     model stops where the base leaves the floor: it raises `NegativeNormalForce` there."""
     from ..engines import benettin as B
-    from ..engines.sweeps import LYAPUNOV_D0
     from ..engines.exact import simulate_reference
+    from ..engines.sweeps import LYAPUNOV_D0
 
     p = case.physical
     nd = p.nondimensional()
@@ -168,8 +169,18 @@ def _exact_advance(case) -> Callable:
     def period(y):
         """Advance the non-dimensional state y by one excitation period (from phase 0)."""
         theta, theta_dot, x, x_dot = nd.state_to_si(*y)
-        tr = simulate_reference(p, T, system=case.system, inputs=inputs, theta0=theta, theta_dot0=theta_dot,
-                                x0=x, x_dot0=x_dot, normal_force=case.normal_force, sample_dt=T / 64)
+        tr = simulate_reference(
+            p,
+            T,
+            system=case.system,
+            inputs=inputs,
+            theta0=theta,
+            theta_dot0=theta_dot,
+            x0=x,
+            x_dot0=x_dot,
+            normal_force=case.normal_force,
+            sample_dt=T / 64,
+        )
         y = np.array(nd.state_to_tau(tr.theta[-1], tr.theta_dot[-1], tr.x[-1], tr.x_dot[-1]))
         return y, float(np.min(tr.normal_force)) / (p.m * p.g)  # (sampled 64 times a period)
 
@@ -190,14 +201,23 @@ def _exact_advance(case) -> Callable:
             if lyapunov:
                 twin, _ = period(twin)
                 log_sum += B.renormalise(y, twin, LYAPUNOV_D0, B.SECTION_AXES)
-        return S.Block(sections, (y if twin is None else twin)[None], np.array([log_sum]), np.array([n_min]),
-                       np.array([np.nan]))
+        return S.Block(
+            sections, (y if twin is None else twin)[None], np.array([log_sum]), np.array([n_min]), np.array([np.nan])
+        )
+
     return advance
 
 
-def engine_check(point: dict, *, n_transient: int = S.DEFAULT_TRANSIENT, n_periods: int = S.DEFAULT_BLOCK,
-                 max_periods: int = S.DEFAULT_MAX_PERIODS, lyapunov: bool = True, theta0: float = -math.pi / 3,
-                 engines: Sequence[str] = ("kernel", "mujoco", "exact")) -> dict:
+def engine_check(
+    point: dict,
+    *,
+    n_transient: int = S.DEFAULT_TRANSIENT,
+    n_periods: int = S.DEFAULT_BLOCK,
+    max_periods: int = S.DEFAULT_MAX_PERIODS,
+    lyapunov: bool = True,
+    theta0: float = -math.pi / 3,
+    engines: Sequence[str] = ("kernel", "mujoco", "exact"),
+) -> dict:
     """One grid point (`point`: {name: value} over `AXES`, the rest `DEFAULTS`) classified on
     the numba kernel, on MuJoCo and on the exact reference ODE by the atlas's rules
     (`analysis.settle`: blocks of n_periods after n_transient, up to max_periods).
@@ -210,8 +230,9 @@ def engine_check(point: dict, *, n_transient: int = S.DEFAULT_TRANSIENT, n_perio
     from ..engines.exact import NegativeNormalForce
 
     p = {**DEFAULTS, **point}
-    case = make_case({n: float(p[n]) for n in NUMERIC_AXES}, excitation_mode=p["excitation"],
-                     normal_force=p["normal_force"])
+    case = make_case(
+        {n: float(p[n]) for n in NUMERIC_AXES}, excitation_mode=p["excitation"], normal_force=p["normal_force"]
+    )
     rules = S.SettleRules(block=int(n_periods), max_periods=int(max_periods))
     y0 = np.array([[theta0, 0.0, 0.0, 0.0]])
     period_tau = 2 * math.pi / case.excitation.omega
@@ -226,12 +247,22 @@ def engine_check(point: dict, *, n_transient: int = S.DEFAULT_TRANSIENT, n_perio
         try:
             r = S.settle(advance, y0, int(n_transient), period_tau, rules, lyapunov=lyapunov, coords=_COLS)[0]
         except NegativeNormalForce:
-            out[engine] = {"label": "left-floor", "lyapunov": math.nan, "progression": math.nan,
-                           "min_normal_force": math.nan, "periods_used": 0, "theta_section": [math.nan] * 4}
+            out[engine] = {
+                "label": "left-floor",
+                "lyapunov": math.nan,
+                "progression": math.nan,
+                "min_normal_force": math.nan,
+                "periods_used": 0,
+                "theta_section": [math.nan] * 4,
+            }
             continue
         used = r.periods_used - int(n_transient)
-        out[engine] = {"label": f"period-{r.period}" if r.cls == "periodic" else r.cls,
-                       "lyapunov": float(r.lyapunov), "progression": float((r.last[-1, 2] - r.start[2]) / used),
-                       "min_normal_force": float(r.min_normal_force), "periods_used": int(r.periods_used),
-                       "theta_section": [float(v) for v in r.last[-4:, 0]]}
+        out[engine] = {
+            "label": f"period-{r.period}" if r.cls == "periodic" else r.cls,
+            "lyapunov": float(r.lyapunov),
+            "progression": float((r.last[-1, 2] - r.start[2]) / used),
+            "min_normal_force": float(r.min_normal_force),
+            "periods_used": int(r.periods_used),
+            "theta_section": [float(v) for v in r.last[-4:, 0]],
+        }
     return out

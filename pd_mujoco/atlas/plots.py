@@ -7,9 +7,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..analysis import classify as C
+from ..io import atomic_write
 from .spec import AtlasSpec
 from .store import _fmt, point_labels, select_slice
-from ..io import atomic_write
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -19,18 +19,48 @@ if TYPE_CHECKING:
 __all__ = ["slice_title", "plot_slice", "plot_shares"]
 
 
-_SYMBOLS = {"h": "$h$ [rad]", "omega": r"$\omega = \Omega / \omega_n$", "rho": r"$\rho = k / (m g l)$",
-            "nu": r"$\nu = c / (m l^2 \omega_n)$", "lambda_": r"$\lambda = M / m$", "mu": r"$\mu$",
-            "excitation": "excitation", "normal_force": "normal force"}
+_SYMBOLS = {
+    "h": "$h$ [rad]",
+    "omega": r"$\omega = \Omega / \omega_n$",
+    "rho": r"$\rho = k / (m g l)$",
+    "nu": r"$\nu = c / (m l^2 \omega_n)$",
+    "lambda_": r"$\lambda = M / m$",
+    "mu": r"$\mu$",
+    "excitation": "excitation",
+    "normal_force": "normal force",
+}
 
 
-_CLASS_COLOURS = {"period-1": "#c6dbef", "quasi-periodic": "#2ca02c", "chaotic": "#d62728", "aperiodic": "#9467bd",
-                  "left-floor": "#636363", "unsettled": "#fdd0a2", "diverged": "#000000", "not computed": "#ffffff"}
+_CLASS_COLOURS = {
+    "period-1": "#c6dbef",
+    "quasi-periodic": "#2ca02c",
+    "chaotic": "#d62728",
+    "aperiodic": "#9467bd",
+    "left-floor": "#636363",
+    "unsettled": "#fdd0a2",
+    "diverged": "#000000",
+    "not computed": "#ffffff",
+}
 
 
 #: period-2 .. period-16, one colour each.
-_PERIOD_COLOURS = ("#1f77b4", "#ff7f0e", "#8c564b", "#e377c2", "#bcbd22", "#17becf", "#393b79", "#ffbb78", "#c49c94",
-                   "#f7b6d2", "#dbdb8d", "#9edae5", "#5254a3", "#8c6d31", "#e7969c")
+_PERIOD_COLOURS = (
+    "#1f77b4",
+    "#ff7f0e",
+    "#8c564b",
+    "#e377c2",
+    "#bcbd22",
+    "#17becf",
+    "#393b79",
+    "#ffbb78",
+    "#c49c94",
+    "#f7b6d2",
+    "#dbdb8d",
+    "#9edae5",
+    "#5254a3",
+    "#8c6d31",
+    "#e7969c",
+)
 
 
 def _edges(values):
@@ -44,7 +74,7 @@ def _edges(values):
 
 
 def slice_title(ds: xr.Dataset, sl: xr.Dataset, x: str, y: str) -> str:
-    """"name = value, ..." of every fixed value of the slice `sl` of `ds`: the atlas's fixed
+    """ "name = value, ..." of every fixed value of the slice `sl` of `ds`: the atlas's fixed
     parameters and the swept axes other than x and y, at the values the slice took."""
     fixed = dict(ds.attrs.get("fixed", {}))
     for d in ds["class"].dims:
@@ -58,7 +88,6 @@ def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, ti
     quasi-periodic, chaotic, left-floor, ...; a dot where the base lifted off during the
     start-up only) and the mean progression per period [l]. Returns {label: count} over
     the slice."""
-    import matplotlib
     import matplotlib.pyplot as plt
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
@@ -78,8 +107,14 @@ def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, ti
     xe, xcat = _edges(sl[x].values)
     ye, ycat = _edges(sl[y].values)
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.4))
-    a1.pcolormesh(xe, ye, index, cmap=ListedColormap(colours), shading="flat",
-                  norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)))
+    a1.pcolormesh(
+        xe,
+        ye,
+        index,
+        cmap=ListedColormap(colours),
+        shading="flat",
+        norm=BoundaryNorm(np.arange(len(kinds) + 1) - 0.5, len(kinds)),
+    )
     counts = {k: int((labels == k).sum()) for k in kinds}
     handles = [Patch(facecolor=c, edgecolor="0.5", label=f"{k} ({counts[k]})") for k, c in zip(kinds, colours)]
     # points that lift off during the start-up only, then settle on the floor
@@ -88,8 +123,11 @@ def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, ti
         xc = np.arange(len(sl[x])) if xcat else np.asarray(sl[x].values, dtype=float)
         yc = np.arange(len(sl[y])) if ycat else np.asarray(sl[y].values, dtype=float)
         jj, ii = np.nonzero(startup)
-        handles.append(a1.scatter(xc[ii], yc[jj], marker=".", s=6, c="k",
-                                  label=f"lifts off at start-up only ({int(startup.sum())})"))
+        handles.append(
+            a1.scatter(
+                xc[ii], yc[jj], marker=".", s=6, c="k", label=f"lifts off at start-up only ({int(startup.sum())})"
+            )
+        )
     a1.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     a1.set_title("class of the settled orbit (paper start)", fontsize=9)
     prog = np.asarray(sl["progression"].values, dtype=float)
@@ -106,9 +144,13 @@ def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, ti
         if ycat:
             a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values])
     settings = AtlasSpec.upgraded(ds.attrs.get("settings", {}))
-    fig.suptitle(title or f"{slice_title(ds, sl, x, y)}\n{settings.get('engine', '')} engine, "
-                 f"{settings.get('n_transient')} transient periods, then blocks of {settings.get('n_periods')} up to "
-                 f"{settings.get('max_periods')}, grid {len(sl[x])} x {len(sl[y])}", fontsize=9)
+    fig.suptitle(
+        title
+        or f"{slice_title(ds, sl, x, y)}\n{settings.get('engine', '')} engine, "
+        f"{settings.get('n_transient')} transient periods, then blocks of {settings.get('n_periods')} up to "
+        f"{settings.get('max_periods')}, grid {len(sl[x])} x {len(sl[y])}",
+        fontsize=9,
+    )
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)
@@ -121,7 +163,6 @@ def plot_shares(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path) -> d
     chaotic, unsettled; on the floor), of those whose settled orbit leaves the floor, and of
     those that lift off during the start-up only. Each cell is annotated with its share.
     Returns {'not_period_1', 'left_floor', 'startup_liftoff'}: (Y, X) each."""
-    import matplotlib
     import matplotlib.pyplot as plt
 
     sl = select_slice(ds, x, y, at, keep_others=True)
@@ -132,14 +173,18 @@ def plot_shares(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path) -> d
     left = labels == "left-floor"
     lifted = np.isfinite(np.asarray(sl["first_liftoff"].values)) & ~left
     on_floor_other = ~np.isin(labels, ("period-1", "left-floor", "diverged", "not computed"))
-    shares = {"not_period_1": (on_floor_other & done).sum(axis=others) / n,
-              "left_floor": (left & done).sum(axis=others) / n,
-              "startup_liftoff": (lifted & done).sum(axis=others) / n}
+    shares = {
+        "not_period_1": (on_floor_other & done).sum(axis=others) / n,
+        "left_floor": (left & done).sum(axis=others) / n,
+        "startup_liftoff": (lifted & done).sum(axis=others) / n,
+    }
     rest = list(sl["class"].dims[2:])
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.4))
-    titles = {"not_period_1": "share not period-1 (settled, on the floor)",
-              "left_floor": "share whose settled orbit leaves the floor",
-              "startup_liftoff": "share lifting off at start-up only"}
+    titles = {
+        "not_period_1": "share not period-1 (settled, on the floor)",
+        "left_floor": "share whose settled orbit leaves the floor",
+        "startup_liftoff": "share lifting off at start-up only",
+    }
     for a, (key, val) in zip(axes, shares.items()):
         a.imshow(val, origin="lower", aspect="auto", cmap="magma_r", vmin=0, vmax=1, interpolation="nearest")
         for (i, j), v in np.ndenumerate(val):

@@ -12,15 +12,26 @@ from typing import Any
 import numpy as np
 
 from .. import checks
-from ..folders import MARKER
 from ..analysis import classify as C
 from ..analysis import settle as S
 from ..analysis.bifurcation import make_case
-from ..engines.sweeps import sweep_engine
 from ..engines.exact import NORMAL_FORCES
+from ..engines.sweeps import sweep_engine
+from ..folders import MARKER
 from ..targets.excitation import EXCITATION_MODES
 
-__all__ = ["AXES", "NUMERIC_AXES", "CATEGORICAL_AXES", "DEFAULTS", "START_BOX", "DEFAULT_CHUNK_POINTS", "LABELS", "AtlasSpec", "parse_axis", "parse_fixed"]
+__all__ = [
+    "AXES",
+    "NUMERIC_AXES",
+    "CATEGORICAL_AXES",
+    "DEFAULTS",
+    "START_BOX",
+    "DEFAULT_CHUNK_POINTS",
+    "LABELS",
+    "AtlasSpec",
+    "parse_axis",
+    "parse_fixed",
+]
 
 
 NUMERIC_AXES = ("h", "omega", "rho", "nu", "lambda_", "mu")
@@ -33,8 +44,16 @@ AXES = NUMERIC_AXES + tuple(CATEGORICAL_AXES)
 
 
 #: Values of what no axis sweeps and `fixed` leaves out (the paper's; SPEC "Paper values").
-DEFAULTS = {"h": 1.0, "omega": 1.7, "rho": 1.8, "nu": 0.6, "lambda_": 10.0, "mu": 0.01,
-            "excitation": "motor_angle", "normal_force": "newtonian"}
+DEFAULTS = {
+    "h": 1.0,
+    "omega": 1.7,
+    "rho": 1.8,
+    "nu": 0.6,
+    "lambda_": 10.0,
+    "mu": 0.01,
+    "excitation": "motor_angle",
+    "normal_force": "newtonian",
+}
 
 
 #: The box the extra starts are drawn from: theta [rad], theta' [1/tau], X' [1/tau].
@@ -72,8 +91,9 @@ def parse_axis(text: str) -> tuple[str, tuple]:
     that is not a positive integer, non-numbers on a numeric axis, repeated values, or a
     categorical value that does not exist.
     """
-    ((name, rest),) = checks.name_values("--axis", [text], names=AXES, kind=str,
-                                         form="NAME=START:STOP:NUM or NAME=V1,V2,...").items()
+    ((name, rest),) = checks.name_values(
+        "--axis", [text], names=AXES, kind=str, form="NAME=START:STOP:NUM or NAME=V1,V2,..."
+    ).items()
     values: tuple[Any, ...]
     if name in CATEGORICAL_AXES:
         values = tuple(v.strip() for v in rest.split(","))
@@ -199,14 +219,22 @@ class AtlasSpec:
             if len(v) == 0:
                 raise ValueError(f"axis {n!r} has no values")
         object.__setattr__(self, "engine", sweep_engine(self.engine))
-        for name, lo in (("n_transient", 0), ("n_periods", S.MIN_BLOCK), ("starts", 1), ("steps_per_period", 8),
-                         ("chunk_points", 1), ("max_period", 1), ("max_periods", 1)):
+        for name, lo in (
+            ("n_transient", 0),
+            ("n_periods", S.MIN_BLOCK),
+            ("starts", 1),
+            ("steps_per_period", 8),
+            ("chunk_points", 1),
+            ("max_period", 1),
+            ("max_periods", 1),
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or int(v) != v or v < lo:
                 raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
         if self.max_periods < self.n_periods:
-            raise ValueError(f"max_periods ({self.max_periods}) must be at least one block (n_periods = "
-                             f"{self.n_periods})")
+            raise ValueError(
+                f"max_periods ({self.max_periods}) must be at least one block (n_periods = {self.n_periods})"
+            )
         if self.engine == "mujoco" and "paper" in self.values_of("normal_force"):
             raise ValueError("the MuJoCo engine has only the 'newtonian' normal force")
         # Params and Excitation validation: the fixed values, then one axis value at a time
@@ -226,8 +254,13 @@ class AtlasSpec:
 
     def rules(self) -> S.SettleRules:
         """The settle-then-decide rules of this atlas."""
-        return S.SettleRules(block=int(self.n_periods), max_periods=int(self.max_periods), tol=self.tol,
-                             max_period=int(self.max_period), lyapunov_tol=self.lyapunov_tol)
+        return S.SettleRules(
+            block=int(self.n_periods),
+            max_periods=int(self.max_periods),
+            tol=self.tol,
+            max_period=int(self.max_period),
+            lyapunov_tol=self.lyapunov_tol,
+        )
 
     def values_of(self, name: str) -> tuple:
         """The values `name` takes: its axis, or the one fixed (or default) value."""
@@ -274,8 +307,10 @@ class AtlasSpec:
     def chunk_region(self, index: int) -> dict:
         """{dim: slice} of chunk `index` (C order over `chunk_grid`)."""
         pos = np.unravel_index(int(index), self.chunk_grid)
-        return {d: slice(int(p) * c, min(n, (int(p) + 1) * c))
-                for d, p, c, n in zip(self.dims, pos, self.chunk_shape, self.shape)}
+        return {
+            d: slice(int(p) * c, min(n, (int(p) + 1) * c))
+            for d, p, c, n in zip(self.dims, pos, self.chunk_shape, self.shape)
+        }
 
     def start_states(self) -> np.ndarray:
         """(starts, 4) initial states (theta, theta', X, X'): the paper start, then the drawn ones."""
@@ -303,7 +338,7 @@ class AtlasSpec:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "AtlasSpec":
+    def from_dict(cls, d: dict) -> AtlasSpec:
         d = cls.upgraded(d)
         d["axes"] = tuple((n, tuple(v)) for n, v in d["axes"])
         return cls(**d)

@@ -7,20 +7,32 @@ import json
 import shutil
 import tempfile
 import uuid
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .spec import AXES, AtlasSpec, CATEGORICAL_AXES, DEFAULTS, LABELS, SECTION_SAMPLES, START_BOX, TASK_POINTS, _FORMAT
 from .compute import _assemble, compute_chunk, compute_part, warm_kernel
+from .spec import _FORMAT, AXES, CATEGORICAL_AXES, DEFAULTS, LABELS, SECTION_SAMPLES, START_BOX, TASK_POINTS, AtlasSpec
 
 if TYPE_CHECKING:
     import xarray as xr
 
     from ..folders import FolderClaim
 
-__all__ = ["SETTLE_VARIABLES", "claim_store", "check_store", "check_intact", "run_atlas", "open_atlas", "atlas_info", "point_labels", "liftoff_shares", "select_slice"]
+__all__ = [
+    "SETTLE_VARIABLES",
+    "claim_store",
+    "check_store",
+    "check_intact",
+    "run_atlas",
+    "open_atlas",
+    "atlas_info",
+    "point_labels",
+    "liftoff_shares",
+    "select_slice",
+]
 
 
 _VAR_ATTRS = {
@@ -29,8 +41,10 @@ _VAR_ATTRS = {
     "progression": {"long_name": "mean progression per excitation period", "units": "l"},
     "lyapunov": {"long_name": "largest Lyapunov exponent", "units": "1/tau"},
     "theta_section": {"long_name": "theta at the last stroboscopic sections", "units": "rad"},
-    "min_normal_force": {"long_name": "smallest normal force over the last block (the settled orbit), N / (m g)",
-                         "units": "1"},
+    "min_normal_force": {
+        "long_name": "smallest normal force over the last block (the settled orbit), N / (m g)",
+        "units": "1",
+    },
     "attractors": {"long_name": "distinct attractors reached by the starts"},
     "basin_fraction": {"long_name": "share of the starts on the paper start's attractor"},
     "done": {"long_name": "chunk written"},
@@ -42,15 +56,26 @@ SETTLE_VARIABLES = {
     "periods_used": (np.int32, {"long_name": "excitation periods run before the decision, transient included"}),
     "lyapunov_lo": (float, {"long_name": "lower end of the exponent's interval (block estimates)", "units": "1/tau"}),
     "lyapunov_hi": (float, {"long_name": "upper end of the exponent's interval (block estimates)", "units": "1/tau"}),
-    "first_liftoff": (float, {"long_name": "excitation periods from the start to the first lift-off (N < 0); "
-                                           "NaN: never", "units": "periods"}),
+    "first_liftoff": (
+        float,
+        {
+            "long_name": "excitation periods from the start to the first lift-off (N < 0); NaN: never",
+            "units": "periods",
+        },
+    ),
 }
 
 
-_AXIS_ATTRS = {"h": ("excitation amplitude h", "rad"), "omega": ("excitation frequency omega = Omega / omega_n", "1"),
-               "rho": ("joint stiffness rho = k / (m g l)", "1"), "nu": ("joint damping nu = c / (m l^2 omega_n)", "1"),
-               "lambda_": ("mass ratio lambda = M / m", "1"), "mu": ("Coulomb friction coefficient mu", "1"),
-               "excitation": ("excitation reading", ""), "normal_force": ("normal-force variant", "")}
+_AXIS_ATTRS = {
+    "h": ("excitation amplitude h", "rad"),
+    "omega": ("excitation frequency omega = Omega / omega_n", "1"),
+    "rho": ("joint stiffness rho = k / (m g l)", "1"),
+    "nu": ("joint damping nu = c / (m l^2 omega_n)", "1"),
+    "lambda_": ("mass ratio lambda = M / m", "1"),
+    "mu": ("Coulomb friction coefficient mu", "1"),
+    "excitation": ("excitation reading", ""),
+    "normal_force": ("normal-force variant", ""),
+}
 
 
 def _versions() -> dict:
@@ -69,8 +94,7 @@ def _template(spec: AtlasSpec):
     import xarray as xr
 
     dims, shape, chunks = spec.dims, spec.shape, spec.chunk_shape
-    kinds = {"class": np.int8, "period": np.int16, "progression": float, "lyapunov": float,
-             "min_normal_force": float}
+    kinds = {"class": np.int8, "period": np.int16, "progression": float, "lyapunov": float, "min_normal_force": float}
     if spec.starts > 1:
         kinds.update(attractors=np.int16, basin_fraction=float)
     data: dict[str, Any] = {}
@@ -79,30 +103,45 @@ def _template(spec: AtlasSpec):
         data[name] = (dims, da.full(shape, fill, dtype=dt, chunks=chunks), _VAR_ATTRS[name])
     for name, (dt, var_attrs) in SETTLE_VARIABLES.items():
         data[name] = (dims, da.full(shape, np.nan if dt is float else 0, dtype=dt, chunks=chunks), var_attrs)
-    data["theta_section"] = (dims + ("section",), da.full(shape + (SECTION_SAMPLES,), np.nan,
-                                                           chunks=chunks + (SECTION_SAMPLES,)),
-                             _VAR_ATTRS["theta_section"])
+    data["theta_section"] = (
+        dims + ("section",),
+        da.full(shape + (SECTION_SAMPLES,), np.nan, chunks=chunks + (SECTION_SAMPLES,)),
+        _VAR_ATTRS["theta_section"],
+    )
     data["done"] = (dims, da.zeros(shape, dtype=bool, chunks=chunks), _VAR_ATTRS["done"])
-    data["class"][2].update(labels=list(LABELS), flag_values=list(range(len(LABELS))),
-                            flag_meanings=" ".join(s.replace(" ", "_") for s in LABELS))
+    data["class"][2].update(
+        labels=list(LABELS),
+        flag_values=list(range(len(LABELS))),
+        flag_meanings=" ".join(s.replace(" ", "_") for s in LABELS),
+    )
     coords = {}
     for n, v in spec.axes:
         long_name, units = _AXIS_ATTRS[n]
         arr = np.array(v, dtype=str if n in CATEGORICAL_AXES else float)
         coords[n] = (n, arr, {"long_name": long_name, "units": units})
-    coords["section"] = ("section", np.arange(1 - SECTION_SAMPLES, 1),
-                         {"long_name": "section index relative to the last one"})
+    coords["section"] = (
+        "section",
+        np.arange(1 - SECTION_SAMPLES, 1),
+        {"long_name": "section index relative to the last one"},
+    )
     fixed = {n: spec.fixed.get(n, DEFAULTS[n]) for n in AXES if n not in dims}
     settings = {k: v for k, v in spec.to_dict().items() if k not in ("axes", "fixed")}
-    attrs = {"format": _FORMAT, "title": "pd_mujoco parameter atlas", "fixed": fixed, "settings": settings,
-             "start_box": {k: list(v) for k, v in START_BOX.items()}, "versions": _versions(),
-             "atlas_spec": json.dumps(spec.to_dict(), sort_keys=True, allow_nan=False)}
+    attrs = {
+        "format": _FORMAT,
+        "title": "pd_mujoco parameter atlas",
+        "fixed": fixed,
+        "settings": settings,
+        "start_box": {k: list(v) for k, v in START_BOX.items()},
+        "versions": _versions(),
+        "atlas_spec": json.dumps(spec.to_dict(), sort_keys=True, allow_nan=False),
+    }
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 def open_atlas(store: str | Path) -> xr.Dataset:
     """The atlas at `store` as an `xarray.Dataset` (lazy)."""
     import xarray as xr
+
     path = Path(store)
     if not path.exists():
         raise ValueError(f"no atlas at {path}")
@@ -125,11 +164,15 @@ def _check_resume(store, spec: AtlasSpec) -> None:
     new = json.loads(json.dumps(new, sort_keys=True))
     for key in sorted(set(old) | set(new)):
         if old.get(key) != new.get(key):
+
             def short(v):
                 s = json.dumps(v)
                 return s if len(s) <= 60 else s[:57] + "..."
-            raise ValueError(f"--resume: {store} was made with other {key} ({short(old.get(key))} there, "
-                             f"{short(new.get(key))} now); pass --force to start it over")
+
+            raise ValueError(
+                f"--resume: {store} was made with other {key} ({short(old.get(key))} there, "
+                f"{short(new.get(key))} now); pass --force to start it over"
+            )
 
 
 def _create(claim, spec: AtlasSpec) -> None:
@@ -149,8 +192,16 @@ def _create(claim, spec: AtlasSpec) -> None:
 
 
 #: The data variables with one Zarr chunk per atlas chunk (besides `done`).
-_CHUNKED = ("class", "period", "progression", "lyapunov", "theta_section", "min_normal_force", "attractors",
-            "basin_fraction")
+_CHUNKED = (
+    "class",
+    "period",
+    "progression",
+    "lyapunov",
+    "theta_section",
+    "min_normal_force",
+    "attractors",
+    "basin_fraction",
+)
 
 
 def _verified_chunks(store, spec: AtlasSpec) -> tuple[set, set]:
@@ -190,22 +241,26 @@ def check_intact(store: str | Path) -> set:
     are missing or unreadable, which `info` and `plot` would misreport or fail on."""
     intact, damaged = _verified_chunks(store, _stored_spec(store))
     if damaged:
-        raise ValueError(f"{store}: {len(damaged)} chunk(s) marked done are missing or unreadable (a damaged "
-                         "store); run the same `atlas.py run` with --resume to recompute them")
+        raise ValueError(
+            f"{store}: {len(damaged)} chunk(s) marked done are missing or unreadable (a damaged "
+            "store); run the same `atlas.py run` with --resume to recompute them"
+        )
     return intact
 
 
 def _write_chunk(store, spec: AtlasSpec, index: int, result: dict) -> None:
     """Write chunk `index`'s values, then (a second write) mark it done."""
     import xarray as xr
+
     region = spec.chunk_region(index)
     dims = spec.dims
     data = {n: ((dims + ("section",)) if v.ndim > len(dims) else dims, v) for n, v in result.items()}
     # every chunk file written, also one all fill value (NaN lyapunov): a missing file is damage
     xr.Dataset(data).to_zarr(store, region=region, mode="r+", consolidated=False, write_empty_chunks=True)
     block = tuple(s.stop - s.start for s in region.values())
-    xr.Dataset({"done": (dims, np.ones(block, dtype=bool))}).to_zarr(store, region=region, mode="r+",
-                                                                      consolidated=False, write_empty_chunks=True)
+    xr.Dataset({"done": (dims, np.ones(block, dtype=bool))}).to_zarr(
+        store, region=region, mode="r+", consolidated=False, write_empty_chunks=True
+    )
 
 
 def claim_store(spec: AtlasSpec, store: str | Path, *, resume: bool = False, force: bool = False) -> FolderClaim:
@@ -237,10 +292,18 @@ def check_store(spec: AtlasSpec, store: str | Path, *, resume: bool = False, for
     claim_store(spec, store, resume=resume, force=force).release()
 
 
-def run_atlas(spec: AtlasSpec, store: str | Path | FolderClaim, *, client: Any = None, resume: bool = False,
-              force: bool = False,
-              progress: Callable[[int], None] | None = None, start: Callable[[int, int], None] | None = None,
-              warn: Callable[[str], None] | None = None, task_points: int = TASK_POINTS) -> Path:
+def run_atlas(
+    spec: AtlasSpec,
+    store: str | Path | FolderClaim,
+    *,
+    client: Any = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: Callable[[int], None] | None = None,
+    start: Callable[[int, int], None] | None = None,
+    warn: Callable[[str], None] | None = None,
+    task_points: int = TASK_POINTS,
+) -> Path:
     """Compute the atlas `spec` into the Zarr store `store` (a folder).
 
     Args:
@@ -296,13 +359,17 @@ def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start, t
     from distributed import as_completed
 
     from ..executor import warm_up
+
     warm_up(client, warm_kernel, "pd_mujoco-numba-kernel")
     run_id = uuid.uuid4().hex[:8]  # fresh task keys: a resumed run never meets an old run's results
     parts = {i: -(-_chunk_size(spec, i) // int(task_points)) for i in todo}
     # submitted chunk by chunk: the scheduler hands them out in this order, so few chunks
     # are part-done at any time (an interruption loses little)
-    futures = {client.submit(compute_part, spec, i, j, parts[i], pure=False, key=f"atlas-{run_id}-chunk-{i}-{j}"):
-               (i, j) for i in todo for j in range(parts[i])}
+    futures = {
+        client.submit(compute_part, spec, i, j, parts[i], pure=False, key=f"atlas-{run_id}-chunk-{i}-{j}"): (i, j)
+        for i in todo
+        for j in range(parts[i])
+    }
     got: dict[int, dict[int, Any]] = {i: {} for i in todo}
     try:
         for fut in as_completed(futures):
@@ -358,13 +425,23 @@ def atlas_info(store: str | Path) -> dict:
     labels = point_labels(ds)[done]
     names, counts = np.unique(labels, return_counts=True)
     used = np.asarray(ds["periods_used"].values)[done]
-    return {"kind": "atlas", "axes": {n: list(v) for n, v in spec.axes}, "fixed": ds.attrs["fixed"],
-            "settings": AtlasSpec.upgraded(ds.attrs["settings"]),
-            "versions": ds.attrs["versions"], "points": spec.size, "done_points": int(done.sum()),
-            "chunks": spec.n_chunks, "done_chunks": len(done_chunks),
-            "classes": {str(n): int(c) for n, c in zip(names, counts)}, "liftoff": liftoff_shares(ds),
-            "periods_used": {"mean": float(used.mean()) if used.size else None,
-                             "max": int(used.max()) if used.size else None}}
+    return {
+        "kind": "atlas",
+        "axes": {n: list(v) for n, v in spec.axes},
+        "fixed": ds.attrs["fixed"],
+        "settings": AtlasSpec.upgraded(ds.attrs["settings"]),
+        "versions": ds.attrs["versions"],
+        "points": spec.size,
+        "done_points": int(done.sum()),
+        "chunks": spec.n_chunks,
+        "done_chunks": len(done_chunks),
+        "classes": {str(n): int(c) for n, c in zip(names, counts)},
+        "liftoff": liftoff_shares(ds),
+        "periods_used": {
+            "mean": float(used.mean()) if used.size else None,
+            "max": int(used.max()) if used.size else None,
+        },
+    }
 
 
 def select_slice(ds: xr.Dataset, x: str, y: str, at: dict, *, keep_others: bool = False) -> xr.Dataset:
@@ -382,7 +459,9 @@ def select_slice(ds: xr.Dataset, x: str, y: str, at: dict, *, keep_others: bool 
         raise ValueError(f"--x and --y are both {x!r}")
     for name in at:
         if name not in dims or name in (x, y):
-            raise ValueError(f"--at {name}: not one of the other axes ({', '.join(d for d in dims if d not in (x, y))})")
+            raise ValueError(
+                f"--at {name}: not one of the other axes ({', '.join(d for d in dims if d not in (x, y))})"
+            )
     sel = {}
     for d in dims:
         if d in (x, y):

@@ -27,7 +27,8 @@ What the command-line scripts share, so that every script fails the same way.
   one-line warnings; `progress_bar`: tqdm on stderr, as lines when that is a file.
 - `json_text(obj)`: strict JSON (a non-finite number is null), for every JSON we write.
 - `add_name_values(parser, flag)` and `name_values(flag, items)`: every `NAME=VALUE` flag
-  (repeatable, one or more items a use) and its one reader; on it `param_overrides` (`--param`: `Params.paper()` changed, within `checks.RANGES`) and
+  (repeatable, one or more items a use) and its one reader; on it `param_overrides`
+  (`--param`: `Params.paper()` changed, within `checks.RANGES`) and
   `contact_settings` (`--contact`: overrides of the MuJoCo contact settings).
 
 A command's shape (`pd_mujoco/cli/<name>.py`; scripts/<name>.py calls `sys.exit(main())`):
@@ -52,9 +53,50 @@ design / atlas -> envs / viz -> cli).
 """
 # one-house wing: written by tools_move/move.py
 
-from .parsing import OneLineParser, CONTACT_FIELDS, add_name_values, name_values, param_overrides, contact_settings, json_text
-from .exits import run_main, command, warn, progress_bar, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_PIPE
-from ..folders import (MARKER, claim_folder, claim_file, is_result_folder, write_marker, put_in_place, FolderClaim,
-                      staged_folder, note_written)
+from ..folders import (
+    MARKER,
+    FolderClaim,
+    claim_file,
+    claim_folder,
+    is_result_folder,
+    note_written,
+    put_in_place,
+    staged_folder,
+    write_marker,
+)
+from .exits import EXIT_INTERRUPTED, EXIT_PIPE, EXIT_USAGE, command, progress_bar, run_main, warn
+from .parsing import (
+    CONTACT_FIELDS,
+    OneLineParser,
+    add_name_values,
+    contact_settings,
+    json_text,
+    name_values,
+    param_overrides,
+)
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "MARKER", "add_name_values", "name_values", "command", "param_overrides", "contact_settings", "claim_folder", "claim_file", "is_result_folder", "write_marker", "put_in_place", "FolderClaim", "staged_folder", "run_main", "note_written", "warn", "progress_bar", "json_text", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
+__all__ = [
+    "OneLineParser",
+    "CONTACT_FIELDS",
+    "MARKER",
+    "add_name_values",
+    "name_values",
+    "command",
+    "param_overrides",
+    "contact_settings",
+    "claim_folder",
+    "claim_file",
+    "is_result_folder",
+    "write_marker",
+    "put_in_place",
+    "FolderClaim",
+    "staged_folder",
+    "run_main",
+    "note_written",
+    "warn",
+    "progress_bar",
+    "json_text",
+    "EXIT_USAGE",
+    "EXIT_INTERRUPTED",
+    "EXIT_PIPE",
+]

@@ -27,19 +27,21 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import matplotlib
+
 from pd_mujoco import checks
+from pd_mujoco.analysis import settle as S
+from pd_mujoco.atlas.compute import engine_check
+from pd_mujoco.atlas.plots import plot_shares, plot_slice
 from pd_mujoco.atlas.spec import AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, parse_axis, parse_fixed
 from pd_mujoco.atlas.store import atlas_info, check_intact, claim_store, open_atlas, run_atlas
-from pd_mujoco.atlas.compute import engine_check
-from pd_mujoco.engines import ENGINES, renamed_engine
-from pd_mujoco.atlas.plots import plot_shares, plot_slice
-from pd_mujoco.analysis import settle as S
 from pd_mujoco.cli.exits import EXIT_INTERRUPTED, command, progress_bar, warn
 from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values
+from pd_mujoco.engines import ENGINES, renamed_engine
+from pd_mujoco.executor import dask_client, scheduler_address
 from pd_mujoco.folders import claim_file
 from pd_mujoco.io import atomic_path
-from pd_mujoco.executor import dask_client, scheduler_address
-import matplotlib
+
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
 PROG = "atlas.py"
@@ -49,23 +51,37 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     r = sub.add_parser("run", help="compute an atlas into a Zarr store")
-    add_name_values(r, "--axis", metavar="NAME=START:STOP:NUM|NAME=V1,V2,...",
-                    help=f"a swept axis, NUM points with both ends (or listed values); NAME one of {', '.join(AXES)}")
+    add_name_values(
+        r,
+        "--axis",
+        metavar="NAME=START:STOP:NUM|NAME=V1,V2,...",
+        help=f"a swept axis, NUM points with both ends (or listed values); NAME one of {', '.join(AXES)}",
+    )
     add_name_values(r, "--fixed", help="a parameter no axis sweeps (default: paper values, h = 1, omega = 1.7)")
     _settle_arguments(r)
-    r.add_argument("--engine", choices=("kernel", "mujoco", "reference"), default="kernel",
-                   help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
-                        "(reference: the old word for kernel, for one release)")
+    r.add_argument(
+        "--engine",
+        choices=("kernel", "mujoco", "reference"),
+        default="kernel",
+        help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
+        "(reference: the old word for kernel, for one release)",
+    )
     r.add_argument("--steps-per-period", type=int, default=256, help="the kernel's RK4 steps per period")
-    r.add_argument("--starts", type=int, default=1,
-                   help="initial states per point: the paper's start plus K-1 seeded random ones")
+    r.add_argument(
+        "--starts", type=int, default=1, help="initial states per point: the paper's start plus K-1 seeded random ones"
+    )
     r.add_argument("--seed", type=int, default=0, help="seed of the extra starts")
     r.add_argument("--chunk-points", type=int, default=DEFAULT_CHUNK_POINTS, help="grid points per task and Zarr chunk")
     r.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
-    r.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
-    r.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
-                   help="how long to try to reach --scheduler")
+    r.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)",
+    )
+    r.add_argument(
+        "--connect-timeout", type=float, default=10.0, metavar="SECONDS", help="how long to try to reach --scheduler"
+    )
     r.add_argument("--out", required=True, help="the Zarr store (a folder)")
     g = r.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="continue an interrupted store: only missing chunks")
@@ -75,15 +91,19 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--x", required=True)
     p.add_argument("--y", required=True)
     add_name_values(p, "--at", help="values of the other axes")
-    p.add_argument("--share", action="store_true",
-                   help="shares of non-period-1 and of lift-off over the axes not in --at, instead of one slice")
+    p.add_argument(
+        "--share",
+        action="store_true",
+        help="shares of non-period-1 and of lift-off over the axes not in --at, instead of one slice",
+    )
     p.add_argument("--out", required=True, help="the PNG")
     p.add_argument("--force", action="store_true", help="replace an existing PNG")
     i = sub.add_parser("info", help="axes, points done, class counts")
     i.add_argument("store")
     i.add_argument("--json", action="store_true", help="print it as JSON")
-    c = sub.add_parser("check", help="one point on the kernel, on MuJoCo and on the exact ODE (engines kernel, "
-                                      "mujoco, exact)")
+    c = sub.add_parser(
+        "check", help="one point on the kernel, on MuJoCo and on the exact ODE (engines kernel, mujoco, exact)"
+    )
     add_name_values(c, "--at", help="the point (the rest: paper values)")
     _settle_arguments(c)
     c.add_argument("--engines", default="kernel,mujoco,exact")
@@ -93,12 +113,24 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 def _settle_arguments(p) -> None:
     """The settle-then-decide options (`pd_mujoco.analysis.settle`), for run and check."""
     p.add_argument("--transient", type=int, default=S.DEFAULT_TRANSIENT, help="excitation periods discarded")
-    p.add_argument("--periods", type=int, default=S.DEFAULT_BLOCK,
-                   help="excitation periods per classification block (blocks go on until the point is decided)")
-    p.add_argument("--max-periods", type=int, default=S.DEFAULT_MAX_PERIODS,
-                   help="the cap on periods after the transient; a point undecided there is 'unsettled'")
-    p.add_argument("--lyapunov", action=argparse.BooleanOptionalAction, default=True,
-                   help="the largest Lyapunov exponent per block (without it nothing is chaotic or quasi-periodic)")
+    p.add_argument(
+        "--periods",
+        type=int,
+        default=S.DEFAULT_BLOCK,
+        help="excitation periods per classification block (blocks go on until the point is decided)",
+    )
+    p.add_argument(
+        "--max-periods",
+        type=int,
+        default=S.DEFAULT_MAX_PERIODS,
+        help="the cap on periods after the transient; a point undecided there is 'unsettled'",
+    )
+    p.add_argument(
+        "--lyapunov",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the largest Lyapunov exponent per block (without it nothing is chaotic or quasi-periodic)",
+    )
 
 
 def _check_settle_flags(args) -> None:
@@ -121,9 +153,19 @@ def _spec(args) -> AtlasSpec:
     engine, note = renamed_engine(args.engine, "kernel")
     if note:
         warn(PROG, f"--engine {note}")
-    return AtlasSpec(axes=tuple(axes), fixed=fixed, engine=engine, n_transient=args.transient, n_periods=args.periods,
-                     max_periods=args.max_periods, lyapunov=args.lyapunov, starts=args.starts, seed=args.seed,
-                     steps_per_period=args.steps_per_period, chunk_points=args.chunk_points)
+    return AtlasSpec(
+        axes=tuple(axes),
+        fixed=fixed,
+        engine=engine,
+        n_transient=args.transient,
+        n_periods=args.periods,
+        max_periods=args.max_periods,
+        lyapunov=args.lyapunov,
+        starts=args.starts,
+        seed=args.seed,
+        steps_per_period=args.steps_per_period,
+        chunk_points=args.chunk_points,
+    )
 
 
 #: Store bytes per grid point, uncompressed: the variables of `pd_mujoco.atlas` (theta_section's
@@ -134,10 +176,17 @@ STORE_BYTES_PER_POINT, BYTES_PER_CHUNK = 180, 64 * 2**10
 def _check_resources(spec: AtlasSpec, args) -> None:
     """Refuse, from the flags alone, a run whose store does not fit on the disk or whose
     tasks do not fit in memory, and local workers beyond the cores."""
-    checks.check_disk(spec.size * STORE_BYTES_PER_POINT, Path(args.out).parent,
-                      f"--axis: an atlas of {spec.size} points", "sweep fewer points")
-    checks.check_memory(spec.n_chunks * BYTES_PER_CHUNK, f"--axis / --chunk-points: {spec.n_chunks} tasks",
-                        "sweep fewer points or raise --chunk-points")
+    checks.check_disk(
+        spec.size * STORE_BYTES_PER_POINT,
+        Path(args.out).parent,
+        f"--axis: an atlas of {spec.size} points",
+        "sweep fewer points",
+    )
+    checks.check_memory(
+        spec.n_chunks * BYTES_PER_CHUNK,
+        f"--axis / --chunk-points: {spec.n_chunks} tasks",
+        "sweep fewer points or raise --chunk-points",
+    )
     if scheduler_address(args.scheduler) is None:
         checks.check_workers(args.workers)
     elif args.workers is not None:
@@ -151,19 +200,32 @@ def _run(args) -> int:
     _check_resources(spec, args)
     bar: Any = None
     try:
-        with dask_client(args.workers, args.scheduler, timeout_s=args.connect_timeout,
-                         log=lambda s: print(s, file=sys.stderr)) as client:
+        with dask_client(
+            args.workers, args.scheduler, timeout_s=args.connect_timeout, log=lambda s: print(s, file=sys.stderr)
+        ) as client:
+
             def start(done, total):
                 nonlocal bar
                 bar = progress_bar(total=total, initial=done, unit="pt", desc="atlas", smoothing=0.1)
 
-            run_atlas(spec, claim, client=client, resume=args.resume, force=args.force,
-                      progress=lambda n: bar.update(n), start=start, warn=lambda s: warn(PROG, s))
+            run_atlas(
+                spec,
+                claim,
+                client=client,
+                resume=args.resume,
+                force=args.force,
+                progress=lambda n: bar.update(n),
+                start=start,
+                warn=lambda s: warn(PROG, s),
+            )
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
-        print(f"{PROG}: interrupted; the chunks written are kept: continue with the same command and --resume",
-              file=sys.stderr, flush=True)
+        print(
+            f"{PROG}: interrupted; the chunks written are kept: continue with the same command and --resume",
+            file=sys.stderr,
+            flush=True,
+        )
         return EXIT_INTERRUPTED
     finally:
         if bar is not None:
@@ -195,20 +257,26 @@ def _info(args) -> int:
     if args.json:
         print(json.dumps(info, indent=1, allow_nan=False))
         return 0
-    print(f"{args.store}: {info['done_points']} of {info['points']} points done "
-          f"({info['done_chunks']} of {info['chunks']} chunks)")
+    print(
+        f"{args.store}: {info['done_points']} of {info['points']} points done "
+        f"({info['done_chunks']} of {info['chunks']} chunks)"
+    )
     for name, values in info["axes"].items():
         shown = ", ".join(map(str, values)) if len(values) <= 8 else f"{values[0]} .. {values[-1]}"
         print(f"  axis {name}: {len(values)} values: {shown}")
     print("  fixed: " + ", ".join(f"{k} = {v}" for k, v in info["fixed"].items()))
     s = info["settings"]
-    print(f"  engine {s['engine']}, {s['n_transient']} transient periods, then blocks of {s['n_periods']} up to "
-          f"{s['max_periods']}, lyapunov {s['lyapunov']}, starts {s['starts']}, chunk {s['chunk_points']} points")
+    print(
+        f"  engine {s['engine']}, {s['n_transient']} transient periods, then blocks of {s['n_periods']} up to "
+        f"{s['max_periods']}, lyapunov {s['lyapunov']}, starts {s['starts']}, chunk {s['chunk_points']} points"
+    )
     print("  classes: " + (", ".join(f"{k} {v}" for k, v in info["classes"].items()) or "none yet"))
     lift, used = info["liftoff"], info["periods_used"]
     if lift["settled"] is not None:
-        print(f"  lift-off: settled orbit leaves the floor {100 * lift['settled']:.1f} %; lifts off at start-up only, "
-              f"then settles on the floor {100 * lift['startup']:.1f} %")
+        print(
+            f"  lift-off: settled orbit leaves the floor {100 * lift['settled']:.1f} %; lifts off at start-up only, "
+            f"then settles on the floor {100 * lift['startup']:.1f} %"
+        )
         print(f"  periods per point: mean {used['mean']:.0f}, max {used['max']}")
     return 0
 
@@ -220,18 +288,34 @@ def _check(args) -> int:
     bad = [e for e in engines if e not in ENGINES]
     if bad:
         raise ValueError(f"--engines: {bad[0]!r} is not one of {', '.join(ENGINES)}")
-    AtlasSpec(axes=tuple([(n, (v,)) for n, v in point.items()] or [("h", (1.0,))]), n_transient=args.transient,
-              n_periods=args.periods, max_periods=args.max_periods,
-              engine="mujoco" if "mujoco" in engines else "kernel")
-    res = engine_check(point, n_transient=args.transient, n_periods=args.periods, max_periods=args.max_periods,
-                       lyapunov=args.lyapunov, engines=engines)
-    print(" ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} transient periods, blocks of "
-          f"{args.periods} up to {args.max_periods}")
-    print(f"{'engine':8s}{'class':>16s}{'lyapunov':>11s}{'progression':>13s}{'min N/mg':>10s}{'periods':>8s}  "
-          "theta at last sections")
+    AtlasSpec(
+        axes=tuple([(n, (v,)) for n, v in point.items()] or [("h", (1.0,))]),
+        n_transient=args.transient,
+        n_periods=args.periods,
+        max_periods=args.max_periods,
+        engine="mujoco" if "mujoco" in engines else "kernel",
+    )
+    res = engine_check(
+        point,
+        n_transient=args.transient,
+        n_periods=args.periods,
+        max_periods=args.max_periods,
+        lyapunov=args.lyapunov,
+        engines=engines,
+    )
+    print(
+        " ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} transient periods, blocks of "
+        f"{args.periods} up to {args.max_periods}"
+    )
+    print(
+        f"{'engine':8s}{'class':>16s}{'lyapunov':>11s}{'progression':>13s}{'min N/mg':>10s}{'periods':>8s}  "
+        "theta at last sections"
+    )
     for e, r in res.items():
-        print(f"{e:8s}{r['label']:>16s}{r['lyapunov']:11.4f}{r['progression']:13.3e}{r['min_normal_force']:10.3f}"
-              f"{r['periods_used']:8d}  " + " ".join(f"{t:.4f}" for t in r["theta_section"]))
+        print(
+            f"{e:8s}{r['label']:>16s}{r['lyapunov']:11.4f}{r['progression']:13.3e}{r['min_normal_force']:10.3f}"
+            f"{r['periods_used']:8d}  " + " ".join(f"{t:.4f}" for t in r["theta_section"])
+        )
     return 0
 
 

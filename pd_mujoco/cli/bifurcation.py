@@ -28,23 +28,41 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 
 from pd_mujoco import checks
-from pd_mujoco.params import SYSTEMS
+from pd_mujoco.analysis import (
+    PAPER_RANGES,
+    PAPER_WINDOWS,
+    SWEEPABLE,
+    diagram_windows,
+    engine_variants,
+    make_case,
+    orbit_diagram,
+    parameter_map,
+    time_history,
+    variant_windows,
+)
+from pd_mujoco.analysis.bifurcation import DIVERGED
+from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
+from pd_mujoco.cli.exits import command, progress_bar, warn
+from pd_mujoco.cli.parsing import (
+    CONTACT_FIELDS,
+    OneLineParser,
+    add_name_values,
+    contact_settings,
+    json_text,
+    name_values,
+    warn_renamed_flag,
+)
 from pd_mujoco.engines import renamed_engine
 from pd_mujoco.engines.exact import NORMAL_FORCES
-from pd_mujoco.analysis import (PAPER_RANGES, PAPER_WINDOWS, SWEEPABLE, diagram_windows, engine_variants,
-                                make_case, orbit_diagram, parameter_map, time_history, variant_windows)
-from pd_mujoco.analysis.bifurcation import DIVERGED
-from pd_mujoco.cli.parsing import (CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text, name_values,
-                                   warn_renamed_flag)
 from pd_mujoco.folders import FolderClaim, claim_folder, staged_folder
-from pd_mujoco.cli.exits import command, progress_bar, warn
-from pd_mujoco.provenance import provenance
-from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 from pd_mujoco.io import atomic_path, atomic_write
-import matplotlib
+from pd_mujoco.params import SYSTEMS
+from pd_mujoco.provenance import provenance
+
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
@@ -83,30 +101,49 @@ def _values(param, start, stop, num, reverse, what="--start/--stop", num_flag="-
 def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = OneLineParser(prog="bifurcation.py", description=__doc__.split("\n")[0])
     ap.add_argument("--param", default="h", help=f"swept parameter: {', '.join(SWEEPABLE)}")
-    ap.add_argument("--start", type=float, default=None,
-                    help="first value (default for h and omega: the paper's range, h 0.15-2.1, omega 0.15-3.1)")
+    ap.add_argument(
+        "--start",
+        type=float,
+        default=None,
+        help="first value (default for h and omega: the paper's range, h 0.15-2.1, omega 0.15-3.1)",
+    )
     ap.add_argument("--stop", type=float, default=None, help="last value (see --start)")
     ap.add_argument("--num", type=int, default=200)
     ap.add_argument("--reverse", action="store_true", help="sweep from the high end down")
     add_name_values(ap, "--fixed", help="a parameter held at VALUE (default: paper values)")
     ap.add_argument("--transient", type=int, default=100, help="excitation periods discarded")
     ap.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
-    ap.add_argument("--engine", choices=("kernel", "mujoco", "reference"), default="kernel",
-                    help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
-                         "(reference: the old word for kernel, for one release)")
+    ap.add_argument(
+        "--engine",
+        choices=("kernel", "mujoco", "reference"),
+        default="kernel",
+        help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
+        "(reference: the old word for kernel, for one release)",
+    )
     ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
     ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian")
-    add_name_values(ap, "--contact",
-                    help="--engine mujoco: override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
+    add_name_values(
+        ap, "--contact", help="--engine mujoco: override a ContactSettings field: " + ", ".join(CONTACT_FIELDS)
+    )
     ap.add_argument("--system", choices=SYSTEMS, default="viscoelastic")
     ap.add_argument("--continuation", action="store_true")
     ap.add_argument("--lyapunov", action="store_true", help="also the largest Lyapunov exponent per value")
-    ap.add_argument("--variants", action=argparse.BooleanOptionalAction, default=None,
-                    help="also sweep the other readings (excitation x normal force) for summary.json's "
-                         "comparison with the paper (default: on for the kernel, off for MuJoCo)")
-    ap.add_argument("--threads", "--workers", dest="threads", type=int, default=2,
-                    help="threads in this process: numba's (kernel engine) or one MjData each (mujoco); "
-                    "--workers, its old name, still works for one release")
+    ap.add_argument(
+        "--variants",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also sweep the other readings (excitation x normal force) for summary.json's "
+        "comparison with the paper (default: on for the kernel, off for MuJoCo)",
+    )
+    ap.add_argument(
+        "--threads",
+        "--workers",
+        dest="threads",
+        type=int,
+        default=2,
+        help="threads in this process: numba's (kernel engine) or one MjData each (mujoco); "
+        "--workers, its old name, still works for one release",
+    )
     ap.add_argument("--history", default="", help="comma-separated parameter values for time-history plots")
     ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
     ap.add_argument("--omega-start", type=float, default=0.15)
@@ -135,8 +172,18 @@ def _check_cases(args, fixed, values, omegas, history_values):
 
 
 def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=None):
-    atomic_write(tmp / "bifurcation.npz", lambda t: np.savez(t, values=d.values, sections=d.sections, progression=d.progression,
-             lyapunov=d.lyapunov, period=np.array([p or 0 for p in d.periods]), param=d.param))
+    atomic_write(
+        tmp / "bifurcation.npz",
+        lambda t: np.savez(
+            t,
+            values=d.values,
+            sections=d.sections,
+            progression=d.progression,
+            lyapunov=d.lyapunov,
+            period=np.array([p or 0 for p in d.periods]),
+            param=d.param,
+        ),
+    )
     with atomic_path(tmp / "bifurcation.csv") as out_tmp, open(out_tmp, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow([d.param, "section", "theta", "theta_dot", "X", "X_dot", "class", "period"])
@@ -146,22 +193,40 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
                 w.writerow([repr(float(v)), j, *numbers, d.classes[i]["class"], d.classes[i]["period"] or ""])
     rows = []
     for i, v in enumerate(d.values):
-        row = {"value": float(v), "class": d.classes[i]["class"], "period": d.classes[i]["period"],
-               "drifting": d.classes[i]["drifting"], "mean_progression_per_period": float(d.progression[i])}
+        row = {
+            "value": float(v),
+            "class": d.classes[i]["class"],
+            "period": d.classes[i]["period"],
+            "drifting": d.classes[i]["drifting"],
+            "mean_progression_per_period": float(d.progression[i]),
+        }
         if args.lyapunov:
             row["lyapunov_exponent"] = float(d.lyapunov[i])
         rows.append(row)
-    summary = {"kind": "bifurcation", "provenance": provenance("bifurcation.py", argv), "settings": d.settings,
-               "values": rows, "windows": diagram_windows(d),
-               "paper_windows": PAPER_WINDOWS.get(d.param), "variants": variants}
+    summary = {
+        "kind": "bifurcation",
+        "provenance": provenance("bifurcation.py", argv),
+        "settings": d.settings,
+        "values": rows,
+        "windows": diagram_windows(d),
+        "paper_windows": PAPER_WINDOWS.get(d.param),
+        "variants": variants,
+    }
     atomic_write(tmp / "summary.json", json_text(summary))  # a diverged value's numbers: null
     plot_orbit_diagram(d, tmp / "bifurcation.png")
     for v in history_values:
-        case = make_case({**d.settings["fixed"], d.param: v}, excitation_mode=args.excitation,
-                         normal_force=args.normal_force, system=args.system)
+        case = make_case(
+            {**d.settings["fixed"], d.param: v},
+            excitation_mode=args.excitation,
+            normal_force=args.normal_force,
+            system=args.system,
+        )
         h = time_history(case, args.transient + args.periods, engine=args.engine, contact=contact)
-        plot_history(h, f"{d.param} = {v:g} ({args.engine}, {args.excitation}, N {args.normal_force})",
-                     tmp / f"history_{v:g}.png")
+        plot_history(
+            h,
+            f"{d.param} = {v:g} ({args.engine}, {args.excitation}, N {args.normal_force})",
+            tmp / f"history_{v:g}.png",
+        )
 
 
 @command("bifurcation.py")
@@ -180,8 +245,15 @@ def main(argv: list[str] | None = None) -> int:
         if both:
             raise ValueError(f"--fixed {both[0]}: --map sweeps h and omega both")
         values = _values("h", *_range("h", args.start, args.stop), args.num, False)
-        omegas = _values("omega", args.omega_start, args.omega_stop, args.omega_num, False,
-                         "--omega-start/--omega-stop", "--omega-num")
+        omegas = _values(
+            "omega",
+            args.omega_start,
+            args.omega_stop,
+            args.omega_num,
+            False,
+            "--omega-start/--omega-stop",
+            "--omega-num",
+        )
     else:
         if args.param not in SWEEPABLE:
             raise ValueError(f"unknown parameter --param {args.param!r}; known: {', '.join(SWEEPABLE)}")
@@ -199,8 +271,11 @@ def main(argv: list[str] | None = None) -> int:
     warn_renamed_flag("bifurcation.py", argv, "--workers", "--threads", " here (it sets threads, not processes)")
     checks.check_threads(args.threads)
     runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
-    checks.check_memory(2 * runs * (args.periods + 1) * 4 * 8, f"{runs} runs of {args.periods} sampled periods",
-                        "sample fewer values or periods")
+    checks.check_memory(
+        2 * runs * (args.periods + 1) * 4 * 8,
+        f"{runs} runs of {args.periods} sampled periods",
+        "sample fewer values or periods",
+    )
     if args.engine == "mujoco" and args.normal_force != "newtonian":
         raise ValueError("--engine mujoco has only --normal-force newtonian")
     if args.contact and args.engine != "mujoco":
@@ -215,24 +290,50 @@ def main(argv: list[str] | None = None) -> int:
         except RuntimeError as e:
             raise ValueError(f"--contact: MuJoCo cannot run these settings: {e}") from None
     out = claim_folder(out, force=args.force)
-    checks.check_disk(len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW, out.path.parent,
-                      f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
-                      "sample fewer values or periods")  # a refusal releases the claim (run_main)
+    checks.check_disk(
+        len(values) * max(1, len(omegas)) * (args.periods + 1) * CSV_BYTES_PER_ROW,
+        out.path.parent,
+        f"{len(values) * max(1, len(omegas))} values of {args.periods} sampled periods",
+        "sample fewer values or periods",
+    )  # a refusal releases the claim (run_main)
     with staged_folder(out) as tmp:
-        kw = dict(engine=args.engine, excitation_mode=args.excitation, normal_force=args.normal_force,
-                  system=args.system, n_transient=args.transient, n_periods=args.periods,
-                  continuation=args.continuation, lyapunov=args.lyapunov, workers=args.threads, contact=contact)
+        kw = dict(
+            engine=args.engine,
+            excitation_mode=args.excitation,
+            normal_force=args.normal_force,
+            system=args.system,
+            n_transient=args.transient,
+            n_periods=args.periods,
+            continuation=args.continuation,
+            lyapunov=args.lyapunov,
+            workers=args.threads,
+            contact=contact,
+        )
         if args.map:
             with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0) as bar:
                 res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
-            atomic_write(tmp / "map.npz", lambda t: np.savez(t, h=res["h"], omega=res["omega"], period=res["period"],
-                                                             progression=res["progression"],
-                                                             classes=res["classes"].astype(str)))
+            atomic_write(
+                tmp / "map.npz",
+                lambda t: np.savez(
+                    t,
+                    h=res["h"],
+                    omega=res["omega"],
+                    period=res["period"],
+                    progression=res["progression"],
+                    classes=res["classes"].astype(str),
+                ),
+            )
             plot_map(res, tmp / "map.png")
             settings = {**kw, "fixed": fixed, "contact": contact and dataclasses.asdict(contact)}
-            summary = {"kind": "bifurcation_map", "provenance": provenance("bifurcation.py", argv),
-                       "settings": settings, "h": res["h"].tolist(), "omega": res["omega"].tolist(),
-                       "period": res["period"].tolist(), "class": res["classes"].astype(str).tolist()}
+            summary = {
+                "kind": "bifurcation_map",
+                "provenance": provenance("bifurcation.py", argv),
+                "settings": settings,
+                "h": res["h"].tolist(),
+                "omega": res["omega"].tolist(),
+                "period": res["period"].tolist(),
+                "class": res["classes"].astype(str).tolist(),
+            }
             atomic_write(tmp / "summary.json", json_text(summary))
         else:
             compare = args.engine == "kernel" if args.variants is None else args.variants

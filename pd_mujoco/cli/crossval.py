@@ -22,14 +22,16 @@ import dataclasses
 import sys
 from pathlib import Path
 
-from pd_mujoco.analysis import crossval
-from pd_mujoco.provenance import provenance
+import matplotlib
+
 from pd_mujoco import checks
+from pd_mujoco.analysis import crossval
+from pd_mujoco.cli.exits import command, warn
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.cli.exits import command, warn
 from pd_mujoco.io import atomic_write
-import matplotlib
+from pd_mujoco.provenance import provenance
+
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
@@ -37,8 +39,7 @@ def _parse(argv):
     ap = OneLineParser(prog="crossval.py", description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True, help="result folder to create")
     ap.add_argument("--periods", type=float, default=10.0, help="excitation periods per scenario (> 0)")
-    add_name_values(ap, "--contact",
-                    help="override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
+    add_name_values(ap, "--contact", help="override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
     ap.add_argument("--force", action="store_true", help="replace an existing --out folder")
     args = ap.parse_args(argv)
     args.contact = contact_settings(args.contact)
@@ -57,21 +58,32 @@ def main(argv: list[str] | None = None) -> int:
     for r in results:
         lift = r.summary["liftoff_mujoco"]
         if lift["intervals_s"]:
-            warn("crossval.py", f"{r.scenario.name}: MuJoCo's base left the floor {len(lift['intervals_s'])} time(s), "
-                 f"{lift['time_off_floor_s']:.4g} s in all, first at t = {lift['intervals_s'][0][0]:.4g} s "
-                 "(the reference cannot; see liftoff_mujoco in crossval.json)")
+            warn(
+                "crossval.py",
+                f"{r.scenario.name}: MuJoCo's base left the floor {len(lift['intervals_s'])} time(s), "
+                f"{lift['time_off_floor_s']:.4g} s in all, first at t = {lift['intervals_s'][0][0]:.4g} s "
+                "(the reference cannot; see liftoff_mujoco in crossval.json)",
+            )
     out = args.out
     with staged_folder(out) as tmp:
-        summary = {"kind": "crossval", "provenance": provenance("crossval.py", argv), "periods": args.periods, "theta_bound_rad": crossval.THETA_BOUND_RAD,
-                   "contact": dataclasses.asdict(args.contact),
-                   "scenarios": {r.scenario.name: r.summary for r in results}}
+        summary = {
+            "kind": "crossval",
+            "provenance": provenance("crossval.py", argv),
+            "periods": args.periods,
+            "theta_bound_rad": crossval.THETA_BOUND_RAD,
+            "contact": dataclasses.asdict(args.contact),
+            "scenarios": {r.scenario.name: r.summary for r in results},
+        }
         atomic_write(tmp / "crossval.json", json_text(summary, indent=2) + "\n")
         crossval.plot_crossval(results, tmp / "crossval.png")
     for r in results:
         s = r.summary
-        print(f"{r.scenario.name:16s} theta err {s['max_abs_theta_err_rad']:.2e} rad  x err {1e3 * s['max_abs_x_err_m']:.3f} mm"
-              f" (bound {1e3 * s['x_err_bound_m']:.3f})  stick {s['stick_fraction_mujoco']:.3f}/"
-              f"{s['stick_fraction_reference']:.3f}  {'passed' if s['passed'] else 'FAILED'}")
+        print(
+            f"{r.scenario.name:16s} theta err {s['max_abs_theta_err_rad']:.2e} rad  "
+            f"x err {1e3 * s['max_abs_x_err_m']:.3f} mm"
+            f" (bound {1e3 * s['x_err_bound_m']:.3f})  stick {s['stick_fraction_mujoco']:.3f}/"
+            f"{s['stick_fraction_reference']:.3f}  {'passed' if s['passed'] else 'FAILED'}"
+        )
     print(f"wrote {out.path}")
     return 0 if all(r.summary["passed"] for r in results) else 1
 

@@ -106,11 +106,14 @@ def command(prog: str) -> Callable[[Callable[[list[str] | None], int]], Callable
     through `run_main(prog, ...)`, so the installed command (`pd-...`, which calls
     `pd_mujoco.cli.<name>:main`), scripts/<name>.py and a caller in Python all end through
     the same door. The undecorated function is `main.__wrapped__`."""
+
     def wrap(fn):
         @functools.wraps(fn)
         def main(argv=None) -> int:
             return run_main(prog, fn, argv)
+
         return main
+
     return wrap
 
 
@@ -132,6 +135,7 @@ def _catch_interrupts():
     def restore():
         for sig, h in previous.items():
             signal.signal(sig, h)
+
     return restore
 
 

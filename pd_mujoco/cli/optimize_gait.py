@@ -34,20 +34,30 @@ import time
 from pathlib import Path
 from typing import Any
 
+import matplotlib
+
 from pd_mujoco import checks
-from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides, warn_renamed_flag
-from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.cli.exits import command, progress_bar
-from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
+from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides, warn_renamed_flag
+from pd_mujoco.design.optimize import best_two, warm_evaluator
+from pd_mujoco.design.problem import (
+    DEFAULT_BUDGET,
+    FROM_REST_CYCLES,
+    OBJECTIVES,
+    RULES,
+    SERVO_ACCEL,
+    SERVO_SPEED,
+    START_PERIODS,
+    GaitProblem,
+)
 from pd_mujoco.design.study import binding, run_study
 from pd_mujoco.design.study_files import write_study
-from pd_mujoco.design.problem import DEFAULT_BUDGET, FROM_REST_CYCLES, OBJECTIVES, RULES, START_PERIODS, GaitProblem
 from pd_mujoco.executor import dask_client, scheduler_address, warm_up
-from pd_mujoco.design.problem import SERVO_ACCEL, SERVO_SPEED
-from pd_mujoco.design.optimize import best_two, warm_evaluator
+from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.provenance import provenance
-import matplotlib
+from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
+
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
@@ -56,36 +66,72 @@ def _parse(argv):
     ap.add_argument("--design", choices=DESIGNS + ("all",), default="all")
     ap.add_argument("--family", choices=FAMILIES, default="eq8")
     ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
-    ap.add_argument("--torque-limit", "--max-torque", dest="torque_limit", type=float, nargs="+", default=[0.4],
-                    metavar="U", help="bound(s) on |motor torque| [N m] (default 0.4; --max-torque: its old name)")
+    ap.add_argument(
+        "--torque-limit",
+        "--max-torque",
+        dest="torque_limit",
+        type=float,
+        nargs="+",
+        default=[0.4],
+        metavar="U",
+        help="bound(s) on |motor torque| [N m] (default 0.4; --max-torque: its old name)",
+    )
     ap.add_argument("--max-motor-speed", type=float, metavar="W", help="bound on the motor's |speed| [rad/s]")
-    ap.add_argument("--max-motor-accel", type=float, metavar="A",
-                    help="bound on the motor's |angular acceleration| [rad/s^2]")
-    ap.add_argument("--servo", action="store_true",
-                    help="a hobby servo's limits: --max-motor-speed 10.5 --max-motor-accel 420 (README)")
+    ap.add_argument(
+        "--max-motor-accel", type=float, metavar="A", help="bound on the motor's |angular acceleration| [rad/s^2]"
+    )
+    ap.add_argument(
+        "--servo",
+        action="store_true",
+        help="a hobby servo's limits: --max-motor-speed 10.5 --max-motor-accel 420 (README)",
+    )
     ap.add_argument("--objective", choices=OBJECTIVES, default="settled")
-    ap.add_argument("--cycles", type=int, default=FROM_REST_CYCLES,
-                    help=f"cycles from rest of the from-rest speed (default {FROM_REST_CYCLES})")
-    ap.add_argument("--rules", choices=RULES, default="margin",
-                    help="feasibility: margin (from rest on, settled within half the cap; default) or relaxed "
-                    "(the settled cycle only, settled within the cap)")
+    ap.add_argument(
+        "--cycles",
+        type=int,
+        default=FROM_REST_CYCLES,
+        help=f"cycles from rest of the from-rest speed (default {FROM_REST_CYCLES})",
+    )
+    ap.add_argument(
+        "--rules",
+        choices=RULES,
+        default="margin",
+        help="feasibility: margin (from rest on, settled within half the cap; default) or relaxed "
+        "(the settled cycle only, settled within the cap)",
+    )
     ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
-    add_name_values(ap, "--budget", metavar="N|DESIGN=N",
-                    help="evaluations per answer (design, bound): one number for every design, or DESIGN=N for "
-                    "some (the others keep their default); default " +
-                    ", ".join(f"{d} {n}" for d, n in DEFAULT_BUDGET.items()))
-    ap.add_argument("--periods", type=float, nargs="+", default=list(START_PERIODS), metavar="T",
-                    help="periods [s] the default gait is stretched to, one search each (default "
-                    f"{' '.join(f'{t:g}' for t in START_PERIODS)})")
+    add_name_values(
+        ap,
+        "--budget",
+        metavar="N|DESIGN=N",
+        help="evaluations per answer (design, bound): one number for every design, or DESIGN=N for "
+        "some (the others keep their default); default " + ", ".join(f"{d} {n}" for d, n in DEFAULT_BUDGET.items()),
+    )
+    ap.add_argument(
+        "--periods",
+        type=float,
+        nargs="+",
+        default=list(START_PERIODS),
+        metavar="T",
+        help="periods [s] the default gait is stretched to, one search each (default "
+        f"{' '.join(f'{t:g}' for t in START_PERIODS)})",
+    )
     ap.add_argument("--restarts", type=int, default=9, help="BIPOP restarts per search (pycma; default 9)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--workers", type=int, default=checks.cores(),
-                    help="local Dask worker processes (default: cores; 1: in this process)")
-    ap.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)")
-    add_name_values(ap, "--param",
-                    help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=checks.cores(),
+        help="local Dask worker processes (default: cores; 1: in this process)",
+    )
+    ap.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)",
+    )
+    add_name_values(ap, "--param", help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")
     ap.add_argument("--quiet", action="store_true", help="no progress bars, no table")
@@ -111,25 +157,30 @@ def _budgets(values) -> dict | None:
 
 
 def _table(study) -> str:
-    lines = [f"{'design':<13} {'bound':>6} {'settled':>8} {'rest':>7} {'period':>7} {'peak':>7} {'cycles':>6} "
-             f"{'mult':>6} {'conv':>5} {'searches [cm/s]':<24} {'MuJoCo d':>9} {'peak':>7}  binding",
-             f"{'':<13} {'[N m]':>6} {'[cm/s]':>8} {'[cm/s]':>7} {'[s]':>7} {'[N m]':>7} {'':>6} {'':>6} {'':>5} "
-             f"{'(best, other start)':<24} {'err':>9} {'[N m]':>7}"]
+    lines = [
+        f"{'design':<13} {'bound':>6} {'settled':>8} {'rest':>7} {'period':>7} {'peak':>7} {'cycles':>6} "
+        f"{'mult':>6} {'conv':>5} {'searches [cm/s]':<24} {'MuJoCo d':>9} {'peak':>7}  binding",
+        f"{'':<13} {'[N m]':>6} {'[cm/s]':>8} {'[cm/s]':>7} {'[s]':>7} {'[N m]':>7} {'':>6} {'':>6} {'':>5} "
+        f"{'(best, other start)':<24} {'err':>9} {'[N m]':>7}",
+    ]
     for d, levels in study.levels.items():
         for lv in levels:
             rep = lv.report
             if lv.result is None:
-                lines.append(f"{d:<13} {lv.torque_limit_Nm:>6.4g}   no feasible gait found in {rep.evaluations} "
-                             "evaluations")
+                lines.append(
+                    f"{d:<13} {lv.torque_limit_Nm:>6.4g}   no feasible gait found in {rep.evaluations} evaluations"
+                )
                 continue
             r, c = lv.result, lv.check
             two = " / ".join(f"{100 * s.speed:.3f}" for s in best_two(rep.searches))
             mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
-            lines.append(f"{d:<13} {lv.torque_limit_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
-                         f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
-                         f"{r.from_rest_peak_torque_Nm:>7.4f} "
-                         f"{r.cycles:>6d} {r.dominant_multiplier:>6.3f} {'yes' if rep.converged else 'NO':>5} "
-                         f"{two:<24} {mj}  {', '.join(binding(lv))}")
+            lines.append(
+                f"{d:<13} {lv.torque_limit_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
+                f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
+                f"{r.from_rest_peak_torque_Nm:>7.4f} "
+                f"{r.cycles:>6d} {r.dominant_multiplier:>6.3f} {'yes' if rep.converged else 'NO':>5} "
+                f"{two:<24} {mj}  {', '.join(binding(lv))}"
+            )
     return "\n".join(lines)
 
 
@@ -147,13 +198,13 @@ def main(argv: list[str] | None = None) -> int:
     args.budget = _budgets(args.budget)
     for n in (args.budget or {}).values():
         if args.restarts > n:
-            raise ValueError(f"--restarts {args.restarts} is more than --budget {n}: each restart needs "
-                             "evaluations of its own")
+            raise ValueError(
+                f"--restarts {args.restarts} is more than --budget {n}: each restart needs evaluations of its own"
+            )
     if scheduler_address(args.scheduler) is None:
         checks.check_workers(args.workers)
     elif args.workers != checks.cores():
-        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own "
-                         "workers")
+        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
     warn_renamed_flag("optimize_gait.py", argv, "--max-torque", "--torque-limit")
     for u in args.torque_limit:
         checks.in_range("--torque-limit", u)
@@ -163,11 +214,20 @@ def main(argv: list[str] | None = None) -> int:
         checks.positive(**{"--periods": t})
     for d in designs:  # every bound and setting is checked before any work
         for u in args.torque_limit:
-            GaitProblem(params, d, args.family, u, knots=args.knots, max_motor_speed=args.max_motor_speed,
-                        max_motor_accel=args.max_motor_accel, objective=args.objective, cycles=args.cycles,
-                        robust=args.robust, rules=args.rules)
-    out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"),
-                       force=args.force)
+            GaitProblem(
+                params,
+                d,
+                args.family,
+                u,
+                knots=args.knots,
+                max_motor_speed=args.max_motor_speed,
+                max_motor_accel=args.max_motor_accel,
+                objective=args.objective,
+                cycles=args.cycles,
+                robust=args.robust,
+                rules=args.rules,
+            )
+    out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"), force=args.force)
 
     bars: list[Any] = []
 
@@ -179,14 +239,25 @@ def main(argv: list[str] | None = None) -> int:
 
         def tick(done):
             bar.update(done - bar.n)
+
         return tick
 
     t0 = time.perf_counter()
-    kwargs = dict(budget=args.budget, seed=args.seed, objective=args.objective, cycles=args.cycles,
-                  robust=args.robust, front=args.front, knots=args.knots, max_motor_speed=args.max_motor_speed,
-                  max_motor_accel=args.max_motor_accel, periods=tuple(args.periods), restarts=args.restarts,
-                  rules=args.rules,
-                  progress=None if args.quiet else progress)
+    kwargs = dict(
+        budget=args.budget,
+        seed=args.seed,
+        objective=args.objective,
+        cycles=args.cycles,
+        robust=args.robust,
+        front=args.front,
+        knots=args.knots,
+        max_motor_speed=args.max_motor_speed,
+        max_motor_accel=args.max_motor_accel,
+        periods=tuple(args.periods),
+        restarts=args.restarts,
+        rules=args.rules,
+        progress=None if args.quiet else progress,
+    )
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
         study = run_study(params, designs, args.family, args.torque_limit, **kwargs)
     else:

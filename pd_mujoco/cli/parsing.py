@@ -22,8 +22,16 @@ from ..engines.mujoco.model import CONTACT_PRESETS, ContactSettings
 from ..params import Params
 from .exits import EXIT_USAGE, warn
 
-__all__ = ["OneLineParser", "CONTACT_FIELDS", "add_name_values", "name_values", "warn_renamed_flag", "param_overrides",
-           "contact_settings", "json_text"]
+__all__ = [
+    "OneLineParser",
+    "CONTACT_FIELDS",
+    "add_name_values",
+    "name_values",
+    "warn_renamed_flag",
+    "param_overrides",
+    "contact_settings",
+    "json_text",
+]
 
 
 #: The `ContactSettings` fields `--contact` may set (and `preset`, which picks the base settings).
@@ -75,7 +83,9 @@ def contact_settings(items: Iterable[str]) -> ContactSettings:
     if "preset" in given:
         value = given.pop("preset")
         if value not in CONTACT_PRESETS:
-            raise ValueError(f"--contact 'preset={value}': unknown preset {value!r}; known: {', '.join(CONTACT_PRESETS)}")
+            raise ValueError(
+                f"--contact 'preset={value}': unknown preset {value!r}; known: {', '.join(CONTACT_PRESETS)}"
+            )
         base = ContactSettings.preset(value)
     for name, value in given.items():
         item = f"{name}={value}"

@@ -17,15 +17,17 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import matplotlib
+
 from pd_mujoco import checks
-from pd_mujoco.viz import render
-from pd_mujoco.cli.parsing import OneLineParser
-from pd_mujoco.folders import claim_file, note_written
 from pd_mujoco.cli.exits import command
+from pd_mujoco.cli.parsing import OneLineParser
 from pd_mujoco.control import closed_loop_run
+from pd_mujoco.folders import claim_file, note_written
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.runs import RUN_LABELS, load_run
-import matplotlib
+from pd_mujoco.viz import render
+
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
@@ -34,8 +36,11 @@ def _parse(argv):
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", type=Path, help="folder written by run_cycle.py --out DIR")
     src.add_argument("--cycles", type=int, help="run afresh: N cycles of the Eq. 8 profile in closed loop")
-    ap.add_argument("--system", default="both", help="viscoelastic, pdc, both (side by side) or series (a --run "
-                    "folder of a series gait)")
+    ap.add_argument(
+        "--system",
+        default="both",
+        help="viscoelastic, pdc, both (side by side) or series (a --run folder of a series gait)",
+    )
     ap.add_argument("--camera", default="track", help=f"one of {', '.join(render.CAMERAS)}")
     ap.add_argument("--fps", type=float, default=30.0, help="frames per second")
     ap.add_argument("--width", type=int, default=640, help="video width [px], even")
@@ -62,8 +67,10 @@ def main(argv: list[str] | None = None) -> int:
     if systems is None:
         raise ValueError(f"--system must be viscoelastic, pdc, both or series, got {args.system!r}")
     if args.system == "series" and args.run is None:
-        raise ValueError("--system series needs --run DIR (a run_cycle.py run of a series gait file); --cycles "
-                         "runs the Eq. 8 profile, which drives the pendulum")
+        raise ValueError(
+            "--system series needs --run DIR (a run_cycle.py run of a series gait file); --cycles "
+            "runs the Eq. 8 profile, which drives the pendulum"
+        )
     for flag in ("--fps", "--width", "--height") + (("--cycles",) if args.cycles is not None else ()):
         checks.in_range(flag, getattr(args, flag[2:]))
     render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)
@@ -78,13 +85,22 @@ def main(argv: list[str] | None = None) -> int:
         if bad:
             raise ValueError(f"--stills time {bad[0]!r} s is outside the {system} run [0, {traj.t[-1]:.3f}] s")
     view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
-    render.write_run_video(trajectories, out.path, fps=args.fps, width=args.width, height=args.height,
-                           profile=profile, **view)
+    render.write_run_video(
+        trajectories, out.path, fps=args.fps, width=args.width, height=args.height, profile=profile, **view
+    )
     out.release()
     note_written(args.out)
     for traj in trajectories.values() if stills else ():
-        render.write_stills(traj, stills, out.path.parent, prefix=out.path.stem, width=args.width,
-                            height=args.height, profile=profile, **view)
+        render.write_stills(
+            traj,
+            stills,
+            out.path.parent,
+            prefix=out.path.stem,
+            width=args.width,
+            height=args.height,
+            profile=profile,
+            **view,
+        )
     print(f"wrote {args.out}")
     return 0
 

@@ -14,17 +14,21 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pd_mujoco import report
-from pd_mujoco.cli.parsing import OneLineParser
-from pd_mujoco.cli.exits import command
 import matplotlib
+
+from pd_mujoco import report
+from pd_mujoco.cli.exits import command
+from pd_mujoco.cli.parsing import OneLineParser
+
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
 
 def _parse(argv):
     ap = OneLineParser(prog="report.py", description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR", help="saved run folders")
-    ap.add_argument("--out", type=Path, default=Path("docs/results"), help="folder for the pages (default docs/results)")
+    ap.add_argument(
+        "--out", type=Path, default=Path("docs/results"), help="folder for the pages (default docs/results)"
+    )
     return ap, ap.parse_args(argv)
 
 

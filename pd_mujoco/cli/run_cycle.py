@@ -24,8 +24,8 @@ cannot represent refused with the reason), a run whose memory or disk need excee
 available, an existing --video without --force, a run that diverges, or (--engine
 exact) a base that leaves the floor: one line on stderr, exit status 2, no output
 folder. --force replaces only a folder this package wrote (never ., .., the home folder).
-Ctrl-C or SIGTERM: one line, exit status 130. A MuJoCo run whose base leaves the floor is kept, with a warning line and the
-lift-off intervals in summary.json.
+Ctrl-C or SIGTERM: one line, exit status 130. A MuJoCo run whose base leaves the floor is kept, with a warning line
+and the lift-off intervals in summary.json.
 """
 
 from __future__ import annotations
@@ -35,28 +35,35 @@ import sys
 import time
 from pathlib import Path
 
+import matplotlib
+
 from pd_mujoco import Params, checks
-from pd_mujoco.cli.parsing import OneLineParser, add_name_values, param_overrides
-from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
+from pd_mujoco.analysis.metrics import (
+    PAPER_SECTION_V,
+    comparison_table,
+    motor_torque_and_speed,
+    relative_improvements,
+    run_metrics,
+)
 from pd_mujoco.cli.exits import command, progress_bar, warn
+from pd_mujoco.cli.parsing import OneLineParser, add_name_values, param_overrides
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
-from pd_mujoco.targets.gait import Gait, design_system
-from pd_mujoco.analysis.metrics import (PAPER_SECTION_V, comparison_table, motor_torque_and_speed, relative_improvements,
-                               run_metrics)
-from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.design.mujoco_check import rest_state
-from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
-from pd_mujoco.targets.eq8 import Profile
-from pd_mujoco.targets.records import target_from_dict
-from pd_mujoco.targets.target import MOTOR, PENDULUM
-from pd_mujoco.provenance import provenance
 from pd_mujoco.engines import renamed_engine
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
+from pd_mujoco.engines.mujoco.model import ContactSettings
+from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
+from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
+from pd_mujoco.io import atomic_write
+from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
+from pd_mujoco.provenance import provenance
 from pd_mujoco.renames import torque_limit_of
 from pd_mujoco.runs import save_run
-from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
-from pd_mujoco.io import atomic_write
-import matplotlib
+from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.gait import Gait, design_system
+from pd_mujoco.targets.records import target_from_dict
+from pd_mujoco.targets.target import MOTOR, PENDULUM
+
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
 #: Memory per recorded row and system [bytes]: the record, plus the CSV table (13 columns)
@@ -69,25 +76,44 @@ CSV_BYTES_PER_ROW = 13 * 24
 def _parse(argv):
     ap = OneLineParser(prog="run_cycle.py", description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=10, help="cycles per system (default 10)")
-    ap.add_argument("--system", choices=("viscoelastic", "pdc", "series", "both"),
-                    help="default: both, or a gait file's own design")
-    add_name_values(ap, "--param",
-                    help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    ap.add_argument(
+        "--system", choices=("viscoelastic", "pdc", "series", "both"), help="default: both, or a gait file's own design"
+    )
+    add_name_values(ap, "--param", help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
-    ap.add_argument("--start", choices=("rest", "settled"),
-                    help="start from rest or at a gait file's settled start state (default: settled for a gait "
-                    "file, rest for an Eq. 8 profile)")
-    ap.add_argument("--engine", choices=TRACKING_ENGINES + ("reference",), default="mujoco",
-                    help="mujoco or exact (the stick-slip ODE; reference: its old word, for one release)")
-    ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian",
-                    help="normal-force variant (SPEC); 'paper' needs --engine exact")
+    ap.add_argument(
+        "--start",
+        choices=("rest", "settled"),
+        help="start from rest or at a gait file's settled start state (default: settled for a gait "
+        "file, rest for an Eq. 8 profile)",
+    )
+    ap.add_argument(
+        "--engine",
+        choices=TRACKING_ENGINES + ("reference",),
+        default="mujoco",
+        help="mujoco or exact (the stick-slip ODE; reference: its old word, for one release)",
+    )
+    ap.add_argument(
+        "--normal-force",
+        choices=NORMAL_FORCES,
+        default="newtonian",
+        help="normal-force variant (SPEC); 'paper' needs --engine exact",
+    )
     ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
-    ap.add_argument("--video-size", default="640x480", metavar="WIDTHxHEIGHT",
-                    help="--video frame size [px], each even (default 640x480)")
+    ap.add_argument(
+        "--video-size",
+        default="640x480",
+        metavar="WIDTHxHEIGHT",
+        help="--video frame size [px], each even (default 640x480)",
+    )
     ap.add_argument("--video-fps", type=float, default=30.0, help="--video frames per second (default 30)")
-    ap.add_argument("--video", type=Path, metavar="FILE.mp4", help="also render the run to this video (refused if "
-                    "it exists, unless --force)")
+    ap.add_argument(
+        "--video",
+        type=Path,
+        metavar="FILE.mp4",
+        help="also render the run to this video (refused if it exists, unless --force)",
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress bar, no table")
     return ap, ap.parse_args(argv)
 
@@ -145,9 +171,11 @@ def _video_frames(size: str, fps) -> dict:
     width, sep, height = size.partition("x")
     if not sep or not width.strip().isdigit() or not height.strip().isdigit():
         raise ValueError(f"--video-size {size!r}: expected WIDTHxHEIGHT in pixels, e.g. 640x480")
-    frames = {"width": checks.in_range("--width", int(width), label="--video-size width"),
-              "height": checks.in_range("--height", int(height), label="--video-size height"),
-              "fps": checks.in_range("--fps", fps, label="--video-fps")}
+    frames = {
+        "width": checks.in_range("--width", int(width), label="--video-size width"),
+        "height": checks.in_range("--height", int(height), label="--video-size height"),
+        "fps": checks.in_range("--fps", fps, label="--video-fps"),
+    }
     odd = [k for k in ("width", "height") if frames[k] % 2]
     if odd:
         raise ValueError(f"--video-size {odd[0]} = {frames[odd[0]]} must be even (h264 needs even sizes)")
@@ -166,25 +194,35 @@ def replay_vs_claim(claimed: dict, distances: list, peak: float, start: str) -> 
         distances, want = distances[:n], rest[:n]
         want_peak = max(claimed["from_rest"]["per_cycle_peak_torque_Nm"][:n])
     err = [(d - w) / abs(w) if w else None for d, w in zip(distances, want)]
-    return {"start": start, "claimed_distance_per_cycle_m": want, "replayed_distance_per_cycle_m": list(distances),
-            "rel_err_per_cycle": err, "max_abs_rel_err": max((abs(e) for e in err if e is not None), default=None),
-            "claimed_peak_torque_Nm": want_peak, "replayed_peak_torque_Nm": peak}
+    return {
+        "start": start,
+        "claimed_distance_per_cycle_m": want,
+        "replayed_distance_per_cycle_m": list(distances),
+        "rel_err_per_cycle": err,
+        "max_abs_rel_err": max((abs(e) for e in err if e is not None), default=None),
+        "claimed_peak_torque_Nm": want_peak,
+        "replayed_peak_torque_Nm": peak,
+    }
 
 
 def replay_table(cmp: dict) -> str:
     """The replay beside the claim, one line per cycle."""
-    lines = [f"replay from {cmp['start']} against the optimiser's claim:",
-             f"{'cycle':>5} {'claimed [cm]':>13} {'replayed [cm]':>14} {'error':>8}"]
-    for k, (w, d, e) in enumerate(zip(cmp["claimed_distance_per_cycle_m"], cmp["replayed_distance_per_cycle_m"],
-                                      cmp["rel_err_per_cycle"]), 1):
+    lines = [
+        f"replay from {cmp['start']} against the optimiser's claim:",
+        f"{'cycle':>5} {'claimed [cm]':>13} {'replayed [cm]':>14} {'error':>8}",
+    ]
+    for k, (w, d, e) in enumerate(
+        zip(cmp["claimed_distance_per_cycle_m"], cmp["replayed_distance_per_cycle_m"], cmp["rel_err_per_cycle"]), 1
+    ):
         lines.append(f"{k:>5} {100 * w:>13.4f} {100 * d:>14.4f} {'' if e is None else f'{100 * e:+.2f}%':>8}")
-    lines.append(f"peak torque: claimed {cmp['claimed_peak_torque_Nm']:.4f} N m, replayed "
-                 f"{cmp['replayed_peak_torque_Nm']:.4f} N m")
+    lines.append(
+        f"peak torque: claimed {cmp['claimed_peak_torque_Nm']:.4f} N m, replayed "
+        f"{cmp['replayed_peak_torque_Nm']:.4f} N m"
+    )
     return "\n".join(lines)
 
 
 def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
-    import matplotlib
 
     import matplotlib.pyplot as plt
 
@@ -196,8 +234,14 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
             t = tr.t[keep]
             ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
             ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
-            ax[1].plot(t, profiles[s].velocity(t), "--", color="k", lw=0.8,
-                       label=f"{s} motor-angle rate" if profiles[s].drives == MOTOR else f"{s} target")
+            ax[1].plot(
+                t,
+                profiles[s].velocity(t),
+                "--",
+                color="k",
+                lw=0.8,
+                label=f"{s} motor-angle rate" if profiles[s].drives == MOTOR else f"{s} target",
+            )
             ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
             ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
         for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
@@ -205,7 +249,9 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
             a.grid(alpha=0.3)
             a.legend(fontsize=7, loc="best")
         ax[-1].set_xlabel("t [s]")
-        ax[0].set_title("closed loop, first cycle (cf. paper Fig. 9)" if one else "closed loop, all cycles (cf. paper Fig. 10)")
+        ax[0].set_title(
+            "closed loop, first cycle (cf. paper Fig. 9)" if one else "closed loop, all cycles (cf. paper Fig. 10)"
+        )
         fig.tight_layout()
         atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
         plt.close(fig)
@@ -226,30 +272,39 @@ def main(argv: list[str] | None = None) -> int:
     gait_file = any(isinstance(pr, Gait) for pr in profiles.values())
     start = args.start or ("settled" if gait_file and claimed is not None else "rest")
     if start == "settled" and claimed is None:
-        raise ValueError("--start settled needs a gait file of optimize_gait.py run on its own design (it "
-                         "carries the settled start state); "
-                         f"{'--profile ' + repr(str(args.profile)) if args.profile else 'the default profile'}"
-                         f"{' on --system ' + args.system if args.system else ''} has none; use --start rest")
+        raise ValueError(
+            "--start settled needs a gait file of optimize_gait.py run on its own design (it "
+            "carries the settled start state); "
+            f"{'--profile ' + repr(str(args.profile)) if args.profile else 'the default profile'}"
+            f"{' on --system ' + args.system if args.system else ''} has none; use --start rest"
+        )
     if args.normal_force != "newtonian" and args.engine != "exact":
-        raise ValueError(f"--normal-force {args.normal_force} needs --engine exact "
-                         "(MuJoCo computes the newtonian normal force)")
+        raise ValueError(
+            f"--normal-force {args.normal_force} needs --engine exact (MuJoCo computes the newtonian normal force)"
+        )
     rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
     period = max(profiles[s].period for s in systems)
-    checks.check_memory(rows * BYTES_PER_ROW, f"--cycles {args.cycles} of a {period:.4g} s profile period "
-                        f"({rows:.4g} rows)", "run fewer cycles or a shorter period")
+    checks.check_memory(
+        rows * BYTES_PER_ROW,
+        f"--cycles {args.cycles} of a {period:.4g} s profile period ({rows:.4g} rows)",
+        "run fewer cycles or a shorter period",
+    )
     video, frames = None, _video_frames(args.video_size, args.video_fps)
     if args.video is not None:
         video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
     out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
-    checks.check_disk(rows * CSV_BYTES_PER_ROW, out.path.parent, f"--cycles {args.cycles} ({rows:.4g} CSV rows)",
-                      "run fewer cycles")  # a refusal releases the claim (run_main)
+    checks.check_disk(
+        rows * CSV_BYTES_PER_ROW, out.path.parent, f"--cycles {args.cycles} ({rows:.4g} CSV rows)", "run fewer cycles"
+    )  # a refusal releases the claim (run_main)
 
     trajs, summaries = {}, {}
     for s in systems:
         prof = profiles[s]
         if not args.quiet:
-            print(f"{s}: profile " + ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}"
-                                              for k, v in prof.to_dict().items()))
+            print(
+                f"{s}: profile "
+                + ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in prof.to_dict().items())
+            )
         bar = None if args.quiet else progress_bar(total=1, desc=s, unit="step", delay=1.0, leave=False)
 
         def on_step(i, n, bar=bar):
@@ -268,9 +323,17 @@ def main(argv: list[str] | None = None) -> int:
             start_state = None
         bound = torque_limit_of(claimed, None) if (claimed and prof.drives == PENDULUM) else None
         try:
-            tr = run_cycles(params, prof, args.cycles, system=design_system(s),
-                            engine=args.engine, normal_force=args.normal_force, on_step=on_step,
-                            start_state=start_state, torque_limit_Nm=bound)
+            tr = run_cycles(
+                params,
+                prof,
+                args.cycles,
+                system=design_system(s),
+                engine=args.engine,
+                normal_force=args.normal_force,
+                on_step=on_step,
+                start_state=start_state,
+                torque_limit_Nm=bound,
+            )
         except NegativeNormalForce as e:
             raise ValueError(f"{s}: {e} (the exact engine stops there; --engine mujoco simulates the hop)") from None
         except SimulationDiverged as e:
@@ -284,8 +347,11 @@ def main(argv: list[str] | None = None) -> int:
         summaries[s]["liftoff"] = tr.liftoff_summary()
         iv = tr.liftoff_intervals
         if len(iv):
-            warn("run_cycle.py", f"{s}: the base left the floor {len(iv)} time(s), {tr.liftoff_summary()['time_off_floor_s']:.4g} s "
-                 f"in all, first at t = {iv[0, 0]:.4g} s (MuJoCo simulated the hops; intervals in summary.json)")
+            warn(
+                "run_cycle.py",
+                f"{s}: the base left the floor {len(iv)} time(s), {tr.liftoff_summary()['time_off_floor_s']:.4g} s "
+                f"in all, first at t = {iv[0, 0]:.4g} s (MuJoCo simulated the hops; intervals in summary.json)",
+            )
 
     summary = {
         "kind": "run_cycle",
@@ -301,8 +367,9 @@ def main(argv: list[str] | None = None) -> int:
     if claimed is not None:
         s0 = systems[0]
         summary["claimed"] = claimed
-        summary["replay_vs_claim"] = replay_vs_claim(claimed, summaries[s0]["distance_per_cycle_m"],
-                                                     summaries[s0]["max_abs_torque_Nm"], start)
+        summary["replay_vs_claim"] = replay_vs_claim(
+            claimed, summaries[s0]["distance_per_cycle_m"], summaries[s0]["max_abs_torque_Nm"], start
+        )
     if set(systems) == set(SYSTEMS):
         summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])
         summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
@@ -314,8 +381,9 @@ def main(argv: list[str] | None = None) -> int:
     if video is not None:
         from pd_mujoco.viz.render import write_run_video
 
-        write_run_video({design_system(s): tr for s, tr in trajs.items()}, video.path,
-                        profile=profiles[systems[0]], **frames)
+        write_run_video(
+            {design_system(s): tr for s, tr in trajs.items()}, video.path, profile=profiles[systems[0]], **frames
+        )
         video.release()
         note_written(args.video)
 
@@ -324,8 +392,10 @@ def main(argv: list[str] | None = None) -> int:
         if claimed is not None:
             print(replay_table(summary["replay_vs_claim"]))
         if set(systems) == set(SYSTEMS) and summary["same_profile"]:
-            print("Both systems ran the same profile: with the newtonian normal force the base's motion depends "
-                  "on theta(t) alone, so equal distances are expected; the joint changes torque and energy.")
+            print(
+                "Both systems ran the same profile: with the newtonian normal force the base's motion depends "
+                "on theta(t) alone, so equal distances are expected; the joint changes torque and energy."
+            )
         print(f"wrote {out}")
     return 0
 

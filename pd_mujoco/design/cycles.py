@@ -11,9 +11,24 @@ from numba import njit
 from ..engines.regula_falsi import illinois
 from ..targets.curves import TABLE_PERIOD, n_pieces, piece_bounds, piece_point
 
-__all__ = ["VELOCITY_TOL", "MAX_CYCLES", "NMECH", "MECH_MTOT", "MECH_ML", "MECH_ML2", "MECH_MGL", "MECH_MU",
-           "MECH_G", "MECH_K", "MECH_C", "MECH_WEIGHT", "HIST_DIST", "HIST_PEAK_U", "prescribed_cycle",
-           "prescribed_steady"]
+__all__ = [
+    "VELOCITY_TOL",
+    "MAX_CYCLES",
+    "NMECH",
+    "MECH_MTOT",
+    "MECH_ML",
+    "MECH_ML2",
+    "MECH_MGL",
+    "MECH_MU",
+    "MECH_G",
+    "MECH_K",
+    "MECH_C",
+    "MECH_WEIGHT",
+    "HIST_DIST",
+    "HIST_PEAK_U",
+    "prescribed_cycle",
+    "prescribed_steady",
+]
 
 
 #: Periodicity tolerance of the cycle-start state [m/s, and rad, rad/s for series].
@@ -25,8 +40,23 @@ MAX_CYCLES = 200
 
 
 # The result vector of one cycle (`_R_*` indices).
-(_R_DIST, _R_VEND, _R_PEAK_U, _R_ENERGY, _R_POSWORK, _R_MIN_N, _R_MAX_TH, _R_PEAK_SPEED, _R_BACK, _R_MIN_V,
- _R_STICK, _R_SWITCHES, _R_TH_END, _R_THD_END, _R_SENS) = range(15)
+(
+    _R_DIST,
+    _R_VEND,
+    _R_PEAK_U,
+    _R_ENERGY,
+    _R_POSWORK,
+    _R_MIN_N,
+    _R_MAX_TH,
+    _R_PEAK_SPEED,
+    _R_BACK,
+    _R_MIN_V,
+    _R_STICK,
+    _R_SWITCHES,
+    _R_TH_END,
+    _R_THD_END,
+    _R_SENS,
+) = range(15)
 
 
 _NR = 15
@@ -66,8 +96,6 @@ ACC_T, ACC_POWER, ACC_X, ACC_STARTED = range(4)
 _NACC = 4
 
 
-
-
 @njit(cache=True)
 def _point(table, j, s_loc, mech):
     """(t, theta, theta', theta'', sin, cos, D, N) at local time s_loc of piece j."""
@@ -88,9 +116,15 @@ def _slip_state(pt, mech, anc):
     dt = t - anc[ANC_T]
     s = anc[ANC_S]
     v = anc[ANC_V] + (ml * (cs * w - anc[ANC_COS_W]) - mu * s * (Mt * g * dt - ml * (sn * w - anc[ANC_SIN_W]))) / Mt
-    x = anc[ANC_X] + anc[ANC_V] * dt + (ml * (sn - anc[ANC_SIN] - anc[ANC_COS_W] * dt)
-                                        - mu * s * (0.5 * Mt * g * dt * dt + ml * (cs - anc[ANC_COS])
-                                                    + ml * anc[ANC_SIN_W] * dt)) / Mt
+    x = (
+        anc[ANC_X]
+        + anc[ANC_V] * dt
+        + (
+            ml * (sn - anc[ANC_SIN] - anc[ANC_COS_W] * dt)
+            - mu * s * (0.5 * Mt * g * dt * dt + ml * (cs - anc[ANC_COS]) + ml * anc[ANC_SIN_W] * dt)
+        )
+        / Mt
+    )
     return v, x
 
 

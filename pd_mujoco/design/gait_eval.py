@@ -71,13 +71,44 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..engines import kernel as K
-from ..targets.gait import Gait, design_params
-from ..targets.curves import TABLE_PERIOD, curve_point, time_scaled
 from ..params import Params
-from .cycles import (HIST_DIST, HIST_PEAK_U, MAX_CYCLES, MECH_C, MECH_G, MECH_K, MECH_MGL, MECH_ML, MECH_ML2,
-                     MECH_MTOT, MECH_MU, MECH_WEIGHT, NMECH, VELOCITY_TOL, _F_MAX_TH, _F_MIN_N, _F_PEAK_SPEED, _F_PEAK_U, _NF, _NR, _R_BACK,
-                     _R_DIST, _R_ENERGY, _R_MAX_TH, _R_MIN_N, _R_MIN_V, _R_PEAK_SPEED, _R_PEAK_U, _R_POSWORK, _R_SENS,
-                     _R_STICK, _R_SWITCHES, prescribed_steady)
+from ..targets.curves import TABLE_PERIOD, curve_point, time_scaled
+from ..targets.gait import Gait, design_params
+from .cycles import (
+    _F_MAX_TH,
+    _F_MIN_N,
+    _F_PEAK_SPEED,
+    _F_PEAK_U,
+    _NF,
+    _NR,
+    _R_BACK,
+    _R_DIST,
+    _R_ENERGY,
+    _R_MAX_TH,
+    _R_MIN_N,
+    _R_MIN_V,
+    _R_PEAK_SPEED,
+    _R_PEAK_U,
+    _R_POSWORK,
+    _R_SENS,
+    _R_STICK,
+    _R_SWITCHES,
+    HIST_DIST,
+    HIST_PEAK_U,
+    MAX_CYCLES,
+    MECH_C,
+    MECH_G,
+    MECH_K,
+    MECH_MGL,
+    MECH_ML,
+    MECH_ML2,
+    MECH_MTOT,
+    MECH_MU,
+    MECH_WEIGHT,
+    NMECH,
+    VELOCITY_TOL,
+    prescribed_steady,
+)
 from .series_cycles import SERIES_DISTANCE_FLOOR, SERIES_MAX_DTAU, series_evaluate
 
 __all__ = ["GaitResult", "evaluate", "evaluate_table", "DEFAULT_GRID", "DEFAULT_STEPS", "FROM_REST_CYCLES", "mechanics"]
@@ -102,7 +133,7 @@ def mechanics(params: Params, design: str) -> np.ndarray:
     p = design_params(params, design)
     Mt = p.M + p.m
     mech = np.empty(NMECH)
-    mech[MECH_MTOT], mech[MECH_ML], mech[MECH_ML2], mech[MECH_MGL] = Mt, p.m * p.l, p.m * p.l ** 2, p.m * p.g * p.l
+    mech[MECH_MTOT], mech[MECH_ML], mech[MECH_ML2], mech[MECH_MGL] = Mt, p.m * p.l, p.m * p.l**2, p.m * p.g * p.l
     mech[MECH_MU], mech[MECH_G], mech[MECH_K], mech[MECH_C], mech[MECH_WEIGHT] = p.mu, p.g, p.k, p.c, Mt * p.g
     return mech
 
@@ -184,15 +215,18 @@ class GaitResult:
     def as_dict(self) -> dict:
         """Strict-JSON dict: tuples become lists; a non-finite number (an infinite cost of
         transport, the figures of a run that blew up) becomes None."""
+
         def clean(v):
             if isinstance(v, (list, tuple)):
                 return [clean(w) for w in v]
             return None if isinstance(v, float) and not math.isfinite(v) else v
+
         return {k: clean(v) for k, v in asdict(self).items()}
 
 
-def _result(res, ext, hist, period, start, cycles, converged, weight, multipliers, from_rest_cycles,
-            steps) -> GaitResult:
+def _result(
+    res, ext, hist, period, start, cycles, converged, weight, multipliers, from_rest_cycles, steps
+) -> GaitResult:
     """A GaitResult from the SI figures: res (`_NR`,) of the settled cycle, ext (`_NF`,) over
     the run, hist (>= min(cycles, K), 2) of its first cycles."""
     d = float(res[_R_DIST])
@@ -203,19 +237,36 @@ def _result(res, ext, hist, period, start, cycles, converged, weight, multiplier
     peaks = [float(v) for v in hist[:ran, HIST_PEAK_U]] + [float(res[_R_PEAK_U])] * (k - ran)
     covered = math.fsum(dist)
     return GaitResult(
-        speed_m_per_s=d / period, distance_per_cycle_m=d, period_s=period, peak_torque_Nm=float(res[_R_PEAK_U]),
-        energy_per_cycle_J=e, positive_work_J=float(res[_R_POSWORK]),
-        cost_of_transport=e / (weight * d) if d > 0 else math.inf, min_normal_force_N=float(res[_R_MIN_N]),
-        max_abs_theta_rad=float(res[_R_MAX_TH]), peak_motor_speed_rad_per_s=float(res[_R_PEAK_SPEED]),
-        backward_slide_m=float(res[_R_BACK]), min_base_velocity_m_per_s=float(res[_R_MIN_V]),
-        stick_fraction=float(res[_R_STICK]) / period, switches=int(res[_R_SWITCHES]), converged=bool(converged),
-        cycles=int(cycles), start_state=tuple(float(v) for v in start),
-        velocity_multiplier=float(multipliers[0]), dominant_multiplier=float(multipliers[1]),
-        from_rest_peak_torque_Nm=float(ext[_F_PEAK_U]), from_rest_min_normal_force_N=float(ext[_F_MIN_N]),
+        speed_m_per_s=d / period,
+        distance_per_cycle_m=d,
+        period_s=period,
+        peak_torque_Nm=float(res[_R_PEAK_U]),
+        energy_per_cycle_J=e,
+        positive_work_J=float(res[_R_POSWORK]),
+        cost_of_transport=e / (weight * d) if d > 0 else math.inf,
+        min_normal_force_N=float(res[_R_MIN_N]),
+        max_abs_theta_rad=float(res[_R_MAX_TH]),
+        peak_motor_speed_rad_per_s=float(res[_R_PEAK_SPEED]),
+        backward_slide_m=float(res[_R_BACK]),
+        min_base_velocity_m_per_s=float(res[_R_MIN_V]),
+        stick_fraction=float(res[_R_STICK]) / period,
+        switches=int(res[_R_SWITCHES]),
+        converged=bool(converged),
+        cycles=int(cycles),
+        start_state=tuple(float(v) for v in start),
+        velocity_multiplier=float(multipliers[0]),
+        dominant_multiplier=float(multipliers[1]),
+        from_rest_peak_torque_Nm=float(ext[_F_PEAK_U]),
+        from_rest_min_normal_force_N=float(ext[_F_MIN_N]),
         from_rest_max_abs_theta_rad=float(ext[_F_MAX_TH]),
-        from_rest_peak_motor_speed_rad_per_s=float(ext[_F_PEAK_SPEED]), from_rest_cycles=k,
-        from_rest_speed_m_per_s=covered / (k * period), startup_loss_m=k * d - covered,
-        cycle_distances_m=tuple(dist), cycle_peak_torques_Nm=tuple(peaks), steps_per_cycle=int(steps))
+        from_rest_peak_motor_speed_rad_per_s=float(ext[_F_PEAK_SPEED]),
+        from_rest_cycles=k,
+        from_rest_speed_m_per_s=covered / (k * period),
+        startup_loss_m=k * d - covered,
+        cycle_distances_m=tuple(dist),
+        cycle_peak_torques_Nm=tuple(peaks),
+        steps_per_cycle=int(steps),
+    )
 
 
 def _check_cycles(max_cycles, from_rest_cycles):
@@ -224,9 +275,16 @@ def _check_cycles(max_cycles, from_rest_cycles):
             raise ValueError(f"{name} must be a positive integer, got {v!r}")
 
 
-def evaluate_table(table: np.ndarray, design: str, params: Params, *, grid: int = DEFAULT_GRID,
-                   steps: int = DEFAULT_STEPS, max_cycles: int = MAX_CYCLES,
-                   from_rest_cycles: int = FROM_REST_CYCLES) -> GaitResult:
+def evaluate_table(
+    table: np.ndarray,
+    design: str,
+    params: Params,
+    *,
+    grid: int = DEFAULT_GRID,
+    steps: int = DEFAULT_STEPS,
+    max_cycles: int = MAX_CYCLES,
+    from_rest_cycles: int = FROM_REST_CYCLES,
+) -> GaitResult:
     """`evaluate` on a compiled curve table (`Gait.table`), skipping the Gait object."""
     _check_cycles(max_cycles, from_rest_cycles)
     res = np.empty(_NR)
@@ -238,8 +296,9 @@ def evaluate_table(table: np.ndarray, design: str, params: Params, *, grid: int 
         n, v0, ok = prescribed_steady(table, mech, grid, VELOCITY_TOL, max_cycles, res, ext, hist)
         th, w, _ = curve_point(table, 0.0)
         sens = float(res[_R_SENS])
-        return _result(res, ext, hist, period, (th, w, v0), n, ok, mech[MECH_WEIGHT], (sens, abs(sens)), from_rest_cycles,
-                       grid)
+        return _result(
+            res, ext, hist, period, (th, w, v0), n, ok, mech[MECH_WEIGHT], (sens, abs(sens)), from_rest_cycles, grid
+        )
     return _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist)
 
 
@@ -253,21 +312,43 @@ def _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist) 
     ystart = np.empty(4)
     J = np.empty((3, 3))
     n = max(int(steps), 2 * math.ceil(table_tau[1] / (2 * SERIES_MAX_DTAU)))
-    cycles, ok, m = series_evaluate(p, n + n % 2, tol, max_cycles, nd.length_to_tau(SERIES_DISTANCE_FLOOR), res, ext,
-                                    hist, ystart, J)
+    cycles, ok, m = series_evaluate(
+        p, n + n % 2, tol, max_cycles, nd.length_to_tau(SERIES_DISTANCE_FLOOR), res, ext, hist, ystart, J
+    )
     # back to SI: each figure times its scale (`Nondimensional`)
     l, torque, force, wn = nd.length_m, nd.torque_Nm, nd.force_N, nd.omega_n
-    for a, i, f in ((res, _R_DIST, l), (res, _R_PEAK_U, torque), (res, _R_ENERGY, torque),
-                    (res, _R_POSWORK, torque), (res, _R_MIN_N, force), (res, _R_PEAK_SPEED, wn),
-                    (res, _R_BACK, l), (res, _R_MIN_V, nd.speed_m_per_s), (res, _R_STICK, nd.time_s),
-                    (ext, _F_PEAK_U, torque), (ext, _F_MIN_N, force), (ext, _F_PEAK_SPEED, wn)):
+    for a, i, f in (
+        (res, _R_DIST, l),
+        (res, _R_PEAK_U, torque),
+        (res, _R_ENERGY, torque),
+        (res, _R_POSWORK, torque),
+        (res, _R_MIN_N, force),
+        (res, _R_PEAK_SPEED, wn),
+        (res, _R_BACK, l),
+        (res, _R_MIN_V, nd.speed_m_per_s),
+        (res, _R_STICK, nd.time_s),
+        (ext, _F_PEAK_U, torque),
+        (ext, _F_MIN_N, force),
+        (ext, _F_PEAK_SPEED, wn),
+    ):
         a[i] *= f
     hist[:, HIST_DIST] *= l
     hist[:, HIST_PEAK_U] *= torque
     multipliers = (float(J[2, 2]), float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else math.nan)
     theta, theta_dot, _, x_dot = nd.state_to_si(*ystart)
-    return _result(res, ext, hist, period, (theta, theta_dot, x_dot), cycles, ok,
-                   (params.M + params.m) * params.g, multipliers, from_rest_cycles, m)
+    return _result(
+        res,
+        ext,
+        hist,
+        period,
+        (theta, theta_dot, x_dot),
+        cycles,
+        ok,
+        (params.M + params.m) * params.g,
+        multipliers,
+        from_rest_cycles,
+        m,
+    )
 
 
 def evaluate(gait: Gait, params: Params, **kwargs: int) -> GaitResult:

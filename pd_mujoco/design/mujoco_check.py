@@ -8,11 +8,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..params import Params
 from ..renames import TORQUE_LIMIT, old_keyword
 from ..targets.gait import Gait, design_system
 from ..targets.target import MOTOR, PENDULUM
 from .gait_eval import GaitResult
-from ..params import Params
 from .problem import FROM_REST_CYCLES, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE, SATURATION_TOLERANCE, TORQUE_SLACK
 
 __all__ = ["mujoco_check", "MujocoCheck", "rest_state"]
@@ -45,19 +45,26 @@ class MujocoCheck:
     torque: np.ndarray
 
     def as_dict(self) -> dict:
-        return {"cycles_from_rest": self.cycles, "distance_per_cycle_m": self.distance_per_cycle_m,
-                "from_rest_speed_m_per_s": self.from_rest_speed_m_per_s,
-                "peak_torque_from_rest_Nm": self.peak_torque_Nm,
-                "unsaturated_peak_torque_from_rest_Nm": self.unsaturated_peak_torque_Nm,
-                "per_cycle_distance_m": list(self.distances_m),
-                "unsaturated_per_cycle_distance_m": None if self.unsaturated_distances_m is None
-                else list(self.unsaturated_distances_m),
-                "rel_err_distance": self.rel_err_distance, "rel_err_from_rest_speed": self.rel_err_from_rest,
-                "rel_err_peak_torque": self.rel_err_peak_torque,
-                "saturated_vs_unsaturated_distance": self.saturation_effect,
-                "saturated": self.unsaturated_distances_m is not None,
-                "peak_within_bound": self.within_bound, "within_tolerance": self.agrees,
-                "tolerance": MUJOCO_CHECK_TOLERANCE, "saturation_tolerance": SATURATION_TOLERANCE}
+        return {
+            "cycles_from_rest": self.cycles,
+            "distance_per_cycle_m": self.distance_per_cycle_m,
+            "from_rest_speed_m_per_s": self.from_rest_speed_m_per_s,
+            "peak_torque_from_rest_Nm": self.peak_torque_Nm,
+            "unsaturated_peak_torque_from_rest_Nm": self.unsaturated_peak_torque_Nm,
+            "per_cycle_distance_m": list(self.distances_m),
+            "unsaturated_per_cycle_distance_m": None
+            if self.unsaturated_distances_m is None
+            else list(self.unsaturated_distances_m),
+            "rel_err_distance": self.rel_err_distance,
+            "rel_err_from_rest_speed": self.rel_err_from_rest,
+            "rel_err_peak_torque": self.rel_err_peak_torque,
+            "saturated_vs_unsaturated_distance": self.saturation_effect,
+            "saturated": self.unsaturated_distances_m is not None,
+            "peak_within_bound": self.within_bound,
+            "within_tolerance": self.agrees,
+            "tolerance": MUJOCO_CHECK_TOLERANCE,
+            "saturation_tolerance": SATURATION_TOLERANCE,
+        }
 
 
 def rest_state(gait: Gait) -> tuple:
@@ -72,14 +79,21 @@ def _per_cycle(tr, gait: Gait, cycles: int) -> np.ndarray:
     return np.diff(edges)
 
 
-def mujoco_check(gait: Gait, result: GaitResult, params: Params, torque_limit_Nm: float | None = None,
-                 from_rest_cycles: int = FROM_REST_CYCLES, *, max_torque_Nm: float | None = None) -> MujocoCheck:
+def mujoco_check(
+    gait: Gait,
+    result: GaitResult,
+    params: Params,
+    torque_limit_Nm: float | None = None,
+    from_rest_cycles: int = FROM_REST_CYCLES,
+    *,
+    max_torque_Nm: float | None = None,
+) -> MujocoCheck:
     """Re-run `gait` in MuJoCo from rest for the evaluator's settling cycles plus
     `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at `torque_limit_Nm` [N m] and
     (tracked gaits) unsaturated, and compare it with the evaluator's `result`
     (`max_torque_Nm`: the old name of torque_limit_Nm, DeprecationWarning)."""
-    from ..control import run_cycles
     from ..analysis.metrics import motor_torque_and_speed
+    from ..control import run_cycles
 
     torque_limit_Nm = old_keyword(torque_limit_Nm, max_torque_Nm, "max_torque_Nm", TORQUE_LIMIT, "mujoco_check")
     if torque_limit_Nm is None:
@@ -89,8 +103,9 @@ def mujoco_check(gait: Gait, result: GaitResult, params: Params, torque_limit_Nm
     n = max(int(result.cycles), from_rest_cycles) + MUJOCO_CHECK_CYCLES
     start = rest_state(gait)
     limited = gait.drives == PENDULUM  # a motor-angle schedule runs open loop, u = 0
-    tr = run_cycles(params, gait, n, system=system, start_state=start,
-                    torque_limit_Nm=torque_limit_Nm if limited else None)
+    tr = run_cycles(
+        params, gait, n, system=system, start_state=start, torque_limit_Nm=torque_limit_Nm if limited else None
+    )
     torque = motor_torque_and_speed(tr, gait)[0]
     d = _per_cycle(tr, gait, n)
     peak = float(np.max(np.abs(torque)))
@@ -106,8 +121,26 @@ def mujoco_check(gait: Gait, result: GaitResult, params: Params, torque_limit_Nm
     er = (from_rest - result.from_rest_speed_m_per_s) / abs(result.from_rest_speed_m_per_s)
     eu = (peak - result.from_rest_peak_torque_Nm) / result.from_rest_peak_torque_Nm
     within = peak <= TORQUE_SLACK * torque_limit_Nm
-    ok = (abs(ed) <= MUJOCO_CHECK_TOLERANCE and abs(eu) <= MUJOCO_CHECK_TOLERANCE and within
-          and (effect is None or abs(effect) <= SATURATION_TOLERANCE))
-    return MujocoCheck(n, tuple(float(v) for v in d), peak, None if free_d is None else tuple(float(v) for v in free_d),
-                       free_peak, settled, from_rest, float(ed), float(er), float(eu), effect, bool(within), bool(ok),
-                       tr, torque)
+    ok = (
+        abs(ed) <= MUJOCO_CHECK_TOLERANCE
+        and abs(eu) <= MUJOCO_CHECK_TOLERANCE
+        and within
+        and (effect is None or abs(effect) <= SATURATION_TOLERANCE)
+    )
+    return MujocoCheck(
+        n,
+        tuple(float(v) for v in d),
+        peak,
+        None if free_d is None else tuple(float(v) for v in free_d),
+        free_peak,
+        settled,
+        from_rest,
+        float(ed),
+        float(er),
+        float(eu),
+        effect,
+        bool(within),
+        bool(ok),
+        tr,
+        torque,
+    )

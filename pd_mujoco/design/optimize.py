@@ -62,13 +62,25 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import checks
-from ..targets.gait import Gait
-from ..targets.curves import scaled_vector
-from .gait_eval import GaitResult
 from ..params import Params
-from .problem import Assessment, CONSTRAINT_NAMES, CONVERGED_TOLERANCE, GaitProblem, START_PERIODS
+from ..targets.curves import scaled_vector
+from ..targets.gait import Gait
+from .gait_eval import GaitResult
+from .problem import CONSTRAINT_NAMES, CONVERGED_TOLERANCE, START_PERIODS, Assessment, GaitProblem
 
-__all__ = ["Search", "OptimumReport", "maximize_speed", "run_searches", "speed_cot_front", "start_points", "Evaluations", "warm_evaluator", "search_jobs", "combine", "best_two"]
+__all__ = [
+    "Search",
+    "OptimumReport",
+    "maximize_speed",
+    "run_searches",
+    "speed_cot_front",
+    "start_points",
+    "Evaluations",
+    "warm_evaluator",
+    "search_jobs",
+    "combine",
+    "best_two",
+]
 
 
 def warm_evaluator() -> None:
@@ -108,8 +120,11 @@ class Evaluations:
             return _assess_many(self.problem, Z)
         n = min(len(Z), self.workers * self.tasks_per_worker)
         bounds = np.linspace(0, len(Z), n + 1).astype(int)
-        futures = [self.client.submit(_assess_many, self._problem_future, np.array(Z[a:b]), pure=False)
-                   for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        futures = [
+            self.client.submit(_assess_many, self._problem_future, np.array(Z[a:b]), pure=False)
+            for a, b in zip(bounds[:-1], bounds[1:])
+            if b > a
+        ]
         out = []
         for part in self.client.gather(futures):
             out.extend(part)
@@ -142,8 +157,16 @@ class Search:
         return self.best.speed if self.best is not None else -math.inf
 
 
-def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0: float,
-            restarts: int = 9, origin: str | None = None) -> Search:
+def _search(
+    problem: GaitProblem,
+    z0,
+    budget: int,
+    seed: int,
+    label: str,
+    sigma0: float,
+    restarts: int = 9,
+    origin: str | None = None,
+) -> Search:
     """One BIPOP-CMA-ES search from z0: `cma.fmin2` with up to `restarts` restarts (pycma's
     BIPOP: large-population runs interleaved with small local ones), `budget` evaluations
     in all; `origin` (default: the label) names the start it descends from."""
@@ -171,12 +194,34 @@ def _search(problem: GaitProblem, z0, budget: int, seed: int, label: str, sigma0
     state["n"] = 1
     track([z0], [first])
     if budget > 1:
-        opts = {"bounds": [0.0, 1.0], "seed": seed, "verbose": -9, "maxfevals": budget - 1,
-                "verb_log": 0, "verb_disp": 0}
-        cma.fmin2(None, z0, sigma0, opts, restarts={"maxrestarts": restarts, "maxfevals": budget - 1}, bipop=True,
-                  parallel_objective=_Budgeted(objective, budget, state))
-    return Search(label, seed, state["n"], state["z"], state["best"], state["rz"], state["rv"], z0=z0,
-                  origin=label if origin is None else origin)
+        opts = {
+            "bounds": [0.0, 1.0],
+            "seed": seed,
+            "verbose": -9,
+            "maxfevals": budget - 1,
+            "verb_log": 0,
+            "verb_disp": 0,
+        }
+        cma.fmin2(
+            None,
+            z0,
+            sigma0,
+            opts,
+            restarts={"maxrestarts": restarts, "maxfevals": budget - 1},
+            bipop=True,
+            parallel_objective=_Budgeted(objective, budget, state),
+        )
+    return Search(
+        label,
+        seed,
+        state["n"],
+        state["z"],
+        state["best"],
+        state["rz"],
+        state["rv"],
+        z0=z0,
+        origin=label if origin is None else origin,
+    )
 
 
 class _Budgeted:
@@ -221,8 +266,9 @@ def start_points(problem: GaitProblem, periods: Sequence[float] = START_PERIODS)
     return out
 
 
-def run_searches(jobs: Sequence[tuple], *, client: Any = None,
-                 on_done: Callable[[int, int], object] | None = None) -> list[Search]:
+def run_searches(
+    jobs: Sequence[tuple], *, client: Any = None, on_done: Callable[[int, int], object] | None = None
+) -> list[Search]:
     """Run independent searches, each job (problem, z0, budget, seed, label, sigma0,
     restarts) one task
     on the Dask `client` (in the caller, in order, if None); returns them in job order.
@@ -276,9 +322,17 @@ def _check_run(budget, seed, workers):
     checks.integer(workers=workers, minimum=1)
 
 
-def search_jobs(problem: GaitProblem, budget: int, seed: int, *, starts: Sequence[tuple[str, np.ndarray]] = (),
-                periods: Sequence[float] = START_PERIODS, sigma0: float = 0.2, searches: int | None = None,
-                restarts: int = 9) -> list[tuple]:
+def search_jobs(
+    problem: GaitProblem,
+    budget: int,
+    seed: int,
+    *,
+    starts: Sequence[tuple[str, np.ndarray]] = (),
+    periods: Sequence[float] = START_PERIODS,
+    sigma0: float = 0.2,
+    searches: int | None = None,
+    restarts: int = 9,
+) -> list[tuple]:
     """The jobs of one answer for `run_searches`: one search from each `start_points` entry
     and each extra (label, z) of `starts`, sharing `budget` evaluations equally; search k's
     pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded"). `searches` keeps only
@@ -324,16 +378,37 @@ def combine(problem: GaitProblem, searches: Sequence[Search]) -> OptimumReport:
     tol = CONVERGED_TOLERANCE[problem.design]
     own = [s for s in found if s.independent]
     pair = best_two(searches)
-    converged = len(pair) == 2 and pair[0].speed >= best.speed and (pair[0].speed - pair[1].speed) <= tol * pair[0].speed
+    converged = (
+        len(pair) == 2 and pair[0].speed >= best.speed and (pair[0].speed - pair[1].speed) <= tol * pair[0].speed
+    )
     spread = (own[0].speed - own[-1].speed) / own[0].speed if own else math.nan
-    return OptimumReport(problem.gait(best.z), best.best, searches, bool(converged), float(spread), n, start,
-                         start_gait, rg, relaxed.relaxed_speed)
+    return OptimumReport(
+        problem.gait(best.z),
+        best.best,
+        searches,
+        bool(converged),
+        float(spread),
+        n,
+        start,
+        start_gait,
+        rg,
+        relaxed.relaxed_speed,
+    )
 
 
-def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, client: Any = None,
-                   starts: Sequence[tuple[str, np.ndarray]] = (), periods: Sequence[float] = START_PERIODS,
-                   sigma0: float = 0.2, searches: int | None = None, restarts: int = 9,
-                   on_progress: Callable[[int, int], object] | None = None) -> OptimumReport:
+def maximize_speed(
+    problem: GaitProblem,
+    *,
+    budget: int = 4000,
+    seed: int = 0,
+    client: Any = None,
+    starts: Sequence[tuple[str, np.ndarray]] = (),
+    periods: Sequence[float] = START_PERIODS,
+    sigma0: float = 0.2,
+    searches: int | None = None,
+    restarts: int = 9,
+    on_progress: Callable[[int, int], object] | None = None,
+) -> OptimumReport:
     """The answer of one problem: independent BIPOP-CMA-ES searches (`search_jobs`) sharing
     `budget` evaluations, run on `client` (module docstring).
 
@@ -351,14 +426,21 @@ def maximize_speed(problem: GaitProblem, *, budget: int = 4000, seed: int = 0, c
     """
     _check_run(budget, seed, 1)
     checks.integer(restarts=restarts, minimum=0)
-    jobs = search_jobs(problem, budget, seed, starts=starts, periods=periods, sigma0=sigma0, searches=searches,
-                       restarts=restarts)
+    jobs = search_jobs(
+        problem, budget, seed, starts=starts, periods=periods, sigma0=sigma0, searches=searches, restarts=restarts
+    )
     return combine(problem, run_searches(jobs, client=client, on_done=on_progress))
 
 
-def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, client: Any = None,
-                    pop_size: int = 40,
-                    on_progress: Callable[[int], object] | None = None) -> list[tuple[Gait, GaitResult]]:
+def speed_cot_front(
+    problem: GaitProblem,
+    *,
+    budget: int = 3000,
+    seed: int = 0,
+    client: Any = None,
+    pop_size: int = 40,
+    on_progress: Callable[[int], object] | None = None,
+) -> list[tuple[Gait, GaitResult]]:
     """NSGA-II Pareto front of (mean speed up, cost of transport down) under the problem's
     constraints: the feasible, non-dominated gaits, fastest first. Each generation is
     evaluated in batches on `client` (`Evaluations`)."""
@@ -393,8 +475,7 @@ def speed_cot_front(problem: GaitProblem, *, budget: int = 3000, seed: int = 0, 
 
     rng = np.random.default_rng(seed)
     first = np.vstack([problem.start(), rng.random((pop_size - 1, problem.dimension))])
-    res = minimize(_Front(), NSGA2(pop_size=pop_size, sampling=first), ("n_evals", budget), seed=seed,
-                   verbose=False)
+    res = minimize(_Front(), NSGA2(pop_size=pop_size, sampling=first), ("n_evals", budget), seed=seed, verbose=False)
     if res.X is None:
         return []
     front = []

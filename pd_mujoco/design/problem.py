@@ -11,16 +11,48 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..targets.gait import (DEFAULT_KNOTS, EQ8_BOUNDS, EQ8_FIELDS, SPLINE_KNOT_BOUNDS, SPLINE_PERIOD_BOUNDS, THETA0_MIN,
-                            Gait, check_kind, holding_torque)
-from ..targets.curves import eq8_table, peak_acceleration, spline_table
-from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
 from .. import checks
 from ..params import Params
 from ..renames import TORQUE_LIMIT, renamed_keyword
+from ..targets.curves import eq8_table, peak_acceleration, spline_table
 from ..targets.eq8 import THETA_MAX_LIMIT
+from ..targets.gait import (
+    DEFAULT_KNOTS,
+    EQ8_BOUNDS,
+    EQ8_FIELDS,
+    SPLINE_KNOT_BOUNDS,
+    SPLINE_PERIOD_BOUNDS,
+    THETA0_MIN,
+    Gait,
+    check_kind,
+    holding_torque,
+)
+from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
 
-__all__ = ["GaitProblem", "Assessment", "check_bound", "MIN_NORMAL_FRACTION", "MUJOCO_CHECK_CYCLES", "MUJOCO_CHECK_TOLERANCE", "SATURATION_TOLERANCE", "OPT_MAX_CYCLES", "SETTLE_CYCLES", "OBJECTIVES", "FROM_REST_CYCLES", "START_PERIODS", "CONVERGED_TOLERANCE", "ROBUST_MU_FACTORS", "MU_FACTORS", "DEFAULT_BUDGET", "STUDY_BUDGET", "TORQUE_SLACK", "CONSTRAINT_NAMES", "SERVO_SPEED", "SERVO_ACCEL", "RULES"]
+__all__ = [
+    "GaitProblem",
+    "Assessment",
+    "check_bound",
+    "MIN_NORMAL_FRACTION",
+    "MUJOCO_CHECK_CYCLES",
+    "MUJOCO_CHECK_TOLERANCE",
+    "SATURATION_TOLERANCE",
+    "OPT_MAX_CYCLES",
+    "SETTLE_CYCLES",
+    "OBJECTIVES",
+    "FROM_REST_CYCLES",
+    "START_PERIODS",
+    "CONVERGED_TOLERANCE",
+    "ROBUST_MU_FACTORS",
+    "MU_FACTORS",
+    "DEFAULT_BUDGET",
+    "STUDY_BUDGET",
+    "TORQUE_SLACK",
+    "CONSTRAINT_NAMES",
+    "SERVO_SPEED",
+    "SERVO_ACCEL",
+    "RULES",
+]
 
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
@@ -107,8 +139,10 @@ def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
     limit = checks.positive(torque_limit_Nm=torque_limit_Nm)
     hold = holding_torque(params, design, -THETA0_MIN)
     if limit < hold:
-        raise ValueError(f"torque_limit_Nm {torque_limit_Nm!r} N m is infeasible for the {design} design: holding "
-                         f"the pendulum at rest at theta = -{THETA0_MIN} rad alone takes {hold:.4g} N m")
+        raise ValueError(
+            f"torque_limit_Nm {torque_limit_Nm!r} N m is infeasible for the {design} design: holding "
+            f"the pendulum at rest at theta = -{THETA0_MIN} rad alone takes {hold:.4g} N m"
+        )
     return limit
 
 
@@ -231,8 +265,15 @@ class GaitProblem:
 
     def evaluate(self, table: np.ndarray, params: Params | None = None) -> GaitResult:
         """The evaluator's result for a compiled curve at `params` (the problem's if None)."""
-        return evaluate_table(table, self.design, self.params if params is None else params, grid=self.grid,
-                              steps=self.steps, max_cycles=OPT_MAX_CYCLES, from_rest_cycles=self.cycles)
+        return evaluate_table(
+            table,
+            self.design,
+            self.params if params is None else params,
+            grid=self.grid,
+            steps=self.steps,
+            max_cycles=OPT_MAX_CYCLES,
+            from_rest_cycles=self.cycles,
+        )
 
     def _table(self, x):
         if self.family == "eq8":
@@ -246,28 +287,41 @@ class GaitProblem:
         weight = (self.params.M + self.params.m) * self.params.g
         if self.rules == "relaxed":  # the settled cycle only, settled within the cap
             limit = OPT_MAX_CYCLES
-            peak, normal, theta, speed = r.peak_torque_Nm, r.min_normal_force_N, r.max_abs_theta_rad, \
-                r.peak_motor_speed_rad_per_s
+            peak, normal, theta, speed = (
+                r.peak_torque_Nm,
+                r.min_normal_force_N,
+                r.max_abs_theta_rad,
+                r.peak_motor_speed_rad_per_s,
+            )
         else:
             limit = self.settle_cycles
-            peak, normal, theta, speed = r.from_rest_peak_torque_Nm, r.from_rest_min_normal_force_N, \
-                r.from_rest_max_abs_theta_rad, r.from_rest_peak_motor_speed_rad_per_s
+            peak, normal, theta, speed = (
+                r.from_rest_peak_torque_Nm,
+                r.from_rest_min_normal_force_N,
+                r.from_rest_max_abs_theta_rad,
+                r.from_rest_peak_motor_speed_rad_per_s,
+            )
         settle = (r.cycles / limit - 1.0) if r.converged else 1.0 + OPT_MAX_CYCLES / limit
-        return (peak / self.torque_limit_Nm - 1.0,
-                MIN_NORMAL_FRACTION - normal / weight,
-                theta / THETA_MAX_LIMIT - 1.0,
-                (speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
-                (accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
-                settle)
+        return (
+            peak / self.torque_limit_Nm - 1.0,
+            MIN_NORMAL_FRACTION - normal / weight,
+            theta / THETA_MAX_LIMIT - 1.0,
+            (speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
+            (accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
+            settle,
+        )
 
     def _relaxed(self, r: GaitResult, accel: float) -> bool:
         """The rules before the margins: settled-cycle constraints, settled within the cap."""
         weight = (self.params.M + self.params.m) * self.params.g
-        return bool(r.converged and r.peak_torque_Nm <= self.torque_limit_Nm
-                    and r.min_normal_force_N >= MIN_NORMAL_FRACTION * weight
-                    and r.max_abs_theta_rad < THETA_MAX_LIMIT
-                    and (not self.max_motor_speed or r.peak_motor_speed_rad_per_s <= self.max_motor_speed)
-                    and (not self.max_motor_accel or accel <= self.max_motor_accel))
+        return bool(
+            r.converged
+            and r.peak_torque_Nm <= self.torque_limit_Nm
+            and r.min_normal_force_N >= MIN_NORMAL_FRACTION * weight
+            and r.max_abs_theta_rad < THETA_MAX_LIMIT
+            and (not self.max_motor_speed or r.peak_motor_speed_rad_per_s <= self.max_motor_speed)
+            and (not self.max_motor_accel or accel <= self.max_motor_accel)
+        )
 
     def objective_speed(self, r: GaitResult) -> float:
         """The speed the objective maximises [m/s] at one friction."""
@@ -278,8 +332,7 @@ class GaitProblem:
         x = self.decode(z)
         table, bad = self._table(x)
         if bad > 0:
-            return Assessment(2.0 + bad, False, 1.0 + bad, (math.inf,) * len(CONSTRAINT_NAMES), -math.inf, False,
-                              None)
+            return Assessment(2.0 + bad, False, 1.0 + bad, (math.inf,) * len(CONSTRAINT_NAMES), -math.inf, False, None)
         accel = float(peak_acceleration(table))
         r = self.evaluate(table)
         g = self._constraints(r, accel)
@@ -294,8 +347,9 @@ class GaitProblem:
         violation = float(sum(max(v, 0.0) for v in g))
         feasible = all(v <= 0.0 for v in g[3:5]) and all(v < 0.0 for v in g[:3]) and g[5] <= 0.0
         fitness = -speed if feasible else 1.0 + violation
-        return Assessment(float(fitness), feasible, violation, tuple(float(v) for v in g), float(speed),
-                          self._relaxed(r, accel), r)
+        return Assessment(
+            float(fitness), feasible, violation, tuple(float(v) for v in g), float(speed), self._relaxed(r, accel), r
+        )
 
 
 _dataclass_init = GaitProblem.__init__

@@ -9,13 +9,42 @@ import numpy as np
 from numba import njit
 
 from ..engines.kernel import A_N, A_THDD, MODE_SIGN, MODE_STUCK, NMODE, NPAR, PAR_NU, PAR_RHO
-from ..engines.kernel import accel_forced as _k_accel_forced, init_mode as _k_init_mode
+from ..engines.kernel import accel_forced as _k_accel_forced
+from ..engines.kernel import init_mode as _k_init_mode
 from ..engines.kernel import step_forced as _k_step_forced
 from ..targets.curves import TABLE_PERIOD, curve_point, n_pieces, piece_bounds, piece_point
-from .cycles import (_NR, _R_BACK, _R_DIST, _R_ENERGY, _R_MAX_TH, _R_MIN_N, _R_MIN_V, _R_PEAK_SPEED, _R_PEAK_U,
-                     _R_POSWORK, _R_STICK, _R_SWITCHES, _R_THD_END, _R_TH_END, _R_VEND, _fold, _start_extremes)
+from .cycles import (
+    _NR,
+    _R_BACK,
+    _R_DIST,
+    _R_ENERGY,
+    _R_MAX_TH,
+    _R_MIN_N,
+    _R_MIN_V,
+    _R_PEAK_SPEED,
+    _R_PEAK_U,
+    _R_POSWORK,
+    _R_STICK,
+    _R_SWITCHES,
+    _R_TH_END,
+    _R_THD_END,
+    _R_VEND,
+    _fold,
+    _start_extremes,
+)
 
-__all__ = ["SERIES_MAX_DTAU", "SERIES_STEP_TOL", "SERIES_DISTANCE_FLOOR", "SERIES_MAX_STEPS", "SERIES_MIN_PER_PIECE", "schedule_grid", "series_cycle", "series_steady", "series_map", "series_evaluate"]
+__all__ = [
+    "SERIES_MAX_DTAU",
+    "SERIES_STEP_TOL",
+    "SERIES_DISTANCE_FLOOR",
+    "SERIES_MAX_STEPS",
+    "SERIES_MIN_PER_PIECE",
+    "schedule_grid",
+    "series_cycle",
+    "series_steady",
+    "series_map",
+    "series_evaluate",
+]
 
 
 #: Largest series step [tau]; more steps per cycle for long periods.
@@ -253,11 +282,13 @@ def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart,
         times = np.empty(rows)
         F = np.empty((rows, NF))
         m = schedule_grid(table, n, SERIES_MIN_PER_PIECE, times, F)
-        cycles, ok = series_steady(y0, p, times[:m + 1], F[:m + 1], tol, max_cycles, res, ext, hist, ystart)
+        cycles, ok = series_steady(y0, p, times[: m + 1], F[: m + 1], tol, max_cycles, res, ext, hist, ystart)
         m2 = schedule_grid(table, n // 2, SERIES_MIN_PER_PIECE, times, F)
-        series_map(ystart, p, times[:m2 + 1], F[:m2 + 1], _JACOBIAN_STEP, check, J)
+        series_map(ystart, p, times[: m2 + 1], F[: m2 + 1], _JACOBIAN_STEP, check, J)
         travel = abs(res[_R_DIST]) + 2.0 * res[_R_BACK] + travel_floor
-        if n >= SERIES_MAX_STEPS or (abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * travel and
-                                     abs(check[_R_PEAK_U] - res[_R_PEAK_U]) <= SERIES_STEP_TOL * res[_R_PEAK_U]):
+        if n >= SERIES_MAX_STEPS or (
+            abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * travel
+            and abs(check[_R_PEAK_U] - res[_R_PEAK_U]) <= SERIES_STEP_TOL * res[_R_PEAK_U]
+        ):
             return cycles, ok, m
         n *= 2

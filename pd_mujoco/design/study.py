@@ -33,21 +33,39 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Iterable, Sequence
-from typing import Any
 from dataclasses import dataclass, field
+from typing import Any
 
-from ..targets.gait import Gait
-from ..targets.curves import peak_acceleration, scaled_vector
-from .gait_eval import GaitResult, evaluate
 from ..analysis.metrics import PAPER_SECTION_V, paper_improvements
-from .problem import (CONSTRAINT_NAMES, DEFAULT_BUDGET, MU_FACTORS, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE,
-                      SATURATION_TOLERANCE, START_PERIODS, TORQUE_SLACK, GaitProblem)
+from ..params import Params
+from ..targets.curves import peak_acceleration, scaled_vector
+from ..targets.gait import Gait
+from .gait_eval import GaitResult, evaluate
 from .mujoco_check import MujocoCheck, mujoco_check
 from .optimize import OptimumReport, Search, combine, run_searches, search_jobs, speed_cot_front
-from ..params import Params
+from .problem import (
+    CONSTRAINT_NAMES,
+    DEFAULT_BUDGET,
+    MU_FACTORS,
+    MUJOCO_CHECK_CYCLES,
+    MUJOCO_CHECK_TOLERANCE,
+    SATURATION_TOLERANCE,
+    START_PERIODS,
+    TORQUE_SLACK,
+    GaitProblem,
+)
 
-__all__ = ["Study", "Level", "run_study", "refine_budget", "REFINED", "REFINE_SHARE", "gait_file_name", "claims",
-           "summary"]
+__all__ = [
+    "Study",
+    "Level",
+    "run_study",
+    "refine_budget",
+    "REFINED",
+    "REFINE_SHARE",
+    "gait_file_name",
+    "claims",
+    "summary",
+]
 
 
 #: A constraint whose value g is above this counts as binding (within 1 % of its limit);
@@ -130,12 +148,28 @@ def refine_budget(budget: int | dict | None, design: str) -> int:
     return int(REFINE_SHARE * _budget(budget, design)) // REFINED
 
 
-def run_study(params: Params, designs: Iterable[str], family: str, bounds: Iterable[float], *,
-              budget: int | dict | None = None, seed: int = 0, client: Any = None,
-              objective: str = "settled", cycles: int = 10, robust: bool = False, front: bool = False,
-              knots: int = 8, max_motor_speed: float | None = None, max_motor_accel: float | None = None,
-              periods: Sequence[float] = START_PERIODS, restarts: int = 9, rules: str = "margin", check: bool = True,
-              progress: Callable[[str, int], Callable[[int], object]] | None = None) -> Study:
+def run_study(
+    params: Params,
+    designs: Iterable[str],
+    family: str,
+    bounds: Iterable[float],
+    *,
+    budget: int | dict | None = None,
+    seed: int = 0,
+    client: Any = None,
+    objective: str = "settled",
+    cycles: int = 10,
+    robust: bool = False,
+    front: bool = False,
+    knots: int = 8,
+    max_motor_speed: float | None = None,
+    max_motor_accel: float | None = None,
+    periods: Sequence[float] = START_PERIODS,
+    restarts: int = 9,
+    rules: str = "margin",
+    check: bool = True,
+    progress: Callable[[str, int], Callable[[int], object]] | None = None,
+) -> Study:
     """Optimise each design at each bound (module docstring), then re-run each optimum in
     MuJoCo from rest under the bound.
 
@@ -158,10 +192,23 @@ def run_study(params: Params, designs: Iterable[str], family: str, bounds: Itera
     """
     bounds = sorted({float(u) for u in bounds})
     designs = tuple(designs)
-    problems = {(d, u): GaitProblem(params, d, family, float(u), knots=knots, max_motor_speed=max_motor_speed,
-                                    max_motor_accel=max_motor_accel, objective=objective, cycles=cycles,
-                                    robust=robust, rules=rules)
-                for d in designs for u in bounds}  # validates every bound before any work
+    problems = {
+        (d, u): GaitProblem(
+            params,
+            d,
+            family,
+            float(u),
+            knots=knots,
+            max_motor_speed=max_motor_speed,
+            max_motor_accel=max_motor_accel,
+            objective=objective,
+            cycles=cycles,
+            robust=robust,
+            rules=rules,
+        )
+        for d in designs
+        for u in bounds
+    }  # validates every bound before any work
     searches: dict[tuple[str, float], list[Search]] = {key: [] for key in problems}
     answers: dict[tuple[str, float], OptimumReport] = {}
     n_starts = len(periods) + 1
@@ -188,8 +235,9 @@ def run_study(params: Params, designs: Iterable[str], family: str, bounds: Itera
             p = problems[(d, u)]
             below = answers.get((d, bounds[i - 1])) if i else None
             extra = [(f"from {bounds[i - 1]:g} N m", p.encode(below.gait.vector()))] if below and below.gait else []
-            jobs = search_jobs(p, share[d] + (step[d] if extra else 0), seed, starts=extra, periods=periods,
-                               restarts=restarts)
+            jobs = search_jobs(
+                p, share[d] + (step[d] if extra else 0), seed, starts=extra, periods=periods, restarts=restarts
+            )
             jobs_of[(d, u)] = [(*j[:2], j[2], j[3] + 100 * i, *j[4:]) for j in jobs]
         run(jobs_of, f"{u:g} N m")
     # down the bound: the next higher bound's optimum, its angles scaled by the bounds' ratio
@@ -202,8 +250,9 @@ def run_study(params: Params, designs: Iterable[str], family: str, bounds: Itera
                 continue
             p = problems[(d, u)]
             z = p.encode(scaled_vector(family, above.gait.vector(), amplitude=u / hi))
-            jobs_of[(d, u)] = [(p, z, step[d], 1000 * seed + 900 + i, f"from {hi:g} N m scaled x {u / hi:.3g}", 0.1,
-                                restarts)]
+            jobs_of[(d, u)] = [
+                (p, z, step[d], 1000 * seed + 900 + i, f"from {hi:g} N m scaled x {u / hi:.3g}", 0.1, restarts)
+            ]
         if jobs_of:
             run(jobs_of, f"{u:g} N m (from {hi:g})")
     # refine: one more search from the best of each of the REFINED fastest distinct starts
@@ -213,8 +262,19 @@ def run_study(params: Params, designs: Iterable[str], family: str, bounds: Itera
         for s in sorted((s for s in found if s.independent and s.best is not None), key=lambda s: -s.speed):
             if len(tops) < REFINED and all(s.origin != t.origin for t in tops):
                 tops.append(s)
-        jobs_of[key] = [(problems[key], s.z, refine_budget(budget, key[0]), 1000 * seed + 800 + k,
-                         f"refine {s.label}", 0.05, restarts, s.origin) for k, s in enumerate(tops)]
+        jobs_of[key] = [
+            (
+                problems[key],
+                s.z,
+                refine_budget(budget, key[0]),
+                1000 * seed + 800 + k,
+                f"refine {s.label}",
+                0.05,
+                restarts,
+                s.origin,
+            )
+            for k, s in enumerate(tops)
+        ]
     if any(jobs_of.values()):
         run({k: v for k, v in jobs_of.items() if v}, "refine")
     # carry a faster lower answer up: it is feasible at the higher bound
@@ -222,8 +282,11 @@ def run_study(params: Params, designs: Iterable[str], family: str, bounds: Itera
         for lo, hi in zip(bounds[:-1], bounds[1:]):
             a, b = answers[(d, lo)], answers[(d, hi)]
             # a report's gait and best are None together (combine)
-            if a.gait is not None and a.best is not None and (b.gait is None or b.best is None
-                                                              or a.best.speed > b.best.speed):
+            if (
+                a.gait is not None
+                and a.best is not None
+                and (b.gait is None or b.best is None or a.best.speed > b.best.speed)
+            ):
                 p = problems[(d, hi)]
                 z = p.encode(a.gait.vector())
                 mark = p.assess(z)
@@ -233,8 +296,11 @@ def run_study(params: Params, designs: Iterable[str], family: str, bounds: Itera
     levels: dict[str, list[Level]] = {d: [] for d in designs}
     checks = {}
     if check and client is not None:
-        futures = {key: client.submit(mujoco_check, rep.gait, rep.result, params, key[1], cycles, pure=False)
-                   for key, rep in answers.items() if rep.gait is not None}
+        futures = {
+            key: client.submit(mujoco_check, rep.gait, rep.result, params, key[1], cycles, pure=False)
+            for key, rep in answers.items()
+            if rep.gait is not None
+        }
         tick = progress("MuJoCo checks", len(futures)) if progress else None
         for k, (key, f) in enumerate(futures.items()):
             checks[key] = f.result()
@@ -250,19 +316,29 @@ def run_study(params: Params, designs: Iterable[str], family: str, bounds: Itera
                 assert rep.result is not None  # a report with a gait has its result
                 lv.check = checks.get((d, u)) or mujoco_check(rep.gait, rep.result, params, u, cycles)
         if front:
-            lv.front = speed_cot_front(lv.problem, budget=max(_budget(budget, d) // 10, 40), seed=seed,
-                                       client=client)
+            lv.front = speed_cot_front(lv.problem, budget=max(_budget(budget, d) // 10, 40), seed=seed, client=client)
         levels[d].append(lv)
     defaults = {}
     for d in designs:
         g = Gait.default(d)
         defaults[d] = (g, evaluate(g, params, from_rest_cycles=cycles))
-    settings = {"family": family, "budget_per_answer": {d: _budget(budget, d) for d in designs}, "seed": seed,
-                "objective": objective, "rules": rules, "from_rest_cycles": cycles, "robust": robust, "front": front,
-                "knots": knots, "max_motor_speed_rad_per_s": max_motor_speed,
-                "max_motor_accel_rad_per_s2": max_motor_accel, "start_periods_s": list(periods), "restarts": restarts,
-                "settle_cycles": problems[(designs[0], bounds[0])].settle_cycles,
-                "bounds_Nm": [float(u) for u in bounds]}
+    settings = {
+        "family": family,
+        "budget_per_answer": {d: _budget(budget, d) for d in designs},
+        "seed": seed,
+        "objective": objective,
+        "rules": rules,
+        "from_rest_cycles": cycles,
+        "robust": robust,
+        "front": front,
+        "knots": knots,
+        "max_motor_speed_rad_per_s": max_motor_speed,
+        "max_motor_accel_rad_per_s2": max_motor_accel,
+        "start_periods_s": list(periods),
+        "restarts": restarts,
+        "settle_cycles": problems[(designs[0], bounds[0])].settle_cycles,
+        "bounds_Nm": [float(u) for u in bounds],
+    }
     return Study(params, levels, defaults, settings)
 
 
@@ -284,15 +360,23 @@ def claims(level: Level) -> dict:
     r = level.result
     assert r is not None  # a level with an answer
     th, w, v = r.start_state
-    return {"torque_limit_Nm": level.torque_limit_Nm,
-            "settled_start_state": {"theta_rad": th, "theta_dot_rad_per_s": w, "x_dot_m_per_s": v},
-            "cycles_to_settle": r.cycles,
-            "settled": {"speed_m_per_s": r.speed_m_per_s, "distance_per_cycle_m": r.distance_per_cycle_m,
-                        "peak_torque_Nm": r.peak_torque_Nm},
-            "from_rest": {"cycles": r.from_rest_cycles, "speed_m_per_s": r.from_rest_speed_m_per_s,
-                          "per_cycle_distance_m": list(r.cycle_distances_m),
-                          "per_cycle_peak_torque_Nm": list(r.cycle_peak_torques_Nm),
-                          "peak_torque_Nm": r.from_rest_peak_torque_Nm}}
+    return {
+        "torque_limit_Nm": level.torque_limit_Nm,
+        "settled_start_state": {"theta_rad": th, "theta_dot_rad_per_s": w, "x_dot_m_per_s": v},
+        "cycles_to_settle": r.cycles,
+        "settled": {
+            "speed_m_per_s": r.speed_m_per_s,
+            "distance_per_cycle_m": r.distance_per_cycle_m,
+            "peak_torque_Nm": r.peak_torque_Nm,
+        },
+        "from_rest": {
+            "cycles": r.from_rest_cycles,
+            "speed_m_per_s": r.from_rest_speed_m_per_s,
+            "per_cycle_distance_m": list(r.cycle_distances_m),
+            "per_cycle_peak_torque_Nm": list(r.cycle_peak_torques_Nm),
+            "peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        },
+    }
 
 
 def _best(level: Level) -> dict | None:
@@ -300,32 +384,52 @@ def _best(level: Level) -> dict | None:
         return None
     r, a = level.result, level.report.best
     assert a is not None and level.gait is not None  # a result comes with its assessment and gait
-    return {"objective_speed_m_per_s": a.speed,
-            "speed_m_per_s": r.speed_m_per_s, "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
-            "from_rest_cycles": r.from_rest_cycles, "startup_loss_m": r.startup_loss_m,
-            "velocity_multiplier": r.velocity_multiplier, "dominant_multiplier": r.dominant_multiplier,
-            "cycles_to_settle": r.cycles, "distance_per_cycle_m": r.distance_per_cycle_m, "period_s": r.period_s,
-            "peak_torque_Nm": r.peak_torque_Nm, "from_rest_peak_torque_Nm": r.from_rest_peak_torque_Nm,
-            "peak_motor_speed_rad_per_s": r.from_rest_peak_motor_speed_rad_per_s,
-            "peak_motor_accel_rad_per_s2": float(peak_acceleration(level.gait.table)),
-            "energy_per_cycle_J": r.energy_per_cycle_J, "positive_work_J": r.positive_work_J,
-            "cost_of_transport": _finite(r.cost_of_transport),
-            "min_normal_force_N": r.from_rest_min_normal_force_N, "max_abs_theta_rad": r.from_rest_max_abs_theta_rad,
-            "backward_slide_m": r.backward_slide_m, "stick_fraction": r.stick_fraction,
-            "per_cycle_distance_m": list(r.cycle_distances_m),
-            "settled_start_state": list(r.start_state),
-            "at_box_limit": level.problem.at_box_limit(level.problem.encode(level.gait.vector())),
-            "binding": binding(level),
-            "constraints": dict(zip(CONSTRAINT_NAMES, a.constraints)),
-            "speed_at_mu_factor": {f"{f:g}": _finite(v) for f, v in level.mu_speeds.items()},
-            "gait_file": gait_file_name(level.design, level.torque_limit_Nm), "parameters": level.gait.parameters}
+    return {
+        "objective_speed_m_per_s": a.speed,
+        "speed_m_per_s": r.speed_m_per_s,
+        "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
+        "from_rest_cycles": r.from_rest_cycles,
+        "startup_loss_m": r.startup_loss_m,
+        "velocity_multiplier": r.velocity_multiplier,
+        "dominant_multiplier": r.dominant_multiplier,
+        "cycles_to_settle": r.cycles,
+        "distance_per_cycle_m": r.distance_per_cycle_m,
+        "period_s": r.period_s,
+        "peak_torque_Nm": r.peak_torque_Nm,
+        "from_rest_peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        "peak_motor_speed_rad_per_s": r.from_rest_peak_motor_speed_rad_per_s,
+        "peak_motor_accel_rad_per_s2": float(peak_acceleration(level.gait.table)),
+        "energy_per_cycle_J": r.energy_per_cycle_J,
+        "positive_work_J": r.positive_work_J,
+        "cost_of_transport": _finite(r.cost_of_transport),
+        "min_normal_force_N": r.from_rest_min_normal_force_N,
+        "max_abs_theta_rad": r.from_rest_max_abs_theta_rad,
+        "backward_slide_m": r.backward_slide_m,
+        "stick_fraction": r.stick_fraction,
+        "per_cycle_distance_m": list(r.cycle_distances_m),
+        "settled_start_state": list(r.start_state),
+        "at_box_limit": level.problem.at_box_limit(level.problem.encode(level.gait.vector())),
+        "binding": binding(level),
+        "constraints": dict(zip(CONSTRAINT_NAMES, a.constraints)),
+        "speed_at_mu_factor": {f"{f:g}": _finite(v) for f, v in level.mu_speeds.items()},
+        "gait_file": gait_file_name(level.design, level.torque_limit_Nm),
+        "parameters": level.gait.parameters,
+    }
 
 
 def _searches(rep: OptimumReport) -> list[dict]:
-    return [{"start": s.label, "origin": s.origin, "seed": s.seed, "evaluations": s.evaluations,
-             "independent": s.independent,
-             "best_speed_m_per_s": _finite(s.speed),
-             "relaxed_best_speed_m_per_s": _finite(s.relaxed_speed)} for s in rep.searches]
+    return [
+        {
+            "start": s.label,
+            "origin": s.origin,
+            "seed": s.seed,
+            "evaluations": s.evaluations,
+            "independent": s.independent,
+            "best_speed_m_per_s": _finite(s.speed),
+            "relaxed_best_speed_m_per_s": _finite(s.relaxed_speed),
+        }
+        for s in rep.searches
+    ]
 
 
 def summary(study: Study, provenance: dict | None = None) -> dict:
@@ -339,18 +443,35 @@ def summary(study: Study, provenance: dict | None = None) -> dict:
             rep = lv.report
             relaxed = None
             if rep.relaxed_gait is not None and rep.relaxed_speed > (lv.result.speed_m_per_s if lv.result else 0):
-                relaxed = {"speed_m_per_s": rep.relaxed_speed, "parameters": rep.relaxed_gait.parameters,
-                           "gait_file": gait_file_name(d, lv.torque_limit_Nm, relaxed=True),
-                           "note": "the fastest gait the searches met under the relaxed rules (constraints on the "
-                                   "settled cycle only, settled within the evaluator's cap); it fails the margins"}
-            rows.append({"torque_limit_Nm": lv.torque_limit_Nm, "family": lv.problem.family,
-                         "objective": lv.problem.objective, "evaluations": rep.evaluations,
-                         "converged": rep.converged, "spread": _finite(rep.spread), "searches": _searches(rep),
-                         "best": _best(lv), "relaxed": relaxed,
-                         "mujoco_check": lv.check.as_dict() if lv.check else None,
-                         "front": [{"speed_m_per_s": fr.speed_m_per_s,
-                                    "cost_of_transport": _finite(fr.cost_of_transport),
-                                    "peak_torque_Nm": fr.peak_torque_Nm} for _, fr in lv.front]})
+                relaxed = {
+                    "speed_m_per_s": rep.relaxed_speed,
+                    "parameters": rep.relaxed_gait.parameters,
+                    "gait_file": gait_file_name(d, lv.torque_limit_Nm, relaxed=True),
+                    "note": "the fastest gait the searches met under the relaxed rules (constraints on the "
+                    "settled cycle only, settled within the evaluator's cap); it fails the margins",
+                }
+            rows.append(
+                {
+                    "torque_limit_Nm": lv.torque_limit_Nm,
+                    "family": lv.problem.family,
+                    "objective": lv.problem.objective,
+                    "evaluations": rep.evaluations,
+                    "converged": rep.converged,
+                    "spread": _finite(rep.spread),
+                    "searches": _searches(rep),
+                    "best": _best(lv),
+                    "relaxed": relaxed,
+                    "mujoco_check": lv.check.as_dict() if lv.check else None,
+                    "front": [
+                        {
+                            "speed_m_per_s": fr.speed_m_per_s,
+                            "cost_of_transport": _finite(fr.cost_of_transport),
+                            "peak_torque_Nm": fr.peak_torque_Nm,
+                        }
+                        for _, fr in lv.front
+                    ],
+                }
+            )
         designs[d] = {"levels": rows, "default_eq8": {"parameters": g.parameters, **r.as_dict()}}
     comparison = []
     bounds = study.settings["bounds_Nm"]
@@ -361,11 +482,23 @@ def summary(study: Study, provenance: dict | None = None) -> dict:
         conv = {d: lv[i].report.converged for d, lv in study.levels.items()}
         pdc = speeds.get("pdc")
         ratios = {d: (s / pdc if (s is not None and pdc) else None) for d, s in speeds.items()}
-        comparison.append({"torque_limit_Nm": u, "speed_m_per_s": speeds, "settled_speed_m_per_s": settled,
-                           "from_rest_speed_m_per_s": rest, "converged": conv, "speed_ratio_vs_pdc": ratios})
+        comparison.append(
+            {
+                "torque_limit_Nm": u,
+                "speed_m_per_s": speeds,
+                "settled_speed_m_per_s": settled,
+                "from_rest_speed_m_per_s": rest,
+                "converged": conv,
+                "speed_ratio_vs_pdc": ratios,
+            }
+        )
     claims_ = paper_improvements()
-    disagreements = [f"{d} at {lv.torque_limit_Nm:g} N m" for d, levels in study.levels.items() for lv in levels
-                     if lv.check is not None and not lv.check.agrees]
+    disagreements = [
+        f"{d} at {lv.torque_limit_Nm:g} N m"
+        for d, levels in study.levels.items()
+        for lv in levels
+        if lv.check is not None and not lv.check.agrees
+    ]
     out = {
         "kind": "gait_study",
         "params": study.params.as_dict(),
@@ -374,11 +507,17 @@ def summary(study: Study, provenance: dict | None = None) -> dict:
         "comparison": comparison,
         "at_equal_cost_of_transport": _at_equal_cost(study),
         "mujoco_disagreements": disagreements,
-        "mujoco_tolerance": MUJOCO_CHECK_TOLERANCE, "saturation_tolerance": SATURATION_TOLERANCE,
-        "torque_slack": TORQUE_SLACK, "mujoco_settled_cycles": MUJOCO_CHECK_CYCLES,
-        "paper": {"note": "the paper's reported Section V figures and the ratios they imply (viscoelastic vs PDC, "
-                          "heuristic profiles), not ours", **PAPER_SECTION_V,
-                  "progression_gain": claims_["progression"], "energy_gain": claims_["energy"]},
+        "mujoco_tolerance": MUJOCO_CHECK_TOLERANCE,
+        "saturation_tolerance": SATURATION_TOLERANCE,
+        "torque_slack": TORQUE_SLACK,
+        "mujoco_settled_cycles": MUJOCO_CHECK_CYCLES,
+        "paper": {
+            "note": "the paper's reported Section V figures and the ratios they imply (viscoelastic vs PDC, "
+            "heuristic profiles), not ours",
+            **PAPER_SECTION_V,
+            "progression_gain": claims_["progression"],
+            "energy_gain": claims_["energy"],
+        },
     }
     if provenance is not None:
         out["provenance"] = provenance
@@ -397,18 +536,27 @@ def _front_rows(study: Study):
 
 
 def _row(r: GaitResult) -> dict:
-    return {"speed_m_per_s": r.speed_m_per_s, "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
-            "cost_of_transport": _finite(r.cost_of_transport), "peak_torque_Nm": r.from_rest_peak_torque_Nm,
-            "distance_per_cycle_m": r.distance_per_cycle_m, "period_s": r.period_s,
-            "energy_per_cycle_J": r.energy_per_cycle_J, "min_normal_force_N": r.from_rest_min_normal_force_N}
+    return {
+        "speed_m_per_s": r.speed_m_per_s,
+        "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
+        "cost_of_transport": _finite(r.cost_of_transport),
+        "peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        "distance_per_cycle_m": r.distance_per_cycle_m,
+        "period_s": r.period_s,
+        "energy_per_cycle_J": r.energy_per_cycle_J,
+        "min_normal_force_N": r.from_rest_min_normal_force_N,
+    }
 
 
 def _envelope(levels) -> list[tuple[float, float]]:
     """The non-dominated (cost of transport, speed) pairs of every optimum and front point of
     a design, all bounds together, cheapest first."""
-    pts = sorted((r.cost_of_transport, r.speed_m_per_s) for lv in levels
-                 for r in [lv.result] + [fr for _, fr in lv.front]
-                 if r is not None and math.isfinite(r.cost_of_transport) and r.speed_m_per_s > 0)
+    pts = sorted(
+        (r.cost_of_transport, r.speed_m_per_s)
+        for lv in levels
+        for r in [lv.result] + [fr for _, fr in lv.front]
+        if r is not None and math.isfinite(r.cost_of_transport) and r.speed_m_per_s > 0
+    )
     out: list[tuple[float, float]] = []
     for cot, v in pts:
         if not out or v > out[-1][1]:

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .study import Study, _envelope, _front_rows, claims, gait_file_name, summary
 from ..io import atomic_path, atomic_write
+from .study import Study, _envelope, _front_rows, claims, gait_file_name, summary
 
 __all__ = ["write_study"]
 
@@ -21,15 +21,17 @@ _COLOURS = {"pdc": "tab:blue", "viscoelastic": "tab:red", "series": "tab:green"}
 
 def _plot_front(study: Study, path: Path) -> None:
     import matplotlib
-
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
     for d, levels in study.levels.items():
         c = _COLOURS[d]
-        pts = [(lv.torque_limit_Nm, lv.result.speed_m_per_s, lv.result.from_rest_speed_m_per_s, lv.report.converged)
-               for lv in levels if lv.result is not None]
+        pts = [
+            (lv.torque_limit_Nm, lv.result.speed_m_per_s, lv.result.from_rest_speed_m_per_s, lv.report.converged)
+            for lv in levels
+            if lv.result is not None
+        ]
         if pts:
             u, v, w, ok = zip(*pts)
             a.plot(u, 100 * np.array(v), "o-", color=c, label=f"{d}: settled")
@@ -38,19 +40,30 @@ def _plot_front(study: Study, path: Path) -> None:
             if bad:
                 x, y = zip(*bad)
                 a.plot(x, 100 * np.array(y), "o", mfc="none", mec="k", ms=11, label=f"{d}: not converged")
-            cots = [(lv.result.cost_of_transport, lv.result.speed_m_per_s) for lv in levels
-                    if lv.result is not None and math.isfinite(lv.result.cost_of_transport)]
+            cots = [
+                (lv.result.cost_of_transport, lv.result.speed_m_per_s)
+                for lv in levels
+                if lv.result is not None and math.isfinite(lv.result.cost_of_transport)
+            ]
             if cots:
                 x, y = zip(*cots)
                 b.plot(x, 100 * np.array(y), "o", color=c, ms=7, label=f"{d}: optimum per bound")
         env = _envelope(levels)
         if env:
             x, y = zip(*env)
-            b.plot(x, 100 * np.array(y), ".-", color=c, alpha=0.6, lw=0.8,
-                   label=f"{d}: fastest at each cost (all bounds)")
+            b.plot(
+                x, 100 * np.array(y), ".-", color=c, alpha=0.6, lw=0.8, label=f"{d}: fastest at each cost (all bounds)"
+            )
         _, r = study.defaults[d]
-        a.plot([r.from_rest_peak_torque_Nm], [100 * r.speed_m_per_s], "x", color=c, ms=10, mew=2,
-               label=f"{d}: default Eq. 8 profile")
+        a.plot(
+            [r.from_rest_peak_torque_Nm],
+            [100 * r.speed_m_per_s],
+            "x",
+            color=c,
+            ms=10,
+            mew=2,
+            label=f"{d}: default Eq. 8 profile",
+        )
         if math.isfinite(r.cost_of_transport):
             b.plot([r.cost_of_transport], [100 * r.speed_m_per_s], "x", color=c, ms=10, mew=2)
     a.set_xlabel("peak motor torque bound [N m]  (x: the default profile's peak torque)")
@@ -71,7 +84,6 @@ def _plot_front(study: Study, path: Path) -> None:
 
 
 def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
-    import matplotlib
 
     import matplotlib.pyplot as plt
 

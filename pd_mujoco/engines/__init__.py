@@ -17,8 +17,7 @@ __all__ = ["ENGINES", "renamed_engine"]
 ENGINES = ("exact", "kernel", "mujoco")
 #: What the old word "reference" meant: the numba kernel in the sweeps (orbit diagrams, the
 #: atlas), the exact ODE in closed-loop runs (run_cycle). Accepted for one release.
-_ENGINE_DESCRIPTIONS = {"exact": "the exact stick-slip ODE", "kernel": "the numba kernel",
-                        "mujoco": "the MuJoCo model"}
+_ENGINE_DESCRIPTIONS = {"exact": "the exact stick-slip ODE", "kernel": "the numba kernel", "mujoco": "the MuJoCo model"}
 
 
 def renamed_engine(engine: str, means: str) -> tuple[str, str | None]:
@@ -26,5 +25,7 @@ def renamed_engine(engine: str, means: str) -> tuple[str, str | None]:
     one-line deprecation note saying so; any other word is returned as given with None."""
     if engine != "reference":
         return engine, None
-    return means, (f"engine 'reference' is deprecated and goes in the next release: here it means "
-                   f"'{means}' ({_ENGINE_DESCRIPTIONS[means]})")
+    return means, (
+        f"engine 'reference' is deprecated and goes in the next release: here it means "
+        f"'{means}' ({_ENGINE_DESCRIPTIONS[means]})"
+    )

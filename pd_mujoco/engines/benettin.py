@@ -75,4 +75,3 @@ def start_twin(ref, twin, d0, axes):
         twin[i] = ref[i]
     for i in axes:
         twin[i] = ref[i] + step
-

@@ -31,16 +31,15 @@ those unit parameters, in tau, X and u / (m g l); `dimensionalize` maps its reco
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
 from .. import checks
-from ..params import SYSTEMS
-from ..trajectory import State
-from ..params import Nondimensional, Params
-from ..trajectory import Trajectory
+from ..params import SYSTEMS, Nondimensional, Params
+from ..trajectory import State, Trajectory
 
 __all__ = [
     "simulate_reference",
@@ -73,20 +72,24 @@ class NegativeNormalForce(ValueError):
 
 # --- inputs -------------------------------------------------------------------------------
 
+
 def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
     """Normalise `inputs` to a function t -> (u, theta_m, theta_m_dot) of floats."""
     if inputs is None:
         return lambda t: (0.0, 0.0, 0.0)
     if callable(inputs):
+
         def call(t, f=inputs):
             u, th, thd = f(t)
             return float(u), float(th), float(thd)
+
         return call
     try:
         t_samples, values = inputs
     except (TypeError, ValueError):
-        raise ValueError("inputs must be None, a callable t -> (u, theta_m, theta_m_dot), "
-                         "or a pair (t_samples (n,), values (n, 3))") from None
+        raise ValueError(
+            "inputs must be None, a callable t -> (u, theta_m, theta_m_dot), or a pair (t_samples (n,), values (n, 3))"
+        ) from None
     t_samples = np.asarray(t_samples, dtype=float)
     values = np.asarray(values, dtype=float)
     if t_samples.ndim != 1 or t_samples.size < 2:
@@ -102,12 +105,15 @@ def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
     if np.any(np.diff(t_samples) <= 0):
         raise ValueError("inputs t_samples must be strictly increasing")
     if t_samples[0] > 0 or t_samples[-1] < duration:
-        raise ValueError(f"inputs t_samples cover [{t_samples[0]!r}, {t_samples[-1]!r}], "
-                         f"which does not contain the run [0, {duration!r}]")
+        raise ValueError(
+            f"inputs t_samples cover [{t_samples[0]!r}, {t_samples[-1]!r}], "
+            f"which does not contain the run [0, {duration!r}]"
+        )
     cols = [values[:, j].copy() for j in range(3)]
 
     def sampled(t):
         return tuple(float(np.interp(t, t_samples, col)) for col in cols)
+
     return sampled
 
 
@@ -116,17 +122,18 @@ def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
 # analysis/kernel.py (numba, Eq. 7), control.TrackingLaw (inverse dynamics), profile.stick_ratio
 # (stick-mode D and N) and gait_eval.py (closed-form base motion under a prescribed theta(t)).
 
+
 class _Evaluation(NamedTuple):
     """The equations at one state and mode: accelerations, contact forces and inputs (SI, or
     the unit system's)."""
 
-    theta_ddot: float   # [rad/s^2]
-    x_ddot: float       # [m/s^2]
-    normal: float       # N [N]
-    friction: float     # F [N]
-    drive: float        # D = m l (cos(theta) theta'' - sin(theta) theta'^2) [N]
-    u: float            # motor torque [N m]
-    theta_m: float      # [rad]
+    theta_ddot: float  # [rad/s^2]
+    x_ddot: float  # [m/s^2]
+    normal: float  # N [N]
+    friction: float  # F [N]
+    drive: float  # D = m l (cos(theta) theta'' - sin(theta) theta'^2) [N]
+    u: float  # motor torque [N m]
+    theta_m: float  # [rad]
     theta_m_dot: float  # [rad/s]
 
 
@@ -161,7 +168,7 @@ class _Equations:
         u, th_m, th_m_dot = self.applied(t, y, mode == _STICK)
         sn, cs = math.sin(theta), math.cos(theta)
         joint = self.k * (theta - th_m) + self.c * (theta_dot - th_m_dot)
-        q = u + self.mgl * sn - joint               # Eq. 3: ml2 theta'' - ml cos x'' = q
+        q = u + self.mgl * sn - joint  # Eq. 3: ml2 theta'' - ml cos x'' = q
         w2 = theta_dot * theta_dot
         n0 = self.weight - self.ml * cs * w2 - (sn * joint / self.l if self.paper else 0.0)
         if mode == _STICK:
@@ -185,13 +192,16 @@ class _Equations:
         def f(t, y):
             r = self.evaluate(t, y, mode, s)
             return (y[1], r.theta_ddot, y[3], r.x_ddot)
+
         return f
 
     def events(self, mode: str, s: float, t0: float, y0):
         """Terminal events of the segment starting at (t0, y0): (function, kind) pairs, all
         falling through zero."""
+
         def normal(t, y):
             return self.evaluate(t, y, mode, s).normal
+
         evs: list[tuple[Any, str]] = [(normal, "normal")]
         if self.mu > 0 and mode == _SLIP:
             if y0[3] == 0.0:
@@ -202,16 +212,21 @@ class _Equations:
                 def stop(t, y):
                     return 1.0 if t <= t0 else s * y[3]
             else:
+
                 def stop(t, y):
                     return s * y[3]
+
             evs.append((stop, "stop"))
         elif mode == _STICK:
+
             def forward(t, y):
                 r = self.evaluate(t, y, mode, s)
                 return self.mu * r.normal - r.drive
+
             def backward(t, y):
                 r = self.evaluate(t, y, mode, s)
                 return self.mu * r.normal + r.drive
+
             evs += [(forward, "break"), (backward, "break")]
         for fn, _ in evs:
             fn.terminal = True
@@ -228,6 +243,7 @@ class _Equations:
 
 
 # --- the integration -----------------------------------------------------------------------
+
 
 def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol, state0):
     if not isinstance(params, Params):
@@ -247,8 +263,11 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     is a list of (t, kind, mode, s, *y) tuples, one per located event (kind "stop" or "break")."""
     n_samples = int(round(duration / sample_dt))
     # t_grid and rows (12 floats a row), and the Trajectory's bool stick column
-    checks.check_memory((n_samples + 1) * (12 * 8 + 1), f"a {duration:g} {unit} reference run recording "
-                        f"{n_samples + 1:.4g} rows ({sample_dt:g} {unit} apart)", "shorten it or raise sample_dt")
+    checks.check_memory(
+        (n_samples + 1) * (12 * 8 + 1),
+        f"a {duration:g} {unit} reference run recording {n_samples + 1:.4g} rows ({sample_dt:g} {unit} apart)",
+        "shorten it or raise sample_dt",
+    )
     t_grid = np.arange(n_samples + 1) * sample_dt
     t_end = max(duration, float(t_grid[-1]))
     y = np.array(y0, dtype=float)
@@ -274,12 +293,32 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         if t >= t_end - _END_SLIVER * max(1.0, t_end):
             for i in range(filled, t_grid.size):
                 r = eq.evaluate(t, y, mode, s)
-                rows[i] = (t_grid[i], y[0], y[1], y[2], y[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
-                           mode == _STICK)
+                rows[i] = (
+                    t_grid[i],
+                    y[0],
+                    y[1],
+                    y[2],
+                    y[3],
+                    r.u,
+                    r.theta_m,
+                    r.theta_m_dot,
+                    r.normal,
+                    r.friction,
+                    mode == _STICK,
+                )
             break
         evs = eq.events(mode, s, t, y)
-        sol = solve_ivp(eq.rhs(mode, s), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol,
-                        events=[fn for fn, _ in evs], dense_output=True, max_step=max_step)
+        sol = solve_ivp(
+            eq.rhs(mode, s),
+            (t, t_end),
+            y,
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            events=[fn for fn, _ in evs],
+            dense_output=True,
+            max_step=max_step,
+        )
         if sol.status == -1:
             raise RuntimeError(f"reference integration failed at t = {sol.t[-1]!r} {unit}: {sol.message}")
         t_stop = float(sol.t[-1])
@@ -292,8 +331,19 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             if mode == _STICK:
                 yi = np.array([yi[0], yi[1], y[2], 0.0])
             r = eq.evaluate(ti, yi, mode, s)
-            rows[i] = (ti, yi[0], yi[1], yi[2], yi[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction,
-                       mode == _STICK)
+            rows[i] = (
+                ti,
+                yi[0],
+                yi[1],
+                yi[2],
+                yi[3],
+                r.u,
+                r.theta_m,
+                r.theta_m_dot,
+                r.normal,
+                r.friction,
+                mode == _STICK,
+            )
         filled = max(filled, upto)
         if last and sol.status == 0:
             break
@@ -303,8 +353,10 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             raise NegativeNormalForce(t_stop, unit)
         instant = instant + 1 if t_stop == t else 0
         if instant > _MAX_INSTANT_SWITCHES:
-            raise RuntimeError(f"stick-slip switching does not settle at t = {t_stop!r} {unit} "
-                               f"({instant} zero-length segments in a row)")
+            raise RuntimeError(
+                f"stick-slip switching does not settle at t = {t_stop!r} {unit} "
+                f"({instant} zero-length segments in a row)"
+            )
         t = t_stop
         events.append((t, kind, mode, s, *y))
         if kind == "stop":
@@ -367,8 +419,9 @@ def simulate_reference(
         ValueError: a bad argument, naming it; `NegativeNormalForce` if the base would lift.
         RuntimeError: the integrator failed or the switching did not settle.
     """
-    duration, sample_dt, state0 = _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
-                                                 (theta0, theta_dot0, x0, x_dot0))
+    duration, sample_dt, state0 = _check_common(
+        params, duration, system, normal_force, sample_dt, rtol, atol, (theta0, theta_dot0, x0, x_dot0)
+    )
     p = params.for_system(system)
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), torque_law)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
@@ -412,13 +465,15 @@ def simulate_reference_nondimensional(
     if not isinstance(nd, Nondimensional):
         raise ValueError(f"nd must be a pd_mujoco.params.Nondimensional, got {type(nd).__name__}")
     p = unit_params(nd)
-    duration, sample_dt, state0 = _check_common(p, duration_tau, system, normal_force, sample_dtau, rtol, atol,
-                                                 (theta0, theta_tau0, X0, X_tau0))
+    duration, sample_dt, state0 = _check_common(
+        p, duration_tau, system, normal_force, sample_dtau, rtol, atol, (theta0, theta_tau0, X0, X_tau0)
+    )
     p = p.for_system(system)
     eq = _Equations(p, normal_force, _make_inputs(inputs, duration), None)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "tau")
-    return _record(rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional",
-                                               "events": events})
+    return _record(
+        rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional", "events": events}
+    )
 
 
 def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
@@ -428,11 +483,24 @@ def dimensionalize(traj: Trajectory, params: Params) -> Trajectory:
     p = params.for_system(traj.system)
     info = {k: v for k, v in traj.info.items() if k not in ("units", "events")}
     theta, theta_dot, x, x_dot = nd.state_to_si(traj.theta, traj.theta_dot, traj.x, traj.x_dot)
-    return Trajectory(t=nd.time_to_si(traj.t), theta=theta, theta_dot=theta_dot, x=x,
-                      x_dot=x_dot, u=traj.u * tq, theta_m=traj.theta_m,
-                      theta_m_dot=nd.rate_to_si(traj.theta_m_dot), normal_force=traj.normal_force * fN,
-                      friction=traj.friction * fN, stick=traj.stick, params=p, system=traj.system,
-                      engine=traj.engine, switch_times=nd.time_to_si(traj.switch_times), info=info)
+    return Trajectory(
+        t=nd.time_to_si(traj.t),
+        theta=theta,
+        theta_dot=theta_dot,
+        x=x,
+        x_dot=x_dot,
+        u=traj.u * tq,
+        theta_m=traj.theta_m,
+        theta_m_dot=nd.rate_to_si(traj.theta_m_dot),
+        normal_force=traj.normal_force * fN,
+        friction=traj.friction * fN,
+        stick=traj.stick,
+        params=p,
+        system=traj.system,
+        engine=traj.engine,
+        switch_times=nd.time_to_si(traj.switch_times),
+        info=info,
+    )
 
 
 def _record(rows, p, system, switches, info) -> Trajectory:

@@ -52,8 +52,38 @@ from .regula_falsi import illinois
 if TYPE_CHECKING:
     from ..params import Nondimensional
 
-__all__ = ["MODE_STUCK", "MODE_SIGN", "MODE_NMIN", "NMODE", "A_THDD", "A_XDD", "A_N", "A_D", "IN_U", "IN_THM",
-           "IN_THMD", "PAR_LAMBDA", "PAR_RHO", "PAR_NU", "PAR_MU", "PAR_H", "PAR_OMEGA", "PAR_FORCING", "PAR_PAPER", "NPAR", "FORCING_MOTOR_ANGLE", "FORCING_TORQUE", "FORCING_SCHEDULE", "kernel_row", "schedule_params", "accel", "accel_forced", "step", "step_forced", "init_mode"]
+__all__ = [
+    "MODE_STUCK",
+    "MODE_SIGN",
+    "MODE_NMIN",
+    "NMODE",
+    "A_THDD",
+    "A_XDD",
+    "A_N",
+    "A_D",
+    "IN_U",
+    "IN_THM",
+    "IN_THMD",
+    "PAR_LAMBDA",
+    "PAR_RHO",
+    "PAR_NU",
+    "PAR_MU",
+    "PAR_H",
+    "PAR_OMEGA",
+    "PAR_FORCING",
+    "PAR_PAPER",
+    "NPAR",
+    "FORCING_MOTOR_ANGLE",
+    "FORCING_TORQUE",
+    "FORCING_SCHEDULE",
+    "kernel_row",
+    "schedule_params",
+    "accel",
+    "accel_forced",
+    "step",
+    "step_forced",
+    "init_mode",
+]
 
 
 PAR_LAMBDA, PAR_RHO, PAR_NU, PAR_MU, PAR_H, PAR_OMEGA, PAR_FORCING, PAR_PAPER = range(8)
@@ -140,11 +170,13 @@ def _rk4_forced_from(y, dt, stuck, s, p, f, a1, b1, out):
     th, thd, x, xd = y[0], y[1], y[2], y[3]
     _, fm, f1 = f
     k1 = (thd, a1, xd, b1)
-    a2, b2, _, _ = _accel_forced(th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], fm[IN_U], fm[IN_THM], fm[IN_THMD],
-                                 stuck, s, p)
+    a2, b2, _, _ = _accel_forced(
+        th + 0.5 * dt * k1[0], thd + 0.5 * dt * k1[1], fm[IN_U], fm[IN_THM], fm[IN_THMD], stuck, s, p
+    )
     k2 = (thd + 0.5 * dt * k1[1], a2, xd + 0.5 * dt * k1[3], b2)
-    a3, b3, _, _ = _accel_forced(th + 0.5 * dt * k2[0], thd + 0.5 * dt * k2[1], fm[IN_U], fm[IN_THM], fm[IN_THMD],
-                                 stuck, s, p)
+    a3, b3, _, _ = _accel_forced(
+        th + 0.5 * dt * k2[0], thd + 0.5 * dt * k2[1], fm[IN_U], fm[IN_THM], fm[IN_THMD], stuck, s, p
+    )
     k3 = (thd + 0.5 * dt * k2[1], a3, xd + 0.5 * dt * k2[3], b3)
     a4, b4, _, _ = _accel_forced(th + dt * k3[0], thd + dt * k3[1], f1[IN_U], f1[IN_THM], f1[IN_THMD], stuck, s, p)
     k4 = (thd + dt * k3[1], a4, xd + dt * k3[3], b4)
@@ -330,8 +362,15 @@ def _fix_twin_mode(y, tau, p, mode):
     _set_mode(y, tau, p, mode)
 
 
-def kernel_row(nd: Nondimensional, *, h: float = 0.0, omega: float = 0.0, forcing: float = FORCING_MOTOR_ANGLE,
-               paper_normal: bool = False, table_tau: ArrayLike | None = None) -> np.ndarray:
+def kernel_row(
+    nd: Nondimensional,
+    *,
+    h: float = 0.0,
+    omega: float = 0.0,
+    forcing: float = FORCING_MOTOR_ANGLE,
+    paper_normal: bool = False,
+    table_tau: ArrayLike | None = None,
+) -> np.ndarray:
     """The one packer of a kernel parameter row: (NPAR,), or (NPAR + table size,) with a
     schedule.
 

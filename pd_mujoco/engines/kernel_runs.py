@@ -68,8 +68,9 @@ def _run_batch_parallel(y0, par, spp, n_transient, n_sample, lyap_d0, sections, 
         lyap[b] = _run_one(y0[b], par[b], spp, n_transient, n_sample, lyap_d0, sections[b], yend[b])
 
 
-def run_batch(y0: np.ndarray, par: np.ndarray, steps_per_period: int, n_transient: int, n_sample: int,
-              lyap_d0: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def run_batch(
+    y0: np.ndarray, par: np.ndarray, steps_per_period: int, n_transient: int, n_sample: int, lyap_d0: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Integrate a batch of independent runs and sample them once per excitation period.
 
     Args:
@@ -93,8 +94,9 @@ def run_batch(y0: np.ndarray, par: np.ndarray, steps_per_period: int, n_transien
     sections = np.empty((nb, n_sample + 1, 4))
     yend = np.empty((nb, YEND_NMIN + 1))
     lyap = np.empty(nb)
-    _run_batch_parallel(y0, par, int(steps_per_period), int(n_transient), int(n_sample),
-                        float(lyap_d0), sections, yend, lyap)
+    _run_batch_parallel(
+        y0, par, int(steps_per_period), int(n_transient), int(n_sample), float(lyap_d0), sections, yend, lyap
+    )
     return sections, yend[:, YEND_NMIN].copy(), lyap
 
 
@@ -151,8 +153,14 @@ def _run_blocks_parallel(y0, twin0, par, spp, n_sample, lyap_d0, sections, twin_
         _run_block_one(y0[b], twin0[b], par[b], spp, n_sample, lyap_d0, sections[b], twin_end[b], info[b])
 
 
-def run_blocks(y0: np.ndarray, par: np.ndarray, steps_per_period: int, n_periods: int, lyap_d0: float = 0.0,
-               twin0: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def run_blocks(
+    y0: np.ndarray,
+    par: np.ndarray,
+    steps_per_period: int,
+    n_periods: int,
+    lyap_d0: float = 0.0,
+    twin0: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Continue a batch of runs by one block of `n_periods` excitation periods from section
     states (phase 0, where the forcing repeats), with the Benettin twin carried over from
     the previous block, so that consecutive blocks make one run.
@@ -202,8 +210,9 @@ def _history(y0, p, dt, nsteps, out, stick):
     return mode[MODE_NMIN]
 
 
-def simulate_history(y0: ArrayLike, par: np.ndarray, steps_per_period: int,
-                     n_periods: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def simulate_history(
+    y0: ArrayLike, par: np.ndarray, steps_per_period: int, n_periods: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """One run recorded at every step: (tau (n,), states (n, 4), stick (n,) bool, n_min).
 
     n = n_periods * steps_per_period + 1; see `run_batch` for the arguments.
@@ -219,7 +228,8 @@ def simulate_history(y0: ArrayLike, par: np.ndarray, steps_per_period: int,
 
 def set_threads(n: int | None) -> None:
     """Use n numba threads for `run_batch` (None: all cores)."""
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS if n is None else max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    most = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+    numba.set_num_threads(most if n is None else max(1, min(int(n), most)))
 
 
 @contextlib.contextmanager

@@ -37,19 +37,31 @@ import mujoco.rollout
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..targets.excitation import Excitation
-from .mujoco.model import ContactSettings, Robot, build_model
 from ..params import Params
-from . import renamed_engine
-from .exact import NORMAL_FORCES
-from .mujoco.run import capture_mujoco_warnings, step_times
+from ..targets.excitation import Excitation
 from . import benettin as B
 from . import kernel as K
 from . import kernel_runs as KR
+from . import renamed_engine
+from .exact import NORMAL_FORCES
+from .mujoco.model import ContactSettings, Robot, build_model
+from .mujoco.run import capture_mujoco_warnings, step_times
 
-__all__ = ["Case", "SweepRun", "run_kernel", "run_reference", "run_mujoco", "SWEEP_ENGINES", "sweep_engine",
-           "NORMAL_FORCES", "kernel_params", "reference_params",
-           "mujoco_steps_per_period", "block_advance", "Block"]
+__all__ = [
+    "Case",
+    "SweepRun",
+    "run_kernel",
+    "run_reference",
+    "run_mujoco",
+    "SWEEP_ENGINES",
+    "sweep_engine",
+    "NORMAL_FORCES",
+    "kernel_params",
+    "reference_params",
+    "mujoco_steps_per_period",
+    "block_advance",
+    "Block",
+]
 
 #: The engines a sweep runs on: the numba kernel of Eq. 7 and MuJoCo (batched rollouts).
 SWEEP_ENGINES = ("kernel", "mujoco")
@@ -65,10 +77,10 @@ _QPOS, _QVEL = 1, 4
 class Block(NamedTuple):
     """What `advance` returns for the a runs it advanced by n periods."""
 
-    sections: np.ndarray       # (a, n + 1, d) states at the sections, row 0 the start
-    twin_end: np.ndarray       # (a, d) the Benettin twins at the last section (anything if no twin)
-    log_sum: np.ndarray        # (a,) sum over the periods of log(separation / d0) (0 without a twin)
-    n_min: np.ndarray          # (a,) smallest normal force N / (m g) over the block (inf: no floor)
+    sections: np.ndarray  # (a, n + 1, d) states at the sections, row 0 the start
+    twin_end: np.ndarray  # (a, d) the Benettin twins at the last section (anything if no twin)
+    log_sum: np.ndarray  # (a,) sum over the periods of log(separation / d0) (0 without a twin)
+    n_min: np.ndarray  # (a,) smallest normal force N / (m g) over the block (inf: no floor)
     first_liftoff: np.ndarray  # (a,) periods from the block's start to the first n < 0, NaN if none
 
 
@@ -110,9 +122,13 @@ class SweepRun:
 def kernel_params(case: Case) -> np.ndarray:
     """The kernel's parameter row (NPAR,) of a case (`kernel.kernel_row`)."""
     exc = case.excitation
-    return K.kernel_row(case.physical.nondimensional(), h=exc.h, omega=exc.omega,
-                        forcing=K.FORCING_TORQUE if exc.mode == "torque" else K.FORCING_MOTOR_ANGLE,
-                        paper_normal=case.normal_force == "paper")
+    return K.kernel_row(
+        case.physical.nondimensional(),
+        h=exc.h,
+        omega=exc.omega,
+        forcing=K.FORCING_TORQUE if exc.mode == "torque" else K.FORCING_MOTOR_ANGLE,
+        paper_normal=case.normal_force == "paper",
+    )
 
 
 #: The old name of `kernel_params`, kept for one release.
@@ -130,10 +146,19 @@ def sweep_engine(engine: str) -> str:
     return engine
 
 
-def run_kernel(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False,
-                  lyapunov: bool = False,
-                  theta0: float = -math.pi / 3, steps_per_period: int = 256, workers: int | None = None,
-                  progress: Callable[[int], None] | None = None, initial_states: ArrayLike | None = None) -> SweepRun:
+def run_kernel(
+    cases: Sequence[Case],
+    n_transient: int,
+    n_periods: int,
+    *,
+    continuation: bool = False,
+    lyapunov: bool = False,
+    theta0: float = -math.pi / 3,
+    steps_per_period: int = 256,
+    workers: int | None = None,
+    progress: Callable[[int], None] | None = None,
+    initial_states: ArrayLike | None = None,
+) -> SweepRun:
     """Run `cases` on the compiled kernel (see the module docstring).
 
     steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
@@ -167,9 +192,14 @@ def run_kernel(cases: Sequence[Case], n_transient: int, n_periods: int, *, conti
 run_reference = run_kernel
 
 
-def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_period: int = 256,
-                  workers: int | None = 1,
-                  contact: ContactSettings | None = None) -> Callable:
+def block_advance(
+    cases: Sequence[Case],
+    engine: str = "kernel",
+    *,
+    steps_per_period: int = 256,
+    workers: int | None = 1,
+    contact: ContactSettings | None = None,
+) -> Callable:
     """The `settle.settle` advance of `cases` on an engine: (index, states, twins, n, lyapunov)
     -> `settle.Block` for the cases `index`, from non-dimensional section states.
 
@@ -185,23 +215,29 @@ def block_advance(cases: Sequence[Case], engine: str = "kernel", *, steps_per_pe
 
         def advance(index, states, twins, n, lyapunov):
             with KR.threads(workers):
-                s, tw, log_sum, n_min, first = KR.run_blocks(states, par[index], steps_per_period, n,
-                                                            LYAPUNOV_D0 if lyapunov else 0.0, twins)
+                s, tw, log_sum, n_min, first = KR.run_blocks(
+                    states, par[index], steps_per_period, n, LYAPUNOV_D0 if lyapunov else 0.0, twins
+                )
             return Block(s, tw, log_sum, n_min, first)
+
         return advance
 
     full: dict[int, np.ndarray] = {}  # case index -> its MuJoCo state at the end of its last block
 
     def advance(index, states, twins, n, lyapunov):  # type: ignore[no-redef]
         sub = [cases[i] for i in index]
-        kw = {"initial_full_states": [full[i] for i in index]} if all(i in full for i in index) else \
-            {"initial_states": states}
+        kw = (
+            {"initial_full_states": [full[i] for i in index]}
+            if all(i in full for i in index)
+            else {"initial_states": states}
+        )
         run = run_mujoco(sub, 0, n, lyapunov=lyapunov, workers=workers, contact=contact, **kw)
         for i, state in zip(index, run.last_full_state):
             full[i] = state
         span = np.array([n * 2 * math.pi / c.excitation.omega for c in sub])
         log_sum = np.where(np.isfinite(run.lyapunov), run.lyapunov * span, 0.0)
         return Block(run.sections, run.sections[:, -1].copy(), log_sum, run.min_normal_force, run.first_liftoff)
+
     return advance
 
 
@@ -233,18 +269,32 @@ def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params
 
 def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
     """FULLPHYSICS rows (..., 7) = [t, x, z, theta, x', z', theta'] -> (..., 4) non-dimensional."""
-    return np.stack(params.nondimensional().state_to_tau(states[..., _QPOS + Robot.QPOS_THETA],
-                                                          states[..., _QVEL + Robot.QVEL_THETA],
-                                                          states[..., _QPOS + Robot.QPOS_X],
-                                                          states[..., _QVEL + Robot.QVEL_X]), axis=-1)
+    return np.stack(
+        params.nondimensional().state_to_tau(
+            states[..., _QPOS + Robot.QPOS_THETA],
+            states[..., _QVEL + Robot.QVEL_THETA],
+            states[..., _QPOS + Robot.QPOS_X],
+            states[..., _QVEL + Robot.QVEL_X],
+        ),
+        axis=-1,
+    )
 
 
-def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, continuation: bool = False,
-               lyapunov: bool = False,
-               theta0: float = -math.pi / 3, workers: int | None = None, chunk_steps: int = 2000,
-               contact: ContactSettings | None = None, progress: Callable[[int], None] | None = None,
-               initial_states: ArrayLike | None = None,
-               initial_full_states: Sequence[np.ndarray] | np.ndarray | None = None) -> SweepRun:
+def run_mujoco(
+    cases: Sequence[Case],
+    n_transient: int,
+    n_periods: int,
+    *,
+    continuation: bool = False,
+    lyapunov: bool = False,
+    theta0: float = -math.pi / 3,
+    workers: int | None = None,
+    chunk_steps: int = 2000,
+    contact: ContactSettings | None = None,
+    progress: Callable[[int], None] | None = None,
+    initial_states: ArrayLike | None = None,
+    initial_full_states: Sequence[np.ndarray] | np.ndarray | None = None,
+) -> SweepRun:
     """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);
@@ -280,8 +330,14 @@ def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, conti
     with mujoco.rollout.Rollout(nthread=nthread) as pool:
         for group in groups:
             gm = [models[i] for i in group]
-            init = np.stack([_initial_state(m, theta0) if starts is None else
-                             _initial_state(m, theta0, starts[i], cases[i].physical) for m, i in zip(gm, group)])
+            init = np.stack(
+                [
+                    _initial_state(m, theta0)
+                    if starts is None
+                    else _initial_state(m, theta0, starts[i], cases[i].physical)
+                    for m, i in zip(gm, group)
+                ]
+            )
             if initial_full_states is not None:
                 init = np.array([initial_full_states[i] for i in group], dtype=float)
                 init[:, 0] = 0.0  # the controls start at t = 0
@@ -289,8 +345,9 @@ def run_mujoco(cases: Sequence[Case], n_transient: int, n_periods: int, *, conti
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
                 init[0, _QPOS + Robot.QPOS_X] = 0.0
-            res = _rollout_group(pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov,
-                                 nthread, chunk_steps)
+            res = _rollout_group(
+                pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov, nthread, chunk_steps
+            )
             for k, i in enumerate(group):
                 sections[i], lyap[i], left[i] = res.sections[k], res.lyapunov[k], res.left_floor[k]
                 p = cases[i].physical
@@ -319,18 +376,20 @@ def _divergence(full: np.ndarray, cases, caught: list) -> ValueError:
         if bad.size:
             c = cases[b % len(cases)]
             p = ", ".join(f"{k}={v:g}" for k, v in c.physical.as_dict().items())
-            return ValueError(f"MuJoCo diverged at t = {t[bad[0]]:.6g} s on h = {c.excitation.h:g}, "
-                              f"omega = {c.excitation.omega:g} ({p}): {caught[0]}")
+            return ValueError(
+                f"MuJoCo diverged at t = {t[bad[0]]:.6g} s on h = {c.excitation.h:g}, "
+                f"omega = {c.excitation.omega:g} ({p}): {caught[0]}"
+            )
     return ValueError(f"MuJoCo warned during the sweep: {caught[0]}")
 
 
 class _GroupRun(NamedTuple):
     """One rollout group's results, per member b (B members)."""
 
-    sections: np.ndarray          # (B, n_periods + 1, 4) Eq. 7 sections
-    lyapunov: np.ndarray          # (B,) [1/tau], NaN where not measured
-    left_floor: np.ndarray        # (B,) bool
-    last_state: np.ndarray        # (B, nstate) the rollout state at the last section
+    sections: np.ndarray  # (B, n_periods + 1, 4) Eq. 7 sections
+    lyapunov: np.ndarray  # (B,) [1/tau], NaN where not measured
+    left_floor: np.ndarray  # (B,) bool
+    last_state: np.ndarray  # (B, nstate) the rollout state at the last section
     min_normal_force: np.ndarray  # (B,) smallest floor normal force [N]
     first_liftoff_step: np.ndarray  # (B,) first step off the floor (-1: none)
 
@@ -400,8 +459,9 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
                 elif done <= k_sec[b][-1]:
                     # Benettin's step (`benettin`): measured in the section coordinates, the
                     # whole MuJoCo state pulled back, the base's x set to the reference's
-                    d = B.separation(_to_section(ref, cases[b].physical), _to_section(twin, cases[b].physical),
-                                     B.SECTION_AXES)
+                    d = B.separation(
+                        _to_section(ref, cases[b].physical), _to_section(twin, cases[b].physical), B.SECTION_AXES
+                    )
                     log_sum[b] += math.log(d / LYAPUNOV_D0)
                     k_twin_last[b] = done
                     B.pull_back(ref, twin, LYAPUNOV_D0 / d, full_axes)
@@ -410,8 +470,12 @@ def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, 
     lyap = np.full(nb, np.nan)
     measured = k_twin_last > k_twin0  # (both -1 where the twin never started)
     if lyapunov and measured.any():
-        span = np.array([c.physical.nondimensional().time_to_tau((k_twin_last[b] - k_twin0[b]) * dts[b])
-                         for b, c in enumerate(cases)])  # [tau]
+        span = np.array(
+            [
+                c.physical.nondimensional().time_to_tau((k_twin_last[b] - k_twin0[b]) * dts[b])
+                for b, c in enumerate(cases)
+            ]
+        )  # [tau]
         lyap[measured] = log_sum[measured] / span[measured]
     # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
     # or the skid rose above the floor.

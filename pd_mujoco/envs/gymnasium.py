@@ -45,8 +45,8 @@ from numpy.typing import ArrayLike
 from .. import checks
 from ..engines.mujoco.model import ContactSettings
 from ..params import Params
-from . import suite
 from ..registration import GYMNASIUM_IDS, register_gymnasium_ids
+from . import suite
 
 __all__ = ["SuiteEnv", "LocomoteEnv", "TrackProfileEnv", "ExciteEnv", "IDS"]
 
@@ -76,10 +76,19 @@ class SuiteEnv(gymnasium.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / suite.CONTROL_TIMESTEP}
 
-    def __init__(self, task: str, system: str = "viscoelastic", task_kwargs: dict | None = None,
-                 environment_kwargs: dict | None = None, params: Params | None = None,
-                 contact: ContactSettings | None = None,
-                 render_mode: str | None = None, width: int = 640, height: int = 480, camera: str = "track"):
+    def __init__(
+        self,
+        task: str,
+        system: str = "viscoelastic",
+        task_kwargs: dict | None = None,
+        environment_kwargs: dict | None = None,
+        params: Params | None = None,
+        contact: ContactSettings | None = None,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+        camera: str = "track",
+    ):
         task_kwargs = dict(task_kwargs or {})
         if "random" in task_kwargs:
             raise ValueError("task_kwargs 'random' is not taken here; seed with env.reset(seed=...)")
@@ -87,17 +96,28 @@ class SuiteEnv(gymnasium.Env):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         checks.integer(width=width, height=height, minimum=1)
         self._task_random = np.random.RandomState()
-        self._env = suite.load(task, system, task_kwargs={**task_kwargs, "random": self._task_random},
-                               environment_kwargs=environment_kwargs, params=params, contact=contact)
+        self._env = suite.load(
+            task,
+            system,
+            task_kwargs={**task_kwargs, "random": self._task_random},
+            environment_kwargs=environment_kwargs,
+            params=params,
+            contact=contact,
+        )
         if camera not in [self._env.physics.model.id2name(i, "camera") for i in range(self._env.physics.model.ncam)]:
             raise ValueError(f"unknown camera {camera!r}")
         self.render_mode, self._width, self._height, self._camera = render_mode, width, height, camera
         self.metadata = {**self.metadata, "render_fps": 1.0 / self._env.control_timestep()}
         self.observation_space = spaces.Dict(
-            {name: _observation_box(name, spec.shape) for name, spec in self._env.observation_spec().items()})
+            {name: _observation_box(name, spec.shape) for name, spec in self._env.observation_spec().items()}
+        )
         a = self._env.action_spec()
-        self.action_space = spaces.Box(low=np.asarray(a.minimum, dtype=np.float64),
-                                       high=np.asarray(a.maximum, dtype=np.float64), shape=a.shape, dtype=np.float64)
+        self.action_space = spaces.Box(
+            low=np.asarray(a.minimum, dtype=np.float64),
+            high=np.asarray(a.maximum, dtype=np.float64),
+            shape=a.shape,
+            dtype=np.float64,
+        )
         self._episode_over = True
         self._closed = False
 
@@ -110,8 +130,9 @@ class SuiteEnv(gymnasium.Env):
     def _observation(timestep) -> dict[str, np.ndarray]:
         return {name: np.array(value, dtype=np.float64) for name, value in timestep.observation.items()}
 
-    def reset(self, *, seed: int | None = None,
-              options: dict | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Start an episode; `seed` fixes its start state (and those of the resets after it)."""
         super().reset(seed=seed)
         if seed is not None:
@@ -152,8 +173,8 @@ _ARGUMENTS = """
     | argument | default | meaning |
     | --- | --- | --- |
     | `system` | "viscoelastic" | "viscoelastic" or "pdc" (the same robot with k = c = 0) |
-    | `task_kwargs` | {} | the task's keywords (`pd_mujoco.envs.suite`), e.g. {"energy_weight": 0}; not "random": seed with `reset(seed=...)` |
-    | `environment_kwargs` | {} | `dm_control.rl.control.Environment`'s: `time_limit` [s] (10), `control_timestep` [s] (0.005) |
+    | `task_kwargs` | {} | the task's keywords (`pd_mujoco.envs.suite`), e.g. {"energy_weight": 0}; seed: `reset` |
+    | `environment_kwargs` | {} | `dm_control.rl.control.Environment`'s: `time_limit` [s] (10), `control_timestep` |
     | `params` | `Params.paper()` | the physical parameters (`pd_mujoco.Params`) |
     | `contact` | the model's | `pd_mujoco.engines.mujoco.model.ContactSettings` |
     | `render_mode` | None | None or "rgb_array" |
@@ -203,7 +224,8 @@ _PROGRESS_REWARD = """
 
 
 class LocomoteEnv(SuiteEnv):
-    __doc__ = """Move the base forward with the pendulum's motor torque, sparing energy.
+    __doc__ = (
+        """Move the base forward with the pendulum's motor torque, sparing energy.
 
     ## Description
     The viscoelastic pendulum-driven robot (or its PDC baseline): a base sliding on a floor
@@ -217,11 +239,17 @@ class LocomoteEnv(SuiteEnv):
     `task_kwargs={"torque_limit_Nm": L}` gives +/- L, else +/- 5 m g l
     (`pd_mujoco.envs.physics.default_torque_limit`, 0.74 N m at the paper's values).
     Actions outside are clipped.
-    """ + _OBSERVATIONS + _PROGRESS_REWARD + _START_AND_END + _ARGUMENTS + """
+    """
+        + _OBSERVATIONS
+        + _PROGRESS_REWARD
+        + _START_AND_END
+        + _ARGUMENTS
+        + """
     ## Version History
     - v0: first version (pd_mujoco 0.1.0); rewards moved into [0, 1] and their terms
       into `info` in the release after 0.1.0.
     """
+    )
 
     TASK = "locomote"
 
@@ -230,7 +258,8 @@ class LocomoteEnv(SuiteEnv):
 
 
 class TrackProfileEnv(SuiteEnv):
-    __doc__ = """Make the pendulum follow the Eq. 8 profile with the motor torque.
+    __doc__ = (
+        """Make the pendulum follow the Eq. 8 profile with the motor torque.
 
     ## Description
     The robot of `LocomoteEnv`; the goal is the angle theta_d(t) of the repaired
@@ -240,18 +269,24 @@ class TrackProfileEnv(SuiteEnv):
 
     ## Action Space
     As `LocomoteEnv`: u [N m] in the torque actuator's `ctrlrange`.
-    """ + _OBSERVATIONS + """    | reference | (2,) | theta_d [rad], theta_d' [rad/s] now | unbounded |
+    """
+        + _OBSERVATIONS
+        + """    | reference | (2,) | theta_d [rad], theta_d' [rad/s] now | unbounded |
     | cycle_phase | (2,) | cos, sin of 2 pi t / period | [-1, 1] |
 
     ## Rewards
     r = exp(-(theta - theta_d)^2 / (2 tracking_scale^2)) in [0, 1], at the end of each
     step; tracking_scale 0.05 rad by default (`task_kwargs`). `info`: "tracking_error"
     (theta - theta_d [rad]).
-    """ + _START_AND_END.replace("theta0 (default -pi/3 rad)", "the profile's start angle") + _ARGUMENTS + """
+    """
+        + _START_AND_END.replace("theta0 (default -pi/3 rad)", "the profile's start angle")
+        + _ARGUMENTS
+        + """
     ## Version History
     - v0: first version (pd_mujoco 0.1.0); the tracking error in `info` from the release
       after 0.1.0.
     """
+    )
 
     TASK = "track_profile"
 
@@ -260,7 +295,8 @@ class TrackProfileEnv(SuiteEnv):
 
 
 class ExciteEnv(SuiteEnv):
-    __doc__ = """Drive the viscoelastic joint's motor side (Section IV's excitation is one policy).
+    __doc__ = (
+        """Drive the viscoelastic joint's motor side (Section IV's excitation is one policy).
 
     ## Description
     The viscoelastic robot only (the PDC has no joint to drive: its first reset raises
@@ -274,13 +310,21 @@ class ExciteEnv(SuiteEnv):
     motor_angle actuator's `ctrlrange`: `task_kwargs={"angle_limit": L}` gives +/- L;
     without it the model's own range if it has one, else +/- 2.5 rad. Actions outside are
     clipped.
-    """ + _OBSERVATIONS + """    | motor | (2,) | theta_m [rad], theta_m' [rad/s] | unbounded |
-    """ + _PROGRESS_REWARD.replace("mean absolute actuator power", "mean absolute power of the motor side") + (
-        _START_AND_END + _ARGUMENTS + """
+    """
+        + _OBSERVATIONS
+        + """    | motor | (2,) | theta_m [rad], theta_m' [rad/s] | unbounded |
+    """
+        + _PROGRESS_REWARD.replace("mean absolute actuator power", "mean absolute power of the motor side")
+        + (
+            _START_AND_END
+            + _ARGUMENTS
+            + """
     ## Version History
     - v0: first version (pd_mujoco 0.1.0); rewards moved into [0, 1] and their terms
       into `info` in the release after 0.1.0.
-    """)
+    """
+        )
+    )
 
     TASK = "excite"
 

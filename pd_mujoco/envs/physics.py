@@ -38,8 +38,13 @@ class Physics(dm_mujoco.Physics):
     _step_energy = 0.0
 
     @classmethod
-    def from_params(cls, params: Params | None = None, system: str = "viscoelastic",
-                    contact: ContactSettings | None = None, torque_limit_Nm: float | None = None) -> "Physics":
+    def from_params(
+        cls,
+        params: Params | None = None,
+        system: str = "viscoelastic",
+        contact: ContactSettings | None = None,
+        torque_limit_Nm: float | None = None,
+    ) -> Physics:
         """Build from `pd_mujoco.engines.mujoco.model.build_model(params, system, contact=contact,
         torque_limit_Nm=...)`: the torque actuator's ctrlrange is +/- torque_limit_Nm [N m],
         by default `default_torque_limit(params)`."""

@@ -45,21 +45,19 @@ from __future__ import annotations
 
 import collections
 import math
-
 from typing import Any
 
 import mujoco
 import numpy as np
-from numpy.typing import ArrayLike
 from dm_control.rl import control
 from dm_control.suite import base
 from dm_env import specs
+from numpy.typing import ArrayLike
 
 from .. import checks
 from ..control import MujocoTracking, TrackingLaw
-from ..params import SYSTEMS
 from ..engines.mujoco.model import ContactSettings, Robot
-from ..params import Params
+from ..params import SYSTEMS, Params
 from ..renames import TORQUE_LIMIT, old_keyword
 from ..targets.eq8 import Profile
 from .physics import Physics
@@ -168,8 +166,10 @@ class _TorqueTask(_RobotTask):
         super().__init__(**kwargs)
 
     def _default_limit(self, physics: Physics) -> float:
-        raise ValueError("the model's torque actuator has no ctrlrange: build it with "
-                         "build_model(..., torque_limit_Nm=L) or give the task torque_limit_Nm=L")
+        raise ValueError(
+            "the model's torque actuator has no ctrlrange: build it with "
+            "build_model(..., torque_limit_Nm=L) or give the task torque_limit_Nm=L"
+        )
 
     def before_step(self, action: ArrayLike, physics: Physics) -> None:
         u = self._checked_action(action, self.action_spec(physics))
@@ -204,8 +204,13 @@ class _ProgressReward:
         s = 0.5 * (1.0 + math.tanh(v / self.speed_scale))
         e = 1.0 - math.tanh(power / self.power_scale)
         w = self.energy_weight
-        return {"reward": (2.0 * s + w * e) / (2.0 + w), "reward_forward": s, "reward_energy": e,
-                "forward_speed": v, "actuator_power": power}
+        return {
+            "reward": (2.0 * s + w * e) / (2.0 + w),
+            "reward_forward": s,
+            "reward_energy": e,
+            "forward_speed": v,
+            "actuator_power": power,
+        }
 
 
 class _ProgressTask(_RobotTask):
@@ -225,8 +230,9 @@ class _ProgressTask(_RobotTask):
         self._x_before, self._t_before = physics.base_position(), physics.data.time
 
     def get_reward(self, physics: Physics) -> float:
-        self.reward_terms = self.reward.terms(physics.base_position() - self._x_before, physics.step_energy(),
-                                              physics.data.time - self._t_before)
+        self.reward_terms = self.reward.terms(
+            physics.base_position() - self._x_before, physics.step_energy(), physics.data.time - self._t_before
+        )
         return self.reward_terms["reward"]
 
 
@@ -312,8 +318,9 @@ class TrackProfile(_TorqueTask):
 
     def __init__(self, profile: Profile | None = None, tracking_scale: float = 0.05, **kwargs: Any):
         self._tracking_scale = checks.positive(tracking_scale=tracking_scale)
-        self.profile = checks.instance(Profile, profile=Profile.designed_for(Params.paper()) if profile is None
-                                       else profile)
+        self.profile = checks.instance(
+            Profile, profile=Profile.designed_for(Params.paper()) if profile is None else profile
+        )
         super().__init__(theta0=-self.profile.theta0, **kwargs)
 
     def reward_range(self) -> tuple[float, float]:
@@ -352,8 +359,9 @@ class TrackingPolicy:
         law_kwargs: further `TrackingLaw` keywords (natural_frequency, damping_ratio, ...).
     """
 
-    def __init__(self, params: Params, profile: Profile | None = None, slip_speed: float | None = None,
-                 **law_kwargs: Any):
+    def __init__(
+        self, params: Params, profile: Profile | None = None, slip_speed: float | None = None, **law_kwargs: Any
+    ):
         law = TrackingLaw(params, profile, **law_kwargs)
         self.controller = MujocoTracking(law) if slip_speed is None else MujocoTracking(law, slip_speed)
 
@@ -365,9 +373,14 @@ class TrackingPolicy:
 TASKS = {"locomote": Locomote, "track_profile": TrackProfile, "excite": Excite}
 
 
-def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None = None,
-         environment_kwargs: dict | None = None, params: Params | None = None,
-         contact: ContactSettings | None = None) -> control.Environment:
+def load(
+    task_name: str,
+    system: str = "viscoelastic",
+    task_kwargs: dict | None = None,
+    environment_kwargs: dict | None = None,
+    params: Params | None = None,
+    contact: ContactSettings | None = None,
+) -> control.Environment:
     """A `dm_control.rl.control.Environment` running `task_name` on `system`.
 
     Args:
@@ -391,9 +404,15 @@ def load(task_name: str, system: str = "viscoelastic", task_kwargs: dict | None 
     if step is not None:
         step = checks.positive(control_timestep=step)
         if step > limit:
-            raise ValueError(f"control_timestep = {step!r} s exceeds time_limit = {limit!r} s: "
-                             "an episode would end after its first step")
+            raise ValueError(
+                f"control_timestep = {step!r} s exceeds time_limit = {limit!r} s: "
+                "an episode would end after its first step"
+            )
     task = TASKS[task_name](**(task_kwargs or {}))
-    physics = Physics.from_params(params, system, contact, torque_limit_Nm=getattr(task, "_limit", None)
-                                  if isinstance(task, _TorqueTask) else None)
+    physics = Physics.from_params(
+        params,
+        system,
+        contact,
+        torque_limit_Nm=getattr(task, "_limit", None) if isinstance(task, _TorqueTask) else None,
+    )
     return control.Environment(physics, task, **env_kwargs)

@@ -15,9 +15,28 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike
 
-__all__ = ["curve_point", "curve_values", "eq8_boundaries", "eq8_closure", "eq8_durations", "eq8_phase", "eq8_table",
-           "spline_table", "time_scaled", "peak_acceleration", "scaled_vector", "EQ8_FIELDS", "EQ8_TABLE_LEN", "FAMILY_EQ8", "FAMILY_SPLINE",
-           "TABLE_FAMILY", "TABLE_PERIOD", "n_pieces", "piece_bounds", "piece_point"]
+__all__ = [
+    "curve_point",
+    "curve_values",
+    "eq8_boundaries",
+    "eq8_closure",
+    "eq8_durations",
+    "eq8_phase",
+    "eq8_table",
+    "spline_table",
+    "time_scaled",
+    "peak_acceleration",
+    "scaled_vector",
+    "EQ8_FIELDS",
+    "EQ8_TABLE_LEN",
+    "FAMILY_EQ8",
+    "FAMILY_SPLINE",
+    "TABLE_FAMILY",
+    "TABLE_PERIOD",
+    "n_pieces",
+    "piece_bounds",
+    "piece_point",
+]
 
 
 FAMILY_EQ8, FAMILY_SPLINE = 0.0, 1.0
@@ -66,8 +85,15 @@ def eq8_table(x, out):
     if P2 >= P1 or T4 <= 0.0 or T6 < 0.0:
         return bad if bad > 0.0 else 1e-9
     d = (T1, T2, T3, T4, T5, T6, T7)
-    inc = (P1 * T1 * 2.0 / math.pi, P1 * T2, P2 * T3 + (P1 - P2) * T3 * 2.0 / math.pi, P2 * T4 / 2.0,
-           -P3 * T5 / 2.0, -P3 * T6, -P3 * T7 / 2.0)
+    inc = (
+        P1 * T1 * 2.0 / math.pi,
+        P1 * T2,
+        P2 * T3 + (P1 - P2) * T3 * 2.0 / math.pi,
+        P2 * T4 / 2.0,
+        -P3 * T5 / 2.0,
+        -P3 * T6,
+        -P3 * T7 / 2.0,
+    )
     out[TABLE_FAMILY] = FAMILY_EQ8
     out[_E_P] = P1
     out[_E_P + 1] = P2
@@ -87,12 +113,12 @@ def eq8_table(x, out):
 
 def eq8_durations(table: np.ndarray) -> tuple[float, ...]:
     """(T1, ..., T7) [s] of an eq8 table."""
-    return tuple(float(v) for v in table[_E_T:_E_T + 7])
+    return tuple(float(v) for v in table[_E_T : _E_T + 7])
 
 
 def eq8_boundaries(table: np.ndarray) -> np.ndarray:
     """(8,) phase start times of one cycle of an eq8 table, 0 .. period [s] (a copy)."""
-    return np.array(table[_E_B:_E_B + 8])
+    return np.array(table[_E_B : _E_B + 8])
 
 
 def eq8_phase(table: np.ndarray, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -102,7 +128,7 @@ def eq8_phase(table: np.ndarray, t: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     period = table[TABLE_PERIOD]
     cycle = np.floor(t / period)
     r = t - cycle * period
-    k = np.clip(np.searchsorted(table[_E_B:_E_B + 8], r, side="right") - 1, 0, 6)
+    k = np.clip(np.searchsorted(table[_E_B : _E_B + 8], r, side="right") - 1, 0, 6)
     return cycle.astype(int), k + 1
 
 
@@ -172,8 +198,11 @@ def piece_point(table, j, s):
         return a0 + P1 * s, P1, 0.0
     if j == 2:
         w3 = math.pi / (2.0 * T)
-        return (a0 + P2 * s + (P1 - P2) / w3 * math.sin(w3 * s), P2 + (P1 - P2) * math.cos(w3 * s),
-                -(P1 - P2) * w3 * math.sin(w3 * s))
+        return (
+            a0 + P2 * s + (P1 - P2) / w3 * math.sin(w3 * s),
+            P2 + (P1 - P2) * math.cos(w3 * s),
+            -(P1 - P2) * w3 * math.sin(w3 * s),
+        )
     if j == 3:
         return a0 + P2 * (s - s * s / (2.0 * T)), P2 * (1.0 - s / T), -P2 / T
     if j == 4:
@@ -224,13 +253,13 @@ def time_scaled(table: np.ndarray, rate: float) -> np.ndarray:
     out = np.array(table, dtype=float)
     out[TABLE_PERIOD] *= rate
     if out[TABLE_FAMILY] == FAMILY_EQ8:
-        out[_E_P:_E_P + 3] /= rate
-        out[_E_T:_E_T + 7] *= rate
-        out[_E_B:_E_B + 8] *= rate
+        out[_E_P : _E_P + 3] /= rate
+        out[_E_T : _E_T + 7] *= rate
+        out[_E_B : _E_B + 8] *= rate
     else:
         K = int(out[_S_K])
         out[_S_H] *= rate
-        out[_S_Y + K:_S_Y + 2 * K] /= rate ** 2
+        out[_S_Y + K : _S_Y + 2 * K] /= rate**2
     return out
 
 

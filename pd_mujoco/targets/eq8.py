@@ -57,8 +57,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import checks
 from ..params import Params
-from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve_values, eq8_boundaries, eq8_closure,
-                     eq8_durations, eq8_phase, eq8_table)
+from .curves import (
+    EQ8_FIELDS,
+    EQ8_TABLE_LEN,
+    TABLE_PERIOD,
+    curve_point,
+    curve_values,
+    eq8_boundaries,
+    eq8_closure,
+    eq8_durations,
+    eq8_phase,
+    eq8_table,
+)
 from .target import PENDULUM, CurveFace, Value
 
 __all__ = ["Profile", "critical_return_speed", "stick_ratio", "THETA_MAX_LIMIT", "DEFAULT_MARGIN", "PHASES"]
@@ -138,7 +148,7 @@ class Profile(CurveFace):
         object.__setattr__(self, "_table", table)
 
     @classmethod
-    def designed_for(cls, params: Params, **chosen: float) -> "Profile":
+    def designed_for(cls, params: Params, **chosen: float) -> Profile:
         """The profile of the `chosen` fields (the defaults for the others) whose return speed
         is designed for `params`: P3 = `critical_return_speed(params, ...)` * (1 - DEFAULT_MARGIN).
 
@@ -154,8 +164,10 @@ class Profile(CurveFace):
         try:
             critical = critical_return_speed(params, plain)
         except ValueError as e:
-            raise ValueError(f"Profile.P3 is not given and its default (the critical return speed) does not "
-                             f"exist: {e}; give P3 explicitly") from None
+            raise ValueError(
+                f"Profile.P3 is not given and its default (the critical return speed) does not "
+                f"exist: {e}; give P3 explicitly"
+            ) from None
         return dataclasses.replace(plain, P3=(1 - DEFAULT_MARGIN) * critical)
 
     # --- derived quantities ------------------------------------------------------------
@@ -251,7 +263,7 @@ class Profile(CurveFace):
         return d
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Profile":
+    def from_dict(cls, d: dict) -> Profile:
         """Inverse of `to_dict` (derived keys ignored; missing fields take their defaults,
         and a missing or null P3 is designed for `Params.paper()`, see `designed_for`)."""
         if not isinstance(d, dict):
@@ -269,11 +281,16 @@ class Profile(CurveFace):
         derived = profile.to_dict()
         for key in sorted({"T4", "T6", "period", "time_unit"} & set(d)):  # outputs, not inputs: must agree
             given, own = d[key], derived.get(key)
-            same = given == own or (isinstance(given, (int, float)) and isinstance(own, (int, float))
-                                    and math.isclose(given, own, rel_tol=1e-9, abs_tol=1e-12))
+            same = given == own or (
+                isinstance(given, (int, float))
+                and isinstance(own, (int, float))
+                and math.isclose(given, own, rel_tol=1e-9, abs_tol=1e-12)
+            )
             if not same:
-                raise ValueError(f"profile field {key!r} = {given!r} disagrees with the {own!r} the other fields "
-                                 f"give; it is derived, not an input: drop it or change the fields it comes from")
+                raise ValueError(
+                    f"profile field {key!r} = {given!r} disagrees with the {own!r} the other fields "
+                    f"give; it is derived, not an input: drop it or change the fields it comes from"
+                )
         return profile
 
 
@@ -296,8 +313,9 @@ def stick_ratio(params: Params, theta: ArrayLike, theta_dot: ArrayLike, theta_dd
         return np.where(cap > 0, np.abs(D) / np.where(cap > 0, cap, 1.0), np.inf)
 
 
-def critical_return_speed(params: Params, profile: Profile | None = None, *, margin: float = 0.0,
-                          samples: int = 4000) -> float:
+def critical_return_speed(
+    params: Params, profile: Profile | None = None, *, margin: float = 0.0, samples: int = 4000
+) -> float:
     """The largest P3 [rad/s] for which the base stays stationary in phases IV-VII.
 
     The paper's "critical boundary": with everything else of `profile` kept (its P3

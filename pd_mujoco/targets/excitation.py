@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import cast
 
 import numpy as np
-
 from numpy.typing import ArrayLike, NDArray
 
 from .. import checks
@@ -78,12 +77,14 @@ class Excitation:
         """MuJoCo control array (len(t), 3) in `pd_mujoco.engines.mujoco.model.CONTROLS` order."""
         return np.column_stack(self.inputs(np.atleast_1d(t), params))
 
-    def target(self, params: Params) -> "MotorAngleTarget":
+    def target(self, params: Params) -> MotorAngleTarget:
         """The motor-angle excitation at `params` as a `Target` (it drives the motor angle);
         a torque excitation prescribes no angle (ValueError)."""
         if self.mode != "motor_angle":
-            raise ValueError(f"Excitation.mode {self.mode!r} prescribes the motor torque, not an angle: only a "
-                             "'motor_angle' excitation is a Target (use Excitation.inputs for the torque)")
+            raise ValueError(
+                f"Excitation.mode {self.mode!r} prescribes the motor torque, not an angle: only a "
+                "'motor_angle' excitation is a Target (use Excitation.inputs for the torque)"
+            )
         return MotorAngleTarget(self, self.frequency(params))
 
 

@@ -43,12 +43,34 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..io import atomic_write
 from ..params import Params
+from .curves import (
+    EQ8_FIELDS,
+    EQ8_TABLE_LEN,
+    TABLE_PERIOD,
+    curve_point,
+    curve_values,
+    eq8_phase,
+    eq8_table,
+    spline_table,
+)
 from .eq8 import Profile
-from .curves import (EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, curve_values, eq8_phase, eq8_table,
-                     spline_table)
 from .target import MOTOR, PENDULUM, CurveFace, Value
 
-__all__ = ["Gait", "DESIGNS", "FAMILIES", "EQ8_FIELDS", "EQ8_BOUNDS", "SPLINE_PERIOD_BOUNDS", "SPLINE_KNOT_BOUNDS", "DEFAULT_KNOTS", "design_system", "design_params", "holding_torque", "THETA0_MIN", "check_kind"]
+__all__ = [
+    "Gait",
+    "DESIGNS",
+    "FAMILIES",
+    "EQ8_FIELDS",
+    "EQ8_BOUNDS",
+    "SPLINE_PERIOD_BOUNDS",
+    "SPLINE_KNOT_BOUNDS",
+    "DEFAULT_KNOTS",
+    "design_system",
+    "design_params",
+    "holding_torque",
+    "THETA0_MIN",
+    "check_kind",
+]
 
 
 DESIGNS = ("pdc", "viscoelastic", "series")
@@ -155,8 +177,9 @@ class Gait(CurveFace):
             unknown = sorted(set(self.parameters) - set(EQ8_FIELDS))
             missing = [n for n in EQ8_FIELDS if n not in self.parameters]
             if unknown or missing:
-                raise ValueError(f"eq8 gait parameters: unknown {unknown!r}, missing {missing!r}; "
-                                 f"expected {', '.join(EQ8_FIELDS)}")
+                raise ValueError(
+                    f"eq8 gait parameters: unknown {unknown!r}, missing {missing!r}; expected {', '.join(EQ8_FIELDS)}"
+                )
             x = np.array([_number(f"eq8 gait parameter {n}", self.parameters[n]) for n in EQ8_FIELDS])
             for n, v in zip(EQ8_FIELDS, x):
                 lo, hi = EQ8_BOUNDS[n]
@@ -165,14 +188,17 @@ class Gait(CurveFace):
             table = np.zeros(EQ8_TABLE_LEN)
             bad = eq8_table(x, table)
             if bad > 0:
-                raise ValueError(f"eq8 gait {dict(zip(EQ8_FIELDS, x.tolist()))} is infeasible: it needs P2 < P1 "
-                                 f"and a swing that reaches theta_max in phase IV and returns in phases V-VII "
-                                 f"(violation {bad:.3g})")
+                raise ValueError(
+                    f"eq8 gait {dict(zip(EQ8_FIELDS, x.tolist()))} is infeasible: it needs P2 < P1 "
+                    f"and a swing that reaches theta_max in phase IV and returns in phases V-VII "
+                    f"(violation {bad:.3g})"
+                )
             params = dict(zip(EQ8_FIELDS, x.tolist()))
         else:
             if set(self.parameters) != {"period", "knots"}:
-                raise ValueError(f"spline gait parameters must be exactly 'period' and 'knots', got "
-                                 f"{sorted(self.parameters)!r}")
+                raise ValueError(
+                    f"spline gait parameters must be exactly 'period' and 'knots', got {sorted(self.parameters)!r}"
+                )
             T = _number("spline gait period", self.parameters["period"])
             lo, hi = SPLINE_PERIOD_BOUNDS
             if not lo <= T <= hi:
@@ -193,12 +219,12 @@ class Gait(CurveFace):
 
     # --- construction ------------------------------------------------------------------
     @classmethod
-    def from_profile(cls, profile: Profile, design: str = "viscoelastic") -> "Gait":
+    def from_profile(cls, profile: Profile, design: str = "viscoelastic") -> Gait:
         """The eq8 gait of an existing `Profile` (its P3 made explicit)."""
         return cls("eq8", design, {n: getattr(profile, n) for n in EQ8_FIELDS})
 
     @classmethod
-    def default(cls, design: str, family: str = "eq8", knots: int = DEFAULT_KNOTS) -> "Gait":
+    def default(cls, design: str, family: str = "eq8", knots: int = DEFAULT_KNOTS) -> Gait:
         """The design's reference gait: the default Eq. 8 profile
         (`Profile.designed_for(Params.paper())`); for the spline family, the spline through
         that profile's angle at `knots` equally spaced times of its period."""
@@ -254,7 +280,7 @@ class Gait(CurveFace):
         return np.array([self.parameters["period"], *self.parameters["knots"]])
 
     @classmethod
-    def from_vector(cls, family: str, design: str, x: Sequence[float] | np.ndarray) -> "Gait":
+    def from_vector(cls, family: str, design: str, x: Sequence[float] | np.ndarray) -> Gait:
         """Inverse of `vector`."""
         x = [float(v) for v in x]
         if family == "eq8":
@@ -264,18 +290,16 @@ class Gait(CurveFace):
     # --- JSON ----------------------------------------------------------------------------
     def to_dict(self) -> dict:
         """{"family", "design", "period" [s], "parameters"} (JSON-able)."""
-        return {"family": self.family, "design": self.design, "period": self.period,
-                "parameters": self.parameters}
+        return {"family": self.family, "design": self.design, "period": self.period, "parameters": self.parameters}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Gait":
+    def from_dict(cls, d: dict) -> Gait:
         """Inverse of `to_dict` ("period" is derived and checked against the parameters)."""
         if not isinstance(d, dict):
             raise ValueError(f"a gait must be a JSON object, got {type(d).__name__}")
         unknown = sorted(set(d) - {"family", "design", "period", "parameters", "claimed"})
         if unknown:
-            raise ValueError(f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters, "
-                             "claimed")
+            raise ValueError(f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters, claimed")
         if "claimed" in d and not isinstance(d["claimed"], dict):
             raise ValueError(f"gait field 'claimed' must be an object, got {type(d['claimed']).__name__}")
         missing = [k for k in ("family", "design", "parameters") if k not in d]
@@ -306,7 +330,7 @@ class Gait(CurveFace):
         return d.get("claimed") if isinstance(d, dict) else None
 
     @classmethod
-    def load(cls, path: str | Path) -> "Gait":
+    def load(cls, path: str | Path) -> Gait:
         """Read a gait JSON file; a missing, unreadable or malformed file raises ValueError."""
         try:
             d = json.loads(Path(path).read_text())

@@ -31,7 +31,9 @@ def target_from_dict(d: dict, params: Params | None = None) -> Target:
         target = Excitation(**spec).target(params)
         period = d.get("period", target.period)
         if not isinstance(period, (int, float)) or abs(period - target.period) > 1e-9 * target.period:
-            raise ValueError(f"excitation period = {period!r} s disagrees with the {target.period!r} s of its "
-                             "h, omega and the run's params")
+            raise ValueError(
+                f"excitation period = {period!r} s disagrees with the {target.period!r} s of its "
+                "h, omega and the run's params"
+            )
         return target
     return Profile.from_dict(d)

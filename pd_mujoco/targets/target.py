@@ -103,8 +103,10 @@ def check_target(target: object, where: str = "target") -> Target:
     """`target` if it is a `Target` whose `drives` is one of `DRIVES`, else one ValueError
     naming it."""
     if not isinstance(target, Target):
-        raise ValueError(f"{where} must be a pd_mujoco.targets.Target (an Eq. 8 Profile, a Gait or an excitation's "
-                         f"target), got {type(target).__name__}")
+        raise ValueError(
+            f"{where} must be a pd_mujoco.targets.Target (an Eq. 8 Profile, a Gait or an excitation's "
+            f"target), got {type(target).__name__}"
+        )
     if target.drives not in DRIVES:
         raise ValueError(f"{where}.drives must be one of {DRIVES}, got {target.drives!r}")
     return target

@@ -32,14 +32,13 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from . import _gl
 from ..engines.mujoco.model import Robot, build_model
 from ..io import atomic_path, atomic_write
-from ..params import SYSTEMS
 from ..runs import RUN_LABELS
 from ..targets.eq8 import PHASES
 from ..targets.target import Target, check_target
 from ..trajectory import Trajectory
+from . import _gl
 
 __all__ = [
     "CAMERAS",
@@ -99,8 +98,9 @@ def _check_output(path, suffix: str) -> Path:
     return path
 
 
-def check_video_args(path: str | Path, *, fps: float = 30, width: int = 640, height: int = 480,
-                     camera: str = "track") -> None:
+def check_video_args(
+    path: str | Path, *, fps: float = 30, width: int = 640, height: int = 480, camera: str = "track"
+) -> None:
     """Raise one `ValueError` naming the first bad argument of a video request.
 
     Sizes must be positive and even (h264's 4:2:0 chroma), fps positive, the camera one of
@@ -150,7 +150,7 @@ def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False, bott
     box_h = min(h, sum(b.shape[0] for b in bitmaps) + gap * (len(bitmaps) - 1) + 2 * pad)
     x0 = w - box_w if right else 0
     y0 = h - box_h if bottom else 0
-    region = image[y0:y0 + box_h, x0:x0 + box_w].astype(np.float32)
+    region = image[y0 : y0 + box_h, x0 : x0 + box_w].astype(np.float32)
     region *= 0.45  # darken behind the text
     y = pad
     for alpha in bitmaps:
@@ -158,10 +158,10 @@ def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False, bott
         if bh <= 0 or bw <= 0:
             break
         a = alpha[:bh, :bw, None]
-        patch = region[y:y + bh, pad:pad + bw]
-        region[y:y + bh, pad:pad + bw] = patch * (1.0 - a) + 255.0 * a
+        patch = region[y : y + bh, pad : pad + bw]
+        region[y : y + bh, pad : pad + bw] = patch * (1.0 - a) + 255.0 * a
         y += alpha.shape[0] + gap
-    image[y0:y0 + box_h, x0:x0 + box_w] = region.astype(np.uint8)
+    image[y0 : y0 + box_h, x0 : x0 + box_w] = region.astype(np.uint8)
 
 
 def _phase_of(profile: Target | None, t: float):
@@ -198,9 +198,19 @@ class TrajectoryRenderer:
     or call `close()`, to free the OpenGL context.
     """
 
-    def __init__(self, trajectory: Trajectory, *, width: int = 640, height: int = 480, camera: str = "track",
-                 trace: bool = True, overlay: bool = True, profile: Target | None = None,
-                 label: str | None = None, shadows: bool = True):
+    def __init__(
+        self,
+        trajectory: Trajectory,
+        *,
+        width: int = 640,
+        height: int = 480,
+        camera: str = "track",
+        trace: bool = True,
+        overlay: bool = True,
+        profile: Target | None = None,
+        label: str | None = None,
+        shadows: bool = True,
+    ):
         if not isinstance(trajectory, Trajectory) or len(trajectory) == 0:
             raise ValueError("trajectory must be a non-empty pd_mujoco.trajectory.Trajectory")
         if profile is not None:
@@ -229,7 +239,7 @@ class TrajectoryRenderer:
             self._renderer.close()
             self._renderer = None
 
-    def __enter__(self) -> "TrajectoryRenderer":
+    def __enter__(self) -> TrajectoryRenderer:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -270,8 +280,13 @@ class TrajectoryRenderer:
                 continue  # a standing base: no segment (a zero-length connector has no axis)
             geom = scene.geoms[scene.ngeom]
             mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
-            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, _TRACE_WIDTH_PX,
-                                 np.array([a, _TRACE_Y, _TRACE_Z]), np.array([b, _TRACE_Y, _TRACE_Z]))
+            mujoco.mjv_connector(
+                geom,
+                mujoco.mjtGeom.mjGEOM_LINE,
+                _TRACE_WIDTH_PX,
+                np.array([a, _TRACE_Y, _TRACE_Z]),
+                np.array([b, _TRACE_Y, _TRACE_Z]),
+            )
             scene.ngeom += 1
 
     def frame(self, t: float) -> np.ndarray:
@@ -355,9 +370,18 @@ def _panel_widths(width: int, n: int) -> list[int]:
     return [each] * (n - 1) + [width - each * (n - 1)]
 
 
-def write_run_video(trajectories: dict[str, Trajectory], path: str | Path, *, fps: float = 30, width: int = 640,
-                    height: int = 480, camera: str = "track", profile: Target | None = None,
-                    trace: bool = True, shadows: bool = True) -> Path:
+def write_run_video(
+    trajectories: dict[str, Trajectory],
+    path: str | Path,
+    *,
+    fps: float = 30,
+    width: int = 640,
+    height: int = 480,
+    camera: str = "track",
+    profile: Target | None = None,
+    trace: bool = True,
+    shadows: bool = True,
+) -> Path:
     """Write an mp4 of one run (one view) or of two systems side by side (labelled panels).
 
     Args:
@@ -377,8 +401,10 @@ def write_run_video(trajectories: dict[str, Trajectory], path: str | Path, *, fp
     """
     check_video_args(path, fps=fps, width=width, height=height, camera=camera)
     if not isinstance(trajectories, dict) or not 1 <= len(trajectories) <= 2:
-        raise ValueError(f"trajectories must be a dict of one or two runs, got {type(trajectories).__name__} "
-                         f"of {len(trajectories) if hasattr(trajectories, '__len__') else '?'}")
+        raise ValueError(
+            f"trajectories must be a dict of one or two runs, got {type(trajectories).__name__} "
+            f"of {len(trajectories) if hasattr(trajectories, '__len__') else '?'}"
+        )
     unknown = [s for s in trajectories if s not in RUN_LABELS]
     if unknown:
         raise ValueError(f"unknown run label {unknown[0]!r}; known: {RUN_LABELS}")
@@ -390,9 +416,18 @@ def write_run_video(trajectories: dict[str, Trajectory], path: str | Path, *, fp
     renderers = []
     try:
         for system, w in zip(systems, widths):
-            renderers.append(TrajectoryRenderer(
-                trajectories[system], width=w, height=height, camera=camera, trace=trace, profile=profile,
-                label=SYSTEM_LABELS[system] if len(systems) > 1 else None, shadows=shadows))
+            renderers.append(
+                TrajectoryRenderer(
+                    trajectories[system],
+                    width=w,
+                    height=height,
+                    camera=camera,
+                    trace=trace,
+                    profile=profile,
+                    label=SYSTEM_LABELS[system] if len(systems) > 1 else None,
+                    shadows=shadows,
+                )
+            )
 
         def frames() -> Iterator[np.ndarray]:
             for t in times:
@@ -405,8 +440,9 @@ def write_run_video(trajectories: dict[str, Trajectory], path: str | Path, *, fp
             r.close()
 
 
-def write_stills(trajectory: Trajectory, times: Iterable[float], directory: str | Path, *, prefix: str = "still",
-                 **view: Any) -> list[Path]:
+def write_stills(
+    trajectory: Trajectory, times: Iterable[float], directory: str | Path, *, prefix: str = "still", **view: Any
+) -> list[Path]:
     """Write PNG stills of a run at the given times [s]; return their paths.
 
     Files are named `<prefix>_<system>_t<time>s.png` in `directory` (which must exist);

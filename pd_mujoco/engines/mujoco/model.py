@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -53,8 +52,6 @@ CONTROLS = ("torque", "motor_angle", "motor_rate")
 
 #: Where the pendulum is hinged on the base, above the base origin [m] (cosmetic).
 _PIVOT_HEIGHT = 0.06
-
-
 
 
 #: Largest friction damping times the timestep that the step resolves (see `ContactSettings`).
@@ -120,17 +117,27 @@ class ContactSettings:
             if tc < 2 * self.timestep:
                 raise ValueError(f"solref_timeconst must be >= 2 * timestep = {2 * self.timestep!r} s, got {tc!r}")
         elif not (tc < 0 and dr < 0):
-            raise ValueError(f"solref_timeconst and solref_dampratio must be both positive (time constant, damping "
-                             f"ratio) or both negative (-stiffness, -damping), got {tc!r}, {dr!r}")
+            raise ValueError(
+                f"solref_timeconst and solref_dampratio must be both positive (time constant, damping "
+                f"ratio) or both negative (-stiffness, -damping), got {tc!r}, {dr!r}"
+            )
         if not isinstance(self.solimp, (tuple, list)) or len(self.solimp) != 5:
             raise ValueError(f"solimp must be 5 numbers (dmin, dmax, width, midpoint, power), got {self.solimp!r}")
-        solimp = checks.finite(**{f"solimp {name}": v for name, v in
-                                  zip(("dmin", "dmax", "width", "midpoint", "power"), self.solimp)})
+        solimp = checks.finite(
+            **{f"solimp {name}": v for name, v in zip(("dmin", "dmax", "width", "midpoint", "power"), self.solimp)}
+        )
         dmin, dmax, width, mid, power = solimp
-        if not (mujoco.mjMINIMP <= dmin <= mujoco.mjMAXIMP and mujoco.mjMINIMP <= dmax <= mujoco.mjMAXIMP
-                and width > 0 and 0 < mid < 1 and power >= 1):
-            raise ValueError(f"solimp {solimp!r} out of range: need {mujoco.mjMINIMP} <= dmin, dmax <= "
-                             f"{mujoco.mjMAXIMP}, width > 0, 0 < midpoint < 1, power >= 1")
+        if not (
+            mujoco.mjMINIMP <= dmin <= mujoco.mjMAXIMP
+            and mujoco.mjMINIMP <= dmax <= mujoco.mjMAXIMP
+            and width > 0
+            and 0 < mid < 1
+            and power >= 1
+        ):
+            raise ValueError(
+                f"solimp {solimp!r} out of range: need {mujoco.mjMINIMP} <= dmin, dmax <= "
+                f"{mujoco.mjMAXIMP}, width > 0, 0 < midpoint < 1, power >= 1"
+            )
         object.__setattr__(self, "solimp", solimp)
         checks.non_negative(friction_damping=self.friction_damping)
         checks.one_of(("elliptic", "pyramidal"), cone=self.cone)
@@ -142,21 +149,28 @@ class ContactSettings:
             raise ValueError(f"impratio must be >= 1, got {self.impratio!r}")
 
     @classmethod
-    def precise(cls) -> "ContactSettings":
+    def precise(cls) -> ContactSettings:
         """The default at half the timestep (normal row 0.5 ms) with friction damping 1500 1/s:
         less creep at most step counts, at about half the speed (models/README.md)."""
         return cls(timestep=0.00025, solref_timeconst=0.0005, friction_damping=1500.0)
 
     @classmethod
-    def overdamped(cls) -> "ContactSettings":
+    def overdamped(cls) -> ContactSettings:
         """The earlier default: MuJoCo's usual impedance with a heavily over-damped solref
         (6 ms, dampratio 15) that its frictional rows share, impratio 10, 10 noslip
         iterations (kept as the baseline of `benchmarks/bench_contact.py`)."""
-        return cls(solref_timeconst=0.006, solref_dampratio=15.0, solimp=(0.9, 0.95, 0.001, 0.5, 2.0), friction_damping=0.0,
-                   impratio=10.0, noslip_iterations=10, diagexact=False)
+        return cls(
+            solref_timeconst=0.006,
+            solref_dampratio=15.0,
+            solimp=(0.9, 0.95, 0.001, 0.5, 2.0),
+            friction_damping=0.0,
+            impratio=10.0,
+            noslip_iterations=10,
+            diagexact=False,
+        )
 
     @classmethod
-    def preset(cls, name: str) -> "ContactSettings":
+    def preset(cls, name: str) -> ContactSettings:
         """A named setting: "default" (`ContactSettings()`), "precise" or "overdamped"."""
         if name not in CONTACT_PRESETS:
             raise ValueError(f"unknown contact preset {name!r}; known: {', '.join(CONTACT_PRESETS)}")
@@ -260,8 +274,9 @@ def build_model(
     contact = ContactSettings() if contact is None else contact
     if timestep is not None:
         tc = contact.solref_timeconst
-        contact = dataclasses.replace(contact, timestep=float(timestep),
-                                      solref_timeconst=max(tc, 2 * float(timestep)) if tc > 0 else tc)
+        contact = dataclasses.replace(
+            contact, timestep=float(timestep), solref_timeconst=max(tc, 2 * float(timestep)) if tc > 0 else tc
+        )
     spec = build_spec(params, system, contact)
     limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "build_model")
     if limit is not None:

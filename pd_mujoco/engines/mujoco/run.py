@@ -36,12 +36,19 @@ import mujoco
 import numpy as np
 
 from ... import checks
-from .model import ContactSettings, Robot, build_model
 from ...params import Params
 from ...trajectory import Divergence, Trajectory
+from .model import ContactSettings, Robot, build_model
 
-__all__ = ["simulate_mujoco", "step_times", "Inputs", "Controller", "SimulationDiverged", "ROW_BYTES",
-           "capture_mujoco_warnings"]
+__all__ = [
+    "simulate_mujoco",
+    "step_times",
+    "Inputs",
+    "Controller",
+    "SimulationDiverged",
+    "ROW_BYTES",
+    "capture_mujoco_warnings",
+]
 
 #: Open-loop inputs: t [s] -> (u [N m], theta_m [rad], theta_m_dot [rad/s]).
 Inputs = Callable[[float], tuple]
@@ -55,11 +62,16 @@ ROW_BYTES = 11 * 8 + 1
 #: Largest |control| MuJoCo accepts; larger (or NaN) controls it zeroes with a warning.
 _MAXVAL = mujoco.mjMAXVAL
 #: The robot's degrees of freedom (qpos = qvel indices), in words.
-_DOF_WORDS = {Robot.QPOS_X: ("base position x", "base velocity x'", "base acceleration x''"),
-              Robot.QPOS_Z: ("base height z", "base vertical velocity z'", "base vertical acceleration z''"),
-              Robot.QPOS_THETA: ("pendulum angle theta", "pendulum rate theta'", "pendulum acceleration theta''")}
-_BAD_STATE = {mujoco.mjtWarning.mjWARN_BADQPOS: 0, mujoco.mjtWarning.mjWARN_BADQVEL: 1,
-              mujoco.mjtWarning.mjWARN_BADQACC: 2}
+_DOF_WORDS = {
+    Robot.QPOS_X: ("base position x", "base velocity x'", "base acceleration x''"),
+    Robot.QPOS_Z: ("base height z", "base vertical velocity z'", "base vertical acceleration z''"),
+    Robot.QPOS_THETA: ("pendulum angle theta", "pendulum rate theta'", "pendulum acceleration theta''"),
+}
+_BAD_STATE = {
+    mujoco.mjtWarning.mjWARN_BADQPOS: 0,
+    mujoco.mjtWarning.mjWARN_BADQVEL: 1,
+    mujoco.mjtWarning.mjWARN_BADQACC: 2,
+}
 
 
 class SimulationDiverged(ValueError):
@@ -99,8 +111,7 @@ def _divergence(model: mujoco.MjModel, data: mujoco.MjData, time: float, caught:
     stat = data.warning[mujoco.mjtWarning.mjWARN_BADCTRL]
     if stat.number:
         name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, stat.lastinfo)
-        return Divergence(time, f"the controller set control {name!r} to NaN, infinity or a value "
-                                f"beyond {_MAXVAL:g}")
+        return Divergence(time, f"the controller set control {name!r} to NaN, infinity or a value beyond {_MAXVAL:g}")
     return Divergence(time, f"MuJoCo warned: {caught[0]}")
 
 
@@ -110,10 +121,12 @@ def _checked_inputs(values, t: float) -> tuple:
         if abs(u) < _MAXVAL and abs(theta_m) < _MAXVAL and abs(theta_m_dot) < _MAXVAL:
             return u, theta_m, theta_m_dot
     except (TypeError, ValueError):
-        raise ValueError(f"inputs({t:.6g}) must return three numbers (u, theta_m, theta_m_dot), "
-                         f"got {values!r}") from None
-    raise ValueError(f"inputs({t:.6g}) returned {values!r}: each value must be finite and below "
-                     f"{_MAXVAL:g} in magnitude")
+        raise ValueError(
+            f"inputs({t:.6g}) must return three numbers (u, theta_m, theta_m_dot), got {values!r}"
+        ) from None
+    raise ValueError(
+        f"inputs({t:.6g}) returned {values!r}: each value must be finite and below {_MAXVAL:g} in magnitude"
+    )
 
 
 def step_times(first_step: int, nsteps: int, timestep: float) -> np.ndarray:
@@ -180,8 +193,11 @@ def simulate_mujoco(
     dt = model.opt.timestep
     nsteps = int(round(duration / dt))
     nrec = nsteps // record_every + 1
-    checks.check_memory(nrec * ROW_BYTES, f"a {duration:g} s MuJoCo run recording {nrec:.4g} rows "
-                        f"({dt:g} s steps)", "shorten it or keep fewer rows (record_every)")
+    checks.check_memory(
+        nrec * ROW_BYTES,
+        f"a {duration:g} s MuJoCo run recording {nrec:.4g} rows ({dt:g} s steps)",
+        "shorten it or keep fewer rows (record_every)",
+    )
     robot = Robot(model)
     robot.reset(theta=theta0, theta_dot=theta_dot0, x=x0, x_dot=x_dot0)
     data = robot.data
@@ -193,16 +209,25 @@ def simulate_mujoco(
     with capture_mujoco_warnings() as caught:
         for i in range(nsteps + 1):
             t = data.time
-            robot.set_controls(*(_checked_inputs(inputs(t + half_step), t + half_step) if inputs is not None
-                                 else zero))
+            robot.set_controls(*(_checked_inputs(inputs(t + half_step), t + half_step) if inputs is not None else zero))
             if controller is not None:
                 controller(model, data)
             if i % record_every == 0:
                 mujoco.mj_forward(model, data)
                 ctrl = data.ctrl
-                rec[r] = (t, robot.theta, robot.theta_dot, robot.x, robot.x_dot, ctrl[Robot.CTRL_TORQUE],
-                          ctrl[Robot.CTRL_MOTOR_ANGLE], ctrl[Robot.CTRL_MOTOR_RATE], robot.normal_force,
-                          robot.friction_force, robot.sticks)
+                rec[r] = (
+                    t,
+                    robot.theta,
+                    robot.theta_dot,
+                    robot.x,
+                    robot.x_dot,
+                    ctrl[Robot.CTRL_TORQUE],
+                    ctrl[Robot.CTRL_MOTOR_ANGLE],
+                    ctrl[Robot.CTRL_MOTOR_RATE],
+                    robot.normal_force,
+                    robot.friction_force,
+                    robot.sticks,
+                )
                 r += 1
             if i < nsteps:
                 mujoco.mj_step(model, data)
@@ -212,8 +237,9 @@ def simulate_mujoco(
                 break
             if on_step is not None:
                 on_step(i, nsteps)
-    traj = Trajectory.from_array(rec[:r], params.for_system(system), system=system, engine="mujoco",
-                                 divergence=divergence)
+    traj = Trajectory.from_array(
+        rec[:r], params.for_system(system), system=system, engine="mujoco", divergence=divergence
+    )
     if divergence is not None and on_divergence == "raise":
         raise SimulationDiverged(divergence, traj)
     return traj
