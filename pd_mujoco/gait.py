@@ -1,7 +1,7 @@
 """Deprecated: split into `pd_mujoco.targets.gait`, `pd_mujoco.targets.curves`; this alias goes
 in the next release."""
 
-# one-house shim: written by tools_move/move.py
+# one-house shim (issue 21): an old import path, kept for one release
 import warnings as _warnings
 
 from .targets.curves import (

@@ -1,7 +1,7 @@
 """Deprecated: split into `pd_mujoco.design.gait_eval`, `pd_mujoco.design.cycles`,
 `pd_mujoco.design.series_cycles`; this alias goes in the next release."""
 
-# one-house shim: written by tools_move/move.py
+# one-house shim (issue 21): an old import path, kept for one release
 import warnings as _warnings
 
 from .design.cycles import MAX_CYCLES, VELOCITY_TOL, prescribed_cycle, prescribed_steady

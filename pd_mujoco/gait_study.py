@@ -1,7 +1,7 @@
 """Deprecated: split into `pd_mujoco.design.study`, `pd_mujoco.design.study_files`; this alias
 goes in the next release."""
 
-# one-house shim: written by tools_move/move.py
+# one-house shim (issue 21): an old import path, kept for one release
 import warnings as _warnings
 
 from .design.study import Level, Study, claims, gait_file_name, run_study, summary

@@ -1,7 +1,7 @@
 """Deprecated: split into `pd_mujoco.design.problem`, `pd_mujoco.design.optimize`,
 `pd_mujoco.design.mujoco_check`; this alias goes in the next release."""
 
-# one-house shim: written by tools_move/move.py
+# one-house shim (issue 21): an old import path, kept for one release
 import warnings as _warnings
 
 from .design.mujoco_check import MujocoCheck, mujoco_check, rest_state

@@ -1,6 +1,6 @@
 """Deprecated: moved to `pd_mujoco.viz.render`; this alias goes in the next release."""
 
-# one-house shim: written by tools_move/move.py
+# one-house shim (issue 21): an old import path, kept for one release
 import sys as _sys
 import warnings as _warnings
 

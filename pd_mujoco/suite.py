@@ -1,7 +1,7 @@
 """Deprecated: split into `pd_mujoco.envs.suite`, `pd_mujoco.envs.physics`; this alias goes in
 the next release."""
 
-# one-house shim: written by tools_move/move.py
+# one-house shim (issue 21): an old import path, kept for one release
 import warnings as _warnings
 
 from .envs.physics import Physics

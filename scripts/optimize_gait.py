@@ -2,7 +2,6 @@
 
 The command lives in `pd_mujoco.cli.optimize_gait`; this file runs it from a checkout."""
 
-# one-house shim: written by tools_move/move.py
 import sys
 
 from pd_mujoco.cli.optimize_gait import main

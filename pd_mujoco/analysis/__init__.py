@@ -17,8 +17,6 @@ May import: the base modules, targets, engines, control (data flows params -> ta
 engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 """
 
-# one-house wing: written by tools_move/move.py
-
 from ..engines.sweeps import Case, run_kernel, run_mujoco, run_reference
 from .bifurcation import (
     PAPER_RANGES,

@@ -1,7 +1,7 @@
 """Deprecated: split into `pd_mujoco.engines.kernel`, `pd_mujoco.engines.kernel_runs`; this
 alias goes in the next release."""
 
-# one-house shim: written by tools_move/move.py
+# one-house shim (issue 21): an old import path, kept for one release
 import warnings as _warnings
 
 from ..engines.kernel import (

@@ -50,7 +50,6 @@ atlas ends identical to an uninterrupted one.
 May import: the base modules, targets, engines, control, analysis (data flows params ->
 targets -> engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 """
-# one-house wing: written by tools_move/move.py
 
 from .compute import compute_chunk, compute_part, engine_check, warm_kernel
 from .plots import plot_shares, plot_slice, slice_title

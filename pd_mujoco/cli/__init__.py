@@ -51,7 +51,6 @@ atlas); threads in one process are `--threads` (bifurcation).
 May import: everything (data flows params -> targets -> engines -> control -> analysis /
 design / atlas -> envs / viz -> cli).
 """
-# one-house wing: written by tools_move/move.py
 
 from ..folders import (
     MARKER,

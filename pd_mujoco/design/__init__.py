@@ -3,5 +3,3 @@
 May import: the base modules, targets, engines, control, analysis (data flows params ->
 targets -> engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 """
-
-# one-house wing: written by tools_move/move.py

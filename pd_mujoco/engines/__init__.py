@@ -7,8 +7,6 @@ May import: the base modules and targets (data flows params -> targets -> engine
 -> analysis / design / atlas -> envs / viz -> cli).
 """
 
-# one-house wing: written by tools_move/move.py
-
 __all__ = ["ENGINES", "renamed_engine"]
 
 #: The engine vocabulary, in every flag, JSON field and page: "exact" (the scipy stick-slip

@@ -7,7 +7,6 @@ May import: the base modules (params, checks, trajectory, assets) (data flows pa
 targets -> engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 """
 
-# one-house wing: written by tools_move/move.py
 from .target import DRIVES, MOTOR, PENDULUM, Target, check_target
 
 __all__ = ["Target", "check_target", "DRIVES", "PENDULUM", "MOTOR"]

@@ -4,5 +4,3 @@ Trajectory (run).
 May import: the base modules and targets (data flows params -> targets -> engines -> control
 -> analysis / design / atlas -> envs / viz -> cli).
 """
-
-# one-house wing: written by tools_move/move.py
