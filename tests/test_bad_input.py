@@ -112,6 +112,9 @@ CASES = [
     ("run_cycle", ["--profile", "gait_bad.json"], "missing"),
     ("run_cycle", ["--profile", "gait_series.json", "--system", "pdc"], "series gait"),
     ("run_cycle", ["--system", "series"], "series gait"),
+    ("run_cycle", ["--video-size", "abc", "--video", "x.mp4"], "--video-size 'abc'"),
+    ("run_cycle", ["--video-fps", "0", "--video", "x.mp4"], "--video-fps = 0.0"),
+    ("run_cycle", ["--video-fps", "nan", "--video", "x.mp4"], "nan"),
     # optimize_gait.py
     ("optimize_gait", ["--torque-limit", "0.01"], "infeasible"),
     ("optimize_gait", ["--torque-limit", "-1"], "--torque-limit = -1.0"),
@@ -152,6 +155,7 @@ CASES = [
     ("render_video", ["--cycles", "1", "--fps", "0", "--out", "v.mp4"], "fps"),
     ("render_video", ["--cycles", "1", "--camera", "top", "--out", "v.mp4"], "top"),
     ("render_video", ["--cycles", "1", "--system", "cart", "--out", "v.mp4"], "cart"),
+    ("render_video", ["--cycles", "1", "--system", "series", "--out", "v.mp4"], "--run DIR"),
     ("render_video", ["--run", "empty", "--out", "v.mp4"], "summary.json"),
     ("render_video", ["--cycles", "1", "--out", "old.mp4"], "exists"),
     ("render_video", ["--cycles", "1", "--out", "/proc/pd_mujoco/v.mp4"], "/proc/pd_mujoco"),
