@@ -18,11 +18,12 @@ replaced, and the optimiser's parallel speed-up.
    (`optimize.run_searches`, the default and period starts and the lower bound's optimum,
    each an equal share of the answer's budget), for eq8 (viscoelastic) and series;
    and a batch of candidates around the default gait (like an NSGA-II generation), four
-   search tasks' worth, in chunks per task (`optimize.Evaluations`). Wall times, with the
-   load averages before and after (the machine is shared).
+   search tasks' worth, in chunks per task (`optimize.Evaluations`). The two run in turn,
+   `ROUNDS` times (the machine's speed drifts by tens of percent within minutes): each
+   round's ratio of wall times, and their median, with the load averages (the machine is
+   shared).
 """
 
-import contextlib
 import os
 import time
 
@@ -188,41 +189,45 @@ def main() -> None:
             problem,
             list(np.clip(problem.start() + 0.1 * rng.standard_normal((4 * per_task, problem.dimension)), 0, 1)),
         )
-    times, loads = {}, {}
+    # 1 worker (in the caller) and 2 (a local cluster) in turn, round after round: the
+    # machine's speed drifts by tens of percent within minutes, so only a ratio of two
+    # runs taken side by side means anything
     warm_evaluator()
-    for workers in (1, 2):
-        loads[workers] = [os.getloadavg()[0]]
-        with dask_client(workers, log=None) if workers > 1 else contextlib.nullcontext() as client:
-            if client is not None:
-                warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
-                client.wait_for_workers(workers)
+    ratios: dict[tuple[str, str], list[float]] = {}
+    load = [os.getloadavg()[0]]
+    with dask_client(2, log=None) as client:
+        warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
+        client.wait_for_workers(2)
+        pools = {label: (Evaluations(batches[label][0]), Evaluations(batches[label][0], client)) for label in jobs}
+        for label, (one, two) in pools.items():
+            one(batches[label][1][:8])
+            two(batches[label][1][:16])  # untimed: the problem on every worker
+        for _ in range(ROUNDS):
             for label in jobs:
-                problem, Z = batches[label]
-                pool = Evaluations(problem, client)
-                pool(Z[: 8 * workers])  # untimed: the problem on every worker
-                t0 = time.perf_counter()
-                pool(Z)
-                times[("batch", label, workers)] = time.perf_counter() - t0
-                t0 = time.perf_counter()
-                run_searches(jobs[label], client=client)
-                times[("searches", label, workers)] = time.perf_counter() - t0
-        loads[workers].append(os.getloadavg()[0])
-    for kind in ("searches", "batch"):
-        for label in jobs:
-            t1, t2 = times[(kind, label, 1)], times[(kind, label, 2)]
-            what = (
-                f"batch of {len(batches[label][1])} candidates"
-                if kind == "batch"
-                else f"{len(jobs[label])} searches of one bound (the study's tasks)"
-            )
-            print(f"{label} {what}, 2 workers vs 1: {t1 / t2:.2f} x ({t1:.2f} s vs {t2:.2f} s)")
-    print(
-        "load average (1 min) before/after: 1 worker "
-        + " / ".join(f"{v:.2f}" for v in loads[1])
-        + ", 2 workers "
-        + " / ".join(f"{v:.2f}" for v in loads[2])
-    )
-
+                Z = batches[label][1]
+                for kind, work in (
+                    ("batch", (lambda pool, Z=Z: pool(Z), pools[label])),
+                    ("searches", (lambda c, label=label: run_searches(jobs[label], client=c), (None, client))),
+                ):
+                    fn, (a, b) = work
+                    t = []
+                    for arg in (a, b):
+                        t0 = time.perf_counter()
+                        fn(arg)
+                        t.append(time.perf_counter() - t0)
+                    ratios.setdefault((kind, label), []).append(t[0] / t[1])
+            load.append(os.getloadavg()[0])
+    for (kind, label), r in ratios.items():
+        what = (
+            f"batch of {len(batches[label][1])} candidates"
+            if kind == "batch"
+            else f"{len(jobs[label])} searches of one bound (the study's tasks)"
+        )
+        print(
+            f"{label} {what}, 2 workers vs 1: median {np.median(r):.2f} x "
+            f"(rounds: {', '.join(f'{v:.2f}' for v in r)})"
+        )
+    print("load average (1 min) before / after each round: " + " / ".join(f"{v:.2f}" for v in load))
 
 if __name__ == "__main__":
     main()

@@ -33,7 +33,16 @@ from distributed import Client, LocalCluster, WorkerPlugin
 
 from . import checks
 
-__all__ = ["dask_client", "scheduler_address", "warm_up", "WarmUp", "die_with_parent"]
+__all__ = ["LOCAL_WORKER_CONFIG", "dask_client", "scheduler_address", "warm_up", "WarmUp", "die_with_parent"]
+
+#: Dask settings of a local cluster's workers: forked from a fork server (`_local_cluster`),
+#: and without the statistical profiler, which samples the running task's Python stack
+#: every 10 ms for the dashboard and made the gait searches (pycma and the evaluator's
+#: Python glue) 10-20 % slower per CPU second than the same searches in the caller.
+LOCAL_WORKER_CONFIG = {
+    "distributed.worker.multiprocessing-method": "forkserver",
+    "distributed.worker.profile.enabled": False,
+}
 
 #: prctl(2) option: the signal a process gets when its parent dies.
 _PR_SET_PDEATHSIG = 1
@@ -86,7 +95,7 @@ def dask_client(
     n = checks.check_workers(workers, flag="workers")  # refused above the cores or the memory
     with (
         _quiet_cluster_logs(),
-        dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}),
+        dask.config.set(LOCAL_WORKER_CONFIG),
         _local_cluster(n) as cluster,
         Client(cluster) as client,
     ):

@@ -11,7 +11,7 @@ import pytest
 
 from pd_mujoco.design.gait_eval import evaluate
 from pd_mujoco.design.mujoco_check import mujoco_check
-from pd_mujoco.design.optimize import maximize_speed, speed_cot_front
+from pd_mujoco.design.optimize import MARK_FITNESS, Evaluations, maximize_speed, speed_cot_front
 from pd_mujoco.design.problem import MIN_NORMAL_FRACTION, SATURATION_TOLERANCE, SETTLE_CYCLES, TORQUE_SLACK, GaitProblem
 from pd_mujoco.params import Params
 from pd_mujoco.targets.eq8 import THETA_MAX_LIMIT
@@ -102,8 +102,12 @@ def test_same_seed_same_result_whatever_the_workers():
     problem = GaitProblem(P, "pdc", "eq8", 0.45)
     kw = dict(budget=90, periods=(0.9, 2.0))
     a = maximize_speed(problem, seed=7, **kw)
+    Z = np.random.default_rng(3).random((11, problem.dimension))
     with dask_client(2, log=None) as client:
         b = maximize_speed(problem, seed=7, client=client, **kw)
+        rows = Evaluations(problem, client)(list(Z))  # strided tasks, put back in input order
+    np.testing.assert_array_equal(rows, Evaluations(problem)(list(Z)))
+    assert rows[:, MARK_FITNESS].tolist() == [problem.assess(z).fitness for z in Z]
     c = maximize_speed(problem, seed=8, **kw)
     assert a.gait == b.gait and a.result == b.result
     assert [s.speed for s in a.searches] == [s.speed for s in b.searches]

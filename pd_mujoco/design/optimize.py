@@ -76,6 +76,10 @@ __all__ = [
     "speed_cot_front",
     "start_points",
     "Evaluations",
+    "MARK_FITNESS",
+    "MARK_FEASIBLE",
+    "MARK_SPEED",
+    "MARK_COT",
     "warm_evaluator",
     "search_jobs",
     "combine",
@@ -100,12 +104,31 @@ def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
     return [problem.assess(z) for z in Z]
 
 
+#: Columns of a `Marks` row: fitness, feasible (0/1), objective speed [m/s], cost of
+#: transport (inf if none), then the constraint values g (`CONSTRAINT_NAMES`).
+MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT = range(4)
+
+
+def _marks(problem: GaitProblem, Z: np.ndarray) -> np.ndarray:
+    """(n, 4 + len(CONSTRAINT_NAMES)) float rows (`MARK_*`, then g) of the candidates Z (n, d):
+    what a batch of candidates sends back, a few numbers each rather than an `Assessment`
+    with its `GaitResult` (whose pickling cost more than an evaluation)."""
+    out = np.empty((len(Z), 4 + len(CONSTRAINT_NAMES)))
+    for i, z in enumerate(Z):
+        a = problem.assess(z)
+        cot = a.result.cost_of_transport if a.result is not None else math.inf
+        out[i, :4] = a.fitness, a.feasible, a.speed, cot
+        out[i, 4:] = a.constraints
+    return out
+
+
 class Evaluations:
     """Evaluates batches of candidates on a Dask client (in the caller if None), in input
-    order, so the result does not depend on the number of workers. A batch goes out in
-    `tasks_per_worker` tasks per worker, each a chunk of candidates, so that a task's
-    evaluation time dwarfs its scheduling and transfer; a chunk travels as one (n, d) array
-    (a list of n small arrays costs Dask a serialisation each)."""
+    order, so the result does not depend on the number of workers: each call returns the
+    (n, 4 + len(CONSTRAINT_NAMES)) rows of `_marks` (columns `MARK_*`, then the constraint
+    values g). A batch goes out in `tasks_per_worker` tasks per worker, each every n-th
+    candidate, travelling as one (n, d) array and coming back as one array of rows, so
+    that a task's evaluation time dwarfs its scheduling and transfer."""
 
     def __init__(self, problem: GaitProblem, client: Any = None, tasks_per_worker: int = 2):
         self.problem = problem
@@ -114,20 +137,17 @@ class Evaluations:
         self.workers = 1 if client is None else max(len(client.scheduler_info(n_workers=-1)["workers"]), 1)
         self._problem_future = None if client is None else client.scatter(problem, broadcast=True)
 
-    def __call__(self, Z: Sequence[ArrayLike]) -> list[Assessment]:
-        Z = [np.asarray(z, dtype=float) for z in Z]
+    def __call__(self, Z: Sequence[ArrayLike]) -> np.ndarray:
+        Z = np.array([np.asarray(z, dtype=float) for z in Z]).reshape(len(Z), self.problem.dimension)
         if self.client is None or len(Z) < 2:
-            return _assess_many(self.problem, Z)
+            return _marks(self.problem, Z)
         n = min(len(Z), self.workers * self.tasks_per_worker)
-        bounds = np.linspace(0, len(Z), n + 1).astype(int)
-        futures = [
-            self.client.submit(_assess_many, self._problem_future, np.array(Z[a:b]), pure=False)
-            for a, b in zip(bounds[:-1], bounds[1:])
-            if b > a
-        ]
-        out = []
-        for part in self.client.gather(futures):
-            out.extend(part)
+        # task j takes every n-th candidate from j: neighbours in a generation cost alike,
+        # so strided tasks cost alike
+        futures = [self.client.submit(_marks, self._problem_future, Z[j::n], pure=False) for j in range(n)]
+        out = np.empty((len(Z), 4 + len(CONSTRAINT_NAMES)))
+        for j, rows in enumerate(self.client.gather(futures)):
+            out[j::n] = rows
         return out
 
 
@@ -271,7 +291,8 @@ def run_searches(
 ) -> list[Search]:
     """Run independent searches, each job (problem, z0, budget, seed, label, sigma0,
     restarts) one task
-    on the Dask `client` (in the caller, in order, if None); returns them in job order.
+    on the Dask `client` (in the caller, in order, if None; on a client the largest budgets
+    start first); returns them in job order.
     on_done(k, n) is called as each finishes."""
     if client is None:
         out: list[Any] = []
@@ -282,7 +303,9 @@ def run_searches(
         return out
     from distributed import as_completed
 
-    futures = [client.submit(_search, *job, pure=False) for job in jobs]
+    # the largest budgets first (their cost is about proportional to it), so that the
+    # workers do not wait on one long search at the end
+    futures = [client.submit(_search, *job, pure=False, priority=int(job[2])) for job in jobs]
     index = {f.key: i for i, f in enumerate(futures)}
     out = [None] * len(jobs)
     for k, f in enumerate(as_completed(futures)):
@@ -457,21 +480,15 @@ def speed_cot_front(
             super().__init__(n_var=problem.dimension, n_obj=2, n_ieq_constr=len(CONSTRAINT_NAMES), xl=0.0, xu=1.0)
 
         def _evaluate(self, X, out, *args, **kwargs):
-            marks = pool(list(X))
-            counter[0] += len(marks)
+            rows = pool(list(X))
+            counter[0] += len(rows)
             if on_progress:
                 on_progress(counter[0])
-            F, G = [], []
-            for a in marks:
-                r = a.result
-                if r is None:
-                    F.append((1.0, 1e3))
-                else:
-                    cot = r.cost_of_transport if math.isfinite(r.cost_of_transport) else 1e3
-                    F.append((-a.speed, min(cot, 1e3)))
-                G.append([min(v, 1e3) for v in a.constraints])
-            out["F"] = np.array(F)
-            out["G"] = np.array(G)
+            speed, cot = rows[:, MARK_SPEED], rows[:, MARK_COT]
+            out["F"] = np.column_stack(
+                [np.where(np.isfinite(speed), -speed, 1.0), np.where(np.isfinite(cot), np.minimum(cot, 1e3), 1e3)]
+            )
+            out["G"] = np.minimum(rows[:, 4:], 1e3)
 
     rng = np.random.default_rng(seed)
     first = np.vstack([problem.start(), rng.random((pop_size - 1, problem.dimension))])
