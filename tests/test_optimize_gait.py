@@ -151,6 +151,8 @@ def _script(*args, cwd=None):
 
 
 def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
+    from pd_mujoco.design.study import REFINED, refine_budget
+
     out = tmp_path / "opt"
     done = _script("--budget", "24", "--periods", "0.9", "--cycles", "2", "--workers", "1", "--quiet", "--out", out)
     assert done.returncode == 0, done.stderr
@@ -160,7 +162,8 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     )
     for design in ("pdc", "viscoelastic", "series"):
         level = s["designs"][design]["levels"][0]
-        assert level["torque_limit_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24
+        extra = sum(REFINED + r - 1 for r in range(2, level["refine_rounds"] + 1)) * refine_budget(24, design)
+        assert level["torque_limit_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24 + extra
         assert len([x for x in level["searches"] if not x["start"].startswith("refine ")]) == 2
         assert isinstance(level["converged"], bool)
         best, check = level["best"], level["mujoco_check"]
@@ -253,7 +256,8 @@ def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
 def test_study_continues_along_the_bound_both_ways():
     """Each bound's searches include the lower bound's optimum (and the higher one's, scaled
     down), and a faster lower answer is carried up: speed never falls with the bound."""
-    from pd_mujoco.design.study import run_study
+    from pd_mujoco.design.optimize import combine
+    from pd_mujoco.design.study import REFINE_ROUNDS, REFINED, refine_budget, run_study
 
     study = run_study(P, ["pdc"], "eq8", [0.45, 0.3], budget=30, seed=0, periods=(0.9,), check=False)
     low, high = study.levels["pdc"]
@@ -262,8 +266,20 @@ def test_study_continues_along_the_bound_both_ways():
     labels = [s.label for s in high.report.searches]
     assert "from 0.3 N m" in labels
     assert any(s.label.startswith("from 0.45 N m scaled") for s in low.report.searches)
-    for lv in (low, high):  # the fastest two distinct starts refined, each under its parent's origin
-        refined = [s for s in lv.report.searches if s.label.startswith("refine ")]
-        assert 1 <= len(refined) <= 2 and len({s.origin for s in refined}) == len(refined)
-        assert all(s.origin == s.label.removeprefix("refine ") for s in refined)
-    assert sum(s.evaluations for s in high.report.searches if s.independent) <= 30
+    for lv in (low, high):  # round r refines the fastest REFINED + r - 1 distinct starts, under their origins
+        rounds: dict[int, list] = {}
+        for s in lv.report.searches:
+            if s.label.startswith("refine "):
+                head, _, rest = s.label.removeprefix("refine ").partition(" ")
+                r, origin = (int(head), rest) if head.isdigit() else (1, s.label.removeprefix("refine "))
+                assert s.origin == origin
+                rounds.setdefault(r, []).append(s)
+        assert sorted(rounds) == list(range(1, lv.refine_rounds + 1)) and 1 <= lv.refine_rounds <= REFINE_ROUNDS
+        for r, refined in rounds.items():
+            assert 1 <= len(refined) <= REFINED + r - 1 and len({s.origin for s in refined}) == len(refined)
+        if lv.refine_rounds > 1:  # more rounds only for an answer not converged by then
+            later = {id(s) for r, v in rounds.items() if r > 1 for s in v}
+            first = [s for s in lv.report.searches if s.independent and id(s) not in later]
+            assert not combine(lv.problem, first).converged
+        extra = sum(len(v) for r, v in rounds.items() if r > 1) * refine_budget(30, "pdc")
+        assert sum(s.evaluations for s in lv.report.searches if s.independent) <= 30 + extra

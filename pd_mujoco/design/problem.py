@@ -95,8 +95,9 @@ RULES = ("margin", "relaxed")
 
 
 #: Periods [s] the default gait is stretched to, one search from each: the spread reaches
-#: the slow (1-3 s) and the narrow fast (about 0.55-0.66 s) viscoelastic families by design.
-START_PERIODS = (0.5, 0.55, 0.6, 0.62, 0.65, 0.7, 1.2, 2.5)
+#: the slow (1-3 s) and the narrow fast viscoelastic family by design (its optima's periods
+#: fall from about 0.93 s at 0.2 N m to 0.55 s at 0.6 N m).
+START_PERIODS = (0.5, 0.55, 0.6, 0.62, 0.65, 0.7, 0.8, 0.95, 1.2, 2.5)
 
 
 #: Two best searches from different starts within this share of each other: converged.

@@ -25,7 +25,8 @@ next lower bound; then in decreasing order, one more search from the next higher
 optimum with its angles scaled down by the ratio of the bounds; then each answer's
 `REFINED` fastest searches from distinct starts are refined (a local search from each
 one's best, so that two basins that are one are seen to agree, while two different ones
-stay apart); last, a lower bound's answer that is faster than a higher one's is carried
+stay apart), and an answer that has not converged then gets up to `REFINE_ROUNDS` - 1
+more rounds, each refining one more distinct start; last, a lower bound's answer that is faster than a higher one's is carried
 up (it is feasible there too)."""
 
 from __future__ import annotations
@@ -62,6 +63,8 @@ __all__ = [
     "refine_budget",
     "REFINED",
     "REFINE_SHARE",
+    "REFINE_ROUNDS",
+    "REFINE_SIGMA",
     "gait_file_name",
     "claims",
     "summary",
@@ -81,6 +84,14 @@ REFINED = 2
 REFINE_SHARE = 0.4
 
 
+#: Rounds of refinement at most: an answer not converged after round r gets round r + 1,
+#: which refines one more distinct start than the round before (from each start's best so
+#: far), each search with `refine_budget` evaluations (beyond the answer's budget, which
+#: pays for the first round); and the refinements' initial step (unit-box units).
+REFINE_ROUNDS = 3
+REFINE_SIGMA = 0.05
+
+
 def gait_file_name(design: str, bound: float, relaxed: bool = False) -> str:
     """File name of the optimum of `design` at torque bound `bound` [N m]."""
     return f"gait_{design}_{bound:.4g}Nm{'_relaxed' if relaxed else ''}.json"
@@ -89,14 +100,15 @@ def gait_file_name(design: str, bound: float, relaxed: bool = False) -> str:
 @dataclass
 class Level:
     """One design at one torque bound: its problem and answer (`OptimumReport`), the
-    optimum's settled speeds at the `MU_FACTORS` frictions, its MuJoCo check, and the
-    Pareto front (speed, cost of transport) if asked."""
+    optimum's settled speeds at the `MU_FACTORS` frictions, its MuJoCo check, the
+    Pareto front (speed, cost of transport) if asked, and the refinement rounds it ran."""
 
     problem: GaitProblem
     report: OptimumReport
     mu_speeds: dict = field(default_factory=dict)
     check: MujocoCheck | None = None
     front: list = field(default_factory=list)
+    refine_rounds: int = 0
 
     @property
     def design(self) -> str:
@@ -255,28 +267,36 @@ def run_study(
             ]
         if jobs_of:
             run(jobs_of, f"{u:g} N m (from {hi:g})")
-    # refine: one more search from the best of each of the REFINED fastest distinct starts
-    jobs_of = {}
-    for key, found in searches.items():
-        tops: list[Search] = []
-        for s in sorted((s for s in found if s.independent and s.best is not None), key=lambda s: -s.speed):
-            if len(tops) < REFINED and all(s.origin != t.origin for t in tops):
-                tops.append(s)
-        jobs_of[key] = [
-            (
-                problems[key],
-                s.z,
-                refine_budget(budget, key[0]),
-                1000 * seed + 800 + k,
-                f"refine {s.label}",
-                0.05,
-                restarts,
-                s.origin,
-            )
-            for k, s in enumerate(tops)
-        ]
-    if any(jobs_of.values()):
-        run({k: v for k, v in jobs_of.items() if v}, "refine")
+    # refine, in rounds: a local search from the best of each of the fastest distinct starts
+    # (REFINED of them, one more each round); an answer converged after a round stops there
+    rounds = dict.fromkeys(problems, 0)
+    for r in range(REFINE_ROUNDS):
+        jobs_of = {}
+        for key, found in searches.items():
+            if r and answers[key].converged:
+                continue
+            tops: list[Search] = []
+            for s in sorted((s for s in found if s.independent and s.best is not None), key=lambda s: -s.speed):
+                if len(tops) < REFINED + r and all(s.origin != t.origin for t in tops):
+                    tops.append(s)
+            if tops:
+                rounds[key] = r + 1
+                jobs_of[key] = [
+                    (
+                        problems[key],
+                        s.z,
+                        refine_budget(budget, key[0]),
+                        1000 * seed + 800 + 10 * r + k,
+                        f"refine {s.origin}" if r == 0 else f"refine {r + 1} {s.origin}",
+                        REFINE_SIGMA,
+                        restarts,
+                        s.origin,
+                    )
+                    for k, s in enumerate(tops)
+                ]
+        if not jobs_of:
+            break
+        run(jobs_of, "refine" if r == 0 else f"refine, round {r + 1}")
     # carry a faster lower answer up: it is feasible at the higher bound
     for d in designs:
         for lo, hi in zip(bounds[:-1], bounds[1:]):
@@ -307,7 +327,7 @@ def run_study(
             if tick:
                 tick(k + 1)
     for (d, u), rep in answers.items():
-        lv = Level(problems[(d, u)], rep)
+        lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)])
         if rep.gait is not None:
             for f in MU_FACTORS:
                 r = lv.problem.evaluate(rep.gait.table, params.replace(mu=params.mu * f))
@@ -336,6 +356,7 @@ def run_study(
         "max_motor_accel_rad_per_s2": max_motor_accel,
         "start_periods_s": list(periods),
         "restarts": restarts,
+        "refine_rounds_at_most": REFINE_ROUNDS,
         "settle_cycles": problems[(designs[0], bounds[0])].settle_cycles,
         "bounds_Nm": [float(u) for u in bounds],
     }
@@ -457,6 +478,7 @@ def summary(study: Study, provenance: dict | None = None) -> dict:
                     "objective": lv.problem.objective,
                     "evaluations": rep.evaluations,
                     "converged": rep.converged,
+                    "refine_rounds": lv.refine_rounds,
                     "spread": _finite(rep.spread),
                     "searches": _searches(rep),
                     "best": _best(lv),
