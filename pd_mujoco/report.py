@@ -433,6 +433,45 @@ def gait_rows(summary: dict) -> list[list[str]]:
     return rows
 
 
+def answer_rows(summary: dict) -> list[list[str]]:
+    """One row per (design, bound) answer: the evidence behind it. The best search and the
+    best one from a different start [cm/s] and their gap [%], the refinement rounds and
+    evaluations it took, cycles to settle from rest and the velocity multiplier, what binds,
+    the settled speed at mu x 0.8 / x 1.2 [cm/s], and the MuJoCo re-run from rest under
+    saturation (distance per cycle against the evaluator [%], peak torque over the bound)."""
+    rows = []
+    for d, v in summary["designs"].items():
+        for lv in v["levels"]:
+            b, u = lv["best"], torque_limit_of(lv)
+            if b is None:
+                rows.append([d, f"{num(u)} N m", "none found", *["-"] * 8])
+                continue
+            own = sorted(
+                (x for x in lv["searches"] if x.get("independent", True) and x["best_speed_m_per_s"] is not None),
+                key=lambda x: -x["best_speed_m_per_s"],
+            )
+            pair = own[:1] + [x for x in own[1:] if x.get("origin") != own[0].get("origin")][:1]
+            speeds = [x["best_speed_m_per_s"] for x in pair]
+            two = " / ".join(num(_cms(v)) for v in speeds)
+            gap = num(100 * (speeds[0] - speeds[1]) / speeds[0]) if len(speeds) == 2 else "-"
+            mu = b.get("speed_at_mu_factor") or {}
+            check = lv.get("mujoco_check") or {}
+            rows.append(
+                [
+                    d,
+                    f"{num(u)} N m",
+                    f"{two} ({gap} %)" + ("" if lv["converged"] else ", n.c."),
+                    f"{num(lv.get('refine_rounds'))} / {num(lv['evaluations'])}",
+                    f"{num(b['cycles_to_settle'])} / {num(b['velocity_multiplier'], 2)}",
+                    ", ".join(b.get("binding") or []) or "-",
+                    " / ".join(num(_cms(mu.get(k))) for k in ("0.8", "1.2")),
+                    num(100 * check["rel_err_distance"], 2) if check.get("rel_err_distance") is not None else "-",
+                    f"{check['peak_torque_from_rest_Nm'] / u:.4f}" if check.get("peak_torque_from_rest_Nm") else "-",
+                ]
+            )
+    return rows
+
+
 @page("gait_study", "gaits.md", "Gait design: which actuation design is fastest?")
 def _gaits(runs: list[Run], here: Path) -> list[str]:
     lines = [
@@ -478,6 +517,33 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
                 f"PDC's over these bounds.",
                 "",
             ]
+        lines += [
+            f"The {num(st.get('from_rest_cycles'))}-cycle columns are the same optima's mean speed over their first "
+            "cycles from rest (the objective's own column is the one it maximised; the other need not rise with "
+            "the bound).",
+            "",
+            "The evidence behind each answer: the best search and the best one from a different start "
+            "(cm/s, their gap), the refinement rounds and evaluations, the cycles to settle from rest and the "
+            "base-velocity multiplier of the cycle map, what binds (constraints within 1 % of their limit, "
+            "settling within 10 %; box limits), the settled speed at mu x 0.8 / x 1.2, and the MuJoCo re-run "
+            "from rest with the bound as the actuator's ctrlrange (settled distance per cycle against the "
+            "evaluator; peak motor torque over the bound, every cycle from rest).",
+            "",
+        ]
+        lines += _table(
+            [
+                "design",
+                "bound",
+                "best two starts [cm/s]",
+                "rounds / evaluations",
+                "cycles / multiplier",
+                "binding",
+                "mu x 0.8 / 1.2 [cm/s]",
+                "MuJoCo distance err [%]",
+                "MuJoCo peak / bound",
+            ],
+            answer_rows(s),
+        )
         dis = s.get("mujoco_disagreements") or []
         lines += [
             f"MuJoCo re-runs from rest that disagree with the evaluator by more than "

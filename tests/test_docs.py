@@ -171,6 +171,18 @@ def test_page_numbers_equal_their_summary():
                         _close(cell.removesuffix(" (n.c.)"), 100 * v) and cell.endswith("(n.c.)") != c["converged"][d]
                     )
             assert _close(row[-1], c["speed_ratio_vs_pdc"]["viscoelastic"])
+        answers = {(r[0], r[1]): r for r in _rows(page, "") if r[0] in designs}  # the evidence table
+        for d in designs:
+            for lv in gait["designs"][d]["levels"]:
+                row = answers[(d, f"{torque_limit_of(lv):g} N m")]
+                if lv["best"] is None:
+                    assert row[2] == "none found"
+                    continue
+                assert row[2].endswith(", n.c.") != lv["converged"]
+                assert row[3] == f"{lv['refine_rounds']} / {lv['evaluations']}"
+                assert int(row[4].split(" / ")[0]) == lv["best"]["cycles_to_settle"]
+                peak = lv["mujoco_check"]["peak_torque_from_rest_Nm"] / torque_limit_of(lv)
+                assert abs(float(row[8]) - peak) <= 5e-5
         assert gait["provenance"]["command"] in page
     atlas = json.loads((ROOT / "docs" / "runs" / "atlas" / "summary.json").read_text())
     page = (ROOT / "docs" / "results" / "atlas.md").read_text()

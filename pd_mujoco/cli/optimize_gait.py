@@ -48,6 +48,7 @@ from pd_mujoco.design.problem import (
     SERVO_ACCEL,
     SERVO_SPEED,
     START_PERIODS,
+    STUDY_BUDGET,
     GaitProblem,
 )
 from pd_mujoco.design.study import binding, run_study
@@ -271,6 +272,13 @@ def main(argv: list[str] | None = None) -> int:
         write_study(study, tmp, provenance("optimize_gait.py", argv))
     if not args.quiet:
         print(_table(study))
+        short = [d for d, n in study.settings["budget_per_answer"].items() if n < STUDY_BUDGET[d]]
+        if short:
+            print(
+                f"note: {', '.join(short)} ran below the study's budget per answer "
+                f"({', '.join(f'{d}={STUDY_BUDGET[d]}' for d in short)}): 'converged' compares this run's "
+                "searches only, and a short run can miss the narrow fast viscoelastic family (README)"
+            )
         print(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
     return 0
 

@@ -26,8 +26,8 @@ optimum with its angles scaled down by the ratio of the bounds; then each answer
 `REFINED` fastest searches from distinct starts are refined (a local search from each
 one's best, so that two basins that are one are seen to agree, while two different ones
 stay apart), and an answer that has not converged then gets up to `REFINE_ROUNDS` - 1
-more rounds, each refining one more distinct start; last, a lower bound's answer that is faster than a higher one's is carried
-up (it is feasible there too)."""
+more rounds, each refining one more distinct start; last, a lower bound's answer that is
+faster than a higher one's is carried up (it is feasible there too)."""
 
 from __future__ import annotations
 
