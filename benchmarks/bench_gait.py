@@ -224,10 +224,10 @@ def main() -> None:
             else f"{len(jobs[label])} searches of one bound (the study's tasks)"
         )
         print(
-            f"{label} {what}, 2 workers vs 1: median {np.median(r):.2f} x "
-            f"(rounds: {', '.join(f'{v:.2f}' for v in r)})"
+            f"{label} {what}, 2 workers vs 1: median {np.median(r):.2f} x (rounds: {', '.join(f'{v:.2f}' for v in r)})"
         )
     print("load average (1 min) before / after each round: " + " / ".join(f"{v:.2f}" for v in load))
+
 
 if __name__ == "__main__":
     main()
