@@ -171,7 +171,7 @@ def main() -> None:
     )
 
     # 3. the study's own tasks at its default budgets: one bound's searches of the up pass
-    # (default and period starts and the lower bound's optimum, each an equal share)
+    # (default and period starts and the lower bound's optimum twice, each an equal share)
     rng = np.random.default_rng(0)
     n_starts = len(START_PERIODS) + 1
     batches, jobs = {}, {}
@@ -180,10 +180,11 @@ def main() -> None:
         for design in designs:
             problem = GaitProblem(params, design, "eq8", 0.45)
             explore = STUDY_BUDGET[design] - REFINED * refine_budget(STUDY_BUDGET, design)
-            budget = explore * (n_starts + 1) // (n_starts + 2)
-            jobs[label] += search_jobs(problem, budget, 0, starts=[("from below", problem.start())])
+            budget = explore * (n_starts + 2) // (n_starts + 4)
+            below = [("from below", problem.start()), ("from below, sped up", problem.start())]
+            jobs[label] += search_jobs(problem, budget, 0, starts=below)
         problem = GaitProblem(params, designs[-1], "eq8", 0.45)
-        per_task = budget // (n_starts + 1)
+        per_task = budget // (n_starts + 2)
         # a generation-like batch (NSGA-II's path) as large as one search task's evaluations
         batches[label] = (
             problem,

@@ -20,9 +20,13 @@ bound, and write the result folder.
   its last two settled cycles, from its saturated MuJoCo re-run.
 
 Continuation (speed never falls as the bound rises): the bounds are first run in
-increasing order, each answer's searches including one from the design's optimum at the
-next lower bound; then in decreasing order, one more search from the next higher bound's
-optimum with its angles scaled down by the ratio of the bounds; then each answer's
+increasing order, each answer's searches including two from the design's optimum at the
+next lower bound lo: as it is, and sped up by sqrt(lo / u) in time; then in decreasing
+order, two more from the next higher bound's optimum: its angles scaled down by the ratio
+of the bounds, and slowed down by sqrt(hi / u) in time. The time scalings keep a gait's
+inertial torque (about m l^2 x its angle / its period^2) in proportion to the bound, and
+carry a fast family's optimum from one bound to the next, whose period falls about as
+1 / sqrt(u) (the studies page). Then each answer's
 `REFINED` fastest searches from distinct starts are refined (a local search from each
 one's best, so that two basins that are one are seen to agree, while two different ones
 stay apart), and an answer that has not converged then gets up to `REFINE_ROUNDS` - 1
@@ -225,8 +229,10 @@ def run_study(
     answers: dict[tuple[str, float], OptimumReport] = {}
     n_starts = len(periods) + 1
     explore = {d: _budget(budget, d) - REFINED * refine_budget(budget, d) for d in designs}
-    share = {d: explore[d] * n_starts // (n_starts + 2) for d in designs}
-    step = {d: explore[d] // (n_starts + 2) for d in designs}
+    # the period starts share the exploration with two continuation starts from each
+    # neighbouring bound
+    share = {d: explore[d] * n_starts // (n_starts + 4) for d in designs}
+    step = {d: explore[d] // (n_starts + 4) for d in designs}
 
     def run(jobs_of, label):
         jobs, owners = [], []
@@ -246,9 +252,18 @@ def run_study(
         for d in designs:
             p = problems[(d, u)]
             below = answers.get((d, bounds[i - 1])) if i else None
-            extra = [(f"from {bounds[i - 1]:g} N m", p.encode(below.gait.vector()))] if below and below.gait else []
+            extra = []
+            if below and below.gait:
+                lo, x = bounds[i - 1], below.gait.vector()
+                extra = [
+                    (f"from {lo:g} N m", p.encode(x)),
+                    (
+                        f"from {lo:g} N m, time x {math.sqrt(lo / u):.3g}",
+                        p.encode(scaled_vector(family, x, time=math.sqrt(lo / u))),
+                    ),
+                ]
             jobs = search_jobs(
-                p, share[d] + (step[d] if extra else 0), seed, starts=extra, periods=periods, restarts=restarts
+                p, share[d] + step[d] * len(extra), seed, starts=extra, periods=periods, restarts=restarts
             )
             jobs_of[(d, u)] = [(*j[:2], j[2], j[3] + 100 * i, *j[4:]) for j in jobs]
         run(jobs_of, f"{u:g} N m")
@@ -261,9 +276,18 @@ def run_study(
             if above.gait is None:
                 continue
             p = problems[(d, u)]
-            z = p.encode(scaled_vector(family, above.gait.vector(), amplitude=u / hi))
+            x = above.gait.vector()
             jobs_of[(d, u)] = [
-                (p, z, step[d], 1000 * seed + 900 + i, f"from {hi:g} N m scaled x {u / hi:.3g}", 0.1, restarts)
+                (p, p.encode(z), step[d], 1000 * seed + 900 + 2 * i + k, label, 0.1, restarts)
+                for k, (label, z) in enumerate(
+                    [
+                        (f"from {hi:g} N m scaled x {u / hi:.3g}", scaled_vector(family, x, amplitude=u / hi)),
+                        (
+                            f"from {hi:g} N m, time x {math.sqrt(hi / u):.3g}",
+                            scaled_vector(family, x, time=math.sqrt(hi / u)),
+                        ),
+                    ]
+                )
             ]
         if jobs_of:
             run(jobs_of, f"{u:g} N m (from {hi:g})")
