@@ -491,7 +491,15 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
         s = run.summary
         st = s["settings"]
         designs = list(s["designs"])
-        lines += [f"## {st.get('family')} gaits, {st.get('objective')} objective, {st.get('rules')} rules", ""]
+        limits = [
+            f"{num(st[k])} {unit}"
+            for k, unit in (("max_motor_speed_rad_per_s", "rad/s"), ("max_motor_accel_rad_per_s2", "rad/s^2"))
+            if st.get(k)
+        ]
+        more = (f", motor limits {' and '.join(limits)}" if limits else "") + (
+            f", seed {st.get('seed')}" if st.get("seed") else ""
+        )
+        lines += [f"## {st.get('family')} gaits, {st.get('objective')} objective, {st.get('rules')} rules{more}", ""]
         lines += _provenance(run)
         budgets = ", ".join(f"{d} {num(b)}" for d, b in (st.get("budget_per_answer") or {}).items())
         lines += [
@@ -552,6 +560,81 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
         ]
         lines += _figure(run, "front.png", here, "speed against the torque bound and against cost of transport")
         lines += _figure(run, "gaits.png", here, "each design's fastest gait, re-run in MuJoCo")
+    lines += _seed_comparison(runs)
+    return lines
+
+
+def seed_rows(a: dict, b: dict) -> list[list[str]]:
+    """One row per (design, bound) of two runs of the same study with different seeds: each
+    run's answer [cm/s] (n.c. marked: not converged within its run), b's over a's minus one
+    [%], the faster of the two, and whether the two agree within the design's convergence
+    tolerance (`design.problem.CONVERGED_TOLERANCE`): the answer a different run would give."""
+    from .design.problem import CONVERGED_TOLERANCE  # the one tolerance; imported here, report stays light
+
+    rows = []
+    for d, v in a["designs"].items():
+        for la, lb in zip(v["levels"], b["designs"][d]["levels"]):
+            va, vb = (lv["best"]["objective_speed_m_per_s"] if lv["best"] else None for lv in (la, lb))
+            cell = [
+                "none found" if x is None else num(_cms(x)) + ("" if lv["converged"] else " (n.c.)")
+                for x, lv in ((va, la), (vb, lb))
+            ]
+            both = va is not None and vb is not None
+            diff = num(100 * (vb / va - 1), 2) if both else "-"
+            best = max((x for x in (va, vb) if x is not None), default=None)
+            agree = both and abs(vb - va) <= CONVERGED_TOLERANCE[d] * max(va, vb)
+            rows.append(
+                [
+                    d,
+                    f"{num(torque_limit_of(la))} N m",
+                    *cell,
+                    diff,
+                    "none found" if best is None else num(_cms(best)),
+                    "yes" if agree else ("-" if best is None else "**no**"),
+                ]
+            )
+    return rows
+
+
+def _seed_comparison(runs: list[Run]) -> list[str]:
+    """Where two saved runs differ only in their seed: their answers side by side."""
+    key = (
+        "family",
+        "objective",
+        "rules",
+        "robust",
+        "budget_per_answer",
+        "bounds_Nm",
+        "max_motor_speed_rad_per_s",
+        "max_motor_accel_rad_per_s2",
+    )
+    lines: list[str] = []
+    for i, a in enumerate(runs):
+        for b in runs[i + 1 :]:
+            sa, sb = a.summary["settings"], b.summary["settings"]
+            if sa.get("seed") == sb.get("seed") or any(sa.get(k) != sb.get(k) for k in key):
+                continue
+            lines += [
+                f"## The same study with seeds {sa.get('seed')} and {sb.get('seed')}, {sa.get('objective')} objective",
+                "",
+                "The searches' seeds are the only difference: what a different run of the same command gives. "
+                "The seeds agree where their answers are within the convergence tolerance (1 % pdc and "
+                "viscoelastic, 2 % series); where they do not, the slower run missed what the faster one found "
+                "(often a whole family), and the faster answer is a lower bound.",
+                "",
+            ]
+            lines += _table(
+                [
+                    "design",
+                    "bound",
+                    f"seed {sa.get('seed')}",
+                    f"seed {sb.get('seed')}",
+                    "difference [%]",
+                    "faster",
+                    "seeds agree",
+                ],
+                seed_rows(a.summary, b.summary),
+            )
     return lines
 
 

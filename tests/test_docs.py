@@ -184,6 +184,25 @@ def test_page_numbers_equal_their_summary():
                 peak = lv["mujoco_check"]["peak_torque_from_rest_Nm"] / torque_limit_of(lv)
                 assert abs(float(row[8]) - peak) <= 5e-5
         assert gait["provenance"]["command"] in page
+    from pd_mujoco.design.problem import CONVERGED_TOLERANCE
+
+    for objective, runs in (
+        ("settled", ("gait_study", "gait_study_seed1")),
+        ("from-rest", ("gait_study_from_rest", "gait_study_from_rest_seed1")),
+    ):  # the two seeds side by side: each cell, the faster, and whether they agree
+        seeds = [json.loads((ROOT / "docs" / "runs" / r / "summary.json").read_text()) for r in runs]
+        page = gaits.split(f"## The same study with seeds 0 and 1, {objective} objective")[1].split("\n## ")[0]
+        rows = {(r[0], r[1]): r for r in _rows(page, "") if r[0] in seeds[0]["designs"]}
+        for d, v in seeds[0]["designs"].items():
+            for a, b in zip(v["levels"], seeds[1]["designs"][d]["levels"]):
+                row = rows[(d, f"{torque_limit_of(a):g} N m")]
+                speeds = [lv["best"]["objective_speed_m_per_s"] if lv["best"] else None for lv in (a, b)]
+                for cell, speed in zip(row[2:4], speeds):
+                    assert cell == "none found" if speed is None else _close(cell.removesuffix(" (n.c.)"), 100 * speed)
+                if None not in speeds:
+                    assert _close(row[5], 100 * max(speeds))
+                    agree = abs(speeds[0] - speeds[1]) <= CONVERGED_TOLERANCE[d] * max(speeds)
+                    assert row[6] == ("yes" if agree else "**no**")
     atlas = json.loads((ROOT / "docs" / "runs" / "atlas" / "summary.json").read_text())
     page = (ROOT / "docs" / "results" / "atlas.md").read_text()
     for name, n in atlas["classes"].items():
@@ -223,3 +242,30 @@ def test_summaries_without_a_kind_are_recognised_by_their_keys(tmp_path):
         s = json.loads((run / name).read_text())
         kind = s.pop("kind")
         assert report.kind_of(s, name) == kind
+
+
+def test_readme_gait_table_is_the_faster_of_both_seeds():
+    """The README's gait table: per objective, design and bound, the faster of the two saved
+    seeds' answers, marked n.c. where the seeds disagree beyond the convergence tolerance."""
+    from pd_mujoco.design.problem import CONVERGED_TOLERANCE
+
+    readme = (ROOT / "README.md").read_text()
+    table = [r for r in _rows(readme.replace("\n  |", "\n|"), "") if r and r[0].replace(".", "").isdigit()]
+    assert len(table) == 5
+    for col, runs in (
+        (1, ("gait_study", "gait_study_seed1")),
+        (2, ("gait_study_from_rest", "gait_study_from_rest_seed1")),
+    ):
+        seeds = [json.loads((ROOT / "docs" / "runs" / r / "summary.json").read_text()) for r in runs]
+        for row in table:
+            cells = row[col].split(" / ")
+            for cell, (d, v) in zip(cells, seeds[0]["designs"].items()):
+                (a,) = [lv for lv in v["levels"] if f"{torque_limit_of(lv):g}" == row[0]]
+                (b,) = [lv for lv in seeds[1]["designs"][d]["levels"] if f"{torque_limit_of(lv):g}" == row[0]]
+                speeds = [lv["best"]["objective_speed_m_per_s"] for lv in (a, b) if lv["best"]]
+                if not speeds:
+                    assert cell == "none found"
+                    continue
+                agree = len(speeds) == 2 and abs(speeds[0] - speeds[1]) <= CONVERGED_TOLERANCE[d] * max(speeds)
+                assert cell.startswith("n.c. (") != agree, (row[0], d, cell)
+                assert _close(cell.removeprefix("n.c. (").removesuffix(")"), 100 * max(speeds)), (row[0], d, cell)
