@@ -579,10 +579,12 @@ def seed_rows(a: dict, b: dict) -> list[list[str]]:
                 "none found" if x is None else num(_cms(x)) + ("" if lv["converged"] else " (n.c.)")
                 for x, lv in ((va, la), (vb, lb))
             ]
-            both = va is not None and vb is not None
-            diff = num(100 * (vb / va - 1), 2) if both else "-"
-            best = max((x for x in (va, vb) if x is not None), default=None)
-            agree = both and abs(vb - va) <= CONVERGED_TOLERANCE[d] * max(va, vb)
+            found = [x for x in (va, vb) if x is not None]
+            best = max(found, default=None)
+            diff, agree = "-", False
+            if va is not None and vb is not None:
+                diff = num(100 * (vb / va - 1), 2)
+                agree = abs(vb - va) <= CONVERGED_TOLERANCE[d] * max(va, vb)
             rows.append(
                 [
                     d,

@@ -138,14 +138,14 @@ class Evaluations:
         self._problem_future = None if client is None else client.scatter(problem, broadcast=True)
 
     def __call__(self, Z: Sequence[ArrayLike]) -> np.ndarray:
-        Z = np.array([np.asarray(z, dtype=float) for z in Z]).reshape(len(Z), self.problem.dimension)
-        if self.client is None or len(Z) < 2:
-            return _marks(self.problem, Z)
-        n = min(len(Z), self.workers * self.tasks_per_worker)
+        X = np.array([np.asarray(z, dtype=float) for z in Z]).reshape(len(Z), self.problem.dimension)
+        if self.client is None or len(X) < 2:
+            return _marks(self.problem, X)
+        n = min(len(X), self.workers * self.tasks_per_worker)
         # task j takes every n-th candidate from j: neighbours in a generation cost alike,
         # so strided tasks cost alike
-        futures = [self.client.submit(_marks, self._problem_future, Z[j::n], pure=False) for j in range(n)]
-        out = np.empty((len(Z), 4 + len(CONSTRAINT_NAMES)))
+        futures = [self.client.submit(_marks, self._problem_future, X[j::n], pure=False) for j in range(n)]
+        out = np.empty((len(X), 4 + len(CONSTRAINT_NAMES)))
         for j, rows in enumerate(self.client.gather(futures)):
             out[j::n] = rows
         return out

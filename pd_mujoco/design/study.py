@@ -294,24 +294,24 @@ def run_study(
     # refine, in rounds: a local search from the best of each of the fastest distinct starts
     # (REFINED of them, one more each round); an answer converged after a round stops there
     rounds = dict.fromkeys(problems, 0)
-    for r in range(REFINE_ROUNDS):
+    for k_round in range(REFINE_ROUNDS):
         jobs_of = {}
         for key, found in searches.items():
-            if r and answers[key].converged:
+            if k_round and answers[key].converged:
                 continue
             tops: list[Search] = []
             for s in sorted((s for s in found if s.independent and s.best is not None), key=lambda s: -s.speed):
-                if len(tops) < REFINED + r and all(s.origin != t.origin for t in tops):
+                if len(tops) < REFINED + k_round and all(s.origin != t.origin for t in tops):
                     tops.append(s)
             if tops:
-                rounds[key] = r + 1
+                rounds[key] = k_round + 1
                 jobs_of[key] = [
                     (
                         problems[key],
                         s.z,
                         refine_budget(budget, key[0]),
-                        1000 * seed + 800 + 10 * r + k,
-                        f"refine {s.origin}" if r == 0 else f"refine {r + 1} {s.origin}",
+                        1000 * seed + 800 + 10 * k_round + k,
+                        f"refine {s.origin}" if k_round == 0 else f"refine {k_round + 1} {s.origin}",
                         REFINE_SIGMA,
                         restarts,
                         s.origin,
@@ -320,7 +320,7 @@ def run_study(
                 ]
         if not jobs_of:
             break
-        run(jobs_of, "refine" if r == 0 else f"refine, round {r + 1}")
+        run(jobs_of, "refine" if k_round == 0 else f"refine, round {k_round + 1}")
     # carry a faster lower answer up: it is feasible at the higher bound
     for d in designs:
         for lo, hi in zip(bounds[:-1], bounds[1:]):
