@@ -369,3 +369,29 @@ def test_a_command_ends_through_run_main_when_called_as_the_installed_command_do
     assert capsys.readouterr().err == "x.py: error: bad ['--n', '1']\n"
     with pytest.raises(ValueError):
         main.__wrapped__([])
+
+
+_GC_CTRL_C = """
+import gc, os, signal, sys, time
+from pd_mujoco.cli.exits import run_main
+
+def main(argv):
+    def callback(phase, info):  # like Dask's GC diagnosis: the Ctrl-C lands in a gc callback
+        if phase == "start":
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.01)
+    gc.callbacks.append(callback)
+    gc.collect()
+    gc.callbacks.remove(callback)
+    time.sleep(5)
+    print("not interrupted")
+    return 0
+
+sys.exit(run_main("x.py", main, []))
+"""
+
+
+def test_a_ctrl_c_swallowed_by_a_gc_callback_still_ends_the_run_in_one_line():
+    done = subprocess.run([sys.executable, "-c", _GC_CTRL_C], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 130 and done.stdout == ""
+    assert done.stderr.splitlines() == ["x.py: interrupted; nothing written"]

@@ -118,8 +118,9 @@ def command(prog: str) -> Callable[[Callable[[list[str] | None], int]], Callable
 
 
 def _catch_interrupts():
-    """SIGINT and SIGTERM raise KeyboardInterrupt (and are noted); returns the undo. A SIGINT
-    that was ignored when the process started (a background job) stays ignored."""
+    """SIGINT and SIGTERM raise KeyboardInterrupt (and are noted), again if the first one was
+    swallowed by a finalizer; returns the undo. A SIGINT that was ignored when the process
+    started (a background job) stays ignored."""
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
 
@@ -131,10 +132,23 @@ def _catch_interrupts():
     for sig in (signal.SIGINT, signal.SIGTERM):
         if signal.getsignal(sig) is not signal.SIG_IGN:
             previous[sig] = signal.signal(sig, handler)
+    previous_hook = sys.unraisablehook
+
+    def redeliver(unraisable):
+        # The KeyboardInterrupt landed in a finalizer or a gc callback (Dask's GC diagnosis
+        # runs one), which Python ignores ("Exception ignored in ..."): say nothing, and have
+        # another thread send the signal again a moment later, when the finalizer is done.
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _interrupts:
+            threading.Timer(0.05, os.kill, (os.getpid(), _interrupts[-1])).start()
+            return
+        previous_hook(unraisable)
+
+    sys.unraisablehook = redeliver
 
     def restore():
         for sig, h in previous.items():
             signal.signal(sig, h)
+        sys.unraisablehook = previous_hook
 
     return restore
 
