@@ -130,7 +130,7 @@ class Evaluations:
     candidate, travelling as one (n, d) array and coming back as one array of rows, so
     that a task's evaluation time dwarfs its scheduling and transfer."""
 
-    def __init__(self, problem: GaitProblem, client: Any = None, tasks_per_worker: int = 2):
+    def __init__(self, problem: GaitProblem, client: Any = None, tasks_per_worker: int = 4):
         self.problem = problem
         self.client = client
         self.tasks_per_worker = tasks_per_worker
