@@ -37,8 +37,8 @@ __all__ = ["LOCAL_WORKER_CONFIG", "dask_client", "scheduler_address", "warm_up",
 
 #: Dask settings of a local cluster's workers: forked from a fork server (`_local_cluster`),
 #: and without the statistical profiler, which samples the running task's Python stack
-#: every 10 ms for the dashboard and made the gait searches (pycma and the evaluator's
-#: Python glue) 10-20 % slower per CPU second than the same searches in the caller.
+#: every 10 ms for the dashboard and slows Python-heavy tasks such as the gait searches
+#: (the figures: docs/benchmarks.md, `bench_gait.py`).
 LOCAL_WORKER_CONFIG = {
     "distributed.worker.multiprocessing-method": "forkserver",
     "distributed.worker.profile.enabled": False,
