@@ -258,6 +258,12 @@ def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
     return duration, sample_dt, state0
 
 
+def _sample_row(t, y, r, mode) -> tuple:
+    """One row of the sampled record: t, the state y (4,), the evaluation r's u, theta_m,
+    theta_m', N and friction, and whether the base sticks."""
+    return (t, y[0], y[1], y[2], y[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction, mode == _STICK)
+
+
 def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     """Integrate mode by mode; returns (t (n,), rows (n, 11), switch_times (k,), events): events
     is a list of (t, kind, mode, s, *y) tuples, one per located event (kind "stop" or "break")."""
@@ -291,21 +297,9 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         # in the remaining sliver, and resolving a switch there (e.g. at a jump of the
         # inputs exactly at t_end) would only chatter.
         if t >= t_end - _END_SLIVER * max(1.0, t_end):
+            r = eq.evaluate(t, y, mode, s)  # nothing moves in the sliver: one evaluation serves every sample
             for i in range(filled, t_grid.size):
-                r = eq.evaluate(t, y, mode, s)
-                rows[i] = (
-                    t_grid[i],
-                    y[0],
-                    y[1],
-                    y[2],
-                    y[3],
-                    r.u,
-                    r.theta_m,
-                    r.theta_m_dot,
-                    r.normal,
-                    r.friction,
-                    mode == _STICK,
-                )
+                rows[i] = _sample_row(t_grid[i], y, r, mode)
             break
         evs = eq.events(mode, s, t, y)
         sol = solve_ivp(
@@ -330,20 +324,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             yi = sol.sol(ti) if ti != t else y
             if mode == _STICK:
                 yi = np.array([yi[0], yi[1], y[2], 0.0])
-            r = eq.evaluate(ti, yi, mode, s)
-            rows[i] = (
-                ti,
-                yi[0],
-                yi[1],
-                yi[2],
-                yi[3],
-                r.u,
-                r.theta_m,
-                r.theta_m_dot,
-                r.normal,
-                r.friction,
-                mode == _STICK,
-            )
+            rows[i] = _sample_row(ti, yi, eq.evaluate(ti, yi, mode, s), mode)
         filled = max(filled, upto)
         if last and sol.status == 0:
             break
