@@ -101,6 +101,15 @@ def _per_call(fn, n) -> float:
     return (time.process_time() - t0) / n
 
 
+def _side_by_side(one, two) -> float:
+    """Wall time of one() over that of two(), run one after the other."""
+    t0 = time.perf_counter()
+    one()
+    t1 = time.perf_counter()
+    two()
+    return (t1 - t0) / (time.perf_counter() - t1)
+
+
 def _series_candidates(params, count, seed):
     """`count` valid series eq8 curves around the default (unit-box spread 0.1)."""
     problem = GaitProblem(params, "series", "eq8", 0.4)
@@ -175,17 +184,14 @@ def main() -> None:
     rng = np.random.default_rng(0)
     n_starts = len(START_PERIODS) + 1
     batches, jobs = {}, {}
-    for label, designs in (("eq8", ("viscoelastic",)), ("series", ("series",))):
-        jobs[label] = []
-        for design in designs:
-            problem = GaitProblem(params, design, "eq8", 0.45)
-            explore = STUDY_BUDGET[design] - REFINED * refine_budget(STUDY_BUDGET, design)
-            budget = explore * (n_starts + 2) // (n_starts + 4)
-            below = [("from below", problem.start()), ("from below, sped up", problem.start())]
-            jobs[label] += search_jobs(problem, budget, 0, starts=below)
-        problem = GaitProblem(params, designs[-1], "eq8", 0.45)
+    for label, design in (("eq8", "viscoelastic"), ("series", "series")):
+        problem = GaitProblem(params, design, "eq8", 0.45)
+        explore = STUDY_BUDGET[design] - REFINED * refine_budget(STUDY_BUDGET, design)
+        budget = explore * (n_starts + 2) // (n_starts + 4)
+        below = [("from below", problem.start()), ("from below, sped up", problem.start())]
+        jobs[label] = search_jobs(problem, budget, 0, starts=below)
         per_task = budget // (n_starts + 2)
-        # a generation-like batch (NSGA-II's path) as large as one search task's evaluations
+        # a generation-like batch (NSGA-II's path) as large as four search tasks' evaluations
         batches[label] = (
             problem,
             list(np.clip(problem.start() + 0.1 * rng.standard_normal((4 * per_task, problem.dimension)), 0, 1)),
@@ -199,24 +205,17 @@ def main() -> None:
     with dask_client(2, log=None) as client:
         warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
         client.wait_for_workers(2)
-        pools = {label: (Evaluations(batches[label][0]), Evaluations(batches[label][0], client)) for label in jobs}
+        pools = {label: (Evaluations(problem), Evaluations(problem, client)) for label, (problem, _) in batches.items()}
         for label, (one, two) in pools.items():
             one(batches[label][1][:8])
             two(batches[label][1][:16])  # untimed: the problem on every worker
         for _ in range(ROUNDS):
-            for label in jobs:
-                Z = batches[label][1]
-                for kind, work in (
-                    ("batch", (lambda pool, Z=Z: pool(Z), pools[label])),
-                    ("searches", (lambda c, label=label: run_searches(jobs[label], client=c), (None, client))),
-                ):
-                    fn, (a, b) = work
-                    t = []
-                    for arg in (a, b):
-                        t0 = time.perf_counter()
-                        fn(arg)
-                        t.append(time.perf_counter() - t0)
-                    ratios.setdefault((kind, label), []).append(t[0] / t[1])
+            for label, (one, two) in pools.items():
+                Z, work = batches[label][1], jobs[label]
+                ratios.setdefault(("batch", label), []).append(_side_by_side(lambda: one(Z), lambda: two(Z)))
+                ratios.setdefault(("searches", label), []).append(
+                    _side_by_side(lambda: run_searches(work), lambda: run_searches(work, client=client))
+                )
             load.append(os.getloadavg()[0])
     for (kind, label), r in ratios.items():
         what = (
