@@ -80,6 +80,8 @@ __all__ = [
     "MARK_FEASIBLE",
     "MARK_SPEED",
     "MARK_COT",
+    "MARK_CONSTRAINTS",
+    "MARK_COLUMNS",
     "warm_evaluator",
     "search_jobs",
     "combine",
@@ -104,31 +106,33 @@ def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
     return [problem.assess(z) for z in Z]
 
 
-#: Columns of a `Marks` row: fitness, feasible (0/1), objective speed [m/s], cost of
-#: transport (inf if none), then the constraint values g (`CONSTRAINT_NAMES`).
-MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT = range(4)
+#: Columns of a `_marks` row: fitness, feasible (0/1), objective speed [m/s], cost of
+#: transport (inf if none), then from `MARK_CONSTRAINTS` on the constraint values g
+#: (`CONSTRAINT_NAMES`); `MARK_COLUMNS` in all.
+MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT, MARK_CONSTRAINTS = range(5)
+MARK_COLUMNS = MARK_CONSTRAINTS + len(CONSTRAINT_NAMES)
 
 
 def _marks(problem: GaitProblem, Z: np.ndarray) -> np.ndarray:
-    """(n, 4 + len(CONSTRAINT_NAMES)) float rows (`MARK_*`, then g) of the candidates Z (n, d):
+    """(n, MARK_COLUMNS) float rows (`MARK_*`) of the candidates Z (n, d):
     what a batch of candidates sends back, a few numbers each rather than an `Assessment`
     with its `GaitResult` (whose pickling cost more than an evaluation)."""
-    out = np.empty((len(Z), 4 + len(CONSTRAINT_NAMES)))
+    out = np.empty((len(Z), MARK_COLUMNS))
     for i, z in enumerate(Z):
         a = problem.assess(z)
         cot = a.result.cost_of_transport if a.result is not None else math.inf
-        out[i, :4] = a.fitness, a.feasible, a.speed, cot
-        out[i, 4:] = a.constraints
+        out[i, :MARK_CONSTRAINTS] = a.fitness, a.feasible, a.speed, cot
+        out[i, MARK_CONSTRAINTS:] = a.constraints
     return out
 
 
 class Evaluations:
     """Evaluates batches of candidates on a Dask client (in the caller if None), in input
     order, so the result does not depend on the number of workers: each call returns the
-    (n, 4 + len(CONSTRAINT_NAMES)) rows of `_marks` (columns `MARK_*`, then the constraint
-    values g). A batch goes out in `tasks_per_worker` tasks per worker, each every n-th
-    candidate, travelling as one (n, d) array and coming back as one array of rows, so
-    that a task's evaluation time dwarfs its scheduling and transfer."""
+    (n, MARK_COLUMNS) rows of `_marks` (columns `MARK_*`). A batch goes out in
+    `tasks_per_worker` tasks per worker, each every n-th candidate, travelling as one
+    (n, d) array and coming back as one array of rows, so that a task's evaluation time
+    dwarfs its scheduling and transfer."""
 
     def __init__(self, problem: GaitProblem, client: Any = None, tasks_per_worker: int = 4):
         self.problem = problem
@@ -142,10 +146,10 @@ class Evaluations:
         if self.client is None or len(X) < 2:
             return _marks(self.problem, X)
         n = min(len(X), self.workers * self.tasks_per_worker)
-        # task j takes every n-th candidate from j: neighbours in a generation cost alike,
-        # so strided tasks cost alike
+        # task j takes every n-th candidate from j, so that a run of costly neighbours is
+        # spread over the tasks
         futures = [self.client.submit(_marks, self._problem_future, X[j::n], pure=False) for j in range(n)]
-        out = np.empty((len(X), 4 + len(CONSTRAINT_NAMES)))
+        out = np.empty((len(X), MARK_COLUMNS))
         for j, rows in enumerate(self.client.gather(futures)):
             out[j::n] = rows
         return out
@@ -488,7 +492,7 @@ def speed_cot_front(
             out["F"] = np.column_stack(
                 [np.where(np.isfinite(speed), -speed, 1.0), np.where(np.isfinite(cot), np.minimum(cot, 1e3), 1e3)]
             )
-            out["G"] = np.minimum(rows[:, 4:], 1e3)
+            out["G"] = np.minimum(rows[:, MARK_CONSTRAINTS:], 1e3)
 
     rng = np.random.default_rng(seed)
     first = np.vstack([problem.start(), rng.random((pop_size - 1, problem.dimension))])
