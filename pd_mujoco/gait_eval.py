@@ -4,7 +4,7 @@
 # one-house shim (issue 21): an old import path, kept for one release
 import warnings as _warnings
 
-from .design.cycles import MAX_CYCLES, VELOCITY_TOL, prescribed_cycle, prescribed_steady
+from .design.cycles import MAX_CYCLES, VELOCITY_TOL, prescribed_cycle, prescribed_run
 from .design.gait_eval import (
     DEFAULT_GRID,
     DEFAULT_STEPS,
@@ -40,7 +40,7 @@ __all__ = [
     "VELOCITY_TOL",
     "MAX_CYCLES",
     "prescribed_cycle",
-    "prescribed_steady",
+    "prescribed_run",
     "SERIES_MAX_DTAU",
     "SERIES_STEP_TOL",
     "SERIES_DISTANCE_FLOOR",

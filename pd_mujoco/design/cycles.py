@@ -1,5 +1,7 @@
 """One gait cycle of a prescribed angle on the compiled kernel, in numba: the cycle with its
-stick-slip switches (located by regula falsi), its steady state, reduced to one record row."""
+stick-slip switches (located by regula falsi), the run from rest, and the settled cycle as
+the fixed point of the cycle map v0 -> v_end (Newton on P(v) - v with the map's exact
+derivative), reduced to one record row."""
 
 from __future__ import annotations
 
@@ -24,10 +26,12 @@ __all__ = [
     "MECH_K",
     "MECH_C",
     "MECH_WEIGHT",
+    "MECH_INV_W0",
     "HIST_DIST",
     "HIST_PEAK_U",
+    "FIXED_POINT_TOL",
     "prescribed_cycle",
-    "prescribed_steady",
+    "prescribed_run",
 ]
 
 
@@ -37,6 +41,14 @@ VELOCITY_TOL = 1e-9
 
 #: Most cycles run while waiting for the steady state.
 MAX_CYCLES = 200
+
+
+#: The fixed point v* of the cycle map is accepted when |P(v*) - v*| <= this [m/s] (plus
+#: 1e-10 of |v*|: the round-off of one cycle).
+FIXED_POINT_TOL = 1e-12
+
+
+_NEWTON_ITERS = 40
 
 
 # The result vector of one cycle (`_R_*` indices).
@@ -56,27 +68,31 @@ MAX_CYCLES = 200
     _R_TH_END,
     _R_THD_END,
     _R_SENS,
-) = range(15)
+    _R_STALL,
+    _R_SLEW,
+) = range(17)
 
 
-_NR = 15
+_NR = 17
 
 
-# The extremes over a whole run from rest (`_F_*` indices): peak |u|, min N, max |theta|, peak motor speed.
-_F_PEAK_U, _F_MIN_N, _F_MAX_TH, _F_PEAK_SPEED = range(4)
+# The extremes over a whole run from rest (`_F_*` indices): peak |u|, min N, max |theta|,
+# peak motor speed, the stall torque the motor's torque-speed line needs, peak |du/dt|.
+_F_PEAK_U, _F_MIN_N, _F_MAX_TH, _F_PEAK_SPEED, _F_STALL, _F_SLEW = range(6)
 
 
-_NF = 4
+_NF = 6
 
 
 _MAX_PASSES = 8
 
 # The numba records of this module, by named field (numba folds these module-level ints):
 #
-#   mech (9,)  `mechanics` (design.gait_eval), SI:
+#   mech (10,)  `mechanics` (design.gait_eval), SI:
 #       MECH_MTOT M + m [kg]     MECH_ML m l [kg m]      MECH_ML2 m l^2 [kg m^2]
 #       MECH_MGL m g l [N m]     MECH_MU mu [-]          MECH_G g [m/s^2]
 #       MECH_K k [N m/rad]       MECH_C c [N m s/rad]    MECH_WEIGHT (M + m) g [N]
+#       MECH_INV_W0 1 / the motor's no-load speed [s/rad] (0: no torque-speed line)
 #   pt (8,), a point of the curve (`_point`):
 #       PT_T t [s]   PT_THETA theta   PT_W theta'   PT_ACC theta''   PT_SIN, PT_COS sin, cos theta
 #       PT_D the pendulum's drive on the base D [N]   PT_N the normal force N [N]
@@ -84,16 +100,29 @@ _MAX_PASSES = 8
 #       ANC_T t_a   ANC_V v_a   ANC_X x_a   ANC_COS_W cos(theta_a) theta'_a   ANC_SIN_W sin(theta_a) theta'_a
 #       ANC_SIN sin(theta_a)   ANC_COS cos(theta_a)   ANC_S the slip direction s
 #   hist (K, 2), per cycle from rest: HIST_DIST its distance, HIST_PEAK_U its peak |u|
-#   acc_state (4,), the accumulator of `_record`:
+#   acc_state (5,), the accumulator of `_record`:
 #       ACC_T t of the last point   ACC_POWER its power   ACC_X its x   ACC_STARTED 1 once a point is in
-MECH_MTOT, MECH_ML, MECH_ML2, MECH_MGL, MECH_MU, MECH_G, MECH_K, MECH_C, MECH_WEIGHT = range(9)
-NMECH = 9
+#       ACC_U its motor torque
+MECH_MTOT, MECH_ML, MECH_ML2, MECH_MGL, MECH_MU, MECH_G, MECH_K, MECH_C, MECH_WEIGHT, MECH_INV_W0 = range(10)
+NMECH = 10
 PT_T, PT_THETA, PT_W, PT_ACC, PT_SIN, PT_COS, PT_D, PT_N = range(8)
 ANC_T, ANC_V, ANC_X, ANC_COS_W, ANC_SIN_W, ANC_SIN, ANC_COS, ANC_S = range(8)
 _NANC = 8
 HIST_DIST, HIST_PEAK_U = range(2)
-ACC_T, ACC_POWER, ACC_X, ACC_STARTED = range(4)
-_NACC = 4
+ACC_T, ACC_POWER, ACC_X, ACC_STARTED, ACC_U = range(5)
+_NACC = 5
+
+#: Points closer than this [s] are the two sides of one instant (a switch, a piece
+#: boundary): the torque's rate is not taken across them (module docstring of gait_eval).
+_SAME_INSTANT_S = 1e-9
+
+
+@njit(cache=True)
+def stall_needed(u, w, inv_w0):
+    """The stall torque a motor on the line tau_stall (1 - |w| / w0) needs to give |u| at
+    speed w (inv_w0 = 1 / w0; inf at or beyond the no-load speed)."""
+    free = 1.0 - abs(w) * inv_w0
+    return abs(u) / free if free > 0.0 else np.inf
 
 
 @njit(cache=True)
@@ -199,10 +228,14 @@ def _record(pt, mech, stuck, s, v, x, acc_state, res):
             res[_R_BACK] -= dx
         if stuck:
             res[_R_STICK] += dt
+        if dt > _SAME_INSTANT_S:
+            res[_R_SLEW] = max(res[_R_SLEW], abs(u - acc_state[ACC_U]) / dt)
     acc_state[ACC_T] = t
     acc_state[ACC_POWER] = power
     acc_state[ACC_X] = x
     acc_state[ACC_STARTED] = 1.0
+    acc_state[ACC_U] = u
+    res[_R_STALL] = max(res[_R_STALL], stall_needed(u, w, mech[MECH_INV_W0]))
     res[_R_PEAK_U] = max(res[_R_PEAK_U], abs(u))
     res[_R_MIN_N] = min(res[_R_MIN_N], n)
     res[_R_MAX_TH] = max(res[_R_MAX_TH], abs(th))
@@ -315,6 +348,8 @@ def _fold(res, ext, hist, c):
     ext[_F_MIN_N] = min(ext[_F_MIN_N], res[_R_MIN_N])
     ext[_F_MAX_TH] = max(ext[_F_MAX_TH], res[_R_MAX_TH])
     ext[_F_PEAK_SPEED] = max(ext[_F_PEAK_SPEED], res[_R_PEAK_SPEED])
+    ext[_F_STALL] = max(ext[_F_STALL], res[_R_STALL])
+    ext[_F_SLEW] = max(ext[_F_SLEW], res[_R_SLEW])
     if c <= hist.shape[0]:
         hist[c - 1, HIST_DIST] = res[_R_DIST]
         hist[c - 1, HIST_PEAK_U] = res[_R_PEAK_U]
@@ -327,17 +362,57 @@ def _start_extremes(ext):
 
 
 @njit(cache=True)
-def prescribed_steady(table, mech, grid, tol, max_cycles, res, ext, hist):
-    """Cycles from rest until the start velocity repeats to tol [m/s]; res holds the last
-    cycle, ext (`_NF`,) the extremes over every cycle run, hist (K, 2) the distance [m] and
-    peak |u| [N m] of the first K cycles. Returns (cycles run, start velocity of the last
-    cycle, converged)."""
+def _fixed_point(table, mech, grid, v, res):
+    """Newton on P(v) - v = 0 from v, with the cycle map's exact derivative
+    (`prescribed_cycle`'s sens; a plain iteration step where Newton would not reduce the
+    residual), to |P(v*) - v*| <= FIXED_POINT_TOL + 1e-10 |v*|. res holds the cycle from the
+    last v. Returns (v, found)."""
+    prescribed_cycle(table, mech, grid, v, res)
+    for _ in range(_NEWTON_ITERS):
+        r = res[_R_VEND] - v
+        if abs(r) <= FIXED_POINT_TOL + 1e-10 * abs(v):
+            return v, True
+        slope = res[_R_SENS] - 1.0
+        if slope < -1e-3:
+            v_try = v - r / slope
+            prescribed_cycle(table, mech, grid, v_try, res)
+            if abs(res[_R_VEND] - v_try) < abs(r):
+                v = v_try  # res is the cycle from v
+                continue
+        v = v + r  # the map's own step
+        prescribed_cycle(table, mech, grid, v, res)
+    return v, False
+
+
+@njit(cache=True)
+def prescribed_run(table, mech, grid, tol, floor, max_cycles, res, ext, hist, starts):
+    """The settled cycle of the prescribed curve `table` and the run from rest into it.
+
+    The settled cycle is the fixed point v* of the cycle map (`_fixed_point`, from rest).
+    The run from rest (start velocity 0) then goes on until its start velocity is within
+    floor x |v*| + tol [m/s] of v*, or max_cycles are run; should it settle (steps below
+    tol) elsewhere, v* is sought again from there. res holds the cycle from v* (the settled
+    cycle), ext (`_NF`,) the extremes over every cycle run and the settled cycle (the cycles
+    not run lie between the last one run and the settled one), hist (K, 2) the distance [m]
+    and peak |u| [N m] of the first K cycles, starts (max_cycles + 1,) the start velocity of
+    each cycle run (starts[0] = 0). Returns (cycles run, v*, whether the fixed point was
+    found)."""
     _start_extremes(ext)
+    v_star, found = _fixed_point(table, mech, grid, 0.0, res)
     v0 = 0.0
+    starts[0] = 0.0
+    n = 0
     for n in range(1, max_cycles + 1):
         prescribed_cycle(table, mech, grid, v0, res)
         _fold(res, ext, hist, n)
-        if abs(res[_R_VEND] - v0) <= tol:
-            return n, v0, True
-        v0 = res[_R_VEND]
-    return max_cycles, v0, False
+        v1 = res[_R_VEND]
+        starts[n] = v1
+        if abs(v1 - v_star) <= floor * abs(v_star) + tol:
+            break
+        if abs(v1 - v0) <= tol:  # settled, but not at v*: another fixed point
+            v_star, found = _fixed_point(table, mech, grid, v1, res)
+            break
+        v0 = v1
+    prescribed_cycle(table, mech, grid, v_star, res)
+    _fold(res, ext, hist, max_cycles + 1)
+    return n, v_star, found

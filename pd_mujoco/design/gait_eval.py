@@ -71,6 +71,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..engines import kernel as K
+from ..motor import Motor
 from ..params import Params
 from ..targets.curves import TABLE_PERIOD, curve_point, time_scaled
 from ..targets.gait import Gait, design_params
@@ -79,6 +80,8 @@ from .cycles import (
     _F_MIN_N,
     _F_PEAK_SPEED,
     _F_PEAK_U,
+    _F_SLEW,
+    _F_STALL,
     _NF,
     _NR,
     _R_BACK,
@@ -98,6 +101,7 @@ from .cycles import (
     MAX_CYCLES,
     MECH_C,
     MECH_G,
+    MECH_INV_W0,
     MECH_K,
     MECH_MGL,
     MECH_ML,
@@ -107,11 +111,23 @@ from .cycles import (
     MECH_WEIGHT,
     NMECH,
     VELOCITY_TOL,
-    prescribed_steady,
+    prescribed_run,
 )
 from .series_cycles import SERIES_DISTANCE_FLOOR, SERIES_MAX_DTAU, series_evaluate
 
-__all__ = ["GaitResult", "evaluate", "evaluate_table", "DEFAULT_GRID", "DEFAULT_STEPS", "FROM_REST_CYCLES", "mechanics"]
+__all__ = [
+    "GaitResult",
+    "evaluate",
+    "evaluate_table",
+    "observed_contraction",
+    "cycles_to_settle",
+    "DEFAULT_GRID",
+    "DEFAULT_STEPS",
+    "FROM_REST_CYCLES",
+    "OBSERVED_FLOOR",
+    "SETTLED_SHARE",
+    "mechanics",
+]
 
 
 #: Grid points per cycle of the prescribed-theta evaluator (switches are located between them).
@@ -126,15 +142,48 @@ DEFAULT_STEPS = 192
 FROM_REST_CYCLES = 10
 
 
-def mechanics(params: Params, design: str) -> np.ndarray:
-    """(NMECH,) the `cycles.MECH_*` record [M + m, m l, m l^2, m g l, mu, g, k, c, (M + m) g]
-    of a design (SI); mu is
-    params.mu (so `params.replace(mu=...)` evaluates on another floor)."""
+#: The run from rest stops, and the observed contraction ignores it, once it is within this
+#: share of its start distance from the fixed point (the cycles after it lie between the
+#: last one run and the settled one, to 0.1 %).
+OBSERVED_FLOOR = 1e-3
+
+
+#: "Settled" for `cycles_to_settle`: every later cycle's distance within this share of the
+#: settled distance per cycle.
+SETTLED_SHARE = 0.01
+
+
+def observed_contraction(errors: np.ndarray) -> float:
+    """The contraction observed on an approach: errors (n + 1,) = |s_j - s*| at cycle starts
+    j = 0..n (s_0 the start from rest; series: the Euclidean norm of (theta, theta', X') in
+    Eq. 7's units) -> max over j >= 1 of ((e_j - f)+ / e_0)^(1/j), with f = `OBSERVED_FLOOR`
+    e_0: the least c with e_j <= c^j e_0 on the approach above the floor. Continuous in the
+    errors (a term fades out as it nears the floor); 0 for e_0 = 0."""
+    e = np.asarray(errors, dtype=float)
+    if e.size < 2 or not e[0] > 0:
+        return 0.0
+    above = np.maximum(e[1:] - OBSERVED_FLOOR * e[0], 0.0) / e[0]
+    return float(np.max(above ** (1.0 / np.arange(1, e.size))))
+
+
+def cycles_to_settle(distances: np.ndarray, settled: float, share: float = SETTLED_SHARE) -> int:
+    """The first cycle (1-based) from which every cycle's distance [m] is within `share` of
+    the settled distance per cycle: len(distances) + 1 if the last one is not."""
+    d = np.asarray(distances, dtype=float)
+    off = np.nonzero(np.abs(d - settled) > share * abs(settled))[0]
+    return 1 if off.size == 0 else int(off[-1]) + 2
+
+
+def mechanics(params: Params, design: str, motor: Motor | None = None) -> np.ndarray:
+    """(NMECH,) the `cycles.MECH_*` record [M + m, m l, m l^2, m g l, mu, g, k, c, (M + m) g,
+    1 / w0] of a design (SI); mu is params.mu (so `params.replace(mu=...)` evaluates on
+    another floor); 1 / w0 the motor's inverse no-load speed (0 without a motor)."""
     p = design_params(params, design)
     Mt = p.M + p.m
     mech = np.empty(NMECH)
     mech[MECH_MTOT], mech[MECH_ML], mech[MECH_ML2], mech[MECH_MGL] = Mt, p.m * p.l, p.m * p.l**2, p.m * p.g * p.l
     mech[MECH_MU], mech[MECH_G], mech[MECH_K], mech[MECH_C], mech[MECH_WEIGHT] = p.mu, p.g, p.k, p.c, Mt * p.g
+    mech[MECH_INV_W0] = 0.0 if motor is None else motor.inverse_no_load_speed
     return mech
 
 
@@ -161,18 +210,31 @@ class GaitResult:
             settled cycle's start (t = 0 of the gait's curve).
         velocity_multiplier: d x'_{n+1} / d x'_n, the cycle-to-cycle map's derivative for the
             base velocity at the settled cycle [-] (signed; 0 when the base sticks in the cycle).
-        dominant_multiplier: the largest |eigenvalue| of the cycle map's Jacobian [-]: of
-            the map x' -> x' (= |velocity_multiplier|) for pdc / viscoelastic, of the map
-            (theta, theta', x') for series. < 1: the settled cycle attracts.
-    The run from rest (t = 0 at rest at the curve's start angle; cycles past the settled
-    one repeat it; if the run did not settle, cycles past `cycles` repeat the last one run):
-        converged: whether the steady state was reached (start state repeats to the tolerances).
-        cycles: cycles from rest to settle (cycle `cycles` is the first whose start state
-            repeats at its end), or max_cycles if it did not.
+        dominant_multiplier: the spectral radius of the cycle map's Jacobian at its fixed
+            point [-]: of the map x' -> x' (= |velocity_multiplier|) for pdc / viscoelastic,
+            of the map (theta, theta', x') for series. < 1: the settled cycle attracts
+            locally (a stick in the cycle makes it 0, however slowly the map contracts
+            farther away).
+        observed_contraction: the contraction seen on the approach from rest
+            (`observed_contraction`): the least c with |s_j - s*| <= c^j |s_0 - s*| [-].
+        stability: the larger of the two, what feasibility decides on [-].
+    The run from rest (t = 0 at rest at the curve's start angle; cycles past those run
+    repeat the settled cycle):
+        converged: whether the fixed point of the cycle map was found (to
+            `cycles.FIXED_POINT_TOL`; series: the start state repeats to the tolerances).
+        cycles: cycles run from rest before the start state stopped changing (to 1e-9) or
+            the cap was reached: a figure, not a rule.
+        cycles_to_99: the first cycle from which every cycle's distance is within 1 % of the
+            settled distance per cycle (`cycles_to_settle`).
         from_rest_peak_torque_Nm: max |motor torque| over every cycle from rest through the
             settled cycle; from_rest_min_normal_force_N [N], from_rest_max_abs_theta_rad
             [rad], from_rest_peak_motor_speed_rad_per_s [rad/s]: the same for N, |theta| and
             the motor speed.
+        from_rest_stall_torque_Nm: the stall torque a motor on its torque-speed line needs
+            for every point of the run (max |u| / (1 - |w| / w0); = the peak torque without
+            a motor) [N m].
+        from_rest_peak_torque_rate_Nm_per_s: max |du/dt| over the run's smooth stretches
+            (between a curve's acceleration jumps and the stick-slip switches) [N m/s].
         from_rest_cycles: K, the cycles of the from-rest figures below.
         from_rest_speed_m_per_s: distance covered in the first K cycles from rest / (K period).
         startup_loss_m: K x distance_per_cycle_m - the distance covered in those K cycles [m].
@@ -201,10 +263,15 @@ class GaitResult:
     start_state: tuple
     velocity_multiplier: float
     dominant_multiplier: float
+    observed_contraction: float
+    stability: float
+    cycles_to_99: int
     from_rest_peak_torque_Nm: float
     from_rest_min_normal_force_N: float
     from_rest_max_abs_theta_rad: float
     from_rest_peak_motor_speed_rad_per_s: float
+    from_rest_stall_torque_Nm: float
+    from_rest_peak_torque_rate_Nm_per_s: float
     from_rest_cycles: int
     from_rest_speed_m_per_s: float
     startup_loss_m: float
@@ -224,11 +291,11 @@ class GaitResult:
         return {k: clean(v) for k, v in asdict(self).items()}
 
 
-def _result(
-    res, ext, hist, period, start, cycles, converged, weight, multipliers, from_rest_cycles, steps
-) -> GaitResult:
+def _result(res, ext, hist, period, start, run, weight, multipliers, errors, from_rest_cycles, steps) -> GaitResult:
     """A GaitResult from the SI figures: res (`_NR`,) of the settled cycle, ext (`_NF`,) over
-    the run, hist (>= min(cycles, K), 2) of its first cycles."""
+    the run, hist (>= cycles run, 2) of its cycles, run = (cycles run, fixed point found),
+    errors (cycles run + 1, c) the approach's distances from the fixed point."""
+    cycles, converged = run
     d = float(res[_R_DIST])
     e = float(res[_R_ENERGY])
     k = int(from_rest_cycles)
@@ -236,6 +303,8 @@ def _result(
     dist = [float(v) for v in hist[:ran, HIST_DIST]] + [d] * (k - ran)
     peaks = [float(v) for v in hist[:ran, HIST_PEAK_U]] + [float(res[_R_PEAK_U])] * (k - ran)
     covered = math.fsum(dist)
+    contraction = observed_contraction(errors) if converged else math.inf
+    spectral = float(multipliers[1])
     return GaitResult(
         speed_m_per_s=d / period,
         distance_per_cycle_m=d,
@@ -255,11 +324,16 @@ def _result(
         cycles=int(cycles),
         start_state=tuple(float(v) for v in start),
         velocity_multiplier=float(multipliers[0]),
-        dominant_multiplier=float(multipliers[1]),
+        dominant_multiplier=spectral,
+        observed_contraction=contraction,
+        stability=max(spectral, contraction) if math.isfinite(spectral) else math.inf,
+        cycles_to_99=cycles_to_settle(hist[: int(cycles), HIST_DIST], d),
         from_rest_peak_torque_Nm=float(ext[_F_PEAK_U]),
         from_rest_min_normal_force_N=float(ext[_F_MIN_N]),
         from_rest_max_abs_theta_rad=float(ext[_F_MAX_TH]),
         from_rest_peak_motor_speed_rad_per_s=float(ext[_F_PEAK_SPEED]),
+        from_rest_stall_torque_Nm=float(ext[_F_STALL]),
+        from_rest_peak_torque_rate_Nm_per_s=float(ext[_F_SLEW]),
         from_rest_cycles=k,
         from_rest_speed_m_per_s=covered / (k * period),
         startup_loss_m=k * d - covered,
@@ -280,6 +354,7 @@ def evaluate_table(
     design: str,
     params: Params,
     *,
+    motor: Motor | None = None,
     grid: int = DEFAULT_GRID,
     steps: int = DEFAULT_STEPS,
     max_cycles: int = MAX_CYCLES,
@@ -289,20 +364,33 @@ def evaluate_table(
     _check_cycles(max_cycles, from_rest_cycles)
     res = np.empty(_NR)
     ext = np.empty(_NF)
-    hist = np.zeros((from_rest_cycles, 2))
+    hist = np.zeros((max(max_cycles, from_rest_cycles), 2))
     period = float(table[TABLE_PERIOD])
     if design != "series":
-        mech = mechanics(params, design)
-        n, v0, ok = prescribed_steady(table, mech, grid, VELOCITY_TOL, max_cycles, res, ext, hist)
+        mech = mechanics(params, design, motor)
+        starts = np.zeros(max_cycles + 1)
+        n, v0, ok = prescribed_run(
+            table, mech, grid, VELOCITY_TOL, OBSERVED_FLOOR, max_cycles, res, ext, hist, starts
+        )
         th, w, _ = curve_point(table, 0.0)
         sens = float(res[_R_SENS])
         return _result(
-            res, ext, hist, period, (th, w, v0), n, ok, mech[MECH_WEIGHT], (sens, abs(sens)), from_rest_cycles, grid
+            res,
+            ext,
+            hist,
+            period,
+            (th, w, v0),
+            (n, ok),
+            mech[MECH_WEIGHT],
+            (sens, abs(sens)),
+            np.abs(starts[: n + 1] - v0),
+            from_rest_cycles,
+            grid,
         )
-    return _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist)
+    return _series(table, params, motor, steps, max_cycles, from_rest_cycles, res, ext, hist)
 
 
-def _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist) -> GaitResult:
+def _series(table, params, motor, steps, max_cycles, from_rest_cycles, res, ext, hist) -> GaitResult:
     """The series path of `evaluate_table` (module docstring: error control, multipliers)."""
     nd = params.nondimensional()
     period = float(table[TABLE_PERIOD])
@@ -311,9 +399,22 @@ def _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist) 
     tol = np.array([VELOCITY_TOL, nd.rate_to_tau(VELOCITY_TOL), nd.velocity_to_tau(VELOCITY_TOL)])
     ystart = np.empty(4)
     J = np.empty((3, 3))
+    starts = np.zeros((max_cycles + 1, 3))
+    inv_w0 = 0.0 if motor is None else nd.rate_to_si(motor.inverse_no_load_speed)
     n = max(int(steps), 2 * math.ceil(table_tau[1] / (2 * SERIES_MAX_DTAU)))
     cycles, ok, m = series_evaluate(
-        p, n + n % 2, tol, max_cycles, nd.length_to_tau(SERIES_DISTANCE_FLOOR), res, ext, hist, ystart, J
+        p,
+        n + n % 2,
+        tol,
+        max_cycles,
+        nd.length_to_tau(SERIES_DISTANCE_FLOOR),
+        res,
+        ext,
+        hist,
+        ystart,
+        J,
+        starts,
+        inv_w0,
     )
     # back to SI: each figure times its scale (`Nondimensional`)
     l, torque, force, wn = nd.length_m, nd.torque_Nm, nd.force_N, nd.omega_n
@@ -330,33 +431,38 @@ def _series(table, params, steps, max_cycles, from_rest_cycles, res, ext, hist) 
         (ext, _F_PEAK_U, torque),
         (ext, _F_MIN_N, force),
         (ext, _F_PEAK_SPEED, wn),
+        (ext, _F_STALL, torque),
+        (ext, _F_SLEW, torque * wn),
     ):
         a[i] *= f
     hist[:, HIST_DIST] *= l
     hist[:, HIST_PEAK_U] *= torque
     multipliers = (float(J[2, 2]), float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else math.nan)
     theta, theta_dot, _, x_dot = nd.state_to_si(*ystart)
+    star = np.array([ystart[0], ystart[1], ystart[3]])
     return _result(
         res,
         ext,
         hist,
         period,
         (theta, theta_dot, x_dot),
-        cycles,
-        ok,
+        (cycles, ok),
         (params.M + params.m) * params.g,
         multipliers,
+        np.linalg.norm(starts[: cycles + 1] - star, axis=1),
         from_rest_cycles,
         m,
     )
 
 
-def evaluate(gait: Gait, params: Params, **kwargs: int) -> GaitResult:
+def evaluate(gait: Gait, params: Params, **kwargs) -> GaitResult:
     """`gait` at `params`, run from rest into its periodic steady state (module docstring).
 
     Args:
         gait: the gait (its design picks the model: k = c = 0 for pdc).
         params: the robot's parameters (SI); `params.replace(mu=...)` for another floor.
+        motor: the motor (`pd_mujoco.motor.Motor`) whose torque-speed line the stall-torque
+            figure is taken on, or None (that figure is then the peak torque).
         grid: points per cycle of the prescribed-theta evaluator.
         steps: RK4 steps per cycle the series evaluator starts from (its error control
             doubles them as needed).

@@ -1,5 +1,32 @@
-"""The gait design problem: a unit-box vector to a gait, its assessment against the torque
-bound and the feasibility rules (from rest through the settled cycle), its fitness."""
+"""The gait design problem: a unit-box vector to a gait, its assessment against the motor
+and the feasibility rules (from rest through the settled cycle, on every floor and body of
+the robustness set), its fitness.
+
+**The rules** ("margin", the default; SPEC "Gaits a robot can use"). Each constraint is a
+continuous value g (<= 0 holds; `CONSTRAINT_NAMES`), taken over the whole run from rest
+through the settled cycle and, with the robustness set, the worst over its members:
+
+- torque: the stall torque the motor's torque-speed line needs (`Motor`; the peak |u|
+  with `Motor.unlimited()`) against the bound, which is the motor's stall torque;
+- torque_rate: the peak |du/dt| on the smooth stretches against the motor's slew limit
+  (bound / rise time);
+- normal_force: N >= `MIN_NORMAL_FRACTION` of the static weight (no lift-off);
+- theta: |theta| <= pi/2 - `THETA_MARGIN`;
+- motor_speed, motor_accel: the optional servo boxes (`max_motor_speed`, `max_motor_accel`);
+- stability: the larger of the cycle map's spectral radius at its fixed point and the
+  contraction observed on the approach from rest (`gait_eval.GaitResult.stability`)
+  against `CONTRACTION_LIMIT`;
+- fixed_point: the settled cycle was found (-1) or not (+1).
+
+A search counts a candidate feasible when every g <= 0; a reported gait's **verdict**
+(`Assessment.verdict`) allows `VERDICT_TOLERANCE` on top, so that the search's optimum,
+which sits on its binding constraints, keeps its verdict under a perturbation of 1e-9 (the
+constraints are continuous, so such a change moves them by ~1e-9). No constraint counts
+cycles: the cycles to settle are a figure (`cycles_to_99`), never a rule.
+
+"relaxed": the settled cycle alone at the nominal floor and body (no from-rest extremes,
+no robustness set, stability only below 1): what the searches also keep, so that a
+family the margins exclude is still reported."""
 
 from __future__ import annotations
 
@@ -12,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import checks
+from ..motor import Motor
 from ..params import Params
 from ..renames import TORQUE_LIMIT, renamed_keyword
 from ..targets.curves import eq8_table, peak_acceleration, spline_table
@@ -34,16 +62,20 @@ __all__ = [
     "Assessment",
     "check_bound",
     "MIN_NORMAL_FRACTION",
+    "THETA_MARGIN",
+    "CONTRACTION_LIMIT",
+    "VERDICT_TOLERANCE",
+    "ROBUSTNESS_SET",
+    "member_params",
+    "member_label",
     "MUJOCO_CHECK_CYCLES",
     "MUJOCO_CHECK_TOLERANCE",
     "SATURATION_TOLERANCE",
     "OPT_MAX_CYCLES",
-    "SETTLE_CYCLES",
     "OBJECTIVES",
     "FROM_REST_CYCLES",
     "START_PERIODS",
     "CONVERGED_TOLERANCE",
-    "ROBUST_MU_FACTORS",
     "MU_FACTORS",
     "DEFAULT_BUDGET",
     "STUDY_BUDGET",
@@ -57,6 +89,35 @@ __all__ = [
 
 #: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
 MIN_NORMAL_FRACTION = 0.05
+
+
+#: |theta| stays below pi/2 by this margin [rad] (the lever cos(theta) stays >= 0.05).
+THETA_MARGIN = 0.05
+
+
+#: The cycle map must contract at least this fast, spectral radius and observed contraction
+#: alike [-]: within 1 % of the settled state in log(0.01) / log(0.9) = 44 cycles at worst.
+CONTRACTION_LIMIT = 0.9
+
+
+#: What a reported gait's verdict allows beyond the search's limits (each g <= this).
+VERDICT_TOLERANCE = 1e-5
+
+
+#: The floors and bodies every answer must be feasible on besides the nominal one:
+#: ((field, factor), ...) on `Params` (mu the friction, M the base mass: a payload).
+ROBUSTNESS_SET = (("mu", 0.8), ("mu", 1.2), ("M", 0.8), ("M", 1.2))
+
+
+def member_params(params: Params, member: tuple) -> Params:
+    """params with one robustness member's factor applied: member = (field, factor)."""
+    name, factor = member
+    return params.replace(**{name: getattr(params, name) * factor})
+
+
+def member_label(member: tuple) -> str:
+    """'mu x 0.8', 'M x 1.2', ..."""
+    return f"{member[0]} x {member[1]:g}"
 
 
 #: Settled cycles of the MuJoCo re-run, and its agreement bound with the evaluator
@@ -75,12 +136,9 @@ SATURATION_TOLERANCE = 0.005
 TORQUE_SLACK = 1.005
 
 
-#: Cycles the evaluator may run while waiting for a candidate's steady state (the cap) and
-#: the cycles within which a feasible gait must settle (half the cap: a margin).
+#: Cycles from rest the evaluator runs at most before it finds the fixed point by Newton
+#: from where the approach stopped (the observed contraction is taken over these).
 OPT_MAX_CYCLES = 60
-
-
-SETTLE_CYCLES = 30
 
 
 #: The objectives, and the from-rest objective's default number of cycles.
@@ -104,11 +162,8 @@ START_PERIODS = (0.5, 0.55, 0.6, 0.62, 0.65, 0.7, 0.8, 0.95, 1.2, 2.5)
 CONVERGED_TOLERANCE = {"pdc": 0.01, "viscoelastic": 0.01, "series": 0.02}
 
 
-#: Friction factors each optimum is re-evaluated at, and those `robust` maximises the worst over.
+#: Friction factors each optimum is re-evaluated at (a subset of `ROBUSTNESS_SET`).
 MU_FACTORS = (0.8, 1.2)
-
-
-ROBUST_MU_FACTORS = (0.8, 1.0, 1.2)
 
 
 #: Default evaluations per answer (design, bound), scaled to each evaluator's speed so that
@@ -129,7 +184,16 @@ SERVO_ACCEL = 420.0
 
 
 #: Names of the constraint values g (<= 0 feasible), in `Assessment.constraints` order.
-CONSTRAINT_NAMES = ("torque", "normal_force", "theta", "motor_speed", "motor_accel", "settling")
+CONSTRAINT_NAMES = (
+    "torque",
+    "torque_rate",
+    "normal_force",
+    "theta",
+    "motor_speed",
+    "motor_accel",
+    "stability",
+    "fixed_point",
+)
 
 
 def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
@@ -149,11 +213,12 @@ def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
 
 @dataclass(frozen=True)
 class Assessment:
-    """One evaluated candidate: its fitness (lower is better), feasibility (module
-    docstring), the summed relative constraint violation, the constraint values g (<= 0
-    feasible; `CONSTRAINT_NAMES`), the objective's speed [m/s] (the worst over mu with
-    `robust`), feasibility under the relaxed rules and the settled speed there, and the
-    evaluator's result (None if the curve itself is invalid)."""
+    """One evaluated candidate: its fitness (lower is better), feasibility for the search
+    (every g <= 0; module docstring), the summed relative constraint violation, the
+    constraint values g (`CONSTRAINT_NAMES`; the worst over the robustness set), the
+    objective's speed [m/s] (the worst over the set with `robust`), feasibility under the
+    relaxed rules, and the evaluator's result at the nominal floor and body (None if the
+    curve itself is invalid)."""
 
     fitness: float
     feasible: bool
@@ -163,40 +228,53 @@ class Assessment:
     relaxed_feasible: bool
     result: GaitResult | None
 
+    @property
+    def verdict(self) -> bool:
+        """A reported gait's verdict: every constraint within `VERDICT_TOLERANCE`."""
+        return all(v <= VERDICT_TOLERANCE for v in self.constraints)
+
+    def active(self, within: float = 0.01) -> list[str]:
+        """The constraints within `within` of their limits (g > -within), by name: what binds."""
+        return [n for n, g in zip(CONSTRAINT_NAMES, self.constraints) if n != "fixed_point" and g > -within]
+
 
 @dataclass(frozen=True)
 class GaitProblem:
-    """Maximise one speed of one design's gait under a peak-torque bound.
+    """Maximise one speed of one design's gait under a motor whose stall torque is the bound.
 
     Attributes:
         params: the robot (SI).
         design: "pdc", "viscoelastic" or "series".
         family: "eq8" or "spline".
-        torque_limit_Nm: bound on |motor torque| [N m], from rest on (`max_torque_Nm=`: its old
-            name, DeprecationWarning; `problem.max_torque_Nm` reads it too).
+        torque_limit_Nm: the motor's stall torque [N m], the bound on |motor torque| at
+            zero speed, from rest on (`max_torque_Nm=`: its old name, DeprecationWarning;
+            `problem.max_torque_Nm` reads it too).
         knots: spline knots K (spline family).
-        max_motor_speed: bound on the motor's |angular speed| [rad/s], or None.
-        max_motor_accel: bound on the motor's |angular acceleration| [rad/s^2], or None.
+        max_motor_speed: a servo's box on the motor's |angular speed| [rad/s], or None.
+        max_motor_accel: a servo's box on the motor's |angular acceleration| [rad/s^2], or None.
         objective: "settled" or "from-rest" (`OBJECTIVES`).
         cycles: cycles from rest the from-rest objective averages over.
-        robust: maximise the worst speed over mu x `ROBUST_MU_FACTORS` (each feasible).
-        settle_cycles: cycles from rest within which a feasible gait settles.
-        rules: "margin" (module docstring) or "relaxed" (the rules before the margins: the
-            constraints on the settled cycle only, settling within `OPT_MAX_CYCLES`).
+        robust: maximise the worst speed over the nominal floor and body and every member of
+            `robust_set` (each must be feasible either way).
+        motor: the motor's torque-speed line and slew limit (`pd_mujoco.motor.Motor`).
+        robust_set: the members ((field, factor), ...) every feasible gait must also meet
+            the rules on (`ROBUSTNESS_SET`; () for the nominal alone).
+        rules: "margin" or "relaxed" (module docstring).
         grid, steps: evaluator resolution (`pd_mujoco.design.gait_eval`).
     """
 
     params: Params
     design: str
     family: str = "eq8"
-    torque_limit_Nm: float = 0.4
+    torque_limit_Nm: float = 0.45
     knots: int = DEFAULT_KNOTS
     max_motor_speed: float | None = None
     max_motor_accel: float | None = None
     objective: str = "settled"
     cycles: int = FROM_REST_CYCLES
     robust: bool = False
-    settle_cycles: int = SETTLE_CYCLES
+    motor: Motor = Motor()
+    robust_set: tuple = ROBUSTNESS_SET
     rules: str = "margin"
     grid: int = DEFAULT_GRID
     steps: int = DEFAULT_STEPS
@@ -211,10 +289,14 @@ class GaitProblem:
             checks.positive(max_motor_speed=self.max_motor_speed)
         if self.max_motor_accel is not None:
             checks.positive(max_motor_accel=self.max_motor_accel)
+        checks.instance(Motor, motor=self.motor)
+        for member in self.robust_set:
+            if not (isinstance(member, tuple) and len(member) == 2 and member[0] in ("mu", "M", "m", "l")):
+                raise ValueError(f"robust_set members must be (field, factor) with field mu, M, m or l, got {member!r}")
+            checks.positive(**{f"robust_set factor of {member[0]}": member[1]})
         checks.one_of(RULES, rules=self.rules)
         checks.one_of(OBJECTIVES, objective=self.objective)
         checks.integer(cycles=self.cycles, minimum=1, maximum=OPT_MAX_CYCLES)
-        checks.integer(settle_cycles=self.settle_cycles, minimum=1, maximum=OPT_MAX_CYCLES)
         if self.family == "eq8":
             lo, hi = zip(*(EQ8_BOUNDS[n] for n in EQ8_FIELDS))
         else:
@@ -265,11 +347,13 @@ class GaitProblem:
         return [f"{n}={'min' if v <= tol else 'max'}" for n, v in zip(self.names, z) if v <= tol or v >= 1 - tol]
 
     def evaluate(self, table: np.ndarray, params: Params | None = None) -> GaitResult:
-        """The evaluator's result for a compiled curve at `params` (the problem's if None)."""
+        """The evaluator's result for a compiled curve at `params` (the problem's if None),
+        with the problem's motor."""
         return evaluate_table(
             table,
             self.design,
             self.params if params is None else params,
+            motor=self.motor,
             grid=self.grid,
             steps=self.steps,
             max_cycles=OPT_MAX_CYCLES,
@@ -284,69 +368,72 @@ class GaitProblem:
         spline_table(x[0], x[1:], table)
         return table, 0.0
 
-    def _constraints(self, r: GaitResult, accel: float) -> tuple:
-        weight = (self.params.M + self.params.m) * self.params.g
-        if self.rules == "relaxed":  # the settled cycle only, settled within the cap
-            limit = OPT_MAX_CYCLES
-            peak, normal, theta, speed = (
+    def _constraints(self, r: GaitResult, accel: float, params: Params, relaxed: bool = False) -> tuple:
+        """The constraint values g (`CONSTRAINT_NAMES`) of one result at `params`."""
+        weight = (params.M + params.m) * params.g
+        bound = self.torque_limit_Nm
+        if relaxed or self.rules == "relaxed":  # the settled cycle only
+            torque, normal, theta, speed = (
                 r.peak_torque_Nm,
                 r.min_normal_force_N,
                 r.max_abs_theta_rad,
                 r.peak_motor_speed_rad_per_s,
             )
+            rate, stability_limit = -1.0, 1.0
         else:
-            limit = self.settle_cycles
-            peak, normal, theta, speed = (
-                r.from_rest_peak_torque_Nm,
+            torque, normal, theta, speed = (
+                r.from_rest_stall_torque_Nm,
                 r.from_rest_min_normal_force_N,
                 r.from_rest_max_abs_theta_rad,
                 r.from_rest_peak_motor_speed_rad_per_s,
             )
-        settle = (r.cycles / limit - 1.0) if r.converged else 1.0 + OPT_MAX_CYCLES / limit
+            slew = self.motor.slew_limit(bound)
+            rate = r.from_rest_peak_torque_rate_Nm_per_s / slew - 1.0 if math.isfinite(slew) else -1.0
+            stability_limit = CONTRACTION_LIMIT
         return (
-            peak / self.torque_limit_Nm - 1.0,
+            torque / bound - 1.0,
+            rate,
             MIN_NORMAL_FRACTION - normal / weight,
-            theta / THETA_MAX_LIMIT - 1.0,
+            theta / (THETA_MAX_LIMIT - THETA_MARGIN) - 1.0,
             (speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
             (accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
-            settle,
+            min(r.stability / stability_limit - 1.0, 1.0) if r.converged else 1.0,
+            -1.0 if r.converged else 1.0,
         )
 
     def _relaxed(self, r: GaitResult, accel: float) -> bool:
-        """The rules before the margins: settled-cycle constraints, settled within the cap."""
-        weight = (self.params.M + self.params.m) * self.params.g
-        return bool(
-            r.converged
-            and r.peak_torque_Nm <= self.torque_limit_Nm
-            and r.min_normal_force_N >= MIN_NORMAL_FRACTION * weight
-            and r.max_abs_theta_rad < THETA_MAX_LIMIT
-            and (not self.max_motor_speed or r.peak_motor_speed_rad_per_s <= self.max_motor_speed)
-            and (not self.max_motor_accel or accel <= self.max_motor_accel)
-        )
+        """The relaxed rules: the settled cycle at the nominal floor and body (module docstring)."""
+        return all(v <= 0.0 for v in self._constraints(r, accel, self.params, relaxed=True))
 
     def objective_speed(self, r: GaitResult) -> float:
-        """The speed the objective maximises [m/s] at one friction."""
+        """The speed the objective maximises [m/s] at one floor and body."""
         return r.speed_m_per_s if self.objective == "settled" else r.from_rest_speed_m_per_s
 
+    def members(self) -> tuple:
+        """The robustness set the rules apply to (() under the relaxed rules)."""
+        return () if self.rules == "relaxed" else self.robust_set
+
     def assess(self, z: ArrayLike) -> Assessment:
-        """Fitness and constraints of one candidate (module docstring)."""
+        """Fitness and constraints of one candidate (module docstring). The robustness set's
+        members are evaluated only for a candidate feasible at the nominal floor and body
+        (or for the robust objective): an infeasible one's violation is the nominal's."""
         x = self.decode(z)
         table, bad = self._table(x)
         if bad > 0:
             return Assessment(2.0 + bad, False, 1.0 + bad, (math.inf,) * len(CONSTRAINT_NAMES), -math.inf, False, None)
         accel = float(peak_acceleration(table))
         r = self.evaluate(table)
-        g = self._constraints(r, accel)
+        g = self._constraints(r, accel, self.params)
         speed = self.objective_speed(r)
-        if self.robust:
-            for f in ROBUST_MU_FACTORS:
-                if f == 1.0:
-                    continue
-                rf = self.evaluate(table, self.params.replace(mu=self.params.mu * f))
-                g = tuple(max(a, b) for a, b in zip(g, self._constraints(rf, accel)))
-                speed = min(speed, self.objective_speed(rf))
+        if self.robust or all(v <= 0.0 for v in g):
+            for member in self.members():
+                pm = member_params(self.params, member)
+                rm = self.evaluate(table, pm)
+                g = tuple(max(a, b) for a, b in zip(g, self._constraints(rm, accel, pm)))
+                if self.robust:
+                    speed = min(speed, self.objective_speed(rm))
         violation = float(sum(max(v, 0.0) for v in g))
-        feasible = all(v <= 0.0 for v in g[3:5]) and all(v < 0.0 for v in g[:3]) and g[5] <= 0.0
+        feasible = all(v <= 0.0 for v in g)
         fitness = -speed if feasible else 1.0 + violation
         return Assessment(
             float(fitness), feasible, violation, tuple(float(v) for v in g), float(speed), self._relaxed(r, accel), r

@@ -15,6 +15,8 @@ from ..engines.kernel import step_forced as _k_step_forced
 from ..targets.curves import TABLE_PERIOD, curve_point, n_pieces, piece_bounds, piece_point
 from .cycles import (
     _NR,
+    _R_SLEW,
+    _R_STALL,
     _R_BACK,
     _R_DIST,
     _R_ENERGY,
@@ -31,6 +33,7 @@ from .cycles import (
     _R_VEND,
     _fold,
     _start_extremes,
+    stall_needed,
 )
 
 __all__ = [
@@ -43,6 +46,7 @@ __all__ = [
     "series_cycle",
     "series_steady",
     "series_map",
+    "series_fixed_point",
     "series_evaluate",
 ]
 
@@ -159,7 +163,7 @@ def _parabola_min(t0, f0, t1, f1, t2, f2):
 
 
 @njit(cache=True)
-def series_cycle(y, mode, p, times, F, res):
+def series_cycle(y, mode, p, times, F, res, inv_w0):
     """One cycle of the Eq. 7 system driven by the motor-angle schedule in p
     (`kernel.schedule_params`) in RK4 steps (`kernel.step_forced`) on the grid `times` (N + 1,)
     with the schedule's samples F (`schedule_grid`), from the state y (4,) and contact mode
@@ -167,7 +171,9 @@ def series_cycle(y, mode, p, times, F, res):
     non-dimensional units (torque and energy in m g l, velocity in l / tau, time in tau,
     N in m g); the peaks of |torque|, |theta| and |theta_m'| are the maxima of the cubic
     Hermite interpolants of their samples and slopes, and the least N that of the parabola
-    through three samples where no switch lies between them, so between the grid points too."""
+    through three samples where no switch lies between them, so between the grid points too;
+    the stall torque the motor's torque-speed line needs (`cycles.stall_needed`, inv_w0 the
+    inverse no-load speed in tau per rad) and the peak |d torque / d tau| at the samples."""
     n = times.shape[0] - 1
     rho, nu = p[PAR_RHO], p[PAR_NU]
     res[:] = 0.0
@@ -186,6 +192,7 @@ def series_cycle(y, mode, p, times, F, res):
         thdd, nn = a0[A_THDD], a0[A_N]
         u = rho * (thm - y[0]) + nu * (thmd - y[1])
         power = u * thmd
+        res[_R_STALL] = max(res[_R_STALL], stall_needed(u, thmd, inv_w0))
         if i == 0:
             res[_R_PEAK_U] = abs(u)
             res[_R_MAX_TH] = abs(y[0])
@@ -193,6 +200,7 @@ def series_cycle(y, mode, p, times, F, res):
         else:
             dt = times[i] - times[i - 1]
             du = rho * (thmd - y[1]) + nu * (F[i, F_THMDD_L] - thdd)
+            res[_R_SLEW] = max(res[_R_SLEW], abs(du), abs(pdu))
             res[_R_PEAK_U] = max(res[_R_PEAK_U], _hermite_absmax(pu, pdu, u, du, dt))
             res[_R_MAX_TH] = max(res[_R_MAX_TH], _hermite_absmax(pth, pthd, y[0], y[1], dt))
             res[_R_PEAK_SPEED] = max(res[_R_PEAK_SPEED], _hermite_absmax(pw, pacc, thmd, F[i, F_THMDD_L], dt))
@@ -224,11 +232,12 @@ def series_cycle(y, mode, p, times, F, res):
 
 
 @njit(cache=True)
-def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart):
+def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart, starts, inv_w0):
     """Cycles of `series_cycle` from y0 (4,) until the cycle-start state repeats (theta,
     theta', X' each to tol (3,), non-dimensional) or max_cycles are run; res holds the last
-    cycle, ystart its start state (X = 0), ext and hist as `prescribed_steady` (in
-    non-dimensional units). Returns (cycles run, converged)."""
+    cycle, ystart its start state (X = 0), starts (max_cycles + 1, 3) the start state
+    (theta, theta', X') of each cycle run and, after the last, its end; ext and hist as
+    `prescribed_run` (in non-dimensional units). Returns (cycles run, converged)."""
     _start_extremes(ext)
     y = y0.copy()
     mode = np.empty(NMODE)
@@ -236,43 +245,74 @@ def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart):
     for c in range(1, max_cycles + 1):
         ystart[:] = y
         ystart[2] = 0.0
-        series_cycle(y, mode, p, times, F, res)
+        starts[c - 1, 0], starts[c - 1, 1], starts[c - 1, 2] = y[0], y[1], y[3]
+        series_cycle(y, mode, p, times, F, res, inv_w0)
         _fold(res, ext, hist, c)
+        starts[c, 0], starts[c, 1], starts[c, 2] = y[0], y[1], y[3]
         if abs(y[0] - ystart[0]) <= tol[0] and abs(y[1] - ystart[1]) <= tol[1] and abs(y[3] - ystart[3]) <= tol[2]:
             return c, True
     return max_cycles, False
 
 
 @njit(cache=True)
-def series_map(ystar, p, times, F, h, res, J):
+def series_map(ystar, p, times, F, h, res, J, inv_w0):
     """The cycle map near ystar (4,): res the cycle from ystar (`series_cycle` on the grid
     times, F), J (3, 3) its Jacobian d(theta, theta', X')_end / d(theta, theta', X')_start
     by forward differences of steps h (3,) (non-dimensional)."""
     mode = np.empty(NMODE)
     y = ystar.copy()
     _k_init_mode(y, 0.0, p, mode)
-    series_cycle(y, mode, p, times, F, res)
+    series_cycle(y, mode, p, times, F, res, inv_w0)
     scratch = np.empty(_NR)
     for j in range(3):
         z = ystar.copy()
         k = j if j < 2 else 3
         z[k] += h[j]
         _k_init_mode(z, 0.0, p, mode)
-        series_cycle(z, mode, p, times, F, scratch)
+        series_cycle(z, mode, p, times, F, scratch, inv_w0)
         J[0, j] = (z[0] - y[0]) / h[j]
         J[1, j] = (z[1] - y[1]) / h[j]
         J[2, j] = (z[3] - y[3]) / h[j]
 
 
 @njit(cache=True)
-def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart, J):
+def series_fixed_point(ystart, p, times, F, tol, res, J, inv_w0):
+    """Newton on the cycle map's fixed point from ystart (4,), updated in place: each step
+    solves (J - I) dy = -(P(y) - y) with the forward-difference Jacobian of `series_map` on
+    the grid (times, F), until the start state repeats to tol (3,). res holds the cycle from
+    the last ystart, J its Jacobian. Returns whether it converged."""
+    eye = np.eye(3)
+    y = ystart.copy()
+    end = np.empty(4)
+    for _ in range(_NEWTON_ITERS):
+        series_map(ystart, p, times, F, _JACOBIAN_STEP, res, J, inv_w0)
+        end[0], end[1], end[3] = res[_R_TH_END], res[_R_THD_END], res[_R_VEND]
+        r = np.array([end[0] - ystart[0], end[1] - ystart[1], end[3] - ystart[3]])
+        if abs(r[0]) <= tol[0] and abs(r[1]) <= tol[1] and abs(r[2]) <= tol[2]:
+            return True
+        dy = np.linalg.solve(J - eye, -r)
+        y[:] = ystart
+        y[0] += dy[0]
+        y[1] += dy[1]
+        y[3] += dy[2]
+        ystart[:] = y
+    return False
+
+
+_NEWTON_ITERS = 12
+
+
+@njit(cache=True)
+def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart, J, starts, inv_w0):
     """The error-controlled series evaluation of the schedule in p (`kernel.schedule_params`)
     from n (even) steps per cycle: `series_steady` from rest on the `schedule_grid` of n
-    steps, then `series_map` at the settled start state on the grid of n / 2 (the check
-    cycle and the Jacobian J); while the two settled cycles disagree by more than
-    SERIES_STEP_TOL of the base's travel (|distance| + 2 x backward slide + travel_floor,
-    in l) or of the peak torque, n doubles (up to SERIES_MAX_STEPS). res, ext, hist, ystart
-    as `series_steady`. Returns (cycles, converged, grid steps per cycle)."""
+    steps (if it does not settle within max_cycles, `series_fixed_point` finds the fixed
+    point from where it stopped), then `series_map` at the settled start state on the grid
+    of n / 2 (the check cycle and the Jacobian J); while the two settled cycles disagree by
+    more than SERIES_STEP_TOL of the base's travel (|distance| + 2 x backward slide +
+    travel_floor, in l) or of the peak torque, n doubles (up to SERIES_MAX_STEPS). res, ext,
+    hist, ystart, starts as `series_steady`. Returns (cycles, fixed point found, grid steps
+    per cycle)."""
     table = p[NPAR:]
     y0 = np.zeros(4)
     y0[0] = curve_point(table, 0.0)[0]
@@ -282,9 +322,15 @@ def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart,
         times = np.empty(rows)
         F = np.empty((rows, NF))
         m = schedule_grid(table, n, SERIES_MIN_PER_PIECE, times, F)
-        cycles, ok = series_steady(y0, p, times[: m + 1], F[: m + 1], tol, max_cycles, res, ext, hist, ystart)
+        cycles, ok = series_steady(
+            y0, p, times[: m + 1], F[: m + 1], tol, max_cycles, res, ext, hist, ystart, starts, inv_w0
+        )
+        if not ok:
+            ystart[0], ystart[1], ystart[3] = starts[cycles, 0], starts[cycles, 1], starts[cycles, 2]
+            ok = series_fixed_point(ystart, p, times[: m + 1], F[: m + 1], tol, res, J, inv_w0)
+            _fold(res, ext, hist, max_cycles + 1)
         m2 = schedule_grid(table, n // 2, SERIES_MIN_PER_PIECE, times, F)
-        series_map(ystart, p, times[: m2 + 1], F[: m2 + 1], _JACOBIAN_STEP, check, J)
+        series_map(ystart, p, times[: m2 + 1], F[: m2 + 1], _JACOBIAN_STEP, check, J, inv_w0)
         travel = abs(res[_R_DIST]) + 2.0 * res[_R_BACK] + travel_floor
         if n >= SERIES_MAX_STEPS or (
             abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * travel

@@ -81,19 +81,22 @@ FAMILIES = ("eq8", "spline")
 
 #: Their bounds [rad, rad, rad/s x 3, s x 5]. theta0 >= THETA0_MIN keeps a real start
 #: swing; theta_max < pi/2 (THETA_MAX_LIMIT) keeps the lever cos(theta) positive; the rates
-#: and durations span well beyond the default profile (P1 6 rad/s, T's 0.1-0.5 s). Two
-#: more conditions are structural: P2 < P1, and the derived T4 > 0, T6 >= 0.
+#: and durations span well beyond the default profile (P1 6 rad/s, T's 0.1-0.5 s). The
+#: durations' floors are not limits of the robot: T2 = 0 (no hold) is a six-phase profile,
+#: and as T1, T3, T5 or T7 shrink towards 2 ms the torque (~ 1 / T) and its rate (~ 1 / T^2)
+#: meet the motor's stall torque and slew limit (`pd_mujoco.motor`) long before the floor.
+#: Two more conditions are structural: P2 < P1, and the derived T4 > 0, T6 >= 0.
 EQ8_BOUNDS = {
     "theta0": (0.35, 1.45),
     "theta_max": (0.2, 1.55),
     "P1": (0.5, 25.0),
     "P2": (0.05, 10.0),
     "P3": (0.05, 10.0),
-    "T1": (0.01, 1.0),
-    "T2": (0.001, 1.0),
-    "T3": (0.01, 1.0),
-    "T5": (0.01, 1.5),
-    "T7": (0.01, 1.5),
+    "T1": (0.002, 1.0),
+    "T2": (0.0, 1.0),
+    "T3": (0.002, 1.0),
+    "T5": (0.002, 1.5),
+    "T7": (0.002, 1.5),
 }
 
 
