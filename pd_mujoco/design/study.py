@@ -48,16 +48,23 @@ from ..targets.gait import Gait
 from .gait_eval import GaitResult, evaluate
 from .mujoco_check import MujocoCheck, mujoco_check
 from .optimize import OptimumReport, Search, combine, run_searches, search_jobs, speed_cot_front
+from ..motor import Motor
 from .problem import (
     CONSTRAINT_NAMES,
+    CONTRACTION_LIMIT,
     DEFAULT_BUDGET,
-    MU_FACTORS,
+    MIN_NORMAL_FRACTION,
     MUJOCO_CHECK_CYCLES,
     MUJOCO_CHECK_TOLERANCE,
     SATURATION_TOLERANCE,
+    ROBUSTNESS_SET,
     START_PERIODS,
+    THETA_MARGIN,
     TORQUE_SLACK,
+    VERDICT_TOLERANCE,
     GaitProblem,
+    member_label,
+    member_params,
 )
 
 __all__ = [
@@ -75,12 +82,9 @@ __all__ = [
 ]
 
 
-#: A constraint whose value g is above this counts as binding (within 1 % of its limit);
-#: settling within 10 % of its cycle limit.
-BINDING = {"settling": -0.1}
+#: A constraint whose value g is above this counts as binding (within 1 % of its limit).
+BINDING = -0.01
 
-
-BINDING_DEFAULT = -0.01
 #: Searches refined at the end of a study (one more search from each of the fastest this
 #: many starts' bests, step 0.05; a refinement counts as its parent's start for `converged`),
 #: and the share of each answer's budget the refinements get together.
@@ -104,12 +108,13 @@ def gait_file_name(design: str, bound: float, relaxed: bool = False) -> str:
 @dataclass
 class Level:
     """One design at one torque bound: its problem and answer (`OptimumReport`), the
-    optimum's settled speeds at the `MU_FACTORS` frictions, its MuJoCo check, the
-    Pareto front (speed, cost of transport) if asked, and the refinement rounds it ran."""
+    optimum's result at each member of the robustness set ({label: GaitResult}), its
+    MuJoCo check, the Pareto front (speed, cost of transport) if asked, and the refinement
+    rounds it ran."""
 
     problem: GaitProblem
     report: OptimumReport
-    mu_speeds: dict = field(default_factory=dict)
+    members: dict = field(default_factory=dict)
     check: MujocoCheck | None = None
     front: list = field(default_factory=list)
     refine_rounds: int = 0
@@ -183,6 +188,8 @@ def run_study(
     periods: Sequence[float] = START_PERIODS,
     restarts: int = 9,
     rules: str = "margin",
+    motor: Motor = Motor(),
+    robust_set: tuple = ROBUSTNESS_SET,
     check: bool = True,
     progress: Callable[[str, int], Callable[[int], object]] | None = None,
 ) -> Study:
@@ -198,8 +205,8 @@ def run_study(
             others at `DEFAULT_BUDGET`), or None for `DEFAULT_BUDGET`.
         seed: the searches' seeds derive from it.
         client: a Dask client (`pd_mujoco.executor.dask_client`) or None (in the caller).
-        objective, cycles, robust, knots, max_motor_speed, max_motor_accel, rules: see
-            `GaitProblem`.
+        objective, cycles, robust, knots, max_motor_speed, max_motor_accel, rules, motor,
+            robust_set: see `GaitProblem`.
         front: also compute the NSGA-II front at each bound (a tenth of the budget).
         periods: the periods [s] the default gait is stretched to, one search each.
         restarts: each search's BIPOP restart limit.
@@ -221,6 +228,8 @@ def run_study(
             cycles=cycles,
             robust=robust,
             rules=rules,
+            motor=motor,
+            robust_set=tuple(robust_set),
         )
         for d in designs
         for u in bounds
@@ -353,9 +362,8 @@ def run_study(
     for (d, u), rep in answers.items():
         lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)])
         if rep.gait is not None:
-            for f in MU_FACTORS:
-                r = lv.problem.evaluate(rep.gait.table, params.replace(mu=params.mu * f))
-                lv.mu_speeds[f] = r.speed_m_per_s if r.converged else None
+            for member in lv.problem.robust_set:
+                lv.members[member_label(member)] = lv.problem.evaluate(rep.gait.table, member_params(params, member))
             if check:
                 assert rep.result is not None  # a report with a gait has its result
                 lv.check = checks.get((d, u)) or mujoco_check(rep.gait, rep.result, params, u, cycles)
@@ -381,8 +389,13 @@ def run_study(
         "start_periods_s": list(periods),
         "restarts": restarts,
         "refine_rounds_at_most": REFINE_ROUNDS,
-        "settle_cycles": problems[(designs[0], bounds[0])].settle_cycles,
         "bounds_Nm": [float(u) for u in bounds],
+        "motor": motor.as_dict(),
+        "robustness_set": [member_label(m) for m in robust_set],
+        "contraction_limit": CONTRACTION_LIMIT,
+        "min_normal_fraction": MIN_NORMAL_FRACTION,
+        "theta_margin_rad": THETA_MARGIN,
+        "verdict_tolerance": VERDICT_TOLERANCE,
     }
     return Study(params, levels, defaults, settings)
 
@@ -396,7 +409,7 @@ def binding(level: Level) -> list[str]:
     and the parameters at a box limit."""
     a = level.report.best
     assert a is not None and level.gait is not None  # a level with an answer
-    out = [n for n, g in zip(CONSTRAINT_NAMES, a.constraints) if g > BINDING.get(n, BINDING_DEFAULT)]
+    out = a.active(-BINDING)
     return out + [f"box: {b}" for b in level.problem.at_box_limit(level.problem.encode(level.gait.vector()))]
 
 
