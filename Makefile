@@ -49,7 +49,7 @@ results: install
 
 # The results pages from the saved runs, then the site (into site/).
 docs: install
-	MUJOCO_GL=egl $(PY) scripts/report.py docs/runs/* --out docs/results
+	MUJOCO_GL=egl $(PY) scripts/report.py docs/runs/* --out docs/results --force
 	$(VENV)/bin/mkdocs build --strict
 
 clean:

@@ -8,7 +8,8 @@ The number checkers take the value by keyword, so the keyword is the name in the
     n = checks.integer(cycles=n, minimum=1)
 
 `check_memory` refuses a run whose arrays would not fit in the memory available now, with
-a message that says how much it would need; `check_disk` the same for disk space, and
+a message that says how much it would need; `check_disk` the same for disk space,
+`check_duration` a run whose compiled steps would take longer than `MAX_RUN_S`, and
 `check_workers` a number of local processes above the core count.
 
 `RANGES` is the one table of the ranges of every numeric flag of the scripts and every
@@ -39,6 +40,11 @@ __all__ = [
     "available_memory",
     "check_memory",
     "check_disk",
+    "check_duration",
+    "estimate_seconds",
+    "format_duration",
+    "KERNEL_STEPS_PER_S",
+    "MAX_RUN_S",
     "format_bytes",
     "cores",
     "check_threads",
@@ -231,6 +237,47 @@ def check_disk(nbytes: float, folder: str | os.PathLike, what: str, hint: str = 
         raise ValueError(
             f"{what} would need {format_bytes(nbytes)} of disk, more than the {format_bytes(free)} "
             f"free in {str(where)!r}" + (f"; {hint}" if hint else "")
+        )
+
+
+#: RK4 steps of the numba kernel per second and thread (located stick-slip switches
+#: included), an upper estimate on this project's 2-core machine (measured 2-3e6): so a
+#: duration estimated from it is a lower bound.
+KERNEL_STEPS_PER_S = 5e6
+
+#: The longest run a command starts [s] (a week): beyond it a run is refused up front.
+MAX_RUN_S = 7 * 86400.0
+
+
+def format_duration(seconds: float) -> str:
+    """`seconds` in the largest fitting unit, e.g. '40 s', '25 min', '3.2 h', '8.1 days'."""
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= size:
+            return f"{seconds / size:.2g} {unit}" if seconds < 10 * size else f"{seconds / size:.0f} {unit}"
+    return f"{seconds:.0f} s"
+
+
+def estimate_seconds(steps: float, threads: int) -> float:
+    """The least time [s] `steps` kernel steps take on `threads` threads (`KERNEL_STEPS_PER_S`)."""
+    return steps / (KERNEL_STEPS_PER_S * max(1, threads))
+
+
+def check_duration(seconds: float, what: str, hint: str = "") -> None:
+    """Refuse, before it starts, work estimated to take longer than `MAX_RUN_S`.
+
+    Args:
+        seconds: the estimate [s] (e.g. `estimate_seconds`).
+        what: the work, as the start of the message.
+        hint: how to make it shorter, appended after a semicolon.
+
+    Raises:
+        ValueError: "<what> would take at least <T> on this machine, more than the <cap> a
+            run may take[; <hint>]".
+    """
+    if seconds > MAX_RUN_S:
+        raise ValueError(
+            f"{what} would take at least {format_duration(seconds)} on this machine, more than the "
+            f"{format_duration(MAX_RUN_S)} a run may take" + (f"; {hint}" if hint else "")
         )
 
 

@@ -105,6 +105,7 @@ def dask_client(
             yield client
         except KeyboardInterrupt:
             _silence_after_interruption()
+            _kill_local_workers()
             raise
 
 
@@ -178,6 +179,22 @@ def _silence_after_interruption() -> None:
     when it is collected); the caller reports the interruption in one line and the process
     ends, so logging is switched off for the rest of it."""
     logging.disable(logging.CRITICAL)
+
+
+def _kill_local_workers() -> None:
+    """After Ctrl-C (or SIGTERM): SIGKILL the local cluster's worker processes (the fork
+    server's children), whose tasks' results nobody will read. They ignore Ctrl-C and may be
+    deep in a compiled loop that would run for hours; a graceful close would wait for them."""
+    import psutil
+    from multiprocessing import forkserver
+
+    pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
+    if pid is None:
+        return
+    with contextlib.suppress(psutil.Error):
+        for worker in psutil.Process(pid).children(recursive=True):
+            with contextlib.suppress(psutil.Error):
+                worker.kill()
 
 
 class WarmUp(WorkerPlugin):

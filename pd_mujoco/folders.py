@@ -27,6 +27,8 @@ __all__ = [
     "FolderClaim",
     "staged_folder",
     "note_written",
+    "package_entries",
+    "carry_user_entries",
 ]
 
 
@@ -54,15 +56,17 @@ _interrupts: list[int] = []
 
 @contextlib.contextmanager
 def _no_interrupt():
-    """Let a cleanup finish: Ctrl-C is ignored inside (main thread only; elsewhere a no-op)."""
+    """Let a cleanup or a swap finish: Ctrl-C and SIGTERM are ignored inside (main thread
+    only; elsewhere a no-op)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 @dataclasses.dataclass(eq=False)
@@ -81,6 +85,7 @@ class FolderClaim(os.PathLike):
     _lock_fd: int | None
     _lock_path: Path
     _made: list
+    _staging: list = dataclasses.field(default_factory=list)
 
     def __fspath__(self) -> str:
         return str(self.path)
@@ -88,11 +93,25 @@ class FolderClaim(os.PathLike):
     def __str__(self) -> str:
         return self.shown
 
+    def staging(self) -> Path:
+        """A new hidden folder `.<name>.tmp-*` beside the claimed path to build the result in;
+        removed (if still there) when the claim is released, whatever happened."""
+        try:
+            tmp = Path(tempfile.mkdtemp(prefix=f".{self.path.name}.tmp-", dir=self.path.parent))
+        except OSError as err:
+            where = str(self.path.parent)
+            raise ValueError(f"{self.shown!r}: cannot write in folder {where!r}: {err.strerror}") from None
+        self._staging.append(tmp)
+        return tmp
+
     def release(self, written: bool = False) -> None:
-        """Give the folder up: drop the lock, and unless `written`, remove the parent folders
-        the claim created (if still empty). Calling it again does nothing."""
+        """Give the folder up: remove its staging folders, drop the lock, and unless
+        `written`, remove the parent folders the claim created (if still empty). Calling it
+        again does nothing."""
         if self._lock_fd is None:
             return
+        for tmp in self._staging:
+            shutil.rmtree(tmp, ignore_errors=True)
         with contextlib.suppress(OSError):
             self._lock_path.unlink()
         os.close(self._lock_fd)
@@ -259,12 +278,15 @@ def _recover(path: Path) -> None:
     """Tidy what a run killed outright (no cleanup) left beside `path`; call with the lock held.
 
     Its staging folders `.<name>.tmp-*` are removed; an old folder `.<name>.old-*` set aside
-    for a replacement that never happened goes back to `path` if `path` is missing."""
+    for a replacement goes back to `path` if `path` is missing (the replacement never
+    happened), else the entries the user added to it are carried into `path` (see
+    `carry_user_entries`) and it is removed."""
     for entry in path.parent.iterdir():
         if entry.name.startswith(f".{path.name}.old-") and entry.is_dir():
-            if path.exists() or path.is_symlink():
+            if path.is_dir() and not path.is_symlink():
+                carry_user_entries(entry, path)
                 shutil.rmtree(entry, ignore_errors=True)
-            else:
+            elif not (path.exists() or path.is_symlink()):
                 os.replace(entry, path)
         elif entry.name.startswith(f".{path.name}.tmp-") and entry.is_dir():
             shutil.rmtree(entry, ignore_errors=True)
@@ -287,13 +309,9 @@ def staged_folder(out: FolderClaim | str | os.PathLike) -> Iterator[Path]:
             (something that does not take the lock wrote it); the new folder is removed.
     """
     claim = out if isinstance(out, FolderClaim) else claim_folder(out, force=True)
-    path = claim.path
     written = False
     try:
-        try:
-            tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
-        except OSError as err:
-            raise ValueError(f"{claim.shown!r}: cannot write in folder {str(path.parent)!r}: {err.strerror}") from None
+        tmp = claim.staging()
         try:
             yield tmp
             if _interrupts:  # an interrupt that was swallowed on the way: publish nothing
@@ -314,14 +332,56 @@ def staged_folder(out: FolderClaim | str | os.PathLike) -> Iterator[Path]:
     note_written(claim.shown)
 
 
+#: The marker's first line; the lines after it name the entries this package wrote.
+_MARKER_HEAD = "pd_mujoco result folder: --force may replace it"
+_MARKER_ENTRY = "wrote: "
+
+
 def write_marker(folder: str | Path) -> None:
-    """Mark `folder` as a result folder of this package (see `MARKER`)."""
-    atomic_write(Path(folder) / MARKER, "pd_mujoco result folder: --force may replace it\n")
+    """Mark `folder` as a result folder of this package (see `MARKER`), listing the entries
+    it holds now as written by the package (what `--force` may remove)."""
+    folder = Path(folder)
+    names = sorted(e.name for e in folder.iterdir() if e.name != MARKER)
+    atomic_write(folder / MARKER, "".join(f"{line}\n" for line in [_MARKER_HEAD, *(_MARKER_ENTRY + n for n in names)]))
+
+
+def package_entries(folder: str | Path) -> set[str] | None:
+    """The names of the entries of result folder `folder` that the package wrote (its
+    marker's list), or None for a marker without a list (written before lists were kept:
+    every entry counts as the package's)."""
+    marker = Path(folder) / MARKER
+    if not marker.is_file():  # an empty folder taken with --force
+        return None
+    lines = marker.read_text(errors="replace").splitlines()
+    names = {line[len(_MARKER_ENTRY) :] for line in lines[1:] if line.startswith(_MARKER_ENTRY)}
+    return names or None
+
+
+def carry_user_entries(old: Path, new: Path) -> list[str]:
+    """Move the entries of the old result folder `old` that the package did not write (a
+    user's notes) into its replacement `new`, so that `--force` loses none of them; an
+    entry whose name the new folder uses already is moved as `<name>.kept` (`.kept2`, ...).
+    Returns the names as they are in `new`."""
+    ours = package_entries(old)
+    if ours is None:
+        return []
+    moved = []
+    for entry in sorted(old.iterdir(), key=lambda e: e.name):
+        if entry.name == MARKER or entry.name in ours:
+            continue
+        name, n = entry.name, 1
+        while (new / name).exists() or (new / name).is_symlink():
+            n += 1
+            name = f"{entry.name}.kept" + ("" if n == 2 else str(n - 1))
+        os.replace(entry, new / name)
+        moved.append(name)
+    return moved
 
 
 def put_in_place(tmp: Path, claim: FolderClaim) -> None:
     """Rename the finished folder `tmp` to the claimed path, replacing the old folder if the
-    claim says so (renamed aside first, removed last: no moment has neither)."""
+    claim says so (renamed aside first, removed last: no moment has neither; what the user
+    had added to it is carried into the new one, `carry_user_entries`)."""
     path = claim.path
     old = None
     if claim.replace and path.is_dir() and not path.is_symlink():
@@ -339,4 +399,5 @@ def put_in_place(tmp: Path, claim: FolderClaim) -> None:
             ) from None
         raise
     if old is not None:
+        carry_user_entries(old, path)
         shutil.rmtree(old, ignore_errors=True)

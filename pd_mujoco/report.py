@@ -680,11 +680,13 @@ def _atlas(runs: list[Run], here: Path) -> list[str]:
     return lines
 
 
-def build_pages(run_dirs: Iterable[str | Path], out_dir: str | Path) -> list[Path]:
-    """Write one page per kind among the runs in `run_dirs` into `out_dir`; the pages' paths.
+def build_pages(run_dirs: Iterable[str | Path | Run], out_dir: str | Path) -> list[Path]:
+    """Write one page per kind among the runs in `run_dirs` (folders, or `Run`s read by
+    `load_run`) into `out_dir`; the pages' paths.
 
-    All runs are read (and refused, one `ValueError`) before any page is written."""
-    runs = [load_run(d) for d in run_dirs]
+    All runs are read (and refused, one `ValueError`) before any page is written; a summary
+    with a field of the wrong type or missing is refused (one `ValueError` naming the runs)."""
+    runs = [d if isinstance(d, Run) else load_run(d) for d in run_dirs]
     if not runs:
         raise ValueError("no run folders given")
     out_dir = Path(out_dir)
@@ -694,7 +696,13 @@ def build_pages(run_dirs: Iterable[str | Path], out_dir: str | Path) -> list[Pat
         mine = [r for r in runs if r.kind == kind]
         if not mine:
             continue
-        body = pg.build(mine, out_dir)
+        try:
+            body = pg.build(mine, out_dir)
+        except (TypeError, KeyError, AttributeError, IndexError, ValueError) as e:
+            where = ", ".join(repr(str(r.path)) for r in mine)
+            raise ValueError(
+                f"{where}: a {kind} summary with a field missing or of the wrong type ({type(e).__name__}: {e})"
+            ) from None
         sources = ", ".join(f"`{Path(os.path.relpath(r.path, out_dir)).as_posix()}`" for r in mine)
         text = (
             "\n".join(

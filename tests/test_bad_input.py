@@ -248,6 +248,23 @@ CASES += [
     ("crossval", ["--contact", "timestep=nan"], "not finite"),
 ]
 
+# Issue 34: the second fuzz's findings
+CASES += [
+    # 2. report.py: --out is a result folder like every command's
+    ("report", ["good", "--out", "done"], "not a pd_mujoco result folder"),
+    ("report", ["good", "--out", "empty"], "exists; pass --force"),
+    ("report", ["good", "--out", "link", "--force"], "symbolic link"),
+    ("report", ["good", "--out", "afile"], "is a file"),
+    ("report", ["wrongtype", "--out", "new"], "wrong type"),
+    # 4. runs far beyond the machine: refused up front, with the estimate
+    (
+        "bifurcation",
+        ["--num", "10000", "--transient", "1000000", "--periods", "2", "--no-variants"],
+        "would take at least",
+    ),
+    ("atlas", ["run", "--axis", "h=0.1:2:100000", "--transient", "1000000", "--out", "new.zarr"], "would take at least"),
+]
+
 #: The --out each script gets when the row names none (run_cycle's is optional).
 DEFAULT_OUT = {
     "run_cycle": ["--out", "new"],
@@ -256,7 +273,7 @@ DEFAULT_OUT = {
     "optimize_gait": ["--out", "new"],
     "atlas": [],
     "render_video": [],
-    "report": [],
+    "report": ["--out", "new"],
 }
 
 
@@ -280,6 +297,12 @@ def _setup(folder: Path) -> None:
     (folder / "dangling.mp4").symlink_to("nowhere.mp4")
     (folder / "dir.mp4").mkdir()
     (folder / "dir.png").mkdir()
+    (folder / "good").mkdir()
+    summary = json.loads((ROOT / "docs" / "runs" / "section_v" / "summary.json").read_text())
+    (folder / "good" / "summary.json").write_text(json.dumps(summary))
+    summary["systems"]["pdc"]["distance_m"] = "far"
+    (folder / "wrongtype").mkdir()
+    (folder / "wrongtype" / "summary.json").write_text(json.dumps(summary))
     (folder / "derived.json").write_text(json.dumps({"P1": 5.0, "period": 123.0}))
     columns = list(CSV_COLUMNS.values())
     row = ",".join(["0.5"] * len(columns))
@@ -695,3 +718,55 @@ def test_a_blown_up_point_is_diverged_with_null_numbers_in_strict_json(tmp_path)
     assert any(w["class"] == "diverged" for w in summary["windows"])
     rows = [r for r in (tmp_path / "bifurcation.csv").read_text().splitlines()[1:] if ",diverged," in r]
     assert rows and all("nan" not in r.lower() for r in rows)
+
+
+# --- issue 34: --force keeps what the package did not write ------------------------------------
+
+
+def test_report_without_out_is_refused_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "good").mkdir()
+    (tmp_path / "good" / "summary.json").write_text((ROOT / "docs" / "runs" / "section_v" / "summary.json").read_text())
+    rc, err = _run_here("report", ["good"], capsys)
+    assert rc == 2 and len(err.splitlines()) == 1 and "--out" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good"]  # no docs/results made here
+
+
+def test_force_keeps_the_files_a_user_added_to_a_result_folder(tmp_path, capsys):
+    good = tmp_path / "good"
+    good.mkdir()
+    (good / "summary.json").write_text((ROOT / "docs" / "runs" / "section_v" / "summary.json").read_text())
+    out = tmp_path / "pages"
+    assert _run_here("report", [str(good), "--out", str(out)], capsys)[0] == 0
+    (out / "user_notes.txt").write_text("mine\n")
+    (out / "section_v.md").write_text("stale page\n")  # the package's own file: replaced
+    rc, err = _run_here("report", [str(good), "--out", str(out), "--force"], capsys)
+    assert rc == 0, err
+    assert (out / "user_notes.txt").read_text() == "mine\n"
+    assert (out / "section_v.md").read_text().startswith("# ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good", "pages"]  # no old folder, no lock left
+    # a user's file whose name the new folder uses too is kept under another name
+    (out / "section_v.md.user").write_text("x\n")
+    from pd_mujoco.folders import carry_user_entries
+
+    new = tmp_path / "new"
+    new.mkdir()
+    (new / "user_notes.txt").write_text("the package's\n")
+    assert sorted(carry_user_entries(out, new)) == ["section_v.md.user", "user_notes.txt.kept"]
+    assert (new / "user_notes.txt.kept").read_text() == "mine\n"
+
+
+def test_a_folder_set_aside_by_a_killed_swap_gives_its_user_files_to_the_new_one(tmp_path):
+    """SIGKILL between the swap and the removal of the old folder: the next claim carries the
+    user's file over before removing the old folder."""
+    from pd_mujoco.folders import claim_folder, write_marker
+
+    new, old = tmp_path / "run", tmp_path / ".run.old-abc"
+    for folder in (new, old):
+        folder.mkdir()
+        (folder / "summary.json").write_text("{}")
+        write_marker(folder)
+    (old / "user_notes.txt").write_text("mine\n")
+    claim_folder(new, force=True).release()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    assert (new / "user_notes.txt").read_text() == "mine\n"

@@ -5,7 +5,6 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import shutil
-import tempfile
 import uuid
 from collections.abc import Callable
 from pathlib import Path
@@ -175,20 +174,15 @@ def _check_resume(store, spec: AtlasSpec) -> None:
             )
 
 
-def _create(claim, spec: AtlasSpec) -> None:
-    """Write the empty store (metadata, coordinates and the result-folder marker) at the
-    claimed path, whole or not at all, replacing the old store if the claim says so."""
-    from ..folders import put_in_place, write_marker
+def _create(folder: Path, spec: AtlasSpec) -> Path:
+    """Write the empty store (metadata, coordinates and the result-folder marker) as
+    `folder`/store.zarr; returns its path."""
+    from ..folders import write_marker
 
-    store = claim.path
-    tmp = Path(tempfile.mkdtemp(prefix=f".{store.name}.tmp-", dir=store.parent))
-    try:
-        # Zarr format 2: its string and consolidated-metadata encodings are settled (v3's are not yet).
-        _template(spec).to_zarr(tmp / "store.zarr", mode="w-", compute=False, consolidated=True, zarr_format=2)
-        write_marker(tmp / "store.zarr")
-        put_in_place(tmp / "store.zarr", claim)
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    # Zarr format 2: its string and consolidated-metadata encodings are settled (v3's are not yet).
+    _template(spec).to_zarr(folder / "store.zarr", mode="w-", compute=False, consolidated=True, zarr_format=2)
+    write_marker(folder / "store.zarr")
+    return folder / "store.zarr"
 
 
 #: The data variables with one Zarr chunk per atlas chunk (besides `done`).
@@ -314,7 +308,9 @@ def run_atlas(
         resume: continue the store `store`, which must hold the same spec: only the chunks
             not done are computed; so are chunks marked done whose files are missing or
             unreadable (a damaged store), with a message to `warn`.
-        force: replace an existing `store`.
+        force: replace an existing `store`: the new store is computed beside it and takes
+            its place only once complete; until then (and if the run is interrupted or
+            fails) the old store stays as it was.
         progress: called with the number of points each written chunk adds.
         start: called once with (points already done, total points) before work starts.
         warn: called with one line about damaged chunks being recomputed.
@@ -324,23 +320,40 @@ def run_atlas(
     Raises:
         ValueError (one line): see `claim_store`.
     """
-    from ..folders import FolderClaim, write_marker
+    from ..folders import MARKER, FolderClaim, _no_interrupt, put_in_place, write_marker
 
     claim = store if isinstance(store, FolderClaim) else claim_store(spec, store, resume=resume, force=force)
+    written = True
     try:
-        store = claim.path
         if resume:
-            done, damaged = _verified_chunks(store, spec)
+            done, damaged = _verified_chunks(claim.path, spec)
             if damaged and warn is not None:
                 warn(f"{len(damaged)} chunk(s) marked done are missing or unreadable; computing them again")
-            write_marker(store)  # a store made before the marker existed
-        else:
-            _create(claim, spec)
-            done = set()
-        _compute(spec, store, done, client, progress, start, task_points)
+            if not (claim.path / MARKER).is_file():  # a store made before the marker existed
+                write_marker(claim.path)
+            _compute(spec, claim.path, done, client, progress, start, task_points)
+            return claim.path
+        tmp = claim.staging()
+        try:
+            if claim.replace:
+                # --force: the new store is computed beside the old one, which stays whole
+                # until the new one is complete (an interruption or a crash keeps the old)
+                written = False
+                _compute(spec, _create(tmp, spec), set(), client, progress, start, task_points)
+                with _no_interrupt():
+                    put_in_place(tmp / "store.zarr", claim)
+                written = True
+            else:
+                # a new store goes in place at once, so that an interrupted run can --resume
+                with _no_interrupt():
+                    put_in_place(_create(tmp, spec), claim)
+                _compute(spec, claim.path, set(), client, progress, start, task_points)
+        finally:
+            with _no_interrupt():
+                shutil.rmtree(tmp, ignore_errors=True)
     finally:
-        claim.release(written=True)
-    return store
+        claim.release(written=written)
+    return claim.path
 
 
 def _compute(spec: AtlasSpec, store: Path, done: set, client, progress, start, task_points: int) -> None:

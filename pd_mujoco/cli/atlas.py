@@ -14,9 +14,11 @@ cluster at `--scheduler` / DASK_SCHEDULER_ADDRESS. The store is refused if it ex
 `--resume` (continue it: only chunks not yet written are computed, and chunks marked done
 whose files are missing or unreadable are computed again) or `--force` (replace it: only a
 store this package wrote). A store is locked while a run writes it: a second run on it is
-refused. Bad input, a worker count above the cores, or a grid whose store would not fit on
+refused. With `--force` the new store is computed beside the old one, which stays whole
+until the new one is complete (Ctrl-C, SIGTERM or a crash leave the old store as it was).
+Bad input, a worker count above the cores, or a grid whose store would not fit on
 the disk: one line on stderr, exit status 2, and no store is created. Ctrl-C (or SIGTERM):
-one line, exit status 130, the chunks written kept for --resume.
+one line, exit status 130, the chunks written kept for --resume (a new store).
 """
 
 from __future__ import annotations
@@ -187,8 +189,17 @@ def _check_resources(spec: AtlasSpec, args) -> None:
         f"--axis / --chunk-points: {spec.n_chunks} tasks",
         "sweep fewer points or raise --chunk-points",
     )
-    if scheduler_address(args.scheduler) is None:
-        checks.check_workers(args.workers)
+    local = scheduler_address(args.scheduler) is None
+    if local:
+        workers = checks.check_workers(args.workers)
+        if spec.engine == "kernel":  # at least the transient and one block per point and start
+            periods = spec.n_transient + spec.n_periods
+            steps = spec.size * spec.starts * periods * spec.steps_per_period * (2 if spec.lyapunov else 1)
+            checks.check_duration(
+                checks.estimate_seconds(steps, workers),
+                f"--axis / --transient / --periods: {spec.size * spec.starts} runs of at least {periods} periods",
+                "sweep fewer points or periods, or run on a cluster (--scheduler)",
+            )
     elif args.workers is not None:
         raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
     checks.in_range("--connect-timeout", args.connect_timeout)
@@ -221,11 +232,11 @@ def _run(args) -> int:
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
-        print(
-            f"{PROG}: interrupted; the chunks written are kept: continue with the same command and --resume",
-            file=sys.stderr,
-            flush=True,
-        )
+        if claim.replace:  # --force: the new store was computed aside and is gone
+            line = f"interrupted; {args.out} is left as it was (the new store was not kept)"
+        else:
+            line = "interrupted; the chunks written are kept: continue with the same command and --resume"
+        print(f"{PROG}: {line}", file=sys.stderr, flush=True)
         return EXIT_INTERRUPTED
     finally:
         if bar is not None:

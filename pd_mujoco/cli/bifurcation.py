@@ -16,7 +16,10 @@ starts: a bad flag or value ends with one line on stderr naming it, exit status 
 --out; so does a MuJoCo run that diverges, and a sweep whose memory or disk need (estimated
 from the flags) exceeds what is available. A value whose run blows up (through the Python
 API, which has no ranges) gets the class "diverged", its numbers null in summary.json and
-empty in bifurcation.csv. Ctrl-C or SIGTERM: one line, exit status 130, no --out.
+empty in bifurcation.csv. A kernel sweep estimated to take longer than a week is refused
+(the estimate in the message); one longer than a minute says how long, in one line. Ctrl-C
+or SIGTERM: one line, exit status 130, no --out (within milliseconds: the compiled loops
+look for it once per period).
 """
 
 from __future__ import annotations
@@ -68,6 +71,12 @@ matplotlib.use("Agg")  # a command writes files and never opens a window
 
 #: Disk per section point in bifurcation.csv (and its npz twin) [bytes].
 CSV_BYTES_PER_ROW = 160
+
+#: The kernel's RK4 steps per excitation period in a sweep (`engines.sweeps.run_kernel`'s default).
+STEPS_PER_PERIOD = 256
+
+#: A run estimated to take longer than this [s] says so, in one line, before it starts.
+LONG_RUN_S = 60.0
 
 
 def _fixed(items):
@@ -276,6 +285,13 @@ def main(argv: list[str] | None = None) -> int:
         f"{runs} runs of {args.periods} sampled periods",
         "sample fewer values or periods",
     )
+    steps = runs * (args.transient + args.periods) * STEPS_PER_PERIOD * (2 if args.lyapunov else 1)
+    if args.engine == "kernel":  # (MuJoCo's runs are shorter: --periods caps them by memory)
+        seconds = checks.estimate_seconds(steps, args.threads)
+        what = f"{runs} runs of {args.transient + args.periods} periods at {STEPS_PER_PERIOD} steps"
+        checks.check_duration(seconds, what, "sample fewer values or periods")
+        if seconds > LONG_RUN_S:
+            warn("bifurcation.py", f"{what}: about {checks.format_duration(seconds)} on {args.threads} threads")
     if args.engine == "mujoco" and args.normal_force != "newtonian":
         raise ValueError("--engine mujoco has only --normal-force newtonian")
     if args.contact and args.engine != "mujoco":

@@ -7,6 +7,10 @@ summary and figures (docs/runs/<study>/). Every number on a page comes from a su
 with the command, commit, date and machine that produced it (`pd_mujoco.report`). A folder
 that holds no run, or a run no page exists for, ends with one line on stderr and exit
 status 2, before any page is written.
+
+--out is a result folder like every command's: refused if it exists (unless --force, and
+then only one this package wrote), written whole into a hidden folder beside it and
+renamed into place.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import matplotlib
 from pd_mujoco import report
 from pd_mujoco.cli.exits import command
 from pd_mujoco.cli.parsing import OneLineParser
+from pd_mujoco.folders import claim_folder, staged_folder
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -26,18 +31,20 @@ matplotlib.use("Agg")  # a command writes files and never opens a window
 def _parse(argv):
     ap = OneLineParser(prog="report.py", description=__doc__.splitlines()[0])
     ap.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR", help="saved run folders")
-    ap.add_argument(
-        "--out", type=Path, default=Path("docs/results"), help="folder for the pages (default docs/results)"
-    )
+    ap.add_argument("--out", required=True, help="folder for the pages (the project's: docs/results)")
+    ap.add_argument("--force", action="store_true", help="replace an existing --out")
     return ap, ap.parse_args(argv)
 
 
 @command("report.py")
 def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
-    pages = report.build_pages(args.runs, args.out)
+    runs = [report.load_run(d) for d in args.runs]  # refused before the folder is claimed
+    out = claim_folder(args.out, force=args.force)
+    with staged_folder(out) as tmp:  # beside --out: the pages' relative links are the same
+        pages = report.build_pages(runs, tmp)
     for p in pages:
-        print(f"wrote {p}")
+        print(f"wrote {Path(args.out) / p.name}")
     return 0
 
 

@@ -1,12 +1,18 @@
 """Runs of the compiled kernel: batches of independent runs in parallel (numba prange) with
 their stroboscopic section, least normal force and Benettin exponent, block-wise
-continuation of runs, and a sampled history of one run."""
+continuation of runs, and a sampled history of one run.
+
+Every compiled loop is interruptible: it runs (without the GIL) in a helper thread while
+the calling thread waits for it, and checks a stop flag once per excitation period (a few
+hundred steps; every `_STOP_CHECK_STEPS` steps in a history), so a Ctrl-C or SIGTERM in the
+caller ends it within milliseconds and is raised there as KeyboardInterrupt."""
 
 from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Iterator
+import threading
+from collections.abc import Callable, Iterator
 
 import numba
 import numpy as np
@@ -26,9 +32,42 @@ __all__ = ["run_batch", "run_blocks", "simulate_history", "set_threads"]
 YEND_NMIN = 4
 INFO_LOG_SUM, INFO_NMIN, INFO_FIRST = range(3)
 
+#: Steps between two looks at the stop flag in a history (the runs look once per period).
+_STOP_CHECK_STEPS = 4096
 
-@njit(cache=True)
-def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
+
+def _interruptible(kernel: Callable, *args) -> None:
+    """Run `kernel(*args, stop)` in a helper thread and wait for it; a KeyboardInterrupt
+    (Ctrl-C, or SIGTERM under `cli.run_main`) while it runs sets `stop[0]`, which the kernel
+    checks, waits for it to return and is raised again. Outside the main thread (where no
+    signal arrives) the kernel runs in place."""
+    stop = np.zeros(1, dtype=np.int64)
+    if threading.current_thread() is not threading.main_thread():
+        kernel(*args, stop)
+        return
+    failed: list[BaseException] = []
+
+    def work():
+        try:
+            kernel(*args, stop)
+        except BaseException as e:  # handed to the caller's thread
+            failed.append(e)
+
+    worker = threading.Thread(target=work, name="pd_mujoco-kernel", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.05)
+    except BaseException:
+        stop[0] = 1
+        worker.join()
+        raise
+    if failed:
+        raise failed[0]
+
+
+@njit(cache=True, nogil=True)
+def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend, stop):
     om = p[PAR_OMEGA]
     period = 2.0 * math.pi / om
     dt = period / spp
@@ -37,8 +76,12 @@ def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
     mode = np.empty(NMODE)
     _init_mode(y, 0.0, p, mode)
     k0 = n_transient * spp
-    for k in range(k0):
-        _step(y, k * dt, dt, mode, p, tmp)
+    for j in range(n_transient):
+        if stop[0]:
+            return np.nan
+        for i in range(spp):
+            k = j * spp + i
+            _step(y, k * dt, dt, mode, p, tmp)
     sections[0, :] = y
     twin = y.copy()
     tmode = mode.copy()
@@ -48,6 +91,8 @@ def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
         _fix_twin_mode(twin, k0 * dt, p, tmode)
     logsum = 0.0
     for j in range(n_sample):
+        if stop[0]:
+            return np.nan
         for i in range(spp):
             k = k0 + j * spp + i
             _step(y, k * dt, dt, mode, p, tmp)
@@ -62,10 +107,10 @@ def _run_one(y0, p, spp, n_transient, n_sample, lyap_d0, sections, yend):
     return logsum / (n_sample * period) if (do_lyap and n_sample > 0) else np.nan
 
 
-@njit(cache=True, parallel=True)
-def _run_batch_parallel(y0, par, spp, n_transient, n_sample, lyap_d0, sections, yend, lyap):
+@njit(cache=True, parallel=True, nogil=True)
+def _run_batch_parallel(y0, par, spp, n_transient, n_sample, lyap_d0, sections, yend, lyap, stop):
     for b in prange(par.shape[0]):
-        lyap[b] = _run_one(y0[b], par[b], spp, n_transient, n_sample, lyap_d0, sections[b], yend[b])
+        lyap[b] = _run_one(y0[b], par[b], spp, n_transient, n_sample, lyap_d0, sections[b], yend[b], stop)
 
 
 def run_batch(
@@ -94,14 +139,23 @@ def run_batch(
     sections = np.empty((nb, n_sample + 1, 4))
     yend = np.empty((nb, YEND_NMIN + 1))
     lyap = np.empty(nb)
-    _run_batch_parallel(
-        y0, par, int(steps_per_period), int(n_transient), int(n_sample), float(lyap_d0), sections, yend, lyap
+    _interruptible(
+        _run_batch_parallel,
+        y0,
+        par,
+        int(steps_per_period),
+        int(n_transient),
+        int(n_sample),
+        float(lyap_d0),
+        sections,
+        yend,
+        lyap,
     )
     return sections, yend[:, YEND_NMIN].copy(), lyap
 
 
-@njit(cache=True)
-def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, info):
+@njit(cache=True, nogil=True)
+def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, info, stop):
     """One block of `n_sample` periods from the section state y0 (phase 0), the Benettin twin
     continued from twin0 (a fresh one at lyap_d0 if twin0[0] is NaN). Writes the sections,
     the twin's end state and info = [log-sum of the separation ratios, smallest n, first
@@ -126,6 +180,8 @@ def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, inf
     logsum = 0.0
     first = -1.0
     for j in range(n_sample):
+        if stop[0]:
+            break
         for i in range(spp):
             k = j * spp + i
             _step(y, k * dt, dt, mode, p, tmp)
@@ -147,10 +203,10 @@ def _run_block_one(y0, twin0, p, spp, n_sample, lyap_d0, sections, twin_end, inf
     info[INFO_FIRST] = first
 
 
-@njit(cache=True, parallel=True)
-def _run_blocks_parallel(y0, twin0, par, spp, n_sample, lyap_d0, sections, twin_end, info):
+@njit(cache=True, parallel=True, nogil=True)
+def _run_blocks_parallel(y0, twin0, par, spp, n_sample, lyap_d0, sections, twin_end, info, stop):
     for b in prange(par.shape[0]):
-        _run_block_one(y0[b], twin0[b], par[b], spp, n_sample, lyap_d0, sections[b], twin_end[b], info[b])
+        _run_block_one(y0[b], twin0[b], par[b], spp, n_sample, lyap_d0, sections[b], twin_end[b], info[b], stop)
 
 
 def run_blocks(
@@ -190,13 +246,24 @@ def run_blocks(
     sections = np.empty((nb, int(n_periods) + 1, 4))
     twin_end = np.empty((nb, 4))
     info = np.empty((nb, INFO_FIRST + 1))
-    _run_blocks_parallel(y0, tw, par, int(steps_per_period), int(n_periods), float(lyap_d0), sections, twin_end, info)
+    _interruptible(
+        _run_blocks_parallel,
+        y0,
+        tw,
+        par,
+        int(steps_per_period),
+        int(n_periods),
+        float(lyap_d0),
+        sections,
+        twin_end,
+        info,
+    )
     first = np.where(info[:, INFO_FIRST] < 0, np.nan, info[:, INFO_FIRST])
     return sections, twin_end, info[:, INFO_LOG_SUM].copy(), info[:, INFO_NMIN].copy(), first
 
 
-@njit(cache=True)
-def _history(y0, p, dt, nsteps, out, stick):
+@njit(cache=True, nogil=True)
+def _history(y0, p, dt, nsteps, out, stick, n_min, stop):
     y = y0.copy()
     tmp = np.empty(4)
     mode = np.empty(NMODE)
@@ -204,10 +271,12 @@ def _history(y0, p, dt, nsteps, out, stick):
     out[0, :] = y
     stick[0] = mode[MODE_STUCK] != 0.0
     for k in range(nsteps):
+        if k % _STOP_CHECK_STEPS == 0 and stop[0]:
+            break
         _step(y, k * dt, dt, mode, p, tmp)
         out[k + 1, :] = y
         stick[k + 1] = mode[MODE_STUCK] != 0.0
-    return mode[MODE_NMIN]
+    n_min[0] = mode[MODE_NMIN]
 
 
 def simulate_history(
@@ -222,8 +291,9 @@ def simulate_history(
     nsteps = int(n_periods * steps_per_period)
     out = np.empty((nsteps + 1, 4))
     stick = np.empty(nsteps + 1, dtype=np.bool_)
-    n_min = _history(np.asarray(y0, dtype=float), par, dt, nsteps, out, stick)
-    return np.arange(nsteps + 1) * dt, out, stick, n_min
+    n_min = np.empty(1)
+    _interruptible(_history, np.asarray(y0, dtype=float), par, dt, nsteps, out, stick, n_min)
+    return np.arange(nsteps + 1) * dt, out, stick, float(n_min[0])
 
 
 def set_threads(n: int | None) -> None:
