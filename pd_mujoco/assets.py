@@ -1,9 +1,10 @@
-"""Where the package's data files are: the MJCF models and the saved Eq. 8 profiles.
+"""Where the package's data files are: the MJCF models, the saved Eq. 8 profiles and the
+gait library.
 
-In the repository they live at the top level, `models/` and `profiles/`, beside the package;
-an installed package (wheel, sdist, `pip install .`) carries them inside itself as
-`pd_mujoco/models/` and `pd_mujoco/profiles/` (pyproject.toml maps the two folders into
-the package). Both are found through `importlib.resources`; a source checkout or an
+In the repository they live at the top level, `models/`, `profiles/` and `gaits/`, beside
+the package; an installed package (wheel, sdist, `pip install .`) carries them inside itself
+as `pd_mujoco/models/`, `pd_mujoco/profiles/` and `pd_mujoco/gaits/` (pyproject.toml maps
+the folders into the package). Both are found through `importlib.resources`; a source checkout or an
 editable install, whose package folder has no copy, falls back to the folders beside it.
 When the package is imported from a zip file, the folder is copied once into a temporary
 directory (removed when the process exits), since MuJoCo reads models from real files.
@@ -22,7 +23,7 @@ import tempfile
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["models_dir", "model_path", "profiles_dir", "profile_path"]
+__all__ = ["models_dir", "model_path", "profiles_dir", "profile_path", "gaits_dir"]
 
 
 def _copy_tree(source, target: Path) -> None:
@@ -77,3 +78,8 @@ def profile_path(name: str = "paper_setting") -> Path:
         known = sorted(p.stem for p in profiles_dir().glob("*.json"))
         raise ValueError(f"no profile {name!r}; known: {', '.join(known)}")
     return path
+
+
+def gaits_dir() -> Path:
+    """The gait library's folder: the study's optima as gait files (`pd_mujoco.design.library`)."""
+    return _data_dir("gaits")

@@ -18,7 +18,10 @@ The law (SPEC Eqs. 3, 4, 1 with newtonian N, theta_m = 0; s = sgn(x')):
 which makes theta'' = v in either contact mode, hence the error e = theta_d - theta obeys
 e'' + Kd e' + Kp e = 0. Gains: Kp = wc^2, Kd = 2 zeta wc, default wc = 60 rad/s, zeta = 1
 (critically damped, settling ~ 0.1 s, well inside MuJoCo's 0.5 ms step). Optional torque
-limit: u is clipped to [-torque_limit_Nm, torque_limit_Nm] N m.
+limit: u is clipped to [-torque_limit_Nm, torque_limit_Nm] N m; with a `Motor` as well
+(`pd_mujoco.motor`: that bound is its stall torque) to its torque-speed line,
+|u| <= tau_stall (1 - |theta'| / w0), and its change since the last time the law was asked
+to tau_stall / t_rise per second (the slew limit).
 
 Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoCo side,
 `MujocoTracking` decides it from the base's speed: slip when |x'| > `slip_speed`
@@ -64,6 +67,7 @@ from .engines import renamed_engine
 from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.model import Robot, build_model
 from .engines.mujoco.run import Controller, simulate_mujoco
+from .motor import Motor
 from .params import SYSTEMS, Params
 from .renames import TORQUE_LIMIT, old_keyword
 from .targets.eq8 import Profile
@@ -93,6 +97,8 @@ class TrackingLaw:
         damping_ratio: zeta [-], > 0.
         torque_limit_Nm: |u| bound [N m], or None for none (`torque_limit`: its old name,
             DeprecationWarning).
+        motor: with torque_limit_Nm as its stall torque, the motor's torque-speed line and
+            slew limit on u (`pd_mujoco.motor.Motor`), or None (the bound alone).
         hold: the interval [s] over which u is held (zero-order hold), >= 0; 0: the law is
             evaluated continuously. With hold > 0 the feedforward is the reference's mean
             acceleration over [t, t + hold] (module docstring).
@@ -108,12 +114,21 @@ class TrackingLaw:
         torque_limit_Nm: float | None = None,
         hold: float = 0.0,
         torque_limit: float | None = None,
+        motor: Motor | None = None,
     ):
         checks.instance(Params, params=params)
         checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
         limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "TrackingLaw")
         self.torque_limit_Nm = None if limit is None else checks.positive(torque_limit_Nm=limit)
         self.hold = checks.non_negative(hold=hold)
+        if motor is not None:
+            checks.instance(Motor, motor=motor)
+            if self.torque_limit_Nm is None:
+                raise ValueError("TrackingLaw: a motor needs torque_limit_Nm, its stall torque")
+        self.motor = motor
+        # the slew limit's memory: (time, u) at the last earlier time the law was asked, and now
+        self._last: tuple[float, float] | None = None
+        self._now: tuple[float, float] | None = None
         self.params = params
         self.profile = Profile.designed_for(Params.paper()) if profile is None else check_target(profile, "profile")
         if self.profile.drives != PENDULUM:
@@ -148,7 +163,26 @@ class TrackingLaw:
             b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
             u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
         if self.torque_limit_Nm is not None:
-            u = min(max(u, -self.torque_limit_Nm), self.torque_limit_Nm)
+            limit = self.torque_limit_Nm
+            if self.motor is not None:
+                limit = self.motor.available_torque(limit, w)
+            u = min(max(u, -limit), limit)
+        if self.motor is not None and self.motor.rise_time_s > 0:
+            u = self._slew(state.t, u)
+        return u
+
+    def _slew(self, t: float, u: float) -> float:
+        """u limited to the motor's slew limit since the last earlier time the law was asked
+        (MuJoCo asks several times at one time: each is held to the same earlier value)."""
+        if self._now is not None and t > self._now[0]:
+            self._last = self._now
+        elif self._now is not None and t < self._now[0]:  # a new run from an earlier time
+            self._last = None
+        if self._last is not None:
+            assert self.torque_limit_Nm is not None and self.motor is not None  # checked at construction
+            step = self.motor.slew_limit(self.torque_limit_Nm) * (t - self._last[0])
+            u = min(max(u, self._last[1] - step), self._last[1] + step)
+        self._now = (t, u)
         return u
 
 
@@ -212,8 +246,10 @@ def run_cycles(
     start_state: tuple | None = None,
     on_step: Callable[[int, int], None] | None = None,
     torque_limit: float | None = None,
+    motor: Motor | None = None,
 ) -> Trajectory:
-    """Run `cycles` periods of `profile` from the start of its curve, the base at rest.
+    """Run `cycles` periods of `profile` from the start of its curve, the base at rest
+    (a `StartedGait`: its start-up cycles, then the gait's).
 
     A `Target` that drives the pendulum (a `Profile`, a `Gait` of the pdc or viscoelastic
     design) is a theta(t) target, tracked in closed loop by `TrackingLaw`. One that drives
@@ -239,6 +275,8 @@ def run_cycles(
             curve's start (angle and rate) with the base at rest.
         on_step: progress callback (done, total) in steps (the exact engine counts
             0.5 ms of simulated time as a step, and may report a step more than once).
+        motor: the motor whose torque-speed line and slew limit the law applies, with
+            torque_limit_Nm as its stall torque (tracked gaits; `TrackingLaw`).
 
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
@@ -265,7 +303,7 @@ def run_cycles(
             f"a motor-angle target drives the viscoelastic model's motor angle; system {system!r} has none"
         )
     th0, w0, v0 = (*profile.reference(0.0)[:2], 0.0) if start_state is None else start_state
-    duration = cycles * profile.period
+    duration = profile.duration(cycles) if hasattr(profile, "duration") else cycles * profile.period
     start: dict[str, Any] = dict(theta0=float(th0), theta_dot0=float(w0), x_dot0=float(v0))
     if schedule:
 
@@ -288,6 +326,7 @@ def run_cycles(
             damping_ratio=damping_ratio,
             torque_limit_Nm=torque_limit_Nm,
             hold=float(model.opt.timestep) if engine == "mujoco" and model is not None else 0.0,
+            motor=motor,
         )
     if engine == "mujoco":
         model = build_model(params, system) if model is None else model

@@ -26,7 +26,7 @@ from pd_mujoco.targets.eq8 import Profile
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The checkout's folders that the package installs as pd_mujoco/<name>, with their files.
-DATA = {"models": "*.xml", "profiles": "*.json", "scripts": "*.py"}
+DATA = {"models": "*.xml", "profiles": "*.json", "gaits": "*.json", "scripts": "*.py"}
 #: Commands declared in pyproject.toml for scripts being written on other branches.
 PENDING_SCRIPTS: set[str] = set()
 

@@ -1,12 +1,20 @@
 """Optimal gaits of three actuation designs under the same torque bound (SPEC "Gait design").
 
-With no arguments: the fastest eq8 gait of each design (pdc, viscoelastic, series) at
-|motor torque| <= 0.4 N m from rest on, the best of several independent BIPOP-CMA-ES
-searches on the fast evaluator (pd_mujoco.design.optimize), re-run in MuJoCo from rest with the
-bound as the actuator's range; writes runs/optimize_gait-<timestamp>/ with summary.json,
-one gait JSON per design and bound (runnable with `run_cycle.py --profile`), front.csv,
-front.png and gaits.png. The searches run on a local Dask cluster (--workers) or the
-cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
+With no arguments: the fastest eq8 gait of each design (pdc, viscoelastic, series) under a
+DC motor whose stall torque is 0.45 N m (its torque-speed line and slew limit:
+pd_mujoco.motor), feasible from rest on the nominal floor and body and on mu x 0.8 / 1.2 and
+base mass x 0.8 / 1.2; the best of several independent BIPOP-CMA-ES searches on the fast
+evaluator (pd_mujoco.design.optimize), warm-started from the shipped gait library, each
+optimum given a start-up from rest and re-run in MuJoCo from rest with the bound as the
+actuator's range; writes runs/optimize_gait-<timestamp>/ with summary.json, one gait JSON
+per design and bound (runnable with `run_cycle.py --profile`), front.csv, front.png and
+gaits.png. The searches run on a local Dask cluster (--workers) or the cluster at
+--scheduler / DASK_SCHEDULER_ADDRESS.
+
+`optimize_gait.py check GAIT.json` checks one gait file instead: its verdict, settled speed,
+spectral radius and observed contraction, cycles to 99 % from rest (with and without its
+start-up), peak torque, at every member of the robustness set (--mu-scale F..., --mass-scale
+F... add members; --json for JSON only); exit 0 feasible, 1 infeasible, 2 bad input.
 
   --design NAME         pdc, viscoelastic, series or all (default all)
   --family NAME         eq8 (the repaired Eq. 8 profile) or spline (periodic, --knots K)
@@ -14,9 +22,14 @@ cluster at --scheduler / DASK_SCHEDULER_ADDRESS.
                         (--max-torque, its old name, still works for one release)
   --objective NAME      settled (the settled cycle's speed) or from-rest (the mean over the
                         first --cycles N cycles from rest, default 10)
-  --robust              maximise the worst speed over mu x 0.8, 1, 1.2
-  --rules margin|relaxed  feasibility from rest with a settling margin (default), or on the
-                        settled cycle only (the rules before the margins)
+  --robust              maximise the worst speed over the robustness set (nominal, mu x 0.8,
+                        1.2, base mass x 0.8, 1.2)
+  --rules margin|relaxed  feasibility from rest with margins on every member (default), or
+                        on the settled cycle only at the nominal floor and body
+  --no-load-speed W     the motor's no-load speed [rad/s] (default 33; inf: no line)
+  --rise-time S         the motor's torque-rise time [s] (default 0.002; 0: no slew limit)
+  --no-library          do not warm-start from the shipped gait library
+  --mujoco-members      re-run each optimum in MuJoCo at every robustness member too
   --front               also the NSGA-II front of speed against cost of transport
   --budget N|DESIGN=N   evaluations per answer, for every design or some (the five-bound
                         study behind the results page: pdc=100000 viscoelastic=100000
@@ -39,6 +52,8 @@ import matplotlib
 from pd_mujoco import checks
 from pd_mujoco.cli.exits import command, progress_bar
 from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides, warn_renamed_flag
+from pd_mujoco.design.gait_check import check_gait, check_table
+from pd_mujoco.design.library import library
 from pd_mujoco.design.optimize import best_two, warm_evaluator
 from pd_mujoco.design.problem import (
     DEFAULT_BUDGET,
@@ -49,12 +64,14 @@ from pd_mujoco.design.problem import (
     SERVO_SPEED,
     START_PERIODS,
     STUDY_BUDGET,
+    ROBUSTNESS_SET,
     GaitProblem,
 )
 from pd_mujoco.design.study import binding, run_study
 from pd_mujoco.design.study_files import write_study
 from pd_mujoco.executor import dask_client, scheduler_address, warm_up
 from pd_mujoco.folders import claim_folder, staged_folder
+from pd_mujoco.motor import Motor
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.provenance import provenance
 from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
@@ -73,9 +90,15 @@ def _parse(argv):
         dest="torque_limit",
         type=float,
         nargs="+",
-        default=[0.4],
+        default=[DEFAULT_BOUND],
         metavar="U",
-        help="bound(s) on |motor torque| [N m] (default 0.4; --max-torque: its old name)",
+        help=f"bound(s) on |motor torque|, the motor's stall torque [N m] (default {DEFAULT_BOUND}; --max-torque: "
+        "its old name)",
+    )
+    _motor_flags(ap)
+    ap.add_argument("--no-library", action="store_true", help="no warm starts from the shipped gait library")
+    ap.add_argument(
+        "--mujoco-members", action="store_true", help="re-run each optimum in MuJoCo at every robustness member"
     )
     ap.add_argument("--max-motor-speed", type=float, metavar="W", help="bound on the motor's |speed| [rad/s]")
     ap.add_argument(
@@ -97,10 +120,14 @@ def _parse(argv):
         "--rules",
         choices=RULES,
         default="margin",
-        help="feasibility: margin (from rest on, settled within half the cap; default) or relaxed "
-        "(the settled cycle only, settled within the cap)",
+        help="feasibility: margin (from rest on, on every robustness member, with margins; default) or "
+        "relaxed (the settled cycle only, nominal floor and body)",
     )
-    ap.add_argument("--robust", action="store_true", help="maximise the worst speed over mu x 0.8, 1, 1.2")
+    ap.add_argument(
+        "--robust",
+        action="store_true",
+        help="maximise the worst speed over the robustness set (nominal, mu x 0.8 / 1.2, base mass x 0.8 / 1.2)",
+    )
     ap.add_argument("--front", action="store_true", help="also the Pareto front of speed against cost of transport")
     add_name_values(
         ap,
@@ -137,6 +164,36 @@ def _parse(argv):
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")
     ap.add_argument("--quiet", action="store_true", help="no progress bars, no table")
     return ap, ap.parse_args(argv)
+
+
+#: The default bound [N m]: one of the five-bound study's, so the library holds its answer.
+DEFAULT_BOUND = 0.45
+
+
+def _motor_flags(ap) -> None:
+    default = Motor()
+    ap.add_argument(
+        "--no-load-speed",
+        type=float,
+        default=default.no_load_speed_rad_per_s,
+        metavar="W",
+        help=f"the motor's no-load speed [rad/s] (default {default.no_load_speed_rad_per_s:g}; inf: no torque-speed line)",
+    )
+    ap.add_argument(
+        "--rise-time",
+        type=float,
+        default=default.rise_time_s,
+        metavar="S",
+        help=f"the motor's torque-rise time [s] (default {default.rise_time_s:g}; 0: no slew limit)",
+    )
+
+
+def _motor(args) -> Motor:
+    try:
+        return Motor(args.no_load_speed, args.rise_time)
+    except ValueError as e:
+        raise ValueError(str(e).replace("Motor.no_load_speed_rad_per_s", "--no-load-speed").replace(
+            "Motor.rise_time_s", "--rise-time")) from None
 
 
 def _budgets(values) -> dict | None:
@@ -185,8 +242,56 @@ def _table(study) -> str:
     return "\n".join(lines)
 
 
+def _parse_check(argv):
+    ap = OneLineParser(prog="optimize_gait.py check", description="check one gait file under the study's rules")
+    ap.add_argument("gait", type=Path, help="a gait file of optimize_gait.py")
+    ap.add_argument(
+        "--torque-limit", type=float, metavar="U", help="the motor's stall torque [N m] (default: the file's claim)"
+    )
+    _motor_flags(ap)
+    ap.add_argument("--mu-scale", type=float, nargs="+", default=[], metavar="F", help="more friction factors")
+    ap.add_argument("--mass-scale", type=float, nargs="+", default=[], metavar="F", help="more base-mass factors")
+    ap.add_argument("--cycles", type=int, default=FROM_REST_CYCLES, help="cycles of the from-rest figures")
+    add_name_values(ap, "--param", help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    ap.add_argument("--json", action="store_true", help="print the JSON report only")
+    return ap.parse_args(argv)
+
+
+def check_main(argv: list[str]) -> int:
+    """`optimize_gait.py check GAIT.json ...` (module docstring): exit 0 feasible, 1 not."""
+    import json
+
+    from pd_mujoco.targets.gait import Gait
+
+    args = _parse_check(argv)
+    params = param_overrides(args.param)
+    checks.in_range("--cycles", args.cycles)
+    gait = Gait.load(args.gait)
+    d = json.loads(args.gait.read_text())
+    claimed = Gait.claims_of(d) or {}
+    bound = args.torque_limit if args.torque_limit is not None else claimed.get("torque_limit_Nm")
+    if bound is None:
+        raise ValueError(f"gait file {str(args.gait)!r} claims no torque_limit_Nm: give --torque-limit")
+    checks.in_range("--torque-limit", bound)
+    members = list(ROBUSTNESS_SET)
+    for flag, name, values in (("--mu-scale", "mu", args.mu_scale), ("--mass-scale", "M", args.mass_scale)):
+        for f in values:
+            checks.positive(**{flag: f})
+            if (name, f) not in members and f != 1.0:
+                members.append((name, f))
+    report = check_gait(gait, params, float(bound), _motor(args), tuple(members), gait.startup_of(d), args.cycles)
+    report["gait_file"] = str(args.gait)
+    print(json.dumps(report, indent=None if not args.json else 2, allow_nan=False))
+    if not args.json:
+        print(check_table(report))
+    return 0 if report["feasible"] else 1
+
+
 @command("optimize_gait.py")
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["check"]:
+        return check_main(argv[1:])
     _, args = _parse(argv)
     designs = DESIGNS if args.design == "all" else (args.design,)
     if args.servo:
@@ -227,6 +332,7 @@ def main(argv: list[str] | None = None) -> int:
                 cycles=args.cycles,
                 robust=args.robust,
                 rules=args.rules,
+                motor=_motor(args),
             )
     out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"), force=args.force)
 
@@ -257,6 +363,9 @@ def main(argv: list[str] | None = None) -> int:
         periods=tuple(args.periods),
         restarts=args.restarts,
         rules=args.rules,
+        motor=_motor(args),
+        library=() if args.no_library else library(),
+        check_members=args.mujoco_members,
         progress=None if args.quiet else progress,
     )
     if args.workers == 1 and scheduler_address(args.scheduler) is None:

@@ -10,7 +10,8 @@ import numpy as np
 from .. import checks
 from ..params import Params
 from ..renames import TORQUE_LIMIT, old_keyword
-from ..targets.gait import Gait, design_system
+from ..motor import Motor
+from ..targets.gait import Gait, StartedGait, design_system
 from ..targets.target import MOTOR, PENDULUM
 from .gait_eval import GaitResult
 from .problem import FROM_REST_CYCLES, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE, SATURATION_TOLERANCE, TORQUE_SLACK
@@ -74,9 +75,9 @@ def rest_state(gait: Gait) -> tuple:
     return (a, 0.0, 0.0) if gait.drives == MOTOR else (a, w, 0.0)
 
 
-def _per_cycle(tr, gait: Gait, cycles: int) -> np.ndarray:
-    edges = np.interp(np.arange(cycles + 1) * gait.period, tr.t - tr.t[0], tr.x)
-    return np.diff(edges)
+def _per_cycle(tr, target: Gait | StartedGait, cycles: int) -> np.ndarray:
+    times = target.cycle_edges(cycles) if isinstance(target, StartedGait) else np.arange(cycles + 1) * target.period
+    return np.diff(np.interp(times, tr.t - tr.t[0], tr.x))
 
 
 def mujoco_check(
@@ -85,41 +86,62 @@ def mujoco_check(
     params: Params,
     torque_limit_Nm: float | None = None,
     from_rest_cycles: int = FROM_REST_CYCLES,
+    motor: Motor | None = None,
+    startup: tuple = (),
     *,
     max_torque_Nm: float | None = None,
 ) -> MujocoCheck:
-    """Re-run `gait` in MuJoCo from rest for the evaluator's settling cycles plus
-    `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at `torque_limit_Nm` [N m] and
-    (tracked gaits) unsaturated, and compare it with the evaluator's `result`
-    (`max_torque_Nm`: the old name of torque_limit_Nm, DeprecationWarning)."""
+    """Re-run `gait` in MuJoCo from rest (after its `startup` cycles, if any) for the
+    evaluator's approach cycles plus `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at
+    `torque_limit_Nm` [N m] (with `motor`, on its torque-speed line and slew limit) and
+    (tracked gaits) unsaturated, and compare it with the evaluator's `result` at the same
+    `params`; with a start-up, the from-rest figures are compared with the evaluator's run
+    of the start-up (`startup.run_sequence`). `max_torque_Nm`: the old name of
+    torque_limit_Nm (DeprecationWarning)."""
     from ..analysis.metrics import motor_torque_and_speed
     from ..control import run_cycles
+    from .startup import StartUp, run_sequence
 
     torque_limit_Nm = old_keyword(torque_limit_Nm, max_torque_Nm, "max_torque_Nm", TORQUE_LIMIT, "mujoco_check")
     if torque_limit_Nm is None:
         raise TypeError("mujoco_check: torque_limit_Nm is required")
     torque_limit_Nm = checks.positive(torque_limit_Nm=torque_limit_Nm)
     system = design_system(gait.design)
-    n = max(int(result.cycles), from_rest_cycles) + MUJOCO_CHECK_CYCLES
+    target: Gait | StartedGait = StartedGait(gait, tuple(startup)) if startup else gait
+    n = max(int(result.cycles), from_rest_cycles) + len(startup) + MUJOCO_CHECK_CYCLES
     start = rest_state(gait)
     limited = gait.drives == PENDULUM  # a motor-angle schedule runs open loop, u = 0
     tr = run_cycles(
-        params, gait, n, system=system, start_state=start, torque_limit_Nm=torque_limit_Nm if limited else None
+        params,
+        target,
+        n,
+        system=system,
+        start_state=start,
+        torque_limit_Nm=torque_limit_Nm if limited else None,
+        motor=motor if limited else None,
     )
     torque = motor_torque_and_speed(tr, gait)[0]
-    d = _per_cycle(tr, gait, n)
+    d = _per_cycle(tr, target, n)
     peak = float(np.max(np.abs(torque)))
     free_d, free_peak, effect = None, None, None
     if limited:
-        free = run_cycles(params, gait, n, system=system, start_state=start)
-        free_d = _per_cycle(free, gait, n)
+        free = run_cycles(params, target, n, system=system, start_state=start)
+        free_d = _per_cycle(free, target, n)
         free_peak = float(np.max(np.abs(motor_torque_and_speed(free, gait)[0])))
         effect = float((d.sum() - free_d.sum()) / abs(free_d.sum()))
     settled = float(np.mean(d[-MUJOCO_CHECK_CYCLES:]))
-    from_rest = float(np.sum(d[:from_rest_cycles]) / (from_rest_cycles * gait.period))
+    if startup:
+        fig = run_sequence(StartUp(tuple(startup)).tables(gait, from_rest_cycles), gait.design, params, motor)
+        claimed_first = float(np.sum(fig.distance_m) / np.sum(fig.period_s))
+        first_time = float(target.duration(from_rest_cycles)) if isinstance(target, StartedGait) else 0.0
+    else:
+        claimed_first = result.from_rest_speed_m_per_s
+        first_time = from_rest_cycles * gait.period
+    from_rest = float(np.sum(d[:from_rest_cycles]) / first_time)
     ed = (settled - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
-    er = (from_rest - result.from_rest_speed_m_per_s) / abs(result.from_rest_speed_m_per_s)
-    eu = (peak - result.from_rest_peak_torque_Nm) / result.from_rest_peak_torque_Nm
+    er = (from_rest - claimed_first) / abs(claimed_first)
+    claimed_peak = max(result.from_rest_peak_torque_Nm, float(np.max(fig.peak_torque_Nm))) if startup else result.from_rest_peak_torque_Nm
+    eu = (peak - claimed_peak) / claimed_peak
     within = peak <= TORQUE_SLACK * torque_limit_Nm
     ok = (
         abs(ed) <= MUJOCO_CHECK_TOLERANCE

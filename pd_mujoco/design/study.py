@@ -46,7 +46,9 @@ from ..params import Params
 from ..targets.curves import peak_acceleration, scaled_vector
 from ..targets.gait import Gait
 from .gait_eval import GaitResult, evaluate
+from .library import library_starts
 from .mujoco_check import MujocoCheck, mujoco_check
+from .startup import StartUp, design_startup, startup_figures
 from .optimize import OptimumReport, Search, combine, run_searches, search_jobs, speed_cot_front
 from ..motor import Motor
 from .problem import (
@@ -115,7 +117,10 @@ class Level:
     problem: GaitProblem
     report: OptimumReport
     members: dict = field(default_factory=dict)
+    startup: StartUp = StartUp()
+    startup_figures: dict = field(default_factory=dict)
     check: MujocoCheck | None = None
+    member_checks: dict = field(default_factory=dict)
     front: list = field(default_factory=list)
     refine_rounds: int = 0
 
@@ -191,6 +196,8 @@ def run_study(
     motor: Motor = Motor(),
     robust_set: tuple = ROBUSTNESS_SET,
     check: bool = True,
+    check_members: bool = False,
+    library: Sequence = (),
     progress: Callable[[str, int], Callable[[int], object]] | None = None,
 ) -> Study:
     """Optimise each design at each bound (module docstring), then re-run each optimum in
@@ -210,7 +217,10 @@ def run_study(
         front: also compute the NSGA-II front at each bound (a tenth of the budget).
         periods: the periods [s] the default gait is stretched to, one search each.
         restarts: each search's BIPOP restart limit.
-        check: re-run each optimum in MuJoCo.
+        check: re-run each optimum in MuJoCo (from rest, after its start-up).
+        check_members: re-run each optimum in MuJoCo at every member of the robustness set too.
+        library: `pd_mujoco.design.library.LibraryGait`s to warm-start from (`library_starts`:
+            the shipped optimum at each bound, and its neighbours scaled in time).
         progress: a callable(label, total) returning a callable(done), or None.
     """
     bounds = sorted({float(u) for u in bounds})
@@ -261,10 +271,10 @@ def run_study(
         for d in designs:
             p = problems[(d, u)]
             below = answers.get((d, bounds[i - 1])) if i else None
-            extra = []
+            extra = library_starts(p, list(library)) if library else []
             if below and below.gait:
                 lo, x = bounds[i - 1], below.gait.vector()
-                extra = [
+                extra += [
                     (f"from {lo:g} N m", p.encode(x)),
                     (
                         f"from {lo:g} N m, time x {math.sqrt(lo / u):.3g}",
@@ -347,26 +357,35 @@ def run_study(
                     searches[(d, hi)].append(Search(f"carried from {lo:g} N m", -1, 1, z, mark, independent=False))
                     answers[(d, hi)] = combine(p, searches[(d, hi)])
     levels: dict[str, list[Level]] = {d: [] for d in designs}
-    checks = {}
-    if check and client is not None:
-        futures = {
-            key: client.submit(mujoco_check, rep.gait, rep.result, params, key[1], cycles, pure=False)
-            for key, rep in answers.items()
-            if rep.gait is not None
-        }
-        tick = progress("MuJoCo checks", len(futures)) if progress else None
-        for k, (key, f) in enumerate(futures.items()):
-            checks[key] = f.result()
-            if tick:
-                tick(k + 1)
+    found = {key: rep for key, rep in answers.items() if rep.gait is not None and rep.result is not None}
+    startups = _map(
+        client,
+        progress,
+        "start-ups",
+        {key: (design_startup, rep.gait, rep.result, params, key[1], motor) for key, rep in found.items()},
+    )
+    runs: dict[tuple, tuple] = {}
+    for key, rep in found.items():
+        if check:
+            runs[key] = (mujoco_check, rep.gait, rep.result, params, key[1], cycles, motor, startups[key].cycles)
+        if check and check_members:
+            for member in problems[key].robust_set:
+                result = problems[key].evaluate(rep.gait.table, member_params(params, member))
+                pm = member_params(params, member)
+                runs[(*key, member)] = (mujoco_check, rep.gait, result, pm, key[1], cycles, motor, startups[key].cycles)
+    checks = _map(client, progress, "MuJoCo checks", runs)
     for (d, u), rep in answers.items():
         lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)])
-        if rep.gait is not None:
+        if (d, u) in found:
+            assert rep.gait is not None and rep.result is not None  # found
             for member in lv.problem.robust_set:
                 lv.members[member_label(member)] = lv.problem.evaluate(rep.gait.table, member_params(params, member))
-            if check:
-                assert rep.result is not None  # a report with a gait has its result
-                lv.check = checks.get((d, u)) or mujoco_check(rep.gait, rep.result, params, u, cycles)
+            lv.startup = startups[(d, u)]
+            lv.startup_figures = startup_figures(rep.gait, rep.result, params, u, motor, lv.startup, cycles)
+            lv.check = checks.get((d, u))
+            lv.member_checks = {
+                member_label(m): checks[(d, u, m)] for m in lv.problem.robust_set if (d, u, m) in checks
+            }
         if front:
             lv.front = speed_cot_front(lv.problem, budget=max(_budget(budget, d) // 10, 40), seed=seed, client=client)
         levels[d].append(lv)
@@ -400,6 +419,25 @@ def run_study(
     return Study(params, levels, defaults, settings)
 
 
+def _map(client: Any, progress, label: str, calls: dict) -> dict:
+    """{key: f(*args)} of calls {key: (f, *args)}: as tasks on the Dask client (in the
+    caller if None), with progress."""
+    tick = progress(label, len(calls)) if progress and calls else None
+    out = {}
+    if client is None:
+        for k, (key, (f, *args)) in enumerate(calls.items()):
+            out[key] = f(*args)
+            if tick:
+                tick(k + 1)
+        return out
+    futures = {key: client.submit(f, *args, pure=False) for key, (f, *args) in calls.items()}
+    for k, (key, fut) in enumerate(futures.items()):
+        out[key] = fut.result()
+        if tick:
+            tick(k + 1)
+    return out
+
+
 def _finite(v):
     return v if isinstance(v, (int, float)) and math.isfinite(v) else None
 
@@ -420,8 +458,11 @@ def claims(level: Level) -> dict:
     th, w, v = r.start_state
     return {
         "torque_limit_Nm": level.torque_limit_Nm,
+        "motor": level.problem.motor.as_dict(),
         "settled_start_state": {"theta_rad": th, "theta_dot_rad_per_s": w, "x_dot_m_per_s": v},
-        "cycles_to_settle": r.cycles,
+        "cycles_to_99": r.cycles_to_99,
+        "spectral_radius": r.dominant_multiplier,
+        "observed_contraction": r.observed_contraction,
         "settled": {
             "speed_m_per_s": r.speed_m_per_s,
             "distance_per_cycle_m": r.distance_per_cycle_m,
@@ -434,6 +475,24 @@ def claims(level: Level) -> dict:
             "per_cycle_peak_torque_Nm": list(r.cycle_peak_torques_Nm),
             "peak_torque_Nm": r.from_rest_peak_torque_Nm,
         },
+        "from_rest_with_startup": level.startup_figures.get("with"),
+    }
+
+
+def _member_row(problem: GaitProblem, r: GaitResult, accel: float, pm: Params) -> dict:
+    """One robustness member's figures of an optimum: its speeds, stability, cycles to 99 %,
+    stall torque and verdict under the rules at that floor and body."""
+    g = problem._constraints(r, accel, pm)
+    return {
+        "speed_m_per_s": r.speed_m_per_s,
+        "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
+        "spectral_radius": _finite(r.dominant_multiplier),
+        "observed_contraction": _finite(r.observed_contraction),
+        "cycles_to_99": r.cycles_to_99,
+        "stall_torque_Nm": r.from_rest_stall_torque_Nm,
+        "peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        "feasible": all(v <= VERDICT_TOLERANCE for v in g),
+        "constraints": dict(zip(CONSTRAINT_NAMES, g)),
     }
 
 
@@ -442,21 +501,35 @@ def _best(level: Level) -> dict | None:
         return None
     r, a = level.result, level.report.best
     assert a is not None and level.gait is not None  # a result comes with its assessment and gait
+    accel = float(peak_acceleration(level.gait.table))
+    params = level.problem.params
+    members = {"nominal": _member_row(level.problem, r, accel, params)}
+    for member in level.problem.robust_set:
+        label = member_label(member)
+        if label in level.members:
+            members[label] = _member_row(level.problem, level.members[label], accel, member_params(params, member))
     return {
         "objective_speed_m_per_s": a.speed,
         "speed_m_per_s": r.speed_m_per_s,
+        "robust_speed_m_per_s": min(m["speed_m_per_s"] for m in members.values()),
         "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
         "from_rest_cycles": r.from_rest_cycles,
         "startup_loss_m": r.startup_loss_m,
+        "verdict": a.verdict,
+        "spectral_radius": _finite(r.dominant_multiplier),
+        "observed_contraction": _finite(r.observed_contraction),
+        "stability": _finite(r.stability),
         "velocity_multiplier": r.velocity_multiplier,
-        "dominant_multiplier": r.dominant_multiplier,
-        "cycles_to_settle": r.cycles,
+        "cycles_to_99": r.cycles_to_99,
+        "approach_cycles_run": r.cycles,
         "distance_per_cycle_m": r.distance_per_cycle_m,
         "period_s": r.period_s,
         "peak_torque_Nm": r.peak_torque_Nm,
         "from_rest_peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        "stall_torque_needed_Nm": r.from_rest_stall_torque_Nm,
+        "peak_torque_rate_Nm_per_s": r.from_rest_peak_torque_rate_Nm_per_s,
         "peak_motor_speed_rad_per_s": r.from_rest_peak_motor_speed_rad_per_s,
-        "peak_motor_accel_rad_per_s2": float(peak_acceleration(level.gait.table)),
+        "peak_motor_accel_rad_per_s2": accel,
         "energy_per_cycle_J": r.energy_per_cycle_J,
         "positive_work_J": r.positive_work_J,
         "cost_of_transport": _finite(r.cost_of_transport),
@@ -467,9 +540,12 @@ def _best(level: Level) -> dict | None:
         "per_cycle_distance_m": list(r.cycle_distances_m),
         "settled_start_state": list(r.start_state),
         "at_box_limit": level.problem.at_box_limit(level.problem.encode(level.gait.vector())),
+        "active_limits": a.active(-BINDING),
         "binding": binding(level),
         "constraints": dict(zip(CONSTRAINT_NAMES, a.constraints)),
-        "speed_at_mu_factor": {f"{f:g}": _finite(v) for f, v in level.mu_speeds.items()},
+        "robustness": members,
+        "startup": {**level.startup_figures, "cycles": level.startup.to_dict()},
+        "mujoco_members": {k: c.as_dict() for k, c in level.member_checks.items()},
         "gait_file": gait_file_name(level.design, level.torque_limit_Nm),
         "parameters": level.gait.parameters,
     }

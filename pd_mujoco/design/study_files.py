@@ -124,7 +124,13 @@ def write_study(study: Study, folder: Path, provenance: dict | None = None) -> N
     for levels in study.levels.values():
         for lv in levels:
             if lv.gait is not None:
-                lv.gait.save(folder / gait_file_name(lv.design, lv.torque_limit_Nm), claimed=claims(lv))
+                extra: dict = {"startup": lv.startup.to_dict()}
+                if provenance is not None:
+                    extra["provenance"] = {
+                        **provenance,
+                        "study": {k: study.settings.get(k) for k in ("objective", "seed", "robust", "budget_per_answer")},
+                    }
+                lv.gait.save(folder / gait_file_name(lv.design, lv.torque_limit_Nm), claimed=claims(lv), **extra)
             rep = lv.report
             if rep.relaxed_gait is not None and rep.relaxed_speed > (lv.result.speed_m_per_s if lv.result else 0):
                 rep.relaxed_gait.save(folder / gait_file_name(lv.design, lv.torque_limit_Nm, relaxed=True))

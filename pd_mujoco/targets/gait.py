@@ -58,6 +58,7 @@ from .target import MOTOR, PENDULUM, CurveFace, Value
 
 __all__ = [
     "Gait",
+    "StartedGait",
     "DESIGNS",
     "FAMILIES",
     "EQ8_FIELDS",
@@ -300,9 +301,12 @@ class Gait(CurveFace):
         """Inverse of `to_dict` ("period" is derived and checked against the parameters)."""
         if not isinstance(d, dict):
             raise ValueError(f"a gait must be a JSON object, got {type(d).__name__}")
-        unknown = sorted(set(d) - {"family", "design", "period", "parameters", "claimed"})
+        unknown = sorted(set(d) - {"family", "design", "period", "parameters", "claimed", "startup", "provenance"})
         if unknown:
-            raise ValueError(f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters, claimed")
+            raise ValueError(
+                f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters, claimed, startup, "
+                "provenance"
+            )
         if "claimed" in d and not isinstance(d["claimed"], dict):
             raise ValueError(f"gait field 'claimed' must be an object, got {type(d['claimed']).__name__}")
         missing = [k for k in ("family", "design", "parameters") if k not in d]
@@ -320,12 +324,28 @@ class Gait(CurveFace):
         """Whether a JSON object is a gait (it has "family" and "parameters"), not a profile."""
         return isinstance(d, dict) and "family" in d and "parameters" in d
 
-    def save(self, path: str | Path, claimed: dict | None = None) -> None:
+    def save(self, path: str | Path, claimed: dict | None = None, **extra: object) -> None:
         """Write the gait JSON to `path` (whole or not at all), with the optimiser's claimed
         figures (`claimed`: the settled start state and the evaluator's per-cycle figures,
-        read back by `load_claims`) if given."""
+        read back by `claims_of`) if given, and `extra` fields ("startup": the start-up
+        cycles' parameters, `startup_of`; "provenance")."""
         d = self.to_dict() if claimed is None else {**self.to_dict(), "claimed": claimed}
+        d.update(extra)
         atomic_write(path, json.dumps(d, indent=2, allow_nan=False) + "\n")
+
+    def startup_of(self, d: object) -> tuple:
+        """The start-up cycles (`Gait`s) a gait JSON object of this gait carries ("startup"),
+        () if none; a malformed one raises ValueError."""
+        cycles = d.get("startup", []) if isinstance(d, dict) else []
+        if not isinstance(cycles, list):
+            raise ValueError(f"gait field 'startup' must be a list of cycle parameters, got {type(cycles).__name__}")
+        out = []
+        for k, p in enumerate(cycles):
+            try:
+                out.append(Gait(self.family, self.design, p))
+            except ValueError as e:
+                raise ValueError(f"start-up cycle {k + 1}: {e}") from None
+        return tuple(out)
 
     @staticmethod
     def claims_of(d: object) -> dict | None:
@@ -343,3 +363,87 @@ class Gait(CurveFace):
             return cls.from_dict(d)
         except ValueError as e:
             raise ValueError(f"gait file {str(path)!r}: {e}") from None
+
+
+@dataclass(frozen=True)
+class StartedGait(CurveFace):
+    """A gait run from rest with its start-up: the `startup` cycles (`Gait`s of the same
+    design, each starting and ending at the gait's start angle at rest), then `gait`
+    repeated. A `Target` whose `period` is the repeating gait's; `cycle_edges(n)` gives the
+    times [s] at which the first n cycles start and the last one ends, `duration(n)` the
+    last of them. `to_dict` is the gait's record with the start-up's parameters under
+    "startup"."""
+
+    gait: Gait
+    startup: tuple = ()
+
+    def __post_init__(self):
+        for k, g in enumerate(self.startup):
+            if not isinstance(g, Gait) or g.design != self.gait.design or g.family != self.gait.family:
+                raise ValueError(f"start-up cycle {k + 1} must be a {self.gait.family} gait of the {self.gait.design} design")
+            if abs(g.start[0] - self.gait.start[0]) > 1e-12 or g.start[1] != self.gait.start[1]:
+                raise ValueError(
+                    f"start-up cycle {k + 1} starts at {g.start[0]!r} rad, not at the gait's {self.gait.start[0]!r} rad"
+                )
+        lengths = [g.period for g in self.startup]
+        object.__setattr__(self, "_edges", np.concatenate([[0.0], np.cumsum(lengths)]))
+
+    @property
+    def period(self) -> float:
+        """The repeating gait's period [s]."""
+        return self.gait.period
+
+    @property
+    def drives(self) -> str:
+        return self.gait.drives
+
+    @property
+    def design(self) -> str:
+        return self.gait.design
+
+    @property
+    def start(self) -> tuple[float, float]:
+        return self.gait.start
+
+    def cycle_edges(self, cycles: int) -> np.ndarray:
+        """(cycles + 1,) the start times [s] of the first `cycles` cycles and the end of the last."""
+        k = len(self.startup)
+        head = self._edges[: min(cycles, k) + 1]  # type: ignore[attr-defined]
+        tail = head[-1] + self.gait.period * np.arange(1, max(cycles - k, 0) + 1)
+        return np.concatenate([head, tail])
+
+    def duration(self, cycles: int) -> float:
+        """The time [s] the first `cycles` cycles take."""
+        return float(self.cycle_edges(cycles)[-1])
+
+    def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
+        """(angle, rate, acceleration) at t [s]: the start-up cycle running at t, then the gait."""
+        edges = self._edges  # type: ignore[attr-defined]
+        if isinstance(t, float):
+            for k, g in enumerate(self.startup):
+                if t < edges[k + 1]:
+                    return g.reference(t - edges[k])
+            return self.gait.reference(t - edges[-1])
+        t = np.asarray(t, dtype=float)
+        out = [np.array(v, dtype=float) for v in self.gait.reference(t - edges[-1])]
+        for k in range(len(self.startup) - 1, -1, -1):
+            inside = t < edges[k + 1]
+            if np.any(inside):
+                part = self.startup[k].reference(t[inside] - edges[k])
+                for o, v in zip(out, part):
+                    o[inside] = v
+        return out[0], out[1], out[2]
+
+    def phase(self, t: ArrayLike) -> int | NDArray[np.int_]:
+        """The phase (eq8) of the cycle running at t."""
+        edges = self._edges  # type: ignore[attr-defined]
+        if np.ndim(t) == 0:
+            for k, g in enumerate(self.startup):
+                if float(t) < edges[k + 1]:  # type: ignore[arg-type]
+                    return g.phase(float(t) - edges[k])  # type: ignore[arg-type]
+            return self.gait.phase(float(t) - edges[-1])  # type: ignore[arg-type]
+        return np.array([self.phase(float(v)) for v in np.asarray(t)])
+
+    def to_dict(self) -> dict:
+        """The gait's record plus "startup": [cycle parameters, ...]."""
+        return {**self.gait.to_dict(), "startup": [g.parameters for g in self.startup]}

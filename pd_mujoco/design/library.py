@@ -1,0 +1,87 @@
+"""The gait library: the five-bound study's optima, shipped with the package (`gaits/`).
+
+Each file is a gait file of `optimize_gait.py` (`Gait.save`): the gait, its claimed figures
+(`claims`: the settled start state, speeds, cycles to 99 %, the motor), its start-up cycles
+("startup") and its provenance (the command, commit and study settings that found it). The
+optimiser warm-starts from it (`library_starts`): a study at a bound the library holds
+starts one search from that optimum as it is, and from the neighbouring bounds' optima
+scaled in time by sqrt(lo / u) (as the study's own continuation), so that a short run
+polishes the study's answer instead of searching for its family again.
+
+`make library` (the Makefile) copies a study's gait files here; the files name their
+design, bound and objective: gait_<design>_<bound>Nm_<objective>.json.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..assets import gaits_dir
+from ..targets.curves import scaled_vector
+from ..targets.gait import Gait
+
+__all__ = ["LibraryGait", "library", "library_starts", "library_file_name"]
+
+
+@dataclass(frozen=True)
+class LibraryGait:
+    """One shipped optimum: its gait, bound [N m], objective, start-up cycles, claimed
+    settled speed [m/s] and the file it came from."""
+
+    gait: Gait
+    torque_limit_Nm: float
+    objective: str
+    startup: tuple
+    speed_m_per_s: float
+    path: Path
+
+
+def library_file_name(design: str, bound: float, objective: str) -> str:
+    """gait_<design>_<bound>Nm_<objective>.json."""
+    return f"gait_{design}_{bound:.4g}Nm_{objective}.json"
+
+
+def library(folder: Path | None = None) -> list[LibraryGait]:
+    """Every gait of the library folder (`gaits_dir()` if None), sorted by design, objective
+    and bound; a malformed file raises ValueError naming it."""
+    out = []
+    for path in sorted(Path(gaits_dir() if folder is None else folder).glob("gait_*.json")):
+        gait = Gait.load(path)
+        d = json.loads(path.read_text())
+        claimed = Gait.claims_of(d) or {}
+        study = (d.get("provenance") or {}).get("study") or {}
+        try:
+            bound = float(claimed["torque_limit_Nm"])
+            speed = float(claimed["settled"]["speed_m_per_s"])
+        except (KeyError, TypeError, ValueError):
+            raise ValueError(f"library gait {str(path)!r} has no claimed torque_limit_Nm and settled speed") from None
+        out.append(LibraryGait(gait, bound, str(study.get("objective", "settled")), gait.startup_of(d), speed, path))
+    out.sort(key=lambda e: (e.gait.design, e.objective, e.torque_limit_Nm))
+    return out
+
+
+def library_starts(problem, entries: list[LibraryGait] | None = None) -> list[tuple[str, np.ndarray]]:
+    """[(label, unit-box vector)] warm starts for `problem` (a `GaitProblem`) from the library:
+    each shipped optimum of its design and family at the problem's bound as it is, and at the
+    nearest bounds below and above scaled in time by sqrt(bound / u)."""
+    entries = library() if entries is None else entries
+    own = [e for e in entries if e.gait.design == problem.design and e.gait.family == problem.family]
+    u = problem.torque_limit_Nm
+    out = []
+    for e in own:
+        if math.isclose(e.torque_limit_Nm, u, rel_tol=1e-9):
+            out.append((f"library {e.objective} {u:g} N m", problem.encode(e.gait.vector())))
+    for side in (
+        [e for e in own if e.torque_limit_Nm < u * (1 - 1e-9)][-1:],
+        [e for e in own if e.torque_limit_Nm > u * (1 + 1e-9)][:1],
+    ):
+        for e in side:
+            scale = math.sqrt(e.torque_limit_Nm / u)
+            x = scaled_vector(problem.family, e.gait.vector(), time=scale)
+            out.append((f"library {e.objective} {e.torque_limit_Nm:g} N m, time x {scale:.3g}", problem.encode(x)))
+    return out
