@@ -122,8 +122,8 @@ def test_from_rest_figures_match_the_reference_run_from_rest(design, family, see
     """A gait that needs several cycles to settle, run from rest by the exact reference for
     `cycles` cycles: per-cycle distance and peak torque, and the extremes over those cycles,
     as the evaluator's from-rest figures (the first `cycles` cycles of them)."""
-    gait, r = max(_random_gaits(design, family, 6, seed), key=lambda gr: gr[1].cycles)
-    assert r.cycles > cycles  # a real start-up transient
+    gait, r = max(_random_gaits(design, family, 6, seed), key=lambda gr: gr[1].cycles_to_99)
+    assert r.cycles_to_99 > 1  # a real start-up transient
     r = evaluate(gait, P, from_rest_cycles=cycles)
     th0, w0 = gait.start
     tr = _reference_run(
@@ -162,7 +162,7 @@ def test_velocity_multiplier_is_the_cycle_maps_derivative():
             ends.append(out[1])
         assert (ends[1] - ends[0]) / (2 * h) == pytest.approx(r.velocity_multiplier, rel=1e-3)
         assert r.dominant_multiplier == abs(r.velocity_multiplier)
-        d = np.array(r.cycle_distances_m) - r.distance_per_cycle_m
+        d = np.array(r.cycle_distances_m[: r.cycles]) - r.distance_per_cycle_m  # the cycles actually run
         assert d[-1] / d[-2] == pytest.approx(r.velocity_multiplier, rel=0.02)
         checked += 1
     assert checked >= 1
@@ -190,7 +190,7 @@ def test_series_multipliers_against_a_finer_difference_and_the_settling_rate():
             y[k] += sign * 1e-5
             mode = np.empty(3)
             K.init_mode(y, 0.0, p, mode)
-            series_cycles.series_cycle(y, mode, p, times[: m + 1], F[: m + 1], res)
+            series_cycles.series_cycle(y, mode, p, times[: m + 1], F[: m + 1], res, 0.0)
             ends.append(y[[0, 1, 3]])
         J[:, j] = (ends[1] - ends[0]) / 2e-5
     assert r.velocity_multiplier == pytest.approx(J[2, 2], abs=2e-3)

@@ -44,7 +44,7 @@ MAX_CYCLES = 200
 
 
 #: The fixed point v* of the cycle map is accepted when |P(v*) - v*| <= this [m/s] (plus
-#: 1e-10 of |v*|: the round-off of one cycle).
+#: 1e-8 of |v*|: above the round-off of one cycle, ~1e-9 of v* on fast gaits).
 FIXED_POINT_TOL = 1e-12
 
 
@@ -365,12 +365,12 @@ def _start_extremes(ext):
 def _fixed_point(table, mech, grid, v, res):
     """Newton on P(v) - v = 0 from v, with the cycle map's exact derivative
     (`prescribed_cycle`'s sens; a plain iteration step where Newton would not reduce the
-    residual), to |P(v*) - v*| <= FIXED_POINT_TOL + 1e-10 |v*|. res holds the cycle from the
+    residual), to |P(v*) - v*| <= FIXED_POINT_TOL + 1e-8 |v*|. res holds the cycle from the
     last v. Returns (v, found)."""
     prescribed_cycle(table, mech, grid, v, res)
     for _ in range(_NEWTON_ITERS):
         r = res[_R_VEND] - v
-        if abs(r) <= FIXED_POINT_TOL + 1e-10 * abs(v):
+        if abs(r) <= FIXED_POINT_TOL + 1e-8 * abs(v):
             return v, True
         slope = res[_R_SENS] - 1.0
         if slope < -1e-3:
