@@ -82,7 +82,7 @@ def test_observed_contraction_bounds_the_approach_from_rest_and_is_attained():
 
 def test_observed_contraction_of_a_geometric_approach_is_its_ratio_and_continuous():
     e = 0.7 ** np.arange(40)
-    assert observed_contraction(e) == pytest.approx(0.7, rel=1e-3)
+    assert observed_contraction(e) == pytest.approx(0.7, rel=2 * OBSERVED_FLOOR)  # the floor shaves it
     assert observed_contraction(np.zeros(5)) == 0.0
     # a term near the floor fades out continuously
     a = observed_contraction(np.array([1.0, 0.5, OBSERVED_FLOOR * (1 + 1e-9)]))

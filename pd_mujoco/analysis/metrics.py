@@ -145,16 +145,22 @@ def run_metrics(traj: Trajectory, profile: Target, cycles: int | None = None) ->
     if len(traj) < 2:
         raise ValueError(f"trajectory has {len(traj)} samples; need at least 2")
     t0 = float(traj.t[0])
-    period = profile.period
     half = 0.5 * float(np.min(np.diff(traj.t)))  # boundaries are matched to half a sample
-    whole = int(np.floor((traj.t[-1] - t0 + half) / period))
+    span = traj.t[-1] - t0 + half
+    if hasattr(profile, "cycle_edges"):  # a gait with its start-up: cycles of their own lengths
+        n = 1
+        while profile.cycle_edges(n + 1)[-1] <= span:
+            n += 1
+        whole = n if profile.cycle_edges(1)[-1] <= span else 0
+        edges = profile.cycle_edges(max(whole, 1))
+    else:
+        whole = int(np.floor(span / profile.period))
+        edges = profile.period * np.arange(whole + 1)
     cycles = whole if cycles is None else cycles
     if not (isinstance(cycles, int) and 1 <= cycles <= whole):
         raise ValueError(f"cycles must be an integer in [1, {whole}] for this {traj.duration!r} s run, got {cycles!r}")
     per_cycle = tuple(
-        _window_metrics(
-            traj, profile, (traj.t >= t0 + k * period - half) & (traj.t <= t0 + (k + 1) * period + half), t0
-        )
+        _window_metrics(traj, profile, (traj.t >= t0 + edges[k] - half) & (traj.t <= t0 + edges[k + 1] + half), t0)
         for k in range(cycles)
     )
     total = _window_metrics(traj, profile, np.ones(len(traj), dtype=bool), t0)

@@ -385,13 +385,14 @@ def _fixed_point(table, mech, grid, v, res):
 
 
 @njit(cache=True)
-def prescribed_run(table, mech, grid, tol, floor, max_cycles, res, ext, hist, starts):
+def prescribed_run(table, mech, grid, tol, floor, min_cycles, max_cycles, res, ext, hist, starts):
     """The settled cycle of the prescribed curve `table` and the run from rest into it.
 
     The settled cycle is the fixed point v* of the cycle map (`_fixed_point`, from rest).
     The run from rest (start velocity 0) then goes on until its start velocity is within
-    floor x |v*| + tol [m/s] of v*, or max_cycles are run; should it settle (steps below
-    tol) elsewhere, v* is sought again from there. res holds the cycle from v* (the settled
+    floor x |v*| + tol [m/s] of v* and min_cycles are run (the from-rest figures' cycles are
+    all computed), or max_cycles are run; should it settle (steps below tol) elsewhere, v*
+    is sought again from there. res holds the cycle from v* (the settled
     cycle), ext (`_NF`,) the extremes over every cycle run and the settled cycle (the cycles
     not run lie between the last one run and the settled one), hist (K, 2) the distance [m]
     and peak |u| [N m] of the first K cycles, starts (max_cycles + 1,) the start velocity of
@@ -408,8 +409,9 @@ def prescribed_run(table, mech, grid, tol, floor, max_cycles, res, ext, hist, st
         v1 = res[_R_VEND]
         starts[n] = v1
         if abs(v1 - v_star) <= floor * abs(v_star) + tol:
-            break
-        if abs(v1 - v0) <= tol:  # settled, but not at v*: another fixed point
+            if n >= min_cycles or abs(v1 - v0) <= tol:  # the rest repeats the settled cycle
+                break
+        elif abs(v1 - v0) <= tol:  # settled, but not at v*: another fixed point
             v_star, found = _fixed_point(table, mech, grid, v1, res)
             break
         v0 = v1

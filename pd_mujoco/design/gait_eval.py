@@ -144,8 +144,8 @@ FROM_REST_CYCLES = 10
 
 #: The run from rest stops, and the observed contraction ignores it, once it is within this
 #: share of its start distance from the fixed point (the cycles after it lie between the
-#: last one run and the settled one, to 0.1 %).
-OBSERVED_FLOOR = 1e-3
+#: last one run and the settled one, within 1 %).
+OBSERVED_FLOOR = 1e-2
 
 
 #: "Settled" for `cycles_to_settle`: every later cycle's distance within this share of the
@@ -370,7 +370,17 @@ def evaluate_table(
         mech = mechanics(params, design, motor)
         starts = np.zeros(max_cycles + 1)
         n, v0, ok = prescribed_run(
-            table, mech, grid, VELOCITY_TOL, OBSERVED_FLOOR, max_cycles, res, ext, hist, starts
+            table,
+            mech,
+            grid,
+            VELOCITY_TOL,
+            OBSERVED_FLOOR,
+            min(from_rest_cycles, max_cycles),
+            max_cycles,
+            res,
+            ext,
+            hist,
+            starts,
         )
         th, w, _ = curve_point(table, 0.0)
         sens = float(res[_R_SENS])

@@ -342,9 +342,19 @@ class GaitProblem:
 
     def at_box_limit(self, z: ArrayLike, tol: float = 1e-3) -> list[str]:
         """Names of the parameters of z within `tol` (unit-box units) of a box limit, with
-        the side: ["T2=min", ...]."""
+        the side: ["T1=min", ...]. A duration at its floor of 0 is no limit (the phase is
+        absent: `absent_phases`)."""
         z = np.asarray(z, dtype=float)
-        return [f"{n}={'min' if v <= tol else 'max'}" for n, v in zip(self.names, z) if v <= tol or v >= 1 - tol]
+        return [
+            f"{n}={'min' if v <= tol else 'max'}"
+            for n, v, lo in zip(self.names, z, self.lower)
+            if (v <= tol and lo != 0.0) or v >= 1 - tol
+        ]
+
+    def absent_phases(self, z: ArrayLike, tol: float = 1e-3) -> list[str]:
+        """The durations of z at their floor of 0 (eq8's T2: no hold): ["T2", ...]."""
+        z = np.asarray(z, dtype=float)
+        return [n for n, v, lo in zip(self.names, z, self.lower) if v <= tol and lo == 0.0]
 
     def evaluate(self, table: np.ndarray, params: Params | None = None) -> GaitResult:
         """The evaluator's result for a compiled curve at `params` (the problem's if None),
@@ -415,8 +425,8 @@ class GaitProblem:
 
     def assess(self, z: ArrayLike) -> Assessment:
         """Fitness and constraints of one candidate (module docstring). The robustness set's
-        members are evaluated only for a candidate feasible at the nominal floor and body
-        (or for the robust objective): an infeasible one's violation is the nominal's."""
+        members are evaluated only for a candidate feasible at the nominal floor and body:
+        an infeasible one's violation (and, with `robust`, its speed) is the nominal's."""
         x = self.decode(z)
         table, bad = self._table(x)
         if bad > 0:
@@ -425,7 +435,7 @@ class GaitProblem:
         r = self.evaluate(table)
         g = self._constraints(r, accel, self.params)
         speed = self.objective_speed(r)
-        if self.robust or all(v <= 0.0 for v in g):
+        if all(v <= 0.0 for v in g):  # an infeasible candidate's violation is the nominal's
             for member in self.members():
                 pm = member_params(self.params, member)
                 rm = self.evaluate(table, pm)

@@ -540,6 +540,7 @@ def _best(level: Level) -> dict | None:
         "per_cycle_distance_m": list(r.cycle_distances_m),
         "settled_start_state": list(r.start_state),
         "at_box_limit": level.problem.at_box_limit(level.problem.encode(level.gait.vector())),
+        "absent_phases": level.problem.absent_phases(level.problem.encode(level.gait.vector())),
         "active_limits": a.active(-BINDING),
         "binding": binding(level),
         "constraints": dict(zip(CONSTRAINT_NAMES, a.constraints)),
