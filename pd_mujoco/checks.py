@@ -37,6 +37,7 @@ __all__ = [
     "one_of",
     "instance",
     "name_values",
+    "no_conflicts",
     "available_memory",
     "check_memory",
     "check_disk",
@@ -155,8 +156,9 @@ def name_values(
     kind: type | dict[str, type] = float,
     form: str = "NAME=VALUE",
 ) -> dict:
-    """The `NAME=VALUE` items given to `flag` as {NAME: VALUE}, VALUE converted, later items
-    winning (the one reader of NAME=VALUE lists: flags, and the library's axis specs).
+    """The `NAME=VALUE` items given to `flag` as {NAME: VALUE}, VALUE converted (the one
+    reader of NAME=VALUE lists: flags, and the library's axis specs); a NAME given twice is
+    refused (which one was meant?).
 
     Args:
         flag: the flag, for the messages (e.g. "--param").
@@ -166,16 +168,21 @@ def name_values(
         form: the item's form, for the message (e.g. "NAME=START:STOP:NUM").
 
     Raises:
-        ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`, or
-            `flag 'item': 'value' is not a number` (an int, ...).
+        ValueError: `flag 'item': expected NAME=VALUE[ with NAME one of ...]`,
+            `flag 'item': 'value' is not a number` (an int, ...), or `flag 'item': NAME is
+            given twice (...)`.
     """
     out: dict[str, Any] = {}
+    first: dict[str, str] = {}
     for item in items:
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep or (names is not None and name not in names):
             allowed = "" if names is None else f" with NAME one of {', '.join(names)}"
             raise ValueError(f"{flag} {item!r}: expected {form}{allowed}")
+        if name in first:
+            raise ValueError(f"{flag} {item!r}: {name} is given twice ({first[name]!r} before); give it once")
+        first[name] = item
         convert = kind[name] if isinstance(kind, dict) else kind
         try:
             out[name] = convert(value)
@@ -183,6 +190,25 @@ def name_values(
             what = "number" if convert is float else convert.__name__
             raise ValueError(f"{flag} {item!r}: {value!r} is not a {what}") from None
     return out
+
+
+#: Eq. 6 groups and the field each one sets (`Params.replace`): giving both is a conflict.
+_GROUP_FIELD = {"lambda_": "M", "rho": "k", "nu": "c"}
+
+
+def no_conflicts(flag: str, given: dict) -> dict:
+    """`given` ({NAME: VALUE} of `flag`), refused if it sets an Eq. 6 group and the field
+    the group fixes (rho and k, nu and c, lambda_ and M): one of them would be dropped.
+
+    Raises:
+        ValueError: "<flag> rho and k: rho fixes k (...); give one of them"."""
+    for group, field in _GROUP_FIELD.items():
+        if group in given and field in given:
+            raise ValueError(
+                f"{flag} {group}={given[group]!r} and {field}={given[field]!r}: {group} fixes {field} "
+                f"(Eq. 6), so one of them would be dropped; give one of them"
+            )
+    return given
 
 
 def available_memory() -> int:

@@ -185,8 +185,9 @@ def _kill_local_workers() -> None:
     """After Ctrl-C (or SIGTERM): SIGKILL the local cluster's worker processes (the fork
     server's children), whose tasks' results nobody will read. They ignore Ctrl-C and may be
     deep in a compiled loop that would run for hours; a graceful close would wait for them."""
-    import psutil
     from multiprocessing import forkserver
+
+    import psutil
 
     pid = getattr(forkserver._forkserver, "_forkserver_pid", None)
     if pid is None:

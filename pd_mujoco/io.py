@@ -17,11 +17,15 @@ from __future__ import annotations
 
 import itertools
 import os
+import stat
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_path", "temporary_name"]
+__all__ = ["atomic_write", "atomic_path", "temporary_name", "read_input", "INPUT_BYTES"]
+
+#: The largest input file (a profile, a gait, a summary) the package reads [bytes].
+INPUT_BYTES = 64 * 2**20
 
 _serial = itertools.count()
 
@@ -65,3 +69,33 @@ def atomic_write(path: str | Path, content: str | bytes | Callable[[Path], objec
         else:
             raise TypeError(f"content must be str, bytes or a callable writer, got {type(content).__name__}")
     return path
+
+
+def read_input(path: str | Path, what: str, limit_bytes: int = INPUT_BYTES) -> str:
+    """The text of the input file `path` (UTF-8), read only if it is a regular file of at
+    most `limit_bytes` (a device such as /dev/zero would be read until memory runs out, a
+    named pipe would block until someone writes to it).
+
+    what: how messages name it, e.g. "--profile 'x.json'".
+
+    Raises:
+        ValueError: one line naming `what`: missing, not a regular file, too big, unreadable
+            or not UTF-8 text.
+    """
+    try:
+        info = os.stat(path)
+    except OSError as err:
+        raise ValueError(f"{what}: {err.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ValueError(f"{what} is not a regular file (a folder, a device or a pipe); give a file")
+    try:
+        with open(path, "rb") as f:
+            data = f.read(limit_bytes + 1)
+    except OSError as err:
+        raise ValueError(f"{what}: {err.strerror}") from None
+    if len(data) > limit_bytes:
+        raise ValueError(f"{what} is larger than {limit_bytes // 2**20} MiB; not an input file of this package")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{what} is not UTF-8 text ({e.reason} at byte {e.start})") from None

@@ -126,7 +126,9 @@ class Params:
         k: torsional stiffness of the viscoelastic joint [N m/rad], >= 0.
         c: torsional damping of the viscoelastic joint [N m s/rad], >= 0.
 
-    Bad values raise `ValueError` naming the field and the value.
+    Bad values raise `ValueError` naming the field and the value: not a finite number, or
+    outside the documented range of `checks.RANGES` (each field, and the Eq. 6 groups
+    lambda_, rho and nu), which is what the command line accepts too.
     """
 
     M: float
@@ -140,7 +142,11 @@ class Params:
     def __post_init__(self):
         for name in PARAM_FIELDS:
             check = checks.positive if name in ("M", "m", "l", "g") else checks.non_negative
-            object.__setattr__(self, name, check(**{f"Params.{name}": getattr(self, name)}))
+            value = check(**{f"Params.{name}": getattr(self, name)})
+            object.__setattr__(self, name, checks.in_range(name, value, label=f"Params.{name}"))
+        nd = self.nondimensional()
+        for name in NONDIMENSIONAL_FIELDS:
+            checks.in_range(name, getattr(nd, name), label=f"Params.{name}")
 
     @classmethod
     def paper(cls) -> Params:

@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .io import atomic_write
+from .io import atomic_write, read_input
 from .renames import torque_limit_of
 
 __all__ = ["Run", "Page", "PAGES", "page", "load_run", "kind_of", "num", "build_pages", "SUMMARY_FILES"]
@@ -101,8 +101,8 @@ def load_run(path: str | Path) -> Run:
         f = path / name
         if f.is_file():
             try:
-                summary = json.loads(f.read_text())
-            except (UnicodeDecodeError, json.JSONDecodeError) as e:
+                summary = json.loads(read_input(f, repr(str(f))))
+            except json.JSONDecodeError as e:
                 raise ValueError(f"{str(f)!r} is not JSON: {e}") from None
             if not isinstance(summary, dict):
                 raise ValueError(f"{str(f)!r} holds no summary object")

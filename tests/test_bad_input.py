@@ -7,6 +7,7 @@ the intervals in summary.json).
 """
 
 import functools
+import hashlib
 import importlib.util
 import json
 import os
@@ -23,6 +24,7 @@ from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
 from pd_mujoco.engines.exact import NegativeNormalForce
 from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.targets.gait import Gait
 from pd_mujoco.trajectory import CSV_COLUMNS
 
@@ -262,7 +264,32 @@ CASES += [
         ["--num", "10000", "--transient", "1000000", "--periods", "2", "--no-variants"],
         "would take at least",
     ),
-    ("atlas", ["run", "--axis", "h=0.1:2:100000", "--transient", "1000000", "--out", "new.zarr"], "would take at least"),
+    (
+        "atlas",
+        ["run", "--axis", "h=0.1:2:100000", "--transient", "1000000", "--out", "new.zarr"],
+        "would take at least",
+    ),
+    # 6. input files: regular files only, read with a size cap
+    ("run_cycle", ["--profile", "/dev/zero"], "'/dev/zero' is not a regular file"),
+    ("run_cycle", ["--profile", "fifo.json"], "'fifo.json' is not a regular file"),
+    ("run_cycle", ["--profile", "real"], "'real' is not a regular file"),
+    ("run_cycle", ["--profile", "huge.json"], "larger than"),
+    ("run_cycle", ["--profile", "latin1.json"], "not UTF-8"),
+    ("report", ["fifo_run", "--out", "new"], "is not a run folder"),
+    # 7. the motor-angle excitation does nothing on a robot without a joint
+    ("bifurcation", ["--system", "pdc", *BIF], "--system pdc: the motor-angle excitation"),
+    ("bifurcation", ["--fixed", "k=0", "c=0", *BIF], "would do nothing"),
+    ("bifurcation", ["--system", "pdc", "--excitation", "torque", "--variants", *BIF[:-1]], "--variants"),
+    # 8. an empty profile object is no profile
+    ("run_cycle", ["--profile", "empty.json"], "an empty object"),
+    ("run_cycle", ["--profile", "empty_system.json"], "an empty object"),
+    # 9. conflicting overrides
+    ("run_cycle", ["--param", "rho=1", "k=0.5"], "rho fixes k"),
+    ("run_cycle", ["--param", "M=0.5", "M=0.6"], "M is given twice"),
+    ("run_cycle", ["--param", "M=0.5", "--param", "M=0.6"], "M is given twice"),
+    ("bifurcation", ["--fixed", "nu=0.1", "c=0.01", *BIF], "nu fixes c"),
+    ("atlas", [*ATLAS, "--fixed", "mu=0.1", "mu=0.2", "--out", "new.zarr"], "mu is given twice"),
+    ("optimize_gait", ["--param", "lambda_=5", "M=1"], "lambda_ fixes M"),
 ]
 
 #: The --out each script gets when the row names none (run_cycle's is optional).
@@ -297,6 +324,14 @@ def _setup(folder: Path) -> None:
     (folder / "dangling.mp4").symlink_to("nowhere.mp4")
     (folder / "dir.mp4").mkdir()
     (folder / "dir.png").mkdir()
+    os.mkfifo(folder / "fifo.json")
+    (folder / "fifo_run").mkdir()
+    os.mkfifo(folder / "fifo_run" / "summary.json")
+    with open(folder / "huge.json", "wb") as f:
+        f.truncate(65 * 2**20)  # sparse: takes no disk
+    (folder / "latin1.json").write_bytes(b'{"P1": 1.0, "note": "\xe9"}')
+    (folder / "empty.json").write_text("{}")
+    (folder / "empty_system.json").write_text(json.dumps({"viscoelastic": {}}))
     (folder / "good").mkdir()
     summary = json.loads((ROOT / "docs" / "runs" / "section_v" / "summary.json").read_text())
     (folder / "good" / "summary.json").write_text(json.dumps(summary))
@@ -314,13 +349,13 @@ def _setup(folder: Path) -> None:
 
 
 def _snapshot(folder: Path) -> list:
-    """Every entry under folder, hidden ones included, with file contents."""
+    """Every entry under folder, hidden ones included, with its file's content hash."""
     return sorted(
         (
             str(p.relative_to(folder)),
             p.is_symlink(),
             p.is_dir(),
-            p.read_bytes() if p.is_file() and not p.is_symlink() else None,
+            hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() and not p.is_symlink() else None,
         )
         for p in folder.rglob("*")
     )
@@ -692,12 +727,13 @@ def test_optimize_gait_workers_die_when_the_parent_is_killed(tmp_path):
 
 
 def test_a_blown_up_point_is_diverged_with_null_numbers_in_strict_json(tmp_path):
-    """Through the API (which has no ranges) h = 1e6 blows up: its own class, no numbers."""
+    """Inside the ranges the kernel's fixed step can still blow up: nu = 100 at omega = 0.05
+    (a step of 2.5 tau against a damping time of 0.01 tau). Its own class, no numbers."""
     import argparse
 
     from pd_mujoco.analysis import orbit_diagram
 
-    d = orbit_diagram("h", [1.0, 1e6], n_transient=2, n_periods=4)
+    d = orbit_diagram("nu", [0.6, 100.0], fixed={"omega": 0.05}, n_transient=2, n_periods=4)
     assert [c["class"] for c in d.classes][1] == "diverged" and d.classes[0]["class"] != "diverged"
     assert np.isnan(d.progression[1]) and np.isfinite(d.progression[0])
     args = argparse.Namespace(
@@ -770,3 +806,43 @@ def test_a_folder_set_aside_by_a_killed_swap_gives_its_user_files_to_the_new_one
     claim_folder(new, force=True).release()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
     assert (new / "user_notes.txt").read_text() == "mine\n"
+
+
+# --- issue 34: the Python API refuses what the command line refuses ---------------------------
+
+
+@pytest.mark.parametrize(
+    "build,field",
+    [
+        (lambda: Params.paper().replace(M=1e12), "Params.M"),
+        (lambda: Params.paper().replace(mu=5), "Params.mu"),
+        (lambda: Params.paper().replace(g=1e12), "Params.g"),
+        (lambda: Params.paper().replace(l=1e-4), "Params.l"),
+        (lambda: Params.paper().replace(M=0.005, m=1.0), "Params.lambda_"),
+        (lambda: Params.paper().replace(k=1e4 - 1, m=1e-3, l=0.01), "Params.rho"),
+        (lambda: Excitation(h=-1), "Excitation.h"),
+        (lambda: Excitation(h=0), "Excitation.h"),
+        (lambda: Excitation(omega=1e3), "Excitation.omega"),
+    ],
+)
+def test_the_api_refuses_values_outside_the_ranges_naming_the_field(build, field):
+    with pytest.raises(ValueError, match=rf"^{field} = .* is out of range"):
+        build()
+
+
+@pytest.mark.parametrize(
+    "inputs,message",
+    [
+        (lambda t: (float("nan"), 0.0, 0.0), "u = nan"),
+        (lambda t: (0.0, float("nan"), 0.0), "theta_m = nan"),
+        (lambda t: (0.0, 0.0, float("inf")), "theta_m_dot = inf"),
+        (lambda t: (0.0, 0.0), "three numbers"),
+        (lambda t: ("a", 0.0, 0.0), "three numbers"),
+    ],
+)
+def test_the_exact_engine_refuses_inputs_that_are_not_three_finite_numbers(inputs, message):
+    """Item 5: it used to spin forever on a NaN input (the step control never converges)."""
+    from pd_mujoco.engines.exact import simulate_reference
+
+    with pytest.raises(ValueError, match=message):
+        simulate_reference(Params.paper(), 1.0, inputs=inputs)

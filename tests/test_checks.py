@@ -76,8 +76,8 @@ def test_every_params_field_and_group_has_a_range_and_the_paper_robot_is_inside(
 
     assert set(PARAM_FIELDS + NONDIMENSIONAL_FIELDS + ("h", "omega")) <= set(checks.RANGES)
     checks.check_params(Params.paper())
-    with pytest.raises(ValueError, match=r"^--param lambda_ = 0.005 is out of range"):
-        checks.check_params(Params.paper().replace(M=0.005, m=1.0))  # both masses within theirs
+    with pytest.raises(ValueError, match=r"^Params.lambda_ = 0.005 is out of range"):
+        Params.paper().replace(M=0.005, m=1.0)  # both masses within theirs: refused at construction
 
 
 def test_the_flag_reference_is_the_table():

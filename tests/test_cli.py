@@ -29,7 +29,9 @@ def test_parser_error_is_one_line_with_status_2(capsys):
 
 
 def test_name_values_converts_and_names_the_bad_item():
-    assert name_values("--x", ["a=1", " b=2.5", "a=3"]) == {"a": 3.0, "b": 2.5}
+    assert name_values("--x", ["a=1", " b=2.5"]) == {"a": 1.0, "b": 2.5}
+    with pytest.raises(ValueError, match=r"^--x 'a=3': a is given twice \('a=1' before\); give it once$"):
+        name_values("--x", ["a=1", " b=2.5", "a=3"])  # which one was meant?
     assert name_values("--at", ["h=1.5", "mode=torque"], kind=str) == {"h": "1.5", "mode": "torque"}
     with pytest.raises(ValueError, match=r"^--x 'a': expected NAME=VALUE$"):
         name_values("--x", ["a"])
@@ -353,8 +355,8 @@ def test_name_value_flags_take_one_or_more_items_a_use_and_repeat():
 
     ap = OneLineParser(prog="x.py")
     add_name_values(ap, "--at")
-    one = ap.parse_args(["--at", "h=1", "nu=0.1", "--at", "h=2"]).at
-    assert name_values("--at", one) == {"h": 2.0, "nu": 0.1}
+    one = ap.parse_args(["--at", "h=1", "nu=0.1", "--at", "mu=2"]).at
+    assert name_values("--at", one) == {"h": 1.0, "nu": 0.1, "mu": 2.0}
     assert ap.parse_args([]).at == []
 
 

@@ -117,8 +117,9 @@ def test_frictionless_centre_of_mass_stays_put():
 
 
 def test_stuck_base_is_a_fixed_pendulum():
-    """mu large, PDC, no input: the base never moves and the pendulum conserves its energy."""
-    p = P.replace(mu=5.0)
+    """mu large (the range's top), PDC, no input: the base never moves and the pendulum
+    conserves its energy."""
+    p = P.replace(mu=2.0)
     ref = simulate_reference(p, 3.0, system="pdc", theta0=-2.5)
     assert ref.stick.all() and ref.switch_times.size == 0 and np.all(ref.x == 0)
     energy = 0.5 * p.m * p.l**2 * ref.theta_dot**2 + p.m * p.g * p.l * np.cos(ref.theta)

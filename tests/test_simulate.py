@@ -63,8 +63,11 @@ def _first_bad_instant(model):
 
 
 def test_divergence_stops_at_its_step_with_one_message_and_a_sound_record(capfd):
-    params = P.replace(c=100.0)  # a damper far too stiff for RK4 at 0.5 ms
+    # a damper far too stiff for RK4 at 0.5 ms: c = 100 N m s/rad, beyond what Params accepts
+    # (nu = 3886), set on the model itself
+    params = P
     model = build_model(params)
+    model.dof_damping[model.dof_damping == P.c] = 100.0
     t_bad = _first_bad_instant(model)
     handler = mujoco.get_mju_user_warning()  # None, or dm_control's once it is imported
     with pytest.raises(SimulationDiverged, match=r"diverged at t = .* s: the .* became NaN") as err:

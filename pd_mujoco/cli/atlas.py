@@ -147,7 +147,13 @@ def _spec(args) -> AtlasSpec:
     for flag in ("--steps-per-period", "--starts", "--seed", "--chunk-points"):
         checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
     axes = [parse_axis(a) for a in args.axis]
-    fixed = dict(parse_fixed(f) for f in args.fixed)
+    fixed: dict = {}
+    for item in args.fixed:
+        name, value = parse_fixed(item)
+        if name in fixed:
+            raise ValueError(f"--fixed {item!r}: {name} is given twice ({name}={fixed[name]!r} before); give it once")
+        fixed[name] = value
+    checks.no_conflicts("--fixed", fixed)
     points = 1
     for _, values in axes:
         points *= len(values)

@@ -80,7 +80,7 @@ LONG_RUN_S = 60.0
 
 
 def _fixed(items):
-    out = name_values("--fixed", items, names=SWEEPABLE)
+    out = checks.no_conflicts("--fixed", name_values("--fixed", items, names=SWEEPABLE))
     for name, value in out.items():
         checks.in_range(name, value, label=f"--fixed {name}")
     return out
@@ -177,6 +177,12 @@ def _check_cases(args, fixed, values, omegas, history_values):
             checks.check_params(case.params, label="")
         except ValueError as e:
             raise ValueError(f"{label}: {e}") from None
+        if args.excitation == "motor_angle" and case.physical.k == case.physical.c == 0:
+            robot = "--system pdc" if args.system == "pdc" else f"{label}: a joint with k = c = 0"
+            raise ValueError(
+                f"{robot}: the motor-angle excitation acts through the joint's spring and damper, "
+                "which this robot does not have, so it would do nothing; use --excitation torque"
+            )
     return case
 
 
@@ -297,6 +303,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.contact and args.engine != "mujoco":
         raise ValueError("--contact needs --engine mujoco (the kernel has exact Coulomb contact)")
     contact = contact_settings(args.contact) if args.contact else None
+    if args.system == "pdc" and args.variants:
+        raise ValueError("--variants compares the motor-angle readings too, which do nothing on --system pdc")
     case = _check_cases(args, fixed, values, omegas, history_values)
     if args.engine == "mujoco":
         from pd_mujoco import build_model
@@ -353,6 +361,7 @@ def main(argv: list[str] | None = None) -> int:
             atomic_write(tmp / "summary.json", json_text(summary))
         else:
             compare = args.engine == "kernel" if args.variants is None else args.variants
+            compare = compare and args.system != "pdc"  # (refused above when asked for)
             runs = len(engine_variants(args.engine)) if compare else 1
             with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)

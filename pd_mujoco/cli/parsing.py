@@ -9,11 +9,12 @@ items (`--param M=1 --param m=2` and `--param M=1 m=2` are the same), all read b
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import math
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from typing import Any, NoReturn
 
 from .. import checks
@@ -29,6 +30,7 @@ __all__ = [
     "name_values",
     "warn_renamed_flag",
     "param_overrides",
+    "flag_names",
     "contact_settings",
     "json_text",
 ]
@@ -62,9 +64,21 @@ def param_overrides(items: Iterable[str]) -> Params:
     """`Params.paper()` with `--param` NAME=VALUE changes (dimensional or Eq. 6 names, see
     `Params.replace`), each field and Eq. 6 group within `checks.RANGES` (a robot the engines
     cannot represent is refused with the reason before any model is built)."""
-    params = Params.paper().replace(**name_values("--param", items))
-    checks.check_params(params)
-    return params
+    with flag_names("--param"):
+        return Params.paper().replace(**checks.no_conflicts("--param", name_values("--param", items)))
+
+
+@contextlib.contextmanager
+def flag_names(flag: str) -> Iterator[None]:
+    """Within the block, a `Params` refusal ("Params.g = ... is out of range") names the
+    command line's flag instead ("--param g = ..."): one way of naming a value per surface."""
+    try:
+        yield
+    except ValueError as e:
+        text = str(e)
+        if not text.startswith("Params."):
+            raise
+        raise ValueError(f"{flag} {text.removeprefix('Params.')}") from None
 
 
 def contact_settings(items: Iterable[str]) -> ContactSettings:

@@ -54,7 +54,7 @@ from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
-from pd_mujoco.io import atomic_write
+from pd_mujoco.io import atomic_write, read_input
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.provenance import provenance
 from pd_mujoco.renames import torque_limit_of
@@ -121,6 +121,8 @@ def _parse(argv):
 def _load_target(d, where: str):
     """The target a --profile object records: a `Gait` (a gait object) or a `Profile` (an
     Eq. 8 profile object)."""
+    if d == {}:  # would silently run the default profile
+        raise ValueError(f"--profile {where}: an empty object names no profile parameter")
     try:
         return target_from_dict(d)
     except ValueError as e:
@@ -131,8 +133,16 @@ def _claims(path: Path | None) -> dict | None:
     """The claimed figures a gait file of optimize_gait.py carries, or None."""
     if path is None:
         return None
-    d = json.loads(path.read_text())
+    d = _read_profile(path)
     return Gait.claims_of(d) if Gait.is_gait_dict(d) else None
+
+
+def _read_profile(path: Path):
+    """The JSON of --profile, read as an input file (`io.read_input`: a regular file, capped)."""
+    try:
+        return json.loads(read_input(path, f"--profile {str(path)!r}"))
+    except json.JSONDecodeError as e:
+        raise ValueError(f"--profile {str(path)!r}: {e}") from None
 
 
 def _profiles(path: Path | None, system: str | None) -> dict:
@@ -142,10 +152,7 @@ def _profiles(path: Path | None, system: str | None) -> dict:
             raise ValueError("--system series needs --profile with a series gait file (scripts/optimize_gait.py)")
         default = Profile.designed_for(Params.paper())
         return {s: default for s in (SYSTEMS if system in (None, "both") else (system,))}
-    try:
-        d = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise ValueError(f"--profile {str(path)!r}: {e}") from None
+    d = _read_profile(path)
     where = repr(str(path))
     if Gait.is_gait_dict(d):
         gait = _load_target(d, where)

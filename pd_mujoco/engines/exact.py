@@ -80,8 +80,19 @@ def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
     if callable(inputs):
 
         def call(t, f=inputs):
-            u, th, thd = f(t)
-            return float(u), float(th), float(thd)
+            # refused here, not integrated: a NaN input would make the step control spin forever
+            values = f(t)
+            try:
+                u, th, thd = (float(v) for v in values)
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"inputs({t!r}) must return three numbers (u [N m], theta_m [rad], theta_m_dot [rad/s]), "
+                    f"got {values!r}"
+                ) from None
+            for name, v in (("u", u), ("theta_m", th), ("theta_m_dot", thd)):
+                if not math.isfinite(v):
+                    raise ValueError(f"inputs({t!r}) returned {name} = {v!r}: the inputs must be finite")
+            return u, th, thd
 
         return call
     try:

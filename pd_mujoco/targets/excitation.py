@@ -40,8 +40,10 @@ class Excitation:
     """theta_T = -h cos(omega tau), applied as `mode` (see the module docstring).
 
     Attributes:
-        h: amplitude; rad for "motor_angle", non-dimensional torque for "torque".
-        omega: non-dimensional frequency Omega / omega_n [-].
+        h: amplitude; rad for "motor_angle", non-dimensional torque for "torque"; in
+            `checks.RANGES["h"]`, (0, 10].
+        omega: non-dimensional frequency Omega / omega_n [-]; in `checks.RANGES["omega"]`,
+            (0, 100].
         mode: "motor_angle" or "torque".
     """
 
@@ -50,8 +52,8 @@ class Excitation:
     mode: str = "motor_angle"
 
     def __post_init__(self):
-        checks.finite(**{"Excitation.h": self.h})
-        checks.positive(**{"Excitation.omega": self.omega})
+        checks.in_range("h", self.h, label="Excitation.h")
+        checks.in_range("omega", self.omega, label="Excitation.omega")
         if self.mode not in EXCITATION_MODES:
             raise ValueError(f"Excitation.mode must be one of {EXCITATION_MODES}, got {self.mode!r}")
 
