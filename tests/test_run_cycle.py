@@ -90,7 +90,7 @@ def test_per_system_profile_file(tmp_path):
         (["--system", "cart"], "--system"),
         (["--param", "mu=abc"], "mu=abc"),
         (["--param", "bogus=1"], "bogus"),
-        (["--param", "M=-1"], "Params.M"),
+        (["--param", "M=-1"], "--param M"),
         (["--engine", "bullet"], "--engine"),
         (["--normal-force", "paper"], "--engine exact"),
         (["--profile", "missing.json"], "missing.json"),
