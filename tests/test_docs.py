@@ -155,9 +155,11 @@ def test_page_numbers_equal_their_summary():
     assert [(r[0], int(r[3])) for r in table] == [(w["class"], w["count"]) for w in dyn["windows"]]
     assert all(_close(r[1], w["start"], 4) and _close(r[2], w["stop"], 4) for r, w in zip(table, dyn["windows"]))
     gaits = (ROOT / "docs" / "results" / "gaits.md").read_text()
-    for run in ("gait_study", "gait_study_from_rest"):  # one section per saved run
+    for run in ("gait_study", "gait_study_from_rest", "gait_study_robust"):  # one section per saved run
         gait = json.loads((ROOT / "docs" / "runs" / run / "summary.json").read_text())
-        page = gaits.split(f"## eq8 gaits, {gait['settings']['objective']} objective")[1].split("\n## ")[0]
+        st = gait["settings"]
+        title = f"## eq8 gaits, {'robust ' if st['robust'] else ''}{st['objective']} objective, {st['rules']} rules"
+        page = gaits.split(title)[1].split("\n## ")[0]
         designs = list(gait["designs"])
         for c in gait["comparison"]:
             (row,) = _rows(page, f"{torque_limit_of(c):g} N m")
@@ -180,15 +182,21 @@ def test_page_numbers_equal_their_summary():
                     continue
                 assert row[2].endswith(", n.c.") != lv["converged"]
                 assert row[3] == f"{lv['refine_rounds']} / {lv['evaluations']}"
-                assert int(row[4].split(" / ")[0]) == lv["best"]["cycles_to_settle"]
-                peak = lv["mujoco_check"]["peak_torque_from_rest_Nm"] / torque_limit_of(lv)
-                assert abs(float(row[8]) - peak) <= 5e-5
+                assert int(row[4].split(" / ")[2]) == lv["best"]["cycles_to_99"]
+                assert _close(row[4].split(" / ")[1], lv["best"]["observed_contraction"], 2)
+                replays = [lv["mujoco_check"], *lv["best"]["mujoco_members"].values()]
+                peak = max(c["peak_torque_from_rest_Nm"] for c in replays) / torque_limit_of(lv)
+                assert abs(float(row[9]) - peak) <= 5e-5
+                assert row[6].endswith("(all feasible)") == all(
+                    m["feasible"] for m in lv["best"]["robustness"].values()
+                )
         assert gait["provenance"]["command"] in page
     from pd_mujoco.design.problem import CONVERGED_TOLERANCE
 
     for objective, runs in (
         ("settled", ("gait_study", "gait_study_seed1")),
         ("from-rest", ("gait_study_from_rest", "gait_study_from_rest_seed1")),
+        ("robust settled", ("gait_study_robust", "gait_study_robust_seed1")),
     ):  # the two seeds side by side: each cell, the faster, and whether they agree
         seeds = [json.loads((ROOT / "docs" / "runs" / r / "summary.json").read_text()) for r in runs]
         page = gaits.split(f"## The same study with seeds 0 and 1, {objective} objective")[1].split("\n## ")[0]
@@ -255,6 +263,7 @@ def test_readme_gait_table_is_the_faster_of_both_seeds():
     for col, runs in (
         (1, ("gait_study", "gait_study_seed1")),
         (2, ("gait_study_from_rest", "gait_study_from_rest_seed1")),
+        (3, ("gait_study_robust", "gait_study_robust_seed1")),
     ):
         seeds = [json.loads((ROOT / "docs" / "runs" / r / "summary.json").read_text()) for r in runs]
         for row in table:

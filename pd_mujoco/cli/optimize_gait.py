@@ -11,7 +11,9 @@ per design and bound (runnable with `run_cycle.py --profile`), front.csv, front.
 gaits.png. The searches run on a local Dask cluster (--workers) or the cluster at
 --scheduler / DASK_SCHEDULER_ADDRESS.
 
-`optimize_gait.py check GAIT.json` checks one gait file instead: its verdict, settled speed,
+`optimize_gait.py library --out gaits RUN...` writes the shipped gait library from saved
+study folders (pd_mujoco.design.library). `optimize_gait.py check GAIT.json` checks one gait
+file instead: its verdict, settled speed,
 spectral radius and observed contraction, cycles to 99 % from rest (with and without its
 start-up), peak torque, at every member of the robustness set (--mu-scale F..., --mass-scale
 F... add members; --json for JSON only); exit 0 feasible, 1 infeasible, 2 bad input.
@@ -59,12 +61,12 @@ from pd_mujoco.design.problem import (
     DEFAULT_BUDGET,
     FROM_REST_CYCLES,
     OBJECTIVES,
+    ROBUSTNESS_SET,
     RULES,
     SERVO_ACCEL,
     SERVO_SPEED,
     START_PERIODS,
     STUDY_BUDGET,
-    ROBUSTNESS_SET,
     GaitProblem,
 )
 from pd_mujoco.design.study import binding, run_study
@@ -177,7 +179,8 @@ def _motor_flags(ap) -> None:
         type=float,
         default=default.no_load_speed_rad_per_s,
         metavar="W",
-        help=f"the motor's no-load speed [rad/s] (default {default.no_load_speed_rad_per_s:g}; inf: no torque-speed line)",
+        help=f"the motor's no-load speed [rad/s] (default {default.no_load_speed_rad_per_s:g}; inf: no "
+        "torque-speed line)",
     )
     ap.add_argument(
         "--rise-time",
@@ -192,8 +195,11 @@ def _motor(args) -> Motor:
     try:
         return Motor(args.no_load_speed, args.rise_time)
     except ValueError as e:
-        raise ValueError(str(e).replace("Motor.no_load_speed_rad_per_s", "--no-load-speed").replace(
-            "Motor.rise_time_s", "--rise-time")) from None
+        raise ValueError(
+            str(e)
+            .replace("Motor.no_load_speed_rad_per_s", "--no-load-speed")
+            .replace("Motor.rise_time_s", "--rise-time")
+        ) from None
 
 
 def _budgets(values) -> dict | None:
@@ -287,11 +293,31 @@ def check_main(argv: list[str]) -> int:
     return 0 if report["feasible"] else 1
 
 
+def library_main(argv: list[str]) -> int:
+    """`optimize_gait.py library --out FOLDER RUN...`: the gait library from saved studies."""
+    from pd_mujoco.design.library import build_library
+
+    ap = OneLineParser(prog="optimize_gait.py library", description="the gait library from saved study folders")
+    ap.add_argument("runs", type=Path, nargs="+", help="optimize_gait.py result folders")
+    ap.add_argument("--out", type=Path, required=True, help="the library folder (gaits/ in a checkout)")
+    args = ap.parse_args(argv)
+    for run in args.runs:
+        if not (run / "summary.json").is_file():
+            raise ValueError(f"{str(run)!r} has no summary.json: not an optimize_gait.py result folder")
+    if not args.out.is_dir():
+        raise ValueError(f"--out {str(args.out)!r} is not a folder")
+    for path in build_library(args.runs, args.out):
+        print(path)
+    return 0
+
+
 @command("optimize_gait.py")
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["check"]:
         return check_main(argv[1:])
+    if argv[:1] == ["library"]:
+        return library_main(argv[1:])
     _, args = _parse(argv)
     designs = DESIGNS if args.design == "all" else (args.design,)
     if args.servo:

@@ -39,7 +39,14 @@ def check_gait(
     start-up (nominal)}."""
     knots = len(gait.parameters["knots"]) if gait.family == "spline" else DEFAULT_KNOTS
     problem = GaitProblem(
-        params, gait.design, gait.family, torque_limit_Nm, knots=knots, motor=motor, robust_set=tuple(members), cycles=cycles
+        params,
+        gait.design,
+        gait.family,
+        torque_limit_Nm,
+        knots=knots,
+        motor=motor,
+        robust_set=tuple(members),
+        cycles=cycles,
     )
     accel = float(peak_acceleration(gait.table))
     rows = {}

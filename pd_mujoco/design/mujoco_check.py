@@ -8,9 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import checks
+from ..motor import Motor
 from ..params import Params
 from ..renames import TORQUE_LIMIT, old_keyword
-from ..motor import Motor
 from ..targets.gait import Gait, StartedGait, design_system
 from ..targets.target import MOTOR, PENDULUM
 from .gait_eval import GaitResult
@@ -140,7 +140,11 @@ def mujoco_check(
     from_rest = float(np.sum(d[:from_rest_cycles]) / first_time)
     ed = (settled - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
     er = (from_rest - claimed_first) / abs(claimed_first)
-    claimed_peak = max(result.from_rest_peak_torque_Nm, float(np.max(fig.peak_torque_Nm))) if startup else result.from_rest_peak_torque_Nm
+    claimed_peak = (
+        max(result.from_rest_peak_torque_Nm, float(np.max(fig.peak_torque_Nm)))
+        if startup
+        else result.from_rest_peak_torque_Nm
+    )
     eu = (peak - claimed_peak) / claimed_peak
     within = peak <= TORQUE_SLACK * torque_limit_Nm
     ok = (

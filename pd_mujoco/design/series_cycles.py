@@ -15,8 +15,6 @@ from ..engines.kernel import step_forced as _k_step_forced
 from ..targets.curves import TABLE_PERIOD, curve_point, n_pieces, piece_bounds, piece_point
 from .cycles import (
     _NR,
-    _R_SLEW,
-    _R_STALL,
     _R_BACK,
     _R_DIST,
     _R_ENERGY,
@@ -26,6 +24,8 @@ from .cycles import (
     _R_PEAK_SPEED,
     _R_PEAK_U,
     _R_POSWORK,
+    _R_SLEW,
+    _R_STALL,
     _R_STICK,
     _R_SWITCHES,
     _R_TH_END,

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -258,7 +259,7 @@ def startup_figures(
     cycles, and whether the start-up run keeps the rules (`feasible`)."""
     horizon = max(cycles, len(startup.cycles) + FOLLOW_CYCLES, result.cycles_to_99 + 2)
     d_star = result.distance_per_cycle_m
-    out = {"startup_cycles": len(startup.cycles)}
+    out: dict[str, Any] = {"startup_cycles": len(startup.cycles)}
     for key, su in (("without", StartUp()), ("with", startup)):
         fig = run_sequence(su.tables(gait, horizon), gait.design, params, motor)
         out[key] = {

@@ -42,15 +42,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..analysis.metrics import PAPER_SECTION_V, paper_improvements
+from ..motor import Motor
 from ..params import Params
 from ..targets.curves import peak_acceleration, scaled_vector
 from ..targets.gait import Gait
 from .gait_eval import GaitResult, evaluate
 from .library import library_starts
 from .mujoco_check import MujocoCheck, mujoco_check
-from .startup import StartUp, design_startup, startup_figures
 from .optimize import OptimumReport, Search, combine, run_searches, search_jobs, speed_cot_front
-from ..motor import Motor
 from .problem import (
     CONSTRAINT_NAMES,
     CONTRACTION_LIMIT,
@@ -58,8 +57,8 @@ from .problem import (
     MIN_NORMAL_FRACTION,
     MUJOCO_CHECK_CYCLES,
     MUJOCO_CHECK_TOLERANCE,
-    SATURATION_TOLERANCE,
     ROBUSTNESS_SET,
+    SATURATION_TOLERANCE,
     START_PERIODS,
     THETA_MARGIN,
     TORQUE_SLACK,
@@ -68,6 +67,7 @@ from .problem import (
     member_label,
     member_params,
 )
+from .startup import StartUp, design_startup, startup_figures
 
 __all__ = [
     "Study",
@@ -357,27 +357,37 @@ def run_study(
                     searches[(d, hi)].append(Search(f"carried from {lo:g} N m", -1, 1, z, mark, independent=False))
                     answers[(d, hi)] = combine(p, searches[(d, hi)])
     levels: dict[str, list[Level]] = {d: [] for d in designs}
-    found = {key: rep for key, rep in answers.items() if rep.gait is not None and rep.result is not None}
+    answered = {key: rep for key, rep in answers.items() if rep.gait is not None and rep.result is not None}
     startups = _map(
         client,
         progress,
         "start-ups",
-        {key: (design_startup, rep.gait, rep.result, params, key[1], motor) for key, rep in found.items()},
+        {key: (design_startup, rep.gait, rep.result, params, key[1], motor) for key, rep in answered.items()},
     )
     runs: dict[tuple, tuple] = {}
-    for key, rep in found.items():
+    for key, rep in answered.items():
+        assert rep.gait is not None  # answered
+        su = startups[key].cycles
         if check:
-            runs[key] = (mujoco_check, rep.gait, rep.result, params, key[1], cycles, motor, startups[key].cycles)
+            runs[key] = (mujoco_check, rep.gait, rep.result, params, key[1], cycles, motor, su)
         if check and check_members:
             for member in problems[key].robust_set:
-                result = problems[key].evaluate(rep.gait.table, member_params(params, member))
                 pm = member_params(params, member)
-                runs[(*key, member)] = (mujoco_check, rep.gait, result, pm, key[1], cycles, motor, startups[key].cycles)
+                runs[(*key, member)] = (
+                    mujoco_check,
+                    rep.gait,
+                    problems[key].evaluate(rep.gait.table, pm),
+                    pm,
+                    key[1],
+                    cycles,
+                    motor,
+                    su,
+                )
     checks = _map(client, progress, "MuJoCo checks", runs)
     for (d, u), rep in answers.items():
         lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)])
-        if (d, u) in found:
-            assert rep.gait is not None and rep.result is not None  # found
+        if (d, u) in answered:
+            assert rep.gait is not None and rep.result is not None  # answered
             for member in lv.problem.robust_set:
                 lv.members[member_label(member)] = lv.problem.evaluate(rep.gait.table, member_params(params, member))
             lv.startup = startups[(d, u)]

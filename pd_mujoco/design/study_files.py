@@ -128,7 +128,9 @@ def write_study(study: Study, folder: Path, provenance: dict | None = None) -> N
                 if provenance is not None:
                     extra["provenance"] = {
                         **provenance,
-                        "study": {k: study.settings.get(k) for k in ("objective", "seed", "robust", "budget_per_answer")},
+                        "study": {
+                            k: study.settings.get(k) for k in ("objective", "seed", "robust", "budget_per_answer")
+                        },
                     }
                 lv.gait.save(folder / gait_file_name(lv.design, lv.torque_limit_Nm), claimed=claims(lv), **extra)
             rep = lv.report
