@@ -83,7 +83,8 @@ def dask_client(
         try:
             client = Client(address, timeout=f"{timeout_s}s")
         except (OSError, TimeoutError) as e:
-            raise ValueError(f"cannot reach the Dask scheduler {address!r}: {type(e).__name__}") from None
+            why = " ".join(str(e).split()) or type(e).__name__
+            raise ValueError(f"cannot reach the Dask scheduler {address!r} in {timeout_s:g} s: {why}") from None
         try:
             if log:
                 n = len(client.scheduler_info(n_workers=-1).get("workers", {}))

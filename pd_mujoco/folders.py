@@ -178,6 +178,31 @@ def _refuse_precious(path: Path, flag: str, shown: str) -> None:
         raise ValueError(f"{flag} {shown!r} is {what}; a run writes a new folder of its own: choose another {flag}")
 
 
+#: Bytes the hidden names beside a result (`.<name>.tmp-XXXXXXXX`, `.<name>.lock`, an atomic
+#: write's `.<stem>.<pid>-<n>.tmp<suffix>`) add to its name.
+_HIDDEN_NAME_BYTES = 32
+
+
+def _check_name(path: Path, flag: str, shown: str) -> None:
+    """Refuse an empty name, and a name too long for the folder's file system once the
+    hidden names beside it are made from it (the file system's NAME_MAX)."""
+    if not shown.strip():
+        raise ValueError(f"{flag} {shown!r}: an empty name; give a path")
+    where = path.parent
+    while not where.exists():
+        where = where.parent
+    try:
+        most = os.pathconf(where, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        most = 255
+    longest = max(len(part.encode()) for part in path.parts)
+    if longest + _HIDDEN_NAME_BYTES > most:
+        raise ValueError(
+            f"{flag}: a name of {longest} bytes is too long (at most {most - _HIDDEN_NAME_BYTES} here: the "
+            f"file system's {most} less room for the hidden names a run makes beside it); choose a shorter {flag}"
+        )
+
+
 def claim_folder(
     out: str | os.PathLike, *, force: bool = False, flag: str = "--out", resume: bool = False
 ) -> FolderClaim:
@@ -197,6 +222,7 @@ def claim_folder(
     """
     shown = str(out)
     path = Path(os.path.abspath(out))
+    _check_name(path, flag, shown)
     if path.is_symlink():
         raise ValueError(f"{flag} {shown!r} is a symbolic link (to {os.readlink(path)!r}); give the folder itself")
     if path.exists() and not path.is_dir():
@@ -257,6 +283,7 @@ def claim_file(
     """
     shown = str(out)
     path = Path(os.path.abspath(out))
+    _check_name(path, flag, shown)
     if suffix is not None and path.suffix.lower() != suffix:
         raise ValueError(f"{flag} {shown!r}: expected a {suffix} file")
     if path.is_symlink():

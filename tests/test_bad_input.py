@@ -290,6 +290,22 @@ CASES += [
     ("bifurcation", ["--fixed", "nu=0.1", "c=0.01", *BIF], "nu fixes c"),
     ("atlas", [*ATLAS, "--fixed", "mu=0.1", "mu=0.2", "--out", "new.zarr"], "mu is given twice"),
     ("optimize_gait", ["--param", "lambda_=5", "M=1"], "lambda_ fixes M"),
+    # 12. messages that name what was given
+    ("crossval", ["--periods", "-inf"], "--periods must be a finite number, got -inf"),
+    ("bifurcation", ["--transient", "-nan", "--periods", "2", "--num", "2"], "--transient"),
+    ("crossval", ["--out", ""], "--out '': an empty path"),
+    ("run_cycle", ["--out="], "--out '': an empty path"),
+    ("report", ["good", "--out", "a" * 300], "is too long"),
+    ("crossval", ["--out", "a" * 240], "is too long"),
+    ("render_video", ["--cycles", "1", "--out", "v" * 250 + ".mp4"], "is too long"),
+    ("bifurcation", ["--history", "", *BIF], "--history '': no values given"),
+    ("bifurcation", ["--omega-num", "3", *BIF], "without --map it does nothing"),
+    ("atlas", [*ATLAS, "--engine", "mujoco", "--steps-per-period", "64", "--out", "new.zarr"], "--steps-per-period"),
+    (
+        "atlas",
+        [*ATLAS, "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "0.5", "--out", "new.zarr"],
+        "cannot reach the Dask scheduler 'tcp://127.0.0.1:1' in 0.5 s: ",
+    ),
 ]
 
 #: The --out each script gets when the row names none (run_cycle's is optional).

@@ -68,7 +68,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
         "(reference: the old word for kernel, for one release)",
     )
-    r.add_argument("--steps-per-period", type=int, default=256, help="the kernel's RK4 steps per period")
+    r.add_argument("--steps-per-period", type=int, default=None, help="the kernel's RK4 steps per period (default 256)")
     r.add_argument(
         "--starts", type=int, default=1, help="initial states per point: the paper's start plus K-1 seeded random ones"
     )
@@ -144,6 +144,10 @@ def _check_settle_flags(args) -> None:
 
 def _spec(args) -> AtlasSpec:
     _check_settle_flags(args)
+    if args.steps_per_period is None:
+        args.steps_per_period = 256
+    elif args.engine == "mujoco":
+        raise ValueError("--steps-per-period sets the kernel's step; --engine mujoco steps at its contact timestep")
     for flag in ("--steps-per-period", "--starts", "--seed", "--chunk-points"):
         checks.in_range(flag, getattr(args, flag[2:].replace("-", "_")))
     axes = [parse_axis(a) for a in args.axis]

@@ -153,11 +153,11 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         help="threads in this process: numba's (kernel engine) or one MjData each (mujoco); "
         "--workers, its old name, still works for one release",
     )
-    ap.add_argument("--history", default="", help="comma-separated parameter values for time-history plots")
+    ap.add_argument("--history", default=None, help="comma-separated parameter values for time-history plots")
     ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
-    ap.add_argument("--omega-start", type=float, default=0.15)
-    ap.add_argument("--omega-stop", type=float, default=3.1)
-    ap.add_argument("--omega-num", type=int, default=20)
+    ap.add_argument("--omega-start", type=float, default=None, help="--map: first omega (default 0.15)")
+    ap.add_argument("--omega-stop", type=float, default=None, help="--map: last omega (default 3.1)")
+    ap.add_argument("--omega-num", type=int, default=None, help="--map: omega values (default 20)")
     ap.add_argument("--out", required=True)
     ap.add_argument("--force", action="store_true", help="replace an existing --out")
     return ap.parse_args(argv)
@@ -253,6 +253,13 @@ def main(argv: list[str] | None = None) -> int:
     out: Path | FolderClaim = Path(args.out)
     fixed = _fixed(args.fixed)
     omegas = []
+    given = [
+        f
+        for f in ("--omega-start", "--omega-stop", "--omega-num")
+        if getattr(args, f[2:].replace("-", "_")) is not None
+    ]
+    if given and not args.map:
+        raise ValueError(f"{given[0]} sets the omega axis of --map; without --map it does nothing")
     if args.map:
         if args.param != "h":
             raise ValueError(f"--param {args.param}: --map sweeps h and omega (drop --param)")
@@ -262,9 +269,9 @@ def main(argv: list[str] | None = None) -> int:
         values = _values("h", *_range("h", args.start, args.stop), args.num, False)
         omegas = _values(
             "omega",
-            args.omega_start,
-            args.omega_stop,
-            args.omega_num,
+            0.15 if args.omega_start is None else args.omega_start,
+            3.1 if args.omega_stop is None else args.omega_stop,
+            20 if args.omega_num is None else args.omega_num,
             False,
             "--omega-start/--omega-stop",
             "--omega-num",
@@ -276,9 +283,11 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--fixed {args.param}: {args.param} is the swept parameter (--param)")
         values = _values(args.param, *_range(args.param, args.start, args.stop), args.num, args.reverse)
     try:
-        history_values = [float(x) for x in args.history.split(",") if x.strip()]
+        history_values = [float(x) for x in (args.history or "").split(",") if x.strip()]
     except ValueError:
         raise ValueError(f"--history {args.history!r}: expected comma-separated numbers") from None
+    if args.history is not None and not history_values:
+        raise ValueError(f"--history {args.history!r}: no values given")
     for v in history_values:
         checks.in_range(args.param, v, label="--history")
     checks.in_range("--transient", args.transient)

@@ -47,6 +47,27 @@ class OneLineParser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
+    #: Flags that take a path: an empty one is refused by name (argparse's `type=Path` would
+    #: make it '.', the current folder, and the message would name that instead).
+    PATH_FLAGS = ("--out", "--profile", "--video", "--run")
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[no-untyped-def]
+        words = sys.argv[1:] if args is None else list(args)
+        for i, word in enumerate(words):
+            flag, eq, value = word.partition("=")
+            if flag in self.PATH_FLAGS and (
+                (eq and not value) or (not eq and i + 1 < len(words) and words[i + 1] == "")
+            ):
+                self.error(f"{flag} '': an empty path; give a file or folder name")
+        return super().parse_known_args(args, namespace)
+
+    def _parse_optional(self, arg_string):  # type: ignore[no-untyped-def]
+        # "-inf" and "-nan" are values (refused by the flag's own check, with its name), not
+        # unknown flags that leave the flag before them "expected one argument"
+        if arg_string.lower() in ("-inf", "-infinity", "-nan"):
+            return None
+        return super()._parse_optional(arg_string)
+
 
 def add_name_values(parser: argparse.ArgumentParser, flag: str, *, metavar: str = "NAME=VALUE", **kw: Any) -> None:
     """Add `flag` as a NAME=VALUE list: repeatable, one or more items a use (default [])."""
