@@ -19,9 +19,10 @@ which makes theta'' = v in either contact mode, hence the error e = theta_d - th
 e'' + Kd e' + Kp e = 0. Gains: Kp = wc^2, Kd = 2 zeta wc, default wc = 60 rad/s, zeta = 1
 (critically damped, settling ~ 0.1 s, well inside MuJoCo's 0.5 ms step). Optional torque
 limit: u is clipped to [-torque_limit_Nm, torque_limit_Nm] N m; with a `Motor` as well
-(`pd_mujoco.motor`: that bound is its stall torque) to its torque-speed line,
-|u| <= tau_stall (1 - |theta'| / w0), and its change since the last time the law was asked
-to tau_stall / t_rise per second (the slew limit).
+(`pd_mujoco.motor`: that bound is its stall torque) the motor's own torque, u + J_r v (its
+rotor turns with the pendulum), to its torque-speed line, tau_stall (1 - |theta'| / w0), and
+its change since the last time the law was asked to tau_stall / t_rise per second (the slew
+limit).
 
 Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoCo side,
 `MujocoTracking` decides it from the base's speed: slip when |x'| > `slip_speed`
@@ -162,18 +163,23 @@ class TrackingLaw:
             a = m * l * (cos + mu * s * sin) / Mt
             b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
             u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
-        if self.torque_limit_Nm is not None:
-            limit = self.torque_limit_Nm
-            if self.motor is not None:
-                limit = self.motor.available_torque(limit, w)
-            u = min(max(u, -limit), limit)
-        if self.motor is not None and self.motor.rise_time_s > 0:
-            u = self._slew(state.t, u)
-        return u
+        if self.motor is None:
+            if self.torque_limit_Nm is not None:
+                u = min(max(u, -self.torque_limit_Nm), self.torque_limit_Nm)
+            return u
+        # the motor's own torque turns its rotor too: u_m = u + J_r theta'' (theta'' = v)
+        assert self.torque_limit_Nm is not None  # a motor needs its stall torque (checked at construction)
+        rotor = self.motor.rotor_inertia_kg_m2 * v
+        limit = self.motor.available_torque(self.torque_limit_Nm, w)
+        u_motor = min(max(u + rotor, -limit), limit)
+        if self.motor.rise_time_s > 0:
+            u_motor = self._slew(state.t, u_motor)
+        return u_motor - rotor
 
     def _slew(self, t: float, u: float) -> float:
-        """u limited to the motor's slew limit since the last earlier time the law was asked
-        (MuJoCo asks several times at one time: each is held to the same earlier value)."""
+        """The motor's torque u limited to its slew limit since the last earlier time the law
+        was asked (MuJoCo asks several times at one time: each is held to the same earlier
+        value)."""
         if self._now is not None and t > self._now[0]:
             self._last = self._now
         elif self._now is not None and t < self._now[0]:  # a new run from an earlier time

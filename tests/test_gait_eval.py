@@ -190,7 +190,7 @@ def test_series_multipliers_against_a_finer_difference_and_the_settling_rate():
             y[k] += sign * 1e-5
             mode = np.empty(3)
             K.init_mode(y, 0.0, p, mode)
-            series_cycles.series_cycle(y, mode, p, times[: m + 1], F[: m + 1], res, 0.0)
+            series_cycles.series_cycle(y, mode, p, times[: m + 1], F[: m + 1], res, np.zeros(2))
             ends.append(y[[0, 1, 3]])
         J[:, j] = (ends[1] - ends[0]) / 2e-5
     assert r.velocity_multiplier == pytest.approx(J[2, 2], abs=2e-3)

@@ -12,7 +12,18 @@ import pytest
 from pd_mujoco.design.gait_eval import evaluate
 from pd_mujoco.design.mujoco_check import mujoco_check
 from pd_mujoco.design.optimize import MARK_FITNESS, Evaluations, maximize_speed, speed_cot_front
-from pd_mujoco.design.problem import MIN_NORMAL_FRACTION, SATURATION_TOLERANCE, SETTLE_CYCLES, TORQUE_SLACK, GaitProblem
+from pd_mujoco.design.problem import (
+    CONSTRAINT_NAMES,
+    CONTRACTION_LIMIT,
+    MIN_NORMAL_FRACTION,
+    ROBUSTNESS_SET,
+    SATURATION_TOLERANCE,
+    THETA_MARGIN,
+    TORQUE_SLACK,
+    GaitProblem,
+    member_params,
+)
+from pd_mujoco.motor import Motor
 from pd_mujoco.params import Params
 from pd_mujoco.targets.eq8 import THETA_MAX_LIMIT
 from pd_mujoco.targets.gait import Gait
@@ -21,29 +32,39 @@ ROOT = Path(__file__).resolve().parents[1]
 P = Params.paper()
 
 
-def _feasible(result, bound):
-    """The module's rules, restated: from rest on, within the bound; settled with margin."""
-    weight = (P.M + P.m) * P.g
+def _feasible(result, bound, params=P, motor=Motor()):
+    """The module's rules, restated at one floor and body: from rest on, the stall torque
+    the motor's line needs within the bound, its slew limit, N, |theta| with their margins;
+    a fixed point that attracts with margin."""
+    weight = (params.M + params.m) * params.g
     return (
-        result.from_rest_peak_torque_Nm <= bound
+        result.from_rest_stall_torque_Nm <= bound
+        and result.from_rest_peak_torque_rate_Nm_per_s <= motor.slew_limit(bound)
         and result.from_rest_min_normal_force_N >= MIN_NORMAL_FRACTION * weight
-        and result.from_rest_max_abs_theta_rad < THETA_MAX_LIMIT
+        and result.from_rest_max_abs_theta_rad <= THETA_MAX_LIMIT - THETA_MARGIN
         and result.converged
-        and result.cycles <= SETTLE_CYCLES
+        and result.stability <= CONTRACTION_LIMIT
+    )
+
+
+def _robustly_feasible(gait, bound, motor=Motor()):
+    return _feasible(evaluate(gait, P, motor=motor), bound, P, motor) and all(
+        _feasible(evaluate(gait, member_params(P, m), motor=motor), bound, member_params(P, m), motor)
+        for m in ROBUSTNESS_SET
     )
 
 
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic"])
 def test_optimum_beats_the_default_and_keeps_the_bounds_from_rest(design):
     bound = 0.45  # the default profile (peak 0.18 / 0.38 N m) satisfies it
-    default = evaluate(Gait.default(design), P)
-    assert _feasible(default, bound)
+    default = evaluate(Gait.default(design), P, motor=Motor())
+    assert _robustly_feasible(Gait.default(design), bound)
     rep = maximize_speed(GaitProblem(P, design, "eq8", bound), budget=120, seed=3, periods=(0.9,))
     assert rep.evaluations <= 120 and len(rep.searches) == 2
     assert rep.result.speed_m_per_s >= default.speed_m_per_s
-    again = evaluate(rep.gait, P)  # the reported gait, evaluated afresh
+    again = evaluate(rep.gait, P, motor=Motor(), max_cycles=60)  # the reported gait, evaluated afresh
     assert again == rep.result
-    assert _feasible(again, bound)
+    assert _robustly_feasible(rep.gait, bound)
     # the convergence flag is what it says: the two searches' bests within 1 %
     a, b = sorted((s.speed for s in rep.searches), reverse=True)
     assert rep.converged == (a - b <= 0.01 * a)
@@ -69,7 +90,8 @@ def test_converged_needs_agreement_from_different_starts():
 
 
 def test_objectives_and_robustness():
-    """from-rest maximises the first cycles' mean; robust the worst speed over mu."""
+    """from-rest maximises the first cycles' mean; robust the worst speed over the
+    robustness set (the nominal floor and body and every member)."""
     gait = Gait.default("viscoelastic")
     z = GaitProblem(P, "viscoelastic").encode(gait.vector())
     settled = GaitProblem(P, "viscoelastic", objective="settled").assess(z)
@@ -77,8 +99,10 @@ def test_objectives_and_robustness():
     assert settled.speed == settled.result.speed_m_per_s
     assert rest.speed == pytest.approx(sum(rest.result.cycle_distances_m[:3]) / (3 * gait.period), rel=1e-12)
     robust = GaitProblem(P, "viscoelastic", robust=True).assess(z)
-    speeds = [evaluate(gait, P.replace(mu=P.mu * f)).speed_m_per_s for f in (0.8, 1.0, 1.2)]
-    assert robust.speed == pytest.approx(min(speeds), rel=1e-12)
+    speeds = [
+        evaluate(gait, pm, motor=Motor()).speed_m_per_s for pm in [P] + [member_params(P, m) for m in ROBUSTNESS_SET]
+    ]
+    assert robust.feasible and robust.speed == pytest.approx(min(speeds), rel=1e-12)
     with pytest.raises(ValueError, match="objective"):
         GaitProblem(P, "pdc", objective="fastest")
     # the relaxed rules judge the settled cycle only: the same verdict as the margin rules'
@@ -90,10 +114,10 @@ def test_objectives_and_robustness():
 def test_acceleration_limit_and_box_limits_reported():
     problem = GaitProblem(P, "pdc", max_motor_accel=1.0)  # far below any swing's
     a = problem.assess(problem.start())
-    assert not a.feasible and a.constraints[4] > 0
+    assert not a.feasible and a.constraints[CONSTRAINT_NAMES.index("motor_accel")] > 0
     z = problem.start().copy()
-    z[6], z[2] = 0.0, 1.0  # T2 at its minimum, P1 at its maximum
-    assert problem.at_box_limit(z) == ["P1=max", "T2=min"]
+    z[6], z[2], z[5] = 0.0, 1.0, 0.0  # T2 at its floor of 0 (no hold), P1 at its maximum, T1 at its floor
+    assert problem.at_box_limit(z) == ["P1=max", "T1=min"] and problem.absent_phases(z) == ["T2"]
 
 
 def test_same_seed_same_result_whatever_the_workers():
@@ -115,12 +139,12 @@ def test_same_seed_same_result_whatever_the_workers():
 
 
 def test_front_is_feasible_and_non_dominated():
-    front = speed_cot_front(GaitProblem(P, "pdc", "eq8", 0.4), budget=60, pop_size=20, seed=0)
+    front = speed_cot_front(GaitProblem(P, "pdc", "eq8", 0.4, robust_set=()), budget=60, pop_size=20, seed=0)
     assert front
     speeds = [r.speed_m_per_s for _, r in front]
     assert speeds == sorted(speeds, reverse=True)
     for _, r in front:
-        assert _feasible(r, 0.4)
+        assert _feasible(r, 0.4)  # the nominal rules (this problem has no robustness members)
     pts = np.array([(r.speed_m_per_s, r.cost_of_transport) for _, r in front])
     for i, (v, c) in enumerate(pts):
         others = np.delete(pts, i, axis=0)
@@ -154,7 +178,9 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     from pd_mujoco.design.study import REFINED, refine_budget
 
     out = tmp_path / "opt"
-    done = _script("--budget", "24", "--periods", "0.9", "--cycles", "2", "--workers", "1", "--quiet", "--out", out)
+    done = _script(
+        "--budget", "24", "--periods", "0.9", "--cycles", "2", "--workers", "1", "--no-library", "--quiet", "--out", out
+    )
     assert done.returncode == 0, done.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["kind"] == "gait_study" and s["provenance"]["command"].startswith(
@@ -163,7 +189,7 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     for design in ("pdc", "viscoelastic", "series"):
         level = s["designs"][design]["levels"][0]
         extra = sum(REFINED + r - 1 for r in range(2, level["refine_rounds"] + 1)) * refine_budget(24, design)
-        assert level["torque_limit_Nm"] == 0.4 and level["family"] == "eq8" and level["evaluations"] <= 24 + extra
+        assert level["torque_limit_Nm"] == 0.45 and level["family"] == "eq8" and level["evaluations"] <= 24 + extra
         assert len([x for x in level["searches"] if not x["start"].startswith("refine ")]) == 2
         assert isinstance(level["converged"], bool)
         best, check = level["best"], level["mujoco_check"]
@@ -171,16 +197,22 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
             "speed_m_per_s",
             "from_rest_speed_m_per_s",
             "startup_loss_m",
-            "dominant_multiplier",
-            "cycles_to_settle",
+            "spectral_radius",
+            "observed_contraction",
+            "cycles_to_99",
+            "robust_speed_m_per_s",
+            "robustness",
+            "startup",
+            "active_limits",
             "at_box_limit",
             "binding",
-            "speed_at_mu_factor",
             "per_cycle_distance_m",
         ):
             assert key in best
-        assert best["from_rest_peak_torque_Nm"] <= 0.4
-        assert check["peak_torque_from_rest_Nm"] <= TORQUE_SLACK * 0.4
+        assert best["verdict"] and all(m["feasible"] for m in best["robustness"].values())
+        assert not any(limit.startswith("box") for limit in best["binding"])  # no box floor decides an answer
+        assert best["stall_torque_needed_Nm"] <= 0.45
+        assert check["peak_torque_from_rest_Nm"] <= TORQUE_SLACK * 0.45
         assert check["saturated"] == (design != "series")
         gait_file = out / best["gait_file"]
         assert Gait.load(gait_file).parameters == best["parameters"]

@@ -110,7 +110,7 @@ def test_motor_figures_against_the_exact_reference():
     peak |du/dt| on the smooth stretches, from the exact reference run from rest: the
     evaluator's from-rest figures."""
     g = Gait.default("pdc")
-    motor = Motor(15.0, 0.002)
+    motor = Motor(15.0, 0.002, 0.0)  # no rotor: the reference's u is the motor's torque
     r = evaluate(g, P, motor=motor)
     tr = _reference_run_from_rest(g, r.cycles + 1)
     u, w = motor_torque_and_speed(tr, g)
@@ -122,10 +122,15 @@ def test_motor_figures_against_the_exact_reference():
     smooth = np.minimum(np.minimum(rate[:-2], rate[1:-1]), rate[2:])
     assert np.max(smooth) == pytest.approx(r.from_rest_peak_torque_rate_Nm_per_s, rel=0.05)
     assert evaluate(g, P).from_rest_stall_torque_Nm == pytest.approx(r.from_rest_peak_torque_Nm, rel=1e-12)
+    # a rotor of J_r adds J_r theta'' to the motor's torque (theta'' the tracked curve's)
+    J = 2e-3
+    rotor = evaluate(g, P, motor=Motor(float("inf"), 0.0, J))
+    accel = np.asarray(g.acceleration(np.mod(tr.t, g.period)))
+    assert np.max(np.abs(u + J * accel)) == pytest.approx(rotor.from_rest_peak_torque_Nm, rel=2e-3)
 
 
 def test_the_law_holds_the_motors_line_and_slew_limit():
-    motor = Motor(15.0, 0.004)
+    motor = Motor(15.0, 0.004, 0.0)
     law = TrackingLaw(P, _gait(), torque_limit_Nm=0.3, motor=motor)
     u0 = law(State(0.0, -0.5, 12.0, 0.0, 0.0, True))
     assert abs(u0) <= 0.3 * (1 - 12.0 / 15.0) + 1e-15
@@ -185,4 +190,3 @@ def test_a_started_gait_joins_its_cycles_continuously_and_runs_in_mujoco():
     fig = run_sequence(StartUp((kick,)).tables(g, 2), "viscoelastic", P)
     x = np.interp(target.cycle_edges(2), tr.t, tr.x)
     assert np.diff(x) == pytest.approx(fig.distance_m, rel=0.02, abs=2e-4)
-

@@ -31,6 +31,7 @@ F... add members; --json for JSON only); exit 0 feasible, 1 infeasible, 2 bad in
   --no-load-speed W     the motor's no-load speed [rad/s] (default 33; inf: no line)
   --rise-time S         the motor's torque-rise time [s] (default 0.002; 0: no slew limit)
   --no-library          do not warm-start from the shipped gait library
+  --library DIR         warm-start from this folder of gait files instead
   --mujoco-members      re-run each optimum in MuJoCo at every robustness member too
   --front               also the NSGA-II front of speed against cost of transport
   --budget N|DESIGN=N   evaluations per answer, for every design or some (the five-bound
@@ -99,6 +100,12 @@ def _parse(argv):
     )
     _motor_flags(ap)
     ap.add_argument("--no-library", action="store_true", help="no warm starts from the shipped gait library")
+    ap.add_argument(
+        "--library",
+        type=Path,
+        metavar="DIR",
+        help="warm-start from this folder of gait files (default: the shipped gaits/)",
+    )
     ap.add_argument(
         "--mujoco-members", action="store_true", help="re-run each optimum in MuJoCo at every robustness member"
     )
@@ -340,6 +347,8 @@ def main(argv: list[str] | None = None) -> int:
     warn_renamed_flag("optimize_gait.py", argv, "--max-torque", "--torque-limit")
     for u in args.torque_limit:
         checks.in_range("--torque-limit", u)
+    if args.library is not None and not args.library.is_dir():
+        raise ValueError(f"--library {str(args.library)!r} is not a folder")
     if args.max_motor_speed is not None:
         checks.in_range("--max-motor-speed", args.max_motor_speed)
     for t in args.periods:
@@ -390,7 +399,7 @@ def main(argv: list[str] | None = None) -> int:
         restarts=args.restarts,
         rules=args.rules,
         motor=_motor(args),
-        library=() if args.no_library else library(),
+        library=() if args.no_library else library(args.library),
         check_members=args.mujoco_members,
         progress=None if args.quiet else progress,
     )

@@ -27,6 +27,7 @@ __all__ = [
     "MECH_C",
     "MECH_WEIGHT",
     "MECH_INV_W0",
+    "MECH_JR",
     "HIST_DIST",
     "HIST_PEAK_U",
     "FIXED_POINT_TOL",
@@ -88,11 +89,12 @@ _MAX_PASSES = 8
 
 # The numba records of this module, by named field (numba folds these module-level ints):
 #
-#   mech (10,)  `mechanics` (design.gait_eval), SI:
+#   mech (11,)  `mechanics` (design.gait_eval), SI:
 #       MECH_MTOT M + m [kg]     MECH_ML m l [kg m]      MECH_ML2 m l^2 [kg m^2]
 #       MECH_MGL m g l [N m]     MECH_MU mu [-]          MECH_G g [m/s^2]
 #       MECH_K k [N m/rad]       MECH_C c [N m s/rad]    MECH_WEIGHT (M + m) g [N]
 #       MECH_INV_W0 1 / the motor's no-load speed [s/rad] (0: no torque-speed line)
+#       MECH_JR the motor's reflected rotor inertia [kg m^2]
 #   pt (8,), a point of the curve (`_point`):
 #       PT_T t [s]   PT_THETA theta   PT_W theta'   PT_ACC theta''   PT_SIN, PT_COS sin, cos theta
 #       PT_D the pendulum's drive on the base D [N]   PT_N the normal force N [N]
@@ -103,8 +105,8 @@ _MAX_PASSES = 8
 #   acc_state (5,), the accumulator of `_record`:
 #       ACC_T t of the last point   ACC_POWER its power   ACC_X its x   ACC_STARTED 1 once a point is in
 #       ACC_U its motor torque
-MECH_MTOT, MECH_ML, MECH_ML2, MECH_MGL, MECH_MU, MECH_G, MECH_K, MECH_C, MECH_WEIGHT, MECH_INV_W0 = range(10)
-NMECH = 10
+MECH_MTOT, MECH_ML, MECH_ML2, MECH_MGL, MECH_MU, MECH_G, MECH_K, MECH_C, MECH_WEIGHT, MECH_INV_W0, MECH_JR = range(11)
+NMECH = 11
 PT_T, PT_THETA, PT_W, PT_ACC, PT_SIN, PT_COS, PT_D, PT_N = range(8)
 ANC_T, ANC_V, ANC_X, ANC_COS_W, ANC_SIN_W, ANC_SIN, ANC_COS, ANC_S = range(8)
 _NANC = 8
@@ -217,7 +219,8 @@ def _record(pt, mech, stuck, s, v, x, acc_state, res):
     Mt, ml, ml2, mgl = mech[MECH_MTOT], mech[MECH_ML], mech[MECH_ML2], mech[MECH_MGL]
     mu, k, c = mech[MECH_MU], mech[MECH_K], mech[MECH_C]
     xdd = 0.0 if stuck else (d - mu * s * n) / Mt
-    u = ml2 * acc - ml * cs * xdd - mgl * sn + k * th + c * w
+    # the motor's torque: the pendulum's (Eq. 3 solved for u) and its rotor's, J_r theta''
+    u = ml2 * acc - ml * cs * xdd - mgl * sn + k * th + c * w + mech[MECH_JR] * acc
     power = u * w
     if acc_state[ACC_STARTED] != 0.0:
         dt = t - acc_state[ACC_T]

@@ -102,6 +102,7 @@ from .cycles import (
     MECH_C,
     MECH_G,
     MECH_INV_W0,
+    MECH_JR,
     MECH_K,
     MECH_MGL,
     MECH_ML,
@@ -127,6 +128,7 @@ __all__ = [
     "OBSERVED_FLOOR",
     "SETTLED_SHARE",
     "mechanics",
+    "motor_record",
 ]
 
 
@@ -174,16 +176,27 @@ def cycles_to_settle(distances: np.ndarray, settled: float, share: float = SETTL
     return 1 if off.size == 0 else int(off[-1]) + 2
 
 
+def motor_record(params: Params, motor: Motor | None) -> np.ndarray:
+    """(2,) the series kernels' motor record (`series_cycles.MOT_*`): 1 / w0 in tau per rad
+    and J_r / (m l^2) (zeros without a motor)."""
+    if motor is None:
+        return np.zeros(2)
+    nd = params.nondimensional()
+    return np.array([nd.rate_to_si(motor.inverse_no_load_speed), motor.rotor_inertia_kg_m2 / (params.m * params.l**2)])
+
+
 def mechanics(params: Params, design: str, motor: Motor | None = None) -> np.ndarray:
     """(NMECH,) the `cycles.MECH_*` record [M + m, m l, m l^2, m g l, mu, g, k, c, (M + m) g,
-    1 / w0] of a design (SI); mu is params.mu (so `params.replace(mu=...)` evaluates on
-    another floor); 1 / w0 the motor's inverse no-load speed (0 without a motor)."""
+    1 / w0, J_r] of a design (SI); mu is params.mu (so `params.replace(mu=...)` evaluates on
+    another floor); 1 / w0 the motor's inverse no-load speed and J_r its reflected rotor
+    inertia (0 both without a motor)."""
     p = design_params(params, design)
     Mt = p.M + p.m
     mech = np.empty(NMECH)
     mech[MECH_MTOT], mech[MECH_ML], mech[MECH_ML2], mech[MECH_MGL] = Mt, p.m * p.l, p.m * p.l**2, p.m * p.g * p.l
     mech[MECH_MU], mech[MECH_G], mech[MECH_K], mech[MECH_C], mech[MECH_WEIGHT] = p.mu, p.g, p.k, p.c, Mt * p.g
     mech[MECH_INV_W0] = 0.0 if motor is None else motor.inverse_no_load_speed
+    mech[MECH_JR] = 0.0 if motor is None else motor.rotor_inertia_kg_m2
     return mech
 
 
@@ -410,7 +423,7 @@ def _series(table, params, motor, steps, max_cycles, from_rest_cycles, res, ext,
     ystart = np.empty(4)
     J = np.empty((3, 3))
     starts = np.zeros((max_cycles + 1, 3))
-    inv_w0 = 0.0 if motor is None else nd.rate_to_si(motor.inverse_no_load_speed)
+    mot = motor_record(params, motor)
     n = max(int(steps), 2 * math.ceil(table_tau[1] / (2 * SERIES_MAX_DTAU)))
     cycles, ok, m = series_evaluate(
         p,
@@ -424,7 +437,7 @@ def _series(table, params, motor, steps, max_cycles, from_rest_cycles, res, ext,
         ystart,
         J,
         starts,
-        inv_w0,
+        mot,
     )
     # back to SI: each figure times its scale (`Nondimensional`)
     l, torque, force, wn = nd.length_m, nd.torque_Nm, nd.force_N, nd.omega_n

@@ -6,7 +6,9 @@ Each file is a gait file of `optimize_gait.py` (`Gait.save`): the gait, its clai
 optimiser warm-starts from it (`library_starts`): a study at a bound the library holds
 starts one search from that optimum as it is, and from the neighbouring bounds' optima
 scaled in time by sqrt(lo / u) (as the study's own continuation), so that a short run
-polishes the study's answer instead of searching for its family again.
+polishes the study's answer instead of searching for its family again. A library made under
+other rules is still a start near its family: each start is slowed or shrunk until it is
+feasible (`FIT_SCALINGS`).
 
 `optimize_gait.py library --out gaits RUN...` (`build_library`) writes it from saved study
 folders, the faster of the runs (seeds) for each design, bound and objective; the files
@@ -26,7 +28,7 @@ from ..assets import gaits_dir
 from ..targets.curves import scaled_vector
 from ..targets.gait import Gait
 
-__all__ = ["LibraryGait", "library", "library_starts", "library_file_name", "build_library"]
+__all__ = ["LibraryGait", "library", "library_starts", "library_file_name", "build_library", "FIT_SCALINGS"]
 
 
 @dataclass(frozen=True)
@@ -67,25 +69,52 @@ def library(folder: Path | None = None) -> list[LibraryGait]:
     return out
 
 
+#: Scalings tried, in order, to fit a library gait inside the problem's rules: (time,
+#: amplitude) factors, the gait itself first; slower or smaller swings need less torque.
+FIT_SCALINGS = ((1.0, 1.0), (1.05, 1.0), (1.0, 0.95), (1.1, 1.0), (1.0, 0.9), (1.1, 0.9), (1.2, 0.8))
+
+
+def _fitted(problem, x: np.ndarray) -> tuple[np.ndarray, str]:
+    """The unit-box vector of the first of `FIT_SCALINGS` of x that the problem finds
+    feasible (the least violating one if none is), and a label for the scaling."""
+    best = None
+    for time, amplitude in FIT_SCALINGS:
+        z = problem.encode(scaled_vector(problem.family, x, time=time, amplitude=amplitude))
+        mark = problem.assess(z)
+        if best is None or mark.violation < best[0]:
+            best = (mark.violation, z, (time, amplitude))
+        if mark.feasible:
+            break
+    assert best is not None
+    time, amplitude = best[2]
+    return best[1], "" if (time, amplitude) == (1.0, 1.0) else f", fitted time x {time:g} amplitude x {amplitude:g}"
+
+
 def library_starts(problem, entries: list[LibraryGait] | None = None) -> list[tuple[str, np.ndarray]]:
     """[(label, unit-box vector)] warm starts for `problem` (a `GaitProblem`) from the library:
-    each shipped optimum of its design and family at the problem's bound as it is, and at the
-    nearest bounds below and above scaled in time by sqrt(bound / u)."""
+    for each objective, the shipped optimum of the problem's design and family at its bound,
+    and those at the nearest bounds below and above scaled in time by sqrt(bound / u); each
+    fitted inside the problem's rules by the first feasible of `FIT_SCALINGS` (a library
+    made under other rules, or another motor, is still a start near its family)."""
     entries = library() if entries is None else entries
-    own = [e for e in entries if e.gait.design == problem.design and e.gait.family == problem.family]
     u = problem.torque_limit_Nm
     out = []
-    for e in own:
-        if math.isclose(e.torque_limit_Nm, u, rel_tol=1e-9):
-            out.append((f"library {e.objective} {u:g} N m", problem.encode(e.gait.vector())))
-    for side in (
-        [e for e in own if e.torque_limit_Nm < u * (1 - 1e-9)][-1:],
-        [e for e in own if e.torque_limit_Nm > u * (1 + 1e-9)][:1],
-    ):
-        for e in side:
-            scale = math.sqrt(e.torque_limit_Nm / u)
-            x = scaled_vector(problem.family, e.gait.vector(), time=scale)
-            out.append((f"library {e.objective} {e.torque_limit_Nm:g} N m, time x {scale:.3g}", problem.encode(x)))
+    for objective in sorted({e.objective for e in entries}):
+        own = [
+            e
+            for e in entries
+            if e.gait.design == problem.design and e.gait.family == problem.family and e.objective == objective
+        ]
+        picked = [(e, 1.0) for e in own if math.isclose(e.torque_limit_Nm, u, rel_tol=1e-9)]
+        for side in (
+            [e for e in own if e.torque_limit_Nm < u * (1 - 1e-9)][-1:],
+            [e for e in own if e.torque_limit_Nm > u * (1 + 1e-9)][:1],
+        ):
+            picked += [(e, math.sqrt(e.torque_limit_Nm / u)) for e in side]
+        for e, scale in picked:
+            z, fit = _fitted(problem, scaled_vector(problem.family, e.gait.vector(), time=scale))
+            moved = "" if scale == 1.0 else f", time x {scale:.3g}"
+            out.append((f"library {objective} {e.torque_limit_Nm:g} N m{moved}{fit}", z))
     return out
 
 

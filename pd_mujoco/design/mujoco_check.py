@@ -75,6 +75,17 @@ def rest_state(gait: Gait) -> tuple:
     return (a, 0.0, 0.0) if gait.drives == MOTOR else (a, w, 0.0)
 
 
+def _motor_torque(tr, gait: Gait, motor: Motor | None) -> np.ndarray:
+    """The motor's torque along a run [N m]: the one it gives the pendulum (u) or the series
+    spring, plus its rotor's, J_r times the motor's acceleration (a difference quotient)."""
+    from ..analysis.metrics import motor_torque_and_speed
+
+    torque, speed = motor_torque_and_speed(tr, gait)
+    if motor is None or motor.rotor_inertia_kg_m2 == 0:
+        return torque
+    return torque + motor.rotor_inertia_kg_m2 * np.gradient(speed, tr.t)
+
+
 def _per_cycle(tr, target: Gait | StartedGait, cycles: int) -> np.ndarray:
     times = target.cycle_edges(cycles) if isinstance(target, StartedGait) else np.arange(cycles + 1) * target.period
     return np.diff(np.interp(times, tr.t - tr.t[0], tr.x))
@@ -98,7 +109,6 @@ def mujoco_check(
     `params`; with a start-up, the from-rest figures are compared with the evaluator's run
     of the start-up (`startup.run_sequence`). `max_torque_Nm`: the old name of
     torque_limit_Nm (DeprecationWarning)."""
-    from ..analysis.metrics import motor_torque_and_speed
     from ..control import run_cycles
     from .startup import StartUp, run_sequence
 
@@ -120,14 +130,14 @@ def mujoco_check(
         torque_limit_Nm=torque_limit_Nm if limited else None,
         motor=motor if limited else None,
     )
-    torque = motor_torque_and_speed(tr, gait)[0]
+    torque = _motor_torque(tr, gait, motor)
     d = _per_cycle(tr, target, n)
     peak = float(np.max(np.abs(torque)))
     free_d, free_peak, effect = None, None, None
     if limited:
         free = run_cycles(params, target, n, system=system, start_state=start)
         free_d = _per_cycle(free, target, n)
-        free_peak = float(np.max(np.abs(motor_torque_and_speed(free, gait)[0])))
+        free_peak = float(np.max(np.abs(_motor_torque(free, gait, motor))))
         effect = float((d.sum() - free_d.sum()) / abs(free_d.sum()))
     settled = float(np.mean(d[-MUJOCO_CHECK_CYCLES:]))
     if startup:

@@ -79,6 +79,11 @@ F_THM, F_THMD, F_THMDD_L, F_THMDD_R, F_THM_MID, F_THMD_MID = range(6)
 NF = 6
 
 
+#: The motor record `mot` of the series kernels: MOT_INV_W0 1 / w0 [tau per rad], MOT_JR the
+#: reflected rotor inertia / (m l^2) [-].
+MOT_INV_W0, MOT_JR = range(2)
+
+
 #: Forward-difference steps of the series cycle map's Jacobian (theta, theta', X'; non-dimensional).
 _JACOBIAN_STEP = np.array([1e-6, 1e-6, 1e-6])
 
@@ -163,7 +168,7 @@ def _parabola_min(t0, f0, t1, f1, t2, f2):
 
 
 @njit(cache=True)
-def series_cycle(y, mode, p, times, F, res, inv_w0):
+def series_cycle(y, mode, p, times, F, res, mot):
     """One cycle of the Eq. 7 system driven by the motor-angle schedule in p
     (`kernel.schedule_params`) in RK4 steps (`kernel.step_forced`) on the grid `times` (N + 1,)
     with the schedule's samples F (`schedule_grid`), from the state y (4,) and contact mode
@@ -172,8 +177,10 @@ def series_cycle(y, mode, p, times, F, res, inv_w0):
     N in m g); the peaks of |torque|, |theta| and |theta_m'| are the maxima of the cubic
     Hermite interpolants of their samples and slopes, and the least N that of the parabola
     through three samples where no switch lies between them, so between the grid points too;
-    the stall torque the motor's torque-speed line needs (`cycles.stall_needed`, inv_w0 the
-    inverse no-load speed in tau per rad) and the peak |d torque / d tau| at the samples."""
+    the motor's torque is the spring's plus its rotor's, J_r theta_m'' (both sides of a
+    sample where theta_m'' jumps); mot = (1 / w0 [tau per rad], J_r / (m l^2)) (`MOT_*`)
+    gives the stall torque the motor's torque-speed line needs (`cycles.stall_needed`) and
+    the rotor; the peak |d torque / d tau| is taken at the samples."""
     n = times.shape[0] - 1
     rho, nu = p[PAR_RHO], p[PAR_NU]
     res[:] = 0.0
@@ -191,17 +198,22 @@ def series_cycle(y, mode, p, times, F, res, inv_w0):
         a0 = _k_accel_forced(y[0], y[1], 0.0, thm, thmd, stuck, mode[MODE_SIGN], p)
         thdd, nn = a0[A_THDD], a0[A_N]
         u = rho * (thm - y[0]) + nu * (thmd - y[1])
-        power = u * thmd
-        res[_R_STALL] = max(res[_R_STALL], stall_needed(u, thmd, inv_w0))
+        u_left, u_right = u + mot[MOT_JR] * F[i, F_THMDD_L], u + mot[MOT_JR] * F[i, F_THMDD_R]
+        power = u_left * thmd
+        res[_R_STALL] = max(
+            res[_R_STALL], stall_needed(u_left, thmd, mot[MOT_INV_W0]), stall_needed(u_right, thmd, mot[MOT_INV_W0])
+        )
         if i == 0:
-            res[_R_PEAK_U] = abs(u)
+            res[_R_PEAK_U] = max(abs(u_left), abs(u_right))
             res[_R_MAX_TH] = abs(y[0])
             res[_R_PEAK_SPEED] = abs(thmd)
         else:
             dt = times[i] - times[i - 1]
             du = rho * (thmd - y[1]) + nu * (F[i, F_THMDD_L] - thdd)
-            res[_R_SLEW] = max(res[_R_SLEW], abs(du), abs(pdu))
-            res[_R_PEAK_U] = max(res[_R_PEAK_U], _hermite_absmax(pu, pdu, u, du, dt))
+            jerk = (F[i, F_THMDD_L] - F[i - 1, F_THMDD_R]) / dt  # the rate of theta_m'' within the step
+            rotor = mot[MOT_JR] * abs(jerk)
+            res[_R_SLEW] = max(res[_R_SLEW], abs(du) + rotor, abs(pdu) + rotor)
+            res[_R_PEAK_U] = max(res[_R_PEAK_U], _hermite_absmax(pu, pdu, u, du, dt), abs(u_left), abs(u_right))
             res[_R_MAX_TH] = max(res[_R_MAX_TH], _hermite_absmax(pth, pthd, y[0], y[1], dt))
             res[_R_PEAK_SPEED] = max(res[_R_PEAK_SPEED], _hermite_absmax(pw, pacc, thmd, F[i, F_THMDD_L], dt))
             res[_R_ENERGY] += 0.5 * dt * (abs(power) + abs(pp))
@@ -232,7 +244,7 @@ def series_cycle(y, mode, p, times, F, res, inv_w0):
 
 
 @njit(cache=True)
-def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart, starts, inv_w0):
+def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart, starts, mot):
     """Cycles of `series_cycle` from y0 (4,) until the cycle-start state repeats (theta,
     theta', X' each to tol (3,), non-dimensional) or max_cycles are run; res holds the last
     cycle, ystart its start state (X = 0), starts (max_cycles + 1, 3) the start state
@@ -246,7 +258,7 @@ def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart, star
         ystart[:] = y
         ystart[2] = 0.0
         starts[c - 1, 0], starts[c - 1, 1], starts[c - 1, 2] = y[0], y[1], y[3]
-        series_cycle(y, mode, p, times, F, res, inv_w0)
+        series_cycle(y, mode, p, times, F, res, mot)
         _fold(res, ext, hist, c)
         starts[c, 0], starts[c, 1], starts[c, 2] = y[0], y[1], y[3]
         if abs(y[0] - ystart[0]) <= tol[0] and abs(y[1] - ystart[1]) <= tol[1] and abs(y[3] - ystart[3]) <= tol[2]:
@@ -255,28 +267,28 @@ def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart, star
 
 
 @njit(cache=True)
-def series_map(ystar, p, times, F, h, res, J, inv_w0):
+def series_map(ystar, p, times, F, h, res, J, mot):
     """The cycle map near ystar (4,): res the cycle from ystar (`series_cycle` on the grid
     times, F), J (3, 3) its Jacobian d(theta, theta', X')_end / d(theta, theta', X')_start
     by forward differences of steps h (3,) (non-dimensional)."""
     mode = np.empty(NMODE)
     y = ystar.copy()
     _k_init_mode(y, 0.0, p, mode)
-    series_cycle(y, mode, p, times, F, res, inv_w0)
+    series_cycle(y, mode, p, times, F, res, mot)
     scratch = np.empty(_NR)
     for j in range(3):
         z = ystar.copy()
         k = j if j < 2 else 3
         z[k] += h[j]
         _k_init_mode(z, 0.0, p, mode)
-        series_cycle(z, mode, p, times, F, scratch, inv_w0)
+        series_cycle(z, mode, p, times, F, scratch, mot)
         J[0, j] = (z[0] - y[0]) / h[j]
         J[1, j] = (z[1] - y[1]) / h[j]
         J[2, j] = (z[3] - y[3]) / h[j]
 
 
 @njit(cache=True)
-def series_fixed_point(ystart, p, times, F, tol, res, J, inv_w0):
+def series_fixed_point(ystart, p, times, F, tol, res, J, mot):
     """Newton on the cycle map's fixed point from ystart (4,), updated in place: each step
     solves (J - I) dy = -(P(y) - y) with the forward-difference Jacobian of `series_map` on
     the grid (times, F), until the start state repeats to tol (3,). res holds the cycle from
@@ -285,7 +297,7 @@ def series_fixed_point(ystart, p, times, F, tol, res, J, inv_w0):
     y = ystart.copy()
     end = np.empty(4)
     for _ in range(_NEWTON_ITERS):
-        series_map(ystart, p, times, F, _JACOBIAN_STEP, res, J, inv_w0)
+        series_map(ystart, p, times, F, _JACOBIAN_STEP, res, J, mot)
         end[0], end[1], end[3] = res[_R_TH_END], res[_R_THD_END], res[_R_VEND]
         r = np.array([end[0] - ystart[0], end[1] - ystart[1], end[3] - ystart[3]])
         if abs(r[0]) <= tol[0] and abs(r[1]) <= tol[1] and abs(r[2]) <= tol[2]:
@@ -303,7 +315,7 @@ _NEWTON_ITERS = 12
 
 
 @njit(cache=True)
-def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart, J, starts, inv_w0):
+def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart, J, starts, mot):
     """The error-controlled series evaluation of the schedule in p (`kernel.schedule_params`)
     from n (even) steps per cycle: `series_steady` from rest on the `schedule_grid` of n
     steps (if it does not settle within max_cycles, `series_fixed_point` finds the fixed
@@ -323,14 +335,14 @@ def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart,
         F = np.empty((rows, NF))
         m = schedule_grid(table, n, SERIES_MIN_PER_PIECE, times, F)
         cycles, ok = series_steady(
-            y0, p, times[: m + 1], F[: m + 1], tol, max_cycles, res, ext, hist, ystart, starts, inv_w0
+            y0, p, times[: m + 1], F[: m + 1], tol, max_cycles, res, ext, hist, ystart, starts, mot
         )
         if not ok:
             ystart[0], ystart[1], ystart[3] = starts[cycles, 0], starts[cycles, 1], starts[cycles, 2]
-            ok = series_fixed_point(ystart, p, times[: m + 1], F[: m + 1], tol, res, J, inv_w0)
+            ok = series_fixed_point(ystart, p, times[: m + 1], F[: m + 1], tol, res, J, mot)
             _fold(res, ext, hist, max_cycles + 1)
         m2 = schedule_grid(table, n // 2, SERIES_MIN_PER_PIECE, times, F)
-        series_map(ystart, p, times[: m2 + 1], F[: m2 + 1], _JACOBIAN_STEP, check, J, inv_w0)
+        series_map(ystart, p, times[: m2 + 1], F[: m2 + 1], _JACOBIAN_STEP, check, J, mot)
         travel = abs(res[_R_DIST]) + 2.0 * res[_R_BACK] + travel_floor
         if n >= SERIES_MAX_STEPS or (
             abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * travel

@@ -34,7 +34,15 @@ from ..targets.eq8 import THETA_MAX_LIMIT
 from ..targets.gait import EQ8_BOUNDS, Gait
 from . import cycles as C
 from . import series_cycles as S
-from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, SETTLED_SHARE, GaitResult, cycles_to_settle, mechanics
+from .gait_eval import (
+    DEFAULT_GRID,
+    DEFAULT_STEPS,
+    SETTLED_SHARE,
+    GaitResult,
+    cycles_to_settle,
+    mechanics,
+    motor_record,
+)
 
 __all__ = [
     "StartUp",
@@ -104,7 +112,7 @@ def run_sequence(
             rows[i] = _row(res, table[TABLE_PERIOD])
     else:
         nd = params.nondimensional()
-        inv_w0 = 0.0 if motor is None else nd.rate_to_si(motor.inverse_no_load_speed)
+        mot = motor_record(params, motor)
         y = np.zeros(4)
         y[0] = curve_point(tables[0], 0.0)[0]
         mode = np.empty(K.NMODE)
@@ -117,7 +125,7 @@ def run_sequence(
             m = S.schedule_grid(table_tau, n, S.SERIES_MIN_PER_PIECE, times, F)
             if i == 0:
                 K.init_mode(y, 0.0, p, mode)
-            S.series_cycle(y, mode, p, times[: m + 1], F[: m + 1], res, inv_w0)
+            S.series_cycle(y, mode, p, times[: m + 1], F[: m + 1], res, mot)
             for idx, f in (
                 (C._R_DIST, nd.length_m),
                 (C._R_PEAK_U, nd.torque_Nm),

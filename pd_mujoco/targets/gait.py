@@ -80,24 +80,25 @@ DESIGNS = ("pdc", "viscoelastic", "series")
 FAMILIES = ("eq8", "spline")
 
 
-#: Their bounds [rad, rad, rad/s x 3, s x 5]. theta0 >= THETA0_MIN keeps a real start
-#: swing; theta_max < pi/2 (THETA_MAX_LIMIT) keeps the lever cos(theta) positive; the rates
-#: and durations span well beyond the default profile (P1 6 rad/s, T's 0.1-0.5 s). The
-#: durations' floors are not limits of the robot: T2 = 0 (no hold) is a six-phase profile,
-#: and as T1, T3, T5 or T7 shrink towards 2 ms the torque (~ 1 / T) and its rate (~ 1 / T^2)
-#: meet the motor's stall torque and slew limit (`pd_mujoco.motor`) long before the floor.
+#: Their bounds [rad, rad, rad/s x 3, s x 5]. theta_max < pi/2 (THETA_MAX_LIMIT) keeps the
+#: lever cos(theta) positive; the rates and durations span well beyond the default profile
+#: (P1 6 rad/s, T's 0.1-0.5 s). The floors are not limits of the robot, and sit below where
+#: the motor binds (`pd_mujoco.motor`): T2 = 0 (no hold) is a six-phase profile; as T1, T3,
+#: T5 or T7 shrink towards 0.5 ms the rate step they make costs the motor's rotor torque
+#: (~ J_r / T) and the torque's rate (~ 1 / T^2) meets its slew limit long before the floor;
+#: theta0 >= 0.1 rad (THETA0_MIN) keeps a start swing.
 #: Two more conditions are structural: P2 < P1, and the derived T4 > 0, T6 >= 0.
 EQ8_BOUNDS = {
-    "theta0": (0.35, 1.45),
+    "theta0": (0.1, 1.45),
     "theta_max": (0.2, 1.55),
     "P1": (0.5, 25.0),
     "P2": (0.05, 10.0),
     "P3": (0.05, 10.0),
-    "T1": (0.002, 1.0),
+    "T1": (0.0005, 1.0),
     "T2": (0.0, 1.0),
-    "T3": (0.002, 1.0),
-    "T5": (0.002, 1.5),
-    "T7": (0.002, 1.5),
+    "T3": (0.0005, 1.0),
+    "T5": (0.0005, 1.5),
+    "T7": (0.0005, 1.5),
 }
 
 
@@ -380,7 +381,9 @@ class StartedGait(CurveFace):
     def __post_init__(self):
         for k, g in enumerate(self.startup):
             if not isinstance(g, Gait) or g.design != self.gait.design or g.family != self.gait.family:
-                raise ValueError(f"start-up cycle {k + 1} must be a {self.gait.family} gait of the {self.gait.design} design")
+                raise ValueError(
+                    f"start-up cycle {k + 1} must be a {self.gait.family} gait of the {self.gait.design} design"
+                )
             if abs(g.start[0] - self.gait.start[0]) > 1e-12 or g.start[1] != self.gait.start[1]:
                 raise ValueError(
                     f"start-up cycle {k + 1} starts at {g.start[0]!r} rad, not at the gait's {self.gait.start[0]!r} rad"
