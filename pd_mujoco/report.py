@@ -436,9 +436,12 @@ def gait_rows(summary: dict) -> list[list[str]]:
 def answer_rows(summary: dict) -> list[list[str]]:
     """One row per (design, bound) answer: the evidence behind it. The best search and the
     best one from a different start [cm/s] and their gap [%], the refinement rounds and
-    evaluations it took, cycles to settle from rest and the velocity multiplier, what binds,
-    the settled speed at mu x 0.8 / x 1.2 [cm/s], and the MuJoCo re-run from rest under
-    saturation (distance per cycle against the evaluator [%], peak torque over the bound)."""
+    evaluations it took, the cycle map's spectral radius / the contraction observed from
+    rest / cycles to 99 % of settled, the active limits, the robust speed (the slowest
+    member of the robustness set) [cm/s] and whether every member is feasible, cycles to
+    99 % from rest with the start-up, and the MuJoCo re-run from rest after the start-up
+    (distance per cycle against the evaluator [%], peak torque over the bound; the worst over
+    the robustness members where they were re-run too)."""
     rows = []
     for d, v in summary["designs"].items():
         for lv in v["levels"]:
@@ -454,21 +457,43 @@ def answer_rows(summary: dict) -> list[list[str]]:
             speeds = [x["best_speed_m_per_s"] for x in pair]
             two = " / ".join(num(_cms(v)) for v in speeds)
             gap = num(100 * (speeds[0] - speeds[1]) / speeds[0]) if len(speeds) == 2 else "-"
-            mu = b.get("speed_at_mu_factor") or {}
             check = lv.get("mujoco_check") or {}
+            members = b.get("robustness") or {}
+            startup = b.get("startup") or {}
+            replays = [check] + list((b.get("mujoco_members") or {}).values())
+            peaks = [c["peak_torque_from_rest_Nm"] / u for c in replays if c.get("peak_torque_from_rest_Nm")]
             rows.append(
                 [
                     d,
                     f"{num(u)} N m",
                     f"{two} ({gap} %)" + ("" if lv["converged"] else ", n.c."),
                     f"{num(lv.get('refine_rounds'))} / {num(lv['evaluations'])}",
-                    f"{num(b['cycles_to_settle'])} / {num(b['velocity_multiplier'], 2)}",
-                    ", ".join(b.get("binding") or []) or "-",
-                    " / ".join(num(_cms(mu.get(k))) for k in ("0.8", "1.2")),
+                    f"{num(b['spectral_radius'], 2)} / {num(b['observed_contraction'], 2)} / {num(b['cycles_to_99'])}",
+                    ", ".join(b.get("active_limits") or []) or "-",
+                    f"{num(_cms(b['robust_speed_m_per_s']))} "
+                    f"({'all feasible' if all(m['feasible'] for m in members.values()) else 'NOT all feasible'})",
+                    f"{num((startup.get('with') or {}).get('cycles_to_99'))} ({num(startup.get('startup_cycles'))})",
                     num(100 * check["rel_err_distance"], 2) if check.get("rel_err_distance") is not None else "-",
-                    f"{check['peak_torque_from_rest_Nm'] / u:.4f}" if check.get("peak_torque_from_rest_Nm") else "-",
+                    f"{max(peaks):.4f}" if peaks else "-",
                 ]
             )
+    return rows
+
+
+def member_rows(summary: dict) -> list[list[str]]:
+    """One row per (design, bound) answer: its settled speed [cm/s] at each member of the
+    robustness set (nominal first), an infeasible member marked."""
+    rows = []
+    for d, v in summary["designs"].items():
+        for lv in v["levels"]:
+            b, u = lv["best"], torque_limit_of(lv)
+            if b is None:
+                continue
+            cells = [
+                num(_cms(m["speed_m_per_s"])) + ("" if m["feasible"] else " (infeasible)")
+                for m in (b.get("robustness") or {}).values()
+            ]
+            rows.append([d, f"{num(u)} N m", *cells])
     return rows
 
 
@@ -496,10 +521,21 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
             for k, unit in (("max_motor_speed_rad_per_s", "rad/s"), ("max_motor_accel_rad_per_s2", "rad/s^2"))
             if st.get(k)
         ]
+        motor = st.get("motor") or {}
+        if motor:
+            w0 = motor.get("no_load_speed_rad_per_s")
+            limits = [
+                f"DC motor {'with no torque-speed line' if w0 is None else f'{num(w0)} rad/s no-load'}, "
+                f"{num(1000 * motor.get('rise_time_s', 0))} ms torque rise"
+            ] + limits
         more = (f", motor limits {' and '.join(limits)}" if limits else "") + (
             f", seed {st.get('seed')}" if st.get("seed") else ""
         )
-        lines += [f"## {st.get('family')} gaits, {st.get('objective')} objective, {st.get('rules')} rules{more}", ""]
+        robust = "robust " if st.get("robust") else ""
+        lines += [
+            f"## {st.get('family')} gaits, {robust}{st.get('objective')} objective, {st.get('rules')} rules{more}",
+            "",
+        ]
         lines += _provenance(run)
         budgets = ", ".join(f"{d} {num(b)}" for d, b in (st.get("budget_per_answer") or {}).items())
         lines += [
@@ -531,11 +567,15 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
             "the bound).",
             "",
             "The evidence behind each answer: the best search and the best one from a different start "
-            "(cm/s, their gap), the refinement rounds and evaluations, the cycles to settle from rest and the "
-            "base-velocity multiplier of the cycle map, what binds (constraints within 1 % of their limit, "
-            "settling within 10 %; box limits), the settled speed at mu x 0.8 / x 1.2, and the MuJoCo re-run "
-            "from rest with the bound as the actuator's ctrlrange (settled distance per cycle against the "
-            "evaluator; peak motor torque over the bound, every cycle from rest).",
+            "(cm/s, their gap), the refinement rounds and evaluations, the cycle map's spectral radius at its "
+            "fixed point / the contraction observed on the approach from rest / the cycles to 99 % of the "
+            "settled distance per cycle (a figure, not a rule), the active limits (constraints within 1 % of "
+            "their limit: the motor's torque-speed line `torque`, its slew `torque_rate`, ...), the robust speed "
+            "(the slowest member of the robustness set, every member under the same rules), the cycles to 99 % "
+            "from rest with the start-up (its cycles), and the MuJoCo re-run from rest after the start-up with "
+            "the bound as the actuator's ctrlrange and the motor's line and slew in the controller (settled "
+            "distance per cycle against the evaluator; peak motor torque over the bound, the worst of the "
+            "nominal and any robustness members re-run).",
             "",
         ]
         lines += _table(
@@ -544,14 +584,23 @@ def _gaits(runs: list[Run], here: Path) -> list[str]:
                 "bound",
                 "best two starts [cm/s]",
                 "rounds / evaluations",
-                "cycles / multiplier",
-                "binding",
-                "mu x 0.8 / 1.2 [cm/s]",
+                "spectral radius / observed / cycles to 99 %",
+                "active limits",
+                "robust speed [cm/s]",
+                "to 99 % with start-up (its cycles)",
                 "MuJoCo distance err [%]",
                 "MuJoCo peak / bound",
             ],
             answer_rows(s),
         )
+        labels = list(
+            (next((lv["best"] for v in s["designs"].values() for lv in v["levels"] if lv["best"]), None) or {}).get(
+                "robustness", {}
+            )
+        )
+        if labels:
+            lines += ["Each answer's settled speed on every floor and body of the robustness set [cm/s]:", ""]
+            lines += _table(["design", "bound", *labels], member_rows(s))
         dis = s.get("mujoco_disagreements") or []
         lines += [
             f"MuJoCo re-runs from rest that disagree with the evaluator by more than "
@@ -609,6 +658,7 @@ def _seed_comparison(runs: list[Run]) -> list[str]:
         "bounds_Nm",
         "max_motor_speed_rad_per_s",
         "max_motor_accel_rad_per_s2",
+        "motor",
     )
     lines: list[str] = []
     for i, a in enumerate(runs):
@@ -617,7 +667,8 @@ def _seed_comparison(runs: list[Run]) -> list[str]:
             if sa.get("seed") == sb.get("seed") or any(sa.get(k) != sb.get(k) for k in key):
                 continue
             lines += [
-                f"## The same study with seeds {sa.get('seed')} and {sb.get('seed')}, {sa.get('objective')} objective",
+                f"## The same study with seeds {sa.get('seed')} and {sb.get('seed')}, "
+                f"{'robust ' if sa.get('robust') else ''}{sa.get('objective')} objective",
                 "",
                 "The searches' seeds are the only difference: what a different run of the same command gives. "
                 "The seeds agree where their answers are within the convergence tolerance (1 % pdc and "

@@ -55,12 +55,13 @@ from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
 from pd_mujoco.io import atomic_write, read_input
+from pd_mujoco.motor import Motor
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.provenance import provenance
 from pd_mujoco.renames import torque_limit_of
 from pd_mujoco.runs import save_run
 from pd_mujoco.targets.eq8 import Profile
-from pd_mujoco.targets.gait import Gait, design_system
+from pd_mujoco.targets.gait import Gait, StartedGait, design_system
 from pd_mujoco.targets.records import target_from_dict
 from pd_mujoco.targets.target import MOTOR, PENDULUM
 
@@ -189,14 +190,16 @@ def _video_frames(size: str, fps) -> dict:
     return frames
 
 
-def replay_vs_claim(claimed: dict, distances: list, peak: float, start: str) -> dict:
+def replay_vs_claim(claimed: dict, distances: list, peak: float, start: str, startup: bool = False) -> dict:
     """The replay's per-cycle distances and peak torque beside the optimiser's claim: the
-    settled distance per cycle (start settled) or the per-cycle distances from rest."""
+    settled distance per cycle (start settled) or the per-cycle distances from rest (after
+    the gait's start-up cycles, if it ran them)."""
     if start == "settled":
         want = [claimed["settled"]["distance_per_cycle_m"]] * len(distances)
         want_peak = claimed["settled"]["peak_torque_Nm"]
     else:
-        rest = claimed["from_rest"]["per_cycle_distance_m"]
+        rest = (claimed.get("from_rest_with_startup") if startup else None) or claimed["from_rest"]
+        rest = rest["per_cycle_distance_m"]
         n = min(len(rest), len(distances))
         distances, want = distances[:n], rest[:n]
         want_peak = max(claimed["from_rest"]["per_cycle_peak_torque_Nm"][:n])
@@ -319,6 +322,7 @@ def main(argv: list[str] | None = None) -> int:
                 bar.total = n
                 bar.update(i - bar.n)
 
+        motor = None
         if isinstance(prof, Gait):
             if start == "settled":
                 assert claimed is not None  # checked above: --start settled needs a claim
@@ -326,6 +330,11 @@ def main(argv: list[str] | None = None) -> int:
                 start_state = (st["theta_rad"], st["theta_dot_rad_per_s"], st["x_dot_m_per_s"])
             else:
                 start_state = rest_state(prof)
+                startup = prof.startup_of(_read_profile(args.profile)) if args.profile else ()
+                if startup:  # from rest, the gait's start-up cycles first
+                    prof = profiles[s] = StartedGait(prof, startup)
+            if claimed and claimed.get("motor") and prof.drives == PENDULUM:
+                motor = Motor.from_dict(claimed["motor"])
         else:
             start_state = None
         bound = torque_limit_of(claimed, None) if (claimed and prof.drives == PENDULUM) else None
@@ -340,6 +349,7 @@ def main(argv: list[str] | None = None) -> int:
                 on_step=on_step,
                 start_state=start_state,
                 torque_limit_Nm=bound,
+                motor=motor,
             )
         except NegativeNormalForce as e:
             raise ValueError(f"{s}: {e} (the exact engine stops there; --engine mujoco simulates the hop)") from None
@@ -375,7 +385,11 @@ def main(argv: list[str] | None = None) -> int:
         s0 = systems[0]
         summary["claimed"] = claimed
         summary["replay_vs_claim"] = replay_vs_claim(
-            claimed, summaries[s0]["distance_per_cycle_m"], summaries[s0]["max_abs_torque_Nm"], start
+            claimed,
+            summaries[s0]["distance_per_cycle_m"],
+            summaries[s0]["max_abs_torque_Nm"],
+            start,
+            startup=isinstance(profiles[s0], StartedGait),
         )
     if set(systems) == set(SYSTEMS):
         summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])

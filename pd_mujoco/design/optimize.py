@@ -6,31 +6,19 @@ can do? A `GaitProblem` is one design, one gait family and one bound on the peak
 torque. Its decision vector z lies in the unit box [0, 1]^d, mapped linearly onto the
 family's bounds (`pd_mujoco.targets.gait.EQ8_BOUNDS`, or the spline's period and knot bounds).
 
-**Feasible** means feasible over the whole run a robot makes, from rest through the settled
-cycle (`pd_mujoco.design.gait_eval.evaluate`'s from-rest figures):
-
-- peak |motor torque| <= torque_limit_Nm in every cycle from rest;
-- N >= `MIN_NORMAL_FRACTION` (5 %) of the static weight (M + m) g throughout (no lift-off);
-- |theta| < pi/2 throughout;
-- |motor speed| <= max_motor_speed and |motor acceleration| <= max_motor_accel, if given
-  (the motor is theta for pdc and viscoelastic, theta_m for series; the acceleration is
-  the curve's, `gait.peak_acceleration`);
-- the steady state is attracting with margin: the base settles within `settle_cycles`
-  cycles (default `SETTLE_CYCLES`, half the evaluator's cap `OPT_MAX_CYCLES`), so that
-  an optimum cannot live on the numerical edge of settling; the cycle map's multiplier is
-  reported beside it;
-- the curve is structurally valid (eq8: P2 < P1, T4 > 0, T6 >= 0).
-
-`relaxed` feasibility is the rule set before these margins (constraints on the settled
-cycle only, settling within the cap): each search also keeps the fastest gait it met under
-it, so a family the margins exclude is still reported.
+**Feasible** is `GaitProblem`'s rules (`pd_mujoco.design.problem`, module docstring):
+continuous margins over the whole run from rest through the settled cycle (the stall
+torque the motor's torque-speed line needs within the bound, the torque's rate, N,
+|theta|, the cycle map's stability, the fixed point found; the optional servo boxes), on
+the nominal floor and body and on every member of the robustness set. No rule counts
+cycles. `relaxed` feasibility (the settled cycle only, nominal): each search also keeps
+the fastest gait it met under it, so a family the margins exclude is still reported.
 
 **Objectives.** "settled": the settled cycle's mean speed; "from-rest": the mean speed over
 the first `cycles` cycles from rest (what a short run of a real robot sees). With
-`robust`, the worst of that speed over mu x `ROBUST_MU_FACTORS`, each of which must be
-feasible too. Fitness = -speed [m/s] for a feasible gait, 1 + the summed relative
-violations otherwise (every feasible gait beats every infeasible one, and the violation
-still points the way).
+`robust`, the worst of that speed over the nominal floor and body and the robustness set.
+Fitness = -speed [m/s] for a feasible gait, 1 + the summed relative violations otherwise
+(every feasible gait beats every infeasible one, and the violation still points the way).
 
 **Searches.** `maximize_speed` runs several independent searches (`run_searches`), each
 `cma.fmin2` with BIPOP restarts (pycma's own restart machinery) from one start: the

@@ -166,11 +166,11 @@ CONVERGED_TOLERANCE = {"pdc": 0.01, "viscoelastic": 0.01, "series": 0.02}
 MU_FACTORS = (0.8, 1.2)
 
 
-#: Default evaluations per answer (design, bound), scaled to each evaluator's speed so that
-#: the default one-bound run takes a minute or two on two cores; and the budgets of the
-#: five-bound study behind the results page (`optimize_gait.py --budget pdc=100000 ...`).
-DEFAULT_BUDGET = {"pdc": 20_000, "viscoelastic": 20_000, "series": 6_000}
-STUDY_BUDGET = {"pdc": 100_000, "viscoelastic": 100_000, "series": 20_000}
+#: Default evaluations per answer (design, bound): a polish of the library's optimum (the
+#: default run warm-starts from it), within two minutes on two cores; and the budgets of the
+#: five-bound study behind the results page (`optimize_gait.py --budget pdc=5000 ...`).
+DEFAULT_BUDGET = {"pdc": 1_500, "viscoelastic": 1_500, "series": 400}
+STUDY_BUDGET = {"pdc": 5_000, "viscoelastic": 5_000, "series": 1_500}
 
 
 #: A hobby servo's limits, the defaults of `optimize_gait.py --servo`: no-load speed
