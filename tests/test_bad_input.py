@@ -261,7 +261,7 @@ CASES += [
     # 4. runs far beyond the machine: refused up front, with the estimate
     (
         "bifurcation",
-        ["--num", "10000", "--transient", "1000000", "--periods", "2", "--no-variants"],
+        ["--num", "30000", "--transient", "1000000", "--periods", "2", "--no-variants"],
         "would take at least",
     ),
     (

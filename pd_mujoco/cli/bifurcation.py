@@ -294,7 +294,8 @@ def main(argv: list[str] | None = None) -> int:
     checks.in_range("--periods", args.periods)
     warn_renamed_flag("bifurcation.py", argv, "--workers", "--threads", " here (it sets threads, not processes)")
     checks.check_threads(args.threads)
-    runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if not args.map else 1)
+    compare = (args.engine == "kernel" if args.variants is None else args.variants) and args.system != "pdc"
+    runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if compare and not args.map else 1)
     checks.check_memory(
         2 * runs * (args.periods + 1) * 4 * 8,
         f"{runs} runs of {args.periods} sampled periods",
@@ -369,8 +370,6 @@ def main(argv: list[str] | None = None) -> int:
             }
             atomic_write(tmp / "summary.json", json_text(summary))
         else:
-            compare = args.engine == "kernel" if args.variants is None else args.variants
-            compare = compare and args.system != "pdc"  # (refused above when asked for)
             runs = len(engine_variants(args.engine)) if compare else 1
             with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:
                 d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
