@@ -125,8 +125,17 @@ def test_the_default_contact_creeps_within_its_bound_on_a_symmetric_orbit():
     case = make_case({"h": 1.0, "omega": 2.4})
     exact = run_kernel([case], 200, 8).sections[0, :, 2]  # settled (at period 50 it still drifts 4e-7 l)
     assert abs(exact[-1] - exact[0]) / 8 < 1e-9
-    # the mirrored start: theta0 = +pi/3 with the forcing half a period on (h -> -h)
-    mirrored = run_mujoco([make_case({"h": -1.0, "omega": 2.4})], 50, 8, theta0=math.pi / 3).sections[0, :, 2]
+    # the mirrored start: theta0 = +pi/3 with the forcing half a period on (its inputs negated:
+    # an Excitation's h is positive)
+    from pd_mujoco.engines.sweeps import Case
+    from pd_mujoco.targets.excitation import Excitation
+
+    class HalfPeriodOn(Excitation):
+        def inputs(self, t, params):
+            return tuple(-v for v in super().inputs(t, params))
+
+    mirrored_case = Case(case.params, HalfPeriodOn(1.0, 2.4))
+    mirrored = run_mujoco([mirrored_case], 50, 8, theta0=math.pi / 3).sections[0, :, 2]
     assert (mirrored[-1] - mirrored[0]) / 8 == pytest.approx(-creep, rel=1e-6, abs=1e-12)
 
 

@@ -88,7 +88,7 @@ def _zero_crossing_frequency(t, y):
 
 @pytest.mark.parametrize("c", [0.0, None])
 def test_small_oscillation_frequency_with_base_held(c):
-    p = Params.paper().replace(mu=50.0)
+    p = Params.paper().replace(mu=2.0)  # the range's top: the base holds at this swing
     if c is not None:
         p = p.replace(c=c)
     model = build_model(p)
