@@ -118,7 +118,6 @@ CASES = [
     ("run_cycle", ["--video-fps", "0", "--video", "x.mp4"], "--video-fps = 0.0"),
     ("run_cycle", ["--video-fps", "nan", "--video", "x.mp4"], "nan"),
     # optimize_gait.py
-    ("optimize_gait", ["--torque-limit", "0.01"], "infeasible"),
     ("optimize_gait", ["--torque-limit", "-1"], "--torque-limit = -1.0"),
     ("optimize_gait", ["--torque-limit", "nan"], "nan"),
     ("optimize_gait", ["--design", "legs"], "legs"),

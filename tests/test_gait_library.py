@@ -129,3 +129,36 @@ def test_library_gaits_carry_their_start_up_and_provenance():
         assert isinstance(d["startup"], list)
         for cycle in e.startup:
             assert isinstance(cycle, Gait) and cycle.start[0] == pytest.approx(e.gait.start[0])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
+def test_the_045_from_rest_optimum_with_its_start_up_settles_by_cycle_5_in_mujoco(design):
+    """The gait for starting from rest (the from-rest objective's 0.45 N m optimum) with its
+    start-up, replayed in MuJoCo from rest: from cycle 5 on every cycle is within 1 % of the
+    settled distance per cycle (MuJoCo's own, the mean of cycles 11-14), and that settled
+    distance is the evaluator's to 1 %."""
+    from pd_mujoco.control import run_cycles
+    from pd_mujoco.design.mujoco_check import rest_state
+    from pd_mujoco.targets.gait import StartedGait, design_system
+
+    (entry,) = [
+        e for e in LIBRARY if e.gait.design == design and e.objective == "from-rest" and e.torque_limit_Nm == 0.45
+    ]
+    target = StartedGait(entry.gait, entry.startup)
+    motor = _motor(entry)
+    limited = entry.gait.drives == "pendulum"
+    tr = run_cycles(
+        P,
+        target,
+        14,
+        system=design_system(design),
+        start_state=rest_state(entry.gait),
+        torque_limit_Nm=0.45 if limited else None,
+        motor=motor if limited else None,
+    )
+    d = np.diff(np.interp(target.cycle_edges(14), tr.t - tr.t[0], tr.x))
+    settled = float(np.mean(d[10:]))
+    claimed = json.loads(entry.path.read_text())["claimed"]["settled"]["distance_per_cycle_m"]
+    assert settled == pytest.approx(claimed, rel=0.01)
+    assert np.all(np.abs(d[4:] - settled) <= 0.01 * settled), d / settled

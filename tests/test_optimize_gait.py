@@ -117,7 +117,7 @@ def test_acceleration_limit_and_box_limits_reported():
     assert not a.feasible and a.constraints[CONSTRAINT_NAMES.index("motor_accel")] > 0
     z = problem.start().copy()
     z[6], z[2], z[5] = 0.0, 1.0, 0.0  # T2 at its floor of 0 (no hold), P1 at its maximum, T1 at its floor
-    assert problem.at_box_limit(z) == ["P1=max", "T1=min"] and problem.absent_phases(z) == ["T2"]
+    assert problem.at_box_limit(z) == ["P1=max", "T1=min"] and problem.at_zero(z) == ["T2"]
 
 
 def test_same_seed_same_result_whatever_the_workers():

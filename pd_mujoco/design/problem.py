@@ -200,7 +200,8 @@ def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
     """The torque bound [N m] as a float; refuses (ValueError naming it) a non-positive one
     and one no gait can meet: below the torque that holds the pendulum at rest at the
     smallest start angle the families allow (theta0 = `THETA0_MIN`) against gravity and,
-    for the parallel joint, the spring."""
+    for the parallel joint, the spring (0 while theta0 may start upright, as the eq8 box
+    allows: then every positive bound passes this check)."""
     limit = checks.positive(torque_limit_Nm=torque_limit_Nm)
     hold = holding_torque(params, design, -THETA0_MIN)
     if limit < hold:
@@ -340,10 +341,10 @@ class GaitProblem:
         """The unit-box vector of the design's default Eq. 8 gait (spline: through it)."""
         return self.encode(Gait.default(self.design, self.family, self.knots).vector())
 
-    def at_box_limit(self, z: ArrayLike, tol: float = 1e-3) -> list[str]:
-        """Names of the parameters of z within `tol` (unit-box units) of a box limit, with
-        the side: ["T1=min", ...]. A duration at its floor of 0 is no limit (the phase is
-        absent: `absent_phases`)."""
+    def at_box_limit(self, z: ArrayLike, tol: float = 1e-4) -> list[str]:
+        """Names of the parameters of z within `tol` (unit-box units: 0.15 ms of T5's 1.5 s
+        range) of a box limit, with the side: ["T1=min", ...]. A floor of 0 is no limit (a
+        phase of zero length, a start at upright: `at_zero`)."""
         z = np.asarray(z, dtype=float)
         return [
             f"{n}={'min' if v <= tol else 'max'}"
@@ -351,8 +352,9 @@ class GaitProblem:
             if (v <= tol and lo != 0.0) or v >= 1 - tol
         ]
 
-    def absent_phases(self, z: ArrayLike, tol: float = 1e-3) -> list[str]:
-        """The durations of z at their floor of 0 (eq8's T2: no hold): ["T2", ...]."""
+    def at_zero(self, z: ArrayLike, tol: float = 1e-4) -> list[str]:
+        """The parameters of z at their floor of 0 (eq8's T2: no hold; theta0: a start at
+        upright): ["T2", ...]."""
         z = np.asarray(z, dtype=float)
         return [n for n, v, lo in zip(self.names, z, self.lower) if v <= tol and lo == 0.0]
 

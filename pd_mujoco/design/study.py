@@ -212,8 +212,8 @@ def run_study(
             others at `DEFAULT_BUDGET`), or None for `DEFAULT_BUDGET`.
         seed: the searches' seeds derive from it.
         client: a Dask client (`pd_mujoco.executor.dask_client`) or None (in the caller).
-        objective, cycles, robust, knots, max_motor_speed, max_motor_accel, rules, motor,
-            robust_set: see `GaitProblem`.
+        objective, cycles, robust, knots, max_motor_speed, max_motor_accel, rules, motor, robust_set: see
+            `GaitProblem`.
         front: also compute the NSGA-II front at each bound (a tenth of the budget).
         periods: the periods [s] the default gait is stretched to, one search each.
         restarts: each search's BIPOP restart limit.
@@ -550,7 +550,7 @@ def _best(level: Level) -> dict | None:
         "per_cycle_distance_m": list(r.cycle_distances_m),
         "settled_start_state": list(r.start_state),
         "at_box_limit": level.problem.at_box_limit(level.problem.encode(level.gait.vector())),
-        "absent_phases": level.problem.absent_phases(level.problem.encode(level.gait.vector())),
+        "at_zero": level.problem.at_zero(level.problem.encode(level.gait.vector())),
         "active_limits": a.active(-BINDING),
         "binding": binding(level),
         "constraints": dict(zip(CONSTRAINT_NAMES, a.constraints)),
