@@ -83,17 +83,18 @@ FAMILIES = ("eq8", "spline")
 #: Their bounds [rad, rad, rad/s x 3, s x 5]. theta_max < pi/2 (THETA_MAX_LIMIT) keeps the
 #: lever cos(theta) positive; the rates and durations span well beyond the default profile
 #: (P1 6 rad/s, T's 0.1-0.5 s). The floors are not limits of the robot, and sit below where
-#: the motor binds (`pd_mujoco.motor`): T2 = 0 (no hold) is a six-phase profile and theta0 =
+#: the motor or the rules bind (`pd_mujoco.motor`; the rates and theta_max reach 1/50 of the
+#: slowest answer's): T2 = 0 (no hold) is a six-phase profile and theta0 =
 #: 0 a start upright; as T1, T3, T5 or T7 shrink towards 0.1 ms the rate step they make costs
 #: the motor's rotor torque (~ J_r / T) and the torque's rate (~ 1 / T^2) meets its slew
 #: limit long before the floor.
 #: Two more conditions are structural: P2 < P1, and the derived T4 > 0, T6 >= 0.
 EQ8_BOUNDS = {
     "theta0": (0.0, 1.45),
-    "theta_max": (0.2, 1.55),
-    "P1": (0.5, 25.0),
-    "P2": (0.05, 10.0),
-    "P3": (0.05, 10.0),
+    "theta_max": (0.02, 1.55),
+    "P1": (0.02, 25.0),
+    "P2": (0.01, 25.0),
+    "P3": (0.01, 25.0),
     "T1": (0.0001, 1.0),
     "T2": (0.0, 1.0),
     "T3": (0.0001, 1.0),
