@@ -31,10 +31,12 @@ bench: install
 
 # The saved runs behind the results pages (docs/runs/<study>/: each run's summary and
 # figures, not its trajectories), then the pages. Minutes; run after a change to a study.
-# docs/runs/gait_study and gait_study_from_rest (optimize_gait.py, about an hour each on the
-# loaded 2-core machine) and docs/runs/atlas (atlas.py run, about 40 min, then
-# `atlas.py info --json STORE > summary.json`) are not remade here: rerun the commands
-# their pages record and copy summary.json and the figures in by hand.
+# docs/runs/gait_study* (optimize_gait.py: the six runs of the five-bound study, 2.5-5 min
+# each on the 2-core machine with no other job, 8-9 min under a load of about 6; then
+# `optimize_gait.py library --out gaits docs/runs/gait_study*` for the shipped library) and
+# docs/runs/atlas (atlas.py run, about 40 min, then `atlas.py info --json STORE >
+# summary.json`) are not remade here: rerun the commands their pages record and copy
+# summary.json and the figures in by hand.
 RESULTS := runs/results
 results: install
 	rm -rf $(RESULTS) && mkdir -p $(RESULTS)
