@@ -173,7 +173,8 @@ def test_page_numbers_equal_their_summary():
                         _close(cell.removesuffix(" (n.c.)"), 100 * v) and cell.endswith("(n.c.)") != c["converged"][d]
                     )
             assert _close(row[-1], c["speed_ratio_vs_pdc"]["viscoelastic"])
-        answers = {(r[0], r[1]): r for r in _rows(page, "") if r[0] in designs}  # the evidence table
+        # the evidence table (ten columns; the robustness table below it has the same first two)
+        answers = {(r[0], r[1]): r for r in _rows(page, "") if r[0] in designs and len(r) == 10}
         for d in designs:
             for lv in gait["designs"][d]["levels"]:
                 row = answers[(d, f"{torque_limit_of(lv):g} N m")]
