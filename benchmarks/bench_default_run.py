@@ -46,8 +46,7 @@ def main() -> int:
                 return 1
             s = json.loads((out / "summary.json").read_text())
         print(
-            f"run {k + 1}: {wall:.1f} s wall (target < 120 s); load average {load0[0]:.2f} before, "
-            f"{load1[0]:.2f} after"
+            f"run {k + 1}: {wall:.1f} s wall (target < 120 s); load average {load0[0]:.2f} before, {load1[0]:.2f} after"
         )
         for design, v in s["designs"].items():
             (lv,) = v["levels"]
