@@ -124,7 +124,7 @@ def test_same_seed_same_result_whatever_the_workers():
     from pd_mujoco.executor import dask_client
 
     problem = GaitProblem(P, "pdc", "eq8", 0.45)
-    kw = dict(budget=90, periods=(0.9, 2.0))
+    kw = dict(budget=150, periods=(0.9, 2.0))  # enough that a search moves off its start
     a = maximize_speed(problem, seed=7, **kw)
     Z = np.random.default_rng(3).random((11, problem.dimension))
     with dask_client(2, log=None) as client:

@@ -77,10 +77,10 @@ def test_the_suite_reads_its_action_bounds_from_the_models_ctrlrange():
 def test_the_old_flag_names_still_work_with_a_warning_line(tmp_path, capsys):
     from pd_mujoco.cli import bifurcation, optimize_gait
 
-    assert optimize_gait.main(["--max-torque", "0.01", "--out", str(tmp_path / "o")]) == 2
+    assert optimize_gait.main(["--max-torque", "-1", "--out", str(tmp_path / "o")]) == 2
     warning, error = capsys.readouterr().err.splitlines()
     assert warning == "optimize_gait.py: warning: --max-torque is deprecated; use --torque-limit"
-    assert error.startswith("optimize_gait.py: error: torque_limit_Nm 0.01 N m is infeasible")
+    assert error.startswith("optimize_gait.py: error: --torque-limit = -1.0")
     assert bifurcation.main(["--workers", "0", "--out", str(tmp_path / "b")]) == 2
     warning, error = capsys.readouterr().err.splitlines()
     assert "--workers is deprecated here (it sets threads, not processes); use --threads" in warning
