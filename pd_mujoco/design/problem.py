@@ -76,7 +76,6 @@ __all__ = [
     "FROM_REST_CYCLES",
     "START_PERIODS",
     "CONVERGED_TOLERANCE",
-    "MU_FACTORS",
     "DEFAULT_BUDGET",
     "STUDY_BUDGET",
     "TORQUE_SLACK",
@@ -160,10 +159,6 @@ START_PERIODS = (0.5, 0.55, 0.6, 0.62, 0.65, 0.7, 0.8, 0.95, 1.2, 2.5)
 
 #: Two best searches from different starts within this share of each other: converged.
 CONVERGED_TOLERANCE = {"pdc": 0.01, "viscoelastic": 0.01, "series": 0.02}
-
-
-#: Friction factors each optimum is re-evaluated at (a subset of `ROBUSTNESS_SET`).
-MU_FACTORS = (0.8, 1.2)
 
 
 #: Default evaluations per answer (design, bound): a polish of the library's optimum (the

@@ -3,17 +3,20 @@ torque bound with converged, continued searches, check each optimum in MuJoCo un
 bound, and write the result folder.
 
 `run_study` returns a `Study`; `write_study` writes into a folder:
-- `summary.json`: per design and bound the answer (`best`: settled and from-rest speeds,
-  start-up loss, multiplier, cycles to settle, the parameters at a box limit, the binding
-  constraints, the settled speed at mu x 0.8 and x 1.2), every search's best with the
-  spread and the `converged` flag, its MuJoCo re-run from rest under saturation
-  (`mujoco_check`), the fastest gait met under the relaxed rules where it is faster
-  (`relaxed`), and the default Eq. 8 gait as reference; `comparison` (speed per design and
+- `summary.json`: per design and bound the answer (`best`: settled, robust and from-rest
+  speeds, the verdict, the cycle map's spectral radius and observed contraction, cycles to
+  99 %, the stall torque the motor's line needs, the active limits, the parameters at a box
+  limit or at zero, every robustness member's figures and verdict (`robustness`), the
+  start-up and the first cycles with and without it (`startup`)), every search's best with
+  the spread and the `converged` flag, its MuJoCo re-run from rest after the start-up
+  (`mujoco_check`; at every member too with `check_members`: `mujoco_members`), the fastest
+  gait met under the relaxed rules where it is faster (`relaxed`), and the default Eq. 8
+  gait as reference; `comparison` (speed per design and
   its ratio to the PDC's, per bound); `at_equal_cost_of_transport`; `paper` (the paper's
   reported figures, labelled as such, for comparison only);
 - `gait_<design>_<bound>Nm.json`: each optimum with its claimed figures (the settled start
-  state, the evaluator's per-cycle figures from rest), runnable with
-  `run_cycle.py --profile`;
+  state, the evaluator's per-cycle figures from rest, the motor), its start-up cycles
+  ("startup") and provenance, runnable with `run_cycle.py --profile`;
 - `front.csv` / `front.png`: best speed against the torque bound, and speed against cost
   of transport (with the NSGA-II fronts when asked), the default gaits marked;
 - `gaits.png`: theta(t), motor torque and x(t) of each design's optimum at one bound over
