@@ -4,6 +4,7 @@ bound, and warm-starts a short run onto the study's answer; `optimize_gait.py ch
 
 import json
 import subprocess
+import zlib
 import sys
 from pathlib import Path
 
@@ -46,7 +47,7 @@ def test_a_1e9_nudge_keeps_every_optimums_verdict_and_speed(entry):
     x = g.vector()
     a0 = p.assess(p.encode(x))
     assert a0.verdict
-    rng = np.random.default_rng(abs(hash(entry.path.name)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(entry.path.name.encode()))  # the same nudges every run
     for _ in range(50 if g.design != "series" else 20):
         a = p.assess(p.encode(x * (1 + 1e-9 * rng.uniform(-1, 1, x.size))))
         assert a.verdict

@@ -365,14 +365,19 @@ def _start_extremes(ext):
 
 
 @njit(cache=True)
-def _fixed_point(table, mech, grid, v, res):
+def _fixed_point(table, mech, grid, v, loose, res):
     """Newton on P(v) - v = 0 from v, with the cycle map's exact derivative
     (`prescribed_cycle`'s sens; a plain iteration step where Newton would not reduce the
-    residual), to |P(v*) - v*| <= FIXED_POINT_TOL + 1e-8 |v*|. res holds the cycle from the
-    last v. Returns (v, found)."""
+    residual), to |P(v*) - v*| <= FIXED_POINT_TOL + 1e-8 |v*|. The map jitters by ~1e-9
+    m/s where a stick-slip switch appears or vanishes, so if that is never reached, the v
+    of the smallest residual is taken when that residual is within `loose` [m/s]. res
+    holds the cycle from the returned v. Returns (v, found)."""
     prescribed_cycle(table, mech, grid, v, res)
+    best_v, best_r = v, abs(res[_R_VEND] - v)
     for _ in range(_NEWTON_ITERS):
         r = res[_R_VEND] - v
+        if abs(r) < best_r:
+            best_v, best_r = v, abs(r)
         if abs(r) <= FIXED_POINT_TOL + 1e-8 * abs(v):
             return v, True
         slope = res[_R_SENS] - 1.0
@@ -384,14 +389,17 @@ def _fixed_point(table, mech, grid, v, res):
                 continue
         v = v + r  # the map's own step
         prescribed_cycle(table, mech, grid, v, res)
-    return v, False
+    prescribed_cycle(table, mech, grid, best_v, res)
+    return best_v, best_r <= loose
 
 
 @njit(cache=True)
 def prescribed_run(table, mech, grid, tol, floor, min_cycles, max_cycles, res, ext, hist, starts):
     """The settled cycle of the prescribed curve `table` and the run from rest into it.
 
-    The settled cycle is the fixed point v* of the cycle map (`_fixed_point`, from rest).
+    The settled cycle is the fixed point v* of the cycle map (`_fixed_point`, from rest, and
+    if that fails from the approach's last start velocity; accepted within tol [m/s] where
+    the map's jitter stops Newton).
     The run from rest (start velocity 0) then goes on until its start velocity is within
     floor x |v*| + tol [m/s] of v* and min_cycles are run (the from-rest figures' cycles are
     all computed), or max_cycles are run; should it settle (steps below tol) elsewhere, v*
@@ -402,7 +410,7 @@ def prescribed_run(table, mech, grid, tol, floor, min_cycles, max_cycles, res, e
     each cycle run (starts[0] = 0). Returns (cycles run, v*, whether the fixed point was
     found)."""
     _start_extremes(ext)
-    v_star, found = _fixed_point(table, mech, grid, 0.0, res)
+    v_star, found = _fixed_point(table, mech, grid, 0.0, tol, res)
     v0 = 0.0
     starts[0] = 0.0
     n = 0
@@ -415,9 +423,11 @@ def prescribed_run(table, mech, grid, tol, floor, min_cycles, max_cycles, res, e
             if n >= min_cycles or abs(v1 - v0) <= tol:  # the rest repeats the settled cycle
                 break
         elif abs(v1 - v0) <= tol:  # settled, but not at v*: another fixed point
-            v_star, found = _fixed_point(table, mech, grid, v1, res)
+            v_star, found = _fixed_point(table, mech, grid, v1, tol, res)
             break
         v0 = v1
+    if not found:  # Newton from rest did not converge: again, from where the approach got to
+        v_star, found = _fixed_point(table, mech, grid, starts[n], tol, res)
     prescribed_cycle(table, mech, grid, v_star, res)
     _fold(res, ext, hist, max_cycles + 1)
     return n, v_star, found
