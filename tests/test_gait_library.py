@@ -4,8 +4,8 @@ bound, and warm-starts a short run onto the study's answer; `optimize_gait.py ch
 
 import json
 import subprocess
-import zlib
 import sys
+import zlib
 from pathlib import Path
 
 import numpy as np
