@@ -378,6 +378,7 @@ class StartedGait(CurveFace):
 
     gait: Gait
     startup: tuple = ()
+    edges: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         for k, g in enumerate(self.startup):
@@ -390,7 +391,8 @@ class StartedGait(CurveFace):
                     f"start-up cycle {k + 1} starts at {g.start[0]!r} rad, not at the gait's {self.gait.start[0]!r} rad"
                 )
         lengths = [g.period for g in self.startup]
-        object.__setattr__(self, "_edges", np.concatenate([[0.0], np.cumsum(lengths)]))
+        # the start-up cycles' start times and the gait's first start [s]
+        object.__setattr__(self, "edges", np.concatenate([[0.0], np.cumsum(lengths)]))
 
     @property
     def period(self) -> float:
@@ -412,7 +414,7 @@ class StartedGait(CurveFace):
     def cycle_edges(self, cycles: int) -> np.ndarray:
         """(cycles + 1,) the start times [s] of the first `cycles` cycles and the end of the last."""
         k = len(self.startup)
-        head = self._edges[: min(cycles, k) + 1]  # type: ignore[attr-defined]
+        head = self.edges[: min(cycles, k) + 1]
         tail = head[-1] + self.gait.period * np.arange(1, max(cycles - k, 0) + 1)
         return np.concatenate([head, tail])
 
@@ -422,7 +424,7 @@ class StartedGait(CurveFace):
 
     def reference(self, t: ArrayLike) -> tuple[Value, Value, Value]:
         """(angle, rate, acceleration) at t [s]: the start-up cycle running at t, then the gait."""
-        edges = self._edges  # type: ignore[attr-defined]
+        edges = self.edges
         if isinstance(t, float):
             for k, g in enumerate(self.startup):
                 if t < edges[k + 1]:
@@ -440,13 +442,14 @@ class StartedGait(CurveFace):
 
     def phase(self, t: ArrayLike) -> int | NDArray[np.int_]:
         """The phase (eq8) of the cycle running at t."""
-        edges = self._edges  # type: ignore[attr-defined]
-        if np.ndim(t) == 0:
+        times = np.asarray(t, dtype=float)
+        if times.ndim == 0:
+            at = float(times)
             for k, g in enumerate(self.startup):
-                if float(t) < edges[k + 1]:  # type: ignore[arg-type]
-                    return g.phase(float(t) - edges[k])  # type: ignore[arg-type]
-            return self.gait.phase(float(t) - edges[-1])  # type: ignore[arg-type]
-        return np.array([self.phase(float(v)) for v in np.asarray(t)])
+                if at < self.edges[k + 1]:
+                    return g.phase(at - self.edges[k])
+            return self.gait.phase(at - self.edges[-1])
+        return np.array([self.phase(float(v)) for v in times.ravel()]).reshape(times.shape)
 
     def to_dict(self) -> dict:
         """The gait's record plus "startup": [cycle parameters, ...]."""
