@@ -98,8 +98,9 @@ class TrackingLaw:
         damping_ratio: zeta [-], > 0.
         torque_limit_Nm: |u| bound [N m], or None for none (`torque_limit`: its old name,
             DeprecationWarning).
-        motor: with torque_limit_Nm as its stall torque, the motor's torque-speed line and
-            slew limit on u (`pd_mujoco.motor.Motor`), or None (the bound alone).
+        motor: with torque_limit_Nm as its stall torque, the motor's torque-speed line, slew
+            limit and rotor, applied to its own torque u + J_r v (`pd_mujoco.motor.Motor`),
+            or None (the bound alone, on u).
         hold: the interval [s] over which u is held (zero-order hold), >= 0; 0: the law is
             evaluated continuously. With hold > 0 the feedforward is the reference's mean
             acceleration over [t, t + hold] (module docstring).
@@ -281,7 +282,7 @@ def run_cycles(
             curve's start (angle and rate) with the base at rest.
         on_step: progress callback (done, total) in steps (the exact engine counts
             0.5 ms of simulated time as a step, and may report a step more than once).
-        motor: the motor whose torque-speed line and slew limit the law applies, with
+        motor: the motor whose torque-speed line, slew limit and rotor the law applies, with
             torque_limit_Nm as its stall torque (tracked gaits; `TrackingLaw`).
 
     Returns:
