@@ -137,6 +137,25 @@ CASES = [
     ("optimize_gait", ["--periods", "0"], "--periods"),
     ("optimize_gait", ["--cycles", "0"], "--cycles = 0"),
     ("optimize_gait", ["--scheduler", "tcp://127.0.0.1:1", "--workers", "1"], "--workers sets the size"),
+    # optimize_gait.py: the motor, the library, and its check and library sub-commands
+    ("optimize_gait", ["--no-load-speed", "0"], "--no-load-speed must be a number > 0, got 0.0"),
+    ("optimize_gait", ["--no-load-speed", "nan"], "nan"),
+    ("optimize_gait", ["--rise-time", "-1"], "--rise-time"),
+    ("optimize_gait", ["--library", "missing"], "--library 'missing' is not a folder"),
+    ("optimize_gait", ["--library", "badlib"], "gait_bad.json"),
+    ("optimize_gait", ["check", "missing.json"], "missing.json"),
+    ("optimize_gait", ["check", "bad.json"], "bad.json"),
+    ("optimize_gait", ["check", "gait_series.json"], "claims no torque_limit_Nm"),
+    ("optimize_gait", ["check", "gait_series.json", "--torque-limit", "-1"], "--torque-limit = -1.0"),
+    ("optimize_gait", ["check", "gait_series.json", "--torque-limit", "0.4", "--mu-scale", "0"], "--mu-scale"),
+    ("optimize_gait", ["check", "gait_series.json", "--torque-limit", "0.4", "--mass-scale", "-1"], "--mass-scale"),
+    ("optimize_gait", ["check", "gait_series.json", "--torque-limit", "0.4", "--rise-time", "-1"], "--rise-time"),
+    ("optimize_gait", ["check", "gait_series.json", "--torque-limit", "0.4", "--cycles", "0"], "--cycles = 0"),
+    ("optimize_gait", ["check", "gait_badstart.json", "--torque-limit", "0.4"], "start-up cycle 1"),
+    ("optimize_gait", ["library", "--out", "new", "good"], "--out 'new' is not a folder"),
+    ("optimize_gait", ["library", "--out", "done", "afile"], "'afile' has no summary.json"),
+    ("optimize_gait", ["library", "--out", "done", "good"], "is not a gait study folder"),
+    ("run_cycle", ["--profile", "gait_badstart.json", "--start", "rest"], "start-up cycle 1"),
     ("run_cycle", ["--start", "sideways"], "--start"),
     ("run_cycle", ["--start", "settled", "--cycles", "1"], "--start settled needs a gait file"),
     ("optimize_gait", ["--out", "done"], "exists"),
@@ -332,6 +351,9 @@ def _setup(folder: Path) -> None:
     (folder / "violent.json").write_text(json.dumps(VIOLENT))
     (folder / "gait_bad.json").write_text(json.dumps({"family": "eq8", "design": "pdc", "parameters": {"P1": 1}}))
     Gait.default("series").save(folder / "gait_series.json")
+    Gait.default("pdc").save(folder / "gait_badstart.json", startup=[{"P1": 1}])
+    (folder / "badlib").mkdir()
+    (folder / "badlib" / "gait_bad.json").write_text(json.dumps({"family": "eq8", "design": "pdc", "parameters": {}}))
     (folder / "bad_run").mkdir()
     (folder / "bad_run" / "summary.json").write_text("{")
     (folder / "home").mkdir()
@@ -407,6 +429,8 @@ def _run_here(script, argv, capsys) -> tuple[int, str]:
 
 
 def _argv(script, args):
+    if script == "optimize_gait" and args[:1] in (["check"], ["library"]):  # sub-commands: no result folder
+        return list(args)
     argv = list(args) if "--out" in args else [*args, *DEFAULT_OUT[script]]
     if script == "run_cycle":
         argv += ["--cycles", "1", "--quiet"] if "--cycles" not in argv else ["--quiet"]

@@ -48,14 +48,14 @@ def test_a_1e9_nudge_keeps_every_optimums_verdict_and_speed(entry):
     a0 = p.assess(p.encode(x))
     assert a0.verdict
     rng = np.random.default_rng(zlib.crc32(entry.path.name.encode()))  # the same nudges every run
-    for _ in range(50 if g.design != "series" else 20):
+    for _ in range(50):
         a = p.assess(p.encode(x * (1 + 1e-9 * rng.uniform(-1, 1, x.size))))
         assert a.verdict
         assert a.speed == pytest.approx(a0.speed, rel=1e-6)
         assert a.result.from_rest_speed_m_per_s == pytest.approx(a0.result.from_rest_speed_m_per_s, rel=1e-6)
 
 
-@pytest.mark.parametrize("entry", [e for e in LIBRARY if e.objective == "settled"], ids=lambda e: e.path.stem)
+@pytest.mark.parametrize("entry", LIBRARY, ids=lambda e: e.path.stem)
 def test_every_optimum_is_feasible_on_every_floor_and_body(entry):
     report = check_gait(entry.gait, P, entry.torque_limit_Nm, _motor(entry), ROBUSTNESS_SET, entry.startup)
     assert report["feasible"], {k: m["violated"] for k, m in report["members"].items()}
