@@ -15,14 +15,35 @@ from ..motor import Motor
 from ..params import Params
 from ..targets.curves import peak_acceleration
 from ..targets.gait import DEFAULT_KNOTS, Gait
+from .gait_eval import GaitResult
 from .problem import CONSTRAINT_NAMES, ROBUSTNESS_SET, VERDICT_TOLERANCE, GaitProblem, member_label, member_params
 from .startup import StartUp, startup_figures
 
-__all__ = ["check_gait", "check_table"]
+__all__ = ["check_gait", "check_table", "member_figures"]
 
 
 def _clean(v):
     return v if not isinstance(v, float) or math.isfinite(v) else None
+
+
+def member_figures(problem: GaitProblem, r: GaitResult, accel: float, params: Params) -> dict:
+    """One floor and body's figures of a gait under the problem's rules (strict JSON): its
+    evaluation `r` at `params` (accel: the curve's peak acceleration [rad/s^2]) -> speeds
+    [m/s], spectral radius, observed contraction, cycles to 99 %, stall torque the motor's
+    line needs and peak torque [N m], the constraint values and the verdict ("feasible":
+    every constraint within `VERDICT_TOLERANCE`)."""
+    g = problem.constraint_values(r, accel, params)
+    return {
+        "speed_m_per_s": r.speed_m_per_s,
+        "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
+        "spectral_radius": _clean(r.dominant_multiplier),
+        "observed_contraction": _clean(r.observed_contraction),
+        "cycles_to_99": r.cycles_to_99,
+        "stall_torque_Nm": r.from_rest_stall_torque_Nm,
+        "peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        "feasible": all(v <= VERDICT_TOLERANCE for v in g),
+        "constraints": {n: _clean(v) for n, v in zip(CONSTRAINT_NAMES, g)},
+    }
 
 
 def check_gait(
@@ -54,20 +75,10 @@ def check_gait(
     for label, pm in [("nominal", params)] + [(member_label(m), member_params(params, m)) for m in members]:
         r = problem.evaluate(gait.table, pm)
         nominal = r if nominal is None else nominal
-        g = problem._constraints(r, accel, pm)
-        rows[label] = {
-            "feasible": all(v <= VERDICT_TOLERANCE for v in g),
-            "speed_m_per_s": r.speed_m_per_s,
-            "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
-            "spectral_radius": _clean(r.dominant_multiplier),
-            "observed_contraction": _clean(r.observed_contraction),
-            "cycles_to_99": r.cycles_to_99,
-            "peak_torque_Nm": r.from_rest_peak_torque_Nm,
-            "stall_torque_needed_Nm": r.from_rest_stall_torque_Nm,
-            "min_normal_force_N": r.from_rest_min_normal_force_N,
-            "constraints": {n: _clean(v) for n, v in zip(CONSTRAINT_NAMES, g)},
-            "violated": [n for n, v in zip(CONSTRAINT_NAMES, g) if v > VERDICT_TOLERANCE],
-        }
+        row = member_figures(problem, r, accel, pm)
+        row["min_normal_force_N"] = r.from_rest_min_normal_force_N
+        row["violated"] = [n for n, v in row["constraints"].items() if v is None or v > VERDICT_TOLERANCE]
+        rows[label] = row
     assert nominal is not None
     su = startup_figures(gait, nominal, params, torque_limit_Nm, motor, StartUp(tuple(startup)), cycles)
     return {
@@ -100,7 +111,7 @@ def check_table(report: dict) -> str:
             f"{label:<10} {'feasible' if r['feasible'] else 'no':<10} {100 * r['speed_m_per_s']:>8.3f} "
             f"{100 * r['from_rest_speed_m_per_s']:>7.3f} {r['spectral_radius'] or 0:>6.3f} "
             f"{r['observed_contraction'] if r['observed_contraction'] is not None else math.inf:>6.3f} "
-            f"{r['cycles_to_99']:>6d} {r['peak_torque_Nm']:>7.4f} {r['stall_torque_needed_Nm']:>7.4f}  "
+            f"{r['cycles_to_99']:>6d} {r['peak_torque_Nm']:>7.4f} {r['stall_torque_Nm']:>7.4f}  "
             f"{', '.join(r['violated'])}"
         )
     su = report["startup"]

@@ -61,6 +61,7 @@ __all__ = [
     "GaitProblem",
     "Assessment",
     "check_bound",
+    "motor_margins",
     "MIN_NORMAL_FRACTION",
     "THETA_MARGIN",
     "CONTRACTION_LIMIT",
@@ -189,6 +190,24 @@ CONSTRAINT_NAMES = (
     "stability",
     "fixed_point",
 )
+
+
+def motor_margins(
+    torque: float, rate: float | None, normal: float, theta: float, params: Params, bound: float, motor: Motor
+) -> tuple[float, float, float, float]:
+    """The first four constraint values (`CONSTRAINT_NAMES`: torque, torque_rate,
+    normal_force, theta; <= 0 holds) of a run's extremes at the floor and body `params`:
+    torque, the stall torque the motor's line needs [N m], against the bound (the stall
+    torque); rate, the peak |du/dt| [N m/s], against the slew limit (None or no slew
+    limit: -1); normal, the least N [N], against `MIN_NORMAL_FRACTION` of the weight;
+    theta, the largest |theta| [rad], against pi/2 - `THETA_MARGIN`."""
+    slew = motor.slew_limit(bound)
+    return (
+        torque / bound - 1.0,
+        rate / slew - 1.0 if rate is not None and math.isfinite(slew) else -1.0,
+        MIN_NORMAL_FRACTION - normal / ((params.M + params.m) * params.g),
+        theta / (THETA_MAX_LIMIT - THETA_MARGIN) - 1.0,
+    )
 
 
 def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
@@ -375,33 +394,20 @@ class GaitProblem:
         spline_table(x[0], x[1:], table)
         return table, 0.0
 
-    def _constraints(self, r: GaitResult, accel: float, params: Params, relaxed: bool = False) -> tuple:
-        """The constraint values g (`CONSTRAINT_NAMES`) of one result at `params`."""
-        weight = (params.M + params.m) * params.g
-        bound = self.torque_limit_Nm
+    def constraint_values(self, r: GaitResult, accel: float, params: Params, relaxed: bool = False) -> tuple:
+        """The constraint values g (`CONSTRAINT_NAMES`, <= 0 holds) of one result `r` at the
+        floor and body `params`; accel is the curve's peak acceleration [rad/s^2]; relaxed
+        (or the problem's relaxed rules): the settled cycle only."""
+        rate: float | None
         if relaxed or self.rules == "relaxed":  # the settled cycle only
-            torque, normal, theta, speed = (
-                r.peak_torque_Nm,
-                r.min_normal_force_N,
-                r.max_abs_theta_rad,
-                r.peak_motor_speed_rad_per_s,
-            )
-            rate, stability_limit = -1.0, 1.0
+            torque, rate, normal, theta = r.peak_torque_Nm, None, r.min_normal_force_N, r.max_abs_theta_rad
+            speed, stability_limit = r.peak_motor_speed_rad_per_s, 1.0
         else:
-            torque, normal, theta, speed = (
-                r.from_rest_stall_torque_Nm,
-                r.from_rest_min_normal_force_N,
-                r.from_rest_max_abs_theta_rad,
-                r.from_rest_peak_motor_speed_rad_per_s,
-            )
-            slew = self.motor.slew_limit(bound)
-            rate = r.from_rest_peak_torque_rate_Nm_per_s / slew - 1.0 if math.isfinite(slew) else -1.0
-            stability_limit = CONTRACTION_LIMIT
+            torque, rate = r.from_rest_stall_torque_Nm, r.from_rest_peak_torque_rate_Nm_per_s
+            normal, theta = r.from_rest_min_normal_force_N, r.from_rest_max_abs_theta_rad
+            speed, stability_limit = r.from_rest_peak_motor_speed_rad_per_s, CONTRACTION_LIMIT
         return (
-            torque / bound - 1.0,
-            rate,
-            MIN_NORMAL_FRACTION - normal / weight,
-            theta / (THETA_MAX_LIMIT - THETA_MARGIN) - 1.0,
+            *motor_margins(torque, rate, normal, theta, params, self.torque_limit_Nm, self.motor),
             (speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
             (accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
             min(r.stability / stability_limit - 1.0, 1.0) if r.converged else 1.0,
@@ -410,7 +416,7 @@ class GaitProblem:
 
     def _relaxed(self, r: GaitResult, accel: float) -> bool:
         """The relaxed rules: the settled cycle at the nominal floor and body (module docstring)."""
-        return all(v <= 0.0 for v in self._constraints(r, accel, self.params, relaxed=True))
+        return all(v <= 0.0 for v in self.constraint_values(r, accel, self.params, relaxed=True))
 
     def objective_speed(self, r: GaitResult) -> float:
         """The speed the objective maximises [m/s] at one floor and body."""
@@ -430,13 +436,13 @@ class GaitProblem:
             return Assessment(2.0 + bad, False, 1.0 + bad, (math.inf,) * len(CONSTRAINT_NAMES), -math.inf, False, None)
         accel = float(peak_acceleration(table))
         r = self.evaluate(table)
-        g = self._constraints(r, accel, self.params)
+        g = self.constraint_values(r, accel, self.params)
         speed = self.objective_speed(r)
         if all(v <= 0.0 for v in g):  # an infeasible candidate's violation is the nominal's
             for member in self.members():
                 pm = member_params(self.params, member)
                 rm = self.evaluate(table, pm)
-                g = tuple(max(a, b) for a, b in zip(g, self._constraints(rm, accel, pm)))
+                g = tuple(max(a, b) for a, b in zip(g, self.constraint_values(rm, accel, pm)))
                 if self.robust:
                     speed = min(speed, self.objective_speed(rm))
         violation = float(sum(max(v, 0.0) for v in g))

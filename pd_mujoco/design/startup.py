@@ -30,7 +30,6 @@ from ..engines import kernel as K
 from ..motor import Motor
 from ..params import Params
 from ..targets.curves import EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_point, eq8_table, n_pieces, time_scaled
-from ..targets.eq8 import THETA_MAX_LIMIT
 from ..targets.gait import EQ8_BOUNDS, Gait
 from . import cycles as C
 from . import series_cycles as S
@@ -43,6 +42,7 @@ from .gait_eval import (
     mechanics,
     motor_record,
 )
+from .problem import motor_margins
 
 __all__ = [
     "StartUp",
@@ -181,18 +181,18 @@ class StartUp:
         return [g.table for g in self.cycles[:total]] + [gait.table] * max(total - n, 0)
 
 
-def _constraints(fig: CycleFigures, params: Params, motor: Motor, bound: float) -> float:
-    """The summed violation of the gait's rules over a sequence's cycles (0: all hold)."""
-    from .problem import MIN_NORMAL_FRACTION, THETA_MARGIN
-
-    weight = (params.M + params.m) * params.g
-    slew = motor.slew_limit(bound)
-    g = [
-        float(np.max(fig.stall_torque_Nm)) / bound - 1.0,
-        (float(np.max(fig.torque_rate_Nm_per_s)) / slew - 1.0) if math.isfinite(slew) else -1.0,
-        MIN_NORMAL_FRACTION - float(np.min(fig.min_normal_force_N)) / weight,
-        float(np.max(fig.max_abs_theta_rad)) / (THETA_MAX_LIMIT - THETA_MARGIN) - 1.0,
-    ]
+def _violation(fig: CycleFigures, params: Params, motor: Motor, bound: float) -> float:
+    """The summed violation of the gait's motor and body margins (`problem.motor_margins`)
+    over a sequence's cycles (0: all hold)."""
+    g = motor_margins(
+        float(np.max(fig.stall_torque_Nm)),
+        float(np.max(fig.torque_rate_Nm_per_s)),
+        float(np.min(fig.min_normal_force_N)),
+        float(np.max(fig.max_abs_theta_rad)),
+        params,
+        bound,
+        motor,
+    )
     return float(sum(max(v, 0.0) for v in g))
 
 
@@ -237,7 +237,7 @@ def design_startup(
             return 1e3 + bad
         fig = run_sequence(tables + [gait.table] * FOLLOW_CYCLES, gait.design, params, motor)
         err = float(np.max(np.abs(fig.distance_m[STARTUP_CYCLES:] - d_star))) / abs(d_star)
-        return err + 10.0 * _constraints(fig, params, motor, torque_limit_Nm)
+        return err + 10.0 * _violation(fig, params, motor, torque_limit_Nm)
 
     z0 = np.tile((base - lo) / (hi - lo), STARTUP_CYCLES)
     best = cma.fmin2(
@@ -278,6 +278,6 @@ def startup_figures(
             "peak_stall_torque_Nm": float(np.max(fig.stall_torque_Nm)),
         }
         if key == "with":
-            out["feasible"] = _constraints(fig, params, motor, torque_limit_Nm) <= 0.0
+            out["feasible"] = _violation(fig, params, motor, torque_limit_Nm) <= 0.0
     out["first_cycles"] = cycles
     return out

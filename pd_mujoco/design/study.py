@@ -49,6 +49,7 @@ from ..motor import Motor
 from ..params import Params
 from ..targets.curves import peak_acceleration, scaled_vector
 from ..targets.gait import Gait
+from .gait_check import member_figures
 from .gait_eval import GaitResult, evaluate
 from .library import library_starts
 from .mujoco_check import MujocoCheck, mujoco_check
@@ -367,32 +368,27 @@ def run_study(
         "start-ups",
         {key: (design_startup, rep.gait, rep.result, params, key[1], motor) for key, rep in answered.items()},
     )
+    # each answer evaluated on every member of its robustness set, once: for its figures and
+    # for the members' MuJoCo re-runs
+    member_results = {
+        key: {m: problems[key].evaluate(rep.gait.table, member_params(params, m)) for m in problems[key].robust_set}
+        for key, rep in answered.items()
+        if rep.gait is not None
+    }
     runs: dict[tuple, tuple] = {}
     for key, rep in answered.items():
-        assert rep.gait is not None  # answered
         su = startups[key].cycles
         if check:
             runs[key] = (mujoco_check, rep.gait, rep.result, params, key[1], cycles, motor, su)
         if check and check_members:
-            for member in problems[key].robust_set:
-                pm = member_params(params, member)
-                runs[(*key, member)] = (
-                    mujoco_check,
-                    rep.gait,
-                    problems[key].evaluate(rep.gait.table, pm),
-                    pm,
-                    key[1],
-                    cycles,
-                    motor,
-                    su,
-                )
+            for m, result in member_results[key].items():
+                runs[(*key, m)] = (mujoco_check, rep.gait, result, member_params(params, m), key[1], cycles, motor, su)
     checks = _map(client, progress, "MuJoCo checks", runs)
     for (d, u), rep in answers.items():
         lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)])
         if (d, u) in answered:
             assert rep.gait is not None and rep.result is not None  # answered
-            for member in lv.problem.robust_set:
-                lv.members[member_label(member)] = lv.problem.evaluate(rep.gait.table, member_params(params, member))
+            lv.members = {member_label(m): result for m, result in member_results[(d, u)].items()}
             lv.startup = startups[(d, u)]
             lv.startup_figures = startup_figures(rep.gait, rep.result, params, u, motor, lv.startup, cycles)
             lv.check = checks.get((d, u))
@@ -492,23 +488,6 @@ def claims(level: Level) -> dict:
     }
 
 
-def _member_row(problem: GaitProblem, r: GaitResult, accel: float, pm: Params) -> dict:
-    """One robustness member's figures of an optimum: its speeds, stability, cycles to 99 %,
-    stall torque and verdict under the rules at that floor and body."""
-    g = problem._constraints(r, accel, pm)
-    return {
-        "speed_m_per_s": r.speed_m_per_s,
-        "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
-        "spectral_radius": _finite(r.dominant_multiplier),
-        "observed_contraction": _finite(r.observed_contraction),
-        "cycles_to_99": r.cycles_to_99,
-        "stall_torque_Nm": r.from_rest_stall_torque_Nm,
-        "peak_torque_Nm": r.from_rest_peak_torque_Nm,
-        "feasible": all(v <= VERDICT_TOLERANCE for v in g),
-        "constraints": dict(zip(CONSTRAINT_NAMES, g)),
-    }
-
-
 def _best(level: Level) -> dict | None:
     if level.result is None:
         return None
@@ -516,11 +495,11 @@ def _best(level: Level) -> dict | None:
     assert a is not None and level.gait is not None  # a result comes with its assessment and gait
     accel = float(peak_acceleration(level.gait.table))
     params = level.problem.params
-    members = {"nominal": _member_row(level.problem, r, accel, params)}
+    members = {"nominal": member_figures(level.problem, r, accel, params)}
     for member in level.problem.robust_set:
         label = member_label(member)
         if label in level.members:
-            members[label] = _member_row(level.problem, level.members[label], accel, member_params(params, member))
+            members[label] = member_figures(level.problem, level.members[label], accel, member_params(params, member))
     return {
         "objective_speed_m_per_s": a.speed,
         "speed_m_per_s": r.speed_m_per_s,
