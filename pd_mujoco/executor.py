@@ -111,13 +111,16 @@ def dask_client(
 
 
 def _local_cluster(n: int) -> LocalCluster:
-    """A LocalCluster of n single-threaded worker processes that ignore Ctrl-C: a terminal
-    sends it to the whole process group, and the parent, not each worker, ends the run.
+    """A LocalCluster of n single-threaded worker processes that ignore Ctrl-C and SIGTERM: a
+    terminal (or `kill -- -PGID`, or a job runner) sends them to the whole process group,
+    and the parent, not each worker, ends the run (it SIGKILLs the workers, see
+    `_kill_local_workers`). A worker that died of the group's SIGTERM first would have the
+    scheduler log a failed broadcast before the parent's one-line report.
 
     The workers are forked from multiprocessing's fork server (the caller sets
     `distributed.worker.multiprocessing-method` to "forkserver"), which is started here
-    with SIGINT ignored, so every worker inherits it ignored while this process keeps its
-    own Ctrl-C handling throughout (a Ctrl-C while the cluster starts interrupts it). The
+    with SIGINT and SIGTERM ignored, so every worker inherits them ignored while this
+    process keeps its own handling throughout (a Ctrl-C while the cluster starts interrupts it). The
     fork server, and so every worker, writes its stderr to the null device: a worker's own
     log lines (the shutdown after a Ctrl-C makes them complain about the scheduler gone) are
     not shown, while an error in a task reaches the caller through its future and the
@@ -128,7 +131,8 @@ def _local_cluster(n: int) -> LocalCluster:
 
     get_mp_context()  # the fork server's preloads
     main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    stops = (signal.SIGINT, signal.SIGTERM)
+    previous = [signal.signal(s, signal.SIG_IGN) for s in stops] if main else []
     saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
     try:
         os.dup2(devnull, 2)  # the workers' own stderr: see the docstring
@@ -137,8 +141,8 @@ def _local_cluster(n: int) -> LocalCluster:
         os.dup2(saved, 2)
         os.close(saved)
         os.close(devnull)
-        if main:
-            signal.signal(signal.SIGINT, previous)
+        for s, handler in zip(stops, previous):
+            signal.signal(s, handler)
     try:
         # The dashboard on a free port (":0"): several clusters may share one machine.
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0")
