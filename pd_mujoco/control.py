@@ -57,14 +57,12 @@ from __future__ import annotations
 
 import contextlib
 import math
-import warnings
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any, cast
 
 import mujoco
 
 from . import checks
-from .engines import renamed_engine
 from .engines.exact import NORMAL_FORCES
 from .engines.mujoco.model import Robot, build_model
 from .engines.mujoco.run import Controller, simulate_mujoco
@@ -80,8 +78,7 @@ _FloatReference = tuple[float, float, float]
 
 __all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
 
-#: The engines a closed-loop run can use: MuJoCo or the exact stick-slip ODE ("reference",
-#: the old word for "exact", is accepted for one release).
+#: The engines a closed-loop run can use: MuJoCo or the exact stick-slip ODE.
 TRACKING_ENGINES = ("mujoco", "exact")
 #: Simulated time per progress "step" of the exact engine [s].
 _PROGRESS_STEP_S = 5e-4
@@ -291,9 +288,6 @@ def run_cycles(
     torque_limit_Nm = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "run_cycles")
     profile = Profile.designed_for(Params.paper()) if profile is None else check_target(profile, "profile")
     checks.integer(cycles=cycles, minimum=1)
-    engine, note = renamed_engine(engine, "exact")
-    if note:
-        warnings.warn(note, DeprecationWarning, stacklevel=2)
     if engine not in TRACKING_ENGINES:
         raise ValueError(f"engine must be one of {TRACKING_ENGINES}, got {engine!r}")
     if normal_force not in NORMAL_FORCES:

@@ -194,21 +194,3 @@ def test_period_one_orbit_has_the_excitations_mirror_symmetry(normal_force):
     np.testing.assert_allclose(y[half : half + spp, 3], -y[:spp, 3], atol=1e-6)
     progression = (y[2 * spp, 2] - y[0, 2]) / 2
     assert abs(progression) < 1e-6 and np.ptp(y[:, 2]) > 0.01  # it oscillates, in place
-
-
-def test_old_engine_word_reference_is_deprecated_and_maps_per_command():
-    """`reference` meant the kernel in the sweeps and the exact ODE in closed-loop runs."""
-    from pd_mujoco import Params
-    from pd_mujoco.analysis import orbit_diagram
-    from pd_mujoco.control import run_cycles
-    from pd_mujoco.engines import ENGINES, renamed_engine
-
-    assert ENGINES == ("exact", "kernel", "mujoco")
-    assert renamed_engine("kernel", "kernel") == ("kernel", None)
-    with pytest.deprecated_call(match="'kernel'"):
-        old = orbit_diagram("h", [0.7], engine="reference", n_transient=2, n_periods=3)
-    new = orbit_diagram("h", [0.7], engine="kernel", n_transient=2, n_periods=3)
-    np.testing.assert_array_equal(old.sections, new.sections)
-    assert old.settings["engine"] == "kernel"
-    with pytest.deprecated_call(match="'exact'"), pytest.raises(ValueError, match="normal_force"):
-        run_cycles(Params.paper(), None, 1, engine="reference", normal_force="bogus")

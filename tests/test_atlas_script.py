@@ -170,42 +170,8 @@ def test_check_one_point_on_kernel_and_exact_reference(capsys):
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "euler" in err
 
 
-def _old_words(store):
-    """Rewrite a store's attrs as a store written before the engine vocabulary: engine "reference"."""
-    for name in (".zattrs", ".zmetadata"):
-        path = store / name
-        meta = json.loads(path.read_text())
-        attrs = meta if name == ".zattrs" else meta["metadata"][".zattrs"]
-        spec = json.loads(attrs["atlas_spec"])
-        assert spec["engine"] == attrs["settings"]["engine"] == "kernel"
-        spec["engine"] = attrs["settings"]["engine"] = "reference"
-        attrs["atlas_spec"] = json.dumps(spec, sort_keys=True)
-        path.write_text(json.dumps(meta))
-
-
-def test_old_engine_word_is_accepted_with_one_line_and_old_stores_open(capsys, tmp_path):
+def test_the_old_engine_word_reference_is_refused(capsys, tmp_path):
     store = tmp_path / "a.zarr"
-    flags = [
-        "--axis",
-        "h=0.6,1.0",
-        "--transient",
-        "4",
-        "--periods",
-        "8",
-        "--max-periods",
-        "8",
-        "--workers",
-        "1",
-        "--out",
-        str(store),
-    ]
-    rc, out, err = _main(capsys, "run", *flags, "--engine", "reference")
-    assert rc == 0, err
-    lines = [line for line in err.splitlines() if "deprecated" in line]
-    assert len(lines) == 1 and "'kernel'" in lines[0] and "--engine" in lines[0]
-    assert json.loads(open_atlas(store).attrs["atlas_spec"])["engine"] == "kernel"
-    _old_words(store)
-    rc, out, err = _main(capsys, "info", str(store), "--json")
-    assert rc == 0 and json.loads(out)["settings"]["engine"] == "kernel"
-    rc, out, err = _main(capsys, "run", *flags, "--resume")  # the same spec, in today's words: nothing to do
-    assert rc == 0 and "deprecated" not in err, err
+    rc, _, err = _main(capsys, "run", "--axis", "h=0.6,1.0", "--engine", "reference", "--out", str(store))
+    assert rc == 2 and "invalid choice: 'reference'" in err
+    assert not store.exists()

@@ -155,28 +155,9 @@ def test_mujoco_engine_takes_other_contact_settings(tmp_path):
     assert "Euler" in settings["integrator"]
 
 
-def test_old_engine_word_means_the_kernel_with_one_line(tmp_path):
-    common = [
-        "--param",
-        "h",
-        "--start",
-        "0.6",
-        "--stop",
-        "0.9",
-        "--num",
-        "2",
-        "--transient",
-        "3",
-        "--periods",
-        "4",
-        "--no-variants",
-    ]
-    old = _run(*common, "--engine", "reference", "--out", str(tmp_path / "old"))
-    new = _run(*common, "--engine", "kernel", "--out", str(tmp_path / "new"))
-    assert old.returncode == new.returncode == 0, old.stderr
-    lines = [line for line in old.stderr.splitlines() if "deprecated" in line]
-    assert len(lines) == 1 and "'kernel'" in lines[0] and "deprecated" not in new.stderr
-    s = json.loads((tmp_path / "old" / "summary.json").read_text())
-    assert s["settings"]["engine"] == "kernel"
-    a, b = np.load(tmp_path / "old" / "bifurcation.npz"), np.load(tmp_path / "new" / "bifurcation.npz")
-    np.testing.assert_array_equal(a["sections"], b["sections"])
+def test_the_old_engine_word_reference_is_refused(tmp_path):
+    """`--engine reference` (the kernel's word before the engine vocabulary) is gone: the
+    package was never released, so one clear argparse line, exit 2, nothing written."""
+    r = _run("--param", "h", "--num", "2", "--engine", "reference", "--out", str(tmp_path / "old"))
+    assert r.returncode == 2 and "invalid choice: 'reference'" in r.stderr
+    assert not (tmp_path / "old").exists()

@@ -69,8 +69,6 @@ def test_api_reference_covers_every_public_module():
     modules = {"pd_mujoco"}
     for p in (ROOT / "pd_mujoco").rglob("*.py"):
         rel = p.relative_to(ROOT).with_suffix("")
-        if "# one-house shim" in p.read_text():  # a deprecated alias of a moved module
-            continue
         if not any(part.startswith("_") for part in rel.parts[1:]):
             modules.add(".".join(rel.parts))
         elif rel.name == "__init__" and len(rel.parts) > 2:

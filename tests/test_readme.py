@@ -71,10 +71,8 @@ def test_make_targets_exist():
 
 
 def _modules(folder: Path) -> set[str]:
-    """The public, non-shim modules of one package folder (no __init__, no _private)."""
-    return {
-        p.stem for p in folder.glob("*.py") if not p.stem.startswith("_") and "# one-house shim" not in p.read_text()
-    }
+    """The public modules of one package folder (no __init__, no _private)."""
+    return {p.stem for p in folder.glob("*.py") if not p.stem.startswith("_")}
 
 
 def test_the_layout_block_matches_the_tree():

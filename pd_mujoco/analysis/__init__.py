@@ -17,7 +17,7 @@ May import: the base modules, targets, engines, control (data flows params -> ta
 engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 """
 
-from ..engines.sweeps import Case, run_kernel, run_mujoco, run_reference
+from ..engines.sweeps import Case, run_kernel, run_mujoco
 from .bifurcation import (
     PAPER_RANGES,
     PAPER_WINDOWS,
@@ -56,5 +56,4 @@ __all__ = [
     "Case",
     "run_kernel",
     "run_mujoco",
-    "run_reference",
 ]

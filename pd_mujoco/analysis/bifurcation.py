@@ -141,8 +141,7 @@ def orbit_diagram(
         param: one of `SWEEPABLE`.
         values: (V,) finite values, V >= 1, run in this order.
         fixed: the other parameters {name: value}; `param` must not be among them.
-        engine: "kernel" (the compiled kernel) or "mujoco" (mujoco.rollout); the old word
-            "reference" (the kernel) is accepted for one release, with a DeprecationWarning.
+        engine: "kernel" (the compiled kernel) or "mujoco" (mujoco.rollout).
         steps_per_period: the kernel's RK4 steps per period (MuJoCo uses its timestep).
         contact: MuJoCo's contact and solver settings (engine "mujoco" only; default
             `ContactSettings()`: RK4 at 0.5 ms).

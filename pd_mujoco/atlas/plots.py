@@ -8,7 +8,6 @@ import numpy as np
 
 from ..analysis import classify as C
 from ..io import atomic_write
-from .spec import AtlasSpec
 from .store import _fmt, point_labels, select_slice
 
 if TYPE_CHECKING:
@@ -143,7 +142,7 @@ def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, ti
             a.set_xticks(np.arange(len(sl[x])), [_fmt(v) for v in sl[x].values])
         if ycat:
             a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values])
-    settings = AtlasSpec.upgraded(ds.attrs.get("settings", {}))
+    settings = ds.attrs.get("settings", {})
     fig.suptitle(
         title
         or f"{slice_title(ds, sl, x, y)}\n{settings.get('engine', '')} engine, "

@@ -165,9 +165,7 @@ class AtlasSpec:
     Attributes:
         axes: ((name, values), ...) in dimension order; names from `AXES`.
         fixed: {name: value} for parameters no axis sweeps (missing: `DEFAULTS`).
-        engine: "kernel" (the numba kernel) or "mujoco"; the old word "reference" (the kernel)
-            is accepted for one release, with a DeprecationWarning (a stored spec that has it
-            opens without one: `from_dict`).
+        engine: "kernel" (the numba kernel) or "mujoco".
         n_transient: excitation periods discarded before the first block.
         n_periods: periods per classification block (`settle.SettleRules.block`).
         max_periods: the cap on periods after the transient (whole blocks).
@@ -328,17 +326,8 @@ class AtlasSpec:
         d["axes"] = [[n, list(v)] for n, v in self.axes]
         return d
 
-    @staticmethod
-    def upgraded(d: dict) -> dict:
-        """A stored spec dict (`to_dict`) in today's words: a store written before the engine
-        vocabulary (`pd_mujoco.engines.ENGINES`) says engine "reference" for the kernel."""
-        d = dict(d)
-        if d.get("engine") == "reference":
-            d["engine"] = "kernel"
-        return d
-
     @classmethod
     def from_dict(cls, d: dict) -> AtlasSpec:
-        d = cls.upgraded(d)
+        d = dict(d)
         d["axes"] = tuple((n, tuple(v)) for n, v in d["axes"])
         return cls(**d)

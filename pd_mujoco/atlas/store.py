@@ -158,7 +158,7 @@ def _stored_spec(store) -> AtlasSpec:
 
 
 def _check_resume(store, spec: AtlasSpec) -> None:
-    old = AtlasSpec.upgraded(json.loads(open_atlas(store).attrs["atlas_spec"]))
+    old = json.loads(open_atlas(store).attrs["atlas_spec"])
     new = spec.to_dict()
     new = json.loads(json.dumps(new, sort_keys=True))
     for key in sorted(set(old) | set(new)):
@@ -442,7 +442,7 @@ def atlas_info(store: str | Path) -> dict:
         "kind": "atlas",
         "axes": {n: list(v) for n, v in spec.axes},
         "fixed": ds.attrs["fixed"],
-        "settings": AtlasSpec.upgraded(ds.attrs["settings"]),
+        "settings": ds.attrs["settings"],
         "versions": ds.attrs["versions"],
         "points": spec.size,
         "done_points": int(done.sum()),

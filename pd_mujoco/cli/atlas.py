@@ -39,7 +39,7 @@ from pd_mujoco.atlas.spec import AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, parse_ax
 from pd_mujoco.atlas.store import atlas_info, check_intact, claim_store, open_atlas, run_atlas
 from pd_mujoco.cli.exits import EXIT_INTERRUPTED, command, progress_bar, warn
 from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values
-from pd_mujoco.engines import ENGINES, renamed_engine
+from pd_mujoco.engines import ENGINES
 from pd_mujoco.executor import dask_client, scheduler_address
 from pd_mujoco.folders import claim_file
 from pd_mujoco.io import atomic_path
@@ -63,10 +63,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     _settle_arguments(r)
     r.add_argument(
         "--engine",
-        choices=("kernel", "mujoco", "reference"),
+        choices=("kernel", "mujoco"),
         default="kernel",
-        help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
-        "(reference: the old word for kernel, for one release)",
+        help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts",
     )
     r.add_argument("--steps-per-period", type=int, default=None, help="the kernel's RK4 steps per period (default 256)")
     r.add_argument(
@@ -162,13 +161,10 @@ def _spec(args) -> AtlasSpec:
     for _, values in axes:
         points *= len(values)
     checks.in_range("atlas points", points, label="--axis: the grid's points")
-    engine, note = renamed_engine(args.engine, "kernel")
-    if note:
-        warn(PROG, f"--engine {note}")
     return AtlasSpec(
         axes=tuple(axes),
         fixed=fixed,
-        engine=engine,
+        engine=args.engine,
         n_transient=args.transient,
         n_periods=args.periods,
         max_periods=args.max_periods,

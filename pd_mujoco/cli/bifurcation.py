@@ -59,7 +59,6 @@ from pd_mujoco.cli.parsing import (
     name_values,
     warn_renamed_flag,
 )
-from pd_mujoco.engines import renamed_engine
 from pd_mujoco.engines.exact import NORMAL_FORCES
 from pd_mujoco.folders import FolderClaim, claim_folder, staged_folder
 from pd_mujoco.io import atomic_path, atomic_write
@@ -124,10 +123,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--periods", type=int, default=100, help="excitation periods sampled")
     ap.add_argument(
         "--engine",
-        choices=("kernel", "mujoco", "reference"),
+        choices=("kernel", "mujoco"),
         default="kernel",
-        help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts "
-        "(reference: the old word for kernel, for one release)",
+        help="kernel: the numba kernel of the exact model; mujoco: MuJoCo rollouts",
     )
     ap.add_argument("--excitation", choices=("motor_angle", "torque"), default="motor_angle")
     ap.add_argument("--normal-force", choices=NORMAL_FORCES, default="newtonian")
@@ -247,9 +245,6 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
 @command("bifurcation.py")
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
-    args.engine, note = renamed_engine(args.engine, "kernel")
-    if note:
-        warn("bifurcation.py", f"--engine {note}")
     out: Path | FolderClaim = Path(args.out)
     fixed = _fixed(args.fixed)
     omegas = []

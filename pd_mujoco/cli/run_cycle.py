@@ -49,7 +49,6 @@ from pd_mujoco.cli.exits import command, progress_bar, warn
 from pd_mujoco.cli.parsing import OneLineParser, add_name_values, param_overrides
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.design.mujoco_check import rest_state
-from pd_mujoco.engines import renamed_engine
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
@@ -90,9 +89,9 @@ def _parse(argv):
     )
     ap.add_argument(
         "--engine",
-        choices=TRACKING_ENGINES + ("reference",),
+        choices=TRACKING_ENGINES,
         default="mujoco",
-        help="mujoco or exact (the stick-slip ODE; reference: its old word, for one release)",
+        help="mujoco or exact (the stick-slip ODE)",
     )
     ap.add_argument(
         "--normal-force",
@@ -270,9 +269,6 @@ def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
 @command("run_cycle.py")
 def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
-    args.engine, note = renamed_engine(args.engine, "exact")
-    if note:
-        warn("run_cycle.py", f"--engine {note}")
     checks.in_range("--cycles", args.cycles)
     params = param_overrides(args.param)
     profiles = _profiles(args.profile, args.system)

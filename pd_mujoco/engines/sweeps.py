@@ -27,7 +27,6 @@ largest Lyapunov exponent when asked, and whether the base left the floor.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
@@ -42,7 +41,6 @@ from ..targets.excitation import Excitation
 from . import benettin as B
 from . import kernel as K
 from . import kernel_runs as KR
-from . import renamed_engine
 from .exact import NORMAL_FORCES
 from .mujoco.model import ContactSettings, Robot, build_model
 from .mujoco.run import capture_mujoco_warnings, step_times
@@ -51,13 +49,11 @@ __all__ = [
     "Case",
     "SweepRun",
     "run_kernel",
-    "run_reference",
     "run_mujoco",
     "SWEEP_ENGINES",
     "sweep_engine",
     "NORMAL_FORCES",
     "kernel_params",
-    "reference_params",
     "mujoco_steps_per_period",
     "block_advance",
     "Block",
@@ -131,16 +127,8 @@ def kernel_params(case: Case) -> np.ndarray:
     )
 
 
-#: The old name of `kernel_params`, kept for one release.
-reference_params = kernel_params
-
-
 def sweep_engine(engine: str) -> str:
-    """`engine` checked against `SWEEP_ENGINES`; the old word "reference" (the numba kernel
-    here) is accepted for one release with a DeprecationWarning."""
-    engine, note = renamed_engine(engine, "kernel")
-    if note:
-        warnings.warn(note, DeprecationWarning, stacklevel=3)
+    """`engine` checked against `SWEEP_ENGINES`."""
     if engine not in SWEEP_ENGINES:
         raise ValueError(f"engine must be one of {SWEEP_ENGINES}, got {engine!r}")
     return engine
@@ -186,10 +174,6 @@ def run_kernel(
             if progress is not None:
                 progress(sl.stop - sl.start)
         return SweepRun(sections, lyap, n_min < 0, n_min)
-
-
-#: The old name of `run_kernel`, kept for one release.
-run_reference = run_kernel
 
 
 def block_advance(
