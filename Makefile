@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test bench results docs clean
+.PHONY: install run test test-fast lint bench results docs clean
 
 # Rebuilt only when pyproject.toml changes (or .venv is missing).
 $(STAMP): pyproject.toml
@@ -20,6 +20,11 @@ run: install
 
 test: lint
 	MUJOCO_GL=egl $(PY) -m pytest -q -n 2
+
+# The suite without the long end-to-end runs (`@pytest.mark.slow`): under 2 minutes, for the
+# edit-test loop; `make test` runs everything.
+test-fast: install
+	MUJOCO_GL=egl $(PY) -m pytest -q -n 2 -m "not slow"
 
 lint: install
 	$(VENV)/bin/ruff check .

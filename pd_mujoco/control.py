@@ -47,7 +47,7 @@ the held u lies between the torques before and after the step.
 `control_callback` instead installs it as MuJoCo's `mjcb_control`, which MuJoCo calls at
 every RK4 stage (four times per step), each with that stage's state.
 
-The law restates the model's equations (inverted for u); tests/test_control.py holds it to
+The law restates the model's equations (inverted for u); tests/control/test_control.py holds it to
 them: test_stick_law_is_inverse_dynamics_of_eq3 (against `pd_mujoco.engines.exact`'s
 right-hand side), test_slip_law_makes_mujoco_accelerate_as_commanded (against MuJoCo) and
 test_mujoco_and_reference_closed_loops_agree.

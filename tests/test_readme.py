@@ -3,7 +3,7 @@
 - Python blocks are executed as they stand (a fresh interpreter each, in an empty folder).
 - The commands table: `report.py` runs in full on the saved runs (seconds); the other
   scripts are studies of minutes to hours, so each runs with `--help` here (their full
-  runs are tested at small sizes in tests/test_*_script.py and tests/test_cli.py).
+  runs are tested at small sizes in tests/test_*_script.py and tests/cli/test_cli.py).
 - `make run` / `make test` / `make docs`: the targets exist (`make -n`); running them is
   the suite itself. `pip wheel` / `pip install` of the wheel: tests/test_packaging.py.
 - The README stays a front door: at most 150 lines, and its links point at files.

@@ -7,7 +7,7 @@ record).
 
 Deprecated (it goes in the next release): nothing in the package samples a recorded signal;
 the engines take their sections on their own steps (`kernel_runs.run_batch`,
-`sweeps.run_mujoco`), which tests/test_analysis_core.py holds to the recorded runs.
+`sweeps.run_mujoco`), which tests/analysis/test_analysis_core.py holds to the recorded runs.
 """
 
 from __future__ import annotations

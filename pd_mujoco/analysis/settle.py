@@ -30,7 +30,7 @@ block it is decided, in this order, with `SettleRules`:
 
 The driver `settle` works for any system through an `advance` callable (the robot's
 engines: `pd_mujoco.engines.sweeps.block_advance`), so the rules are checked on systems
-with known answers (tests/test_settle.py: a torus of a forced linear oscillator, a damped
+with known answers (tests/analysis/test_settle.py: a torus of a forced linear oscillator, a damped
 spiral).
 """
 

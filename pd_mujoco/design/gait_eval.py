@@ -57,7 +57,7 @@ three more from perturbed start states give the cycle map's Jacobian (forward
 differences), whose largest |eigenvalue| is the dominant multiplier. The motor torque is
 the joint's, k (theta_m - theta) + c (theta_m' - theta'), the motor speed theta_m'.
 
-Held to the exact reference (`simulate_reference`) by tests/test_gait_eval.py: the settled
+Held to the exact reference (`simulate_reference`) by tests/design/test_gait_eval.py: the settled
 cycle from the settled start state on random gaits of every design and family (0.1 % in
 distance and peak torque, and it returns to that start state), the first cycles from
 rest of gaits with a start-up transient (0.1 % per cycle), and at another friction; the

@@ -34,8 +34,8 @@ caught too.
 
 A restatement of `pd_mujoco.engines.exact`'s equations (compiled, for sweeps of thousands of
 runs): held to the exact reference across stick-slip by
-tests/test_analysis_core.py::test_kernel_matches_exact_reference_across_stick_slip and
-to MuJoCo by tests/test_analysis_engines.py."""
+tests/analysis/test_analysis_core.py::test_kernel_matches_exact_reference_across_stick_slip and
+to MuJoCo by tests/analysis/test_analysis_engines.py."""
 
 from __future__ import annotations
 

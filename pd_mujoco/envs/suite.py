@@ -248,7 +248,7 @@ class Locomote(_ProgressTask, _TorqueTask):
         step [m/s], P the mean absolute actuator power |u theta'| over it [W], w the
         energy_weight. Defaults: speed_scale 0.05 m/s, power_scale 1 W, energy_weight 0.2.
         The tracking controller's Eq. 8 gait scores above standing still (u = 0) and far
-        above uniformly random torques (tests/test_suite.py).
+        above uniformly random torques (tests/envs/test_suite.py).
     """
 
     def before_step(self, action: ArrayLike, physics: Physics) -> None:

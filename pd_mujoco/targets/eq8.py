@@ -301,7 +301,7 @@ def stick_ratio(params: Params, theta: ArrayLike, theta_dot: ArrayLike, theta_dd
     and N = (M + m) g - m l (sin(theta) theta'' + cos(theta) theta'^2) the newtonian normal
     force (SPEC Eq. 1); the base stays stuck where the ratio is <= 1. inf where mu N <= 0.
     Vectorised over samples, it restates `pd_mujoco.engines.exact`'s stick-mode D and N:
-    tests/test_profile.py::test_stick_ratio_is_the_references_friction_over_mu_n holds
+    tests/targets/test_profile.py::test_stick_ratio_is_the_references_friction_over_mu_n holds
     it to a reference run.
     """
     m, l = params.m, params.l

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "bifurcation.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "bifurcation.py"
 
 
 def _run(*args):

@@ -14,7 +14,7 @@ from pd_mujoco.envs.physics import Physics, default_torque_limit
 from pd_mujoco.renames import torque_limit_of
 
 P = Params.paper()
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_build_model_writes_the_bound_as_the_torque_actuators_ctrlrange():

@@ -20,7 +20,7 @@ from pd_mujoco.motor import Motor
 from pd_mujoco.params import Params
 from pd_mujoco.targets.gait import Gait
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 P = Params.paper()
 LIBRARY = library()
 

@@ -12,7 +12,7 @@ import pytest
 from pd_mujoco import Params
 from pd_mujoco.viz.render import write_run_video
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 W, H, FPS = 160, 120, 10.0
 
 

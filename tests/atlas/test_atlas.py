@@ -29,7 +29,7 @@ from pd_mujoco.atlas.store import atlas_info, liftoff_shares, open_atlas, point_
 from pd_mujoco.engines.sweeps import block_advance
 from pd_mujoco.executor import dask_client
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "atlas.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "atlas.py"
 DASK = Path(sys.executable).with_name("dask")
 
 #: Small and quick: lift-off (h = 1.5), chaos-free and chaotic corners, both excitations.

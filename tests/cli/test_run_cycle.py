@@ -10,7 +10,7 @@ import pytest
 
 from pd_mujoco.params import PARAM_FIELDS
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "run_cycle.py"
 SYSTEM_KEYS = (
     "cycles",

@@ -1,5 +1,5 @@
 """The suite under its peers' test suites: dm_env's `EnvironmentTestMixin` on every task and
-system, and the two dm_control suite checks (`suite_test.py`) that tests/test_suite.py lacks:
+system, and the two dm_control suite checks (`suite_test.py`) that tests/envs/test_suite.py lacks:
 consecutive observations share no memory, consecutive resets start from different states."""
 
 import numpy as np

@@ -14,7 +14,7 @@ import pytest
 from pd_mujoco.analysis.crossval import CREEP_BOUND_L, SCENARIOS, THETA_BOUND_RAD, symmetric_orbit_creep, x_bound_m
 from pd_mujoco.engines.mujoco.model import ContactSettings
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "crossval.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "crossval.py"
 FIELDS = (
     "max_abs_theta_err_rad",
     "max_abs_x_err_m",

@@ -16,7 +16,7 @@ import pytest
 
 from pd_mujoco.folders import write_marker
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPTS = ROOT / "scripts"
 
 

@@ -28,7 +28,7 @@ from pd_mujoco.params import Params
 from pd_mujoco.targets.eq8 import THETA_MAX_LIMIT
 from pd_mujoco.targets.gait import Gait
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 P = Params.paper()
 
 

@@ -11,7 +11,7 @@ import pytest
 
 from pd_mujoco.atlas.store import open_atlas
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "atlas.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "atlas.py"
 _spec = importlib.util.spec_from_file_location("atlas_script", SCRIPT)
 atlas_script = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(atlas_script)

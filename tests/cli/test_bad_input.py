@@ -28,7 +28,7 @@ from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.targets.gait import Gait
 from pd_mujoco.trajectory import CSV_COLUMNS
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SCRIPTS = ROOT / "scripts"
 VIOLENT = {"P1": 25, "T1": 0.03, "T2": 0.02, "T3": 0.03}  # theta' = 25 rad/s: m l theta'^2 = 9.4 N > (M + m) g
 BIF = ("--transient", "2", "--periods", "2", "--num", "2", "--no-variants")
