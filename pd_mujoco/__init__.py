@@ -14,6 +14,13 @@ from .assets import model_path, profile_path  # noqa: E402
 from .engines.mujoco.model import Robot, build_model  # noqa: E402
 from .params import Params  # noqa: E402
 
-_registration.install()
+
+def _setup_mediapy() -> None:
+    from .viz.media import setup_mediapy
+
+    setup_mediapy()
+
+
+_registration.install(_setup_mediapy)
 
 __all__ = ["Params", "Robot", "build_model", "model_path", "profile_path"]

@@ -22,20 +22,17 @@ Both are post-import hooks (`after_import`, from the top-level `_pd_mujoco_hooks
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 
 from _pd_mujoco_hooks import GYMNASIUM_IDS, after_import, register_gymnasium_ids
 
 __all__ = ["GYMNASIUM_IDS", "register_gymnasium_ids", "after_import", "install"]
 
 
-def _setup_mediapy(_module) -> None:
-    from .viz.media import setup_mediapy
-
-    setup_mediapy()
-
-
-def install() -> None:
-    """The hooks above (`import pd_mujoco` calls this)."""
+def install(setup_mediapy: Callable[[], None]) -> None:
+    """The hooks above (`import pd_mujoco` calls this, with
+    `pd_mujoco.viz.media.setup_mediapy` imported only when mediapy is: a base module imports
+    no wing, so the package hands it in)."""
     after_import("gymnasium", register_gymnasium_ids)
     if os.environ.get("PD_MUJOCO_MEDIAPY", "1") != "0":
-        after_import("mediapy", _setup_mediapy)
+        after_import("mediapy", lambda _module: setup_mediapy())
