@@ -26,8 +26,9 @@ import numpy as np
 
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
 from pd_mujoco.atlas.compute import _settle_runs, compute_chunk, warm_kernel
+from pd_mujoco.atlas.slices import point_labels
 from pd_mujoco.atlas.spec import AXES, LABELS, NUMERIC_AXES, AtlasSpec
-from pd_mujoco.atlas.store import _stored_spec, open_atlas, point_labels
+from pd_mujoco.atlas.store import _stored_spec, open_atlas
 
 
 def label(r) -> str:

@@ -53,6 +53,7 @@ targets -> engines -> control -> analysis / design / atlas -> envs / viz -> cli)
 
 from .compute import compute_chunk, compute_part, engine_check, warm_kernel
 from .plots import plot_shares, plot_slice, slice_title
+from .slices import liftoff_shares, point_labels, select_slice
 from .spec import (
     AXES,
     CATEGORICAL_AXES,
@@ -72,11 +73,8 @@ from .store import (
     check_intact,
     check_store,
     claim_store,
-    liftoff_shares,
     open_atlas,
-    point_labels,
     run_atlas,
-    select_slice,
 )
 
 __all__ = [

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..analysis import classify as C
 from ..io import atomic_write
-from .store import _fmt, point_labels, select_slice
+from .slices import axis_value_text, point_labels, select_slice
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -79,7 +79,7 @@ def slice_title(ds: xr.Dataset, sl: xr.Dataset, x: str, y: str) -> str:
     for d in ds["class"].dims:
         if d not in (x, y):
             fixed[d] = sl[d].values.item()
-    return ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items())
+    return ", ".join(f"{k} = {axis_value_text(v)}" for k, v in fixed.items())
 
 
 def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, title: str | None = None) -> dict:
@@ -139,9 +139,9 @@ def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, ti
         a.set_xlabel(_SYMBOLS[x])
         a.set_ylabel(_SYMBOLS[y])
         if xcat:
-            a.set_xticks(np.arange(len(sl[x])), [_fmt(v) for v in sl[x].values])
+            a.set_xticks(np.arange(len(sl[x])), [axis_value_text(v) for v in sl[x].values])
         if ycat:
-            a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values])
+            a.set_yticks(np.arange(len(sl[y])), [axis_value_text(v) for v in sl[y].values])
     settings = ds.attrs.get("settings", {})
     fig.suptitle(
         title
@@ -188,14 +188,16 @@ def plot_shares(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path) -> d
         a.imshow(val, origin="lower", aspect="auto", cmap="magma_r", vmin=0, vmax=1, interpolation="nearest")
         for (i, j), v in np.ndenumerate(val):
             a.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6, color="w" if v > 0.5 else "k")
-        a.set_xticks(np.arange(len(sl[x])), [_fmt(v) for v in sl[x].values], fontsize=7)
-        a.set_yticks(np.arange(len(sl[y])), [_fmt(v) for v in sl[y].values], fontsize=7)
+        a.set_xticks(np.arange(len(sl[x])), [axis_value_text(v) for v in sl[x].values], fontsize=7)
+        a.set_yticks(np.arange(len(sl[y])), [axis_value_text(v) for v in sl[y].values], fontsize=7)
         a.set_xlabel(_SYMBOLS[x])
         a.set_ylabel(_SYMBOLS[y])
         a.set_title(titles[key], fontsize=9)
     over = " x ".join(f"{d} ({len(sl[d])})" for d in rest) or "nothing"
     fixed = {**ds.attrs.get("fixed", {}), **at}
-    fig.suptitle(f"shares over {over}; " + ", ".join(f"{k} = {_fmt(v)}" for k, v in fixed.items()), fontsize=9)
+    fig.suptitle(
+        f"shares over {over}; " + ", ".join(f"{k} = {axis_value_text(v)}" for k, v in fixed.items()), fontsize=9
+    )
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)

@@ -24,8 +24,9 @@ from pd_mujoco.analysis import make_case
 from pd_mujoco.analysis.settle import SettleRules, settle
 from pd_mujoco.atlas.compute import _attractors
 from pd_mujoco.atlas.plots import plot_slice, slice_title
+from pd_mujoco.atlas.slices import liftoff_shares, point_labels, select_slice
 from pd_mujoco.atlas.spec import LABELS, AtlasSpec, parse_axis
-from pd_mujoco.atlas.store import atlas_info, liftoff_shares, open_atlas, point_labels, run_atlas, select_slice
+from pd_mujoco.atlas.store import atlas_info, open_atlas, run_atlas
 from pd_mujoco.engines.sweeps import block_advance
 from pd_mujoco.executor import dask_client
 
