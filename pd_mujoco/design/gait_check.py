@@ -15,8 +15,9 @@ from ..motor import Motor
 from ..params import Params
 from ..targets.curves import peak_acceleration
 from ..targets.gait import DEFAULT_KNOTS, Gait
+from .constraints import VERDICT_TOLERANCE
 from .gait_eval import GaitResult
-from .problem import CONSTRAINT_NAMES, ROBUSTNESS_SET, VERDICT_TOLERANCE, GaitProblem, member_label, member_params
+from .problem import ROBUSTNESS_SET, GaitProblem, ProblemSpec, member_label, member_params
 from .startup import StartUp, startup_figures
 
 __all__ = ["check_gait", "check_table", "member_figures"]
@@ -41,8 +42,8 @@ def member_figures(problem: GaitProblem, r: GaitResult, accel: float, params: Pa
         "cycles_to_99": r.cycles_to_99,
         "stall_torque_Nm": r.from_rest_stall_torque_Nm,
         "peak_torque_Nm": r.from_rest_peak_torque_Nm,
-        "feasible": all(v <= VERDICT_TOLERANCE for v in g),
-        "constraints": {n: _clean(v) for n, v in zip(CONSTRAINT_NAMES, g)},
+        "feasible": g.verdict,
+        "constraints": {n: _clean(v) for n, v in g._asdict().items()},
     }
 
 
@@ -59,16 +60,8 @@ def check_gait(
     "motor", "members": {label: figures}, "startup": figures from rest with and without the
     start-up (nominal)}."""
     knots = len(gait.parameters["knots"]) if gait.family == "spline" else DEFAULT_KNOTS
-    problem = GaitProblem(
-        params,
-        gait.design,
-        gait.family,
-        torque_limit_Nm,
-        knots=knots,
-        motor=motor,
-        robust_set=tuple(members),
-        cycles=cycles,
-    )
+    spec = ProblemSpec(params, gait.family, knots=knots, motor=motor, robust_set=tuple(members), cycles=cycles)
+    problem = spec.build(gait.design, torque_limit_Nm)
     accel = float(peak_acceleration(gait.table))
     rows = {}
     nominal = None
@@ -77,7 +70,7 @@ def check_gait(
         nominal = r if nominal is None else nominal
         row = member_figures(problem, r, accel, pm)
         row["min_normal_force_N"] = r.from_rest_min_normal_force_N
-        row["violated"] = [n for n, v in row["constraints"].items() if v is None or v > VERDICT_TOLERANCE]
+        row["violated"] = problem.constraint_values(r, accel, pm).violated()
         rows[label] = row
     assert nominal is not None
     su = startup_figures(gait, nominal, params, torque_limit_Nm, motor, StartUp(tuple(startup)), cycles)

@@ -70,10 +70,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..engines import kernel as K
 from ..motor import Motor
 from ..params import Params
-from ..targets.curves import TABLE_PERIOD, curve_point, time_scaled
+from ..targets.curves import TABLE_PERIOD, curve_point
 from ..targets.gait import Gait, design_params
 from .cycles import (
     _F_MAX_TH,
@@ -114,7 +113,7 @@ from .cycles import (
     VELOCITY_TOL,
     prescribed_run,
 )
-from .series_cycles import SERIES_DISTANCE_FLOOR, SERIES_MAX_DTAU, series_evaluate
+from .series_eval import series_run
 
 __all__ = [
     "GaitResult",
@@ -128,7 +127,6 @@ __all__ = [
     "OBSERVED_FLOOR",
     "SETTLED_SHARE",
     "mechanics",
-    "motor_record",
 ]
 
 
@@ -174,15 +172,6 @@ def cycles_to_settle(distances: np.ndarray, settled: float, share: float = SETTL
     d = np.asarray(distances, dtype=float)
     off = np.nonzero(np.abs(d - settled) > share * abs(settled))[0]
     return 1 if off.size == 0 else int(off[-1]) + 2
-
-
-def motor_record(params: Params, motor: Motor | None) -> np.ndarray:
-    """(2,) the series kernels' motor record (`series_cycles.MOT_*`): 1 / w0 in tau per rad
-    and J_r / (m l^2) (zeros without a motor)."""
-    if motor is None:
-        return np.zeros(2)
-    nd = params.nondimensional()
-    return np.array([nd.rate_to_si(motor.inverse_no_load_speed), motor.rotor_inertia_kg_m2 / (params.m * params.l**2)])
 
 
 def mechanics(params: Params, design: str, motor: Motor | None = None) -> np.ndarray:
@@ -410,71 +399,19 @@ def evaluate_table(
             from_rest_cycles,
             grid,
         )
-    return _series(table, params, motor, steps, max_cycles, from_rest_cycles, res, ext, hist)
-
-
-def _series(table, params, motor, steps, max_cycles, from_rest_cycles, res, ext, hist) -> GaitResult:
-    """The series path of `evaluate_table` (module docstring: error control, multipliers)."""
-    nd = params.nondimensional()
-    period = float(table[TABLE_PERIOD])
-    table_tau = time_scaled(table, nd.omega_n)
-    p = K.schedule_params(nd, table_tau)
-    tol = np.array([VELOCITY_TOL, nd.rate_to_tau(VELOCITY_TOL), nd.velocity_to_tau(VELOCITY_TOL)])
-    ystart = np.empty(4)
-    J = np.empty((3, 3))
-    starts = np.zeros((max_cycles + 1, 3))
-    mot = motor_record(params, motor)
-    n = max(int(steps), 2 * math.ceil(table_tau[1] / (2 * SERIES_MAX_DTAU)))
-    cycles, ok, m = series_evaluate(
-        p,
-        n + n % 2,
-        tol,
-        max_cycles,
-        nd.length_to_tau(SERIES_DISTANCE_FLOOR),
-        res,
-        ext,
-        hist,
-        ystart,
-        J,
-        starts,
-        mot,
-    )
-    # back to SI: each figure times its scale (`Nondimensional`)
-    l, torque, force, wn = nd.length_m, nd.torque_Nm, nd.force_N, nd.omega_n
-    for a, i, f in (
-        (res, _R_DIST, l),
-        (res, _R_PEAK_U, torque),
-        (res, _R_ENERGY, torque),
-        (res, _R_POSWORK, torque),
-        (res, _R_MIN_N, force),
-        (res, _R_PEAK_SPEED, wn),
-        (res, _R_BACK, l),
-        (res, _R_MIN_V, nd.speed_m_per_s),
-        (res, _R_STICK, nd.time_s),
-        (ext, _F_PEAK_U, torque),
-        (ext, _F_MIN_N, force),
-        (ext, _F_PEAK_SPEED, wn),
-        (ext, _F_STALL, torque),
-        (ext, _F_SLEW, torque * wn),
-    ):
-        a[i] *= f
-    hist[:, HIST_DIST] *= l
-    hist[:, HIST_PEAK_U] *= torque
-    multipliers = (float(J[2, 2]), float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else math.nan)
-    theta, theta_dot, _, x_dot = nd.state_to_si(*ystart)
-    star = np.array([ystart[0], ystart[1], ystart[3]])
+    run = series_run(table, params, motor, steps, max_cycles, res, ext, hist)
     return _result(
         res,
         ext,
         hist,
         period,
-        (theta, theta_dot, x_dot),
-        (cycles, ok),
-        (params.M + params.m) * params.g,
-        multipliers,
-        np.linalg.norm(starts[: cycles + 1] - star, axis=1),
+        run.start,
+        (run.cycles, run.converged),
+        run.weight,
+        run.multipliers,
+        run.errors,
         from_rest_cycles,
-        m,
+        run.steps,
     )
 
 

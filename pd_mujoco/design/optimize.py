@@ -24,8 +24,9 @@ Fitness = -speed [m/s] for a feasible gait, 1 + the summed relative violations o
 `cma.fmin2` with BIPOP restarts (pycma's own restart machinery) from one start: the
 design's default Eq. 8 gait, that gait stretched to each period of `START_PERIODS` (so
 both the slow and the fast families are started near by design), and any extra starts
-(continuation along the bound). Each search has its own seed and an equal share of the
-evaluation budget; the answer is the best feasible gait any search found, and it is
+(continuation along the bound). Each search (`search_jobs.SearchJob`) has its own seed, a
+`SeedSequence` child of the run's seed that no other search shares, and an equal share of
+the evaluation budget; the answer is the best feasible gait any search found, and it is
 `converged` when the best search and the best one from a different start agree within
 `CONVERGED_TOLERANCE` (1 % for pdc and viscoelastic, 2 % for series). Searches run as tasks on `pd_mujoco.executor`
 (a Dask local cluster or a scheduler): each task is a whole search, so the result does
@@ -51,10 +52,11 @@ from numpy.typing import ArrayLike
 
 from .. import checks
 from ..params import Params
-from ..targets.curves import scaled_vector
 from ..targets.gait import Gait
+from .constraints import CONSTRAINT_NAMES, Assessment
 from .gait_eval import GaitResult
-from .problem import CONSTRAINT_NAMES, CONVERGED_TOLERANCE, START_PERIODS, Assessment, GaitProblem
+from .problem import CONVERGED_TOLERANCE, START_PERIODS, GaitProblem, ProblemSpec
+from .search_jobs import SearchJob, search_jobs
 
 __all__ = [
     "Search",
@@ -62,7 +64,6 @@ __all__ = [
     "maximize_speed",
     "run_searches",
     "speed_cot_front",
-    "start_points",
     "Evaluations",
     "MARK_FITNESS",
     "MARK_FEASIBLE",
@@ -71,7 +72,6 @@ __all__ = [
     "MARK_CONSTRAINTS",
     "MARK_COLUMNS",
     "warm_evaluator",
-    "search_jobs",
     "combine",
     "best_two",
 ]
@@ -86,8 +86,8 @@ def warm_evaluator() -> None:
     from ..targets.gait import DESIGNS
 
     for d in DESIGNS:
-        problem = GaitProblem(Params.paper(), d)
-        _search(problem, problem.start(), 12, 1, "warm-up", 0.2)
+        problem = ProblemSpec(Params.paper()).build(d, 0.45)
+        _search(SearchJob(problem, "warm-up", tuple(problem.start()), 12, 1, 0.2))
 
 
 def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
@@ -95,10 +95,11 @@ def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
 
 
 #: Columns of a `_marks` row: fitness, feasible (0/1), objective speed [m/s], cost of
-#: transport (inf if none), then from `MARK_CONSTRAINTS` on the constraint values g
-#: (`CONSTRAINT_NAMES`); `MARK_COLUMNS` in all.
-MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT, MARK_CONSTRAINTS = range(5)
-MARK_COLUMNS = MARK_CONSTRAINTS + len(CONSTRAINT_NAMES)
+#: transport (inf if none), then the slice `MARK_CONSTRAINTS` of the constraint values g
+#: (`constraints.Constraints` order); `MARK_COLUMNS` in all.
+MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT = range(4)
+MARK_CONSTRAINTS = slice(4, 4 + len(CONSTRAINT_NAMES))
+MARK_COLUMNS = MARK_CONSTRAINTS.stop
 
 
 def _marks(problem: GaitProblem, Z: np.ndarray) -> np.ndarray:
@@ -109,8 +110,8 @@ def _marks(problem: GaitProblem, Z: np.ndarray) -> np.ndarray:
     for i, z in enumerate(Z):
         a = problem.assess(z)
         cot = a.result.cost_of_transport if a.result is not None else math.inf
-        out[i, :MARK_CONSTRAINTS] = a.fitness, a.feasible, a.speed, cot
-        out[i, MARK_CONSTRAINTS:] = a.constraints
+        out[i, [MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT]] = a.fitness, a.feasible, a.speed, cot
+        out[i, MARK_CONSTRAINTS] = a.constraints
     return out
 
 
@@ -169,21 +170,13 @@ class Search:
         return self.best.speed if self.best is not None else -math.inf
 
 
-def _search(
-    problem: GaitProblem,
-    z0,
-    budget: int,
-    seed: int,
-    label: str,
-    sigma0: float,
-    restarts: int = 9,
-    origin: str | None = None,
-) -> Search:
-    """One BIPOP-CMA-ES search from z0: `cma.fmin2` with up to `restarts` restarts (pycma's
-    BIPOP: large-population runs interleaved with small local ones), `budget` evaluations
-    in all; `origin` (default: the label) names the start it descends from."""
+def _search(job: SearchJob) -> Search:
+    """One BIPOP-CMA-ES search (`SearchJob`) from its z0: `cma.fmin2` with up to
+    `job.restarts` restarts (pycma's BIPOP: large-population runs interleaved with small
+    local ones, restart r on seed + r), `job.budget` evaluations in all."""
     import cma
 
+    problem, budget, seed = job.problem, job.budget, job.seed
     np.random.seed(seed)  # BIPOP draws its small runs' step sizes from numpy's global generator
     state: dict[str, Any] = {"n": 0, "z": None, "best": None, "rz": None, "rv": -math.inf}
 
@@ -201,7 +194,7 @@ def _search(
         track(Z, marks)
         return [a.fitness for a in marks]
 
-    z0 = np.clip(np.asarray(z0, dtype=float), 0.0, 1.0)
+    z0 = np.array(job.z0)
     first = problem.assess(z0)
     state["n"] = 1
     track([z0], [first])
@@ -217,14 +210,14 @@ def _search(
         cma.fmin2(
             None,
             z0,
-            sigma0,
+            job.sigma0,
             opts,
-            restarts={"maxrestarts": restarts, "maxfevals": budget - 1},
+            restarts={"maxrestarts": job.restarts, "maxfevals": budget - 1},
             bipop=True,
             parallel_objective=_Budgeted(objective, budget, state),
         )
     return Search(
-        label,
+        job.label,
         seed,
         state["n"],
         state["z"],
@@ -232,7 +225,7 @@ def _search(
         state["rz"],
         state["rv"],
         z0=z0,
-        origin=label if origin is None else origin,
+        origin=job.label if job.origin is None else job.origin,
     )
 
 
@@ -252,44 +245,16 @@ class _Budgeted:
         return fit + [max(fit)] * (len(X) - len(fit))
 
 
-#: Amplitude factors tried, largest first, to fit a stretched start inside the constraints.
-START_AMPLITUDES = (1.0, 0.8, 0.64, 0.5, 0.4, 0.32, 0.25)
-
-
-def start_points(problem: GaitProblem, periods: Sequence[float] = START_PERIODS) -> list[tuple[str, np.ndarray]]:
-    """[(label, unit-box vector)]: the default gait, and that gait stretched in time to each
-    period of `periods` [s], each (the default too) with its angles scaled by the largest
-    factor of `START_AMPLITUDES` that makes it feasible (the least violating one if none
-    does), clipped into the box: a faster swing needs a smaller one under the same bound.
-    Choosing costs up to len(START_AMPLITUDES) evaluations per start, outside the budget."""
-    g = Gait.default(problem.design, problem.family, problem.knots)
-    out = []
-    for label, time in [("default", 1.0)] + [(f"period {T:g} s", T / g.period) for T in periods]:
-        best = None
-        for a in START_AMPLITUDES:
-            z = problem.encode(scaled_vector(problem.family, g.vector(), time=time, amplitude=a))
-            mark = problem.assess(z)
-            if best is None or mark.violation < best[0]:
-                best = (mark.violation, z, a)
-            if mark.feasible:
-                break
-        assert best is not None  # START_AMPLITUDES is not empty
-        out.append((label if best[2] == 1.0 else f"{label}, x {best[2]:g}", best[1]))
-    return out
-
-
 def run_searches(
-    jobs: Sequence[tuple], *, client: Any = None, on_done: Callable[[int, int], object] | None = None
+    jobs: Sequence[SearchJob], *, client: Any = None, on_done: Callable[[int, int], object] | None = None
 ) -> list[Search]:
-    """Run independent searches, each job (problem, z0, budget, seed, label, sigma0,
-    restarts) one task
-    on the Dask `client` (in the caller, in order, if None; on a client the largest budgets
-    start first); returns them in job order.
-    on_done(k, n) is called as each finishes."""
+    """Run independent searches, each `SearchJob` one task on the Dask `client` (in the
+    caller, in order, if None; on a client the largest budgets start first); returns them
+    in job order. on_done(k, n) is called as each finishes."""
     if client is None:
         out: list[Any] = []
         for k, job in enumerate(jobs):
-            out.append(_search(*job))
+            out.append(_search(job))
             if on_done:
                 on_done(k + 1, len(jobs))
         return out
@@ -297,7 +262,7 @@ def run_searches(
 
     # the largest budgets first (their cost is about proportional to it), so that the
     # workers do not wait on one long search at the end
-    futures = [client.submit(_search, *job, pure=False, priority=int(job[2])) for job in jobs]
+    futures = [client.submit(_search, job, pure=False, priority=job.budget) for job in jobs]
     index = {f.key: i for i, f in enumerate(futures)}
     out = [None] * len(jobs)
     for k, f in enumerate(as_completed(futures)):
@@ -335,30 +300,6 @@ def _check_run(budget, seed, workers):
     checks.integer(budget=budget, minimum=1)
     checks.integer(seed=seed, minimum=0)
     checks.integer(workers=workers, minimum=1)
-
-
-def search_jobs(
-    problem: GaitProblem,
-    budget: int,
-    seed: int,
-    *,
-    starts: Sequence[tuple[str, np.ndarray]] = (),
-    periods: Sequence[float] = START_PERIODS,
-    sigma0: float = 0.2,
-    searches: int | None = None,
-    restarts: int = 9,
-) -> list[tuple]:
-    """The jobs of one answer for `run_searches`: one search from each `start_points` entry
-    and each extra (label, z) of `starts`, sharing `budget` evaluations equally; search k's
-    pycma seed is 1000 seed + k + 1 (pycma reads 0 as "unseeded"). `searches` keeps only
-    that many of the start points (the extra starts are always kept); `restarts` is each
-    search's BIPOP restart limit."""
-    points = start_points(problem, periods)
-    if searches is not None:
-        points = points[:searches]
-    points = points + [(label, np.clip(np.asarray(z, dtype=float), 0, 1)) for label, z in starts]
-    share = max(budget // len(points), 1)
-    return [(problem, z, share, 1000 * seed + k + 1, label, sigma0, restarts) for k, (label, z) in enumerate(points)]
 
 
 def _same_start(a: Search, b: Search) -> bool:
@@ -480,7 +421,7 @@ def speed_cot_front(
             out["F"] = np.column_stack(
                 [np.where(np.isfinite(speed), -speed, 1.0), np.where(np.isfinite(cot), np.minimum(cot, 1e3), 1e3)]
             )
-            out["G"] = np.minimum(rows[:, MARK_CONSTRAINTS:], 1e3)
+            out["G"] = np.minimum(rows[:, MARK_CONSTRAINTS], 1e3)
 
     rng = np.random.default_rng(seed)
     first = np.vstack([problem.start(), rng.random((pop_size - 1, problem.dimension))])

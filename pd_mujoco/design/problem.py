@@ -1,32 +1,15 @@
 """The gait design problem: a unit-box vector to a gait, its assessment against the motor
-and the feasibility rules (from rest through the settled cycle, on every floor and body of
-the robustness set), its fitness.
+and the feasibility rules (`pd_mujoco.design.constraints`: from rest through the settled
+cycle, on every floor and body of the robustness set), its fitness.
 
-**The rules** ("margin", the default; SPEC "Gaits a robot can use"). Each constraint is a
-continuous value g (<= 0 holds; `CONSTRAINT_NAMES`), taken over the whole run from rest
-through the settled cycle and, with the robustness set, the worst over its members:
+`ProblemSpec` holds what every problem of a study shares (the robot, the gait family, the
+motor, the objective, the rules, ...) and builds the `GaitProblem` of one design at one
+torque bound (`ProblemSpec.build`): the one place a `GaitProblem` is put together from a
+study's settings.
 
-- torque: the stall torque the motor's torque-speed line needs (`Motor`; the peak |u|
-  with `Motor.unlimited()`) against the bound, which is the motor's stall torque;
-- torque_rate: the peak |du/dt| on the smooth stretches against the motor's slew limit
-  (bound / rise time);
-- normal_force: N >= `MIN_NORMAL_FRACTION` of the static weight (no lift-off);
-- theta: |theta| <= pi/2 - `THETA_MARGIN`;
-- motor_speed, motor_accel: the optional servo boxes (`max_motor_speed`, `max_motor_accel`);
-- stability: the larger of the cycle map's spectral radius at its fixed point and the
-  contraction observed on the approach from rest (`gait_eval.GaitResult.stability`)
-  against `CONTRACTION_LIMIT`;
-- fixed_point: the settled cycle was found (-1) or not (+1).
-
-A search counts a candidate feasible when every g <= 0; a reported gait's **verdict**
-(`Assessment.verdict`) allows `VERDICT_TOLERANCE` on top, so that the search's optimum,
-which sits on its binding constraints, keeps its verdict under a perturbation of 1e-9 (the
-constraints are continuous, so such a change moves them by ~1e-9). No constraint counts
-cycles: the cycles to settle are a figure (`cycles_to_99`), never a rule.
-
-"relaxed": the settled cycle alone at the nominal floor and body (no from-rest extremes,
-no robustness set, stability only below 1): what the searches also keep, so that a
-family the margins exclude is still reported."""
+"relaxed" rules: the settled cycle alone at the nominal floor and body (no from-rest
+extremes, no robustness set, stability only below 1): what the searches also keep, so that
+a family the margins exclude is still reported."""
 
 from __future__ import annotations
 
@@ -43,7 +26,6 @@ from ..motor import Motor
 from ..params import Params
 from ..renames import TORQUE_LIMIT, renamed_keyword
 from ..targets.curves import eq8_table, peak_acceleration, spline_table
-from ..targets.eq8 import THETA_MAX_LIMIT
 from ..targets.gait import (
     DEFAULT_KNOTS,
     EQ8_BOUNDS,
@@ -55,17 +37,13 @@ from ..targets.gait import (
     check_kind,
     holding_torque,
 )
+from .constraints import CONTRACTION_LIMIT, Assessment, Constraints, motor_margins
 from .gait_eval import DEFAULT_GRID, DEFAULT_STEPS, GaitResult, evaluate_table
 
 __all__ = [
     "GaitProblem",
-    "Assessment",
+    "ProblemSpec",
     "check_bound",
-    "motor_margins",
-    "MIN_NORMAL_FRACTION",
-    "THETA_MARGIN",
-    "CONTRACTION_LIMIT",
-    "VERDICT_TOLERANCE",
     "ROBUSTNESS_SET",
     "member_params",
     "member_label",
@@ -80,28 +58,10 @@ __all__ = [
     "DEFAULT_BUDGET",
     "STUDY_BUDGET",
     "TORQUE_SLACK",
-    "CONSTRAINT_NAMES",
     "SERVO_SPEED",
     "SERVO_ACCEL",
     "RULES",
 ]
-
-
-#: Smallest normal force allowed, as a share of the static weight (M + m) g [-].
-MIN_NORMAL_FRACTION = 0.05
-
-
-#: |theta| stays below pi/2 by this margin [rad] (the lever cos(theta) stays >= 0.05).
-THETA_MARGIN = 0.05
-
-
-#: The cycle map must contract at least this fast, spectral radius and observed contraction
-#: alike [-]: within 1 % of the settled state in log(0.01) / log(0.9) = 44 cycles at worst.
-CONTRACTION_LIMIT = 0.9
-
-
-#: What a reported gait's verdict allows beyond the search's limits (each g <= this).
-VERDICT_TOLERANCE = 1e-5
 
 
 #: The floors and bodies every answer must be feasible on besides the nominal one:
@@ -179,37 +139,6 @@ SERVO_SPEED = 10.5
 SERVO_ACCEL = 420.0
 
 
-#: Names of the constraint values g (<= 0 feasible), in `Assessment.constraints` order.
-CONSTRAINT_NAMES = (
-    "torque",
-    "torque_rate",
-    "normal_force",
-    "theta",
-    "motor_speed",
-    "motor_accel",
-    "stability",
-    "fixed_point",
-)
-
-
-def motor_margins(
-    torque: float, rate: float | None, normal: float, theta: float, params: Params, bound: float, motor: Motor
-) -> tuple[float, float, float, float]:
-    """The first four constraint values (`CONSTRAINT_NAMES`: torque, torque_rate,
-    normal_force, theta; <= 0 holds) of a run's extremes at the floor and body `params`:
-    torque, the stall torque the motor's line needs [N m], against the bound (the stall
-    torque); rate, the peak |du/dt| [N m/s], against the slew limit (None or no slew
-    limit: -1); normal, the least N [N], against `MIN_NORMAL_FRACTION` of the weight;
-    theta, the largest |theta| [rad], against pi/2 - `THETA_MARGIN`."""
-    slew = motor.slew_limit(bound)
-    return (
-        torque / bound - 1.0,
-        rate / slew - 1.0 if rate is not None and math.isfinite(slew) else -1.0,
-        MIN_NORMAL_FRACTION - normal / ((params.M + params.m) * params.g),
-        theta / (THETA_MAX_LIMIT - THETA_MARGIN) - 1.0,
-    )
-
-
 def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
     """The torque bound [N m] as a float; refuses (ValueError naming it) a non-positive one
     and one no gait can meet: below the torque that holds the pendulum at rest at the
@@ -224,33 +153,6 @@ def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
             f"the pendulum at rest at theta = -{THETA0_MIN} rad alone takes {hold:.4g} N m"
         )
     return limit
-
-
-@dataclass(frozen=True)
-class Assessment:
-    """One evaluated candidate: its fitness (lower is better), feasibility for the search
-    (every g <= 0; module docstring), the summed relative constraint violation, the
-    constraint values g (`CONSTRAINT_NAMES`; the worst over the robustness set), the
-    objective's speed [m/s] (the worst over the set with `robust`), feasibility under the
-    relaxed rules, and the evaluator's result at the nominal floor and body (None if the
-    curve itself is invalid)."""
-
-    fitness: float
-    feasible: bool
-    violation: float
-    constraints: tuple
-    speed: float
-    relaxed_feasible: bool
-    result: GaitResult | None
-
-    @property
-    def verdict(self) -> bool:
-        """A reported gait's verdict: every constraint within `VERDICT_TOLERANCE`."""
-        return all(v <= VERDICT_TOLERANCE for v in self.constraints)
-
-    def active(self, within: float = 0.01) -> list[str]:
-        """The constraints within `within` of their limits (g > -within), by name: what binds."""
-        return [n for n, g in zip(CONSTRAINT_NAMES, self.constraints) if n != "fixed_point" and g > -within]
 
 
 @dataclass(frozen=True)
@@ -394,8 +296,8 @@ class GaitProblem:
         spline_table(x[0], x[1:], table)
         return table, 0.0
 
-    def constraint_values(self, r: GaitResult, accel: float, params: Params, relaxed: bool = False) -> tuple:
-        """The constraint values g (`CONSTRAINT_NAMES`, <= 0 holds) of one result `r` at the
+    def constraint_values(self, r: GaitResult, accel: float, params: Params, relaxed: bool = False) -> Constraints:
+        """The constraint values g (`Constraints`, <= 0 holds) of one result `r` at the
         floor and body `params`; accel is the curve's peak acceleration [rad/s^2]; relaxed
         (or the problem's relaxed rules): the settled cycle only."""
         rate: float | None
@@ -406,17 +308,23 @@ class GaitProblem:
             torque, rate = r.from_rest_stall_torque_Nm, r.from_rest_peak_torque_rate_Nm_per_s
             normal, theta = r.from_rest_min_normal_force_N, r.from_rest_max_abs_theta_rad
             speed, stability_limit = r.from_rest_peak_motor_speed_rad_per_s, CONTRACTION_LIMIT
-        return (
-            *motor_margins(torque, rate, normal, theta, params, self.torque_limit_Nm, self.motor),
-            (speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
-            (accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
-            min(r.stability / stability_limit - 1.0, 1.0) if r.converged else 1.0,
-            -1.0 if r.converged else 1.0,
+        g_torque, g_rate, g_normal, g_theta = motor_margins(
+            torque, rate, normal, theta, params, self.torque_limit_Nm, self.motor
+        )
+        return Constraints(
+            torque=float(g_torque),
+            torque_rate=float(g_rate),
+            normal_force=float(g_normal),
+            theta=float(g_theta),
+            motor_speed=float(speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
+            motor_accel=float(accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
+            stability=float(min(r.stability / stability_limit - 1.0, 1.0)) if r.converged else 1.0,
+            fixed_point=-1.0 if r.converged else 1.0,
         )
 
     def _relaxed(self, r: GaitResult, accel: float) -> bool:
         """The relaxed rules: the settled cycle at the nominal floor and body (module docstring)."""
-        return all(v <= 0.0 for v in self.constraint_values(r, accel, self.params, relaxed=True))
+        return self.constraint_values(r, accel, self.params, relaxed=True).feasible
 
     def objective_speed(self, r: GaitResult) -> float:
         """The speed the objective maximises [m/s] at one floor and body."""
@@ -433,23 +341,64 @@ class GaitProblem:
         x = self.decode(z)
         table, bad = self._table(x)
         if bad > 0:
-            return Assessment(2.0 + bad, False, 1.0 + bad, (math.inf,) * len(CONSTRAINT_NAMES), -math.inf, False, None)
+            return Assessment(2.0 + bad, False, 1.0 + bad, Constraints.invalid(), -math.inf, False, None)
         accel = float(peak_acceleration(table))
         r = self.evaluate(table)
         g = self.constraint_values(r, accel, self.params)
         speed = self.objective_speed(r)
-        if all(v <= 0.0 for v in g):  # an infeasible candidate's violation is the nominal's
+        if g.feasible:  # an infeasible candidate's violation is the nominal's
             for member in self.members():
                 pm = member_params(self.params, member)
                 rm = self.evaluate(table, pm)
-                g = tuple(max(a, b) for a, b in zip(g, self.constraint_values(rm, accel, pm)))
+                g = g.worst(self.constraint_values(rm, accel, pm))
                 if self.robust:
                     speed = min(speed, self.objective_speed(rm))
-        violation = float(sum(max(v, 0.0) for v in g))
-        feasible = all(v <= 0.0 for v in g)
-        fitness = -speed if feasible else 1.0 + violation
-        return Assessment(
-            float(fitness), feasible, violation, tuple(float(v) for v in g), float(speed), self._relaxed(r, accel), r
+        fitness = -speed if g.feasible else 1.0 + g.violation
+        return Assessment(float(fitness), g.feasible, g.violation, g, float(speed), self._relaxed(r, accel), r)
+
+
+@dataclass(frozen=True)
+class ProblemSpec:
+    """What every problem of a study shares: all of `GaitProblem` but the design and the
+    torque bound (the fields mean what `GaitProblem`'s do). `build` is where a study, the
+    check command and the warm-up put a `GaitProblem` together."""
+
+    params: Params
+    family: str = "eq8"
+    knots: int = DEFAULT_KNOTS
+    max_motor_speed: float | None = None
+    max_motor_accel: float | None = None
+    objective: str = "settled"
+    cycles: int = FROM_REST_CYCLES
+    robust: bool = False
+    motor: Motor = Motor()
+    robust_set: tuple = ROBUSTNESS_SET
+    rules: str = "margin"
+    grid: int = DEFAULT_GRID
+    steps: int = DEFAULT_STEPS
+
+    def __post_init__(self):
+        object.__setattr__(self, "robust_set", tuple(self.robust_set))
+
+    def build(self, design: str, torque_limit_Nm: float) -> GaitProblem:
+        """The problem of `design` under the bound `torque_limit_Nm` [N m] (validated there:
+        ValueError naming the bad setting)."""
+        return GaitProblem(
+            self.params,
+            design,
+            self.family,
+            torque_limit_Nm,
+            knots=self.knots,
+            max_motor_speed=self.max_motor_speed,
+            max_motor_accel=self.max_motor_accel,
+            objective=self.objective,
+            cycles=self.cycles,
+            robust=self.robust,
+            motor=self.motor,
+            robust_set=self.robust_set,
+            rules=self.rules,
+            grid=self.grid,
+            steps=self.steps,
         )
 
 

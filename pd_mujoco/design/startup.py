@@ -33,6 +33,7 @@ from ..targets.curves import EQ8_FIELDS, EQ8_TABLE_LEN, TABLE_PERIOD, curve_poin
 from ..targets.gait import EQ8_BOUNDS, Gait
 from . import cycles as C
 from . import series_cycles as S
+from .constraints import motor_margins
 from .gait_eval import (
     DEFAULT_GRID,
     DEFAULT_STEPS,
@@ -40,9 +41,8 @@ from .gait_eval import (
     GaitResult,
     cycles_to_settle,
     mechanics,
-    motor_record,
 )
-from .problem import motor_margins
+from .series_eval import motor_record
 
 __all__ = [
     "StartUp",
@@ -182,7 +182,7 @@ class StartUp:
 
 
 def _violation(fig: CycleFigures, params: Params, motor: Motor, bound: float) -> float:
-    """The summed violation of the gait's motor and body margins (`problem.motor_margins`)
+    """The summed violation of the gait's motor and body margins (`constraints.motor_margins`)
     over a sequence's cycles (0: all hold)."""
     g = motor_margins(
         float(np.max(fig.stall_torque_Nm)),

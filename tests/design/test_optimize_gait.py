@@ -9,18 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pd_mujoco.design.constraints import CONTRACTION_LIMIT, MIN_NORMAL_FRACTION, THETA_MARGIN
 from pd_mujoco.design.gait_eval import evaluate
 from pd_mujoco.design.mujoco_check import mujoco_check
 from pd_mujoco.design.optimize import MARK_FITNESS, Evaluations, maximize_speed, speed_cot_front
 from pd_mujoco.design.problem import (
-    CONSTRAINT_NAMES,
-    CONTRACTION_LIMIT,
-    MIN_NORMAL_FRACTION,
     ROBUSTNESS_SET,
     SATURATION_TOLERANCE,
-    THETA_MARGIN,
     TORQUE_SLACK,
     GaitProblem,
+    ProblemSpec,
     member_params,
 )
 from pd_mujoco.motor import Motor
@@ -114,7 +112,7 @@ def test_objectives_and_robustness():
 def test_acceleration_limit_and_box_limits_reported():
     problem = GaitProblem(P, "pdc", max_motor_accel=1.0)  # far below any swing's
     a = problem.assess(problem.start())
-    assert not a.feasible and a.constraints[CONSTRAINT_NAMES.index("motor_accel")] > 0
+    assert not a.feasible and a.constraints.motor_accel > 0
     z = problem.start().copy()
     z[6], z[2], z[5] = 0.0, 1.0, 0.0  # T2 at its floor of 0 (no hold), P1 at its maximum, T1 at its floor
     assert problem.at_box_limit(z) == ["P1=max", "T1=min"] and problem.at_zero(z) == ["T2"]
@@ -246,7 +244,8 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
 
 def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     """A gait file replayed --start rest goes the evaluator's distance cycle by cycle."""
-    from pd_mujoco.design.optimize import combine, run_searches, search_jobs
+    from pd_mujoco.design.optimize import combine, run_searches
+    from pd_mujoco.design.search_jobs import search_jobs
     from pd_mujoco.design.study import Level, claims
 
     problem = GaitProblem(P, "viscoelastic", torque_limit_Nm=0.45)
@@ -291,7 +290,7 @@ def test_study_continues_along_the_bound_both_ways():
     from pd_mujoco.design.optimize import combine
     from pd_mujoco.design.study import REFINE_ROUNDS, REFINED, refine_budget, run_study
 
-    study = run_study(P, ["pdc"], "eq8", [0.45, 0.3], budget=30, seed=0, periods=(0.9,), check=False)
+    study = run_study(ProblemSpec(P), ["pdc"], [0.45, 0.3], budget=30, seed=0, periods=(0.9,), check=False)
     low, high = study.levels["pdc"]
     assert (low.torque_limit_Nm, high.torque_limit_Nm) == (0.3, 0.45)
     assert high.result.speed_m_per_s >= low.result.speed_m_per_s
