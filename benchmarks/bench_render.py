@@ -16,7 +16,9 @@ import mujoco  # noqa: E402
 
 from pd_mujoco import Params  # first: settles MUJOCO_GL before mujoco is imported
 from pd_mujoco.control import run_cycles
-from pd_mujoco.viz.render import TrajectoryRenderer, write_run_video
+from pd_mujoco.engines.setup import RunSetup
+from pd_mujoco.viz.render import TrajectoryRenderer
+from pd_mujoco.viz.video import write_run_video
 
 
 def main() -> None:
@@ -26,7 +28,7 @@ def main() -> None:
     ap.add_argument("--height", type=int, default=480)
     args = ap.parse_args()
     fps = 30.0
-    traj = run_cycles(Params.paper(), cycles=1)
+    traj = run_cycles(RunSetup(Params.paper(), cycles=1))
     traj = traj.window(0.0, (args.frames - 1) / fps)
     for shadows in (True, False):
         with TrajectoryRenderer(traj, width=args.width, height=args.height, shadows=shadows) as r:

@@ -1,4 +1,5 @@
-"""Off-screen rendering of recorded runs: frames, stills (PNG) and videos (mp4).
+"""Off-screen rendering of recorded runs: the frames that `pd_mujoco.viz.video` writes as
+stills (PNG) and videos (mp4).
 
 Everything is drawn from a recorded `Trajectory`, never by re-simulating, so a run of
 either engine (MuJoCo or the reference ODE) can be shown: for each frame time the record is
@@ -8,10 +9,6 @@ keyframe (the record carries no z), and only the kinematics are run.
 The OpenGL backend is settled by `pd_mujoco.viz._gl` before `mujoco` is first imported:
 `MUJOCO_GL=egl` by default (a value the user set is kept), `osmesa` when only libOSMesa is
 installed. When no backend works, making a renderer raises one `RuntimeError` saying so.
-
-Videos are written with mediapy as `pd_mujoco.viz.media.setup_mediapy` sets it up: ffmpeg from
-`PATH` or else the binary that the imageio-ffmpeg wheel ships (no system package needed). Files appear whole or not at
-all (written under a temporary name, then renamed).
 
 Cameras (defined in models/): "track" follows the base at a fixed offset; "side" is fixed.
 Overlays: time [s], the target's phase (when a `pd_mujoco.targets.target.Target` with phases is
@@ -24,7 +21,6 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Iterator
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -33,8 +29,6 @@ import mujoco
 import numpy as np
 
 from ..engines.mujoco.model import Robot, build_model
-from ..io import atomic_path, atomic_write
-from ..runs import RUN_LABELS
 from ..targets.eq8 import PHASES
 from ..targets.target import Target, check_target
 from ..trajectory import Trajectory
@@ -46,16 +40,10 @@ __all__ = [
     "frame_times",
     "check_video_args",
     "render_frames",
-    "write_video",
-    "write_run_video",
-    "write_stills",
-    "SYSTEM_LABELS",
 ]
 
 #: Camera names in the scene.
 CAMERAS = ("track", "side")
-#: Panel labels of the composite, by run label (`pd_mujoco.runs.RUN_LABELS`).
-SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC", "series": "series"}
 #: Base path trace: height above the floor [m], line width [px], colour, most segments.
 #: (Lines, not capsules: 200 capsules in the shadow pass tripled a CPU-Mesa frame's time.)
 _TRACE_Y = -0.05  # in front of the base (cameras look along +y), so it shows
@@ -330,138 +318,3 @@ def render_frames(trajectory: Trajectory, *, fps: float = 30, **view: Any) -> np
     times = frame_times(trajectory.duration, fps, float(trajectory.t[0]))
     with TrajectoryRenderer(trajectory, **view) as r:
         return np.stack([r.frame(t) for t in times])
-
-
-# --- files ------------------------------------------------------------------------------
-def _ensure_ffmpeg():
-    """mediapy, as `pd_mujoco.viz.media.setup_mediapy` sets it up (an ffmpeg it can use)."""
-    from .media import setup_mediapy
-
-    return setup_mediapy()
-
-
-def write_video(frames: Iterable[np.ndarray], path: str | Path, *, fps: float, width: int, height: int) -> Path:
-    """Stream (height, width, 3) uint8 frames into an h264 mp4 at `path`, atomically.
-
-    Args:
-        frames: iterable of images; each must have the given size.
-        path: .mp4 file; written under a temporary name and renamed when complete.
-        fps: frame rate [1/s]. width, height: frame size [px], even.
-
-    Returns:
-        The path written.
-    """
-    check_video_args(path, fps=fps, width=width, height=height)
-    path = Path(path)
-    mediapy = _ensure_ffmpeg()
-    with atomic_path(path) as tmp, mediapy.VideoWriter(tmp, shape=(height, width), fps=fps) as writer:
-        for image in frames:
-            if image.shape != (height, width, 3):
-                raise ValueError(f"frame of shape {image.shape}, expected {(height, width, 3)}")
-            writer.add_image(image)
-    return path
-
-
-def _panel_widths(width: int, n: int) -> list[int]:
-    """Split `width` into n even panel widths (the last takes the remainder)."""
-    each = (width // n) // 2 * 2
-    if each <= 0:
-        raise ValueError(f"width {width} is too small for {n} panels")
-    return [each] * (n - 1) + [width - each * (n - 1)]
-
-
-def write_run_video(
-    trajectories: dict[str, Trajectory],
-    path: str | Path,
-    *,
-    fps: float = 30,
-    width: int = 640,
-    height: int = 480,
-    camera: str = "track",
-    profile: Target | None = None,
-    trace: bool = True,
-    shadows: bool = True,
-) -> Path:
-    """Write an mp4 of one run (one view) or of two systems side by side (labelled panels).
-
-    Args:
-        trajectories: {run label: Trajectory} (`pd_mujoco.runs.RUN_LABELS`: a system, or
-            "series"); one entry -> one view, two -> a composite, in `RUN_LABELS` order
-            (viscoelastic on the left, PDC on the right), each width/2 wide.
-        path: the .mp4 to write (atomically).
-        fps: frame rate [1/s]; the frame count is floor(longest duration * fps) + 1 (a
-            shorter run holds its last pose).
-        width, height: size of the whole video [px], positive and even.
-        camera: "track" or "side".
-        profile: optional `pd_mujoco.targets.target.Target` (its `phase(t)` is overlaid).
-        trace: draw the base's path. shadows: render shadows (slow on a CPU-only Mesa).
-
-    Returns:
-        The path written.
-    """
-    check_video_args(path, fps=fps, width=width, height=height, camera=camera)
-    if not isinstance(trajectories, dict) or not 1 <= len(trajectories) <= 2:
-        raise ValueError(
-            f"trajectories must be a dict of one or two runs, got {type(trajectories).__name__} "
-            f"of {len(trajectories) if hasattr(trajectories, '__len__') else '?'}"
-        )
-    unknown = [s for s in trajectories if s not in RUN_LABELS]
-    if unknown:
-        raise ValueError(f"unknown run label {unknown[0]!r}; known: {RUN_LABELS}")
-    systems = [s for s in RUN_LABELS if s in trajectories]  # viscoelastic on the left, PDC on the right
-    widths = _panel_widths(width, len(systems))
-    t0 = min(float(trajectories[s].t[0]) for s in systems)
-    t1 = max(float(trajectories[s].t[-1]) for s in systems)
-    times = frame_times(t1 - t0, fps, t0)
-    renderers = []
-    try:
-        for system, w in zip(systems, widths):
-            renderers.append(
-                TrajectoryRenderer(
-                    trajectories[system],
-                    width=w,
-                    height=height,
-                    camera=camera,
-                    trace=trace,
-                    profile=profile,
-                    label=SYSTEM_LABELS[system] if len(systems) > 1 else None,
-                    shadows=shadows,
-                )
-            )
-
-        def frames() -> Iterator[np.ndarray]:
-            for t in times:
-                views = [r.frame(t) for r in renderers]
-                yield views[0] if len(views) == 1 else np.concatenate(views, axis=1)
-
-        return write_video(frames(), path, fps=fps, width=width, height=height)
-    finally:
-        for r in renderers:
-            r.close()
-
-
-def write_stills(
-    trajectory: Trajectory, times: Iterable[float], directory: str | Path, *, prefix: str = "still", **view: Any
-) -> list[Path]:
-    """Write PNG stills of a run at the given times [s]; return their paths.
-
-    Files are named `<prefix>_<system>_t<time>s.png` in `directory` (which must exist);
-    each is written atomically. `view` goes to `TrajectoryRenderer`.
-    """
-    directory = Path(directory)
-    if not directory.is_dir() or not os.access(directory, os.W_OK | os.X_OK):
-        raise ValueError(f"cannot write stills into {str(directory)!r}: not an existing writable folder")
-    times = np.atleast_1d(np.asarray(times, dtype=float))
-    t_lo, t_hi = float(trajectory.t[0]), float(trajectory.t[-1])
-    bad = [t for t in times if not (math.isfinite(t) and t_lo <= t <= t_hi)]
-    if bad:
-        raise ValueError(f"still time {bad[0]!r} s is outside the run [{t_lo}, {t_hi}] s")
-    mediapy = _ensure_ffmpeg()
-    paths = []
-    with TrajectoryRenderer(trajectory, **view) as r:
-        for t in times:
-            path = directory / f"{prefix}_{trajectory.system}_t{t:.3f}s.png"
-            image = r.frame(float(t))
-            atomic_write(path, lambda tmp: mediapy.write_image(tmp, image))
-            paths.append(path)
-    return paths

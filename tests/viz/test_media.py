@@ -15,9 +15,10 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.viz.media import ffmpeg_version, fps_mode_args
-from pd_mujoco.viz.render import write_run_video
+from pd_mujoco.viz.video import write_run_video
 
 W, H, FPS = 160, 120, 10.0
 
@@ -27,7 +28,7 @@ def video(tmp_path_factory):
     """(path, frame count) of a 0.8 s Eq. 7 run of the viscoelastic robot, as written by render."""
     p = Params.paper()
     e = Excitation(h=1.0, omega=1.7)
-    run = simulate_mujoco(p, 0.8, inputs=lambda t: e.inputs(t, p), record_every=20)
+    run = simulate_mujoco(RunSetup(p, duration=0.8), inputs=lambda t: e.inputs(t, p), record_every=20)
     path = write_run_video(
         {"viscoelastic": run}, tmp_path_factory.mktemp("media") / "run.mp4", fps=FPS, width=W, height=H, shadows=False
     )

@@ -6,8 +6,10 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.trajectory import Trajectory
-from pd_mujoco.viz.render import TrajectoryRenderer, frame_times, render_frames, write_stills
+from pd_mujoco.viz.render import TrajectoryRenderer, frame_times, render_frames
+from pd_mujoco.viz.video import write_stills
 
 W, H = 160, 120
 
@@ -17,7 +19,7 @@ def swing():
     """A free swing from theta = -pi/3 (no input): the ball crosses from -x to +x of the base."""
     from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
-    return simulate_mujoco(Params.paper(), 0.6, record_every=20)
+    return simulate_mujoco(RunSetup(Params.paper(), duration=0.6), record_every=20)
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.viz.render import write_run_video
+from pd_mujoco.engines.setup import RunSetup
+from pd_mujoco.viz.video import write_run_video
 
 ROOT = Path(__file__).resolve().parents[2]
 W, H, FPS = 160, 120, 10.0
@@ -40,8 +41,8 @@ def runs():
     e = Excitation(h=1.0, omega=1.7)
     inputs = lambda t: e.inputs(t, p)  # noqa: E731
     return {
-        "viscoelastic": simulate_mujoco(p, 0.8, inputs=inputs, record_every=20),
-        "pdc": simulate_mujoco(p, 0.5, system="pdc", record_every=20),
+        "viscoelastic": simulate_mujoco(RunSetup(p, duration=0.8), inputs=inputs, record_every=20),
+        "pdc": simulate_mujoco(RunSetup(p, duration=0.5, system="pdc"), record_every=20),
     }
 
 

@@ -1,0 +1,162 @@
+"""Files of recorded runs: mp4 videos of one run or of two side by side, and PNG stills,
+drawn by `pd_mujoco.viz.render.TrajectoryRenderer`.
+
+Videos are written with mediapy as `pd_mujoco.viz.media.setup_mediapy` sets it up: ffmpeg
+from `PATH` or else the binary that the imageio-ffmpeg wheel ships (no system package
+needed). Files appear whole or not at all (written under a temporary name, then renamed).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..io import atomic_path, atomic_write
+from ..runs import RUN_LABELS
+from ..targets.target import Target
+from ..trajectory import Trajectory
+from .render import TrajectoryRenderer, check_video_args, frame_times
+
+__all__ = ["write_video", "write_run_video", "write_stills", "SYSTEM_LABELS"]
+
+#: Panel labels of the composite, by run label (`pd_mujoco.runs.RUN_LABELS`).
+SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC", "series": "series"}
+
+
+def _ensure_ffmpeg():
+    """mediapy, as `pd_mujoco.viz.media.setup_mediapy` sets it up (an ffmpeg it can use)."""
+    from .media import setup_mediapy
+
+    return setup_mediapy()
+
+
+def write_video(frames: Iterable[np.ndarray], path: str | Path, *, fps: float, width: int, height: int) -> Path:
+    """Stream (height, width, 3) uint8 frames into an h264 mp4 at `path`, atomically.
+
+    Args:
+        frames: iterable of images; each must have the given size.
+        path: .mp4 file; written under a temporary name and renamed when complete.
+        fps: frame rate [1/s]. width, height: frame size [px], even.
+
+    Returns:
+        The path written.
+    """
+    check_video_args(path, fps=fps, width=width, height=height)
+    path = Path(path)
+    mediapy = _ensure_ffmpeg()
+    with atomic_path(path) as tmp, mediapy.VideoWriter(tmp, shape=(height, width), fps=fps) as writer:
+        for image in frames:
+            if image.shape != (height, width, 3):
+                raise ValueError(f"frame of shape {image.shape}, expected {(height, width, 3)}")
+            writer.add_image(image)
+    return path
+
+
+def _panel_widths(width: int, n: int) -> list[int]:
+    """Split `width` into n even panel widths (the last takes the remainder)."""
+    each = (width // n) // 2 * 2
+    if each <= 0:
+        raise ValueError(f"width {width} is too small for {n} panels")
+    return [each] * (n - 1) + [width - each * (n - 1)]
+
+
+def write_run_video(
+    trajectories: dict[str, Trajectory],
+    path: str | Path,
+    *,
+    fps: float = 30,
+    width: int = 640,
+    height: int = 480,
+    camera: str = "track",
+    profile: Target | None = None,
+    trace: bool = True,
+    shadows: bool = True,
+) -> Path:
+    """Write an mp4 of one run (one view) or of two systems side by side (labelled panels).
+
+    Args:
+        trajectories: {run label: Trajectory} (`pd_mujoco.runs.RUN_LABELS`: a system, or
+            "series"); one entry -> one view, two -> a composite, in `RUN_LABELS` order
+            (viscoelastic on the left, PDC on the right), each width/2 wide.
+        path: the .mp4 to write (atomically).
+        fps: frame rate [1/s]; the frame count is floor(longest duration * fps) + 1 (a
+            shorter run holds its last pose).
+        width, height: size of the whole video [px], positive and even.
+        camera: "track" or "side".
+        profile: optional `pd_mujoco.targets.target.Target` (its `phase(t)` is overlaid).
+        trace: draw the base's path. shadows: render shadows (slow on a CPU-only Mesa).
+
+    Returns:
+        The path written.
+    """
+    check_video_args(path, fps=fps, width=width, height=height, camera=camera)
+    if not isinstance(trajectories, dict) or not 1 <= len(trajectories) <= 2:
+        raise ValueError(
+            f"trajectories must be a dict of one or two runs, got {type(trajectories).__name__} "
+            f"of {len(trajectories) if hasattr(trajectories, '__len__') else '?'}"
+        )
+    unknown = [s for s in trajectories if s not in RUN_LABELS]
+    if unknown:
+        raise ValueError(f"unknown run label {unknown[0]!r}; known: {RUN_LABELS}")
+    systems = [s for s in RUN_LABELS if s in trajectories]  # viscoelastic on the left, PDC on the right
+    widths = _panel_widths(width, len(systems))
+    t0 = min(float(trajectories[s].t[0]) for s in systems)
+    t1 = max(float(trajectories[s].t[-1]) for s in systems)
+    times = frame_times(t1 - t0, fps, t0)
+    renderers = []
+    try:
+        for system, w in zip(systems, widths):
+            renderers.append(
+                TrajectoryRenderer(
+                    trajectories[system],
+                    width=w,
+                    height=height,
+                    camera=camera,
+                    trace=trace,
+                    profile=profile,
+                    label=SYSTEM_LABELS[system] if len(systems) > 1 else None,
+                    shadows=shadows,
+                )
+            )
+
+        def frames() -> Iterator[np.ndarray]:
+            for t in times:
+                views = [r.frame(t) for r in renderers]
+                yield views[0] if len(views) == 1 else np.concatenate(views, axis=1)
+
+        return write_video(frames(), path, fps=fps, width=width, height=height)
+    finally:
+        for r in renderers:
+            r.close()
+
+
+def write_stills(
+    trajectory: Trajectory, times: Iterable[float], directory: str | Path, *, prefix: str = "still", **view: Any
+) -> list[Path]:
+    """Write PNG stills of a run at the given times [s]; return their paths.
+
+    Files are named `<prefix>_<system>_t<time>s.png` in `directory` (which must exist);
+    each is written atomically. `view` goes to `TrajectoryRenderer`.
+    """
+    directory = Path(directory)
+    if not directory.is_dir() or not os.access(directory, os.W_OK | os.X_OK):
+        raise ValueError(f"cannot write stills into {str(directory)!r}: not an existing writable folder")
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    t_lo, t_hi = float(trajectory.t[0]), float(trajectory.t[-1])
+    bad = [t for t in times if not (math.isfinite(t) and t_lo <= t <= t_hi)]
+    if bad:
+        raise ValueError(f"still time {bad[0]!r} s is outside the run [{t_lo}, {t_hi}] s")
+    mediapy = _ensure_ffmpeg()
+    paths = []
+    with TrajectoryRenderer(trajectory, **view) as r:
+        for t in times:
+            path = directory / f"{prefix}_{trajectory.system}_t{t:.3f}s.png"
+            image = r.frame(float(t))
+            atomic_write(path, lambda tmp: mediapy.write_image(tmp, image))
+            paths.append(path)
+    return paths
