@@ -1,9 +1,10 @@
 """Run folders: what `scripts/run_cycle.py --out DIR` writes and `scripts/render_video.py
 --run DIR` reads back.
 
-    DIR/summary.json               "params" (M, m, l, g, mu, k, c in SI), "profile" (one
-                                   target record, `Target.to_dict()`, per run label), and
-                                   whatever else the writer adds (metrics, engine, ...)
+    DIR/summary.json               the run's record (`pd_mujoco.studies.section_v.SectionV`,
+                                   written by the command): "params" (M, m, l, g, mu, k, c
+                                   in SI), "profile" (one target record, `Target.to_dict()`,
+                                   per run label), metrics, engine, ...
     DIR/trajectory_<label>.csv     one `Trajectory.to_csv` per run label (`RUN_LABELS`: a
                                    system, or "series" for a series gait on the viscoelastic
                                    model), with the target's theta_d_rad and
@@ -21,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import atomic_write
 from .params import PARAM_FIELDS, SYSTEMS, Params
 from .targets.gait import design_system
 from .targets.records import target_from_dict
@@ -50,12 +50,12 @@ def trajectory_file(label: str) -> str:
     return f"trajectory_{label}.csv"
 
 
-def save_run(directory: str | Path, summary: dict, trajectories: dict, targets: dict) -> None:
-    """Write a run folder's files into the existing folder `directory`.
+def save_run(directory: str | Path, trajectories: dict, targets: dict) -> None:
+    """Write a run folder's trajectories into the existing folder `directory` (its
+    summary.json is the command's record, `pd_mujoco.studies.record.write_summary`).
 
     Args:
         directory: where to write (e.g. the temporary folder of `cli.staged_folder`).
-        summary: the JSON-able summary (NaN refused); it should hold "params" and "profile".
         trajectories: {label: Trajectory}, labels from `RUN_LABELS`, each run on its
             label's model (`label_system`).
         targets: {label: Target} whose angle(t) and velocity(t) [rad, rad/s] are written
@@ -71,7 +71,6 @@ def save_run(directory: str | Path, summary: dict, trajectories: dict, targets: 
             raise ValueError(f"run {label!r} has no target")
         check_target(targets[label], f"targets[{label!r}]")
     directory = Path(directory)
-    atomic_write(directory / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
     for label, traj in trajectories.items():
         target = targets[label]
         traj.to_csv(

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from pd_mujoco import report
 from pd_mujoco.renames import torque_limit_of
+from pd_mujoco.studies.record import load
 
 ROOT = Path(__file__).resolve().parent.parent
 RUNS = sorted(p for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
@@ -42,7 +42,7 @@ def test_mkdocs_build_strict_passes_and_fails_on_a_broken_reference(tmp_path):
     ):
         assert f"usage: {script}" in commands, script  # each parser's own --help, generated
     api = (site / "api" / "index.html").read_text()
-    assert 'id="pd_mujoco.envs.suite.load"' in api and 'id="pd_mujoco.report.build_pages"' in api
+    assert 'id="pd_mujoco.envs.suite.load"' in api and 'id="pd_mujoco.studies.report.build_pages"' in api
     # a broken link in a copy of the docs fails the strict build
     copy = tmp_path / "copy"
     shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns(".venv", ".git", "site", "runs", "__pycache__"))
@@ -239,16 +239,8 @@ def test_report_refuses_a_folder_without_a_run_and_writes_nothing(tmp_path):
     unknown = tmp_path / "unknown"
     unknown.mkdir()
     (unknown / "summary.json").write_text(json.dumps({"kind": "nothing"}))
-    with pytest.raises(ValueError, match="no results page for runs of kind 'nothing'"):
-        report.load_run(unknown)
-
-
-def test_summaries_without_a_kind_are_recognised_by_their_keys(tmp_path):
-    for run in RUNS:
-        name = next(n for n in report.SUMMARY_FILES if (run / n).is_file())
-        s = json.loads((run / name).read_text())
-        kind = s.pop("kind")
-        assert report.kind_of(s, name) == kind
+    with pytest.raises(ValueError, match="declares the unknown kind 'nothing'"):
+        load(unknown)
 
 
 def test_readme_gait_table_is_the_faster_of_both_seeds():

@@ -25,7 +25,7 @@ What the command-line scripts share, so that every script fails the same way.
 - `staged_folder(claim)`: writes the folder whole or not at all.
 - `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
   one-line warnings; `progress_bar`: tqdm on stderr, as lines when that is a file.
-- `json_text(obj)`: strict JSON (a non-finite number is null), for every JSON we write.
+- every summary is written by `pd_mujoco.studies.record.write_summary` (strict JSON).
 - `add_name_values(parser, flag)` and `name_values(flag, items)`: every `NAME=VALUE` flag
   (repeatable, one or more items a use) and its one reader; on it `param_overrides`
   (`--param`: `Params.paper()` changed, within `checks.RANGES`) and
@@ -69,7 +69,6 @@ from .parsing import (
     OneLineParser,
     add_name_values,
     contact_settings,
-    json_text,
     name_values,
     param_overrides,
 )
@@ -94,7 +93,6 @@ __all__ = [
     "note_written",
     "warn",
     "progress_bar",
-    "json_text",
     "EXIT_USAGE",
     "EXIT_INTERRUPTED",
     "EXIT_PIPE",

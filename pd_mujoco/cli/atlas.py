@@ -24,7 +24,6 @@ one line, exit status 130, the chunks written kept for --resume (a new store).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -43,6 +42,8 @@ from pd_mujoco.engines import ENGINES
 from pd_mujoco.executor import dask_client, scheduler_address
 from pd_mujoco.folders import claim_file
 from pd_mujoco.io import atomic_path
+from pd_mujoco.studies.atlas import Atlas
+from pd_mujoco.studies.record import json_text
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -272,7 +273,7 @@ def _plot(args) -> int:
 def _info(args) -> int:
     info = atlas_info(args.store)
     if args.json:
-        print(json.dumps(info, indent=1, allow_nan=False))
+        print(json_text(Atlas.from_dict(info, where=repr(str(args.store)))))
         return 0
     print(
         f"{args.store}: {info['done_points']} of {info['points']} points done "

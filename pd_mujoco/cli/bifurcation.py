@@ -37,9 +37,7 @@ import numpy as np
 from pd_mujoco import checks
 from pd_mujoco.analysis import (
     PAPER_RANGES,
-    PAPER_WINDOWS,
     SWEEPABLE,
-    diagram_windows,
     engine_variants,
     make_case,
     orbit_diagram,
@@ -55,7 +53,6 @@ from pd_mujoco.cli.parsing import (
     OneLineParser,
     add_name_values,
     contact_settings,
-    json_text,
     name_values,
     warn_renamed_flag,
 )
@@ -64,6 +61,8 @@ from pd_mujoco.folders import FolderClaim, claim_folder, staged_folder
 from pd_mujoco.io import atomic_path, atomic_write
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.provenance import provenance
+from pd_mujoco.studies.dynamics import Map, Sweep
+from pd_mujoco.studies.record import write_summary
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -204,28 +203,7 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
             for j, s in enumerate(d.sections[i]):
                 numbers = ["" if d.classes[i]["class"] == DIVERGED else repr(float(x)) for x in s]
                 w.writerow([repr(float(v)), j, *numbers, d.classes[i]["class"], d.classes[i]["period"] or ""])
-    rows = []
-    for i, v in enumerate(d.values):
-        row = {
-            "value": float(v),
-            "class": d.classes[i]["class"],
-            "period": d.classes[i]["period"],
-            "drifting": d.classes[i]["drifting"],
-            "mean_progression_per_period": float(d.progression[i]),
-        }
-        if args.lyapunov:
-            row["lyapunov_exponent"] = float(d.lyapunov[i])
-        rows.append(row)
-    summary = {
-        "kind": "bifurcation",
-        "provenance": provenance("bifurcation.py", argv),
-        "settings": d.settings,
-        "values": rows,
-        "windows": diagram_windows(d),
-        "paper_windows": PAPER_WINDOWS.get(d.param),
-        "variants": variants,
-    }
-    atomic_write(tmp / "summary.json", json_text(summary))  # a diverged value's numbers: null
+    write_summary(tmp, Sweep.of(d, variants, args.lyapunov, provenance("bifurcation.py", argv)))  # diverged: null
     plot_orbit_diagram(d, tmp / "bifurcation.png")
     for v in history_values:
         case = make_case(
@@ -354,16 +332,15 @@ def main(argv: list[str] | None = None) -> int:
             )
             plot_map(res, tmp / "map.png")
             settings = {**kw, "fixed": fixed, "contact": contact and dataclasses.asdict(contact)}
-            summary = {
-                "kind": "bifurcation_map",
-                "provenance": provenance("bifurcation.py", argv),
-                "settings": settings,
-                "h": res["h"].tolist(),
-                "omega": res["omega"].tolist(),
-                "period": res["period"].tolist(),
-                "class": res["classes"].astype(str).tolist(),
-            }
-            atomic_write(tmp / "summary.json", json_text(summary))
+            record = Map(
+                provenance=provenance("bifurcation.py", argv),
+                settings=settings,
+                h=res["h"].tolist(),
+                omega=res["omega"].tolist(),
+                period=res["period"].tolist(),
+                classes=res["classes"].astype(str).tolist(),
+            )
+            write_summary(tmp, record)
         else:
             runs = len(engine_variants(args.engine)) if compare else 1
             with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:

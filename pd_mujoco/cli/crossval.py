@@ -18,7 +18,6 @@ exit status 130. A scenario whose MuJoCo base leaves the floor gets a warning li
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 from pathlib import Path
 
@@ -27,10 +26,11 @@ import matplotlib
 from pd_mujoco import checks
 from pd_mujoco.analysis import crossval
 from pd_mujoco.cli.exits import command, warn
-from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, json_text
+from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings
 from pd_mujoco.folders import claim_folder, staged_folder
-from pd_mujoco.io import atomic_write
 from pd_mujoco.provenance import provenance
+from pd_mujoco.studies.crossval import Crossval
+from pd_mujoco.studies.record import write_summary
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -66,15 +66,8 @@ def main(argv: list[str] | None = None) -> int:
             )
     out = args.out
     with staged_folder(out) as tmp:
-        summary = {
-            "kind": "crossval",
-            "provenance": provenance("crossval.py", argv),
-            "periods": args.periods,
-            "theta_bound_rad": crossval.THETA_BOUND_RAD,
-            "contact": dataclasses.asdict(args.contact),
-            "scenarios": {r.scenario.name: r.summary for r in results},
-        }
-        atomic_write(tmp / "crossval.json", json_text(summary, indent=2) + "\n")
+        record = Crossval.of(results, args.periods, args.contact, provenance("crossval.py", argv))
+        write_summary(tmp, record)
         crossval.plot_crossval(results, tmp / "crossval.png")
     for r in results:
         s = r.summary
@@ -85,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{s['stick_fraction_reference']:.3f}  {'passed' if s['passed'] else 'FAILED'}"
         )
     print(f"wrote {out.path}")
-    return 0 if all(r.summary["passed"] for r in results) else 1
+    return 0 if record.passed else 1
 
 
 if __name__ == "__main__":

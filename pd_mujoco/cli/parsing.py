@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import json
 import math
 import sys
 from collections.abc import Iterable, Iterator
@@ -32,7 +31,6 @@ __all__ = [
     "param_overrides",
     "flag_names",
     "contact_settings",
-    "json_text",
 ]
 
 
@@ -139,21 +137,3 @@ def contact_settings(items: Iterable[str]) -> ContactSettings:
         if not all(math.isfinite(v) for v in numbers):
             raise ValueError(f"--contact {item!r}: {value!r} holds a number that is not finite")
     return dataclasses.replace(base, **changes)
-
-
-def json_text(obj: Any, indent: int | None = 1) -> str:
-    """`obj` as strict JSON (no NaN or Infinity, which JSON does not have): a non-finite
-    number becomes null; numpy scalars and arrays become numbers and lists."""
-    return json.dumps(_strict(obj), indent=indent, allow_nan=False)
-
-
-def _strict(obj):
-    if isinstance(obj, dict):
-        return {k: _strict(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_strict(v) for v in obj]
-    if hasattr(obj, "tolist") and not isinstance(obj, (str, bytes)):  # numpy arrays and scalars
-        return _strict(obj.tolist())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj

@@ -4,7 +4,7 @@
 
 Each RUN_DIR is a folder a script wrote (summary.json, or crossval.json), or a copy of its
 summary and figures (docs/runs/<study>/). Every number on a page comes from a summary,
-with the command, commit, date and machine that produced it (`pd_mujoco.report`). A folder
+with the command, commit, date and machine that produced it (`pd_mujoco.studies.report`). A folder
 that holds no run, or a run no page exists for, ends with one line on stderr and exit
 status 2, before any page is written.
 
@@ -20,10 +20,10 @@ from pathlib import Path
 
 import matplotlib
 
-from pd_mujoco import report
 from pd_mujoco.cli.exits import command
 from pd_mujoco.cli.parsing import OneLineParser
 from pd_mujoco.folders import claim_folder, staged_folder
+from pd_mujoco.studies.report import build_pages, read_runs
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -39,10 +39,10 @@ def _parse(argv):
 @command("report.py")
 def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
-    runs = [report.load_run(d) for d in args.runs]  # refused before the folder is claimed
+    runs = read_runs(args.runs)  # refused before the folder is claimed
     out = claim_folder(args.out, force=args.force)
     with staged_folder(out) as tmp:  # beside --out: the pages' relative links are the same
-        pages = report.build_pages(runs, tmp)
+        pages = build_pages(runs, tmp)
     for p in pages:
         print(f"wrote {Path(args.out) / p.name}")
     return 0

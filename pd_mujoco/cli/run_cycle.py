@@ -39,7 +39,6 @@ import matplotlib
 
 from pd_mujoco import Params, checks
 from pd_mujoco.analysis.metrics import (
-    PAPER_SECTION_V,
     comparison_table,
     motor_torque_and_speed,
     relative_improvements,
@@ -59,6 +58,8 @@ from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.provenance import provenance
 from pd_mujoco.renames import torque_limit_of
 from pd_mujoco.runs import save_run
+from pd_mujoco.studies.record import write_summary
+from pd_mujoco.studies.section_v import SectionV
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.targets.gait import Gait, StartedGait, design_system
 from pd_mujoco.targets.records import target_from_dict
@@ -366,33 +367,32 @@ def main(argv: list[str] | None = None) -> int:
                 f"in all, first at t = {iv[0, 0]:.4g} s (MuJoCo simulated the hops; intervals in summary.json)",
             )
 
-    summary = {
-        "kind": "run_cycle",
-        "provenance": provenance("run_cycle.py", argv),
-        "params": params.as_dict(),
-        "profile": {s: profiles[s].to_dict() for s in systems},
-        "paper": {"note": "the paper's reported Section V values (SPEC table), not ours", **PAPER_SECTION_V},
-        "systems": summaries,
-        "engine": args.engine,
-        "normal_force": args.normal_force,
-        "start": start,
-    }
-    if claimed is not None:
-        s0 = systems[0]
-        summary["claimed"] = claimed
-        summary["replay_vs_claim"] = replay_vs_claim(
+    s0, both = systems[0], set(systems) == set(SYSTEMS)
+    record = SectionV(
+        provenance=provenance("run_cycle.py", argv),
+        params=params.as_dict(),
+        profile={s: profiles[s].to_dict() for s in systems},
+        systems=summaries,
+        engine=args.engine,
+        normal_force=args.normal_force,
+        start=start,
+        claimed=claimed,
+        replay_vs_claim=None
+        if claimed is None
+        else replay_vs_claim(
             claimed,
             summaries[s0]["distance_per_cycle_m"],
             summaries[s0]["max_abs_torque_Nm"],
             start,
             startup=isinstance(profiles[s0], StartedGait),
-        )
-    if set(systems) == set(SYSTEMS):
-        summary["relative_improvements"] = relative_improvements(summaries["viscoelastic"], summaries["pdc"])
-        summary["same_profile"] = profiles["viscoelastic"] == profiles["pdc"]
+        ),
+        relative_improvements=relative_improvements(summaries["viscoelastic"], summaries["pdc"]) if both else None,
+        same_profile=profiles["viscoelastic"] == profiles["pdc"] if both else None,
+    )
 
     with staged_folder(out) as tmp:
-        save_run(tmp, summary, trajs, profiles)
+        save_run(tmp, trajs, profiles)
+        write_summary(tmp, record)
         _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
 
     if video is not None:
@@ -406,9 +406,9 @@ def main(argv: list[str] | None = None) -> int:
 
     if not args.quiet:
         print(comparison_table(summaries))
-        if claimed is not None:
-            print(replay_table(summary["replay_vs_claim"]))
-        if set(systems) == set(SYSTEMS) and summary["same_profile"]:
+        if record.replay_vs_claim is not None:
+            print(replay_table(record.replay_vs_claim))
+        if record.same_profile:
             print(
                 "Both systems ran the same profile: with the newtonian normal force the base's motion depends "
                 "on theta(t) alone, so equal distances are expected; the joint changes torque and energy."

@@ -17,8 +17,8 @@ def test_save_then_load_gives_back_the_records_and_the_profile(tmp_path):
     inputs = lambda t: (0.0, *profile.reference(t)[:2])
     trajs = {s: simulate_reference(params.for_system(s), 0.2, system=s, inputs=inputs, sample_dt=0.01) for s in SYSTEMS}
     summary = {"params": params.as_dict(), "profile": {s: profile.to_dict() for s in SYSTEMS}}
-    save_run(tmp_path, summary, trajs, {s: profile for s in SYSTEMS})
-    assert json.loads((tmp_path / "summary.json").read_text()) == summary
+    (tmp_path / "summary.json").write_text(json.dumps(summary))  # the command's record: params and profile
+    save_run(tmp_path, trajs, {s: profile for s in SYSTEMS})
     loaded, back = load_run(tmp_path)
     assert back == profile
     for s in SYSTEMS:
@@ -47,7 +47,8 @@ def test_a_series_gait_run_reads_back_as_it_was_saved(tmp_path):
     inputs = lambda t: (0.0, *gait.reference(float(t))[:2])  # noqa: E731
     traj = simulate_reference(params, 0.2, inputs=inputs, sample_dt=0.01, theta0=gait.start[0])
     summary = {"params": params.as_dict(), "profile": {"series": gait.to_dict()}}
-    save_run(tmp_path, summary, {"series": traj}, {"series": gait})
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    save_run(tmp_path, {"series": traj}, {"series": gait})
     loaded, back = load_run(tmp_path, ("series",))
     assert back == gait and back.drives == "motor" and list(loaded) == ["series"]
     assert loaded["series"].system == "viscoelastic" and loaded["series"].params == params
@@ -62,5 +63,5 @@ def test_save_run_refuses_a_label_load_run_would_refuse_before_writing(tmp_path,
     params, profile = Params.paper(), Profile(P3=1.1)
     traj = simulate_reference(params.for_system(system), 0.05, system=system, sample_dt=0.01)
     with pytest.raises(ValueError, match=match):
-        save_run(tmp_path, {"params": params.as_dict()}, {label: traj}, {label: profile})
+        save_run(tmp_path, {label: traj}, {label: profile})
     assert list(tmp_path.iterdir()) == []

@@ -1,8 +1,6 @@
 """pd_mujoco.cli: one-line argument errors, result folders claimed before a run and written whole
 or not at all, and the one-line endings of a script (bad input, Ctrl-C)."""
 
-import json
-import math
 import os
 import re
 import signal
@@ -13,7 +11,7 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.cli.exits import progress_bar, run_main
-from pd_mujoco.cli.parsing import OneLineParser, contact_settings, json_text, name_values, param_overrides
+from pd_mujoco.cli.parsing import OneLineParser, contact_settings, name_values, param_overrides
 from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.folders import MARKER, claim_file, claim_folder, is_result_folder, staged_folder
 
@@ -321,14 +319,6 @@ def test_run_main_takes_sigterm_like_ctrl_c_and_a_closed_pipe_quietly(capsys):
         os.dup2(saved, 1)
         os.close(saved)
     assert capsys.readouterr().err == ""
-
-
-def test_json_text_is_strict_and_nulls_what_json_cannot_hold():
-    import numpy as np
-
-    text = json_text({"a": math.nan, "b": [1.5, np.float64(np.inf)], "c": np.arange(2), "d": np.int16(3)})
-    assert json.loads(text) == {"a": None, "b": [1.5, None], "c": [0, 1], "d": 3}
-    assert "NaN" not in text and "Infinity" not in text
 
 
 def test_progress_bar_writes_lines_into_a_file(capsys):

@@ -246,7 +246,8 @@ def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     """A gait file replayed --start rest goes the evaluator's distance cycle by cycle."""
     from pd_mujoco.design.optimize import combine, run_searches
     from pd_mujoco.design.search_jobs import search_jobs
-    from pd_mujoco.design.study import Level, claims
+    from pd_mujoco.design.study import Level
+    from pd_mujoco.studies.gaits.files import claims
 
     problem = GaitProblem(P, "viscoelastic", torque_limit_Nm=0.45)
     rep = combine(problem, run_searches(search_jobs(problem, 2, 0, periods=())))

@@ -1,22 +1,85 @@
-"""A design study written to its folder: summary.json, the gait files, the front table, the
-figures of the speed / cost-of-transport front and of the optimal gaits."""
+"""A gait study written to its folder (`write_study`):
+
+- `summary.json`: the study's record (`pd_mujoco.studies.gaits.GaitStudy`);
+- `gait_<design>_<bound>Nm.json`: each optimum with its claimed figures (`claims`: the
+  settled start state, the evaluator's per-cycle figures from rest, the motor), its start-up
+  cycles ("startup") and provenance, runnable with `run_cycle.py --profile`;
+- `front.csv` / `front.png`: best speed against the torque bound, and speed against cost
+  of transport (with the NSGA-II fronts when asked), the default gaits marked;
+- `gaits.png`: theta(t), motor torque and x(t) of each design's optimum at one bound over
+  its last two settled cycles, from its saturated MuJoCo re-run.
+"""
 
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-from ..io import atomic_path, atomic_write
-from .study import Study, _envelope, _front_rows, claims, gait_file_name, summary
+from ...design.gait_eval import GaitResult
+from ...design.study import Level, Study
+from ...io import atomic_path, atomic_write
+from ..record import write_summary
+from .assembly import envelope, finite, gait_file_name, study_record
 
-__all__ = ["write_study"]
+__all__ = ["write_study", "claims"]
 
 
 _COLOURS = {"pdc": "tab:blue", "viscoelastic": "tab:red", "series": "tab:green"}
+
+
+def claims(level: Level) -> dict:
+    """The figures a gait file carries for `run_cycle.py` to compare a replay with."""
+    r = level.result
+    assert r is not None  # a level with an answer
+    th, w, v = r.start_state
+    return {
+        "torque_limit_Nm": level.torque_limit_Nm,
+        "motor": level.problem.motor.as_dict(),
+        "settled_start_state": {"theta_rad": th, "theta_dot_rad_per_s": w, "x_dot_m_per_s": v},
+        "cycles_to_99": r.cycles_to_99,
+        "spectral_radius": r.dominant_multiplier,
+        "observed_contraction": r.observed_contraction,
+        "settled": {
+            "speed_m_per_s": r.speed_m_per_s,
+            "distance_per_cycle_m": r.distance_per_cycle_m,
+            "peak_torque_Nm": r.peak_torque_Nm,
+        },
+        "from_rest": {
+            "cycles": r.from_rest_cycles,
+            "speed_m_per_s": r.from_rest_speed_m_per_s,
+            "per_cycle_distance_m": list(r.cycle_distances_m),
+            "per_cycle_peak_torque_Nm": list(r.cycle_peak_torques_Nm),
+            "peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        },
+        "from_rest_with_startup": level.startup_figures.get("with"),
+    }
+
+
+def _front_rows(study: Study):
+    for d, levels in study.levels.items():
+        g, r = study.defaults[d]
+        yield {"design": d, "kind": "default_eq8", "torque_limit_Nm": "", **_row(r)}
+        for lv in levels:
+            if lv.result is not None:
+                yield {"design": d, "kind": "best", "torque_limit_Nm": lv.torque_limit_Nm, **_row(lv.result)}
+            for _, fr in lv.front:
+                yield {"design": d, "kind": "front", "torque_limit_Nm": lv.torque_limit_Nm, **_row(fr)}
+
+
+def _row(r: GaitResult) -> dict:
+    return {
+        "speed_m_per_s": r.speed_m_per_s,
+        "from_rest_speed_m_per_s": r.from_rest_speed_m_per_s,
+        "cost_of_transport": finite(r.cost_of_transport),
+        "peak_torque_Nm": r.from_rest_peak_torque_Nm,
+        "distance_per_cycle_m": r.distance_per_cycle_m,
+        "period_s": r.period_s,
+        "energy_per_cycle_J": r.energy_per_cycle_J,
+        "min_normal_force_N": r.from_rest_min_normal_force_N,
+    }
 
 
 def _plot_front(study: Study, path: Path) -> None:
@@ -48,7 +111,7 @@ def _plot_front(study: Study, path: Path) -> None:
             if cots:
                 x, y = zip(*cots)
                 b.plot(x, 100 * np.array(y), "o", color=c, ms=7, label=f"{d}: optimum per bound")
-        env = _envelope(levels)
+        env = envelope(levels)
         if env:
             x, y = zip(*env)
             b.plot(
@@ -118,9 +181,9 @@ def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
 
 def write_study(study: Study, folder: Path, provenance: dict | None = None) -> None:
     """Write the study's files into an existing, empty `folder` (module docstring);
-    `provenance` goes into summary.json."""
+    `provenance` goes into summary.json and each gait file."""
     folder = Path(folder)
-    atomic_write(folder / "summary.json", json.dumps(summary(study, provenance), indent=2, allow_nan=False) + "\n")
+    write_summary(folder, study_record(study, provenance))
     for levels in study.levels.values():
         for lv in levels:
             if lv.gait is not None:

@@ -1,0 +1,19 @@
+"""The studies: one module (or package) per study, each owning its summary record (a
+typed `Record` with `to_dict` / `from_dict`), its result-folder writing and its results
+page. `record` is the base (the kinds, the one strict-JSON writer, `load`), `pages` the
+markdown pieces, `report` the results pages of saved runs.
+
+- `crossval`: MuJoCo against the exact reference (`scripts/crossval.py`);
+- `section_v`: the paper's Section V closed loop (`scripts/run_cycle.py`);
+- `dynamics`: the Section IV sweeps and maps (`scripts/bifurcation.py`);
+- `gaits`: the gait design study (`scripts/optimize_gait.py`);
+- `atlas`: the parameter atlas (`scripts/atlas.py info --json`).
+
+May import: the base modules, targets, engines, control, analysis, design, atlas (data
+flows params -> targets -> engines -> control -> analysis / design / atlas -> studies ->
+envs / viz -> cli); imported by cli only.
+"""
+
+from . import atlas, crossval, dynamics, gaits, section_v  # each registers its record's kind
+
+__all__ = ["atlas", "crossval", "dynamics", "gaits", "section_v"]

@@ -1,0 +1,125 @@
+"""The cross-validation study (`scripts/crossval.py`): its record (`crossval.json`) and its
+results page (crossval.md)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..analysis import crossval
+from .pages import figure, flags, num, provenance_block, table
+from .record import Record, Run
+
+__all__ = ["Crossval", "CROSSVAL_COLUMNS", "crossval_row"]
+
+CROSSVAL_COLUMNS = [
+    "scenario",
+    "theta err [rad]",
+    "x err [mm]",
+    "x bound [mm]",
+    "stick fraction MuJoCo / reference",
+    "N err, 99th pct. [N]",
+    "steps off the floor",
+    "passed",
+]
+
+
+def crossval_row(name: str, s: dict) -> list[str]:
+    """One scenario's row of the cross-validation table (`CROSSVAL_COLUMNS`)."""
+    return [
+        f"`{name}`",
+        num(s["max_abs_theta_err_rad"]),
+        num(1e3 * s["max_abs_x_err_m"]),
+        num(1e3 * s["x_err_bound_m"]),
+        f"{num(s['stick_fraction_mujoco'])} / {num(s['stick_fraction_reference'])}",
+        num(s["normal_force_err_closed_form_p99_N"]),
+        num(s["steps_off_floor_mujoco"]),
+        "yes" if s["passed"] else "**no**",
+    ]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Crossval(Record):
+    """MuJoCo against the exact reference on `pd_mujoco.analysis.crossval.SCENARIOS`.
+
+    Fields: provenance (`pd_mujoco.provenance.provenance`), periods (excitation periods
+    per excited scenario), theta_bound_rad [rad], contact (MuJoCo's `ContactSettings` as a
+    dict), scenarios ({name: `ScenarioResult.summary`}: errors [rad, m], the x bound [m],
+    stick fractions, the normal-force error [N], lift-off, the paper variant, passed)."""
+
+    KIND = "crossval"
+    FILE = "crossval.json"
+    PAGE = ("crossval.md", "Cross-validation: MuJoCo against the exact reference")
+
+    provenance: dict | None
+    periods: float
+    theta_bound_rad: float
+    contact: dict
+    scenarios: dict[str, Any]
+
+    @classmethod
+    def of(cls, results: list, periods: float, contact: Any, provenance: dict) -> Crossval:
+        """The record of `crossval.run_scenario`'s results at `periods` with MuJoCo's
+        `contact` settings (a `ContactSettings`)."""
+        return cls(
+            provenance=provenance,
+            periods=periods,
+            theta_bound_rad=crossval.THETA_BOUND_RAD,
+            contact=dataclasses.asdict(contact),
+            scenarios={r.scenario.name: r.summary for r in results},
+        )
+
+    @property
+    def passed(self) -> bool:
+        """Whether every scenario met its bounds."""
+        return all(s["passed"] for s in self.scenarios.values())
+
+    @classmethod
+    def page(cls, runs: list[Run], here: Path) -> list[str]:
+        lines = [
+            "Each scenario runs on MuJoCo and on the exact stick-slip reference ODE",
+            "(`pd_mujoco.engines.exact`, newtonian normal force) from the same start. A scenario passes",
+            "when theta stays within the theta bound, x within its bound (max(0.1 mm, 0.5 % of the",
+            "x range), `pd_mujoco.analysis.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every",
+            "step where the reference's does. The normal-force column compares MuJoCo's contact force",
+            "with the closed form on MuJoCo's own motion (reported, not asserted). The scenarios and",
+            "why each was chosen: `pd_mujoco.analysis.crossval`.",
+            "",
+        ]
+        for run in runs:
+            s = run.record
+            assert isinstance(s, Crossval)
+            contact = flags(s.provenance, "--contact")
+            label = "contact " + ", ".join(f"`{c}`" for c in contact) if contact else "the default contact"
+            scen = s.scenarios
+            passed = sum(1 for v in scen.values() if v["passed"])
+            lines += [f"## With {label}", ""]
+            lines += provenance_block(s.provenance, run.path)
+            lines += [
+                f"{num(s.periods)} excitation periods per excited scenario; theta bound "
+                f"{num(s.theta_bound_rad)} rad. {passed} of {len(scen)} scenarios meet the bounds.",
+                "",
+            ]
+            lines += table(CROSSVAL_COLUMNS, [crossval_row(name, v) for name, v in scen.items()])
+            rows = []
+            for name, v in scen.items():
+                pv = v.get("paper_variant", {})
+                if "error" in pv:
+                    rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), "-", pv["error"]])
+                else:
+                    rows.append(
+                        [
+                            f"`{name}`",
+                            num(1e3 * v["final_x_reference_m"]),
+                            num(1e3 * pv["final_x_reference_m"]),
+                            num(1e3 * pv["max_abs_x_diff_m"]),
+                        ]
+                    )
+            lines += ["The `paper` normal-force variant (SPEC), on the exact engine, beside the newtonian one:", ""]
+            lines += table(
+                ["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows
+            )
+            lines += figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
+        return lines

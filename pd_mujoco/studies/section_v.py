@@ -1,0 +1,153 @@
+"""The paper's Section V closed loop (`scripts/run_cycle.py`): its record (summary.json of
+a run folder, beside the trajectories of `pd_mujoco.runs`) and its results page
+(section_v.md)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..analysis.metrics import PAPER_SECTION_V
+from .pages import figure, num, provenance_block, table
+from .record import Record, Run, optional
+
+__all__ = ["SectionV", "SECTION_V_ROWS", "section_v_rows", "paper_section_v"]
+
+
+def paper_section_v() -> dict:
+    """The paper's reported Section V values, labelled as such (the record's `paper`)."""
+    return {"note": "the paper's reported Section V values (SPEC table), not ours", **PAPER_SECTION_V}
+
+
+def _cm(x):
+    return None if x is None else 100 * x
+
+
+SECTION_V_ROWS = [  # (label, our key, paper key, scale)
+    ("distance [cm]", "distance_m", "distance_10_cycles_m", _cm),
+    ("max \\|u\\| [N m]", "max_abs_torque_Nm", "max_abs_torque_Nm", None),
+    ("max \\|theta\\| [rad]", "max_abs_angle_rad", "max_abs_angle_rad", None),
+    ("energy, integral \\|u theta'\\| dt [J]", "energy_J", "energy_10_cycles_J", None),
+    ("positive work [J]", "positive_work_J", None, None),
+    ("max tracking error [rad]", "max_abs_tracking_err_rad", None, None),
+    ("backward slide [cm]", "backward_slide_m", None, _cm),
+    ("energy audit residual [J]", "energy_audit_residual_J", None, None),
+]
+
+
+def section_v_rows(record: SectionV) -> list[list[str]]:
+    """The Section V table: one row per `SECTION_V_ROWS` entry, a column per system, then
+    the paper's values (its ten-cycle figures) per system."""
+    systems = list(record.systems)
+    paper = record.paper
+    rows = []
+    for label, key, paper_key, scale in SECTION_V_ROWS:
+        f = scale or (lambda x: x)
+        row = [label] + [num(f(record.systems[s].get(key))) for s in systems]
+        row += [num(f(paper[s][paper_key])) if paper_key and s in paper else "" for s in systems]
+        rows.append(row)
+    return rows
+
+
+@dataclass(frozen=True, kw_only=True)
+class SectionV(Record):
+    """One `run_cycle.py` run: each system tracking its profile in closed loop.
+
+    Fields: provenance; params (M, m, l, g, mu, k, c in SI); profile ({label: target
+    record}); paper (`paper_section_v`); systems ({label: `run_metrics(...).summary()` with
+    its lift-off}: distances [m], torques [N m], energies [J], ...); engine; normal_force;
+    start ("rest" or "settled"); and where they apply: claimed (the gait file's claimed
+    figures), replay_vs_claim (the replay against them), relative_improvements and
+    same_profile (both systems run: the paper's ratios, and whether they ran one
+    profile)."""
+
+    KIND = "run_cycle"
+    PAGE = ("section_v.md", "Closed-loop locomotion (the paper's Section V)")
+
+    provenance: dict | None
+    params: dict
+    profile: dict
+    paper: dict = field(default_factory=paper_section_v)
+    systems: dict
+    engine: str
+    normal_force: str
+    start: str
+    claimed: dict | None = optional()
+    replay_vs_claim: dict | None = optional()
+    relative_improvements: dict | None = optional()
+    same_profile: bool | None = optional()
+
+    @classmethod
+    def page(cls, runs: list[Run], here: Path) -> list[str]:
+        lines = [
+            "`scripts/run_cycle.py` tracks the repaired seven-phase Eq. 8 profile in closed loop",
+            "(`pd_mujoco.control.TrackingLaw`) on each system. The paper's columns are its reported",
+            "values (ten cycles), quoted for comparison, not computed here.",
+            "",
+        ]
+        for run in runs:
+            s = run.record
+            assert isinstance(s, SectionV)
+            systems = list(s.systems)
+            cycles = {s.systems[k]["cycles"] for k in systems}
+            lines += [
+                f"## {', '.join(systems)}: {', '.join(map(str, sorted(cycles)))} cycles, engine {s.engine}, "
+                f"normal force {s.normal_force}",
+                "",
+            ]
+            lines += provenance_block(s.provenance, run.path)
+            header = ["quantity"] + systems + [f"paper: {k}" for k in systems]
+            lines += table(header, section_v_rows(s))
+            if s.relative_improvements is not None:
+                lines += _ratios(s.relative_improvements, s.paper, s.same_profile)
+            prof_rows = []
+            for k, prof in s.profile.items():
+                prof_rows.append(
+                    [
+                        k,
+                        ", ".join(
+                            f"{name} = {num(v) if isinstance(v, (int, float)) else v}" for name, v in prof.items()
+                        ),
+                    ]
+                )
+            lines += ["Profiles run:", ""] + table(["system", "profile"], prof_rows)
+            lines += figure(run, "fig_one_cycle.png", here, "the first cycle (cf. the paper's Fig. 9)")
+            lines += figure(run, "fig_cycles.png", here, "all cycles (cf. the paper's Fig. 10)")
+        return lines
+
+
+def _ratios(ours: dict, paper: dict, same: Any) -> list[str]:
+    """The paper's ratios, ours beside the paper's (computed from its reported values)."""
+    pv, pp = paper.get("viscoelastic"), paper.get("pdc")
+    theirs = None
+    if pv and pp:
+        theirs = {
+            "progression": (pv["distance_10_cycles_m"] - pp["distance_10_cycles_m"]) / pv["distance_10_cycles_m"],
+            "energy": (pp["energy_10_cycles_J"] - pv["energy_10_cycles_J"]) / pv["energy_10_cycles_J"],
+        }
+    rows = [
+        [name, num(100 * ours[key]), num(100 * theirs[key]) if theirs and key in theirs else ""]
+        for name, key in (
+            ("progression, (x_v - x_p) / x_v", "progression"),
+            ("energy saving, (E_p - E_v) / E_v", "energy"),
+            ("torque saving, (u_p - u_v) / u_v", "max_torque"),
+        )
+    ]
+    lines = [
+        "The paper's ratios, computed the way it computes them (relative to the viscoelastic",
+        "robot's value), in %:",
+        "",
+    ]
+    lines += table(["ratio", "ours [%]", "paper [%]"], rows)
+    lines += [
+        (
+            "Both systems ran the same profile: with the newtonian normal force the base's motion "
+            "depends on theta(t) alone, so the distances agree and the joint changes the torque "
+            "and the energy."
+            if same
+            else "The systems ran different profiles (each its own), as listed below."
+        ),
+        "",
+    ]
+    return lines
