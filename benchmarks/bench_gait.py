@@ -34,8 +34,9 @@ from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
 from pd_mujoco.design.cycles import VELOCITY_TOL
 from pd_mujoco.design.gait_eval import DEFAULT_STEPS, evaluate, evaluate_table
-from pd_mujoco.design.optimize import Evaluations, run_searches, search_jobs, warm_evaluator
+from pd_mujoco.design.optimize import Evaluations, run_searches, warm_evaluator
 from pd_mujoco.design.problem import OPT_MAX_CYCLES, START_PERIODS, STUDY_BUDGET, GaitProblem
+from pd_mujoco.design.search_jobs import search_jobs
 from pd_mujoco.design.study import REFINED, refine_budget
 from pd_mujoco.engines import kernel as K
 from pd_mujoco.executor import dask_client, warm_up

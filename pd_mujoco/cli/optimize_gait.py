@@ -68,16 +68,15 @@ from pd_mujoco.design.problem import (
     SERVO_SPEED,
     START_PERIODS,
     STUDY_BUDGET,
-    GaitProblem,
+    ProblemSpec,
 )
-from pd_mujoco.design.study import run_study
+from pd_mujoco.design.study import binding, run_study
+from pd_mujoco.design.study_files import write_study
 from pd_mujoco.executor import dask_client, scheduler_address, warm_up
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.provenance import provenance
-from pd_mujoco.studies.gaits.assembly import binding
-from pd_mujoco.studies.gaits.files import write_study
 from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
@@ -354,22 +353,21 @@ def main(argv: list[str] | None = None) -> int:
         checks.in_range("--max-motor-speed", args.max_motor_speed)
     for t in args.periods:
         checks.positive(**{"--periods": t})
+    spec = ProblemSpec(
+        params,
+        args.family,
+        knots=args.knots,
+        max_motor_speed=args.max_motor_speed,
+        max_motor_accel=args.max_motor_accel,
+        objective=args.objective,
+        cycles=args.cycles,
+        robust=args.robust,
+        rules=args.rules,
+        motor=_motor(args),
+    )
     for d in designs:  # every bound and setting is checked before any work
         for u in args.torque_limit:
-            GaitProblem(
-                params,
-                d,
-                args.family,
-                u,
-                knots=args.knots,
-                max_motor_speed=args.max_motor_speed,
-                max_motor_accel=args.max_motor_accel,
-                objective=args.objective,
-                cycles=args.cycles,
-                robust=args.robust,
-                rules=args.rules,
-                motor=_motor(args),
-            )
+            spec.build(d, u)
     out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"), force=args.force)
 
     bars: list[Any] = []
@@ -389,27 +387,19 @@ def main(argv: list[str] | None = None) -> int:
     kwargs = dict(
         budget=args.budget,
         seed=args.seed,
-        objective=args.objective,
-        cycles=args.cycles,
-        robust=args.robust,
         front=args.front,
-        knots=args.knots,
-        max_motor_speed=args.max_motor_speed,
-        max_motor_accel=args.max_motor_accel,
         periods=tuple(args.periods),
         restarts=args.restarts,
-        rules=args.rules,
-        motor=_motor(args),
         library=() if args.no_library else library(args.library),
         check_members=args.mujoco_members,
         progress=None if args.quiet else progress,
     )
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
-        study = run_study(params, designs, args.family, args.torque_limit, **kwargs)
+        study = run_study(spec, designs, args.torque_limit, **kwargs)
     else:
         with dask_client(args.workers, args.scheduler, log=None if args.quiet else print) as client:
             warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
-            study = run_study(params, designs, args.family, args.torque_limit, client=client, **kwargs)
+            study = run_study(spec, designs, args.torque_limit, client=client, **kwargs)
     for bar in bars:
         bar.close()
     study.settings["wall_time_s"] = time.perf_counter() - t0
