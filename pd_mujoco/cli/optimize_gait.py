@@ -70,13 +70,14 @@ from pd_mujoco.design.problem import (
     STUDY_BUDGET,
     ProblemSpec,
 )
-from pd_mujoco.design.study import binding, run_study
-from pd_mujoco.design.study_files import write_study
+from pd_mujoco.design.study import run_study
 from pd_mujoco.executor import dask_client, scheduler_address, warm_up
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.provenance import provenance
+from pd_mujoco.studies.gaits.assembly import binding
+from pd_mujoco.studies.gaits.files import write_study
 from pd_mujoco.targets.gait import DEFAULT_KNOTS, DESIGNS, FAMILIES
 
 matplotlib.use("Agg")  # a command writes files and never opens a window

@@ -16,6 +16,7 @@ from pd_mujoco.design.library import library
 from pd_mujoco.design.mujoco_check import mujoco_check
 from pd_mujoco.design.problem import ROBUSTNESS_SET, GaitProblem, ProblemSpec, member_label, member_params
 from pd_mujoco.design.study import run_study
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import Params
 from pd_mujoco.targets.gait import Gait
@@ -140,7 +141,8 @@ def test_the_045_from_rest_optimum_with_its_start_up_settles_by_cycle_5_in_mujoc
     distance is the evaluator's to 1 %."""
     from pd_mujoco.control import run_cycles
     from pd_mujoco.design.mujoco_check import rest_state
-    from pd_mujoco.targets.gait import StartedGait, design_system
+    from pd_mujoco.targets.gait import design_system
+    from pd_mujoco.targets.started_gait import StartedGait
 
     (entry,) = [
         e for e in LIBRARY if e.gait.design == design and e.objective == "from-rest" and e.torque_limit_Nm == 0.45
@@ -149,13 +151,15 @@ def test_the_045_from_rest_optimum_with_its_start_up_settles_by_cycle_5_in_mujoc
     motor = _motor(entry)
     limited = entry.gait.drives == "pendulum"
     tr = run_cycles(
-        P,
+        RunSetup(
+            P,
+            cycles=14,
+            system=design_system(design),
+            torque_limit_Nm=0.45 if limited else None,
+            motor=motor if limited else None,
+            start=rest_state(entry.gait),
+        ),
         target,
-        14,
-        system=design_system(design),
-        start_state=rest_state(entry.gait),
-        torque_limit_Nm=0.45 if limited else None,
-        motor=motor if limited else None,
     )
     d = np.diff(np.interp(target.cycle_edges(14), tr.t - tr.t[0], tr.x))
     settled = float(np.mean(d[10:]))

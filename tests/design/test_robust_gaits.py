@@ -14,9 +14,11 @@ from pd_mujoco.design.gait_eval import DEFAULT_GRID, OBSERVED_FLOOR, evaluate, m
 from pd_mujoco.design.problem import GaitProblem, member_params
 from pd_mujoco.design.startup import StartUp, run_sequence
 from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import Params
-from pd_mujoco.targets.gait import Gait, StartedGait, design_params
+from pd_mujoco.targets.gait import Gait, design_params
+from pd_mujoco.targets.started_gait import StartedGait
 from pd_mujoco.trajectory import State
 
 P = Params.paper()
@@ -92,15 +94,15 @@ def test_observed_contraction_of_a_geometric_approach_is_its_ratio_and_continuou
 
 def _reference_run_from_rest(gait, cycles_, samples=6000):
     p = design_params(P, gait.design)
-    law = TrackingLaw(p, gait)
+    law = TrackingLaw(RunSetup(p), gait)
     return simulate_reference(
-        p,
-        cycles_ * gait.period,
-        system="pdc" if gait.design == "pdc" else "viscoelastic",
+        RunSetup(
+            p,
+            duration=cycles_ * gait.period,
+            system="pdc" if gait.design == "pdc" else "viscoelastic",
+            start=(gait.start[0], gait.start[1], 0.0, 0.0),
+        ),
         torque_law=law,
-        theta0=gait.start[0],
-        theta_dot0=gait.start[1],
-        x_dot0=0.0,
         sample_dt=gait.period / samples,
     )
 
@@ -131,7 +133,7 @@ def test_motor_figures_against_the_exact_reference():
 
 def test_the_law_holds_the_motors_line_and_slew_limit():
     motor = Motor(15.0, 0.004, 0.0)
-    law = TrackingLaw(P, _gait(), torque_limit_Nm=0.3, motor=motor)
+    law = TrackingLaw(RunSetup(P, torque_limit_Nm=0.3, motor=motor), _gait())
     u0 = law(State(0.0, -0.5, 12.0, 0.0, 0.0, True))
     assert abs(u0) <= 0.3 * (1 - 12.0 / 15.0) + 1e-15
     u1 = law(State(1e-4, -0.5, 0.0, 0.0, 0.0, True))
@@ -185,7 +187,7 @@ def test_a_started_gait_joins_its_cycles_continuously_and_runs_in_mujoco():
     assert target.to_dict()["startup"] == [kick.parameters]
     with pytest.raises(ValueError, match="starts at"):
         StartedGait(g, (Gait("eq8", "viscoelastic", {**FAST, "theta0": 0.6}),))
-    tr = run_cycles(P, target, 2, system="viscoelastic")
+    tr = run_cycles(RunSetup(P, cycles=2, system="viscoelastic"), target)
     assert tr.t[-1] == pytest.approx(target.duration(2), abs=1e-3)
     fig = run_sequence(StartUp((kick,)).tables(g, 2), "viscoelastic", P)
     x = np.interp(target.cycle_edges(2), tr.t, tr.x)
