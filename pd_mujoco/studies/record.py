@@ -219,7 +219,7 @@ def load(folder: str | Path) -> Run:
         if not isinstance(d, dict):
             raise ValueError(f"{str(f)!r} holds no summary object")
         kind = d.get("kind")
-        if kind not in KINDS:
+        if not isinstance(kind, str) or kind not in KINDS:
             known = ", ".join(sorted(KINDS))
             what = "has no 'kind'" if kind is None else f"declares the unknown kind {kind!r}"
             raise ValueError(f"{str(f)!r}: the summary {what} (known kinds: {known})")
