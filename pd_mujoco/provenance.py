@@ -2,8 +2,8 @@
 
     summary["provenance"] = provenance("crossval.py", argv)
 
-`pd_mujoco.report` prints this block at the top of every results page, so a page says how
-its numbers were obtained.
+`pd_mujoco.studies.pages.provenance_block` prints this block at the top of every results
+page, so a page says how its numbers were obtained.
 """
 
 from __future__ import annotations

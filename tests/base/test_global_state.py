@@ -30,7 +30,7 @@ def test_numba_threads_are_restored_after_every_entry():
 def test_no_library_module_sets_a_matplotlib_backend_at_import():
     code = (
         "import matplotlib; b = matplotlib.get_backend(); "
-        "import pd_mujoco.analysis.plots, pd_mujoco.atlas.plots, pd_mujoco.design.study_files, "
+        "import pd_mujoco.analysis.plots, pd_mujoco.atlas.plots, pd_mujoco.studies.gaits.files, "
         "pd_mujoco.analysis.crossval, pd_mujoco.viz.render; "
         "assert matplotlib.get_backend() == b, (b, matplotlib.get_backend()); print(b)"
     )
