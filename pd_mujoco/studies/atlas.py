@@ -32,6 +32,7 @@ class Atlas(Record):
     points, `liftoff_shares`); periods_used ({mean, max} over the done points)."""
 
     KIND = "atlas"
+    SCHEMA_VERSION = 1
     PAGE = ("atlas.md", "Parameter atlas: where non-period-1 motion lives")
 
     provenance: dict | None = optional()

@@ -50,6 +50,7 @@ class Crossval(Record):
     stick fractions, the normal-force error [N], lift-off, the paper variant, passed)."""
 
     KIND = "crossval"
+    SCHEMA_VERSION = 1
     FILE = "crossval.json"
     PAGE = ("crossval.md", "Cross-validation: MuJoCo against the exact reference")
 

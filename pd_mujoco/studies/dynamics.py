@@ -50,6 +50,7 @@ class Sweep(Record):
     every reading of the paper, or None)."""
 
     KIND = "bifurcation"
+    SCHEMA_VERSION = 1
     PAGE = ("dynamics.md", "Nonlinear dynamics (the paper's Section IV)")
 
     provenance: dict | None
@@ -133,6 +134,7 @@ class Map(Record):
     period-k, or 0); class (per (h, omega): the class name, field `classes`)."""
 
     KIND = "bifurcation_map"
+    SCHEMA_VERSION = 1
 
     provenance: dict | None
     settings: dict

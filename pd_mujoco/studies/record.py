@@ -9,9 +9,10 @@ order they are written:
     record.to_dict()          # the same object back, key for key
     write_summary(folder, record)
 
-`SCHEMA_VERSION`: every summary written so far is version 1, which records no
-`"schema_version"` key; a summary that declares another version is refused (a record
-class that changes its keys raises its version and writes the key).
+Each record class has its `SCHEMA_VERSION`: every summary written so far is version 1,
+which records no `"schema_version"` key; a summary that declares another version than its
+class's is refused (a record class that changes its keys raises its version and writes the
+key).
 """
 
 from __future__ import annotations
@@ -23,12 +24,11 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, Union
+from typing import Any, ClassVar, Self, Union
 
 from ..io import atomic_write, read_input
 
 __all__ = [
-    "SCHEMA_VERSION",
     "SUMMARY_FILES",
     "KINDS",
     "Record",
@@ -39,9 +39,6 @@ __all__ = [
     "write_summary",
     "load",
 ]
-
-#: The version of the summary records this package writes and reads.
-SCHEMA_VERSION = 1
 
 #: File names a run's summary may have, in the order they are looked for.
 SUMMARY_FILES = ("summary.json", "crossval.json")
@@ -113,7 +110,7 @@ def _accepts(hint: Any, value: Any) -> bool:
         return any(_accepts(h, value) for h in typing.get_args(hint))
     kind = _SIMPLE.get(getattr(origin or hint, "__name__", ""))
     if kind is None:
-        return True
+        raise TypeError(f"a record field of type {hint!r}: not one of {', '.join(_SIMPLE)}, Any, or None")
     if isinstance(value, bool) and kind is not bool:
         return False
     return isinstance(value, kind)
@@ -122,11 +119,13 @@ def _accepts(hint: Any, value: Any) -> bool:
 @dataclass(frozen=True)
 class Record:
     """A study's summary record. A subclass sets `KIND` (the `"kind"` its summaries
-    declare), `FILE` (the summary's file name) and `PAGE` ((file name, title) of its
-    results page, or None), declares one field per key in the written order, and defines
-    `page(runs, here)`; defining it registers it in `KINDS`."""
+    declare), `SCHEMA_VERSION` (the version of its keys), `FILE` (the summary's file name)
+    and `PAGE` ((file name, title) of its results page, or None), declares one field per
+    key in the written order, and defines `page(runs, here)`; defining it registers it in
+    `KINDS`."""
 
     KIND: ClassVar[str]
+    SCHEMA_VERSION: ClassVar[int]
     FILE: ClassVar[str] = "summary.json"
     PAGE: ClassVar[tuple[str, str] | None] = None
 
@@ -147,7 +146,7 @@ class Record:
         return out
 
     @classmethod
-    def from_dict(cls, d: dict, where: str = "summary") -> Record:
+    def from_dict(cls, d: dict, where: str = "summary") -> Self:
         """The record of summary object `d`. A `"kind"` other than `KIND`, another schema
         version, a missing or unknown key, or a value of the wrong type raises one
         `ValueError` naming `where` and the key."""
@@ -155,9 +154,11 @@ class Record:
             raise ValueError(f"{where}: holds no summary object")
         if d.get("kind") != cls.KIND:
             raise ValueError(f"{where}: 'kind' is {d.get('kind')!r}, not {cls.KIND!r}")
-        version = d.get("schema_version", SCHEMA_VERSION)
-        if version != SCHEMA_VERSION:
-            raise ValueError(f"{where}: 'schema_version' {version!r}; this package reads version {SCHEMA_VERSION}")
+        version = d.get("schema_version", 1)
+        if version != cls.SCHEMA_VERSION:
+            raise ValueError(
+                f"{where}: 'schema_version' {version!r}; this package reads {cls.KIND} version {cls.SCHEMA_VERSION}"
+            )
         fields = {f.metadata.get("key", f.name): f for f in dataclasses.fields(cls)}
         unknown = [k for k in d if k not in fields and k not in ("kind", "schema_version")]
         if unknown:

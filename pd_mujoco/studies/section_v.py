@@ -63,6 +63,7 @@ class SectionV(Record):
     profile)."""
 
     KIND = "run_cycle"
+    SCHEMA_VERSION = 1
     PAGE = ("section_v.md", "Closed-loop locomotion (the paper's Section V)")
 
     provenance: dict | None

@@ -194,7 +194,7 @@ def _saved(name: str) -> dict:
         (lambda d: d.update(engine=3), "key 'engine' is of the wrong type: 3"),
         (lambda d: d.update(systems=[]), "key 'systems' is of the wrong type"),
         (lambda d: d.update(same_profile="yes"), "key 'same_profile' is of the wrong type"),
-        (lambda d: d.update(schema_version=2), "'schema_version' 2; this package reads version 1"),
+        (lambda d: d.update(schema_version=2), "'schema_version' 2; this package reads run_cycle version 1"),
     ],
 )
 def test_a_record_with_a_key_missing_unknown_or_of_the_wrong_type_is_refused(tmp_path, change, words):

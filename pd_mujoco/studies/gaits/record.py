@@ -40,6 +40,7 @@ class GaitStudy(Record):
     used); paper (the paper's figures, labelled); provenance (when recorded)."""
 
     KIND = "gait_study"
+    SCHEMA_VERSION = 1
     PAGE = ("gaits.md", "Gait design: which actuation design is fastest?")
 
     params: dict
