@@ -39,6 +39,7 @@ from pd_mujoco.analysis.crossval import SCENARIOS, Scenario, closed_form_normal_
 from pd_mujoco.engines.exact import simulate_reference
 from pd_mujoco.engines.mujoco.model import CONTACT_PAIR, ContactSettings, build_spec, initial_state
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
 
 OLD = ContactSettings.overdamped()  # the old default: the speed baseline
@@ -161,7 +162,9 @@ def _reference(sc: Scenario, dt: float):
     key = (sc.name, dt)
     if key not in _REFERENCE:
         _REFERENCE[key] = simulate_reference(
-            sc.params, sc.duration(10), system=sc.system, inputs=sc.inputs(), theta0=sc.theta0, sample_dt=dt
+            RunSetup(sc.params, duration=sc.duration(10), system=sc.system, start=(sc.theta0, 0.0, 0.0, 0.0)),
+            inputs=sc.inputs(),
+            sample_dt=dt,
         )
     return _REFERENCE[key]
 
@@ -175,7 +178,9 @@ def errors(contact: ContactSettings, hook, scenarios) -> dict:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             mj = simulate_mujoco(
-                sc.params, sc.duration(10), system=sc.system, inputs=sc.inputs(), theta0=sc.theta0, model=model
+                RunSetup(sc.params, duration=sc.duration(10), system=sc.system, start=(sc.theta0, 0.0, 0.0, 0.0)),
+                inputs=sc.inputs(),
+                model=model,
             )
             n = min(len(mj), len(ref))
             th = float(np.max(np.abs(mj.theta[:n] - ref.theta[:n])))

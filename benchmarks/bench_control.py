@@ -10,6 +10,7 @@ import mujoco
 
 from pd_mujoco import Params, Robot, build_model
 from pd_mujoco.control import MujocoTracking, TrackingLaw, control_callback
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.eq8 import Profile
 
 STEPS = 20000
@@ -27,7 +28,7 @@ def _rate(model, step) -> float:
 def main() -> None:
     params = Params.paper()
     model = build_model(params)
-    ctl = MujocoTracking(TrackingLaw(params, Profile.designed_for(params)))
+    ctl = MujocoTracking(TrackingLaw(RunSetup(params), Profile.designed_for(params)))
 
     def bare(data):
         mujoco.mj_step(model, data)

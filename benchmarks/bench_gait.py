@@ -39,6 +39,7 @@ from pd_mujoco.design.problem import OPT_MAX_CYCLES, START_PERIODS, STUDY_BUDGET
 from pd_mujoco.design.search_jobs import search_jobs
 from pd_mujoco.design.study import REFINED, refine_budget
 from pd_mujoco.engines import kernel as K
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.executor import dask_client, warm_up
 from pd_mujoco.targets.curves import curve_point, time_scaled
 from pd_mujoco.targets.gait import Gait
@@ -129,11 +130,11 @@ def main() -> None:
     params = Params.paper()
     gait = Gait.default("viscoelastic")
     evaluate(gait, params)
-    run_cycles(params, gait, 1)
+    run_cycles(RunSetup(params, cycles=1), gait)
     ev, mj = [], []
     for _ in range(ROUNDS):
         ev.append(_per_call(lambda: evaluate(gait, params), 2000))
-        mj.append(_per_call(lambda: run_cycles(params, gait, 1), 2))
+        mj.append(_per_call(lambda: run_cycles(RunSetup(params, cycles=1), gait), 2))
     ratios = np.array(mj) / np.array(ev)
     print(f"eq8 evaluator, one cycle:        {1 / min(ev):9.0f} evaluations/s per core ({1e6 * min(ev):.0f} us each)")
     print(f"MuJoCo closed loop, one cycle:   {min(mj):9.3f} s  ({gait.period:.2f} s simulated)")

@@ -16,6 +16,7 @@ from pd_mujoco import Params
 from pd_mujoco.engines.exact import simulate_reference
 from pd_mujoco.engines.mujoco.model import build_model
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
 
 
@@ -33,11 +34,13 @@ def main() -> None:
         return ex.inputs(t, p)
 
     runs = {
-        "reference (DOP853, rtol 1e-10)": lambda: simulate_reference(p, duration, inputs=inputs, sample_dt=dt),
-        "reference (DOP853, rtol 1e-7)": lambda: simulate_reference(
-            p, duration, inputs=inputs, sample_dt=dt, rtol=1e-7, atol=1e-9
+        "reference (DOP853, rtol 1e-10)": lambda: simulate_reference(
+            RunSetup(p, duration=duration), inputs=inputs, sample_dt=dt
         ),
-        "mujoco (RK4, 0.5 ms)": lambda: simulate_mujoco(p, duration, inputs=inputs, model=model),
+        "reference (DOP853, rtol 1e-7)": lambda: simulate_reference(
+            RunSetup(p, duration=duration), inputs=inputs, sample_dt=dt, rtol=1e-7, atol=1e-9
+        ),
+        "mujoco (RK4, 0.5 ms)": lambda: simulate_mujoco(RunSetup(p, duration=duration), inputs=inputs, model=model),
     }
     best = {name: float("inf") for name in runs}
     for _ in range(args.repeats):

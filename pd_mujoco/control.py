@@ -58,17 +58,15 @@ from __future__ import annotations
 import contextlib
 import math
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any, cast
+from typing import cast
 
 import mujoco
 
 from . import checks
-from .engines.exact import NORMAL_FORCES
-from .engines.mujoco.model import Robot, build_model
+from .engines.mujoco.model import ContactSettings, Robot
 from .engines.mujoco.run import Controller, simulate_mujoco
-from .motor import Motor
+from .engines.setup import RUN_ENGINES, RunSetup
 from .params import SYSTEMS, Params
-from .renames import TORQUE_LIMIT, old_keyword
 from .targets.eq8 import Profile
 from .targets.target import MOTOR, PENDULUM, Target, check_target
 from .trajectory import State, Trajectory
@@ -79,25 +77,22 @@ _FloatReference = tuple[float, float, float]
 __all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
 
 #: The engines a closed-loop run can use: MuJoCo or the exact stick-slip ODE.
-TRACKING_ENGINES = ("mujoco", "exact")
-#: Simulated time per progress "step" of the exact engine [s].
-_PROGRESS_STEP_S = 5e-4
+TRACKING_ENGINES = RUN_ENGINES
 
 
 class TrackingLaw:
     """u(state) [N m] that makes theta track `profile` (module docstring has the law).
 
     Args:
-        params: the system's parameters (k = c = 0 for the PDC: pass `params.pdc()`).
+        setup: the run's `RunSetup`: its system's parameters (k = c = 0 for the PDC), its
+            torque bound (|u| is clipped to setup.torque_limit_Nm [N m], the bound the
+            MuJoCo model of the setup enforces as its ctrlrange; None: none) and its motor
+            (with the bound as its stall torque, the motor's torque-speed line, slew limit
+            and rotor, applied to its own torque u + J_r v; `pd_mujoco.motor.Motor`).
         profile: the `Target` (one that drives the pendulum); theta_d(t), theta_d'(t),
             theta_d''(t) from its `reference`. `Profile.designed_for(Params.paper())` if None.
         natural_frequency: wc [rad/s] of the error dynamics, > 0; Kp = wc^2, Kd = 2 zeta wc.
         damping_ratio: zeta [-], > 0.
-        torque_limit_Nm: |u| bound [N m], or None for none (`torque_limit`: its old name,
-            DeprecationWarning).
-        motor: with torque_limit_Nm as its stall torque, the motor's torque-speed line, slew
-            limit and rotor, applied to its own torque u + J_r v (`pd_mujoco.motor.Motor`),
-            or None (the bound alone, on u).
         hold: the interval [s] over which u is held (zero-order hold), >= 0; 0: the law is
             evaluated continuously. With hold > 0 the feedforward is the reference's mean
             acceleration over [t, t + hold] (module docstring).
@@ -105,30 +100,22 @@ class TrackingLaw:
 
     def __init__(
         self,
-        params: Params,
+        setup: RunSetup,
         profile: Target | None = None,
         *,
         natural_frequency: float = 60.0,
         damping_ratio: float = 1.0,
-        torque_limit_Nm: float | None = None,
         hold: float = 0.0,
-        torque_limit: float | None = None,
-        motor: Motor | None = None,
     ):
-        checks.instance(Params, params=params)
+        checks.instance(RunSetup, setup=setup)
         checks.positive(natural_frequency=natural_frequency, damping_ratio=damping_ratio)
-        limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "TrackingLaw")
-        self.torque_limit_Nm = None if limit is None else checks.positive(torque_limit_Nm=limit)
+        self.torque_limit_Nm = setup.torque_limit_Nm
+        self.motor = setup.motor
         self.hold = checks.non_negative(hold=hold)
-        if motor is not None:
-            checks.instance(Motor, motor=motor)
-            if self.torque_limit_Nm is None:
-                raise ValueError("TrackingLaw: a motor needs torque_limit_Nm, its stall torque")
-        self.motor = motor
         # the slew limit's memory: (time, u) at the last earlier time the law was asked, and now
         self._last: tuple[float, float] | None = None
         self._now: tuple[float, float] | None = None
-        self.params = params
+        self.params = setup.system_params
         self.profile = Profile.designed_for(Params.paper()) if profile is None else check_target(profile, "profile")
         if self.profile.drives != PENDULUM:
             raise ValueError(
@@ -236,24 +223,17 @@ def control_callback(controller: Controller | None) -> Iterator[Controller | Non
 
 
 def run_cycles(
-    params: Params,
+    setup: RunSetup,
     profile: Target | None = None,
-    cycles: int = 10,
     *,
-    system: str = "viscoelastic",
-    engine: str = "mujoco",
     natural_frequency: float = 60.0,
     damping_ratio: float = 1.0,
-    torque_limit_Nm: float | None = None,
     model: mujoco.MjModel | None = None,
-    normal_force: str = "newtonian",
-    start_state: tuple | None = None,
     on_step: Callable[[int, int], None] | None = None,
-    torque_limit: float | None = None,
-    motor: Motor | None = None,
 ) -> Trajectory:
-    """Run `cycles` periods of `profile` from the start of its curve, the base at rest
-    (a `StartedGait`: its start-up cycles, then the gait's).
+    """Run `setup.cycles` periods of `profile` (or `setup.duration` seconds) from
+    `setup.start_of(profile)`: by default the start of its curve, the base at rest (a
+    `StartedGait`: its start-up cycles, then the gait's).
 
     A `Target` that drives the pendulum (a `Profile`, a `Gait` of the pdc or viscoelastic
     design) is a theta(t) target, tracked in closed loop by `TrackingLaw`. One that drives
@@ -261,51 +241,35 @@ def run_cycles(
     theta_m(t), applied open loop (u = 0) on the viscoelastic model.
 
     Args:
-        params: parameters; for "pdc" k = c = 0 are used (by the engine and the law).
+        setup: the run's `RunSetup`: params (for "pdc" k = c = 0, by the engine and the
+            law), system (a series gait needs "viscoelastic"), contact (its timestep is
+            MuJoCo's step, the law's hold and the exact engine's recording interval), torque
+            bound (tracked gaits: the law clips to it and, on MuJoCo, `setup.model()`
+            enforces it as the actuator's ctrlrange), motor (its torque-speed line, slew
+            limit and rotor, applied by the law), start state, cycles, normal_force
+            ("paper", SPEC's printed Eq. 4 variant, with the exact engine only; the law
+            cancels the newtonian force either way, its PD feedback absorbs the difference)
+            and engine ("mujoco": zero-order hold per step; "exact": the exact stick-slip
+            ODE of `pd_mujoco.engines.exact`, law evaluated continuously).
         profile: the `Target`; `Profile.designed_for(Params.paper())` if None.
-        cycles: number of periods, >= 1.
-        system: "viscoelastic" or "pdc" (a series gait needs "viscoelastic").
-        engine: "mujoco" (zero-order hold per 0.5 ms step) or "exact" (the exact
-            stick-slip ODE of `pd_mujoco.engines.exact`, law evaluated continuously).
         natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).
-        torque_limit_Nm: bound on |u| [N m] (tracked gaits): the law clips to it and, on
-            MuJoCo, the model built here enforces it as the actuator's ctrlrange
-            (`torque_limit`: its old name, DeprecationWarning).
-        model: a MuJoCo model already built for (params, system) (and torque_limit_Nm).
-        normal_force: "newtonian" or, with the exact engine only, "paper" (SPEC's
-            printed Eq. 4 variant; MuJoCo computes the newtonian force). The law cancels
-            the newtonian force either way; its PD feedback absorbs the difference.
-        start_state: (theta [rad], theta' [rad/s], x' [m/s]) at t = 0; default: the
-            curve's start (angle and rate) with the base at rest.
-        on_step: progress callback (done, total) in steps (the exact engine counts
-            0.5 ms of simulated time as a step, and may report a step more than once).
-        motor: the motor whose torque-speed line, slew limit and rotor the law applies, with
-            torque_limit_Nm as its stall torque (tracked gaits; `TrackingLaw`).
+        model: the MuJoCo model to run; `setup.model()` if None.
+        on_step: progress callback (done, total) in steps (the exact engine counts a
+            timestep of simulated time as a step, and may report a step more than once).
 
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
     """
-    torque_limit_Nm = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "run_cycles")
+    checks.instance(RunSetup, setup=setup)
     profile = Profile.designed_for(Params.paper()) if profile is None else check_target(profile, "profile")
-    checks.integer(cycles=cycles, minimum=1)
-    if engine not in TRACKING_ENGINES:
-        raise ValueError(f"engine must be one of {TRACKING_ENGINES}, got {engine!r}")
-    if normal_force not in NORMAL_FORCES:
-        raise ValueError(f"normal_force must be one of {NORMAL_FORCES}, got {normal_force!r}")
-    if engine == "mujoco" and normal_force != "newtonian":
-        raise ValueError(
-            f"normal_force={normal_force!r} needs engine='exact': MuJoCo's contact computes the newtonian normal force"
-        )
-    if system not in SYSTEMS:
-        raise ValueError(f"system must be one of {SYSTEMS}, got {system!r}")
     schedule = profile.drives == MOTOR
-    if schedule and system != "viscoelastic":
+    if schedule and setup.system != "viscoelastic":
         raise ValueError(
-            f"a motor-angle target drives the viscoelastic model's motor angle; system {system!r} has none"
+            f"a motor-angle target drives the viscoelastic model's motor angle; system {setup.system!r} has none"
         )
-    th0, w0, v0 = (*profile.reference(0.0)[:2], 0.0) if start_state is None else start_state
-    duration = profile.duration(cycles) if hasattr(profile, "duration") else cycles * profile.period
-    start: dict[str, Any] = dict(theta0=float(th0), theta_dot0=float(w0), x_dot0=float(v0))
+    run = setup.replace(duration=setup.duration_of(profile), cycles=None, start=setup.start_of(profile))
+    mujoco_engine = setup.engine == "mujoco"
+    model = (setup.model() if model is None else model) if mujoco_engine else None
     if schedule:
 
         def inputs(t):
@@ -314,40 +278,28 @@ def run_cycles(
 
         law = None
     else:
-        model = (
-            build_model(params, system, torque_limit_Nm=torque_limit_Nm)
-            if model is None and engine == "mujoco"
-            else model
-        )
-        sys_params = params.for_system(system)
         law = TrackingLaw(
-            sys_params,
+            setup,
             profile,
             natural_frequency=natural_frequency,
             damping_ratio=damping_ratio,
-            torque_limit_Nm=torque_limit_Nm,
-            hold=float(model.opt.timestep) if engine == "mujoco" and model is not None else 0.0,
-            motor=motor,
+            hold=setup.timestep if mujoco_engine else 0.0,
         )
-    if engine == "mujoco":
-        model = build_model(params, system) if model is None else model
+    if mujoco_engine:
         if schedule:
-            traj = simulate_mujoco(
-                params, duration, system=system, inputs=inputs, model=model, on_step=on_step, **start
-            )
+            traj = simulate_mujoco(run, inputs=inputs, model=model, on_step=on_step)
         else:
             assert law is not None
-            traj = simulate_mujoco(
-                params, duration, system=system, controller=MujocoTracking(law), model=model, on_step=on_step, **start
-            )
+            traj = simulate_mujoco(run, controller=MujocoTracking(law), model=model, on_step=on_step)
     else:
         from .engines.exact import simulate_reference
 
-        total = int(round(duration / _PROGRESS_STEP_S))
+        step = setup.timestep
+        total = int(round(run.duration_of() / step))
 
-        def progress(t):  # in 0.5 ms "steps", like the MuJoCo engine
+        def progress(t):  # in timesteps, like the MuJoCo engine
             if on_step is not None:
-                on_step(min(int(t / _PROGRESS_STEP_S), total), total)
+                on_step(min(int(t / step), total), total)
 
         # the wrappers only report progress: without on_step the ODE calls inputs / law directly
         if schedule:
@@ -356,41 +308,37 @@ def run_cycles(
                 progress(t)
                 return inputs(t)
 
-            traj = simulate_reference(
-                params,
-                duration,
-                system=system,
-                inputs=inputs if on_step is None else schedule_inputs,
-                normal_force=normal_force,
-                **start,
-            )
+            traj = simulate_reference(run, inputs=inputs if on_step is None else schedule_inputs)
         else:
 
             def torque_law(state):
                 progress(state.t)
                 return law(state)
 
-            traj = simulate_reference(
-                params,
-                duration,
-                system=system,
-                torque_law=law if on_step is None else torque_law,
-                normal_force=normal_force,
-                **start,
-            )
+            traj = simulate_reference(run, torque_law=law if on_step is None else torque_law)
     traj.info["profile"] = profile.to_dict()
     return traj
 
 
 def closed_loop_run(
-    cycles: int, systems: Iterable[str] = SYSTEMS, *, params: Params | None = None, profile: Target | None = None
+    cycles: int,
+    systems: Iterable[str] = SYSTEMS,
+    *,
+    params: Params | None = None,
+    profile: Target | None = None,
+    contact: ContactSettings | None = None,
 ) -> tuple[dict, Target]:
     """Run each system afresh: `cycles` periods of a pendulum-angle target (the Eq. 8 profile
     by default), tracked in closed loop.
 
-    `run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if None) and `profile`
-    (`Profile.designed_for(Params.paper())` if None). Returns ({system: Trajectory}, profile).
+    `run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if None), `profile`
+    (`Profile.designed_for(Params.paper())` if None) and `contact` (`ContactSettings()` if
+    None). Returns ({system: Trajectory}, profile).
     """
     params = Params.paper() if params is None else params
     profile = Profile.designed_for(Params.paper()) if profile is None else profile
-    return {system: run_cycles(params, profile, cycles, system=system) for system in systems}, profile
+    contact = ContactSettings() if contact is None else contact
+    return {
+        system: run_cycles(RunSetup(params, cycles=cycles, system=system, contact=contact), profile)
+        for system in systems
+    }, profile

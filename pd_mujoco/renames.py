@@ -3,10 +3,10 @@
 The torque bound has one name, `torque_limit_Nm` (`TORQUE_LIMIT`): a bound on |motor
 torque| [N m] (a measured peak is `peak_torque_Nm`). It was also spelled `max_torque_Nm`
 (study summaries, gait files' "claimed" block, `GaitProblem`, `mujoco_check`) and
-`torque_limit` (`build_model`, `TrackingLaw`, `run_cycles`, the suite's tasks).
+`torque_limit` (`build_model`, `TrackingLaw`, `run_cycles`, the suite's tasks: that name is
+gone, the bound now travels in `pd_mujoco.engines.setup.RunSetup`).
 
     kwargs = renamed_keyword(kwargs, "max_torque_Nm", TORQUE_LIMIT, "GaitProblem")  # warns
-    limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "build_model")
     bound = torque_limit_of(summary_row)      # "torque_limit_Nm", or a file's old "max_torque_Nm"
 """
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 import warnings
 from typing import Any
 
-__all__ = ["TORQUE_LIMIT", "OLD_TORQUE_LIMIT_KEYS", "renamed_keyword", "old_keyword", "torque_limit_of"]
+__all__ = ["TORQUE_LIMIT", "OLD_TORQUE_LIMIT_KEYS", "renamed_keyword", "torque_limit_of"]
 
 #: The one name of the torque bound, as keyword and JSON key [N m].
 TORQUE_LIMIT = "torque_limit_Nm"
@@ -38,17 +38,6 @@ def renamed_keyword(kwargs: dict, old: str, new: str, where: str) -> dict:
     kwargs = dict(kwargs)
     kwargs[new] = kwargs.pop(old)
     return kwargs
-
-
-def old_keyword(value: Any, old_value: Any, old: str, new: str, where: str) -> Any:
-    """The value of keyword `new`, or of its old name `old` if that was given instead (None:
-    not given), with a DeprecationWarning; TypeError when both are given."""
-    if old_value is None:
-        return value
-    if value is not None:
-        raise TypeError(f"{where}: give {new}= only ({old}= is its old name)")
-    warnings.warn(f"{where}: {old}= is deprecated, use {new}=", DeprecationWarning, stacklevel=3)
-    return old_value
 
 
 def torque_limit_of(d: dict, default: Any = _MISSING) -> Any:

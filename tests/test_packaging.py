@@ -104,6 +104,7 @@ import json, math, pathlib
 import mujoco, pd_mujoco
 from pd_mujoco import Params, build_model
 from pd_mujoco.control import run_cycles
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.eq8 import Profile
 target, checkout = pathlib.Path({str(target)!r}), pathlib.Path({str(ROOT)!r})
 here = pathlib.Path(pd_mujoco.__file__).resolve()
@@ -113,8 +114,8 @@ viewer_model = mujoco.MjModel.from_xml_path(str(pd_mujoco.model_path()))
 Profile.from_dict(json.loads(pd_mujoco.profile_path().read_text())["pdc"])
 out = {{"nq_scene": viewer_model.nq}}
 for system in ("viscoelastic", "pdc"):
-    model = build_model(Params.paper(), system)
-    tr = run_cycles(Params.paper(), cycles=1, system=system, model=model)
+    setup = RunSetup(Params.paper(), cycles=1, system=system)
+    tr = run_cycles(setup, model=build_model(Params.paper(), system))
     out[system] = [float(tr.t[-1]), float(tr.x[-1] - tr.x[0])]
 print(json.dumps(out))
 """

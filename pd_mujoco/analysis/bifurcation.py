@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike
 
 from ..engines.exact import NORMAL_FORCES
 from ..engines.mujoco.model import ContactSettings
+from ..engines.setup import RunSetup
 from ..engines.sweeps import Case, SweepRun, kernel_params, run_kernel, run_mujoco, sweep_engine
 from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from ..targets.excitation import EXCITATION_MODES, Excitation
@@ -378,13 +379,15 @@ def time_history(
 
     p = case.physical
     traj = simulate_mujoco(
-        case.params,
-        n_periods * case.excitation.period(p),
-        system=case.system,
+        RunSetup(
+            case.params,
+            duration=n_periods * case.excitation.period(p),
+            system=case.system,
+            contact=contact,
+            start=(theta0, 0.0, 0.0, 0.0),
+        ),
         inputs=lambda t: case.excitation.inputs(t, p),
-        theta0=theta0,
         record_every=5,
-        contact=contact,
     )
     nd = p.nondimensional()
     theta, theta_dot, X, X_dot = nd.state_to_tau(traj.theta, traj.theta_dot, traj.x, traj.x_dot)

@@ -49,6 +49,7 @@ from .. import checks
 from ..engines.exact import NegativeNormalForce, simulate_reference
 from ..engines.mujoco.model import ContactSettings, build_model
 from ..engines.mujoco.run import simulate_mujoco
+from ..engines.setup import RunSetup
 from ..io import atomic_write
 from ..params import Params
 from ..targets.excitation import Excitation
@@ -244,11 +245,17 @@ def run_scenario(
     duration = sc.duration(periods)
     inputs = sc.inputs()
     try:
-        mj = simulate_mujoco(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, model=model)
+        mj = simulate_mujoco(
+            RunSetup(p, duration=duration, system=sc.system, start=(sc.theta0, 0.0, 0.0, 0.0)),
+            inputs=inputs,
+            model=model,
+        )
     except ValueError as err:
         raise ValueError(f"scenario {sc.name}: {err}") from None
     dt = float(mj.t[1] - mj.t[0])
-    ref = simulate_reference(p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt)
+    ref = simulate_reference(
+        RunSetup(p, duration=duration, system=sc.system, start=(sc.theta0, 0.0, 0.0, 0.0)), inputs=inputs, sample_dt=dt
+    )
     n = min(len(mj), len(ref))
     theta_err = float(np.max(np.abs(mj.theta[:n] - ref.theta[:n])))
     x_err = float(np.max(np.abs(mj.x[:n] - ref.x[:n])))
@@ -286,7 +293,16 @@ def run_scenario(
     }
     try:
         ref_paper = simulate_reference(
-            p, duration, system=sc.system, inputs=inputs, theta0=sc.theta0, sample_dt=dt, normal_force="paper"
+            RunSetup(
+                p,
+                duration=duration,
+                system=sc.system,
+                normal_force="paper",
+                engine="exact",
+                start=(sc.theta0, 0.0, 0.0, 0.0),
+            ),
+            inputs=inputs,
+            sample_dt=dt,
         )
         summary["paper_variant"] = {
             "final_x_reference_m": float(ref_paper.x[-1]),

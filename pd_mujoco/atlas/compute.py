@@ -10,6 +10,8 @@ import numpy as np
 
 from ..analysis import settle as S
 from ..analysis.bifurcation import make_case
+from ..engines.mujoco.model import ContactSettings
+from ..engines.setup import RunSetup
 from ..engines.sweeps import block_advance, kernel_params
 from .spec import AXES, DEFAULTS, LABELS, NUMERIC_AXES, SECTION_SAMPLES, AtlasSpec
 
@@ -170,15 +172,15 @@ def _exact_advance(case) -> Callable:
         """Advance the non-dimensional state y by one excitation period (from phase 0)."""
         theta, theta_dot, x, x_dot = nd.state_to_si(*y)
         tr = simulate_reference(
-            p,
-            T,
-            system=case.system,
+            RunSetup(
+                p,
+                duration=T,
+                system=case.system,
+                normal_force=case.normal_force,
+                engine="exact",
+                start=(theta, theta_dot, x, x_dot),
+            ),
             inputs=inputs,
-            theta0=theta,
-            theta_dot0=theta_dot,
-            x0=x,
-            x_dot0=x_dot,
-            normal_force=case.normal_force,
             sample_dt=T / 64,
         )
         y = np.array(nd.state_to_tau(tr.theta[-1], tr.theta_dot[-1], tr.x[-1], tr.x_dot[-1]))
@@ -217,6 +219,7 @@ def engine_check(
     lyapunov: bool = True,
     theta0: float = -math.pi / 3,
     engines: Sequence[str] = ("kernel", "mujoco", "exact"),
+    contact: ContactSettings | None = None,
 ) -> dict:
     """One grid point (`point`: {name: value} over `AXES`, the rest `DEFAULTS`) classified on
     the numba kernel, on MuJoCo and on the exact reference ODE by the atlas's rules
@@ -224,7 +227,8 @@ def engine_check(
 
     Returns {engine: {'label', 'lyapunov' [1/tau], 'progression' [l per period],
     'min_normal_force' (N / (m g), the last block's), 'periods_used', 'theta_section' (the
-    last 4 sections [rad])}}. The exact ODE stops at a lift-off: its label is then
+    last 4 sections [rad])}}. `contact`: the mujoco engine's settings (`ContactSettings()` if
+    None). The exact ODE stops at a lift-off: its label is then
     "left-floor" and its numbers NaN.
     """
     from ..engines.exact import NegativeNormalForce
@@ -239,7 +243,7 @@ def engine_check(
     out = {}
     for engine in engines:
         if engine in ("kernel", "mujoco"):
-            advance = block_advance([case], engine, workers=1)
+            advance = block_advance([case], engine, workers=1, contact=contact if engine == "mujoco" else None)
         elif engine == "exact":
             advance = _exact_advance(case)
         else:

@@ -8,6 +8,7 @@ Examples:
     python scripts/atlas.py plot runs/a.zarr --x nu --y h --share --out runs/a_shares.png
     python scripts/atlas.py info runs/a.zarr
     python scripts/atlas.py check --at h=1.5 omega=0.9 nu=0.05
+    python scripts/atlas.py check --at h=1.5 --engines mujoco --contact preset=precise
 
 `run` computes on a local Dask cluster (one worker process per core, `--workers`), or on the
 cluster at `--scheduler` / DASK_SCHEDULER_ADDRESS. The store is refused if it exists, unless
@@ -37,7 +38,7 @@ from pd_mujoco.atlas.plots import plot_shares, plot_slice
 from pd_mujoco.atlas.spec import AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, parse_axis, parse_fixed
 from pd_mujoco.atlas.store import atlas_info, check_intact, claim_store, open_atlas, run_atlas
 from pd_mujoco.cli.exits import EXIT_INTERRUPTED, command, progress_bar, warn
-from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values
+from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, name_values
 from pd_mujoco.engines import ENGINES
 from pd_mujoco.executor import dask_client, scheduler_address
 from pd_mujoco.folders import claim_file
@@ -109,6 +110,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     add_name_values(c, "--at", help="the point (the rest: paper values)")
     _settle_arguments(c)
     c.add_argument("--engines", default="kernel,mujoco,exact")
+    add_name_values(
+        c, "--contact", help="the mujoco engine's ContactSettings: override a field: " + ", ".join(CONTACT_FIELDS)
+    )
     return ap.parse_args(argv)
 
 
@@ -306,6 +310,11 @@ def _check(args) -> int:
     bad = [e for e in engines if e not in ENGINES]
     if bad:
         raise ValueError(f"--engines: {bad[0]!r} is not one of {', '.join(ENGINES)}")
+    if args.contact and "mujoco" not in engines:
+        raise ValueError(
+            "--contact sets MuJoCo's contact; --engines has no mujoco (the others have exact Coulomb contact)"
+        )
+    contact = contact_settings(args.contact)
     AtlasSpec(
         axes=tuple([(n, (v,)) for n, v in point.items()] or [("h", (1.0,))]),
         n_transient=args.transient,
@@ -320,6 +329,7 @@ def _check(args) -> int:
         max_periods=args.max_periods,
         lyapunov=args.lyapunov,
         engines=engines,
+        contact=contact,
     )
     print(
         " ".join(f"{k}={v}" for k, v in point.items()) + f", {args.transient} transient periods, blocks of "

@@ -33,6 +33,8 @@ F... add members; --json for JSON only); exit 0 feasible, 1 infeasible, 2 bad in
   --no-library          do not warm-start from the shipped gait library
   --library DIR         warm-start from this folder of gait files instead
   --mujoco-members      re-run each optimum in MuJoCo at every robustness member too
+  --contact NAME=VALUE  the MuJoCo checks' contact settings (a ContactSettings field, or
+                        preset=NAME), as crossval.py's; repeatable
   --front               also the NSGA-II front of speed against cost of transport
   --budget N|DESIGN=N   evaluations per answer, for every design or some (the five-bound
                         study behind the results page: pdc=100000 viscoelastic=100000
@@ -54,7 +56,15 @@ import matplotlib
 
 from pd_mujoco import checks
 from pd_mujoco.cli.exits import command, progress_bar
-from pd_mujoco.cli.parsing import OneLineParser, add_name_values, name_values, param_overrides, warn_renamed_flag
+from pd_mujoco.cli.parsing import (
+    CONTACT_FIELDS,
+    OneLineParser,
+    add_name_values,
+    contact_settings,
+    name_values,
+    param_overrides,
+    warn_renamed_flag,
+)
 from pd_mujoco.design.gait_check import check_gait, check_table
 from pd_mujoco.design.library import library
 from pd_mujoco.design.optimize import best_two, warm_evaluator
@@ -109,6 +119,9 @@ def _parse(argv):
     )
     ap.add_argument(
         "--mujoco-members", action="store_true", help="re-run each optimum in MuJoCo at every robustness member"
+    )
+    add_name_values(
+        ap, "--contact", help="the MuJoCo checks' ContactSettings: override a field: " + ", ".join(CONTACT_FIELDS)
     )
     ap.add_argument("--max-motor-speed", type=float, metavar="W", help="bound on the motor's |speed| [rad/s]")
     ap.add_argument(
@@ -332,6 +345,7 @@ def main(argv: list[str] | None = None) -> int:
         args.max_motor_speed = args.max_motor_speed or SERVO_SPEED
         args.max_motor_accel = args.max_motor_accel or SERVO_ACCEL
     params = param_overrides(args.param)
+    contact = contact_settings(args.contact)
     for flag in ("--restarts", "--seed", "--knots", "--cycles"):
         if getattr(args, flag[2:]) is not None:
             checks.in_range(flag, getattr(args, flag[2:]))
@@ -394,6 +408,7 @@ def main(argv: list[str] | None = None) -> int:
         library=() if args.no_library else library(args.library),
         check_members=args.mujoco_members,
         progress=None if args.quiet else progress,
+        contact=contact,
     )
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
         study = run_study(spec, designs, args.torque_limit, **kwargs)

@@ -2,6 +2,7 @@
 
     render_video.py --run DIR --out run.mp4           # a run_cycle.py --out DIR folder
     render_video.py --cycles 3 --out fresh.mp4        # run afresh (Eq. 8 profile, closed loop)
+    render_video.py --cycles 3 --contact preset=precise --out fresh.mp4   # with other contact settings
 
 `--system both` (default) draws the viscoelastic robot and the PDC side by side; `--system series`
 draws the series-gait run of a `run_cycle.py --profile SERIES_GAIT.json --out DIR` folder. Bad sizes
@@ -21,12 +22,12 @@ import matplotlib
 
 from pd_mujoco import checks
 from pd_mujoco.cli.exits import command
-from pd_mujoco.cli.parsing import OneLineParser
+from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings
 from pd_mujoco.control import closed_loop_run
 from pd_mujoco.folders import claim_file, note_written
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.runs import RUN_LABELS, load_run
-from pd_mujoco.viz import render
+from pd_mujoco.viz import render, video
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -50,6 +51,9 @@ def _parse(argv):
     ap.add_argument("--no-trace", action="store_true", help="do not draw the base's path")
     ap.add_argument("--no-shadows", action="store_true", help="skip shadows (faster on a CPU-only Mesa)")
     ap.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    add_name_values(
+        ap, "--contact", help="--cycles: override a ContactSettings field of the run: " + ", ".join(CONTACT_FIELDS)
+    )
     return ap.parse_args(argv)
 
 
@@ -71,6 +75,9 @@ def main(argv: list[str] | None = None) -> int:
             "--system series needs --run DIR (a run_cycle.py run of a series gait file); --cycles "
             "runs the Eq. 8 profile, which drives the pendulum"
         )
+    if args.contact and args.run is not None:
+        raise ValueError("--contact sets the contact of a fresh run (--cycles); a --run folder has run already")
+    contact = contact_settings(args.contact)
     for flag in ("--fps", "--width", "--height") + (("--cycles",) if args.cycles is not None else ()):
         checks.in_range(flag, getattr(args, flag[2:]))
     render.check_video_args(args.out, fps=args.fps, width=args.width, height=args.height, camera=args.camera)
@@ -79,19 +86,19 @@ def main(argv: list[str] | None = None) -> int:
     if args.run is not None:
         trajectories, profile = load_run(args.run, systems)
     else:
-        trajectories, profile = closed_loop_run(args.cycles, systems)
+        trajectories, profile = closed_loop_run(args.cycles, systems, contact=contact)
     for system, traj in trajectories.items():  # checked before any file is written
         bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
         if bad:
             raise ValueError(f"--stills time {bad[0]!r} s is outside the {system} run [0, {traj.t[-1]:.3f}] s")
     view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
-    render.write_run_video(
+    video.write_run_video(
         trajectories, out.path, fps=args.fps, width=args.width, height=args.height, profile=profile, **view
     )
     out.release()
     note_written(args.out)
     for traj in trajectories.values() if stills else ():
-        render.write_stills(
+        video.write_stills(
             traj,
             stills,
             out.path.parent,

@@ -17,6 +17,8 @@ fig_cycles.png (like Fig. 10).
                         its torque bound, and its claimed figures (the settled cycle's, or
                         the per-cycle distances from rest) print beside the replayed ones.
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
+  --contact NAME=VALUE  a ContactSettings field of the MuJoCo model (e.g. timestep=0.00025) or
+                        preset=NAME, as crossval.py's; repeatable (its timestep is the run's)
   --video FILE.mp4      also render the run (frame size --video-size WIDTHxHEIGHT, rate
                         --video-fps), the target's phase overlaid where it has phases
 Bad flags or values (each numeric one within `pd_mujoco.checks.RANGES`, a robot the engines
@@ -45,24 +47,24 @@ from pd_mujoco.analysis.metrics import (
     run_metrics,
 )
 from pd_mujoco.cli.exits import command, progress_bar, warn
-from pd_mujoco.cli.parsing import OneLineParser, add_name_values, param_overrides
+from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, param_overrides
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.design.mujoco_check import rest_state
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
-from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
 from pd_mujoco.io import atomic_write, read_input
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.provenance import provenance
-from pd_mujoco.renames import torque_limit_of
 from pd_mujoco.runs import save_run
 from pd_mujoco.studies.record import write_summary
 from pd_mujoco.studies.section_v import SectionV
 from pd_mujoco.targets.eq8 import Profile
-from pd_mujoco.targets.gait import Gait, StartedGait, design_system
+from pd_mujoco.targets.gait import Gait, design_system
 from pd_mujoco.targets.records import target_from_dict
+from pd_mujoco.targets.started_gait import StartedGait
 from pd_mujoco.targets.target import MOTOR, PENDULUM
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
@@ -81,6 +83,7 @@ def _parse(argv):
         "--system", choices=("viscoelastic", "pdc", "series", "both"), help="default: both, or a gait file's own design"
     )
     add_name_values(ap, "--param", help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
+    add_name_values(ap, "--contact", help="override a ContactSettings field: " + ", ".join(CONTACT_FIELDS))
     ap.add_argument("--profile", type=Path, help="profile JSON (one object, or one per system)")
     ap.add_argument(
         "--start",
@@ -272,6 +275,7 @@ def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
     checks.in_range("--cycles", args.cycles)
     params = param_overrides(args.param)
+    contact = contact_settings(args.contact)
     profiles = _profiles(args.profile, args.system)
     systems = tuple(profiles)
     own = len(systems) == 1 and isinstance(profiles[systems[0]], Gait) and profiles[systems[0]].design == systems[0]
@@ -289,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
         raise ValueError(
             f"--normal-force {args.normal_force} needs --engine exact (MuJoCo computes the newtonian normal force)"
         )
-    rows = sum(args.cycles * profiles[s].period / ContactSettings().timestep + 1 for s in systems)
+    rows = sum(args.cycles * profiles[s].period / contact.timestep + 1 for s in systems)
     period = max(profiles[s].period for s in systems)
     checks.check_memory(
         rows * BYTES_PER_ROW,
@@ -324,7 +328,7 @@ def main(argv: list[str] | None = None) -> int:
             if start == "settled":
                 assert claimed is not None  # checked above: --start settled needs a claim
                 st = claimed["settled_start_state"]
-                start_state = (st["theta_rad"], st["theta_dot_rad_per_s"], st["x_dot_m_per_s"])
+                start_state = (st["theta_rad"], st["theta_dot_rad_per_s"], 0.0, st["x_dot_m_per_s"])
             else:
                 start_state = rest_state(prof)
                 startup = prof.startup_of(_read_profile(args.profile)) if args.profile else ()
@@ -334,20 +338,20 @@ def main(argv: list[str] | None = None) -> int:
                 motor = Motor.from_dict(claimed["motor"])
         else:
             start_state = None
-        bound = torque_limit_of(claimed, None) if (claimed and prof.drives == PENDULUM) else None
+        bound = claimed.get("torque_limit_Nm") if (claimed and prof.drives == PENDULUM) else None
+        setup = RunSetup(
+            params,
+            cycles=args.cycles,
+            system=design_system(s),
+            contact=contact,
+            torque_limit_Nm=bound,
+            motor=motor,
+            start=start_state,
+            normal_force=args.normal_force,
+            engine=args.engine,
+        )
         try:
-            tr = run_cycles(
-                params,
-                prof,
-                args.cycles,
-                system=design_system(s),
-                engine=args.engine,
-                normal_force=args.normal_force,
-                on_step=on_step,
-                start_state=start_state,
-                torque_limit_Nm=bound,
-                motor=motor,
-            )
+            tr = run_cycles(setup, prof, on_step=on_step)
         except NegativeNormalForce as e:
             raise ValueError(f"{s}: {e} (the exact engine stops there; --engine mujoco simulates the hop)") from None
         except SimulationDiverged as e:
@@ -396,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
         _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
 
     if video is not None:
-        from pd_mujoco.viz.render import write_run_video
+        from pd_mujoco.viz.video import write_run_video
 
         write_run_video(
             {design_system(s): tr for s, tr in trajs.items()}, video.path, profile=profiles[systems[0]], **frames

@@ -1,5 +1,11 @@
 """An optimised gait re-run in MuJoCo's closed loop from rest, with the torque bound as the
-actuator's ctrlrange: distance, peak torque and the agreement with the evaluator."""
+actuator's ctrlrange: distance, peak torque and the agreement with the evaluator.
+
+    setup = check_setup(gait, params, torque_limit_Nm=0.45, motor=motor, contact=contact)
+    check = mujoco_check(gait, result, setup, startup)
+
+The check's model is built once (`setup.model()`, the bound as its ctrlrange) and run twice:
+saturated, and (tracked gaits) unsaturated on the same model with the limit lifted."""
 
 from __future__ import annotations
 
@@ -7,16 +13,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import checks
+from ..engines.mujoco.model import ContactSettings, without_torque_limit
+from ..engines.setup import RunSetup
 from ..motor import Motor
 from ..params import Params
-from ..renames import TORQUE_LIMIT, old_keyword
-from ..targets.gait import Gait, StartedGait, design_system
+from ..targets.gait import Gait, design_system
+from ..targets.started_gait import StartedGait
 from ..targets.target import MOTOR, PENDULUM
 from .gait_eval import GaitResult
 from .problem import FROM_REST_CYCLES, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE, SATURATION_TOLERANCE, TORQUE_SLACK
 
-__all__ = ["mujoco_check", "MujocoCheck", "rest_state"]
+__all__ = ["mujoco_check", "check_setup", "MujocoCheck", "rest_state"]
 
 
 @dataclass(frozen=True)
@@ -69,10 +76,34 @@ class MujocoCheck:
 
 
 def rest_state(gait: Gait) -> tuple:
-    """(theta, theta', x') at the start of a run from rest: the curve's start for a tracked
-    gait, the pendulum at rest at the motor angle's start for a series gait."""
+    """(theta, theta', x, x') at the start of a run from rest (`RunSetup.start`): the curve's
+    start for a tracked gait, the pendulum at rest at the motor angle's start for a series
+    gait; the base at rest at x = 0."""
     a, w = gait.start
-    return (a, 0.0, 0.0) if gait.drives == MOTOR else (a, w, 0.0)
+    return (a, 0.0, 0.0, 0.0) if gait.drives == MOTOR else (a, w, 0.0, 0.0)
+
+
+def check_setup(
+    gait: Gait,
+    params: Params,
+    torque_limit_Nm: float,
+    motor: Motor | None = None,
+    contact: ContactSettings | None = None,
+    from_rest_cycles: int = FROM_REST_CYCLES,
+) -> RunSetup:
+    """The `RunSetup` of `mujoco_check` for `gait` at `params`: its design's system, from rest
+    (`rest_state`), the bound `torque_limit_Nm` [N m] (with `motor`, its stall torque),
+    `contact` (`ContactSettings()` if None) and cycles = `from_rest_cycles`, the first cycles
+    whose mean speed is compared with the evaluator's."""
+    return RunSetup(
+        params,
+        cycles=from_rest_cycles,
+        system=design_system(gait.design),
+        contact=ContactSettings() if contact is None else contact,
+        torque_limit_Nm=torque_limit_Nm,
+        motor=motor,
+        start=rest_state(gait),
+    )
 
 
 def _motor_torque(tr, gait: Gait, motor: Motor | None) -> np.ndarray:
@@ -91,51 +122,35 @@ def _per_cycle(tr, target: Gait | StartedGait, cycles: int) -> np.ndarray:
     return np.diff(np.interp(times, tr.t - tr.t[0], tr.x))
 
 
-def mujoco_check(
-    gait: Gait,
-    result: GaitResult,
-    params: Params,
-    torque_limit_Nm: float | None = None,
-    from_rest_cycles: int = FROM_REST_CYCLES,
-    motor: Motor | None = None,
-    startup: tuple = (),
-    *,
-    max_torque_Nm: float | None = None,
-) -> MujocoCheck:
+def mujoco_check(gait: Gait, result: GaitResult, setup: RunSetup, startup: tuple = ()) -> MujocoCheck:
     """Re-run `gait` in MuJoCo from rest (after its `startup` cycles, if any) for the
     evaluator's approach cycles plus `MUJOCO_CHECK_CYCLES` (`MujocoCheck`), saturated at
-    `torque_limit_Nm` [N m] (with `motor`, on its torque-speed line and slew limit) and
-    (tracked gaits) unsaturated, and compare it with the evaluator's `result` at the same
-    `params`; with a start-up, the from-rest figures are compared with the evaluator's run
-    of the start-up (`startup.run_sequence`). `max_torque_Nm`: the old name of
-    torque_limit_Nm (DeprecationWarning)."""
+    setup.torque_limit_Nm [N m] (with setup.motor, on its torque-speed line and slew limit)
+    and (tracked gaits) unsaturated, and compare it with the evaluator's `result` at
+    setup.params; with a start-up, the from-rest figures are compared with the evaluator's run
+    of the start-up (`startup.run_sequence`). `setup`: `check_setup`'s (its cycles are the
+    from-rest cycles compared). The model is built once, from the setup."""
     from ..control import run_cycles
     from .startup import StartUp, run_sequence
 
-    torque_limit_Nm = old_keyword(torque_limit_Nm, max_torque_Nm, "max_torque_Nm", TORQUE_LIMIT, "mujoco_check")
-    if torque_limit_Nm is None:
-        raise TypeError("mujoco_check: torque_limit_Nm is required")
-    torque_limit_Nm = checks.positive(torque_limit_Nm=torque_limit_Nm)
-    system = design_system(gait.design)
+    if setup.torque_limit_Nm is None or setup.cycles is None:
+        raise ValueError(
+            "mujoco_check: the setup needs torque_limit_Nm (the bound the gait was optimised for) and "
+            "cycles (the from-rest cycles compared); build it with check_setup"
+        )
+    torque_limit_Nm, motor, params, from_rest_cycles = setup.torque_limit_Nm, setup.motor, setup.params, setup.cycles
     target: Gait | StartedGait = StartedGait(gait, tuple(startup)) if startup else gait
     n = max(int(result.cycles), from_rest_cycles) + len(startup) + MUJOCO_CHECK_CYCLES
-    start = rest_state(gait)
+    model = setup.model()
     limited = gait.drives == PENDULUM  # a motor-angle schedule runs open loop, u = 0
-    tr = run_cycles(
-        params,
-        target,
-        n,
-        system=system,
-        start_state=start,
-        torque_limit_Nm=torque_limit_Nm if limited else None,
-        motor=motor if limited else None,
-    )
+    tr = run_cycles(setup.replace(cycles=n), target, model=model)
     torque = _motor_torque(tr, gait, motor)
     d = _per_cycle(tr, target, n)
     peak = float(np.max(np.abs(torque)))
     free_d, free_peak, effect = None, None, None
     if limited:
-        free = run_cycles(params, target, n, system=system, start_state=start)
+        free_setup = setup.replace(cycles=n, torque_limit_Nm=None, motor=None)
+        free = run_cycles(free_setup, target, model=without_torque_limit(model))
         free_d = _per_cycle(free, target, n)
         free_peak = float(np.max(np.abs(_motor_torque(free, gait, motor))))
         effect = float((d.sum() - free_d.sum()) / abs(free_d.sum()))

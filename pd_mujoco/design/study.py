@@ -27,15 +27,23 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..engines.mujoco.model import ContactSettings
 from ..params import Params
 from ..targets.curves import scaled_vector
 from ..targets.gait import Gait
 from .constraints import CONTRACTION_LIMIT, MIN_NORMAL_FRACTION, THETA_MARGIN, VERDICT_TOLERANCE
 from .gait_eval import GaitResult, evaluate
 from .library import library_starts
-from .mujoco_check import MujocoCheck, mujoco_check
+from .mujoco_check import MujocoCheck, check_setup, mujoco_check
 from .optimize import OptimumReport, Search, combine, run_searches, speed_cot_front
-from .problem import DEFAULT_BUDGET, START_PERIODS, GaitProblem, ProblemSpec, member_label, member_params
+from .problem import (
+    DEFAULT_BUDGET,
+    START_PERIODS,
+    GaitProblem,
+    ProblemSpec,
+    member_label,
+    member_params,
+)
 from .search_jobs import SearchJob, Stage, search_jobs, stage_jobs
 from .startup import StartUp, design_startup, startup_figures
 
@@ -148,6 +156,7 @@ def run_study(
     check_members: bool = False,
     library: Sequence = (),
     progress: Callable[[str, int], Callable[[int], object]] | None = None,
+    contact: ContactSettings | None = None,
 ) -> Study:
     """Optimise each design at each bound (module docstring), then re-run each optimum in
     MuJoCo from rest under the bound.
@@ -170,6 +179,7 @@ def run_study(
         library: `pd_mujoco.design.library.LibraryGait`s to warm-start from (`library_starts`:
             the shipped optimum at each bound, and its neighbours scaled in time).
         progress: a callable(label, total) returning a callable(done), or None.
+        contact: the MuJoCo checks' contact settings (`ContactSettings()` if None).
     """
     params, family, motor, cycles = spec.params, spec.family, spec.motor, spec.cycles
     bounds = sorted({float(u) for u in bounds})
@@ -299,10 +309,12 @@ def run_study(
     for key, rep in answered.items():
         su = startups[key].cycles
         if check:
-            runs[key] = (mujoco_check, rep.gait, rep.result, params, key[1], cycles, motor, su)
+            setup = check_setup(rep.gait, params, key[1], motor, contact, cycles)
+            runs[key] = (mujoco_check, rep.gait, rep.result, setup, su)
         if check and check_members:
             for m, result in member_results[key].items():
-                runs[(*key, m)] = (mujoco_check, rep.gait, result, member_params(params, m), key[1], cycles, motor, su)
+                setup = check_setup(rep.gait, member_params(params, m), key[1], motor, contact, cycles)
+                runs[(*key, m)] = (mujoco_check, rep.gait, result, setup, su)
     checks = _map(client, progress, "MuJoCo checks", runs)
     for (d, u), rep in answers.items():
         lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)])

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -40,6 +40,9 @@ from scipy.integrate import solve_ivp
 from .. import checks
 from ..params import SYSTEMS, Nondimensional, Params
 from ..trajectory import State, Trajectory
+
+if TYPE_CHECKING:
+    from .setup import RunSetup
 
 __all__ = [
     "simulate_reference",
@@ -366,36 +369,28 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
 
 
 def simulate_reference(
-    params: Params,
-    duration: float,
+    setup: RunSetup,
     *,
-    system: str = "viscoelastic",
     inputs: Callable[[float], tuple] | None = None,
     torque_law: Callable[[State], float] | None = None,
-    theta0: float = -math.pi / 3,
-    theta_dot0: float = 0.0,
-    x0: float = 0.0,
-    x_dot0: float = 0.0,
-    normal_force: str = "newtonian",
-    sample_dt: float = 5e-4,
+    sample_dt: float | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
 ) -> Trajectory:
     """Integrate SPEC's Eq. 3-4 with exact Coulomb stick-slip and record a `Trajectory`.
 
     Args:
-        params: physical parameters (SI); for system "pdc" k and c are taken as 0.
-        duration: simulated time [s], >= 0.
-        system: "viscoelastic" or "pdc".
+        setup: the run's `pd_mujoco.engines.setup.RunSetup`: params (SI; for system "pdc"
+            k and c are taken as 0), system, start state (default: theta = -pi/3 at rest),
+            duration [s], normal_force ("newtonian" or "paper", see the module docstring).
         inputs: open-loop inputs: a callable t [s] -> (u [N m], theta_m [rad],
             theta_m_dot [rad/s]), or a pair (t_samples (n,) [s], values (n, 3)) interpolated
             linearly (the samples must cover [0, duration]); zero if None.
         torque_law: closed-loop torque State -> u [N m], evaluated continuously along the
             ODE and added to the inputs' u; `State.stick` is the current contact mode (the
             stick-to-slip test uses the torque of the stick mode).
-        theta0, theta_dot0, x0, x_dot0: initial state [rad, rad/s, m, m/s].
-        normal_force: "newtonian" (default) or "paper" (see the module docstring).
-        sample_dt: recording interval [s]; rows at t = i * sample_dt.
+        sample_dt: recording interval [s]; rows at t = i * sample_dt. None: the setup's
+            timestep (MuJoCo's step, so that the two records share their rows).
         rtol, atol: DOP853 tolerances.
 
     Returns:
@@ -412,12 +407,19 @@ def simulate_reference(
         RuntimeError: the integrator failed or the switching did not settle.
     """
     duration, sample_dt, state0 = _check_common(
-        params, duration, system, normal_force, sample_dt, rtol, atol, (theta0, theta_dot0, x0, x_dot0)
+        setup.params,
+        setup.duration_of(),
+        setup.system,
+        setup.normal_force,
+        setup.timestep if sample_dt is None else sample_dt,
+        rtol,
+        atol,
+        setup.start_of(),
     )
-    p = params.for_system(system)
-    eq = _Equations(p, normal_force, _make_inputs(inputs, duration), torque_law)
+    p = setup.system_params
+    eq = _Equations(p, setup.normal_force, _make_inputs(inputs, duration), torque_law)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
-    return _record(rows, p, system, switches, {"normal_force": normal_force, "events": events})
+    return _record(rows, p, setup.system, switches, {"normal_force": setup.normal_force, "events": events})
 
 
 def unit_params(nd: Nondimensional) -> Params:

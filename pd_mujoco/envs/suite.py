@@ -57,8 +57,8 @@ from numpy.typing import ArrayLike
 from .. import checks
 from ..control import MujocoTracking, TrackingLaw
 from ..engines.mujoco.model import ContactSettings, Robot
+from ..engines.setup import RunSetup
 from ..params import SYSTEMS, Params
-from ..renames import TORQUE_LIMIT, old_keyword
 from ..targets.eq8 import Profile
 from .physics import Physics
 
@@ -156,13 +156,11 @@ class _TorqueTask(_RobotTask):
 
     `torque_limit_Nm` (N m, > 0) sets the range to +/- torque_limit_Nm (written into the
     model's ctrlrange); None takes the model's `ctrlrange` of the torque actuator, which
-    `load` and `Physics.from_params` always write (`torque_limit`: the old name of
-    torque_limit_Nm, DeprecationWarning).
+    `load` and `Physics.from_params` always write.
     """
 
-    def __init__(self, torque_limit_Nm: float | None = None, torque_limit: float | None = None, **kwargs):
-        limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, type(self).__name__)
-        self._limit = None if limit is None else checks.positive(torque_limit_Nm=limit)
+    def __init__(self, torque_limit_Nm: float | None = None, **kwargs):
+        self._limit = None if torque_limit_Nm is None else checks.positive(torque_limit_Nm=torque_limit_Nm)
         super().__init__(**kwargs)
 
     def _default_limit(self, physics: Physics) -> float:
@@ -356,13 +354,13 @@ class TrackingPolicy:
         profile: the target; `Profile.designed_for(Params.paper())` if None.
         slip_speed: |x'| above which the base counts as slipping [m/s]; None: `MujocoTracking`'s
             default (the one `run_cycles` uses).
-        law_kwargs: further `TrackingLaw` keywords (natural_frequency, damping_ratio, ...).
+        law_kwargs: further `TrackingLaw` keywords (natural_frequency, damping_ratio, hold).
     """
 
     def __init__(
         self, params: Params, profile: Profile | None = None, slip_speed: float | None = None, **law_kwargs: Any
     ):
-        law = TrackingLaw(params, profile, **law_kwargs)
+        law = TrackingLaw(RunSetup(params), profile, **law_kwargs)
         self.controller = MujocoTracking(law) if slip_speed is None else MujocoTracking(law, slip_speed)
 
     def __call__(self, physics: Physics) -> np.ndarray:

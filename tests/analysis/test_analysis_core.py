@@ -14,6 +14,7 @@ from pd_mujoco.analysis.poincare import stroboscopic
 from pd_mujoco.engines import kernel as K
 from pd_mujoco.engines import kernel_runs as KR
 from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.engines.sweeps import kernel_params
 
 
@@ -122,7 +123,9 @@ def _assert_kernel_follows_reference(fixed: dict, n_per: int, samples_per_period
     tau, y, stick, _ = KR.simulate_history([-math.pi / 3, 0, 0, 0], kernel_params(case), 256, n_per)
     duration = n_per * exc.period(params)
     ref = simulate_reference(
-        params, duration, inputs=lambda t: exc.inputs(t, params), sample_dt=duration / (n_per * samples_per_period)
+        RunSetup(params, duration=duration),
+        inputs=lambda t: exc.inputs(t, params),
+        sample_dt=duration / (n_per * samples_per_period),
     )
     wn, l = params.omega_n, params.l
     ours = np.column_stack([np.interp(ref.t * wn, tau, y[:, i]) for i in range(4)])

@@ -13,6 +13,7 @@ import pytest
 
 from pd_mujoco.analysis.crossval import CREEP_BOUND_L, SCENARIOS, THETA_BOUND_RAD, symmetric_orbit_creep, x_bound_m
 from pd_mujoco.engines.mujoco.model import ContactSettings
+from pd_mujoco.engines.setup import RunSetup
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "crossval.py"
 FIELDS = (
@@ -106,8 +107,8 @@ def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
 
     p, ex = Params.paper().replace(mu=mu), Excitation(h, omega)
     duration = 10 * ex.period(p)
-    ref = simulate_reference(p, duration, inputs=lambda t: ex.inputs(t, p))
-    mj = simulate_mujoco(p, duration, inputs=lambda t: ex.inputs(t, p))
+    ref = simulate_reference(RunSetup(p, duration=duration), inputs=lambda t: ex.inputs(t, p))
+    mj = simulate_mujoco(RunSetup(p, duration=duration), inputs=lambda t: ex.inputs(t, p))
     assert ref.normal_force.min() > 0.05 * (p.M + p.m) * p.g
     assert np.all(mj.normal_force > 0), f"{np.sum(mj.normal_force <= 0)} steps without contact"
 

@@ -9,6 +9,7 @@ from pd_mujoco import Params
 from pd_mujoco.analysis.energy import energy_audit
 from pd_mujoco.engines.exact import simulate_reference
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.trajectory import Trajectory
 
@@ -55,7 +56,7 @@ def test_synthetic_record_closed_forms():
 def test_reference_balance_closes():
     ex = Excitation(1.0, 1.7)
     p = P.replace(mu=0.2)
-    ref = simulate_reference(p, 10 * ex.period(p), inputs=lambda t: ex.inputs(t, p))
+    ref = simulate_reference(RunSetup(p, duration=10 * ex.period(p)), inputs=lambda t: ex.inputs(t, p))
     a = energy_audit(ref)
     assert a.work_torque_J == 0 and a.work_motor_J > 0
     assert a.damper_dissipation_J > 0 and a.friction_dissipation_J > 0
@@ -64,7 +65,10 @@ def test_reference_balance_closes():
 
 def test_reference_balance_closes_for_pdc_torque():
     ex = Excitation(1.0, 1.7, mode="torque")
-    ref = simulate_reference(P, 10 * ex.period(P), system="pdc", inputs=lambda t: ex.inputs(t, P), theta0=-2.0)
+    ref = simulate_reference(
+        RunSetup(P, duration=10 * ex.period(P), system="pdc", start=(-2.0, 0.0, 0.0, 0.0)),
+        inputs=lambda t: ex.inputs(t, P),
+    )
     a = energy_audit(ref)
     assert a.work_motor_J == 0 and a.damper_dissipation_J == 0 and a.spring_change_J == 0
     assert a.positive_work_J >= a.work_torque_J and a.absolute_work_J >= a.positive_work_J > 0
@@ -74,13 +78,16 @@ def test_reference_balance_closes_for_pdc_torque():
 @pytest.mark.parametrize("system, mode", [("viscoelastic", "motor_angle"), ("pdc", "torque")])
 def test_mujoco_balance_within_one_percent(system, mode):
     ex = Excitation(1.0, 1.7, mode=mode)
-    traj = simulate_mujoco(P, 10 * ex.period(P), system=system, inputs=lambda t: ex.inputs(t, P), theta0=-2.0)
+    traj = simulate_mujoco(
+        RunSetup(P, duration=10 * ex.period(P), system=system, start=(-2.0, 0.0, 0.0, 0.0)),
+        inputs=lambda t: ex.inputs(t, P),
+    )
     a = energy_audit(traj)
     assert a.friction_dissipation_J > 0
     assert abs(a.residual_J) < 0.01 * _gross_work(a)
 
 
 def test_too_short_record_is_refused():
-    ref = simulate_reference(P, 0.0)
+    ref = simulate_reference(RunSetup(P, duration=0.0))
     with pytest.raises(ValueError, match="two samples"):
         energy_audit(ref)

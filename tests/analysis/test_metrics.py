@@ -6,6 +6,7 @@ import pytest
 from pd_mujoco import Params
 from pd_mujoco.analysis.metrics import PAPER_SECTION_V, comparison_table, relative_improvements, run_metrics
 from pd_mujoco.control import run_cycles
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.eq8 import Profile
 
 PARAMS = Params.paper()
@@ -14,7 +15,10 @@ PROFILE = Profile.designed_for(Params.paper())
 
 @pytest.fixture(scope="module")
 def metrics():
-    return {s: run_metrics(run_cycles(PARAMS, PROFILE, 2, system=s), PROFILE) for s in ("viscoelastic", "pdc")}
+    return {
+        s: run_metrics(run_cycles(RunSetup(PARAMS, cycles=2, system=s), PROFILE), PROFILE)
+        for s in ("viscoelastic", "pdc")
+    }
 
 
 @pytest.mark.parametrize("system", ["viscoelastic", "pdc"])
@@ -134,6 +138,6 @@ def test_comparison_table_labels_paper_columns(metrics):
 
 
 def test_bad_cycle_count_refused(metrics):
-    tr = run_cycles(PARAMS, PROFILE, 1)
+    tr = run_cycles(RunSetup(PARAMS, cycles=1), PROFILE)
     with pytest.raises(ValueError, match="cycles"):
         run_metrics(tr, PROFILE, 3)

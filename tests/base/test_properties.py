@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from pd_mujoco import Params, checks
 from pd_mujoco.analysis.energy import energy_audit
 from pd_mujoco.engines.exact import NegativeNormalForce, simulate_reference
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.targets.excitation import Excitation
@@ -152,7 +153,7 @@ def _run(params, excitation, sign=1.0, theta0=-math.pi / 3):
         return tuple(sign * v for v in excitation.inputs(t, params))
 
     try:
-        return simulate_reference(params, 0.4, inputs=inputs, theta0=theta0)
+        return simulate_reference(RunSetup(params, duration=0.4, start=(theta0, 0.0, 0.0, 0.0)), inputs=inputs)
     except NegativeNormalForce:
         assume(False)
 

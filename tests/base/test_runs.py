@@ -7,6 +7,7 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.runs import load_run, save_run, trajectory_file
 from pd_mujoco.targets.eq8 import Profile
@@ -15,7 +16,10 @@ from pd_mujoco.targets.eq8 import Profile
 def test_save_then_load_gives_back_the_records_and_the_profile(tmp_path):
     params, profile = Params.paper(), Profile(P3=1.1)
     inputs = lambda t: (0.0, *profile.reference(t)[:2])
-    trajs = {s: simulate_reference(params.for_system(s), 0.2, system=s, inputs=inputs, sample_dt=0.01) for s in SYSTEMS}
+    trajs = {
+        s: simulate_reference(RunSetup(params.for_system(s), duration=0.2, system=s), inputs=inputs, sample_dt=0.01)
+        for s in SYSTEMS
+    }
     summary = {"params": params.as_dict(), "profile": {s: profile.to_dict() for s in SYSTEMS}}
     (tmp_path / "summary.json").write_text(json.dumps(summary))  # the command's record: params and profile
     save_run(tmp_path, trajs, {s: profile for s in SYSTEMS})
@@ -45,7 +49,9 @@ def test_a_series_gait_run_reads_back_as_it_was_saved(tmp_path):
 
     params, gait = Params.paper(), Gait.default("series")
     inputs = lambda t: (0.0, *gait.reference(float(t))[:2])  # noqa: E731
-    traj = simulate_reference(params, 0.2, inputs=inputs, sample_dt=0.01, theta0=gait.start[0])
+    traj = simulate_reference(
+        RunSetup(params, duration=0.2, start=(gait.start[0], 0.0, 0.0, 0.0)), inputs=inputs, sample_dt=0.01
+    )
     summary = {"params": params.as_dict(), "profile": {"series": gait.to_dict()}}
     (tmp_path / "summary.json").write_text(json.dumps(summary))
     save_run(tmp_path, {"series": traj}, {"series": gait})
@@ -61,7 +67,7 @@ def test_a_series_gait_run_reads_back_as_it_was_saved(tmp_path):
 )
 def test_save_run_refuses_a_label_load_run_would_refuse_before_writing(tmp_path, label, system, match):
     params, profile = Params.paper(), Profile(P3=1.1)
-    traj = simulate_reference(params.for_system(system), 0.05, system=system, sample_dt=0.01)
+    traj = simulate_reference(RunSetup(params.for_system(system), duration=0.05, system=system), sample_dt=0.01)
     with pytest.raises(ValueError, match=match):
         save_run(tmp_path, {label: traj}, {label: profile})
     assert list(tmp_path.iterdir()) == []

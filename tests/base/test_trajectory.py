@@ -3,6 +3,7 @@ import pytest
 
 from pd_mujoco import Params
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.trajectory import CSV_COLUMNS, Trajectory
 
@@ -11,7 +12,7 @@ from pd_mujoco.trajectory import CSV_COLUMNS, Trajectory
 def traj():
     p = Params.paper()
     e = Excitation()
-    return simulate_mujoco(p, 0.2, inputs=lambda t: e.inputs(t, p))
+    return simulate_mujoco(RunSetup(p, duration=0.2), inputs=lambda t: e.inputs(t, p))
 
 
 def test_rows_are_consistent_instants(traj):

@@ -23,6 +23,7 @@ import pytest
 from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
 from pd_mujoco.engines.exact import NegativeNormalForce
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.targets.gait import Gait
@@ -580,7 +581,7 @@ def test_run_that_leaves_the_floor_is_kept_with_a_warning_and_its_intervals(tmp_
     assert starts == pytest.approx(list(table["t_s"][i]), abs=1e-9)
     # the exact reference, on the same closed loop, loses the floor at the same instant
     with pytest.raises(NegativeNormalForce) as exact:
-        run_cycles(Params.paper(), Profile.from_dict(VIOLENT), 1, system="pdc", engine="exact")
+        run_cycles(RunSetup(Params.paper(), cycles=1, system="pdc", engine="exact"), Profile.from_dict(VIOLENT))
     assert starts[0] == pytest.approx(exact.value.time, abs=2e-3)
 
 
@@ -884,4 +885,4 @@ def test_the_exact_engine_refuses_inputs_that_are_not_three_finite_numbers(input
     from pd_mujoco.engines.exact import simulate_reference
 
     with pytest.raises(ValueError, match=message):
-        simulate_reference(Params.paper(), 1.0, inputs=inputs)
+        simulate_reference(RunSetup(Params.paper(), duration=1.0), inputs=inputs)

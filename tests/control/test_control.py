@@ -7,6 +7,7 @@ import pytest
 
 from pd_mujoco import Params, Robot, build_model
 from pd_mujoco.control import MujocoTracking, TrackingLaw, control_callback, run_cycles
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.trajectory import State
 
@@ -17,12 +18,14 @@ CYCLES = 2
 
 @pytest.fixture(scope="module")
 def mujoco_runs():
-    return {s: run_cycles(PARAMS, PROFILE, CYCLES, system=s) for s in ("viscoelastic", "pdc")}
+    return {s: run_cycles(RunSetup(PARAMS, cycles=CYCLES, system=s), PROFILE) for s in ("viscoelastic", "pdc")}
 
 
 @pytest.fixture(scope="module")
 def reference_runs():
-    return {s: run_cycles(PARAMS, PROFILE, 1, system=s, engine="exact") for s in ("viscoelastic", "pdc")}
+    return {
+        s: run_cycles(RunSetup(PARAMS, cycles=1, system=s, engine="exact"), PROFILE) for s in ("viscoelastic", "pdc")
+    }
 
 
 def _tracking_error(traj):
@@ -71,7 +74,7 @@ def test_same_profile_same_distance_different_energy(mujoco_runs):
 def test_stick_law_is_inverse_dynamics_of_eq3():
     """Stick mode: u = m l^2 v - m g l sin(theta) + k theta + c theta' (x'' = 0)."""
     p = PARAMS.replace(mu=0.5)  # a floor that can hold the base
-    law = TrackingLaw(p, PROFILE)
+    law = TrackingLaw(RunSetup(p), PROFILE)
     th_d, w_d, a_d = PROFILE.reference(0.3)
     th, w = th_d + 0.01, w_d - 0.05
     s = State(0.3, th, w, 0.0, 0.0, True)
@@ -82,12 +85,12 @@ def test_stick_law_is_inverse_dynamics_of_eq3():
     expected = p.m * p.l**2 * v - p.m * p.g * p.l * np.sin(th) + p.k * th + p.c * w
     assert law(s) == pytest.approx(expected, rel=1e-12)
     # where it cannot (a large commanded v), the base slips along the drive: the slip law
-    law = TrackingLaw(PARAMS, PROFILE)
+    law = TrackingLaw(RunSetup(PARAMS), PROFILE)
     hard = State(0.3, 0.2, 1.5, 0.0, 0.0, True)
     v = a_d + law.kd * (w_d - 1.5) + law.kp * (th_d - 0.2)
     drive = PARAMS.m * PARAMS.l * (np.cos(0.2) * v - np.sin(0.2) * 1.5**2)
     assert law(hard) == pytest.approx(law(State(0.3, 0.2, 1.5, 0.0, np.copysign(1e-12, drive), False)), rel=1e-6)
-    limited = TrackingLaw(PARAMS, PROFILE, torque_limit_Nm=0.05)
+    limited = TrackingLaw(RunSetup(PARAMS, torque_limit_Nm=0.05), PROFILE)
     assert abs(limited(s)) <= 0.05
 
 
@@ -96,7 +99,7 @@ def test_slip_law_makes_mujoco_accelerate_as_commanded():
     model = build_model(PARAMS)
     robot = Robot(model)
     robot.reset(theta=0.3, theta_dot=2.0, x_dot=0.05)
-    law = TrackingLaw(PARAMS, PROFILE)
+    law = TrackingLaw(RunSetup(PARAMS), PROFILE)
     ctl = MujocoTracking(law)
     ctl(model, robot.data)
     mujoco.mj_forward(model, robot.data)
@@ -111,7 +114,7 @@ def test_control_callback_tracks_and_restores_previous():
     model = build_model(PARAMS)
     robot = Robot(model)
     robot.reset(theta=-PROFILE.theta0)
-    ctl = MujocoTracking(TrackingLaw(PARAMS, PROFILE))
+    ctl = MujocoTracking(TrackingLaw(RunSetup(PARAMS), PROFILE))
     previous = mujoco.get_mjcb_control()
     err = 0.0
     with control_callback(ctl):
@@ -131,13 +134,13 @@ def test_control_callback_tracks_and_restores_previous():
 
 def test_bad_arguments_refused():
     with pytest.raises(ValueError, match="natural_frequency"):
-        TrackingLaw(PARAMS, PROFILE, natural_frequency=-1.0)
+        TrackingLaw(RunSetup(PARAMS), PROFILE, natural_frequency=-1.0)
     with pytest.raises(ValueError, match="cycles"):
-        run_cycles(PARAMS, PROFILE, 0)
+        run_cycles(RunSetup(PARAMS, cycles=0), PROFILE)
     with pytest.raises(ValueError, match="engine"):
-        run_cycles(PARAMS, PROFILE, 1, engine="bullet")
+        run_cycles(RunSetup(PARAMS, cycles=1, engine="bullet"), PROFILE)
     with pytest.raises(ValueError, match="needs engine='exact'"):
-        run_cycles(PARAMS, PROFILE, 1, normal_force="paper")
+        run_cycles(RunSetup(PARAMS, cycles=1, normal_force="paper"), PROFILE)
 
 
 def test_a_motor_angle_target_runs_open_loop_as_its_inputs():
@@ -148,25 +151,25 @@ def test_a_motor_angle_target_runs_open_loop_as_its_inputs():
 
     exc = Excitation(h=1.0, omega=1.7)
     target = exc.target(PARAMS)
-    run = run_cycles(PARAMS, target, 1)
+    run = run_cycles(RunSetup(PARAMS, cycles=1), target)
     direct = simulate_mujoco(
-        PARAMS, target.period, inputs=lambda t: exc.inputs(t, PARAMS), theta0=-exc.h, theta_dot0=0.0
+        RunSetup(PARAMS, duration=target.period, start=(-exc.h, 0.0, 0.0, 0.0)), inputs=lambda t: exc.inputs(t, PARAMS)
     )
     for name in ("t", "theta", "theta_dot", "x", "theta_m", "u"):
         np.testing.assert_allclose(getattr(run, name), getattr(direct, name), rtol=0, atol=1e-9)
     assert np.all(run.u == 0) and np.ptp(run.theta_m) > 1.9 * exc.h
     with pytest.raises(ValueError, match="motor"):
-        TrackingLaw(PARAMS, target)
+        TrackingLaw(RunSetup(PARAMS), target)
     with pytest.raises(ValueError, match="system 'pdc'"):
-        run_cycles(PARAMS, target, 1, system="pdc")
+        run_cycles(RunSetup(PARAMS, cycles=1, system="pdc"), target)
     with pytest.raises(ValueError, match="Target"):
-        run_cycles(PARAMS, {"P1": 6.0}, 1)
+        run_cycles(RunSetup(PARAMS, cycles=1), {"P1": 6.0})
 
 
 def test_paper_normal_force_variant_tracks_and_moves_the_base_differently(reference_runs):
     """SPEC's printed-Eq.-4 normal force on the reference: the law still tracks, and the
     (unphysical) extra term changes the friction, hence the distance (reported, not bounded)."""
-    paper = run_cycles(PARAMS, PROFILE, 1, engine="exact", normal_force="paper")
+    paper = run_cycles(RunSetup(PARAMS, cycles=1, engine="exact", normal_force="paper"), PROFILE)
     newton = reference_runs["viscoelastic"]
     assert _tracking_error(paper) <= 0.01
     assert paper.distance > 0 and paper.distance != newton.distance

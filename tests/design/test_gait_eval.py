@@ -12,6 +12,7 @@ from pd_mujoco.design import cycles, gait_eval, series_cycles
 from pd_mujoco.design.gait_eval import evaluate, mechanics
 from pd_mujoco.engines import kernel as K
 from pd_mujoco.engines.exact import simulate_reference
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.params import Params
 from pd_mujoco.targets.curves import time_scaled
 from pd_mujoco.targets.gait import EQ8_FIELDS, Gait, design_params
@@ -68,7 +69,7 @@ def _reference_peaks(tr, torque, gait, params=P, cycles=1):
     ]
     if gait.design == "series":  # the joint's torque is continuous
         return peaks
-    law = TrackingLaw(design_params(params, gait.design), gait)
+    law = TrackingLaw(RunSetup(design_params(params, gait.design)), gait)
     for t, kind, mode, s, th, w, x, xd, *_ in tr.info["events"]:
         after = tr.stick[min(np.searchsorted(tr.t, t, side="right"), len(tr) - 1)]
         c = min(int(t / T), cycles - 1)
@@ -81,20 +82,19 @@ def _reference_run(gait, duration, start, params=P, samples_per_cycle=8000):
     """simulate_reference of `gait` (the tracking law, or the motor-angle schedule for series)
     from start = (theta, theta', x') for `duration` [s]."""
     th0, w0, v0 = start
-    run = dict(theta0=th0, theta_dot0=w0, x_dot0=v0, sample_dt=gait.period / samples_per_cycle)
+    sample_dt = gait.period / samples_per_cycle
+    setup = RunSetup(
+        params, duration=duration, system="pdc" if gait.design == "pdc" else "viscoelastic", start=(th0, w0, 0.0, v0)
+    )
     if gait.design == "series":
 
         def inputs(t):
             a, w, _ = gait.reference(float(t))
             return 0.0, a, w
 
-        return simulate_reference(params, duration, inputs=inputs, **run)
+        return simulate_reference(setup, inputs=inputs, sample_dt=sample_dt)
     return simulate_reference(
-        params,
-        duration,
-        system="pdc" if gait.design == "pdc" else "viscoelastic",
-        torque_law=TrackingLaw(design_params(params, gait.design), gait),
-        **run,
+        setup, torque_law=TrackingLaw(RunSetup(design_params(params, gait.design)), gait), sample_dt=sample_dt
     )
 
 

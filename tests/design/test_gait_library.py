@@ -13,7 +13,7 @@ import pytest
 
 from pd_mujoco.design.gait_check import check_gait
 from pd_mujoco.design.library import library
-from pd_mujoco.design.mujoco_check import mujoco_check
+from pd_mujoco.design.mujoco_check import check_setup, mujoco_check
 from pd_mujoco.design.problem import ROBUSTNESS_SET, GaitProblem, ProblemSpec, member_label, member_params
 from pd_mujoco.design.study import run_study
 from pd_mujoco.engines.setup import RunSetup
@@ -74,7 +74,9 @@ def test_the_045_optimum_replays_in_mujoco_within_the_bound_at_every_member(desi
     for member in ROBUSTNESS_SET:
         pm = member_params(P, member)
         result = p.evaluate(entry.gait.table, pm)
-        check = mujoco_check(entry.gait, result, pm, 0.45, 10, _motor(entry), entry.startup)
+        check = mujoco_check(
+            entry.gait, result, check_setup(entry.gait, pm, 0.45, _motor(entry), None, 10), entry.startup
+        )
         assert check.peak_torque_Nm <= 1.005 * 0.45, member
         assert abs(check.rel_err_distance) <= 0.01, member
 

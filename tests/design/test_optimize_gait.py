@@ -11,7 +11,7 @@ import pytest
 
 from pd_mujoco.design.constraints import CONTRACTION_LIMIT, MIN_NORMAL_FRACTION, THETA_MARGIN
 from pd_mujoco.design.gait_eval import evaluate
-from pd_mujoco.design.mujoco_check import mujoco_check
+from pd_mujoco.design.mujoco_check import check_setup, mujoco_check
 from pd_mujoco.design.optimize import MARK_FITNESS, Evaluations, maximize_speed, speed_cot_front
 from pd_mujoco.design.problem import (
     ROBUSTNESS_SET,
@@ -155,7 +155,7 @@ def test_mujoco_check_saturates_at_the_bound_without_changing_the_gait():
     gait = Gait.default("viscoelastic")
     r = evaluate(gait, P, from_rest_cycles=2)
     bound = r.from_rest_peak_torque_Nm  # the gait uses all of it
-    check = mujoco_check(gait, r, P, bound, from_rest_cycles=2)
+    check = mujoco_check(gait, r, check_setup(gait, P, bound, from_rest_cycles=2))
     assert check.peak_torque_Nm <= TORQUE_SLACK * bound
     assert check.unsaturated_peak_torque_Nm <= TORQUE_SLACK * bound  # the law itself keeps it
     assert abs(check.saturation_effect) <= SATURATION_TOLERANCE

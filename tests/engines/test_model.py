@@ -211,7 +211,7 @@ def test_friction_damping_is_capped_by_the_timestep():
     assert -model.pair_solreffriction[0, 1] / pair.solimp[1] == pytest.approx(FRICTION_DAMPING_STEPS / 0.002)
     for c in (ContactSettings(), ContactSettings.precise()):
         assert c.effective_friction_damping() == c.friction_damping
-    assert build_model(Params.paper(), timestep=0.001).opt.timestep == 0.001
+    assert model.opt.timestep == 0.002  # the contact settings' timestep is the model's, its one source
 
 
 def test_contact_settings_refuse_bad_values():

@@ -10,6 +10,7 @@ import pytest
 from pd_mujoco import Params, Robot, build_model
 from pd_mujoco.engines.exact import NegativeNormalForce, simulate_reference
 from pd_mujoco.engines.mujoco.run import SimulationDiverged, simulate_mujoco
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
 
 P = Params.paper()
@@ -29,18 +30,20 @@ P = Params.paper()
 )
 def test_bad_inputs_are_refused_not_zeroed(value, message):
     with pytest.raises(ValueError, match=r"inputs\(0.00025\) .*" + message):
-        simulate_mujoco(P, 0.01, inputs=lambda t: value)
+        simulate_mujoco(RunSetup(P, duration=0.01), inputs=lambda t: value)
 
 
 def test_a_bad_input_late_in_the_run_names_its_time():
     with pytest.raises(ValueError, match=r"inputs\(0.00525\) returned \(nan, 0.0, 0.0\)"):
-        simulate_mujoco(P, 0.01, inputs=lambda t: (math.nan if t > 0.005 else 0.0, 0.0, 0.0))
+        simulate_mujoco(RunSetup(P, duration=0.01), inputs=lambda t: (math.nan if t > 0.005 else 0.0, 0.0, 0.0))
 
 
-@pytest.mark.parametrize("name", ["theta0", "theta_dot0", "x0", "x_dot0"])
-def test_non_finite_start_state_is_refused(name):
-    with pytest.raises(ValueError, match=f"{name} must be a finite number, got nan"):
-        simulate_mujoco(P, 0.01, **{name: math.nan})
+@pytest.mark.parametrize("i, name", list(enumerate(["theta", "theta'", "x", "x'"])))
+def test_non_finite_start_state_is_refused(i, name):
+    start = [0.0] * 4
+    start[i] = math.nan
+    with pytest.raises(ValueError, match=f"^start {name} must be a finite number, got nan"):
+        RunSetup(P, duration=0.01, start=tuple(start))
 
 
 def _first_bad_instant(model):
@@ -71,7 +74,7 @@ def test_divergence_stops_at_its_step_with_one_message_and_a_sound_record(capfd)
     t_bad = _first_bad_instant(model)
     handler = mujoco.get_mju_user_warning()  # None, or dm_control's once it is imported
     with pytest.raises(SimulationDiverged, match=r"diverged at t = .* s: the .* became NaN") as err:
-        simulate_mujoco(params, 1.0, model=model)
+        simulate_mujoco(RunSetup(params, duration=1.0), model=model)
     div, traj = err.value.divergence, err.value.trajectory
     assert div.time == pytest.approx(t_bad, abs=1e-12)
     assert traj.divergence == div and len(traj) > 0
@@ -80,7 +83,7 @@ def test_divergence_stops_at_its_step_with_one_message_and_a_sound_record(capfd)
     assert "WARNING" not in capfd.readouterr().out + capfd.readouterr().err  # MuJoCo's warning was caught
     assert mujoco.get_mju_user_warning() is handler  # and the handler put back
 
-    kept = simulate_mujoco(params, 1.0, model=model, on_divergence="stop")
+    kept = simulate_mujoco(RunSetup(params, duration=1.0), model=model, on_divergence="stop")
     assert kept.divergence == div and len(kept) == len(traj)
 
 
@@ -89,14 +92,14 @@ def test_a_controller_that_sets_nan_is_reported_by_name():
         data.ctrl[Robot.CTRL_TORQUE] = math.nan if data.time > 0.001 else 0.0
 
     with pytest.raises(SimulationDiverged, match="the controller set control 'torque' to NaN"):
-        simulate_mujoco(P, 0.01, controller=bad)
+        simulate_mujoco(RunSetup(P, duration=0.01), controller=bad)
 
 
 def test_runs_too_big_for_memory_are_refused_before_allocating():
     with pytest.raises(ValueError, match=r"a 1e\+09 s MuJoCo run recording 2e\+12 rows .* would need 1\d\d TiB"):
-        simulate_mujoco(P, 1e9)
+        simulate_mujoco(RunSetup(P, duration=1e9))
     with pytest.raises(ValueError, match=r"a 1e\+09 s reference run .* would need .*TiB of memory"):
-        simulate_reference(P, 1e9)
+        simulate_reference(RunSetup(P, duration=1e9))
 
 
 def test_lift_off_is_simulated_and_recorded_where_the_exact_normal_force_reaches_zero():
@@ -106,8 +109,8 @@ def test_lift_off_is_simulated_and_recorded_where_the_exact_normal_force_reaches
         return ex.inputs(t, P)
 
     with pytest.raises(NegativeNormalForce) as exact:
-        simulate_reference(P, 1.0, inputs=inputs)
-    traj = simulate_mujoco(P, 1.0, inputs=inputs)
+        simulate_reference(RunSetup(P, duration=1.0), inputs=inputs)
+    traj = simulate_mujoco(RunSetup(P, duration=1.0), inputs=inputs)
     iv = traj.liftoff_intervals
     assert iv.shape[1] == 2 and len(iv) >= 1
     assert iv[0, 0] == pytest.approx(exact.value.time, abs=5e-3)

@@ -12,6 +12,7 @@ import pytest
 from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.envs import suite
 from pd_mujoco.params import SYSTEMS
 from pd_mujoco.targets.eq8 import Profile
@@ -112,9 +113,7 @@ def test_locomote_steps_the_model_as_simulate_mujoco_does_and_counts_its_energy(
         energy += env.physics.step_energy()
     per = int(round(dtc / dt))
     traj = simulate_mujoco(
-        Params.paper(),
-        1.0,
-        theta0=theta0,
+        RunSetup(Params.paper(), duration=1.0, start=(theta0, 0.0, 0.0, 0.0)),
         inputs=lambda t: (float(actions[min(int(t / dt) // per, len(actions) - 1)][0]), 0.0, 0.0),
     )
     np.testing.assert_allclose(traj.theta[::per], thetas, rtol=0, atol=1e-9)
@@ -139,7 +138,7 @@ def _excite_error(control_timestep):
         thetas.append(env.physics.pendulum_angle())
         times.append(env.physics.data.time)
     # simulate_mujoco holds Eq. 7 at each physics step's midpoint, as the env's ramp does
-    traj = simulate_mujoco(p, 1.0, inputs=lambda t: exc.inputs(t, p))
+    traj = simulate_mujoco(RunSetup(p, duration=1.0), inputs=lambda t: exc.inputs(t, p))
     ref = np.interp(times, traj.t, traj.theta)
     return float(np.max(np.abs(np.array(thetas) - ref)))
 
@@ -197,7 +196,7 @@ def test_tracking_controller_as_policy_moves_the_base_forward_in_locomote(system
     env = _env("locomote", system, time_limit=profile.period)
     tracked = _policy_return(env, policy)
     x_policy = env.physics.base_position()
-    x_closed_loop = float(run_cycles(params, profile, 1, system=system).x[-1])
+    x_closed_loop = float(run_cycles(RunSetup(params, cycles=1, system=system), profile).x[-1])
     assert x_policy > 0
     assert x_policy == pytest.approx(x_closed_loop, rel=0.05)
     assert tracked > _policy_return(_env("locomote", system, time_limit=profile.period), lambda physics: [0.0])

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.eq8 import DEFAULT_MARGIN, Profile, critical_return_speed, stick_ratio
 
 
@@ -123,7 +124,7 @@ def test_stick_ratio_is_the_references_friction_over_mu_n():
 
     params = Params.paper()
     profile = Profile.designed_for(params)
-    tr = run_cycles(params, profile, 1, engine="exact")
+    tr = run_cycles(RunSetup(params, cycles=1, engine="exact"), profile)
     theta_ddot = np.gradient(tr.theta_dot, tr.t)
     # stuck samples whose neighbours are stuck too and not across a jump of theta_d''
     smooth = np.min(np.abs(tr.t[:, None] - profile.boundaries[None, :]), axis=1) > 1.5 * np.diff(tr.t).max()

@@ -221,8 +221,9 @@ def test_renders_when_mujoco_was_imported_first():
         "import mujoco, numpy as np\n"
         "from pd_mujoco import Params\n"
         "from pd_mujoco.engines.mujoco.run import simulate_mujoco\n"
+        "from pd_mujoco.engines.setup import RunSetup\n"
         "from pd_mujoco.viz.render import TrajectoryRenderer\n"
-        "tr = simulate_mujoco(Params.paper(), 0.01, record_every=20)\n"
+        "tr = simulate_mujoco(RunSetup(Params.paper(), duration=0.01), record_every=20)\n"
         "with TrajectoryRenderer(tr, width=64, height=48, shadows=False) as r:\n"
         "    print(float(r.frame(0.0).std()))"
     )

@@ -14,7 +14,7 @@ choice of the default and its known limit.
 
 from __future__ import annotations
 
-import dataclasses
+import copy
 import math
 from dataclasses import dataclass
 
@@ -24,7 +24,6 @@ import numpy as np
 from ... import checks
 from ...assets import model_path, models_dir
 from ...params import SYSTEMS, Params
-from ...renames import TORQUE_LIMIT, old_keyword
 from ...trajectory import State  # noqa: F401 (re-exported)
 
 __all__ = [
@@ -37,6 +36,8 @@ __all__ = [
     "CONTACT_PRESETS",
     "CONTACT_PAIR",
     "build_model",
+    "torque_limit_of",
+    "without_torque_limit",
     "build_spec",
     "Robot",
     "initial_state",
@@ -246,41 +247,29 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
 def build_model(
     params: Params | None = None,
     system: str = "viscoelastic",
-    timestep: float | None = None,
     contact: ContactSettings | None = None,
     torque_limit_Nm: float | None = None,
-    *,
-    torque_limit: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the robot (or the PDC) at `params`, with the keyframe `initial` settled.
 
     Args:
         params: physical parameters; `Params.paper()` if None.
         system: "viscoelastic" or "pdc" (k = c = 0).
-        timestep: integration step [s]; overrides `contact.timestep` when given (and raises a
-            positive solref_timeconst to 2 * timestep if needed).
-        contact: contact and solver settings; `ContactSettings()` if None.
+        contact: contact and solver settings, its timestep the model's; `ContactSettings()`
+            if None.
         torque_limit_Nm: bound on the motor torque u [N m], written into the model as the
             torque actuator's ctrlrange [-torque_limit_Nm, torque_limit_Nm] (MuJoCo saturates
-            u there; the suite and Gymnasium read their action bounds from it); None:
-            unlimited (ctrllimited false, as models/pd_viscoelastic.xml).
-        torque_limit: the old name of torque_limit_Nm (DeprecationWarning).
+            u there; `torque_limit_of` reads it back, the suite and Gymnasium take their action
+            bounds from it); None: unlimited (ctrllimited false, as models/pd_viscoelastic.xml).
 
     Returns:
         The compiled model. Its keyframe `initial` is theta = -pi/3 at rest, with the base
         resting at the floor contact's equilibrium depth (so a run starts without a bounce).
     """
     params = Params.paper() if params is None else params
-    contact = ContactSettings() if contact is None else contact
-    if timestep is not None:
-        tc = contact.solref_timeconst
-        contact = dataclasses.replace(
-            contact, timestep=float(timestep), solref_timeconst=max(tc, 2 * float(timestep)) if tc > 0 else tc
-        )
     spec = build_spec(params, system, contact)
-    limit = old_keyword(torque_limit_Nm, torque_limit, "torque_limit", TORQUE_LIMIT, "build_model")
-    if limit is not None:
-        limit = checks.positive(torque_limit_Nm=limit)
+    if torque_limit_Nm is not None:
+        limit = checks.positive(torque_limit_Nm=torque_limit_Nm)
         motor = spec.actuator("torque")
         motor.ctrlrange = [-limit, limit]
         motor.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -288,6 +277,23 @@ def build_model(
     key = model.key("initial").id
     model.key_qpos[key] = initial_state(model, theta=float(model.key_qpos[key][Robot.QPOS_THETA]))[:3]
     return model
+
+
+def torque_limit_of(model: mujoco.MjModel) -> float | None:
+    """The bound on |motor torque u| [N m] the model's torque actuator enforces (its
+    ctrlrange, written by `build_model(torque_limit_Nm=...)`), or None if it has none."""
+    i = model.actuator("torque").id
+    if not model.actuator_ctrllimited[i]:
+        return None
+    return float(model.actuator_ctrlrange[i][1])
+
+
+def without_torque_limit(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of `model` whose torque actuator is unlimited (the same model otherwise: a
+    bounded and an unbounded run of one compiled robot)."""
+    free = copy.copy(model)
+    free.actuator_ctrllimited[free.actuator("torque").id] = 0
+    return free
 
 
 def initial_state(model: mujoco.MjModel, theta: float = -math.pi / 3, x: float = 0.0) -> np.ndarray:

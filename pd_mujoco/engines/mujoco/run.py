@@ -29,16 +29,18 @@ What the loop refuses or records:
 from __future__ import annotations
 
 import contextlib
-import math
 from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from ... import checks
-from ...params import Params
 from ...trajectory import Divergence, Trajectory
-from .model import ContactSettings, Robot, build_model
+from .model import Robot
+
+if TYPE_CHECKING:
+    from ..setup import RunSetup
 
 __all__ = [
     "simulate_mujoco",
@@ -135,41 +137,28 @@ def step_times(first_step: int, nsteps: int, timestep: float) -> np.ndarray:
     return (first_step + np.arange(nsteps) + 0.5) * timestep
 
 
-def _check_duration(duration) -> float:
-    return checks.non_negative(duration=duration)
-
-
 def simulate_mujoco(
-    params: Params,
-    duration: float,
+    setup: RunSetup,
     *,
-    system: str = "viscoelastic",
     inputs: Inputs | None = None,
     controller: Controller | None = None,
-    theta0: float = -math.pi / 3,
-    theta_dot0: float = 0.0,
-    x0: float = 0.0,
-    x_dot0: float = 0.0,
-    contact: ContactSettings | None = None,
     model: mujoco.MjModel | None = None,
     record_every: int = 1,
     on_step: Callable[[int, int], None] | None = None,
     on_divergence: str = "raise",
 ) -> Trajectory:
-    """Simulate `duration` seconds from rest (or the given state) and record every step.
+    """Simulate `setup.duration` seconds from `setup.start_of()` and record every step.
 
     Args:
-        params: physical parameters; for system "pdc" k and c are taken as 0.
-        duration: simulated time [s], >= 0.
-        system: "viscoelastic" or "pdc".
+        setup: the run's `pd_mujoco.engines.setup.RunSetup` (params, system, contact,
+            torque bound, start state (default: theta = -pi/3 at rest), duration [s]).
         inputs: open-loop inputs t -> (u, theta_m, theta_m_dot), e.g.
             `lambda t: excitation.inputs(t, params)`, sampled at each step's midpoint;
             zero if None.
         controller: closed-loop controller (model, data) -> None, called after `inputs`; it
             may overwrite data.ctrl.
-        theta0, theta_dot0, x0, x_dot0: initial state [rad, rad/s, m, m/s].
-        contact: contact settings for the model built here (ignored if `model` is given).
-        model: a model already built with `build_model(params, system, ...)`.
+        model: the model to run; `setup.model()` if None (a caller that runs one robot with
+            another bound passes its own, e.g. `model.without_torque_limit(setup.model())`).
         record_every: keep one sample in this many steps (>= 1).
         on_step: progress callback (steps done, steps total).
         on_divergence: "raise" (`SimulationDiverged`) or "stop" (return the record up to
@@ -183,13 +172,13 @@ def simulate_mujoco(
         ValueError: bad arguments, bad inputs, or a record too big for the memory available.
         SimulationDiverged: the run diverged (with on_divergence="raise").
     """
-    duration = _check_duration(duration)
-    checks.finite(theta0=theta0, theta_dot0=theta_dot0, x0=x0, x_dot0=x_dot0)
+    duration = setup.duration_of()
+    theta0, theta_dot0, x0, x_dot0 = setup.start_of()
     checks.integer(record_every=record_every, minimum=1)
     checks.one_of(("raise", "stop"), on_divergence=on_divergence)
     if inputs is not None and not callable(inputs):
         raise ValueError(f"inputs must be a callable t -> (u, theta_m, theta_m_dot) or None, got {inputs!r}")
-    model = build_model(params, system, contact=contact) if model is None else model
+    model = setup.model() if model is None else model
     dt = model.opt.timestep
     nsteps = int(round(duration / dt))
     nrec = nsteps // record_every + 1
@@ -238,7 +227,7 @@ def simulate_mujoco(
             if on_step is not None:
                 on_step(i, nsteps)
     traj = Trajectory.from_array(
-        rec[:r], params.for_system(system), system=system, engine="mujoco", divergence=divergence
+        rec[:r], setup.system_params, system=setup.system, engine="mujoco", divergence=divergence
     )
     if divergence is not None and on_divergence == "raise":
         raise SimulationDiverged(divergence, traj)
