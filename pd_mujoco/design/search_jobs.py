@@ -11,9 +11,14 @@ stage's seeds as they were (their starts may still change: the continuation star
 from the neighbouring bounds' optima), and search k's seed does not depend on how many
 searches its stage has. pycma takes an int: `generate_state(1)` mod (2^31 - 1) + 1, as 0
 would read as "unseeded"; pycma runs BIPOP restart r on seed + r. Distinct children have
-independent streams; two of the 31-bit ints coincide with probability about
-n^2 / 2^32 for n searches (about 1e-4 for a 12-bound, three-design study's 900), which
-`study_seeds` lets a test rule out for a given plan."""
+independent streams; two of the 31-bit ints coincide with probability about n^2 / 2^32
+for n searches (3e-4 for the at most 1,182 of a 12-bound, three-design study), and two
+searches' restart ranges meet with about 2 restarts + 1 times that, which `study_seeds`
+lets a test rule out for a given root seed (tests/design/test_search_jobs.py: seeds 0, 1
+and 12345).
+
+The saved studies (docs/runs/gait_study*) were made with the seeds of before (1000 seed +
+k + 1 and offsets per stage): the same --seed now starts other searches."""
 
 from __future__ import annotations
 
