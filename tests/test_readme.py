@@ -95,3 +95,15 @@ def test_the_layout_block_matches_the_tree():
         )
     for top in block[-1].split():
         assert (ROOT / top).is_dir(), top
+
+
+def test_the_sites_layout_is_the_readmes():
+    """docs/index.md shows the README's layout block itself (a pymdownx snippet of the
+    README's `layout` section, which `mkdocs build --strict` fails on if it is missing), so
+    the two cannot drift apart, and it keeps no layout of its own."""
+    index = (ROOT / "docs" / "index.md").read_text()
+    assert index.count('--8<-- "README.md:layout"') == 1
+    assert "```text" not in index.split("## Layout", 1)[1]
+    assert README.count("--8<-- [start:layout]") == README.count("--8<-- [end:layout]") == 1
+    start, end = README.index("[start:layout]"), README.index("[end:layout]")
+    assert start < README.index("```text", start) < end
