@@ -197,7 +197,7 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
     """
     checks.instance(Params, params=params)
     p = params.for_system(system)
-    contact = ContactSettings() if contact is None else contact
+    contact = ContactSettings() if contact is None else checks.instance(ContactSettings, contact=contact)
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     spec.modelname = f"pd_{system}"
 
