@@ -383,7 +383,7 @@ def time_history(
             case.params,
             duration=n_periods * case.excitation.period(p),
             system=case.system,
-            contact=contact,
+            contact=ContactSettings() if contact is None else contact,
             start=(theta0, 0.0, 0.0, 0.0),
         ),
         inputs=lambda t: case.excitation.inputs(t, p),

@@ -308,6 +308,7 @@ def run_study(
     runs: dict[tuple, tuple] = {}
     for key, rep in answered.items():
         su = startups[key].cycles
+        assert rep.gait is not None  # answered
         if check:
             setup = check_setup(rep.gait, params, key[1], motor, contact, cycles)
             runs[key] = (mujoco_check, rep.gait, rep.result, setup, su)

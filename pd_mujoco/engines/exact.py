@@ -406,16 +406,9 @@ def simulate_reference(
         ValueError: a bad argument, naming it; `NegativeNormalForce` if the base would lift.
         RuntimeError: the integrator failed or the switching did not settle.
     """
-    duration, sample_dt, state0 = _check_common(
-        setup.params,
-        setup.duration_of(),
-        setup.system,
-        setup.normal_force,
-        setup.timestep if sample_dt is None else sample_dt,
-        rtol,
-        atol,
-        setup.start_of(),
-    )
+    dt = setup.timestep if sample_dt is None else sample_dt
+    common = (setup.params, setup.duration_of(), setup.system, setup.normal_force, dt, rtol, atol, setup.start_of())
+    duration, sample_dt, state0 = _check_common(*common)
     p = setup.system_params
     eq = _Equations(p, setup.normal_force, _make_inputs(inputs, duration), torque_law)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
