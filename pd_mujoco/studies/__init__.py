@@ -10,8 +10,8 @@ markdown pieces, `report` the results pages of saved runs.
 - `atlas`: the parameter atlas (`scripts/atlas.py info --json`).
 
 May import: the base modules, targets, engines, control, analysis, design, atlas (data
-flows params -> targets -> engines -> control -> analysis / design / atlas -> studies ->
-envs / viz -> cli); imported by cli only.
+flows params -> targets -> engines -> control -> analysis / design / atlas -> studies /
+envs / viz -> cli; studies, envs and viz import none of each other); imported by cli only.
 """
 
 from . import atlas, crossval, dynamics, gaits, section_v  # each registers its record's kind
