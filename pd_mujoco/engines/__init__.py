@@ -1,5 +1,5 @@
-"""The engines that turn parameters and inputs into a Trajectory: exact (the stick-slip
-reference ODE), kernel (the compiled numba integrator; kernel_runs its batches, benettin and
+"""The engines that turn parameters and inputs into a Trajectory: setup (`RunSetup`, what one
+run needs beside its target, built once at the edge), exact (the stick-slip reference ODE), kernel (the compiled numba integrator; kernel_runs its batches, benettin and
 regula_falsi its shared numerics), mujoco (the MJCF model and its rollouts), sweeps (many
 runs of the kernel or MuJoCo).
 
