@@ -1,7 +1,8 @@
 """The engines that turn parameters and inputs into a Trajectory: setup (`RunSetup`, what one
-run needs beside its target, built once at the edge), exact (the stick-slip reference ODE), kernel (the compiled numba integrator; kernel_runs its batches, benettin and
-regula_falsi its shared numerics), mujoco (the MJCF model and its rollouts), sweeps (many
-runs of the kernel or MuJoCo).
+run needs beside its target, built once at the edge), exact (the stick-slip reference ODE),
+kernel (the compiled numba integrator; kernel_runs its batches, benettin and regula_falsi
+its shared numerics), mujoco (the MJCF model and its rollouts), sweeps (many runs of the
+kernel or MuJoCo).
 
 May import: the base modules and targets (data flows params -> targets -> engines -> control
 -> analysis / design / atlas -> envs / viz -> cli).
