@@ -10,7 +10,8 @@ import numpy as np
 from dm_control import mujoco as dm_mujoco
 from dm_control.mujoco import wrapper
 
-from ..engines.mujoco.model import ContactSettings, Robot, build_model
+from ..engines.mujoco.model import Robot
+from ..engines.setup import RunSetup
 from ..params import Params
 
 __all__ = ["Physics"]
@@ -38,19 +39,11 @@ class Physics(dm_mujoco.Physics):
     _step_energy = 0.0
 
     @classmethod
-    def from_params(
-        cls,
-        params: Params | None = None,
-        system: str = "viscoelastic",
-        contact: ContactSettings | None = None,
-        torque_limit_Nm: float | None = None,
-    ) -> Physics:
-        """Build from `pd_mujoco.engines.mujoco.model.build_model(params, system, contact=contact,
-        torque_limit_Nm=...)`: the torque actuator's ctrlrange is +/- torque_limit_Nm [N m],
-        by default `default_torque_limit(params)`."""
-        params = Params.paper() if params is None else params
-        limit = default_torque_limit(params) if torque_limit_Nm is None else torque_limit_Nm
-        return cls.from_model(wrapper.MjModel(build_model(params, system, contact=contact, torque_limit_Nm=limit)))
+    def from_setup(cls, setup: RunSetup) -> Physics:
+        """Build from `setup.model()` (`pd_mujoco.engines.setup.RunSetup`: its params, system
+        and contact, and its torque bound as the torque actuator's ctrlrange [N m]; the
+        suite's `load` gives it `default_torque_limit(params)` when the task names none)."""
+        return cls.from_model(wrapper.MjModel(setup.model()))
 
     # --- state (read through the project's `Robot` accessors) ---------------------------
     def robot(self) -> Robot:

@@ -60,7 +60,7 @@ from ..engines.mujoco.model import ContactSettings, Robot
 from ..engines.setup import RunSetup
 from ..params import SYSTEMS, Params
 from ..targets.eq8 import Profile
-from .physics import Physics
+from .physics import Physics, default_torque_limit
 
 __all__ = ["Locomote", "TrackProfile", "Excite", "TrackingPolicy", "TASKS", "CONTROL_TIMESTEP", "TIME_LIMIT", "load"]
 
@@ -156,7 +156,7 @@ class _TorqueTask(_RobotTask):
 
     `torque_limit_Nm` (N m, > 0) sets the range to +/- torque_limit_Nm (written into the
     model's ctrlrange); None takes the model's `ctrlrange` of the torque actuator, which
-    `load` and `Physics.from_params` always write.
+    `load` always writes (`Physics.from_setup`).
     """
 
     def __init__(self, torque_limit_Nm: float | None = None, **kwargs):
@@ -407,10 +407,13 @@ def load(
                 "an episode would end after its first step"
             )
     task = TASKS[task_name](**(task_kwargs or {}))
-    physics = Physics.from_params(
+    params = Params.paper() if params is None else params
+    limit = getattr(task, "_limit", None) if isinstance(task, _TorqueTask) else None
+    setup = RunSetup(
         params,
-        system,
-        contact,
-        torque_limit_Nm=getattr(task, "_limit", None) if isinstance(task, _TorqueTask) else None,
+        system=system,
+        contact=ContactSettings() if contact is None else contact,
+        torque_limit_Nm=default_torque_limit(params) if limit is None else limit,
     )
+    physics = Physics.from_setup(setup)
     return control.Environment(physics, task, **env_kwargs)

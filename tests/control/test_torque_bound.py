@@ -89,7 +89,7 @@ def test_the_suite_reads_its_action_bounds_from_the_models_ctrlrange():
     assert env.action_spec().maximum.tolist() == [0.25]
     default = suite.load("locomote", task_kwargs={"random": 0})
     assert default.action_spec().maximum[0] == default_torque_limit(P) == pytest.approx(5 * P.m * P.g * P.l)
-    bare = Physics.from_model(Physics.from_params(P).model)  # a model with a range: read as it is
+    bare = Physics.from_setup(RunSetup(P, torque_limit_Nm=default_torque_limit(P)))  # a model with a range: as it is
     assert suite.Locomote().action_range(bare) == (-default_torque_limit(P), default_torque_limit(P))
     with pytest.raises(TypeError):
         suite.Locomote(torque_limit=0.1)  # the old name is gone

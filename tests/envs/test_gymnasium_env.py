@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from pd_mujoco import Params
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.envs import suite
 from pd_mujoco.envs.gymnasium import IDS, SuiteEnv
 
@@ -153,7 +155,7 @@ def test_action_space_is_the_actuator_ctrlrange():
     """The model's own ctrlrange when it has one; the task's limit written into the model otherwise."""
     from dm_control.rl import control
 
-    physics = suite.Physics.from_params(None, "viscoelastic")
+    physics = suite.Physics.from_setup(RunSetup(Params.paper()))
     torque = physics.model.name2id("torque", "actuator")
     physics.model.actuator_ctrllimited[torque] = 1
     physics.model.actuator_ctrlrange[torque] = [-0.3, 0.2]

@@ -224,7 +224,7 @@ def test_physics_step_is_nstep_mujoco_steps_then_forward_ramping_the_motor_angle
     from pd_mujoco.engines.mujoco.model import Robot, build_model
 
     params, nstep = Params.paper(), 7
-    physics = suite.Physics.from_params(params, "viscoelastic")
+    physics = suite.Physics.from_setup(RunSetup(params))
     model = build_model(params, "viscoelastic")
     data = mujoco.MjData(model)
     key = model.key("initial").id
