@@ -21,7 +21,6 @@ F... add members; --json for JSON only); exit 0 feasible, 1 infeasible, 2 bad in
   --design NAME         pdc, viscoelastic, series or all (default all)
   --family NAME         eq8 (the repaired Eq. 8 profile) or spline (periodic, --knots K)
   --torque-limit U ...  torque bounds [N m]; several make a front along the bound
-                        (--max-torque, its old name, still works for one release)
   --objective NAME      settled (the settled cycle's speed) or from-rest (the mean over the
                         first --cycles N cycles from rest, default 10)
   --robust              maximise the worst speed over the robustness set (nominal, mu x 0.8,
@@ -63,7 +62,6 @@ from pd_mujoco.cli.parsing import (
     contact_settings,
     name_values,
     param_overrides,
-    warn_renamed_flag,
 )
 from pd_mujoco.design.gait_check import check_gait, check_table
 from pd_mujoco.design.library import library
@@ -100,14 +98,12 @@ def _parse(argv):
     ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
     ap.add_argument(
         "--torque-limit",
-        "--max-torque",
         dest="torque_limit",
         type=float,
         nargs="+",
         default=[DEFAULT_BOUND],
         metavar="U",
-        help=f"bound(s) on |motor torque|, the motor's stall torque [N m] (default {DEFAULT_BOUND}; --max-torque: "
-        "its old name)",
+        help=f"bound(s) on |motor torque|, the motor's stall torque [N m] (default {DEFAULT_BOUND})",
     )
     _motor_flags(ap)
     ap.add_argument("--no-library", action="store_true", help="no warm starts from the shipped gait library")
@@ -359,7 +355,6 @@ def main(argv: list[str] | None = None) -> int:
         checks.check_workers(args.workers)
     elif args.workers != checks.cores():
         raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
-    warn_renamed_flag("optimize_gait.py", argv, "--max-torque", "--torque-limit")
     for u in args.torque_limit:
         checks.in_range("--torque-limit", u)
     if args.library is not None and not args.library.is_dir():
