@@ -1,0 +1,82 @@
+"""The speed family (design/speed_family.py): its members span 30-100 % of the robust
+optimum's speed under the bound, the evaluator agrees with the stored map and slope
+between grid points, the inverse map finds the member of a speed, and every member starts
+its cycle where the base gait does (a member change at a boundary is smooth)."""
+
+import numpy as np
+import pytest
+
+from pd_mujoco.design.gait_eval import evaluate
+from pd_mujoco.design.speed_family import SPEED_DESIGNS, speed_family
+from pd_mujoco.params import Params
+
+P = Params.paper()
+
+
+@pytest.mark.parametrize(
+    "design",
+    [
+        "viscoelastic",
+        pytest.param(
+            "pdc",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="the PDC optimum's T5 = 0.80 s caps sigma at 1.86 (EQ8_BOUNDS T5 <= 1.5 s): "
+                "35 % of its robust maximum",
+            ),
+        ),
+    ],
+)
+def test_family_spans_30_to_100_percent_of_the_robust_maximum_under_the_bound(design):
+    fam = speed_family(design, 0.3)
+    assert fam.sigma[0] == 1.0 and np.all(np.diff(fam.sigma) > 0)
+    assert fam.max_speed_m_per_s == pytest.approx(evaluate(fam.base, P).speed_m_per_s, rel=1e-12)
+    robust = min(
+        evaluate(fam.base, P.replace(**{k: getattr(P, k) * f})).speed_m_per_s for k in ("mu", "M") for f in (0.8, 1.2)
+    )
+    assert fam.robust_speed_m_per_s == pytest.approx(min(robust, fam.max_speed_m_per_s), rel=1e-12)
+    assert fam.span[0] <= 0.3 and fam.span[1] >= 1.0
+    for s in np.linspace(*fam.sigma_range, 7):  # every member under the bound  # off the grid too
+        r = evaluate(fam.member(float(s)), P)
+        assert r.peak_torque_Nm <= fam.torque_limit_Nm
+
+
+@pytest.mark.parametrize("design", SPEED_DESIGNS)
+def test_speed_map_and_slope_match_the_evaluator(design):
+    fam = speed_family(design, 0.3)
+    for k in (3, len(fam.sigma) // 2, len(fam.sigma) - 2):
+        s = float(fam.sigma[k])
+        assert evaluate(fam.member(s), P).speed_m_per_s == pytest.approx(fam.speed_m_per_s[k], rel=1e-5)
+        h = 1e-2
+        secant = (evaluate(fam.member(s + h), P).speed_m_per_s - evaluate(fam.member(s - h), P).speed_m_per_s) / (2 * h)
+        assert fam.slope_m_per_s[k] == pytest.approx(secant, rel=0.15, abs=2e-4)
+
+
+@pytest.mark.parametrize("design", SPEED_DESIGNS)
+def test_inverse_map_finds_the_member_of_a_speed(design):
+    fam = speed_family(design, 0.3)
+    for share in (0.5, 0.7, 0.9):
+        v = share * fam.robust_speed_m_per_s
+        got = evaluate(fam.member(fam.member_for(v)), P).speed_m_per_s
+        assert got == pytest.approx(v, rel=0.03)
+
+
+def test_members_share_the_cycle_boundary_state():
+    fam = speed_family("viscoelastic", 0.3)
+    theta, rate = fam.base.start
+    assert rate == 0.0
+    for s in (1.0, 1.3, fam.sigma_range[1]):
+        member = fam.member(s)
+        assert member.start == pytest.approx((theta, 0.0), abs=1e-12)
+        end = member.reference(member.period)
+        assert end[0] == pytest.approx(theta, abs=1e-9) and end[1] == pytest.approx(0.0, abs=1e-9)
+        assert member.period == pytest.approx(s * fam.base.period, rel=1e-12)
+
+
+def test_bad_design_or_bound_is_refused():
+    with pytest.raises(ValueError, match="series"):
+        speed_family("series", 0.3)
+    with pytest.raises(ValueError, match="0.25 N m"):
+        speed_family("pdc", 0.25)
+    with pytest.raises(ValueError, match="sigma"):
+        speed_family("pdc", 0.3).member(0.9)
