@@ -10,7 +10,6 @@ from pathlib import Path
 
 import pytest
 
-from pd_mujoco.renames import torque_limit_of
 from pd_mujoco.studies.record import load
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -160,7 +159,7 @@ def test_page_numbers_equal_their_summary():
         page = gaits.split(title)[1].split("\n## ")[0]
         designs = list(gait["designs"])
         for c in gait["comparison"]:
-            (row,) = _rows(page, f"{torque_limit_of(c):g} N m")
+            (row,) = _rows(page, f"{c['torque_limit_Nm']:g} N m")
             for i, d in enumerate(designs):
                 v = c["settled_speed_m_per_s"][d]
                 cell = row[1 + i]
@@ -175,7 +174,7 @@ def test_page_numbers_equal_their_summary():
         answers = {(r[0], r[1]): r for r in _rows(page, "") if r[0] in designs and len(r) == 10}
         for d in designs:
             for lv in gait["designs"][d]["levels"]:
-                row = answers[(d, f"{torque_limit_of(lv):g} N m")]
+                row = answers[(d, f"{lv['torque_limit_Nm']:g} N m")]
                 if lv["best"] is None:
                     assert row[2] == "none found"
                     continue
@@ -184,7 +183,7 @@ def test_page_numbers_equal_their_summary():
                 assert int(row[4].split(" / ")[2]) == lv["best"]["cycles_to_99"]
                 assert _close(row[4].split(" / ")[1], lv["best"]["observed_contraction"], 2)
                 replays = [lv["mujoco_check"], *lv["best"]["mujoco_members"].values()]
-                peak = max(c["peak_torque_from_rest_Nm"] for c in replays) / torque_limit_of(lv)
+                peak = max(c["peak_torque_from_rest_Nm"] for c in replays) / lv["torque_limit_Nm"]
                 assert abs(float(row[9]) - peak) <= 5e-5
                 assert row[6].endswith("(all feasible)") == all(
                     m["feasible"] for m in lv["best"]["robustness"].values()
@@ -202,7 +201,7 @@ def test_page_numbers_equal_their_summary():
         rows = {(r[0], r[1]): r for r in _rows(page, "") if r[0] in seeds[0]["designs"]}
         for d, v in seeds[0]["designs"].items():
             for a, b in zip(v["levels"], seeds[1]["designs"][d]["levels"]):
-                row = rows[(d, f"{torque_limit_of(a):g} N m")]
+                row = rows[(d, f"{a['torque_limit_Nm']:g} N m")]
                 speeds = [lv["best"]["objective_speed_m_per_s"] if lv["best"] else None for lv in (a, b)]
                 for cell, speed in zip(row[2:4], speeds):
                     assert cell == "none found" if speed is None else _close(cell.removesuffix(" (n.c.)"), 100 * speed)
@@ -260,8 +259,8 @@ def test_readme_gait_table_is_the_faster_of_both_seeds():
         for row in table:
             cells = row[col].split(" / ")
             for cell, (d, v) in zip(cells, seeds[0]["designs"].items()):
-                (a,) = [lv for lv in v["levels"] if f"{torque_limit_of(lv):g}" == row[0]]
-                (b,) = [lv for lv in seeds[1]["designs"][d]["levels"] if f"{torque_limit_of(lv):g}" == row[0]]
+                (a,) = [lv for lv in v["levels"] if f"{lv['torque_limit_Nm']:g}" == row[0]]
+                (b,) = [lv for lv in seeds[1]["designs"][d]["levels"] if f"{lv['torque_limit_Nm']:g}" == row[0]]
                 speeds = [lv["best"]["objective_speed_m_per_s"] for lv in (a, b) if lv["best"]]
                 if not speeds:
                     assert cell == "none found"

@@ -13,9 +13,7 @@ a family the margins exclude is still reported."""
 
 from __future__ import annotations
 
-import functools
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -24,7 +22,6 @@ from numpy.typing import ArrayLike
 from .. import checks
 from ..motor import Motor
 from ..params import Params
-from ..renames import TORQUE_LIMIT, renamed_keyword
 from ..targets.curves import eq8_table, peak_acceleration, spline_table
 from ..targets.gait import (
     DEFAULT_KNOTS,
@@ -164,8 +161,7 @@ class GaitProblem:
         design: "pdc", "viscoelastic" or "series".
         family: "eq8" or "spline".
         torque_limit_Nm: the motor's stall torque [N m], the bound on |motor torque| at
-            zero speed, from rest on (`max_torque_Nm=`: its old name, DeprecationWarning;
-            `problem.max_torque_Nm` reads it too).
+            zero speed, from rest on.
         knots: spline knots K (spline family).
         max_motor_speed: a servo's box on the motor's |angular speed| [rad/s], or None.
         max_motor_accel: a servo's box on the motor's |angular acceleration| [rad/s^2], or None.
@@ -222,12 +218,6 @@ class GaitProblem:
             hi = (SPLINE_PERIOD_BOUNDS[1],) + (khi,) * self.knots
         object.__setattr__(self, "lower", np.array(lo, dtype=float))
         object.__setattr__(self, "upper", np.array(hi, dtype=float))
-
-    @property
-    def max_torque_Nm(self) -> float:
-        """The old name of `torque_limit_Nm` (DeprecationWarning)."""
-        warnings.warn("GaitProblem.max_torque_Nm is deprecated, use torque_limit_Nm", DeprecationWarning, stacklevel=2)
-        return self.torque_limit_Nm
 
     @property
     def dimension(self) -> int:
@@ -400,14 +390,3 @@ class ProblemSpec:
             grid=self.grid,
             steps=self.steps,
         )
-
-
-_dataclass_init = GaitProblem.__init__
-
-
-@functools.wraps(_dataclass_init)
-def _init(self, *args, **kwargs):
-    _dataclass_init(self, *args, **renamed_keyword(kwargs, "max_torque_Nm", TORQUE_LIMIT, "GaitProblem"))
-
-
-GaitProblem.__init__ = _init  # type: ignore[method-assign]  # the old keyword, for one release

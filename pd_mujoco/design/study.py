@@ -22,7 +22,6 @@ faster than a higher one's is carried up (it is feasible there too)."""
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -98,12 +97,6 @@ class Level:
     @property
     def torque_limit_Nm(self) -> float:
         """The level's bound on |motor torque| [N m]."""
-        return self.problem.torque_limit_Nm
-
-    @property
-    def max_torque_Nm(self) -> float:
-        """The old name of `torque_limit_Nm` (DeprecationWarning)."""
-        warnings.warn("Level.max_torque_Nm is deprecated, use torque_limit_Nm", DeprecationWarning, stacklevel=2)
         return self.problem.torque_limit_Nm
 
     @property

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 from ...design.problem import CONVERGED_TOLERANCE
-from ...renames import torque_limit_of
 from ..pages import cms, figure, num, provenance_block, table
 from ..record import Run
 from .record import GaitStudy, best_two
@@ -30,7 +29,7 @@ def gait_rows(record: GaitStudy) -> list[list[str]]:
         ratio = (c.get("speed_ratio_vs_pdc") or {}).get("viscoelastic")
         rows.append(
             [
-                f"{num(torque_limit_of(c))} N m",
+                f"{num(c['torque_limit_Nm'])} N m",
                 *(speed("settled_speed_m_per_s", d) for d in designs),
                 *(speed("from_rest_speed_m_per_s", d) for d in designs),
                 num(ratio),
@@ -51,7 +50,7 @@ def answer_rows(record: GaitStudy) -> list[list[str]]:
     rows = []
     for d, v in record.designs.items():
         for lv in v["levels"]:
-            b, u = lv["best"], torque_limit_of(lv)
+            b, u = lv["best"], lv["torque_limit_Nm"]
             if b is None:
                 rows.append([d, f"{num(u)} N m", "none found", *["-"] * 8])
                 continue
@@ -87,7 +86,7 @@ def member_rows(record: GaitStudy) -> list[list[str]]:
     rows = []
     for d, v in record.designs.items():
         for lv in v["levels"]:
-            b, u = lv["best"], torque_limit_of(lv)
+            b, u = lv["best"], lv["torque_limit_Nm"]
             if b is None:
                 continue
             cells = [
@@ -238,7 +237,7 @@ def seed_rows(a: GaitStudy, b: GaitStudy) -> list[list[str]]:
             rows.append(
                 [
                     d,
-                    f"{num(torque_limit_of(la))} N m",
+                    f"{num(la['torque_limit_Nm'])} N m",
                     *cell,
                     diff,
                     "none found" if best is None else num(cms(best)),
