@@ -19,7 +19,7 @@ import importlib.abc
 import sys
 from collections.abc import Callable
 
-__all__ = ["GYMNASIUM_IDS", "register_gymnasium_ids", "after_import", "install"]
+__all__ = ["GYMNASIUM_IDS", "GYMNASIUM_ENTRY_POINTS", "register_gymnasium_ids", "after_import", "install"]
 
 #: Gymnasium id -> its class in `pd_mujoco.envs.gymnasium`.
 GYMNASIUM_IDS = {
@@ -28,14 +28,21 @@ GYMNASIUM_IDS = {
     "pd_mujoco/Excite-v0": "ExciteEnv",
 }
 
+#: Gymnasium id -> "module:Class" of the envs outside the suite (one step a gait cycle).
+GYMNASIUM_ENTRY_POINTS = {"pd_mujoco/TrackSpeed-v0": "pd_mujoco.envs.track_speed:TrackSpeedEnv"}
+
 
 def register_gymnasium_ids(gymnasium=None) -> None:
-    """Register `GYMNASIUM_IDS` with Gymnasium (idempotent); `gymnasium` is the module."""
+    """Register `GYMNASIUM_IDS` and `GYMNASIUM_ENTRY_POINTS` with Gymnasium (idempotent);
+    `gymnasium` is the module."""
     if gymnasium is None:
         import gymnasium
     for env_id, cls in GYMNASIUM_IDS.items():
         if env_id not in gymnasium.registry:
             gymnasium.register(env_id, entry_point=f"pd_mujoco.envs.gymnasium:{cls}")
+    for env_id, entry_point in GYMNASIUM_ENTRY_POINTS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point=entry_point)
 
 
 class _CallingLoader(importlib.abc.Loader):

@@ -24,9 +24,9 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 
-from _pd_mujoco_hooks import GYMNASIUM_IDS, after_import, register_gymnasium_ids
+from _pd_mujoco_hooks import GYMNASIUM_ENTRY_POINTS, GYMNASIUM_IDS, after_import, register_gymnasium_ids
 
-__all__ = ["GYMNASIUM_IDS", "register_gymnasium_ids", "after_import", "install"]
+__all__ = ["GYMNASIUM_IDS", "GYMNASIUM_ENTRY_POINTS", "register_gymnasium_ids", "after_import", "install"]
 
 
 def install(setup_mediapy: Callable[[], None]) -> None:

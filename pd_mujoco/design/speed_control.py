@@ -65,7 +65,16 @@ from ..params import Params
 from ..targets.gait import design_system
 from .speed_family import SpeedFamily
 
-__all__ = ["SpeedCommand", "SpeedController", "OpenLoop", "Course", "CourseRun", "run_course", "DEFAULT_GAIN"]
+__all__ = [
+    "SpeedCommand",
+    "SpeedController",
+    "OpenLoop",
+    "Course",
+    "CourseRun",
+    "CourseStepper",
+    "run_course",
+    "DEFAULT_GAIN",
+]
 
 #: The integral gain K of `SpeedController` (module docstring).
 DEFAULT_GAIN = 0.5
@@ -236,6 +245,78 @@ class CourseRun:
         return {k: [float(v) for v in getattr(self, k)] for k in self.__dataclass_fields__}
 
 
+class CourseStepper:
+    """`course` in MuJoCo one cycle at a time (module docstring): `start(sigma_0)` puts the
+    robot in member sigma_0's settled state, `cycle(sigma)` runs one cycle of member sigma
+    and returns its row (command, speed, measured, sigma, period, peak |u|, least N, floor
+    factor); `on_step(cycle, model, data)` is called after each step."""
+
+    def __init__(self, course: Course, on_step: Callable[[int, mujoco.MjModel, mujoco.MjData], None] | None = None):
+        self.course = course
+        self.on_step = on_step
+        family = course.family
+        self.nominal = Params.paper()
+        actual = self.nominal.replace(M=self.nominal.M * course.payload)
+        system = design_system(family.design)
+        bound = family.torque_limit_Nm
+        reach = 1.2 * course.cycles * family.max_speed_m_per_s * family.period_s(family.sigma_range[1]) + 0.5
+        self.model = build_tiled_model(
+            actual, system, course.floor, contact=course.contact, torque_limit_Nm=bound, until_m=reach
+        )
+        self.setup = RunSetup(self.nominal, system=system, contact=course.contact, torque_limit_Nm=bound)
+        self.robot = Robot(self.model)
+        self.k = 0
+        self.reading = 0.0
+        self.rng = np.random.default_rng(course.seed)
+
+    def command(self, k: int) -> float:
+        """The command [m/s] of cycle k."""
+        return self.course.command.at(k)
+
+    def start(self, sigma: float) -> None:
+        family = self.course.family
+        theta0, rate0 = family.base.start
+        v0 = float(np.interp(sigma, family.sigma, family.start_velocity_m_per_s))
+        self.robot.reset(theta=theta0, theta_dot=rate0, x=0.0, x_dot=v0)
+        self.k = 0
+        self.rng = np.random.default_rng(self.course.seed)
+        self.reading = float(self.robot.data.qpos[Robot.QPOS_X]) + self.rng.normal(0.0, self.course.noise_m)
+
+    def cycle(self, sigma: float) -> tuple:
+        course, model, data = self.course, self.model, self.robot.data
+        gait = course.family.member(sigma)
+        control = MujocoTracking(TrackingLaw(self.setup, gait, hold=model.opt.timestep))
+        steps = int(round(gait.period / model.opt.timestep))
+        x_start = float(data.qpos[Robot.QPOS_X])
+        scale = course.floor.scale_at(x_start) if course.floor is not None else 1.0
+        peak, least = 0.0, math.inf
+        data.time = 0.0  # the member's t = 0
+        for _ in range(steps):
+            if course.floor is not None:
+                course.floor.apply(model, data, self.nominal.mu)
+            control(model, data)
+            mujoco.mj_step(model, data)
+            peak = max(peak, abs(float(data.actuator_force[Robot.CTRL_TORQUE])))
+            least = min(least, float(data.qfrc_constraint[Robot.QVEL_Z]))
+            if self.on_step is not None:
+                self.on_step(self.k, model, data)
+        x_end = float(data.qpos[Robot.QPOS_X])
+        if not math.isfinite(x_end):
+            raise RuntimeError(f"the MuJoCo run diverged in cycle {self.k + 1}")
+        period = steps * model.opt.timestep
+        reading = x_end + self.rng.normal(0.0, course.noise_m)  # the encoder at the boundary
+        measured = (reading - self.reading) / period
+        self.reading = reading
+        row = (self.command(self.k), (x_end - x_start) / period, measured, sigma, period, peak, least, scale)
+        self.k += 1
+        return row
+
+    @property
+    def pendulum(self) -> tuple[float, float]:
+        """(theta [rad], theta' [rad/s]) now."""
+        return self.robot.theta, self.robot.theta_dot
+
+
 def run_course(
     course: Course,
     policy: SpeedController | OpenLoop,
@@ -244,54 +325,13 @@ def run_course(
 ) -> CourseRun:
     """Run `course` in MuJoCo under `policy` (module docstring); `on_step(cycle, model,
     data)` after each step (e.g. to render frames)."""
-    family = course.family
-    nominal = Params.paper()
-    actual = nominal.replace(M=nominal.M * course.payload)
-    system = design_system(family.design)
-    bound = family.torque_limit_Nm
-    reach = 1.2 * course.cycles * family.max_speed_m_per_s * family.period_s(family.sigma_range[1]) + 0.5
-    model = build_tiled_model(
-        actual, system, course.floor, contact=course.contact, torque_limit_Nm=bound, until_m=reach
-    )
-    setup = RunSetup(nominal, system=system, contact=course.contact, torque_limit_Nm=bound)
-    robot = Robot(model)
-    data = robot.data
-    dt = model.opt.timestep
-    rng = np.random.default_rng(course.seed)
+    stepper = CourseStepper(course, on_step)
     policy.reset()
-    command = [course.command.at(k) for k in range(course.cycles + 1)]
-    sigma = policy.first(command[0])
-    theta0, rate0 = family.base.start
-    robot.reset(
-        theta=theta0, theta_dot=rate0, x=0.0, x_dot=float(np.interp(sigma, family.sigma, family.start_velocity_m_per_s))
-    )
+    sigma = policy.first(stepper.command(0))
+    stepper.start(sigma)
     rows = []
-    reading = float(data.qpos[Robot.QPOS_X]) + rng.normal(0.0, course.noise_m)  # the encoder at each boundary
     for k in range(course.cycles):
-        gait = family.member(sigma)
-        control = MujocoTracking(TrackingLaw(setup, gait, hold=dt))
-        steps = int(round(gait.period / dt))
-        x_start = float(data.qpos[Robot.QPOS_X])
-        scale = course.floor.scale_at(x_start) if course.floor is not None else 1.0
-        peak, least = 0.0, math.inf
-        data.time = 0.0
-        for _ in range(steps):
-            if course.floor is not None:
-                course.floor.apply(model, data, nominal.mu)
-            control(model, data)
-            mujoco.mj_step(model, data)
-            peak = max(peak, abs(float(data.actuator_force[Robot.CTRL_TORQUE])))
-            least = min(least, float(data.qfrc_constraint[Robot.QVEL_Z]))
-            if on_step is not None:
-                on_step(k, model, data)
-        x_end = float(data.qpos[Robot.QPOS_X])
-        if not math.isfinite(x_end):
-            raise RuntimeError(f"the MuJoCo run diverged in cycle {k + 1}")
-        period = steps * dt
-        new_reading = x_end + rng.normal(0.0, course.noise_m)
-        measured = (new_reading - reading) / period
-        reading = new_reading
-        rows.append((command[k], (x_end - x_start) / period, measured, sigma, period, peak, least, scale))
-        sigma = policy(command[k], measured, command[k + 1])
-    cols = np.array(rows).T
-    return CourseRun(*cols)
+        row = stepper.cycle(sigma)
+        rows.append(row)
+        sigma = policy(row[0], row[2], stepper.command(k + 1))
+    return CourseRun(*np.array(rows).T)

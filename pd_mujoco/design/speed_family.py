@@ -215,9 +215,11 @@ def speed_family(design: str = "viscoelastic", torque_limit_Nm: float = 0.3) -> 
             break
     if len(rows) < 2:
         raise ValueError(f"the {design} family at {torque_limit_Nm} N m has no member below the bound but its base")
-    cols = np.array(rows).T
+    (sigma, speed, slope, multiplier, start, peak, least) = np.array(rows).T
     robust = min(
         evaluate_table(table, design, p).speed_m_per_s
         for p in (params, *(member_params(params, m) for m in ROBUSTNESS_SET))
     )
-    return SpeedFamily(entry.gait, float(torque_limit_Nm), *cols, robust_speed_m_per_s=float(robust))
+    return SpeedFamily(
+        entry.gait, float(torque_limit_Nm), sigma, speed, slope, multiplier, start, peak, least, float(robust)
+    )

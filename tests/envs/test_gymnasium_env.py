@@ -12,6 +12,7 @@ from pd_mujoco import Params
 from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.envs import suite
 from pd_mujoco.envs.gymnasium import IDS, SuiteEnv
+from pd_mujoco.registration import GYMNASIUM_ENTRY_POINTS
 
 #: The warnings check_env may give (the module docstring explains them): unbounded
 #: observations, and Excite's action in radians rather than normalized.
@@ -38,7 +39,8 @@ def _make(env_id, **kwargs):
 
 def test_every_suite_task_has_an_id_and_every_id_a_case():
     assert sorted(IDS.values()) == sorted(suite.TASKS)
-    assert {c[0] for c in CASES} == set(IDS) == {i for i in gymnasium.registry if i.startswith("pd_mujoco/")}
+    suite_ids = {i for i in gymnasium.registry if i.startswith("pd_mujoco/")} - set(GYMNASIUM_ENTRY_POINTS)
+    assert {c[0] for c in CASES} == set(IDS) == suite_ids  # the others: tests/envs/test_track_speed.py
 
 
 @pytest.mark.parametrize("env_id, system, render", CASES)

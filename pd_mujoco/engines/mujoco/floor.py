@@ -94,12 +94,10 @@ class TiledFloor:
         """Tiles from -length_range[1] to `extent_m` [m], lengths uniform in `length_range`
         [m], friction factors uniform in `mu_range`, from `numpy.random.default_rng(seed)`."""
         checks.integer(seed=seed, minimum=0)
-        lo, hi = checks.positive(**{"tile length lo": length_range[0], "tile length hi": length_range[1]})
+        lo, hi = checks.positive(tile_length_lo=length_range[0], tile_length_hi=length_range[1])
         if lo > hi:
             raise ValueError(f"tile length range must have lo <= hi, got {length_range!r}")
-        mlo, mhi = checks.positive(**{"mu range lo": mu_range[0], "mu range hi": mu_range[1]})
-        if mlo > mhi:
-            raise ValueError(f"mu range must have lo <= hi, got {mu_range!r}")
+        mlo, mhi = check_mu_range(*mu_range)
         rng = np.random.default_rng(seed)
         x, edges = -hi, []
         while x < extent_m:

@@ -1,0 +1,243 @@
+"""Speed on command: open loop against the cycle-to-cycle controller on a tiled floor.
+
+    python scripts/track_speed.py --out DIR [--design viscoelastic] [--command 2.7@0 4.9@12]
+        [--floor-seed N] [--mu-range LO HI] [--payload X] [--noise SIGMA] [--cycles N] [--video]
+    python scripts/track_speed.py --out DIR --batch 20 [--payload 0.8 1.2] [--design viscoelastic pdc]
+        [--workers 1 2]
+
+--command SPEED@CYCLE[+RAMP] ...: cm/s from that cycle on (reached over RAMP cycles; a step
+without); default: 50 % of the design's robust maximum, 90 % from a third of the run, 70 %
+from two thirds. --noise: the encoder's standard deviation per reading [mm]. One run writes
+summary.json (per cycle: commanded, measured and true speed, the family parameter sigma,
+peak torque, least normal force), speed.png and, with --video, speed.mp4 of the closed loop.
+--batch N runs floor seeds 0..N-1 x every --payload x every --design, both loops, through
+`pd_mujoco.executor` with each --workers count in turn (the wall time of each recorded) and
+tabulates RMS speed error and final distance error. Bad flags end with one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import matplotlib
+
+from pd_mujoco.cli.exits import command
+from pd_mujoco.cli.parsing import OneLineParser
+from pd_mujoco.design.speed_control import DEFAULT_GAIN, SpeedCommand
+from pd_mujoco.design.speed_family import SPEED_DESIGNS, speed_family
+from pd_mujoco.engines.mujoco.floor import DEFAULT_MU_RANGE, check_mu_range
+from pd_mujoco.folders import claim_folder, staged_folder
+from pd_mujoco.provenance import provenance
+from pd_mujoco.studies.record import write_summary
+from pd_mujoco.studies.speed import TrackSpeed, batch, compare, course_of, plot_course
+
+matplotlib.use("Agg")
+
+PROG = "track_speed.py"
+
+
+def _parse(argv):
+    ap = OneLineParser(prog=PROG, description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True, help="result folder")
+    ap.add_argument("--force", action="store_true", help="replace an existing --out")
+    ap.add_argument("--design", nargs="+", default=["viscoelastic"], choices=SPEED_DESIGNS)
+    ap.add_argument("--torque-limit", type=float, default=0.3, help="the bound [N m] of the library gait")
+    ap.add_argument("--command", nargs="+", metavar="SPEED@CYCLE", help="cm/s from that cycle (0-based) on")
+    ap.add_argument("--floor-seed", type=int, default=0, help="seed of the tiles (one run)")
+    ap.add_argument("--mu-range", nargs=2, type=float, default=list(DEFAULT_MU_RANGE), metavar=("LO", "HI"))
+    ap.add_argument(
+        "--payload", nargs="+", type=float, default=None, help="base mass factor(s) (default 1; batch 0.8 1.2)"
+    )
+    ap.add_argument("--noise", type=float, default=0.2, help="encoder noise per reading [mm]")
+    ap.add_argument("--cycles", type=int, default=36)
+    ap.add_argument("--gain", type=float, default=DEFAULT_GAIN, help="the controller's integral gain K")
+    ap.add_argument("--video", action="store_true", help="an mp4 of the closed loop (one run)")
+    ap.add_argument("--batch", type=int, default=None, metavar="N", help="floor seeds 0..N-1")
+    ap.add_argument("--workers", nargs="+", type=int, default=[1], help="worker counts of the batch")
+    return ap, ap.parse_args(argv)
+
+
+def _command(items, cycles: int) -> SpeedCommand | None:
+    if not items:
+        return None
+    segs = []
+    for item in items:
+        try:
+            speed, _, when = item.partition("@")
+            start, _, ramp = when.partition("+")
+            segs.append((int(start), float(speed) / 100.0, int(ramp) if ramp else 0))
+        except ValueError:
+            raise ValueError(f"--command {item!r}: expected SPEED@CYCLE or SPEED@CYCLE+RAMP (cm/s, cycles)") from None
+    command = SpeedCommand(tuple(segs))
+    if segs[-1][0] >= cycles:
+        raise ValueError(f"--command starts a segment at cycle {segs[-1][0]}, past --cycles {cycles}")
+    return command
+
+
+def _check(args) -> None:
+    if args.cycles < 1:
+        raise ValueError(f"--cycles must be >= 1, got {args.cycles}")
+    check_mu_range(*args.mu_range)
+    for p in args.payload or []:
+        if not p > 0:
+            raise ValueError(f"--payload must be > 0, got {p!r}")
+    if not args.noise >= 0:
+        raise ValueError(f"--noise must be >= 0 mm, got {args.noise!r}")
+    if not args.gain > 0:
+        raise ValueError(f"--gain must be > 0, got {args.gain!r}")
+    if args.batch is not None and args.batch < 1:
+        raise ValueError(f"--batch must be >= 1 floor, got {args.batch}")
+    if args.batch is None and (len(args.design) > 1 or len(args.payload or [1.0]) > 1):
+        raise ValueError("several --design or --payload values need --batch N")
+    if args.batch is not None and args.video:
+        raise ValueError("--video records one run; leave it out of --batch")
+    if args.floor_seed < 0:
+        raise ValueError(f"--floor-seed must be >= 0, got {args.floor_seed}")
+
+
+@command(PROG)
+def main(argv: list[str] | None = None) -> int:
+    _, args = _parse(argv)
+    _check(args)
+    cmd = _command(args.command, args.cycles)
+    families = {d: speed_family(d, args.torque_limit) for d in args.design}
+    if cmd is not None:
+        for d, fam in families.items():
+            for _, v, _ in cmd.segments:
+                if not fam.min_speed_m_per_s <= v <= fam.max_speed_m_per_s:
+                    raise ValueError(
+                        f"--command speed {100 * v:.4g} cm/s is outside the {d} family's range "
+                        f"{100 * fam.min_speed_m_per_s:.3g}-{100 * fam.max_speed_m_per_s:.3g} cm/s"
+                    )
+    noise_m = args.noise / 1000.0
+    mu_range = (float(args.mu_range[0]), float(args.mu_range[1]))
+    out = claim_folder(args.out, force=args.force)
+    settings = {
+        "design": args.design[0] if args.batch is None else args.design,
+        "torque_limit_Nm": args.torque_limit,
+        "cycles": args.cycles,
+        "command": None if cmd is None else cmd.to_dict(),
+        "floor_seed": args.floor_seed if args.batch is None else list(range(args.batch)),
+        "mu_range": list(mu_range),
+        "payload": (args.payload or [1.0])[0] if args.batch is None else (args.payload or [0.8, 1.2]),
+        "noise_m": noise_m,
+        "gain": args.gain,
+    }
+    family = families[args.design[0]]
+    with staged_folder(out) as tmp:
+        if args.batch is not None:
+            from pd_mujoco.executor import dask_client
+
+            rows, walls = None, {}
+            for n in args.workers:
+                start = time.perf_counter()
+                with dask_client(workers=n, log=None) as client:
+                    rows = batch(
+                        args.design,
+                        args.torque_limit,
+                        args.cycles,
+                        list(range(args.batch)),
+                        mu_range,
+                        settings["payload"],
+                        noise_m,
+                        args.gain,
+                        client,
+                    )
+                walls[str(n)] = time.perf_counter() - start
+                print(f"batch of {len(rows)} courses on {n} worker(s): {walls[str(n)]:.1f} s")
+            record = TrackSpeed(
+                provenance=provenance(PROG, argv),
+                settings=settings,
+                family=family.to_dict(),
+                floor=None,
+                open=None,
+                closed=None,
+                batch=rows,
+                wall_s=walls,
+            )
+            write_summary(tmp, record)
+            _plot_one(args, cmd, mu_range, noise_m, tmp)
+        else:
+            course = course_of(
+                args.design[0],
+                args.torque_limit,
+                cmd,
+                args.cycles,
+                args.floor_seed,
+                mu_range,
+                settings["payload"],
+                noise_m,
+            )
+            result = compare(course, args.gain)
+            record = TrackSpeed(
+                provenance=provenance(PROG, argv),
+                settings=settings,
+                family=family.to_dict(),
+                floor=None if course.floor is None else course.floor.to_dict(),
+                open=result["open"],
+                closed=result["closed"],
+                batch=None,
+                wall_s={"run": result["wall_s"]},
+            )
+            write_summary(tmp, record)
+            plot_course(result, result["closed"]["cycles"]["floor_scale"], tmp / "speed.png", _title(course))
+            if args.video:
+                _video(course, args.gain, tmp / "speed.mp4")
+            for side in ("open", "closed"):
+                r = result[side]
+                print(
+                    f"{side:6s} loop: RMS speed error {100 * r['rms_error_m_per_s']:.3f} cm/s, distance error "
+                    f"{100 * r['distance_error_m']:+.2f} cm, worst segment {100 * r['worst_segment_error']:.1f} %, "
+                    f"peak torque {r['peak_torque_Nm']:.3f} N m, least N {r['min_normal_force_N']:.2f} N"
+                )
+    print(f"wrote {Path(args.out) / 'summary.json'}")
+    return 0
+
+
+def _title(course) -> str:
+    seed = "uniform floor" if course.floor is None else f"floor seed {course.floor.seed}"
+    return f"{course.family.design}, {seed}, payload x {course.payload:g}"
+
+
+def _plot_one(args, cmd, mu_range, noise_m, tmp: Path) -> None:
+    """The batch's plot: its first course (floor 0, the first payload) run again with columns."""
+    payload = (args.payload or [0.8, 1.2])[0]
+    course = course_of(args.design[0], args.torque_limit, cmd, args.cycles, 0, mu_range, payload, noise_m)
+    result = compare(course, args.gain)
+    plot_course(result, result["closed"]["cycles"]["floor_scale"], tmp / "speed.png", _title(course))
+
+
+def _video(course, gain: float, path: Path) -> None:
+    """The closed loop as an mp4 (every 33rd step, ~60 frames/s of simulated time), the
+    tiles coloured by friction (no text overlay yet)."""
+    import mujoco
+    import numpy as np
+
+    from pd_mujoco.design.speed_control import SpeedController, run_course
+    from pd_mujoco.viz.video import write_video
+
+    frames: list = []
+    holder: dict = {}
+
+    def on_step(k, model, data):
+        if "renderer" not in holder:
+            holder["renderer"] = mujoco.Renderer(model, 360, 640)
+            holder["n"] = 0
+        holder["n"] += 1
+        if holder["n"] % 33:
+            return
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+        cam.trackbodyid = model.body("base").id
+        cam.distance, cam.azimuth, cam.elevation = 1.2, 90.0, -10.0
+        holder["renderer"].update_scene(data, cam)
+        frames.append(np.array(holder["renderer"].render()))
+
+    run_course(course, SpeedController(course.family, gain), on_step=on_step)
+    write_video(frames, path, fps=60, width=640, height=360)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

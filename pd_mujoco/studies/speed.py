@@ -1,0 +1,251 @@
+"""Speed on command (`scripts/track_speed.py`, issue 29): open loop against the cycle-to-
+cycle controller on tiled floors, its summary record (summary.json, kind "track_speed"),
+the batch over seeded floors and payloads (on `pd_mujoco.executor`), the plot, and the
+results page (speed.md).
+
+One course: the command, the floor (seed, mu range), payload and encoder noise; open loop
+and closed loop run on the same floor (`design.speed_control.run_course`). A batch runs the
+courses of every floor seed x payload x design, each pair on a worker.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..design.speed_control import Course, CourseRun, OpenLoop, SpeedCommand, SpeedController, run_course
+from ..design.speed_family import SpeedFamily, speed_family
+from ..engines.mujoco.floor import TiledFloor
+from .pages import figure, num, provenance_block, table
+from .record import Record, Run
+
+__all__ = ["TrackSpeed", "course_of", "compare", "batch", "plot_course", "default_command", "course_stats"]
+
+
+def default_command(family: SpeedFamily, cycles: int) -> SpeedCommand:
+    """Steps between 50 % and 90 % of the robust maximum: 50 % from cycle 0, 90 % from a
+    third of the run, 70 % from two thirds."""
+    v = family.robust_speed_m_per_s
+    third = max(1, cycles // 3)
+    return SpeedCommand(((0, 0.5 * v, 0), (third, 0.9 * v, 0), (2 * third, 0.7 * v, 0)))
+
+
+def course_of(
+    design: str,
+    torque_limit_Nm: float,
+    command: SpeedCommand | None,
+    cycles: int,
+    floor_seed: int | None,
+    mu_range: tuple[float, float],
+    payload: float,
+    noise_m: float,
+) -> Course:
+    """The `Course` of one run (floor_seed None: a uniform floor); the tiles 2-5 cycles'
+    distance of the fastest member long."""
+    family = speed_family(design, torque_limit_Nm)
+    command = default_command(family, cycles) if command is None else command
+    floor = None
+    if floor_seed is not None:
+        reach = 1.2 * cycles * family.max_speed_m_per_s * family.period_s(family.sigma_range[1]) + 0.5
+        length = TiledFloor.lengths_for(family.max_speed_m_per_s * family.base.period)
+        floor = TiledFloor.generate(floor_seed, length, mu_range, extent_m=reach)
+    return Course(family, command, cycles, floor, payload, noise_m, seed=0 if floor_seed is None else floor_seed)
+
+
+def course_stats(course: Course, run: CourseRun) -> dict:
+    """RMS speed error [m/s], final distance error [m], segment means (their errors as
+    shares of the command), peak torque [N m] and least normal force [N] of a run."""
+    segs = run.segment_means(course.command)
+    errors = [abs(s["mean_m_per_s"] / s["command_m_per_s"] - 1) for s in segs if s["mean_m_per_s"] is not None]
+    return {
+        "rms_error_m_per_s": run.rms_error(),
+        "distance_error_m": run.distance_m - run.commanded_distance_m,
+        "segments": segs,
+        "worst_segment_error": max(errors) if errors else None,
+        "peak_torque_Nm": float(np.max(run.peak_torque)),
+        "min_normal_force_N": float(np.min(run.min_normal_force)),
+    }
+
+
+def compare(course: Course, gain: float) -> dict:
+    """Open and closed loop on the course: {"open": ..., "closed": ...}, each its
+    `course_stats` and per-cycle columns, and the wall time [s]."""
+    start = time.perf_counter()
+    out: dict[str, Any] = {}
+    for name, policy in (("open", OpenLoop(course.family)), ("closed", SpeedController(course.family, gain))):
+        run = run_course(course, policy)
+        out[name] = {**course_stats(course, run), "cycles": run.to_dict()}
+    out["wall_s"] = time.perf_counter() - start
+    return out
+
+
+def _batch_job(args: tuple) -> dict:
+    design, bound, cycles, seed, mu_range, payload, noise_m, gain = args
+    course = course_of(design, bound, None, cycles, seed, mu_range, payload, noise_m)
+    result = compare(course, gain)
+    for side in ("open", "closed"):
+        result[side].pop("cycles")
+    return {"design": design, "floor_seed": seed, "payload": payload, **result}
+
+
+def batch(
+    designs: list[str],
+    torque_limit_Nm: float,
+    cycles: int,
+    seeds: list[int],
+    mu_range: tuple[float, float],
+    payloads: list[float],
+    noise_m: float,
+    gain: float,
+    client: Any = None,
+) -> list[dict]:
+    """Every design x floor seed x payload course, open and closed loop (`compare`, per-cycle
+    columns left out), on the Dask `client`'s workers (here, in turn, if None)."""
+    jobs = [
+        (d, torque_limit_Nm, cycles, s, mu_range, p, noise_m, gain) for d in designs for s in seeds for p in payloads
+    ]
+    if client is None:
+        return [_batch_job(j) for j in jobs]
+    return client.gather(client.map(_batch_job, jobs, pure=False))
+
+
+def plot_course(result: dict, floor_scales: list, path: Path, title: str) -> None:
+    """Commanded and measured speed per cycle, open and closed loop, over the friction of
+    the tile under the base (PNG)."""
+    import matplotlib.pyplot as plt
+
+    fig, (ax, floor_ax) = plt.subplots(2, 1, figsize=(8, 5), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    closed = result["closed"]["cycles"]
+    n = np.arange(1, len(closed["command"]) + 1)
+    ax.step(n, 100 * np.array(closed["command"]), where="mid", color="k", label="commanded")
+    for side, colour in (("open", "tab:orange"), ("closed", "tab:blue")):
+        c = result[side]["cycles"]
+        ax.plot(n, 100 * np.array(c["speed"]), "o-", ms=3, color=colour, label=f"{side} loop")
+    ax.set_ylabel("speed per cycle [cm/s]")
+    ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
+    floor_ax.bar(n, floor_scales, width=1.0, color="tab:brown", alpha=0.6)
+    floor_ax.set_ylabel("mu factor")
+    floor_ax.set_xlabel("cycle")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _table_rows(rows: list[dict]) -> list[list[str]]:
+    out = []
+    for r in rows:
+        o, c = r["open"], r["closed"]
+        out.append(
+            [
+                r["design"],
+                num(r["floor_seed"]),
+                num(r["payload"]),
+                num(100 * o["rms_error_m_per_s"]),
+                num(100 * c["rms_error_m_per_s"]),
+                num(c["rms_error_m_per_s"] / o["rms_error_m_per_s"]),
+                num(100 * (o["worst_segment_error"] or math.nan)),
+                num(100 * (c["worst_segment_error"] or math.nan)),
+                num(100 * o["distance_error_m"]),
+                num(100 * c["distance_error_m"]),
+                num(c["peak_torque_Nm"]),
+                num(c["min_normal_force_N"]),
+            ]
+        )
+    return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrackSpeed(Record):
+    """A `track_speed.py` run.
+
+    Fields: provenance; settings (design, torque bound, cycles, command, floor seed(s), mu
+    range, payload(s), noise, gain); family (`SpeedFamily.to_dict`); floor (the tiles,
+    `TiledFloor.to_dict`, or None; single runs); open, closed (single runs: `course_stats`
+    and per-cycle columns; None in a batch); batch (per course: design, floor seed,
+    payload, open, closed, wall_s; or None); wall_s (a batch's wall time per worker count
+    [s], or the single run's)."""
+
+    KIND = "track_speed"
+    SCHEMA_VERSION = 1
+    PAGE = ("speed.md", "Speed on command (issue 29)")
+
+    provenance: dict | None
+    settings: dict
+    family: dict
+    floor: dict | None
+    open: dict | None
+    closed: dict | None
+    batch: list | None
+    wall_s: dict
+
+    @classmethod
+    def page(cls, runs: list[Run], here: Path) -> list[str]:
+        lines = [
+            "`scripts/track_speed.py` runs a commanded speed on a floor of tiles of random friction, with",
+            "a payload and encoder noise, open loop (the member of the speed family for the command) and",
+            "closed loop (the cycle-to-cycle controller of `pd_mujoco.design.speed_control`; derivation",
+            "in [the speed docs](../speed.md)). Speeds in cm/s; segment errors: the worst command",
+            "segment's mean speed from its third cycle, off the command, in %.",
+            "",
+        ]
+        for run in runs:
+            s = run.record
+            assert isinstance(s, TrackSpeed)
+            st = s.settings
+            lines += provenance_block(s.provenance, run.path)
+            lines += [
+                f"Bound {num(st['torque_limit_Nm'])} N m, {num(st['cycles'])} cycles, mu x "
+                f"{num(st['mu_range'][0])}-{num(st['mu_range'][1])}, encoder noise {num(1000 * st['noise_m'])} mm, "
+                f"gain {num(st['gain'])}.",
+                "",
+            ]
+            header = [
+                "design",
+                "floor",
+                "payload",
+                "RMS open",
+                "RMS closed",
+                "closed / open",
+                "segment open [%]",
+                "segment closed [%]",
+                "distance err open [cm]",
+                "distance err closed [cm]",
+                "peak torque [N m]",
+                "least N [N]",
+            ]
+            if s.batch:
+                lines += table(header, _table_rows(s.batch))
+                lines += _batch_summary(s.batch, float(st["torque_limit_Nm"]))
+                walls = ", ".join(f"{k} worker(s) {num(v)} s" for k, v in s.wall_s.items())
+                lines += [f"Wall time of the batch: {walls}.", ""]
+            else:
+                assert s.open is not None and s.closed is not None
+                row = {"design": st["design"], "floor_seed": st["floor_seed"], "payload": st["payload"]}
+                lines += table(header, _table_rows([{**row, "open": s.open, "closed": s.closed}]))
+            lines += figure(run, "speed.png", here, "commanded and measured speed per cycle, open and closed loop")
+        return lines
+
+
+def _batch_summary(rows: list[dict], bound: float) -> list[str]:
+    lines = []
+    for design in sorted({r["design"] for r in rows}):
+        mine = [r for r in rows if r["design"] == design]
+        ratio = [r["closed"]["rms_error_m_per_s"] / r["open"]["rms_error_m_per_s"] for r in mine]
+        seg = [r["closed"]["worst_segment_error"] for r in mine if r["closed"]["worst_segment_error"] is not None]
+        within = sum(1 for v in seg if v <= 0.03)
+        halved = sum(1 for v in ratio if v <= 0.5)
+        peak = max(max(r["closed"]["peak_torque_Nm"], r["open"]["peak_torque_Nm"]) for r in mine)
+        least = min(min(r["closed"]["min_normal_force_N"], r["open"]["min_normal_force_N"]) for r in mine)
+        lines.append(
+            f"- **{design}**: closed / open RMS error median {num(float(np.median(ratio)))} "
+            f"(at most 0.5 on {halved} of {len(mine)} courses); every segment within 3 % on {within} of "
+            f"{len(seg)}; peak torque {num(peak)} N m ({num(peak / bound)} x the bound); least normal force "
+            f"{num(least)} N."
+        )
+    return [*lines, ""]
