@@ -17,12 +17,13 @@ The law (SPEC Eqs. 3, 4, 1 with newtonian N, theta_m = 0; s = sgn(x')):
     h = -m g l sin(theta) + k theta + c theta'      (gravity, spring, damper; k = c = 0 for the PDC)
 which makes theta'' = v in either contact mode, hence the error e = theta_d - theta obeys
 e'' + Kd e' + Kp e = 0. Gains: Kp = wc^2, Kd = 2 zeta wc, default wc = 60 rad/s, zeta = 1
-(critically damped, settling ~ 0.1 s, well inside MuJoCo's 0.5 ms step). Optional torque
-limit: u is clipped to [-torque_limit_Nm, torque_limit_Nm] N m; with a `Motor` as well
-(`pd_mujoco.motor`: that bound is its stall torque) the motor's own torque, u + J_r v (its
-rotor turns with the pendulum), to its torque-speed line, tau_stall (1 - |theta'| / w0), and
-its change since the last time the law was asked to tau_stall / t_rise per second (the slew
-limit).
+(critically damped, settling ~ 0.1 s, well inside MuJoCo's 0.5 ms step). The torque bound
+is the run's (`RunSetup.torque_limit_Nm`, None for none; the setup's MuJoCo model enforces
+the same one as its ctrlrange): u is clipped to [-torque_limit_Nm, torque_limit_Nm] N m;
+with the setup's `Motor` as well (`pd_mujoco.motor`: that bound is its stall torque) the
+motor's own torque, u + J_r v (its rotor turns with the pendulum), to its torque-speed line,
+tau_stall (1 - |theta'| / w0), and its change since the last time the law was asked to
+tau_stall / t_rise per second (the slew limit).
 
 Contact mode: the reference passes its exact mode in `State.stick`. On the MuJoCo side,
 `MujocoTracking` decides it from the base's speed: slip when |x'| > `slip_speed`
@@ -37,7 +38,8 @@ So a slip reversal, whose |x'| dips below `slip_speed` for a step, no longer get
 stick-mode torque. At a breakaway (stick False, x' = 0) the slip direction is that of D.
 
 Zero-order hold: `simulate_mujoco(controller=...)` (what `run_cycles` and `run_cycle.py`
-use) calls the controller once per 0.5 ms step and holds u over the RK4 step. A law told
+use) calls the controller once per step (the contact settings' timestep, 0.5 ms by default)
+and holds u over the RK4 step. A law told
 its hold interval h (`hold`, which `run_cycles` sets to the MuJoCo step) feeds forward the
 reference's mean acceleration over the step, (theta_d'(t + h) - theta_d'(t)) / h, instead of
 theta_d''(t): an eq8 acceleration step inside a control step is then spread over that step
