@@ -315,3 +315,10 @@ def test_study_continues_along_the_bound_both_ways():
             assert not combine(lv.problem, first).converged
         extra = sum(len(v) for r, v in rounds.items() if r > 1) * refine_budget(30, "pdc")
         assert sum(s.evaluations for s in lv.report.searches if s.independent) <= 30 + extra
+    # every search's seed is one of the plan's (the default and period starts and two from the
+    # lower bound up, two down, REFINED + r in round r), and no two searches share one
+    from pd_mujoco.design.search_jobs import study_seeds
+
+    plan = study_seeds(0, ["pdc"], [0.45, 0.3], explore=4, refine=[REFINED + r for r in range(REFINE_ROUNDS)])
+    seeds = [s.seed for lv in (low, high) for s in lv.report.searches if s.independent]
+    assert len(set(seeds)) == len(seeds) and set(seeds) <= {v for stage in plan.values() for v in stage}
