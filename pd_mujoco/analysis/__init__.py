@@ -8,8 +8,7 @@ exponents, on two sweep engines ("kernel", the compiled numba kernel, and "mujoc
 rollouts).
 
 The sweeps compute their sections and exponents inside the engines, with the one Benettin
-step (`pd_mujoco.engines.benettin`) that `lyapunov.benettin` drives for any map;
-`poincare.stroboscopic` (sections of a sampled signal) is deprecated. `settle` classifies
+step (`pd_mujoco.engines.benettin`) that `lyapunov.benettin` drives for any map. `settle` classifies
 block by block until an orbit has settled (the atlas's rules); orbit diagrams and maps use
 the fixed-count rule of `classify`.
 

@@ -54,7 +54,6 @@ from pd_mujoco.cli.parsing import (
     add_name_values,
     contact_settings,
     name_values,
-    warn_renamed_flag,
 )
 from pd_mujoco.engines.exact import NORMAL_FORCES
 from pd_mujoco.folders import FolderClaim, claim_folder, staged_folder
@@ -143,12 +142,10 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     )
     ap.add_argument(
         "--threads",
-        "--workers",
         dest="threads",
         type=int,
         default=2,
-        help="threads in this process: numba's (kernel engine) or one MjData each (mujoco); "
-        "--workers, its old name, still works for one release",
+        help="threads in this process: numba's (kernel engine) or one MjData each (mujoco)",
     )
     ap.add_argument("--history", default=None, help="comma-separated parameter values for time-history plots")
     ap.add_argument("--map", action="store_true", help="(h, omega) map; --start/--stop/--num give h")
@@ -265,7 +262,6 @@ def main(argv: list[str] | None = None) -> int:
         checks.in_range(args.param, v, label="--history")
     checks.in_range("--transient", args.transient)
     checks.in_range("--periods", args.periods)
-    warn_renamed_flag("bifurcation.py", argv, "--workers", "--threads", " here (it sets threads, not processes)")
     checks.check_threads(args.threads)
     compare = (args.engine == "kernel" if args.variants is None else args.variants) and args.system != "pdc"
     runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if compare and not args.map else 1)

@@ -20,14 +20,13 @@ from .. import checks
 from ..checks import name_values
 from ..engines.mujoco.model import CONTACT_PRESETS, ContactSettings
 from ..params import Params
-from .exits import EXIT_USAGE, warn
+from .exits import EXIT_USAGE
 
 __all__ = [
     "OneLineParser",
     "CONTACT_FIELDS",
     "add_name_values",
     "name_values",
-    "warn_renamed_flag",
     "param_overrides",
     "flag_names",
     "contact_settings",
@@ -70,13 +69,6 @@ class OneLineParser(argparse.ArgumentParser):
 def add_name_values(parser: argparse.ArgumentParser, flag: str, *, metavar: str = "NAME=VALUE", **kw: Any) -> None:
     """Add `flag` as a NAME=VALUE list: repeatable, one or more items a use (default [])."""
     parser.add_argument(flag, action="extend", nargs="+", default=[], metavar=metavar, **kw)
-
-
-def warn_renamed_flag(prog: str, argv: list[str] | None, old: str, new: str, why: str = "") -> None:
-    """One warning line if the command line `argv` (None: sys.argv) uses the flag's old name."""
-    words = sys.argv[1:] if argv is None else argv
-    if any(w == old or w.startswith(old + "=") for w in words):
-        warn(prog, f"{old} is deprecated{why}; use {new}")
 
 
 def param_overrides(items: Iterable[str]) -> Params:

@@ -10,26 +10,11 @@ from scipy.linalg import expm
 from pd_mujoco.analysis import classify_orbit, detect_period
 from pd_mujoco.analysis.bifurcation import make_case
 from pd_mujoco.analysis.lyapunov import benettin
-from pd_mujoco.analysis.poincare import stroboscopic
 from pd_mujoco.engines import kernel as K
 from pd_mujoco.engines import kernel_runs as KR
 from pd_mujoco.engines.exact import simulate_reference
 from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.engines.sweeps import kernel_params
-
-
-def test_stroboscopic_picks_one_point_per_period_at_the_phase():
-    period, phase = 0.7, 0.25
-    t = np.linspace(0.0, 10.0, 4001)
-    signal = np.column_stack([np.sin(2 * np.pi * t / period), t])
-    with pytest.deprecated_call():
-        ts, ys = stroboscopic(t, signal, period, n_transient=2, phase=phase)
-    expected_count = int(np.floor((10.0 - (2 + phase) * period) / period)) + 1
-    assert len(ts) == expected_count
-    np.testing.assert_allclose(np.diff(ts), period, rtol=1e-12)
-    np.testing.assert_allclose(ts[0], (2 + phase) * period, rtol=1e-12)
-    np.testing.assert_allclose(ys[:, 1], ts, atol=1e-12)  # the sample is taken at ts exactly
-    np.testing.assert_allclose(ys[:, 0], np.sin(2 * np.pi * phase), atol=2e-5)
 
 
 def test_kernel_sections_are_the_run_at_whole_periods():

@@ -1,5 +1,5 @@
-"""Flag names that changed: the torque bound's old flag is gone (refused in one line), and
-bifurcation.py's --workers still works with a warning line (cli.parsing.warn_renamed_flag)."""
+"""Flag names that changed are gone, refused in one line: the torque bound's old flag, and
+bifurcation.py's --workers (it set threads, not processes: --threads)."""
 
 import pytest
 
@@ -15,11 +15,12 @@ def test_the_torque_bounds_old_flag_is_refused_in_one_line(tmp_path, capsys):
     assert not list(tmp_path.iterdir())
 
 
-def test_bifurcations_workers_flag_still_works_with_a_warning_line(tmp_path, capsys):
+def test_bifurcations_old_workers_flag_is_refused_in_one_line(tmp_path, capsys):
     from pd_mujoco.cli import bifurcation
 
-    assert bifurcation.main(["--workers", "0", "--out", str(tmp_path / "b")]) == 2
-    warning, error = capsys.readouterr().err.splitlines()
-    assert "--workers is deprecated here (it sets threads, not processes); use --threads" in warning
-    assert error == "bifurcation.py: error: --threads must be an integer >= 1, got 0"
+    with pytest.raises(SystemExit) as exit_:
+        bifurcation.main(["--workers", "2", "--out", str(tmp_path / "b")])
+    assert exit_.value.code == 2
+    (error,) = capsys.readouterr().err.splitlines()
+    assert "unrecognized arguments: --workers 2" in error
     assert not list(tmp_path.iterdir())
