@@ -65,6 +65,7 @@ nav:
   - The model: model.md
   - The contact: contact.md
   - Studies: studies.md
+  - Speed on command: speed.md
   - Environments: environments.md
   - Rendering: rendering.md
   - Commands: commands.md
@@ -76,4 +77,5 @@ nav:
       - Gait design: results/gaits.md
       - Dynamics: results/dynamics.md
       - Atlas: results/atlas.md
+      - Speed on command: results/speed.md
   - API reference: api.md

@@ -10,7 +10,7 @@ without); default: 50 % of the design's robust maximum, 90 % from a third of the
 from two thirds. --noise: the encoder's standard deviation per reading [mm]. One run writes
 summary.json (per cycle: commanded, measured and true speed, the family parameter sigma,
 peak torque, least normal force), speed.png and, with --video, speed.mp4 of the closed loop.
---batch N runs floor seeds 0..N-1 x every --payload x every --design, both loops, through
+--batch N runs floor seeds --floor-seed.. +N-1 x every --payload x every --design, both loops, through
 `pd_mujoco.executor` with each --workers count in turn (the wall time of each recorded) and
 tabulates RMS speed error and final distance error. Bad flags end with one line and exit 2.
 """
@@ -45,7 +45,7 @@ def _parse(argv):
     ap.add_argument("--design", nargs="+", default=["viscoelastic"], choices=SPEED_DESIGNS)
     ap.add_argument("--torque-limit", type=float, default=0.3, help="the bound [N m] of the library gait")
     ap.add_argument("--command", nargs="+", metavar="SPEED@CYCLE", help="cm/s from that cycle (0-based) on")
-    ap.add_argument("--floor-seed", type=int, default=0, help="seed of the tiles (one run)")
+    ap.add_argument("--floor-seed", type=int, default=0, help="seed of the tiles (a batch: its first floor's)")
     ap.add_argument("--mu-range", nargs=2, type=float, default=list(DEFAULT_MU_RANGE), metavar=("LO", "HI"))
     ap.add_argument(
         "--payload", nargs="+", type=float, default=None, help="base mass factor(s) (default 1; batch 0.8 1.2)"
@@ -54,7 +54,7 @@ def _parse(argv):
     ap.add_argument("--cycles", type=int, default=36)
     ap.add_argument("--gain", type=float, default=DEFAULT_GAIN, help="the controller's integral gain K")
     ap.add_argument("--video", action="store_true", help="an mp4 of the closed loop (one run)")
-    ap.add_argument("--batch", type=int, default=None, metavar="N", help="floor seeds 0..N-1")
+    ap.add_argument("--batch", type=int, default=None, metavar="N", help="N floors, seeds --floor-seed onwards")
     ap.add_argument("--workers", nargs="+", type=int, default=[1], help="worker counts of the batch")
     return ap, ap.parse_args(argv)
 
@@ -113,13 +113,14 @@ def main(argv: list[str] | None = None) -> int:
                     )
     noise_m = args.noise / 1000.0
     mu_range = (float(args.mu_range[0]), float(args.mu_range[1]))
+    seeds = list(range(args.floor_seed, args.floor_seed + (args.batch or 1)))
     out = claim_folder(args.out, force=args.force)
     settings = {
         "design": args.design[0] if args.batch is None else args.design,
         "torque_limit_Nm": args.torque_limit,
         "cycles": args.cycles,
         "command": None if cmd is None else cmd.to_dict(),
-        "floor_seed": args.floor_seed if args.batch is None else list(range(args.batch)),
+        "floor_seed": args.floor_seed if args.batch is None else seeds,
         "mu_range": list(mu_range),
         "payload": (args.payload or [1.0])[0] if args.batch is None else (args.payload or [0.8, 1.2]),
         "noise_m": noise_m,
@@ -138,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
                         args.design,
                         args.torque_limit,
                         args.cycles,
-                        list(range(args.batch)),
+                        seeds,
                         mu_range,
                         settings["payload"],
                         noise_m,
@@ -202,9 +203,9 @@ def _title(course) -> str:
 
 
 def _plot_one(args, cmd, mu_range, noise_m, tmp: Path) -> None:
-    """The batch's plot: its first course (floor 0, the first payload) run again with columns."""
+    """The batch's plot: its first course (first floor and payload) run again with columns."""
     payload = (args.payload or [0.8, 1.2])[0]
-    course = course_of(args.design[0], args.torque_limit, cmd, args.cycles, 0, mu_range, payload, noise_m)
+    course = course_of(args.design[0], args.torque_limit, cmd, args.cycles, args.floor_seed, mu_range, payload, noise_m)
     result = compare(course, args.gain)
     plot_course(result, result["closed"]["cycles"]["floor_scale"], tmp / "speed.png", _title(course))
 

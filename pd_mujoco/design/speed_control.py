@@ -28,7 +28,12 @@ deadbeat (a new tile's offset is gone one cycle after the cycle that met it), a 
 trades that speed for less encoder noise in sigma (the noise reaches the speed with gain K).
 With lambda > 0 the closed loop's poles are the roots of
 z^2 - (1 + lambda - K (1 - lambda)) z + lambda, stable for 0 < K < 2 (1 + lambda) /
-(1 - lambda). Anti-windup: r is clipped to the family's speed range and z set back to
+(1 - lambda). The floor also changes the map's slope: where the actual speed moves g
+times as much with sigma as the nominal V, the memoryless loop's error obeys
+e_{k+1} = (1 - K g) e_k, stable for 0 < K g < 2. On the tiles (mu x 0.5-1.5) and payloads
+(x 0.8-1.2) of issue 29 g reaches about 2 (slow members stick more on a grippier floor), so
+the default K = 0.5 (`DEFAULT_GAIN`) is deadbeat there and contracts by half on the nominal
+floor; K = 0.8 overshot on such tiles. Anti-windup: r is clipped to the family's speed range and z set back to
 r - c (a command a slippery tile cannot carry does not wind the integrator up). sigma is
 only read at cycle boundaries, where every member is at rest at the same angle, so a change
 of member keeps theta and theta' continuous (no torque spike); every member is inside the

@@ -33,9 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Params
-from ..targets.curves import scaled_vector, time_scaled
+from ..targets.curves import TABLE_PERIOD, scaled_vector, time_scaled
 from ..targets.gait import Gait
-from .gait_eval import evaluate_table
+from .cycles import _NR, _R_DIST, _R_VEND, prescribed_cycle
+from .gait_eval import DEFAULT_GRID, evaluate_table, mechanics
 from .library import LibraryGait, library
 from .problem import ROBUSTNESS_SET, member_params
 
@@ -143,6 +144,15 @@ class SpeedFamily:
         envelope = np.minimum.accumulate(self.speed_m_per_s)
         return float(np.interp(-float(speed_m_per_s), -envelope, self.sigma))
 
+    def cycle(self, v0: float, sigma: float) -> tuple[float, float]:
+        """The nominal cycle map of member sigma from start velocity v0 [m/s]: (the velocity
+        at the cycle's end [m/s], the cycle's mean speed [m/s]) (`cycles.prescribed_cycle`,
+        exact stick-slip on the nominal floor)."""
+        table = time_scaled(self.base.table, float(sigma))
+        res = np.empty(_NR)
+        prescribed_cycle(table, _mechanics(self.design), DEFAULT_GRID, float(v0), res)
+        return float(res[_R_VEND]), float(res[_R_DIST]) / float(table[TABLE_PERIOD])
+
     def to_dict(self) -> dict:
         """Strict-JSON dict: the base gait, the bound and the grid's columns."""
         columns = ("sigma", "speed_m_per_s", "slope_m_per_s", "multiplier", "start_velocity_m_per_s")
@@ -152,6 +162,11 @@ class SpeedFamily:
         out["min_normal_force_N"] = [float(v) for v in self.min_normal_force_N]
         out["robust_speed_m_per_s"] = self.robust_speed_m_per_s
         return out
+
+
+@functools.lru_cache(maxsize=4)
+def _mechanics(design: str) -> np.ndarray:
+    return mechanics(Params.paper(), design)
 
 
 def _stretched(base: Gait, sigma: float) -> np.ndarray:

@@ -80,3 +80,14 @@ def test_bad_design_or_bound_is_refused():
         speed_family("pdc", 0.25)
     with pytest.raises(ValueError, match="sigma"):
         speed_family("pdc", 0.3).member(0.9)
+
+
+def test_the_cycle_map_has_the_family_fixed_points_and_multipliers():
+    fam = speed_family("viscoelastic", 0.3)
+    for k in (0, 2, 20):
+        s, v = float(fam.sigma[k]), float(fam.start_velocity_m_per_s[k])
+        v_end, speed = fam.cycle(v, s)
+        assert v_end == pytest.approx(v, abs=1e-8) and speed == pytest.approx(fam.speed_m_per_s[k], rel=1e-9)
+        h = 1e-5
+        slope = (fam.cycle(v + h, s)[0] - fam.cycle(v - h, s)[0]) / (2 * h)
+        assert slope == pytest.approx(fam.multiplier[k], abs=1e-3)
