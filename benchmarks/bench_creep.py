@@ -32,8 +32,8 @@ import numpy as np
 from pd_mujoco import Params
 from pd_mujoco.analysis.crossval import CREEP_ORBIT
 from pd_mujoco.engines.mujoco.model import ContactSettings, Robot, build_model
+from pd_mujoco.engines.mujoco.rollouts import mujoco_steps_per_period
 from pd_mujoco.engines.mujoco.run import step_times
-from pd_mujoco.engines.sweeps import mujoco_steps_per_period
 from pd_mujoco.targets.excitation import Excitation
 
 DEFAULT = ContactSettings()

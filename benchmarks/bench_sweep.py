@@ -20,7 +20,8 @@ import numpy as np
 from pd_mujoco import Params
 from pd_mujoco.analysis import make_case, orbit_diagram
 from pd_mujoco.engines.mujoco.model import Robot, build_model
-from pd_mujoco.engines.sweeps import mujoco_steps_per_period, run_kernel, run_mujoco
+from pd_mujoco.engines.mujoco.rollouts import mujoco_steps_per_period
+from pd_mujoco.engines.sweeps import run_kernel, run_mujoco
 from pd_mujoco.targets.excitation import Excitation
 
 

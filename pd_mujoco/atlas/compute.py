@@ -155,11 +155,11 @@ def _assemble(spec: AtlasSpec, index: int, results: list) -> dict:
 def _exact_advance(case) -> Callable:
     """The `settle.settle` advance of one case on the exact stick-slip ODE
     (`pd_mujoco.engines.exact`, DOP853 with located events), period by period, the Benettin
-    twin at `engines.LYAPUNOV_D0` renormalised once per period as the kernel does. The exact
+    twin at `engines.benettin.LYAPUNOV_D0` renormalised once per period as the kernel does. The exact
     model stops where the base leaves the floor: it raises `NegativeNormalForce` there."""
     from ..engines import benettin as B
+    from ..engines.benettin import LYAPUNOV_D0
     from ..engines.exact import simulate_reference
-    from ..engines.sweeps import LYAPUNOV_D0
 
     p = case.physical
     nd = p.nondimensional()

@@ -23,13 +23,16 @@ import math
 
 from numba import njit
 
-__all__ = ["SECTION_AXES", "START_AXES", "separation", "pull_back", "renormalise", "start_twin"]
+__all__ = ["LYAPUNOV_D0", "SECTION_AXES", "START_AXES", "separation", "pull_back", "renormalise", "start_twin"]
 
 #: The coordinates of the section state (theta, theta', X, X') the separation is measured in
 #: (a tuple, so that compiled code holds it as a constant; `axes` may also be an int array).
 SECTION_AXES = (0, 1, 3)
 #: The coordinates a fresh twin is displaced along (each by d0 / sqrt(2)).
 START_AXES = (0, 1)
+
+#: Separation of the Benettin twin (Euclidean, over theta, theta', X' of the section state; `benettin`).
+LYAPUNOV_D0 = 1e-8
 
 
 @njit(cache=True)

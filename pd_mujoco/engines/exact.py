@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -40,6 +40,7 @@ from scipy.integrate import solve_ivp
 from .. import checks
 from ..params import SYSTEMS, Nondimensional, Params
 from ..trajectory import State, Trajectory
+from .stick_slip import SLIP, STICK, Equations, make_inputs
 
 if TYPE_CHECKING:
     from .setup import RunSetup
@@ -56,7 +57,6 @@ __all__ = [
 NORMAL_FORCES = ("newtonian", "paper")
 #: Zero-length segments in a row tolerated before the run is declared inconsistent.
 _MAX_INSTANT_SWITCHES = 6
-_STICK, _SLIP = "stick", "slip"
 #: Relative length of a final sliver of the run that is not integrated (a few ulp).
 _END_SLIVER = 1e-14
 
@@ -71,189 +71,6 @@ class NegativeNormalForce(ValueError):
     def __init__(self, time: float, unit: str = "s"):
         self.time = time
         super().__init__(f"normal force reached zero at t = {time:.12g} {unit}: the base leaves the floor")
-
-
-# --- inputs -------------------------------------------------------------------------------
-
-
-def _make_inputs(inputs, duration: float) -> Callable[[float], tuple]:
-    """Normalise `inputs` to a function t -> (u, theta_m, theta_m_dot) of floats."""
-    if inputs is None:
-        return lambda t: (0.0, 0.0, 0.0)
-    if callable(inputs):
-
-        def call(t, f=inputs):
-            # refused here, not integrated: a NaN input would make the step control spin forever
-            values = f(t)
-            try:
-                u, th, thd = (float(v) for v in values)
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"inputs({t!r}) must return three numbers (u [N m], theta_m [rad], theta_m_dot [rad/s]), "
-                    f"got {values!r}"
-                ) from None
-            for name, v in (("u", u), ("theta_m", th), ("theta_m_dot", thd)):
-                if not math.isfinite(v):
-                    raise ValueError(f"inputs({t!r}) returned {name} = {v!r}: the inputs must be finite")
-            return u, th, thd
-
-        return call
-    try:
-        t_samples, values = inputs
-    except (TypeError, ValueError):
-        raise ValueError(
-            "inputs must be None, a callable t -> (u, theta_m, theta_m_dot), or a pair (t_samples (n,), values (n, 3))"
-        ) from None
-    t_samples = np.asarray(t_samples, dtype=float)
-    values = np.asarray(values, dtype=float)
-    if t_samples.ndim != 1 or t_samples.size < 2:
-        raise ValueError(f"inputs t_samples must be one-dimensional with >= 2 samples, got shape {t_samples.shape}")
-    if values.shape != (t_samples.size, 3):
-        raise ValueError(f"inputs values must have shape ({t_samples.size}, 3) to match t_samples, got {values.shape}")
-    if not np.all(np.isfinite(t_samples)):
-        raise ValueError(f"inputs t_samples has a non-finite sample at index {int(np.argmin(np.isfinite(t_samples)))}")
-    bad = ~np.isfinite(values)
-    if bad.any():
-        i, j = np.argwhere(bad)[0]
-        raise ValueError(f"inputs values has a non-finite sample {values[i, j]!r} at row {i}, column {j}")
-    if np.any(np.diff(t_samples) <= 0):
-        raise ValueError("inputs t_samples must be strictly increasing")
-    if t_samples[0] > 0 or t_samples[-1] < duration:
-        raise ValueError(
-            f"inputs t_samples cover [{t_samples[0]!r}, {t_samples[-1]!r}], "
-            f"which does not contain the run [0, {duration!r}]"
-        )
-    cols = [values[:, j].copy() for j in range(3)]
-
-    def sampled(t):
-        return tuple(float(np.interp(t, t_samples, col)) for col in cols)
-
-    return sampled
-
-
-# --- the equations ---------------------------------------------------------------------------
-# The source the other engines are held to. Restated, each with the test that holds it here:
-# analysis/kernel.py (numba, Eq. 7), control.TrackingLaw (inverse dynamics), profile.stick_ratio
-# (stick-mode D and N) and gait_eval.py (closed-form base motion under a prescribed theta(t)).
-
-
-class _Evaluation(NamedTuple):
-    """The equations at one state and mode: accelerations, contact forces and inputs (SI, or
-    the unit system's)."""
-
-    theta_ddot: float  # [rad/s^2]
-    x_ddot: float  # [m/s^2]
-    normal: float  # N [N]
-    friction: float  # F [N]
-    drive: float  # D = m l (cos(theta) theta'' - sin(theta) theta'^2) [N]
-    u: float  # motor torque [N m]
-    theta_m: float  # [rad]
-    theta_m_dot: float  # [rad/s]
-
-
-#: `_Evaluation`'s constructor without its keyword handling (the right-hand side's hot path).
-_evaluation = tuple.__new__
-
-
-class _Equations:
-    """Eq. 3-4 with Coulomb friction for one parameter set (SI, or unit m = l = g = 1)."""
-
-    def __init__(self, p: Params, normal_force: str, inputs, torque_law):
-        self.ml2 = p.m * p.l * p.l
-        self.ml = p.m * p.l
-        self.mgl = p.m * p.g * p.l
-        self.Mt = p.M + p.m
-        self.weight = (p.M + p.m) * p.g
-        self.k, self.c, self.mu, self.l = p.k, p.c, p.mu, p.l
-        self.paper = normal_force == "paper"
-        self.inputs = inputs
-        self.torque_law = torque_law
-
-    def applied(self, t, y, stick: bool):
-        """(u, theta_m, theta_m_dot) at (t, y), u including the law's torque for this mode."""
-        u, th_m, th_m_dot = self.inputs(t)
-        if self.torque_law is not None:
-            u += float(self.torque_law(State(t, y[0], y[1], y[2], y[3], stick)))
-        return u, th_m, th_m_dot
-
-    def evaluate(self, t, y, mode: str, s: float):
-        """The `_Evaluation` at (t, y) in `mode` (slip direction s)."""
-        theta, theta_dot = y[0], y[1]
-        u, th_m, th_m_dot = self.applied(t, y, mode == _STICK)
-        sn, cs = math.sin(theta), math.cos(theta)
-        joint = self.k * (theta - th_m) + self.c * (theta_dot - th_m_dot)
-        q = u + self.mgl * sn - joint  # Eq. 3: ml2 theta'' - ml cos x'' = q
-        w2 = theta_dot * theta_dot
-        n0 = self.weight - self.ml * cs * w2 - (sn * joint / self.l if self.paper else 0.0)
-        if mode == _STICK:
-            th_dd = q / self.ml2
-            x_dd = 0.0
-            n = n0 - self.ml * sn * th_dd
-            drive = self.ml * (cs * th_dd - sn * w2)
-            return _evaluation(_Evaluation, (th_dd, x_dd, n, -drive, drive, u, th_m, th_m_dot))
-        # slip: (M+m) x'' - ml cos theta'' + ml sin theta'^2 = -mu s (n0 - ml sin theta'')
-        a11, a12 = self.ml2, -self.ml * cs
-        a21, a22 = -self.ml * (cs + self.mu * s * sn), self.Mt
-        b2 = -self.mu * s * n0 - self.ml * sn * w2
-        det = a11 * a22 - a12 * a21
-        th_dd = (q * a22 - a12 * b2) / det
-        x_dd = (a11 * b2 - a21 * q) / det
-        n = n0 - self.ml * sn * th_dd
-        drive = self.ml * (cs * th_dd - sn * w2)
-        return _evaluation(_Evaluation, (th_dd, x_dd, n, -self.mu * s * n, drive, u, th_m, th_m_dot))
-
-    def rhs(self, mode: str, s: float):
-        def f(t, y):
-            r = self.evaluate(t, y, mode, s)
-            return (y[1], r.theta_ddot, y[3], r.x_ddot)
-
-        return f
-
-    def events(self, mode: str, s: float, t0: float, y0):
-        """Terminal events of the segment starting at (t0, y0): (function, kind) pairs, all
-        falling through zero."""
-
-        def normal(t, y):
-            return self.evaluate(t, y, mode, s).normal
-
-        evs: list[tuple[Any, str]] = [(normal, "normal")]
-        if self.mu > 0 and mode == _SLIP:
-            if y0[3] == 0.0:
-                # A slip that starts from rest has s x' = 0 at t0, and a root finder handed a
-                # bracket [t0, t1] would return t0 itself. Counting t0 as "still moving" (+1)
-                # leaves exactly the later roots; a slip that is not consistent (s x' < 0 at
-                # once) still stops an instant later, and the instant-switch guard reports it.
-                def stop(t, y):
-                    return 1.0 if t <= t0 else s * y[3]
-            else:
-
-                def stop(t, y):
-                    return s * y[3]
-
-            evs.append((stop, "stop"))
-        elif mode == _STICK:
-
-            def forward(t, y):
-                r = self.evaluate(t, y, mode, s)
-                return self.mu * r.normal - r.drive
-
-            def backward(t, y):
-                r = self.evaluate(t, y, mode, s)
-                return self.mu * r.normal + r.drive
-
-            evs += [(forward, "break"), (backward, "break")]
-        for fn, _ in evs:
-            fn.terminal = True
-            fn.direction = -1
-        return evs
-
-    def mode_at_rest(self, t, y) -> tuple[str, float]:
-        """The mode a base at rest (x' = 0) takes: stick if |D| <= mu N, else slip along D."""
-        r = self.evaluate(t, y, _STICK, 0.0)
-        n, drive = r.normal, r.drive
-        if self.mu > 0 and abs(drive) <= self.mu * n:
-            return _STICK, 0.0
-        return _SLIP, (1.0 if drive >= 0 else -1.0)
 
 
 # --- the integration -----------------------------------------------------------------------
@@ -275,10 +92,10 @@ def _check_common(params, duration, system, normal_force, sample_dt, rtol, atol,
 def _sample_row(t, y, r, mode) -> tuple:
     """One row of the sampled record: t, the state y (4,), the evaluation r's u, theta_m,
     theta_m', N and friction, and whether the base sticks."""
-    return (t, y[0], y[1], y[2], y[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction, mode == _STICK)
+    return (t, y[0], y[1], y[2], y[3], r.u, r.theta_m, r.theta_m_dot, r.normal, r.friction, mode == STICK)
 
 
-def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
+def _integrate(eq: Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     """Integrate mode by mode; returns (t (n,), rows (n, 11), switch_times (k,), events): events
     is a list of (t, kind, mode, s, *y) tuples, one per located event (kind "stop" or "break")."""
     n_samples = int(round(duration / sample_dt))
@@ -293,10 +110,10 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
     y = np.array(y0, dtype=float)
     t = 0.0
     if y[3] != 0.0:
-        mode, s = _SLIP, math.copysign(1.0, y[3])
+        mode, s = SLIP, math.copysign(1.0, y[3])
     else:
         mode, s = eq.mode_at_rest(t, y)
-    if mode == _STICK:
+    if mode == STICK:
         y[3] = 0.0
     rows = np.zeros((t_grid.size, 11))
     switches: list[float] = []
@@ -336,7 +153,7 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
         for i in range(filled, upto):
             ti = float(t_grid[i])
             yi = sol.sol(ti) if ti != t else y
-            if mode == _STICK:
+            if mode == STICK:
                 yi = np.array([yi[0], yi[1], y[2], 0.0])
             rows[i] = _sample_row(ti, yi, eq.evaluate(ti, yi, mode, s), mode)
         filled = max(filled, upto)
@@ -358,12 +175,12 @@ def _integrate(eq: _Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             y[3] = 0.0
             new_mode, new_s = eq.mode_at_rest(t, y)
         else:  # stick -> slip, along the drive at the break
-            drive = eq.evaluate(t, y, _STICK, 0.0).drive
-            new_mode, new_s = _SLIP, (1.0 if drive >= 0 else -1.0)
+            drive = eq.evaluate(t, y, STICK, 0.0).drive
+            new_mode, new_s = SLIP, (1.0 if drive >= 0 else -1.0)
         if new_mode != mode or new_s != s:
             switches.append(t)
         mode, s = new_mode, new_s
-        if mode == _STICK:
+        if mode == STICK:
             y[3] = 0.0
     return t_grid, rows, np.array(switches), events
 
@@ -410,7 +227,7 @@ def simulate_reference(
     common = (setup.params, setup.duration_of(), setup.system, setup.normal_force, dt, rtol, atol, setup.start_of())
     duration, sample_dt, state0 = _check_common(*common)
     p = setup.system_params
-    eq = _Equations(p, setup.normal_force, _make_inputs(inputs, duration), torque_law)
+    eq = Equations(p, setup.normal_force, make_inputs(inputs, duration), torque_law)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "s")
     return _record(rows, p, setup.system, switches, {"normal_force": setup.normal_force, "events": events})
 
@@ -456,7 +273,7 @@ def simulate_reference_nondimensional(
         p, duration_tau, system, normal_force, sample_dtau, rtol, atol, (theta0, theta_tau0, X0, X_tau0)
     )
     p = p.for_system(system)
-    eq = _Equations(p, normal_force, _make_inputs(inputs, duration), None)
+    eq = Equations(p, normal_force, make_inputs(inputs, duration), None)
     t, rows, switches, events = _integrate(eq, duration, sample_dt, state0, rtol, atol, "tau")
     return _record(
         rows, p, system, switches, {"normal_force": normal_force, "units": "nondimensional", "events": events}

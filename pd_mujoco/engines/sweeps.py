@@ -42,8 +42,8 @@ from . import benettin as B
 from . import kernel as K
 from . import kernel_runs as KR
 from .exact import NORMAL_FORCES
+from .mujoco import rollouts as R
 from .mujoco.model import ContactSettings, Robot, build_model
-from .mujoco.run import capture_mujoco_warnings, step_times
 
 __all__ = [
     "Case",
@@ -54,20 +54,12 @@ __all__ = [
     "sweep_engine",
     "NORMAL_FORCES",
     "kernel_params",
-    "mujoco_steps_per_period",
     "block_advance",
     "Block",
 ]
 
 #: The engines a sweep runs on: the numba kernel of Eq. 7 and MuJoCo (batched rollouts).
 SWEEP_ENGINES = ("kernel", "mujoco")
-#: The touch sensor (models/pd_viscoelastic.xml) that reads the floor's normal force [N].
-FLOOR_NORMAL_SENSOR = "floor_normal"
-#: Separation of the Benettin twin (Euclidean, over theta, theta', X' of the section state; `benettin`).
-LYAPUNOV_D0 = 1e-8
-_STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
-#: Where a FULLPHYSICS row [t, x, z, theta, x', z', theta'] keeps its positions and velocities.
-_QPOS, _QVEL = 1, 4
 
 
 class Block(NamedTuple):
@@ -156,7 +148,7 @@ def run_kernel(
     par = np.stack([kernel_params(c) for c in cases])
     nv = len(cases)
     with KR.threads(workers):
-        d0 = LYAPUNOV_D0 if lyapunov else 0.0
+        d0 = B.LYAPUNOV_D0 if lyapunov else 0.0
         sections = np.empty((nv, n_periods + 1, 4))
         lyap = np.full(nv, np.nan)
         n_min = np.empty(nv)
@@ -200,7 +192,7 @@ def block_advance(
         def advance(index, states, twins, n, lyapunov):
             with KR.threads(workers):
                 s, tw, log_sum, n_min, first = KR.run_blocks(
-                    states, par[index], steps_per_period, n, LYAPUNOV_D0 if lyapunov else 0.0, twins
+                    states, par[index], steps_per_period, n, B.LYAPUNOV_D0 if lyapunov else 0.0, twins
                 )
             return Block(s, tw, log_sum, n_min, first)
 
@@ -237,33 +229,6 @@ def _initial_states(initial_states: ArrayLike | None, nv: int, continuation: boo
     return y0
 
 
-def _initial_state(model: mujoco.MjModel, theta0: float, y0=None, params: Params | None = None) -> np.ndarray:
-    """FULLPHYSICS state at rest at theta0, or at the non-dimensional y0 = (theta, theta', X, X')."""
-    robot = Robot(model)
-    if y0 is None:
-        robot.reset(theta=theta0)
-    else:
-        assert params is not None
-        theta, theta_dot, x, x_dot = params.nondimensional().state_to_si(*(float(v) for v in y0))
-        robot.reset(theta=theta, theta_dot=theta_dot, x=x, x_dot=x_dot)
-    state = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
-    mujoco.mj_getState(model, robot.data, state, _STATE_SPEC)
-    return state
-
-
-def _to_section(states: np.ndarray, params: Params) -> np.ndarray:
-    """FULLPHYSICS rows (..., 7) = [t, x, z, theta, x', z', theta'] -> (..., 4) non-dimensional."""
-    return np.stack(
-        params.nondimensional().state_to_tau(
-            states[..., _QPOS + Robot.QPOS_THETA],
-            states[..., _QVEL + Robot.QVEL_THETA],
-            states[..., _QPOS + Robot.QPOS_X],
-            states[..., _QVEL + Robot.QVEL_X],
-        ),
-        axis=-1,
-    )
-
-
 def run_mujoco(
     cases: Sequence[Case],
     n_transient: int,
@@ -295,7 +260,7 @@ def run_mujoco(
     # Each model steps a whole number of times per period (its timestep shortened to fit), so
     # the forcing is exactly periodic in steps and every section falls on a step.
     periods = [c.excitation.period(c.physical) for c in cases]
-    spp = [mujoco_steps_per_period(T, m.opt.timestep) for T, m in zip(periods, models)]
+    spp = [R.mujoco_steps_per_period(T, m.opt.timestep) for T, m in zip(periods, models)]
     for T, m, n in zip(periods, models, spp):
         m.opt.timestep = T / n
     if continuation:
@@ -316,9 +281,9 @@ def run_mujoco(
             gm = [models[i] for i in group]
             init = np.stack(
                 [
-                    _initial_state(m, theta0)
+                    R.initial_state(m, theta0)
                     if starts is None
-                    else _initial_state(m, theta0, starts[i], cases[i].physical)
+                    else R.initial_state(m, theta0, starts[i], cases[i].physical)
                     for m, i in zip(gm, group)
                 ]
             )
@@ -328,8 +293,8 @@ def run_mujoco(
             if continuation and start_state is not None:
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
-                init[0, _QPOS + Robot.QPOS_X] = 0.0
-            res = _rollout_group(
+                init[0, R.QPOS + Robot.QPOS_X] = 0.0
+            res = R.rollout_group(
                 pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov, nthread, chunk_steps
             )
             for k, i in enumerate(group):
@@ -342,125 +307,3 @@ def run_mujoco(
             if progress is not None:
                 progress(len(group))
     return SweepRun(sections, lyap, left, n_min, first, np.stack(last_full))
-
-
-def mujoco_steps_per_period(period: float, timestep: float) -> int:
-    """The fewest whole steps per excitation period that are no longer than `timestep`, even
-    (so that half a period is whole steps too)."""
-    n = max(1, int(math.ceil(period / timestep - 1e-9)))
-    return n + n % 2
-
-
-def _divergence(full: np.ndarray, cases, caught: list) -> ValueError:
-    """The error for a chunk in which MuJoCo warned: the first case whose time went back
-    (MuJoCo reset it) or whose state is not finite, and when [s]."""
-    for b in range(full.shape[0]):
-        t = full[b, :, 0]
-        bad = np.flatnonzero(~(np.diff(t) > 0) | ~np.all(np.isfinite(full[b, 1:]), axis=1))
-        if bad.size:
-            c = cases[b % len(cases)]
-            p = ", ".join(f"{k}={v:g}" for k, v in c.physical.as_dict().items())
-            return ValueError(
-                f"MuJoCo diverged at t = {t[bad[0]]:.6g} s on h = {c.excitation.h:g}, "
-                f"omega = {c.excitation.omega:g} ({p}): {caught[0]}"
-            )
-    return ValueError(f"MuJoCo warned during the sweep: {caught[0]}")
-
-
-class _GroupRun(NamedTuple):
-    """One rollout group's results, per member b (B members)."""
-
-    sections: np.ndarray  # (B, n_periods + 1, 4) Eq. 7 sections
-    lyapunov: np.ndarray  # (B,) [1/tau], NaN where not measured
-    left_floor: np.ndarray  # (B,) bool
-    last_state: np.ndarray  # (B, nstate) the rollout state at the last section
-    min_normal_force: np.ndarray  # (B,) smallest floor normal force [N]
-    first_liftoff_step: np.ndarray  # (B,) first step off the floor (-1: none)
-
-
-def _rollout_group(pool, models, cases, init, n_transient, n_periods, lyapunov, nthread, chunk_steps):
-    """Roll out one group of cases; sections at whole periods (see `run_mujoco`): a `_GroupRun`."""
-    nb = len(models)
-    periods = np.array([c.excitation.period(c.physical) for c in cases])
-    spp = np.array([int(round(T / m.opt.timestep)) for T, m in zip(periods, models)])
-    dts = periods / spp
-    if lyapunov:  # renormalise the twins at whole periods, as the kernel does
-        chunk_steps = max(1, chunk_steps // spp[0]) * spp[0]
-    k_sec = [(n_transient + np.arange(n_periods + 1)) * n for n in spp]  # section step indices
-    nsteps = int(max(k[-1] for k in k_sec))
-    k_lyap0 = n_transient * spp
-    if lyapunov:
-        models = models + models
-        init = np.concatenate([init, init])
-    datas = [mujoco.MjData(models[0]) for _ in range(nthread)]
-    nstate = init.shape[1]
-    out_full = np.empty((nb, n_periods + 1, nstate))
-    state = init.copy()
-    prev = state.copy()
-    max_z = np.full(nb, -np.inf)
-    min_n = np.full(nb, np.inf)
-    first_off = np.full(nb, -1)
-    n_adr = models[0].sensor(FLOOR_NORMAL_SENSOR).adr[0]
-    log_sum = np.zeros(nb)
-    k_twin0 = np.full(nb, -1)
-    k_twin_last = np.full(nb, -1)
-    # what a twin's pull-back scales: the whole state but the time and the base's x
-    full_axes = np.array([i for i in range(_QPOS, nstate) if i != _QPOS + Robot.QPOS_X], dtype=np.int64)
-    done = 0
-    while done < nsteps:
-        n = min(chunk_steps, nsteps - done)
-        # midpoint sampling, as simulate_mujoco
-        ctrl = np.stack([c.excitation.controls(step_times(done, n, dt), c.physical) for c, dt in zip(cases, dts)])
-        if lyapunov:
-            ctrl = np.concatenate([ctrl, ctrl])
-        with capture_mujoco_warnings() as caught:
-            traj, sensors = pool.rollout(models, datas, state, ctrl)
-        full = np.concatenate([prev[:, None, :], traj], axis=1)  # steps done .. done + n
-        if caught:
-            raise _divergence(full, cases, caught)
-        for b in range(nb):
-            sel = np.nonzero((k_sec[b] >= done) & (k_sec[b] <= done + n))[0]
-            out_full[b, sel] = full[b, k_sec[b][sel] - done]
-            max_z[b] = max(max_z[b], float(np.max(full[b, :, _QPOS + Robot.QPOS_Z])))
-            min_n[b] = min(min_n[b], float(np.min(sensors[b, :, n_adr])))
-            off = (sensors[b, :, n_adr] <= 0) | (traj[b, :, _QPOS + Robot.QPOS_Z] > 0)
-            if first_off[b] < 0 and off.any():
-                first_off[b] = done + 1 + int(np.argmax(off))
-        state = traj[:, -1, :].copy()
-        prev = state.copy()
-        done += n
-        if lyapunov:
-            for b in range(nb):
-                ref, twin = state[b], state[nb + b]
-                if done < k_lyap0[b]:
-                    twin[:] = ref
-                    continue
-                nd = cases[b].physical.nondimensional()
-                if k_twin0[b] < 0:
-                    k_twin0[b] = done
-                    twin[_QPOS + Robot.QPOS_THETA] += LYAPUNOV_D0 / math.sqrt(2)
-                    twin[_QVEL + Robot.QVEL_THETA] += nd.rate_to_si(LYAPUNOV_D0 / math.sqrt(2))
-                elif done <= k_sec[b][-1]:
-                    # Benettin's step (`benettin`): measured in the section coordinates, the
-                    # whole MuJoCo state pulled back, the base's x set to the reference's
-                    d = B.separation(
-                        _to_section(ref, cases[b].physical), _to_section(twin, cases[b].physical), B.SECTION_AXES
-                    )
-                    log_sum[b] += math.log(d / LYAPUNOV_D0)
-                    k_twin_last[b] = done
-                    B.pull_back(ref, twin, LYAPUNOV_D0 / d, full_axes)
-            prev = state.copy()
-    sections = np.stack([_to_section(out_full[b], cases[b].physical) for b in range(nb)])
-    lyap = np.full(nb, np.nan)
-    measured = k_twin_last > k_twin0  # (both -1 where the twin never started)
-    if lyapunov and measured.any():
-        span = np.array(
-            [
-                c.physical.nondimensional().time_to_tau((k_twin_last[b] - k_twin0[b]) * dts[b])
-                for b, c in enumerate(cases)
-            ]
-        )  # [tau]
-        lyap[measured] = log_sum[measured] / span[measured]
-    # Off the floor: the contact carried nothing at some step (where the exact model's N < 0)
-    # or the skid rose above the floor.
-    return _GroupRun(sections, lyap, (min_n <= 0) | (max_z > 0), out_full[:, -1], min_n[:nb], first_off)

@@ -13,7 +13,7 @@ import pytest
 from pd_mujoco.analysis import make_case, orbit_diagram
 from pd_mujoco.analysis.classify import DEFAULT_DRIFT_TOL
 from pd_mujoco.analysis.crossval import CREEP_BOUND_L
-from pd_mujoco.engines import sweeps as E
+from pd_mujoco.engines.mujoco import rollouts as E
 from pd_mujoco.engines.mujoco.model import Robot, build_model
 from pd_mujoco.engines.mujoco.run import step_times
 
@@ -74,7 +74,7 @@ def _mujoco_floquet_exponent(h: float) -> float:
 
     settle = 200  # periods, in one rollout
     out, _ = mujoco.rollout.rollout(
-        model, data, E._initial_state(model, -math.pi / 3)[None], np.tile(ctrl, (settle, 1))[None]
+        model, data, E.initial_state(model, -math.pi / 3)[None], np.tile(ctrl, (settle, 1))[None]
     )
     state = out[:, -1, :].copy()
     state[0, 0] = 0.0  # time: the forcing repeats every period

@@ -147,7 +147,8 @@ def test_issue_points_get_their_independent_labels_at_the_atlas_defaults():
 
 def test_kernel_blocks_continue_one_run_exactly():
     from pd_mujoco.engines import kernel_runs as KR
-    from pd_mujoco.engines.sweeps import LYAPUNOV_D0, kernel_params
+    from pd_mujoco.engines.benettin import LYAPUNOV_D0
+    from pd_mujoco.engines.sweeps import kernel_params
 
     case = make_case({"h": 1.2, "omega": 1.1, "rho": 0.5, "nu": 0.6})
     par = kernel_params(case)[None]
