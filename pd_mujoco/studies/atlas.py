@@ -21,6 +21,19 @@ def atlas_rows(record: Atlas) -> list[list[str]]:
     ]
 
 
+#: The page's opening paragraphs (`page`), line for line.
+_INTRO = """\
+`scripts/atlas.py run` classifies the settled motion at every point of a grid over
+(h, omega, rho, nu) (`pd_mujoco.atlas`); each run folder holds the store's
+`atlas.py info --json` (`summary.json`) and its figures.
+
+Against the paper: the paper reports a window of chaos at its parameters (rho 1.8,
+nu 0.6); the class counts below show how little non-period-1 motion stays on the floor
+once orbits have settled, and where it lives instead (low rho or nu). The point-by-point
+comparison with the paper's windows, checked on three engines: the studies page.
+"""
+
+
 @dataclass(frozen=True, kw_only=True)
 class Atlas(Record):
     """A Zarr atlas store's state (`pd_mujoco.atlas.store.atlas_info`, which `atlas.py info
@@ -48,32 +61,20 @@ class Atlas(Record):
     liftoff: dict
     periods_used: dict
 
-    @classmethod
-    def page(cls, runs: list[Run], here: Path) -> list[str]:
-        lines = [
-            "`scripts/atlas.py run` classifies the settled motion at every point of a grid over",
-            "(h, omega, rho, nu) (`pd_mujoco.atlas`); each run folder holds the store's",
-            "`atlas.py info --json` (`summary.json`) and its figures.",
-            "",
-            "Against the paper: the paper reports a window of chaos at its parameters (rho 1.8,",
-            "nu 0.6); the class counts below show how little non-period-1 motion stays on the floor",
-            "once orbits have settled, and where it lives instead (low rho or nu). The point-by-point",
-            "comparison with the paper's windows, checked on three engines: the studies page.",
+    INTRO = _INTRO
+
+    def section(self, run: Run, here: Path) -> list[str]:
+        lines: list[str] = []
+        axes = ", ".join(f"{k} ({len(v)} values, {num(min(v))} to {num(max(v))})" for k, v in self.axes.items())
+        lines += [f"## {' x '.join(str(len(v)) for v in self.axes.values())} = {num(self.points)} points", ""]
+        lines += provenance_block(self.provenance, run.path)
+        pu = self.periods_used or {}
+        lines += [
+            f"Axes: {axes}. {num(self.done_points)} of {num(self.points)} points done; "
+            f"{num(pu.get('mean'))} periods per point on average (max {num(pu.get('max'))}).",
             "",
         ]
-        for run in runs:
-            s = run.record
-            assert isinstance(s, Atlas)
-            axes = ", ".join(f"{k} ({len(v)} values, {num(min(v))} to {num(max(v))})" for k, v in s.axes.items())
-            lines += [f"## {' x '.join(str(len(v)) for v in s.axes.values())} = {num(s.points)} points", ""]
-            lines += provenance_block(s.provenance, run.path)
-            pu = s.periods_used or {}
-            lines += [
-                f"Axes: {axes}. {num(s.done_points)} of {num(s.points)} points done; "
-                f"{num(pu.get('mean'))} periods per point on average (max {num(pu.get('max'))}).",
-                "",
-            ]
-            lines += table(["class", "points", "share [%]"], atlas_rows(s))
-            for f in run.figures():
-                lines += figure(run, f.name, here, f.stem.replace("_", " "))
+        lines += table(["class", "points", "share [%]"], atlas_rows(self))
+        for f in run.figures():
+            lines += figure(run, f.name, here, f.stem.replace("_", " "))
         return lines

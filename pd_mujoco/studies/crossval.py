@@ -40,6 +40,18 @@ def crossval_row(name: str, s: dict) -> list[str]:
     ]
 
 
+#: The page's opening paragraphs (`page`), line for line.
+_INTRO = """\
+Each scenario runs on MuJoCo and on the exact stick-slip reference ODE
+(`pd_mujoco.engines.exact`, newtonian normal force) from the same start. A scenario passes
+when theta stays within the theta bound, x within its bound (max(0.1 mm, 0.5 % of the
+x range), `pd_mujoco.analysis.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every
+step where the reference's does. The normal-force column compares MuJoCo's contact force
+with the closed form on MuJoCo's own motion (reported, not asserted). The scenarios and
+why each was chosen: `pd_mujoco.analysis.crossval`.
+"""
+
+
 @dataclass(frozen=True, kw_only=True)
 class Crossval(Record):
     """MuJoCo against the exact reference on `pd_mujoco.analysis.crossval.SCENARIOS`.
@@ -77,50 +89,37 @@ class Crossval(Record):
         """Whether every scenario met its bounds."""
         return all(s["passed"] for s in self.scenarios.values())
 
-    @classmethod
-    def page(cls, runs: list[Run], here: Path) -> list[str]:
-        lines = [
-            "Each scenario runs on MuJoCo and on the exact stick-slip reference ODE",
-            "(`pd_mujoco.engines.exact`, newtonian normal force) from the same start. A scenario passes",
-            "when theta stays within the theta bound, x within its bound (max(0.1 mm, 0.5 % of the",
-            "x range), `pd_mujoco.analysis.crossval.x_bound_m`), and MuJoCo's base keeps the floor at every",
-            "step where the reference's does. The normal-force column compares MuJoCo's contact force",
-            "with the closed form on MuJoCo's own motion (reported, not asserted). The scenarios and",
-            "why each was chosen: `pd_mujoco.analysis.crossval`.",
+    INTRO = _INTRO
+
+    def section(self, run: Run, here: Path) -> list[str]:
+        lines: list[str] = []
+        contact = flags(self.provenance, "--contact")
+        label = "contact " + ", ".join(f"`{c}`" for c in contact) if contact else "the default contact"
+        scen = self.scenarios
+        passed = sum(1 for v in scen.values() if v["passed"])
+        lines += [f"## With {label}", ""]
+        lines += provenance_block(self.provenance, run.path)
+        lines += [
+            f"{num(self.periods)} excitation periods per excited scenario; theta bound "
+            f"{num(self.theta_bound_rad)} rad. {passed} of {len(scen)} scenarios meet the bounds.",
             "",
         ]
-        for run in runs:
-            s = run.record
-            assert isinstance(s, Crossval)
-            contact = flags(s.provenance, "--contact")
-            label = "contact " + ", ".join(f"`{c}`" for c in contact) if contact else "the default contact"
-            scen = s.scenarios
-            passed = sum(1 for v in scen.values() if v["passed"])
-            lines += [f"## With {label}", ""]
-            lines += provenance_block(s.provenance, run.path)
-            lines += [
-                f"{num(s.periods)} excitation periods per excited scenario; theta bound "
-                f"{num(s.theta_bound_rad)} rad. {passed} of {len(scen)} scenarios meet the bounds.",
-                "",
-            ]
-            lines += table(CROSSVAL_COLUMNS, [crossval_row(name, v) for name, v in scen.items()])
-            rows = []
-            for name, v in scen.items():
-                pv = v.get("paper_variant", {})
-                if "error" in pv:
-                    rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), "-", pv["error"]])
-                else:
-                    rows.append(
-                        [
-                            f"`{name}`",
-                            num(1e3 * v["final_x_reference_m"]),
-                            num(1e3 * pv["final_x_reference_m"]),
-                            num(1e3 * pv["max_abs_x_diff_m"]),
-                        ]
-                    )
-            lines += ["The `paper` normal-force variant (SPEC), on the exact engine, beside the newtonian one:", ""]
-            lines += table(
-                ["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows
-            )
-            lines += figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
+        lines += table(CROSSVAL_COLUMNS, [crossval_row(name, v) for name, v in scen.items()])
+        rows = []
+        for name, v in scen.items():
+            pv = v.get("paper_variant", {})
+            if "error" in pv:
+                rows.append([f"`{name}`", num(1e3 * v["final_x_reference_m"]), "-", pv["error"]])
+            else:
+                rows.append(
+                    [
+                        f"`{name}`",
+                        num(1e3 * v["final_x_reference_m"]),
+                        num(1e3 * pv["final_x_reference_m"]),
+                        num(1e3 * pv["max_abs_x_diff_m"]),
+                    ]
+                )
+        lines += ["The `paper` normal-force variant (SPEC), on the exact engine, beside the newtonian one:", ""]
+        lines += table(["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows)
+        lines += figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
         return lines

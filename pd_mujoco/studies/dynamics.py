@@ -39,6 +39,15 @@ def sweep_values(diagram: Any, lyapunov: bool) -> list[dict]:
     return rows
 
 
+#: The page's opening paragraphs (`page`), line for line.
+_INTRO = """\
+`scripts/bifurcation.py` sweeps one parameter of the open-loop robot and classifies the
+stroboscopic section at each value (period-k, quasi-periodic or chaotic, or the base
+leaving the floor; `pd_mujoco.analysis`). The paper's windows are those it reports; it
+does not say which value it held fixed in each sweep.
+"""
+
+
 @dataclass(frozen=True, kw_only=True)
 class Sweep(Record):
     """An orbit diagram over one parameter.
@@ -72,57 +81,49 @@ class Sweep(Record):
             variants=variants,
         )
 
-    @classmethod
-    def page(cls, runs: list[Run], here: Path) -> list[str]:
-        lines = [
-            "`scripts/bifurcation.py` sweeps one parameter of the open-loop robot and classifies the",
-            "stroboscopic section at each value (period-k, quasi-periodic or chaotic, or the base",
-            "leaving the floor; `pd_mujoco.analysis`). The paper's windows are those it reports; it",
-            "does not say which value it held fixed in each sweep.",
+    INTRO = _INTRO
+
+    def section(self, run: Run, here: Path) -> list[str]:
+        lines: list[str] = []
+        st = self.settings
+        param = st.get("param") or flags(self.provenance, "--param")[0]
+        lines += [f"## Sweep of {param}: {len(self.values)} values", ""]
+        lines += provenance_block(self.provenance, run.path)
+        fixed = ", ".join(f"{k} = {num(v)}" for k, v in (st.get("fixed") or {}).items()) or "the paper's values"
+        lines += [
+            f"Engine {st.get('engine')}, excitation {st.get('excitation_mode')}, normal force "
+            f"{st.get('normal_force')}; {num(st.get('n_transient'))} transient and {num(st.get('n_periods'))} "
+            f"sampled periods; fixed: {fixed}.",
             "",
         ]
-        for run in runs:
-            s = run.record
-            assert isinstance(s, Sweep)
-            st = s.settings
-            param = st.get("param") or flags(s.provenance, "--param")[0]
-            lines += [f"## Sweep of {param}: {len(s.values)} values", ""]
-            lines += provenance_block(s.provenance, run.path)
-            fixed = ", ".join(f"{k} = {num(v)}" for k, v in (st.get("fixed") or {}).items()) or "the paper's values"
+        lines += table(
+            ["class", "from", "to", "values"],
+            [[w["class"], num(w["start"], 4), num(w["stop"], 4), num(w["count"])] for w in self.windows],
+        )
+        if self.paper_windows:
             lines += [
-                f"Engine {st.get('engine')}, excitation {st.get('excitation_mode')}, normal force "
-                f"{st.get('normal_force')}; {num(st.get('n_transient'))} transient and {num(st.get('n_periods'))} "
-                f"sampled periods; fixed: {fixed}.",
+                "The paper: "
+                + "; ".join(
+                    f"{k} on [{num(v[0], 4)}, {num(v[1], 4)}]"
+                    for k, v in self.paper_windows.items()
+                    if isinstance(v, list)
+                )
+                + ".",
                 "",
             ]
+        exps = [v["lyapunov_exponent"] for v in self.values if v.get("lyapunov_exponent") is not None]
+        prog = [abs(v["mean_progression_per_period"]) for v in self.values]
+        facts = [f"largest |mean progression| {num(max(prog))} l per period"]
+        if exps:
+            facts.insert(0, f"largest Lyapunov exponent over the sweep {num(max(exps))} per unit tau")
+        lines += ["Over the sweep: " + "; ".join(facts) + ".", ""]
+        if self.variants:
+            lines += ["The same sweep under every reading of the paper (excitation x normal force):", ""]
             lines += table(
-                ["class", "from", "to", "values"],
-                [[w["class"], num(w["start"], 4), num(w["stop"], 4), num(w["count"])] for w in s.windows],
+                ["excitation", "normal force", "windows found"],
+                [[v["excitation_mode"], v["normal_force"], windows_text(v["windows"])] for v in self.variants],
             )
-            if s.paper_windows:
-                lines += [
-                    "The paper: "
-                    + "; ".join(
-                        f"{k} on [{num(v[0], 4)}, {num(v[1], 4)}]"
-                        for k, v in s.paper_windows.items()
-                        if isinstance(v, list)
-                    )
-                    + ".",
-                    "",
-                ]
-            exps = [v["lyapunov_exponent"] for v in s.values if v.get("lyapunov_exponent") is not None]
-            prog = [abs(v["mean_progression_per_period"]) for v in s.values]
-            facts = [f"largest |mean progression| {num(max(prog))} l per period"]
-            if exps:
-                facts.insert(0, f"largest Lyapunov exponent over the sweep {num(max(exps))} per unit tau")
-            lines += ["Over the sweep: " + "; ".join(facts) + ".", ""]
-            if s.variants:
-                lines += ["The same sweep under every reading of the paper (excitation x normal force):", ""]
-                lines += table(
-                    ["excitation", "normal force", "windows found"],
-                    [[v["excitation_mode"], v["normal_force"], windows_text(v["windows"])] for v in s.variants],
-                )
-            lines += figure(run, "bifurcation.png", here, f"orbit diagram over {param}")
+        lines += figure(run, "bifurcation.png", here, f"orbit diagram over {param}")
         return lines
 
 

@@ -128,6 +128,8 @@ class Record:
     SCHEMA_VERSION: ClassVar[int]
     FILE: ClassVar[str] = "summary.json"
     PAGE: ClassVar[tuple[str, str] | None] = None
+    #: The results page's opening paragraphs (markdown; `page`), "" for a kind without one.
+    INTRO: ClassVar[str] = ""
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -179,9 +181,21 @@ class Record:
     @classmethod
     def page(cls, runs: list[Run], here: Path) -> list[str]:
         """The markdown lines of the results page after its title, from `runs` (all of
-        this kind); `here` is the page's folder (for relative links to the figures). A
-        kind with a page (`PAGE`) defines it."""
-        raise NotImplementedError(f"{cls.__name__} has no results page")
+        this kind); `here` is the page's folder (for relative links to the figures).
+
+        A kind with a page (`PAGE`) gives its opening paragraphs (`INTRO`, lines joined by
+        newlines) and each run's section (`section`), or defines `page` itself."""
+        if not cls.INTRO:
+            raise NotImplementedError(f"{cls.__name__} has no results page")
+        lines = cls.INTRO.split("\n")
+        for run in runs:
+            lines += run.record.section(run, here)
+        return lines
+
+    def section(self, run: Run, here: Path) -> list[str]:
+        """This run's part of its kind's results page (markdown lines); `run` is this
+        record's saved run (its folder and figures)."""
+        raise NotImplementedError(f"{type(self).__name__} has no results page")
 
 
 @dataclass(frozen=True)

@@ -50,6 +50,14 @@ def section_v_rows(record: SectionV) -> list[list[str]]:
     return rows
 
 
+#: The page's opening paragraphs (`page`), line for line.
+_INTRO = """\
+`scripts/run_cycle.py` tracks the repaired seven-phase Eq. 8 profile in closed loop
+(`pd_mujoco.control.TrackingLaw`) on each system. The paper's columns are its reported
+values (ten cycles), quoted for comparison, not computed here.
+"""
+
+
 @dataclass(frozen=True, kw_only=True)
 class SectionV(Record):
     """One `run_cycle.py` run: each system tracking its profile in closed loop.
@@ -79,42 +87,33 @@ class SectionV(Record):
     relative_improvements: dict | None = optional()
     same_profile: bool | None = optional()
 
-    @classmethod
-    def page(cls, runs: list[Run], here: Path) -> list[str]:
-        lines = [
-            "`scripts/run_cycle.py` tracks the repaired seven-phase Eq. 8 profile in closed loop",
-            "(`pd_mujoco.control.TrackingLaw`) on each system. The paper's columns are its reported",
-            "values (ten cycles), quoted for comparison, not computed here.",
+    INTRO = _INTRO
+
+    def section(self, run: Run, here: Path) -> list[str]:
+        lines: list[str] = []
+        systems = list(self.systems)
+        cycles = {self.systems[k]["cycles"] for k in systems}
+        lines += [
+            f"## {', '.join(systems)}: {', '.join(map(str, sorted(cycles)))} cycles, engine {self.engine}, "
+            f"normal force {self.normal_force}",
             "",
         ]
-        for run in runs:
-            s = run.record
-            assert isinstance(s, SectionV)
-            systems = list(s.systems)
-            cycles = {s.systems[k]["cycles"] for k in systems}
-            lines += [
-                f"## {', '.join(systems)}: {', '.join(map(str, sorted(cycles)))} cycles, engine {s.engine}, "
-                f"normal force {s.normal_force}",
-                "",
-            ]
-            lines += provenance_block(s.provenance, run.path)
-            header = ["quantity"] + systems + [f"paper: {k}" for k in systems]
-            lines += table(header, section_v_rows(s))
-            if s.relative_improvements is not None:
-                lines += _ratios(s.relative_improvements, s.paper, s.same_profile)
-            prof_rows = []
-            for k, prof in s.profile.items():
-                prof_rows.append(
-                    [
-                        k,
-                        ", ".join(
-                            f"{name} = {num(v) if isinstance(v, (int, float)) else v}" for name, v in prof.items()
-                        ),
-                    ]
-                )
-            lines += ["Profiles run:", ""] + table(["system", "profile"], prof_rows)
-            lines += figure(run, "fig_one_cycle.png", here, "the first cycle (cf. the paper's Fig. 9)")
-            lines += figure(run, "fig_cycles.png", here, "all cycles (cf. the paper's Fig. 10)")
+        lines += provenance_block(self.provenance, run.path)
+        header = ["quantity"] + systems + [f"paper: {k}" for k in systems]
+        lines += table(header, section_v_rows(self))
+        if self.relative_improvements is not None:
+            lines += _ratios(self.relative_improvements, self.paper, self.same_profile)
+        prof_rows = []
+        for k, prof in self.profile.items():
+            prof_rows.append(
+                [
+                    k,
+                    ", ".join(f"{name} = {num(v) if isinstance(v, (int, float)) else v}" for name, v in prof.items()),
+                ]
+            )
+        lines += ["Profiles run:", ""] + table(["system", "profile"], prof_rows)
+        lines += figure(run, "fig_one_cycle.png", here, "the first cycle (cf. the paper's Fig. 9)")
+        lines += figure(run, "fig_cycles.png", here, "all cycles (cf. the paper's Fig. 10)")
         return lines
 
 
