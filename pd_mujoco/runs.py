@@ -55,7 +55,7 @@ def save_run(directory: str | Path, trajectories: dict, targets: dict) -> None:
     summary.json is the command's record, `pd_mujoco.studies.record.write_summary`).
 
     Args:
-        directory: where to write (e.g. the temporary folder of `cli.staged_folder`).
+        directory: where to write (e.g. the temporary folder of `folders.staged_folder`).
         trajectories: {label: Trajectory}, labels from `RUN_LABELS`, each run on its
             label's model (`label_system`).
         targets: {label: Target} whose angle(t) and velocity(t) [rad, rad/s] are written

@@ -80,7 +80,7 @@ SECTION_SAMPLES = 16
 _FORMAT = "pd_mujoco atlas 2"
 
 
-# Zarr lists the store's result-folder marker (`cli.MARKER`) as an object it does not know.
+# Zarr lists the store's result-folder marker (`folders.MARKER`) as an object it does not know.
 warnings.filterwarnings("ignore", message=f"Object at {re.escape(MARKER)} is not recognized")
 
 

@@ -256,12 +256,12 @@ def _write_chunk(store, spec: AtlasSpec, index: int, result: dict) -> None:
 
 
 def claim_store(spec: AtlasSpec, store: str | Path, *, resume: bool = False, force: bool = False) -> FolderClaim:
-    """Take `store` for a run of `spec` before any work starts (`cli.claim_folder`: a lock
+    """Take `store` for a run of `spec` before any work starts (`folders.claim_folder`: a lock
     beside it, held until the claim is released; another run on it is refused).
 
     Refuses (ValueError, one line) an existing store without resume or force, a folder
-    that is not a store of this package with force (`cli.is_result_folder`), resume
-    without a store or on a store made with another spec. Returns the `cli.FolderClaim`.
+    that is not a store of this package with force (`folders.is_result_folder`), resume
+    without a store or on a store made with another spec. Returns the `folders.FolderClaim`.
     """
     from ..folders import claim_folder
 
@@ -299,7 +299,7 @@ def run_atlas(
     """Compute the atlas `spec` into the Zarr store `store` (a folder).
 
     Args:
-        store: the store's path, or a `cli.FolderClaim` of it from `claim_store` (released
+        store: the store's path, or a `folders.FolderClaim` of it from `claim_store` (released
             when the run ends).
         client: a `distributed.Client` (see `executor.dask_client`); None computes the
             chunks one after the other in this process.

@@ -1,7 +1,8 @@
 """The commands' shared door: argument grammar, exit policy, result folders; one module per
 command.
 
-What the command-line scripts share, so that every script fails the same way.
+What the command-line scripts share, so that every script fails the same way (the names
+live in `pd_mujoco.folders`, `cli.exits` and `cli.parsing`; a command imports them there):
 
 - `OneLineParser`: argparse whose errors are one line on stderr, exit status 2.
 - `run_main(prog, main)`: a script's entry point. A `ValueError` (the package's "bad
@@ -51,49 +52,3 @@ atlas); threads in one process are `--threads` (bifurcation).
 May import: everything (data flows params -> targets -> engines -> control -> analysis /
 design / atlas -> envs / viz -> cli).
 """
-
-from ..folders import (
-    MARKER,
-    FolderClaim,
-    claim_file,
-    claim_folder,
-    is_result_folder,
-    note_written,
-    put_in_place,
-    staged_folder,
-    write_marker,
-)
-from .exits import EXIT_INTERRUPTED, EXIT_PIPE, EXIT_USAGE, command, progress_bar, run_main, warn
-from .parsing import (
-    CONTACT_FIELDS,
-    OneLineParser,
-    add_name_values,
-    contact_settings,
-    name_values,
-    param_overrides,
-)
-
-__all__ = [
-    "OneLineParser",
-    "CONTACT_FIELDS",
-    "MARKER",
-    "add_name_values",
-    "name_values",
-    "command",
-    "param_overrides",
-    "contact_settings",
-    "claim_folder",
-    "claim_file",
-    "is_result_folder",
-    "write_marker",
-    "put_in_place",
-    "FolderClaim",
-    "staged_folder",
-    "run_main",
-    "note_written",
-    "warn",
-    "progress_bar",
-    "EXIT_USAGE",
-    "EXIT_INTERRUPTED",
-    "EXIT_PIPE",
-]

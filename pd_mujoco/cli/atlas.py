@@ -349,7 +349,7 @@ def _check(args) -> int:
 
 @command(PROG)
 def main(argv: list[str] | None = None) -> int:
-    """The command; run it through `cli.run_main` (one line and exit status 2 for bad input,
+    """The command; run it through `cli.exits.run_main` (one line and exit status 2 for bad input,
     130 for Ctrl-C or SIGTERM), as scripts/atlas.py does."""
     args = parse(argv)
     return {"run": _run, "plot": _plot, "info": _info, "check": _check}[args.command](args)

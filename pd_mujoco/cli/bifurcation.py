@@ -35,17 +35,8 @@ import matplotlib
 import numpy as np
 
 from pd_mujoco import checks
-from pd_mujoco.analysis import (
-    PAPER_RANGES,
-    SWEEPABLE,
-    engine_variants,
-    make_case,
-    orbit_diagram,
-    parameter_map,
-    time_history,
-    variant_windows,
-)
-from pd_mujoco.analysis.bifurcation import DIVERGED
+from pd_mujoco.analysis import bifurcation as bif
+from pd_mujoco.analysis.bifurcation import DIVERGED, PAPER_RANGES, SWEEPABLE
 from pd_mujoco.analysis.plots import plot_history, plot_map, plot_orbit_diagram
 from pd_mujoco.cli.exits import command, progress_bar, warn
 from pd_mujoco.cli.parsing import (
@@ -167,7 +158,7 @@ def _check_cases(args, fixed, values, omegas, history_values):
         grid += [({args.param: v}, f"--history {v!r}") for v in history_values]
     for swept, label in grid:
         try:
-            case = make_case({**fixed, **swept}, **kw)
+            case = bif.make_case({**fixed, **swept}, **kw)
             checks.check_params(case.params, label="")
         except ValueError as e:
             raise ValueError(f"{label}: {e}") from None
@@ -203,13 +194,13 @@ def _write_diagram(d, variants, tmp: Path, args, history_values, contact, argv=N
     write_summary(tmp, Sweep.of(d, variants, args.lyapunov, provenance("bifurcation.py", argv)))  # diverged: null
     plot_orbit_diagram(d, tmp / "bifurcation.png")
     for v in history_values:
-        case = make_case(
+        case = bif.make_case(
             {**d.settings["fixed"], d.param: v},
             excitation_mode=args.excitation,
             normal_force=args.normal_force,
             system=args.system,
         )
-        h = time_history(case, args.transient + args.periods, engine=args.engine, contact=contact)
+        h = bif.time_history(case, args.transient + args.periods, engine=args.engine, contact=contact)
         plot_history(
             h,
             f"{d.param} = {v:g} ({args.engine}, {args.excitation}, N {args.normal_force})",
@@ -264,7 +255,9 @@ def main(argv: list[str] | None = None) -> int:
     checks.in_range("--periods", args.periods)
     checks.check_threads(args.threads)
     compare = (args.engine == "kernel" if args.variants is None else args.variants) and args.system != "pdc"
-    runs = len(values) * max(1, len(omegas)) * (len(engine_variants(args.engine)) if compare and not args.map else 1)
+    runs = (
+        len(values) * max(1, len(omegas)) * (len(bif.engine_variants(args.engine)) if compare and not args.map else 1)
+    )
     checks.check_memory(
         2 * runs * (args.periods + 1) * 4 * 8,
         f"{runs} runs of {args.periods} sampled periods",
@@ -314,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         if args.map:
             with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0) as bar:
-                res = parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
+                res = bif.parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
             atomic_write(
                 tmp / "map.npz",
                 lambda t: np.savez(
@@ -338,13 +331,13 @@ def main(argv: list[str] | None = None) -> int:
             )
             write_summary(tmp, record)
         else:
-            runs = len(engine_variants(args.engine)) if compare else 1
+            runs = len(bif.engine_variants(args.engine)) if compare else 1
             with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:
-                d = orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
+                d = bif.orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
                 table = None
                 if compare:
                     others = {k: v for k, v in kw.items() if k not in ("excitation_mode", "normal_force")}
-                    table = variant_windows(args.param, values, done=d, fixed=fixed, progress=bar.update, **others)
+                    table = bif.variant_windows(args.param, values, done=d, fixed=fixed, progress=bar.update, **others)
             _write_diagram(d, table, tmp, args, history_values, contact, argv)
     print(f"wrote {out}")
     return 0

@@ -38,7 +38,7 @@ _STOP_CHECK_STEPS = 4096
 
 def _interruptible(kernel: Callable, *args) -> None:
     """Run `kernel(*args, stop)` in a helper thread and wait for it; a KeyboardInterrupt
-    (Ctrl-C, or SIGTERM under `cli.run_main`) while it runs sets `stop[0]`, which the kernel
+    (Ctrl-C, or SIGTERM under `cli.exits.run_main`) while it runs sets `stop[0]`, which the kernel
     checks, waits for it to return and is raised again. Outside the main thread (where no
     signal arrives) the kernel runs in place."""
     stop = np.zeros(1, dtype=np.int64)

@@ -119,7 +119,7 @@ def test_a_lock_held_by_another_process_refuses_and_a_dead_ones_lock_does_not(tm
         [
             sys.executable,
             "-c",
-            "import sys; from pd_mujoco.cli import claim_folder; "
+            "import sys; from pd_mujoco.folders import claim_folder; "
             "c = claim_folder(sys.argv[1]); print('held', flush=True); sys.stdin.read()",
             str(tmp_path / "run"),
         ],
