@@ -16,6 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 RUNS = sorted(p for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
 
 
+@pytest.mark.slow
 def test_mkdocs_build_strict_passes_and_fails_on_a_broken_reference(tmp_path):
     """The site builds with --strict (no network); the same site with one broken link does not."""
     done = subprocess.run(
@@ -76,6 +77,7 @@ def test_api_reference_covers_every_public_module():
     assert modules <= documented, f"not in docs/api.md: {sorted(modules - documented)}"
 
 
+@pytest.mark.slow
 def test_tutorial_notebook_executes(tmp_path):
     import nbclient
     import nbformat

@@ -25,6 +25,8 @@ from pd_mujoco import Params
 from pd_mujoco.targets.eq8 import Profile
 
 ROOT = Path(__file__).resolve().parent.parent
+#: Every test here builds or installs the wheel (a minute or more in all): `make test` runs them.
+pytestmark = pytest.mark.slow
 #: The checkout's folders that the package installs as pd_mujoco/<name>, with their files.
 DATA = {"models": "*.xml", "profiles": "*.json", "gaits": "*.json", "scripts": "*.py"}
 #: Commands declared in pyproject.toml for scripts being written on other branches.
@@ -73,6 +75,7 @@ def _elsewhere(pythonpath: Path) -> dict:
     return env
 
 
+@pytest.mark.slow
 def test_sdist_and_wheel_carry_models_profiles_and_scripts(built):
     sdist, wheel, _ = built
     with tarfile.open(sdist) as tar:
@@ -97,6 +100,7 @@ def test_wheel_metadata_names_the_license(built):
     assert len(licenses) == 1 and "Apache License" in licenses[0]
 
 
+@pytest.mark.slow
 def test_installed_wheel_builds_both_systems_and_runs_a_cycle_from_elsewhere(built, tmp_path):
     _, _, target = built
     program = f"""
@@ -165,6 +169,7 @@ def test_every_script_has_a_command_and_every_command_a_script(built):
     assert modules - _scripts() <= PENDING_SCRIPTS, f"commands without a script: {sorted(modules - _scripts())}"
 
 
+@pytest.mark.slow
 def test_installed_commands_run_from_elsewhere(built, tmp_path):
     _, wheel, target = built
     env = _elsewhere(target)
@@ -186,6 +191,7 @@ def test_installed_commands_run_from_elsewhere(built, tmp_path):
         assert proc.returncode == 0 and "usage:" in out, f"{cmd} --help:\n{out}\n{err}"
 
 
+@pytest.mark.slow
 def test_gymnasium_make_works_in_a_fresh_venv_with_no_import_of_pd_mujoco(built, tmp_path):
     """The acceptance command, as typed, in a fresh venv holding the wheel: its .pth registers
     the ids when gymnasium is imported, and imports neither pd_mujoco nor mujoco at start-up.

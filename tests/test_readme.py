@@ -36,6 +36,7 @@ def test_readme_is_short_and_its_links_resolve():
             assert (ROOT / target).exists(), f"README links to {target!r}, which does not exist"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("i", range(len(PYTHON_BLOCKS)))
 def test_python_snippet_runs_as_written(i, tmp_path):
     done = subprocess.run(
@@ -49,6 +50,7 @@ def test_the_table_lists_every_command():
     assert sorted(shlex.split(c)[1].removeprefix("scripts/") for c in TABLE_COMMANDS) == scripts
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", TABLE_COMMANDS)
 def test_table_command_runs(command, tmp_path):
     words = shlex.split(command)

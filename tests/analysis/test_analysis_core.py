@@ -17,6 +17,7 @@ from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.engines.sweeps import kernel_params
 
 
+@pytest.mark.slow
 def test_kernel_sections_are_the_run_at_whole_periods():
     """The kernel's stroboscopic section (run_batch) is its recorded run (simulate_history)
     sampled at tau = (n_transient + j) T, the same steps, to the last bit."""

@@ -27,6 +27,7 @@ from pd_mujoco.engines.mujoco.run import step_times
         ("omega", [0.8, 1.6, 2.6], "torque"),
     ],
 )
+@pytest.mark.slow
 def test_engines_agree_on_period_and_progression(param, values, excitation_mode):
     # the paper's parameters; the value not swept stays at h = 1 or omega = 1.7; 50 periods
     # settle every orbit
@@ -44,6 +45,7 @@ def test_engines_agree_on_period_and_progression(param, values, excitation_mode)
     np.testing.assert_allclose(muj.sections[:, -1, 0], ref.sections[:, -1, 0], atol=0.01)
 
 
+@pytest.mark.slow
 def test_engines_agree_where_the_base_leaves_the_floor():
     """The exact model's N first reaches zero between h = 1.42 and 1.44 (omega = 1.7); MuJoCo's
     contact then carries nothing at some step. Both engines mark the same values."""
@@ -91,6 +93,7 @@ def _mujoco_floquet_exponent(h: float) -> float:
     return math.log(max(abs(np.linalg.eigvals(jac)))) / (T * p.omega_n)
 
 
+@pytest.mark.slow
 def test_mujoco_engine_exponent_equals_its_floquet_multiplier():
     """The MuJoCo engine's Benettin exponent against the known answer for MuJoCo's own
     dynamics (150 periods leave a few per cent of start-up bias). At the 0.5 ms step the

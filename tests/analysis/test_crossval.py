@@ -42,6 +42,7 @@ def crossval_dir(tmp_path_factory):
     return out, proc
 
 
+@pytest.mark.slow
 def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
     out, proc = crossval_dir
     assert proc.returncode == 0, proc.stdout + proc.stderr
@@ -74,6 +75,7 @@ def test_mujoco_matches_the_reference_in_every_scenario(crossval_dir):
     assert summary["contact"] == json.loads(json.dumps(dataclasses.asdict(ContactSettings())))
 
 
+@pytest.mark.slow
 def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
     out, _ = crossval_dir
     before = (out / "crossval.json").read_text()
@@ -95,6 +97,7 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mu, h, omega", [(0.01, 1.0, 1.1), (0.1, 1.0, 1.1), (0.3, 1.4, 1.7)])
 def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
     """Where the exact normal force stays above 5 % of the weight, the default contact's must
@@ -113,6 +116,7 @@ def test_mujoco_keeps_the_floor_where_the_reference_does(mu, h, omega):
     assert np.all(mj.normal_force > 0), f"{np.sum(mj.normal_force <= 0)} steps without contact"
 
 
+@pytest.mark.slow
 def test_the_default_contact_creeps_within_its_bound_on_a_symmetric_orbit():
     """On the slip orbit at h = 1, omega = 2.4 the exact model (the compiled kernel) does not
     progress: its orbit is mirror-symmetric over half a period. MuJoCo's default contact
@@ -153,6 +157,7 @@ def test_settings_the_model_cannot_run_are_refused_before_any_scenario_runs():
     assert set(check_settings(0.1)) == {s.name for s in SCENARIOS}
 
 
+@pytest.mark.slow
 def test_a_stiff_contact_that_lets_the_base_hop_is_kept_with_warnings(tmp_path):
     """A stiff critically damped contact at MuJoCo's usual impedance (the overdamped preset's
     0.9-0.95) lets the base leave the floor: the frictional rows push it up in proportion to

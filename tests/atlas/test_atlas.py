@@ -102,6 +102,7 @@ def test_attractor_count():
     assert _attractors([a, other, shifted, None], 1e-4) == (3, 0.5)
 
 
+@pytest.mark.slow
 def test_serial_store_holds_the_analysis_values(serial):
     ds = open_atlas(serial["small"]).load()
     assert ds["done"].all()
@@ -135,6 +136,7 @@ def test_serial_store_holds_the_analysis_values(serial):
     assert ((ds["attractors"] >= 1) & (ds["basin_fraction"] > 0) & (ds["basin_fraction"] <= 1)).all()
 
 
+@pytest.mark.slow
 def test_local_cluster_equals_serial(serial, client, tmp_path):
     run_atlas(SMALL, tmp_path / "a.zarr", client=client)
     _identical(tmp_path / "a.zarr", serial["small"])
@@ -143,6 +145,7 @@ def test_local_cluster_equals_serial(serial, client, tmp_path):
     _identical(tmp_path / "b.zarr", serial["small"])
 
 
+@pytest.mark.slow
 def test_killed_worker_atlas_completes_identical(serial, client, tmp_path):
     pids = client.run(os.getpid)
     written = []
@@ -246,6 +249,7 @@ def _start_and_stop(args, store, after_points, sig, env=None):
     return p.returncode, err
 
 
+@pytest.mark.slow
 def test_real_cluster_interrupted_client_resumes_identical(serial, real_cluster, tmp_path):
     store = tmp_path / "r.zarr"
     args = ["run", *SLOW_FLAGS, "--out", str(store)]
@@ -275,6 +279,7 @@ def test_real_cluster_interrupted_client_resumes_identical(serial, real_cluster,
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--force" in r.stderr
 
 
+@pytest.mark.slow
 def test_mujoco_engine_atlas_agrees_with_kernel_on_period_1(tmp_path):
     axes = [parse_axis("h=0.8,1.0")]
     short = dict(n_transient=30, n_periods=8, max_periods=16)
@@ -303,6 +308,7 @@ def test_liftoff_at_start_up_only_is_told_apart_from_a_settled_orbit_off_the_flo
     assert info["periods_used"]["mean"] == pytest.approx(ds["periods_used"].values.mean())
 
 
+@pytest.mark.slow
 def test_plot_title_names_every_fixed_value_swept_axes_included(tmp_path):
     spec = AtlasSpec(
         axes=[parse_axis("h=0.5,0.9"), parse_axis("omega=1.5,2"), parse_axis("rho=0.5,1"), parse_axis("nu=0.1,0.6")],

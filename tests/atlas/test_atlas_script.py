@@ -83,6 +83,7 @@ def test_unreachable_scheduler_one_line_exit_2_no_store(capsys, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_run_info_plot_resume_checks(capsys, tmp_path):
     store = tmp_path / "a.zarr"
     flags = [

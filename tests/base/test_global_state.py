@@ -7,6 +7,7 @@ import sys
 
 import numba
 import numpy as np
+import pytest
 
 from pd_mujoco.analysis.bifurcation import make_case
 from pd_mujoco.atlas.compute import warm_kernel
@@ -27,6 +28,7 @@ def test_numba_threads_are_restored_after_every_entry():
     assert numba.get_num_threads() == before
 
 
+@pytest.mark.slow
 def test_no_library_module_sets_a_matplotlib_backend_at_import():
     code = (
         "import matplotlib; b = matplotlib.get_backend(); "

@@ -99,6 +99,7 @@ def _scaled_profile(factors: list) -> Profile | None:
 _profile = st.lists(st.floats(0.8, 1.25), min_size=10, max_size=10).map(_scaled_profile).filter(lambda p: p is not None)
 
 
+@pytest.mark.slow
 @settings(max_examples=100)
 @given(_profile, st.floats(0.0, 1.0))
 def test_eq8_profile_is_periodic_and_its_angle_continuous(profile, phase):
@@ -115,6 +116,7 @@ def test_eq8_profile_is_periodic_and_its_angle_continuous(profile, phase):
             assert after - before == pytest.approx(0.0, abs=1e-5 * (1 + profile.P1) * T)
 
 
+@pytest.mark.slow
 @settings(max_examples=100)
 @given(_profile)
 def test_profile_records_round_trip(profile):

@@ -438,6 +438,7 @@ def _argv(script, args):
     return argv
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script,args,names", CASES, ids=[f"{c[0]}:{' '.join(c[1])}"[:80] for c in CASES])
 def test_bad_invocation_is_one_line_exit_2_and_leaves_nothing(tmp_path, monkeypatch, capsys, script, args, names):
     _setup(tmp_path)
@@ -506,6 +507,7 @@ def _wait_for_workers(proc, n, timeout=120.0):
         ("optimize_gait", ["--design", "series", "--budget", "100000", "--workers", "2", "--quiet"], 4.0),
     ],
 )
+@pytest.mark.slow
 def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args, delay):
     """Ctrl-C as a terminal sends it: to the whole process group (worker processes too)."""
 
@@ -533,6 +535,7 @@ def test_ctrl_c_is_one_line_exit_130_and_nothing_written(tmp_path, script, args,
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_two_runs_with_the_same_out_one_wins_the_other_is_refused(tmp_path):
     cmd = [
         sys.executable,
@@ -561,6 +564,7 @@ def test_two_runs_with_the_same_out_one_wins_the_other_is_refused(tmp_path):
         p.stderr.close()
 
 
+@pytest.mark.slow
 def test_run_that_leaves_the_floor_is_kept_with_a_warning_and_its_intervals(tmp_path):
     (tmp_path / "violent.json").write_text(json.dumps(VIOLENT))
     r = _run(
@@ -605,6 +609,7 @@ def _tracebackless_lines(err: str) -> list:
     return [line for line in err.splitlines() if line.strip() and not line.startswith(("atlas:", "dask:"))]
 
 
+@pytest.mark.slow
 def test_two_atlas_runs_on_one_store_the_second_is_refused_the_first_completes(tmp_path):
     cmd = [sys.executable, str(SCRIPTS / "atlas.py"), *ATLAS, "--workers", "1", "--out", "a.zarr"]
     first = _group(cmd, tmp_path)
@@ -629,6 +634,7 @@ def _small_store(path):
     return spec
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damage", ["deleted", "truncated"])
 def test_resume_on_a_damaged_store_recomputes_what_is_damaged(tmp_path, capsys, damage):
     from pd_mujoco.atlas.store import atlas_info, open_atlas, run_atlas
@@ -707,6 +713,7 @@ def test_resume_on_a_damaged_store_recomputes_what_is_damaged(tmp_path, capsys, 
         ),
     ],
 )
+@pytest.mark.slow
 def test_ctrl_c_to_the_group_during_encoding_and_on_dask_workers(tmp_path, script, args, wait, line):
     """ffmpeg and the Dask workers get the terminal's SIGINT too: still one line, exit 130."""
     proc = _group([sys.executable, str(SCRIPTS / f"{script}.py"), *args], tmp_path)
@@ -736,6 +743,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.slow
 def test_optimize_gait_workers_die_when_the_parent_is_killed(tmp_path):
     proc = _group(
         [

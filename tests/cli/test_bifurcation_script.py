@@ -15,6 +15,7 @@ def _run(*args):
     return subprocess.run([sys.executable, str(SCRIPT), *args], capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_small_sweep_writes_all_outputs(tmp_path):
     out = tmp_path / "bif"
     r = _run(
@@ -72,6 +73,7 @@ def test_small_sweep_writes_all_outputs(tmp_path):
         (["--engine", "mujoco", "--contact", "timestep=0.01"], "solref_timeconst"),
     ],
 )
+@pytest.mark.slow
 def test_bad_input_one_line_and_status_2(tmp_path, args, word):
     out = tmp_path / "never"
     r = _run(*args, "--out", str(out))
@@ -81,6 +83,7 @@ def test_bad_input_one_line_and_status_2(tmp_path, args, word):
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_omega_defaults_to_the_papers_range(tmp_path):
     out = tmp_path / "w"
     r = _run("--param", "omega", "--num", "2", "--transient", "2", "--periods", "2", "--out", str(out))
@@ -89,6 +92,7 @@ def test_omega_defaults_to_the_papers_range(tmp_path):
     assert [v["value"] for v in s["values"]] == pytest.approx([0.15, 3.1])
 
 
+@pytest.mark.slow
 def test_map_writes_grid_of_classes_and_progression(tmp_path):
     out = tmp_path / "map"
     r = _run(
@@ -123,6 +127,7 @@ def test_map_writes_grid_of_classes_and_progression(tmp_path):
     assert (out / "map.png").stat().st_size > 1000
 
 
+@pytest.mark.slow
 def test_mujoco_engine_takes_other_contact_settings(tmp_path):
     out = tmp_path / "euler"
     r = _run(
@@ -155,9 +160,12 @@ def test_mujoco_engine_takes_other_contact_settings(tmp_path):
     assert "Euler" in settings["integrator"]
 
 
-def test_the_old_engine_word_reference_is_refused(tmp_path):
+def test_the_old_engine_word_reference_is_refused(tmp_path, capsys):
     """`--engine reference` (the kernel's word before the engine vocabulary) is gone: the
     package was never released, so one clear argparse line, exit 2, nothing written."""
-    r = _run("--param", "h", "--num", "2", "--engine", "reference", "--out", str(tmp_path / "old"))
-    assert r.returncode == 2 and "invalid choice: 'reference'" in r.stderr
+    from pd_mujoco.cli import bifurcation
+
+    with pytest.raises(SystemExit) as stop:
+        bifurcation.main(["--param", "h", "--num", "2", "--engine", "reference", "--out", str(tmp_path / "old")])
+    assert stop.value.code == 2 and "invalid choice: 'reference'" in capsys.readouterr().err
     assert not (tmp_path / "old").exists()

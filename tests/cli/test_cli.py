@@ -383,6 +383,7 @@ sys.exit(run_main("x.py", main, []))
 """
 
 
+@pytest.mark.slow
 def test_a_ctrl_c_swallowed_by_a_gc_callback_still_ends_the_run_in_one_line():
     done = subprocess.run([sys.executable, "-c", _GC_CTRL_C], capture_output=True, text=True, timeout=60)
     assert done.returncode == 130 and done.stdout == ""

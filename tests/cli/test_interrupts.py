@@ -123,6 +123,7 @@ def test_an_interrupted_force_run_leaves_the_old_output_whole(tmp_path, script, 
     assert _snapshot(tmp_path) == before  # the old output as it was, nothing beside it
 
 
+@pytest.mark.slow
 def test_a_crashed_force_atlas_run_leaves_the_old_store_whole(tmp_path):
     from pd_mujoco.atlas.spec import AtlasSpec, parse_axis
     from pd_mujoco.atlas.store import atlas_info, run_atlas
@@ -143,6 +144,7 @@ def test_a_crashed_force_atlas_run_leaves_the_old_store_whole(tmp_path):
     assert atlas_info(store)["points"] == 3 and sorted(p.name for p in tmp_path.iterdir()) == ["a.zarr"]
 
 
+@pytest.mark.slow
 def test_an_interrupted_new_atlas_store_keeps_its_chunks_for_resume(tmp_path):
     """Without --force (a new store) the store goes in place at once: --resume continues it."""
     proc = _group([sys.executable, str(SCRIPTS / "atlas.py"), *LONG_ATLAS, "--out", "a.zarr"], tmp_path)

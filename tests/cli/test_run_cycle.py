@@ -44,6 +44,7 @@ def _run(*args, cwd):
     return subprocess.run([sys.executable, str(SCRIPT), *args], cwd=cwd, capture_output=True, text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_one_cycle_end_to_end(tmp_path):
     out = tmp_path / "run"
     r = _run("--cycles", "1", "--out", str(out), "--quiet", cwd=tmp_path)
@@ -72,6 +73,7 @@ def test_one_cycle_end_to_end(tmp_path):
     assert r2.returncode == 2 and "--force" in r2.stderr
 
 
+@pytest.mark.slow
 def test_per_system_profile_file(tmp_path):
     prof = tmp_path / "p.json"
     prof.write_text(json.dumps({"pdc": {"theta_max": 1.0}}))
@@ -98,6 +100,7 @@ def test_per_system_profile_file(tmp_path):
         (["--bogus"], "--bogus"),
     ],
 )
+@pytest.mark.slow
 def test_bad_flag_one_line_exit_2_no_folder(tmp_path, args, word):
     out = tmp_path / "run"
     r = _run(*args, "--out", str(out), cwd=tmp_path)
@@ -118,6 +121,7 @@ def _decode(path):
     return meta, np.stack([np.frombuffer(b, np.uint8).reshape(h, w, 3) for b in reader])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
 def test_gait_file_with_video_for_every_design(tmp_path, design):
     """run_cycle.py --profile GAIT.json --video: the run of the gait's own design (a series

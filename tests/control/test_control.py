@@ -33,6 +33,7 @@ def _tracking_error(traj):
     return np.max(np.abs(traj.theta - PROFILE.angle(traj.t))[late])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("system", ["viscoelastic", "pdc"])
 def test_tracks_within_10_mrad(mujoco_runs, reference_runs, system):
     assert _tracking_error(mujoco_runs[system]) <= 0.01
@@ -54,6 +55,7 @@ def test_every_cycle_forward_and_restoring_stage_still(mujoco_runs, system):
         assert np.mean(np.abs(tr.x_dot[rest]) < 1e-4) > 0.9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("system", ["viscoelastic", "pdc"])
 def test_mujoco_and_reference_closed_loops_agree(mujoco_runs, reference_runs, system):
     mj, ref = mujoco_runs[system], reference_runs[system]

@@ -98,6 +98,7 @@ def _reference_run(gait, duration, start, params=P, samples_per_cycle=8000):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
 @pytest.mark.parametrize("family", ["eq8", "spline"])
 def test_evaluator_matches_the_reference(design, family):
@@ -117,6 +118,7 @@ def test_evaluator_matches_the_reference(design, family):
         assert (tr.theta[-1], tr.theta_dot[-1], tr.x_dot[-1]) == pytest.approx(r.start_state, rel=1e-3, abs=1e-5)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("design, family, seed, cycles", [("viscoelastic", "eq8", 2, 3), ("series", "eq8", 0, 3)])
 def test_from_rest_figures_match_the_reference_run_from_rest(design, family, seed, cycles):
     """A gait that needs several cycles to settle, run from rest by the exact reference for
@@ -168,6 +170,7 @@ def test_velocity_multiplier_is_the_cycle_maps_derivative():
     assert checked >= 1
 
 
+@pytest.mark.slow
 def test_series_multipliers_against_a_finer_difference_and_the_settling_rate():
     """series: the cycle map's Jacobian (forward differences at half the steps) against
     central differences on a 4x finer grid, and the dominant multiplier against the rate at

@@ -81,6 +81,7 @@ def test_the_045_optimum_replays_in_mujoco_within_the_bound_at_every_member(desi
         assert abs(check.rel_err_distance) <= 0.01, member
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
 def test_a_short_run_warm_started_from_the_library_lands_on_the_studys_answer(design):
     (entry,) = [
@@ -101,6 +102,7 @@ def _check(*args):
     )
 
 
+@pytest.mark.slow
 def test_the_check_command_exit_codes_and_report(tmp_path):
     entry = next(e for e in LIBRARY if e.gait.design == "viscoelastic" and e.objective == "settled")
     done = _check(entry.path, "--json", "--mu-scale", "0.9")

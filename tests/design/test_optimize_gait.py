@@ -118,6 +118,7 @@ def test_acceleration_limit_and_box_limits_reported():
     assert problem.at_box_limit(z) == ["P1=max", "T1=min"] and problem.at_zero(z) == ["T2"]
 
 
+@pytest.mark.slow
 def test_same_seed_same_result_whatever_the_workers():
     from pd_mujoco.executor import dask_client
 
@@ -149,6 +150,7 @@ def test_front_is_feasible_and_non_dominated():
         assert not np.any((others[:, 0] >= v) & (others[:, 1] <= c) & ((others[:, 0] > v) | (others[:, 1] < c)))
 
 
+@pytest.mark.slow
 def test_mujoco_check_saturates_at_the_bound_without_changing_the_gait():
     """The bound as the actuator's ctrlrange: MuJoCo's peak stays within 1.005 x the bound
     from rest on, and the saturated run goes as far as the unsaturated one (0.5 %)."""
@@ -172,6 +174,7 @@ def _script(*args, cwd=None):
     )
 
 
+@pytest.mark.slow
 def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
     from pd_mujoco.design.study import REFINED, refine_budget
 
@@ -242,6 +245,7 @@ def test_script_end_to_end_and_the_readme_replay_reproduces(tmp_path):
         assert (out / name).stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     """A gait file replayed --start rest goes the evaluator's distance cycle by cycle."""
     from pd_mujoco.design.optimize import combine, run_searches
@@ -285,6 +289,7 @@ def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     assert done.returncode == 2 and "--start settled" in done.stderr and not (tmp_path / "no").exists()
 
 
+@pytest.mark.slow
 def test_study_continues_along_the_bound_both_ways():
     """Each bound's searches include the lower bound's optimum (and the higher one's, scaled
     down), and a faster lower answer is carried up: speed never falls with the bound."""

@@ -154,6 +154,7 @@ def test_torque_law_equals_the_same_open_loop_torque():
     assert mode_law.stick.any() and np.max(np.abs(mode_law.theta - open_loop.theta)) > 1e-4
 
 
+@pytest.mark.slow
 def test_sampled_inputs_match_callable():
     p = P.replace(mu=0.1)
     d = 1.0
@@ -165,6 +166,7 @@ def test_sampled_inputs_match_callable():
     np.testing.assert_allclose(b.theta_m, np.interp(b.t, ts, vals[:, 1]), atol=1e-15)
 
 
+@pytest.mark.slow
 def test_negative_normal_force_stops_with_the_time():
     ex = Excitation(2.0, 1.7)  # at M = 10 m this swing lifts the base
     with pytest.raises(NegativeNormalForce, match=r"t = [0-9.]+ s") as info:

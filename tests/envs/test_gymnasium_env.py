@@ -43,6 +43,7 @@ def test_every_suite_task_has_an_id_and_every_id_a_case():
     assert {c[0] for c in CASES} == set(IDS) == suite_ids  # the others: tests/envs/test_track_speed.py
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id, system, render", CASES)
 def test_check_env_passes_with_only_the_documented_warnings(env_id, system, render):
     env = _make(env_id, system=system, render_mode="rgb_array" if render else None)
@@ -119,6 +120,7 @@ def test_render_gives_frames_of_the_asked_size_and_bad_arguments_are_refused():
         "import gymnasium as g; e = g.make('pd_mujoco:pd_mujoco/Locomote-v0')",
     ],
 )
+@pytest.mark.slow
 def test_gymnasium_make_works_as_typed(program):
     """In a fresh interpreter, without importing pd_mujoco.envs.gymnasium by name."""
     import subprocess

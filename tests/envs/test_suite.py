@@ -186,6 +186,7 @@ def profile():
     return Profile.designed_for(Params.paper())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_tracking_controller_as_policy_moves_the_base_forward_in_locomote(system, profile):
     """One Eq. 8 cycle under the tracking law held over 5 ms control steps: the base moves

@@ -80,6 +80,7 @@ def _command_record(folder: Path, kind: type):
     return loaded.record
 
 
+@pytest.mark.slow
 def test_section_v_record_of_a_fresh_run(tmp_path):
     from pd_mujoco.cli.run_cycle import main
 
@@ -109,6 +110,7 @@ def test_dynamics_records_of_a_fresh_sweep_and_map(tmp_path):
     assert not (tmp_path / "pages").exists()
 
 
+@pytest.mark.slow
 def test_atlas_record_of_a_fresh_store(tmp_path, capsys):
     from pd_mujoco.cli.atlas import main
 

@@ -45,6 +45,7 @@ def _no_ffmpeg_path() -> dict:
     return env
 
 
+@pytest.mark.slow
 def test_mediapy_reads_and_shows_our_video_with_the_bundled_ffmpeg(video, tmp_path):
     path, n_frames = video
     program = f"""
@@ -95,6 +96,7 @@ def test_bundled_ffmpeg_version_is_read_from_its_banner():
     assert ffmpeg_version(imageio_ffmpeg.get_ffmpeg_exe()) == expected
 
 
+@pytest.mark.slow
 def test_mediapy_reads_and_shows_our_video_after_import_pd_mujoco(video, tmp_path):
     """As a user types it: import pd_mujoco (before or after mediapy), then mediapy's own
     read_video and show_video, with no ffmpeg on PATH and no setup call."""

@@ -74,6 +74,7 @@ def test_pendulum_pixels_move_with_theta(swing):
     assert np.ptp(offsets) > 0.2 * W
 
 
+@pytest.mark.slow
 def test_tracking_camera_keeps_base_centred(crawl):
     assert abs(crawl.distance) > 0.01  # the run does travel
     times = frame_times(crawl.duration, 5.0)
@@ -170,6 +171,7 @@ def test_bad_view_refused(swing, kw, match):
         TrajectoryRenderer(swing, **{"width": W, "height": H, **kw})
 
 
+@pytest.mark.slow
 def test_phase_overlay_for_targets_with_phases(swing):
     """The overlay names the phase of a Target that has phases (the Eq. 8 profile, an eq8 gait
     of any design); one without (a spline gait, an excitation) draws as no target; a
@@ -215,6 +217,7 @@ def test_backend_settled_at_package_import_and_user_choice_kept():
     assert _python(code, MUJOCO_GL="glfw") == "glfw"  # the user's value is respected
 
 
+@pytest.mark.slow
 def test_renders_when_mujoco_was_imported_first():
     """mujoco imported before pd_mujoco reads no MUJOCO_GL; rendering still goes off-screen."""
     code = (

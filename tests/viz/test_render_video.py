@@ -61,6 +61,7 @@ def test_single_view_mp4_decodes_with_count_size_fps(runs, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["one.mp4"]  # no temporary left
 
 
+@pytest.mark.slow
 def test_composite_is_side_by_side_of_the_longer_run(runs, tmp_path):
     path = write_run_video(runs, tmp_path / "both.mp4", fps=FPS, width=2 * W, height=H, camera="side", shadows=False)
     meta, frames = _decode(path)
@@ -107,6 +108,7 @@ def _run_folder(runs, folder: Path) -> Path:
     return folder
 
 
+@pytest.mark.slow
 def test_script_renders_a_run_folder(runs, tmp_path):
     folder = _run_folder(runs, tmp_path / "run")
     out = tmp_path / "video.mp4"
@@ -147,6 +149,7 @@ def test_script_renders_a_run_folder(runs, tmp_path):
         (["--system", "series"], "trajectory_series.csv"),
     ],
 )
+@pytest.mark.slow
 def test_script_bad_input_one_line_exit_2(runs, tmp_path, args, bad):
     folder = _run_folder(runs, tmp_path / "run")
     argv = ["--run", folder, "--out", tmp_path / "v.mp4", "--width", W, "--height", H, *args]
@@ -166,6 +169,7 @@ def test_script_refuses_to_overwrite_without_force(runs, tmp_path):
     assert out.read_bytes() == b"keep"
 
 
+@pytest.mark.slow
 def test_run_cycle_video_end_to_end(tmp_path):
     """B's run_cycle.py --video: its own run folder, and the mp4 of the same run."""
     out, video = tmp_path / "run", tmp_path / "cycle.mp4"
