@@ -97,7 +97,8 @@ def test_tutorial_notebook_executes(tmp_path):
 
 def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
     """The committed pages equal what report.py makes of docs/runs now (so they cannot go stale)."""
-    assert {r.name for r in RUNS} >= {"crossval", "section_v", "dynamics_h", "dynamics_omega", "gait_study", "atlas"}
+    studies = {"crossval", "section_v", "dynamics_h", "dynamics_omega", "gait_study", "atlas", "track_speed"}
+    assert {r.name for r in RUNS} >= studies
     out = tmp_path / "results"
     done = subprocess.run(
         [sys.executable, str(ROOT / "scripts" / "report.py"), *map(str, RUNS), "--out", str(out)],
@@ -109,7 +110,7 @@ def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     pages = sorted(p.name for p in out.glob("*.md"))
-    assert pages == ["atlas.md", "crossval.md", "dynamics.md", "gaits.md", "section_v.md"]
+    assert pages == ["atlas.md", "crossval.md", "dynamics.md", "gaits.md", "section_v.md", "speed.md"]
     # the same text except the relative paths of the runs (a different output folder)
     for name in pages:
         fresh = (out / name).read_text().replace(str(Path("..") / ".."), "")

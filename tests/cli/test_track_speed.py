@@ -51,3 +51,19 @@ def test_a_short_run_writes_its_record_and_plot(tmp_path):
     assert len(closed["command"]) == 8 and closed["command"][3] == pytest.approx(0.048)
     assert max(closed["peak_torque"]) <= 1.005 * 0.3 and min(closed["min_normal_force"]) > 0
     assert (out / "speed.png").stat().st_size > 0
+
+
+def test_the_saved_batch_and_its_page_agree():
+    """docs/runs/track_speed (the 20-floor acceptance batch): a track_speed record, and the
+    results page's table rows are its numbers (to the printed digits)."""
+    folder = ROOT / "docs" / "runs" / "track_speed"
+    run = load(folder)
+    rows = run.record.batch
+    assert run.kind == "track_speed" and len(rows) == 2 * 20 * 2  # designs x floors x payloads
+    page = (ROOT / "docs" / "results" / "speed.md").read_text()
+    for r in rows:
+        cells = f"| {r['design']} | {r['floor_seed']} | {r['payload']:.3g} | "
+        (line,) = [x for x in page.splitlines() if x.startswith(cells)]
+        values = [float(c) for c in line.split("|")[4:6]]
+        expect = [100 * r["open"]["rms_error_m_per_s"], 100 * r["closed"]["rms_error_m_per_s"]]
+        assert values == pytest.approx(expect, rel=5e-3)
