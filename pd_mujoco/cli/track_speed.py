@@ -188,9 +188,10 @@ def main(argv: list[str] | None = None) -> int:
                 _video(course, args.gain, tmp / "speed.mp4")
             for side in ("open", "closed"):
                 r = result[side]
+                worst = "-" if r["worst_segment_error"] is None else f"{100 * r['worst_segment_error']:.1f} %"
                 print(
                     f"{side:6s} loop: RMS speed error {100 * r['rms_error_m_per_s']:.3f} cm/s, distance error "
-                    f"{100 * r['distance_error_m']:+.2f} cm, worst segment {100 * r['worst_segment_error']:.1f} %, "
+                    f"{100 * r['distance_error_m']:+.2f} cm, worst segment {worst}, "
                     f"peak torque {r['peak_torque_Nm']:.3f} N m, least N {r['min_normal_force_N']:.2f} N"
                 )
     print(f"wrote {Path(args.out) / 'summary.json'}")
