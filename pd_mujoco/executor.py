@@ -131,18 +131,19 @@ def _local_cluster(n: int) -> LocalCluster:
 
     get_mp_context()  # the fork server's preloads
     main = threading.current_thread() is threading.main_thread()
-    stops = (signal.SIGINT, signal.SIGTERM)
-    previous = [signal.signal(s, signal.SIG_IGN) for s in stops] if main else []
+    previous: dict = {}
     saved, devnull = os.dup(2), os.open(os.devnull, os.O_WRONLY)
     try:
+        for stop in (signal.SIGINT, signal.SIGTERM) if main else ():
+            previous[stop] = signal.signal(stop, signal.SIG_IGN)  # given back below, whatever happens
         os.dup2(devnull, 2)  # the workers' own stderr: see the docstring
         forkserver.ensure_running()
     finally:
         os.dup2(saved, 2)
         os.close(saved)
         os.close(devnull)
-        for s, handler in zip(stops, previous):
-            signal.signal(s, handler)
+        for stop, handler in previous.items():
+            signal.signal(stop, handler)
     try:
         # The dashboard on a free port (":0"): several clusters may share one machine.
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0")
