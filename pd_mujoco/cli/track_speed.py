@@ -138,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
                     rows = batch(
                         args.design,
                         args.torque_limit,
+                        cmd,
                         args.cycles,
                         seeds,
                         mu_range,

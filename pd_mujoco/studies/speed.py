@@ -85,8 +85,8 @@ def compare(course: Course, gain: float) -> dict:
 
 
 def _batch_job(args: tuple) -> dict:
-    design, bound, cycles, seed, mu_range, payload, noise_m, gain = args
-    course = course_of(design, bound, None, cycles, seed, mu_range, payload, noise_m)
+    design, bound, command, cycles, seed, mu_range, payload, noise_m, gain = args
+    course = course_of(design, bound, command, cycles, seed, mu_range, payload, noise_m)
     result = compare(course, gain)
     for side in ("open", "closed"):
         result[side].pop("cycles")
@@ -96,6 +96,7 @@ def _batch_job(args: tuple) -> dict:
 def batch(
     designs: list[str],
     torque_limit_Nm: float,
+    command: SpeedCommand | None,
     cycles: int,
     seeds: list[int],
     mu_range: tuple[float, float],
@@ -104,10 +105,14 @@ def batch(
     gain: float,
     client: Any = None,
 ) -> list[dict]:
-    """Every design x floor seed x payload course, open and closed loop (`compare`, per-cycle
-    columns left out), on the Dask `client`'s workers (here, in turn, if None)."""
+    """Every design x floor seed x payload course of `command` (`default_command` if None),
+    open and closed loop (`compare`, per-cycle columns left out), on the Dask `client`'s
+    workers (here, in turn, if None)."""
     jobs = [
-        (d, torque_limit_Nm, cycles, s, mu_range, p, noise_m, gain) for d in designs for s in seeds for p in payloads
+        (d, torque_limit_Nm, command, cycles, s, mu_range, p, noise_m, gain)
+        for d in designs
+        for s in seeds
+        for p in payloads
     ]
     if client is None:
         return [_batch_job(j) for j in jobs]
@@ -198,11 +203,17 @@ class TrackSpeed(Record):
             s = run.record
             assert isinstance(s, TrackSpeed)
             st = s.settings
+            seeds = st["floor_seed"] if isinstance(st["floor_seed"], list) else [st["floor_seed"]]
+            kind = f"{len(s.batch)} courses" if s.batch else "one course"
+            lines += [
+                f"## {kind}: floors {num(seeds[0])}-{num(seeds[-1])}, mu x {num(st['mu_range'][0])}-"
+                f"{num(st['mu_range'][1])}",
+                "",
+            ]
             lines += provenance_block(s.provenance, run.path)
             lines += [
-                f"Bound {num(st['torque_limit_Nm'])} N m, {num(st['cycles'])} cycles, mu x "
-                f"{num(st['mu_range'][0])}-{num(st['mu_range'][1])}, encoder noise {num(1000 * st['noise_m'])} mm, "
-                f"gain {num(st['gain'])}.",
+                f"Bound {num(st['torque_limit_Nm'])} N m, {num(st['cycles'])} cycles, encoder noise "
+                f"{num(1000 * st['noise_m'])} mm, gain {num(st['gain'])}; " + _command_text(st["command"]),
                 "",
             ]
             header = [
@@ -230,6 +241,17 @@ class TrackSpeed(Record):
                 lines += table(header, _table_rows([{**row, "open": s.open, "closed": s.closed}]))
             lines += figure(run, "speed.png", here, "commanded and measured speed per cycle, open and closed loop")
         return lines
+
+
+def _command_text(command: list | None) -> str:
+    if command is None:
+        return "the default command: 50 %, from a third of the run 90 %, from two thirds 70 % of the robust maximum."
+    steps = ", ".join(
+        f"{num(100 * c['speed_m_per_s'])} cm/s from cycle {num(c['start_cycle'])}"
+        + (f" (ramp {num(c['ramp_cycles'])})" if c["ramp_cycles"] else "")
+        for c in command
+    )
+    return f"command: {steps}."
 
 
 def _batch_summary(rows: list[dict], bound: float) -> list[str]:
