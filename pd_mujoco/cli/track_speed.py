@@ -214,29 +214,43 @@ def _plot_one(args, cmd, mu_range, noise_m, tmp: Path) -> None:
 
 def _video(course, gain: float, path: Path) -> None:
     """The closed loop as an mp4 (every 33rd step, ~60 frames/s of simulated time), the
-    tiles coloured by friction (no text overlay yet)."""
+    tiles coloured by friction, with an overlay: the cycle, its command, the last cycle's
+    speed and the friction factor under the base."""
     import mujoco
     import numpy as np
+    from PIL import Image, ImageDraw
 
     from pd_mujoco.design.speed_control import SpeedController, run_course
     from pd_mujoco.viz.video import write_video
 
     frames: list = []
-    holder: dict = {}
+    state: dict = {"n": 0, "k": -1, "x0": 0.0, "t": 0.0, "last": None}
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    cam.distance, cam.azimuth, cam.elevation = 1.2, 90.0, -10.0
 
     def on_step(k, model, data):
-        if "renderer" not in holder:
-            holder["renderer"] = mujoco.Renderer(model, 360, 640)
-            holder["n"] = 0
-        holder["n"] += 1
-        if holder["n"] % 33:
+        x = float(data.qpos[0])
+        if k != state["k"]:  # a new cycle: the one before's speed
+            if state["k"] >= 0:
+                state["last"] = (x - state["x0"]) / state["t"]
+            state.update(k=k, x0=x)
+        state["t"] = float(data.time)
+        if "renderer" not in state:
+            state["renderer"] = mujoco.Renderer(model, 360, 640)
+            cam.trackbodyid = model.body("base").id
+        state["n"] += 1
+        if state["n"] % 33:
             return
-        cam = mujoco.MjvCamera()
-        cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        cam.trackbodyid = model.body("base").id
-        cam.distance, cam.azimuth, cam.elevation = 1.2, 90.0, -10.0
-        holder["renderer"].update_scene(data, cam)
-        frames.append(np.array(holder["renderer"].render()))
+        state["renderer"].update_scene(data, cam)
+        image = Image.fromarray(state["renderer"].render())
+        last = "-" if state["last"] is None else f"{100 * state['last']:.2f}"
+        scale = 1.0 if course.floor is None else course.floor.scale_at(x)
+        text = (
+            f"cycle {k + 1}   command {100 * course.command.at(k):.2f} cm/s   last cycle {last} cm/s   mu x {scale:.2f}"
+        )
+        ImageDraw.Draw(image).text((10, 10), text, fill=(20, 20, 20))
+        frames.append(np.asarray(image))
 
     run_course(course, SpeedController(course.family, gain), on_step=on_step)
     write_video(frames, path, fps=60, width=640, height=360)
