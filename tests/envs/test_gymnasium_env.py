@@ -40,7 +40,7 @@ def _make(env_id, **kwargs):
 def test_every_suite_task_has_an_id_and_every_id_a_case():
     assert sorted(IDS.values()) == sorted(suite.TASKS)
     suite_ids = {i for i in gymnasium.registry if i.startswith("pd_mujoco/")} - set(GYMNASIUM_ENTRY_POINTS)
-    assert {c[0] for c in CASES} == set(IDS) == suite_ids  # the others: tests/envs/test_track_speed.py
+    assert {c[0] for c in CASES} == set(IDS) == suite_ids  # the others: tests/envs/test_track_speed_env.py
 
 
 @pytest.mark.slow
