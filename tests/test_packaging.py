@@ -223,6 +223,8 @@ def test_gymnasium_make_works_in_a_fresh_venv_with_no_import_of_pd_mujoco(built,
     )
     assert startup.stdout.strip() == "['_pd_mujoco_hooks']"
     _run([python, "-c", "import gymnasium as g; g.make('pd_mujoco/Locomote-v0')"], cwd=tmp_path, env=env)
+    speed = "import gymnasium as g; g.make('pd_mujoco/TrackSpeed-v0').reset(seed=0)"  # issue 29
+    _run([python, "-c", speed], cwd=tmp_path, env=env)
     where = _run(
         [
             python,
