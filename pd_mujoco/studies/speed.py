@@ -142,6 +142,32 @@ def plot_course(result: dict, floor_scales: list, path: Path, title: str) -> Non
     plt.close(fig)
 
 
+#: The results page's opening paragraphs (`Record.page`), line for line.
+_INTRO = """\
+`scripts/track_speed.py` runs a commanded speed on a floor of tiles of random friction, with
+a payload and encoder noise, open loop (the member of the speed family for the command) and
+closed loop (the cycle-to-cycle controller of `pd_mujoco.design.speed_control`; derivation
+in [the speed docs](../speed.md)). Speeds in cm/s; segment errors: the worst command
+segment's mean speed from its third cycle, off the command, in %.
+"""
+
+#: The results table's columns.
+_HEADER = [
+    "design",
+    "floor",
+    "payload",
+    "RMS open",
+    "RMS closed",
+    "closed / open",
+    "segment open [%]",
+    "segment closed [%]",
+    "distance err open [cm]",
+    "distance err closed [cm]",
+    "peak torque [N m]",
+    "least N [N]",
+]
+
+
 def _table_rows(rows: list[dict]) -> list[list[str]]:
     out = []
     for r in rows:
@@ -189,58 +215,33 @@ class TrackSpeed(Record):
     batch: list | None
     wall_s: dict
 
-    @classmethod
-    def page(cls, runs: list[Run], here: Path) -> list[str]:
+    INTRO = _INTRO
+
+    def section(self, run: Run, here: Path) -> list[str]:
+        st = self.settings
+        seeds = st["floor_seed"] if isinstance(st["floor_seed"], list) else [st["floor_seed"]]
+        kind = f"{len(self.batch)} courses" if self.batch else "one course"
         lines = [
-            "`scripts/track_speed.py` runs a commanded speed on a floor of tiles of random friction, with",
-            "a payload and encoder noise, open loop (the member of the speed family for the command) and",
-            "closed loop (the cycle-to-cycle controller of `pd_mujoco.design.speed_control`; derivation",
-            "in [the speed docs](../speed.md)). Speeds in cm/s; segment errors: the worst command",
-            "segment's mean speed from its third cycle, off the command, in %.",
+            f"## {kind}: floors {num(seeds[0])}-{num(seeds[-1])}, mu x {num(st['mu_range'][0])}-"
+            f"{num(st['mu_range'][1])}",
             "",
         ]
-        for run in runs:
-            s = run.record
-            assert isinstance(s, TrackSpeed)
-            st = s.settings
-            seeds = st["floor_seed"] if isinstance(st["floor_seed"], list) else [st["floor_seed"]]
-            kind = f"{len(s.batch)} courses" if s.batch else "one course"
-            lines += [
-                f"## {kind}: floors {num(seeds[0])}-{num(seeds[-1])}, mu x {num(st['mu_range'][0])}-"
-                f"{num(st['mu_range'][1])}",
-                "",
-            ]
-            lines += provenance_block(s.provenance, run.path)
-            lines += [
-                f"Bound {num(st['torque_limit_Nm'])} N m, {num(st['cycles'])} cycles, encoder noise "
-                f"{num(1000 * st['noise_m'])} mm, gain {num(st['gain'])}; " + _command_text(st["command"]),
-                "",
-            ]
-            header = [
-                "design",
-                "floor",
-                "payload",
-                "RMS open",
-                "RMS closed",
-                "closed / open",
-                "segment open [%]",
-                "segment closed [%]",
-                "distance err open [cm]",
-                "distance err closed [cm]",
-                "peak torque [N m]",
-                "least N [N]",
-            ]
-            if s.batch:
-                lines += table(header, _table_rows(s.batch))
-                lines += _batch_summary(s.batch, float(st["torque_limit_Nm"]))
-                walls = ", ".join(f"{k} worker(s) {num(v)} s" for k, v in s.wall_s.items())
-                lines += [f"Wall time of the batch: {walls}.", ""]
-            else:
-                assert s.open is not None and s.closed is not None
-                row = {"design": st["design"], "floor_seed": st["floor_seed"], "payload": st["payload"]}
-                lines += table(header, _table_rows([{**row, "open": s.open, "closed": s.closed}]))
-            lines += figure(run, "speed.png", here, "commanded and measured speed per cycle, open and closed loop")
-        return lines
+        lines += provenance_block(self.provenance, run.path)
+        lines += [
+            f"Bound {num(st['torque_limit_Nm'])} N m, {num(st['cycles'])} cycles, encoder noise "
+            f"{num(1000 * st['noise_m'])} mm, gain {num(st['gain'])}; " + _command_text(st["command"]),
+            "",
+        ]
+        if self.batch:
+            lines += table(_HEADER, _table_rows(self.batch))
+            lines += _batch_summary(self.batch, float(st["torque_limit_Nm"]))
+            walls = ", ".join(f"{k} worker(s) {num(v)} s" for k, v in self.wall_s.items())
+            lines += [f"Wall time of the batch: {walls}.", ""]
+        else:
+            assert self.open is not None and self.closed is not None
+            row = {"design": st["design"], "floor_seed": st["floor_seed"], "payload": st["payload"]}
+            lines += table(_HEADER, _table_rows([{**row, "open": self.open, "closed": self.closed}]))
+        return lines + figure(run, "speed.png", here, "commanded and measured speed per cycle, open and closed loop")
 
 
 def _command_text(command: list | None) -> str:
