@@ -17,6 +17,7 @@ from pd_mujoco.studies.gaits import GaitStudy
 from pd_mujoco.studies.record import KINDS, SUMMARY_FILES, json_text, load, write_summary
 from pd_mujoco.studies.report import build_pages
 from pd_mujoco.studies.section_v import SectionV
+from pd_mujoco.studies.speed import TrackSpeed
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = sorted(p for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
@@ -51,6 +52,7 @@ def test_every_study_with_a_page_has_saved_runs_of_its_kind():
             Sweep.KIND,
             GaitStudy.KIND,
             Atlas.KIND,
+            TrackSpeed.KIND,
         }
     )
 
