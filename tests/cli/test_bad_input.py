@@ -327,6 +327,16 @@ CASES += [
     ),
 ]
 
+# Issue 29: track_speed.py (its own tests: tests/cli/test_track_speed.py)
+CASES += [
+    ("track_speed", ["--command", "9@0"], "9 cm/s is outside"),  # above the family's range
+    ("track_speed", ["--mu-range", "1.5", "0.5"], "mu range must be 0 < LO <= HI, got 1.5 0.5"),
+    ("track_speed", ["--mu-range", "0", "1"], "mu range must be 0 < LO <= HI"),
+    ("track_speed", ["--payload", "0"], "--payload must be > 0"),
+    ("track_speed", ["--noise", "-1"], "--noise must be >= 0"),
+    ("track_speed", ["--cycles", "0"], "--cycles must be >= 1"),
+]
+
 #: The --out each script gets when the row names none (run_cycle's is optional).
 DEFAULT_OUT = {
     "run_cycle": ["--out", "new"],
@@ -336,6 +346,7 @@ DEFAULT_OUT = {
     "atlas": [],
     "render_video": [],
     "report": ["--out", "new"],
+    "track_speed": ["--out", "new"],
 }
 
 
