@@ -29,6 +29,7 @@ BAD = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("flags, named", BAD)
 def test_bad_flags_exit_2_with_one_line(tmp_path, flags, named):
     out = tmp_path / "run"
@@ -39,6 +40,7 @@ def test_bad_flags_exit_2_with_one_line(tmp_path, flags, named):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_short_run_writes_its_record_and_plot(tmp_path):
     out = tmp_path / "run"
     args = ["--out", str(out), "--cycles", "8", "--command", "3@0", "4.8@3", "--floor-seed", "5", "--payload", "1.2"]

@@ -82,6 +82,7 @@ def test_mujoco_settles_on_the_family_speed_on_a_uniform_floor():
     assert run.speed[1:] == pytest.approx(FAMILY.speed_at(sigma), rel=0.01)  # MuJoCo against the evaluator
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed, payload", [(3, 0.8), (8, 1.2)])
 def test_closed_loop_beats_open_loop_on_seeded_floors(seed, payload):
     command = SpeedCommand(((0, 0.5 * V, 0), (12, 0.9 * V, 0)))
