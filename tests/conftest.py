@@ -11,21 +11,24 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")  # the library sets no backend
 import pd_mujoco  # noqa: E402, F401
 
-_STOPS = (signal.SIGINT, signal.SIGTERM)
+#: Ctrl-C's and SIGTERM's handlers as a test process starts (Python's defaults).
+_BASELINE = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
 
 
 @pytest.fixture(autouse=True)
 def _signal_handlers_given_back():
-    """Each test leaves Ctrl-C's and SIGTERM's handlers as it found them: a run that ignores
-    them for a moment (a cleanup, a cluster's start) and fails to give them back would make
-    every later test in the worker, and every process it starts, deaf to interrupts. The
-    handlers are restored and the test that changed them fails."""
+    """Each test starts with Ctrl-C's and SIGTERM's default handlers and must leave them so:
+    a run that ignores them for a moment (a cleanup, a cluster's start) and fails to give
+    them back would make every later test in the worker, and every process it starts, deaf
+    to interrupts. The defaults are put back after each test, and a test that changed them
+    fails."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    before = {s: signal.getsignal(s) for s in _STOPS}
+    for s, handler in _BASELINE.items():
+        signal.signal(s, handler)
     yield
-    changed = {s: signal.getsignal(s) for s in _STOPS if signal.getsignal(s) != before[s]}
+    changed = {s: signal.getsignal(s) for s, handler in _BASELINE.items() if signal.getsignal(s) != handler}
     for s in changed:
-        signal.signal(s, before[s])
+        signal.signal(s, _BASELINE[s])
     assert not changed, f"the test left these signal handlers changed: {changed}"

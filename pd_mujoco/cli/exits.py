@@ -133,19 +133,27 @@ def _catch_interrupts():
         if signal.getsignal(sig) is not signal.SIG_IGN:
             previous[sig] = signal.signal(sig, handler)
     previous_hook = sys.unraisablehook
+    resends: list[threading.Timer] = []
 
     def redeliver(unraisable):
         # The KeyboardInterrupt landed in a finalizer or a gc callback (Dask's GC diagnosis
         # runs one), which Python ignores ("Exception ignored in ..."): say nothing, and have
         # another thread send the signal again a moment later, when the finalizer is done.
         if isinstance(unraisable.exc_value, KeyboardInterrupt) and _interrupts:
-            threading.Timer(0.05, os.kill, (os.getpid(), _interrupts[-1])).start()
+            resend = threading.Timer(0.05, os.kill, (os.getpid(), _interrupts[-1]))
+            resend.daemon = True
+            resends.append(resend)
+            resend.start()
             return
         previous_hook(unraisable)
 
     sys.unraisablehook = redeliver
 
     def restore():
+        # A resend still pending would land after the run, in the interpreter's shutdown
+        # ("Exception ignored in threading._shutdown"): the run has ended, so none is sent.
+        for resend in resends:
+            resend.cancel()
         for sig, h in previous.items():
             signal.signal(sig, h)
         sys.unraisablehook = previous_hook
