@@ -29,7 +29,7 @@ GYMNASIUM_IDS = {
 }
 
 #: Gymnasium id -> "module:Class" of the envs outside the suite (one step a gait cycle).
-GYMNASIUM_ENTRY_POINTS = {"pd_mujoco/TrackSpeed-v0": "pd_mujoco.envs.track_speed:TrackSpeedEnv"}
+GYMNASIUM_ENTRY_POINTS = {"pd_mujoco/TrackSpeed-v0": "pd_mujoco.envs.gymnasium:TrackSpeedEnv"}
 
 
 def register_gymnasium_ids(gymnasium=None) -> None:

@@ -35,7 +35,7 @@ what `gymnasium.utils.env_checker.check_env` says about that, and why not Shimmy
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium
 import numpy as np
@@ -48,7 +48,10 @@ from ..params import Params
 from ..registration import GYMNASIUM_IDS, register_gymnasium_ids
 from . import suite
 
-__all__ = ["SuiteEnv", "LocomoteEnv", "TrackProfileEnv", "ExciteEnv", "IDS"]
+if TYPE_CHECKING:
+    from ..design.speed_family import SpeedFamily
+
+__all__ = ["SuiteEnv", "LocomoteEnv", "TrackProfileEnv", "ExciteEnv", "TrackSpeedEnv", "IDS"]
 
 #: Observations made of a cosine and a sine, bounded by [-1, 1]; the others are unbounded.
 _UNIT_CIRCLE = ("orientation", "cycle_phase")
@@ -336,3 +339,31 @@ class ExciteEnv(SuiteEnv):
 IDS = {env_id: globals()[name].TASK for env_id, name in GYMNASIUM_IDS.items()}
 
 register_gymnasium_ids(gymnasium)
+
+
+class TrackSpeedEnv(gymnasium.Env):
+    """`pd_mujoco/TrackSpeed-v0`: speed on command, one step a cycle (`pd_mujoco.envs.track_speed`,
+    whose docstring has the episode, action, observation and reward); keyword arguments as
+    its `TASK_DEFAULTS`."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, **kwargs: Any):
+        from .track_speed import OBSERVATION_SIZE, TASK_DEFAULTS, Episodes  # the design wing, on make only
+
+        self._core = Episodes(**{**TASK_DEFAULTS, **kwargs})
+        lo, hi = self._core.family.sigma_range
+        self.action_space = gymnasium.spaces.Box(lo, hi, shape=(1,), dtype=np.float32)
+        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        return self._core.reset(self.np_random), {}
+
+    def step(self, action):
+        obs, reward, done = self._core.step(action)
+        return obs, reward, False, done, {}
+
+    @property
+    def family(self) -> SpeedFamily:
+        return self._core.family

@@ -1,5 +1,5 @@
-"""Speed on command for learning controllers: a dm_env task and a Gymnasium env
-(`pd_mujoco/TrackSpeed-v0`) whose step is one cycle.
+"""Speed on command for learning controllers: a dm_env task whose step is one cycle (its
+Gymnasium face, `pd_mujoco/TrackSpeed-v0`, is `pd_mujoco.envs.gymnasium.TrackSpeedEnv`).
 
 Each episode (`reset(seed)`) draws a floor of tiles (`engines.mujoco.floor.TiledFloor`,
 friction x `mu_range`), a payload (base mass x uniform in `payload_range`) and a command
@@ -21,7 +21,6 @@ from __future__ import annotations
 from typing import Any
 
 import dm_env
-import gymnasium
 import numpy as np
 from dm_env import specs
 
@@ -29,13 +28,13 @@ from ..design.speed_control import DEFAULT_GAIN, Course, CourseStepper, SpeedCom
 from ..design.speed_family import SpeedFamily, speed_family
 from ..engines.mujoco.floor import DEFAULT_MU_RANGE, TiledFloor
 
-__all__ = ["TrackSpeedTask", "TrackSpeedEnv", "FeedbackPolicy", "OBSERVATION_SIZE"]
+__all__ = ["TrackSpeedTask", "Episodes", "TASK_DEFAULTS", "FeedbackPolicy", "OBSERVATION_SIZE"]
 
 #: Length of the observation vector (module docstring).
 OBSERVATION_SIZE = 6
 
 
-class _Episodes:
+class Episodes:
     """The shared core: draws an episode's course and steps it one cycle per action."""
 
     def __init__(self, design, torque_limit_Nm, cycles, segment_cycles, mu_range, payload_range, noise_mm):
@@ -82,7 +81,7 @@ class _Episodes:
         return self.observation(), float(reward), self.stepper.k >= self.cycles
 
 
-_DEFAULTS: dict[str, Any] = dict(
+TASK_DEFAULTS: dict[str, Any] = dict(
     design="viscoelastic",
     torque_limit_Nm=0.3,
     cycles=24,
@@ -94,10 +93,10 @@ _DEFAULTS: dict[str, Any] = dict(
 
 
 class TrackSpeedTask(dm_env.Environment):
-    """The dm_env task (module docstring); keyword arguments as `_DEFAULTS`, and `seed`."""
+    """The dm_env task (module docstring); keyword arguments as `TASK_DEFAULTS`, and `seed`."""
 
     def __init__(self, seed: int | None = None, **kwargs: Any):
-        self._core = _Episodes(**{**_DEFAULTS, **kwargs})
+        self._core = Episodes(**{**TASK_DEFAULTS, **kwargs})
         self._rng = np.random.default_rng(seed)
         self._reset_next = True
 
@@ -123,30 +122,6 @@ class TrackSpeedTask(dm_env.Environment):
 
     def reward_spec(self):
         return specs.Array((), np.float64, name="reward")
-
-
-class TrackSpeedEnv(gymnasium.Env):
-    """`pd_mujoco/TrackSpeed-v0` (module docstring); keyword arguments as `_DEFAULTS`."""
-
-    metadata = {"render_modes": []}
-
-    def __init__(self, **kwargs: Any):
-        self._core = _Episodes(**{**_DEFAULTS, **kwargs})
-        lo, hi = self._core.family.sigma_range
-        self.action_space = gymnasium.spaces.Box(lo, hi, shape=(1,), dtype=np.float32)
-        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float32)
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        return self._core.reset(self.np_random), {}
-
-    def step(self, action):
-        obs, reward, done = self._core.step(action)
-        return obs, reward, False, done, {}
-
-    @property
-    def family(self) -> SpeedFamily:
-        return self._core.family
 
 
 class FeedbackPolicy:

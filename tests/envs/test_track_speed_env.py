@@ -10,7 +10,8 @@ from dm_env import test_utils
 from gymnasium.utils.env_checker import check_env
 
 import pd_mujoco  # noqa: F401  (registers the ids)
-from pd_mujoco.envs.track_speed import FeedbackPolicy, TrackSpeedEnv, TrackSpeedTask
+from pd_mujoco.envs.gymnasium import TrackSpeedEnv
+from pd_mujoco.envs.track_speed import FeedbackPolicy, TrackSpeedTask
 
 
 class TestTrackSpeedTask(test_utils.EnvironmentTestMixin, unittest.TestCase):
