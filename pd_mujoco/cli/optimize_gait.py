@@ -95,7 +95,7 @@ def _parse(argv):
     ap = OneLineParser(prog="optimize_gait.py", description=__doc__.splitlines()[0])
     ap.add_argument("--design", choices=DESIGNS + ("all",), default="all")
     ap.add_argument("--family", choices=FAMILIES, default="eq8")
-    ap.add_argument("--knots", type=int, default=DEFAULT_KNOTS, help=f"spline knots (default {DEFAULT_KNOTS})")
+    ap.add_argument("--knots", type=int, default=None, help=f"--family spline: its knots (default {DEFAULT_KNOTS})")
     ap.add_argument(
         "--torque-limit",
         dest="torque_limit",
@@ -345,6 +345,9 @@ def main(argv: list[str] | None = None) -> int:
     for flag in ("--restarts", "--seed", "--knots", "--cycles"):
         if getattr(args, flag[2:]) is not None:
             checks.in_range(flag, getattr(args, flag[2:]))
+    if args.knots is not None and args.family != "spline":
+        raise ValueError(f"--knots sets the spline family's knots; with --family {args.family} it does nothing")
+    args.knots = DEFAULT_KNOTS if args.knots is None else args.knots
     args.budget = _budgets(args.budget)
     for n in (args.budget or {}).values():
         if args.restarts > n:

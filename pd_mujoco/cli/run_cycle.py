@@ -107,11 +107,11 @@ def _parse(argv):
     ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
     ap.add_argument(
         "--video-size",
-        default="640x480",
+        default=None,
         metavar="WIDTHxHEIGHT",
         help="--video frame size [px], each even (default 640x480)",
     )
-    ap.add_argument("--video-fps", type=float, default=30.0, help="--video frames per second (default 30)")
+    ap.add_argument("--video-fps", type=float, default=None, help="--video frames per second (default 30)")
     ap.add_argument(
         "--video",
         type=Path,
@@ -300,7 +300,11 @@ def main(argv: list[str] | None = None) -> int:
         f"--cycles {args.cycles} of a {period:.4g} s profile period ({rows:.4g} rows)",
         "run fewer cycles or a shorter period",
     )
-    video, frames = None, _video_frames(args.video_size, args.video_fps)
+    for flag, value in (("--video-size", args.video_size), ("--video-fps", args.video_fps)):
+        if value is not None and args.video is None:
+            raise ValueError(f"{flag} sets the --video file's frames; without --video it does nothing")
+    frames = _video_frames(args.video_size or "640x480", 30.0 if args.video_fps is None else args.video_fps)
+    video = None
     if args.video is not None:
         video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
     out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)

@@ -118,11 +118,14 @@ CASES = [
     ("run_cycle", ["--video-size", "abc", "--video", "x.mp4"], "--video-size 'abc'"),
     ("run_cycle", ["--video-fps", "0", "--video", "x.mp4"], "--video-fps = 0.0"),
     ("run_cycle", ["--video-fps", "nan", "--video", "x.mp4"], "nan"),
+    ("run_cycle", ["--video-fps", "24"], "without --video it does nothing"),  # a flag that would be ignored
+    ("run_cycle", ["--video-size", "320x240"], "--video-size sets the --video file's frames"),
     # optimize_gait.py
     ("optimize_gait", ["--torque-limit", "-1"], "--torque-limit = -1.0"),
     ("optimize_gait", ["--torque-limit", "nan"], "nan"),
     ("optimize_gait", ["--design", "legs"], "legs"),
     ("optimize_gait", ["--family", "wave"], "wave"),
+    ("optimize_gait", ["--knots", "6"], "with --family eq8 it does nothing"),  # a flag that would be ignored
     ("optimize_gait", ["--budget", "0"], "--budget"),
     ("optimize_gait", ["--budget", "legs=100"], "legs"),
     ("optimize_gait", ["--budget", "series=many"], "series=many"),

@@ -96,7 +96,7 @@ def test_per_system_profile_file(tmp_path):
         (["--engine", "bullet"], "--engine"),
         (["--normal-force", "paper"], "--engine exact"),
         (["--profile", "missing.json"], "missing.json"),
-        (["--video-size", "65x48"], "--video-size"),
+        (["--video-size", "65x48", "--video", "v.mp4"], "must be even"),
         (["--bogus"], "--bogus"),
     ],
 )
