@@ -14,7 +14,7 @@ a family the margins exclude is still reported."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -373,20 +373,5 @@ class ProblemSpec:
     def build(self, design: str, torque_limit_Nm: float) -> GaitProblem:
         """The problem of `design` under the bound `torque_limit_Nm` [N m] (validated there:
         ValueError naming the bad setting)."""
-        return GaitProblem(
-            self.params,
-            design,
-            self.family,
-            torque_limit_Nm,
-            knots=self.knots,
-            max_motor_speed=self.max_motor_speed,
-            max_motor_accel=self.max_motor_accel,
-            objective=self.objective,
-            cycles=self.cycles,
-            robust=self.robust,
-            motor=self.motor,
-            robust_set=self.robust_set,
-            rules=self.rules,
-            grid=self.grid,
-            steps=self.steps,
-        )
+        shared = {f.name: getattr(self, f.name) for f in fields(self)}
+        return GaitProblem(design=design, torque_limit_Nm=torque_limit_Nm, **shared)
