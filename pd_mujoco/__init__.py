@@ -7,7 +7,7 @@ mediapy up for the bundled ffmpeg once `mediapy` is imported, unless `PD_MUJOCO_
 
 from .viz._gl import settle_backend as _settle_backend
 
-_settle_backend()  # MUJOCO_GL must be settled before model.py imports mujoco
+_settle_backend()  # before model.py imports mujoco (or, if mujoco came first headless, replace its GLFW)
 
 from . import registration as _registration  # noqa: E402
 from .assets import model_path, profile_path  # noqa: E402

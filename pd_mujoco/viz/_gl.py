@@ -1,19 +1,22 @@
-"""Choose MuJoCo's off-screen OpenGL backend before `mujoco` is first imported.
+"""Choose MuJoCo's off-screen OpenGL backend, whatever the import order.
 
 MuJoCo reads the `MUJOCO_GL` environment variable once, when `mujoco` is imported, and
-picks its `GLContext` from it; PyOpenGL likewise fixes its platform on first import. So the
-choice has to be made here, at the top of the package's `__init__`, before `model.py`
-imports `mujoco`.
+picks its `GLContext` from it (unset: GLFW, which needs a display); PyOpenGL likewise fixes
+its platform on first import. `settle_backend` runs at the top of the package's
+`__init__`, before `model.py` imports `mujoco`:
 
-Order of preference: a value the user already set (respected as is); else "egl" (Mesa's EGL
-renders on a headless machine without a GPU, through llvmpipe, and a vendor EGL uses the
-GPU); else "osmesa" when only libOSMesa is installed. When neither library loads, nothing
-is set and `BACKEND_PROBLEM` says why; `pd_mujoco.viz.render` turns that into one clear error
-the first time a renderer is made (the physics never needs OpenGL). When `mujoco` was
-imported before this package (so it read no `MUJOCO_GL` and chose GLFW, which needs a
-display), `offscreen_context_class` hands the renderer the probed backend's context, and
-`offscreen_renderer` makes a `mujoco.Renderer` on it (swapping mujoco's `GLContext` class
-only while the renderer is built).
+- `MUJOCO_GL` already set: the user's choice, respected as is.
+- `mujoco` not yet imported: `MUJOCO_GL` is set to "egl" (Mesa's EGL renders on a headless
+  machine without a GPU, through llvmpipe, and a vendor EGL uses the GPU), else "osmesa"
+  when only libOSMesa is installed.
+- `mujoco` imported first, with no display (`DISPLAY` and `WAYLAND_DISPLAY` unset): mujoco
+  chose GLFW, which cannot draw here, so its `GLContext` is replaced by the probed backend's
+  (for every `mujoco.Renderer`, the user's own included) and `MUJOCO_GL` is set for what is
+  imported later (dm_control). With a display, GLFW is kept.
+
+When nothing works `BACKEND_PROBLEM` says why, in one line naming the fix (install Mesa's
+EGL, or set `MUJOCO_GL=egl` before importing mujoco); `offscreen_renderer` raises it the
+first time a renderer is made (the physics never needs OpenGL).
 """
 
 from __future__ import annotations
@@ -27,13 +30,16 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # mujoco must not be imported before `settle_backend` runs
     import mujoco
 
-__all__ = ["settle_backend", "probe_backend", "offscreen_context_class", "offscreen_renderer", "BACKEND_PROBLEM"]
+__all__ = ["settle_backend", "probe_backend", "offscreen_renderer", "BACKEND_PROBLEM"]
 
 #: Why no off-screen backend could be chosen ("" when one was).
 BACKEND_PROBLEM = ""
 
 #: Backend name -> shared-library base names that must load for it.
 _LIBRARIES = {"egl": ("EGL",), "osmesa": ("OSMesa",)}
+
+#: The fix for a mujoco imported too early, as every message words it.
+_FIX = "set MUJOCO_GL=egl (or osmesa) before importing mujoco"
 
 
 def _loads(names: tuple[str, ...]) -> bool:
@@ -63,68 +69,63 @@ def probe_backend() -> str:
     return ""
 
 
-def settle_backend() -> str:
-    """Set `MUJOCO_GL` (if unset and `mujoco` not yet imported); return the value in force.
-
-    Returns "" when no backend could be chosen (see `BACKEND_PROBLEM`) or `mujoco` was
-    imported first with `MUJOCO_GL` unset (then `offscreen_context_class` repairs it).
-    """
-    chosen = os.environ.get("MUJOCO_GL", "")
-    if chosen or "mujoco" in sys.modules:
-        return chosen  # the user's choice, or too late to choose: mujoco has read it
-    backend = probe_backend()
-    if backend:
-        os.environ["MUJOCO_GL"] = backend
-    return backend
-
-
-def offscreen_context_class() -> type | None:
-    """The GLContext class an off-screen renderer should use, or None for mujoco's own.
-
-    None when mujoco already picked an off-screen backend, or when the user set
-    `MUJOCO_GL` (respected as is). When `mujoco` was imported before this package with
-    `MUJOCO_GL` unset, mujoco fell back to GLFW, which needs a display; then the probed
-    backend's context class is returned (importing it sets PyOpenGL's platform, if unset).
-    Raises RuntimeError when no off-screen backend is available.
-    """
-    from mujoco.rendering.classic import gl_context
-
-    current = getattr(gl_context, "GLContext", None)
-    module = getattr(current, "__module__", "")
-    if module in ("mujoco.egl", "mujoco.osmesa") or os.environ.get("MUJOCO_GL"):
-        return None
-    backend = probe_backend()
-    if not backend:
-        raise RuntimeError(f"no off-screen OpenGL backend for rendering: {BACKEND_PROBLEM}")
+def _replace_glfw(backend: str) -> str:
+    """Swap the GLFW `GLContext` an early `import mujoco` chose for `backend`'s; "" if it cannot."""
+    global BACKEND_PROBLEM
+    platform = os.environ.get("PYOPENGL_PLATFORM", "")
+    if "OpenGL" in sys.modules and platform.lower() != backend:
+        BACKEND_PROBLEM = f"mujoco and PyOpenGL were imported before pd_mujoco with no display: {_FIX}"
+        return ""
     try:
         if backend == "egl":
             from mujoco.egl import GLContext
         else:
             from mujoco.osmesa import GLContext
-    except ImportError as err:
-        raise RuntimeError(f"no off-screen OpenGL backend for rendering: {backend} failed to load ({err})") from None
-    return GLContext
+    except Exception as err:  # ImportError, or the library's own error on a broken install
+        BACKEND_PROBLEM = f"mujoco was imported before pd_mujoco with no display and {backend} failed ({err}): {_FIX}"
+        return ""
+    import mujoco
+    from mujoco.rendering.classic import gl_context, renderer
+
+    gl_context.GLContext = mujoco.GLContext = GLContext
+    if hasattr(renderer, "GLContext"):
+        renderer.GLContext = GLContext
+    os.environ["MUJOCO_GL"] = backend
+    return backend
+
+
+def settle_backend() -> str:
+    """Settle the off-screen backend (see the module's docstring); return the `MUJOCO_GL` in force.
+
+    Returns "" when no backend could be chosen (then `BACKEND_PROBLEM` says why) or when
+    `mujoco` was imported first on a machine with a display (GLFW is kept).
+    """
+    chosen = os.environ.get("MUJOCO_GL", "")
+    if chosen:
+        return chosen  # the user's choice
+    if "mujoco" in sys.modules and (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return ""  # mujoco chose GLFW, which has a display to draw on
+    backend = probe_backend()
+    if not backend:
+        return ""
+    if "mujoco" in sys.modules:
+        return _replace_glfw(backend)
+    os.environ["MUJOCO_GL"] = backend
+    return backend
 
 
 def offscreen_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
-    """A `mujoco.Renderer` (height x width px) on an off-screen context, or one `RuntimeError`
+    """A `mujoco.Renderer` (height x width px) on the settled context, or one `RuntimeError`
     saying why not. Call it after `mujoco` is imported (the package's `__init__` does)."""
     import mujoco
-    from mujoco.rendering.classic import renderer as classic
 
-    context_class = offscreen_context_class()
-    backend = os.environ.get("MUJOCO_GL", "") or getattr(context_class, "__module__", "")
-    saved = classic.gl_context.GLContext
     try:
-        if context_class is not None:
-            # Scoped: the Renderer reads the class once, at construction; put mujoco's back.
-            classic.gl_context.GLContext = context_class
         return mujoco.Renderer(model, height, width)
-    except Exception as err:  # the backends fail with assorted ImportError/GLError/OSError types
+    except Exception as err:  # the backends fail with assorted ImportError/GLError/OSError/FatalError types
+        if BACKEND_PROBLEM:
+            raise RuntimeError(f"no off-screen OpenGL backend works: {BACKEND_PROBLEM}") from None
+        backend = os.environ.get("MUJOCO_GL", "") or "MUJOCO_GL unset"
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise RuntimeError(
-            f"no off-screen OpenGL backend works: {backend or 'MUJOCO_GL unset'} failed ({err}); "
-            "install Mesa's EGL (libegl1) or OSMesa (libosmesa6), or set MUJOCO_GL=egl/osmesa "
-            "before pd_mujoco or mujoco is imported"
+            f"no off-screen OpenGL backend works: {backend} failed ({first}); install Mesa's EGL (libegl1), or {_FIX}"
         ) from None
-    finally:
-        classic.gl_context.GLContext = saved

@@ -228,6 +228,29 @@ def test_renders_when_mujoco_was_imported_first():
         "from pd_mujoco.viz.render import TrajectoryRenderer\n"
         "tr = simulate_mujoco(RunSetup(Params.paper(), duration=0.01), record_every=20)\n"
         "with TrajectoryRenderer(tr, width=64, height=48, shadows=False) as r:\n"
-        "    print(float(r.frame(0.0).std()))"
+        "    ours = float(r.frame(0.0).std())\n"
+        "model = mujoco.MjModel.from_xml_path(str(__import__('pd_mujoco').model_path()))\n"
+        "data = mujoco.MjData(model); mujoco.mj_forward(model, data)\n"
+        "with mujoco.Renderer(model, 48, 64) as own:  # the user's own renderer, too\n"
+        "    own.update_scene(data); print(ours, float(own.render().std()))"
     )
-    assert float(_python(code, DISPLAY="")) > 10
+    ours, own = map(float, _python(code, DISPLAY="", WAYLAND_DISPLAY="").split())
+    assert ours > 10 and own > 10
+
+
+def test_an_early_pyopengl_on_another_platform_fails_in_one_line_naming_the_fix():
+    """mujoco and PyOpenGL imported first, PyOpenGL on another platform: no silent GLFW crash."""
+    code = (
+        "import mujoco, OpenGL\n"
+        "from pd_mujoco import Params\n"
+        "from pd_mujoco.engines.mujoco.run import simulate_mujoco\n"
+        "from pd_mujoco.engines.setup import RunSetup\n"
+        "from pd_mujoco.viz.render import TrajectoryRenderer\n"
+        "tr = simulate_mujoco(RunSetup(Params.paper(), duration=0.01), record_every=20)\n"
+        "try:\n"
+        "    TrajectoryRenderer(tr, width=64, height=48)\n"
+        "except RuntimeError as err:\n"
+        "    print(err)"
+    )
+    message = _python(code, DISPLAY="", WAYLAND_DISPLAY="", PYOPENGL_PLATFORM="glx")
+    assert "\n" not in message and "set MUJOCO_GL=egl" in message and "before importing mujoco" in message
