@@ -2,7 +2,10 @@
 
 Member sigma >= 1 of a family is its base gait (the library's robust optimum of the design
 at the bound, `pd_mujoco.design.library`) slowed by sigma: every duration times sigma,
-every rate divided by it (`targets.curves.time_scaled`), the same angles. So every member
+every rate divided by it (`targets.curves.scaled_vector`), the same angles; a chosen
+duration that would pass its bound in `targets.gait.EQ8_BOUNDS` stays at the bound (the PDC
+optimum's phase V, 0.80 s, reaches T5's 1.5 s at sigma = 1.87), and the solved hold T6
+closes the cycle instead. So every member
 starts and ends its cycle at rest at the same angle -theta0 (an eq8 gait's cycle boundary):
 switching member at a cycle boundary keeps the pendulum's angle and rate continuous (no
 torque spike from a jump in the target), and a slower member needs less torque for the
@@ -16,8 +19,7 @@ sticks during the cycle, which resets its memory), the fixed point v*(sigma) and
 torque and least normal force are all from the fast evaluator
 (`pd_mujoco.design.gait_eval.evaluate_table`) at the nominal robot on a uniform floor, on
 the grid sigma = 1, 1 + 1/`GRID_PER_UNIT`, ... up to the first member at or below
-`SPAN_FLOOR` of the top speed or the last one inside the family's bounds
-(`targets.gait.EQ8_BOUNDS`: a duration may not pass 1 or 1.5 s). They are computed on
+`SPAN_FLOOR` of the top speed, the last one the curve family can close, or `SIGMA_CAP`. They are computed on
 demand (about 0.3 s) and cached in the process (`speed_family`), and stored with every
 run that uses them (`SpeedFamily.to_dict` in summary.json); nothing is shipped beside the library.
 
@@ -33,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..params import Params
-from ..targets.curves import TABLE_PERIOD, scaled_vector, time_scaled
-from ..targets.gait import Gait
+from ..targets.curves import EQ8_FIELDS, TABLE_PERIOD, scaled_vector
+from ..targets.gait import EQ8_BOUNDS, Gait
 from .cycles import _NR, _R_DIST, _R_VEND, prescribed_cycle
 from .gait_eval import DEFAULT_GRID, evaluate_table, mechanics
 from .library import LibraryGait, library
@@ -121,14 +123,15 @@ class SpeedFamily:
         return self.min_speed_m_per_s / self.robust_speed_m_per_s, self.max_speed_m_per_s / self.robust_speed_m_per_s
 
     def member(self, sigma: float) -> Gait:
-        """The gait of member sigma (>= 1): the base slowed by sigma."""
+        """The gait of member sigma (>= 1): the base slowed by sigma (module docstring)."""
         if not (isinstance(sigma, (int, float)) and math.isfinite(sigma) and sigma >= 1.0):
             raise ValueError(f"family parameter sigma must be a number >= 1, got {sigma!r}")
-        return Gait.from_vector(self.base.family, self.design, _stretched(self.base, float(sigma)))
+        return _member(self.base, float(sigma))
 
     def period_s(self, sigma: float) -> float:
-        """Member sigma's period [s]: the base's times sigma."""
-        return self.base.period * float(sigma)
+        """Member sigma's period [s]: the base's times sigma while no duration is at its
+        bound, a little less past that."""
+        return self.member(sigma).period
 
     def speed_at(self, sigma: float) -> float:
         """v(sigma) [m/s], linear between the grid's members."""
@@ -148,7 +151,7 @@ class SpeedFamily:
         """The nominal cycle map of member sigma from start velocity v0 [m/s]: (the velocity
         at the cycle's end [m/s], the cycle's mean speed [m/s]) (`cycles.prescribed_cycle`,
         exact stick-slip on the nominal floor)."""
-        table = time_scaled(self.base.table, float(sigma))
+        table = self.member(sigma).table
         res = np.empty(_NR)
         prescribed_cycle(table, _mechanics(self.design), DEFAULT_GRID, float(v0), res)
         return float(res[_R_VEND]), float(res[_R_DIST]) / float(table[TABLE_PERIOD])
@@ -169,8 +172,18 @@ def _mechanics(design: str) -> np.ndarray:
     return mechanics(Params.paper(), design)
 
 
-def _stretched(base: Gait, sigma: float) -> np.ndarray:
-    return scaled_vector(base.family, base.vector(), time=sigma)
+#: (index in `Gait.vector`, upper bound [s]) of the eq8 durations one chooses.
+_EQ8_DURATIONS = tuple((EQ8_FIELDS.index(k), EQ8_BOUNDS[k][1]) for k in ("T1", "T2", "T3", "T5", "T7"))
+
+
+def _member(base: Gait, sigma: float) -> Gait:
+    """`base` slowed by sigma, each eq8 duration held at its bound (ValueError where the
+    curve family cannot close the cycle)."""
+    x = scaled_vector(base.family, base.vector(), time=sigma)
+    if base.family == "eq8":
+        for i, top in _EQ8_DURATIONS:
+            x[i] = min(x[i], top)
+    return Gait.from_vector(base.family, base.design, x)
 
 
 def _robust_optimum(design: str, torque_limit_Nm: float) -> LibraryGait:
@@ -193,21 +206,21 @@ def _robust_optimum(design: str, torque_limit_Nm: float) -> LibraryGait:
 def speed_family(design: str = "viscoelastic", torque_limit_Nm: float = 0.3) -> SpeedFamily:
     """The family of `design` at the bound (module docstring), from the library's robust
     optimum; the grid runs from sigma = 1 to the first member at or below `SPAN_FLOOR` of
-    its speed, the last member inside the family's bounds or `SIGMA_CAP`, members above the
+    its speed, the last member the curve family can close or `SIGMA_CAP`, members above the
     torque bound left out (`span` says how low it reaches)."""
     entry = _robust_optimum(design, float(torque_limit_Nm))
     params = Params.paper()
     table = entry.gait.table
 
     def figures(s: float):
-        return evaluate_table(time_scaled(table, s), design, params)
+        return evaluate_table(_member(entry.gait, s).table, design, params)
 
     rows = []
     top = None
     for k in range(int(round((SIGMA_CAP - 1.0) * GRID_PER_UNIT)) + 1):
         s = 1.0 + k / GRID_PER_UNIT
-        try:  # a member must be a gait of the family (EQ8_BOUNDS caps its durations)
-            Gait.from_vector(entry.gait.family, design, _stretched(entry.gait, s + SLOPE_STEP))
+        try:  # a member must be a gait of the family (one it can close)
+            _member(entry.gait, s + SLOPE_STEP)
         except ValueError:
             break
         r = figures(s)

@@ -9,24 +9,12 @@ import pytest
 from pd_mujoco.design.gait_eval import evaluate
 from pd_mujoco.design.speed_family import SPEED_DESIGNS, speed_family
 from pd_mujoco.params import Params
+from pd_mujoco.targets.gait import EQ8_BOUNDS
 
 P = Params.paper()
 
 
-@pytest.mark.parametrize(
-    "design",
-    [
-        "viscoelastic",
-        pytest.param(
-            "pdc",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="the PDC optimum's T5 = 0.80 s caps sigma at 1.86 (EQ8_BOUNDS T5 <= 1.5 s): "
-                "35 % of its robust maximum",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("design", SPEED_DESIGNS)
 def test_family_spans_30_to_100_percent_of_the_robust_maximum_under_the_bound(design):
     fam = speed_family(design, 0.3)
     assert fam.sigma[0] == 1.0 and np.all(np.diff(fam.sigma) > 0)
@@ -61,8 +49,9 @@ def test_inverse_map_finds_the_member_of_a_speed(design):
         assert got == pytest.approx(v, rel=0.03)
 
 
-def test_members_share_the_cycle_boundary_state():
-    fam = speed_family("viscoelastic", 0.3)
+@pytest.mark.parametrize("design", SPEED_DESIGNS)
+def test_members_share_the_cycle_boundary_state(design):
+    fam = speed_family(design, 0.3)
     theta, rate = fam.base.start
     assert rate == 0.0
     for s in (1.0, 1.3, fam.sigma_range[1]):
@@ -70,7 +59,26 @@ def test_members_share_the_cycle_boundary_state():
         assert member.start == pytest.approx((theta, 0.0), abs=1e-12)
         end = member.reference(member.period)
         assert end[0] == pytest.approx(theta, abs=1e-9) and end[1] == pytest.approx(0.0, abs=1e-9)
-        assert member.period == pytest.approx(s * fam.base.period, rel=1e-12)
+        assert member.parameters["theta_max"] == fam.base.parameters["theta_max"]
+
+
+def test_a_duration_past_its_bound_stays_there_and_the_hold_closes_the_cycle():
+    fam = speed_family("pdc", 0.3)
+    base = fam.base.parameters
+    cap = EQ8_BOUNDS["T5"][1] / base["T5"]  # the PDC optimum's phase V reaches 1.5 s here
+    assert 1.0 < cap < fam.sigma_range[1]
+    below, above = fam.member(0.99 * cap), fam.member(fam.sigma_range[1])
+    assert below.period == pytest.approx(0.99 * cap * fam.base.period, rel=1e-12)
+    assert below.parameters["T5"] == pytest.approx(0.99 * cap * base["T5"], rel=1e-12)
+    s = fam.sigma_range[1]
+    assert above.parameters["T5"] == EQ8_BOUNDS["T5"][1]
+    assert above.parameters["P3"] == pytest.approx(base["P3"] / s, rel=1e-12)
+    assert above.parameters["T7"] == pytest.approx(s * base["T7"], rel=1e-12)
+    # phase V covers P3 T5 / 2 less than the stretch would: the hold VI (at -P3 / s) adds it back
+    lost = 0.5 * base["P3"] / s * (s * base["T5"] - EQ8_BOUNDS["T5"][1])
+    assert above.period == pytest.approx(
+        s * fam.base.period - (s * base["T5"] - 1.5) + lost / (base["P3"] / s), rel=1e-9
+    )
 
 
 def test_bad_design_or_bound_is_refused():
