@@ -5,6 +5,10 @@
     atomic_write(path, lambda tmp: fig.savefig(tmp))       # a writer that takes a path
     with atomic_path(path) as tmp: ...                     # the same, as a block
 
+and the readers: `read_input` (a profile, a gait, a summary: a regular file with a size cap)
+and `read_table` (a CSV of numbers with a header line, e.g. a trajectory), whose refusals are
+one `ValueError` naming the file, the row and the column.
+
 The content goes to a temporary file in the same folder as `path` (a hidden name that keeps
 `path`'s suffix, so writers that choose the format by the suffix, matplotlib or ffmpeg, see
 the right one), which `os.replace` then renames onto `path`: a reader sees the old file or
@@ -15,17 +19,23 @@ file is removed and `path` is left as it was. The file gets the permissions of a
 
 from __future__ import annotations
 
+import io
 import itertools
 import os
 import stat
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_write", "atomic_path", "temporary_name", "read_input", "INPUT_BYTES"]
+import numpy as np
+
+__all__ = ["atomic_write", "atomic_path", "temporary_name", "read_input", "read_table", "INPUT_BYTES", "TABLE_BYTES"]
 
 #: The largest input file (a profile, a gait, a summary) the package reads [bytes].
 INPUT_BYTES = 64 * 2**20
+#: The largest CSV table (a trajectory) the package reads [bytes]: 10,000 cycles of a run.
+TABLE_BYTES = 4 * 2**30
 
 _serial = itertools.count()
 
@@ -99,3 +109,47 @@ def read_input(path: str | Path, what: str, limit_bytes: int = INPUT_BYTES) -> s
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise ValueError(f"{what} is not UTF-8 text ({e.reason} at byte {e.start})") from None
+
+
+def read_table(path: str | Path, what: str, limit_bytes: int = TABLE_BYTES) -> tuple[list[str], np.ndarray]:
+    """The header and the numbers of a CSV file `path` (comma-separated, one header line,
+    then rows of numbers; blank lines skipped), read as `read_input` reads.
+
+    what: how messages name it, e.g. "'run/trajectory_pdc.csv'".
+
+    Returns:
+        (column names (n,), table (rows, n) float).
+
+    Raises:
+        ValueError: one line naming `what` (never numpy's own text or warnings): as
+            `read_input`, no header, no data rows, a row with another number of fields than
+            the header (its line number), or a field that is not a number (its line and column).
+    """
+    lines = read_input(path, what, limit_bytes).splitlines()
+    header = lines[0].strip().split(",") if lines and lines[0].strip() else []
+    if not header:
+        raise ValueError(f"{what}: no header line (an empty or damaged table)")
+    rows = [(i + 2, line) for i, line in enumerate(lines[1:]) if line.strip()]
+    if not rows:
+        raise ValueError(f"{what}: a header and no rows of numbers (an empty or truncated table)")
+    for number, line in rows:
+        if line.count(",") != len(header) - 1:
+            raise ValueError(
+                f"{what}: line {number} has {line.count(',') + 1} fields, the header {len(header)} "
+                "(a truncated or damaged table)"
+            )
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            table = np.loadtxt(io.StringIO("\n".join(line for _, line in rows)), delimiter=",", ndmin=2)
+    except ValueError:
+        for number, line in rows:  # numpy's message names neither the file nor the column
+            for name, field in zip(header, line.split(",")):
+                try:
+                    float(field)
+                except ValueError:
+                    raise ValueError(
+                        f"{what}: line {number}, column {name!r}: {field.strip()!r} is not a number"
+                    ) from None
+        raise ValueError(f"{what}: not a table of numbers") from None
+    return header, table

@@ -17,7 +17,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-__all__ = ["provenance", "git_commit", "machine"]
+__all__ = ["provenance", "command_name", "git_commit", "machine"]
 
 #: Packages whose versions a run records.
 VERSIONED = ("pd_mujoco", "mujoco", "numpy", "scipy", "numba")
@@ -79,17 +79,36 @@ def _versions() -> dict:
     return out
 
 
+def _entry_point(script: str) -> str:
+    """The installed command of scripts/<script>: "run_cycle.py" -> "pd-run-cycle"."""
+    return "pd-" + script.removesuffix(".py").replace("_", "-")
+
+
+def command_name(prog: str) -> str:
+    """The name the running command was started by, for its usage lines, errors and
+    provenance: `prog` ("run_cycle.py", or with a sub-command "optimize_gait.py check"),
+    its first word replaced by the installed entry point ("pd-run-cycle") when that is
+    what the process runs (`sys.argv[0]`)."""
+    script, _, rest = prog.partition(" ")
+    entry = _entry_point(script)
+    if script.endswith(".py") and sys.argv and Path(sys.argv[0]).name == entry:
+        return f"{entry} {rest}".strip()
+    return prog
+
+
 def provenance(prog: str, argv: list[str] | None = None) -> dict:
     """{"command", "commit", "date", "machine", "versions"} of this run.
 
     Args:
         prog: the script's file name, e.g. "crossval.py"; the command reads
-            "python scripts/<prog> <argv>".
+            "python scripts/<prog> <argv>", or "pd-crossval <argv>" when the installed
+            command runs (`command_name`).
         argv: the script's arguments (None: `sys.argv[1:]`, as `main(argv=None)` reads them).
     """
     argv = sys.argv[1:] if argv is None else [str(a) for a in argv]
+    name = command_name(prog)
     return {
-        "command": shlex.join(["python", f"scripts/{prog}", *argv]),
+        "command": shlex.join([name, *argv] if name != prog else ["python", f"scripts/{prog}", *argv]),
         "commit": git_commit(),
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "machine": machine(),

@@ -105,10 +105,7 @@ def load_run(directory: str | Path, systems: Sequence[str] = SYSTEMS) -> tuple[d
         path = directory / trajectory_file(label)
         if not path.is_file():
             raise ValueError(f"run folder {str(directory)!r} has no {path.name} for run {label!r}")
-        try:
-            traj = Trajectory.from_csv(path, params.for_system(system), system=system)
-        except ValueError as err:  # numpy's messages (a truncated row, ...) do not name the file
-            raise ValueError(str(err) if str(path) in str(err) else f"{str(path)!r}: {err}") from None
+        traj = Trajectory.from_csv(path, params.for_system(system), system=system)  # names the file
         if not (np.all(np.isfinite(traj.theta)) and np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.t))):
             raise ValueError(f"{str(path)!r}: rows with non-finite t, theta or x (a run that diverged?)")
         trajectories[label] = traj

@@ -21,7 +21,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .io import atomic_write
+from .io import atomic_write, read_table
 from .params import Params
 
 __all__ = ["Trajectory", "Divergence", "FIELDS", "CSV_COLUMNS", "State"]
@@ -226,11 +226,10 @@ class Trajectory:
     def from_csv(
         cls, path: str | Path, params: Params, system: str = "viscoelastic", engine: str = "mujoco"
     ) -> Trajectory:
-        """Read a CSV written by `to_csv`; columns it does not know go to `info["columns"]`."""
+        """Read a CSV written by `to_csv`; columns it does not know go to `info["columns"]`.
+        A damaged file is one `ValueError` naming it (`pd_mujoco.io.read_table`)."""
         path = Path(path)
-        with open(path) as f:
-            header = f.readline().strip().split(",")
-        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        header, table = read_table(path, repr(str(path)))
         by_csv = {v: k for k, v in CSV_COLUMNS.items()}
         missing = [c for c in CSV_COLUMNS.values() if c not in header]
         if missing:

@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ..folders import _interrupts, _no_interrupt, _release_all, _written
+from ..provenance import command_name
 
 __all__ = ["run_main", "command", "warn", "progress_bar", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
 
@@ -27,8 +28,9 @@ def _one_line(text) -> str:
 
 
 def warn(prog: str, message: str) -> None:
-    """Print `prog: warning: message` as one line on stderr."""
-    print(f"{prog}: warning: {_one_line(message)}", file=sys.stderr, flush=True)
+    """Print `prog: warning: message` as one line on stderr (`prog` as the command was
+    started: `pd_mujoco.provenance.command_name`)."""
+    print(f"{command_name(prog)}: warning: {_one_line(message)}", file=sys.stderr, flush=True)
 
 
 class _LogLines:
@@ -69,8 +71,11 @@ def run_main(prog: str, main: Callable[[list[str] | None], int], argv: list[str]
     Whatever happens, claimed folders are released and half-written ones removed first.
     SIGTERM is taken like Ctrl-C. An error raised after an interrupt arrived (e.g. ffmpeg,
     which got the same Ctrl-C from the terminal, closed its pipe) counts as the interrupt.
-    A reader that closed stdout early (`... | head -1`) ends the run quietly.
+    A reader that closed stdout early (`... | head -1`) ends the run quietly. Messages name
+    the command as it was started (`pd_mujoco.provenance.command_name`: "pd-run-cycle" for
+    the installed command, `prog` for the script).
     """
+    prog = command_name(prog)
     del _written[:]
     _interrupts[:] = []
     restore = _catch_interrupts()

@@ -20,10 +20,12 @@ from .. import checks
 from ..checks import name_values
 from ..engines.mujoco.model import CONTACT_PRESETS, ContactSettings
 from ..params import Params
+from ..provenance import command_name
 from .exits import EXIT_USAGE
 
 __all__ = [
     "OneLineParser",
+    "DefaultsFormatter",
     "CONTACT_FIELDS",
     "add_name_values",
     "name_values",
@@ -33,13 +35,43 @@ __all__ = [
 ]
 
 
+class DefaultsFormatter(argparse.RawDescriptionHelpFormatter):
+    """Help that keeps the description's line breaks and ends each option's help with its
+    default, "(default: 10)", where the option has one (not None, False, [] or a suppressed
+    default) and the help does not give it already."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "default" in text.lower()
+            or default is None
+            or default is False
+            or default == []
+            or default is argparse.SUPPRESS
+            or action.nargs == 0
+            and not isinstance(default, str)
+            or not action.option_strings
+        ):
+            return text
+        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else str(default)
+        return f"{text} (default: {shown.replace('%', '%%')})".lstrip()
+
+
 #: The `ContactSettings` fields `--contact` may set (and `preset`, which picks the base settings).
 CONTACT_FIELDS = tuple(f.name for f in dataclasses.fields(ContactSettings))
 
 
 class OneLineParser(argparse.ArgumentParser):
     """`argparse.ArgumentParser` that reports a bad flag as one line on stderr, exit status 2
-    (argparse's default prints the whole usage first)."""
+    (argparse's default prints the whole usage first), names the command as it was started
+    (`prog="run_cycle.py"` reads "pd-run-cycle" under the installed command:
+    `pd_mujoco.provenance.command_name`) and shows every option's default in `--help`
+    (`DefaultsFormatter`)."""
+
+    def __init__(self, *args: Any, prog: str | None = None, **kw: Any) -> None:
+        kw.setdefault("formatter_class", DefaultsFormatter)
+        super().__init__(*args, prog=None if prog is None else command_name(prog), **kw)
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")

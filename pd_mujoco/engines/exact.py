@@ -15,7 +15,9 @@ on in the direction of D (through zero velocity, e.g. a reversal). A slip that e
 restarts in one instant is therefore one decision, not a loop; a run of more than
 `_MAX_INSTANT_SWITCHES` zero-length segments in a row (which consistent Coulomb friction
 cannot produce) raises `RuntimeError` rather than spin. `sgn` is never smoothed. With
-mu = 0 there is no friction and no mode to switch.
+mu = 0 there is no friction and no mode to switch. An integration DOP853 cannot carry on (its
+step shrank below the floating-point spacing of t: inputs or a robot that change faster than
+any step resolves) raises `IntegrationFailed`, a `ValueError` naming the time and the reason.
 
 Normal force, SPEC "Friction": `"newtonian"` (default, what MuJoCo computes) or `"paper"`
 (Eq. 4/7 as printed: minus sin(theta) [k (theta - theta_m) + c (theta' - theta_m')] / l).
@@ -51,6 +53,7 @@ __all__ = [
     "dimensionalize",
     "unit_params",
     "NegativeNormalForce",
+    "IntegrationFailed",
     "NORMAL_FORCES",
 ]
 
@@ -71,6 +74,23 @@ class NegativeNormalForce(ValueError):
     def __init__(self, time: float, unit: str = "s"):
         self.time = time
         super().__init__(f"normal force reached zero at t = {time:.12g} {unit}: the base leaves the floor")
+
+
+class IntegrationFailed(ValueError):
+    """DOP853 could not carry the run on (e.g. "Required step size is less than spacing
+    between numbers."): the inputs or the robot change faster than any step can resolve.
+
+    Attributes:
+        time: the instant the integrator stopped [s] (or [tau] in a non-dimensional run).
+    """
+
+    def __init__(self, time: float, unit: str, reason: str):
+        self.time = time
+        super().__init__(
+            f"the exact engine cannot integrate past t = {time:.12g} {unit}: {reason.rstrip('.')} "
+            "(the inputs or the robot change faster than any step resolves; smooth the inputs "
+            "or bring the parameters nearer the paper's)"
+        )
 
 
 # --- the integration -----------------------------------------------------------------------
@@ -145,7 +165,7 @@ def _integrate(eq: Equations, duration, sample_dt, y0, rtol, atol, unit: str):
             max_step=max_step,
         )
         if sol.status == -1:
-            raise RuntimeError(f"reference integration failed at t = {sol.t[-1]!r} {unit}: {sol.message}")
+            raise IntegrationFailed(float(sol.t[-1]), unit, sol.message)
         t_stop = float(sol.t[-1])
         # Samples in [t, t_stop) belong to this segment (the last one also takes t_end).
         last = t_stop >= t_end
@@ -220,8 +240,9 @@ def simulate_reference(
         was zeroed).
 
     Raises:
-        ValueError: a bad argument, naming it; `NegativeNormalForce` if the base would lift.
-        RuntimeError: the integrator failed or the switching did not settle.
+        ValueError: a bad argument, naming it; `NegativeNormalForce` if the base would lift;
+            `IntegrationFailed` if DOP853 cannot carry the run on.
+        RuntimeError: the switching did not settle.
     """
     dt = setup.timestep if sample_dt is None else sample_dt
     common = (setup.params, setup.duration_of(), setup.system, setup.normal_force, dt, rtol, atol, setup.start_of())

@@ -74,7 +74,8 @@ class SuiteEnv(gymnasium.Env):
             `reset(seed=...)` instead.
         environment_kwargs, params, contact: as `suite.load`.
         render_mode: None or "rgb_array".
-        width, height: rendered frame size [px]. camera: the model's camera name.
+        width, height: rendered frame size [px], at most the model's off-screen framebuffer
+            (1920 x 1080; refused at construction). camera: the model's camera name.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / suite.CONTROL_TIMESTEP}
@@ -109,6 +110,12 @@ class SuiteEnv(gymnasium.Env):
         )
         if camera not in [self._env.physics.model.id2name(i, "camera") for i in range(self._env.physics.model.ncam)]:
             raise ValueError(f"unknown camera {camera!r}")
+        frame = self._env.physics.model.vis.global_
+        if width > frame.offwidth or height > frame.offheight:  # render() would fail, in 4 lines
+            raise ValueError(
+                f"width x height = {width} x {height} px exceeds the model's off-screen framebuffer "
+                f"({frame.offwidth} x {frame.offheight} px); render at most that"
+            )
         self.render_mode, self._width, self._height, self._camera = render_mode, width, height, camera
         self.metadata = {**self.metadata, "render_fps": 1.0 / self._env.control_timestep()}
         self.observation_space = spaces.Dict(

@@ -288,7 +288,7 @@ class Excite(_ProgressTask):
         return self.DEFAULT_ANGLE_LIMIT
 
     def initialize_episode(self, physics: Physics) -> None:
-        if physics.joint_gains()[0] == 0.0:
+        if physics.joint_gains()[0] == 0.0:  # a Physics built outside `load`
             raise ValueError("excite needs the viscoelastic system (k > 0); got the PDC (k = 0)")
         super().initialize_episode(physics)
 
@@ -406,8 +406,13 @@ def load(
                 f"control_timestep = {step!r} s exceeds time_limit = {limit!r} s: "
                 "an episode would end after its first step"
             )
-    task = TASKS[task_name](**(task_kwargs or {}))
     params = Params.paper() if params is None else params
+    if task_name == "excite" and (system == "pdc" or params.k == 0.0):  # refused here, not at the first reset
+        raise ValueError(
+            f"task 'excite' drives the joint's motor side, which acts on nothing on {system!r} with k = {params.k!r}"
+            " (the PDC has no spring); use system 'viscoelastic' with k > 0"
+        )
+    task = TASKS[task_name](**(task_kwargs or {}))
     limit = getattr(task, "_limit", None) if isinstance(task, _TorqueTask) else None
     setup = RunSetup(
         params,

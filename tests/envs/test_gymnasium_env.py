@@ -105,6 +105,8 @@ def test_render_gives_frames_of_the_asked_size_and_bad_arguments_are_refused():
         ({"render_mode": "human"}, "render_mode"),
         ({"camera": "nope"}, "camera"),
         ({"width": 0}, "width"),
+        ({"render_mode": "rgb_array", "width": 5000}, "width x height = 5000 x 480 px exceeds"),  # not at render()
+        ({"height": 1081}, "framebuffer"),
         ({"task_kwargs": {"random": 1}}, "seed"),
         ({"system": "rigid"}, "system"),
     ):

@@ -154,8 +154,10 @@ def test_bad_names_raise_value_error():
         suite.load("walk")
     with pytest.raises(ValueError, match="'cart'"):
         suite.load("locomote", system="cart")
-    with pytest.raises(ValueError, match="PDC"):
-        suite.load("excite", system="pdc").reset()
+    with pytest.raises(ValueError, match="PDC"):  # at construction, not at the first reset
+        suite.load("excite", system="pdc")
+    with pytest.raises(ValueError, match="k = 0.0"):
+        suite.load("excite", params=Params.paper().replace(k=0.0))
 
 
 @pytest.mark.parametrize("limit", [float("nan"), -1.0, 0.0, "10", True])
