@@ -29,8 +29,7 @@ from pd_mujoco.cli.exits import command, warn
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.provenance import provenance
-from pd_mujoco.studies.crossval import Crossval
-from pd_mujoco.studies.record import write_summary
+from pd_mujoco.studies.crossval import Crossval, write_folder
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -67,8 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out
     with staged_folder(out) as tmp:
         record = Crossval.of(results, args.periods, args.contact, provenance("crossval.py", argv))
-        write_summary(tmp, record)
-        crossval.plot_crossval(results, tmp / "crossval.png")
+        write_folder(tmp, record, results)
     for r in results:
         s = r.summary
         print(

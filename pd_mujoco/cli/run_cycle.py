@@ -40,12 +40,7 @@ from pathlib import Path
 import matplotlib
 
 from pd_mujoco import Params, checks
-from pd_mujoco.analysis.metrics import (
-    comparison_table,
-    motor_torque_and_speed,
-    relative_improvements,
-    run_metrics,
-)
+from pd_mujoco.analysis.metrics import comparison_table, relative_improvements, run_metrics
 from pd_mujoco.cli.exits import command, progress_bar, warn
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, param_overrides
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
@@ -54,18 +49,16 @@ from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
 from pd_mujoco.engines.mujoco.run import ROW_BYTES, SimulationDiverged
 from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.folders import claim_file, claim_folder, note_written, staged_folder
-from pd_mujoco.io import atomic_write, read_input
+from pd_mujoco.io import read_input
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, SYSTEMS
 from pd_mujoco.provenance import provenance
-from pd_mujoco.runs import save_run
-from pd_mujoco.studies.record import write_summary
-from pd_mujoco.studies.section_v import SectionV
+from pd_mujoco.studies.section_v import SectionV, write_folder
 from pd_mujoco.targets.eq8 import Profile
 from pd_mujoco.targets.gait import Gait, design_system
 from pd_mujoco.targets.records import target_from_dict
 from pd_mujoco.targets.started_gait import StartedGait
-from pd_mujoco.targets.target import MOTOR, PENDULUM
+from pd_mujoco.targets.target import PENDULUM
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
 
@@ -235,41 +228,6 @@ def replay_table(cmp: dict) -> str:
     return "\n".join(lines)
 
 
-def _plot(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
-
-    import matplotlib.pyplot as plt
-
-    colours = {"viscoelastic": "tab:red", "pdc": "tab:blue", "series": "tab:green"}
-    for path, one in ((path_one, True), (path_all, False)):
-        fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
-        for s, tr in trajs.items():
-            keep = tr.t <= profiles[s].period if one else slice(None)
-            t = tr.t[keep]
-            ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
-            ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
-            ax[1].plot(
-                t,
-                profiles[s].velocity(t),
-                "--",
-                color="k",
-                lw=0.8,
-                label=f"{s} motor-angle rate" if profiles[s].drives == MOTOR else f"{s} target",
-            )
-            ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
-            ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
-        for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
-            a.set_ylabel(lab)
-            a.grid(alpha=0.3)
-            a.legend(fontsize=7, loc="best")
-        ax[-1].set_xlabel("t [s]")
-        ax[0].set_title(
-            "closed loop, first cycle (cf. paper Fig. 9)" if one else "closed loop, all cycles (cf. paper Fig. 10)"
-        )
-        fig.tight_layout()
-        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
-        plt.close(fig)
-
-
 @command("run_cycle.py")
 def main(argv: list[str] | None = None) -> int:
     _, args = _parse(argv)
@@ -399,9 +357,7 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     with staged_folder(out) as tmp:
-        save_run(tmp, trajs, profiles)
-        write_summary(tmp, record)
-        _plot(trajs, profiles, tmp / "fig_one_cycle.png", tmp / "fig_cycles.png")
+        write_folder(tmp, record, trajs, profiles)
 
     if video is not None:
         from pd_mujoco.viz.video import write_run_video

@@ -1,5 +1,6 @@
-"""The cross-validation study (`scripts/crossval.py`): its record (`crossval.json`) and its
-results page (crossval.md)."""
+"""The cross-validation study (`scripts/crossval.py`): its record (`crossval.json`), its
+result folder (`write_folder`: the record and crossval.png) and its results page
+(crossval.md)."""
 
 from __future__ import annotations
 
@@ -10,9 +11,9 @@ from typing import Any
 
 from ..analysis import crossval
 from .pages import figure, flags, num, provenance_block, table
-from .record import Record, Run
+from .record import Record, Run, write_summary
 
-__all__ = ["Crossval", "CROSSVAL_COLUMNS", "crossval_row"]
+__all__ = ["Crossval", "CROSSVAL_COLUMNS", "crossval_row", "write_folder"]
 
 CROSSVAL_COLUMNS = [
     "scenario",
@@ -123,3 +124,11 @@ class Crossval(Record):
         lines += table(["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows)
         lines += figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
         return lines
+
+
+def write_folder(folder: Path, record: Crossval, results: list) -> None:
+    """Write the study's files into an existing, empty `folder`: `record` (crossval.json)
+    and crossval.png, the time histories and errors of `results` (`crossval.run_scenario`'s,
+    the runs `record` was made of)."""
+    write_summary(folder, record)
+    crossval.plot_crossval(results, Path(folder) / "crossval.png")

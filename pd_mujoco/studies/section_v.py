@@ -1,6 +1,6 @@
 """The paper's Section V closed loop (`scripts/run_cycle.py`): its record (summary.json of
-a run folder, beside the trajectories of `pd_mujoco.runs`) and its results page
-(section_v.md)."""
+a run folder), its result folder (`write_folder`: the record, the trajectories of
+`pd_mujoco.runs` and the two figures) and its results page (section_v.md)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..analysis.metrics import PAPER_SECTION_V
+from ..analysis.metrics import PAPER_SECTION_V, motor_torque_and_speed
+from ..io import atomic_write
+from ..runs import save_run
+from ..targets.target import MOTOR
 from .pages import figure, num, provenance_block, table
-from .record import Record, Run, optional
+from .record import Record, Run, optional, write_summary
 
-__all__ = ["SectionV", "SECTION_V_ROWS", "section_v_rows", "paper_section_v"]
+__all__ = ["SectionV", "SECTION_V_ROWS", "section_v_rows", "paper_section_v", "write_folder", "plot_cycles"]
 
 
 def paper_section_v() -> dict:
@@ -151,3 +154,49 @@ def _ratios(ours: dict, paper: dict, same: Any) -> list[str]:
         "",
     ]
     return lines
+
+
+def write_folder(folder: Path, record: SectionV, trajs: dict, profiles: dict) -> None:
+    """Write a run's files into an existing, empty `folder`: the trajectories and profiles
+    (`pd_mujoco.runs.save_run`), `record` (summary.json) and the two figures (`plot_cycles`)."""
+    save_run(folder, trajs, profiles)
+    write_summary(folder, record)
+    plot_cycles(trajs, profiles, Path(folder) / "fig_one_cycle.png", Path(folder) / "fig_cycles.png")
+
+
+def plot_cycles(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> None:
+    """fig_one_cycle.png (`path_one`: the first cycle, cf. the paper's Fig. 9) and
+    fig_cycles.png (`path_all`: every cycle, cf. Fig. 10) of the runs `trajs` ({system:
+    `Trajectory`}) of `profiles` ({system: the target it tracked}): theta, theta' beside the
+    target's rate, x and the motor torque against t."""
+    import matplotlib.pyplot as plt
+
+    colours = {"viscoelastic": "tab:red", "pdc": "tab:blue", "series": "tab:green"}
+    for path, one in ((path_one, True), (path_all, False)):
+        fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+        for s, tr in trajs.items():
+            keep = tr.t <= profiles[s].period if one else slice(None)
+            t = tr.t[keep]
+            ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
+            ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
+            ax[1].plot(
+                t,
+                profiles[s].velocity(t),
+                "--",
+                color="k",
+                lw=0.8,
+                label=f"{s} motor-angle rate" if profiles[s].drives == MOTOR else f"{s} target",
+            )
+            ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
+            ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
+        for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
+            a.set_ylabel(lab)
+            a.grid(alpha=0.3)
+            a.legend(fontsize=7, loc="best")
+        ax[-1].set_xlabel("t [s]")
+        ax[0].set_title(
+            "closed loop, first cycle (cf. paper Fig. 9)" if one else "closed loop, all cycles (cf. paper Fig. 10)"
+        )
+        fig.tight_layout()
+        atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
+        plt.close(fig)
