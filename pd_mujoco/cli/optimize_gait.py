@@ -312,7 +312,7 @@ def check_main(argv: list[str]) -> int:
 
 def library_main(argv: list[str]) -> int:
     """`optimize_gait.py library --out FOLDER RUN...`: the gait library from saved studies."""
-    from pd_mujoco.design.library import build_library
+    from pd_mujoco.studies.gaits.library import build_library
 
     ap = OneLineParser(prog="optimize_gait.py library", description="the gait library from saved study folders")
     ap.add_argument("runs", type=Path, nargs="+", help="optimize_gait.py result folders")

@@ -10,9 +10,9 @@ polishes the study's answer instead of searching for its family again. A library
 other rules is still a start near its family: each start is slowed or shrunk until it is
 feasible (`FIT_SCALINGS`).
 
-`optimize_gait.py library --out gaits RUN...` (`build_library`) writes it from saved study
-folders, the faster of the runs (seeds) for each design, bound and objective; the files
-name them: gait_<design>_<bound>Nm_<objective>.json.
+`optimize_gait.py library --out gaits RUN...` (`pd_mujoco.studies.gaits.library`) writes it
+from saved study folders, the faster of the runs (seeds) for each design, bound and
+objective; the files name them: gait_<design>_<bound>Nm_<objective>.json.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from ..assets import gaits_dir
 from ..targets.curves import scaled_vector
 from ..targets.gait import Gait
 
-__all__ = ["LibraryGait", "library", "library_starts", "library_file_name", "build_library", "FIT_SCALINGS"]
+__all__ = ["LibraryGait", "library", "library_starts", "library_file_name", "FIT_SCALINGS"]
 
 
 @dataclass(frozen=True)
@@ -116,40 +116,3 @@ def library_starts(problem, entries: list[LibraryGait] | None = None) -> list[tu
             moved = "" if scale == 1.0 else f", time x {scale:.3g}"
             out.append((f"library {objective} {e.torque_limit_Nm:g} N m{moved}{fit}", z))
     return out
-
-
-def build_library(runs: list[Path], out: Path) -> list[Path]:
-    """Write the library into the folder `out` from saved study folders (`optimize_gait.py`
-    result folders: summary.json and the gait files): for each design, bound and objective
-    ("settled", "from-rest", or "robust" for a robust run), the faster answer of the runs
-    that share it (two seeds: the study's answer), with the study's provenance and
-    settings. Returns the files written."""
-    from ..io import atomic_write
-
-    best: dict[tuple, tuple] = {}
-    for run in runs:
-        s = json.loads((Path(run) / "summary.json").read_text())
-        if s.get("kind") != "gait_study":
-            raise ValueError(f"{str(run)!r} is not a gait study folder (summary.json kind {s.get('kind')!r})")
-        st = s["settings"]
-        objective = "robust" if st.get("robust") else st["objective"]
-        for design, v in s["designs"].items():
-            for lv in v["levels"]:
-                b = lv["best"]
-                if b is None:
-                    continue
-                key = (design, float(lv["torque_limit_Nm"]), objective)
-                if key not in best or b["objective_speed_m_per_s"] > best[key][0]:
-                    best[key] = (b["objective_speed_m_per_s"], Path(run) / b["gait_file"], s.get("provenance"), st)
-    written = []
-    for (design, bound, objective), (_, path, prov, st) in sorted(best.items()):
-        d = json.loads(path.read_text())
-        d["provenance"] = {
-            **(prov or {}),
-            "study": {k: st.get(k) for k in ("objective", "seed", "robust", "budget_per_answer", "bounds_Nm")},
-            "source": f"{path.parent.name}/{path.name}",
-        }
-        target = Path(out) / library_file_name(design, bound, objective)
-        atomic_write(target, json.dumps(d, indent=2, allow_nan=False) + "\n")
-        written.append(target)
-    return written
