@@ -65,6 +65,7 @@ from typing import cast
 import mujoco
 
 from . import checks
+from .control_compiled import law_vector, simulate_tracking, target_tables
 from .engines.mujoco.model import ContactSettings, Robot
 from .engines.mujoco.run import Controller, simulate_mujoco
 from .engines.setup import RUN_ENGINES, RunSetup
@@ -232,6 +233,7 @@ def run_cycles(
     damping_ratio: float = 1.0,
     model: mujoco.MjModel | None = None,
     on_step: Callable[[int, int], None] | None = None,
+    compiled: bool = True,
 ) -> Trajectory:
     """Run `setup.cycles` periods of `profile` (or `setup.duration` seconds) from
     `setup.start_of(profile)`: by default the start of its curve, the base at rest (a
@@ -257,7 +259,12 @@ def run_cycles(
         natural_frequency, damping_ratio: the law's gains (see `TrackingLaw`).
         model: the MuJoCo model to run; `setup.model()` if None.
         on_step: progress callback (done, total) in steps (the exact engine counts a
-            timestep of simulated time as a step, and may report a step more than once).
+            timestep of simulated time as a step, and may report a step more than once;
+            the compiled loop reports every `compiled_loop.CHUNK_STEPS` steps).
+        compiled: on MuJoCo, track with the compiled law and loop
+            (`pd_mujoco.control_compiled`: the same trajectory to 1e-12, no Python call per
+            step) where the target has compiled tables (a `Profile`, `Gait` or
+            `StartedGait`); False: the Python `TrackingLaw` and `simulate_mujoco`'s loop.
 
     Returns:
         The `Trajectory`, with info["profile"] = profile.to_dict().
@@ -292,7 +299,22 @@ def run_cycles(
             traj = simulate_mujoco(run, inputs=inputs, model=model, on_step=on_step)
         else:
             assert law is not None
-            traj = simulate_mujoco(run, controller=MujocoTracking(law), model=model, on_step=on_step)
+            controller = MujocoTracking(law)
+            tables = target_tables(profile) if compiled else None
+            if tables is None:
+                traj = simulate_mujoco(run, controller=controller, model=model, on_step=on_step)
+            else:
+                vector = law_vector(
+                    law.params, law.kp, law.kd, law.hold, law.torque_limit_Nm, law.motor, controller.slip_speed
+                )
+                traj = simulate_tracking(
+                    run,
+                    vector,
+                    *tables,
+                    model=model,
+                    on_step=on_step,
+                    reference=lambda: simulate_mujoco(run, controller=controller, model=model, on_step=on_step),
+                )
     else:
         from .engines.exact import simulate_reference
 

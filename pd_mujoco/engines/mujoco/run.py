@@ -44,12 +44,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "simulate_mujoco",
+    "prepared_run",
     "step_times",
     "Inputs",
     "Controller",
     "SimulationDiverged",
     "ROW_BYTES",
     "capture_mujoco_warnings",
+    "divergence_of",
 ]
 
 #: Open-loop inputs: t [s] -> (u [N m], theta_m [rad], theta_m_dot [rad/s]).
@@ -103,7 +105,7 @@ def capture_mujoco_warnings() -> Iterator[list[str]]:
         mujoco.set_mju_user_warning(previous)
 
 
-def _divergence(model: mujoco.MjModel, data: mujoco.MjData, time: float, caught: list[str]) -> Divergence:
+def divergence_of(model: mujoco.MjModel, data: mujoco.MjData, time: float, caught: list[str]) -> Divergence:
     """What the warnings MuJoCo just gave are about, in words."""
     for warning, column in _BAD_STATE.items():
         stat = data.warning[warning]
@@ -135,6 +137,30 @@ def step_times(first_step: int, nsteps: int, timestep: float) -> np.ndarray:
     """(nsteps,) times [s] at which to sample open-loop inputs for steps first_step, ...:
     the midpoints (k + 1/2) timestep (see the module docstring)."""
     return (first_step + np.arange(nsteps) + 0.5) * timestep
+
+
+def prepared_run(
+    setup: RunSetup, model: mujoco.MjModel | None, record_every: int, on_divergence: str
+) -> tuple[mujoco.MjModel, int, Robot, np.ndarray]:
+    """What a run of `setup` starts from (`simulate_mujoco`'s arguments checked): (the model,
+    `setup.model()` if None; the number of steps; a `Robot` reset to `setup.start_of()`; the
+    zeroed (n, 11) record, after checking that it fits in the memory available)."""
+    duration = setup.duration_of()
+    theta0, theta_dot0, x0, x_dot0 = setup.start_of()
+    checks.integer(record_every=record_every, minimum=1)
+    checks.one_of(("raise", "stop"), on_divergence=on_divergence)
+    model = setup.model() if model is None else model
+    dt = model.opt.timestep
+    nsteps = int(round(duration / dt))
+    nrec = nsteps // record_every + 1
+    checks.check_memory(
+        nrec * ROW_BYTES,
+        f"a {duration:g} s MuJoCo run recording {nrec:.4g} rows ({dt:g} s steps)",
+        "shorten it or keep fewer rows (record_every)",
+    )
+    robot = Robot(model)
+    robot.reset(theta=theta0, theta_dot=theta_dot0, x=x0, x_dot=x_dot0)
+    return model, nsteps, robot, np.zeros((nrec, 11))
 
 
 def simulate_mujoco(
@@ -172,25 +198,11 @@ def simulate_mujoco(
         ValueError: bad arguments, bad inputs, or a record too big for the memory available.
         SimulationDiverged: the run diverged (with on_divergence="raise").
     """
-    duration = setup.duration_of()
-    theta0, theta_dot0, x0, x_dot0 = setup.start_of()
-    checks.integer(record_every=record_every, minimum=1)
-    checks.one_of(("raise", "stop"), on_divergence=on_divergence)
     if inputs is not None and not callable(inputs):
         raise ValueError(f"inputs must be a callable t -> (u, theta_m, theta_m_dot) or None, got {inputs!r}")
-    model = setup.model() if model is None else model
+    model, nsteps, robot, rec = prepared_run(setup, model, record_every, on_divergence)
     dt = model.opt.timestep
-    nsteps = int(round(duration / dt))
-    nrec = nsteps // record_every + 1
-    checks.check_memory(
-        nrec * ROW_BYTES,
-        f"a {duration:g} s MuJoCo run recording {nrec:.4g} rows ({dt:g} s steps)",
-        "shorten it or keep fewer rows (record_every)",
-    )
-    robot = Robot(model)
-    robot.reset(theta=theta0, theta_dot=theta_dot0, x=x0, x_dot=x_dot0)
     data = robot.data
-    rec = np.zeros((nrec, 11))
     zero = (0.0, 0.0, 0.0)
     half_step = 0.5 * dt
     r = 0
@@ -221,7 +233,7 @@ def simulate_mujoco(
             if i < nsteps:
                 mujoco.mj_step(model, data)
             if caught:  # MuJoCo found a bad state or control at t (and reset the data)
-                divergence = _divergence(model, data, t, caught)
+                divergence = divergence_of(model, data, t, caught)
                 r = int(np.searchsorted(rec[:r, 0], t))  # keep the rows before t
                 break
             if on_step is not None:
