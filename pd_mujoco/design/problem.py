@@ -153,15 +153,14 @@ def check_bound(params: Params, design: str, torque_limit_Nm: float) -> float:
 
 
 @dataclass(frozen=True)
-class GaitProblem:
-    """Maximise one speed of one design's gait under a motor whose stall torque is the bound.
+class ProblemSpec:
+    """What every problem of a study shares: all of `GaitProblem` but the design and the
+    torque bound. `build` is where a study, the check command and the warm-up put a
+    `GaitProblem` together.
 
     Attributes:
         params: the robot (SI).
-        design: "pdc", "viscoelastic" or "series".
         family: "eq8" or "spline".
-        torque_limit_Nm: the motor's stall torque [N m], the bound on |motor torque| at
-            zero speed, from rest on.
         knots: spline knots K (spline family).
         max_motor_speed: a servo's box on the motor's |angular speed| [rad/s], or None.
         max_motor_accel: a servo's box on the motor's |angular acceleration| [rad/s^2], or None.
@@ -177,9 +176,7 @@ class GaitProblem:
     """
 
     params: Params
-    design: str
     family: str = "eq8"
-    torque_limit_Nm: float = 0.45
     knots: int = DEFAULT_KNOTS
     max_motor_speed: float | None = None
     max_motor_accel: float | None = None
@@ -191,13 +188,10 @@ class GaitProblem:
     rules: str = "margin"
     grid: int = DEFAULT_GRID
     steps: int = DEFAULT_STEPS
-    lower: np.ndarray = field(init=False, repr=False, compare=False)
-    upper: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        check_kind(self.design, self.family)
+        object.__setattr__(self, "robust_set", tuple(self.robust_set))
         checks.integer(knots=self.knots, minimum=4, maximum=64)
-        check_bound(self.params, self.design, self.torque_limit_Nm)
         if self.max_motor_speed is not None:
             checks.positive(max_motor_speed=self.max_motor_speed)
         if self.max_motor_accel is not None:
@@ -210,6 +204,34 @@ class GaitProblem:
         checks.one_of(RULES, rules=self.rules)
         checks.one_of(OBJECTIVES, objective=self.objective)
         checks.integer(cycles=self.cycles, minimum=1, maximum=OPT_MAX_CYCLES)
+
+    def build(self, design: str, torque_limit_Nm: float) -> GaitProblem:
+        """The problem of `design` under the bound `torque_limit_Nm` [N m] (validated there:
+        ValueError naming the bad setting)."""
+        shared = {f.name: getattr(self, f.name) for f in fields(ProblemSpec)}
+        return GaitProblem(design=design, torque_limit_Nm=torque_limit_Nm, **shared)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GaitProblem(ProblemSpec):
+    """Maximise one speed of one design's gait under a motor whose stall torque is the bound:
+    a `ProblemSpec` (its fields mean the same here) for one design and bound.
+
+    Attributes:
+        design: "pdc", "viscoelastic" or "series".
+        torque_limit_Nm: the motor's stall torque [N m], the bound on |motor torque| at
+            zero speed, from rest on.
+    """
+
+    design: str
+    torque_limit_Nm: float = 0.45
+    lower: np.ndarray = field(init=False, repr=False, compare=False)
+    upper: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        super().__post_init__()
+        check_kind(self.design, self.family)
+        check_bound(self.params, self.design, self.torque_limit_Nm)
         if self.family == "eq8":
             lo, hi = zip(*(EQ8_BOUNDS[n] for n in EQ8_FIELDS))
         else:
@@ -345,33 +367,3 @@ class GaitProblem:
                     speed = min(speed, self.objective_speed(rm))
         fitness = -speed if g.feasible else 1.0 + g.violation
         return Assessment(float(fitness), g.feasible, g.violation, g, float(speed), self._relaxed(r, accel), r)
-
-
-@dataclass(frozen=True)
-class ProblemSpec:
-    """What every problem of a study shares: all of `GaitProblem` but the design and the
-    torque bound (the fields mean what `GaitProblem`'s do). `build` is where a study, the
-    check command and the warm-up put a `GaitProblem` together."""
-
-    params: Params
-    family: str = "eq8"
-    knots: int = DEFAULT_KNOTS
-    max_motor_speed: float | None = None
-    max_motor_accel: float | None = None
-    objective: str = "settled"
-    cycles: int = FROM_REST_CYCLES
-    robust: bool = False
-    motor: Motor = Motor()
-    robust_set: tuple = ROBUSTNESS_SET
-    rules: str = "margin"
-    grid: int = DEFAULT_GRID
-    steps: int = DEFAULT_STEPS
-
-    def __post_init__(self):
-        object.__setattr__(self, "robust_set", tuple(self.robust_set))
-
-    def build(self, design: str, torque_limit_Nm: float) -> GaitProblem:
-        """The problem of `design` under the bound `torque_limit_Nm` [N m] (validated there:
-        ValueError naming the bad setting)."""
-        shared = {f.name: getattr(self, f.name) for f in fields(self)}
-        return GaitProblem(design=design, torque_limit_Nm=torque_limit_Nm, **shared)

@@ -43,7 +43,7 @@ def test_a_bound_that_is_not_a_positive_number_is_refused_everywhere(bad):
     for make in (
         lambda: RunSetup(P, torque_limit_Nm=bad),
         lambda: build_model(P, torque_limit_Nm=bad),
-        lambda: GaitProblem(P, "pdc", torque_limit_Nm=bad),
+        lambda: GaitProblem(P, design="pdc", torque_limit_Nm=bad),
         lambda: suite.Locomote(torque_limit_Nm=bad),
     ):
         with pytest.raises(ValueError, match=r"^torque_limit_Nm must be"):

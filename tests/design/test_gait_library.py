@@ -43,7 +43,12 @@ def test_a_1e9_nudge_keeps_every_optimums_verdict_and_speed(entry):
     (feasible, under the study's rules on every robustness member) and speeds within 1e-6."""
     g = entry.gait
     p = GaitProblem(
-        P, g.design, g.family, entry.torque_limit_Nm, motor=_motor(entry), robust=entry.objective == "robust"
+        P,
+        design=g.design,
+        family=g.family,
+        torque_limit_Nm=entry.torque_limit_Nm,
+        motor=_motor(entry),
+        robust=entry.objective == "robust",
     )
     x = g.vector()
     a0 = p.assess(p.encode(x))
@@ -70,7 +75,7 @@ def test_the_045_optimum_replays_in_mujoco_within_the_bound_at_every_member(desi
     (entry,) = [
         e for e in LIBRARY if e.gait.design == design and e.objective == "settled" and e.torque_limit_Nm == 0.45
     ]
-    p = GaitProblem(P, design, torque_limit_Nm=0.45, motor=_motor(entry))
+    p = GaitProblem(P, design=design, torque_limit_Nm=0.45, motor=_motor(entry))
     for member in ROBUSTNESS_SET:
         pm = member_params(P, member)
         result = p.evaluate(entry.gait.table, pm)

@@ -57,7 +57,9 @@ def test_optimum_beats_the_default_and_keeps_the_bounds_from_rest(design):
     bound = 0.45  # the default profile (peak 0.18 / 0.38 N m) satisfies it
     default = evaluate(Gait.default(design), P, motor=Motor())
     assert _robustly_feasible(Gait.default(design), bound)
-    rep = maximize_speed(GaitProblem(P, design, "eq8", bound), budget=120, seed=3, periods=(0.9,))
+    rep = maximize_speed(
+        GaitProblem(P, design=design, family="eq8", torque_limit_Nm=bound), budget=120, seed=3, periods=(0.9,)
+    )
     assert rep.evaluations <= 120 and len(rep.searches) == 2
     assert rep.result.speed_m_per_s >= default.speed_m_per_s
     again = evaluate(rep.gait, P, motor=Motor(), max_cycles=60)  # the reported gait, evaluated afresh
@@ -72,7 +74,7 @@ def test_converged_needs_agreement_from_different_starts():
     """Two searches that started from the same vector are one piece of evidence, not two."""
     from pd_mujoco.design.optimize import Search, combine
 
-    problem = GaitProblem(P, "viscoelastic", torque_limit_Nm=0.45)
+    problem = GaitProblem(P, design="viscoelastic", torque_limit_Nm=0.45)
     z, other = problem.start(), np.full(problem.dimension, 0.5)
     mark = problem.assess(z)
     assert mark.feasible
@@ -91,26 +93,26 @@ def test_objectives_and_robustness():
     """from-rest maximises the first cycles' mean; robust the worst speed over the
     robustness set (the nominal floor and body and every member)."""
     gait = Gait.default("viscoelastic")
-    z = GaitProblem(P, "viscoelastic").encode(gait.vector())
-    settled = GaitProblem(P, "viscoelastic", objective="settled").assess(z)
-    rest = GaitProblem(P, "viscoelastic", objective="from-rest", cycles=3).assess(z)
+    z = GaitProblem(P, design="viscoelastic").encode(gait.vector())
+    settled = GaitProblem(P, design="viscoelastic", objective="settled").assess(z)
+    rest = GaitProblem(P, design="viscoelastic", objective="from-rest", cycles=3).assess(z)
     assert settled.speed == settled.result.speed_m_per_s
     assert rest.speed == pytest.approx(sum(rest.result.cycle_distances_m[:3]) / (3 * gait.period), rel=1e-12)
-    robust = GaitProblem(P, "viscoelastic", robust=True).assess(z)
+    robust = GaitProblem(P, design="viscoelastic", robust=True).assess(z)
     speeds = [
         evaluate(gait, pm, motor=Motor()).speed_m_per_s for pm in [P] + [member_params(P, m) for m in ROBUSTNESS_SET]
     ]
     assert robust.feasible and robust.speed == pytest.approx(min(speeds), rel=1e-12)
     with pytest.raises(ValueError, match="objective"):
-        GaitProblem(P, "pdc", objective="fastest")
+        GaitProblem(P, design="pdc", objective="fastest")
     # the relaxed rules judge the settled cycle only: the same verdict as the margin rules'
     # relaxed flag
-    relaxed = GaitProblem(P, "viscoelastic", rules="relaxed").assess(z)
+    relaxed = GaitProblem(P, design="viscoelastic", rules="relaxed").assess(z)
     assert relaxed.feasible == settled.relaxed_feasible
 
 
 def test_acceleration_limit_and_box_limits_reported():
-    problem = GaitProblem(P, "pdc", max_motor_accel=1.0)  # far below any swing's
+    problem = GaitProblem(P, design="pdc", max_motor_accel=1.0)  # far below any swing's
     a = problem.assess(problem.start())
     assert not a.feasible and a.constraints.motor_accel > 0
     z = problem.start().copy()
@@ -122,7 +124,7 @@ def test_acceleration_limit_and_box_limits_reported():
 def test_same_seed_same_result_whatever_the_workers():
     from pd_mujoco.executor import dask_client
 
-    problem = GaitProblem(P, "pdc", "eq8", 0.45)
+    problem = GaitProblem(P, design="pdc", family="eq8", torque_limit_Nm=0.45)
     kw = dict(budget=150, periods=(0.9, 2.0))  # enough that a search moves off its start
     a = maximize_speed(problem, seed=7, **kw)
     Z = np.random.default_rng(3).random((11, problem.dimension))
@@ -138,7 +140,9 @@ def test_same_seed_same_result_whatever_the_workers():
 
 
 def test_front_is_feasible_and_non_dominated():
-    front = speed_cot_front(GaitProblem(P, "pdc", "eq8", 0.4, robust_set=()), budget=60, pop_size=20, seed=0)
+    front = speed_cot_front(
+        GaitProblem(P, design="pdc", torque_limit_Nm=0.4, robust_set=()), budget=60, pop_size=20, seed=0
+    )
     assert front
     speeds = [r.speed_m_per_s for _, r in front]
     assert speeds == sorted(speeds, reverse=True)
@@ -253,7 +257,7 @@ def test_replay_from_rest_follows_the_claimed_cycles(tmp_path):
     from pd_mujoco.design.study import Level
     from pd_mujoco.studies.gaits.files import claims
 
-    problem = GaitProblem(P, "viscoelastic", torque_limit_Nm=0.45)
+    problem = GaitProblem(P, design="viscoelastic", torque_limit_Nm=0.45)
     rep = combine(problem, run_searches(search_jobs(problem, 2, 0, periods=())))
     path = tmp_path / "g.json"
     rep.gait.save(path, claimed=claims(Level(problem, rep)))

@@ -153,8 +153,8 @@ def test_robustness_set_decides_feasibility():
     assert peak_heavy > peak_nominal
     bound = 0.5 * (peak_nominal + peak_heavy)
     free = Motor.unlimited()
-    alone = GaitProblem(P, "pdc", torque_limit_Nm=bound, motor=free, robust_set=())
-    robust = GaitProblem(P, "pdc", torque_limit_Nm=bound, motor=free, robust_set=(("M", 1.2),))
+    alone = GaitProblem(P, design="pdc", torque_limit_Nm=bound, motor=free, robust_set=())
+    robust = GaitProblem(P, design="pdc", torque_limit_Nm=bound, motor=free, robust_set=(("M", 1.2),))
     z = alone.encode(g.vector())
     assert alone.assess(z).feasible and not robust.assess(z).feasible
     assert robust.assess(z).constraints.torque == pytest.approx(peak_heavy / bound - 1)
@@ -164,7 +164,7 @@ def test_verdicts_and_speeds_are_continuous_under_a_1e9_nudge():
     rng = np.random.default_rng(3)
     for design in ("pdc", "viscoelastic", "series"):
         g = _gait(design) if design != "series" else Gait.default("series")
-        p = GaitProblem(P, design, torque_limit_Nm=0.6, motor=Motor())
+        p = GaitProblem(P, design=design, torque_limit_Nm=0.6, motor=Motor())
         x = g.vector()
         a0 = p.assess(p.encode(x))
         for _ in range(5 if design == "series" else 15):

@@ -70,7 +70,7 @@ def test_a_different_root_seed_draws_other_seeds_and_the_same_root_the_same():
 
 
 def test_same_seed_same_jobs():
-    problem = GaitProblem(P, "pdc", "eq8", 0.45)
+    problem = GaitProblem(P, design="pdc", family="eq8", torque_limit_Nm=0.45)
     first = search_jobs(problem, 40, 5, periods=(0.9,), starts=[("extra", problem.start())])
     assert first == search_jobs(problem, 40, 5, periods=(0.9,), starts=[("extra", problem.start())])
     assert [j.label for j in first][::2] == ["default", "extra"]
@@ -81,7 +81,7 @@ def test_same_seed_same_jobs():
 
 
 def test_stage_jobs_pair_each_start_with_its_seed_and_origin():
-    problem = GaitProblem(P, "viscoelastic", "eq8", 0.3)
+    problem = GaitProblem(P, design="viscoelastic", family="eq8", torque_limit_Nm=0.3)
     z = problem.start()
     jobs = stage_jobs(problem, 0, Stage.REFINE, [("a", z), ("b", 2 * z)], 30, round=1, origins=["x", None])
     assert [j.seed for j in jobs] == list(stage_seeds(0, "viscoelastic", 0.3, Stage.REFINE, 2, 1))
@@ -93,7 +93,7 @@ def test_stage_jobs_pair_each_start_with_its_seed_and_origin():
 
 
 def test_bad_jobs_and_seeds_are_refused_by_name():
-    problem = GaitProblem(P, "pdc")
+    problem = GaitProblem(P, design="pdc")
     with pytest.raises(ValueError, match="z0 of search 'short' has shape"):
         SearchJob(problem, "short", (0.5,), 10, 1)
     with pytest.raises(ValueError, match="seed"):
@@ -115,7 +115,7 @@ def test_constraint_names_round_trip():
     assert g.violation == pytest.approx(sum(v for v in values if v > 0))
     assert g.worst(Constraints(*values[::-1])) == Constraints(*np.maximum(values, values[::-1]))
     # an assessment's values by name are those of the batch rows' constraint columns, in order
-    problem = GaitProblem(P, "pdc", torque_limit_Nm=0.3, motor=Motor.unlimited(), robust_set=())
+    problem = GaitProblem(P, design="pdc", torque_limit_Nm=0.3, motor=Motor.unlimited(), robust_set=())
     z = problem.start()
     a = problem.assess(z)
     assert list(Evaluations(problem)([z])[0, MARK_CONSTRAINTS]) == list(a.constraints)
@@ -130,7 +130,14 @@ def test_problem_spec_is_every_setting_of_a_problem_but_its_design_and_bound():
     spec = ProblemSpec(P, "spline", knots=6, objective="from-rest", cycles=4, robust_set=[("mu", 0.9)])
     built = spec.build("series", 0.4)
     assert built == GaitProblem(
-        P, "series", "spline", 0.4, knots=6, objective="from-rest", cycles=4, robust_set=(("mu", 0.9),)
+        P,
+        design="series",
+        family="spline",
+        torque_limit_Nm=0.4,
+        knots=6,
+        objective="from-rest",
+        cycles=4,
+        robust_set=(("mu", 0.9),),
     )
     with pytest.raises(ValueError, match="torque_limit_Nm"):
         spec.build("series", -1.0)
