@@ -176,7 +176,7 @@ def _tracking_chunk(m, d, integrator, i0, i1, nsteps, every, rec, r, *views_and_
         ctrl[_UM] = 0.0
         ctrl[_UMR] = 0.0
         if i < nsteps:
-            step_start(m, d)
+            step_start(m, d, integrator)
         else:
             forward(m, d)
         if warnings_given(warning) != base:

@@ -10,7 +10,8 @@ such a loop needs from MuJoCo:
   numba with the model's and data's addresses (`MjModel._address`, `MjData._address`);
   `step_start` and `step_finish` are `mj_step` cut in two around the record: `mj_checkPos`,
   `mj_checkVel`, `mj_forward`, `mj_checkAcc`, then the model's integrator (`mj_Euler`,
-  `mj_RungeKutta`, `mj_implicit`), which is what `mj_step` runs. Its one forward pass
+  `mj_RungeKutta`, `mj_implicit`), which is what `mj_step` runs (another integrator:
+  `mj_forward`, then the whole `mj_step`, as `simulate_mujoco`). Its one forward pass
   serves the record as well, so a recorded compiled step costs one `mj_step` where the
   Python loop spends an `mj_forward` more; the states are bit for bit those of
   `mj_forward` + `mj_step` (tests/engines/test_compiled_loop.py);
@@ -67,30 +68,40 @@ _forward = types.ExternalFunction("mj_forward", _mm)
 _euler = types.ExternalFunction("mj_Euler", _mm)
 _implicit = types.ExternalFunction("mj_implicit", _mm)
 _runge_kutta = types.ExternalFunction("mj_RungeKutta", types.void(types.intp, types.intp, types.intc))
+_step = types.ExternalFunction("mj_step", _mm)
 _EULER, _RK4 = int(mujoco.mjtIntegrator.mjINT_EULER), int(mujoco.mjtIntegrator.mjINT_RK4)
+#: The integrators whose step `step_start` + `step_finish` split around the record.
+_SPLIT = (_EULER, _RK4, int(mujoco.mjtIntegrator.mjINT_IMPLICIT), int(mujoco.mjtIntegrator.mjINT_IMPLICITFAST))
 _THETA, _X, _VX, _VZ, _VTHETA = Robot.QPOS_THETA, Robot.QPOS_X, Robot.QVEL_X, Robot.QVEL_Z, Robot.QVEL_THETA
 _U, _UM, _UMR, _STICK_RATIO = Robot.CTRL_TORQUE, Robot.CTRL_MOTOR_ANGLE, Robot.CTRL_MOTOR_RATE, Robot.STICK_RATIO
 
 
 @njit(cache=True)
-def step_start(m, d):
+def step_start(m, d, integrator):
     """`mj_step`'s checks and forward pass at the current state and controls (m, d: the
-    model's and data's addresses)."""
-    _check_pos(m, d)
-    _check_vel(m, d)
-    _forward(m, d)
-    _check_acc(m, d)
+    model's and data's addresses; integrator: `model.opt.integrator`). For an integrator
+    other than Euler, RK4, implicit and implicitfast only the forward pass (for the record):
+    `step_finish` then takes the whole `mj_step`."""
+    if integrator in _SPLIT:
+        _check_pos(m, d)
+        _check_vel(m, d)
+        _forward(m, d)
+        _check_acc(m, d)
+    else:
+        _forward(m, d)
 
 
 @njit(cache=True)
 def step_finish(m, d, integrator):
-    """`mj_step`'s integration after `step_start` (integrator: `model.opt.integrator`)."""
+    """`mj_step`'s integration after `step_start`."""
     if integrator == _RK4:
         _runge_kutta(m, d, 4)
     elif integrator == _EULER:
         _euler(m, d)
-    else:  # implicit and implicitfast
+    elif integrator in _SPLIT:  # implicit and implicitfast
         _implicit(m, d)
+    else:
+        _step(m, d)
 
 
 @njit(cache=True)
