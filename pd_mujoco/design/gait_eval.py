@@ -74,27 +74,10 @@ from ..motor import Motor
 from ..params import Params
 from ..targets.curves import TABLE_PERIOD, curve_point
 from ..targets.gait import Gait, design_params
+from . import cycles as C
 from .cycles import (
-    _F_MAX_TH,
-    _F_MIN_N,
-    _F_PEAK_SPEED,
-    _F_PEAK_U,
-    _F_SLEW,
-    _F_STALL,
     _NF,
     _NR,
-    _R_BACK,
-    _R_DIST,
-    _R_ENERGY,
-    _R_MAX_TH,
-    _R_MIN_N,
-    _R_MIN_V,
-    _R_PEAK_SPEED,
-    _R_PEAK_U,
-    _R_POSWORK,
-    _R_SENS,
-    _R_STICK,
-    _R_SWITCHES,
     HIST_DIST,
     HIST_PEAK_U,
     MAX_CYCLES,
@@ -298,12 +281,12 @@ def _result(res, ext, hist, period, start, run, weight, multipliers, errors, fro
     the run, hist (>= cycles run, 2) of its cycles, run = (cycles run, fixed point found),
     errors (cycles run + 1, c) the approach's distances from the fixed point."""
     cycles, converged = run
-    d = float(res[_R_DIST])
-    e = float(res[_R_ENERGY])
+    d = float(res[C._R_DIST])
+    e = float(res[C._R_ENERGY])
     k = int(from_rest_cycles)
     ran = min(int(cycles), k)
     dist = [float(v) for v in hist[:ran, HIST_DIST]] + [d] * (k - ran)
-    peaks = [float(v) for v in hist[:ran, HIST_PEAK_U]] + [float(res[_R_PEAK_U])] * (k - ran)
+    peaks = [float(v) for v in hist[:ran, HIST_PEAK_U]] + [float(res[C._R_PEAK_U])] * (k - ran)
     covered = math.fsum(dist)
     contraction = observed_contraction(errors) if converged else math.inf
     spectral = float(multipliers[1])
@@ -311,17 +294,17 @@ def _result(res, ext, hist, period, start, run, weight, multipliers, errors, fro
         speed_m_per_s=d / period,
         distance_per_cycle_m=d,
         period_s=period,
-        peak_torque_Nm=float(res[_R_PEAK_U]),
+        peak_torque_Nm=float(res[C._R_PEAK_U]),
         energy_per_cycle_J=e,
-        positive_work_J=float(res[_R_POSWORK]),
+        positive_work_J=float(res[C._R_POSWORK]),
         cost_of_transport=e / (weight * d) if d > 0 else math.inf,
-        min_normal_force_N=float(res[_R_MIN_N]),
-        max_abs_theta_rad=float(res[_R_MAX_TH]),
-        peak_motor_speed_rad_per_s=float(res[_R_PEAK_SPEED]),
-        backward_slide_m=float(res[_R_BACK]),
-        min_base_velocity_m_per_s=float(res[_R_MIN_V]),
-        stick_fraction=float(res[_R_STICK]) / period,
-        switches=int(res[_R_SWITCHES]),
+        min_normal_force_N=float(res[C._R_MIN_N]),
+        max_abs_theta_rad=float(res[C._R_MAX_TH]),
+        peak_motor_speed_rad_per_s=float(res[C._R_PEAK_SPEED]),
+        backward_slide_m=float(res[C._R_BACK]),
+        min_base_velocity_m_per_s=float(res[C._R_MIN_V]),
+        stick_fraction=float(res[C._R_STICK]) / period,
+        switches=int(res[C._R_SWITCHES]),
         converged=bool(converged),
         cycles=int(cycles),
         start_state=tuple(float(v) for v in start),
@@ -330,12 +313,12 @@ def _result(res, ext, hist, period, start, run, weight, multipliers, errors, fro
         observed_contraction=contraction,
         stability=max(spectral, contraction) if math.isfinite(spectral) else math.inf,
         cycles_to_99=cycles_to_settle(hist[: int(cycles), HIST_DIST], d),
-        from_rest_peak_torque_Nm=float(ext[_F_PEAK_U]),
-        from_rest_min_normal_force_N=float(ext[_F_MIN_N]),
-        from_rest_max_abs_theta_rad=float(ext[_F_MAX_TH]),
-        from_rest_peak_motor_speed_rad_per_s=float(ext[_F_PEAK_SPEED]),
-        from_rest_stall_torque_Nm=float(ext[_F_STALL]),
-        from_rest_peak_torque_rate_Nm_per_s=float(ext[_F_SLEW]),
+        from_rest_peak_torque_Nm=float(ext[C._F_PEAK_U]),
+        from_rest_min_normal_force_N=float(ext[C._F_MIN_N]),
+        from_rest_max_abs_theta_rad=float(ext[C._F_MAX_TH]),
+        from_rest_peak_motor_speed_rad_per_s=float(ext[C._F_PEAK_SPEED]),
+        from_rest_stall_torque_Nm=float(ext[C._F_STALL]),
+        from_rest_peak_torque_rate_Nm_per_s=float(ext[C._F_SLEW]),
         from_rest_cycles=k,
         from_rest_speed_m_per_s=covered / (k * period),
         startup_loss_m=k * d - covered,
@@ -385,7 +368,7 @@ def evaluate_table(
             starts,
         )
         th, w, _ = curve_point(table, 0.0)
-        sens = float(res[_R_SENS])
+        sens = float(res[C._R_SENS])
         return _result(
             res,
             ext,
