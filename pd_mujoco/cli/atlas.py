@@ -109,7 +109,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     )
     add_name_values(c, "--at", help="the point (the rest: paper values)")
     _settle_arguments(c)
-    c.add_argument("--engines", default="kernel,mujoco,exact")
+    c.add_argument("--engines", default="kernel,mujoco,exact", help="comma-separated engines to run the point on")
     add_name_values(
         c, "--contact", help="the mujoco engine's ContactSettings: override a field: " + ", ".join(CONTACT_FIELDS)
     )

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import copy
 import dataclasses
 import math
 import sys
@@ -38,24 +39,37 @@ __all__ = [
 class DefaultsFormatter(argparse.RawDescriptionHelpFormatter):
     """Help that keeps the description's line breaks and ends each option's help with its
     default, "(default: 10)", where the option has one (not None, False, [] or a suppressed
-    default) and the help does not give it already."""
+    default) and its help does not give it already; an option without help shows its default
+    alone."""
+
+    @staticmethod
+    def _has_default(action: argparse.Action) -> bool:
+        default = action.default
+        return bool(action.option_strings) and not (
+            default is None
+            or default is False
+            or (isinstance(default, list) and not default)
+            or default is argparse.SUPPRESS
+            or (action.nargs == 0 and not isinstance(default, str))
+        )
+
+    def _format_action(self, action: argparse.Action) -> str:
+        if action.help is None and self._has_default(action):
+            action = copy.copy(action)
+            action.help = self._default_text(action)  # argparse prints no help line for None
+        return super()._format_action(action)
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
-        default = action.default
-        if (
-            "default" in text.lower()
-            or default is None
-            or default is False
-            or default == []
-            or default is argparse.SUPPRESS
-            or action.nargs == 0
-            and not isinstance(default, str)
-            or not action.option_strings
-        ):
+        if "default" in text.lower() or not self._has_default(action):
             return text
+        return f"{text} {self._default_text(action)}".lstrip()
+
+    @staticmethod
+    def _default_text(action: argparse.Action) -> str:
+        default = action.default
         shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else str(default)
-        return f"{text} (default: {shown.replace('%', '%%')})".lstrip()
+        return f"(default: {shown.replace('%', '%%')})"
 
 
 #: The `ContactSettings` fields `--contact` may set (and `preset`, which picks the base settings).
