@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test test-fast lint bench results docs clean
+.PHONY: install run test test-fast lint bench results docs browser katex clean
 
 # Rebuilt only when pyproject.toml changes (or .venv is missing).
 $(STAMP): pyproject.toml
@@ -18,7 +18,7 @@ install: $(STAMP)
 run: install
 	MUJOCO_GL=egl $(PY) scripts/run_cycle.py
 
-test: lint
+test: lint browser
 	MUJOCO_GL=egl $(PY) -m pytest -q -n 2
 
 # The suite without the long end-to-end runs (`@pytest.mark.slow`): under 2 minutes, for the
@@ -59,6 +59,27 @@ results: install
 docs: install
 	MUJOCO_GL=egl $(PY) scripts/report.py docs/runs/* --out docs/results --force
 	$(VENV)/bin/mkdocs build --strict
+
+# Headless Chromium for tests/test_site.py (the built site in a browser): installed from
+# Debian when missing and apt-get is usable (as root); otherwise that test fails in one line,
+# or skips with PD_MUJOCO_NO_BROWSER=1.
+browser:
+	@command -v chromium >/dev/null || command -v chromium-browser >/dev/null || \
+	  { if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	      apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	    else echo "make browser: no chromium and no apt-get as root: tests/test_site.py will fail (PD_MUJOCO_NO_BROWSER=1 skips it)"; fi; }
+
+# The KaTeX the site typesets its math with, vendored into docs/assets/katex from npm
+# (woff2 fonts only; katex.min.css trimmed to them). Rerun to change its version.
+KATEX := 0.19.1
+katex:
+	rm -rf build/katex && mkdir -p build/katex docs/assets/katex/fonts
+	cd build/katex && npm pack --silent katex@$(KATEX) && tar xzf katex-$(KATEX).tgz
+	cp build/katex/package/dist/katex.min.js build/katex/package/dist/contrib/auto-render.min.js \
+	  build/katex/package/LICENSE docs/assets/katex/
+	cp build/katex/package/dist/fonts/*.woff2 docs/assets/katex/fonts/
+	sed -E 's/,url\(fonts\/[^)]+\.woff\) format\("woff"\),url\(fonts\/[^)]+\.ttf\) format\("truetype"\)//g' \
+	  build/katex/package/dist/katex.min.css > docs/assets/katex/katex.min.css
 
 clean:
 	rm -rf $(VENV) build dist site *.egg-info

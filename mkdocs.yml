@@ -8,6 +8,7 @@ copyright: Apache-2.0
 
 theme:
   name: material
+  font: false  # the system's fonts: the site loads nothing from the network
   features:
     - navigation.sections
     - content.code.copy
@@ -17,6 +18,18 @@ exclude_docs: |
 
 hooks:
   - docs/hooks/commands.py
+  - docs/hooks/links.py
+
+# Math: pymdownx.arithmatex (generic) leaves \( \) and \[ \] in the page, and the KaTeX
+# vendored in docs/assets/katex (npm's katex 0.19.1, `make katex`) typesets them in the
+# browser, offline. extra.css lets wide tables, code and math scroll instead of clipping.
+extra_javascript:
+  - assets/katex/katex.min.js
+  - assets/katex/auto-render.min.js
+  - assets/javascripts/katex.js
+extra_css:
+  - assets/katex/katex.min.css
+  - assets/stylesheets/extra.css
 
 plugins:
   - search
@@ -41,6 +54,7 @@ plugins:
             members_order: source
             show_signature_annotations: true
             separate_signature: true
+            filters: public
 
 markdown_extensions:
   - admonition
@@ -49,6 +63,8 @@ markdown_extensions:
       permalink: true
   - pymdownx.details
   - pymdownx.superfences
+  - pymdownx.arithmatex:
+      generic: true
   - pymdownx.snippets:
       base_path: ["."]
       check_paths: true

@@ -1,9 +1,8 @@
 """Every snippet and command in README.md runs as written.
 
 - Python blocks are executed as they stand (a fresh interpreter each, in an empty folder).
-- The commands table: `report.py` runs in full on the saved runs (seconds); the other
-  scripts are studies of minutes to hours, so each runs with `--help` here (their full
-  runs are tested at small sizes in tests/test_*_script.py and tests/cli/test_cli.py).
+- Every command line (the commands table, the ```bash blocks; the rule is in
+  tests/_doc_commands.py) runs as typed, on the small arguments the README gives it.
 - `make run` / `make test` / `make docs`: the targets exist (`make -n`); running them is
   the suite itself. `pip wheel` / `pip install` of the wheel: tests/test_packaging.py.
 - The README stays a front door: at most 150 lines, and its links point at files.
@@ -16,6 +15,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from _doc_commands import indented_commands, run_page
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
@@ -51,19 +51,16 @@ def test_the_table_lists_every_command():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("command", TABLE_COMMANDS)
-def test_table_command_runs(command, tmp_path):
-    words = shlex.split(command)
-    script = ROOT / words[1]
-    if script.name == "report.py":  # cheap: run in full, the output folder moved to tmp_path
-        runs = sorted(str(p) for p in (ROOT / "docs" / "runs").iterdir() if p.is_dir())
-        argv = [*runs, "--out", str(tmp_path / "results")]
-    else:  # a study: its sub-command (if any) and --help
-        argv = [w for w in words[2:3] if not w.startswith("-")] + ["--help"]
-    done = subprocess.run(
-        [sys.executable, str(script), *argv], cwd=ROOT, capture_output=True, text=True, timeout=120, env=_env()
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
+def test_every_command_line_runs_as_typed(tmp_path):
+    """Each command line of the README (the rule: tests/_doc_commands.py), run as typed in a
+    sandbox that looks like a fresh clone with the venv active, in order, each under a time
+    cap; the few that cannot run here (a make target, pip) run their stated stand-in."""
+    failures = run_page("README.md", README, tmp_path)
+    assert not failures, "\n".join(failures)
+
+
+def test_no_command_hides_in_an_indented_block():
+    assert not indented_commands(README), "put these in a ```bash block: " + "; ".join(indented_commands(README))
 
 
 def test_make_targets_exist():

@@ -14,21 +14,25 @@ import importlib.util
 import io
 import os
 import re
+import textwrap
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 MARKER = re.compile(r"^<!-- command-help: (\S+\.py)((?: \S+)*) -->$", re.MULTILINE)
+#: The columns of a code block in the page's content column at 1280 px (the browser test,
+#: tests/test_site.py, checks that no line of it scrolls).
+HELP_COLUMNS = 80
 
 
 def command_help(script: str, args: list[str]) -> str:
-    """The text `python scripts/<script> <args> --help` prints (at 100 columns)."""
+    """The text `python scripts/<script> <args> --help` prints (at `HELP_COLUMNS` columns)."""
     path = ROOT / "scripts" / script
     spec = importlib.util.spec_from_file_location(f"_pd_mujoco_help_{path.stem}", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     out = io.StringIO()
     old = os.environ.get("COLUMNS")
-    os.environ["COLUMNS"] = "100"
+    os.environ["COLUMNS"] = str(HELP_COLUMNS)
     try:
         with contextlib.redirect_stdout(out):
             try:
@@ -41,10 +45,29 @@ def command_help(script: str, args: list[str]) -> str:
             os.environ.pop("COLUMNS")
         else:
             os.environ["COLUMNS"] = old
-    text = out.getvalue()
+    text = _fit(out.getvalue())
     if "usage:" not in text:
         raise RuntimeError(f"scripts/{script} {' '.join(args)} --help printed no usage")
     return text
+
+
+def _fit(text: str) -> str:
+    """`text` with every line longer than `HELP_COLUMNS` wrapped at its spaces, the rest of
+    the line indented like it (argparse wraps neither a description nor a long metavar)."""
+    lines = []
+    for line in text.splitlines():
+        if len(line) <= HELP_COLUMNS:
+            lines.append(line)
+            continue
+        indent = " " * (len(line) - len(line.lstrip()))
+        lines += textwrap.wrap(
+            line,
+            HELP_COLUMNS,
+            subsequent_indent=indent + "  ",
+            break_long_words=False,
+            break_on_hyphens=False,
+        )
+    return "\n".join(lines) + "\n"
 
 
 def flag_ranges() -> str:
