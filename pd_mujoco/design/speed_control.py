@@ -42,6 +42,14 @@ bound on the nominal floor, and the tracking law clips u to the bound.
 The open loop (`OpenLoop`) plays sigma = V^-1(c_k), the member for the command on the
 nominal floor.
 
+**A bound, not a controller** (`FloorOracle`): it knows what no robot's sensors tell it,
+the payload and the friction of the tile under the base at each cycle boundary, and plays
+the member whose settled speed on that floor and body is the command
+(`SpeedFamily.member_on`, the exact evaluator's map). Its errors are what is left when the
+floor under the base is known: the cycles that cross onto a new tile, a start velocity far
+from the member's fixed point, and the difference between MuJoCo and the exact model; and a
+command outside the family's reach on a tile (`SpeedFamily.speed_map_on`) stays missed.
+
 **The run** (`run_course`): the MuJoCo model of the actual robot (payload: base mass x
 `payload`) on a `TiledFloor` (`engines.mujoco.floor`), tracked by `TrackingLaw` of the
 nominal robot (it knows neither the floor nor the payload), member by member: each cycle a
@@ -78,6 +86,8 @@ __all__ = [
     "CourseRun",
     "CourseStepper",
     "run_course",
+    "drive",
+    "FloorOracle",
     "DEFAULT_GAIN",
 ]
 
@@ -322,6 +332,31 @@ class CourseStepper:
         return self.robot.theta, self.robot.theta_dot
 
 
+class FloorOracle:
+    """The bound of the module docstring on `stepper`'s course: sigma = the member whose
+    settled speed on the tile under the base now, under the course's payload, is the
+    command (a uniform floor: its nominal mu)."""
+
+    def __init__(self, stepper: CourseStepper):
+        self.stepper = stepper
+        self.family = stepper.course.family
+
+    def reset(self) -> None:
+        pass
+
+    def _member(self, command: float) -> float:
+        course = self.stepper.course
+        x = float(self.stepper.robot.data.qpos[Robot.QPOS_X])
+        scale = course.floor.scale_at(x) if course.floor is not None else 1.0
+        return self.family.member_on(command, scale, course.payload)
+
+    def first(self, command: float) -> float:
+        return self._member(command)
+
+    def __call__(self, command_now: float, measured: float, command_next: float) -> float:
+        return self._member(command_next)
+
+
 def run_course(
     course: Course,
     policy: SpeedController | OpenLoop,
@@ -330,7 +365,13 @@ def run_course(
 ) -> CourseRun:
     """Run `course` in MuJoCo under `policy` (module docstring); `on_step(cycle, model,
     data)` after each step (e.g. to render frames)."""
-    stepper = CourseStepper(course, on_step)
+    return drive(CourseStepper(course, on_step), policy)
+
+
+def drive(stepper: CourseStepper, policy: SpeedController | OpenLoop | FloorOracle) -> CourseRun:
+    """`stepper`'s course under `policy`, from the settled state of the first cycle's
+    member (`run_course`; a `FloorOracle` needs its stepper before the run)."""
+    course = stepper.course
     policy.reset()
     sigma = policy.first(stepper.command(0))
     stepper.start(sigma)

@@ -24,7 +24,11 @@ demand (about 0.3 s) and cached in the process (`speed_family`), and stored with
 run that uses them (`SpeedFamily.to_dict` in summary.json); nothing is shipped beside the library.
 
 The inverse map sigma(v) (`member_for`) reads the map's running minimum over sigma, a
-decreasing curve (a member on a flat stretch stands for the whole stretch)."""
+decreasing curve (a member on a flat stretch stands for the whole stretch).
+
+`speed_map_on(mu_factor, payload)` is the same map on another uniform floor and body (mu
+and the base mass scaled), from the same evaluator: what the family can reach on one tile
+of a `TiledFloor` under a payload (its extremes bound any choice of member there)."""
 
 from __future__ import annotations
 
@@ -34,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import checks
 from ..params import Params
 from ..targets.curves import EQ8_FIELDS, TABLE_PERIOD, scaled_vector
 from ..targets.gait import EQ8_BOUNDS, Gait
@@ -58,8 +63,11 @@ __all__ = [
 SPEED_DESIGNS = ("viscoelastic", "pdc")
 #: Grid members per unit of sigma.
 GRID_PER_UNIT = 40
-#: The family reaches down to the first member at or below this share of its top speed.
-SPAN_FLOOR = 0.25
+#: The family reaches down to the first member at or below this share of its top speed on
+#: the nominal floor: far enough that half the robust maximum is in reach on a tile of
+#: mu x 0.5 under a body of M x 0.8, where the speed falls slowly with sigma
+#: (`speed_map_on`).
+SPAN_FLOOR = 0.1
 #: The share of the robust maximum the slowest member should reach (issue 29; `span`).
 SPAN_NEEDED = 0.3
 #: Step in sigma of the central differences for dv/dsigma.
@@ -147,6 +155,18 @@ class SpeedFamily:
         envelope = np.minimum.accumulate(self.speed_m_per_s)
         return float(np.interp(-float(speed_m_per_s), -envelope, self.sigma))
 
+    def speed_map_on(self, mu_factor: float, payload: float) -> np.ndarray:
+        """(n,) the grid members' settled speeds [m/s] on a uniform floor of mu x
+        `mu_factor` under a base mass x `payload` (both > 0; cached per process)."""
+        checks.positive(mu_factor=mu_factor, payload=payload)
+        return _speed_map_on(self.design, self.torque_limit_Nm, float(mu_factor), float(payload))
+
+    def member_on(self, speed_m_per_s: float, mu_factor: float, payload: float) -> float:
+        """sigma(v) on that floor and body (`speed_map_on`; as `member_for`, on the map's
+        decreasing envelope, clipped to the family's range)."""
+        envelope = np.minimum.accumulate(self.speed_map_on(mu_factor, payload))
+        return float(np.interp(-float(speed_m_per_s), -envelope, self.sigma))
+
     def cycle(self, v0: float, sigma: float) -> tuple[float, float]:
         """The nominal cycle map of member sigma from start velocity v0 [m/s]: (the velocity
         at the cycle's end [m/s], the cycle's mean speed [m/s]) (`cycles.prescribed_cycle`,
@@ -165,6 +185,16 @@ class SpeedFamily:
         out["min_normal_force_N"] = [float(v) for v in self.min_normal_force_N]
         out["robust_speed_m_per_s"] = self.robust_speed_m_per_s
         return out
+
+
+@functools.lru_cache(maxsize=4096)
+def _speed_map_on(design: str, torque_limit_Nm: float, mu_factor: float, payload: float) -> np.ndarray:
+    family = speed_family(design, torque_limit_Nm)
+    nominal = Params.paper()
+    params = nominal.replace(mu=nominal.mu * mu_factor, M=nominal.M * payload)
+    out = np.array([evaluate_table(family.member(float(s)).table, design, params).speed_m_per_s for s in family.sigma])
+    out.setflags(write=False)
+    return out
 
 
 @functools.lru_cache(maxsize=4)

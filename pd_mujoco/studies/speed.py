@@ -5,7 +5,9 @@ results page (speed.md).
 
 One course: the command, the floor (seed, mu range), payload and encoder noise; open loop
 and closed loop run on the same floor (`design.speed_control.run_course`). A batch runs the
-courses of every floor seed x payload x design, each pair on a worker.
+courses of every floor seed x payload x design, each on a worker, and on each course the
+floor oracle too (`design.speed_control.FloorOracle`: it knows the tile under the base and
+the payload), the bound on what knowing the floor would buy.
 """
 
 from __future__ import annotations
@@ -18,7 +20,17 @@ from typing import Any
 
 import numpy as np
 
-from ..design.speed_control import Course, CourseRun, OpenLoop, SpeedCommand, SpeedController, run_course
+from ..design.speed_control import (
+    Course,
+    CourseRun,
+    CourseStepper,
+    FloorOracle,
+    OpenLoop,
+    SpeedCommand,
+    SpeedController,
+    drive,
+    run_course,
+)
 from ..design.speed_family import SpeedFamily, speed_family
 from ..engines.mujoco.floor import TiledFloor
 from .pages import figure, num, provenance_block, table
@@ -72,14 +84,19 @@ def course_stats(course: Course, run: CourseRun) -> dict:
     }
 
 
-def compare(course: Course, gain: float) -> dict:
-    """Open and closed loop on the course: {"open": ..., "closed": ...}, each its
-    `course_stats` and per-cycle columns, and the wall time [s]."""
+def compare(course: Course, gain: float, oracle: bool = False) -> dict:
+    """Open and closed loop on the course (and, if `oracle`, the floor oracle): {"open":
+    ..., "closed": ..., ["oracle": ...]}, each its `course_stats` and per-cycle columns, and
+    the wall time [s]."""
     start = time.perf_counter()
     out: dict[str, Any] = {}
     for name, policy in (("open", OpenLoop(course.family)), ("closed", SpeedController(course.family, gain))):
         run = run_course(course, policy)
         out[name] = {**course_stats(course, run), "cycles": run.to_dict()}
+    if oracle:
+        stepper = CourseStepper(course)
+        run = drive(stepper, FloorOracle(stepper))
+        out["oracle"] = {**course_stats(course, run), "cycles": run.to_dict()}
     out["wall_s"] = time.perf_counter() - start
     return out
 
@@ -87,8 +104,8 @@ def compare(course: Course, gain: float) -> dict:
 def _batch_job(args: tuple) -> dict:
     design, bound, command, cycles, seed, mu_range, payload, noise_m, gain = args
     course = course_of(design, bound, command, cycles, seed, mu_range, payload, noise_m)
-    result = compare(course, gain)
-    for side in ("open", "closed"):
+    result = compare(course, gain, oracle=True)
+    for side in ("open", "closed", "oracle"):
         result[side].pop("cycles")
     return {"design": design, "floor_seed": seed, "payload": payload, **result}
 
@@ -106,7 +123,7 @@ def batch(
     client: Any = None,
 ) -> list[dict]:
     """Every design x floor seed x payload course of `command` (`default_command` if None),
-    open and closed loop (`compare`, per-cycle columns left out), on the Dask `client`'s
+    open loop, closed loop and the floor oracle (`compare`, per-cycle columns left out), on the Dask `client`'s
     workers (here, in turn, if None)."""
     jobs = [
         (d, torque_limit_Nm, command, cycles, s, mu_range, p, noise_m, gain)
