@@ -52,7 +52,6 @@ INSTEAD: list[tuple[str, str, str]] = [
     (r"^pip (wheel|install)\b", "tests/test_packaging.py builds and installs the wheel in a fresh venv", "help"),
     (r"^python -m mujoco\.viewer\b", "the viewer opens a window: needs a display", "help"),
     (r"mkdocs serve\b", "serves until stopped: tests/test_docs.py builds the site", "help"),
-    (r"^dask (scheduler|worker)\b", "a Dask cluster's servers run until stopped", "help"),
     (
         r"--torque-limit 0\.1 0\.2 0\.3 0\.45 0\.6",
         "the five-bound gait study: 3-5 min per bound on the 2-core machine (docs/runs/gait_study*)",
@@ -63,11 +62,8 @@ INSTEAD: list[tuple[str, str, str]] = [
         "a gait study over the robustness set or from rest: several minutes on 2 cores",
         "help",
     ),
-    (
-        r"atlas\.py run --axis h=0\.15:2\.1:12 --axis omega",
-        "the 4-D atlas of docs/runs/atlas: about 40 min on 2 workers",
-        "help",
-    ),
+    (r"atlas4d\.zarr", "the 4-D atlas of docs/runs/atlas (about 40 min on 2 workers) and its plots", "help"),
+    (r"\bHOST\b", "needs a running Dask cluster at HOST (a server runs until stopped)", "help"),
     (r"--batch 20\b", "twenty seeded floors and payloads: minutes", "help"),
 ]
 
@@ -113,7 +109,7 @@ def replacement(command: str) -> tuple[str, str] | None:
     """(the command that runs instead, the reason), or None when the command runs as typed."""
     for pattern, reason, how in INSTEAD:
         if re.search(pattern, command):
-            words = command.split(" #")[0].split()
+            words = [w for w in command.split(" #")[0].split() if not re.match(r"^[A-Z_]+=", w)]
             if how == "make-n":
                 return f"make -n {words[1]}", reason
             program = words[:2] if words[0] in ("python", "dask", "pip") else words[:1]

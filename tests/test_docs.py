@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from _doc_commands import INSTEAD, commands, indented_commands, replacement, run_page
 
 from pd_mujoco.studies.record import load
 
@@ -78,21 +79,33 @@ def test_api_reference_covers_every_public_module():
 
 
 @pytest.mark.slow
-def test_tutorial_notebook_executes(tmp_path):
+@pytest.mark.parametrize("first", ["mujoco", "pd_mujoco"])
+def test_tutorial_notebook_executes_headless_whatever_the_import_order(first, monkeypatch):
+    """The tutorial runs in a kernel with no display and no MUJOCO_GL, as a new user's
+    headless machine has it, with `import mujoco` before `import pd_mujoco` (as written: its
+    own mujoco.Renderer cell must still draw, on EGL) and after it."""
     import nbclient
     import nbformat
 
     nb = nbformat.read(ROOT / "docs" / "tutorial.ipynb", as_version=4)
+    imports = nb.cells[1].source.splitlines()
+    ours = next(i for i, line in enumerate(imports) if line.startswith("import pd_mujoco"))
+    assert imports.index("import mujoco") < ours  # the notebook as written imports mujoco first
+    if first == "pd_mujoco":
+        nb.cells[1].source = "import pd_mujoco\n" + nb.cells[1].source
     for cell in nb.cells:
         if cell.cell_type == "code":
             cell.outputs = []
+    for name in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(name, raising=False)
     nbclient.NotebookClient(
-        nb, timeout=180, kernel_name="python3", resources={"metadata": {"path": str(ROOT / "docs")}}
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(ROOT / "docs")}}
     ).execute()
     text = "".join(o.get("text", "") for c in nb.cells if c.cell_type == "code" for o in c.outputs)
     assert "distance" in text and "reward_forward" in text
-    images = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if "text/html" in o.get("data", {})]
-    assert any("<video" in o["data"]["text/html"] for o in images)  # mediapy showed the rendered run
+    shown = [o["data"] for c in nb.cells if c.cell_type == "code" for o in c.outputs if "data" in o]
+    assert any("<video" in d.get("text/html", "") for d in shown)  # mediapy showed the rendered run
+    assert any("<img" in d.get("text/html", "") or "image/png" in d for d in shown)  # the scene's still
 
 
 def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
@@ -271,3 +284,26 @@ def test_readme_gait_table_is_the_faster_of_both_seeds():
                 agree = len(speeds) == 2 and abs(speeds[0] - speeds[1]) <= CONVERGED_TOLERANCE[d] * max(speeds)
                 assert cell.startswith("n.c. (") != agree, (row[0], d, cell)
                 assert _close(cell.removeprefix("n.c. (").removesuffix(")"), 100 * max(speeds)), (row[0], d, cell)
+
+
+PAGES = sorted((ROOT / "docs").glob("*.md"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("page", [p.name for p in PAGES if commands(p.read_text())])
+def test_every_command_line_of_a_page_runs_as_typed(page, tmp_path):
+    """Each command line of a docs page (the rule: tests/_doc_commands.py), run as typed, in
+    order, in a sandbox that looks like a fresh clone with the venv active; each under a time
+    cap. The few that take hours or need a display or a cluster run their stated stand-in."""
+    failures = run_page(page, (ROOT / "docs" / page).read_text(), tmp_path)
+    assert not failures, "\n".join(failures)
+
+
+def test_every_command_is_in_a_bash_block_and_every_stand_in_is_used():
+    texts = {p.name: p.read_text() for p in PAGES} | {"README.md": (ROOT / "README.md").read_text()}
+    hidden = {name: indented_commands(text) for name, text in texts.items() if indented_commands(text)}
+    assert not hidden, f"commands in indented blocks (put them in ```bash blocks): {hidden}"
+    lines = [c for text in texts.values() for c in commands(text)]
+    unused = [pattern for pattern, _, _ in INSTEAD if not any(re.search(pattern, c) for c in lines)]
+    assert not unused, f"stand-ins that no command needs any more (remove them): {unused}"
+    assert not [c for c in lines if re.search(r"\bDIR\b|GAIT\.json|FIG\.png|XYZ", c) and not replacement(c)]
