@@ -16,25 +16,65 @@ if TYPE_CHECKING:
 
     from .bifurcation import OrbitDiagram
 
-__all__ = ["plot_orbit_diagram", "plot_history", "plot_map"]
+__all__ = ["CLASS_COLOURS", "plot_orbit_diagram", "plot_history", "plot_map"]
+
+
+#: Colours of the orbit classes in the figures (a class not named here is drawn grey).
+CLASS_COLOURS = {
+    "period-1": "tab:blue",
+    "quasi-periodic": "tab:green",
+    "chaotic": "tab:red",
+    "unsettled": "tab:purple",
+    "left-floor": "tab:orange",
+    "diverged": "black",
+}
+
+
+def _class_colour(label: str) -> str:
+    if label.startswith("period-") and label != "period-1":
+        return "tab:cyan"
+    return CLASS_COLOURS.get(label, "0.5")
 
 
 def plot_orbit_diagram(diagram: OrbitDiagram, path: str | Path) -> None:
-    """Figs. 5/7: mean progression per period [l] and theta at the section [rad] against the parameter."""
+    """Figs. 5/7: mean progression per period [l] and theta at the section [rad] against the
+    parameter, every value coloured by its class (the legend counts each class's values)."""
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     tol = diagram.settings.get("drift_tol", DEFAULT_DRIFT_TOL)
     a1.axhspan(-tol, tol, color="0.9", label=f"|progression| <= {tol:g} l: oscillating in place")
-    a1.plot(diagram.values, diagram.progression, ".-", ms=3)
+    a1.plot(diagram.values, diagram.progression, "-", lw=0.6, color="0.6")
+    labels = np.array([c["class"] for c in diagram.classes])
+    n = diagram.sections.shape[1]
+    for label in sorted(set(labels), key=_label_order):
+        picked = labels == label
+        colour = _class_colour(label)
+        a1.plot(
+            diagram.values[picked],
+            diagram.progression[picked],
+            "o",
+            ms=2.5,
+            color=colour,
+            label=f"{label} ({int(picked.sum())} values)",
+        )
+        a2.plot(
+            np.repeat(diagram.values[picked], n),
+            diagram.sections[picked, :, 0].reshape(-1),
+            ",",
+            color=colour,
+            alpha=0.6,
+        )
     reach = max(float(np.nanmax(np.abs(diagram.progression), initial=0.0)), 2 * tol)
     a1.set_ylim(-1.1 * reach, 1.1 * reach)  # a zero progression reads as zero, not as magnified rounding
-    a1.legend(loc="upper right", fontsize=7)
+    a1.legend(loc="upper left", fontsize=7, ncol=2)
     a1.set_ylabel("mean progression per period [l]")
-    n = diagram.sections.shape[1]
-    a2.plot(np.repeat(diagram.values, n), diagram.sections[:, :, 0].reshape(-1), ",k", alpha=0.6)
     a2.set_ylabel("theta at section [rad]")
     a2.set_xlabel(diagram.param)
     s = diagram.settings
-    a1.set_title(f"{s['engine']}, {s['excitation_mode']}, N {s['normal_force']}, fixed {s['fixed']}", fontsize=8)
+    fixed = ", ".join(f"{k} = {v:g}" for k, v in s["fixed"].items()) or "the paper's values"
+    a1.set_title(
+        f"engine {s['engine']}, {s['excitation_mode']} excitation, {s['normal_force']} N; fixed: {fixed}",
+        fontsize=8,
+    )
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=120))
     plt.close(fig)

@@ -30,6 +30,14 @@ _SYMBOLS = {
 }
 
 
+#: How a parameter's name reads in a title ("lambda", not the code's "lambda_").
+_NAMES = {"lambda_": "lambda", "normal_force": "normal force"}
+
+
+def _name(key: str) -> str:
+    return _NAMES.get(key, key)
+
+
 _CLASS_COLOURS = {
     "period-1": "#c6dbef",
     "quasi-periodic": "#2ca02c",
@@ -79,7 +87,7 @@ def slice_title(ds: xr.Dataset, sl: xr.Dataset, x: str, y: str) -> str:
     for d in ds["class"].dims:
         if d not in (x, y):
             fixed[d] = sl[d].values.item()
-    return ", ".join(f"{k} = {axis_value_text(v)}" for k, v in fixed.items())
+    return ", ".join(f"{_name(k)} = {axis_value_text(v)}" for k, v in fixed.items())
 
 
 def plot_slice(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path, *, title: str | None = None) -> dict:
@@ -193,11 +201,15 @@ def plot_shares(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path) -> d
         a.set_xlabel(_SYMBOLS[x])
         a.set_ylabel(_SYMBOLS[y])
         a.set_title(titles[key], fontsize=9)
-    over = " x ".join(f"{d} ({len(sl[d])})" for d in rest) or "nothing"
+    if rest:
+        cells = int(np.prod([len(sl[d]) for d in rest]))
+        over = " x ".join(f"{_name(d)} ({len(sl[d])})" for d in rest)
+        what = f"each cell: the share of its {cells} points over {over}"
+    else:
+        what = "each cell is one point (no other axis is swept), so a share is 0 or 1"
     fixed = {**ds.attrs.get("fixed", {}), **at}
-    fig.suptitle(
-        f"shares over {over}; " + ", ".join(f"{k} = {axis_value_text(v)}" for k, v in fixed.items()), fontsize=9
-    )
+    held = ", ".join(f"{_name(k)} = {axis_value_text(v)}" for k, v in fixed.items())
+    fig.suptitle(f"{what}; {held}" if held else what, fontsize=9)
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)

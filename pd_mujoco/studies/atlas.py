@@ -76,5 +76,19 @@ class Atlas(Record):
         ]
         lines += table(["class", "points", "share [%]"], atlas_rows(self))
         for f in run.figures():
-            lines += figure(run, f.name, here, f.stem.replace("_", " "))
+            lines += figure(run, f.name, here, _caption(f.stem))
         return lines
+
+
+def _caption(stem: str) -> str:
+    """What to look at in an atlas figure, from its file name (`atlas.py plot --out`)."""
+    if stem.startswith("shares_"):
+        return (
+            f"Shares over the other axes ({stem.removeprefix('shares_').replace('_', ', ')} plane): where the "
+            "settled orbit is not period-1 (left), where it leaves the floor (middle), and where the base lifts "
+            "off at start-up only (right); each cell is annotated with its share."
+        )
+    return (
+        f"The slice {stem.replace('_', ' ')}: the class of each point's settled orbit (left; a dot marks a "
+        "lift-off at start-up only) and its mean progression per period (right; white is none)."
+    )

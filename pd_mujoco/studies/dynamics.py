@@ -123,7 +123,14 @@ class Sweep(Record):
                 ["excitation", "normal force", "windows found"],
                 [[v["excitation_mode"], v["normal_force"], windows_text(v["windows"])] for v in self.variants],
             )
-        lines += figure(run, "bifurcation.png", here, f"orbit diagram over {param}")
+        lines += figure(
+            run,
+            "bifurcation.png",
+            here,
+            f"Orbit diagram over {param}: each value is coloured by its class (the legend counts them). "
+            "In the lower panel one dot per value is a period-1 orbit and a spread of dots is not; "
+            "progression inside the grey band is oscillation in place.",
+        )
         return lines
 
 

@@ -41,12 +41,13 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 
 def figure(run: Run, name: str, here: Path, caption: str) -> list[str]:
-    """The run's figure `name` linked relative to the page's folder `here` (nothing if the
+    """The run's figure `name` linked relative to the page's folder `here`, with `caption`
+    (what to look at in it) as its alt text and as an italic line under it (nothing if the
     run has no such file)."""
     f = run.path / name
     if not f.is_file():
         return []
-    return [f"![{caption}]({Path(os.path.relpath(f, here)).as_posix()})", ""]
+    return [f"![{caption}]({Path(os.path.relpath(f, here)).as_posix()})", "", f"*{caption}*", ""]
 
 
 def provenance_block(provenance: dict | None, folder: Path) -> list[str]:

@@ -87,7 +87,8 @@ def _plot_front(study: Study, path: Path) -> None:
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 5.6))
+    ringed = False  # one legend entry for the n.c. rings of all designs
     for d, levels in study.levels.items():
         c = _COLOURS[d]
         pts = [
@@ -102,7 +103,9 @@ def _plot_front(study: Study, path: Path) -> None:
             bad = [(x, y) for x, y, k in zip(u, v, ok) if not k]
             if bad:
                 x, y = zip(*bad)
-                a.plot(x, 100 * np.array(y), "o", mfc="none", mec="k", ms=11, label=f"{d}: not converged")
+                ring = "n.c. (not converged): the run's independent searches disagree" if not ringed else None
+                a.plot(x, 100 * np.array(y), "o", mfc="none", mec="k", ms=11, label=ring)
+                ringed = True
             cots = [
                 (lv.result.cost_of_transport, lv.result.speed_m_per_s)
                 for lv in levels
@@ -135,12 +138,14 @@ def _plot_front(study: Study, path: Path) -> None:
     b.set_xlabel("cost of transport E / ((M + m) g d) [-]")
     b.set_ylabel("mean speed [cm/s]")
     b.set_xscale("log")
+    b.xaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+    b.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
     b.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())  # the log axis' minor labels overlap
     b.set_title("speed against cost of transport")
-    for ax in (a, b):
+    for ax in (a, b):  # the legends below the axes, where they cover no point
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+            ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     fig.tight_layout()
     atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110))
     plt.close(fig)

@@ -103,8 +103,10 @@ def gaits_page(runs: list[Run], here: Path) -> list[str]:
     lines = [
         "`scripts/optimize_gait.py` bounds the peak motor torque and lets each design find its",
         "fastest gait (`pd_mujoco.design.study`; how it works: the studies page). Speeds in cm/s;",
-        '"n.c.": the best search and the best one from a different start disagree by more than the',
-        "tolerance (1 % pdc and viscoelastic, 2 % series).",
+        '"n.c." (not converged): two independent searches for the answer disagree by more than the',
+        "tolerance (1 % pdc and viscoelastic, 2 % series), so it is a lower bound. In one run's tables",
+        "the two are its best search and its best one from a different start; in the seed tables below,",
+        "the two seeds' answers (as in the README).",
         "",
         "Against the paper: the paper optimises no gait; it reports the viscoelastic robot ahead of",
         "the PDC under its one Section V profile. Here each design has its own fastest gait under",
@@ -209,8 +211,24 @@ def gaits_page(runs: list[Run], here: Path) -> list[str]:
             f"{num(100 * s.mujoco_tolerance)} %: " + (", ".join(dis) if dis else "none") + ".",
             "",
         ]
-        lines += figure(run, "front.png", here, "speed against the torque bound and against cost of transport")
-        lines += figure(run, "gaits.png", here, "each design's fastest gait, re-run in MuJoCo")
+        bound = f"{st['bounds_Nm'][-1]:g}"
+        lines += figure(
+            run,
+            "front.png",
+            here,
+            "Left: each design's best settled speed (solid) and first-cycles speed from rest (dashed) "
+            "against the torque bound; a black ring marks an n.c. answer (a lower bound), a cross each "
+            "design's default Eq. 8 profile. Right: the same optima against cost of transport (log axis): "
+            "up and to the left is better.",
+        )
+        lines += figure(
+            run,
+            "gaits.png",
+            here,
+            f"Each design's fastest gait at the {bound} N m bound, the last two settled cycles of its "
+            "MuJoCo re-run from rest: the torque stays inside the dotted bound lines, and x(t) shows "
+            "how far each design goes per cycle.",
+        )
     lines += _seed_comparison(runs)
     return lines
 
