@@ -36,7 +36,16 @@ from ..engines.mujoco.floor import TiledFloor
 from .pages import figure, num, provenance_block, table
 from .record import Record, Run
 
-__all__ = ["TrackSpeed", "course_of", "compare", "batch", "plot_course", "default_command", "course_stats"]
+__all__ = [
+    "TrackSpeed",
+    "course_of",
+    "compare",
+    "batch",
+    "plot_course",
+    "default_command",
+    "course_stats",
+    "segment_errors",
+]
 
 
 def default_command(family: SpeedFamily, cycles: int) -> SpeedCommand:
@@ -73,7 +82,7 @@ def course_stats(course: Course, run: CourseRun) -> dict:
     """RMS speed error [m/s], final distance error [m], segment means (their errors as
     shares of the command), peak torque [N m] and least normal force [N] of a run."""
     segs = run.segment_means(course.command)
-    errors = [abs(s["mean_m_per_s"] / s["command_m_per_s"] - 1) for s in segs if s["mean_m_per_s"] is not None]
+    errors = segment_errors(segs)
     return {
         "rms_error_m_per_s": run.rms_error(),
         "distance_error_m": run.distance_m - run.commanded_distance_m,
@@ -164,11 +173,13 @@ _INTRO = """\
 `scripts/track_speed.py` runs a commanded speed on a floor of tiles of random friction, with
 a payload and encoder noise, open loop (the member of the speed family for the command) and
 closed loop (the cycle-to-cycle controller of `pd_mujoco.design.speed_control`; derivation
-in [the speed docs](../speed.md)). Speeds in cm/s; segment errors: the worst command
-segment's mean speed from its third cycle, off the command, in %.
+in [the speed docs](../speed.md)); a batch also runs the floor oracle, which knows the tile
+under the base and the payload (a bound, not a controller a robot could run). Speeds in
+cm/s; segment errors: the worst command segment's mean speed from its third cycle, off the
+command, in %.
 """
 
-#: The results table's columns.
+#: The results table's columns (the oracle's, in a batch).
 _HEADER = [
     "design",
     "floor",
@@ -183,28 +194,34 @@ _HEADER = [
     "peak torque [N m]",
     "least N [N]",
 ]
+_ORACLE_HEADER = ["oracle / open", "segment oracle [%]"]
 
 
 def _table_rows(rows: list[dict]) -> list[list[str]]:
     out = []
     for r in rows:
         o, c = r["open"], r["closed"]
-        out.append(
-            [
-                r["design"],
-                num(r["floor_seed"]),
-                num(r["payload"]),
-                num(100 * o["rms_error_m_per_s"]),
-                num(100 * c["rms_error_m_per_s"]),
-                num(c["rms_error_m_per_s"] / o["rms_error_m_per_s"]),
-                num(100 * (o["worst_segment_error"] or math.nan)),
-                num(100 * (c["worst_segment_error"] or math.nan)),
-                num(100 * o["distance_error_m"]),
-                num(100 * c["distance_error_m"]),
-                num(c["peak_torque_Nm"]),
-                num(c["min_normal_force_N"]),
+        row = [
+            r["design"],
+            num(r["floor_seed"]),
+            num(r["payload"]),
+            num(100 * o["rms_error_m_per_s"]),
+            num(100 * c["rms_error_m_per_s"]),
+            num(c["rms_error_m_per_s"] / o["rms_error_m_per_s"]),
+            num(100 * (o["worst_segment_error"] or math.nan)),
+            num(100 * (c["worst_segment_error"] or math.nan)),
+            num(100 * o["distance_error_m"]),
+            num(100 * c["distance_error_m"]),
+            num(c["peak_torque_Nm"]),
+            num(c["min_normal_force_N"]),
+        ]
+        if "oracle" in r:
+            q = r["oracle"]
+            row += [
+                num(q["rms_error_m_per_s"] / o["rms_error_m_per_s"]),
+                num(100 * (q["worst_segment_error"] or math.nan)),
             ]
-        )
+        out.append(row)
     return out
 
 
@@ -250,7 +267,7 @@ class TrackSpeed(Record):
             "",
         ]
         if self.batch:
-            lines += table(_HEADER, _table_rows(self.batch))
+            lines += table(_HEADER + _ORACLE_HEADER * ("oracle" in self.batch[0]), _table_rows(self.batch))
             lines += _batch_summary(self.batch, float(st["torque_limit_Nm"]))
             walls = ", ".join(f"{k} worker(s) {num(v)} s" for k, v in self.wall_s.items())
             lines += [f"Wall time of the batch: {walls}.", ""]
@@ -272,20 +289,34 @@ def _command_text(command: list | None) -> str:
     return f"command: {steps}."
 
 
+def segment_errors(segments: list[dict]) -> list[float]:
+    """|mean / command - 1| [-] of each command segment (`CourseRun.segment_means`) that
+    has a mean."""
+    return [abs(g["mean_m_per_s"] / g["command_m_per_s"] - 1) for g in segments if g["mean_m_per_s"] is not None]
+
+
 def _batch_summary(rows: list[dict], bound: float) -> list[str]:
     lines = []
+    sides = ("open", "closed", "oracle") if "oracle" in rows[0] else ("open", "closed")
     for design in sorted({r["design"] for r in rows}):
         mine = [r for r in rows if r["design"] == design]
-        ratio = [r["closed"]["rms_error_m_per_s"] / r["open"]["rms_error_m_per_s"] for r in mine]
-        seg = [r["closed"]["worst_segment_error"] for r in mine if r["closed"]["worst_segment_error"] is not None]
-        within = sum(1 for v in seg if v <= 0.03)
-        halved = sum(1 for v in ratio if v <= 0.5)
-        peak = max(max(r["closed"]["peak_torque_Nm"], r["open"]["peak_torque_Nm"]) for r in mine)
-        least = min(min(r["closed"]["min_normal_force_N"], r["open"]["min_normal_force_N"]) for r in mine)
+        figures = []
+        for side in sides:
+            ratio = [r[side]["rms_error_m_per_s"] / r["open"]["rms_error_m_per_s"] for r in mine]
+            seg = [e for r in mine for e in segment_errors(r[side]["segments"])]
+            within = sum(1 for v in seg if v <= 0.03)
+            text = f"{side}: segments within 3 % {within} of {len(seg)} (median {num(100 * float(np.median(seg)))} %)"
+            if side != "open":
+                halved = sum(1 for v in ratio if v <= 0.5)
+                text += (
+                    f", RMS error / open loop's median {num(float(np.median(ratio)))}, at most 0.5 on {halved} of "
+                    f"{len(mine)} courses"
+                )
+            figures.append(text)
+        peak = max(max(r[side]["peak_torque_Nm"] for side in sides) for r in mine)
+        least = min(min(r[side]["min_normal_force_N"] for side in sides) for r in mine)
         lines.append(
-            f"- **{design}**: closed / open RMS error median {num(float(np.median(ratio)))} "
-            f"(at most 0.5 on {halved} of {len(mine)} courses); every segment within 3 % on {within} of "
-            f"{len(seg)}; peak torque {num(peak)} N m ({num(peak / bound)} x the bound); least normal force "
-            f"{num(least)} N."
+            f"- **{design}**: {'; '.join(figures)}; peak torque {num(peak)} N m ({num(peak / bound)} x the bound); "
+            f"least normal force {num(least)} N."
         )
     return [*lines, ""]

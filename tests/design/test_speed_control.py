@@ -9,7 +9,16 @@ import mujoco
 import numpy as np
 import pytest
 
-from pd_mujoco.design.speed_control import Course, OpenLoop, SpeedCommand, SpeedController, run_course
+from pd_mujoco.design.speed_control import (
+    Course,
+    CourseStepper,
+    FloorOracle,
+    OpenLoop,
+    SpeedCommand,
+    SpeedController,
+    drive,
+    run_course,
+)
 from pd_mujoco.design.speed_family import speed_family
 from pd_mujoco.engines.mujoco.floor import TiledFloor, build_tiled_model, check_mu_range
 from pd_mujoco.engines.mujoco.model import CONTACT_PAIR, Robot
@@ -112,3 +121,18 @@ def test_mujoco_pair_friction_is_what_the_contact_uses():
     exact = [evaluate(FAMILY.member(sigma), p.replace(mu=p.mu * s)).speed_m_per_s for s in (0.5, 1.5)]
     assert speeds == pytest.approx(exact, rel=0.05)
     assert mujoco is not None
+
+
+def test_the_floor_oracle_settles_on_the_command_where_the_open_loop_misses():
+    """On a floor of mu x 1.4 under a payload of x 1.2 the oracle plays the member whose
+    settled speed there (the evaluator) is the command: MuJoCo settles on it; the open loop
+    (the nominal member) is far off."""
+    floor = TiledFloor(np.array([-50.0]), np.array([1.0, 1.4]))
+    course = Course(FAMILY, SpeedCommand(((0, 0.6 * V, 0),)), 4, floor, payload=1.2)
+    stepper = CourseStepper(course)
+    oracle = drive(stepper, FloorOracle(stepper))
+    assert oracle.sigma == pytest.approx(FAMILY.member_on(0.6 * V, 1.4, 1.2))
+    assert oracle.sigma[0] < FAMILY.member_for(0.6 * V)  # a grippier floor and a heavier body: a faster member
+    assert oracle.speed[1:] == pytest.approx(0.6 * V, rel=0.03)
+    opened = run_course(course, OpenLoop(FAMILY))
+    assert np.all(np.abs(opened.speed[1:] / (0.6 * V) - 1) > 0.1)

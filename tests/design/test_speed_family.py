@@ -99,3 +99,20 @@ def test_the_cycle_map_has_the_family_fixed_points_and_multipliers():
         h = 1e-5
         slope = (fam.cycle(v + h, s)[0] - fam.cycle(v - h, s)[0]) / (2 * h)
         assert slope == pytest.approx(fam.multiplier[k], abs=1e-3)
+
+
+@pytest.mark.parametrize("design", SPEED_DESIGNS)
+def test_the_map_on_another_floor_and_body_is_the_evaluators(design):
+    fam = speed_family(design, 0.3)
+    assert fam.speed_map_on(1.0, 1.0) == pytest.approx(fam.speed_m_per_s, rel=1e-12)
+    assert fam.member_on(0.7 * fam.robust_speed_m_per_s, 1.0, 1.0) == pytest.approx(
+        fam.member_for(0.7 * fam.robust_speed_m_per_s), rel=1e-12
+    )
+    slippery = fam.speed_map_on(0.5, 0.8)
+    for k in (0, len(fam.sigma) // 3, len(fam.sigma) - 1):
+        q = P.replace(mu=0.5 * P.mu, M=0.8 * P.M)
+        assert slippery[k] == pytest.approx(evaluate(fam.member(float(fam.sigma[k])), q).speed_m_per_s, rel=1e-12)
+    # SPAN_FLOOR reaches far enough: half the robust maximum is in reach there too
+    assert slippery.min() <= 0.5 * fam.robust_speed_m_per_s
+    with pytest.raises(ValueError, match="mu_factor"):
+        fam.speed_map_on(0.0, 1.0)
