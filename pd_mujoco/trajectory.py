@@ -6,6 +6,7 @@ row is one consistent instant: the state, the inputs applied from it, and the co
 forces at it.
 
 Two events are part of the record, not left for the reader to find:
+
 - **lift-off**: `liftoff_intervals` are the stretches where the floor carries nothing
   (normal force <= 0). MuJoCo simulates a hop; the reference ODE stops at the first one
   (`pd_mujoco.engines.exact.NegativeNormalForce`), so its records have none.

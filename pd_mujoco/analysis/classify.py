@@ -1,6 +1,7 @@
 """Classify a stroboscopic orbit: period-k, quasi-periodic or chaotic; drifting or in place.
 
 Rules (the tolerances are arguments, stated in every summary):
+
 - period-k: the smallest k <= `max_period` with max_j |P_{j+k} - P_j| <= `tol` over the
   sampled points, |.| the max-norm over the classified coordinates (for the robot:
   theta [rad], theta' and X' [per unit tau]);

@@ -9,6 +9,7 @@ where the reference's N is positive. The normal force is also checked against it
 form on MuJoCo's own motion (`closed_form_normal_force`), reported, not asserted.
 
 Scenario choices, and why:
+
 - ``paper``: the Eq. 7 excitation at the paper's values (h = 1, omega = 1.7).
 - ``stick_mu0.3``: mu = 0.3, where the base sticks most of the time.
 - ``slip_mu0.001``: mu = 0.001, nearly frictionless.

@@ -17,6 +17,7 @@ block it is decided, in this order, with `SettleRules`:
   last b <= `window` block estimates of the largest Lyapunov exponent (Student t at
   `confidence`; s their standard deviation; the Benettin twin runs on across blocks; the
   window drops the early blocks, which may still be transient):
+
   - **chaotic**: the interval's lower end above 0 and its mean above `lyapunov_tol`;
   - **quasi-periodic** (a torus): the interval contains 0 and lies inside
     (-lyapunov_zero, lyapunov_zero) -- it excludes the contraction of a settling orbit --

@@ -238,6 +238,7 @@ def _step(y, tau, dt, mode, p, tmp):
     mode = [stuck (0/1), s, min n seen]; updated in place. Each pass integrates what is
     left of the step in the current mode and, if the mode's event function g (`_event`)
     goes from >= 0 to < 0, moves to the switching instant and changes mode there:
+
     - a mode that is already violated where the pass starts (a stick with |D| > mu n, a
       slip against its own direction) is switched at once;
     - a slip that starts from rest (g = s X' = 0) is bracketed from a point where s X' > 0,

@@ -14,6 +14,7 @@ contact, render_mode, width, height, camera). Without importing pd_mujoco,
 
 `SuiteEnv` is a thin `gymnasium.Env` around `pd_mujoco.envs.suite.load` (the dm_control
 environment does the physics, rewards and time limit):
+
 - observation_space: a `Dict` of float64 `Box`es named and shaped as the suite task's
   observations, orientation and cycle_phase (cosine, sine) in [-1, 1], the rest
   unbounded; action_space: the task's action bounds, which are the model's actuator

@@ -27,6 +27,7 @@ class Physics(dm_mujoco.Physics):
     """dm_control `Physics` of the robot, with named accessors (SI units, see `Robot`).
 
     `step(nstep)` differs from dm_control's in two ways, both for the tasks:
+
     - a pending motor-angle target (`set_motor_angle_target`) is reached by a linear ramp
       of theta_m over the `nstep` physics steps, theta_m' being the ramp's slope;
     - it integrates the absolute actuator work of those steps (`step_energy`) and ends

@@ -24,6 +24,7 @@ a `Profile` validates its fields, fills that table and evaluates it, as the eq8 
 the numba kernels do.
 
 How the defaults were chosen (at `Params.paper()`):
+
 - theta0 = pi/3 (the paper's start angle) and theta_max = 1.2 rad (about the paper's
   1.2059 rad).
 - T1 = pi / (2 Omega) with the paper's Omega = omega omega_n (omega = 1.7): phase I is the

@@ -13,6 +13,7 @@ The recorded u / theta_m / theta_m_dot of a row are the controls applied over th
 that starts there.
 
 What the loop refuses or records:
+
 - inputs that are not three finite numbers below MuJoCo's `mjMAXVAL` (1e10) in magnitude,
   and a non-finite start state, raise `ValueError` (MuJoCo itself would zero a bad control
   with a warning and run on as if there were no input);
