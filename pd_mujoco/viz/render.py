@@ -44,10 +44,10 @@ __all__ = [
 
 #: Camera names in the scene.
 CAMERAS = ("track", "side")
-#: Base path trace: height above the floor [m], line width [px], colour, most segments.
-#: (Lines, not capsules: 200 capsules in the shadow pass tripled a CPU-Mesa frame's time.)
+#: Base path trace: height above the floor [m], line width [px], colour (opaque).
+#: (A line, not a capsule: capsules in the shadow pass tripled a CPU-Mesa frame's time.)
 _TRACE_Y = -0.05  # in front of the base (cameras look along +y), so it shows
-_TRACE_Z, _TRACE_WIDTH_PX, _TRACE_RGBA, _TRACE_SEGMENTS = 0.004, 3.0, (0.1, 0.6, 0.2, 1.0), 100
+_TRACE_Z, _TRACE_WIDTH_PX, _TRACE_RGBA = 0.004, 3.0, (0.1, 0.6, 0.2, 1.0)
 #: Shadow map size [px] for rendering: the scene's 4096 costs 2x a frame on CPU Mesa.
 _SHADOW_SIZE = 2048
 #: The aspect (width / height) the cameras are framed for; a narrower image is widened to it.
@@ -121,18 +121,25 @@ def _font(pixels: int):
     return font
 
 
+@lru_cache(maxsize=512)
+def _line_bitmap(line: str, pixels: int) -> np.ndarray:
+    """The antialiased coverage (0..1, float32) of one line of text at `pixels` px (cached:
+    labels and phase names repeat from frame to frame). Read only."""
+    font = _font(pixels)
+    font.set_text(line, 0.0)
+    font.draw_glyphs_to_bitmap(antialiased=True)
+    bitmap = np.asarray(font.get_image(), dtype=np.float32) / 255.0
+    bitmap.flags.writeable = False
+    return bitmap
+
+
 def _draw_text(image: np.ndarray, lines: list[str], *, right: bool = False, bottom: bool = False) -> None:
     """Draw `lines` in white on a translucent dark box in a corner of `image` (in place)."""
     if not lines:
         return
     h, w = image.shape[:2]
     px = max(8, h // 28)
-    font = _font(px)
-    bitmaps = []
-    for line in lines:
-        font.set_text(line, 0.0)
-        font.draw_glyphs_to_bitmap(antialiased=True)
-        bitmaps.append(np.asarray(font.get_image(), dtype=np.float32) / 255.0)
+    bitmaps = [_line_bitmap(line, px) for line in lines]
     pad, gap = max(2, px // 3), max(1, px // 4)
     box_w = min(w, max(b.shape[1] for b in bitmaps) + 2 * pad)
     box_h = min(h, sum(b.shape[0] for b in bitmaps) + gap * (len(bitmaps) - 1) + 2 * pad)
@@ -207,6 +214,8 @@ class TrajectoryRenderer:
         self.camera = _check_camera(camera)
         self.trajectory = trajectory
         self.trace, self.overlay, self.profile, self.label, self.shadows = trace, overlay, profile, label, shadows
+        # the least and greatest x up to each record row [m] (the trace's ends)
+        self._x_low, self._x_high = np.minimum.accumulate(trajectory.x), np.maximum.accumulate(trajectory.x)
         model = build_model(trajectory.params, trajectory.system)
         model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), self.width)
         model.vis.global_.offheight = max(int(model.vis.global_.offheight), self.height)
@@ -253,37 +262,36 @@ class TrajectoryRenderer:
         return scene
 
     def _add_trace(self, scene: mujoco.MjvScene, t: float) -> None:
+        """The base's path up to t: it runs along one line (x), so the path is the one
+        segment from the least to the greatest x reached so far (the record's samples up
+        to t and the interpolated x at t, which `_pose` has set)."""
         tr = self.trajectory
-        t_start = float(tr.t[0])
-        if t <= t_start:
+        if t <= float(tr.t[0]) or scene.ngeom >= scene.maxgeom:
             return
-        n = min(_TRACE_SEGMENTS, scene.maxgeom - scene.ngeom) + 1
-        if n < 2:
-            return
-        ts = np.linspace(t_start, min(t, float(tr.t[-1])), n)
-        xs = np.interp(ts, tr.t, tr.x)
+        k = int(np.searchsorted(tr.t, t, side="right"))
+        x_t = float(self.data.qpos[Robot.QPOS_X])  # posed at t by _pose
+        a, b = min(float(self._x_low[k - 1]), x_t), max(float(self._x_high[k - 1]), x_t)
+        if b == a:
+            return  # a standing base: no segment (a zero-length connector has no axis)
+        geom = scene.geoms[scene.ngeom]
         rgba = np.array(_TRACE_RGBA, dtype=np.float32)
-        for a, b in zip(xs[:-1], xs[1:]):
-            if b == a:
-                continue  # a standing base: no segment (a zero-length connector has no axis)
-            geom = scene.geoms[scene.ngeom]
-            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
-            mujoco.mjv_connector(
-                geom,
-                mujoco.mjtGeom.mjGEOM_LINE,
-                _TRACE_WIDTH_PX,
-                np.array([a, _TRACE_Y, _TRACE_Z]),
-                np.array([b, _TRACE_Y, _TRACE_Z]),
-            )
-            scene.ngeom += 1
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba)
+        mujoco.mjv_connector(
+            geom,
+            mujoco.mjtGeom.mjGEOM_LINE,
+            _TRACE_WIDTH_PX,
+            np.array([a, _TRACE_Y, _TRACE_Z]),
+            np.array([b, _TRACE_Y, _TRACE_Z]),
+        )
+        scene.ngeom += 1
 
     def frame(self, t: float) -> np.ndarray:
         """(height, width, 3) uint8 RGB image at time t [s], overlays drawn."""
         self._scene(t, self.trace)
-        image = self._renderer.render().copy()
+        image = self._renderer.render()  # a new array each call
         if self.overlay:
             tr = self.trajectory
-            distance_cm = 100.0 * (float(np.interp(t, tr.t, tr.x)) - float(tr.x[0]))
+            distance_cm = 100.0 * (float(self.data.qpos[Robot.QPOS_X]) - float(tr.x[0]))  # posed at t
             lines = [f"t = {t:6.2f} s"]
             phase = _phase_of(self.profile, t)
             if phase is not None:
