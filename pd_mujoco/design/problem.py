@@ -349,19 +349,27 @@ class GaitProblem(ProblemSpec):
     def assess(self, z: ArrayLike) -> Assessment:
         """Fitness and constraints of one candidate (module docstring). The robustness set's
         members are evaluated only for a candidate feasible at the nominal floor and body:
-        an infeasible one's violation (and, with `robust`, its speed) is the nominal's."""
+        an infeasible one's violation (and, with `robust`, its speed) is the nominal's. A run
+        the evaluator cannot finish (non-finite, `numpy.linalg.LinAlgError`) is infeasible."""
         x = self.decode(z)
         table, bad = self._table(x)
         if bad > 0:
             return Assessment(2.0 + bad, False, 1.0 + bad, Constraints.invalid(), -math.inf, False, None)
         accel = float(peak_acceleration(table))
-        r = self.evaluate(table)
+        diverged = Assessment(2.0, False, 1.0, Constraints.invalid(), -math.inf, False, None)
+        try:
+            r = self.evaluate(table)
+        except np.linalg.LinAlgError:  # the series evaluator's run went non-finite (a joint too weak)
+            return diverged
         g = self.constraint_values(r, accel, self.params)
         speed = self.objective_speed(r)
         if g.feasible:  # an infeasible candidate's violation is the nominal's
             for member in self.members():
                 pm = member_params(self.params, member)
-                rm = self.evaluate(table, pm)
+                try:
+                    rm = self.evaluate(table, pm)
+                except np.linalg.LinAlgError:
+                    return diverged
                 g = g.worst(self.constraint_values(rm, accel, pm))
                 if self.robust:
                     speed = min(speed, self.objective_speed(rm))
