@@ -89,6 +89,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     g = r.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="continue an interrupted store: only missing chunks")
     g.add_argument("--force", action="store_true", help="replace an existing store")
+    r.add_argument("--quiet", action="store_true", help="no progress bar (none either when stderr is not a terminal)")
     p = sub.add_parser("plot", help="heat maps of class and progression over a 2-D slice")
     p.add_argument("store")
     p.add_argument("--x", required=True)
@@ -228,7 +229,7 @@ def _run(args) -> int:
 
             def start(done, total):
                 nonlocal bar
-                bar = progress_bar(total=total, initial=done, unit="pt", desc="atlas", smoothing=0.1)
+                bar = progress_bar(total=total, initial=done, unit="pt", desc="atlas", smoothing=0.1, quiet=args.quiet)
 
             run_atlas(
                 spec,

@@ -145,6 +145,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--omega-num", type=int, default=None, help="--map: omega values (default 20)")
     ap.add_argument("--out", required=True)
     ap.add_argument("--force", action="store_true", help="replace an existing --out")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar (none either when stderr is not a terminal)")
     return ap.parse_args(argv)
 
 
@@ -306,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
             contact=contact,
         )
         if args.map:
-            with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0) as bar:
+            with progress_bar(total=len(values) * len(omegas), desc="map", delay=1.0, quiet=args.quiet) as bar:
                 res = bif.parameter_map(values, omegas, fixed=fixed, progress=bar.update, **kw)
             atomic_write(
                 tmp / "map.npz",
@@ -332,7 +333,8 @@ def main(argv: list[str] | None = None) -> int:
             write_summary(tmp, record)
         else:
             runs = len(bif.engine_variants(args.engine)) if compare else 1
-            with progress_bar(total=len(values) * runs, desc=f"{args.param} sweep", delay=1.0) as bar:
+            desc = f"{args.param} sweep"
+            with progress_bar(total=len(values) * runs, desc=desc, delay=1.0, quiet=args.quiet) as bar:
                 d = bif.orbit_diagram(args.param, values, fixed=fixed, progress=bar.update, **kw)
                 table = None
                 if compare:

@@ -15,7 +15,16 @@ from typing import Any
 from ..folders import _interrupts, _no_interrupt, _release_all, _written
 from ..provenance import command_name
 
-__all__ = ["run_main", "command", "warn", "progress_bar", "EXIT_USAGE", "EXIT_INTERRUPTED", "EXIT_PIPE"]
+__all__ = [
+    "run_main",
+    "command",
+    "warn",
+    "progress_bar",
+    "step_progress",
+    "EXIT_USAGE",
+    "EXIT_INTERRUPTED",
+    "EXIT_PIPE",
+]
 
 
 #: Exit status of a refused input (argparse's), of a run ended by Ctrl-C (128 + SIGINT) or
@@ -33,30 +42,24 @@ def warn(prog: str, message: str) -> None:
     print(f"{command_name(prog)}: warning: {_one_line(message)}", file=sys.stderr, flush=True)
 
 
-class _LogLines:
-    """A stream for tqdm that turns its carriage-return redraws into separate lines (for a
-    log file, where the redraws would make one endless line)."""
-
-    def __init__(self, stream):
-        self.stream = stream
-
-    def write(self, text: str) -> None:
-        for piece in text.split("\r"):
-            if piece.strip():
-                self.stream.write(piece.rstrip() + "\n")
-
-    def flush(self) -> None:
-        self.stream.flush()
-
-
-def progress_bar(**kw: Any) -> Any:
-    """A tqdm progress bar (keywords: tqdm's) on stderr. On a terminal it redraws in place;
-    into a file or a pipe it writes one line at most every 30 s, and the last state."""
+def progress_bar(*, quiet: bool = False, **kw: Any) -> Any:
+    """A tqdm progress bar on stderr (keywords: tqdm's), with its rate and estimate of the
+    time left; it draws nothing (updates cost nothing) with `quiet` (a command's --quiet)
+    or when stderr is not a terminal (a log file or a pipe gets no redraws)."""
     from tqdm import tqdm
 
-    if sys.stderr.isatty():
-        return tqdm(file=sys.stderr, **kw)
-    return tqdm(file=_LogLines(sys.stderr), **{"mininterval": 30.0, **kw})
+    return tqdm(file=sys.stderr, disable=quiet or not sys.stderr.isatty(), **kw)
+
+
+def step_progress(bar: Any) -> Callable[[int, int], None]:
+    """An `on_step(i, n)` (`pd_mujoco.control.run_cycles`'s) that moves `bar` to step i of n."""
+
+    def on_step(i: int, n: int) -> None:
+        if i > bar.n:
+            bar.total = n
+            bar.update(i - bar.n)
+
+    return on_step
 
 
 def _interrupted_line(prog: str) -> str:

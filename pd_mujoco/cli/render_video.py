@@ -10,7 +10,8 @@ draws the series-gait run of a `run_cycle.py --profile SERIES_GAIT.json --out DI
 existing --out without --force, a symbolic link, an unwritable path, or a recorded run with
 non-finite rows end with one line on stderr and exit status 2, and nothing is written.
 --out is locked while it is written (a second run onto it is refused). Ctrl-C or SIGTERM:
-one line, exit status 130; the video and each still appear whole or not at all.
+one line, exit status 130; the video and each still appear whole or not at all. A fresh
+run (--cycles) shows a progress bar per system on a terminal (not with --quiet).
 """
 
 from __future__ import annotations
@@ -21,12 +22,16 @@ from pathlib import Path
 import matplotlib
 
 from pd_mujoco import checks
-from pd_mujoco.cli.exits import command
+from pd_mujoco.cli.exits import command, progress_bar, step_progress
 from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings
-from pd_mujoco.control import closed_loop_run
+from pd_mujoco.control import run_cycles
+from pd_mujoco.engines.mujoco.model import ContactSettings
+from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.folders import claim_file, note_written
-from pd_mujoco.params import SYSTEMS
+from pd_mujoco.params import SYSTEMS, Params
 from pd_mujoco.runs import RUN_LABELS, load_run
+from pd_mujoco.targets.eq8 import Profile
+from pd_mujoco.targets.target import Target
 from pd_mujoco.viz import render, video
 
 matplotlib.use("Agg")  # a command writes files and never opens a window
@@ -51,6 +56,7 @@ def _parse(argv):
     ap.add_argument("--no-trace", action="store_true", help="do not draw the base's path")
     ap.add_argument("--no-shadows", action="store_true", help="skip shadows (faster on a CPU-only Mesa)")
     ap.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar (none either when stderr is not a terminal)")
     add_name_values(
         ap, "--contact", help="--cycles: override a ContactSettings field of the run: " + ", ".join(CONTACT_FIELDS)
     )
@@ -62,6 +68,19 @@ def _stills(text: str) -> list[float]:
         return [float(s) for s in text.split(",") if s.strip()]
     except ValueError:
         raise ValueError(f"--stills {text!r}: expected comma-separated times in seconds") from None
+
+
+def _fresh_run(cycles: int, systems, contact: ContactSettings, quiet: bool) -> tuple[dict, Target]:
+    """`control.closed_loop_run`'s runs (the paper's robot tracking the Eq. 8 profile designed
+    for it, MuJoCo, closed loop), with a progress bar per system: ({system: Trajectory}, profile)."""
+    params = Params.paper()
+    profile = Profile.designed_for(params)
+    trajectories = {}
+    for system in systems:
+        with progress_bar(total=1, desc=system, unit="step", delay=1.0, leave=False, quiet=quiet) as bar:
+            setup = RunSetup(params, cycles=cycles, system=system, contact=contact)
+            trajectories[system] = run_cycles(setup, profile, on_step=step_progress(bar))
+    return trajectories, profile
 
 
 @command("render_video.py")
@@ -86,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.run is not None:
         trajectories, profile = load_run(args.run, systems)
     else:
-        trajectories, profile = closed_loop_run(args.cycles, systems, contact=contact)
+        trajectories, profile = _fresh_run(args.cycles, systems, contact, args.quiet)
     for system, traj in trajectories.items():  # checked before any file is written
         bad = [t for t in stills if not traj.t[0] <= t <= traj.t[-1]]
         if bad:

@@ -104,7 +104,7 @@ def test_run_info_plot_resume_checks(capsys, tmp_path):
     ]
     rc, out, err = _main(capsys, "run", *flags)
     assert rc == 0, err
-    assert "dashboard http://127.0.0.1:" in err and "pt/s" in err  # the link, the progress bar's throughput
+    assert "dashboard http://127.0.0.1:" in err and "pt/s" not in err  # the link; no bar off a terminal
     ds = open_atlas(store).load()
     assert ds["class"].dims == ("h", "nu") and ds["theta_section"].dims == ("h", "nu", "section")
     rc, out, err = _main(capsys, "info", str(store))

@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.cli.exits import progress_bar, run_main
+from pd_mujoco.cli.exits import run_main
 from pd_mujoco.cli.parsing import OneLineParser, contact_settings, name_values, param_overrides
 from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.folders import MARKER, claim_file, claim_folder, is_result_folder, staged_folder
@@ -319,14 +319,6 @@ def test_run_main_takes_sigterm_like_ctrl_c_and_a_closed_pipe_quietly(capsys):
         os.dup2(saved, 1)
         os.close(saved)
     assert capsys.readouterr().err == ""
-
-
-def test_progress_bar_writes_lines_into_a_file(capsys):
-    with progress_bar(total=3, desc="sweep", mininterval=0) as bar:
-        for _ in range(3):
-            bar.update(1)
-    err = capsys.readouterr().err
-    assert "\r" not in err and err.splitlines()[-1].startswith("sweep: 100%")
 
 
 def test_param_overrides_refuse_a_robot_the_engines_cannot_represent():
