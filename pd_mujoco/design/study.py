@@ -21,6 +21,7 @@ faster than a higher one's is carried up (it is feasible there too)."""
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -150,6 +151,7 @@ def run_study(
     library: Sequence = (),
     progress: Callable[[str, int], Callable[[int], object]] | None = None,
     contact: ContactSettings | None = None,
+    journal: Callable[[str, Callable[[], list[Search]]], list[Search]] | None = None,
 ) -> Study:
     """Optimise each design at each bound (module docstring), then re-run each optimum in
     MuJoCo from rest under the bound.
@@ -173,6 +175,10 @@ def run_study(
             the shipped optimum at each bound, and its neighbours scaled in time).
         progress: a callable(label, total) returning a callable(done), or None.
         contact: the MuJoCo checks' contact settings (`ContactSettings()` if None).
+        journal: called as journal(stage, compute) for each stage of searches (stage: "NN
+            label", NN its place in the study's order), returns compute()'s searches, or the
+            stage's searches kept from an interrupted run of the same study
+            (`pd_mujoco.cli.resume`: optimize_gait.py --resume); None: compute() itself.
     """
     params, family, motor, cycles = spec.params, spec.family, spec.motor, spec.cycles
     bounds = sorted({float(u) for u in bounds})
@@ -187,13 +193,19 @@ def run_study(
     share = {d: explore[d] * n_starts // (n_starts + 4) for d in designs}
     step = {d: explore[d] // (n_starts + 4) for d in designs}
 
+    stages = itertools.count()
+
     def run(jobs_of: dict[tuple[str, float], list[SearchJob]], label: str) -> None:
         jobs, owners = [], []
         for key, jobs_k in jobs_of.items():
             jobs += jobs_k
             owners += [key] * len(jobs_k)
         tick = progress(label, len(jobs)) if progress else None
-        done = run_searches(jobs, client=client, on_done=(lambda k, n: tick(k)) if tick else None)
+
+        def compute() -> list[Search]:
+            return run_searches(jobs, client=client, on_done=(lambda k, n: tick(k)) if tick else None)
+
+        done = journal(f"{next(stages):02d} {label}", compute) if journal else compute()
         for key, s in zip(owners, done):
             searches[key].append(s)
         for key in jobs_of:
