@@ -19,7 +19,14 @@ import importlib.abc
 import sys
 from collections.abc import Callable
 
-__all__ = ["GYMNASIUM_IDS", "GYMNASIUM_ENTRY_POINTS", "register_gymnasium_ids", "after_import", "install"]
+__all__ = [
+    "GYMNASIUM_IDS",
+    "GYMNASIUM_ENTRY_POINTS",
+    "GYMNASIUM_MAX_EPISODE_STEPS",
+    "register_gymnasium_ids",
+    "after_import",
+    "install",
+]
 
 #: Gymnasium id -> its class in `pd_mujoco.envs.gymnasium`.
 GYMNASIUM_IDS = {
@@ -31,18 +38,33 @@ GYMNASIUM_IDS = {
 #: Gymnasium id -> "module:Class" of the envs outside the suite (one step a gait cycle).
 GYMNASIUM_ENTRY_POINTS = {"pd_mujoco/TrackSpeed-v0": "pd_mujoco.envs.gymnasium:TrackSpeedEnv"}
 
+#: Gymnasium id -> its episode's steps (`gymnasium.make`'s TimeLimit, `env.spec.max_episode_steps`):
+#: the suite's TIME_LIMIT / CONTROL_TIMESTEP (10 s of 5 ms steps), TrackSpeed's default cycles
+#: (24, one step a cycle). An env made with a longer time limit needs `max_episode_steps=` too.
+GYMNASIUM_MAX_EPISODE_STEPS = {
+    "pd_mujoco/Locomote-v0": 2000,
+    "pd_mujoco/TrackProfile-v0": 2000,
+    "pd_mujoco/Excite-v0": 2000,
+    "pd_mujoco/TrackSpeed-v0": 24,
+}
+
 
 def register_gymnasium_ids(gymnasium=None) -> None:
-    """Register `GYMNASIUM_IDS` and `GYMNASIUM_ENTRY_POINTS` with Gymnasium (idempotent);
+    """Register `GYMNASIUM_IDS` and `GYMNASIUM_ENTRY_POINTS` with Gymnasium (idempotent), each
+    with its `GYMNASIUM_MAX_EPISODE_STEPS`;
     `gymnasium` is the module."""
     if gymnasium is None:
         import gymnasium
     for env_id, cls in GYMNASIUM_IDS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point=f"pd_mujoco.envs.gymnasium:{cls}")
+            gymnasium.register(
+                env_id,
+                entry_point=f"pd_mujoco.envs.gymnasium:{cls}",
+                max_episode_steps=GYMNASIUM_MAX_EPISODE_STEPS[env_id],
+            )
     for env_id, entry_point in GYMNASIUM_ENTRY_POINTS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point=entry_point)
+            gymnasium.register(env_id, entry_point=entry_point, max_episode_steps=GYMNASIUM_MAX_EPISODE_STEPS[env_id])
 
 
 class _CallingLoader(importlib.abc.Loader):

@@ -8,6 +8,8 @@
   linter-friendly spelling of that import). Without importing pd_mujoco,
   `gymnasium.make("pd_mujoco:pd_mujoco/Locomote-v0")` imports it first. The ids name
   their classes in `pd_mujoco.envs.gymnasium` by string, so nothing is built until `make`.
+  Each has its episode length (`GYMNASIUM_MAX_EPISODE_STEPS`: 2000 control steps of the
+  suite's 10 s episode, 24 cycles of TrackSpeed), so `env.spec.max_episode_steps` is set.
 - mediapy: `pd_mujoco.viz.media.setup_mediapy` runs as soon as `mediapy` is imported, so that
   `mediapy.read_video` and `show_video` work on the package's videos with no ffmpeg
   installed (see `pd_mujoco.viz.media`); `PD_MUJOCO_MEDIAPY=0` in the environment opts out
@@ -24,9 +26,22 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 
-from _pd_mujoco_hooks import GYMNASIUM_ENTRY_POINTS, GYMNASIUM_IDS, after_import, register_gymnasium_ids
+from _pd_mujoco_hooks import (
+    GYMNASIUM_ENTRY_POINTS,
+    GYMNASIUM_IDS,
+    GYMNASIUM_MAX_EPISODE_STEPS,
+    after_import,
+    register_gymnasium_ids,
+)
 
-__all__ = ["GYMNASIUM_IDS", "GYMNASIUM_ENTRY_POINTS", "register_gymnasium_ids", "after_import", "install"]
+__all__ = [
+    "GYMNASIUM_IDS",
+    "GYMNASIUM_ENTRY_POINTS",
+    "GYMNASIUM_MAX_EPISODE_STEPS",
+    "register_gymnasium_ids",
+    "after_import",
+    "install",
+]
 
 
 def install(setup_mediapy: Callable[[], None]) -> None:

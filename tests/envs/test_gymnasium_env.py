@@ -12,7 +12,7 @@ from pd_mujoco import Params
 from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.envs import suite
 from pd_mujoco.envs.gymnasium import IDS, SuiteEnv
-from pd_mujoco.registration import GYMNASIUM_ENTRY_POINTS
+from pd_mujoco.registration import GYMNASIUM_ENTRY_POINTS, GYMNASIUM_MAX_EPISODE_STEPS
 
 #: The warnings check_env may give (the module docstring explains them): unbounded
 #: observations, and Excite's action in radians rather than normalized.
@@ -41,6 +41,18 @@ def test_every_suite_task_has_an_id_and_every_id_a_case():
     assert sorted(IDS.values()) == sorted(suite.TASKS)
     suite_ids = {i for i in gymnasium.registry if i.startswith("pd_mujoco/")} - set(GYMNASIUM_ENTRY_POINTS)
     assert {c[0] for c in CASES} == set(IDS) == suite_ids  # the others: tests/envs/test_track_speed_env.py
+
+
+def test_every_id_has_its_episode_length_as_max_episode_steps():
+    from pd_mujoco.envs.track_speed import TASK_DEFAULTS
+
+    steps = {env_id: round(suite.TIME_LIMIT / suite.CONTROL_TIMESTEP) for env_id in IDS}
+    steps["pd_mujoco/TrackSpeed-v0"] = TASK_DEFAULTS["cycles"]  # one step a cycle
+    assert GYMNASIUM_MAX_EPISODE_STEPS == steps
+    for env_id, n in steps.items():
+        assert gymnasium.spec(env_id).max_episode_steps == n
+    env = gymnasium.make("pd_mujoco/Locomote-v0", width=64, height=48)
+    assert env.spec.max_episode_steps == 2000 and isinstance(env, gymnasium.wrappers.TimeLimit)
 
 
 @pytest.mark.slow
