@@ -4,7 +4,9 @@ and its angle, velocity and acceleration at a time, evaluated in numba.
 This is the one implementation of the Eq. 8 curve (SPEC "Synthesised locomotion profile"):
 `pd_mujoco.targets.eq8.Profile` and the eq8 `pd_mujoco.targets.gait.Gait` both fill an
 `eq8_table` and evaluate it here, from Python (`curve_values`, `curve_point`) and from the
-numba kernels (`piece_point`)."""
+numba kernels (`piece_point`). The Eq. 8 table is filled in plain Python (`eq8_closure`,
+`eq8_table`: a few dozen floats, once a target), so that making a `Profile` loads no compiled
+code: the numba cache loads on the first evaluation (about 0.5 s once a process)."""
 
 from __future__ import annotations
 
@@ -59,7 +61,6 @@ EQ8_TABLE_LEN = _E_LEN
 _S_K, _S_H, _S_Y = 2, 3, 4
 
 
-@njit(cache=True)
 def eq8_closure(x):
     """(rise13 [rad], T4 [s], T6 [s]) of x (`EQ8_FIELDS`, SI; P2, P3 > 0): the angle that
     phases I-III sweep, and the two solved durations, T4 so that the swing ends at
@@ -73,7 +74,6 @@ def eq8_closure(x):
     return rise13, T4, T6
 
 
-@njit(cache=True)
 def eq8_table(x, out):
     """Fill `out` (27,) with the eq8 table of x = (theta0, theta_max, P1, P2, P3, T1, T2,
     T3, T5, T7) (`EQ8_FIELDS`, SI). Returns 0.0 when feasible, else a positive measure of

@@ -134,3 +134,28 @@ def test_stick_ratio_is_the_references_friction_over_mu_n():
     recorded = (np.abs(tr.friction) / (params.mu * tr.normal_force))[1:-1][inner]
     np.testing.assert_allclose(ratio, recorded, rtol=0, atol=1e-4)
     assert recorded.max() <= 1 + 1e-9
+
+
+def test_making_a_profile_loads_no_compiled_code_until_it_is_evaluated():
+    """Issue 32: the first Profile() costs no numba cache loading (~0.5 s); the first
+    evaluation does. In a fresh interpreter (this one has compiled everything already)."""
+    import subprocess
+    import sys
+
+    program = """
+import numba
+from pd_mujoco.targets import curves
+from pd_mujoco.targets.eq8 import Profile
+
+def loaded():
+    compiled = numba.core.registry.CPUDispatcher
+    return sorted(n for n, f in vars(curves).items() if isinstance(f, compiled) and f.signatures)
+
+p = Profile(P1=5.0)
+assert p.T4 > 0 and p.period > 0 and loaded() == [], loaded()
+p.reference(0.3)
+assert "curve_point" in loaded(), loaded()
+print("ok")
+"""
+    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
