@@ -2,14 +2,26 @@
 
 A fast gait repeated from rest approaches its settled cycle slowly: the cycle map of the
 base velocity contracts by only ~0.8 per cycle away from its fixed point (PDC and
-viscoelastic at 0.3-0.6 N m: 20 cycles to within 1 % of the settled distance). The
-start-up is `STARTUP_CYCLES` eq8 cycles, each with its own parameters but the gait's start
-angle theta0 (so every cycle starts and ends at rest at -theta0 and the joins are
-continuous in angle and rate), optimised (CMA-ES, `STARTUP_BUDGET` evaluations) to leave
-the robot in the settled cycle's start state: the objective is the largest relative
-distance error of the gait's cycles that follow, under the same motor and margins as the
-gait (the stall torque of the torque-speed line, the slew limit, N, |theta|). A gait whose
-own approach is within 1 % by cycle `TARGET_CYCLES` gets no start-up (an empty one).
+viscoelastic at 0.3-0.6 N m: 12-29 cycles to within 1 % of the settled distance). The
+settled cycle starts with the base already sliding (the viscoelastic optimum at 0.45 N m
+starts each cycle at 9.0 cm/s), and under the same torque bound one cycle from rest can give
+the base only part of that momentum (the best single cycle from rest ends at 7.8 cm/s), so
+the start-up is built cycle by cycle (greedy). Cycle i is an eq8 cycle with its own
+parameters but the gait's start angle theta0 (every cycle starts and ends at rest at
+-theta0, so the joins are continuous in angle and rate). It is chosen by CMA-ES
+(`STARTUP_BUDGET` evaluations: searches from the gait's own parameters and from the cycle
+before, then polishing the best) to leave the robot as close to the settled cycle's start
+state as one cycle can: the objective is the relative error of the base velocity at the
+cycle's end against the settled start's (the pendulum's state there is the settled one by
+construction; for the series design, whose pendulum is not prescribed, it is the largest
+relative distance error of the `FOLLOW_CYCLES` gait cycles that follow), under the same
+motor and margins as the gait (the stall torque of the torque-speed line, the slew limit,
+N, |theta|), any feasible cycle ranking above any infeasible one. Cycles are added until
+the run is within 1 % of the settled distance per cycle by cycle `TARGET_CYCLES` (start-up
+cycles included). Where `TARGET_CYCLES` - 1 cycles cannot give the base that momentum (the
+fastest settled gaits at 0.6 N m: after 4 cycles the base starts at 96-98 % of v*), more
+are added, up to `MAX_STARTUP_CYCLES`, and the start-up that settles soonest is kept. A gait
+whose own approach is within 1 % by cycle `TARGET_CYCLES` gets no start-up (an empty one).
 
 `run_sequence` runs any list of curve tables cycle after cycle from rest on the fast
 evaluator (the prescribed-angle closed form, or the series RK4 kernel) and returns each
@@ -50,36 +62,35 @@ __all__ = [
     "run_sequence",
     "design_startup",
     "startup_figures",
-    "STARTUP_CYCLES",
     "TARGET_CYCLES",
+    "MAX_STARTUP_CYCLES",
     "STARTUP_BUDGET",
     "FOLLOW_CYCLES",
 ]
 
 
-#: Cycles of a start-up, and the cycle by which the run should be within 1 % of settled.
-STARTUP_CYCLES = 2
-
-
+#: The cycle (1-based, start-up cycles included) by which a run from rest should be within
+#: 1 % of the settled distance per cycle, and the most cycles a start-up may have (more than
+#: TARGET_CYCLES - 1 only where fewer cannot give the base the settled cycle's momentum).
 TARGET_CYCLES = 5
 
 
-#: Evaluations of a start-up's search, and the gait cycles after it that its objective sees.
-STARTUP_BUDGET = 1500
+MAX_STARTUP_CYCLES = 8
+
+
+#: Evaluations of the search for one start-up cycle (over its restarts), and the gait
+#: cycles after it that its objective sees.
+STARTUP_BUDGET = 5000
 
 
 FOLLOW_CYCLES = 8
-
-
-#: The start-up search's initial step (unit-box units: 0.02 of T1's 1 s range is 20 ms).
-STARTUP_SIGMA = 0.02
 
 
 @dataclass(frozen=True)
 class CycleFigures:
     """Per cycle of a run from rest (SI): distance [m], period [s], peak |motor torque|
     [N m], the stall torque the motor's line needs [N m], peak |du/dt| [N m/s], least N [N],
-    largest |theta| [rad]; arrays (n,)."""
+    largest |theta| [rad], the base velocity at the cycle's end [m/s]; arrays (n,)."""
 
     distance_m: np.ndarray
     period_s: np.ndarray
@@ -88,6 +99,7 @@ class CycleFigures:
     torque_rate_Nm_per_s: np.ndarray
     min_normal_force_N: np.ndarray
     max_abs_theta_rad: np.ndarray
+    end_velocity_m_per_s: np.ndarray
 
 
 def run_sequence(
@@ -101,7 +113,7 @@ def run_sequence(
 ) -> CycleFigures:
     """Run the curve tables (`Gait.table`) one cycle each, in order, from rest (the first
     curve's start angle, every velocity zero), on the fast evaluator of `design`."""
-    rows = np.empty((len(tables), 7))
+    rows = np.empty((len(tables), 8))
     res = np.empty(C._NR)
     if design != "series":
         mech = mechanics(params, design, motor)
@@ -132,10 +144,11 @@ def run_sequence(
                 (C._R_STALL, nd.torque_Nm),
                 (C._R_SLEW, nd.torque_Nm * nd.omega_n),
                 (C._R_MIN_N, nd.force_N),
+                (C._R_VEND, nd.length_m / nd.time_s),
             ):
                 res[idx] *= f
             rows[i] = _row(res, table[TABLE_PERIOD])
-    return CycleFigures(*(rows[:, j].copy() for j in range(7)))
+    return CycleFigures(*(rows[:, j].copy() for j in range(8)))
 
 
 def _row(res, period):
@@ -147,6 +160,7 @@ def _row(res, period):
         res[C._R_SLEW],
         res[C._R_MIN_N],
         res[C._R_MAX_TH],
+        res[C._R_VEND],
     )
 
 
@@ -208,8 +222,10 @@ def design_startup(
 ) -> StartUp:
     """The start-up of `gait` (module docstring): empty if the gait alone is within 1 % of
     its settled distance per cycle (`result`, its evaluation) by cycle `TARGET_CYCLES`, or
-    if it is not an eq8 gait; else the best `STARTUP_CYCLES` cycles found by CMA-ES (seed
-    `seed`), kept only if they reach 1 % sooner than the gait alone."""
+    if it is not an eq8 gait; else cycles found one at a time by CMA-ES (seeds from `seed`,
+    `budget` evaluations per cycle), until the run reaches 1 % by cycle `TARGET_CYCLES` or
+    has `MAX_STARTUP_CYCLES` of them; of those the one that keeps the rules and reaches 1 %
+    soonest (fewest cycles on a tie), if sooner than the gait alone."""
     if gait.family != "eq8" or result.cycles_to_99 <= TARGET_CYCLES:
         return StartUp()
     import cma
@@ -217,40 +233,64 @@ def design_startup(
     free = [n for n in EQ8_FIELDS if n != "theta0"]
     lo = np.array([EQ8_BOUNDS[n][0] for n in free])
     hi = np.array([EQ8_BOUNDS[n][1] for n in free])
-    base = np.array([gait.parameters[n] for n in free])
+    z0 = (np.array([gait.parameters[n] for n in free]) - lo) / (hi - lo)
     d_star = result.distance_per_cycle_m
+    v_star = result.start_state[2]
+    prescribed = gait.design != "series" and v_star != 0.0
 
-    def vectors(z: np.ndarray) -> list[np.ndarray]:
-        n = len(free)
-        return [
-            np.concatenate([[gait.parameters["theta0"]], lo + np.clip(z[k * n : (k + 1) * n], 0, 1) * (hi - lo)])
-            for k in range(STARTUP_CYCLES)
-        ]
+    def cycle(z: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        x = np.concatenate([[gait.parameters["theta0"]], lo + np.clip(z, 0.0, 1.0) * (hi - lo)])
+        table = np.zeros(EQ8_TABLE_LEN)
+        return x, table, eq8_table(x, table)
 
-    def fitness(z: np.ndarray) -> float:
-        tables, bad = [], 0.0
-        for x in vectors(z):
-            table = np.zeros(EQ8_TABLE_LEN)
-            bad += eq8_table(x, table)
-            tables.append(table)
-        if bad > 0:  # structurally invalid (P2 >= P1, T4 <= 0 or T6 < 0): graded, so CMA finds its way back
-            return 1e3 + bad
-        fig = run_sequence(tables + [gait.table] * FOLLOW_CYCLES, gait.design, params, motor)
-        err = float(np.max(np.abs(fig.distance_m[STARTUP_CYCLES:] - d_star))) / abs(d_star)
-        return err + 10.0 * _violation(fig, params, motor, torque_limit_Nm)
+    chosen: list[np.ndarray] = []  # the start-up's cycles so far, as parameter vectors
+    zs: list[np.ndarray] = []  # ... and as unit-box vectors
+    tables: list[np.ndarray] = []
+    best_su, best_to_99 = StartUp(), result.cycles_to_99
+    for k in range(MAX_STARTUP_CYCLES):
 
-    z0 = np.tile((base - lo) / (hi - lo), STARTUP_CYCLES)
-    best = cma.fmin2(
-        fitness,
-        z0,
-        STARTUP_SIGMA,
-        {"bounds": [0.0, 1.0], "seed": seed, "maxfevals": budget, "verbose": -9, "verb_log": 0, "verb_disp": 0},
-    )[1].result.xbest
-    startup = StartUp(tuple(Gait.from_vector("eq8", gait.design, x) for x in vectors(np.asarray(best))))
-    with_it = startup_figures(gait, result, params, torque_limit_Nm, motor, startup)
-    if not with_it["feasible"] or with_it["with"]["cycles_to_99"] >= result.cycles_to_99:
-        return StartUp()
-    return startup
+        def fitness(z: np.ndarray) -> float:
+            _, table, bad = cycle(z)
+            if bad > 0:  # structurally invalid (P2 >= P1, T4 <= 0 or T6 < 0): graded, so CMA finds its way back
+                return 1e3 + bad
+            if prescribed:  # the cycle map's state is the base velocity alone: aim at v*
+                fig = run_sequence([*tables, table], gait.design, params, motor)
+                err = abs(float(fig.end_velocity_m_per_s[-1]) - v_star) / abs(v_star)
+            else:
+                fig = run_sequence([*tables, table] + [gait.table] * FOLLOW_CYCLES, gait.design, params, motor)
+                err = float(np.max(np.abs(fig.distance_m[k + 1 :] - d_star))) / abs(d_star)
+            bad = _violation(fig, params, motor, torque_limit_Nm)
+            return err + (1.0 + 1e3 * bad if bad > 0 else 0.0)  # any feasible cycle beats any infeasible one
+
+        best = min(((fitness(z), z) for z in [z0, *zs[-1:]]), key=lambda fz: fz[0])  # the gait, the cycle before
+        # wide and narrow (0.3 of the unit box is 0.3 s of T1's range) from the gait's own
+        # parameters and from the cycle before (one that gave the base much momentum from
+        # less speed), then polishing the best: the next cycle's distance moves ~5 x the
+        # relative error of the velocity a start-up leaves, so the last must hit v* to ~0.1 %
+        starts = [(z0, 0.3), (z0, 0.1)] + [(z, 0.1) for z in zs[-1:]] + [(None, 0.02), (None, 0.004)]
+        for r, (start, sigma) in enumerate(starts):
+            opts = {
+                "bounds": [0.0, 1.0],
+                "seed": seed + 100 * k + r,
+                "maxfevals": max(budget // len(starts), 1),
+                "verbose": -9,
+                "verb_log": 0,
+                "verb_disp": 0,
+            }
+            res = cma.fmin2(fitness, best[1] if start is None else start, sigma, opts)[1].result
+            if res.fbest < best[0]:
+                best = (float(res.fbest), np.asarray(res.xbest))
+        x, table, _ = cycle(best[1])
+        zs.append(np.clip(best[1], 0.0, 1.0))
+        chosen.append(x)
+        tables.append(table)
+        startup = StartUp(tuple(Gait.from_vector("eq8", gait.design, v) for v in chosen))
+        with_it = startup_figures(gait, result, params, torque_limit_Nm, motor, startup)
+        if with_it["feasible"] and with_it["with"]["cycles_to_99"] < best_to_99:
+            best_su, best_to_99 = startup, with_it["with"]["cycles_to_99"]
+        if best_to_99 <= TARGET_CYCLES:
+            break
+    return best_su
 
 
 def startup_figures(

@@ -142,19 +142,20 @@ def test_library_gaits_carry_their_start_up_and_provenance():
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("objective", ["settled", "from-rest", "robust"])
 @pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
-def test_the_045_from_rest_optimum_with_its_start_up_settles_by_cycle_5_in_mujoco(design):
-    """The gait for starting from rest (the from-rest objective's 0.45 N m optimum) with its
-    start-up, replayed in MuJoCo from rest: from cycle 5 on every cycle is within 1 % of the
-    settled distance per cycle (MuJoCo's own, the mean of cycles 11-14), and that settled
-    distance is the evaluator's to 1 %."""
+def test_each_045_optimum_with_its_start_up_settles_by_cycle_5_in_mujoco(design, objective):
+    """Each 0.45 N m optimum of the library (the settled, from-rest and robust objectives')
+    with its start-up, replayed in MuJoCo from rest: from cycle 5 on (start-up cycles
+    included) every cycle is within 1 % of the settled distance per cycle (MuJoCo's own,
+    the mean of cycles 11-14), and that settled distance is the evaluator's to 1 %."""
     from pd_mujoco.control import run_cycles
     from pd_mujoco.design.mujoco_check import rest_state
     from pd_mujoco.targets.gait import design_system
     from pd_mujoco.targets.started_gait import StartedGait
 
     (entry,) = [
-        e for e in LIBRARY if e.gait.design == design and e.objective == "from-rest" and e.torque_limit_Nm == 0.45
+        e for e in LIBRARY if e.gait.design == design and e.objective == objective and e.torque_limit_Nm == 0.45
     ]
     target = StartedGait(entry.gait, entry.startup)
     motor = _motor(entry)

@@ -2,6 +2,7 @@
 observed contraction, the motor's figures against the exact reference, continuous verdicts,
 the robustness set, start-ups."""
 
+import json
 import math
 
 import numpy as np
@@ -192,3 +193,32 @@ def test_a_started_gait_joins_its_cycles_continuously_and_runs_in_mujoco():
     fig = run_sequence(StartUp((kick,)).tables(g, 2), "viscoelastic", P)
     x = np.interp(target.cycle_edges(2), tr.t, tr.x)
     assert np.diff(x) == pytest.approx(fig.distance_m, rel=0.02, abs=2e-4)
+
+
+@pytest.mark.parametrize("design", ["viscoelastic", "series"])
+def test_run_sequence_ends_each_cycle_at_the_velocity_the_next_one_starts_from(design):
+    """A gait repeated from rest: each cycle's end velocity (SI, the series kernel's scaled
+    back) converges on the settled start velocity the fixed-point search found."""
+    g = _gait() if design == "viscoelastic" else Gait.default("series")
+    r = evaluate(g, P)
+    fig = run_sequence([g.table] * (r.cycles_to_99 + 40), design, P)
+    assert fig.end_velocity_m_per_s[-1] == pytest.approx(r.start_state[2], rel=1e-4, abs=1e-7)
+
+
+@pytest.mark.slow
+def test_a_designed_start_up_brings_a_fast_gait_within_1_percent_by_cycle_5():
+    """The library's fastest viscoelastic gait at 0.45 N m needs 23 cycles from rest alone;
+    the designed start-up (cycle by cycle, aimed at the settled start velocity) keeps the
+    motor's rules and brings it within 1 % of its settled distance per cycle by cycle 5."""
+    from pd_mujoco.design.library import library
+    from pd_mujoco.design.startup import TARGET_CYCLES, design_startup, startup_figures
+
+    key = ("viscoelastic", "settled", 0.45)
+    (e,) = [x for x in library() if (x.gait.design, x.objective, x.torque_limit_Nm) == key]
+    motor = Motor.from_dict(json.loads(e.path.read_text())["claimed"]["motor"])
+    r = evaluate(e.gait, P, motor=motor)
+    assert r.cycles_to_99 > TARGET_CYCLES
+    su = design_startup(e.gait, r, P, 0.45, motor)
+    fig = startup_figures(e.gait, r, P, 0.45, motor, su)
+    assert fig["feasible"] and 1 <= len(su.cycles) < TARGET_CYCLES
+    assert fig["with"]["cycles_to_99"] <= TARGET_CYCLES < fig["without"]["cycles_to_99"]
