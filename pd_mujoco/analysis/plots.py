@@ -43,7 +43,7 @@ def plot_orbit_diagram(diagram: OrbitDiagram, path: str | Path) -> None:
     tol = diagram.settings.get("drift_tol", DEFAULT_DRIFT_TOL)
     a1.axhspan(-tol, tol, color="0.9", label=f"|progression| <= {tol:g} l: oscillating in place")
     a1.plot(diagram.values, diagram.progression, "-", lw=0.6, color="0.6")
-    labels = np.array([c["class"] for c in diagram.classes])
+    labels = np.array([f"period-{c['period']}" if c["class"] == "periodic" else c["class"] for c in diagram.classes])
     n = diagram.sections.shape[1]
     for label in sorted(set(labels), key=_label_order):
         picked = labels == label
@@ -59,7 +59,8 @@ def plot_orbit_diagram(diagram: OrbitDiagram, path: str | Path) -> None:
         a2.plot(
             np.repeat(diagram.values[picked], n),
             diagram.sections[picked, :, 0].reshape(-1),
-            ",",
+            ".",
+            ms=1.5,
             color=colour,
             alpha=0.6,
         )
