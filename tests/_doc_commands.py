@@ -62,7 +62,11 @@ INSTEAD: list[tuple[str, str, str]] = [
         "a gait study over the robustness set or from rest: several minutes on 2 cores",
         "help",
     ),
-    (r"atlas4d\.zarr", "the 4-D atlas of docs/runs/atlas (about 40 min on 2 workers) and its plots", "help"),
+    (
+        r"atlas4d\.zarr",
+        "the 4-D atlas of docs/runs/atlas (41 min on 2 workers at a load of 15-19) and its plots",
+        "help",
+    ),
     (r"\bHOST\b", "needs a running Dask cluster at HOST (a server runs until stopped)", "help"),
     (r"--batch 20\b", "twenty seeded floors and payloads: minutes", "help"),
 ]
