@@ -92,17 +92,24 @@ _JACOBIAN_STEP = np.array([1e-6, 1e-6, 1e-6])
 def schedule_grid(table, n, min_per_piece, times, F):
     """The series step grid of one cycle of the schedule `table` (in its own time unit):
     each smooth piece of the curve split evenly into max(min_per_piece, ceil(n L / T))
-    steps (L its duration, T the period), so no step straddles a jump of theta_m''.
+    steps (L its duration, T the period), so no step straddles a jump of theta_m''; a
+    piece of zero duration (an eq8 phase of T = 0) gets none.
     Fills times (N + 1,) with the grid's times (0 .. T) and F (N + 1, NF) with theta_m,
     theta_m', theta_m'' from the left and from the right there, and theta_m, theta_m' at
     the middle of the step that starts there (the `F_*` columns); returns N (times and F need
     n + pieces (min_per_piece + 1) + 1 rows)."""
     period = table[TABLE_PERIOD]
     npc = n_pieces(table)
+    last = npc - 1  # the last piece of positive length (an eq8 duration may be 0: no steps)
+    while last > 0 and piece_bounds(table, last)[1] <= piece_bounds(table, last)[0]:
+        last -= 1
     k = 0
+    jp = last  # the piece before, of positive length
     for j in range(npc):
         b0, b1 = piece_bounds(table, j)
         L = b1 - b0
+        if L <= 0.0:
+            continue
         m = max(min_per_piece, int(math.ceil(n * L / period)))
         for i in range(m):
             a, w, acc = piece_point(table, j, L * i / m)
@@ -113,12 +120,12 @@ def schedule_grid(table, n, min_per_piece, times, F):
             F[k, F_THMDD_R] = acc
             F[k, F_THM_MID], F[k, F_THMD_MID], _ = piece_point(table, j, L * (i + 0.5) / m)
             if i == 0:
-                jp = (j - 1) % npc
                 pb0, pb1 = piece_bounds(table, jp)
                 F[k, F_THMDD_L] = piece_point(table, jp, pb1 - pb0)[2]
             k += 1
-    b0, b1 = piece_bounds(table, npc - 1)
-    a, w, acc = piece_point(table, npc - 1, b1 - b0)
+        jp = j
+    b0, b1 = piece_bounds(table, last)
+    a, w, acc = piece_point(table, last, b1 - b0)
     times[k] = period
     F[k, F_THM] = a
     F[k, F_THMD] = w
@@ -267,14 +274,29 @@ def series_steady(y0, p, times, F, tol, max_cycles, res, ext, hist, ystart, star
 
 
 @njit(cache=True)
-def series_map(ystar, p, times, F, h, res, J, mot):
-    """The cycle map near ystar (4,): res the cycle from ystar (`series_cycle` on the grid
-    times, F), J (3, 3) its Jacobian d(theta, theta', X')_end / d(theta, theta', X')_start
-    by forward differences of steps h (3,) (non-dimensional)."""
+def _cycle_from(ystar, p, times, F, res, mot):
+    """The state (4,) one cycle (`series_cycle` on the grid times, F) after ystar (4,), its
+    contact mode found afresh; res the cycle's record."""
     mode = np.empty(NMODE)
     y = ystar.copy()
     _k_init_mode(y, 0.0, p, mode)
     series_cycle(y, mode, p, times, F, res, mot)
+    return y
+
+
+@njit(cache=True)
+def series_map(ystar, p, times, F, h, res, J, mot):
+    """The cycle map near ystar (4,): res the cycle from ystar (`series_cycle` on the grid
+    times, F), J (3, 3) its Jacobian d(theta, theta', X')_end / d(theta, theta', X')_start
+    by forward differences of steps h (3,) (non-dimensional)."""
+    y = _cycle_from(ystar, p, times, F, res, mot)
+    _jacobian(ystar, y, p, times, F, h, J, mot)
+
+
+@njit(cache=True)
+def _jacobian(ystar, y, p, times, F, h, J, mot):
+    """J (3, 3) of `series_map` given y (4,), the state one cycle after ystar."""
+    mode = np.empty(NMODE)
     scratch = np.empty(_NR)
     for j in range(3):
         z = ystar.copy()
@@ -320,7 +342,7 @@ def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart,
     from n (even) steps per cycle: `series_steady` from rest on the `schedule_grid` of n
     steps (if it does not settle within max_cycles, `series_fixed_point` finds the fixed
     point from where it stopped), then `series_map` at the settled start state on the grid
-    of n / 2 (the check cycle and the Jacobian J); while the two settled cycles disagree by
+    of n / 2 (the check cycle; the Jacobian J on the grid accepted); while the two settled cycles disagree by
     more than SERIES_STEP_TOL of the base's travel (|distance| + 2 x backward slide +
     travel_floor, in l) or of the peak torque, n doubles (up to SERIES_MAX_STEPS). res, ext,
     hist, ystart, starts as `series_steady`. Returns (cycles, fixed point found, grid steps
@@ -342,11 +364,13 @@ def series_evaluate(p, n, tol, max_cycles, travel_floor, res, ext, hist, ystart,
             ok = series_fixed_point(ystart, p, times[: m + 1], F[: m + 1], tol, res, J, mot)
             _fold(res, ext, hist, max_cycles + 1)
         m2 = schedule_grid(table, n // 2, SERIES_MIN_PER_PIECE, times, F)
-        series_map(ystart, p, times[: m2 + 1], F[: m2 + 1], _JACOBIAN_STEP, check, J, mot)
+        y_check = _cycle_from(ystart, p, times[: m2 + 1], F[: m2 + 1], check, mot)
         travel = abs(res[_R_DIST]) + 2.0 * res[_R_BACK] + travel_floor
         if n >= SERIES_MAX_STEPS or (
             abs(check[_R_DIST] - res[_R_DIST]) <= SERIES_STEP_TOL * travel
             and abs(check[_R_PEAK_U] - res[_R_PEAK_U]) <= SERIES_STEP_TOL * res[_R_PEAK_U]
         ):
+            # the Jacobian only for the grid accepted (a rejected check costs one cycle)
+            _jacobian(ystart, y_check, p, times[: m2 + 1], F[: m2 + 1], _JACOBIAN_STEP, J, mot)
             return cycles, ok, m
         n *= 2
