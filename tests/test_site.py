@@ -89,9 +89,7 @@ def _chromium() -> str:
     )
 
 
-@pytest.fixture(scope="module")
-def site(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("site") / "site"
+def _build(out: Path) -> Path:
     done = subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(out)],
         cwd=ROOT,
@@ -182,8 +180,16 @@ class _Browser:
 
 
 @pytest.mark.slow
-def test_every_page_reads_well_in_a_browser_at_1280_px(site, tmp_path):
-    browser = _Browser(tmp_path / "profile")
+def test_the_built_site_reads_well_in_a_browser_and_every_link_resolves(tmp_path):
+    """One build (minutes), both checks: the pages in Chromium, then the links."""
+    _chromium()  # fails (or skips) before the build when there is no browser
+    site = _build(tmp_path / "site")
+    _check_pages(site, tmp_path / "profile")
+    _check_links(site)
+
+
+def _check_pages(site: Path, profile: Path) -> None:
+    browser = _Browser(profile)
     problems, math = [], {}
     try:
         for page in _pages(site):
@@ -224,8 +230,7 @@ def _parse(path: Path) -> _Links:
     return parser
 
 
-@pytest.mark.slow
-def test_every_link_of_the_built_site_resolves_and_nothing_loads_from_the_network(site):
+def _check_links(site: Path) -> None:
     parsed = {p: _parse(p) for p in site.rglob("*.html")}
     broken, remote = [], []
     for page, links in parsed.items():
@@ -237,7 +242,10 @@ def test_every_link_of_the_built_site_resolves_and_nothing_loads_from_the_networ
                 continue
             if url.scheme in ("mailto", "data", "javascript") or not (url.path or url.fragment):
                 continue
-            target = (page.parent / unquote(url.path)).resolve() if url.path else page
+            if url.path.startswith("/"):  # the 404 page links from the site's root
+                target = site / unquote(url.path).lstrip("/")
+            else:
+                target = (page.parent / unquote(url.path)).resolve() if url.path else page
             if target.is_dir():
                 target = target / "index.html"
             if not target.exists():
@@ -248,3 +256,15 @@ def test_every_link_of_the_built_site_resolves_and_nothing_loads_from_the_networ
                     broken.append(f"{page.relative_to(site)}: {value} (no such anchor)")
     assert not broken, "broken links:\n" + "\n".join(broken[:30])
     assert not remote, "loaded from the network:\n" + "\n".join(remote[:30])
+
+
+def test_no_browser_fails_in_one_line_or_skips_when_told(monkeypatch, tmp_path):
+    monkeypatch.setenv("PATH", str(tmp_path))  # no chromium on it
+    monkeypatch.delenv("PD_MUJOCO_NO_BROWSER", raising=False)
+    with pytest.raises(pytest.fail.Exception) as failed:
+        _chromium()
+    assert "\n" not in str(failed.value) and "make browser" in str(failed.value)
+    assert "PD_MUJOCO_NO_BROWSER=1" in str(failed.value)
+    monkeypatch.setenv("PD_MUJOCO_NO_BROWSER", "1")
+    with pytest.raises(pytest.skip.Exception, match="not checked in a browser"):
+        _chromium()
