@@ -126,7 +126,9 @@ class JointMapSpec:
         checks.integer(budget=self.budget, minimum=10)
         checks.integer(seed=self.seed, minimum=0)
         checks.instance(Params, params=self.params)
-        checks.positive(**{"params.k (the grid's centre)": self.params.k, "params.c (the grid's centre)": self.params.c})
+        checks.positive(
+            **{"params.k (the grid's centre)": self.params.k, "params.c (the grid's centre)": self.params.c}
+        )
 
     @property
     def k_values(self) -> np.ndarray:
@@ -308,7 +310,11 @@ def create_store(path: Path, spec: JointMapSpec) -> Path:
             arr = da.full(shape + (len(EQ8_FIELDS),), fill, dtype=dt, chunks=(1, 1, 1, len(EQ8_FIELDS)))
             data[name] = (dims + ("parameter",), arr, {"long_name": long_name})
         else:
-            data[name] = (dims, da.full(shape, fill, dtype=dt, chunks=(1, 1, 1)), {"long_name": long_name, "units": units})
+            data[name] = (
+                dims,
+                da.full(shape, fill, dtype=dt, chunks=(1, 1, 1)),
+                {"long_name": long_name, "units": units},
+            )
     nd = spec.params.nondimensional()
     coords = {
         "design": ("design", np.array(spec.designs, dtype=str)),
@@ -361,7 +367,11 @@ def write_cell(path: Path, spec: JointMapSpec, design: str, i: int, j: int, cell
 
     g = zarr.open_group(str(path), mode="r+", zarr_format=2)
     d = spec.designs.index(design)
-    values = {**{n: cell[n] for n in _VARIABLES if n in cell}, "speed_a": cell["speeds"][0], "speed_b": cell["speeds"][1]}
+    values = {
+        **{n: cell[n] for n in _VARIABLES if n in cell},
+        "speed_a": cell["speeds"][0],
+        "speed_b": cell["speeds"][1],
+    }
     with _no_interrupt():
         for name, v in values.items():
             if name == "gait":
@@ -402,10 +412,15 @@ def compute_map(
     *,
     client: Any = None,
     progress: Callable[[int, int], object] | None = None,
-) -> None:
+    seconds: float | None = None,
+) -> int:
     """Compute every cell of `spec` not yet done into the store at `path` (module docstring):
     a cell is submitted once its dependencies are written; on `client` (Dask), else in this
-    process. progress(done, total) after each cell."""
+    process. progress(done, total) after each cell. seconds: no cell is started after this
+    long [s] (those running finish); the rest stay for a resumed run. Returns the cells done."""
+    import time
+
+    stop = math.inf if seconds is None else time.monotonic() + checks.positive(seconds=seconds)
     done = done_cells(path, spec)
     total = len(spec.designs) * spec.cells**2
     todo = {(d, i, j) for d in spec.designs for i in range(spec.cells) for j in range(spec.cells)} - set(done)
@@ -428,8 +443,10 @@ def compute_map(
     order = sorted(todo, key=lambda k: (abs(k[1] - spec.centre) + abs(k[2] - spec.centre), k))
     if client is None:
         for key in order:  # by distance from the centre: every dependency comes first
+            if time.monotonic() > stop:
+                break
             record(key, map_cell(spec, *key, neighbours(key)))
-        return
+        return len(done)
     from distributed import as_completed
 
     from ..executor import warm_up
@@ -440,6 +457,8 @@ def compute_map(
     queue = as_completed()
 
     def submit_ready() -> None:
+        if time.monotonic() > stop:
+            return
         for key in sorted((k for k in pending if ready(k)), key=order.index):
             pending.discard(key)
             fut = client.submit(map_cell, spec, *key, neighbours(key), pure=False)
@@ -455,3 +474,4 @@ def compute_map(
             submit_ready()
     finally:
         client.cancel([f for _, f in running.values()])
+    return len(done)
