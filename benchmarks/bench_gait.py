@@ -18,7 +18,7 @@ replaced, and the optimiser's parallel speed-up.
    (`optimize.run_searches`, the default and period starts and the lower bound's optimum,
    each an equal share of the answer's budget), for eq8 (viscoelastic) and series;
    and a batch of candidates around the default gait (like an NSGA-II generation), four
-   search tasks' worth, in chunks per task (`optimize.Evaluations`). The two run in turn,
+   search tasks' worth, in chunks per task (`batches.Evaluations`). The two run in turn,
    `ROUNDS` times (the machine's speed drifts by tens of percent within minutes): each
    round's ratio of wall times, and their median, with the load averages (the machine is
    shared).
@@ -32,9 +32,10 @@ from numba import njit
 
 from pd_mujoco import Params
 from pd_mujoco.control import run_cycles
+from pd_mujoco.design.batches import Evaluations
 from pd_mujoco.design.cycles import VELOCITY_TOL
 from pd_mujoco.design.gait_eval import DEFAULT_STEPS, evaluate, evaluate_table
-from pd_mujoco.design.optimize import Evaluations, run_searches, warm_evaluator
+from pd_mujoco.design.optimize import run_searches, warm_evaluator
 from pd_mujoco.design.problem import OPT_MAX_CYCLES, START_PERIODS, STUDY_BUDGET, GaitProblem
 from pd_mujoco.design.search_jobs import search_jobs
 from pd_mujoco.design.study import REFINED, refine_budget
@@ -114,7 +115,7 @@ def _side_by_side(one, two) -> float:
 
 def _series_candidates(params, count, seed):
     """`count` valid series eq8 curves around the default (unit-box spread 0.1)."""
-    problem = GaitProblem(params, "series", "eq8", 0.4)
+    problem = GaitProblem(params, design="series", family="eq8", torque_limit_Nm=0.4)
     rng = np.random.default_rng(seed)
     tables = []
     while len(tables) < count:

@@ -48,11 +48,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .. import checks
 from ..params import Params
 from ..targets.gait import Gait
+from .batches import MARK_CONSTRAINTS, MARK_COT, MARK_SPEED, Evaluations
 from .constraints import CONSTRAINT_NAMES, Assessment
 from .gait_eval import GaitResult
 from .problem import CONVERGED_TOLERANCE, START_PERIODS, GaitProblem, ProblemSpec
@@ -64,13 +64,6 @@ __all__ = [
     "maximize_speed",
     "run_searches",
     "speed_cot_front",
-    "Evaluations",
-    "MARK_FITNESS",
-    "MARK_FEASIBLE",
-    "MARK_SPEED",
-    "MARK_COT",
-    "MARK_CONSTRAINTS",
-    "MARK_COLUMNS",
     "warm_evaluator",
     "combine",
     "best_two",
@@ -92,56 +85,6 @@ def warm_evaluator() -> None:
 
 def _assess_many(problem: GaitProblem, Z) -> list[Assessment]:
     return [problem.assess(z) for z in Z]
-
-
-#: Columns of a `_marks` row: fitness, feasible (0/1), objective speed [m/s], cost of
-#: transport (inf if none), then the slice `MARK_CONSTRAINTS` of the constraint values g
-#: (`constraints.Constraints` order); `MARK_COLUMNS` in all.
-MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT = range(4)
-MARK_CONSTRAINTS = slice(4, 4 + len(CONSTRAINT_NAMES))
-MARK_COLUMNS = MARK_CONSTRAINTS.stop
-
-
-def _marks(problem: GaitProblem, Z: np.ndarray) -> np.ndarray:
-    """(n, MARK_COLUMNS) float rows (`MARK_*`) of the candidates Z (n, d):
-    what a batch of candidates sends back, a few numbers each rather than an `Assessment`
-    with its `GaitResult` (whose pickling cost more than an evaluation)."""
-    out = np.empty((len(Z), MARK_COLUMNS))
-    for i, z in enumerate(Z):
-        a = problem.assess(z)
-        cot = a.result.cost_of_transport if a.result is not None else math.inf
-        out[i, [MARK_FITNESS, MARK_FEASIBLE, MARK_SPEED, MARK_COT]] = a.fitness, a.feasible, a.speed, cot
-        out[i, MARK_CONSTRAINTS] = a.constraints
-    return out
-
-
-class Evaluations:
-    """Evaluates batches of candidates on a Dask client (in the caller if None), in input
-    order, so the result does not depend on the number of workers: each call returns the
-    (n, MARK_COLUMNS) rows of `_marks` (columns `MARK_*`). A batch goes out in
-    `tasks_per_worker` tasks per worker, each every n-th candidate, travelling as one
-    (n, d) array and coming back as one array of rows, so that a task's evaluation time
-    dwarfs its scheduling and transfer."""
-
-    def __init__(self, problem: GaitProblem, client: Any = None, tasks_per_worker: int = 4):
-        self.problem = problem
-        self.client = client
-        self.tasks_per_worker = tasks_per_worker
-        self.workers = 1 if client is None else max(len(client.scheduler_info(n_workers=-1)["workers"]), 1)
-        self._problem_future = None if client is None else client.scatter(problem, broadcast=True)
-
-    def __call__(self, Z: Sequence[ArrayLike]) -> np.ndarray:
-        X = np.array([np.asarray(z, dtype=float) for z in Z]).reshape(len(Z), self.problem.dimension)
-        if self.client is None or len(X) < 2:
-            return _marks(self.problem, X)
-        n = min(len(X), self.workers * self.tasks_per_worker)
-        # task j takes every n-th candidate from j, so that a run of costly neighbours is
-        # spread over the tasks
-        futures = [self.client.submit(_marks, self._problem_future, X[j::n], pure=False) for j in range(n)]
-        out = np.empty((len(X), MARK_COLUMNS))
-        for j, rows in enumerate(self.client.gather(futures)):
-            out[j::n] = rows
-        return out
 
 
 @dataclass(frozen=True)
@@ -399,7 +342,7 @@ def speed_cot_front(
 ) -> list[tuple[Gait, GaitResult]]:
     """NSGA-II Pareto front of (mean speed up, cost of transport down) under the problem's
     constraints: the feasible, non-dominated gaits, fastest first. Each generation is
-    evaluated in batches on `client` (`Evaluations`)."""
+    evaluated in batches on `client` (`batches.Evaluations`)."""
     from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize

@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pd_mujoco.design.batches import MARK_FITNESS, Evaluations
 from pd_mujoco.design.constraints import CONTRACTION_LIMIT, MIN_NORMAL_FRACTION, THETA_MARGIN
 from pd_mujoco.design.gait_eval import evaluate
 from pd_mujoco.design.mujoco_check import check_setup, mujoco_check
-from pd_mujoco.design.optimize import MARK_FITNESS, Evaluations, maximize_speed, speed_cot_front
+from pd_mujoco.design.optimize import maximize_speed, speed_cot_front
 from pd_mujoco.design.problem import (
     ROBUSTNESS_SET,
     SATURATION_TOLERANCE,

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from pd_mujoco.design.batches import MARK_CONSTRAINTS, Evaluations
 from pd_mujoco.design.constraints import CONSTRAINT_NAMES, Constraints
-from pd_mujoco.design.optimize import MARK_CONSTRAINTS, Evaluations
 from pd_mujoco.design.problem import OBJECTIVES, START_PERIODS, GaitProblem, ProblemSpec
 from pd_mujoco.design.search_jobs import (
     SEED_MODULUS,
