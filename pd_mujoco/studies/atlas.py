@@ -76,7 +76,7 @@ class Atlas(Record):
         ]
         lines += table(["class", "points", "share [%]"], atlas_rows(self))
         for f in run.figures():
-            lines += figure(run, f.name, here, _caption(f.stem))
+            lines += figure(run, f.name, here, _caption(f.stem), alt=f.stem.replace("_", " "))
         return lines
 
 

@@ -130,6 +130,7 @@ class Sweep(Record):
             f"Orbit diagram over {param}: each value is coloured by its class (the legend counts them). "
             "In the lower panel one dot per value is a period-1 orbit and a spread of dots is not; "
             "progression inside the grey band is oscillation in place.",
+            alt=f"orbit diagram over {param}",
         )
         return lines
 

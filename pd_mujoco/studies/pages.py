@@ -40,14 +40,14 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
     ]
 
 
-def figure(run: Run, name: str, here: Path, caption: str) -> list[str]:
+def figure(run: Run, name: str, here: Path, caption: str, alt: str | None = None) -> list[str]:
     """The run's figure `name` linked relative to the page's folder `here`, with `caption`
-    (what to look at in it) as its alt text and as an italic line under it (nothing if the
-    run has no such file)."""
+    (what to look at in it) as an italic line under it and `alt` (default: the caption) as
+    its alt text (nothing if the run has no such file)."""
     f = run.path / name
     if not f.is_file():
         return []
-    return [f"![{caption}]({Path(os.path.relpath(f, here)).as_posix()})", "", f"*{caption}*", ""]
+    return [f"![{alt or caption}]({Path(os.path.relpath(f, here)).as_posix()})", "", f"*{caption}*", ""]
 
 
 def provenance_block(provenance: dict | None, folder: Path) -> list[str]:

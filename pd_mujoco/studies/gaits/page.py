@@ -220,6 +220,7 @@ def gaits_page(runs: list[Run], here: Path) -> list[str]:
             "against the torque bound; a black ring marks an n.c. answer (a lower bound), a cross each "
             "design's default Eq. 8 profile. Right: the same optima against cost of transport (log axis): "
             "up and to the left is better.",
+            alt="speed against the torque bound and against cost of transport",
         )
         lines += figure(
             run,
@@ -228,6 +229,7 @@ def gaits_page(runs: list[Run], here: Path) -> list[str]:
             f"Each design's fastest gait at the {bound} N m bound, the last two settled cycles of its "
             "MuJoCo re-run from rest: the torque stays inside the dotted bound lines, and x(t) shows "
             "how far each design goes per cycle.",
+            alt="each design's fastest gait, re-run in MuJoCo",
         )
     lines += _seed_comparison(runs)
     return lines
