@@ -9,7 +9,8 @@ The rule (what counts as a command line of a page):
   arguments: a bare `pd-run-cycle` is a name) or `make ` and holds no `...` (a span with `...` is a pattern, such as
   `python scripts/...`, not a command).
 
-Indented code blocks are not read: a command belongs in a ```` ```bash ```` block
+A command a page repeats (the same line again, in prose) runs once. Indented code blocks
+are not read: a command belongs in a ```` ```bash ```` block
 (`test_no_command_hides_in_an_indented_block` holds the pages to it).
 
 Each command runs as typed, through `bash`, in a sandbox folder that looks like a fresh
@@ -93,7 +94,8 @@ def commands(text: str) -> list[str]:
     for m in _SPAN.finditer(text):
         if "..." not in m.group(1) and not any(a <= m.start() < b for a, b in fenced):
             found.append((m.start(), m.group(1)))
-    return [line for _, line in sorted(found, key=lambda p: p[0])]
+    ordered = [line for _, line in sorted(found, key=lambda p: p[0])]
+    return list(dict.fromkeys(ordered))  # a command the page repeats runs once
 
 
 def indented_commands(text: str) -> list[str]:
