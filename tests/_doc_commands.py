@@ -94,8 +94,10 @@ def commands(text: str) -> list[str]:
     for m in _SPAN.finditer(text):
         if "..." not in m.group(1) and not any(a <= m.start() < b for a, b in fenced):
             found.append((m.start(), m.group(1)))
-    ordered = [line for _, line in sorted(found, key=lambda p: p[0])]
-    return list(dict.fromkeys(ordered))  # a command the page repeats runs once
+    once: dict[str, str] = {}  # a command the page repeats (its comment aside) runs once
+    for _, line in sorted(found, key=lambda p: p[0]):
+        once.setdefault(re.sub(r"\s+#[^'\"]*$", "", line), line)
+    return list(once.values())
 
 
 def indented_commands(text: str) -> list[str]:
