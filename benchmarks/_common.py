@@ -13,10 +13,12 @@ the load averages measured right after it.
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import os
 import platform
 import subprocess
+import sys
 import time
 from collections.abc import Callable
 from datetime import UTC, datetime
@@ -89,8 +91,18 @@ def ratios(a: list[float], b: list[float]) -> list[float]:
     return [x / y for x, y in zip(a, b)]
 
 
-def figure(name: str, value: float, unit: str, *, target: float | None = None, note: str = "", at_most=False) -> dict:
-    """One figure with the load averages now; met: value >= target (<= with at_most)."""
+def figure(
+    name: str,
+    value: float,
+    unit: str,
+    *,
+    target: float | None = None,
+    note: str = "",
+    at_most: bool = False,
+    load_at: list[float] | None = None,
+) -> dict:
+    """One figure with the load averages `load_at` (those measured with it; now if None);
+    met: value >= target (<= with at_most)."""
     met = None if target is None else (value <= target if at_most else value >= target)
     goal = None if target is None else ("<=" if at_most else ">=")
     return {
@@ -100,7 +112,7 @@ def figure(name: str, value: float, unit: str, *, target: float | None = None, n
         "target": target,
         "goal": goal,
         "met": met,
-        "load": load(),
+        "load": load() if load_at is None else load_at,
         "note": note,
     }
 
@@ -124,3 +136,37 @@ def timed(fn: Callable[[], object]) -> float:
     t0 = time.perf_counter()
     fn()
     return time.perf_counter() - t0
+
+
+class _Tee:
+    """A stdout that also keeps what is written."""
+
+    def __init__(self, stream):
+        self.stream, self.text = stream, []
+
+    def write(self, s: str) -> int:
+        self.text.append(s)
+        return self.stream.write(s)
+
+    def flush(self) -> None:
+        self.stream.flush()
+
+
+def tee_output(bench: str, save: bool) -> None:
+    """For a benchmark that prints its figures as text: keep what it prints and, when the
+    process ends, save it as benchmarks/results/<bench>.json ({"bench", "conditions",
+    "lines", "load_after"}; no "figures"), unless `save` is False."""
+    if not save:
+        return
+    cond = conditions()
+    tee = _Tee(sys.stdout)
+    sys.stdout = tee
+
+    def write() -> None:
+        sys.stdout = tee.stream
+        lines = "".join(tee.text).splitlines()
+        RESULTS.mkdir(exist_ok=True)
+        out = {"bench": bench, "conditions": cond, "lines": lines, "load_after": load()}
+        (RESULTS / f"{bench}.json").write_text(json.dumps(out, indent=1) + "\n")
+
+    atexit.register(write)

@@ -25,13 +25,13 @@ leave a worker idle and the 2-worker ratio measures that: a point runs until it 
 so chunks differ in cost (those over chaos take the longest); compare --task-points 64,8.
 """
 
-import argparse
 import dataclasses
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from _common import parser, tee_output
 
 from pd_mujoco.analysis import make_case
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES
@@ -103,7 +103,7 @@ def balance_bound(spec: AtlasSpec, periods: np.ndarray, task_points: int, worker
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--points", type=int, default=1024)
     ap.add_argument("--chunks", default=f"{DEFAULT_CHUNK_POINTS}")
     ap.add_argument("--task-points", default=f"{TASK_POINTS}", help="points per task at most (comma list)")
@@ -111,6 +111,7 @@ def main():
     ap.add_argument("--nu", type=float, default=0.6)
     ap.add_argument("--repeats", type=int, default=2, help="interleaved rounds; the best of each is kept")
     args = ap.parse_args()
+    tee_output("bench_atlas", not args.no_save)
     spec = grid(args.points, args.rho, args.nu)
     chunks = [int(c) for c in args.chunks.split(",")]
     tasks = [int(t) for t in args.task_points.split(",")]

@@ -18,11 +18,11 @@ With `--store`, the same check over every non-period-1 point of a computed atlas
 settings, x factor), instead of the planes.
 """
 
-import argparse
 import math
 import time
 
 import numpy as np
+from _common import parser, tee_output
 
 from pd_mujoco.analysis.bifurcation import PAPER_RANGES, make_case
 from pd_mujoco.atlas.compute import _settle_runs, compute_chunk, warm_kernel
@@ -124,12 +124,13 @@ def summary(name: str, rows, used=None) -> None:
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--n", type=int, default=24, help="grid points per axis")
     ap.add_argument("--factor", type=int, default=5, help="how much longer the check run is")
     ap.add_argument("--planes", default="0.5:0.6,1:0.1,1.8:0.02", help="rho:nu,...")
     ap.add_argument("--store", default=None, help="check the non-period-1 points of this atlas instead")
     args = ap.parse_args()
+    tee_output("bench_atlas_labels", not args.no_save)
     warm_kernel()
     if args.store:
         t0 = time.time()

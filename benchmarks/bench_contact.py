@@ -25,7 +25,6 @@ default, the precise preset and the old default.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 import time
@@ -33,6 +32,7 @@ import warnings
 
 import mujoco
 import numpy as np
+from _common import parser, tee_output
 
 from pd_mujoco import Params
 from pd_mujoco.analysis.crossval import SCENARIOS, Scenario, closed_form_normal_force, symmetric_orbit_creep, x_bound_m
@@ -217,10 +217,11 @@ def speed_ratio(contact: ContactSettings, hook=None, rounds: int = 3) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--rows", choices=("all", "main"), default="all")
     ap.add_argument("--slip-heavy", action="store_true", help="add seven slip-heavy excitations at mu 0.1-0.3")
     args = ap.parse_args()
+    tee_output("bench_contact", not args.no_save)
 
     pairs = [(step_rate(DEFAULT), step_rate(OLD)) for _ in range(5)]
     ratios = [a * DEFAULT.timestep / (b * OLD.timestep) for a, b in pairs]

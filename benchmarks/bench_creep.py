@@ -21,13 +21,13 @@ About 15 minutes on one idle core.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import math
 
 import mujoco
 import mujoco.rollout
 import numpy as np
+from _common import parser, tee_output
 
 from pd_mujoco import Params
 from pd_mujoco.analysis.crossval import CREEP_ORBIT
@@ -94,10 +94,11 @@ def at_step(timestep: float, friction_damping: float) -> ContactSettings:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--periods", type=int, default=120)
     ap.add_argument("--step-counts", type=int, default=12)
     args = ap.parse_args()
+    tee_output("bench_creep", not args.no_save)
     r = dataclasses.replace
     n_per = args.periods
 

@@ -9,7 +9,6 @@ per design the default run's settled speed over the library's: the issue asks fo
     python benchmarks/bench_default_run.py [--runs N]
 """
 
-import argparse
 import json
 import os
 import subprocess
@@ -18,15 +17,18 @@ import tempfile
 import time
 from pathlib import Path
 
+from _common import parser, tee_output
+
 from pd_mujoco.design.library import library
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--runs", type=int, default=1, help="default runs to time (default 1)")
     args = ap.parse_args()
+    tee_output("bench_default_run", not args.no_save)
     shipped = {e.gait.design: e for e in library() if e.objective == "settled" and e.torque_limit_Nm == 0.45}
     for k in range(args.runs):
         with tempfile.TemporaryDirectory() as tmp:

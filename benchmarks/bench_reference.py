@@ -9,8 +9,9 @@ process, interleaved, best of R; the ratio is reference over MuJoCo. MuJoCo reco
 
 from __future__ import annotations
 
-import argparse
 import time
+
+from _common import parser, tee_output
 
 from pd_mujoco import Params
 from pd_mujoco.engines.exact import simulate_reference
@@ -21,10 +22,11 @@ from pd_mujoco.targets.excitation import Excitation
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--periods", type=float, default=10.0)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
+    tee_output("bench_reference", not args.no_save)
     p, ex = Params.paper(), Excitation(1.0, 1.7)
     duration = args.periods * ex.period(p)
     model = build_model(p)

@@ -11,11 +11,11 @@ kernel >= 20x bare per core (in simulated time); default diagram < 120 s on two 
     python benchmarks/bench_sweep.py [--threads 2]
 """
 
-import argparse
 import time
 
 import mujoco
 import numpy as np
+from _common import parser, tee_output
 
 from pd_mujoco import Params
 from pd_mujoco.analysis import make_case, orbit_diagram
@@ -40,9 +40,10 @@ def bare_rate(nsteps=20000):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = parser(__doc__)
     ap.add_argument("--threads", type=int, default=2)
     args = ap.parse_args()
+    tee_output("bench_sweep", not args.no_save)
     nth = args.threads
     bare, dt = bare_rate()
     params = Params.paper()
