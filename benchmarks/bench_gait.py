@@ -21,13 +21,17 @@ replaced, and the optimiser's parallel speed-up.
    search tasks' worth, in chunks per task (`batches.Evaluations`). The two run in turn,
    `ROUNDS` times (the machine's speed drifts by tens of percent within minutes): each
    round's ratio of wall times, and their median, with the load averages (the machine is
-   shared).
+   shared). Target: the eq8 batch >= 1.7 x.
+
+Series target: >= 1,000 evaluations/s per core, the error column unchanged.
+
+    .venv/bin/python benchmarks/bench_gait.py [--part eq8 series parallel] [--rounds 3] [--spread 0.1]
 """
 
-import os
 import time
 
 import numpy as np
+from _common import conditions, figure, load, median, parser, report
 from numba import njit
 
 from pd_mujoco import Params
@@ -45,7 +49,6 @@ from pd_mujoco.executor import dask_client, warm_up
 from pd_mujoco.targets.curves import curve_point, time_scaled
 from pd_mujoco.targets.gait import Gait
 
-ROUNDS = 3
 OLD_STEPS = 1024
 FINE_STEPS = 16 * DEFAULT_STEPS
 
@@ -113,13 +116,13 @@ def _side_by_side(one, two) -> float:
     return (t1 - t0) / (time.perf_counter() - t1)
 
 
-def _series_candidates(params, count, seed):
-    """`count` valid series eq8 curves around the default (unit-box spread 0.1)."""
+def _series_candidates(params, count, seed, spread):
+    """`count` valid series eq8 curves around the default (unit-box spread `spread`)."""
     problem = GaitProblem(params, design="series", family="eq8", torque_limit_Nm=0.4)
     rng = np.random.default_rng(seed)
     tables = []
     while len(tables) < count:
-        z = np.clip(problem.start() + 0.1 * rng.standard_normal(problem.dimension), 0, 1)
+        z = np.clip(problem.start() + spread * rng.standard_normal(problem.dimension), 0, 1)
         try:
             tables.append(problem.gait(z).table)
         except ValueError:
@@ -127,21 +130,28 @@ def _series_candidates(params, count, seed):
     return tables
 
 
-def main() -> None:
-    params = Params.paper()
+def eq8_part(params, rounds) -> list[dict]:
     gait = Gait.default("viscoelastic")
     evaluate(gait, params)
     run_cycles(RunSetup(params, cycles=1), gait)
     ev, mj = [], []
-    for _ in range(ROUNDS):
+    for _ in range(rounds):
         ev.append(_per_call(lambda: evaluate(gait, params), 2000))
         mj.append(_per_call(lambda: run_cycles(RunSetup(params, cycles=1), gait), 2))
     ratios = np.array(mj) / np.array(ev)
-    print(f"eq8 evaluator, one cycle:        {1 / min(ev):9.0f} evaluations/s per core ({1e6 * min(ev):.0f} us each)")
-    print(f"MuJoCo closed loop, one cycle:   {min(mj):9.3f} s  ({gait.period:.2f} s simulated)")
-    print(f"evaluator / MuJoCo speed:        {ratios.min():9.0f} - {ratios.max():.0f} x  (per round)")
+    return [
+        figure("eq8 evaluator, one cycle, per core", 1 / min(ev), "evaluations/s", note=f"{1e6 * min(ev):.0f} us each"),
+        figure(
+            "eq8 evaluator / one MuJoCo closed-loop cycle",
+            float(np.median(ratios)),
+            "x",
+            note=f"rounds {ratios.min():.0f}-{ratios.max():.0f}; MuJoCo cycle {min(mj):.3f} s CPU",
+        ),
+    ]
 
-    tables = _series_candidates(params, 40, seed=1)
+
+def series_part(params, rounds, spread) -> list[dict]:
+    tables = _series_candidates(params, 40, 1, spread)
     out = np.empty(2)
     worst = {"new": 0.0, "replaced": 0.0}
     for t in tables:  # both against the new evaluator at 16x its default steps
@@ -158,37 +168,43 @@ def main() -> None:
                 abs(peak - fine.peak_torque_Nm) / fine.peak_torque_Nm,
             )
     old, new = [], []
-    load = os.getloadavg()
-    for _ in range(ROUNDS):
+    for _ in range(rounds):
         old.append(_per_call(lambda: [_old_series(t, params, out) for t in tables], 1) / len(tables))
         new.append(
             _per_call(lambda: [evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES) for t in tables], 1)
             / len(tables)
         )
     ratios = np.array(old) / np.array(new)
-    print(
-        f"series evaluator (from rest, settled cycle, multipliers): {1 / min(new):7.0f} evaluations/s per core "
-        f"({1e6 * min(new):.0f} us each, {len(tables)} candidates)"
-    )
-    print(f"replaced series evaluator (1024 steps/cycle):             {1 / min(old):7.0f} evaluations/s per core")
-    print(f"new / replaced speed:            {ratios.min():9.2f} - {ratios.max():.2f} x  (per round)")
-    print(
-        f"largest error in settled distance (of the base's travel + 0.1 mm) or peak torque, against "
-        f"{FINE_STEPS} steps/cycle: new {worst['new']:.1e}, replaced {worst['replaced']:.1e}"
-    )
+    periods = sorted(float(t[1]) for t in tables)
+    return [
+        figure(
+            "series evaluator (from rest, settled cycle, multipliers), per core",
+            1 / float(np.median(new)),
+            "evaluations/s",
+            target=1000,
+            note=f"{len(tables)} candidates, unit-box spread {spread}, periods {periods[0]:.1f}-{periods[-1]:.0f} s "
+            f"(median {periods[len(periods) // 2]:.1f} s); best round {1 / min(new):.0f}/s",
+        ),
+        figure("replaced series evaluator (1024 steps/cycle), per core", 1 / float(np.median(old)), "evaluations/s"),
+        figure("series evaluator / replaced", float(np.median(ratios)), "x"),
+        figure(
+            f"series error in settled distance or peak torque against {FINE_STEPS} steps/cycle",
+            worst["new"],
+            "",
+            note=f"replaced: {worst['replaced']:.1e}",
+        ),
+    ]
 
-    print(
-        f"series evaluations/s per core above: load average before/after "
-        f"{load[0]:.2f} / {os.getloadavg()[0]:.2f} (1 min)"
-    )
 
-    # 3. the study's own tasks at its default budgets: one bound's searches of the up pass
-    # (default and period starts and the lower bound's optimum twice, each an equal share)
+def parallel_part(params, rounds) -> list[dict]:
+    """The study's own tasks at its default budgets (one bound's searches of the up pass:
+    default and period starts and the lower bound's optimum twice, each an equal share),
+    and a generation-like batch, 2 workers against 1 in turn."""
     rng = np.random.default_rng(0)
     n_starts = len(START_PERIODS) + 1
     batches, jobs = {}, {}
     for label, design in (("eq8", "viscoelastic"), ("series", "series")):
-        problem = GaitProblem(params, design, "eq8", 0.45)
+        problem = GaitProblem(params, design=design, family="eq8", torque_limit_Nm=0.45)
         explore = STUDY_BUDGET[design] - REFINED * refine_budget(STUDY_BUDGET, design)
         budget = explore * (n_starts + 2) // (n_starts + 4)
         below = [("from below", problem.start()), ("from below, sped up", problem.start())]
@@ -204,32 +220,64 @@ def main() -> None:
     # runs taken side by side means anything
     warm_evaluator()
     ratios: dict[tuple[str, str], list[float]] = {}
-    load = [os.getloadavg()[0]]
+    loads: dict[tuple[str, str], list[float]] = {}
     with dask_client(2, log=None) as client:
         warm_up(client, warm_evaluator, "pd_mujoco-gait-evaluator")
         client.wait_for_workers(2)
         pools = {label: (Evaluations(problem), Evaluations(problem, client)) for label, (problem, _) in batches.items()}
         for label, (one, two) in pools.items():
             one(batches[label][1][:8])
-            two(batches[label][1][:16])  # untimed: the problem on every worker
-        for _ in range(ROUNDS):
+            two(batches[label][1])  # untimed: the problem on every worker, the evaluation time measured
+        for _ in range(rounds):
             for label, (one, two) in pools.items():
                 Z, work = batches[label][1], jobs[label]
                 ratios.setdefault(("batch", label), []).append(_side_by_side(lambda: one(Z), lambda: two(Z)))
+                loads[("batch", label)] = load()
                 ratios.setdefault(("searches", label), []).append(
                     _side_by_side(lambda: run_searches(work), lambda: run_searches(work, client=client))
                 )
-            load.append(os.getloadavg()[0])
+                loads[("searches", label)] = load()
+        tasks = {label: two.tasks_for(len(batches[label][1])) for label, (_, two) in pools.items()}
+        overhead = pools["eq8"][1].task_overhead_s
+    figures = []
     for (kind, label), r in ratios.items():
         what = (
-            f"batch of {len(batches[label][1])} candidates"
+            f"{label} batch of {len(batches[label][1])} candidates"
             if kind == "batch"
-            else f"{len(jobs[label])} searches of one bound (the study's tasks)"
+            else f"{label}: {len(jobs[label])} searches of one bound (the study's tasks)"
         )
-        print(
-            f"{label} {what}, 2 workers vs 1: median {np.median(r):.2f} x (rounds: {', '.join(f'{v:.2f}' for v in r)})"
+        note = f"rounds {', '.join(f'{v:.2f}' for v in r)}"
+        if kind == "batch":
+            note += f"; {tasks[label]} tasks (round trip {1e3 * overhead:.0f} ms)"
+        figures.append(
+            figure(
+                f"{what}, 2 workers / 1",
+                median(r),
+                "x",
+                target=1.7 if (kind, label) == ("batch", "eq8") else None,
+                note=note,
+                load_at=loads[(kind, label)],
+            )
         )
-    print("load average (1 min) before / after each round: " + " / ".join(f"{v:.2f}" for v in load))
+    return figures
+
+
+def main() -> None:
+    ap = parser(__doc__)
+    ap.add_argument("--part", nargs="+", choices=("eq8", "series", "parallel"), default=["eq8", "series", "parallel"])
+    ap.add_argument("--rounds", type=int, default=3, help="alternating rounds")
+    ap.add_argument("--spread", type=float, default=0.1, help="unit-box spread of the series candidates")
+    args = ap.parse_args()
+    cond = conditions()
+    params = Params.paper()
+    figures = []
+    if "eq8" in args.part:
+        figures += eq8_part(params, args.rounds)
+    if "series" in args.part:
+        figures += series_part(params, args.rounds, args.spread)
+    if "parallel" in args.part:
+        figures += parallel_part(params, args.rounds)
+    report("bench_gait", figures, cond, not args.no_save)
 
 
 if __name__ == "__main__":
