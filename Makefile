@@ -34,6 +34,7 @@ lint: install
 
 bench: install
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
+	$(PY) benchmarks/make_page.py
 
 # The saved runs behind the results pages (docs/runs/<study>/: each run's summary and
 # figures, not its trajectories), then the pages. Minutes; run after a change to a study.
