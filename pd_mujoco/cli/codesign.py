@@ -112,8 +112,12 @@ def _spec(args) -> JointMapSpec:
 
 
 def _estimate(spec: JointMapSpec, args, workers: int) -> str:
-    """One line: the work and its least duration on `workers`; refuses what the machine cannot take."""
-    cells = spec.estimate(RATES, workers)
+    """One line: the work and its least duration on `workers` (at `RATES`, the workers kept
+    busy); refuses what the machine cannot take."""
+    n = spec.cells**2
+    evals = {d: 2 * n * spec.budget for d in spec.designs}
+    seconds = sum(evals[d] / RATES[d] for d in spec.designs) / workers
+    cells = {"cells": n * len(spec.designs), "evaluations": sum(evals.values()), "seconds": seconds}
     others = len(args.torque_limit) + len(args.mass_factors) + len(args.length_factors)
     rest = sum(3 * others * args.codesign_budget / RATES[d] for d in spec.designs) / workers
     rest += sum(2 * args.front_budget / RATES[d] for d in spec.designs) / workers

@@ -34,7 +34,7 @@ import importlib.metadata
 import json
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +55,7 @@ __all__ = [
     "MAP_FORMAT",
     "CELL_TOLERANCE",
     "CELL_SIGMA",
+    "CELL_RESTARTS",
     "map_cell",
     "fit_start",
     "CELL_FIT_SCALINGS",
@@ -85,15 +86,6 @@ CELL_SIGMA = 0.03
 CELL_RESTARTS = 2
 
 
-def _checked_designs(designs) -> tuple[str, ...]:
-    out = tuple(designs)
-    if not out:
-        raise ValueError("designs must name at least one of viscoelastic, series")
-    for d in out:
-        checks.one_of(MAP_DESIGNS, design=d)
-    return out
-
-
 @dataclass(frozen=True)
 class JointMapSpec:
     """One joint map (module docstring).
@@ -117,7 +109,11 @@ class JointMapSpec:
     params: Params = field(default_factory=Params.paper)
 
     def __post_init__(self):
-        object.__setattr__(self, "designs", _checked_designs(self.designs))
+        object.__setattr__(self, "designs", tuple(self.designs))
+        if not self.designs:
+            raise ValueError("designs must name at least one of viscoelastic, series")
+        for d in self.designs:
+            checks.one_of(MAP_DESIGNS, design=d)
         object.__setattr__(self, "torque_limit_Nm", checks.positive(torque_limit_Nm=self.torque_limit_Nm))
         checks.integer(cells=self.cells, minimum=2, maximum=64)
         span = checks.positive(span=self.span)
@@ -173,24 +169,9 @@ class JointMapSpec:
         a, b = (int(child.generate_state(1)[0]) % SEED_MODULUS + 1 for child in root.spawn(2))
         return a, b
 
-    def estimate(self, rates: dict[str, float], workers: int) -> dict:
-        """{'cells', 'evaluations', 'seconds'}: the map's work, at `rates` (assessments per
-        second per worker, by design) on `workers` workers, assuming they stay busy."""
-        n = self.cells**2
-        evals = {d: 2 * n * self.budget for d in self.designs}
-        seconds = sum(evals[d] / rates[d] for d in self.designs) / max(workers, 1)
-        return {"cells": n * len(self.designs), "evaluations": sum(evals.values()), "seconds": seconds}
-
     def to_dict(self) -> dict:
-        return {
-            "designs": list(self.designs),
-            "torque_limit_Nm": self.torque_limit_Nm,
-            "cells": self.cells,
-            "span": self.span,
-            "budget": self.budget,
-            "seed": self.seed,
-            "params": self.params.as_dict(),
-        }
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        return {**out, "designs": list(self.designs), "params": self.params.as_dict()}
 
     @classmethod
     def from_dict(cls, d: dict) -> JointMapSpec:
@@ -289,13 +270,13 @@ _VARIABLES = {
 
 
 def _versions() -> dict:
-    out = {}
-    for pkg in ("pd_mujoco", "numpy", "numba", "cma", "zarr", "xarray"):
+    def version(pkg):
         try:
-            out[pkg] = importlib.metadata.version(pkg)
+            return importlib.metadata.version(pkg)
         except importlib.metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
+            return "not installed"
+
+    return {pkg: version(pkg) for pkg in ("pd_mujoco", "numpy", "numba", "cma", "zarr", "xarray")}
 
 
 def create_store(path: Path, spec: JointMapSpec) -> Path:
@@ -306,15 +287,9 @@ def create_store(path: Path, spec: JointMapSpec) -> Path:
     dims, shape = ("design", "k", "c"), spec.shape
     data: dict[str, Any] = {}
     for name, (dt, fill, long_name, units) in _VARIABLES.items():
-        if name == "gait":
-            arr = da.full(shape + (len(EQ8_FIELDS),), fill, dtype=dt, chunks=(1, 1, 1, len(EQ8_FIELDS)))
-            data[name] = (dims + ("parameter",), arr, {"long_name": long_name})
-        else:
-            data[name] = (
-                dims,
-                da.full(shape, fill, dtype=dt, chunks=(1, 1, 1)),
-                {"long_name": long_name, "units": units},
-            )
+        extra = (len(EQ8_FIELDS),) if name == "gait" else ()  # the gait: over its parameters too
+        arr = da.full(shape + extra, fill, dtype=dt, chunks=(1, 1, 1) + extra)
+        data[name] = (dims + ("parameter",) * len(extra), arr, {"long_name": long_name, "units": units})
     nd = spec.params.nondimensional()
     coords = {
         "design": ("design", np.array(spec.designs, dtype=str)),
@@ -324,12 +299,8 @@ def create_store(path: Path, spec: JointMapSpec) -> Path:
         "nu": ("c", spec.c_values / (spec.params.m * spec.params.l**2 * nd.omega_n), {"long_name": "nu"}),
         "parameter": ("parameter", np.array(EQ8_FIELDS, dtype=str)),
     }
-    attrs = {
-        "format": MAP_FORMAT,
-        "title": "pd_mujoco joint map: best robust speed over (k, c)",
-        "map_spec": json.dumps(spec.to_dict(), sort_keys=True, allow_nan=False),
-        "versions": _versions(),
-    }
+    spec_text = json.dumps(spec.to_dict(), sort_keys=True, allow_nan=False)
+    attrs = {"format": MAP_FORMAT, "title": "pd_mujoco joint map", "map_spec": spec_text, "versions": _versions()}
     xr.Dataset(data, coords=coords, attrs=attrs).to_zarr(
         path, mode="w-", compute=False, consolidated=True, zarr_format=2
     )

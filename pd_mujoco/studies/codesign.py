@@ -4,10 +4,9 @@ study's record (summary.json) and its results page (codesign.md).
 
 `run_codesign` runs it on a `design.joint_map.JointMapSpec`'s store (computed or resumed
 before, `compute_map`) and writes, into the result folder: summary.json, one gait file per
-co-designed optimum (gait_<design>_<bound>Nm_codesigned[_m x f | _l x f].json, with its
-joint under "joint"), map.png (the speed maps with the paper's joint and the optimum
-marked) and front.png (the speed-vs-cost-of-transport fronts of co-designed joints and of
-the paper's)."""
+co-designed optimum (gait_<design>_<bound>Nm_codesigned[_mxF | _lxF].json, its joint
+under "joint"), map.png (the speed maps, the paper's joint and the optimum marked) and
+front.png (speed against cost of transport: co-designed joints, the paper's joint)."""
 
 from __future__ import annotations
 
@@ -20,10 +19,10 @@ from typing import Any
 import numpy as np
 
 from ..design.codesign import CodesignStart, codesign, joint_problem, resonance_rule
-from ..design.joint_map import CELL_TOLERANCE, JointMapSpec, open_map
+from ..design.joint_map import CELL_RESTARTS, CELL_SIGMA, CELL_TOLERANCE, JointMapSpec, fit_start, open_map
 from ..design.library import library
 from ..design.mujoco_check import check_setup, mujoco_check
-from ..design.optimize import speed_cot_front
+from ..design.optimize import run_searches, speed_cot_front
 from ..design.problem import TORQUE_SLACK, ProblemSpec
 from ..design.startup import design_startup, startup_figures
 from ..io import atomic_path
@@ -150,14 +149,13 @@ def _answer(
     k, c = cd.joint
     gait, r = cd.problem.gait(cd.z), cd.result
     row.update(k=k, c=c, speed_m_per_s=cd.speed, nominal_speed_m_per_s=r.speed_m_per_s, period_s=gait.period)
-    row["rule"] = resonance_rule(p, k, c, gait.period)
-    row["cost_of_transport"] = r.cost_of_transport
     su, rest = _startup_speed(gait, r, cd.params, bound, spec.motor)
-    row["from_rest_speed_m_per_s"] = rest
+    row.update(
+        rule=resonance_rule(p, k, c, gait.period), cost_of_transport=r.cost_of_transport, from_rest_speed_m_per_s=rest
+    )
     if lib is not None and tag == "":
         lz = base.encode(lib)
-        la = base.assess(lz)
-        if la.result is not None:
+        if (la := base.assess(lz)).result is not None:
             row["paper_joint_from_rest_speed_m_per_s"] = _startup_speed(
                 base.gait(lz), la.result, paper, bound, spec.motor
             )[1]
@@ -195,48 +193,20 @@ def run_codesign(
     """The study on a computed map (module docstring): co-design every design at every bound
     (and at the map's bound for each mass and length factor), the k = c = 0 corner against the
     PDC, the fronts; writes the gait files and figures into `out`; returns the record."""
-    ds = open_map(store)
-    summary = map_summary(ds, spec)
+    summary = map_summary(open_map(store), spec)
     pspec = ProblemSpec(spec.params, robust=True)
     rows, fronts = [], {}
+    u0 = spec.torque_limit_Nm
+    cases = [(pspec, u, check, "") for u in sorted(bounds)]
+    for name, factors in (("m", mass_factors), ("l", length_factors)):
+        for f in factors:
+            varied = spec.params.replace(**{name: getattr(spec.params, name) * f})
+            cases.append((ProblemSpec(varied, robust=True), u0, False, f"_{name}x{f:g}"))
     for d in spec.designs:
-        best = summary[d]["best"]
-        for u in sorted(bounds):
-            log(f"co-design: {d} at {u:g} N m")
-            rows.append(
-                _answer(
-                    pspec,
-                    d,
-                    u,
-                    best,
-                    spec.torque_limit_Nm,
-                    budget=budget,
-                    seed=spec.seed,
-                    client=client,
-                    check=check,
-                    out=out,
-                    tag="",
-                )
-            )
-        for name, factors in (("m", mass_factors), ("l", length_factors)):
-            for f in factors:
-                log(f"co-design: {d} at {spec.torque_limit_Nm:g} N m, {name} x {f:g}")
-                ps = ProblemSpec(spec.params.replace(**{name: getattr(spec.params, name) * f}), robust=True)
-                rows.append(
-                    _answer(
-                        ps,
-                        d,
-                        spec.torque_limit_Nm,
-                        best,
-                        spec.torque_limit_Nm,
-                        budget=budget,
-                        seed=spec.seed,
-                        client=client,
-                        check=False,
-                        out=out,
-                        tag=f"_{name}x{f:g}",
-                    )
-                )
+        for ps, u, replay, tag in cases:
+            log(f"co-design: {d} at {u:g} N m{tag}")
+            kw = {"budget": budget, "seed": spec.seed, "client": client, "check": replay, "out": out, "tag": tag}
+            rows.append(_answer(ps, d, u, summary[d]["best"], u0, **kw))
         if front_budget:
             log(f"fronts: {d}")
             jp = joint_problem(pspec, d, spec.torque_limit_Nm)
@@ -274,8 +244,6 @@ def _corner(spec: JointMapSpec) -> dict:
     """The parallel design at k = c = 0, two cell searches (`joint_map.CELL_SIGMA`, the
     map's budget) from the PDC's library robust and settled optima, against the PDC
     design's robust answer at the map's bound (the library's robust optimum, assessed)."""
-    from ..design.joint_map import CELL_RESTARTS, CELL_SIGMA, fit_start
-    from ..design.optimize import run_searches
     from ..design.search_jobs import SearchJob
 
     u = spec.torque_limit_Nm
