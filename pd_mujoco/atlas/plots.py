@@ -203,7 +203,7 @@ def plot_shares(ds: xr.Dataset, x: str, y: str, at: dict, path: str | Path) -> d
         a.set_title(titles[key], fontsize=9)
     if rest:
         cells = int(np.prod([len(sl[d]) for d in rest]))
-        over = " x ".join(f"{_name(d)} ({len(sl[d])})" for d in rest)
+        over = " x ".join(f"{_name(str(d))} ({len(sl[d])})" for d in rest)
         what = f"each cell: the share of its {cells} points over {over}"
     else:
         what = "each cell is one point (no other axis is swept), so a share is 0 or 1"
