@@ -327,7 +327,7 @@ def stored_spec(path: str | Path) -> JointMapSpec:
     """The `JointMapSpec` a store was made with."""
     import zarr
 
-    return JointMapSpec.from_dict(json.loads(zarr.open_group(str(path), mode="r").attrs["map_spec"]))
+    return JointMapSpec.from_dict(json.loads(str(zarr.open_group(str(path), mode="r").attrs["map_spec"])))
 
 
 def write_cell(path: Path, spec: JointMapSpec, design: str, i: int, j: int, cell: dict) -> None:
@@ -336,7 +336,7 @@ def write_cell(path: Path, spec: JointMapSpec, design: str, i: int, j: int, cell
 
     from ..folders import _no_interrupt
 
-    g = zarr.open_group(str(path), mode="r+", zarr_format=2)
+    g: Any = zarr.open_group(str(path), mode="r+", zarr_format=2)
     d = spec.designs.index(design)
     values = {
         **{n: cell[n] for n in _VARIABLES if n in cell},
@@ -357,7 +357,7 @@ def done_cells(path: Path, spec: JointMapSpec) -> dict[tuple[str, int, int], np.
     (a cell whose chunk is missing or truncated is left to compute again)."""
     import zarr
 
-    g = zarr.open_group(str(path), mode="r", zarr_format=2)
+    g: Any = zarr.open_group(str(path), mode="r", zarr_format=2)
     done = np.asarray(g["done"][...])
     arrays = [g[n] for n in _VARIABLES if n not in ("done", "gait")]
     out = {}
@@ -406,7 +406,8 @@ def compute_map(
         return [done.get((d, a, b), nan) for a, b in spec.dependencies(i, j)]
 
     def record(key, cell) -> None:
-        write_cell(path, spec, *key, cell)
+        d, i, j = key
+        write_cell(path, spec, d, i, j, cell)
         done[key] = cell["gait"]
         if progress:
             progress(len(done), total)
