@@ -326,9 +326,9 @@ def test_plot_title_names_every_fixed_value_swept_axes_included(tmp_path):
         "rho": "1",
         "nu": "0.1",
         "mu": "0.02",
-        "lambda_": "10",
+        "lambda": "10",  # as a reader writes it, not the code's lambda_
         "excitation": "motor_angle",
-        "normal_force": "newtonian",
+        "normal force": "newtonian",
     }
     png = tmp_path / "t.png"
     plot_slice(ds, "h", "omega", at, png)
