@@ -8,13 +8,14 @@ markdown pieces, `report` the results pages of saved runs.
 - `dynamics`: the Section IV sweeps and maps (`scripts/bifurcation.py`);
 - `gaits`: the gait design study (`scripts/optimize_gait.py`);
 - `atlas`: the parameter atlas (`scripts/atlas.py info --json`);
-- `speed`: speed on command on tiled floors (`scripts/track_speed.py`).
+- `speed`: speed on command on tiled floors (`scripts/track_speed.py`);
+- `codesign`: the joint's k and c co-designed with the gait (`scripts/codesign.py`).
 
 May import: the base modules, targets, engines, control, analysis, design, atlas (data
 flows params -> targets -> engines -> control -> analysis / design / atlas -> studies /
 envs / viz -> cli; studies, envs and viz import none of each other); imported by cli only.
 """
 
-from . import atlas, crossval, dynamics, gaits, section_v, speed  # each registers its record's kind
+from . import atlas, codesign, crossval, dynamics, gaits, section_v, speed  # each registers its record's kind
 
-__all__ = ["atlas", "crossval", "dynamics", "gaits", "section_v", "speed"]
+__all__ = ["atlas", "codesign", "crossval", "dynamics", "gaits", "section_v", "speed"]
