@@ -44,9 +44,7 @@ def _parse(argv):
     args.contact = contact_settings(args.contact)
     checks.in_range("--periods (crossval)", args.periods, label="--periods")
     args.models = crossval.check_settings(args.periods, contact=args.contact)
-    if not args.out.parent.is_dir():
-        raise ValueError(f"--out parent folder {str(args.out.parent)!r} does not exist")
-    args.out = claim_folder(args.out, force=args.force)
+    args.out = claim_folder(args.out, force=args.force)  # creates missing parents, as every command does
     return args
 
 
