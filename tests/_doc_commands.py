@@ -9,7 +9,8 @@ The rule (what counts as a command line of a page):
   arguments: a bare `pd-run-cycle` is a name) or `make ` and holds no `...` (a span with `...` is a pattern, such as
   `python scripts/...`, not a command).
 
-A command a page repeats (the same line again, in prose) runs once. Indented code blocks
+A command succeeds when it exits 0, or with the status its comment states (`# exit 1: ...`,
+for a check whose documented answer is "no"). A command a page repeats (the same line again, in prose) runs once. Indented code blocks
 are not read: a command belongs in a ```` ```bash ```` block
 (`test_no_command_hides_in_an_indented_block` holds the pages to it).
 
@@ -175,7 +176,8 @@ def run_page(name: str, text: str, folder: Path) -> list[str]:
             continue
         took = time.monotonic() - start
         print(f"{took:7.1f} s  {name}: {typed}" + (f"   (instead of `{command}`: {instead[1]})" if instead else ""))
-        if done.returncode != 0:
+        stated = re.search(r"#\s*exit (\d+)\b", command)
+        if done.returncode != (int(stated.group(1)) if stated else 0):
             last = (done.stderr.strip().splitlines() or [""])[-1]
             failures.append(f"{name}: `{typed}` exited {done.returncode}: {last}")
     return failures
