@@ -10,9 +10,9 @@ The rule (what counts as a command line of a page):
   `python scripts/...`, not a command).
 
 A command succeeds when it exits 0, or with the status its comment states (`# exit 1: ...`,
-for a check whose documented answer is "no"). A command a page repeats (the same line again, in prose) runs once. Indented code blocks
-are not read: a command belongs in a ```` ```bash ```` block
-(`test_no_command_hides_in_an_indented_block` holds the pages to it).
+for a check whose documented answer is "no"). A command a page repeats (the same line
+again, in prose) runs once. Indented code blocks are not read: a command belongs in a
+```` ```bash ```` block (`test_no_command_hides_in_an_indented_block` holds the pages to it).
 
 Each command runs as typed, through `bash`, in a sandbox folder that looks like a fresh
 clone with the venv active: the repository's top-level files linked in (scripts, gaits,
