@@ -6,13 +6,13 @@ The rule (what counts as a command line of a page):
   line that is only a comment is none), and in a ```` ```console ```` block every line after
   a `$ ` prompt;
 - every inline code span of the prose that starts with `python scripts/`, `pd-NAME ` (with
-  arguments: a bare `pd-run-cycle` is a name) or `make ` and holds no `...` (a span with `...` is a pattern, such as
-  `python scripts/...`, not a command).
+  arguments: a bare `pd-run-cycle` is a name) or `make ` and holds no `...` (a span with
+  `...` is a pattern, such as `python scripts/...`, not a command).
 
 A command succeeds when it exits 0, or with the status its comment states (`# exit 1: ...`,
 for a check whose documented answer is "no"). A command a page repeats (the same line
 again, in prose) runs once. Indented code blocks are not read: a command belongs in a
-```` ```bash ```` block (`test_no_command_hides_in_an_indented_block` holds the pages to it).
+```` ```bash ```` block (`test_every_command_is_in_a_bash_block_and_every_stand_in_is_used` holds the pages to it).
 
 Each command runs as typed, through `bash`, in a sandbox folder that looks like a fresh
 clone with the venv active: the repository's top-level files linked in (scripts, gaits,
