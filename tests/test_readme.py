@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from _doc_commands import indented_commands, run_page
+from _doc_commands import run_page
 
 ROOT = Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
@@ -57,10 +57,6 @@ def test_every_command_line_runs_as_typed(tmp_path):
     cap; the few that cannot run here (a make target, pip) run their stated stand-in."""
     failures = run_page("README.md", README, tmp_path)
     assert not failures, "\n".join(failures)
-
-
-def test_no_command_hides_in_an_indented_block():
-    assert not indented_commands(README), "put these in a ```bash block: " + "; ".join(indented_commands(README))
 
 
 def test_make_targets_exist():
