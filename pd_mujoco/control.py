@@ -49,6 +49,12 @@ the held u lies between the torques before and after the step.
 `control_callback` instead installs it as MuJoCo's `mjcb_control`, which MuJoCo calls at
 every RK4 stage (four times per step), each with that stage's state.
 
+Compiled: `run_cycles` runs the law and the loop compiled by default
+(`pd_mujoco.control_compiled`, no Python call per step; `compiled=False` runs this module's
+law in `simulate_mujoco`'s loop, the reference), and `CompiledTracking` is `MujocoTracking`
+with the compiled law, for loops stepped from Python. Both give this law's trajectories to
+1e-12 (tests/control/test_control_compiled.py).
+
 The law restates the model's equations (inverted for u); tests/control/test_control.py holds it to
 them: test_stick_law_is_inverse_dynamics_of_eq3 (against `pd_mujoco.engines.exact`'s
 right-hand side), test_slip_law_makes_mujoco_accelerate_as_commanded (against MuJoCo) and
@@ -63,9 +69,10 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import cast
 
 import mujoco
+import numpy as np
 
 from . import checks
-from .control_compiled import law_vector, simulate_tracking, target_tables
+from .control_compiled import law_vector, simulate_tracking, target_tables, tracking_torque
 from .engines.mujoco.model import ContactSettings, Robot
 from .engines.mujoco.run import Controller, simulate_mujoco
 from .engines.setup import RUN_ENGINES, RunSetup
@@ -77,7 +84,15 @@ from .trajectory import State, Trajectory
 #: `Target.reference` at a scalar time: three floats.
 _FloatReference = tuple[float, float, float]
 
-__all__ = ["TrackingLaw", "MujocoTracking", "control_callback", "run_cycles", "closed_loop_run", "TRACKING_ENGINES"]
+__all__ = [
+    "TrackingLaw",
+    "MujocoTracking",
+    "CompiledTracking",
+    "control_callback",
+    "run_cycles",
+    "closed_loop_run",
+    "TRACKING_ENGINES",
+]
 
 #: The engines a closed-loop run can use: MuJoCo or the exact stick-slip ODE.
 TRACKING_ENGINES = RUN_ENGINES
@@ -206,6 +221,44 @@ class MujocoTracking:
     def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         ctrl = data.ctrl
         ctrl[Robot.CTRL_TORQUE] = self.law(self.state(data))
+        ctrl[Robot.CTRL_MOTOR_ANGLE] = 0.0
+        ctrl[Robot.CTRL_MOTOR_RATE] = 0.0
+
+
+class CompiledTracking:
+    """`MujocoTracking` with the law compiled (`control_compiled.tracking_torque`): the same
+    controller `(model, data) -> None`, its torque the Python law's to rounding, one numba
+    call per step in place of the Python law, for loops that step MuJoCo from Python (an
+    environment, a course whose floor changes under the base). For a target with compiled
+    tables (`control_compiled.target_tables`: a `Profile`, `Gait` or `StartedGait`);
+    `run_cycles` runs the whole loop compiled instead.
+    """
+
+    def __init__(self, law: TrackingLaw, slip_speed: float = 3e-4):
+        tables = target_tables(law.profile)
+        if tables is None:
+            raise ValueError(
+                f"CompiledTracking needs a Profile, Gait or StartedGait target, got a {type(law.profile).__name__}; "
+                "use MujocoTracking"
+            )
+        self.law = law
+        self.slip_speed = checks.positive(slip_speed=slip_speed)
+        self._vector = law_vector(law.params, law.kp, law.kd, law.hold, law.torque_limit_Nm, law.motor, slip_speed)
+        self._tables, self._starts = tables
+        self._memory = np.zeros(6)  # the slew limit's (control_compiled module docstring)
+
+    def __call__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        ctrl = data.ctrl
+        ctrl[Robot.CTRL_TORQUE] = tracking_torque(
+            self._vector,
+            self._tables,
+            self._starts,
+            self._memory,
+            float(data.time),
+            float(data.qpos[Robot.QPOS_THETA]),
+            float(data.qvel[Robot.QVEL_THETA]),
+            float(data.qvel[Robot.QVEL_X]),
+        )
         ctrl[Robot.CTRL_MOTOR_ANGLE] = 0.0
         ctrl[Robot.CTRL_MOTOR_RATE] = 0.0
 

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from pd_mujoco import Params
-from pd_mujoco.control import MujocoTracking, TrackingLaw, run_cycles
+from pd_mujoco.control import CompiledTracking, MujocoTracking, TrackingLaw, run_cycles
 from pd_mujoco.control_compiled import law_vector, target_tables, tracking_torque
-from pd_mujoco.engines.mujoco.run import SimulationDiverged
+from pd_mujoco.engines.mujoco.run import SimulationDiverged, simulate_mujoco
 from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.motor import Motor
 from pd_mujoco.targets.eq8 import Profile
@@ -82,3 +82,26 @@ def test_other_targets_go_through_the_python_law():
 
     assert target_tables(Curve()) is None
     assert target_tables(Profile()) is not None
+
+
+def test_compiled_tracking_is_mujoco_tracking_step_by_step():
+    setup = RunSetup(PARAMS, duration=2.0, torque_limit_Nm=0.3, motor=Motor(40.0, 0.01, 2e-5), start=(-1.0, 0, 0, 0))
+    law = TrackingLaw(setup, GAIT, hold=setup.timestep)
+    runs = [simulate_mujoco(setup, controller=c(law)) for c in (CompiledTracking, MujocoTracking)]
+    _same(*runs)
+
+
+def test_compiled_tracking_refuses_a_target_without_tables():
+    class Curve:
+        drives, period = "pendulum", 1.0
+
+        def reference(self, t):
+            return 0.0, 0.0, 0.0
+
+        def to_dict(self):
+            return {}
+
+    law = TrackingLaw(RunSetup(PARAMS), GAIT)
+    law.profile = Curve()
+    with pytest.raises(ValueError, match="CompiledTracking needs a Profile, Gait or StartedGait target, got a Curve"):
+        CompiledTracking(law)
