@@ -9,6 +9,7 @@ has a target, side by side, with its load.
 """
 
 import argparse
+import ast
 import json
 from pathlib import Path
 
@@ -61,10 +62,16 @@ def page(results: Path) -> str:
     """The whole page from the results in `results` (benchmarks in name order)."""
     lines = INTRO.splitlines() + [""]
     found = sorted(results.glob("bench_*.json"))
-    if not found:
-        lines += ["No saved results: run `make bench`.", ""]
     for path in found:
         lines += section(json.loads(path.read_text()))
+    saved = {p.stem for p in found}
+    missing = sorted(p for p in Path(__file__).resolve().parent.glob("bench_*.py") if p.stem not in saved)
+    if missing:
+        lines += ["## Not yet run with saved output", ""]
+        for p in missing:
+            what = ast.get_docstring(ast.parse(p.read_text())) or ""
+            lines.append(f"- `{p.name}`: {what.split(chr(10) + chr(10))[0].replace(chr(10), ' ')}")
+        lines.append("")
     return "\n".join(lines).rstrip() + "\n"
 
 
