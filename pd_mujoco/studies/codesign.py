@@ -2,8 +2,8 @@
 each bound, the resonance rule across bounds and pendulums, their MuJoCo replays; the
 study's record (summary.json) and its results page (codesign.md).
 
-`run_codesign` runs it on a `design.joint_map.JointMapSpec`'s store (computed or resumed
-before, `compute_map`) and writes, into the result folder: summary.json, one gait file per
+`run_codesign` runs it on a `design.joint_map.JointMapSpec`'s computed store and writes,
+into the result folder: summary.json, one gait file per
 co-designed optimum (gait_<design>_<bound>Nm_codesigned[_mxF | _lxF].json, its joint
 under "joint"), map.png (the speed maps, the paper's joint and the optimum marked) and
 front.png (speed against cost of transport: co-designed joints, the paper's joint)."""
@@ -33,8 +33,10 @@ from .record import Record, Run, optional
 __all__ = ["CodesignStudy", "run_codesign", "map_summary", "MUJOCO_TOLERANCE"]
 
 
-#: The MuJoCo replay's agreement with the evaluator (distance per settled cycle) [-].
+#: The MuJoCo replay's agreement with the evaluator (distance per settled cycle) [-], and
+#: the start-ups' search budget (evaluations; the gait study's is 5,000).
 MUJOCO_TOLERANCE = 0.01
+STARTUP_BUDGET = 600
 
 
 def _library_vector(design: str, bound: float, objective: str = "robust") -> np.ndarray | None:
@@ -94,7 +96,7 @@ def map_summary(ds, spec: JointMapSpec) -> dict:
 
 
 def _startup_speed(gait, result, params: Params, bound: float, motor) -> tuple[Any, float]:
-    su = design_startup(gait, result, params, bound, motor)
+    su = design_startup(gait, result, params, bound, motor, budget=STARTUP_BUDGET)
     figs = startup_figures(gait, result, params, bound, motor, su)
     return su, float(figs["with"]["speed_first_cycles_m_per_s"])
 
