@@ -33,8 +33,8 @@ from .record import Record, Run, optional
 __all__ = ["CodesignStudy", "run_codesign", "map_summary", "MUJOCO_TOLERANCE"]
 
 
-#: The MuJoCo replay's agreement with the evaluator (distance per settled cycle) [-], and
-#: the start-ups' search budget (evaluations; the gait study's is 5,000).
+#: The MuJoCo replay's bound on the distance per settled cycle against the evaluator's [-];
+#: the start-ups' search budget (evaluations; the gait study's: 5,000).
 MUJOCO_TOLERANCE = 0.01
 STARTUP_BUDGET = 600
 
@@ -118,8 +118,7 @@ def _answer(
     """One co-designed answer (`design.codesign.codesign`), its rule row, its from-rest speed
     beside the paper's joint's, and its MuJoCo replay; writes its gait file."""
     problem = joint_problem(spec, design, bound)
-    p = spec.params
-    paper = p.replace(rho=1.8, nu=0.6)
+    p, paper = spec.params, spec.params.replace(rho=1.8, nu=0.6)
     starts = []
     lib = _library_vector(design, bound)
     if lib is not None:
