@@ -82,6 +82,7 @@ nav:
   - The contact: contact.md
   - Studies: studies.md
   - Speed on command: speed.md
+  - Which joint (co-design): codesign.md
   - Environments: environments.md
   - Rendering: rendering.md
   - Commands: commands.md
