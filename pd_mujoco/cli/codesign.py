@@ -39,7 +39,7 @@ from typing import Any
 from pd_mujoco import checks
 from pd_mujoco.cli.exits import EXIT_INTERRUPTED, command, progress_bar
 from pd_mujoco.cli.parsing import OneLineParser
-from pd_mujoco.design.joint_map import MAP_DESIGNS, JointMapSpec, compute_map, create_store, stored_spec
+from pd_mujoco.design.joint_map import MAP_DESIGNS, JointMapSpec, compute_map, create_store, done_cells, stored_spec
 from pd_mujoco.executor import dask_client, scheduler_address
 from pd_mujoco.folders import _no_interrupt, claim_folder, put_in_place, write_marker
 from pd_mujoco.params import Params
@@ -111,13 +111,13 @@ def _spec(args) -> JointMapSpec:
     )
 
 
-def _estimate(spec: JointMapSpec, args, workers: int) -> str:
-    """One line: the work and its least duration on `workers` (at `RATES`, the workers kept
-    busy); refuses what the machine cannot take."""
-    n = spec.cells**2
-    evals = {d: 2 * n * spec.budget for d in spec.designs}
+def _estimate(spec: JointMapSpec, args, workers: int, done: int = 0) -> str:
+    """One line: the work left (`done` map cells written already) and its least duration on
+    `workers` (at `RATES`, the workers kept busy); refuses what the machine cannot take."""
+    n = spec.cells**2 - done / len(spec.designs)
+    evals = {d: int(2 * n * spec.budget) for d in spec.designs}
     seconds = sum(evals[d] / RATES[d] for d in spec.designs) / workers
-    cells = {"cells": n * len(spec.designs), "evaluations": sum(evals.values()), "seconds": seconds}
+    cells = {"cells": int(n * len(spec.designs)), "evaluations": sum(evals.values()), "seconds": seconds}
     others = len(args.torque_limit) + len(args.mass_factors) + len(args.length_factors)
     rest = sum(3 * others * args.codesign_budget / RATES[d] for d in spec.designs) / workers
     rest += sum(2 * args.front_budget / RATES[d] for d in spec.designs) / workers
@@ -133,7 +133,7 @@ def _estimate(spec: JointMapSpec, args, workers: int) -> str:
         "use a smaller --grid or --budget, or run on a cluster (--scheduler)",
     )
     return (
-        f"estimate: {cells['cells']} map cells, {cells['evaluations']:,} evaluations, at least "
+        f"estimate: {cells['cells']} map cells to compute, {cells['evaluations']:,} evaluations, at least "
         f"{checks.format_duration(cells['seconds'] + rest)} on {workers} worker(s) (MuJoCo replays besides)"
     )
 
@@ -156,7 +156,8 @@ def main(argv: list[str] | None = None) -> int:
         for key, value in spec.to_dict().items():
             if old.get(key) != value:
                 raise ValueError(f"--resume: {store} was made with other {key} ({old.get(key)!r} there, {value!r} now)")
-    print(_estimate(spec, args, workers), file=sys.stderr, flush=True)
+    done = len(done_cells(store, spec)) if args.resume else 0
+    print(_estimate(spec, args, workers, done), file=sys.stderr, flush=True)
     written = False
     bar: Any = None
     folder = claim.path
