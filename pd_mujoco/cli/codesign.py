@@ -164,6 +164,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if not args.resume:
             folder = claim.staging()
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(folder, 0o777 & ~umask)  # mkdtemp makes it private (0700)
             create_store(folder / "map.zarr", spec)
             write_marker(folder)
             if not claim.replace:  # a new folder goes in place at once, so that --resume can continue it
