@@ -67,7 +67,8 @@ docs: install
 browser:
 	@command -v chromium >/dev/null || command -v chromium-browser >/dev/null || \
 	  { if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
-	      apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	      { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; } || \
+	        echo "make browser: apt-get could not install chromium: tests/test_site.py will fail"; \
 	    else echo "make browser: no chromium and no apt-get as root: tests/test_site.py will fail (PD_MUJOCO_NO_BROWSER=1 skips it)"; fi; }
 
 # The KaTeX the site typesets its math with, vendored into docs/assets/katex from npm
