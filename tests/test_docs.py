@@ -44,6 +44,8 @@ def test_mkdocs_build_strict_passes_and_fails_on_a_broken_reference(tmp_path):
         assert f"usage: {script}" in commands, script  # each parser's own --help, generated
     api = (site / "api" / "index.html").read_text()
     assert 'id="pd_mujoco.envs.suite.load"' in api and 'id="pd_mujoco.studies.report.build_pages"' in api
+    private = sorted(set(re.findall(r'id="(pd_mujoco[\w.]*\._[a-z]\w*)"', api)))
+    assert not private, f"the API page documents private names: {private[:10]}"  # filters: public
     # a broken link in a copy of the docs fails the strict build
     copy = tmp_path / "copy"
     shutil.copytree(ROOT, copy, ignore=shutil.ignore_patterns(".venv", ".git", "site", "runs", "__pycache__"))
