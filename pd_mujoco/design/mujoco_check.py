@@ -23,34 +23,120 @@ from ..targets.target import MOTOR, PENDULUM
 from .gait_eval import GaitResult
 from .problem import FROM_REST_CYCLES, MUJOCO_CHECK_CYCLES, MUJOCO_CHECK_TOLERANCE, SATURATION_TOLERANCE, TORQUE_SLACK
 
-__all__ = ["mujoco_check", "check_setup", "MujocoCheck", "rest_state"]
+__all__ = ["mujoco_check", "check_setup", "MujocoCheck", "CheckRun", "Claimed", "rest_state"]
+
+
+@dataclass(frozen=True)
+class CheckRun:
+    """One MuJoCo run of a check: per-cycle distances [m], the peak |motor torque| of the
+    whole run [N m] and (the saturated run's only) the trajectory and the motor torque
+    along it [N m]."""
+
+    distances_m: tuple
+    peak_torque_Nm: float
+    trajectory: object | None = None
+    torque: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class Claimed:
+    """The evaluator's figures a check compares with: the settled distance per cycle [m],
+    the mean speed over the first cycles from rest [m/s] (after the start-up, if any) and
+    the peak |motor torque| from rest [N m]."""
+
+    distance_per_cycle_m: float
+    from_rest_speed_m_per_s: float
+    peak_torque_Nm: float
 
 
 @dataclass(frozen=True)
 class MujocoCheck:
     """A gait re-run in MuJoCo from rest, through its settling and `MUJOCO_CHECK_CYCLES`
-    settled cycles, with the torque bound as the actuator's ctrlrange (saturated) and
-    without (pdc, viscoelastic): per-cycle distances [m] and the peak |motor torque| [N m]
-    of the whole run for each; the settled distance per cycle (mean over the last
-    `MUJOCO_CHECK_CYCLES`) and the from-rest mean speed over the first cycles; their
-    relative errors against the evaluator; the saturated/unsaturated distance difference;
-    whether all agree (`agrees`); and the saturated run's trajectory and torque."""
+    settled cycles, with the torque bound as the actuator's ctrlrange (`saturated`) and
+    without (`unsaturated`: pdc, viscoelastic; None for a series gait), against the
+    evaluator's figures (`claimed`). from_rest: the first cycles whose mean speed is
+    compared, and their duration [s]; torque_limit_Nm: the bound [N m]. The properties give the
+    settled distance per cycle (mean over the last `MUJOCO_CHECK_CYCLES`), the from-rest
+    speed, their relative errors against the evaluator, the saturated/unsaturated distance
+    difference and whether all agree (`agrees`)."""
 
-    cycles: int
-    distances_m: tuple
-    peak_torque_Nm: float
-    unsaturated_distances_m: tuple | None
-    unsaturated_peak_torque_Nm: float | None
-    distance_per_cycle_m: float
-    from_rest_speed_m_per_s: float
-    rel_err_distance: float
-    rel_err_from_rest: float
-    rel_err_peak_torque: float
-    saturation_effect: float | None
-    within_bound: bool
-    agrees: bool
-    trajectory: object
-    torque: np.ndarray
+    saturated: CheckRun
+    unsaturated: CheckRun | None
+    claimed: Claimed
+    from_rest: tuple[int, float]
+    torque_limit_Nm: float
+
+    @property
+    def cycles(self) -> int:
+        return len(self.saturated.distances_m)
+
+    @property
+    def trajectory(self) -> object:
+        return self.saturated.trajectory
+
+    @property
+    def torque(self) -> np.ndarray | None:
+        return self.saturated.torque
+
+    @property
+    def distances_m(self) -> tuple:
+        return self.saturated.distances_m
+
+    @property
+    def peak_torque_Nm(self) -> float:
+        return self.saturated.peak_torque_Nm
+
+    @property
+    def unsaturated_distances_m(self) -> tuple | None:
+        return None if self.unsaturated is None else self.unsaturated.distances_m
+
+    @property
+    def unsaturated_peak_torque_Nm(self) -> float | None:
+        return None if self.unsaturated is None else self.unsaturated.peak_torque_Nm
+
+    @property
+    def distance_per_cycle_m(self) -> float:
+        return float(np.mean(self.distances_m[-MUJOCO_CHECK_CYCLES:]))
+
+    @property
+    def from_rest_speed_m_per_s(self) -> float:
+        k, duration = self.from_rest
+        return float(np.sum(self.distances_m[:k]) / duration)
+
+    @property
+    def rel_err_distance(self) -> float:
+        c = self.claimed.distance_per_cycle_m
+        return float((self.distance_per_cycle_m - c) / abs(c))
+
+    @property
+    def rel_err_from_rest(self) -> float:
+        c = self.claimed.from_rest_speed_m_per_s
+        return float((self.from_rest_speed_m_per_s - c) / abs(c))
+
+    @property
+    def rel_err_peak_torque(self) -> float:
+        return float((self.peak_torque_Nm - self.claimed.peak_torque_Nm) / self.claimed.peak_torque_Nm)
+
+    @property
+    def saturation_effect(self) -> float | None:
+        if self.unsaturated is None:
+            return None
+        free = float(np.sum(self.unsaturated.distances_m))
+        return float((float(np.sum(self.distances_m)) - free) / abs(free))
+
+    @property
+    def within_bound(self) -> bool:
+        return bool(self.peak_torque_Nm <= TORQUE_SLACK * self.torque_limit_Nm)
+
+    @property
+    def agrees(self) -> bool:
+        effect = self.saturation_effect
+        return bool(
+            abs(self.rel_err_distance) <= MUJOCO_CHECK_TOLERANCE
+            and abs(self.rel_err_peak_torque) <= MUJOCO_CHECK_TOLERANCE
+            and self.within_bound
+            and (effect is None or abs(effect) <= SATURATION_TOLERANCE)
+        )
 
     def as_dict(self) -> dict:
         return {
@@ -117,9 +203,10 @@ def _motor_torque(tr, gait: Gait, motor: Motor | None) -> np.ndarray:
     return torque + motor.rotor_inertia_kg_m2 * np.gradient(speed, tr.t)
 
 
-def _per_cycle(tr, target: Gait | StartedGait, cycles: int) -> np.ndarray:
+def _distances(tr, target: Gait | StartedGait, cycles: int) -> tuple:
+    """The base's distance [m] in each of the first `cycles` cycles of the run `tr`."""
     times = target.cycle_edges(cycles) if isinstance(target, StartedGait) else np.arange(cycles + 1) * target.period
-    return np.diff(np.interp(times, tr.t - tr.t[0], tr.x))
+    return tuple(float(v) for v in np.diff(np.interp(times, tr.t - tr.t[0], tr.x)))
 
 
 def mujoco_check(gait: Gait, result: GaitResult, setup: RunSetup, startup: tuple = ()) -> MujocoCheck:
@@ -145,53 +232,20 @@ def mujoco_check(gait: Gait, result: GaitResult, setup: RunSetup, startup: tuple
     limited = gait.drives == PENDULUM  # a motor-angle schedule runs open loop, u = 0
     tr = run_cycles(setup.replace(cycles=n), target, model=model)
     torque = _motor_torque(tr, gait, motor)
-    d = _per_cycle(tr, target, n)
-    peak = float(np.max(np.abs(torque)))
-    free_d, free_peak, effect = None, None, None
+    saturated = CheckRun(_distances(tr, target, n), float(np.max(np.abs(torque))), tr, torque)
+    unsaturated = None
     if limited:
         free_setup = setup.replace(cycles=n, torque_limit_Nm=None, motor=None)
         free = run_cycles(free_setup, target, model=without_torque_limit(model))
-        free_d = _per_cycle(free, target, n)
-        free_peak = float(np.max(np.abs(_motor_torque(free, gait, motor))))
-        effect = float((d.sum() - free_d.sum()) / abs(free_d.sum()))
-    settled = float(np.mean(d[-MUJOCO_CHECK_CYCLES:]))
+        unsaturated = CheckRun(_distances(free, target, n), float(np.max(np.abs(_motor_torque(free, gait, motor)))))
     if startup:
         fig = run_sequence(StartUp(tuple(startup)).tables(gait, from_rest_cycles), gait.design, params, motor)
         claimed_first = float(np.sum(fig.distance_m) / np.sum(fig.period_s))
         first_time = float(target.duration(from_rest_cycles)) if isinstance(target, StartedGait) else 0.0
+        claimed_peak = max(result.from_rest_peak_torque_Nm, float(np.max(fig.peak_torque_Nm)))
     else:
         claimed_first = result.from_rest_speed_m_per_s
         first_time = from_rest_cycles * gait.period
-    from_rest = float(np.sum(d[:from_rest_cycles]) / first_time)
-    ed = (settled - result.distance_per_cycle_m) / abs(result.distance_per_cycle_m)
-    er = (from_rest - claimed_first) / abs(claimed_first)
-    claimed_peak = (
-        max(result.from_rest_peak_torque_Nm, float(np.max(fig.peak_torque_Nm)))
-        if startup
-        else result.from_rest_peak_torque_Nm
-    )
-    eu = (peak - claimed_peak) / claimed_peak
-    within = peak <= TORQUE_SLACK * torque_limit_Nm
-    ok = (
-        abs(ed) <= MUJOCO_CHECK_TOLERANCE
-        and abs(eu) <= MUJOCO_CHECK_TOLERANCE
-        and within
-        and (effect is None or abs(effect) <= SATURATION_TOLERANCE)
-    )
-    return MujocoCheck(
-        n,
-        tuple(float(v) for v in d),
-        peak,
-        None if free_d is None else tuple(float(v) for v in free_d),
-        free_peak,
-        settled,
-        from_rest,
-        float(ed),
-        float(er),
-        float(eu),
-        effect,
-        bool(within),
-        bool(ok),
-        tr,
-        torque,
-    )
+        claimed_peak = result.from_rest_peak_torque_Nm
+    claimed = Claimed(result.distance_per_cycle_m, claimed_first, claimed_peak)
+    return MujocoCheck(saturated, unsaturated, claimed, (from_rest_cycles, first_time), torque_limit_Nm)

@@ -187,7 +187,8 @@ def test_the_run_functions_take_the_setup_and_at_most_six_more_parameters():
     from pd_mujoco.engines.mujoco.run import simulate_mujoco
 
     functions = [run_cycles, simulate_mujoco, simulate_reference, TrackingLaw.__init__, mujoco_check.mujoco_check]
-    functions += [mujoco_check.check_setup, mujoco_check._motor_torque, mujoco_check._per_cycle]
+    functions += [mujoco_check.check_setup, mujoco_check._motor_torque, mujoco_check._distances]
+    functions += [mujoco_check.MujocoCheck, mujoco_check.CheckRun, mujoco_check.Claimed]  # the records it builds
     for fn in functions:
         names = [n for n in inspect.signature(fn).parameters if n not in ("self", "setup")]
         assert len(names) <= 6, (fn.__qualname__, names)
