@@ -61,7 +61,13 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = OneLineParser(prog=PROG, description=__doc__.split("\n")[0])
     ap.add_argument("--out", required=True, help="the result folder")
     ap.add_argument("--designs", nargs="+", choices=MAP_DESIGNS, default=list(MAP_DESIGNS))
-    ap.add_argument("--torque-limit", nargs="+", type=float, default=[0.45], help="bounds to co-design at [N m]")
+    ap.add_argument(
+        "--torque-limit",
+        nargs="*",
+        type=float,
+        default=[0.45],
+        help="bounds to co-design at [N m] (none: only the factors)",
+    )
     ap.add_argument("--map-torque-limit", type=float, default=0.45, help="the map's bound [N m] (default 0.45)")
     ap.add_argument("--grid", type=int, default=6, help="values of k and of c on the map (default 6)")
     ap.add_argument("--span", type=float, default=20.0, help="k, c from paper / span to paper x span (default 20)")
