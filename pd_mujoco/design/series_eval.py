@@ -12,6 +12,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from ..engines import kernel as K
 from ..motor import Motor
@@ -123,15 +124,31 @@ def series_run(
         a[i] *= f
     hist[:, HIST_DIST] *= l
     hist[:, HIST_PEAK_U] *= torque
-    multipliers = (float(J[2, 2]), float(np.max(np.abs(np.linalg.eigvals(J)))) if np.isfinite(J).all() else math.nan)
+    errors = np.empty(cycles + 1)
+    radius = _approach(J, starts, ystart, errors)
     theta, theta_dot, _, x_dot = nd.state_to_si(*ystart)
-    star = np.array([ystart[0], ystart[1], ystart[3]])
     return SeriesRun(
         start=(theta, theta_dot, x_dot),
         cycles=int(cycles),
         converged=bool(ok),
         weight=(params.M + params.m) * params.g,
-        multipliers=multipliers,
-        errors=np.linalg.norm(starts[: cycles + 1] - star, axis=1),
+        multipliers=(float(J[2, 2]), radius),
+        errors=errors,
         steps=int(m),
     )
+
+
+@njit(cache=True)
+def _approach(J, starts, ystart, errors):
+    """The spectral radius of the cycle map's Jacobian J (3, 3) (NaN if J is not finite), and
+    errors (cycles + 1,) the Euclidean distances of the start states `starts` from the fixed
+    point ystart (theta, theta', X' of (4,)), filled in place (in numba: numpy's linalg
+    costs more than the rest of a short evaluation's Python)."""
+    for k in range(errors.shape[0]):
+        d0 = starts[k, 0] - ystart[0]
+        d1 = starts[k, 1] - ystart[1]
+        d2 = starts[k, 2] - ystart[3]
+        errors[k] = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    if not np.all(np.isfinite(J)):
+        return math.nan
+    return np.max(np.abs(np.linalg.eigvals(J.astype(np.complex128))))
