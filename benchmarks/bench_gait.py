@@ -176,6 +176,15 @@ def series_part(params, rounds, spread) -> list[dict]:
         )
     ratios = np.array(old) / np.array(new)
     periods = sorted(float(t[1]) for t in tables)
+    # the evaluator's work grows with the period (steps of at most SERIES_MAX_DTAU): the
+    # candidates of periods under 10 s, as many, from the same draw continued
+    short = [t for t in _series_candidates(params, 400, 1, spread) if t[1] < 10.0][: len(tables)]
+    quick = []
+    for _ in range(rounds):
+        quick.append(
+            _per_call(lambda: [evaluate_table(t, "series", params, max_cycles=OPT_MAX_CYCLES) for t in short], 1)
+            / len(short)
+        )
     return [
         figure(
             "series evaluator (from rest, settled cycle, multipliers), per core",
@@ -184,6 +193,12 @@ def series_part(params, rounds, spread) -> list[dict]:
             target=1000,
             note=f"{len(tables)} candidates, unit-box spread {spread}, periods {periods[0]:.1f}-{periods[-1]:.0f} s "
             f"(median {periods[len(periods) // 2]:.1f} s); best round {1 / min(new):.0f}/s",
+        ),
+        figure(
+            "series evaluator on candidates of periods under 10 s, per core",
+            1 / float(np.median(quick)),
+            "evaluations/s",
+            note=f"{len(short)} candidates",
         ),
         figure("replaced series evaluator (1024 steps/cycle), per core", 1 / float(np.median(old)), "evaluations/s"),
         figure("series evaluator / replaced", float(np.median(ratios)), "x"),
