@@ -292,7 +292,9 @@ def main() -> None:
         figures += series_part(params, args.rounds, args.spread)
     if "parallel" in args.part:
         figures += parallel_part(params, args.rounds)
-    report("bench_gait", figures, cond, not args.no_save)
+    parts = [p for p in ("eq8", "series", "parallel") if p in args.part]
+    name = "bench_gait" if len(parts) == 3 else "_".join(["bench_gait", *parts])  # a part run keeps the whole's
+    report(name, figures, cond, not args.no_save)
 
 
 if __name__ == "__main__":
