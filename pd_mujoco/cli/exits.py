@@ -3,12 +3,14 @@ and SIGTERM, run_main."""
 
 from __future__ import annotations
 
+import _thread
 import contextlib
 import functools
 import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -125,15 +127,44 @@ def command(prog: str) -> Callable[[Callable[[list[str] | None], int]], Callable
     return wrap
 
 
+#: How long after a swallowed interrupt it is sent again [s].
+_RESEND_S = 0.05
+
+
 def _catch_interrupts():
     """SIGINT and SIGTERM raise KeyboardInterrupt (and are noted), again if the first one was
     swallowed by a finalizer; returns the undo. A SIGINT that was ignored when the process
-    started (a background job) stays ignored."""
+    started (a background job) stays ignored.
+
+    A KeyboardInterrupt raised in a finalizer or a gc callback (Dask's GC diagnosis runs
+    one) is ignored by Python ("Exception ignored in ..."); the unraisable hook
+    (`redeliver`) then says nothing and has another thread deliver the signal to the main
+    thread's handler again `_RESEND_S` later (`_thread.interrupt_main`: no signal the system
+    could still hold for the process when it exits). The resend must not land in the hook
+    itself (under load the hook can take longer than that): the thread is started without
+    waiting for it, and a signal that lands while `redeliver` is on the stack is sent again
+    in turn rather than raised there. Once the run is over no resend is sent, and one
+    already sent is taken before the handlers are given back."""
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
+    lock, state = threading.Lock(), {"over": False}
+
+    def resend_later(signum: int) -> None:
+        def resend() -> None:
+            time.sleep(_RESEND_S)
+            with lock:
+                if not state["over"]:
+                    _thread.interrupt_main(signum)  # the main thread's handler, as if it came again
+
+        _thread.start_new_thread(resend, ())  # no wait for the thread to start (threading's does)
 
     def handler(signum, frame):
         _interrupts.append(signum)
+        while frame is not None:
+            if frame.f_code is redeliver.__code__:  # inside the hook: it would be lost there
+                resend_later(signum)
+                return
+            frame = frame.f_back
         raise KeyboardInterrupt
 
     previous = {}
@@ -141,32 +172,35 @@ def _catch_interrupts():
         if signal.getsignal(sig) is not signal.SIG_IGN:
             previous[sig] = signal.signal(sig, handler)
     previous_hook = sys.unraisablehook
-    resends: list[threading.Timer] = []
 
     def redeliver(unraisable):
-        # The KeyboardInterrupt landed in a finalizer or a gc callback (Dask's GC diagnosis
-        # runs one), which Python ignores ("Exception ignored in ..."): say nothing, and have
-        # another thread send the signal again a moment later, when the finalizer is done.
         if isinstance(unraisable.exc_value, KeyboardInterrupt) and _interrupts:
-            resend = threading.Timer(0.05, os.kill, (os.getpid(), _interrupts[-1]))
-            resend.daemon = True
-            resends.append(resend)
-            resend.start()
+            resend_later(_interrupts[-1])
             return
         previous_hook(unraisable)
 
     sys.unraisablehook = redeliver
 
     def restore():
-        # A resend still pending would land after the run, in the interpreter's shutdown
-        # ("Exception ignored in threading._shutdown"): the run has ended, so none is sent.
-        for resend in resends:
-            resend.cancel()
+        # a resend would land after the run (in the interpreter's shutdown: "Exception
+        # ignored in threading._shutdown"); one sent just before is taken here, as noted
+        while True:
+            try:
+                with lock:
+                    state["over"] = True
+                _take_pending_signals()
+                break
+            except KeyboardInterrupt:  # the resend sent before the lock was taken
+                continue
         for sig, h in previous.items():
             signal.signal(sig, h)
         sys.unraisablehook = previous_hook
 
     return restore
+
+
+def _take_pending_signals() -> None:
+    """A call: Python runs the handlers of signals that arrived before it."""
 
 
 def _interrupted(prog: str) -> int:

@@ -356,18 +356,19 @@ def test_a_command_ends_through_run_main_when_called_as_the_installed_command_do
 
 
 _GC_CTRL_C = """
-import gc, os, signal, sys, time
+import gc, signal, sys, time
 from pd_mujoco.cli.exits import run_main
 
 def main(argv):
     def callback(phase, info):  # like Dask's GC diagnosis: the Ctrl-C lands in a gc callback
         if phase == "start":
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.01)
+            signal.raise_signal(signal.SIGINT)  # its handler runs here, before raise_signal returns
     gc.callbacks.append(callback)
     gc.collect()
     gc.callbacks.remove(callback)
-    time.sleep(5)
+    end = time.monotonic() + 60
+    while time.monotonic() < end:  # the resend lands here (however loaded the machine)
+        time.sleep(0.01)
     print("not interrupted")
     return 0
 
