@@ -154,7 +154,7 @@ def _catch_interrupts():
             time.sleep(_RESEND_S)
             with lock:
                 if not state["over"]:
-                    _thread.interrupt_main(signum)  # the main thread's handler, as if it came again
+                    _thread.interrupt_main(signal.Signals(signum))  # the main thread's handler, as if it came again
 
         _thread.start_new_thread(resend, ())  # no wait for the thread to start (threading's does)
 

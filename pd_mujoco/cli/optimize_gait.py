@@ -41,7 +41,8 @@ F... add members; --json for JSON only); exit 0 feasible, 1 infeasible, 2 bad in
   --param NAME=VALUE    any Params field (M m l g mu k c) or lambda_ rho nu; repeatable
 Bad flags or values (within `pd_mujoco.checks.RANGES`; --workers at most the cores): one
 line on stderr, exit status 2, no output folder. Ctrl-C or SIGTERM: one line, exit status
-130, nothing written. The worker processes die with this one, even when it is killed.
+130, the finished search stages kept beside --out DIR for `optimize_gait.py --resume DIR`
+(pd_mujoco.cli.resume). The worker processes die with this one, even when it is killed.
 """
 
 from __future__ import annotations
@@ -63,6 +64,7 @@ from pd_mujoco.cli.parsing import (
     name_values,
     param_overrides,
 )
+from pd_mujoco.cli.resume import StudyJournal
 from pd_mujoco.design.gait_check import check_gait, check_table
 from pd_mujoco.design.library import library
 from pd_mujoco.design.optimize import best_two, warm_evaluator
@@ -181,6 +183,7 @@ def _parse(argv):
     add_name_values(ap, "--param", help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
     ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace an existing output folder")
+    ap.add_argument("--resume", type=Path, metavar="DIR", help="continue the interrupted study of --out DIR, alone")
     ap.add_argument("--quiet", action="store_true", help="no progress bars, no table")
     return ap, ap.parse_args(argv)
 
@@ -336,6 +339,14 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["library"]:
         return library_main(argv[1:])
     _, args = _parse(argv)
+    journal = None
+    if args.resume is not None:  # the interrupted run's own arguments, its finished stages
+        if len(argv) != (1 if argv[0].startswith("--resume=") else 2):
+            raise ValueError("--resume DIR takes no other flags: the study's own come from its journal")
+        resume, journal = args.resume, StudyJournal.open(args.resume)
+        argv = journal.argv
+        _, args = _parse(argv)
+        args.out = resume
     designs = DESIGNS if args.design == "all" else (args.design,)
     if args.servo:
         args.max_motor_speed = args.max_motor_speed or SERVO_SPEED
@@ -382,6 +393,7 @@ def main(argv: list[str] | None = None) -> int:
         for u in args.torque_limit:
             spec.build(d, u)
     out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"), force=args.force)
+    journal = journal or StudyJournal.start(out, argv, force=args.force)  # each finished stage, for --resume
 
     bars: list[Any] = []
 
@@ -407,6 +419,7 @@ def main(argv: list[str] | None = None) -> int:
         check_members=args.mujoco_members,
         progress=None if args.quiet else progress,
         contact=contact,
+        journal=journal,
     )
     if args.workers == 1 and scheduler_address(args.scheduler) is None:
         study = run_study(spec, designs, args.torque_limit, **kwargs)
@@ -419,6 +432,7 @@ def main(argv: list[str] | None = None) -> int:
     study.settings["wall_time_s"] = time.perf_counter() - t0
     with staged_folder(out) as tmp:
         write_study(study, tmp, provenance("optimize_gait.py", argv))
+    journal.remove()
     if not args.quiet:
         print(_table(study))
         short = [d for d, n in study.settings["budget_per_answer"].items() if n < STUDY_BUDGET[d]]

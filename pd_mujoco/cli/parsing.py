@@ -83,9 +83,9 @@ class OneLineParser(argparse.ArgumentParser):
     `pd_mujoco.provenance.command_name`) and shows every option's default in `--help`
     (`DefaultsFormatter`)."""
 
-    def __init__(self, *args: Any, prog: str | None = None, **kw: Any) -> None:
+    def __init__(self, prog: str | None = None, **kw: Any) -> None:
         kw.setdefault("formatter_class", DefaultsFormatter)
-        super().__init__(*args, prog=None if prog is None else command_name(prog), **kw)
+        super().__init__(prog=None if prog is None else command_name(prog), **kw)
 
     def error(self, message: str) -> NoReturn:
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
