@@ -317,7 +317,9 @@ def run_scenario(
 
 
 def plot_crossval(results: list[ScenarioResult], path: str | Path) -> None:
-    """One row per scenario: theta and x of both engines overlaid, and their errors (PNG)."""
+    """One row per scenario: theta and x of both engines overlaid, and their errors, each
+    over its bound (theta: `THETA_BOUND_RAD`; x: `x_bound_m` of the reference's x range), so
+    the dashed lines at +-1 are the pass/fail bounds (PNG)."""
 
     import matplotlib.pyplot as plt
 
@@ -334,11 +336,13 @@ def plot_crossval(results: list[ScenarioResult], path: str | Path) -> None:
         if res.reference_paper is not None:
             row[1].plot(t, 1e3 * res.reference_paper.x[:n], ":", label="reference, paper N")
         row[1].set_ylabel("x [mm]")
-        row[2].plot(t, mj.theta[:n] - ref.theta[:n], label="theta err [rad]")
-        row[2].plot(t, mj.x[:n] - ref.x[:n], label="x err [m]")
-        row[2].axhline(THETA_BOUND_RAD, color="k", lw=0.5)
-        row[2].axhline(-THETA_BOUND_RAD, color="k", lw=0.5)
-        row[2].set_ylabel("MuJoCo - reference")
+        x_bound = x_bound_m(float(np.ptp(ref.x)))  # each error over its own bound: +-1 is the bound
+        row[2].plot(t, (mj.theta[:n] - ref.theta[:n]) / THETA_BOUND_RAD, label=f"theta err / {THETA_BOUND_RAD:g} rad")
+        row[2].plot(t, (mj.x[:n] - ref.x[:n]) / x_bound, label=f"x err / {1e3 * x_bound:.3g} mm")
+        for bound in (1.0, -1.0):
+            row[2].axhline(bound, color="k", lw=0.8, ls="--", label="the bound" if bound > 0 else None)
+        row[2].set_ylim(-1.25, 1.25)
+        row[2].set_ylabel("(MuJoCo - reference) / bound")
         for ax in row:
             ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=7)

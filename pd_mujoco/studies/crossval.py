@@ -122,7 +122,15 @@ class Crossval(Record):
                 )
         lines += ["The `paper` normal-force variant (SPEC), on the exact engine, beside the newtonian one:", ""]
         lines += table(["scenario", "final x, newtonian [mm]", "final x, paper [mm]", "max x difference [mm]"], rows)
-        lines += figure(run, "crossval.png", here, "time histories and errors, MuJoCo against the reference")
+        lines += figure(
+            run,
+            "crossval.png",
+            here,
+            "One row per scenario: theta and x on MuJoCo (dashed) and the exact reference (solid), which "
+            "should coincide, and (right) each error over its bound: a curve that leaves the dashed lines "
+            "at +-1 misses its bound.",
+            alt="time histories and errors, MuJoCo against the reference",
+        )
         return lines
 
 

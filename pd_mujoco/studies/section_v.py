@@ -115,8 +115,22 @@ class SectionV(Record):
                 ]
             )
         lines += ["Profiles run:", ""] + table(["system", "profile"], prof_rows)
-        lines += figure(run, "fig_one_cycle.png", here, "the first cycle (cf. the paper's Fig. 9)")
-        lines += figure(run, "fig_cycles.png", here, "all cycles (cf. the paper's Fig. 10)")
+        lines += figure(
+            run,
+            "fig_one_cycle.png",
+            here,
+            "The first cycle (cf. the paper's Fig. 9): the robots' theta and x coincide (the wide line under "
+            "the dashed one), as both track the same profile; the motor torque (bottom) is where they differ.",
+            alt="the first cycle (cf. the paper's Fig. 9)",
+        )
+        lines += figure(
+            run,
+            "fig_cycles.png",
+            here,
+            "All cycles (cf. the paper's Fig. 10): theta and x stay the same for both robots cycle after "
+            "cycle, the same distance per cycle; only the torque differs.",
+            alt="all cycles (cf. the paper's Fig. 10)",
+        )
         return lines
 
 
@@ -172,13 +186,19 @@ def plot_cycles(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> 
     import matplotlib.pyplot as plt
 
     colours = {"viscoelastic": "tab:red", "pdc": "tab:blue", "series": "tab:green"}
+    # the robots' theta(t) and x(t) coincide under one profile: a wide line under a dashed one
+    lines = {
+        "viscoelastic": {"lw": 3.0, "alpha": 0.6},
+        "pdc": {"lw": 1.2, "ls": "--"},
+        "series": {"lw": 1.2, "ls": ":"},
+    }
     for path, one in ((path_one, True), (path_all, False)):
         fig, ax = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
         for s, tr in trajs.items():
             keep = tr.t <= profiles[s].period if one else slice(None)
             t = tr.t[keep]
-            ax[0].plot(t, tr.theta[keep], color=colours[s], label=s)
-            ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}")
+            ax[0].plot(t, tr.theta[keep], color=colours[s], label=s, **lines[s])
+            ax[1].plot(t, tr.theta_dot[keep], color=colours[s], label=f"{s}", **lines[s])
             ax[1].plot(
                 t,
                 profiles[s].velocity(t),
@@ -187,7 +207,7 @@ def plot_cycles(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> 
                 lw=0.8,
                 label=f"{s} motor-angle rate" if profiles[s].drives == MOTOR else f"{s} target",
             )
-            ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s)
+            ax[2].plot(t, 100 * tr.x[keep], color=colours[s], label=s, **lines[s])
             ax[3].plot(t, motor_torque_and_speed(tr, profiles[s])[0][keep], color=colours[s], label=s)
         for a, lab in zip(ax, ("theta [rad]", "theta' [rad/s]", "x [cm]", "motor torque [N m]")):
             a.set_ylabel(lab)
