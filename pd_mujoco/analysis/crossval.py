@@ -50,6 +50,7 @@ from .. import checks
 from ..engines.exact import NegativeNormalForce, simulate_reference
 from ..engines.mujoco.model import ContactSettings, build_model
 from ..engines.mujoco.run import simulate_mujoco
+from ..engines.mujoco.time_scales import resolving_contact
 from ..engines.setup import RunSetup
 from ..io import atomic_write
 from ..params import Params
@@ -205,6 +206,10 @@ def check_settings(
     Returns:
         {scenario name: compiled model}.
 
+    With no `contact`, each scenario gets `ContactSettings()` unless its robot is faster than
+    the default step and contact resolve (`engines.mujoco.time_scales.resolving_contact`:
+    then a shorter contact time constant and step; a robot beyond `MIN_TIMESTEP` is refused).
+
     Raises:
         ValueError: periods not a positive number; a model that does not compile, or
             whose floor cannot carry the robot, under these settings; a run shorter than
@@ -213,8 +218,12 @@ def check_settings(
     checks.positive(periods=periods)
     models = {}
     for sc in scenarios:
+        chosen = contact
+        if contact is None:  # the step and contact time constant the robot's time scales need
+            rate = 0.0 if sc.excitation is None else sc.excitation.omega * sc.params.omega_n
+            chosen = resolving_contact(sc.params, sc.system, rate, where=f"scenario {sc.name}")
         try:
-            model = build_model(sc.params, sc.system, contact=contact)
+            model = build_model(sc.params, sc.system, contact=chosen)
         except (RuntimeError, ValueError) as err:
             raise ValueError(f"scenario {sc.name}: MuJoCo cannot run these contact settings: {err}") from None
         steps = sc.duration(periods) / model.opt.timestep
