@@ -187,7 +187,7 @@ def plot_cycles(trajs: dict, profiles: dict, path_one: Path, path_all: Path) -> 
 
     colours = {"viscoelastic": "tab:red", "pdc": "tab:blue", "series": "tab:green"}
     # the robots' theta(t) and x(t) coincide under one profile: a wide line under a dashed one
-    lines = {
+    lines: dict[str, dict[str, Any]] = {
         "viscoelastic": {"lw": 3.0, "alpha": 0.6},
         "pdc": {"lw": 1.2, "ls": "--"},
         "series": {"lw": 1.2, "ls": ":"},
