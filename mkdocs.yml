@@ -95,4 +95,5 @@ nav:
       - Dynamics: results/dynamics.md
       - Atlas: results/atlas.md
       - Speed on command: results/speed.md
+      - Which joint: results/codesign.md
   - API reference: api.md

@@ -97,8 +97,7 @@ def map_summary(ds, spec: JointMapSpec) -> dict:
 
 def _startup_speed(gait, result, params: Params, bound: float, motor) -> tuple[Any, float]:
     su = design_startup(gait, result, params, bound, motor, budget=STARTUP_BUDGET)
-    figs = startup_figures(gait, result, params, bound, motor, su)
-    return su, float(figs["with"]["speed_first_cycles_m_per_s"])
+    return su, float(startup_figures(gait, result, params, bound, motor, su)["with"]["speed_first_cycles_m_per_s"])
 
 
 def _answer(
@@ -284,8 +283,7 @@ def _figures(record: CodesignStudy, out: Path) -> None:
         jj, ii = np.meshgrid(range(len(c)), range(len(k)))
         loose = ~conv & np.isfinite(v)
         ax.plot(c[jj[loose]], k[ii[loose]], ".", color="w", ms=2, label="not converged")
-        paper = Params.paper()
-        ax.plot(paper.c, paper.k, "*", color="orange", ms=14, mec="k", label="paper's joint")
+        ax.plot(Params.paper().c, Params.paper().k, "*", color="orange", ms=14, mec="k", label="paper's joint")
         if jm[d]["best"]:
             ax.plot(jm[d]["best"]["c"], jm[d]["best"]["k"], "X", color="r", ms=11, mec="k", label="map optimum")
         ax.set(
@@ -370,14 +368,16 @@ class CodesignStudy(Record):
                     f"{m['done']} / {m['cells']}",
                     num(m["feasible"]),
                     num(m["converged_cells"]),
-                    num(cms(m["paper_cell"]["speed_m_per_s"])),
+                    f"{num(cms(m['paper_cell']['speed_m_per_s']))} at {num(m['paper_cell']['k'])} / "
+                    f"{num(m['paper_cell']['c'])}",
                     num(cms(b.get("speed_m_per_s"))),
                     f"{num(b.get('k'))} / {num(b.get('c'))}",
                 ]
             )
         lines += [
             f"**The map** at {num(jm['torque_limit_Nm'])} N m ({len(jm['k'])} x {len(jm['c'])} cells, "
-            "k and c logarithmic):",
+            "k and c logarithmic; the centre cell is the paper's joint for an odd grid; blank on "
+            "map.png: not computed or no feasible gait):",
             "",
         ]
         lines += table(
@@ -386,7 +386,7 @@ class CodesignStudy(Record):
                 "cells done",
                 "feasible",
                 "converged",
-                "paper's cell",
+                "centre cell: speed at k / c",
                 "best cell",
                 "best k [N m/rad] / c [N m s/rad]",
             ],
