@@ -74,7 +74,10 @@ def test_composite_is_side_by_side_of_the_longer_run(runs, tmp_path):
     n_pdc = _expected_frames(runs["pdc"].duration, FPS)
     tail = right[n_pdc:]
     body = (slice(H // 4, None),)  # below the overlay text (its clock keeps running)
-    assert np.abs(tail[:, body[0]] - tail[:1, body[0]]).max() <= 8  # codec noise only
+    # codec noise only: the input frames are static there, but x264 leaves a few pixels of
+    # thin lines (the path trace) tens of levels off; a moving pendulum moves many more
+    moved = np.abs(tail[:, body[0]] - tail[:1, body[0]]).max(axis=-1) > 8
+    assert moved.mean() < 0.005
 
 
 @pytest.mark.parametrize(
