@@ -80,6 +80,12 @@ class Evaluations:
                 trips.append(time.perf_counter() - t0)
             self.task_overhead_s = sorted(trips)[1]
 
+    def in_caller(self, n: int) -> bool:
+        """Whether a batch of n candidates is done sooner in the caller: its measured work
+        on one core no longer than shared among the workers plus a task's round trip."""
+        work = self.per_candidate_s * n
+        return math.isfinite(work) and work <= work / self.workers + self.task_overhead_s
+
     def tasks_for(self, n: int) -> int:
         """How many tasks a batch of n candidates goes out in (class docstring)."""
         if not math.isfinite(self.per_candidate_s):
@@ -93,6 +99,10 @@ class Evaluations:
         X = np.array([np.asarray(z, dtype=float) for z in Z]).reshape(len(Z), self.problem.dimension)
         if self.client is None or len(X) < 2:
             return _marks(self.problem, X)
+        if self.in_caller(len(X)):
+            rows, seconds = _timed_marks(self.problem, X)
+            self.per_candidate_s = seconds / len(X)
+            return rows
         n = self.tasks_for(len(X))
         # task j takes every n-th candidate from j, so that a run of costly neighbours is
         # spread over the tasks

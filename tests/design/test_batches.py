@@ -27,6 +27,15 @@ def test_tasks_keep_the_round_trip_within_its_share():
     assert pool.tasks_for(1) == 1  # never more tasks than candidates
 
 
+def test_a_batch_smaller_than_a_round_trip_stays_in_the_caller():
+    pool = Evaluations(PROBLEM)
+    pool.workers, pool.task_overhead_s = 2, 0.05
+    assert not pool.in_caller(100)  # not measured yet
+    pool.per_candidate_s = 1e-4  # 100 candidates: 10 ms alone, 5 ms each on two plus 50 ms
+    assert pool.in_caller(100)
+    assert not pool.in_caller(10_000)  # 1 s alone, 0.55 s on two
+
+
 @pytest.mark.slow
 def test_a_cluster_batch_is_the_callers_rows_in_order():
     from pd_mujoco.executor import dask_client
@@ -37,6 +46,7 @@ def test_a_cluster_batch_is_the_callers_rows_in_order():
         assert pool.task_overhead_s > 0
         first = pool(Z)
         assert pool.per_candidate_s > 0
+        pool.task_overhead_s = 0.0  # to the cluster whatever the batch
         pool.per_candidate_s = 10.0  # as many tasks as allowed: the rows still come back in order
         second = pool(Z)
     np.testing.assert_array_equal(first, Evaluations(PROBLEM)(Z))
