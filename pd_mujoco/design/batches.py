@@ -57,7 +57,8 @@ class Evaluations:
     evaluation on a worker, measured on every batch): as many as keep the overhead within
     `OVERHEAD_SHARE` of a task's evaluation time (more tasks absorb uneven candidates and
     workers), at most `MAX_TASKS_PER_WORKER` per worker and at least one per worker, a
-    multiple of the workers."""
+    multiple of the workers. A batch whose work is less than a round trip's worth more than
+    its share among the workers (`in_caller`) is evaluated in the caller."""
 
     #: The most of a task's time its round trip may take.
     OVERHEAD_SHARE = 0.02
