@@ -71,6 +71,11 @@ INSTEAD: list[tuple[str, str, str]] = [
     ),
     (r"\bHOST\b", "needs a running Dask cluster at HOST (a server runs until stopped)", "help"),
     (r"--batch 20\b", "twenty seeded floors and payloads: minutes", "help"),
+    (
+        r"^python scripts/codesign\.py\b",
+        "the joint co-design: a map of gait searches, 7.5 min or more on two idle cores (docs/codesign.md)",
+        "help",
+    ),
 ]
 
 
