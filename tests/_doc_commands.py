@@ -53,7 +53,6 @@ INSTEAD: list[tuple[str, str, str]] = [
     ),
     (r"^pip (wheel|install)\b", "tests/test_packaging.py builds and installs the wheel in a fresh venv", "help"),
     (r"^python -m mujoco\.viewer\b", "the viewer opens a window: needs a display", "help"),
-    (r"mkdocs serve\b", "serves until stopped: tests/test_docs.py builds the site", "help"),
     (
         r"--torque-limit 0\.1 0\.2 0\.3 0\.45 0\.6",
         "the five-bound gait study: 3-5 min per bound on the 2-core machine (docs/runs/gait_study*)",
