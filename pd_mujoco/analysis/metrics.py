@@ -194,22 +194,27 @@ PAPER_SECTION_V = {
 }
 
 
-def relative_improvements(viscoelastic: dict, pdc: dict) -> dict[str, float]:
+def relative_improvements(viscoelastic: dict, pdc: dict) -> dict[str, float | None]:
     """The paper's two ratios from two `summary()`-like dicts [-].
 
     As the paper computes them (its 15.88 % and 16.46 %), both relative to the
     viscoelastic value: progression (x_v - x_p) / x_v and energy (E_p - E_v) / E_v; also
-    the torque saving (u_p - u_v) / u_v.
+    the torque saving (u_p - u_v) / u_v. A ratio whose viscoelastic value is 0 (a robot that
+    does not move, say) is None: it has no value.
     """
+
+    def ratio(key: str, sign: float) -> float | None:
+        v = viscoelastic[key]
+        return None if v == 0 else sign * (pdc[key] - v) / v
+
     return {
-        "progression": (viscoelastic["distance_m"] - pdc["distance_m"]) / viscoelastic["distance_m"],
-        "energy": (pdc["energy_J"] - viscoelastic["energy_J"]) / viscoelastic["energy_J"],
-        "max_torque": (pdc["max_abs_torque_Nm"] - viscoelastic["max_abs_torque_Nm"])
-        / viscoelastic["max_abs_torque_Nm"],
+        "progression": ratio("distance_m", -1.0),
+        "energy": ratio("energy_J", 1.0),
+        "max_torque": ratio("max_abs_torque_Nm", 1.0),
     }
 
 
-def paper_improvements() -> dict[str, float]:
+def paper_improvements() -> dict[str, float | None]:
     """`relative_improvements` of the paper's own ten-cycle figures (its +15.88 % progression
     and +16.46 % energy claims, recomputed from its reported values)."""
     pv, pp = PAPER_SECTION_V["viscoelastic"], PAPER_SECTION_V["pdc"]
@@ -278,12 +283,14 @@ def comparison_table(systems: dict[str, dict]) -> str:
     for label, ours, pap, imp in rows:
         cells = [label] + [f"{ours(systems[k]):.6g}" for k in names]
         if both:
-            cells.append(f"{100 * ours_imp[imp]:+.2f} %" if imp else "")
+            value = ours_imp[imp] if imp else None
+            cells.append("" if value is None else f"{100 * value:+.2f} %")
         if pap is not None:
             cells += [f"{pap('viscoelastic'):.6g}", f"{pap('pdc'):.6g}"]
         else:
             cells += ["", ""]
-        cells.append(f"{100 * paper_imp[imp]:+.2f} %" if imp else "")
+        value = paper_imp[imp] if imp else None
+        cells.append("" if value is None else f"{100 * value:+.2f} %")
         lines.append(cells)
     widths = [max(len(r[i]) for r in [head] + lines) for i in range(len(head))]
     fmt = lambda r: "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))

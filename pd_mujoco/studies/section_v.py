@@ -144,7 +144,11 @@ def _ratios(ours: dict, paper: dict, same: Any) -> list[str]:
             "energy": (pp["energy_10_cycles_J"] - pv["energy_10_cycles_J"]) / pv["energy_10_cycles_J"],
         }
     rows = [
-        [name, num(100 * ours[key]), num(100 * theirs[key]) if theirs and key in theirs else ""]
+        [
+            name,
+            "-" if ours[key] is None else num(100 * ours[key]),
+            num(100 * theirs[key]) if theirs and key in theirs else "",
+        ]
         for name, key in (
             ("progression, (x_v - x_p) / x_v", "progression"),
             ("energy saving, (E_p - E_v) / E_v", "energy"),

@@ -141,3 +141,15 @@ def test_bad_cycle_count_refused(metrics):
     tr = run_cycles(RunSetup(PARAMS, cycles=1), PROFILE)
     with pytest.raises(ValueError, match="cycles"):
         run_metrics(tr, PROFILE, 3)
+
+
+def test_a_ratio_against_a_robot_that_does_not_move_has_no_value():
+    """run_cycle.py --engine exact --param l=0.01: the viscoelastic robot's distance is 0, so
+    its progression ratio is None (was a ZeroDivisionError); the others are still ratios."""
+    from pd_mujoco.analysis.metrics import relative_improvements
+
+    still = {"distance_m": 0.0, "energy_J": 2.0, "max_abs_torque_Nm": 0.5}
+    moving = {"distance_m": 0.01, "energy_J": 3.0, "max_abs_torque_Nm": 0.25}
+    r = relative_improvements(still, moving)
+    assert r["progression"] is None
+    assert r["energy"] == pytest.approx(0.5) and r["max_torque"] == pytest.approx(-0.5)
