@@ -65,7 +65,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from typing import cast
 
 import mujoco
@@ -73,10 +73,10 @@ import numpy as np
 
 from . import checks
 from .control_compiled import law_vector, simulate_tracking, target_tables, tracking_torque
-from .engines.mujoco.model import ContactSettings, Robot
+from .engines.mujoco.model import Robot
 from .engines.mujoco.run import Controller, simulate_mujoco
 from .engines.setup import RUN_ENGINES, RunSetup
-from .params import SYSTEMS, Params
+from .params import Params
 from .targets.eq8 import Profile
 from .targets.target import MOTOR, PENDULUM, Target, check_target
 from .trajectory import State, Trajectory
@@ -90,7 +90,6 @@ __all__ = [
     "CompiledTracking",
     "control_callback",
     "run_cycles",
-    "closed_loop_run",
     "TRACKING_ENGINES",
 ]
 
@@ -395,27 +394,3 @@ def run_cycles(
             traj = simulate_reference(run, torque_law=law if on_step is None else torque_law)
     traj.info["profile"] = profile.to_dict()
     return traj
-
-
-def closed_loop_run(
-    cycles: int,
-    systems: Iterable[str] = SYSTEMS,
-    *,
-    params: Params | None = None,
-    profile: Target | None = None,
-    contact: ContactSettings | None = None,
-) -> tuple[dict, Target]:
-    """Run each system afresh: `cycles` periods of a pendulum-angle target (the Eq. 8 profile
-    by default), tracked in closed loop.
-
-    `run_cycles` (MuJoCo engine) at `params` (`Params.paper()` if None), `profile`
-    (`Profile.designed_for(Params.paper())` if None) and `contact` (`ContactSettings()` if
-    None). Returns ({system: Trajectory}, profile).
-    """
-    params = Params.paper() if params is None else params
-    profile = Profile.designed_for(Params.paper()) if profile is None else profile
-    contact = ContactSettings() if contact is None else contact
-    return {
-        system: run_cycles(RunSetup(params, cycles=cycles, system=system, contact=contact), profile)
-        for system in systems
-    }, profile

@@ -71,8 +71,8 @@ def _stills(text: str) -> list[float]:
 
 
 def _fresh_run(cycles: int, systems, contact: ContactSettings, quiet: bool) -> tuple[dict, Target]:
-    """`control.closed_loop_run`'s runs (the paper's robot tracking the Eq. 8 profile designed
-    for it, MuJoCo, closed loop), with a progress bar per system: ({system: Trajectory}, profile)."""
+    """Each system's fresh run (the paper's robot tracking the Eq. 8 profile designed for it,
+    MuJoCo, closed loop), with a progress bar per system: ({system: Trajectory}, profile)."""
     params = Params.paper()
     profile = Profile.designed_for(params)
     trajectories = {}

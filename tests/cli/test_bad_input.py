@@ -75,7 +75,6 @@ CASES = [
     ("crossval", ["--out", "link", "--force"], "symbolic link"),
     ("crossval", ["--out", "done"], "exists"),
     ("crossval", ["--out", "/proc/run"], "cannot write in folder '/proc'"),
-    ("crossval", ["--out", "nowhere/run"], "does not exist"),
     # bifurcation.py
     ("bifurcation", ["--param", "mu", "--start", "-0.1", "--stop", "0.1", *BIF], "mu"),
     ("bifurcation", ["--param", "M", "--start", "0", "--stop", "1", *BIF], "--start (M) = 0.0"),

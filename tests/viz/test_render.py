@@ -25,9 +25,10 @@ def swing():
 @pytest.fixture(scope="module")
 def crawl():
     """Two closed-loop cycles of the Eq. 8 profile: the base crawls forward."""
-    from pd_mujoco.control import closed_loop_run
+    from pd_mujoco.control import run_cycles
+    from pd_mujoco.targets.eq8 import Profile
 
-    return closed_loop_run(2, ("viscoelastic",))[0]["viscoelastic"]
+    return run_cycles(RunSetup(Params.paper(), cycles=2, system="viscoelastic"), Profile.designed_for(Params.paper()))
 
 
 def _centroid_col(mask: np.ndarray) -> float:
