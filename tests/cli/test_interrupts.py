@@ -47,6 +47,21 @@ def _wait_for(tmp_path: Path, pattern: str, proc, timeout=120.0):
         time.sleep(0.05)
 
 
+def _wait_for_cpu(proc, seconds: float, timeout: float = 300.0) -> None:
+    """Wait until `proc` has run `seconds` of CPU time (its imports take about 2.2 s of it
+    on this machine, whatever the load): a run with no file to show it is under way is then
+    in its loop, not still importing."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    end = time.monotonic() + timeout
+    while True:
+        fields = Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / ticks >= seconds:
+            return
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < end, f"the run never reached {seconds} s of CPU time"
+        time.sleep(0.1)
+
+
 def _old_result_folder(path: Path) -> None:
     path.mkdir()
     (path / "summary.json").write_text('{"an": "earlier run"}\n')
@@ -180,6 +195,8 @@ def test_a_run_that_would_take_hours_stops_on_the_signal(tmp_path, script, args,
     proc = _group([sys.executable, str(SCRIPTS / f"{script}.py"), *args], tmp_path)
     if under_way is not None:
         _wait_for(tmp_path, under_way, proc)
+    else:
+        _wait_for_cpu(proc, 4.0)
     time.sleep(5.0 if script == "atlas" else 3.0)  # well into the compiled loop
     assert proc.poll() is None
     os.killpg(proc.pid, sig)
