@@ -125,7 +125,7 @@ def test_results_pages_are_the_report_of_the_saved_runs(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     pages = sorted(p.name for p in out.glob("*.md"))
-    assert pages == ["atlas.md", "crossval.md", "dynamics.md", "gaits.md", "section_v.md", "speed.md"]
+    assert pages == ["atlas.md", "codesign.md", "crossval.md", "dynamics.md", "gaits.md", "section_v.md", "speed.md"]
     # the same text except the relative paths of the runs (a different output folder)
     for name in pages:
         fresh = (out / name).read_text().replace(str(Path("..") / ".."), "")
