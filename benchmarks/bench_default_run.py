@@ -1,4 +1,4 @@
-"""The default gait run as a newcomer types it: `python scripts/optimize_gait.py --out DIR`
+"""The default gait run as a newcomer types it: `python scripts/optimize_gait.py --out runs/gaits`
 (0.45 N m, the motor's defaults, warm-started from the shipped gait library), its wall time
 and its answers beside the library's (the five-bound study's, the faster of two seeds).
 

@@ -337,6 +337,13 @@ CASES += [
     ("track_speed", ["--payload", "0"], "--payload must be > 0"),
     ("track_speed", ["--noise", "-1"], "--noise must be >= 0"),
     ("track_speed", ["--cycles", "0"], "--cycles must be >= 1"),
+    ("codesign", ["--out", "cd", "--grid", "1"], "--grid must be an integer >= 2"),
+    ("codesign", ["--out", "cd", "--torque-limit", "-1"], "--torque-limit must be positive"),
+    ("codesign", ["--out", "cd", "--span", "0.5"], "span must be above 1"),
+    ("codesign", ["--out", "cd", "--workers", "0"], "--workers must be an integer >= 1"),
+    ("codesign", ["--out", "cd", "--budget", "0"], "--budget must be an integer >= 10"),
+    ("codesign", ["--out", "cd", "--mass-factors", "-1"], "--mass-factors must be positive"),
+    ("codesign", ["--out", "cd", "--designs", "pdc"], "invalid choice: 'pdc'"),
 ]
 
 #: The --out each script gets when the row names none (run_cycle's is optional).

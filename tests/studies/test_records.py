@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from pd_mujoco.studies.atlas import Atlas
+from pd_mujoco.studies.codesign import CodesignStudy
 from pd_mujoco.studies.crossval import Crossval
 from pd_mujoco.studies.dynamics import Map, Sweep
 from pd_mujoco.studies.gaits import GaitStudy
@@ -53,6 +54,7 @@ def test_every_study_with_a_page_has_saved_runs_of_its_kind():
             GaitStudy.KIND,
             Atlas.KIND,
             TrackSpeed.KIND,
+            CodesignStudy.KIND,
         }
     )
 
