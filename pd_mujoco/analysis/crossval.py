@@ -4,7 +4,7 @@ Each scenario is run on both engines from the same start: an open-loop Section I
 excitation, or a free release (no input). MuJoCo is compared with the reference's
 `"newtonian"` normal force; the `"paper"` variant is run too and its difference
 reported, not asserted. A scenario passes when theta stays within `THETA_BOUND_RAD`, x
-within `x_bound_m` of its range, and MuJoCo's base keeps the floor (N > 0) at every step
+within `x_bound_m` of its range (a floor scaled with the rod), and MuJoCo's base keeps the floor (N > 0) at every step
 where the reference's N is positive. The normal force is also checked against its closed
 form on MuJoCo's own motion (`closed_form_normal_force`), reported, not asserted.
 
@@ -68,6 +68,7 @@ __all__ = [
     "FREE_RELEASE_S",
     "LOW_DAMPING",
     "x_bound_m",
+    "PAPER_L_M",
     "closed_form_normal_force",
     "CREEP_BOUND_L",
     "CREEP_ORBIT",
@@ -115,9 +116,24 @@ def symmetric_orbit_creep(
     return float((sections[-1, 2] - sections[0, 2]) / n_periods)
 
 
-def x_bound_m(x_range_m: float) -> float:
-    """max |x_mujoco - x_reference| allowed [m]: max(0.1 mm, 0.5 % of the x range)."""
-    return max(1e-4, 0.005 * x_range_m)
+#: The paper's rod length [m], at which `x_bound_m`'s floor is 0.1 mm.
+PAPER_L_M = 0.3
+
+
+def x_bound_m(x_range_m: float, l_m: float = PAPER_L_M) -> float:
+    """max |x_mujoco - x_reference| allowed [m]: max(0.1 mm l / 0.3 m, 0.5 % of the x range),
+    for a rod of `l_m` [m] (default the paper's 0.3 m: a floor of 0.1 mm).
+
+    The floor is l / 3000, a length of the robot's own scale: where the exact engine's base is
+    stuck (or barely moves), MuJoCo's soft friction still lets it creep. That creep is the
+    friction constraint's regularised slip, a velocity of about the tangential demand (of
+    order m l w^2 / (M + m), w the motion's rate) times the contact time constant tc, kept
+    over a period of about 1 / w: per period about (w tc) l, and `resolving_contact` holds
+    w tc below 0.015 for every robot. So, like `CREEP_BOUND_L` (in l per period), it scales
+    with l: a 0.1 mm floor fixed whatever the robot's size would be l / 40000 on a 4 m rod
+    and l / 100 on a 1 cm one.
+    """
+    return max(1e-4 * l_m / PAPER_L_M, 0.005 * x_range_m)
 
 
 def closed_form_normal_force(traj: Trajectory) -> np.ndarray:
@@ -284,7 +300,7 @@ def run_scenario(
         "max_abs_theta_err_rad": theta_err,
         "max_abs_x_err_m": x_err,
         "x_range_m": x_range,
-        "x_err_bound_m": x_bound_m(x_range),
+        "x_err_bound_m": x_bound_m(x_range, p.l),
         "final_x_mujoco_m": float(mj.x[-1]),
         "final_x_reference_m": float(ref.x[-1]),
         "steps_off_floor_mujoco": lost_floor,
@@ -299,7 +315,7 @@ def run_scenario(
         "energy_residual_mujoco_J": e_mj.residual_J,
         "energy_residual_reference_J": e_ref.residual_J,
         "actuator_work_J": e_ref.actuator_work_J,
-        "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound_m(x_range) and lost_floor == 0),
+        "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound_m(x_range, p.l) and lost_floor == 0),
     }
     try:
         ref_paper = simulate_reference(
@@ -345,7 +361,7 @@ def plot_crossval(results: list[ScenarioResult], path: str | Path) -> None:
         if res.reference_paper is not None:
             row[1].plot(t, 1e3 * res.reference_paper.x[:n], ":", label="reference, paper N")
         row[1].set_ylabel("x [mm]")
-        x_bound = x_bound_m(float(np.ptp(ref.x)))  # each error over its own bound: +-1 is the bound
+        x_bound = x_bound_m(float(np.ptp(ref.x)), ref.params.l)  # each error over its own bound: +-1 is the bound
         row[2].plot(t, (mj.theta[:n] - ref.theta[:n]) / THETA_BOUND_RAD, label=f"theta err / {THETA_BOUND_RAD:g} rad")
         row[2].plot(t, (mj.x[:n] - ref.x[:n]) / x_bound, label=f"x err / {1e3 * x_bound:.3g} mm")
         for bound in (1.0, -1.0):

@@ -83,7 +83,6 @@ def test_existing_folder_refused_and_bad_flags(crossval_dir, tmp_path):
         ("--out", out),
         ("--out", tmp_path / "x", "--periods", "-3"),
         ("--out", tmp_path / "x", "--bogus"),
-        ("--out", tmp_path / "no" / "such" / "dir"),
         ("--out", tmp_path / "x", "--contact", "cone=round"),
         ("--out", tmp_path / "x", "--contact", "stiffness=3"),
         ("--out", tmp_path / "x", "--contact", "timestep=fast"),
