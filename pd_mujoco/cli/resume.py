@@ -52,8 +52,9 @@ class StudyJournal:
     @classmethod
     def start(cls, out: str | os.PathLike, argv: list[str], *, force: bool = False) -> StudyJournal:
         """A new journal for a fresh study of `out` with arguments `argv` (called with `out`
-        claimed). An interrupted study's journal there is refused (it would be lost) unless
-        `force`, which removes it."""
+        claimed); its folder is made when the first stage finishes, so a study refused or
+        interrupted before then leaves nothing. An interrupted study's journal there is
+        refused (it would be lost) unless `force`, which removes it."""
         folder = journal_path(out)
         if folder.exists():
             if not force:
@@ -62,8 +63,6 @@ class StudyJournal:
                     f"--resume {str(out)!r}, or pass --force to start afresh (and drop it)"
                 )
             shutil.rmtree(folder)
-        folder.mkdir()
-        atomic_write(folder / cls.RUN_FILE, json.dumps({"argv": list(argv), "cwd": os.getcwd()}, indent=1) + "\n")
         return cls(folder, list(argv), str(out))
 
     @classmethod
@@ -110,6 +109,10 @@ class StudyJournal:
                 )
             return searches
         searches = compute()
+        if not self.folder.is_dir():  # the first finished stage: the journal begins
+            self.folder.mkdir()
+            run = {"argv": self.argv, "cwd": os.getcwd()}
+            atomic_write(self.folder / self.RUN_FILE, json.dumps(run, indent=1) + "\n")
         atomic_write(path, pickle.dumps((stage, searches)))
         if not self._noted:  # the interrupt line says what is kept, and how to go on
             note_written(f"{self.folder} (the finished searches: optimize_gait.py --resume {self._shown})")
