@@ -19,17 +19,18 @@ from pd_mujoco.cli.exits import progress_bar
 
 SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 
-#: Runs of a few seconds each (the bars wait 1 s before they draw), and the bar's label.
+#: Runs of a few seconds each on the compiled loop (the bars wait 1 s before they draw), and
+#: the bar's label.
 RUNS = {
-    "run_cycle": (["--cycles", "10", "--system", "pdc", "--out", "run"], "pdc: "),
+    "run_cycle": (["--cycles", "40", "--system", "pdc", "--out", "run"], "pdc: "),
     "bifurcation": (
-        ["--param", "h", "--num", "16", "--transient", "500", "--periods", "200", "--no-variants", "--out", "b"],
+        ["--param", "h", "--num", "32", "--transient", "2000", "--periods", "800", "--no-variants", "--out", "b"],
         "h sweep: ",
     ),
     "render_video": (
         [
             "--cycles",
-            "4",
+            "30",
             "--system",
             "pdc",
             "--width",
@@ -37,7 +38,7 @@ RUNS = {
             "--height",
             "48",
             "--fps",
-            "2",
+            "1",
             "--no-shadows",
             "--out",
             "v.mp4",
