@@ -58,6 +58,7 @@ from .target import MOTOR, PENDULUM, CurveFace, Value
 
 __all__ = [
     "Gait",
+    "GAIT_FILE_FIELDS",
     "DESIGNS",
     "FAMILIES",
     "EQ8_FIELDS",
@@ -154,6 +155,11 @@ def _number(where: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"{where} must be a finite number, got {value!r}")
     return float(value)
+
+
+#: The fields a gait file may hold: the gait (`Gait.to_dict`), the optimiser's claims, the
+#: start-up cycles, the provenance, and the joint a co-design chose for it.
+GAIT_FILE_FIELDS = ("family", "design", "period", "parameters", "claimed", "startup", "provenance", "joint")
 
 
 @dataclass(frozen=True)
@@ -302,12 +308,9 @@ class Gait(CurveFace):
         """Inverse of `to_dict` ("period" is derived and checked against the parameters)."""
         if not isinstance(d, dict):
             raise ValueError(f"a gait must be a JSON object, got {type(d).__name__}")
-        unknown = sorted(set(d) - {"family", "design", "period", "parameters", "claimed", "startup", "provenance"})
+        unknown = sorted(set(d) - set(GAIT_FILE_FIELDS))
         if unknown:
-            raise ValueError(
-                f"unknown gait field {unknown[0]!r}; known: family, design, period, parameters, claimed, startup, "
-                "provenance"
-            )
+            raise ValueError(f"unknown gait field {unknown[0]!r}; known: {', '.join(GAIT_FILE_FIELDS)}")
         if "claimed" in d and not isinstance(d["claimed"], dict):
             raise ValueError(f"gait field 'claimed' must be an object, got {type(d['claimed']).__name__}")
         missing = [k for k in ("family", "design", "parameters") if k not in d]
@@ -329,7 +332,8 @@ class Gait(CurveFace):
         """Write the gait JSON to `path` (whole or not at all), with the optimiser's claimed
         figures (`claimed`: the settled start state and the evaluator's per-cycle figures,
         read back by `claims_of`) if given, and `extra` fields ("startup": the start-up
-        cycles' parameters, `startup_of`; "provenance")."""
+        cycles' parameters, `startup_of`; "provenance"; "joint": a co-designed joint's k, c and
+        params, `pd_mujoco.studies.codesign`)."""
         d = self.to_dict() if claimed is None else {**self.to_dict(), "claimed": claimed}
         d.update(extra)
         atomic_write(path, json.dumps(d, indent=2, allow_nan=False) + "\n")
