@@ -207,13 +207,13 @@ def test_run_sequence_ends_each_cycle_at_the_velocity_the_next_one_starts_from(d
 
 @pytest.mark.slow
 def test_a_designed_start_up_brings_a_fast_gait_within_1_percent_by_cycle_5():
-    """The library's fastest viscoelastic gait at 0.45 N m needs 23 cycles from rest alone;
-    the designed start-up (cycle by cycle, aimed at the settled start velocity) keeps the
-    motor's rules and brings it within 1 % of its settled distance per cycle by cycle 5."""
+    """The library's PDC gait at 0.45 N m needs 17 cycles from rest alone; the designed
+    start-up (cycle by cycle, aimed at the settled start velocity) keeps the motor's rules
+    and brings it within 1 % of its settled distance per cycle by cycle 5."""
     from pd_mujoco.design.library import library
     from pd_mujoco.design.startup import TARGET_CYCLES, design_startup, startup_figures
 
-    key = ("viscoelastic", "settled", 0.45)
+    key = ("pdc", "settled", 0.45)
     (e,) = [x for x in library() if (x.gait.design, x.objective, x.torque_limit_Nm) == key]
     motor = Motor.from_dict(json.loads(e.path.read_text())["claimed"]["motor"])
     r = evaluate(e.gait, P, motor=motor)
