@@ -19,8 +19,8 @@ motor and margins as the gait (the stall torque of the torque-speed line, the sl
 N, |theta|), any feasible cycle ranking above any infeasible one. Cycles are added until
 the run is within 1 % of the settled distance per cycle by cycle `TARGET_CYCLES` (start-up
 cycles included). Where `TARGET_CYCLES` - 1 cycles cannot give the base that momentum (the
-fastest settled gaits at 0.6 N m: after 4 cycles the base starts at 96-98 % of v*), more
-are added, up to `MAX_STARTUP_CYCLES`, and the start-up that settles soonest is kept. A gait
+fastest settled gaits, at 0.45-0.6 N m: after 4 cycles the base starts at 96-98.6 % of v*),
+more are added, up to `MAX_STARTUP_CYCLES`, and the start-up that settles soonest is kept. A gait
 whose own approach is within 1 % by cycle `TARGET_CYCLES` gets no start-up (an empty one).
 
 `run_sequence` runs any list of curve tables cycle after cycle from rest on the fast
