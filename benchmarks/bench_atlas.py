@@ -38,7 +38,7 @@ from pd_mujoco.analysis.bifurcation import PAPER_RANGES
 from pd_mujoco.atlas.compute import warm_kernel
 from pd_mujoco.atlas.spec import DEFAULT_CHUNK_POINTS, TASK_POINTS, AtlasSpec
 from pd_mujoco.atlas.store import open_atlas, run_atlas
-from pd_mujoco.engines.sweeps import run_kernel
+from pd_mujoco.engines.sweeps import SweepOptions, run_kernel
 from pd_mujoco.executor import dask_client
 
 
@@ -66,7 +66,7 @@ def direct_rate(spec: AtlasSpec) -> tuple[float, float]:
     warm_kernel()
     cases = [make_case({"h": h, "omega": w, **spec.fixed}) for h in spec.axes[0][1] for w in spec.axes[1][1]]
     t0, c0 = time.perf_counter(), time.process_time()
-    run_kernel(cases, 100, 100, lyapunov=True, workers=1)
+    run_kernel(cases, SweepOptions(100, 100, lyapunov=True, workers=1))
     return len(cases) / (time.perf_counter() - t0), len(cases) / (time.process_time() - c0)
 
 

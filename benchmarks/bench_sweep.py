@@ -21,7 +21,7 @@ from pd_mujoco import Params
 from pd_mujoco.analysis import make_case, orbit_diagram
 from pd_mujoco.engines.mujoco.model import Robot, build_model
 from pd_mujoco.engines.mujoco.rollouts import mujoco_steps_per_period
-from pd_mujoco.engines.sweeps import run_kernel, run_mujoco
+from pd_mujoco.engines.sweeps import SweepOptions, run_kernel, run_mujoco
 from pd_mujoco.targets.excitation import Excitation
 
 
@@ -52,15 +52,15 @@ def main():
     cases = [make_case({"h": h}) for h in np.linspace(0.3, 1.2, 4 * nth)]
     n_tr, n_per = 5, 10
     t0 = time.perf_counter()
-    run_mujoco(cases, n_tr, n_per, workers=nth)
+    run_mujoco(cases, SweepOptions(n_tr, n_per, workers=nth))
     wall = time.perf_counter() - t0
     mj_steps = len(cases) * (n_tr + n_per) * mujoco_steps_per_period(period, dt)  # as run_mujoco steps
     mj_rate = mj_steps / wall / nth
 
-    run_kernel(cases[:2], 1, 2, workers=1)  # compile
+    run_kernel(cases[:2], SweepOptions(1, 2, workers=1))  # compile
     rcases = [make_case({"h": h}) for h in np.linspace(0.3, 1.2, 64)]
     t0 = time.perf_counter()
-    run_kernel(rcases, 100, 100, workers=1)
+    run_kernel(rcases, SweepOptions(100, 100, workers=1))
     wall_r = time.perf_counter() - t0
     k_rate = len(rcases) * 200 * 256 / wall_r
     k_dt = period / 256

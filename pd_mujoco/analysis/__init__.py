@@ -16,7 +16,7 @@ May import: the base modules, targets, engines, control (data flows params -> ta
 engines -> control -> analysis / design / atlas -> envs / viz -> cli).
 """
 
-from ..engines.sweeps import Case, run_kernel, run_mujoco
+from ..engines.sweeps import Case, SweepOptions, run_kernel, run_mujoco
 from .bifurcation import (
     PAPER_RANGES,
     PAPER_WINDOWS,
@@ -53,6 +53,7 @@ __all__ = [
     "classify_orbit",
     "detect_period",
     "Case",
+    "SweepOptions",
     "run_kernel",
     "run_mujoco",
 ]

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 from ..engines.exact import NORMAL_FORCES
 from ..engines.mujoco.model import ContactSettings
 from ..engines.setup import RunSetup
-from ..engines.sweeps import Case, SweepRun, kernel_params, run_kernel, run_mujoco, sweep_engine
+from ..engines.sweeps import Case, SweepOptions, SweepRun, kernel_params, run_kernel, run_mujoco, sweep_engine
 from ..params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS, Params
 from ..targets.excitation import EXCITATION_MODES, Excitation
 from . import classify as C
@@ -163,13 +163,19 @@ def orbit_diagram(
         make_case({**fixed, param: float(v)}, excitation_mode=excitation_mode, normal_force=normal_force, system=system)
         for v in values
     ]
-    kw: dict[str, Any] = dict(
-        continuation=continuation, lyapunov=lyapunov, theta0=theta0, workers=workers, progress=progress
+    options = SweepOptions(
+        int(n_transient),
+        int(n_periods),
+        continuation=continuation,
+        lyapunov=lyapunov,
+        theta0=theta0,
+        workers=workers,
+        progress=progress,
     )
     if engine == "kernel":
-        run = run_kernel(cases, int(n_transient), int(n_periods), steps_per_period=steps_per_period, **kw)
+        run = run_kernel(cases, options, steps_per_period=steps_per_period)
     else:
-        run = run_mujoco(cases, int(n_transient), int(n_periods), contact=contact, **kw)
+        run = run_mujoco(cases, options, contact=contact)
     progression, classes = classify_run(
         run, tol=tol, max_period=max_period, lyapunov_tol=lyapunov_tol, drift_tol=drift_tol
     )

@@ -109,10 +109,10 @@ def symmetric_orbit_creep(
     period): over `n_periods` after `n_transient`. The exact model's orbit is mirror-symmetric
     over half a period, so its progression is 0; MuJoCo's is the contact's creep.
     """
-    from . import make_case, run_mujoco
+    from . import SweepOptions, make_case, run_mujoco
 
     case = make_case({"h": h, "omega": omega})
-    sections = run_mujoco([case], n_transient, n_periods, contact=contact).sections[0]
+    sections = run_mujoco([case], SweepOptions(n_transient, n_periods), contact=contact).sections[0]
     return float((sections[-1, 2] - sections[0, 2]) / n_periods)
 
 

@@ -1,6 +1,7 @@
 """The two sweep engines behind `orbit_diagram`: the compiled kernel ("kernel") and MuJoCo ("mujoco").
 
-Both take a list of `Case`s (one per parameter value) and return a `SweepRun`: the
+Both take a list of `Case`s (one per parameter value) and a `SweepOptions` (the periods
+and what every sweep may ask, whichever engine runs it), and return a `SweepRun`: the
 non-dimensional state (theta [rad], theta' [1/tau], X = x / l, X' [1/tau]) at every section
 tau = (n_transient + j) T, T = 2 pi / omega, j = 0..n_periods (phase 0: theta_T = -h), the
 largest Lyapunov exponent when asked, and whether the base left the floor.
@@ -47,6 +48,7 @@ from .mujoco.model import ContactSettings, Robot, build_model
 
 __all__ = [
     "Case",
+    "SweepOptions",
     "SweepRun",
     "run_kernel",
     "run_mujoco",
@@ -91,6 +93,41 @@ class Case:
         object.__setattr__(self, "physical", self.params.for_system(self.system))  # refuses an unknown system
 
 
+@dataclass(frozen=True, eq=False)
+class SweepOptions:
+    """What a sweep runs, on either engine (`run_kernel`, `run_mujoco`).
+
+    n_transient: excitation periods run before the first section; n_periods: the periods
+    sampled after it (sections j = 0..n_periods); continuation: one case after the other,
+    each from the previous case's last section state; lyapunov: measure the largest
+    Lyapunov exponent [1/tau] (a Benettin twin per case); theta0: the start angle at rest
+    [rad]; workers: threads (None: the engine's default); progress(k): called as k more
+    cases finish; initial_states: (V, 4) start states (theta, theta', X, X') per case
+    instead of rest at theta0 (not with continuation)."""
+
+    n_transient: int
+    n_periods: int
+    continuation: bool = False
+    lyapunov: bool = False
+    theta0: float = -math.pi / 3
+    workers: int | None = None
+    progress: Callable[[int], None] | None = None
+    initial_states: ArrayLike | None = None
+
+    def __post_init__(self):
+        if self.continuation and self.initial_states is not None:
+            raise ValueError("initial_states and continuation exclude each other")
+
+    def starts(self, nv: int) -> np.ndarray | None:
+        """`initial_states` checked for nv cases: None, or a finite (nv, 4) float array."""
+        if self.initial_states is None:
+            return None
+        y0 = np.asarray(self.initial_states, dtype=float)
+        if y0.shape != (nv, 4) or not np.all(np.isfinite(y0)):
+            raise ValueError(f"initial_states must be a finite ({nv}, 4) array, got shape {y0.shape}")
+        return y0
+
+
 @dataclass
 class SweepRun:
     """Per-case results: sections (V, n_periods + 1, 4), lyapunov (V,) [1/tau], left_floor (V,),
@@ -126,45 +163,30 @@ def sweep_engine(engine: str) -> str:
     return engine
 
 
-def run_kernel(
-    cases: Sequence[Case],
-    n_transient: int,
-    n_periods: int,
-    *,
-    continuation: bool = False,
-    lyapunov: bool = False,
-    theta0: float = -math.pi / 3,
-    steps_per_period: int = 256,
-    workers: int | None = None,
-    progress: Callable[[int], None] | None = None,
-    initial_states: ArrayLike | None = None,
-) -> SweepRun:
-    """Run `cases` on the compiled kernel (see the module docstring).
-
-    steps_per_period: RK4 steps per excitation period; progress(k) is called as k more
-    cases finish; initial_states: (V, 4) start states (theta, theta', X, X') per case
-    instead of rest at theta0 (not with continuation).
-    """
+def run_kernel(cases: Sequence[Case], options: SweepOptions, *, steps_per_period: int = 256) -> SweepRun:
+    """Run `cases` with `options` on the compiled kernel (see the module docstring);
+    steps_per_period: RK4 steps per excitation period."""
+    o = options
     par = np.stack([kernel_params(c) for c in cases])
     nv = len(cases)
-    with KR.threads(workers):
-        d0 = B.LYAPUNOV_D0 if lyapunov else 0.0
-        sections = np.empty((nv, n_periods + 1, 4))
+    with KR.threads(o.workers):
+        d0 = B.LYAPUNOV_D0 if o.lyapunov else 0.0
+        sections = np.empty((nv, o.n_periods + 1, 4))
         lyap = np.full(nv, np.nan)
         n_min = np.empty(nv)
-        y = np.array([theta0, 0.0, 0.0, 0.0])
-        starts = _initial_states(initial_states, nv, continuation)
-        chunk = 1 if continuation else max(1, 4 * (workers or 2))
+        y = np.array([o.theta0, 0.0, 0.0, 0.0])
+        starts = o.starts(nv)
+        chunk = 1 if o.continuation else max(1, 4 * (o.workers or 2))
         for start in range(0, nv, chunk):
             sl = slice(start, min(nv, start + chunk))
             y0 = np.repeat(y[None], sl.stop - sl.start, axis=0) if starts is None else starts[sl]
-            s, n, l = KR.run_batch(y0, par[sl], steps_per_period, n_transient, n_periods, d0)
+            s, n, l = KR.run_batch(y0, par[sl], steps_per_period, o.n_transient, o.n_periods, d0)
             sections[sl], n_min[sl], lyap[sl] = s, n, l
-            if continuation:
+            if o.continuation:
                 y = s[0, -1].copy()
                 y[2] = 0.0
-            if progress is not None:
-                progress(sl.stop - sl.start)
+            if o.progress is not None:
+                o.progress(sl.stop - sl.start)
         return SweepRun(sections, lyap, n_min < 0, n_min)
 
 
@@ -202,12 +224,11 @@ def block_advance(
 
     def advance(index, states, twins, n, lyapunov):  # type: ignore[no-redef]
         sub = [cases[i] for i in index]
-        kw = (
-            {"initial_full_states": [full[i] for i in index]}
-            if all(i in full for i in index)
-            else {"initial_states": states}
+        resumed = all(i in full for i in index)
+        options = SweepOptions(0, n, lyapunov=lyapunov, workers=workers, initial_states=None if resumed else states)
+        run = run_mujoco(
+            sub, options, contact=contact, initial_full_states=[full[i] for i in index] if resumed else None
         )
-        run = run_mujoco(sub, 0, n, lyapunov=lyapunov, workers=workers, contact=contact, **kw)
         for i, state in zip(index, run.last_full_state):
             full[i] = state
         span = np.array([n * 2 * math.pi / c.excitation.omega for c in sub])
@@ -217,45 +238,27 @@ def block_advance(
     return advance
 
 
-def _initial_states(initial_states: ArrayLike | None, nv: int, continuation: bool) -> np.ndarray | None:
-    """`initial_states` checked: None, or a (nv, 4) float array."""
-    if initial_states is None:
-        return None
-    if continuation:
-        raise ValueError("initial_states and continuation exclude each other")
-    y0 = np.asarray(initial_states, dtype=float)
-    if y0.shape != (nv, 4) or not np.all(np.isfinite(y0)):
-        raise ValueError(f"initial_states must be a finite ({nv}, 4) array, got shape {y0.shape}")
-    return y0
-
-
 def run_mujoco(
     cases: Sequence[Case],
-    n_transient: int,
-    n_periods: int,
+    options: SweepOptions,
     *,
-    continuation: bool = False,
-    lyapunov: bool = False,
-    theta0: float = -math.pi / 3,
-    workers: int | None = None,
     chunk_steps: int = 2000,
     contact: ContactSettings | None = None,
-    progress: Callable[[int], None] | None = None,
-    initial_states: ArrayLike | None = None,
     initial_full_states: Sequence[np.ndarray] | np.ndarray | None = None,
 ) -> SweepRun:
-    """Run `cases` on MuJoCo through `mujoco.rollout` (see the module docstring).
+    """Run `cases` with `options` on MuJoCo through `mujoco.rollout` (see the module docstring).
 
     contact: the models' contact and solver settings (`ContactSettings()` if None);
-    initial_states: as `run_kernel`; initial_full_states: (V, nstate) MuJoCo
-    FULLPHYSICS states to start from instead (a previous run's `last_full_state`, so that
-    the contact continues where it was), not with continuation.
+    initial_full_states: (V, nstate) MuJoCo FULLPHYSICS states to start from instead of
+    `options`' (a previous run's `last_full_state`, so that the contact continues where it
+    was), not with continuation.
     """
     for c in cases:
         if c.normal_force != "newtonian":
             raise ValueError(f"the MuJoCo engine has only the 'newtonian' normal force, got {c.normal_force!r}")
-    nthread = max(1, int(workers or 1))
-    starts = _initial_states(initial_states, len(cases), continuation)
+    o = options
+    nthread = max(1, int(o.workers or 1))
+    starts = o.starts(len(cases))
     models = [build_model(c.params, c.system, contact=contact) for c in cases]
     # Each model steps a whole number of times per period (its timestep shortened to fit), so
     # the forcing is exactly periodic in steps and every section falls on a step.
@@ -263,13 +266,13 @@ def run_mujoco(
     spp = [R.mujoco_steps_per_period(T, m.opt.timestep) for T, m in zip(periods, models)]
     for T, m, n in zip(periods, models, spp):
         m.opt.timestep = T / n
-    if continuation:
+    if o.continuation:
         groups = [[i] for i in range(len(cases))]
-    elif lyapunov:  # the twins are measured at chunk ends: one period length per group
+    elif o.lyapunov:  # the twins are measured at chunk ends: one period length per group
         groups = [[i for i in range(len(cases)) if spp[i] == n] for n in dict.fromkeys(spp)]
     else:
         groups = [list(range(len(cases)))]
-    sections = np.empty((len(cases), n_periods + 1, 4))
+    sections = np.empty((len(cases), o.n_periods + 1, 4))
     lyap = np.full(len(cases), np.nan)
     left = np.zeros(len(cases), dtype=bool)
     n_min = np.empty(len(cases))
@@ -281,21 +284,21 @@ def run_mujoco(
             gm = [models[i] for i in group]
             init = np.stack(
                 [
-                    R.initial_state(m, theta0)
+                    R.initial_state(m, o.theta0)
                     if starts is None
-                    else R.initial_state(m, theta0, starts[i], cases[i].physical)
+                    else R.initial_state(m, o.theta0, starts[i], cases[i].physical)
                     for m, i in zip(gm, group)
                 ]
             )
             if initial_full_states is not None:
                 init = np.array([initial_full_states[i] for i in group], dtype=float)
                 init[:, 0] = 0.0  # the controls start at t = 0
-            if continuation and start_state is not None:
+            if o.continuation and start_state is not None:
                 init[0, 1:] = start_state[1:]
                 init[0, 0] = 0.0
                 init[0, R.QPOS + Robot.QPOS_X] = 0.0
             res = R.rollout_group(
-                pool, gm, [cases[i] for i in group], init, n_transient, n_periods, lyapunov, nthread, chunk_steps
+                pool, gm, [cases[i] for i in group], init, o.n_transient, o.n_periods, o.lyapunov, nthread, chunk_steps
             )
             for k, i in enumerate(group):
                 sections[i], lyap[i], left[i] = res.sections[k], res.lyapunov[k], res.left_floor[k]
@@ -304,6 +307,6 @@ def run_mujoco(
                 first[i] = res.first_liftoff_step[k] / spp[i] if res.first_liftoff_step[k] >= 0 else np.nan
                 last_full[i] = res.last_state[k]
             start_state = res.last_state[0]
-            if progress is not None:
-                progress(len(group))
+            if o.progress is not None:
+                o.progress(len(group))
     return SweepRun(sections, lyap, left, n_min, first, np.stack(last_full))

@@ -122,12 +122,12 @@ def test_the_default_contact_creeps_within_its_bound_on_a_symmetric_orbit():
     breaks that symmetry (models/README.md, the known limit): its creep must stay within the
     stated bound, and the mirrored start creeps the other way (the model itself is
     mirror-symmetric; the drift is the contact's, not a bias of the scene)."""
-    from pd_mujoco.analysis import make_case, run_kernel, run_mujoco
+    from pd_mujoco.analysis import SweepOptions, make_case, run_kernel, run_mujoco
 
     creep = symmetric_orbit_creep()
     assert abs(creep) <= CREEP_BOUND_L
     case = make_case({"h": 1.0, "omega": 2.4})
-    exact = run_kernel([case], 200, 8).sections[0, :, 2]  # settled (at period 50 it still drifts 4e-7 l)
+    exact = run_kernel([case], SweepOptions(200, 8)).sections[0, :, 2]  # settled (at period 50 it still drifts 4e-7 l)
     assert abs(exact[-1] - exact[0]) / 8 < 1e-9
     # the mirrored start: theta0 = +pi/3 with the forcing half a period on (its inputs negated:
     # an Excitation's h is positive)
@@ -139,7 +139,7 @@ def test_the_default_contact_creeps_within_its_bound_on_a_symmetric_orbit():
             return tuple(-v for v in super().inputs(t, params))
 
     mirrored_case = Case(case.params, HalfPeriodOn(1.0, 2.4))
-    mirrored = run_mujoco([mirrored_case], 50, 8, theta0=math.pi / 3).sections[0, :, 2]
+    mirrored = run_mujoco([mirrored_case], SweepOptions(50, 8, theta0=math.pi / 3)).sections[0, :, 2]
     assert (mirrored[-1] - mirrored[0]) / 8 == pytest.approx(-creep, rel=1e-6, abs=1e-12)
 
 

@@ -12,13 +12,13 @@ import pytest
 from pd_mujoco.analysis.bifurcation import make_case
 from pd_mujoco.atlas.compute import warm_kernel
 from pd_mujoco.engines import kernel_runs as KR
-from pd_mujoco.engines.sweeps import block_advance, run_kernel
+from pd_mujoco.engines.sweeps import SweepOptions, block_advance, run_kernel
 
 
 def test_numba_threads_are_restored_after_every_entry():
     before = numba.get_num_threads()
     cases = [make_case({"h": 1.0, "omega": 1.7})]
-    run_kernel(cases, 1, 2, workers=1)
+    run_kernel(cases, SweepOptions(1, 2, workers=1))
     block_advance(cases, "kernel", workers=1)(
         np.array([0]), np.array([[-1.0, 0.0, 0.0, 0.0]]), np.array([[-1.0, 0.0, 0.0, 0.0]]), 2, False
     )
