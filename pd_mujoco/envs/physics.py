@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -21,6 +22,16 @@ def default_torque_limit(params: Params) -> float:
     """The suite's torque bound when none is given [N m]: 5 m g l (5 x Eq. 7's torque scale,
     above what the paper's Section V needs)."""
     return 5.0 * params.m * params.g * params.l
+
+
+def _robot_reading(name: str) -> Callable[[Physics], float]:
+    """A `Physics` method returning its `Robot`'s reading `name` (docstring: the reading's)."""
+
+    def read(physics: Physics) -> float:
+        return getattr(physics.robot(), name)
+
+    read.__doc__ = getattr(Robot, name).__doc__
+    return read
 
 
 class Physics(dm_mujoco.Physics):
@@ -51,45 +62,19 @@ class Physics(dm_mujoco.Physics):
         """The `pd_mujoco.engines.mujoco.model.Robot` view of this physics' current model and data."""
         return Robot(self.model.ptr, self.data.ptr)
 
-    def pendulum_angle(self) -> float:
-        """theta [rad], 0 upright."""
-        return self.robot().theta
-
-    def pendulum_velocity(self) -> float:
-        """theta' [rad/s]."""
-        return self.robot().theta_dot
-
-    def base_position(self) -> float:
-        """x [m], forward."""
-        return self.robot().x
-
-    def base_velocity(self) -> float:
-        """x' [m/s]."""
-        return self.robot().x_dot
-
-    def normal_force(self) -> float:
-        """Floor's upward force on the base [N] (from the last forward pass)."""
-        return self.robot().normal_force
-
-    def friction_force(self) -> float:
-        """Floor's force on the base along +x [N] (from the last forward pass)."""
-        return self.robot().friction_force
+    pendulum_angle = _robot_reading("theta")
+    pendulum_velocity = _robot_reading("theta_dot")
+    base_position = _robot_reading("x")
+    base_velocity = _robot_reading("x_dot")
+    normal_force = _robot_reading("normal_force")
+    friction_force = _robot_reading("friction_force")
+    torque = _robot_reading("torque")
+    motor_angle = _robot_reading("motor_angle")
+    motor_rate = _robot_reading("motor_rate")
 
     def base_sticks(self) -> bool:
         """Whether the base is in static friction (`Robot.sticks`)."""
         return self.robot().sticks
-
-    def torque(self) -> float:
-        """The motor torque control u [N m]."""
-        return float(self.data.ctrl[Robot.CTRL_TORQUE])
-
-    def motor_angle(self) -> float:
-        """The motor-side angle control theta_m [rad]."""
-        return float(self.data.ctrl[Robot.CTRL_MOTOR_ANGLE])
-
-    def motor_rate(self) -> float:
-        """The motor-side rate control theta_m' [rad/s]."""
-        return float(self.data.ctrl[Robot.CTRL_MOTOR_RATE])
 
     def joint_gains(self) -> tuple[float, float]:
         """(k [N m/rad], c [N m s/rad]) of the viscoelastic joint (0, 0 for the PDC)."""

@@ -68,6 +68,32 @@ def test_accessors_match_ball_position_convention():
         np.testing.assert_allclose(ball - pivot, [-p.l * math.sin(theta), 0, p.l * math.cos(theta)], atol=1e-12)
 
 
+def test_readings_are_the_named_joints_and_actuators():
+    """Each `Robot` reading is the MuJoCo entry of its name (joint base_x, base_z, hinge;
+    actuators torque, motor_angle, motor_rate), as a float."""
+    model = build_model()
+    robot = Robot(model)
+    robot.reset(theta=0.3, theta_dot=-0.4, x=0.17, x_dot=0.05)
+    robot.set_controls(torque=0.1, motor_angle=-0.2, motor_rate=0.3)
+    d = robot.data
+    named = {
+        "theta": d.joint("hinge").qpos[0],
+        "theta_dot": d.joint("hinge").qvel[0],
+        "x": d.joint("base_x").qpos[0],
+        "x_dot": d.joint("base_x").qvel[0],
+        "normal_force": d.joint("base_z").qfrc_constraint[0],
+        "friction_force": d.joint("base_x").qfrc_constraint[0],
+        "torque": d.actuator("torque").ctrl[0],
+        "motor_angle": d.actuator("motor_angle").ctrl[0],
+        "motor_rate": d.actuator("motor_rate").ctrl[0],
+    }
+    for name, value in named.items():
+        assert type(getattr(robot, name)) is float and getattr(robot, name) == value, name
+    assert (robot.theta, robot.theta_dot, robot.x, robot.x_dot) == (0.3, -0.4, 0.17, 0.05)
+    assert (robot.torque, robot.motor_angle, robot.motor_rate) == (0.1, -0.2, 0.3)
+    assert robot.normal_force > 0
+
+
 def test_normal_force_at_rest_equals_weight():
     p = Params.paper()
     model = build_model(p)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from typing import Any, overload
 
 import mujoco
 import numpy as np
@@ -330,13 +331,29 @@ def initial_state(model: mujoco.MjModel, theta: float = -math.pi / 3, x: float =
     return np.array([x, 0.5 * (lo + hi), theta])
 
 
+class _Reading:
+    """A `Robot` attribute that reads one entry of the robot's `MjData` (its array `array`,
+    e.g. "qpos", at `index`) as a float; `doc` says what it is and in which unit."""
+
+    def __init__(self, array: str, index: int, doc: str):
+        self.array, self.index, self.__doc__ = array, index, doc
+
+    @overload
+    def __get__(self, robot: None, owner: Any = None) -> _Reading: ...
+    @overload
+    def __get__(self, robot: Robot, owner: Any = None) -> float: ...
+    def __get__(self, robot: Robot | None, owner: Any = None) -> _Reading | float:
+        return self if robot is None else float(getattr(robot.data, self.array)[self.index])
+
+
 class Robot:
     """Named access to a robot's state and forces in a (model, data) pair.
 
     In the spirit of dm_control's `Physics`: every qpos/qvel/ctrl index lives here.
     Quantities (SI): theta [rad] (0 upright, positive swings the ball towards -x),
     theta_dot [rad/s], x [m] (base forward position), x_dot [m/s], normal_force [N]
-    (floor on base, up), friction_force [N] (floor on base, along +x), sticks (bool).
+    (floor on base, up), friction_force [N] (floor on base, along +x), sticks (bool); the
+    controls torque u [N m], motor_angle theta_m [rad] and motor_rate theta_m' [rad/s].
 
     The forces are the constraint forces of the last `mj_forward`/`mj_step2`, i.e. those at
     the state the last step started from.
@@ -353,37 +370,22 @@ class Robot:
         self.data = mujoco.MjData(model) if data is None else data
         self.mu = float(model.pair(CONTACT_PAIR).friction[0])
 
-    # --- state -------------------------------------------------------------------------
-    @property
-    def theta(self) -> float:
-        return float(self.data.qpos[self.QPOS_THETA])
-
-    @property
-    def theta_dot(self) -> float:
-        return float(self.data.qvel[self.QVEL_THETA])
-
-    @property
-    def x(self) -> float:
-        return float(self.data.qpos[self.QPOS_X])
-
-    @property
-    def x_dot(self) -> float:
-        return float(self.data.qvel[self.QVEL_X])
+    # --- state, forces and controls ------------------------------------------------------
+    theta = _Reading("qpos", QPOS_THETA, "Pendulum angle theta [rad], 0 upright.")
+    theta_dot = _Reading("qvel", QVEL_THETA, "Pendulum angular velocity theta' [rad/s].")
+    x = _Reading("qpos", QPOS_X, "Base forward position x [m].")
+    x_dot = _Reading("qvel", QVEL_X, "Base forward velocity x' [m/s].")
+    normal_force = _Reading(
+        "qfrc_constraint", QVEL_Z, "Floor's vertical force on the base [N] (the only constraint on the z slide)."
+    )
+    friction_force = _Reading("qfrc_constraint", QVEL_X, "Floor's horizontal force on the base along +x [N].")
+    torque = _Reading("ctrl", CTRL_TORQUE, "The motor torque control u [N m].")
+    motor_angle = _Reading("ctrl", CTRL_MOTOR_ANGLE, "The motor-side angle control theta_m [rad].")
+    motor_rate = _Reading("ctrl", CTRL_MOTOR_RATE, "The motor-side rate control theta_m' [rad/s].")
 
     @property
     def time(self) -> float:
         return float(self.data.time)
-
-    # --- forces ------------------------------------------------------------------------
-    @property
-    def normal_force(self) -> float:
-        """Floor's vertical force on the base [N] (the only constraint on the z slide)."""
-        return float(self.data.qfrc_constraint[self.QVEL_Z])
-
-    @property
-    def friction_force(self) -> float:
-        """Floor's horizontal force on the base along +x [N]."""
-        return float(self.data.qfrc_constraint[self.QVEL_X])
 
     @property
     def sticks(self) -> bool:
