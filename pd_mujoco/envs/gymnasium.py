@@ -9,7 +9,7 @@
 Ids: pd_mujoco/Locomote-v0 (`LocomoteEnv`), pd_mujoco/TrackProfile-v0 (`TrackProfileEnv`),
 pd_mujoco/Excite-v0 (`ExciteEnv`), one per `pd_mujoco.envs.suite.TASKS` entry (`IDS`); the
 `gymnasium.make` keywords are `SuiteEnv`'s (system, task_kwargs, environment_kwargs, params,
-contact, render_mode, width, height, camera). Without importing pd_mujoco,
+contact: `suite.load`'s; render_mode, width, height, camera). Without importing pd_mujoco,
 `gymnasium.make("pd_mujoco:pd_mujoco/Locomote-v0")` imports it first.
 
 `SuiteEnv` is a thin `gymnasium.Env` around `pd_mujoco.envs.suite.load` (the dm_control
@@ -36,7 +36,7 @@ what `gymnasium.utils.env_checker.check_env` says about that, and why not Shimmy
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import gymnasium
 import numpy as np
@@ -44,8 +44,6 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike
 
 from .. import checks
-from ..engines.mujoco.model import ContactSettings
-from ..params import Params
 from ..registration import GYMNASIUM_IDS, register_gymnasium_ids
 from . import suite
 
@@ -69,14 +67,12 @@ class SuiteEnv(gymnasium.Env):
 
     Args:
         task: one of `pd_mujoco.envs.suite.TASKS`.
-        system: "viscoelastic" or "pdc" (Excite needs "viscoelastic"; with "pdc" its first
-            reset raises the suite's ValueError).
-        task_kwargs: the task's keywords (as `suite.load`), except "random": seed with
-            `reset(seed=...)` instead.
-        environment_kwargs, params, contact: as `suite.load`.
         render_mode: None or "rgb_array".
         width, height: rendered frame size [px], at most the model's off-screen framebuffer
             (1920 x 1080; refused at construction). camera: the model's camera name.
+        load_kwargs: `suite.load`'s keywords: system ("viscoelastic" or "pdc"; Excite
+            needs "viscoelastic"), task_kwargs (the task's keywords, except "random": seed
+            with `reset(seed=...)` instead), environment_kwargs, params, contact.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1.0 / suite.CONTROL_TIMESTEP}
@@ -84,31 +80,21 @@ class SuiteEnv(gymnasium.Env):
     def __init__(
         self,
         task: str,
-        system: str = "viscoelastic",
-        task_kwargs: dict | None = None,
-        environment_kwargs: dict | None = None,
-        params: Params | None = None,
-        contact: ContactSettings | None = None,
+        *,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
         camera: str = "track",
+        **load_kwargs: Any,
     ):
-        task_kwargs = dict(task_kwargs or {})
+        task_kwargs = dict(load_kwargs.pop("task_kwargs", None) or {})
         if "random" in task_kwargs:
             raise ValueError("task_kwargs 'random' is not taken here; seed with env.reset(seed=...)")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         checks.integer(width=width, height=height, minimum=1)
         self._task_random = np.random.RandomState()
-        self._env = suite.load(
-            task,
-            system,
-            task_kwargs={**task_kwargs, "random": self._task_random},
-            environment_kwargs=environment_kwargs,
-            params=params,
-            contact=contact,
-        )
+        self._env = suite.load(task, task_kwargs={**task_kwargs, "random": self._task_random}, **load_kwargs)
         if camera not in [self._env.physics.model.id2name(i, "camera") for i in range(self._env.physics.model.ncam)]:
             raise ValueError(f"unknown camera {camera!r}")
         frame = self._env.physics.model.vis.global_
@@ -233,8 +219,23 @@ _PROGRESS_REWARD = """
     (v [m/s]), "actuator_power" (P [W]).
 """
 
+_PROGRESS_HISTORY = """
+    ## Version History
+    - v0: first version (pd_mujoco 0.1.0); rewards moved into [0, 1] and their terms
+      into `info` in the release after 0.1.0.
+    """
 
-class LocomoteEnv(SuiteEnv):
+
+class _TaskEnv(SuiteEnv):
+    """A `SuiteEnv` of the task its class names (`TASK`): what `gymnasium.make` builds for an id."""
+
+    TASK: ClassVar[str]
+
+    def __init__(self, **kwargs: Any):
+        super().__init__(self.TASK, **kwargs)
+
+
+class LocomoteEnv(_TaskEnv):
     __doc__ = (
         """Move the base forward with the pendulum's motor torque, sparing energy.
 
@@ -255,20 +256,13 @@ class LocomoteEnv(SuiteEnv):
         + _PROGRESS_REWARD
         + _START_AND_END
         + _ARGUMENTS
-        + """
-    ## Version History
-    - v0: first version (pd_mujoco 0.1.0); rewards moved into [0, 1] and their terms
-      into `info` in the release after 0.1.0.
-    """
+        + _PROGRESS_HISTORY
     )
 
     TASK = "locomote"
 
-    def __init__(self, **kwargs: Any):
-        super().__init__(self.TASK, **kwargs)
 
-
-class TrackProfileEnv(SuiteEnv):
+class TrackProfileEnv(_TaskEnv):
     __doc__ = (
         """Make the pendulum follow the Eq. 8 profile with the motor torque.
 
@@ -301,11 +295,8 @@ class TrackProfileEnv(SuiteEnv):
 
     TASK = "track_profile"
 
-    def __init__(self, **kwargs: Any):
-        super().__init__(self.TASK, **kwargs)
 
-
-class ExciteEnv(SuiteEnv):
+class ExciteEnv(_TaskEnv):
     __doc__ = (
         """Drive the viscoelastic joint's motor side (Section IV's excitation is one policy).
 
@@ -326,21 +317,12 @@ class ExciteEnv(SuiteEnv):
         + """    | motor | (2,) | theta_m [rad], theta_m' [rad/s] | unbounded |
     """
         + _PROGRESS_REWARD.replace("mean absolute actuator power", "mean absolute power of the motor side")
-        + (
-            _START_AND_END
-            + _ARGUMENTS
-            + """
-    ## Version History
-    - v0: first version (pd_mujoco 0.1.0); rewards moved into [0, 1] and their terms
-      into `info` in the release after 0.1.0.
-    """
-        )
+        + _START_AND_END
+        + _ARGUMENTS
+        + _PROGRESS_HISTORY
     )
 
     TASK = "excite"
-
-    def __init__(self, **kwargs: Any):
-        super().__init__(self.TASK, **kwargs)
 
 
 #: Gymnasium id -> suite task name.
