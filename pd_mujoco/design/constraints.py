@@ -15,6 +15,10 @@ rest through the settled cycle and, with the robustness set, the worst over its 
 - stability: the larger of the cycle map's spectral radius at its fixed point and the
   contraction observed on the approach from rest (`gait_eval.GaitResult.stability`)
   against `CONTRACTION_LIMIT`;
+- startable: the settled cycle's start velocity v* against what a start-up of
+  `startup.TARGET_CYCLES` - 1 cycles can give the base from rest (the problem's
+  `max_start_velocity_m_per_s`; -1 without one): the study sets it where a gait's start-up
+  cannot reach v* in time (`pd_mujoco.design.startable`);
 - fixed_point: the settled cycle was found (-1) or not (+1).
 
 A search counts a candidate feasible when every g <= 0 (`Constraints.feasible`); a reported
@@ -70,7 +74,7 @@ VERDICT_TOLERANCE = 1e-5
 
 class Constraints(NamedTuple):
     """The constraint values g of one candidate (<= 0 holds; module docstring), each by
-    name (`g.torque`); a tuple in this order, so `np.asarray(g)` is the (8,) vector."""
+    name (`g.torque`); a tuple in this order, so `np.asarray(g)` is the (9,) vector."""
 
     torque: float
     torque_rate: float
@@ -79,6 +83,7 @@ class Constraints(NamedTuple):
     motor_speed: float
     motor_accel: float
     stability: float
+    startable: float
     fixed_point: float
 
     @classmethod

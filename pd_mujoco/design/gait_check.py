@@ -70,7 +70,7 @@ def check_gait(
         nominal = r if nominal is None else nominal
         row = member_figures(problem, r, accel, pm)
         row["min_normal_force_N"] = r.from_rest_min_normal_force_N
-        row["violated"] = problem.constraint_values(r, accel, pm).violated()
+        row["violated"] = problem.constraint_values(r, accel, pm, nominal=False).violated()
         rows[label] = row
     assert nominal is not None
     su = startup_figures(gait, nominal, params, torque_limit_Nm, motor, StartUp(tuple(startup)), cycles)

@@ -221,10 +221,14 @@ class GaitProblem(ProblemSpec):
         design: "pdc", "viscoelastic" or "series".
         torque_limit_Nm: the motor's stall torque [N m], the bound on |motor torque| at
             zero speed, from rest on.
+        max_start_velocity_m_per_s: the most base velocity [m/s] the settled cycle may
+            start with (the `startable` constraint), or None: what a start-up can give the
+            base in time (`pd_mujoco.design.startable`).
     """
 
     design: str
     torque_limit_Nm: float = 0.45
+    max_start_velocity_m_per_s: float | None = None
     lower: np.ndarray = field(init=False, repr=False, compare=False)
     upper: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -232,6 +236,8 @@ class GaitProblem(ProblemSpec):
         super().__post_init__()
         check_kind(self.design, self.family)
         check_bound(self.params, self.design, self.torque_limit_Nm)
+        if self.max_start_velocity_m_per_s is not None:
+            checks.positive(max_start_velocity_m_per_s=self.max_start_velocity_m_per_s)
         if self.family == "eq8":
             lo, hi = zip(*(EQ8_BOUNDS[n] for n in EQ8_FIELDS))
         else:
@@ -308,11 +314,16 @@ class GaitProblem(ProblemSpec):
         spline_table(x[0], x[1:], table)
         return table, 0.0
 
-    def constraint_values(self, r: GaitResult, accel: float, params: Params, relaxed: bool = False) -> Constraints:
+    def constraint_values(
+        self, r: GaitResult, accel: float, params: Params, relaxed: bool = False, nominal: bool = True
+    ) -> Constraints:
         """The constraint values g (`Constraints`, <= 0 holds) of one result `r` at the
         floor and body `params`; accel is the curve's peak acceleration [rad/s^2]; relaxed
-        (or the problem's relaxed rules): the settled cycle only."""
+        (or the problem's relaxed rules): the settled cycle only; nominal: `params` is the
+        problem's own floor and body (the start-up, and so `startable`, is designed there)."""
         rate: float | None
+        cap = self.max_start_velocity_m_per_s
+        startable = -1.0
         if relaxed or self.rules == "relaxed":  # the settled cycle only
             torque, rate, normal, theta = r.peak_torque_Nm, None, r.min_normal_force_N, r.max_abs_theta_rad
             speed, stability_limit = r.peak_motor_speed_rad_per_s, 1.0
@@ -320,6 +331,8 @@ class GaitProblem(ProblemSpec):
             torque, rate = r.from_rest_stall_torque_Nm, r.from_rest_peak_torque_rate_Nm_per_s
             normal, theta = r.from_rest_min_normal_force_N, r.from_rest_max_abs_theta_rad
             speed, stability_limit = r.from_rest_peak_motor_speed_rad_per_s, CONTRACTION_LIMIT
+            if cap is not None and nominal and r.converged:
+                startable = float(abs(r.start_state[2]) / cap - 1.0)
         g_torque, g_rate, g_normal, g_theta = motor_margins(
             torque, rate, normal, theta, params, self.torque_limit_Nm, self.motor
         )
@@ -331,6 +344,7 @@ class GaitProblem(ProblemSpec):
             motor_speed=float(speed / self.max_motor_speed - 1.0) if self.max_motor_speed else -1.0,
             motor_accel=float(accel / self.max_motor_accel - 1.0) if self.max_motor_accel else -1.0,
             stability=float(min(r.stability / stability_limit - 1.0, 1.0)) if r.converged else 1.0,
+            startable=startable,
             fixed_point=-1.0 if r.converged else 1.0,
         )
 
@@ -370,7 +384,7 @@ class GaitProblem(ProblemSpec):
                     rm = self.evaluate(table, pm)
                 except np.linalg.LinAlgError:
                     return diverged
-                g = g.worst(self.constraint_values(rm, accel, pm))
+                g = g.worst(self.constraint_values(rm, accel, pm, nominal=False))
                 if self.robust:
                     speed = min(speed, self.objective_speed(rm))
         fitness = -speed if g.feasible else 1.0 + g.violation

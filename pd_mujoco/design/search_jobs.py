@@ -56,11 +56,13 @@ class Stage(enum.Enum):
     """A study's stages of searches for one answer (`pd_mujoco.design.study`): `EXPLORE`,
     up the bound (the default, period, library and lower-bound starts; `maximize_speed`'s
     searches), `DOWN`, from the next higher bound's optimum, and `REFINE`, the local
-    searches from the fastest starts' bests (in rounds)."""
+    searches from the fastest starts' bests (in rounds), and `STARTABLE`, the searches under
+    a cap on the settled start velocity (`pd_mujoco.design.startable`, in rounds)."""
 
     EXPLORE = 0
     DOWN = 1
     REFINE = 2
+    STARTABLE = 3
 
 
 def _bound_key(bound: float) -> int:
@@ -89,10 +91,12 @@ def study_seeds(
     explore: int,
     down: int = 2,
     refine: Sequence[int] = (),
+    startable: Sequence[int] = (),
 ) -> dict[tuple[str, float, Stage, int], tuple[int, ...]]:
     """Every seed a study can draw, {(design, bound, stage, round): seeds}: `explore`
     searches up the bound and `down` from the higher bound per answer (none down at the
-    highest bound), and refine[r] searches in refinement round r. A study's searches take
+    highest bound), refine[r] searches in refinement round r and startable[r] in round r
+    of the capped searches. A study's searches take
     their stage's first seeds, so distinct seeds here mean distinct seeds in any run of
     that plan with at most these many searches per stage."""
     bounds = sorted({float(u) for u in bounds})
@@ -104,6 +108,8 @@ def study_seeds(
                 out[(d, u, Stage.DOWN, 0)] = stage_seeds(seed, d, u, Stage.DOWN, down)
             for r, n in enumerate(refine):
                 out[(d, u, Stage.REFINE, r)] = stage_seeds(seed, d, u, Stage.REFINE, n, r)
+            for r, n in enumerate(startable):
+                out[(d, u, Stage.STARTABLE, r)] = stage_seeds(seed, d, u, Stage.STARTABLE, n, r)
     return out
 
 

@@ -16,7 +16,8 @@ cycle's end against the settled start's (the pendulum's state there is the settl
 construction; for the series design, whose pendulum is not prescribed, it is the largest
 relative distance error of the `FOLLOW_CYCLES` gait cycles that follow), under the same
 motor and margins as the gait (the stall torque of the torque-speed line, the slew limit,
-N, |theta|), any feasible cycle ranking above any infeasible one. Cycles are added until
+N, |theta|), no longer than `PERIOD_FACTOR` gait periods, any feasible cycle ranking above
+any infeasible one. Cycles are added until
 the run is within 1 % of the settled distance per cycle by cycle `TARGET_CYCLES` (start-up
 cycles included). Where `TARGET_CYCLES` - 1 cycles cannot give the base that momentum (the
 fastest settled gaits, at 0.45-0.6 N m: after 4 cycles the base starts at 96-98.6 % of v*),
@@ -66,6 +67,7 @@ __all__ = [
     "MAX_STARTUP_CYCLES",
     "STARTUP_BUDGET",
     "FOLLOW_CYCLES",
+    "PERIOD_FACTOR",
 ]
 
 
@@ -84,6 +86,14 @@ STARTUP_BUDGET = 5000
 
 
 FOLLOW_CYCLES = 8
+
+
+#: A start-up cycle lasts at most this many times the gait's period: left free, the
+#: searches found first cycles of 7.5-328 s (slow phases at the rates' floor of 0.01 rad/s)
+#: that a robot would spend standing nearly still. The first cycle gains from being long
+#: (the viscoelastic 0.45 N m optimum's 4-cycle start-up reaches 98.3 % of v* at 3 periods,
+#: 96.3 % at 2; its first cycle takes 2.25 and 1.92 periods).
+PERIOD_FACTOR = 3.0
 
 
 @dataclass(frozen=True)
@@ -195,10 +205,11 @@ class StartUp:
         return [g.table for g in self.cycles[:total]] + [gait.table] * max(total - n, 0)
 
 
-def _violation(fig: CycleFigures, params: Params, motor: Motor, bound: float) -> float:
+def _violation(fig: CycleFigures, params: Params, motor: Motor, bound: float, period: float) -> float:
     """The summed violation of the gait's motor and body margins (`constraints.motor_margins`)
-    over a sequence's cycles (0: all hold)."""
-    g = motor_margins(
+    and of the cycles' periods against `PERIOD_FACTOR` x the gait's `period` [s] over a
+    sequence's cycles (0: all hold)."""
+    g = (float(np.max(fig.period_s)) / (PERIOD_FACTOR * period) - 1.0,) + motor_margins(
         float(np.max(fig.stall_torque_Nm)),
         float(np.max(fig.torque_rate_Nm_per_s)),
         float(np.min(fig.min_normal_force_N)),
@@ -259,7 +270,7 @@ def design_startup(
             else:
                 fig = run_sequence([*tables, table] + [gait.table] * FOLLOW_CYCLES, gait.design, params, motor)
                 err = float(np.max(np.abs(fig.distance_m[k + 1 :] - d_star))) / abs(d_star)
-            bad = _violation(fig, params, motor, torque_limit_Nm)
+            bad = _violation(fig, params, motor, torque_limit_Nm, gait.period)
             return err + (1.0 + 1e3 * bad if bad > 0 else 0.0)  # any feasible cycle beats any infeasible one
 
         best = min(((fitness(z), z) for z in [z0, *zs[-1:]]), key=lambda fz: fz[0])  # the gait, the cycle before
@@ -318,6 +329,6 @@ def startup_figures(
             "peak_stall_torque_Nm": float(np.max(fig.stall_torque_Nm)),
         }
         if key == "with":
-            out["feasible"] = _violation(fig, params, motor, torque_limit_Nm) <= 0.0
+            out["feasible"] = _violation(fig, params, motor, torque_limit_Nm, gait.period) <= 0.0
     out["first_cycles"] = cycles
     return out

@@ -17,10 +17,14 @@ carry a fast family's optimum from one bound to the next, whose period falls abo
 one's best, so that two basins that are one are seen to agree, while two different ones
 stay apart), and an answer that has not converged then gets up to `REFINE_ROUNDS` - 1
 more rounds, each refining one more distinct start; last, a lower bound's answer that is
-faster than a higher one's is carried up (it is feasible there too)."""
+faster than a higher one's is carried up (it is feasible there too). Last, each answer
+gets its start-up from rest (`startup.design_startup`), and one that its start-up cannot
+bring within 1 % of its settled distance per cycle by cycle `startup.TARGET_CYCLES` is
+searched again under a cap on its settled start velocity (`pd_mujoco.design.startable`)."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Iterable, Sequence
@@ -45,7 +49,8 @@ from .problem import (
     member_params,
 )
 from .search_jobs import SearchJob, Stage, search_jobs, stage_jobs
-from .startup import StartUp, design_startup, startup_figures
+from .startable import CAP_MARGIN, CAP_ROUNDS, capped_jobs, start_velocity_cap
+from .startup import TARGET_CYCLES, StartUp, design_startup, startup_figures
 
 __all__ = [
     "Study",
@@ -78,8 +83,9 @@ REFINE_SIGMA = 0.05
 class Level:
     """One design at one torque bound: its problem and answer (`OptimumReport`), the
     optimum's result at each member of the robustness set ({label: GaitResult}), its
-    MuJoCo check, the Pareto front (speed, cost of transport) if asked, and the refinement
-    rounds it ran."""
+    MuJoCo check, the Pareto front (speed, cost of transport) if asked, the refinement
+    rounds it ran, and the objective speed [m/s] of its answer before its settled start
+    velocity was capped (`pd_mujoco.design.startable`; None if it was not)."""
 
     problem: GaitProblem
     report: OptimumReport
@@ -90,6 +96,7 @@ class Level:
     member_checks: dict = field(default_factory=dict)
     front: list = field(default_factory=list)
     refine_rounds: int = 0
+    uncapped_speed: float | None = None
 
     @property
     def design(self) -> str:
@@ -195,7 +202,10 @@ def run_study(
 
     stages = itertools.count()
 
-    def run(jobs_of: dict[tuple[str, float], list[SearchJob]], label: str) -> None:
+    def run(jobs_of: dict[tuple[str, float], list[SearchJob]], label: str, pool: dict | None = None) -> None:
+        """Run one stage's searches, add them to `pool` (the study's if None) and combine
+        each answer from its pool."""
+        pool = searches if pool is None else pool
         jobs, owners = [], []
         for key, jobs_k in jobs_of.items():
             jobs += jobs_k
@@ -207,9 +217,9 @@ def run_study(
 
         done = journal(f"{next(stages):02d} {label}", compute) if journal else compute()
         for key, s in zip(owners, done):
-            searches[key].append(s)
+            pool[key].append(s)
         for key in jobs_of:
-            answers[key] = combine(problems[key], searches[key])
+            answers[key] = combine(problems[key], pool[key])
 
     # up the bound: the default and period starts, and the next lower bound's optimum
     for i, u in enumerate(bounds):
@@ -303,6 +313,43 @@ def run_study(
         "start-ups",
         {key: (design_startup, rep.gait, rep.result, params, key[1], motor) for key, rep in answered.items()},
     )
+    # an answer its start-up cannot bring within 1 % in time: searched again under a cap
+    # on its settled start velocity (`startable`), in rounds
+    uncapped: dict[tuple[str, float], float] = {}
+    previous: dict[tuple[str, float], GaitProblem] = {}
+    for k_round in range(CAP_ROUNDS):
+        jobs_of = {}
+        for key, rep in answered.items():
+            assert rep.gait is not None and rep.result is not None  # answered
+            figs = startup_figures(rep.gait, rep.result, params, key[1], motor, startups[key], cycles)
+            cap = start_velocity_cap(rep.gait, startups[key], figs, params, motor)
+            if cap is not None:
+                uncapped.setdefault(key, rep.best.speed if rep.best is not None else math.nan)
+                previous[key] = problems[key]
+                problems[key] = dataclasses.replace(problems[key], max_start_velocity_m_per_s=cap)
+                jobs_of[key] = capped_jobs(problems[key], rep, seed, refine_budget(budget, key[0]), k_round, restarts)
+        if not jobs_of:
+            break
+        before = {key: (answers[key], previous[key]) for key in jobs_of}
+        run(jobs_of, f"start-up cap, round {k_round + 1}", {key: [] for key in jobs_of})
+        for key, (old, old_problem) in list(before.items()):
+            new = answers[key]
+            if new.gait is None:  # nothing met the cap: the answer stays, with its slow start
+                answers[key], problems[key] = old, old_problem
+                del before[key]
+                continue
+            answers[key] = answered[key] = dataclasses.replace(new, evaluations=new.evaluations + old.evaluations)
+        startups.update(
+            _map(
+                client,
+                progress,
+                f"start-ups, round {k_round + 2}",
+                {
+                    key: (design_startup, answers[key].gait, answers[key].result, params, key[1], motor)
+                    for key in before
+                },
+            )
+        )
     # each answer evaluated on every member of its robustness set, once: for its figures and
     # for the members' MuJoCo re-runs
     member_results = {
@@ -323,7 +370,7 @@ def run_study(
                 runs[(*key, m)] = (mujoco_check, rep.gait, result, setup, su)
     checks = _map(client, progress, "MuJoCo checks", runs)
     for (d, u), rep in answers.items():
-        lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)])
+        lv = Level(problems[(d, u)], rep, refine_rounds=rounds[(d, u)], uncapped_speed=uncapped.get((d, u)))
         if (d, u) in answered:
             assert rep.gait is not None and rep.result is not None  # answered
             lv.members = {member_label(m): result for m, result in member_results[(d, u)].items()}
@@ -355,6 +402,7 @@ def run_study(
         "start_periods_s": list(periods),
         "restarts": restarts,
         "refine_rounds_at_most": REFINE_ROUNDS,
+        "start_velocity_cap": {"margin": CAP_MARGIN, "rounds_at_most": CAP_ROUNDS, "target_cycles": TARGET_CYCLES},
         "bounds_Nm": [float(u) for u in bounds],
         "motor": motor.as_dict(),
         "robustness_set": [member_label(m) for m in spec.robust_set],

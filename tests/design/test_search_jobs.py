@@ -19,6 +19,7 @@ from pd_mujoco.design.search_jobs import (
     stage_seeds,
     study_seeds,
 )
+from pd_mujoco.design.startable import CAP_ROUNDS
 from pd_mujoco.design.study import REFINE_ROUNDS, REFINED
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import Params
@@ -31,13 +32,15 @@ RESTARTS = 9  # run_study's default: pycma runs restart r of a search on its see
 # the most searches a stage of run_study can hold: up the bound, the default and each period
 # start, up to 3 library starts per library objective (at the bound, the nearest below and
 # above; the library holds the two objectives and robust runs), and 2 from the lower bound;
-# down the bound 2; refinement round r refines REFINED + r starts
+# down the bound 2; refinement round r refines REFINED + r starts; each start-up cap round
+# searches from the two bests that decide convergence
 EXPLORE = len(START_PERIODS) + 1 + 3 * (len(OBJECTIVES) + 1) + 2
 REFINE = [REFINED + r for r in range(REFINE_ROUNDS)]
+STARTABLE = [2] * CAP_ROUNDS
 
 
 def _plan(seed, bounds=BOUNDS):
-    return study_seeds(seed, DESIGNS, bounds, explore=EXPLORE, down=2, refine=REFINE)
+    return study_seeds(seed, DESIGNS, bounds, explore=EXPLORE, down=2, refine=REFINE, startable=STARTABLE)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 12345])

@@ -156,6 +156,8 @@ def study_record(study: Study, provenance: dict | None = None) -> GaitStudy:
                     "evaluations": rep.evaluations,
                     "converged": rep.converged,
                     "refine_rounds": lv.refine_rounds,
+                    "start_velocity_cap_m_per_s": lv.problem.max_start_velocity_m_per_s,
+                    "uncapped_speed_m_per_s": lv.uncapped_speed,
                     "spread": finite(rep.spread),
                     "searches": _searches(rep),
                     "best": _best(lv),
