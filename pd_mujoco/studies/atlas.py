@@ -35,7 +35,7 @@ comparison with the paper's windows, checked on three engines: the studies page.
 
 
 @dataclass(frozen=True, kw_only=True)
-class Atlas(Record):
+class Atlas(Record, kind="atlas", page=("atlas.md", "Parameter atlas: where non-period-1 motion lives"), intro=_INTRO):
     """A Zarr atlas store's state (`pd_mujoco.atlas.store.atlas_info`, which `atlas.py info
     --json` prints as this record).
 
@@ -43,10 +43,6 @@ class Atlas(Record):
     store); axes ({name: values}); fixed; settings; versions; points, done_points; chunks,
     done_chunks; classes ({label: points among the done ones}); liftoff (shares of the done
     points, `liftoff_shares`); periods_used ({mean, max} over the done points)."""
-
-    KIND = "atlas"
-    SCHEMA_VERSION = 1
-    PAGE = ("atlas.md", "Parameter atlas: where non-period-1 motion lives")
 
     provenance: dict | None = optional()
     axes: dict
@@ -60,8 +56,6 @@ class Atlas(Record):
     classes: dict
     liftoff: dict
     periods_used: dict
-
-    INTRO = _INTRO
 
     def section(self, run: Run, here: Path) -> list[str]:
         lines: list[str] = []

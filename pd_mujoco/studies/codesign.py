@@ -332,17 +332,18 @@ How the map and the searches work: docs/codesign.md.
 
 
 @dataclass(frozen=True, kw_only=True)
-class CodesignStudy(Record):
+class CodesignStudy(
+    Record,
+    kind="codesign",
+    page=("codesign.md", "Which joint to build: stiffness and damping co-designed with the gait"),
+    intro=_INTRO,
+):
     """The co-design study's summary. Fields: provenance; params (SI); settings (the map's
     spec, bounds, budgets, factors, tolerances); joint_map (`map_summary`); answers (one row
     per co-designed answer: design, bound, pendulum m and l, the searches, k, c, speeds
     settled and from rest, beside the paper's joint's, the rule, the MuJoCo replay); corner
     (the parallel design at k = c = 0 against the PDC); fronts ({design: {codesigned,
     paper_joint: [[speed, cost of transport], ...]}})."""
-
-    KIND = "codesign"
-    SCHEMA_VERSION = 1
-    PAGE = ("codesign.md", "Which joint to build: stiffness and damping co-designed with the gait")
 
     provenance: dict | None = optional()
     params: dict
@@ -351,8 +352,6 @@ class CodesignStudy(Record):
     answers: list
     corner: dict | None = optional()
     fronts: dict
-
-    INTRO = _INTRO
 
     def section(self, run: Run, here: Path) -> list[str]:
         jm = self.joint_map

@@ -54,18 +54,19 @@ why each was chosen: `pd_mujoco.analysis.crossval`.
 
 
 @dataclass(frozen=True, kw_only=True)
-class Crossval(Record):
+class Crossval(
+    Record,
+    kind="crossval",
+    page=("crossval.md", "Cross-validation: MuJoCo against the exact reference"),
+    file="crossval.json",
+    intro=_INTRO,
+):
     """MuJoCo against the exact reference on `pd_mujoco.analysis.crossval.SCENARIOS`.
 
     Fields: provenance (`pd_mujoco.provenance.provenance`), periods (excitation periods
     per excited scenario), theta_bound_rad [rad], contact (MuJoCo's `ContactSettings` as a
     dict), scenarios ({name: `ScenarioResult.summary`}: errors [rad, m], the x bound [m],
     stick fractions, the normal-force error [N], lift-off, the paper variant, passed)."""
-
-    KIND = "crossval"
-    SCHEMA_VERSION = 1
-    FILE = "crossval.json"
-    PAGE = ("crossval.md", "Cross-validation: MuJoCo against the exact reference")
 
     provenance: dict | None
     periods: float
@@ -89,8 +90,6 @@ class Crossval(Record):
     def passed(self) -> bool:
         """Whether every scenario met its bounds."""
         return all(s["passed"] for s in self.scenarios.values())
-
-    INTRO = _INTRO
 
     def section(self, run: Run, here: Path) -> list[str]:
         lines: list[str] = []

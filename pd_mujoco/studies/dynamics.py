@@ -49,7 +49,9 @@ does not say which value it held fixed in each sweep.
 
 
 @dataclass(frozen=True, kw_only=True)
-class Sweep(Record):
+class Sweep(
+    Record, kind="bifurcation", page=("dynamics.md", "Nonlinear dynamics (the paper's Section IV)"), intro=_INTRO
+):
     """An orbit diagram over one parameter.
 
     Fields: provenance; settings (the sweep's: param, engine, excitation_mode,
@@ -57,10 +59,6 @@ class Sweep(Record):
     value's numbers null); windows (`diagram_windows`: class, start, stop, count);
     paper_windows (the paper's, `PAPER_WINDOWS`, or None); variants (the same sweep under
     every reading of the paper, or None)."""
-
-    KIND = "bifurcation"
-    SCHEMA_VERSION = 1
-    PAGE = ("dynamics.md", "Nonlinear dynamics (the paper's Section IV)")
 
     provenance: dict | None
     settings: dict
@@ -80,8 +78,6 @@ class Sweep(Record):
             paper_windows=PAPER_WINDOWS.get(diagram.param),
             variants=variants,
         )
-
-    INTRO = _INTRO
 
     def section(self, run: Run, here: Path) -> list[str]:
         lines: list[str] = []
@@ -136,14 +132,11 @@ class Sweep(Record):
 
 
 @dataclass(frozen=True, kw_only=True)
-class Map(Record):
+class Map(Record, kind="bifurcation_map"):
     """An (h, omega) map (`bifurcation.py --map`; no results page).
 
     Fields: provenance; settings; h, omega (the axes); period (per (h, omega): the
     period-k, or 0); class (per (h, omega): the class name, field `classes`)."""
-
-    KIND = "bifurcation_map"
-    SCHEMA_VERSION = 1
 
     provenance: dict | None
     settings: dict

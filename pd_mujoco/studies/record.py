@@ -2,17 +2,17 @@
 
 A study's summary (`summary.json`, or `crossval.json` for `scripts/crossval.py`) is one
 JSON object whose `"kind"` names the study; its record class (a `Record` subclass,
-registered under that kind by defining it) mirrors the object's keys as fields, in the
-order they are written:
+registered under that kind by defining it: `class SectionV(Record, kind="run_cycle", ...)`)
+mirrors the object's keys as fields, in the order they are written:
 
     record = SectionV.from_dict(json.loads(text), where="runs/x/summary.json")
     record.to_dict()          # the same object back, key for key
     write_summary(folder, record)
 
-Each record class has its `SCHEMA_VERSION`: every summary written so far is version 1,
-which records no `"schema_version"` key; a summary that declares another version than its
-class's is refused (a record class that changes its keys raises its version and writes the
-key).
+Each record class has its `SCHEMA_VERSION` (class keyword `schema_version`, 1 unless given):
+every summary written so far is version 1, which records no `"schema_version"` key; a
+summary that declares another version than its class's is refused (a record class that
+changes its keys raises its version and writes the key).
 """
 
 from __future__ import annotations
@@ -118,24 +118,36 @@ def _accepts(hint: Any, value: Any) -> bool:
 
 @dataclass(frozen=True)
 class Record:
-    """A study's summary record. A subclass sets `KIND` (the `"kind"` its summaries
-    declare), `SCHEMA_VERSION` (the version of its keys), `FILE` (the summary's file name)
-    and `PAGE` ((file name, title) of its results page, or None), declares one field per
-    key in the written order, and defines `page(runs, here)`; defining it registers it in
-    `KINDS`."""
+    """A study's summary record. A subclass names its study in its class statement, by
+    keywords that become its class attributes: `kind` (`KIND`, the `"kind"` its summaries
+    declare), `page` (`PAGE`, (file name, title) of its results page; None: no page),
+    `intro` (`INTRO`, the page's opening paragraphs in markdown, lines joined by newlines;
+    "" without a page), `file` (`FILE`, the summary's file name; "summary.json") and
+    `schema_version` (`SCHEMA_VERSION`, the version of its keys; 1). It declares one field
+    per key in the written order and defines `section(run, here)` (or `page(runs, here)`);
+    defining it registers it in `KINDS`."""
 
     KIND: ClassVar[str]
     SCHEMA_VERSION: ClassVar[int]
-    FILE: ClassVar[str] = "summary.json"
-    PAGE: ClassVar[tuple[str, str] | None] = None
-    #: The results page's opening paragraphs (markdown; `page`), "" for a kind without one.
-    INTRO: ClassVar[str] = ""
+    FILE: ClassVar[str]
+    PAGE: ClassVar[tuple[str, str] | None]
+    INTRO: ClassVar[str]
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(
+        cls,
+        *,
+        kind: str,
+        page: tuple[str, str] | None = None,
+        intro: str = "",
+        file: str = "summary.json",
+        schema_version: int = 1,
+        **kwargs,
+    ):
         super().__init_subclass__(**kwargs)
-        if cls.KIND in KINDS:
-            raise TypeError(f"two record classes for kind {cls.KIND!r}: {KINDS[cls.KIND].__name__}, {cls.__name__}")
-        KINDS[cls.KIND] = cls
+        if kind in KINDS:
+            raise TypeError(f"two record classes for kind {kind!r}: {KINDS[kind].__name__}, {cls.__name__}")
+        cls.KIND, cls.PAGE, cls.INTRO, cls.FILE, cls.SCHEMA_VERSION = kind, page, intro, file, schema_version
+        KINDS[kind] = cls
 
     def to_dict(self) -> dict:
         """The summary object: `"kind"` first, then each field in order (an `optional`
@@ -183,8 +195,8 @@ class Record:
         """The markdown lines of the results page after its title, from `runs` (all of
         this kind); `here` is the page's folder (for relative links to the figures).
 
-        A kind with a page (`PAGE`) gives its opening paragraphs (`INTRO`, lines joined by
-        newlines) and each run's section (`section`), or defines `page` itself."""
+        A kind with a page (`PAGE`) gives its opening paragraphs (`INTRO`) and each run's
+        section (`section`), or defines `page` itself."""
         if not cls.INTRO:
             raise NotImplementedError(f"{cls.__name__} has no results page")
         lines = cls.INTRO.split("\n")

@@ -62,7 +62,9 @@ values (ten cycles), quoted for comparison, not computed here.
 
 
 @dataclass(frozen=True, kw_only=True)
-class SectionV(Record):
+class SectionV(
+    Record, kind="run_cycle", page=("section_v.md", "Closed-loop locomotion (the paper's Section V)"), intro=_INTRO
+):
     """One `run_cycle.py` run: each system tracking its profile in closed loop.
 
     Fields: provenance; params (M, m, l, g, mu, k, c in SI); profile ({label: target
@@ -72,10 +74,6 @@ class SectionV(Record):
     figures), replay_vs_claim (the replay against them), relative_improvements and
     same_profile (both systems run: the paper's ratios, and whether they ran one
     profile)."""
-
-    KIND = "run_cycle"
-    SCHEMA_VERSION = 1
-    PAGE = ("section_v.md", "Closed-loop locomotion (the paper's Section V)")
 
     provenance: dict | None
     params: dict
@@ -89,8 +87,6 @@ class SectionV(Record):
     replay_vs_claim: dict | None = optional()
     relative_improvements: dict | None = optional()
     same_profile: bool | None = optional()
-
-    INTRO = _INTRO
 
     def section(self, run: Run, here: Path) -> list[str]:
         lines: list[str] = []

@@ -226,7 +226,7 @@ def _table_rows(rows: list[dict]) -> list[list[str]]:
 
 
 @dataclass(frozen=True, kw_only=True)
-class TrackSpeed(Record):
+class TrackSpeed(Record, kind="track_speed", page=("speed.md", "Speed on command (issue 29)"), intro=_INTRO):
     """A `track_speed.py` run.
 
     Fields: provenance; settings (design, torque bound, cycles, command, floor seed(s), mu
@@ -236,10 +236,6 @@ class TrackSpeed(Record):
     payload, open, closed, wall_s; or None); wall_s (a batch's wall time per worker count
     [s], or the single run's)."""
 
-    KIND = "track_speed"
-    SCHEMA_VERSION = 1
-    PAGE = ("speed.md", "Speed on command (issue 29)")
-
     provenance: dict | None
     settings: dict
     family: dict
@@ -248,8 +244,6 @@ class TrackSpeed(Record):
     closed: dict | None
     batch: list | None
     wall_s: dict
-
-    INTRO = _INTRO
 
     def section(self, run: Run, here: Path) -> list[str]:
         st = self.settings

@@ -2,6 +2,7 @@
 docs/runs, and records the commands build now), a summary without a known kind is refused
 in one message, and the results pages of docs/runs are docs/results byte for byte."""
 
+import dataclasses
 import json
 import math
 import os
@@ -15,7 +16,7 @@ from pd_mujoco.studies.codesign import CodesignStudy
 from pd_mujoco.studies.crossval import Crossval
 from pd_mujoco.studies.dynamics import Map, Sweep
 from pd_mujoco.studies.gaits import GaitStudy
-from pd_mujoco.studies.record import KINDS, SUMMARY_FILES, json_text, load, write_summary
+from pd_mujoco.studies.record import KINDS, SUMMARY_FILES, Record, json_text, load, write_summary
 from pd_mujoco.studies.report import build_pages
 from pd_mujoco.studies.section_v import SectionV
 from pd_mujoco.studies.speed import TrackSpeed
@@ -30,6 +31,32 @@ def _round_trips(record, d: dict) -> None:
     assert record.to_dict() == d and list(record.to_dict()) == list(d)
     assert type(record).from_dict(record.to_dict()) == record
     assert type(record).from_dict(json.loads(json_text(record))) == record
+
+
+def test_a_record_class_is_named_by_its_class_keywords():
+    """kind, page, intro, file and schema_version become its class attributes (defaults: no
+    page, no intro, summary.json, version 1); a second class of one kind is refused."""
+    try:
+
+        @dataclasses.dataclass(frozen=True, kw_only=True)
+        class Probe(Record, kind="probe", file="probe.json", schema_version=2):
+            provenance: dict | None
+
+        assert (Probe.KIND, Probe.FILE, Probe.SCHEMA_VERSION) == ("probe", "probe.json", 2)
+        assert Probe.PAGE is None and Probe.INTRO == ""
+        assert KINDS["probe"] is Probe
+        assert Probe.from_dict({"kind": "probe", "schema_version": 2, "provenance": None}) == Probe(provenance=None)
+        with pytest.raises(ValueError, match="'schema_version' 1; this package reads probe version 2"):
+            Probe.from_dict({"kind": "probe", "provenance": None})
+        with pytest.raises(TypeError, match="two record classes for kind 'probe': Probe, Again"):
+
+            class Again(Record, kind="probe"):
+                pass
+
+    finally:
+        KINDS.pop("probe", None)
+    assert (Map.PAGE, Map.INTRO, Map.FILE, Map.SCHEMA_VERSION) == (None, "", "summary.json", 1)
+    assert (Crossval.FILE, SectionV.FILE) == ("crossval.json", "summary.json") and SectionV.INTRO
 
 
 @pytest.mark.parametrize("run", RUNS, ids=lambda p: p.name)

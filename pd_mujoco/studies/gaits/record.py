@@ -28,7 +28,7 @@ def best_two(level: dict) -> list[dict]:
 
 
 @dataclass(frozen=True, kw_only=True)
-class GaitStudy(Record):
+class GaitStudy(Record, kind="gait_study", page=("gaits.md", "Gait design: which actuation design is fastest?")):
     """Every design's fastest gait at every torque bound (`assembly` module docstring).
 
     Fields: params (SI); settings (the study's: family, budget_per_answer, seed,
@@ -38,10 +38,6 @@ class GaitStudy(Record):
     mujoco_disagreements (the answers whose MuJoCo re-run disagrees); mujoco_tolerance,
     saturation_tolerance, torque_slack [-] and mujoco_settled_cycles (the rules the check
     used); paper (the paper's figures, labelled); provenance (when recorded)."""
-
-    KIND = "gait_study"
-    SCHEMA_VERSION = 1
-    PAGE = ("gaits.md", "Gait design: which actuation design is fastest?")
 
     params: dict
     settings: dict
