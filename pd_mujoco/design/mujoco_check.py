@@ -71,28 +71,14 @@ class MujocoCheck:
         return len(self.saturated.distances_m)
 
     @property
-    def trajectory(self) -> object:
-        return self.saturated.trajectory
-
-    @property
-    def torque(self) -> np.ndarray | None:
-        return self.saturated.torque
-
-    @property
     def distances_m(self) -> tuple:
+        """The saturated run's distance per cycle [m] (the run under the bound)."""
         return self.saturated.distances_m
 
     @property
     def peak_torque_Nm(self) -> float:
+        """The saturated run's peak |motor torque| [N m]."""
         return self.saturated.peak_torque_Nm
-
-    @property
-    def unsaturated_distances_m(self) -> tuple | None:
-        return None if self.unsaturated is None else self.unsaturated.distances_m
-
-    @property
-    def unsaturated_peak_torque_Nm(self) -> float | None:
-        return None if self.unsaturated is None else self.unsaturated.peak_torque_Nm
 
     @property
     def distance_per_cycle_m(self) -> float:
@@ -139,21 +125,20 @@ class MujocoCheck:
         )
 
     def as_dict(self) -> dict:
+        free = self.unsaturated
         return {
             "cycles_from_rest": self.cycles,
             "distance_per_cycle_m": self.distance_per_cycle_m,
             "from_rest_speed_m_per_s": self.from_rest_speed_m_per_s,
             "peak_torque_from_rest_Nm": self.peak_torque_Nm,
-            "unsaturated_peak_torque_from_rest_Nm": self.unsaturated_peak_torque_Nm,
+            "unsaturated_peak_torque_from_rest_Nm": None if free is None else free.peak_torque_Nm,
             "per_cycle_distance_m": list(self.distances_m),
-            "unsaturated_per_cycle_distance_m": None
-            if self.unsaturated_distances_m is None
-            else list(self.unsaturated_distances_m),
+            "unsaturated_per_cycle_distance_m": None if free is None else list(free.distances_m),
             "rel_err_distance": self.rel_err_distance,
             "rel_err_from_rest_speed": self.rel_err_from_rest,
             "rel_err_peak_torque": self.rel_err_peak_torque,
             "saturated_vs_unsaturated_distance": self.saturation_effect,
-            "saturated": self.unsaturated_distances_m is not None,
+            "saturated": free is not None,
             "peak_within_bound": self.within_bound,
             "within_tolerance": self.agrees,
             "tolerance": MUJOCO_CHECK_TOLERANCE,

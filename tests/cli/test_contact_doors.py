@@ -124,8 +124,8 @@ def test_the_mujoco_check_runs_on_the_setups_contact_and_builds_its_model_once(m
     monkeypatch.setattr(setup_module, "build_model", lambda *a, **k: builds.append(k) or real(*a, **k))
     check = mujoco_check(gait, result, check_setup(gait, P, 0.45, contact=COARSE_SETTINGS, from_rest_cycles=1))
     assert len(builds) == 1 and builds[0]["contact"] == COARSE_SETTINGS
-    assert _steps(check.trajectory.t) == {0.001}
-    assert check.unsaturated_distances_m is not None  # the second run happened, on the same model
+    assert _steps(check.saturated.trajectory.t) == {0.001}
+    assert check.unsaturated is not None  # the second run happened, on the same model
 
 
 def test_atlas_check_takes_contact(monkeypatch, capsys):

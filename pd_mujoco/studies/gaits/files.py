@@ -161,7 +161,7 @@ def _plot_gaits(study: Study, path: Path, bound_index: int) -> None:
         lv = levels[bound_index]
         if lv.check is None:
             continue
-        tr, torque = lv.check.trajectory, lv.check.torque
+        tr, torque = lv.check.saturated.trajectory, lv.check.saturated.torque
         t0 = tr.t[-1] - 2 * lv.gait.period  # the last two (settled) cycles
         keep = tr.t >= t0
         c = _COLOURS[d]
