@@ -54,6 +54,10 @@ CONTROLS = ("torque", "motor_angle", "motor_rate")
 
 #: Where the pendulum is hinged on the base, above the base origin [m] (cosmetic).
 _PIVOT_HEIGHT = 0.06
+#: The point ball's own moment of inertia as a share of m l^2 [-]: the pendulum's inertia
+#: about the pivot is m l^2 (1 + 1e-7) for every rod and ball in `checks.RANGES`, and at
+#: least 1e-14 kg m^2 (m = 1 g, l = 1 cm), above MuJoCo's mjMINVAL.
+BALL_INERTIA_SHARE = 1e-7
 
 
 #: Largest friction damping times the timestep that the step resolves (see `ContactSettings`).
@@ -217,6 +221,9 @@ def build_spec(params: Params, system: str = "viscoelastic", contact: ContactSet
     pendulum = spec.body("pendulum")
     pendulum.mass = p.m
     pendulum.ipos = [0.0, 0.0, p.l]
+    # The point ball's own inertia, a fixed share of m l^2 (MuJoCo needs it positive; a fixed
+    # 1e-9 kg m^2 was 1.4e-3 of m l^2 on a 2.4 cm rod with a 1.3 g ball: theta drifted 1 mrad).
+    pendulum.inertia = [BALL_INERTIA_SHARE * p.m * p.l**2] * 3
     spec.geom("rod").fromto = [0.0, 0.0, 0.0, 0.0, 0.0, p.l]
     spec.geom("ball").pos = [0.0, 0.0, p.l]
     spec.site("ball_center").pos = [0.0, 0.0, p.l]
