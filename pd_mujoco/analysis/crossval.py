@@ -50,7 +50,7 @@ from .. import checks
 from ..engines.exact import NegativeNormalForce, simulate_reference
 from ..engines.mujoco.model import ContactSettings, build_model
 from ..engines.mujoco.run import simulate_mujoco
-from ..engines.mujoco.time_scales import resolving_contact
+from ..engines.mujoco.time_scales import MAX_FLOOR_GIVE_L, floor_give, resolving_contact
 from ..engines.setup import RunSetup
 from ..io import atomic_write
 from ..params import Params
@@ -223,8 +223,11 @@ def check_settings(
         {scenario name: compiled model}.
 
     With no `contact`, each scenario gets `ContactSettings()` unless its robot is faster than
-    the default step and contact resolve (`engines.mujoco.time_scales.resolving_contact`:
-    then a shorter contact time constant and step; a robot beyond `MIN_TIMESTEP` is refused).
+    the default step and contact resolve, or its base lighter than the paper's robot's
+    (`engines.mujoco.time_scales.resolving_contact`: then a shorter contact time constant,
+    step and friction time, a larger impratio; a robot beyond `MIN_TIMESTEP` is refused), and
+    a robot whose start loads the floor so that it gives more than `MAX_FLOOR_GIVE_L` of the
+    rod (`floor_give`) is refused.
 
     Raises:
         ValueError: periods not a positive number; a model that does not compile, or
@@ -238,6 +241,7 @@ def check_settings(
         if contact is None:  # the step and contact time constant the robot's time scales need
             rate = 0.0 if sc.excitation is None else sc.excitation.omega * sc.params.omega_n
             chosen = resolving_contact(sc.params, sc.system, rate, where=f"scenario {sc.name}")
+            _check_floor_give(sc, chosen)
         try:
             model = build_model(sc.params, sc.system, contact=chosen)
         except (RuntimeError, ValueError) as err:
@@ -250,6 +254,20 @@ def check_settings(
             )
         models[sc.name] = model
     return models
+
+
+def _check_floor_give(sc: Scenario, contact: ContactSettings) -> None:
+    """Refuse `sc` where MuJoCo's floor gives more than `MAX_FLOOR_GIVE_L` of the rod under
+    the start's load (`engines.mujoco.time_scales.floor_give`)."""
+    inputs = sc.inputs()
+    give = floor_give(sc.params, contact, sc.theta0, (0.0, 0.0, 0.0) if inputs is None else inputs(0.0), sc.system)
+    if give > MAX_FLOOR_GIVE_L * sc.params.l:
+        raise ValueError(
+            f"scenario {sc.name}: under the start's load MuJoCo's floor gives {give / sc.params.l:.3g} of the "
+            f"rod's length, beyond {MAX_FLOOR_GIVE_L:g}: its base moves the pivot and theta would miss the "
+            "exact engine's by about 1 rad x that (a base far lighter than the ball, snapped by a stiff "
+            "joint); run it on the exact engine"
+        )
 
 
 def run_scenario(
