@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -93,21 +94,46 @@ def course_stats(course: Course, run: CourseRun) -> dict:
     }
 
 
-def compare(course: Course, gain: float, oracle: bool = False) -> dict:
+def compare(
+    course: Course, gain: float, oracle: bool = False, progress: Callable[[int, int], None] | None = None
+) -> dict:
     """Open and closed loop on the course (and, if `oracle`, the floor oracle): {"open":
     ..., "closed": ..., ["oracle": ...]}, each its `course_stats` and per-cycle columns, and
-    the wall time [s]."""
+    the wall time [s]. `progress(i, n)`, if given, is told the cycles run so far, i of the
+    n the loops run in all (e.g. `pd_mujoco.cli.exits.step_progress`'s bar)."""
     start = time.perf_counter()
     out: dict[str, Any] = {}
-    for name, policy in (("open", OpenLoop(course.family)), ("closed", SpeedController(course.family, gain))):
-        run = run_course(course, policy)
+    loops = 3 if oracle else 2
+    for j, (name, policy) in enumerate(
+        (("open", OpenLoop(course.family)), ("closed", SpeedController(course.family, gain)))
+    ):
+        run = run_course(course, policy, on_step=_cycle_progress(progress, j * course.cycles, loops * course.cycles))
         out[name] = {**course_stats(course, run), "cycles": run.to_dict()}
     if oracle:
-        stepper = CourseStepper(course)
+        stepper = CourseStepper(course, _cycle_progress(progress, 2 * course.cycles, loops * course.cycles))
         run = drive(stepper, FloorOracle(stepper))
         out["oracle"] = {**course_stats(course, run), "cycles": run.to_dict()}
+    if progress is not None:
+        progress(loops * course.cycles, loops * course.cycles)
     out["wall_s"] = time.perf_counter() - start
     return out
+
+
+def _cycle_progress(
+    progress: Callable[[int, int], None] | None, before: int, total: int
+) -> Callable[[int, Any, Any], None] | None:
+    """A `CourseStepper` `on_step(cycle, model, data)` that tells `progress(before + k,
+    total)` once a cycle, as cycle k (0-based) begins (None without `progress`)."""
+    if progress is None:
+        return None
+    begun = [-1]
+
+    def on_step(k: int, model: Any, data: Any) -> None:
+        if k != begun[0]:
+            begun[0] = k
+            progress(before + k, total)
+
+    return on_step
 
 
 def _batch_job(args: tuple) -> dict:
@@ -130,19 +156,31 @@ def batch(
     noise_m: float,
     gain: float,
     client: Any = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> list[dict]:
     """Every design x floor seed x payload course of `command` (`default_command` if None),
     open loop, closed loop and the floor oracle (`compare`, per-cycle columns left out), on the Dask `client`'s
-    workers (here, in turn, if None)."""
+    workers (here, in turn, if None). `progress(i, n)`, if given, is told as the i-th of
+    the n courses ends (in whatever order they end)."""
     jobs = [
         (d, torque_limit_Nm, command, cycles, s, mu_range, p, noise_m, gain)
         for d in designs
         for s in seeds
         for p in payloads
     ]
+    tell = progress or (lambda i, n: None)
     if client is None:
-        return [_batch_job(j) for j in jobs]
-    return client.gather(client.map(_batch_job, jobs, pure=False))
+        rows = []
+        for j in jobs:
+            rows.append(_batch_job(j))
+            tell(len(rows), len(jobs))
+        return rows
+    from distributed import as_completed
+
+    futures = client.map(_batch_job, jobs, pure=False)
+    for done, _ in enumerate(as_completed(futures), start=1):
+        tell(done, len(jobs))
+    return client.gather(futures)
 
 
 def plot_course(result: dict, floor_scales: list, path: Path, title: str) -> None:
