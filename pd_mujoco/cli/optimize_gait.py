@@ -59,10 +59,14 @@ from pd_mujoco.cli.exits import command, progress_bar
 from pd_mujoco.cli.parsing import (
     CONTACT_FIELDS,
     OneLineParser,
+    add_cluster_flags,
     add_name_values,
+    add_run_folder_flags,
+    cluster_workers,
     contact_settings,
     name_values,
     param_overrides,
+    run_folder,
 )
 from pd_mujoco.cli.resume import StudyJournal
 from pd_mujoco.design.gait_check import check_gait, check_table
@@ -81,7 +85,7 @@ from pd_mujoco.design.problem import (
     ProblemSpec,
 )
 from pd_mujoco.design.study import run_study
-from pd_mujoco.executor import dask_client, scheduler_address, warm_up
+from pd_mujoco.executor import dask_client, warm_up
 from pd_mujoco.folders import claim_folder, staged_folder
 from pd_mujoco.motor import Motor
 from pd_mujoco.params import NONDIMENSIONAL_FIELDS, PARAM_FIELDS
@@ -168,21 +172,9 @@ def _parse(argv):
     )
     ap.add_argument("--restarts", type=int, default=9, help="BIPOP restarts per search (pycma; default 9)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument(
-        "--workers",
-        type=int,
-        default=checks.cores(),
-        help="local Dask worker processes (default: cores; 1: in this process)",
-    )
-    ap.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)",
-    )
+    add_cluster_flags(ap, "local Dask worker processes (default: cores; 1: in this process)")
     add_name_values(ap, "--param", help=f"override a parameter: {', '.join(PARAM_FIELDS + NONDIMENSIONAL_FIELDS)}")
-    ap.add_argument("--out", type=Path, help="output folder (default runs/optimize_gait-<timestamp>)")
-    ap.add_argument("--force", action="store_true", help="replace an existing output folder")
+    add_run_folder_flags(ap, "optimize_gait", "replace an existing output folder")
     ap.add_argument("--resume", type=Path, metavar="DIR", help="continue the interrupted study of --out DIR, alone")
     ap.add_argument("--quiet", action="store_true", help="no progress bars, no table")
     return ap, ap.parse_args(argv)
@@ -257,7 +249,7 @@ def _table(study) -> str:
                 continue
             r, c = lv.result, lv.check
             two = " / ".join(f"{100 * s.speed:.3f}" for s in best_two(rep.searches))
-            mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
+            mj = f"{100 * c.rel_err_distance:>+8.2f}% {c.saturated.peak_torque_Nm:>7.4f}" if c else f"{'-':>9} {'-':>7}"
             lines.append(
                 f"{d:<13} {lv.torque_limit_Nm:>6.4g} {100 * r.speed_m_per_s:>8.3f} "
                 f"{100 * r.from_rest_speed_m_per_s:>7.3f} {r.period_s:>7.3f} "
@@ -365,10 +357,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(
                 f"--restarts {args.restarts} is more than --budget {n}: each restart needs evaluations of its own"
             )
-    if scheduler_address(args.scheduler) is None:
-        checks.check_workers(args.workers)
-    elif args.workers != checks.cores():
-        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
+    args.workers = cluster_workers(args)  # None: the cluster at --scheduler
     for u in args.torque_limit:
         checks.in_range("--torque-limit", u)
     if args.library is not None and not args.library.is_dir():
@@ -392,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
     for d in designs:  # every bound and setting is checked before any work
         for u in args.torque_limit:
             spec.build(d, u)
-    out = claim_folder(args.out or Path("runs") / time.strftime("optimize_gait-%Y%m%d-%H%M%S"), force=args.force)
+    out = claim_folder(run_folder(args, "optimize_gait"), force=args.force)
     journal = journal or StudyJournal.start(out, argv, force=args.force)  # each finished stage, for --resume
 
     bars: list[Any] = []
@@ -421,7 +410,7 @@ def main(argv: list[str] | None = None) -> int:
         contact=contact,
         journal=journal,
     )
-    if args.workers == 1 and scheduler_address(args.scheduler) is None:
+    if args.workers == 1:
         study = run_study(spec, designs, args.torque_limit, **kwargs)
     else:
         with dask_client(args.workers, args.scheduler, log=None if args.quiet else print) as client:

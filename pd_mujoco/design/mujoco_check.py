@@ -67,27 +67,13 @@ class MujocoCheck:
     torque_limit_Nm: float
 
     @property
-    def cycles(self) -> int:
-        return len(self.saturated.distances_m)
-
-    @property
-    def distances_m(self) -> tuple:
-        """The saturated run's distance per cycle [m] (the run under the bound)."""
-        return self.saturated.distances_m
-
-    @property
-    def peak_torque_Nm(self) -> float:
-        """The saturated run's peak |motor torque| [N m]."""
-        return self.saturated.peak_torque_Nm
-
-    @property
     def distance_per_cycle_m(self) -> float:
-        return float(np.mean(self.distances_m[-MUJOCO_CHECK_CYCLES:]))
+        return float(np.mean(self.saturated.distances_m[-MUJOCO_CHECK_CYCLES:]))
 
     @property
     def from_rest_speed_m_per_s(self) -> float:
         k, duration = self.from_rest
-        return float(np.sum(self.distances_m[:k]) / duration)
+        return float(np.sum(self.saturated.distances_m[:k]) / duration)
 
     @property
     def rel_err_distance(self) -> float:
@@ -101,18 +87,18 @@ class MujocoCheck:
 
     @property
     def rel_err_peak_torque(self) -> float:
-        return float((self.peak_torque_Nm - self.claimed.peak_torque_Nm) / self.claimed.peak_torque_Nm)
+        return float((self.saturated.peak_torque_Nm - self.claimed.peak_torque_Nm) / self.claimed.peak_torque_Nm)
 
     @property
     def saturation_effect(self) -> float | None:
         if self.unsaturated is None:
             return None
         free = float(np.sum(self.unsaturated.distances_m))
-        return float((float(np.sum(self.distances_m)) - free) / abs(free))
+        return float((float(np.sum(self.saturated.distances_m)) - free) / abs(free))
 
     @property
     def within_bound(self) -> bool:
-        return bool(self.peak_torque_Nm <= TORQUE_SLACK * self.torque_limit_Nm)
+        return bool(self.saturated.peak_torque_Nm <= TORQUE_SLACK * self.torque_limit_Nm)
 
     @property
     def agrees(self) -> bool:
@@ -127,12 +113,12 @@ class MujocoCheck:
     def as_dict(self) -> dict:
         free = self.unsaturated
         return {
-            "cycles_from_rest": self.cycles,
+            "cycles_from_rest": len(self.saturated.distances_m),
             "distance_per_cycle_m": self.distance_per_cycle_m,
             "from_rest_speed_m_per_s": self.from_rest_speed_m_per_s,
-            "peak_torque_from_rest_Nm": self.peak_torque_Nm,
+            "peak_torque_from_rest_Nm": self.saturated.peak_torque_Nm,
             "unsaturated_peak_torque_from_rest_Nm": None if free is None else free.peak_torque_Nm,
-            "per_cycle_distance_m": list(self.distances_m),
+            "per_cycle_distance_m": list(self.saturated.distances_m),
             "unsaturated_per_cycle_distance_m": None if free is None else list(free.distances_m),
             "rel_err_distance": self.rel_err_distance,
             "rel_err_from_rest_speed": self.rel_err_from_rest,

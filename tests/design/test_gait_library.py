@@ -89,7 +89,7 @@ def test_the_045_optimum_replays_in_mujoco_within_the_bound_at_every_member(desi
         check = mujoco_check(
             entry.gait, result, check_setup(entry.gait, pm, 0.45, _motor(entry), None, 10), entry.startup
         )
-        assert check.peak_torque_Nm <= 1.005 * 0.45, member
+        assert check.saturated.peak_torque_Nm <= 1.005 * 0.45, member
         # the package's stated MuJoCo agreement (the fastest viscoelastic gait: 1.2 % at mu x 0.8)
         assert abs(check.rel_err_distance) <= MUJOCO_CHECK_TOLERANCE, member
 

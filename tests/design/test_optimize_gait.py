@@ -163,7 +163,7 @@ def test_mujoco_check_saturates_at_the_bound_without_changing_the_gait():
     r = evaluate(gait, P, from_rest_cycles=2)
     bound = r.from_rest_peak_torque_Nm  # the gait uses all of it
     check = mujoco_check(gait, r, check_setup(gait, P, bound, from_rest_cycles=2))
-    assert check.peak_torque_Nm <= TORQUE_SLACK * bound
+    assert check.saturated.peak_torque_Nm <= TORQUE_SLACK * bound
     assert check.unsaturated.peak_torque_Nm <= TORQUE_SLACK * bound  # the law itself keeps it
     assert abs(check.saturation_effect) <= SATURATION_TOLERANCE
     assert abs(check.rel_err_distance) <= 0.01

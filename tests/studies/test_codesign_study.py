@@ -93,4 +93,4 @@ def test_shipped_optimum_replays_in_mujoco(design):
     result = evaluate(gait, params, motor=Motor(), max_cycles=OPT_MAX_CYCLES)
     check = mujoco_check(gait, result, check_setup(gait, params, bound, Motor()), gait.startup_of(d))
     assert abs(check.rel_err_distance) <= MUJOCO_TOLERANCE, check.rel_err_distance
-    assert check.peak_torque_Nm <= TORQUE_SLACK * bound, check.peak_torque_Nm
+    assert check.saturated.peak_torque_Nm <= TORQUE_SLACK * bound, check.saturated.peak_torque_Nm
