@@ -32,3 +32,11 @@ def _signal_handlers_given_back():
     for s in changed:
         signal.signal(s, _BASELINE[s])
     assert not changed, f"the test left these signal handlers changed: {changed}"
+
+
+def pytest_collection_modifyitems(config, items):
+    """The long end-to-end runs (`@pytest.mark.slow`, the docs pages' commands among them)
+    first, in their order, then the rest: under `-n 2` the workers start on the long ones and
+    the short tests fill in around them (longest first), instead of two long ones left to
+    run side by side at the end while nothing else remains."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
