@@ -37,10 +37,18 @@ from pd_mujoco.atlas.compute import engine_check
 from pd_mujoco.atlas.plots import plot_shares, plot_slice
 from pd_mujoco.atlas.spec import AXES, DEFAULT_CHUNK_POINTS, AtlasSpec, parse_axis, parse_fixed
 from pd_mujoco.atlas.store import atlas_info, check_intact, claim_store, open_atlas, run_atlas
-from pd_mujoco.cli.exits import EXIT_INTERRUPTED, command, progress_bar, warn
-from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, name_values
+from pd_mujoco.cli.exits import command, interrupted_resumable, progress_bar, warn
+from pd_mujoco.cli.parsing import (
+    CONTACT_FIELDS,
+    OneLineParser,
+    add_cluster_flags,
+    add_name_values,
+    cluster_workers,
+    contact_settings,
+    name_values,
+)
 from pd_mujoco.engines import ENGINES
-from pd_mujoco.executor import dask_client, scheduler_address
+from pd_mujoco.executor import dask_client
 from pd_mujoco.folders import claim_file
 from pd_mujoco.io import atomic_path
 from pd_mujoco.studies.atlas import Atlas
@@ -75,13 +83,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     )
     r.add_argument("--seed", type=int, default=0, help="seed of the extra starts")
     r.add_argument("--chunk-points", type=int, default=DEFAULT_CHUNK_POINTS, help="grid points per task and Zarr chunk")
-    r.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
-    r.add_argument(
-        "--scheduler",
-        default=None,
-        metavar="ADDRESS",
-        help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)",
-    )
+    add_cluster_flags(r)
     r.add_argument(
         "--connect-timeout", type=float, default=10.0, metavar="SECONDS", help="how long to try to reach --scheduler"
     )
@@ -201,19 +203,15 @@ def _check_resources(spec: AtlasSpec, args) -> None:
         f"--axis / --chunk-points: {spec.n_chunks} tasks",
         "sweep fewer points or raise --chunk-points",
     )
-    local = scheduler_address(args.scheduler) is None
-    if local:
-        workers = checks.check_workers(args.workers)
-        if spec.engine == "kernel":  # at least the transient and one block per point and start
-            periods = spec.n_transient + spec.n_periods
-            steps = spec.size * spec.starts * periods * spec.steps_per_period * (2 if spec.lyapunov else 1)
-            checks.check_duration(
-                checks.estimate_seconds(steps, workers),
-                f"--axis / --transient / --periods: {spec.size * spec.starts} runs of at least {periods} periods",
-                "sweep fewer points or periods, or run on a cluster (--scheduler)",
-            )
-    elif args.workers is not None:
-        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
+    workers = cluster_workers(args)
+    if workers is not None and spec.engine == "kernel":  # at least the transient and one block per point and start
+        periods = spec.n_transient + spec.n_periods
+        steps = spec.size * spec.starts * periods * spec.steps_per_period * (2 if spec.lyapunov else 1)
+        checks.check_duration(
+            checks.estimate_seconds(steps, workers),
+            f"--axis / --transient / --periods: {spec.size * spec.starts} runs of at least {periods} periods",
+            "sweep fewer points or periods, or run on a cluster (--scheduler)",
+        )
     checks.in_range("--connect-timeout", args.connect_timeout)
 
 
@@ -244,12 +242,7 @@ def _run(args) -> int:
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
-        if claim.replace:  # --force: the new store was computed aside and is gone
-            line = f"interrupted; {args.out} is left as it was (the new store was not kept)"
-        else:
-            line = "interrupted; the chunks written are kept: continue with the same command and --resume"
-        print(f"{PROG}: {line}", file=sys.stderr, flush=True)
-        return EXIT_INTERRUPTED
+        return interrupted_resumable(PROG, args.out, replaced=claim.replace, new="store", kept="chunks")
     finally:
         if bar is not None:
             bar.close()

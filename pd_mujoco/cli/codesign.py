@@ -37,10 +37,10 @@ from pathlib import Path
 from typing import Any
 
 from pd_mujoco import checks
-from pd_mujoco.cli.exits import EXIT_INTERRUPTED, command, progress_bar
-from pd_mujoco.cli.parsing import OneLineParser
+from pd_mujoco.cli.exits import command, interrupted_resumable, progress_bar
+from pd_mujoco.cli.parsing import OneLineParser, add_cluster_flags, cluster_workers
 from pd_mujoco.design.joint_map import MAP_DESIGNS, JointMapSpec, compute_map, create_store, done_cells, stored_spec
-from pd_mujoco.executor import dask_client, scheduler_address
+from pd_mujoco.executor import dask_client
 from pd_mujoco.folders import _no_interrupt, claim_folder, put_in_place, write_marker
 from pd_mujoco.params import Params
 from pd_mujoco.provenance import provenance
@@ -81,8 +81,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         "--length-factors", nargs="*", type=float, default=[], help="rod lengths x these, at the map's bound"
     )
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--workers", type=int, default=None, help="local worker processes (default: one per core)")
-    ap.add_argument("--scheduler", default=None, help="a Dask scheduler address (tcp://HOST:8786)")
+    add_cluster_flags(ap)
     ap.add_argument("--no-mujoco", action="store_true", help="skip the MuJoCo replays")
     ap.add_argument("--map-only", action="store_true", help="the map alone: no co-design, corner, fronts or replays")
     ap.add_argument(
@@ -149,10 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     """The command (module docstring); run through `cli.exits.run_main` by scripts/codesign.py."""
     args = parse(argv)
     spec = _spec(args)
-    local = scheduler_address(args.scheduler) is None
-    if not local and args.workers is not None:
-        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
-    workers = checks.check_workers(args.workers) if local else 1
+    workers = cluster_workers(args)  # None: the cluster at --scheduler, with workers of its own
     claim = claim_folder(args.out, force=args.force, resume=args.resume)
     store = claim.path / "map.zarr"
     if args.resume:
@@ -163,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
             if old.get(key) != value:
                 raise ValueError(f"--resume: {store} was made with other {key} ({old.get(key)!r} there, {value!r} now)")
     done = len(done_cells(store, spec)) if args.resume else 0
-    print(_estimate(spec, args, workers, done), file=sys.stderr, flush=True)
+    print(_estimate(spec, args, 1 if workers is None else workers, done), file=sys.stderr, flush=True)
     written = False
     bar: Any = None
     folder = claim.path
@@ -179,9 +175,7 @@ def main(argv: list[str] | None = None) -> int:
                 with _no_interrupt():
                     put_in_place(folder, claim)
                 folder = claim.path
-        with dask_client(
-            args.workers if local else None, args.scheduler, log=lambda s: print(s, file=sys.stderr)
-        ) as client:
+        with dask_client(workers, args.scheduler, log=lambda s: print(s, file=sys.stderr)) as client:
             bar = progress_bar(total=spec.cells**2 * len(spec.designs), unit="cell", desc="map", quiet=args.quiet)
             done = compute_map(
                 spec,
@@ -216,12 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
-        if claim.replace:
-            line = f"interrupted; {args.out} is left as it was (the new run was not kept)"
-        else:
-            line = "interrupted; the map's cells written are kept: continue with the same command and --resume"
-        print(f"{PROG}: {line}", file=sys.stderr, flush=True)
-        return EXIT_INTERRUPTED
+        return interrupted_resumable(PROG, args.out, replaced=claim.replace, new="run", kept="map's cells")
     finally:
         if folder != claim.path:  # --force, not put in place: the new run is dropped
             shutil.rmtree(folder, ignore_errors=True)

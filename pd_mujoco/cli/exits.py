@@ -23,6 +23,7 @@ __all__ = [
     "warn",
     "progress_bar",
     "step_progress",
+    "interrupted_resumable",
     "EXIT_USAGE",
     "EXIT_INTERRUPTED",
     "EXIT_PIPE",
@@ -62,6 +63,18 @@ def step_progress(bar: Any) -> Callable[[int, int], None]:
             bar.update(i - bar.n)
 
     return on_step
+
+
+def interrupted_resumable(prog: str, out: object, *, replaced: bool, new: str, kept: str) -> int:
+    """Say on stderr how Ctrl-C left the output `out` of a run that --resume continues, and
+    return `EXIT_INTERRUPTED`: as it was where the run replaced it (--force: the `new` one was
+    computed aside and is dropped), else with its `kept` written, to continue with --resume."""
+    if replaced:
+        line = f"interrupted; {out} is left as it was (the new {new} was not kept)"
+    else:
+        line = f"interrupted; the {kept} written are kept: continue with the same command and --resume"
+    print(f"{prog}: {line}", file=sys.stderr, flush=True)
+    return EXIT_INTERRUPTED
 
 
 def _interrupted_line(prog: str) -> str:

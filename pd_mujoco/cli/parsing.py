@@ -1,5 +1,5 @@
 """The flag grammar the commands share: one-line argument errors, NAME=VALUE lists, parameter
-and contact overrides.
+and contact overrides, a Dask cluster's flags, a run folder named by the time.
 
 Every flag that takes NAME=VALUE items (--param, --contact, --fixed, --axis, --at,
 --budget) is added with `add_name_values`: repeatable, and each use takes one or more
@@ -14,12 +14,15 @@ import copy
 import dataclasses
 import math
 import sys
+import time
 from collections.abc import Iterable, Iterator
+from pathlib import Path
 from typing import Any, NoReturn
 
 from .. import checks
 from ..checks import name_values
 from ..engines.mujoco.model import CONTACT_PRESETS, ContactSettings
+from ..executor import scheduler_address
 from ..params import Params
 from ..provenance import command_name
 from .exits import EXIT_USAGE
@@ -33,6 +36,10 @@ __all__ = [
     "param_overrides",
     "flag_names",
     "contact_settings",
+    "add_cluster_flags",
+    "cluster_workers",
+    "add_run_folder_flags",
+    "run_folder",
 ]
 
 
@@ -115,6 +122,44 @@ class OneLineParser(argparse.ArgumentParser):
 def add_name_values(parser: argparse.ArgumentParser, flag: str, *, metavar: str = "NAME=VALUE", **kw: Any) -> None:
     """Add `flag` as a NAME=VALUE list: repeatable, one or more items a use (default [])."""
     parser.add_argument(flag, action="extend", nargs="+", default=[], metavar=metavar, **kw)
+
+
+def add_cluster_flags(
+    parser: argparse.ArgumentParser, workers_help: str = "local worker processes (default: one per core)"
+) -> None:
+    """Add --workers (local Dask worker processes; help `workers_help`) and --scheduler (a
+    running Dask scheduler's address), the flags of a command that computes on Dask; read
+    them with `cluster_workers`."""
+    parser.add_argument("--workers", type=int, default=None, help=workers_help)
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="a running Dask scheduler (default: DASK_SCHEDULER_ADDRESS, else a local cluster)",
+    )
+
+
+def cluster_workers(args: argparse.Namespace) -> int | None:
+    """The local cluster's worker processes (--workers, `checks.check_workers`: one per core
+    if not given), or None where --scheduler (or DASK_SCHEDULER_ADDRESS) names a running
+    cluster, which has its own workers: --workers beside it is refused."""
+    if scheduler_address(args.scheduler) is None:
+        return checks.check_workers(args.workers)
+    if args.workers is not None:
+        raise ValueError("--workers sets the size of a local cluster; the cluster at --scheduler has its own workers")
+    return None
+
+
+def add_run_folder_flags(parser: argparse.ArgumentParser, name: str, force_help: str) -> None:
+    """Add --out (the output folder; without it `run_folder`'s runs/<name>-<timestamp>) and
+    --force (help `force_help`)."""
+    parser.add_argument("--out", type=Path, help=f"output folder (default runs/{name}-<timestamp>)")
+    parser.add_argument("--force", action="store_true", help=force_help)
+
+
+def run_folder(args: argparse.Namespace, name: str) -> Path:
+    """The output folder: --out, else runs/<name>-YYYYmmdd-HHMMSS (local time now)."""
+    return args.out or Path("runs") / time.strftime(f"{name}-%Y%m%d-%H%M%S")
 
 
 def param_overrides(items: Iterable[str]) -> Params:

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 
 import matplotlib
@@ -42,7 +41,15 @@ import matplotlib
 from pd_mujoco import Params, checks
 from pd_mujoco.analysis.metrics import comparison_table, relative_improvements, run_metrics
 from pd_mujoco.cli.exits import command, progress_bar, warn
-from pd_mujoco.cli.parsing import CONTACT_FIELDS, OneLineParser, add_name_values, contact_settings, param_overrides
+from pd_mujoco.cli.parsing import (
+    CONTACT_FIELDS,
+    OneLineParser,
+    add_name_values,
+    add_run_folder_flags,
+    contact_settings,
+    param_overrides,
+    run_folder,
+)
 from pd_mujoco.control import TRACKING_ENGINES, run_cycles
 from pd_mujoco.design.mujoco_check import rest_state
 from pd_mujoco.engines.exact import NORMAL_FORCES, NegativeNormalForce
@@ -96,8 +103,7 @@ def _parse(argv):
         default="newtonian",
         help="normal-force variant (SPEC); 'paper' needs --engine exact",
     )
-    ap.add_argument("--out", type=Path, help="output folder (default runs/run_cycle-<timestamp>)")
-    ap.add_argument("--force", action="store_true", help="replace an existing output folder (and --video file)")
+    add_run_folder_flags(ap, "run_cycle", "replace an existing output folder (and --video file)")
     ap.add_argument(
         "--video-size",
         default=None,
@@ -265,7 +271,7 @@ def main(argv: list[str] | None = None) -> int:
     video = None
     if args.video is not None:
         video = claim_file(args.video, force=args.force, flag="--video", suffix=".mp4")
-    out = claim_folder(args.out or Path("runs") / time.strftime("run_cycle-%Y%m%d-%H%M%S"), force=args.force)
+    out = claim_folder(run_folder(args, "run_cycle"), force=args.force)
     checks.check_disk(
         rows * CSV_BYTES_PER_ROW, out.path.parent, f"--cycles {args.cycles} ({rows:.4g} CSV rows)", "run fewer cycles"
     )  # a refusal releases the claim (run_main)

@@ -6,12 +6,23 @@ import re
 import signal
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import pytest
 
-from pd_mujoco import Params
-from pd_mujoco.cli.exits import run_main
-from pd_mujoco.cli.parsing import OneLineParser, contact_settings, name_values, param_overrides
+from pd_mujoco import Params, checks
+from pd_mujoco.cli.exits import EXIT_INTERRUPTED, interrupted_resumable, run_main
+from pd_mujoco.cli.parsing import (
+    OneLineParser,
+    add_cluster_flags,
+    add_run_folder_flags,
+    cluster_workers,
+    contact_settings,
+    name_values,
+    param_overrides,
+    run_folder,
+)
 from pd_mujoco.engines.mujoco.model import ContactSettings
 from pd_mujoco.folders import MARKER, claim_file, claim_folder, is_result_folder, staged_folder
 
@@ -48,6 +59,36 @@ def test_param_overrides_apply_on_the_paper_values():
     with pytest.raises(ValueError, match=r"^--c 'n=2.5': '2.5' is not a int$"):
         name_values("--c", ["n=2.5"], names=kinds, kind=kinds)
     assert contact_settings([]) == ContactSettings()
+
+
+def test_cluster_flags_size_a_local_cluster_and_refuse_workers_beside_a_scheduler(monkeypatch):
+    monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
+    ap = OneLineParser(prog="x.py")
+    add_cluster_flags(ap)
+    assert cluster_workers(ap.parse_args([])) == checks.cores()
+    assert cluster_workers(ap.parse_args(["--workers", "1"])) == 1
+    assert cluster_workers(ap.parse_args(["--scheduler", "tcp://h:8786"])) is None
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", "tcp://h:8786")
+    assert cluster_workers(ap.parse_args([])) is None
+    with pytest.raises(ValueError, match="^--workers sets the size of a local cluster; the cluster at --scheduler"):
+        cluster_workers(ap.parse_args(["--workers", "1"]))
+
+
+def test_run_folder_is_out_or_runs_name_and_the_local_time(monkeypatch):
+    ap = OneLineParser(prog="x.py")
+    add_run_folder_flags(ap, "x", "replace it")
+    assert run_folder(ap.parse_args(["--out", "here"]), "x") == Path("here")
+    monkeypatch.setattr(time, "strftime", lambda fmt: fmt.replace("%Y%m%d-%H%M%S", "20260102-030405"))
+    assert run_folder(ap.parse_args(["--force"]), "x") == Path("runs/x-20260102-030405")
+
+
+def test_an_interrupted_resumable_run_says_what_it_kept(capsys):
+    assert interrupted_resumable("x.py", "o", replaced=True, new="store", kept="chunks") == EXIT_INTERRUPTED
+    assert interrupted_resumable("x.py", "o", replaced=False, new="store", kept="chunks") == EXIT_INTERRUPTED
+    assert capsys.readouterr().err.splitlines() == [
+        "x.py: interrupted; o is left as it was (the new store was not kept)",
+        "x.py: interrupted; the chunks written are kept: continue with the same command and --resume",
+    ]
 
 
 def test_staged_folder_appears_whole_with_mkdir_permissions(tmp_path):
