@@ -401,12 +401,19 @@ import gc, signal, sys, time
 from pd_mujoco.cli.exits import run_main
 
 def main(argv):
+    pressed = []
+
     def callback(phase, info):  # like Dask's GC diagnosis: the Ctrl-C lands in a gc callback
-        if phase == "start":
+        # once: under load the resend can end main() before the callback is removed, and a
+        # Ctrl-C raised by the collection at exit (SIGINT's default action again) kills it (-2)
+        if phase == "start" and not pressed:
+            pressed.append(True)
             signal.raise_signal(signal.SIGINT)  # its handler runs here, before raise_signal returns
     gc.callbacks.append(callback)
-    gc.collect()
-    gc.callbacks.remove(callback)
+    try:
+        gc.collect()
+    finally:
+        gc.callbacks.remove(callback)
     end = time.monotonic() + 60
     while time.monotonic() < end:  # the resend lands here (however loaded the machine)
         time.sleep(0.01)
