@@ -53,7 +53,9 @@ Compiled: `run_cycles` runs the law and the loop compiled by default
 (`pd_mujoco.control_compiled`, no Python call per step; `compiled=False` runs this module's
 law in `simulate_mujoco`'s loop, the reference), and `CompiledTracking` is `MujocoTracking`
 with the compiled law, for loops stepped from Python. Both give this law's trajectories to
-1e-12 (tests/control/test_control_compiled.py).
+1e-12 (tests/control/test_control_compiled.py). The feedback linearisation itself (v -> u in
+the contact mode the law sees) is one function for both, `control_compiled.feedback_torque`,
+which `TrackingLaw` runs as plain Python.
 
 The law restates the model's equations (inverted for u); tests/control/test_control.py holds it to
 them: test_stick_law_is_inverse_dynamics_of_eq3 (against `pd_mujoco.engines.exact`'s
@@ -64,7 +66,6 @@ test_mujoco_and_reference_closed_loops_agree.
 from __future__ import annotations
 
 import contextlib
-import math
 from collections.abc import Callable, Iterator
 from typing import cast
 
@@ -72,7 +73,7 @@ import mujoco
 import numpy as np
 
 from . import checks
-from .control_compiled import law_vector, simulate_tracking, target_tables, tracking_torque
+from .control_compiled import feedback_torque, law_vector, simulate_tracking, target_tables, tracking_torque
 from .engines.mujoco.model import Robot
 from .engines.mujoco.run import Controller, simulate_mujoco
 from .engines.setup import RUN_ENGINES, RunSetup
@@ -144,27 +145,12 @@ class TrackingLaw:
 
     def __call__(self, state: State) -> float:
         p = self.params
-        m, l, g, mu, Mt = p.m, p.l, p.g, p.mu, p.M + p.m
         th, w = state.theta, state.theta_dot
         th_d, w_d, a_d = cast(_FloatReference, self.profile.reference(state.t))
         if self.hold > 0:
             a_d = (cast(_FloatReference, self.profile.reference(state.t + self.hold))[1] - w_d) / self.hold
         v = a_d + self.kd * (w_d - w) + self.kp * (th_d - th)
-        sin, cos = math.sin(th), math.cos(th)
-        h = -m * g * l * sin + p.k * th + p.c * w
-        stick, s = state.stick, 0.0
-        if stick:  # the base holds only while friction can carry the drive (SPEC Eq. 1)
-            drive = m * l * (cos * v - sin * w * w)
-            if abs(drive) > mu * (Mt * g - m * l * (sin * v + cos * w * w)):
-                stick, s = False, math.copysign(1.0, drive)
-        if stick:
-            u = m * l * l * v + h
-        else:
-            if s == 0.0:
-                s = math.copysign(1.0, state.x_dot) if state.x_dot != 0 else math.copysign(1.0, cos * v - sin * w * w)
-            a = m * l * (cos + mu * s * sin) / Mt
-            b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
-            u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
+        u = feedback_torque((p.m, p.l, p.g, p.mu, p.M + p.m, p.k, p.c), th, w, v, state.stick, state.x_dot)
         if self.motor is None:
             if self.torque_limit_Nm is not None:
                 u = min(max(u, -self.torque_limit_Nm), self.torque_limit_Nm)

@@ -1,10 +1,12 @@
 """The tracking law of `pd_mujoco.control.TrackingLaw` compiled (numba), with the closed loop
 it runs in MuJoCo: whole chunks of steps in one compiled call, no Python call per step.
 
-`pd_mujoco.control` keeps the law in Python as the readable reference; `tracking_torque`
-here is the same law, line for line (the same operations in the same order, so the torque
-is the Python law's to rounding: the trajectories agree to 1e-12,
-tests/control/test_control_compiled.py), on flat arrays:
+The law's feedback linearisation, the torque that makes theta'' = v in the contact mode the
+law sees, is written once, `feedback_torque`: plain Python that `pd_mujoco.control.TrackingLaw`
+(the readable reference) runs as it is and `tracking_torque` runs compiled. The rest of
+`tracking_torque` (the commanded v, the torque bound, the motor) is `TrackingLaw`'s line for
+line (the same operations in the same order, so the torque is the Python law's to rounding:
+the trajectories agree to 1e-12, tests/control/test_control_compiled.py), on flat arrays:
 
 - the law's constants, `law_vector` (the system's m, l, g, mu, M + m, k, c; the gains; the
   hold; the torque bound; the motor's rotor inertia, inverse no-load speed, rise time and
@@ -48,7 +50,7 @@ from .targets.started_gait import StartedGait
 from .targets.target import Target
 from .trajectory import Trajectory
 
-__all__ = ["law_vector", "target_tables", "tracking_torque", "simulate_tracking"]
+__all__ = ["feedback_torque", "law_vector", "target_tables", "tracking_torque", "simulate_tracking"]
 
 # law_vector's entries
 _M, _L, _G, _MU, _MT, _K, _C, _KP, _KD, _HOLD = range(10)
@@ -118,32 +120,52 @@ def _clip(u, lo, hi):
     return hi if hi < x else x
 
 
-@njit(cache=True)
-def tracking_torque(p, tables, starts, memory, t, th, w, x_dot):
-    """The torque u [N m] of `TrackingLaw` at time t [s], theta [rad], theta' [rad/s] and
-    x' [m/s] (the contact mode from |x'| <= slip speed, as `MujocoTracking`); p: `law_vector`;
-    memory: the slew limit's (6,), updated."""
-    m, l, g, mu, Mt = p[_M], p[_L], p[_G], p[_MU], p[_MT]
-    th_d, w_d, a_d = _reference(tables, starts, t)
-    hold = p[_HOLD]
-    if hold > 0:
-        a_d = (_reference(tables, starts, t + hold)[1] - w_d) / hold
-    v = a_d + p[_KD] * (w_d - w) + p[_KP] * (th_d - th)
+def feedback_torque(
+    system: tuple[float, float, float, float, float, float, float],
+    th: float,
+    w: float,
+    v: float,
+    stick: bool,
+    x_dot: float,
+) -> float:
+    """The torque u [N m] that makes theta'' = v [rad/s^2] (the law of `pd_mujoco.control`'s
+    module docstring, SPEC Eqs. 3, 4, 1) at theta = th [rad], theta' = w [rad/s] and
+    x' = x_dot [m/s], the base told to stick (`stick`) or slipping; system: the system's
+    (m, l, g, mu, M + m, k, c) [SI]. A stick holds only while friction can carry the drive;
+    at a breakaway (x' = 0) the base slips along it. Plain Python: `TrackingLaw` runs it as
+    it is, `tracking_torque` compiled (`_feedback_torque`)."""
+    m, l, g, mu, Mt, k, c = system
     sin, cos = math.sin(th), math.cos(th)
-    h = -m * g * l * sin + p[_K] * th + p[_C] * w
-    stick, s = abs(x_dot) <= p[_SLIP], 0.0
+    h = -m * g * l * sin + k * th + c * w
+    s = 0.0
     if stick:  # the base holds only while friction can carry the drive (SPEC Eq. 1)
         drive = m * l * (cos * v - sin * w * w)
         if abs(drive) > mu * (Mt * g - m * l * (sin * v + cos * w * w)):
             stick, s = False, math.copysign(1.0, drive)
     if stick:
-        u = m * l * l * v + h
-    else:
-        if s == 0.0:
-            s = math.copysign(1.0, x_dot) if x_dot != 0 else math.copysign(1.0, cos * v - sin * w * w)
-        a = m * l * (cos + mu * s * sin) / Mt
-        b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
-        u = (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
+        return m * l * l * v + h
+    if s == 0.0:
+        s = math.copysign(1.0, x_dot) if x_dot != 0 else math.copysign(1.0, cos * v - sin * w * w)
+    a = m * l * (cos + mu * s * sin) / Mt
+    b = (-m * l * sin * w * w + mu * s * (m * l * cos * w * w - Mt * g)) / Mt
+    return (m * l * l - m * l * cos * a) * v - m * l * cos * b + h
+
+
+_feedback_torque = njit(cache=True, inline="always")(feedback_torque)
+
+
+@njit(cache=True)
+def tracking_torque(p, tables, starts, memory, t, th, w, x_dot):
+    """The torque u [N m] of `TrackingLaw` at time t [s], theta [rad], theta' [rad/s] and
+    x' [m/s] (the contact mode from |x'| <= slip speed, as `MujocoTracking`); p: `law_vector`;
+    memory: the slew limit's (6,), updated."""
+    th_d, w_d, a_d = _reference(tables, starts, t)
+    hold = p[_HOLD]
+    if hold > 0:
+        a_d = (_reference(tables, starts, t + hold)[1] - w_d) / hold
+    v = a_d + p[_KD] * (w_d - w) + p[_KP] * (th_d - th)
+    system = (p[_M], p[_L], p[_G], p[_MU], p[_MT], p[_K], p[_C])
+    u = _feedback_torque(system, th, w, v, abs(x_dot) <= p[_SLIP], x_dot)
     if p[_HAS_MOTOR] == 0.0:
         if p[_HAS_LIMIT] != 0.0:
             u = _clip(u, -p[_LIMIT], p[_LIMIT])
