@@ -16,10 +16,17 @@ scales need (`check_settings`). Outcomes, printed per set with its errors over i
 - passed: theta within `THETA_BOUND_RAD`, x within `x_bound_m` (of the x range and the rod's
   length), MuJoCo's base on the floor wherever the exact one is;
 - lift-off at t: the exact engine's normal force reaches zero at t (`NegativeNormalForce`,
-  the model no longer applies); the set is then compared over the run up to 0.9 t, and the
-  lift-off counts as documented only if that part is within the bounds;
+  the model no longer applies); the set is then run again up to the last MuJoCo step before
+  t and compared up to the first lift-off of either engine. MuJoCo's base may leave the floor
+  first, but only once the exact N has fallen below `LIFTOFF_MARGIN` = 0.5 of the weight
+  (M + m) g: there MuJoCo's elliptic cone, which adds normal force in proportion to mu b |v_t|
+  (models/README.md), lifts a slipping base whose load has mostly gone a few contact time
+  constants early (set 11 of seed 0: at 0.39 (M + m) g, 1 ms before the exact lift-off). The
+  lift-off counts as documented only if the part compared is within the bounds and MuJoCo's
+  base left no earlier;
 - refused: `check_settings` refuses the robot with the reason (its fastest rate needs a step
-  below `MIN_TIMESTEP`);
+  below `MIN_TIMESTEP`, or the floor would give more than `MAX_FLOOR_GIVE_L` of the rod under
+  the start's load: `pd_mujoco.engines.mujoco.time_scales`);
 - FAILED: a bound exceeded with no documented reason.
 
 Exits 1 if any set FAILED. About 7 minutes on the 2-core machine at the defaults (393 s, seed 0).
@@ -35,7 +42,14 @@ import numpy as np
 from _common import parser, tee_output
 
 from pd_mujoco import Params
-from pd_mujoco.analysis.crossval import THETA_BOUND_RAD, Scenario, check_settings, run_scenario, x_bound_m
+from pd_mujoco.analysis.crossval import (
+    THETA_BOUND_RAD,
+    Scenario,
+    ScenarioResult,
+    check_settings,
+    run_scenario,
+    x_bound_m,
+)
 from pd_mujoco.checks import RANGES
 from pd_mujoco.engines.exact import NegativeNormalForce
 from pd_mujoco.targets.excitation import Excitation
@@ -45,8 +59,9 @@ RHO = (1e-2, RANGES["rho"].high)
 NU = (1e-2, RANGES["nu"].high)
 H = (1e-2, RANGES["h"].high)
 OMEGA = (0.1, 10.0)
-#: The share of the time to lift-off compared when the exact engine lifts off.
-BEFORE_LIFTOFF = 0.9
+#: Where the exact engine lifts off, MuJoCo's base may leave the floor first only once the exact
+#: normal force has fallen below this share of the weight (M + m) g (module docstring).
+LIFTOFF_MARGIN = 0.5
 
 
 def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
@@ -90,34 +105,57 @@ def _errors(summary: dict, l_m: float) -> dict:
     }
 
 
+def _errors_to_liftoff(res: ScenarioResult, weight: float) -> dict:
+    """The errors of a run that ends at the exact engine's lift-off, up to the first lift-off of
+    either engine (module docstring): MuJoCo's base may leave the floor first only where the
+    exact N is below `LIFTOFF_MARGIN` of the weight."""
+    mj, ref = res.mujoco, res.reference
+    n = min(len(mj), len(ref))
+    off = np.nonzero((mj.normal_force[:n] <= 0) & (ref.normal_force[:n] > 0))[0]
+    k = int(off[0]) if off.size else n
+    early = k < n and ref.normal_force[k] >= LIFTOFF_MARGIN * weight  # MuJoCo's hop while the floor still carries
+    theta_err = float(np.max(np.abs(mj.theta[:k] - ref.theta[:k]))) if k else 0.0
+    x_err = float(np.max(np.abs(mj.x[:k] - ref.x[:k]))) if k else 0.0
+    x_bound = x_bound_m(float(np.ptp(ref.x[:k])) if k else 0.0, ref.params.l)
+    return {
+        "theta_err_rad": theta_err,
+        "theta_over_bound": theta_err / THETA_BOUND_RAD,
+        "x_err_m": x_err,
+        "x_bound_m": x_bound,
+        "x_over_bound": x_err / x_bound,
+        "steps_off_floor": int(early),
+        "compared_s": float(ref.t[k - 1]) if k else 0.0,
+        "normal_force_end_weights": float(ref.normal_force[k - 1] / weight) if k else float("nan"),
+        "mujoco_first": k < n,
+        "passed": bool(theta_err <= THETA_BOUND_RAD and x_err <= x_bound and not early),
+    }
+
+
 def check_set(params: Params, ex: Excitation, periods: float, name: str = "random") -> dict:
     """The outcome of one set: {"outcome": "passed" | "lift-off" | "refused" | "FAILED",
     "documented": bool (False only for FAILED), "reason", "liftoff_s", and the errors
     (theta [rad], x [m], each over its bound) of the run compared}."""
     sc = Scenario(name, params, ex)
     try:
-        check_settings(periods, (sc,))
+        model = check_settings(periods, (sc,))[name]
     except ValueError as err:
         return {"outcome": "refused", "documented": True, "reason": str(err)}
     try:
-        res = run_scenario(sc, periods)
+        res = run_scenario(sc, periods, model=model)
     except NegativeNormalForce as err:
         t_lift = err.time
         out = {"outcome": "lift-off", "liftoff_s": t_lift, "reason": str(err)}
-        before = BEFORE_LIFTOFF * t_lift / ex.period(params)
+        # up to the last whole step before the lift-off (the exact engine's record may not reach it)
+        before = (t_lift - 1.01 * model.opt.timestep) / ex.period(params)
         try:
+            if before <= 0:
+                raise ValueError(f"the lift-off at {t_lift:.4g} s comes within the first MuJoCo step")
             res = run_scenario(sc, before)
         except ValueError as err2:  # too short for two steps: nothing before the lift-off to compare
-            return {**out, "documented": True, "compared_periods": 0.0, "note": str(err2)}
-        errs = _errors(res.summary, params.l)
+            return {**out, "documented": True, "compared_s": 0.0, "note": str(err2)}
+        errs = _errors_to_liftoff(res, (params.M + params.m) * params.g)
         ok = errs["passed"]
-        return {
-            **out,
-            **errs,
-            "compared_periods": before,
-            "documented": ok,
-            "outcome": "lift-off" if ok else "FAILED",
-        }
+        return {**out, **errs, "documented": ok, "outcome": "lift-off" if ok else "FAILED"}
     except ValueError as err:  # MuJoCo diverged: not a documented outcome
         return {"outcome": "FAILED", "documented": False, "reason": str(err)}
     errs = _errors(res.summary, params.l)
@@ -142,8 +180,11 @@ def describe(i: int, params: Params, ex: Excitation, r: dict) -> str:
         )
     if "liftoff_s" in r:
         what = "lift-off" if r["documented"] else "FAILED before the lift-off"
-        before = f"before it ({r['compared_periods']:.3g} periods): {errs or 'too short to compare'}"
-        return f"{head}\n    {what} at t = {r['liftoff_s']:.4g} s; {before}"
+        before = f"compared to t = {r['compared_s']:.4g} s"
+        if "normal_force_end_weights" in r:
+            who = "MuJoCo's base leaves first" if r["mujoco_first"] else "the last step before it"
+            before += f" ({who}, the exact N at {r['normal_force_end_weights']:.3g} (M + m) g)"
+        return f"{head}\n    {what} at t = {r['liftoff_s']:.4g} s; {before}: {errs or 'too short to compare'}"
     if r["outcome"] == "FAILED" and not errs:
         return f"{head}\n    FAILED: {r['reason']}"
     return f"{head}\n    {r['outcome']}: {errs}"
