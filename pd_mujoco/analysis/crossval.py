@@ -31,8 +31,9 @@ that the exact model makes mirror-symmetric over half a period, so that it progr
 exactly zero (models/README.md: the contact's known limit).
 
 `check_settings` builds every scenario's model before anything runs, so that contact
-settings the model cannot compile or hold the robot with, or a run shorter than two
-steps, are refused up front (`ValueError`). Where MuJoCo's base leaves the floor (which
+settings the model cannot compile or hold the robot with, a robot too fast for the step or
+one whose start would press the floor too far (`engines.mujoco.time_scales`), or a run
+shorter than two steps, are refused up front (`ValueError`). Where MuJoCo's base leaves the floor (which
 the reference cannot follow) the summary's `liftoff_mujoco` lists the intervals.
 """
 
