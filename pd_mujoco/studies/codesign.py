@@ -164,7 +164,8 @@ def _answer(
         row["mujoco"] = {
             "rel_err_distance": mc.rel_err_distance,
             "peak_torque_over_bound": mc.saturated.peak_torque_Nm / bound,
-            "agrees": abs(mc.rel_err_distance) <= MUJOCO_TOLERANCE and mc.saturated.peak_torque_Nm <= TORQUE_SLACK * bound,
+            "agrees": abs(mc.rel_err_distance) <= MUJOCO_TOLERANCE
+            and mc.saturated.peak_torque_Nm <= TORQUE_SLACK * bound,
         }
     name = f"gait_{design}_{bound:.4g}Nm_codesigned{tag}.json"
     with atomic_path(out / name) as tmp:
