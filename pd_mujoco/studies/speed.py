@@ -104,9 +104,11 @@ def compare(
     start = time.perf_counter()
     out: dict[str, Any] = {}
     loops = 3 if oracle else 2
-    for j, (name, policy) in enumerate(
-        (("open", OpenLoop(course.family)), ("closed", SpeedController(course.family, gain)))
-    ):
+    policies: list[tuple[str, OpenLoop | SpeedController]] = [
+        ("open", OpenLoop(course.family)),
+        ("closed", SpeedController(course.family, gain)),
+    ]
+    for j, (name, policy) in enumerate(policies):
         run = run_course(course, policy, on_step=_cycle_progress(progress, j * course.cycles, loops * course.cycles))
         out[name] = {**course_stats(course, run), "cycles": run.to_dict()}
     if oracle:
