@@ -25,7 +25,8 @@ live in `pd_mujoco.folders`, `cli.exits` and `cli.parsing`; a command imports th
   claim (`_recover`). `claim_file` is the same for one output file (a video, a plot).
 - `staged_folder(claim)`: writes the folder whole or not at all.
 - `note_written(path)`, `warn(prog, message)`: what the interrupt line reports as kept, and
-  one-line warnings; `progress_bar`: tqdm on stderr, as lines when that is a file.
+  one-line warnings; `progress_bar`: tqdm on stderr on a terminal, nothing into a file or
+  with --quiet (`step_progress(bar)`: the `on_step(i, n)` hooks that move it).
 - every summary is written by `pd_mujoco.studies.record.write_summary` (strict JSON).
 - `add_name_values(parser, flag)` and `name_values(flag, items)`: every `NAME=VALUE` flag
   (repeatable, one or more items a use) and its one reader; on it `param_overrides`
