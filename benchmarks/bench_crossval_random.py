@@ -29,7 +29,8 @@ scales need (`check_settings`). Outcomes, printed per set with its errors over i
   the start's load: `pd_mujoco.engines.mujoco.time_scales`);
 - FAILED: a bound exceeded with no documented reason.
 
-Exits 1 if any set FAILED. About 7 minutes on the 2-core machine at the defaults (393 s, seed 0).
+Exits 1 if any set FAILED. Seed 0 at the defaults: 627 s on the shared 2-core machine at a
+load of about 3, 1244 s at a load of 12 (docs/contact.md).
 """
 
 from __future__ import annotations
