@@ -10,8 +10,9 @@ draws the series-gait run of a `run_cycle.py --profile SERIES_GAIT.json --out DI
 existing --out without --force, a symbolic link, an unwritable path, or a recorded run with
 non-finite rows end with one line on stderr and exit status 2, and nothing is written.
 --out is locked while it is written (a second run onto it is refused). Ctrl-C or SIGTERM:
-one line, exit status 130; the video and each still appear whole or not at all. A fresh
-run (--cycles) shows a progress bar per system on a terminal (not with --quiet).
+one line, exit status 130; the video and each still appear whole or not at all. On a
+terminal (not with --quiet) a fresh run (--cycles) shows a progress bar per system, and the
+video one of its frames.
 """
 
 from __future__ import annotations
@@ -111,9 +112,17 @@ def main(argv: list[str] | None = None) -> int:
         if bad:
             raise ValueError(f"--stills time {bad[0]!r} s is outside the {system} run [0, {traj.t[-1]:.3f}] s")
     view = dict(camera=args.camera, trace=not args.no_trace, shadows=not args.no_shadows)
-    video.write_run_video(
-        trajectories, out.path, fps=args.fps, width=args.width, height=args.height, profile=profile, **view
-    )
+    with progress_bar(total=1, desc="video", unit="frame", delay=1.0, leave=False, quiet=args.quiet) as bar:
+        video.write_run_video(
+            trajectories,
+            out.path,
+            fps=args.fps,
+            width=args.width,
+            height=args.height,
+            profile=profile,
+            on_frame=step_progress(bar),
+            **view,
+        )
     out.release()
     note_written(args.out)
     for traj in trajectories.values() if stills else ():

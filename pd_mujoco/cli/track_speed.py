@@ -12,7 +12,9 @@ summary.json (per cycle: commanded, measured and true speed, the family paramete
 peak torque, least normal force), speed.png and, with --video, speed.mp4 of the closed loop.
 --batch N runs floor seeds --floor-seed.. +N-1 x every --payload x every --design, both loops, through
 `pd_mujoco.executor` with each --workers count in turn (the wall time of each recorded) and
-tabulates RMS speed error and final distance error. Bad flags end with one line and exit 2.
+tabulates RMS speed error and final distance error. On a terminal (not with --quiet) each
+stage shows a progress bar: the loops' cycles, the batch's courses, the video's cycles and
+its encoding. Bad flags end with one line and exit 2.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from pathlib import Path
 
 import matplotlib
 
-from pd_mujoco.cli.exits import command
+from pd_mujoco.cli.exits import command, progress_bar, step_progress
 from pd_mujoco.cli.parsing import OneLineParser
 from pd_mujoco.design.speed_control import DEFAULT_GAIN, SpeedCommand
 from pd_mujoco.design.speed_family import SPEED_DESIGNS, speed_family
@@ -44,7 +46,13 @@ def _parse(argv):
     ap.add_argument("--force", action="store_true", help="replace an existing --out")
     ap.add_argument("--design", nargs="+", default=["viscoelastic"], choices=SPEED_DESIGNS)
     ap.add_argument("--torque-limit", type=float, default=0.3, help="the bound [N m] of the library gait")
-    ap.add_argument("--command", nargs="+", metavar="SPEED@CYCLE", help="cm/s from that cycle (0-based) on")
+    ap.add_argument(
+        "--command",
+        nargs="+",
+        metavar="SPEED@CYCLE",
+        help="cm/s from that cycle (0-based) on (default: 50 %% of the design's robust maximum, 90 %% from a third "
+        "of the run, 70 %% from two thirds)",
+    )
     ap.add_argument("--floor-seed", type=int, default=0, help="seed of the tiles (a batch: its first floor's)")
     ap.add_argument("--mu-range", nargs=2, type=float, default=list(DEFAULT_MU_RANGE), metavar=("LO", "HI"))
     ap.add_argument(
@@ -54,8 +62,11 @@ def _parse(argv):
     ap.add_argument("--cycles", type=int, default=36)
     ap.add_argument("--gain", type=float, default=DEFAULT_GAIN, help="the controller's integral gain K")
     ap.add_argument("--video", action="store_true", help="an mp4 of the closed loop (one run)")
-    ap.add_argument("--batch", type=int, default=None, metavar="N", help="N floors, seeds --floor-seed onwards")
+    ap.add_argument(
+        "--batch", type=int, default=None, metavar="N", help="N floors, seeds --floor-seed onwards (default: one run)"
+    )
     ap.add_argument("--workers", nargs="+", type=int, default=[1], help="worker counts of the batch")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar (none either when stderr is not a terminal)")
     return ap, ap.parse_args(argv)
 
 
@@ -134,7 +145,10 @@ def main(argv: list[str] | None = None) -> int:
             rows, walls = None, {}
             for n in args.workers:
                 start = time.perf_counter()
-                with dask_client(workers=n, log=None) as client:
+                with (
+                    dask_client(workers=n, log=None) as client,
+                    progress_bar(total=1, desc=f"batch, {n} worker(s)", unit="course", quiet=args.quiet) as bar,
+                ):
                     rows = batch(
                         args.design,
                         args.torque_limit,
@@ -146,6 +160,7 @@ def main(argv: list[str] | None = None) -> int:
                         noise_m,
                         args.gain,
                         client,
+                        progress=step_progress(bar),
                     )
                 walls[str(n)] = time.perf_counter() - start
                 print(f"batch of {len(rows)} courses on {n} worker(s): {walls[str(n)]:.1f} s")
@@ -172,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
                 settings["payload"],
                 noise_m,
             )
-            result = compare(course, args.gain)
+            result = _compare(course, args, args.design[0])
             record = TrackSpeed(
                 provenance=provenance(PROG, argv),
                 settings=settings,
@@ -186,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
             write_summary(tmp, record)
             plot_course(result, result["closed"]["cycles"]["floor_scale"], tmp / "speed.png", _title(course))
             if args.video:
-                _video(course, args.gain, tmp / "speed.mp4")
+                _video(course, args.gain, tmp / "speed.mp4", args.quiet)
             for side in ("open", "closed"):
                 r = result[side]
                 worst = "-" if r["worst_segment_error"] is None else f"{100 * r['worst_segment_error']:.1f} %"
@@ -204,18 +219,24 @@ def _title(course) -> str:
     return f"{course.family.design}, {seed}, payload x {course.payload:g}"
 
 
+def _compare(course, args, desc: str) -> dict:
+    """`compare` on `course` with a bar of its cycles, open and closed loop (`desc`: its label)."""
+    with progress_bar(total=1, desc=desc, unit="cycle", delay=1.0, leave=False, quiet=args.quiet) as bar:
+        return compare(course, args.gain, progress=step_progress(bar))
+
+
 def _plot_one(args, cmd, mu_range, noise_m, tmp: Path) -> None:
     """The batch's plot: its first course (first floor and payload) run again with columns."""
     payload = (args.payload or [0.8, 1.2])[0]
     course = course_of(args.design[0], args.torque_limit, cmd, args.cycles, args.floor_seed, mu_range, payload, noise_m)
-    result = compare(course, args.gain)
+    result = _compare(course, args, "plot")
     plot_course(result, result["closed"]["cycles"]["floor_scale"], tmp / "speed.png", _title(course))
 
 
-def _video(course, gain: float, path: Path) -> None:
+def _video(course, gain: float, path: Path, quiet: bool) -> None:
     """The closed loop as an mp4 (every 33rd step, ~60 frames/s of simulated time), the
     tiles coloured by friction, with an overlay: the cycle, its command, the last cycle's
-    speed and the friction factor under the base."""
+    speed and the friction factor under the base; a bar of its cycles (not `quiet`)."""
     import mujoco
     import numpy as np
     from PIL import Image, ImageDraw
@@ -235,6 +256,7 @@ def _video(course, gain: float, path: Path) -> None:
             if state["k"] >= 0:
                 state["last"] = (x - state["x0"]) / state["t"]
             state.update(k=k, x0=x)
+            tell(k, course.cycles)
         state["t"] = float(data.time)
         if "renderer" not in state:
             state["renderer"] = mujoco.Renderer(model, 360, 640)
@@ -252,8 +274,12 @@ def _video(course, gain: float, path: Path) -> None:
         ImageDraw.Draw(image).text((10, 10), text, fill=(20, 20, 20))
         frames.append(np.asarray(image))
 
-    run_course(course, SpeedController(course.family, gain), on_step=on_step)
-    write_video(frames, path, fps=60, width=640, height=360)
+    with progress_bar(total=1, desc="video", unit="cycle", delay=1.0, leave=False, quiet=quiet) as bar:
+        tell = step_progress(bar)
+        run_course(course, SpeedController(course.family, gain), on_step=on_step)
+        tell(course.cycles, course.cycles)
+    encoding = progress_bar(iterable=frames, desc="encoding", unit="frame", delay=1.0, leave=False, quiet=quiet)
+    write_video(encoding, path, fps=60, width=640, height=360)
 
 
 if __name__ == "__main__":

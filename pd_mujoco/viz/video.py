@@ -18,7 +18,7 @@ import math
 import os
 import queue
 import threading
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -113,6 +113,7 @@ def write_run_video(
     profile: Target | None = None,
     trace: bool = True,
     shadows: bool = True,
+    on_frame: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Write an mp4 of one run (one view) or of two systems side by side (labelled panels).
 
@@ -127,6 +128,8 @@ def write_run_video(
         camera: "track" or "side".
         profile: optional `pd_mujoco.targets.target.Target` (its `phase(t)` is overlaid).
         trace: draw the base's path. shadows: render shadows (slow on a CPU-only Mesa).
+        on_frame: optional `on_frame(i, n)`, called as frame i of n (1-based) is handed to
+            the encoder (e.g. `pd_mujoco.cli.exits.step_progress`'s bar).
 
     Returns:
         The path written.
@@ -162,9 +165,11 @@ def write_run_video(
             )
 
         def frames() -> Iterator[np.ndarray]:
-            for t in times:
+            for i, t in enumerate(times, start=1):
                 views = [r.frame(t) for r in renderers]
                 yield views[0] if len(views) == 1 else np.concatenate(views, axis=1)
+                if on_frame is not None:
+                    on_frame(i, len(times))
 
         return write_video(frames(), path, fps=fps, width=width, height=height)
     finally:

@@ -1,6 +1,7 @@
-"""The pipelined video path: frames reach ffmpeg in order through the writer thread, a
-failure on either side stops the file from appearing, and the path trace is the one segment
-from the least to the greatest x the base has reached."""
+"""The pipelined video path: frames reach ffmpeg in order through the writer thread (a run's
+video tells `on_frame` of each in turn), a failure on either side stops the file from
+appearing, and the path trace is the one segment from the least to the greatest x the base
+has reached."""
 
 import threading
 
@@ -14,7 +15,7 @@ from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
 from pd_mujoco.viz.media import setup_mediapy
 from pd_mujoco.viz.render import TrajectoryRenderer
-from pd_mujoco.viz.video import write_video
+from pd_mujoco.viz.video import write_run_video, write_video
 
 W, H = 96, 64
 
@@ -71,3 +72,20 @@ def test_trace_spans_the_least_to_the_greatest_x_so_far():
         assert line.pos[0] == pytest.approx(a, abs=1e-7)
         assert line.size[2] == pytest.approx(b - a, rel=1e-5)
         assert line.mat.reshape(3, 3)[0, 2] == pytest.approx(1.0)
+
+
+def test_on_frame_is_told_each_frame_of_the_file_in_turn(tmp_path):
+    params = Params.paper()
+    run = simulate_mujoco(RunSetup(params, duration=0.5), inputs=lambda t: Excitation().inputs(t, params))
+    told = []
+    path = write_run_video(
+        {run.system: run},
+        tmp_path / "v.mp4",
+        fps=10,
+        width=W,
+        height=H,
+        shadows=False,
+        on_frame=lambda i, n: told.append((i, n)),
+    )
+    frames = len(setup_mediapy().read_video(str(path)))
+    assert frames > 1 and told == [(i, frames) for i in range(1, frames + 1)]
