@@ -46,9 +46,9 @@ def _plan(seed, bounds=BOUNDS):
 @pytest.mark.parametrize("seed", [0, 1, 12345])
 def test_a_twelve_bound_three_design_study_shares_no_seed(seed):
     plan = _plan(seed)
-    assert len(plan) == 3 * (12 * (1 + REFINE_ROUNDS) + 11)  # every stage of every answer
+    assert len(plan) == 3 * (12 * (1 + REFINE_ROUNDS + CAP_ROUNDS) + 11)  # every stage of every answer
     seeds = np.sort([s for stage in plan.values() for s in stage])
-    assert seeds.size == 3 * (12 * (EXPLORE + sum(REFINE)) + 11 * 2)
+    assert seeds.size == 3 * (12 * (EXPLORE + sum(REFINE) + sum(STARTABLE)) + 11 * 2)
     assert 1 <= seeds[0] and seeds[-1] <= SEED_MODULUS
     # distinct, and so far apart that no two searches' restarts (seed .. seed + restarts) meet
     assert np.diff(seeds).min() > RESTARTS
@@ -129,7 +129,8 @@ def test_constraint_names_round_trip():
 
 def test_problem_spec_is_every_setting_of_a_problem_but_its_design_and_bound():
     problem_fields = {f.name for f in dataclasses.fields(GaitProblem) if f.init}
-    assert problem_fields - {"design", "torque_limit_Nm"} == {f.name for f in dataclasses.fields(ProblemSpec)}
+    own = {"design", "torque_limit_Nm", "max_start_velocity_m_per_s"}  # the last: a study's, after its start-ups
+    assert problem_fields - own == {f.name for f in dataclasses.fields(ProblemSpec)}
     spec = ProblemSpec(P, "spline", knots=6, objective="from-rest", cycles=4, robust_set=[("mu", 0.9)])
     built = spec.build("series", 0.4)
     assert built == GaitProblem(
