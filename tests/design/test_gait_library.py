@@ -43,8 +43,24 @@ def test_the_library_holds_every_design_at_the_five_bounds():
         assert {u for d, u in bounds if d == design} >= {0.2, 0.3, 0.45, 0.6}, design
 
 
+#: The library gait whose evaluated speed jumps by 1.12e-6 (relative) under some 1e-9 nudges
+#: of P1, T1 or T2, both ways and not growing with the nudge (1e-8, 1e-7 give the same step):
+#: a discontinuity of the prescribed evaluator, not a slope, on a gait that never sticks
+#: (issue 28, open). Its verdict holds under every nudge.
+SPEED_STEP = {"gait_viscoelastic_0.3Nm_settled"}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("entry", LIBRARY, ids=lambda e: e.path.stem)
+@pytest.mark.parametrize(
+    "entry",
+    [
+        pytest.param(e, marks=pytest.mark.xfail(strict=True, reason="a 1.12e-6 step of the evaluator"))
+        if e.path.stem in SPEED_STEP
+        else e
+        for e in LIBRARY
+    ],
+    ids=lambda e: e.path.stem,
+)
 def test_a_1e9_nudge_keeps_every_optimums_verdict_and_speed(entry):
     """50 random relative perturbations of 1e-9 of the saved parameters: the same verdict
     (feasible, under the study's rules on every robustness member) and speeds within 1e-6."""
@@ -149,22 +165,8 @@ def test_library_gaits_carry_their_start_up_and_provenance():
             assert isinstance(cycle, Gait) and cycle.start[0] == pytest.approx(e.gait.start[0])
 
 
-#: The one 0.45 N m optimum whose start-up cannot bring it within 1 % by cycle 5: its base
-#: must start each settled cycle at 8.9 cm/s, and four start-up cycles under the bound give
-#: it 97.8-98.6 % of that (greedy, seeds 1-3), so it settles at cycle 6.
-SLOW_TO_START = {("viscoelastic", "settled")}
-
-
-@pytest.mark.parametrize(
-    "design,objective",
-    [
-        pytest.param(d, o, marks=pytest.mark.xfail(strict=True, reason="4 start-up cycles reach 97.8-98.6 % of v*"))
-        if (d, o) in SLOW_TO_START
-        else (d, o)
-        for d in ("pdc", "viscoelastic", "series")
-        for o in ("settled", "from-rest", "robust")
-    ],
-)
+@pytest.mark.parametrize("objective", ["settled", "from-rest", "robust"])
+@pytest.mark.parametrize("design", ["pdc", "viscoelastic", "series"])
 def test_each_045_optimums_start_up_brings_it_within_1_percent_by_cycle_5(design, objective):
     """Each 0.45 N m optimum of the library with its start-up, run from rest on the fast
     evaluator (`startup.run_sequence`, not the file's claim): from cycle 5 on (start-up
@@ -187,7 +189,7 @@ def test_each_045_optimums_start_up_brings_it_within_1_percent_by_cycle_5(design
 def test_each_045_optimum_with_its_start_up_settles_in_mujoco_when_the_evaluator_says(design, objective):
     """Each 0.45 N m optimum of the library (the settled, from-rest and robust objectives')
     with its start-up, replayed in MuJoCo from rest: from the cycle the evaluator claims
-    (start-up cycles included; 5 or fewer but for `SLOW_TO_START`) every cycle is within 1 %
+    (start-up cycles included; 5 or fewer) every cycle is within 1 %
     of the settled distance per cycle (MuJoCo's own, the mean of cycles 11-14), and that
     settled distance is the evaluator's to 1 %."""
     from pd_mujoco.control import run_cycles
@@ -217,4 +219,5 @@ def test_each_045_optimum_with_its_start_up_settles_in_mujoco_when_the_evaluator
     claimed = json.loads(entry.path.read_text())["claimed"]["settled"]["distance_per_cycle_m"]
     assert settled == pytest.approx(claimed, rel=0.01)
     by = json.loads(entry.path.read_text())["claimed"]["from_rest_with_startup"]["cycles_to_99"]
+    assert by <= 5
     assert np.all(np.abs(d[by - 1 :] - settled) <= 0.01 * settled), (by, d / settled)
