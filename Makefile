@@ -41,7 +41,7 @@ bench: install
 # docs/runs/gait_study* (optimize_gait.py: the six runs of the five-bound study, 2.5-5 min
 # each on the 2-core machine with no other job, 8-9 min under a load of about 6; then
 # `optimize_gait.py library --out gaits docs/runs/gait_study*` for the shipped library) and
-# docs/runs/atlas (atlas.py run, 41 min on 2 local workers at a load of 15-19, then `atlas.py info --json STORE >
+# docs/runs/atlas (atlas.py run, 8.4 min on 2 local workers at a load of 2.5-6, then `atlas.py info --json STORE >
 # summary.json`) are not remade here: rerun the commands their pages record and copy
 # summary.json and the figures in by hand.
 RESULTS := runs/results
