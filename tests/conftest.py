@@ -34,9 +34,29 @@ def _signal_handlers_given_back():
     assert not changed, f"the test left these signal handlers changed: {changed}"
 
 
+#: The longest tests, minutes each, longest first (as measured on the 2-core machine): the docs
+#: pages' and the README's commands run as typed, and the built site in a browser.
+_PAGE = "tests/test_docs.py::test_every_command_line_of_a_page_runs_as_typed"
+LONGEST = (
+    f"{_PAGE}[studies.md]",
+    "tests/test_readme.py::test_every_command_line_runs_as_typed",
+    f"{_PAGE}[speed.md]",
+    f"{_PAGE}[rendering.md]",
+    "tests/test_site.py::test_the_built_site_reads_well_in_a_browser",
+    f"{_PAGE}[benchmarks.md]",
+    _PAGE,
+)
+
+
+def _place(item) -> tuple[int, bool]:
+    """(the item's place in `LONGEST`, or past it; whether it is not `slow`)."""
+    rank = next((k for k, prefix in enumerate(LONGEST) if item.nodeid.startswith(prefix)), len(LONGEST))
+    return rank, item.get_closest_marker("slow") is None
+
+
 def pytest_collection_modifyitems(config, items):
-    """The long end-to-end runs (`@pytest.mark.slow`, the docs pages' commands among them)
-    first, in their order, then the rest: under `-n 2` the workers start on the long ones and
-    the short tests fill in around them (longest first), instead of two long ones left to
-    run side by side at the end while nothing else remains."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    """The longest tests (`LONGEST`, in its order) first, then the other long end-to-end
+    runs (`@pytest.mark.slow`), then the rest, each group in its order: xdist hands the first
+    tests out round robin, so under `-n 2` the workers start on the long ones, one each, and
+    the short tests fill in around them, instead of a long one left to run alone at the end."""
+    items.sort(key=_place)
