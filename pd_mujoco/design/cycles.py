@@ -256,9 +256,10 @@ def _g_at(ctx, a):
 @njit(cache=True)
 def _root(table, j, lo, glo, hi, ghi, mech, stuck, anc):
     """The point of the first g < 0 in (lo, hi] (local times of piece j), by Illinois regula
-    falsi (`engines.regula_falsi.illinois`)."""
-    _, hi, _, _ = illinois(_g_at, (table, j, mech, stuck, anc), lo, glo, hi, ghi, 100, 1e-13, 1e-15, True)
-    return _point(table, j, hi, mech)
+    falsi (`engines.regula_falsi.illinois`): the point where |g| < 1e-15 ended the search
+    (either side), else the bracket's g < 0 end."""
+    _, hi, a, hit = illinois(_g_at, (table, j, mech, stuck, anc), lo, glo, hi, ghi, 100, 1e-13, 1e-15, True)
+    return _point(table, j, a if hit else hi, mech)
 
 
 @njit(cache=True)
@@ -368,9 +369,9 @@ def _start_extremes(ext):
 def _fixed_point(table, mech, grid, v, loose, res):
     """Newton on P(v) - v = 0 from v, with the cycle map's exact derivative
     (`prescribed_cycle`'s sens; a plain iteration step where Newton would not reduce the
-    residual), to |P(v*) - v*| <= FIXED_POINT_TOL + 1e-8 |v*|. The map jitters by ~1e-9
-    m/s where a stick-slip switch appears or vanishes, so if that is never reached, the v
-    of the smallest residual is taken when that residual is within `loose` [m/s]. res
+    residual), to |P(v*) - v*| <= FIXED_POINT_TOL + 1e-8 |v*|. The map has a kink where a
+    stick-slip switch appears or vanishes, so if that is never reached, the v of the
+    smallest residual is taken when that residual is within `loose` [m/s]. res
     holds the cycle from the returned v. Returns (v, found)."""
     prescribed_cycle(table, mech, grid, v, res)
     best_v, best_r = v, abs(res[_R_VEND] - v)
@@ -399,7 +400,7 @@ def prescribed_run(table, mech, grid, tol, floor, min_cycles, max_cycles, res, e
 
     The settled cycle is the fixed point v* of the cycle map (`_fixed_point`, from rest, and
     if that fails from the approach's last start velocity; accepted within tol [m/s] where
-    the map's jitter stops Newton).
+    a kink of the map stops Newton).
     The run from rest (start velocity 0) then goes on until its start velocity is within
     floor x |v*| + tol [m/s] of v* and min_cycles are run (the from-rest figures' cycles are
     all computed), or max_cycles are run; should it settle (steps below tol) elsewhere, v*

@@ -11,7 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pd_mujoco.design import cycles
 from pd_mujoco.design.gait_check import check_gait
+from pd_mujoco.design.gait_eval import DEFAULT_GRID, mechanics
 from pd_mujoco.design.library import library
 from pd_mujoco.design.mujoco_check import check_setup, mujoco_check
 from pd_mujoco.design.problem import (
@@ -43,24 +45,8 @@ def test_the_library_holds_every_design_at_the_five_bounds():
         assert {u for d, u in bounds if d == design} >= {0.2, 0.3, 0.45, 0.6}, design
 
 
-#: The library gait whose evaluated speed jumps by 1.12e-6 (relative) under some 1e-9 nudges
-#: of P1, T1 or T2, both ways and not growing with the nudge (1e-8, 1e-7 give the same step):
-#: a discontinuity of the prescribed evaluator, not a slope, on a gait that never sticks
-#: (issue 28, open). Its verdict holds under every nudge.
-SPEED_STEP = {"gait_viscoelastic_0.3Nm_settled"}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    "entry",
-    [
-        pytest.param(e, marks=pytest.mark.xfail(strict=True, reason="a 1.12e-6 step of the evaluator"))
-        if e.path.stem in SPEED_STEP
-        else e
-        for e in LIBRARY
-    ],
-    ids=lambda e: e.path.stem,
-)
+@pytest.mark.parametrize("entry", LIBRARY, ids=lambda e: e.path.stem)
 def test_a_1e9_nudge_keeps_every_optimums_verdict_and_speed(entry):
     """50 random relative perturbations of 1e-9 of the saved parameters: the same verdict
     (feasible, under the study's rules on every robustness member) and speeds within 1e-6."""
@@ -221,3 +207,21 @@ def test_each_045_optimum_with_its_start_up_settles_in_mujoco_when_the_evaluator
     by = json.loads(entry.path.read_text())["claimed"]["from_rest_with_startup"]["cycles_to_99"]
     assert by <= 5
     assert np.all(np.abs(d[by - 1 :] - settled) <= 0.01 * settled), (by, d / settled)
+
+
+@pytest.mark.parametrize("entry", [e for e in LIBRARY if e.gait.design != "series"], ids=lambda e: e.path.stem)
+def test_the_cycle_map_is_smooth_about_every_prescribed_optimums_fixed_point(entry):
+    """P(v) - v at 41 start velocities across 1e-7 m/s about v* lies on a line to 1e-12 m/s.
+    (A slip's stop was once placed at the root finder's bracket end, ~1e-9 s off whenever
+    |g| < 1e-15 ended the search on the other side: P jumped by 1.7e-8 m/s at random.)"""
+    g = entry.gait
+    mech = mechanics(P, g.design, _motor(entry))
+    v_star = GaitProblem(P, design=g.design, family=g.family, motor=_motor(entry)).evaluate(g.table).start_state[2]
+    out = np.empty(cycles._NR)
+    dv = np.linspace(-5e-8, 5e-8, 41)
+    r = []
+    for v in v_star + dv:
+        cycles.prescribed_cycle(g.table, mech, DEFAULT_GRID, v, out)
+        r.append(out[cycles._R_VEND] - v)
+    line = np.polyval(np.polyfit(dv, r, 1), dv)
+    assert np.max(np.abs(np.array(r) - line)) < 1e-12
