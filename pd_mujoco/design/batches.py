@@ -58,7 +58,12 @@ class Evaluations:
     `OVERHEAD_SHARE` of a task's evaluation time (more tasks absorb uneven candidates and
     workers), at most `MAX_TASKS_PER_WORKER` per worker and at least one per worker, a
     multiple of the workers. A batch whose work is less than a round trip's worth more than
-    its share among the workers (`in_caller`) is evaluated in the caller."""
+    its share among the workers (`in_caller`) is evaluated in the caller.
+
+    The problem (about 1 kB pickled) travels inside every task rather than scattered once:
+    a scattered copy is a dependency, and once Dask's active memory manager has dropped its
+    spare replicas every task of a batch goes to the one worker that still holds it (the
+    2-worker eq8 batch ran at 1.0 x one worker)."""
 
     #: The most of a task's time its round trip may take.
     OVERHEAD_SHARE = 0.02
@@ -68,16 +73,15 @@ class Evaluations:
         self.problem = problem
         self.client = client
         self.workers = 1 if client is None else max(len(client.scheduler_info(n_workers=-1)["workers"]), 1)
-        self._problem_future = None if client is None else client.scatter(problem, broadcast=True)
         self.task_overhead_s = 0.0
         self.per_candidate_s = math.nan  # until the first batch
         if client is not None:
             empty = np.empty((0, problem.dimension))
-            client.gather(client.submit(_timed_marks, self._problem_future, empty, pure=False))  # warm
+            client.gather(client.submit(_timed_marks, problem, empty, pure=False))  # warm
             trips = []
             for _ in range(3):
                 t0 = time.perf_counter()
-                client.gather([client.submit(_timed_marks, self._problem_future, empty, pure=False)])
+                client.gather([client.submit(_timed_marks, problem, empty, pure=False)])
                 trips.append(time.perf_counter() - t0)
             self.task_overhead_s = sorted(trips)[1]
 
@@ -107,7 +111,7 @@ class Evaluations:
         n = self.tasks_for(len(X))
         # task j takes every n-th candidate from j, so that a run of costly neighbours is
         # spread over the tasks
-        futures = [self.client.submit(_timed_marks, self._problem_future, X[j::n], pure=False) for j in range(n)]
+        futures = [self.client.submit(_timed_marks, self.problem, X[j::n], pure=False) for j in range(n)]
         out = np.empty((len(X), MARK_COLUMNS))
         busy = 0.0
         for j, (rows, seconds) in enumerate(self.client.gather(futures)):

@@ -51,3 +51,27 @@ def test_a_cluster_batch_is_the_callers_rows_in_order():
         second = pool(Z)
     np.testing.assert_array_equal(first, Evaluations(PROBLEM)(Z))
     np.testing.assert_array_equal(second, first)
+
+
+@pytest.mark.slow
+def test_every_batch_spreads_its_tasks_over_both_workers():
+    """Batch after batch, each worker runs one of the two tasks (a scattered problem once
+    lost its spare replica to Dask's active memory manager, which runs every 2 s, and every
+    later task went to the one worker that held it)."""
+    import time
+
+    from distributed import get_task_stream
+
+    from pd_mujoco.executor import dask_client
+
+    Z = np.random.default_rng(4).random((40, PROBLEM.dimension))
+    with dask_client(2, log=None) as client:
+        pool = Evaluations(PROBLEM, client)
+        for _ in range(3):
+            time.sleep(2.5)  # the memory manager's round
+            pool.task_overhead_s, pool.per_candidate_s = 0.0, 1e-9  # two tasks, on the cluster
+            with get_task_stream(client) as stream:
+                pool(Z)
+            tasks = [t for t in stream.data if t["key"].startswith("_timed_marks")]
+            assert len(tasks) == 2
+            assert len({t["worker"] for t in tasks}) == 2
