@@ -68,6 +68,11 @@ INSTEAD: list[tuple[str, str, str]] = [
         "the 4-D atlas of docs/runs/atlas (41 min on 2 workers at a load of 15-19) and its plots",
         "help",
     ),
+    (
+        r"^python scripts/crossval\.py --out runs/crossval --periods 10$",
+        "tests/analysis/test_crossval.py runs this very command and asserts its bounds",
+        "help",
+    ),
     (r"\bHOST\b", "needs a running Dask cluster at HOST (a server runs until stopped)", "help"),
     (r"--batch 20\b", "twenty seeded floors and payloads: minutes", "help"),
     (
