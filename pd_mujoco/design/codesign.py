@@ -14,8 +14,9 @@ problem at its joint (`GaitProblem.assess`: every rule, every floor and body of 
 **Searches.** `codesign` runs BIPOP-CMA-ES searches (`optimize.run_searches`) of the joint
 problem from a few (label, gait vector, k, c) starts, e.g. the fixed-joint study's optimum
 at the paper's joint (so the answer is at least that study's), the joint map's best cell,
-and the PDC's optimum at k = c = 0; the answer is the fastest, converged when the best two
-searches from different starts agree within `CONVERGED_TOLERANCE` (`optimize.combine`).
+and the PDC's optimum at k = c = 0, each fitted into the rules at its joint and then sped
+up in time until they bind (`fit_start`); the answer is the fastest, converged when the
+best two searches from different starts agree within `CONVERGED_TOLERANCE` (`optimize.combine`).
 
 **The rule.** `resonance_rule`: the upright pendulum on the joint's spring oscillates at
 sqrt((k - m g l) / (m l^2)) = omega_n sqrt(rho - 1); the rule "the spring is tuned to the
@@ -39,9 +40,11 @@ from numpy.typing import ArrayLike
 
 from .. import checks
 from ..params import Params
+from ..targets.curves import scaled_vector
 from ..targets.gait import DESIGNS, Gait
 from .constraints import Assessment
 from .gait_eval import GaitResult
+from .library import FIT_SCALINGS, fit_scaled
 from .optimize import OptimumReport, Search, combine, run_searches
 from .problem import GaitProblem, ProblemSpec
 from .search_jobs import SEED_MODULUS, SearchJob
@@ -53,6 +56,9 @@ __all__ = [
     "codesign",
     "joint_problem",
     "resonance_rule",
+    "fit_start",
+    "CELL_FIT_SCALINGS",
+    "SPEED_UP_TIMES",
     "JOINT_SPAN",
     "JOINT_DECADES",
     "CODESIGN_SIGMA",
@@ -191,6 +197,37 @@ class Codesign:
         return self.report.result
 
 
+#: (time, amplitude) scalings a neighbour's optimum is fitted with, in order: finer in time
+#: than the library's `FIT_SCALINGS` (a neighbour's joint is one grid step away, so its
+#: optimum is nearly feasible), then those.
+CELL_FIT_SCALINGS = tuple((1.0 + t, 1.0) for t in (0.0, 0.005, 0.01, 0.02, 0.035, 0.05, 0.075)) + FIT_SCALINGS[3:]
+
+
+#: Time factors a fitted start is sped up by, relative to its fit (`fit_start`): a gait
+#: with slack under its joint's rules runs faster until one binds.
+SPEED_UP_TIMES = (0.99, 0.98, 0.97, 0.96, 0.95, 0.94, 0.93, 0.92, 0.9, 0.88, 0.85, 0.82, 0.8)
+
+
+def fit_start(problem: GaitProblem, x: np.ndarray) -> np.ndarray:
+    """The unit-box vector of the gait vector x (d,) fitted into `problem`'s rules: the first
+    of `CELL_FIT_SCALINGS` that it finds feasible (the least violating one if none is), then,
+    if feasible, sped up in time: the fastest feasible of `SPEED_UP_TIMES` (their time
+    factors on the fitted gait) if faster. Another joint leaves a gait slack under the
+    bound that no slowing fit uses: e.g. the viscoelastic 0.45 N m library robust optimum
+    at k = 0.56 N m/rad, c = 0.0021 N m s/rad runs 5.4 % faster, robust, at time x 0.92
+    (6.89 against 6.54 cm/s)."""
+    z, _, mark = fit_scaled(problem, x, CELL_FIT_SCALINGS)
+    if not mark.feasible:
+        return z
+    fitted, speed = problem.decode(z), mark.speed
+    for time in SPEED_UP_TIMES:
+        zz = problem.encode(scaled_vector(problem.family, fitted, time=time))
+        a = problem.assess(zz)
+        if a.feasible and a.speed > speed:
+            z, speed = zz, a.speed
+    return z
+
+
 def _seeds(seed: int, design: str, bound: float, n: int) -> list[int]:
     key = int(np.float64(bound).view(np.uint64))
     root = np.random.SeedSequence(seed, spawn_key=(DESIGNS.index(design), key, 7))
@@ -199,8 +236,6 @@ def _seeds(seed: int, design: str, bound: float, n: int) -> list[int]:
 
 def _fitted_start(problem: JointProblem, start: CodesignStart) -> np.ndarray:
     """The start's unit-box vector, its gait fitted into the rules at its joint."""
-    from .joint_map import fit_start
-
     gait_z = fit_start(problem.at_joint(start.k, start.c), np.asarray(start.vector, dtype=float))
     return np.append(gait_z, problem.joint_z(start.k, start.c))
 

@@ -15,7 +15,8 @@ start with its own seed, and stores the faster's speed and gait; the cell is
 optima at the bound (`library.library_starts`, fitted into the rules); every other cell
 from the optima of its neighbours one step nearer the centre along k and along c
 (`JointMapSpec.dependencies`; a cell on the centre's row or column has one, and takes the
-library's robust optimum as its second start). A neighbour without a feasible gait is
+library's robust optimum as its second start), each fitted into the cell's rules and sped
+up until they bind (`codesign.fit_start`). A neighbour without a feasible gait is
 replaced by the next library start. So a cell's result depends only on its dependencies'
 stored gaits: the cells run in any order the dependencies allow, on any number of
 workers, and an interrupted map resumed computes the same store as an uninterrupted one.
@@ -42,9 +43,9 @@ import numpy as np
 
 from .. import checks
 from ..params import Params
-from ..targets.curves import scaled_vector
 from ..targets.gait import DESIGNS, EQ8_FIELDS
-from .library import FIT_SCALINGS, library_starts
+from .codesign import fit_start
+from .library import library_starts
 from .optimize import run_searches
 from .problem import GaitProblem, ProblemSpec
 from .search_jobs import SEED_MODULUS, SearchJob
@@ -57,8 +58,6 @@ __all__ = [
     "CELL_SIGMA",
     "CELL_RESTARTS",
     "map_cell",
-    "fit_start",
-    "CELL_FIT_SCALINGS",
     "create_store",
     "write_cell",
     "done_cells",
@@ -176,27 +175,6 @@ class JointMapSpec:
     @classmethod
     def from_dict(cls, d: dict) -> JointMapSpec:
         return cls(**{**d, "designs": tuple(d["designs"]), "params": Params(**d["params"])})
-
-
-#: (time, amplitude) scalings a neighbour's optimum is fitted with, in order: finer in time
-#: than the library's `FIT_SCALINGS` (a neighbour's joint is one grid step away, so its
-#: optimum is nearly feasible), then those.
-CELL_FIT_SCALINGS = tuple((1.0 + t, 1.0) for t in (0.0, 0.005, 0.01, 0.02, 0.035, 0.05, 0.075)) + FIT_SCALINGS[3:]
-
-
-def fit_start(problem: GaitProblem, x: np.ndarray) -> np.ndarray:
-    """The unit-box vector of the first of `CELL_FIT_SCALINGS` of the gait vector x (d,)
-    that `problem` finds feasible (the least violating one if none is)."""
-    best = None
-    for time, amplitude in CELL_FIT_SCALINGS:
-        z = problem.encode(scaled_vector(problem.family, x, time=time, amplitude=amplitude))
-        mark = problem.assess(z)
-        if best is None or mark.violation < best[0]:
-            best = (mark.violation, z)
-        if mark.feasible:
-            break
-    assert best is not None  # FIT_SCALINGS is not empty
-    return best[1]
 
 
 def _library_order(label: str) -> int:

@@ -21,6 +21,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -74,20 +75,26 @@ def library(folder: Path | None = None) -> list[LibraryGait]:
 FIT_SCALINGS = ((1.0, 1.0), (1.05, 1.0), (1.0, 0.95), (1.1, 1.0), (1.0, 0.9), (1.1, 0.9), (1.2, 0.8))
 
 
-def _fitted(problem, x: np.ndarray) -> tuple[np.ndarray, str]:
-    """The unit-box vector of the first of `FIT_SCALINGS` of x that the problem finds
-    feasible (the least violating one if none is), and a label for the scaling."""
+def fit_scaled(problem, x: np.ndarray, scalings=FIT_SCALINGS) -> tuple[np.ndarray, tuple[float, float], Any]:
+    """(unit-box vector, (time, amplitude), its `Assessment`) of the first of `scalings`
+    ((time, amplitude) factors, `curves.scaled_vector`) of the gait vector x that the
+    problem (a `GaitProblem`) finds feasible, or of the least violating one if none is."""
     best = None
-    for time, amplitude in FIT_SCALINGS:
+    for time, amplitude in scalings:
         z = problem.encode(scaled_vector(problem.family, x, time=time, amplitude=amplitude))
         mark = problem.assess(z)
-        if best is None or mark.violation < best[0]:
-            best = (mark.violation, z, (time, amplitude))
+        if best is None or mark.violation < best[2].violation:
+            best = (z, (time, amplitude), mark)
         if mark.feasible:
             break
-    assert best is not None
-    time, amplitude = best[2]
-    return best[1], "" if (time, amplitude) == (1.0, 1.0) else f", fitted time x {time:g} amplitude x {amplitude:g}"
+    assert best is not None, "no scalings"
+    return best
+
+
+def _fitted(problem, x: np.ndarray) -> tuple[np.ndarray, str]:
+    """`fit_scaled` by `FIT_SCALINGS`: the unit-box vector and a label for the scaling."""
+    z, (time, amplitude), _ = fit_scaled(problem, x)
+    return z, "" if (time, amplitude) == (1.0, 1.0) else f", fitted time x {time:g} amplitude x {amplitude:g}"
 
 
 def library_starts(problem, entries: list[LibraryGait] | None = None) -> list[tuple[str, np.ndarray]]:

@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ..design.codesign import CodesignStart, codesign, joint_problem, resonance_rule
-from ..design.joint_map import CELL_RESTARTS, CELL_SIGMA, CELL_TOLERANCE, JointMapSpec, fit_start, open_map
+from ..design.codesign import CodesignStart, codesign, fit_start, joint_problem, resonance_rule
+from ..design.joint_map import CELL_RESTARTS, CELL_SIGMA, CELL_TOLERANCE, JointMapSpec, open_map
 from ..design.library import library
 from ..design.mujoco_check import check_setup, mujoco_check
 from ..design.optimize import run_searches, speed_cot_front

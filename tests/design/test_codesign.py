@@ -7,9 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from pd_mujoco.design.codesign import JOINT_SPAN, JointProblem, joint_problem, resonance_rule
+from pd_mujoco.design.codesign import (
+    CELL_FIT_SCALINGS,
+    JOINT_SPAN,
+    JointProblem,
+    fit_start,
+    joint_problem,
+    resonance_rule,
+)
 from pd_mujoco.design.joint_map import JointMapSpec
-from pd_mujoco.design.library import library
+from pd_mujoco.design.library import fit_scaled, library
 from pd_mujoco.design.problem import ProblemSpec
 from pd_mujoco.params import Params
 
@@ -119,3 +126,20 @@ def test_map_dependencies_lead_to_the_centre_and_seeds_differ():
 def test_map_spec_refuses_bad_input_by_name(kw, match):
     with pytest.raises(ValueError, match=match):
         JointMapSpec(**kw)
+
+
+def test_a_fitted_start_is_sped_up_until_the_rules_bind_where_its_joint_leaves_slack():
+    """At the paper's joint the library's robust 0.45 N m optimum has no slack: fitting leaves
+    it as it is. At a stiffer, lighter-damped joint the same gait fits as it is with torque
+    to spare, and `fit_start` runs it faster (time x < 1), still feasible on every member."""
+    jp = joint_problem(SPEC, "viscoelastic", 0.45)
+    x = _library_gait("viscoelastic").vector()
+    at_paper = jp.at_joint(P.k, P.c)
+    np.testing.assert_array_equal(fit_start(at_paper, x), fit_scaled(at_paper, x, CELL_FIT_SCALINGS)[0])
+    stiff = jp.at_joint(0.56, 0.0021)
+    z_fit, (time, _), plain = fit_scaled(stiff, x, CELL_FIT_SCALINGS)
+    assert plain.feasible and time == 1.0
+    z = fit_start(stiff, x)
+    sped = stiff.assess(z)
+    assert sped.feasible and sped.speed > 1.03 * plain.speed
+    assert stiff.gait(z).period < 0.99 * stiff.gait(z_fit).period  # faster in time, same swing
