@@ -17,20 +17,41 @@ its platform on first import. `settle_backend` runs at the top of the package's
 When nothing works `BACKEND_PROBLEM` says why, in one line naming the fix (install Mesa's
 EGL, or set `MUJOCO_GL=egl` before importing mujoco); `offscreen_renderer` raises it the
 first time a renderer is made (the physics never needs OpenGL).
+
+Renderers are kept for reuse: making one costs 0.2-0.3 s on a CPU-only Mesa (most of it
+MuJoCo's `MjrContext`: textures, shadow map, fonts) and its first frame 0.1 s more
+(shaders compiled), a fifth of a 60-frame 640x480 video. `lend_renderer(key, make)` hands
+out the idle renderer kept under `key` (or makes one) and `keep_renderer` takes it back;
+at most `KEEP_IDLE` stay idle (the least recently used beyond that are closed), the rest
+are closed at exit (`close_idle`), and a forked child forgets its parent's (their OpenGL
+state does not survive a fork).
 """
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import ctypes.util
 import os
 import sys
+import threading
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # mujoco must not be imported before `settle_backend` runs
     import mujoco
 
-__all__ = ["settle_backend", "probe_backend", "offscreen_renderer", "BACKEND_PROBLEM"]
+__all__ = [
+    "settle_backend",
+    "probe_backend",
+    "offscreen_renderer",
+    "lend_renderer",
+    "keep_renderer",
+    "close_idle",
+    "BACKEND_PROBLEM",
+    "KEEP_IDLE",
+]
 
 #: Why no off-screen backend could be chosen ("" when one was).
 BACKEND_PROBLEM = ""
@@ -129,3 +150,57 @@ def offscreen_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco
         raise RuntimeError(
             f"no off-screen OpenGL backend works: {backend} failed ({first}); install Mesa's EGL (libegl1), or {_FIX}"
         ) from None
+
+
+# --- renderers kept for reuse -------------------------------------------------------------
+#: Idle renderers kept at most (a side-by-side video's two panels).
+KEEP_IDLE = 2
+#: key -> (model, renderer) of the idle ones, least recently kept first.
+_idle: OrderedDict[Hashable, tuple[mujoco.MjModel, mujoco.Renderer]] = OrderedDict()
+_idle_lock = threading.Lock()
+_exit_hook = False
+
+
+def lend_renderer(
+    key: Hashable, make: Callable[[], tuple[mujoco.MjModel, mujoco.Renderer]]
+) -> tuple[mujoco.MjModel, mujoco.Renderer]:
+    """(model, renderer) kept idle under `key`, or else `make()`'s. The key must name all
+    that makes the two (model, image size, camera framing): a kept pair is reused as is."""
+    with _idle_lock:
+        kept = _idle.pop(key, None)
+    return kept if kept is not None else make()
+
+
+def keep_renderer(key: Hashable, model: mujoco.MjModel, renderer: mujoco.Renderer) -> None:
+    """Take back a lent (model, renderer) for the next `lend_renderer(key, ...)`; closes the
+    least recently kept beyond `KEEP_IDLE`, and this one if `key` already has one idle."""
+    global _exit_hook
+    with _idle_lock:
+        if not _exit_hook:  # registered after mujoco's own EGL exit hook, so it runs first
+            atexit.register(close_idle)
+            _exit_hook = True
+        spare = [] if key not in _idle else [renderer]
+        if not spare:
+            _idle[key] = (model, renderer)
+        while len(_idle) > KEEP_IDLE:
+            spare.append(_idle.popitem(last=False)[1][1])
+    for r in spare:
+        r.close()
+
+
+def close_idle() -> None:
+    """Close every idle renderer (at exit; a test that needs fresh contexts may call it)."""
+    with _idle_lock:
+        spare = [r for _, r in _idle.values()]
+        _idle.clear()
+    for r in spare:
+        r.close()
+
+
+def _forget_after_fork() -> None:
+    global _idle_lock
+    _idle_lock = threading.Lock()  # a fork may have copied it held
+    _idle.clear()  # the parent's contexts: not to be used or freed here
+
+
+os.register_at_fork(after_in_child=_forget_after_fork)

@@ -190,7 +190,9 @@ class TrajectoryRenderer:
 
     `frame(t)` returns an (height, width, 3) uint8 RGB image of the robot at time t [s]
     (interpolated linearly in the record; clamped to its ends). Use as a context manager,
-    or call `close()`, to free the OpenGL context.
+    or call `close()`, to hand the OpenGL renderer back: it is kept (`pd_mujoco.viz._gl`,
+    at most `KEEP_IDLE`) for the next one of the same parameters, system, size and camera,
+    which then starts without the 0.3-0.4 s of making a renderer and compiling its shaders.
     """
 
     def __init__(
@@ -216,24 +218,31 @@ class TrajectoryRenderer:
         self.trace, self.overlay, self.profile, self.label, self.shadows = trace, overlay, profile, label, shadows
         # the least and greatest x up to each record row [m] (the trace's ends)
         self._x_low, self._x_high = np.minimum.accumulate(trajectory.x), np.maximum.accumulate(trajectory.x)
-        model = build_model(trajectory.params, trajectory.system)
-        model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), self.width)
-        model.vis.global_.offheight = max(int(model.vis.global_.offheight), self.height)
+        self._key = (trajectory.params, trajectory.system, self.width, self.height, camera)
+        model, self._renderer = _gl.lend_renderer(self._key, self._make_renderer)
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self._z = float(model.key_qpos[model.key("initial").id][Robot.QPOS_Z])
+        self._camera_id = model.camera(camera).id
+
+    def _make_renderer(self) -> tuple[mujoco.MjModel, mujoco.Renderer]:
+        """The scene's model, framed for this image, and an off-screen renderer of its size
+        (its buffer exactly the image: the scene's 1920x1080 cost 5-10 % more per frame)."""
+        model = build_model(self.trajectory.params, self.trajectory.system)
+        model.vis.global_.offwidth, model.vis.global_.offheight = self.width, self.height
         model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), _SHADOW_SIZE)
-        cam = model.camera(camera).id
+        cam = model.camera(self.camera).id
         aspect = self.width / self.height
         if aspect < _FRAMED_ASPECT:  # MuJoCo's fovy is vertical: keep the 4:3 horizontal field
             half = math.radians(float(model.cam_fovy[cam])) / 2
             model.cam_fovy[cam] = math.degrees(2 * math.atan(math.tan(half) * _FRAMED_ASPECT / aspect))
-        self.model = model
-        self.data = mujoco.MjData(model)
-        self._z = float(model.key_qpos[model.key("initial").id][Robot.QPOS_Z])
-        self._renderer = _gl.offscreen_renderer(model, self.height, self.width)
-        self._camera_id = cam
+        return model, _gl.offscreen_renderer(model, self.height, self.width)
 
     def close(self) -> None:
+        """Hand the renderer back: kept for the next `TrajectoryRenderer` of the same run
+        parameters, system, size and camera (`pd_mujoco.viz._gl.lend_renderer`)."""
         if self._renderer is not None:
-            self._renderer.close()
+            _gl.keep_renderer(self._key, self.model, self._renderer)
             self._renderer = None
 
     def __enter__(self) -> TrajectoryRenderer:
