@@ -130,6 +130,8 @@ def _answer(
         k = best_cell["k"] * (p.m * p.l) / (ref.m * ref.l)  # the cell's rho at this pendulum
         c = best_cell["c"] * (p.m * p.l**2 * p.omega_n) / (ref.m * ref.l**2 * ref.omega_n)  # its nu
         starts.append(CodesignStart("joint map's best cell", tuple(x), k, c))
+        if lib is not None:  # the paper joint's optimum there too, sped up as the joint allows
+            starts.append(CodesignStart("joint map's best cell, library optimum", tuple(lib), k, c))
     pdc = _library_vector("pdc", bound) if design == "viscoelastic" else None
     if pdc is not None:
         starts.append(CodesignStart("PDC corner (k = c = 0), library optimum", tuple(pdc), 0.0, 0.0))
