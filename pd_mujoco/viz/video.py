@@ -10,6 +10,21 @@ needed), x264 at its "veryfast" preset (a third less encoding time than the defa
 Rendering and encoding overlap: `write_video` hands each frame to a writer thread (through
 a queue of `QUEUE_FRAMES`), which feeds ffmpeg's pipe while the next frames render; ffmpeg
 encodes in its own process. The renderer waits only when the queue is full.
+
+Where the time goes (640x480, the 2-core CPU machine, Mesa llvmpipe): a frame takes 35-40
+ms of CPU to render without shadows (80-95 ms with), spread by llvmpipe over both cores,
+and 4.5-5.5 ms to encode. So x264 runs on `x264_threads()` threads, one per 4 cores (at
+least one): its default, 1.5 per core, spends a sixth more CPU on the same file, CPU the
+renderer would have used (60-frame videos at 0.83 x a bare `Renderer` loop's rate with the
+default against 0.94 with one thread, medians of 6 alternating rounds at a load of 3-5).
+One thread encodes ~200 frames per second, above a CPU renderer's rate; a GPU may render
+faster, so machines with more cores get more threads (a rule not measured: no GPU here). The renderer is kept between
+videos (`pd_mujoco.viz._gl.lend_renderer`): making it again costs 0.3-0.4 s. Rendering
+in worker processes (one single-threaded llvmpipe each, `LP_NUM_THREADS=1`) was measured
+and not taken: one llvmpipe thread spends no less CPU per frame than two without shadows
+(37-53 against 34-44 ms) and 10-20 % less with them (76-94 against 86-110 ms), while a
+worker takes 1.3 s to start (imports 0.7 s, renderer 0.35 s, first frame's shaders 0.3
+s), as long as a whole 60-frame video takes to write.
 """
 
 from __future__ import annotations
@@ -30,12 +45,23 @@ from ..targets.target import Target
 from ..trajectory import Trajectory
 from .render import TrajectoryRenderer, check_video_args, frame_times
 
-__all__ = ["write_video", "write_run_video", "write_stills", "SYSTEM_LABELS", "QUEUE_FRAMES", "X264_PRESET"]
+__all__ = [
+    "write_video",
+    "write_run_video",
+    "write_stills",
+    "x264_threads",
+    "SYSTEM_LABELS",
+    "QUEUE_FRAMES",
+    "X264_PRESET",
+    "CORES_PER_X264_THREAD",
+]
 
 #: Frames rendered ahead of the encoder at most.
 QUEUE_FRAMES = 8
 #: x264's speed preset for the videos written here.
 X264_PRESET = "veryfast"
+#: Cores per x264 thread (see the module docstring).
+CORES_PER_X264_THREAD = 4
 
 #: Panel labels of the composite, by run label (`pd_mujoco.runs.RUN_LABELS`).
 SYSTEM_LABELS = {"viscoelastic": "viscoelastic", "pdc": "PDC", "series": "series"}
@@ -46,6 +72,11 @@ def _ensure_ffmpeg():
     from .media import setup_mediapy
 
     return setup_mediapy()
+
+
+def x264_threads() -> int:
+    """x264's threads: one per `CORES_PER_X264_THREAD` cores this process may run on, at least 1."""
+    return max(1, len(os.sched_getaffinity(0)) // CORES_PER_X264_THREAD)
 
 
 def write_video(frames: Iterable[np.ndarray], path: str | Path, *, fps: float, width: int, height: int) -> Path:
@@ -65,7 +96,8 @@ def write_video(frames: Iterable[np.ndarray], path: str | Path, *, fps: float, w
     path = Path(path)
     mediapy = _ensure_ffmpeg()
     with atomic_path(path) as tmp:
-        with mediapy.VideoWriter(tmp, shape=(height, width), fps=fps, ffmpeg_args=["-preset", X264_PRESET]) as writer:
+        x264 = ["-preset", X264_PRESET, "-threads", str(x264_threads())]
+        with mediapy.VideoWriter(tmp, shape=(height, width), fps=fps, ffmpeg_args=x264) as writer:
             pending: queue.Queue = queue.Queue(maxsize=QUEUE_FRAMES)
             failed: list[BaseException] = []
 

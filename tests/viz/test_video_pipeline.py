@@ -13,6 +13,7 @@ from pd_mujoco import Params
 from pd_mujoco.engines.mujoco.run import simulate_mujoco
 from pd_mujoco.engines.setup import RunSetup
 from pd_mujoco.targets.excitation import Excitation
+from pd_mujoco.viz import video
 from pd_mujoco.viz.media import setup_mediapy
 from pd_mujoco.viz.render import TrajectoryRenderer
 from pd_mujoco.viz.video import write_run_video, write_video
@@ -89,3 +90,9 @@ def test_on_frame_is_told_each_frame_of_the_file_in_turn(tmp_path):
     )
     frames = len(setup_mediapy().read_video(str(path)))
     assert frames > 1 and told == [(i, frames) for i in range(1, frames + 1)]
+
+
+@pytest.mark.parametrize(("cores", "threads"), [(1, 1), (2, 1), (7, 1), (8, 2), (16, 4)])
+def test_x264_gets_one_thread_per_four_cores(monkeypatch, cores, threads):
+    monkeypatch.setattr(video.os, "sched_getaffinity", lambda pid: set(range(cores)))
+    assert video.x264_threads() == threads
