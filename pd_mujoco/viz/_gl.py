@@ -1,4 +1,4 @@
-"""Choose MuJoCo's off-screen OpenGL backend, whatever the import order.
+"""Choose MuJoCo's off-screen OpenGL backend, whatever the import order; keep renderers for reuse.
 
 MuJoCo reads the `MUJOCO_GL` environment variable once, when `mujoco` is imported, and
 picks its `GLContext` from it (unset: GLFW, which needs a display); PyOpenGL likewise fixes
@@ -24,7 +24,8 @@ MuJoCo's `MjrContext`: textures, shadow map, fonts) and its first frame 0.1 s mo
 out the idle renderer kept under `key` (or makes one) and `keep_renderer` takes it back;
 at most `KEEP_IDLE` stay idle (the least recently used beyond that are closed), the rest
 are closed at exit (`close_idle`), and a forked child forgets its parent's (their OpenGL
-state does not survive a fork).
+state does not survive a fork). With EGL a kept renderer's context is made current nowhere,
+so another thread may take it; with other backends it stays with the thread that made it.
 """
 
 from __future__ import annotations
@@ -161,13 +162,30 @@ _idle_lock = threading.Lock()
 _exit_hook = False
 
 
+def _pool_key(key: Hashable) -> Hashable:
+    """`key` as the pool files it: with EGL a kept renderer's context is current nowhere
+    (`_release`), so any thread may take it; other backends' stay with their thread."""
+    return key if os.environ.get("MUJOCO_GL") == "egl" else (key, threading.get_ident())
+
+
+def _release() -> None:
+    """Make no EGL context current in this thread (one current in a thread cannot be made
+    current in another), so that a kept renderer can be lent to any thread."""
+    if os.environ.get("MUJOCO_GL") == "egl":
+        from mujoco import egl
+
+        if egl.EGL_DISPLAY is not None:
+            none = egl.EGL.EGL_NO_SURFACE
+            egl.EGL.eglMakeCurrent(egl.EGL_DISPLAY, none, none, egl.EGL.EGL_NO_CONTEXT)
+
+
 def lend_renderer(
     key: Hashable, make: Callable[[], tuple[mujoco.MjModel, mujoco.Renderer]]
 ) -> tuple[mujoco.MjModel, mujoco.Renderer]:
     """(model, renderer) kept idle under `key`, or else `make()`'s. The key must name all
     that makes the two (model, image size, camera framing): a kept pair is reused as is."""
     with _idle_lock:
-        kept = _idle.pop(key, None)
+        kept = _idle.pop(_pool_key(key), None)
     return kept if kept is not None else make()
 
 
@@ -175,6 +193,8 @@ def keep_renderer(key: Hashable, model: mujoco.MjModel, renderer: mujoco.Rendere
     """Take back a lent (model, renderer) for the next `lend_renderer(key, ...)`; closes the
     least recently kept beyond `KEEP_IDLE`, and this one if `key` already has one idle."""
     global _exit_hook
+    _release()
+    key = _pool_key(key)
     with _idle_lock:
         if not _exit_hook:  # registered after mujoco's own EGL exit hook, so it runs first
             atexit.register(close_idle)

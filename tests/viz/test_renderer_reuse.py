@@ -3,6 +3,7 @@ pixels a fresh one does, whatever it drew before; at most `KEEP_IDLE` stay idle 
 rest are closed; two alive at once never share one; a forked child forgets its parent's."""
 
 import os
+import threading
 
 import numpy as np
 import pytest
@@ -74,3 +75,21 @@ def test_a_forked_child_forgets_the_parents(run):
     _, status = os.waitpid(pid, 0)
     assert os.waitstatus_to_exitcode(status) == 0
     assert _gl._idle  # the parent's are still kept
+
+
+def test_a_renderer_kept_in_one_thread_draws_in_another(run):
+    with TrajectoryRenderer(run, width=W, height=H) as r:
+        first, expected = r._renderer, r.frame(0.6)
+    got = {}
+
+    def draw():
+        with TrajectoryRenderer(run, width=W, height=H) as other:
+            got["same"], got["image"] = other._renderer is first, other.frame(0.6)
+
+    worker = threading.Thread(target=draw)
+    worker.start()
+    worker.join()
+    assert got["same"] == (os.environ.get("MUJOCO_GL") == "egl")  # other backends stay with their thread
+    np.testing.assert_array_equal(got["image"], expected)
+    with TrajectoryRenderer(run, width=W, height=H) as again:  # and back in this thread
+        np.testing.assert_array_equal(again.frame(0.6), expected)
