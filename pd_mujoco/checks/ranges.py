@@ -82,6 +82,11 @@ RANGES = {
     "--knots": Range(3, 64, integer=True, why="spline knots of a periodic gait"),
     "--torque-limit": Range(0, 100, open_low=True, unit="N m", why="bound on |motor torque|"),
     "--max-motor-speed": Range(0, 10_000, open_low=True, unit="rad/s", why="bound on the motor's |speed|"),
+    # track_speed.py
+    "--payload": Range(0, 10, open_low=True, why="the base's mass factor (a payload); the tracking law stays nominal"),
+    "--noise": Range(0, 100, unit="mm", why="the encoder's noise (standard deviation of a cycle's displacement)"),
+    "--gain": Range(0, 10, open_low=True, why="the speed controller's integral gain (0.8 already overshoots)"),
+    "--batch": Range(1, 10_000, integer=True, why="seeded floors of one batch"),
     # several scripts
     "--seed": Range(0, 2**32 - 1, integer=True, why="random seed (numpy's SeedSequence takes 32-bit words)"),
     "--workers": Range(1, 4096, integer=True, why="local worker processes: at most one per core (checked as well)"),

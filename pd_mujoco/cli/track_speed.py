@@ -25,6 +25,7 @@ from pathlib import Path
 
 import matplotlib
 
+from pd_mujoco.checks import in_range
 from pd_mujoco.cli.exits import command, progress_bar, step_progress
 from pd_mujoco.cli.parsing import OneLineParser
 from pd_mujoco.design.speed_control import DEFAULT_GAIN, SpeedCommand
@@ -88,24 +89,19 @@ def _command(items, cycles: int) -> SpeedCommand | None:
 
 
 def _check(args) -> None:
-    if args.cycles < 1:
-        raise ValueError(f"--cycles must be >= 1, got {args.cycles}")
+    in_range("--cycles", args.cycles)
     check_mu_range(*args.mu_range)
     for p in args.payload or []:
-        if not p > 0:
-            raise ValueError(f"--payload must be > 0, got {p!r}")
-    if not args.noise >= 0:
-        raise ValueError(f"--noise must be >= 0 mm, got {args.noise!r}")
-    if not args.gain > 0:
-        raise ValueError(f"--gain must be > 0, got {args.gain!r}")
-    if args.batch is not None and args.batch < 1:
-        raise ValueError(f"--batch must be >= 1 floor, got {args.batch}")
+        in_range("--payload", p)
+    in_range("--noise", args.noise)
+    in_range("--gain", args.gain)
+    if args.batch is not None:
+        in_range("--batch", args.batch)
     if args.batch is None and (len(args.design) > 1 or len(args.payload or [1.0]) > 1):
         raise ValueError("several --design or --payload values need --batch N")
     if args.batch is not None and args.video:
         raise ValueError("--video records one run; leave it out of --batch")
-    if args.floor_seed < 0:
-        raise ValueError(f"--floor-seed must be >= 0, got {args.floor_seed}")
+    in_range("--seed", args.floor_seed, label="--floor-seed")
 
 
 @command(PROG)

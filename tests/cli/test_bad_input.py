@@ -334,9 +334,13 @@ CASES += [
     ("track_speed", ["--command", "9@0"], "9 cm/s is outside"),  # above the family's range
     ("track_speed", ["--mu-range", "1.5", "0.5"], "mu range must be 0 < LO <= HI, got 1.5 0.5"),
     ("track_speed", ["--mu-range", "0", "1"], "mu range must be 0 < LO <= HI"),
-    ("track_speed", ["--payload", "0"], "--payload must be > 0"),
-    ("track_speed", ["--noise", "-1"], "--noise must be >= 0"),
-    ("track_speed", ["--cycles", "0"], "--cycles must be >= 1"),
+    ("track_speed", ["--payload", "0"], "--payload = 0.0 is out of range: (0, 10]"),
+    ("track_speed", ["--noise", "-1"], "--noise = -1.0 is out of range: [0, 100] mm"),
+    ("track_speed", ["--cycles", "0"], "--cycles = 0 is out of range: an integer in [1, 10000]"),
+    ("track_speed", ["--cycles", "100000000"], "--cycles = 100000000 is out of range"),  # beyond hours
+    ("track_speed", ["--gain", "50"], "--gain = 50.0 is out of range"),
+    ("track_speed", ["--batch", "0"], "--batch = 0 is out of range"),
+    ("track_speed", ["--floor-seed", "-1"], "--floor-seed = -1 is out of range"),
     ("codesign", ["--out", "cd", "--grid", "1"], "--grid must be an integer >= 2"),
     ("codesign", ["--out", "cd", "--torque-limit", "-1"], "--torque-limit must be positive"),
     ("codesign", ["--out", "cd", "--span", "0.5"], "span must be above 1"),
