@@ -3,9 +3,12 @@ drawn by `pd_mujoco.viz.render.TrajectoryRenderer`.
 
 Videos are written with mediapy as `pd_mujoco.viz.media.setup_mediapy` sets it up: ffmpeg
 from `PATH` or else the binary that the imageio-ffmpeg wheel ships (no system package
-needed), x264 at its "veryfast" preset (a third less encoding time than the default
-"medium" at about the same file size for these scenes). Files appear whole or not at all
-(written under a temporary name, then renamed).
+needed), x264 at its "superfast" preset: on the 2-core CPU machine "veryfast" (a third
+less encoding time than the default "medium" at about its file size) left a 300-frame
+video without shadows at 0.88 x a bare `Renderer` loop's rate, "superfast" at 0.94 (0.92
+with shadows; 5 alternating rounds each, load about 2), for files about 2.3 x larger
+(70-80 kB per 60 frames at 640x480). Files appear whole or not at all (written under a
+temporary name, then renamed).
 
 Rendering and encoding overlap: `write_video` hands each frame to a writer thread (through
 a queue of `QUEUE_FRAMES`), which feeds ffmpeg's pipe while the next frames render; ffmpeg
@@ -59,7 +62,7 @@ __all__ = [
 #: Frames rendered ahead of the encoder at most.
 QUEUE_FRAMES = 8
 #: x264's speed preset for the videos written here.
-X264_PRESET = "veryfast"
+X264_PRESET = "superfast"
 #: Cores per x264 thread (see the module docstring).
 CORES_PER_X264_THREAD = 4
 
